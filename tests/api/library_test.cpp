@@ -164,3 +164,34 @@ TEST(Threads, InitAndShutdownFromManyThreads) {
 }
 
 }  // namespace
+
+TEST(CapiNames, SegmentJointAndDofNamesWithTheirBoundaries) {
+  EXPECT_STREQ(gk_segment_name(GK_SEGMENT_UPPER_ARM), "upper_arm");
+  EXPECT_STREQ(gk_segment_name(GK_SEGMENT_LITTLE_DISTAL), "little_distal");
+  EXPECT_STREQ(gk_segment_name(static_cast<gk_segment>(GK_UNITS_PER_SIDE)), "");
+  EXPECT_STREQ(gk_segment_name(static_cast<gk_segment>(1000)), "");
+  EXPECT_STREQ(gk_joint_name(GK_JOINT_PALM), "palm");
+  EXPECT_STREQ(gk_joint_name(GK_JOINT_ELBOW), "elbow");
+  EXPECT_STREQ(gk_joint_name(static_cast<gk_joint>(GK_JOINT_COUNT)), "");
+  EXPECT_STREQ(gk_dof_name(0), "shoulder_elevation");
+  EXPECT_STREQ(gk_dof_name(GK_DOF_COUNT), "");
+}
+
+TEST(CapiNames, JointParentsReachTheShoulder) {
+  EXPECT_EQ(gk_joint_parent(GK_JOINT_SHOULDER), -1);
+  EXPECT_EQ(gk_joint_parent(GK_JOINT_ELBOW), GK_JOINT_SHOULDER);
+  EXPECT_EQ(gk_joint_parent(GK_JOINT_WRIST), GK_JOINT_ELBOW);
+  EXPECT_EQ(gk_joint_parent(GK_JOINT_PALM), GK_JOINT_WRIST);
+  EXPECT_EQ(gk_joint_parent(GK_JOINT_INDEX_METACARPAL), GK_JOINT_WRIST);
+  EXPECT_EQ(gk_joint_parent(GK_JOINT_INDEX_TIP), GK_JOINT_INDEX_DISTAL);
+  EXPECT_EQ(gk_joint_parent(static_cast<gk_joint>(GK_JOINT_COUNT)), -1);
+  EXPECT_EQ(gk_joint_parent(static_cast<gk_joint>(1000)), -1);
+  for (int j = 0; j < GK_JOINT_COUNT; ++j) {
+    int at = j, steps = 0;
+    while (gk_joint_parent(static_cast<gk_joint>(at)) >= 0) {
+      at = gk_joint_parent(static_cast<gk_joint>(at));
+      ASSERT_LT(++steps, 8);
+    }
+    EXPECT_EQ(at, GK_JOINT_SHOULDER) << gk_joint_name(static_cast<gk_joint>(j));
+  }
+}

@@ -51,6 +51,35 @@ TEST(SkeletonNames, TablesRoundTripInProtocolAndOpenXrOrder) {
   EXPECT_EQ(side_name(Side::Left), "left");
 }
 
+TEST(SkeletonNames, JointParentsFormOneTreeRootedAtTheShoulder) {
+  EXPECT_FALSE(joint_parent(Joint::Shoulder).has_value());
+  EXPECT_EQ(joint_parent(Joint::Elbow), Joint::Shoulder);
+  EXPECT_EQ(joint_parent(Joint::Wrist), Joint::Elbow);
+  EXPECT_EQ(joint_parent(Joint::Palm), Joint::Wrist);
+  EXPECT_EQ(joint_parent(Joint::ThumbMetacarpal), Joint::Wrist);
+  EXPECT_EQ(joint_parent(Joint::ThumbTip), Joint::ThumbDistal);
+  EXPECT_EQ(joint_parent(Joint::IndexMetacarpal), Joint::Wrist);
+  EXPECT_EQ(joint_parent(Joint::IndexProximal), Joint::IndexMetacarpal);
+  EXPECT_EQ(joint_parent(Joint::LittleTip), Joint::LittleDistal);
+  // Every chain reaches the shoulder, and along it the forward pose's joints come nearer the body
+  // (the arm points along -Z there), so the hierarchy follows the model's geometry.
+  const Model m = Model::build(Side::Right);
+  Data d;
+  forward_kinematics(m, JointAngles::forward_pose(), d);
+  for (int i = 0; i < kJointCount; ++i) {
+    Joint j = static_cast<Joint>(i);
+    int steps = 0;
+    while (auto parent = joint_parent(j)) {
+      const auto c = static_cast<std::size_t>(j), p = static_cast<std::size_t>(*parent);
+      EXPECT_GE(d.p_body_joint_m[p].z(), d.p_body_joint_m[c].z() - 1e-9)
+          << joint_name(j) << " lies behind its parent " << joint_name(*parent);
+      j = *parent;
+      ASSERT_LT(++steps, 8) << "cycle at " << joint_name(static_cast<Joint>(i));
+    }
+    EXPECT_EQ(j, Joint::Shoulder);
+  }
+}
+
 TEST(SkeletonModel, DofCountsFollowThePaper) {
   const Model m = Model::build(Side::Right);
   EXPECT_EQ(m.segment(Segment::UpperArm).dof_count, 3);

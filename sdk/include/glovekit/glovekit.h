@@ -35,7 +35,7 @@
 /** Major version: incremented on an ABI break; it is the shared library's SONAME. @since 0.1.0 */
 #define GK_VERSION_MAJOR 0
 /** Minor version: incremented when functions or struct members are appended. @since 0.1.0 */
-#define GK_VERSION_MINOR 2
+#define GK_VERSION_MINOR 3
 /** Patch version: incremented for fixes that change no declaration. @since 0.1.0 */
 #define GK_VERSION_PATCH 0
 
@@ -623,6 +623,17 @@ GK_API const char *gk_joint_name(gk_joint joint);
  * @since 0.2.0
  */
 GK_API const char *gk_dof_name(uint32_t dof);
+
+/**
+ * @brief The joint nearer the body on the chain from the shoulder to @p joint: the elbow for the
+ *        wrist, the wrist for the palm and every metacarpal, the previous joint along a finger.
+ * @param joint Any value.
+ * @return The parent's ::gk_joint value; -1 for ::GK_JOINT_SHOULDER (the root) and for values
+ *         outside the enum.
+ * Thread safety: any thread, any time.
+ * @since 0.3.0
+ */
+GK_API int32_t gk_joint_parent(gk_joint joint);
 
 /** @} */
 

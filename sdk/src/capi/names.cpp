@@ -35,4 +35,20 @@ GK_API const char *gk_segment_name(gk_segment segment) {
   return gk::skeleton::segment_name(static_cast<Segment>(segment)).data();
 }
 
+GK_API const char *gk_joint_name(gk_joint joint) {
+  if (joint < 0 || joint >= GK_JOINT_COUNT) return "";
+  return gk::skeleton::joint_name(static_cast<gk::skeleton::Joint>(joint)).data();
+}
+
+GK_API const char *gk_dof_name(uint32_t dof) {
+  if (dof >= GK_DOF_COUNT) return "";
+  return gk::skeleton::dof_name(static_cast<gk::skeleton::Dof>(dof)).data();
+}
+
+GK_API int32_t gk_joint_parent(gk_joint joint) {
+  if (joint < 0 || joint >= GK_JOINT_COUNT) return -1;
+  const auto parent = gk::skeleton::joint_parent(static_cast<gk::skeleton::Joint>(joint));
+  return parent ? static_cast<int32_t>(*parent) : -1;
+}
+
 }  // extern "C"

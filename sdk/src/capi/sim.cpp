@@ -147,14 +147,4 @@ GK_API gk_result gk_sim_next_frame(gk_sim *sim, gk_side side, uint8_t *buffer, u
   });
 }
 
-GK_API const char *gk_joint_name(gk_joint joint) {
-  if (joint < 0 || joint >= GK_JOINT_COUNT) return "";
-  return gk::skeleton::joint_name(static_cast<gk::skeleton::Joint>(joint)).data();
-}
-
-GK_API const char *gk_dof_name(uint32_t dof) {
-  if (dof >= GK_DOF_COUNT) return "";
-  return gk::skeleton::dof_name(static_cast<gk::skeleton::Dof>(dof)).data();
-}
-
 }  // extern "C"

@@ -127,6 +127,27 @@ std::optional<Segment> segment_from_name(std::string_view name) {
   return find_name<Segment>(kSegmentNames, name);
 }
 std::string_view joint_name(Joint joint) { return kJointNames[static_cast<std::size_t>(joint)]; }
+
+std::optional<Joint> joint_parent(Joint joint) {
+  switch (joint) {
+    case Joint::Shoulder:
+      return std::nullopt;
+    case Joint::Elbow:
+      return Joint::Shoulder;
+    case Joint::Wrist:
+      return Joint::Elbow;
+    case Joint::Palm:
+    case Joint::ThumbMetacarpal:
+    case Joint::IndexMetacarpal:
+    case Joint::MiddleMetacarpal:
+    case Joint::RingMetacarpal:
+    case Joint::LittleMetacarpal:
+      return Joint::Wrist;
+    default:
+      // Along a finger the joints are consecutive in XR_EXT_hand_tracking order.
+      return static_cast<Joint>(static_cast<int>(joint) - 1);
+  }
+}
 std::optional<Joint> joint_from_name(std::string_view name) {
   return find_name<Joint>(kJointNames, name);
 }

@@ -97,6 +97,10 @@ inline constexpr int kJointCount = 28;
 /// "elbow": the `joint` column of the pose CSV.
 std::string_view joint_name(Joint joint);
 std::optional<Joint> joint_from_name(std::string_view name);
+/// The joint nearer the body on the chain from the shoulder to @p joint (the wrist for the palm
+/// and every metacarpal, the previous joint along each finger), or nullopt for the shoulder, the
+/// root. The hierarchy of exported skeletons (BVH) and of engine plugins' bone lists.
+std::optional<Joint> joint_parent(Joint joint);
 
 /// The degrees of freedom of one side, in radians. Signs are the same on both sides (the left
 /// model mirrors the axes, DESIGN.md), each documented for the right arm in the forward pose.
