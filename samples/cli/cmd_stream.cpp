@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cli/cli.hpp"
+#include "cli/pose_cli.hpp"
 
 namespace gk::cli {
 namespace {
@@ -58,8 +59,32 @@ void draw_table(const gk_device *device, bool tty) {
   std::fflush(stdout);
 }
 
+/// The pose view of `stream --pose`: the calibration prompt until it is applied, then the poses.
+void draw_poses(const gk_device *device, bool tty) {
+  std::string out;
+  if (tty) out += "\x1b[H\x1b[J";
+  gk_calibration_report report{};
+  const bool have_report = last_calibration_report(device, report);
+  if (!have_report || report.ok == 0) {
+    out += "Pose calibration: " + pose_calibration_prompt(device) + "\n";
+    if (have_report) out += fmt::format("last attempt refused:\n{}\n", report.message);
+  } else {
+    gk_side sides[2];
+    const int n = sides_of(device, sides);
+    for (int i = 0; i < n; ++i) {
+      gk_hand_pose pose{};
+      pose.struct_size = sizeof pose;
+      if (gk_device_get_latest_pose(device, sides[i], &pose) == GK_OK) out += pose_table(pose);
+    }
+  }
+  if (tty) out += "Ctrl-C to stop\n";
+  std::fputs(out.c_str(), stdout);
+  std::fflush(stdout);
+}
+
 struct StreamOptions {
   std::string uri;
+  bool pose = false;
   uint64_t frames = 0;  // 0: until interrupted or the stream ends
   std::string stats_json;
   bool quiet_table = false;
@@ -70,6 +95,11 @@ void run_stream(const StreamOptions &o) {
   Library library(log_level());
   DeviceHandle handle(o.uri);
   gk_device *device = handle.device;
+  if (o.pose) {
+    // Before the start: the calibration sees the stream from its first frame.
+    check(gk_calibration_start(device, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
+          "gk_calibration_start");
+  }
   check(gk_device_start(device), "gk_device_start");
   gk_side sides[2];
   const int n = sides_of(device, sides);
@@ -92,7 +122,11 @@ void run_stream(const StreamOptions &o) {
     }
     const int64_t now = gk_now_ns();
     if (!o.quiet_table && (now >= next_draw || ended)) {
-      draw_table(device, tty);
+      if (o.pose) {
+        draw_poses(device, tty);
+      } else {
+        draw_table(device, tty);
+      }
       next_draw = now + draw_period;
     }
     if (o.frames > 0 && last_index >= o.frames) break;
@@ -120,6 +154,9 @@ void register_stream(CLI::App &app) {
   cmd->add_option("--frames", o->frames, "Stop after N frames (default: until Ctrl-C)");
   cmd->add_option("--stats-json", o->stats_json, "Write the final statistics as JSON to PATH");
   cmd->add_flag("--no-table", o->quiet_table, "Print only the final statistics");
+  cmd->add_flag("--pose", o->pose,
+                "Show hand poses: pose calibration first (N-pose, then forward pose, about 2 s "
+                "each), then joints and angles");
   cmd->callback([o] { run_stream(*o); });
 }
 

@@ -162,11 +162,13 @@ TEST(SimStream, WithoutPacingFramesComeAsFastAsTheyAreRead) {
 TEST(SimStream, WithPacingFramesFollowTheDeviceClock) {
   // Paced: the 6th frame is due 5 periods after the first, so reading it takes at least that
   // long (a lower bound, which a slow machine cannot break), and zero-timeout reads time out.
+  // The clock starts before the stream opens: frames are due relative to the open, so the bound
+  // holds however long the machine takes between the open and the first read.
+  const auto start = std::chrono::steady_clock::now();
   SimConfig c;
   c.rate_hz = 50;
   SimStream s(c, Side::Right);
   Reader r(s);
-  const auto start = std::chrono::steady_clock::now();
   const auto packets = r.read_packets(7, 1s);
   const auto elapsed = std::chrono::steady_clock::now() - start;
   ASSERT_EQ(packets.size(), 7u);

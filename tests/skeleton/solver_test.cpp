@@ -367,16 +367,31 @@ TEST(SkeletonPoseCalibration, RefusesAMovedUnitAndAnAbsentSequenceNamingSideAndU
     EXPECT_NE(r.message.find("right side: a hold was found"), std::string::npos) << r.message;
   }
   {
-    // A unit missing throughout is named.
+    // A unit missing throughout (unplugged) is left uncalibrated; the rest of the side is
+    // calibrated and the side is accepted: one dead unit must not cost the whole hand.
     PoseCalibration pc;
     stream_truth(left, pc, 12.0);
     const auto thumb = static_cast<std::size_t>(Segment::ThumbDistal);
     stream_truth(right, pc, 12.0, [&](double, Streamed &st) { st.valid[thumb] = false; });
     const PoseCalibrationResult r = pc.finish();
-    EXPECT_FALSE(r.ok);
-    EXPECT_NE(r.message.find("right side, unit thumb_distal"), std::string::npos) << r.message;
+    EXPECT_TRUE(r.ok) << r.message;
+    EXPECT_TRUE(r.sides[1].units[thumb].missing);
     EXPECT_FALSE(r.sides[1].calibration.unit_calibrated[thumb]);
     EXPECT_TRUE(r.sides[1].calibration.unit_calibrated[0]);
+  }
+  {
+    // A unit present in the N-pose but silent in the forward pose is refused and named.
+    PoseCalibration pc;
+    stream_truth(left, pc, 12.0);
+    const auto thumb = static_cast<std::size_t>(Segment::ThumbDistal);
+    stream_truth(right, pc, 12.0, [&](double t_s, Streamed &st) { st.valid[thumb] = t_s < 5.0; });
+    const PoseCalibrationResult r = pc.finish();
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.message.find("right side, unit thumb_distal: no valid orientation during the "
+                             "forward-pose hold"),
+              std::string::npos)
+        << r.message;
+    EXPECT_FALSE(r.sides[1].calibration.unit_calibrated[thumb]);
   }
   {
     // Only one glove worn and only that side required.

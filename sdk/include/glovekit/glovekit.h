@@ -637,6 +637,262 @@ GK_API int32_t gk_joint_parent(gk_joint joint);
 
 /** @} */
 
+/** @defgroup pose Hand poses
+ *  The solved pose of each side: every joint in the body frame (origin midway between the
+ *  shoulder joint centres, +X to the user's right, +Y up, -Z forward at pose calibration, metres),
+ *  the joint angles, and what each rests on. Poses need a pose calibration (gk_calibration_start()
+ *  with ::GK_CALIBRATION_POSE, docs/calibration.md); after it the engine solves every frame of
+ *  each side on that side's stream thread, right after the frame's fusion.
+ *  @{ */
+
+/** @brief The few body measurements the arm-hand model is scaled from, metres. @since 0.3.0 */
+typedef struct gk_body_measurements {
+  uint32_t struct_size;     /**< `sizeof(gk_body_measurements)`, set by the caller. */
+  float hand_length_m;      /**< Wrist crease to the middle fingertip (default 0.185). */
+  float hand_width_m;       /**< Breadth across the knuckles (default 0.085). */
+  float forearm_length_m;   /**< Elbow joint centre to wrist joint centre (default 0.265). */
+  float upper_arm_length_m; /**< Shoulder joint centre to elbow joint centre (default 0.300). */
+  float shoulder_width_m;   /**< Between the two shoulder joint centres (default 0.360). */
+} gk_body_measurements;
+
+/** An average adult: the defaults the engine starts with. @since 0.3.0 */
+#define GK_BODY_MEASUREMENTS_INIT \
+  { sizeof(gk_body_measurements), 0.185f, 0.085f, 0.265f, 0.300f, 0.360f }
+
+/** @brief Bits of gk_hand_pose::flags. @since 0.3.0 */
+typedef enum gk_pose_flag {
+  GK_POSE_FLAG_ALL_VALID = 1 << 0, /**< Every unit was measured and every joint is valid. */
+  /** A unit's magnetometer was disturbed; the joint constraints carried its heading. */
+  GK_POSE_FLAG_MAG_DISTURBED = 1 << 1,
+  GK_POSE_FLAG_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
+} gk_pose_flag;
+
+/** @brief The solved pose of one side for one sensor frame. @since 0.3.0 */
+typedef struct gk_hand_pose {
+  uint32_t struct_size;   /**< `sizeof(gk_hand_pose)`, set by the caller. */
+  gk_side side;           /**< Which side. */
+  uint64_t index;         /**< gk_frame::index of the sensor frame solved (1 for the first). */
+  int64_t t_ns;           /**< gk_frame::t_ns of that frame: its sample time, host clock. */
+  int64_t device_time_us; /**< gk_frame::device_time_us of that frame (for offline alignment). */
+  uint32_t flags;         /**< Bitwise OR of ::gk_pose_flag. */
+  /** Bit s set: unit s (a ::gk_segment) was measured in this frame; else its angles are held from
+   *  the last frame that measured it (or follow a neighbour: a missing distal unit's DIP follows
+   *  its PIP). */
+  uint32_t measured_units;
+  uint32_t dof_valid;    /**< Bit d set: angle d rests on two measured segments this frame. */
+  uint32_t dof_at_limit; /**< Bit d set: angle d was clamped to its joint limit this frame. */
+  float joint_angles_rad[GK_DOF_COUNT]; /**< Joint angles, rad, named by gk_dof_name(). */
+  gk_joint_pose joints[GK_JOINT_COUNT]; /**< Indexed by ::gk_joint, in the body frame. */
+} gk_hand_pose;
+
+/**
+ * @brief Receives every solved pose.
+ * @param device The device that produced it.
+ * @param pose Valid only during the call.
+ * @param payload The pointer given to gk_device_set_pose_callback().
+ *
+ * Called on the side's stream thread after the frame callback; the same rules apply (keep it
+ * short; no gk_device_stop() or gk_device_close() from inside).
+ * @since 0.3.0
+ */
+typedef void (*gk_pose_callback)(gk_device *device, const gk_hand_pose *pose, void *payload);
+
+/**
+ * @brief Sets the body measurements of the user; the model of both sides is rebuilt from them.
+ * @param device An open device.
+ * @param measurements Every length in metres, within human range (docs/calibration.md).
+ * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT naming the bad field (<= 0, not finite, out of
+ *         range), and the old measurements stay.
+ * Thread safety: any thread, also while streaming (the next frame uses the new model). A pose
+ * calibration stays valid: it does not depend on the lengths.
+ * @since 0.3.0
+ */
+GK_API gk_result gk_device_set_body_measurements(gk_device *device,
+                                                 const gk_body_measurements *measurements);
+
+/**
+ * @brief Copies the body measurements in use.
+ * @param device An open device.
+ * @param out_measurements Receives them; its `struct_size` must be set.
+ * @return ::GK_OK or ::GK_ERROR_INVALID_ARGUMENT.
+ * Thread safety: any thread.
+ * @since 0.3.0
+ */
+GK_API gk_result gk_device_get_body_measurements(const gk_device *device,
+                                                 gk_body_measurements *out_measurements);
+
+/**
+ * @brief Copies the latest solved pose of a side.
+ * @param device An open device.
+ * @param side Which glove.
+ * @param out_pose Receives the pose; its `struct_size` must be set.
+ * @return ::GK_OK; ::GK_ERROR_BAD_STATE if the side has no pose calibration yet;
+ *         ::GK_ERROR_TIMEOUT if it has one but no frame was solved since; ::GK_ERROR_NOT_FOUND if
+ *         the device has no such side.
+ * Thread safety: any thread, concurrently with streaming.
+ * @since 0.3.0
+ */
+GK_API gk_result gk_device_get_latest_pose(const gk_device *device, gk_side side,
+                                           gk_hand_pose *out_pose);
+
+/**
+ * @brief Waits for a pose newer than @p after_index and copies it.
+ * @param device An open device.
+ * @param side Which glove.
+ * @param after_index Return a pose whose `index` is greater than this (0: any pose).
+ * @param timeout_ns Longest wait, ns; 0 only checks.
+ * @param out_pose Receives the pose; its `struct_size` must be set.
+ * @return ::GK_OK; ::GK_ERROR_TIMEOUT; ::GK_ERROR_BAD_STATE if the side has no pose calibration;
+ *         ::GK_ERROR_DISCONNECTED if the stream ended; ::GK_ERROR_NOT_FOUND for a missing side.
+ * Thread safety: any thread; any number of waiters.
+ * @since 0.3.0
+ */
+GK_API gk_result gk_device_wait_pose(const gk_device *device, gk_side side, uint64_t after_index,
+                                     int64_t timeout_ns, gk_hand_pose *out_pose);
+
+/**
+ * @brief Installs (or with NULL removes) the pose callback.
+ * @param device An open device.
+ * @param callback Called for every solved pose of either side, or NULL.
+ * @param payload Passed back to @p callback.
+ * @return ::GK_OK or ::GK_ERROR_INVALID_ARGUMENT.
+ * Thread safety: any thread except a callback of this device; returns after a running callback
+ * has finished.
+ * @since 0.3.0
+ */
+GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback callback,
+                                             void *payload);
+
+/** @} */
+
+/** @defgroup calibration Calibration
+ *  Guided calibration of an open device (docs/calibration.md): start a kind, show its
+ *  status to the user while they follow the instructions, finish it. Finishing applies the result
+ *  at once; a cancelled or refused calibration changes nothing.
+ *  @{ */
+
+/** @brief What a calibration run finds. @since 0.3.0 */
+typedef enum gk_calibration_kind {
+  GK_CALIBRATION_NONE = 0, /**< No calibration is running (gk_calibration_status::kind). */
+  /** Pose calibration: hold the N-pose (arms hanging, palms in, fingers straight) about 2 s, then
+   *  the forward pose (arms straight forward, palms down, fingers together) about 2 s. Finds each
+   *  unit's mounting on its segment and the body frame, for both sides of the device at once. */
+  GK_CALIBRATION_POSE = 3,
+  GK_CALIBRATION_KIND_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
+} gk_calibration_kind;
+
+/** @brief Live progress of one unit. @since 0.3.0 */
+typedef struct gk_calibration_unit_status {
+  float progress; /**< 0..1: how much of what this unit needs has been collected. */
+  uint32_t done;  /**< 1 when this unit has what it needs. */
+} gk_calibration_unit_status;
+
+/** @brief Live progress of the running calibration on one side. @since 0.3.0 */
+typedef struct gk_calibration_status {
+  uint32_t struct_size;     /**< `sizeof(gk_calibration_status)`, set by the caller. */
+  gk_calibration_kind kind; /**< The running kind, or ::GK_CALIBRATION_NONE. */
+  gk_side side;             /**< Which glove. */
+  /** The step the user is at. Pose: 0 hold the N-pose, 1 hold the forward pose, 2 both found. */
+  uint32_t step;
+  float progress;  /**< 0..1 for the whole side. */
+  float still_s;   /**< How long the side has been held still, s (the holds need about 2 s). */
+  uint32_t done;   /**< 1 when the side has everything; gk_calibration_finish() may be called. */
+  uint64_t frames; /**< Frames of this side seen by the run. */
+  gk_calibration_unit_status units[GK_UNITS_PER_SIDE]; /**< Indexed by ::gk_segment. */
+} gk_calibration_status;
+
+/** @brief Result of one unit. @since 0.3.0 */
+typedef struct gk_calibration_unit_result {
+  uint32_t accepted; /**< 1 if the unit's result was accepted (and applied when the run was). */
+  /** Pose: the two holds' disagreement about the mounting, rad (a held pose not as documented
+   *  shows here). */
+  float residual;
+  char reason[96]; /**< Why the unit was refused, "" when accepted. */
+} gk_calibration_unit_result;
+
+/** @brief Result of a finished calibration run. @since 0.3.0 */
+typedef struct gk_calibration_report {
+  uint32_t struct_size;     /**< `sizeof(gk_calibration_report)`, set by the caller. */
+  gk_calibration_kind kind; /**< What was calibrated. */
+  uint32_t ok;              /**< 1 if the result was applied. */
+  /** Pose: the direction the user faced (body -Z), clockwise from north, rad. */
+  float heading_rad;
+  char message[512];        /**< Every problem, one per line; "" when ok. */
+  uint32_t side_present[2]; /**< Indexed by ::gk_side: 1 if the device has that glove. */
+  gk_calibration_unit_result units[2][GK_UNITS_PER_SIDE]; /**< [::gk_side][::gk_segment]. */
+} gk_calibration_report;
+
+/** @brief Options of gk_calibration_start(). @since 0.3.0 */
+typedef enum gk_calibration_flag {
+  /** Finish by itself on the stream thread as soon as every glove is done (no frame is lost
+   *  between the last hold and the finish, e.g. when solving a recording faster than real time).
+   *  A refused result starts the run over; gk_calibration_get_report() gives the outcome. */
+  GK_CALIBRATION_FLAG_AUTO_FINISH = 1 << 0,
+  GK_CALIBRATION_FLAG_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
+} gk_calibration_flag;
+
+/**
+ * @brief Starts a calibration run of @p kind on every glove of the device.
+ * @param device An open device. A run started before gk_device_start() begins with the first
+ *        frame, so that no part of the user's sequence is missed.
+ * @param kind What to calibrate.
+ * @param flags Bitwise OR of ::gk_calibration_flag, or 0.
+ * @return ::GK_OK; ::GK_ERROR_BAD_STATE if a run is already going; ::GK_ERROR_INVALID_ARGUMENT
+ *         for an unknown kind or flag.
+ * Thread safety: any thread.
+ * @since 0.3.0
+ */
+GK_API gk_result gk_calibration_start(gk_device *device, gk_calibration_kind kind, uint32_t flags);
+
+/**
+ * @brief Live progress of the running calibration on one side, for a "hold still" display.
+ * @param device An open device.
+ * @param side Which glove.
+ * @param out_status Receives the status; its `struct_size` must be set. When no run is going, its
+ *        `kind` is ::GK_CALIBRATION_NONE and the rest is zero.
+ * @return ::GK_OK; ::GK_ERROR_NOT_FOUND for a missing side; ::GK_ERROR_INVALID_ARGUMENT.
+ * Thread safety: any thread, concurrently with streaming.
+ * @since 0.3.0
+ */
+GK_API gk_result gk_calibration_get_status(const gk_device *device, gk_side side,
+                                           gk_calibration_status *out_status);
+
+/**
+ * @brief Ends the running calibration: solves it and, if every required part is good, applies it.
+ * @param device An open device.
+ * @param out_report Receives per-unit results and the messages (may be NULL); its `struct_size`
+ *        must be set.
+ * @return ::GK_OK when applied; ::GK_ERROR_CALIBRATION_FAILED when refused (the message and the
+ *         report say which side and unit and why; nothing changed and the run starts over from its
+ *         first step, so the user can repeat it and finish again); ::GK_ERROR_BAD_STATE if no run
+ * is going. Thread safety: any thread.
+ * @since 0.3.0
+ */
+GK_API gk_result gk_calibration_finish(gk_device *device, gk_calibration_report *out_report);
+
+/**
+ * @brief Abandons the running calibration; nothing changes.
+ * @param device An open device.
+ * @return ::GK_OK; ::GK_ERROR_BAD_STATE if no run is going.
+ * Thread safety: any thread.
+ * @since 0.3.0
+ */
+GK_API gk_result gk_calibration_cancel(gk_device *device);
+
+/**
+ * @brief The report of the last finished attempt (by gk_calibration_finish() or by
+ *        ::GK_CALIBRATION_FLAG_AUTO_FINISH), accepted or refused.
+ * @param device An open device.
+ * @param out_report Receives it; its `struct_size` must be set.
+ * @return ::GK_OK; ::GK_ERROR_NOT_FOUND if no attempt has finished since the device was opened.
+ * Thread safety: any thread.
+ * @since 0.3.0
+ */
+GK_API gk_result gk_calibration_get_report(const gk_device *device,
+                                           gk_calibration_report *out_report);
+
+/** @} */
+
 /** @defgroup sim Simulator
  *  Direct access to the built-in simulated glove, for tools and tests: the exact wire bytes a
  *  glove sends and the ground truth behind them. Devices opened as `sim://` use the same simulator.

@@ -5,50 +5,18 @@
 #include <memory>
 
 #include "capi/error.hpp"
+#include "capi/handles.hpp"
 #include "device/device.hpp"
 #include "util/clock.hpp"
 
-struct gk_device {
-  std::unique_ptr<gk::device::Device> engine;
-};
-
 namespace {
 
+using gk::capi::check_device;
+using gk::capi::check_struct;
 using gk::capi::fail;
 using gk::capi::failf;
+using gk::capi::find_link;
 using gk::capi::guard;
-
-gk_result check_struct(const char *function, const char *name, const void *ptr, std::uint32_t size,
-                       std::uint32_t expected) {
-  if (ptr == nullptr) return failf(GK_ERROR_INVALID_ARGUMENT, "{}: {} is NULL", function, name);
-  if (size < expected) {
-    return failf(GK_ERROR_INVALID_ARGUMENT,
-                 "{}: {}->struct_size is {}, expected {} (set it to sizeof)", function, name, size,
-                 expected);
-  }
-  return GK_OK;
-}
-
-gk_result check_device(const char *function, const gk_device *device) {
-  if (device == nullptr || !device->engine) {
-    return failf(GK_ERROR_INVALID_ARGUMENT, "{}: device is NULL", function);
-  }
-  return gk::capi::require_initialized(function);
-}
-
-gk_result find_link(const char *function, const gk_device *device, gk_side side,
-                    const gk::device::Link *&out) {
-  if (side != GK_SIDE_LEFT && side != GK_SIDE_RIGHT) {
-    return failf(GK_ERROR_INVALID_ARGUMENT, "{}: side {} is not GK_SIDE_LEFT or GK_SIDE_RIGHT",
-                 function, static_cast<int>(side));
-  }
-  out = device->engine->link(side);
-  if (out == nullptr) {
-    return failf(GK_ERROR_NOT_FOUND, "{}: the device has no {} glove", function,
-                 side == GK_SIDE_LEFT ? "left" : "right");
-  }
-  return GK_OK;
-}
 
 }  // namespace
 

@@ -199,7 +199,9 @@ void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
       flags_window_[seg] |= f.units[seg].flags;
   }
   published_.notify_all();
+  const gk_hand_pose *pose = device_.poses_.on_frame(f);
   device_.deliver(f);
+  if (pose != nullptr) device_.deliver(*pose);
 }
 
 void Link::fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out,
@@ -281,6 +283,7 @@ void Link::run() {
       ended_ = true;
     }
     published_.notify_all();
+    device_.poses_.set_streaming(side_, false);
     break;
   }
 }
@@ -291,6 +294,7 @@ void Link::start() {
     std::lock_guard lock(mutex_);
     ended_ = false;
   }
+  device_.poses_.set_streaming(side_, true);
   stop_.store(false);
   thread_ = std::thread([this] { run(); });
 }
@@ -309,6 +313,7 @@ void Link::stop() {
     ended_ = true;
   }
   published_.notify_all();
+  device_.poses_.set_streaming(side_, false);
 }
 
 void Link::glove_info(gk_glove_info &out) const {
@@ -377,6 +382,7 @@ std::unique_ptr<Device> Device::open(const std::string &uri) {
                     device->links_[i]->side() == GK_SIDE_LEFT ? "left" : "right");
       }
     }
+    device->poses_.set_present(device->links_[i]->side(), true);
   }
   return device;
 }
@@ -424,6 +430,17 @@ void Device::set_frame_callback(gk_frame_callback callback, void *payload) {
 void Device::deliver(const gk_frame &frame) {
   std::lock_guard lock(callback_mutex_);
   if (callback_ != nullptr) callback_(handle_, &frame, callback_payload_);
+}
+
+void Device::set_pose_callback(gk_pose_callback callback, void *payload) {
+  std::lock_guard lock(callback_mutex_);
+  pose_callback_ = callback;
+  pose_callback_payload_ = payload;
+}
+
+void Device::deliver(const gk_hand_pose &pose) {
+  std::lock_guard lock(callback_mutex_);
+  if (pose_callback_ != nullptr) pose_callback_(handle_, &pose, pose_callback_payload_);
 }
 
 void Device::record_start(const std::string &path) {

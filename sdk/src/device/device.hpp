@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "calibration/sensor_model.hpp"
+#include "device/pose_tracker.hpp"
 #include "fusion/qekf.hpp"
 #include "protocol/gk_protocol.h"
 #include "transport/byte_stream.hpp"
@@ -109,6 +110,10 @@ class Device {
   const Link *link(gk_side side) const;
 
   void set_frame_callback(gk_frame_callback callback, void *payload);
+  void set_pose_callback(gk_pose_callback callback, void *payload);
+  /// Skeleton solving, body measurements and pose calibration of both sides.
+  PoseTracker &poses() { return poses_; }
+  const PoseTracker &poses() const { return poses_; }
   void record_start(const std::string &path);
   void record_stop();
 
@@ -119,6 +124,7 @@ class Device {
   friend class Link;
   Device() = default;
   void deliver(const gk_frame &frame);
+  void deliver(const gk_hand_pose &pose);
   void record(std::size_t link, std::int64_t host_ns, std::span<const std::uint8_t> bytes);
 
   std::vector<std::unique_ptr<Link>> links_;
@@ -128,7 +134,11 @@ class Device {
   std::mutex callback_mutex_;
   gk_frame_callback callback_ = nullptr;
   void *callback_payload_ = nullptr;
+  gk_pose_callback pose_callback_ = nullptr;
+  void *pose_callback_payload_ = nullptr;
   gk_device *handle_ = nullptr;
+
+  PoseTracker poses_;
 
   std::mutex record_mutex_;
   transport::GkrecWriter recorder_;

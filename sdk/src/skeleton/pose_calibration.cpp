@@ -438,6 +438,13 @@ PoseCalibrationResult PoseCalibration::finish() const {
       UnitPoseQuality &qual = out.units[ss];
       qual.n_pose_spread_rad = st.n_pose.spread_rad[ss];
       qual.forward_spread_rad = st.forward.spread_rad[ss];
+      if (!st.n_pose.valid[ss] && !st.forward.valid[ss]) {
+        // Silent through both holds (unplugged, broken): the unit stays uncalibrated and its
+        // segment is never measured (the solver holds or couples its angles); the rest of the
+        // side is calibrated. Refusing here would leave a user with one dead unit no hand at all.
+        qual.missing = true;
+        continue;
+      }
       if (!st.n_pose.valid[ss] || !st.forward.valid[ss]) {
         side_problems.push_back(fmt::format("{}, unit {}: no valid orientation during the {} hold",
                                             side_label(sid), unit,

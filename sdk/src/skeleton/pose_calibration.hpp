@@ -78,6 +78,8 @@ struct PoseCalibrationStatus {
 /// Quality of one unit's mounting.
 struct UnitPoseQuality {
   bool calibrated = false;
+  /// No valid orientation in either hold: left uncalibrated without refusing the side.
+  bool missing = false;
   /// |angle between the unit's up directions in the two holds - the model's (90 deg)|, rad: the
   /// gravity solution's misfit (the two poses disagree when a pose was not held as documented).
   double residual_rad = 0.0;

@@ -1,0 +1,76 @@
+#include "cli/pose_cli.hpp"
+
+#include <fmt/format.h>
+
+#include "cli/cli.hpp"
+
+namespace gk::cli {
+namespace {
+constexpr double kRadToDeg = 57.29577951308232;
+}
+
+std::string pose_calibration_prompt(const gk_device *device) {
+  gk_side sides[2];
+  const int n = sides_of(device, sides);
+  std::string out;
+  for (int i = 0; i < n; ++i) {
+    gk_calibration_status st{};
+    st.struct_size = sizeof st;
+    check(gk_calibration_get_status(device, sides[i], &st), "gk_calibration_get_status");
+    if (st.kind != GK_CALIBRATION_POSE) continue;
+    const char *what = st.step == 0   ? "hold the N-pose (arms hanging, palms in)"
+                       : st.step == 1 ? "hold the forward pose (arms forward, palms down)"
+                                      : "done";
+    out += fmt::format("{}{}: {} [{:3.0f} %, still {:.1f} s]", out.empty() ? "" : "  |  ",
+                       side_name(sides[i]), what, st.progress * 100.0, st.still_s);
+  }
+  return out;
+}
+
+bool last_calibration_report(const gk_device *device, gk_calibration_report &out) {
+  out = gk_calibration_report{};
+  out.struct_size = sizeof out;
+  const gk_result r = gk_calibration_get_report(device, &out);
+  if (r == GK_ERROR_NOT_FOUND) return false;
+  check(r, "gk_calibration_get_report");
+  return true;
+}
+
+const char *pose_csv_header() { return "t_s,side,joint,px_m,py_m,pz_m,qw,qx,qy,qz\n"; }
+
+void append_pose_csv(std::string &out, const gk_hand_pose &pose, int64_t t0_device_us) {
+  const double t_s = static_cast<double>(pose.device_time_us - t0_device_us) * 1e-6;
+  for (int j = 0; j < GK_JOINT_COUNT; ++j) {
+    const gk_joint_pose &p = pose.joints[j];
+    fmt::format_to(std::back_inserter(out),
+                   "{:.6f},{},{},{:.6f},{:.6f},{:.6f},{:.7f},{:.7f},{:.7f},{:.7f}\n", t_s,
+                   side_name(pose.side), gk_joint_name(static_cast<gk_joint>(j)), p.position_m[0],
+                   p.position_m[1], p.position_m[2], p.orientation[0], p.orientation[1],
+                   p.orientation[2], p.orientation[3]);
+  }
+}
+
+std::string pose_table(const gk_hand_pose &pose) {
+  static constexpr gk_joint kShown[] = {GK_JOINT_SHOULDER,  GK_JOINT_ELBOW,     GK_JOINT_WRIST,
+                                        GK_JOINT_THUMB_TIP, GK_JOINT_INDEX_TIP, GK_JOINT_MIDDLE_TIP,
+                                        GK_JOINT_RING_TIP,  GK_JOINT_LITTLE_TIP};
+  std::string out =
+      fmt::format("  {} pose of frame {}{}{}\n", side_name(pose.side), pose.index,
+                  pose.flags & GK_POSE_FLAG_ALL_VALID ? "" : "  (some units held)",
+                  pose.flags & GK_POSE_FLAG_MAG_DISTURBED ? "  (field disturbed)" : "");
+  out += fmt::format("  {:<14} {:>8} {:>8} {:>8}\n", "joint", "x m", "y m", "z m");
+  for (gk_joint j : kShown) {
+    const gk_joint_pose &p = pose.joints[j];
+    out += fmt::format("  {:<14} {:>+8.3f} {:>+8.3f} {:>+8.3f}{}\n", gk_joint_name(j),
+                       p.position_m[0], p.position_m[1], p.position_m[2], p.valid ? "" : " held");
+  }
+  out += "  angles, deg:";
+  for (uint32_t d = 0; d < GK_DOF_COUNT; ++d) {
+    if (d % 6 == 0) out += "\n   ";
+    out += fmt::format(" {}={:+.0f}", gk_dof_name(d), pose.joint_angles_rad[d] * kRadToDeg);
+  }
+  out += '\n';
+  return out;
+}
+
+}  // namespace gk::cli

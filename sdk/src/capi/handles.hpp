@@ -1,0 +1,64 @@
+// The device handle behind gk_device and the argument checks every device entry point shares.
+#pragma once
+
+#include <glovekit/glovekit.h>
+
+#include <cstdint>
+#include <memory>
+
+#include "capi/error.hpp"
+#include "device/device.hpp"
+
+struct gk_device {
+  std::unique_ptr<gk::device::Device> engine;
+};
+
+namespace gk::capi {
+
+/// INVALID_ARGUMENT unless @p ptr is set and its struct_size (@p size) covers @p expected.
+inline gk_result check_struct(const char *function, const char *name, const void *ptr,
+                              std::uint32_t size, std::uint32_t expected) {
+  if (ptr == nullptr) return failf(GK_ERROR_INVALID_ARGUMENT, "{}: {} is NULL", function, name);
+  if (size < expected) {
+    return failf(GK_ERROR_INVALID_ARGUMENT,
+                 "{}: {}->struct_size is {}, expected {} (set it to sizeof)", function, name, size,
+                 expected);
+  }
+  return GK_OK;
+}
+
+/// The struct_size check for an output struct @p out of type T.
+template <typename T>
+gk_result check_out(const char *function, const char *name, const T *out) {
+  return check_struct(function, name, out, out != nullptr ? out->struct_size : 0u,
+                      static_cast<std::uint32_t>(sizeof(T)));
+}
+
+inline gk_result check_device(const char *function, const gk_device *device) {
+  if (device == nullptr || !device->engine) {
+    return failf(GK_ERROR_INVALID_ARGUMENT, "{}: device is NULL", function);
+  }
+  return require_initialized(function);
+}
+
+inline gk_result check_side(const char *function, gk_side side) {
+  if (side != GK_SIDE_LEFT && side != GK_SIDE_RIGHT) {
+    return failf(GK_ERROR_INVALID_ARGUMENT, "{}: side {} is not GK_SIDE_LEFT or GK_SIDE_RIGHT",
+                 function, static_cast<int>(side));
+  }
+  return GK_OK;
+}
+
+/// The link of @p side, or INVALID_ARGUMENT / NOT_FOUND with a message.
+inline gk_result find_link(const char *function, const gk_device *device, gk_side side,
+                           const gk::device::Link *&out) {
+  if (gk_result r = check_side(function, side); r != GK_OK) return r;
+  out = device->engine->link(side);
+  if (out == nullptr) {
+    return failf(GK_ERROR_NOT_FOUND, "{}: the device has no {} glove", function,
+                 side == GK_SIDE_LEFT ? "left" : "right");
+  }
+  return GK_OK;
+}
+
+}  // namespace gk::capi

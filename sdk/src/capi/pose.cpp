@@ -1,0 +1,166 @@
+// Pose entry points: body measurements, latest/wait pose, pose callback, and the calibration runs.
+#include <glovekit/glovekit.h>
+
+#include <cmath>
+
+#include "capi/error.hpp"
+#include "capi/handles.hpp"
+#include "device/device.hpp"
+
+namespace {
+
+using gk::capi::check_device;
+using gk::capi::check_out;
+using gk::capi::fail;
+using gk::capi::failf;
+using gk::capi::find_link;
+using gk::capi::guard;
+
+}  // namespace
+
+extern "C" {
+
+GK_API gk_result gk_device_set_body_measurements(gk_device *device,
+                                                 const gk_body_measurements *measurements) {
+  return guard("gk_device_set_body_measurements", [&] {
+    const char *fn = "gk_device_set_body_measurements";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (gk_result r = check_out(fn, "measurements", measurements); r != GK_OK) return r;
+    gk::skeleton::BodyMeasurements m;
+    m.hand_length_m = measurements->hand_length_m;
+    m.hand_width_m = measurements->hand_width_m;
+    m.forearm_length_m = measurements->forearm_length_m;
+    m.upper_arm_length_m = measurements->upper_arm_length_m;
+    m.shoulder_width_m = measurements->shoulder_width_m;
+    device->engine->poses().set_measurements(m);
+    return GK_OK;
+  });
+}
+
+GK_API gk_result gk_device_get_body_measurements(const gk_device *device,
+                                                 gk_body_measurements *out_measurements) {
+  return guard("gk_device_get_body_measurements", [&] {
+    const char *fn = "gk_device_get_body_measurements";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (gk_result r = check_out(fn, "out_measurements", out_measurements); r != GK_OK) return r;
+    const gk::skeleton::BodyMeasurements m = device->engine->poses().measurements();
+    out_measurements->hand_length_m = static_cast<float>(m.hand_length_m);
+    out_measurements->hand_width_m = static_cast<float>(m.hand_width_m);
+    out_measurements->forearm_length_m = static_cast<float>(m.forearm_length_m);
+    out_measurements->upper_arm_length_m = static_cast<float>(m.upper_arm_length_m);
+    out_measurements->shoulder_width_m = static_cast<float>(m.shoulder_width_m);
+    return GK_OK;
+  });
+}
+
+GK_API gk_result gk_device_get_latest_pose(const gk_device *device, gk_side side,
+                                           gk_hand_pose *out_pose) {
+  return guard("gk_device_get_latest_pose", [&] {
+    const char *fn = "gk_device_get_latest_pose";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (gk_result r = check_out(fn, "out_pose", out_pose); r != GK_OK) return r;
+    const gk::device::Link *link = nullptr;
+    if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
+    if (device->engine->poses().latest(side, *out_pose) != GK_OK) {
+      return failf(GK_ERROR_TIMEOUT, "{}: no frame has been solved since the pose calibration", fn);
+    }
+    return GK_OK;
+  });
+}
+
+GK_API gk_result gk_device_wait_pose(const gk_device *device, gk_side side, uint64_t after_index,
+                                     int64_t timeout_ns, gk_hand_pose *out_pose) {
+  return guard("gk_device_wait_pose", [&] {
+    const char *fn = "gk_device_wait_pose";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (gk_result r = check_out(fn, "out_pose", out_pose); r != GK_OK) return r;
+    if (timeout_ns < 0) {
+      return failf(GK_ERROR_INVALID_ARGUMENT, "{}: timeout_ns {} is negative", fn, timeout_ns);
+    }
+    const gk::device::Link *link = nullptr;
+    if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
+    const gk_result r = device->engine->poses().wait(side, after_index, timeout_ns, *out_pose);
+    if (r == GK_ERROR_TIMEOUT) return failf(r, "{}: no pose within {} ns", fn, timeout_ns);
+    if (r == GK_ERROR_DISCONNECTED) return failf(r, "{}: the stream has ended", fn);
+    return r;
+  });
+}
+
+GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback callback,
+                                             void *payload) {
+  return guard("gk_device_set_pose_callback", [&] {
+    if (gk_result r = check_device("gk_device_set_pose_callback", device); r != GK_OK) return r;
+    device->engine->set_pose_callback(callback, payload);
+    return GK_OK;
+  });
+}
+
+GK_API gk_result gk_calibration_start(gk_device *device, gk_calibration_kind kind, uint32_t flags) {
+  return guard("gk_calibration_start", [&] {
+    const char *fn = "gk_calibration_start";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (kind != GK_CALIBRATION_POSE) {
+      return failf(GK_ERROR_INVALID_ARGUMENT, "{}: kind {} is not a gk_calibration_kind", fn,
+                   static_cast<int>(kind));
+    }
+    if ((flags & ~std::uint32_t{GK_CALIBRATION_FLAG_AUTO_FINISH}) != 0) {
+      return failf(GK_ERROR_INVALID_ARGUMENT, "{}: unknown flags 0x{:x}", fn, flags);
+    }
+    device->engine->poses().calibration_start((flags & GK_CALIBRATION_FLAG_AUTO_FINISH) != 0);
+    return GK_OK;
+  });
+}
+
+GK_API gk_result gk_calibration_get_status(const gk_device *device, gk_side side,
+                                           gk_calibration_status *out_status) {
+  return guard("gk_calibration_get_status", [&] {
+    const char *fn = "gk_calibration_get_status";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (gk_result r = check_out(fn, "out_status", out_status); r != GK_OK) return r;
+    const gk::device::Link *link = nullptr;
+    if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
+    device->engine->poses().calibration_status(side, *out_status);
+    return GK_OK;
+  });
+}
+
+GK_API gk_result gk_calibration_finish(gk_device *device, gk_calibration_report *out_report) {
+  return guard("gk_calibration_finish", [&] {
+    const char *fn = "gk_calibration_finish";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    gk_calibration_report local{};
+    local.struct_size = sizeof local;
+    if (out_report != nullptr) {
+      if (gk_result r = check_out(fn, "out_report", out_report); r != GK_OK) return r;
+    }
+    gk_calibration_report &report = out_report != nullptr ? *out_report : local;
+    if (!device->engine->poses().calibration_finish(report)) {
+      return failf(GK_ERROR_CALIBRATION_FAILED, "{}: refused, nothing changed:\n{}", fn,
+                   report.message);
+    }
+    return GK_OK;
+  });
+}
+
+GK_API gk_result gk_calibration_cancel(gk_device *device) {
+  return guard("gk_calibration_cancel", [&] {
+    if (gk_result r = check_device("gk_calibration_cancel", device); r != GK_OK) return r;
+    device->engine->poses().calibration_cancel();
+    return GK_OK;
+  });
+}
+
+GK_API gk_result gk_calibration_get_report(const gk_device *device,
+                                           gk_calibration_report *out_report) {
+  return guard("gk_calibration_get_report", [&] {
+    const char *fn = "gk_calibration_get_report";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (gk_result r = check_out(fn, "out_report", out_report); r != GK_OK) return r;
+    if (!device->engine->poses().last_report(*out_report)) {
+      return failf(GK_ERROR_NOT_FOUND, "{}: no calibration has finished on this device", fn);
+    }
+    return GK_OK;
+  });
+}
+
+}  // extern "C"

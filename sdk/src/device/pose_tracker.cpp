@@ -1,0 +1,379 @@
+#include "device/pose_tracker.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string_view>
+
+#include "util/error.hpp"
+#include "util/log.hpp"
+
+namespace gk::device {
+namespace {
+
+using skeleton::kSegmentCount;
+
+skeleton::Side to_skeleton(gk_side side) {
+  return side == GK_SIDE_LEFT ? skeleton::Side::Left : skeleton::Side::Right;
+}
+
+const char *side_label(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
+
+/// Copies @p text into a fixed C buffer, cut at a line end if it does not fit.
+template <std::size_t N>
+void copy_text(char (&out)[N], std::string_view text) {
+  const std::size_t n = std::min(text.size(), N - 1);
+  std::copy_n(text.data(), n, out);
+  out[n] = '\0';
+}
+
+/// The part of @p message about one unit: the line "<side> side, unit <name>: why" -> "why".
+std::string_view unit_reason(std::string_view message, std::string_view unit) {
+  while (!message.empty()) {
+    const std::size_t end = message.find('\n');
+    const std::string_view line = message.substr(0, end);
+    const std::string key = fmt::format("unit {}: ", unit);
+    if (const std::size_t at = line.find(key); at != std::string_view::npos) {
+      return line.substr(at + key.size());
+    }
+    if (end == std::string_view::npos) break;
+    message.remove_prefix(end + 1);
+  }
+  return {};
+}
+
+}  // namespace
+
+PoseTracker::PoseTracker() {
+  for (int i = 0; i < 2; ++i) {
+    Side &s = sides_[static_cast<std::size_t>(i)];
+    s.solver = std::make_unique<skeleton::Solver>(
+        skeleton::Model::build(i == 0 ? skeleton::Side::Left : skeleton::Side::Right));
+    s.result = std::make_unique<skeleton::SolveResult>();
+  }
+}
+
+PoseTracker::~PoseTracker() = default;
+
+void PoseTracker::set_present(gk_side side, bool present) {
+  Side &s = side_state(side);
+  std::lock_guard lock(s.mutex);
+  s.present = present;
+}
+
+void PoseTracker::set_measurements(const skeleton::BodyMeasurements &measurements) {
+  if (auto why = skeleton::validate(measurements)) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", *why);
+  }
+  std::lock_guard m(measurements_mutex_);
+  for (int i = 0; i < 2; ++i) {
+    const gk_side side = i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
+    // Built outside the side's lock: Model::build allocates nothing shared, and the stream thread
+    // then waits only for the swap.
+    auto solver = std::make_unique<skeleton::Solver>(
+        skeleton::Model::build(to_skeleton(side), measurements), side_state(side).solver->params());
+    Side &s = side_state(side);
+    std::lock_guard lock(s.mutex);
+    if (s.calibrated) solver->set_calibration(s.solver->calibration());
+    s.solver = std::move(solver);
+  }
+  measurements_ = measurements;
+}
+
+skeleton::BodyMeasurements PoseTracker::measurements() const {
+  std::lock_guard m(measurements_mutex_);
+  return measurements_;
+}
+
+void PoseTracker::set_calibration(gk_side side, const skeleton::SideCalibration &calibration) {
+  Side &s = side_state(side);
+  std::lock_guard lock(s.mutex);
+  if (auto why = s.solver->set_calibration(calibration)) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT, "{} side: {}", side_label(side), *why);
+  }
+  s.solver->reset();
+  s.calibrated = true;
+}
+
+bool PoseTracker::calibrated(gk_side side) const {
+  const Side &s = side_state(side);
+  std::lock_guard lock(s.mutex);
+  return s.calibrated;
+}
+
+const gk_hand_pose *PoseTracker::on_frame(const gk_frame &frame) {
+  if (frame.side != GK_SIDE_LEFT && frame.side != GK_SIDE_RIGHT) return nullptr;
+  Side &s = side_state(frame.side);
+  if (running_.load(std::memory_order_acquire) && feed_calibration(s, frame.side, frame)) {
+    // Once per run (it allocates): the calibration applies from this very frame on.
+    gk_calibration_report report{};
+    report.struct_size = sizeof report;
+    try {
+      calibration_finish(report);
+    } catch (const util::Error &e) {
+      util::log_debug("automatic finish: {}", e.what());  // cancelled meanwhile
+    }
+  }
+  std::unique_lock lock(s.mutex);
+  if (!s.calibrated) return nullptr;
+  solve(s, frame.side, frame);
+  s.latest = s.work;
+  ++s.poses;
+  lock.unlock();
+  s.published.notify_all();
+  return &s.work;
+}
+
+bool PoseTracker::feed_calibration(Side &s, gk_side side, const gk_frame &frame) {
+  std::lock_guard lock(calibration_mutex_);
+  if (!run_) return false;
+  for (std::size_t u = 0; u < kSegmentCount; ++u) {
+    const gk_unit_sample &in = frame.units[u];
+    const float *q = in.q_world_from_imu;
+    s.q_world_from_imu[u] = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+    s.gyro_rad_s[u] = Eigen::Vector3d(in.gyro_rad_s[0], in.gyro_rad_s[1], in.gyro_rad_s[2]);
+    s.valid[u] =
+        (in.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0 && (in.flags & GK_UNIT_FLAG_MISSING) == 0;
+  }
+  // The holds are timed on the device clock: sensor time, whatever the pace of delivery (a
+  // recording solved faster than real time has host timestamps squeezed together).
+  run_->add(to_skeleton(side), static_cast<double>(frame.device_time_us) * 1e-6, s.q_world_from_imu,
+            s.gyro_rad_s, s.valid);
+  if (!auto_finish_) return false;
+  const auto &required = run_->params().required_sides;
+  for (int i = 0; i < 2; ++i) {
+    if (required[static_cast<std::size_t>(i)] &&
+        run_->status(static_cast<skeleton::Side>(i)).stage !=
+            skeleton::PoseCalibrationStage::Done) {
+      return false;
+    }
+  }
+  return true;
+}
+
+void PoseTracker::solve(Side &s, gk_side side, const gk_frame &frame) {
+  skeleton::SolverInput &in = s.input;
+  in.t_ns = frame.t_ns;
+  bool disturbed = false;
+  for (std::size_t u = 0; u < kSegmentCount; ++u) {
+    const gk_unit_sample &unit = frame.units[u];
+    const float *q = unit.q_world_from_imu;
+    in.q_world_from_imu[u] = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+    in.valid[u] = (unit.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0 &&
+                  (unit.flags & GK_UNIT_FLAG_MISSING) == 0;
+    disturbed = disturbed || (in.valid[u] && (unit.flags & GK_UNIT_FLAG_MAG_DISTURBED) != 0);
+  }
+  skeleton::SolveResult &r = *s.result;
+  s.solver->solve(in, r);
+
+  gk_hand_pose &out = s.work;
+  out.struct_size = sizeof(gk_hand_pose);
+  out.side = side;
+  out.index = frame.index;
+  out.t_ns = frame.t_ns;
+  out.device_time_us = frame.device_time_us;
+  out.flags = (r.all_valid() ? std::uint32_t{GK_POSE_FLAG_ALL_VALID} : 0u) |
+              (disturbed ? std::uint32_t{GK_POSE_FLAG_MAG_DISTURBED} : 0u);
+  out.measured_units = 0;
+  for (std::size_t u = 0; u < kSegmentCount; ++u) {
+    if (r.segment_status[u] == skeleton::SegmentStatus::Measured) out.measured_units |= 1u << u;
+  }
+  out.dof_valid = 0;
+  out.dof_at_limit = 0;
+  for (std::size_t d = 0; d < skeleton::kDofCount; ++d) {
+    out.joint_angles_rad[d] = static_cast<float>(r.q.rad[d]);
+    if (r.dof_valid[d]) out.dof_valid |= 1u << d;
+    if (r.dof_at_limit[d]) out.dof_at_limit |= 1u << d;
+  }
+  for (std::size_t j = 0; j < skeleton::kJointCount; ++j) {
+    gk_joint_pose &jp = out.joints[j];
+    const Eigen::Vector3d &p = r.pose.p_body_joint_m[j];
+    const Eigen::Quaterniond &q = r.pose.q_body_from_joint[j];
+    for (int a = 0; a < 3; ++a) jp.position_m[a] = static_cast<float>(p[a]);
+    jp.orientation[0] = static_cast<float>(q.w());
+    jp.orientation[1] = static_cast<float>(q.x());
+    jp.orientation[2] = static_cast<float>(q.y());
+    jp.orientation[3] = static_cast<float>(q.z());
+    jp.radius_m = static_cast<float>(r.pose.joint_radius_m[j]);
+    jp.valid = r.joint_valid[j] ? 1u : 0u;
+  }
+}
+
+void PoseTracker::set_streaming(gk_side side, bool streaming) {
+  Side &s = side_state(side);
+  {
+    std::lock_guard lock(s.mutex);
+    s.streaming = streaming;
+  }
+  s.published.notify_all();
+}
+
+gk_result PoseTracker::latest(gk_side side, gk_hand_pose &out) const {
+  const Side &s = side_state(side);
+  std::lock_guard lock(s.mutex);
+  if (!s.calibrated) {
+    util::raise(GK_ERROR_BAD_STATE,
+                "the {} side has no pose calibration yet: run gk_calibration_start("
+                "GK_CALIBRATION_POSE) (docs/calibration.md)",
+                side_label(side));
+  }
+  if (s.poses == 0) return GK_ERROR_TIMEOUT;
+  out = s.latest;
+  return GK_OK;
+}
+
+gk_result PoseTracker::wait(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
+                            gk_hand_pose &out) const {
+  const Side &s = side_state(side);
+  std::unique_lock lock(s.mutex);
+  const auto ready = [&] {
+    return !s.calibrated || (s.poses > 0 && s.latest.index > after_index) || !s.streaming;
+  };
+  if (!ready() && timeout_ns > 0) {
+    s.published.wait_for(lock, std::chrono::nanoseconds(timeout_ns), ready);
+  }
+  if (!s.calibrated) {
+    util::raise(GK_ERROR_BAD_STATE, "the {} side has no pose calibration yet", side_label(side));
+  }
+  if (s.poses > 0 && s.latest.index > after_index) {
+    out = s.latest;
+    return GK_OK;
+  }
+  return s.streaming ? GK_ERROR_TIMEOUT : GK_ERROR_DISCONNECTED;
+}
+
+skeleton::PoseCalibrationParams PoseTracker::calibration_params() const {
+  skeleton::PoseCalibrationParams params;
+  for (int i = 0; i < 2; ++i) {
+    const Side &s = sides_[static_cast<std::size_t>(i)];
+    std::lock_guard lock(s.mutex);
+    params.required_sides[static_cast<std::size_t>(i)] = s.present;
+  }
+  return params;
+}
+
+void PoseTracker::calibration_start(bool auto_finish) {
+  auto run = std::make_unique<skeleton::PoseCalibration>(calibration_params());
+  std::lock_guard lock(calibration_mutex_);
+  if (run_) util::raise(GK_ERROR_BAD_STATE, "a pose calibration is already running");
+  run_ = std::move(run);
+  auto_finish_ = auto_finish;
+  running_.store(true, std::memory_order_release);
+  util::log_info("pose calibration started: hold the N-pose, then the forward pose");
+}
+
+void PoseTracker::calibration_status(gk_side side, gk_calibration_status &out) const {
+  const std::uint32_t size = out.struct_size;
+  out = gk_calibration_status{};
+  out.struct_size = size;
+  out.side = side;
+  std::lock_guard lock(calibration_mutex_);
+  if (!run_) return;
+  const skeleton::PoseCalibrationStatus st = run_->status(to_skeleton(side));
+  const double hold = run_->params().min_hold_s;
+  const double held = std::clamp(st.still_s / hold, 0.0, 1.0);
+  out.kind = GK_CALIBRATION_POSE;
+  out.step = static_cast<std::uint32_t>(st.stage);
+  out.still_s = static_cast<float>(st.still_s);
+  out.frames = st.frames;
+  switch (st.stage) {
+    case skeleton::PoseCalibrationStage::WaitingForNPose:
+      out.progress = static_cast<float>(0.5 * held);
+      break;
+    case skeleton::PoseCalibrationStage::WaitingForForwardPose:
+      out.progress = static_cast<float>(0.5 + 0.5 * held);
+      break;
+    case skeleton::PoseCalibrationStage::Done:
+      out.progress = 1.0f;
+      out.done = 1;
+      break;
+  }
+  // The holds are whole-side events: every unit has what it needs when the side has.
+  for (gk_calibration_unit_status &u : out.units) {
+    u.progress = out.progress;
+    u.done = out.done;
+  }
+}
+
+bool PoseTracker::calibration_finish(gk_calibration_report &report) {
+  const std::uint32_t size = report.struct_size;
+  report = gk_calibration_report{};
+  report.struct_size = size;
+  report.kind = GK_CALIBRATION_POSE;
+  skeleton::PoseCalibrationResult result;
+  {
+    std::lock_guard lock(calibration_mutex_);
+    if (!run_) util::raise(GK_ERROR_BAD_STATE, "no pose calibration is running");
+    result = run_->finish();
+    if (!result.ok) run_->reset();  // the user repeats the sequence from the N-pose
+  }
+  std::array<bool, 2> present{};
+  for (std::size_t i = 0; i < 2; ++i) {
+    std::lock_guard lock(sides_[i].mutex);
+    present[i] = sides_[i].present;
+  }
+  report.heading_rad = static_cast<float>(result.heading_rad);
+  copy_text(report.message, result.message);
+  for (std::size_t i = 0; i < 2; ++i) {
+    report.side_present[i] = present[i] ? 1u : 0u;
+    const skeleton::SidePoseCalibration &side = result.sides[i];
+    for (std::size_t u = 0; u < kSegmentCount; ++u) {
+      gk_calibration_unit_result &unit = report.units[i][u];
+      unit.accepted = side.ok && side.units[u].calibrated ? 1u : 0u;
+      unit.residual = static_cast<float>(side.units[u].residual_rad);
+      if (!present[i] || side.units[u].calibrated) continue;
+      if (side.units[u].missing) {
+        copy_text(unit.reason,
+                  "no data in either hold (unit missing): its segment is not measured");
+        continue;
+      }
+      std::string_view why =
+          unit_reason(side.message, skeleton::segment_name(static_cast<skeleton::Segment>(u)));
+      if (why.empty()) why = side.found ? "refused with its side" : side.message;
+      copy_text(unit.reason, why);
+    }
+  }
+  if (!result.ok) {
+    util::log_warning("pose calibration refused:\n{}", result.message);
+    std::lock_guard lock(calibration_mutex_);
+    last_report_ = report;
+    have_report_ = true;
+    return false;
+  }
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (present[i])
+      set_calibration(i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT, result.sides[i].calibration);
+  }
+  report.ok = 1;
+  {
+    std::lock_guard lock(calibration_mutex_);
+    running_.store(false, std::memory_order_release);
+    run_.reset();
+    last_report_ = report;
+    have_report_ = true;
+  }
+  util::log_info("pose calibration applied; facing {:.0f} deg from north",
+                 result.heading_rad * 57.29577951308232);
+  return true;
+}
+
+bool PoseTracker::last_report(gk_calibration_report &out) const {
+  const std::uint32_t size = out.struct_size;
+  std::lock_guard lock(calibration_mutex_);
+  if (!have_report_) return false;
+  out = last_report_;
+  out.struct_size = size;
+  return true;
+}
+
+void PoseTracker::calibration_cancel() {
+  std::lock_guard lock(calibration_mutex_);
+  if (!run_) util::raise(GK_ERROR_BAD_STATE, "no calibration is running");
+  running_.store(false, std::memory_order_release);
+  run_.reset();
+}
+
+}  // namespace gk::device

@@ -1,0 +1,109 @@
+// The engine's skeleton stage: per side one skeleton::Solver fed with every fused frame, the latest
+// solved pose for readers and waiters, the body measurements, and the pose calibration run that
+// finds the solvers' calibration (skeleton/pose_calibration.hpp, docs/calibration.md).
+//
+// Threads: on_frame() runs on a side's stream thread, right after that frame's fusion; everything
+// else on API threads. Each side's solver, input and result are guarded by that side's mutex (the
+// API threads take it only to swap the model or the calibration, so the stream thread does not
+// wait in practice); the calibration run has its own mutex, shared by both sides' threads. Per
+// frame nothing is allocated.
+#pragma once
+
+#include <glovekit/glovekit.h>
+
+#include <array>
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "skeleton/model.hpp"
+#include "skeleton/pose_calibration.hpp"
+#include "skeleton/solver.hpp"
+
+namespace gk::device {
+
+class PoseTracker {
+ public:
+  PoseTracker();
+  ~PoseTracker();
+  PoseTracker(const PoseTracker &) = delete;
+  PoseTracker &operator=(const PoseTracker &) = delete;
+
+  /// Which sides the device has (pose calibration requires each of them).
+  void set_present(gk_side side, bool present);
+
+  /// Rebuilds both sides' models. Throws util::Error(GK_ERROR_INVALID_ARGUMENT) naming the field.
+  void set_measurements(const skeleton::BodyMeasurements &measurements);
+  skeleton::BodyMeasurements measurements() const;
+
+  /// Installs a side's calibration (from a finished run or a stored one). Throws util::Error
+  /// (GK_ERROR_INVALID_ARGUMENT) when it is malformed.
+  void set_calibration(gk_side side, const skeleton::SideCalibration &calibration);
+  bool calibrated(gk_side side) const;
+
+  /// Stream thread: feeds the calibration run and, once calibrated, solves @p frame. Returns the
+  /// pose to hand to the pose callback, or nullptr (not calibrated). The pointer stays valid until
+  /// the next on_frame() of the side.
+  const gk_hand_pose *on_frame(const gk_frame &frame);
+  /// The side's stream started (true) or ended (false): waiters return on the end.
+  void set_streaming(gk_side side, bool streaming);
+
+  gk_result latest(gk_side side, gk_hand_pose &out) const;
+  gk_result wait(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
+                 gk_hand_pose &out) const;
+
+  // The pose calibration run. Throws util::Error(GK_ERROR_BAD_STATE) when the run's state does
+  // not allow the call.
+  /// @p auto_finish: finish on the stream thread once every present side is done.
+  void calibration_start(bool auto_finish);
+  void calibration_status(gk_side side, gk_calibration_status &out) const;
+  /// Solves the run; applies it and ends the run when good (true), else restarts it (false).
+  bool calibration_finish(gk_calibration_report &report);
+  void calibration_cancel();
+  /// The report of the last finished attempt; false if there was none.
+  bool last_report(gk_calibration_report &out) const;
+  bool calibration_running() const { return running_.load(std::memory_order_acquire); }
+
+ private:
+  struct Side {
+    mutable std::mutex mutex;
+    mutable std::condition_variable published;
+    std::unique_ptr<skeleton::Solver> solver;
+    bool present = false;
+    bool calibrated = false;
+    bool streaming = false;
+    skeleton::SolverInput input{};
+    std::unique_ptr<skeleton::SolveResult> result;
+    gk_hand_pose work{};    // built by the stream thread
+    gk_hand_pose latest{};  // published copy
+    std::uint64_t poses = 0;
+    // Calibration feed, converted on the stream thread (under calibration_mutex_).
+    std::array<Eigen::Quaterniond, skeleton::kSegmentCount> q_world_from_imu{};
+    std::array<Eigen::Vector3d, skeleton::kSegmentCount> gyro_rad_s{};
+    std::array<bool, skeleton::kSegmentCount> valid{};
+  };
+
+  Side &side_state(gk_side side) { return sides_[static_cast<std::size_t>(side)]; }
+  const Side &side_state(gk_side side) const { return sides_[static_cast<std::size_t>(side)]; }
+  /// Returns true when an auto-finishing run has everything it needs.
+  bool feed_calibration(Side &s, gk_side side, const gk_frame &frame);
+  void solve(Side &s, gk_side side, const gk_frame &frame);
+  skeleton::PoseCalibrationParams calibration_params() const;
+
+  std::array<Side, 2> sides_;
+  mutable std::mutex measurements_mutex_;
+  skeleton::BodyMeasurements measurements_{};
+
+  mutable std::mutex calibration_mutex_;
+  std::atomic<bool> running_{false};
+  bool auto_finish_ = false;
+  bool have_report_ = false;
+  gk_calibration_report last_report_{};  // under calibration_mutex_
+  std::unique_ptr<skeleton::PoseCalibration> run_;
+};
+
+}  // namespace gk::device

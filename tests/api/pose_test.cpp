@@ -1,0 +1,329 @@
+// The pose API end to end on the simulated gloves: pose calibration through the C API, poses
+// scored against the simulator's own ground truth (a second gk_sim from the same URI produces the
+// same frames), body measurements, and every refusal.
+#include <glovekit/glovekit.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+class PoseApi : public ::testing::Test {
+ protected:
+  void SetUp() override { ASSERT_EQ(gk_init(nullptr), GK_OK); }
+  void TearDown() override {
+    if (device_ != nullptr) {
+      EXPECT_EQ(gk_device_close(device_), GK_OK);
+    }
+    ASSERT_EQ(gk_shutdown(), GK_OK);
+  }
+  void open(const std::string &uri) { ASSERT_EQ(gk_device_open(&device_, uri.c_str()), GK_OK); }
+
+  /// Runs the pose calibration until both present sides are done, or @p wall_s passes.
+  bool wait_calibration_done(double wall_s) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wall_s);
+    while (std::chrono::steady_clock::now() < until) {
+      bool all = true;
+      for (gk_side side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+        if (!gk_device_has_side(device_, side)) continue;
+        gk_calibration_status st{};
+        st.struct_size = sizeof st;
+        if (gk_calibration_get_status(device_, side, &st) != GK_OK) return false;
+        all = all && st.done == 1;
+      }
+      if (all) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return false;
+  }
+
+  gk_device *device_ = nullptr;
+};
+
+gk_hand_pose new_pose() {
+  gk_hand_pose p{};
+  p.struct_size = sizeof p;
+  return p;
+}
+
+std::string last_error() { return gk_last_error_message(); }
+
+TEST_F(PoseApi, NoPoseBeforeThePoseCalibrationAndTheMessageSaysWhatToDo) {
+  open("sim://?realtime=0&side=right");
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  ASSERT_EQ(gk_device_wait_frame(device_, GK_SIDE_RIGHT, 0, 2'000'000'000, &f), GK_OK);
+  gk_hand_pose p = new_pose();
+  EXPECT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_RIGHT, &p), GK_ERROR_BAD_STATE);
+  EXPECT_NE(last_error().find("GK_CALIBRATION_POSE"), std::string::npos) << last_error();
+  EXPECT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, 1'000'000, &p), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_LEFT, &p), GK_ERROR_NOT_FOUND);
+}
+
+TEST_F(PoseApi, BadArgumentsAreRefusedWithAMessage) {
+  open("sim://?realtime=0&side=right");
+  gk_hand_pose p = new_pose();
+  EXPECT_EQ(gk_device_get_latest_pose(nullptr, GK_SIDE_RIGHT, &p), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_RIGHT, nullptr), GK_ERROR_INVALID_ARGUMENT);
+  p.struct_size = 8;
+  EXPECT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_RIGHT, &p), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("struct_size"), std::string::npos);
+  p = new_pose();
+  EXPECT_EQ(gk_device_get_latest_pose(device_, static_cast<gk_side>(7), &p),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, -1, &p), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_start(device_, static_cast<gk_calibration_kind>(99), 0),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_start(device_, GK_CALIBRATION_NONE, 0), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_finish(device_, nullptr), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(gk_calibration_cancel(device_), GK_ERROR_BAD_STATE);
+  gk_calibration_status st{};
+  EXPECT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, &st), GK_ERROR_INVALID_ARGUMENT);
+  st.struct_size = sizeof st;
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, &st), GK_OK);
+  EXPECT_EQ(st.kind, GK_CALIBRATION_NONE);
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_OK);
+  EXPECT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_ERROR_BAD_STATE);
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, &st), GK_OK);
+  EXPECT_EQ(st.kind, GK_CALIBRATION_POSE);
+  gk_calibration_report report{};
+  EXPECT_EQ(gk_calibration_finish(device_, &report), GK_ERROR_INVALID_ARGUMENT);  // struct_size
+  EXPECT_EQ(gk_calibration_cancel(device_), GK_OK);
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, &st), GK_OK);
+  EXPECT_EQ(st.kind, GK_CALIBRATION_NONE);
+}
+
+TEST_F(PoseApi, BodyMeasurementsAreValidatedAndKept) {
+  open("sim://?realtime=0&side=left");
+  gk_body_measurements m = GK_BODY_MEASUREMENTS_INIT;
+  gk_body_measurements got{};
+  got.struct_size = sizeof got;
+  ASSERT_EQ(gk_device_get_body_measurements(device_, &got), GK_OK);
+  EXPECT_FLOAT_EQ(got.hand_length_m, m.hand_length_m);
+  EXPECT_FLOAT_EQ(got.shoulder_width_m, m.shoulder_width_m);
+  gk_body_measurements bad = m;
+  bad.forearm_length_m = -0.2f;
+  EXPECT_EQ(gk_device_set_body_measurements(device_, &bad), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("forearm"), std::string::npos) << last_error();
+  bad = m;
+  bad.hand_width_m = NAN;
+  EXPECT_EQ(gk_device_set_body_measurements(device_, &bad), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_set_body_measurements(device_, nullptr), GK_ERROR_INVALID_ARGUMENT);
+  ASSERT_EQ(gk_device_get_body_measurements(device_, &got), GK_OK);
+  EXPECT_FLOAT_EQ(got.forearm_length_m, m.forearm_length_m);  // the bad calls changed nothing
+  m.hand_length_m = 0.20f;
+  m.upper_arm_length_m = 0.32f;
+  ASSERT_EQ(gk_device_set_body_measurements(device_, &m), GK_OK);
+  ASSERT_EQ(gk_device_get_body_measurements(device_, &got), GK_OK);
+  EXPECT_FLOAT_EQ(got.hand_length_m, 0.20f);
+  EXPECT_FLOAT_EQ(got.upper_arm_length_m, 0.32f);
+}
+
+/// Fingertip positions of every solved pose, by side and frame index, from the pose callback.
+struct Collected {
+  std::mutex mutex;
+  std::map<std::uint64_t, std::array<std::array<float, 3>, 5>> tips[2];
+  std::atomic<int> poses{0};
+  std::atomic<int> bad_order{0};
+  std::uint64_t last_index[2] = {0, 0};
+};
+
+constexpr gk_joint kTips[5] = {GK_JOINT_THUMB_TIP, GK_JOINT_INDEX_TIP, GK_JOINT_MIDDLE_TIP,
+                               GK_JOINT_RING_TIP, GK_JOINT_LITTLE_TIP};
+
+void collect(gk_device *, const gk_hand_pose *pose, void *payload) {
+  auto &c = *static_cast<Collected *>(payload);
+  std::lock_guard lock(c.mutex);
+  const auto s = static_cast<std::size_t>(pose->side);
+  if (pose->index <= c.last_index[s]) ++c.bad_order;
+  c.last_index[s] = pose->index;
+  auto &tips = c.tips[s][pose->index];
+  for (int k = 0; k < 5; ++k) {
+    for (int a = 0; a < 3; ++a) tips[k][a] = pose->joints[kTips[k]].position_m[a];
+  }
+  ++c.poses;
+}
+
+TEST_F(PoseApi, PoseCalibrationThenPosesFollowTheSimulatorTruth) {
+  // errors=0: the engine's nominal conversion is then exact, so what is measured here is fusion,
+  // pose calibration and solving (the sensor calibration has its own tests and evaluation).
+  const std::string uri = "sim://?realtime=0&seed=2&errors=0";
+  open(uri);
+  Collected c;
+  ASSERT_EQ(gk_device_set_pose_callback(device_, collect, &c), GK_OK);
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0),
+            GK_OK);  // before the first frame
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  ASSERT_TRUE(wait_calibration_done(60.0)) << "the N-pose and forward-pose holds were not found";
+  gk_calibration_report report{};
+  report.struct_size = sizeof report;
+  ASSERT_EQ(gk_calibration_finish(device_, &report), GK_OK) << last_error();
+  EXPECT_EQ(report.ok, 1u);
+  EXPECT_STREQ(report.message, "");
+  for (int s = 0; s < 2; ++s) {
+    EXPECT_EQ(report.side_present[s], 1u);
+    for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      EXPECT_EQ(report.units[s][u].accepted, 1u) << s << " " << u << report.units[s][u].reason;
+      EXPECT_LT(report.units[s][u].residual, 0.05f);
+    }
+  }
+  gk_calibration_status st{};
+  st.struct_size = sizeof st;
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_LEFT, &st), GK_OK);
+  EXPECT_EQ(st.kind, GK_CALIBRATION_NONE);  // the run ended with the finish
+
+  // Poses now: latest, wait, and the callback all see them.
+  gk_hand_pose p = new_pose();
+  ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, 5'000'000'000, &p), GK_OK);
+  EXPECT_EQ(p.side, GK_SIDE_RIGHT);
+  gk_hand_pose q = new_pose();
+  ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, p.index, 5'000'000'000, &q), GK_OK);
+  EXPECT_GT(q.index, p.index);
+  EXPECT_GE(q.t_ns, p.t_ns);
+  // Each side solves on its own thread: the left may not have solved a frame yet.
+  ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_LEFT, 0, 5'000'000'000, &p), GK_OK);
+  ASSERT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_LEFT, &p), GK_OK);
+  EXPECT_EQ(p.flags & GK_POSE_FLAG_ALL_VALID, GK_POSE_FLAG_ALL_VALID);
+  EXPECT_EQ(p.measured_units, (1u << GK_UNITS_PER_SIDE) - 1u);
+  EXPECT_EQ(p.dof_valid, (1u << GK_DOF_COUNT) - 1u);
+  for (const gk_joint_pose &j : p.joints) {
+    EXPECT_EQ(j.valid, 1u);
+    const float n = std::hypot(std::hypot(j.orientation[0], j.orientation[1]),
+                               std::hypot(j.orientation[2], j.orientation[3]));
+    EXPECT_NEAR(n, 1.0f, 1e-4f);
+    EXPECT_GT(j.radius_m, 0.0f);
+  }
+  while (c.poses.load() < 4000) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(gk_device_stop(device_), GK_OK);
+  ASSERT_EQ(gk_device_set_pose_callback(device_, nullptr, nullptr), GK_OK);
+  EXPECT_EQ(c.bad_order.load(), 0);
+
+  // The truth for the same frames from a second simulator with the same URI.
+  gk_sim *sim = nullptr;
+  ASSERT_EQ(gk_sim_open(&sim, uri.c_str()), GK_OK);
+  std::vector<std::uint8_t> buffer(4096);
+  auto truth = std::make_unique<gk_sim_truth>();
+  double sum2 = 0.0;
+  int n = 0;
+  for (int s = 0; s < 2; ++s) {
+    const auto side = static_cast<gk_side>(s);
+    std::uint32_t len = 0;
+    ASSERT_EQ(gk_sim_hello(sim, side, buffer.data(), 4096, &len), GK_OK);
+    const std::uint64_t last = c.tips[s].empty() ? 0 : c.tips[s].rbegin()->first;
+    for (std::uint64_t index = 1; index <= last; ++index) {
+      truth->struct_size = sizeof(gk_sim_truth);
+      ASSERT_EQ(gk_sim_next_frame(sim, side, buffer.data(), 4096, &len, truth.get()), GK_OK);
+      const auto it = c.tips[s].find(index);
+      if (it == c.tips[s].end()) continue;
+      for (int k = 0; k < 5; ++k) {
+        for (int a = 0; a < 3; ++a) {
+          const double e = it->second[k][a] - truth->joints[kTips[k]].position_m[a];
+          sum2 += e * e / 3.0;
+        }
+        ++n;
+      }
+    }
+  }
+  ASSERT_EQ(gk_sim_close(sim), GK_OK);
+  ASSERT_GT(n, 5 * 3000);
+  const double rmse_mm = std::sqrt(sum2 / n) * 1000.0;
+  std::printf("fingertip position RMSE through the C API: %.2f mm over %d tips\n", rmse_mm, n);
+  // Per axis, body frame. The pipeline evaluation (gk_eval_pipeline) holds the 5 mm target; this
+  // checks that the engine's wiring adds nothing to it.
+  EXPECT_LT(rmse_mm, 8.0);
+}
+
+TEST_F(PoseApi, ARefusedCalibrationChangesNothingAndStartsOver) {
+  // The `fist` motion never holds the N-pose and the forward pose.
+  open("sim://?realtime=0&motion=fist&side=right");
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_OK);
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  ASSERT_EQ(gk_device_wait_frame(device_, GK_SIDE_RIGHT, 2000, 10'000'000'000, &f), GK_OK);
+  gk_calibration_report report{};
+  report.struct_size = sizeof report;
+  EXPECT_EQ(gk_calibration_finish(device_, &report), GK_ERROR_CALIBRATION_FAILED);
+  EXPECT_NE(last_error().find("right"), std::string::npos) << last_error();
+  EXPECT_EQ(report.ok, 0u);
+  EXPECT_NE(std::string(report.message).find("right"), std::string::npos) << report.message;
+  EXPECT_EQ(report.units[GK_SIDE_RIGHT][GK_SEGMENT_HAND].accepted, 0u);
+  EXPECT_STRNE(report.units[GK_SIDE_RIGHT][GK_SEGMENT_HAND].reason, "");
+  gk_hand_pose p = new_pose();
+  EXPECT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_RIGHT, &p), GK_ERROR_BAD_STATE);
+  gk_calibration_status st{};
+  st.struct_size = sizeof st;
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, &st), GK_OK);
+  EXPECT_EQ(st.kind, GK_CALIBRATION_POSE);  // still running, from the first step
+  EXPECT_EQ(st.done, 0u);
+  EXPECT_EQ(gk_calibration_cancel(device_), GK_OK);
+}
+
+TEST_F(PoseApi, AMissingUnitIsLeftUncalibratedAndTheRestOfTheHandIsSolved) {
+  open("sim://?realtime=0&side=right&errors=0&missing=index_distal");
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_OK);
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  ASSERT_TRUE(wait_calibration_done(60.0));
+  gk_calibration_report report{};
+  report.struct_size = sizeof report;
+  ASSERT_EQ(gk_calibration_finish(device_, &report), GK_OK) << last_error();
+  EXPECT_EQ(report.units[GK_SIDE_RIGHT][GK_SEGMENT_INDEX_DISTAL].accepted, 0u);
+  EXPECT_NE(
+      std::string(report.units[GK_SIDE_RIGHT][GK_SEGMENT_INDEX_DISTAL].reason).find("missing"),
+      std::string::npos);
+  EXPECT_EQ(report.units[GK_SIDE_RIGHT][GK_SEGMENT_INDEX_INTERMEDIATE].accepted, 1u);
+  gk_hand_pose p = new_pose();
+  ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, 5'000'000'000, &p), GK_OK);
+  EXPECT_EQ(p.flags & GK_POSE_FLAG_ALL_VALID, 0u);
+  EXPECT_EQ(p.measured_units & (1u << GK_SEGMENT_INDEX_DISTAL), 0u);
+  EXPECT_NE(p.measured_units & (1u << GK_SEGMENT_INDEX_INTERMEDIATE), 0u);
+  EXPECT_EQ(p.joints[GK_JOINT_INDEX_TIP].valid, 0u);
+  EXPECT_EQ(p.joints[GK_JOINT_MIDDLE_TIP].valid, 1u);
+  for (const gk_joint_pose &j : p.joints) {
+    for (float v : j.position_m) EXPECT_TRUE(std::isfinite(v));
+  }
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(PoseApi, AutoFinishAppliesOnTheStreamThreadAndReportsTheOutcome) {
+  open("sim://?realtime=0&side=left&errors=0&seed=5");
+  gk_calibration_report report{};
+  report.struct_size = sizeof report;
+  EXPECT_EQ(gk_calibration_get_report(device_, &report), GK_ERROR_NOT_FOUND);
+  EXPECT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0x80), GK_ERROR_INVALID_ARGUMENT);
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
+            GK_OK);
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (gk_calibration_get_report(device_, &report) == GK_ERROR_NOT_FOUND &&
+         std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  ASSERT_EQ(report.ok, 1u) << report.message;
+  EXPECT_EQ(report.kind, GK_CALIBRATION_POSE);
+  EXPECT_EQ(report.side_present[GK_SIDE_LEFT], 1u);
+  EXPECT_EQ(report.side_present[GK_SIDE_RIGHT], 0u);
+  gk_calibration_status st{};
+  st.struct_size = sizeof st;
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_LEFT, &st), GK_OK);
+  EXPECT_EQ(st.kind, GK_CALIBRATION_NONE);
+  gk_hand_pose p = new_pose();
+  ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_LEFT, 0, 5'000'000'000, &p), GK_OK);
+  EXPECT_EQ(p.side, GK_SIDE_LEFT);
+  // The left hand lies left of the body's midline (x < 0) in every pose of the default motion.
+  EXPECT_LT(p.joints[GK_JOINT_MIDDLE_TIP].position_m[0], 0.0f);
+}
+
+}  // namespace
