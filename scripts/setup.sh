@@ -14,6 +14,8 @@ PACKAGES=(
   googletest libgtest-dev libgmock-dev libbenchmark-dev clang libclang-rt-14-dev
   # checks
   clang-format doxygen graphviz abigail-tools file
+  # firmware: Cortex-M4F cross compiler, its C library, the STM32F405 emulator (firmware/README.md)
+  gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 )
 
 missing=()

@@ -1,0 +1,100 @@
+/* The firmware's application: host commands in, DEVICE_INFO / replies / sample frames out,
+ * a sampler at a configurable rate, the units and the calibration store. No register access:
+ * the port passes the link, the SPI bus, the flash and the time in microseconds. */
+#ifndef GK_FW_DEVICE_H
+#define GK_FW_DEVICE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "app/calib_store.h"
+#include "app/gk_fw_hal.h"
+#include "app/units.h"
+#include "protocol/gk_protocol.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define GK_FW_VERSION_MAJOR 0
+#define GK_FW_VERSION_MINOR 1
+#define GK_FW_VERSION_PATCH 0
+
+/** Rates CMD_SET_RATE accepts, Hz. The top is what USB full-speed HID carries in raw mode
+ *  (172 frames/s, docs/protocol.md "Bandwidth") rounded up to the sensor's useful range. */
+#define GK_FW_MIN_RATE_HZ 1u
+#define GK_FW_MAX_RATE_HZ 200u
+#define GK_FW_DEFAULT_RATE_HZ 100u
+
+/** Identity of this controller, from the port (option bytes / OTP on the board). */
+typedef struct gk_fw_identity {
+  const char *serial;   /**< Printable ASCII, at most 24 characters. */
+  uint32_t hardware_id; /**< Board identity and revision. */
+  uint8_t side;         /**< A gk_proto_side. */
+} gk_fw_identity;
+
+/** Counters for diagnostics and tests; they only grow. */
+typedef struct gk_fw_device_stats {
+  uint32_t frames_sent;     /**< Sample frames queued on the link. */
+  uint32_t frames_dropped;  /**< Sample frames built but not queued (link full). */
+  uint32_t replies_dropped; /**< Replies that did not fit the link (the host retries). */
+  uint32_t commands;        /**< Command frames answered. */
+  uint32_t nacks;           /**< Of those, answered with a NACK. */
+  uint32_t rx_bad_frames;   /**< Received frames dropped: COBS, CRC, oversize. */
+} gk_fw_device_stats;
+
+typedef struct gk_fw_device {
+  gk_fw_link link;
+  gk_fw_identity identity;
+  gk_fw_units units;
+  gk_fw_calib_store calib;
+  gk_fw_device_stats stats;
+  uint8_t streaming;
+  uint8_t overrun_pending;  /**< Set the DEVICE_OVERRUN flag on the next sample frame. */
+  uint8_t reboot_requested; /**< The port reboots into the bootloader once the link drained. */
+  uint16_t rate_hz;
+  uint32_t seq;             /**< Next sample frame's sequence number. */
+  uint64_t stream_start_us; /**< Time of frame 0 of the current schedule. */
+  uint64_t frame_index;     /**< Frames of the current schedule taken so far. */
+  /* Receive side: bytes of the frame in progress (between delimiters). */
+  uint8_t rx_buf[GK_PROTO_MAX_FRAME_BYTES];
+  uint16_t rx_len;
+  uint8_t rx_overflow;
+  /* Calibration blob being received (CMD_WRITE_CALIB chunks). */
+  uint8_t staging[GK_FW_CALIB_CAPACITY];
+  uint32_t staging_total;     /**< total_length of the chunks so far. */
+  uint32_t staging_filled;    /**< Bytes [0, staging_filled) received without a hole. */
+  gk_proto_raw_samples frame; /**< Sample frame being built (kept off the stack). */
+  uint8_t tx[GK_PROTO_MAX_FRAME_BYTES];
+} gk_fw_device;
+
+/** Brings the units up, opens the calibration store, sends the unsolicited DEVICE_INFO
+ *  (token 0). The device starts stopped, in raw mode, at GK_FW_DEFAULT_RATE_HZ. */
+void gk_fw_device_init(gk_fw_device *dev, const gk_fw_identity *identity, const gk_fw_link *link,
+                       const gk_fw_spi_bus *bus, const gk_fw_flash *flash);
+
+/** Bytes received from the host; @p now_us is the device clock when they arrived (the
+ *  TIME_SYNC receive stamp). Every complete command is answered before this returns. */
+void gk_fw_device_rx(gk_fw_device *dev, const uint8_t *bytes, size_t len, uint64_t now_us);
+
+/** 1 when a sample frame is due at @p now_us (streaming and the schedule says so). */
+int gk_fw_device_frame_due(const gk_fw_device *dev, uint64_t now_us);
+
+/** Takes and sends one sample frame if one is due; call from the main loop. A frame that
+ *  does not fit the link is dropped (its seq used, DEVICE_OVERRUN on the next one). When the
+ *  loop fell behind by more than one period, the schedule restarts at @p now_us instead of
+ *  sending a burst of late frames. Returns 1 when a frame was taken. */
+int gk_fw_device_poll(gk_fw_device *dev, uint64_t now_us);
+
+/** Fills @p info with the current DEVICE_INFO (token as given). */
+void gk_fw_device_info(const gk_fw_device *dev, uint16_t token, gk_proto_device_info *info);
+
+/** The MPU9250 sample divider for a frame rate: internal rate = 1 kHz / (1 + div) closest to
+ *  the frame rate from above, so that every frame sees a fresh sample. */
+uint8_t gk_fw_divider_for_rate(uint16_t rate_hz);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,48 @@
+/* The QEMU image (qemu-system-arm -M netduinoplus2): the same application and USART1 link as
+ * the board, but no IMU answers on QEMU's SPI (reads return 0), so the units are register
+ * models (port/sim) fed with deterministic motion, and the calibration slots live in RAM
+ * because QEMU's flash controller is a stub. RCC is a stub too: the clock is not touched and
+ * QEMU's SysTick runs at the modelled 168 MHz. */
+#include "app/device.h"
+#include "port/host/ram_flash.h"
+#include "port/sim/mpu9250_model.h"
+#include "port/stm32f4/system.h"
+
+static gk_fw_device g_device;
+static gk_fw_sim_bus g_sim;
+static gk_fw_ram_flash g_flash_state;
+static uint8_t g_flash_mem[2u * 8192u];
+
+static void qemu_delay(void *ctx, uint32_t us) {
+  (void)ctx;
+  /* The models need no settling time; a real wait would only slow the boot. */
+  (void)us;
+}
+
+int main(void) {
+  gk_fw_link link;
+  gk_fw_spi_bus bus;
+  gk_fw_flash flash;
+  const gk_fw_identity identity = {"GK-QEMU-0001", 0x51454D01u, GK_PROTO_SIDE_RIGHT};
+  uint8_t rx[64];
+  uint32_t sweep = 0;
+  gk_fw_time_init();
+  gk_fw_usart_init(115200u, GK_FW_APB2_HZ, 0);
+  gk_fw_usart_link(&link);
+  gk_fw_sim_bus_init(&g_sim, &bus);
+  g_sim.delay_us = qemu_delay;
+  gk_fw_ram_flash_init(&g_flash_state, g_flash_mem, 8192u, &flash);
+  gk_fw_device_init(&g_device, &identity, &link, &bus, &flash);
+  for (;;) {
+    const uint64_t now = gk_fw_now_us();
+    const size_t n = gk_fw_usart_read(rx, sizeof rx);
+    if (n > 0) gk_fw_device_rx(&g_device, rx, n, now);
+    if (gk_fw_device_frame_due(&g_device, now)) {
+      /* The synthetic source: motion as a function of the sweep count, so every run streams
+       * the same values whatever the host's timing. */
+      gk_fw_sim_motion(&g_sim, sweep++, g_device.rate_hz);
+    }
+    (void)gk_fw_device_poll(&g_device, now);
+    if (g_device.reboot_requested && gk_fw_usart_tx_idle()) gk_fw_system_reset();
+  }
+}

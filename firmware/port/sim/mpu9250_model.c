@@ -1,0 +1,240 @@
+#include "port/sim/mpu9250_model.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "app/mpu9250_regs.h"
+
+static void reset_mpu(gk_fw_mpu_model *m) {
+  memset(m->regs, 0, sizeof m->regs);
+  m->regs[MPU_PWR_MGMT_1] = 0x01u; /* register map rev. 1.6: reset values */
+  m->regs[MPU_WHO_AM_I] = MPU_WHO_AM_I_VALUE;
+}
+
+static void reset_ak(gk_fw_mpu_model *m) {
+  memset(m->ak, 0, sizeof m->ak);
+  m->ak[AK_WIA] = AK_WIA_VALUE;
+  m->ak[0x01] = 0x9Au; /* INFO */
+}
+
+void gk_fw_mpu_model_init(gk_fw_mpu_model *m, const uint8_t asa[3]) {
+  memset(m, 0, sizeof *m);
+  memcpy(m->asa, asa, 3);
+  m->present = 1;
+  m->mag_present = 1;
+  reset_mpu(m);
+  reset_ak(m);
+}
+
+static uint8_t ak_mode(const gk_fw_mpu_model *m) { return (uint8_t)(m->ak[AK_CNTL1] & 0x0Fu); }
+
+static void ak_write(gk_fw_mpu_model *m, uint8_t reg, uint8_t v) {
+  if (reg == AK_CNTL2) {
+    if (v & AK_CNTL2_SRST) reset_ak(m);
+    return;
+  }
+  if (reg == AK_CNTL1) {
+    const uint8_t from = ak_mode(m);
+    const uint8_t to = (uint8_t)(v & 0x0Fu);
+    if (from != AK_MODE_POWER_DOWN && to != AK_MODE_POWER_DOWN && from != to) {
+      ++m->ak_mode_violations;
+    }
+    m->ak[AK_CNTL1] = (uint8_t)(v & 0x1Fu);
+  }
+  /* every other AK8963 register is read-only (ASTC, I2CDIS are not used) */
+}
+
+static uint8_t ak_read(gk_fw_mpu_model *m, uint8_t reg) {
+  uint8_t v;
+  if (reg >= AK_ASAX && reg <= AK_ASAX + 2u) {
+    return ak_mode(m) == AK_MODE_FUSE_ROM ? m->asa[reg - AK_ASAX] : 0u;
+  }
+  if (reg >= AK_REG_COUNT) return 0;
+  v = m->ak[reg];
+  /* Reading ST2 ends a data read: DRDY and DOR clear (datasheet 6.4.3.2). */
+  if (reg == AK_ST2) m->ak[AK_ST1] = 0;
+  return v;
+}
+
+static int mst_enabled(const gk_fw_mpu_model *m) {
+  return (m->regs[MPU_USER_CTRL] & MPU_USER_I2C_MST_EN) != 0;
+}
+
+static void slv4_run(gk_fw_mpu_model *m) {
+  const uint8_t addr = m->regs[MPU_I2C_SLV4_ADDR];
+  const uint8_t reg = m->regs[MPU_I2C_SLV4_REG];
+  m->regs[MPU_I2C_SLV4_CTRL] = (uint8_t)(m->regs[MPU_I2C_SLV4_CTRL] & ~MPU_SLV_EN);
+  if (!mst_enabled(m)) return; /* the master is off: the transfer never runs, DONE never comes */
+  if (!m->mag_present || (addr & 0x7Fu) != AK_I2C_ADDR) {
+    m->regs[MPU_I2C_MST_STATUS] |= (uint8_t)(MPU_MST_SLV4_NACK | MPU_MST_SLV4_DONE);
+    return;
+  }
+  if (addr & MPU_SLV_READ) {
+    m->regs[MPU_I2C_SLV4_DI] = ak_read(m, reg);
+  } else {
+    ak_write(m, reg, m->regs[MPU_I2C_SLV4_DO]);
+  }
+  m->regs[MPU_I2C_MST_STATUS] |= MPU_MST_SLV4_DONE;
+}
+
+static int read_only(uint8_t reg) {
+  return (reg >= MPU_ACCEL_XOUT_H && reg <= MPU_EXT_SENS_DATA_00 + 23u) || reg == MPU_WHO_AM_I ||
+         reg == MPU_I2C_MST_STATUS || reg == MPU_I2C_SLV4_DI;
+}
+
+static void write_reg(gk_fw_mpu_model *m, uint8_t reg, uint8_t v) {
+  if (reg >= MPU_REG_COUNT || read_only(reg)) return;
+  if (reg == MPU_PWR_MGMT_1 && (v & MPU_PWR1_H_RESET)) {
+    reset_mpu(m);
+    return;
+  }
+  if (reg == MPU_USER_CTRL) v = (uint8_t)(v & ~MPU_USER_I2C_MST_RST); /* self-clearing */
+  m->regs[reg] = v;
+  if (reg == MPU_I2C_SLV4_CTRL && (v & MPU_SLV_EN)) slv4_run(m);
+}
+
+/* The 20 MHz SPI clock is allowed for the sensor and interrupt registers only (product
+ * specification 7.5): INT_STATUS 0x3A through EXT_SENS_DATA_23 0x60. */
+static int fast_ok(uint8_t reg) { return reg >= 0x3Au && reg <= 0x60u; }
+
+void gk_fw_mpu_model_transfer(gk_fw_mpu_model *m, const uint8_t *tx, uint8_t *rx, size_t len,
+                              int fast) {
+  size_t i;
+  uint8_t addr;
+  if (len == 0) return;
+  if (!m->present) {
+    if (rx != NULL) memset(rx, m->idle_byte, len);
+    return;
+  }
+  ++m->spi_transactions;
+  addr = (uint8_t)(tx[0] & 0x7Fu);
+  if (fast && (!fast_ok(addr) || !fast_ok((uint8_t)(addr + len - 2u)))) ++m->fast_violations;
+  if (rx != NULL) rx[0] = 0;
+  for (i = 1; i < len; ++i) {
+    const uint8_t reg = (uint8_t)((addr + i - 1u) & 0x7Fu);
+    if (tx[0] & MPU_SPI_READ) {
+      const uint8_t v = m->regs[reg];
+      if (rx != NULL) rx[i] = v;
+      if (reg == MPU_I2C_MST_STATUS) m->regs[reg] = 0; /* cleared by reading */
+    } else {
+      write_reg(m, reg, tx[i]);
+      if (rx != NULL) rx[i] = 0;
+    }
+  }
+}
+
+static void put_be(uint8_t *p, int16_t v) {
+  p[0] = (uint8_t)((uint16_t)v >> 8);
+  p[1] = (uint8_t)v;
+}
+
+void gk_fw_mpu_model_set_imu(gk_fw_mpu_model *m, const int16_t accel[3], int16_t temp,
+                             const int16_t gyro[3]) {
+  unsigned i;
+  for (i = 0; i < 3; ++i) {
+    put_be(&m->regs[MPU_ACCEL_XOUT_H + 2 * i], accel[i]);
+    put_be(&m->regs[MPU_GYRO_XOUT_H + 2 * i], gyro[i]);
+  }
+  put_be(&m->regs[MPU_TEMP_OUT_H], temp);
+}
+
+void gk_fw_mpu_model_set_mag(gk_fw_mpu_model *m, const int16_t mag[3], int overflow) {
+  const uint8_t mode = ak_mode(m);
+  unsigned i;
+  /* Continuous modes 1 (8 Hz) and 2 (100 Hz) measure by themselves; other modes do not. */
+  if (mode != 0x02u && mode != AK_MODE_CONT_100HZ) return;
+  for (i = 0; i < 3; ++i) {
+    m->ak[AK_HXL + 2 * i] = (uint8_t)mag[i];
+    m->ak[AK_HXL + 2 * i + 1] = (uint8_t)((uint16_t)mag[i] >> 8);
+  }
+  m->ak[AK_ST1] = (uint8_t)((m->ak[AK_ST1] & AK_ST1_DRDY ? 0x02u : 0u) | AK_ST1_DRDY);
+  m->ak[AK_ST2] =
+      (uint8_t)((overflow ? AK_ST2_HOFL : 0u) | (m->ak[AK_CNTL1] & AK_CNTL1_BIT_16 ? 0x10u : 0u));
+}
+
+void gk_fw_mpu_model_tick(gk_fw_mpu_model *m) {
+  const uint8_t ctrl = m->regs[MPU_I2C_SLV0_CTRL];
+  const uint8_t addr = m->regs[MPU_I2C_SLV0_ADDR];
+  uint8_t n;
+  uint8_t i;
+  if (!m->present || !mst_enabled(m) || !(ctrl & MPU_SLV_EN) || !(addr & MPU_SLV_READ)) return;
+  if (!m->mag_present || (addr & 0x7Fu) != AK_I2C_ADDR) {
+    m->regs[MPU_I2C_MST_STATUS] |= MPU_MST_SLV0_NACK;
+    return;
+  }
+  n = (uint8_t)(ctrl & 0x0Fu);
+  for (i = 0; i < n && i < 24u; ++i) {
+    m->regs[MPU_EXT_SENS_DATA_00 + i] = ak_read(m, (uint8_t)(m->regs[MPU_I2C_SLV0_REG] + i));
+  }
+}
+
+/* ---- six strings of modelled units -------------------------------------------------------- */
+
+static void sim_transfer(void *ctx, uint8_t string, uint8_t cs, const uint8_t *tx, uint8_t *rx,
+                         size_t len, int fast) {
+  gk_fw_sim_bus *sim = (gk_fw_sim_bus *)ctx;
+  if (string >= GK_FW_SPI_STRINGS || cs >= GK_FW_UNITS_PER_STRING) {
+    if (rx != NULL) memset(rx, 0, len); /* no such line: nothing drives MISO */
+    return;
+  }
+  gk_fw_mpu_model_transfer(&sim->unit[string][cs], tx, rx, len, fast);
+}
+
+static void sim_delay(void *ctx, uint32_t us) {
+  gk_fw_sim_bus *sim = (gk_fw_sim_bus *)ctx;
+  sim->delayed_us += us;
+  if (sim->delay_us != NULL) sim->delay_us(sim->delay_ctx, us);
+}
+
+void gk_fw_sim_bus_init(gk_fw_sim_bus *sim, gk_fw_spi_bus *bus_out) {
+  int s;
+  int c;
+  memset(sim, 0, sizeof *sim);
+  for (s = 0; s < GK_FW_SPI_STRINGS; ++s) {
+    for (c = 0; c < GK_FW_UNITS_PER_STRING; ++c) {
+      const uint8_t asa[3] = {(uint8_t)(170 + s), (uint8_t)(175 + c), (uint8_t)(180 + s + c)};
+      gk_fw_mpu_model_init(&sim->unit[s][c], asa);
+    }
+  }
+  bus_out->transfer = sim_transfer;
+  bus_out->delay_us = sim_delay;
+  bus_out->ctx = sim;
+}
+
+void gk_fw_sim_motion_counts(uint8_t unit, uint32_t k, uint16_t rate_hz, int16_t accel[3],
+                             int16_t gyro[3], int16_t mag[3]) {
+  /* Unit i spins about its vertical z axis at w_i = (i + 1) * 5 deg/s. Its heading after k
+   * sweeps is psi = w_i * k / rate. The horizontal field (20 uT north, 40 uT down, a mid-
+   * latitude figure) turns by -psi in the sensor frame. Accel: +1 g on z (2048 counts at
+   * +-16 g); gyro: 16.4 counts per deg/s at +-2000 deg/s; mag: 0.15 uT per count, AK8963 axes
+   * (x_mag = y_acc, y_mag = x_acc, z_mag = -z_acc). */
+  const double w_dps = 5.0 * (double)(unit + 1);
+  const double psi_rad =
+      w_dps * (double)k / (double)(rate_hz ? rate_hz : 1u) * 3.14159265358979 / 180.0;
+  const double bx_uT = 20.0 * sin(-psi_rad); /* north field seen in sensor axes */
+  const double by_uT = 20.0 * cos(-psi_rad);
+  const double bz_uT = -40.0;
+  accel[0] = 0;
+  accel[1] = 0;
+  accel[2] = 2048;
+  gyro[0] = 0;
+  gyro[1] = 0;
+  gyro[2] = (int16_t)lround(w_dps * 16.4);
+  mag[0] = (int16_t)lround(by_uT / 0.15);
+  mag[1] = (int16_t)lround(bx_uT / 0.15);
+  mag[2] = (int16_t)lround(-bz_uT / 0.15);
+}
+
+void gk_fw_sim_motion(gk_fw_sim_bus *sim, uint32_t k, uint16_t rate_hz) {
+  uint8_t i;
+  for (i = 0; i < GK_FW_SPI_STRINGS * GK_FW_UNITS_PER_STRING; ++i) {
+    gk_fw_mpu_model *m = &sim->unit[i / GK_FW_UNITS_PER_STRING][i % GK_FW_UNITS_PER_STRING];
+    int16_t a[3];
+    int16_t g[3];
+    int16_t b[3];
+    gk_fw_sim_motion_counts(i, k, rate_hz, a, g, b);
+    gk_fw_mpu_model_set_imu(m, a, 3000, g);
+    gk_fw_mpu_model_set_mag(m, b, 0);
+    gk_fw_mpu_model_tick(m);
+  }
+}

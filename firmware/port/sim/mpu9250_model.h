@@ -1,0 +1,75 @@
+/* A register-level model of the MPU9250 and the AK8963 behind its I2C master: what answers on
+ * the SPI strings in the host tests and in the QEMU build (where no IMU exists). Writes change
+ * the register file as the chip's do (H_RESET, I2C master slave 4 transfers, AK8963 modes and
+ * fuse ROM, slave 0 mirroring into EXT_SENS_DATA at each internal sample); reads return the
+ * registers. A unit can be unplugged: it then drives nothing and reads as the idle line. */
+#ifndef GK_FW_MPU9250_MODEL_H
+#define GK_FW_MPU9250_MODEL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "app/gk_fw_hal.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct gk_fw_mpu_model {
+  uint8_t regs[128];   /**< MPU9250 register file. */
+  uint8_t ak[32];      /**< AK8963 register file. */
+  uint8_t asa[3];      /**< AK8963 fuse ROM (ASAX..Z), readable in fuse-ROM mode only. */
+  uint8_t present;     /**< 0: unplugged, MISO idles at `idle_byte`. */
+  uint8_t idle_byte;   /**< What an unplugged unit reads as (0x00 pull-down, 0xFF pull-up). */
+  uint8_t mag_present; /**< 0: the AK8963 NACKs every I2C transfer. */
+  uint32_t ak_mode_violations; /**< Mode changes not passing through power-down (datasheet
+                                    6.4.1 forbids them). */
+  uint32_t fast_violations;    /**< 20 MHz transfers touching registers other than sensor and
+                                    interrupt ones (allowed only at 1 MHz). */
+  uint32_t spi_transactions;   /**< Chip-select assertions seen while present. */
+} gk_fw_mpu_model;
+
+/** Power-on state (the same as after H_RESET), plugged in, AK8963 present. */
+void gk_fw_mpu_model_init(gk_fw_mpu_model *m, const uint8_t asa[3]);
+
+/** One chip-select assertion: tx[0] is the address (bit 7: read), then data. */
+void gk_fw_mpu_model_transfer(gk_fw_mpu_model *m, const uint8_t *tx, uint8_t *rx, size_t len,
+                              int fast);
+
+/** Sets what the accelerometer, thermometer and gyroscope measure now, in counts. */
+void gk_fw_mpu_model_set_imu(gk_fw_mpu_model *m, const int16_t accel[3], int16_t temp,
+                             const int16_t gyro[3]);
+
+/** A new AK8963 measurement (counts, its own axes) when it runs in a continuous mode; sets
+ *  ST1.DRDY (and DOR if the previous one was never read). */
+void gk_fw_mpu_model_set_mag(gk_fw_mpu_model *m, const int16_t mag[3], int overflow);
+
+/** One internal sample: the I2C master's slave 0 reads its bytes into EXT_SENS_DATA. */
+void gk_fw_mpu_model_tick(gk_fw_mpu_model *m);
+
+/** The six strings of three modelled units, as a gk_fw_spi_bus. */
+typedef struct gk_fw_sim_bus {
+  gk_fw_mpu_model unit[GK_FW_SPI_STRINGS][GK_FW_UNITS_PER_STRING];
+  void (*delay_us)(void *ctx, uint32_t us); /**< The port's delay (NULL: none needed). */
+  void *delay_ctx;
+  uint64_t delayed_us; /**< Sum of the delays asked for. */
+} gk_fw_sim_bus;
+
+/** All 18 units plugged in, with distinct fuse-ROM ASA values; @p bus_out is bound to @p sim. */
+void gk_fw_sim_bus_init(gk_fw_sim_bus *sim, gk_fw_spi_bus *bus_out);
+
+/** Deterministic motion for sweep @p k at @p rate_hz: unit i turns about its z axis (vertical,
+ *  accel +1 g) at (i + 1) * 5 deg/s, the field turns the other way in the unit's frame; the
+ *  values are written into every unit, then one internal sample is taken. With the ranges
+ *  +-2000 deg/s, +-16 g, 0.15 uT per mag count. */
+void gk_fw_sim_motion(gk_fw_sim_bus *sim, uint32_t k, uint16_t rate_hz);
+
+/** The counts gk_fw_sim_motion() gives unit @p unit at sweep @p k (for checks). */
+void gk_fw_sim_motion_counts(uint8_t unit, uint32_t k, uint16_t rate_hz, int16_t accel[3],
+                             int16_t gyro[3], int16_t mag[3]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

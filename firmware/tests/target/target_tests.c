@@ -1,0 +1,165 @@
+/* On-target tests: run on the emulated STM32F405 (Cortex-M4F, hard float, the real compiler
+ * output), report through semihosting, exit with the number of failed checks. Covers what the
+ * host tests cannot: the cross-compiled protocol code (CRC tables, COBS, 64-bit fields on a
+ * 32-bit core), the driver and device state machine built for ARM, and the SysTick clock. */
+#include <string.h>
+
+#include "app/device.h"
+#include "port/host/ram_flash.h"
+#include "port/qemu/semihost.h"
+#include "port/sim/mpu9250_model.h"
+#include "port/stm32f4/system.h"
+
+static unsigned g_failures;
+static unsigned g_checks;
+
+/* Decimal text of @p v (no stdio: newlib's printf family pulls in malloc). */
+static const char *dec(unsigned v) {
+  static char buf[12];
+  char *p = buf + sizeof buf - 1;
+  *p = 0;
+  do {
+    *--p = (char)('0' + v % 10u);
+    v /= 10u;
+  } while (v != 0);
+  return p;
+}
+
+static void fail(int line, const char *what) {
+  gk_fw_semihost_write("FAIL target_tests.c:");
+  gk_fw_semihost_write(dec((unsigned)line));
+  gk_fw_semihost_write(": ");
+  gk_fw_semihost_write(what);
+  gk_fw_semihost_write("\n");
+  ++g_failures;
+}
+
+#define CHECK(cond)                     \
+  do {                                  \
+    ++g_checks;                         \
+    if (!(cond)) fail(__LINE__, #cond); \
+  } while (0)
+
+/* A link that collects bytes for the decoder. */
+static uint8_t g_out[8192];
+static size_t g_out_len;
+static size_t cap_space(void *ctx) {
+  (void)ctx;
+  return sizeof g_out - g_out_len;
+}
+static void cap_write(void *ctx, const uint8_t *b, size_t n) {
+  (void)ctx;
+  memcpy(g_out + g_out_len, b, n);
+  g_out_len += n;
+}
+
+static gk_proto_decoder g_dec;
+static gk_proto_packet g_pkts[24];
+static size_t g_npkts;
+static void on_packet(const gk_proto_packet *p, void *payload) {
+  (void)payload;
+  if (g_npkts < sizeof g_pkts / sizeof g_pkts[0]) g_pkts[g_npkts++] = *p;
+}
+static void drain(void) {
+  g_npkts = 0;
+  (void)gk_proto_decoder_push(&g_dec, g_out, g_out_len, on_packet, NULL);
+  g_out_len = 0;
+}
+
+static void send_cmd(gk_fw_device *dev, const gk_proto_packet *cmd, uint64_t now_us) {
+  uint8_t frame[GK_PROTO_MAX_FRAME_BYTES];
+  size_t n = 0;
+  CHECK(gk_proto_encode(frame, sizeof frame, &n, cmd) == GK_PROTO_OK);
+  gk_fw_device_rx(dev, frame, n, now_us);
+}
+
+static gk_fw_device g_dev;
+static gk_fw_sim_bus g_sim;
+static gk_fw_ram_flash g_flash_state;
+static uint8_t g_flash_mem[2u * 8192u];
+
+static void test_protocol_on_target(void) {
+  CHECK(gk_proto_crc32c(0, "123456789", 9) == 0xE3069283u);
+}
+
+static void test_clock_advances(void) {
+  const uint64_t t0 = gk_fw_now_us();
+  uint64_t t1;
+  gk_fw_delay_us(2000);
+  t1 = gk_fw_now_us();
+  CHECK(t1 >= t0 + 2000u);
+}
+
+static void test_device_stream(void) {
+  gk_fw_link link = {cap_space, cap_write, NULL};
+  gk_fw_spi_bus bus;
+  gk_fw_flash flash;
+  const gk_fw_identity id = {"GK-TARGET-TEST", 0x54455354u, GK_PROTO_SIDE_LEFT};
+  gk_proto_packet cmd;
+  uint32_t k;
+  int i;
+  gk_proto_decoder_init(&g_dec);
+  gk_fw_sim_bus_init(&g_sim, &bus);
+  gk_fw_ram_flash_init(&g_flash_state, g_flash_mem, 8192u, &flash);
+  gk_fw_device_init(&g_dev, &id, &link, &bus, &flash);
+  drain();
+  CHECK(g_npkts == 1 && g_pkts[0].type == GK_PROTO_PKT_DEVICE_INFO);
+  CHECK(g_pkts[0].body.device_info.token == 0 && g_pkts[0].body.device_info.unit_count == 18);
+  CHECK(gk_fw_units_present(&g_dev.units) == 18);
+  CHECK(strcmp(g_pkts[0].body.device_info.serial, "GK-TARGET-TEST") == 0);
+
+  memset(&cmd, 0, sizeof cmd);
+  cmd.type = GK_PROTO_PKT_CMD_START;
+  cmd.body.cmd.token = 7;
+  send_cmd(&g_dev, &cmd, 1000);
+  for (k = 0; k < 5; ++k) {
+    gk_fw_sim_motion(&g_sim, k, g_dev.rate_hz);
+    CHECK(gk_fw_device_poll(&g_dev, 1000u + k * 10000u) == 1);
+  }
+  drain();
+  CHECK(g_npkts == 6 && g_pkts[0].type == GK_PROTO_PKT_ACK);
+  for (i = 1; i < 6 && i < (int)g_npkts; ++i) {
+    const gk_proto_raw_samples *r = &g_pkts[i].body.raw;
+    int16_t a[3];
+    int16_t g[3];
+    int16_t b[3];
+    CHECK(g_pkts[i].type == GK_PROTO_PKT_RAW_SAMPLES);
+    CHECK(r->seq == (uint32_t)(i - 1));
+    CHECK(r->t_us == 1000u + (uint64_t)(i - 1) * 10000u);
+    gk_fw_sim_motion_counts(17, (uint32_t)(i - 1), 100, a, g, b);
+    CHECK(r->units[17].gyro_lsb[2] == g[2] && r->units[17].mag_lsb[0] == b[0]);
+    CHECK(r->units[17].status == 0);
+  }
+  CHECK(g_dec.stats.crc_errors == 0 && g_dec.stats.seq_gaps == 0);
+}
+
+static void test_calib_store_on_target(void) {
+  gk_fw_flash flash;
+  gk_fw_calib_store s;
+  uint8_t blob[300];
+  uint8_t back[300];
+  size_t i;
+  gk_fw_ram_flash_init(&g_flash_state, g_flash_mem, 8192u, &flash);
+  for (i = 0; i < sizeof blob; ++i) blob[i] = (uint8_t)(i * 7u + 1u);
+  gk_fw_calib_store_open(&s, &flash);
+  CHECK(s.active == -1);
+  CHECK(gk_fw_calib_store_write(&s, blob, sizeof blob) == GK_FW_CALIB_OK);
+  gk_fw_calib_store_open(&s, &flash);
+  CHECK(s.active == 0 && s.length == sizeof blob);
+  CHECK(gk_fw_calib_store_read(&s, 0, back, sizeof back) == GK_FW_CALIB_OK);
+  CHECK(memcmp(blob, back, sizeof blob) == 0);
+}
+
+int main(void) {
+  gk_fw_time_init();
+  test_protocol_on_target();
+  test_clock_advances();
+  test_device_stream();
+  test_calib_store_on_target();
+  gk_fw_semihost_write("target tests: ");
+  gk_fw_semihost_write(dec(g_checks));
+  gk_fw_semihost_write(" checks, ");
+  gk_fw_semihost_write(dec(g_failures));
+  gk_fw_semihost_write(" failed\n");
+  gk_fw_semihost_exit(g_failures);
+}
