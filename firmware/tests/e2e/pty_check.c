@@ -1,0 +1,124 @@
+/* End-to-end check against the QEMU image over its USART pty: opens the pty raw, sends
+ * GET_INFO and START through the SDK's encoder, decodes what comes back with the SDK's decoder
+ * and checks the hello (or GET_INFO reply), the ACK and a run of raw frames against the
+ * synthetic motion. Usage: gk_fw_pty_check PTY [frames]. Exit 0 on success. */
+#define _DEFAULT_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "port/sim/mpu9250_model.h"
+#include "protocol/gk_protocol.h"
+
+static int send_packet(int fd, const gk_proto_packet *p) {
+  uint8_t frame[GK_PROTO_MAX_FRAME_BYTES];
+  size_t n = 0;
+  if (gk_proto_encode(frame, sizeof frame, &n, p) != GK_PROTO_OK) return -1;
+  return write(fd, frame, n) == (ssize_t)n ? 0 : -1;
+}
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+int main(int argc, char **argv) {
+  struct termios tio;
+  gk_proto_decoder dec;
+  gk_proto_packet pkt;
+  gk_proto_packet cmd;
+  int fd;
+  int want = argc > 2 ? atoi(argv[2]) : 20;
+  int frames = 0;
+  int infos = 0;
+  int acked = 0;
+  int bad = 0;
+  uint32_t first_seq = 0;
+  uint64_t first_t = 0;
+  const double deadline = now_s() + 10.0;
+  if (argc < 2) {
+    fprintf(stderr, "usage: %s PTY [frames]\n", argv[0]);
+    return 2;
+  }
+  fd = open(argv[1], O_RDWR | O_NOCTTY);
+  if (fd < 0) {
+    fprintf(stderr, "pty_check: cannot open %s: %s\n", argv[1], strerror(errno));
+    return 2;
+  }
+  if (tcgetattr(fd, &tio) == 0) {
+    cfmakeraw(&tio);
+    tcsetattr(fd, TCSANOW, &tio);
+  }
+  gk_proto_decoder_init(&dec);
+  memset(&cmd, 0, sizeof cmd);
+  cmd.type = GK_PROTO_PKT_CMD_GET_INFO;
+  cmd.body.cmd.token = 0x0101;
+  send_packet(fd, &cmd);
+  cmd.type = GK_PROTO_PKT_CMD_START;
+  cmd.body.cmd.token = 0x0202;
+  send_packet(fd, &cmd);
+  while (frames < want && now_s() < deadline) {
+    struct pollfd pfd = {fd, POLLIN, 0};
+    uint8_t buf[4096];
+    const uint8_t *p = buf;
+    ssize_t got;
+    size_t n;
+    if (poll(&pfd, 1, 200) <= 0) continue;
+    got = read(fd, buf, sizeof buf);
+    if (got <= 0) continue;
+    n = (size_t)got;
+    while (gk_proto_decoder_next(&dec, &p, &n, &pkt)) {
+      if (pkt.type == GK_PROTO_PKT_DEVICE_INFO) {
+        const gk_proto_device_info *d = &pkt.body.device_info;
+        ++infos;
+        printf("DEVICE_INFO token=%u serial=%s units=%u rate=%u Hz\n", d->token, d->serial,
+               d->unit_count, d->sample_rate_hz);
+        if (d->unit_count != 18 || strcmp(d->serial, "GK-QEMU-0001") != 0) ++bad;
+      } else if (pkt.type == GK_PROTO_PKT_ACK) {
+        acked = pkt.body.ack.token == 0x0202;
+      } else if (pkt.type == GK_PROTO_PKT_RAW_SAMPLES) {
+        const gk_proto_raw_samples *s = &pkt.body.raw;
+        int16_t a[3];
+        int16_t g[3];
+        int16_t b[3];
+        uint8_t u;
+        if (frames == 0) {
+          first_seq = s->seq;
+          first_t = s->t_us;
+        }
+        /* Sweep k of the synthetic source is frame seq k (both count from boot). */
+        for (u = 0; u < s->unit_count; ++u) {
+          gk_fw_sim_motion_counts(u, s->seq, 100, a, g, b);
+          if (s->units[u].gyro_lsb[2] != g[2] || s->units[u].mag_lsb[0] != b[0] ||
+              s->units[u].accel_lsb[2] != a[2] || s->units[u].status != 0) {
+            ++bad;
+          }
+        }
+        if (s->unit_count != 18 || s->seq != first_seq + (uint32_t)frames) ++bad;
+        ++frames;
+        if (frames == want) {
+          printf("RAW_SAMPLES %d frames, seq %u..%u, %.1f ms of device time\n", frames, first_seq,
+                 s->seq, (double)(s->t_us - first_t) / 1000.0);
+        }
+      }
+    }
+  }
+  printf("decoder: frames_ok=%llu crc_errors=%llu framing_errors=%llu seq_gaps=%llu\n",
+         (unsigned long long)dec.stats.frames_ok, (unsigned long long)dec.stats.crc_errors,
+         (unsigned long long)dec.stats.framing_errors, (unsigned long long)dec.stats.seq_gaps);
+  close(fd);
+  if (infos < 1 || !acked || frames < want || bad != 0 || dec.stats.crc_errors != 0) {
+    fprintf(stderr, "pty_check: FAILED (infos=%d acked=%d frames=%d/%d mismatches=%d)\n", infos,
+            acked, frames, want, bad);
+    return 1;
+  }
+  printf("pty_check: OK\n");
+  return 0;
+}
