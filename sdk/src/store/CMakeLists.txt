@@ -1,0 +1,9 @@
+# Per-unit calibration storage (issue 6, docs/formats.md "Calibration file"): the record of one
+# glove, its JSON form, the configuration directory and the crash-safe file replacement. Above
+# the math stages whose results it stores; below the engine that loads it when a device opens.
+find_package(nlohmann_json 3.11 REQUIRED)
+gk_stage(store
+  SOURCES store_error.cpp calibration_record.cpp calibration_json.cpp paths.cpp atomic_file.cpp
+          calibration_store.cpp
+  DEPENDS util protocol calibration skeleton
+  LIBS Eigen3::Eigen nlohmann_json::nlohmann_json)

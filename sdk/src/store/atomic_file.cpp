@@ -1,0 +1,349 @@
+#include "store/atomic_file.hpp"
+
+#if !defined(__unix__) && !defined(__APPLE__)
+#error "store/atomic_file.cpp is POSIX only; a Windows port needs ReplaceFileW + FlushFileBuffers"
+#endif
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+#include <atomic>
+#include <cerrno>
+#include <system_error>
+#include <vector>
+
+namespace gk::store {
+
+namespace {
+
+std::atomic<SaveFaultHook> g_fault_hook{nullptr};
+
+void reached(SaveStep step) {
+  if (SaveFaultHook hook = g_fault_hook.load(std::memory_order_acquire)) hook(step);
+}
+
+std::string errno_text(int err) { return std::error_code(err, std::generic_category()).message(); }
+
+StoreError io_error(const std::filesystem::path &path, std::string_view what, int err) {
+  return StoreError{StoreErrorCode::Io,
+                    fmt::format("{}: {}: {}", path.string(), what, errno_text(err))};
+}
+
+// Closes a descriptor on every path out of a function.
+class Fd {
+ public:
+  explicit Fd(int fd = -1) : fd_(fd) {}
+  Fd(const Fd &) = delete;
+  Fd &operator=(const Fd &) = delete;
+  ~Fd() { reset(); }
+  int get() const { return fd_; }
+  bool ok() const { return fd_ >= 0; }
+  // Returns close()'s result; a failed close after writing can mean lost data.
+  int reset() {
+    int rc = 0;
+    if (fd_ >= 0) rc = ::close(fd_);
+    fd_ = -1;
+    return rc;
+  }
+
+ private:
+  int fd_;
+};
+
+bool write_all(int fd, const char *data, std::size_t size, int &err) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      err = errno;
+      return false;
+    }
+    data += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+bool fsync_retry(int fd, int &err) {
+  while (::fsync(fd) != 0) {
+    if (errno == EINTR) continue;
+    err = errno;
+    return false;
+  }
+  return true;
+}
+
+std::filesystem::path parent_of(const std::filesystem::path &path) {
+  std::filesystem::path dir = path.parent_path();
+  return dir.empty() ? std::filesystem::path(".") : dir;
+}
+
+// Takes the directory lock; false only when the file system has no flock() (then savers are not
+// serialised, and stale temporary files are left alone since another saver may own them).
+bool lock_directory(int dir_fd) {
+  while (::flock(dir_fd, LOCK_EX) != 0) {
+    if (errno == EINTR) continue;
+    return false;
+  }
+  return true;
+}
+
+// Removes "<name>.tmp-*" and "<name>.bak.tmp-*" left behind by a saver killed mid-way. Only
+// called under the directory lock, when no other saver can be using them.
+void remove_stale_temporaries(const std::filesystem::path &dir, const std::string &name) {
+  const std::string prefixes[2] = {name + ".tmp-", name + ".bak.tmp-"};
+  DIR *d = ::opendir(dir.c_str());
+  if (d == nullptr) return;
+  std::vector<std::string> stale;
+  while (const dirent *e = ::readdir(d)) {
+    const std::string_view entry(e->d_name);
+    for (const std::string &p : prefixes) {
+      if (entry.starts_with(p)) stale.emplace_back(entry);
+    }
+  }
+  ::closedir(d);
+  for (const std::string &s : stale) ::unlink((dir / s).c_str());
+}
+
+// Copies @p from into a new file @p to (mode 0600) and fsyncs it: the backup where hard links are
+// not supported (FAT, some network file systems).
+std::optional<StoreError> copy_file_synced(const std::filesystem::path &from,
+                                           const std::filesystem::path &to) {
+  Fd in(::open(from.c_str(), O_RDONLY | O_CLOEXEC));
+  if (!in.ok()) return io_error(from, "cannot open for the backup copy", errno);
+  Fd out(::open(to.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600));
+  if (!out.ok()) return io_error(to, "cannot create the backup copy", errno);
+  char buffer[16384];
+  while (true) {
+    const ssize_t n = ::read(in.get(), buffer, sizeof buffer);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::unlink(to.c_str());
+      return io_error(from, "cannot read for the backup copy", err);
+    }
+    if (n == 0) break;
+    int err = 0;
+    if (!write_all(out.get(), buffer, static_cast<std::size_t>(n), err)) {
+      ::unlink(to.c_str());
+      return io_error(to, "cannot write the backup copy", err);
+    }
+  }
+  int err = 0;
+  if (!fsync_retry(out.get(), err) || out.reset() != 0) {
+    if (err == 0) err = errno;
+    ::unlink(to.c_str());
+    return io_error(to, "cannot sync the backup copy", err);
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+void set_save_fault_hook(SaveFaultHook hook) {
+  g_fault_hook.store(hook, std::memory_order_release);
+}
+
+std::filesystem::path backup_path(const std::filesystem::path &path) {
+  std::filesystem::path b = path;
+  b += ".bak";
+  return b;
+}
+
+std::optional<StoreError> ensure_directory(const std::filesystem::path &directory) {
+  if (directory.empty()) {
+    return StoreError{StoreErrorCode::Io, "empty configuration directory path"};
+  }
+  std::filesystem::path prefix;
+  for (const std::filesystem::path &part : directory) {
+    prefix /= part;
+    if (part == prefix.root_name() || part == prefix.root_directory()) continue;
+    if (::mkdir(prefix.c_str(), 0700) == 0) continue;
+    const int err = errno;
+    struct stat st {};
+    if (::stat(prefix.c_str(), &st) == 0) {
+      if (S_ISDIR(st.st_mode)) continue;
+      return StoreError{StoreErrorCode::Io,
+                        fmt::format("{}: exists and is not a directory", prefix.string())};
+    }
+    return io_error(prefix, "cannot create the directory", err);
+  }
+  return std::nullopt;
+}
+
+std::optional<StoreError> write_file_atomically(const std::filesystem::path &path,
+                                                std::string_view contents) {
+  const std::filesystem::path dir = parent_of(path);
+  const std::string name = path.filename().string();
+  if (auto e = ensure_directory(dir)) return e;
+  reached(SaveStep::DirectoryReady);
+
+  Fd dir_fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (!dir_fd.ok()) return io_error(dir, "cannot open the directory", errno);
+  // The lock is released when dir_fd closes, after the directory sync.
+  if (lock_directory(dir_fd.get())) remove_stale_temporaries(dir, name);
+  reached(SaveStep::Locked);
+
+  const std::string pid = std::to_string(::getpid());
+  const std::filesystem::path tmp = dir / (name + ".tmp-" + pid);
+  Fd tmp_fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600));
+  if (!tmp_fd.ok()) return io_error(tmp, "cannot create the temporary file", errno);
+  reached(SaveStep::TempCreated);
+
+  const auto fail_tmp = [&](std::string_view what, int err) {
+    tmp_fd.reset();
+    ::unlink(tmp.c_str());
+    return io_error(tmp, what, err);
+  };
+  int err = 0;
+  const std::size_t half = contents.size() / 2;
+  if (!write_all(tmp_fd.get(), contents.data(), half, err)) {
+    return fail_tmp("cannot write the temporary file", err);
+  }
+  reached(SaveStep::TempPartWritten);
+  if (!write_all(tmp_fd.get(), contents.data() + half, contents.size() - half, err)) {
+    return fail_tmp("cannot write the temporary file", err);
+  }
+  reached(SaveStep::TempWritten);
+  if (!fsync_retry(tmp_fd.get(), err)) return fail_tmp("cannot sync the temporary file", err);
+  if (tmp_fd.reset() != 0) {
+    err = errno;
+    ::unlink(tmp.c_str());
+    return io_error(tmp, "cannot close the temporary file", err);
+  }
+  reached(SaveStep::TempSynced);
+
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) == 0) {
+    const std::filesystem::path bak = backup_path(path);
+    std::filesystem::path bak_tmp = dir / (name + ".bak.tmp-" + pid);
+    if (::link(path.c_str(), bak_tmp.c_str()) != 0) {
+      const int link_err = errno;
+      if (link_err != EPERM && link_err != EXDEV && link_err != EMLINK && link_err != ENOTSUP &&
+          link_err != ENOSYS) {
+        ::unlink(tmp.c_str());
+        return io_error(bak_tmp, "cannot link the backup", link_err);
+      }
+      if (auto e = copy_file_synced(path, bak_tmp)) {
+        ::unlink(tmp.c_str());
+        return e;
+      }
+    }
+    reached(SaveStep::BackupPrepared);
+    if (::rename(bak_tmp.c_str(), bak.c_str()) != 0) {
+      err = errno;
+      ::unlink(bak_tmp.c_str());
+      ::unlink(tmp.c_str());
+      return io_error(bak, "cannot rename the backup into place", err);
+    }
+    reached(SaveStep::BackupInPlace);
+  } else if (errno != ENOENT) {
+    err = errno;
+    ::unlink(tmp.c_str());
+    return io_error(path, "cannot inspect the current file", err);
+  }
+
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    err = errno;
+    ::unlink(tmp.c_str());
+    return io_error(path, "cannot rename the temporary file into place", err);
+  }
+  reached(SaveStep::MainReplaced);
+  if (!fsync_retry(dir_fd.get(), err)) {
+    // The new file is in place and whole; only its durability across a power cut is in doubt.
+    return io_error(dir, "cannot sync the directory (the file was replaced)", err);
+  }
+  reached(SaveStep::DirectorySynced);
+  return std::nullopt;
+}
+
+std::optional<StoreError> move_to_backup(const std::filesystem::path &path) {
+  const std::filesystem::path dir = parent_of(path);
+  Fd dir_fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (!dir_fd.ok()) {
+    if (errno == ENOENT) {
+      return StoreError{StoreErrorCode::NotFound,
+                        fmt::format("{}: no such file (nothing to reset)", path.string())};
+    }
+    return io_error(dir, "cannot open the directory", errno);
+  }
+  lock_directory(dir_fd.get());
+  const std::filesystem::path bak = backup_path(path);
+  if (::rename(path.c_str(), bak.c_str()) != 0) {
+    if (errno == ENOENT) {
+      return StoreError{StoreErrorCode::NotFound,
+                        fmt::format("{}: no such file (nothing to reset)", path.string())};
+    }
+    return io_error(path, fmt::format("cannot rename to {}", bak.string()), errno);
+  }
+  int err = 0;
+  if (!fsync_retry(dir_fd.get(), err)) {
+    return io_error(dir, "cannot sync the directory (the file was moved)", err);
+  }
+  return std::nullopt;
+}
+
+ReadFileResult read_file(const std::filesystem::path &path, std::size_t max_bytes) {
+  ReadFileResult result;
+  Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  if (!fd.ok()) {
+    const int err = errno;
+    if (err == ENOENT) {
+      result.error =
+          StoreError{StoreErrorCode::NotFound, fmt::format("{}: no such file", path.string())};
+    } else {
+      result.error = io_error(path, "cannot open", err);
+    }
+    return result;
+  }
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0) {
+    result.error = io_error(path, "cannot stat", errno);
+    return result;
+  }
+  if (!S_ISREG(st.st_mode)) {
+    result.error =
+        StoreError{StoreErrorCode::Io, fmt::format("{}: not a regular file", path.string())};
+    return result;
+  }
+  if (static_cast<std::uint64_t>(st.st_size) > max_bytes) {
+    result.error = StoreError{
+        StoreErrorCode::Corrupt,
+        fmt::format("{}: file of {} bytes is larger than any calibration file ({} bytes)",
+                    path.string(), static_cast<std::uint64_t>(st.st_size), max_bytes)};
+    return result;
+  }
+  std::string contents;
+  contents.resize(static_cast<std::size_t>(st.st_size));
+  std::size_t got = 0;
+  while (true) {
+    if (got == contents.size()) {
+      // The file may have grown since fstat(); read on, within the limit.
+      if (contents.size() >= max_bytes + 1) break;
+      contents.resize(std::min(max_bytes + 1, contents.size() + 4096));
+    }
+    const ssize_t n = ::read(fd.get(), contents.data() + got, contents.size() - got);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      result.error = io_error(path, "cannot read", errno);
+      return result;
+    }
+    if (n == 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  contents.resize(got);
+  if (contents.size() > max_bytes) {
+    result.error = StoreError{StoreErrorCode::Corrupt,
+                              fmt::format("{}: file is larger than any calibration file ({} bytes)",
+                                          path.string(), max_bytes)};
+    return result;
+  }
+  result.contents = std::move(contents);
+  return result;
+}
+
+}  // namespace gk::store

@@ -1,0 +1,569 @@
+#include "store/calibration_json.hpp"
+
+#include <fmt/format.h>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace gk::store {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+using skeleton::kSegmentCount;
+using skeleton::Segment;
+
+// ---------------------------------------------------------------------------------------------
+// Encoding
+
+Json matrix_json(const Eigen::Matrix3d &m) {
+  Json rows = Json::array();
+  for (int r = 0; r < 3; ++r) rows.push_back(Json::array({m(r, 0), m(r, 1), m(r, 2)}));
+  return rows;
+}
+
+Json vector_json(const Eigen::Vector3d &v) { return Json::array({v(0), v(1), v(2)}); }
+
+Json quaternion_json(const Eigen::Quaterniond &q) {
+  return Json::array({q.w(), q.x(), q.y(), q.z()});
+}
+
+Json unit_json(const UnitRecord &u) {
+  const calibration::UnitCalibration &c = u.calibration;
+  Json j;
+  j["ranges"] = {
+      {"gyro_full_scale_dps", static_cast<int>(calibration::gyro_full_scale_dps(c.ranges.gyro))},
+      {"accel_full_scale_g", static_cast<int>(calibration::accel_full_scale_g(c.ranges.accel))},
+      {"mag_asa", Json::array({c.ranges.mag_asa[0], c.ranges.mag_asa[1], c.ranges.mag_asa[2]})}};
+  j["accel"] = {{"correction", matrix_json(c.accel.correction)},
+                {"bias_m_s2", vector_json(c.accel.bias)}};
+  j["gyro"] = {{"correction", matrix_json(c.gyro.correction)},
+               {"bias_rad_s", vector_json(c.gyro.bias)}};
+  j["mag"] = {{"correction", matrix_json(c.mag.correction)},
+              {"bias_uT", vector_json(c.mag.bias)},
+              {"field_norm_uT", c.mag_field_norm_uT}};
+  const UnitQuality &q = u.quality;
+  j["quality"] = {{"accel_residual_rms_fraction", q.accel_residual_rms_fraction},
+                  {"mag_residual_rms_fraction", q.mag_residual_rms_fraction},
+                  {"accel_coverage_fraction", q.accel_coverage_fraction},
+                  {"mag_coverage_fraction", q.mag_coverage_fraction},
+                  {"gyro_bias_norm_rad_s", q.gyro_bias_norm_rad_s},
+                  {"accepted", q.accepted},
+                  {"reason", q.reason}};
+  return j;
+}
+
+bool is_scalar(const Json &j) { return !j.is_object() && !j.is_array(); }
+
+// nlohmann's dump(2) puts every number of a matrix on its own line; this printer keeps arrays of
+// scalars on one line, so a correction matrix reads as three rows. Scalars are printed by
+// nlohmann (string escaping, shortest round-trip doubles).
+void write_pretty(const Json &j, int indent, std::string &out) {
+  const std::string pad(static_cast<std::size_t>(indent) + 2, ' ');
+  if (j.is_object()) {
+    if (j.empty()) {
+      out += "{}";
+      return;
+    }
+    out += "{\n";
+    bool first = true;
+    for (const auto &[key, value] : j.items()) {
+      if (!first) out += ",\n";
+      first = false;
+      out += pad;
+      out += Json(key).dump();
+      out += ": ";
+      write_pretty(value, indent + 2, out);
+    }
+    out += '\n';
+    out.append(static_cast<std::size_t>(indent), ' ');
+    out += '}';
+  } else if (j.is_array()) {
+    bool flat = true;
+    for (const Json &e : j) flat = flat && is_scalar(e);
+    if (flat) {
+      out += '[';
+      for (std::size_t i = 0; i < j.size(); ++i) {
+        if (i > 0) out += ", ";
+        out += j[i].dump();
+      }
+      out += ']';
+      return;
+    }
+    out += "[\n";
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      if (i > 0) out += ",\n";
+      out += pad;
+      write_pretty(j[i], indent + 2, out);
+    }
+    out += '\n';
+    out.append(static_cast<std::size_t>(indent), ' ');
+    out += ']';
+  } else {
+    out += j.dump();
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Decoding
+
+struct Failure {
+  StoreErrorCode code;
+  std::string path;
+  std::string problem;
+};
+
+[[noreturn]] void fail(StoreErrorCode code, std::string path, std::string problem) {
+  throw Failure{code, std::move(path), std::move(problem)};
+}
+[[noreturn]] void corrupt(std::string path, std::string problem) {
+  fail(StoreErrorCode::Corrupt, std::move(path), std::move(problem));
+}
+
+std::string join(const std::string &path, std::string_view key) {
+  return path.empty() ? std::string(key) : fmt::format("{}.{}", path, key);
+}
+std::string index(const std::string &path, std::size_t i) { return fmt::format("{}[{}]", path, i); }
+
+std::string found(const Json &j) { return fmt::format("found {}", j.type_name()); }
+
+class Reader {
+ public:
+  explicit Reader(bool tolerate_unknown) : tolerate_unknown_(tolerate_unknown) {}
+
+  const Json &object(const Json &j, const std::string &path,
+                     std::initializer_list<std::string_view> allowed) const {
+    if (!j.is_object()) corrupt(path, fmt::format("expected an object, {}", found(j)));
+    if (!tolerate_unknown_) {
+      for (const auto &[key, value] : j.items()) {
+        bool known = false;
+        for (std::string_view a : allowed) known = known || key == a;
+        if (!known) corrupt(join(path, key), "unknown field");
+      }
+    }
+    return j;
+  }
+
+  static const Json &field(const Json &object, const std::string &path, std::string_view key) {
+    const auto it = object.find(key);
+    if (it == object.end()) corrupt(join(path, key), "missing field");
+    return *it;
+  }
+
+  static double number(const Json &j, const std::string &path) {
+    if (j.is_null()) {
+      corrupt(path, "expected a number, found null (a non-finite number has no JSON form)");
+    }
+    if (!j.is_number()) corrupt(path, fmt::format("expected a number, {}", found(j)));
+    const double v = j.get<double>();
+    if (!std::isfinite(v)) corrupt(path, "non-finite number (beyond the range of a double)");
+    return v;
+  }
+
+  static std::int64_t integer(const Json &j, const std::string &path, std::int64_t lo,
+                              std::int64_t hi) {
+    if (!j.is_number_integer()) corrupt(path, fmt::format("expected an integer, {}", found(j)));
+    if (j.is_number_unsigned() && j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)) {
+      corrupt(path, fmt::format("{} is outside [{}, {}]", j.get<std::uint64_t>(), lo, hi));
+    }
+    const std::int64_t v = j.get<std::int64_t>();
+    if (v < lo || v > hi) corrupt(path, fmt::format("{} is outside [{}, {}]", v, lo, hi));
+    return v;
+  }
+
+  static const std::string &string(const Json &j, const std::string &path) {
+    if (!j.is_string()) corrupt(path, fmt::format("expected a string, {}", found(j)));
+    return j.get_ref<const std::string &>();
+  }
+
+  static bool boolean(const Json &j, const std::string &path) {
+    if (!j.is_boolean()) corrupt(path, fmt::format("expected true or false, {}", found(j)));
+    return j.get<bool>();
+  }
+
+  static const Json &array(const Json &j, const std::string &path, std::size_t size) {
+    if (!j.is_array()) corrupt(path, fmt::format("expected an array, {}", found(j)));
+    if (j.size() != size) {
+      corrupt(path, fmt::format("expected {} elements, found {}", size, j.size()));
+    }
+    return j;
+  }
+
+  static Eigen::Vector3d vector3(const Json &j, const std::string &path) {
+    array(j, path, 3);
+    Eigen::Vector3d v;
+    for (std::size_t i = 0; i < 3; ++i)
+      v(static_cast<Eigen::Index>(i)) = number(j[i], index(path, i));
+    return v;
+  }
+
+  static Eigen::Matrix3d matrix3(const Json &j, const std::string &path) {
+    array(j, path, 3);
+    Eigen::Matrix3d m;
+    for (std::size_t r = 0; r < 3; ++r) {
+      const std::string row_path = index(path, r);
+      array(j[r], row_path, 3);
+      for (std::size_t k = 0; k < 3; ++k) {
+        m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(k)) =
+            number(j[r][k], index(row_path, k));
+      }
+    }
+    return m;
+  }
+
+  static Eigen::Quaterniond quaternion(const Json &j, const std::string &path) {
+    array(j, path, 4);
+    const double w = number(j[0], index(path, 0));
+    const double x = number(j[1], index(path, 1));
+    const double y = number(j[2], index(path, 2));
+    const double z = number(j[3], index(path, 3));
+    return Eigen::Quaterniond(w, x, y, z);
+  }
+
+ private:
+  bool tolerate_unknown_;
+};
+
+skeleton::Side side_from_json(const Json &j, const std::string &path) {
+  const std::string &s = Reader::string(j, path);
+  if (s == "left") return skeleton::Side::Left;
+  if (s == "right") return skeleton::Side::Right;
+  corrupt(path, fmt::format("\"{}\" is neither \"left\" nor \"right\"", s));
+}
+
+Segment segment_from_key(const std::string &key, const std::string &path) {
+  const std::optional<Segment> s = skeleton::segment_from_name(key);
+  if (!s) {
+    corrupt(path, fmt::format("unknown unit name \"{}\" (expected a segment name such as "
+                              "\"upper_arm\", \"hand\", \"index_distal\")",
+                              key));
+  }
+  return *s;
+}
+
+UnitRecord unit_from_json(const Reader &rd, const Json &j, const std::string &path) {
+  rd.object(j, path, {"ranges", "accel", "gyro", "mag", "quality"});
+  UnitRecord u;
+  calibration::UnitCalibration &c = u.calibration;
+
+  const std::string rp = join(path, "ranges");
+  const Json &ranges = rd.object(Reader::field(j, path, "ranges"), rp,
+                                 {"gyro_full_scale_dps", "accel_full_scale_g", "mag_asa"});
+  {
+    const std::string p = join(rp, "gyro_full_scale_dps");
+    const auto dps = Reader::integer(Reader::field(ranges, rp, "gyro_full_scale_dps"), p, 0, 65535);
+    const auto r = calibration::gyro_range_from_dps(static_cast<std::uint16_t>(dps));
+    if (!r) corrupt(p, fmt::format("{} is not one of 250, 500, 1000, 2000", dps));
+    c.ranges.gyro = *r;
+  }
+  {
+    const std::string p = join(rp, "accel_full_scale_g");
+    const auto g = Reader::integer(Reader::field(ranges, rp, "accel_full_scale_g"), p, 0, 65535);
+    const auto r = calibration::accel_range_from_g(static_cast<std::uint16_t>(g));
+    if (!r) corrupt(p, fmt::format("{} is not one of 2, 4, 8, 16", g));
+    c.ranges.accel = *r;
+  }
+  {
+    const std::string p = join(rp, "mag_asa");
+    const Json &asa = Reader::array(Reader::field(ranges, rp, "mag_asa"), p, 3);
+    for (std::size_t i = 0; i < 3; ++i) {
+      c.ranges.mag_asa[i] = static_cast<std::uint8_t>(Reader::integer(asa[i], index(p, i), 0, 255));
+    }
+  }
+
+  const auto correction = [&](std::string_view sensor, std::string_view bias_key,
+                              calibration::SensorCorrection &out, bool with_norm) -> const Json & {
+    const std::string sp = join(path, sensor);
+    const Json &s = with_norm ? rd.object(Reader::field(j, path, sensor), sp,
+                                          {"correction", "bias_uT", "field_norm_uT"})
+                              : rd.object(Reader::field(j, path, sensor), sp,
+                                          {"correction", std::string_view(bias_key)});
+    out.correction = Reader::matrix3(Reader::field(s, sp, "correction"), join(sp, "correction"));
+    out.bias = Reader::vector3(Reader::field(s, sp, bias_key), join(sp, bias_key));
+    return s;
+  };
+  correction("accel", "bias_m_s2", c.accel, false);
+  correction("gyro", "bias_rad_s", c.gyro, false);
+  const Json &mag = correction("mag", "bias_uT", c.mag, true);
+  c.mag_field_norm_uT = Reader::number(Reader::field(mag, join(path, "mag"), "field_norm_uT"),
+                                       join(path, "mag.field_norm_uT"));
+
+  const std::string qp = join(path, "quality");
+  const Json &q = rd.object(
+      Reader::field(j, path, "quality"), qp,
+      {"accel_residual_rms_fraction", "mag_residual_rms_fraction", "accel_coverage_fraction",
+       "mag_coverage_fraction", "gyro_bias_norm_rad_s", "accepted", "reason"});
+  const auto num = [&](std::string_view key) {
+    return Reader::number(Reader::field(q, qp, key), join(qp, key));
+  };
+  u.quality.accel_residual_rms_fraction = num("accel_residual_rms_fraction");
+  u.quality.mag_residual_rms_fraction = num("mag_residual_rms_fraction");
+  u.quality.accel_coverage_fraction = num("accel_coverage_fraction");
+  u.quality.mag_coverage_fraction = num("mag_coverage_fraction");
+  u.quality.gyro_bias_norm_rad_s = num("gyro_bias_norm_rad_s");
+  u.quality.accepted = Reader::boolean(Reader::field(q, qp, "accepted"), join(qp, "accepted"));
+  u.quality.reason = Reader::string(Reader::field(q, qp, "reason"), join(qp, "reason"));
+  return u;
+}
+
+PoseRecord pose_from_json(const Reader &rd, const Json &j) {
+  const std::string path = "pose";
+  rd.object(j, path, {"created_utc", "q_world_from_body_wxyz", "units"});
+  PoseRecord p;
+  p.calibration = skeleton::SideCalibration::identity();
+  p.calibration.unit_calibrated.fill(false);
+  p.created_utc = Reader::string(Reader::field(j, path, "created_utc"), join(path, "created_utc"));
+  p.calibration.q_world_from_body = Reader::quaternion(
+      Reader::field(j, path, "q_world_from_body_wxyz"), join(path, "q_world_from_body_wxyz"));
+  const std::string up = join(path, "units");
+  const Json &units = Reader::field(j, path, "units");
+  if (!units.is_object()) corrupt(up, fmt::format("expected an object, {}", found(units)));
+  for (const auto &[key, value] : units.items()) {
+    const std::string unit_path = join(up, key);
+    const auto i = static_cast<std::size_t>(segment_from_key(key, unit_path));
+    rd.object(value, unit_path, {"q_segment_from_imu_wxyz"});
+    p.calibration.q_segment_from_imu[i] =
+        Reader::quaternion(Reader::field(value, unit_path, "q_segment_from_imu_wxyz"),
+                           join(unit_path, "q_segment_from_imu_wxyz"));
+    p.calibration.unit_calibrated[i] = true;
+  }
+  return p;
+}
+
+// "1.0" -> (1, 0); nullopt when malformed.
+std::optional<std::pair<long, long>> parse_schema_version(const std::string &s) {
+  const std::size_t dot = s.find('.');
+  if (dot == std::string::npos || dot == 0 || dot + 1 >= s.size() || s.size() > 12) {
+    return std::nullopt;
+  }
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (i != dot && (s[i] < '0' || s[i] > '9')) return std::nullopt;
+  }
+  return std::pair{std::stol(s.substr(0, dot)), std::stol(s.substr(dot + 1))};
+}
+
+// Tracks the JSON path during parsing to find duplicated keys, which nlohmann's DOM would
+// silently resolve to the last one (a hand-edited file with two "hand" blocks must not load).
+class DuplicateKeyFinder {
+ public:
+  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, Json &parsed) {
+    using E = nlohmann::json::parse_event_t;
+    switch (event) {
+      case E::object_start:
+      case E::array_start:
+        next_element();
+        frames_.push_back(Frame{event == E::array_start, -1, {}, {}});
+        break;
+      case E::object_end:
+      case E::array_end:
+        if (!frames_.empty()) frames_.pop_back();
+        break;
+      case E::key: {
+        Frame &f = frames_.back();
+        f.key = parsed.get<std::string>();
+        for (const std::string &k : f.keys) {
+          if (k == f.key && !duplicate_) duplicate_ = path();
+        }
+        f.keys.push_back(f.key);
+        break;
+      }
+      case E::value:
+        next_element();
+        break;
+    }
+    return true;
+  }
+  const std::optional<std::string> &duplicate() const { return duplicate_; }
+
+ private:
+  struct Frame {
+    bool is_array;
+    long element;
+    std::string key;
+    std::vector<std::string> keys;
+  };
+  void next_element() {
+    if (!frames_.empty() && frames_.back().is_array) ++frames_.back().element;
+  }
+  std::string path() const {
+    std::string p;
+    for (const Frame &f : frames_) {
+      p = f.is_array ? fmt::format("{}[{}]", p, f.element) : join(p, f.key);
+    }
+    return p;
+  }
+  std::vector<Frame> frames_;
+  std::optional<std::string> duplicate_;
+};
+
+// Line and column (both from 1) of byte @p offset, for messages a person can act on.
+std::pair<std::size_t, std::size_t> line_column(std::string_view text, std::size_t offset) {
+  std::size_t line = 1, column = 1;
+  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return {line, column};
+}
+
+// nlohmann's message without its "[json.exception.parse_error.101] parse error at line 1, column
+// 2: " prefix (we give our own position).
+std::string parse_reason(const std::string &what) {
+  const std::size_t column = what.find("column ");
+  if (column != std::string::npos) {
+    const std::size_t colon = what.find(": ", column);
+    if (colon != std::string::npos) return what.substr(colon + 2);
+  }
+  return what;
+}
+
+CalibrationRecord decode(std::string_view text, const std::optional<DeviceIdentity> &expected) {
+  if (text.size() > kMaxCalibrationFileBytes) {
+    corrupt("", fmt::format("file of {} bytes is larger than any calibration file ({} bytes)",
+                            text.size(), kMaxCalibrationFileBytes));
+  }
+  if (text.find_first_not_of(" \t\r\n") == std::string_view::npos) {
+    corrupt("",
+            fmt::format("truncated: the file is empty ({} bytes, no JSON document)", text.size()));
+  }
+  DuplicateKeyFinder duplicates;
+  Json root;
+  try {
+    root = Json::parse(text.begin(), text.end(), std::ref(duplicates), true, false);
+  } catch (const nlohmann::json::parse_error &e) {
+    // nlohmann reports the offset just past the last byte read; at the end of the text the
+    // document was cut short (a crash while writing, a partial copy), anything else is garbage.
+    if (e.byte >= text.size()) {
+      corrupt("", fmt::format("truncated JSON: the text ends at byte {} inside the document ({})",
+                              text.size(), parse_reason(e.what())));
+    }
+    const std::size_t offset = e.byte > 0 ? e.byte - 1 : 0;
+    const auto [line, column] = line_column(text, offset);
+    corrupt("", fmt::format("corrupt JSON at byte {} (line {}, column {}): {}", offset, line,
+                            column, parse_reason(e.what())));
+  }
+  if (duplicates.duplicate()) corrupt(*duplicates.duplicate(), "duplicated key");
+  if (!root.is_object()) corrupt("", fmt::format("expected a JSON object, {}", found(root)));
+
+  const auto schema = root.find("schema");
+  if (schema == root.end() || !schema->is_string() ||
+      schema->get<std::string>() != kCalibrationSchema) {
+    fail(StoreErrorCode::VersionMismatch, "schema",
+         schema == root.end()
+             ? fmt::format("no \"schema\" field: not a GloveKit calibration file (expected "
+                           "\"schema\": \"{}\")",
+                           kCalibrationSchema)
+             : fmt::format("foreign schema {} (expected \"{}\")", schema->dump(),
+                           kCalibrationSchema));
+  }
+  const std::string &version_text = Reader::string(Reader::field(root, "", "version"), "version");
+  const auto version = parse_schema_version(version_text);
+  if (!version)
+    corrupt("version", fmt::format("\"{}\" is not of the form major.minor", version_text));
+  if (version->first != kSchemaVersionMajor) {
+    fail(StoreErrorCode::VersionMismatch, "version",
+         fmt::format(
+             "schema version {} is not readable by GloveKit {} (it reads {}.x{})", version_text,
+             library_version_string(), kSchemaVersionMajor,
+             version->first > kSchemaVersionMajor ? "; the file is from a newer GloveKit" : ""));
+  }
+  const Reader rd(version->second > kSchemaVersionMinor);
+  rd.object(root, "",
+            {"schema", "version", "device", "created_utc", "library_version", "units", "pose"});
+
+  CalibrationRecord record;
+  const Json &device = rd.object(Reader::field(root, "", "device"), "device",
+                                 {"serial", "side", "hardware_id", "firmware_version"});
+  record.serial = Reader::string(Reader::field(device, "device", "serial"), "device.serial");
+  record.side = side_from_json(Reader::field(device, "device", "side"), "device.side");
+  if (expected && (expected->serial != record.serial || expected->side != record.side)) {
+    fail(StoreErrorCode::OtherDevice, "device",
+         fmt::format("the file belongs to the {} glove of serial number \"{}\", not to the {} "
+                     "glove of serial number \"{}\"",
+                     skeleton::side_name(record.side), record.serial,
+                     skeleton::side_name(expected->side), expected->serial));
+  }
+  record.hardware_id = static_cast<std::uint32_t>(Reader::integer(
+      Reader::field(device, "device", "hardware_id"), "device.hardware_id", 0, 0xFFFFFFFF));
+  record.firmware_version = Reader::string(Reader::field(device, "device", "firmware_version"),
+                                           "device.firmware_version");
+  record.created_utc = Reader::string(Reader::field(root, "", "created_utc"), "created_utc");
+  record.library_version =
+      Reader::string(Reader::field(root, "", "library_version"), "library_version");
+
+  const Json &units = Reader::field(root, "", "units");
+  if (!units.is_object()) corrupt("units", fmt::format("expected an object, {}", found(units)));
+  for (const auto &[key, value] : units.items()) {
+    const std::string path = join("units", key);
+    const auto i = static_cast<std::size_t>(segment_from_key(key, path));
+    record.units[i] = unit_from_json(rd, value, path);
+  }
+  if (const auto pose = root.find("pose"); pose != root.end()) {
+    record.pose = pose_from_json(rd, *pose);
+  }
+  if (auto p = validate(record)) corrupt(p->json_path, p->problem);
+  return record;
+}
+
+}  // namespace
+
+std::string encode_calibration_json(const CalibrationRecord &record) {
+  Json root;
+  root["schema"] = kCalibrationSchema;
+  root["version"] = fmt::format("{}.{}", kSchemaVersionMajor, kSchemaVersionMinor);
+  root["device"] = {{"serial", record.serial},
+                    {"side", skeleton::side_name(record.side)},
+                    {"hardware_id", record.hardware_id},
+                    {"firmware_version", record.firmware_version}};
+  root["created_utc"] = record.created_utc;
+  root["library_version"] = record.library_version;
+  Json units = Json::object();
+  for (int i = 0; i < kSegmentCount; ++i) {
+    if (record.units[i]) {
+      units[std::string(skeleton::segment_name(static_cast<Segment>(i)))] =
+          unit_json(*record.units[i]);
+    }
+  }
+  root["units"] = std::move(units);
+  if (record.pose) {
+    const skeleton::SideCalibration &sc = record.pose->calibration;
+    Json pose_units = Json::object();
+    for (int i = 0; i < kSegmentCount; ++i) {
+      if (sc.unit_calibrated[i]) {
+        pose_units[std::string(skeleton::segment_name(static_cast<Segment>(i)))] = {
+            {"q_segment_from_imu_wxyz", quaternion_json(sc.q_segment_from_imu[i])}};
+      }
+    }
+    root["pose"] = {{"created_utc", record.pose->created_utc},
+                    {"q_world_from_body_wxyz", quaternion_json(sc.q_world_from_body)},
+                    {"units", std::move(pose_units)}};
+  }
+  std::string out;
+  write_pretty(root, 0, out);
+  out += '\n';
+  return out;
+}
+
+DecodeResult decode_calibration_json(std::string_view text, std::string_view file_name,
+                                     const std::optional<DeviceIdentity> &expected) {
+  DecodeResult result;
+  try {
+    result.record = decode(text, expected);
+  } catch (const Failure &f) {
+    result.error = StoreError{
+        f.code, f.path.empty() ? fmt::format("{}: {}", file_name, f.problem)
+                               : fmt::format("{}: {}: {}", file_name, f.path, f.problem)};
+  } catch (const nlohmann::json::exception &e) {
+    // Every access above is type-checked first; this is a safety net for a nlohmann corner case.
+    result.error = StoreError{StoreErrorCode::Corrupt, fmt::format("{}: {}", file_name, e.what())};
+  }
+  return result;
+}
+
+}  // namespace gk::store

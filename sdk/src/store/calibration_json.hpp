@@ -1,0 +1,45 @@
+// The JSON form of a CalibrationRecord (docs/formats.md "Calibration file"): indented, units in
+// the key names, every double written so that it reads back bit-exactly. Decoding is strict and
+// treats the text as untrusted input: every refusal names the file, the JSON path and the problem.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "store/calibration_record.hpp"
+#include "store/store_error.hpp"
+
+namespace gk::store {
+
+/// Largest calibration file read, bytes. A full record is about 25 KiB; anything far larger is
+/// not one, and is refused before parsing.
+inline constexpr std::size_t kMaxCalibrationFileBytes = 1u << 20;
+
+/// The JSON text of @p record: 2-space indentation, numeric arrays on one line, keys in a fixed
+/// order, a final newline; schema "glovekit-calibration", version "1.0". Doubles use the shortest
+/// representation that parses back to the same bits (17 significant digits at most).
+/// Precondition: validate(record) is nullopt (JSON has no non-finite numbers); the store checks.
+std::string encode_calibration_json(const CalibrationRecord &record);
+
+struct DecodeResult {
+  std::optional<CalibrationRecord> record;  ///< set on success
+  std::optional<StoreError> error;          ///< set on failure
+  bool ok() const { return record.has_value(); }
+};
+
+/// Parses and checks the contents of a calibration file. @p file_name only labels messages.
+/// Errors (StoreError::message = "<file_name>: <json path>: <problem>"):
+/// - Corrupt: empty, larger than kMaxCalibrationFileBytes, not JSON (with the byte offset, line
+///   and column), truncated (the text ends inside the document), a wrong type, a missing or
+///   unknown field, a non-finite number, an unknown unit name, a duplicated key, a value that
+///   fails validate() (e.g. a singular or implausible matrix);
+/// - VersionMismatch: no "schema" or another schema than "glovekit-calibration", or a schema
+///   version whose major number is not kSchemaVersionMajor;
+/// - OtherDevice: @p expected is given and the file's serial number or side differ.
+/// Unknown fields are refused unless the file's minor version is newer than ours (then they are
+/// the appended fields of that version and ignored).
+DecodeResult decode_calibration_json(std::string_view text, std::string_view file_name,
+                                     const std::optional<DeviceIdentity> &expected = std::nullopt);
+
+}  // namespace gk::store
