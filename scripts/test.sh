@@ -33,4 +33,5 @@ export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1"
 build/tsan/tests/api/gk_api_tests
 build/tsan/tests/api/gk_api_alloc_tests
 
+step "firmware: host unit tests, QEMU on-target tests, pty end to end" && bash firmware/test.sh
 step "all tests passed"

@@ -27,7 +27,7 @@ int main(void) {
   uint8_t rx[64];
   uint32_t sweep = 0;
   gk_fw_time_init();
-  gk_fw_usart_init(115200u, GK_FW_APB2_HZ, 0);
+  gk_fw_usart_init(115200u, GK_FW_APB2_HZ, 0, 1);
   gk_fw_usart_link(&link);
   gk_fw_sim_bus_init(&g_sim, &bus);
   g_sim.delay_us = qemu_delay;

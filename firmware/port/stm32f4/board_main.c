@@ -22,7 +22,7 @@ int main(void) {
   uint8_t rx[64];
   (void)gk_fw_clock_init();
   gk_fw_time_init();
-  gk_fw_usart_init(GK_FW_UART_BAUD, GK_FW_APB2_HZ, 1);
+  gk_fw_usart_init(GK_FW_UART_BAUD, GK_FW_APB2_HZ, 1, 0);
   gk_fw_usart_link(&link);
   gk_fw_board_spi_init();
   gk_fw_board_spi_bus(&bus);

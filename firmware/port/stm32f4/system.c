@@ -106,6 +106,7 @@ static uint8_t g_rx[RX_RING];
 static volatile uint32_t g_rx_head; /* written by the interrupt */
 static volatile uint32_t g_rx_tail;
 static volatile uint32_t g_rx_lost;
+static int g_polled_tx;
 
 void USART1_IRQHandler(void) {
   uint32_t sr = USART_SR(USART1_BASE);
@@ -130,7 +131,8 @@ void USART1_IRQHandler(void) {
   }
 }
 
-void gk_fw_usart_init(uint32_t baud, uint32_t pclk_hz, int configure_pins) {
+void gk_fw_usart_init(uint32_t baud, uint32_t pclk_hz, int configure_pins, int polled_tx) {
+  g_polled_tx = polled_tx;
   RCC_APB2ENR |= RCC_APB2ENR_USART1EN;
   if (configure_pins) {
     RCC_AHB1ENR |= RCC_AHB1ENR_GPIOEN(GPIO_PORT_A);
@@ -159,7 +161,25 @@ static void usart_write(void *ctx, const uint8_t *bytes, size_t len) {
     g_tx[g_tx_head] = bytes[i];
     g_tx_head = (g_tx_head + 1u) % TX_RING;
   }
-  USART_CR1(USART1_BASE) |= USART_CR1_TXEIE;
+  if (g_polled_tx) {
+    gk_fw_usart_service();
+  } else {
+    USART_CR1(USART1_BASE) |= USART_CR1_TXEIE;
+  }
+}
+
+void gk_fw_usart_service(void) {
+  uint32_t spins = 0;
+  if (!g_polled_tx) return;
+  /* Bounded: a TXE that never rises (a stub) costs at most this many reads per call. */
+  while (g_tx_tail != g_tx_head && spins < 100000u) {
+    if (USART_SR(USART1_BASE) & USART_SR_TXE) {
+      USART_DR(USART1_BASE) = g_tx[g_tx_tail];
+      g_tx_tail = (g_tx_tail + 1u) % TX_RING;
+    } else {
+      ++spins;
+    }
+  }
 }
 
 void gk_fw_usart_link(gk_fw_link *out) {

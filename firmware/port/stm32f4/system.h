@@ -29,8 +29,12 @@ void gk_fw_delay_us(uint32_t us);
 void gk_fw_reboot_to_bootloader(void);
 void gk_fw_system_reset(void);
 
-/** USART1 (PA9 TX, PA10 RX, AF7) with interrupt-driven TX and RX rings. */
-void gk_fw_usart_init(uint32_t baud, uint32_t pclk_hz, int configure_pins);
+/** USART1 (PA9 TX, PA10 RX, AF7) with TX and RX rings; RX is interrupt-driven, TX too unless
+ *  @p polled_tx: QEMU 7.2's USART model raises no TXE interrupt (its DR write is synchronous and
+ *  only RXNE interrupts), so the QEMU image drains the TX ring by polling TXE. */
+void gk_fw_usart_init(uint32_t baud, uint32_t pclk_hz, int configure_pins, int polled_tx);
+/** Polled TX only: moves queued bytes into DR while TXE is set. Called by write() itself. */
+void gk_fw_usart_service(void);
 /** The link interface over the TX ring. */
 void gk_fw_usart_link(gk_fw_link *out);
 /** Moves received bytes out of the RX ring; returns how many. */

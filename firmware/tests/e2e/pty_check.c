@@ -43,6 +43,9 @@ int main(int argc, char **argv) {
   uint32_t first_seq = 0;
   uint64_t first_t = 0;
   const double deadline = now_s() + 10.0;
+  double next_send = 0.0;
+  int sends = 0;
+  uint16_t start_token = 0;
   if (argc < 2) {
     fprintf(stderr, "usage: %s PTY [frames]\n", argv[0]);
     return 2;
@@ -58,13 +61,21 @@ int main(int argc, char **argv) {
   }
   gk_proto_decoder_init(&dec);
   memset(&cmd, 0, sizeof cmd);
-  cmd.type = GK_PROTO_PKT_CMD_GET_INFO;
-  cmd.body.cmd.token = 0x0101;
-  send_packet(fd, &cmd);
-  cmd.type = GK_PROTO_PKT_CMD_START;
-  cmd.body.cmd.token = 0x0202;
-  send_packet(fd, &cmd);
+  /* Commands go out once the hello proved the USART is up (QEMU drops bytes that arrive before
+   * the guest enabled its receiver), and again every 0.5 s until acknowledged, as the host's
+   * retry rule says (docs/protocol.md "Commands and replies"). */
   while (frames < want && now_s() < deadline) {
+    if (infos > 0 && !acked && now_s() >= next_send) {
+      cmd.type = GK_PROTO_PKT_CMD_GET_INFO;
+      cmd.body.cmd.token = (uint16_t)(0x0100 + sends);
+      send_packet(fd, &cmd);
+      cmd.type = GK_PROTO_PKT_CMD_START;
+      cmd.body.cmd.token = (uint16_t)(0x0200 + sends);
+      send_packet(fd, &cmd);
+      start_token = cmd.body.cmd.token;
+      ++sends;
+      next_send = now_s() + 0.5;
+    }
     struct pollfd pfd = {fd, POLLIN, 0};
     uint8_t buf[4096];
     const uint8_t *p = buf;
@@ -81,8 +92,9 @@ int main(int argc, char **argv) {
         printf("DEVICE_INFO token=%u serial=%s units=%u rate=%u Hz\n", d->token, d->serial,
                d->unit_count, d->sample_rate_hz);
         if (d->unit_count != 18 || strcmp(d->serial, "GK-QEMU-0001") != 0) ++bad;
+        if (infos == 1 && d->token != 0) ++bad; /* the first is the unsolicited hello */
       } else if (pkt.type == GK_PROTO_PKT_ACK) {
-        acked = pkt.body.ack.token == 0x0202;
+        if (pkt.body.ack.token == start_token) acked = 1;
       } else if (pkt.type == GK_PROTO_PKT_RAW_SAMPLES) {
         const gk_proto_raw_samples *s = &pkt.body.raw;
         int16_t a[3];
@@ -114,7 +126,7 @@ int main(int argc, char **argv) {
          (unsigned long long)dec.stats.frames_ok, (unsigned long long)dec.stats.crc_errors,
          (unsigned long long)dec.stats.framing_errors, (unsigned long long)dec.stats.seq_gaps);
   close(fd);
-  if (infos < 1 || !acked || frames < want || bad != 0 || dec.stats.crc_errors != 0) {
+  if (infos < 2 || !acked || frames < want || bad != 0 || dec.stats.crc_errors != 0) {
     fprintf(stderr, "pty_check: FAILED (infos=%d acked=%d frames=%d/%d mismatches=%d)\n", infos,
             acked, frames, want, bad);
     return 1;
