@@ -24,6 +24,16 @@ set(CMAKE_C_FLAGS_MINSIZEREL "-Os -g")
 # Warnings as errors, the repository's set (docs/conventions.md).
 set(GK_FW_WARNINGS -Wall -Wextra -Wconversion -Wshadow -Wpedantic -Werror)
 
+if(GK_FW_TARGET STREQUAL "host")
+  # The host build exists for the tests: AddressSanitizer and UBSan on by default, on every
+  # target below (the protocol code too).
+  option(GK_FW_HOST_SANITIZE "ASan + UBSan in the host build" ON)
+  if(GK_FW_HOST_SANITIZE)
+    add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+    add_link_options(-fsanitize=address,undefined)
+  endif()
+endif()
+
 add_library(gk_fw_protocol STATIC
   ${GK_SDK_SRC}/protocol/gk_protocol.c
   ${GK_SDK_SRC}/protocol/gk_crc32c.c
@@ -76,6 +86,10 @@ elseif(GK_FW_TARGET STREQUAL "qemu")
   gk_fw_image(glovekit-fw-tests ${ld} ${GK_FW_STM32_COMMON} port/qemu/semihost.c
     tests/target/target_tests.c)
   target_link_libraries(glovekit-fw-tests PRIVATE gk_fw_sim)
+  # Instruction counts of the per-frame work (run with -icount shift=0; README.md).
+  gk_fw_image(glovekit-fw-bench ${ld} ${GK_FW_STM32_COMMON} port/qemu/semihost.c
+    tests/target/bench.c)
+  target_link_libraries(glovekit-fw-bench PRIVATE gk_fw_sim)
 elseif(GK_FW_TARGET STREQUAL "host")
   enable_language(CXX)
   set(CMAKE_CXX_STANDARD 20)

@@ -271,7 +271,7 @@ static void handle_frame(gk_fw_device *dev, uint64_t now_us) {
     return;
   }
   type = buf[1];
-  token = n >= 4 ? (uint16_t)(buf[2] | (buf[3] << 8)) : 0u;
+  token = (uint16_t)(n >= 4 ? (buf[2] | (buf[3] << 8)) : 0);
   if (type < 0x80u) return; /* a device-to-host packet: not for us */
   r = gk_proto_parse(&p, buf, n);
   if (r == GK_PROTO_ERR_VERSION) {

@@ -1,0 +1,151 @@
+/* Instruction counts of the per-frame work on the Cortex-M4F, measured in QEMU with
+ * `-icount shift=0`: virtual time then advances exactly 1 ns per executed instruction, and the
+ * SysTick-based microsecond clock reads instructions / 1000. Each figure is the mean over
+ * ITERATIONS runs. Instructions are not cycles (loads take 2, taken branches 2-4, flash wait
+ * states hide behind the ART accelerator): README.md turns them into a cycle budget.
+ * Run: qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial null -icount shift=0
+ *      -semihosting-config enable=on,target=native -kernel build/qemu/glovekit-fw-bench.elf */
+#include <string.h>
+
+#include "app/device.h"
+#include "port/host/ram_flash.h"
+#include "port/qemu/semihost.h"
+#include "port/sim/mpu9250_model.h"
+#include "port/stm32f4/system.h"
+
+#define ITERATIONS 1000u
+
+static const char *dec(uint32_t v) {
+  static char buf[12];
+  char *p = buf + sizeof buf - 1;
+  *p = 0;
+  do {
+    *--p = (char)('0' + v % 10u);
+    v /= 10u;
+  } while (v != 0);
+  return p;
+}
+
+static void report(const char *what, uint64_t t0_us, uint64_t t1_us) {
+  /* (t1 - t0) us of virtual time = 1000 * instructions in total; / ITERATIONS per run. */
+  const uint64_t instr_total = (t1_us - t0_us) * 1000u;
+  gk_fw_semihost_write(what);
+  gk_fw_semihost_write(": ");
+  gk_fw_semihost_write(dec((uint32_t)(instr_total / ITERATIONS)));
+  gk_fw_semihost_write(" instructions\n");
+}
+
+/* A bus that answers every transfer at once, from a plain register array (enough for bring-up
+ * to succeed: WHO_AM_I, read-back, slave-4 DONE, AK8963 WIA) and a fixed burst at ACCEL_XOUT_H:
+ * the application's own cost per unit, without the SPI wire time and the register model. */
+static uint8_t g_regs[128];
+static void fast_transfer(void *ctx, uint8_t string, uint8_t cs, const uint8_t *tx, uint8_t *rx,
+                          size_t len, int fast) {
+  static const uint8_t burst[23] = {0,    0x01, 0x02, 0xFF, 0xF0, 0x08, 0x00, 0x0B,
+                                    0xB8, 0x00, 0x10, 0xFF, 0xEC, 0x01, 0x48, 0x01,
+                                    0x64, 0x00, 0xCE, 0xFF, 0xC8, 0x00, 0x10};
+  const uint8_t addr = (uint8_t)(tx[0] & 0x7Fu);
+  size_t i;
+  (void)ctx;
+  (void)string;
+  (void)cs;
+  (void)fast;
+  if (!(tx[0] & 0x80u)) {
+    for (i = 1; i < len; ++i) g_regs[(addr + i - 1u) & 0x7Fu] = tx[i];
+    return;
+  }
+  if (rx == NULL) return;
+  if (addr == 0x3Bu) {
+    memcpy(rx, burst, len < sizeof burst ? len : sizeof burst);
+    return;
+  }
+  g_regs[0x75] = 0x71u; /* WHO_AM_I */
+  g_regs[0x36] = 0x40u; /* I2C_MST_STATUS: SLV4_DONE */
+  g_regs[0x35] = 0x48u; /* SLV4_DI: what the AK8963's WIA reads */
+  for (i = 1; i < len; ++i) rx[i] = g_regs[(addr + i - 1u) & 0x7Fu];
+}
+static void no_delay(void *ctx, uint32_t us) {
+  (void)ctx;
+  (void)us;
+}
+
+static size_t big_space(void *ctx) {
+  (void)ctx;
+  return 1u << 20;
+}
+static uint32_t g_sink;
+static void sink_write(void *ctx, const uint8_t *b, size_t n) {
+  (void)ctx;
+  g_sink += b[n - 1]; /* the bytes are "sent"; the UART driver's copy is counted separately */
+}
+
+static gk_fw_device g_dev;
+static gk_fw_sim_bus g_sim;
+static gk_fw_ram_flash g_fs;
+static uint8_t g_mem[2u * 8192u];
+
+int main(void) {
+  gk_fw_spi_bus bus = {fast_transfer, no_delay, NULL};
+  gk_fw_spi_bus model_bus;
+  gk_fw_flash flash;
+  gk_fw_link link = {big_space, sink_write, NULL};
+  const gk_fw_identity id = {"GK-BENCH", 1u, 0};
+  gk_proto_raw_samples frame;
+  uint8_t out[GK_PROTO_MAX_FRAME_BYTES];
+  uint8_t rx[GK_FW_MPU_BURST_BYTES + 1u];
+  gk_proto_raw_unit unit;
+  uint64_t t0;
+  uint32_t i;
+  size_t n = 0;
+  gk_fw_time_init();
+  gk_fw_ram_flash_init(&g_fs, g_mem, 8192u, &flash);
+  gk_fw_device_init(&g_dev, &id, &link, &bus, &flash);
+  if (gk_fw_units_present(&g_dev.units) != 18) {
+    gk_fw_semihost_write("bench: the instant bus did not bring the units up\n");
+    gk_fw_semihost_exit(1);
+  }
+  gk_fw_semihost_write("per-frame work, 18 units, mean of 1000 runs (QEMU -icount shift=0)\n");
+
+  /* Calibration of the method: a loop of exactly 2 instructions (subs, bne) run 1000 times. */
+  t0 = gk_fw_now_us();
+  for (i = 0; i < ITERATIONS; ++i) {
+    uint32_t k = 1000u;
+    __asm volatile("1: subs %0, %0, #1\n bne 1b" : "+r"(k) : : "cc");
+  }
+  report("check: 1000 x 2-instruction loop (expect about 2000)", t0, gk_fw_now_us());
+
+  memset(&frame, 0, sizeof frame);
+  gk_fw_units_sweep(&g_dev.units, &frame);
+  t0 = gk_fw_now_us();
+  for (i = 0; i < ITERATIONS; ++i) {
+    frame.seq = i;
+    (void)gk_proto_encode_raw_samples(out, sizeof out, &n, &frame);
+  }
+  report("encode RAW_SAMPLES frame (CRC-32C + COBS, 366 B)", t0, gk_fw_now_us());
+
+  memcpy(rx, out, sizeof rx);
+  t0 = gk_fw_now_us();
+  for (i = 0; i < ITERATIONS; ++i) gk_fw_mpu9250_decode_burst(rx, 1, &unit);
+  report("decode one unit's 22-byte burst", t0, gk_fw_now_us());
+
+  t0 = gk_fw_now_us();
+  for (i = 0; i < ITERATIONS; ++i) gk_fw_units_sweep(&g_dev.units, &frame);
+  report("sweep of 18 units (driver, instant bus)", t0, gk_fw_now_us());
+
+  g_dev.streaming = 1;
+  t0 = gk_fw_now_us();
+  for (i = 0; i < ITERATIONS; ++i) {
+    g_dev.stream_start_us = 0;
+    g_dev.frame_index = 0;
+    (void)gk_fw_device_poll(&g_dev, 0);
+  }
+  report("whole frame: sweep + encode + queue (instant bus)", t0, gk_fw_now_us());
+
+  /* The register model's cost, for reading the QEMU image's figures (not on the board). */
+  gk_fw_sim_bus_init(&g_sim, &model_bus);
+  gk_fw_device_init(&g_dev, &id, &link, &model_bus, &flash);
+  t0 = gk_fw_now_us();
+  for (i = 0; i < ITERATIONS; ++i) gk_fw_units_sweep(&g_dev.units, &frame);
+  report("sweep of 18 units through the register model (QEMU image only)", t0, gk_fw_now_us());
+  gk_fw_semihost_exit(g_sink == 0xFFFFFFFFu ? 1u : 0u);
+}
