@@ -2,6 +2,8 @@
 // decoded by the SDK's decoder (sdk/src/protocol), units modelled at register level.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "fw_test_support.hpp"
 
 extern "C" {
@@ -346,6 +348,43 @@ TEST_F(Device, FallingBehindRestartsTheScheduleInsteadOfBursting) {
   EXPECT_EQ(gk_fw_device_poll(&rig.dev, 55000), 1);
   EXPECT_EQ(gk_fw_device_poll(&rig.dev, 55001), 0);
   EXPECT_EQ(gk_fw_device_frame_due(&rig.dev, 65000), 1);
+}
+
+}  // namespace
+
+namespace {
+
+// Arbitrary bytes from the host (noise on the link, a confused host): the device never hangs
+// or crashes, every reply it sends is a valid frame, and a good command afterwards still works.
+TEST(DeviceNoise, RandomBytesNeverBreakTheCommandPath) {
+  gk::fw::test::Rig rig;
+  rig.boot();
+  rig.take();
+  std::uint32_t x = 12345;
+  std::vector<std::uint8_t> noise(200000);
+  for (auto &b : noise) {
+    x = x * 1664525u + 1013904223u;  // LCG: the same bytes every run
+    const std::uint8_t v = static_cast<std::uint8_t>(x >> 24);
+    b = v < 16 ? 0 : v;  // frequent delimiters, so many short "frames" reach the parser
+  }
+  for (std::size_t off = 0; off < noise.size(); off += 997) {
+    const std::size_t n = std::min<std::size_t>(997, noise.size() - off);
+    gk_fw_device_rx(&rig.dev, noise.data() + off, n, off);
+  }
+  const auto replies = rig.take();
+  EXPECT_EQ(rig.decoder.stats.crc_errors, 0u);
+  EXPECT_EQ(rig.decoder.stats.framing_errors, 0u);
+  for (const auto &p : replies) {
+    EXPECT_TRUE(p.type == GK_PROTO_PKT_NACK || p.type == GK_PROTO_PKT_ACK ||
+                p.type == GK_PROTO_PKT_DEVICE_INFO || p.type == GK_PROTO_PKT_TIME_SYNC_REPLY ||
+                p.type == GK_PROTO_PKT_CALIB_DATA || p.type == GK_PROTO_PKT_RAW_SAMPLES);
+  }
+  gk_fw_device_rx(&rig.dev, std::vector<std::uint8_t>{0}.data(), 1, 0);  // end any partial frame
+  rig.take();
+  const auto r = rig.command(gk::fw::test::plain(GK_PROTO_PKT_CMD_GET_INFO, 0x7777));
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].body.device_info.token, 0x7777);
+  EXPECT_GT(rig.dev.stats.rx_bad_frames, 1000u);  // the noise was seen and dropped
 }
 
 }  // namespace
