@@ -3,4 +3,10 @@ gk_test(gk_calibration_tests
   SOURCES sensor_model_test.cpp ellipsoid_fit_test.cpp gyro_bias_test.cpp session_test.cpp
           alloc_counter.cpp
   LIBS gk_calibration)
+# The guided calibration of a side (gyro gain fit, SideSensorCalibration, GyroBiasCalibration), on
+# synthetic data and on the simulated glove's wizard motion.
+gk_test(gk_side_calibration_tests
+  SOURCES gyro_gain_test.cpp side_calibration_test.cpp side_calibration_sim_test.cpp
+          alloc_counter.cpp
+  LIBS gk_calibration gk_sim)
 gk_bench_sources(bm_calibration.cpp LIBS gk_calibration)
