@@ -16,9 +16,9 @@ using skeleton::Side;
 
 namespace {
 
-constexpr std::array<std::string_view, 10> kMotionNames = {
+constexpr std::array<std::string_view, 11> kMotionNames = {
     "calibration", "finger_waves",       "fist", "pinch",   "wrist_circles", "pronation",
-    "arm_swing",   "sensor_calibration", "rest", "default",
+    "arm_swing",   "sensor_calibration", "rest", "default", "wizard",
 };
 
 // Quintic smoothstep 10u^3 - 15u^4 + 6u^5: the minimum-jerk profile; value 0 -> 1 with first and
@@ -429,9 +429,28 @@ void block(ScriptBuilder &b, MotionKind kind) {
       block_rest(b);
       break;
     case MotionKind::Default:
+    case MotionKind::Wizard:
       break;  // composed by Motion::build
   }
 }
+
+// The pose calibration first, then the sensor-calibration sweep, then a seeded mix until
+// duration_s.
+void compose_default(ScriptBuilder &b, double duration_s) {
+  block_calibration(b);
+  block_sensor_calibration(b, 30.0);
+  std::array<MotionKind, 7> mix = {
+      MotionKind::FingerWaves, MotionKind::Fist,     MotionKind::Pinch, MotionKind::WristCircles,
+      MotionKind::Pronation,   MotionKind::ArmSwing, MotionKind::Rest};
+  while (b.now() < duration_s) {
+    std::shuffle(mix.begin(), mix.end(), b.rng());
+    for (MotionKind k : mix) block(b, k);
+  }
+}
+
+// Length of the wizard's still step: the gyro-bias step needs ~2 s of rest samples, and rest is
+// declared 0.5 s after the unit stops; 4 s leave margin for a slower detector.
+constexpr double kWizardStill_s = 4.0;
 
 }  // namespace
 
@@ -452,21 +471,20 @@ Motion Motion::build(const MotionParams &params, const skeleton::JointLimits &li
       b.start_at(JointAngles::n_pose());
       block_calibration(b);
       break;
-    case MotionKind::Default: {
-      // Pose calibration first, then the sensor-calibration sweep, then a seeded mix.
+    case MotionKind::Default:
       b.start_at(JointAngles::n_pose());
-      block_calibration(b);
-      block_sensor_calibration(b, 30.0);
-      std::array<MotionKind, 7> mix = {MotionKind::FingerWaves, MotionKind::Fist,
-                                       MotionKind::Pinch,       MotionKind::WristCircles,
-                                       MotionKind::Pronation,   MotionKind::ArmSwing,
-                                       MotionKind::Rest};
-      while (b.now() < params.duration_s) {
-        std::shuffle(mix.begin(), mix.end(), b.rng());
-        for (MotionKind k : mix) block(b, k);
-      }
+      compose_default(b, params.duration_s);
       break;
-    }
+    case MotionKind::Wizard:
+      // The wizard's steps in order: sensor calibration (holds covering the sphere, ending in
+      // the rest pose), the gyro bias (perfectly still), then the default motion, whose first
+      // block is the pose calibration (N-pose, forward pose). The holds draw nothing from the
+      // seeded generator, so what follows is Default's script for the same seed, 60.5 s later.
+      b.start_at(rest_pose());
+      block_sensor_calibration_holds(b);
+      b.hold(kWizardStill_s, "gyro_bias");
+      compose_default(b, params.duration_s);
+      break;
     default:
       b.start_at(params.kind == MotionKind::ArmSwing || params.kind == MotionKind::Rest ||
                          params.kind == MotionKind::SensorCalibration

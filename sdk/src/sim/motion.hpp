@@ -30,6 +30,9 @@ enum class MotionKind : std::uint8_t {
   SensorCalibration,  ///< 20 still holds (1.25 s) in orientations covering the sphere
   Rest,               ///< arms hanging relaxed, tiny drift
   Default,            ///< Calibration, a 30 s non-stop orientation sweep, then a seeded mix
+  /// The calibration wizard's steps: the SensorCalibration holds (56.5 s), 4 s perfectly still
+  /// ("gyro_bias"), then Default (which starts with the N-pose and forward-pose holds).
+  Wizard,
 };
 
 std::string_view motion_name(MotionKind kind);
