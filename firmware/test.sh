@@ -12,7 +12,9 @@ step "build host and qemu"
 ./build.sh qemu >/dev/null
 
 step "host unit tests"
-ctest --test-dir build/host --output-on-failure -j 2 | tail -n 3
+# One process for all tests (ctest --test-dir build/host runs them one by one, 30x slower
+# under ASan start-up costs).
+build/host/gk_fw_host_tests --gtest_brief=1
 
 step "on-target tests in QEMU (semihosting)"
 timeout 60 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial null \
