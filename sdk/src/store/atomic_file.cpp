@@ -219,6 +219,13 @@ std::optional<StoreError> write_file_atomically(const std::filesystem::path &pat
 
   struct stat st {};
   if (::lstat(path.c_str(), &st) == 0) {
+    struct stat target {};
+    if (::stat(path.c_str(), &target) != 0 || !S_ISREG(target.st_mode)) {
+      ::unlink(tmp.c_str());
+      return StoreError{
+          StoreErrorCode::Io,
+          fmt::format("{}: exists and is not a regular file; not replacing it", path.string())};
+    }
     const std::filesystem::path bak = backup_path(path);
     std::filesystem::path bak_tmp = dir / (name + ".bak.tmp-" + pid);
     if (::link(path.c_str(), bak_tmp.c_str()) != 0) {
@@ -240,6 +247,10 @@ std::optional<StoreError> write_file_atomically(const std::filesystem::path &pat
       ::unlink(tmp.c_str());
       return io_error(bak, "cannot rename the backup into place", err);
     }
+    // rename() does nothing when both names are links to one file (a save killed right after
+    // step 8 leaves the backup and the file as one inode); the backup then already holds the
+    // current bytes, and the extra name goes.
+    ::unlink(bak_tmp.c_str());
     reached(SaveStep::BackupInPlace);
   } else if (errno != ENOENT) {
     err = errno;

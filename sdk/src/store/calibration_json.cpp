@@ -376,6 +376,16 @@ class DuplicateKeyFinder {
     return true;
   }
   const std::optional<std::string> &duplicate() const { return duplicate_; }
+  /// Path of the value being parsed when the parser stopped (the next element of an array).
+  std::string pending_value_path() const {
+    std::string p;
+    for (std::size_t i = 0; i < frames_.size(); ++i) {
+      const Frame &f = frames_[i];
+      const long element = f.element + (i + 1 == frames_.size() ? 1 : 0);
+      p = f.is_array ? fmt::format("{}[{}]", p, element) : join(p, f.key);
+    }
+    return p;
+  }
 
  private:
   struct Frame {
@@ -415,12 +425,17 @@ std::pair<std::size_t, std::size_t> line_column(std::string_view text, std::size
 // nlohmann's message without its "[json.exception.parse_error.101] parse error at line 1, column
 // 2: " prefix (we give our own position).
 std::string parse_reason(const std::string &what) {
-  const std::size_t column = what.find("column ");
-  if (column != std::string::npos) {
-    const std::size_t colon = what.find(": ", column);
-    if (colon != std::string::npos) return what.substr(colon + 2);
+  std::string reason = what;
+  if (!reason.empty() && reason[0] == '[') {
+    const std::size_t close = reason.find("] ");
+    if (close != std::string::npos) reason.erase(0, close + 2);
   }
-  return what;
+  const std::size_t column = reason.find("column ");
+  if (column != std::string::npos) {
+    const std::size_t colon = reason.find(": ", column);
+    if (colon != std::string::npos) reason.erase(0, colon + 2);
+  }
+  return reason;
 }
 
 CalibrationRecord decode(std::string_view text, const std::optional<DeviceIdentity> &expected) {
@@ -447,6 +462,10 @@ CalibrationRecord decode(std::string_view text, const std::optional<DeviceIdenti
     const auto [line, column] = line_column(text, offset);
     corrupt("", fmt::format("corrupt JSON at byte {} (line {}, column {}): {}", offset, line,
                             column, parse_reason(e.what())));
+  } catch (const nlohmann::json::out_of_range &e) {
+    // The lexer refuses a number beyond the range of a double (e.g. 1e999) with error 406.
+    corrupt(duplicates.pending_value_path(),
+            fmt::format("non-finite number ({})", parse_reason(e.what())));
   }
   if (duplicates.duplicate()) corrupt(*duplicates.duplicate(), "duplicated key");
   if (!root.is_object()) corrupt("", fmt::format("expected a JSON object, {}", found(root)));

@@ -1,0 +1,293 @@
+// Bad calibration files (issue 6, "Bad input, nothing lost"): each gives the right error, naming
+// the file, the JSON path and the problem, and leaves the file exactly as it was (bytes and
+// modification time) with no other file appearing.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <fcntl.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "store/calibration_store.hpp"
+#include "store/test_records.hpp"
+
+namespace gk::store {
+namespace {
+
+using Json = nlohmann::ordered_json;
+using skeleton::Side;
+using test::kTestSerial;
+using test::make_record;
+
+std::string read_bytes(const std::filesystem::path &p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::set<std::string> listing(const std::filesystem::path &dir) {
+  std::set<std::string> names;
+  for (const auto &e : std::filesystem::directory_iterator(dir)) {
+    names.insert(e.path().filename().string());
+  }
+  return names;
+}
+
+class BadFile : public ::testing::Test {
+ protected:
+  BadFile() : store_(dir_.path() / "cfg") {}
+
+  std::filesystem::path path() const { return store_.path_for(kTestSerial, Side::Left); }
+
+  std::string good_text() const { return encode_calibration_json(make_record(30)); }
+
+  Json good_json() const { return Json::parse(good_text()); }
+
+  // Writes @p bytes as the device's file, with a fixed modification time in the past.
+  void put(const std::string &bytes) {
+    std::filesystem::create_directories(path().parent_path());
+    std::ofstream(path(), std::ios::binary | std::ios::trunc) << bytes;
+    const timespec times[2] = {{1600000000, 111111111}, {1600000000, 123456789}};
+    ASSERT_EQ(::utimensat(AT_FDCWD, path().c_str(), times, 0), 0);
+    bytes_ = bytes;
+  }
+  void put(const Json &j) { put(j.dump(2)); }
+
+  // Loads and checks the error; returns its message. The file must be untouched.
+  std::string expect_error(StoreErrorCode code, const std::vector<std::string> &needles) {
+    const auto before = listing(path().parent_path());
+    const LoadResult r = store_.load(kTestSerial, Side::Left);
+    EXPECT_FALSE(r.ok());
+    if (r.ok()) return {};
+    EXPECT_EQ(store_error_code_name(r.error->code), store_error_code_name(code))
+        << r.error->message;
+    const std::string &m = r.error->message;
+    EXPECT_EQ(m.rfind(path().string() + ": ", 0), 0u)
+        << "message does not start with the file: " << m;
+    for (const std::string &n : needles) EXPECT_NE(m.find(n), std::string::npos) << m;
+    EXPECT_EQ(read_bytes(path()), bytes_);
+    struct stat st {};
+    EXPECT_EQ(::stat(path().c_str(), &st), 0);
+    EXPECT_EQ(st.st_mtim.tv_sec, 1600000000);
+    EXPECT_EQ(st.st_mtim.tv_nsec, 123456789);
+    EXPECT_EQ(listing(path().parent_path()), before);
+    return m;
+  }
+
+  test::ScratchDir dir_;
+  CalibrationStore store_;
+  std::string bytes_;
+};
+
+TEST_F(BadFile, CorruptJsonGivesTheByteOffset) {
+  std::string text = good_text();
+  const std::size_t at = text.find("\"units\"");
+  text.insert(at, "@");
+  put(text);
+  expect_error(StoreErrorCode::Corrupt, {"corrupt JSON at byte " + std::to_string(at), "line "});
+}
+
+TEST_F(BadFile, TruncatedFile) {
+  const std::string text = good_text();
+  for (std::size_t length : {text.size() / 2, std::size_t{1}, text.size() - 3}) {
+    put(text.substr(0, length));
+    expect_error(StoreErrorCode::Corrupt, {"truncated"});
+  }
+}
+
+TEST_F(BadFile, EmptyFile) {
+  put(std::string());
+  expect_error(StoreErrorCode::Corrupt, {"truncated: the file is empty"});
+}
+
+TEST_F(BadFile, WrongTypeNamesTheJsonPath) {
+  Json j = good_json();
+  j["units"]["index_distal"]["accel"]["correction"][2][1] = "0.5";
+  put(j);
+  expect_error(StoreErrorCode::Corrupt,
+               {"units.index_distal.accel.correction[2][1]: expected a number, found string"});
+}
+
+TEST_F(BadFile, WrongShapeAndIntegerFields) {
+  Json j = good_json();
+  j["units"]["hand"]["mag"]["bias_uT"] = Json::array({1.0, 2.0});
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"units.hand.mag.bias_uT: expected 3 elements, found 2"});
+  j = good_json();
+  j["units"]["hand"]["ranges"]["gyro_full_scale_dps"] = 300;
+  put(j);
+  expect_error(StoreErrorCode::Corrupt,
+               {"units.hand.ranges.gyro_full_scale_dps: 300 is not one of 250"});
+  j = good_json();
+  j["device"]["hardware_id"] = 1.5;
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"device.hardware_id: expected an integer"});
+  j = good_json();
+  j["units"]["hand"]["ranges"]["mag_asa"][0] = 256;
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"units.hand.ranges.mag_asa[0]: 256 is outside [0, 255]"});
+}
+
+TEST_F(BadFile, MissingField) {
+  Json j = good_json();
+  j["units"]["hand"]["mag"].erase("field_norm_uT");
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"units.hand.mag.field_norm_uT: missing field"});
+  j = good_json();
+  j.erase("device");
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"device: missing field"});
+}
+
+TEST_F(BadFile, UnknownFieldOfTheSameVersion) {
+  Json j = good_json();
+  j["units"]["hand"]["accel"]["bias_m_s"] = Json::array({0.0, 0.0, 0.0});  // a typo
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"units.hand.accel.bias_m_s: unknown field"});
+}
+
+TEST_F(BadFile, NonFiniteNumbers) {
+  std::string text = good_text();
+  const std::string key = "\"field_norm_uT\": ";
+  const std::size_t at = text.find(key) + key.size();
+  const std::size_t end = text.find_first_of(",\n", at);
+  text.replace(at, end - at, "1e999");
+  put(text);
+  expect_error(StoreErrorCode::Corrupt, {".mag.field_norm_uT: non-finite number"});
+
+  Json j = good_json();
+  j["units"]["forearm"]["gyro"]["bias_rad_s"][0] = nullptr;  // what dump() makes of a NaN
+  put(j);
+  expect_error(StoreErrorCode::Corrupt,
+               {"units.forearm.gyro.bias_rad_s[0]: expected a number, found null"});
+}
+
+TEST_F(BadFile, ForeignSchema) {
+  Json j = good_json();
+  j["schema"] = "vendor-x-imu-offsets";
+  put(j);
+  expect_error(StoreErrorCode::VersionMismatch,
+               {"schema: foreign schema \"vendor-x-imu-offsets\"", "glovekit-calibration"});
+  put(std::string(R"({"name": "something else", "values": [1, 2, 3]})"));
+  expect_error(StoreErrorCode::VersionMismatch, {"not a GloveKit calibration file"});
+  put(std::string("[1, 2, 3]"));
+  expect_error(StoreErrorCode::Corrupt, {"expected a JSON object, found array"});
+}
+
+TEST_F(BadFile, NewerMajorVersion) {
+  Json j = good_json();
+  j["version"] = "2.0";
+  j["units"] = "a layout this library does not know";
+  put(j);
+  expect_error(StoreErrorCode::VersionMismatch,
+               {"version: schema version 2.0 is not readable", "newer GloveKit"});
+  j["version"] = "one";
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"version: \"one\" is not of the form major.minor"});
+}
+
+TEST_F(BadFile, NewerMinorVersionWithAppendedFieldsLoads) {
+  Json j = good_json();
+  j["version"] = "1.7";
+  j["units"]["hand"]["temperature_C"] = 31.5;
+  j["appended_in_1_7"] = Json::object();
+  put(j);
+  const LoadResult r = store_.load(kTestSerial, Side::Left);
+  ASSERT_TRUE(r.ok()) << r.error->message;
+  EXPECT_TRUE(bit_identical(*r.record, make_record(30)));
+  EXPECT_EQ(read_bytes(path()), bytes_);
+}
+
+TEST_F(BadFile, OtherDevice) {
+  Json j = good_json();
+  j["device"]["serial"] = "GK-OTHER-0002";
+  put(j);
+  expect_error(StoreErrorCode::OtherDevice, {"serial number \"GK-OTHER-0002\""});
+  j = good_json();
+  j["device"]["side"] = "right";
+  put(j);
+  expect_error(StoreErrorCode::OtherDevice, {"right glove", "not to the left glove"});
+  // Serials that sanitise to the same file name are told apart by the file's own field.
+  put(good_text());
+  const LoadResult r = store_.load("GK-TEST_0001", Side::Left);
+  ASSERT_EQ(store_.path_for("GK-TEST_0001", Side::Left), path());
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error->code, StoreErrorCode::OtherDevice);
+}
+
+TEST_F(BadFile, UnknownUnitName) {
+  Json j = good_json();
+  j["units"]["pinky_toe"] = j["units"]["hand"];
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"units.pinky_toe: unknown unit name \"pinky_toe\""});
+}
+
+TEST_F(BadFile, SingularAndImplausibleMatrices) {
+  Json j = good_json();
+  j["units"]["hand"]["accel"]["correction"] = Json::array(
+      {Json::array({1.0, 0.0, 0.0}), Json::array({2.0, 0.0, 0.0}), Json::array({0.0, 0.0, 1.0})});
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"units.hand.accel.correction: matrix is not invertible"});
+  j = good_json();
+  j["units"]["hand"]["gyro"]["correction"] = Json::array(
+      {Json::array({5.0, 0.0, 0.0}), Json::array({0.0, 1.0, 0.0}), Json::array({0.0, 0.0, 1.0})});
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"units.hand.gyro.correction: implausible matrix"});
+  j = good_json();
+  j["units"]["hand"]["accel"]["bias_m_s2"][2] = 1000.0;
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"units.hand.accel.bias_m_s2[2]: implausible bias"});
+}
+
+TEST_F(BadFile, DuplicatedKey) {
+  std::string text = good_text();
+  const std::string key = "\"serial\": ";
+  text.insert(text.find(key), "\"serial\": \"GK-SHADOW\",\n    ");
+  put(text);
+  expect_error(StoreErrorCode::Corrupt, {"device.serial: duplicated key"});
+}
+
+TEST_F(BadFile, BadPoseQuaternion) {
+  Json j = good_json();
+  j["pose"]["units"]["hand"]["q_segment_from_imu_wxyz"] = Json::array({0.5, 0.5, 0.5, 0.6});
+  put(j);
+  expect_error(StoreErrorCode::Corrupt,
+               {"pose.units.hand.q_segment_from_imu_wxyz: not a unit quaternion"});
+}
+
+TEST_F(BadFile, FileTooLarge) {
+  put(good_text() + std::string(kMaxCalibrationFileBytes, ' '));
+  expect_error(StoreErrorCode::Corrupt, {"larger than any calibration file"});
+}
+
+TEST_F(BadFile, NotARegularFile) {
+  std::filesystem::create_directories(path());
+  const LoadResult r = store_.load(kTestSerial, Side::Left);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error->code, StoreErrorCode::Io);
+  EXPECT_NE(r.error->message.find(path().string()), std::string::npos);
+}
+
+TEST_F(BadFile, MissingFileIsNotFoundAndCreatesNothing) {
+  const LoadResult r = store_.load(kTestSerial, Side::Left);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error->code, StoreErrorCode::NotFound);
+  EXPECT_NE(r.error->message.find(path().string()), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(store_.directory()));  // a load creates no directory
+}
+
+TEST(StoreErrorCodes, MapOntoCResults) {
+  EXPECT_EQ(to_gk_result(StoreErrorCode::NotFound), GK_ERROR_NOT_FOUND);
+  EXPECT_EQ(to_gk_result(StoreErrorCode::Corrupt), GK_ERROR_CORRUPT_DATA);
+  EXPECT_EQ(to_gk_result(StoreErrorCode::VersionMismatch), GK_ERROR_VERSION_MISMATCH);
+  EXPECT_EQ(to_gk_result(StoreErrorCode::OtherDevice), GK_ERROR_CORRUPT_DATA);
+  EXPECT_EQ(to_gk_result(StoreErrorCode::Invalid), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(to_gk_result(StoreErrorCode::Io), GK_ERROR_IO);
+}
+
+}  // namespace
+}  // namespace gk::store

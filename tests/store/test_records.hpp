@@ -1,0 +1,33 @@
+// Records and scratch directories shared by the store tests and gk_store_save_child.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "store/calibration_record.hpp"
+
+namespace gk::store::test {
+
+inline constexpr const char *kTestSerial = "GK-TEST/0001";
+
+/// A valid record that differs from any other seed's in (nearly) every double: corrections near
+/// identity with full 53-bit mantissas, biases, quality figures, a pose calibration for even
+/// seeds, two units left out (which ones depends on the seed). Deterministic.
+CalibrationRecord make_record(std::uint64_t seed, const std::string &serial = kTestSerial,
+                              skeleton::Side side = skeleton::Side::Left);
+
+/// A fresh, empty directory under the system's temporary directory; removed by the destructor.
+class ScratchDir {
+ public:
+  ScratchDir();
+  ~ScratchDir();
+  ScratchDir(const ScratchDir &) = delete;
+  ScratchDir &operator=(const ScratchDir &) = delete;
+  const std::filesystem::path &path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+}  // namespace gk::store::test
