@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The firmware's tests: host unit tests, on-target tests in QEMU (semihosting exit status) and
+# The firmware's tests: the three builds, host unit tests, on-target tests in QEMU (semihosting exit status) and
 # the end-to-end run over the QEMU image's USART pty. Called by scripts/test.sh.
 # Usage: firmware/test.sh
 set -euo pipefail
@@ -7,9 +7,13 @@ here="$(cd "$(dirname "$0")" && pwd)"
 cd "$here"
 step() { printf -- '-- firmware: %s (%s)\n' "$1" "$(date +%H:%M:%S)"; }
 
-step "build host and qemu"
+step "build host, qemu and board"
 ./build.sh host >/dev/null
 ./build.sh qemu >/dev/null
+# The board image has no test that runs it (no CCM in QEMU 7.2, no hardware here), but it must
+# keep building and fitting: its size is printed for the record.
+./build.sh board >/dev/null
+arm-none-eabi-size build/board/glovekit-fw.elf
 
 step "host unit tests"
 # One process for all tests (ctest --test-dir build/host runs them one by one, 30x slower

@@ -41,6 +41,7 @@
 #define RCC_CR_PLLON (1u << 24)
 #define RCC_CR_PLLRDY (1u << 25)
 #define RCC_PLLCFGR_PLLSRC_HSE (1u << 22)
+#define RCC_PLLCFGR_RESERVED 0xF0BC8000u /* bits 31:28, 23, 21:18, 15: keep at reset value */
 #define RCC_PLLCFGR_PLLM_SHIFT 0
 #define RCC_PLLCFGR_PLLN_SHIFT 6
 #define RCC_PLLCFGR_PLLP_SHIFT 16 /* 0: /2, 1: /4, 2: /6, 3: /8 */

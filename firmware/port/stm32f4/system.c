@@ -15,9 +15,9 @@ int gk_fw_clock_init(void) {
   }
   if (!(RCC_CR & RCC_CR_HSERDY)) return -1;
   /* 8 MHz / M 8 = 1 MHz; * N 336 = 336 MHz VCO; / P 2 = 168 MHz SYSCLK; / Q 7 = 48 MHz USB. */
-  RCC_PLLCFGR = (8u << RCC_PLLCFGR_PLLM_SHIFT) | (336u << RCC_PLLCFGR_PLLN_SHIFT) |
-                (0u << RCC_PLLCFGR_PLLP_SHIFT) | RCC_PLLCFGR_PLLSRC_HSE |
-                (7u << RCC_PLLCFGR_PLLQ_SHIFT);
+  RCC_PLLCFGR = (RCC_PLLCFGR & RCC_PLLCFGR_RESERVED) | (8u << RCC_PLLCFGR_PLLM_SHIFT) |
+                (336u << RCC_PLLCFGR_PLLN_SHIFT) | (0u << RCC_PLLCFGR_PLLP_SHIFT) |
+                RCC_PLLCFGR_PLLSRC_HSE | (7u << RCC_PLLCFGR_PLLQ_SHIFT);
   RCC_CR |= RCC_CR_PLLON;
   for (i = 0; i < READY_SPINS && !(RCC_CR & RCC_CR_PLLRDY); ++i) {
   }
