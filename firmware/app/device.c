@@ -252,7 +252,7 @@ static void handle_command(gk_fw_device *dev, const gk_proto_packet *p, uint64_t
 }
 
 /* One received frame body (between delimiters, still COBS-encoded). */
-static void handle_frame(gk_fw_device *dev, uint64_t now_us) {
+static void handle_frame(gk_fw_device *dev, uint64_t rx_us, uint64_t now_us) {
   uint8_t *buf = dev->rx_buf;
   size_t n = 0;
   gk_proto_packet p;
@@ -295,10 +295,11 @@ static void handle_frame(gk_fw_device *dev, uint64_t now_us) {
     nack(dev, token, type, GK_PROTO_NACK_MALFORMED);
     return;
   }
-  handle_command(dev, &p, now_us, now_us);
+  handle_command(dev, &p, rx_us, now_us);
 }
 
-void gk_fw_device_rx(gk_fw_device *dev, const uint8_t *bytes, size_t len, uint64_t now_us) {
+void gk_fw_device_rx(gk_fw_device *dev, const uint8_t *bytes, size_t len, uint64_t rx_us,
+                     uint64_t now_us) {
   size_t i;
   for (i = 0; i < len; ++i) {
     const uint8_t b = bytes[i];
@@ -306,7 +307,7 @@ void gk_fw_device_rx(gk_fw_device *dev, const uint8_t *bytes, size_t len, uint64
       if (dev->rx_overflow) {
         ++dev->stats.rx_bad_frames;
       } else if (dev->rx_len > 0) {
-        handle_frame(dev, now_us);
+        handle_frame(dev, rx_us, now_us);
       }
       dev->rx_len = 0;
       dev->rx_overflow = 0;

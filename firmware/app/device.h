@@ -73,9 +73,12 @@ typedef struct gk_fw_device {
 void gk_fw_device_init(gk_fw_device *dev, const gk_fw_identity *identity, const gk_fw_link *link,
                        const gk_fw_spi_bus *bus, const gk_fw_flash *flash);
 
-/** Bytes received from the host; @p now_us is the device clock when they arrived (the
- *  TIME_SYNC receive stamp). Every complete command is answered before this returns. */
-void gk_fw_device_rx(gk_fw_device *dev, const uint8_t *bytes, size_t len, uint64_t now_us);
+/** Bytes received from the host. @p rx_us is the device clock when the last byte (normally a
+ *  frame's closing 0x00) arrived: TIME_SYNC's device_rx_t_us. @p now_us is the clock now: the
+ *  replies' device_tx_t_us and the START schedule. Every complete command is answered before
+ *  this returns. */
+void gk_fw_device_rx(gk_fw_device *dev, const uint8_t *bytes, size_t len, uint64_t rx_us,
+                     uint64_t now_us);
 
 /** 1 when a sample frame is due at @p now_us (streaming and the schedule says so). */
 int gk_fw_device_frame_due(const gk_fw_device *dev, uint64_t now_us);

@@ -164,13 +164,14 @@ TEST_F(Device, TimeSyncEchoesHostTimeAndStampsReceive) {
   gk_proto_packet c{};
   c.type = GK_PROTO_PKT_CMD_TIME_SYNC;
   c.body.time_sync = {31, -123456789012345LL};
+  rig.reply_delay_us = 15;  // the main loop got to the frame 15 us after its delimiter
   const auto r = rig.command(c, 777777);
   ASSERT_EQ(r.size(), 1u);
   ASSERT_EQ(r[0].type, GK_PROTO_PKT_TIME_SYNC_REPLY);
   EXPECT_EQ(r[0].body.time_sync_reply.token, 31);
   EXPECT_EQ(r[0].body.time_sync_reply.host_t_ns, -123456789012345LL);
   EXPECT_EQ(r[0].body.time_sync_reply.device_rx_t_us, 777777u);
-  EXPECT_GE(r[0].body.time_sync_reply.device_tx_t_us, 777777u);
+  EXPECT_EQ(r[0].body.time_sync_reply.device_tx_t_us, 777792u);
 }
 
 TEST_F(Device, UnknownCommandIsNackedWithItsToken) {
@@ -369,7 +370,7 @@ TEST(DeviceNoise, RandomBytesNeverBreakTheCommandPath) {
   }
   for (std::size_t off = 0; off < noise.size(); off += 997) {
     const std::size_t n = std::min<std::size_t>(997, noise.size() - off);
-    gk_fw_device_rx(&rig.dev, noise.data() + off, n, off);
+    gk_fw_device_rx(&rig.dev, noise.data() + off, n, off, off);
   }
   const auto replies = rig.take();
   EXPECT_EQ(rig.decoder.stats.crc_errors, 0u);
@@ -379,7 +380,7 @@ TEST(DeviceNoise, RandomBytesNeverBreakTheCommandPath) {
                 p.type == GK_PROTO_PKT_DEVICE_INFO || p.type == GK_PROTO_PKT_TIME_SYNC_REPLY ||
                 p.type == GK_PROTO_PKT_CALIB_DATA || p.type == GK_PROTO_PKT_RAW_SAMPLES);
   }
-  gk_fw_device_rx(&rig.dev, std::vector<std::uint8_t>{0}.data(), 1, 0);  // end any partial frame
+  gk_fw_device_rx(&rig.dev, std::vector<std::uint8_t>{0}.data(), 1, 0, 0);  // end any partial frame
   rig.take();
   const auto r = rig.command(gk::fw::test::plain(GK_PROTO_PKT_CMD_GET_INFO, 0x7777));
   ASSERT_EQ(r.size(), 1u);

@@ -42,7 +42,7 @@ std::vector<gk_proto_packet> Rig::take() {
 std::vector<gk_proto_packet> Rig::send_bytes(const std::vector<std::uint8_t> &bytes,
                                              std::uint64_t now_us) {
   take();
-  gk_fw_device_rx(&dev, bytes.data(), bytes.size(), now_us);
+  gk_fw_device_rx(&dev, bytes.data(), bytes.size(), now_us, now_us + reply_delay_us);
   return take();
 }
 

@@ -31,6 +31,7 @@ struct Rig {
   // Decodes everything the device sent since the last call.
   std::vector<gk_proto_packet> take();
   gk_fw_mpu_model &model(int unit) { return sim.unit[unit / 3][unit % 3]; }
+  std::uint64_t reply_delay_us = 0;  // device clock advance between receive and reply
 
   gk_fw_sim_bus sim{};
   gk_fw_spi_bus bus{};

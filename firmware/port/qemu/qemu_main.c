@@ -35,8 +35,9 @@ int main(void) {
   gk_fw_device_init(&g_device, &identity, &link, &bus, &flash);
   for (;;) {
     const uint64_t now = gk_fw_now_us();
-    const size_t n = gk_fw_usart_read(rx, sizeof rx);
-    if (n > 0) gk_fw_device_rx(&g_device, rx, n, now);
+    uint64_t rx_us = 0;
+    const size_t n = gk_fw_usart_read(rx, sizeof rx, &rx_us);
+    if (n > 0) gk_fw_device_rx(&g_device, rx, n, rx_us, now);
     if (gk_fw_device_frame_due(&g_device, now)) {
       /* The synthetic source: motion as a function of the sweep count, so every run streams
        * the same values whatever the host's timing. */

@@ -29,8 +29,9 @@ int main(void) {
   gk_fw_board_flash(&flash);
   gk_fw_device_init(&g_device, &identity, &link, &bus, &flash);
   for (;;) {
-    const size_t n = gk_fw_usart_read(rx, sizeof rx);
-    if (n > 0) gk_fw_device_rx(&g_device, rx, n, gk_fw_now_us());
+    uint64_t rx_us = 0;
+    const size_t n = gk_fw_usart_read(rx, sizeof rx, &rx_us);
+    if (n > 0) gk_fw_device_rx(&g_device, rx, n, rx_us, gk_fw_now_us());
     (void)gk_fw_device_poll(&g_device, gk_fw_now_us());
     if (g_device.reboot_requested && gk_fw_usart_tx_idle()) gk_fw_reboot_to_bootloader();
   }

@@ -149,6 +149,8 @@
 #define SYST_CSR_TICKINT (1u << 1)
 #define SYST_CSR_CLKSOURCE_CPU (1u << 2)
 #define NVIC_ISER(n) GK_REG(0xE000E100u + 4u * (uint32_t)(n))
+#define SCB_ICSR GK_REG(0xE000ED04u)
+#define SCB_ICSR_PENDSTSET (1u << 26)
 #define SCB_VTOR GK_REG(0xE000ED08u)
 #define SCB_AIRCR GK_REG(0xE000ED0Cu)
 #define SCB_AIRCR_VECTKEY (0x05FAu << 16)

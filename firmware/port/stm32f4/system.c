@@ -52,11 +52,16 @@ uint64_t gk_fw_now_us(void) {
   uint32_t val;
   /* Re-read until the millisecond count is stable around the counter read, so a tick between
    * the two reads cannot pair a new count with an old millisecond. */
+  uint32_t pending;
   do {
     ms1 = g_ms;
     val = SYST_CVR;
+    pending = SCB_ICSR & SCB_ICSR_PENDSTSET;
     ms2 = g_ms;
   } while (ms1 != ms2);
+  /* Called from an interrupt that SysTick cannot preempt (the USART's, same priority), a tick
+   * may be pending and not yet counted: the counter then reads just after its reload. */
+  if (pending && val > TICKS_PER_MS / 2u) ms1 += 1u;
   return ms1 * 1000u + (uint64_t)((TICKS_PER_MS - 1u - val) / TICKS_PER_US);
 }
 
@@ -106,6 +111,11 @@ static uint8_t g_rx[RX_RING];
 static volatile uint32_t g_rx_head; /* written by the interrupt */
 static volatile uint32_t g_rx_tail;
 static volatile uint32_t g_rx_lost;
+/* Device clock of each received 0x00 (frame delimiter), in arrival order. */
+#define DELIM_RING 16u
+static volatile uint64_t g_delim_us[DELIM_RING];
+static volatile uint32_t g_delim_head;
+static volatile uint32_t g_delim_tail;
 static int g_polled_tx;
 
 void USART1_IRQHandler(void) {
@@ -119,6 +129,13 @@ void USART1_IRQHandler(void) {
     } else {
       g_rx[g_rx_head] = b;
       g_rx_head = next;
+      if (b == 0) {
+        const uint32_t dnext = (g_delim_head + 1u) % DELIM_RING;
+        if (dnext != g_delim_tail) {
+          g_delim_us[g_delim_head] = gk_fw_now_us();
+          g_delim_head = dnext;
+        }
+      }
     }
   }
   if ((USART_CR1(USART1_BASE) & USART_CR1_TXEIE) && (sr & USART_SR_TXE)) {
@@ -188,11 +205,22 @@ void gk_fw_usart_link(gk_fw_link *out) {
   out->ctx = 0;
 }
 
-size_t gk_fw_usart_read(uint8_t *out, size_t capacity) {
+size_t gk_fw_usart_read(uint8_t *out, size_t capacity, uint64_t *rx_us) {
   size_t n = 0;
+  *rx_us = gk_fw_now_us();
   while (n < capacity && g_rx_tail != g_rx_head) {
-    out[n++] = g_rx[g_rx_tail];
+    const uint8_t b = g_rx[g_rx_tail];
+    out[n++] = b;
     g_rx_tail = (g_rx_tail + 1u) % RX_RING;
+    if (b == 0) {
+      /* Stop at a delimiter so the chunk's stamp is that frame's receive time. A stamp can be
+       * missing only if more than 16 delimiters were pending: then "now" stands in. */
+      if (g_delim_tail != g_delim_head) {
+        *rx_us = g_delim_us[g_delim_tail];
+        g_delim_tail = (g_delim_tail + 1u) % DELIM_RING;
+      }
+      break;
+    }
   }
   return n;
 }

@@ -37,8 +37,10 @@ void gk_fw_usart_init(uint32_t baud, uint32_t pclk_hz, int configure_pins, int p
 void gk_fw_usart_service(void);
 /** The link interface over the TX ring. */
 void gk_fw_usart_link(gk_fw_link *out);
-/** Moves received bytes out of the RX ring; returns how many. */
-size_t gk_fw_usart_read(uint8_t *out, size_t capacity);
+/** Moves received bytes out of the RX ring, up to and including the next 0x00; returns how
+ *  many. @p rx_us: the device clock when that 0x00 arrived (stamped in the RX interrupt), or
+ *  now when the chunk ends without one. */
+size_t gk_fw_usart_read(uint8_t *out, size_t capacity, uint64_t *rx_us);
 /** 1 when every queued byte has left the shift register. */
 int gk_fw_usart_tx_idle(void);
 /** Bytes lost because the RX ring was full or the USART overran. */

@@ -1,7 +1,7 @@
 /* End-to-end check against the QEMU image over its USART pty: opens the pty raw, sends
  * GET_INFO and START through the SDK's encoder, decodes what comes back with the SDK's decoder
- * and checks the hello (or GET_INFO reply), the ACK and a run of raw frames against the
- * synthetic motion. Usage: gk_fw_pty_check PTY [frames]. Exit 0 on success. */
+ * and checks the hello, the GET_INFO reply, the ACK, a run of raw frames against the synthetic
+ * motion, and a TIME_SYNC exchange. Usage: gk_fw_pty_check PTY [frames]. Exit 0 on success. */
 #define _DEFAULT_SOURCE
 #include <errno.h>
 #include <fcntl.h>
@@ -46,6 +46,7 @@ int main(int argc, char **argv) {
   double next_send = 0.0;
   int sends = 0;
   uint16_t start_token = 0;
+  int synced = 0;
   if (argc < 2) {
     fprintf(stderr, "usage: %s PTY [frames]\n", argv[0]);
     return 2;
@@ -122,13 +123,47 @@ int main(int argc, char **argv) {
       }
     }
   }
+  /* Time sync over the emulated link: the echo, and the receive stamp (taken in the RX
+   * interrupt at the frame's delimiter) not after the reply stamp. */
+  if (frames >= want) {
+    const double sync_deadline = now_s() + 3.0;
+    memset(&cmd, 0, sizeof cmd);
+    cmd.type = GK_PROTO_PKT_CMD_TIME_SYNC;
+    cmd.body.time_sync.token = 0x0303;
+    cmd.body.time_sync.host_t_ns = -42;
+    send_packet(fd, &cmd);
+    while (!synced && now_s() < sync_deadline) {
+      struct pollfd pfd = {fd, POLLIN, 0};
+      uint8_t buf[4096];
+      const uint8_t *p = buf;
+      ssize_t got;
+      size_t n;
+      if (poll(&pfd, 1, 200) <= 0) continue;
+      got = read(fd, buf, sizeof buf);
+      if (got <= 0) continue;
+      n = (size_t)got;
+      while (gk_proto_decoder_next(&dec, &p, &n, &pkt)) {
+        if (pkt.type == GK_PROTO_PKT_TIME_SYNC_REPLY && pkt.body.time_sync_reply.token == 0x0303) {
+          const gk_proto_time_sync_reply *t = &pkt.body.time_sync_reply;
+          synced = 1;
+          printf("TIME_SYNC_REPLY rx=%llu us tx=%llu us (turnaround %llu us)\n",
+                 (unsigned long long)t->device_rx_t_us, (unsigned long long)t->device_tx_t_us,
+                 (unsigned long long)(t->device_tx_t_us - t->device_rx_t_us));
+          if (t->host_t_ns != -42 || t->device_rx_t_us > t->device_tx_t_us ||
+              t->device_rx_t_us < first_t) {
+            ++bad;
+          }
+        }
+      }
+    }
+  }
   printf("decoder: frames_ok=%llu crc_errors=%llu framing_errors=%llu seq_gaps=%llu\n",
          (unsigned long long)dec.stats.frames_ok, (unsigned long long)dec.stats.crc_errors,
          (unsigned long long)dec.stats.framing_errors, (unsigned long long)dec.stats.seq_gaps);
   close(fd);
-  if (infos < 2 || !acked || frames < want || bad != 0 || dec.stats.crc_errors != 0) {
-    fprintf(stderr, "pty_check: FAILED (infos=%d acked=%d frames=%d/%d mismatches=%d)\n", infos,
-            acked, frames, want, bad);
+  if (infos < 2 || !acked || frames < want || !synced || bad != 0 || dec.stats.crc_errors != 0) {
+    fprintf(stderr, "pty_check: FAILED (infos=%d acked=%d frames=%d/%d synced=%d mismatches=%d)\n",
+            infos, acked, frames, want, synced, bad);
     return 1;
   }
   printf("pty_check: OK\n");

@@ -70,7 +70,7 @@ static void send_cmd(gk_fw_device *dev, const gk_proto_packet *cmd, uint64_t now
   uint8_t frame[GK_PROTO_MAX_FRAME_BYTES];
   size_t n = 0;
   CHECK(gk_proto_encode(frame, sizeof frame, &n, cmd) == GK_PROTO_OK);
-  gk_fw_device_rx(dev, frame, n, now_us);
+  gk_fw_device_rx(dev, frame, n, now_us, now_us);
 }
 
 static gk_fw_device g_dev;
