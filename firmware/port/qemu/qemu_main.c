@@ -37,7 +37,9 @@ int main(void) {
     const uint64_t now = gk_fw_now_us();
     uint64_t rx_us = 0;
     const size_t n = gk_fw_usart_read(rx, sizeof rx, &rx_us);
-    if (n > 0) gk_fw_device_rx(&g_device, rx, n, rx_us, now);
+    /* The reply time is read after the RX ring: a delimiter stamped by the interrupt after
+     * `now` was taken must not look later than the reply. */
+    if (n > 0) gk_fw_device_rx(&g_device, rx, n, rx_us, gk_fw_now_us());
     if (gk_fw_device_frame_due(&g_device, now)) {
       /* The synthetic source: motion as a function of the sweep count, so every run streams
        * the same values whatever the host's timing. */
