@@ -7,8 +7,32 @@ target_include_directories(gk_store_save_child PRIVATE ${PROJECT_SOURCE_DIR}/tes
 
 gk_test(gk_store_tests
   SOURCES record_json_test.cpp bad_file_test.cpp store_test.cpp paths_test.cpp kill_test.cpp
-          test_records.cpp
+          fuzz_smoke_test.cpp fuzz_calibration_json.cpp test_records.cpp
   LIBS gk_store)
 target_compile_definitions(gk_store_tests
   PRIVATE GK_STORE_SAVE_CHILD="$<TARGET_FILE:gk_store_save_child>")
 add_dependencies(gk_store_tests gk_store_save_child)
+
+# libFuzzer target over the same entry, and a 20 s fuzzing run as a ctest (label fuzz). The
+# decoder's sources are compiled into the target so that they carry the coverage instrumentation.
+if(GK_FUZZ)
+  set(_gk_store_src ${PROJECT_SOURCE_DIR}/sdk/src/store)
+  add_executable(gk_store_fuzz fuzz_calibration_json.cpp ${_gk_store_src}/calibration_json.cpp
+    ${_gk_store_src}/calibration_record.cpp ${_gk_store_src}/store_error.cpp)
+  target_compile_definitions(gk_store_fuzz PRIVATE GK_FUZZ_MAIN)
+  target_compile_options(gk_store_fuzz PRIVATE -fsanitize=fuzzer)
+  target_link_options(gk_store_fuzz PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(gk_store_fuzz PRIVATE gk_calibration gk_skeleton gk_protocol
+                        nlohmann_json::nlohmann_json gk_warnings)
+  target_include_directories(gk_store_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  set(_gk_store_fuzz_work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_work)
+  add_test(NAME store.fuzz_calibration_json
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${_gk_store_fuzz_work})
+  add_test(NAME store.fuzz_calibration_json.run
+    COMMAND gk_store_fuzz -max_total_time=20 -timeout=5 -rss_limit_mb=1024 -max_len=65536
+            ${_gk_store_fuzz_work} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus)
+  set_tests_properties(store.fuzz_calibration_json PROPERTIES
+                       FIXTURES_SETUP gk_store_fuzz_dir LABELS fuzz)
+  set_tests_properties(store.fuzz_calibration_json.run PROPERTIES
+                       FIXTURES_REQUIRED gk_store_fuzz_dir LABELS fuzz TIMEOUT 120)
+endif()

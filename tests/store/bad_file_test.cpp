@@ -37,9 +37,9 @@ std::set<std::string> listing(const std::filesystem::path &dir) {
   return names;
 }
 
-class BadFile : public ::testing::Test {
+class StoreBadFile : public ::testing::Test {
  protected:
-  BadFile() : store_(dir_.path() / "cfg") {}
+  StoreBadFile() : store_(dir_.path() / "cfg") {}
 
   std::filesystem::path path() const { return store_.path_for(kTestSerial, Side::Left); }
 
@@ -83,7 +83,7 @@ class BadFile : public ::testing::Test {
   std::string bytes_;
 };
 
-TEST_F(BadFile, CorruptJsonGivesTheByteOffset) {
+TEST_F(StoreBadFile, CorruptJsonGivesTheByteOffset) {
   std::string text = good_text();
   const std::size_t at = text.find("\"units\"");
   text.insert(at, "@");
@@ -91,7 +91,7 @@ TEST_F(BadFile, CorruptJsonGivesTheByteOffset) {
   expect_error(StoreErrorCode::Corrupt, {"corrupt JSON at byte " + std::to_string(at), "line "});
 }
 
-TEST_F(BadFile, TruncatedFile) {
+TEST_F(StoreBadFile, TruncatedFile) {
   const std::string text = good_text();
   for (std::size_t length : {text.size() / 2, std::size_t{1}, text.size() - 3}) {
     put(text.substr(0, length));
@@ -99,12 +99,12 @@ TEST_F(BadFile, TruncatedFile) {
   }
 }
 
-TEST_F(BadFile, EmptyFile) {
+TEST_F(StoreBadFile, EmptyFile) {
   put(std::string());
   expect_error(StoreErrorCode::Corrupt, {"truncated: the file is empty"});
 }
 
-TEST_F(BadFile, WrongTypeNamesTheJsonPath) {
+TEST_F(StoreBadFile, WrongTypeNamesTheJsonPath) {
   Json j = good_json();
   j["units"]["index_distal"]["accel"]["correction"][2][1] = "0.5";
   put(j);
@@ -112,7 +112,7 @@ TEST_F(BadFile, WrongTypeNamesTheJsonPath) {
                {"units.index_distal.accel.correction[2][1]: expected a number, found string"});
 }
 
-TEST_F(BadFile, WrongShapeAndIntegerFields) {
+TEST_F(StoreBadFile, WrongShapeAndIntegerFields) {
   Json j = good_json();
   j["units"]["hand"]["mag"]["bias_uT"] = Json::array({1.0, 2.0});
   put(j);
@@ -132,7 +132,7 @@ TEST_F(BadFile, WrongShapeAndIntegerFields) {
   expect_error(StoreErrorCode::Corrupt, {"units.hand.ranges.mag_asa[0]: 256 is outside [0, 255]"});
 }
 
-TEST_F(BadFile, MissingField) {
+TEST_F(StoreBadFile, MissingField) {
   Json j = good_json();
   j["units"]["hand"]["mag"].erase("field_norm_uT");
   put(j);
@@ -143,14 +143,14 @@ TEST_F(BadFile, MissingField) {
   expect_error(StoreErrorCode::Corrupt, {"device: missing field"});
 }
 
-TEST_F(BadFile, UnknownFieldOfTheSameVersion) {
+TEST_F(StoreBadFile, UnknownFieldOfTheSameVersion) {
   Json j = good_json();
   j["units"]["hand"]["accel"]["bias_m_s"] = Json::array({0.0, 0.0, 0.0});  // a typo
   put(j);
   expect_error(StoreErrorCode::Corrupt, {"units.hand.accel.bias_m_s: unknown field"});
 }
 
-TEST_F(BadFile, NonFiniteNumbers) {
+TEST_F(StoreBadFile, NonFiniteNumbers) {
   std::string text = good_text();
   const std::string key = "\"field_norm_uT\": ";
   const std::size_t at = text.find(key) + key.size();
@@ -166,7 +166,7 @@ TEST_F(BadFile, NonFiniteNumbers) {
                {"units.forearm.gyro.bias_rad_s[0]: expected a number, found null"});
 }
 
-TEST_F(BadFile, ForeignSchema) {
+TEST_F(StoreBadFile, ForeignSchema) {
   Json j = good_json();
   j["schema"] = "vendor-x-imu-offsets";
   put(j);
@@ -178,7 +178,7 @@ TEST_F(BadFile, ForeignSchema) {
   expect_error(StoreErrorCode::Corrupt, {"expected a JSON object, found array"});
 }
 
-TEST_F(BadFile, NewerMajorVersion) {
+TEST_F(StoreBadFile, NewerMajorVersion) {
   Json j = good_json();
   j["version"] = "2.0";
   j["units"] = "a layout this library does not know";
@@ -190,7 +190,7 @@ TEST_F(BadFile, NewerMajorVersion) {
   expect_error(StoreErrorCode::Corrupt, {"version: \"one\" is not of the form major.minor"});
 }
 
-TEST_F(BadFile, NewerMinorVersionWithAppendedFieldsLoads) {
+TEST_F(StoreBadFile, NewerMinorVersionWithAppendedFieldsLoads) {
   Json j = good_json();
   j["version"] = "1.7";
   j["units"]["hand"]["temperature_C"] = 31.5;
@@ -202,7 +202,7 @@ TEST_F(BadFile, NewerMinorVersionWithAppendedFieldsLoads) {
   EXPECT_EQ(read_bytes(path()), bytes_);
 }
 
-TEST_F(BadFile, OtherDevice) {
+TEST_F(StoreBadFile, OtherDevice) {
   Json j = good_json();
   j["device"]["serial"] = "GK-OTHER-0002";
   put(j);
@@ -219,14 +219,14 @@ TEST_F(BadFile, OtherDevice) {
   EXPECT_EQ(r.error->code, StoreErrorCode::OtherDevice);
 }
 
-TEST_F(BadFile, UnknownUnitName) {
+TEST_F(StoreBadFile, UnknownUnitName) {
   Json j = good_json();
   j["units"]["pinky_toe"] = j["units"]["hand"];
   put(j);
   expect_error(StoreErrorCode::Corrupt, {"units.pinky_toe: unknown unit name \"pinky_toe\""});
 }
 
-TEST_F(BadFile, SingularAndImplausibleMatrices) {
+TEST_F(StoreBadFile, SingularAndImplausibleMatrices) {
   Json j = good_json();
   j["units"]["hand"]["accel"]["correction"] = Json::array(
       {Json::array({1.0, 0.0, 0.0}), Json::array({2.0, 0.0, 0.0}), Json::array({0.0, 0.0, 1.0})});
@@ -243,7 +243,7 @@ TEST_F(BadFile, SingularAndImplausibleMatrices) {
   expect_error(StoreErrorCode::Corrupt, {"units.hand.accel.bias_m_s2[2]: implausible bias"});
 }
 
-TEST_F(BadFile, DuplicatedKey) {
+TEST_F(StoreBadFile, DuplicatedKey) {
   std::string text = good_text();
   const std::string key = "\"serial\": ";
   text.insert(text.find(key), "\"serial\": \"GK-SHADOW\",\n    ");
@@ -251,7 +251,7 @@ TEST_F(BadFile, DuplicatedKey) {
   expect_error(StoreErrorCode::Corrupt, {"device.serial: duplicated key"});
 }
 
-TEST_F(BadFile, BadPoseQuaternion) {
+TEST_F(StoreBadFile, BadPoseQuaternion) {
   Json j = good_json();
   j["pose"]["units"]["hand"]["q_segment_from_imu_wxyz"] = Json::array({0.5, 0.5, 0.5, 0.6});
   put(j);
@@ -259,12 +259,12 @@ TEST_F(BadFile, BadPoseQuaternion) {
                {"pose.units.hand.q_segment_from_imu_wxyz: not a unit quaternion"});
 }
 
-TEST_F(BadFile, FileTooLarge) {
+TEST_F(StoreBadFile, FileTooLarge) {
   put(good_text() + std::string(kMaxCalibrationFileBytes, ' '));
   expect_error(StoreErrorCode::Corrupt, {"larger than any calibration file"});
 }
 
-TEST_F(BadFile, NotARegularFile) {
+TEST_F(StoreBadFile, NotARegularFile) {
   std::filesystem::create_directories(path());
   const LoadResult r = store_.load(kTestSerial, Side::Left);
   ASSERT_FALSE(r.ok());
@@ -272,7 +272,7 @@ TEST_F(BadFile, NotARegularFile) {
   EXPECT_NE(r.error->message.find(path().string()), std::string::npos);
 }
 
-TEST_F(BadFile, MissingFileIsNotFoundAndCreatesNothing) {
+TEST_F(StoreBadFile, MissingFileIsNotFoundAndCreatesNothing) {
   const LoadResult r = store_.load(kTestSerial, Side::Left);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error->code, StoreErrorCode::NotFound);

@@ -79,9 +79,9 @@ long long which(const std::filesystem::path &path, const std::vector<std::uint64
   return -1;
 }
 
-class CrashPoints : public ::testing::TestWithParam<int> {};
+class StoreCrashPoints : public ::testing::TestWithParam<int> {};
 
-TEST_P(CrashPoints, OverAnExistingFileTheFileIsOldOrNewAndTheBackupIsPrevious) {
+TEST_P(StoreCrashPoints, OverAnExistingFileTheFileIsOldOrNewAndTheBackupIsPrevious) {
   const int step = GetParam();
   test::ScratchDir dir;
   const CalibrationStore store(dir.path());
@@ -115,7 +115,7 @@ TEST_P(CrashPoints, OverAnExistingFileTheFileIsOldOrNewAndTheBackupIsPrevious) {
                                                         backup_path(path).filename().string()}));
 }
 
-TEST_P(CrashPoints, FirstSaveLeavesNoFileOrTheWholeNewOne) {
+TEST_P(StoreCrashPoints, FirstSaveLeavesNoFileOrTheWholeNewOne) {
   const int step = GetParam();
   test::ScratchDir dir;
   const CalibrationStore store(dir.path() / "glovekit");
@@ -136,9 +136,9 @@ TEST_P(CrashPoints, FirstSaveLeavesNoFileOrTheWholeNewOne) {
   EXPECT_FALSE(std::filesystem::exists(backup_path(path)));
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryStep, CrashPoints, ::testing::Range(1, kSaveStepCount + 1));
+INSTANTIATE_TEST_SUITE_P(Store, StoreCrashPoints, ::testing::Range(1, kSaveStepCount + 1));
 
-TEST(KillTest, SigkillAtRandomInstantsLeavesOldOrNewWhole) {
+TEST(StoreKill, SigkillAtRandomInstantsLeavesOldOrNewWhole) {
   // 60 trials, each killing a child that saves records back to back; delays drawn from a fixed
   // seed so a failure repeats. The child reports each completed save through a pipe, so the
   // test knows the last completed record k: the file must be k or k+1 (the one in flight).

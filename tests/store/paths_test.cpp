@@ -24,7 +24,7 @@ std::string resolve(std::map<std::string, std::string> env) {
   return r.directory ? r.directory->string() : "error: " + r.error->message;
 }
 
-TEST(ConfigDirectory, ResolutionOrderOnLinux) {
+TEST(StoreConfigDirectory, ResolutionOrderOnLinux) {
   EXPECT_EQ(
       resolve({{"GLOVEKIT_CONFIG_DIR", "/srv/gk"}, {"XDG_CONFIG_HOME", "/x"}, {"HOME", "/home/u"}}),
       "/srv/gk");
@@ -39,7 +39,7 @@ TEST(ConfigDirectory, ResolutionOrderOnLinux) {
   EXPECT_EQ(none.rfind("error: no configuration directory", 0), 0u) << none;
 }
 
-TEST(ConfigDirectory, ProcessEnvironment) {
+TEST(StoreConfigDirectory, ProcessEnvironment) {
   ASSERT_EQ(::setenv("GLOVEKIT_CONFIG_DIR", "/tmp/gk-env-test", 1), 0);
   auto opened = CalibrationStore::from_environment();
   ASSERT_TRUE(opened.store.has_value());
@@ -54,7 +54,7 @@ TEST(ConfigDirectory, ProcessEnvironment) {
   ASSERT_EQ(::unsetenv("XDG_CONFIG_HOME"), 0);
 }
 
-TEST(FileNames, SerialIsSanitised) {
+TEST(StoreFileNames, SerialIsSanitised) {
   EXPECT_EQ(sanitize_serial("GK-2026_0001"), "GK-2026_0001");
   EXPECT_EQ(sanitize_serial("GK/01 A.b"), "GK_01_A_b");
   EXPECT_EQ(sanitize_serial("../../etc/passwd"), "______etc_passwd");

@@ -20,7 +20,7 @@ std::uint64_t bits(double v) {
   return b;
 }
 
-TEST(CalibrationJson, RoundTripIsBitExactForManyRecords) {
+TEST(StoreJson, RoundTripIsBitExactForManyRecords) {
   for (std::uint64_t seed = 0; seed < 40; ++seed) {
     const CalibrationRecord r = make_record(seed);
     ASSERT_FALSE(validate(r).has_value()) << validate(r)->json_path << ": " << validate(r)->problem;
@@ -33,7 +33,7 @@ TEST(CalibrationJson, RoundTripIsBitExactForManyRecords) {
   }
 }
 
-TEST(CalibrationJson, ExtremeDoublesRoundTripBitExactly) {
+TEST(StoreJson, ExtremeDoublesRoundTripBitExactly) {
   CalibrationRecord r = make_record(7);
   UnitRecord &u = *r.units[static_cast<int>(skeleton::Segment::Hand)];
   u.calibration.accel.bias(0) = -0.0;
@@ -57,7 +57,7 @@ TEST(CalibrationJson, ExtremeDoublesRoundTripBitExactly) {
             bits(std::numeric_limits<double>::max()));
 }
 
-TEST(CalibrationJson, BitIdenticalSeesOneUlp) {
+TEST(StoreJson, BitIdenticalSeesOneUlp) {
   const CalibrationRecord a = make_record(3);
   CalibrationRecord b = a;
   EXPECT_TRUE(bit_identical(a, b));
@@ -66,7 +66,7 @@ TEST(CalibrationJson, BitIdenticalSeesOneUlp) {
   EXPECT_FALSE(bit_identical(a, b));
 }
 
-TEST(CalibrationJson, AbsentUnitsAndPoseStayAbsent) {
+TEST(StoreJson, AbsentUnitsAndPoseStayAbsent) {
   CalibrationRecord r = make_record(11);  // odd seed: no pose
   ASSERT_FALSE(r.pose.has_value());
   r.units.fill(std::nullopt);
@@ -81,7 +81,7 @@ TEST(CalibrationJson, AbsentUnitsAndPoseStayAbsent) {
   EXPECT_FALSE(d.record->pose.has_value());
 }
 
-TEST(CalibrationJson, PoseCalibrationRoundTripsWithUncalibratedUnitsAbsent) {
+TEST(StoreJson, PoseCalibrationRoundTripsWithUncalibratedUnitsAbsent) {
   const CalibrationRecord r = make_record(4);  // even seed: pose, unit 4 % 18 uncalibrated
   ASSERT_TRUE(r.pose.has_value());
   const std::string text = encode_calibration_json(r);
@@ -96,7 +96,7 @@ TEST(CalibrationJson, PoseCalibrationRoundTripsWithUncalibratedUnitsAbsent) {
       Eigen::Quaterniond::Identity().coeffs()));
 }
 
-TEST(CalibrationJson, TextIsHumanReadableWithUnitsInKeys) {
+TEST(StoreJson, TextIsHumanReadableWithUnitsInKeys) {
   const std::string text = encode_calibration_json(make_record(30));  // has hand, pose
   for (const char *key :
        {"\"schema\": \"glovekit-calibration\"", "\"version\": \"1.0\"", "\"serial\": ",
@@ -115,7 +115,7 @@ TEST(CalibrationJson, TextIsHumanReadableWithUnitsInKeys) {
   EXPECT_EQ(text.back(), '\n');
 }
 
-TEST(CalibrationRecordValidate, NamesTheFieldOfEachProblem) {
+TEST(StoreRecordValidate, NamesTheFieldOfEachProblem) {
   const auto problem_of = [](auto &&mutate) {
     CalibrationRecord r = make_record(6);
     mutate(r);
@@ -174,7 +174,7 @@ TEST(CalibrationRecordValidate, NamesTheFieldOfEachProblem) {
   EXPECT_EQ(problem_of([](CalibrationRecord &) {}), "(valid)");
 }
 
-TEST(CalibrationRecordHelpers, DatesAndVersions) {
+TEST(StoreRecordHelpers, DatesAndVersions) {
   EXPECT_EQ(utc_iso8601(std::chrono::system_clock::time_point{}), "1970-01-01T00:00:00Z");
   EXPECT_EQ(utc_iso8601(std::chrono::system_clock::time_point{std::chrono::seconds{1797246300}}),
             "2026-12-14T11:05:00Z");

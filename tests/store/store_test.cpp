@@ -34,7 +34,7 @@ std::string read_bytes(const std::filesystem::path &p) {
   return s.str();
 }
 
-TEST(CalibrationStore, SaveThenLoadIsBitExact) {
+TEST(StoreCalibrationStore, SaveThenLoadIsBitExact) {
   test::ScratchDir dir;
   const CalibrationStore store(dir.path());
   const CalibrationRecord r = make_record(21);
@@ -52,7 +52,7 @@ TEST(CalibrationStore, SaveThenLoadIsBitExact) {
                                                         "calibration-GK-TEST_0001-right.json"}));
 }
 
-TEST(CalibrationStore, BackupHoldsThePreviousVersion) {
+TEST(StoreCalibrationStore, BackupHoldsThePreviousVersion) {
   test::ScratchDir dir;
   const CalibrationStore store(dir.path());
   const auto path = store.path_for(kTestSerial, Side::Left);
@@ -73,7 +73,7 @@ TEST(CalibrationStore, BackupHoldsThePreviousVersion) {
   EXPECT_EQ(st.st_mode & 0777, 0600u);  // calibration is the user's own business
 }
 
-TEST(CalibrationStore, InvalidRecordNeverReachesDisk) {
+TEST(StoreCalibrationStore, InvalidRecordNeverReachesDisk) {
   test::ScratchDir dir;
   const CalibrationStore store(dir.path() / "not" / "yet");
   CalibrationRecord r = make_record(5);
@@ -97,7 +97,7 @@ TEST(CalibrationStore, InvalidRecordNeverReachesDisk) {
   EXPECT_FALSE(std::filesystem::exists(backup_path(here.path_for(kTestSerial, Side::Left))));
 }
 
-TEST(CalibrationStore, CreatesMissingDirectoriesWithMode0700) {
+TEST(StoreCalibrationStore, CreatesMissingDirectoriesWithMode0700) {
   test::ScratchDir dir;
   const auto config = dir.path() / "home" / ".config" / "glovekit";
   const CalibrationStore store(config);
@@ -113,7 +113,7 @@ TEST(CalibrationStore, CreatesMissingDirectoriesWithMode0700) {
   EXPECT_TRUE(store.load(kTestSerial, Side::Left).ok());
 }
 
-TEST(CalibrationStore, DirectoryThatIsAFileIsAnIoErrorNamingIt) {
+TEST(StoreCalibrationStore, DirectoryThatIsAFileIsAnIoErrorNamingIt) {
   test::ScratchDir dir;
   std::ofstream(dir.path() / "blocker") << "x";
   const CalibrationStore store(dir.path() / "blocker" / "glovekit");
@@ -124,7 +124,7 @@ TEST(CalibrationStore, DirectoryThatIsAFileIsAnIoErrorNamingIt) {
   EXPECT_NE(e->message.find("not a directory"), std::string::npos) << e->message;
 }
 
-TEST(CalibrationStore, SomethingElseInTheWayIsAnIoErrorAndLeavesNoTemporary) {
+TEST(StoreCalibrationStore, SomethingElseInTheWayIsAnIoErrorAndLeavesNoTemporary) {
   test::ScratchDir dir;
   const CalibrationStore store(dir.path());
   const auto path = store.path_for(kTestSerial, Side::Left);
@@ -137,7 +137,7 @@ TEST(CalibrationStore, SomethingElseInTheWayIsAnIoErrorAndLeavesNoTemporary) {
   EXPECT_EQ(listing(dir.path()), (std::set<std::string>{path.filename().string()}));
 }
 
-TEST(CalibrationStore, ResetMovesTheFileToTheBackup) {
+TEST(StoreCalibrationStore, ResetMovesTheFileToTheBackup) {
   test::ScratchDir dir;
   const CalibrationStore store(dir.path());
   ASSERT_FALSE(store.save(make_record(1)).has_value());
@@ -156,7 +156,7 @@ TEST(CalibrationStore, ResetMovesTheFileToTheBackup) {
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "absent"));
 }
 
-TEST(CalibrationStore, StaleTemporariesOfAKilledSaverAreRemovedByTheNextSave) {
+TEST(StoreCalibrationStore, StaleTemporariesOfAKilledSaverAreRemovedByTheNextSave) {
   test::ScratchDir dir;
   const CalibrationStore store(dir.path());
   const auto path = store.path_for(kTestSerial, Side::Left);
@@ -176,7 +176,7 @@ TEST(CalibrationStore, StaleTemporariesOfAKilledSaverAreRemovedByTheNextSave) {
 namespace gk::store {
 namespace {
 
-TEST(CalibrationStore, SystemCallFailureCarriesErrnoTextAndPath) {
+TEST(StoreCalibrationStore, SystemCallFailureCarriesErrnoTextAndPath) {
   test::ScratchDir dir;
   // A directory name beyond NAME_MAX fails for root too (ENAMETOOLONG).
   const auto too_long = dir.path() / std::string(300, 'd');

@@ -1,0 +1,21 @@
+// Fuzz entry of the calibration-file decoder (STYLE.md practice 6): run by libFuzzer (GK_FUZZ
+// builds, target gk_store_fuzz) and by fuzz_smoke_test.cpp in every build.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace gk::store::test {
+
+/// Decodes arbitrary bytes as a calibration file and checks what must hold for any input:
+///  1. decoding returns (never throws, never crashes);
+///  2. a refusal's message starts with the file name, and its code is one a load can give
+///     (Corrupt, VersionMismatch, OtherDevice);
+///  3. an accepted record passes validate(), encodes to text that decodes to a bit-identical
+///     record, and encoding is stable (encode(decode(encode(r))) == encode(r));
+///  4. decoding against the record's own identity accepts it, against another serial refuses it
+///     with OtherDevice.
+/// Returns 0 when all hold, else the number of the broken invariant.
+int fuzz_calibration_json(const std::uint8_t *data, std::size_t size);
+
+}  // namespace gk::store::test
