@@ -7,6 +7,7 @@
 #include "calibration/ellipsoid_fit.hpp"
 #include "calibration/gyro_bias.hpp"
 #include "calibration/sensor_model.hpp"
+#include "calibration/side_calibration.hpp"
 #include "calibration/synthetic.hpp"
 
 namespace {
@@ -67,5 +68,43 @@ void BM_GyroBiasUpdate(benchmark::State &state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_GyroBiasUpdate);
+
+// One frame of a whole side (18 units) into the guided sensor calibration: the engine's
+// per-frame cost while the user calibrates. Samples of a guided run (holds and turns, then a
+// tumble), the same for every unit; the session is reset (untimed) when its gyro log is full.
+void BM_SideSensorCalibrationAddFrame(benchmark::State &state) {
+  gk::calibration::test::Rng rng(3);
+  gk::calibration::test::UnitModel unit;
+  unit.rate_hz = 100;
+  std::vector<Eigen::Quaterniond> poses;
+  for (int i = 0; i < 20; ++i) poses.push_back(rng.rotation());
+  auto data = gk::calibration::test::poses_and_moves(unit, poses, 1.5, 0.8, rng);
+  const auto tumble = gk::calibration::test::tumble(unit, 20.0, rng);
+  data.insert(data.end(), tumble.begin(), tumble.end());
+  std::vector<UnitSample> samples(data.size());
+  for (std::size_t i = 0; i < data.size(); ++i) {
+    samples[i].accel_m_s2 = data[i].nominal_accel_m_s2;
+    samples[i].gyro_rad_s = data[i].nominal_gyro_rad_s;
+    samples[i].mag_uT = data[i].nominal_mag_uT;
+  }
+  SideCalibrationParams params;
+  params.sample_rate_hz = unit.rate_hz;
+  SideSensorCalibration cal(params);
+  std::array<UnitSample, kUnitsPerSide> frame;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    frame.fill(samples[i]);
+    cal.add_frame(frame, 0.01);
+    benchmark::DoNotOptimize(frame);
+    if (++i == samples.size()) {
+      i = 0;
+      state.PauseTiming();
+      cal.reset();
+      state.ResumeTiming();
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_SideSensorCalibrationAddFrame)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -4,9 +4,9 @@
 //   gk_eval_pipeline [--check | --check-angles] [--seed N] [--duration S] [--rate HZ]
 //                    [--no-magnet] [--no-errors] [--no-gyro-fit] [--no-gyro-gain-errors]
 //
-// (a) sensor calibration: the `sensor_calibration` motion, one CalibrationSession per unit (accel
-//     and mag ellipsoids, mag-to-accel alignment, static gyro bias) on the nominal SI samples. The
-//     simulator's error truth is never read.
+// (a) sensor calibration: the `sensor_calibration` motion through one SideSensorCalibration per
+//     side (accel and mag ellipsoids, mag-to-accel alignment, gyro gain and bias from the holds)
+//     on the nominal SI samples. The simulator's error truth is never read.
 // (b) the `default` motion: counts -> SI with the fitted calibration, one QEKF per unit (9D),
 //     pose calibration from the N-pose and forward-pose holds at the start, the solver on every
 //     frame after them.
@@ -27,8 +27,8 @@
 #include <string_view>
 #include <vector>
 
-#include "calibration/calibration_session.hpp"
 #include "calibration/sensor_model.hpp"
+#include "calibration/side_calibration.hpp"
 #include "fusion/qekf.hpp"
 #include "sim/glove_sim.hpp"
 #include "skeleton/pose_calibration.hpp"
@@ -111,159 +111,73 @@ cal::SensorRanges ranges_of(const gk::sim::GloveSim &sim) {
 
 using SideCalibrations = std::array<cal::UnitCalibration, kSegmentCount>;
 
-// (a): the sensor_calibration motion through one CalibrationSession per unit, as a user would
-// calibrate: 20 still holds of 1.25 s in orientations covering the sphere, turning between
-// them. The session's rest gate picks the holds for the accelerometer ellipsoid (gravity alone,
-// eqs. 5-6); the magnetometer fit (eqs. 7-8) takes the whole run, the moves included. The gyro
-// bias is not taken from here: the online estimator (eq. 9) finds it at the first rest of the run.
-// Gyro gain and bias from the holds of the sensor-calibration run: the rotation between two
-// consecutive holds is known from the calibrated gravity and field directions at each (TRIAD),
-// and the gyro integrated between them with calibrated = C (v - b) must reproduce it. b is the
-// mean rate over all holds; C (scale and cross-axis, 9 numbers) by Gauss-Newton over the
-// rotation residuals of every pair of consecutive holds. Offline, once per unit.
-struct UnitLog {
-  std::vector<Eigen::Vector3d> gyro, accel, mag;  // nominal SI
-  std::vector<double> dt_s;
-  std::vector<bool> rest;
-};
-
-Eigen::Matrix3d triad_world_from_imu(const Eigen::Vector3d &accel, const Eigen::Vector3d &mag) {
-  const Eigen::Vector3d up = accel.normalized();
-  const Eigen::Vector3d east = mag.cross(up).normalized();
-  const Eigen::Vector3d north = up.cross(east);
-  Eigen::Matrix3d r;
-  r.row(0) = east.transpose();
-  r.row(1) = north.transpose();
-  r.row(2) = up.transpose();
-  return r;
-}
-
-bool fit_gyro_gain(const UnitLog &log, const cal::UnitCalibration &fitted,
-                   cal::SensorCorrection &gyro, double &residual_rms_rad) {
-  struct Hold {
-    std::size_t begin, end;  // sample range [begin, end)
-    Eigen::Matrix3d r_world_from_imu;
-  };
-  std::vector<Hold> holds;
-  Eigen::Vector3d bias_sum = Eigen::Vector3d::Zero();
-  std::size_t bias_n = 0;
-  for (std::size_t i = 0; i < log.rest.size();) {
-    if (!log.rest[i]) {
-      ++i;
-      continue;
-    }
-    std::size_t j = i;
-    Eigen::Vector3d a = Eigen::Vector3d::Zero();
-    Eigen::Vector3d m = Eigen::Vector3d::Zero();
-    while (j < log.rest.size() && log.rest[j]) {
-      a += fitted.accel.correction * (log.accel[j] - fitted.accel.bias);
-      m += fitted.mag.correction * (log.mag[j] - fitted.mag.bias);
-      bias_sum += log.gyro[j];
-      ++bias_n;
-      ++j;
-    }
-    if (j - i >= 20) holds.push_back({i, j, triad_world_from_imu(a, m)});
-    i = j;
-  }
-  if (holds.size() < 6 || bias_n == 0) return false;
-  const Eigen::Vector3d bias = bias_sum / double(bias_n);
-  // Residuals of all consecutive pairs, integrating from the middle of one hold to the middle of
-  // the next (the rest samples around them integrate to ~0 once the bias is removed).
-  const auto residuals = [&](const Eigen::Matrix3d &c, Eigen::VectorXd &r) {
-    r.resize(static_cast<Eigen::Index>(3 * (holds.size() - 1)));
-    for (std::size_t k = 0; k + 1 < holds.size(); ++k) {
-      Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-      const std::size_t from = (holds[k].begin + holds[k].end) / 2;
-      const std::size_t to = (holds[k + 1].begin + holds[k + 1].end) / 2;
-      for (std::size_t i = from; i < to; ++i) {
-        const Eigen::Vector3d w = c * (log.gyro[i] - bias) * log.dt_s[i + 1];
-        const double angle = w.norm();
-        if (angle > 0.0) q = q * Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle));
-      }
-      const Eigen::Quaterniond q_meas(holds[k].r_world_from_imu.transpose() *
-                                      holds[k + 1].r_world_from_imu);
-      const Eigen::AngleAxisd e(q_meas.conjugate() * q.normalized());
-      r.segment<3>(static_cast<Eigen::Index>(3 * k)) = e.angle() * e.axis();
-    }
-  };
-  Eigen::Matrix3d c = Eigen::Matrix3d::Identity();
-  Eigen::VectorXd r0, r1;
-  Eigen::MatrixXd jac;
-  for (int iteration = 0; iteration < 6; ++iteration) {
-    residuals(c, r0);
-    jac.resize(r0.size(), 9);
-    for (int p = 0; p < 9; ++p) {
-      Eigen::Matrix3d cp = c;
-      cp(p / 3, p % 3) += 1e-6;
-      residuals(cp, r1);
-      jac.col(p) = (r1 - r0) / 1e-6;
-    }
-    const Eigen::VectorXd step = jac.colPivHouseholderQr().solve(-r0);
-    for (int p = 0; p < 9; ++p) c(p / 3, p % 3) += step(p);
-    if (step.norm() < 1e-7) break;
-  }
-  residuals(c, r0);
-  residual_rms_rad = std::sqrt(r0.squaredNorm() / double(holds.size() - 1));
-  if (!c.allFinite() || (c - Eigen::Matrix3d::Identity()).norm() > 0.3) return false;
-  gyro.correction = c;
-  gyro.bias = bias;
-  return true;
-}
-
+// (a): the sensor_calibration motion through the library's guided calibration of a side
+// (calibration/side_calibration.hpp), as a user would calibrate: 20 still holds of 1.25 s in
+// orientations covering the sphere, turning between them. Per unit, the rest gate picks the holds
+// for the accelerometer ellipsoid (gravity alone, eqs. 5-6); the magnetometer fit (eqs. 7-8) takes
+// the whole run, the moves included; the gyro gain and bias come from the holds
+// (calibration/gyro_gain.hpp: TRIAD rotations between consecutive holds against the integrated
+// gyro, Gauss-Newton over C). Without a gain fit the gyro stays nominal: the online estimator
+// (eq. 9) finds the bias at the first rest of the run.
 bool calibrate_sensors(const Options &o, Side side, SideCalibrations &out) {
+  static_assert(kSegmentCount == cal::kUnitsPerSide);
   // One pass of the motion (20 holds and the moves, 56.5 s) to calibrate; the script is built
   // for 70 s, so it repeats and the scoring below sees holds and moves too, not one rest pose.
   const double duration_s = 57.0;
   gk::sim::GloveSim sim(base_config(o, gk::sim::MotionKind::SensorCalibration, 70.0), side);
   const cal::SensorRanges ranges = ranges_of(sim);
   const cal::UnitConversion nominal = cal::UnitConversion::from(cal::nominal_calibration(ranges));
-  cal::CalibrationSessionParams params;
-  params.rest = cal::uncalibrated_rest_params(o.rate_hz);
-  params.rest.gyro_rate_threshold_rad_s = o.rest_rate_dps * cal::kRadPerDeg;
-  params.rest.accel_std_threshold_m_s2 = o.rest_accel_std_m_s2;
-  params.accel_fit.min_coverage = o.accel_min_coverage;
-  std::vector<cal::CalibrationSession> sessions(kSegmentCount, cal::CalibrationSession(params));
+  cal::SideCalibrationParams params;
+  params.sample_rate_hz = o.rate_hz;
+  params.rest_rate_dps = o.rest_rate_dps;
+  params.rest_accel_std_m_s2 = o.rest_accel_std_m_s2;
+  params.accel_min_coverage = o.accel_min_coverage;
+  params.fit_gyro_gain = o.gyro_gain_fit;
+  params.max_duration_s = duration_s + 1.0;
+  // No mag-to-accel rotation: the per-unit sessions this eval used before were copies, which lost
+  // their reserved pair buffer, so the alignment never ran, and the figures of docs/calibration.md
+  // were measured that way. With it (the library default): fingertip 4.09 mm, joints 0.631 deg,
+  // against 3.84 mm and 0.615 deg; the simulator turns no mag die, so the 0.04-0.09 deg rotation
+  // it finds is noise, and it moves the gyro gain fit's TRIAD orientations.
+  params.align_mag = false;
+  cal::SideSensorCalibration calibration(params);
   gk::sim::SideFrame frame;
+  std::array<cal::UnitSample, kSegmentCount> nominal_si;
   const auto frames = static_cast<int>(duration_s * o.rate_hz);
-  std::vector<UnitLog> logs(kSegmentCount);
   std::uint64_t last_us = 0;
   for (int i = 0; i < frames; ++i) {
     sim.next_frame(frame);
     for (std::size_t s = 0; s < kSegmentCount; ++s) {
-      cal::UnitSample si;
-      cal::convert_unit(to_raw(frame.raw.units[s]), nominal, si);
-      sessions[s].add(si);
-      logs[s].gyro.push_back(si.gyro_rad_s);
-      logs[s].accel.push_back(si.accel_m_s2);
-      logs[s].mag.push_back(si.mag_uT);
-      logs[s].dt_s.push_back(i == 0 ? 1.0 / o.rate_hz
-                                    : static_cast<double>(frame.raw.t_us - last_us) * 1e-6);
-      logs[s].rest.push_back(sessions[s].progress().at_rest);
+      cal::convert_unit(to_raw(frame.raw.units[s]), nominal, nominal_si[s]);
     }
+    const double dt_s =
+        i == 0 ? 1.0 / o.rate_hz : static_cast<double>(frame.raw.t_us - last_us) * 1e-6;
+    calibration.add_frame(nominal_si, dt_s);
     last_us = frame.raw.t_us;
   }
+  const cal::SideCalibrationResult result = calibration.finish(ranges);
   bool ok = true;
   double worst_gyro_residual = 0.0;
   for (std::size_t s = 0; s < kSegmentCount; ++s) {
-    double gyro_residual = 0.0;
     out[s] = cal::nominal_calibration(ranges);
     if (!o.sensor_errors) continue;  // errors off: the nominal conversion is exact
-    const cal::CalibrationSessionResult r = sessions[s].finish(out[s]);
-    out[s].gyro = cal::SensorCorrection{};  // the online estimator tracks the bias's drift
-    if (o.gyro_gain_fit && r.accel.ok() && r.mag.ok() &&
-        !fit_gyro_gain(logs[s], out[s], out[s].gyro, gyro_residual)) {
-      std::printf("  gyro gain fit failed for %s %s\n",
+    const cal::SideUnitResult &r = result.units[s];
+    out[s] = r.calibration;
+    if (!r.gyro_gain.ok) out[s].gyro = cal::SensorCorrection{};  // the online estimator's job
+    if (o.gyro_gain_fit && r.session.accel.ok() && r.session.mag.ok() && !r.gyro_gain.ok) {
+      std::printf("  gyro gain fit failed for %s %s: %s\n",
                   std::string(gk::skeleton::side_name(side)).c_str(),
-                  std::string(gk::skeleton::segment_name(static_cast<Segment>(s))).c_str());
+                  std::string(gk::skeleton::segment_name(static_cast<Segment>(s))).c_str(),
+                  r.gyro_gain.message.c_str());
     }
-    worst_gyro_residual = std::max(worst_gyro_residual, gyro_residual);
-    if (!r.accel.ok() || !r.mag.ok()) {
+    worst_gyro_residual = std::max(worst_gyro_residual, r.gyro_gain.residual_rms_rad);
+    if (!r.session.accel.ok() || !r.session.mag.ok()) {
       ok = false;
       std::printf("  sensor calibration %s %s: accel %s, mag %s\n",
                   std::string(gk::skeleton::side_name(side)).c_str(),
                   std::string(gk::skeleton::segment_name(static_cast<Segment>(s))).c_str(),
-                  r.accel.ok() ? "ok" : r.accel.message.c_str(),
-                  r.mag.ok() ? "ok" : r.mag.message.c_str());
+                  r.session.accel.ok() ? "ok" : r.session.accel.message.c_str(),
+                  r.session.mag.ok() ? "ok" : r.session.mag.message.c_str());
     }
   }
   // Scoring only: the calibrated accel and mag against the simulator's error-free samples over a

@@ -3,6 +3,8 @@
 // sphere of directions.
 #include "sim/motion.hpp"
 
+#include "sim/glove_sim.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -18,12 +20,13 @@ using skeleton::Side;
 constexpr Side kSides[] = {Side::Left, Side::Right};
 
 TEST(SimMotion, NamesRoundTrip) {
-  EXPECT_EQ(motion_names().size(), 10u);
+  EXPECT_EQ(motion_names().size(), 11u);
   for (std::size_t i = 0; i < motion_names().size(); ++i) {
     EXPECT_EQ(motion_from_name(motion_names()[i]), static_cast<MotionKind>(i));
     EXPECT_EQ(motion_name(static_cast<MotionKind>(i)), motion_names()[i]);
   }
   EXPECT_EQ(motion_from_name("sensor_calibration"), MotionKind::SensorCalibration);
+  EXPECT_EQ(motion_from_name("wizard"), MotionKind::Wizard);
   EXPECT_FALSE(motion_from_name("dance").has_value());
 }
 
@@ -244,6 +247,107 @@ TEST(SimMotion, SensorCalibrationHoldsStillInManyOrientations) {
     }
     EXPECT_LT(lo, -0.7) << "axis " << a;
     EXPECT_GT(hi, 0.7) << "axis " << a;
+  }
+}
+
+// The calibration wizard's script: the sensor-calibration holds, 4 s perfectly still for the gyro
+// bias, then the default motion (pose calibration first), in that order and with those lengths.
+TEST(SimMotion, WizardRunsTheCalibrationStepsInOrder) {
+  const auto limits = skeleton::JointLimits::defaults();
+  const Motion w = Motion::build({MotionKind::Wizard, 4, 120.0}, limits);
+  ASSERT_GE(w.phases().size(), 6u);
+  const MotionPhase &sweep = w.phases()[0];
+  const MotionPhase &still = w.phases()[1];
+  const MotionPhase &n_pose = w.phases()[2];
+  const MotionPhase &forward = w.phases()[3];
+  EXPECT_EQ(sweep.label, "sensor_calibration");
+  EXPECT_EQ(still.label, "gyro_bias");
+  EXPECT_EQ(n_pose.label, "n_pose");
+  EXPECT_EQ(forward.label, "forward_pose");
+  // 20 holds of 1.25 s with 1.5 s moves, and the move back to rest: 56.5 s.
+  EXPECT_NEAR(sweep.t_begin_s, 0.0, 1e-12);
+  EXPECT_NEAR(sweep.t_end_s, 56.5, 1e-9);
+  EXPECT_NEAR(still.t_begin_s, sweep.t_end_s, 1e-12);
+  EXPECT_NEAR(still.t_end_s - still.t_begin_s, 4.0, 1e-9);
+  // The pose calibration as the default motion starts: 1.5 s move, N-pose 2.5 s, 2 s move,
+  // forward pose 2.5 s.
+  EXPECT_NEAR(n_pose.t_begin_s, still.t_end_s + 1.5, 1e-9);
+  EXPECT_NEAR(n_pose.t_end_s - n_pose.t_begin_s, 2.5, 1e-9);
+  EXPECT_NEAR(forward.t_begin_s, n_pose.t_end_s + 2.0, 1e-9);
+  EXPECT_NEAR(forward.t_end_s - forward.t_begin_s, 2.5, 1e-9);
+  EXPECT_GE(w.script_duration_s(), 120.0);
+
+  // The holds are those of the sensor_calibration motion, and what follows the still step is the
+  // default motion of the same seed, shifted.
+  const Motion holds = Motion::build({MotionKind::SensorCalibration, 4, 50.0}, limits);
+  const Motion def = Motion::build({MotionKind::Default, 4, 120.0}, limits);
+  const double shift = still.t_end_s;
+  double max_diff = 0.0;
+  for (Side side : kSides) {
+    JointAngles a, b;
+    for (double t = 0.0; t < sweep.t_end_s; t += 0.37) {
+      w.evaluate(t, side, a);
+      holds.evaluate(t, side, b);
+      for (std::size_t i = 0; i < skeleton::kDofCount; ++i) {
+        max_diff = std::max(max_diff, std::abs(a.rad[i] - b.rad[i]));
+      }
+    }
+    // From the N-pose on: Default starts in it, the wizard moves there from the rest pose.
+    for (double t = 1.5; t < 55.0; t += 0.41) {
+      w.evaluate(t + shift, side, a);
+      def.evaluate(t, side, b);
+      for (std::size_t i = 0; i < skeleton::kDofCount; ++i) {
+        max_diff = std::max(max_diff, std::abs(a.rad[i] - b.rad[i]));
+      }
+    }
+  }
+  EXPECT_LT(max_diff, 1e-9);
+}
+
+TEST(SimMotion, WizardGyroBiasStepIsPerfectlyStill) {
+  const Motion w = Motion::build({MotionKind::Wizard, 2, 100.0}, skeleton::JointLimits::defaults());
+  const MotionPhase &still = w.phases()[1];
+  ASSERT_EQ(still.label, "gyro_bias");
+  for (Side side : kSides) {
+    JointAngles q0, q;
+    w.evaluate(still.t_begin_s, side, q0);
+    for (double t = still.t_begin_s; t <= still.t_end_s; t += 0.05) {
+      w.evaluate(t, side, q);
+      for (std::size_t i = 0; i < skeleton::kDofCount; ++i) {
+        ASSERT_EQ(q.rad[i], q0.rad[i]) << "t=" << t << " dof " << i;
+      }
+    }
+  }
+  // At the sensors: no rotation and gravity alone, every unit of both gloves, while the motion
+  // before and after the step does move.
+  SimConfig c;
+  c.motion = MotionKind::Wizard;
+  c.motion_duration_s = 100.0;
+  c.realtime = false;
+  for (Side side : kSides) {
+    GloveSim glove(c, side);
+    SideFrame f;
+    double max_still_rate = 0.0;
+    double max_rate_after = 0.0;
+    double max_specific_force_error = 0.0;
+    for (double t = still.t_begin_s - 1.0; t < still.t_end_s + 3.0; t += 0.01) {
+      glove.truth_at(t, f);
+      for (const UnitTruth &u : f.units) {
+        const double rate = u.sample.gyro_rad_s.norm();
+        // (The truth's rates are finite differences: keep clear of the phase's edges.)
+        if (t >= still.t_begin_s + 0.01 && t <= still.t_end_s - 0.01) {
+          max_still_rate = std::max(max_still_rate, rate);
+          max_specific_force_error =
+              std::max(max_specific_force_error,
+                       std::abs(u.sample.accel_m_s2.norm() - c.environment.gravity_m_s2));
+        } else if (t > still.t_end_s) {
+          max_rate_after = std::max(max_rate_after, rate);
+        }
+      }
+    }
+    EXPECT_LT(max_still_rate, 1e-9) << skeleton::side_name(side);
+    EXPECT_LT(max_specific_force_error, 1e-9) << skeleton::side_name(side);
+    EXPECT_GT(max_rate_after, 0.1) << skeleton::side_name(side);  // the default motion moves
   }
 }
 

@@ -46,6 +46,7 @@ SideSensorCalibration::SideSensorCalibration(const SideCalibrationParams &params
   session_params_.accel_fit.min_samples = params.min_accel_samples;
   session_params_.mag_fit.min_coverage = params.mag_min_coverage;
   session_params_.mag_fit.min_samples = params.min_mag_samples;
+  session_params_.align_mag = params.align_mag;
   GyroGainRecorderParams recorder;
   recorder.max_samples =
       static_cast<std::size_t>(std::ceil(params.max_duration_s * params.sample_rate_hz));

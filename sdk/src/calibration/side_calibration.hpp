@@ -59,6 +59,9 @@ struct SideCalibrationParams {
   /// Fit the gyro gain (scale and cross-axis) from the holds. false: gyro correction identity,
   /// bias from the static rest samples.
   bool fit_gyro_gain = true;
+  /// Rotate the mag correction onto the accel frame (align_mag_to_accel from paired rest
+  /// samples), as CalibrationSessionParams::align_mag.
+  bool align_mag = true;
   double min_hold_s = 0.2;  ///< a rest run shorter than this is no hold for the gyro gain fit
   GyroGainFitParams gyro_gain{};
   /// A unit with more than this fraction of unusable samples (non-finite values, a time step not
