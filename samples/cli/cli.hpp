@@ -68,6 +68,7 @@ void register_record(CLI::App &app);
 void register_replay(CLI::App &app);
 void register_sim(CLI::App &app);
 void register_fuse(CLI::App &app);
+void register_export(CLI::App &app);
 
 /// The global log level chosen with -v / --quiet.
 gk_log_level log_level();

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "cli/cli.hpp"
+#include "common/pose_csv.hpp"
 
 namespace gk::cli {
 namespace {
@@ -90,8 +91,8 @@ void run_sim(const SimOptions &o) {
   std::unique_ptr<OutFile> truth, imu;
   if (!o.truth.empty()) {
     truth = std::make_unique<OutFile>(o.truth);
-    const char *head = "t_s,side,joint,px_m,py_m,pz_m,qw,qx,qy,qz\n";
-    truth->write(head, std::strlen(head));
+    const std::string head = std::string(pose_csv::kHeader) + "\n";
+    truth->write(head.data(), head.size());
   }
   if (!o.imu_csv.empty()) {
     imu = std::make_unique<OutFile>(o.imu_csv);
@@ -115,13 +116,7 @@ void run_sim(const SimOptions &o) {
       const gk_sim_truth &t = *truth_frame;
       if (truth) {
         line.clear();
-        for (int j = 0; j < GK_JOINT_COUNT; ++j) {
-          const gk_joint_pose &p = t.joints[j];
-          line += fmt::format("{:.6f},{},{},{:.6f},{:.6f},{:.6f},{:.7f},{:.7f},{:.7f},{:.7f}\n",
-                              t.t_s, side_name(s), gk_joint_name(static_cast<gk_joint>(j)),
-                              p.position_m[0], p.position_m[1], p.position_m[2], p.orientation[0],
-                              p.orientation[1], p.orientation[2], p.orientation[3]);
-        }
+        pose_csv::append_rows(line, pose_csv::from_joint_poses(t.t_s, s, t.joints));
         truth->write(line.data(), line.size());
       }
       if (imu) {

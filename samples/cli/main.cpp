@@ -32,6 +32,7 @@ int main(int argc, char **argv) {
   gk::cli::register_replay(app);
   gk::cli::register_sim(app);
   gk::cli::register_fuse(app);
+  gk::cli::register_export(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError &e) {

@@ -8,4 +8,17 @@ if(TARGET glovekit_cli)
                      $<TARGET_FILE:glovekit_cli> ${name} ${PROJECT_SOURCE_DIR}/../shared/data/broad)
     set_tests_properties(cli.${name} PROPERTIES LABELS "cli")
   endforeach()
+  # glovekit export (tests/cli/export_test.py): BVH round trip, pose CSV, bad input.
+  foreach(name IN ITEMS bvh_round_trip csv_export bvh_irregular_and_missing export_bad_input)
+    add_test(NAME cli.export_${name}
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/export_test.py
+                     $<TARGET_FILE:glovekit_cli> ${name})
+    set_tests_properties(cli.export_${name} PROPERTIES LABELS "cli")
+  endforeach()
+  # The BVH imported into Blender (scripts/check-bvh-blender.sh); skipped without blender.
+  add_test(NAME checks.bvh_blender
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/export_test.py
+                   $<TARGET_FILE:glovekit_cli> blender_import
+                   ${PROJECT_SOURCE_DIR}/scripts/check-bvh-blender.sh)
+  set_tests_properties(checks.bvh_blender PROPERTIES LABELS "checks" SKIP_RETURN_CODE 77)
 endif()

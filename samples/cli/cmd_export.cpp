@@ -1,0 +1,398 @@
+// glovekit export: poses to BVH (for Blender and other animation tools) or pose CSV (one side,
+// another rate), formats of docs/formats.md.
+//
+// Data flow: an input becomes a PoseSequence (per side, poses in time order; today read from a
+// pose CSV, later also solved from a recording or a raw IMU CSV), then the sides are picked, put on
+// one time grid when needed, and given to the writer. The output goes to a temporary file renamed
+// over PATH at the end, so a failed export leaves no partial file.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli/cli.hpp"
+#include "common/bvh.hpp"
+#include "common/pose_csv.hpp"
+
+namespace gk::cli {
+namespace {
+
+using pose_csv::SidePose;
+
+struct ExportOptions {
+  std::string input, format, out;
+  std::string side = "both";
+  double rate_hz = 0;  // 0: the input's rate
+  std::string units = "m";
+};
+
+[[noreturn]] void bad_input(const std::string &what) {
+  throw ApiError(GK_ERROR_INVALID_ARGUMENT, "export: " + what);
+}
+
+/// The poses of an input, per side in time order: what both writers are fed from.
+struct PoseSequence {
+  std::string source;
+  std::array<std::vector<SidePose>, 2> sides;
+  std::vector<gk_side> order;  ///< the side of each pose, in arrival (file) order
+
+  /// Appends one solved or read pose; time must increase per side.
+  void add(const SidePose &pose) {
+    auto &v = sides[static_cast<std::size_t>(pose.side)];
+    if (!v.empty() && !(pose.t_s > v.back().t_s)) {
+      bad_input(fmt::format("{}: {} poses out of time order at t_s={:.6f}", source,
+                            pose_csv::side_name(pose.side), pose.t_s));
+    }
+    v.push_back(pose);
+    order.push_back(pose.side);
+  }
+};
+
+std::string read_text(const std::string &path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) bad_input(path + ": cannot open file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) bad_input(path + ": read error");
+  return ss.str();
+}
+
+/// Reads INPUT. Only pose CSV today; recordings and raw IMU CSV need the pose solver, which the
+/// C API does not offer yet: they are recognised and refused with a message saying so.
+PoseSequence load_input(const std::string &path) {
+  const std::string text = read_text(path);
+  const std::string_view first(text.data(), std::min(text.find('\n'), text.size()));
+  constexpr std::string_view kPoseStart = "t_s,side,joint,";
+  const bool blank = text.find_first_not_of(" \t\r\n") == std::string::npos;
+  if (!blank && first.substr(0, kPoseStart.size()) != kPoseStart) {
+    std::string what = "its first line is not a pose CSV header";
+    if (first.substr(0, 14) == "t_s,side,unit,") {
+      what = "it is a raw IMU CSV";
+    } else if (std::filesystem::path(path).extension() == ".gkrec") {
+      what = "it is a .gkrec recording";
+    }
+    bad_input(
+        fmt::format("INPUT must be a pose CSV (from glovekit sim --truth or glovekit solve); "
+                    "{}: {}",
+                    path, what));
+  }
+  pose_csv::PoseFile file;
+  try {
+    file = pose_csv::parse(text, path);
+  } catch (const pose_csv::PoseCsvError &e) {
+    bad_input(e.what());
+  }
+  if (file.frames.empty()) bad_input(path + ": no pose rows after the header");
+  if (file.missing_total() > 0 && log_level() != GK_LOG_LEVEL_ERROR) {
+    std::string list;
+    for (int j = 0; j < GK_JOINT_COUNT; ++j) {
+      const std::size_t m = file.missing_frames[static_cast<std::size_t>(j)];
+      if (m == 0) continue;
+      list += fmt::format("{}{} ({} frames)", list.empty() ? "" : ", ",
+                          gk_joint_name(static_cast<gk_joint>(j)), m);
+    }
+    fmt::print(stderr, "export: {}: {} of {} frames lack joints: {}\n", path,
+               std::count_if(file.frames.begin(), file.frames.end(),
+                             [](const SidePose &f) { return f.present_count() < GK_JOINT_COUNT; }),
+               file.frames.size(), list);
+  }
+  PoseSequence seq;
+  seq.source = path;
+  for (const SidePose &f : file.frames) seq.add(f);
+  return seq;
+}
+
+// --- time grid ---------------------------------------------------------------------------------
+
+double median_step_s(const std::vector<SidePose> &v) {
+  std::vector<double> dt;
+  for (std::size_t i = 1; i < v.size(); ++i) dt.push_back(v[i].t_s - v[i - 1].t_s);
+  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+  return dt[dt.size() / 2];
+}
+
+// Regular: every step within 0.1 % (plus the CSV's microsecond rounding) of the median.
+bool is_regular(const std::vector<SidePose> &v, double step_s) {
+  for (std::size_t i = 1; i < v.size(); ++i) {
+    if (std::fabs(v[i].t_s - v[i - 1].t_s - step_s) > 1e-3 * step_s + 2e-6) return false;
+  }
+  return true;
+}
+
+// The two gloves' clocks are not one clock: frames count as simultaneous within 1 % of a step
+// (the simulator's sides differ by a few microseconds).
+bool same_times(const std::vector<SidePose> &a, const std::vector<SidePose> &b, double step_s) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (std::fabs(a[i].t_s - b[i].t_s) > 0.01 * step_s + 2e-6) return false;
+  }
+  return true;
+}
+
+std::array<double, 4> slerp(std::array<double, 4> a, std::array<double, 4> b, double w) {
+  double dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+  if (dot < 0) {  // q and -q are one rotation: take the short way
+    for (double &x : b) x = -x;
+    dot = -dot;
+  }
+  double wa = 1 - w, wb = w;
+  if (dot < 0.9995) {
+    const double theta = std::acos(dot);
+    wa = std::sin((1 - w) * theta) / std::sin(theta);
+    wb = std::sin(w * theta) / std::sin(theta);
+  }
+  std::array<double, 4> q{};
+  double n = 0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    q[k] = wa * a[k] + wb * b[k];
+    n += q[k] * q[k];
+  }
+  n = std::sqrt(n);
+  for (double &x : q) x /= n;
+  return q;
+}
+
+/// Poses at t0_s + k / rate_hz, k < count: positions interpolated linearly, orientations by slerp
+/// between the two input frames around each time. A joint missing from either is missing, unless
+/// the time is within 1 % of a step of the one that has it.
+std::vector<SidePose> resample(const std::vector<SidePose> &in, double t0_s, double rate_hz,
+                               std::size_t count) {
+  std::vector<SidePose> out(count);
+  std::size_t i = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const double t = t0_s + static_cast<double>(k) / rate_hz;
+    while (i + 2 < in.size() && in[i + 1].t_s <= t) ++i;
+    const SidePose &a = in[i];
+    const SidePose &b = in.size() > 1 ? in[i + 1] : in[i];
+    const double span = b.t_s - a.t_s;
+    const double w = span > 0 ? std::clamp((t - a.t_s) / span, 0.0, 1.0) : 0.0;
+    SidePose &p = out[k];
+    p.t_s = t;
+    p.side = a.side;
+    for (std::size_t j = 0; j < p.joints.size(); ++j) {
+      const auto &ja = a.joints[j];
+      const auto &jb = b.joints[j];
+      auto &o = p.joints[j];
+      if (ja.present && jb.present) {
+        o.present = true;
+        for (std::size_t c = 0; c < 3; ++c) {
+          o.p_body_m[c] = (1 - w) * ja.p_body_m[c] + w * jb.p_body_m[c];
+        }
+        o.q_body_from_joint = slerp(ja.q_body_from_joint, jb.q_body_from_joint, w);
+      } else if (ja.present && w < 0.01) {
+        o = ja;  // within 1 % of a step of a frame that has the joint (clock jitter)
+      } else if (jb.present && w > 0.99) {
+        o = jb;
+      }
+    }
+  }
+  return out;
+}
+
+struct Grid {
+  std::vector<std::vector<SidePose>> arms;  // one per written side, left first
+  double rate_hz = 0;
+  bool resampled = false;
+};
+
+/// Puts the chosen sides on one time grid: the input's own frames when they are regular and the
+/// sides share their times, otherwise (or with --rate) resampled over the common time span.
+Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, double rate_hz,
+               bool need_common_grid) {
+  Grid g;
+  bool regular = true;
+  double step_s = 0;
+  for (gk_side s : sides) {
+    const auto &v = seq.sides[static_cast<std::size_t>(s)];
+    if (v.size() < 2) continue;
+    const double st = median_step_s(v);
+    if (!(st > 0)) bad_input(seq.source + ": repeated time stamps");
+    if (step_s == 0) step_s = st;
+    regular = regular && is_regular(v, step_s);
+  }
+  const auto &first = seq.sides[static_cast<std::size_t>(sides.front())];
+  for (gk_side s : sides) {
+    regular = regular && same_times(first, seq.sides[static_cast<std::size_t>(s)], step_s);
+  }
+  if (rate_hz <= 0 && (regular || !need_common_grid)) {
+    for (gk_side s : sides) g.arms.push_back(seq.sides[static_cast<std::size_t>(s)]);
+    g.rate_hz = 100.0;  // a single frame has no rate; BVH needs one
+    if (first.size() > 1) {
+      // The mean step; a rate within 0.1 % of whole Hz is that rate (the time stamps carry
+      // microsecond rounding and clock jitter).
+      g.rate_hz = static_cast<double>(first.size() - 1) / (first.back().t_s - first.front().t_s);
+      if (std::fabs(g.rate_hz - std::round(g.rate_hz)) < 1e-3 * g.rate_hz) {
+        g.rate_hz = std::round(g.rate_hz);
+      }
+    }
+    return g;
+  }
+  g.resampled = true;
+  g.rate_hz = rate_hz > 0 ? rate_hz : step_s > 0 ? std::max(1.0, std::round(1.0 / step_s)) : 100.0;
+  double t0 = -HUGE_VAL, t1 = HUGE_VAL;
+  for (gk_side s : sides) {
+    const auto &v = seq.sides[static_cast<std::size_t>(s)];
+    t0 = std::max(t0, v.front().t_s);
+    t1 = std::min(t1, v.back().t_s);
+  }
+  if (t1 < t0) bad_input(seq.source + ": the left and right poses do not overlap in time");
+  // The last grid time may pass the end by 1 % of a step (clock jitter); it takes the last pose.
+  const auto count = static_cast<std::size_t>(std::floor((t1 - t0) * g.rate_hz + 0.01)) + 1;
+  for (gk_side s : sides) {
+    g.arms.push_back(resample(seq.sides[static_cast<std::size_t>(s)], t0, g.rate_hz, count));
+  }
+  if (rate_hz <= 0 && log_level() != GK_LOG_LEVEL_ERROR) {
+    fmt::print(stderr,
+               "export: {}: the time steps are irregular or the sides' times differ; resampled "
+               "to {} Hz\n",
+               seq.source, g.rate_hz);
+  }
+  return g;
+}
+
+// --- output ------------------------------------------------------------------------------------
+
+/// PATH.tmp, renamed over PATH by commit(); removed if the export fails before that.
+class AtomicOutput {
+ public:
+  explicit AtomicOutput(std::string path) : path_(std::move(path)), tmp_(path_ + ".tmp") {
+    f_ = std::fopen(tmp_.c_str(), "wb");
+    if (f_ == nullptr) throw std::runtime_error("export: cannot create " + path_);
+  }
+  ~AtomicOutput() {
+    if (f_ != nullptr) std::fclose(f_);
+    if (!committed_) std::remove(tmp_.c_str());
+  }
+  AtomicOutput(const AtomicOutput &) = delete;
+  AtomicOutput &operator=(const AtomicOutput &) = delete;
+  std::FILE *file() { return f_; }
+  void write(const std::string &s) {
+    if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) {
+      throw std::runtime_error("export: cannot write " + path_);
+    }
+  }
+  void commit() {
+    const bool ok = std::fclose(f_) == 0;
+    f_ = nullptr;
+    if (!ok) throw std::runtime_error("export: cannot write " + path_);
+    std::error_code ec;
+    std::filesystem::rename(tmp_, path_, ec);
+    if (ec) throw std::runtime_error("export: cannot create " + path_ + ": " + ec.message());
+    committed_ = true;
+  }
+
+ private:
+  std::string path_, tmp_;
+  std::FILE *f_ = nullptr;
+  bool committed_ = false;
+};
+
+/// Resampled: frame by frame, left first, as sim --truth writes them; otherwise in the input's
+/// order (@p order, the side of each input pose).
+void write_csv(const Grid &g, const std::vector<gk_side> &order, AtomicOutput &out) {
+  std::string text(pose_csv::kHeader);
+  text += '\n';
+  out.write(text);
+  if (g.resampled) {
+    for (std::size_t k = 0; k < g.arms.front().size(); ++k) {
+      text.clear();
+      for (const auto &arm : g.arms) pose_csv::append_rows(text, arm[k]);
+      out.write(text);
+    }
+    return;
+  }
+  std::array<std::size_t, 2> next{};
+  for (gk_side s : order) {
+    for (const auto &arm : g.arms) {
+      if (arm.front().side != s) continue;
+      text.clear();
+      pose_csv::append_rows(text, arm[next[static_cast<std::size_t>(s)]++]);
+      out.write(text);
+    }
+  }
+}
+
+void run_export(const ExportOptions &o) {
+  const PoseSequence seq = load_input(o.input);
+  std::vector<gk_side> sides;
+  for (gk_side s : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+    const bool wanted = o.side == "both" || o.side == pose_csv::side_name(s);
+    if (!wanted) continue;
+    if (seq.sides[static_cast<std::size_t>(s)].empty()) {
+      if (o.side != "both") {
+        bad_input(fmt::format("--side {}: {} has no {} poses", o.side, o.input, o.side));
+      }
+      continue;
+    }
+    sides.push_back(s);
+  }
+  const bool bvh = o.format == "bvh";
+  const Grid g = make_grid(seq, sides, o.rate_hz, bvh);
+  const std::size_t frames = g.arms.front().size();
+  std::string side_list;
+  for (gk_side s : sides)
+    side_list += std::string(side_list.empty() ? "" : "+") + pose_csv::side_name(s);
+
+  AtomicOutput out(o.out);
+  if (bvh) {
+    bvh::Options bo;
+    bo.frame_time_s = 1.0 / g.rate_hz;
+    bo.units_per_m = o.units == "cm" ? 100.0 : 1.0;
+    bvh::Report r;
+    try {
+      r = bvh::write(out.file(), g.arms, bo);
+    } catch (const std::invalid_argument &e) {
+      bad_input(o.input + ": " + e.what());
+    }
+    out.commit();
+    fmt::print(
+        "wrote {}: BVH, {} frames at {:.6g} Hz{}, {} joints ({}), {}; forward kinematics "
+        "from the OFFSETs and rotations is within {:.4f} mm of the input (largest at {})\n",
+        o.out, r.frames, g.rate_hz, g.resampled ? " (resampled)" : "", r.joints, side_list,
+        o.units == "cm" ? "centimetres" : "metres", r.max_fk_error_m * 1e3, r.max_fk_error_joint);
+    if (r.held_rotations > 0) {
+      fmt::print("{} joint rotations held from a neighbouring frame (joint or parent missing)\n",
+                 r.held_rotations);
+    }
+  } else {
+    write_csv(g, seq.order, out);
+    out.commit();
+    fmt::print("wrote {}: pose CSV, {} frames per side at {:.6g} Hz{} ({})\n", o.out, frames,
+               g.rate_hz, g.resampled ? " (resampled)" : "", side_list);
+  }
+}
+
+}  // namespace
+
+void register_export(CLI::App &app) {
+  auto o = std::make_shared<ExportOptions>();
+  auto *cmd = app.add_subcommand(
+      "export", "Convert poses to BVH (Blender, animation tools) or pose CSV (docs/formats.md)");
+  cmd->add_option("INPUT", o->input, "Pose CSV (from glovekit sim --truth or glovekit solve)")
+      ->required();
+  cmd->add_option("--format", o->format, "bvh or csv")
+      ->required()
+      ->check(CLI::IsMember({"bvh", "csv"}));
+  cmd->add_option("--out", o->out, "Output file (written only when the export succeeds)")
+      ->required();
+  cmd->add_option("--side", o->side, "left, right or both (every side the input has)")
+      ->default_val("both")
+      ->check(CLI::IsMember({"left", "right", "both"}));
+  cmd->add_option("--rate", o->rate_hz,
+                  "Resample to this rate, Hz (default: the input's; BVH resamples irregular input "
+                  "to its median rate)")
+      ->check(CLI::Range(0.1, 100000.0));
+  cmd->add_option("--units", o->units, "BVH length unit: m (Blender's) or cm")
+      ->default_val("m")
+      ->check(CLI::IsMember({"m", "cm"}));
+  cmd->callback([o] { run_export(*o); });
+}
+
+}  // namespace gk::cli

@@ -1,0 +1,322 @@
+// BVH writer (docs/formats.md "BVH"); the layout is described in bvh.hpp.
+#include "common/bvh.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+
+namespace gk::bvh {
+namespace {
+
+using pose_csv::SidePose;
+using Vec3 = std::array<double, 3>;
+
+struct Quat {
+  double w = 1, x = 0, y = 0, z = 0;
+};
+
+Quat mul(const Quat &a, const Quat &b) {
+  return {
+      a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+      a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+}
+Quat conj(const Quat &q) { return {q.w, -q.x, -q.y, -q.z}; }
+Quat quat_of(const std::array<double, 4> &wxyz) { return {wxyz[0], wxyz[1], wxyz[2], wxyz[3]}; }
+
+// v' = q v q*, expanded: v + 2 w (u x v) + 2 u x (u x v) with u the vector part.
+Vec3 rotate(const Quat &q, const Vec3 &v) {
+  const Vec3 u{q.x, q.y, q.z};
+  const Vec3 t{2 * (u[1] * v[2] - u[2] * v[1]), 2 * (u[2] * v[0] - u[0] * v[2]),
+               2 * (u[0] * v[1] - u[1] * v[0])};
+  return {v[0] + q.w * t[0] + (u[1] * t[2] - u[2] * t[1]),
+          v[1] + q.w * t[1] + (u[2] * t[0] - u[0] * t[2]),
+          v[2] + q.w * t[2] + (u[0] * t[1] - u[1] * t[0])};
+}
+
+Vec3 sub(const Vec3 &a, const Vec3 &b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3 add(const Vec3 &a, const Vec3 &b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+double norm(const Vec3 &a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
+
+/// Euler angles (z, y, x) in radians with R = Rz(z) Ry(y) Rx(x).
+using Euler = std::array<double, 3>;
+
+Euler euler_zyx(const Quat &q) {
+  // Rotation matrix entries of a unit quaternion that the decomposition needs.
+  const double r00 = 1 - 2 * (q.y * q.y + q.z * q.z);
+  const double r10 = 2 * (q.x * q.y + q.w * q.z);
+  const double r20 = 2 * (q.x * q.z - q.w * q.y);
+  const double r21 = 2 * (q.y * q.z + q.w * q.x);
+  const double r22 = 1 - 2 * (q.x * q.x + q.y * q.y);
+  const double r11 = 1 - 2 * (q.x * q.x + q.z * q.z);
+  const double r12 = 2 * (q.y * q.z - q.w * q.x);
+  // R = Rz Ry Rx has r20 = -sin y, (r00, r10) = cos y (cos z, sin z), (r21, r22) = cos y (sin x,
+  // cos x).
+  const double cos_y = std::hypot(r00, r10);
+  const double y = std::atan2(-r20, cos_y);
+  if (cos_y > 1e-9) return {std::atan2(r10, r00), y, std::atan2(r21, r22)};
+  // Gimbal lock (|y| = 90 deg): only z -/+ x is defined; take z = 0, then r11 = cos x,
+  // r12 = -sin x.
+  return {0.0, y, std::atan2(-r12, r11)};
+}
+
+Quat quat_of_euler_zyx(const Euler &e) {
+  const Quat qz{std::cos(e[0] / 2), 0, 0, std::sin(e[0] / 2)};
+  const Quat qy{std::cos(e[1] / 2), 0, std::sin(e[1] / 2), 0};
+  const Quat qx{std::cos(e[2] / 2), std::sin(e[2] / 2), 0, 0};
+  return mul(mul(qz, qy), qx);
+}
+
+// Of the two Euler triples of a rotation, (z, y, x) and (z + pi, pi - y, x + pi), each angle
+// shifted by whole turns, the one nearest @p previous: keeps the curves continuous.
+Euler nearest_euler(const Euler &e, const Euler &previous) {
+  constexpr double pi = std::numbers::pi;
+  auto unwrap = [](double a, double near) {
+    return a + 2 * pi * std::round((near - a) / (2 * pi));
+  };
+  Euler best{};
+  double best_distance = HUGE_VAL;
+  for (const Euler &candidate : {e, Euler{e[0] + pi, pi - e[1], e[2] + pi}}) {
+    Euler u{};
+    double distance = 0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      u[k] = unwrap(candidate[k], previous[k]);
+      distance += std::fabs(u[k] - previous[k]);
+    }
+    if (distance < best_distance) {
+      best_distance = distance;
+      best = u;
+    }
+  }
+  return best;
+}
+
+double median(std::vector<double> v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+// One BVH joint of an arm (the root is written apart).
+struct Node {
+  int joint = 0;
+  int parent = -1;  // gk_joint of the parent; -1: the body root
+  std::vector<int> children;
+  Vec3 offset_m{};  // in the parent's joint frame
+};
+
+struct Arm {
+  gk_side side = GK_SIDE_LEFT;
+  std::array<Node, GK_JOINT_COUNT> nodes{};
+  std::vector<int> order;  // depth first from the shoulder: the channel order of MOTION
+  // Per frame, per joint, the local rotation q_parent_from_joint as unwrapped Euler angles.
+  std::vector<std::array<Euler, GK_JOINT_COUNT>> euler;
+};
+
+void depth_first(const Arm &arm, int joint, std::vector<int> &out) {
+  out.push_back(joint);
+  for (int c : arm.nodes[static_cast<std::size_t>(joint)].children) depth_first(arm, c, out);
+}
+
+Arm build_arm(const std::vector<SidePose> &frames, Report &report) {
+  Arm arm;
+  arm.side = frames.front().side;
+  for (int j = 0; j < GK_JOINT_COUNT; ++j) {
+    Node &n = arm.nodes[static_cast<std::size_t>(j)];
+    n.joint = j;
+    n.parent = gk_joint_parent(static_cast<gk_joint>(j));
+    if (n.parent >= 0) arm.nodes[static_cast<std::size_t>(n.parent)].children.push_back(j);
+  }
+  depth_first(arm, GK_JOINT_SHOULDER, arm.order);
+  if (arm.order.size() != GK_JOINT_COUNT) {
+    throw std::logic_error("gk_joint_parent does not make one tree from the shoulder");
+  }
+
+  // OFFSETs: per-component medians of the child's position in the parent's joint frame.
+  for (int j : arm.order) {
+    Node &n = arm.nodes[static_cast<std::size_t>(j)];
+    std::array<std::vector<double>, 3> samples;
+    for (const SidePose &f : frames) {
+      const auto &c = f.joints[static_cast<std::size_t>(j)];
+      if (!c.present) continue;
+      Vec3 o = c.p_body_m;
+      if (n.parent >= 0) {
+        const auto &p = f.joints[static_cast<std::size_t>(n.parent)];
+        if (!p.present) continue;
+        o = rotate(conj(quat_of(p.q_body_from_joint)), sub(c.p_body_m, p.p_body_m));
+      }
+      for (std::size_t k = 0; k < 3; ++k) samples[k].push_back(o[k]);
+    }
+    if (samples[0].empty()) {
+      throw std::invalid_argument(fmt::format(
+          "the {} side has no frame with both {} and its parent{}: the BVH needs its offset",
+          pose_csv::side_name(arm.side), gk_joint_name(static_cast<gk_joint>(j)),
+          n.parent >= 0 ? std::string(" ") + gk_joint_name(static_cast<gk_joint>(n.parent)) : ""));
+    }
+    for (std::size_t k = 0; k < 3; ++k) n.offset_m[k] = median(samples[k]);
+  }
+
+  // Local rotations; a frame lacking the joint or its parent holds the nearest frame's value
+  // (the previous one, or the first later one at the start).
+  const std::size_t count = frames.size();
+  std::vector<std::array<std::optional<Quat>, GK_JOINT_COUNT>> local(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    for (int j : arm.order) {
+      const Node &n = arm.nodes[static_cast<std::size_t>(j)];
+      const auto &c = frames[i].joints[static_cast<std::size_t>(j)];
+      if (!c.present) continue;
+      Quat q = quat_of(c.q_body_from_joint);
+      if (n.parent >= 0) {
+        const auto &p = frames[i].joints[static_cast<std::size_t>(n.parent)];
+        if (!p.present) continue;
+        q = mul(conj(quat_of(p.q_body_from_joint)), q);
+      }
+      local[i][static_cast<std::size_t>(j)] = q;
+    }
+  }
+  arm.euler.resize(count);
+  for (int j : arm.order) {
+    const auto jj = static_cast<std::size_t>(j);
+    std::optional<Quat> first;
+    for (std::size_t i = 0; i < count && !first; ++i) first = local[i][jj];
+    Quat held = *first;  // exists: the offset loop found a frame with the joint and its parent
+    Euler previous{};
+    for (std::size_t i = 0; i < count; ++i) {
+      if (local[i][jj]) {
+        held = *local[i][jj];
+      } else {
+        ++report.held_rotations;
+      }
+      const Euler e = euler_zyx(held);
+      previous = i == 0 ? e : nearest_euler(e, previous);
+      arm.euler[i][jj] = previous;
+    }
+  }
+
+  // Forward kinematics from what will be written, against the input positions.
+  for (std::size_t i = 0; i < count; ++i) {
+    std::array<Quat, GK_JOINT_COUNT> q_body_from_joint{};
+    std::array<Vec3, GK_JOINT_COUNT> p_body_m{};
+    for (int j : arm.order) {
+      const auto jj = static_cast<std::size_t>(j);
+      const Node &n = arm.nodes[jj];
+      const Quat q_local = quat_of_euler_zyx(arm.euler[i][jj]);
+      if (n.parent < 0) {
+        q_body_from_joint[jj] = q_local;
+        p_body_m[jj] = n.offset_m;
+      } else {
+        const auto pp = static_cast<std::size_t>(n.parent);
+        q_body_from_joint[jj] = mul(q_body_from_joint[pp], q_local);
+        p_body_m[jj] = add(p_body_m[pp], rotate(q_body_from_joint[pp], n.offset_m));
+      }
+      const auto &c = frames[i].joints[jj];
+      if (!c.present) continue;
+      const double e = norm(sub(p_body_m[jj], c.p_body_m));
+      if (report.max_fk_error_joint.empty() || e > report.max_fk_error_m) {
+        report.max_fk_error_m = e;
+        report.max_fk_error_joint = joint_name(arm.side, j);
+      }
+    }
+  }
+  return arm;
+}
+
+class Writer {
+ public:
+  explicit Writer(std::FILE *f) : f_(f) {}
+  template <typename... Args>
+  void line(int depth, fmt::format_string<Args...> format, Args &&...args) {
+    buffer_.assign(static_cast<std::size_t>(depth), '\t');
+    fmt::format_to(std::back_inserter(buffer_), format, std::forward<Args>(args)...);
+    buffer_ += '\n';
+    flush();
+  }
+  std::string &buffer() { return buffer_; }
+  void flush() {
+    if (std::fwrite(buffer_.data(), 1, buffer_.size(), f_) != buffer_.size()) {
+      throw std::runtime_error("BVH write failed");
+    }
+  }
+
+ private:
+  std::FILE *f_;
+  std::string buffer_;
+};
+
+void write_joint(Writer &w, const Arm &arm, int joint, int depth, double scale) {
+  const Node &n = arm.nodes[static_cast<std::size_t>(joint)];
+  w.line(depth, "JOINT {}", joint_name(arm.side, joint));
+  w.line(depth, "{{");
+  w.line(depth + 1, "OFFSET {:.7f} {:.7f} {:.7f}", scale * n.offset_m[0], scale * n.offset_m[1],
+         scale * n.offset_m[2]);
+  w.line(depth + 1, "CHANNELS 3 Zrotation Yrotation Xrotation");
+  for (int c : n.children) write_joint(w, arm, c, depth + 1, scale);
+  if (n.children.empty()) {
+    // Leaves (palm, tips): a stub along the joint's bone direction (-Z), half the last bone, so
+    // that importers draw a bone of sensible length.
+    w.line(depth + 1, "End Site");
+    w.line(depth + 1, "{{");
+    w.line(depth + 2, "OFFSET 0.0000000 0.0000000 {:.7f}", -0.5 * scale * norm(n.offset_m));
+    w.line(depth + 1, "}}");
+  }
+  w.line(depth, "}}");
+}
+
+}  // namespace
+
+std::string joint_name(gk_side side, int joint) {
+  return std::string(pose_csv::side_name(side)) + "_" + gk_joint_name(static_cast<gk_joint>(joint));
+}
+
+Report write(std::FILE *out, const std::vector<std::vector<SidePose>> &arms,
+             const Options &options) {
+  if (arms.empty() || arms.front().empty()) throw std::invalid_argument("no poses to write");
+  if (!(options.frame_time_s > 0) || !(options.units_per_m > 0)) {
+    throw std::invalid_argument("BVH frame time and units must be positive");
+  }
+  Report report;
+  report.frames = arms.front().size();
+  std::vector<Arm> built;
+  for (const auto &frames : arms) {
+    if (frames.size() != report.frames) {
+      throw std::invalid_argument("every side needs the same number of BVH frames");
+    }
+    built.push_back(build_arm(frames, report));
+  }
+  report.joints = 1 + GK_JOINT_COUNT * static_cast<int>(built.size());
+
+  const double scale = options.units_per_m;
+  Writer w(out);
+  w.line(0, "HIERARCHY");
+  w.line(0, "ROOT body");
+  w.line(0, "{{");
+  w.line(1, "OFFSET 0.0000000 0.0000000 0.0000000");
+  w.line(1, "CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation");
+  for (const Arm &arm : built) write_joint(w, arm, GK_JOINT_SHOULDER, 1, scale);
+  w.line(0, "}}");
+  w.line(0, "MOTION");
+  w.line(0, "Frames: {}", report.frames);
+  w.line(0, "Frame Time: {:.9f}", options.frame_time_s);
+  std::string &b = w.buffer();
+  for (std::size_t i = 0; i < report.frames; ++i) {
+    b.assign("0 0 0 0 0 0");  // the body root stays at the origin, unrotated
+    for (const Arm &arm : built) {
+      for (int j : arm.order) {
+        const Euler &e = arm.euler[i][static_cast<std::size_t>(j)];
+        fmt::format_to(std::back_inserter(b), " {:.6f} {:.6f} {:.6f}", e[0] * kDeg, e[1] * kDeg,
+                       e[2] * kDeg);
+      }
+    }
+    b += '\n';
+    w.flush();
+  }
+  return report;
+}
+
+}  // namespace gk::bvh

@@ -1,0 +1,255 @@
+// Pose CSV reader and writer (docs/formats.md "Pose CSV").
+#include "common/pose_csv.hpp"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <system_error>
+#include <utility>
+
+namespace gk::pose_csv {
+namespace {
+
+constexpr std::array<std::string_view, 10> kColumns = {"t_s",  "side", "joint", "px_m", "py_m",
+                                                       "pz_m", "qw",   "qx",    "qy",   "qz"};
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) {
+    s.remove_suffix(1);
+  }
+  return s;
+}
+
+// A decimal number; std::from_chars takes exponents but not a leading '+'. NaN and infinities
+// parse here and are refused by the caller with a message naming the column.
+bool parse_number(std::string_view field, double &out) {
+  if (!field.empty() && field.front() == '+') field.remove_prefix(1);
+  if (field.empty()) return false;
+  const char *last = field.data() + field.size();
+  const auto [ptr, ec] = std::from_chars(field.data(), last, out);
+  return ec == std::errc() && ptr == last;
+}
+
+// Splits a line at commas into exactly kColumns.size() fields; returns the field count found.
+std::size_t split(std::string_view line, std::array<std::string_view, kColumns.size()> &fields) {
+  std::size_t n = 0;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    const std::string_view f =
+        trim(line.substr(start, comma == std::string_view::npos ? line.npos : comma - start));
+    if (n < fields.size()) fields[n] = f;
+    ++n;
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return n;
+}
+
+}  // namespace
+
+PoseCsvError::PoseCsvError(const std::string &source, std::size_t line, const std::string &what)
+    : std::runtime_error(source + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " +
+                         what),
+      line_(line) {}
+
+int SidePose::present_count() const {
+  int n = 0;
+  for (const JointPose &j : joints) n += j.present ? 1 : 0;
+  return n;
+}
+
+std::size_t PoseFile::missing_total() const {
+  std::size_t n = 0;
+  for (std::size_t m : missing_frames) n += m;
+  return n;
+}
+
+std::vector<SidePose> PoseFile::side_frames(gk_side side) const {
+  std::vector<SidePose> out;
+  for (const SidePose &f : frames) {
+    if (f.side == side) out.push_back(f);
+  }
+  return out;
+}
+
+const char *side_name(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
+
+int joint_from_name(std::string_view name) {
+  for (int j = 0; j < GK_JOINT_COUNT; ++j) {
+    if (name == gk_joint_name(static_cast<gk_joint>(j))) return j;
+  }
+  return -1;
+}
+
+PoseFile parse(std::string_view text, const std::string &source) {
+  PoseFile file;
+  file.source = source;
+  std::size_t pos = 0;
+  std::size_t line_no = 0;
+  auto next_line = [&](std::string_view &line) {
+    if (pos >= text.size()) return false;
+    const std::size_t end = text.find('\n', pos);
+    const std::size_t stop = end == std::string_view::npos ? text.size() : end;
+    line = text.substr(pos, stop - pos);
+    pos = end == std::string_view::npos ? text.size() : end + 1;
+    ++line_no;
+    return true;
+  };
+
+  std::string_view line;
+  do {
+    if (!next_line(line)) throw PoseCsvError(source, 0, "empty input, no header line");
+  } while (trim(line).empty());
+  std::array<std::string_view, kColumns.size()> fields{};
+  {
+    const std::size_t n = split(line, fields);
+    for (std::size_t c = 0; c < kColumns.size(); ++c) {
+      if (c >= n || fields[c] != kColumns[c]) {
+        throw PoseCsvError(source, line_no,
+                           fmt::format("not a pose CSV header: column {} must be '{}' (the header "
+                                       "is '{}')",
+                                       c + 1, kColumns[c], kHeader));
+      }
+    }
+    if (n != kColumns.size()) {
+      throw PoseCsvError(
+          source, line_no,
+          fmt::format("header has {} columns, a pose CSV has {}", n, kColumns.size()));
+    }
+  }
+
+  // Where each (side, t_s) frame started, to refuse a frame split over the file.
+  std::array<std::map<double, std::size_t>, 2> frame_line;
+  std::array<double, 2> last_t{-HUGE_VAL, -HUGE_VAL};
+  std::array<std::size_t, GK_JOINT_COUNT> joint_line{};  // line of each joint in the open frame
+  SidePose *open = nullptr;
+  while (next_line(line)) {
+    if (trim(line).empty()) continue;
+    const std::size_t n = split(line, fields);
+    if (n != kColumns.size()) {
+      throw PoseCsvError(source, line_no,
+                         fmt::format("{} fields, a pose CSV row has {}", n, kColumns.size()));
+    }
+    std::array<double, kColumns.size()> v{};
+    for (std::size_t c = 0; c < kColumns.size(); ++c) {
+      if (c == 1 || c == 2) continue;
+      if (!parse_number(fields[c], v[c])) {
+        throw PoseCsvError(
+            source, line_no,
+            fmt::format("column '{}': '{}' is not a number", kColumns[c], fields[c]));
+      }
+      if (!std::isfinite(v[c])) {
+        throw PoseCsvError(source, line_no,
+                           fmt::format("column '{}': {} is not finite", kColumns[c], fields[c]));
+      }
+    }
+    gk_side side = GK_SIDE_LEFT;
+    if (fields[1] == "left") {
+      side = GK_SIDE_LEFT;
+    } else if (fields[1] == "right") {
+      side = GK_SIDE_RIGHT;
+    } else {
+      throw PoseCsvError(source, line_no,
+                         fmt::format("column 'side': '{}' is not left or right", fields[1]));
+    }
+    const int joint = joint_from_name(fields[2]);
+    if (joint < 0) {
+      throw PoseCsvError(source, line_no,
+                         fmt::format("column 'joint': unknown joint '{}' (names as gk_joint_name: "
+                                     "palm, wrist, thumb_metacarpal, ..., shoulder, elbow)",
+                                     fields[2]));
+    }
+    const double norm = std::sqrt(v[6] * v[6] + v[7] * v[7] + v[8] * v[8] + v[9] * v[9]);
+    if (std::fabs(norm - 1.0) > kUnitNormTolerance) {
+      throw PoseCsvError(source, line_no,
+                         fmt::format("columns 'qw'..'qz': not a unit quaternion (norm {:.6g}, "
+                                     "allowed 1 +- {})",
+                                     norm, kUnitNormTolerance));
+    }
+    const double t_s = v[0];
+    const auto s = static_cast<std::size_t>(side);
+    if (open == nullptr || open->side != side || open->t_s != t_s) {
+      // A new frame: time must move forward on this side, and the frame must not reappear.
+      if (const auto it = frame_line[s].find(t_s); it != frame_line[s].end()) {
+        throw PoseCsvError(source, line_no,
+                           fmt::format("column 't_s': frame t_s={} side={} already appeared "
+                                       "(from line {}); a frame's rows must be consecutive",
+                                       fields[0], fields[1], it->second));
+      }
+      if (t_s < last_t[s]) {
+        throw PoseCsvError(source, line_no,
+                           fmt::format("column 't_s': {} goes back in time on the {} side (the "
+                                       "previous frame is at {:.6f})",
+                                       fields[0], fields[1], last_t[s]));
+      }
+      last_t[s] = t_s;
+      frame_line[s].emplace(t_s, line_no);
+      file.frames.emplace_back();
+      open = &file.frames.back();
+      open->t_s = t_s;
+      open->side = side;
+      joint_line.fill(0);
+    }
+    JointPose &jp = open->joints[static_cast<std::size_t>(joint)];
+    if (jp.present) {
+      throw PoseCsvError(source, line_no,
+                         fmt::format("column 'joint': {} appears twice in frame t_s={} side={} "
+                                     "(first at line {})",
+                                     fields[2], fields[0], fields[1],
+                                     joint_line[static_cast<std::size_t>(joint)]));
+    }
+    jp.present = true;
+    joint_line[static_cast<std::size_t>(joint)] = line_no;
+    jp.p_body_m = {v[3], v[4], v[5]};
+    jp.q_body_from_joint = {v[6] / norm, v[7] / norm, v[8] / norm, v[9] / norm};
+  }
+  for (const SidePose &f : file.frames) {
+    for (std::size_t j = 0; j < f.joints.size(); ++j) {
+      if (!f.joints[j].present) ++file.missing_frames[j];
+    }
+  }
+  return file;
+}
+
+PoseFile read(const std::string &path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw PoseCsvError(path, 0, "cannot open file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw PoseCsvError(path, 0, "read error");
+  return parse(ss.str(), path);
+}
+
+SidePose from_joint_poses(double t_s, gk_side side, const gk_joint_pose (&joints)[GK_JOINT_COUNT]) {
+  SidePose pose;
+  pose.t_s = t_s;
+  pose.side = side;
+  for (std::size_t j = 0; j < pose.joints.size(); ++j) {
+    const gk_joint_pose &p = joints[j];
+    JointPose &out = pose.joints[j];
+    out.present = true;
+    for (std::size_t k = 0; k < 3; ++k) out.p_body_m[k] = p.position_m[k];
+    for (std::size_t k = 0; k < 4; ++k) out.q_body_from_joint[k] = p.orientation[k];
+  }
+  return pose;
+}
+
+void append_rows(std::string &out, const SidePose &pose) {
+  for (std::size_t j = 0; j < pose.joints.size(); ++j) {
+    const JointPose &p = pose.joints[j];
+    if (!p.present) continue;
+    fmt::format_to(std::back_inserter(out),
+                   "{:.6f},{},{},{:.6f},{:.6f},{:.6f},{:.7f},{:.7f},{:.7f},{:.7f}\n", pose.t_s,
+                   side_name(pose.side), gk_joint_name(static_cast<gk_joint>(j)), p.p_body_m[0],
+                   p.p_body_m[1], p.p_body_m[2], p.q_body_from_joint[0], p.q_body_from_joint[1],
+                   p.q_body_from_joint[2], p.q_body_from_joint[3]);
+  }
+}
+
+}  // namespace gk::pose_csv
