@@ -6,7 +6,9 @@
 # Usage: scripts/check-bvh-blender.sh BVH POSE_CSV [UNITS_PER_M]
 #   UNITS_PER_M: 1 for a metre BVH (the default, `--units m`), 100 for `--units cm`; the import
 #   scales by its inverse so that Blender shows metres either way.
-# The BVH must have been written without resampling (one BVH frame per pose CSV frame).
+# BVH frame k is compared with the k-th frame of each side of POSE_CSV. If export resampled (it
+# says so), compare with the pose CSV on the same grid:
+#   glovekit export POSE.csv --format csv --rate HZ --out GRID.csv   (HZ: the BVH's rate)
 # Exit status: 0 the import matches, 1 mismatch or import failure, 2 usage, 77 blender not
 # installed (ctest's SKIP_RETURN_CODE). Environment: BLENDER (default `blender`),
 # GK_BVH_TOLERANCE_M (default 0.0001, i.e. 0.1 mm).
