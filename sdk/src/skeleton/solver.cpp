@@ -12,59 +12,85 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-double wrap_pi(double a) {
-  // Into (-pi, pi]; the inputs are at most a few turns away.
-  while (a > kPi) a -= 2.0 * kPi;
-  while (a <= -kPi) a += 2.0 * kPi;
-  return a;
-}
-
-// Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion: the Log map.
-Eigen::Vector3d log_map(const Eigen::Quaterniond &q) {
-  Eigen::Vector3d v = q.vec();
-  double w = q.w();
-  if (w < 0.0) {  // the shorter of the two equivalent rotations
-    v = -v;
-    w = -w;
-  }
-  const double s = v.norm();
-  if (s < 1e-12) return 2.0 * v;
-  return v * (2.0 * std::atan2(s, w) / s);
-}
-
 double rotation_angle(const Eigen::Quaterniond &q) {
   return 2.0 * std::atan2(q.vec().norm(), std::fabs(q.w()));
 }
 
-Eigen::Quaterniond axis_rotation(const Eigen::Vector3d &axis, double angle_rad) {
-  const double h = 0.5 * angle_rad;
-  const double s = std::sin(h);
-  return Eigen::Quaterniond(std::cos(h), s * axis.x(), s * axis.y(), s * axis.z());
+// q * v for a unit quaternion, written out (v + 2w (u x v) + 2 u x (u x v)): inlined, unlike
+// Eigen's generic transformVector, and this is most of what the solve does.
+[[gnu::always_inline]] inline Eigen::Vector3d rotate(const Eigen::Quaterniond &q,
+                                                     const Eigen::Vector3d &v) {
+  const Eigen::Vector3d u = q.vec();
+  const Eigen::Vector3d t = 2.0 * u.cross(v);
+  return v + q.w() * t + u.cross(t);
 }
 
-// J(theta) = R(a0, t0) * R(a1, t1) * ...: the joint's rotation, parent from child (eq. 24's
-// rotation part of T^{parent,child}).
-Eigen::Quaterniond joint_rotation(const SegmentInfo &joint,
-                                  const std::array<double, kMaxJointDofs> &theta) {
-  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-  for (int k = 0; k < joint.dof_count; ++k) {
-    const auto kk = static_cast<std::size_t>(k);
-    q = q * axis_rotation(joint.axis[kk], theta[kk]);
-  }
-  return q;
+// A joint angle theta carried as the cosine and sine of theta / 2, the scalar and axis parts of
+// its rotation quaternion R(a, theta) = (c, s a). The solve works on these pairs and takes an
+// angle (one atan2) only to report it: no sin/cos, no atan2/acos chains per Gauss-Newton step.
+struct Half {
+  double c = 1.0;
+  double s = 0.0;
+};
+
+// The pair of the same rotation with c >= 0, i.e. theta in [-pi, pi] (wrap_pi of the angle).
+inline Half normalized_half(double c, double s) {
+  const double n2 = c * c + s * s;
+  if (!(n2 > 1e-300)) return {};
+  const double k = (c < 0.0 ? -1.0 : 1.0) / std::sqrt(n2);
+  return {c * k, s * k};
 }
 
-// Tait-Bryan angles of M = Rx(alpha) Ry(beta) Rz(gamma).
-void xyz_angles(const Eigen::Matrix3d &M, double &alpha, double &beta, double &gamma) {
-  const double s = std::clamp(M(0, 2), -1.0, 1.0);
-  beta = std::asin(s);
-  if (std::fabs(s) < 1.0 - 1e-12) {
-    alpha = std::atan2(-M(1, 2), M(2, 2));
-    gamma = std::atan2(-M(0, 1), M(0, 0));
-  } else {  // gimbal lock: only alpha + gamma (or alpha - gamma) is defined; put it in alpha
-    gamma = 0.0;
-    alpha = std::atan2(M(2, 1), M(1, 1));
+// Half-angle pair from the (unit) cosine C and sine S of the full angle, theta in (-pi, pi]:
+// c = sqrt((1 + C) / 2) and s = S / (2 c) where c is not small (no cancellation near theta = 0),
+// else s = sqrt((1 - C) / 2) and c = S / (2 s).
+inline Half half_from_full(double C, double S) {
+  if (C > -0.5) {
+    const double c = std::sqrt(0.5 * (1.0 + C));
+    return {c, S / (2.0 * c)};
   }
+  const double s = std::copysign(std::sqrt(std::max(0.0, 0.5 * (1.0 - C))), S);
+  return {S / (2.0 * s), s};
+}
+
+inline Half half_from_full_unnormalized(double x, double y) {
+  const double n = std::sqrt(x * x + y * y);
+  if (!(n > 1e-300)) return {};
+  return half_from_full(x / n, y / n);
+}
+
+inline Half half_of_angle(double theta_rad) {
+  return {std::cos(0.5 * theta_rad), std::sin(0.5 * theta_rad)};
+}
+
+inline double angle_of(const Half &h) { return 2.0 * std::atan2(h.s, h.c); }
+
+// The pair turned by d (rad, full angle). Gauss-Newton steps are small: sin and cos of d / 2 by
+// their Taylor series to the 5th/4th order (error < 1e-9 for |d| < 0.6), renormalised.
+inline Half turned(const Half &h, double d) {
+  const double x = 0.5 * d;
+  double cx = 0.0;
+  double sx = 0.0;
+  if (std::fabs(x) < 0.3) {
+    const double x2 = x * x;
+    cx = 1.0 - x2 * (0.5 - x2 * (1.0 / 24.0));
+    sx = x * (1.0 - x2 * ((1.0 / 6.0) - x2 * (1.0 / 120.0)));
+  } else {
+    cx = std::cos(x);
+    sx = std::sin(x);
+  }
+  return normalized_half(h.c * cx - h.s * sx, h.s * cx + h.c * sx);
+}
+
+inline Eigen::Quaterniond axis_quat(const Eigen::Vector3d &axis, const Half &h) {
+  return Eigen::Quaterniond(h.c, h.s * axis.x(), h.s * axis.y(), h.s * axis.z());
+}
+
+// 2 * vec(q) on the shorter rotation: the rotation vector Log(q) scaled by sin(phi/2) / (phi/2).
+// Gauss-Newton's fixed point B^T W e = 0 does not depend on a positive scale of e, so this
+// chordal error converges to the same angles as the exact Log map without its atan2.
+inline Eigen::Vector3d chordal_error(const Eigen::Quaterniond &q) {
+  return (q.w() < 0.0 ? -2.0 : 2.0) * q.vec();
 }
 
 bool usable_quaternion(const Eigen::Quaterniond &q, double tolerance) {
@@ -99,8 +125,9 @@ std::optional<std::string> validate(const SolverParams &p) {
     const char *name;
     double value;
   };
-  const std::array<Field, 5> positive = {{
+  const std::array<Field, 6> positive = {{
       {"unit_norm_tolerance", p.unit_norm_tolerance},
+      {"disturbed_heading_sigma_rad", p.disturbed_heading_sigma_rad},
       {"tilt_sigma_rad", p.tilt_sigma_rad},
       {"arm_heading_sigma_rad", p.arm_heading_sigma_rad},
       {"hand_heading_sigma_rad", p.hand_heading_sigma_rad},
@@ -153,23 +180,51 @@ std::optional<std::string> validate(const SideCalibration &c) {
   return std::nullopt;
 }
 
-void project_onto_axes(const Eigen::Quaterniond &q_parent_from_child, const SegmentInfo &joint,
-                       std::array<double, kMaxJointDofs> &theta_rad) {
-  theta_rad = {0.0, 0.0, 0.0};
+namespace {
+
+// Closed-form start of the projection (step 3), on half-angle pairs. A hinge takes the twist
+// about its axis (swing-twist: the closest hinge rotation). Two and three axes: with the
+// orthonormal basis B whose first columns are the joint axes, R(a_k) = B R(e_k) B^T, so the joint
+// rotation in B's coordinates, M = B^T R B, is Rx(t0) Ry(t1) Rz(t2): Tait-Bryan angles, read off
+// M as cosine-sine pairs (no asin/atan2). M is the rotation matrix of q_basis^-1 q q_basis; only
+// the five entries used are formed.
+void project_halves(const Eigen::Quaterniond &q_parent_from_child, const SegmentInfo &joint,
+                    const Eigen::Quaterniond &q_joint_from_basis, double third_sign,
+                    std::array<Half, kMaxJointDofs> &h) {
+  h = {};
   if (joint.dof_count == 1) {
-    // Swing-twist: the twist about the hinge axis is the closest hinge rotation.
-    const Eigen::Vector3d &a = joint.axis[0];
-    theta_rad[0] =
-        wrap_pi(2.0 * std::atan2(q_parent_from_child.vec().dot(a), q_parent_from_child.w()));
+    h[0] = normalized_half(q_parent_from_child.w(), q_parent_from_child.vec().dot(joint.axis[0]));
     return;
   }
-  // Orthonormal basis B whose first columns are the joint axes; R(a_k) = B R(e_k) B^T, so the
-  // joint rotation in B's coordinates is Rx(t0) Ry(t1) Rz(t2). A left-handed axis triple is
-  // made right-handed by negating the third axis (R(-a, -t) = R(a, t)).
+  const Eigen::Quaterniond m =
+      q_joint_from_basis.conjugate() * q_parent_from_child * q_joint_from_basis;
+  const double w = m.w();
+  const double x = m.x();
+  const double y = m.y();
+  const double z = m.z();
+  const double m02 = std::clamp(2.0 * (x * z + w * y), -1.0, 1.0);
+  if (std::fabs(m02) < 1.0 - 1e-12) {
+    // alpha = atan2(-M12, M22), beta = asin(M02), gamma = atan2(-M01, M00).
+    h[0] = half_from_full_unnormalized(1.0 - 2.0 * (x * x + y * y), -2.0 * (y * z - w * x));
+    h[1] = half_from_full(std::sqrt(std::max(0.0, 1.0 - m02 * m02)), m02);
+    if (joint.dof_count == 3) {
+      const Half g =
+          half_from_full_unnormalized(1.0 - 2.0 * (y * y + z * z), -2.0 * (x * y - w * z));
+      h[2] = {g.c, third_sign * g.s};
+    }
+  } else {  // gimbal lock: only alpha + gamma (or alpha - gamma) is defined; put it in alpha
+    h[0] = half_from_full_unnormalized(1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x));
+    h[1] = half_from_full(0.0, m02);
+  }
+}
+
+Eigen::Quaterniond basis_of(const SegmentInfo &joint, double &third_sign) {
+  third_sign = 1.0;
+  if (joint.dof_count < 2) return Eigen::Quaterniond::Identity();
+  // R(-a, -t) = R(a, t): a left-handed axis triple is made right-handed by negating a2.
   Eigen::Matrix3d B;
   B.col(0) = joint.axis[0];
   B.col(1) = joint.axis[1];
-  double third_sign = 1.0;
   if (joint.dof_count == 3) {
     B.col(2) = joint.axis[2];
     if (B.determinant() < 0.0) {
@@ -179,21 +234,32 @@ void project_onto_axes(const Eigen::Quaterniond &q_parent_from_child, const Segm
   } else {
     B.col(2) = joint.axis[0].cross(joint.axis[1]);  // the constrained direction
   }
-  const Eigen::Matrix3d M = B.transpose() * q_parent_from_child.toRotationMatrix() * B;
-  double a = 0.0;
-  double b = 0.0;
-  double c = 0.0;
-  xyz_angles(M, a, b, c);
-  theta_rad[0] = a;
-  theta_rad[1] = b;
-  if (joint.dof_count == 3) theta_rad[2] = third_sign * c;
+  return Eigen::Quaterniond(B).normalized();
+}
+
+}  // namespace
+
+void project_onto_axes(const Eigen::Quaterniond &q_parent_from_child, const SegmentInfo &joint,
+                       std::array<double, kMaxJointDofs> &theta_rad) {
+  double third_sign = 1.0;
+  const Eigen::Quaterniond q_basis = basis_of(joint, third_sign);
+  std::array<Half, kMaxJointDofs> h{};
+  project_halves(q_parent_from_child, joint, q_basis, third_sign, h);
+  theta_rad = {0.0, 0.0, 0.0};
+  for (int k = 0; k < joint.dof_count; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    theta_rad[kk] = angle_of(h[kk]);
+  }
 }
 
 Solver::Solver(const Model &model, const SolverParams &params)
     : model_(model), params_(params), calibration_(SideCalibration::identity()) {
   if (auto error = validate(params)) throw std::invalid_argument(*error);
+  const double r_disturbed = params.tilt_sigma_rad / params.disturbed_heading_sigma_rad;
   for (int s = 0; s < kSegmentCount; ++s) {
     const auto seg = static_cast<Segment>(s);
+    const SegmentInfo &joint = model_.segment(seg);
+    JointCoefficients &c = coeffs_[static_cast<std::size_t>(s)];
     double heading_sigma = params.finger_heading_sigma_rad;
     if (seg == Segment::UpperArm || seg == Segment::Forearm) {
       heading_sigma = params.arm_heading_sigma_rad;
@@ -201,7 +267,24 @@ Solver::Solver(const Model &model, const SolverParams &params)
       heading_sigma = params.hand_heading_sigma_rad;
     }
     const double r = params.tilt_sigma_rad / heading_sigma;
-    heading_weight_[static_cast<std::size_t>(s)] = r * r;
+    c.heading_weight = r * r;
+    c.disturbed_heading_weight = std::min(c.heading_weight, r_disturbed * r_disturbed);
+    c.q_joint_from_basis = basis_of(joint, c.third_sign);
+    if (joint.dof_count >= 2) c.axis_cross = joint.axis[0].cross(joint.axis[1]);
+    for (int k = 0; k < joint.dof_count; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
+      const JointLimit &l = model_.limits()[joint.dof[kk]];
+      const Half lo = half_of_angle(l.lower_rad);
+      const Half hi = half_of_angle(l.upper_rad);
+      c.lower_half_cos[kk] = lo.c;
+      c.lower_half_sin[kk] = lo.s;
+      c.upper_half_cos[kk] = hi.c;
+      c.upper_half_sin[kk] = hi.s;
+    }
+  }
+  for (int j = 0; j < kJointCount; ++j) {
+    site_at_origin_[static_cast<std::size_t>(j)] =
+        model_.joint(static_cast<Joint>(j)).p_segment_joint_m.isZero(0.0);
   }
   reset();
 }
@@ -223,30 +306,34 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
   const Eigen::Quaterniond q_body_from_world = calibration_.q_world_from_body.conjugate();
   const Eigen::Vector3d up_body = Eigen::Vector3d::UnitY();
 
-  std::array<Eigen::Quaterniond, kSegmentCount> solved{};  // q_body_from_segment, solved
   std::array<bool, kSegmentCount> measured{};
   std::array<bool, kSegmentCount> chain_measured{};
+  Data &pose = out.pose;
 
   for (int s = 0; s < kSegmentCount; ++s) {
     const auto ss = static_cast<std::size_t>(s);
     const auto seg = static_cast<Segment>(s);
     const SegmentInfo &joint = model_.segment(seg);
+    const JointCoefficients &jc = coeffs_[ss];
     const bool has_parent = joint.parent >= 0;
     const auto ps = static_cast<std::size_t>(has_parent ? joint.parent : 0);
     const Eigen::Quaterniond q_body_from_parent =
-        has_parent ? solved[ps] : Eigen::Quaterniond::Identity();
+        has_parent ? pose.q_body_from_segment[ps] : Eigen::Quaterniond::Identity();
 
     const Eigen::Quaterniond &q_in = input.q_world_from_imu[ss];
-    const bool ok = input.valid[ss] && calibration_.unit_calibrated[ss] &&
-                    usable_quaternion(q_in, params_.unit_norm_tolerance);
+    const double n2 = q_in.squaredNorm();
+    const bool ok = input.valid[ss] && calibration_.unit_calibrated[ss] && std::isfinite(n2) &&
+                    std::fabs(std::sqrt(n2) - 1.0) <= params_.unit_norm_tolerance;
+    std::array<Half, kMaxJointDofs> h{};
     std::array<double, kMaxJointDofs> theta = {0.0, 0.0, 0.0};
     out.constraint_residual_rad[ss] = 0.0;
 
     Eigen::Quaterniond q_body_from_segment_measured = Eigen::Quaterniond::Identity();
     if (ok) {
       // Step 1: the measured segment orientation in BODY.
+      const Eigen::Quaterniond q_unit(q_in.coeffs() * (1.0 / std::sqrt(n2)));
       q_body_from_segment_measured =
-          q_body_from_world * q_in.normalized() * calibration_.q_segment_from_imu[ss].conjugate();
+          q_body_from_world * q_unit * calibration_.q_segment_from_imu[ss].conjugate();
       // Step 2, eq. (23): relative orientation to the solved parent.
       const Eigen::Quaterniond q_parent_from_child =
           q_body_from_parent.conjugate() * q_body_from_segment_measured;
@@ -254,37 +341,56 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       // error e = Log(J(theta)^-1 Q) in the child frame, with W = (I - g g^T) + lambda g g^T
       // (g: up in the measured child frame, lambda = (sigma_tilt / sigma_heading)^2). With the
       // right perturbation J(theta + d) = J(theta) Exp(B d), b_k = (R_{k+1} ... R_n)^-1 a_k, the
-      // step is d = (B^T W B)^-1 B^T W e. A 3-DOF joint matches exactly and needs none.
-      project_onto_axes(q_parent_from_child, joint, theta);
+      // step is d = (B^T W B)^-1 B^T W e. W = I + (lambda - 1) g g^T makes every entry a dot
+      // product: (B^T W B)_ij = b_i.b_j + (lambda - 1)(g.b_i)(g.b_j), (B^T W e)_i likewise. A
+      // 3-DOF joint matches exactly and needs none.
+      project_halves(q_parent_from_child, joint, jc.q_joint_from_basis, jc.third_sign, h);
       if (joint.dof_count < 3 && params_.iterations > 0) {
-        const Eigen::Vector3d g = q_body_from_segment_measured.conjugate() * up_body;
-        const double lambda = heading_weight_[ss];
-        const Eigen::Matrix3d W =
-            Eigen::Matrix3d::Identity() + (lambda - 1.0) * (g * g.transpose());
+        const Eigen::Vector3d g = rotate(q_body_from_segment_measured.conjugate(), up_body);
+        const double k =
+            (input.heading_disturbed[ss] ? jc.disturbed_heading_weight : jc.heading_weight) - 1.0;
+        const Eigen::Vector3d &a0 = joint.axis[0];
         for (int it = 0; it < params_.iterations; ++it) {
-          const Eigen::Quaterniond J = joint_rotation(joint, theta);
-          const Eigen::Vector3d e = log_map(J.conjugate() * q_parent_from_child);
           if (joint.dof_count == 1) {
-            const Eigen::Vector3d &b0 = joint.axis[0];
-            const double h = b0.dot(W * b0);
-            if (h > 1e-12) theta[0] = wrap_pi(theta[0] + b0.dot(W * e) / h);
+            const Eigen::Vector3d e =
+                chordal_error(axis_quat(a0, h[0]).conjugate() * q_parent_from_child);
+            const double ga = g.dot(a0);
+            const double hess = 1.0 + k * ga * ga;
+            if (!(hess > 1e-12)) break;
+            const double d = (a0.dot(e) + k * ga * g.dot(e)) / hess;
+            h[0] = turned(h[0], d);
+            if (std::fabs(d) < 1e-12) break;
           } else {
-            // b_1 = a_1 (last axis), b_0 = R(a_1, t_1)^-1 a_0.
-            const Eigen::Vector3d b1 = joint.axis[1];
-            const Eigen::Vector3d b0 = axis_rotation(joint.axis[1], -theta[1]) * joint.axis[0];
-            const Eigen::Vector3d Wb0 = W * b0;
-            const Eigen::Vector3d Wb1 = W * b1;
-            const double h00 = b0.dot(Wb0);
-            const double h01 = b0.dot(Wb1);
-            const double h11 = b1.dot(Wb1);
+            // J = R(a0, t0) R(a1, t1) with a0 . a1 = 0: (c0 c1, c0 s1 a1 + s0 c1 a0 + s0 s1 n),
+            // n = a0 x a1; b1 = a1, b0 = R(a1, -t1) a0 = cos t1 a0 + sin t1 n.
+            const Eigen::Vector3d &a1 = joint.axis[1];
+            const Eigen::Vector3d &n = jc.axis_cross;
+            const Half &h0 = h[0];
+            const Half &h1 = h[1];
+            const Eigen::Vector3d jv = (h0.c * h1.s) * a1 + (h0.s * h1.c) * a0 + (h0.s * h1.s) * n;
+            const Eigen::Quaterniond J(h0.c * h1.c, jv.x(), jv.y(), jv.z());
+            const Eigen::Vector3d e = chordal_error(J.conjugate() * q_parent_from_child);
+            const Eigen::Vector3d b0 = (h1.c * h1.c - h1.s * h1.s) * a0 + (2.0 * h1.c * h1.s) * n;
+            const double gb0 = g.dot(b0);
+            const double gb1 = g.dot(a1);
+            const double ge = g.dot(e);
+            const double h00 = 1.0 + k * gb0 * gb0;
+            const double h11 = 1.0 + k * gb1 * gb1;
+            const double h01 = k * gb0 * gb1;
             const double det = h00 * h11 - h01 * h01;
             if (!(det > 1e-12 * (h00 * h11 + 1e-30))) break;
-            const double r0 = Wb0.dot(e);
-            const double r1 = Wb1.dot(e);
-            theta[0] = wrap_pi(theta[0] + (h11 * r0 - h01 * r1) / det);
-            theta[1] = wrap_pi(theta[1] + (h00 * r1 - h01 * r0) / det);
+            const double r0 = b0.dot(e) + k * gb0 * ge;
+            const double r1 = a1.dot(e) + k * gb1 * ge;
+            const double d0 = (h11 * r0 - h01 * r1) / det;
+            const double d1 = (h00 * r1 - h01 * r0) / det;
+            h[0] = turned(h[0], d0);
+            h[1] = turned(h[1], d1);
+            if (std::fabs(d0) + std::fabs(d1) < 1e-12) break;
           }
         }
+      }
+      for (int kk = 0; kk < joint.dof_count; ++kk) {
+        theta[static_cast<std::size_t>(kk)] = angle_of(h[static_cast<std::size_t>(kk)]);
       }
       measured[ss] = true;
       state_.seen[ss] = true;
@@ -302,44 +408,69 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
         theta[0] = params_.dip_from_pip_ratio * out.q[inter.dof[0]];
         out.segment_status[ss] = SegmentStatus::Coupled;
       }
+      for (int k = 0; k < joint.dof_count; ++k) {
+        const auto kk = static_cast<std::size_t>(k);
+        h[kk] = half_of_angle(theta[kk]);
+      }
     }
 
-    // Step 4: limits, then the solved orientation for the children.
+    // Step 4: limits, then the solved orientation for the children (eq. 24's rotation part:
+    // R_s = R_parent R(a0, t0) R(a1, t1) ..., each Dof's body axis taken on the way, as
+    // forward_kinematics() does).
+    Eigen::Quaterniond q_acc = q_body_from_parent;
     for (int k = 0; k < joint.dof_count; ++k) {
       const auto kk = static_cast<std::size_t>(k);
       const Dof dof = joint.dof[kk];
+      const auto dd = static_cast<std::size_t>(dof);
       double v = theta[kk];
       bool at_limit = false;
       if (params_.clamp_to_limits) {
         const JointLimit &l = model_.limits()[dof];
         if (v < l.lower_rad) {
           v = l.lower_rad;
+          h[kk] = {jc.lower_half_cos[kk], jc.lower_half_sin[kk]};
           at_limit = true;
         } else if (v > l.upper_rad) {
           v = l.upper_rad;
+          h[kk] = {jc.upper_half_cos[kk], jc.upper_half_sin[kk]};
           at_limit = true;
         }
       }
-      theta[kk] = v;
       out.q[dof] = v;
-      out.dof_at_limit[static_cast<std::size_t>(dof)] = at_limit;
-      out.dof_valid[static_cast<std::size_t>(dof)] = measured[ss] && (!has_parent || measured[ps]);
+      out.dof_at_limit[dd] = at_limit;
+      out.dof_valid[dd] = measured[ss] && (!has_parent || measured[ps]);
       if (measured[ss]) state_.q_last[dof] = v;
+      pose.dof_axis_body[dd] = rotate(q_acc, joint.axis[kk]);
+      q_acc = q_acc * axis_quat(joint.axis[kk], h[kk]);
     }
-    solved[ss] = (q_body_from_parent * joint_rotation(joint, theta)).normalized();
+    q_acc.normalize();
+    pose.q_body_from_segment[ss] = q_acc;
+    // Eq. (24), translation part: the joint centre in BODY.
+    pose.p_body_segment_m[ss] =
+        has_parent ? Eigen::Vector3d(pose.p_body_segment_m[ps] +
+                                     rotate(q_body_from_parent, joint.p_parent_joint_m))
+                   : joint.p_parent_joint_m;
     chain_measured[ss] = measured[ss] && (!has_parent || chain_measured[ps]);
     if (measured[ss]) {
       out.constraint_residual_rad[ss] =
-          rotation_angle(solved[ss].conjugate() * q_body_from_segment_measured);
+          rotation_angle(q_acc.conjugate() * q_body_from_segment_measured);
     }
   }
 
-  // Eqs. (24-25): every segment and joint pose in BODY from the solved angles.
-  forward_kinematics(model_, out.q, out.pose);
+  // Eq. (25): every reported joint from its segment's pose (what forward_kinematics(out.q)
+  // gives; the orientations are already solved, so no rotation is recomputed from the angles).
   for (int j = 0; j < kJointCount; ++j) {
     const auto jj = static_cast<std::size_t>(j);
-    out.joint_valid[jj] =
-        chain_measured[static_cast<std::size_t>(model_.joint(static_cast<Joint>(j)).segment)];
+    const JointSite &site = model_.joint(static_cast<Joint>(j));
+    const auto s = static_cast<std::size_t>(site.segment);
+    pose.q_body_from_joint[jj] = pose.q_body_from_segment[s];
+    pose.p_body_joint_m[jj] =
+        site_at_origin_[jj]
+            ? pose.p_body_segment_m[s]
+            : Eigen::Vector3d(pose.p_body_segment_m[s] +
+                              rotate(pose.q_body_from_segment[s], site.p_segment_joint_m));
+    pose.joint_radius_m[jj] = site.radius_m;
+    out.joint_valid[jj] = chain_measured[s];
   }
 }
 

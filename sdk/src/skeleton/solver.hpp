@@ -54,6 +54,11 @@ struct SolverParams {
   /// Same for the thumb and finger units, rad: their heading comes mostly from the hand through
   /// the hinge constraints.
   double finger_heading_sigma_rad = 10.0 * 3.14159265358979323846 / 180.0;
+  /// Heading sigma of a unit whose SolverInput::heading_disturbed is set this frame, rad (the
+  /// larger of this and the unit's own sigma is used). The engine sets the flag from the fusion's
+  /// GK_UNIT_FLAG_MAG_DISTURBED: the field at the unit is off its learned norm or dip, so its
+  /// heading is the gyro's since then or, before the fusion noticed, partly the disturbance's.
+  double disturbed_heading_sigma_rad = 30.0 * 3.14159265358979323846 / 180.0;
   /// Gauss-Newton refinements per joint after the closed-form start (0: projection only).
   int iterations = 2;
   /// Clamp every angle to the model's limits.
@@ -93,6 +98,10 @@ struct SolverInput {
   std::array<Eigen::Quaterniond, kSegmentCount> q_world_from_imu{};
   /// False: the unit sent nothing usable this frame (its orientation is ignored).
   std::array<bool, kSegmentCount> valid{};
+  /// True: the unit's heading is not to be trusted this frame (its fusion flags the magnetic
+  /// field as disturbed); the solver then weights it with SolverParams::disturbed_heading_sigma_rad
+  /// and the joint constraints carry the heading from the parent.
+  std::array<bool, kSegmentCount> heading_disturbed{};
 };
 
 enum class SegmentStatus : std::uint8_t {
@@ -150,11 +159,28 @@ class Solver {
   void set_state(const SolverState &state) { state_ = state; }
 
  private:
+  /// What solve() needs per joint, derived once from the Model and Params (VQF's Coefficients).
+  struct JointCoefficients {
+    /// The orthonormal basis B = [a0, a1, a0 x a1] (2 DOF) or [a0, a1, +-a2] (3 DOF) as a
+    /// rotation: B^T R B, the joint rotation in the axes' own coordinates, is the rotation matrix
+    /// of q_basis^-1 q q_basis.
+    Eigen::Quaterniond q_joint_from_basis = Eigen::Quaterniond::Identity();
+    double third_sign = 1.0;                               ///< -1: a2 was negated (3 DOF)
+    Eigen::Vector3d axis_cross = Eigen::Vector3d::Zero();  ///< a0 x a1 (2 DOF)
+    std::array<double, kMaxJointDofs> lower_half_cos{};    ///< cos, sin of half of each limit
+    std::array<double, kMaxJointDofs> lower_half_sin{};
+    std::array<double, kMaxJointDofs> upper_half_cos{};
+    std::array<double, kMaxJointDofs> upper_half_sin{};
+    double heading_weight = 1.0;            ///< (tilt sigma / heading sigma)^2
+    double disturbed_heading_weight = 1.0;  ///< the same while SolverInput flags the heading
+  };
+
   Model model_;
   SolverParams params_;
   SideCalibration calibration_;
   SolverState state_;
-  std::array<double, kSegmentCount> heading_weight_{};  // (tilt sigma / heading sigma)^2
+  std::array<JointCoefficients, kSegmentCount> coeffs_{};
+  std::array<bool, kJointCount> site_at_origin_{};  // the joint sits at its segment's origin
 };
 
 /// Projection of a relative rotation onto a joint's axes (exposed for tests): the angles theta
