@@ -31,6 +31,7 @@ struct ExportOptions {
   std::string side = "both";
   double rate_hz = 0;  // 0: the input's rate
   std::string units = "m";
+  bool units_given = false;
 };
 
 [[noreturn]] void bad_input(const std::string &what) {
@@ -320,6 +321,7 @@ void write_csv(const Grid &g, const std::vector<gk_side> &order, AtomicOutput &o
 }
 
 void run_export(const ExportOptions &o) {
+  if (o.units_given && o.format != "bvh") bad_input("--units applies to --format bvh only");
   const PoseSequence seq = load_input(o.input);
   std::vector<gk_side> sides;
   for (gk_side s : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
@@ -389,10 +391,13 @@ void register_export(CLI::App &app) {
                   "Resample to this rate, Hz (default: the input's; BVH resamples irregular input "
                   "to its median rate)")
       ->check(CLI::Range(0.1, 100000.0));
-  cmd->add_option("--units", o->units, "BVH length unit: m (Blender's) or cm")
-      ->default_val("m")
-      ->check(CLI::IsMember({"m", "cm"}));
-  cmd->callback([o] { run_export(*o); });
+  auto *units = cmd->add_option("--units", o->units, "BVH length unit: m (Blender's) or cm")
+                    ->default_val("m")
+                    ->check(CLI::IsMember({"m", "cm"}));
+  cmd->callback([o, units] {
+    o->units_given = units->count() > 0;
+    run_export(*o);
+  });
 }
 
 }  // namespace gk::cli

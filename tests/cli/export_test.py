@@ -356,6 +356,8 @@ def test_export_bad_input():
     expect_refused([variant("back.csv", back), "--format", "bvh", "--out", out], 2,
                    "goes back in time on the left side", out)
     expect_refused([truth, "--format", "fbx", "--out", out], 2, "fbx", out)
+    expect_refused([truth, "--format", "csv", "--units", "cm", "--out", out], 2,
+                   "--units applies to --format bvh only", out)
     imu = os.path.join(TMP, "imu.csv")
     run("-q", "sim", "--duration", "0.1", "--imu-csv", imu)
     expect_refused([imu, "--format", "bvh", "--out", out], 2,
@@ -397,6 +399,11 @@ def test_blender_import():
     p = subprocess.run([BLENDER_CHECK, bvh, truth], capture_output=True, text=True, timeout=600)
     print(p.stdout)
     check(p.returncode == 0, f"check-bvh-blender.sh exit {p.returncode}\n{p.stderr}")
+    # The check is not vacuous: the same BVH against another motion's poses is a mismatch.
+    other = sim_truth("other.csv", "--duration", "2", "--seed", "7", "--motion", "pinch")
+    p = subprocess.run([BLENDER_CHECK, bvh, other], capture_output=True, text=True, timeout=600)
+    check(p.returncode == 1 and "MISMATCH: bone heads differ" in p.stdout,
+          f"mismatch detected: exit {p.returncode}\n{p.stdout}")
 
 
 TESTS = {
