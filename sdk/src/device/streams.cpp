@@ -4,6 +4,7 @@
 
 #include "device/uri.hpp"
 #include "transport/replay_stream.hpp"
+#include "transport/serial_stream.hpp"
 #include "util/clock.hpp"
 #include "util/error.hpp"
 
@@ -39,6 +40,28 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_replay(const Uri &uri) 
   return streams;
 }
 
+// serial://PATH?baud=N&flow=none|rtscts: one glove controller on one port.
+std::vector<std::unique_ptr<transport::ByteStream>> open_serial(const Uri &uri) {
+  std::string error;
+  long long baud = 0;
+  if (!check_keys(uri, {"baud", "flow"}, error) ||
+      !get_int(uri, "baud", 1, 100'000'000, 115200, baud, error)) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT, "serial://: {}", error);
+  }
+  transport::SerialOptions options;
+  options.baud = static_cast<std::uint32_t>(baud);
+  if (const auto flow = uri.get("flow")) {
+    const auto parsed = transport::parse_flow_control(*flow);
+    if (!parsed) {
+      util::raise(GK_ERROR_INVALID_ARGUMENT, "serial://: flow={} is not none or rtscts", *flow);
+    }
+    options.flow = *parsed;
+  }
+  std::vector<std::unique_ptr<transport::ByteStream>> streams;
+  streams.push_back(transport::SerialStream::open(uri.path, options));
+  return streams;
+}
+
 }  // namespace
 
 std::vector<std::unique_ptr<transport::ByteStream>> open_sim(const std::string &uri);
@@ -49,9 +72,11 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_streams(const std::stri
   if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
   if (uri->scheme == "replay") return open_replay(*uri);
   if (uri->scheme == "sim") return open_sim(text);
-  util::raise(GK_ERROR_INVALID_ARGUMENT,
-              "unknown device URI scheme '{}://' in '{}' (this build knows sim://, replay://)",
-              uri->scheme, text);
+  if (uri->scheme == "serial") return open_serial(*uri);
+  util::raise(
+      GK_ERROR_INVALID_ARGUMENT,
+      "unknown device URI scheme '{}://' in '{}' (this build knows sim://, replay://, serial://)",
+      uri->scheme, text);
 }
 
 }  // namespace gk::device
