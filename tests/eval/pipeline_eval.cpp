@@ -3,6 +3,7 @@
 //
 //   gk_eval_pipeline [--check | --check-angles] [--seed N] [--duration S] [--rate HZ]
 //                    [--no-magnet] [--no-errors] [--no-gyro-fit] [--no-gyro-gain-errors]
+//                    [--units] [--no-heading-flags] [--disturbed-sigma-deg D]
 //
 // (a) sensor calibration: the `sensor_calibration` motion through one SideSensorCalibration per
 //     side (accel and mag ellipsoids, mag-to-accel alignment, gyro gain and bias from the holds)
@@ -73,6 +74,9 @@ struct Options {
   bool gyro_gain_errors = true;
   bool gyro_gain_fit = true;         ///< fit the gyro gain from the holds (fit_gyro_gain)
   double qekf_lowpass_tau_s = -1.0;  ///< <0: the fusion default
+  bool per_unit = false;             ///< --units: print each unit's fusion error
+  /// false (--no-heading-flags): the solver is not told which units' fields are disturbed
+  bool heading_flags = true;
   gk::skeleton::SolverParams solver{};
 };
 
@@ -219,12 +223,16 @@ struct Recording {
   std::vector<std::array<Eigen::Quaterniond, kSegmentCount>> q_world_from_imu;
   std::vector<std::array<Eigen::Vector3d, kSegmentCount>> gyro_rad_s;
   std::vector<std::array<bool, kSegmentCount>> valid;
+  std::vector<std::array<bool, kSegmentCount>> mag_disturbed;  // the QEKF's MAG_DISTURBED
   std::vector<gk::skeleton::JointAngles> q_true;
   std::vector<std::array<Eigen::Vector3d, gk::skeleton::kJointCount>> p_true;
   std::vector<std::array<Eigen::Quaterniond, gk::skeleton::kJointCount>> q_joint_true;
   double fusion_err2 = 0.0;  // squared QEKF orientation error over all units and frames, rad^2
   double fusion_tilt2 = 0.0;
   std::size_t fusion_n = 0;
+  std::array<double, kSegmentCount> unit_err2{};  // the same per unit, rad^2 (--units)
+  std::array<double, kSegmentCount> unit_tilt2{};
+  std::array<std::size_t, kSegmentCount> unit_disturbed{};  // frames flagged MAG_DISTURBED
 };
 
 // (b), first half: counts -> SI -> QEKF for every unit of one side.
@@ -260,6 +268,7 @@ void record(const Options &o, Side side, const SideCalibrations &calibration, bo
     std::array<Eigen::Quaterniond, kSegmentCount> q{};
     std::array<Eigen::Vector3d, kSegmentCount> gyro{};
     std::array<bool, kSegmentCount> valid{};
+    std::array<bool, kSegmentCount> mag_disturbed{};
     for (std::size_t s = 0; s < kSegmentCount; ++s) {
       const gk_proto_raw_unit &u = frame.raw.units[s];
       cal::UnitSample si;
@@ -282,14 +291,19 @@ void record(const Options &o, Side side, const SideCalibrations &calibration, bo
         rec.fusion_err2 += a * a;
         rec.fusion_tilt2 += t * t;
         ++rec.fusion_n;
+        rec.unit_err2[s] += a * a;
+        rec.unit_tilt2[s] += t * t;
+        if (out.status & gk::fusion::kStatusMagDisturbed) ++rec.unit_disturbed[s];
       }
       gyro[s] = si.gyro_rad_s - out.gyro_bias_rad_s;
       valid[s] = out.valid;
+      mag_disturbed[s] = (out.status & gk::fusion::kStatusMagDisturbed) != 0;
     }
     rec.t_s.push_back(frame.t_s);
     rec.q_world_from_imu.push_back(q);
     rec.gyro_rad_s.push_back(gyro);
     rec.valid.push_back(valid);
+    rec.mag_disturbed.push_back(mag_disturbed);
     rec.q_true.push_back(frame.q);
     rec.p_true.push_back(frame.pose.p_body_joint_m);
     rec.q_joint_true.push_back(frame.pose.q_body_from_joint);
@@ -343,6 +357,9 @@ Score solve_and_score(const Options &o, Side side, const Recording &rec,
     in.t_ns = static_cast<std::int64_t>(std::llround(rec.t_s[i] * 1e9));
     in.q_world_from_imu = rec.q_world_from_imu[i];
     in.valid = rec.valid[i];
+    // As the engine does: the fusion's MAG_DISTURBED flag tells the solver which headings to
+    // distrust (SolverInput::heading_disturbed).
+    if (o.heading_flags) in.heading_disturbed = rec.mag_disturbed[i];
     solver.solve(in, *result);
     ++sc.frames;
     const Eigen::Quaterniond q_wrist_true = rec.q_joint_true[i][wrist];
@@ -389,6 +406,15 @@ ScenarioResult run_scenario(const Options &o, const std::array<SideCalibrations,
                 std::string(gk::skeleton::side_name(static_cast<Side>(side))).c_str(),
                 std::sqrt(r.fusion_err2 / double(r.fusion_n)) * kRadToDeg,
                 std::sqrt(r.fusion_tilt2 / double(r.fusion_n)) * kRadToDeg);
+    if (!o.per_unit) continue;
+    const double frames = double(r.t_s.size());
+    for (std::size_t s = 0; s < kSegmentCount; ++s) {
+      std::printf("    %-20s error %.2f deg, tilt %.2f deg, mag disturbed %.0f %% of frames\n",
+                  std::string(gk::skeleton::segment_name(static_cast<Segment>(s))).c_str(),
+                  std::sqrt(r.unit_err2[s] / frames) * kRadToDeg,
+                  std::sqrt(r.unit_tilt2[s] / frames) * kRadToDeg,
+                  100.0 * double(r.unit_disturbed[s]) / frames);
+    }
   }
   gk::skeleton::PoseCalibrationParams pcp;
   pcp.max_hold_spread_rad = o.hold_spread_deg / kRadToDeg;
@@ -496,6 +522,12 @@ bool parse(int argc, char **argv, Options &o) {
       o.solver.hand_heading_sigma_rad = v / kRadToDeg;
     } else if (a == "--finger-sigma-deg" && value(v) && v > 0) {
       o.solver.finger_heading_sigma_rad = v / kRadToDeg;
+    } else if (a == "--units") {
+      o.per_unit = true;
+    } else if (a == "--no-heading-flags") {
+      o.heading_flags = false;
+    } else if (a == "--disturbed-sigma-deg" && value(v) && v > 0) {
+      o.solver.disturbed_heading_sigma_rad = v / kRadToDeg;
     } else if (a == "--no-gyro-fit") {
       o.gyro_gain_fit = false;
     } else if (a == "--no-gyro-gain-errors") {

@@ -142,6 +142,16 @@ std::optional<std::string> validate(const SolverParams &p) {
     return fmt::format("solver parameter unit_norm_tolerance must be < 0.5, got {}",
                        p.unit_norm_tolerance);
   }
+  const std::array<Field, 3> times = {{
+      {"disturbed_hold_s", p.disturbed_hold_s},
+      {"heading_track_tau_s", p.heading_track_tau_s},
+      {"heading_release_tau_s", p.heading_release_tau_s},
+  }};
+  for (const Field &f : times) {
+    if (!std::isfinite(f.value) || f.value < 0.0) {
+      return fmt::format("solver parameter {} must be finite and >= 0, got {}", f.name, f.value);
+    }
+  }
   if (p.iterations < 0 || p.iterations > 20) {
     return fmt::format("solver parameter iterations must be 0..20, got {}", p.iterations);
   }
@@ -298,6 +308,7 @@ std::optional<std::string> Solver::set_calibration(const SideCalibration &calibr
 void Solver::reset() {
   state_ = SolverState{};
   state_.q_last = model_.clamp(JointAngles::forward_pose());
+  state_.disturbed_age_s.fill(1e9);
 }
 
 void Solver::solve(const SolverInput &input, SolveResult &out) {
@@ -309,6 +320,18 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
   std::array<bool, kSegmentCount> measured{};
   std::array<bool, kSegmentCount> chain_measured{};
   Data &pose = out.pose;
+  // Frame interval for the heading-offset filters; 0 on the first frame, a gap counts as 0.1 s.
+  double dt_s = 0.0;
+  if (state_.has_last_t) {
+    dt_s = std::clamp(static_cast<double>(input.t_ns - state_.last_t_ns) * 1e-9, 0.0, 0.1);
+  }
+  state_.last_t_ns = input.t_ns;
+  state_.has_last_t = true;
+  const double track_gain =
+      params_.heading_track_tau_s > 0.0 ? std::min(1.0, dt_s / params_.heading_track_tau_s) : 1.0;
+  const double release_gain = params_.heading_release_tau_s > 0.0
+                                  ? std::min(1.0, dt_s / params_.heading_release_tau_s)
+                                  : 1.0;
 
   for (int s = 0; s < kSegmentCount; ++s) {
     const auto ss = static_cast<std::size_t>(s);
@@ -329,14 +352,27 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
     out.constraint_residual_rad[ss] = 0.0;
 
     Eigen::Quaterniond q_body_from_segment_measured = Eigen::Quaterniond::Identity();
+    Eigen::Quaterniond q_body_from_segment_corrected = Eigen::Quaterniond::Identity();
+    bool distrusted = false;
     if (ok) {
       // Step 1: the measured segment orientation in BODY.
       const Eigen::Quaterniond q_unit(q_in.coeffs() * (1.0 / std::sqrt(n2)));
       q_body_from_segment_measured =
           q_body_from_world * q_unit * calibration_.q_segment_from_imu[ss].conjugate();
+      // The heading offset of a distrusted unit (SolverState::heading_offset_rad), about up.
+      if (input.heading_disturbed[ss]) state_.disturbed_age_s[ss] = 0.0;
+      distrusted = state_.disturbed_age_s[ss] < params_.disturbed_hold_s;
+      state_.disturbed_age_s[ss] += dt_s;
+      q_body_from_segment_corrected = q_body_from_segment_measured;
+      const double offset = state_.heading_offset_rad[ss];
+      if (offset != 0.0) {
+        const Half ho = half_of_angle(offset);
+        q_body_from_segment_corrected =
+            Eigen::Quaterniond(ho.c, 0.0, ho.s, 0.0) * q_body_from_segment_measured;
+      }
       // Step 2, eq. (23): relative orientation to the solved parent.
       const Eigen::Quaterniond q_parent_from_child =
-          q_body_from_parent.conjugate() * q_body_from_segment_measured;
+          q_body_from_parent.conjugate() * q_body_from_segment_corrected;
       // Step 3: closed-form projection onto the joint's DOFs, then Gauss-Newton on the weighted
       // error e = Log(J(theta)^-1 Q) in the child frame, with W = (I - g g^T) + lambda g g^T
       // (g: up in the measured child frame, lambda = (sigma_tilt / sigma_heading)^2). With the
@@ -346,9 +382,8 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       // 3-DOF joint matches exactly and needs none.
       project_halves(q_parent_from_child, joint, jc.q_joint_from_basis, jc.third_sign, h);
       if (joint.dof_count < 3 && params_.iterations > 0) {
-        const Eigen::Vector3d g = rotate(q_body_from_segment_measured.conjugate(), up_body);
-        const double k =
-            (input.heading_disturbed[ss] ? jc.disturbed_heading_weight : jc.heading_weight) - 1.0;
+        const Eigen::Vector3d g = rotate(q_body_from_segment_corrected.conjugate(), up_body);
+        const double k = (distrusted ? jc.disturbed_heading_weight : jc.heading_weight) - 1.0;
         const Eigen::Vector3d &a0 = joint.axis[0];
         for (int it = 0; it < params_.iterations; ++it) {
           if (joint.dof_count == 1) {
@@ -454,6 +489,17 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
     if (measured[ss]) {
       out.constraint_residual_rad[ss] =
           rotation_angle(q_acc.conjugate() * q_body_from_segment_measured);
+      double &offset = state_.heading_offset_rad[ss];
+      if (distrusted) {
+        // The heading part of what the constraints removed: the vertical component of the
+        // rotation vector from the corrected measured to the solved orientation, in BODY.
+        const Eigen::Quaterniond e = q_acc * q_body_from_segment_corrected.conjugate();
+        const double heading_error = (e.w() < 0.0 ? -2.0 : 2.0) * e.y();
+        offset = std::remainder(offset + track_gain * heading_error, 2.0 * kPi);
+      } else if (offset != 0.0) {
+        offset *= 1.0 - release_gain;
+        if (std::fabs(offset) < 1e-9) offset = 0.0;
+      }
     }
   }
 

@@ -59,6 +59,15 @@ struct SolverParams {
   /// GK_UNIT_FLAG_MAG_DISTURBED: the field at the unit is off its learned norm or dip, so its
   /// heading is the gyro's since then or, before the fusion noticed, partly the disturbance's.
   double disturbed_heading_sigma_rad = 30.0 * 3.14159265358979323846 / 180.0;
+  /// A unit stays distrusted this long after its heading_disturbed flag clears, s: the fusion's
+  /// heading is still wrong after a disturbance (it re-converges on the field slowly), and a
+  /// disturbed field passes the fusion's norm/dip test now and then.
+  double disturbed_hold_s = 5.0;
+  /// Time constant with which a distrusted unit's heading offset follows the joint constraints,
+  /// s (see SolverState::heading_offset_rad).
+  double heading_track_tau_s = 1.0;
+  /// Time constant with which the offset returns to zero once the unit is trusted again, s.
+  double heading_release_tau_s = 5.0;
   /// Gauss-Newton refinements per joint after the closed-form start (0: projection only).
   int iterations = 2;
   /// Clamp every angle to the model's limits.
@@ -136,6 +145,18 @@ struct SolveResult {
 struct SolverState {
   JointAngles q_last{};                    ///< last solved angles, rad
   std::array<bool, kSegmentCount> seen{};  ///< the segment has been measured since reset()
+  /// Heading correction of each unit, rad: a rotation about BODY up applied to its measured
+  /// orientation. Zero for trusted units. While a unit is distrusted (heading_disturbed, and
+  /// disturbed_hold_s after), the offset follows the heading part of the joint-constraint residual
+  /// with heading_track_tau_s: where the joints pin the heading (a finger hinge whose axis is not
+  /// vertical, the wrist when the hand is not level) it converges to the parent's heading; where
+  /// they cannot (a wrist deviation axis held vertical) it is kept, and the measured orientation's
+  /// changes, which come from the gyro while the fusion rejects the field, carry it on.
+  std::array<double, kSegmentCount> heading_offset_rad{};
+  /// Time since the unit's heading_disturbed flag was last set, s (large: never).
+  std::array<double, kSegmentCount> disturbed_age_s{};
+  std::int64_t last_t_ns = 0;  ///< SolverInput::t_ns of the previous solve
+  bool has_last_t = false;
 };
 
 class Solver {
