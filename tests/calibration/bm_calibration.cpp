@@ -107,4 +107,31 @@ void BM_SideSensorCalibrationAddFrame(benchmark::State &state) {
 }
 BENCHMARK(BM_SideSensorCalibrationAddFrame)->Unit(benchmark::kMicrosecond);
 
+// finish() of a whole side after the guided run of BM_SideSensorCalibrationAddFrame: 18 accel and
+// mag fits, alignments and gyro gain fits (offline, once per calibration).
+void BM_SideSensorCalibrationFinish(benchmark::State &state) {
+  gk::calibration::test::Rng rng(3);
+  gk::calibration::test::UnitModel unit;
+  unit.rate_hz = 100;
+  std::vector<Eigen::Quaterniond> poses;
+  for (int i = 0; i < 20; ++i) poses.push_back(rng.rotation());
+  auto data = gk::calibration::test::poses_and_moves(unit, poses, 1.5, 0.8, rng);
+  const auto tumble = gk::calibration::test::tumble(unit, 20.0, rng);
+  data.insert(data.end(), tumble.begin(), tumble.end());
+  SideCalibrationParams params;
+  params.sample_rate_hz = unit.rate_hz;
+  SideSensorCalibration cal(params);
+  std::array<UnitSample, kUnitsPerSide> frame;
+  for (const auto &d : data) {
+    frame.fill({d.nominal_accel_m_s2, d.nominal_gyro_rad_s, d.nominal_mag_uT, 0});
+    cal.add_frame(frame, 0.01);
+  }
+  for (auto _ : state) {
+    const SideCalibrationResult r = cal.finish(unit.ranges);
+    if (!r.ok) state.SkipWithError(r.message.c_str());
+    benchmark::DoNotOptimize(r.accepted_units);
+  }
+}
+BENCHMARK(BM_SideSensorCalibrationFinish)->Unit(benchmark::kMillisecond);
+
 }  // namespace
