@@ -16,6 +16,7 @@ add_dependencies(gk_store_tests gk_store_save_child)
 # libFuzzer target over the same entry, and a 20 s fuzzing run as a ctest (label fuzz). The
 # decoder's sources are compiled into the target so that they carry the coverage instrumentation.
 if(GK_FUZZ)
+  find_package(nlohmann_json 3.11 REQUIRED)
   set(_gk_store_src ${PROJECT_SOURCE_DIR}/sdk/src/store)
   add_executable(gk_store_fuzz fuzz_calibration_json.cpp ${_gk_store_src}/calibration_json.cpp
     ${_gk_store_src}/calibration_record.cpp ${_gk_store_src}/store_error.cpp)
@@ -36,3 +37,5 @@ if(GK_FUZZ)
   set_tests_properties(store.fuzz_calibration_json.run PROPERTIES
                        FIXTURES_REQUIRED gk_store_fuzz_dir LABELS fuzz TIMEOUT 120)
 endif()
+
+gk_bench_sources(bm_store.cpp test_records.cpp LIBS gk_store)

@@ -224,6 +224,13 @@ TEST_F(StoreBadFile, UnknownUnitName) {
   j["units"]["pinky_toe"] = j["units"]["hand"];
   put(j);
   expect_error(StoreErrorCode::Corrupt, {"units.pinky_toe: unknown unit name \"pinky_toe\""});
+  // A hostile key cannot put control characters into the message.
+  j = good_json();
+  j["units"]["hand\n[error] forged"] = j["units"]["hand"];
+  put(j);
+  const std::string m = expect_error(StoreErrorCode::Corrupt,
+                                     {"units.\"hand\\x0a[error] forged\": unknown unit name"});
+  EXPECT_EQ(m.find('\n'), std::string::npos);
 }
 
 TEST_F(StoreBadFile, SingularAndImplausibleMatrices) {

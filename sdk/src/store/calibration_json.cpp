@@ -122,9 +122,22 @@ struct Failure {
   fail(StoreErrorCode::Corrupt, std::move(path), std::move(problem));
 }
 
-std::string join(const std::string &path, std::string_view key) {
-  return path.empty() ? std::string(key) : fmt::format("{}.{}", path, key);
+// A key as it appears in a path: plain when it is an identifier, else JSON-quoted, so that a key
+// from a hostile file cannot put control characters or fake path syntax into a message.
+std::string path_key(std::string_view key) {
+  bool plain = !key.empty();
+  for (char ch : key) {
+    plain = plain && ((ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') ||
+                      (ch >= '0' && ch <= '9') || ch == '_');
+  }
+  return plain ? std::string(key) : quoted_for_message(key);
 }
+
+std::string join(const std::string &path, std::string_view key) {
+  return path.empty() ? path_key(key) : fmt::format("{}.{}", path, path_key(key));
+}
+
+std::string quote_text(std::string_view s) { return quoted_for_message(s); }
 std::string index(const std::string &path, std::size_t i) { return fmt::format("{}[{}]", path, i); }
 
 std::string found(const Json &j) { return fmt::format("found {}", j.type_name()); }
@@ -230,15 +243,15 @@ skeleton::Side side_from_json(const Json &j, const std::string &path) {
   const std::string &s = Reader::string(j, path);
   if (s == "left") return skeleton::Side::Left;
   if (s == "right") return skeleton::Side::Right;
-  corrupt(path, fmt::format("\"{}\" is neither \"left\" nor \"right\"", s));
+  corrupt(path, fmt::format("{} is neither \"left\" nor \"right\"", quote_text(s)));
 }
 
 Segment segment_from_key(const std::string &key, const std::string &path) {
   const std::optional<Segment> s = skeleton::segment_from_name(key);
   if (!s) {
-    corrupt(path, fmt::format("unknown unit name \"{}\" (expected a segment name such as "
+    corrupt(path, fmt::format("unknown unit name {} (expected a segment name such as "
                               "\"upper_arm\", \"hand\", \"index_distal\")",
-                              key));
+                              quote_text(key)));
   }
   return *s;
 }
@@ -484,7 +497,7 @@ CalibrationRecord decode(std::string_view text, const std::optional<DeviceIdenti
   const std::string &version_text = Reader::string(Reader::field(root, "", "version"), "version");
   const auto version = parse_schema_version(version_text);
   if (!version)
-    corrupt("version", fmt::format("\"{}\" is not of the form major.minor", version_text));
+    corrupt("version", fmt::format("{} is not of the form major.minor", quote_text(version_text)));
   if (version->first != kSchemaVersionMajor) {
     fail(StoreErrorCode::VersionMismatch, "version",
          fmt::format(
@@ -503,10 +516,10 @@ CalibrationRecord decode(std::string_view text, const std::optional<DeviceIdenti
   record.side = side_from_json(Reader::field(device, "device", "side"), "device.side");
   if (expected && (expected->serial != record.serial || expected->side != record.side)) {
     fail(StoreErrorCode::OtherDevice, "device",
-         fmt::format("the file belongs to the {} glove of serial number \"{}\", not to the {} "
-                     "glove of serial number \"{}\"",
-                     skeleton::side_name(record.side), record.serial,
-                     skeleton::side_name(expected->side), expected->serial));
+         fmt::format("the file belongs to the {} glove of serial number {}, not to the {} "
+                     "glove of serial number {}",
+                     skeleton::side_name(record.side), quote_text(record.serial),
+                     skeleton::side_name(expected->side), quote_text(expected->serial)));
   }
   record.hardware_id = static_cast<std::uint32_t>(Reader::integer(
       Reader::field(device, "device", "hardware_id"), "device.hardware_id", 0, 0xFFFFFFFF));

@@ -176,6 +176,29 @@ bool same_bits(const UnitRecord &a, const UnitRecord &b) {
          qa.accepted == qb.accepted && qa.reason == qb.reason;
 }
 
+}  // namespace
+
+std::string quoted_for_message(std::string_view s) {
+  std::string out = "\"";
+  for (char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (u < 0x20 || u > 0x7E) {
+      out += fmt::format("\\x{:02x}", u);
+    } else {
+      out += ch;
+    }
+  }
+  out += '"';
+  return out;
+}
+
+namespace {
+
+std::string quote_text(std::string_view s) { return quoted_for_message(s); }
+
 bool all_digits(std::string_view s) {
   if (s.empty()) return false;
   for (char ch : s) {
@@ -207,17 +230,16 @@ std::optional<RecordProblem> validate(const CalibrationRecord &record) {
     return problem("device.side", "side is neither left nor right");
   }
   if (!is_version_string(record.firmware_version)) {
-    return problem(
-        "device.firmware_version",
-        fmt::format("\"{}\" is not of the form major.minor.patch", record.firmware_version));
+    return problem("device.firmware_version", fmt::format("{} is not of the form major.minor.patch",
+                                                          quote_text(record.firmware_version)));
   }
   if (!is_utc_iso8601(record.created_utc)) {
-    return problem("created_utc", fmt::format("\"{}\" is not of the form YYYY-MM-DDThh:mm:ssZ",
-                                              record.created_utc));
+    return problem("created_utc", fmt::format("{} is not of the form YYYY-MM-DDThh:mm:ssZ",
+                                              quote_text(record.created_utc)));
   }
   if (!is_version_string(record.library_version)) {
-    return problem("library_version", fmt::format("\"{}\" is not of the form major.minor.patch",
-                                                  record.library_version));
+    return problem("library_version", fmt::format("{} is not of the form major.minor.patch",
+                                                  quote_text(record.library_version)));
   }
   for (int i = 0; i < kSegmentCount; ++i) {
     if (record.units[i]) {
@@ -226,9 +248,8 @@ std::optional<RecordProblem> validate(const CalibrationRecord &record) {
   }
   if (record.pose) {
     if (!is_utc_iso8601(record.pose->created_utc)) {
-      return problem(
-          "pose.created_utc",
-          fmt::format("\"{}\" is not of the form YYYY-MM-DDThh:mm:ssZ", record.pose->created_utc));
+      return problem("pose.created_utc", fmt::format("{} is not of the form YYYY-MM-DDThh:mm:ssZ",
+                                                     quote_text(record.pose->created_utc)));
     }
     const skeleton::SideCalibration &sc = record.pose->calibration;
     if (auto p = check_quaternion(sc.q_world_from_body, "pose.q_world_from_body_wxyz")) return p;

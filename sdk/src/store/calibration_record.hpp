@@ -121,6 +121,9 @@ bool bit_identical(const CalibrationRecord &a, const CalibrationRecord &b);
 std::string utc_iso8601(std::chrono::system_clock::time_point time);
 /// True for a string of exactly that form with a valid calendar date and time of day.
 bool is_utc_iso8601(std::string_view text);
+/// @p text in double quotes for an error message, with '"', '\\' and every byte outside
+/// printable ASCII escaped (\xNN): text from a file cannot forge log lines or break a terminal.
+std::string quoted_for_message(std::string_view text);
 /// "major.minor.patch" of this library (GK_VERSION_*).
 std::string library_version_string();
 /// True for "N.N.N" with decimal numbers (no sign, no leading '+', each at most 9 digits).
