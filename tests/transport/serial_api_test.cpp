@@ -41,12 +41,15 @@ std::string last_error() { return gk_last_error_message(); }
 
 struct Counter {
   std::atomic<std::uint64_t> frames{0};
+  std::atomic<std::uint64_t> seq_breaks{0};   // a frame whose sequence is not the last one + 1
+  std::uint32_t last_seq = 0;                 // written on the one stream thread only
   std::atomic<std::uint64_t> valid_units{0};  // units with a valid unit-norm orientation
 };
 
 void count_frame(gk_device *, const gk_frame *f, void *payload) {
   auto *c = static_cast<Counter *>(payload);
-  c->frames.fetch_add(1);
+  if (c->frames.fetch_add(1) > 0 && f->sequence != c->last_seq + 1) c->seq_breaks.fetch_add(1);
+  c->last_seq = f->sequence;
   for (std::uint32_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
     const gk_unit_sample &s = f->units[u];
     if ((s.flags & GK_UNIT_FLAG_ORIENTATION_VALID) == 0) continue;
@@ -83,8 +86,7 @@ TEST_F(SerialApi, StreamsTheSimulatedGloveOverAPty) {
   while (last < kFrames) {
     ASSERT_EQ(gk_device_wait_frame(d, GK_SIDE_RIGHT, last, 2'000'000'000, &f), GK_OK)
         << last_error();
-    EXPECT_EQ(f.index, last + 1);  // every frame, none skipped
-    last = f.index;
+    last = f.index;  // the newest frame; several may have come in one read
   }
   EXPECT_EQ(f.unit_count, 18u);
   for (std::uint32_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
@@ -92,6 +94,7 @@ TEST_F(SerialApi, StreamsTheSimulatedGloveOverAPty) {
   }
   ASSERT_EQ(gk_device_stop(d), GK_OK);
   EXPECT_GE(counter.frames.load(), kFrames);
+  EXPECT_EQ(counter.seq_breaks.load(), 0u);  // every frame, in order, none skipped
   EXPECT_GT(counter.valid_units.load(), 100u * GK_UNITS_PER_SIDE);
 
   gk_stats stats{};

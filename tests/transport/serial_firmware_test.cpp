@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <string>
 
 extern char **environ;
@@ -19,6 +20,18 @@ extern char **environ;
 namespace {
 
 const std::string kSource = GK_SOURCE_DIR;
+
+struct SeqCheck {
+  std::atomic<std::uint64_t> frames{0};
+  std::atomic<std::uint64_t> breaks{0};  // a frame whose sequence is not the last one + 1
+  std::uint32_t last = 0;                // written on the one stream thread only
+};
+
+void check_seq(gk_device *, const gk_frame *f, void *payload) {
+  auto *c = static_cast<SeqCheck *>(payload);
+  if (c->frames.fetch_add(1) > 0 && f->sequence != c->last + 1) c->breaks.fetch_add(1);
+  c->last = f->sequence;
+}
 
 // firmware/qemu/run.sh as a child; its first stdout line is the pty. SIGTERM stops QEMU.
 class QemuFirmware {
@@ -93,6 +106,8 @@ TEST(SerialFirmware, QemuImageStreamsThroughTheCApi) {
     EXPECT_GT(info.rate_hz, 0.0f);
     EXPECT_GT(std::string(info.serial).size(), 0u);
 
+    SeqCheck seq;
+    ASSERT_EQ(gk_device_set_frame_callback(d, check_seq, &seq), GK_OK);
     ASSERT_EQ(gk_device_start(d), GK_OK);
     gk_frame f{};
     f.struct_size = sizeof f;
@@ -100,8 +115,7 @@ TEST(SerialFirmware, QemuImageStreamsThroughTheCApi) {
     while (last < 100) {
       ASSERT_EQ(gk_device_wait_frame(d, side, last, 3'000'000'000, &f), GK_OK)
           << gk_last_error_message();
-      EXPECT_EQ(f.index, last + 1);
-      last = f.index;
+      last = f.index;  // the newest frame; QEMU delivers several at once
     }
     EXPECT_EQ(f.unit_count, 18u);
     int valid = 0;
@@ -116,6 +130,8 @@ TEST(SerialFirmware, QemuImageStreamsThroughTheCApi) {
     EXPECT_EQ(stats.framing_errors, 0u);
     EXPECT_EQ(stats.frames_lost, 0u);
     ASSERT_EQ(gk_device_stop(d), GK_OK);
+    EXPECT_GE(seq.frames.load(), 100u);
+    EXPECT_EQ(seq.breaks.load(), 0u);  // every frame, in order
     gk_device_close(d);
   }
   ASSERT_EQ(gk_shutdown(), GK_OK);
