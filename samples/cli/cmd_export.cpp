@@ -2,7 +2,7 @@
 // another rate), formats of docs/formats.md.
 //
 // Data flow: an input becomes a PoseSequence (per side, poses in time order; today read from a
-// pose CSV, later also solved from a recording or a raw IMU CSV), then the sides are picked, put on
+// pose CSV or solved from a .gkrec recording by the engine), then the sides are picked, put on
 // one time grid when needed, and given to the writer. The output goes to a temporary file renamed
 // over PATH at the end, so a failed export leaves no partial file.
 #include <fmt/format.h>
@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "cli/cli.hpp"
+#include "cli/pose_cli.hpp"
 #include "common/bvh.hpp"
 #include "common/pose_csv.hpp"
 
@@ -65,9 +66,24 @@ std::string read_text(const std::string &path) {
   return ss.str();
 }
 
-/// Reads INPUT. Only pose CSV today; recordings and raw IMU CSV need the pose solver, which the
-/// C API does not offer yet: they are recognised and refused with a message saying so.
+/// Reads INPUT: a pose CSV, or a .gkrec recording solved through the engine. A raw IMU CSV is
+/// recognised and refused with a message saying so.
 PoseSequence load_input(const std::string &path) {
+  if (std::filesystem::path(path).extension() == ".gkrec") {
+    // A recording: the engine solves it (pose calibration from the sequence at its start).
+    PoseSequence seq;
+    seq.source = path;
+    Library library(log_level());
+    try {
+      solve_recording(path, [&](const gk_hand_pose &pose, double t_s) {
+        seq.add(pose_csv::from_joint_poses(t_s, pose.side, pose.joints));
+      });
+    } catch (const ApiError &e) {
+      throw ApiError(e.code, std::string("export: ") + e.what());
+    }
+    if (seq.order.empty()) bad_input(path + ": the recording has no frame after the calibration");
+    return seq;
+  }
   const std::string text = read_text(path);
   const std::string_view first(text.data(), std::min(text.find('\n'), text.size()));
   constexpr std::string_view kPoseStart = "t_s,side,joint,";
@@ -76,11 +92,10 @@ PoseSequence load_input(const std::string &path) {
     std::string what = "its first line is not a pose CSV header";
     if (first.substr(0, 14) == "t_s,side,unit,") {
       what = "it is a raw IMU CSV";
-    } else if (std::filesystem::path(path).extension() == ".gkrec") {
-      what = "it is a .gkrec recording";
     }
     bad_input(
-        fmt::format("INPUT must be a pose CSV (from glovekit sim --truth or glovekit solve); "
+        fmt::format("INPUT must be a pose CSV (from glovekit sim --truth or glovekit solve) or a "
+                    ".gkrec recording; "
                     "{}: {}",
                     path, what));
   }

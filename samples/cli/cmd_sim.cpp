@@ -23,6 +23,7 @@ struct SimOptions {
   std::string side = "both";
   std::string wire, record, truth, imu_csv;
   bool magnet = false;
+  bool no_errors = false;
 };
 
 /// A file opened for writing, closed on scope exit; a failed write is an error, not silence.
@@ -58,8 +59,9 @@ std::string side_path(const std::string &path, gk_side side, int sides) {
 }
 
 std::string uri_of(const SimOptions &o, bool realtime) {
-  return fmt::format("sim://?seed={}&motion={}&rate={}&side={}&realtime={}{}", o.seed, o.motion,
-                     o.rate_hz, o.side, realtime ? 1 : 0, o.magnet ? "&magnet=1" : "");
+  return fmt::format("sim://?seed={}&motion={}&rate={}&side={}&realtime={}{}{}", o.seed, o.motion,
+                     o.rate_hz, o.side, realtime ? 1 : 0, o.magnet ? "&magnet=1" : "",
+                     o.no_errors ? "&errors=0" : "");
 }
 
 void run_sim(const SimOptions &o) {
@@ -180,9 +182,10 @@ void register_sim(CLI::App &app) {
   cmd->add_option("--duration", o->duration_s, "Seconds to simulate")
       ->default_val(10.0)
       ->check(CLI::Range(0.01, 3600.0));
-  cmd->add_option("--motion", o->motion,
-                  "Motion script: default, calibration, sensor_calibration, finger_waves, fist, "
-                  "pinch, wrist_circles, pronation, arm_swing, rest")
+  cmd->add_option(
+         "--motion", o->motion,
+         "Motion script: default, wizard, calibration, sensor_calibration, finger_waves, fist, "
+         "pinch, wrist_circles, pronation, arm_swing, rest")
       ->default_val("default");
   cmd->add_option("--rate", o->rate_hz, "Sample rate, Hz")
       ->default_val(100)
@@ -191,6 +194,9 @@ void register_sim(CLI::App &app) {
       ->default_val("both")
       ->check(CLI::IsMember({"left", "right", "both"}));
   cmd->add_flag("--magnet", o->magnet, "Put a magnet near the hand");
+  cmd->add_flag("--no-errors", o->no_errors,
+                "Sensors without scale, bias or misalignment errors (noise stays): data that "
+                "needs no sensor calibration");
   cmd->add_option("--wire", o->wire,
                   "Write the device byte stream, hello included (both sides: PATH.left/.right)");
   cmd->add_option("--record", o->record, "Write a .gkrec recording made through the engine");

@@ -10,90 +10,83 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "cli/cli.hpp"
 #include "cli/pose_cli.hpp"
+#include "common/pose_csv.hpp"
 
 namespace gk::cli {
 namespace {
 
-struct SolveOptions {
-  std::string input;
-  std::string out;
-};
-
-/// Collects the pose CSV rows from the stream threads; the main thread writes them out.
-struct PoseSink {
+/// Collects the poses from the stream threads; the main thread hands them on in order.
+struct PoseQueue {
   std::mutex mutex;
-  std::string pending;
+  std::vector<gk_hand_pose> pending;
   std::atomic<int64_t> t0_device_us{INT64_MIN};
-  uint64_t poses[2] = {0, 0};
 };
 
 void on_frame(gk_device *, const gk_frame *frame, void *payload) {
-  auto &sink = *static_cast<PoseSink *>(payload);
+  auto &queue = *static_cast<PoseQueue *>(payload);
   int64_t unset = INT64_MIN;
-  sink.t0_device_us.compare_exchange_strong(unset, frame->device_time_us);
+  queue.t0_device_us.compare_exchange_strong(unset, frame->device_time_us);
 }
 
 void on_pose(gk_device *, const gk_hand_pose *pose, void *payload) {
-  auto &sink = *static_cast<PoseSink *>(payload);
-  std::lock_guard lock(sink.mutex);
-  append_pose_csv(sink.pending, *pose, sink.t0_device_us.load());
-  ++sink.poses[pose->side == GK_SIDE_LEFT ? 0 : 1];
+  auto &queue = *static_cast<PoseQueue *>(payload);
+  std::lock_guard lock(queue.mutex);
+  queue.pending.push_back(*pose);
 }
 
-void run_solve(const SolveOptions &o) {
+}  // namespace
+
+SolveSummary solve_recording(const std::string &path, const PoseSink &sink) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (!fs::is_regular_file(o.input, ec)) {
-    throw ApiError(GK_ERROR_NOT_FOUND, fmt::format("solve: {}: no such file", o.input));
+  if (!fs::is_regular_file(path, ec)) {
+    throw ApiError(GK_ERROR_NOT_FOUND, fmt::format("{}: no such file", path));
   }
-  if (fs::path(o.input).extension() != ".gkrec") {
-    throw ApiError(
-        GK_ERROR_INVALID_ARGUMENT,
-        fmt::format("solve: {}: INPUT must be a .gkrec recording (glovekit record)", o.input));
+  if (fs::path(path).extension() != ".gkrec") {
+    throw ApiError(GK_ERROR_INVALID_ARGUMENT,
+                   fmt::format("{}: INPUT must be a .gkrec recording (glovekit record)", path));
   }
-  install_signal_handlers();
-  Library library(log_level());
-  DeviceHandle handle("replay://" + o.input + "?realtime=0");
+  DeviceHandle handle("replay://" + path + "?realtime=0");
   gk_device *device = handle.device;
-  PoseSink sink;
-  check(gk_device_set_frame_callback(device, on_frame, &sink), "gk_device_set_frame_callback");
-  check(gk_device_set_pose_callback(device, on_pose, &sink), "gk_device_set_pose_callback");
-
-  // Written next to the target and renamed at the end: a failed solve leaves no partial file.
-  const std::string partial = o.out + ".partial";
-  std::FILE *file = std::fopen(partial.c_str(), "wb");
-  if (file == nullptr) {
-    throw std::runtime_error(fmt::format("solve: cannot create {}", partial));
-  }
-  const auto fail = [&](const std::string &why) {
-    std::fclose(file);
-    std::remove(partial.c_str());
-    throw std::runtime_error(why);
-  };
-  std::fputs(pose_csv_header(), file);
-
+  PoseQueue queue;
+  check(gk_device_set_frame_callback(device, on_frame, &queue), "gk_device_set_frame_callback");
+  check(gk_device_set_pose_callback(device, on_pose, &queue), "gk_device_set_pose_callback");
   check(gk_calibration_start(device, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
         "gk_calibration_start");
   check(gk_device_start(device), "gk_device_start");
+  SolveSummary summary;
   gk_side sides[2];
   const int n = sides_of(device, sides);
   bool ended[2] = {false, false};
-  uint64_t frames[2] = {0, 0};
-  std::string chunk;
+  std::vector<gk_hand_pose> batch;
   const bool tty = isatty(STDERR_FILENO) != 0;
   int64_t next_progress = 0;
+  const auto drain = [&] {
+    {
+      std::lock_guard lock(queue.mutex);
+      batch.swap(queue.pending);
+    }
+    const int64_t t0 = queue.t0_device_us.load();
+    for (const gk_hand_pose &pose : batch) {
+      sink(pose, static_cast<double>(pose.device_time_us - t0) * 1e-6);
+      ++summary.poses[pose.side == GK_SIDE_LEFT ? 0 : 1];
+    }
+    batch.clear();
+  };
   for (;;) {
     bool all_ended = true;
     for (int i = 0; i < n; ++i) {
+      const auto s = static_cast<std::size_t>(sides[i]);
       if (ended[i]) continue;
       gk_frame f{};
       f.struct_size = sizeof f;
-      const gk_result r = gk_device_wait_frame(device, sides[i], frames[i], 20'000'000, &f);
+      const gk_result r = gk_device_wait_frame(device, sides[i], summary.frames[s], 20'000'000, &f);
       if (r == GK_OK) {
-        frames[i] = f.index;
+        summary.frames[s] = f.index;
       } else if (r == GK_ERROR_DISCONNECTED) {
         ended[i] = true;
       } else if (r != GK_ERROR_TIMEOUT) {
@@ -101,16 +94,11 @@ void run_solve(const SolveOptions &o) {
       }
       all_ended = all_ended && ended[i];
     }
-    {
-      std::lock_guard lock(sink.mutex);
-      chunk.swap(sink.pending);
-    }
-    if (!chunk.empty() && std::fwrite(chunk.data(), 1, chunk.size(), file) != chunk.size()) {
-      fail(fmt::format("solve: cannot write {}", partial));
-    }
-    chunk.clear();
+    drain();
     if (tty && gk_now_ns() >= next_progress) {
-      std::fprintf(stderr, "\rsolving: %llu frames", static_cast<unsigned long long>(frames[0]));
+      std::fprintf(
+          stderr, "\rsolving %s: %llu frames", path.c_str(),
+          static_cast<unsigned long long>(summary.frames[static_cast<std::size_t>(sides[0])]));
       next_progress = gk_now_ns() + 200'000'000;
     }
     if (all_ended || g_interrupted.load()) break;
@@ -118,39 +106,76 @@ void run_solve(const SolveOptions &o) {
   if (tty) std::fputc('\n', stderr);
   check(gk_device_stop(device), "gk_device_stop");
   check(gk_device_set_pose_callback(device, nullptr, nullptr), "gk_device_set_pose_callback");
-  {
-    std::lock_guard lock(sink.mutex);
-    chunk.swap(sink.pending);
-  }
-  if (!chunk.empty() && std::fwrite(chunk.data(), 1, chunk.size(), file) != chunk.size()) {
-    fail(fmt::format("solve: cannot write {}", partial));
-  }
-  if (g_interrupted.load()) fail("solve: interrupted; nothing written");
+  drain();
+  if (g_interrupted.load()) throw std::runtime_error("interrupted");
   gk_calibration_report report{};
   if (!last_calibration_report(device, report) || report.ok == 0) {
     const std::string status = pose_calibration_prompt(device);
-    fail(fmt::format(
-        "solve: {}: no usable pose calibration sequence at the start of the recording (hold the "
-        "N-pose about 2 s, then the forward pose about 2 s; docs/calibration.md){}{}",
-        o.input, report.message[0] != '\0' ? ":\n" : "",
-        report.message[0] != '\0' ? report.message : ("\nlast state: " + status).c_str()));
+    throw ApiError(
+        GK_ERROR_CALIBRATION_FAILED,
+        fmt::format("{}: no usable pose calibration sequence at the start of the recording (hold "
+                    "the N-pose about 2 s, then the forward pose about 2 s; docs/calibration.md)"
+                    "{}{}",
+                    path, report.message[0] != '\0' ? ":\n" : "\nlast state: ",
+                    report.message[0] != '\0' ? std::string(report.message) : status));
   }
-  if (std::fclose(file) != 0) {
+  summary.heading_rad = report.heading_rad;
+  for (int i = 0; i < n; ++i) summary.present[static_cast<std::size_t>(sides[i])] = true;
+  return summary;
+}
+
+namespace {
+
+struct SolveOptions {
+  std::string input;
+  std::string out;
+};
+
+void run_solve(const SolveOptions &o) {
+  install_signal_handlers();
+  Library library(log_level());
+  // Written next to the target and renamed at the end: a failed solve leaves no partial file.
+  const std::string partial = o.out + ".partial";
+  std::FILE *file = std::fopen(partial.c_str(), "wb");
+  if (file == nullptr) throw std::runtime_error(fmt::format("solve: cannot create {}", partial));
+  std::string rows = std::string(pose_csv::kHeader) + "\n";
+  bool write_failed = false;
+  const auto flush = [&] {
+    if (!rows.empty() && std::fwrite(rows.data(), 1, rows.size(), file) != rows.size()) {
+      write_failed = true;
+    }
+    rows.clear();
+  };
+  SolveSummary summary;
+  try {
+    summary = solve_recording(o.input, [&](const gk_hand_pose &pose, double t_s) {
+      pose_csv::append_rows(rows, pose_csv::from_joint_poses(t_s, pose.side, pose.joints));
+      if (rows.size() > (1u << 20)) flush();
+    });
+    flush();
+  } catch (const std::exception &e) {
+    std::fclose(file);
+    std::remove(partial.c_str());
+    throw ApiError(GK_ERROR_CALIBRATION_FAILED, std::string("solve: ") + e.what());
+  }
+  if (std::fclose(file) != 0 || write_failed) {
     std::remove(partial.c_str());
     throw std::runtime_error(fmt::format("solve: cannot write {}", partial));
   }
-  fs::rename(partial, o.out, ec);
+  std::error_code ec;
+  std::filesystem::rename(partial, o.out, ec);
   if (ec) {
     std::remove(partial.c_str());
     throw std::runtime_error(
         fmt::format("solve: cannot rename {} to {}: {}", partial, o.out, ec.message()));
   }
-  for (int i = 0; i < n; ++i) {
-    fmt::print("{}: {} frames, {} poses\n", side_name(sides[i]), frames[i],
-               sink.poses[sides[i] == GK_SIDE_LEFT ? 0 : 1]);
+  for (std::size_t s = 0; s < 2; ++s) {
+    if (!summary.present[s]) continue;
+    fmt::print("{}: {} frames, {} poses\n", s == 0 ? "left" : "right", summary.frames[s],
+               summary.poses[s]);
   }
   fmt::print("pose calibration: facing {:.0f} deg from north; wrote {}\n",
-             report.heading_rad * 57.29577951308232, o.out);
+             summary.heading_rad * 57.29577951308232, o.out);
 }
 
 }  // namespace

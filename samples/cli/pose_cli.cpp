@@ -36,20 +36,6 @@ bool last_calibration_report(const gk_device *device, gk_calibration_report &out
   return true;
 }
 
-const char *pose_csv_header() { return "t_s,side,joint,px_m,py_m,pz_m,qw,qx,qy,qz\n"; }
-
-void append_pose_csv(std::string &out, const gk_hand_pose &pose, int64_t t0_device_us) {
-  const double t_s = static_cast<double>(pose.device_time_us - t0_device_us) * 1e-6;
-  for (int j = 0; j < GK_JOINT_COUNT; ++j) {
-    const gk_joint_pose &p = pose.joints[j];
-    fmt::format_to(std::back_inserter(out),
-                   "{:.6f},{},{},{:.6f},{:.6f},{:.6f},{:.7f},{:.7f},{:.7f},{:.7f}\n", t_s,
-                   side_name(pose.side), gk_joint_name(static_cast<gk_joint>(j)), p.position_m[0],
-                   p.position_m[1], p.position_m[2], p.orientation[0], p.orientation[1],
-                   p.orientation[2], p.orientation[3]);
-  }
-}
-
 std::string pose_table(const gk_hand_pose &pose) {
   static constexpr gk_joint kShown[] = {GK_JOINT_SHOULDER,  GK_JOINT_ELBOW,     GK_JOINT_WRIST,
                                         GK_JOINT_THUMB_TIP, GK_JOINT_INDEX_TIP, GK_JOINT_MIDDLE_TIP,

@@ -3,6 +3,7 @@
 
 #include <glovekit/glovekit.h>
 
+#include <functional>
 #include <string>
 
 namespace gk::cli {
@@ -13,12 +14,22 @@ std::string pose_calibration_prompt(const gk_device *device);
 /// The last calibration report of the device if one finished; false otherwise.
 bool last_calibration_report(const gk_device *device, gk_calibration_report &out);
 
-/// Appends one pose as pose CSV rows (docs/formats.md: t_s,side,joint,px_m,...,qz), t_s from the
-/// device clock relative to @p t0_device_us (a recording's time, whatever the replay speed).
-void append_pose_csv(std::string &out, const gk_hand_pose &pose, int64_t t0_device_us);
+/// What solve_recording() found.
+struct SolveSummary {
+  bool present[2] = {false, false};  ///< indexed by gk_side
+  uint64_t frames[2] = {0, 0};
+  uint64_t poses[2] = {0, 0};
+  float heading_rad = 0.0f;
+};
 
-/// The pose CSV header line, with its newline.
-const char *pose_csv_header();
+/// Receives each solved pose on the calling thread, t_s on the recording's device clock from its
+/// first frame.
+using PoseSink = std::function<void(const gk_hand_pose &pose, double t_s)>;
+
+/// Replays a .gkrec recording as fast as the engine runs, pose-calibrates from the sequence at its
+/// start (automatic finish, so no frame after the holds is lost) and hands every solved pose to
+/// @p sink. Throws ApiError naming the file: missing, not a recording, no usable sequence.
+SolveSummary solve_recording(const std::string &path, const PoseSink &sink);
 
 /// A table of the fingertips and a few joint angles of one pose, for the terminal.
 std::string pose_table(const gk_hand_pose &pose);

@@ -15,6 +15,12 @@ if(TARGET glovekit_cli)
                      $<TARGET_FILE:glovekit_cli> ${name})
     set_tests_properties(cli.export_${name} PROPERTIES LABELS "cli")
   endforeach()
+  foreach(name IN ITEMS solve_recording solve_bad_input)
+    add_test(NAME cli.${name}
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/solve_test.py
+                     $<TARGET_FILE:glovekit_cli> ${name})
+    set_tests_properties(cli.${name} PROPERTIES LABELS "cli")
+  endforeach()
   # The BVH imported into Blender (scripts/check-bvh-blender.sh); skipped without blender.
   add_test(NAME checks.bvh_blender
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/export_test.py

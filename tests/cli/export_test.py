@@ -362,10 +362,12 @@ def test_export_bad_input():
     run("-q", "sim", "--duration", "0.1", "--imu-csv", imu)
     expect_refused([imu, "--format", "bvh", "--out", out], 2,
                    "export: INPUT must be a pose CSV (from glovekit sim --truth or glovekit "
-                   "solve); " + imu + ": it is a raw IMU CSV", out)
+                   "solve) or a .gkrec recording; " + imu + ": it is a raw IMU CSV", out)
     rec = os.path.join(TMP, "r.gkrec")
     run("-q", "sim", "--duration", "0.1", "--record", rec)
-    expect_refused([rec, "--format", "csv", "--out", out], 2, "it is a .gkrec recording", out)
+    # Too short to hold the calibration sequence: solved by the engine, refused with the reason.
+    expect_refused([rec, "--format", "csv", "--out", out], 1,
+                   "no usable pose calibration sequence at the start of the recording", out)
     right = sim_truth("right.csv", "--duration", "0.1", "--side", "right")
     expect_refused([right, "--format", "bvh", "--side", "left", "--out", out], 2,
                    "--side left: " + right + " has no left poses", out)

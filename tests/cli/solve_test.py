@@ -1,0 +1,102 @@
+#!/usr/bin/env python3
+"""glovekit solve and export of recordings, end to end: a simulated recording is solved by the
+engine (pose calibration from the sequence at its start) and scored against the simulator's own
+ground truth, computed here independently of the C++ code.
+
+Usage: solve_test.py GLOVEKIT_BINARY TEST_NAME
+"""
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+GLOVEKIT = sys.argv[1]
+TEST = sys.argv[2]
+TMP = tempfile.mkdtemp(prefix="gk_solve_")
+TIPS = ("thumb_tip", "index_tip", "middle_tip", "ring_tip", "little_tip")
+
+
+def run(*args, expect=0):
+    p = subprocess.run([GLOVEKIT, *args], capture_output=True, text=True, timeout=600)
+    if p.returncode != expect:
+        sys.exit(f"glovekit {' '.join(args)}: exit {p.returncode}, expected {expect}\n"
+                 f"stdout: {p.stdout}\nstderr: {p.stderr}")
+    return p
+
+
+def check(cond, what):
+    if not cond:
+        sys.exit("FAILED: " + what)
+
+
+def read_pose_csv(path):
+    """{(round(t_s * 1e4), side, joint): (x, y, z)}"""
+    out = {}
+    with open(path) as f:
+        header = f.readline().strip()
+        check(header == "t_s,side,joint,px_m,py_m,pz_m,qw,qx,qy,qz", f"{path}: header {header}")
+        for line in f:
+            c = line.strip().split(",")
+            check(len(c) == 10, f"{path}: row {line!r}")
+            q = [float(v) for v in c[6:10]]
+            check(abs(math.sqrt(sum(v * v for v in q)) - 1.0) < 1e-3, f"{path}: unit quaternion")
+            out[(round(float(c[0]) * 1e4), c[1], c[2])] = tuple(float(v) for v in c[3:6])
+    return out
+
+
+def test_solve_recording():
+    rec = os.path.join(TMP, "r.gkrec")
+    truth = os.path.join(TMP, "truth.csv")
+    pose = os.path.join(TMP, "pose.csv")
+    run("-q", "sim", "--duration", "25", "--seed", "4", "--no-errors", "--record", rec,
+        "--truth", truth)
+    p = run("solve", rec, "--out", pose)
+    check("pose calibration: facing" in p.stdout, p.stdout)
+    check(not os.path.exists(pose + ".partial"), "no partial file left")
+    solved = read_pose_csv(pose)
+    want = read_pose_csv(truth)
+    sq, n = 0.0, 0
+    for key, p_solved in solved.items():
+        if key[2] not in TIPS:
+            continue
+        p_true = want.get(key)
+        check(p_true is not None, f"solved pose at {key} has a truth row (times line up)")
+        sq += sum((a - b) ** 2 for a, b in zip(p_solved, p_true)) / 3.0
+        n += 1
+    check(n > 5 * 2 * 1500, f"enough solved fingertips: {n}")
+    rmse_mm = math.sqrt(sq / n) * 1000.0
+    print(f"fingertip RMSE of glovekit solve vs the simulator truth: {rmse_mm:.2f} mm ({n} tips)")
+    check(rmse_mm < 8.0, f"fingertip RMSE {rmse_mm:.2f} mm")
+    # The same recording straight to BVH: solved by the engine inside export.
+    bvh = os.path.join(TMP, "r.bvh")
+    run("export", rec, "--format", "bvh", "--out", bvh)
+    text = open(bvh).read()
+    check(text.startswith("HIERARCHY") and "MOTION" in text, "a BVH came out")
+
+
+def test_solve_bad_input():
+    out = os.path.join(TMP, "never.csv")
+    p = run("solve", os.path.join(TMP, "missing.gkrec"), "--out", out, expect=1)
+    check("no such file" in p.stderr, p.stderr)
+    txt = os.path.join(TMP, "x.txt")
+    open(txt, "w").write("hello\n")
+    p = run("solve", txt, "--out", out, expect=2)
+    check("INPUT must be a .gkrec recording" in p.stderr, p.stderr)
+    # A recording without the calibration sequence: refused with the reason, nothing written.
+    rec = os.path.join(TMP, "fist.gkrec")
+    run("-q", "sim", "--duration", "6", "--motion", "fist", "--no-errors", "--record", rec)
+    p = run("solve", rec, "--out", out, expect=1)
+    check("no usable pose calibration sequence" in p.stderr, p.stderr)
+    check("no N-pose found" in p.stderr, p.stderr)
+    check(not os.path.exists(out) and not os.path.exists(out + ".partial"), "nothing written")
+    # A corrupt recording names the problem.
+    bad = os.path.join(TMP, "bad.gkrec")
+    data = open(rec, "rb").read()
+    open(bad, "wb").write(data[: len(data) // 2] + b"\x55" * 100)
+    p = run("solve", bad, "--out", out, expect=1)
+    check("bad.gkrec" in p.stderr, p.stderr)
+    check(not os.path.exists(out), "nothing written for a corrupt recording")
+
+
+globals()["test_" + TEST]()
