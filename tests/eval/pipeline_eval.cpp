@@ -3,7 +3,7 @@
 //
 //   gk_eval_pipeline [--check | --check-angles] [--seed N] [--duration S] [--rate HZ]
 //                    [--no-magnet] [--no-errors] [--no-gyro-fit] [--no-gyro-gain-errors]
-//                    [--units] [--no-heading-flags] [--disturbed-sigma-deg D]
+//                    [--units] [--no-heading-flags] [--disturbed-sigma-deg D] [--iterations N]
 //
 // (a) sensor calibration: the `sensor_calibration` motion through one SideSensorCalibration per
 //     side (accel and mag ellipsoids, mag-to-accel alignment, gyro gain and bias from the holds)
@@ -526,6 +526,8 @@ bool parse(int argc, char **argv, Options &o) {
       o.per_unit = true;
     } else if (a == "--no-heading-flags") {
       o.heading_flags = false;
+    } else if (a == "--iterations" && value(v) && v >= 0 && v <= 20) {
+      o.solver.iterations = static_cast<int>(v);
     } else if (a == "--disturbed-sigma-deg" && value(v) && v > 0) {
       o.solver.disturbed_heading_sigma_rad = v / kRadToDeg;
     } else if (a == "--no-gyro-fit") {

@@ -1,5 +1,7 @@
 // Benchmarks of the skeleton solve (both sides) and of the whole per-frame pipeline: decode two raw
-// frames with the protocol decoder, convert 36 units' counts, 36 QEKF updates, 2 solves.
+// frames with the protocol decoder, convert 36 units' counts, 36 QEKF updates, 2 solves. The
+// filters are fusion::Qekf<float>, as the engine (sdk/src/device/device.cpp) runs them, so the
+// figure is the engine's per-frame cost; the solver works in double.
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -20,7 +22,9 @@ struct Inputs {
   std::vector<std::array<SolverInput, 2>> frames;
 };
 
-// Ground-truth orientations of both gloves over 10 s of the default motion, 100 Hz.
+// Ground-truth orientations of both gloves over 10 s of the default motion, 100 Hz. Every frame
+// has a new t_ns and every unit is flagged heading_disturbed every third frame, so the heading-
+// offset path (SolverState::heading_offset_rad) is part of the figure.
 const Inputs &truth_inputs() {
   static const Inputs inputs = [] {
     Inputs in;
@@ -38,6 +42,8 @@ const Inputs &truth_inputs() {
         for (std::size_t s = 0; s < kSegmentCount; ++s) {
           f[side].q_world_from_imu[s] = frame->units[s].q_world_from_imu;
           f[side].valid[s] = true;
+          f[side].heading_disturbed[s] = i % 3 == 0;
+          f[side].t_ns = 10'000'000'000 + 10'000'000 * static_cast<std::int64_t>(i);
         }
       }
       in.frames.push_back(f);
@@ -82,7 +88,7 @@ void BM_PipelineFrame(benchmark::State &state) {
   gk::calibration::SensorRanges ranges;
   const gk::calibration::UnitConversion conv =
       gk::calibration::UnitConversion::from(gk::calibration::nominal_calibration(ranges));
-  std::vector<gk::fusion::Qekf<double>> filters(2 * kSegmentCount);
+  std::vector<gk::fusion::Qekf<float>> filters(2 * kSegmentCount);
   std::array<Solver, 2> solvers = {Solver(Model::build(Side::Left)),
                                    Solver(Model::build(Side::Right))};
   auto out = std::make_unique<std::array<SolveResult, 2>>();
@@ -92,7 +98,8 @@ void BM_PipelineFrame(benchmark::State &state) {
   SolverInput in;
   std::size_t i = 0;
   for (auto _ : state) {
-    const std::size_t k = i++ % 1000;
+    const std::size_t k = i % 1000;
+    in.t_ns = 10'000'000 * static_cast<std::int64_t>(i++);  // 100 Hz
     for (std::size_t side = 0; side < 2; ++side) {
       const std::vector<std::uint8_t> &b = bytes[side][k];
       const std::uint8_t *p = b.data();
@@ -109,9 +116,11 @@ void BM_PipelineFrame(benchmark::State &state) {
           }
           gk::calibration::UnitSample si;
           gk::calibration::convert_unit(raw, conv, si);
-          const auto o = filters[side * kSegmentCount + s].update(si.gyro_rad_s, si.accel_m_s2,
-                                                                  si.mag_uT, 0.01);
-          in.q_world_from_imu[s] = o.q_enu_from_imu;
+          const auto o = filters[side * kSegmentCount + s].update(si.gyro_rad_s.cast<float>(),
+                                                                  si.accel_m_s2.cast<float>(),
+                                                                  si.mag_uT.cast<float>(), 0.01f);
+          in.q_world_from_imu[s] = o.q_enu_from_imu.cast<double>();
+          in.heading_disturbed[s] = (o.status & gk::fusion::kStatusMagDisturbed) != 0;
           in.valid[s] = o.valid;
         }
         solvers[side].solve(in, (*out)[side]);

@@ -47,12 +47,14 @@ TEST(SkeletonAlloc, SolveAndPoseCalibrationAddNeverAllocate) {
   const long before = g_allocations.load();
   for (int i = 0; i < 1000; ++i) {
     const double t = 0.01 * i;
+    in.t_ns = 10'000'000 * static_cast<std::int64_t>(i);
     q[Dof::IndexPipFlexion] = 0.5 + 0.4 * std::sin(t);
     q[Dof::ShoulderElevation] = -0.5 + 0.3 * std::cos(t);
     forward_kinematics(model, q, *data);
     for (std::size_t s = 0; s < kSegmentCount; ++s) {
       in.q_world_from_imu[s] = data->q_body_from_segment[s];
       in.valid[s] = (i + static_cast<int>(s)) % 17 != 0;  // missing units take the other paths
+      in.heading_disturbed[s] = (i + static_cast<int>(s)) % 5 == 0;  // and heading offsets
       gyro[s] = Eigen::Vector3d(0.0, 0.0, 0.4 * std::cos(t));
     }
     if (i % 50 == 0) {

@@ -179,6 +179,82 @@ TEST(SkeletonSolver, ADisturbedPhalanxHeadingDoesNotTwistTheFinger) {
             0.5e-3);
 }
 
+TEST(SkeletonSolver, AFlaggedUnitsHeadingOffsetConvergesToTheJointConstraints) {
+  // The hand's heading is off by 25 deg (a magnet in the hand) and the fusion flags it: the hand
+  // is pitched down by the wrist so that the wrist's axes pin its heading to the forearm's, and the
+  // heading offset must cancel the error; unflagged, the offsets stay zero.
+  const Model model = Model::build(Side::Right);
+  JointAngles q = JointAngles::forward_pose();
+  q[Dof::ShoulderElevation] = -0.6;
+  q[Dof::WristFlexion] = 0.5;
+  q[Dof::IndexMcpFlexion] = 0.4;
+  Data data;
+  forward_kinematics(model, q, data);
+  const auto hand = static_cast<std::size_t>(Segment::Hand);
+  const Eigen::Quaterniond error(Eigen::AngleAxisd(25.0 * kDeg, Eigen::Vector3d::UnitY()));
+  SolverInput in;
+  for (std::size_t s = 0; s < kSegmentCount; ++s) {
+    in.q_world_from_imu[s] = data.q_body_from_segment[s];
+    in.valid[s] = true;
+  }
+  in.q_world_from_imu[hand] = error * in.q_world_from_imu[hand];
+  auto out = std::make_unique<SolveResult>();
+  for (const bool flagged : {false, true}) {
+    Solver solver(model);
+    in.heading_disturbed[hand] = flagged;
+    for (int i = 0; i < 1000; ++i) {  // 10 s at 100 Hz, ten heading_track_tau_s
+      in.t_ns = 10'000'000 * static_cast<std::int64_t>(i);
+      solver.solve(in, *out);
+    }
+    const double offset = solver.state().heading_offset_rad[hand];
+    if (!flagged) {
+      EXPECT_EQ(offset, 0.0);
+      continue;
+    }
+    EXPECT_NEAR(offset, -25.0 * kDeg, 0.5 * kDeg);
+    EXPECT_NEAR(out->q[Dof::WristFlexion], 0.5, 0.2 * kDeg);
+    EXPECT_NEAR(out->q[Dof::WristDeviation], 0.0, 0.2 * kDeg);
+    EXPECT_NEAR(out->constraint_residual_rad[hand], 25.0 * kDeg, 0.5 * kDeg);
+    EXPECT_LT((out->pose.p_body_joint_m[static_cast<std::size_t>(Joint::IndexTip)] -
+               data.p_body_joint_m[static_cast<std::size_t>(Joint::IndexTip)])
+                  .norm(),
+              1e-3);
+  }
+}
+
+TEST(SkeletonSolver, PosesEqualForwardKinematicsOfTheSolvedAngles) {
+  // solve() composes the poses from its solved orientations; forward_kinematics() from the angles
+  // alone: the two must agree on perturbed input that no joint can match exactly.
+  const Model model = Model::build(Side::Left);
+  Solver solver(model);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, 0.05);
+  const gk::sim::GloveSim sim(truth_config(gk::sim::MotionKind::Default), Side::Left);
+  auto frame = std::make_unique<gk::sim::SideFrame>();
+  auto out = std::make_unique<SolveResult>();
+  auto fk = std::make_unique<Data>();
+  SolverInput in;
+  for (int i = 0; i < 50; ++i) {
+    sim.truth_at(5.0 + 0.3 * i, *frame);
+    input_from(*frame, in);
+    for (std::size_t s = 0; s < kSegmentCount; ++s) {
+      in.q_world_from_imu[s] =
+          Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d(n(rng), n(rng), n(rng)))) *
+          in.q_world_from_imu[s];
+      in.heading_disturbed[s] = (i + static_cast<int>(s)) % 4 == 0;
+    }
+    solver.solve(in, *out);
+    forward_kinematics(model, out->q, *fk);
+    for (std::size_t j = 0; j < kJointCount; ++j) {
+      ASSERT_LT((out->pose.p_body_joint_m[j] - fk->p_body_joint_m[j]).norm(), 1e-12);
+      ASSERT_LT(angle_between(out->pose.q_body_from_joint[j], fk->q_body_from_joint[j]), 1e-9);
+    }
+    for (std::size_t k = 0; k < kDofCount; ++k) {
+      ASSERT_LT((out->pose.dof_axis_body[k] - fk->dof_axis_body[k]).norm(), 1e-12);
+    }
+  }
+}
+
 TEST(SkeletonSolver, MissingNanAndNonUnitUnitsAreFlaggedAndTheRestIsSolved) {
   const gk::sim::GloveSim sim(truth_config(gk::sim::MotionKind::FingerWaves), Side::Right);
   Solver solver(sim.model());

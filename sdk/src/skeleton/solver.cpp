@@ -366,7 +366,7 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       q_body_from_segment_corrected = q_body_from_segment_measured;
       const double offset = state_.heading_offset_rad[ss];
       if (offset != 0.0) {
-        const Half ho = half_of_angle(offset);
+        const Half ho = turned(Half{}, offset);  // the offset is small: no sin/cos
         q_body_from_segment_corrected =
             Eigen::Quaterniond(ho.c, 0.0, ho.s, 0.0) * q_body_from_segment_measured;
       }
@@ -495,7 +495,9 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
         // rotation vector from the corrected measured to the solved orientation, in BODY.
         const Eigen::Quaterniond e = q_acc * q_body_from_segment_corrected.conjugate();
         const double heading_error = (e.w() < 0.0 ? -2.0 : 2.0) * e.y();
-        offset = std::remainder(offset + track_gain * heading_error, 2.0 * kPi);
+        offset += track_gain * heading_error;
+        if (offset > kPi) offset -= 2.0 * kPi;
+        if (offset < -kPi) offset += 2.0 * kPi;
       } else if (offset != 0.0) {
         offset *= 1.0 - release_gain;
         if (std::fabs(offset) < 1e-9) offset = 0.0;

@@ -14,7 +14,23 @@
 //      which the disturbance could act that the gravity direction does not pin down;
 //   4. clamping to the joint limits; the solved orientation R_s = R_parent * J_s(theta) becomes
 //      the parent of the next joints;
-// then forward kinematics (eqs. 24-25, skeleton::forward_kinematics) gives every joint's pose.
+// then forward kinematics (eqs. 24-25) gives every joint's pose, composed from the solved
+// orientations (what skeleton::forward_kinematics(result.q) gives, without recomputing them).
+//
+// Heading where the magnetometer is disturbed (the paper leaves it out): the joint weighting
+// alone cannot keep a disturbed hand's heading out of the wrist, whose deviation axis is vertical
+// when the palm is level. A unit flagged SolverInput::heading_disturbed (the fusion's
+// MAG_DISTURBED) is distrusted for disturbed_hold_s and gets a heading offset
+// (SolverState::heading_offset_rad, about BODY up) that follows the heading part of its
+// joint-constraint residual: the forearm's heading reaches the hand and the fingers wherever the
+// joints pin it, and is kept (carried by the gyro-driven changes of the fused orientation)
+// wherever they cannot. The offset returns to zero once the unit is trusted again.
+//
+// Speed (BM_SkeletonSolveBothSides): the angles are carried as cos/sin pairs of their halves, the
+// scalar and axis parts of each axis rotation. The closed-form start reads them off the relative
+// quaternion (no asin/atan2 chains), each Gauss-Newton step turns them by a Taylor-series sin/cos,
+// the error is the chordal 2 vec(q) (same fixed point as the Log map, no atan2), and the heading
+// weighting W = I + (lambda - 1) g g^T enters as dot products. One atan2 per angle reports it.
 //
 // Bad input: a unit whose orientation is missing, not finite or not of unit norm (or whose mounting
 // is unknown) does not stop the solve. Its joint angles are held at their last solved values (the
@@ -69,7 +85,9 @@ struct SolverParams {
   /// Time constant with which the offset returns to zero once the unit is trusted again, s.
   double heading_release_tau_s = 5.0;
   /// Gauss-Newton refinements per joint after the closed-form start (0: projection only).
-  int iterations = 2;
+  /// One step leaves the weighted optimum within what the measurements tell (eval: 3.85 vs 3.84 mm
+  /// fingertip with two), and the heading offsets iterate across frames anyway.
+  int iterations = 1;
   /// Clamp every angle to the model's limits.
   bool clamp_to_limits = true;
   /// DIP flexion = this * PIP flexion for a finger whose distal unit is missing (the DIP-PIP
