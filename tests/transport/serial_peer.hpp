@@ -154,6 +154,7 @@ class SimGlovePeer {
     while (!stop_.load()) {
       // Next frame due: device pace, or when the wire is free.
       std::int64_t due_ns = INT64_MAX;
+      if (!glove_.streaming()) wire_free_ns = steady_ns();  // the wire idles until START
       if (glove_.streaming()) {
         due_ns = wire_baud_ == kUnpaced ? 0
                  : wire_baud_ > 0
@@ -191,8 +192,9 @@ class SimGlovePeer {
         const std::size_t n = glove_.encode_next_frame(*frame, out);
         if (wire_baud_ > 0 && wire_baud_ != kUnpaced) {
           // The next frame may start once the UART has shifted this one out.
-          wire_free_ns = std::max(wire_free_ns, steady_ns()) +
-                         static_cast<std::int64_t>(n) * 10 * 1'000'000'000 / wire_baud_;
+          // The schedule is kept even when this thread wakes late (a UART shifts continuously),
+          // so poll()'s millisecond granularity does not lower the rate.
+          wire_free_ns += static_cast<std::int64_t>(n) * 10 * 1'000'000'000 / wire_baud_;
         }
         if (!emit(out.data(), n)) return;
         const std::int64_t t = steady_ns();

@@ -235,7 +235,7 @@ TEST(SerialStream, PeerClosingIsDisconnectedWithAMessage) {
   r = port->read(buffer, std::chrono::seconds(5));
   EXPECT_EQ(r.status, IoStatus::Disconnected);
   EXPECT_NE(port->error_message().find("hung up"), std::string::npos) << port->error_message();
-  EXPECT_NE(port->error_message().find(pty.slave_path()), std::string::npos);
+  EXPECT_NE(port->describe().find(pty.slave_path()), std::string::npos);  // the engine prefixes it
   // It stays disconnected (no spin on a dead port returning Ok with 0 bytes).
   EXPECT_EQ(port->read(buffer, std::chrono::milliseconds(10)).status, IoStatus::Disconnected);
   const std::uint8_t cmd[] = {0};

@@ -318,10 +318,10 @@ IoResult SerialStream::read(std::span<std::uint8_t> buffer, std::chrono::nanosec
       // A tty read gives 0 or EIO after a hang-up: the pty master was closed, the rfcomm link
       // dropped, the USB adapter was unplugged.
       return fail(IoStatus::Disconnected,
-                  fmt::format("{}: the port hung up (the device or the other end went away{})",
-                              description_, n < 0 ? "; " + errno_text(e) : std::string()));
+                  fmt::format("the port hung up (the device or the other end went away{})",
+                              n < 0 ? "; " + errno_text(e) : std::string()));
     }
-    return fail(IoStatus::Error, fmt::format("{}: read: {}", description_, errno_text(e)));
+    return fail(IoStatus::Error, fmt::format("read: {}", errno_text(e)));
   }
 }
 
@@ -342,12 +342,11 @@ IoResult SerialStream::write(std::span<const std::uint8_t> bytes) {
     const int e = n < 0 ? errno : EAGAIN;
     if (e == EINTR) continue;
     if (hangup_errno(e)) {
-      set_error(
-          fmt::format("{}: the port hung up while writing ({})", description_, errno_text(e)));
+      set_error(fmt::format("the port hung up while writing ({})", errno_text(e)));
       return {IoStatus::Disconnected, done};
     }
     if (e != EAGAIN && e != EWOULDBLOCK) {
-      set_error(fmt::format("{}: write: {}", description_, errno_text(e)));
+      set_error(fmt::format("write: {}", errno_text(e)));
       return {IoStatus::Error, done};
     }
     // The transmit queue is full (a slow link, or CTS held low with flow=rtscts): wait for room.
@@ -359,12 +358,12 @@ IoResult SerialStream::write(std::span<const std::uint8_t> bytes) {
     }
     if (fds[1].revents != 0) return {IoStatus::Closed, done};
     if ((fds[0].revents & (POLLHUP | POLLERR)) != 0) {
-      set_error(fmt::format("{}: the port hung up while writing", description_));
+      set_error(std::string("the port hung up while writing"));
       return {IoStatus::Disconnected, done};
     }
     if (r == 0 && std::chrono::steady_clock::now() >= deadline) {
-      set_error(fmt::format("{}: write timed out after {} ms with {} of {} bytes sent{}",
-                            description_, options_.write_timeout.count(), done, bytes.size(),
+      set_error(fmt::format("write timed out after {} ms with {} of {} bytes sent{}",
+                            options_.write_timeout.count(), done, bytes.size(),
                             options_.flow == FlowControl::RtsCts ? " (CTS is held low?)" : ""));
       return {IoStatus::Timeout, done};
     }
