@@ -15,6 +15,8 @@ bash scripts/setup.sh
 step "dev build: -Wall -Wextra -Werror, tests, checks"
 cmake --preset dev >/dev/null
 cmake --build --preset dev -j "$jobs"
+# The QEMU firmware image: the serial end-to-end test (label firmware) streams from it.
+bash firmware/build.sh qemu
 ctest --preset dev -j "$jobs"
 
 if [ "${GK_TEST_QUICK:-0}" = 1 ]; then exit 0; fi

@@ -23,13 +23,15 @@ namespace {
 struct PoseQueue {
   std::mutex mutex;
   std::vector<gk_hand_pose> pending;
-  std::atomic<int64_t> t0_device_us{INT64_MIN};
+  /// Per side: the device time of its first frame (each glove has its own clock).
+  std::atomic<int64_t> t0_device_us[2] = {INT64_MIN, INT64_MIN};
 };
 
 void on_frame(gk_device *, const gk_frame *frame, void *payload) {
   auto &queue = *static_cast<PoseQueue *>(payload);
   int64_t unset = INT64_MIN;
-  queue.t0_device_us.compare_exchange_strong(unset, frame->device_time_us);
+  queue.t0_device_us[frame->side == GK_SIDE_LEFT ? 0 : 1].compare_exchange_strong(
+      unset, frame->device_time_us);
 }
 
 void on_pose(gk_device *, const gk_hand_pose *pose, void *payload) {
@@ -70,8 +72,8 @@ SolveSummary solve_recording(const std::string &path, const PoseSink &sink) {
       std::lock_guard lock(queue.mutex);
       batch.swap(queue.pending);
     }
-    const int64_t t0 = queue.t0_device_us.load();
     for (const gk_hand_pose &pose : batch) {
+      const int64_t t0 = queue.t0_device_us[pose.side == GK_SIDE_LEFT ? 0 : 1].load();
       sink(pose, static_cast<double>(pose.device_time_us - t0) * 1e-6);
       ++summary.poses[pose.side == GK_SIDE_LEFT ? 0 : 1];
     }
@@ -109,7 +111,13 @@ SolveSummary solve_recording(const std::string &path, const PoseSink &sink) {
   drain();
   if (g_interrupted.load()) throw std::runtime_error("interrupted");
   gk_calibration_report report{};
-  if (!last_calibration_report(device, report) || report.ok == 0) {
+  if (!last_calibration_report(device, report)) {
+    // The run never had both holds: finishing it now gives the reason (which hold, which unit).
+    report = gk_calibration_report{};
+    report.struct_size = sizeof report;
+    gk_calibration_finish(device, &report);
+  }
+  if (report.ok == 0) {
     const std::string status = pose_calibration_prompt(device);
     throw ApiError(
         GK_ERROR_CALIBRATION_FAILED,
@@ -153,10 +161,14 @@ void run_solve(const SolveOptions &o) {
       if (rows.size() > (1u << 20)) flush();
     });
     flush();
+  } catch (const ApiError &e) {
+    std::fclose(file);
+    std::remove(partial.c_str());
+    throw ApiError(e.code, std::string("solve: ") + e.what());
   } catch (const std::exception &e) {
     std::fclose(file);
     std::remove(partial.c_str());
-    throw ApiError(GK_ERROR_CALIBRATION_FAILED, std::string("solve: ") + e.what());
+    throw std::runtime_error(std::string("solve: ") + e.what());
   }
   if (std::fclose(file) != 0 || write_failed) {
     std::remove(partial.c_str());

@@ -22,8 +22,8 @@ struct SolveSummary {
   float heading_rad = 0.0f;
 };
 
-/// Receives each solved pose on the calling thread, t_s on the recording's device clock from its
-/// first frame.
+/// Receives each solved pose on the calling thread, t_s on its glove's clock from that glove's
+/// first frame (each glove has its own clock).
 using PoseSink = std::function<void(const gk_hand_pose &pose, double t_s)>;
 
 /// Replays a .gkrec recording as fast as the engine runs, pose-calibrates from the sequence at its

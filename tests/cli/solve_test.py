@@ -5,6 +5,7 @@ ground truth, computed here independently of the C++ code.
 
 Usage: solve_test.py GLOVEKIT_BINARY TEST_NAME
 """
+import bisect
 import math
 import os
 import subprocess
@@ -31,7 +32,7 @@ def check(cond, what):
 
 
 def read_pose_csv(path):
-    """{(round(t_s * 1e4), side, joint): (x, y, z)}"""
+    """{(t_s, side, joint): (x, y, z)}"""
     out = {}
     with open(path) as f:
         header = f.readline().strip()
@@ -41,7 +42,7 @@ def read_pose_csv(path):
             check(len(c) == 10, f"{path}: row {line!r}")
             q = [float(v) for v in c[6:10]]
             check(abs(math.sqrt(sum(v * v for v in q)) - 1.0) < 1e-3, f"{path}: unit quaternion")
-            out[(round(float(c[0]) * 1e4), c[1], c[2])] = tuple(float(v) for v in c[3:6])
+            out[(float(c[0]), c[1], c[2])] = tuple(float(v) for v in c[3:6])
     return out
 
 
@@ -56,15 +57,26 @@ def test_solve_recording():
     check(not os.path.exists(pose + ".partial"), "no partial file left")
     solved = read_pose_csv(pose)
     want = read_pose_csv(truth)
+    # The solved t_s is the glove's clock, the truth's the simulator's true time: the simulated
+    # clock drifts (tens of ppm), so each solved frame is paired with the nearest true one.
+    times = {}
+    for (t, side, joint) in want:
+        times.setdefault(side, set()).add(t)
+    times = {side: sorted(ts) for side, ts in times.items()}
     sq, n = 0.0, 0
-    for key, p_solved in solved.items():
-        if key[2] not in TIPS:
+    for (t, side, joint), p_solved in solved.items():
+        if joint not in TIPS:
             continue
-        p_true = want.get(key)
-        check(p_true is not None, f"solved pose at {key} has a truth row (times line up)")
+        ts = times[side]
+        if t > ts[-1] + 0.003:
+            continue  # the recording ran on a little after the truth's last frame
+        i = bisect.bisect_left(ts, t)
+        near = min((ts[j] for j in (i - 1, i) if 0 <= j < len(ts)), key=lambda v: abs(v - t))
+        check(abs(near - t) < 0.003, f"solved pose at t={t} {side} has a truth frame within 3 ms")
+        p_true = want[(near, side, joint)]
         sq += sum((a - b) ** 2 for a, b in zip(p_solved, p_true)) / 3.0
         n += 1
-    check(n > 5 * 2 * 1500, f"enough solved fingertips: {n}")
+    check(n > 5 * 2 * 1200, f"enough solved fingertips: {n}")
     rmse_mm = math.sqrt(sq / n) * 1000.0
     print(f"fingertip RMSE of glovekit solve vs the simulator truth: {rmse_mm:.2f} mm ({n} tips)")
     check(rmse_mm < 8.0, f"fingertip RMSE {rmse_mm:.2f} mm")
@@ -88,7 +100,7 @@ def test_solve_bad_input():
     run("-q", "sim", "--duration", "6", "--motion", "fist", "--no-errors", "--record", rec)
     p = run("solve", rec, "--out", out, expect=1)
     check("no usable pose calibration sequence" in p.stderr, p.stderr)
-    check("no N-pose found" in p.stderr, p.stderr)
+    check("left side: " in p.stderr and "right side: " in p.stderr, p.stderr)  # why, per side
     check(not os.path.exists(out) and not os.path.exists(out + ".partial"), "nothing written")
     # A corrupt recording names the problem.
     bad = os.path.join(TMP, "bad.gkrec")

@@ -15,7 +15,8 @@ endif()
 # The whole pipeline on the simulator (sensor calibration, QEKF, pose calibration, solver) scored
 # against its ground truth. eval.pipeline: default sensor errors, calibrated from the
 # sensor_calibration motion's holds; checks issue 5's targets without the magnet (fingertip <= 5 mm,
-# joint angles <= 1 deg). The magnet target (10 mm, `gk_eval_pipeline --check`) is not met yet.
+# joint angles <= 1 deg). eval.pipeline_magnet: the same with a magnet near the hand as well
+# (fingertip <= 10 mm).
 add_executable(gk_eval_pipeline pipeline_eval.cpp)
 target_link_libraries(gk_eval_pipeline PRIVATE gk_sim gk_calibration gk_fusion gk_skeleton gk_warnings)
 # Noise-only sensors (no scale/bias/iron errors, so no sensor calibration needed) and no magnet:
@@ -24,3 +25,5 @@ add_test(NAME eval.pipeline_noise_only COMMAND gk_eval_pipeline --no-errors --no
 set_tests_properties(eval.pipeline_noise_only PROPERTIES LABELS "eval" TIMEOUT 300)
 add_test(NAME eval.pipeline COMMAND gk_eval_pipeline --no-magnet --check)
 set_tests_properties(eval.pipeline PROPERTIES LABELS "eval" TIMEOUT 300)
+add_test(NAME eval.pipeline_magnet COMMAND gk_eval_pipeline --check)
+set_tests_properties(eval.pipeline_magnet PROPERTIES LABELS "eval" TIMEOUT 300)

@@ -164,7 +164,10 @@ void PoseTracker::solve(Side &s, gk_side side, const gk_frame &frame) {
     in.q_world_from_imu[u] = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
     in.valid[u] = (unit.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0 &&
                   (unit.flags & GK_UNIT_FLAG_MISSING) == 0;
-    disturbed = disturbed || (in.valid[u] && (unit.flags & GK_UNIT_FLAG_MAG_DISTURBED) != 0);
+    // The fusion's disturbance flag: the solver then takes the unit's heading from the joint
+    // constraints (its neighbours) rather than from its magnetometer (skeleton/solver.hpp).
+    in.heading_disturbed[u] = (unit.flags & GK_UNIT_FLAG_MAG_DISTURBED) != 0;
+    disturbed = disturbed || (in.valid[u] && in.heading_disturbed[u]);
   }
   skeleton::SolveResult &r = *s.result;
   s.solver->solve(in, r);
