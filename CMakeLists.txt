@@ -43,12 +43,16 @@ find_package(PkgConfig REQUIRED)
 
 add_subdirectory(sdk)
 
+# Before the samples: they register their own smoke tests (sample.c, sample.cpp).
+if(GK_BUILD_TESTS)
+  enable_testing()
+endif()
+
 if(GK_BUILD_SAMPLES)
   add_subdirectory(samples)
 endif()
 
 if(GK_BUILD_TESTS)
-  enable_testing()
   find_package(GTest REQUIRED)
   include(GkTesting)
   add_subdirectory(tests)

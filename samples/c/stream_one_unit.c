@@ -21,7 +21,7 @@ int main(int argc, char **argv) {
 
   r = gk_init(NULL);
   if (r != GK_OK) return fail("gk_init", r);
-  r = gk_device_open(&device, "sim://?side=right&realtime=0");
+  r = gk_device_open(&device, "sim://?side=right");
   if (r != GK_OK) return fail("gk_device_open", r);
   r = gk_device_start(device);
   if (r != GK_OK) return fail("gk_device_start", r);
