@@ -15,6 +15,8 @@ import subprocess
 import sys
 import tempfile
 
+from cli_common import check, runner
+
 GLOVEKIT = sys.argv[1]
 TEST = sys.argv[2]
 BLENDER_CHECK = sys.argv[3] if len(sys.argv) > 3 else ""
@@ -23,17 +25,7 @@ HEADER = "t_s,side,joint,px_m,py_m,pz_m,qw,qx,qy,qz"
 SKIP = 77  # ctest SKIP_RETURN_CODE
 
 
-def run(*args, expect=0):
-    p = subprocess.run([GLOVEKIT, *args], capture_output=True, text=True, timeout=300)
-    if p.returncode != expect:
-        sys.exit(f"glovekit {' '.join(args)}: exit {p.returncode}, expected {expect}\n"
-                 f"stdout: {p.stdout}\nstderr: {p.stderr}")
-    return p
-
-
-def check(cond, what):
-    if not cond:
-        sys.exit("FAILED: " + what)
+run = runner(GLOVEKIT)
 
 
 def read_pose_csv(path):

@@ -8,9 +8,10 @@ Usage: solve_test.py GLOVEKIT_BINARY TEST_NAME
 import bisect
 import math
 import os
-import subprocess
 import sys
 import tempfile
+
+from cli_common import check, runner
 
 GLOVEKIT = sys.argv[1]
 TEST = sys.argv[2]
@@ -18,17 +19,7 @@ TMP = tempfile.mkdtemp(prefix="gk_solve_")
 TIPS = ("thumb_tip", "index_tip", "middle_tip", "ring_tip", "little_tip")
 
 
-def run(*args, expect=0):
-    p = subprocess.run([GLOVEKIT, *args], capture_output=True, text=True, timeout=600)
-    if p.returncode != expect:
-        sys.exit(f"glovekit {' '.join(args)}: exit {p.returncode}, expected {expect}\n"
-                 f"stdout: {p.stdout}\nstderr: {p.stderr}")
-    return p
-
-
-def check(cond, what):
-    if not cond:
-        sys.exit("FAILED: " + what)
+run = runner(GLOVEKIT, timeout=600)
 
 
 def read_pose_csv(path):
