@@ -12,3 +12,9 @@ gk_test(gk_api_alloc_tests
   LABELS "unit;api")
 
 gk_bench_sources(bm_latency.cpp LIBS glovekit)
+
+# The guided calibration end to end, paced in real time (about 75 s): eval, not unit.
+gk_test(gk_api_guided_tests
+  SOURCES guided_calibration_test.cpp
+  LIBS glovekit Threads::Threads
+  LABELS "eval")

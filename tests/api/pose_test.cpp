@@ -327,3 +327,135 @@ TEST_F(PoseApi, AutoFinishAppliesOnTheStreamThreadAndReportsTheOutcome) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST_F(PoseApi, ARefusedSensorCalibrationNamesTheUnitsAndChangesNothing) {
+  // `rest` never turns the glove: the ellipsoids cannot be fitted.
+  open("sim://?realtime=0&motion=rest&side=right");
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_SENSORS, 0), GK_OK);
+  EXPECT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_ERROR_BAD_STATE);
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  ASSERT_EQ(gk_device_wait_frame(device_, GK_SIDE_RIGHT, 1500, 10'000'000'000, &f), GK_OK);
+  gk_calibration_status st{};
+  st.struct_size = sizeof st;
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, &st), GK_OK);
+  EXPECT_EQ(st.kind, GK_CALIBRATION_SENSORS);
+  EXPECT_EQ(st.done, 0u);
+  EXPECT_GT(st.frames, 0u);
+  gk_calibration_report report{};
+  report.struct_size = sizeof report;
+  EXPECT_EQ(gk_calibration_finish(device_, &report), GK_ERROR_CALIBRATION_FAILED);
+  EXPECT_NE(last_error().find("right side"), std::string::npos) << last_error();
+  EXPECT_EQ(report.ok, 0u);
+  EXPECT_EQ(report.kind, GK_CALIBRATION_SENSORS);
+  EXPECT_EQ(report.units[GK_SIDE_RIGHT][GK_SEGMENT_HAND].accepted, 0u);
+  EXPECT_STRNE(report.units[GK_SIDE_RIGHT][GK_SEGMENT_HAND].reason, "");
+  ASSERT_EQ(gk_device_wait_frame(device_, GK_SIDE_RIGHT, f.index, 5'000'000'000, &f), GK_OK);
+  EXPECT_NE(f.units[GK_SEGMENT_HAND].flags & GK_UNIT_FLAG_UNCALIBRATED, 0u);  // nothing applied
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, &st), GK_OK);
+  EXPECT_EQ(st.kind, GK_CALIBRATION_SENSORS);  // started over
+  EXPECT_EQ(gk_calibration_cancel(device_), GK_OK);
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, &st), GK_OK);
+  EXPECT_EQ(st.kind, GK_CALIBRATION_NONE);
+}
+
+/// Every frame's gyro rates by index, from the frame callback.
+struct GyroLog {
+  std::mutex mutex;
+  std::map<std::uint64_t, std::array<std::array<float, 3>, GK_UNITS_PER_SIDE>> by_index;
+  std::uint32_t flags = 0;
+};
+
+void log_gyro(gk_device *, const gk_frame *frame, void *payload) {
+  auto &log = *static_cast<GyroLog *>(payload);
+  std::lock_guard lock(log.mutex);
+  auto &rates = log.by_index[frame->index];
+  for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    for (int a = 0; a < 3; ++a) rates[u][a] = frame->units[u].gyro_rad_s[a];
+  }
+  log.flags = frame->units[GK_SEGMENT_HAND].flags;
+}
+
+TEST_F(PoseApi, AGyroBiasRunOnAStillGloveIsAppliedWithoutClaimingAFullCalibration) {
+  // The `calibration` motion starts with about 4 s held still (the N-pose) and holds the forward
+  // pose at 6.5-9 s. Paced in real time (10 s), so that the finish lands in the first hold
+  // however loaded the machine is.
+  const std::string uri = "sim://?motion=calibration&side=left";
+  open(uri);
+  GyroLog log;
+  ASSERT_EQ(gk_device_set_frame_callback(device_, log_gyro, &log), GK_OK);
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_GYRO_BIAS, 0), GK_OK);
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  gk_calibration_status st{};
+  st.struct_size = sizeof st;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  do {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_LEFT, &st), GK_OK);
+  } while (st.done == 0 && std::chrono::steady_clock::now() < until);
+  ASSERT_EQ(st.done, 1u);
+  EXPECT_EQ(st.kind, GK_CALIBRATION_GYRO_BIAS);
+  gk_calibration_report report{};
+  report.struct_size = sizeof report;
+  ASSERT_EQ(gk_calibration_finish(device_, &report), GK_OK) << last_error();
+  EXPECT_EQ(report.units[GK_SIDE_LEFT][GK_SEGMENT_FOREARM].accepted, 1u);
+  ASSERT_EQ(gk_calibration_get_report(device_, &report), GK_OK);
+  EXPECT_EQ(report.kind, GK_CALIBRATION_GYRO_BIAS);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  ASSERT_EQ(gk_device_wait_frame(device_, GK_SIDE_LEFT, 0, 5'000'000'000, &f), GK_OK);
+  const std::uint64_t applied_by = f.index + 1;
+  ASSERT_EQ(gk_device_wait_frame(device_, GK_SIDE_LEFT, 950, 15'000'000'000, &f), GK_OK);
+  ASSERT_EQ(gk_device_stop(device_), GK_OK);
+  ASSERT_EQ(gk_device_set_frame_callback(device_, nullptr, nullptr), GK_OK);
+  // ...but the accelerometers and magnetometers still have nominal scales.
+  EXPECT_NE(log.flags & GK_UNIT_FLAG_UNCALIBRATED, 0u);
+
+  // Mean gyro error against the simulator's error-free rates, before and after the finish.
+  gk_sim *sim = nullptr;
+  ASSERT_EQ(gk_sim_open(&sim, uri.c_str()), GK_OK);
+  std::vector<std::uint8_t> buffer(4096);
+  auto truth = std::make_unique<gk_sim_truth>();
+  std::uint32_t len = 0;
+  ASSERT_EQ(gk_sim_hello(sim, GK_SIDE_LEFT, buffer.data(), 4096, &len), GK_OK);
+  std::array<std::array<double, 3>, GK_UNITS_PER_SIDE> before{}, after{};
+  int n_before = 0, n_after = 0;
+  for (std::uint64_t index = 1; index <= 950; ++index) {
+    truth->struct_size = sizeof(gk_sim_truth);
+    ASSERT_EQ(gk_sim_next_frame(sim, GK_SIDE_LEFT, buffer.data(), 4096, &len, truth.get()), GK_OK);
+    const auto it = log.by_index.find(index);
+    if (it == log.by_index.end()) continue;
+    const bool is_after = index > applied_by;
+    if (!is_after && index > 100) continue;
+    // Only where the glove is still: moving, the gyros' scale errors (not calibrated by this run)
+    // add to the error.
+    bool still = true;
+    for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      const float *w = truth->units[u].sample.gyro_rad_s;
+      still = still && std::hypot(std::hypot(w[0], w[1]), w[2]) < 0.002f;
+    }
+    if (!still) continue;
+    auto &sum = is_after ? after : before;
+    for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      for (int a = 0; a < 3; ++a) {
+        sum[u][a] += it->second[u][a] - truth->units[u].sample.gyro_rad_s[a];
+      }
+    }
+    ++(is_after ? n_after : n_before);
+  }
+  ASSERT_EQ(gk_sim_close(sim), GK_OK);
+  ASSERT_GT(n_before, 50);
+  ASSERT_GT(n_after, 50);
+  for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    const double b = std::hypot(std::hypot(before[u][0], before[u][1]), before[u][2]) / n_before;
+    const double e = std::hypot(std::hypot(after[u][0], after[u][1]), after[u][2]) / n_after;
+    // Issue 4: gyro bias within 0.05 deg/s after 2 s at rest (+ the bias walk since).
+    EXPECT_LT(e, 0.1 * 3.14159265358979 / 180.0) << gk_segment_name(static_cast<gk_segment>(u));
+    EXPECT_GT(b, 5.0 * e) << gk_segment_name(static_cast<gk_segment>(u));
+  }
+}
+
+}  // namespace

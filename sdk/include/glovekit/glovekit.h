@@ -774,6 +774,13 @@ GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback
 /** @brief What a calibration run finds. @since 0.3.0 */
 typedef enum gk_calibration_kind {
   GK_CALIBRATION_NONE = 0, /**< No calibration is running (gk_calibration_status::kind). */
+  /** Sensor calibration, per unit: accelerometer and magnetometer ellipsoids, gyro gain and bias.
+   *  Turn the hand and arm slowly through all orientations, pausing about 1 s in each (palm up,
+   *  down, to each side, fingers up and down...) until every unit is done, about a minute.
+   *  Replaces the nominal scales (::GK_UNIT_FLAG_UNCALIBRATED clears). */
+  GK_CALIBRATION_SENSORS = 1,
+  /** Gyro bias: keep the hands still, anywhere, about 2 s. Refreshes the gyro biases only. */
+  GK_CALIBRATION_GYRO_BIAS = 2,
   /** Pose calibration: hold the N-pose (arms hanging, palms in, fingers straight) about 2 s, then
    *  the forward pose (arms straight forward, palms down, fingers together) about 2 s. Finds each
    *  unit's mounting on its segment and the body frame, for both sides of the device at once. */
@@ -805,7 +812,8 @@ typedef struct gk_calibration_status {
 typedef struct gk_calibration_unit_result {
   uint32_t accepted; /**< 1 if the unit's result was accepted (and applied when the run was). */
   /** Pose: the two holds' disagreement about the mounting, rad (a held pose not as documented
-   *  shows here). */
+   *  shows here). Sensors: the accelerometer ellipsoid's residual, fraction of g. Gyro bias: the
+   *  bias's standard error, rad/s. */
   float residual;
   char reason[96]; /**< Why the unit was refused, "" when accepted. */
 } gk_calibration_unit_result;

@@ -99,14 +99,15 @@ GK_API gk_result gk_calibration_start(gk_device *device, gk_calibration_kind kin
   return guard("gk_calibration_start", [&] {
     const char *fn = "gk_calibration_start";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    if (kind != GK_CALIBRATION_POSE) {
+    if (kind != GK_CALIBRATION_POSE && kind != GK_CALIBRATION_SENSORS &&
+        kind != GK_CALIBRATION_GYRO_BIAS) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: kind {} is not a gk_calibration_kind", fn,
                    static_cast<int>(kind));
     }
     if ((flags & ~std::uint32_t{GK_CALIBRATION_FLAG_AUTO_FINISH}) != 0) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: unknown flags 0x{:x}", fn, flags);
     }
-    device->engine->poses().calibration_start((flags & GK_CALIBRATION_FLAG_AUTO_FINISH) != 0);
+    device->engine->calibration_start(kind, flags);
     return GK_OK;
   });
 }
@@ -119,7 +120,7 @@ GK_API gk_result gk_calibration_get_status(const gk_device *device, gk_side side
     if (gk_result r = check_out(fn, "out_status", out_status); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    device->engine->poses().calibration_status(side, *out_status);
+    device->engine->calibration_status(side, *out_status);
     return GK_OK;
   });
 }
@@ -134,7 +135,7 @@ GK_API gk_result gk_calibration_finish(gk_device *device, gk_calibration_report 
       if (gk_result r = check_out(fn, "out_report", out_report); r != GK_OK) return r;
     }
     gk_calibration_report &report = out_report != nullptr ? *out_report : local;
-    if (!device->engine->poses().calibration_finish(report)) {
+    if (!device->engine->calibration_finish(report)) {
       return failf(GK_ERROR_CALIBRATION_FAILED, "{}: refused, nothing changed:\n{}", fn,
                    report.message);
     }
@@ -145,7 +146,7 @@ GK_API gk_result gk_calibration_finish(gk_device *device, gk_calibration_report 
 GK_API gk_result gk_calibration_cancel(gk_device *device) {
   return guard("gk_calibration_cancel", [&] {
     if (gk_result r = check_device("gk_calibration_cancel", device); r != GK_OK) return r;
-    device->engine->poses().calibration_cancel();
+    device->engine->calibration_cancel();
     return GK_OK;
   });
 }
@@ -156,7 +157,7 @@ GK_API gk_result gk_calibration_get_report(const gk_device *device,
     const char *fn = "gk_calibration_get_report";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_report", out_report); r != GK_OK) return r;
-    if (!device->engine->poses().last_report(*out_report)) {
+    if (!device->engine->calibration_report(*out_report)) {
       return failf(GK_ERROR_NOT_FOUND, "{}: no calibration has finished on this device", fn);
     }
     return GK_OK;

@@ -1,5 +1,7 @@
 #include "device/device.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cstring>
 
@@ -113,11 +115,15 @@ void Link::on_info(const gk_proto_device_info &info) {
   calibration::SensorRanges ranges;
   ranges.gyro = gyro_range(info.gyro_range_dps);
   ranges.accel = accel_range(info.accel_range_g);
+  ranges_ = ranges;
+  nominal_ = calibration::UnitConversion::from(calibration::nominal_calibration(ranges));
   unit_of_segment_.fill(-1);
+  calibration_.fill(calibration::nominal_calibration(ranges));
+  calibrated_.fill(false);
   for (std::uint8_t u = 0; u < info.unit_count && u < GK_UNITS_PER_SIDE; ++u) {
     const std::uint8_t seg = info.units[u].segment;
     if (seg < GK_UNITS_PER_SIDE) unit_of_segment_[seg] = static_cast<std::int8_t>(u);
-    conversion_[u] = calibration::UnitConversion::from(calibration::nominal_calibration(ranges));
+    conversion_[u] = nominal_;
   }
   util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", stream_->describe(),
                  side_ == GK_SIDE_LEFT ? "left" : "right", info.serial, info.firmware_major,
@@ -160,6 +166,24 @@ void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
   f.device_time_us = static_cast<std::int64_t>(raw.t_us);
   f.received_ns = received_ns;
   f.t_ns = clock_.update(static_cast<std::int64_t>(raw.t_us) * 1000, received_ns);
+  if (have_pending_.load(std::memory_order_acquire)) {
+    // New calibrations from a finished run: the conversions switch between two frames.
+    std::lock_guard lock(pending_mutex_);
+    calibration_ = pending_calibration_;
+    calibrated_ = pending_calibrated_;
+    // The filters restart from the new samples: their state (and the online hard-iron offset)
+    // was learnt on the old scales and would take seconds to unlearn, drifting meanwhile.
+    for (auto &filter : filters_) filter.reset();
+    for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
+      const int u = unit_of_segment_[seg];
+      if (u >= 0)
+        conversion_[static_cast<std::size_t>(u)] =
+            calibration::UnitConversion::from(calibration_[seg]);
+    }
+    have_pending_.store(false, std::memory_order_release);
+  }
+  const bool calibrating = calibrator_.running();
+  std::uint32_t present = 0;
   calibration::RawUnitSample counts;
   calibration::UnitSample si;
   // The device clock gives each filter its step; a repeated or backward timestamp is skipped by
@@ -182,14 +206,23 @@ void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
     std::copy(in.gyro_lsb, in.gyro_lsb + 3, counts.gyro.begin());
     std::copy(in.mag_lsb, in.mag_lsb + 3, counts.mag.begin());
     calibration::convert_unit(counts, conversion_[static_cast<std::size_t>(u)], si);
+    if (calibrating) {
+      // The fits want the datasheet-scaled samples, whatever calibration is in use.
+      calibration::convert_unit(counts, nominal_, nominal_si_[seg]);
+      if ((in.status & (GK_PROTO_UNIT_MISSING | GK_PROTO_UNIT_MAG_MISSING)) == 0) {
+        present |= 1u << seg;
+      }
+    }
     for (int a = 0; a < 3; ++a) {
       out.accel_m_s2[a] = static_cast<float>(si.accel_m_s2[a]);
       out.gyro_rad_s[a] = static_cast<float>(si.gyro_rad_s[a]);
       out.mag_uT[a] = static_cast<float>(si.mag_uT[a]);
     }
-    out.flags = unit_flags(in.status, si.saturated) | GK_UNIT_FLAG_UNCALIBRATED;
+    out.flags = unit_flags(in.status, si.saturated) |
+                (calibrated_[seg] ? 0u : std::uint32_t{GK_UNIT_FLAG_UNCALIBRATED});
     fuse(static_cast<std::size_t>(u), si, out, dt_s);
   }
+  if (calibrating) calibrator_.add(nominal_si_, present, static_cast<double>(dt_s));
   {
     std::lock_guard lock(mutex_);
     latest_ = f;
@@ -355,6 +388,33 @@ void Link::stats(gk_stats &out) const {
   out = stats_;
 }
 
+bool Link::finish_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
+                              std::array<bool, GK_UNITS_PER_SIDE> &accepted,
+                              gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE],
+                              std::string &message) {
+  {
+    // The calibrations in use (written by the stream thread only when a run was applied, which
+    // cannot happen while this run is being finished).
+    std::lock_guard lock(pending_mutex_);
+    next = have_pending_.load() ? pending_calibration_ : calibration_;
+  }
+  return calibrator_.finish(ranges_, next, accepted, units, message);
+}
+
+void Link::apply_calibration(
+    const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
+    const std::array<bool, GK_UNITS_PER_SIDE> &accepted, bool mark_calibrated) {
+  std::lock_guard lock(pending_mutex_);
+  pending_calibration_ = next;
+  pending_calibrated_ = have_pending_.load() ? pending_calibrated_ : calibrated_;
+  if (mark_calibrated) {
+    for (std::size_t s = 0; s < GK_UNITS_PER_SIDE; ++s) {
+      if (accepted[s]) pending_calibrated_[s] = true;
+    }
+  }
+  have_pending_.store(true, std::memory_order_release);
+}
+
 std::vector<std::uint8_t> Link::hello_frame() const {
   gk_proto_packet packet{};
   packet.type = GK_PROTO_PKT_DEVICE_INFO;
@@ -430,6 +490,115 @@ void Device::set_frame_callback(gk_frame_callback callback, void *payload) {
 void Device::deliver(const gk_frame &frame) {
   std::lock_guard lock(callback_mutex_);
   if (callback_ != nullptr) callback_(handle_, &frame, callback_payload_);
+}
+
+void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
+  std::lock_guard lock(calibration_mutex_);
+  if (sensor_run_ != GK_CALIBRATION_NONE || poses_.calibration_running()) {
+    util::raise(GK_ERROR_BAD_STATE, "a calibration is already running (finish or cancel it)");
+  }
+  if (kind == GK_CALIBRATION_POSE) {
+    poses_.calibration_start((flags & GK_CALIBRATION_FLAG_AUTO_FINISH) != 0);
+    return;
+  }
+  if (flags != 0) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT,
+                "GK_CALIBRATION_FLAG_AUTO_FINISH applies to GK_CALIBRATION_POSE only");
+  }
+  for (auto &link : links_) link->calibrator().start(kind, link->info().sample_rate_hz);
+  sensor_run_ = kind;
+  util::log_info("{} calibration started", kind == GK_CALIBRATION_SENSORS ? "sensor" : "gyro bias");
+}
+
+void Device::calibration_status(gk_side side, gk_calibration_status &out) const {
+  const std::uint32_t size = out.struct_size;
+  out = gk_calibration_status{};
+  out.struct_size = size;
+  out.side = side;
+  if (poses_.calibration_running()) {
+    poses_.calibration_status(side, out);
+    return;
+  }
+  const Link *l = link(side);
+  if (l != nullptr) l->calibrator().status(out);
+}
+
+bool Device::calibration_finish(gk_calibration_report &report) {
+  if (poses_.calibration_running()) return poses_.calibration_finish(report);
+  std::lock_guard lock(calibration_mutex_);
+  if (sensor_run_ == GK_CALIBRATION_NONE)
+    util::raise(GK_ERROR_BAD_STATE, "no calibration is running");
+  const std::uint32_t size = report.struct_size;
+  report = gk_calibration_report{};
+  report.struct_size = size;
+  report.kind = sensor_run_;
+  struct Outcome {
+    std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> next{};
+    std::array<bool, GK_UNITS_PER_SIDE> accepted{};
+  };
+  std::vector<Outcome> outcomes(links_.size());
+  std::string message;
+  bool ok = true;
+  for (std::size_t i = 0; i < links_.size(); ++i) {
+    Link &l = *links_[i];
+    const auto s = static_cast<std::size_t>(l.side());
+    report.side_present[s] = 1;
+    std::string why;
+    if (!l.finish_calibration(outcomes[i].next, outcomes[i].accepted, report.units[s], why)) {
+      ok = false;
+      if (!message.empty()) message += '\n';
+      message += fmt::format("{} side: {}", l.side() == GK_SIDE_LEFT ? "left" : "right", why);
+    }
+  }
+  const std::size_t n = std::min(message.size(), sizeof report.message - 1);
+  std::copy_n(message.data(), n, report.message);
+  report.message[n] = '\0';
+  if (ok) {
+    for (std::size_t i = 0; i < links_.size(); ++i) {
+      links_[i]->apply_calibration(outcomes[i].next, outcomes[i].accepted,
+                                   sensor_run_ == GK_CALIBRATION_SENSORS);
+      links_[i]->calibrator().cancel();
+    }
+    report.ok = 1;
+    sensor_run_ = GK_CALIBRATION_NONE;
+    util::log_info("calibration applied");
+  } else {
+    for (auto &link : links_) link->calibrator().restart();
+    util::log_warning("calibration refused:\n{}", message);
+  }
+  sensor_report_ = report;
+  have_sensor_report_ = true;
+  sensor_report_seq_ = next_report_sequence();
+  return ok;
+}
+
+void Device::calibration_cancel() {
+  if (poses_.calibration_running()) {
+    poses_.calibration_cancel();
+    return;
+  }
+  std::lock_guard lock(calibration_mutex_);
+  if (sensor_run_ == GK_CALIBRATION_NONE)
+    util::raise(GK_ERROR_BAD_STATE, "no calibration is running");
+  for (auto &link : links_) link->calibrator().cancel();
+  sensor_run_ = GK_CALIBRATION_NONE;
+}
+
+bool Device::calibration_report(gk_calibration_report &out) const {
+  gk_calibration_report pose{};
+  pose.struct_size = out.struct_size;
+  std::uint64_t pose_seq = 0;
+  const bool have_pose = poses_.last_report(pose, &pose_seq);
+  std::lock_guard lock(calibration_mutex_);
+  if (have_sensor_report_ && (!have_pose || sensor_report_seq_ > pose_seq)) {
+    const std::uint32_t size = out.struct_size;
+    out = sensor_report_;
+    out.struct_size = size;
+    return true;
+  }
+  if (!have_pose) return false;
+  out = pose;
+  return true;
 }
 
 void Device::set_pose_callback(gk_pose_callback callback, void *payload) {

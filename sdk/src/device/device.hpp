@@ -16,6 +16,7 @@
 
 #include "calibration/sensor_model.hpp"
 #include "device/pose_tracker.hpp"
+#include "device/sensor_calibrator.hpp"
 #include "fusion/qekf.hpp"
 #include "protocol/gk_protocol.h"
 #include "transport/byte_stream.hpp"
@@ -50,6 +51,20 @@ class Link {
   /// The wire frame of the link's DEVICE_INFO, for recording headers.
   std::vector<std::uint8_t> hello_frame() const;
 
+  /// The glove's guided sensor calibration (fed on the stream thread while it runs).
+  SensorCalibrator &calibrator() { return calibrator_; }
+  const SensorCalibrator &calibrator() const { return calibrator_; }
+  /// Solves the running sensor calibration into @p next (the calibrations to apply when every
+  /// glove's run is good); see SensorCalibrator::finish.
+  bool finish_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
+                          std::array<bool, GK_UNITS_PER_SIDE> &accepted,
+                          gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE],
+                          std::string &message);
+  /// Hands new per-unit calibrations to the stream thread, which switches at its next frame.
+  /// @p mark_calibrated: units with accepted set lose GK_UNIT_FLAG_UNCALIBRATED.
+  void apply_calibration(const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
+                         const std::array<bool, GK_UNITS_PER_SIDE> &accepted, bool mark_calibrated);
+
   /// Feeds received bytes through the decoder and the pipeline. The stream thread's body; public
   /// so that benchmarks and tests can drive the pipeline without a thread.
   void process(std::span<const std::uint8_t> bytes, std::int64_t received_ns);
@@ -71,8 +86,20 @@ class Link {
   gk_proto_device_info info_{};
   bool have_info_ = false;
   gk_side side_ = GK_SIDE_RIGHT;
-  std::array<calibration::UnitConversion, GK_UNITS_PER_SIDE> conversion_{};
-  std::array<std::int8_t, GK_UNITS_PER_SIDE> unit_of_segment_{};  // -1: not fitted
+  std::array<calibration::UnitConversion, GK_UNITS_PER_SIDE> conversion_{};  // by wire unit
+  calibration::SensorRanges ranges_{};
+  calibration::UnitConversion nominal_{};  // counts -> SI with the datasheet scales
+  // Per segment: the calibration in use and whether it came from a calibration (else nominal).
+  // Written by the stream thread only; API threads hand new ones over through pending_.
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> calibration_{};
+  std::array<bool, GK_UNITS_PER_SIDE> calibrated_{};
+  std::mutex pending_mutex_;
+  std::atomic<bool> have_pending_{false};
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> pending_calibration_{};
+  std::array<bool, GK_UNITS_PER_SIDE> pending_calibrated_{};
+  SensorCalibrator calibrator_;
+  std::array<calibration::UnitSample, GK_UNITS_PER_SIDE> nominal_si_{};  // calibration feed
+  std::array<std::int8_t, GK_UNITS_PER_SIDE> unit_of_segment_{};         // -1: not fitted
   util::ClockMapper clock_;
   // One orientation filter per unit (docs/fusion.md), fed on the stream thread.
   std::array<fusion::Qekf<float>, GK_UNITS_PER_SIDE> filters_;
@@ -110,6 +137,15 @@ class Device {
   const Link *link(gk_side side) const;
 
   void set_frame_callback(gk_frame_callback callback, void *payload);
+
+  // Calibration runs of every kind (gk_calibration_*): pose runs go to the PoseTracker, sensor
+  // and gyro-bias runs to each glove's SensorCalibrator. One run at a time.
+  void calibration_start(gk_calibration_kind kind, std::uint32_t flags);
+  void calibration_status(gk_side side, gk_calibration_status &out) const;
+  bool calibration_finish(gk_calibration_report &report);
+  void calibration_cancel();
+  bool calibration_report(gk_calibration_report &out) const;
+
   void set_pose_callback(gk_pose_callback callback, void *payload);
   /// Skeleton solving, body measurements and pose calibration of both sides.
   PoseTracker &poses() { return poses_; }
@@ -139,6 +175,12 @@ class Device {
   gk_device *handle_ = nullptr;
 
   PoseTracker poses_;
+
+  mutable std::mutex calibration_mutex_;  // sensor runs: start/finish/cancel and the last report
+  gk_calibration_kind sensor_run_ = GK_CALIBRATION_NONE;
+  bool have_sensor_report_ = false;
+  std::uint64_t sensor_report_seq_ = 0;
+  gk_calibration_report sensor_report_{};
 
   std::mutex record_mutex_;
   transport::GkrecWriter recorder_;

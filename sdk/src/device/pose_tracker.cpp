@@ -47,6 +47,11 @@ std::string_view unit_reason(std::string_view message, std::string_view unit) {
 
 }  // namespace
 
+std::uint64_t next_report_sequence() {
+  static std::atomic<std::uint64_t> sequence{0};
+  return ++sequence;
+}
+
 PoseTracker::PoseTracker() {
   for (int i = 0; i < 2; ++i) {
     Side &s = sides_[static_cast<std::size_t>(i)];
@@ -344,6 +349,7 @@ bool PoseTracker::calibration_finish(gk_calibration_report &report) {
     std::lock_guard lock(calibration_mutex_);
     last_report_ = report;
     have_report_ = true;
+    report_sequence_ = next_report_sequence();
     return false;
   }
   for (std::size_t i = 0; i < 2; ++i) {
@@ -357,16 +363,18 @@ bool PoseTracker::calibration_finish(gk_calibration_report &report) {
     run_.reset();
     last_report_ = report;
     have_report_ = true;
+    report_sequence_ = next_report_sequence();
   }
   util::log_info("pose calibration applied; facing {:.0f} deg from north",
                  result.heading_rad * 57.29577951308232);
   return true;
 }
 
-bool PoseTracker::last_report(gk_calibration_report &out) const {
+bool PoseTracker::last_report(gk_calibration_report &out, std::uint64_t *sequence) const {
   const std::uint32_t size = out.struct_size;
   std::lock_guard lock(calibration_mutex_);
   if (!have_report_) return false;
+  if (sequence != nullptr) *sequence = report_sequence_;
   out = last_report_;
   out.struct_size = size;
   return true;

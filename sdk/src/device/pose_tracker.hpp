@@ -26,6 +26,9 @@
 
 namespace gk::device {
 
+/// Increasing numbers for finished calibration attempts of any kind: the newest report wins.
+std::uint64_t next_report_sequence();
+
 class PoseTracker {
  public:
   PoseTracker();
@@ -64,8 +67,9 @@ class PoseTracker {
   /// Solves the run; applies it and ends the run when good (true), else restarts it (false).
   bool calibration_finish(gk_calibration_report &report);
   void calibration_cancel();
-  /// The report of the last finished attempt; false if there was none.
-  bool last_report(gk_calibration_report &out) const;
+  /// The report of the last finished attempt and its sequence number (next_report_sequence());
+  /// false if there was none.
+  bool last_report(gk_calibration_report &out, std::uint64_t *sequence = nullptr) const;
   bool calibration_running() const { return running_.load(std::memory_order_acquire); }
 
  private:
@@ -102,6 +106,7 @@ class PoseTracker {
   std::atomic<bool> running_{false};
   bool auto_finish_ = false;
   bool have_report_ = false;
+  std::uint64_t report_sequence_ = 0;
   gk_calibration_report last_report_{};  // under calibration_mutex_
   std::unique_ptr<skeleton::PoseCalibration> run_;
 };

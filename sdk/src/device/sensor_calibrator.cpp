@@ -1,0 +1,144 @@
+#include "device/sensor_calibrator.hpp"
+
+#include <algorithm>
+#include <string_view>
+
+#include "util/error.hpp"
+
+namespace gk::device {
+namespace {
+
+template <std::size_t N>
+void copy_text(char (&out)[N], std::string_view text) {
+  const std::size_t n = std::min(text.size(), N - 1);
+  std::copy_n(text.data(), n, out);
+  out[n] = '\0';
+}
+
+}  // namespace
+
+SensorCalibrator::SensorCalibrator() = default;
+SensorCalibrator::~SensorCalibrator() = default;
+
+void SensorCalibrator::start(gk_calibration_kind kind, double rate_hz) {
+  std::unique_ptr<calibration::SideSensorCalibration> sensors;
+  std::unique_ptr<calibration::GyroBiasCalibration> gyro;
+  if (kind == GK_CALIBRATION_SENSORS) {
+    calibration::SideCalibrationParams p;
+    p.sample_rate_hz = rate_hz;
+    // The mag-to-accel rotation is left out, as in the evaluated pipeline (gk_eval_pipeline): on
+    // the simulated glove it finds only noise (0.04-0.09 deg) that then shifts the gyro gain fit.
+    p.align_mag = false;
+    sensors = std::make_unique<calibration::SideSensorCalibration>(p);
+  } else if (kind == GK_CALIBRATION_GYRO_BIAS) {
+    calibration::GyroBiasCalibrationParams p;
+    p.sample_rate_hz = rate_hz;
+    gyro = std::make_unique<calibration::GyroBiasCalibration>(p);
+  } else {
+    util::raise(GK_ERROR_INVALID_ARGUMENT, "kind {} is not a sensor calibration",
+                static_cast<int>(kind));
+  }
+  std::lock_guard lock(mutex_);
+  if (running_.load()) util::raise(GK_ERROR_BAD_STATE, "a calibration is already running");
+  sensors_ = std::move(sensors);
+  gyro_ = std::move(gyro);
+  kind_ = kind;
+  rate_hz_ = rate_hz;
+  frames_ = 0;
+  running_.store(true, std::memory_order_release);
+}
+
+void SensorCalibrator::cancel() {
+  std::lock_guard lock(mutex_);
+  running_.store(false, std::memory_order_release);
+  sensors_.reset();
+  gyro_.reset();
+  kind_ = GK_CALIBRATION_NONE;
+}
+
+void SensorCalibrator::restart() {
+  std::lock_guard lock(mutex_);
+  if (sensors_) sensors_->reset();
+  if (gyro_) gyro_->reset();
+  frames_ = 0;
+}
+
+void SensorCalibrator::add(
+    const std::array<calibration::UnitSample, calibration::kUnitsPerSide> &nominal,
+    std::uint32_t present_mask, double dt_s) {
+  std::lock_guard lock(mutex_);
+  ++frames_;
+  if (sensors_) {
+    // The first frame has no step to integrate: the gyro log starts with the second.
+    if (dt_s > 0.0) sensors_->add_frame(nominal, dt_s, present_mask);
+  } else if (gyro_) {
+    gyro_->add_frame(nominal, present_mask);
+  }
+}
+
+void SensorCalibrator::status(gk_calibration_status &out) const {
+  std::lock_guard lock(mutex_);
+  if (!running_.load()) return;
+  out.kind = kind_;
+  out.frames = frames_;
+  out.step = 0;
+  bool all = true;
+  for (std::size_t u = 0; u < calibration::kUnitsPerSide; ++u) {
+    gk_calibration_unit_status &s = out.units[u];
+    if (sensors_) {
+      const calibration::SideUnitProgress p = sensors_->progress(u);
+      s.progress = static_cast<float>(p.fraction);
+      s.done = p.done ? 1u : 0u;
+    } else {
+      const calibration::GyroBiasUnitProgress p = gyro_->progress(u);
+      s.progress = static_cast<float>(p.fraction);
+      s.done = p.done ? 1u : 0u;
+      if (p.at_rest)
+        out.still_s = std::max(out.still_s,
+                               static_cast<float>(static_cast<double>(p.rest_samples) / rate_hz_));
+    }
+    all = all && s.done != 0;
+  }
+  out.progress = static_cast<float>(sensors_ ? sensors_->fraction_done() : gyro_->fraction_done());
+  out.done = all ? 1u : 0u;
+}
+
+bool SensorCalibrator::finish(
+    const calibration::SensorRanges &ranges,
+    std::array<calibration::UnitCalibration, calibration::kUnitsPerSide> &calibrations,
+    std::array<bool, calibration::kUnitsPerSide> &accepted,
+    gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE], std::string &message) {
+  std::lock_guard lock(mutex_);
+  if (!running_.load()) util::raise(GK_ERROR_BAD_STATE, "no sensor calibration is running");
+  accepted.fill(false);
+  if (sensors_) {
+    const calibration::SideCalibrationResult r = sensors_->finish(ranges);
+    for (std::size_t u = 0; u < calibration::kUnitsPerSide; ++u) {
+      const calibration::SideUnitResult &unit = r.units[u];
+      gk_calibration_unit_result &out = units[u];
+      out.accepted = unit.quality.accepted ? 1u : 0u;
+      out.residual = static_cast<float>(unit.quality.accel_residual_rms);
+      copy_text(out.reason, unit.quality.reason);
+      if (unit.quality.accepted) {
+        calibrations[u] = unit.calibration;
+        accepted[u] = true;
+      }
+    }
+    message = r.message;
+    return r.ok;
+  }
+  const calibration::GyroBiasCalibrationResult r = gyro_->finish();
+  for (std::size_t u = 0; u < calibration::kUnitsPerSide; ++u) {
+    const calibration::GyroBiasUnitResult &unit = r.units[u];
+    gk_calibration_unit_result &out = units[u];
+    out.accepted = unit.ok ? 1u : 0u;
+    out.residual = static_cast<float>(unit.standard_error_rad_s);
+    copy_text(out.reason, unit.reason);
+    accepted[u] = unit.ok;
+  }
+  calibration::GyroBiasCalibration::apply(r, calibrations);
+  message = r.message;
+  return r.ok;
+}
+
+}  // namespace gk::device

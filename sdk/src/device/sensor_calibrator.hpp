@@ -1,0 +1,61 @@
+// One glove's guided sensor calibration in the engine: the whole-side fits of
+// calibration/side_calibration.hpp (accelerometer and magnetometer ellipsoids, gyro gain and bias
+// from the holds: "rotate the hand and arm through all orientations") or the keep-still gyro bias,
+// fed on the stream thread with nominal SI samples, finished on an API thread.
+//
+// Threads: add() runs on the link's stream thread; start/status/finish/cancel on API threads; one
+// mutex guards the run (add() holds it for the few microseconds of an 18-unit frame, and only
+// while a run is going).
+#pragma once
+
+#include <glovekit/glovekit.h>
+
+#include <array>
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "calibration/side_calibration.hpp"
+
+namespace gk::device {
+
+class SensorCalibrator {
+ public:
+  SensorCalibrator();
+  ~SensorCalibrator();
+
+  /// Starts a run of @p kind (GK_CALIBRATION_SENSORS or GK_CALIBRATION_GYRO_BIAS) for a stream at
+  /// @p rate_hz. Allocates the run's buffers.
+  void start(gk_calibration_kind kind, double rate_hz);
+  void cancel();
+  bool running() const { return running_.load(std::memory_order_acquire); }
+
+  /// Stream thread: one frame of nominal samples, indexed by segment; bit s of @p present_mask set
+  /// when unit s is in the frame. No allocation.
+  void add(const std::array<calibration::UnitSample, calibration::kUnitsPerSide> &nominal,
+           std::uint32_t present_mask, double dt_s);
+
+  void status(gk_calibration_status &out) const;
+
+  /// Solves the run. Writes each unit's result into @p units (accepted, figures, reason) and, for
+  /// every accepted unit, its new calibration into @p calibrations (whose other parts are kept).
+  /// Returns true when every unit that sent data was accepted; @p message names the others.
+  bool finish(const calibration::SensorRanges &ranges,
+              std::array<calibration::UnitCalibration, calibration::kUnitsPerSide> &calibrations,
+              std::array<bool, calibration::kUnitsPerSide> &accepted,
+              gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE], std::string &message);
+  /// Forgets what the run collected and starts it over (after a refused finish).
+  void restart();
+
+ private:
+  mutable std::mutex mutex_;
+  std::atomic<bool> running_{false};
+  gk_calibration_kind kind_ = GK_CALIBRATION_NONE;
+  std::uint64_t frames_ = 0;
+  double rate_hz_ = 100.0;
+  std::unique_ptr<calibration::SideSensorCalibration> sensors_;
+  std::unique_ptr<calibration::GyroBiasCalibration> gyro_;
+};
+
+}  // namespace gk::device
