@@ -17,24 +17,20 @@
 #include <thread>
 #include <vector>
 
-namespace {
+#include "support/fingertip_truth.hpp"
 
-constexpr gk_joint kTips[5] = {GK_JOINT_THUMB_TIP, GK_JOINT_INDEX_TIP, GK_JOINT_MIDDLE_TIP,
-                               GK_JOINT_RING_TIP, GK_JOINT_LITTLE_TIP};
+namespace {
 
 struct Tips {
   std::mutex mutex;
-  std::map<std::uint64_t, std::array<std::array<float, 3>, 5>> by_index[2];
+  gk::test::FingertipsByIndex by_index[2];
   std::uint32_t uncalibrated_flags = 0;
 };
 
 void on_pose(gk_device *, const gk_hand_pose *pose, void *payload) {
   auto &t = *static_cast<Tips *>(payload);
   std::lock_guard lock(t.mutex);
-  auto &tips = t.by_index[pose->side][pose->index];
-  for (int k = 0; k < 5; ++k) {
-    for (int a = 0; a < 3; ++a) tips[k][a] = pose->joints[kTips[k]].position_m[a];
-  }
+  gk::test::keep_fingertips(*pose, t.by_index[pose->side]);
 }
 
 void on_frame(gk_device *, const gk_frame *frame, void *payload) {
@@ -136,36 +132,13 @@ TEST(GuidedCalibration, SensorsThenGyroBiasThenPoseRemoveTheSensorErrors) {
   ASSERT_EQ(gk_device_set_frame_callback(d, nullptr, nullptr), GK_OK);
   EXPECT_EQ(tips.uncalibrated_flags & GK_UNIT_FLAG_UNCALIBRATED, 0u);
 
-  gk_sim *sim = nullptr;
-  ASSERT_EQ(gk_sim_open(&sim, uri.c_str()), GK_OK);
-  std::vector<std::uint8_t> buffer(4096);
-  auto truth = std::make_unique<gk_sim_truth>();
-  double sum2 = 0.0;
-  int n = 0;
-  for (int s = 0; s < 2; ++s) {
-    const auto side = static_cast<gk_side>(s);
-    std::uint32_t len = 0;
-    ASSERT_EQ(gk_sim_hello(sim, side, buffer.data(), 4096, &len), GK_OK);
-    const std::uint64_t last = tips.by_index[s].empty() ? 0 : tips.by_index[s].rbegin()->first;
-    for (std::uint64_t index = 1; index <= last; ++index) {
-      truth->struct_size = sizeof(gk_sim_truth);
-      ASSERT_EQ(gk_sim_next_frame(sim, side, buffer.data(), 4096, &len, truth.get()), GK_OK);
-      const auto it = tips.by_index[s].find(index);
-      if (it == tips.by_index[s].end()) continue;
-      for (int k = 0; k < 5; ++k) {
-        for (int a = 0; a < 3; ++a) {
-          const double e = it->second[k][a] - truth->joints[kTips[k]].position_m[a];
-          sum2 += e * e / 3.0;
-        }
-        ++n;
-      }
-    }
-  }
-  ASSERT_EQ(gk_sim_close(sim), GK_OK);
+  const gk::test::FingertipScore score = gk::test::score_fingertips(uri, tips.by_index);
+  ASSERT_EQ(score.error, "");
+  const int n = score.tips;
+  const double rmse_mm = score.rmse_mm;
   ASSERT_EQ(gk_device_close(d), GK_OK);
   ASSERT_EQ(gk_shutdown(), GK_OK);
   ASSERT_GT(n, 5 * 2 * 400);
-  const double rmse_mm = std::sqrt(sum2 / n) * 1000.0;
   std::printf(
       "guided calibration through the C API, default sensor errors: fingertip RMSE "
       "%.2f mm over %d tips\n",

@@ -14,6 +14,8 @@
 #include <thread>
 #include <vector>
 
+#include "support/fingertip_truth.hpp"
+
 namespace {
 
 class PoseApi : public ::testing::Test {
@@ -131,14 +133,11 @@ TEST_F(PoseApi, BodyMeasurementsAreValidatedAndKept) {
 /// Fingertip positions of every solved pose, by side and frame index, from the pose callback.
 struct Collected {
   std::mutex mutex;
-  std::map<std::uint64_t, std::array<std::array<float, 3>, 5>> tips[2];
+  gk::test::FingertipsByIndex tips[2];
   std::atomic<int> poses{0};
   std::atomic<int> bad_order{0};
   std::uint64_t last_index[2] = {0, 0};
 };
-
-constexpr gk_joint kTips[5] = {GK_JOINT_THUMB_TIP, GK_JOINT_INDEX_TIP, GK_JOINT_MIDDLE_TIP,
-                               GK_JOINT_RING_TIP, GK_JOINT_LITTLE_TIP};
 
 void collect(gk_device *, const gk_hand_pose *pose, void *payload) {
   auto &c = *static_cast<Collected *>(payload);
@@ -146,10 +145,7 @@ void collect(gk_device *, const gk_hand_pose *pose, void *payload) {
   const auto s = static_cast<std::size_t>(pose->side);
   if (pose->index <= c.last_index[s]) ++c.bad_order;
   c.last_index[s] = pose->index;
-  auto &tips = c.tips[s][pose->index];
-  for (int k = 0; k < 5; ++k) {
-    for (int a = 0; a < 3; ++a) tips[k][a] = pose->joints[kTips[k]].position_m[a];
-  }
+  gk::test::keep_fingertips(*pose, c.tips[s]);
   ++c.poses;
 }
 
@@ -208,34 +204,11 @@ TEST_F(PoseApi, PoseCalibrationThenPosesFollowTheSimulatorTruth) {
   EXPECT_EQ(c.bad_order.load(), 0);
 
   // The truth for the same frames from a second simulator with the same URI.
-  gk_sim *sim = nullptr;
-  ASSERT_EQ(gk_sim_open(&sim, uri.c_str()), GK_OK);
-  std::vector<std::uint8_t> buffer(4096);
-  auto truth = std::make_unique<gk_sim_truth>();
-  double sum2 = 0.0;
-  int n = 0;
-  for (int s = 0; s < 2; ++s) {
-    const auto side = static_cast<gk_side>(s);
-    std::uint32_t len = 0;
-    ASSERT_EQ(gk_sim_hello(sim, side, buffer.data(), 4096, &len), GK_OK);
-    const std::uint64_t last = c.tips[s].empty() ? 0 : c.tips[s].rbegin()->first;
-    for (std::uint64_t index = 1; index <= last; ++index) {
-      truth->struct_size = sizeof(gk_sim_truth);
-      ASSERT_EQ(gk_sim_next_frame(sim, side, buffer.data(), 4096, &len, truth.get()), GK_OK);
-      const auto it = c.tips[s].find(index);
-      if (it == c.tips[s].end()) continue;
-      for (int k = 0; k < 5; ++k) {
-        for (int a = 0; a < 3; ++a) {
-          const double e = it->second[k][a] - truth->joints[kTips[k]].position_m[a];
-          sum2 += e * e / 3.0;
-        }
-        ++n;
-      }
-    }
-  }
-  ASSERT_EQ(gk_sim_close(sim), GK_OK);
+  const gk::test::FingertipScore score = gk::test::score_fingertips(uri, c.tips);
+  ASSERT_EQ(score.error, "");
+  const int n = score.tips;
+  const double rmse_mm = score.rmse_mm;
   ASSERT_GT(n, 5 * 3000);
-  const double rmse_mm = std::sqrt(sum2 / n) * 1000.0;
   std::printf("fingertip position RMSE through the C API: %.2f mm over %d tips\n", rmse_mm, n);
   // Per axis, body frame. The pipeline evaluation (gk_eval_pipeline) holds the 5 mm target; this
   // checks that the engine's wiring adds nothing to it.
