@@ -65,6 +65,13 @@ TEST(GuidedCalibration, SensorsThenGyroBiasThenPoseRemoveTheSensorErrors) {
   gk_device *d = nullptr;
   ASSERT_EQ(gk_device_open(&d, uri.c_str()), GK_OK);
   Tips tips;
+  // On an early exit (a failed ASSERT) the device is closed before `tips` goes away.
+  struct Close {
+    gk_device *device;
+    ~Close() {
+      if (device != nullptr) gk_device_close(device);
+    }
+  } close_on_exit{d};
   ASSERT_EQ(gk_device_set_pose_callback(d, on_pose, &tips), GK_OK);
 
   // Step 1: sensors, from the first frame to the end of the sweep (56.5 s in the script).
@@ -136,6 +143,7 @@ TEST(GuidedCalibration, SensorsThenGyroBiasThenPoseRemoveTheSensorErrors) {
   ASSERT_EQ(score.error, "");
   const int n = score.tips;
   const double rmse_mm = score.rmse_mm;
+  close_on_exit.device = nullptr;
   ASSERT_EQ(gk_device_close(d), GK_OK);
   ASSERT_EQ(gk_shutdown(), GK_OK);
   ASSERT_GT(n, 5 * 2 * 400);

@@ -58,6 +58,16 @@ gk_hand_pose new_pose() {
 
 std::string last_error() { return gk_last_error_message(); }
 
+/// Removes a device's callbacks when a test leaves early (a failed ASSERT), before the locals
+/// they write to are destroyed: the device itself is closed only in TearDown.
+struct CallbackReset {
+  gk_device *device;
+  ~CallbackReset() {
+    gk_device_set_frame_callback(device, nullptr, nullptr);
+    gk_device_set_pose_callback(device, nullptr, nullptr);
+  }
+};
+
 TEST_F(PoseApi, NoPoseBeforeThePoseCalibrationAndTheMessageSaysWhatToDo) {
   open("sim://?realtime=0&side=right");
   ASSERT_EQ(gk_device_start(device_), GK_OK);
@@ -155,6 +165,7 @@ TEST_F(PoseApi, PoseCalibrationThenPosesFollowTheSimulatorTruth) {
   const std::string uri = "sim://?realtime=0&seed=2&errors=0";
   open(uri);
   Collected c;
+  const CallbackReset reset{device_};
   ASSERT_EQ(gk_device_set_pose_callback(device_, collect, &c), GK_OK);
   ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0),
             GK_OK);  // before the first frame
@@ -359,6 +370,7 @@ TEST_F(PoseApi, AGyroBiasRunOnAStillGloveIsAppliedWithoutClaimingAFullCalibratio
   const std::string uri = "sim://?motion=calibration&side=left";
   open(uri);
   GyroLog log;
+  const CallbackReset reset{device_};
   ASSERT_EQ(gk_device_set_frame_callback(device_, log_gyro, &log), GK_OK);
   ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_GYRO_BIAS, 0), GK_OK);
   ASSERT_EQ(gk_device_start(device_), GK_OK);
