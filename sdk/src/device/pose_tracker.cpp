@@ -340,7 +340,12 @@ bool PoseTracker::calibration_finish(gk_calibration_report &report) {
       }
       std::string_view why =
           unit_reason(side.message, skeleton::segment_name(static_cast<skeleton::Segment>(u)));
-      if (why.empty()) why = side.found ? "refused with its side" : side.message;
+      // Both arms as views: mixing a literal and a std::string would make a temporary string
+      // that dies at the semicolon, leaving `why` dangling.
+      if (why.empty()) {
+        why =
+            side.found ? std::string_view("refused with its side") : std::string_view(side.message);
+      }
       copy_text(unit.reason, why);
     }
   }
