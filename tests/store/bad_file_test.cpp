@@ -22,20 +22,8 @@ using skeleton::Side;
 using test::kTestSerial;
 using test::make_record;
 
-std::string read_bytes(const std::filesystem::path &p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::set<std::string> listing(const std::filesystem::path &dir) {
-  std::set<std::string> names;
-  for (const auto &e : std::filesystem::directory_iterator(dir)) {
-    names.insert(e.path().filename().string());
-  }
-  return names;
-}
+using test::listing;
+using test::read_bytes;
 
 class StoreBadFile : public ::testing::Test {
  protected:

@@ -26,20 +26,8 @@ using test::make_record;
 
 constexpr int kCrashExitStatus = 42;  // gk_store_save_child's _exit() status at the crash point
 
-std::string read_bytes(const std::filesystem::path &p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::set<std::string> listing(const std::filesystem::path &dir) {
-  std::set<std::string> names;
-  for (const auto &e : std::filesystem::directory_iterator(dir)) {
-    names.insert(e.path().filename().string());
-  }
-  return names;
-}
+using test::listing;
+using test::read_bytes;
 
 // fork + exec of gk_store_save_child; returns its pid. keep_fd stays open in the child.
 pid_t spawn_child(const std::vector<std::string> &args, int crash_at, int close_fd = -1) {

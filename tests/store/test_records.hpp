@@ -3,6 +3,9 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
 #include <string>
 
 #include "store/calibration_record.hpp"
@@ -29,5 +32,22 @@ class ScratchDir {
  private:
   std::filesystem::path path_;
 };
+
+/// The whole content of a file ("" when it cannot be read).
+inline std::string read_bytes(const std::filesystem::path &p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// The names in a directory, to show that a call created or removed nothing.
+inline std::set<std::string> listing(const std::filesystem::path &dir) {
+  std::set<std::string> names;
+  for (const auto &e : std::filesystem::directory_iterator(dir)) {
+    names.insert(e.path().filename().string());
+  }
+  return names;
+}
 
 }  // namespace gk::store::test
