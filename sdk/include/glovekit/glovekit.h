@@ -35,7 +35,7 @@
 /** Major version: incremented on an ABI break; it is the shared library's SONAME. @since 0.1.0 */
 #define GK_VERSION_MAJOR 0
 /** Minor version: incremented when functions or struct members are appended. @since 0.1.0 */
-#define GK_VERSION_MINOR 3
+#define GK_VERSION_MINOR 4
 /** Patch version: incremented for fixes that change no declaration. @since 0.1.0 */
 #define GK_VERSION_PATCH 0
 
@@ -898,6 +898,92 @@ GK_API gk_result gk_calibration_cancel(gk_device *device);
  */
 GK_API gk_result gk_calibration_get_report(const gk_device *device,
                                            gk_calibration_report *out_report);
+
+/** @brief Where the active calibration of a glove came from. @since 0.4.0 */
+typedef enum gk_calibration_source {
+  /** None: nominal datasheet scales, identity mountings (::GK_UNIT_FLAG_UNCALIBRATED). */
+  GK_CALIBRATION_SOURCE_FACTORY = 0,
+  /** The calibration file of this glove on this computer (gk_calibration_info::path). */
+  GK_CALIBRATION_SOURCE_HOST_FILE = 1,
+  /** The copy in the glove's own flash memory (it travels with the glove to the next computer). */
+  GK_CALIBRATION_SOURCE_DEVICE = 2,
+  /** A calibration run of this session, not saved yet (gk_calibration_save() keeps it). */
+  GK_CALIBRATION_SOURCE_SESSION = 3,
+  GK_CALIBRATION_SOURCE_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
+} gk_calibration_source;
+
+/** Capacity of the path fields of ::gk_calibration_info, bytes with the terminating NUL. */
+#define GK_PATH_CAPACITY 1024
+
+/** @brief Which calibration a glove uses and where it came from. @since 0.4.0 */
+typedef struct gk_calibration_info {
+  uint32_t struct_size;         /**< `sizeof(gk_calibration_info)`, set by the caller. */
+  gk_side side;                 /**< Which glove. */
+  gk_calibration_source source; /**< Where the active sensor calibration came from. */
+  uint32_t calibrated_units;    /**< Bit u set: unit u (::gk_segment) has a sensor calibration. */
+  gk_calibration_source pose_source; /**< Where the active pose calibration came from. */
+  uint32_t has_pose;                 /**< 1 if a pose calibration is active. */
+  uint32_t unsaved;     /**< 1 if the active calibration differs from what is stored. */
+  char created_utc[24]; /**< When the active calibration was made, "YYYY-MM-DDThh:mm:ssZ". */
+  char
+      path[GK_PATH_CAPACITY]; /**< The calibration file of this glove (whether it exists or not). */
+  uint32_t device_copy;       /**< 1 if the glove holds a calibration copy in its flash. */
+  /** Why a stored copy was not used (corrupt, other device, newer schema...), one per line, with
+   *  the file name; "" when nothing was refused. */
+  char message[512];
+} gk_calibration_info;
+
+/**
+ * @brief Which calibration each glove uses now and where it came from.
+ * @param device An open device.
+ * @param side Which glove.
+ * @param out_info Receives it; its `struct_size` must be set.
+ * @return ::GK_OK; ::GK_ERROR_NOT_FOUND for a missing side; ::GK_ERROR_INVALID_ARGUMENT.
+ * Thread safety: any thread.
+ * @since 0.4.0
+ */
+GK_API gk_result gk_calibration_get_info(const gk_device *device, gk_side side,
+                                         gk_calibration_info *out_info);
+
+/**
+ * @brief Stores the active calibration of every glove: the file on this computer (written
+ *        atomically, the previous one kept as `.bak`) and, where the glove can hold one, its flash.
+ * @param device An open device.
+ * @param directory The directory of the calibration files, or NULL for the default: the
+ *        environment variable `GLOVEKIT_CONFIG_DIR`, else `$XDG_CONFIG_HOME/glovekit` or
+ *        `~/.config/glovekit` (Linux), `%APPDATA%\GloveKit` (Windows),
+ *        `~/Library/Application Support/GloveKit` (macOS).
+ * @return ::GK_OK; ::GK_ERROR_IO (the message names the file and the system's reason);
+ *         ::GK_ERROR_BAD_STATE while a calibration run is going.
+ * Thread safety: any thread.
+ * @since 0.4.0
+ */
+GK_API gk_result gk_calibration_save(gk_device *device, const char *directory);
+
+/**
+ * @brief Loads the stored calibration of every glove, the newer of the host file and the glove's
+ *        own copy; gk_calibration_get_info() says which was used. Done by gk_device_open() too.
+ * @param device An open device.
+ * @param directory As for gk_calibration_save(); NULL for the default.
+ * @return ::GK_OK when every glove has a stored calibration; ::GK_ERROR_NOT_FOUND when some glove
+ *         has none (it keeps what it had); ::GK_ERROR_CORRUPT_DATA or ::GK_ERROR_VERSION_MISMATCH
+ *         when a copy is unusable (the message names the file and the problem; the file is left
+ *         as it was and the glove keeps what it had). ::GK_ERROR_BAD_STATE while a run is going.
+ * Thread safety: any thread.
+ * @since 0.4.0
+ */
+GK_API gk_result gk_calibration_load(gk_device *device, const char *directory);
+
+/**
+ * @brief Back to factory: every glove uses nominal scales and no pose calibration, and its stored
+ *        copies are retired (the host file becomes `.bak`, nothing is destroyed).
+ * @param device An open device.
+ * @param directory As for gk_calibration_save(); NULL for the default.
+ * @return ::GK_OK; ::GK_ERROR_IO; ::GK_ERROR_BAD_STATE while a run is going.
+ * Thread safety: any thread.
+ * @since 0.4.0
+ */
+GK_API gk_result gk_calibration_reset(gk_device *device, const char *directory);
 
 /** @} */
 
