@@ -149,8 +149,9 @@ void run_sim(const SimOptions &o) {
   if (imu) imu->close();
 
   if (!o.record.empty()) {
-    // The recording goes through the engine, as a real session's would.
-    DeviceHandle handle(uri_of(o, false));
+    // The recording goes through the engine, as a real session's would: a finite simulated
+    // session of exactly `frames` frames per glove, recorded until both streams end.
+    DeviceHandle handle(fmt::format("{}&frames={}", uri_of(o, false), frames));
     check(gk_device_record_start(handle.device, o.record.c_str()), "gk_device_record_start");
     check(gk_device_start(handle.device), "gk_device_start");
     gk_side dev_sides[2];
@@ -158,12 +159,17 @@ void run_sim(const SimOptions &o) {
     for (int k = 0; k < nd; ++k) {
       gk_frame f{};
       f.struct_size = sizeof f;
+      uint64_t seen = 0;
       while (!g_interrupted.load()) {
-        gk_stats st{};
-        st.struct_size = sizeof st;
-        check(gk_device_get_stats(handle.device, dev_sides[k], &st), "gk_device_get_stats");
-        if (st.frames >= frames) break;
-        gk_device_wait_frame(handle.device, dev_sides[k], st.frames, 100'000'000, &f);
+        const gk_result r =
+            gk_device_wait_frame(handle.device, dev_sides[k], seen, 100'000'000, &f);
+        if (r == GK_OK) {
+          seen = f.index;
+        } else if (r == GK_ERROR_DISCONNECTED) {
+          break;  // the session's last frame is in
+        } else if (r != GK_ERROR_TIMEOUT) {
+          check(r, "gk_device_wait_frame");
+        }
       }
     }
     check(gk_device_stop(handle.device), "gk_device_stop");

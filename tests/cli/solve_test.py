@@ -46,6 +46,12 @@ def test_solve_recording():
     p = run("solve", rec, "--out", pose)
     check("pose calibration: facing" in p.stdout, p.stdout)
     check(not os.path.exists(pose + ".partial"), "no partial file left")
+    # Solving is deterministic: the gloves' records take turns in file order, whatever the
+    # thread scheduling, so the same recording gives the same bytes.
+    again = os.path.join(TMP, "pose_again.csv")
+    run("solve", rec, "--out", again)
+    with open(pose, "rb") as a, open(again, "rb") as b:
+        check(a.read() == b.read(), "solving the same recording twice gives identical output")
     solved = read_pose_csv(pose)
     want = read_pose_csv(truth)
     # The solved t_s is the glove's clock, the truth's the simulator's true time: the simulated

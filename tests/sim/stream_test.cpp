@@ -372,7 +372,11 @@ TEST(SimStream, CommandsFromAnotherThreadWhileReading) {
   int replies = 0;
   std::uint32_t next_seq = 0;
   std::uint16_t last_token = 0;
-  for (int round = 0; round < 100000 && replies < kCommands; ++round) {
+  // Bounded by a generous deadline, not by a number of reads: on a loaded machine the writer
+  // thread may be starved while the reader runs through a hundred thousand frames (a limit, not
+  // a measurement).
+  const auto give_up = std::chrono::steady_clock::now() + 60s;
+  while (replies < kCommands && std::chrono::steady_clock::now() < give_up) {
     for (const gk_proto_packet &p : r.read_packets(1, 10ms, 1)) {
       if (p.type == GK_PROTO_PKT_TIME_SYNC_REPLY) {
         ++replies;

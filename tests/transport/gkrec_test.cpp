@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <mutex>
+#include <random>
+#include <thread>
+
 #include "support/synthetic_recording.hpp"
 #include "transport/replay_stream.hpp"
 
@@ -115,6 +119,43 @@ TEST(ReplayStream, DeliversHelloThenRecordedBytesFast) {
   }
   EXPECT_EQ(got, expected);
   std::remove(path.c_str());
+}
+
+// Two reader threads, each with its own records, hand them out in file order whatever the
+// scheduling (random pauses in each thread), and a closed link never holds the others up.
+TEST(ReplayTurns, LinksTakeTurnsInFileOrder) {
+  const std::vector<std::uint8_t> order = {0, 1, 1, 0, 1, 0, 0, 1, 1, 1, 0, 0, 1, 0};
+  gk::transport::ReplayTurns turns(order);
+  std::mutex log_mutex;
+  std::vector<std::uint8_t> log;
+  const auto reader = [&](std::uint8_t link, unsigned seed) {
+    std::mt19937 rng(seed);
+    for (std::uint64_t i = 0; i < order.size(); ++i) {
+      if (order[i] != link) continue;
+      while (!turns.acquire(link, i, std::chrono::milliseconds(5))) {
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(rng() % 2000));
+      {
+        std::lock_guard lock(log_mutex);
+        log.push_back(link);
+      }
+      turns.release(link);
+    }
+  };
+  std::thread a(reader, std::uint8_t{0}, 1u), b(reader, std::uint8_t{1}, 2u);
+  a.join();
+  b.join();
+  EXPECT_EQ(log, order);
+
+  gk::transport::ReplayTurns closing({1, 1, 0, 1, 0});
+  closing.close(1);
+  EXPECT_TRUE(closing.acquire(0, 2, std::chrono::milliseconds(100)));
+  EXPECT_FALSE(closing.acquire(1, 3, std::chrono::milliseconds(1)));  // closed: no more turns
+  closing.release(0);
+  EXPECT_TRUE(closing.acquire(0, 4, std::chrono::milliseconds(100)));
+  // Not due yet: record 2 of link 0 is out of turn before records 0 and 1 of an open link 1.
+  gk::transport::ReplayTurns waiting({1, 0});
+  EXPECT_FALSE(waiting.acquire(0, 1, std::chrono::milliseconds(20)));
 }
 
 }  // namespace

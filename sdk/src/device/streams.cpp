@@ -26,17 +26,10 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_replay(const Uri &uri) 
   }
   const std::int64_t anchor = util::now_ns();
   transport::GkrecError gkrec_error;
-  auto first = transport::ReplayStream::open(uri.path, 0, realtime, anchor, gkrec_error);
-  if (!first) util::raise(GK_ERROR_CORRUPT_DATA, "{}", gkrec_error.message);
-  const std::size_t links = first->header().links.size();
+  auto replays = transport::ReplayStream::open_all(uri.path, realtime, anchor, gkrec_error);
+  if (replays.empty()) util::raise(GK_ERROR_CORRUPT_DATA, "{}", gkrec_error.message);
   std::vector<std::unique_ptr<transport::ByteStream>> streams;
-  streams.push_back(std::move(first));
-  for (std::size_t i = 1; i < links; ++i) {
-    auto s = transport::ReplayStream::open(uri.path, static_cast<std::uint8_t>(i), realtime, anchor,
-                                           gkrec_error);
-    if (!s) util::raise(GK_ERROR_CORRUPT_DATA, "{}", gkrec_error.message);
-    streams.push_back(std::move(s));
-  }
+  for (auto &s : replays) streams.push_back(std::move(s));
   return streams;
 }
 

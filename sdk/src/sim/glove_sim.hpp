@@ -93,6 +93,9 @@ struct SimConfig {
   SideSelection sides = SideSelection::Both;
   bool realtime = true;   ///< SimStream: pace frames to the device clock (false: as fast as read)
   bool autostart = true;  ///< SimStream: stream from open, without waiting for CMD_START
+  /// SimStream: sample frames per glove, then the stream ends (0: no end). A finite session gives
+  /// a recording of exactly that many frames per glove, whatever the reader's pace.
+  std::uint64_t max_frames = 0;
   skeleton::BodyMeasurements body{};
   skeleton::JointLimits limits = skeleton::JointLimits::defaults();
   ImuConfig imu{};

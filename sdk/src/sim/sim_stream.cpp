@@ -212,9 +212,45 @@ std::size_t SimGlove::handle(const gk_proto_packet &packet, std::uint64_t device
 // ---------------------------------------------------------------------------------------------
 // SimStream
 
-SimStream::SimStream(const SimConfig &config, Side side)
+SimLockstep::SimLockstep(std::size_t gloves) : made_(gloves, 0), taking_part_(gloves, true) {}
+
+bool SimLockstep::wait_turn(std::size_t g, std::uint64_t k,
+                            std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock lock(mutex_);
+  const auto ready = [&] {
+    for (std::size_t h = 0; h < made_.size(); ++h) {
+      if (h != g && taking_part_[h] && made_[h] < k) return false;
+    }
+    return true;
+  };
+  return changed_.wait_until(lock, deadline, ready);
+}
+
+void SimLockstep::made(std::size_t g, std::uint64_t count) {
+  {
+    std::lock_guard lock(mutex_);
+    made_[g] = count;
+  }
+  changed_.notify_all();
+}
+
+void SimLockstep::set_taking_part(std::size_t g, bool taking_part) {
+  {
+    std::lock_guard lock(mutex_);
+    taking_part_[g] = taking_part;
+  }
+  changed_.notify_all();
+}
+
+SimStream::SimStream(const SimConfig &config, Side side) : SimStream(config, side, nullptr, 0) {}
+
+SimStream::SimStream(const SimConfig &config, Side side, std::shared_ptr<SimLockstep> lockstep,
+                     std::size_t index)
     : side_(side),
       realtime_(config.realtime),
+      max_frames_(config.max_frames),
+      lockstep_(std::move(lockstep)),
+      lockstep_index_(index),
       description_(describe_config(config, side)),
       on_frame_(config.on_frame),
       glove_(config, side),
@@ -271,6 +307,18 @@ IoResult SimStream::read(std::span<std::uint8_t> buffer, std::chrono::nanosecond
       return {IoStatus::Ok, n};
     }
     const Clock::time_point now = Clock::now();
+    if (max_frames_ != 0 && frames_sent_ >= max_frames_) {
+      if (lockstep_) lockstep_->set_taking_part(lockstep_index_, false);
+      return {IoStatus::EndOfStream, 0};
+    }
+    if (glove_.streaming() && lockstep_) {
+      // Not under our lock: commands written meanwhile (CMD_STOP) must not wait for the turn.
+      lock.unlock();
+      const bool turn = lockstep_->wait_turn(lockstep_index_, frames_sent_, deadline);
+      lock.lock();
+      if (!turn) return {IoStatus::Timeout, 0};
+      if (closed_ || !glove_.streaming()) continue;
+    }
     if (glove_.streaming()) {
       const Clock::time_point due =
           realtime_ ? host_time_of(glove_.sim().next_frame_device_us()) : now;
@@ -279,6 +327,7 @@ IoResult SimStream::read(std::span<std::uint8_t> buffer, std::chrono::nanosecond
         const std::size_t n = glove_.encode_next_frame(*frame_, bytes);
         append(std::span<const std::uint8_t>(bytes.data(), n));
         ++frames_sent_;
+        if (lockstep_) lockstep_->made(lockstep_index_, frames_sent_);
         if (on_frame_) {
           // frame_ is written only here, on the reading thread; writers may run meanwhile.
           lock.unlock();
@@ -307,6 +356,9 @@ IoResult SimStream::write(std::span<const std::uint8_t> bytes) {
     const std::size_t n = glove_.handle(packet, device_now_us(Clock::now()), reply);
     if (n > 0) append(std::span<const std::uint8_t>(reply.data(), n));
   }
+  // A stopped glove holds nobody back; a started one (again) takes part from its own count.
+  if (lockstep_) lockstep_->set_taking_part(lockstep_index_, glove_.streaming() || !started_once_);
+  if (glove_.streaming()) started_once_ = true;
   cv_.notify_all();
   return {IoStatus::Ok, bytes.size()};
 }
@@ -317,6 +369,7 @@ void SimStream::close() {
     closed_ = true;
   }
   cv_.notify_all();
+  if (lockstep_) lockstep_->set_taking_part(lockstep_index_, false);
 }
 
 std::string SimStream::describe() const { return description_; }
@@ -334,11 +387,15 @@ gk_proto_decoder_stats SimStream::command_decoder_stats() const {
 std::vector<std::unique_ptr<SimStream>> make_sim_streams(const SimConfig &config) {
   if (auto e = validate(config)) throw std::invalid_argument(*e);
   std::vector<std::unique_ptr<SimStream>> streams;
+  std::shared_ptr<SimLockstep> lockstep;
+  if (!config.realtime && config.sides == SideSelection::Both) {
+    lockstep = std::make_shared<SimLockstep>(2);
+  }
   if (config.sides != SideSelection::Right) {
-    streams.push_back(std::make_unique<SimStream>(config, Side::Left));
+    streams.push_back(std::make_unique<SimStream>(config, Side::Left, lockstep, 0));
   }
   if (config.sides != SideSelection::Left) {
-    streams.push_back(std::make_unique<SimStream>(config, Side::Right));
+    streams.push_back(std::make_unique<SimStream>(config, Side::Right, lockstep, streams.size()));
   }
   return streams;
 }
@@ -429,6 +486,8 @@ SimConfig parse_sim_uri(std::string_view uri) {
       c.imu.noise_enabled = parse_flag(key, value);
     } else if (key == "magnet") {
       c.environment.magnet.enabled = parse_flag(key, value);
+    } else if (key == "frames") {
+      c.max_frames = parse_number<std::uint64_t>(key, value);
     } else if (key == "duration") {
       c.motion_duration_s = parse_number<double>(key, value);
     } else if (key == "heading") {
@@ -451,7 +510,7 @@ SimConfig parse_sim_uri(std::string_view uri) {
       throw std::invalid_argument(
           fmt::format("sim URI: unknown key '{}' (known: seed, motion, rate, side, realtime, "
                       "autostart, errors, "
-                      "noise, magnet, duration, heading)",
+                      "noise, magnet, duration, heading, missing, frames)",
                       key));
     }
   }

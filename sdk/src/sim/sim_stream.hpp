@@ -79,9 +79,34 @@ class SimGlove {
 /// then (once streaming) sample frames paced to the device clock, or as fast as they are read
 /// when config.realtime is false; replies to commands given to write() come first.
 /// read() is for one thread; write() and close() may be called from any thread.
+/// The gloves of one simulated device, produced as fast as they are read, advance together: a
+/// glove makes its frame k only once every other glove still streaming has made k frames. The
+/// engine then receives both gloves interleaved frame by frame on every run, so a recording of a
+/// finite session (frames=N) holds the same frames in nearly the same order each time, instead of
+/// one glove running minutes ahead of the other at the whim of the thread scheduler.
+class SimLockstep {
+ public:
+  explicit SimLockstep(std::size_t gloves);
+  /// Waits until glove @p g may make its frame number @p k (0-based), or until @p deadline.
+  bool wait_turn(std::size_t g, std::uint64_t k, std::chrono::steady_clock::time_point deadline);
+  /// Glove @p g has made @p count frames.
+  void made(std::size_t g, std::uint64_t count);
+  /// Whether glove @p g holds the others back (false once stopped, ended or closed).
+  void set_taking_part(std::size_t g, bool taking_part);
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::vector<std::uint64_t> made_;
+  std::vector<bool> taking_part_;
+};
+
 class SimStream final : public transport::ByteStream {
  public:
   SimStream(const SimConfig &config, skeleton::Side side);
+  /// As above, glove @p index of @p lockstep (when produced as fast as read with other gloves).
+  SimStream(const SimConfig &config, skeleton::Side side, std::shared_ptr<SimLockstep> lockstep,
+            std::size_t index);
 
   transport::IoResult read(std::span<std::uint8_t> buffer,
                            std::chrono::nanoseconds timeout) override;
@@ -103,6 +128,9 @@ class SimStream final : public transport::ByteStream {
 
   const skeleton::Side side_;
   const bool realtime_;
+  const std::uint64_t max_frames_;               // 0: endless
+  const std::shared_ptr<SimLockstep> lockstep_;  // null: the glove runs on its own
+  const std::size_t lockstep_index_;
   const std::string description_;
   const std::function<void(const SideFrame &)> on_frame_;
   mutable std::mutex mutex_;
@@ -115,6 +143,7 @@ class SimStream final : public transport::ByteStream {
   std::uint64_t frames_sent_ = 0;
   std::uint64_t replies_dropped_ = 0;
   bool closed_ = false;
+  bool started_once_ = false;  // a glove not started yet still holds the others back
   Clock::time_point open_time_;
   std::uint64_t open_device_us_ = 0;
 };
@@ -126,7 +155,8 @@ std::vector<std::unique_ptr<SimStream>> make_sim_streams(const SimConfig &config
 /// Parses `sim://[?key=value&...]` into a configuration. Keys: seed (integer), motion (a motion
 /// name), rate (50..1000 Hz), side (left|right|both), realtime (0|1), autostart (0|1),
 /// errors (0|1: sensor and mounting errors), noise (0|1), magnet (0|1), duration (s of script),
-/// heading (deg), missing (comma-separated segment names of units that do not answer).
+/// heading (deg), missing (comma-separated segment names of units that do not answer), frames
+/// (sample frames per glove before the stream ends; 0: endless).
 /// Throws std::invalid_argument naming the bad part.
 SimConfig parse_sim_uri(std::string_view uri);
 

@@ -7,6 +7,85 @@
 
 namespace gk::transport {
 
+ReplayTurns::ReplayTurns(std::vector<std::uint8_t> link_of_record)
+    : link_of_record_(std::move(link_of_record)) {
+  std::uint8_t links = 0;
+  for (const std::uint8_t link : link_of_record_) links = std::max<std::uint8_t>(links, link);
+  closed_.assign(static_cast<std::size_t>(links) + 1, false);
+}
+
+bool ReplayTurns::due_locked(std::uint8_t link, std::uint64_t index) {
+  if (holder_ != -1) return false;
+  // Records of closed links will never be asked for: step over them.
+  while (next_ < index && next_ < link_of_record_.size() && link_of_record_[next_] != link &&
+         link_of_record_[next_] < closed_.size() && closed_[link_of_record_[next_]]) {
+    ++next_;
+  }
+  return next_ == index;
+}
+
+bool ReplayTurns::acquire(std::uint8_t link, std::uint64_t index,
+                          std::chrono::nanoseconds timeout) {
+  std::unique_lock lock(mutex_);
+  if (link >= closed_.size()) return false;
+  const auto ready = [&] { return closed_[link] || due_locked(link, index); };
+  if (!changed_.wait_for(lock, timeout, ready) || closed_[link]) return false;
+  holder_ = link;
+  next_ = index + 1;
+  return true;
+}
+
+void ReplayTurns::release(std::uint8_t link) {
+  {
+    std::lock_guard lock(mutex_);
+    if (holder_ != link) return;
+    holder_ = -1;
+  }
+  changed_.notify_all();
+}
+
+void ReplayTurns::close(std::uint8_t link) {
+  {
+    std::lock_guard lock(mutex_);
+    if (link >= closed_.size()) return;
+    closed_[link] = true;
+    if (holder_ == link) holder_ = -1;
+  }
+  changed_.notify_all();
+}
+
+std::vector<std::unique_ptr<ReplayStream>> ReplayStream::open_all(const std::string &path,
+                                                                  bool realtime,
+                                                                  std::int64_t anchor_host_ns,
+                                                                  GkrecError &error) {
+  std::vector<std::unique_ptr<ReplayStream>> streams;
+  auto first = open(path, 0, realtime, anchor_host_ns, error);
+  if (!first) return {};
+  const std::size_t links = first->header().links.size();
+  streams.push_back(std::move(first));
+  for (std::size_t i = 1; i < links; ++i) {
+    auto s = open(path, static_cast<std::uint8_t>(i), realtime, anchor_host_ns, error);
+    if (!s) return {};
+    streams.push_back(std::move(s));
+  }
+  if (realtime) return streams;
+  // A link without a recorded hello finds its DEVICE_INFO in the records during gk_device_open,
+  // before any reader thread runs: taking turns then would stall the open. Such (old) files
+  // replay without turns.
+  for (const auto &s : streams) {
+    if (s->header().links[s->link_].hello.empty()) return streams;
+  }
+  std::vector<std::uint8_t> order;
+  order.reserve(static_cast<std::size_t>(streams.front()->reader_.record_count()));
+  GkrecReader::Record record;
+  GkrecReader &reader = streams.front()->reader_;
+  while (reader.next(record)) order.push_back(record.link);
+  reader.rewind();
+  auto turns = std::make_shared<ReplayTurns>(std::move(order));
+  for (auto &s : streams) s->turns_ = turns;
+  return streams;
+}
+
 std::unique_ptr<ReplayStream> ReplayStream::open(const std::string &path, std::uint8_t link,
                                                  bool realtime, std::int64_t anchor_host_ns,
                                                  GkrecError &error) {
@@ -35,10 +114,13 @@ std::unique_ptr<ReplayStream> ReplayStream::open(const std::string &path, std::u
 bool ReplayStream::load_next() {
   GkrecReader::Record record;
   while (reader_.next(record)) {
+    const std::uint64_t index = record_index_++;
     if (record.link != link_) continue;
     pending_.assign(record.data.begin(), record.data.end());
     pending_pos_ = 0;
     pending_host_ns_ = record.host_ns;
+    pending_index_ = index;
+    awaiting_turn_ = turns_ != nullptr;
     return true;
   }
   return false;
@@ -47,13 +129,31 @@ bool ReplayStream::load_next() {
 IoResult ReplayStream::read(std::span<std::uint8_t> buffer, std::chrono::nanoseconds timeout) {
   std::unique_lock lock(mutex_);
   if (closed_) return {IoStatus::Closed, 0};
-  if (pending_pos_ >= pending_.size()) {
+  if (pending_pos_ >= pending_.size() && !awaiting_turn_) {
+    // Back for more: what we handed out before has been processed.
+    if (holding_turn_) {
+      turns_->release(link_);
+      holding_turn_ = false;
+    }
     hello_sent_ = true;
     if (ended_ || !load_next()) {
       ended_ = true;
       if (!reader_.error().message.empty()) return {IoStatus::Error, 0};
       return {IoStatus::EndOfStream, 0};
     }
+  }
+  if (awaiting_turn_) {
+    // Not under our lock: close() must be able to end the wait.
+    lock.unlock();
+    const bool granted = turns_->acquire(link_, pending_index_, timeout);
+    lock.lock();
+    if (closed_) {
+      if (granted) turns_->release(link_);
+      return {IoStatus::Closed, 0};
+    }
+    if (!granted) return {IoStatus::Timeout, 0};
+    awaiting_turn_ = false;
+    holding_turn_ = true;
   }
   if (realtime_) {
     const std::int64_t due = anchor_host_ns_ + (pending_host_ns_ - first_record_host_ns_);
@@ -83,6 +183,7 @@ void ReplayStream::close() {
     closed_ = true;
   }
   wake_.notify_all();
+  if (turns_) turns_->close(link_);
 }
 
 std::string ReplayStream::describe() const {

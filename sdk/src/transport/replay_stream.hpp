@@ -1,5 +1,12 @@
 // replay://PATH: one link of a .gkrec recording as a byte stream, in real time (at the recorded
 // pace) or as fast as the reader takes it.
+//
+// As fast as it runs, the links of one recording take turns (ReplayTurns): a record is handed out
+// only after every earlier record of the file, of any link, has been handed out and processed.
+// The engine then sees the same interleaving of both gloves on every run, so a recording solved
+// twice gives the same output bit for bit, whatever the thread scheduling (a pose calibration
+// that finishes when the second glove's holds end, for example, always finishes at the same frame
+// of the first glove).
 #pragma once
 
 #include <condition_variable>
@@ -7,11 +14,43 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "transport/byte_stream.hpp"
 #include "transport/gkrec.hpp"
 
 namespace gk::transport {
+
+/// The turn order of the links of one recording replayed as fast as it runs.
+///
+/// A link's reader thread reads, processes what it read, and reads again; so when link L comes
+/// back to read, it has processed its previous record. A record is handed out when it is the next
+/// one of the file and no link is still processing its own. Links that were closed lose their
+/// turns (their records are skipped), so that the others never wait for a reader that is gone.
+class ReplayTurns {
+ public:
+  /// @p link_of_record: the link of every record, in file order.
+  explicit ReplayTurns(std::vector<std::uint8_t> link_of_record);
+
+  /// Waits up to @p timeout until record @p index (a record of @p link) is due; then it is
+  /// @p link's turn until it calls release(). False on timeout or when @p link is closed.
+  bool acquire(std::uint8_t link, std::uint64_t index, std::chrono::nanoseconds timeout);
+  /// @p link has processed what it was handed: the next record may go out. No-op if it holds no
+  /// turn.
+  void release(std::uint8_t link);
+  /// @p link reads no more: its turns are skipped from now on.
+  void close(std::uint8_t link);
+
+ private:
+  bool due_locked(std::uint8_t link, std::uint64_t index);
+
+  const std::vector<std::uint8_t> link_of_record_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::uint64_t next_ = 0;  // the first record not handed out yet
+  int holder_ = -1;         // the link whose turn it is, -1: nobody's
+  std::vector<bool> closed_;
+};
 
 class ReplayStream final : public ByteStream {
  public:
@@ -21,6 +60,12 @@ class ReplayStream final : public ByteStream {
   static std::unique_ptr<ReplayStream> open(const std::string &path, std::uint8_t link,
                                             bool realtime, std::int64_t anchor_host_ns,
                                             GkrecError &error);
+
+  /// The links of @p path opened together: link i is element i. As fast as it runs (!realtime),
+  /// they share one ReplayTurns. Empty on error.
+  static std::vector<std::unique_ptr<ReplayStream>> open_all(const std::string &path, bool realtime,
+                                                             std::int64_t anchor_host_ns,
+                                                             GkrecError &error);
 
   IoResult read(std::span<std::uint8_t> buffer, std::chrono::nanoseconds timeout) override;
   /// Host commands have no device to reach in a recording: accepted and dropped.
@@ -37,6 +82,12 @@ class ReplayStream final : public ByteStream {
  private:
   ReplayStream() = default;
   bool load_next();  // fills pending_ from the next record of our link
+
+  std::shared_ptr<ReplayTurns> turns_;  // set when links take turns (!realtime_)
+  std::uint64_t record_index_ = 0;      // file index of the next record reader_ returns
+  std::uint64_t pending_index_ = 0;     // file index of the record in pending_
+  bool awaiting_turn_ = false;          // pending_ holds a record not granted yet
+  bool holding_turn_ = false;           // pending_ came from a turn not released yet
 
   GkrecReader reader_;
   std::string path_;
