@@ -11,7 +11,10 @@ function(gk_test name)
   if(NOT A_LABELS)
     set(A_LABELS unit)
   endif()
+  # Devices opened by tests load their stored calibration from GLOVEKIT_CONFIG_DIR: an empty
+  # directory of the build tree, never the user's own (~/.config/glovekit).
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "${A_LABELS}"
+                       ENVIRONMENT "GLOVEKIT_CONFIG_DIR=${CMAKE_BINARY_DIR}/test-config"
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endfunction()
 

@@ -18,3 +18,10 @@ gk_test(gk_api_guided_tests
   SOURCES guided_calibration_test.cpp
   LIBS glovekit Threads::Threads
   LABELS "eval")
+
+# Calibration storage through the C API: save, load, reset, bad files, replay's calibration key.
+# Linked with gk_store too, to write calibration files with the store's own encoder.
+gk_test(gk_api_storage_tests
+  SOURCES storage_test.cpp
+  LIBS glovekit gk_store gk_transport Threads::Threads
+  LABELS "unit;api")

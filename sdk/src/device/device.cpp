@@ -3,8 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstring>
+#include <string_view>
 
+#include "device/stored_calibration.hpp"
 #include "device/streams.hpp"
 #include "fusion/status.hpp"
 #include "util/error.hpp"
@@ -43,6 +46,31 @@ std::uint32_t unit_flags(std::uint8_t status, std::uint8_t saturated) {
   if (status & (GK_PROTO_UNIT_MISSING | GK_PROTO_UNIT_MAG_MISSING)) f |= GK_UNIT_FLAG_MISSING;
   if (status & GK_PROTO_UNIT_MAG_NOT_READY) f |= GK_UNIT_FLAG_STALE;
   return f;
+}
+
+const char *side_name(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
+
+/// A store in @p directory, or the default one (GLOVEKIT_CONFIG_DIR, else the platform's).
+store::CalibrationStore open_store(const std::optional<std::string> &directory) {
+  if (directory) {
+    if (directory->empty()) util::raise(GK_ERROR_INVALID_ARGUMENT, "directory is empty");
+    return store::CalibrationStore(*directory);
+  }
+  store::CalibrationStore::OpenResult opened = store::CalibrationStore::from_environment();
+  if (!opened.store) util::raise(GK_ERROR_IO, "{}", opened.error->message);
+  return std::move(*opened.store);
+}
+
+template <std::size_t N>
+void copy_text(char (&out)[N], std::string_view text) {
+  const std::size_t n = std::min(text.size(), N - 1);
+  std::copy_n(text.data(), n, out);
+  out[n] = '\0';
+}
+
+void append_line(std::string &text, std::string_view line) {
+  if (!text.empty()) text += '\n';
+  text += line;
 }
 
 }  // namespace
@@ -109,21 +137,32 @@ void Link::handshake() {
 
 void Link::on_info(const gk_proto_device_info &info) {
   // Conversions are rebuilt only here, never per frame.
-  info_ = info;
-  have_info_ = true;
-  side_ = info.side == GK_PROTO_SIDE_LEFT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
   calibration::SensorRanges ranges;
   ranges.gyro = gyro_range(info.gyro_range_dps);
   ranges.accel = accel_range(info.accel_range_g);
+  // The same glove announcing itself again (a reboot, or its boot hello after the reply to
+  // GET_INFO) keeps its calibration: only another glove or another range starts from nominal.
+  const bool same_glove = have_info_ && std::strcmp(info.serial, info_.serial) == 0 &&
+                          info.side == info_.side && ranges.gyro == ranges_.gyro &&
+                          ranges.accel == ranges_.accel;
+  info_ = info;
+  have_info_ = true;
+  side_ = info.side == GK_PROTO_SIDE_LEFT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
   ranges_ = ranges;
   nominal_ = calibration::UnitConversion::from(calibration::nominal_calibration(ranges));
   unit_of_segment_.fill(-1);
-  calibration_.fill(calibration::nominal_calibration(ranges));
-  calibrated_.fill(false);
-  for (std::uint8_t u = 0; u < info.unit_count && u < GK_UNITS_PER_SIDE; ++u) {
-    const std::uint8_t seg = info.units[u].segment;
-    if (seg < GK_UNITS_PER_SIDE) unit_of_segment_[seg] = static_cast<std::int8_t>(u);
-    conversion_[u] = nominal_;
+  {
+    std::lock_guard lock(pending_mutex_);  // calibration_ is read by API threads under it
+    if (!same_glove) {
+      calibration_.fill(calibration::nominal_calibration(ranges));
+      calibrated_.fill(false);
+    }
+    for (std::uint8_t u = 0; u < info.unit_count && u < GK_UNITS_PER_SIDE; ++u) {
+      const std::uint8_t seg = info.units[u].segment;
+      if (seg < GK_UNITS_PER_SIDE) unit_of_segment_[seg] = static_cast<std::int8_t>(u);
+      conversion_[u] =
+          seg < GK_UNITS_PER_SIDE ? calibration::UnitConversion::from(calibration_[seg]) : nominal_;
+    }
   }
   util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", stream_->describe(),
                  side_ == GK_SIDE_LEFT ? "left" : "right", info.serial, info.firmware_major,
@@ -415,6 +454,23 @@ void Link::apply_calibration(
   have_pending_.store(true, std::memory_order_release);
 }
 
+void Link::replace_calibration(
+    const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
+    const std::array<bool, GK_UNITS_PER_SIDE> &calibrated) {
+  std::lock_guard lock(pending_mutex_);
+  pending_calibration_ = next;
+  pending_calibrated_ = calibrated;
+  have_pending_.store(true, std::memory_order_release);
+}
+
+void Link::active_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
+                              std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const {
+  std::lock_guard lock(pending_mutex_);
+  const bool pending = have_pending_.load(std::memory_order_acquire);
+  out = pending ? pending_calibration_ : calibration_;
+  calibrated = pending ? pending_calibrated_ : calibrated_;
+}
+
 std::vector<std::uint8_t> Link::hello_frame() const {
   gk_proto_packet packet{};
   packet.type = GK_PROTO_PKT_DEVICE_INFO;
@@ -443,6 +499,27 @@ std::unique_ptr<Device> Device::open(const std::string &uri) {
       }
     }
     device->poses_.set_present(device->links_[i]->side(), true);
+  }
+  // Each glove's stored calibration (docs/calibration.md "Where the calibration is kept"). A
+  // missing file means factory; an unusable one is left as it is, the glove opens uncalibrated,
+  // and gk_calibration_get_info() says why.
+  const bool load = loads_stored_calibration(uri);
+  const store::CalibrationStore::OpenResult opened = store::CalibrationStore::from_environment();
+  std::lock_guard lock(device->calibration_mutex_);  // for the rules; nobody else has it yet
+  for (auto &link : device->links_) {
+    StoredSide &st = device->stored_[static_cast<std::size_t>(link->side())];
+    if (!opened.store) {
+      st.message = opened.error->message;
+      util::log_warning("{}: no stored calibration: {}", link->describe(), st.message);
+      continue;
+    }
+    st.path = opened.store->path_for(link->info().serial, to_skeleton_side(link->side()));
+    if (!load) continue;
+    if (auto error = device->load_side_locked(*opened.store, *link);
+        error && error->code != store::StoreErrorCode::NotFound) {
+      util::log_warning("{}: stored calibration not used, the glove opens uncalibrated: {}",
+                        link->describe(), error->message);
+    }
   }
   return device;
 }
@@ -554,10 +631,26 @@ bool Device::calibration_finish(gk_calibration_report &report) {
   std::copy_n(message.data(), n, report.message);
   report.message[n] = '\0';
   if (ok) {
+    const std::string now_utc = store::utc_iso8601(std::chrono::system_clock::now());
     for (std::size_t i = 0; i < links_.size(); ++i) {
       links_[i]->apply_calibration(outcomes[i].next, outcomes[i].accepted,
                                    sensor_run_ == GK_CALIBRATION_SENSORS);
       links_[i]->calibrator().cancel();
+      const auto s = static_cast<std::size_t>(links_[i]->side());
+      StoredSide &st = stored_[s];
+      st.source = GK_CALIBRATION_SOURCE_SESSION;
+      st.created_utc = now_utc;
+      st.unsaved = true;
+      if (sensor_run_ == GK_CALIBRATION_SENSORS) {
+        // What the report knows; the ellipsoid fits' other figures stay 0 (docs/calibration.md).
+        for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+          if (!outcomes[i].accepted[u]) continue;
+          store::UnitQuality q;
+          q.accel_residual_rms_fraction = static_cast<double>(report.units[s][u].residual);
+          q.accepted = true;
+          st.quality[u] = q;
+        }
+      }
     }
     report.ok = 1;
     sensor_run_ = GK_CALIBRATION_NONE;
@@ -599,6 +692,268 @@ bool Device::calibration_report(gk_calibration_report &out) const {
   if (!have_pose) return false;
   out = pose;
   return true;
+}
+
+void Device::require_no_run_locked(const char *what) const {
+  if (sensor_run_ != GK_CALIBRATION_NONE || poses_.calibration_running()) {
+    util::raise(GK_ERROR_BAD_STATE,
+                "cannot {} the calibration while a calibration run is going (finish or cancel it)",
+                what);
+  }
+}
+
+void Device::sync_pose_runs_locked() const {
+  std::chrono::system_clock::time_point when;
+  const std::uint64_t runs = poses_.applied_runs(&when);
+  if (runs == seen_pose_runs_) return;
+  seen_pose_runs_ = runs;
+  for (const auto &link : links_) {
+    StoredSide &st = stored_[static_cast<std::size_t>(link->side())];
+    st.pose_source = GK_CALIBRATION_SOURCE_SESSION;
+    st.pose_created_utc = store::utc_iso8601(when);
+    st.unsaved = true;
+  }
+}
+
+std::optional<store::StoreError> Device::load_side_locked(const store::CalibrationStore &store,
+                                                          Link &link) {
+  const gk_side side = link.side();
+  StoredSide &st = stored_[static_cast<std::size_t>(side)];
+  const std::string serial = link.info().serial;
+  st.path = store.path_for(serial, to_skeleton_side(side));
+  if (serial.empty()) {
+    return store::StoreError{
+        store::StoreErrorCode::NotFound,
+        fmt::format(
+            "{}: the {} glove reports no serial number, so no stored calibration is its own",
+            link.describe(), side_name(side))};
+  }
+  store::LoadResult host = store.load(serial, to_skeleton_side(side));
+  std::optional<StoredCopy> host_copy;
+  if (host.record) host_copy = StoredCopy{std::move(*host.record), GK_CALIBRATION_SOURCE_HOST_FILE};
+  // The glove's own copy (its flash, issue 6 item 3) joins here: device_copy.hpp reads it over
+  // the link into a StoredCopy with source GK_CALIBRATION_SOURCE_DEVICE (and sets
+  // st.device_copy); choose_newer() then picks one. Until then a glove offers none.
+  std::optional<StoredCopy> device_copy;
+  std::optional<StoredCopy> chosen = choose_newer(std::move(host_copy), std::move(device_copy));
+  std::string refused;  // the host file's problem, also when the glove's copy is used instead
+  if (host.error && host.error->code != store::StoreErrorCode::NotFound) {
+    refused = host.error->message;
+  }
+  if (!chosen) {
+    st.message = refused;
+    if (host.error) return host.error;
+    return store::StoreError{store::StoreErrorCode::NotFound,
+                             fmt::format("{}: no calibration file", st.path.string())};
+  }
+  const store::CalibrationRecord &record = chosen->record;
+  const std::string where = chosen->source == GK_CALIBRATION_SOURCE_HOST_FILE
+                                ? st.path.string()
+                                : fmt::format("{} (the glove's own copy)", link.describe());
+  if (auto why = mismatch_with_glove(record, link.ranges())) {
+    store::StoreError error{store::StoreErrorCode::OtherDevice, fmt::format("{}: {}", where, *why)};
+    append_line(refused, error.message);
+    st.message = refused;
+    return error;
+  }
+  // The pose first: it is the part that can still be refused (skeleton::validate), and then
+  // nothing of the record is applied.
+  if (record.pose) {
+    try {
+      poses_.set_calibration(side, record.pose->calibration);
+    } catch (const util::Error &e) {
+      store::StoreError error{store::StoreErrorCode::Corrupt,
+                              fmt::format("{}: {}", where, e.what())};
+      append_line(refused, error.message);
+      st.message = refused;
+      return error;
+    }
+  } else {
+    poses_.clear_calibration(side);
+  }
+  const calibration::UnitCalibration nominal = calibration::nominal_calibration(link.ranges());
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> next{};
+  std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
+  bool any_unit = false;
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    next[u] = record.units[u] ? record.units[u]->calibration : nominal;
+    calibrated[u] = record.units[u].has_value();
+    st.quality[u] = record.units[u] ? record.units[u]->quality : store::UnitQuality{};
+    any_unit = any_unit || calibrated[u];
+  }
+  link.replace_calibration(next, calibrated);
+  st.source = any_unit ? chosen->source : GK_CALIBRATION_SOURCE_FACTORY;
+  st.created_utc = any_unit ? record.created_utc : std::string();
+  st.pose_source = record.pose ? chosen->source : GK_CALIBRATION_SOURCE_FACTORY;
+  st.pose_created_utc = record.pose ? record.pose->created_utc : std::string();
+  st.unsaved = false;
+  st.message = refused;
+  util::log_info("{}: {} glove calibration from {} ({} units{}, made {})", link.describe(),
+                 side_name(side), where, std::count(calibrated.begin(), calibrated.end(), true),
+                 record.pose ? ", pose" : "", record.created_utc);
+  return std::nullopt;
+}
+
+store::CalibrationRecord Device::record_of_locked(const Link &link) const {
+  const gk_side side = link.side();
+  const StoredSide &st = stored_[static_cast<std::size_t>(side)];
+  store::CalibrationRecord record;
+  record.serial = link.info().serial;
+  record.side = to_skeleton_side(side);
+  record.library_version = store::library_version_string();
+  record.firmware_version = firmware_version_string(link.info());
+  record.hardware_id = link.info().hardware_id;
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> active{};
+  std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
+  link.active_calibration(active, calibrated);
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    if (!calibrated[u]) continue;
+    store::UnitRecord unit{active[u], st.quality[u]};
+    // A calibrated unit was accepted by its run; its bias is the one in use (a later gyro-bias
+    // run refreshes it).
+    unit.quality.accepted = true;
+    unit.quality.reason.clear();
+    unit.quality.gyro_bias_norm_rad_s = active[u].gyro.bias.norm();
+    record.units[u] = std::move(unit);
+  }
+  if (std::optional<skeleton::SideCalibration> pose = poses_.calibration(side)) {
+    record.pose = store::PoseRecord{st.pose_created_utc, *pose};
+  }
+  // When the calibration was made: the newer of its parts (the fixed-width form orders as time).
+  record.created_utc = std::max(st.created_utc, st.pose_created_utc);
+  if (record.pose && record.pose->created_utc.empty())
+    record.pose->created_utc = record.created_utc;
+  if (record.created_utc.empty()) {
+    record.created_utc = store::utc_iso8601(std::chrono::system_clock::now());
+  }
+  return record;
+}
+
+void Device::reset_side_locked(Link &link) {
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> nominal{};
+  nominal.fill(calibration::nominal_calibration(link.ranges()));
+  link.replace_calibration(nominal, std::array<bool, GK_UNITS_PER_SIDE>{});
+  poses_.clear_calibration(link.side());
+  StoredSide &st = stored_[static_cast<std::size_t>(link.side())];
+  const std::filesystem::path path = st.path;
+  st = StoredSide{};
+  st.path = path;
+}
+
+void Device::calibration_info(gk_side side, gk_calibration_info &out) const {
+  const std::uint32_t size = out.struct_size;
+  out = gk_calibration_info{};
+  out.struct_size = size;
+  out.side = side;
+  const Link *l = link(side);
+  if (l == nullptr) return;
+  std::lock_guard lock(calibration_mutex_);
+  sync_pose_runs_locked();
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> active{};
+  std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
+  l->active_calibration(active, calibrated);
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    if (calibrated[u]) out.calibrated_units |= 1u << u;
+  }
+  out.has_pose = poses_.calibrated(side) ? 1u : 0u;
+  const StoredSide &st = stored_[static_cast<std::size_t>(side)];
+  out.source = st.source;
+  out.pose_source = out.has_pose != 0 ? st.pose_source : GK_CALIBRATION_SOURCE_FACTORY;
+  out.unsaved = st.unsaved ? 1u : 0u;
+  copy_text(out.created_utc, std::max(st.created_utc, st.pose_created_utc));
+  copy_text(out.path, st.path.string());
+  out.device_copy = st.device_copy ? 1u : 0u;
+  copy_text(out.message, st.message);
+}
+
+void Device::calibration_save(const std::optional<std::string> &directory) {
+  std::lock_guard lock(calibration_mutex_);
+  require_no_run_locked("save");
+  sync_pose_runs_locked();
+  const store::CalibrationStore store = open_store(directory);
+  std::string errors;
+  std::optional<gk_result> code;
+  bool saved_any = false;
+  for (auto &l : links_) {
+    StoredSide &st = stored_[static_cast<std::size_t>(l->side())];
+    const store::CalibrationRecord record = record_of_locked(*l);
+    const bool has_units = std::any_of(record.units.begin(), record.units.end(),
+                                       [](const auto &u) { return u.has_value(); });
+    if (!has_units && !record.pose) {
+      util::log_info("{}: the {} glove has no calibration to save", l->describe(),
+                     side_name(l->side()));
+      continue;
+    }
+    if (auto error = store.save(record)) {
+      append_line(errors, error->message);
+      if (!code) code = store::to_gk_result(error->code);
+      continue;
+    }
+    // The glove's own copy (device_copy.hpp) is written here too, after the host file.
+    saved_any = true;
+    st.path = store.path_for(record.serial, record.side);
+    if (has_units) st.source = GK_CALIBRATION_SOURCE_HOST_FILE;
+    if (record.pose) st.pose_source = GK_CALIBRATION_SOURCE_HOST_FILE;
+    st.unsaved = false;
+    st.message.clear();
+    util::log_info("{}: {} glove calibration saved to {}", l->describe(), side_name(l->side()),
+                   st.path.string());
+  }
+  if (code) util::raise(*code, "{}", errors);
+  if (!saved_any) {
+    util::raise(
+        GK_ERROR_BAD_STATE,
+        "no glove has a calibration to save: run a calibration first (docs/calibration.md)");
+  }
+}
+
+void Device::calibration_load(const std::optional<std::string> &directory) {
+  std::lock_guard lock(calibration_mutex_);
+  require_no_run_locked("load");
+  sync_pose_runs_locked();
+  const store::CalibrationStore store = open_store(directory);
+  std::string errors;
+  std::optional<gk_result> worst;  // an unusable copy outranks a missing one
+  for (auto &l : links_) {
+    auto error = load_side_locked(store, *l);
+    if (!error) continue;
+    const gk_result code = store::to_gk_result(error->code);
+    if (error->code == store::StoreErrorCode::NotFound) {
+      append_line(errors, fmt::format("{} (the {} glove keeps what it had)", error->message,
+                                      side_name(l->side())));
+      if (!worst) worst = code;
+    } else {
+      append_line(errors, fmt::format("{} (the file is left as it was; the {} glove keeps what it "
+                                      "had)",
+                                      error->message, side_name(l->side())));
+      if (!worst || *worst == GK_ERROR_NOT_FOUND) worst = code;
+    }
+  }
+  if (worst) util::raise(*worst, "{}", errors);
+}
+
+void Device::calibration_reset(const std::optional<std::string> &directory) {
+  std::lock_guard lock(calibration_mutex_);
+  require_no_run_locked("reset");
+  sync_pose_runs_locked();
+  const store::CalibrationStore store = open_store(directory);
+  std::string errors;
+  std::optional<gk_result> code;
+  for (auto &l : links_) {
+    reset_side_locked(*l);
+    const std::string serial = l->info().serial;
+    if (serial.empty()) continue;
+    stored_[static_cast<std::size_t>(l->side())].path =
+        store.path_for(serial, to_skeleton_side(l->side()));
+    // The glove's own copy (device_copy.hpp) is retired here too.
+    if (auto error = store.reset(serial, to_skeleton_side(l->side()));
+        error && error->code != store::StoreErrorCode::NotFound) {
+      append_line(errors, error->message);
+      if (!code) code = store::to_gk_result(error->code);
+    }
+  }
+  util::log_info("calibration reset to factory");
+  if (code) util::raise(*code, "{}", errors);
 }
 
 void Device::set_pose_callback(gk_pose_callback callback, void *payload) {

@@ -8,8 +8,10 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -19,6 +21,7 @@
 #include "device/sensor_calibrator.hpp"
 #include "fusion/qekf.hpp"
 #include "protocol/gk_protocol.h"
+#include "store/calibration_store.hpp"
 #include "transport/byte_stream.hpp"
 #include "transport/gkrec.hpp"
 #include "util/clock.hpp"
@@ -64,6 +67,16 @@ class Link {
   /// @p mark_calibrated: units with accepted set lose GK_UNIT_FLAG_UNCALIBRATED.
   void apply_calibration(const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
                          const std::array<bool, GK_UNITS_PER_SIDE> &accepted, bool mark_calibrated);
+  /// Hands over @p next through the same handoff, with exactly the units of @p calibrated marked
+  /// calibrated (a stored calibration, or the nominal scales for a reset to factory).
+  void replace_calibration(const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
+                           const std::array<bool, GK_UNITS_PER_SIDE> &calibrated);
+  /// The calibrations in use, or about to be (a handoff not yet taken), and which units came from
+  /// a calibration.
+  void active_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
+                          std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const;
+  /// The glove's full-scale ranges (DEVICE_INFO) and its nominal calibration.
+  const calibration::SensorRanges &ranges() const { return ranges_; }
 
   /// Feeds received bytes through the decoder and the pipeline. The stream thread's body; public
   /// so that benchmarks and tests can drive the pipeline without a thread.
@@ -93,7 +106,7 @@ class Link {
   // Written by the stream thread only; API threads hand new ones over through pending_.
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> calibration_{};
   std::array<bool, GK_UNITS_PER_SIDE> calibrated_{};
-  std::mutex pending_mutex_;
+  mutable std::mutex pending_mutex_;
   std::atomic<bool> have_pending_{false};
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> pending_calibration_{};
   std::array<bool, GK_UNITS_PER_SIDE> pending_calibrated_{};
@@ -146,6 +159,15 @@ class Device {
   void calibration_cancel();
   bool calibration_report(gk_calibration_report &out) const;
 
+  // Stored calibrations (gk_calibration_get_info/save/load/reset; docs/calibration.md "Where the
+  // calibration is kept"). @p directory: nullopt for the default (store::CalibrationStore::
+  // from_environment). Save, load and reset throw util::Error: GK_ERROR_BAD_STATE while a run is
+  // going, else the store's code with a message naming the file.
+  void calibration_info(gk_side side, gk_calibration_info &out) const;
+  void calibration_save(const std::optional<std::string> &directory);
+  void calibration_load(const std::optional<std::string> &directory);
+  void calibration_reset(const std::optional<std::string> &directory);
+
   void set_pose_callback(gk_pose_callback callback, void *payload);
   /// Skeleton solving, body measurements and pose calibration of both sides.
   PoseTracker &poses() { return poses_; }
@@ -181,6 +203,32 @@ class Device {
   bool have_sensor_report_ = false;
   std::uint64_t sensor_report_seq_ = 0;
   gk_calibration_report sensor_report_{};
+
+  // Where each side's active calibration came from; under calibration_mutex_.
+  struct StoredSide {
+    gk_calibration_source source = GK_CALIBRATION_SOURCE_FACTORY;  // sensor calibration
+    std::string created_utc;                                       // of it; "" factory
+    gk_calibration_source pose_source = GK_CALIBRATION_SOURCE_FACTORY;
+    std::string pose_created_utc;
+    bool unsaved = false;
+    bool device_copy = false;  // the glove holds a copy in its flash (device_copy.hpp)
+    std::string message;       // why a stored copy was refused, one line per problem
+    std::filesystem::path path;
+    // Quality figures of the calibrated units: from the file, or the last run's report.
+    std::array<store::UnitQuality, GK_UNITS_PER_SIDE> quality{};
+  };
+  void require_no_run_locked(const char *what) const;
+  /// Takes in pose calibration runs applied since the last call: SESSION, unsaved.
+  void sync_pose_runs_locked() const;
+  /// Loads and applies @p link's stored calibration from @p store. Returns the error (nullopt:
+  /// applied); NotFound leaves the glove as it is with no message.
+  std::optional<store::StoreError> load_side_locked(const store::CalibrationStore &store,
+                                                    Link &link);
+  store::CalibrationRecord record_of_locked(const Link &link) const;
+  void reset_side_locked(Link &link);
+
+  mutable std::array<StoredSide, 2> stored_{};
+  mutable std::uint64_t seen_pose_runs_ = 0;
 
   std::mutex record_mutex_;
   transport::GkrecWriter recorder_;

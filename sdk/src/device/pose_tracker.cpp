@@ -109,6 +109,30 @@ bool PoseTracker::calibrated(gk_side side) const {
   return s.calibrated;
 }
 
+std::optional<skeleton::SideCalibration> PoseTracker::calibration(gk_side side) const {
+  const Side &s = side_state(side);
+  std::lock_guard lock(s.mutex);
+  if (!s.calibrated) return std::nullopt;
+  return s.solver->calibration();
+}
+
+void PoseTracker::clear_calibration(gk_side side) {
+  Side &s = side_state(side);
+  {
+    std::lock_guard lock(s.mutex);
+    s.calibrated = false;
+    s.poses = 0;
+    s.solver->reset();
+  }
+  s.published.notify_all();  // waiters return BAD_STATE at once
+}
+
+std::uint64_t PoseTracker::applied_runs(std::chrono::system_clock::time_point *when) const {
+  std::lock_guard lock(calibration_mutex_);
+  if (when != nullptr) *when = last_applied_;
+  return applied_runs_;
+}
+
 const gk_hand_pose *PoseTracker::on_frame(const gk_frame &frame) {
   if (frame.side != GK_SIDE_LEFT && frame.side != GK_SIDE_RIGHT) return nullptr;
   Side &s = side_state(frame.side);
@@ -369,6 +393,8 @@ bool PoseTracker::calibration_finish(gk_calibration_report &report) {
     last_report_ = report;
     have_report_ = true;
     report_sequence_ = next_report_sequence();
+    ++applied_runs_;
+    last_applied_ = std::chrono::system_clock::now();
   }
   util::log_info("pose calibration applied; facing {:.0f} deg from north",
                  result.heading_rad * 57.29577951308232);

@@ -13,6 +13,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <memory>
@@ -47,6 +48,15 @@ class PoseTracker {
   /// (GK_ERROR_INVALID_ARGUMENT) when it is malformed.
   void set_calibration(gk_side side, const skeleton::SideCalibration &calibration);
   bool calibrated(gk_side side) const;
+  /// The side's pose calibration in use, nullopt when it has none.
+  std::optional<skeleton::SideCalibration> calibration(gk_side side) const;
+  /// Removes the side's pose calibration (reset to factory): no poses until the next one, and
+  /// latest()/wait() refuse again.
+  void clear_calibration(gk_side side);
+  /// How many pose calibration runs were applied since construction and, through @p when, when
+  /// the last one was: the device compares the count to tell a calibration of this session from
+  /// a stored one it installed.
+  std::uint64_t applied_runs(std::chrono::system_clock::time_point *when = nullptr) const;
 
   /// Stream thread: feeds the calibration run and, once calibrated, solves @p frame. Returns the
   /// pose to hand to the pose callback, or nullptr (not calibrated). The pointer stays valid until
@@ -108,6 +118,8 @@ class PoseTracker {
   bool have_report_ = false;
   std::uint64_t report_sequence_ = 0;
   gk_calibration_report last_report_{};  // under calibration_mutex_
+  std::uint64_t applied_runs_ = 0;       // under calibration_mutex_
+  std::chrono::system_clock::time_point last_applied_{};
   std::unique_ptr<skeleton::PoseCalibration> run_;
 };
 

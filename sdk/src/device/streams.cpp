@@ -2,6 +2,8 @@
 
 #include <sys/stat.h>
 
+#include <optional>
+
 #include "device/uri.hpp"
 #include "transport/replay_stream.hpp"
 #include "transport/serial_stream.hpp"
@@ -14,7 +16,8 @@ namespace {
 std::vector<std::unique_ptr<transport::ByteStream>> open_replay(const Uri &uri) {
   std::string error;
   bool realtime = true;
-  if (!check_keys(uri, {"realtime"}, error) || !get_bool(uri, "realtime", true, realtime, error)) {
+  if (!check_keys(uri, {"realtime", "calibration"}, error) ||
+      !get_bool(uri, "realtime", true, realtime, error)) {
     util::raise(GK_ERROR_INVALID_ARGUMENT, "replay://: {}", error);
   }
   if (uri.path.empty()) {
@@ -65,6 +68,19 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_serial(const Uri &uri) 
 }  // namespace
 
 std::vector<std::unique_ptr<transport::ByteStream>> open_sim(const std::string &uri);
+
+bool loads_stored_calibration(const std::string &text) {
+  std::string error;
+  const auto uri = parse_uri(text, error);
+  if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  if (uri->scheme != "replay") return true;
+  // A recording is solved the same on every computer: this computer's file of the recorded glove
+  // is used only when asked for (docs/transports.md).
+  const std::optional<std::string> value = uri->get("calibration");
+  if (!value || *value == "none") return false;
+  if (*value == "store") return true;
+  util::raise(GK_ERROR_INVALID_ARGUMENT, "replay://: calibration={} is not store or none", *value);
+}
 
 std::vector<std::unique_ptr<transport::ByteStream>> open_streams(const std::string &text) {
   std::string error;

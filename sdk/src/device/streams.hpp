@@ -14,4 +14,9 @@ namespace gk::device {
 /// damaged recording.
 std::vector<std::unique_ptr<transport::ByteStream>> open_streams(const std::string &uri);
 
+/// Whether the gloves of @p uri load their stored calibration when opened: yes for every glove
+/// but a recording's (replay://PATH?calibration=store|none, default none). Throws util::Error
+/// (GK_ERROR_INVALID_ARGUMENT) for a malformed URI or value.
+bool loads_stored_calibration(const std::string &uri);
+
 }  // namespace gk::device

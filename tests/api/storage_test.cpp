@@ -1,0 +1,466 @@
+// Calibration storage through the C API (issue 6 items 2 and 4): a calibration saved, the device
+// closed and opened again comes back from the file; a bad file (corrupt, truncated, foreign schema,
+// another glove's) leaves the device uncalibrated and the file as it was, with a message naming
+// both; reset retires the file to .bak; an aborted run changes nothing stored; a recording does not
+// pick up this computer's file unless asked. Each test works in its own GLOVEKIT_CONFIG_DIR.
+#include <glovekit/glovekit.h>
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "store/calibration_json.hpp"
+#include "store/calibration_record.hpp"
+#include "support/synthetic_recording.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/// The simulator's glove of seed 1, right side (glove_sim.cpp: "SIM-<R|L>-<seed>").
+constexpr const char *kSimSerial = "SIM-R-0001";
+constexpr std::uint32_t kAllUnits = (1u << GK_UNITS_PER_SIDE) - 1u;
+
+std::string read_bytes(const fs::path &p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_bytes(const fs::path &p, const std::string &bytes) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out << bytes;
+}
+
+std::set<std::string> listing(const fs::path &dir) {
+  std::set<std::string> names;
+  for (const auto &e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
+  return names;
+}
+
+std::string last_error() { return gk_last_error_message(); }
+
+/// A valid record for a glove measuring at the simulator's ranges (+-2000 deg/s, +-16 g): every
+/// unit near-nominal with a small gyro bias, and (if asked) the identity pose calibration.
+gk::store::CalibrationRecord make_record(const std::string &serial, bool with_pose) {
+  gk::store::CalibrationRecord r;
+  r.serial = serial;
+  r.side = gk::skeleton::Side::Right;
+  r.created_utc = "2026-12-01T10:00:00Z";
+  r.library_version = gk::store::library_version_string();
+  r.firmware_version = "0.1.0";
+  r.hardware_id = 0x53494D01u;
+  for (auto &unit : r.units) {
+    gk::store::UnitRecord u;
+    u.calibration = gk::calibration::nominal_calibration(gk::calibration::SensorRanges{});
+    u.calibration.gyro.bias = Eigen::Vector3d(0.001, -0.002, 0.0015);
+    u.quality.accepted = true;
+    unit = u;
+  }
+  if (with_pose) {
+    r.pose =
+        gk::store::PoseRecord{"2026-12-01T10:05:00Z", gk::skeleton::SideCalibration::identity()};
+  }
+  return r;
+}
+
+class StorageApi : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const char *tmp = std::getenv("TMPDIR");
+    std::string pattern = std::string(tmp != nullptr ? tmp : "/tmp") + "/gk_storage_XXXXXX";
+    ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
+    dir_ = pattern;
+    // The default directory of every open in this process: never the user's ~/.config.
+    ASSERT_EQ(::setenv("GLOVEKIT_CONFIG_DIR", dir_.c_str(), 1), 0);
+    ASSERT_EQ(gk_init(nullptr), GK_OK);
+  }
+  void TearDown() override {
+    close();
+    EXPECT_EQ(gk_shutdown(), GK_OK);
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  void open(const std::string &uri) {
+    close();
+    ASSERT_EQ(gk_device_open(&device_, uri.c_str()), GK_OK) << last_error();
+  }
+  void close() {
+    if (device_ != nullptr) {
+      EXPECT_EQ(gk_device_close(device_), GK_OK);
+    }
+    device_ = nullptr;
+  }
+  fs::path file() const {
+    return dir_ / (std::string("calibration-") + kSimSerial + "-right.json");
+  }
+  gk_calibration_info info(gk_side side = GK_SIDE_RIGHT) const {
+    gk_calibration_info i{};
+    i.struct_size = sizeof i;
+    EXPECT_EQ(gk_calibration_get_info(device_, side, &i), GK_OK) << last_error();
+    return i;
+  }
+  /// A frame produced after everything handed over so far has been taken (two frames on: the
+  /// next one may have begun before the handoff).
+  gk_frame fresh_frame() const {
+    gk_frame f{};
+    f.struct_size = sizeof f;
+    EXPECT_EQ(gk_device_wait_frame(device_, GK_SIDE_RIGHT, 0, 10'000'000'000, &f), GK_OK);
+    const std::uint64_t after = f.index + 1;
+    EXPECT_EQ(gk_device_wait_frame(device_, GK_SIDE_RIGHT, after, 10'000'000'000, &f), GK_OK);
+    return f;
+  }
+  /// Units of @p f flagged GK_UNIT_FLAG_UNCALIBRATED, as a mask.
+  static std::uint32_t uncalibrated(const gk_frame &f) {
+    std::uint32_t mask = 0;
+    for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      if (f.units[u].flags & GK_UNIT_FLAG_UNCALIBRATED) mask |= 1u << u;
+    }
+    return mask;
+  }
+  /// Runs a pose calibration that finishes by itself (the default motion opens with the holds).
+  void pose_calibrate() {
+    ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
+              GK_OK);
+    ASSERT_EQ(gk_device_start(device_), GK_OK);
+    gk_calibration_report report{};
+    report.struct_size = sizeof report;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while ((gk_calibration_get_report(device_, &report) != GK_OK || report.ok != 1) &&
+           std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ASSERT_EQ(report.kind, GK_CALIBRATION_POSE);
+    ASSERT_EQ(report.ok, 1u) << report.message;
+  }
+  void expect_uncalibrated(const char *why) {
+    SCOPED_TRACE(why);
+    const gk_calibration_info i = info();
+    EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_FACTORY);
+    EXPECT_EQ(i.calibrated_units, 0u);
+    EXPECT_EQ(i.has_pose, 0u);
+    EXPECT_EQ(i.pose_source, GK_CALIBRATION_SOURCE_FACTORY);
+    gk_hand_pose p{};
+    p.struct_size = sizeof p;
+    EXPECT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_RIGHT, &p), GK_ERROR_BAD_STATE);
+  }
+
+  fs::path dir_;
+  gk_device *device_ = nullptr;
+};
+
+TEST_F(StorageApi, AFreshGloveIsFactoryAndSaysWhereItsFileWouldBe) {
+  open("sim://?realtime=0&side=right");
+  const gk_calibration_info i = info();
+  EXPECT_EQ(i.side, GK_SIDE_RIGHT);
+  EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_FACTORY);
+  EXPECT_EQ(i.unsaved, 0u);
+  EXPECT_STREQ(i.created_utc, "");
+  EXPECT_STREQ(i.message, "");  // a missing file is no error
+  EXPECT_EQ(fs::path(i.path), file());
+  EXPECT_FALSE(fs::exists(file()));
+  EXPECT_EQ(gk_calibration_save(device_, nullptr), GK_ERROR_BAD_STATE);  // nothing to save
+  EXPECT_NE(last_error().find("no glove has a calibration"), std::string::npos) << last_error();
+  EXPECT_TRUE(listing(dir_).empty());
+  EXPECT_EQ(gk_calibration_load(device_, nullptr), GK_ERROR_NOT_FOUND);
+  EXPECT_NE(last_error().find(file().string()), std::string::npos) << last_error();
+}
+
+TEST_F(StorageApi, ArgumentsAreChecked) {
+  open("sim://?realtime=0&side=right");
+  gk_calibration_info i{};
+  EXPECT_EQ(gk_calibration_get_info(nullptr, GK_SIDE_RIGHT, &i), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_get_info(device_, GK_SIDE_RIGHT, nullptr), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_get_info(device_, GK_SIDE_RIGHT, &i), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("struct_size"), std::string::npos);
+  i.struct_size = sizeof i;
+  EXPECT_EQ(gk_calibration_get_info(device_, static_cast<gk_side>(5), &i),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_get_info(device_, GK_SIDE_LEFT, &i), GK_ERROR_NOT_FOUND);
+  EXPECT_EQ(gk_calibration_save(nullptr, nullptr), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_load(nullptr, nullptr), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_reset(nullptr, nullptr), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_save(device_, ""), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_load(device_, ""), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_reset(device_, ""), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("directory is empty"), std::string::npos) << last_error();
+}
+
+// The whole chain on the simulated glove: a sensor calibration run, saved; opened again (another
+// motion, the same glove) it comes from the file, and a pose calibration of that session is added
+// and saved; opened once more, both come from the file and poses flow without any new run.
+TEST_F(StorageApi, SavedCalibrationComesBackWhenTheGloveIsOpenedAgain) {
+  open("sim://?realtime=0&side=right&motion=wizard");
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_SENSORS, 0), GK_OK);
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  ASSERT_EQ(gk_device_wait_frame(device_, GK_SIDE_RIGHT, 0, 10'000'000'000, &f), GK_OK);
+  EXPECT_EQ(uncalibrated(f), kAllUnits);
+  const std::int64_t t0_us = f.device_time_us;
+  while (f.device_time_us - t0_us < 56'600'000) {  // the wizard's sweep ends at 56.5 s
+    ASSERT_EQ(gk_device_wait_frame(device_, GK_SIDE_RIGHT, f.index, 10'000'000'000, &f), GK_OK);
+  }
+  EXPECT_EQ(gk_calibration_save(device_, nullptr), GK_ERROR_BAD_STATE);  // during the run
+  EXPECT_NE(last_error().find("calibration run is going"), std::string::npos) << last_error();
+  EXPECT_FALSE(fs::exists(file()));
+  gk_calibration_report report{};
+  report.struct_size = sizeof report;
+  ASSERT_EQ(gk_calibration_finish(device_, &report), GK_OK) << last_error();
+
+  gk_calibration_info i = info();
+  EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_SESSION);
+  EXPECT_EQ(i.calibrated_units, kAllUnits);
+  EXPECT_EQ(i.unsaved, 1u);
+  EXPECT_EQ(i.has_pose, 0u);
+  EXPECT_TRUE(gk::store::is_utc_iso8601(i.created_utc)) << i.created_utc;
+  const std::string sensors_made = i.created_utc;
+  EXPECT_EQ(uncalibrated(fresh_frame()), 0u);
+  ASSERT_EQ(gk_calibration_save(device_, nullptr), GK_OK) << last_error();
+  i = info();
+  EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(i.unsaved, 0u);
+  EXPECT_STREQ(i.created_utc, sensors_made.c_str());
+  ASSERT_TRUE(fs::exists(file()));
+  {
+    const gk::store::DecodeResult saved = gk::store::decode_calibration_json(
+        read_bytes(file()), file().string(),
+        gk::store::DeviceIdentity{kSimSerial, gk::skeleton::Side::Right});
+    ASSERT_TRUE(saved.ok()) << saved.error->message;
+    EXPECT_EQ(saved.record->created_utc, sensors_made);
+    EXPECT_EQ(saved.record->firmware_version, "0.1.0");
+    EXPECT_EQ(saved.record->hardware_id, 0x53494D01u);
+    EXPECT_EQ(saved.record->library_version, gk::store::library_version_string());
+    EXPECT_FALSE(saved.record->pose.has_value());
+    for (const auto &unit : saved.record->units) {
+      ASSERT_TRUE(unit.has_value());
+      EXPECT_TRUE(unit->quality.accepted);
+      EXPECT_GT(unit->quality.accel_residual_rms_fraction, 0.0);  // from the run's report
+      EXPECT_LT(unit->quality.accel_residual_rms_fraction, 0.01);
+      EXPECT_GT(unit->quality.gyro_bias_norm_rad_s, 0.0);
+    }
+  }
+
+  // The same glove (seed 1), opened with the default motion: its sensors come from the file.
+  open("sim://?realtime=0&side=right");
+  i = info();
+  EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(i.calibrated_units, kAllUnits);
+  EXPECT_EQ(i.unsaved, 0u);
+  EXPECT_STREQ(i.message, "");
+  EXPECT_STREQ(i.created_utc, sensors_made.c_str());
+  pose_calibrate();
+  i = info();
+  EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(i.pose_source, GK_CALIBRATION_SOURCE_SESSION);
+  EXPECT_EQ(i.has_pose, 1u);
+  EXPECT_EQ(i.unsaved, 1u);
+  EXPECT_GE(std::string(i.created_utc), sensors_made);
+  const std::string pose_made = i.created_utc;
+  ASSERT_EQ(gk_calibration_save(device_, nullptr), GK_OK) << last_error();
+  EXPECT_EQ(info().pose_source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_TRUE(fs::exists(file().string() + ".bak"));  // the sensors-only version
+
+  open("sim://?realtime=0&side=right");
+  i = info();
+  EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(i.pose_source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(i.calibrated_units, kAllUnits);
+  EXPECT_EQ(i.has_pose, 1u);
+  EXPECT_EQ(i.unsaved, 0u);
+  EXPECT_STREQ(i.created_utc, pose_made.c_str());
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  EXPECT_EQ(uncalibrated(fresh_frame()), 0u);
+  gk_hand_pose p{};
+  p.struct_size = sizeof p;
+  EXPECT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, 10'000'000'000, &p), GK_OK)
+      << last_error();  // no new pose calibration needed
+}
+
+TEST_F(StorageApi, BadFilesLeaveTheGloveUncalibratedAndTheFileAsItWas) {
+  const std::string good = gk::store::encode_calibration_json(make_record(kSimSerial, true));
+  std::string foreign = good;
+  foreign.replace(foreign.find("glovekit-calibration"), 20, "acme-glove-settings!");
+  std::string other = good;
+  other.replace(other.find(kSimSerial), 10, "SIM-R-0002");
+  std::string wrong_type = good;  // the number in quotes: a string where a number belongs
+  const std::size_t number_at = wrong_type.find("\"hardware_id\": ") + 15;
+  wrong_type.insert(wrong_type.find(',', number_at), "\"");
+  wrong_type.insert(number_at, "\"");
+  struct Case {
+    const char *name;
+    std::string bytes;
+    gk_result load;
+    const char *says;  // part of the message that names the problem
+  };
+  const Case cases[] = {
+      {"corrupt", wrong_type, GK_ERROR_CORRUPT_DATA, "hardware_id"},
+      {"garbage",
+       "\x7f"
+       "ELF not a calibration at all",
+       GK_ERROR_CORRUPT_DATA, "JSON"},
+      {"truncated", good.substr(0, good.size() / 2), GK_ERROR_CORRUPT_DATA, "truncated"},
+      {"foreign schema", foreign, GK_ERROR_VERSION_MISMATCH, "schema"},
+      {"other glove", other, GK_ERROR_CORRUPT_DATA, "SIM-R-0002"},
+  };
+  for (const Case &c : cases) {
+    SCOPED_TRACE(c.name);
+    write_bytes(file(), c.bytes);
+    open("sim://?realtime=0&side=right");  // opens all the same
+    expect_uncalibrated("after open");
+    gk_calibration_info i = info();
+    const std::string message = i.message;
+    EXPECT_NE(message.find(file().string()), std::string::npos) << message;
+    EXPECT_NE(message.find(c.says), std::string::npos) << message;
+    EXPECT_EQ(gk_calibration_load(device_, nullptr), c.load);
+    EXPECT_NE(last_error().find(file().string()), std::string::npos) << last_error();
+    EXPECT_NE(last_error().find(c.says), std::string::npos) << last_error();
+    expect_uncalibrated("after load");
+    ASSERT_EQ(gk_device_start(device_), GK_OK);
+    EXPECT_EQ(uncalibrated(fresh_frame()), kAllUnits);
+    EXPECT_EQ(read_bytes(file()), c.bytes);  // left exactly as it was
+    EXPECT_EQ(listing(dir_), std::set<std::string>{file().filename().string()});
+  }
+  // The good file, for contrast, is used.
+  write_bytes(file(), good);
+  open("sim://?realtime=0&side=right");
+  const gk_calibration_info i = info();
+  EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(i.calibrated_units, kAllUnits);
+  EXPECT_EQ(i.has_pose, 1u);
+  EXPECT_STREQ(i.created_utc, "2026-12-01T10:05:00Z");  // the newer part: the pose
+  EXPECT_STREQ(i.message, "");
+}
+
+TEST_F(StorageApi, LoadOverASessionCalibrationTakesTheFileAndAMissingFileKeepsIt) {
+  open("sim://?realtime=0&side=right");
+  pose_calibrate();
+  const fs::path empty = dir_ / "empty";
+  fs::create_directory(empty);
+  EXPECT_EQ(gk_calibration_load(device_, empty.c_str()), GK_ERROR_NOT_FOUND);
+  EXPECT_NE(last_error().find("keeps what it had"), std::string::npos) << last_error();
+  gk_calibration_info i = info();
+  EXPECT_EQ(i.has_pose, 1u);
+  EXPECT_EQ(i.pose_source, GK_CALIBRATION_SOURCE_SESSION);
+  EXPECT_EQ(i.unsaved, 1u);
+  // A file without a pose calibration replaces the session's whole calibration.
+  write_bytes(file(), gk::store::encode_calibration_json(make_record(kSimSerial, false)));
+  ASSERT_EQ(gk_calibration_load(device_, nullptr), GK_OK) << last_error();
+  i = info();
+  EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(i.calibrated_units, kAllUnits);
+  EXPECT_EQ(i.has_pose, 0u);
+  EXPECT_EQ(i.unsaved, 0u);
+  gk_hand_pose p{};
+  p.struct_size = sizeof p;
+  EXPECT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_RIGHT, &p), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(uncalibrated(fresh_frame()), 0u);
+}
+
+TEST_F(StorageApi, ResetGoesToFactoryAndKeepsTheFileAsBackup) {
+  const std::string good = gk::store::encode_calibration_json(make_record(kSimSerial, true));
+  write_bytes(file(), good);
+  open("sim://?realtime=0&side=right");
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  EXPECT_EQ(uncalibrated(fresh_frame()), 0u);
+  gk_hand_pose p{};
+  p.struct_size = sizeof p;
+  ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, 10'000'000'000, &p), GK_OK);
+  ASSERT_EQ(gk_calibration_reset(device_, nullptr), GK_OK) << last_error();
+  expect_uncalibrated("after reset");
+  EXPECT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, 1'000'000, &p), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(uncalibrated(fresh_frame()), kAllUnits);
+  EXPECT_EQ(info().unsaved, 0u);
+  EXPECT_FALSE(fs::exists(file()));
+  EXPECT_EQ(read_bytes(file().string() + ".bak"), good);     // nothing destroyed
+  EXPECT_EQ(gk_calibration_reset(device_, nullptr), GK_OK);  // again: nothing to retire
+  open("sim://?realtime=0&side=right");
+  expect_uncalibrated("after reopening");
+}
+
+TEST_F(StorageApi, StorageIsRefusedDuringARunAndAnAbortedRunChangesNothingStored) {
+  const std::string good = gk::store::encode_calibration_json(make_record(kSimSerial, true));
+  write_bytes(file(), good);
+  open("sim://?realtime=0&side=right");
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  const auto check_unchanged = [&](const char *after) {
+    SCOPED_TRACE(after);
+    const gk_calibration_info i = info();
+    EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
+    EXPECT_EQ(i.pose_source, GK_CALIBRATION_SOURCE_HOST_FILE);
+    EXPECT_EQ(i.calibrated_units, kAllUnits);
+    EXPECT_EQ(i.unsaved, 0u);
+    EXPECT_EQ(read_bytes(file()), good);
+    EXPECT_EQ(listing(dir_), std::set<std::string>{file().filename().string()});
+  };
+  for (gk_calibration_kind kind :
+       {GK_CALIBRATION_SENSORS, GK_CALIBRATION_GYRO_BIAS, GK_CALIBRATION_POSE}) {
+    SCOPED_TRACE(kind);
+    ASSERT_EQ(gk_calibration_start(device_, kind, 0), GK_OK);
+    EXPECT_EQ(gk_calibration_save(device_, nullptr), GK_ERROR_BAD_STATE);
+    EXPECT_EQ(gk_calibration_load(device_, nullptr), GK_ERROR_BAD_STATE);
+    EXPECT_EQ(gk_calibration_reset(device_, nullptr), GK_ERROR_BAD_STATE);
+    EXPECT_NE(last_error().find("calibration run is going"), std::string::npos) << last_error();
+    fresh_frame();  // the run sees frames
+    ASSERT_EQ(gk_calibration_cancel(device_), GK_OK);
+    check_unchanged("cancelled");
+  }
+  // A refused finish (a few frames of the default motion are not enough) changes nothing either.
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_SENSORS, 0), GK_OK);
+  fresh_frame();
+  gk_calibration_report report{};
+  report.struct_size = sizeof report;
+  EXPECT_EQ(gk_calibration_finish(device_, &report), GK_ERROR_CALIBRATION_FAILED);
+  EXPECT_EQ(gk_calibration_save(device_, nullptr), GK_ERROR_BAD_STATE);  // the run goes on
+  ASSERT_EQ(gk_calibration_cancel(device_), GK_OK);
+  check_unchanged("refused");
+  EXPECT_EQ(uncalibrated(fresh_frame()), 0u);
+}
+
+TEST_F(StorageApi, ARecordingUsesThisComputersFileOnlyWhenAsked) {
+  const fs::path recording = dir_ / "glove.gkrec";
+  ASSERT_TRUE(gk::test::write_recording(recording.string(), 40));
+  // The synthetic recording's glove is "TEST-R", right side, at +-2000 deg/s and +-16 g.
+  const fs::path test_file = dir_ / "calibration-TEST-R-right.json";
+  write_bytes(test_file, gk::store::encode_calibration_json(make_record("TEST-R", false)));
+  open("replay://" + recording.string() + "?realtime=0");
+  gk_calibration_info i = info();
+  EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_FACTORY);
+  EXPECT_EQ(fs::path(i.path), test_file);
+  EXPECT_STREQ(i.message, "");
+  open("replay://" + recording.string() + "?realtime=0&calibration=none");
+  EXPECT_EQ(info().source, GK_CALIBRATION_SOURCE_FACTORY);
+  open("replay://" + recording.string() + "?realtime=0&calibration=store");
+  i = info();
+  EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(i.calibrated_units, kAllUnits);
+  close();
+  gk_device *d = nullptr;
+  EXPECT_EQ(gk_device_open(&d, ("replay://" + recording.string() + "?calibration=yes").c_str()),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("calibration=yes"), std::string::npos) << last_error();
+}
+
+TEST_F(StorageApi, ASaveThatCannotWriteSaysWhichFileAndWhy) {
+  open("sim://?realtime=0&side=right");
+  pose_calibrate();
+  const fs::path blocker = dir_ / "not-a-directory";
+  write_bytes(blocker, "x");
+  EXPECT_EQ(gk_calibration_save(device_, blocker.c_str()), GK_ERROR_IO);
+  EXPECT_NE(last_error().find(blocker.string()), std::string::npos) << last_error();
+  EXPECT_EQ(info().unsaved, 1u);  // still only in this session
+  EXPECT_EQ(info().pose_source, GK_CALIBRATION_SOURCE_SESSION);
+  const fs::path other = dir_ / "elsewhere";
+  ASSERT_EQ(gk_calibration_save(device_, other.c_str()), GK_OK) << last_error();
+  EXPECT_TRUE(fs::exists(other / file().filename()));
+  EXPECT_FALSE(fs::exists(file()));  // the default directory was not touched
+}
+
+}  // namespace
