@@ -248,7 +248,9 @@ GK_API int32_t gk_is_initialized(void);
  *  recording. Device URIs:
  *  - `sim://[?seed=N&motion=NAME&rate=HZ&side=left|right|both&realtime=0|1]`: the built-in
  *    simulated glove (defaults: seed 1, motion `default`, 100 Hz, both sides, real time);
- *  - `replay://PATH[?realtime=0|1]`: a `.gkrec` recording (docs/formats.md), real time by default.
+ *  - `replay://PATH[?realtime=0|1&calibration=none|store]`: a `.gkrec` recording (docs/formats.md),
+ *    real time by default; its gloves load this computer's stored calibration only with
+ *    `calibration=store` (docs/calibration.md).
  *  @{ */
 
 /** Number of IMUs (units) on one side: upper arm, forearm, hand and 15 phalanges. @since 0.2.0 */
@@ -946,15 +948,17 @@ GK_API gk_result gk_calibration_get_info(const gk_device *device, gk_side side,
                                          gk_calibration_info *out_info);
 
 /**
- * @brief Stores the active calibration of every glove: the file on this computer (written
- *        atomically, the previous one kept as `.bak`) and, where the glove can hold one, its flash.
+ * @brief Stores the active calibration of every glove that has one: the file on this computer
+ *        (written atomically, the previous one kept as `.bak`) and, where the glove can hold one,
+ *        its flash. A glove with nothing calibrated is skipped.
  * @param device An open device.
  * @param directory The directory of the calibration files, or NULL for the default: the
  *        environment variable `GLOVEKIT_CONFIG_DIR`, else `$XDG_CONFIG_HOME/glovekit` or
  *        `~/.config/glovekit` (Linux), `%APPDATA%\GloveKit` (Windows),
  *        `~/Library/Application Support/GloveKit` (macOS).
- * @return ::GK_OK; ::GK_ERROR_IO (the message names the file and the system's reason);
- *         ::GK_ERROR_BAD_STATE while a calibration run is going.
+ * @return ::GK_OK; ::GK_ERROR_IO (the message names the file and the system's reason; the
+ *         calibration stays active and unsaved); ::GK_ERROR_BAD_STATE while a calibration run is
+ *         going, or when no glove has a calibration to store (nothing is written).
  * Thread safety: any thread.
  * @since 0.4.0
  */
