@@ -4,6 +4,6 @@
 find_package(nlohmann_json 3.11 REQUIRED)
 gk_stage(store
   SOURCES store_error.cpp calibration_record.cpp calibration_json.cpp paths.cpp atomic_file.cpp
-          calibration_store.cpp
+          calibration_store.cpp calibration_blob.cpp
   DEPENDS util protocol calibration skeleton
   LIBS Eigen3::Eigen nlohmann_json::nlohmann_json)
