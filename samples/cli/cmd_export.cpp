@@ -1,10 +1,10 @@
 // glovekit export: poses to BVH (for Blender and other animation tools) or pose CSV (one side,
 // another rate), formats of docs/formats.md.
 //
-// Data flow: an input becomes a PoseSequence (per side, poses in time order; today read from a
-// pose CSV or solved from a .gkrec recording by the engine), then the sides are picked, put on
-// one time grid when needed, and given to the writer. The output goes to a temporary file renamed
-// over PATH at the end, so a failed export leaves no partial file.
+// Data flow: an input becomes a PoseSequence (per side, poses in time order; read from a pose CSV
+// or solved by the engine from a .gkrec recording or a raw IMU CSV), then the sides are picked,
+// put on one time grid when needed, and given to the writer. The output goes to a temporary file
+// renamed over PATH at the end, so a failed export leaves no partial file.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -21,6 +21,7 @@
 #include "cli/pose_cli.hpp"
 #include "common/bvh.hpp"
 #include "common/pose_csv.hpp"
+#include "common/raw_imu_csv.hpp"
 
 namespace gk::cli {
 namespace {
@@ -66,38 +67,52 @@ std::string read_text(const std::string &path) {
   return ss.str();
 }
 
-/// Reads INPUT: a pose CSV, or a .gkrec recording solved through the engine. A raw IMU CSV is
-/// recognised and refused with a message saying so.
+/// Poses solved by the engine from a .gkrec recording or a raw IMU CSV, exactly as glovekit solve
+/// does (pose calibration from the sequence at the start of the input).
+PoseSequence solve_to_sequence(const std::string &path) {
+  PoseSequence seq;
+  seq.source = path;
+  Library library(log_level());
+  try {
+    solve_input(path, [&](const gk_hand_pose &pose, double t_s) {
+      seq.add(pose_csv::from_joint_poses(t_s, pose.side, pose.joints));
+    });
+  } catch (const ApiError &e) {
+    throw ApiError(e.code, std::string("export: ") + e.what());
+  }
+  if (seq.order.empty()) bad_input(path + ": the input has no frame after the calibration");
+  return seq;
+}
+
+/// Reads INPUT: a pose CSV, or a .gkrec recording or raw IMU CSV (told by its header) solved
+/// through the engine.
 PoseSequence load_input(const std::string &path) {
-  if (std::filesystem::path(path).extension() == ".gkrec") {
-    // A recording: the engine solves it (pose calibration from the sequence at its start).
-    PoseSequence seq;
-    seq.source = path;
-    Library library(log_level());
-    try {
-      solve_recording(path, [&](const gk_hand_pose &pose, double t_s) {
-        seq.add(pose_csv::from_joint_poses(t_s, pose.side, pose.joints));
-      });
-    } catch (const ApiError &e) {
-      throw ApiError(e.code, std::string("export: ") + e.what());
+  if (std::filesystem::path(path).extension() == ".gkrec") return solve_to_sequence(path);
+  std::string head;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) bad_input(path + ": cannot open file");
+    std::getline(in, head);  // the header tells the two CSV formats apart
+  }
+  if (raw_imu_csv::is_header(head)) {
+    if (std::filesystem::path(path).extension() != ".csv") {
+      bad_input(
+          fmt::format("{}: a raw IMU CSV must end in .csv (glovekit solve reads it by "
+                      "its name)",
+                      path));
     }
-    if (seq.order.empty()) bad_input(path + ": the recording has no frame after the calibration");
-    return seq;
+    return solve_to_sequence(path);
   }
   const std::string text = read_text(path);
   const std::string_view first(text.data(), std::min(text.find('\n'), text.size()));
   constexpr std::string_view kPoseStart = "t_s,side,joint,";
   const bool blank = text.find_first_not_of(" \t\r\n") == std::string::npos;
   if (!blank && first.substr(0, kPoseStart.size()) != kPoseStart) {
-    std::string what = "its first line is not a pose CSV header";
-    if (first.substr(0, 14) == "t_s,side,unit,") {
-      what = "it is a raw IMU CSV";
-    }
     bad_input(
-        fmt::format("INPUT must be a pose CSV (from glovekit sim --truth or glovekit solve) or a "
-                    ".gkrec recording; "
-                    "{}: {}",
-                    path, what));
+        fmt::format("INPUT must be a pose CSV (from glovekit sim --truth or glovekit solve), a "
+                    "raw IMU CSV (from glovekit sim --imu-csv) or a .gkrec recording; "
+                    "{}: its first line is neither CSV header",
+                    path));
   }
   pose_csv::PoseFile file;
   try {

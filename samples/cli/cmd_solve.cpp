@@ -1,10 +1,14 @@
-// glovekit solve INPUT --out POSE.csv: the whole pipeline over a recording, as fast as it runs.
-// Pose calibration comes from the calibration sequence at the start of the recording (N-pose,
-// then forward pose, docs/calibration.md); every frame after it is solved and written as pose CSV.
+// glovekit solve INPUT --out POSE.csv: the whole pipeline over a recording or a raw IMU CSV, as
+// fast as it runs. Pose calibration comes from the calibration sequence at the start of the input
+// (N-pose, then forward pose, docs/calibration.md); every frame after it is solved and written as
+// pose CSV. A .gkrec recording is replayed (replay://); a raw IMU CSV's samples are pushed into a
+// feed:// device (gk_device_push_samples), frame by frame in time order on this thread.
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -15,6 +19,7 @@
 #include "cli/cli.hpp"
 #include "cli/pose_cli.hpp"
 #include "common/pose_csv.hpp"
+#include "common/raw_imu_csv.hpp"
 
 namespace gk::cli {
 namespace {
@@ -40,18 +45,114 @@ void on_pose(gk_device *, const gk_hand_pose *pose, void *payload) {
   queue.pending.push_back(*pose);
 }
 
-}  // namespace
+/// The end of every solve: the pose calibration must have succeeded (else the reason, per side).
+void require_pose_calibration(gk_device *device, const std::string &path, const char *input,
+                              SolveSummary &summary) {
+  gk_calibration_report report{};
+  if (!last_calibration_report(device, report)) {
+    // The run never had both holds: finishing it now gives the reason (which hold, which unit).
+    report = gk_calibration_report{};
+    report.struct_size = sizeof report;
+    gk_calibration_finish(device, &report);
+  }
+  if (report.ok == 0) {
+    const std::string status = pose_calibration_prompt(device);
+    throw ApiError(
+        GK_ERROR_CALIBRATION_FAILED,
+        fmt::format("{}: no usable pose calibration sequence at the start of the {} (hold "
+                    "the N-pose about 2 s, then the forward pose about 2 s; docs/calibration.md)"
+                    "{}{}",
+                    path, input, report.message[0] != '\0' ? ":\n" : "\nlast state: ",
+                    report.message[0] != '\0' ? std::string(report.message) : status));
+  }
+  summary.heading_rad = report.heading_rad;
+  gk_side sides[2];
+  const int n = sides_of(device, sides);
+  for (int i = 0; i < n; ++i) summary.present[static_cast<std::size_t>(sides[i])] = true;
+}
 
-SolveSummary solve_recording(const std::string &path, const PoseSink &sink) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) {
-    throw ApiError(GK_ERROR_NOT_FOUND, fmt::format("{}: no such file", path));
+/// Poses that the pose callback receives during one gk_device_push_samples call.
+struct PushedPoses {
+  std::vector<gk_hand_pose> poses;
+};
+
+void on_pushed_pose(gk_device *, const gk_hand_pose *pose, void *payload) {
+  static_cast<PushedPoses *>(payload)->poses.push_back(*pose);
+}
+
+/// A raw IMU CSV through a feed:// device: the file is read and checked whole first (a bad row
+/// fails before anything is solved), then its frames are pushed in time order. t_s of each pose
+/// is the t_s of the input frame it was solved from.
+SolveSummary solve_imu_csv(const std::string &path, const PoseSink &sink) {
+  raw_imu_csv::ImuFile file;
+  try {
+    file = raw_imu_csv::read(path);
+  } catch (const raw_imu_csv::RawImuCsvError &e) {
+    throw ApiError(GK_ERROR_INVALID_ARGUMENT, e.what());
   }
-  if (fs::path(path).extension() != ".gkrec") {
-    throw ApiError(GK_ERROR_INVALID_ARGUMENT,
-                   fmt::format("{}: INPUT must be a .gkrec recording (glovekit record)", path));
+  const bool left = file.side_frames[0] > 0;
+  const bool right = file.side_frames[1] > 0;
+  // The rate is informational (gk_glove_info); the median frame interval of the first side.
+  std::vector<std::int64_t> steps;
+  const gk_side first_side = file.frames.front().side;
+  std::int64_t previous = -1;
+  for (const raw_imu_csv::Frame &f : file.frames) {
+    if (f.side != first_side) continue;
+    if (previous >= 0) steps.push_back(f.t_us - previous);
+    previous = f.t_us;
   }
+  long long rate_hz = 100;
+  if (!steps.empty()) {
+    std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
+                     steps.end());
+    const auto median_us = static_cast<double>(steps[steps.size() / 2]);
+    rate_hz = std::clamp(std::llround(1e6 / median_us), 1LL, 10'000LL);
+  }
+  DeviceHandle handle(fmt::format("feed://?side={}&rate={}",
+                                  left && right ? "both" : (left ? "left" : "right"), rate_hz));
+  gk_device *device = handle.device;
+  PushedPoses pushed;
+  pushed.poses.reserve(2);
+  check(gk_device_set_pose_callback(device, on_pushed_pose, &pushed),
+        "gk_device_set_pose_callback");
+  check(gk_calibration_start(device, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
+        "gk_calibration_start");
+  check(gk_device_start(device), "gk_device_start");
+  SolveSummary summary;
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  int64_t next_progress = 0;
+  gk_unit_sample units[GK_UNITS_PER_SIDE];
+  for (std::size_t i = 0; i < file.frames.size() && !g_interrupted.load(); ++i) {
+    const raw_imu_csv::Frame &frame = file.frames[i];
+    frame.to_units(units);
+    const gk_result r =
+        gk_device_push_samples(device, frame.side, frame.t_us, units, GK_UNITS_PER_SIDE);
+    if (r != GK_OK) {
+      throw ApiError(r, fmt::format("{}:{}: {}", path, frame.line, gk_last_error_message()));
+    }
+    const auto s = static_cast<std::size_t>(frame.side);
+    ++summary.frames[s];
+    for (const gk_hand_pose &pose : pushed.poses) {
+      sink(pose, frame.t_s);
+      ++summary.poses[static_cast<std::size_t>(pose.side)];
+    }
+    pushed.poses.clear();
+    if (tty && gk_now_ns() >= next_progress) {
+      std::fprintf(stderr, "\rsolving %s: %zu of %zu frames", path.c_str(), i + 1,
+                   file.frames.size());
+      next_progress = gk_now_ns() + 200'000'000;
+    }
+  }
+  if (tty) std::fputc('\n', stderr);
+  check(gk_device_stop(device), "gk_device_stop");
+  check(gk_device_set_pose_callback(device, nullptr, nullptr), "gk_device_set_pose_callback");
+  if (g_interrupted.load()) throw std::runtime_error("interrupted");
+  require_pose_calibration(device, path, "input", summary);
+  return summary;
+}
+
+/// A .gkrec recording replayed as fast as the engine runs; poses come from the stream threads.
+SolveSummary solve_gkrec(const std::string &path, const PoseSink &sink) {
   DeviceHandle handle("replay://" + path + "?realtime=0");
   gk_device *device = handle.device;
   PoseQueue queue;
@@ -110,26 +211,25 @@ SolveSummary solve_recording(const std::string &path, const PoseSink &sink) {
   check(gk_device_set_pose_callback(device, nullptr, nullptr), "gk_device_set_pose_callback");
   drain();
   if (g_interrupted.load()) throw std::runtime_error("interrupted");
-  gk_calibration_report report{};
-  if (!last_calibration_report(device, report)) {
-    // The run never had both holds: finishing it now gives the reason (which hold, which unit).
-    report = gk_calibration_report{};
-    report.struct_size = sizeof report;
-    gk_calibration_finish(device, &report);
-  }
-  if (report.ok == 0) {
-    const std::string status = pose_calibration_prompt(device);
-    throw ApiError(
-        GK_ERROR_CALIBRATION_FAILED,
-        fmt::format("{}: no usable pose calibration sequence at the start of the recording (hold "
-                    "the N-pose about 2 s, then the forward pose about 2 s; docs/calibration.md)"
-                    "{}{}",
-                    path, report.message[0] != '\0' ? ":\n" : "\nlast state: ",
-                    report.message[0] != '\0' ? std::string(report.message) : status));
-  }
-  summary.heading_rad = report.heading_rad;
-  for (int i = 0; i < n; ++i) summary.present[static_cast<std::size_t>(sides[i])] = true;
+  require_pose_calibration(device, path, "recording", summary);
   return summary;
+}
+
+}  // namespace
+
+SolveSummary solve_input(const std::string &path, const PoseSink &sink) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    throw ApiError(GK_ERROR_NOT_FOUND, fmt::format("{}: no such file", path));
+  }
+  const fs::path extension = fs::path(path).extension();
+  if (extension == ".gkrec") return solve_gkrec(path, sink);
+  if (extension == ".csv") return solve_imu_csv(path, sink);
+  throw ApiError(GK_ERROR_INVALID_ARGUMENT,
+                 fmt::format("{}: INPUT must be a .gkrec recording (glovekit record) or a raw IMU "
+                             "CSV ending in .csv (docs/formats.md)",
+                             path));
 }
 
 namespace {
@@ -156,7 +256,7 @@ void run_solve(const SolveOptions &o) {
   };
   SolveSummary summary;
   try {
-    summary = solve_recording(o.input, [&](const gk_hand_pose &pose, double t_s) {
+    summary = solve_input(o.input, [&](const gk_hand_pose &pose, double t_s) {
       pose_csv::append_rows(rows, pose_csv::from_joint_poses(t_s, pose.side, pose.joints));
       if (rows.size() > (1u << 20)) flush();
     });
@@ -195,8 +295,12 @@ void run_solve(const SolveOptions &o) {
 void register_solve(CLI::App &app) {
   auto o = std::make_shared<SolveOptions>();
   auto *cmd = app.add_subcommand(
-      "solve", "Solve every frame of a recording into hand poses (pose CSV, docs/formats.md)");
-  cmd->add_option("input", o->input, "A .gkrec recording that starts with the calibration poses")
+      "solve",
+      "Solve every frame of a recording or raw IMU CSV into hand poses (pose CSV, "
+      "docs/formats.md)");
+  cmd->add_option("input", o->input,
+                  "A .gkrec recording or a raw IMU CSV (.csv) that starts with the calibration "
+                  "poses")
       ->required();
   cmd->add_option("--out", o->out, "Pose CSV to write")->required();
   cmd->callback([o] { run_solve(*o); });

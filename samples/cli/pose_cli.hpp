@@ -14,7 +14,7 @@ std::string pose_calibration_prompt(const gk_device *device);
 /// The last calibration report of the device if one finished; false otherwise.
 bool last_calibration_report(const gk_device *device, gk_calibration_report &out);
 
-/// What solve_recording() found.
+/// What solve_input() found.
 struct SolveSummary {
   bool present[2] = {false, false};  ///< indexed by gk_side
   uint64_t frames[2] = {0, 0};
@@ -22,14 +22,16 @@ struct SolveSummary {
   float heading_rad = 0.0f;
 };
 
-/// Receives each solved pose on the calling thread, t_s on its glove's clock from that glove's
-/// first frame (each glove has its own clock).
+/// Receives each solved pose on the calling thread. t_s: for a recording, on its glove's clock from
+/// that glove's first frame (each glove has its own clock); for a raw IMU CSV, the input's t_s.
 using PoseSink = std::function<void(const gk_hand_pose &pose, double t_s)>;
 
-/// Replays a .gkrec recording as fast as the engine runs, pose-calibrates from the sequence at its
-/// start (automatic finish, so no frame after the holds is lost) and hands every solved pose to
-/// @p sink. Throws ApiError naming the file: missing, not a recording, no usable sequence.
-SolveSummary solve_recording(const std::string &path, const PoseSink &sink);
+/// Solves INPUT as fast as the engine runs: a .gkrec recording (replayed) or a raw IMU CSV ending
+/// in .csv (docs/formats.md "Raw IMU CSV", pushed into a feed:// device). Pose-calibrates from the
+/// sequence at its start (automatic finish, so no frame after the holds is lost) and hands every
+/// solved pose to @p sink. Throws ApiError naming the file: missing, neither kind, malformed
+/// (GK_ERROR_INVALID_ARGUMENT, "FILE:LINE: ..." for a CSV row), no usable sequence.
+SolveSummary solve_input(const std::string &path, const PoseSink &sink);
 
 /// A table of the fingertips and a few joint angles of one pose, for the terminal.
 std::string pose_table(const gk_hand_pose &pose);

@@ -1,7 +1,7 @@
 # Tests of the C API, linked against the shared library exactly as a user links it. The support
 # headers build fixtures with the real protocol encoder and recording writer.
 gk_test(gk_api_tests
-  SOURCES library_test.cpp device_test.cpp filter_test.cpp pose_test.cpp
+  SOURCES library_test.cpp device_test.cpp filter_test.cpp pose_test.cpp feed_test.cpp
   LIBS glovekit gk_transport Threads::Threads
   LABELS "unit;api;tsan")
 

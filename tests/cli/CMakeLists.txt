@@ -15,7 +15,7 @@ if(TARGET glovekit_cli)
                      $<TARGET_FILE:glovekit_cli> ${name})
     set_tests_properties(cli.export_${name} PROPERTIES LABELS "cli")
   endforeach()
-  foreach(name IN ITEMS solve_recording solve_bad_input)
+  foreach(name IN ITEMS solve_recording solve_bad_input solve_imu_csv solve_imu_csv_bad_input)
     add_test(NAME cli.${name}
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/solve_test.py
                      $<TARGET_FILE:glovekit_cli> ${name})

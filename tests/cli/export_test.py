@@ -352,9 +352,15 @@ def test_export_bad_input():
                    "--units applies to --format bvh only", out)
     imu = os.path.join(TMP, "imu.csv")
     run("-q", "sim", "--duration", "0.1", "--imu-csv", imu)
-    expect_refused([imu, "--format", "bvh", "--out", out], 2,
+    # A raw IMU CSV is solved by the engine as solve does: too short for the calibration here.
+    expect_refused([imu, "--format", "bvh", "--out", out], 1,
+                   "export: " + imu + ": no usable pose calibration sequence at the start of the "
+                   "input", out)
+    other = variant("other.csv", ["time,x,y"])
+    expect_refused([other, "--format", "bvh", "--out", out], 2,
                    "export: INPUT must be a pose CSV (from glovekit sim --truth or glovekit "
-                   "solve) or a .gkrec recording; " + imu + ": it is a raw IMU CSV", out)
+                   "solve), a raw IMU CSV (from glovekit sim --imu-csv) or a .gkrec recording; " +
+                   other + ": its first line is neither CSV header", out)
     rec = os.path.join(TMP, "r.gkrec")
     run("-q", "sim", "--duration", "0.1", "--record", rec)
     # Too short to hold the calibration sequence: solved by the engine, refused with the reason.

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""glovekit solve and export of recordings, end to end: a simulated recording is solved by the
-engine (pose calibration from the sequence at its start) and scored against the simulator's own
-ground truth, computed here independently of the C++ code.
+"""glovekit solve and export of recordings and raw IMU CSVs, end to end: a simulated recording or
+IMU CSV is solved by the engine (pose calibration from the sequence at its start) and scored
+against the simulator's own ground truth, computed here independently of the C++ code.
 
 Usage: solve_test.py GLOVEKIT_BINARY TEST_NAME
 """
@@ -37,19 +37,9 @@ def read_pose_csv(path):
     return out
 
 
-def test_solve_recording():
-    rec = os.path.join(TMP, "r.gkrec")
-    truth = os.path.join(TMP, "truth.csv")
-    pose = os.path.join(TMP, "pose.csv")
-    run("-q", "sim", "--duration", "25", "--seed", "4", "--no-errors", "--record", rec,
-        "--truth", truth)
-    p = run("solve", rec, "--out", pose)
-    check("pose calibration: facing" in p.stdout, p.stdout)
-    check(not os.path.exists(pose + ".partial"), "no partial file left")
-    solved = read_pose_csv(pose)
-    want = read_pose_csv(truth)
-    # The solved t_s is the glove's clock, the truth's the simulator's true time: the simulated
-    # clock drifts (tens of ppm), so each solved frame is paired with the nearest true one.
+def fingertip_rmse_mm(solved, want):
+    """Per-axis fingertip RMSE of a solved pose CSV against the truth, each solved frame paired
+    with the nearest true frame of its side (within 3 ms); returns (rmse_mm, fingertips)."""
     times = {}
     for (t, side, joint) in want:
         times.setdefault(side, set()).add(t)
@@ -67,8 +57,23 @@ def test_solve_recording():
         p_true = want[(near, side, joint)]
         sq += sum((a - b) ** 2 for a, b in zip(p_solved, p_true)) / 3.0
         n += 1
+    check(n > 0, "some solved fingertips")
+    return math.sqrt(sq / n) * 1000.0, n
+
+
+def test_solve_recording():
+    rec = os.path.join(TMP, "r.gkrec")
+    truth = os.path.join(TMP, "truth.csv")
+    pose = os.path.join(TMP, "pose.csv")
+    run("-q", "sim", "--duration", "25", "--seed", "4", "--no-errors", "--record", rec,
+        "--truth", truth)
+    p = run("solve", rec, "--out", pose)
+    check("pose calibration: facing" in p.stdout, p.stdout)
+    check(not os.path.exists(pose + ".partial"), "no partial file left")
+    # The solved t_s is the glove's clock, the truth's the simulator's true time: the simulated
+    # clock drifts (tens of ppm), so each solved frame is paired with the nearest true one.
+    rmse_mm, n = fingertip_rmse_mm(read_pose_csv(pose), read_pose_csv(truth))
     check(n > 5 * 2 * 1200, f"enough solved fingertips: {n}")
-    rmse_mm = math.sqrt(sq / n) * 1000.0
     print(f"fingertip RMSE of glovekit solve vs the simulator truth: {rmse_mm:.2f} mm ({n} tips)")
     check(rmse_mm < 8.0, f"fingertip RMSE {rmse_mm:.2f} mm")
     # The same recording straight to BVH: solved by the engine inside export.
@@ -85,7 +90,8 @@ def test_solve_bad_input():
     txt = os.path.join(TMP, "x.txt")
     open(txt, "w").write("hello\n")
     p = run("solve", txt, "--out", out, expect=2)
-    check("INPUT must be a .gkrec recording" in p.stderr, p.stderr)
+    check("INPUT must be a .gkrec recording (glovekit record) or a raw IMU CSV" in p.stderr,
+          p.stderr)
     # A recording without the calibration sequence: refused with the reason, nothing written.
     rec = os.path.join(TMP, "fist.gkrec")
     run("-q", "sim", "--duration", "6", "--motion", "fist", "--no-errors", "--record", rec)
@@ -100,6 +106,100 @@ def test_solve_bad_input():
     p = run("solve", bad, "--out", out, expect=1)
     check("bad.gkrec" in p.stderr, p.stderr)
     check(not os.path.exists(out), "nothing written for a corrupt recording")
+
+
+def test_solve_imu_csv():
+    imu = os.path.join(TMP, "imu.csv")
+    truth = os.path.join(TMP, "truth.csv")
+    pose = os.path.join(TMP, "pose.csv")
+    run("-q", "sim", "--duration", "25", "--seed", "4", "--no-errors", "--imu-csv", imu,
+        "--truth", truth)
+    p = run("solve", imu, "--out", pose)
+    check("pose calibration: facing" in p.stdout, p.stdout)
+    check("left: 2500 frames" in p.stdout and "right: 2500 frames" in p.stdout, p.stdout)
+    check(not os.path.exists(pose + ".partial"), "no partial file left")
+    solved = read_pose_csv(pose)
+    want = read_pose_csv(truth)
+    # t_s comes from the input, which is the truth's own time: every solved row has its truth row.
+    check(all(key in want for key in solved), "every solved (t_s, side, joint) is in the truth")
+    rmse_mm, n = fingertip_rmse_mm(solved, want)
+    check(n > 5 * 2 * 1200, f"enough solved fingertips: {n}")
+    print(f"fingertip RMSE of glovekit solve of a raw IMU CSV vs the simulator truth: "
+          f"{rmse_mm:.2f} mm ({n} tips)")
+    # Exact samples (no noise, no sensor errors): pose calibration and solver alone.
+    check(rmse_mm < 5.0, f"fingertip RMSE {rmse_mm:.2f} mm")
+    # The same input, the same bytes: one thread, the device clock, no host timing.
+    again = os.path.join(TMP, "pose2.csv")
+    run("solve", imu, "--out", again)
+    check(open(pose, "rb").read() == open(again, "rb").read(), "byte-identical output")
+    # The sides one after the other instead of interleaved: merged in time order, same poses.
+    lines = open(imu).read().splitlines()
+    by_side = [lines[0]] + [l for l in lines[1:] if ",left," in l] + \
+        [l for l in lines[1:] if ",right," in l]
+    split = os.path.join(TMP, "split.csv")
+    open(split, "w").write("\n".join(by_side) + "\n")
+    split_pose = os.path.join(TMP, "split_pose.csv")
+    run("solve", split, "--out", split_pose)
+    check(read_pose_csv(split_pose) == solved, "sides one after the other solve the same")
+    # export takes the raw IMU CSV too, solved the same way.
+    out_csv = os.path.join(TMP, "exported.csv")
+    run("export", imu, "--format", "csv", "--out", out_csv)
+    check(open(out_csv, "rb").read() == open(pose, "rb").read(), "export csv == solve output")
+
+
+def test_solve_imu_csv_bad_input():
+    imu = os.path.join(TMP, "imu.csv")
+    run("-q", "sim", "--duration", "0.05", "--no-errors", "--imu-csv", imu)
+    lines = open(imu).read().splitlines()  # header + 5 frames x 2 sides x 18 units
+    out = os.path.join(TMP, "never.csv")
+
+    def refused(name, rows, code, *words):
+        path = os.path.join(TMP, name)
+        open(path, "w").write("\n".join(rows) + "\n")
+        p = run("solve", path, "--out", out, expect=code)
+        for w in words:
+            check(w in p.stderr, f"{name}: '{w}' in {p.stderr!r}")
+        check(not os.path.exists(out) and not os.path.exists(out + ".partial"),
+              f"{name}: nothing written")
+        return p
+
+    def edit(row, column, value):
+        c = lines[row].split(",")
+        c[column] = value
+        return ",".join(c)
+
+    refused("columns.csv", lines[:5] + [",".join(lines[5].split(",")[:11])] + lines[6:], 2,
+            "columns.csv:6: 11 columns, expected 12")
+    refused("number.csv", lines[:7] + [edit(7, 4, "abc")] + lines[8:], 2,
+            "number.csv:8: column 5 (gyr_y_rad_s): 'abc' is not a number")
+    refused("nan.csv", lines[:7] + [edit(7, 9, "nan")] + lines[8:], 2,
+            "nan.csv:8: column 10 (mag_x_uT): 'nan' is not a finite number")
+    refused("unit.csv", lines[:3] + [edit(3, 2, "pinky")] + lines[4:], 2,
+            "unit.csv:4: column 3 (unit): unknown unit 'pinky'")
+    refused("side.csv", lines[:3] + [edit(3, 1, "middle")] + lines[4:], 2,
+            "side.csv:4: column 2 (side): 'middle' is not left or right")
+    # Line 20 is the first right row of the first frame: drop the left frame's last unit.
+    refused("missing.csv", lines[:18] + lines[19:], 2,
+            "missing.csv:2: the left frame at t_s=0.000000 (lines 2-18) lacks units: "
+            "little_distal")
+    refused("twice.csv", lines[:3] + [lines[1]] + lines[4:], 2,
+            "twice.csv:4: unit upper_arm appears twice in the left frame at t_s=0.000000 "
+            "(first at line 2)")
+    # The second frame (both sides) before the first.
+    back = [lines[0]] + lines[37:73] + lines[1:37] + lines[73:]
+    refused("back.csv", back, 2, "back.csv:38: the left frame at t_s=0.000000 is not after the "
+            "previous left frame at t_s=0.010000 (line 2)")
+    refused("header.csv", [lines[0].replace("mag_z_uT", "mag_z")] + lines[1:], 2,
+            "header.csv:1: the header is not the raw IMU CSV header")
+    refused("empty.csv", [lines[0]], 2, "empty.csv: no sample rows after the header")
+    truth = os.path.join(TMP, "truth.csv")
+    run("-q", "sim", "--duration", "0.05", "--truth", truth)
+    p = run("solve", truth, "--out", out, expect=2)
+    check("this is a pose CSV" in p.stderr, p.stderr)
+    # Well formed but too short for the calibration sequence: refused with the reason.
+    p = run("solve", imu, "--out", out, expect=1)
+    check("no usable pose calibration sequence at the start of the input" in p.stderr, p.stderr)
+    check(not os.path.exists(out), "nothing written")
 
 
 globals()["test_" + TEST]()

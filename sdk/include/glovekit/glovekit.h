@@ -250,7 +250,10 @@ GK_API int32_t gk_is_initialized(void);
  *    simulated glove (defaults: seed 1, motion `default`, 100 Hz, both sides, real time);
  *  - `replay://PATH[?realtime=0|1&calibration=none|store]`: a `.gkrec` recording (docs/formats.md),
  *    real time by default; its gloves load this computer's stored calibration only with
- *    `calibration=store` (docs/calibration.md).
+ *    `calibration=store` (docs/calibration.md);
+ *  - `feed://[?side=left|right|both&rate=HZ]`: no glove and no transport; the program pushes each
+ *    side's calibrated samples with gk_device_push_samples() (defaults: both sides, 100 Hz; the
+ *    rate is informational, gk_glove_info::rate_hz).
  *  @{ */
 
 /** Number of IMUs (units) on one side: upper arm, forearm, hand and 15 phalanges. @since 0.2.0 */
@@ -548,6 +551,46 @@ GK_API gk_result gk_device_record_start(gk_device *device, const char *path);
  * @since 0.2.0
  */
 GK_API gk_result gk_device_record_stop(gk_device *device);
+
+/**
+ * @brief Runs one frame of a side's calibrated samples through the engine, as if a glove had sent
+ *        it: each unit's orientation filter, the skeleton solver and a running pose calibration.
+ *
+ * For `feed://` devices (see @ref devices): samples recorded elsewhere or computed by the program
+ * (e.g. `glovekit solve` of a raw IMU CSV, docs/formats.md). Everything happens on the calling
+ * thread before the call returns: the frame callback and, once the side is pose-calibrated, the
+ * pose callback run on it; gk_device_get_latest_frame(), gk_device_wait_frame() and the pose
+ * functions see the frame. The result depends only on what is pushed, not on the pace of the calls.
+ * The frame's `t_ns` is the host time of the side's first pushed frame plus the device time since
+ * it; `index` and `sequence` count the side's frames from 1. A `feed://` glove reports serial
+ * "feed", firmware, hardware and protocol 0, ranges 0 (gk_device_get_glove_info()); it has no
+ * sensor calibration (the samples are calibrated) and nothing to record.
+ *
+ * @param device A started `feed://` device.
+ * @param side Which glove.
+ * @param device_time_us The samples' time, microseconds, >= 0, increasing from frame to frame of
+ *        the side (the filters step on the differences; pose calibration holds are timed on it).
+ * @param units The units indexed by ::gk_segment, in their own axes: `accel_m_s2`, `gyro_rad_s`
+ *        and `mag_uT` (finite) and `flags` are read; the flags a caller may set are
+ *        ::GK_UNIT_FLAG_ACCEL_SATURATED, ::GK_UNIT_FLAG_GYRO_SATURATED,
+ *        ::GK_UNIT_FLAG_MAG_SATURATED (magnetometer not used), ::GK_UNIT_FLAG_STALE (magnetometer
+ *        value repeated: not used), ::GK_UNIT_FLAG_UNCALIBRATED (passed on) and
+ *        ::GK_UNIT_FLAG_MISSING (the unit's values are ignored); ::GK_UNIT_FLAG_ORIENTATION_VALID,
+ *        ::GK_UNIT_FLAG_MAG_DISTURBED and ::GK_UNIT_FLAG_AT_REST are ignored (the engine sets
+ *        them), so the units of a ::gk_frame can be pushed again. `q_world_from_imu` is ignored.
+ * @param unit_count Entries in @p units, 1..::GK_UNITS_PER_SIDE; segments from @p unit_count on
+ *        are missing.
+ * @return ::GK_OK; ::GK_ERROR_BAD_STATE if @p device is not a `feed://` device or not started;
+ *         ::GK_ERROR_NOT_FOUND if the feed has no such side; ::GK_ERROR_INVALID_ARGUMENT for a bad
+ *         side, NULL @p units, a bad @p unit_count, unknown flag bits, a non-finite value or a
+ *         @p device_time_us that is negative or not after the previous frame's (the message names
+ *         the side, the unit and the time). A refused frame is skipped and changes nothing.
+ * Thread safety: any thread but this device's callbacks; calls for one side are serialised (the
+ * two sides may be pushed from two threads at once).
+ * @since 0.4.0
+ */
+GK_API gk_result gk_device_push_samples(gk_device *device, gk_side side, int64_t device_time_us,
+                                        const gk_unit_sample *units, uint32_t unit_count);
 
 /** @} */
 

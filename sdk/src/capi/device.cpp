@@ -197,4 +197,20 @@ GK_API gk_result gk_device_record_stop(gk_device *device) {
   });
 }
 
+GK_API gk_result gk_device_push_samples(gk_device *device, gk_side side, int64_t device_time_us,
+                                        const gk_unit_sample *units, uint32_t unit_count) {
+  return guard("gk_device_push_samples", [&] {
+    const char *fn = "gk_device_push_samples";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (gk_result r = gk::capi::check_side(fn, side); r != GK_OK) return r;
+    if (units == nullptr) return failf(GK_ERROR_INVALID_ARGUMENT, "{}: units is NULL", fn);
+    if (unit_count == 0 || unit_count > GK_UNITS_PER_SIDE) {
+      return failf(GK_ERROR_INVALID_ARGUMENT, "{}: unit_count {} is not 1..{}", fn, unit_count,
+                   GK_UNITS_PER_SIDE);
+    }
+    device->engine->push_samples(side, device_time_us, {units, unit_count});
+    return GK_OK;
+  });
+}
+
 }  // extern "C"

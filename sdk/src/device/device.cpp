@@ -84,7 +84,7 @@ Link::Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStr
 
 Link::~Link() {
   stop();
-  stream_->close();
+  if (stream_) stream_->close();  // a feed:// link has none
 }
 
 void Link::send_command(gk_proto_packet_type type) {
@@ -195,16 +195,17 @@ void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
   }
 }
 
-void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
+float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
+                        std::int64_t device_time_us, std::int64_t t_ns, std::int64_t received_ns) {
   gk_frame &f = work_;
   f.struct_size = sizeof(gk_frame);
   f.side = side_;
   f.index = frames_ + 1;
-  f.sequence = raw.seq;
-  f.unit_count = raw.unit_count;
-  f.device_time_us = static_cast<std::int64_t>(raw.t_us);
+  f.sequence = sequence;
+  f.unit_count = unit_count;
+  f.device_time_us = device_time_us;
   f.received_ns = received_ns;
-  f.t_ns = clock_.update(static_cast<std::int64_t>(raw.t_us) * 1000, received_ns);
+  f.t_ns = t_ns;
   if (have_pending_.load(std::memory_order_acquire)) {
     // New calibrations from a finished run: the conversions switch between two frames.
     std::lock_guard lock(pending_mutex_);
@@ -221,16 +222,24 @@ void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
     }
     have_pending_.store(false, std::memory_order_release);
   }
+  // The device clock gives each filter its step; a repeated or backward timestamp is skipped by
+  // the filter (bad dt) and counted as a gap by the decoder.
+  const float dt_s = last_device_time_us_ < 0
+                         ? 0.0f
+                         : static_cast<float>(device_time_us - last_device_time_us_) * 1e-6f;
+  last_device_time_us_ = device_time_us;
+  return dt_s;
+}
+
+void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
+  const auto t_us = static_cast<std::int64_t>(raw.t_us);
+  const float dt_s = begin_frame(raw.seq, raw.unit_count, t_us,
+                                 clock_.update(t_us * 1000, received_ns), received_ns);
+  gk_frame &f = work_;
   const bool calibrating = calibrator_.running();
   std::uint32_t present = 0;
   calibration::RawUnitSample counts;
   calibration::UnitSample si;
-  // The device clock gives each filter its step; a repeated or backward timestamp is skipped by
-  // the filter (bad dt) and counted as a gap by the decoder.
-  const auto t_us = static_cast<std::int64_t>(raw.t_us);
-  const float dt_s =
-      last_device_time_us_ < 0 ? 0.0f : static_cast<float>(t_us - last_device_time_us_) * 1e-6f;
-  last_device_time_us_ = t_us;
   for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
     gk_unit_sample &out = f.units[seg];
     const int u = unit_of_segment_[seg];
@@ -262,6 +271,11 @@ void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
     fuse(static_cast<std::size_t>(u), si, out, dt_s);
   }
   if (calibrating) calibrator_.add(nominal_si_, present, static_cast<double>(dt_s));
+  publish_frame();
+}
+
+void Link::publish_frame() {
+  const gk_frame &f = work_;
   {
     std::lock_guard lock(mutex_);
     latest_ = f;
@@ -361,6 +375,10 @@ void Link::run() {
 }
 
 void Link::start() {
+  if (feed_) {
+    start_feed();
+    return;
+  }
   send_command(GK_PROTO_PKT_CMD_START);
   {
     std::lock_guard lock(mutex_);
@@ -372,6 +390,10 @@ void Link::start() {
 }
 
 void Link::stop() {
+  if (feed_) {
+    stop_feed();
+    return;
+  }
   if (!thread_.joinable()) return;
   stop_.store(true);
   thread_.join();
@@ -484,6 +506,8 @@ std::vector<std::uint8_t> Link::hello_frame() const {
 }
 
 std::unique_ptr<Device> Device::open(const std::string &uri) {
+  // No transport and no stored calibration: what is pushed is all there is (device/feed.cpp).
+  if (is_feed_uri(uri)) return open_feed(uri);
   std::unique_ptr<Device> device(new Device());
   std::vector<std::unique_ptr<transport::ByteStream>> streams = open_streams(uri);
   for (auto &stream : streams) {
@@ -581,6 +605,10 @@ void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
   if (flags != 0) {
     util::raise(GK_ERROR_INVALID_ARGUMENT,
                 "GK_CALIBRATION_FLAG_AUTO_FINISH applies to GK_CALIBRATION_POSE only");
+  }
+  if (is_feed()) {
+    util::raise(GK_ERROR_BAD_STATE,
+                "a feed:// device takes calibrated samples: sensor calibration is for gloves");
   }
   for (auto &link : links_) link->calibrator().start(kind, link->info().sample_rate_hz);
   sensor_run_ = kind;
@@ -969,6 +997,7 @@ void Device::deliver(const gk_hand_pose &pose) {
 
 void Device::record_start(const std::string &path) {
   std::lock_guard control(control_mutex_);
+  if (is_feed()) util::raise(GK_ERROR_BAD_STATE, "a feed:// device has no byte stream to record");
   transport::GkrecHeader header;
   header.start_host_ns = util::now_ns();
   for (const auto &l : links_) header.links.push_back({l->describe(), l->hello_frame()});

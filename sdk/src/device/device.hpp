@@ -37,6 +37,8 @@ class Device;
 class Link {
  public:
   Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStream> stream);
+  /// A feed:// link (device/feed.cpp): no transport, no hello; SI samples come through push().
+  Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_hz);
   ~Link();
 
   /// Asks for and waits for the DEVICE_INFO packet (the hello). Throws util::Error.
@@ -50,7 +52,7 @@ class Link {
   gk_result latest(gk_frame &out) const;
   gk_result wait(std::uint64_t after_index, std::int64_t timeout_ns, gk_frame &out) const;
   void stats(gk_stats &out) const;
-  std::string describe() const { return stream_->describe(); }
+  std::string describe() const;
   /// The wire frame of the link's DEVICE_INFO, for recording headers.
   std::vector<std::uint8_t> hello_frame() const;
 
@@ -82,6 +84,13 @@ class Link {
   /// so that benchmarks and tests can drive the pipeline without a thread.
   void process(std::span<const std::uint8_t> bytes, std::int64_t received_ns);
 
+  bool is_feed() const { return feed_ != nullptr; }
+  /// feed:// links: one frame of calibrated SI samples (units indexed by gk_segment) through the
+  /// pipeline on the calling thread: fusion, poses, callbacks. Throws util::Error, changing
+  /// nothing: GK_ERROR_BAD_STATE when not started, GK_ERROR_INVALID_ARGUMENT for a non-finite
+  /// value, unknown flag bits or a device time that does not increase.
+  void push(std::int64_t device_time_us, std::span<const gk_unit_sample> units);
+
  private:
   void run();
   void handle(const gk_proto_packet &packet, std::int64_t received_ns);
@@ -89,6 +98,13 @@ class Link {
   void on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns);
   void send_command(gk_proto_packet_type type);
   void fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out, float dt_s);
+  /// Starts work_ (header, pending calibrations); returns the fusion step from the device time.
+  float begin_frame(std::uint32_t sequence, std::uint32_t unit_count, std::int64_t device_time_us,
+                    std::int64_t t_ns, std::int64_t received_ns);
+  /// Publishes work_: latest frame and waiters, then poses and callbacks.
+  void publish_frame();
+  void start_feed();
+  void stop_feed();
   void update_stats_locked(std::int64_t now_ns);
 
   Device &device_;
@@ -133,6 +149,15 @@ class Link {
 
   std::thread thread_;
   std::atomic<bool> stop_{false};
+
+  // feed:// links only (nullptr otherwise). The mutex serialises push() with start/stop.
+  struct Feed {
+    std::mutex mutex;
+    bool started = false;
+    std::int64_t t0_device_us = -1;  // first pushed frame: its device time and host time
+    std::int64_t t0_host_ns = 0;
+  };
+  std::unique_ptr<Feed> feed_;
 };
 
 class Device {
@@ -144,6 +169,11 @@ class Device {
   void start();
   void stop();
   bool started() const { return started_; }
+  /// Whether this is a feed:// device (every link a feed).
+  bool is_feed() const { return !links_.empty() && links_.front()->is_feed(); }
+  /// gk_device_push_samples (device/feed.cpp). Throws util::Error.
+  void push_samples(gk_side side, std::int64_t device_time_us,
+                    std::span<const gk_unit_sample> units);
 
   /// The link of @p side, or nullptr.
   Link *link(gk_side side);
@@ -181,6 +211,7 @@ class Device {
  private:
   friend class Link;
   Device() = default;
+  static std::unique_ptr<Device> open_feed(const std::string &uri);
   void deliver(const gk_frame &frame);
   void deliver(const gk_hand_pose &pose);
   void record(std::size_t link, std::int64_t host_ns, std::span<const std::uint8_t> bytes);
@@ -234,6 +265,9 @@ class Device {
   transport::GkrecWriter recorder_;
   std::atomic<bool> recording_{false};
 };
+
+/// Whether @p uri is a feed:// URI (its scheme; the rest is checked when it is opened).
+bool is_feed_uri(const std::string &uri);
 
 /// Lists what gk_enumerate_devices reports: the simulator always; more backends in later stages.
 std::vector<gk_device_info> enumerate();

@@ -1,0 +1,72 @@
+// Reader of the raw IMU CSV (docs/formats.md "Raw IMU CSV"): one row per unit per frame,
+//   t_s,side,unit,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,
+//   mag_x_uT,mag_y_uT,mag_z_uT
+// calibrated samples in each unit's own axes, SI units; `unit` is the segment name of
+// gk_segment_name(). What `glovekit sim --imu-csv` writes and `glovekit solve` / `export` read.
+//
+// A frame is the run of consecutive rows with the same (t_s, side); it has every one of the 18
+// units exactly once, and per side the frames' times increase by at least a microsecond (the
+// engine's clock, gk_device_push_samples). Both sides may be interleaved or one after the other.
+#pragma once
+
+#include <glovekit/glovekit.h>
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <istream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace gk::raw_imu_csv {
+
+/// The header line, without the newline.
+inline constexpr std::string_view kHeader =
+    "t_s,side,unit,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,mag_x_uT,"
+    "mag_y_uT,mag_z_uT";
+
+/// Whether @p first_line (trailing CR or spaces allowed) is the raw IMU CSV header.
+bool is_header(std::string_view first_line);
+
+/// One side's samples at one time.
+struct Frame {
+  double t_s = 0.0;             ///< as written in the file
+  std::int64_t t_us = 0;        ///< t_s in microseconds from the file's earliest frame
+  gk_side side = GK_SIDE_LEFT;  ///< which glove
+  std::size_t line = 0;         ///< 1-based line of the frame's first row
+  /// Per unit (indexed by gk_segment): gyro rad/s x y z, accel m/s^2 x y z, mag uT x y z.
+  std::array<std::array<float, 9>, GK_UNITS_PER_SIDE> values{};
+
+  /// The samples as the C API takes them (gk_device_push_samples), flags 0.
+  void to_units(gk_unit_sample (&out)[GK_UNITS_PER_SIDE]) const;
+};
+
+/// A raw IMU CSV file read into frames.
+struct ImuFile {
+  std::string source;
+  /// Both sides merged in time order (at equal times the left first); per side in file order.
+  std::vector<Frame> frames;
+  std::array<std::size_t, 2> side_frames{};  ///< frames per side, indexed by gk_side
+};
+
+/// Malformed input; the message is "SOURCE:LINE: what" (LINE omitted when 0).
+class RawImuCsvError : public std::runtime_error {
+ public:
+  RawImuCsvError(const std::string &source, std::size_t line, const std::string &what);
+  std::size_t line() const { return line_; }
+
+ private:
+  std::size_t line_;
+};
+
+/// Parses strictly: the exact header, 12 fields per row, finite numbers, a known side and unit,
+/// no unit twice in a frame, no frame without all 18 units, time increasing per side, at least
+/// one frame. @p source names the input in messages. Throws RawImuCsvError.
+ImuFile parse(std::istream &in, const std::string &source);
+
+/// Reads and parses a file. Throws RawImuCsvError (also when it cannot be opened).
+ImuFile read(const std::string &path);
+
+}  // namespace gk::raw_imu_csv

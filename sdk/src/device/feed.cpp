@@ -1,0 +1,222 @@
+// feed:// devices: no transport, no hello. The caller pushes each side's calibrated SI samples
+// (gk_device_push_samples) and the engine runs them through the same per-frame pipeline as a
+// glove's decoded frames (Link::begin_frame, Link::fuse, Link::publish_frame in device.cpp): one
+// QEKF per unit, the pose tracker with its calibration run, the latest frame and pose, callbacks.
+// Everything runs on the pushing thread before the push returns, so the result depends only on
+// what was pushed (glovekit solve of a raw IMU CSV is reproducible byte for byte).
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "device/device.hpp"
+#include "device/uri.hpp"
+#include "util/clock.hpp"
+#include "util/error.hpp"
+#include "util/log.hpp"
+
+namespace gk::device {
+namespace {
+
+// Flags a caller may set on a pushed unit: what its own acquisition knows.
+constexpr std::uint32_t kFeedInputFlags =
+    GK_UNIT_FLAG_ACCEL_SATURATED | GK_UNIT_FLAG_GYRO_SATURATED | GK_UNIT_FLAG_MAG_SATURATED |
+    GK_UNIT_FLAG_MISSING | GK_UNIT_FLAG_STALE | GK_UNIT_FLAG_UNCALIBRATED;
+// Flags the engine sets from fusion; ignored on input, so a frame's units can be pushed again.
+constexpr std::uint32_t kFeedOutputFlags =
+    GK_UNIT_FLAG_ORIENTATION_VALID | GK_UNIT_FLAG_MAG_DISTURBED | GK_UNIT_FLAG_AT_REST;
+
+constexpr long long kDefaultFeedRateHz = 100;
+constexpr long long kMaxFeedRateHz = 10'000;  // fits gk_proto_device_info::sample_rate_hz
+
+const char *side_label(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
+
+/// The first non-finite value of @p unit ("gyro_rad_s[1] = nan"), or "".
+std::string non_finite(const gk_unit_sample &unit) {
+  const struct {
+    const char *name;
+    const float *v;
+  } vectors[] = {
+      {"accel_m_s2", unit.accel_m_s2}, {"gyro_rad_s", unit.gyro_rad_s}, {"mag_uT", unit.mag_uT}};
+  for (const auto &vec : vectors) {
+    for (int a = 0; a < 3; ++a) {
+      if (!std::isfinite(vec.v[a])) return fmt::format("{}[{}] = {}", vec.name, a, vec.v[a]);
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+bool is_feed_uri(const std::string &uri) { return uri.rfind("feed://", 0) == 0; }
+
+std::unique_ptr<Device> Device::open_feed(const std::string &text) {
+  std::string error;
+  const auto uri = parse_uri(text, error);
+  if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  long long rate_hz = 0;
+  if (!check_keys(*uri, {"side", "rate"}, error) ||
+      !get_int(*uri, "rate", 1, kMaxFeedRateHz, kDefaultFeedRateHz, rate_hz, error)) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT, "feed://: {}", error);
+  }
+  if (!uri->path.empty()) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT,
+                "feed:// takes no path ('{}'): feed://?side=left|right|both&rate=HZ", uri->path);
+  }
+  const std::string side = uri->get("side").value_or("both");
+  std::vector<gk_side> sides;
+  if (side == "left" || side == "both") sides.push_back(GK_SIDE_LEFT);
+  if (side == "right" || side == "both") sides.push_back(GK_SIDE_RIGHT);
+  if (sides.empty()) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT, "feed://: side={} is not left, right or both", side);
+  }
+  std::unique_ptr<Device> device(new Device());
+  for (const gk_side s : sides) {
+    device->links_.push_back(std::make_unique<Link>(*device, device->links_.size(), s,
+                                                    static_cast<std::uint32_t>(rate_hz)));
+    device->poses_.set_present(s, true);
+  }
+  util::log_info("{}: {} side(s) fed by the caller at {} Hz", text, sides.size(), rate_hz);
+  return device;
+}
+
+Link::Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_hz)
+    : device_(device), index_(index), feed_(std::make_unique<Feed>()) {
+  gk_proto_decoder_init(&decoder_);  // never fed: its statistics stay 0
+  stats_.struct_size = sizeof(gk_stats);
+  side_ = side;
+  // What gk_device_get_glove_info reports: no firmware, hardware or wire protocol, and no ranges
+  // (samples arrive in SI units with the caller's saturation flags).
+  info_ = gk_proto_device_info{};
+  info_.side = side == GK_SIDE_LEFT ? GK_PROTO_SIDE_LEFT : GK_PROTO_SIDE_RIGHT;
+  std::snprintf(info_.serial, sizeof info_.serial, "%s", "feed");
+  info_.unit_count = GK_UNITS_PER_SIDE;
+  info_.sample_rate_hz = static_cast<std::uint16_t>(rate_hz);
+  info_.max_sample_rate_hz = info_.sample_rate_hz;
+  have_info_ = true;
+  for (std::size_t s = 0; s < GK_UNITS_PER_SIDE; ++s) {
+    unit_of_segment_[s] = static_cast<std::int8_t>(s);  // one filter per segment
+  }
+  calibrated_.fill(true);
+}
+
+std::string Link::describe() const {
+  if (stream_) return stream_->describe();
+  return fmt::format("feed://?side={}", side_label(side_));
+}
+
+void Link::start_feed() {
+  {
+    std::lock_guard feed_lock(feed_->mutex);
+    feed_->started = true;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    ended_ = false;
+  }
+  device_.poses_.set_streaming(side_, true);
+}
+
+void Link::stop_feed() {
+  {
+    std::lock_guard feed_lock(feed_->mutex);  // waits for a push in progress
+    if (!feed_->started) return;
+    feed_->started = false;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    ended_ = true;
+  }
+  published_.notify_all();
+  device_.poses_.set_streaming(side_, false);
+}
+
+void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> units) {
+  std::lock_guard feed_lock(feed_->mutex);
+  const char *side = side_label(side_);
+  if (!feed_->started) {
+    util::raise(GK_ERROR_BAD_STATE, "the device is not started (gk_device_start)");
+  }
+  // Everything is checked before anything changes: a refused frame leaves no trace.
+  if (device_time_us < 0) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT, "{} side: device_time_us {} is negative", side,
+                device_time_us);
+  }
+  if (device_time_us <= last_device_time_us_) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT,
+                "{} side: device_time_us {} is not after the previous frame's {} (time must "
+                "increase); frame skipped",
+                side, device_time_us, last_device_time_us_);
+  }
+  for (std::size_t seg = 0; seg < units.size(); ++seg) {
+    const gk_unit_sample &in = units[seg];
+    const char *unit = gk_segment_name(static_cast<gk_segment>(seg));
+    if (const std::uint32_t unknown = in.flags & ~(kFeedInputFlags | kFeedOutputFlags)) {
+      util::raise(GK_ERROR_INVALID_ARGUMENT,
+                  "{} side, unit {} ({}), device_time_us {}: unknown flag bits 0x{:x}; frame "
+                  "skipped",
+                  side, unit, seg, device_time_us, unknown);
+    }
+    if (in.flags & GK_UNIT_FLAG_MISSING) continue;  // its values are not used
+    if (const std::string bad = non_finite(in); !bad.empty()) {
+      util::raise(GK_ERROR_INVALID_ARGUMENT,
+                  "{} side, unit {} ({}), device_time_us {}: {} is not finite; frame skipped", side,
+                  unit, seg, device_time_us, bad);
+    }
+  }
+
+  // The device clock maps linearly onto the host clock from the first frame: t_ns keeps the
+  // pushed spacing whatever the pace of the calls (the solver's filters step on it).
+  const std::int64_t received_ns = util::now_ns();
+  if (feed_->t0_device_us < 0) {
+    feed_->t0_device_us = device_time_us;
+    feed_->t0_host_ns = received_ns;
+  }
+  const std::int64_t t_ns = feed_->t0_host_ns + (device_time_us - feed_->t0_device_us) * 1000;
+  const auto sequence = static_cast<std::uint32_t>(frames_ + 1);
+  const float dt_s = begin_frame(sequence, static_cast<std::uint32_t>(units.size()), device_time_us,
+                                 t_ns, received_ns);
+  gk_frame &f = work_;
+  calibration::UnitSample si;
+  for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
+    gk_unit_sample &out = f.units[seg];
+    if (seg >= units.size() || (units[seg].flags & GK_UNIT_FLAG_MISSING) != 0) {
+      out = gk_unit_sample{};
+      out.flags = GK_UNIT_FLAG_MISSING;
+      out.q_world_from_imu[0] = 1.0f;
+      continue;
+    }
+    const gk_unit_sample &in = units[seg];
+    for (int a = 0; a < 3; ++a) {
+      out.accel_m_s2[a] = in.accel_m_s2[a];
+      out.gyro_rad_s[a] = in.gyro_rad_s[a];
+      out.mag_uT[a] = in.mag_uT[a];
+      si.accel_m_s2[a] = in.accel_m_s2[a];
+      si.gyro_rad_s[a] = in.gyro_rad_s[a];
+      si.mag_uT[a] = in.mag_uT[a];
+    }
+    out.flags = in.flags & kFeedInputFlags;
+    fuse(seg, si, out, dt_s);
+  }
+  publish_frame();
+  std::lock_guard lock(mutex_);
+  update_stats_locked(received_ns);
+}
+
+void Device::push_samples(gk_side side, std::int64_t device_time_us,
+                          std::span<const gk_unit_sample> units) {
+  if (!is_feed()) {
+    util::raise(GK_ERROR_BAD_STATE,
+                "{} is not a feed:// device (its samples come from its gloves; open "
+                "feed://?side=left|right|both to push samples)",
+                links_.empty() ? std::string("the device") : links_.front()->describe());
+  }
+  Link *l = link(side);
+  if (l == nullptr) {
+    util::raise(GK_ERROR_NOT_FOUND, "the feed has no {} side (feed://?side={} or side=both)",
+                side_label(side), side_label(side));
+  }
+  l->push(device_time_us, units);
+}
+
+}  // namespace gk::device
