@@ -125,18 +125,20 @@ class StorageApi : public ::testing::Test {
     }
     return mask;
   }
-  /// Runs a pose calibration that finishes by itself (the default motion opens with the holds).
+  /// Runs a pose calibration that finishes by itself (the default motion opens with the holds;
+  /// the holds need bias-free gyros: a glove with sensor calibration, or the simulator's errors=0).
   void pose_calibrate() {
     ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
               GK_OK);
     ASSERT_EQ(gk_device_start(device_), GK_OK);
     gk_calibration_report report{};
     report.struct_size = sizeof report;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while ((gk_calibration_get_report(device_, &report) != GK_OK || report.ok != 1) &&
            std::chrono::steady_clock::now() < until) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
+    if (report.ok != 1) gk_calibration_cancel(device_);  // the holds were not found
     ASSERT_EQ(report.kind, GK_CALIBRATION_POSE);
     ASSERT_EQ(report.ok, 1u) << report.message;
   }
@@ -340,7 +342,7 @@ TEST_F(StorageApi, BadFilesLeaveTheGloveUncalibratedAndTheFileAsItWas) {
 }
 
 TEST_F(StorageApi, LoadOverASessionCalibrationTakesTheFileAndAMissingFileKeepsIt) {
-  open("sim://?realtime=0&side=right");
+  open("sim://?realtime=0&side=right&errors=0");
   pose_calibrate();
   const fs::path empty = dir_ / "empty";
   fs::create_directory(empty);
@@ -449,7 +451,7 @@ TEST_F(StorageApi, ARecordingUsesThisComputersFileOnlyWhenAsked) {
 }
 
 TEST_F(StorageApi, ASaveThatCannotWriteSaysWhichFileAndWhy) {
-  open("sim://?realtime=0&side=right");
+  open("sim://?realtime=0&side=right&errors=0");
   pose_calibrate();
   const fs::path blocker = dir_ / "not-a-directory";
   write_bytes(blocker, "x");
