@@ -186,8 +186,25 @@ std::size_t SimGlove::handle(const gk_proto_packet &packet, std::uint64_t device
           c.total_length > kCalibCapacityBytes) {
         return nack(c.token, type, GK_PROTO_NACK_OUT_OF_RANGE, out);
       }
-      std::memcpy(calib_.data() + c.offset, c.data, c.length);
-      if ((c.flags & GK_PROTO_CALIB_COMMIT) != 0) calib_length_ = c.total_length;
+      // The firmware's rules (firmware/app/device.c cmd_write_calib): offset 0 starts a blob,
+      // later chunks continue it without a hole, the commit needs every byte.
+      if (std::uint64_t{c.offset} + c.length > c.total_length) {
+        return nack(c.token, type, GK_PROTO_NACK_BAD_ARGUMENT, out);
+      }
+      if (c.offset == 0) {
+        staging_total_ = c.total_length;
+        staging_filled_ = 0;
+      } else if (c.total_length != staging_total_ || c.offset > staging_filled_) {
+        return nack(c.token, type, GK_PROTO_NACK_BAD_ARGUMENT, out);
+      }
+      std::memcpy(staging_.data() + c.offset, c.data, c.length);
+      staging_filled_ = std::max<std::uint32_t>(staging_filled_, c.offset + c.length);
+      if ((c.flags & GK_PROTO_CALIB_COMMIT) == 0) return ack(c.token, type, out);
+      if (staging_filled_ != staging_total_) {
+        return nack(c.token, type, GK_PROTO_NACK_CALIB_INVALID, out);
+      }
+      calib_ = staging_;
+      calib_length_ = staging_total_;
       return ack(c.token, type, out);
     }
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:

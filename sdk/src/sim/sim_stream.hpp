@@ -71,6 +71,11 @@ class SimGlove {
   gk_proto_mode mode_ = GK_PROTO_MODE_RAW;
   std::array<std::uint8_t, kCalibCapacityBytes> calib_{};
   std::uint32_t calib_length_ = 0;  // committed blob length; 0: none stored
+  // The blob being written, committed into calib_ only whole (as the firmware's staging buffer
+  // and two flash slots do: an unfinished transfer leaves the stored blob as it was).
+  std::array<std::uint8_t, kCalibCapacityBytes> staging_{};
+  std::uint32_t staging_total_ = 0;
+  std::uint32_t staging_filled_ = 0;
   std::uint64_t commands_ = 0;
   std::uint64_t nacks_ = 0;
 };

@@ -8,7 +8,7 @@
 // identity, times, versions, a presence mask and per present unit the ranges, the three
 // corrections and biases and the quality figures, then the pose calibration). Numbers are
 // float32: 18 units and the pose take about 3.6 KiB, inside the 4096 bytes of the firmware's
-// store (GK_FW_CALIB_CAPACITY), where float64 would need 6.2 KiB. The rounding (relative
+// store (GK_FW_CALIB_CAPACITY), where float64 would need 6.8 KiB. The rounding (relative
 // 2^-24 = 6e-8) is far below what the sensors resolve; docs/formats.md gives the figures.
 //
 // The device moves the blob as opaque bytes: what it means, and every check of it, is here.

@@ -48,6 +48,11 @@ class ByteStream {
 
   /// Message for the last IoStatus::Error or Disconnected.
   virtual std::string error_message() const { return {}; }
+
+  /// Whether a device at the other end answers host commands (docs/protocol.md "Commands and
+  /// replies"). False for a recording: nothing will ever reply, so a caller that needs a reply
+  /// (the calibration transfer, device/device_copy.hpp) does not even ask.
+  virtual bool answers_commands() const { return true; }
 };
 
 }  // namespace gk::transport

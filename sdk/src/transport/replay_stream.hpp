@@ -25,6 +25,8 @@ class ReplayStream final : public ByteStream {
   IoResult read(std::span<std::uint8_t> buffer, std::chrono::nanoseconds timeout) override;
   /// Host commands have no device to reach in a recording: accepted and dropped.
   IoResult write(std::span<const std::uint8_t> bytes) override;
+  /// A recording replays what a device sent; it answers no command.
+  bool answers_commands() const override { return false; }
   void close() override;
   std::string describe() const override;
   std::string error_message() const override;
