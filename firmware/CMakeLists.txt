@@ -98,8 +98,11 @@ elseif(GK_FW_TARGET STREQUAL "host")
   find_package(GTest REQUIRED)
   add_executable(gk_fw_host_tests
     tests/fw_test_support.cpp tests/mpu9250_test.cpp tests/units_test.cpp
-    tests/calib_store_test.cpp tests/device_test.cpp)
+    tests/calib_store_test.cpp tests/device_test.cpp tests/calib_blob_test.cpp)
   target_link_libraries(gk_fw_host_tests PRIVATE gk_fw_sim GTest::gtest_main)
+  # The SDK encoder's golden calibration blob (tests/store/data), read by calib_blob_test.cpp.
+  target_compile_definitions(gk_fw_host_tests PRIVATE
+    GK_FW_SDK_GOLDEN_BLOB="${CMAKE_CURRENT_SOURCE_DIR}/../tests/store/data/calibration_blob_v1.bin")
   target_compile_options(gk_fw_host_tests PRIVATE ${GK_FW_WARNINGS})
   include(GoogleTest)
   gtest_discover_tests(gk_fw_host_tests TEST_PREFIX "fw." DISCOVERY_MODE PRE_TEST)

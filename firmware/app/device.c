@@ -46,7 +46,9 @@ void gk_fw_device_info(const gk_fw_device *dev, uint16_t token, gk_proto_device_
   info->side = dev->identity.side;
   info->mode = GK_PROTO_MODE_RAW;
   info->flags = (uint8_t)((dev->streaming ? GK_PROTO_INFO_STREAMING : 0u) |
-                          (dev->calib.active >= 0 ? GK_PROTO_INFO_CALIB_STORED : 0u));
+                          (dev->calib.active >= 0 && dev->calib.length > 0 /* 0: cleared */
+                               ? GK_PROTO_INFO_CALIB_STORED
+                               : 0u));
   info->unit_count = GK_FW_UNIT_COUNT;
   info->sample_rate_hz = dev->rate_hz;
   info->max_sample_rate_hz = GK_FW_MAX_RATE_HZ;
