@@ -1,1 +1,7 @@
 gk_test(gk_device_tests SOURCES uri_test.cpp stored_calibration_test.cpp LIBS gk_device)
+# The glove's calibration copy over real links: the simulator, a recording, a silent glove.
+# capi/names.cpp: device/feed.cpp calls gk_segment_name, which only libglovekit defines; a test
+# that links the engine without the shared library needs the definition.
+gk_test(gk_device_copy_tests
+  SOURCES device_copy_test.cpp ../store/test_records.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/names.cpp
+  LIBS gk_device)

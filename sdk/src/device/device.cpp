@@ -90,8 +90,7 @@ Link::~Link() {
 void Link::send_command(gk_proto_packet_type type) {
   gk_proto_packet packet{};
   packet.type = type;
-  packet.body.cmd.token = next_token_++;
-  if (next_token_ == 0) next_token_ = 1;
+  packet.body.cmd.token = take_token();
   std::uint8_t frame[GK_PROTO_MAX_FRAME_BYTES];
   std::size_t len = 0;
   const gk_proto_result r = gk_proto_encode(frame, sizeof frame, &len, &packet);
@@ -99,7 +98,9 @@ void Link::send_command(gk_proto_packet_type type) {
     util::raise(GK_ERROR_UNKNOWN, "cannot encode {}: {}", gk_proto_packet_type_string(type),
                 gk_proto_result_string(r));
   }
+  std::unique_lock write_lock(write_mutex_);
   const transport::IoResult w = stream_->write({frame, len});
+  write_lock.unlock();
   if (w.status != transport::IoStatus::Ok) {
     util::raise(GK_ERROR_IO, "{}: cannot send {}: {}", stream_->describe(),
                 gk_proto_packet_type_string(type), stream_->error_message());
@@ -178,6 +179,8 @@ void Link::process(std::span<const std::uint8_t> bytes, std::int64_t received_ns
 }
 
 void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
+  // The reply a Link::command waits for (link_commands.hpp) goes to it, a NACK unlogged.
+  if (packet.type != GK_PROTO_PKT_RAW_SAMPLES && replies_.offer(packet)) return;
   switch (packet.type) {
     case GK_PROTO_PKT_RAW_SAMPLES:
       if (have_info_) on_raw(packet.body.raw, received_ns);

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "calibration/sensor_model.hpp"
+#include "device/link_commands.hpp"
 #include "device/pose_tracker.hpp"
 #include "device/sensor_calibrator.hpp"
 #include "fusion/qekf.hpp"
@@ -84,6 +85,21 @@ class Link {
   /// so that benchmarks and tests can drive the pipeline without a thread.
   void process(std::span<const std::uint8_t> bytes, std::int64_t received_ns);
 
+  /// Whether a device answers this link's commands: false for replay:// (a recording) and
+  /// feed:// links, which are then never asked (device_copy.hpp). Thread-safe.
+  bool answers_commands() const;
+  /// Sends @p command (its token is assigned here) and waits up to @p timeout_ns for the reply
+  /// with that token: the caller reads the stream itself before start() (as handshake() does),
+  /// the stream thread hands the reply over while streaming. One command at a time; other
+  /// threads' commands wait. Not concurrently with start() or stop() (the Device serialises
+  /// them). @p why says what went wrong unless Replied.
+  CommandOutcome command(gk_proto_packet &command, std::int64_t timeout_ns, gk_proto_packet &reply,
+                         std::string &why);
+  /// Whether the glove holds a calibration blob: what this session last wrote (or cleared), else
+  /// DEVICE_INFO's GK_PROTO_INFO_CALIB_STORED.
+  bool calibration_blob_stored() const;
+  void note_calibration_blob_written(bool stored);
+
   bool is_feed() const { return feed_ != nullptr; }
   /// feed:// links: one frame of calibrated SI samples (units indexed by gk_segment) through the
   /// pipeline on the calling thread: fusion, poses, callbacks. Throws util::Error, changing
@@ -97,6 +113,7 @@ class Link {
   void on_info(const gk_proto_device_info &info);
   void on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns);
   void send_command(gk_proto_packet_type type);
+  std::uint16_t take_token();  // nonzero, never the same twice in a row; any thread
   void fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out, float dt_s);
   /// Starts work_ (header, pending calibrations); returns the fusion step from the device time.
   float begin_frame(std::uint32_t sequence, std::uint32_t unit_count, std::int64_t device_time_us,
@@ -133,7 +150,11 @@ class Link {
   // One orientation filter per unit (docs/fusion.md), fed on the stream thread.
   std::array<fusion::Qekf<float>, GK_UNITS_PER_SIDE> filters_;
   std::int64_t last_device_time_us_ = -1;
-  std::uint16_t next_token_ = 1;
+  std::atomic<std::uint16_t> next_token_{1};
+  std::mutex write_mutex_;    // one writer of stream_ at a time (commands from any thread)
+  std::mutex command_mutex_;  // one Link::command waiting at a time
+  ReplyMailbox replies_;      // filled by handle() with the reply Link::command waits for
+  std::atomic<std::int8_t> blob_stored_{-1};  // -1: as DEVICE_INFO says; 0/1: written here
 
   // Latest frame, published under mutex_; waiters sleep on published_.
   mutable std::mutex mutex_;
