@@ -290,6 +290,19 @@ TEST(CalibrationBlob, EncodeRefusesWhatCannotBeStored) {
   EXPECT_NE(error.message.find("does not survive float32 rounding"), std::string::npos)
       << error.message;
   EXPECT_NE(error.message.find("implausible bias"), std::string::npos) << error.message;
+
+  // A figure validate() bounds only below (a residual) but float32 cannot hold: refused too.
+  r = make_record(2);
+  for (auto &u : r.units) {
+    if (u) {
+      u->quality.accel_residual_rms_fraction = 1e300;
+      break;
+    }
+  }
+  ASSERT_FALSE(validate(r).has_value());
+  EXPECT_FALSE(encode_blob(r, error).has_value());
+  EXPECT_EQ(error.code, BlobErrorCode::Invalid);
+  EXPECT_NE(error.message.find("accel_residual_rms_fraction"), std::string::npos) << error.message;
 }
 
 TEST(CalibrationBlob, RefusesTruncatedBlobs) {

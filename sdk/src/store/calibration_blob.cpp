@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 
 #include "protocol/gk_protocol.h"
 
@@ -168,7 +169,15 @@ class Writer {
     const auto u = static_cast<std::uint64_t>(v);
     for (int k = 0; k < 8; ++k) u8(static_cast<std::uint8_t>(u >> (8 * k)));
   }
-  void f32(double v) { u32(std::bit_cast<std::uint32_t>(static_cast<float>(v))); }
+  void f32(double v) {
+    // A finite double beyond float's range has no float value (the cast would be undefined
+    // behaviour): it is stored as infinity, which the read-back check then refuses.
+    constexpr double kMax = std::numeric_limits<float>::max();
+    const float f = std::abs(v) <= kMax ? static_cast<float>(v)
+                                        : (v > 0 ? std::numeric_limits<float>::infinity()
+                                                 : -std::numeric_limits<float>::infinity());
+    u32(std::bit_cast<std::uint32_t>(f));
+  }
   void text(std::string_view s) {  // callers bound the length to 255
     u8(static_cast<std::uint8_t>(s.size()));
     out_.insert(out_.end(), s.begin(), s.end());
