@@ -3,8 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstring>
+#include <string_view>
 
+#include "device/stored_calibration.hpp"
 #include "device/streams.hpp"
 #include "fusion/status.hpp"
 #include "util/error.hpp"
@@ -45,6 +48,31 @@ std::uint32_t unit_flags(std::uint8_t status, std::uint8_t saturated) {
   return f;
 }
 
+const char *side_name(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
+
+/// A store in @p directory, or the default one (GLOVEKIT_CONFIG_DIR, else the platform's).
+store::CalibrationStore open_store(const std::optional<std::string> &directory) {
+  if (directory) {
+    if (directory->empty()) util::raise(GK_ERROR_INVALID_ARGUMENT, "directory is empty");
+    return store::CalibrationStore(*directory);
+  }
+  store::CalibrationStore::OpenResult opened = store::CalibrationStore::from_environment();
+  if (!opened.store) util::raise(GK_ERROR_IO, "{}", opened.error->message);
+  return std::move(*opened.store);
+}
+
+template <std::size_t N>
+void copy_text(char (&out)[N], std::string_view text) {
+  const std::size_t n = std::min(text.size(), N - 1);
+  std::copy_n(text.data(), n, out);
+  out[n] = '\0';
+}
+
+void append_line(std::string &text, std::string_view line) {
+  if (!text.empty()) text += '\n';
+  text += line;
+}
+
 }  // namespace
 
 Link::Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStream> stream)
@@ -56,14 +84,13 @@ Link::Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStr
 
 Link::~Link() {
   stop();
-  stream_->close();
+  if (stream_) stream_->close();  // a feed:// link has none
 }
 
 void Link::send_command(gk_proto_packet_type type) {
   gk_proto_packet packet{};
   packet.type = type;
-  packet.body.cmd.token = next_token_++;
-  if (next_token_ == 0) next_token_ = 1;
+  packet.body.cmd.token = take_token();
   std::uint8_t frame[GK_PROTO_MAX_FRAME_BYTES];
   std::size_t len = 0;
   const gk_proto_result r = gk_proto_encode(frame, sizeof frame, &len, &packet);
@@ -71,7 +98,9 @@ void Link::send_command(gk_proto_packet_type type) {
     util::raise(GK_ERROR_UNKNOWN, "cannot encode {}: {}", gk_proto_packet_type_string(type),
                 gk_proto_result_string(r));
   }
+  std::unique_lock write_lock(write_mutex_);
   const transport::IoResult w = stream_->write({frame, len});
+  write_lock.unlock();
   if (w.status != transport::IoStatus::Ok) {
     util::raise(GK_ERROR_IO, "{}: cannot send {}: {}", stream_->describe(),
                 gk_proto_packet_type_string(type), stream_->error_message());
@@ -109,21 +138,32 @@ void Link::handshake() {
 
 void Link::on_info(const gk_proto_device_info &info) {
   // Conversions are rebuilt only here, never per frame.
-  info_ = info;
-  have_info_ = true;
-  side_ = info.side == GK_PROTO_SIDE_LEFT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
   calibration::SensorRanges ranges;
   ranges.gyro = gyro_range(info.gyro_range_dps);
   ranges.accel = accel_range(info.accel_range_g);
+  // The same glove announcing itself again (a reboot, or its boot hello after the reply to
+  // GET_INFO) keeps its calibration: only another glove or another range starts from nominal.
+  const bool same_glove = have_info_ && std::strcmp(info.serial, info_.serial) == 0 &&
+                          info.side == info_.side && ranges.gyro == ranges_.gyro &&
+                          ranges.accel == ranges_.accel;
+  info_ = info;
+  have_info_ = true;
+  side_ = info.side == GK_PROTO_SIDE_LEFT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
   ranges_ = ranges;
   nominal_ = calibration::UnitConversion::from(calibration::nominal_calibration(ranges));
   unit_of_segment_.fill(-1);
-  calibration_.fill(calibration::nominal_calibration(ranges));
-  calibrated_.fill(false);
-  for (std::uint8_t u = 0; u < info.unit_count && u < GK_UNITS_PER_SIDE; ++u) {
-    const std::uint8_t seg = info.units[u].segment;
-    if (seg < GK_UNITS_PER_SIDE) unit_of_segment_[seg] = static_cast<std::int8_t>(u);
-    conversion_[u] = nominal_;
+  {
+    std::lock_guard lock(pending_mutex_);  // calibration_ is read by API threads under it
+    if (!same_glove) {
+      calibration_.fill(calibration::nominal_calibration(ranges));
+      calibrated_.fill(false);
+    }
+    for (std::uint8_t u = 0; u < info.unit_count && u < GK_UNITS_PER_SIDE; ++u) {
+      const std::uint8_t seg = info.units[u].segment;
+      if (seg < GK_UNITS_PER_SIDE) unit_of_segment_[seg] = static_cast<std::int8_t>(u);
+      conversion_[u] =
+          seg < GK_UNITS_PER_SIDE ? calibration::UnitConversion::from(calibration_[seg]) : nominal_;
+    }
   }
   util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", stream_->describe(),
                  side_ == GK_SIDE_LEFT ? "left" : "right", info.serial, info.firmware_major,
@@ -139,6 +179,8 @@ void Link::process(std::span<const std::uint8_t> bytes, std::int64_t received_ns
 }
 
 void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
+  // The reply a Link::command waits for (link_commands.hpp) goes to it, a NACK unlogged.
+  if (packet.type != GK_PROTO_PKT_RAW_SAMPLES && replies_.offer(packet)) return;
   switch (packet.type) {
     case GK_PROTO_PKT_RAW_SAMPLES:
       if (have_info_) on_raw(packet.body.raw, received_ns);
@@ -156,16 +198,17 @@ void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
   }
 }
 
-void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
+float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
+                        std::int64_t device_time_us, std::int64_t t_ns, std::int64_t received_ns) {
   gk_frame &f = work_;
   f.struct_size = sizeof(gk_frame);
   f.side = side_;
   f.index = frames_ + 1;
-  f.sequence = raw.seq;
-  f.unit_count = raw.unit_count;
-  f.device_time_us = static_cast<std::int64_t>(raw.t_us);
+  f.sequence = sequence;
+  f.unit_count = unit_count;
+  f.device_time_us = device_time_us;
   f.received_ns = received_ns;
-  f.t_ns = clock_.update(static_cast<std::int64_t>(raw.t_us) * 1000, received_ns);
+  f.t_ns = t_ns;
   if (have_pending_.load(std::memory_order_acquire)) {
     // New calibrations from a finished run: the conversions switch between two frames.
     std::lock_guard lock(pending_mutex_);
@@ -182,16 +225,24 @@ void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
     }
     have_pending_.store(false, std::memory_order_release);
   }
+  // The device clock gives each filter its step; a repeated or backward timestamp is skipped by
+  // the filter (bad dt) and counted as a gap by the decoder.
+  const float dt_s = last_device_time_us_ < 0
+                         ? 0.0f
+                         : static_cast<float>(device_time_us - last_device_time_us_) * 1e-6f;
+  last_device_time_us_ = device_time_us;
+  return dt_s;
+}
+
+void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
+  const auto t_us = static_cast<std::int64_t>(raw.t_us);
+  const float dt_s = begin_frame(raw.seq, raw.unit_count, t_us,
+                                 clock_.update(t_us * 1000, received_ns), received_ns);
+  gk_frame &f = work_;
   const bool calibrating = calibrator_.running();
   std::uint32_t present = 0;
   calibration::RawUnitSample counts;
   calibration::UnitSample si;
-  // The device clock gives each filter its step; a repeated or backward timestamp is skipped by
-  // the filter (bad dt) and counted as a gap by the decoder.
-  const auto t_us = static_cast<std::int64_t>(raw.t_us);
-  const float dt_s =
-      last_device_time_us_ < 0 ? 0.0f : static_cast<float>(t_us - last_device_time_us_) * 1e-6f;
-  last_device_time_us_ = t_us;
   for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
     gk_unit_sample &out = f.units[seg];
     const int u = unit_of_segment_[seg];
@@ -223,6 +274,11 @@ void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
     fuse(static_cast<std::size_t>(u), si, out, dt_s);
   }
   if (calibrating) calibrator_.add(nominal_si_, present, static_cast<double>(dt_s));
+  publish_frame();
+}
+
+void Link::publish_frame() {
+  const gk_frame &f = work_;
   {
     std::lock_guard lock(mutex_);
     latest_ = f;
@@ -322,6 +378,10 @@ void Link::run() {
 }
 
 void Link::start() {
+  if (feed_) {
+    start_feed();
+    return;
+  }
   send_command(GK_PROTO_PKT_CMD_START);
   {
     std::lock_guard lock(mutex_);
@@ -333,6 +393,10 @@ void Link::start() {
 }
 
 void Link::stop() {
+  if (feed_) {
+    stop_feed();
+    return;
+  }
   if (!thread_.joinable()) return;
   stop_.store(true);
   thread_.join();
@@ -415,6 +479,23 @@ void Link::apply_calibration(
   have_pending_.store(true, std::memory_order_release);
 }
 
+void Link::replace_calibration(
+    const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
+    const std::array<bool, GK_UNITS_PER_SIDE> &calibrated) {
+  std::lock_guard lock(pending_mutex_);
+  pending_calibration_ = next;
+  pending_calibrated_ = calibrated;
+  have_pending_.store(true, std::memory_order_release);
+}
+
+void Link::active_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
+                              std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const {
+  std::lock_guard lock(pending_mutex_);
+  const bool pending = have_pending_.load(std::memory_order_acquire);
+  out = pending ? pending_calibration_ : calibration_;
+  calibrated = pending ? pending_calibrated_ : calibrated_;
+}
+
 std::vector<std::uint8_t> Link::hello_frame() const {
   gk_proto_packet packet{};
   packet.type = GK_PROTO_PKT_DEVICE_INFO;
@@ -428,6 +509,8 @@ std::vector<std::uint8_t> Link::hello_frame() const {
 }
 
 std::unique_ptr<Device> Device::open(const std::string &uri) {
+  // No transport and no stored calibration: what is pushed is all there is (device/feed.cpp).
+  if (is_feed_uri(uri)) return open_feed(uri);
   std::unique_ptr<Device> device(new Device());
   std::vector<std::unique_ptr<transport::ByteStream>> streams = open_streams(uri);
   for (auto &stream : streams) {
@@ -443,6 +526,27 @@ std::unique_ptr<Device> Device::open(const std::string &uri) {
       }
     }
     device->poses_.set_present(device->links_[i]->side(), true);
+  }
+  // Each glove's stored calibration (docs/calibration.md "Where the calibration is kept"). A
+  // missing file means factory; an unusable one is left as it is, the glove opens uncalibrated,
+  // and gk_calibration_get_info() says why.
+  const bool load = loads_stored_calibration(uri);
+  const store::CalibrationStore::OpenResult opened = store::CalibrationStore::from_environment();
+  std::lock_guard lock(device->calibration_mutex_);  // for the rules; nobody else has it yet
+  for (auto &link : device->links_) {
+    StoredSide &st = device->stored_[static_cast<std::size_t>(link->side())];
+    if (!opened.store) {
+      st.message = opened.error->message;
+      util::log_warning("{}: no stored calibration: {}", link->describe(), st.message);
+      continue;
+    }
+    st.path = opened.store->path_for(link->info().serial, to_skeleton_side(link->side()));
+    if (!load) continue;
+    if (auto error = device->load_side_locked(*opened.store, *link);
+        error && error->code != store::StoreErrorCode::NotFound) {
+      util::log_warning("{}: stored calibration not used, the glove opens uncalibrated: {}",
+                        link->describe(), error->message);
+    }
   }
   return device;
 }
@@ -505,6 +609,10 @@ void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
     util::raise(GK_ERROR_INVALID_ARGUMENT,
                 "GK_CALIBRATION_FLAG_AUTO_FINISH applies to GK_CALIBRATION_POSE only");
   }
+  if (is_feed()) {
+    util::raise(GK_ERROR_BAD_STATE,
+                "a feed:// device takes calibrated samples: sensor calibration is for gloves");
+  }
   for (auto &link : links_) link->calibrator().start(kind, link->info().sample_rate_hz);
   sensor_run_ = kind;
   util::log_info("{} calibration started", kind == GK_CALIBRATION_SENSORS ? "sensor" : "gyro bias");
@@ -554,10 +662,26 @@ bool Device::calibration_finish(gk_calibration_report &report) {
   std::copy_n(message.data(), n, report.message);
   report.message[n] = '\0';
   if (ok) {
+    const std::string now_utc = store::utc_iso8601(std::chrono::system_clock::now());
     for (std::size_t i = 0; i < links_.size(); ++i) {
       links_[i]->apply_calibration(outcomes[i].next, outcomes[i].accepted,
                                    sensor_run_ == GK_CALIBRATION_SENSORS);
       links_[i]->calibrator().cancel();
+      const auto s = static_cast<std::size_t>(links_[i]->side());
+      StoredSide &st = stored_[s];
+      st.source = GK_CALIBRATION_SOURCE_SESSION;
+      st.created_utc = now_utc;
+      st.unsaved = true;
+      if (sensor_run_ == GK_CALIBRATION_SENSORS) {
+        // What the report knows; the ellipsoid fits' other figures stay 0 (docs/calibration.md).
+        for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+          if (!outcomes[i].accepted[u]) continue;
+          store::UnitQuality q;
+          q.accel_residual_rms_fraction = static_cast<double>(report.units[s][u].residual);
+          q.accepted = true;
+          st.quality[u] = q;
+        }
+      }
     }
     report.ok = 1;
     sensor_run_ = GK_CALIBRATION_NONE;
@@ -601,6 +725,268 @@ bool Device::calibration_report(gk_calibration_report &out) const {
   return true;
 }
 
+void Device::require_no_run_locked(const char *what) const {
+  if (sensor_run_ != GK_CALIBRATION_NONE || poses_.calibration_running()) {
+    util::raise(GK_ERROR_BAD_STATE,
+                "cannot {} the calibration while a calibration run is going (finish or cancel it)",
+                what);
+  }
+}
+
+void Device::sync_pose_runs_locked() const {
+  std::chrono::system_clock::time_point when;
+  const std::uint64_t runs = poses_.applied_runs(&when);
+  if (runs == seen_pose_runs_) return;
+  seen_pose_runs_ = runs;
+  for (const auto &link : links_) {
+    StoredSide &st = stored_[static_cast<std::size_t>(link->side())];
+    st.pose_source = GK_CALIBRATION_SOURCE_SESSION;
+    st.pose_created_utc = store::utc_iso8601(when);
+    st.unsaved = true;
+  }
+}
+
+std::optional<store::StoreError> Device::load_side_locked(const store::CalibrationStore &store,
+                                                          Link &link) {
+  const gk_side side = link.side();
+  StoredSide &st = stored_[static_cast<std::size_t>(side)];
+  const std::string serial = link.info().serial;
+  st.path = store.path_for(serial, to_skeleton_side(side));
+  if (serial.empty()) {
+    return store::StoreError{
+        store::StoreErrorCode::NotFound,
+        fmt::format(
+            "{}: the {} glove reports no serial number, so no stored calibration is its own",
+            link.describe(), side_name(side))};
+  }
+  store::LoadResult host = store.load(serial, to_skeleton_side(side));
+  std::optional<StoredCopy> host_copy;
+  if (host.record) host_copy = StoredCopy{std::move(*host.record), GK_CALIBRATION_SOURCE_HOST_FILE};
+  // The glove's own copy (its flash, issue 6 item 3) joins here: device_copy.hpp reads it over
+  // the link into a StoredCopy with source GK_CALIBRATION_SOURCE_DEVICE (and sets
+  // st.device_copy); choose_newer() then picks one. Until then a glove offers none.
+  std::optional<StoredCopy> device_copy;
+  std::optional<StoredCopy> chosen = choose_newer(std::move(host_copy), std::move(device_copy));
+  std::string refused;  // the host file's problem, also when the glove's copy is used instead
+  if (host.error && host.error->code != store::StoreErrorCode::NotFound) {
+    refused = host.error->message;
+  }
+  if (!chosen) {
+    st.message = refused;
+    if (host.error) return host.error;
+    return store::StoreError{store::StoreErrorCode::NotFound,
+                             fmt::format("{}: no calibration file", st.path.string())};
+  }
+  const store::CalibrationRecord &record = chosen->record;
+  const std::string where = chosen->source == GK_CALIBRATION_SOURCE_HOST_FILE
+                                ? st.path.string()
+                                : fmt::format("{} (the glove's own copy)", link.describe());
+  if (auto why = mismatch_with_glove(record, link.ranges())) {
+    store::StoreError error{store::StoreErrorCode::OtherDevice, fmt::format("{}: {}", where, *why)};
+    append_line(refused, error.message);
+    st.message = refused;
+    return error;
+  }
+  // The pose first: it is the part that can still be refused (skeleton::validate), and then
+  // nothing of the record is applied.
+  if (record.pose) {
+    try {
+      poses_.set_calibration(side, record.pose->calibration);
+    } catch (const util::Error &e) {
+      store::StoreError error{store::StoreErrorCode::Corrupt,
+                              fmt::format("{}: {}", where, e.what())};
+      append_line(refused, error.message);
+      st.message = refused;
+      return error;
+    }
+  } else {
+    poses_.clear_calibration(side);
+  }
+  const calibration::UnitCalibration nominal = calibration::nominal_calibration(link.ranges());
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> next{};
+  std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
+  bool any_unit = false;
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    next[u] = record.units[u] ? record.units[u]->calibration : nominal;
+    calibrated[u] = record.units[u].has_value();
+    st.quality[u] = record.units[u] ? record.units[u]->quality : store::UnitQuality{};
+    any_unit = any_unit || calibrated[u];
+  }
+  link.replace_calibration(next, calibrated);
+  st.source = any_unit ? chosen->source : GK_CALIBRATION_SOURCE_FACTORY;
+  st.created_utc = any_unit ? record.created_utc : std::string();
+  st.pose_source = record.pose ? chosen->source : GK_CALIBRATION_SOURCE_FACTORY;
+  st.pose_created_utc = record.pose ? record.pose->created_utc : std::string();
+  st.unsaved = false;
+  st.message = refused;
+  util::log_info("{}: {} glove calibration from {} ({} units{}, made {})", link.describe(),
+                 side_name(side), where, std::count(calibrated.begin(), calibrated.end(), true),
+                 record.pose ? ", pose" : "", record.created_utc);
+  return std::nullopt;
+}
+
+store::CalibrationRecord Device::record_of_locked(const Link &link) const {
+  const gk_side side = link.side();
+  const StoredSide &st = stored_[static_cast<std::size_t>(side)];
+  store::CalibrationRecord record;
+  record.serial = link.info().serial;
+  record.side = to_skeleton_side(side);
+  record.library_version = store::library_version_string();
+  record.firmware_version = firmware_version_string(link.info());
+  record.hardware_id = link.info().hardware_id;
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> active{};
+  std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
+  link.active_calibration(active, calibrated);
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    if (!calibrated[u]) continue;
+    store::UnitRecord unit{active[u], st.quality[u]};
+    // A calibrated unit was accepted by its run; its bias is the one in use (a later gyro-bias
+    // run refreshes it).
+    unit.quality.accepted = true;
+    unit.quality.reason.clear();
+    unit.quality.gyro_bias_norm_rad_s = active[u].gyro.bias.norm();
+    record.units[u] = std::move(unit);
+  }
+  if (std::optional<skeleton::SideCalibration> pose = poses_.calibration(side)) {
+    record.pose = store::PoseRecord{st.pose_created_utc, *pose};
+  }
+  // When the calibration was made: the newer of its parts (the fixed-width form orders as time).
+  record.created_utc = std::max(st.created_utc, st.pose_created_utc);
+  if (record.pose && record.pose->created_utc.empty())
+    record.pose->created_utc = record.created_utc;
+  if (record.created_utc.empty()) {
+    record.created_utc = store::utc_iso8601(std::chrono::system_clock::now());
+  }
+  return record;
+}
+
+void Device::reset_side_locked(Link &link) {
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> nominal{};
+  nominal.fill(calibration::nominal_calibration(link.ranges()));
+  link.replace_calibration(nominal, std::array<bool, GK_UNITS_PER_SIDE>{});
+  poses_.clear_calibration(link.side());
+  StoredSide &st = stored_[static_cast<std::size_t>(link.side())];
+  const std::filesystem::path path = st.path;
+  st = StoredSide{};
+  st.path = path;
+}
+
+void Device::calibration_info(gk_side side, gk_calibration_info &out) const {
+  const std::uint32_t size = out.struct_size;
+  out = gk_calibration_info{};
+  out.struct_size = size;
+  out.side = side;
+  const Link *l = link(side);
+  if (l == nullptr) return;
+  std::lock_guard lock(calibration_mutex_);
+  sync_pose_runs_locked();
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> active{};
+  std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
+  l->active_calibration(active, calibrated);
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    if (calibrated[u]) out.calibrated_units |= 1u << u;
+  }
+  out.has_pose = poses_.calibrated(side) ? 1u : 0u;
+  const StoredSide &st = stored_[static_cast<std::size_t>(side)];
+  out.source = st.source;
+  out.pose_source = out.has_pose != 0 ? st.pose_source : GK_CALIBRATION_SOURCE_FACTORY;
+  out.unsaved = st.unsaved ? 1u : 0u;
+  copy_text(out.created_utc, std::max(st.created_utc, st.pose_created_utc));
+  copy_text(out.path, st.path.string());
+  out.device_copy = st.device_copy ? 1u : 0u;
+  copy_text(out.message, st.message);
+}
+
+void Device::calibration_save(const std::optional<std::string> &directory) {
+  std::lock_guard lock(calibration_mutex_);
+  require_no_run_locked("save");
+  sync_pose_runs_locked();
+  const store::CalibrationStore store = open_store(directory);
+  std::string errors;
+  std::optional<gk_result> code;
+  bool saved_any = false;
+  for (auto &l : links_) {
+    StoredSide &st = stored_[static_cast<std::size_t>(l->side())];
+    const store::CalibrationRecord record = record_of_locked(*l);
+    const bool has_units = std::any_of(record.units.begin(), record.units.end(),
+                                       [](const auto &u) { return u.has_value(); });
+    if (!has_units && !record.pose) {
+      util::log_info("{}: the {} glove has no calibration to save", l->describe(),
+                     side_name(l->side()));
+      continue;
+    }
+    if (auto error = store.save(record)) {
+      append_line(errors, error->message);
+      if (!code) code = store::to_gk_result(error->code);
+      continue;
+    }
+    // The glove's own copy (device_copy.hpp) is written here too, after the host file.
+    saved_any = true;
+    st.path = store.path_for(record.serial, record.side);
+    if (has_units) st.source = GK_CALIBRATION_SOURCE_HOST_FILE;
+    if (record.pose) st.pose_source = GK_CALIBRATION_SOURCE_HOST_FILE;
+    st.unsaved = false;
+    st.message.clear();
+    util::log_info("{}: {} glove calibration saved to {}", l->describe(), side_name(l->side()),
+                   st.path.string());
+  }
+  if (code) util::raise(*code, "{}", errors);
+  if (!saved_any) {
+    util::raise(
+        GK_ERROR_BAD_STATE,
+        "no glove has a calibration to save: run a calibration first (docs/calibration.md)");
+  }
+}
+
+void Device::calibration_load(const std::optional<std::string> &directory) {
+  std::lock_guard lock(calibration_mutex_);
+  require_no_run_locked("load");
+  sync_pose_runs_locked();
+  const store::CalibrationStore store = open_store(directory);
+  std::string errors;
+  std::optional<gk_result> worst;  // an unusable copy outranks a missing one
+  for (auto &l : links_) {
+    auto error = load_side_locked(store, *l);
+    if (!error) continue;
+    const gk_result code = store::to_gk_result(error->code);
+    if (error->code == store::StoreErrorCode::NotFound) {
+      append_line(errors, fmt::format("{} (the {} glove keeps what it had)", error->message,
+                                      side_name(l->side())));
+      if (!worst) worst = code;
+    } else {
+      append_line(errors, fmt::format("{} (the file is left as it was; the {} glove keeps what it "
+                                      "had)",
+                                      error->message, side_name(l->side())));
+      if (!worst || *worst == GK_ERROR_NOT_FOUND) worst = code;
+    }
+  }
+  if (worst) util::raise(*worst, "{}", errors);
+}
+
+void Device::calibration_reset(const std::optional<std::string> &directory) {
+  std::lock_guard lock(calibration_mutex_);
+  require_no_run_locked("reset");
+  sync_pose_runs_locked();
+  const store::CalibrationStore store = open_store(directory);
+  std::string errors;
+  std::optional<gk_result> code;
+  for (auto &l : links_) {
+    reset_side_locked(*l);
+    const std::string serial = l->info().serial;
+    if (serial.empty()) continue;
+    stored_[static_cast<std::size_t>(l->side())].path =
+        store.path_for(serial, to_skeleton_side(l->side()));
+    // The glove's own copy (device_copy.hpp) is retired here too.
+    if (auto error = store.reset(serial, to_skeleton_side(l->side()));
+        error && error->code != store::StoreErrorCode::NotFound) {
+      append_line(errors, error->message);
+      if (!code) code = store::to_gk_result(error->code);
+    }
+  }
+  util::log_info("calibration reset to factory");
+  if (code) util::raise(*code, "{}", errors);
+}
+
 void Device::set_pose_callback(gk_pose_callback callback, void *payload) {
   std::lock_guard lock(callback_mutex_);
   pose_callback_ = callback;
@@ -614,6 +1000,7 @@ void Device::deliver(const gk_hand_pose &pose) {
 
 void Device::record_start(const std::string &path) {
   std::lock_guard control(control_mutex_);
+  if (is_feed()) util::raise(GK_ERROR_BAD_STATE, "a feed:// device has no byte stream to record");
   transport::GkrecHeader header;
   header.start_host_ns = util::now_ns();
   for (const auto &l : links_) header.links.push_back({l->describe(), l->hello_frame()});

@@ -8,17 +8,21 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "calibration/sensor_model.hpp"
+#include "device/link_commands.hpp"
 #include "device/pose_tracker.hpp"
 #include "device/sensor_calibrator.hpp"
 #include "fusion/qekf.hpp"
 #include "protocol/gk_protocol.h"
+#include "store/calibration_store.hpp"
 #include "transport/byte_stream.hpp"
 #include "transport/gkrec.hpp"
 #include "util/clock.hpp"
@@ -34,6 +38,8 @@ class Device;
 class Link {
  public:
   Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStream> stream);
+  /// A feed:// link (device/feed.cpp): no transport, no hello; SI samples come through push().
+  Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_hz);
   ~Link();
 
   /// Asks for and waits for the DEVICE_INFO packet (the hello). Throws util::Error.
@@ -47,7 +53,7 @@ class Link {
   gk_result latest(gk_frame &out) const;
   gk_result wait(std::uint64_t after_index, std::int64_t timeout_ns, gk_frame &out) const;
   void stats(gk_stats &out) const;
-  std::string describe() const { return stream_->describe(); }
+  std::string describe() const;
   /// The wire frame of the link's DEVICE_INFO, for recording headers.
   std::vector<std::uint8_t> hello_frame() const;
 
@@ -64,10 +70,42 @@ class Link {
   /// @p mark_calibrated: units with accepted set lose GK_UNIT_FLAG_UNCALIBRATED.
   void apply_calibration(const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
                          const std::array<bool, GK_UNITS_PER_SIDE> &accepted, bool mark_calibrated);
+  /// Hands over @p next through the same handoff, with exactly the units of @p calibrated marked
+  /// calibrated (a stored calibration, or the nominal scales for a reset to factory).
+  void replace_calibration(const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
+                           const std::array<bool, GK_UNITS_PER_SIDE> &calibrated);
+  /// The calibrations in use, or about to be (a handoff not yet taken), and which units came from
+  /// a calibration.
+  void active_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
+                          std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const;
+  /// The glove's full-scale ranges (DEVICE_INFO) and its nominal calibration.
+  const calibration::SensorRanges &ranges() const { return ranges_; }
 
   /// Feeds received bytes through the decoder and the pipeline. The stream thread's body; public
   /// so that benchmarks and tests can drive the pipeline without a thread.
   void process(std::span<const std::uint8_t> bytes, std::int64_t received_ns);
+
+  /// Whether a device answers this link's commands: false for replay:// (a recording) and
+  /// feed:// links, which are then never asked (device_copy.hpp). Thread-safe.
+  bool answers_commands() const;
+  /// Sends @p command (its token is assigned here) and waits up to @p timeout_ns for the reply
+  /// with that token: the caller reads the stream itself before start() (as handshake() does),
+  /// the stream thread hands the reply over while streaming. One command at a time; other
+  /// threads' commands wait. Not concurrently with start() or stop() (the Device serialises
+  /// them). @p why says what went wrong unless Replied.
+  CommandOutcome command(gk_proto_packet &command, std::int64_t timeout_ns, gk_proto_packet &reply,
+                         std::string &why);
+  /// Whether the glove holds a calibration blob: what this session last wrote (or cleared), else
+  /// DEVICE_INFO's GK_PROTO_INFO_CALIB_STORED.
+  bool calibration_blob_stored() const;
+  void note_calibration_blob_written(bool stored);
+
+  bool is_feed() const { return feed_ != nullptr; }
+  /// feed:// links: one frame of calibrated SI samples (units indexed by gk_segment) through the
+  /// pipeline on the calling thread: fusion, poses, callbacks. Throws util::Error, changing
+  /// nothing: GK_ERROR_BAD_STATE when not started, GK_ERROR_INVALID_ARGUMENT for a non-finite
+  /// value, unknown flag bits or a device time that does not increase.
+  void push(std::int64_t device_time_us, std::span<const gk_unit_sample> units);
 
  private:
   void run();
@@ -75,7 +113,15 @@ class Link {
   void on_info(const gk_proto_device_info &info);
   void on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns);
   void send_command(gk_proto_packet_type type);
+  std::uint16_t take_token();  // nonzero, never the same twice in a row; any thread
   void fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out, float dt_s);
+  /// Starts work_ (header, pending calibrations); returns the fusion step from the device time.
+  float begin_frame(std::uint32_t sequence, std::uint32_t unit_count, std::int64_t device_time_us,
+                    std::int64_t t_ns, std::int64_t received_ns);
+  /// Publishes work_: latest frame and waiters, then poses and callbacks.
+  void publish_frame();
+  void start_feed();
+  void stop_feed();
   void update_stats_locked(std::int64_t now_ns);
 
   Device &device_;
@@ -93,7 +139,7 @@ class Link {
   // Written by the stream thread only; API threads hand new ones over through pending_.
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> calibration_{};
   std::array<bool, GK_UNITS_PER_SIDE> calibrated_{};
-  std::mutex pending_mutex_;
+  mutable std::mutex pending_mutex_;
   std::atomic<bool> have_pending_{false};
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> pending_calibration_{};
   std::array<bool, GK_UNITS_PER_SIDE> pending_calibrated_{};
@@ -104,7 +150,11 @@ class Link {
   // One orientation filter per unit (docs/fusion.md), fed on the stream thread.
   std::array<fusion::Qekf<float>, GK_UNITS_PER_SIDE> filters_;
   std::int64_t last_device_time_us_ = -1;
-  std::uint16_t next_token_ = 1;
+  std::atomic<std::uint16_t> next_token_{1};
+  std::mutex write_mutex_;    // one writer of stream_ at a time (commands from any thread)
+  std::mutex command_mutex_;  // one Link::command waiting at a time
+  ReplyMailbox replies_;      // filled by handle() with the reply Link::command waits for
+  std::atomic<std::int8_t> blob_stored_{-1};  // -1: as DEVICE_INFO says; 0/1: written here
 
   // Latest frame, published under mutex_; waiters sleep on published_.
   mutable std::mutex mutex_;
@@ -120,6 +170,15 @@ class Link {
 
   std::thread thread_;
   std::atomic<bool> stop_{false};
+
+  // feed:// links only (nullptr otherwise). The mutex serialises push() with start/stop.
+  struct Feed {
+    std::mutex mutex;
+    bool started = false;
+    std::int64_t t0_device_us = -1;  // first pushed frame: its device time and host time
+    std::int64_t t0_host_ns = 0;
+  };
+  std::unique_ptr<Feed> feed_;
 };
 
 class Device {
@@ -131,6 +190,11 @@ class Device {
   void start();
   void stop();
   bool started() const { return started_; }
+  /// Whether this is a feed:// device (every link a feed).
+  bool is_feed() const { return !links_.empty() && links_.front()->is_feed(); }
+  /// gk_device_push_samples (device/feed.cpp). Throws util::Error.
+  void push_samples(gk_side side, std::int64_t device_time_us,
+                    std::span<const gk_unit_sample> units);
 
   /// The link of @p side, or nullptr.
   Link *link(gk_side side);
@@ -146,6 +210,15 @@ class Device {
   void calibration_cancel();
   bool calibration_report(gk_calibration_report &out) const;
 
+  // Stored calibrations (gk_calibration_get_info/save/load/reset; docs/calibration.md "Where the
+  // calibration is kept"). @p directory: nullopt for the default (store::CalibrationStore::
+  // from_environment). Save, load and reset throw util::Error: GK_ERROR_BAD_STATE while a run is
+  // going, else the store's code with a message naming the file.
+  void calibration_info(gk_side side, gk_calibration_info &out) const;
+  void calibration_save(const std::optional<std::string> &directory);
+  void calibration_load(const std::optional<std::string> &directory);
+  void calibration_reset(const std::optional<std::string> &directory);
+
   void set_pose_callback(gk_pose_callback callback, void *payload);
   /// Skeleton solving, body measurements and pose calibration of both sides.
   PoseTracker &poses() { return poses_; }
@@ -159,6 +232,7 @@ class Device {
  private:
   friend class Link;
   Device() = default;
+  static std::unique_ptr<Device> open_feed(const std::string &uri);
   void deliver(const gk_frame &frame);
   void deliver(const gk_hand_pose &pose);
   void record(std::size_t link, std::int64_t host_ns, std::span<const std::uint8_t> bytes);
@@ -182,10 +256,39 @@ class Device {
   std::uint64_t sensor_report_seq_ = 0;
   gk_calibration_report sensor_report_{};
 
+  // Where each side's active calibration came from; under calibration_mutex_.
+  struct StoredSide {
+    gk_calibration_source source = GK_CALIBRATION_SOURCE_FACTORY;  // sensor calibration
+    std::string created_utc;                                       // of it; "" factory
+    gk_calibration_source pose_source = GK_CALIBRATION_SOURCE_FACTORY;
+    std::string pose_created_utc;
+    bool unsaved = false;
+    bool device_copy = false;  // the glove holds a copy in its flash (device_copy.hpp)
+    std::string message;       // why a stored copy was refused, one line per problem
+    std::filesystem::path path;
+    // Quality figures of the calibrated units: from the file, or the last run's report.
+    std::array<store::UnitQuality, GK_UNITS_PER_SIDE> quality{};
+  };
+  void require_no_run_locked(const char *what) const;
+  /// Takes in pose calibration runs applied since the last call: SESSION, unsaved.
+  void sync_pose_runs_locked() const;
+  /// Loads and applies @p link's stored calibration from @p store. Returns the error (nullopt:
+  /// applied); NotFound leaves the glove as it is with no message.
+  std::optional<store::StoreError> load_side_locked(const store::CalibrationStore &store,
+                                                    Link &link);
+  store::CalibrationRecord record_of_locked(const Link &link) const;
+  void reset_side_locked(Link &link);
+
+  mutable std::array<StoredSide, 2> stored_{};
+  mutable std::uint64_t seen_pose_runs_ = 0;
+
   std::mutex record_mutex_;
   transport::GkrecWriter recorder_;
   std::atomic<bool> recording_{false};
 };
+
+/// Whether @p uri is a feed:// URI (its scheme; the rest is checked when it is opened).
+bool is_feed_uri(const std::string &uri);
 
 /// Lists what gk_enumerate_devices reports: the simulator always; more backends in later stages.
 std::vector<gk_device_info> enumerate();
