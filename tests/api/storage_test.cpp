@@ -450,6 +450,45 @@ TEST_F(StorageApi, ARecordingUsesThisComputersFileOnlyWhenAsked) {
   EXPECT_NE(last_error().find("calibration=yes"), std::string::npos) << last_error();
 }
 
+// A glove that announces itself again mid-stream (a reboot, its boot hello arriving late) is the
+// same glove: it keeps the calibration loaded when it was opened.
+TEST_F(StorageApi, TheSameGloveAnnouncingItselfAgainKeepsItsCalibration) {
+  const fs::path recording = dir_ / "hello_twice.gkrec";
+  {
+    gk::transport::GkrecHeader header;
+    header.start_host_ns = 5'000'000'000;
+    const auto hello = gk::test::encode_info(gk::test::make_info(GK_PROTO_SIDE_RIGHT));
+    header.links.push_back({"test://glove", hello});
+    gk::transport::GkrecWriter writer;
+    std::string error;
+    ASSERT_TRUE(writer.open(recording.string(), header, error)) << error;
+    for (std::uint32_t i = 0; i < 40; ++i) {
+      const std::int64_t t_ns = header.start_host_ns + i * 10'000'000LL;
+      if (i == 20) {
+        ASSERT_TRUE(writer.write(0, t_ns, hello));
+      }
+      ASSERT_TRUE(writer.write(0, t_ns, gk::test::encode_raw(gk::test::make_raw(i))));
+    }
+    ASSERT_TRUE(writer.close());
+  }
+  write_bytes(dir_ / "calibration-TEST-R-right.json",
+              gk::store::encode_calibration_json(make_record("TEST-R", false)));
+  open("replay://" + recording.string() + "?realtime=0&calibration=store");
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  std::uint32_t seen_uncalibrated = 0;
+  std::uint64_t frames = 0;
+  while (gk_device_wait_frame(device_, GK_SIDE_RIGHT, f.index, 10'000'000'000, &f) == GK_OK) {
+    seen_uncalibrated |= uncalibrated(f);
+    ++frames;
+  }
+  EXPECT_EQ(f.index, 40u);  // every frame, also the 20 after the second hello
+  EXPECT_GT(frames, 0u);
+  EXPECT_EQ(seen_uncalibrated, 0u);
+  EXPECT_EQ(info().calibrated_units, kAllUnits);
+}
+
 TEST_F(StorageApi, ASaveThatCannotWriteSaysWhichFileAndWhy) {
   open("sim://?realtime=0&side=right&errors=0");
   pose_calibrate();
