@@ -4,7 +4,8 @@ find_package(nlohmann_json REQUIRED)
 find_package(fmt REQUIRED)
 add_executable(glovekit_cli
   main.cpp cli.cpp cmd_list.cpp cmd_stream.cpp cmd_record.cpp cmd_sim.cpp cmd_fuse.cpp
-  cmd_solve.cpp pose_cli.cpp cmd_export.cpp ../common/pose_csv.cpp ../common/bvh.cpp
+  cmd_solve.cpp pose_cli.cpp cmd_export.cpp cmd_calibrate.cpp
+  ../common/pose_csv.cpp ../common/bvh.cpp
   ../common/raw_imu_csv.cpp)
 set_target_properties(glovekit_cli PROPERTIES OUTPUT_NAME glovekit)
 target_include_directories(glovekit_cli PRIVATE ${PROJECT_SOURCE_DIR}/samples)

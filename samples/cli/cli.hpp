@@ -70,6 +70,7 @@ void register_sim(CLI::App &app);
 void register_fuse(CLI::App &app);
 void register_solve(CLI::App &app);
 void register_export(CLI::App &app);
+void register_calibrate(CLI::App &app);
 
 /// The global log level chosen with -v / --quiet.
 gk_log_level log_level();

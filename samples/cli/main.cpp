@@ -34,6 +34,7 @@ int main(int argc, char **argv) {
   gk::cli::register_fuse(app);
   gk::cli::register_solve(app);
   gk::cli::register_export(app);
+  gk::cli::register_calibrate(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError &e) {

@@ -21,6 +21,13 @@ if(TARGET glovekit_cli)
                      $<TARGET_FILE:glovekit_cli> ${name})
     set_tests_properties(cli.${name} PROPERTIES LABELS "cli")
   endforeach()
+  # glovekit calibrate (tests/cli/calibrate_test.py): the wizard on the simulated glove.
+  foreach(name IN ITEMS wizard_completes bad_input interrupt_changes_nothing)
+    add_test(NAME cli.calibrate_${name}
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_test.py
+                     $<TARGET_FILE:glovekit_cli> ${name})
+    set_tests_properties(cli.calibrate_${name} PROPERTIES LABELS "cli")
+  endforeach()
   # The BVH imported into Blender (scripts/check-bvh-blender.sh); skipped without blender.
   add_test(NAME checks.bvh_blender
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/export_test.py
