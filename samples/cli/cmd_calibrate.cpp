@@ -341,7 +341,7 @@ std::string live_block(const std::vector<SideView> &views, double elapsed_s, dou
         const gk_calibration_unit_status &us = v.status.units[u];
         const bool missing = (v.missing_mask & (1u << u)) != 0;
         out += fmt::format(
-            "{}{:<18} {}", col == 0 ? "" : "  ", gk_segment_name(static_cast<gk_segment>(u)),
+            "{}{:<19} {}", col == 0 ? "" : " ", gk_segment_name(static_cast<gk_segment>(u)),
             missing ? " --- "
                     : fmt::format("{:3.0f}%{}", us.progress * 100.0f, us.done ? '*' : ' '));
       }
