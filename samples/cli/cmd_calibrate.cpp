@@ -119,7 +119,11 @@ std::string read_answer() {
                      "standard input closed while waiting for an answer (pass --yes to run the "
                      "wizard without prompts)");
     }
-    if (c == '\n') return line;
+    if (c == '\n') {
+      // A terminal echoes the user's Enter; piped answers are not echoed.
+      if (isatty(STDIN_FILENO) == 0) fmt::print("\n");
+      return line;
+    }
     line += c;
   }
 }
