@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <vector>
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -57,6 +58,54 @@ TEST(Allocations, NoneAfterStartWhileStreaming) {
   EXPECT_EQ(g_allocations.load(), 0)
       << "heap allocations during " << (last - from) << " frames per side";
   EXPECT_GE(g_callback_frames.load(), 2000);  // both stream threads ran through the callback
+  ASSERT_EQ(gk_device_close(d), GK_OK);
+  ASSERT_EQ(gk_shutdown(), GK_OK);
+}
+
+TEST(Allocations, NoneWhilePushingToAFeed) {
+  // gk_device_push_samples runs fusion, the pose tracker and the solver on the caller's thread:
+  // the simulator's truth samples of a calibration motion, counted once the poses flow.
+  ASSERT_EQ(gk_init(nullptr), GK_OK);
+  constexpr int kFrames = 1500;
+  gk_sim *sim = nullptr;
+  ASSERT_EQ(gk_sim_open(&sim, "sim://?seed=5&side=right"), GK_OK) << gk_last_error_message();
+  std::vector<gk_sim_truth> truth(kFrames);
+  std::vector<std::uint8_t> buffer(4096);
+  std::uint32_t len = 0;
+  ASSERT_EQ(gk_sim_hello(sim, GK_SIDE_RIGHT, buffer.data(), 4096, &len), GK_OK);
+  for (gk_sim_truth &t : truth) {
+    t.struct_size = sizeof t;
+    ASSERT_EQ(gk_sim_next_frame(sim, GK_SIDE_RIGHT, buffer.data(), 4096, &len, &t), GK_OK);
+  }
+  ASSERT_EQ(gk_sim_close(sim), GK_OK);
+  gk_device *d = nullptr;
+  ASSERT_EQ(gk_device_open(&d, "feed://?side=right"), GK_OK) << gk_last_error_message();
+  ASSERT_EQ(gk_calibration_start(d, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH), GK_OK);
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  gk_unit_sample units[GK_UNITS_PER_SIDE];
+  gk_hand_pose pose{};
+  pose.struct_size = sizeof pose;
+  int counted = 0;
+  for (const gk_sim_truth &t : truth) {
+    for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) units[u] = t.units[u].sample;
+    ASSERT_EQ(gk_device_push_samples(d, GK_SIDE_RIGHT, t.device_time_us, units, GK_UNITS_PER_SIDE),
+              GK_OK)
+        << gk_last_error_message();
+    if (!g_counting.load()) {
+      // Counting starts after the push that finished the pose calibration (once per run, it
+      // allocates) and gave the first pose.
+      if (gk_device_get_latest_pose(d, GK_SIDE_RIGHT, &pose) == GK_OK) {
+        g_allocations = 0;
+        g_counting = true;
+      }
+      continue;
+    }
+    ASSERT_EQ(gk_device_get_latest_pose(d, GK_SIDE_RIGHT, &pose), GK_OK);
+    ++counted;
+  }
+  g_counting = false;
+  EXPECT_GT(counted, 300) << "too few frames after the pose calibration";
+  EXPECT_EQ(g_allocations.load(), 0) << "heap allocations during " << counted << " pushed frames";
   ASSERT_EQ(gk_device_close(d), GK_OK);
   ASSERT_EQ(gk_shutdown(), GK_OK);
 }
