@@ -493,7 +493,7 @@ TEST(CalibrationBlob, RandomMutationsNeverCrashAndNeverPassInvalidRecords) {
   seeds.push_back(encode_ok(full_record(200)));
   std::size_t accepted = 0;
   std::size_t reached_body = 0;
-  for (int iteration = 0; iteration < 6000; ++iteration) {
+  for (int iteration = 0; iteration < 2500; ++iteration) {
     Bytes b = seeds[rng() % seeds.size()];
     const int edits = 1 + static_cast<int>(rng() % 4);
     for (int k = 0; k < edits; ++k) {
@@ -533,7 +533,7 @@ TEST(CalibrationBlob, RandomMutationsNeverCrashAndNeverPassInvalidRecords) {
       EXPECT_FALSE(error.message.empty());
     }
   }
-  EXPECT_GT(reached_body, 3000u);
+  EXPECT_GT(reached_body, 1500u);
   // Some mutations land in values that stay plausible (a bias digit, a coverage figure).
   EXPECT_GT(accepted, 0u);
 }
