@@ -119,7 +119,11 @@ std::string read_answer() {
                      "standard input closed while waiting for an answer (pass --yes to run the "
                      "wizard without prompts)");
     }
-    if (c == '\n') return line;
+    if (c == '\n') {
+      // A terminal echoes the user's Enter; piped answers are not echoed.
+      if (isatty(STDIN_FILENO) == 0) fmt::print("\n");
+      return line;
+    }
     line += c;
   }
 }
@@ -341,7 +345,7 @@ std::string live_block(const std::vector<SideView> &views, double elapsed_s, dou
         const gk_calibration_unit_status &us = v.status.units[u];
         const bool missing = (v.missing_mask & (1u << u)) != 0;
         out += fmt::format(
-            "{}{:<18} {}", col == 0 ? "" : "  ", gk_segment_name(static_cast<gk_segment>(u)),
+            "{}{:<19} {}", col == 0 ? "" : " ", gk_segment_name(static_cast<gk_segment>(u)),
             missing ? " --- "
                     : fmt::format("{:3.0f}%{}", us.progress * 100.0f, us.done ? '*' : ' '));
       }
