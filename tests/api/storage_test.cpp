@@ -387,6 +387,39 @@ TEST_F(StorageApi, ResetGoesToFactoryAndKeepsTheFileAsBackup) {
   expect_uncalibrated("after reopening");
 }
 
+// The glove keeps its own copy (issue 6 item 3): a save writes it, a load without the host file
+// (another PC) takes it and says so, a reset retires it too.
+TEST_F(StorageApi, TheGlovesOwnCopyTravelsWithItAndResetRetiresIt) {
+  open("sim://?realtime=0&side=right&errors=0");
+  pose_calibrate();
+  ASSERT_EQ(gk_calibration_save(device_, nullptr), GK_OK) << last_error();
+  gk_calibration_info i = info();
+  EXPECT_EQ(i.device_copy, 1u) << i.message;
+  EXPECT_STREQ(i.message, "");
+  // "The next PC": no host file at all.
+  const fs::path other_pc = dir_ / "other-pc";
+  fs::create_directory(other_pc);
+  ASSERT_EQ(gk_calibration_load(device_, other_pc.c_str()), GK_OK) << last_error();
+  i = info();
+  EXPECT_EQ(i.has_pose, 1u);
+  EXPECT_EQ(i.pose_source, GK_CALIBRATION_SOURCE_DEVICE);
+  EXPECT_EQ(i.device_copy, 1u);
+  EXPECT_TRUE(listing(other_pc).empty());  // a load writes nothing
+  // A bad host file next to a good glove copy: the glove's copy is used, the file's problem told.
+  write_bytes(other_pc / file().filename(), "{ not json");
+  ASSERT_EQ(gk_calibration_load(device_, other_pc.c_str()), GK_OK) << last_error();
+  i = info();
+  EXPECT_EQ(i.pose_source, GK_CALIBRATION_SOURCE_DEVICE);
+  EXPECT_NE(std::string(i.message).find(file().filename().string()), std::string::npos)
+      << i.message;
+  EXPECT_EQ(read_bytes(other_pc / file().filename()), "{ not json");  // left as it was
+  ASSERT_EQ(gk_calibration_reset(device_, nullptr), GK_OK) << last_error();
+  EXPECT_EQ(info().device_copy, 0u);
+  fs::remove(other_pc / file().filename());
+  EXPECT_EQ(gk_calibration_load(device_, other_pc.c_str()), GK_ERROR_NOT_FOUND);
+  expect_uncalibrated("after reset, with neither copy");
+}
+
 TEST_F(StorageApi, StorageIsRefusedDuringARunAndAnAbortedRunChangesNothingStored) {
   const std::string good = gk::store::encode_calibration_json(make_record(kSimSerial, true));
   write_bytes(file(), good);

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <string_view>
 
+#include "device/device_copy.hpp"
 #include "device/stored_calibration.hpp"
 #include "device/streams.hpp"
 #include "fusion/status.hpp"
@@ -762,15 +763,20 @@ std::optional<store::StoreError> Device::load_side_locked(const store::Calibrati
   store::LoadResult host = store.load(serial, to_skeleton_side(side));
   std::optional<StoredCopy> host_copy;
   if (host.record) host_copy = StoredCopy{std::move(*host.record), GK_CALIBRATION_SOURCE_HOST_FILE};
-  // The glove's own copy (its flash, issue 6 item 3) joins here: device_copy.hpp reads it over
-  // the link into a StoredCopy with source GK_CALIBRATION_SOURCE_DEVICE (and sets
-  // st.device_copy); choose_newer() then picks one. Until then a glove offers none.
+  // The glove's own copy (its flash, issue 6 item 3), read over the link; choose_newer() picks
+  // the newer of the two, so a glove calibrated on another PC brings its calibration along.
+  std::string device_why;
   std::optional<StoredCopy> device_copy;
+  if (std::optional<store::CalibrationRecord> r = read_device_copy(link, device_why)) {
+    device_copy = StoredCopy{std::move(*r), GK_CALIBRATION_SOURCE_DEVICE};
+  }
+  st.device_copy = device_copy.has_value();
   std::optional<StoredCopy> chosen = choose_newer(std::move(host_copy), std::move(device_copy));
-  std::string refused;  // the host file's problem, also when the glove's copy is used instead
+  std::string refused;  // the copies' problems, also when the other copy is used instead
   if (host.error && host.error->code != store::StoreErrorCode::NotFound) {
     refused = host.error->message;
   }
+  if (!device_why.empty()) append_line(refused, device_why);
   if (!chosen) {
     st.message = refused;
     if (host.error) return host.error;
@@ -920,15 +926,27 @@ void Device::calibration_save(const std::optional<std::string> &directory) {
       if (!code) code = store::to_gk_result(error->code);
       continue;
     }
-    // The glove's own copy (device_copy.hpp) is written here too, after the host file.
+    // The glove's own copy, after the host file: a glove that cannot take it (a recording, no
+    // flash, a refusal) still has the host file, and the message says why.
     saved_any = true;
+    std::string device_why;
+    const bool on_glove = l->answers_commands() && write_device_copy(*l, record, device_why);
+    if (on_glove) {
+      st.device_copy = true;
+    } else if (l->answers_commands()) {
+      util::log_warning("{}: the {} glove's own copy was not written: {}", l->describe(),
+                        side_name(l->side()), device_why);
+    }
     st.path = store.path_for(record.serial, record.side);
     if (has_units) st.source = GK_CALIBRATION_SOURCE_HOST_FILE;
     if (record.pose) st.pose_source = GK_CALIBRATION_SOURCE_HOST_FILE;
     st.unsaved = false;
     st.message.clear();
-    util::log_info("{}: {} glove calibration saved to {}", l->describe(), side_name(l->side()),
-                   st.path.string());
+    if (!on_glove && l->answers_commands()) {
+      st.message = fmt::format("the glove's own copy was not written: {}", device_why);
+    }
+    util::log_info("{}: {} glove calibration saved to {}{}", l->describe(), side_name(l->side()),
+                   st.path.string(), on_glove ? " and to the glove" : "");
   }
   if (code) util::raise(*code, "{}", errors);
   if (!saved_any) {
@@ -972,11 +990,16 @@ void Device::calibration_reset(const std::optional<std::string> &directory) {
   std::optional<gk_result> code;
   for (auto &l : links_) {
     reset_side_locked(*l);
+    // The glove's own copy goes too, or it would come back at the next open.
+    if (const DeviceCopyResult cleared = clear_device_copy(*l);
+        !cleared.ok() && cleared.status != DeviceCopyStatus::NotAsked) {
+      append_line(errors, cleared.message);
+      if (!code) code = GK_ERROR_IO;
+    }
     const std::string serial = l->info().serial;
     if (serial.empty()) continue;
     stored_[static_cast<std::size_t>(l->side())].path =
         store.path_for(serial, to_skeleton_side(l->side()));
-    // The glove's own copy (device_copy.hpp) is retired here too.
     if (auto error = store.reset(serial, to_skeleton_side(l->side()));
         error && error->code != store::StoreErrorCode::NotFound) {
       append_line(errors, error->message);
