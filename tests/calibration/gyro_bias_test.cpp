@@ -2,6 +2,8 @@
 // 2 s at rest, and a changed bias followed at the next rest.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <vector>
@@ -21,6 +23,8 @@ struct GyroStream {
   double rate_hz = 200;
   Eigen::Vector3d bias_rad_s;
   Eigen::Quaterniond q_world_from_imu = Eigen::Quaterniond::Identity();
+  /// Rate while not "moving": zero (still) or a slow turn below the rest detector's 2 deg/s gate.
+  Eigen::Vector3d slow_rad_s = Eigen::Vector3d::Zero();
   Rng rng;
   double t = 0;
   explicit GyroStream(unsigned seed) : rng(seed) {
@@ -28,11 +32,13 @@ struct GyroStream {
   }
   void sample(bool moving, Eigen::Vector3d &gyro, Eigen::Vector3d &accel) {
     const double dt = 1.0 / rate_hz;
-    Eigen::Vector3d w = Eigen::Vector3d::Zero();
+    Eigen::Vector3d w = slow_rad_s;
     if (moving) {
       w = Eigen::Vector3d(60 * std::sin(2.1 * t), 45 * std::sin(1.7 * t + 1),
                           50 * std::cos(1.3 * t)) *
           kDeg;
+    }
+    if (w.norm() > 0.0) {
       q_world_from_imu =
           (q_world_from_imu * Eigen::Quaterniond(Eigen::AngleAxisd(w.norm() * dt, w.normalized())))
               .normalized();
@@ -139,6 +145,76 @@ TEST(GyroBias, SmallDriftBlendsInsteadOfRestarting) {
   EXPECT_LT((est.bias_rad_s() - stream.bias_rad_s).norm() / kDeg, 0.05);
 }
 
+// Unit axis horizontal in the IMU frame of the stream's current orientation.
+Eigen::Vector3d horizontal_imu_axis(const GyroStream &stream) {
+  const Eigen::Vector3d up_imu = stream.q_world_from_imu.conjugate() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d any =
+      std::fabs(up_imu.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  return up_imu.cross(any).normalized();
+}
+
+TEST(GyroBias, SlowTurnBelowTheRestGateIsNotTakenForABiasChange) {
+  // A resting arm sways at 1-3 deg/s (the simulator's `rest` block), and a smooth move ends with
+  // seconds below 2 deg/s: the rest gates pass both. Such a window mean must not replace a known
+  // bias (it did: the pipeline evaluation's seeds 3 and 4 learned 2 deg/s "biases" and lost
+  // 5-8 deg of tilt). Two cases: a steady 1.5 deg/s turn and a 0.15 Hz sway of 1.6 deg/s peak
+  // rate, both about an axis that is horizontal at the start.
+  for (int sway = 0; sway < 2; ++sway) {
+    GyroStream stream(11);
+    stream.rate_hz = 100;
+    GyroBiasEstimator est(params_at(stream.rate_hz));
+    Eigen::Vector3d g, a;
+    for (int i = 0; i < 300; ++i) {  // 3 s still: the bias is learned
+      stream.sample(false, g, a);
+      est.update(g, a);
+    }
+    for (int i = 0; i < 100; ++i) {  // 1 s of motion
+      stream.sample(true, g, a);
+      est.update(g, a);
+    }
+    const Eigen::Vector3d axis = horizontal_imu_axis(stream);
+    int rest_samples = 0;
+    double worst_dps = 0.0;
+    for (int i = 0; i < 1000; ++i) {  // 10 s of slow turning
+      const double t_s = i / stream.rate_hz;
+      const double rate_dps =
+          sway ? 1.6 * std::cos(2.0 * 3.14159265358979323846 * 0.15 * t_s) : 1.5;
+      stream.slow_rad_s = axis * rate_dps * kDeg;
+      stream.sample(false, g, a);
+      rest_samples += est.update(g, a) ? 1 : 0;
+      worst_dps = std::max(worst_dps, (est.bias_rad_s() - stream.bias_rad_s).norm() / kDeg);
+    }
+    std::printf(
+        "[figure] %s: %d of 1000 samples passed the rest gates, worst bias error "
+        "%.4f deg/s\n",
+        sway ? "0.15 Hz sway" : "steady 1.5 deg/s turn", rest_samples, worst_dps);
+    EXPECT_GT(rest_samples, 100) << "the case must pass the rest gates to test anything";
+    EXPECT_LT(worst_dps, 0.05);
+  }
+}
+
+TEST(GyroBias, ChangeAboutTheVerticalIsKeptOut) {
+  // A bias change along the vertical turns no gravity: at rest it looks exactly like a slow turn
+  // about the vertical, so the old estimate is kept (it is followed at a rest in another
+  // orientation, see RestDetectedMidStreamAndChangedBiasFollowed).
+  GyroStream stream(12);
+  stream.rate_hz = 100;
+  GyroBiasEstimator est(params_at(stream.rate_hz));
+  Eigen::Vector3d g, a;
+  for (int i = 0; i < 300; ++i) {
+    stream.sample(false, g, a);
+    est.update(g, a);
+  }
+  const Eigen::Vector3d before = est.bias_rad_s();
+  const Eigen::Vector3d up_imu = stream.q_world_from_imu.conjugate() * Eigen::Vector3d::UnitZ();
+  stream.bias_rad_s += up_imu * (1.0 * kDeg);
+  for (int i = 0; i < 300; ++i) {
+    stream.sample(false, g, a);
+    EXPECT_TRUE(est.update(g, a) || i < 60) << i;  // still at rest, within 2 deg/s of the bias
+  }
+  EXPECT_LT((est.bias_rad_s() - before).norm() / kDeg, 0.02);
+}
+
 TEST(GyroBias, WorksAt1kHz) {
   GyroStream stream(3);
   stream.rate_hz = 1000;
@@ -174,6 +250,9 @@ TEST(GyroBias, RejectsBadParams) {
   EXPECT_THROW(GyroBiasEstimator{p}, std::invalid_argument);
   p = {};
   p.rest.window_s = -1;
+  EXPECT_THROW(GyroBiasEstimator{p}, std::invalid_argument);
+  p = {};
+  p.jump_confirm_s = 0;
   EXPECT_THROW(GyroBiasEstimator{p}, std::invalid_argument);
 }
 

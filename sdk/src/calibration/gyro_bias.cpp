@@ -1,5 +1,7 @@
 #include "calibration/gyro_bias.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -58,6 +60,11 @@ Eigen::Vector3d RestDetector::window_gyro_mean() const {
   return state_.gyro_sum / static_cast<double>(state_.filled);
 }
 
+Eigen::Vector3d RestDetector::window_accel_mean() const {
+  if (state_.filled == 0) return Eigen::Vector3d::Zero();
+  return state_.accel_sum / static_cast<double>(state_.filled);
+}
+
 bool RestDetector::update(const Eigen::Vector3d &gyro_rad_s, const Eigen::Vector3d &accel_m_s2,
                           const Eigen::Vector3d &gyro_bias_rad_s, double rate_threshold_rad_s) {
   if (!gyro_rad_s.allFinite() || !accel_m_s2.allFinite()) {
@@ -107,10 +114,13 @@ GyroBiasEstimator::GyroBiasEstimator(const GyroBiasParams &params)
     : params_(params), detector_(params.rest) {
   if (!(params.tau_s > 0.0) || !std::isfinite(params.tau_s) ||
       !(params.max_initial_bias_rad_s > 0.0) || !(params.jump_threshold_rad_s > 0.0) ||
+      !(params.jump_confirm_s > 0.0) || !std::isfinite(params.jump_confirm_s) ||
       !params.initial_bias_rad_s.allFinite()) {
-    throw std::invalid_argument("GyroBiasParams: tau, thresholds must be positive, bias finite");
+    throw std::invalid_argument(
+        "GyroBiasParams: tau, thresholds and confirm time must be positive, bias finite");
   }
   max_weight_ = std::max(1.0, params.tau_s * params.rest.sample_rate_hz);
+  confirm_samples_ = std::max(1.0, params.jump_confirm_s * params.rest.sample_rate_hz);
   reset();
 }
 
@@ -132,29 +142,76 @@ bool GyroBiasEstimator::update(const Eigen::Vector3d &gyro_rad_s,
   const bool rest = detector_.update(gyro_rad_s, accel_m_s2, state_.bias_rad_s, rate_threshold);
   if (!rest) {
     state_.was_at_rest = false;
+    state_.candidate_samples = 0.0;  // a candidate must hold over one unbroken rest
     return false;
   }
-  if (!state_.was_at_rest) {
-    // Rest onset: the whole window behind us is quiet. eq. (9): its mean is a bias measurement.
-    ++state_.rest_periods;
-    const Eigen::Vector3d window_mean = detector_.window_gyro_mean();
-    const double window_n = static_cast<double>(detector_.coefficients().window_samples);
-    if (!state_.known || (window_mean - state_.bias_rad_s).norm() > params_.jump_threshold_rad_s) {
-      state_.bias_rad_s = window_mean;
-      state_.weight = std::min(window_n, max_weight_);
-    } else {
-      state_.weight = std::min(state_.weight + window_n, max_weight_);
-      state_.bias_rad_s += (window_mean - state_.bias_rad_s) * (window_n / state_.weight);
-    }
+  const bool onset = !state_.was_at_rest;
+  state_.was_at_rest = true;
+  if (onset) ++state_.rest_periods;
+  // eq. (9): the mean rate over a quiet window is a bias measurement.
+  const Eigen::Vector3d window_mean = detector_.window_gyro_mean();
+  const double window_n = static_cast<double>(detector_.coefficients().window_samples);
+  if (!state_.known) {
+    // No estimate to protect: the first rest's window is the estimate.
+    state_.bias_rad_s = window_mean;
+    state_.weight = std::min(window_n, max_weight_);
     state_.known = true;
-    state_.was_at_rest = true;
     state_.rest_samples += detector_.coefficients().window_samples;
     return true;
   }
-  // Growing-memory mean, then fading memory with time constant tau_s.
-  state_.weight = std::min(state_.weight + 1.0, max_weight_);
-  state_.bias_rad_s += (gyro_rad_s - state_.bias_rad_s) / state_.weight;
-  ++state_.rest_samples;
+  if ((window_mean - state_.bias_rad_s).norm() <= params_.jump_threshold_rad_s) {
+    state_.candidate_samples = 0.0;
+    if (onset) {
+      // The whole window behind the onset is quiet: blend it in.
+      state_.weight = std::min(state_.weight + window_n, max_weight_);
+      state_.bias_rad_s += (window_mean - state_.bias_rad_s) * (window_n / state_.weight);
+      state_.rest_samples += detector_.coefficients().window_samples;
+    } else {
+      // Growing-memory mean, then fading memory with time constant tau_s.
+      state_.weight = std::min(state_.weight + 1.0, max_weight_);
+      state_.bias_rad_s += (gyro_rad_s - state_.bias_rad_s) / state_.weight;
+      ++state_.rest_samples;
+    }
+    return true;
+  }
+  // The window deviates: a changed bias or a slow turn. Collect the samples as a candidate and
+  // keep the old estimate until the candidate is confirmed (jump_confirm_s).
+  const Eigen::Vector3d accel_mean = detector_.window_accel_mean();
+  if (state_.candidate_samples == 0.0) {
+    state_.candidate_sum_rad_s = window_mean * window_n;
+    state_.candidate_samples = window_n;
+    state_.candidate_accel_m_s2 = accel_mean;
+  } else {
+    state_.candidate_sum_rad_s += gyro_rad_s;
+    state_.candidate_samples += 1.0;
+  }
+  if (state_.candidate_samples >= confirm_samples_) {
+    const Eigen::Vector3d candidate = state_.candidate_sum_rad_s / state_.candidate_samples;
+    // Rotation over the stretch if the old bias were right, rad (small angle).
+    const double stretch_s = state_.candidate_samples / params_.rest.sample_rate_hz;
+    const Eigen::Vector3d theta_old = (candidate - state_.bias_rad_s) * stretch_s;
+    const Eigen::Vector3d u0 = state_.candidate_accel_m_s2.normalized();
+    // How far gravity would have turned in the IMU frame, with a floor: the horizontal part of
+    // the deviation must itself be worth a jump, not the noise of a vertical one.
+    const double predicted_rad = theta_old.cross(u0).norm();
+    const double observed_rad =
+        std::atan2(u0.cross(accel_mean).norm(), std::max(u0.dot(accel_mean), 0.0));
+    if ((window_mean - candidate).norm() <= params_.jump_threshold_rad_s &&
+        predicted_rad > 0.5 * params_.jump_threshold_rad_s * stretch_s &&
+        observed_rad < 0.5 * predicted_rad) {
+      // Constant, and gravity did not turn with it: the bias has changed; restart from it.
+      state_.bias_rad_s = candidate;
+      state_.weight = std::min(state_.candidate_samples, max_weight_);
+      state_.rest_samples += static_cast<std::uint64_t>(state_.candidate_samples);
+      state_.candidate_samples = 0.0;
+      return true;
+    }
+    // A slow turn (or one about the vertical, which gravity cannot tell): start over from the
+    // latest window.
+    state_.candidate_sum_rad_s = window_mean * window_n;
+    state_.candidate_samples = window_n;
+    state_.candidate_accel_m_s2 = accel_mean;
+  }
   return true;
 }
 

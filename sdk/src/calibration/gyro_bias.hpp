@@ -77,6 +77,8 @@ class RestDetector {
   bool at_rest() const { return state_.at_rest; }
   /// Mean of the gyro over the current window, rad/s (the window is all rest when at_rest()).
   Eigen::Vector3d window_gyro_mean() const;
+  /// Mean of the accelerometer over the current window, m/s^2.
+  Eigen::Vector3d window_accel_mean() const;
   const RestStatistics &statistics() const { return stats_; }
   const RestDetectorParams &params() const { return params_; }
   const RestDetectorCoefficients &coefficients() const { return coeffs_; }
@@ -101,10 +103,23 @@ struct GyroBiasParams {
   /// Largest bias expected before any rest was seen, rad/s (MPU9250 zero-rate offset tolerance:
   /// +-5 deg/s). Used as the rest detector's rate threshold until the first estimate exists.
   double max_initial_bias_rad_s = 5.0 * 3.14159265358979323846 / 180.0;
-  /// At the start of a rest period, a window mean this far from the estimate means the bias has
-  /// changed (temperature step, power cycle): the average restarts from the window mean instead of
-  /// blending with the old value, rad/s. Default 0.1 deg/s, ~4 sigma of a 0.25 s window mean.
+  /// A rest window whose mean is this far from the estimate is not blended in, rad/s. Either the
+  /// bias has changed (temperature step, power cycle) or the unit turns slowly: the gates pass a
+  /// steady turn below gyro_rate_threshold_rad_s (the sway of a resting arm, the tail of a smooth
+  /// move), and one window cannot tell the two apart. Default 0.1 deg/s, ~4 sigma of a 0.25 s
+  /// window mean.
   double jump_threshold_rad_s = 0.1 * 3.14159265358979323846 / 180.0;
+  /// Such a deviating mean replaces the estimate only after the unit stayed at rest this long
+  /// with it, s, and only when (1) the latest window still agrees with the mean of that whole
+  /// stretch (within jump_threshold_rad_s): a changed bias is constant, a slow turn mostly is not;
+  /// and (2) the accelerometer says the unit did not turn: the gyro with the old bias integrates
+  /// to a rotation theta over the stretch, which would have turned gravity in the IMU frame by
+  /// |theta x u| (u its direction); the direction of the mean accelerometer (first window against
+  /// the latest) must have moved by less than half of that, and that turn must exceed what half
+  /// of jump_threshold_rad_s gives over the stretch. A deviation about the vertical turns
+  /// no gravity and cannot be told from a slow turn about it: it is not adopted (the unit rests in
+  /// other orientations later). Until then the old estimate is kept.
+  double jump_confirm_s = 1.0;
   /// Bias before the first rest, rad/s (e.g. from a stored calibration).
   Eigen::Vector3d initial_bias_rad_s = Eigen::Vector3d::Zero();
   /// Whether initial_bias_rad_s is trusted (tight rate threshold from the start).
@@ -119,6 +134,12 @@ struct GyroBiasState {
   bool was_at_rest = false;        ///< rest flag of the previous sample
   std::uint64_t rest_samples = 0;  ///< rest samples used so far
   std::uint32_t rest_periods = 0;  ///< rest periods seen so far
+  /// Candidate new bias (GyroBiasParams::jump_confirm_s): sum and count of the rest samples whose
+  /// window mean deviates from bias_rad_s, since the deviation began (0: no candidate).
+  Eigen::Vector3d candidate_sum_rad_s = Eigen::Vector3d::Zero();
+  double candidate_samples = 0.0;
+  /// Mean accelerometer of the window the candidate began with, m/s^2.
+  Eigen::Vector3d candidate_accel_m_s2 = Eigen::Vector3d::Zero();
 };
 
 /// Per-unit online gyro bias (eq. 9) on calibrated gyro and accel. One instance per unit; 36 run
@@ -128,7 +149,8 @@ class GyroBiasEstimator {
   explicit GyroBiasEstimator(const GyroBiasParams &params = {});
 
   /// Feeds one sample (gyro in rad/s, accel in m/s^2, both already converted and calibrated);
-  /// returns true if the unit is at rest and the bias was updated.
+  /// returns true if the unit is at rest: its sample went into the estimate, or into a candidate
+  /// new bias not confirmed yet (GyroBiasParams::jump_confirm_s).
   bool update(const Eigen::Vector3d &gyro_rad_s, const Eigen::Vector3d &accel_m_s2);
 
   /// gyro minus the current bias estimate, rad/s.
@@ -145,7 +167,8 @@ class GyroBiasEstimator {
 
  private:
   GyroBiasParams params_;
-  double max_weight_ = 1.0;  // tau_s * rate (derived)
+  double max_weight_ = 1.0;       // tau_s * rate (derived)
+  double confirm_samples_ = 1.0;  // jump_confirm_s * rate (derived)
   RestDetector detector_;
   GyroBiasState state_;
 };
