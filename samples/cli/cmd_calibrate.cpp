@@ -330,30 +330,47 @@ std::string side_summary(const SideView &v) {
 }
 
 /// The live view on a terminal: a bar per side and, for the per-unit steps, every unit's
-/// progress with a mark when done (the pose holds are whole-side events: every unit of a side
-/// shows the same figure, so the pose step shows the side's hint instead).
-std::string live_block(const std::vector<SideView> &views, double elapsed_s, double timeout_s) {
+/// progress with a mark when done; the sensor step adds each unit's sphere coverage of the
+/// accelerometer and magnetometer and its sample count (gk_calibration_get_unit_detail). The pose
+/// holds are whole-side events: every unit of a side shows the same figure, so the pose step
+/// shows the side's hint instead.
+std::string live_block(const gk_device *device, const std::vector<SideView> &views,
+                       double elapsed_s, double timeout_s) {
   std::string out;
+  bool sensors = false;
   for (const SideView &v : views) {
     out += fmt::format("{:>5} {} {:3.0f} %  {}\n", side_name(v.side), bar(v.status.progress),
                        v.status.progress * 100.0f, side_summary(v));
     if (v.status.kind == GK_CALIBRATION_POSE) continue;
-    for (int row = 0; row < GK_UNITS_PER_SIDE / 3; ++row) {
+    sensors = sensors || v.status.kind == GK_CALIBRATION_SENSORS;
+    const int columns = v.status.kind == GK_CALIBRATION_SENSORS ? 2 : 3;
+    const int rows = (GK_UNITS_PER_SIDE + columns - 1) / columns;
+    for (int row = 0; row < rows; ++row) {
       out += ' ';
-      for (int col = 0; col < 3; ++col) {
-        const int u = col * (GK_UNITS_PER_SIDE / 3) + row;
+      for (int col = 0; col < columns; ++col) {
+        const int u = col * rows + row;
+        if (u >= GK_UNITS_PER_SIDE) break;
+        const auto segment = static_cast<gk_segment>(u);
         const gk_calibration_unit_status &us = v.status.units[u];
         const bool missing = (v.missing_mask & (1u << u)) != 0;
-        out += fmt::format(
-            "{}{:<19} {}", col == 0 ? "" : " ", gk_segment_name(static_cast<gk_segment>(u)),
+        std::string cell =
             missing ? " --- "
-                    : fmt::format("{:3.0f}%{}", us.progress * 100.0f, us.done ? '*' : ' '));
+                    : fmt::format("{:3.0f}%{}", us.progress * 100.0f, us.done ? '*' : ' ');
+        gk_calibration_unit_detail d{};
+        d.struct_size = sizeof d;
+        if (!missing && v.status.kind == GK_CALIBRATION_SENSORS &&
+            gk_calibration_get_unit_detail(device, v.side, segment, &d) == GK_OK) {
+          cell += fmt::format(" a{:3.0f}% m{:3.0f}% {:>6}", d.accel_coverage * 100.0f,
+                              d.mag_coverage * 100.0f, d.samples);
+        }
+        out += fmt::format("{}{:<19} {}", col == 0 ? "" : "  ", gk_segment_name(segment), cell);
       }
       out += '\n';
     }
   }
-  out += fmt::format("{:.0f} s of at most {:.0f} s; * = unit done; Ctrl-C cancels\n", elapsed_s,
-                     timeout_s);
+  out += fmt::format(
+      "{:.0f} s of at most {:.0f} s; * = unit done; {}Ctrl-C cancels\n", elapsed_s, timeout_s,
+      sensors ? "a/m = sphere covered by accelerometer/magnetometer, then samples; " : "");
   return out;
 }
 
@@ -391,7 +408,7 @@ Outcome watch(gk_device *device, StepWatch &w, std::vector<SideView> &views, dou
   int64_t next_draw_ns = 0;
   int drawn_lines = 0;
   const auto draw = [&](double elapsed_s) {
-    std::string block = live_block(views, elapsed_s, timeout_s);
+    std::string block = live_block(device, views, elapsed_s, timeout_s);
     // Back to the first line of the previous block and clear below: the block refreshes in place.
     if (drawn_lines > 0) block = fmt::format("\x1b[{}F\x1b[J", drawn_lines) + block;
     drawn_lines = static_cast<int>(std::count(block.begin(), block.end(), '\n'));
@@ -443,25 +460,12 @@ Outcome watch(gk_device *device, StepWatch &w, std::vector<SideView> &views, dou
   }
 }
 
-/// The residual of a unit in the step's own unit (gk_calibration_unit_result::residual).
-std::string residual_text(gk_calibration_kind kind, float residual) {
-  switch (kind) {
-    case GK_CALIBRATION_SENSORS:
-      return fmt::format("{:.2f} % g",
-                         residual * 100.0f);  // accel ellipsoid residual, fraction of g
-    case GK_CALIBRATION_GYRO_BIAS:
-      return fmt::format("{:.4f} deg/s", residual * kRadToDeg);  // bias standard error
-    default:
-      return fmt::format("{:.2f} deg", residual * kRadToDeg);  // the two holds' disagreement
-  }
-}
-
-/// The result table of one step: a block per side, a row per unit.
-void print_report(const gk_calibration_report &report, const std::vector<SideView> &views) {
-  const bool sensors = report.kind == GK_CALIBRATION_SENSORS;
-  const char *residual_head = report.kind == GK_CALIBRATION_SENSORS     ? "accel residual"
-                              : report.kind == GK_CALIBRATION_GYRO_BIAS ? "bias std error"
-                                                                        : "pose mismatch";
+/// The result table of one step: a block per side, a row per unit. The sensor step shows both
+/// ellipsoid residuals, the sphere coverage after calibration and the gyro bias; the gyro-bias
+/// step the bias and its standard error (gk_calibration_get_unit_detail); the pose step how far
+/// the two holds disagree about each unit's mounting.
+void print_report(gk_device *device, const gk_calibration_report &report,
+                  const std::vector<SideView> &views) {
   for (const SideView &v : views) {
     const auto s = static_cast<size_t>(v.side);
     if (report.side_present[s] == 0) continue;
@@ -469,16 +473,48 @@ void print_report(const gk_calibration_report &report, const std::vector<SideVie
     for (const gk_calibration_unit_result &u : report.units[s]) accepted += u.accepted ? 1 : 0;
     fmt::print("{} glove: {} of {} units accepted\n", side_name(v.side), accepted,
                GK_UNITS_PER_SIDE);
-    // The report has no coverage figure: the sensor step shows what each unit had collected
-    // towards done (its live status, 0..100 %) when the run was finished.
-    fmt::print("  {:<20} {:<9}{} {:>14}  {}\n", "unit", "result", sensors ? "  collected" : "",
-               residual_head, "why not");
+    switch (report.kind) {
+      case GK_CALIBRATION_SENSORS:
+        fmt::print("  {:<20} {:<9} {:>9} {:>9} {:>9} {:>9} {:>11}  {}\n", "unit", "result",
+                   "accel res", "mag res", "accel cov", "mag cov", "gyro bias", "why not");
+        break;
+      case GK_CALIBRATION_GYRO_BIAS:
+        fmt::print("  {:<20} {:<9} {:>11} {:>14}  {}\n", "unit", "result", "gyro bias",
+                   "bias std error", "why not");
+        break;
+      default:
+        fmt::print("  {:<20} {:<9} {:>14}  {}\n", "unit", "result", "pose mismatch", "why not");
+        break;
+    }
     for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) {
       const gk_calibration_unit_result &r = report.units[s][u];
-      fmt::print("  {:<20} {:<9}{} {:>14}  {}\n", gk_segment_name(static_cast<gk_segment>(u)),
-                 r.accepted ? "accepted" : "REFUSED",
-                 sensors ? fmt::format("  {:>7.0f} %", v.status.units[u].progress * 100.0f) : "",
-                 residual_text(report.kind, r.residual), r.reason);
+      const auto segment = static_cast<gk_segment>(u);
+      gk_calibration_unit_detail d{};
+      d.struct_size = sizeof d;
+      check(gk_calibration_get_unit_detail(device, v.side, segment, &d),
+            "gk_calibration_get_unit_detail");
+      const double bias_dps =
+          std::sqrt(static_cast<double>(d.gyro_bias_rad_s[0]) * d.gyro_bias_rad_s[0] +
+                    static_cast<double>(d.gyro_bias_rad_s[1]) * d.gyro_bias_rad_s[1] +
+                    static_cast<double>(d.gyro_bias_rad_s[2]) * d.gyro_bias_rad_s[2]) *
+          kRadToDeg;
+      const char *result = r.accepted ? "accepted" : "REFUSED";
+      switch (report.kind) {
+        case GK_CALIBRATION_SENSORS:
+          fmt::print(
+              "  {:<20} {:<9} {:>5.2f} % g {:>7.2f} % {:>7.0f} % {:>7.0f} % {:>5.2f} deg/s  {}\n",
+              gk_segment_name(segment), result, d.accel_residual * 100.0f, d.mag_residual * 100.0f,
+              d.result_accel_coverage * 100.0f, d.result_mag_coverage * 100.0f, bias_dps, r.reason);
+          break;
+        case GK_CALIBRATION_GYRO_BIAS:
+          fmt::print("  {:<20} {:<9} {:>5.2f} deg/s {:>8.4f} deg/s  {}\n", gk_segment_name(segment),
+                     result, bias_dps, d.gyro_bias_std_rad_s * kRadToDeg, r.reason);
+          break;
+        default:
+          fmt::print("  {:<20} {:<9} {:>10.2f} deg  {}\n", gk_segment_name(segment), result,
+                     r.residual * kRadToDeg, r.reason);
+          break;
+      }
     }
   }
   if (report.kind == GK_CALIBRATION_POSE && report.ok) {
@@ -536,7 +572,7 @@ void run_step(gk_device *device, const Step &step, int number, int count, const 
     }
     gk_calibration_report report{};
     const bool ok = run.finish(report);
-    print_report(report, views);
+    print_report(device, report, views);
     if (ok) {
       fmt::print("{}: accepted and applied\n", step.title);
       return;

@@ -70,6 +70,24 @@ inline std::string_view trim(std::string_view s) {
   return s;
 }
 
+// Splits a line at commas into trimmed fields; returns the field count (fields beyond N are
+// counted, not stored), so that a caller can say "expected N fields, found M".
+template <std::size_t N>
+std::size_t split_fields(std::string_view line, std::array<std::string_view, N> &fields) {
+  std::size_t n = 0;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    const std::string_view f =
+        trim(line.substr(start, comma == std::string_view::npos ? line.npos : comma - start));
+    if (n < N) fields[n] = f;
+    ++n;
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return n;
+}
+
 // Column slots in ImuRow order.
 enum Slot : int {
   kT = 0,

@@ -1,6 +1,8 @@
 // Pose CSV reader and writer (docs/formats.md "Pose CSV").
 #include "common/pose_csv.hpp"
 
+#include "common/imu_csv.hpp"
+
 #include <fmt/format.h>
 
 #include <charconv>
@@ -18,13 +20,7 @@ namespace {
 constexpr std::array<std::string_view, 10> kColumns = {"t_s",  "side", "joint", "px_m", "py_m",
                                                        "pz_m", "qw",   "qx",    "qy",   "qz"};
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) {
-    s.remove_suffix(1);
-  }
-  return s;
-}
+using imu_csv::detail::trim;
 
 // A decimal number; std::from_chars takes exponents but not a leading '+'. NaN and infinities
 // parse here and are refused by the caller with a message naming the column.
@@ -34,22 +30,6 @@ bool parse_number(std::string_view field, double &out) {
   const char *last = field.data() + field.size();
   const auto [ptr, ec] = std::from_chars(field.data(), last, out);
   return ec == std::errc() && ptr == last;
-}
-
-// Splits a line at commas into exactly kColumns.size() fields; returns the field count found.
-std::size_t split(std::string_view line, std::array<std::string_view, kColumns.size()> &fields) {
-  std::size_t n = 0;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    const std::string_view f =
-        trim(line.substr(start, comma == std::string_view::npos ? line.npos : comma - start));
-    if (n < fields.size()) fields[n] = f;
-    ++n;
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return n;
 }
 
 }  // namespace
@@ -109,7 +89,7 @@ PoseFile parse(std::string_view text, const std::string &source) {
   } while (trim(line).empty());
   std::array<std::string_view, kColumns.size()> fields{};
   {
-    const std::size_t n = split(line, fields);
+    const std::size_t n = imu_csv::detail::split_fields(line, fields);
     for (std::size_t c = 0; c < kColumns.size(); ++c) {
       if (c >= n || fields[c] != kColumns[c]) {
         throw PoseCsvError(source, line_no,
@@ -132,7 +112,7 @@ PoseFile parse(std::string_view text, const std::string &source) {
   SidePose *open = nullptr;
   while (next_line(line)) {
     if (trim(line).empty()) continue;
-    const std::size_t n = split(line, fields);
+    const std::size_t n = imu_csv::detail::split_fields(line, fields);
     if (n != kColumns.size()) {
       throw PoseCsvError(source, line_no,
                          fmt::format("{} fields, a pose CSV row has {}", n, kColumns.size()));

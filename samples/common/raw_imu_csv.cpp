@@ -22,22 +22,6 @@ constexpr double kMaxAbsTime_s = 1e12;
 
 using imu_csv::detail::trim;
 
-// Splits a line at commas; returns the field count (fields beyond kColumns are counted only).
-std::size_t split(std::string_view line, std::array<std::string_view, kColumns> &fields) {
-  std::size_t n = 0;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    const std::string_view f =
-        trim(line.substr(start, comma == std::string_view::npos ? line.npos : comma - start));
-    if (n < fields.size()) fields[n] = f;
-    ++n;
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return n;
-}
-
 int unit_from_name(std::string_view name) {
   for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) {
     if (name == gk_segment_name(static_cast<gk_segment>(u))) return u;
@@ -156,7 +140,7 @@ ImuFile parse(std::istream &in, const std::string &source) {
     ++line_no;
     const std::string_view line = trim(text);
     if (line.empty()) continue;
-    const std::size_t n = split(line, fields);
+    const std::size_t n = imu_csv::detail::split_fields(line, fields);
     if (n != kColumns) {
       throw fail(line_no, fmt::format("{} columns, expected {} ({})", n, kColumns, kHeader));
     }

@@ -329,9 +329,32 @@ TEST_F(PoseApi, ARefusedSensorCalibrationNamesTheUnitsAndChangesNothing) {
   EXPECT_EQ(st.kind, GK_CALIBRATION_SENSORS);
   EXPECT_EQ(st.done, 0u);
   EXPECT_GT(st.frames, 0u);
+  // Per unit in detail: samples and rest taken, but a glove that never turns covers one
+  // direction of the sphere only; no finished run yet.
+  gk_calibration_unit_detail d{};
+  EXPECT_EQ(gk_calibration_get_unit_detail(device_, GK_SIDE_RIGHT, GK_SEGMENT_HAND, &d),
+            GK_ERROR_INVALID_ARGUMENT);  // struct_size
+  d.struct_size = sizeof d;
+  EXPECT_EQ(gk_calibration_get_unit_detail(device_, GK_SIDE_LEFT, GK_SEGMENT_HAND, &d),
+            GK_ERROR_NOT_FOUND);
+  EXPECT_EQ(gk_calibration_get_unit_detail(device_, GK_SIDE_RIGHT, static_cast<gk_segment>(18), &d),
+            GK_ERROR_INVALID_ARGUMENT);
+  ASSERT_EQ(gk_calibration_get_unit_detail(device_, GK_SIDE_RIGHT, GK_SEGMENT_HAND, &d), GK_OK);
+  EXPECT_EQ(d.kind, GK_CALIBRATION_SENSORS);
+  EXPECT_EQ(d.segment, GK_SEGMENT_HAND);
+  EXPECT_GT(d.samples, 700u);
+  EXPECT_GT(d.rest_samples, 0u);
+  EXPECT_GT(d.accel_coverage, 0.0f);
+  EXPECT_LT(d.accel_coverage, 0.25f);
+  EXPECT_EQ(d.done, 0u);
+  EXPECT_EQ(d.result_kind, GK_CALIBRATION_NONE);
   gk_calibration_report report{};
   report.struct_size = sizeof report;
   EXPECT_EQ(gk_calibration_finish(device_, &report), GK_ERROR_CALIBRATION_FAILED);
+  ASSERT_EQ(gk_calibration_get_unit_detail(device_, GK_SIDE_RIGHT, GK_SEGMENT_HAND, &d), GK_OK);
+  EXPECT_EQ(d.result_kind, GK_CALIBRATION_SENSORS);  // the refused attempt, with its reason
+  EXPECT_EQ(d.accepted, 0u);
+  EXPECT_STREQ(d.reason, report.units[GK_SIDE_RIGHT][GK_SEGMENT_HAND].reason);
   EXPECT_NE(last_error().find("right side"), std::string::npos) << last_error();
   EXPECT_EQ(report.ok, 0u);
   EXPECT_EQ(report.kind, GK_CALIBRATION_SENSORS);
@@ -387,6 +410,16 @@ TEST_F(PoseApi, AGyroBiasRunOnAStillGloveIsAppliedWithoutClaimingAFullCalibratio
   report.struct_size = sizeof report;
   ASSERT_EQ(gk_calibration_finish(device_, &report), GK_OK) << last_error();
   EXPECT_EQ(report.units[GK_SIDE_LEFT][GK_SEGMENT_FOREARM].accepted, 1u);
+  gk_calibration_unit_detail d{};
+  d.struct_size = sizeof d;
+  ASSERT_EQ(gk_calibration_get_unit_detail(device_, GK_SIDE_LEFT, GK_SEGMENT_FOREARM, &d), GK_OK);
+  EXPECT_EQ(d.kind, GK_CALIBRATION_NONE);  // the run is over
+  EXPECT_EQ(d.result_kind, GK_CALIBRATION_GYRO_BIAS);
+  EXPECT_EQ(d.accepted, 1u);
+  EXPECT_FLOAT_EQ(d.gyro_bias_std_rad_s, report.units[GK_SIDE_LEFT][GK_SEGMENT_FOREARM].residual);
+  EXPECT_GT(std::abs(d.gyro_bias_rad_s[0]) + std::abs(d.gyro_bias_rad_s[1]) +
+                std::abs(d.gyro_bias_rad_s[2]),
+            0.0f);  // the simulator's gyros have a bias
   ASSERT_EQ(gk_calibration_get_report(device_, &report), GK_OK);
   EXPECT_EQ(report.kind, GK_CALIBRATION_GYRO_BIAS);
   gk_frame f{};

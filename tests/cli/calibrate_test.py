@@ -72,14 +72,24 @@ def test_wizard_completes():
     for side, _, rows in tables:
         check(sorted(rows) == sorted(SEGMENTS), f"{side}: a row per unit: {sorted(rows)}")
         check(all(" accepted " in r for r in rows.values()), f"{side}: every row accepted")
-    # The sensor step's rows carry what each unit collected and its ellipsoid residual (% of g):
-    # the simulator's scale and bias errors (paper Table 1 sizes) fit to well under 1 % of g.
+    # The sensor step's rows carry both ellipsoid residuals, the sphere coverage after calibration
+    # and the gyro bias: the simulator's scale and bias errors (paper Table 1 sizes) fit to well
+    # under 1 % of g, the coverage is at least the 25 % a fit needs, the bias is a few deg/s.
     for _, _, rows in tables[:2]:
         for unit, row in rows.items():
-            m = re.search(r"accepted\s+(\d+) %\s+([0-9.]+) % g", row)
+            m = re.search(r"accepted\s+([0-9.]+) % g\s+([0-9.]+) %\s+(\d+) %\s+(\d+) %\s+"
+                          r"([0-9.]+) deg/s", row)
             check(m is not None, f"sensor row of {unit}: {row}")
-            check(int(m.group(1)) == 100, f"{unit} collected everything: {row}")
-            check(float(m.group(2)) < 1.0, f"{unit} accel residual: {row}")
+            check(float(m.group(1)) < 1.0, f"{unit} accel residual: {row}")
+            check(float(m.group(2)) < 2.0, f"{unit} mag residual: {row}")
+            check(int(m.group(3)) >= 25 and int(m.group(4)) >= 25, f"{unit} coverage: {row}")
+            check(0.0 < float(m.group(5)) < 20.0, f"{unit} gyro bias: {row}")
+    # The gyro-bias step's rows: the bias and its standard error.
+    for _, _, rows in tables[2:4]:
+        for unit, row in rows.items():
+            m = re.search(r"accepted\s+([0-9.]+) deg/s\s+([0-9.]+) deg/s", row)
+            check(m is not None, f"gyro-bias row of {unit}: {row}")
+            check(float(m.group(2)) < 0.1, f"{unit} bias standard error: {row}")
     # Non-TTY progress: one line per 10 % per side and step, ending at 100 %.
     for side in ("left", "right"):
         marks = re.findall(rf"^\s+{side}\s+(\d+) %", out, re.M)

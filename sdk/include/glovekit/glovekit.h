@@ -944,6 +944,50 @@ GK_API gk_result gk_calibration_cancel(gk_device *device);
 GK_API gk_result gk_calibration_get_report(const gk_device *device,
                                            gk_calibration_report *out_report);
 
+/** @brief One unit's calibration in detail: what the running run has collected, and what the
+ *  last finished sensor or gyro-bias run of its glove found. @since 0.4.0 */
+typedef struct gk_calibration_unit_detail {
+  uint32_t struct_size;     /**< `sizeof(gk_calibration_unit_detail)`, set by the caller. */
+  gk_side side;             /**< Which glove. */
+  gk_segment segment;       /**< Which unit. */
+  gk_calibration_kind kind; /**< The running run's kind, or ::GK_CALIBRATION_NONE. */
+  /* While a run is going (zero otherwise): */
+  float progress;        /**< 0..1 towards done. */
+  uint32_t done;         /**< 1 when the unit has what it needs. */
+  uint32_t samples;      /**< Samples taken: sensors and gyro bias, of the unit; pose, frames. */
+  float accel_coverage;  /**< Sensors: 0..1, share of the sphere's directions the held still
+                              accelerometer has pointed in (a calibration needs 0.25). */
+  float mag_coverage;    /**< Sensors: 0..1, the same for the magnetometer's field direction. */
+  uint32_t rest_samples; /**< Sensors and gyro bias: samples taken while the unit was still. */
+  /* From the last finished sensor or gyro-bias run of this glove (result_kind NONE: none yet): */
+  gk_calibration_kind result_kind; /**< ::GK_CALIBRATION_SENSORS or ::GK_CALIBRATION_GYRO_BIAS. */
+  uint32_t accepted;               /**< 1 if this unit's result was accepted. */
+  float accel_residual; /**< Sensors: accelerometer ellipsoid residual RMS, fraction of g. */
+  float mag_residual;   /**< Sensors: magnetometer ellipsoid residual RMS, fraction of |B|. */
+  float result_accel_coverage; /**< Sensors: accelerometer coverage after calibration, 0..1. */
+  float result_mag_coverage;   /**< Sensors: magnetometer coverage after calibration, 0..1. */
+  float gyro_bias_rad_s[3];    /**< The gyro bias found, rad/s, in the unit's axes. */
+  float gyro_bias_std_rad_s;   /**< Gyro bias: standard error of the bias, rad/s (0: sensors). */
+  char reason[96];             /**< Why the unit was refused, "" when accepted. */
+} gk_calibration_unit_detail;
+
+/**
+ * @brief One unit's calibration in detail, for a wizard's live view and result table: samples,
+ *        sphere coverage and rest of the running run; residuals, coverage and gyro bias of the
+ *        last finished sensor or gyro-bias run.
+ * @param device An open device.
+ * @param side Which glove.
+ * @param segment Which unit.
+ * @param out_detail Receives it; its `struct_size` must be set.
+ * @return ::GK_OK; ::GK_ERROR_NOT_FOUND for a missing side; ::GK_ERROR_INVALID_ARGUMENT for a
+ *         bad segment or struct.
+ * Thread safety: any thread, concurrently with streaming.
+ * @since 0.4.0
+ */
+GK_API gk_result gk_calibration_get_unit_detail(const gk_device *device, gk_side side,
+                                                gk_segment segment,
+                                                gk_calibration_unit_detail *out_detail);
+
 /** @brief Where the active calibration of a glove came from. @since 0.4.0 */
 typedef enum gk_calibration_source {
   /** None: nominal datasheet scales, identity mountings (::GK_UNIT_FLAG_UNCALIBRATED). */

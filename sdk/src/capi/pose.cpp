@@ -125,6 +125,25 @@ GK_API gk_result gk_calibration_get_status(const gk_device *device, gk_side side
   });
 }
 
+GK_API gk_result gk_calibration_get_unit_detail(const gk_device *device, gk_side side,
+                                                gk_segment segment,
+                                                gk_calibration_unit_detail *out_detail) {
+  return guard("gk_calibration_get_unit_detail", [&] {
+    const char *fn = "gk_calibration_get_unit_detail";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (gk_result r = check_out(fn, "out_detail", out_detail); r != GK_OK) return r;
+    const auto u = static_cast<std::int64_t>(segment);
+    if (u < 0 || u >= GK_UNITS_PER_SIDE) {
+      return failf(GK_ERROR_INVALID_ARGUMENT, "{}: segment {} is not 0..{}", fn, u,
+                   GK_UNITS_PER_SIDE - 1);
+    }
+    const gk::device::Link *link = nullptr;
+    if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
+    device->engine->calibration_unit_detail(side, static_cast<std::size_t>(u), *out_detail);
+    return GK_OK;
+  });
+}
+
 GK_API gk_result gk_calibration_finish(gk_device *device, gk_calibration_report *out_report) {
   return guard("gk_calibration_finish", [&] {
     const char *fn = "gk_calibration_finish";

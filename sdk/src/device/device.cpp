@@ -632,6 +632,28 @@ void Device::calibration_status(gk_side side, gk_calibration_status &out) const 
   if (l != nullptr) l->calibrator().status(out);
 }
 
+void Device::calibration_unit_detail(gk_side side, std::size_t segment,
+                                     gk_calibration_unit_detail &out) const {
+  const std::uint32_t size = out.struct_size;
+  out = gk_calibration_unit_detail{};
+  out.struct_size = size;
+  out.side = side;
+  out.segment = static_cast<gk_segment>(segment);
+  const Link *l = link(side);
+  if (l == nullptr) return;
+  l->calibrator().unit_detail(segment, out);
+  if (poses_.calibration_running()) {
+    // The holds are whole-side events: the unit's live figures are its side's.
+    gk_calibration_status st{};
+    st.struct_size = sizeof st;
+    poses_.calibration_status(side, st);
+    out.kind = GK_CALIBRATION_POSE;
+    out.progress = st.units[segment].progress;
+    out.done = st.units[segment].done;
+    out.samples = static_cast<std::uint32_t>(st.frames);
+  }
+}
+
 bool Device::calibration_finish(gk_calibration_report &report) {
   if (poses_.calibration_running()) return poses_.calibration_finish(report);
   std::lock_guard lock(calibration_mutex_);
@@ -674,11 +696,19 @@ bool Device::calibration_finish(gk_calibration_report &report) {
       st.created_utc = now_utc;
       st.unsaved = true;
       if (sensor_run_ == GK_CALIBRATION_SENSORS) {
-        // What the report knows; the ellipsoid fits' other figures stay 0 (docs/calibration.md).
+        // The fits' quality figures, kept with the calibration in the stored file.
         for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
           if (!outcomes[i].accepted[u]) continue;
+          gk_calibration_unit_detail d{};
+          d.struct_size = sizeof d;
+          links_[i]->calibrator().unit_detail(u, d);
           store::UnitQuality q;
-          q.accel_residual_rms_fraction = static_cast<double>(report.units[s][u].residual);
+          q.accel_residual_rms_fraction = static_cast<double>(d.accel_residual);
+          q.mag_residual_rms_fraction = static_cast<double>(d.mag_residual);
+          q.accel_coverage_fraction =
+              std::clamp(static_cast<double>(d.result_accel_coverage), 0.0, 1.0);
+          q.mag_coverage_fraction =
+              std::clamp(static_cast<double>(d.result_mag_coverage), 0.0, 1.0);
           q.accepted = true;
           st.quality[u] = q;
         }

@@ -206,6 +206,9 @@ class Device {
   // and gyro-bias runs to each glove's SensorCalibrator. One run at a time.
   void calibration_start(gk_calibration_kind kind, std::uint32_t flags);
   void calibration_status(gk_side side, gk_calibration_status &out) const;
+  /// One unit in detail (gk_calibration_get_unit_detail); @p segment < GK_UNITS_PER_SIDE.
+  void calibration_unit_detail(gk_side side, std::size_t segment,
+                               gk_calibration_unit_detail &out) const;
   bool calibration_finish(gk_calibration_report &report);
   void calibration_cancel();
   bool calibration_report(gk_calibration_report &out) const;

@@ -119,15 +119,26 @@ bool SensorCalibrator::finish(
       out.accepted = unit.quality.accepted ? 1u : 0u;
       out.residual = static_cast<float>(unit.quality.accel_residual_rms);
       copy_text(out.reason, unit.quality.reason);
+      UnitOutcome &o = outcomes_[u];
+      o.accepted = unit.quality.accepted;
+      o.accel_residual = unit.quality.accel_residual_rms;
+      o.mag_residual = unit.quality.mag_residual_rms;
+      o.accel_coverage = unit.quality.accel_coverage;
+      o.mag_coverage = unit.quality.mag_coverage;
+      o.gyro_bias_rad_s = unit.quality.gyro_bias_rad_s;
+      o.gyro_bias_std_rad_s = 0.0;
+      o.reason = unit.quality.reason;
       if (unit.quality.accepted) {
         calibrations[u] = unit.calibration;
         accepted[u] = true;
       }
     }
+    outcome_kind_ = GK_CALIBRATION_SENSORS;
     message = r.message;
     return r.ok;
   }
   const calibration::GyroBiasCalibrationResult r = gyro_->finish();
+  outcome_kind_ = GK_CALIBRATION_GYRO_BIAS;
   for (std::size_t u = 0; u < calibration::kUnitsPerSide; ++u) {
     const calibration::GyroBiasUnitResult &unit = r.units[u];
     gk_calibration_unit_result &out = units[u];
@@ -135,10 +146,49 @@ bool SensorCalibrator::finish(
     out.residual = static_cast<float>(unit.standard_error_rad_s);
     copy_text(out.reason, unit.reason);
     accepted[u] = unit.ok;
+    UnitOutcome &o = outcomes_[u];
+    o = UnitOutcome{};
+    o.accepted = unit.ok;
+    o.gyro_bias_rad_s = unit.bias_rad_s;
+    o.gyro_bias_std_rad_s = unit.standard_error_rad_s;
+    o.reason = unit.reason;
   }
   calibration::GyroBiasCalibration::apply(r, calibrations);
   message = r.message;
   return r.ok;
+}
+
+void SensorCalibrator::unit_detail(std::size_t u, gk_calibration_unit_detail &out) const {
+  std::lock_guard lock(mutex_);
+  if (running_.load()) {
+    out.kind = kind_;
+    if (sensors_) {
+      const calibration::SideUnitProgress p = sensors_->progress(u);
+      out.progress = static_cast<float>(p.fraction);
+      out.done = p.done ? 1u : 0u;
+      out.samples = static_cast<std::uint32_t>(p.samples);
+      out.rest_samples = static_cast<std::uint32_t>(p.rest_samples);
+      out.accel_coverage = static_cast<float>(p.accel_coverage);
+      out.mag_coverage = static_cast<float>(p.mag_coverage);
+    } else if (gyro_) {
+      const calibration::GyroBiasUnitProgress p = gyro_->progress(u);
+      out.progress = static_cast<float>(p.fraction);
+      out.done = p.done ? 1u : 0u;
+      out.samples = static_cast<std::uint32_t>(p.samples);
+      out.rest_samples = static_cast<std::uint32_t>(p.rest_samples);
+    }
+  }
+  out.result_kind = outcome_kind_;
+  if (outcome_kind_ == GK_CALIBRATION_NONE) return;
+  const UnitOutcome &o = outcomes_[u];
+  out.accepted = o.accepted ? 1u : 0u;
+  out.accel_residual = static_cast<float>(o.accel_residual);
+  out.mag_residual = static_cast<float>(o.mag_residual);
+  out.result_accel_coverage = static_cast<float>(o.accel_coverage);
+  out.result_mag_coverage = static_cast<float>(o.mag_coverage);
+  for (int a = 0; a < 3; ++a) out.gyro_bias_rad_s[a] = static_cast<float>(o.gyro_bias_rad_s[a]);
+  out.gyro_bias_std_rad_s = static_cast<float>(o.gyro_bias_std_rad_s);
+  copy_text(out.reason, o.reason);
 }
 
 }  // namespace gk::device

@@ -48,7 +48,22 @@ class SensorCalibrator {
   /// Forgets what the run collected and starts it over (after a refused finish).
   void restart();
 
+  /// Unit @p u (a segment) in detail: the running run's live figures and the last finished
+  /// attempt's results (gk_calibration_unit_detail). Leaves struct_size, side and segment as
+  /// they are.
+  void unit_detail(std::size_t u, gk_calibration_unit_detail &out) const;
+
  private:
+  /// What the last finish() found for one unit, for unit_detail().
+  struct UnitOutcome {
+    bool accepted = false;
+    double accel_residual = 0.0, mag_residual = 0.0;
+    double accel_coverage = 0.0, mag_coverage = 0.0;
+    Eigen::Vector3d gyro_bias_rad_s = Eigen::Vector3d::Zero();
+    double gyro_bias_std_rad_s = 0.0;
+    std::string reason;
+  };
+
   mutable std::mutex mutex_;
   std::atomic<bool> running_{false};
   gk_calibration_kind kind_ = GK_CALIBRATION_NONE;
@@ -56,6 +71,8 @@ class SensorCalibrator {
   double rate_hz_ = 100.0;
   std::unique_ptr<calibration::SideSensorCalibration> sensors_;
   std::unique_ptr<calibration::GyroBiasCalibration> gyro_;
+  gk_calibration_kind outcome_kind_ = GK_CALIBRATION_NONE;  // of outcomes_; NONE: no finish yet
+  std::array<UnitOutcome, calibration::kUnitsPerSide> outcomes_{};
 };
 
 }  // namespace gk::device
