@@ -29,10 +29,7 @@ option(GK_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 set(GK_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined | thread | empty")
 
 if(GK_SANITIZE)
-  # -O1: the sanitizers' usual level. Unoptimised Eigen is some 30 times slower, which made the
-  # numerical tests the bulk of CI time; -O1 keeps every check and the stack traces readable.
-  add_compile_options(-fsanitize=${GK_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all
-                      -O1)
+  add_compile_options(-fsanitize=${GK_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${GK_SANITIZE})
 endif()
 
