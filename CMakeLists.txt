@@ -29,7 +29,10 @@ option(GK_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 set(GK_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined | thread | empty")
 
 if(GK_SANITIZE)
-  add_compile_options(-fsanitize=${GK_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # -O1: the sanitizers' usual level. Unoptimised Eigen is some 30 times slower, which made the
+  # numerical tests the bulk of CI time; -O1 keeps every check and the stack traces readable.
+  add_compile_options(-fsanitize=${GK_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all
+                      -O1)
   add_link_options(-fsanitize=${GK_SANITIZE})
 endif()
 
@@ -56,6 +59,7 @@ if(GK_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GkTesting)
   add_subdirectory(tests)
+  gk_finish_unit_tests()
 endif()
 
 if(NOT PROJECT_IS_TOP_LEVEL)

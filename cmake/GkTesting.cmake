@@ -13,9 +13,32 @@ function(gk_test name)
   endif()
   # Devices opened by tests load their stored calibration from GLOVEKIT_CONFIG_DIR: an empty
   # directory of the build tree, never the user's own (~/.config/glovekit).
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "${A_LABELS}"
-                       ENVIRONMENT "GLOVEKIT_CONFIG_DIR=${CMAKE_BINARY_DIR}/test-config"
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_LIST ${name}_TESTS
+                       PROPERTIES ENVIRONMENT "GLOVEKIT_CONFIG_DIR=${CMAKE_BINARY_DIR}/test-config"
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  # The labels are set by a script of our own that ctest runs after the discovered tests are
+  # defined: gtest_discover_tests() flattens a list-valued property ("unit;api" became the label
+  # "unit" and swallowed the properties after it, ENVIRONMENT included).
+  set(labels_script ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  file(WRITE ${labels_script}
+       "if(${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${A_LABELS}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_script})
+  if("unit" IN_LIST A_LABELS)
+    gk_unit_test_target(${name})
+  endif()
+endfunction()
+
+# gk_unit_test_target(TARGET): TARGET is needed by a test labelled `unit`; the target gk_unit_tests
+# (gk_finish_unit_tests()) builds them all, so that a sanitizer build compiles only what it runs.
+function(gk_unit_test_target target)
+  set_property(GLOBAL APPEND PROPERTY GK_UNIT_TEST_TARGETS ${target})
+endfunction()
+
+# gk_finish_unit_tests(): defines gk_unit_tests once every test is known.
+function(gk_finish_unit_tests)
+  get_property(targets GLOBAL PROPERTY GK_UNIT_TEST_TARGETS)
+  add_custom_target(gk_unit_tests)
+  add_dependencies(gk_unit_tests ${targets})
 endfunction()
 
 # gk_bench_sources(src... [LIBS lib...]): adds benchmark files to the one gk_bench program.

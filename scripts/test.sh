@@ -23,7 +23,9 @@ if [ "${GK_TEST_QUICK:-0}" = 1 ]; then exit 0; fi
 
 step "ASan + UBSan build: unit tests"
 cmake --preset asan >/dev/null
-cmake --build --preset asan -j "$jobs"
+# Only the programs of the tests it runs (label unit): the samples, the CLI and the evaluations
+# are not rebuilt with the sanitizers.
+cmake --build --preset asan -j "$jobs" --target gk_unit_tests
 ctest --preset asan -j "$jobs"
 
 step "TSan build: the C API's threaded tests"

@@ -4,3 +4,5 @@ target_link_libraries(gk_sample_c PRIVATE glovekit gk_warnings)
 set_target_properties(gk_sample_c PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
 add_test(NAME sample.c COMMAND gk_sample_c 20)
 set_tests_properties(sample.c PROPERTIES LABELS "unit;samples" PASS_REGULAR_EXPRESSION "frame [0-9]+ t=[0-9.]+ s  hand: accel")
+# A unit test's program: built by gk_unit_tests (cmake/GkTesting.cmake).
+set_property(GLOBAL APPEND PROPERTY GK_UNIT_TEST_TARGETS gk_sample_c)

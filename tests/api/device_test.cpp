@@ -43,7 +43,8 @@ TEST_F(DeviceApi, CorruptRecordingIsRefusedNamingTheOffset) {
   const auto path = gk::test::temp_path("api_corrupt.gkrec");
   ASSERT_TRUE(gk::test::write_recording(path, 10));
   auto bytes = gk::test::read_file(path);
-  bytes.resize(bytes.size() - 7);
+  ASSERT_GT(bytes.size(), 7u);
+  bytes.erase(bytes.end() - 7, bytes.end());  // a record cut short
   gk::test::write_file(path, bytes);
   gk_device *d = nullptr;
   EXPECT_EQ(gk_device_open(&d, ("replay://" + path).c_str()), GK_ERROR_CORRUPT_DATA);

@@ -272,11 +272,18 @@ TYPED_TEST(QekfTest, BadSamplesAreFlaggedAndTheFilterRecovers) {
       ASSERT_TRUE(f.state().P.allFinite());
       ASSERT_TRUE(out.valid);
     }
-    // Good data again: back to the truth.
-    typename gk::fusion::QekfOutput<T> out;
-    for (int i = 0; i < 30000; ++i) out = f.update(V::Zero(), s.accel, s.mag, T(kDt));
-    EXPECT_EQ(out.status & gk::fusion::kStatusInputProblem, 0u);
-    EXPECT_LT(angle_between(out.q_enu_from_imu, q_true), 0.5 * kDeg) << "after " << c.expect;
+    // Good data again: back to the truth within 300 s, and staying there for 10 s. Most cases
+    // recover at once; 0.5 s of saturated gyro spins the estimate and the heading takes ~40 s to
+    // come back through the magnetometer. Stopping once recovered keeps the sanitizer builds
+    // (-O0 Eigen) from running 300 s of updates per case.
+    int held = 0;
+    for (int i = 0; i < 30000 && held < 1000; ++i) {
+      const auto out = f.update(V::Zero(), s.accel, s.mag, T(kDt));
+      const bool good = (out.status & gk::fusion::kStatusInputProblem) == 0 &&
+                        angle_between(out.q_enu_from_imu, q_true) < 0.5 * kDeg;
+      held = good ? held + 1 : 0;
+    }
+    EXPECT_EQ(held, 1000) << "not recovered after " << c.expect;
   }
 }
 
