@@ -5,3 +5,8 @@ gk_test(gk_device_tests SOURCES uri_test.cpp stored_calibration_test.cpp LIBS gk
 gk_test(gk_device_copy_tests
   SOURCES device_copy_test.cpp ../store/test_records.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/names.cpp
   LIBS gk_device)
+# Discovery (gk_enumerate_devices) on real pseudo-terminals: a simulated glove, a silent port, an
+# echoing one, another protocol version, a missing path and a plain file (POSIX ptys).
+if(NOT WIN32)
+  gk_test(gk_discover_tests SOURCES discover_test.cpp LIBS glovekit gk_sim Threads::Threads)
+endif()

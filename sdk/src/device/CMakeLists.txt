@@ -1,4 +1,5 @@
 gk_stage(device
   SOURCES device.cpp pose_tracker.cpp sensor_calibrator.cpp streams.cpp sim_streams.cpp uri.cpp enumerate.cpp feed.cpp
           stored_calibration.cpp link_commands.cpp device_copy.cpp
+          discover.cpp
   DEPENDS util protocol transport calibration fusion skeleton store sim)

@@ -1,0 +1,75 @@
+// Discovery of gloves on serial ports: every candidate port is opened, asked for its DEVICE_INFO
+// (docs/protocol.md, CMD_GET_INFO, frozen in every protocol version) and listed when it answers.
+// Used by gk_enumerate_devices (device/enumerate.cpp); docs/transports.md "Discovery".
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "glovekit/glovekit.h"
+#include "protocol/gk_protocol.h"
+
+namespace gk::device {
+
+/// How serial ports are probed.
+struct SerialProbeOptions {
+  /// How long one attempt (one port at one rate) waits for the DEVICE_INFO after sending
+  /// CMD_GET_INFO. The protocol promises a reply within 50 ms; Bluetooth SPP adds tens of ms.
+  /// Default 300 ms; GLOVEKIT_SERIAL_PROBE_MS overrides it (10..10000).
+  std::chrono::milliseconds timeout{300};
+  /// Rates tried in order until one gets a hello: the default SPP rate, then the fastest
+  /// module's. A Bluetooth rfcomm port is tried once: its rate is the module's, not the host's.
+  std::vector<std::uint32_t> bauds{115200, 921600};
+  /// Extra ports probed first (GLOVEKIT_SERIAL_PORTS); they are probed even when they do not
+  /// look like serial ports by name.
+  std::vector<std::string> extra_ports;
+  /// Whether the platform's usual serial ports are probed as well (serial_port_candidates()).
+  bool platform_ports = true;
+};
+
+/// The probe options of the environment: GLOVEKIT_SERIAL_PORTS (paths separated by ':' on POSIX,
+/// ';' on Windows) and GLOVEKIT_SERIAL_PROBE_MS. A malformed GLOVEKIT_SERIAL_PROBE_MS is logged
+/// as a warning and the default kept: discovery never fails for it.
+SerialProbeOptions probe_options_from_environment();
+
+/// Splits a GLOVEKIT_SERIAL_PORTS value at @p separator, dropping empty entries and repeats.
+std::vector<std::string> split_port_list(std::string_view text, char separator);
+
+/// The port paths worth probing on this platform, without repeats: on Linux /dev/serial/by-id/*
+/// (stable names, listed first so that they win), /dev/rfcomm*, /dev/ttyUSB*, /dev/ttyACM*; on
+/// macOS /dev/cu.* (not the Mac's own Bluetooth-Incoming-Port); on Windows the COM ports that
+/// QueryDosDevice lists. Two names of one device (a by-id link and its ttyUSB node) are listed
+/// once, under the first name.
+std::vector<std::string> serial_port_candidates();
+
+/// What a port answered.
+struct ProbedGlove {
+  std::string path;
+  std::uint32_t baud = 0;
+  gk_proto_device_info info{};
+  /// Set when the port answered with a valid frame of another protocol major version: the info
+  /// is then empty and this is the version the glove speaks.
+  std::optional<std::uint8_t> foreign_major;
+};
+
+/// Opens @p path at @p baud, sends CMD_GET_INFO and waits up to @p timeout for a DEVICE_INFO
+/// (the reply or the boot hello). Sends CMD_STOP before closing if the glove was streaming, so
+/// that probing never leaves it streaming. nullopt for no answer; a missing, busy or
+/// permission-denied port is nullopt too (logged at debug level), never an exception.
+std::optional<ProbedGlove> probe_serial_port(const std::string &path, std::uint32_t baud,
+                                             std::chrono::milliseconds timeout);
+
+/// Probes every port of @p options in parallel (one thread per port, its rates in turn) and
+/// returns the gloves found, in candidate order. Returns within about
+/// bauds × timeout + 500 ms even when a port's open() hangs (that probe is abandoned).
+std::vector<ProbedGlove> discover_serial_gloves(const SerialProbeOptions &options);
+
+/// The enumeration entry of a probed glove: uri serial://PATH?baud=N, a name such as
+/// "GloveKit glove (right), firmware 1.2.3", the serial number from its hello.
+gk_device_info to_device_info(const ProbedGlove &glove);
+
+}  // namespace gk::device
