@@ -28,6 +28,15 @@ if(TARGET glovekit_cli)
                      $<TARGET_FILE:glovekit_cli> ${name})
     set_tests_properties(cli.calibrate_${name} PROPERTIES LABELS "cli")
   endforeach()
+  # glovekit list (tests/cli/list_test.py): the table, --json, a pty glove that answers the hello.
+  if(NOT WIN32)
+    foreach(name IN ITEMS only_simulator serial_glove bad_arguments)
+      add_test(NAME cli.list_${name}
+               COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/list_test.py
+                       $<TARGET_FILE:glovekit_cli> ${name})
+      set_tests_properties(cli.list_${name} PROPERTIES LABELS "cli")
+    endforeach()
+  endif()
   # The BVH imported into Blender (scripts/check-bvh-blender.sh); skipped without blender.
   add_test(NAME checks.bvh_blender
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/export_test.py
