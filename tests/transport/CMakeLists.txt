@@ -15,3 +15,20 @@ if(NOT WIN32)
                                GK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
 endif()
+
+# hid://: the report layout, HidStream over an in-process report pipe, and at the pipe's other
+# end the firmware's own application and HID link (firmware/app, the sources of the STM32 image)
+# compiled for the host with its modelled units and RAM flash; then hidapi with no device.
+set(_gk_fw ${PROJECT_SOURCE_DIR}/firmware)
+add_library(gk_test_firmware_host STATIC
+  ${_gk_fw}/app/device.c ${_gk_fw}/app/units.c ${_gk_fw}/app/mpu9250.c
+  ${_gk_fw}/app/calib_store.c ${_gk_fw}/app/hid_link.c
+  ${_gk_fw}/port/sim/mpu9250_model.c ${_gk_fw}/port/host/ram_flash.c)
+target_include_directories(gk_test_firmware_host PUBLIC ${_gk_fw})
+target_link_libraries(gk_test_firmware_host PUBLIC gk_protocol PRIVATE gk_warnings)
+if(NOT WIN32)
+  target_link_libraries(gk_test_firmware_host PUBLIC m)
+endif()
+gk_test(gk_hid_tests SOURCES hid_stream_test.cpp hid_firmware_test.cpp
+        LIBS gk_transport gk_test_firmware_host Threads::Threads)
+gk_test(gk_hid_api_tests SOURCES hid_api_test.cpp LIBS glovekit gk_transport)

@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "device/uri.hpp"
+#include "transport/hid_stream.hpp"
 #include "transport/replay_stream.hpp"
 #include "transport/serial_stream.hpp"
 #include "util/clock.hpp"
@@ -58,6 +59,18 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_serial(const Uri &uri) 
   return streams;
 }
 
+// hid://VID:PID[/SERIAL]: every GloveKit interface with that USB ID (one per wrist controller),
+// or the one with that serial number; hid:// alone is the GloveKit ID (transport/hid_stream.hpp).
+std::vector<std::unique_ptr<transport::ByteStream>> open_hid(const Uri &uri) {
+  std::string error;
+  if (!check_keys(uri, {}, error)) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  const auto selector = transport::parse_hid_selector(uri.path, error);
+  if (!selector) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  std::vector<std::unique_ptr<transport::ByteStream>> streams;
+  for (auto &s : transport::open_hid(*selector)) streams.push_back(std::move(s));
+  return streams;
+}
+
 }  // namespace
 
 std::vector<std::unique_ptr<transport::ByteStream>> open_sim(const std::string &uri);
@@ -82,10 +95,11 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_streams(const std::stri
   if (uri->scheme == "replay") return open_replay(*uri);
   if (uri->scheme == "sim") return open_sim(text);
   if (uri->scheme == "serial") return open_serial(*uri);
-  util::raise(
-      GK_ERROR_INVALID_ARGUMENT,
-      "unknown device URI scheme '{}://' in '{}' (this build knows sim://, replay://, serial://)",
-      uri->scheme, text);
+  if (uri->scheme == "hid") return open_hid(*uri);
+  util::raise(GK_ERROR_INVALID_ARGUMENT,
+              "unknown device URI scheme '{}://' in '{}' (this build knows sim://, replay://, "
+              "serial://, hid://)",
+              uri->scheme, text);
 }
 
 }  // namespace gk::device
