@@ -35,7 +35,7 @@
 /** Major version: incremented on an ABI break; it is the shared library's SONAME. @since 0.1.0 */
 #define GK_VERSION_MAJOR 0
 /** Minor version: incremented when functions or struct members are appended. @since 0.1.0 */
-#define GK_VERSION_MINOR 4
+#define GK_VERSION_MINOR 5
 /** Patch version: incremented for fixes that change no declaration. @since 0.1.0 */
 #define GK_VERSION_PATCH 0
 
@@ -500,8 +500,10 @@ GK_API gk_result gk_device_get_latest_frame(const gk_device *device, gk_side sid
  * @param after_index Return a frame whose `index` is greater than this (0: any frame).
  * @param timeout_ns Longest wait, nanoseconds; 0 polls.
  * @param out_frame Receives the frame; its `struct_size` must be set.
- * @return ::GK_OK; ::GK_ERROR_TIMEOUT; ::GK_ERROR_DISCONNECTED if the stream ended (end of a
- *         recording, link lost) with no newer frame.
+ * @return ::GK_OK; ::GK_ERROR_TIMEOUT; ::GK_ERROR_DISCONNECTED, at once, if no newer frame is
+ *         there and none is coming now: the stream ended (end of a recording), the device was
+ *         stopped, or the link is down (gk_device_get_link_state(); since 0.5.0 the frames
+ *         resume after a reconnection, with `index` counting on).
  * Thread safety: any thread, several at once.
  * @since 0.2.0
  */
@@ -531,6 +533,93 @@ GK_API gk_result gk_device_set_frame_callback(gk_device *device, gk_frame_callba
  * @since 0.2.0
  */
 GK_API gk_result gk_device_get_stats(const gk_device *device, gk_side side, gk_stats *out_stats);
+
+/**
+ * @brief The state of one glove's link (docs/transports.md, "Disconnect and reconnect").
+ * @since 0.5.0
+ */
+typedef enum gk_link_state {
+  /** Open and the hello read, not streaming: after gk_device_open(), after gk_device_stop(). */
+  GK_LINK_STATE_CONNECTED = 0,
+  /** Started: frames arrive. Also after a reconnection. */
+  GK_LINK_STATE_STREAMING = 1,
+  /** The link went away while streaming (the peer closed, the port was removed, an OS error).
+   *  While the device is started the engine tries to reopen the same transport (serial://: the
+   *  same path and options) every 20 ms at first, backing off to every 500 ms. The handle stays
+   *  valid; the latest frames stay readable. */
+  GK_LINK_STATE_DISCONNECTED = 2,
+  /** The port is back: the engine reads the glove's hello and sends START; next comes
+   *  ::GK_LINK_STATE_STREAMING, or ::GK_LINK_STATE_DISCONNECTED if the hello does not come. */
+  GK_LINK_STATE_RECONNECTING = 3,
+  /** A finite source is exhausted: a recording's end, `sim://?frames=N`. Not a disconnect: nothing
+   *  is reopened. */
+  GK_LINK_STATE_ENDED = 4,
+  /** The port came back with another glove (another serial number or side). It is not used; the
+   *  port is closed and the engine keeps trying for the glove that was opened. The message of the
+   *  link callback names both gloves. */
+  GK_LINK_STATE_WRONG_GLOVE = 5,
+  GK_LINK_STATE_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
+} gk_link_state;
+
+/**
+ * @brief Receives every change of a glove's link state.
+ * @param device The device whose link changed.
+ * @param side Which glove.
+ * @param state The new state.
+ * @param message What happened, for humans (e.g. the OS reason of a hang-up, or both gloves'
+ *        serial numbers for ::GK_LINK_STATE_WRONG_GLOVE); valid only during the call.
+ * @param payload The pointer given to gk_device_set_link_callback().
+ *
+ * Called on the thread that made the change: the side's stream thread for what the link does
+ * (::GK_LINK_STATE_DISCONNECTED, ::GK_LINK_STATE_RECONNECTING, ::GK_LINK_STATE_STREAMING after a
+ * reconnection, ::GK_LINK_STATE_WRONG_GLOVE, ::GK_LINK_STATE_ENDED), the thread calling
+ * gk_device_start() or gk_device_stop() for what they do. Serialised with the frame and pose
+ * callbacks of the device. The same rules as for ::gk_frame_callback: it may call the read-only
+ * functions of this device but not gk_device_stop(), gk_device_close() or the `set_*_callback`
+ * functions.
+ * @since 0.5.0
+ */
+typedef void (*gk_link_callback)(gk_device *device, gk_side side, gk_link_state state,
+                                 const char *message, void *payload);
+
+/**
+ * @brief The name of a link state, e.g. "GK_LINK_STATE_STREAMING".
+ * @param state Any value; values outside the enum give "GK_LINK_STATE_UNRECOGNIZED".
+ * @return A static string, valid for the life of the process.
+ * Thread safety: any thread, any time.
+ * @since 0.5.0
+ */
+GK_API const char *gk_link_state_string(gk_link_state state);
+
+/**
+ * @brief The current link state of a side.
+ *
+ * Works in every state, also while the link is down: the handle stays valid, and every read-only
+ * call (glove info, latest frame, stats, poses) works as before.
+ * @param device An open device.
+ * @param side Which glove.
+ * @param out_state Receives the state.
+ * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT for a NULL argument or a bad side;
+ *         ::GK_ERROR_NOT_FOUND if the device has no such side.
+ * Thread safety: any thread, concurrently with streaming (an atomic read).
+ * @since 0.5.0
+ */
+GK_API gk_result gk_device_get_link_state(const gk_device *device, gk_side side,
+                                          gk_link_state *out_state);
+
+/**
+ * @brief Sets (or with NULL clears) the callback that receives the link state changes of both
+ *        sides.
+ * @param device An open device.
+ * @param callback Called as ::gk_link_callback says.
+ * @param payload Passed to @p callback.
+ * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT for a NULL device.
+ * Thread safety: any thread except a callback's; when it returns, the previous callback is no
+ * longer running and will not be called again.
+ * @since 0.5.0
+ */
+GK_API gk_result gk_device_set_link_callback(gk_device *device, gk_link_callback callback,
+                                             void *payload);
 
 /**
  * @brief Starts recording the raw byte stream of every side into a `.gkrec` file.

@@ -178,6 +178,48 @@ GK_API gk_result gk_device_get_stats(const gk_device *device, gk_side side, gk_s
   });
 }
 
+GK_API const char *gk_link_state_string(gk_link_state state) {
+  switch (state) {
+    case GK_LINK_STATE_CONNECTED:
+      return "GK_LINK_STATE_CONNECTED";
+    case GK_LINK_STATE_STREAMING:
+      return "GK_LINK_STATE_STREAMING";
+    case GK_LINK_STATE_DISCONNECTED:
+      return "GK_LINK_STATE_DISCONNECTED";
+    case GK_LINK_STATE_RECONNECTING:
+      return "GK_LINK_STATE_RECONNECTING";
+    case GK_LINK_STATE_ENDED:
+      return "GK_LINK_STATE_ENDED";
+    case GK_LINK_STATE_WRONG_GLOVE:
+      return "GK_LINK_STATE_WRONG_GLOVE";
+    case GK_LINK_STATE_MAX_ENUM:
+      break;
+  }
+  return "GK_LINK_STATE_UNRECOGNIZED";
+}
+
+GK_API gk_result gk_device_get_link_state(const gk_device *device, gk_side side,
+                                          gk_link_state *out_state) {
+  return guard("gk_device_get_link_state", [&] {
+    const char *fn = "gk_device_get_link_state";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (out_state == nullptr) return failf(GK_ERROR_INVALID_ARGUMENT, "{}: out_state is NULL", fn);
+    const gk::device::Link *link = nullptr;
+    if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
+    *out_state = link->link_state();
+    return GK_OK;
+  });
+}
+
+GK_API gk_result gk_device_set_link_callback(gk_device *device, gk_link_callback callback,
+                                             void *payload) {
+  return guard("gk_device_set_link_callback", [&] {
+    if (gk_result r = check_device("gk_device_set_link_callback", device); r != GK_OK) return r;
+    device->engine->set_link_callback(callback, payload);
+    return GK_OK;
+  });
+}
+
 GK_API gk_result gk_device_record_start(gk_device *device, const char *path) {
   return guard("gk_device_record_start", [&] {
     if (gk_result r = check_device("gk_device_record_start", device); r != GK_OK) return r;

@@ -11,6 +11,7 @@
 #include "device/stored_calibration.hpp"
 #include "device/streams.hpp"
 #include "fusion/status.hpp"
+#include "transport/serial_stream.hpp"
 #include "util/error.hpp"
 #include "util/log.hpp"
 
@@ -18,6 +19,13 @@ namespace gk::device {
 namespace {
 
 constexpr std::int64_t kReadTimeoutNs = 20'000'000;  // how often a stream thread checks stop_
+// Frames further apart than this widen the orientation filters' attitude covariance by the
+// rotation the gap may hide (begin_frame): 5 sample periods at the slowest rate, 50 Hz. The
+// rate: a brisk hand turn; the cap: beyond it the orientation is simply unknown.
+constexpr float kMaxBridgedGapS = 0.1f;
+constexpr float kGapRate_rad_s = 3.0f;
+constexpr float kGapMaxSigmaRad = 1.0f;
+constexpr float kGapRestartS = 0.25f;
 
 calibration::GyroRange gyro_range(std::uint16_t dps) {
   if (dps <= 250) return calibration::GyroRange::Dps250;
@@ -76,8 +84,25 @@ void append_line(std::string &text, std::string_view line) {
 
 }  // namespace
 
-Link::Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStream> stream)
-    : device_(device), index_(index), stream_(std::move(stream)) {
+StreamOpener reopener_for(const transport::ByteStream &stream) {
+  // Only a serial port can come back: a recording or the simulator that reports a lost link has
+  // nothing to reopen. hid:// adds its own branch here when its backend can reopen a device.
+  if (const auto *serial = dynamic_cast<const transport::SerialStream *>(&stream)) {
+    return [path = serial->path(), options = serial->options()] {
+      return std::unique_ptr<transport::ByteStream>(transport::SerialStream::open(path, options));
+    };
+  }
+  return {};
+}
+
+Link::Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStream> stream,
+           StreamOpener reopen)
+    : device_(device),
+      index_(index),
+      stream_(std::move(stream)),
+      reopen_(std::move(reopen)),
+      description_(stream_->describe()),
+      answers_commands_(stream_->answers_commands()) {
   gk_proto_decoder_init(&decoder_);
   unit_of_segment_.fill(-1);
   stats_.struct_size = sizeof(gk_stats);
@@ -103,8 +128,10 @@ void Link::send_command(gk_proto_packet_type type) {
   const transport::IoResult w = stream_->write({frame, len});
   write_lock.unlock();
   if (w.status != transport::IoStatus::Ok) {
-    util::raise(GK_ERROR_IO, "{}: cannot send {}: {}", stream_->describe(),
-                gk_proto_packet_type_string(type), stream_->error_message());
+    util::raise(GK_ERROR_IO, "{}: cannot send {}: {}", description_,
+                gk_proto_packet_type_string(type),
+                w.status == transport::IoStatus::Closed ? "the stream is closed"
+                                                        : stream_->error_message());
   }
 }
 
@@ -116,7 +143,7 @@ void Link::handshake() {
     const std::int64_t left = deadline - util::now_ns();
     if (left <= 0) {
       util::raise(GK_ERROR_TIMEOUT, "{}: no device info within {} ms (is it a GloveKit glove?)",
-                  stream_->describe(), kHelloTimeoutNs / 1'000'000);
+                  description_, kHelloTimeoutNs / 1'000'000);
     }
     const transport::IoResult r =
         stream_->read(buffer, std::chrono::nanoseconds(std::min(left, kReadTimeoutNs)));
@@ -132,7 +159,7 @@ void Link::handshake() {
       const std::string why = r.status == transport::IoStatus::EndOfStream
                                   ? "the stream ended before the device info"
                                   : stream_->error_message();
-      util::raise(GK_ERROR_PROTOCOL, "{}: {}", stream_->describe(), why);
+      util::raise(GK_ERROR_PROTOCOL, "{}: {}", description_, why);
     }
   }
 }
@@ -147,10 +174,16 @@ void Link::on_info(const gk_proto_device_info &info) {
   const bool same_glove = have_info_ && std::strcmp(info.serial, info_.serial) == 0 &&
                           info.side == info_.side && ranges.gyro == ranges_.gyro &&
                           ranges.accel == ranges_.accel;
-  info_ = info;
+  {
+    std::lock_guard lock(info_mutex_);
+    info_ = info;
+  }
   have_info_ = true;
-  side_ = info.side == GK_PROTO_SIDE_LEFT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
-  ranges_ = ranges;
+  // side_ and ranges_ are read by API threads without a lock: written only when they change,
+  // which the same glove saying hello again (a reconnection) never does.
+  const gk_side side = info.side == GK_PROTO_SIDE_LEFT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
+  if (side != side_) side_ = side;
+  if (ranges.gyro != ranges_.gyro || ranges.accel != ranges_.accel) ranges_ = ranges;
   nominal_ = calibration::UnitConversion::from(calibration::nominal_calibration(ranges));
   unit_of_segment_.fill(-1);
   {
@@ -166,7 +199,7 @@ void Link::on_info(const gk_proto_device_info &info) {
           seg < GK_UNITS_PER_SIDE ? calibration::UnitConversion::from(calibration_[seg]) : nominal_;
     }
   }
-  util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", stream_->describe(),
+  util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", description_,
                  side_ == GK_SIDE_LEFT ? "left" : "right", info.serial, info.firmware_major,
                  info.firmware_minor, info.firmware_patch, info.unit_count, info.sample_rate_hz);
 }
@@ -190,7 +223,7 @@ void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
       on_info(packet.body.device_info);
       break;
     case GK_PROTO_PKT_NACK:
-      util::log_warning("{}: device refused {} (reason {})", stream_->describe(),
+      util::log_warning("{}: device refused {} (reason {})", description_,
                         gk_proto_packet_type_string(packet.body.nack.command),
                         packet.body.nack.reason);
       break;
@@ -232,6 +265,26 @@ float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
                          ? 0.0f
                          : static_cast<float>(device_time_us - last_device_time_us_) * 1e-6f;
   last_device_time_us_ = device_time_us;
+  if (dt_s > kMaxBridgedGapS) {
+    // Frames were lost (a noisy link, a pause): the filters bridge the gap with one gyro step
+    // (eq. 13 over dt), which says little about the rotation that happened in it. Their
+    // covariance must say so, or they trust the extrapolated orientation, refuse the
+    // magnetometer as "disturbed" (its dip test runs on the wrong tilt, its heading gate on the
+    // small P) and take many seconds to find the orientation again. The attitude variance grows
+    // by the rotation a hand may make in the gap; what was learnt about the sensor (gyro bias,
+    // hard-iron offset, field reference) stays, which a restart would throw away.
+    const float sigma_rad = std::min(kGapMaxSigmaRad, dt_s * kGapRate_rad_s);
+    for (auto &filter : filters_) {
+      fusion::QekfState<float> state = filter.state();
+      if (!state.initialized) continue;
+      if (dt_s > kGapRestartS) {
+        filter.reset();
+        continue;
+      }
+      state.P.topLeftCorner<3, 3>() += Eigen::Matrix3f::Identity() * (sigma_rad * sigma_rad);
+      filter.set_state(state);
+    }
+  }
   return dt_s;
 }
 
@@ -348,6 +401,10 @@ void Link::update_stats_locked(std::int64_t now_ns) {
 void Link::run() {
   std::uint8_t buffer[4096];
   while (!stop_.load(std::memory_order_relaxed)) {
+    if (down_) {
+      if (!reconnect()) break;
+      continue;
+    }
     const transport::IoResult r = stream_->read(buffer, std::chrono::nanoseconds(kReadTimeoutNs));
     const std::int64_t received_ns = util::now_ns();
     if (r.status == transport::IoStatus::Ok) {
@@ -361,34 +418,204 @@ void Link::run() {
       update_stats_locked(received_ns);
       continue;
     }
-    // End of a recording, a lost link, an error or close(): the stream is over for this start.
-    if (r.status == transport::IoStatus::Disconnected || r.status == transport::IoStatus::Error) {
-      util::log_error("{}: {}", stream_->describe(), stream_->error_message());
+    if (r.status == transport::IoStatus::EndOfStream) {
+      // The end of a recording or of a finite simulated session: over, not lost.
+      {
+        std::lock_guard lock(mutex_);
+        gk_proto_decoder_finish(&decoder_);
+        update_stats_locked(received_ns);
+        ended_ = true;
+      }
+      published_.notify_all();
+      device_.poses_.set_streaming(side_, false);
+      set_link_state(GK_LINK_STATE_ENDED, fmt::format("{}: the stream ended", description_));
+      break;
+    }
+    // A lost link, an OS error or close(): reopened below when the transport can come back.
+    lose_link(r.status, received_ns);
+    if (!reopen_ || r.status == transport::IoStatus::Closed) break;
+  }
+}
+
+void Link::lose_link(transport::IoStatus status, std::int64_t now_ns) {
+  const std::string why = status == transport::IoStatus::Closed
+                              ? std::string("the stream was closed")
+                              : stream_->error_message();
+  util::log_error("{}: {}", description_, why);
+  {
+    std::lock_guard lock(mutex_);
+    if (status == transport::IoStatus::Disconnected) ++stats_.disconnects;
+    gk_proto_decoder_finish(&decoder_);
+    update_stats_locked(now_ns);
+    ended_ = true;  // wait() answers GK_ERROR_DISCONNECTED until frames come again
+  }
+  published_.notify_all();
+  device_.poses_.set_streaming(side_, false);
+  down_ = true;
+  // The dead port is released at once: it holds an flock, which would refuse the reopen of
+  // the same device file.
+  if (reopen_) stream_->close();
+  set_link_state(
+      GK_LINK_STATE_DISCONNECTED,
+      fmt::format("{}: {}{}", description_, why, reopen_ ? "; reopening it when it returns" : ""));
+}
+
+bool Link::wait_for_stop(std::int64_t ns) {
+  std::unique_lock lock(stop_mutex_);
+  return stop_cv_.wait_for(lock, std::chrono::nanoseconds(ns), [this] { return stop_.load(); });
+}
+
+void Link::set_link_state(gk_link_state state, const std::string &message) {
+  if (link_state_.exchange(state, std::memory_order_acq_rel) == state) return;
+  util::log_info("{}", message);
+  device_.deliver_link(side_, state, message);
+}
+
+bool Link::reconnect() {
+  std::int64_t delay_ns = kReopenFirstDelayNs;
+  std::string last_refusal;
+  std::uint8_t buffer[4096];
+  for (;;) {
+    if (wait_for_stop(delay_ns)) return false;
+    delay_ns = std::min(delay_ns * 2, kReopenMaxDelayNs);
+    std::unique_ptr<transport::ByteStream> fresh;
+    try {
+      fresh = reopen_();
+    } catch (const util::Error &e) {
+      if (last_refusal != e.what()) util::log_debug("{}: not back yet: {}", description_, e.what());
+      last_refusal = e.what();
+      continue;
+    }
+    last_refusal.clear();
+    set_link_state(GK_LINK_STATE_RECONNECTING,
+                   fmt::format("{}: the port is back; reading the glove's hello", description_));
+    {
+      std::lock_guard lock(write_mutex_);  // commands of other threads write to stream_
+      std::swap(stream_, fresh);
+    }
+    fresh.reset();  // the dead stream, closed by lose_link()
+    std::span<const std::uint8_t> rest;
+    std::string why;
+    const Hello hello = read_hello(buffer, rest, why);
+    if (hello != Hello::Same) {
+      stream_->close();  // as lose_link(): free the port for the next attempt
+      if (hello == Hello::Stopped) {
+        set_link_state(GK_LINK_STATE_DISCONNECTED,
+                       fmt::format("{}: stopped while reconnecting", description_));
+        return false;
+      }
+      if (hello == Hello::Other) delay_ns = kReopenMaxDelayNs;  // it is not leaving soon
+      set_link_state(hello == Hello::Other ? GK_LINK_STATE_WRONG_GLOVE : GK_LINK_STATE_DISCONNECTED,
+                     why);
+      continue;
+    }
+    // The glove restarted its clock and its sequence, and the hand moved meanwhile: the clock
+    // mapping and the filters start afresh (each filter initialises from its next samples, at
+    // once right, where a continued one would hold a stale orientation with a confident
+    // covariance for seconds). The calibration stays: it is the same glove.
+    clock_.reset();
+    last_device_time_us_ = -1;
+    for (auto &filter : filters_) filter.reset();
+    gk_proto_decoder_reset_sequence(&decoder_);
+    try {
+      send_command(GK_PROTO_PKT_CMD_START);
+    } catch (const util::Error &e) {
+      stream_->close();
+      set_link_state(GK_LINK_STATE_DISCONNECTED, e.what());
+      continue;
     }
     {
       std::lock_guard lock(mutex_);
-      if (r.status == transport::IoStatus::Disconnected) ++stats_.disconnects;
-      gk_proto_decoder_finish(&decoder_);
-      update_stats_locked(received_ns);
-      ended_ = true;
+      ended_ = false;
     }
-    published_.notify_all();
-    device_.poses_.set_streaming(side_, false);
-    break;
+    down_ = false;
+    device_.poses_.set_streaming(side_, true);
+    reconnects_.fetch_add(1, std::memory_order_relaxed);
+    set_link_state(GK_LINK_STATE_STREAMING, fmt::format("{}: glove {} is back; streaming again",
+                                                        description_, info().serial));
+    if (!rest.empty()) process(rest, util::now_ns());
+    return true;
+  }
+}
+
+Link::Hello Link::read_hello(std::span<std::uint8_t> buffer, std::span<const std::uint8_t> &rest,
+                             std::string &why) {
+  try {
+    send_command(GK_PROTO_PKT_CMD_GET_INFO);
+  } catch (const util::Error &e) {
+    why = e.what();
+    return Hello::Failed;
+  }
+  const gk_proto_device_info known = info();
+  const std::int64_t deadline = util::now_ns() + kHelloTimeoutNs;
+  for (;;) {
+    if (stop_.load()) return Hello::Stopped;
+    const std::int64_t left = deadline - util::now_ns();
+    if (left <= 0) {
+      why = fmt::format("{}: the port is back but no glove said hello within {} ms", description_,
+                        kHelloTimeoutNs / 1'000'000);
+      return Hello::Failed;
+    }
+    const transport::IoResult r =
+        stream_->read(buffer, std::chrono::nanoseconds(std::min(left, kReadTimeoutNs)));
+    if (r.status == transport::IoStatus::Timeout) continue;
+    if (r.status != transport::IoStatus::Ok) {
+      why = fmt::format("{}: lost again before the hello: {}", description_,
+                        r.status == transport::IoStatus::EndOfStream ? "the stream ended"
+                                                                     : stream_->error_message());
+      return Hello::Failed;
+    }
+    const std::int64_t received_ns = util::now_ns();
+    device_.record(index_, received_ns, buffer.first(r.bytes));
+    const std::uint8_t *p = buffer.data();
+    std::size_t n = r.bytes;
+    bool got = false;
+    while (!got && gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) {
+      // Whatever comes before the hello (samples of an unknown glove, stale replies) is dropped.
+      got = packet_.type == GK_PROTO_PKT_DEVICE_INFO;
+    }
+    {
+      std::lock_guard lock(mutex_);
+      update_stats_locked(received_ns);
+    }
+    if (!got) continue;
+    const gk_proto_device_info &hello = packet_.body.device_info;
+    if (std::strncmp(hello.serial, known.serial, sizeof known.serial) != 0 ||
+        hello.side != known.side) {
+      why = fmt::format(
+          "{}: another glove answered (serial '{}', {} side) where glove '{}' ({} side) was; it "
+          "is not used, waiting for '{}'",
+          description_, hello.serial, hello.side == GK_PROTO_SIDE_LEFT ? "left" : "right",
+          known.serial, known.side == GK_PROTO_SIDE_LEFT ? "left" : "right", known.serial);
+      return Hello::Other;
+    }
+    on_info(hello);
+    rest = {p, n};
+    return Hello::Same;
   }
 }
 
 void Link::start() {
   if (feed_) {
     start_feed();
+    set_link_state(GK_LINK_STATE_STREAMING, fmt::format("{}: started", describe()));
     return;
   }
-  send_command(GK_PROTO_PKT_CMD_START);
+  if (down_ && !reopen_) {
+    util::raise(GK_ERROR_DISCONNECTED, "{}: the link is gone and this transport cannot be reopened",
+                description_);
+  }
+  // Down but reopenable: the stream thread starts in its reconnect loop (START follows the
+  // hello); the state stays DISCONNECTED until the glove is back.
+  if (!down_) send_command(GK_PROTO_PKT_CMD_START);
   {
     std::lock_guard lock(mutex_);
-    ended_ = false;
+    ended_ = down_;
   }
-  device_.poses_.set_streaming(side_, true);
+  if (!down_) {
+    device_.poses_.set_streaming(side_, true);
+    set_link_state(GK_LINK_STATE_STREAMING, fmt::format("{}: started", description_));
+  }
   stop_.store(false);
   thread_ = std::thread([this] { run(); });
 }
@@ -396,15 +623,23 @@ void Link::start() {
 void Link::stop() {
   if (feed_) {
     stop_feed();
+    if (link_state() == GK_LINK_STATE_STREAMING)
+      set_link_state(GK_LINK_STATE_CONNECTED, fmt::format("{}: stopped", describe()));
     return;
   }
   if (!thread_.joinable()) return;
-  stop_.store(true);
+  {
+    std::lock_guard lock(stop_mutex_);
+    stop_.store(true);
+  }
+  stop_cv_.notify_all();
   thread_.join();
-  try {
-    send_command(GK_PROTO_PKT_CMD_STOP);
-  } catch (const util::Error &e) {
-    util::log_debug("{}", e.what());  // a recording or a lost link has no one to stop
+  if (!down_) {
+    try {
+      send_command(GK_PROTO_PKT_CMD_STOP);
+    } catch (const util::Error &e) {
+      util::log_debug("{}", e.what());  // a recording has no one to stop
+    }
   }
   {
     std::lock_guard lock(mutex_);
@@ -412,20 +647,27 @@ void Link::stop() {
   }
   published_.notify_all();
   device_.poses_.set_streaming(side_, false);
+  // DISCONNECTED, WRONG_GLOVE and ENDED stay: they say what the link is, started or not.
+  if (link_state() == GK_LINK_STATE_STREAMING)
+    set_link_state(GK_LINK_STATE_CONNECTED, fmt::format("{}: stopped", description_));
+}
+
+gk_proto_device_info Link::info() const {
+  std::lock_guard lock(info_mutex_);
+  return info_;
 }
 
 void Link::glove_info(gk_glove_info &out) const {
+  const gk_proto_device_info in = info();  // a copy (the stream thread may replace it)
   out.side = side_;
-  std::snprintf(out.serial, sizeof out.serial, "%s", info_.serial);
-  out.firmware_version =
-      GK_MAKE_VERSION(info_.firmware_major, info_.firmware_minor, info_.firmware_patch);
-  out.hardware_id = info_.hardware_id;
-  out.protocol_version = GK_MAKE_VERSION(info_.protocol_major, info_.protocol_minor, 0);
-  out.unit_count = info_.unit_count;
-  out.rate_hz = static_cast<float>(info_.sample_rate_hz);
-  out.gyro_range_rad_s = static_cast<float>(info_.gyro_range_dps * calibration::kRadPerDeg);
-  out.accel_range_m_s2 =
-      static_cast<float>(info_.accel_range_g * calibration::kStandardGravity_m_s2);
+  std::snprintf(out.serial, sizeof out.serial, "%s", in.serial);
+  out.firmware_version = GK_MAKE_VERSION(in.firmware_major, in.firmware_minor, in.firmware_patch);
+  out.hardware_id = in.hardware_id;
+  out.protocol_version = GK_MAKE_VERSION(in.protocol_major, in.protocol_minor, 0);
+  out.unit_count = in.unit_count;
+  out.rate_hz = static_cast<float>(in.sample_rate_hz);
+  out.gyro_range_rad_s = static_cast<float>(in.gyro_range_dps * calibration::kRadPerDeg);
+  out.accel_range_m_s2 = static_cast<float>(in.accel_range_g * calibration::kStandardGravity_m_s2);
 }
 
 gk_result Link::latest(gk_frame &out) const {
@@ -500,7 +742,7 @@ void Link::active_calibration(std::array<calibration::UnitCalibration, GK_UNITS_
 std::vector<std::uint8_t> Link::hello_frame() const {
   gk_proto_packet packet{};
   packet.type = GK_PROTO_PKT_DEVICE_INFO;
-  packet.body.device_info = info_;
+  packet.body.device_info = info();
   packet.body.device_info.token = 0;
   std::vector<std::uint8_t> frame(GK_PROTO_MAX_FRAME_BYTES);
   std::size_t len = 0;
@@ -512,17 +754,30 @@ std::vector<std::uint8_t> Link::hello_frame() const {
 std::unique_ptr<Device> Device::open(const std::string &uri) {
   // No transport and no stored calibration: what is pushed is all there is (device/feed.cpp).
   if (is_feed_uri(uri)) return open_feed(uri);
-  std::unique_ptr<Device> device(new Device());
+  const bool load = loads_stored_calibration(uri);
   std::vector<std::unique_ptr<transport::ByteStream>> streams = open_streams(uri);
-  for (auto &stream : streams) {
+  std::vector<StreamOpener> reopen;
+  for (const auto &stream : streams) reopen.push_back(reopener_for(*stream));
+  return from_streams(std::move(streams), std::move(reopen), load);
+}
+
+std::unique_ptr<Device> Device::from_streams(
+    std::vector<std::unique_ptr<transport::ByteStream>> streams, std::vector<StreamOpener> reopen,
+    bool load) {
+  if (streams.empty()) util::raise(GK_ERROR_INVALID_ARGUMENT, "a device needs at least one stream");
+  std::unique_ptr<Device> device(new Device());
+  for (std::size_t i = 0; i < streams.size(); ++i) {
+    if (!streams[i]) util::raise(GK_ERROR_INVALID_ARGUMENT, "stream {} is null", i);
     device->links_.push_back(
-        std::make_unique<Link>(*device, device->links_.size(), std::move(stream)));
+        std::make_unique<Link>(*device, device->links_.size(), std::move(streams[i]),
+                               i < reopen.size() ? reopen[i] : StreamOpener{}));
   }
+  const std::string what = device->links_.front()->describe();
   for (auto &link : device->links_) link->handshake();
   for (std::size_t i = 0; i < device->links_.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
       if (device->links_[i]->side() == device->links_[j]->side()) {
-        util::raise(GK_ERROR_PROTOCOL, "{}: two gloves both say they are the {} side", uri,
+        util::raise(GK_ERROR_PROTOCOL, "{}: two gloves both say they are the {} side", what,
                     device->links_[i]->side() == GK_SIDE_LEFT ? "left" : "right");
       }
     }
@@ -531,7 +786,6 @@ std::unique_ptr<Device> Device::open(const std::string &uri) {
   // Each glove's stored calibration (docs/calibration.md "Where the calibration is kept"). A
   // missing file means factory; an unusable one is left as it is, the glove opens uncalibrated,
   // and gk_calibration_get_info() says why.
-  const bool load = loads_stored_calibration(uri);
   const store::CalibrationStore::OpenResult opened = store::CalibrationStore::from_environment();
   std::lock_guard lock(device->calibration_mutex_);  // for the rules; nobody else has it yet
   for (auto &link : device->links_) {
@@ -553,6 +807,11 @@ std::unique_ptr<Device> Device::open(const std::string &uri) {
 }
 
 Device::~Device() {
+  {
+    // No link callback from gk_device_close(): its handle is being destroyed.
+    std::lock_guard lock(callback_mutex_);
+    link_callback_ = nullptr;
+  }
   stop();
   std::lock_guard lock(record_mutex_);
   recording_.store(false);
@@ -590,6 +849,18 @@ void Device::set_frame_callback(gk_frame_callback callback, void *payload) {
   std::lock_guard lock(callback_mutex_);  // waits for a running callback to return
   callback_ = callback;
   callback_payload_ = payload;
+}
+
+void Device::set_link_callback(gk_link_callback callback, void *payload) {
+  std::lock_guard lock(callback_mutex_);  // waits for a running callback to return
+  link_callback_ = callback;
+  link_callback_payload_ = payload;
+}
+
+void Device::deliver_link(gk_side side, gk_link_state state, const std::string &message) {
+  std::lock_guard lock(callback_mutex_);
+  if (link_callback_ != nullptr)
+    link_callback_(handle_, side, state, message.c_str(), link_callback_payload_);
 }
 
 void Device::deliver(const gk_frame &frame) {

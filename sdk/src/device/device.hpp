@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -32,12 +33,37 @@ namespace gk::device {
 /// Host commands are answered within this time or the command fails.
 inline constexpr std::int64_t kHelloTimeoutNs = 2'000'000'000;
 
+/// After a lost link, the first reopen attempt comes this long after the loss; each failed
+/// attempt doubles the wait, up to kReopenMaxDelayNs (docs/transports.md, "Disconnect and
+/// reconnect").
+inline constexpr std::int64_t kReopenFirstDelayNs = 20'000'000;
+inline constexpr std::int64_t kReopenMaxDelayNs = 500'000'000;
+
+/// Opens the same transport again (same path, same options) after the link went away. Throws
+/// util::Error while the port is not back.
+using StreamOpener = std::function<std::unique_ptr<transport::ByteStream>()>;
+
+/// How @p stream is opened again: serial:// reopens its path with its options; empty for
+/// transports that cannot come back (sim://, replay://, a test's stream).
+StreamOpener reopener_for(const transport::ByteStream &stream);
+
 class Device;
 
 /// One glove: its byte stream, decoder and buffers. Owned by Device.
+///
+/// Link state (gk_link_state): CONNECTED after the hello, STREAMING from start() to stop(),
+/// ENDED when a finite stream is exhausted. When the stream reports a lost link (Disconnected
+/// or Error) the link goes DISCONNECTED at once (callback on the stream thread, which was woken by
+/// the hang-up itself: poll() sees POLLHUP, no timeout is involved), closes the dead stream and,
+/// when it has a StreamOpener, keeps trying to reopen it on the same stream thread (no thread
+/// is started for it): RECONNECTING when it opens, the hello is read and checked against the
+/// glove opened first (WRONG_GLOVE for another serial or side), START, then STREAMING again.
+/// Frame indices count on; the device clock mapping and the orientation filters restart (the
+/// device's clock restarted, and the hand moved meanwhile).
 class Link {
  public:
-  Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStream> stream);
+  Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStream> stream,
+       StreamOpener reopen = {});
   /// A feed:// link (device/feed.cpp): no transport, no hello; SI samples come through push().
   Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_hz);
   ~Link();
@@ -48,7 +74,12 @@ class Link {
   void stop();
 
   gk_side side() const { return side_; }
-  const gk_proto_device_info &info() const { return info_; }
+  /// A copy: the stream thread replaces it when the glove says hello again.
+  gk_proto_device_info info() const;
+  /// The link state; any thread.
+  gk_link_state link_state() const { return link_state_.load(std::memory_order_acquire); }
+  /// Reconnections so far (the same glove back and streaming); any thread.
+  std::uint64_t reconnects() const { return reconnects_.load(std::memory_order_relaxed); }
   void glove_info(gk_glove_info &out) const;
   gk_result latest(gk_frame &out) const;
   gk_result wait(std::uint64_t after_index, std::int64_t timeout_ns, gk_frame &out) const;
@@ -109,6 +140,21 @@ class Link {
 
  private:
   void run();
+  /// The stream reported @p status (Disconnected, Error or Closed): counts, wakes waiters,
+  /// closes the stream, reports DISCONNECTED.
+  void lose_link(transport::IoStatus status, std::int64_t now_ns);
+  /// Reopens the stream until the same glove is back and streaming (true) or stop() is called
+  /// (false). Stream thread.
+  bool reconnect();
+  enum class Hello { Same, Other, Failed, Stopped };
+  /// Asks the reopened stream for its hello and checks it is the glove opened first. On Same,
+  /// @p rest holds the bytes read after the hello (in @p buffer).
+  Hello read_hello(std::span<std::uint8_t> buffer, std::span<const std::uint8_t> &rest,
+                   std::string &why);
+  /// Waits up to @p ns for stop(); true if it was called.
+  bool wait_for_stop(std::int64_t ns);
+  /// Stores @p state and, if it changed, tells the device's link callback.
+  void set_link_state(gk_link_state state, const std::string &message);
   void handle(const gk_proto_packet &packet, std::int64_t received_ns);
   void on_info(const gk_proto_device_info &info);
   void on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns);
@@ -126,7 +172,18 @@ class Link {
 
   Device &device_;
   std::size_t index_;
+  // Replaced by the stream thread when it reopens the link, under write_mutex_; other threads
+  // use it only under write_mutex_ (writes) or when no stream thread runs.
   std::unique_ptr<transport::ByteStream> stream_;
+  const StreamOpener reopen_;
+  const std::string description_;  // stream_->describe(), the same after a reopen
+  const bool answers_commands_;
+  std::atomic<gk_link_state> link_state_{GK_LINK_STATE_CONNECTED};
+  std::atomic<std::uint64_t> reconnects_{0};
+  // The link is lost and the stream closed: written by the stream thread, and by start/stop
+  // only while no stream thread runs.
+  bool down_ = false;
+  mutable std::mutex info_mutex_;  // info_: replaced on the stream thread, read by any thread
   gk_proto_decoder decoder_{};
   gk_proto_packet packet_{};
   gk_proto_device_info info_{};
@@ -170,6 +227,8 @@ class Link {
 
   std::thread thread_;
   std::atomic<bool> stop_{false};
+  std::mutex stop_mutex_;  // with stop_cv_: stop() wakes the reconnect back-off at once
+  std::condition_variable stop_cv_;
 
   // feed:// links only (nullptr otherwise). The mutex serialises push() with start/stop.
   struct Feed {
@@ -185,6 +244,13 @@ class Device {
  public:
   /// Opens @p uri and completes each glove's hello. Throws util::Error with the C code.
   static std::unique_ptr<Device> open(const std::string &uri);
+  /// The engine on given streams, one per glove (tests: a fault-injecting stream around the
+  /// simulator's, tests/transport/fault_engine_test.cpp): the hellos as open() reads them, the
+  /// stored calibration when @p load_calibration. @p reopen: per stream, how it is opened again
+  /// after a lost link (empty or shorter: never). Throws util::Error as open() does.
+  static std::unique_ptr<Device> from_streams(
+      std::vector<std::unique_ptr<transport::ByteStream>> streams, std::vector<StreamOpener> reopen,
+      bool load_calibration);
   ~Device();
 
   void start();
@@ -201,6 +267,7 @@ class Device {
   const Link *link(gk_side side) const;
 
   void set_frame_callback(gk_frame_callback callback, void *payload);
+  void set_link_callback(gk_link_callback callback, void *payload);
 
   // Calibration runs of every kind (gk_calibration_*): pose runs go to the PoseTracker, sensor
   // and gyro-bias runs to each glove's SensorCalibrator. One run at a time.
@@ -238,6 +305,7 @@ class Device {
   static std::unique_ptr<Device> open_feed(const std::string &uri);
   void deliver(const gk_frame &frame);
   void deliver(const gk_hand_pose &pose);
+  void deliver_link(gk_side side, gk_link_state state, const std::string &message);
   void record(std::size_t link, std::int64_t host_ns, std::span<const std::uint8_t> bytes);
 
   std::vector<std::unique_ptr<Link>> links_;
@@ -249,6 +317,8 @@ class Device {
   void *callback_payload_ = nullptr;
   gk_pose_callback pose_callback_ = nullptr;
   void *pose_callback_payload_ = nullptr;
+  gk_link_callback link_callback_ = nullptr;
+  void *link_callback_payload_ = nullptr;
   gk_device *handle_ = nullptr;
 
   PoseTracker poses_;

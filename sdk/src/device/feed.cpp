@@ -81,7 +81,11 @@ std::unique_ptr<Device> Device::open_feed(const std::string &text) {
 }
 
 Link::Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_hz)
-    : device_(device), index_(index), feed_(std::make_unique<Feed>()) {
+    : device_(device),
+      index_(index),
+      description_(fmt::format("feed://?side={}", side_label(side))),
+      answers_commands_(false),
+      feed_(std::make_unique<Feed>()) {
   gk_proto_decoder_init(&decoder_);  // never fed: its statistics stay 0
   stats_.struct_size = sizeof(gk_stats);
   side_ = side;
@@ -100,10 +104,7 @@ Link::Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_h
   calibrated_.fill(true);
 }
 
-std::string Link::describe() const {
-  if (stream_) return stream_->describe();
-  return fmt::format("feed://?side={}", side_label(side_));
-}
+std::string Link::describe() const { return description_; }
 
 void Link::start_feed() {
   {

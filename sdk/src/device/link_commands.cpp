@@ -73,7 +73,7 @@ bool ReplyMailbox::offer(const gk_proto_packet &packet) {
   return true;
 }
 
-bool Link::answers_commands() const { return stream_ != nullptr && stream_->answers_commands(); }
+bool Link::answers_commands() const { return answers_commands_; }
 
 std::uint16_t Link::take_token() {
   std::uint16_t token = 0;
@@ -84,7 +84,7 @@ std::uint16_t Link::take_token() {
 bool Link::calibration_blob_stored() const {
   const std::int8_t known = blob_stored_.load(std::memory_order_acquire);
   if (known >= 0) return known == 1;
-  return (info_.flags & GK_PROTO_INFO_CALIB_STORED) != 0;
+  return (info().flags & GK_PROTO_INFO_CALIB_STORED) != 0;
 }
 
 void Link::note_calibration_blob_written(bool stored) {
