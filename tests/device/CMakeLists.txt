@@ -10,3 +10,9 @@ gk_test(gk_device_copy_tests
 if(NOT WIN32)
   gk_test(gk_discover_tests SOURCES discover_test.cpp LIBS glovekit gk_sim Threads::Threads)
 endif()
+# Disconnect and reconnect through real pseudo-terminals and the C API: the glove switched off,
+# its port removed and brought back with the same glove or another (POSIX ptys).
+if(NOT WIN32)
+  gk_test(gk_reconnect_tests SOURCES reconnect_test.cpp LIBS glovekit gk_sim Threads::Threads
+          LABELS "unit;tsan")
+endif()

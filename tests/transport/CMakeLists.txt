@@ -32,3 +32,10 @@ endif()
 gk_test(gk_hid_tests SOURCES hid_stream_test.cpp hid_firmware_test.cpp
         LIBS gk_transport gk_test_firmware_host Threads::Threads)
 gk_test(gk_hid_api_tests SOURCES hid_api_test.cpp LIBS glovekit gk_transport)
+
+# The fault-injecting stream: on its own, and around the simulated glove's wire stream through the
+# real engine (gk::device::Device::from_streams). capi/names.cpp: see gk_device_copy_tests.
+gk_test(gk_fault_tests
+  SOURCES fault_stream_test.cpp fault_engine_test.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/names.cpp
+  LIBS gk_device gk_sim Threads::Threads
+  LABELS "unit;tsan")

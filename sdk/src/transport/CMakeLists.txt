@@ -15,7 +15,7 @@ if(HIDAPI_FOUND)
   set(GK_HID_LIBS PkgConfig::HIDAPI)
 endif()
 gk_stage(transport
-  SOURCES gkrec.cpp replay_stream.cpp ${GK_SERIAL_BACKEND} hid_stream.cpp ${GK_HID_BACKEND}
+  SOURCES gkrec.cpp replay_stream.cpp fault_stream.cpp ${GK_SERIAL_BACKEND} hid_stream.cpp ${GK_HID_BACKEND}
   DEPENDS util protocol
   LIBS ${GK_HID_LIBS})
 if(HIDAPI_FOUND)
