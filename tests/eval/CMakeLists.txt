@@ -27,3 +27,14 @@ add_test(NAME eval.pipeline COMMAND gk_eval_pipeline --no-magnet --check)
 set_tests_properties(eval.pipeline PROPERTIES LABELS "eval" TIMEOUT 300)
 add_test(NAME eval.pipeline_magnet COMMAND gk_eval_pipeline --check)
 set_tests_properties(eval.pipeline_magnet PROPERTIES LABELS "eval" TIMEOUT 300)
+
+# util::ClockMapper on simulated links (USB, Bluetooth; 0..200 ppm drift) and through a real pty
+# with the simulated glove: mapping error, drift error, convergence (docs/transports.md "Clock
+# mapping"). POSIX: the pty part needs pseudo-terminals.
+if(NOT WIN32)
+  add_executable(gk_eval_clock clock_eval.cpp)
+  target_link_libraries(gk_eval_clock PRIVATE glovekit gk_sim gk_util Threads::Threads gk_warnings)
+  target_include_directories(gk_eval_clock PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  add_test(NAME eval.clock COMMAND gk_eval_clock --check)
+  set_tests_properties(eval.clock PROPERTIES LABELS "eval" TIMEOUT 120)
+endif()

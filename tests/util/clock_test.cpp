@@ -52,6 +52,80 @@ TEST(ClockMapper, MappedTimeNeverExceedsArrival) {
   }
 }
 
+// Window minima that differ from window to window (here by 0, 200 or 400 us in turn): the fitted
+// line is their lower envelope, so no frame is mapped later than it arrived. A least-squares line
+// through the minima (the mapper before the lower envelope) sat 200 us above the lowest ones.
+TEST(ClockMapper, FitsTheLowerEnvelopeOfTheWindowMinima) {
+  const std::int64_t window_ns = 100'000'000;
+  ClockMapper mapper(window_ns);
+  const std::int64_t offset_ns = 9'000'000'000LL;
+  for (int i = 0; i < 3000; ++i) {  // 30 s of 100 Hz frames, 300 windows
+    const std::int64_t device_ns = i * 10'000'000LL;
+    const std::int64_t window = device_ns / window_ns;
+    // Each window: one frame at the window's floor, the others 1 ms later.
+    const std::int64_t floor_ns = 200'000 * (window % 3);
+    const std::int64_t delay_ns = floor_ns + (i % 10 == 3 ? 0 : 1'000'000);
+    const std::int64_t arrival = offset_ns + device_ns + delay_ns;
+    const std::int64_t mapped = mapper.update(device_ns, arrival);
+    if (i >= 100) {  // from 1 s on: two windows of each floor seen, the envelope is flat
+      ASSERT_LE(mapped, arrival) << "frame " << i;
+      ASSERT_GE(mapped, offset_ns + device_ns - 1000) << "frame " << i;
+    }
+  }
+  EXPECT_NEAR(mapper.drift(), 0.0, 1e-9);
+}
+
+// Bluetooth-like delivery: frames leave the radio at connection events 5-30 ms apart, after a
+// 2 ms floor; the device clock runs 50 ppm fast. The window minima scatter by hundreds of us, and
+// every new fit moves the line: the mapping slews to it over one window, so t_ns never steps
+// between two frames. Before the slew, steps of 0.2-0.5 ms at window changes were the rule here.
+TEST(ClockMapper, SlewsToANewFitWithoutSteps) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uniform(0, 1);
+  ClockMapper mapper;  // 1 s windows, as Link uses
+  const double rate = 1.0 + 50e-6;
+  const double floor_ns = 2e6;
+  const double host0 = 5e12;
+  double event_ns = host0;
+  double prev_mapped = 0, prev_true = 0, worst_step_ns = 0, worst_error_ns = 0;
+  for (int i = 0; i < 100 * 60; ++i) {
+    const double true_ns = host0 + i * 10e6;
+    while (event_ns < true_ns + floor_ns) event_ns += 5e6 + 25e6 * uniform(rng);
+    const auto device_ns = static_cast<std::int64_t>((true_ns - host0) * rate);
+    const auto mapped =
+        static_cast<double>(mapper.update(device_ns, static_cast<std::int64_t>(event_ns)));
+    if (i > 100 * 10) {
+      worst_step_ns =
+          std::max(worst_step_ns, std::abs((mapped - prev_mapped) - (true_ns - prev_true)));
+      worst_error_ns = std::max(worst_error_ns, std::abs(mapped - true_ns - floor_ns));
+    }
+    prev_mapped = mapped;
+    prev_true = true_ns;
+  }
+  EXPECT_LT(worst_step_ns, 50e3);
+  EXPECT_LT(worst_error_ns, 1e6);
+  EXPECT_NEAR(mapper.drift(), 1.0 / rate - 1.0, 8e-6);
+}
+
+// A device clock that jumps (firmware reset of its counter base, unwrapped): the change is far
+// beyond any slew and is taken at once, at the next window.
+TEST(ClockMapper, StepsAtOnceForALargeChange) {
+  const std::int64_t window_ns = 100'000'000;
+  ClockMapper mapper(window_ns);
+  std::int64_t device_ns = 0;
+  for (int i = 0; i < 500; ++i, device_ns += 10'000'000) {
+    mapper.update(device_ns, 1'000'000'000LL + device_ns + 100'000);
+  }
+  // The device's clock jumps 50 ms ahead of the host's: arrival - device drops by 50 ms.
+  const std::int64_t jump_ns = 50'000'000;
+  std::int64_t mapped = 0, arrival = 0;
+  for (int i = 0; i < 30; ++i, device_ns += 10'000'000) {
+    arrival = 1'000'000'000LL + device_ns - jump_ns + 100'000;
+    mapped = mapper.update(device_ns, arrival);
+  }
+  EXPECT_NEAR(static_cast<double>(arrival - mapped), 0.0, 10e3);
+}
+
 TEST(CounterUnwrapper, ExtendsAcrossWraps) {
   CounterUnwrapper u(16);
   EXPECT_EQ(u.unwrap(65530), 65530);
