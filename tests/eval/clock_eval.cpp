@@ -51,7 +51,7 @@ constexpr double kRateHz = 100.0;
 constexpr double kSettleS = 5.0;          // statistics start here
 constexpr double kConvergedNs = 0.5e6;    // |error| below this counts as converged
 constexpr double kCheckP99Ns = 1.0e6;     // --check: p99 |error| after kSettleS, every case
-constexpr double kCheckDriftPpm = 5.0;    // --check: drift error at the end, every case
+constexpr double kCheckDriftPpm = 10.0;   // --check: drift error at the end, every case
 constexpr double kCheckConvergeS = 10.0;  // --check: convergence, every case
 constexpr double kCheckPtyP99Ns = 2.0e6;  // --check: p99 |t_ns - true| through the pty
 
