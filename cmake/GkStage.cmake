@@ -38,5 +38,10 @@ function(gk_stage name)
   target_include_directories(gk_${name} PUBLIC
     ${PROJECT_SOURCE_DIR}/sdk/src ${PROJECT_SOURCE_DIR}/sdk/include)
   target_link_libraries(gk_${name} PUBLIC ${dep_targets} ${A_LIBS} PRIVATE gk_warnings)
+  if(WIN32)
+    # The stages are linked into glovekit.dll: their calls of gk_* functions (gk_segment_name,
+    # ...) are calls inside the DLL, not through its import table (__declspec(dllimport)).
+    target_compile_definitions(gk_${name} PRIVATE GK_BUILDING_LIBRARY)
+  endif()
   set_property(GLOBAL APPEND PROPERTY GK_BUILT_STAGES ${name})
 endfunction()

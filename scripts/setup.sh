@@ -18,6 +18,15 @@ PACKAGES=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 )
 
+# Windows: the mingw-w64 cross compilers (the -posix ones: std::thread and std::mutex need the
+# winpthreads threading model) and wine, which runs the cross-built C API tests
+# (scripts/build-windows.sh, scripts/test-windows.sh). Eigen, fmt, nlohmann-json, CLI11 and
+# googletest come from the host packages above (headers, and googletest's sources in
+# /usr/src/googletest). GK_SETUP_WINDOWS=0 leaves them out.
+if [ "${GK_SETUP_WINDOWS:-1}" = 1 ]; then
+  PACKAGES+=(gcc-mingw-w64-x86-64-posix g++-mingw-w64-x86-64-posix wine wine64)
+fi
+
 missing=()
 for p in "${PACKAGES[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

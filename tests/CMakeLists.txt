@@ -9,4 +9,8 @@ endforeach()
 add_subdirectory(api)
 add_subdirectory(cli)
 add_subdirectory(eval)
-add_subdirectory(checks)
+# The project checks inspect the Linux build (nm -D, abidiff, the .deb, the host compilers); the
+# mingw cross build (scripts/build-windows.sh) has none of them.
+if(NOT WIN32)
+  add_subdirectory(checks)
+endif()

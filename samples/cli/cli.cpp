@@ -5,6 +5,10 @@
 #include <csignal>
 #include <nlohmann/json.hpp>
 
+#if defined(_WIN32)
+#include <windows.h>
+#endif
+
 namespace gk::cli {
 
 std::atomic<bool> g_interrupted{false};
@@ -15,6 +19,21 @@ void check(gk_result r, const char *what) {
   throw ApiError(r, fmt::format("{}: {} ({})", what, gk_last_error_message(), gk_result_string(r)));
 }
 
+#if defined(_WIN32)
+namespace {
+// Ctrl-C, Ctrl-Break and closing the console window: the console's own events (Windows has no
+// SIGTERM); TRUE keeps the process running so that the command ends cleanly.
+BOOL WINAPI on_console_event(DWORD event) {
+  if (event == CTRL_C_EVENT || event == CTRL_BREAK_EVENT || event == CTRL_CLOSE_EVENT) {
+    g_interrupted.store(true);
+    return TRUE;
+  }
+  return FALSE;
+}
+}  // namespace
+
+void install_signal_handlers() { ::SetConsoleCtrlHandler(&on_console_event, TRUE); }
+#else
 namespace {
 void on_signal(int) { g_interrupted.store(true); }
 }  // namespace
@@ -26,6 +45,7 @@ void install_signal_handlers() {
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
 }
+#endif
 
 Library::Library(gk_log_level level) {
   gk_init_options options = GK_INIT_OPTIONS_INIT;

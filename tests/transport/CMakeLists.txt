@@ -16,6 +16,13 @@ if(NOT WIN32)
   endif()
 endif()
 
+# serial:// on Windows (serial_win32.cpp), run under wine by scripts/test-windows.sh on a COM
+# port mapped to a pty (tests/transport/win32_pty_peer.py).
+if(WIN32)
+  gk_test(gk_serial_win32_tests SOURCES serial_win32_test.cpp LIBS gk_transport Threads::Threads
+          LABELS "unit;windows")
+endif()
+
 # hid://: the report layout, HidStream over an in-process report pipe, and at the pipe's other
 # end the firmware's own application and HID link (firmware/app, the sources of the STM32 image)
 # compiled for the host with its modelled units and RAM flash; then hidapi with no device.

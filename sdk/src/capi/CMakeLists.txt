@@ -19,5 +19,11 @@ set_target_properties(glovekit PROPERTIES
   SOVERSION ${PROJECT_VERSION_MAJOR}
   C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
   LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/glovekit.map)
-target_link_options(glovekit PRIVATE
-  "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/glovekit.map" "LINKER:--no-undefined")
+if(WIN32)
+  # glovekit.dll (no "lib" prefix, as Windows libraries are named) beside libglovekit.dll.a; its
+  # exports are the GK_API functions, which the header marks __declspec(dllexport) here.
+  set_target_properties(glovekit PROPERTIES PREFIX "" IMPORT_PREFIX "lib")
+else()
+  target_link_options(glovekit PRIVATE
+    "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/glovekit.map" "LINKER:--no-undefined")
+endif()

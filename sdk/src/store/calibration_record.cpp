@@ -295,7 +295,11 @@ bool bit_identical(const CalibrationRecord &a, const CalibrationRecord &b) {
 std::string utc_iso8601(std::chrono::system_clock::time_point time) {
   const std::time_t t = std::chrono::system_clock::to_time_t(time);
   std::tm tm{};
+#if defined(_WIN32)
+  gmtime_s(&tm, &t);  // the Windows C library's thread-safe gmtime, arguments swapped
+#else
   gmtime_r(&t, &tm);
+#endif
   return fmt::format("{:04d}-{:02d}-{:02d}T{:02d}:{:02d}:{:02d}Z", tm.tm_year + 1900, tm.tm_mon + 1,
                      tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec);
 }

@@ -1,6 +1,9 @@
-# serial://: one backend file per platform (serial_posix.cpp: termios on Linux and macOS).
-if(NOT WIN32)
-  set(GK_SERIAL_BACKEND serial_posix.cpp)
+# serial://: one backend file per platform (serial_posix.cpp: termios on Linux and macOS;
+# serial_win32.cpp: COM ports) beside what they share (serial_common.cpp).
+if(WIN32)
+  set(GK_SERIAL_BACKEND serial_common.cpp serial_win32.cpp)
+else()
+  set(GK_SERIAL_BACKEND serial_common.cpp serial_posix.cpp)
 endif()
 # hid://: the report stream (hid_stream.cpp, portable) and its hidapi backend (hid_hidapi.cpp):
 # hidapi's hidraw library on Linux, required there; elsewhere used when pkg-config finds it

@@ -1,4 +1,5 @@
-// serial://: POSIX termios backend (Linux, macOS). Compiled on every non-Windows build.
+// serial://: POSIX termios backend (Linux, macOS). Compiled on every non-Windows build; what it
+// shares with serial_win32.cpp (options, messages, call bookkeeping) is in serial_common.cpp.
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -12,18 +13,15 @@
 #endif
 
 #include <algorithm>
-#include <array>
 #include <cstring>
 #include <utility>
 
+#include "transport/serial_common.hpp"
 #include "transport/serial_stream.hpp"
 #include "util/error.hpp"
 
 namespace gk::transport {
 namespace {
-
-constexpr std::array<std::uint32_t, 11> kRates = {1200,  2400,   4800,   9600,   19200, 38400,
-                                                  57600, 115200, 230400, 460800, 921600};
 
 // The termios code of a rate; nullopt where this platform has none (macOS above 230400: set
 // through IOSSIOSPEED instead).
@@ -104,44 +102,16 @@ bool hangup_errno(int e) { return e == EIO || e == ENXIO || e == ENODEV || e == 
 
 }  // namespace
 
-std::span<const std::uint32_t> standard_baud_rates() { return kRates; }
-
-std::string baud_rate_list() {
-  std::string list;
-  for (const std::uint32_t r : kRates) list += (list.empty() ? "" : ", ") + std::to_string(r);
-  return list;
-}
-
-std::optional<FlowControl> parse_flow_control(std::string_view text) {
-  if (text == "none") return FlowControl::None;
-  if (text == "rtscts") return FlowControl::RtsCts;
-  return std::nullopt;
-}
-
-std::string_view flow_control_name(FlowControl flow) {
-  return flow == FlowControl::RtsCts ? "rtscts" : "none";
-}
-
 std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
                                                  const SerialOptions &options) {
-  if (std::find(kRates.begin(), kRates.end(), options.baud) == kRates.end()) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
-                "serial://{}: baud={} is not a standard rate (use one of: {})", path, options.baud,
-                baud_rate_list());
-  }
-  if (path.empty()) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
-                "serial:// needs a port: serial:///dev/ttyUSB0?baud=115200 (or /dev/rfcomm0, "
-                "/dev/ttyACM0, a pty)");
-  }
+  serial_detail::check_options(
+      path, options, "serial:///dev/ttyUSB0?baud=115200 (or /dev/rfcomm0, /dev/ttyACM0, a pty)");
   // O_NONBLOCK: open must not wait for carrier detect, and I/O waits in poll() where close()
   // can interrupt it. O_NOCTTY: the port must never become our controlling terminal.
   FdGuard fd(::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
   if (fd.get() < 0) {
     const int e = errno;
-    if (e == ENOENT || e == ENOTDIR) {
-      util::raise(GK_ERROR_NOT_FOUND, "serial port '{}' does not exist", path);
-    }
+    if (e == ENOENT || e == ENOTDIR) serial_detail::raise_missing(path);
     if (e == ENXIO || e == ENODEV) {
       util::raise(GK_ERROR_NOT_FOUND,
                   "serial port '{}' has no device behind it ({}; is the glove paired and on?)",
@@ -152,10 +122,8 @@ std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
                   kPermissionHint);
     }
     if (e == EBUSY) {
-      util::raise(GK_ERROR_IO,
-                  "serial port '{}' is busy: another program holds it exclusively (close it, "
-                  "e.g. another GloveKit app, a terminal program or ModemManager)",
-                  path);
+      serial_detail::raise_busy(path, "holds it exclusively",
+                                "another GloveKit app, a terminal program or ModemManager");
     }
     util::raise(GK_ERROR_IO, "cannot open serial port '{}': {}", path, errno_text(e));
   }
@@ -177,10 +145,8 @@ std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
   if (::flock(fd.get(), LOCK_EX | LOCK_NB) != 0) {
     const int e = errno;
     if (e == EWOULDBLOCK) {
-      util::raise(GK_ERROR_IO,
-                  "serial port '{}' is busy: another program has it open and locked (close it, "
-                  "e.g. another GloveKit app or a terminal program)",
-                  path);
+      serial_detail::raise_busy(path, "has it open and locked",
+                                "another GloveKit app or a terminal program");
     }
     util::raise(GK_ERROR_IO, "cannot lock serial port '{}': {}", path, errno_text(e));
   }
@@ -240,8 +206,7 @@ SerialStream::SerialStream(std::string path, const SerialOptions &options, int f
                            int wake_write)
     : path_(std::move(path)),
       options_(options),
-      description_("serial://" + path_ + "?baud=" + std::to_string(options.baud) +
-                   (options.flow == FlowControl::RtsCts ? "&flow=rtscts" : "")),
+      description_(serial_detail::description(path_, options)),
       fd_(fd),
       wake_read_(wake_read),
       wake_write_(wake_write) {}
@@ -252,35 +217,12 @@ SerialStream::~SerialStream() {
   release_locked();  // no call can be inside: destroying a stream in use is the caller's bug
 }
 
-bool SerialStream::enter() {
-  std::lock_guard lock(mutex_);
-  if (closed_) return false;
-  ++active_;
-  return true;
-}
-
-void SerialStream::leave() {
-  std::lock_guard lock(mutex_);
-  --active_;
-  if (closed_ && active_ == 0) release_locked();
-}
-
 void SerialStream::release_locked() {
   // Closing the port also drops its flock, so another program can open it at once.
   for (int *fd : {&fd_, &wake_read_, &wake_write_}) {
     if (*fd >= 0) ::close(*fd);
     *fd = -1;
   }
-}
-
-void SerialStream::set_error(std::string message) {
-  std::lock_guard lock(mutex_);
-  error_ = std::move(message);
-}
-
-IoResult SerialStream::fail(IoStatus status, std::string message) {
-  set_error(std::move(message));
-  return {status, 0};
 }
 
 IoResult SerialStream::read(std::span<std::uint8_t> buffer, std::chrono::nanoseconds timeout) {
@@ -318,8 +260,7 @@ IoResult SerialStream::read(std::span<std::uint8_t> buffer, std::chrono::nanosec
       // A tty read gives 0 or EIO after a hang-up: the pty master was closed, the rfcomm link
       // dropped, the USB adapter was unplugged.
       return fail(IoStatus::Disconnected,
-                  fmt::format("the port hung up (the device or the other end went away{})",
-                              n < 0 ? "; " + errno_text(e) : std::string()));
+                  serial_detail::hangup_message(n < 0 ? errno_text(e) : std::string()));
     }
     return fail(IoStatus::Error, fmt::format("read: {}", errno_text(e)));
   }
@@ -362,9 +303,7 @@ IoResult SerialStream::write(std::span<const std::uint8_t> bytes) {
       return {IoStatus::Disconnected, done};
     }
     if (r == 0 && std::chrono::steady_clock::now() >= deadline) {
-      set_error(fmt::format("write timed out after {} ms with {} of {} bytes sent{}",
-                            options_.write_timeout.count(), done, bytes.size(),
-                            options_.flow == FlowControl::RtsCts ? " (CTS is held low?)" : ""));
+      set_error(serial_detail::write_timeout_message(options_, done, bytes.size()));
       return {IoStatus::Timeout, done};
     }
   }
@@ -380,13 +319,6 @@ void SerialStream::close() {
   const std::uint8_t byte = 1;
   [[maybe_unused]] const ::ssize_t n = ::write(wake_write_, &byte, 1);
   if (active_ == 0) release_locked();
-}
-
-std::string SerialStream::describe() const { return description_; }
-
-std::string SerialStream::error_message() const {
-  std::lock_guard lock(mutex_);
-  return error_;
 }
 
 }  // namespace gk::transport

@@ -1,7 +1,7 @@
 // serial://PATH?baud=N&flow=none|rtscts: a serial port (Bluetooth SPP rfcomm, USB CDC-ACM, a UART
 // adapter, or the emulated firmware's pty) as a byte stream. One file per platform implements
-// it: serial_posix.cpp (termios: Linux, macOS). Windows COM ports come with the mingw build
-// (issue 7 item 7), where they can be compiled and run under wine against the same pty tests.
+// it: serial_posix.cpp (termios: Linux, macOS) and serial_win32.cpp (COM ports: serial://COM3),
+// beside serial_common.cpp, which holds what they share.
 #pragma once
 
 #include <chrono>
@@ -41,11 +41,13 @@ std::optional<FlowControl> parse_flow_control(std::string_view text);
 std::string_view flow_control_name(FlowControl flow);
 
 /// An open serial port in raw mode, 8 data bits, no parity, 1 stop bit, held exclusively
-/// (TIOCEXCL and an flock, so a second GloveKit process or a terminal program cannot share it).
+/// (POSIX: TIOCEXCL and an flock; Windows: a COM port opened without sharing), so a second
+/// GloveKit process or a terminal program cannot share it.
 /// read() is for one thread; write() and close() may be called from any thread.
 class SerialStream final : public ByteStream {
  public:
-  /// Opens and configures @p path. Throws util::Error: GK_ERROR_INVALID_ARGUMENT for a rate
+  /// Opens and configures @p path (POSIX: a device file; Windows: COM3, or \\.\COM12, or a
+  /// device path). Throws util::Error: GK_ERROR_INVALID_ARGUMENT for a rate
   /// outside standard_baud_rates() or a path that is not a terminal device; GK_ERROR_NOT_FOUND
   /// for a missing port (naming it); GK_ERROR_PERMISSION_DENIED when the OS refuses access (on
   /// Linux with the dialout-group hint); GK_ERROR_IO when the port is in use by another program
@@ -59,8 +61,8 @@ class SerialStream final : public ByteStream {
   /// Bluetooth link dropped, the USB adapter was pulled.
   IoResult read(std::span<std::uint8_t> buffer, std::chrono::nanoseconds timeout) override;
   IoResult write(std::span<const std::uint8_t> bytes) override;
-  /// Wakes a blocked read() or write() at once (through a self-pipe); the port is released as
-  /// soon as no call is inside it.
+  /// Wakes a blocked read() or write() at once (POSIX: through a self-pipe; Windows: an event
+  /// beside the overlapped I/O's); the port is released as soon as no call is inside it.
   void close() override;
   std::string describe() const override;
   std::string error_message() const override;
@@ -69,11 +71,16 @@ class SerialStream final : public ByteStream {
   const SerialOptions &options() const { return options_; }
 
  private:
+#if defined(_WIN32)
+  SerialStream(std::string path, const SerialOptions &options, void *port, void *close_event,
+               void *read_event, void *write_event);
+#else
   SerialStream(std::string path, const SerialOptions &options, int fd, int wake_read,
                int wake_write);
+#endif
   bool enter();                         // false when closed; counts a call inside
   void leave();                         // releases the fds if closed meanwhile
-  void release_locked();                // mutex_ held
+  void release_locked();                // mutex_ held; per platform
   void set_error(std::string message);  // for error_message()
   IoResult fail(IoStatus status, std::string message);
 
@@ -81,10 +88,18 @@ class SerialStream final : public ByteStream {
   const SerialOptions options_;
   const std::string description_;
 
-  mutable std::mutex mutex_;  // guards the fds' lifetime, active_, closed_, error_
+  mutable std::mutex mutex_;  // guards the fds' (handles') lifetime, active_, closed_, error_
+#if defined(_WIN32)
+  // HANDLEs, kept as void * so that this header does not pull in <windows.h>.
+  void *port_ = nullptr;         // the COM port, opened for overlapped I/O
+  void *close_event_ = nullptr;  // manual-reset: close() sets it, every wait in read/write sees it
+  void *read_event_ = nullptr;   // the OVERLAPPED events of the one reader and the one writer
+  void *write_event_ = nullptr;
+#else
   int fd_ = -1;
   int wake_read_ = -1;  // self-pipe: close() writes a byte, poll() in read/write sees it
   int wake_write_ = -1;
+#endif
   int active_ = 0;  // read()/write() calls inside the fds
   bool closed_ = false;
   std::string error_;

@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# Builds the Windows programs (scripts/build-windows.sh) and runs them under wine, headless:
+#   1. the C API tests (gk_api_tests.exe, gk_api_storage_tests.exe) against glovekit.dll;
+#   2. the COM port backend (gk_serial_win32_tests.exe) on a COM port that wine maps to a Linux
+#      pty, whose master tests/transport/win32_pty_peer.py holds (echo, then hang-up);
+#   3. glovekit.exe end to end: `glovekit sim --wire` writes a simulated glove's wire bytes, the
+#      peer plays them into a pty mapped to another COM port at 115200 baud's pace, and
+#      `glovekit stream serial://COMn` decodes them through the library.
+# The wine prefix lives in build/win/wineprefix and is made once (wineboot -i). Console programs
+# need no X display. Exits non-zero on the first failure.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build_dir="${GK_WIN_BUILD_DIR:-build/win}"
+
+step() { printf '\n==== windows: %s (%s)\n' "$1" "$(date +%H:%M:%S)"; }
+
+step "cross build (mingw-w64)"
+bash scripts/build-windows.sh
+
+command -v wine >/dev/null || { echo "test-windows: wine is missing (scripts/setup.sh)" >&2; exit 1; }
+export WINEPREFIX="$PWD/$build_dir/wineprefix"
+export WINEDEBUG=-all
+unset DISPLAY WAYLAND_DISPLAY
+if [ ! -f "$WINEPREFIX/system.reg" ]; then
+  step "wine prefix (once)"
+  wineboot -i >/dev/null 2>&1
+  wineserver -w
+fi
+
+# Paths the Windows programs see: / is drive Z: in every wine prefix.
+winpath() { printf 'Z:%s' "$(realpath "$1" | tr / '\\')"; }
+config_dir="$build_dir/test-config"
+mkdir -p "$config_dir"
+export GLOVEKIT_CONFIG_DIR; GLOVEKIT_CONFIG_DIR="$(winpath "$config_dir")"
+
+peers=()
+cleanup() {
+  for p in "${peers[@]}"; do kill "$p" 2>/dev/null || true; done
+  wineserver -k 2>/dev/null || true
+}
+trap cleanup EXIT
+
+# start_peer COMn MODE ARGS...: the pty peer in the background; waits until the port is mapped.
+start_peer() {
+  local com=$1 out="$build_dir/peer-$1.out"
+  shift
+  python3 tests/transport/win32_pty_peer.py "$WINEPREFIX" "$com" "$@" >"$out" &
+  peers+=("$!")
+  for _ in $(seq 50); do
+    [ -s "$out" ] && return 0
+    sleep 0.1
+  done
+  echo "test-windows: the pty peer for $com did not start" >&2
+  exit 1
+}
+
+step "C API tests under wine"
+wine "$build_dir/tests/api/gk_api_tests.exe" --gtest_brief=1
+wine "$build_dir/tests/api/gk_api_storage_tests.exe" --gtest_brief=1
+
+step "COM port backend on a pty under wine"
+start_peer com5 echo
+GK_TEST_COM_PORT=COM5 wine "$build_dir/tests/transport/gk_serial_win32_tests.exe" --gtest_brief=1
+
+step "glovekit.exe: a simulated glove's bytes through serial://COM6 at 115200 baud"
+cli="$build_dir/samples/cli/glovekit.exe"
+wire="$build_dir/sim-wire.bin"
+wine "$cli" sim --duration 4 --rate 100 --side right --wire "$(winpath "$(dirname "$wire")")\\$(basename "$wire")" >/dev/null
+# 11520 bytes/s: what 115200 baud 8N1 carries.
+start_peer com6 wire "$wire" 11520
+stats="$build_dir/stream-stats.json"
+wine "$cli" stream "serial://COM6?baud=115200" --frames 200 --no-table \
+  --stats-json "$(winpath "$(dirname "$stats")")\\$(basename "$stats")"
+python3 - "$stats" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+print("test-windows: glovekit stream over serial://COM6:", json.dumps(s, sort_keys=True)[:400])
+PY
+
+step "windows: all passed"
