@@ -17,6 +17,9 @@
 #include "util/log.hpp"
 
 #if defined(_WIN32)
+#ifndef NOMINMAX
+#define NOMINMAX  // std::min/std::max, not the macros
+#endif
 #include <windows.h>
 #else
 #include <glob.h>
