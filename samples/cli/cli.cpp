@@ -49,8 +49,6 @@ int sides_of(const gk_device *device, gk_side out[2]) {
   return n;
 }
 
-const char *side_name(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
-
 std::string stats_json(const gk_device *device) {
   nlohmann::json j;
   std::uint64_t frames = 0, crc = 0, gaps = 0, bytes = 0, disconnects = 0, lost = 0, framing = 0,

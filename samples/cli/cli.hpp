@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/side_name.hpp"
+
 namespace gk::cli {
 
 /// Exit codes of the tool (documented in docs/cli.md).
@@ -52,7 +54,8 @@ struct DeviceHandle {
 /// The sides a device has, in display order (left, right).
 int sides_of(const gk_device *device, gk_side out[2]);
 
-const char *side_name(gk_side side);
+/// "left" or "right" (the CSV formats' names).
+using csv::side_name;
 
 /// The final statistics of every side as JSON text (frames, crc_errors, gaps, bytes, rate_hz,
 /// disconnects, and per side details).

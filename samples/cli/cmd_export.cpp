@@ -51,7 +51,7 @@ struct PoseSequence {
     auto &v = sides[static_cast<std::size_t>(pose.side)];
     if (!v.empty() && !(pose.t_s > v.back().t_s)) {
       bad_input(fmt::format("{}: {} poses out of time order at t_s={:.6f}", source,
-                            pose_csv::side_name(pose.side), pose.t_s));
+                            csv::side_name(pose.side), pose.t_s));
     }
     v.push_back(pose);
     order.push_back(pose.side);
@@ -355,7 +355,7 @@ void run_export(const ExportOptions &o) {
   const PoseSequence seq = load_input(o.input);
   std::vector<gk_side> sides;
   for (gk_side s : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
-    const bool wanted = o.side == "both" || o.side == pose_csv::side_name(s);
+    const bool wanted = o.side == "both" || o.side == csv::side_name(s);
     if (!wanted) continue;
     if (seq.sides[static_cast<std::size_t>(s)].empty()) {
       if (o.side != "both") {
@@ -370,7 +370,7 @@ void run_export(const ExportOptions &o) {
   const std::size_t frames = g.arms.front().size();
   std::string side_list;
   for (gk_side s : sides)
-    side_list += std::string(side_list.empty() ? "" : "+") + pose_csv::side_name(s);
+    side_list += std::string(side_list.empty() ? "" : "+") + csv::side_name(s);
 
   AtomicOutput out(o.out);
   if (bvh) {

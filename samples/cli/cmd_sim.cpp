@@ -11,6 +11,7 @@
 
 #include "cli/cli.hpp"
 #include "common/pose_csv.hpp"
+#include "common/raw_imu_csv.hpp"
 
 namespace gk::cli {
 namespace {
@@ -98,10 +99,8 @@ void run_sim(const SimOptions &o) {
   }
   if (!o.imu_csv.empty()) {
     imu = std::make_unique<OutFile>(o.imu_csv);
-    const char *head =
-        "t_s,side,unit,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,"
-        "mag_x_uT,mag_y_uT,mag_z_uT\n";
-    imu->write(head, std::strlen(head));
+    const std::string head = std::string(raw_imu_csv::kHeader) + "\n";
+    imu->write(head.data(), head.size());
   }
   auto truth_frame = std::make_unique<gk_sim_truth>();
   std::string line;

@@ -1,5 +1,6 @@
 // BVH writer (docs/formats.md "BVH"); the layout is described in bvh.hpp.
 #include "common/bvh.hpp"
+#include "common/side_name.hpp"
 
 #include <fmt/format.h>
 
@@ -157,7 +158,7 @@ Arm build_arm(const std::vector<SidePose> &frames, Report &report) {
     if (samples[0].empty()) {
       throw std::invalid_argument(fmt::format(
           "the {} side has no frame with both {} and its parent{}: the BVH needs its offset",
-          pose_csv::side_name(arm.side), gk_joint_name(static_cast<gk_joint>(j)),
+          csv::side_name(arm.side), gk_joint_name(static_cast<gk_joint>(j)),
           n.parent >= 0 ? std::string(" ") + gk_joint_name(static_cast<gk_joint>(n.parent)) : ""));
     }
     for (std::size_t k = 0; k < 3; ++k) n.offset_m[k] = median(samples[k]);
@@ -272,7 +273,7 @@ void write_joint(Writer &w, const Arm &arm, int joint, int depth, double scale) 
 }  // namespace
 
 std::string joint_name(gk_side side, int joint) {
-  return std::string(pose_csv::side_name(side)) + "_" + gk_joint_name(static_cast<gk_joint>(joint));
+  return std::string(csv::side_name(side)) + "_" + gk_joint_name(static_cast<gk_joint>(joint));
 }
 
 Report write(std::FILE *out, const std::vector<std::vector<SidePose>> &arms,

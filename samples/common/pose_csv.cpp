@@ -2,6 +2,7 @@
 #include "common/pose_csv.hpp"
 
 #include "common/imu_csv.hpp"
+#include "common/side_name.hpp"
 
 #include <fmt/format.h>
 
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <system_error>
 #include <utility>
@@ -58,8 +60,6 @@ std::vector<SidePose> PoseFile::side_frames(gk_side side) const {
   }
   return out;
 }
-
-const char *side_name(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
 
 int joint_from_name(std::string_view name) {
   for (int j = 0; j < GK_JOINT_COUNT; ++j) {
@@ -130,15 +130,12 @@ PoseFile parse(std::string_view text, const std::string &source) {
                            fmt::format("column '{}': {} is not finite", kColumns[c], fields[c]));
       }
     }
-    gk_side side = GK_SIDE_LEFT;
-    if (fields[1] == "left") {
-      side = GK_SIDE_LEFT;
-    } else if (fields[1] == "right") {
-      side = GK_SIDE_RIGHT;
-    } else {
+    const std::optional<gk_side> named_side = csv::side_from_name(fields[1]);
+    if (!named_side) {
       throw PoseCsvError(source, line_no,
                          fmt::format("column 'side': '{}' is not left or right", fields[1]));
     }
+    const gk_side side = *named_side;
     const int joint = joint_from_name(fields[2]);
     if (joint < 0) {
       throw PoseCsvError(source, line_no,
@@ -227,9 +224,9 @@ void append_rows(std::string &out, const SidePose &pose) {
     if (!p.present) continue;
     fmt::format_to(std::back_inserter(out),
                    "{:.6f},{},{},{:.6f},{:.6f},{:.6f},{:.7f},{:.7f},{:.7f},{:.7f}\n", pose.t_s,
-                   side_name(pose.side), gk_joint_name(static_cast<gk_joint>(j)), p.p_body_m[0],
-                   p.p_body_m[1], p.p_body_m[2], p.q_body_from_joint[0], p.q_body_from_joint[1],
-                   p.q_body_from_joint[2], p.q_body_from_joint[3]);
+                   csv::side_name(pose.side), gk_joint_name(static_cast<gk_joint>(j)),
+                   p.p_body_m[0], p.p_body_m[1], p.p_body_m[2], p.q_body_from_joint[0],
+                   p.q_body_from_joint[1], p.q_body_from_joint[2], p.q_body_from_joint[3]);
   }
 }
 

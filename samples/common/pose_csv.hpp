@@ -70,9 +70,6 @@ PoseFile parse(std::string_view text, const std::string &source);
 /// Reads and parses a file. Throws PoseCsvError (also when it cannot be opened).
 PoseFile read(const std::string &path);
 
-/// "left" / "right".
-const char *side_name(gk_side side);
-
 /// The joint whose pose CSV name is @p name, or -1.
 int joint_from_name(std::string_view name);
 

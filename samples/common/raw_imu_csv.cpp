@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "common/imu_csv.hpp"
+#include "common/side_name.hpp"
 
 namespace gk::raw_imu_csv {
 namespace {
@@ -36,8 +37,6 @@ std::string unit_list() {
   }
   return out;
 }
-
-const char *side_name(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
 
 /// The frame being read: its rows so far.
 struct Open {
@@ -121,7 +120,7 @@ ImuFile parse(std::istream &in, const std::string &source) {
     }
     if (!missing.empty()) {
       throw fail(o.frame.line, fmt::format("the {} frame at t_s={} (lines {}-{}) lacks units: {}",
-                                           side_name(o.frame.side), o.t_text, o.frame.line,
+                                           csv::side_name(o.frame.side), o.t_text, o.frame.line,
                                            o.last_line, missing));
     }
     Last &l = last[static_cast<std::size_t>(o.frame.side)];
@@ -153,14 +152,11 @@ ImuFile parse(std::istream &in, const std::string &source) {
                                       "(|t_s| <= 1e12)",
                                       fields[0]));
     }
-    gk_side side = GK_SIDE_LEFT;
-    if (fields[1] == "left") {
-      side = GK_SIDE_LEFT;
-    } else if (fields[1] == "right") {
-      side = GK_SIDE_RIGHT;
-    } else {
+    const std::optional<gk_side> named_side = csv::side_from_name(fields[1]);
+    if (!named_side) {
       throw fail(line_no, fmt::format("column 2 (side): '{}' is not left or right", fields[1]));
     }
+    const gk_side side = *named_side;
     const int unit = unit_from_name(fields[2]);
     if (unit < 0) {
       throw fail(line_no, fmt::format("column 3 (unit): unknown unit '{}' (one of {})", fields[2],
@@ -186,17 +182,19 @@ ImuFile parse(std::istream &in, const std::string &source) {
       const Last &l = last[static_cast<std::size_t>(side)];
       const auto t_us_abs = static_cast<std::int64_t>(std::llround(t_s * 1e6));
       if (l.any && !(t_s > l.t_s)) {
-        throw fail(line_no,
-                   fmt::format("the {} frame at t_s={} is not after the previous {} frame at "
-                               "t_s={} (line {}): time must increase per side, and a frame's "
-                               "rows must be consecutive",
-                               side_name(side), fields[0], side_name(side), l.t_text, l.line));
+        throw fail(
+            line_no,
+            fmt::format("the {} frame at t_s={} is not after the previous {} frame at "
+                        "t_s={} (line {}): time must increase per side, and a frame's "
+                        "rows must be consecutive",
+                        csv::side_name(side), fields[0], csv::side_name(side), l.t_text, l.line));
       }
       if (l.any && t_us_abs <= l.t_us_abs) {
-        throw fail(line_no,
-                   fmt::format("the {} frame at t_s={} is less than 1 us after the previous {} "
-                               "frame at t_s={} (line {})",
-                               side_name(side), fields[0], side_name(side), l.t_text, l.line));
+        throw fail(
+            line_no,
+            fmt::format("the {} frame at t_s={} is less than 1 us after the previous {} "
+                        "frame at t_s={} (line {})",
+                        csv::side_name(side), fields[0], csv::side_name(side), l.t_text, l.line));
       }
       open.emplace();
       open->frame.t_s = t_s;
@@ -210,7 +208,7 @@ ImuFile parse(std::istream &in, const std::string &source) {
     if (o.unit_line[u] != 0) {
       throw fail(line_no, fmt::format("unit {} appears twice in the {} frame at t_s={} (first "
                                       "at line {})",
-                                      fields[2], side_name(side), o.t_text, o.unit_line[u]));
+                                      fields[2], csv::side_name(side), o.t_text, o.unit_line[u]));
     }
     o.unit_line[u] = line_no;
     o.last_line = line_no;
