@@ -114,6 +114,11 @@ install(CODE "
   list(APPEND CMAKE_INSTALL_MANIFEST_FILES \"\${_gk_pc_file}\")
 ")
 
+# --- udev rule: users may open the glove's /dev/hidraw node (docs/transports.md "hid://") ---------
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  install(FILES ${PROJECT_SOURCE_DIR}/sdk/udev/70-glovekit.rules DESTINATION lib/udev/rules.d)
+endif()
+
 # --- Documentation ------------------------------------------------------------------------------
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${GK_INSTALL_DOCDIR}
   FILES_MATCHING PATTERN "*.md" PATTERN "*.svg" PATTERN "*.png")

@@ -2,6 +2,7 @@
 #include <glovekit/glovekit.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <string>
@@ -199,7 +200,9 @@ TEST_F(DeviceApi, EnumerateUsesTheTwoCallIdiom) {
   std::vector<gk_device_info> infos(count);
   for (auto &i : infos) i.struct_size = sizeof i;
   ASSERT_EQ(gk_enumerate_devices(infos.data(), count, &count), GK_OK);
-  EXPECT_STREQ(infos[0].uri, "sim://");
+  // Gloves found on this machine come first; the simulator is always there.
+  EXPECT_TRUE(std::any_of(infos.begin(), infos.end(),
+                          [](const gk_device_info &i) { return std::string(i.uri) == "sim://"; }));
   EXPECT_EQ(gk_enumerate_devices(nullptr, 0, nullptr), GK_ERROR_INVALID_ARGUMENT);
 }
 

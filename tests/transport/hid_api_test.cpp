@@ -51,7 +51,7 @@ TEST_F(HidApi, OpenWithNoGloveIsNotFoundWithWhatToCheck) {
         << message;
     EXPECT_TRUE(contains(message, "plugged in")) << message;
 #if defined(__linux__)
-    EXPECT_TRUE(contains(message, "udev rule packaging/udev/70-glovekit.rules")) << message;
+    EXPECT_TRUE(contains(message, "udev rule 70-glovekit.rules installed")) << message;
 #endif
   }
 }

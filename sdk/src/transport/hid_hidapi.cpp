@@ -75,10 +75,11 @@ bool ready_locked(std::string &why) {
 #if defined(__linux__)
 constexpr const char *kNotFoundHint =
     "check that it is plugged in with a data cable and switched on (lsusb lists {0}); the "
-    "kernel's hidraw driver must be loaded, and the udev rule packaging/udev/70-glovekit.rules "
-    "installed so that its /dev/hidraw node is yours (docs/transports.md)";
+    "kernel's hidraw driver must be loaded, and the udev rule 70-glovekit.rules installed so "
+    "that its /dev/hidraw node is yours (the .deb installs it; docs/transports.md)";
 constexpr const char *kPermissionHint =
-    "install the udev rule: sudo cp packaging/udev/70-glovekit.rules /etc/udev/rules.d/ && "
+    "install the udev rule 70-glovekit.rules (the .deb puts it in /usr/lib/udev/rules.d; from "
+    "the source tree: sudo cp sdk/udev/70-glovekit.rules /etc/udev/rules.d/) && "
     "sudo udevadm control --reload && sudo udevadm trigger, then plug the glove in again "
     "(docs/transports.md)";
 #else
