@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "transport/serial_peer.hpp"
@@ -157,6 +158,12 @@ gk_frame frames_until(const gk_device *d, std::uint64_t after, std::uint64_t unt
 
 class Reconnect : public ::testing::Test {
  protected:
+  // A sanitizer runtime starts its own helper thread at the first thread the process makes:
+  // made here, before any baseline is counted.
+  static void SetUpTestSuite() {
+    std::thread([] {}).join();
+  }
+
   void SetUp() override {
     ASSERT_EQ(gk_init(nullptr), GK_OK);
     threads_before_ = thread_count();
