@@ -46,3 +46,9 @@ gk_test(gk_fault_tests
   SOURCES fault_stream_test.cpp fault_engine_test.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/names.cpp
   LIBS gk_device gk_sim Threads::Threads
   LABELS "unit;tsan")
+# The same firmware through the engine (Device::from_streams): capi/names.cpp as for
+# gk_fault_tests.
+gk_test(gk_hid_engine_tests
+  SOURCES hid_engine_test.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/names.cpp
+  LIBS gk_device gk_test_firmware_host Threads::Threads
+  LABELS "unit;tsan")
