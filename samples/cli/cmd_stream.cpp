@@ -2,10 +2,12 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include "cli/cli.hpp"
 #include "cli/pose_cli.hpp"
@@ -108,6 +110,7 @@ void run_stream(const StreamOptions &o) {
   int64_t next_draw = 0;
   const int64_t draw_period = tty ? 100'000'000 : 1'000'000'000;
   bool ended = false;
+  gk_link_state shown_state = GK_LINK_STATE_STREAMING;
   while (!g_interrupted.load() && !ended) {
     gk_frame f{};
     f.struct_size = sizeof f;
@@ -116,9 +119,26 @@ void run_stream(const StreamOptions &o) {
     if (r == GK_OK) {
       last_index = f.index;
     } else if (r == GK_ERROR_DISCONNECTED) {
-      ended = true;
+      // The end of a recording ends the command; a lost link is waited for: the engine reopens
+      // the port and streams on when the glove is back (docs/transports.md).
+      gk_link_state state = GK_LINK_STATE_ENDED;
+      check(gk_device_get_link_state(device, sides[0], &state), "gk_device_get_link_state");
+      if (state == GK_LINK_STATE_ENDED) {
+        ended = true;
+      } else {
+        if (state != shown_state) {
+          fmt::print(stderr, "{} glove: link {}, waiting for it to come back (Ctrl-C ends)\n",
+                     side_name(sides[0]), gk_link_state_string(state));
+          shown_state = state;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
     } else if (r != GK_ERROR_TIMEOUT) {
       check(r, "gk_device_wait_frame");
+    }
+    if (r == GK_OK && shown_state != GK_LINK_STATE_STREAMING) {
+      fmt::print(stderr, "{} glove: streaming again\n", side_name(sides[0]));
+      shown_state = GK_LINK_STATE_STREAMING;
     }
     const int64_t now = gk_now_ns();
     if (!o.quiet_table && (now >= next_draw || ended)) {
