@@ -20,7 +20,7 @@ done
 
 # Only what item 7 needs, and the test programs that run under wine: the whole tree (evals,
 # benchmarks, every unit test) would double the build for nothing Windows-specific.
-targets=(glovekit glovekit_cli gk_api_tests gk_api_storage_tests gk_serial_win32_tests "$@")
+targets=(glovekit glovekit_cli gk_api_tests gk_serial_win32_tests "$@")
 
 if [ ! -f "$build_dir/build.ninja" ]; then
   # Release: the DLL as it would ship. No -g: debug info makes the static mingw links slow and

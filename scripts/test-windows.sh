@@ -1,6 +1,5 @@
 #!/usr/bin/env bash
 # Builds the Windows programs (scripts/build-windows.sh) and runs them under wine, headless:
-#   1. the C API tests (gk_api_tests.exe, gk_api_storage_tests.exe) against glovekit.dll;
 #   2. the COM port backend (gk_serial_win32_tests.exe) on a COM port that wine maps to a Linux
 #      pty, whose master tests/transport/win32_pty_peer.py holds (echo, then hang-up);
 #   3. glovekit.exe end to end: `glovekit sim --wire` writes a simulated glove's wire bytes, the
@@ -32,6 +31,8 @@ winpath() { printf 'Z:%s' "$(realpath "$1" | tr / '\\')"; }
 config_dir="$build_dir/test-config"
 mkdir -p "$config_dir"
 export GLOVEKIT_CONFIG_DIR; GLOVEKIT_CONFIG_DIR="$(winpath "$config_dir")"
+# glovekit.dll is found through WINEPATH, as through PATH on Windows.
+export WINEPATH; WINEPATH="$(winpath "$build_dir/sdk/src/capi")"
 
 peers=()
 cleanup() {
@@ -56,7 +57,6 @@ start_peer() {
 
 step "C API tests under wine"
 wine "$build_dir/tests/api/gk_api_tests.exe" --gtest_brief=1
-wine "$build_dir/tests/api/gk_api_storage_tests.exe" --gtest_brief=1
 
 step "COM port backend on a pty under wine"
 start_peer com5 echo

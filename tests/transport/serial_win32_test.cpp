@@ -5,6 +5,7 @@
 // master as a pulled USB adapter or a dropped Bluetooth link would. GK_TEST_COM_PORT names that
 // port ("COM5"); without it those tests are skipped and say why.
 #include <gtest/gtest.h>
+#include <windows.h>
 
 #include <array>
 #include <atomic>
@@ -55,6 +56,12 @@ std::string echo_port() {
     GTEST_SKIP() << "GK_TEST_COM_PORT is not set (scripts/test-windows.sh maps a COM " \
                     "port to a pty and sets it)";                                      \
   }
+
+// Wine exports wine_get_version from its ntdll; Windows does not.
+bool under_wine() {
+  const HMODULE ntdll = ::GetModuleHandleW(L"ntdll.dll");
+  return ntdll != nullptr && ::GetProcAddress(ntdll, "wine_get_version") != nullptr;
+}
 
 // Reads until @p want bytes came or @p budget passed.
 std::vector<std::uint8_t> read_bytes(SerialStream &port, std::size_t want,
@@ -107,7 +114,9 @@ TEST(SerialWin32, EchoesBytesBothWaysAndDescribesItself) {
   const auto w = port->write(sent);
   ASSERT_EQ(w.status, IoStatus::Ok) << port->error_message();
   EXPECT_EQ(w.bytes, sent.size());
-  EXPECT_EQ(read_bytes(*port, sent.size(), 5000ms), sent);
+  const std::vector<std::uint8_t> got = read_bytes(*port, sent.size(), 5000ms);
+  ASSERT_EQ(got.size(), sent.size());
+  EXPECT_EQ(got, sent);
 }
 
 TEST(SerialWin32, AReadWithNothingToReadTimesOut) {
@@ -115,7 +124,7 @@ TEST(SerialWin32, AReadWithNothingToReadTimesOut) {
   auto port = open_port(port_name);
   std::array<std::uint8_t, 16> buffer{};
   const auto r = port->read(buffer, 300ms);
-  EXPECT_EQ(r.status, IoStatus::Timeout);
+  EXPECT_EQ(r.status, IoStatus::Timeout) << port->error_message();
   EXPECT_EQ(r.bytes, 0u);
   // Still usable after the cancelled read.
   const std::array<std::uint8_t, 3> ping = {1, 2, 3};
@@ -143,6 +152,11 @@ TEST(SerialWin32, CloseWakesABlockedRead) {
 
 TEST(SerialWin32, ASecondOpenIsBusyAndTheFirstCloseFreesThePort) {
   GK_NEED_ECHO_PORT(port_name);
+  if (under_wine()) {
+    // Measured with wine 8.0: a second CreateFileW of a COM port with no sharing succeeds, so
+    // the exclusivity that Windows itself enforces cannot be shown here.
+    GTEST_SKIP() << "wine does not enforce a COM port's exclusive open (Windows does)";
+  }
   {
     auto first = open_port(port_name);
     const auto [code, message] = error_of([&] { open_port(port_name); });

@@ -4,10 +4,11 @@
 //
 // The port is opened for overlapped I/O, so that every wait is a WaitForMultipleObjects() on the
 // operation's event and on close_event_: close() from another thread wakes a blocked read() or
-// write() at once, like the self-pipe of the POSIX backend. COMMTIMEOUTS make a read complete as
-// soon as one byte is there (ReadIntervalTimeout = ReadTotalTimeoutMultiplier = MAXDWORD), and
-// the caller's timeout is the wait's; a wait that ends first cancels the read (CancelIoEx) and
-// keeps whatever bytes it had taken.
+// write() at once, like the self-pipe of the POSIX backend. A read waits for EV_RXCHAR
+// (WaitCommEvent) and then takes what the input queue holds (ClearCommError's cbInQue) with a
+// ReadFile that returns at once (COMMTIMEOUTS MAXDWORD, 0, 0). The classic "return on the first
+// byte" timeouts (MAXDWORD, MAXDWORD, T) were tried first: wine 8 completes such a read only when
+// the buffer is full, so the last bytes of a burst never came.
 #include <windows.h>
 
 #include <algorithm>
@@ -22,10 +23,15 @@
 namespace gk::transport {
 namespace {
 
-// The longest a single ReadFile waits for a first byte before completing empty; read() issues
-// another while its own timeout lasts. Short enough that a port whose driver ignores
-// CancelIoEx still returns within this bound.
-constexpr DWORD kReadSliceMs = 200;
+COMMTIMEOUTS comm_timeouts(const SerialOptions &options) {
+  COMMTIMEOUTS t{};
+  t.ReadIntervalTimeout = MAXDWORD;  // with both totals 0: return at once with what is there
+  t.ReadTotalTimeoutMultiplier = 0;
+  t.ReadTotalTimeoutConstant = 0;
+  t.WriteTotalTimeoutMultiplier = 0;
+  t.WriteTotalTimeoutConstant = static_cast<DWORD>(options.write_timeout.count());
+  return t;
+}
 
 // Closes a handle on scope exit unless released: open() has many ways to fail.
 class HandleGuard {
@@ -147,13 +153,8 @@ std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
                 path, options.baud, flow_control_name(options.flow),
                 util::win32_error_text(::GetLastError()));
   }
-  COMMTIMEOUTS timeouts{};
-  timeouts.ReadIntervalTimeout = MAXDWORD;  // with the multiplier MAXDWORD: return on 1 byte
-  timeouts.ReadTotalTimeoutMultiplier = MAXDWORD;
-  timeouts.ReadTotalTimeoutConstant = kReadSliceMs;
-  timeouts.WriteTotalTimeoutMultiplier = 0;
-  timeouts.WriteTotalTimeoutConstant = static_cast<DWORD>(options.write_timeout.count());
-  if (::SetCommTimeouts(port.get(), &timeouts) == 0) {
+  COMMTIMEOUTS timeouts = comm_timeouts(options);
+  if (::SetCommTimeouts(port.get(), &timeouts) == 0 || ::SetCommMask(port.get(), EV_RXCHAR) == 0) {
     util::raise(GK_ERROR_IO, "cannot set the timeouts of serial port '{}': {}", path,
                 util::win32_error_text(::GetLastError()));
   }
@@ -207,54 +208,68 @@ IoResult SerialStream::read(std::span<std::uint8_t> buffer, std::chrono::nanosec
   const HANDLE waits[2] = {static_cast<HANDLE>(read_event_), static_cast<HANDLE>(close_event_)};
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(timeout);
-  const auto size = static_cast<DWORD>(std::min<std::size_t>(buffer.size(), 1u << 20));
+  const auto gone_or_error = [&](const char *what, DWORD e) {
+    if (port_gone(e)) {
+      return fail(IoStatus::Disconnected, serial_detail::hangup_message(util::win32_error_text(e)));
+    }
+    return fail(IoStatus::Error, std::string(what) + ": " + util::win32_error_text(e));
+  };
+  // How many bytes wait in the input queue; nullopt with the error when the port is gone.
+  const auto queued = [&](DWORD &out_error) -> std::optional<DWORD> {
+    DWORD errors = 0;
+    COMSTAT stat{};
+    if (::ClearCommError(port, &errors, &stat) == 0) {
+      out_error = ::GetLastError();
+      return std::nullopt;
+    }
+    return stat.cbInQue;
+  };
   for (;;) {
+    DWORD e = 0;
+    const std::optional<DWORD> in_queue = queued(e);
+    if (!in_queue) return gone_or_error("ClearCommError", e);
+    if (*in_queue > 0) {
+      const auto want = static_cast<DWORD>(std::min<std::size_t>(buffer.size(), *in_queue));
+      OVERLAPPED ov{};
+      ov.hEvent = waits[0];
+      DWORD n = 0;
+      if (::ReadFile(port, buffer.data(), want, nullptr, &ov) == 0 &&
+          ::GetLastError() != ERROR_IO_PENDING) {
+        return gone_or_error("ReadFile", ::GetLastError());
+      }
+      // The timeouts make this read return at once; the wait only collects its result.
+      if (::GetOverlappedResult(port, &ov, &n, TRUE) == 0) {
+        return gone_or_error("ReadFile", ::GetLastError());
+      }
+      if (n > 0) return {IoStatus::Ok, n};
+    }
+    if (std::chrono::steady_clock::now() >= deadline) return {IoStatus::Timeout, 0};
+    // Nothing there: wait for the next byte, for close(), or for the deadline.
     OVERLAPPED ov{};
     ov.hEvent = waits[0];
-    ::ResetEvent(waits[0]);
+    DWORD mask = 0;
     DWORD n = 0;
-    bool cancelled = false;
-    if (::ReadFile(port, buffer.data(), size, nullptr, &ov) == 0) {
-      const DWORD e = ::GetLastError();
-      if (e != ERROR_IO_PENDING) {
-        if (port_gone(e)) {
-          return fail(IoStatus::Disconnected,
-                      serial_detail::hangup_message(util::win32_error_text(e)));
-        }
-        return fail(IoStatus::Error, "ReadFile: " + util::win32_error_text(e));
-      }
+    if (::WaitCommEvent(port, &mask, &ov) == 0) {
+      e = ::GetLastError();
+      if (e != ERROR_IO_PENDING) return gone_or_error("WaitCommEvent", e);
       const DWORD w = ::WaitForMultipleObjects(2, waits, FALSE, wait_ms(deadline));
       if (w != WAIT_OBJECT_0) {
-        // Closed or timed out: take the read back. It may have completed meanwhile; its bytes
-        // are then returned (on a timeout) rather than lost.
-        ::CancelIoEx(port, &ov);
-        cancelled = true;
-        if (w == WAIT_OBJECT_0 + 1) {
-          ::GetOverlappedResult(port, &ov, &n, TRUE);
-          return {IoStatus::Closed, 0};
-        }
-        if (w == WAIT_FAILED) {
-          const DWORD e2 = ::GetLastError();
-          ::GetOverlappedResult(port, &ov, &n, TRUE);
-          return fail(IoStatus::Error, "WaitForMultipleObjects: " + util::win32_error_text(e2));
-        }
+        // Ends the pending WaitCommEvent (SetCommMask completes it), then collects it.
+        ::SetCommMask(port, EV_RXCHAR);
+        ::GetOverlappedResult(port, &ov, &n, TRUE);
+        if (w == WAIT_OBJECT_0 + 1) return {IoStatus::Closed, 0};
+        if (w == WAIT_FAILED) return gone_or_error("WaitForMultipleObjects", ::GetLastError());
+        continue;  // the deadline passed: the top of the loop takes a last look
       }
     }
     if (::GetOverlappedResult(port, &ov, &n, TRUE) == 0) {
-      const DWORD e = ::GetLastError();
-      if (e == ERROR_OPERATION_ABORTED && cancelled) {
-        if (std::chrono::steady_clock::now() >= deadline) return {IoStatus::Timeout, 0};
-        continue;
-      }
-      if (port_gone(e)) {
-        return fail(IoStatus::Disconnected,
-                    serial_detail::hangup_message(util::win32_error_text(e)));
-      }
-      return fail(IoStatus::Error, "ReadFile: " + util::win32_error_text(e));
+      e = ::GetLastError();
+      if (e != ERROR_OPERATION_ABORTED) return gone_or_error("WaitCommEvent", e);
+      // Aborted without our SetCommMask: wine ends a wait this way when its queue changes. The
+      // top of the loop looks at the queue again (and ClearCommError fails on a port that is
+      // really gone); a short wait on close_event_ keeps this from spinning.
+      if (::WaitForSingleObject(waits[1], 1) == WAIT_OBJECT_0) return {IoStatus::Closed, 0};
     }
-    if (n > 0) return {IoStatus::Ok, n};
-    // Completed empty: kReadSliceMs passed without a byte (or our cancel was first).
-    if (std::chrono::steady_clock::now() >= deadline) return {IoStatus::Timeout, 0};
   }
 }
 
