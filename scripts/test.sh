@@ -46,4 +46,5 @@ build/tsan/tests/transport/gk_hid_engine_tests
 unset GLOVEKIT_CONFIG_DIR
 
 step "firmware: host unit tests, QEMU on-target tests, pty end to end" && bash firmware/test.sh
+step "Windows: mingw-w64 cross build, C API and COM port tests under wine" && bash scripts/test-windows.sh
 step "all tests passed"
