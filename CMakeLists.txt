@@ -29,10 +29,10 @@ option(GK_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 set(GK_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined | thread | empty")
 
 if(GK_SANITIZE)
-  # -O1: the sanitizers' usual level. Unoptimised Eigen is some 30 times slower, which made the
-  # numerical tests the bulk of CI time; -O1 keeps every check and the stack traces readable.
-  add_compile_options(-fsanitize=${GK_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all
-                      -O1)
+  # At the build type's -O0. -O1 would run the Eigen-heavy tests far faster, but GCC 12 then
+  # reports false -Wmismatched-new-delete in the allocation-counting tests (their own operator
+  # new/delete over malloc/free, inlined) and -Werror stops the build: a follow-up.
+  add_compile_options(-fsanitize=${GK_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${GK_SANITIZE})
 endif()
 
