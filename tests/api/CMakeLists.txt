@@ -14,11 +14,12 @@ gk_test(gk_api_alloc_tests
 gk_bench_sources(bm_latency.cpp LIBS glovekit)
 
 # The guided calibration end to end, the steps held at the script's times on the gloves' clocks
-# (about 2 s): a unit test that also prints the accuracy figure (eval).
+# (about 2 s optimised): eval, not unit, because unoptimised (-O0 ASan) the 76 s script takes
+# longer than the test's 60 s bound per step.
 gk_test(gk_api_guided_tests
   SOURCES guided_calibration_test.cpp
   LIBS glovekit Threads::Threads
-  LABELS "unit;eval")
+  LABELS "eval")
 
 # Calibration storage through the C API: save, load, reset, bad files, replay's calibration key.
 # Linked with gk_store too, to write calibration files with the store's own encoder.
