@@ -26,6 +26,7 @@ option(GK_BUILD_TESTS "Build the tests" ON)
 option(GK_BUILD_BENCH "Build the gk_bench benchmark program" ON)
 option(GK_BUILD_SAMPLES "Build the samples and the glovekit CLI" ON)
 option(GK_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(GK_BUILD_BINDINGS "Build and test the language bindings (bindings/)" ON)
 set(GK_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined | thread | empty")
 
 if(GK_SANITIZE)
@@ -62,6 +63,10 @@ if(GK_BUILD_TESTS)
   include(GkTesting)
   add_subdirectory(tests)
   gk_finish_unit_tests()
+endif()
+
+if(GK_BUILD_BINDINGS AND NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(bindings)
 endif()
 
 if(NOT PROJECT_IS_TOP_LEVEL)
