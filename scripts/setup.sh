@@ -17,6 +17,11 @@ PACKAGES=(
   clang-format doxygen graphviz abigail-tools file
   # firmware: Cortex-M4F cross compiler, its C library, the STM32F405 emulator (firmware/README.md)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+  # bindings (bindings/): C# and Unity under Mono with NUnit; Python with numpy, matplotlib, pytest
+  mono-mcs mono-runtime libnunit-cil-dev nunit-console
+  python3-numpy python3-matplotlib python3-pytest python3-setuptools python3-pip
+  # viewer (samples/viewer): GLFW, OpenGL through libepoxy, Dear ImGui, PNG; Xvfb + Mesa for its test
+  libglfw3-dev libepoxy-dev libgl-dev libimgui-dev libpng-dev xvfb xauth libgl1-mesa-dri
 )
 
 # Windows: the mingw-w64 cross compilers (the -posix ones: std::thread and std::mutex need the
