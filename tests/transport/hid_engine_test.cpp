@@ -325,7 +325,10 @@ class HidReconnect : public ::testing::Test {
     firmware.join();  // unplugs the pipe: the host's read_report() returns Disconnected
     LinkEvents::Event e;
     EXPECT_GE(events.wait_for(GK_LINK_STATE_DISCONNECTED, from, e), 0) << events.describe();
-    EXPECT_NE(e.message.find(kUri), std::string::npos) << e.message;
+    // The link named once, by the engine, then the OS's reason.
+    const std::size_t named = e.message.find(kUri);
+    EXPECT_NE(named, std::string::npos) << e.message;
+    EXPECT_EQ(e.message.find(kUri, named + 1), std::string::npos) << "named twice: " << e.message;
     EXPECT_NE(e.message.find("unplugged"), std::string::npos) << "the OS's reason: " << e.message;
     return e.t_ns - t0;
   }

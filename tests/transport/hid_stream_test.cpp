@@ -272,9 +272,9 @@ TEST_F(Stream, BadReportsAreRefusedWithAClearErrorAndNothingAfterIsLost) {
   EXPECT_EQ(read_all(), (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6}));
   EXPECT_EQ(stream.bad_reports(), 4u);
   EXPECT_EQ(stream.reports(), 3u);
-  // The message names the stream, the last refusal and why.
+  // The message names the last refusal and why; not the stream, which the engine puts in front.
   const std::string e = stream.error_message();
-  EXPECT_NE(e.find("hid://1209:0001/TEST"), std::string::npos) << e;
+  EXPECT_EQ(e.find("hid://"), std::string::npos) << e;
   EXPECT_NE(e.find("GK_HID_ERR_REPORT_SIZE"), std::string::npos) << e;
   EXPECT_NE(e.find("0 bytes"), std::string::npos) << e;
   EXPECT_NE(e.find("4 refused so far"), std::string::npos) << e;
@@ -379,7 +379,7 @@ TEST_F(Stream, UnplugGivesDisconnectedWithTheDevicesMessage) {
   EXPECT_EQ(first.status, IoStatus::Ok);
   EXPECT_EQ(second.status, IoStatus::Disconnected);
   const std::string e = stream.error_message();
-  EXPECT_NE(e.find("hid://1209:0001/TEST"), std::string::npos) << e;
+  EXPECT_EQ(e.find("hid://"), std::string::npos) << e;  // the engine names the link
   EXPECT_NE(e.find("the pipe was unplugged"), std::string::npos) << e;
   std::array<std::uint8_t, 8> buf{};
   EXPECT_EQ(stream.read(buf, 0ns).status, IoStatus::Disconnected);  // and stays so

@@ -94,7 +94,9 @@ void HidStream::set_error(std::string message) {
 }
 
 IoResult HidStream::fail(IoStatus status, std::string message) {
-  set_error(fmt::format("{}: {}", description_, message));
+  // No prefix: the engine names the link (describe()) in front of every stream's message, as it
+  // does for serial://; a prefix here too read "hid://...: hid://...: the pipe was unplugged".
+  set_error(std::move(message));
   return {status, 0};
 }
 
@@ -154,7 +156,7 @@ IoResult HidStream::read(std::span<std::uint8_t> buffer, std::chrono::nanosecond
           fmt::format("input report refused ({}): {}; {} refused so far",
                       gk_hid_result_string(unpacked), refusal(unpacked, got), count);
       if (worth_logging(count)) util::log_warning("{}: {}", description_, why);
-      set_error(fmt::format("{}: {}", description_, why));
+      set_error(why);
     } else {
       ++reports_;
       if (n > 0) {
