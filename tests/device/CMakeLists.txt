@@ -1,18 +1,16 @@
 gk_test(gk_device_tests SOURCES uri_test.cpp stored_calibration_test.cpp LIBS gk_device)
 # The glove's calibration copy over real links: the simulator, a recording, a silent glove.
-# capi/names.cpp: device/feed.cpp calls gk_segment_name, which only libglovekit defines; a test
-# that links the engine without the shared library needs the definition.
 gk_test(gk_device_copy_tests
-  SOURCES device_copy_test.cpp ../store/test_records.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/names.cpp
+  SOURCES device_copy_test.cpp ../store/test_records.cpp
   LIBS gk_device)
 # Discovery (gk_enumerate_devices) on real pseudo-terminals: a simulated glove, a silent port, an
 # echoing one, another protocol version, a missing path and a plain file (POSIX ptys).
 if(NOT WIN32)
   gk_test(gk_discover_tests SOURCES discover_test.cpp LIBS glovekit gk_sim Threads::Threads)
   # Probe threads whose open() hangs (a FIFO with no writer): abandoned quietly, one per port,
-  # waited for with a bound (device/discover.cpp). capi/names.cpp: see gk_device_copy_tests.
+  # waited for with a bound (device/discover.cpp).
   gk_test(gk_discover_probe_tests
-    SOURCES discover_probe_test.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/names.cpp
+    SOURCES discover_probe_test.cpp
     LIBS gk_device gk_sim Threads::Threads
     LABELS "unit;tsan")
 endif()

@@ -42,14 +42,13 @@ gk_test(gk_hid_tests SOURCES hid_stream_test.cpp hid_firmware_test.cpp
 gk_test(gk_hid_api_tests SOURCES hid_api_test.cpp LIBS glovekit gk_transport)
 
 # The fault-injecting stream: on its own, and around the simulated glove's wire stream through the
-# real engine (gk::device::Device::from_streams). capi/names.cpp: see gk_device_copy_tests.
+# real engine (gk::device::Device::from_streams).
 gk_test(gk_fault_tests
-  SOURCES fault_stream_test.cpp fault_engine_test.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/names.cpp
+  SOURCES fault_stream_test.cpp fault_engine_test.cpp
   LIBS gk_device gk_sim Threads::Threads
   LABELS "unit;tsan")
-# The same firmware through the engine (Device::from_streams): capi/names.cpp as for
-# gk_fault_tests.
+# The same firmware through the engine (Device::from_streams).
 gk_test(gk_hid_engine_tests
-  SOURCES hid_engine_test.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/names.cpp
+  SOURCES hid_engine_test.cpp
   LIBS gk_device gk_test_firmware_host Threads::Threads
   LABELS "unit;tsan")

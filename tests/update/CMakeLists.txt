@@ -3,9 +3,7 @@
 # side through the simulator (sim://, which refuses to reboot) and libusb with no device present.
 if(TARGET gk_update)
   gk_test(gk_update_tests
-    # capi/names.cpp: device/ calls gk_segment_name, which only libglovekit defines.
     SOURCES gkfw_test.cpp dfuse_test.cpp update_flow_test.cpp dfuse_sim.cpp
-            ${PROJECT_SOURCE_DIR}/sdk/src/capi/names.cpp
     LIBS gk_update)
   # The .dfu file judged by Debian's dfu-util tools (skipped where they are not installed).
   find_program(GK_DFU_SUFFIX dfu-suffix)

@@ -424,10 +424,11 @@ void Link::on_compact(const gk_proto_compact_samples &compact, std::int64_t rece
     const float norm = std::sqrt(norm2);
     if (std::abs(norm - 1.0f) > kCompactNormTolerance) {
       const std::uint8_t seg = u < info_.unit_count ? info_.units[u].segment : 0xFF;
-      refusal = fmt::format(
-          "unit {} ({}) has a quaternion of norm {:.4f}, not a rotation", u,
-          seg < GK_UNITS_PER_SIDE ? gk_segment_name(static_cast<gk_segment>(seg)) : "no segment",
-          norm);
+      refusal = fmt::format("unit {} ({}) has a quaternion of norm {:.4f}, not a rotation", u,
+                            seg < GK_UNITS_PER_SIDE
+                                ? skeleton::segment_name(static_cast<skeleton::Segment>(seg))
+                                : std::string_view("no segment"),
+                            norm);
     }
   }
   if (!refusal.empty()) {

@@ -11,6 +11,7 @@
 
 #include "device/device.hpp"
 #include "device/uri.hpp"
+#include "skeleton/model.hpp"
 #include "util/clock.hpp"
 #include "util/error.hpp"
 #include "util/log.hpp"
@@ -151,7 +152,7 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
   }
   for (std::size_t seg = 0; seg < units.size(); ++seg) {
     const gk_unit_sample &in = units[seg];
-    const char *unit = gk_segment_name(static_cast<gk_segment>(seg));
+    const std::string_view unit = skeleton::segment_name(static_cast<skeleton::Segment>(seg));
     if (const std::uint32_t unknown = in.flags & ~(kFeedInputFlags | kFeedOutputFlags)) {
       util::raise(GK_ERROR_INVALID_ARGUMENT,
                   "{} side, unit {} ({}), device_time_us {}: unknown flag bits 0x{:x}; frame "
