@@ -35,7 +35,7 @@ int main(int argc, char **argv) {
   gk::cli::register_solve(app);
   gk::cli::register_export(app);
   gk::cli::register_calibrate(app);
-#if !defined(_WIN32)  // no libsodium or libusb in the mingw build (docs/firmware-update.md)
+#if GK_HAS_FIRMWARE_UPDATE  // not in the mingw build (glovekit/firmware.h)
   gk::cli::register_firmware(app);
 #endif
   try {

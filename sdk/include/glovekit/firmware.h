@@ -131,6 +131,21 @@ typedef struct gk_firmware_report {
   { (uint32_t)sizeof(gk_firmware_report), 0, 0, 0, 0, 0, 0 }
 
 /**
+ * @brief 1 where the library has the functions below, 0 where it does not: the Windows build has
+ *        no firmware update yet (libsodium and libusb are not packaged for its cross compiler;
+ *        docs/firmware-update.md). The types above are declared everywhere; the functions only
+ *        where they exist, so that code using them fails to compile, not to link or load.
+ * @since 0.6.0
+ */
+#if defined(_WIN32)
+#define GK_HAS_FIRMWARE_UPDATE 0
+#else
+#define GK_HAS_FIRMWARE_UPDATE 1
+#endif
+
+#if GK_HAS_FIRMWARE_UPDATE
+
+/**
  * @brief Writes a new Ed25519 key pair: the secret key to @p secret_key_path (mode 0600), the
  *        public key to @p public_key_path.
  * @param secret_key_path Path of the secret key file (replaced if it exists).
@@ -223,6 +238,8 @@ GK_API gk_result gk_firmware_update(gk_firmware_report *report, const char *imag
  * @since 0.6.0
  */
 GK_API const char *gk_firmware_failure_string(int32_t failure);
+
+#endif /* GK_HAS_FIRMWARE_UPDATE */
 
 /** @} */
 
