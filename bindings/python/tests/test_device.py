@@ -1,0 +1,218 @@
+"""The idiomatic layer against the real library and the simulated glove."""
+
+import dataclasses
+import os
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import glovekit as gk
+from glovekit import capi
+
+FAST_RIGHT = "sim://?realtime=0&side=right"
+
+
+def test_versions_and_names():
+    assert gk.version_string() == "%d.%d.%d" % capi.version_parts(gk.version())
+    gk.check_version()
+    assert gk.result_string(gk.Result.ERROR_TIMEOUT) == "GK_ERROR_TIMEOUT"
+    assert gk.segment_name(gk.Segment.INDEX_DISTAL) == "index_distal"
+    assert gk.joint_name(gk.Joint.LITTLE_TIP) == "little_tip"
+    names = gk.dof_names()
+    assert len(names) == gk.DOF_COUNT and all(names) and len(set(names)) == len(names)
+    assert gk.joint_parent(gk.Joint.WRIST) == gk.Joint.ELBOW
+    assert gk.joint_parent(gk.Joint.SHOULDER) is None
+    assert gk.link_state_string(gk.LinkState.STREAMING) == "GK_LINK_STATE_STREAMING"
+    a = gk.now_ns()
+    assert gk.now_ns() >= a > 0
+
+
+def test_library_lifetime_nests():
+    assert not gk.is_initialized()
+    with gk.Library(gk.LogLevel.ERROR):
+        assert gk.is_initialized()
+        with gk.Library():
+            assert gk.is_initialized()
+        assert gk.is_initialized()
+    assert not gk.is_initialized()
+    with pytest.raises(gk.GloveKitError) as e:
+        gk.shutdown()
+    assert e.value.result == gk.Result.ERROR_NOT_INITIALIZED
+
+
+def test_errors_carry_the_result_and_the_library_message():
+    with pytest.raises(gk.GloveKitError) as e:
+        gk.open("sim://?seed=banana")
+    assert e.value.result == gk.Result.ERROR_INVALID_ARGUMENT
+    assert "seed" in e.value.message
+    assert e.value.function == "gk_device_open"
+    assert "GK_ERROR_INVALID_ARGUMENT" in str(e.value)
+    with pytest.raises(gk.GloveKitError) as e:
+        gk.open("replay:///nonexistent/take.gkrec")
+    assert e.value.result == gk.Result.ERROR_NOT_FOUND
+    assert not gk.is_initialized()  # a failed open gives its gk_init() back
+
+
+def test_enumerate_devices_lists_the_simulator():
+    uris = [d.uri for d in gk.enumerate_devices()]
+    assert "sim://" in uris
+
+
+def test_open_stream_and_read_frames():
+    with gk.open(FAST_RIGHT) as device:
+        assert device.sides == [gk.Side.RIGHT]
+        assert device.has_side(gk.Side.RIGHT) and not device.has_side(gk.Side.LEFT)
+        info = device.glove_info(gk.Side.RIGHT)
+        assert info.unit_count == gk.UNITS_PER_SIDE and info.rate_hz == 100.0
+        with pytest.raises(gk.GloveKitError) as e:
+            device.latest_frame(gk.Side.RIGHT)
+        assert e.value.result == gk.Result.ERROR_TIMEOUT  # nothing streamed yet
+        with pytest.raises(gk.GloveKitError) as e:
+            device.glove_info(gk.Side.LEFT)
+        assert e.value.result == gk.Result.ERROR_NOT_FOUND
+        assert device.link_state(gk.Side.RIGHT) == gk.LinkState.CONNECTED
+        device.start()
+        assert device.link_state(gk.Side.RIGHT) == gk.LinkState.STREAMING
+        frames = list(device.frames(gk.Side.RIGHT, count=50))
+        assert len(frames) == 50
+        indices = [f.index for f in frames]
+        assert indices == sorted(set(indices))
+        f = frames[-1]
+        assert f.side == gk.Side.RIGHT and f.unit_count == 18
+        assert f.q_world_from_imu.shape == (18, 4)
+        assert f.accel_m_s2.shape == f.gyro_rad_s.shape == f.mag_uT.shape == (18, 3)
+        assert f.has_flag(gk.UnitFlag.ORIENTATION_VALID).all()
+        np.testing.assert_allclose(np.linalg.norm(f.q_world_from_imu, axis=1), 1.0, atol=1e-4)
+        # Gravity plus the hand's own motion: about 1 g on every unit.
+        assert np.all(np.abs(np.linalg.norm(f.accel_m_s2, axis=1) - 9.81) < 5.0)
+        later = device.wait_frame(gk.Side.RIGHT, after_index=f.index)
+        assert later.index > f.index and later.device_time_us > f.device_time_us
+        assert device.latest_frame(gk.Side.RIGHT).index >= later.index
+        stats = device.stats(gk.Side.RIGHT)
+        assert stats.frames >= later.index and stats.crc_errors == 0
+        assert stats.unit_flags.shape == (18,)
+        device.stop()
+        with pytest.raises(gk.GloveKitError) as e:
+            device.wait_frame(gk.Side.RIGHT, after_index=device.latest_frame(gk.Side.RIGHT).index)
+        assert e.value.result == gk.Result.ERROR_DISCONNECTED  # stopped: none is coming
+    assert device.closed
+    with pytest.raises(gk.GloveKitError):
+        device.start()
+    assert not gk.is_initialized()
+
+
+def test_callbacks_receive_every_frame_and_the_link_changes():
+    got, states = [], []
+    lock = threading.Lock()
+
+    def on_frame(frame):
+        with lock:
+            got.append(frame.index)
+
+    with gk.open(FAST_RIGHT) as device:
+        device.on_frame(on_frame)
+        device.on_link(lambda side, state, message: states.append((side, state)))
+        device.start()
+        deadline = time.monotonic() + 20
+        while len(got) < 200 and time.monotonic() < deadline:
+            time.sleep(0.005)
+        device.stop()
+        device.on_frame(None)
+        device.on_link(None)
+        n = len(got)
+        assert n >= 200
+        assert got == list(range(1, n + 1))  # every frame, in order
+    assert (gk.Side.RIGHT, gk.LinkState.STREAMING) in states
+    assert states[-1] == (gk.Side.RIGHT, gk.LinkState.CONNECTED)
+
+
+def test_an_exception_in_a_callback_is_raised_by_stop():
+    def broken(frame):
+        raise RuntimeError(f"broken at {frame.index}")
+
+    with gk.open(FAST_RIGHT) as device:
+        device.on_frame(broken)
+        device.start()
+        device.wait_frame(gk.Side.RIGHT, after_index=5)
+        device.on_frame(None)
+        with pytest.raises(RuntimeError, match="broken at"):
+            device.stop()
+
+
+def test_record_and_replay(tmp_path):
+    path = str(tmp_path / "take.gkrec")
+    with gk.open(FAST_RIGHT + "&frames=300") as device:
+        with device.recording(path):
+            device.start()
+            last = list(device.frames(gk.Side.RIGHT))[-1]
+        assert last.index == 300  # frames() ends with the stream
+        deadline = time.monotonic() + 10
+        while (device.link_state(gk.Side.RIGHT) != gk.LinkState.ENDED
+               and time.monotonic() < deadline):
+            time.sleep(0.005)
+        assert device.link_state(gk.Side.RIGHT) == gk.LinkState.ENDED
+        with pytest.raises(gk.GloveKitError) as e:
+            device.record_stop()
+        assert e.value.result == gk.Result.ERROR_BAD_STATE
+    assert os.path.getsize(path) > 300 * 300
+    with gk.open(f"replay://{path}?realtime=0") as replay:
+        replay.start()
+        seen = [f.index for f in replay.frames(gk.Side.RIGHT)]
+    assert seen[-1] == 300
+    with pytest.raises(gk.GloveKitError) as e:
+        with gk.open(FAST_RIGHT) as device:
+            device.record_start(str(tmp_path / "no" / "such" / "dir.gkrec"))
+    assert e.value.result == gk.Result.ERROR_IO
+
+
+def test_feed_runs_pushed_samples_through_the_engine():
+    accel = np.tile([0.0, 0.0, 9.80665], (18, 1))
+    gyro = np.zeros((18, 3))
+    mag = np.tile([0.0, 25.0, -43.3], (18, 1))
+    with gk.open("feed://?side=left") as device:
+        device.start()
+        for k in range(20):
+            device.push_samples(gk.Side.LEFT, 10_000 * (k + 1), accel, gyro, mag)
+        frame = device.latest_frame(gk.Side.LEFT)
+        assert frame.index == 20 and frame.device_time_us == 200_000
+        np.testing.assert_allclose(frame.accel_m_s2, accel, rtol=1e-6)
+        assert frame.has_flag(gk.UnitFlag.ORIENTATION_VALID).all()
+        with pytest.raises(gk.GloveKitError) as e:
+            device.push_samples(gk.Side.LEFT, 100, accel, gyro, mag)  # back in time
+        assert e.value.result == gk.Result.ERROR_INVALID_ARGUMENT
+        assert "time" in e.value.message
+        bad = accel.copy()
+        bad[3, 0] = np.nan
+        with pytest.raises(gk.GloveKitError) as e:
+            device.push_samples(gk.Side.LEFT, 300_000, bad, gyro, mag)
+        assert e.value.result == gk.Result.ERROR_INVALID_ARGUMENT
+
+
+def test_body_measurements():
+    with gk.open(FAST_RIGHT) as device:
+        default = dataclasses.asdict(gk.BodyMeasurements())
+        assert dataclasses.asdict(device.body_measurements) == pytest.approx(default)
+        m = gk.BodyMeasurements(hand_length_m=0.2, forearm_length_m=0.28)
+        device.body_measurements = m
+        got = device.body_measurements
+        assert got.hand_length_m == pytest.approx(0.2)
+        assert got.forearm_length_m == pytest.approx(0.28)
+        with pytest.raises(gk.GloveKitError) as e:
+            device.body_measurements = gk.BodyMeasurements(hand_length_m=-1.0)
+        assert e.value.result == gk.Result.ERROR_INVALID_ARGUMENT
+        assert "hand_length" in e.value.message
+        assert device.body_measurements.hand_length_m == pytest.approx(0.2)
+
+
+def test_log_callback_receives_messages():
+    messages = []
+    gk.set_log_callback(lambda level, text: messages.append((level, text)), gk.LogLevel.INFO)
+    try:
+        with gk.open(FAST_RIGHT):
+            pass
+    finally:
+        gk.set_log_callback(None)
+    assert messages and all(isinstance(level, gk.LogLevel) for level, _ in messages)
+    assert all(level >= gk.LogLevel.INFO for level, _ in messages)
