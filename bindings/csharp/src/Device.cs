@@ -336,7 +336,7 @@ namespace GloveKit {
           Thread.Sleep(10);
         }
       } catch (Exception) {
-        Native.gk_calibration_cancel(H);
+        if (!handle_.IsClosed) Native.gk_calibration_cancel(handle_);  // disposed: nothing to cancel
         throw;
       }
       return FinishCalibration();

@@ -1,0 +1,82 @@
+# The C# binding (Mono's mcs, C# 7.2, so that the same sources compile in Unity) and the Unity
+# package built on it (bindings/unity). Tests run under Mono with Debian's NUnit 2.6 against the
+# real libglovekit of this build and its sim:// gloves; ctest labels `csharp` and `unity`.
+find_program(GK_MCS mcs)
+find_program(GK_NUNIT_CONSOLE nunit-console)
+file(GLOB gk_nunit_framework /usr/lib/cli/nunit.framework-2.6*/nunit.framework.dll)
+if(NOT GK_MCS OR NOT GK_NUNIT_CONSOLE OR NOT gk_nunit_framework)
+  message(STATUS "csharp: mcs, nunit-console or nunit.framework.dll missing (Debian: mono-mcs "
+                 "nunit-console libnunit-cil-dev); the C# and Unity bindings are not built or tested")
+  return()
+endif()
+list(GET gk_nunit_framework 0 gk_nunit_framework)
+
+set(gk_cs_out ${CMAKE_CURRENT_BINARY_DIR})
+set(gk_unity_dir ${PROJECT_SOURCE_DIR}/bindings/unity)
+set(gk_mcs_flags -nologo -langversion:7.2 -target:library -warnaserror+ -debug)
+file(GLOB gk_cs_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cs)
+file(GLOB gk_cs_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cs)
+file(GLOB gk_unity_sources CONFIGURE_DEPENDS ${gk_unity_dir}/Runtime/Conversion/*.cs)
+file(GLOB gk_unity_test_sources CONFIGURE_DEPENDS "${gk_unity_dir}/Tests~/*Tests.cs")
+
+# GloveKit.dll: the binding as a .NET assembly for Mono/.NET programs.
+add_custom_command(
+  OUTPUT ${gk_cs_out}/GloveKit.dll
+  COMMAND ${GK_MCS} ${gk_mcs_flags} -out:${gk_cs_out}/GloveKit.dll ${gk_cs_sources}
+  DEPENDS ${gk_cs_sources}
+  COMMENT "mcs: GloveKit.dll"
+  VERBATIM)
+# GloveKit.Tests.dll, with nunit.framework.dll beside it for nunit-console.
+add_custom_command(
+  OUTPUT ${gk_cs_out}/GloveKit.Tests.dll
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${gk_nunit_framework} ${gk_cs_out}/nunit.framework.dll
+  COMMAND ${GK_MCS} ${gk_mcs_flags} -out:${gk_cs_out}/GloveKit.Tests.dll -r:${gk_cs_out}/GloveKit.dll
+          -r:${gk_nunit_framework} ${gk_cs_test_sources}
+  DEPENDS ${gk_cs_out}/GloveKit.dll ${gk_cs_test_sources}
+  COMMENT "mcs: GloveKit.Tests.dll"
+  VERBATIM)
+# The Unity runtime as Unity compiles it (the binding plus the frame conversion, one assembly,
+# GloveKit.Runtime.asmdef) and its tests.
+add_custom_command(
+  OUTPUT ${gk_cs_out}/unity/GloveKit.Runtime.dll ${gk_cs_out}/unity/GloveKit.Unity.Tests.dll
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${gk_cs_out}/unity
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${gk_nunit_framework} ${gk_cs_out}/unity/nunit.framework.dll
+  COMMAND ${GK_MCS} ${gk_mcs_flags} -out:${gk_cs_out}/unity/GloveKit.Runtime.dll ${gk_cs_sources}
+          ${gk_unity_sources}
+  COMMAND ${GK_MCS} ${gk_mcs_flags} -out:${gk_cs_out}/unity/GloveKit.Unity.Tests.dll
+          -r:${gk_cs_out}/unity/GloveKit.Runtime.dll -r:${gk_nunit_framework} ${gk_unity_test_sources}
+  DEPENDS ${gk_cs_sources} ${gk_unity_sources} ${gk_unity_test_sources}
+  COMMENT "mcs: GloveKit.Runtime.dll (Unity) and its tests"
+  VERBATIM)
+add_custom_target(gk_csharp ALL
+  DEPENDS ${gk_cs_out}/GloveKit.Tests.dll ${gk_cs_out}/unity/GloveKit.Unity.Tests.dll)
+add_dependencies(gk_csharp glovekit gk_abi_json)
+
+# nunit-console: -run picks a namespace; -noshadow runs the assemblies where they are, next to the
+# library path ctest gives; the result XML goes to the build tree, not the source tree.
+set(gk_cs_env
+    "LD_LIBRARY_PATH=$<TARGET_FILE_DIR:glovekit>"
+    "GK_ABI_JSON=${GK_ABI_JSON}"
+    "GLOVEKIT_CONFIG_DIR=${CMAKE_BINARY_DIR}/test-config")
+foreach(suite Abi Api)
+  string(TOLOWER ${suite} lower)
+  add_test(NAME csharp_${lower}
+           COMMAND ${GK_NUNIT_CONSOLE} -nologo -noshadow -run:GloveKit.Tests.${suite}
+                   -xml:${gk_cs_out}/csharp_${lower}.xml ${gk_cs_out}/GloveKit.Tests.dll)
+  set_tests_properties(csharp_${lower} PROPERTIES LABELS csharp ENVIRONMENT "${gk_cs_env}" TIMEOUT 300)
+endforeach()
+
+add_test(NAME unity_conversion
+         COMMAND ${GK_NUNIT_CONSOLE} -nologo -noshadow -xml:${gk_cs_out}/unity/unity_conversion.xml
+                 ${gk_cs_out}/unity/GloveKit.Unity.Tests.dll)
+set_tests_properties(unity_conversion PROPERTIES LABELS unity TIMEOUT 120)
+
+# The package as Unity gets it: pack.py into the build tree, then every check of check_package.py
+# (the Windows DLL of the mingw build is packed when build/win has one).
+set(GK_UNITY_WINDOWS_DLL ${PROJECT_SOURCE_DIR}/build/win/sdk/src/capi/glovekit.dll CACHE FILEPATH
+    "glovekit.dll of the mingw build, packed into the Unity package when it exists")
+add_test(NAME unity_package
+         COMMAND ${Python3_EXECUTABLE} ${gk_unity_dir}/Tests~/check_package.py
+                 --out ${gk_cs_out}/unity/package --linux-lib $<TARGET_FILE:glovekit>
+                 --abi-json ${GK_ABI_JSON} --mcs ${GK_MCS} --windows-dll ${GK_UNITY_WINDOWS_DLL})
+set_tests_properties(unity_package PROPERTIES LABELS unity TIMEOUT 120)
