@@ -22,3 +22,4 @@ add_custom_command(
 add_custom_target(gk_abi_json ALL DEPENDS ${GK_ABI_JSON})
 
 # One subdirectory per binding; each registers its tests with its own ctest label.
+add_subdirectory(csharp)
