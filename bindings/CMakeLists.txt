@@ -23,3 +23,5 @@ add_custom_target(gk_abi_json ALL DEPENDS ${GK_ABI_JSON})
 
 # One subdirectory per binding; each registers its tests with its own ctest label.
 add_subdirectory(csharp)
+add_subdirectory(python)
+add_subdirectory(unreal)

@@ -1,0 +1,58 @@
+// A Live Link source that streams a GloveKit device: each glove is a subject with the animation
+// role, its static data the C API's joint list (names and parents), its frames the solved poses
+// converted to Unreal's frame (GloveKitFrame.h) as parent-relative bone transforms.
+#pragma once
+
+#include "CoreMinimal.h"
+#include "ILiveLinkSource.h"
+#include "LiveLinkTypes.h"
+
+#include "GloveKitStream.h"
+
+#include <atomic>
+#include <memory>
+
+class ILiveLinkClient;
+class UGloveKitLiveLinkSourceSettings;
+
+class GLOVEKIT_API FGloveKitLiveLinkSource : public ILiveLinkSource {
+ public:
+  /** @param InDeviceUri The device to open; empty for the settings' default (sim://). */
+  explicit FGloveKitLiveLinkSource(const FString &InDeviceUri);
+  virtual ~FGloveKitLiveLinkSource() override;
+
+  // ILiveLinkSource
+  virtual void ReceiveClient(ILiveLinkClient *InClient, FGuid InSourceGuid) override;
+  virtual void InitializeSettings(ULiveLinkSourceSettings *InSettings) override;
+  virtual TSubclassOf<ULiveLinkSourceSettings> GetSettingsClass() const override;
+  virtual void OnSettingsChanged(ULiveLinkSourceSettings *InSettings,
+                                 const FPropertyChangedEvent &PropertyChangedEvent) override;
+  virtual bool IsSourceStillValid() const override;
+  virtual bool RequestSourceShutdown() override;
+  virtual FText GetSourceType() const override;
+  virtual FText GetSourceMachineName() const override;
+  virtual FText GetSourceStatus() const override;
+
+ private:
+  /** Closes, then opens the device with the current settings and publishes the static data. */
+  void Reopen();
+  void PushStaticData(gk_side Side);
+  /** On a stream thread, for every pose. */
+  void PushFrame(const gk_hand_pose &Raw, const gk::unreal::HandBoneTransforms &Bones);
+  FName SubjectName(gk_side Side) const;
+
+  ILiveLinkClient *Client = nullptr;
+  FGuid SourceGuid;
+  FString DeviceUri;
+  FString SubjectPrefix = TEXT("GloveKit");
+  bool bAutoPoseCalibration = true;
+  FName SubjectNames[2];
+  std::unique_ptr<gk::unreal::DeviceStream> Stream;
+  FString OpenError;
+  /** FPlatformTime::Seconds() minus gk_now_ns() at open, seconds, to put pose times on the engine's
+   * clock. */
+  double EngineMinusGloveKitClockSeconds = 0.0;
+  std::atomic<bool> bShuttingDown{false};
+  /** Set once the subjects' static data is pushed; frames before it are dropped. */
+  std::atomic<bool> bStaticDataPushed{false};
+};

@@ -1,0 +1,28 @@
+// Settings of a GloveKit Live Link source, shown in the Live Link panel's details view. Changing
+// the device URI or the subject names reopens the device.
+#pragma once
+
+#include "CoreMinimal.h"
+#include "LiveLinkSourceSettings.h"
+
+#include "GloveKitLiveLinkSourceSettings.generated.h"
+
+UCLASS()
+class GLOVEKIT_API UGloveKitLiveLinkSourceSettings : public ULiveLinkSourceSettings {
+  GENERATED_BODY()
+
+ public:
+  /** The device to open: sim:// (the built-in simulated gloves), replay://PATH,
+   * serial://PATH?baud=N or hid://VID:PID. */
+  UPROPERTY(EditAnywhere, Category = "GloveKit")
+  FString DeviceUri = TEXT("sim://");
+
+  /** Subjects are named <prefix>Left and <prefix>Right. */
+  UPROPERTY(EditAnywhere, Category = "GloveKit")
+  FString SubjectPrefix = TEXT("GloveKit");
+
+  /** Start a pose calibration (hold the N-pose, then the forward pose) when a glove has none
+   * stored. */
+  UPROPERTY(EditAnywhere, Category = "GloveKit")
+  bool bAutoPoseCalibration = true;
+};
