@@ -4,3 +4,8 @@ foreach(dir IN ITEMS c cpp cli)
     add_subdirectory(${dir})
   endif()
 endforeach()
+# The desktop viewer; its CMakeLists.txt skips it with a STATUS message when GLFW, libepoxy or
+# Dear ImGui are missing.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/CMakeLists.txt)
+  add_subdirectory(viewer)
+endif()

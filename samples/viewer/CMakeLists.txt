@@ -1,0 +1,76 @@
+# The desktop viewer: GLFW, OpenGL 3.3 core loaded by libepoxy, Dear ImGui (Debian's libimgui-dev,
+# whose libimgui.a already holds the GLFW and OpenGL 3 backends), libpng for screenshots. Like
+# every sample it uses only the public C API. Skipped, with a message, when a library is missing.
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(GK_VIEWER_DEPS QUIET IMPORTED_TARGET glfw3 epoxy imgui libpng)
+endif()
+find_package(CLI11 QUIET)
+find_package(nlohmann_json QUIET)
+if(NOT GK_VIEWER_DEPS_FOUND OR NOT CLI11_FOUND OR NOT nlohmann_json_FOUND)
+  message(STATUS "gk_viewer not built: it needs pkg-config modules glfw3, epoxy, imgui and libpng "
+                 "(apt install libglfw3-dev libepoxy-dev libimgui-dev libpng-dev), CLI11 and "
+                 "nlohmann-json")
+  return()
+endif()
+
+add_executable(gk_viewer main.cpp session.cpp scene.cpp renderer.cpp ui.cpp capture.cpp)
+target_include_directories(gk_viewer PRIVATE ${PROJECT_SOURCE_DIR}/samples)
+# Third-party headers as system headers: our warning flags apply to our code only.
+pkg_get_variable(GK_IMGUI_INCLUDEDIR imgui includedir)
+target_include_directories(gk_viewer SYSTEM PRIVATE ${GK_VIEWER_DEPS_INCLUDE_DIRS}
+                                                    ${GK_IMGUI_INCLUDEDIR}/backends)
+target_link_libraries(gk_viewer PRIVATE glovekit PkgConfig::GK_VIEWER_DEPS CLI11::CLI11
+                                        nlohmann_json::nlohmann_json gk_warnings)
+
+if(NOT GK_BUILD_TESTS)
+  return()
+endif()
+
+# The screenshot checker: reads the PNG and the sidecar, projects the pose itself.
+add_executable(gk_viewer_check tests/check_screenshot.cpp)
+target_include_directories(gk_viewer_check SYSTEM PRIVATE ${GK_VIEWER_DEPS_INCLUDE_DIRS})
+target_link_libraries(gk_viewer_check PRIVATE PkgConfig::GK_VIEWER_DEPS
+                                              nlohmann_json::nlohmann_json gk_warnings)
+
+find_program(GK_XVFB_RUN xvfb-run)
+if(NOT GK_XVFB_RUN)
+  message(STATUS "viewer.screenshot test not added: xvfb-run is missing (apt install xvfb xauth)")
+else()
+  # Faster than real time and a finite stream (frames=...): the pose in the picture is the last
+  # one of a fixed script, wherever the machine's load puts the frames.
+  set(GK_VIEWER_TEST_URI "sim://?seed=1&errors=0&realtime=0&frames=5300")
+  add_test(NAME viewer.screenshot
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/screenshot_test.sh
+                   $<TARGET_FILE:gk_viewer> $<TARGET_FILE:gk_viewer_check>
+                   ${CMAKE_CURRENT_BINARY_DIR}/screenshot "${GK_VIEWER_TEST_URI}")
+  set_tests_properties(viewer.screenshot PROPERTIES LABELS viewer TIMEOUT 60)
+endif()
+
+# Bad input: a clear message and a non-zero exit, before any window opens (no display needed).
+set(GK_VIEWER_FAIL bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/expect_failure.sh)
+set(GK_VIEWER_OUT ${CMAKE_CURRENT_BINARY_DIR}/bad.png)
+foreach(case IN ITEMS
+        "unknown_uri|1|cannot open device 'nope://glove'|nope://glove --screenshot ${GK_VIEWER_OUT} --frames 2"
+        "bad_sim_parameter|1|cannot open device 'sim://[?]motion=dance'.*motion|sim://?motion=dance --screenshot ${GK_VIEWER_OUT} --frames 2"
+        "missing_recording|1|cannot open device 'replay:///nonexistent/x.gkrec'|replay:///nonexistent/x.gkrec --frames 2"
+        "screenshot_dir_missing|1|cannot write the screenshot '/nonexistent-dir/x.png': the directory '/nonexistent-dir' does not exist|--screenshot /nonexistent-dir/x.png --frames 2"
+        "screenshot_is_directory|1|cannot write the screenshot '/tmp': '/tmp' is a directory|--screenshot /tmp --frames 2"
+        "screenshot_under_a_file|1|cannot write the screenshot '/etc/hostname/x.png': '/etc/hostname' is not a directory|--screenshot /etc/hostname/x.png --frames 2"
+        "frames_not_a_number|2|--frames: 'abc' is not a positive whole number|--screenshot ${GK_VIEWER_OUT} --frames abc"
+        "frames_zero|2|--frames: '0' is not a positive whole number|--screenshot ${GK_VIEWER_OUT} --frames 0"
+        "frames_negative|2|--frames: '-3' is not a positive whole number|--screenshot ${GK_VIEWER_OUT} --frames -3"
+        "frames_fraction|2|--frames: '1.5' is not a positive whole number|--screenshot ${GK_VIEWER_OUT} --frames 1.5"
+        "frames_missing_value|2|--frames|--screenshot ${GK_VIEWER_OUT} --frames"
+        "screenshot_without_frames|2|--screenshot needs --frames|--screenshot ${GK_VIEWER_OUT}"
+        "unknown_option|2|--colour|--colour red")
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 code)
+  list(GET parts 2 pattern)
+  list(GET parts 3 args)
+  separate_arguments(args UNIX_COMMAND "${args}")
+  add_test(NAME viewer.bad_input.${name}
+           COMMAND ${GK_VIEWER_FAIL} ${code} "${pattern}" $<TARGET_FILE:gk_viewer> ${args})
+  set_tests_properties(viewer.bad_input.${name} PROPERTIES LABELS viewer TIMEOUT 20)
+endforeach()

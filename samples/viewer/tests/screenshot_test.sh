@@ -1,0 +1,33 @@
+#!/bin/bash
+# screenshot_test.sh VIEWER CHECKER OUT_DIR URI
+# Renders the viewer under Xvfb with Mesa's software rasteriser (llvmpipe), then checks the PNG
+# against the sidecar's pose with gk_viewer_check: not blank, the skeleton where the pose says.
+set -u
+viewer=$1
+checker=$2
+out=$3
+uri=$4
+rm -rf "$out"
+mkdir -p "$out/config"
+# An empty configuration directory: the simulated gloves load no calibration of the user's.
+export GLOVEKIT_CONFIG_DIR="$out/config"
+export LIBGL_ALWAYS_SOFTWARE=1
+# The screen is larger than the window: pixels of a window outside the screen are undefined.
+xvfb-run -a -s "-screen 0 1600x900x24" \
+  "$viewer" "$uri" --screenshot "$out/viewer.png" --sidecar "$out/viewer.json" --frames 5 --wait-for-end \
+  --no-grid --size 1280x720
+rc=$?
+if [ "$rc" -ne 0 ]; then
+  echo "FAIL: gk_viewer exited with status $rc"
+  exit 1
+fi
+"$checker" "$out/viewer.png" "$out/viewer.json" || exit 1
+# The same picture with the pose moved 6 cm up must be refused: the check looks at the pixels.
+"$checker" "$out/viewer.png" "$out/viewer.json" --shift-pose 0,0.06,0 >"$out/shifted.txt"
+rc=$?
+if [ "$rc" -ne 1 ] || ! grep -q "but the pixel there is background" "$out/shifted.txt"; then
+  echo "FAIL: the checker accepted the picture for a pose moved by 6 cm (status $rc)"
+  cat "$out/shifted.txt"
+  exit 1
+fi
+echo "ok: the checker refuses the picture for a pose moved by 6 cm"
