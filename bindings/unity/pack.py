@@ -20,7 +20,8 @@ Every asset gets a .meta file: the plugin ones from the repository (platform set
 others generated with a GUID derived from the asset's path, so that repacking keeps GUIDs stable
 and an immutable (tarball) package has the metas Unity requires. Tests~ is not packed.
 
-Usage: pack.py --out DIR --linux-lib PATH [--windows-dll PATH] [--no-tarball]
+Usage: pack.py --out DIR --linux-lib PATH [--windows-dll PATH] [--no-tarball] [--keep-debug]
+(the Linux library is packed with its debug info stripped unless --keep-debug)
 """
 
 import argparse
@@ -28,6 +29,7 @@ import hashlib
 import json
 import os
 import shutil
+import subprocess
 import sys
 import tarfile
 
@@ -93,6 +95,7 @@ def main():
     ap.add_argument("--linux-lib", required=True, help="libglovekit.so of a Linux x86_64 build")
     ap.add_argument("--windows-dll", help="glovekit.dll of the mingw build (build/win/sdk/src/capi)")
     ap.add_argument("--no-tarball", action="store_true")
+    ap.add_argument("--keep-debug", action="store_true", help="do not strip the Linux library's debug info")
     args = ap.parse_args()
 
     with open(os.path.join(HERE, "package.json")) as fh:
@@ -110,7 +113,13 @@ def main():
     copy_tree(CSHARP_SRC, os.path.join(package, "Runtime", "GloveKit"))
     # realpath: the build's libglovekit.so is a symlink chain to libglovekit.so.MAJOR.MINOR.PATCH;
     # Unity loads the plugin by its file name, so the real file goes in under the link's name.
-    shutil.copy2(os.path.realpath(args.linux_lib), os.path.join(package, LINUX_PLUGIN))
+    linux_dst = os.path.join(package, LINUX_PLUGIN)
+    strip = shutil.which("strip")
+    if strip and not args.keep_debug:
+        # A development build carries line tables (30 MB); a player needs none of them.
+        subprocess.run([strip, "--strip-debug", "-o", linux_dst, os.path.realpath(args.linux_lib)], check=True)
+    else:
+        shutil.copy2(os.path.realpath(args.linux_lib), linux_dst)
     if args.windows_dll:
         shutil.copy2(args.windows_dll, os.path.join(package, WINDOWS_PLUGIN))
     else:

@@ -10,6 +10,7 @@ Usage: check_package.py --out DIR --linux-lib PATH --abi-json PATH --mcs PATH [-
 """
 
 import argparse
+import ctypes
 import glob
 import json
 import os
@@ -93,6 +94,13 @@ def main():
     # Native plugins with their platform settings.
     linux = os.path.join(pkg, "Runtime", "Plugins", "Linux", "x86_64", "libglovekit.so")
     check(os.path.isfile(linux) and elf_x86_64_shared(linux), "no x86-64 ELF shared object at " + linux)
+    if os.path.isfile(linux):
+        # The packed (stripped) file is the working library of the header's version.
+        lib = ctypes.CDLL(os.path.abspath(linux))
+        lib.gk_version.restype = ctypes.c_uint32
+        major, minor, patch = (int(x) for x in abi_version.split("."))
+        check(lib.gk_version() == (major << 22) | (minor << 12) | patch,
+              f"the packed libglovekit.so reports version {lib.gk_version():#x}, not {abi_version}")
     with open(linux + ".meta") as fh:
         lmeta = fh.read()
     check("PluginImporter" in lmeta and "OS: Linux" in lmeta and "Standalone: Linux64" in lmeta,
