@@ -11,6 +11,13 @@ if(NOT GK_MCS OR NOT GK_NUNIT_CONSOLE OR NOT gk_nunit_framework)
 endif()
 list(GET gk_nunit_framework 0 gk_nunit_framework)
 
+# The test scripts need only the standard library; Debian's python3 first (session rule), else
+# the one bindings/CMakeLists.txt found.
+find_program(GK_CS_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT GK_CS_PYTHON)
+  set(GK_CS_PYTHON ${Python3_EXECUTABLE})
+endif()
+
 set(gk_cs_out ${CMAKE_CURRENT_BINARY_DIR})
 set(gk_unity_dir ${PROJECT_SOURCE_DIR}/bindings/unity)
 set(gk_mcs_flags -nologo -langversion:7.2 -target:library -warnaserror+ -debug)
@@ -66,6 +73,15 @@ foreach(suite Abi Api)
   set_tests_properties(csharp_${lower} PROPERTIES LABELS csharp ENVIRONMENT "${gk_cs_env}" TIMEOUT 300)
 endforeach()
 
+# The same test on an edited copy of the header, described by gk_abi.py as the build does: it must
+# fail and name each edit (tests/header_change_test.py).
+add_test(NAME csharp_header_change
+         COMMAND ${GK_CS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tests/header_change_test.py
+                 --include ${PROJECT_SOURCE_DIR}/sdk/include --gk-abi ${PROJECT_SOURCE_DIR}/bindings/abi/gk_abi.py
+                 --cc ${CMAKE_C_COMPILER} --clang ${GK_CLANG} --nunit-console ${GK_NUNIT_CONSOLE}
+                 --tests-dll ${gk_cs_out}/GloveKit.Tests.dll --work ${gk_cs_out}/header_change)
+set_tests_properties(csharp_header_change PROPERTIES LABELS csharp TIMEOUT 120)
+
 add_test(NAME unity_conversion
          COMMAND ${GK_NUNIT_CONSOLE} -nologo -noshadow -xml:${gk_cs_out}/unity/unity_conversion.xml
                  ${gk_cs_out}/unity/GloveKit.Unity.Tests.dll)
@@ -76,7 +92,7 @@ set_tests_properties(unity_conversion PROPERTIES LABELS unity TIMEOUT 120)
 set(GK_UNITY_WINDOWS_DLL ${PROJECT_SOURCE_DIR}/build/win/sdk/src/capi/glovekit.dll CACHE FILEPATH
     "glovekit.dll of the mingw build, packed into the Unity package when it exists")
 add_test(NAME unity_package
-         COMMAND ${Python3_EXECUTABLE} ${gk_unity_dir}/Tests~/check_package.py
+         COMMAND ${GK_CS_PYTHON} ${gk_unity_dir}/Tests~/check_package.py
                  --out ${gk_cs_out}/unity/package --linux-lib $<TARGET_FILE:glovekit>
                  --abi-json ${GK_ABI_JSON} --mcs ${GK_MCS} --windows-dll ${GK_UNITY_WINDOWS_DLL})
 set_tests_properties(unity_package PROPERTIES LABELS unity TIMEOUT 120)
