@@ -24,7 +24,7 @@ set(gk_py_env
 foreach(part abi device calibration sim_filter firmware plots install)
   add_test(NAME python.${part}
            COMMAND ${GK_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider
-                   --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest/${part}
+                   --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-${part}
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${part}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(python.${part} PROPERTIES LABELS python ENVIRONMENT "${gk_py_env}"

@@ -69,7 +69,8 @@ def test_pip_installs_offline(tmp_path, library_path):
     python = str(venv / "bin" / "python")
     result = subprocess.run(
         [sys.executable, "-m", "pip", "--python", python, "install", "--no-index",
-         "--no-build-isolation", "--no-cache-dir", "--disable-pip-version-check", "-q",
+         "--no-build-isolation", "--no-cache-dir", "--disable-pip-version-check", "--no-compile",
+         "-q",
          str(source)], capture_output=True, text=True, timeout=300, env=_clean_env())
     assert result.returncode == 0, result.stdout + result.stderr
     code = ("import glovekit\n"
