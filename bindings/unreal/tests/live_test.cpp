@@ -144,7 +144,8 @@ TEST(UnrealLive, ABadUriIsRefusedWithTheLibrarysReason) {
   std::string error;
   EXPECT_FALSE(stream.open(options, nullptr, error));
   EXPECT_NE(error.find("could not open 'sim://?rate=fast'"), std::string::npos) << error;
-  EXPECT_NE(error.find("rate"), error.rfind("rate=fast")) << error;  // the library names it too
+  // ...and the library's own words, naming the parameter.
+  EXPECT_NE(error.find("'fast' is not a valid number for 'rate'"), std::string::npos) << error;
   EXPECT_EQ(stream.status_text(), error);
   EXPECT_FALSE(stream.is_open());
   EXPECT_FALSE(stream.is_valid());

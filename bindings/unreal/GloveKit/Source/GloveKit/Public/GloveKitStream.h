@@ -155,15 +155,21 @@ class DeviceStream {
 
   /// One line per glove for the Live Link panel, e.g. "Right: streaming, 1200 poses".
   std::string status_text() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (device_ == nullptr) return open_error_.empty() ? "closed" : open_error_;
+    // Copied under the lock, then released: the library is never called with mutex_ held, so a
+    // link callback waiting for it cannot hold up a library call of ours.
+    std::array<std::string, 2> link_message;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (device_ == nullptr) return open_error_.empty() ? "closed" : open_error_;
+      link_message = link_message_;
+    }
     std::string text;
     for (const gk_side side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
       const SideStatus s = side_status(side);
       if (!s.present) continue;
       if (!text.empty()) text += "\n";
       text += std::string(side_label(side)) + ": " + describe(s);
-      const std::string &message = link_message_[static_cast<size_t>(side)];
+      const std::string &message = link_message[static_cast<size_t>(side)];
       if ((s.link == GK_LINK_STATE_DISCONNECTED || s.link == GK_LINK_STATE_WRONG_GLOVE) &&
           !message.empty()) {
         text += " (" + message + ")";
