@@ -43,8 +43,19 @@ else()
   add_test(NAME viewer.screenshot
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/screenshot_test.sh
                    $<TARGET_FILE:gk_viewer> $<TARGET_FILE:gk_viewer_check>
-                   ${CMAKE_CURRENT_BINARY_DIR}/screenshot "${GK_VIEWER_TEST_URI}")
-  set_tests_properties(viewer.screenshot PROPERTIES LABELS viewer TIMEOUT 60)
+                   ${CMAKE_CURRENT_BINARY_DIR}/screenshot "${GK_VIEWER_TEST_URI}" --record)
+  set_tests_properties(viewer.screenshot PROPERTIES LABELS viewer TIMEOUT 60
+                       FIXTURES_SETUP gk_viewer_recording)
+  # The recording made by viewer.screenshot, opened as replay://: its gloves calibrate again from
+  # the recorded holds and the picture shows the recorded pose.
+  add_test(NAME viewer.replay
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/screenshot_test.sh
+                   $<TARGET_FILE:gk_viewer> $<TARGET_FILE:gk_viewer_check>
+                   ${CMAKE_CURRENT_BINARY_DIR}/replay
+                   "replay://${CMAKE_CURRENT_BINARY_DIR}/screenshot/take.gkrec?realtime=0"
+                   --same-pose ${CMAKE_CURRENT_BINARY_DIR}/screenshot/viewer.json)
+  set_tests_properties(viewer.replay PROPERTIES LABELS viewer TIMEOUT 60
+                       FIXTURES_REQUIRED gk_viewer_recording)
 endif()
 
 # Bad input: a clear message and a non-zero exit, before any window opens (no display needed).
@@ -63,6 +74,7 @@ foreach(case IN ITEMS
         "frames_fraction|2|--frames: '1.5' is not a positive whole number|--screenshot ${GK_VIEWER_OUT} --frames 1.5"
         "frames_missing_value|2|--frames|--screenshot ${GK_VIEWER_OUT} --frames"
         "screenshot_without_frames|2|--screenshot needs --frames|--screenshot ${GK_VIEWER_OUT}"
+        "record_dir_missing|1|cannot record to '/nonexistent-dir/x.gkrec': the directory|--record /nonexistent-dir/x.gkrec --frames 2"
         "unknown_option|2|--colour|--colour red")
   string(REPLACE "|" ";" parts "${case}")
   list(GET parts 0 name)

@@ -43,6 +43,7 @@ struct Options {
   long frames = 0;  ///< 0: run until the window is closed
   bool bench = false;
   bool wait_for_end = false;
+  std::string record;
   std::string size_text = "1280x720";
   int width = 1280, height = 720;
   bool no_auto_calibrate = false;
@@ -196,6 +197,12 @@ int run(const Options &o) {
       return kExitFailure;
     }
   }
+  if (!o.record.empty()) {
+    if (const std::string why = check_writable(o.record); !why.empty()) {
+      std::fprintf(stderr, "gk_viewer: cannot record to '%s': %s\n", o.record.c_str(), why.c_str());
+      return kExitFailure;
+    }
+  }
   if (!o.sidecar.empty()) {
     if (const std::string why = check_writable(o.sidecar); !why.empty()) {
       std::fprintf(stderr, "gk_viewer: cannot write the sidecar '%s': %s\n", o.sidecar.c_str(),
@@ -212,8 +219,12 @@ int run(const Options &o) {
   ui.scene.grid = !o.no_grid;
   ui.scene.body = !o.no_body;
   std::snprintf(ui.uri, sizeof ui.uri, "%s", o.uri.c_str());
-  session.open(o.uri, ui.auto_calibrate);  // throws with the library's message
+  session.open(o.uri, ui.auto_calibrate, o.record);  // throws with the library's message
   ui.status = "opened " + o.uri;
+  if (!o.record.empty()) {
+    ui.status += ", recording to " + o.record;
+    std::snprintf(ui.record_path, sizeof ui.record_path, "%s", o.record.c_str());
+  }
 
   Window win(o.width, o.height, "GloveKit viewer - " + o.uri, o.frames == 0);
   Renderer renderer;
@@ -299,6 +310,11 @@ int run(const Options &o) {
             "p95 %.2f, max %.2f (scene + panels, to glFinish); frame interval mean %.2f ms\n",
             t.frames, fb_w, fb_h, view.width, view.height, t.render_mean_ms, t.render_median_ms,
             t.render_p95_ms, t.render_max_ms, t.interval_mean_ms);
+        if (session.recording()) {
+          const std::string done = session.record_stop();
+          if (!done.starts_with("recorded ")) throw std::runtime_error(done);
+          std::printf("gk_viewer: %s\n", done.c_str());
+        }
         if (!o.screenshot.empty()) {
           std::vector<uint8_t> rgb(static_cast<std::size_t>(fb_w) * fb_h * 3);
           glPixelStorei(GL_PACK_ALIGNMENT, 1);
@@ -358,6 +374,8 @@ int main(int argc, char **argv) {
   app.add_flag("--wait-for-end", o.wait_for_end,
                "With --frames: count frames only once every stream has ended (a recording, "
                "sim://?frames=N), so the capture shows the last pose");
+  app.add_option("--record", o.record,
+                 "Record the raw stream from the start into this .gkrec file (replay://PATH)");
   app.add_flag("--bench", o.bench, "Print frame-time figures (300 frames unless --frames)");
   app.add_option("--size", o.size_text, "Window size WIDTHxHEIGHT (default 1280x720)");
   app.add_flag("--no-auto-calibrate", o.no_auto_calibrate,

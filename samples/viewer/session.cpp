@@ -43,7 +43,7 @@ void Session::close() {
   seen_ = {};
 }
 
-void Session::open(const std::string &uri, bool auto_calibrate) {
+void Session::open(const std::string &uri, bool auto_calibrate, const std::string &record_path) {
   close();
   gk_device *device = nullptr;
   if (gk_result r = gk_device_open(&device, uri.c_str()); r != GK_OK) {
@@ -74,6 +74,12 @@ void Session::open(const std::string &uri, bool auto_calibrate) {
           "gk_device_set_frame_callback");
     check(gk_device_set_pose_callback(device_, &Session::on_pose, this),
           "gk_device_set_pose_callback");
+    if (!record_path.empty()) {
+      check(gk_device_record_start(device_, record_path.c_str()),
+            "cannot record to '" + record_path + "'");
+      recording_ = true;
+      record_path_ = record_path;
+    }
     check(gk_device_start(device_), "gk_device_start");
   } catch (...) {
     close();

@@ -41,7 +41,8 @@ class Session {
   /// calibration (auto-finishing) is started before the stream when a glove has none, so that a
   /// wearer (or sim://'s script) who begins with the N-pose is calibrated without a click. Throws
   /// std::runtime_error naming the URI and the library's reason; no device is open then.
-  void open(const std::string &uri, bool auto_calibrate);
+  /// A non-empty @p record_path starts a recording before the stream, so it has every frame.
+  void open(const std::string &uri, bool auto_calibrate, const std::string &record_path = "");
   void close();
   bool is_open() const { return device_ != nullptr; }
   const std::string &uri() const { return uri_; }

@@ -146,15 +146,28 @@ void fail(const std::string &what) {
 int main(int argc, char **argv) {
   // --shift-pose X,Y,Z moves the sidecar's pose and shapes before the checks: the test shows with
   // it that a picture which does not show the pose where the sidecar says is refused.
-  if (argc == 5 && std::string(argv[3]) == "--shift-pose" &&
-      std::sscanf(argv[4], "%lf,%lf,%lf", &g_shift.x, &g_shift.y, &g_shift.z) == 3) {
-    argc = 3;
+  // --same-pose OTHER.json: the poses must also equal those of another sidecar within 1 mm (a
+  // replayed recording shows what the live stream showed).
+  std::string same_pose;
+  std::vector<char *> args = {argv[0]};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--shift-pose" && i + 1 < argc &&
+        std::sscanf(argv[i + 1], "%lf,%lf,%lf", &g_shift.x, &g_shift.y, &g_shift.z) == 3) {
+      ++i;
+    } else if (a == "--same-pose" && i + 1 < argc) {
+      same_pose = argv[++i];
+    } else {
+      args.push_back(argv[i]);
+    }
   }
-  if (argc != 3) {
+  if (args.size() != 3) {
     std::fprintf(stderr,
-                 "usage: gk_viewer_check SCREENSHOT.png SIDECAR.json [--shift-pose X,Y,Z]\n");
+                 "usage: gk_viewer_check SCREENSHOT.png SIDECAR.json [--shift-pose X,Y,Z] "
+                 "[--same-pose OTHER.json]\n");
     return 2;
   }
+  argv = args.data();
   Image img;
   std::string why;
   if (!read_png(argv[1], img, why)) {
@@ -220,6 +233,29 @@ int main(int argc, char **argv) {
       max_pixel_diff = std::max(max_pixel_diff, d);
       if (j.at("name") != "palm") joint_pixels.push_back(p);
     }
+  }
+  if (!same_pose.empty()) {
+    json other;
+    try {
+      std::ifstream in(same_pose);
+      other = json::parse(in);
+    } catch (const std::exception &e) {
+      std::printf("FAIL: cannot read %s: %s\n", same_pose.c_str(), e.what());
+      return 1;
+    }
+    double worst = 0;
+    const json &theirs = other.at("poses");
+    if (theirs.size() != poses.size()) fail("the other sidecar has another number of poses");
+    for (std::size_t p = 0; p < std::min(theirs.size(), poses.size()); ++p) {
+      for (std::size_t k = 0; k < poses[p].at("joints").size(); ++k) {
+        const V3 a = v3(poses[p].at("joints")[k].at("position_m"));
+        const V3 b = v3(theirs[p].at("joints")[k].at("position_m"));
+        worst = std::max(worst, std::sqrt(dot(sub(a, b), sub(a, b))));
+      }
+    }
+    std::printf("poses equal those of %s within %.6f m\n", same_pose.c_str(), worst);
+    if (worst > 1e-3)
+      fail("the poses differ from the other sidecar's by " + std::to_string(worst) + " m");
   }
   if (max_pixel_diff > 0.5 + std::sqrt(dot(g_shift, g_shift)) * 1e4) {
     fail("the viewer's joint pixels differ from this projection by " +

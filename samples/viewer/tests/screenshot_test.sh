@@ -1,12 +1,18 @@
 #!/bin/bash
-# screenshot_test.sh VIEWER CHECKER OUT_DIR URI
+# screenshot_test.sh VIEWER CHECKER OUT_DIR URI [--record | --same-pose OTHER.json]
 # Renders the viewer under Xvfb with Mesa's software rasteriser (llvmpipe), then checks the PNG
 # against the sidecar's pose with gk_viewer_check: not blank, the skeleton where the pose says.
+# With --record the stream is also recorded to OUT_DIR/take.gkrec (for the replay test); with
+# --same-pose the poses must equal those of another run's sidecar (the replay of that recording).
 set -u
 viewer=$1
 checker=$2
 out=$3
 uri=$4
+record=()
+same=()
+if [ "${5:-}" = "--record" ]; then record=(--record "$out/take.gkrec"); fi
+if [ "${5:-}" = "--same-pose" ]; then same=(--same-pose "$6"); fi
 rm -rf "$out"
 mkdir -p "$out/config"
 # An empty configuration directory: the simulated gloves load no calibration of the user's.
@@ -15,13 +21,13 @@ export LIBGL_ALWAYS_SOFTWARE=1
 # The screen is larger than the window: pixels of a window outside the screen are undefined.
 xvfb-run -a -s "-screen 0 1600x900x24" \
   "$viewer" "$uri" --screenshot "$out/viewer.png" --sidecar "$out/viewer.json" --frames 5 --wait-for-end \
-  --no-grid --size 1280x720
+  --no-grid --size 1280x720 "${record[@]}"
 rc=$?
 if [ "$rc" -ne 0 ]; then
   echo "FAIL: gk_viewer exited with status $rc"
   exit 1
 fi
-"$checker" "$out/viewer.png" "$out/viewer.json" || exit 1
+"$checker" "$out/viewer.png" "$out/viewer.json" "${same[@]}" || exit 1
 # The same picture with the pose moved 6 cm up must be refused: the check looks at the pixels.
 "$checker" "$out/viewer.png" "$out/viewer.json" --shift-pose 0,0.06,0 >"$out/shifted.txt"
 rc=$?
