@@ -1,6 +1,10 @@
 """The drift check (issue 10 item 5): the ctypes layer against the header's description."""
 
 import copy
+import os
+import shutil
+import subprocess
+import sys
 
 import pytest
 
@@ -166,3 +170,47 @@ def test_the_command_line_fails_on_a_difference(abi_description, tmp_path, capsy
 def test_a_file_that_is_not_a_description_is_refused():
     problems = abi_check.check({"hello": 1})
     assert any("not a glovekit-abi.json" in p for p in problems)
+
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir,
+                                    os.pardir, os.pardir))
+
+
+def _tool(variable, *names):
+    path = os.environ.get(variable) or next(filter(None, map(shutil.which, names)), None)
+    if not path:
+        pytest.skip(f"{variable} is not set and none of {names} is installed (ctest sets it)")
+    return path
+
+
+def test_an_edited_header_fails_the_check(tmp_path):
+    # End to end, the way the build does it: an edited copy of the public header, described by
+    # gk_abi.py with the build's compilers, must fail the binding's check at each edit.
+    include = tmp_path / "include"
+    shutil.copytree(os.path.join(REPO, "sdk", "include"), include)
+    header = include / "glovekit" / "glovekit.h"
+    text = header.read_text()
+    edits = [
+        ("  float accel_range_m_s2;", "  float accel_range_m_s2;\n  float mag_range_uT;"),
+        ("  GK_LINK_STATE_ENDED = 4,", "  GK_LINK_STATE_ENDED = 7,"),
+        ("GK_API int64_t gk_now_ns(void);",
+         "GK_API int64_t gk_now_ns(void);\nGK_API gk_result gk_device_reboot(gk_device *device);"),
+    ]
+    for old, new in edits:
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    header.write_text(text)
+    out = tmp_path / "edited-abi.json"
+    subprocess.run([sys.executable, os.path.join(REPO, "bindings", "abi", "gk_abi.py"),
+                    "--include", str(include), "--out", str(out),
+                    "--cc", _tool("GK_CC", "cc", "gcc"),
+                    "--clang", _tool("GK_CLANG", "clang-14", "clang")],
+                   check=True, capture_output=True, timeout=120)
+    problems = abi_check.check(abi_check.load(str(out)))
+    text = "\n".join(problems)
+    assert "struct gk_glove_info: sizeof is 72 in C, 68 in the binding" in text
+    assert "struct gk_glove_info: fields in C" in text
+    assert "struct gk_glove_info.mag_range_uT: missing in the binding" in text
+    assert "enum gk_link_state: GK_LINK_STATE_ENDED is 7 in the header, 4 in the binding" in text
+    assert "function gk_device_reboot: missing in the binding" in text
+    assert len(problems) == 5, problems  # nothing else differs
