@@ -90,10 +90,10 @@ def test_open_stream_and_read_frames():
         later = device.wait_frame(gk.Side.RIGHT, after_index=f.index)
         assert later.index > f.index and later.device_time_us > f.device_time_us
         assert device.latest_frame(gk.Side.RIGHT).index >= later.index
-        stats = device.stats(gk.Side.RIGHT)
+        device.stop()
+        stats = device.stats(gk.Side.RIGHT)  # after the stop: the counters are settled
         assert stats.frames >= later.index and stats.crc_errors == 0
         assert stats.unit_flags.shape == (18,)
-        device.stop()
         with pytest.raises(gk.GloveKitError) as e:
             device.wait_frame(gk.Side.RIGHT, after_index=device.latest_frame(gk.Side.RIGHT).index)
         assert e.value.result == gk.Result.ERROR_DISCONNECTED  # stopped: none is coming
