@@ -5,7 +5,9 @@ The library reads and writes calibration files in GLOVEKIT_CONFIG_DIR (else ~/.c
 every test session gets a fresh, empty one so that no file of the machine changes an outcome.
 """
 
+import atexit
 import os
+import shutil
 import sys
 import tempfile
 
@@ -15,6 +17,7 @@ if os.environ.get("GLOVEKIT_TEST_INSTALLED") != "1":
 
 _CONFIG = tempfile.mkdtemp(prefix="glovekit-pytest-config-")
 os.environ["GLOVEKIT_CONFIG_DIR"] = _CONFIG
+atexit.register(shutil.rmtree, _CONFIG, True)
 
 import pytest  # noqa: E402
 
