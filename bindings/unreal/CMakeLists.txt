@@ -13,7 +13,9 @@ set(GK_UNREAL_PUBLIC_DIR ${GK_UNREAL_PLUGIN_DIR}/Source/GloveKit/Public)
 find_package(nlohmann_json 3.11 REQUIRED)
 
 # Each engine-free header compiles on its own, twice (pragma once), warning-free, as C++17
-# (Unreal 5.0-5.2 builds modules with it) and C++20 (5.3 and later).
+# (Unreal 5.0-5.2 builds modules with it) and C++20 (5.3 and later), without exceptions (Unreal
+# modules are built with -fno-exceptions by default); with this build's compiler here and with
+# clang (Unreal's compiler on Linux) in the tests unreal.headers_clang_cxx*.
 set(gk_unreal_headers GloveKitFrame.h GloveKitSkeleton.h GloveKitStream.h)
 foreach(std 17 20)
   set(check_sources)
@@ -28,7 +30,18 @@ foreach(std 17 20)
                              ${PROJECT_SOURCE_DIR}/sdk/include)
   set_target_properties(gk_unreal_headers_cxx${std} PROPERTIES CXX_STANDARD ${std}
                         CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+  target_compile_options(gk_unreal_headers_cxx${std} PRIVATE -fno-exceptions)
   target_link_libraries(gk_unreal_headers_cxx${std} PRIVATE gk_warnings)
+  if(GK_CLANG)
+    # One translation unit of all three (each alone is the object library's job): seconds.
+    set(all_tu ${CMAKE_CURRENT_BINARY_DIR}/header_check/all_cxx${std}.cpp)
+    file(GENERATE OUTPUT ${all_tu} CONTENT "#include \"GloveKitStream.h\"\n")
+    add_test(NAME unreal.headers_clang_cxx${std}
+             COMMAND ${GK_CLANG} -x c++ -std=c++${std} -fno-exceptions -fsyntax-only -Wall -Wextra
+                     -Wshadow -Wconversion -Wpedantic -Werror -I${GK_UNREAL_PUBLIC_DIR}
+                     -I${PROJECT_SOURCE_DIR}/sdk/include ${all_tu})
+    set_tests_properties(unreal.headers_clang_cxx${std} PROPERTIES LABELS "unreal")
+  endif()
 endforeach()
 
 # The conversion alone: linked with neither Unreal nor libglovekit.
@@ -80,3 +93,10 @@ add_custom_target(gk_unreal_stage
   DEPENDS glovekit
   COMMENT "Staging the Unreal plugin with libglovekit into ${gk_stage_dir}"
   VERBATIM)
+
+# Its own program: it replaces the global operator new to count allocations.
+gk_test(gk_unreal_alloc_tests
+  SOURCES tests/alloc_test.cpp
+  LIBS glovekit gk_test_alloc_counter
+  LABELS "unreal")
+target_include_directories(gk_unreal_alloc_tests PRIVATE ${GK_UNREAL_PUBLIC_DIR})
