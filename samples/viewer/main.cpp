@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -46,6 +47,7 @@ struct Options {
   std::string record;
   std::string size_text = "1280x720";
   int width = 1280, height = 720;
+  long samples = 4;  ///< multisampling of the window (0: none)
   bool no_auto_calibrate = false;
   bool axes = false, no_traces = false, no_grid = false, no_body = false;
   double pose_timeout_s = 60.0;
@@ -85,6 +87,7 @@ void validate(Options &o) {
   if (!o.screenshot.empty() && o.frames == 0) {
     throw UsageError("--screenshot needs --frames N: how many frames to render before the capture");
   }
+  if (o.samples < 0 || o.samples > 16) throw UsageError("--samples must be 0..16");
   if (!(o.pose_timeout_s > 0.0)) throw UsageError("--pose-timeout must be > 0 s");
 }
 
@@ -105,7 +108,7 @@ struct Library {
 struct Window {
   GLFWwindow *window = nullptr;
   bool imgui_glfw = false, imgui_gl = false;
-  Window(int width, int height, const std::string &title, bool vsync) {
+  Window(int width, int height, const std::string &title, bool vsync, int samples) {
     glfwSetErrorCallback(on_glfw_error);
     if (glfwInit() == GLFW_FALSE) {
       throw std::runtime_error("cannot open a window: " + g_glfw_error +
@@ -115,7 +118,7 @@ struct Window {
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
     glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
     glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-    glfwWindowHint(GLFW_SAMPLES, 4);
+    glfwWindowHint(GLFW_SAMPLES, samples);
     window = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
     if (window == nullptr) {
       glfwTerminate();
@@ -171,6 +174,14 @@ void handle_camera_input(OrbitCamera &camera, const Rect &view) {
   if (inside && io.MouseWheel != 0.0f) camera.zoom(io.MouseWheel);
 }
 
+/// CPU time of the whole process (every thread, llvmpipe's rasteriser threads too), ms: unlike
+/// the wall-clock time, hardly changed by other programs' load on the machine.
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -222,11 +233,12 @@ int run(const Options &o) {
   session.open(o.uri, ui.auto_calibrate, o.record);  // throws with the library's message
   ui.status = "opened " + o.uri;
   if (!o.record.empty()) {
-    ui.status += ", recording to " + o.record;
+    ui.status += ", recording (to the file named above)";
     std::snprintf(ui.record_path, sizeof ui.record_path, "%s", o.record.c_str());
   }
 
-  Window win(o.width, o.height, "GloveKit viewer - " + o.uri, o.frames == 0);
+  Window win(o.width, o.height, "GloveKit viewer - " + o.uri, o.frames == 0,
+             static_cast<int>(o.samples));
   Renderer renderer;
   OrbitCamera camera;
   Scene scene;
@@ -237,6 +249,7 @@ int run(const Options &o) {
   const auto started = std::chrono::steady_clock::now();
   auto last_swap = started;
   long counted = 0;
+  double cpu_at_first_counted_ms = 0.0;
 
   while (glfwWindowShouldClose(win.window) == GLFW_FALSE) {
     glfwPollEvents();
@@ -266,6 +279,7 @@ int run(const Options &o) {
     int fb_w = 0, fb_h = 0;
     glfwGetFramebufferSize(win.window, &fb_w, &fb_h);
     const auto t0 = std::chrono::steady_clock::now();
+    const double cpu_before_frame_ms = process_cpu_ms();
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
@@ -300,6 +314,7 @@ int run(const Options &o) {
       if (counted == 0) {
         std::printf("gk_viewer: every glove has a pose %.2f s after the start\n",
                     ms_since(started) / 1000.0);
+        cpu_at_first_counted_ms = cpu_before_frame_ms;
       }
       ++counted;
       render_ms.push_back(this_render_ms);
@@ -310,6 +325,10 @@ int run(const Options &o) {
             "p95 %.2f, max %.2f (scene + panels, to glFinish); frame interval mean %.2f ms\n",
             t.frames, fb_w, fb_h, view.width, view.height, t.render_mean_ms, t.render_median_ms,
             t.render_p95_ms, t.render_max_ms, t.interval_mean_ms);
+        std::printf(
+            "gk_viewer: process CPU time %.2f ms per frame (all threads: rendering, "
+            "llvmpipe, the device's stream threads)\n",
+            (process_cpu_ms() - cpu_at_first_counted_ms) / static_cast<double>(counted));
         if (session.recording()) {
           const std::string done = session.record_stop();
           if (!done.starts_with("recorded ")) throw std::runtime_error(done);
@@ -377,6 +396,7 @@ int main(int argc, char **argv) {
   app.add_option("--record", o.record,
                  "Record the raw stream from the start into this .gkrec file (replay://PATH)");
   app.add_flag("--bench", o.bench, "Print frame-time figures (300 frames unless --frames)");
+  app.add_option("--samples", o.samples, "Multisampling of the window, 0..16 (default 4)");
   app.add_option("--size", o.size_text, "Window size WIDTHxHEIGHT (default 1280x720)");
   app.add_flag("--no-auto-calibrate", o.no_auto_calibrate,
                "Do not start a pose calibration when a glove has none");
