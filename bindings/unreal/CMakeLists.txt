@@ -4,11 +4,35 @@
 # and the device stream the Live Link source runs (GloveKitStream.h). The engine files are checked
 # against the C API's description (abi_test.cpp), and Build.cs is parsed by Mono's C# compiler.
 # ctest label: unreal.
+set(GK_UNREAL_PLUGIN_DIR ${CMAKE_CURRENT_SOURCE_DIR}/GloveKit)
+
+# gk_unreal_stage: a copy of the plugin with the SDK in Source/ThirdParty/GloveKit, laid out as
+# GloveKit.Build.cs looks for it, ready to drop into a project's Plugins/ folder (Linux x86-64;
+# the Windows files are copied by hand, README.md).
+if(NOT CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  return()
+endif()
+set(gk_stage_dir ${CMAKE_CURRENT_BINARY_DIR}/GloveKit)
+set(gk_stage_third_party ${gk_stage_dir}/Source/ThirdParty/GloveKit)
+set(gk_stage_lib ${gk_stage_third_party}/lib/Linux/x86_64-unknown-linux-gnu)
+add_custom_target(gk_unreal_stage
+  COMMAND ${CMAKE_COMMAND} -E rm -rf ${gk_stage_dir}
+  COMMAND ${CMAKE_COMMAND} -E copy_directory ${GK_UNREAL_PLUGIN_DIR} ${gk_stage_dir}
+  COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/sdk/include
+          ${gk_stage_third_party}/include
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${gk_stage_lib}
+  COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:glovekit>
+          ${gk_stage_lib}/$<TARGET_SONAME_FILE_NAME:glovekit>
+  COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:glovekit>
+          ${gk_stage_lib}/$<TARGET_LINKER_FILE_NAME:glovekit>
+  DEPENDS glovekit
+  COMMENT "Staging the Unreal plugin with libglovekit into ${gk_stage_dir}"
+  VERBATIM)
+
 if(NOT GK_BUILD_TESTS)
   return()
 endif()
 
-set(GK_UNREAL_PLUGIN_DIR ${CMAKE_CURRENT_SOURCE_DIR}/GloveKit)
 set(GK_UNREAL_PUBLIC_DIR ${GK_UNREAL_PLUGIN_DIR}/Source/GloveKit/Public)
 find_package(nlohmann_json 3.11 REQUIRED)
 
@@ -74,25 +98,6 @@ if(GK_MCS)
            COMMAND ${GK_MCS} --parse ${GK_UNREAL_PLUGIN_DIR}/Source/GloveKit/GloveKit.Build.cs)
   set_tests_properties(unreal.build_cs_parses PROPERTIES LABELS "unreal")
 endif()
-
-# gk_unreal_stage: a copy of the plugin with the SDK in Source/ThirdParty/GloveKit, laid out as
-# GloveKit.Build.cs looks for it, ready to drop into a project's Plugins/ folder (Linux x86-64).
-set(gk_stage_dir ${CMAKE_CURRENT_BINARY_DIR}/GloveKit)
-set(gk_stage_third_party ${gk_stage_dir}/Source/ThirdParty/GloveKit)
-set(gk_stage_lib ${gk_stage_third_party}/lib/Linux/x86_64-unknown-linux-gnu)
-add_custom_target(gk_unreal_stage
-  COMMAND ${CMAKE_COMMAND} -E rm -rf ${gk_stage_dir}
-  COMMAND ${CMAKE_COMMAND} -E copy_directory ${GK_UNREAL_PLUGIN_DIR} ${gk_stage_dir}
-  COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/sdk/include
-          ${gk_stage_third_party}/include
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${gk_stage_lib}
-  COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:glovekit>
-          ${gk_stage_lib}/$<TARGET_SONAME_FILE_NAME:glovekit>
-  COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:glovekit>
-          ${gk_stage_lib}/$<TARGET_LINKER_FILE_NAME:glovekit>
-  DEPENDS glovekit
-  COMMENT "Staging the Unreal plugin with libglovekit into ${gk_stage_dir}"
-  VERBATIM)
 
 # Its own program: it replaces the global operator new to count allocations.
 gk_test(gk_unreal_alloc_tests
