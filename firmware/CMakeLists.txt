@@ -43,6 +43,12 @@ add_library(gk_fw_protocol STATIC
 target_include_directories(gk_fw_protocol PUBLIC ${GK_SDK_SRC})
 target_compile_options(gk_fw_protocol PRIVATE ${GK_FW_WARNINGS})
 
+# The calibration blob's unit records, read by the SDK's one C reader (sdk/src/store/
+# gk_calib_blob.c, the format defined once): compact mode applies them.
+add_library(gk_fw_calib_blob STATIC ${GK_SDK_SRC}/store/gk_calib_blob.c)
+target_link_libraries(gk_fw_calib_blob PUBLIC gk_fw_protocol m)
+target_compile_options(gk_fw_calib_blob PRIVATE ${GK_FW_WARNINGS})
+
 # Compact mode's fusion core: the SDK's QEKF, compiled from sdk/src/fusion/qekf.cpp (the one
 # definition, nothing copied), C++20 with Eigen in single precision behind the C wrapper
 # app/compact.cpp. The only C++ in the firmware: no exceptions, no RTTI, no heap (Eigen's
@@ -59,7 +65,7 @@ target_compile_definitions(gk_fw_fusion PRIVATE EIGEN_NO_MALLOC EIGEN_NO_IO
 # -O2 on the device: 2.4x fewer instructions per QEKF update than -Os, and smaller (README).
 target_compile_options(gk_fw_fusion PRIVATE ${GK_FW_WARNINGS} -fno-exceptions -fno-rtti
   -fno-threadsafe-statics $<$<NOT:$<STREQUAL:${GK_FW_TARGET},host>>:-O2>)
-target_link_libraries(gk_fw_fusion PUBLIC gk_fw_protocol PRIVATE Eigen3::Eigen)
+target_link_libraries(gk_fw_fusion PUBLIC gk_fw_protocol gk_fw_calib_blob PRIVATE Eigen3::Eigen)
 target_link_libraries(gk_fw_fusion PUBLIC m)
 
 # Application logic: no register access, builds for every target.
@@ -123,10 +129,11 @@ elseif(GK_FW_TARGET STREQUAL "host")
   add_executable(gk_fw_host_tests
     tests/fw_test_support.cpp tests/mpu9250_test.cpp tests/units_test.cpp
     tests/calib_store_test.cpp tests/device_test.cpp tests/calib_blob_test.cpp
-    tests/compact_mode_test.cpp
+    tests/compact_mode_test.cpp tests/calib_compact_test.cpp
     tests/hid_link_test.cpp tests/usb_host_model.cpp tests/usb_enum_test.cpp
     tests/usb_stream_test.cpp)
-  target_link_libraries(gk_fw_host_tests PRIVATE gk_fw_sim GTest::gtest_main)
+  # Eigen: the calibration tests build their truth and the exact corrections with it.
+  target_link_libraries(gk_fw_host_tests PRIVATE gk_fw_sim GTest::gtest_main Eigen3::Eigen)
   # The SDK encoder's golden calibration blob (tests/store/data), read by calib_blob_test.cpp.
   target_compile_definitions(gk_fw_host_tests PRIVATE
     GK_FW_SDK_GOLDEN_BLOB="${CMAKE_CURRENT_SOURCE_DIR}/../tests/store/data/calibration_blob_v1.bin")

@@ -70,6 +70,20 @@ static void send_info(gk_fw_device *dev, uint16_t token) {
   send_packet(dev, &p);
 }
 
+/* The stored blob's unit records into compact mode, at boot and after every COMMIT (the newest
+ * valid slot is the store's active one). The staging buffer holds the blob meanwhile: unused at
+ * boot, and after a COMMIT it holds exactly the bytes written. A slot that cannot be read
+ * counts as no blob. */
+static void apply_calibration(gk_fw_device *dev, int from_flash) {
+  uint32_t len = dev->calib.active >= 0 ? dev->calib.length : 0u;
+  if (from_flash && len > 0 &&
+      gk_fw_calib_store_read(&dev->calib, 0, dev->staging, len) != GK_FW_CALIB_OK) {
+    len = 0;
+  }
+  (void)gk_fw_compact_set_calibration(&dev->compact, dev->staging, len, dev->identity.serial,
+                                      dev->identity.side);
+}
+
 void gk_fw_device_init(gk_fw_device *dev, const gk_fw_identity *identity, const gk_fw_link *link,
                        const gk_fw_spi_bus *bus, const gk_fw_flash *flash) {
   gk_fw_mpu_config config = gk_fw_mpu_default_config();
@@ -82,6 +96,7 @@ void gk_fw_device_init(gk_fw_device *dev, const gk_fw_identity *identity, const 
   (void)gk_fw_units_init(&dev->units, bus, &config);
   gk_fw_compact_init(&dev->compact, &dev->units.config);
   gk_fw_calib_store_open(&dev->calib, flash);
+  apply_calibration(dev, 1);
   send_info(dev, 0);
 }
 
@@ -186,6 +201,7 @@ static void cmd_write_calib(gk_fw_device *dev, const gk_proto_cmd_write_calib *c
     nack(dev, c->token, type, GK_PROTO_NACK_STORAGE_ERROR);
     return;
   }
+  apply_calibration(dev, 0); /* stored as opaque bytes; compact mode uses what it can read */
   ack(dev, c->token, type);
 }
 

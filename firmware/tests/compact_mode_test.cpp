@@ -154,8 +154,10 @@ TEST_F(CompactMode, FramesAt50HzFollowTheTrueOrientation) {
     const auto k = static_cast<std::uint32_t>((s.t_us - t0) / 10000);
     for (std::uint8_t u = 0; u < 18; ++u) {
       // Valid from the first frame (sweep 0 initialises from accelerometer and field), a new
-      // field at every sweep, nothing saturated.
-      EXPECT_EQ(s.units[u].status, 0) << "frame " << j << " unit " << int(u);
+      // field at every sweep, nothing saturated; no calibration blob is stored, so every unit
+      // runs on the datasheet scales and says so.
+      EXPECT_EQ(s.units[u].status, GK_PROTO_UNIT_UNCALIBRATED)
+          << "frame " << j << " unit " << int(u);
       double q[4];
       double truth[4];
       for (int i = 0; i < 4; ++i) q[i] = gk_proto_q14_to_double(s.units[u].q_nav_from_imu_q14[i]);
@@ -200,7 +202,7 @@ TEST_F(CompactMode, SwitchingBackToRawStreamsRawFramesAndSeqContinues) {
   ASSERT_EQ(again.size(), 1u);
   ASSERT_EQ(again[0].type, GK_PROTO_PKT_COMPACT_SAMPLES);
   EXPECT_EQ(again[0].body.compact.seq, 8u);
-  EXPECT_EQ(again[0].body.compact.units[3].status, 0);
+  EXPECT_EQ(again[0].body.compact.units[3].status, GK_PROTO_UNIT_UNCALIBRATED);
   EXPECT_EQ(rig.decoder.stats.seq_gaps, 0u);
 }
 
@@ -213,14 +215,14 @@ TEST_F(CompactMode, MissingUnitIsInvalidAndRecoversWhenItAnswers) {
   const gk_proto_compact_samples &s = lost[0].body.compact;
   EXPECT_EQ(s.units[4].status & (GK_PROTO_UNIT_MISSING | GK_PROTO_UNIT_ORIENTATION_INVALID),
             GK_PROTO_UNIT_MISSING | GK_PROTO_UNIT_ORIENTATION_INVALID);
-  EXPECT_EQ(s.units[5].status, 0);
+  EXPECT_EQ(s.units[5].status, GK_PROTO_UNIT_UNCALIBRATED);
   // Plugged in again: probed within a second (the retry runs at the sweep rate), brought up,
   // and its filter starts over from the field and gravity, so it points right at once.
   rig.model(4).present = 1;
   const auto back = run(10000, 1200000);
   ASSERT_FALSE(back.empty());
   const gk_proto_compact_samples &last = back.back().body.compact;
-  EXPECT_EQ(last.units[4].status, 0);
+  EXPECT_EQ(last.units[4].status, GK_PROTO_UNIT_UNCALIBRATED);
   double q[4];
   double truth[4];
   for (int i = 0; i < 4; ++i) q[i] = gk_proto_q14_to_double(last.units[4].q_nav_from_imu_q14[i]);
@@ -230,7 +232,7 @@ TEST_F(CompactMode, MissingUnitIsInvalidAndRecoversWhenItAnswers) {
 
 // The wrapper alone: status accumulation over the sweeps of a frame.
 TEST(CompactFilter, FrameStatusAccumulatesOverItsSweeps) {
-  static gk_fw_compact c;  // 13 KiB: off the stack, as in the device state
+  static gk_fw_compact c;  // 18 KiB: off the stack, as in the device state
   gk_fw_mpu_config config = gk_fw_mpu_default_config();
   gk_fw_compact_init(&c, &config);
   const std::uint8_t asa[3] = {128, 128, 128};
@@ -255,12 +257,14 @@ TEST(CompactFilter, FrameStatusAccumulatesOverItsSweeps) {
   gk_fw_compact_update_unit(&c, 2, &saturated, asa, 0.01f);
   gk_proto_compact_samples frame{};
   gk_fw_compact_frame(&c, &frame);
+  // No calibration given: every unit UNCALIBRATED besides its own bits.
+  constexpr std::uint8_t kUncal = GK_PROTO_UNIT_UNCALIBRATED;
   EXPECT_EQ(frame.unit_count, 18);
-  EXPECT_EQ(frame.units[0].status, 0);
-  EXPECT_EQ(frame.units[1].status, GK_PROTO_UNIT_MAG_NOT_READY);
-  EXPECT_EQ(frame.units[2].status, GK_PROTO_UNIT_ACCEL_SATURATED);
+  EXPECT_EQ(frame.units[0].status, kUncal);
+  EXPECT_EQ(frame.units[1].status, GK_PROTO_UNIT_MAG_NOT_READY | kUncal);
+  EXPECT_EQ(frame.units[2].status, GK_PROTO_UNIT_ACCEL_SATURATED | kUncal);
   // Never updated: not initialised, the identity with ORIENTATION_INVALID.
-  EXPECT_EQ(frame.units[3].status, GK_PROTO_UNIT_ORIENTATION_INVALID);
+  EXPECT_EQ(frame.units[3].status, GK_PROTO_UNIT_ORIENTATION_INVALID | kUncal);
   EXPECT_EQ(frame.units[3].q_nav_from_imu_q14[0], GK_PROTO_Q14_ONE);
   // At rest, level, y to magnetic north: the identity (ENU).
   float q[4];
@@ -269,11 +273,11 @@ TEST(CompactFilter, FrameStatusAccumulatesOverItsSweeps) {
   // The next frame starts afresh.
   gk_fw_compact_update_unit(&c, 2, &still, asa, 0.01f);
   gk_fw_compact_frame(&c, &frame);
-  EXPECT_EQ(frame.units[2].status, 0);
+  EXPECT_EQ(frame.units[2].status, kUncal);
   // Reset: every filter uninitialised again.
   gk_fw_compact_reset(&c);
   gk_fw_compact_frame(&c, &frame);
-  EXPECT_EQ(frame.units[0].status, GK_PROTO_UNIT_ORIENTATION_INVALID);
+  EXPECT_EQ(frame.units[0].status, GK_PROTO_UNIT_ORIENTATION_INVALID | kUncal);
 }
 
 }  // namespace

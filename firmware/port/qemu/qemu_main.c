@@ -3,6 +3,7 @@
  * models (port/sim) fed with deterministic motion, and the calibration slots live in RAM
  * because QEMU's flash controller is a stub. RCC is a stub too: the clock is not touched and
  * QEMU's SysTick runs at the modelled 168 MHz. */
+#include "app/calib_store.h"
 #include "app/device.h"
 #include "port/host/ram_flash.h"
 #include "port/sim/mpu9250_model.h"
@@ -12,6 +13,41 @@ static gk_fw_device g_device;
 static gk_fw_sim_bus g_sim;
 static gk_fw_ram_flash g_flash_state;
 static uint8_t g_flash_mem[2u * 8192u];
+
+/* The glove's calibration blob, in its RAM flash before the device boots: the register models
+ * are ideal sensors, so their calibration is identity corrections and zero biases with each
+ * unit's fuse-ROM ASA; compact mode then fuses calibrated units (no UNCALIBRATED status), and
+ * the boot path flash -> shared C reader -> filters runs on every QEMU boot. */
+static gk_calib_blob_unit g_calib_units[GK_FW_UNIT_COUNT];
+static uint8_t g_calib_blob[GK_FW_CALIB_CAPACITY];
+static void store_calibration(const gk_fw_flash *flash, const gk_fw_identity *id) {
+  const gk_calib_blob_identity blob_id = {id->side, id->serial, 1797000000,
+                                          "0.6.0",  "0.1.0",    id->hardware_id};
+  const gk_calib_blob_unit *units[GK_FW_UNIT_COUNT];
+  gk_fw_calib_store store;
+  size_t n;
+  unsigned i;
+  unsigned k;
+  for (i = 0; i < GK_FW_UNIT_COUNT; ++i) {
+    gk_calib_blob_unit *u = &g_calib_units[i];
+    gk_calib_blob_correction *c[3];
+    unsigned s;
+    u->gyro_range = 3; /* +-2000 deg/s, +-16 g: gk_fw_mpu_default_config() */
+    u->accel_range = 3;
+    for (k = 0; k < 3; ++k) u->mag_asa[k] = g_sim.unit[i / 3u][i % 3u].asa[k];
+    u->accepted = 1;
+    c[0] = &u->accel;
+    c[1] = &u->gyro;
+    c[2] = &u->mag;
+    for (s = 0; s < 3; ++s) {
+      for (k = 0; k < 9; ++k) c[s]->correction[k] = k % 4u == 0 ? 1.0f : 0.0f;
+    }
+    units[i] = u;
+  }
+  n = gk_calib_blob_write(g_calib_blob, sizeof g_calib_blob, &blob_id, units);
+  gk_fw_calib_store_open(&store, flash);
+  if (n > 0) (void)gk_fw_calib_store_write(&store, g_calib_blob, (uint32_t)n);
+}
 
 static void qemu_delay(void *ctx, uint32_t us) {
   (void)ctx;
@@ -31,6 +67,7 @@ int main(void) {
   gk_fw_sim_bus_init(&g_sim, &bus);
   g_sim.delay_us = qemu_delay;
   gk_fw_ram_flash_init(&g_flash_state, g_flash_mem, 8192u, &flash);
+  store_calibration(&flash, &identity);
   gk_fw_device_init(&g_device, &identity, &link, &bus, &flash);
   for (;;) {
     const uint64_t now = gk_fw_now_us();

@@ -268,3 +268,76 @@ void gk_fw_sim_motion(gk_fw_sim_bus *sim, uint32_t k, uint16_t rate_hz) {
     gk_fw_mpu_model_tick(m);
   }
 }
+
+/* ---- sensor errors for the calibration tests ------------------------------------------------ */
+
+void gk_fw_sim_unit_error_none(gk_fw_sim_unit_error *e) {
+  gk_fw_sim_sensor_error *s[3];
+  unsigned k;
+  unsigned i;
+  s[0] = &e->accel;
+  s[1] = &e->gyro;
+  s[2] = &e->mag;
+  for (k = 0; k < 3; ++k) {
+    for (i = 0; i < 9; ++i) s[k]->m[i] = i % 4u == 0 ? 1.0 : 0.0;
+    for (i = 0; i < 3; ++i) s[k]->b[i] = 0.0;
+  }
+}
+
+/* measured = M true + b (eq. 5); NULL: none. */
+static void with_error(const gk_fw_sim_sensor_error *e, const double v[3], double out[3]) {
+  unsigned r;
+  for (r = 0; r < 3; ++r) {
+    out[r] = e == NULL
+                 ? v[r]
+                 : e->m[3 * r] * v[0] + e->m[3 * r + 1] * v[1] + e->m[3 * r + 2] * v[2] + e->b[r];
+  }
+}
+
+static int16_t adc(double v, double lo, double hi) {
+  const double r = nearbyint(v);
+  if (!(r == r)) return 0;
+  if (r >= hi) return (int16_t)hi;
+  if (r <= lo) return (int16_t)lo;
+  return (int16_t)r;
+}
+
+void gk_fw_sim_counts_with_error(const gk_fw_sim_unit_error *e, const uint8_t asa[3],
+                                 const double accel_m_s2[3], const double gyro_rad_s[3],
+                                 const double mag_uT[3], int16_t accel[3], int16_t gyro[3],
+                                 int16_t mag[3]) {
+  /* The datasheet scales of +-16 g (2048 LSB/g) and +-2000 deg/s (32768 / 2000 LSB per deg/s,
+   * the full scale over the int16 range, as the device's conversion) and 0.15 uT per count. */
+  const double accel_lsb_per_m_s2 = 2048.0 / 9.80665;
+  const double gyro_lsb_per_rad_s = 32768.0 / 2000.0 * 180.0 / 3.14159265358979323846;
+  double a[3];
+  double g[3];
+  double b[3];
+  double ak[3];
+  unsigned i;
+  with_error(e != NULL ? &e->accel : NULL, accel_m_s2, a);
+  with_error(e != NULL ? &e->gyro : NULL, gyro_rad_s, g);
+  with_error(e != NULL ? &e->mag : NULL, mag_uT, b);
+  /* IMU axes into the AK8963's: x_mag = y_imu, y_mag = x_imu, z_mag = -z_imu. */
+  ak[0] = b[1];
+  ak[1] = b[0];
+  ak[2] = -b[2];
+  for (i = 0; i < 3; ++i) {
+    const double adj = ((double)asa[i] - 128.0) / 256.0 + 1.0;
+    accel[i] = adc(a[i] * accel_lsb_per_m_s2, -32768.0, 32767.0);
+    gyro[i] = adc(g[i] * gyro_lsb_per_rad_s, -32768.0, 32767.0);
+    mag[i] = adc(ak[i] / (0.15 * adj), -32761.0, 32761.0); /* one past the range: overflow */
+  }
+}
+
+void gk_fw_mpu_model_set_true(gk_fw_mpu_model *m, const gk_fw_sim_unit_error *e,
+                              const double accel_m_s2[3], const double gyro_rad_s[3],
+                              const double mag_uT[3]) {
+  int16_t a[3];
+  int16_t g[3];
+  int16_t b[3];
+  gk_fw_sim_counts_with_error(e, m->asa, accel_m_s2, gyro_rad_s, mag_uT, a, g, b);
+  gk_fw_mpu_model_set_imu(m, a, 3000, g);
+  gk_fw_mpu_model_set_mag(m, b, 0);
+  gk_fw_mpu_model_tick(m);
+}

@@ -79,6 +79,40 @@ void gk_fw_sim_motion_truth(uint8_t unit, uint32_t k, uint16_t rate_hz, double q
 void gk_fw_sim_motion_counts(uint8_t unit, uint32_t k, uint16_t rate_hz, int16_t accel[3],
                              int16_t gyro[3], int16_t mag[3]);
 
+/** Sensor errors of one unit for the calibration tests (Fang et al. 2017 eq. 5, the same model
+ *  for each sensor): measured = M * true + b in the unit's IMU axes, before the nominal
+ *  datasheet scale turns it into counts. M (row-major) holds scale and misalignment (and soft
+ *  iron for the magnetometer), b the offset (hard iron for the magnetometer) in m/s^2, rad/s,
+ *  uT. A correction C = M^-1 with bias b (the calibration blob's record) undoes it exactly. */
+typedef struct gk_fw_sim_sensor_error {
+  double m[9];
+  double b[3];
+} gk_fw_sim_sensor_error;
+
+typedef struct gk_fw_sim_unit_error {
+  gk_fw_sim_sensor_error accel;
+  gk_fw_sim_sensor_error gyro;
+  gk_fw_sim_sensor_error mag;
+} gk_fw_sim_unit_error;
+
+/** No error: M = I, b = 0 for every sensor. */
+void gk_fw_sim_unit_error_none(gk_fw_sim_unit_error *e);
+
+/** The counts of a unit with errors @p e (NULL: none) and fuse-ROM @p asa that measures the
+ *  true specific force @p accel_m_s2, rate @p gyro_rad_s and field @p mag_uT (IMU axes), with
+ *  the ranges +-2000 deg/s, +-16 g and 0.15 uT per count: the mag mapped into the AK8963's axes
+ *  and divided by its ASA adjustment; rounded and saturated like the ADCs. */
+void gk_fw_sim_counts_with_error(const gk_fw_sim_unit_error *e, const uint8_t asa[3],
+                                 const double accel_m_s2[3], const double gyro_rad_s[3],
+                                 const double mag_uT[3], int16_t accel[3], int16_t gyro[3],
+                                 int16_t mag[3]);
+
+/** gk_fw_sim_counts_with_error() with the model's own ASA, written into model @p m (IMU,
+ *  temperature 3000 counts, a new AK8963 measurement), then one internal sample. */
+void gk_fw_mpu_model_set_true(gk_fw_mpu_model *m, const gk_fw_sim_unit_error *e,
+                              const double accel_m_s2[3], const double gyro_rad_s[3],
+                              const double mag_uT[3]);
+
 #ifdef __cplusplus
 }
 #endif

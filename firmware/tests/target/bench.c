@@ -50,6 +50,34 @@ static const uint8_t g_rest_burst[23] = {0,    0x00, 0x00, 0x00, 0x00, 0x08, 0x0
                                          0xB8, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x01,
                                          0x85, 0x00, 0x00, 0x00, 0x0B, 0x01, 0x10};
 static const uint8_t *g_burst = g_moving_burst;
+
+/* A calibration record near identity (the paper's Table 1 size of errors: a few per cent of
+ * scale and misalignment) for unit @p unit, ranges +-2000 deg/s, +-16 g. */
+static void bench_calibrate(gk_fw_compact *c, uint8_t unit) {
+  gk_calib_blob_unit r;
+  gk_calib_blob_correction *s[3];
+  unsigned k;
+  unsigned j;
+  memset(&r, 0, sizeof r);
+  r.gyro_range = 3;
+  r.accel_range = 3;
+  r.mag_asa[0] = 172;
+  r.mag_asa[1] = 177;
+  r.mag_asa[2] = 183;
+  s[0] = &r.accel;
+  s[1] = &r.gyro;
+  s[2] = &r.mag;
+  for (k = 0; k < 3; ++k) {
+    for (j = 0; j < 9; ++j) s[k]->correction[j] = j % 4u == 0 ? 1.02f : 0.01f;
+    /* Biases that the fixed bursts do not have would move the unit off rest (a gyro bias of
+     * 0.05 rad/s reads as turning): only the accel and mag get one, small. */
+    for (j = 0; j < 3; ++j) s[k]->bias[j] = k == 1 ? 0.0f : 0.05f;
+  }
+  if (gk_fw_compact_apply_record(c, unit, &r) != GK_FW_COMPACT_CALIB_APPLIED) {
+    gk_fw_semihost_write("bench: calibration record not applied\n");
+    gk_fw_semihost_exit(1);
+  }
+}
 static void fast_transfer(void *ctx, uint8_t string, uint8_t cs, const uint8_t *tx, uint8_t *rx,
                           size_t len, int fast) {
   const uint8_t *burst = g_burst;
@@ -175,6 +203,16 @@ int main(void) {
     report("one QEKF update, 9D (counts to SI, predict, accel + mag update; unit turning)", t0,
            gk_fw_now_us());
 
+    /* The same with the unit's calibration record applied (counts through the folded 3x3
+     * correction and bias of each sensor instead of the datasheet scale). */
+    bench_calibrate(&g_dev.compact, 0);
+    gk_fw_compact_update_unit(&g_dev.compact, 0, &unit, asa, 0.01f);
+    t0 = gk_fw_now_us();
+    for (i = 0; i < ITERATIONS; ++i)
+      gk_fw_compact_update_unit(&g_dev.compact, 0, &g_motion[i], asa, 0.01f);
+    report("one QEKF update, 9D, calibration record applied", t0, gk_fw_now_us());
+    (void)gk_fw_compact_apply_record(&g_dev.compact, 0, NULL);
+
     gk_fw_compact_reset(&g_dev.compact);
     gk_fw_compact_update_unit(&g_dev.compact, 0, &unit, asa, 0.01f);
     t0 = gk_fw_now_us();
@@ -208,6 +246,14 @@ int main(void) {
       gk_fw_semihost_write("bench: the compact frames were not all sent\n");
       gk_fw_semihost_exit(1);
     }
+    /* The same with every unit's calibration record applied. */
+    for (i = 0; i < GK_FW_UNIT_COUNT; ++i) bench_calibrate(&g_dev.compact, (uint8_t)i);
+    for (i = 0; i < 300u; ++i) (void)gk_fw_device_poll(&g_dev, (uint64_t)(i + 2300u) * 10000u);
+    t0 = gk_fw_now_us();
+    for (i = 300u; i < 300u + 2u * ITERATIONS; ++i) {
+      (void)gk_fw_device_poll(&g_dev, (uint64_t)(i + 2300u) * 10000u);
+    }
+    report("whole compact frame at 50 Hz, 18 units calibrated", t0, gk_fw_now_us());
 
     memset(&sweep, 0, sizeof sweep);
     gk_fw_units_sweep(&g_dev.units, &sweep);

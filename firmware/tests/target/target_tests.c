@@ -195,7 +195,7 @@ static void test_compact_stream(void) {
       double q[4];
       double truth[4];
       int c;
-      CHECK(s->units[u].status == 0);
+      CHECK(s->units[u].status == GK_PROTO_UNIT_UNCALIBRATED); /* no blob in this flash */
       for (c = 0; c < 4; ++c) q[c] = gk_proto_q14_to_double(s->units[u].q_nav_from_imu_q14[c]);
       gk_fw_sim_motion_truth(u, (uint32_t)(2u * i + 1u), 100, truth);
       {
@@ -228,6 +228,71 @@ static void test_calib_store_on_target(void) {
   CHECK(memcmp(blob, back, sizeof blob) == 0);
 }
 
+/* The shared C reader and writer of the calibration blob and the calibrated conversion,
+ * compiled for the Cortex-M4F (double arithmetic in software when a blob is applied, float
+ * per sweep): a blob with a 2 % accel gain and a bias is written, checked, refused when
+ * damaged, and applied so that 1 g of counts reads C (1 g - b). */
+static gk_calib_blob_unit g_units[GK_FW_UNIT_COUNT];
+static uint8_t g_blob[GK_FW_CALIB_CAPACITY];
+static void test_calibration_on_target(void) {
+  const gk_calib_blob_identity id = {
+      GK_PROTO_SIDE_LEFT, "GK-TARGET-TEST", 1797000000, "0.6.0", "0.1.0", 1u};
+  const gk_calib_blob_unit *ptrs[GK_FW_UNIT_COUNT];
+  gk_calib_blob_info info;
+  gk_calib_blob_problem problem;
+  gk_fw_mpu_config config = gk_fw_mpu_default_config();
+  gk_proto_raw_unit still;
+  const uint8_t asa[3] = {128, 128, 128};
+  size_t n;
+  unsigned i;
+  unsigned k;
+  for (i = 0; i < GK_FW_UNIT_COUNT; ++i) {
+    gk_calib_blob_unit *u = &g_units[i];
+    memset(u, 0, sizeof *u);
+    u->gyro_range = 3;
+    u->accel_range = 3;
+    u->mag_asa[0] = u->mag_asa[1] = u->mag_asa[2] = 128;
+    u->accepted = 1;
+    for (k = 0; k < 9; ++k) {
+      u->accel.correction[k] = k % 4u == 0 ? 1.02f : 0.0f;
+      u->gyro.correction[k] = u->mag.correction[k] = k % 4u == 0 ? 1.0f : 0.0f;
+    }
+    u->accel.bias[2] = 0.5f;
+    ptrs[i] = i == 7u ? NULL : u; /* unit 7: no record */
+  }
+  n = gk_calib_blob_write(g_blob, sizeof g_blob, &id, ptrs);
+  CHECK(n > 0);
+  CHECK(gk_calib_blob_check(g_blob, n, &info, &problem) == GK_CALIB_BLOB_OK);
+  CHECK(info.unit_mask == (0x3FFFFu & ~(1u << 7)) && strcmp(info.serial, "GK-TARGET-TEST") == 0);
+  g_blob[n - 1] ^= 1u;
+  CHECK(gk_calib_blob_check(g_blob, n, &info, &problem) == GK_CALIB_BLOB_BAD_CRC);
+  g_blob[n - 1] ^= 1u;
+  gk_fw_compact_init(&g_dev.compact, &config);
+  CHECK(gk_fw_compact_set_calibration(&g_dev.compact, g_blob, n, "GK-TARGET-TEST",
+                                      GK_PROTO_SIDE_LEFT) == GK_CALIB_BLOB_OK);
+  CHECK(g_dev.compact.unit[0].calib == GK_FW_COMPACT_CALIB_APPLIED);
+  CHECK(g_dev.compact.unit[7].calib == GK_FW_COMPACT_CALIB_NONE);
+  /* 2048 counts = 1 g at +-16 g: calibrated z = 1.02 (9.80665 - 0.5) m/s^2. */
+  {
+    const gk_fw_compact_affine *a = &g_dev.compact.unit[0].accel;
+    const float z = a->gain[8] * 2048.0f - a->offset[2];
+    CHECK(fabsf(z - 1.02f * (9.80665f - 0.5f)) < 1e-4f);
+  }
+  memset(&still, 0, sizeof still);
+  still.accel_lsb[2] = 2048;
+  still.mag_lsb[0] = 133;
+  still.mag_lsb[2] = 267;
+  for (i = 0; i < 20u; ++i) gk_fw_compact_update_unit(&g_dev.compact, 0, &still, asa, 0.01f);
+  {
+    float q[4];
+    CHECK(gk_fw_compact_quaternion(&g_dev.compact, 0, q) == 1);
+    CHECK(fabsf(fabsf(q[0]) - 1.0f) < 1e-3f);
+  }
+  CHECK(gk_fw_compact_set_calibration(&g_dev.compact, g_blob, n, "GK-OTHER", GK_PROTO_SIDE_LEFT) ==
+        GK_CALIB_BLOB_OTHER_DEVICE);
+  CHECK(g_dev.compact.unit[0].calib == GK_FW_COMPACT_CALIB_BLOB_REFUSED);
+}
+
 int main(void) {
   gk_fw_time_init();
   test_protocol_on_target();
@@ -235,6 +300,7 @@ int main(void) {
   test_device_stream();
   test_compact_stream();
   test_calib_store_on_target();
+  test_calibration_on_target();
   gk_fw_semihost_write("target tests: ");
   gk_fw_semihost_write(dec(g_checks));
   gk_fw_semihost_write(" checks, ");

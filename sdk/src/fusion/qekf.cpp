@@ -56,6 +56,39 @@ QekfCoefficients<T> Qekf<T>::derive(const QekfParams &p) {
   c.mag_saturation_uT = static_cast<T>(0.999 * p.mag_range_uT);
   // Without a known range, assume a 2000 deg/s gyro (the MPU9250's largest range).
   c.gyro_unknown_rate_rad_s = static_cast<T>(p.gyro_range_rad_s > 0.0 ? p.gyro_range_rad_s : 34.9);
+  // The rest, once, in the form update() used to evaluate them per sample (squares in double,
+  // then rounded to T; the "> 0" switches decided in double).
+  c.max_dt_s = static_cast<T>(p.max_dt_s);
+  c.gravity_m_s2 = static_cast<T>(p.gravity_m_s2);
+  c.init_tilt_var = static_cast<T>(sq(p.init_tilt_sigma_rad));
+  c.init_heading_var = static_cast<T>(sq(p.init_heading_sigma_rad));
+  c.gyro_bias_init_var = static_cast<T>(sq(p.gyro_bias_init_sigma_rad_s));
+  c.gyro_bias_clip_rad_s = static_cast<T>(p.gyro_bias_clip_rad_s);
+  c.rest_filter_tau_s = static_cast<T>(p.rest_filter_tau_s);
+  c.rest_gyro_threshold2 = static_cast<T>(sq(p.rest_gyro_threshold_rad_s));
+  c.rest_accel_threshold2 = static_cast<T>(sq(p.rest_accel_threshold_m_s2));
+  c.rest_min_time_s = static_cast<T>(p.rest_min_time_s);
+  c.accel_reject = p.accel_reject_m_s2 > 0.0;
+  c.accel_reject_m_s2 = static_cast<T>(p.accel_reject_m_s2);
+  c.accel_lowpass = p.accel_lowpass_tau_s > 0.0;
+  c.accel_lowpass_tau_s = static_cast<T>(p.accel_lowpass_tau_s);
+  c.mag_delay = p.mag_delay_s > 0.0;
+  c.mag_half_delay_s = static_cast<T>(0.5 * p.mag_delay_s);
+  c.mag_norm_tolerance = static_cast<T>(p.mag_norm_tolerance);
+  c.mag_dip_tolerance_rad = static_cast<T>(p.mag_dip_tolerance_rad);
+  c.mag_reference_tau_s = static_cast<T>(p.mag_reference_tau_s);
+  c.mag_new_field = p.mag_new_field_time_s > 0.0;
+  c.mag_new_field_time_s = static_cast<T>(p.mag_new_field_time_s);
+  c.mag_min_undisturbed_time_s = static_cast<T>(p.mag_min_undisturbed_time_s);
+  c.mag_gate = p.mag_gate_sigmas > 0.0;
+  c.mag_gate_sigmas2 = static_cast<T>(sq(p.mag_gate_sigmas));
+  c.mag_gate_min2_rad2 = static_cast<T>(sq(p.mag_gate_min_rad));
+  c.mag_gate_max_time_s = static_cast<T>(p.mag_gate_max_time_s);
+  c.mag_offset_fit = p.mag_offset_window_s > 0.0;
+  c.mag_offset_window_s = static_cast<T>(p.mag_offset_window_s);
+  c.mag_offset_min_excitation = static_cast<T>(p.mag_offset_min_excitation);
+  c.mag_offset_max_residual2_uT2 = static_cast<T>(sq(p.mag_offset_max_residual_uT));
+  c.mag_offset_min2_uT2 = static_cast<T>(sq(p.mag_offset_min_uT));
   return c;
 }
 
@@ -84,7 +117,7 @@ template <typename T>
 QekfOutput<T> Qekf<T>::step(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, const Vec3T *mag_uT,
                             T dt_s) {
   std::uint32_t status = 0;
-  if (!(std::isfinite(dt_s) && dt_s > T(0) && dt_s <= static_cast<T>(params_.max_dt_s))) {
+  if (!(std::isfinite(dt_s) && dt_s > T(0) && dt_s <= coeffs_.max_dt_s)) {
     return output(status | kStatusDtInvalid);
   }
 
@@ -93,7 +126,7 @@ QekfOutput<T> Qekf<T>::step(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, co
   const bool gyro_sat = gyro_ok && any_at_or_above(gyro_rad_s, coeffs_.gyro_saturation_rad_s);
   if (gyro_sat) status |= kStatusGyroSaturated;
 
-  const T g = static_cast<T>(params_.gravity_m_s2);
+  const T g = coeffs_.gravity_m_s2;
   bool accel_ok = all_finite(accel_m_s2) && accel_m_s2.norm() > T(1e-3) * g;
   if (!accel_ok) status |= kStatusAccelInvalid;
   if (accel_ok && any_at_or_above(accel_m_s2, coeffs_.accel_saturation_m_s2)) {
@@ -147,11 +180,10 @@ void Qekf<T>::initialize(const Vec3T &accel_m_s2, const Vec3T *mag_uT) {
   bool heading = false;
   if (mag_uT != nullptr) heading = quat_from_accel_mag(accel_m_s2, *mag_uT, s.q_enu_from_imu);
   if (!heading && !quat_from_accel(accel_m_s2, s.q_enu_from_imu)) return;
-  const T tilt_var = static_cast<T>(sq(params_.init_tilt_sigma_rad));
-  const T heading_var = heading ? static_cast<T>(sq(params_.init_heading_sigma_rad)) : T(1);
+  const T tilt_var = coeffs_.init_tilt_var;
+  const T heading_var = heading ? coeffs_.init_heading_var : T(1);
   s.P.setZero();
-  s.P.diagonal() << tilt_var, tilt_var, heading_var,
-      Vec3T::Constant(static_cast<T>(sq(params_.gyro_bias_init_sigma_rad_s)));
+  s.P.diagonal() << tilt_var, tilt_var, heading_var, Vec3T::Constant(coeffs_.gyro_bias_init_var);
   s.accel_lp_enu_m_s2 = s.q_enu_from_imu * accel_m_s2;
   s.rest_gyro_lp_rad_s.setZero();
   s.rest_accel_lp_m_s2 = accel_m_s2;
@@ -180,7 +212,7 @@ void Qekf<T>::initialize_heading(const Vec3T &mag_uT) {
   // Forget correlations with the arbitrary old heading.
   s.P.row(2).setZero();
   s.P.col(2).setZero();
-  s.P(2, 2) = static_cast<T>(sq(params_.init_heading_sigma_rad));
+  s.P(2, 2) = coeffs_.init_heading_var;
   const T norm = m_enu.norm();
   s.mag_ref_norm_uT = norm;
   s.mag_ref_dip_rad = std::asin(std::clamp(-m_enu.z() / norm, T(-1), T(1)));
@@ -231,18 +263,17 @@ template <typename T>
 void Qekf<T>::update_rest(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, T dt_s,
                           std::uint32_t &status) {
   QekfState<T> &s = state_;
-  const T alpha = dt_s / (static_cast<T>(params_.rest_filter_tau_s) + dt_s);
+  const T alpha = dt_s / (coeffs_.rest_filter_tau_s + dt_s);
   s.rest_gyro_lp_rad_s += alpha * (gyro_rad_s - s.rest_gyro_lp_rad_s);
   s.rest_accel_lp_m_s2 += alpha * (accel_m_s2 - s.rest_accel_lp_m_s2);
-  const T th_g2 = static_cast<T>(sq(params_.rest_gyro_threshold_rad_s));
-  const T th_a2 = static_cast<T>(sq(params_.rest_accel_threshold_m_s2));
-  const bool still =
-      (gyro_rad_s - s.rest_gyro_lp_rad_s).squaredNorm() < th_g2 &&
-      (s.rest_gyro_lp_rad_s - s.gyro_bias_rad_s).squaredNorm() < th_g2 &&
-      (accel_m_s2 - s.rest_accel_lp_m_s2).squaredNorm() < th_a2 &&
-      s.rest_gyro_lp_rad_s.cwiseAbs().maxCoeff() < static_cast<T>(params_.gyro_bias_clip_rad_s);
+  const T th_g2 = coeffs_.rest_gyro_threshold2;
+  const T th_a2 = coeffs_.rest_accel_threshold2;
+  const bool still = (gyro_rad_s - s.rest_gyro_lp_rad_s).squaredNorm() < th_g2 &&
+                     (s.rest_gyro_lp_rad_s - s.gyro_bias_rad_s).squaredNorm() < th_g2 &&
+                     (accel_m_s2 - s.rest_accel_lp_m_s2).squaredNorm() < th_a2 &&
+                     s.rest_gyro_lp_rad_s.cwiseAbs().maxCoeff() < coeffs_.gyro_bias_clip_rad_s;
   s.rest_time_s = still ? s.rest_time_s + dt_s : T(0);
-  if (s.rest_time_s < static_cast<T>(params_.rest_min_time_s)) return;
+  if (s.rest_time_s < coeffs_.rest_min_time_s) return;
   status |= kStatusAtRest;
 
   // Measurement z = lowpass(gyro) = b + v, H = [0 I]: the paper's start-up bias (eq. 9) as a
@@ -260,16 +291,16 @@ template <typename T>
 void Qekf<T>::update_accel(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, T dt_s,
                            std::uint32_t &status) {
   QekfState<T> &s = state_;
-  const T g = static_cast<T>(params_.gravity_m_s2);
+  const T g = coeffs_.gravity_m_s2;
   const T norm_dev = std::abs(accel_m_s2.norm() - g);
-  if (params_.accel_reject_m_s2 > 0.0 && norm_dev > static_cast<T>(params_.accel_reject_m_s2)) {
+  if (coeffs_.accel_reject && norm_dev > coeffs_.accel_reject_m_s2) {
     status |= kStatusAccelRejected;
     return;
   }
   // Low-pass in ENU: gravity is constant there, linear acceleration averages out.
   const Vec3T a_enu = s.q_enu_from_imu * accel_m_s2;
-  if (params_.accel_lowpass_tau_s > 0.0) {
-    const T alpha = dt_s / (static_cast<T>(params_.accel_lowpass_tau_s) + dt_s);
+  if (coeffs_.accel_lowpass) {
+    const T alpha = dt_s / (coeffs_.accel_lowpass_tau_s + dt_s);
     s.accel_lp_enu_m_s2 += alpha * (a_enu - s.accel_lp_enu_m_s2);
   } else {
     s.accel_lp_enu_m_s2 = a_enu;
@@ -305,13 +336,12 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
   // q(t) * exp(-omega delay) (eq. 13 run backwards), so that is the R_enu_from_imu to rotate
   // it with. The step is small (0.3 rad at 25 rad/s): the first-order quaternion suffices.
   QuatT q_mag = s.q_enu_from_imu;
-  if (params_.mag_delay_s > 0.0) {
-    const Vec3T half_step =
-        (s.gyro_bias_rad_s - gyro_rad_s) * static_cast<T>(0.5 * params_.mag_delay_s);
+  if (coeffs_.mag_delay) {
+    const Vec3T half_step = (s.gyro_bias_rad_s - gyro_rad_s) * coeffs_.mag_half_delay_s;
     q_mag = (q_mag * QuatT(T(1), half_step.x(), half_step.y(), half_step.z())).normalized();
   }
   const Eigen::Matrix<T, 3, 3> R = q_mag.toRotationMatrix();
-  if (params_.mag_offset_window_s > 0.0 && s.mag_ref_valid) fit_mag_offset(R, mag_uT, dt_s, status);
+  if (coeffs_.mag_offset_fit && s.mag_ref_valid) fit_mag_offset(R, mag_uT, dt_s, status);
   // Eq. (2) with the hard-iron part of the calibration tracked online: m = m_raw - b.
   const Vec3T m_enu = R * (mag_uT - s.mag_offset_uT);
   const T norm = m_enu.norm();
@@ -319,8 +349,8 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
   const T h = std::hypot(m_enu.x(), m_enu.y());
 
   // Disturbance test against the learned reference (norm, dip).
-  const T tol_n = static_cast<T>(params_.mag_norm_tolerance);
-  const T tol_d = static_cast<T>(params_.mag_dip_tolerance_rad);
+  const T tol_n = coeffs_.mag_norm_tolerance;
+  const T tol_d = coeffs_.mag_dip_tolerance_rad;
   const T dev_n = std::abs(norm - s.mag_ref_norm_uT) / s.mag_ref_norm_uT;
   const T dev_d = std::abs(dip - s.mag_ref_dip_rad);
   const bool undisturbed = s.mag_ref_valid && dev_n < tol_n && dev_d < tol_d;
@@ -335,7 +365,7 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
         std::abs(norm - s.mag_candidate_norm_uT) < tol_n * s.mag_candidate_norm_uT &&
         std::abs(dip - s.mag_candidate_dip_rad) < tol_d;
     if (near_candidate) {
-      const T alpha = dt_s / (static_cast<T>(params_.mag_reference_tau_s) + dt_s);
+      const T alpha = dt_s / (coeffs_.mag_reference_tau_s + dt_s);
       s.mag_candidate_norm_uT += alpha * (norm - s.mag_candidate_norm_uT);
       s.mag_candidate_dip_rad += alpha * (dip - s.mag_candidate_dip_rad);
       s.mag_candidate_time_s += dt_s;
@@ -344,8 +374,7 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
       s.mag_candidate_dip_rad = dip;
       s.mag_candidate_time_s = 0;
     }
-    if (params_.mag_new_field_time_s > 0.0 &&
-        s.mag_candidate_time_s > static_cast<T>(params_.mag_new_field_time_s)) {
+    if (coeffs_.mag_new_field && s.mag_candidate_time_s > coeffs_.mag_new_field_time_s) {
       s.mag_ref_norm_uT = s.mag_candidate_norm_uT;
       s.mag_ref_dip_rad = s.mag_candidate_dip_rad;
       s.mag_ref_valid = true;
@@ -357,12 +386,12 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
   s.mag_candidate_norm_uT = norm;
   s.mag_candidate_dip_rad = dip;
   s.mag_undisturbed_time_s += dt_s;
-  if (s.mag_undisturbed_time_s < static_cast<T>(params_.mag_min_undisturbed_time_s)) {
+  if (s.mag_undisturbed_time_s < coeffs_.mag_min_undisturbed_time_s) {
     status |= kStatusMagDisturbed;  // still settling after a disturbance
     return;
   }
   {
-    const T alpha = dt_s / (static_cast<T>(params_.mag_reference_tau_s) + dt_s);
+    const T alpha = dt_s / (coeffs_.mag_reference_tau_s + dt_s);
     s.mag_ref_norm_uT += alpha * (norm - s.mag_ref_norm_uT);
     s.mag_ref_dip_rad += alpha * (dip - s.mag_ref_dip_rad);
   }
@@ -374,11 +403,10 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
   // Eq. (16) projected: sigma_m^2 per axis becomes sigma_m^2 / h^2 on the heading angle;
   // samples close to the rejection limits count less.
   const T r = coeffs_.mag_var_uT2 / (h * h) * (T(1) + sq(dev_n / tol_n) + sq(dev_d / tol_d));
-  if (params_.mag_gate_sigmas > 0.0 &&
-      y * y > static_cast<T>(sq(params_.mag_gate_sigmas)) * s.P(2, 2) +
-                  static_cast<T>(sq(params_.mag_gate_min_rad))) {
+  if (coeffs_.mag_gate &&
+      y * y > coeffs_.mag_gate_sigmas2 * s.P(2, 2) + coeffs_.mag_gate_min2_rad2) {
     s.mag_gated_time_s += dt_s;
-    if (s.mag_gated_time_s < static_cast<T>(params_.mag_gate_max_time_s)) {
+    if (s.mag_gated_time_s < coeffs_.mag_gate_max_time_s) {
       status |= kStatusMagDisturbed;
       return;
     }
@@ -419,7 +447,7 @@ void Qekf<T>::fit_mag_offset(const Eigen::Matrix<T, 3, 3> &R, const Vec3T &mag_u
   s.mag_fit_count += T(1);
   if (s.last_status & kStatusMagDisturbed) s.mag_fit_disturbed_count += T(1);
   s.mag_fit_time_s += dt_s;
-  if (s.mag_fit_time_s < static_cast<T>(params_.mag_offset_window_s)) return;
+  if (s.mag_fit_time_s < coeffs_.mag_offset_window_s) return;
 
   const T inv_n = T(1) / s.mag_fit_count;
   const Eigen::Matrix<T, 3, 3> S = s.mag_fit_sum_R * inv_n;
@@ -447,7 +475,7 @@ void Qekf<T>::fit_mag_offset(const Eigen::Matrix<T, 3, 3> &R, const Vec3T &mag_u
   // be told from e) and 1 when it visited all orientations evenly (S = 0).
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix<T, 3, 3>> eig;
   eig.computeDirect(M, Eigen::EigenvaluesOnly);
-  if (!(eig.eigenvalues()(0) >= static_cast<T>(params_.mag_offset_min_excitation))) return;
+  if (!(eig.eigenvalues()(0) >= coeffs_.mag_offset_min_excitation)) return;
   const Vec3T b_c =
       M.inverse() * (w - e_z * S.row(2).transpose() - S_h.transpose() * u.template head<2>());
   const Vec3T e(u.x() - S_h.row(0).dot(b_c), u.y() - S_h.row(1).dot(b_c), e_z);
@@ -455,11 +483,10 @@ void Qekf<T>::fit_mag_offset(const Eigen::Matrix<T, 3, 3> &R, const Vec3T &mag_u
   // (a magnet nearby, not attached) leaves a large residual.
   const T res2 = mean_sq + e.squaredNorm() + b_c.squaredNorm() - T(2) * e.dot(u) -
                  T(2) * b_c.dot(w) + T(2) * e.dot(S * b_c);
-  if (!(res2 <= static_cast<T>(sq(params_.mag_offset_max_residual_uT)))) return;
+  if (!(res2 <= coeffs_.mag_offset_max_residual2_uT2)) return;
   // The fitted field must be the reference field (norm, and with it the dip).
   const T e_norm = e.norm();
-  if (!(std::abs(e_norm - s.mag_ref_norm_uT) <
-        static_cast<T>(params_.mag_norm_tolerance) * s.mag_ref_norm_uT)) {
+  if (!(std::abs(e_norm - s.mag_ref_norm_uT) < coeffs_.mag_norm_tolerance * s.mag_ref_norm_uT)) {
     return;
   }
   Vec3T b = b_c + center;
@@ -469,7 +496,7 @@ void Qekf<T>::fit_mag_offset(const Eigen::Matrix<T, 3, 3> &R, const Vec3T &mag_u
   // slightly inhomogeneous field the fit is good to about 2 uT, so b is taken only where it
   // beats the calibrated offset (zero: calibration/ removed it) and the current one by more
   // than mag_offset_min_uT; otherwise the calibration is confirmed or the current offset kept.
-  const T min2 = static_cast<T>(sq(params_.mag_offset_min_uT));
+  const T min2 = coeffs_.mag_offset_min2_uT2;
   if (b.dot(M * b) < min2) {
     b.setZero();
   } else if ((b - s.mag_offset_uT).dot(M * (b - s.mag_offset_uT)) < min2) {
@@ -493,7 +520,7 @@ void Qekf<T>::apply_correction(const Vec6 &dx) {
   // Keep the ENU low-pass consistent with the corrected frame (VQF's almost-inertial frame).
   s.accel_lp_enu_m_s2 = dq * s.accel_lp_enu_m_s2;
   if (params_.estimate_gyro_bias) {
-    const T clip = static_cast<T>(params_.gyro_bias_clip_rad_s);
+    const T clip = coeffs_.gyro_bias_clip_rad_s;
     s.gyro_bias_rad_s = (s.gyro_bias_rad_s + dx.template tail<3>()).cwiseMax(-clip).cwiseMin(clip);
   }
 }

@@ -148,7 +148,12 @@ struct QekfParams {
   double mag_range_uT = 0.0;
 };
 
-/// Quantities derived once from QekfParams (continuous-time; per-step values use the sample's dt).
+/// Quantities derived once from QekfParams (continuous-time; per-step values use the sample's dt),
+/// in the filter's own precision: update() reads only these and the QekfParams switches (bool),
+/// never a double of QekfParams, so that Qekf<float> on a single-precision FPU (the firmware's
+/// Cortex-M4F) does no software double arithmetic per sample. Each value is the exact expression
+/// the filter used to evaluate per sample (the double result rounded to T once), so the
+/// per-sample arithmetic, and with it every result, is unchanged for float and double.
 template <typename T>
 struct QekfCoefficients {
   T gyro_var_density = 0;        ///< sigma_g^2 [rad^2/s]
@@ -163,6 +168,39 @@ struct QekfCoefficients {
   T accel_saturation_m_s2 = 0;
   T mag_saturation_uT = 0;
   T gyro_unknown_rate_rad_s = 0;  ///< rate assumed possible when the gyro sample is invalid
+
+  // Plain conversions and squares of QekfParams fields (named after them).
+  T max_dt_s = 0;                      ///< max_dt_s [s]
+  T gravity_m_s2 = 0;                  ///< gravity_m_s2 [m/s^2]
+  T init_tilt_var = 0;                 ///< init_tilt_sigma_rad^2 [rad^2]
+  T init_heading_var = 0;              ///< init_heading_sigma_rad^2 [rad^2]
+  T gyro_bias_init_var = 0;            ///< gyro_bias_init_sigma_rad_s^2 [rad^2/s^2]
+  T gyro_bias_clip_rad_s = 0;          ///< gyro_bias_clip_rad_s [rad/s]
+  T rest_filter_tau_s = 0;             ///< rest_filter_tau_s [s]
+  T rest_gyro_threshold2 = 0;          ///< rest_gyro_threshold_rad_s^2 [rad^2/s^2]
+  T rest_accel_threshold2 = 0;         ///< rest_accel_threshold_m_s2^2 [m^2/s^4]
+  T rest_min_time_s = 0;               ///< rest_min_time_s [s]
+  bool accel_reject = false;           ///< accel_reject_m_s2 > 0
+  T accel_reject_m_s2 = 0;             ///< accel_reject_m_s2 [m/s^2]
+  bool accel_lowpass = false;          ///< accel_lowpass_tau_s > 0
+  T accel_lowpass_tau_s = 0;           ///< accel_lowpass_tau_s [s]
+  bool mag_delay = false;              ///< mag_delay_s > 0
+  T mag_half_delay_s = 0;              ///< 0.5 * mag_delay_s [s]
+  T mag_norm_tolerance = 0;            ///< mag_norm_tolerance [-]
+  T mag_dip_tolerance_rad = 0;         ///< mag_dip_tolerance_rad [rad]
+  T mag_reference_tau_s = 0;           ///< mag_reference_tau_s [s]
+  bool mag_new_field = false;          ///< mag_new_field_time_s > 0
+  T mag_new_field_time_s = 0;          ///< mag_new_field_time_s [s]
+  T mag_min_undisturbed_time_s = 0;    ///< mag_min_undisturbed_time_s [s]
+  bool mag_gate = false;               ///< mag_gate_sigmas > 0
+  T mag_gate_sigmas2 = 0;              ///< mag_gate_sigmas^2 [-]
+  T mag_gate_min2_rad2 = 0;            ///< mag_gate_min_rad^2 [rad^2]
+  T mag_gate_max_time_s = 0;           ///< mag_gate_max_time_s [s]
+  bool mag_offset_fit = false;         ///< mag_offset_window_s > 0
+  T mag_offset_window_s = 0;           ///< mag_offset_window_s [s]
+  T mag_offset_min_excitation = 0;     ///< mag_offset_min_excitation [-]
+  T mag_offset_max_residual2_uT2 = 0;  ///< mag_offset_max_residual_uT^2 [uT^2]
+  T mag_offset_min2_uT2 = 0;           ///< mag_offset_min_uT^2 [uT^2]
 };
 
 /// Everything that changes per sample. Settable (set_state) for replay and tests.

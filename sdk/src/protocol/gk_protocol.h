@@ -37,9 +37,9 @@ extern "C" {
 /** Protocol major version: the first byte of every packet. A change is incompatible. @since 0.1.0
  */
 #define GK_PROTO_VERSION_MAJOR 1
-/** Protocol minor version, reported in DEVICE_INFO: appended fields and packet types. @since 0.1.0
- */
-#define GK_PROTO_VERSION_MINOR 0
+/** Protocol minor version, reported in DEVICE_INFO: appended fields and packet types. 1: the
+ *  UNCALIBRATED unit status bit. @since 0.1.0 */
+#define GK_PROTO_VERSION_MINOR 1
 
 /** IMU units per side (one per segment of ::gk_proto_segment). @since 0.1.0 */
 #define GK_PROTO_MAX_UNITS 18
@@ -198,6 +198,10 @@ typedef enum gk_proto_nack_reason {
 #define GK_PROTO_UNIT_MISSING 0x20u
 /** Compact only: the on-device filter has not converged; the quaternion is not to be used. */
 #define GK_PROTO_UNIT_ORIENTATION_INVALID 0x40u
+/** Compact only (protocol 1.1): the on-device filter fuses this unit without a sensor
+ *  calibration (no record for it in the device's calibration blob, its record's ranges differ
+ *  from the configured ones, or the blob was refused): the counts get the datasheet scales only. */
+#define GK_PROTO_UNIT_UNCALIBRATED 0x80u
 
 /** Sample frame flag: the device dropped frames before this one (its transmit queue was full);
  *  their sequence numbers were used, so the host also sees the gap. */

@@ -8,11 +8,32 @@
 #include <limits>
 
 #include "protocol/gk_protocol.h"
+#include "store/gk_calib_blob.h"
 
 namespace gk::store {
 
 static_assert(kMaxSerialLength == GK_PROTO_SERIAL_MAX, "serial length follows the wire format");
 static_assert(skeleton::kSegmentCount == GK_PROTO_MAX_UNITS, "one unit per segment");
+// The C reader of the unit records (gk_calib_blob.h, compiled by the firmware too) reads what
+// this file writes: one layout, one set of limits (tests/store/calib_blob_c_test.cpp checks
+// every written blob against it).
+static_assert(kBlobMagic == GK_CALIB_BLOB_MAGIC &&
+                  kBlobVersionMajor == GK_CALIB_BLOB_VERSION_MAJOR &&
+                  kBlobVersionMinor == GK_CALIB_BLOB_VERSION_MINOR &&
+                  kBlobHeaderBytes == GK_CALIB_BLOB_HEADER_BYTES,
+              "the C reader's header is this header");
+static_assert(skeleton::kSegmentCount == GK_CALIB_BLOB_MAX_UNITS &&
+                  kMaxSerialLength == GK_CALIB_BLOB_SERIAL_MAX,
+              "the C reader's unit count and serial length");
+static_assert(PlausibilityLimits::kMinAccelGyroGain == GK_CALIB_BLOB_MIN_ACCEL_GYRO_GAIN &&
+                  PlausibilityLimits::kMaxAccelGyroGain == GK_CALIB_BLOB_MAX_ACCEL_GYRO_GAIN &&
+                  PlausibilityLimits::kMinMagGain == GK_CALIB_BLOB_MIN_MAG_GAIN &&
+                  PlausibilityLimits::kMaxMagGain == GK_CALIB_BLOB_MAX_MAG_GAIN &&
+                  PlausibilityLimits::kMaxAccelBias_m_s2 == GK_CALIB_BLOB_MAX_ACCEL_BIAS_M_S2 &&
+                  PlausibilityLimits::kMaxGyroBias_rad_s == GK_CALIB_BLOB_MAX_GYRO_BIAS_RAD_S &&
+                  PlausibilityLimits::kMaxMagBias_uT == GK_CALIB_BLOB_MAX_MAG_BIAS_UT &&
+                  PlausibilityLimits::kMaxFieldNorm_uT == GK_CALIB_BLOB_MAX_FIELD_NORM_UT,
+              "the C reader refuses what validate() refuses");
 
 namespace {
 
@@ -33,6 +54,7 @@ constexpr std::uint32_t kUnitMaskAll = (1u << kSegmentCount) - 1u;
 // Per present unit: ranges (gyro u8, accel u8, asa u8[3]), three corrections of 9 + 3 float32,
 // the field norm, five quality float32, accepted u8 and the reason's length u8.
 constexpr std::size_t kUnitFixedBytes = 5 + 3 * 12 * 4 + 4 + 5 * 4 + 1 + 1;
+static_assert(kUnitFixedBytes == GK_CALIB_BLOB_UNIT_FIXED_BYTES, "the C reader's unit record");
 // Pose: created i64, q_world_from_body f32[4], calibrated mask u32, per calibrated unit f32[4].
 constexpr std::size_t kPoseFixedBytes = 8 + 16 + 4;
 // Body before the units: side, serial (u8 length + text), created i64, two versions (u8 length

@@ -1,0 +1,182 @@
+/* The calibration blob's unit records in C99: the one reader of the per-unit corrections that
+ * both the SDK and the firmware compile (docs/formats.md "Calibration blob (device copy)").
+ *
+ * The SDK's C++ store (calibration_blob.{hpp,cpp}) writes the blob and decodes the whole record
+ * with messages naming each field; it takes the layout constants and plausibility limits from
+ * this header (static_assert) and its tests check that every blob it writes reads back here
+ * bit for bit (tests/store/calib_blob_c_test.cpp). The firmware's compact mode applies the
+ * corrections read here to the counts before its QEKF (firmware/app/compact.cpp).
+ *
+ * What is checked here is a subset of what the C++ decoder refuses, so that a blob the SDK
+ * writes is always accepted: the header (magic, version, length), the CRC-32C, the body's
+ * structure (every field inside the blob, side and flag bytes 0/1, serial length 1..24, no unit
+ * bit above 17, no bytes after the last field unless the minor version is newer) and every value
+ * a correction is applied with (finite numbers, range codes, bias limits, matrices whose
+ * ellipsoid is positive definite with gains inside the limits). Not checked (not used on the
+ * device): times, version texts, reason texts, quality figures, pose quaternions.
+ *
+ * No heap and no state: the blob is read in place, byte by byte (never a struct laid over it). */
+#ifndef GK_CALIB_BLOB_H
+#define GK_CALIB_BLOB_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** First four bytes of every blob, "GKCL" as a u32 little-endian. */
+#define GK_CALIB_BLOB_MAGIC 0x4C434B47u
+/** Format version this reader reads (a newer minor only appends fields, which are skipped). */
+#define GK_CALIB_BLOB_VERSION_MAJOR 1u
+#define GK_CALIB_BLOB_VERSION_MINOR 0u
+/** Header: magic u32, major u8, minor u8, reserved u16, length u32, crc u32. */
+#define GK_CALIB_BLOB_HEADER_BYTES 16u
+/** Units (segments) a blob can hold: bits 0..17 of unit_mask. */
+#define GK_CALIB_BLOB_MAX_UNITS 18u
+/** Longest serial number, characters (DEVICE_INFO's GK_PROTO_SERIAL_MAX). */
+#define GK_CALIB_BLOB_SERIAL_MAX 24u
+/** Bytes of one unit record without its reason text: ranges 5, three corrections of 12 f32,
+ *  field norm f32, five quality f32, accepted u8, the reason's length u8. */
+#define GK_CALIB_BLOB_UNIT_FIXED_BYTES 175u
+
+/* Plausibility limits (calibration_record.hpp PlausibilityLimits, which static_asserts them
+ * equal): a value beyond them is a corrupted record, not a calibration of a working unit. */
+/** Singular values (gains) of the accelerometer and gyroscope corrections. */
+#define GK_CALIB_BLOB_MIN_ACCEL_GYRO_GAIN 0.5
+#define GK_CALIB_BLOB_MAX_ACCEL_GYRO_GAIN 2.0
+/** Singular values of the magnetometer correction (soft iron may be strong). */
+#define GK_CALIB_BLOB_MIN_MAG_GAIN 0.1
+#define GK_CALIB_BLOB_MAX_MAG_GAIN 10.0
+/** |bias| per axis: accel 2 g (m/s^2), gyro rad/s, mag the AK8963 range (uT). */
+#define GK_CALIB_BLOB_MAX_ACCEL_BIAS_M_S2 (2.0 * 9.80665)
+#define GK_CALIB_BLOB_MAX_GYRO_BIAS_RAD_S 1.0
+#define GK_CALIB_BLOB_MAX_MAG_BIAS_UT 4912.0
+/** Field norm the mag correction maps onto, uT (0: unknown). */
+#define GK_CALIB_BLOB_MAX_FIELD_NORM_UT 500.0
+
+/** Why a blob (or one of its unit records) was refused. Never renumbered. */
+typedef enum gk_calib_blob_status {
+  GK_CALIB_BLOB_OK = 0,
+  GK_CALIB_BLOB_TRUNCATED = 1,         /**< Shorter than the header, or than its length field. */
+  GK_CALIB_BLOB_BAD_MAGIC = 2,         /**< Not "GKCL": not a calibration blob. */
+  GK_CALIB_BLOB_BAD_VERSION = 3,       /**< A major version this reader cannot read (or 0). */
+  GK_CALIB_BLOB_BAD_LENGTH = 4,        /**< Length field below 16 or below the bytes stored. */
+  GK_CALIB_BLOB_BAD_CRC = 5,           /**< CRC-32C mismatch: the bytes were damaged. */
+  GK_CALIB_BLOB_MALFORMED = 6,         /**< A field out of range, the body ending inside a field, or
+                                            bytes after the last field. */
+  GK_CALIB_BLOB_BAD_UNIT_MASK = 7,     /**< A unit bit above unit 17 (unit count). */
+  GK_CALIB_BLOB_NOT_FINITE = 8,        /**< A correction, bias or field norm is NaN or infinite. */
+  GK_CALIB_BLOB_BAD_RANGE_CODE = 9,    /**< A gyro or accel range code not 0..3. */
+  GK_CALIB_BLOB_IMPLAUSIBLE_BIAS = 10, /**< |bias| beyond the limit. */
+  GK_CALIB_BLOB_NOT_POSITIVE_DEFINITE = 11,  /**< The ellipsoid matrix A = C^T C (eq. 6) is not
+                                                  positive definite (C singular), or C mirrors
+                                                  the axes (det C <= 0). */
+  GK_CALIB_BLOB_IMPLAUSIBLE_GAIN = 12,       /**< A gain (singular value of C) beyond limits. */
+  GK_CALIB_BLOB_IMPLAUSIBLE_FIELD_NORM = 13, /**< Field norm negative or above the limit. */
+  GK_CALIB_BLOB_OTHER_DEVICE = 14,           /**< A valid blob of another serial number or side
+                                                  (gk_calib_blob_check_device()). */
+  GK_CALIB_BLOB_STATUS_MAX_ENUM = 0x7FFFFFFF
+} gk_calib_blob_status;
+
+/** Which sensor of a unit record a problem is in. */
+typedef enum gk_calib_blob_sensor {
+  GK_CALIB_BLOB_SENSOR_NONE = 0,
+  GK_CALIB_BLOB_SENSOR_ACCEL = 1,
+  GK_CALIB_BLOB_SENSOR_GYRO = 2,
+  GK_CALIB_BLOB_SENSOR_MAG = 3,
+  GK_CALIB_BLOB_SENSOR_MAX_ENUM = 0x7FFFFFFF
+} gk_calib_blob_sensor;
+
+/** Where and why gk_calib_blob_check() refused a blob. */
+typedef struct gk_calib_blob_problem {
+  gk_calib_blob_status status;
+  uint32_t offset;             /**< Byte offset of the field at fault (0 for the header). */
+  int8_t unit;                 /**< Unit index 0..17 of the record at fault, -1: none. */
+  gk_calib_blob_sensor sensor; /**< Sensor of that record at fault. */
+} gk_calib_blob_problem;
+
+/** One sensor's correction: calibrated = correction * (nominal - bias) (sensor_model.hpp;
+ *  correction is G = M^-1 of eq. 6, bias is b of eq. 5), nominal the counts times the
+ *  datasheet scale in the IMU axes. */
+typedef struct gk_calib_blob_correction {
+  float correction[9]; /**< Row-major. */
+  float bias[3];       /**< accel m/s^2, gyro rad/s, mag uT. */
+} gk_calib_blob_correction;
+
+/** One unit record, as stored (float32). */
+typedef struct gk_calib_blob_unit {
+  uint8_t gyro_range;  /**< GYRO_FS_SEL code 0..3 (250..2000 deg/s). */
+  uint8_t accel_range; /**< ACCEL_FS_SEL code 0..3 (2..16 g). */
+  uint8_t mag_asa[3];  /**< AK8963 ASA bytes the nominal mag scale was computed with. */
+  uint8_t accepted;    /**< The calibration session accepted the unit's fit (0/1). */
+  gk_calib_blob_correction accel;
+  gk_calib_blob_correction gyro;
+  gk_calib_blob_correction mag;
+  float mag_field_norm_uT;
+  /** accel/mag residual rms fraction, accel/mag coverage fraction, gyro bias norm (rad/s). */
+  float quality[5];
+} gk_calib_blob_unit;
+
+/** What gk_calib_blob_check() found in a valid blob. */
+typedef struct gk_calib_blob_info {
+  uint8_t version_major;
+  uint8_t version_minor;
+  uint8_t side; /**< 0 left, 1 right. */
+  uint8_t pose_present;
+  char serial[GK_CALIB_BLOB_SERIAL_MAX + 1]; /**< NUL-terminated. */
+  uint32_t hardware_id;
+  uint32_t length;    /**< Bytes of the blob (its header's length). */
+  uint32_t unit_mask; /**< Bit s: unit s has a record. */
+  /** Byte offset of unit s's record in the blob (0 when absent). */
+  uint16_t unit_offset[GK_CALIB_BLOB_MAX_UNITS];
+} gk_calib_blob_info;
+
+/** Checks a whole blob of @p length bytes (untrusted) and locates its unit records. On
+ *  GK_CALIB_BLOB_OK @p info is filled; otherwise @p problem (may be NULL) says where and why.
+ *  CRC-32C is the protocol's gk_proto_crc32c (sdk/src/protocol). */
+gk_calib_blob_status gk_calib_blob_check(const uint8_t *blob, size_t length,
+                                         gk_calib_blob_info *info, gk_calib_blob_problem *problem);
+
+/** GK_CALIB_BLOB_OTHER_DEVICE when the checked blob's serial number or side is not @p serial
+ *  (NUL-terminated) and @p side, else GK_CALIB_BLOB_OK. */
+gk_calib_blob_status gk_calib_blob_check_device(const gk_calib_blob_info *info, const char *serial,
+                                                uint8_t side);
+
+/** Reads unit @p unit's record of a blob that gk_calib_blob_check() accepted with @p info.
+ *  Returns 1 when the unit has a record (then @p out is filled), 0 otherwise. */
+int gk_calib_blob_read_unit(const uint8_t *blob, const gk_calib_blob_info *info, unsigned unit,
+                            gk_calib_blob_unit *out);
+
+/** The identity part of a blob that gk_calib_blob_write() writes. */
+typedef struct gk_calib_blob_identity {
+  uint8_t side;                 /**< 0 left, 1 right. */
+  const char *serial;           /**< 1..24 printable ASCII characters. */
+  int64_t created_unix_s;       /**< created_utc as seconds since 1970 (years 0000..9999). */
+  const char *library_version;  /**< "major.minor.patch" of the writer. */
+  const char *firmware_version; /**< "major.minor.patch". */
+  uint32_t hardware_id;
+} gk_calib_blob_identity;
+
+/** Writes a blob (format 1.0) with the unit records @p units (entry s NULL: no record for unit
+ *  s; quality figures and accepted as given; no reason texts) and no pose calibration into
+ *  @p out. Returns its length, or 0 when it does not fit @p capacity, a text is too long or
+ *  the result fails gk_calib_blob_check() (an invalid record). For a device or simulator that
+ *  makes its own blob (the QEMU image's calibration of its ideal register models) and for tests;
+ *  the SDK writes complete records with calibration_blob.cpp, whose decoder reads these
+ *  (tests/store/calib_blob_c_test.cpp). */
+size_t gk_calib_blob_write(uint8_t *out, size_t capacity, const gk_calib_blob_identity *identity,
+                           const gk_calib_blob_unit *const units[GK_CALIB_BLOB_MAX_UNITS]);
+
+/** A short English sentence for @p status, e.g. "the CRC-32C does not match (damaged bytes)". */
+const char *gk_calib_blob_status_text(gk_calib_blob_status status);
+
+/** "accel", "gyro", "mag" or "" . */
+const char *gk_calib_blob_sensor_name(gk_calib_blob_sensor sensor);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
