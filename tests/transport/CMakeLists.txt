@@ -9,8 +9,12 @@ if(NOT WIN32)
   # The firmware image in QEMU on a pty, through the C API (firmware/build.sh qemu first).
   find_program(GK_QEMU_SYSTEM_ARM qemu-system-arm)
   if(GK_QEMU_SYSTEM_ARM)
-    gk_test(gk_serial_firmware_tests SOURCES serial_firmware_test.cpp LIBS glovekit
-            LABELS firmware)
+    # The image's scripted motion is compiled in (firmware/port/sim/arm_motion.c, the one
+    # definition) for the truth; gk_skeleton's forward kinematics for the fingertips.
+    gk_test(gk_serial_firmware_tests
+            SOURCES serial_firmware_test.cpp ${PROJECT_SOURCE_DIR}/firmware/port/sim/arm_motion.c
+            LIBS glovekit gk_skeleton LABELS firmware)
+    target_include_directories(gk_serial_firmware_tests PRIVATE ${PROJECT_SOURCE_DIR}/firmware)
     target_compile_definitions(gk_serial_firmware_tests PRIVATE
                                GK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
@@ -31,7 +35,8 @@ set(_gk_fw ${PROJECT_SOURCE_DIR}/firmware)
 add_library(gk_test_firmware_host STATIC
   ${_gk_fw}/app/device.c ${_gk_fw}/app/units.c ${_gk_fw}/app/mpu9250.c
   ${_gk_fw}/app/calib_store.c ${_gk_fw}/app/hid_link.c ${_gk_fw}/app/compact.cpp
-  ${_gk_fw}/port/sim/mpu9250_model.c ${_gk_fw}/port/host/ram_flash.c)
+  ${_gk_fw}/port/sim/mpu9250_model.c ${_gk_fw}/port/sim/arm_motion.c
+  ${_gk_fw}/port/host/ram_flash.c)
 target_include_directories(gk_test_firmware_host PUBLIC ${_gk_fw})
 target_link_libraries(gk_test_firmware_host PUBLIC gk_protocol gk_fusion PRIVATE gk_warnings)
 if(NOT WIN32)

@@ -77,15 +77,14 @@ int main(void) {
      * `now` was taken must not look later than the reply. */
     if (n > 0) gk_fw_device_rx(&g_device, rx, n, rx_us, gk_fw_now_us());
     if (gk_fw_device_frame_due(&g_device, now)) {
-      /* The synthetic source: motion as a function of the sweep's device time (20 us steps,
-       * "sweep" k at 50 kHz), the time the sweep's samples are stamped with. QEMU's clock
-       * follows the host's, so a guest the host descheduled sweeps late; with the motion on
-       * that same clock, the compact mode's filter, which integrates over the measured time
-       * between sweeps, sees consistent gyro and field (on a sweep count it saw the field move
-       * one nominal step over a longer dt). The value is the same for a given time on every
-       * run. */
-      gk_fw_sim_motion(&g_sim, (uint32_t)(now / GK_FW_SIM_MOTION_STEP_US),
-                       GK_FW_SIM_MOTION_STEPS_PER_S);
+      /* The synthetic source: the scripted arm-hand motion (port/sim/arm_motion.h: the pose
+       * calibration's N-pose and forward-pose holds, then moves of every joint) at the sweep's
+       * device time, the time the sweep's samples are stamped with. QEMU's clock follows the
+       * host's, so a guest the host descheduled sweeps late; with the motion on that same
+       * clock, the compact mode's filter, which integrates over the measured time between
+       * sweeps, sees consistent gyro and field (on a sweep count it saw the field move one
+       * nominal step over a longer dt). The value is the same for a given time on every run. */
+      gk_fw_sim_arm_motion(&g_sim, now);
     }
     (void)gk_fw_device_poll(&g_device, now);
     if (g_device.reboot_requested && gk_fw_usart_tx_idle()) gk_fw_system_reset();

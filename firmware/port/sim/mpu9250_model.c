@@ -269,6 +269,59 @@ void gk_fw_sim_motion(gk_fw_sim_bus *sim, uint32_t k, uint16_t rate_hz) {
   }
 }
 
+static int16_t to_counts(double v) {
+  const double r = floor(v + 0.5);
+  if (r > 32767.0) return 32767;
+  if (r < -32768.0) return -32768;
+  return (int16_t)r;
+}
+
+void gk_fw_sim_arm_counts(uint8_t unit, const gk_fw_arm_truth *truth, int16_t accel[3],
+                          int16_t gyro[3], int16_t mag[3]) {
+  /* The ranges of gk_fw_sim_motion_counts(): 2048 counts per g (+-16 g), 16.4 per deg/s
+   * (+-2000 deg/s), 0.15 uT per count in the AK8963's axes (x_mag = y_acc, y_mag = x_acc,
+   * z_mag = -z_acc) divided by the ASA adjustment (datasheet 8.3.11). */
+  const unsigned u = unit;
+  const double *a_g;
+  const double *w;
+  const double *b_uT;
+  uint8_t asa[3];
+  double adj[3];
+  unsigned i;
+  if (u >= GK_FW_ARM_UNITS) { /* no such unit: it measures nothing */
+    for (i = 0; i < 3; ++i) accel[i] = gyro[i] = mag[i] = 0;
+    return;
+  }
+  a_g = truth->accel_imu_g[u];
+  w = truth->gyro_imu_rad_s[u];
+  b_uT = truth->mag_imu_uT[u];
+  sim_asa(u / GK_FW_UNITS_PER_STRING, u % GK_FW_UNITS_PER_STRING, asa);
+  for (i = 0; i < 3; ++i) {
+    adj[i] = ((double)asa[i] - 128.0) / 256.0 + 1.0;
+    accel[i] = to_counts(a_g[i] * 2048.0);
+    gyro[i] = to_counts(w[i] * (180.0 / 3.14159265358979323846) * 16.4);
+  }
+  mag[0] = to_counts(b_uT[1] / (0.15 * adj[0]));
+  mag[1] = to_counts(b_uT[0] / (0.15 * adj[1]));
+  mag[2] = to_counts(-b_uT[2] / (0.15 * adj[2]));
+}
+
+void gk_fw_sim_arm_motion(gk_fw_sim_bus *sim, uint64_t t_us) {
+  gk_fw_arm_truth truth;
+  uint8_t i;
+  gk_fw_arm_motion_truth(t_us, &truth);
+  for (i = 0; i < GK_FW_SPI_STRINGS * GK_FW_UNITS_PER_STRING; ++i) {
+    gk_fw_mpu_model *m = &sim->unit[i / GK_FW_UNITS_PER_STRING][i % GK_FW_UNITS_PER_STRING];
+    int16_t a[3];
+    int16_t g[3];
+    int16_t b[3];
+    gk_fw_sim_arm_counts(i, &truth, a, g, b);
+    gk_fw_mpu_model_set_imu(m, a, 3000, g);
+    gk_fw_mpu_model_set_mag(m, b, 0);
+    gk_fw_mpu_model_tick(m);
+  }
+}
+
 /* ---- sensor errors for the calibration tests ------------------------------------------------ */
 
 void gk_fw_sim_unit_error_none(gk_fw_sim_unit_error *e) {

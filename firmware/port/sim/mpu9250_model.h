@@ -10,6 +10,7 @@
 #include <stdint.h>
 
 #include "app/gk_fw_hal.h"
+#include "port/sim/arm_motion.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -64,13 +65,6 @@ void gk_fw_sim_bus_init(gk_fw_sim_bus *sim, gk_fw_spi_bus *bus_out);
  *  +-2000 deg/s, +-16 g, 0.15 uT per mag count. */
 void gk_fw_sim_motion(gk_fw_sim_bus *sim, uint32_t k, uint16_t rate_hz);
 
-/** The QEMU image's motion clock: it calls gk_fw_sim_motion() with k = t_us / STEP_US at
- *  STEPS_PER_S "sweeps" per second, t_us the device time its sweep is stamped with, so that the
- *  motion follows the clock the samples carry (port/qemu/qemu_main.c). Readers of that image
- *  (tests/e2e/pty_check.c, the SDK's QEMU tests) recompute it from a frame's t_us. */
-#define GK_FW_SIM_MOTION_STEP_US 20u
-#define GK_FW_SIM_MOTION_STEPS_PER_S 50000u
-
 /** The true orientation q_enu_from_imu (w, x, y, z; the accelerometer's axes, East-North-Up)
  *  of unit @p unit at sweep @p k of gk_fw_sim_motion(), for checking the fusion. */
 void gk_fw_sim_motion_truth(uint8_t unit, uint32_t k, uint16_t rate_hz, double q_enu_from_imu[4]);
@@ -78,6 +72,20 @@ void gk_fw_sim_motion_truth(uint8_t unit, uint32_t k, uint16_t rate_hz, double q
 /** The counts gk_fw_sim_motion() gives unit @p unit at sweep @p k (for checks). */
 void gk_fw_sim_motion_counts(uint8_t unit, uint32_t k, uint16_t rate_hz, int16_t accel[3],
                              int16_t gyro[3], int16_t mag[3]);
+
+/** The counts unit @p unit (0..17; any other: zeros) measures in the state @p truth of the scripted
+ * arm-hand motion (port/sim/arm_motion.h): its gravity, rate and field in the ranges above, the
+ * field divided by the unit's ASA adjustment as the AK8963 reports it, saturated at the int16
+ * range. */
+void gk_fw_sim_arm_counts(uint8_t unit, const gk_fw_arm_truth *truth, int16_t accel[3],
+                          int16_t gyro[3], int16_t mag[3]);
+
+/** The QEMU image's synthetic source: the scripted arm-hand motion at device time @p t_us (the
+ *  time the sweep is stamped with, so that the motion follows the clock the samples carry)
+ *  written into every unit, then one internal sample. Readers of that image
+ *  (tests/e2e/pty_check.c, tests/transport/serial_firmware_test.cpp) take the truth at a
+ *  frame's t_us from gk_fw_arm_motion_truth(). */
+void gk_fw_sim_arm_motion(gk_fw_sim_bus *sim, uint64_t t_us);
 
 /** Sensor errors of one unit for the calibration tests (Fang et al. 2017 eq. 5, the same model
  *  for each sensor): measured = M * true + b in the unit's IMU axes, before the nominal

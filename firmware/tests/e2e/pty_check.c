@@ -1,7 +1,8 @@
 /* End-to-end check against the QEMU image over its USART pty: opens the pty raw, sends
  * GET_INFO and START through the SDK's encoder, decodes what comes back with the SDK's decoder
  * and checks the hello, the GET_INFO reply, the ACK, a run of raw frames against the synthetic
- * motion, and a TIME_SYNC exchange. Usage: gk_fw_pty_check PTY [frames]. Exit 0 on success. */
+ * motion (every count of every unit, port/sim/arm_motion.h), and a TIME_SYNC exchange. Usage:
+ * gk_fw_pty_check PTY [frames]. Exit 0 on success. */
 #define _DEFAULT_SOURCE
 #include <errno.h>
 #include <fcntl.h>
@@ -101,19 +102,25 @@ int main(int argc, char **argv) {
         int16_t a[3];
         int16_t g[3];
         int16_t b[3];
+        gk_fw_arm_truth truth;
         uint8_t u;
         if (frames == 0) {
           first_seq = s->seq;
           first_t = s->t_us;
         }
-        /* The synthetic source's motion at the frame's device time (port/sim/mpu9250_model.h). */
+        /* The synthetic source's motion at the frame's device time (port/sim/arm_motion.h, the
+         * counts as port/sim/mpu9250_model.h makes them): every axis of every unit. */
+        gk_fw_arm_motion_truth(s->t_us, &truth);
         for (u = 0; u < s->unit_count; ++u) {
-          gk_fw_sim_motion_counts(u, (uint32_t)(s->t_us / GK_FW_SIM_MOTION_STEP_US),
-                                  GK_FW_SIM_MOTION_STEPS_PER_S, a, g, b);
-          if (s->units[u].gyro_lsb[2] != g[2] || s->units[u].mag_lsb[0] != b[0] ||
-              s->units[u].accel_lsb[2] != a[2] || s->units[u].status != 0) {
-            ++bad;
+          unsigned i;
+          gk_fw_sim_arm_counts(u, &truth, a, g, b);
+          for (i = 0; i < 3; ++i) {
+            if (s->units[u].gyro_lsb[i] != g[i] || s->units[u].mag_lsb[i] != b[i] ||
+                s->units[u].accel_lsb[i] != a[i]) {
+              ++bad;
+            }
           }
+          if (s->units[u].status != 0) ++bad;
         }
         if (s->unit_count != 18 || s->seq != first_seq + (uint32_t)frames) ++bad;
         ++frames;
