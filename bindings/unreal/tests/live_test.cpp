@@ -4,6 +4,7 @@
 #include <glovekit/glovekit.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -114,6 +115,21 @@ TEST(UnrealLive, SimulatedPosesArriveConvertedWithTheirBoneLengthsAndParents) {
                                    std::pow(joint.position_m[2] - pj.position_m[2], 2.0));
       EXPECT_NEAR(length(local.translation), 100.0 * d_m, 1e-4) << s.bone_name[bi];
     }
+    // Where a joint has one child, the bone between them starts at the joint and runs along its
+    // -Z in OpenXR terms (docs/frames.md): in Unreal, along the parent bone's +X, towards the
+    // fingertip, as the plugin's README promises.
+    for (int b = 0; b < kBoneCount; ++b) {
+      const auto bi = static_cast<size_t>(b);
+      const int32_t parent = s.parent_of_bone[bi];
+      if (parent < 0) continue;
+      int children = 0;
+      for (int c = 0; c < kBoneCount; ++c)
+        children += s.parent_of_bone[static_cast<size_t>(c)] == parent;
+      if (children != 1) continue;
+      const Vec3 &t = bones.parent_from_bone_cm[bi].translation;
+      EXPECT_GT(t.x, 0.0) << s.bone_name[bi];
+      EXPECT_NEAR(std::hypot(t.y, t.z), 0.0, 1e-3 * length(t) + 1e-4) << s.bone_name[bi];
+    }
     // The right hand is right of the midline: +Y in Unreal.
     EXPECT_GT(
         bones.component_from_bone_cm[static_cast<size_t>(s.bone_of_joint[GK_JOINT_MIDDLE_TIP])]
@@ -135,6 +151,44 @@ TEST(UnrealLive, SimulatedPosesArriveConvertedWithTheirBoneLengthsAndParents) {
   std::lock_guard<std::mutex> lock(got.mutex);
   EXPECT_EQ(got.calls, calls_after_close);  // no sink call once close() returned
   EXPECT_FALSE(stream.is_valid());
+}
+
+TEST(UnrealLive, BothHandsAreStreamedEachOnItsSideOfTheBody) {
+  // Two subjects in Live Link: the left hand at -Y (left) in Unreal, the right hand at +Y.
+  std::mutex mutex;
+  std::array<int, 2> poses{};
+  std::array<bool, 2> on_its_side{true, true};
+  DeviceStream stream;
+  StreamOptions options;
+  options.uri = "sim://?realtime=0&errors=0&seed=5";
+  std::string error;
+  ASSERT_TRUE(stream.open(
+      options,
+      [&](const gk_hand_pose &, const HandBoneTransforms &b) {
+        const gk::unreal::HandSkeleton &s = stream.skeleton();
+        const double y =
+            b.component_from_bone_cm[static_cast<size_t>(s.bone_of_joint[GK_JOINT_MIDDLE_TIP])]
+                .translation.y;
+        std::lock_guard<std::mutex> lock(mutex);
+        const auto side = static_cast<size_t>(b.side);
+        ++poses[side];
+        on_its_side[side] = on_its_side[side] && (b.side == GK_SIDE_LEFT ? y < 0.0 : y > 0.0);
+      },
+      error))
+      << error;
+  EXPECT_TRUE(wait_until(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return poses[0] >= 30 && poses[1] >= 30;
+      },
+      std::chrono::seconds(60)))
+      << stream.status_text();
+  const std::string status = stream.status_text();
+  EXPECT_EQ(status.rfind("Left: streaming, ", 0), 0u) << status;
+  EXPECT_NE(status.find("\nRight: streaming, "), std::string::npos) << status;
+  stream.close();
+  EXPECT_TRUE(on_its_side[GK_SIDE_LEFT]);
+  EXPECT_TRUE(on_its_side[GK_SIDE_RIGHT]);
 }
 
 TEST(UnrealLive, ABadUriIsRefusedWithTheLibrarysReason) {
