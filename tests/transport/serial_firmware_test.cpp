@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -263,6 +264,11 @@ void run_pose_end_to_end(const std::string &query, PoseRunResult &out) {
   ASSERT_EQ(::stat(qemu_image().c_str(), &st), 0)
       << "no firmware image " << qemu_image() << ": run firmware/build.sh qemu";
   ASSERT_EQ(gk_init(nullptr), GK_OK);
+  // Wall-clock seconds since the start, for the record of where the test's time goes.
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto wall_s = [t0] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   {
     QemuFirmware qemu;
     const std::string pty = qemu.pty();
@@ -272,10 +278,12 @@ void run_pose_end_to_end(const std::string &query, PoseRunResult &out) {
     // answered by the running firmware (firmware/README.md, QEMU quirks).
     gk_device *d = nullptr;
     gk_result r = GK_ERROR_TIMEOUT;
-    for (int attempt = 0; attempt < 3 && r == GK_ERROR_TIMEOUT; ++attempt) {
+    int attempts = 0;
+    for (; attempts < 3 && r == GK_ERROR_TIMEOUT; ++attempts) {
       r = gk_device_open(&d, ("serial://" + pty + "?baud=115200" + query).c_str());
     }
     ASSERT_EQ(r, GK_OK) << gk_last_error_message();
+    std::printf("wall %.2f s: opened (%d attempts)\n", wall_s(), attempts);
     gk_glove_info info{};
     info.struct_size = sizeof info;
     ASSERT_TRUE(gk_device_has_side(d, GK_SIDE_RIGHT));  // the image is a right glove
@@ -294,7 +302,7 @@ void run_pose_end_to_end(const std::string &query, PoseRunResult &out) {
     ASSERT_EQ(gk_device_start(d), GK_OK);
 
     // Frames until the run has both holds: every unit's orientation against the truth. The
-    // image's cycle is 13.5 s; a stream that starts too late for the first N-pose hold gets the
+    // image's cycle is 10.6 s; a stream that starts too late for the first N-pose hold gets the
     // next cycle's, so at most about two cycles of device time pass.
     gk_frame f{};
     f.struct_size = sizeof f;
@@ -338,9 +346,12 @@ void run_pose_end_to_end(const std::string &query, PoseRunResult &out) {
       ASSERT_EQ(gk_calibration_get_status(d, side, &status), GK_OK);
       done = status.done != 0;
     }
-    std::printf("stream from device time %.3f s, both holds found at %.3f s (cycle %.3f s)\n",
-                static_cast<double>(first_us) * 1e-6, static_cast<double>(f.device_time_us) * 1e-6,
-                std::fmod(static_cast<double>(f.device_time_us) * 1e-6, GK_FW_ARM_CYCLE_US * 1e-6));
+    std::printf(
+        "wall %.2f s: stream from device time %.3f s, both holds found at %.3f s "
+        "(cycle %.3f s)\n",
+        wall_s(), static_cast<double>(first_us) * 1e-6,
+        static_cast<double>(f.device_time_us) * 1e-6,
+        std::fmod(static_cast<double>(f.device_time_us) * 1e-6, GK_FW_ARM_CYCLE_US * 1e-6));
     gk_calibration_report report{};
     report.struct_size = sizeof report;
     ASSERT_EQ(gk_calibration_finish(d, &report), GK_OK) << gk_last_error_message();
@@ -399,7 +410,7 @@ void run_pose_end_to_end(const std::string &query, PoseRunResult &out) {
         out.tip_lever_max_m = std::max(out.tip_lever_max_m, lever);
       }
     }
-    std::printf("moves checked until device time %.3f s\n",
+    std::printf("wall %.2f s: moves checked until device time %.3f s\n", wall_s(),
                 static_cast<double>(pose.device_time_us) * 1e-6);
     gk_stats stats{};
     stats.struct_size = sizeof stats;
@@ -464,30 +475,18 @@ void record(const PoseRunResult &r) {
 //   angle within 3 of them, while moving plus the relative filter lag |dtheta/dt|max Ts / 2;
 // - fingertips: RMS within the sigma predicted from the joint sigma through eq. 24's Jacobian
 //   (tip_lever_m()), every tip within 3 of the largest, while moving plus the lag's share.
-// Raw mode adds one error the compact mode does not have: the protocol carries no AK8963 ASA
-// values (docs/protocol.md DEVICE_INFO), so the engine's nominal conversion takes them as 128
-// while the image's units report the field divided by their ASA adjustment (1.164-1.230,
-// port/sim/mpu9250_model.c), as the chip does. The field direction is then off by up to
-// asin((k - 1) / (k + 1)) with k = 1.230 / 1.164 the largest axis ratio, 1.59 deg, and the heading
-// by |B| / |B_h| = sqrt(20^2 + 40^2) / 20 times that, 3.55 deg (the sensor calibration, which
-// raw mode has and this test does not run, takes it out). The QEKF's 9D update then also pulls
-// the tilt towards the inconsistent field: raw mode's tilt is bounded like compact mode's, plus
-// the same allowance.
-struct Bounds {
-  double field_allowance_rad = 0.0;
-};
-
-void check_bounds(const PoseRunResult &r, const Bounds &b) {
+// The same bounds hold in both modes: the engine (raw) and the image (compact) convert the counts
+// with the same nominal scales and the AK8963 ASA values of the glove's calibration blob, which
+// the image writes for its ideal register models at boot (port/qemu/qemu_main.c).
+void check_bounds(const PoseRunResult &r) {
   const double lag_unit = r.max_unit_rate_rad_s * r.frame_period_s / 2.0;
   const double lag_joint = r.max_joint_rate_rad_s * r.frame_period_s / 2.0;
   const double heading_sigma = gk::skeleton::SolverParams{}.arm_heading_sigma_rad;
-  EXPECT_LT(r.tilt_still.worst, 3.0 * kTiltSigmaRad + b.field_allowance_rad);
-  EXPECT_LT(r.tilt_moving.worst, 3.0 * kTiltSigmaRad + b.field_allowance_rad + lag_unit);
-  EXPECT_LT(r.orientation_still.worst,
-            3.0 * kTiltSigmaRad + 3.0 * heading_sigma + b.field_allowance_rad);
-  EXPECT_LT(r.orientation_moving.worst,
-            3.0 * kTiltSigmaRad + 3.0 * heading_sigma + b.field_allowance_rad + lag_unit);
-  EXPECT_LT(std::abs(r.heading_error_rad), 3.0 * heading_sigma + b.field_allowance_rad);
+  EXPECT_LT(r.tilt_still.worst, 3.0 * kTiltSigmaRad);
+  EXPECT_LT(r.tilt_moving.worst, 3.0 * kTiltSigmaRad + lag_unit);
+  EXPECT_LT(r.orientation_still.worst, 3.0 * kTiltSigmaRad + 3.0 * heading_sigma);
+  EXPECT_LT(r.orientation_moving.worst, 3.0 * kTiltSigmaRad + 3.0 * heading_sigma + lag_unit);
+  EXPECT_LT(std::abs(r.heading_error_rad), 3.0 * heading_sigma);
   EXPECT_LT(r.dof_hold.rms(), kJointSigmaRad);
   EXPECT_LT(r.dof_moving.rms(), kJointSigmaRad);
   EXPECT_LT(r.dof_hold.worst, 3.0 * kJointSigmaRad);
@@ -510,8 +509,7 @@ void check_bounds(const PoseRunResult &r, const Bounds &b) {
       (3.0 * kJointSigmaRad + lag_joint) * kRadToDeg, tip_sigma_rms * 1e3,
       3.0 * r.tip_sigma_max_m * 1e3,
       (3.0 * r.tip_sigma_max_m + lag_joint * r.tip_lever_max_m) * 1e3,
-      (3.0 * kTiltSigmaRad + b.field_allowance_rad) * kRadToDeg,
-      (3.0 * kTiltSigmaRad + b.field_allowance_rad + lag_unit) * kRadToDeg);
+      (3.0 * kTiltSigmaRad) * kRadToDeg, (3.0 * kTiltSigmaRad + lag_unit) * kRadToDeg);
 }
 
 // Raw mode: the engine fuses the image's raw samples, calibrates the poses, solves.
@@ -520,9 +518,7 @@ TEST(SerialFirmware, QemuImagePosesThroughTheCApi) {
   run_pose_end_to_end("", r);
   record(r);
   EXPECT_GT(r.poses, 100u);
-  const double k = 1.230 / 1.164;
-  const double field_direction_rad = std::asin((k - 1.0) / (k + 1.0));
-  check_bounds(r, Bounds{std::sqrt(20.0 * 20.0 + 40.0 * 40.0) / 20.0 * field_direction_rad});
+  check_bounds(r);
 }
 
 // Compact mode (issue 8; Fang et al. 2017 section 4.3: orientations fused on the MCU): the image
@@ -533,7 +529,7 @@ TEST(SerialFirmware, QemuImageCompactModePosesThroughTheCApi) {
   run_pose_end_to_end("&mode=compact", r);
   record(r);
   EXPECT_GT(r.poses, 100u);
-  check_bounds(r, Bounds{});
+  check_bounds(r);
 }
 
 }  // namespace

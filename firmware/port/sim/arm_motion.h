@@ -34,11 +34,11 @@ extern "C" {
 #define GK_FW_ARM_FIELD_UP_UT (-40.0)
 
 /** The script's timeline within one cycle, microseconds from the cycle's start. */
-#define GK_FW_ARM_N_HOLD_END_US 4000000u    /**< [0, this): N-pose held */
-#define GK_FW_ARM_FORWARD_BEGIN_US 5200000u /**< [this, FORWARD_END): forward pose held */
-#define GK_FW_ARM_FORWARD_END_US 7700000u   /**< then the moves begin */
-#define GK_FW_ARM_MOVES_END_US 12300000u    /**< moves back at the forward pose */
-#define GK_FW_ARM_CYCLE_US 13500000u        /**< back at the N-pose; the cycle repeats */
+#define GK_FW_ARM_N_HOLD_END_US 2800000u    /**< [0, this): N-pose held */
+#define GK_FW_ARM_FORWARD_BEGIN_US 3800000u /**< [this, FORWARD_END): forward pose held */
+#define GK_FW_ARM_FORWARD_END_US 5800000u   /**< then the moves begin */
+#define GK_FW_ARM_MOVES_END_US 9600000u     /**< moves back at the forward pose */
+#define GK_FW_ARM_CYCLE_US 10600000u        /**< back at the N-pose; the cycle repeats */
 
 typedef enum gk_fw_arm_phase {
   GK_FW_ARM_PHASE_N_POSE = 0,     /**< N-pose held (arms hanging, palms facing the thighs) */
