@@ -56,6 +56,16 @@ else()
                    --same-pose ${CMAKE_CURRENT_BINARY_DIR}/screenshot/viewer.json)
   set_tests_properties(viewer.replay PROPERTIES LABELS viewer TIMEOUT 60
                        FIXTURES_REQUIRED gk_viewer_recording)
+  # The wizard's Finish: the pose run does not finish by itself, the viewer calls
+  # gk_calibration_finish() as its Finish button does; without it there would be no pose. Poses
+  # are solved from the frames after the finish, so the stream goes on (no frames=N) and the
+  # picture is of a pose of the moment.
+  add_test(NAME viewer.manual_finish
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/screenshot_test.sh
+                   $<TARGET_FILE:gk_viewer> $<TARGET_FILE:gk_viewer_check>
+                   ${CMAKE_CURRENT_BINARY_DIR}/manual_finish "sim://?seed=1&errors=0&realtime=0"
+                   --viewer-arg --manual-finish --live)
+  set_tests_properties(viewer.manual_finish PROPERTIES LABELS viewer TIMEOUT 60)
 endif()
 
 # Bad input: a clear message and a non-zero exit, before any window opens (no display needed).

@@ -49,6 +49,7 @@ struct Options {
   int width = 1280, height = 720;
   long samples = 4;  ///< multisampling of the window (0: none)
   bool no_auto_calibrate = false;
+  bool manual_finish = false;
   bool axes = false, no_traces = false, no_grid = false, no_body = false;
   double pose_timeout_s = 60.0;
 };
@@ -230,7 +231,8 @@ int run(const Options &o) {
   ui.scene.grid = !o.no_grid;
   ui.scene.body = !o.no_body;
   std::snprintf(ui.uri, sizeof ui.uri, "%s", o.uri.c_str());
-  session.open(o.uri, ui.auto_calibrate, o.record);  // throws with the library's message
+  // Throws with the library's message.
+  session.open(o.uri, ui.auto_calibrate, o.record, !o.manual_finish);
   ui.status = "opened " + o.uri;
   if (!o.record.empty()) {
     ui.status += ", recording (to the file named above)";
@@ -254,6 +256,11 @@ int run(const Options &o) {
   while (glfwWindowShouldClose(win.window) == GLFW_FALSE) {
     glfwPollEvents();
     session.poll();
+    if (o.manual_finish && session.calibration_all_done()) {
+      // What the Finish button does, as soon as it would be enabled.
+      ui.status = session.calibration_finish();
+      std::printf("gk_viewer: finished the calibration: %s\n", ui.status.c_str());
+    }
     // Frames count towards --frames once every glove has a pose: the capture shows the hands.
     // With --wait-for-end, once the streams are over too: the capture shows the last pose.
     const bool ready =
@@ -400,6 +407,9 @@ int main(int argc, char **argv) {
   app.add_option("--size", o.size_text, "Window size WIDTHxHEIGHT (default 1280x720)");
   app.add_flag("--no-auto-calibrate", o.no_auto_calibrate,
                "Do not start a pose calibration when a glove has none");
+  app.add_flag("--manual-finish", o.manual_finish,
+               "The automatic pose calibration does not finish by itself: the viewer finishes "
+               "it, as the Finish button does, once every glove is done");
   app.add_flag("--axes", o.axes, "Draw every joint's frame");
   app.add_flag("--no-traces", o.no_traces, "Do not draw the fingertip traces");
   app.add_flag("--no-grid", o.no_grid, "Do not draw the floor grid");

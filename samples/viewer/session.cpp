@@ -43,7 +43,8 @@ void Session::close() {
   seen_ = {};
 }
 
-void Session::open(const std::string &uri, bool auto_calibrate, const std::string &record_path) {
+void Session::open(const std::string &uri, bool auto_calibrate, const std::string &record_path,
+                   bool auto_finish) {
   close();
   gk_device *device = nullptr;
   if (gk_result r = gk_device_open(&device, uri.c_str()); r != GK_OK) {
@@ -67,8 +68,9 @@ void Session::open(const std::string &uri, bool auto_calibrate, const std::strin
     // Before the stream starts, so that the run sees the first frame: sim://'s default motion
     // and the wizard script begin with the holds (docs/calibration.md "Through the C API").
     if (auto_calibrate && missing_pose) {
-      check(gk_calibration_start(device_, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
-            "gk_calibration_start");
+      const uint32_t flags =
+          auto_finish ? static_cast<uint32_t>(GK_CALIBRATION_FLAG_AUTO_FINISH) : 0u;
+      check(gk_calibration_start(device_, GK_CALIBRATION_POSE, flags), "gk_calibration_start");
     }
     check(gk_device_set_frame_callback(device_, &Session::on_frame, this),
           "gk_device_set_frame_callback");
@@ -210,6 +212,16 @@ bool Session::calibration_running() const {
     if (st.present && st.calibration.kind != GK_CALIBRATION_NONE) return true;
   }
   return false;
+}
+
+bool Session::calibration_all_done() const {
+  bool any = false;
+  for (const SideState &st : sides_) {
+    if (!st.present || st.calibration.kind == GK_CALIBRATION_NONE) continue;
+    if (st.calibration.done == 0) return false;
+    any = true;
+  }
+  return any;
 }
 
 std::string Session::calibration_start(gk_calibration_kind kind, bool auto_finish) {

@@ -42,7 +42,9 @@ class Session {
   /// wearer (or sim://'s script) who begins with the N-pose is calibrated without a click. Throws
   /// std::runtime_error naming the URI and the library's reason; no device is open then.
   /// A non-empty @p record_path starts a recording before the stream, so it has every frame.
-  void open(const std::string &uri, bool auto_calibrate, const std::string &record_path = "");
+  /// Without @p auto_finish the automatic pose run waits for calibration_finish().
+  void open(const std::string &uri, bool auto_calibrate, const std::string &record_path = "",
+            bool auto_finish = true);
   void close();
   bool is_open() const { return device_ != nullptr; }
   const std::string &uri() const { return uri_; }
@@ -64,6 +66,8 @@ class Session {
   std::string calibration_save();
   /// Whether a run is going on any side, and the last finished attempt's report (if any).
   bool calibration_running() const;
+  /// Whether a run is going and every glove it runs on says done (Finish may be pressed).
+  bool calibration_all_done() const;
   const gk_calibration_report *last_report() const { return have_report_ ? &report_ : nullptr; }
 
   // Recording of the raw byte stream into a .gkrec file (replay it with replay://PATH).

@@ -235,13 +235,7 @@ void draw_bar(Session &session, UiState &ui, const Rect &bar) {
   ImGui::SameLine();
   ImGui::Checkbox("auto finish", &ui.auto_finish);
   const bool running = session.calibration_running();
-  bool all_done = running;
-  for (gk_side s : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
-    const SideState &st = session.side(s);
-    if (st.present && st.calibration.kind != GK_CALIBRATION_NONE && st.calibration.done == 0) {
-      all_done = false;
-    }
-  }
+  const bool all_done = session.calibration_all_done();
   ImGui::BeginDisabled(running || !session.is_open());
   if (ImGui::Button("Start")) {
     ui.status = session.calibration_start(kKinds[ui.calibration_kind].kind, ui.auto_finish);

@@ -1,18 +1,31 @@
 #!/bin/bash
-# screenshot_test.sh VIEWER CHECKER OUT_DIR URI [--record | --same-pose OTHER.json]
+# screenshot_test.sh VIEWER CHECKER OUT_DIR URI [--record | --same-pose OTHER.json |
+#                    --viewer-arg ARG | --live]...
 # Renders the viewer under Xvfb with Mesa's software rasteriser (llvmpipe), then checks the PNG
 # against the sidecar's pose with gk_viewer_check: not blank, the skeleton where the pose says.
 # With --record the stream is also recorded to OUT_DIR/take.gkrec (for the replay test); with
-# --same-pose the poses must equal those of another run's sidecar (the replay of that recording).
+# --same-pose the poses must equal those of another run's sidecar (the replay of that recording);
+# --viewer-arg passes ARG on to gk_viewer; --live captures while the stream goes on (no
+# --wait-for-end: for an endless stream).
 set -u
 viewer=$1
 checker=$2
 out=$3
 uri=$4
+shift 4
 record=()
 same=()
-if [ "${5:-}" = "--record" ]; then record=(--record "$out/take.gkrec"); fi
-if [ "${5:-}" = "--same-pose" ]; then same=(--same-pose "$6"); fi
+extra=()
+wait_for_end=(--wait-for-end)
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --record) record=(--record "$out/take.gkrec"); shift ;;
+    --same-pose) same=(--same-pose "$2"); shift 2 ;;
+    --viewer-arg) extra+=("$2"); shift 2 ;;
+    --live) wait_for_end=(); shift ;;
+    *) echo "screenshot_test.sh: unknown argument $1"; exit 2 ;;
+  esac
+done
 rm -rf "$out"
 mkdir -p "$out/config"
 # An empty configuration directory: the simulated gloves load no calibration of the user's.
@@ -20,8 +33,8 @@ export GLOVEKIT_CONFIG_DIR="$out/config"
 export LIBGL_ALWAYS_SOFTWARE=1
 # The screen is larger than the window: pixels of a window outside the screen are undefined.
 xvfb-run -a -s "-screen 0 1600x900x24" \
-  "$viewer" "$uri" --screenshot "$out/viewer.png" --sidecar "$out/viewer.json" --frames 5 --wait-for-end \
-  --no-grid --size 1280x720 "${record[@]}"
+  "$viewer" "$uri" --screenshot "$out/viewer.png" --sidecar "$out/viewer.json" --frames 5 "${wait_for_end[@]}" \
+  --no-grid --size 1280x720 "${record[@]}" "${extra[@]}"
 rc=$?
 if [ "$rc" -ne 0 ]; then
   echo "FAIL: gk_viewer exited with status $rc"
