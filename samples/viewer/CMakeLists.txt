@@ -44,8 +44,9 @@ else()
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/screenshot_test.sh
                    $<TARGET_FILE:gk_viewer> $<TARGET_FILE:gk_viewer_check>
                    ${CMAKE_CURRENT_BINARY_DIR}/screenshot "${GK_VIEWER_TEST_URI}" --record)
+  # RESOURCE_LOCK: one Xvfb at a time (`xvfb-run -a` picks a free display, racily).
   set_tests_properties(viewer.screenshot PROPERTIES LABELS viewer TIMEOUT 60
-                       FIXTURES_SETUP gk_viewer_recording)
+                       FIXTURES_SETUP gk_viewer_recording RESOURCE_LOCK gk_viewer_xvfb)
   # The recording made by viewer.screenshot, opened as replay://: its gloves calibrate again from
   # the recorded holds and the picture shows the recorded pose.
   add_test(NAME viewer.replay
@@ -55,7 +56,7 @@ else()
                    "replay://${CMAKE_CURRENT_BINARY_DIR}/screenshot/take.gkrec?realtime=0"
                    --same-pose ${CMAKE_CURRENT_BINARY_DIR}/screenshot/viewer.json)
   set_tests_properties(viewer.replay PROPERTIES LABELS viewer TIMEOUT 60
-                       FIXTURES_REQUIRED gk_viewer_recording)
+                       FIXTURES_REQUIRED gk_viewer_recording RESOURCE_LOCK gk_viewer_xvfb)
   # The wizard's Finish: the pose run does not finish by itself, the viewer calls
   # gk_calibration_finish() as its Finish button does; without it there would be no pose. Poses
   # are solved from the frames after the finish, so the stream goes on (no frames=N) and the
@@ -65,7 +66,8 @@ else()
                    $<TARGET_FILE:gk_viewer> $<TARGET_FILE:gk_viewer_check>
                    ${CMAKE_CURRENT_BINARY_DIR}/manual_finish "sim://?seed=1&errors=0&realtime=0"
                    --viewer-arg --manual-finish --live)
-  set_tests_properties(viewer.manual_finish PROPERTIES LABELS viewer TIMEOUT 60)
+  set_tests_properties(viewer.manual_finish PROPERTIES LABELS viewer TIMEOUT 60
+                       RESOURCE_LOCK gk_viewer_xvfb)
 endif()
 
 # Bad input: a clear message and a non-zero exit, before any window opens (no display needed).
