@@ -18,13 +18,15 @@ endif()
 set(gk_py_env
     GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>
     GK_ABI_JSON=${GK_ABI_JSON}
+    GK_CC=${CMAKE_C_COMPILER}
+    GK_CLANG=${GK_CLANG}
     GLOVEKIT_FIGURE_DIR=${CMAKE_CURRENT_BINARY_DIR}/figures
     MPLBACKEND=Agg
     PYTHONDONTWRITEBYTECODE=1)
 foreach(part abi device calibration sim_filter firmware plots install)
   add_test(NAME python.${part}
            COMMAND ${GK_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider
-                   --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest/${part}
+                   --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-${part}
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${part}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(python.${part} PROPERTIES LABELS python ENVIRONMENT "${gk_py_env}"

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -43,9 +44,12 @@ struct Options {
   long frames = 0;  ///< 0: run until the window is closed
   bool bench = false;
   bool wait_for_end = false;
+  std::string record;
   std::string size_text = "1280x720";
   int width = 1280, height = 720;
+  long samples = 4;  ///< multisampling of the window (0: none)
   bool no_auto_calibrate = false;
+  bool manual_finish = false;
   bool axes = false, no_traces = false, no_grid = false, no_body = false;
   double pose_timeout_s = 60.0;
 };
@@ -84,6 +88,7 @@ void validate(Options &o) {
   if (!o.screenshot.empty() && o.frames == 0) {
     throw UsageError("--screenshot needs --frames N: how many frames to render before the capture");
   }
+  if (o.samples < 0 || o.samples > 16) throw UsageError("--samples must be 0..16");
   if (!(o.pose_timeout_s > 0.0)) throw UsageError("--pose-timeout must be > 0 s");
 }
 
@@ -104,7 +109,7 @@ struct Library {
 struct Window {
   GLFWwindow *window = nullptr;
   bool imgui_glfw = false, imgui_gl = false;
-  Window(int width, int height, const std::string &title, bool vsync) {
+  Window(int width, int height, const std::string &title, bool vsync, int samples) {
     glfwSetErrorCallback(on_glfw_error);
     if (glfwInit() == GLFW_FALSE) {
       throw std::runtime_error("cannot open a window: " + g_glfw_error +
@@ -114,7 +119,7 @@ struct Window {
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
     glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
     glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-    glfwWindowHint(GLFW_SAMPLES, 4);
+    glfwWindowHint(GLFW_SAMPLES, samples);
     window = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
     if (window == nullptr) {
       glfwTerminate();
@@ -170,6 +175,14 @@ void handle_camera_input(OrbitCamera &camera, const Rect &view) {
   if (inside && io.MouseWheel != 0.0f) camera.zoom(io.MouseWheel);
 }
 
+/// CPU time of the whole process (every thread, llvmpipe's rasteriser threads too), ms: unlike
+/// the wall-clock time, hardly changed by other programs' load on the machine.
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -196,6 +209,12 @@ int run(const Options &o) {
       return kExitFailure;
     }
   }
+  if (!o.record.empty()) {
+    if (const std::string why = check_writable(o.record); !why.empty()) {
+      std::fprintf(stderr, "gk_viewer: cannot record to '%s': %s\n", o.record.c_str(), why.c_str());
+      return kExitFailure;
+    }
+  }
   if (!o.sidecar.empty()) {
     if (const std::string why = check_writable(o.sidecar); !why.empty()) {
       std::fprintf(stderr, "gk_viewer: cannot write the sidecar '%s': %s\n", o.sidecar.c_str(),
@@ -212,10 +231,16 @@ int run(const Options &o) {
   ui.scene.grid = !o.no_grid;
   ui.scene.body = !o.no_body;
   std::snprintf(ui.uri, sizeof ui.uri, "%s", o.uri.c_str());
-  session.open(o.uri, ui.auto_calibrate);  // throws with the library's message
+  // Throws with the library's message.
+  session.open(o.uri, ui.auto_calibrate, o.record, !o.manual_finish);
   ui.status = "opened " + o.uri;
+  if (!o.record.empty()) {
+    ui.status += ", recording (to the file named above)";
+    std::snprintf(ui.record_path, sizeof ui.record_path, "%s", o.record.c_str());
+  }
 
-  Window win(o.width, o.height, "GloveKit viewer - " + o.uri, o.frames == 0);
+  Window win(o.width, o.height, "GloveKit viewer - " + o.uri, o.frames == 0,
+             static_cast<int>(o.samples));
   Renderer renderer;
   OrbitCamera camera;
   Scene scene;
@@ -226,10 +251,16 @@ int run(const Options &o) {
   const auto started = std::chrono::steady_clock::now();
   auto last_swap = started;
   long counted = 0;
+  double cpu_at_first_counted_ms = 0.0;
 
   while (glfwWindowShouldClose(win.window) == GLFW_FALSE) {
     glfwPollEvents();
     session.poll();
+    if (o.manual_finish && session.calibration_all_done()) {
+      // What the Finish button does, as soon as it would be enabled.
+      ui.status = session.calibration_finish();
+      std::printf("gk_viewer: finished the calibration: %s\n", ui.status.c_str());
+    }
     // Frames count towards --frames once every glove has a pose: the capture shows the hands.
     // With --wait-for-end, once the streams are over too: the capture shows the last pose.
     const bool ready =
@@ -255,6 +286,7 @@ int run(const Options &o) {
     int fb_w = 0, fb_h = 0;
     glfwGetFramebufferSize(win.window, &fb_w, &fb_h);
     const auto t0 = std::chrono::steady_clock::now();
+    const double cpu_before_frame_ms = process_cpu_ms();
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
@@ -289,6 +321,7 @@ int run(const Options &o) {
       if (counted == 0) {
         std::printf("gk_viewer: every glove has a pose %.2f s after the start\n",
                     ms_since(started) / 1000.0);
+        cpu_at_first_counted_ms = cpu_before_frame_ms;
       }
       ++counted;
       render_ms.push_back(this_render_ms);
@@ -299,6 +332,15 @@ int run(const Options &o) {
             "p95 %.2f, max %.2f (scene + panels, to glFinish); frame interval mean %.2f ms\n",
             t.frames, fb_w, fb_h, view.width, view.height, t.render_mean_ms, t.render_median_ms,
             t.render_p95_ms, t.render_max_ms, t.interval_mean_ms);
+        std::printf(
+            "gk_viewer: process CPU time %.2f ms per frame (all threads: rendering, "
+            "llvmpipe, the device's stream threads)\n",
+            (process_cpu_ms() - cpu_at_first_counted_ms) / static_cast<double>(counted));
+        if (session.recording()) {
+          const std::string done = session.record_stop();
+          if (!done.starts_with("recorded ")) throw std::runtime_error(done);
+          std::printf("gk_viewer: %s\n", done.c_str());
+        }
         if (!o.screenshot.empty()) {
           std::vector<uint8_t> rgb(static_cast<std::size_t>(fb_w) * fb_h * 3);
           glPixelStorei(GL_PACK_ALIGNMENT, 1);
@@ -358,10 +400,16 @@ int main(int argc, char **argv) {
   app.add_flag("--wait-for-end", o.wait_for_end,
                "With --frames: count frames only once every stream has ended (a recording, "
                "sim://?frames=N), so the capture shows the last pose");
+  app.add_option("--record", o.record,
+                 "Record the raw stream from the start into this .gkrec file (replay://PATH)");
   app.add_flag("--bench", o.bench, "Print frame-time figures (300 frames unless --frames)");
+  app.add_option("--samples", o.samples, "Multisampling of the window, 0..16 (default 4)");
   app.add_option("--size", o.size_text, "Window size WIDTHxHEIGHT (default 1280x720)");
   app.add_flag("--no-auto-calibrate", o.no_auto_calibrate,
                "Do not start a pose calibration when a glove has none");
+  app.add_flag("--manual-finish", o.manual_finish,
+               "The automatic pose calibration does not finish by itself: the viewer finishes "
+               "it, as the Finish button does, once every glove is done");
   app.add_flag("--axes", o.axes, "Draw every joint's frame");
   app.add_flag("--no-traces", o.no_traces, "Do not draw the fingertip traces");
   app.add_flag("--no-grid", o.no_grid, "Do not draw the floor grid");
