@@ -22,18 +22,29 @@ namespace GloveKit {
   public delegate void FirmwareProgressHandler(FirmwarePhase phase, ulong done, ulong total);
 
   public static class Firmware {
+    private static void Require() {
+      if (Environment.OSVersion.Platform == PlatformID.Win32NT) {
+        throw new PlatformNotSupportedException(
+            "this build of GloveKit has no firmware update (GK_HAS_FIRMWARE_UPDATE is 0 on Windows: " +
+            "libsodium and libusb are not in its build; docs/firmware-update.md)");
+      }
+    }
+
     public static string FailureName(FirmwareFailure failure) {
+      Require();
       return Utf8.Decode(Native.gk_firmware_failure_string((int)failure));
     }
 
     /// <summary>Writes a new Ed25519 key pair (the secret key file gets mode 0600).</summary>
     public static void Keygen(string secretKeyPath, string publicKeyPath) {
+      Require();
       GloveKitException.Check(Native.gk_firmware_keygen(Utf8.Encode(secretKeyPath), Utf8.Encode(publicKeyPath)));
     }
 
     /// <summary>Packs and signs a raw flash image into a .gkfw image.</summary>
     public static void Pack(string outPath, string binPath, uint firmwareVersion, uint hardwareId,
                             uint loadAddress, string secretKeyPath) {
+      Require();
       GloveKitException.Check(Native.gk_firmware_pack(Utf8.Encode(outPath), Utf8.Encode(binPath), firmwareVersion,
                                                       hardwareId, loadAddress, Utf8.Encode(secretKeyPath)));
     }
@@ -41,6 +52,7 @@ namespace GloveKit {
     /// <summary>Checks a .gkfw image; <paramref name="publicKeyPath"/> null: the vendor key, "":
     /// no signature check. A refused image throws FirmwareException with the failure.</summary>
     public static FirmwareInfo Verify(string imagePath, string publicKeyPath) {
+      Require();
       var info = FirmwareInfo.Create();
       Result r = Native.gk_firmware_verify(ref info, Utf8.Encode(imagePath), Utf8.Encode(publicKeyPath));
       if (r == Result.ErrorCorruptData) {
@@ -52,6 +64,7 @@ namespace GloveKit {
 
     /// <summary>Writes the DfuSe file (.dfu) of a verified image.</summary>
     public static void WriteDfu(string dfuPath, string imagePath, string publicKeyPath) {
+      Require();
       GloveKitException.Check(Native.gk_firmware_write_dfu(Utf8.Encode(dfuPath), Utf8.Encode(imagePath),
                                                            Utf8.Encode(publicKeyPath)));
     }
@@ -77,6 +90,7 @@ namespace GloveKit {
     public static FirmwareReport Update(string imagePath, string deviceUri, string publicKeyPath = null,
                                         bool allowDowngrade = false, uint? expectedHardwareId = null,
                                         uint bootloaderWaitMs = 0, FirmwareProgressHandler progress = null) {
+      Require();
       var report = FirmwareReport.Create();
       var options = FirmwareUpdateOptions.Create();
       byte[] uri = Utf8.Encode(deviceUri), key = Utf8.Encode(publicKeyPath);

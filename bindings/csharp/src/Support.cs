@@ -40,6 +40,10 @@ namespace GloveKit {
     public const int JointCount = 28;
     public const int DofCount = 27;
     public const int PathCapacity = 1024;
+    /// <summary>glovekit/firmware.h: 1 where the library has the firmware functions. The Windows
+    /// build has not (the header says 0 there): <see cref="Firmware"/>'s methods then throw
+    /// PlatformNotSupportedException rather than EntryPointNotFoundException.</summary>
+    public const int HasFirmwareUpdate = 1;
   }
 
   /// <summary>UTF-8 in and out of the library: every string of the C API is UTF-8, whatever the

@@ -13,6 +13,7 @@ set by ``new()``, the equivalent of the header's ``_INIT`` macros.
 
 import ctypes
 import enum
+import sys
 from ctypes import (CFUNCTYPE, POINTER, c_char, c_char_p, c_double, c_float, c_int32, c_int64,
                     c_uint8, c_uint32, c_uint64, c_void_p)
 
@@ -30,6 +31,8 @@ GK_HAND_JOINT_COUNT = 26
 GK_JOINT_COUNT = 28
 GK_DOF_COUNT = 27
 GK_PATH_CAPACITY = 1024
+# glovekit/firmware.h: 0 where the library has no gk_firmware_* functions (the Windows build).
+GK_HAS_FIRMWARE_UPDATE = 0 if sys.platform == "win32" else 1
 
 #: Every integer constant of the header, by its C name (what the drift check compares).
 CONSTANTS = {name: value for name, value in globals().items() if name.startswith("GK_")}
@@ -595,6 +598,9 @@ FUNCTIONS = {
     "gk_firmware_failure_string": (c_char_p, [("failure", c_int32)]),
 }
 
+#: The functions declared only where GK_HAS_FIRMWARE_UPDATE is 1.
+FIRMWARE_FUNCTIONS = tuple(name for name in FUNCTIONS if name.startswith("gk_firmware_"))
+
 _lib = None
 
 
@@ -603,11 +609,17 @@ def lib():
     global _lib
     if _lib is None:
         loaded = load_library()
-        missing = [name for name in FUNCTIONS if not hasattr(loaded, name)]
+        # Where GK_HAS_FIRMWARE_UPDATE is 0 the header does not declare the firmware functions
+        # and the library lacks them: the rest of the binding works, glovekit.firmware says why.
+        optional = () if GK_HAS_FIRMWARE_UPDATE else FIRMWARE_FUNCTIONS
+        missing = [name for name in FUNCTIONS
+                   if not hasattr(loaded, name) and name not in optional]
         if missing:
             raise OSError(f"{loaded._name} is not a GloveKit {GK_VERSION_MAJOR}.{GK_VERSION_MINOR}"
                           f" library: it lacks {', '.join(missing)}")
         for name, (restype, params) in FUNCTIONS.items():
+            if not hasattr(loaded, name):
+                continue  # an optional one (above)
             fn = getattr(loaded, name)
             fn.restype = restype
             fn.argtypes = [t for _, t in params]

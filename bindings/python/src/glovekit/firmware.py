@@ -41,16 +41,26 @@ class FirmwareError(GloveKitError):
         self.report = report
 
 
+def _require():
+    if not capi.GK_HAS_FIRMWARE_UPDATE:
+        raise OSError("this build of GloveKit has no firmware update (GK_HAS_FIRMWARE_UPDATE is "
+                      "0 on Windows: libsodium and libusb are not in its build; "
+                      "docs/firmware-update.md)")
+
+
 def failure_string(failure):
+    _require()
     return _text(capi.lib().gk_firmware_failure_string(int(failure)))
 
 
 def keygen(secret_key_path, public_key_path):
+    _require()
     call("gk_firmware_keygen", encode(secret_key_path), encode(public_key_path))
 
 
 def pack(out_path, bin_path, firmware_version, hardware_id, load_address, secret_key_path):
     """Packs and signs a raw image; firmware_version packed (capi.make_version())."""
+    _require()
     call("gk_firmware_pack", encode(out_path), encode(bin_path), int(firmware_version),
          int(hardware_id), int(load_address), encode(secret_key_path))
 
@@ -64,6 +74,7 @@ def _info(i):
 def verify(image_path, public_key_path=None):
     """Checks an image; public_key_path None: the vendor key, "": no signature check.
     Returns FirmwareInfo; raises FirmwareError (with .info) for a refused image."""
+    _require()
     i = capi.gk_firmware_info.new()
     r = capi.lib().gk_firmware_verify(ctypes.byref(i), encode(image_path),
                                       encode(public_key_path))
@@ -75,6 +86,7 @@ def verify(image_path, public_key_path=None):
 
 
 def write_dfu(dfu_path, image_path, public_key_path=None):
+    _require()
     call("gk_firmware_write_dfu", encode(dfu_path), encode(image_path), encode(public_key_path))
 
 
@@ -82,6 +94,7 @@ def update(image_path, device_uri=None, public_key_path=None, allow_downgrade=Fa
            expected_hardware_id=None, bootloader_wait_ms=0, progress=None):
     """Updates a glove (gk_firmware_update()). ``progress(phase: FirmwarePhase, done, total)``
     is called on this thread. Returns FirmwareReport; FirmwareError (with .report) on failure."""
+    _require()
     uri_b, key_b = encode(device_uri), encode(public_key_path)  # alive during the call
     options = capi.gk_firmware_update_options.new(
         device_uri=uri_b, public_key_path=key_b, allow_downgrade=1 if allow_downgrade else 0,
