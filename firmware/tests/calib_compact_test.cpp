@@ -371,8 +371,7 @@ TEST(CalibCompact, UnitsWithoutAUsableRecordRunNominalAndSaySo) {
       if (p.type != GK_PROTO_PKT_COMPACT_SAMPLES) continue;
       ++frames;
       for (int i = 0; i < GK_FW_UNIT_COUNT; ++i) {
-        const bool flagged =
-            (p.body.compact.units[i].status & GK_PROTO_UNIT_UNCALIBRATED) != 0;
+        const bool flagged = (p.body.compact.units[i].status & GK_PROTO_UNIT_UNCALIBRATED) != 0;
         EXPECT_EQ(flagged, i == 3 || i == 17) << "unit " << i;
       }
     }
