@@ -46,8 +46,6 @@ float asa_factor(std::uint8_t asa) {
   return (static_cast<float>(asa) - 128.0f) * (0.5f / 128.0f) + 1.0f;
 }
 
-std::int16_t q14(float v) { return gk_proto_q14_from_double(static_cast<double>(v)); }
-
 using Mat3d = Eigen::Matrix3d;
 using Vec3d = Eigen::Vector3d;
 
@@ -89,6 +87,22 @@ void clear_outputs(gk_fw_compact_unit &u) {
 }  // namespace
 
 extern "C" {
+
+std::int16_t gk_fw_compact_q14(float v) {
+  // gk_proto_q14_from_double(v) in single precision (no software double per output): v * 2^14
+  // is exact in float, and so are the truncation t and the fraction scaled - t; the double
+  // version's (int)(scaled +- 0.5) is t moved one away from zero when |fraction| >= 0.5. (Adding
+  // 0.5 in float would round: 0.5 - 2^-25 + 0.5 is a tie that goes to 1.)
+  const float scaled = v * static_cast<float>(GK_PROTO_Q14_ONE);
+  if (scaled != scaled) return 0;  // NaN
+  if (scaled >= 32767.0f) return 32767;
+  if (scaled <= -32768.0f) return -32768;
+  const auto t = static_cast<std::int32_t>(scaled);
+  const float fraction = scaled - static_cast<float>(t);
+  if (fraction >= 0.5f) return static_cast<std::int16_t>(t + 1);
+  if (fraction <= -0.5f) return static_cast<std::int16_t>(t - 1);
+  return static_cast<std::int16_t>(t);
+}
 
 std::uint16_t gk_fw_compact_sweep_rate_hz(std::uint16_t frame_rate_hz) {
   if (frame_rate_hz == 0) return 0;
@@ -219,10 +233,10 @@ void gk_fw_compact_update_unit(gk_fw_compact *c, std::uint8_t unit, const gk_pro
     out = f.update(gyro, accel, dt_s);
   }
   u.valid = out.valid ? 1u : 0u;
-  u.q_enu_from_imu_q14[0] = q14(out.q_enu_from_imu.w());
-  u.q_enu_from_imu_q14[1] = q14(out.q_enu_from_imu.x());
-  u.q_enu_from_imu_q14[2] = q14(out.q_enu_from_imu.y());
-  u.q_enu_from_imu_q14[3] = q14(out.q_enu_from_imu.z());
+  u.q_enu_from_imu_q14[0] = gk_fw_compact_q14(out.q_enu_from_imu.w());
+  u.q_enu_from_imu_q14[1] = gk_fw_compact_q14(out.q_enu_from_imu.x());
+  u.q_enu_from_imu_q14[2] = gk_fw_compact_q14(out.q_enu_from_imu.y());
+  u.q_enu_from_imu_q14[3] = gk_fw_compact_q14(out.q_enu_from_imu.z());
 }
 
 void gk_fw_compact_update(gk_fw_compact *c, const gk_fw_units *units,

@@ -134,6 +134,10 @@ void gk_fw_compact_update_unit(gk_fw_compact *c, uint8_t unit, const gk_proto_ra
  *  UNCALIBRATED while a unit's calibration is not applied. */
 void gk_fw_compact_frame(gk_fw_compact *c, gk_proto_compact_samples *out);
 
+/** A quaternion component to Q14 exactly as gk_proto_q14_from_double((double)v) (round to
+ *  nearest, halves away from zero, saturated, NaN to 0), in float arithmetic only. */
+int16_t gk_fw_compact_q14(float v);
+
 /** The latest orientation of @p unit as floats (w, x, y, z), for tests; returns its validity. */
 int gk_fw_compact_quaternion(const gk_fw_compact *c, uint8_t unit, float q_enu_from_imu[4]);
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "fw_test_support.hpp"
 
@@ -278,6 +279,46 @@ TEST(CompactFilter, FrameStatusAccumulatesOverItsSweeps) {
   gk_fw_compact_reset(&c);
   gk_fw_compact_frame(&c, &frame);
   EXPECT_EQ(frame.units[0].status, GK_PROTO_UNIT_ORIENTATION_INVALID | kUncal);
+}
+
+// The float Q14 rounding of the compact frames gives the protocol's double rounding's bytes:
+// at and next to every tie (n + 0.5, where float's own addition of 0.5 would round), at the
+// saturation limits, for NaN and infinities, and for a million random components.
+TEST(CompactFilter, FloatQ14IsTheProtocolsRounding) {
+  const auto same = [](float v) {
+    return gk_fw_compact_q14(v) == gk_proto_q14_from_double(static_cast<double>(v));
+  };
+  int checked = 0;
+  for (int n = -32770; n <= 32770; ++n) {
+    for (const float base : {static_cast<float>(n), static_cast<float>(n) + 0.5f}) {
+      float lo = base / 16384.0f;
+      float hi = lo;
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_TRUE(same(lo) && same(hi)) << lo << " " << hi;
+        lo = std::nextafter(lo, -4.0f);
+        hi = std::nextafter(hi, 4.0f);
+        checked += 2;
+      }
+    }
+  }
+  const float special[] = {0.0f,
+                           -0.0f,
+                           0.5f / 16384.0f - 1e-12f,
+                           std::nanf(""),
+                           std::numeric_limits<float>::infinity(),
+                           -std::numeric_limits<float>::infinity(),
+                           1e-40f,
+                           -1e-40f,
+                           3.0f,
+                           -3.0f};
+  for (const float v : special) EXPECT_TRUE(same(v)) << v;
+  std::uint32_t x = 12345;
+  for (int i = 0; i < 1000000; ++i) {
+    x = x * 1664525u + 1013904223u;
+    const float v = static_cast<float>(x >> 8) / static_cast<float>(1u << 23) - 1.0f;  // [-1, 1)
+    ASSERT_TRUE(same(v)) << v;
+  }
+  EXPECT_GT(checked, 700000);
 }
 
 }  // namespace
