@@ -25,7 +25,7 @@ targets=(glovekit glovekit_cli gk_api_tests gk_serial_win32_tests "$@")
 if [ ! -f "$build_dir/build.ninja" ]; then
   # Release: the DLL as it would ship. No -g: debug info makes the static mingw links slow and
   # the objects large, and no Windows debugger runs here. -O2 rather than CMake's -O3, as Debian
-  # builds its packages: the Eigen-heavy stages compile about a fifth faster.
+  # builds its packages, for a shorter build of the Eigen-heavy stages.
   cmake -S . -B "$build_dir" -G Ninja \
     -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/mingw-w64-x86_64.cmake \
     -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_FLAGS_RELEASE="-O2 -DNDEBUG" \
