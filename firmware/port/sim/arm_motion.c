@@ -170,22 +170,17 @@ void gk_fw_arm_q_enu_from_body(double q[4]) {
 }
 
 /* Unit u's mounting: the nominal one (IMU x = segment +X, y = -Z, z = +Y: -90 deg about +X)
- * turned by its own tilt of 4-12 deg about an axis of its own (never zero: x >= 1). */
+ * turned by a tilt of its own, the quaternion (36, a) normalised for a small integer axis a
+ * (never zero: a_x >= 1), 7-13 deg: no trigonometry, so that the image's per-sweep cost stays
+ * with the joints. */
 static void mounting(unsigned u, double q[4]) {
-  static const double k_x[3] = {1.0, 0.0, 0.0};
-  double nominal[4];
-  double tilt[4];
-  double axis[3];
+  static const double k_nominal[4] = {0.70710678118654752, -0.70710678118654752, 0.0, 0.0};
   const double ax = 1.0 + (double)(u % 3u);
   const double ay = (double)(u % 5u) - 2.0;
   const double az = 2.0 - (double)(u % 4u);
-  const double n = sqrt(ax * ax + ay * ay + az * az);
-  axis[0] = ax / n;
-  axis[1] = ay / n;
-  axis[2] = az / n;
-  q_axis_angle(k_x, -0.5 * ARM_PI, nominal);
-  q_axis_angle(axis, (4.0 + (double)((7u * u) % 9u)) * DEG, tilt);
-  q_mul(nominal, tilt, q);
+  const double n = sqrt(36.0 * 36.0 + ax * ax + ay * ay + az * az);
+  const double tilt[4] = {36.0 / n, ax / n, ay / n, az / n};
+  q_mul(k_nominal, tilt, q);
 }
 
 /* Minimum-jerk blend s(x) = 10 x^3 - 15 x^4 + 6 x^5 and its derivative: zero velocity and
@@ -252,6 +247,7 @@ void gk_fw_arm_motion_truth(uint64_t t_us, gk_fw_arm_truth *out) {
       w[0] += axis_body[0] * out->joint_rates_rad_s[d];
       w[1] += axis_body[1] * out->joint_rates_rad_s[d];
       w[2] += axis_body[2] * out->joint_rates_rad_s[d];
+      if (out->joint_angles_rad[d] == 0.0) continue; /* no turn (most DOFs in the holds) */
       q_axis_angle(k_axes[j->axis[k]], out->joint_angles_rad[d], turn);
       q_mul(q, turn, next);
       q[0] = next[0];
