@@ -2,10 +2,15 @@
  * (device copy)"). Every field is little-endian and read byte by byte. */
 #include "store/gk_calib_blob.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
 #include "protocol/gk_protocol.h"
+
+/* False for NaN and +-inf. Not isfinite(): mingw-w64's macro narrows a double to float on its
+ * way (-Wfloat-conversion under -Werror in the Windows build). */
+static int finite_f64(double x) { return fabs(x) <= DBL_MAX; }
 
 typedef char gk_calib_blob_float_is_binary32[sizeof(float) == 4 ? 1 : -1];
 
@@ -81,7 +86,7 @@ static gk_calib_blob_status check_correction(const uint8_t *blob, uint32_t at, d
   unsigned k;
   for (i = 0; i < 9; ++i) {
     c[i] = (double)get_f32(blob + at + 4u * i);
-    if (!isfinite(c[i])) {
+    if (!finite_f64(c[i])) {
       *bad_offset = at + 4u * i;
       return GK_CALIB_BLOB_NOT_FINITE;
     }
@@ -89,7 +94,7 @@ static gk_calib_blob_status check_correction(const uint8_t *blob, uint32_t at, d
   for (i = 0; i < 3; ++i) {
     const double b = (double)get_f32(blob + at + 36u + 4u * i);
     *bad_offset = at + 36u + 4u * i;
-    if (!isfinite(b)) return GK_CALIB_BLOB_NOT_FINITE;
+    if (!finite_f64(b)) return GK_CALIB_BLOB_NOT_FINITE;
     if (fabs(b) > max_bias) return GK_CALIB_BLOB_IMPLAUSIBLE_BIAS;
   }
   *bad_offset = at;
@@ -143,7 +148,7 @@ static gk_calib_blob_status check_unit(cursor *c, unsigned unit, gk_calib_blob_p
     if (st != GK_CALIB_BLOB_OK) return refuse(problem, st, bad, u, sensors[s]);
   }
   norm = (double)get_f32(c->blob + at + 149u);
-  if (!isfinite(norm)) {
+  if (!finite_f64(norm)) {
     return refuse(problem, GK_CALIB_BLOB_NOT_FINITE, at + 149u, u, GK_CALIB_BLOB_SENSOR_MAG);
   }
   if (norm < 0.0 || norm > GK_CALIB_BLOB_MAX_FIELD_NORM_UT) {
