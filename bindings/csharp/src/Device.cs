@@ -137,13 +137,18 @@ namespace GloveKit {
       return info;
     }
 
-    /// <summary>The latest frame of a side; false if none has arrived yet.</summary>
-    public bool TryGetLatestFrame(Side side, out Frame frame) {
-      frame = Frame.Create();
-      Result r = Native.gk_device_get_latest_frame(H, side, ref frame);
+    /// <summary>True for GK_OK, false for ErrorTimeout (nothing yet, or the wait ended);
+    /// GloveKitException for any other result.</summary>
+    private static bool GotOrTimedOut(Result r) {
       if (r == Result.ErrorTimeout) return false;
       GloveKitException.Check(r);
       return true;
+    }
+
+    /// <summary>The latest frame of a side; false if none has arrived yet.</summary>
+    public bool TryGetLatestFrame(Side side, out Frame frame) {
+      frame = Frame.Create();
+      return GotOrTimedOut(Native.gk_device_get_latest_frame(H, side, ref frame));
     }
 
     /// <summary>Waits for a frame newer than <paramref name="afterIndex"/> (0: any); false on
@@ -151,10 +156,7 @@ namespace GloveKit {
     /// ended, the device was stopped, or the link is down).</summary>
     public bool TryWaitFrame(Side side, ulong afterIndex, TimeSpan timeout, out Frame frame) {
       frame = Frame.Create();
-      Result r = Native.gk_device_wait_frame(H, side, afterIndex, ToNs(timeout), ref frame);
-      if (r == Result.ErrorTimeout) return false;
-      GloveKitException.Check(r);
-      return true;
+      return GotOrTimedOut(Native.gk_device_wait_frame(H, side, afterIndex, ToNs(timeout), ref frame));
     }
 
     /// <summary>As <see cref="TryWaitFrame"/>, a timeout throwing GloveKitException(ErrorTimeout).</summary>
@@ -209,19 +211,13 @@ namespace GloveKit {
     /// Throws ErrorBadState before a pose calibration.</summary>
     public bool TryGetLatestPose(Side side, out HandPose pose) {
       pose = HandPose.Create();
-      Result r = Native.gk_device_get_latest_pose(H, side, ref pose);
-      if (r == Result.ErrorTimeout) return false;
-      GloveKitException.Check(r);
-      return true;
+      return GotOrTimedOut(Native.gk_device_get_latest_pose(H, side, ref pose));
     }
 
     /// <summary>Waits for a pose newer than <paramref name="afterIndex"/>; false on timeout.</summary>
     public bool TryWaitPose(Side side, ulong afterIndex, TimeSpan timeout, out HandPose pose) {
       pose = HandPose.Create();
-      Result r = Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), ref pose);
-      if (r == Result.ErrorTimeout) return false;
-      GloveKitException.Check(r);
-      return true;
+      return GotOrTimedOut(Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), ref pose));
     }
 
     public HandPose WaitPose(Side side, ulong afterIndex, TimeSpan timeout) {
