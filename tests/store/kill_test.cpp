@@ -7,6 +7,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
 #include <fstream>
 #include <random>
 #include <set>
@@ -126,44 +129,63 @@ TEST_P(StoreCrashPoints, FirstSaveLeavesNoFileOrTheWholeNewOne) {
 
 INSTANTIATE_TEST_SUITE_P(Store, StoreCrashPoints, ::testing::Range(1, kSaveStepCount + 1));
 
+// Reads one 8-byte seed report from the child's pipe; false at end of file (the child is gone).
+bool read_seed(int fd, std::uint64_t &seed) {
+  std::size_t got = 0;
+  char *p = reinterpret_cast<char *>(&seed);
+  while (got < sizeof seed) {
+    const ssize_t n = ::read(fd, p + got, sizeof seed - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    got += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
 TEST(StoreKill, SigkillAtRandomInstantsLeavesOldOrNewWhole) {
-  // 60 trials, each killing a child that saves records back to back; delays drawn from a fixed
-  // seed so a failure repeats. The child reports each completed save through a pipe, so the
-  // test knows the last completed record k: the file must be k or k+1 (the one in flight).
-  constexpr int kTrials = 60;
+  // Each trial kills a child that saves records back to back, at a delay drawn from a fixed seed
+  // so a failure repeats. The child reports each completed save through a pipe, so the test
+  // knows the last completed record k: the file must be k or k+1 (the one in flight).
+  //
+  // The delay counts from the child's first completed save, not from its start: process start-up
+  // (hundreds of milliseconds under AddressSanitizer on a loaded machine) would otherwise swallow
+  // most kills before the first save, and the kills would prove nothing. It spans about four
+  // saves, measured once on this machine's file system (fsync makes a save anything from 0.1 to
+  // 50 ms). Time only picks the kill instants; nothing is asserted about it.
+  constexpr int kMinTrials = 60;
+  // Trials go on past kMinTrials until some kill has hit a save in progress (left its temporary
+  // file), up to this many; on a file system where the window is tiny, that is what takes longer.
+  constexpr int kMaxTrials = 300;
   constexpr std::uint64_t kOld = 1000;
-  // The delays span the time of about four saves on this machine's file system (fsync makes it
-  // anything from 0.1 to 50 ms), measured once by letting a child complete three saves. Time
-  // only picks the kill instants; nothing is asserted about it.
-  const long long three_saves_us = [] {
+  const long long save_us = [] {
     test::ScratchDir dir;
     int fds[2];
-    if (::pipe(fds) != 0) return 100000LL;
-    const auto start = std::chrono::steady_clock::now();
+    if (::pipe(fds) != 0) return 10000LL;
     const pid_t pid =
         spawn_child({dir.path().string(), "loop", "1", std::to_string(fds[1])}, 0, fds[0]);
     ::close(fds[1]);
-    std::uint64_t seeds[3];
-    std::size_t got = 0;
-    while (got < sizeof seeds) {
-      const ssize_t n = ::read(fds[0], reinterpret_cast<char *>(seeds) + got, sizeof seeds - got);
-      if (n <= 0) break;
-      got += static_cast<std::size_t>(n);
-    }
+    std::uint64_t seed = 0;
+    const bool first = read_seed(fds[0], seed);
+    const auto start = std::chrono::steady_clock::now();
+    bool ok = first;
+    for (int i = 0; i < 4 && ok; ++i) ok = read_seed(fds[0], seed);
     const auto elapsed = std::chrono::steady_clock::now() - start;
     ::kill(pid, SIGKILL);
     wait_status(pid);
     ::close(fds[0]);
-    return static_cast<long long>(
-        std::chrono::duration_cast<std::chrono::microseconds>(elapsed).count());
+    if (!ok) return 10000LL;
+    return std::max(
+        1LL, static_cast<long long>(
+                 std::chrono::duration_cast<std::chrono::microseconds>(elapsed).count() / 4));
   }();
   std::mt19937 rng(20261213);
-  std::uniform_int_distribution<long long> delay_us(0, three_saves_us * 4 / 3);
+  std::uniform_int_distribution<long long> delay_us(0, save_us * 4);
   int mid_save = 0;  // trials whose kill left a temporary file: it hit a save in progress
   int in_flight_won = 0;
+  int trials = 0;
   std::uint64_t saves_total = 0;
-  for (int trial = 0; trial < kTrials; ++trial) {
-    SCOPED_TRACE("trial " + std::to_string(trial));
+  for (; trials < kMaxTrials && (trials < kMinTrials || mid_save == 0); ++trials) {
+    SCOPED_TRACE("trial " + std::to_string(trials));
     test::ScratchDir dir;
     const CalibrationStore store(dir.path());
     const auto path = store.path_for(kTestSerial, Side::Left);
@@ -174,23 +196,18 @@ TEST(StoreKill, SigkillAtRandomInstantsLeavesOldOrNewWhole) {
     const pid_t pid = spawn_child(
         {dir.path().string(), "loop", std::to_string(kOld + 1), std::to_string(fds[1])}, 0, fds[0]);
     ::close(fds[1]);
+    std::uint64_t last = kOld;
+    std::uint64_t seed = 0;
+    ASSERT_TRUE(read_seed(fds[0], seed)) << "the child ended before its first save";
+    EXPECT_EQ(seed, kOld + 1);
+    last = seed;
     std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
     ::kill(pid, SIGKILL);
     const int status = wait_status(pid);
     ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
-    std::uint64_t last = kOld;
-    std::uint64_t seed = 0;
-    std::size_t got = 0;
-    char *p = reinterpret_cast<char *>(&seed);
-    while (true) {
-      const ssize_t n = ::read(fds[0], p + got, sizeof seed - got);
-      if (n <= 0) break;
-      got += static_cast<std::size_t>(n);
-      if (got == sizeof seed) {
-        EXPECT_EQ(seed, last + 1);
-        last = seed;
-        got = 0;
-      }
+    while (read_seed(fds[0], seed)) {
+      EXPECT_EQ(seed, last + 1);
+      last = seed;
     }
     ::close(fds[0]);
     saves_total += last - kOld;
@@ -206,14 +223,9 @@ TEST(StoreKill, SigkillAtRandomInstantsLeavesOldOrNewWhole) {
     in_flight_won += main_seed == static_cast<long long>(last + 1);
 
     // The backup is the version before the file's: when the file is k+1 it must be k; when it is
-    // k, it is k-1 or (if the save in flight got past step 8) k; after no completed save by the
-    // child there may be none.
+    // k, it is k-1 or (if the save in flight got past step 8) k.
     if (main_seed == static_cast<long long>(last + 1)) {
       EXPECT_EQ(which(backup_path(path), {last}), static_cast<long long>(last));
-    } else if (last == kOld) {
-      if (std::filesystem::exists(backup_path(path))) {
-        EXPECT_EQ(which(backup_path(path), {kOld}), static_cast<long long>(kOld));
-      }
     } else {
       EXPECT_NE(which(backup_path(path), {last - 1, last}), -1);
     }
@@ -223,9 +235,10 @@ TEST(StoreKill, SigkillAtRandomInstantsLeavesOldOrNewWhole) {
                                                           backup_path(path).filename().string()}));
   }
   std::printf(
-      "[ kill test ] %d trials, delays 0..%lld us, %llu completed saves in all, %d kills left a "
-      "temporary file (mid-save), %d found the in-flight record already in place\n",
-      kTrials, three_saves_us * 4 / 3, static_cast<unsigned long long>(saves_total), mid_save,
+      "[ kill test ] %d trials, one save %lld us, delays 0..%lld us after the first save, %llu "
+      "completed saves in all, %d kills left a temporary file (mid-save), %d found the in-flight "
+      "record already in place\n",
+      trials, save_us, save_us * 4, static_cast<unsigned long long>(saves_total), mid_save,
       in_flight_won);
   // The delays must have hit saves in progress, or the test proved nothing.
   EXPECT_GT(mid_save, 0);
