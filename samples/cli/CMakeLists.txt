@@ -1,7 +1,6 @@
 # The glovekit command-line tool. It uses only the public C API, like any user program.
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
-find_package(fmt REQUIRED)
 add_executable(glovekit_cli
   main.cpp cli.cpp cmd_list.cpp cmd_stream.cpp cmd_record.cpp cmd_sim.cpp cmd_fuse.cpp
   cmd_solve.cpp pose_cli.cpp cmd_export.cpp cmd_calibrate.cpp
@@ -11,4 +10,4 @@ add_executable(glovekit_cli
 set_target_properties(glovekit_cli PROPERTIES OUTPUT_NAME glovekit)
 target_include_directories(glovekit_cli PRIVATE ${PROJECT_SOURCE_DIR}/samples)
 target_link_libraries(glovekit_cli PRIVATE glovekit CLI11::CLI11 nlohmann_json::nlohmann_json
-                                           fmt::fmt-header-only gk_warnings)
+                                           gk_fmt gk_warnings)

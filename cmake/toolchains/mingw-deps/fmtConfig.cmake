@@ -1,4 +1,5 @@
-# mingw build: fmt from the host's libfmt-dev in header-only mode (no mingw libfmt exists).
+# mingw build: fmt from the host's libfmt-dev; sdk/src/util/CMakeLists.txt compiles it once (gk_fmt)
+# from this target's include directory (no mingw libfmt exists).
 include(${CMAKE_CURRENT_LIST_DIR}/GkHostHeaders.cmake)
 if(NOT TARGET fmt::fmt-header-only)
   gk_host_headers(_gk_fmt_include /usr/include/fmt)

@@ -7,8 +7,7 @@ if(WIN32)
 endif()
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
-find_package(fmt REQUIRED)
 gk_stage(update
   SOURCES gkfw.cpp vendor_key.cpp dfu_file.cpp dfuse.cpp libusb_dfu.cpp updater.cpp
   DEPENDS util protocol device
-  LIBS PkgConfig::SODIUM PkgConfig::LIBUSB fmt::fmt-header-only)
+  LIBS PkgConfig::SODIUM PkgConfig::LIBUSB gk_fmt)
