@@ -135,7 +135,7 @@ typedef struct gk_firmware_report {
  *        no firmware update yet (libsodium and libusb are not packaged for its cross compiler;
  *        docs/firmware-update.md). The types above are declared everywhere; the functions only
  *        where they exist, so that code using them fails to compile, not to link or load.
- * @since 0.6.0
+ * @since 0.7.0
  */
 #if defined(_WIN32)
 #define GK_HAS_FIRMWARE_UPDATE 0
