@@ -1,6 +1,8 @@
 cmake_minimum_required(VERSION 3.25)
 
-# The version has one home, the public header; CMake reads it from there.
+# The version has one home, the public header; CMake reads it from there, and reads it again
+# when the header changes (a version bump then renames the library and its package files).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS sdk/include/glovekit/glovekit.h)
 file(STRINGS sdk/include/glovekit/glovekit.h _gk_version_lines REGEX "^#define GK_VERSION_(MAJOR|MINOR|PATCH) ")
 foreach(_line IN LISTS _gk_version_lines)
   string(REGEX MATCH "GK_VERSION_(MAJOR|MINOR|PATCH) +([0-9]+)" _ "${_line}")
