@@ -1,5 +1,15 @@
 include(GoogleTest)
 
+# gk_test_pch: googletest's header, precompiled once for every gk_test() program of the build
+# (REUSE_FROM). Parsing <gtest/gtest.h> cost each of the 80-odd test files about as much as the
+# rest of its includes together, in every build that compiles the tests (dev, ASan, TSan,
+# Windows). GCC refuses a precompiled header made with other code-generation flags; CMake adds
+# -Winvalid-pch, which -Werror makes an error, so a mismatch fails the build instead of going
+# unnoticed.
+add_library(gk_test_pch OBJECT ${PROJECT_SOURCE_DIR}/tests/test_pch.cpp)
+target_link_libraries(gk_test_pch PRIVATE GTest::gtest gk_warnings)
+target_precompile_headers(gk_test_pch PRIVATE $<$<COMPILE_LANGUAGE:CXX>:<gtest/gtest.h$<ANGLE-R>>)
+
 # gk_test(NAME SOURCES src... [LIBS lib...] [LABELS label...])
 # A googletest executable registered with ctest; tests are discovered when ctest runs, so sanitizer
 # builds do not execute them at build time.
@@ -8,6 +18,14 @@ function(gk_test name)
   add_executable(${name} ${A_SOURCES})
   target_link_libraries(${name} PRIVATE ${A_LIBS} GTest::gmock GTest::gtest_main gk_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_precompile_headers(${name} REUSE_FROM gk_test_pch)
+  # The precompiled header is C++; the C files some tests compile (the firmware's and the
+  # calibration blob's C99 code) are built without it.
+  foreach(src IN LISTS A_SOURCES)
+    if(src MATCHES "\\.c$")
+      set_source_files_properties(${src} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+    endif()
+  endforeach()
   if(NOT A_LABELS)
     set(A_LABELS unit)
   endif()

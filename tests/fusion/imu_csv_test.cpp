@@ -36,9 +36,12 @@ TEST(ImuCsv, ReadsColumnsByNameWithNanAndExtraColumns) {
 }
 
 TEST(ImuCsv, ReadsTheFullBroadLayout) {
-  const std::string text = std::string(kHeader) +
-                           "0,1,2,3,4,5,6,7,8,9,nan,nan,nan,nan,0\n"
-                           "0.0035,1,2,3,4,5,6,7,8,9,1,0,0,0,1\n";
+  // Appended, not `std::string(kHeader) + "..."`: GCC 12 warns falsely (-Warray-bounds) about
+  // the inlined copy of that temporary.
+  std::string text = kHeader;
+  text +=
+      "0,1,2,3,4,5,6,7,8,9,nan,nan,nan,nan,0\n"
+      "0.0035,1,2,3,4,5,6,7,8,9,1,0,0,0,1\n";
   const auto rec = parse_imu_csv(text);
   ASSERT_EQ(rec.rows.size(), 2u);
   EXPECT_TRUE(rec.has_mag && rec.has_ref && rec.has_movement);

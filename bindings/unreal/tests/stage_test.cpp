@@ -30,9 +30,10 @@ TEST(UnrealStage, ThePluginIsStagedWithTheSdkWhereBuildCsLooks) {
 }
 
 TEST(UnrealStage, TheStagedLibraryLoadsAndIsTheHeadersVersion) {
-  const std::string path = std::string(GK_UNREAL_STAGE_DIR) +
-                           "/Source/ThirdParty/GloveKit/lib/Linux/x86_64-unknown-linux-gnu/"
-                           "libglovekit.so.0";
+  // Appended, not `std::string(...) + "..."`: GCC 12 warns falsely (-Warray-bounds) about the
+  // inlined copy of that temporary.
+  std::string path = GK_UNREAL_STAGE_DIR;
+  path += "/Source/ThirdParty/GloveKit/lib/Linux/x86_64-unknown-linux-gnu/libglovekit.so.0";
   void *handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   ASSERT_NE(handle, nullptr) << dlerror();
   using VersionFn = uint32_t (*)();
