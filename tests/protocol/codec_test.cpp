@@ -201,8 +201,13 @@ TEST(ProtocolCodec, SerializedSizesMatchTheSpecification) {
   EXPECT_EQ(n, static_cast<std::size_t>(GK_PROTO_RAW_PACKET_BYTES(18)));
   p = gen.random(GK_PROTO_PKT_DEVICE_INFO);
   p.body.device_info.unit_count = 18;
+  p.body.device_info.protocol_minor = 1;  // 1.0/1.1: no unit-state extension
   ASSERT_EQ(gk_proto_serialize(bytes.data(), bytes.size(), &n, &p), GK_PROTO_OK);
   EXPECT_EQ(n, 2u + 66u + 54u);
+  p.body.device_info.protocol_minor = 2;  // 1.2: + 7 + 5 per unit
+  ASSERT_EQ(gk_proto_serialize(bytes.data(), bytes.size(), &n, &p), GK_PROTO_OK);
+  EXPECT_EQ(n, 2u + 66u + 54u + 7u + 90u);
+  EXPECT_EQ(n, 2u + GK_PROTO_DEVICE_INFO_PAYLOAD_BYTES_V1_2(18));
   p = gen.random(GK_PROTO_PKT_CMD_WRITE_CALIB);
   p.body.write_calib.length = GK_PROTO_CALIB_CHUNK_MAX;
   ASSERT_EQ(gk_proto_serialize(bytes.data(), bytes.size(), &n, &p), GK_PROTO_OK);
@@ -353,6 +358,7 @@ TEST(ProtocolCodec, ParserRejectsInvalidFieldsAndKeepsTrailingBytesOut) {
   p = gen.random(GK_PROTO_PKT_DEVICE_INFO);
   std::strcpy(p.body.device_info.serial, "GK-L-0001");
   p.body.device_info.unit_count = 2;
+  p.body.device_info.protocol_minor = 1;  // the 1.2 extension: DeviceInfoUnitState tests
   ASSERT_EQ(gk_proto_serialize(bytes.data(), bytes.size(), &n, &p), GK_PROTO_OK);
   auto corrupt = [&](std::size_t at, std::uint8_t v) {
     std::array<std::uint8_t, GK_PROTO_MAX_PACKET_BYTES> copy = bytes;

@@ -70,6 +70,20 @@ inline bool same_packet(const gk_proto_packet &a, const gk_proto_packet &b) {
           return false;
         }
       }
+      if (!gk_proto_device_info_has_unit_state(&x)) return true;  // 1.0/1.1: no extension
+      if (x.calib_problem.status != y.calib_problem.status ||
+          x.calib_problem.unit != y.calib_problem.unit ||
+          x.calib_problem.sensor != y.calib_problem.sensor ||
+          x.calib_problem.offset != y.calib_problem.offset) {
+        return false;
+      }
+      for (int u = 0; u < x.unit_count; ++u) {
+        const gk_proto_unit_state &sx = x.unit_state[u], &sy = y.unit_state[u];
+        if (std::memcmp(sx.mag_asa, sy.mag_asa, sizeof sx.mag_asa) != 0 || sx.flags != sy.flags ||
+            sx.calib != sy.calib) {
+          return false;
+        }
+      }
       return true;
     }
     case GK_PROTO_PKT_RAW_SAMPLES: {
@@ -204,6 +218,18 @@ class PacketGen {
           d.units[u].segment = uniform<std::uint8_t>(0, GK_PROTO_SEGMENT_COUNT - 1);
           d.units[u].spi_bus = u8();
           d.units[u].chip_select = u8();
+        }
+        // The 1.2 extension (written when protocol_minor >= 2): any status, a valid unit.
+        d.calib_problem.status = u8();
+        d.calib_problem.unit = uniform<int>(0, 3) == 0
+                                   ? std::uint8_t{GK_PROTO_CALIB_PROBLEM_NO_UNIT}
+                                   : uniform<std::uint8_t>(0, GK_PROTO_SEGMENT_COUNT - 1);
+        d.calib_problem.sensor = u8();
+        d.calib_problem.offset = u32();
+        for (int u = 0; u < d.unit_count; ++u) {
+          for (std::uint8_t &a : d.unit_state[u].mag_asa) a = u8();
+          d.unit_state[u].flags = u8();
+          d.unit_state[u].calib = u8();
         }
         break;
       }

@@ -212,6 +212,13 @@ static int serial_length(const char *s) {
   return n <= GK_PROTO_SERIAL_MAX ? n : -1;
 }
 
+/* The 1.2 refusal reason: with a status, the unit is a record (0..17) or none. Without one the
+ * other fields mean nothing (sent as the sender has them, usually 0) and are not checked. */
+static int calib_problem_valid(const gk_proto_calib_problem *c) {
+  return c->status == 0 || c->unit < GK_PROTO_SEGMENT_COUNT ||
+         c->unit == GK_PROTO_CALIB_PROBLEM_NO_UNIT;
+}
+
 /* Payload bytes of @p packet, or 0 with *err set when a field is out of range. */
 static size_t payload_size(const gk_proto_packet *packet, gk_proto_result *err) {
   *err = GK_PROTO_OK;
@@ -229,7 +236,11 @@ static size_t payload_size(const gk_proto_packet *packet, gk_proto_result *err) 
           return 0;
         }
       }
-      return GK_PROTO_DEVICE_INFO_FIXED_BYTES + 3u * d->unit_count;
+      if (!gk_proto_device_info_has_unit_state(d)) {
+        return GK_PROTO_DEVICE_INFO_PAYLOAD_BYTES_V1_1(d->unit_count);
+      }
+      if (!calib_problem_valid(&d->calib_problem)) break;
+      return GK_PROTO_DEVICE_INFO_PAYLOAD_BYTES_V1_2(d->unit_count);
     }
     case GK_PROTO_PKT_RAW_SAMPLES:
       if (packet->body.raw.unit_count > GK_PROTO_MAX_UNITS) break;
@@ -332,6 +343,19 @@ static void write_device_info(uint8_t *p, const gk_proto_device_info *d) {
     p = put8(p, d->units[u].segment);
     p = put8(p, d->units[u].spi_bus);
     p = put8(p, d->units[u].chip_select);
+  }
+  if (!gk_proto_device_info_has_unit_state(d)) return; /* a 1.0/1.1 packet ends here */
+  p = put8(p, d->calib_problem.status);
+  p = put8(p, d->calib_problem.unit);
+  p = put8(p, d->calib_problem.sensor);
+  p = put32(p, d->calib_problem.offset);
+  for (u = 0; u < d->unit_count; ++u) {
+    const gk_proto_unit_state *st = &d->unit_state[u];
+    p = put8(p, st->mag_asa[0]);
+    p = put8(p, st->mag_asa[1]);
+    p = put8(p, st->mag_asa[2]);
+    p = put8(p, st->flags);
+    p = put8(p, st->calib);
   }
 }
 
@@ -468,6 +492,26 @@ static gk_proto_result parse_device_info(gk_proto_device_info *d, const uint8_t 
     d->units[u].spi_bus = p[1];
     d->units[u].chip_select = p[2];
     if (p[0] >= GK_PROTO_SEGMENT_COUNT) return GK_PROTO_ERR_INVALID_PACKET;
+  }
+  /* The 1.2 extension: required whole when the device says it speaks 1.2 or later (a shorter
+   * packet lost its end), absent before; bytes after it are a later minor's and ignored. */
+  memset(&d->calib_problem, 0, sizeof d->calib_problem);
+  memset(d->unit_state, 0, sizeof d->unit_state);
+  if (!gk_proto_device_info_has_unit_state(d)) return GK_PROTO_OK;
+  if (n < GK_PROTO_DEVICE_INFO_PAYLOAD_BYTES_V1_2(d->unit_count)) return GK_PROTO_ERR_TRUNCATED;
+  d->calib_problem.status = p[0];
+  d->calib_problem.unit = p[1];
+  d->calib_problem.sensor = p[2];
+  d->calib_problem.offset = get32(p + 3);
+  if (!calib_problem_valid(&d->calib_problem)) return GK_PROTO_ERR_INVALID_PACKET;
+  p += GK_PROTO_DEVICE_INFO_EXT_FIXED_BYTES;
+  for (u = 0; u < d->unit_count; ++u, p += GK_PROTO_DEVICE_INFO_EXT_UNIT_BYTES) {
+    gk_proto_unit_state *st = &d->unit_state[u];
+    st->mag_asa[0] = p[0];
+    st->mag_asa[1] = p[1];
+    st->mag_asa[2] = p[2];
+    st->flags = p[3];
+    st->calib = p[4];
   }
   return GK_PROTO_OK;
 }

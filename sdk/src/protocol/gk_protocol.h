@@ -38,8 +38,10 @@ extern "C" {
  */
 #define GK_PROTO_VERSION_MAJOR 1
 /** Protocol minor version, reported in DEVICE_INFO: appended fields and packet types. 1: the
- *  UNCALIBRATED unit status bit. @since 0.1.0 */
-#define GK_PROTO_VERSION_MINOR 1
+ *  UNCALIBRATED unit status bit. 2: DEVICE_INFO's unit-state extension (the AK8963's factory
+ *  ASA per unit, why the stored calibration blob was refused, each unit's calibration state).
+ *  @since 0.1.0 */
+#define GK_PROTO_VERSION_MINOR 2
 
 /** IMU units per side (one per segment of ::gk_proto_segment). @since 0.1.0 */
 #define GK_PROTO_MAX_UNITS 18
@@ -64,6 +66,20 @@ extern "C" {
 #define GK_PROTO_DEVICE_INFO_FIXED_BYTES 66
 /** Largest packet (version + type + payload), without CRC and framing. @since 0.1.0 */
 #define GK_PROTO_MAX_PACKET_BYTES 508
+/** First protocol minor whose DEVICE_INFO carries the unit-state extension after the topology:
+ *  a DEVICE_INFO whose protocol_minor is at least this must hold it whole. */
+#define GK_PROTO_DEVICE_INFO_EXT_MINOR 2
+/** Fixed part of the extension: calib_status u8, problem unit u8, problem sensor u8, problem
+ *  offset u32. */
+#define GK_PROTO_DEVICE_INFO_EXT_FIXED_BYTES 7
+/** One unit of the extension: mag_asa u8[3], flags u8, calib u8. */
+#define GK_PROTO_DEVICE_INFO_EXT_UNIT_BYTES 5
+/** Payload bytes of a DEVICE_INFO of n units without the extension (protocol 1.0, 1.1). */
+#define GK_PROTO_DEVICE_INFO_PAYLOAD_BYTES_V1_1(n) (GK_PROTO_DEVICE_INFO_FIXED_BYTES + 3u * (n))
+/** Payload bytes of a DEVICE_INFO of n units with the extension (protocol 1.2): 217 for 18. */
+#define GK_PROTO_DEVICE_INFO_PAYLOAD_BYTES_V1_2(n)                                     \
+  (GK_PROTO_DEVICE_INFO_PAYLOAD_BYTES_V1_1(n) + GK_PROTO_DEVICE_INFO_EXT_FIXED_BYTES + \
+   (size_t)GK_PROTO_DEVICE_INFO_EXT_UNIT_BYTES * (n))
 
 /** Upper bound of COBS-encoding n bytes (exact worst case is n + ceil(n/254), 1 for n=0). */
 #define GK_PROTO_COBS_MAX_ENCODED(n) ((n) + (n) / 254u + 1u)
@@ -212,6 +228,25 @@ typedef enum gk_proto_nack_reason {
 /** DEVICE_INFO flag: a valid calibration blob is stored on the device. */
 #define GK_PROTO_INFO_CALIB_STORED 0x02u
 
+/** DEVICE_INFO 1.2 unit flag: mag_asa holds the AK8963's fuse-ROM values, read at bring-up
+ *  (clear: the AK8963 did not answer then, the host uses no adjustment, 128). */
+#define GK_PROTO_UNIT_STATE_ASA_VALID 0x01u
+
+/** DEVICE_INFO 1.2 calib_problem.unit: the refusal is not about one unit's record. */
+#define GK_PROTO_CALIB_PROBLEM_NO_UNIT 0xFFu
+
+/** @brief DEVICE_INFO 1.2: how the device uses its stored blob for a unit (compact mode's
+ *  conversion; firmware/README.md "Calibration in compact mode"). Never renumbered; a host
+ *  shows values it does not know by number. */
+typedef enum gk_proto_unit_calib {
+  GK_PROTO_UNIT_CALIB_NONE = 0,           /**< No blob stored, or no record of this unit in it. */
+  GK_PROTO_UNIT_CALIB_APPLIED = 1,        /**< The unit's record corrects its counts. */
+  GK_PROTO_UNIT_CALIB_RANGE_MISMATCH = 2, /**< The record's gyro/accel range is not the one
+                                               configured: not applied. */
+  GK_PROTO_UNIT_CALIB_BLOB_REFUSED = 3,   /**< The whole blob was refused (calib_problem). */
+  GK_PROTO_UNIT_CALIB_MAX_ENUM = 0x7FFFFFFF
+} gk_proto_unit_calib;
+
 /** CMD_WRITE_CALIB flag: after this chunk, validate the blob and persist it to flash. */
 #define GK_PROTO_CALIB_COMMIT 0x01u
 
@@ -226,6 +261,23 @@ typedef struct gk_proto_unit_topology {
   uint8_t spi_bus;     /**< Which SPI string (bus) of the controller the unit is on. */
   uint8_t chip_select; /**< The unit's chip-select line on that bus. */
 } gk_proto_unit_topology;
+
+/** @brief DEVICE_INFO 1.2: why the device refused its stored calibration blob. The status codes
+ *  are those of the shared blob reader (sdk/src/store/gk_calib_blob.h gk_calib_blob_status,
+ *  never renumbered; the protocol moves the number and does not interpret it). */
+typedef struct gk_proto_calib_problem {
+  uint8_t status;  /**< 0: accepted, or none stored; else the reason it was refused (1..). */
+  uint8_t unit;    /**< Unit record at fault, 0..17; GK_PROTO_CALIB_PROBLEM_NO_UNIT: none. */
+  uint8_t sensor;  /**< Sensor of that record: 0 none, 1 accel, 2 gyro, 3 mag. */
+  uint32_t offset; /**< Byte offset in the blob of the field at fault (0: the header). */
+} gk_proto_calib_problem;
+
+/** @brief DEVICE_INFO 1.2: what bring-up found on one unit and how its calibration is used. */
+typedef struct gk_proto_unit_state {
+  uint8_t mag_asa[3]; /**< AK8963 fuse-ROM ASAX, ASAY, ASAZ (valid with ASA_VALID). */
+  uint8_t flags;      /**< GK_PROTO_UNIT_STATE_* bits. */
+  uint8_t calib;      /**< A ::gk_proto_unit_calib. */
+} gk_proto_unit_state;
 
 /** @brief DEVICE_INFO: sent unsolicited at boot (token 0) and as the reply to CMD_GET_INFO. */
 typedef struct gk_proto_device_info {
@@ -251,7 +303,17 @@ typedef struct gk_proto_device_info {
   uint32_t mag_scale_nuT_per_lsb;       /**< Mag scale, 1e-9 uT per count (150000000 = 0.15 uT). */
   uint32_t calib_capacity_bytes;        /**< Size of the device's calibration blob storage. */
   gk_proto_unit_topology units[GK_PROTO_MAX_UNITS]; /**< [unit_count] entries, in unit order. */
+  /** Protocol 1.2 extension, on the wire only when protocol_minor >=
+   *  GK_PROTO_DEVICE_INFO_EXT_MINOR (gk_proto_device_info_has_unit_state()); decoded from an
+   *  older device it is all zero. Encoders write it by the same rule. */
+  gk_proto_calib_problem calib_problem;
+  gk_proto_unit_state unit_state[GK_PROTO_MAX_UNITS]; /**< [unit_count] entries, unit order. */
 } gk_proto_device_info;
+
+/** @brief 1 when @p info carries the protocol 1.2 unit-state extension (ASA, calib_problem). */
+static inline int gk_proto_device_info_has_unit_state(const gk_proto_device_info *info) {
+  return info->protocol_minor >= GK_PROTO_DEVICE_INFO_EXT_MINOR;
+}
 
 /** @brief One unit of a RAW_SAMPLES frame: sensor registers as read, no remapping or scaling.
  *  Accel and gyro are in the MPU9250's axes, mag in the AK8963's own axes (see docs). */
