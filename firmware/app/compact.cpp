@@ -23,6 +23,14 @@ static_assert(alignof(Filter) <= GK_FW_COMPACT_FILTER_ALIGN,
 // The filters are overwritten in place by init() and never destroyed.
 static_assert(std::is_trivially_destructible_v<Filter>,
               "Qekf<float> must be trivially destructible");
+// DEVICE_INFO 1.2 sends gk_fw_compact_unit.calib as its gk_proto_unit_calib (device.c).
+static_assert(static_cast<int>(GK_FW_COMPACT_CALIB_NONE) == GK_PROTO_UNIT_CALIB_NONE &&
+                  static_cast<int>(GK_FW_COMPACT_CALIB_APPLIED) == GK_PROTO_UNIT_CALIB_APPLIED &&
+                  static_cast<int>(GK_FW_COMPACT_CALIB_RANGE_MISMATCH) ==
+                      GK_PROTO_UNIT_CALIB_RANGE_MISMATCH &&
+                  static_cast<int>(GK_FW_COMPACT_CALIB_BLOB_REFUSED) ==
+                      GK_PROTO_UNIT_CALIB_BLOB_REFUSED,
+              "gk_fw_compact_calib and gk_proto_unit_calib must share their numbers");
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kStandardGravity_m_s2 = 9.80665;  // as sdk/src/calibration/sensor_model.hpp

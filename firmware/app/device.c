@@ -60,6 +60,32 @@ void gk_fw_device_info(const gk_fw_device *dev, uint16_t token, gk_proto_device_
   info->mag_scale_nuT_per_lsb = 150000000u; /* AK8963 16-bit: 0.15 uT per count */
   info->calib_capacity_bytes = dev->calib.capacity;
   for (i = 0; i < GK_FW_UNIT_COUNT; ++i) info->units[i] = gk_fw_unit_topology(i);
+  /* Protocol 1.2: why the stored blob was refused (the shared reader's status, unit, sensor and
+   * offset), and per unit the AK8963's fuse-ROM ASA and how its calibration record is used. */
+  {
+    const gk_calib_blob_problem *bp = &dev->compact.blob_problem;
+    if (bp->status != GK_CALIB_BLOB_OK) {
+      info->calib_problem.status = (uint8_t)bp->status;
+      info->calib_problem.unit = bp->unit >= 0 && bp->unit < (int8_t)GK_PROTO_SEGMENT_COUNT
+                                     ? (uint8_t)bp->unit
+                                     : (uint8_t)GK_PROTO_CALIB_PROBLEM_NO_UNIT;
+      info->calib_problem.sensor = (uint8_t)bp->sensor;
+      info->calib_problem.offset = bp->offset;
+    } else {
+      info->calib_problem.unit = (uint8_t)GK_PROTO_CALIB_PROBLEM_NO_UNIT;
+    }
+  }
+  for (i = 0; i < GK_FW_UNIT_COUNT; ++i) {
+    const gk_fw_mpu9250 *m = &dev->units.unit[i];
+    gk_proto_unit_state *st = &info->unit_state[i];
+    if (m->mag_present) {
+      memcpy(st->mag_asa, m->asa, sizeof st->mag_asa);
+      st->flags = GK_PROTO_UNIT_STATE_ASA_VALID;
+    }
+    /* gk_fw_compact_calib and gk_proto_unit_calib share their numbers (static_assert in
+     * compact.cpp). */
+    st->calib = dev->compact.unit[i].calib;
+  }
 }
 
 static void send_info(gk_fw_device *dev, uint16_t token) {

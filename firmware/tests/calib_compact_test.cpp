@@ -355,7 +355,18 @@ TEST(CalibCompact, UnitsWithoutAUsableRecordRunNominalAndSaySo) {
   EXPECT_EQ(rig.dev.compact.unit[17].calib, GK_FW_COMPACT_CALIB_NONE);
   EXPECT_EQ(rig.dev.compact.unit[3].calib, GK_FW_COMPACT_CALIB_RANGE_MISMATCH);
   EXPECT_EQ(count_calib(rig, GK_FW_COMPACT_CALIB_APPLIED), GK_FW_UNIT_COUNT - 2);
-  rig.take();
+  // The boot hello (protocol 1.2) names each unit's state: the blob itself was accepted.
+  const auto hello = rig.take();
+  ASSERT_FALSE(hello.empty());
+  ASSERT_EQ(hello[0].type, GK_PROTO_PKT_DEVICE_INFO);
+  const gk_proto_device_info &d = hello[0].body.device_info;
+  EXPECT_EQ(d.calib_problem.status, 0);
+  for (int i = 0; i < GK_FW_UNIT_COUNT; ++i) {
+    const unsigned want = i == 17  ? GK_PROTO_UNIT_CALIB_NONE
+                          : i == 3 ? GK_PROTO_UNIT_CALIB_RANGE_MISMATCH
+                                   : GK_PROTO_UNIT_CALIB_APPLIED;
+    EXPECT_EQ(d.unit_state[i].calib, want) << "unit " << i;
+  }
   // In the frames: UNCALIBRATED on units 3 and 17 only.
   gk_proto_packet mode{};
   mode.type = GK_PROTO_PKT_CMD_SET_MODE;
@@ -482,10 +493,32 @@ TEST(CalibCompact, RefusedBlobsLeaveEveryUnitNominalWithTheReason) {
     EXPECT_EQ(rig.dev.compact.blob_problem.unit, c.unit);
     EXPECT_EQ(rig.dev.compact.blob_problem.sensor, c.sensor);
     EXPECT_EQ(count_calib(rig, GK_FW_COMPACT_CALIB_BLOB_REFUSED), GK_FW_UNIT_COUNT);
-    // Also at the next boot (the bad blob is the newest valid slot).
+    // DEVICE_INFO (protocol 1.2) tells the host why: status, unit, sensor, offset.
+    gk_proto_packet get{};
+    get.type = GK_PROTO_PKT_CMD_GET_INFO;
+    get.body.cmd.token = 0x600D;
+    const auto got = rig.command(get);
+    ASSERT_EQ(got.size(), 1u);
+    ASSERT_EQ(got[0].type, GK_PROTO_PKT_DEVICE_INFO);
+    const gk_proto_device_info &d = got[0].body.device_info;
+    ASSERT_TRUE(gk_proto_device_info_has_unit_state(&d));
+    EXPECT_EQ(d.calib_problem.status, static_cast<std::uint8_t>(c.want));
+    EXPECT_EQ(d.calib_problem.unit,
+              c.unit < 0 ? GK_PROTO_CALIB_PROBLEM_NO_UNIT : static_cast<unsigned>(c.unit));
+    EXPECT_EQ(d.calib_problem.sensor, static_cast<std::uint8_t>(c.sensor));
+    EXPECT_EQ(d.calib_problem.offset, rig.dev.compact.blob_problem.offset);
+    EXPECT_NE(d.flags & GK_PROTO_INFO_CALIB_STORED, 0);
+    for (int i = 0; i < GK_FW_UNIT_COUNT; ++i) {
+      EXPECT_EQ(d.unit_state[i].calib, GK_PROTO_UNIT_CALIB_BLOB_REFUSED) << "unit " << i;
+    }
+    // Also at the next boot (the bad blob is the newest valid slot), in the boot hello too.
     rig.boot();
     EXPECT_EQ(rig.dev.compact.blob_problem.status, c.want);
     EXPECT_EQ(count_calib(rig, GK_FW_COMPACT_CALIB_BLOB_REFUSED), GK_FW_UNIT_COUNT);
+    const auto hello = rig.take();
+    ASSERT_FALSE(hello.empty());
+    ASSERT_EQ(hello[0].type, GK_PROTO_PKT_DEVICE_INFO);
+    EXPECT_EQ(hello[0].body.device_info.calib_problem.status, static_cast<std::uint8_t>(c.want));
     // Every unit's compact status says so.
     gk_proto_compact_samples frame{};
     gk_fw_compact_frame(&rig.dev.compact, &frame);

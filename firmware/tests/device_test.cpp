@@ -67,6 +67,32 @@ TEST_F(Device, BootSendsUnsolicitedDeviceInfo) {
   EXPECT_EQ(d.units[17].chip_select, 2);
   // Every unit got the divider for 100 Hz.
   EXPECT_EQ(rig.model(0).regs[MPU_SMPLRT_DIV], 9);
+  // Protocol 1.2: per unit the fuse-ROM ASA bring-up read (the models' are distinct per unit),
+  // no blob stored, so no refusal and no record applied.
+  EXPECT_EQ(d.protocol_minor, GK_PROTO_VERSION_MINOR);
+  ASSERT_TRUE(gk_proto_device_info_has_unit_state(&d));
+  EXPECT_EQ(d.calib_problem.status, 0);
+  EXPECT_EQ(d.calib_problem.unit, GK_PROTO_CALIB_PROBLEM_NO_UNIT);
+  for (int u = 0; u < 18; ++u) {
+    const gk_fw_mpu_model &m = rig.model(u);
+    EXPECT_EQ(d.unit_state[u].flags, GK_PROTO_UNIT_STATE_ASA_VALID) << u;
+    EXPECT_EQ(d.unit_state[u].calib, GK_PROTO_UNIT_CALIB_NONE) << u;
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(d.unit_state[u].mag_asa[a], m.asa[a]) << u << a;
+  }
+  EXPECT_EQ(d.unit_state[4].mag_asa[0], 171);  // string 1: 170 + 1 (sim_asa)
+}
+
+TEST_F(Device, DeviceInfoSaysWhichUnitsHaveNoAsa) {
+  // An AK8963 that does not answer at bring-up: its ASA is unknown, not 0 (a factor 0.5).
+  rig.model(7).mag_present = 0;
+  rig.boot();
+  const auto h = rig.take();
+  ASSERT_EQ(h.size(), 1u);
+  const gk_proto_device_info &d = h[0].body.device_info;
+  EXPECT_EQ(d.unit_state[7].flags & GK_PROTO_UNIT_STATE_ASA_VALID, 0);
+  EXPECT_EQ(d.unit_state[7].mag_asa[0], 0);
+  EXPECT_EQ(d.unit_state[6].flags, GK_PROTO_UNIT_STATE_ASA_VALID);
+  EXPECT_EQ(d.unit_state[8].mag_asa[2], rig.model(8).asa[2]);
 }
 
 TEST_F(Device, GetInfoRepliesWithToken) {

@@ -78,14 +78,15 @@ struct HidLink : ::testing::Test {
 
 TEST_F(HidLink, HelloLeavesAsFullReportsAndDecodes) {
   const auto reports = drain();
-  // DEVICE_INFO of 18 units is a 129-byte frame: 63 + 63 + 3.
-  ASSERT_EQ(reports.size(), 3u);
+  // DEVICE_INFO of 18 units (protocol 1.2) is a 226-byte frame: 63 + 63 + 63 + 37.
+  ASSERT_EQ(reports.size(), 4u);
   EXPECT_EQ(reports[0][0], 63);
   EXPECT_EQ(reports[1][0], 63);
-  EXPECT_EQ(reports[2][0], 3);
-  for (std::size_t i = 1 + 3; i < GK_HID_REPORT_BYTES; ++i) EXPECT_EQ(reports[2][i], 0) << i;
-  EXPECT_EQ(hid.stats.in_reports, 3u);
-  EXPECT_EQ(hid.stats.in_bytes, 129u);
+  EXPECT_EQ(reports[2][0], 63);
+  EXPECT_EQ(reports[3][0], 37);
+  for (std::size_t i = 1 + 37; i < GK_HID_REPORT_BYTES; ++i) EXPECT_EQ(reports[3][i], 0) << i;
+  EXPECT_EQ(hid.stats.in_reports, 4u);
+  EXPECT_EQ(hid.stats.in_bytes, 226u);
   EXPECT_EQ(gk_fw_hid_link_pending(&hid), 0u);
 
   const auto pkts = decode(bytes_of(reports));
