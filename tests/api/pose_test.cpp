@@ -195,10 +195,11 @@ TEST_F(PoseApi, PoseCalibrationThenPosesFollowTheSimulatorTruth) {
   gk_hand_pose q = new_pose();
   ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, p.index, 30'000'000'000, &q), GK_OK);
   EXPECT_GT(q.index, p.index);
-  // The device clock orders poses. Not t_ns: on this stream, faster than real time
-  // (realtime=0), the device clock outruns the host's, and each restart of the clock mapper
-  // steps t_ns back (docs/transports.md "Clock mapping"); it failed here under wine.
+  // Both clocks order poses. t_ns strictly increases per side also on this stream, faster than
+  // real time (realtime=0), where the clock mapper restarts again and again (docs/transports.md
+  // "Clock mapping"); when each restart stepped t_ns back, this failed under wine.
   EXPECT_GT(q.device_time_us, p.device_time_us);
+  EXPECT_GT(q.t_ns, p.t_ns);
   // Each side solves on its own thread: the left may not have solved a frame yet.
   ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_LEFT, 0, 30'000'000'000, &p), GK_OK);
   ASSERT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_LEFT, &p), GK_OK);

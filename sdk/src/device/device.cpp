@@ -651,8 +651,9 @@ bool Link::reconnect() {
     // The glove restarted its clock and its sequence, and the hand moved meanwhile: the clock
     // mapping and the filters start afresh (each filter initialises from its next samples, at
     // once right, where a continued one would hold a stale orientation with a confident
-    // covariance for seconds). The calibration stays: it is the same glove.
-    clock_.reset();
+    // covariance for seconds). The calibration stays: it is the same glove. t_ns goes on
+    // increasing from the last frame's (docs/transports.md "Clock mapping").
+    clock_.restart();
     last_device_time_us_ = -1;
     for (auto &filter : filters_) filter.reset();
     gk_proto_decoder_reset_sequence(&decoder_);

@@ -13,6 +13,18 @@ std::int64_t now_ns() {
 }
 
 std::int64_t ClockMapper::update(std::int64_t device_ns, std::int64_t host_arrival_ns) {
+  // The device's clock went back: it rebooted (its counter starts at 0 again) or was set back.
+  // The old line would date the new samples in the past; the estimate starts afresh here.
+  const bool went_back = have_last_device_ && device_ns < last_device_ns_;
+  if (went_back) {
+    restart_estimate();
+  } else if (have_fit_ && line_value(line_, device_ns) - host_arrival_ns > kClockJumpNs) {
+    // A sample far below the line cannot be a shorter delay (delays are never negative and the
+    // line lies on the lowest ones): the device clock jumped ahead, or runs faster than the
+    // host's (a stream faster than real time). The history of the old clock would bend the
+    // envelope for kWindows windows; it starts afresh from this sample instead.
+    restart_estimate();
+  }
   const std::int64_t offset = host_arrival_ns - device_ns;
   if (!have_current_) {
     have_current_ = true;
@@ -32,14 +44,6 @@ std::int64_t ClockMapper::update(std::int64_t device_ns, std::int64_t host_arriv
   ++res_count_;
 
   if (device_ns - current_start_device_ns_ >= window_ns_) {
-    // A window minimum far below the line cannot be a shorter delay (delays are never negative
-    // and the line lies on the lowest ones): the device clock jumped ahead. The history of the
-    // old clock would bend the envelope for kWindows windows; it starts afresh instead.
-    if (have_fit_ && current_.offset_ns < line_value(line_, current_.device_ns) -
-                                              current_.device_ns - kClockJumpNs) {
-      minima_count_ = 0;
-      minima_next_ = 0;
-    }
     minima_[minima_next_] = current_;
     minima_next_ = (minima_next_ + 1) % kWindows;
     if (minima_count_ < kWindows) ++minima_count_;
@@ -49,7 +53,52 @@ std::int64_t ClockMapper::update(std::int64_t device_ns, std::int64_t host_arriv
     have_current_ = false;
     fit(device_ns);
   }
-  return map(device_ns);
+
+  // The estimate moves back between two samples when it restarts (above) or when a fit steps
+  // (fit()): by the link's jitter after a restart or the first fits, by up to kClockJumpNs when
+  // the clock jumped ahead. Users order, difference and interpolate t_ns (animation, recording,
+  // sync with other streams), so t_ns runs slow instead until the estimate catches up. A move
+  // ahead is taken at once: it is forward, and towards the truth. An estimate far past the
+  // arrival is wrong by at least that much (the clock jumped ahead, by less than kClockJumpNs,
+  // or runs faster than the host's): it is held at kPastArrivalNs past the arrival, which the
+  // estimate's own error (a drift extrapolated over a window, a new lowest delay) stays below.
+  const std::int64_t estimate_ns = std::min(map(device_ns), host_arrival_ns + kPastArrivalNs);
+  std::int64_t t_ns = estimate_ns;
+  if (have_output_) {
+    // Device time since the last sample on the host's rate, slowed; none across a restart of the
+    // device clock, whose old and new times are unrelated. Not past the arrival: the sample was
+    // taken before it arrived, and an estimate that restarted lies on the arrivals. In double: a
+    // device clock that jumped far ahead would overflow, and is bounded by the arrival anyway.
+    const double elapsed_ns =
+        have_last_device_ && !went_back ? static_cast<double>(device_ns - last_device_ns_) : 0.0;
+    const double rate = std::max(0.0, (1.0 - kSlowdown) * (1.0 + line_.drift));
+    const double slowed_ns = std::min(static_cast<double>(last_t_ns_) + rate * elapsed_ns,
+                                      static_cast<double>(host_arrival_ns));
+    t_ns = std::max(estimate_ns, static_cast<std::int64_t>(slowed_ns));
+    // Strictly increasing: a later sample has a later time, also for samples that share one
+    // arrival (one read of a burst) or a device time. The 1 ns per sample this may place a
+    // sample past its arrival is far below any clock's resolution of interest.
+    t_ns = std::max(t_ns, last_t_ns_ + 1);
+  }
+  have_output_ = true;
+  have_last_device_ = true;
+  last_device_ns_ = device_ns;
+  last_t_ns_ = t_ns;
+  return t_ns;
+}
+
+void ClockMapper::restart_estimate() {
+  minima_count_ = 0;
+  minima_next_ = 0;
+  have_current_ = false;
+  have_fit_ = false;
+  slewing_ = false;
+  ++restarts_;
+}
+
+void ClockMapper::restart() {
+  restart_estimate();
+  have_last_device_ = false;
 }
 
 void ClockMapper::fit(std::int64_t now_device_ns) {
@@ -65,7 +114,8 @@ void ClockMapper::fit(std::int64_t now_device_ns) {
   // once that is a step in t_ns between two frames (hundreds of us on Bluetooth, where the
   // window minima spread widely); instead the mapping moves from the old line to the new one
   // across the next window. A large change (the first fits, a device that restarted its clock)
-  // is taken at once: a slow slew would only keep the error longer.
+  // is taken at once: a slow slew would only keep the error longer. Where that step is back,
+  // update() keeps t_ns from following it at once.
   const double change_ns = std::abs(
       static_cast<double>(line_value(line_, now_device_ns) - line_value(before, now_device_ns)));
   slewing_ = had_fit && minima_count_ > 2 && change_ns <= kMaxSlewNs;
@@ -140,8 +190,6 @@ std::int64_t ClockMapper::map(std::int64_t device_ns) const {
   return static_cast<std::int64_t>(
       std::llround(old_mapped + f * (static_cast<double>(mapped) - old_mapped)));
 }
-
-void ClockMapper::reset() { *this = ClockMapper(window_ns_); }
 
 std::int64_t CounterUnwrapper::unwrap(std::uint64_t raw) {
   const std::uint64_t span = bits_ >= 64 ? 0 : (std::uint64_t{1} << bits_);

@@ -20,17 +20,30 @@ std::int64_t now_ns();
 /// lower_envelope()). A new line is slewed into over one window rather than stepped (fit()).
 /// Until two windows exist it uses the running minimum (drift 0). Fixed-size state: no
 /// allocation per sample; a fit costs O(kWindows), once per window.
+///
+/// The estimate restarts when the device clock cannot be the one it learnt: a device time that
+/// goes back (the device rebooted, or its clock was set back) or a sample that would be mapped
+/// more than kClockJumpNs after it arrived (the clock jumped ahead; a stream faster than real
+/// time does this all the time). A restart or a step of the fit moves the estimate back between
+/// two samples; the t_ns that update() returns never goes back (see update()).
 class ClockMapper {
  public:
   static constexpr std::size_t kWindows = 32;
 
   explicit ClockMapper(std::int64_t window_ns = 1'000'000'000) : window_ns_(window_ns) {}
 
-  /// Adds one (device time, host arrival time) pair and returns the mapped host time of the
-  /// sample. device_ns must be non-decreasing (unwrap counters before).
+  /// Adds one (device time, host arrival time) pair and returns the sample's t_ns: the estimate
+  /// map(device_ns), at most kPastArrivalNs after the arrival, unless that would not be above
+  /// the last t_ns. Then t_ns is the last one
+  /// advanced by (1 - kSlowdown) times the device time since (host rate), but not past the
+  /// arrival: an estimate that moved back is caught up by running slow, not by a step. At least
+  /// 1 ns above the last t_ns: t_ns of one mapper strictly increases from call to call (frames
+  /// that arrive in one read of a stream faster than real time, or repeat a device time, too).
+  /// host_arrival_ns must be non-decreasing (one reader's clock). device_ns should be
+  /// non-decreasing (unwrap counters before); a smaller one restarts the estimate.
   std::int64_t update(std::int64_t device_ns, std::int64_t host_arrival_ns);
 
-  /// Maps a device time with the current estimate (no update).
+  /// Maps a device time with the current estimate (no update, not bounded as update() is).
   std::int64_t map(std::int64_t device_ns) const;
 
   /// Current drift estimate (host/device rate minus one), e.g. 20e-6 for 20 ppm.
@@ -39,7 +52,12 @@ class ClockMapper {
   /// Standard deviation of the last window's arrival residuals, ns: the link's jitter.
   double jitter_ns() const { return jitter_ns_; }
 
-  void reset();
+  /// Times the estimate restarted (device clock went back or jumped ahead), for diagnostics.
+  std::uint64_t restarts() const { return restarts_; }
+
+  /// Forgets the device clock (the device reconnected and may have rebooted): the estimate
+  /// starts afresh from the next sample, while t_ns keeps increasing from its last value.
+  void restart();
 
  private:
   struct WindowMin {
@@ -54,8 +72,17 @@ class ClockMapper {
   };
   /// Changes of the fitted line up to this are slewed over one window, larger ones stepped.
   static constexpr double kMaxSlewNs = 2e6;
-  /// A window minimum this far below the line means the device clock jumped: history restarts.
+  /// A sample this far below the line (mapped this long after it arrived) means the device clock
+  /// jumped ahead: the estimate restarts.
   static constexpr std::int64_t kClockJumpNs = 5'000'000;
+  /// While the estimate lies below the last t_ns, t_ns runs this much slower than the device's
+  /// clock: 10 % catches up a 5 ms correction within 50 ms, and moves each frame of a 100 Hz
+  /// stream by at most 1 ms against its neighbours.
+  static constexpr double kSlowdown = 0.1;
+  /// t_ns lies at most this after the sample's arrival (plus 1 ns per sample of a burst).
+  static constexpr std::int64_t kPastArrivalNs = 500'000;
+
+  void restart_estimate();
 
   void fit(std::int64_t now_device_ns);
   Line lower_envelope() const;
@@ -78,6 +105,12 @@ class ClockMapper {
   bool slewing_ = false;
   Line slew_from_;
   std::int64_t slew_start_device_ns_ = 0;
+  // The output (update()'s bounds): the last sample's device time and t_ns. Kept by restart().
+  bool have_output_ = false;
+  bool have_last_device_ = false;  // false after restart(): the next device time is unrelated
+  std::int64_t last_device_ns_ = 0;
+  std::int64_t last_t_ns_ = 0;
+  std::uint64_t restarts_ = 0;
 };
 
 /// Extends a wrapping counter of `bits` bits (e.g. 32-bit microseconds) to 64 bits.
