@@ -5,16 +5,19 @@
 // norm (within the Q14 tolerance), a unit whose on-device filter has not converged and a missing
 // unit are taken with the right flags. And a glove that refuses compact mode as unsupported.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <deque>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <mutex>
 #include <set>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -263,6 +266,111 @@ TEST(CompactEngine, RawModeAsksNothingAndDecodesRawFrames) {
                   std::abs(f.units[0].accel_m_s2[2]),
               5.0f);  // gravity is measured
   }
+}
+
+// Protocol 1.2 DEVICE_INFO (docs/protocol.md "Unit-state extension"): a unit's fuse-ROM ASA sets
+// its uncalibrated mag scale (AK8963 datasheet 8.3.11, on the AK8963's axes before the axis
+// map), and a refusal of the stored blob reaches gk_calibration_info::message.
+struct RawRun {
+  std::map<std::uint32_t, gk_frame> frames;
+  std::string calibration_message;
+};
+
+RawRun run_raw(const RewritingStream::Edit &edit, std::uint32_t frames) {
+  std::vector<std::unique_ptr<gk::transport::ByteStream>> streams;
+  streams.push_back(std::make_unique<RewritingStream>(sim_stream(frames), edit));
+  auto device = gk::device::Device::from_streams(std::move(streams), {}, false);
+  RawRun out;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() /
+      ("gk_info_ext_" + std::to_string(::getpid()) + "_" + std::to_string(frames));
+  std::filesystem::create_directories(dir);
+  try {
+    device->calibration_load(dir.string());  // no file here: NOT_FOUND, the message stays
+  } catch (const gk::util::Error &) {
+  }
+  gk_calibration_info info{};
+  info.struct_size = sizeof info;
+  device->calibration_info(GK_SIDE_RIGHT, info);
+  out.calibration_message = info.message;
+  std::filesystem::remove_all(dir);
+  Received received;
+  device->set_frame_callback(on_frame, &received);
+  device->start();
+  for (int i = 0; i < 3000 && device->link(GK_SIDE_RIGHT)->link_state() != GK_LINK_STATE_ENDED;
+       ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  device->stop();
+  std::lock_guard lock(received.mutex);
+  out.frames = received.by_seq;
+  return out;
+}
+
+TEST(DeviceInfoExtension, FuseRomAsaScalesTheUncalibratedMagnetometer) {
+  const auto keep = [](gk_proto_packet &) {};
+  // Unit 0: ASAX 192 (x 1.25), ASAY 64 (x 0.75), ASAZ 128 (x 1); unit 1 says its AK8963 did not
+  // answer (no ASA: unadjusted); every other unit keeps what the simulator sends.
+  const auto with_asa = [](gk_proto_packet &p) {
+    if (p.type != GK_PROTO_PKT_DEVICE_INFO) return;
+    gk_proto_device_info &d = p.body.device_info;
+    ASSERT_TRUE(gk_proto_device_info_has_unit_state(&d));
+    ASSERT_EQ(d.units[0].segment, 0);
+    d.unit_state[0] = {{192, 64, 128}, GK_PROTO_UNIT_STATE_ASA_VALID, GK_PROTO_UNIT_CALIB_NONE};
+    d.unit_state[1] = {{10, 10, 10}, 0, GK_PROTO_UNIT_CALIB_NONE};
+  };
+  // A protocol 1.1 glove: no extension, nothing adjusted.
+  const auto old_minor = [](gk_proto_packet &p) {
+    if (p.type != GK_PROTO_PKT_DEVICE_INFO) return;
+    p.body.device_info.protocol_minor = 1;
+    p.body.device_info.unit_state[0] = {{192, 64, 128}, GK_PROTO_UNIT_STATE_ASA_VALID, 0};
+  };
+  const RawRun plain = run_raw(keep, 20);
+  const RawRun adjusted = run_raw(with_asa, 20);
+  const RawRun old = run_raw(old_minor, 20);
+  ASSERT_EQ(plain.frames.size(), 20u);
+  ASSERT_EQ(adjusted.frames.size(), 20u);
+  ASSERT_EQ(old.frames.size(), 20u);
+  int compared = 0;
+  for (const auto &[seq, f] : plain.frames) {
+    const gk_frame &a = adjusted.frames.at(seq);
+    const gk_frame &o = old.frames.at(seq);
+    // imu_x = mag_y (ASAY), imu_y = mag_x (ASAX), imu_z = -mag_z (ASAZ).
+    const float want[3] = {0.75f, 1.25f, 1.0f};
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(a.units[0].mag_uT[k], want[k] * f.units[0].mag_uT[k],
+                  1e-4f * (1.0f + std::abs(f.units[0].mag_uT[k])))
+          << seq << " axis " << k;
+      EXPECT_EQ(a.units[1].mag_uT[k], f.units[1].mag_uT[k]) << seq;
+      EXPECT_EQ(a.units[5].mag_uT[k], f.units[5].mag_uT[k]) << seq;
+      EXPECT_EQ(o.units[0].mag_uT[k], f.units[0].mag_uT[k]) << seq;
+      EXPECT_EQ(a.units[0].accel_m_s2[k], f.units[0].accel_m_s2[k]) << seq;
+    }
+    EXPECT_NE(a.units[0].flags & GK_UNIT_FLAG_UNCALIBRATED, 0u);
+    compared += std::abs(f.units[0].mag_uT[0]) + std::abs(f.units[0].mag_uT[1]) > 1.0f;
+  }
+  EXPECT_GT(compared, 10);  // the field is measured, so the ratios mean something
+  EXPECT_EQ(plain.calibration_message.find("firmware refuses"), std::string::npos);
+}
+
+TEST(DeviceInfoExtension, AFirmwareRefusalOfTheStoredBlobIsReported) {
+  const auto refused = [](gk_proto_packet &p) {
+    if (p.type != GK_PROTO_PKT_DEVICE_INFO) return;
+    gk_proto_device_info &d = p.body.device_info;
+    d.flags |= GK_PROTO_INFO_CALIB_STORED;
+    d.calib_problem = {11, 4, 3, 812};  // GK_CALIB_BLOB_NOT_POSITIVE_DEFINITE, unit 4, mag
+    for (std::uint8_t u = 0; u < d.unit_count; ++u) {
+      d.unit_state[u].calib = GK_PROTO_UNIT_CALIB_BLOB_REFUSED;
+    }
+  };
+  const RawRun r = run_raw(refused, 3);
+  const std::string &m = r.calibration_message;
+  EXPECT_NE(m.find("the glove's firmware refuses its stored calibration copy (status 11: a "
+                   "correction matrix is singular or mirrors the axes"),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find(", unit 4 mag, at byte 812)"), std::string::npos) << m;
+  EXPECT_NE(m.find("UNCALIBRATED"), std::string::npos) << m;
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "device/stored_calibration.hpp"
 #include "device/streams.hpp"
 #include "fusion/status.hpp"
+#include "store/gk_calib_blob.h"
 #include "util/error.hpp"
 #include "util/log.hpp"
 
@@ -108,6 +109,23 @@ void copy_text(char (&out)[N], std::string_view text) {
 void append_line(std::string &text, std::string_view line) {
   if (!text.empty()) text += '\n';
   text += line;
+}
+
+// DEVICE_INFO 1.2's calib_problem in words: why the firmware does not fuse with its stored copy
+// (the status numbers are the shared blob reader's, gk_calib_blob_status, worded by it).
+std::string firmware_calibration_refusal(const gk_proto_device_info &info) {
+  static constexpr const char *kSensors[] = {"", "accel", "gyro", "mag"};
+  const gk_proto_calib_problem &p = info.calib_problem;
+  std::string where;
+  if (p.unit != GK_PROTO_CALIB_PROBLEM_NO_UNIT) {
+    where = fmt::format(", unit {}{}{}", p.unit, p.sensor >= 1 && p.sensor <= 3 ? " " : "",
+                        p.sensor >= 1 && p.sensor <= 3 ? kSensors[p.sensor] : "");
+  }
+  return fmt::format(
+      "the glove's firmware refuses its stored calibration copy (status {}: {}{}, at byte {}); "
+      "its units fuse on the datasheet scales in compact mode (UNCALIBRATED)",
+      p.status, gk_calib_blob_status_text(static_cast<gk_calib_blob_status>(p.status)), where,
+      p.offset);
 }
 
 }  // namespace
@@ -238,9 +256,31 @@ void Link::on_info(const gk_proto_device_info &info) {
   const bool same_glove = have_info_ && std::strcmp(info.serial, info_.serial) == 0 &&
                           info.side == info_.side && ranges.gyro == ranges_.gyro &&
                           ranges.accel == ranges_.accel;
+  // Protocol 1.2: each unit's AK8963 fuse-ROM ASA, for its nominal mag scale (AK8963 datasheet
+  // 8.3.11: up to +-50 % per axis); 128 (no adjustment) where the device does not say.
+  std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> asa = unknown_asa();
+  if (gk_proto_device_info_has_unit_state(&info)) {
+    for (std::uint8_t u = 0; u < info.unit_count && u < GK_UNITS_PER_SIDE; ++u) {
+      const gk_proto_unit_state &us = info.unit_state[u];
+      if (info.units[u].segment < GK_UNITS_PER_SIDE && (us.flags & GK_PROTO_UNIT_STATE_ASA_VALID)) {
+        asa[info.units[u].segment] = {us.mag_asa[0], us.mag_asa[1], us.mag_asa[2]};
+      }
+    }
+    // Once per problem: the boot hello and the reply to GET_INFO carry the same one.
+    const bool repeated = have_info_ && gk_proto_device_info_has_unit_state(&info_) &&
+                          info_.calib_problem.status == info.calib_problem.status &&
+                          info_.calib_problem.unit == info.calib_problem.unit &&
+                          info_.calib_problem.offset == info.calib_problem.offset;
+    if (info.calib_problem.status != 0 && !repeated) {
+      util::log_warning("{}: {}", description_, firmware_calibration_refusal(info));
+    }
+  }
+  bool asa_changed = false;
   {
     std::lock_guard lock(info_mutex_);
     info_ = info;
+    asa_changed = asa != mag_asa_;
+    mag_asa_ = asa;
   }
   have_info_ = true;
   // A recording of a compact stream (its hello says so) stays compact; a glove that reboots
@@ -255,9 +295,14 @@ void Link::on_info(const gk_proto_device_info &info) {
   unit_of_segment_.fill(-1);
   {
     std::lock_guard lock(pending_mutex_);  // calibration_ is read by API threads under it
-    if (!same_glove) {
-      calibration_.fill(calibration::nominal_calibration(ranges));
-      calibrated_.fill(false);
+    if (!same_glove) calibrated_.fill(false);
+    if (!same_glove || asa_changed) {
+      // Units without a calibration run on their nominal one, which the ASA is part of.
+      for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
+        calibration::SensorRanges unit_ranges = ranges;
+        unit_ranges.mag_asa = asa[seg];
+        if (!calibrated_[seg]) calibration_[seg] = calibration::nominal_calibration(unit_ranges);
+      }
     }
     for (std::uint8_t u = 0; u < info.unit_count && u < GK_UNITS_PER_SIDE; ++u) {
       const std::uint8_t seg = info.units[u].segment;
@@ -269,6 +314,15 @@ void Link::on_info(const gk_proto_device_info &info) {
   util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", description_,
                  side_ == GK_SIDE_LEFT ? "left" : "right", info.serial, info.firmware_major,
                  info.firmware_minor, info.firmware_patch, info.unit_count, info.sample_rate_hz);
+}
+
+calibration::UnitCalibration Link::nominal_calibration(std::size_t segment) const {
+  calibration::SensorRanges r = ranges_;
+  {
+    std::lock_guard lock(info_mutex_);
+    if (segment < GK_UNITS_PER_SIDE) r.mag_asa = mag_asa_[segment];
+  }
+  return calibration::nominal_calibration(r);
 }
 
 void Link::process(std::span<const std::uint8_t> bytes, std::int64_t received_ns) {
@@ -1246,6 +1300,14 @@ std::optional<store::StoreError> Device::load_side_locked(const store::Calibrati
     refused = host.error->message;
   }
   if (!device_why.empty()) append_line(refused, device_why);
+  {
+    // Protocol 1.2: the firmware's own check of the copy it fuses with in compact mode.
+    const gk_proto_device_info info = link.info();
+    if (gk_proto_device_info_has_unit_state(&info) && info.calib_problem.status != 0) {
+      append_line(refused,
+                  fmt::format("{}: {}", link.describe(), firmware_calibration_refusal(info)));
+    }
+  }
   if (!chosen) {
     st.message = refused;
     if (host.error) return host.error;
@@ -1277,12 +1339,12 @@ std::optional<store::StoreError> Device::load_side_locked(const store::Calibrati
   } else {
     poses_.clear_calibration(side);
   }
-  const calibration::UnitCalibration nominal = calibration::nominal_calibration(link.ranges());
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> next{};
   std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
   bool any_unit = false;
   for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
-    next[u] = record.units[u] ? record.units[u]->calibration : nominal;
+    // A record carries the ASA it was fitted with; a unit without one gets the device's.
+    next[u] = record.units[u] ? record.units[u]->calibration : link.nominal_calibration(u);
     calibrated[u] = record.units[u].has_value();
     st.quality[u] = record.units[u] ? record.units[u]->quality : store::UnitQuality{};
     any_unit = any_unit || calibrated[u];
@@ -1337,7 +1399,7 @@ store::CalibrationRecord Device::record_of_locked(const Link &link) const {
 
 void Device::reset_side_locked(Link &link) {
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> nominal{};
-  nominal.fill(calibration::nominal_calibration(link.ranges()));
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) nominal[u] = link.nominal_calibration(u);
   link.replace_calibration(nominal, std::array<bool, GK_UNITS_PER_SIDE>{});
   poses_.clear_calibration(link.side());
   StoredSide &st = stored_[static_cast<std::size_t>(link.side())];

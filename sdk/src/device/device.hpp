@@ -109,6 +109,10 @@ class Link {
                           std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const;
   /// The glove's full-scale ranges (DEVICE_INFO) and its nominal calibration.
   const calibration::SensorRanges &ranges() const { return ranges_; }
+  /// The nominal (uncalibrated) calibration of the unit on @p segment: ranges() with that unit's
+  /// AK8963 fuse-ROM ASA from a protocol 1.2 DEVICE_INFO (128, no adjustment, from an older
+  /// firmware or for an AK8963 that did not answer at bring-up). Thread-safe.
+  calibration::UnitCalibration nominal_calibration(std::size_t segment) const;
 
   /// Feeds received bytes through the decoder and the pipeline. The stream thread's body; public
   /// so that benchmarks and tests can drive the pipeline without a thread.
@@ -205,6 +209,13 @@ class Link {
   std::array<calibration::UnitConversion, GK_UNITS_PER_SIDE> conversion_{};  // by wire unit
   calibration::SensorRanges ranges_{};
   calibration::UnitConversion nominal_{};  // counts -> SI with the datasheet scales
+  // Per segment: the unit's fuse-ROM ASA (DEVICE_INFO 1.2), 128 where unknown; under info_mutex_.
+  std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> mag_asa_ = unknown_asa();
+  static std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> unknown_asa() {
+    std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> a{};
+    for (auto &unit : a) unit = {128, 128, 128};
+    return a;
+  }
   // Per segment: the calibration in use and whether it came from a calibration (else nominal).
   // Written by the stream thread only; API threads hand new ones over through pending_.
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> calibration_{};
