@@ -94,6 +94,24 @@ int main(int argc, char **argv) {
         printf("DEVICE_INFO token=%u serial=%s units=%u rate=%u Hz\n", d->token, d->serial,
                d->unit_count, d->sample_rate_hz);
         if (d->unit_count != 18 || strcmp(d->serial, "GK-QEMU-0001") != 0) ++bad;
+        /* Protocol 1.2: the image's own blob (qemu_main.c) is accepted and applied to every
+         * unit, and every unit reports the fuse-ROM ASA its bring-up read. */
+        if (d->protocol_minor != GK_PROTO_VERSION_MINOR || d->calib_problem.status != 0) ++bad;
+        {
+          uint8_t u;
+          unsigned asa_valid = 0, applied = 0;
+          for (u = 0; u < d->unit_count; ++u) {
+            asa_valid += (d->unit_state[u].flags & GK_PROTO_UNIT_STATE_ASA_VALID) != 0;
+            applied += d->unit_state[u].calib == GK_PROTO_UNIT_CALIB_APPLIED;
+          }
+          printf(
+              "DEVICE_INFO protocol 1.%u: %u units with ASA (unit 0: %u %u %u), %u calibrated, "
+              "blob status %u\n",
+              d->protocol_minor, asa_valid, d->unit_state[0].mag_asa[0],
+              d->unit_state[0].mag_asa[1], d->unit_state[0].mag_asa[2], applied,
+              d->calib_problem.status);
+          if (asa_valid != d->unit_count || applied != d->unit_count) ++bad;
+        }
         if (infos == 1 && d->token != 0) ++bad; /* the first is the unsolicited hello */
       } else if (pkt.type == GK_PROTO_PKT_ACK) {
         if (pkt.body.ack.token == start_token) acked = 1;

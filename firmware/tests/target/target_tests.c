@@ -108,6 +108,19 @@ static void test_device_stream(void) {
   CHECK(g_pkts[0].body.device_info.token == 0 && g_pkts[0].body.device_info.unit_count == 18);
   CHECK(gk_fw_units_present(&g_dev.units) == 18);
   CHECK(strcmp(g_pkts[0].body.device_info.serial, "GK-TARGET-TEST") == 0);
+  /* Protocol 1.2 on the target: the fuse-ROM ASA each unit's bring-up read over SPI and the
+   * I2C master, no blob (empty flash), so no refusal and no record in use. */
+  {
+    const gk_proto_device_info *d = &g_pkts[0].body.device_info;
+    CHECK(d->protocol_minor == GK_PROTO_VERSION_MINOR && gk_proto_device_info_has_unit_state(d));
+    CHECK(d->calib_problem.status == 0 && d->calib_problem.unit == GK_PROTO_CALIB_PROBLEM_NO_UNIT);
+    for (i = 0; i < 18; ++i) {
+      const gk_fw_mpu_model *m = &g_sim.unit[i / 3][i % 3];
+      CHECK(d->unit_state[i].flags == GK_PROTO_UNIT_STATE_ASA_VALID);
+      CHECK(memcmp(d->unit_state[i].mag_asa, m->asa, 3) == 0);
+      CHECK(d->unit_state[i].calib == GK_PROTO_UNIT_CALIB_NONE);
+    }
+  }
 
   memset(&cmd, 0, sizeof cmd);
   cmd.type = GK_PROTO_PKT_CMD_START;
