@@ -137,9 +137,9 @@ TEST(ClockMapper, StepsAtOnceForALargeChange) {
 // the figures are t_ns - true - floor (the link's constant delay, which one-way timestamps cannot
 // see). Every scenario asserts that t_ns strictly increases and never lies after the arrival.
 
-// ClockMapper::kPastArrivalNs: t_ns lies at most this after the arrival (plus 1 ns per frame of
-// a burst).
-constexpr double kPastArrivalNs = 0.5e6 + 100;
+// t_ns lies at most ClockMapper::kPastArrivalNs after the arrival, plus 1 ns per frame of a
+// burst.
+constexpr double kPastArrivalNs = static_cast<double>(ClockMapper::kPastArrivalNs) + 100;
 
 struct Sample {
   std::int64_t device_ns;

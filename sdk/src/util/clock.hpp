@@ -29,16 +29,22 @@ std::int64_t now_ns();
 class ClockMapper {
  public:
   static constexpr std::size_t kWindows = 32;
+  /// While the estimate lies below the last t_ns, t_ns runs this much slower than the device's
+  /// clock: 10 % catches up a 5 ms correction within 50 ms, and moves each frame of a 100 Hz
+  /// stream by at most 1 ms against its neighbours.
+  static constexpr double kSlowdown = 0.1;
+  /// t_ns lies at most this after the sample's arrival (plus 1 ns per sample of a burst).
+  static constexpr std::int64_t kPastArrivalNs = 500'000;
 
   explicit ClockMapper(std::int64_t window_ns = 1'000'000'000) : window_ns_(window_ns) {}
 
   /// Adds one (device time, host arrival time) pair and returns the sample's t_ns: the estimate
-  /// map(device_ns), at most kPastArrivalNs after the arrival, unless that would not be above
-  /// the last t_ns. Then t_ns is the last one
-  /// advanced by (1 - kSlowdown) times the device time since (host rate), but not past the
-  /// arrival: an estimate that moved back is caught up by running slow, not by a step. At least
-  /// 1 ns above the last t_ns: t_ns of one mapper strictly increases from call to call (frames
-  /// that arrive in one read of a stream faster than real time, or repeat a device time, too).
+  /// map(device_ns), held at most kPastArrivalNs after the arrival, where that is above the last
+  /// t_ns. Where it is not, t_ns is the last one advanced by (1 - kSlowdown) times the device
+  /// time since (at the host's rate), but not past the arrival: an estimate that moved back is
+  /// caught up by running slow, not by a step. And at least 1 ns above the last t_ns: t_ns of
+  /// one mapper strictly increases from call to call, also for samples that arrive in one read
+  /// (a stream faster than real time) or repeat a device time.
   /// host_arrival_ns must be non-decreasing (one reader's clock). device_ns should be
   /// non-decreasing (unwrap counters before); a smaller one restarts the estimate.
   std::int64_t update(std::int64_t device_ns, std::int64_t host_arrival_ns);
@@ -75,12 +81,6 @@ class ClockMapper {
   /// A sample this far below the line (mapped this long after it arrived) means the device clock
   /// jumped ahead: the estimate restarts.
   static constexpr std::int64_t kClockJumpNs = 5'000'000;
-  /// While the estimate lies below the last t_ns, t_ns runs this much slower than the device's
-  /// clock: 10 % catches up a 5 ms correction within 50 ms, and moves each frame of a 100 Hz
-  /// stream by at most 1 ms against its neighbours.
-  static constexpr double kSlowdown = 0.1;
-  /// t_ns lies at most this after the sample's arrival (plus 1 ns per sample of a burst).
-  static constexpr std::int64_t kPastArrivalNs = 500'000;
 
   void restart_estimate();
 
