@@ -60,11 +60,17 @@ else()
   # The wizard's Finish: the pose run does not finish by itself, the viewer calls
   # gk_calibration_finish() as its Finish button does; without it there would be no pose. Poses
   # are solved from the frames after the finish, so the stream goes on (no frames=N) and the
-  # picture is of a pose of the moment.
+  # picture is of a pose of the moment. motion=calibration: the N-pose and forward-pose holds,
+  # then the rest pose, held for as long as the stream goes on, so the pose of the moment is the
+  # same whatever the load. With the default motion it was whatever moment of the seeded script
+  # the faster-than-real-time stream had reached at the capture (180-320 s of script, depending
+  # on the load), and in the arm swings a hand is outside the 3D view: 35-38 of the 54 joints in
+  # view, "fewer than 40" (5 of 120 runs under load).
   add_test(NAME viewer.manual_finish
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/screenshot_test.sh
                    $<TARGET_FILE:gk_viewer> $<TARGET_FILE:gk_viewer_check>
-                   ${CMAKE_CURRENT_BINARY_DIR}/manual_finish "sim://?seed=1&errors=0&realtime=0"
+                   ${CMAKE_CURRENT_BINARY_DIR}/manual_finish
+                   "sim://?seed=1&errors=0&realtime=0&motion=calibration"
                    --viewer-arg --manual-finish --live)
   set_tests_properties(viewer.manual_finish PROPERTIES LABELS viewer TIMEOUT 60
                        RESOURCE_LOCK gk_viewer_xvfb)

@@ -6,7 +6,7 @@
 # With --record the stream is also recorded to OUT_DIR/take.gkrec (for the replay test); with
 # --same-pose the poses must equal those of another run's sidecar (the replay of that recording);
 # --viewer-arg passes ARG on to gk_viewer; --live captures while the stream goes on (no
-# --wait-for-end: for an endless stream).
+# --wait-for-end: for an endless stream). A failed run's files are copied to OUT_DIR.failed.
 set -u
 viewer=$1
 checker=$2
@@ -28,6 +28,14 @@ while [ $# -gt 0 ]; do
 done
 rm -rf "$out"
 mkdir -p "$out/config"
+# A failed run's files are copied to OUT_DIR.failed: the next run (a re-run of a flaky failure)
+# removes OUT_DIR, and its shifted.txt (expected failures) is no record of what failed.
+fail() {
+  echo "FAIL: $1"
+  rm -rf "$out.failed"
+  cp -r "$out" "$out.failed" && echo "the failed run's files: $out.failed"
+  exit 1
+}
 # An empty configuration directory: the simulated gloves load no calibration of the user's.
 export GLOVEKIT_CONFIG_DIR="$out/config"
 export LIBGL_ALWAYS_SOFTWARE=1
@@ -37,16 +45,17 @@ xvfb-run -a -s "-screen 0 1600x900x24" \
   --no-grid --size 1280x720 "${record[@]}" "${extra[@]}"
 rc=$?
 if [ "$rc" -ne 0 ]; then
-  echo "FAIL: gk_viewer exited with status $rc"
-  exit 1
+  fail "gk_viewer exited with status $rc"
 fi
-"$checker" "$out/viewer.png" "$out/viewer.json" "${same[@]}" || exit 1
+"$checker" "$out/viewer.png" "$out/viewer.json" "${same[@]}" ||
+  fail "the screenshot does not show the sidecar's pose (the checker's reasons above)"
 # The same picture with the pose moved 6 cm up must be refused: the check looks at the pixels.
-"$checker" "$out/viewer.png" "$out/viewer.json" --shift-pose 0,0.06,0 >"$out/shifted.txt"
+echo "# gk_viewer_check --shift-pose 0,0.06,0: the FAIL lines below are expected, the test" \
+  "requires the picture to be refused for the moved pose" >"$out/shifted.txt"
+"$checker" "$out/viewer.png" "$out/viewer.json" --shift-pose 0,0.06,0 >>"$out/shifted.txt"
 rc=$?
 if [ "$rc" -ne 1 ] || ! grep -q "but the pixel there is background" "$out/shifted.txt"; then
-  echo "FAIL: the checker accepted the picture for a pose moved by 6 cm (status $rc)"
   cat "$out/shifted.txt"
-  exit 1
+  fail "the checker accepted the picture for a pose moved by 6 cm (status $rc)"
 fi
 echo "ok: the checker refuses the picture for a pose moved by 6 cm"
