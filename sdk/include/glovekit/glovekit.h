@@ -339,9 +339,10 @@ typedef struct gk_frame {
   uint32_t sequence;    /**< The device's sequence number (wraps). */
   uint32_t unit_count;  /**< Units present in this frame (::GK_UNITS_PER_SIDE on a full glove). */
   int64_t
-      device_time_us; /**< The device's sample time, microseconds since device start, unwrapped. */
-  int64_t
-      t_ns; /**< The sample time on the host clock (gk_now_ns()), mapped from the device time. */
+      device_time_us;  /**< The device's sample time, microseconds since device start, unwrapped. */
+  int64_t t_ns;        /**< The sample time on the host clock (gk_now_ns()), mapped from the device
+                            time; strictly increases from frame to frame of a side, across
+                            reconnections and device restarts too (docs/transports.md). */
   int64_t received_ns; /**< When the frame's last byte reached the library, host clock. */
   gk_unit_sample units[GK_UNITS_PER_SIDE]; /**< Indexed by ::gk_segment. */
 } gk_frame;
