@@ -14,16 +14,17 @@
 //     The mapped time is compared with the true sample time. A constant delay is not observable
 //     from one-way timestamps, so the errors are given net of the link's floor (the floor is
 //     what a round-trip time sync, CMD_TIME_SYNC, could recover). Figures over the samples after
-//     the first 5 s: error p50/p99/max, the largest jump of the mapped time between two frames
+//     the first 5 s: error p50/mean/p99/max, the largest jump of the mapped time between two frames
 //     beyond the frame period (a window change), the drift estimate's error at the end, and the
-//     convergence time (from which on |error| stays below 0.5 ms).
+//     convergence time (from which on |error| stays below 0.5 ms); over the whole run, the frames
+//     whose mapped time is not after the previous frame's (t_ns strictly increases: 0 expected).
 // (b) A real pseudo-terminal: the simulated glove's controller on the master at its own pace
 //     (tests/transport/serial_peer.hpp), the C API on the slave. The peer's device clock is the
 //     host's steady clock (no drift), so the true sample time of each frame is its device time
 //     plus one offset, taken as the lower envelope of (written - device time) over the run.
 //     Figures: received - true (pty and stream thread latency), t_ns - received (what the
 //     mapping takes off the arrival jitter), t_ns - true (the mapping's error), the ClockMapper's
-//     jitter figure.
+//     jitter figure, and the frames whose t_ns is not after the previous one's.
 // --check: exit status 1 when the mapping misses the targets below (kTargets).
 #include <glovekit/glovekit.h>
 
@@ -122,6 +123,8 @@ std::vector<double> arrivals(const LinkModel &link, const std::vector<double> &t
 
 struct CaseResult {
   double p50_ns, p99_ns, max_ns, max_step_ns, drift_error_ppm, converge_s, jitter_ns;
+  double mean_abs_ns;     // mean |error| over t >= kSettleS
+  std::size_t not_later;  // frames whose t_ns was not after the previous one's, whole run
 };
 
 CaseResult run_case(const LinkModel &link, double drift_ppm, double duration_s,
@@ -138,6 +141,7 @@ CaseResult run_case(const LinkModel &link, double drift_ppm, double duration_s,
   std::vector<double> errors;
   errors.reserve(n);
   double max_step = 0, last_bad_s = 0, prev_mapped = 0;
+  std::size_t not_later = 0;
   for (std::size_t i = 0; i < n; ++i) {
     // The device counts microseconds (RAW_SAMPLES t_us) at (1 + r) times the host's rate.
     const double device_us =
@@ -148,6 +152,7 @@ CaseResult run_case(const LinkModel &link, double drift_ppm, double duration_s,
     const double err = mapped - true_ns[i] - link.floor_ns;
     const double t_s = static_cast<double>(i) / kRateHz;
     if (std::abs(err) >= kConvergedNs) last_bad_s = t_s + 1.0 / kRateHz;
+    if (i > 0 && !(mapped > prev_mapped)) ++not_later;
     if (t_s >= kSettleS) {
       errors.push_back(err);
       max_step = std::max(max_step, std::abs(mapped - prev_mapped - 1e9 / kRateHz));
@@ -157,13 +162,17 @@ CaseResult run_case(const LinkModel &link, double drift_ppm, double duration_s,
   // ClockMapper::drift() is host rate / device rate - 1.
   const double true_drift = 1.0 / (1.0 + drift_ppm * 1e-6) - 1.0;
   const auto abs_err = abs_of(errors);
+  double abs_sum = 0;
+  for (const double e : abs_err) abs_sum += e;
   return {percentile(errors, 0.5),
           percentile(abs_err, 0.99),
           max_abs(errors),
           max_step,
           (mapper.drift() - true_drift) * 1e6,
           last_bad_s >= duration_s ? INFINITY : last_bad_s,
-          mapper.jitter_ns()};
+          mapper.jitter_ns(),
+          abs_err.empty() ? 0.0 : abs_sum / static_cast<double>(abs_err.size()),
+          not_later};
 }
 
 // ---- (b) the pty path -------------------------------------------------------------------------
@@ -193,6 +202,7 @@ struct PtyResult {
   double gap_p50, gap_p1, gap_p99;      // t_ns - received
   double recv_jitter_ns;                // std of received - true
   double converge_s;
+  std::size_t not_later = 0;  // frames whose t_ns is not after the previous frame's
   bool ok = false;
 };
 
@@ -247,6 +257,9 @@ PtyResult run_pty(double seconds) {
   const std::int64_t first_us = collector.frames.front().device_us;
   std::vector<double> recv, map_err, gap;
   double last_bad_s = 0;
+  for (std::size_t i = 1; i < collector.frames.size(); ++i) {
+    out.not_later += collector.frames[i].t_ns <= collector.frames[i - 1].t_ns;
+  }
   for (const auto &f : collector.frames) {
     const double true_ns = static_cast<double>(f.device_us * 1000 + offset);
     const double t_s = static_cast<double>(f.device_us - first_us) * 1e-6;
@@ -320,19 +333,21 @@ int main(int argc, char **argv) {
       "the link's constant floor, over t >= %.0f s; converged = |error| < %.1f ms from then on\n\n",
       kRateHz, duration_s, static_cast<unsigned long long>(seed), kSettleS, kConvergedNs / 1e6);
   std::printf(
-      "| link | drift ppm | floor ms | err p50 us | abs err p99 us | abs err max us | max step us "
-      "| drift err ppm | converged s | jitter ms |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+      "| link | drift ppm | floor ms | err p50 us | abs err mean us | abs err p99 us | abs err max "
+      "us | max step us | t_ns not later | drift err ppm | converged s | jitter ms |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::uint64_t case_seed = seed;
   for (const LinkModel &link : kLinks) {
     for (const double ppm : kDriftsPpm) {
       const CaseResult r = run_case(link, ppm, duration_s, case_seed++);
-      std::printf("| %s | %+.0f | %.3f | %.1f | %.1f | %.1f | %.1f | %+.2f | %.2f | %.2f |\n",
-                  link.name, ppm, link.floor_ns / 1e6, r.p50_ns / 1e3, r.p99_ns / 1e3,
-                  r.max_ns / 1e3, r.max_step_ns / 1e3, r.drift_error_ppm, r.converge_s,
-                  r.jitter_ns / 1e6);
+      std::printf(
+          "| %s | %+.0f | %.3f | %.1f | %.1f | %.1f | %.1f | %.1f | %zu | %+.2f | %.2f | %.2f |\n",
+          link.name, ppm, link.floor_ns / 1e6, r.p50_ns / 1e3, r.mean_abs_ns / 1e3, r.p99_ns / 1e3,
+          r.max_ns / 1e3, r.max_step_ns / 1e3, r.not_later, r.drift_error_ppm, r.converge_s,
+          r.jitter_ns / 1e6);
+      // t_ns strictly increases per glove (docs/transports.md): one frame not later fails.
       if (r.p99_ns > kCheckP99Ns || std::abs(r.drift_error_ppm) > kCheckDriftPpm ||
-          !(r.converge_s <= kCheckConvergeS)) {
+          !(r.converge_s <= kCheckConvergeS) || r.not_later != 0) {
         pass = false;
       }
     }
@@ -355,16 +370,16 @@ int main(int argc, char **argv) {
       std::printf("| t_ns - true (p50 signed, p99/max of abs) | %.1f | %.1f | %.1f |\n",
                   r.map_p50 / 1e3, r.map_p99 / 1e3, r.map_max / 1e3);
       std::printf(
-          "\nframes %zu; arrival jitter (std of received - true) %.1f us; converged "
-          "(|t_ns - true| < %.1f ms) after %.2f s\n",
-          r.frames, r.recv_jitter_ns / 1e3, kConvergedNs / 1e6, r.converge_s);
-      if (r.map_p99 > kCheckPtyP99Ns) pass = false;
+          "\nframes %zu, %zu of them with t_ns not after the previous frame's; arrival jitter "
+          "(std of received - true) %.1f us; converged (|t_ns - true| < %.1f ms) after %.2f s\n",
+          r.frames, r.not_later, r.recv_jitter_ns / 1e3, kConvergedNs / 1e6, r.converge_s);
+      if (r.map_p99 > kCheckPtyP99Ns || r.not_later != 0) pass = false;
     }
   }
   if (check) {
     std::printf(
         "\n%s: p99 <= %.1f ms, drift error <= %.0f ppm, converged <= %.0f s on every "
-        "simulated link; pty p99 <= %.1f ms\n",
+        "simulated link; pty p99 <= %.1f ms; t_ns strictly increasing everywhere\n",
         pass ? "PASS" : "FAIL", kCheckP99Ns / 1e6, kCheckDriftPpm, kCheckConvergeS,
         kCheckPtyP99Ns / 1e6);
     return pass ? 0 : 1;
