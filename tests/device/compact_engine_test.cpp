@@ -130,6 +130,18 @@ void on_frame(gk_device *, const gk_frame *f, void *payload) {
   r.by_seq[f->sequence] = *f;
 }
 
+/// Streams the right glove of @p device into @p received until its finite stream has ended.
+void stream_to_end(gk::device::Device &device, Received &received) {
+  device.set_frame_callback(on_frame, &received);
+  device.start();
+  const gk::device::Link *link = device.link(GK_SIDE_RIGHT);
+  for (int i = 0; i < 3000 && link->link_state() != GK_LINK_STATE_ENDED; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(link->link_state(), GK_LINK_STATE_ENDED) << "the session did not end in 30 s";
+  device.stop();
+}
+
 /// Streams @p stream in compact mode through the engine until it ends.
 void run(std::unique_ptr<gk::transport::ByteStream> stream, Received &received, gk_stats &stats) {
   std::vector<std::unique_ptr<gk::transport::ByteStream>> streams;
@@ -139,13 +151,7 @@ void run(std::unique_ptr<gk::transport::ByteStream> stream, Received &received, 
   const gk::device::Link *link = device->link(GK_SIDE_RIGHT);
   ASSERT_NE(link, nullptr);
   EXPECT_TRUE(link->compact());
-  device->set_frame_callback(on_frame, &received);
-  device->start();
-  for (int i = 0; i < 3000 && link->link_state() != GK_LINK_STATE_ENDED; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  EXPECT_EQ(link->link_state(), GK_LINK_STATE_ENDED) << "the session did not end in 30 s";
-  device->stop();
+  stream_to_end(*device, received);
   stats.struct_size = sizeof stats;
   link->stats(stats);
 }
@@ -250,13 +256,7 @@ TEST(CompactEngine, RawModeAsksNothingAndDecodesRawFrames) {
   auto device = gk::device::Device::from_streams(std::move(streams), {}, false);
   EXPECT_FALSE(device->link(GK_SIDE_RIGHT)->compact());
   Received received;
-  device->set_frame_callback(on_frame, &received);
-  device->start();
-  for (int i = 0; i < 3000 && device->link(GK_SIDE_RIGHT)->link_state() != GK_LINK_STATE_ENDED;
-       ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  device->stop();
+  stream_to_end(*device, received);
   EXPECT_EQ(raw_seen, 20u);
   std::lock_guard lock(received.mutex);
   ASSERT_EQ(received.by_seq.size(), 20u);
@@ -295,13 +295,7 @@ RawRun run_raw(const RewritingStream::Edit &edit, std::uint32_t frames) {
   out.calibration_message = info.message;
   std::filesystem::remove_all(dir);
   Received received;
-  device->set_frame_callback(on_frame, &received);
-  device->start();
-  for (int i = 0; i < 3000 && device->link(GK_SIDE_RIGHT)->link_state() != GK_LINK_STATE_ENDED;
-       ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  device->stop();
+  stream_to_end(*device, received);
   std::lock_guard lock(received.mutex);
   out.frames = received.by_seq;
   return out;
