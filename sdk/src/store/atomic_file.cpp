@@ -13,8 +13,11 @@
 #include <fmt/format.h>
 #include <atomic>
 #include <cerrno>
+#include <cstdio>
 #include <system_error>
 #include <vector>
+
+#include "util/files.hpp"
 
 namespace gk::store {
 
@@ -53,20 +56,6 @@ class Fd {
  private:
   int fd_;
 };
-
-bool write_all(int fd, const char *data, std::size_t size, int &err) {
-  while (size > 0) {
-    const ssize_t n = ::write(fd, data, size);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      err = errno;
-      return false;
-    }
-    data += n;
-    size -= static_cast<std::size_t>(n);
-  }
-  return true;
-}
 
 bool fsync_retry(int fd, int &err) {
   while (::fsync(fd) != 0) {
@@ -109,36 +98,30 @@ void remove_stale_temporaries(const std::filesystem::path &dir, const std::strin
   for (const std::string &s : stale) ::unlink((dir / s).c_str());
 }
 
-// Copies @p from into a new file @p to (mode 0600) and fsyncs it: the backup where hard links are
-// not supported (FAT, some network file systems).
+StoreError store_error(const files::FileError &e) {
+  return StoreError{e.kind == files::FileErrorKind::NotFound   ? StoreErrorCode::NotFound
+                    : e.kind == files::FileErrorKind::TooLarge ? StoreErrorCode::Corrupt
+                                                               : StoreErrorCode::Io,
+                    e.message};
+}
+
+// Copies @p from into a new file @p to (mode 0600, through the one writer of util/files.hpp)
+// and fsyncs it: the backup where hard links are not supported (FAT, some network file systems).
 std::optional<StoreError> copy_file_synced(const std::filesystem::path &from,
                                            const std::filesystem::path &to) {
-  Fd in(::open(from.c_str(), O_RDONLY | O_CLOEXEC));
-  if (!in.ok()) return io_error(from, "cannot open for the backup copy", errno);
-  Fd out(::open(to.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600));
-  if (!out.ok()) return io_error(to, "cannot create the backup copy", errno);
+  files::InputFile in;
+  if (auto e = in.open(from)) return store_error(*e);
+  files::OutputFile out;
+  if (auto e = out.open(to, files::FileMode::Private)) return store_error(*e);
   char buffer[16384];
-  while (true) {
-    const ssize_t n = ::read(in.get(), buffer, sizeof buffer);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::unlink(to.c_str());
-      return io_error(from, "cannot read for the backup copy", err);
-    }
-    if (n == 0) break;
-    int err = 0;
-    if (!write_all(out.get(), buffer, static_cast<std::size_t>(n), err)) {
-      ::unlink(to.c_str());
-      return io_error(to, "cannot write the backup copy", err);
-    }
+  std::size_t n = 0;
+  while ((n = std::fread(buffer, 1, sizeof buffer, in.stream())) > 0) {
+    if (auto e = out.write(buffer, n)) return store_error(*e);
   }
-  int err = 0;
-  if (!fsync_retry(out.get(), err) || out.reset() != 0) {
-    if (err == 0) err = errno;
-    ::unlink(to.c_str());
-    return io_error(to, "cannot sync the backup copy", err);
+  if (std::ferror(in.stream()) != 0) {
+    return io_error(from, "cannot read for the backup copy", errno);
   }
+  if (auto e = out.install()) return store_error(*e);
   return std::nullopt;
 }
 
@@ -188,40 +171,28 @@ std::optional<StoreError> write_file_atomically(const std::filesystem::path &pat
   if (lock_directory(dir_fd.get())) remove_stale_temporaries(dir, name);
   reached(SaveStep::Locked);
 
-  const std::string pid = std::to_string(::getpid());
-  const std::filesystem::path tmp = dir / (name + ".tmp-" + pid);
-  Fd tmp_fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600));
-  if (!tmp_fd.ok()) return io_error(tmp, "cannot create the temporary file", errno);
+  // The one writer (util/files.hpp): "<name>.tmp-<random>", O_EXCL | O_NOFOLLOW, mode 0600.
+  files::OutputFile tmp;
+  if (auto e = tmp.open(path, files::FileMode::Private)) return store_error(*e);
   reached(SaveStep::TempCreated);
 
-  const auto fail_tmp = [&](std::string_view what, int err) {
-    tmp_fd.reset();
-    ::unlink(tmp.c_str());
-    return io_error(tmp, what, err);
-  };
-  int err = 0;
   const std::size_t half = contents.size() / 2;
-  if (!write_all(tmp_fd.get(), contents.data(), half, err)) {
-    return fail_tmp("cannot write the temporary file", err);
-  }
+  if (auto e = tmp.write(contents.substr(0, half))) return store_error(*e);
+  if (auto e = tmp.flush()) return store_error(*e);
   reached(SaveStep::TempPartWritten);
-  if (!write_all(tmp_fd.get(), contents.data() + half, contents.size() - half, err)) {
-    return fail_tmp("cannot write the temporary file", err);
-  }
+  if (auto e = tmp.write(contents.substr(half))) return store_error(*e);
+  if (auto e = tmp.flush()) return store_error(*e);
   reached(SaveStep::TempWritten);
-  if (!fsync_retry(tmp_fd.get(), err)) return fail_tmp("cannot sync the temporary file", err);
-  if (tmp_fd.reset() != 0) {
-    err = errno;
-    ::unlink(tmp.c_str());
-    return io_error(tmp, "cannot close the temporary file", err);
-  }
+  // fsync() and close(): the bytes are on disk before any name points at them.
+  if (auto e = tmp.finish()) return store_error(*e);
   reached(SaveStep::TempSynced);
 
+  const std::string pid = std::to_string(::getpid());
+  int err = 0;
   struct stat st {};
   if (::lstat(path.c_str(), &st) == 0) {
     struct stat target {};
     if (::stat(path.c_str(), &target) != 0 || !S_ISREG(target.st_mode)) {
-      ::unlink(tmp.c_str());
       return StoreError{
           StoreErrorCode::Io,
           fmt::format("{}: exists and is not a regular file; not replacing it", path.string())};
@@ -232,19 +203,14 @@ std::optional<StoreError> write_file_atomically(const std::filesystem::path &pat
       const int link_err = errno;
       if (link_err != EPERM && link_err != EXDEV && link_err != EMLINK && link_err != ENOTSUP &&
           link_err != ENOSYS) {
-        ::unlink(tmp.c_str());
         return io_error(bak_tmp, "cannot link the backup", link_err);
       }
-      if (auto e = copy_file_synced(path, bak_tmp)) {
-        ::unlink(tmp.c_str());
-        return e;
-      }
+      if (auto e = copy_file_synced(path, bak_tmp)) return e;
     }
     reached(SaveStep::BackupPrepared);
     if (::rename(bak_tmp.c_str(), bak.c_str()) != 0) {
       err = errno;
       ::unlink(bak_tmp.c_str());
-      ::unlink(tmp.c_str());
       return io_error(bak, "cannot rename the backup into place", err);
     }
     // rename() does nothing when both names are links to one file (a save killed right after
@@ -253,16 +219,10 @@ std::optional<StoreError> write_file_atomically(const std::filesystem::path &pat
     ::unlink(bak_tmp.c_str());
     reached(SaveStep::BackupInPlace);
   } else if (errno != ENOENT) {
-    err = errno;
-    ::unlink(tmp.c_str());
-    return io_error(path, "cannot inspect the current file", err);
+    return io_error(path, "cannot inspect the current file", errno);
   }
 
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    err = errno;
-    ::unlink(tmp.c_str());
-    return io_error(path, "cannot rename the temporary file into place", err);
-  }
+  if (auto e = tmp.install()) return store_error(*e);
   reached(SaveStep::MainReplaced);
   if (!fsync_retry(dir_fd.get(), err)) {
     // The new file is in place and whole; only its durability across a power cut is in doubt.
@@ -299,61 +259,15 @@ std::optional<StoreError> move_to_backup(const std::filesystem::path &path) {
 }
 
 ReadFileResult read_file(const std::filesystem::path &path, std::size_t max_bytes) {
+  // The one reader (util/files.hpp): opened without blocking and checked on the descriptor, so a
+  // FIFO as calibration file is refused at once instead of blocking every open of the glove.
   ReadFileResult result;
-  Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
-  if (!fd.ok()) {
-    const int err = errno;
-    if (err == ENOENT) {
-      result.error =
-          StoreError{StoreErrorCode::NotFound, fmt::format("{}: no such file", path.string())};
-    } else {
-      result.error = io_error(path, "cannot open", err);
-    }
+  files::ReadResult file = files::read_file(path, max_bytes, "calibration file");
+  if (file.error) {
+    result.error = store_error(*file.error);
     return result;
   }
-  struct stat st {};
-  if (::fstat(fd.get(), &st) != 0) {
-    result.error = io_error(path, "cannot stat", errno);
-    return result;
-  }
-  if (!S_ISREG(st.st_mode)) {
-    result.error =
-        StoreError{StoreErrorCode::Io, fmt::format("{}: not a regular file", path.string())};
-    return result;
-  }
-  if (static_cast<std::uint64_t>(st.st_size) > max_bytes) {
-    result.error = StoreError{
-        StoreErrorCode::Corrupt,
-        fmt::format("{}: file of {} bytes is larger than any calibration file ({} bytes)",
-                    path.string(), static_cast<std::uint64_t>(st.st_size), max_bytes)};
-    return result;
-  }
-  std::string contents;
-  contents.resize(static_cast<std::size_t>(st.st_size));
-  std::size_t got = 0;
-  while (true) {
-    if (got == contents.size()) {
-      // The file may have grown since fstat(); read on, within the limit.
-      if (contents.size() >= max_bytes + 1) break;
-      contents.resize(std::min(max_bytes + 1, contents.size() + 4096));
-    }
-    const ssize_t n = ::read(fd.get(), contents.data() + got, contents.size() - got);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      result.error = io_error(path, "cannot read", errno);
-      return result;
-    }
-    if (n == 0) break;
-    got += static_cast<std::size_t>(n);
-  }
-  contents.resize(got);
-  if (contents.size() > max_bytes) {
-    result.error = StoreError{StoreErrorCode::Corrupt,
-                              fmt::format("{}: file is larger than any calibration file ({} bytes)",
-                                          path.string(), max_bytes)};
-    return result;
-  }
-  result.contents = std::move(contents);
+  result.contents = std::move(file.contents);
   return result;
 }
 

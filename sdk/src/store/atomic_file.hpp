@@ -1,14 +1,15 @@
 // Crash-safe replacement of a small file (issue 6, "Bad input, nothing lost"): a process killed at
 // any instant of a save leaves the file either whole-old or whole-new, and the previous version
-// is kept as "<name>.bak". POSIX only (Linux and macOS); a Windows port needs ReplaceFileW and
-// FlushFileBuffers instead of link/rename/fsync.
+// is kept as "<name>.bak". atomic_file.cpp is the POSIX side, atomic_file_win32.cpp the Windows
+// port; both create, write, sync and rename the new file through util/files.hpp.
 //
 // The save sequence, each step reported to the fault hook just after it happened:
 //   1 DirectoryReady   the directory exists (missing components created with mode 0700)
 //   2 Locked           flock() on the directory, so that two saving processes take turns;
 //                      temporary files left by a killed saver are removed
-//   3 TempCreated      "<name>.tmp-<pid>" created (O_EXCL, mode 0600) in the same directory, so
-//                      the final rename never crosses a file system
+//   3 TempCreated      "<name>.tmp-<16 random hex digits>" created by the one writer of
+//                      util/files.hpp (O_EXCL | O_NOFOLLOW, mode 0600) in the same directory,
+//                      so the final rename never crosses a file system
 //   4 TempPartWritten  the first half of the bytes written
 //   5 TempWritten      all bytes written
 //   6 TempSynced       fsync() and close(): the bytes are on disk before any name points at them
@@ -73,7 +74,8 @@ struct ReadFileResult {
   std::optional<StoreError> error;      ///< NotFound, Io, or Corrupt when larger than max_bytes
 };
 
-/// Reads a whole regular file (opened read-only: nothing about the file changes).
+/// Reads a whole regular file through util/files.hpp (opened read-only and without blocking;
+/// a FIFO, device or directory is refused with an Io error, larger than @p max_bytes Corrupt).
 ReadFileResult read_file(const std::filesystem::path &path, std::size_t max_bytes);
 
 }  // namespace gk::store

@@ -25,11 +25,13 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <system_error>
 #include <utility>
 #include <vector>
 
+#include "util/files.hpp"
 #include "util/win32_error.hpp"
 
 namespace gk::store {
@@ -71,23 +73,11 @@ class Handle {
   HANDLE h_;
 };
 
-HANDLE create_new_file(const std::filesystem::path &path) {
-  return ::CreateFileW(path.c_str(), GENERIC_WRITE, 0, nullptr, CREATE_NEW, FILE_ATTRIBUTE_NORMAL,
-                       nullptr);
-}
-
-bool write_all(HANDLE h, const char *data, std::size_t size, DWORD &err) {
-  while (size > 0) {
-    const auto chunk = static_cast<DWORD>(std::min<std::size_t>(size, 1u << 20));
-    DWORD written = 0;
-    if (::WriteFile(h, data, chunk, &written, nullptr) == 0) {
-      err = ::GetLastError();
-      return false;
-    }
-    data += written;
-    size -= written;
-  }
-  return true;
+StoreError store_error(const files::FileError &e) {
+  return StoreError{e.kind == files::FileErrorKind::NotFound   ? StoreErrorCode::NotFound
+                    : e.kind == files::FileErrorKind::TooLarge ? StoreErrorCode::Corrupt
+                                                               : StoreErrorCode::Io,
+                    e.message};
 }
 
 std::filesystem::path parent_of(const std::filesystem::path &path) {
@@ -123,23 +113,24 @@ void remove_stale_temporaries(const std::filesystem::path &dir, const std::wstri
   for (const std::filesystem::path &s : stale) ::DeleteFileW(s.c_str());
 }
 
-// Copies @p from into a new file @p to and flushes it: the backup where hard links are not
-// supported (FAT, some network shares).
+// Copies @p from into a new file @p to (through the one writer of util/files.hpp) and flushes
+// it: the backup where hard links are not supported (FAT, some network shares).
 std::optional<StoreError> copy_file_synced(const std::filesystem::path &from,
                                            const std::filesystem::path &to) {
-  if (::CopyFileW(from.c_str(), to.c_str(), TRUE) == 0) {
-    const DWORD err = ::GetLastError();
-    ::DeleteFileW(to.c_str());
-    return io_error(to, "cannot copy the file for the backup", err);
+  files::InputFile in;
+  if (auto e = in.open(from)) return store_error(*e);
+  files::OutputFile out;
+  if (auto e = out.open(to, files::FileMode::Private)) return store_error(*e);
+  char buffer[16384];
+  std::size_t n = 0;
+  while ((n = std::fread(buffer, 1, sizeof buffer, in.stream())) > 0) {
+    if (auto e = out.write(buffer, n)) return store_error(*e);
   }
-  Handle out(::CreateFileW(to.c_str(), GENERIC_WRITE, 0, nullptr, OPEN_EXISTING,
-                           FILE_ATTRIBUTE_NORMAL, nullptr));
-  if (!out.ok() || ::FlushFileBuffers(out.get()) == 0 || !out.reset()) {
-    const DWORD err = ::GetLastError();
-    out.reset();
-    ::DeleteFileW(to.c_str());
-    return io_error(to, "cannot sync the backup copy", err);
+  if (std::ferror(in.stream()) != 0) {
+    return StoreError{StoreErrorCode::Io,
+                      fmt::format("{}: cannot read for the backup copy", from.string())};
   }
+  if (auto e = out.install()) return store_error(*e);
   return std::nullopt;
 }
 
@@ -195,42 +186,28 @@ std::optional<StoreError> write_file_atomically(const std::filesystem::path &pat
   if (lock.ok()) remove_stale_temporaries(dir, name);
   reached(SaveStep::Locked);
 
-  const std::wstring pid = std::to_wstring(::GetCurrentProcessId());
-  const std::filesystem::path tmp = dir / (name + L".tmp-" + pid);
-  Handle tmp_file(create_new_file(tmp));
-  if (!tmp_file.ok()) return io_error(tmp, "cannot create the temporary file", ::GetLastError());
+  // The one writer (util/files.hpp): "<name>.tmp-<random>", CREATE_NEW.
+  files::OutputFile tmp;
+  if (auto e = tmp.open(path, files::FileMode::Private)) return store_error(*e);
   reached(SaveStep::TempCreated);
 
-  const auto fail_tmp = [&](std::string_view what, DWORD err) {
-    tmp_file.reset();
-    ::DeleteFileW(tmp.c_str());
-    return io_error(tmp, what, err);
-  };
-  DWORD err = 0;
   const std::size_t half = contents.size() / 2;
-  if (!write_all(tmp_file.get(), contents.data(), half, err)) {
-    return fail_tmp("cannot write the temporary file", err);
-  }
+  if (auto e = tmp.write(contents.substr(0, half))) return store_error(*e);
+  if (auto e = tmp.flush()) return store_error(*e);
   reached(SaveStep::TempPartWritten);
-  if (!write_all(tmp_file.get(), contents.data() + half, contents.size() - half, err)) {
-    return fail_tmp("cannot write the temporary file", err);
-  }
+  if (auto e = tmp.write(contents.substr(half))) return store_error(*e);
+  if (auto e = tmp.flush()) return store_error(*e);
   reached(SaveStep::TempWritten);
-  if (::FlushFileBuffers(tmp_file.get()) == 0) {
-    return fail_tmp("cannot sync the temporary file", ::GetLastError());
-  }
-  if (!tmp_file.reset()) {
-    err = ::GetLastError();
-    ::DeleteFileW(tmp.c_str());
-    return io_error(tmp, "cannot close the temporary file", err);
-  }
+  // FlushFileBuffers() and close: the bytes are on disk before any name points at them.
+  if (auto e = tmp.finish()) return store_error(*e);
   reached(SaveStep::TempSynced);
 
+  const std::wstring pid = std::to_wstring(::GetCurrentProcessId());
+  DWORD err = 0;
   const DWORD attributes = ::GetFileAttributesW(path.c_str());
   const DWORD inspect_err = attributes == INVALID_FILE_ATTRIBUTES ? ::GetLastError() : 0;
   if (attributes != INVALID_FILE_ATTRIBUTES) {
     if ((attributes & (FILE_ATTRIBUTE_DIRECTORY | FILE_ATTRIBUTE_DEVICE)) != 0) {
-      ::DeleteFileW(tmp.c_str());
       return StoreError{
           StoreErrorCode::Io,
           fmt::format("{}: exists and is not a regular file; not replacing it", path.string())};
@@ -241,34 +218,25 @@ std::optional<StoreError> write_file_atomically(const std::filesystem::path &pat
       const DWORD link_err = ::GetLastError();
       if (link_err != ERROR_NOT_SUPPORTED && link_err != ERROR_INVALID_FUNCTION &&
           link_err != ERROR_NOT_SAME_DEVICE && link_err != ERROR_TOO_MANY_LINKS) {
-        ::DeleteFileW(tmp.c_str());
         return io_error(bak_tmp, "cannot link the backup", link_err);
       }
-      if (auto e = copy_file_synced(path, bak_tmp)) {
-        ::DeleteFileW(tmp.c_str());
-        return e;
-      }
+      if (auto e = copy_file_synced(path, bak_tmp)) return e;
     }
     reached(SaveStep::BackupPrepared);
     if (!move_replacing(bak_tmp, bak)) {
       err = ::GetLastError();
       ::DeleteFileW(bak_tmp.c_str());
-      ::DeleteFileW(tmp.c_str());
       return io_error(bak, "cannot rename the backup into place", err);
     }
     // Already gone after the rename; left only if a saver was killed between two steps.
     ::DeleteFileW(bak_tmp.c_str());
     reached(SaveStep::BackupInPlace);
   } else if (!is_not_found(inspect_err)) {
-    ::DeleteFileW(tmp.c_str());
     return io_error(path, "cannot inspect the current file", inspect_err);
   }
 
-  if (!move_replacing(tmp, path)) {
-    err = ::GetLastError();
-    ::DeleteFileW(tmp.c_str());
-    return io_error(path, "cannot rename the temporary file into place", err);
-  }
+  // MoveFileExW(MOVEFILE_REPLACE_EXISTING | MOVEFILE_WRITE_THROUGH), as for the backup.
+  if (auto e = tmp.install()) return store_error(*e);
   reached(SaveStep::MainReplaced);
   // MOVEFILE_WRITE_THROUGH returned after the renames reached the disk: nothing is left to sync.
   reached(SaveStep::DirectorySynced);
@@ -300,70 +268,14 @@ std::optional<StoreError> move_to_backup(const std::filesystem::path &path) {
 }
 
 ReadFileResult read_file(const std::filesystem::path &path, std::size_t max_bytes) {
+  // The one reader (util/files.hpp): shares delete access, so our readers never block a save.
   ReadFileResult result;
-  Handle file(::CreateFileW(path.c_str(), GENERIC_READ,
-                            FILE_SHARE_READ | FILE_SHARE_WRITE | FILE_SHARE_DELETE, nullptr,
-                            OPEN_EXISTING, FILE_ATTRIBUTE_NORMAL, nullptr));
-  if (!file.ok()) {
-    const DWORD err = ::GetLastError();
-    const DWORD attributes = ::GetFileAttributesW(path.c_str());
-    if (is_not_found(err)) {
-      result.error =
-          StoreError{StoreErrorCode::NotFound, fmt::format("{}: no such file", path.string())};
-    } else if (attributes != INVALID_FILE_ATTRIBUTES &&
-               (attributes & FILE_ATTRIBUTE_DIRECTORY) != 0) {
-      // CreateFileW refuses a directory with "access denied"; say what it is instead.
-      result.error =
-          StoreError{StoreErrorCode::Io, fmt::format("{}: not a regular file", path.string())};
-    } else {
-      result.error = io_error(path, "cannot open", err);
-    }
+  files::ReadResult file = files::read_file(path, max_bytes, "calibration file");
+  if (file.error) {
+    result.error = store_error(*file.error);
     return result;
   }
-  if (::GetFileType(file.get()) != FILE_TYPE_DISK) {
-    result.error =
-        StoreError{StoreErrorCode::Io, fmt::format("{}: not a regular file", path.string())};
-    return result;
-  }
-  LARGE_INTEGER size{};
-  if (::GetFileSizeEx(file.get(), &size) == 0) {
-    result.error = io_error(path, "cannot stat", ::GetLastError());
-    return result;
-  }
-  const auto size_bytes = static_cast<std::uint64_t>(size.QuadPart);
-  if (size_bytes > max_bytes) {
-    result.error = StoreError{
-        StoreErrorCode::Corrupt,
-        fmt::format("{}: file of {} bytes is larger than any calibration file ({} bytes)",
-                    path.string(), size_bytes, max_bytes)};
-    return result;
-  }
-  std::string contents;
-  contents.resize(static_cast<std::size_t>(size_bytes));
-  std::size_t got = 0;
-  while (true) {
-    if (got == contents.size()) {
-      // The file may have grown since GetFileSizeEx(); read on, within the limit.
-      if (contents.size() >= max_bytes + 1) break;
-      contents.resize(std::min(max_bytes + 1, contents.size() + 4096));
-    }
-    const auto chunk = static_cast<DWORD>(std::min<std::size_t>(contents.size() - got, 1u << 20));
-    DWORD n = 0;
-    if (::ReadFile(file.get(), contents.data() + got, chunk, &n, nullptr) == 0) {
-      result.error = io_error(path, "cannot read", ::GetLastError());
-      return result;
-    }
-    if (n == 0) break;
-    got += n;
-  }
-  contents.resize(got);
-  if (contents.size() > max_bytes) {
-    result.error = StoreError{StoreErrorCode::Corrupt,
-                              fmt::format("{}: file is larger than any calibration file ({} bytes)",
-                                          path.string(), max_bytes)};
-    return result;
-  }
-  result.contents = std::move(contents);
+  result.contents = std::move(file.contents);
   return result;
 }
 
