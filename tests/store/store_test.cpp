@@ -11,6 +11,7 @@
 #include "store/atomic_file.hpp"
 #include "store/calibration_store.hpp"
 #include "store/test_records.hpp"
+#include "support/scratch_files.hpp"
 
 namespace gk::store {
 namespace {
@@ -188,6 +189,40 @@ TEST(StoreCalibrationStore, SystemCallFailureCarriesErrnoTextAndPath) {
       e->message.find(too_long.string() + ": cannot create the directory: File name too long"),
       std::string::npos)
       << e->message;
+}
+
+// Issue 18 item 5: a FIFO as calibration file blocked every open of that glove (read_file()
+// opened it before its S_ISREG check). Now refused at once, as Io, naming the file and its kind.
+TEST(StoreCalibrationStore, FifoAsCalibrationFileIsRefusedWithoutBlocking) {
+  test::ScratchDir dir;
+  const CalibrationStore store(dir.path());
+  ASSERT_FALSE(ensure_directory(dir.path()));
+  const std::filesystem::path fifo = gk::test::make_fifo(store.path_for(kTestSerial, Side::Left));
+  LoadResult r;
+  ASSERT_TRUE(gk::test::finishes_within(fifo, [&] { r = store.load(kTestSerial, Side::Left); }))
+      << "load blocked on the FIFO";
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error->code, StoreErrorCode::Io);
+  EXPECT_NE(r.error->message.find(fifo.string() + ": is a FIFO"), std::string::npos)
+      << r.error->message;
+}
+
+// A save never writes through a name planted next to the file: "<name>.tmp-<pid>" was
+// predictable; the temporary name is now random and created with O_EXCL | O_NOFOLLOW.
+TEST(StoreCalibrationStore, SaveIgnoresPlantedTemporaryNames) {
+  test::ScratchDir dir;
+  const CalibrationStore store(dir.path());
+  ASSERT_FALSE(ensure_directory(dir.path()));
+  const std::filesystem::path path = store.path_for(kTestSerial, Side::Left);
+  const std::filesystem::path victim = dir.path() / "victim";
+  std::ofstream(victim) << "precious";
+  std::filesystem::create_symlink(victim, path.string() + ".tmp");
+  const CalibrationRecord rec = make_record(5, kTestSerial, Side::Left);
+  ASSERT_FALSE(store.save(rec));
+  EXPECT_EQ(read_bytes(victim), "precious");
+  struct stat st {};
+  ASSERT_EQ(::stat(path.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
 }
 
 }  // namespace

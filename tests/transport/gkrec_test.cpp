@@ -2,10 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <memory>
 #include <mutex>
 #include <random>
 #include <thread>
 
+#include "support/scratch_files.hpp"
 #include "support/synthetic_recording.hpp"
 #include "transport/replay_stream.hpp"
 
@@ -156,6 +159,58 @@ TEST(ReplayTurns, LinksTakeTurnsInFileOrder) {
   // Not due yet: record 2 of link 0 is out of turn before records 0 and 1 of an open link 1.
   gk::transport::ReplayTurns waiting({1, 0});
   EXPECT_FALSE(waiting.acquire(0, 1, std::chrono::milliseconds(20)));
+}
+
+// Issue 18 item 5: a FIFO as recording (replay://FIFO, glovekit export FIFO) blocked in fopen()
+// forever. The reader now refuses it at once, naming the file and what it is.
+TEST(Gkrec, FifoAndDevicesAreRefusedWithoutBlocking) {
+  gk::test::ScratchDir dir("gkrec_fifo");
+  const auto fifo = gk::test::make_fifo(dir / "take.gkrec");
+  GkrecReader reader;
+  GkrecError error;
+  bool opened = true;
+  ASSERT_TRUE(gk::test::finishes_within(fifo, [&] { opened = reader.open(fifo, error); }))
+      << "GkrecReader::open blocked on a FIFO";
+  EXPECT_FALSE(opened);
+  EXPECT_NE(error.message.find("is a FIFO (named pipe), not a regular file"), std::string::npos)
+      << error.message;
+  GkrecReader zero;
+  EXPECT_FALSE(zero.open("/dev/zero", error));
+  EXPECT_NE(error.message.find("/dev/zero: is a character device"), std::string::npos)
+      << error.message;
+  GkrecReader directory;
+  EXPECT_FALSE(directory.open(dir.path().string(), error));
+  EXPECT_NE(error.message.find("is a directory"), std::string::npos) << error.message;
+  std::unique_ptr<gk::transport::ReplayStream> stream;
+  ASSERT_TRUE(gk::test::finishes_within(fifo, [&] {
+    stream = gk::transport::ReplayStream::open(fifo.string(), 0, false, 0, error);
+  })) << "replay:// blocked on a FIFO";
+  EXPECT_EQ(stream, nullptr);
+  EXPECT_NE(error.message.find("is a FIFO"), std::string::npos) << error.message;
+}
+
+// The recording is written to a new temporary name and renamed into place by close(): a symlink
+// planted at "<path>.tmp" is never followed, and the file appears whole.
+TEST(Gkrec, WriterUsesTheOneWriter) {
+  gk::test::ScratchDir dir("gkrec_writer");
+  const auto path = (dir / "take.gkrec").string();
+  const auto victim = dir / "victim";
+  gk::test::write_file(victim.string(), {'v'});
+  std::filesystem::create_symlink(victim, path + ".tmp");
+  gk::transport::GkrecHeader header;
+  header.links.push_back({"test://glove", {}});
+  gk::transport::GkrecWriter writer;
+  std::string error;
+  ASSERT_TRUE(writer.open(path, header, error)) << error;
+  const auto bytes = gk::test::encode_raw(gk::test::make_raw(1));
+  ASSERT_TRUE(writer.write(0, 1, bytes));
+  EXPECT_FALSE(std::filesystem::exists(path)) << "in place only once closed";
+  ASSERT_TRUE(writer.close()) << writer.error();
+  EXPECT_EQ(gk::test::read_file(victim.string()), std::vector<std::uint8_t>{'v'});
+  GkrecReader reader;
+  GkrecError read_error;
+  ASSERT_TRUE(reader.open(path, read_error)) << read_error.message;
+  EXPECT_EQ(reader.record_count(), 1u);
 }
 
 }  // namespace

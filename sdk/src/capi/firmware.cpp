@@ -1,14 +1,9 @@
 // The firmware entry points (glovekit/firmware.h): keys, .gkfw images, .dfu files and the update
 // itself, over the update stage (sdk/src/update).
 #include <glovekit/firmware.h>
-#include <sys/stat.h>
-
-#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
 
@@ -17,6 +12,7 @@
 #include "update/gkfw.hpp"
 #include "update/libusb_dfu.hpp"
 #include "update/updater.hpp"
+#include "util/files.hpp"
 
 namespace {
 
@@ -26,41 +22,48 @@ using gk::capi::failf;
 using gk::capi::guard;
 using gk::util::raise;
 
-std::vector<std::uint8_t> read_file(const char *path, const char *what) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) {
-    raise(GK_ERROR_NOT_FOUND, "{} '{}' does not exist", what, path);
+// The largest legal size of each file read here: what a read is capped at (util/files.hpp).
+// A key file is one text line of about 150 bytes; a payload fills at most the image area; an
+// image is its header, that payload and the signature.
+constexpr std::size_t kMaxKeyFileBytes = 4096;
+constexpr std::size_t kMaxPayloadBytes = up::kImageAreaEnd - up::kImageAreaStart;
+constexpr std::size_t kMaxImageFileBytes = up::kHeaderSize + kMaxPayloadBytes + up::kSignatureSize;
+
+/// The whole regular file @p path through the one reader: a FIFO, device or directory is
+/// refused without blocking, and nothing above @p max_bytes is read.
+std::vector<std::uint8_t> read_file(const char *path, const char *what,
+                                    std::size_t max_bytes = kMaxImageFileBytes) {
+  gk::files::ReadResult r = gk::files::read_file(path, max_bytes, what);
+  if (r.error) {
+    switch (r.error->kind) {
+      case gk::files::FileErrorKind::NotFound:
+        raise(GK_ERROR_NOT_FOUND, "{} '{}' does not exist", what, path);
+      case gk::files::FileErrorKind::NotRegular:
+        raise(GK_ERROR_INVALID_ARGUMENT, "{} {}", what, r.error->message);
+      case gk::files::FileErrorKind::TooLarge:
+        raise(GK_ERROR_CORRUPT_DATA, "{} {}", what, r.error->message);
+      case gk::files::FileErrorKind::Io:
+        break;
+    }
+    raise(GK_ERROR_IO, "{} {}", what, r.error->message);
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) raise(GK_ERROR_IO, "{} '{}' cannot be opened: {}", what, path, std::strerror(errno));
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                  std::istreambuf_iterator<char>());
-  if (in.bad()) raise(GK_ERROR_IO, "{} '{}' cannot be read", what, path);
-  return bytes;
+  return std::vector<std::uint8_t>(r.contents->begin(), r.contents->end());
 }
 
-/// Writes through a temporary file and a rename, so that @p path is whole or untouched.
+/// Writes through the one writer (util/files.hpp): a new temporary file with an unpredictable
+/// name (O_EXCL, O_NOFOLLOW), mode 0600 when @p secret, fsync, rename: @p path is whole or
+/// untouched, and a name planted next to it is never opened.
 void write_file(const char *path, const void *data, std::size_t size, bool secret) {
-  const std::string tmp = std::string(path) + ".tmp";
-  {
-    std::FILE *f = std::fopen(tmp.c_str(), "wb");
-    if (f == nullptr) raise(GK_ERROR_IO, "'{}' cannot be written: {}", path, std::strerror(errno));
-    if (secret) ::chmod(tmp.c_str(), 0600);
-    const bool ok = std::fwrite(data, 1, size, f) == size;
-    if (std::fclose(f) != 0 || !ok) {
-      std::remove(tmp.c_str());
-      raise(GK_ERROR_IO, "'{}' cannot be written: {}", path, std::strerror(errno));
-    }
-  }
-  if (std::rename(tmp.c_str(), path) != 0) {
-    std::remove(tmp.c_str());
-    raise(GK_ERROR_IO, "'{}' cannot be written: {}", path, std::strerror(errno));
+  if (auto e = gk::files::write_file(
+          path, std::string_view(static_cast<const char *>(data), size),
+          secret ? gk::files::FileMode::Private : gk::files::FileMode::Shared)) {
+    raise(GK_ERROR_IO, "'{}' cannot be written: {}", path, e->message);
   }
 }
 
 up::PublicKey load_public_key(const char *path) {
   if (path == nullptr) return up::vendor_public_key();
-  const std::vector<std::uint8_t> bytes = read_file(path, "public key");
+  const std::vector<std::uint8_t> bytes = read_file(path, "public key", kMaxKeyFileBytes);
   up::PublicKey key{};
   std::string why;
   if (!up::parse_public_key(std::string(bytes.begin(), bytes.end()), key, why)) {
@@ -163,14 +166,16 @@ GK_API gk_result gk_firmware_pack(const char *out_path, const char *bin_path,
     if (out_path == nullptr || bin_path == nullptr || secret_key_path == nullptr) {
       return fail(GK_ERROR_INVALID_ARGUMENT, "gk_firmware_pack: a path is NULL");
     }
-    const std::vector<std::uint8_t> key_bytes = read_file(secret_key_path, "secret key");
+    const std::vector<std::uint8_t> key_bytes =
+        read_file(secret_key_path, "secret key", kMaxKeyFileBytes);
     up::SecretKey secret{};
     std::string why;
     if (!up::parse_secret_key(std::string(key_bytes.begin(), key_bytes.end()), secret, why)) {
       return failf(GK_ERROR_CORRUPT_DATA, "gk_firmware_pack: secret key '{}': {}", secret_key_path,
                    why);
     }
-    const std::vector<std::uint8_t> payload = read_file(bin_path, "firmware binary");
+    const std::vector<std::uint8_t> payload =
+        read_file(bin_path, "firmware binary", kMaxPayloadBytes);
     const std::vector<std::uint8_t> image =
         up::pack(payload, firmware_version, hardware_id, load_address, secret);
     write_file(out_path, image.data(), image.size(), false);

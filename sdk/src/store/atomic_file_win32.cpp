@@ -89,6 +89,7 @@ std::filesystem::path parent_of(const std::filesystem::path &path) {
 // when the file system refuses the lock file or the lock (then savers are not serialised, and
 // stale temporary files are left alone since another saver may own them).
 Handle lock_directory(const std::filesystem::path &dir) {
+  // files-check: allow (a lock file: created empty, never written)
   Handle lock(::CreateFileW((dir / ".glovekit.lock").c_str(), GENERIC_READ | GENERIC_WRITE,
                             FILE_SHARE_READ | FILE_SHARE_WRITE | FILE_SHARE_DELETE, nullptr,
                             OPEN_ALWAYS, FILE_ATTRIBUTE_NORMAL, nullptr));

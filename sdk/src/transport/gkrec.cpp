@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <cerrno>
 #include <cstring>
 
 #include "protocol/gk_protocol.h"
@@ -64,18 +63,16 @@ bool GkrecWriter::open(const std::string &path, const GkrecHeader &header, std::
   put_u32(crc, gk_proto_crc32c(0, bytes.data(), bytes.size()));
   bytes.insert(bytes.end(), crc, crc + 4);
 
-  file_ = std::fopen(path.c_str(), "wb");
-  if (file_ == nullptr) {
-    error = fmt::format("cannot create {}: {}", path, std::strerror(errno));
+  if (auto e = file_.open(path, files::FileMode::Shared)) {
+    error = fmt::format("cannot create {}: {}", path, e->message);
     return false;
   }
   path_ = path;
   failed_ = false;
   error_.clear();
-  if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size()) {
-    error = fmt::format("cannot write {}: {}", path, std::strerror(errno));
-    std::fclose(file_);
-    file_ = nullptr;
+  if (auto e = file_.write(bytes.data(), bytes.size())) {
+    error = fmt::format("cannot write {}: {}", path, e->message);
+    file_.discard();
     return false;
   }
   bytes_written_ = bytes.size();
@@ -84,7 +81,7 @@ bool GkrecWriter::open(const std::string &path, const GkrecHeader &header, std::
 
 bool GkrecWriter::write(std::uint8_t link, std::int64_t host_ns,
                         std::span<const std::uint8_t> bytes) {
-  if (file_ == nullptr || failed_) return false;
+  if (!file_.is_open() || failed_) return false;
   while (!bytes.empty()) {
     const std::size_t n = std::min<std::size_t>(bytes.size(), 0xFFFF);
     std::uint8_t head[kGkrecRecordHeaderBytes];
@@ -96,10 +93,11 @@ bool GkrecWriter::write(std::uint8_t link, std::int64_t host_ns,
     std::uint32_t crc = gk_proto_crc32c(0, head, 12);
     crc = gk_proto_crc32c(crc, bytes.data(), n);
     put_u32(head + 12, crc);
-    if (std::fwrite(head, 1, sizeof head, file_) != sizeof head ||
-        std::fwrite(bytes.data(), 1, n, file_) != n) {
+    std::optional<files::FileError> e = file_.write(head, sizeof head);
+    if (!e) e = file_.write(bytes.data(), n);
+    if (e) {
       failed_ = true;
-      error_ = fmt::format("cannot write {}: {}", path_, std::strerror(errno));
+      error_ = fmt::format("cannot write {}: {}", path_, e->message);
       return false;
     }
     bytes_written_ += sizeof head + n;
@@ -109,30 +107,33 @@ bool GkrecWriter::write(std::uint8_t link, std::int64_t host_ns,
 }
 
 bool GkrecWriter::close() {
-  if (file_ == nullptr) return !failed_;
-  if (std::fflush(file_) != 0 && !failed_) {
-    failed_ = true;
-    error_ = fmt::format("cannot write {}: {}", path_, std::strerror(errno));
+  if (!file_.is_open()) return !failed_;
+  // A recording whose write failed (a full disk) is not put in place, and not thrown away: its
+  // records up to the failure are kept under the temporary name, which the error gives.
+  if (!failed_) {
+    if (auto e = file_.commit()) {
+      failed_ = true;
+      error_ = fmt::format("cannot write {}: {}", path_, e->message);
+    }
   }
-  if (std::fclose(file_) != 0 && !failed_) {
-    failed_ = true;
-    error_ = fmt::format("cannot close {}: {}", path_, std::strerror(errno));
+  if (failed_ && file_.is_open()) {
+    const std::filesystem::path kept = file_.release();
+    if (!kept.empty()) error_ += fmt::format(" (what was recorded is kept in {})", kept.string());
   }
-  file_ = nullptr;
   return !failed_;
 }
 
-GkrecReader::~GkrecReader() {
-  if (file_ != nullptr) std::fclose(file_);
-}
+GkrecReader::~GkrecReader() = default;
 
 bool GkrecReader::open(const std::string &path, GkrecError &error) {
   path_ = path;
-  file_ = std::fopen(path.c_str(), "rb");
-  if (file_ == nullptr) {
-    error = {fmt::format("cannot open {}: {}", path, std::strerror(errno)), 0};
+  // The one reader (util/files.hpp): a FIFO as recording is refused at once, not blocked on.
+  file_ = nullptr;
+  if (auto e = input_.open(path)) {
+    error = {fmt::format("cannot open {}", e->message), 0};
     return false;
   }
+  file_ = input_.stream();
   auto fail = [&](std::uint64_t at, const std::string &what) {
     error = {fmt::format("{}: byte offset {}: {}", path, at, what), at};
     return false;

@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "util/files.hpp"
+
 namespace gk::transport {
 
 inline constexpr char kGkrecMagic[8] = {'G', 'K', 'R', 'E', 'C', '\r', '\n', '\x1a'};
@@ -49,18 +51,21 @@ class GkrecWriter {
   GkrecWriter(const GkrecWriter &) = delete;
   GkrecWriter &operator=(const GkrecWriter &) = delete;
 
-  /// Creates @p path (replacing it) and writes the header. Returns false with @p error set.
+  /// Starts a recording that replaces @p path when close() succeeds: the bytes go to a new
+  /// temporary file next to it ("<path>.tmp-<random>", util/files.hpp), renamed onto @p path by
+  /// close(). Writes the header. Returns false with @p error set.
   bool open(const std::string &path, const GkrecHeader &header, std::string &error);
   /// Appends one chunk of wire bytes (split into records of at most 65535 bytes). No allocation.
   bool write(std::uint8_t link, std::int64_t host_ns, std::span<const std::uint8_t> bytes);
-  /// Flushes and closes; false if any write failed (error() says why).
+  /// Flushes, syncs and renames the file into place; false if any write failed (error() says
+  /// why; the temporary file is then removed and @p path left as it was).
   bool close();
-  bool is_open() const { return file_ != nullptr; }
+  bool is_open() const { return file_.is_open(); }
   const std::string &error() const { return error_; }
   std::uint64_t bytes_written() const { return bytes_written_; }
 
  private:
-  std::FILE *file_ = nullptr;
+  files::OutputFile file_;
   std::string path_;
   std::string error_;
   std::uint64_t bytes_written_ = 0;
@@ -81,7 +86,8 @@ class GkrecReader {
   GkrecReader(const GkrecReader &) = delete;
   GkrecReader &operator=(const GkrecReader &) = delete;
 
-  /// Opens @p path, reads and checks the header, then scans every record once (CRC and bounds),
+  /// Opens @p path (a regular file: a FIFO, device or directory is refused without blocking),
+  /// reads and checks the header, then scans every record once (CRC and bounds),
   /// so that a truncated or corrupt file is refused here, with the offset of the first bad byte.
   bool open(const std::string &path, GkrecError &error);
   const GkrecHeader &header() const { return header_; }
@@ -95,7 +101,8 @@ class GkrecReader {
 
  private:
   bool read_record(Record &record, bool keep_data);
-  std::FILE *file_ = nullptr;
+  files::InputFile input_;
+  std::FILE *file_ = nullptr;  // input_'s stream
   std::string path_;
   GkrecHeader header_;
   std::uint64_t data_start_ = 0;

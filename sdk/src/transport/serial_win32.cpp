@@ -102,6 +102,7 @@ std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
                                                  const SerialOptions &options) {
   serial_detail::check_options(path, options, "serial://COM3?baud=115200 (the port's COM name)");
   // No sharing (dwShareMode 0): a COM port has one owner; a second opener gets ACCESS_DENIED.
+  // files-check: allow (a COM port, not a file)
   HandleGuard port(::CreateFileW(device_name(path).c_str(), GENERIC_READ | GENERIC_WRITE, 0,
                                  nullptr, OPEN_EXISTING, FILE_FLAG_OVERLAPPED, nullptr));
   if (port.get() == INVALID_HANDLE_VALUE) {

@@ -15,8 +15,9 @@ namespace detail {
 
 FileError make_error(FileErrorKind kind, const std::filesystem::path &path, std::string_view what,
                      std::string_view system_text) {
-  if (system_text.empty()) return FileError{kind, fmt::format("{}: {}", path.string(), what)};
-  return FileError{kind, fmt::format("{}: {}: {}", path.string(), what, system_text)};
+  std::string reason =
+      system_text.empty() ? std::string(what) : fmt::format("{}: {}", what, system_text);
+  return FileError{kind, fmt::format("{}: {}", path.string(), reason), reason};
 }
 
 std::string random_suffix() {
@@ -72,6 +73,7 @@ std::optional<FileError> OutputFile::open(const std::filesystem::path &target, F
   finished_ = false;
   bytes_written_ = 0;
   buffer_.clear();
+  buffer_.reserve(kBufferBytes);  // write() then appends without allocating
   return detail::create_temp(target, mode, handle_, temp_);
 }
 
@@ -119,6 +121,7 @@ std::optional<FileError> OutputFile::commit() {
   if (auto e = install()) return e;
   if (auto e = sync_directory(parent_of(target_))) {
     e->message += " (the file was written and renamed into place)";
+    e->reason += " (the file was written and renamed into place)";
     return e;
   }
   return std::nullopt;
@@ -130,6 +133,16 @@ void OutputFile::discard() {
   temp_.clear();
   buffer_.clear();
   finished_ = false;
+}
+
+std::filesystem::path OutputFile::release() {
+  if (handle_ != kNoHandle) {
+    flush();  // what can still be written; a failure here is the failure being reported
+    detail::close_handle(handle_);
+  }
+  buffer_.clear();
+  finished_ = false;
+  return std::exchange(temp_, std::filesystem::path());
 }
 
 std::optional<FileError> write_file(const std::filesystem::path &path, std::string_view contents,

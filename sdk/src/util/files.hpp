@@ -37,9 +37,11 @@ enum class FileErrorKind {
 
 struct FileError {
   FileErrorKind kind = FileErrorKind::Io;
-  /// "<path>: <what happened>", with the system's text where there is one. Never bytes of the
-  /// file.
+  /// "<path>: <reason>". Never bytes of the file.
   std::string message;
+  /// What happened, without the path ("is a FIFO (named pipe), not a regular file"), with the
+  /// system's text where there is one.
+  std::string reason;
 };
 
 /// Access of a file this module creates.
@@ -116,6 +118,9 @@ class OutputFile {
   std::optional<FileError> commit();
   /// Closes and removes the temporary file (the target stays as it was).
   void discard();
+  /// Flushes and closes the temporary file and leaves it where it is, under its temporary name
+  /// (returned): for a part worth keeping after a failed write (a recording cut by a full disk).
+  std::filesystem::path release();
 
   const std::filesystem::path &target() const { return target_; }
   const std::filesystem::path &temp_path() const { return temp_; }
