@@ -4,14 +4,17 @@
 // Data flow: an input becomes a PoseSequence (per side, poses in time order; read from a pose CSV
 // or solved by the engine from a .gkrec recording or a raw IMU CSV), then the sides are picked,
 // put on one time grid when needed, and given to the writer. The output goes to a temporary file
-// renamed over PATH at the end, so a failed export leaves no partial file.
+// renamed over PATH at the end (util/files.hpp), so a failed export leaves no partial file.
+//
+// Bounds (docs/cli.md "export"): a pose CSV input is read up to pose_csv::kMaxFileBytes, --rate is
+// 0.1..kMaxRateHz, and a resampled export holds at most kMaxResampledFrames frames per side (every
+// pose is held in memory: the BVH writer fits its skeleton over all frames before the first line).
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -22,11 +25,21 @@
 #include "common/bvh.hpp"
 #include "common/pose_csv.hpp"
 #include "common/raw_imu_csv.hpp"
+#include "util/files.hpp"
 
 namespace gk::cli {
 namespace {
 
 using pose_csv::SidePose;
+
+/// The highest --rate, Hz: ten times the glove's fastest frame rate, more than any animation
+/// tool plays.
+constexpr double kMaxRateHz = 1000.0;
+/// The most frames per side a resampled export makes (about 1.8 KB each in memory): 33 minutes at
+/// 100 Hz.
+constexpr std::size_t kMaxResampledFrames = 200000;
+/// Positions farther than this from the body origin are no pose (a body is about 2 m tall).
+constexpr double kMaxPositionM = 100.0;
 
 struct ExportOptions {
   std::string input, format, out;
@@ -34,6 +47,7 @@ struct ExportOptions {
   double rate_hz = 0;  // 0: the input's rate
   std::string units = "m";
   bool units_given = false;
+  bool rate_given = false;
 };
 
 [[noreturn]] void bad_input(const std::string &what) {
@@ -46,8 +60,22 @@ struct PoseSequence {
   std::array<std::vector<SidePose>, 2> sides;
   std::vector<gk_side> order;  ///< the side of each pose, in arrival (file) order
 
-  /// Appends one solved or read pose; time must increase per side.
+  /// Appends one solved or read pose; time must increase per side, positions must be finite and
+  /// within kMaxPositionM of the body origin.
   void add(const SidePose &pose) {
+    for (std::size_t j = 0; j < pose.joints.size(); ++j) {
+      const auto &joint = pose.joints[j];
+      if (!joint.present) continue;
+      for (double x : joint.p_body_m) {
+        if (!(std::fabs(x) <= kMaxPositionM)) {
+          bad_input(
+              fmt::format("{}: {} {} at t_s={:.6f}: position not within {:g} m of the body "
+                          "origin (not finite or not a pose)",
+                          source, csv::side_name(pose.side),
+                          gk_joint_name(static_cast<gk_joint>(j)), pose.t_s, kMaxPositionM));
+        }
+      }
+    }
     auto &v = sides[static_cast<std::size_t>(pose.side)];
     if (!v.empty() && !(pose.t_s > v.back().t_s)) {
       bad_input(fmt::format("{}: {} poses out of time order at t_s={:.6f}", source,
@@ -58,13 +86,17 @@ struct PoseSequence {
   }
 };
 
+/// The whole pose or raw IMU CSV through the one reader: a FIFO, device or directory is refused
+/// without blocking, nothing above pose_csv::kMaxFileBytes is read.
 std::string read_text(const std::string &path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) bad_input(path + ": cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) bad_input(path + ": read error");
-  return ss.str();
+  files::ReadResult r = files::read_file(path, pose_csv::kMaxFileBytes, "export input");
+  if (r.error) {
+    if (r.error->kind == files::FileErrorKind::NotFound) {
+      bad_input(path + ": cannot open file (no such file)");
+    }
+    bad_input(r.error->message);
+  }
+  return std::move(*r.contents);
 }
 
 /// Poses solved by the engine from a .gkrec recording or a raw IMU CSV, exactly as glovekit solve
@@ -88,12 +120,9 @@ PoseSequence solve_to_sequence(const std::string &path) {
 /// through the engine.
 PoseSequence load_input(const std::string &path) {
   if (std::filesystem::path(path).extension() == ".gkrec") return solve_to_sequence(path);
-  std::string head;
-  {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) bad_input(path + ": cannot open file");
-    std::getline(in, head);  // the header tells the two CSV formats apart
-  }
+  const std::string text = read_text(path);
+  // The header tells the two CSV formats apart.
+  const std::string head = text.substr(0, std::min(text.find('\n'), text.size()));
   if (raw_imu_csv::is_header(head)) {
     if (std::filesystem::path(path).extension() != ".csv") {
       bad_input(
@@ -103,7 +132,6 @@ PoseSequence load_input(const std::string &path) {
     }
     return solve_to_sequence(path);
   }
-  const std::string text = read_text(path);
   const std::string_view first(text.data(), std::min(text.find('\n'), text.size()));
   constexpr std::string_view kPoseStart = "t_s,side,joint,";
   const bool blank = text.find_first_not_of(" \t\r\n") == std::string::npos;
@@ -275,7 +303,14 @@ Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, doubl
   }
   if (t1 < t0) bad_input(seq.source + ": the left and right poses do not overlap in time");
   // The last grid time may pass the end by 1 % of a step (clock jitter); it takes the last pose.
-  const auto count = static_cast<std::size_t>(std::floor((t1 - t0) * g.rate_hz + 0.01)) + 1;
+  const double count_d = std::floor((t1 - t0) * g.rate_hz + 0.01) + 1;
+  if (!(count_d <= static_cast<double>(kMaxResampledFrames))) {
+    bad_input(
+        fmt::format("{}: resampling {:.3f} s at {:g} Hz makes {:.0f} frames per side, more "
+                    "than an export writes ({}); give a lower --rate or a shorter input",
+                    seq.source, t1 - t0, g.rate_hz, count_d, kMaxResampledFrames));
+  }
+  const auto count = static_cast<std::size_t>(count_d);
   for (gk_side s : sides) {
     g.arms.push_back(resample(seq.sides[static_cast<std::size_t>(s)], t0, g.rate_hz, count));
   }
@@ -290,39 +325,27 @@ Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, doubl
 
 // --- output ------------------------------------------------------------------------------------
 
-/// PATH.tmp, renamed over PATH by commit(); removed if the export fails before that.
+/// The output through the one writer (util/files.hpp): a new "PATH.tmp-<random>", renamed over
+/// PATH by commit(); removed if the export fails before that.
 class AtomicOutput {
  public:
-  explicit AtomicOutput(std::string path) : path_(std::move(path)), tmp_(path_ + ".tmp") {
-    f_ = std::fopen(tmp_.c_str(), "wb");
-    if (f_ == nullptr) throw std::runtime_error("export: cannot create " + path_);
-  }
-  ~AtomicOutput() {
-    if (f_ != nullptr) std::fclose(f_);
-    if (!committed_) std::remove(tmp_.c_str());
+  explicit AtomicOutput(std::string path) : path_(std::move(path)) {
+    if (auto e = file_.open(path_, files::FileMode::Shared)) {
+      throw std::runtime_error("export: cannot create " + path_ + ": " + e->message);
+    }
   }
   AtomicOutput(const AtomicOutput &) = delete;
   AtomicOutput &operator=(const AtomicOutput &) = delete;
-  std::FILE *file() { return f_; }
-  void write(const std::string &s) {
-    if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) {
-      throw std::runtime_error("export: cannot write " + path_);
-    }
+  void write(std::string_view s) {
+    if (auto e = file_.write(s)) throw std::runtime_error("export: cannot write " + e->message);
   }
   void commit() {
-    const bool ok = std::fclose(f_) == 0;
-    f_ = nullptr;
-    if (!ok) throw std::runtime_error("export: cannot write " + path_);
-    std::error_code ec;
-    std::filesystem::rename(tmp_, path_, ec);
-    if (ec) throw std::runtime_error("export: cannot create " + path_ + ": " + ec.message());
-    committed_ = true;
+    if (auto e = file_.commit()) throw std::runtime_error("export: cannot write " + e->message);
   }
 
  private:
-  std::string path_, tmp_;
-  std::FILE *f_ = nullptr;
-  bool committed_ = false;
+  std::string path_;
+  files::OutputFile file_;
 };
 
 /// Resampled: frame by frame, left first, as sim --truth writes them; otherwise in the input's
@@ -351,6 +374,10 @@ void write_csv(const Grid &g, const std::vector<gk_side> &order, AtomicOutput &o
 }
 
 void run_export(const ExportOptions &o) {
+  // Checked here, not by CLI11's Range: a NaN passes every comparison of a range check.
+  if (o.rate_given && !(o.rate_hz >= 0.1 && o.rate_hz <= kMaxRateHz)) {
+    bad_input(fmt::format("--rate must be a number of Hz from 0.1 to {:g}", kMaxRateHz));
+  }
   if (o.units_given && o.format != "bvh") bad_input("--units applies to --format bvh only");
   const PoseSequence seq = load_input(o.input);
   std::vector<gk_side> sides;
@@ -379,9 +406,12 @@ void run_export(const ExportOptions &o) {
     bo.units_per_m = o.units == "cm" ? 100.0 : 1.0;
     bvh::Report r;
     try {
-      r = bvh::write(out.file(), g.arms, bo);
+      r = bvh::write([&out](std::string_view text) { out.write(text); }, g.arms, bo);
     } catch (const std::invalid_argument &e) {
       bad_input(o.input + ": " + e.what());
+    }
+    if (!std::isfinite(r.max_fk_error_m)) {
+      bad_input(o.input + ": the poses do not make a skeleton of finite size");
     }
     out.commit();
     fmt::print(
@@ -417,15 +447,15 @@ void register_export(CLI::App &app) {
   cmd->add_option("--side", o->side, "left, right or both (every side the input has)")
       ->default_val("both")
       ->check(CLI::IsMember({"left", "right", "both"}));
-  cmd->add_option("--rate", o->rate_hz,
-                  "Resample to this rate, Hz (default: the input's; BVH resamples irregular input "
-                  "to its median rate)")
-      ->check(CLI::Range(0.1, 100000.0));
+  auto *rate = cmd->add_option("--rate", o->rate_hz,
+                               "Resample to this rate, 0.1 to 1000 Hz (default: the input's; BVH "
+                               "resamples irregular input to its median rate)");
   auto *units = cmd->add_option("--units", o->units, "BVH length unit: m (Blender's) or cm")
                     ->default_val("m")
                     ->check(CLI::IsMember({"m", "cm"}));
-  cmd->callback([o, units] {
+  cmd->callback([o, units, rate] {
     o->units_given = units->count() > 0;
+    o->rate_given = rate->count() > 0;
     run_export(*o);
   });
 }

@@ -3,10 +3,14 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <iterator>
 #include <memory>
+#include <optional>
+#include <string>
 
 #include "cli/cli.hpp"
 #include "common/imu_csv.hpp"
+#include "util/files.hpp"
 
 namespace gk::cli {
 
@@ -49,10 +53,12 @@ void register_fuse(CLI::App &app) {
     check(gk_orientation_filter_create(&filter, &options), "gk_orientation_filter_create");
     std::unique_ptr<gk_orientation_filter, gk_result (*)(gk_orientation_filter *)> owner(
         filter, &gk_orientation_filter_destroy);
-    std::FILE *out = std::fopen(o->output.c_str(), "wb");
-    if (out == nullptr) throw std::runtime_error("cannot create " + o->output);
-    std::unique_ptr<std::FILE, int (*)(std::FILE *)> out_owner(out, &std::fclose);
-    fmt::print(out, "t_s,qw,qx,qy,qz\n");
+    // The one writer (util/files.hpp): "OUTPUT.tmp-<random>", renamed onto OUTPUT at the end.
+    files::OutputFile out;
+    if (auto e = out.open(o->output, files::FileMode::Shared)) {
+      throw std::runtime_error("cannot create " + o->output + ": " + e->reason);
+    }
+    std::string text = "t_s,qw,qx,qy,qz\n";
     const auto &rows = rec.rows;
     const double first_dt = rows.size() > 1 ? rows[1].t_s - rows[0].t_s : 0.01;
     uint64_t skipped = 0;
@@ -66,11 +72,16 @@ void register_fuse(CLI::App &app) {
                                        use_mag ? r.mag_uT.data() : nullptr, dt),
           "gk_orientation_filter_update");
       if (flags & GK_FILTER_FLAG_BAD_INPUT) ++skipped;
-      fmt::print(out, "{:.6f},{:.9f},{:.9f},{:.9f},{:.9f}\n", r.t_s, q[0], q[1], q[2], q[3]);
+      fmt::format_to(std::back_inserter(text), "{:.6f},{:.9f},{:.9f},{:.9f},{:.9f}\n", r.t_s, q[0],
+                     q[1], q[2], q[3]);
+      if (text.size() >= (1u << 16)) {
+        if (auto e = out.write(text)) throw std::runtime_error("cannot write " + e->message);
+        text.clear();
+      }
     }
-    if (std::fflush(out) != 0 || std::ferror(out)) {
-      throw std::runtime_error("cannot write " + o->output);
-    }
+    std::optional<files::FileError> e = out.write(text);
+    if (!e) e = out.commit();
+    if (e) throw std::runtime_error("cannot write " + e->message);
     fmt::print("fused {} samples ({}) into {}{}\n", rows.size(), use_mag ? "9D" : "6D", o->output,
                skipped ? fmt::format(", {} samples with bad input skipped", skipped) : "");
   });

@@ -12,6 +12,7 @@
 #include "cli/cli.hpp"
 #include "common/pose_csv.hpp"
 #include "common/raw_imu_csv.hpp"
+#include "util/files.hpp"
 
 namespace gk::cli {
 namespace {
@@ -27,24 +28,22 @@ struct SimOptions {
   bool no_errors = false;
 };
 
-/// A file opened for writing, closed on scope exit; a failed write is an error, not silence.
+/// An output through the one writer (util/files.hpp): written to a new "PATH.tmp-<random>",
+/// renamed onto PATH by close(); dropped (temporary removed) if the run fails before that. A
+/// failed write is an error, not silence.
 struct OutFile {
-  std::FILE *f = nullptr;
+  files::OutputFile file;
   std::string path;
   explicit OutFile(const std::string &p) : path(p) {
-    f = std::fopen(p.c_str(), "wb");
-    if (f == nullptr) throw std::runtime_error("cannot create " + p);
-  }
-  ~OutFile() {
-    if (f != nullptr) std::fclose(f);
+    if (auto e = file.open(p, files::FileMode::Shared)) {
+      throw std::runtime_error("cannot create " + p + ": " + e->reason);
+    }
   }
   void write(const void *data, size_t n) {
-    if (std::fwrite(data, 1, n, f) != n) throw std::runtime_error("cannot write " + path);
+    if (auto e = file.write(data, n)) throw std::runtime_error("cannot write " + e->message);
   }
   void close() {
-    const bool ok = std::fclose(f) == 0;
-    f = nullptr;
-    if (!ok) throw std::runtime_error("cannot write " + path);
+    if (auto e = file.commit()) throw std::runtime_error("cannot write " + e->message);
   }
 };
 

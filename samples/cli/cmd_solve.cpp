@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,7 @@
 #include "cli/pose_cli.hpp"
 #include "common/pose_csv.hpp"
 #include "common/raw_imu_csv.hpp"
+#include "util/files.hpp"
 
 namespace gk::cli {
 namespace {
@@ -220,8 +222,20 @@ SolveSummary solve_gkrec(const std::string &path, const PoseSink &sink) {
 SolveSummary solve_input(const std::string &path, const PoseSink &sink) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) {
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) {
     throw ApiError(GK_ERROR_NOT_FOUND, fmt::format("{}: no such file", path));
+  }
+  if (!fs::is_regular_file(status)) {
+    // Said early and by kind; the reader (util/files.hpp) refuses it as well, without blocking.
+    const char *kind = fs::is_fifo(status)             ? "a FIFO (named pipe)"
+                       : fs::is_directory(status)      ? "a directory"
+                       : fs::is_character_file(status) ? "a character device"
+                       : fs::is_block_file(status)     ? "a block device"
+                       : fs::is_socket(status)         ? "a socket"
+                                                       : "a special file";
+    throw ApiError(GK_ERROR_INVALID_ARGUMENT,
+                   fmt::format("{}: is {}, not a regular file", path, kind));
   }
   const fs::path extension = fs::path(path).extension();
   if (extension == ".gkrec") return solve_gkrec(path, sink);
@@ -242,16 +256,16 @@ struct SolveOptions {
 void run_solve(const SolveOptions &o) {
   install_signal_handlers();
   Library library(log_level());
-  // Written next to the target and renamed at the end: a failed solve leaves no partial file.
-  const std::string partial = o.out + ".partial";
-  std::FILE *file = std::fopen(partial.c_str(), "wb");
-  if (file == nullptr) throw std::runtime_error(fmt::format("solve: cannot create {}", partial));
+  // Written to a new "OUT.tmp-<random>" next to the target (util/files.hpp) and renamed at the
+  // end: a failed solve leaves no partial file, and a name planted next to OUT is never opened.
+  files::OutputFile file;
+  if (auto e = file.open(o.out, files::FileMode::Shared)) {
+    throw std::runtime_error(fmt::format("solve: cannot create {}: {}", o.out, e->reason));
+  }
   std::string rows = std::string(pose_csv::kHeader) + "\n";
-  bool write_failed = false;
+  std::optional<files::FileError> write_error;
   const auto flush = [&] {
-    if (!rows.empty() && std::fwrite(rows.data(), 1, rows.size(), file) != rows.size()) {
-      write_failed = true;
-    }
+    if (!rows.empty() && !write_error) write_error = file.write(rows);
     rows.clear();
   };
   SolveSummary summary;
@@ -262,24 +276,13 @@ void run_solve(const SolveOptions &o) {
     });
     flush();
   } catch (const ApiError &e) {
-    std::fclose(file);
-    std::remove(partial.c_str());
     throw ApiError(e.code, std::string("solve: ") + e.what());
   } catch (const std::exception &e) {
-    std::fclose(file);
-    std::remove(partial.c_str());
     throw std::runtime_error(std::string("solve: ") + e.what());
   }
-  if (std::fclose(file) != 0 || write_failed) {
-    std::remove(partial.c_str());
-    throw std::runtime_error(fmt::format("solve: cannot write {}", partial));
-  }
-  std::error_code ec;
-  std::filesystem::rename(partial, o.out, ec);
-  if (ec) {
-    std::remove(partial.c_str());
-    throw std::runtime_error(
-        fmt::format("solve: cannot rename {} to {}: {}", partial, o.out, ec.message()));
+  if (!write_error) write_error = file.commit();
+  if (write_error) {
+    throw std::runtime_error(fmt::format("solve: cannot write {}", write_error->message));
   }
   for (std::size_t s = 0; s < 2; ++s) {
     if (!summary.present[s]) continue;

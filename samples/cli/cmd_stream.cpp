@@ -5,12 +5,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <string>
 #include <thread>
 
 #include "cli/cli.hpp"
 #include "cli/pose_cli.hpp"
+#include "util/files.hpp"
 
 namespace gk::cli {
 namespace {
@@ -157,9 +157,9 @@ void run_stream(const StreamOptions &o) {
   fmt::print("final statistics:\n");
   print_stats(device, stdout);
   if (!o.stats_json.empty()) {
-    std::ofstream out(o.stats_json);
-    out << stats_json(device);
-    if (!out) throw std::runtime_error("cannot write " + o.stats_json);
+    if (auto e = files::write_file(o.stats_json, stats_json(device), files::FileMode::Shared)) {
+      throw std::runtime_error("cannot write " + e->message);
+    }
   }
 }
 

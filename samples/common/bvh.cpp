@@ -231,7 +231,7 @@ Arm build_arm(const std::vector<SidePose> &frames, Report &report) {
 
 class Writer {
  public:
-  explicit Writer(std::FILE *f) : f_(f) {}
+  explicit Writer(const Sink &sink) : sink_(sink) {}
   template <typename... Args>
   void line(int depth, fmt::format_string<Args...> format, Args &&...args) {
     buffer_.assign(static_cast<std::size_t>(depth), '\t');
@@ -240,14 +240,10 @@ class Writer {
     flush();
   }
   std::string &buffer() { return buffer_; }
-  void flush() {
-    if (std::fwrite(buffer_.data(), 1, buffer_.size(), f_) != buffer_.size()) {
-      throw std::runtime_error("BVH write failed");
-    }
-  }
+  void flush() { sink_(buffer_); }
 
  private:
-  std::FILE *f_;
+  const Sink &sink_;
   std::string buffer_;
 };
 
@@ -276,7 +272,7 @@ std::string joint_name(gk_side side, int joint) {
   return std::string(csv::side_name(side)) + "_" + gk_joint_name(static_cast<gk_joint>(joint));
 }
 
-Report write(std::FILE *out, const std::vector<std::vector<SidePose>> &arms,
+Report write(const Sink &out, const std::vector<std::vector<SidePose>> &arms,
              const Options &options) {
   if (arms.empty() || arms.front().empty()) throw std::invalid_argument("no poses to write");
   if (!(options.frame_time_s > 0) || !(options.units_per_m > 0)) {

@@ -18,8 +18,9 @@
 #pragma once
 
 #include <cstddef>
-#include <cstdio>
+#include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "common/pose_csv.hpp"
@@ -46,11 +47,14 @@ struct Report {
 /// The BVH name of a joint: "<side>_<gk_joint_name>", e.g. "right_index_proximal".
 std::string joint_name(gk_side side, int joint);
 
+/// Where the BVH text goes, piece by piece (the export's file writer, util/files.hpp).
+using Sink = std::function<void(std::string_view text)>;
+
 /// Writes a BVH file to @p out. @p arms holds one sequence per written side (left before right),
 /// all of the same length, frame k of every sequence at the same time (frame_time_s apart).
 /// Throws std::invalid_argument (empty input, unequal lengths, a joint without any row) and
-/// std::runtime_error (write error).
-Report write(std::FILE *out, const std::vector<std::vector<pose_csv::SidePose>> &arms,
+/// whatever @p out throws (write error).
+Report write(const Sink &out, const std::vector<std::vector<pose_csv::SidePose>> &arms,
              const Options &options);
 
 }  // namespace gk::bvh

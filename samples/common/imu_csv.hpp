@@ -19,7 +19,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstddef>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -27,7 +26,12 @@
 #include <system_error>
 #include <vector>
 
+#include "util/files.hpp"
+
 namespace gk::imu_csv {
+
+/// The largest IMU CSV read (util/files.hpp refuses a larger one): 1 GiB, hours of samples.
+inline constexpr std::size_t kMaxFileBytes = std::size_t{1} << 30;
 
 /// One row. Absent optional groups are NaN (movement: -1 when the column is absent).
 struct ImuRow {
@@ -263,22 +267,15 @@ inline ImuRecording parse_imu_csv(std::string_view text, const std::string &sour
 
 /// Reads and parses a file; throws ImuCsvError if it cannot be opened or is malformed.
 inline ImuRecording read_imu_csv(const std::string &path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ImuCsvError(path, 0, "cannot open file");
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(0, std::ios::beg);
-  std::string text;
-  if (size > 0) {
-    text.resize(static_cast<std::size_t>(size));
-    in.read(text.data(), size);
-  } else {
-    std::ostringstream ss;  // not seekable (a pipe): read it as a stream
-    ss << in.rdbuf();
-    text = ss.str();
+  // The one reader (util/files.hpp): regular files only, never blocking, at most kMaxFileBytes.
+  files::ReadResult r = files::read_file(path, kMaxFileBytes, "IMU CSV");
+  if (r.error) {
+    throw ImuCsvError(path, 0,
+                      r.error->kind == files::FileErrorKind::NotFound
+                          ? std::string("cannot open file (no such file)")
+                          : r.error->reason);
   }
-  if (in.bad()) throw ImuCsvError(path, 0, "read error");
-  return parse_imu_csv(text, path);
+  return parse_imu_csv(*r.contents, path);
 }
 
 }  // namespace gk::imu_csv

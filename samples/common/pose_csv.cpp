@@ -8,13 +8,14 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <iterator>
 #include <map>
 #include <optional>
 #include <sstream>
 #include <system_error>
 #include <utility>
+
+#include "util/files.hpp"
 
 namespace gk::pose_csv {
 namespace {
@@ -196,12 +197,15 @@ PoseFile parse(std::string_view text, const std::string &source) {
 }
 
 PoseFile read(const std::string &path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw PoseCsvError(path, 0, "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw PoseCsvError(path, 0, "read error");
-  return parse(ss.str(), path);
+  // The one reader (util/files.hpp): regular files only, never blocking, at most kMaxFileBytes.
+  files::ReadResult r = files::read_file(path, kMaxFileBytes, "pose CSV");
+  if (r.error) {
+    throw PoseCsvError(path, 0,
+                       r.error->kind == files::FileErrorKind::NotFound
+                           ? std::string("cannot open file (no such file)")
+                           : r.error->reason);
+  }
+  return parse(*r.contents, path);
 }
 
 SidePose from_joint_poses(double t_s, gk_side side, const gk_joint_pose (&joints)[GK_JOINT_COUNT]) {

@@ -5,11 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <optional>
+#include <sstream>
 
 #include "common/imu_csv.hpp"
 #include "common/side_name.hpp"
+#include "util/files.hpp"
 
 namespace gk::raw_imu_csv {
 namespace {
@@ -231,8 +232,15 @@ ImuFile parse(std::istream &in, const std::string &source) {
 }
 
 ImuFile read(const std::string &path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw RawImuCsvError(path, 0, "cannot open file");
+  // The one reader (util/files.hpp): regular files only, never blocking, at most kMaxFileBytes.
+  files::ReadResult r = files::read_file(path, kMaxFileBytes, "raw IMU CSV");
+  if (r.error) {
+    throw RawImuCsvError(path, 0,
+                         r.error->kind == files::FileErrorKind::NotFound
+                             ? std::string("cannot open file (no such file)")
+                             : r.error->reason);
+  }
+  std::istringstream in(std::move(*r.contents));
   return parse(in, path);
 }
 

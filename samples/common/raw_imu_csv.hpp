@@ -69,4 +69,7 @@ ImuFile parse(std::istream &in, const std::string &source);
 /// Reads and parses a file. Throws RawImuCsvError (also when it cannot be opened).
 ImuFile read(const std::string &path);
 
+/// The largest raw IMU CSV read (util/files.hpp refuses a larger one, without reading it): 1 GiB.
+inline constexpr std::size_t kMaxFileBytes = std::size_t{1} << 30;
+
 }  // namespace gk::raw_imu_csv

@@ -21,7 +21,7 @@ pkg_get_variable(GK_IMGUI_INCLUDEDIR imgui includedir)
 target_include_directories(gk_viewer SYSTEM PRIVATE ${GK_VIEWER_DEPS_INCLUDE_DIRS}
                                                     ${GK_IMGUI_INCLUDEDIR}/backends)
 target_link_libraries(gk_viewer PRIVATE glovekit PkgConfig::GK_VIEWER_DEPS CLI11::CLI11
-                                        nlohmann_json::nlohmann_json gk_warnings)
+                                        nlohmann_json::nlohmann_json gk_files gk_warnings)
 
 if(NOT GK_BUILD_TESTS)
   return()

@@ -7,10 +7,10 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <numeric>
 
+#include "util/files.hpp"
 #include "viewer/renderer.hpp"
 
 namespace gk::viewer {
@@ -43,12 +43,27 @@ std::string write_png(const std::string &path, const std::vector<uint8_t> &rgb, 
   image.format = PNG_FORMAT_RGB;
   // A negative stride: the rows are bottom-up (OpenGL's origin), the PNG's top-down.
   const png_int_32 stride = -3 * width;
-  if (png_image_write_to_file(&image, path.c_str(), 0, rgb.data(), stride, nullptr) == 0) {
+  // Encoded in memory (first call: the size), then written by the one writer (util/files.hpp):
+  // png_image_write_to_file() would fopen(PATH, "wb") in place.
+  png_alloc_size_t size = 0;
+  std::vector<uint8_t> png;
+  if (png_image_write_to_memory(&image, nullptr, &size, 0, rgb.data(), stride, nullptr) != 0) {
+    png.resize(size);
+    if (png_image_write_to_memory(&image, png.data(), &size, 0, rgb.data(), stride, nullptr) == 0) {
+      png.clear();
+    }
+  }
+  if (png.empty()) {
     std::string why = image.message;
     png_image_free(&image);
     return why.empty() ? "libpng failed" : why;
   }
   png_image_free(&image);
+  if (auto e = files::write_file(path,
+                                 std::string_view(reinterpret_cast<const char *>(png.data()), size),
+                                 files::FileMode::Shared)) {
+    return e->reason;
+  }
   return "";
 }
 
@@ -164,11 +179,9 @@ std::string write_sidecar(const std::string &path, const SidecarInput &in) {
                          {"render_p95", in.times.render_p95_ms},
                          {"render_max", in.times.render_max_ms},
                          {"interval_mean", in.times.interval_mean_ms}};
-  std::ofstream out(path);
-  if (!out) return std::string("cannot create it: ") + std::strerror(errno);
-  out << j.dump(1) << '\n';
-  out.close();
-  if (!out) return "write failed";
+  if (auto e = files::write_file(path, j.dump(1) + '\n', files::FileMode::Shared)) {
+    return e->reason;
+  }
   return "";
 }
 

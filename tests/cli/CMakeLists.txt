@@ -15,6 +15,16 @@ if(TARGET glovekit_cli)
                      $<TARGET_FILE:glovekit_cli> ${name})
     set_tests_properties(cli.export_${name} PROPERTIES LABELS "cli")
   endforeach()
+  # One writer, one reader (tests/cli/files_test.py): planted names, FIFOs and devices refused
+  # without blocking, export bounds.
+  if(NOT WIN32)
+    foreach(name IN ITEMS planted_names special_inputs export_bounds)
+      add_test(NAME cli.files_${name}
+               COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/files_test.py
+                       $<TARGET_FILE:glovekit_cli> ${name})
+      set_tests_properties(cli.files_${name} PROPERTIES LABELS "cli" TIMEOUT 120)
+    endforeach()
+  endif()
   foreach(name IN ITEMS solve_recording solve_bad_input solve_imu_csv solve_imu_csv_bad_input)
     add_test(NAME cli.${name}
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/solve_test.py

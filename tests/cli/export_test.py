@@ -8,6 +8,7 @@ the C++ writer: joint positions come from forward kinematics over the OFFSETs an
 rotations (3x3 matrices, composed in the order the CHANNELS line lists them) and are compared
 with the pose CSV the BVH was made from.
 """
+import glob
 import math
 import os
 import shutil
@@ -290,7 +291,7 @@ def test_bvh_irregular_and_missing():
 def expect_refused(args, code, needle, out):
     p = run("export", *args, expect=code)
     check(needle in p.stderr, f"message '{needle}' in: {p.stderr}")
-    check(not os.path.exists(out) and not os.path.exists(out + ".tmp"),
+    check(not os.path.exists(out) and not glob.glob(glob.escape(out) + ".tmp*"),
           f"no output file after: {p.stderr}")
     return p
 
