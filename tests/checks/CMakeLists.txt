@@ -10,6 +10,7 @@
 #   package.deb              cpack -G DEB; dpkg-deb shows library, headers, packages, CLI
 #   abi.abidiff              abidiff against the baseline sdk/abi/libglovekit.abi
 #   format.check             clang-format 14 over all C/C++ sources (scripts/check-format.sh)
+#   files.no_raw_writers     no file writer outside sdk/src/util/files (label unit, see below)
 
 set(_gk_checks_work ${CMAKE_CURRENT_BINARY_DIR}/work)
 set(_gk_include_dir ${PROJECT_SOURCE_DIR}/sdk/include)
@@ -131,3 +132,14 @@ add_custom_target(format
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
   COMMENT "clang-format 14 -i over every C/C++ source (scripts/check-format.sh --fix)"
   VERBATIM)
+
+# --- files.no_raw_writers -----------------------------------------------------------------------
+# One way to write a file (STYLE.md 17): no fopen(..., "w"), ofstream, open(O_CREAT), CreateFile
+# in sdk/ and samples/ outside sdk/src/util/files (no_raw_writers.py names file:line of any).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME files.no_raw_writers
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/no_raw_writers.py
+                   ${PROJECT_SOURCE_DIR}/sdk ${PROJECT_SOURCE_DIR}/samples)
+  set_tests_properties(files.no_raw_writers PROPERTIES LABELS unit)
+endif()
