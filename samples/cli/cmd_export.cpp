@@ -99,6 +99,23 @@ std::string read_text(const std::string &path) {
   return std::move(*r.contents);
 }
 
+/// The first line of INPUT (at most 4096 bytes of it: longer is no header of ours), through the
+/// one reader (regular files only, never blocking).
+std::string first_line(const std::string &path) {
+  files::InputFile in;
+  if (auto e = in.open(path)) {
+    if (e->kind == files::FileErrorKind::NotFound) {
+      bad_input(path + ": cannot open file (no such file)");
+    }
+    bad_input(e->message);
+  }
+  char buffer[4096];
+  if (std::fgets(buffer, sizeof buffer, in.stream()) == nullptr) return {};
+  std::string line(buffer);
+  if (!line.empty() && line.back() == '\n') line.pop_back();
+  return line;
+}
+
 /// Poses solved by the engine from a .gkrec recording or a raw IMU CSV, exactly as glovekit solve
 /// does (pose calibration from the sequence at the start of the input).
 PoseSequence solve_to_sequence(const std::string &path) {
@@ -120,10 +137,9 @@ PoseSequence solve_to_sequence(const std::string &path) {
 /// through the engine.
 PoseSequence load_input(const std::string &path) {
   if (std::filesystem::path(path).extension() == ".gkrec") return solve_to_sequence(path);
-  const std::string text = read_text(path);
-  // The header tells the two CSV formats apart.
-  const std::string head = text.substr(0, std::min(text.find('\n'), text.size()));
-  if (raw_imu_csv::is_header(head)) {
+  // The header tells the two CSV formats apart: its first line, read alone (a raw IMU CSV is read
+  // again, whole, by the solver; the pose CSV below).
+  if (raw_imu_csv::is_header(first_line(path))) {
     if (std::filesystem::path(path).extension() != ".csv") {
       bad_input(
           fmt::format("{}: a raw IMU CSV must end in .csv (glovekit solve reads it by "
@@ -132,6 +148,7 @@ PoseSequence load_input(const std::string &path) {
     }
     return solve_to_sequence(path);
   }
+  const std::string text = read_text(path);
   const std::string_view first(text.data(), std::min(text.find('\n'), text.size()));
   constexpr std::string_view kPoseStart = "t_s,side,joint,";
   const bool blank = text.find_first_not_of(" \t\r\n") == std::string::npos;
