@@ -7,8 +7,9 @@
 // renamed over PATH at the end (util/files.hpp), so a failed export leaves no partial file.
 //
 // Bounds (docs/cli.md "export"): a pose CSV input is read up to pose_csv::kMaxFileBytes, --rate is
-// 0.1..kMaxRateHz, and a resampled export holds at most kMaxResampledFrames frames per side (every
-// pose is held in memory: the BVH writer fits its skeleton over all frames before the first line).
+// 0.1..kMaxRateHz, and a resampled export makes at most kMaxResampledFrames frames per side. A
+// resampled CSV is computed frame by frame as it is written; a resampled BVH is held in memory (the
+// BVH writer fits its skeleton over all frames before the first line): 1.2 GB at the bound.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -35,8 +36,8 @@ using pose_csv::SidePose;
 /// The highest --rate, Hz: ten times the glove's fastest frame rate, more than any animation
 /// tool plays.
 constexpr double kMaxRateHz = 1000.0;
-/// The most frames per side a resampled export makes (about 1.8 KB each in memory): 33 minutes at
-/// 100 Hz.
+/// The most frames per side a resampled export makes: 33 minutes at 100 Hz. A BVH holds them (about
+/// 3 KB per frame of both sides with its angles); a CSV of both sides is 5.6 KB per frame on disk.
 constexpr std::size_t kMaxResampledFrames = 200000;
 /// Positions farther than this from the body origin are no pose (a body is about 2 m tall).
 constexpr double kMaxPositionM = 100.0;
@@ -235,21 +236,20 @@ std::array<double, 4> slerp(std::array<double, 4> a, std::array<double, 4> b, do
   return q;
 }
 
-/// Poses at t0_s + k / rate_hz, k < count: positions interpolated linearly, orientations by slerp
+/// Poses of one side at increasing times: positions interpolated linearly, orientations by slerp
 /// between the two input frames around each time. A joint missing from either is missing, unless
 /// the time is within 1 % of a step of the one that has it.
-std::vector<SidePose> resample(const std::vector<SidePose> &in, double t0_s, double rate_hz,
-                               std::size_t count) {
-  std::vector<SidePose> out(count);
-  std::size_t i = 0;
-  for (std::size_t k = 0; k < count; ++k) {
-    const double t = t0_s + static_cast<double>(k) / rate_hz;
-    while (i + 2 < in.size() && in[i + 1].t_s <= t) ++i;
-    const SidePose &a = in[i];
-    const SidePose &b = in.size() > 1 ? in[i + 1] : in[i];
+class Resampler {
+ public:
+  explicit Resampler(const std::vector<SidePose> &in) : in_(in) {}
+  /// The pose at @p t, no earlier than the previous call's.
+  SidePose at(double t) {
+    while (i_ + 2 < in_.size() && in_[i_ + 1].t_s <= t) ++i_;
+    const SidePose &a = in_[i_];
+    const SidePose &b = in_.size() > 1 ? in_[i_ + 1] : in_[i_];
     const double span = b.t_s - a.t_s;
     const double w = span > 0 ? std::clamp((t - a.t_s) / span, 0.0, 1.0) : 0.0;
-    SidePose &p = out[k];
+    SidePose p;
     p.t_s = t;
     p.side = a.side;
     for (std::size_t j = 0; j < p.joints.size(); ++j) {
@@ -268,20 +268,30 @@ std::vector<SidePose> resample(const std::vector<SidePose> &in, double t0_s, dou
         o = jb;
       }
     }
+    return p;
   }
-  return out;
-}
 
+ private:
+  const std::vector<SidePose> &in_;
+  std::size_t i_ = 0;
+};
+
+/// The frames to write. Not resampled, or resampled for BVH: `arms`, one sequence per written
+/// side, left first. Resampled for CSV: nothing is held; write_csv() computes frame k of each
+/// side in `sources` at t0_s + k / rate_hz as it writes (memory independent of the frame count).
 struct Grid {
-  std::vector<std::vector<SidePose>> arms;  // one per written side, left first
+  std::vector<std::vector<SidePose>> arms;
+  std::vector<const std::vector<SidePose> *> sources;
   double rate_hz = 0;
+  double t0_s = 0;
+  std::size_t frames = 0;  ///< per side
   bool resampled = false;
 };
 
 /// Puts the chosen sides on one time grid: the input's own frames when they are regular and the
 /// sides share their times, otherwise (or with --rate) resampled over the common time span.
 Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, double rate_hz,
-               bool need_common_grid) {
+               bool need_common_grid, bool materialize) {
   Grid g;
   bool regular = true;
   double step_s = 0;
@@ -299,6 +309,7 @@ Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, doubl
   }
   if (rate_hz <= 0 && (regular || !need_common_grid)) {
     for (gk_side s : sides) g.arms.push_back(seq.sides[static_cast<std::size_t>(s)]);
+    g.frames = first.size();
     g.rate_hz = 100.0;  // a single frame has no rate; BVH needs one
     if (first.size() > 1) {
       // The mean step; a rate within 0.1 % of whole Hz is that rate (the time stamps carry
@@ -328,8 +339,18 @@ Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, doubl
                     seq.source, t1 - t0, g.rate_hz, count_d, kMaxResampledFrames));
   }
   const auto count = static_cast<std::size_t>(count_d);
-  for (gk_side s : sides) {
-    g.arms.push_back(resample(seq.sides[static_cast<std::size_t>(s)], t0, g.rate_hz, count));
+  g.t0_s = t0;
+  g.frames = count;
+  for (gk_side s : sides) g.sources.push_back(&seq.sides[static_cast<std::size_t>(s)]);
+  if (materialize) {
+    for (const auto *source : g.sources) {
+      Resampler r(*source);
+      auto &arm = g.arms.emplace_back();
+      arm.reserve(count);
+      for (std::size_t k = 0; k < count; ++k) {
+        arm.push_back(r.at(t0 + static_cast<double>(k) / g.rate_hz));
+      }
+    }
   }
   if (rate_hz <= 0 && log_level() != GK_LOG_LEVEL_ERROR) {
     fmt::print(stderr,
@@ -372,9 +393,12 @@ void write_csv(const Grid &g, const std::vector<gk_side> &order, AtomicOutput &o
   text += '\n';
   out.write(text);
   if (g.resampled) {
-    for (std::size_t k = 0; k < g.arms.front().size(); ++k) {
+    std::vector<Resampler> sides;
+    for (const auto *source : g.sources) sides.emplace_back(*source);
+    for (std::size_t k = 0; k < g.frames; ++k) {
       text.clear();
-      for (const auto &arm : g.arms) pose_csv::append_rows(text, arm[k]);
+      const double t = g.t0_s + static_cast<double>(k) / g.rate_hz;
+      for (Resampler &r : sides) pose_csv::append_rows(text, r.at(t));
       out.write(text);
     }
     return;
@@ -410,8 +434,8 @@ void run_export(const ExportOptions &o) {
     sides.push_back(s);
   }
   const bool bvh = o.format == "bvh";
-  const Grid g = make_grid(seq, sides, o.rate_hz, bvh);
-  const std::size_t frames = g.arms.front().size();
+  const Grid g = make_grid(seq, sides, o.rate_hz, bvh, bvh);
+  const std::size_t frames = g.frames;
   std::string side_list;
   for (gk_side s : sides)
     side_list += std::string(side_list.empty() ? "" : "+") + csv::side_name(s);

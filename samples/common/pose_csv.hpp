@@ -71,7 +71,7 @@ PoseFile parse(std::string_view text, const std::string &source);
 PoseFile read(const std::string &path);
 
 /// The largest pose CSV read (util/files.hpp refuses a larger one, without reading it): 1 GiB,
-/// about 35 minutes of both gloves at 100 Hz (28 rows of about 90 bytes per frame and side).
+/// about 32 minutes of both gloves at 100 Hz (12 s of `glovekit sim --truth` are 6.66 MB).
 inline constexpr std::size_t kMaxFileBytes = std::size_t{1} << 30;
 
 /// The joint whose pose CSV name is @p name, or -1.
