@@ -68,6 +68,8 @@ def test_planted_names():
     with open(key + ".tmp", "w") as f:
         f.write("attacker")
     os.chmod(key + ".tmp", 0o666)
+    if os.getuid() == 0:
+        os.chown(key + ".tmp", 65534, 65534)  # another user's, where we may give it away
     pub_victim = plant(key + ".pub.tmp")
     run("firmware", "keygen", "--out", key)
     st = os.stat(key)

@@ -73,6 +73,10 @@ TEST(FilesWrite, ReplacesWithoutTouchingThePlantedTmpName) {
   const fs::path planted = dir / "KEY.tmp";
   { std::ofstream(planted) << "attacker"; }
   ::chmod(planted.c_str(), 0666);
+  // Owned by another user where we may give it away (the tests run as root in CI's container).
+  if (::getuid() == 0) {
+    ASSERT_EQ(::chown(planted.c_str(), 65534, 65534), 0);
+  }
   ASSERT_FALSE(write_file(key, "secret key", FileMode::Private));
   EXPECT_EQ(read_all(key), "secret key");
   EXPECT_EQ(mode_of(key), 0600u);
