@@ -4,14 +4,18 @@
 // Data flow: an input becomes a PoseSequence (per side, poses in time order; read from a pose CSV
 // or solved by the engine from a .gkrec recording or a raw IMU CSV), then the sides are picked,
 // put on one time grid when needed, and given to the writer. The output goes to a temporary file
-// renamed over PATH at the end, so a failed export leaves no partial file.
+// renamed over PATH at the end (util/files.hpp), so a failed export leaves no partial file.
+//
+// Bounds (docs/cli.md "export"): a pose CSV input is read up to pose_csv::kMaxFileBytes, --rate is
+// 0.1..kMaxRateHz, and a resampled export makes at most kMaxResampledFrames frames per side. A
+// resampled CSV is computed frame by frame as it is written; a resampled BVH is held in memory (the
+// BVH writer fits its skeleton over all frames before the first line): 1.2 GB at the bound.
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -22,11 +26,21 @@
 #include "common/bvh.hpp"
 #include "common/pose_csv.hpp"
 #include "common/raw_imu_csv.hpp"
+#include "util/files.hpp"
 
 namespace gk::cli {
 namespace {
 
 using pose_csv::SidePose;
+
+/// The highest --rate, Hz: ten times the glove's fastest frame rate, more than any animation
+/// tool plays.
+constexpr double kMaxRateHz = 1000.0;
+/// The most frames per side a resampled export makes: 33 minutes at 100 Hz. A BVH holds them (about
+/// 3 KB per frame of both sides with its angles); a CSV of both sides is 5.6 KB per frame on disk.
+constexpr std::size_t kMaxResampledFrames = 200000;
+/// Positions farther than this from the body origin are no pose (a body is about 2 m tall).
+constexpr double kMaxPositionM = 100.0;
 
 struct ExportOptions {
   std::string input, format, out;
@@ -34,6 +48,7 @@ struct ExportOptions {
   double rate_hz = 0;  // 0: the input's rate
   std::string units = "m";
   bool units_given = false;
+  bool rate_given = false;
 };
 
 [[noreturn]] void bad_input(const std::string &what) {
@@ -46,8 +61,22 @@ struct PoseSequence {
   std::array<std::vector<SidePose>, 2> sides;
   std::vector<gk_side> order;  ///< the side of each pose, in arrival (file) order
 
-  /// Appends one solved or read pose; time must increase per side.
+  /// Appends one solved or read pose; time must increase per side, positions must be finite and
+  /// within kMaxPositionM of the body origin.
   void add(const SidePose &pose) {
+    for (std::size_t j = 0; j < pose.joints.size(); ++j) {
+      const auto &joint = pose.joints[j];
+      if (!joint.present) continue;
+      for (double x : joint.p_body_m) {
+        if (!(std::fabs(x) <= kMaxPositionM)) {
+          bad_input(
+              fmt::format("{}: {} {} at t_s={:.6f}: position not within {:g} m of the body "
+                          "origin (not finite or not a pose)",
+                          source, csv::side_name(pose.side),
+                          gk_joint_name(static_cast<gk_joint>(j)), pose.t_s, kMaxPositionM));
+        }
+      }
+    }
     auto &v = sides[static_cast<std::size_t>(pose.side)];
     if (!v.empty() && !(pose.t_s > v.back().t_s)) {
       bad_input(fmt::format("{}: {} poses out of time order at t_s={:.6f}", source,
@@ -58,13 +87,34 @@ struct PoseSequence {
   }
 };
 
+/// The whole pose or raw IMU CSV through the one reader: a FIFO, device or directory is refused
+/// without blocking, nothing above pose_csv::kMaxFileBytes is read.
 std::string read_text(const std::string &path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) bad_input(path + ": cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) bad_input(path + ": read error");
-  return ss.str();
+  files::ReadResult r = files::read_file(path, pose_csv::kMaxFileBytes, "export input");
+  if (r.error) {
+    if (r.error->kind == files::FileErrorKind::NotFound) {
+      bad_input(path + ": cannot open file (no such file)");
+    }
+    bad_input(r.error->message);
+  }
+  return std::move(*r.contents);
+}
+
+/// The first line of INPUT (at most 4096 bytes of it: longer is no header of ours), through the
+/// one reader (regular files only, never blocking).
+std::string first_line(const std::string &path) {
+  files::InputFile in;
+  if (auto e = in.open(path)) {
+    if (e->kind == files::FileErrorKind::NotFound) {
+      bad_input(path + ": cannot open file (no such file)");
+    }
+    bad_input(e->message);
+  }
+  char buffer[4096];
+  if (std::fgets(buffer, sizeof buffer, in.stream()) == nullptr) return {};
+  std::string line(buffer);
+  if (!line.empty() && line.back() == '\n') line.pop_back();
+  return line;
 }
 
 /// Poses solved by the engine from a .gkrec recording or a raw IMU CSV, exactly as glovekit solve
@@ -88,13 +138,9 @@ PoseSequence solve_to_sequence(const std::string &path) {
 /// through the engine.
 PoseSequence load_input(const std::string &path) {
   if (std::filesystem::path(path).extension() == ".gkrec") return solve_to_sequence(path);
-  std::string head;
-  {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) bad_input(path + ": cannot open file");
-    std::getline(in, head);  // the header tells the two CSV formats apart
-  }
-  if (raw_imu_csv::is_header(head)) {
+  // The header tells the two CSV formats apart: its first line, read alone (a raw IMU CSV is read
+  // again, whole, by the solver; the pose CSV below).
+  if (raw_imu_csv::is_header(first_line(path))) {
     if (std::filesystem::path(path).extension() != ".csv") {
       bad_input(
           fmt::format("{}: a raw IMU CSV must end in .csv (glovekit solve reads it by "
@@ -190,21 +236,20 @@ std::array<double, 4> slerp(std::array<double, 4> a, std::array<double, 4> b, do
   return q;
 }
 
-/// Poses at t0_s + k / rate_hz, k < count: positions interpolated linearly, orientations by slerp
+/// Poses of one side at increasing times: positions interpolated linearly, orientations by slerp
 /// between the two input frames around each time. A joint missing from either is missing, unless
 /// the time is within 1 % of a step of the one that has it.
-std::vector<SidePose> resample(const std::vector<SidePose> &in, double t0_s, double rate_hz,
-                               std::size_t count) {
-  std::vector<SidePose> out(count);
-  std::size_t i = 0;
-  for (std::size_t k = 0; k < count; ++k) {
-    const double t = t0_s + static_cast<double>(k) / rate_hz;
-    while (i + 2 < in.size() && in[i + 1].t_s <= t) ++i;
-    const SidePose &a = in[i];
-    const SidePose &b = in.size() > 1 ? in[i + 1] : in[i];
+class Resampler {
+ public:
+  explicit Resampler(const std::vector<SidePose> &in) : in_(in) {}
+  /// The pose at @p t, no earlier than the previous call's.
+  SidePose at(double t) {
+    while (i_ + 2 < in_.size() && in_[i_ + 1].t_s <= t) ++i_;
+    const SidePose &a = in_[i_];
+    const SidePose &b = in_.size() > 1 ? in_[i_ + 1] : in_[i_];
     const double span = b.t_s - a.t_s;
     const double w = span > 0 ? std::clamp((t - a.t_s) / span, 0.0, 1.0) : 0.0;
-    SidePose &p = out[k];
+    SidePose p;
     p.t_s = t;
     p.side = a.side;
     for (std::size_t j = 0; j < p.joints.size(); ++j) {
@@ -223,20 +268,30 @@ std::vector<SidePose> resample(const std::vector<SidePose> &in, double t0_s, dou
         o = jb;
       }
     }
+    return p;
   }
-  return out;
-}
 
+ private:
+  const std::vector<SidePose> &in_;
+  std::size_t i_ = 0;
+};
+
+/// The frames to write. Not resampled, or resampled for BVH: `arms`, one sequence per written
+/// side, left first. Resampled for CSV: nothing is held; write_csv() computes frame k of each
+/// side in `sources` at t0_s + k / rate_hz as it writes (memory independent of the frame count).
 struct Grid {
-  std::vector<std::vector<SidePose>> arms;  // one per written side, left first
+  std::vector<std::vector<SidePose>> arms;
+  std::vector<const std::vector<SidePose> *> sources;
   double rate_hz = 0;
+  double t0_s = 0;
+  std::size_t frames = 0;  ///< per side
   bool resampled = false;
 };
 
 /// Puts the chosen sides on one time grid: the input's own frames when they are regular and the
 /// sides share their times, otherwise (or with --rate) resampled over the common time span.
 Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, double rate_hz,
-               bool need_common_grid) {
+               bool need_common_grid, bool materialize) {
   Grid g;
   bool regular = true;
   double step_s = 0;
@@ -254,6 +309,7 @@ Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, doubl
   }
   if (rate_hz <= 0 && (regular || !need_common_grid)) {
     for (gk_side s : sides) g.arms.push_back(seq.sides[static_cast<std::size_t>(s)]);
+    g.frames = first.size();
     g.rate_hz = 100.0;  // a single frame has no rate; BVH needs one
     if (first.size() > 1) {
       // The mean step; a rate within 0.1 % of whole Hz is that rate (the time stamps carry
@@ -275,9 +331,26 @@ Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, doubl
   }
   if (t1 < t0) bad_input(seq.source + ": the left and right poses do not overlap in time");
   // The last grid time may pass the end by 1 % of a step (clock jitter); it takes the last pose.
-  const auto count = static_cast<std::size_t>(std::floor((t1 - t0) * g.rate_hz + 0.01)) + 1;
-  for (gk_side s : sides) {
-    g.arms.push_back(resample(seq.sides[static_cast<std::size_t>(s)], t0, g.rate_hz, count));
+  const double count_d = std::floor((t1 - t0) * g.rate_hz + 0.01) + 1;
+  if (!(count_d <= static_cast<double>(kMaxResampledFrames))) {
+    bad_input(
+        fmt::format("{}: resampling {:.3f} s at {:g} Hz makes {:.0f} frames per side, more "
+                    "than an export writes ({}); give a lower --rate or a shorter input",
+                    seq.source, t1 - t0, g.rate_hz, count_d, kMaxResampledFrames));
+  }
+  const auto count = static_cast<std::size_t>(count_d);
+  g.t0_s = t0;
+  g.frames = count;
+  for (gk_side s : sides) g.sources.push_back(&seq.sides[static_cast<std::size_t>(s)]);
+  if (materialize) {
+    for (const auto *source : g.sources) {
+      Resampler r(*source);
+      auto &arm = g.arms.emplace_back();
+      arm.reserve(count);
+      for (std::size_t k = 0; k < count; ++k) {
+        arm.push_back(r.at(t0 + static_cast<double>(k) / g.rate_hz));
+      }
+    }
   }
   if (rate_hz <= 0 && log_level() != GK_LOG_LEVEL_ERROR) {
     fmt::print(stderr,
@@ -290,39 +363,27 @@ Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, doubl
 
 // --- output ------------------------------------------------------------------------------------
 
-/// PATH.tmp, renamed over PATH by commit(); removed if the export fails before that.
+/// The output through the one writer (util/files.hpp): a new "PATH.tmp-<random>", renamed over
+/// PATH by commit(); removed if the export fails before that.
 class AtomicOutput {
  public:
-  explicit AtomicOutput(std::string path) : path_(std::move(path)), tmp_(path_ + ".tmp") {
-    f_ = std::fopen(tmp_.c_str(), "wb");
-    if (f_ == nullptr) throw std::runtime_error("export: cannot create " + path_);
-  }
-  ~AtomicOutput() {
-    if (f_ != nullptr) std::fclose(f_);
-    if (!committed_) std::remove(tmp_.c_str());
+  explicit AtomicOutput(std::string path) : path_(std::move(path)) {
+    if (auto e = file_.open(path_, files::FileMode::Shared)) {
+      throw std::runtime_error("export: cannot create " + path_ + ": " + e->message);
+    }
   }
   AtomicOutput(const AtomicOutput &) = delete;
   AtomicOutput &operator=(const AtomicOutput &) = delete;
-  std::FILE *file() { return f_; }
-  void write(const std::string &s) {
-    if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) {
-      throw std::runtime_error("export: cannot write " + path_);
-    }
+  void write(std::string_view s) {
+    if (auto e = file_.write(s)) throw std::runtime_error("export: cannot write " + e->message);
   }
   void commit() {
-    const bool ok = std::fclose(f_) == 0;
-    f_ = nullptr;
-    if (!ok) throw std::runtime_error("export: cannot write " + path_);
-    std::error_code ec;
-    std::filesystem::rename(tmp_, path_, ec);
-    if (ec) throw std::runtime_error("export: cannot create " + path_ + ": " + ec.message());
-    committed_ = true;
+    if (auto e = file_.commit()) throw std::runtime_error("export: cannot write " + e->message);
   }
 
  private:
-  std::string path_, tmp_;
-  std::FILE *f_ = nullptr;
-  bool committed_ = false;
+  std::string path_;
+  files::OutputFile file_;
 };
 
 /// Resampled: frame by frame, left first, as sim --truth writes them; otherwise in the input's
@@ -332,9 +393,12 @@ void write_csv(const Grid &g, const std::vector<gk_side> &order, AtomicOutput &o
   text += '\n';
   out.write(text);
   if (g.resampled) {
-    for (std::size_t k = 0; k < g.arms.front().size(); ++k) {
+    std::vector<Resampler> sides;
+    for (const auto *source : g.sources) sides.emplace_back(*source);
+    for (std::size_t k = 0; k < g.frames; ++k) {
       text.clear();
-      for (const auto &arm : g.arms) pose_csv::append_rows(text, arm[k]);
+      const double t = g.t0_s + static_cast<double>(k) / g.rate_hz;
+      for (Resampler &r : sides) pose_csv::append_rows(text, r.at(t));
       out.write(text);
     }
     return;
@@ -351,6 +415,10 @@ void write_csv(const Grid &g, const std::vector<gk_side> &order, AtomicOutput &o
 }
 
 void run_export(const ExportOptions &o) {
+  // Checked here, not by CLI11's Range: a NaN passes every comparison of a range check.
+  if (o.rate_given && !(o.rate_hz >= 0.1 && o.rate_hz <= kMaxRateHz)) {
+    bad_input(fmt::format("--rate must be a number of Hz from 0.1 to {:g}", kMaxRateHz));
+  }
   if (o.units_given && o.format != "bvh") bad_input("--units applies to --format bvh only");
   const PoseSequence seq = load_input(o.input);
   std::vector<gk_side> sides;
@@ -366,8 +434,8 @@ void run_export(const ExportOptions &o) {
     sides.push_back(s);
   }
   const bool bvh = o.format == "bvh";
-  const Grid g = make_grid(seq, sides, o.rate_hz, bvh);
-  const std::size_t frames = g.arms.front().size();
+  const Grid g = make_grid(seq, sides, o.rate_hz, bvh, bvh);
+  const std::size_t frames = g.frames;
   std::string side_list;
   for (gk_side s : sides)
     side_list += std::string(side_list.empty() ? "" : "+") + csv::side_name(s);
@@ -379,9 +447,12 @@ void run_export(const ExportOptions &o) {
     bo.units_per_m = o.units == "cm" ? 100.0 : 1.0;
     bvh::Report r;
     try {
-      r = bvh::write(out.file(), g.arms, bo);
+      r = bvh::write([&out](std::string_view text) { out.write(text); }, g.arms, bo);
     } catch (const std::invalid_argument &e) {
       bad_input(o.input + ": " + e.what());
+    }
+    if (!std::isfinite(r.max_fk_error_m)) {
+      bad_input(o.input + ": the poses do not make a skeleton of finite size");
     }
     out.commit();
     fmt::print(
@@ -417,15 +488,15 @@ void register_export(CLI::App &app) {
   cmd->add_option("--side", o->side, "left, right or both (every side the input has)")
       ->default_val("both")
       ->check(CLI::IsMember({"left", "right", "both"}));
-  cmd->add_option("--rate", o->rate_hz,
-                  "Resample to this rate, Hz (default: the input's; BVH resamples irregular input "
-                  "to its median rate)")
-      ->check(CLI::Range(0.1, 100000.0));
+  auto *rate = cmd->add_option("--rate", o->rate_hz,
+                               "Resample to this rate, 0.1 to 1000 Hz (default: the input's; BVH "
+                               "resamples irregular input to its median rate)");
   auto *units = cmd->add_option("--units", o->units, "BVH length unit: m (Blender's) or cm")
                     ->default_val("m")
                     ->check(CLI::IsMember({"m", "cm"}));
-  cmd->callback([o, units] {
+  cmd->callback([o, units, rate] {
     o->units_given = units->count() > 0;
+    o->rate_given = rate->count() > 0;
     run_export(*o);
   });
 }
