@@ -5,6 +5,7 @@
 // pick up this computer's file unless asked. Each test works in its own GLOVEKIT_CONFIG_DIR.
 #include <glovekit/glovekit.h>
 #include <gtest/gtest.h>
+#include <pthread.h>
 #include <stdlib.h>
 
 #include <chrono>
@@ -310,7 +311,7 @@ TEST_F(StorageApi, BadFilesLeaveTheGloveUncalibratedAndTheFileAsItWas) {
        GK_ERROR_CORRUPT_DATA, "JSON"},
       {"truncated", good.substr(0, good.size() / 2), GK_ERROR_CORRUPT_DATA, "truncated"},
       {"foreign schema", foreign, GK_ERROR_VERSION_MISMATCH, "schema"},
-      {"other glove", other, GK_ERROR_CORRUPT_DATA, "SIM-R-0002"},
+      {"other glove", other, GK_ERROR_CORRUPT_DATA, "device.serial"},
   };
   for (const Case &c : cases) {
     SCOPED_TRACE(c.name);
@@ -339,6 +340,66 @@ TEST_F(StorageApi, BadFilesLeaveTheGloveUncalibratedAndTheFileAsItWas) {
   EXPECT_EQ(i.has_pose, 1u);
   EXPECT_STREQ(i.created_utc, "2026-12-01T10:05:00Z");  // the newer part: the pose
   EXPECT_STREQ(i.message, "");
+}
+
+// Issue 18 item 1: a calibration file of deeply nested arrays ({"schema": [[[...]]]}, 140 KB,
+// under the 1 MiB limit) crashed gk_device_open with a stack overflow; on a thread with a 256 KiB
+// stack a 10 KB file was enough. It is a bad file like any other: not used, the glove opens and
+// streams uncalibrated, the message names the file and the problem, the file stays as it was.
+TEST_F(StorageApi, ADeeplyNestedFileIsNotUsedAndTheGloveOpensAndStreams) {
+  const auto nested = [](std::size_t levels) {
+    return std::string(levels, '[') + "0" + std::string(levels, ']');
+  };
+  std::string in_units = gk::store::encode_calibration_json(make_record(kSimSerial, true));
+  in_units.insert(in_units.find("\"units\": ") + 9, "{\"hand\": " + nested(70'000) + "}, \"x\": ");
+  const std::string cases[] = {"{\"schema\": " + nested(70'000) + "}", in_units};
+  for (const std::string &bytes : cases) {
+    ASSERT_GT(bytes.size(), 140'000u);
+    write_bytes(file(), bytes);
+    open("sim://?realtime=0&side=right");  // opens all the same
+    expect_uncalibrated("after open");
+    const std::string message = info().message;
+    EXPECT_NE(message.find(file().string()), std::string::npos) << message;
+    EXPECT_NE(message.find("nested deeper than 32 levels"), std::string::npos) << message;
+    ASSERT_EQ(gk_device_start(device_), GK_OK);
+    EXPECT_EQ(uncalibrated(fresh_frame()), kAllUnits);
+    EXPECT_EQ(gk_calibration_load(device_, nullptr), GK_ERROR_CORRUPT_DATA);
+    EXPECT_NE(last_error().find("nested deeper than 32 levels"), std::string::npos) << last_error();
+    EXPECT_EQ(read_bytes(file()), bytes);
+    close();
+  }
+
+  // The 10 KB file, opened and loaded from a thread with a 256 KiB stack.
+  const std::string small = "{\"schema\": " + nested(5'000) + "}";
+  write_bytes(file(), small);
+  struct Opened {
+    gk_result open = GK_OK, load = GK_OK;
+    std::string message;
+  } opened;
+  pthread_attr_t attr;
+  ASSERT_EQ(pthread_attr_init(&attr), 0);
+  ASSERT_EQ(pthread_attr_setstacksize(&attr, 256 * 1024), 0);
+  pthread_t thread;
+  const auto body = [](void *arg) -> void * {
+    auto &o = *static_cast<Opened *>(arg);
+    gk_device *device = nullptr;
+    o.open = gk_device_open(&device, "sim://?realtime=0&side=right");
+    if (o.open != GK_OK) return nullptr;
+    gk_calibration_info i{};
+    i.struct_size = sizeof i;
+    gk_calibration_get_info(device, GK_SIDE_RIGHT, &i);
+    o.message = i.message;
+    o.load = gk_calibration_load(device, nullptr);
+    gk_device_close(device);
+    return nullptr;
+  };
+  ASSERT_EQ(pthread_create(&thread, &attr, body, &opened), 0);
+  ASSERT_EQ(pthread_join(thread, nullptr), 0);
+  pthread_attr_destroy(&attr);
+  EXPECT_EQ(opened.open, GK_OK);
+  EXPECT_EQ(opened.load, GK_ERROR_CORRUPT_DATA);
+  EXPECT_NE(opened.message.find("nested deeper than 32 levels"), std::string::npos)
+      << opened.message;
 }
 
 TEST_F(StorageApi, LoadOverASessionCalibrationTakesTheFileAndAMissingFileKeepsIt) {

@@ -8,10 +8,11 @@ target_include_directories(gk_store_save_child PRIVATE ${PROJECT_SOURCE_DIR}/tes
 gk_test(gk_store_tests
   SOURCES record_json_test.cpp bad_file_test.cpp store_test.cpp paths_test.cpp kill_test.cpp
           fuzz_smoke_test.cpp fuzz_calibration_json.cpp test_records.cpp calibration_blob_test.cpp
-          calib_blob_c_test.cpp
+          calib_blob_c_test.cpp hostile_json_test.cpp
   LIBS gk_store)
 target_compile_definitions(gk_store_tests
-  PRIVATE GK_STORE_SAVE_CHILD="$<TARGET_FILE:gk_store_save_child>")
+  PRIVATE GK_STORE_SAVE_CHILD="$<TARGET_FILE:gk_store_save_child>"
+          GK_STORE_FUZZ_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus")
 add_dependencies(gk_store_tests gk_store_save_child)
 
 # libFuzzer target over the same entry, and a 20 s fuzzing run as a ctest (label fuzz). The

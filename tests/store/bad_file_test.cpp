@@ -135,7 +135,13 @@ TEST_F(StoreBadFile, UnknownFieldOfTheSameVersion) {
   Json j = good_json();
   j["units"]["hand"]["accel"]["bias_m_s"] = Json::array({0.0, 0.0, 0.0});  // a typo
   put(j);
-  expect_error(StoreErrorCode::Corrupt, {"units.hand.accel.bias_m_s: unknown field"});
+  // The key is not a name of the format: the path gives its position, not its text.
+  expect_error(StoreErrorCode::Corrupt, {"units.hand.accel.<key 3>: unknown field (the fields "
+                                         "here are correction, bias_m_s2)"});
+  j = good_json();
+  j["units"]["hand"]["accel"]["bias_uT"] = Json::array({0.0, 0.0, 0.0});  // another sensor's
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"units.hand.accel.bias_uT: unknown field"});
 }
 
 TEST_F(StoreBadFile, NonFiniteNumbers) {
@@ -158,8 +164,13 @@ TEST_F(StoreBadFile, ForeignSchema) {
   Json j = good_json();
   j["schema"] = "vendor-x-imu-offsets";
   put(j);
-  expect_error(StoreErrorCode::VersionMismatch,
-               {"schema: foreign schema \"vendor-x-imu-offsets\"", "glovekit-calibration"});
+  const std::string m = expect_error(
+      StoreErrorCode::VersionMismatch,
+      {"schema: foreign schema: another string (expected the string \"glovekit-calibration\")"});
+  EXPECT_EQ(m.find("vendor"), std::string::npos) << m;  // the file's value is not quoted
+  j["schema"] = Json::object({{"name", "x"}});
+  put(j);
+  expect_error(StoreErrorCode::VersionMismatch, {"schema: foreign schema: found object"});
   put(std::string(R"({"name": "something else", "values": [1, 2, 3]})"));
   expect_error(StoreErrorCode::VersionMismatch, {"not a GloveKit calibration file"});
   put(std::string("[1, 2, 3]"));
@@ -175,7 +186,14 @@ TEST_F(StoreBadFile, NewerMajorVersion) {
                {"version: schema version 2.0 is not readable", "newer GloveKit"});
   j["version"] = "one";
   put(j);
-  expect_error(StoreErrorCode::Corrupt, {"version: \"one\" is not of the form major.minor"});
+  expect_error(StoreErrorCode::Corrupt, {"version: not of the form major.minor"});
+  // Parts of 10 digits would overflow a 32-bit long (Windows' std::stol threw out_of_range).
+  j["version"] = "9999999999.0";
+  put(j);
+  expect_error(StoreErrorCode::Corrupt, {"version: not of the form major.minor"});
+  j["version"] = "999999999.0";
+  put(j);
+  expect_error(StoreErrorCode::VersionMismatch, {"version: schema version 999999999.0 is not"});
 }
 
 TEST_F(StoreBadFile, NewerMinorVersionWithAppendedFieldsLoads) {
@@ -194,11 +212,15 @@ TEST_F(StoreBadFile, OtherDevice) {
   Json j = good_json();
   j["device"]["serial"] = "GK-OTHER-0002";
   put(j);
-  expect_error(StoreErrorCode::OtherDevice, {"serial number \"GK-OTHER-0002\""});
+  std::string m = expect_error(
+      StoreErrorCode::OtherDevice,
+      {"device.serial: the file is another glove's: its serial number is not \"GK-TEST/0001\""});
+  EXPECT_EQ(m.find("OTHER"), std::string::npos) << m;  // the file's serial is not quoted
   j = good_json();
   j["device"]["side"] = "right";
   put(j);
-  expect_error(StoreErrorCode::OtherDevice, {"right glove", "not to the left glove"});
+  expect_error(StoreErrorCode::OtherDevice,
+               {"device.side: the file belongs to the right glove, not to the left glove"});
   // Serials that sanitise to the same file name are told apart by the file's own field.
   put(good_text());
   const LoadResult r = store_.load("GK-TEST_0001", Side::Left);
@@ -211,14 +233,17 @@ TEST_F(StoreBadFile, UnknownUnitName) {
   Json j = good_json();
   j["units"]["pinky_toe"] = j["units"]["hand"];
   put(j);
-  expect_error(StoreErrorCode::Corrupt, {"units.pinky_toe: unknown unit name \"pinky_toe\""});
-  // A hostile key cannot put control characters into the message.
+  // The key is the last of "units": its position is the path, its text is not quoted.
+  const std::string last = "units.<key " + std::to_string(j["units"].size()) + ">";
+  std::string m = expect_error(StoreErrorCode::Corrupt, {last + ": unknown unit name"});
+  EXPECT_EQ(m.find("pinky"), std::string::npos) << m;
+  // A hostile key cannot put control characters or fake lines into the message.
   j = good_json();
   j["units"]["hand\n[error] forged"] = j["units"]["hand"];
   put(j);
-  const std::string m = expect_error(StoreErrorCode::Corrupt,
-                                     {"units.\"hand\\x0a[error] forged\": unknown unit name"});
+  m = expect_error(StoreErrorCode::Corrupt, {last + ": unknown unit name"});
   EXPECT_EQ(m.find('\n'), std::string::npos);
+  EXPECT_EQ(m.find("forged"), std::string::npos);
 }
 
 TEST_F(StoreBadFile, SingularAndImplausibleMatrices) {

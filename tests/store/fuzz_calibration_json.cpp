@@ -17,7 +17,12 @@ int fuzz_calibration_json(const std::uint8_t *data, std::size_t size) {
   }
   if (!d.ok()) {
     if (!d.error) return 2;
-    if (d.error->message.rfind(std::string(kName) + ": ", 0) != 0) return 2;
+    const std::string &m = d.error->message;
+    if (m.rfind(std::string(kName) + ": ", 0) != 0) return 2;
+    if (m.size() > kName.size() + 2 + kMaxMessageBytes) return 2;
+    for (char ch : m) {
+      if (ch < 0x20 || ch > 0x7E) return 2;  // also every byte >= 0x80 (char may be signed)
+    }
     const StoreErrorCode c = d.error->code;
     if (c != StoreErrorCode::Corrupt && c != StoreErrorCode::VersionMismatch &&
         c != StoreErrorCode::OtherDevice) {

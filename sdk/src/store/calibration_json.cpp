@@ -1,6 +1,7 @@
 #include "store/calibration_json.hpp"
 
 #include <fmt/format.h>
+#include <array>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -122,22 +123,37 @@ struct Failure {
   fail(StoreErrorCode::Corrupt, std::move(path), std::move(problem));
 }
 
-// A key as it appears in a path: plain when it is an identifier, else JSON-quoted, so that a key
-// from a hostile file cannot put control characters or fake path syntax into a message.
-std::string path_key(std::string_view key) {
-  bool plain = !key.empty();
-  for (char ch : key) {
-    plain = plain && ((ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') ||
-                      (ch >= '0' && ch <= '9') || ch == '_');
+// Every key of the format: field names and segment names. A key of a file appears in a message
+// only when it is one of them; any other key is shown by its position in its object ("<key 3>"),
+// so that no message carries bytes of the file (a calibration path may be a symlink to any file).
+bool is_format_name(std::string_view key) {
+  // clang-format off
+  static constexpr std::string_view kNames[] = {
+      "schema", "version", "device", "created_utc", "library_version", "units", "pose",
+      "serial", "side", "hardware_id", "firmware_version",
+      "ranges", "accel", "gyro", "mag", "quality",
+      "gyro_full_scale_dps", "accel_full_scale_g", "mag_asa",
+      "correction", "bias_m_s2", "bias_rad_s", "bias_uT", "field_norm_uT",
+      "accel_residual_rms_fraction", "mag_residual_rms_fraction", "accel_coverage_fraction",
+      "mag_coverage_fraction", "gyro_bias_norm_rad_s", "accepted", "reason",
+      "q_world_from_body_wxyz", "q_segment_from_imu_wxyz"};
+  // clang-format on
+  for (std::string_view n : kNames) {
+    if (key == n) return true;
   }
-  return plain ? std::string(key) : quoted_for_message(key);
+  return skeleton::segment_from_name(key).has_value();
 }
 
-std::string join(const std::string &path, std::string_view key) {
-  return path.empty() ? path_key(key) : fmt::format("{}.{}", path, path_key(key));
+// @p path extended by @p name, a name of the format (never a key read from a file).
+std::string join(const std::string &path, std::string_view name) {
+  return path.empty() ? std::string(name) : fmt::format("{}.{}", path, name);
 }
 
-std::string quote_text(std::string_view s) { return quoted_for_message(s); }
+// The path of the key at 1-based @p ordinal of an object of the file.
+std::string join_file_key(const std::string &path, std::string_view key, std::size_t ordinal) {
+  return is_format_name(key) ? join(path, key) : join(path, fmt::format("<key {}>", ordinal));
+}
+
 std::string index(const std::string &path, std::size_t i) { return fmt::format("{}[{}]", path, i); }
 
 std::string found(const Json &j) { return fmt::format("found {}", j.type_name()); }
@@ -150,10 +166,18 @@ class Reader {
                      std::initializer_list<std::string_view> allowed) const {
     if (!j.is_object()) corrupt(path, fmt::format("expected an object, {}", found(j)));
     if (!tolerate_unknown_) {
+      std::size_t ordinal = 0;
       for (const auto &[key, value] : j.items()) {
+        ++ordinal;
         bool known = false;
         for (std::string_view a : allowed) known = known || key == a;
-        if (!known) corrupt(join(path, key), "unknown field");
+        if (!known) {
+          std::string list;
+          for (std::string_view a : allowed)
+            list += fmt::format("{}{}", list.empty() ? "" : ", ", a);
+          corrupt(join_file_key(path, key, ordinal),
+                  fmt::format("unknown field (the fields here are {})", list));
+        }
       }
     }
     return j;
@@ -243,15 +267,16 @@ skeleton::Side side_from_json(const Json &j, const std::string &path) {
   const std::string &s = Reader::string(j, path);
   if (s == "left") return skeleton::Side::Left;
   if (s == "right") return skeleton::Side::Right;
-  corrupt(path, fmt::format("{} is neither \"left\" nor \"right\"", quote_text(s)));
+  corrupt(path, "neither \"left\" nor \"right\"");
 }
 
-Segment segment_from_key(const std::string &key, const std::string &path) {
+// The segment of key number @p ordinal (from 1) of the object at @p path.
+Segment segment_from_key(const std::string &key, const std::string &path, std::size_t ordinal) {
   const std::optional<Segment> s = skeleton::segment_from_name(key);
   if (!s) {
-    corrupt(path, fmt::format("unknown unit name {} (expected a segment name such as "
-                              "\"upper_arm\", \"hand\", \"index_distal\")",
-                              quote_text(key)));
+    corrupt(join_file_key(path, key, ordinal),
+            "unknown unit name (expected a segment name such as \"upper_arm\", \"hand\", "
+            "\"index_distal\")");
   }
   return *s;
 }
@@ -333,9 +358,10 @@ PoseRecord pose_from_json(const Reader &rd, const Json &j) {
   const std::string up = join(path, "units");
   const Json &units = Reader::field(j, path, "units");
   if (!units.is_object()) corrupt(up, fmt::format("expected an object, {}", found(units)));
+  std::size_t ordinal = 0;
   for (const auto &[key, value] : units.items()) {
+    const auto i = static_cast<std::size_t>(segment_from_key(key, up, ++ordinal));
     const std::string unit_path = join(up, key);
-    const auto i = static_cast<std::size_t>(segment_from_key(key, unit_path));
     rd.object(value, unit_path, {"q_segment_from_imu_wxyz"});
     p.calibration.q_segment_from_imu[i] =
         Reader::quaternion(Reader::field(value, unit_path, "q_segment_from_imu_wxyz"),
@@ -345,20 +371,92 @@ PoseRecord pose_from_json(const Reader &rd, const Json &j) {
   return p;
 }
 
-// "1.0" -> (1, 0); nullopt when malformed.
-std::optional<std::pair<long, long>> parse_schema_version(const std::string &s) {
+// "1.0" -> (1, 0); nullopt when malformed. Each part has 1-9 digits, so it fits an int anywhere.
+std::optional<std::pair<int, int>> parse_schema_version(std::string_view s) {
   const std::size_t dot = s.find('.');
-  if (dot == std::string::npos || dot == 0 || dot + 1 >= s.size() || s.size() > 12) {
+  if (dot == std::string_view::npos || dot == 0 || dot > 9 || s.size() - dot - 1 == 0 ||
+      s.size() - dot - 1 > 9) {
     return std::nullopt;
   }
+  int parts[2] = {0, 0};
   for (std::size_t i = 0; i < s.size(); ++i) {
-    if (i != dot && (s[i] < '0' || s[i] > '9')) return std::nullopt;
+    if (i == dot) continue;
+    if (s[i] < '0' || s[i] > '9') return std::nullopt;
+    int &part = parts[i < dot ? 0 : 1];
+    part = part * 10 + (s[i] - '0');
   }
-  return std::pair{std::stol(s.substr(0, dot)), std::stol(s.substr(dot + 1))};
+  return std::pair{parts[0], parts[1]};
+}
+
+// Where the structure of @p text first exceeds the limits of a calibration file, found before
+// the JSON parser runs: nesting deeper than kMaxCalibrationJsonDepth (nlohmann's dump() and any
+// recursive walk of the parsed value would then need a stack frame per level: a 10 KB file of
+// brackets overflowed a 256 KiB thread stack) or an object with more than
+// kMaxCalibrationJsonObjectKeys keys (nlohmann's ordered_json inserts a key by a linear search
+// of the object's keys, so one object of 130000 keys took quadratic time). Brackets and colons
+// count only outside strings; for every prefix of the text that is valid JSON this is exactly
+// the parser's view, and the parser stops at the first byte that is not.
+struct StructureProblem {
+  std::size_t offset;
+  std::string problem;
+};
+
+std::optional<StructureProblem> check_structure(std::string_view text) {
+  struct Level {
+    bool object;
+    std::size_t keys;
+  };
+  std::array<Level, kMaxCalibrationJsonDepth> levels{};
+  std::size_t depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char ch = text[i];
+    if (in_string) {
+      if (ch == '\\') {
+        ++i;  // the escaped character, a quote included
+      } else if (ch == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    switch (ch) {
+      case '"':
+        in_string = true;
+        break;
+      case '[':
+      case '{':
+        if (depth == levels.size()) {
+          return StructureProblem{
+              i, fmt::format("nested deeper than {} levels of objects and arrays (a calibration "
+                             "file has at most {})",
+                             kMaxCalibrationJsonDepth, kCalibrationJsonLegalDepth)};
+        }
+        levels[depth++] = Level{ch == '{', 0};
+        break;
+      case ']':
+      case '}':
+        if (depth > 0) --depth;
+        break;
+      case ':':  // one per key of the innermost object
+        if (depth > 0 && levels[depth - 1].object &&
+            ++levels[depth - 1].keys > kMaxCalibrationJsonObjectKeys) {
+          return StructureProblem{
+              i, fmt::format("an object with more than {} keys (a calibration file's objects "
+                             "have at most {})",
+                             kMaxCalibrationJsonObjectKeys, skeleton::kSegmentCount)};
+        }
+        break;
+      default:
+        break;
+    }
+  }
+  return std::nullopt;
 }
 
 // Tracks the JSON path during parsing to find duplicated keys, which nlohmann's DOM would
 // silently resolve to the last one (a hand-edited file with two "hand" blocks must not load).
+// check_structure() has bounded the depth and the keys per object, so the linear search of an
+// object's keys stays cheap.
 class DuplicateKeyFinder {
  public:
   bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, Json &parsed) {
@@ -375,11 +473,12 @@ class DuplicateKeyFinder {
         break;
       case E::key: {
         Frame &f = frames_.back();
-        f.key = parsed.get<std::string>();
-        for (const std::string &k : f.keys) {
-          if (k == f.key && !duplicate_) duplicate_ = path();
-        }
-        f.keys.push_back(f.key);
+        const std::string &key = parsed.get_ref<const std::string &>();
+        bool seen = false;
+        for (const std::string &k : f.keys) seen = seen || k == key;
+        f.keys.push_back(key);
+        f.key_path = join_file_key("", key, f.keys.size());
+        if (seen && !duplicate_) duplicate_ = path();
         break;
       }
       case E::value:
@@ -395,7 +494,7 @@ class DuplicateKeyFinder {
     for (std::size_t i = 0; i < frames_.size(); ++i) {
       const Frame &f = frames_[i];
       const long element = f.element + (i + 1 == frames_.size() ? 1 : 0);
-      p = f.is_array ? fmt::format("{}[{}]", p, element) : join(p, f.key);
+      p = f.is_array ? fmt::format("{}[{}]", p, element) : join(p, f.key_path);
     }
     return p;
   }
@@ -404,8 +503,8 @@ class DuplicateKeyFinder {
   struct Frame {
     bool is_array;
     long element;
-    std::string key;
-    std::vector<std::string> keys;
+    std::string key_path;           // the current key as a path shows it (join_file_key)
+    std::vector<std::string> keys;  // every key of the object so far
   };
   void next_element() {
     if (!frames_.empty() && frames_.back().is_array) ++frames_.back().element;
@@ -413,7 +512,7 @@ class DuplicateKeyFinder {
   std::string path() const {
     std::string p;
     for (const Frame &f : frames_) {
-      p = f.is_array ? fmt::format("{}[{}]", p, f.element) : join(p, f.key);
+      p = f.is_array ? fmt::format("{}[{}]", p, f.element) : join(p, f.key_path);
     }
     return p;
   }
@@ -435,10 +534,40 @@ std::pair<std::size_t, std::size_t> line_column(std::string_view text, std::size
   return {line, column};
 }
 
-// nlohmann's message without its "[json.exception.parse_error.101] parse error at line 1, column
-// 2: " prefix (we give our own position).
+std::string position(std::string_view text, std::size_t offset) {
+  const auto [line, column] = line_column(text, offset);
+  return fmt::format("byte {} (line {}, column {})", offset, line, column);
+}
+
+// nlohmann's kind of syntax error, e.g. "syntax error while parsing value - invalid literal",
+// without its "[json.exception.parse_error.101] parse error at line 1, column 2: " prefix (we
+// give our own position) and without its "; last read: '...'", which quotes the bytes of the
+// file it read last (of any file, through a symlink). What may follow that quote is kept only
+// when it is one of nlohmann's own "; expected <token>" texts.
 std::string parse_reason(const std::string &what) {
   std::string reason = what;
+  const std::size_t last_read = reason.find("; last read:");
+  if (last_read != std::string::npos) {
+    static constexpr std::string_view kExpected[] = {"; expected string literal",
+                                                     "; expected number literal",
+                                                     "; expected '['",
+                                                     "; expected '{'",
+                                                     "; expected ']'",
+                                                     "; expected '}'",
+                                                     "; expected ':'",
+                                                     "; expected ','",
+                                                     "; expected end of input",
+                                                     "; expected '[', '{', or a literal"};
+    std::string_view kept;
+    for (std::string_view e : kExpected) {
+      if (reason.size() >= e.size() && reason.compare(reason.size() - e.size(), e.size(), e) == 0 &&
+          reason.size() - e.size() > last_read) {
+        kept = e;
+      }
+    }
+    reason.erase(last_read);
+    reason += kept;
+  }
   if (!reason.empty() && reason[0] == '[') {
     const std::size_t close = reason.find("] ");
     if (close != std::string::npos) reason.erase(0, close + 2);
@@ -460,6 +589,9 @@ CalibrationRecord decode(std::string_view text, const std::optional<DeviceIdenti
     corrupt("",
             fmt::format("truncated: the file is empty ({} bytes, no JSON document)", text.size()));
   }
+  if (const auto p = check_structure(text)) {
+    corrupt("", fmt::format("at {}: {}", position(text, p->offset), p->problem));
+  }
   DuplicateKeyFinder duplicates;
   Json root;
   try {
@@ -472,37 +604,40 @@ CalibrationRecord decode(std::string_view text, const std::optional<DeviceIdenti
                               text.size(), parse_reason(e.what())));
     }
     const std::size_t offset = e.byte > 0 ? e.byte - 1 : 0;
-    const auto [line, column] = line_column(text, offset);
-    corrupt("", fmt::format("corrupt JSON at byte {} (line {}, column {}): {}", offset, line,
-                            column, parse_reason(e.what())));
-  } catch (const nlohmann::json::out_of_range &e) {
-    // The lexer refuses a number beyond the range of a double (e.g. 1e999) with error 406.
+    corrupt("",
+            fmt::format("corrupt JSON at {}: {}", position(text, offset), parse_reason(e.what())));
+  } catch (const nlohmann::json::out_of_range &) {
+    // The lexer refuses a number beyond the range of a double (e.g. 1e999) with error 406 (its
+    // message quotes the number). One below the smallest double (1e-400) reads as 0.
     corrupt(duplicates.pending_value_path(),
-            fmt::format("non-finite number ({})", parse_reason(e.what())));
+            "non-finite number (beyond the range of a double, about 1.8e308)");
   }
   if (duplicates.duplicate()) corrupt(*duplicates.duplicate(), "duplicated key");
   if (!root.is_object()) corrupt("", fmt::format("expected a JSON object, {}", found(root)));
 
   const auto schema = root.find("schema");
-  if (schema == root.end() || !schema->is_string() ||
-      schema->get<std::string>() != kCalibrationSchema) {
+  if (schema == root.end()) {
     fail(StoreErrorCode::VersionMismatch, "schema",
-         schema == root.end()
-             ? fmt::format("no \"schema\" field: not a GloveKit calibration file (expected "
-                           "\"schema\": \"{}\")",
-                           kCalibrationSchema)
-             : fmt::format("foreign schema {} (expected \"{}\")", schema->dump(),
-                           kCalibrationSchema));
+         fmt::format("no \"schema\" field: not a GloveKit calibration file (expected \"schema\": "
+                     "\"{}\")",
+                     kCalibrationSchema));
+  }
+  if (!schema->is_string() || schema->get_ref<const std::string &>() != kCalibrationSchema) {
+    // The value is not quoted: the file may be anything (a symlink to a private file).
+    fail(StoreErrorCode::VersionMismatch, "schema",
+         fmt::format("foreign schema: {} (expected the string \"{}\")",
+                     schema->is_string() ? "another string" : found(*schema), kCalibrationSchema));
   }
   const std::string &version_text = Reader::string(Reader::field(root, "", "version"), "version");
   const auto version = parse_schema_version(version_text);
-  if (!version)
-    corrupt("version", fmt::format("{} is not of the form major.minor", quote_text(version_text)));
+  if (!version) {
+    corrupt("version", "not of the form major.minor (two decimal numbers of 1-9 digits)");
+  }
   if (version->first != kSchemaVersionMajor) {
     fail(StoreErrorCode::VersionMismatch, "version",
          fmt::format(
-             "schema version {} is not readable by GloveKit {} (it reads {}.x{})", version_text,
-             library_version_string(), kSchemaVersionMajor,
+             "schema version {}.{} is not readable by GloveKit {} (it reads {}.x{})",
+             version->first, version->second, library_version_string(), kSchemaVersionMajor,
              version->first > kSchemaVersionMajor ? "; the file is from a newer GloveKit" : ""));
   }
   const Reader rd(version->second > kSchemaVersionMinor);
@@ -514,12 +649,16 @@ CalibrationRecord decode(std::string_view text, const std::optional<DeviceIdenti
                                  {"serial", "side", "hardware_id", "firmware_version"});
   record.serial = Reader::string(Reader::field(device, "device", "serial"), "device.serial");
   record.side = side_from_json(Reader::field(device, "device", "side"), "device.side");
-  if (expected && (expected->serial != record.serial || expected->side != record.side)) {
-    fail(StoreErrorCode::OtherDevice, "device",
-         fmt::format("the file belongs to the {} glove of serial number {}, not to the {} "
-                     "glove of serial number {}",
-                     skeleton::side_name(record.side), quote_text(record.serial),
-                     skeleton::side_name(expected->side), quote_text(expected->serial)));
+  if (expected && expected->serial != record.serial) {
+    // The expected serial is the glove's (the caller's); the file's own is not quoted.
+    fail(StoreErrorCode::OtherDevice, "device.serial",
+         fmt::format("the file is another glove's: its serial number is not {}",
+                     quoted_for_message(expected->serial)));
+  }
+  if (expected && expected->side != record.side) {
+    fail(StoreErrorCode::OtherDevice, "device.side",
+         fmt::format("the file belongs to the {} glove, not to the {} glove",
+                     skeleton::side_name(record.side), skeleton::side_name(expected->side)));
   }
   record.hardware_id = static_cast<std::uint32_t>(Reader::integer(
       Reader::field(device, "device", "hardware_id"), "device.hardware_id", 0, 0xFFFFFFFF));
@@ -531,9 +670,10 @@ CalibrationRecord decode(std::string_view text, const std::optional<DeviceIdenti
 
   const Json &units = Reader::field(root, "", "units");
   if (!units.is_object()) corrupt("units", fmt::format("expected an object, {}", found(units)));
+  std::size_t ordinal = 0;
   for (const auto &[key, value] : units.items()) {
+    const auto i = static_cast<std::size_t>(segment_from_key(key, "units", ++ordinal));
     const std::string path = join("units", key);
-    const auto i = static_cast<std::size_t>(segment_from_key(key, path));
     record.units[i] = unit_from_json(rd, value, path);
   }
   if (const auto pose = root.find("pose"); pose != root.end()) {
@@ -593,7 +733,10 @@ DecodeResult decode_calibration_json(std::string_view text, std::string_view fil
                                : fmt::format("{}: {}: {}", file_name, f.path, f.problem)};
   } catch (const nlohmann::json::exception &e) {
     // Every access above is type-checked first; this is a safety net for a nlohmann corner case.
-    result.error = StoreError{StoreErrorCode::Corrupt, fmt::format("{}: {}", file_name, e.what())};
+    // Its what() may quote the file, so only the error's number is given.
+    result.error =
+        StoreError{StoreErrorCode::Corrupt,
+                   fmt::format("{}: unreadable (JSON library error {})", file_name, e.id)};
   }
   return result;
 }

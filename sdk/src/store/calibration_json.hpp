@@ -15,6 +15,14 @@ namespace gk::store {
 /// Largest calibration file read, bytes. A full record is about 25 KiB; anything far larger is
 /// not one, and is refused before parsing.
 inline constexpr std::size_t kMaxCalibrationFileBytes = 1u << 20;
+/// Deepest nesting of objects and arrays read (the root object is level 1). A calibration file
+/// has kCalibrationJsonLegalDepth (root, units, unit, sensor, matrix, row); anything deeper is
+/// refused before the JSON parser runs, so that nothing recursive ever sees a hostile depth.
+inline constexpr std::size_t kMaxCalibrationJsonDepth = 32;
+inline constexpr std::size_t kCalibrationJsonLegalDepth = 6;
+/// Most keys in one object (a calibration file has at most 18, in "units"); more is refused
+/// before parsing (an object's keys are searched linearly when they are inserted).
+inline constexpr std::size_t kMaxCalibrationJsonObjectKeys = 256;
 
 /// The JSON text of @p record: 2-space indentation, numeric arrays on one line, keys in a fixed
 /// order, a final newline; schema "glovekit-calibration", version "1.0". Doubles use the shortest
@@ -29,9 +37,14 @@ struct DecodeResult {
 };
 
 /// Parses and checks the contents of a calibration file. @p file_name only labels messages.
-/// Errors (StoreError::message = "<file_name>: <json path>: <problem>"):
-/// - Corrupt: empty, larger than kMaxCalibrationFileBytes, not JSON (with the byte offset, line
-///   and column), truncated (the text ends inside the document), a wrong type, a missing or
+/// Errors (StoreError::message = "<file_name>: <json path>: <problem>"). No message carries bytes
+/// of @p text: a path shows a key only when it is a field or segment name of the format, any
+/// other key by its position ("units.<key 3>"), values are described, not quoted (numbers are
+/// printed as parsed).
+/// - Corrupt: empty, larger than kMaxCalibrationFileBytes, nested deeper than
+///   kMaxCalibrationJsonDepth or an object of more than kMaxCalibrationJsonObjectKeys keys (with
+///   the byte offset, line and column), not JSON (the same), truncated (the text ends inside the
+///   document), a wrong type, a missing or
 ///   unknown field, a non-finite number, an unknown unit name, a duplicated key, a value that
 ///   fails validate() (e.g. a singular or implausible matrix);
 /// - VersionMismatch: no "schema" or another schema than "glovekit-calibration", or a schema

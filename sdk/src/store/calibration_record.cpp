@@ -197,8 +197,6 @@ std::string quoted_for_message(std::string_view s) {
 
 namespace {
 
-std::string quote_text(std::string_view s) { return quoted_for_message(s); }
-
 bool all_digits(std::string_view s) {
   if (s.empty()) return false;
   for (char ch : s) {
@@ -230,16 +228,13 @@ std::optional<RecordProblem> validate(const CalibrationRecord &record) {
     return problem("device.side", "side is neither left nor right");
   }
   if (!is_version_string(record.firmware_version)) {
-    return problem("device.firmware_version", fmt::format("{} is not of the form major.minor.patch",
-                                                          quote_text(record.firmware_version)));
+    return problem("device.firmware_version", "not of the form major.minor.patch");
   }
   if (!is_utc_iso8601(record.created_utc)) {
-    return problem("created_utc", fmt::format("{} is not of the form YYYY-MM-DDThh:mm:ssZ",
-                                              quote_text(record.created_utc)));
+    return problem("created_utc", "not of the form YYYY-MM-DDThh:mm:ssZ");
   }
   if (!is_version_string(record.library_version)) {
-    return problem("library_version", fmt::format("{} is not of the form major.minor.patch",
-                                                  quote_text(record.library_version)));
+    return problem("library_version", "not of the form major.minor.patch");
   }
   for (int i = 0; i < kSegmentCount; ++i) {
     if (record.units[i]) {
@@ -248,8 +243,7 @@ std::optional<RecordProblem> validate(const CalibrationRecord &record) {
   }
   if (record.pose) {
     if (!is_utc_iso8601(record.pose->created_utc)) {
-      return problem("pose.created_utc", fmt::format("{} is not of the form YYYY-MM-DDThh:mm:ssZ",
-                                                     quote_text(record.pose->created_utc)));
+      return problem("pose.created_utc", "not of the form YYYY-MM-DDThh:mm:ssZ");
     }
     const skeleton::SideCalibration &sc = record.pose->calibration;
     if (auto p = check_quaternion(sc.q_world_from_body, "pose.q_world_from_body_wxyz")) return p;
