@@ -1,7 +1,7 @@
 // Pose CSV reader and writer (docs/formats.md "Pose CSV").
 #include "common/pose_csv.hpp"
 
-#include "common/imu_csv.hpp"
+#include "common/csv_text.hpp"
 #include "common/side_name.hpp"
 
 #include <fmt/format.h>
@@ -22,17 +22,10 @@ namespace {
 constexpr std::array<std::string_view, 10> kColumns = {"t_s",  "side", "joint", "px_m", "py_m",
                                                        "pz_m", "qw",   "qx",    "qy",   "qz"};
 
-using imu_csv::detail::trim;
+using csv::trim;
 
-// A decimal number; std::from_chars takes exponents but not a leading '+'. NaN and infinities
-// parse here and are refused by the caller with a message naming the column.
-bool parse_number(std::string_view field, double &out) {
-  if (!field.empty() && field.front() == '+') field.remove_prefix(1);
-  if (field.empty()) return false;
-  const char *last = field.data() + field.size();
-  const auto [ptr, ec] = std::from_chars(field.data(), last, out);
-  return ec == std::errc() && ptr == last;
-}
+// The column's name for messages: "column 4 (px_m)".
+std::string column_name(std::size_t c) { return fmt::format("column {} ({})", c + 1, kColumns[c]); }
 
 }  // namespace
 
@@ -71,37 +64,28 @@ int joint_from_name(std::string_view name) {
 PoseFile parse(std::string_view text, const std::string &source) {
   PoseFile file;
   file.source = source;
-  std::size_t pos = 0;
-  std::size_t line_no = 0;
-  auto next_line = [&](std::string_view &line) {
-    if (pos >= text.size()) return false;
-    const std::size_t end = text.find('\n', pos);
-    const std::size_t stop = end == std::string_view::npos ? text.size() : end;
-    line = text.substr(pos, stop - pos);
-    pos = end == std::string_view::npos ? text.size() : end + 1;
-    ++line_no;
-    return true;
+  csv::Lines<PoseCsvError> lines(text, source);
+  const auto fail = [&](const std::string &what) {
+    return PoseCsvError(source, lines.number(), what);
   };
 
   std::string_view line;
   do {
-    if (!next_line(line)) throw PoseCsvError(source, 0, "empty input, no header line");
+    if (!lines.next(line)) throw PoseCsvError(source, 0, "empty input, no header line");
   } while (trim(line).empty());
   std::array<std::string_view, kColumns.size()> fields{};
   {
-    const std::size_t n = imu_csv::detail::split_fields(line, fields);
+    const std::size_t n = csv::split_fields(line, fields);
     for (std::size_t c = 0; c < kColumns.size(); ++c) {
       if (c >= n || fields[c] != kColumns[c]) {
-        throw PoseCsvError(source, line_no,
-                           fmt::format("not a pose CSV header: column {} must be '{}' (the header "
-                                       "is '{}')",
-                                       c + 1, kColumns[c], kHeader));
+        throw fail(
+            fmt::format("not a pose CSV header: column {} must be '{}' (the header is "
+                        "'{}')",
+                        c + 1, kColumns[c], kHeader));
       }
     }
     if (n != kColumns.size()) {
-      throw PoseCsvError(
-          source, line_no,
-          fmt::format("header has {} columns, a pose CSV has {}", n, kColumns.size()));
+      throw fail(fmt::format("header has {} columns, a pose CSV has {}", n, kColumns.size()));
     }
   }
 
@@ -110,64 +94,63 @@ PoseFile parse(std::string_view text, const std::string &source) {
   std::array<double, 2> last_t{-HUGE_VAL, -HUGE_VAL};
   std::array<std::size_t, GK_JOINT_COUNT> joint_line{};  // line of each joint in the open frame
   SidePose *open = nullptr;
-  while (next_line(line)) {
+  while (lines.next(line)) {
     if (trim(line).empty()) continue;
-    const std::size_t n = imu_csv::detail::split_fields(line, fields);
+    const std::size_t n = csv::split_fields(line, fields);
     if (n != kColumns.size()) {
-      throw PoseCsvError(source, line_no,
-                         fmt::format("{} fields, a pose CSV row has {}", n, kColumns.size()));
+      throw fail(fmt::format("{} fields, a pose CSV row has {}", n, kColumns.size()));
     }
     std::array<double, kColumns.size()> v{};
     for (std::size_t c = 0; c < kColumns.size(); ++c) {
       if (c == 1 || c == 2) continue;
-      if (!parse_number(fields[c], v[c])) {
-        throw PoseCsvError(
-            source, line_no,
-            fmt::format("column '{}': '{}' is not a number", kColumns[c], fields[c]));
+      if (const std::string why = csv::parse_decimal(fields[c], v[c]); !why.empty()) {
+        throw fail(fmt::format("{}: {}", column_name(c), why));
       }
-      if (!std::isfinite(v[c])) {
-        throw PoseCsvError(source, line_no,
-                           fmt::format("column '{}': {} is not finite", kColumns[c], fields[c]));
+      const double limit = c == 0 ? kMaxAbsTime_s : c < 6 ? kMaxAbsPosition_m : 2.0;
+      if (std::fabs(v[c]) > limit) {
+        throw fail(fmt::format("{}: {} is outside [-{}, {}]{}", column_name(c), v[c], limit, limit,
+                               c >= 3 && c < 6 ? " m"
+                               : c == 0        ? " s"
+                                               : ""));
       }
     }
     const std::optional<gk_side> named_side = csv::side_from_name(fields[1]);
-    if (!named_side) {
-      throw PoseCsvError(source, line_no,
-                         fmt::format("column 'side': '{}' is not left or right", fields[1]));
-    }
+    if (!named_side) throw fail(fmt::format("{}: neither left nor right", column_name(1)));
     const gk_side side = *named_side;
     const int joint = joint_from_name(fields[2]);
     if (joint < 0) {
-      throw PoseCsvError(source, line_no,
-                         fmt::format("column 'joint': unknown joint '{}' (names as gk_joint_name: "
-                                     "palm, wrist, thumb_metacarpal, ..., shoulder, elbow)",
-                                     fields[2]));
+      throw fail(
+          fmt::format("{}: not a joint name (names as gk_joint_name: palm, wrist, "
+                      "thumb_metacarpal, ..., shoulder, elbow)",
+                      column_name(2)));
     }
+    const char *const side_text = csv::side_name(side);
+    const char *const joint_text = gk_joint_name(static_cast<gk_joint>(joint));
     const double norm = std::sqrt(v[6] * v[6] + v[7] * v[7] + v[8] * v[8] + v[9] * v[9]);
     if (std::fabs(norm - 1.0) > kUnitNormTolerance) {
-      throw PoseCsvError(source, line_no,
-                         fmt::format("columns 'qw'..'qz': not a unit quaternion (norm {:.6g}, "
-                                     "allowed 1 +- {})",
-                                     norm, kUnitNormTolerance));
+      throw fail(
+          fmt::format("columns 7-10 (qw..qz): not a unit quaternion (norm {:.6g}, allowed "
+                      "1 +- {})",
+                      norm, kUnitNormTolerance));
     }
     const double t_s = v[0];
     const auto s = static_cast<std::size_t>(side);
     if (open == nullptr || open->side != side || open->t_s != t_s) {
       // A new frame: time must move forward on this side, and the frame must not reappear.
       if (const auto it = frame_line[s].find(t_s); it != frame_line[s].end()) {
-        throw PoseCsvError(source, line_no,
-                           fmt::format("column 't_s': frame t_s={} side={} already appeared "
-                                       "(from line {}); a frame's rows must be consecutive",
-                                       fields[0], fields[1], it->second));
+        throw fail(
+            fmt::format("column 1 (t_s): frame t_s={} side={} already appeared (from line "
+                        "{}); a frame's rows must be consecutive",
+                        t_s, side_text, it->second));
       }
       if (t_s < last_t[s]) {
-        throw PoseCsvError(source, line_no,
-                           fmt::format("column 't_s': {} goes back in time on the {} side (the "
-                                       "previous frame is at {:.6f})",
-                                       fields[0], fields[1], last_t[s]));
+        throw fail(
+            fmt::format("column 1 (t_s): {} goes back in time on the {} side (the previous "
+                        "frame is at {})",
+                        t_s, side_text, last_t[s]));
       }
       last_t[s] = t_s;
-      frame_line[s].emplace(t_s, line_no);
+      frame_line[s].emplace(t_s, lines.number());
       file.frames.emplace_back();
       open = &file.frames.back();
       open->t_s = t_s;
@@ -176,17 +159,17 @@ PoseFile parse(std::string_view text, const std::string &source) {
     }
     JointPose &jp = open->joints[static_cast<std::size_t>(joint)];
     if (jp.present) {
-      throw PoseCsvError(source, line_no,
-                         fmt::format("column 'joint': {} appears twice in frame t_s={} side={} "
-                                     "(first at line {})",
-                                     fields[2], fields[0], fields[1],
-                                     joint_line[static_cast<std::size_t>(joint)]));
+      throw fail(
+          fmt::format("column 3 (joint): {} appears twice in frame t_s={} side={} (first "
+                      "at line {})",
+                      joint_text, t_s, side_text, joint_line[static_cast<std::size_t>(joint)]));
     }
     jp.present = true;
-    joint_line[static_cast<std::size_t>(joint)] = line_no;
+    joint_line[static_cast<std::size_t>(joint)] = lines.number();
     jp.p_body_m = {v[3], v[4], v[5]};
     jp.q_body_from_joint = {v[6] / norm, v[7] / norm, v[8] / norm, v[9] / norm};
   }
+  if (file.frames.empty()) throw PoseCsvError(source, 0, "no pose rows after the header");
   for (const SidePose &f : file.frames) {
     for (std::size_t j = 0; j < f.joints.size(); ++j) {
       if (!f.joints[j].present) ++file.missing_frames[j];

@@ -62,9 +62,17 @@ class PoseCsvError : public std::runtime_error {
 /// output is single precision). Accepted quaternions are renormalised.
 inline constexpr double kUnitNormTolerance = 1e-3;
 
-/// Parses CSV text strictly: the exact header, 10 fields per row, finite numbers, a known side and
-/// joint name, unit quaternions, no joint twice in a frame, no frame twice, time increasing per
-/// side. @p source names the input in messages. Throws PoseCsvError.
+/// Largest |t_s|, seconds (the engine's microsecond clock with room to spare).
+inline constexpr double kMaxAbsTime_s = 1e12;
+/// Largest |px_m|, |py_m|, |pz_m|, metres: a joint in the body frame is within an arm's reach
+/// (about 1 m) of the shoulders; beyond 100 m a position is garbage (or not in metres).
+inline constexpr double kMaxAbsPosition_m = 100.0;
+
+/// Parses CSV text strictly: the exact header, 10 fields per row, decimal numbers
+/// (csv::parse_decimal: no NaN, infinity or hexadecimal) within kMaxAbsTime_s and
+/// kMaxAbsPosition_m, a known side and joint name, unit quaternions, no joint twice in a frame, no
+/// frame twice, time increasing per side, at least one row; lines as csv::Lines takes them.
+/// @p source names the input in messages, which never quote the text. Throws PoseCsvError.
 PoseFile parse(std::string_view text, const std::string &source);
 
 /// Reads and parses a file. Throws PoseCsvError (also when it cannot be opened).

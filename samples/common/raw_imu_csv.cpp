@@ -7,8 +7,9 @@
 #include <cmath>
 #include <fstream>
 #include <optional>
+#include <sstream>
 
-#include "common/imu_csv.hpp"
+#include "common/csv_text.hpp"
 #include "common/side_name.hpp"
 
 namespace gk::raw_imu_csv {
@@ -18,10 +19,18 @@ constexpr std::size_t kColumns = 12;
 constexpr std::array<std::string_view, kColumns> kColumnNames = {
     "t_s",        "side",       "unit",       "gyr_x_rad_s", "gyr_y_rad_s", "gyr_z_rad_s",
     "acc_x_m_s2", "acc_y_m_s2", "acc_z_m_s2", "mag_x_uT",    "mag_y_uT",    "mag_z_uT"};
-// Times beyond this many seconds do not fit the engine's microsecond clock with room to spare.
-constexpr double kMaxAbsTime_s = 1e12;
 
-using imu_csv::detail::trim;
+using csv::trim;
+
+// The column's name for messages: "column 4 (gyr_x_rad_s)".
+std::string column_name(std::size_t c) {
+  return fmt::format("column {} ({})", c + 1, kColumnNames[c]);
+}
+
+// Largest magnitude of column @p c's values (3..11).
+double column_limit(std::size_t c) {
+  return c < 6 ? kMaxAbsGyro_rad_s : c < 9 ? kMaxAbsAccel_m_s2 : kMaxAbsMag_uT;
+}
 
 int unit_from_name(std::string_view name) {
   for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) {
@@ -41,7 +50,6 @@ std::string unit_list() {
 /// The frame being read: its rows so far.
 struct Open {
   Frame frame;
-  std::string t_text;                                      // t_s as written, for messages
   std::array<std::size_t, GK_UNITS_PER_SIDE> unit_line{};  // 0: not yet given
   std::size_t last_line = 0;
 };
@@ -51,13 +59,15 @@ struct Last {
   bool any = false;
   double t_s = 0.0;
   std::int64_t t_us_abs = 0;
-  std::string t_text;
   std::size_t line = 0;
 };
 
 }  // namespace
 
-bool is_header(std::string_view first_line) { return trim(first_line) == kHeader; }
+bool is_header(std::string_view first_line) {
+  if (!first_line.empty() && first_line.back() == '\r') first_line.remove_suffix(1);
+  return trim(first_line) == kHeader;
+}
 
 void Frame::to_units(gk_unit_sample (&out)[GK_UNITS_PER_SIDE]) const {
   for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
@@ -77,32 +87,42 @@ RawImuCsvError::RawImuCsvError(const std::string &source, std::size_t line, cons
                          what),
       line_(line) {}
 
-ImuFile parse(std::istream &in, const std::string &source) {
+ImuFile parse(std::string_view text, const std::string &source) {
   ImuFile file;
   file.source = source;
-  std::string text;
-  std::size_t line_no = 0;
+  csv::Lines<RawImuCsvError> lines(text, source);
   const auto fail = [&](std::size_t line, const std::string &what) -> RawImuCsvError {
     return RawImuCsvError(source, line, what);
   };
 
   // The header: the exact columns; a pose CSV is named as such (the usual mix-up).
+  std::string_view line;
   bool have_header = false;
-  while (std::getline(in, text)) {
-    ++line_no;
-    if (trim(text).empty()) continue;
+  while (lines.next(line)) {
+    if (trim(line).empty()) continue;
     have_header = true;
     break;
   }
   if (!have_header) throw fail(0, "empty file: no raw IMU CSV header");
-  if (!is_header(text)) {
-    const std::string_view first = trim(text);
+  if (!is_header(line)) {
+    const std::string_view first = trim(line);
     if (first.substr(0, 15) == "t_s,side,joint,") {
-      throw fail(line_no,
+      throw fail(lines.number(),
                  "this is a pose CSV (t_s,side,joint,...), not a raw IMU CSV: solve reads "
                  "sensor samples (docs/formats.md \"Raw IMU CSV\")");
     }
-    throw fail(line_no, fmt::format("the header is not the raw IMU CSV header '{}'", kHeader));
+    std::array<std::string_view, kColumns> names{};
+    const std::size_t n = csv::split_fields(first, names);
+    std::size_t c = 0;
+    while (c < kColumns && c < n && names[c] == kColumnNames[c]) ++c;
+    throw fail(lines.number(),
+               c < kColumns
+                   ? fmt::format("the header is not the raw IMU CSV header '{}': column {} is "
+                                 "not {}",
+                                 kHeader, c + 1, kColumnNames[c])
+                   : fmt::format("the header is not the raw IMU CSV header '{}': it has {} "
+                                 "columns, not {}",
+                                 kHeader, n, kColumns));
   }
 
   std::vector<Frame> frames;
@@ -120,14 +140,13 @@ ImuFile parse(std::istream &in, const std::string &source) {
     }
     if (!missing.empty()) {
       throw fail(o.frame.line, fmt::format("the {} frame at t_s={} (lines {}-{}) lacks units: {}",
-                                           csv::side_name(o.frame.side), o.t_text, o.frame.line,
+                                           csv::side_name(o.frame.side), o.frame.t_s, o.frame.line,
                                            o.last_line, missing));
     }
     Last &l = last[static_cast<std::size_t>(o.frame.side)];
     l.any = true;
     l.t_s = o.frame.t_s;
     l.t_us_abs = o.frame.t_us;
-    l.t_text = o.t_text;
     l.line = o.frame.line;
     ++file.side_frames[static_cast<std::size_t>(o.frame.side)];
     frames.push_back(o.frame);
@@ -135,43 +154,41 @@ ImuFile parse(std::istream &in, const std::string &source) {
   };
 
   std::array<std::string_view, kColumns> fields{};
-  while (std::getline(in, text)) {
-    ++line_no;
-    const std::string_view line = trim(text);
+  while (lines.next(line)) {
+    const std::size_t line_no = lines.number();
+    line = trim(line);
     if (line.empty()) continue;
-    const std::size_t n = imu_csv::detail::split_fields(line, fields);
+    const std::size_t n = csv::split_fields(line, fields);
     if (n != kColumns) {
       throw fail(line_no, fmt::format("{} columns, expected {} ({})", n, kColumns, kHeader));
     }
     double t_s = 0.0;
-    if (!imu_csv::detail::parse_number(fields[0], t_s)) {
-      throw fail(line_no, fmt::format("column 1 (t_s): '{}' is not a number", fields[0]));
+    if (const std::string why = csv::parse_decimal(fields[0], t_s); !why.empty()) {
+      throw fail(line_no, fmt::format("{}: {}", column_name(0), why));
     }
-    if (!std::isfinite(t_s) || std::fabs(t_s) > kMaxAbsTime_s) {
-      throw fail(line_no, fmt::format("column 1 (t_s): '{}' is not a finite time in seconds "
-                                      "(|t_s| <= 1e12)",
-                                      fields[0]));
+    if (std::fabs(t_s) > kMaxAbsTime_s) {
+      throw fail(line_no, fmt::format("{}: {} is outside [-{}, {}] s", column_name(0), t_s,
+                                      kMaxAbsTime_s, kMaxAbsTime_s));
     }
     const std::optional<gk_side> named_side = csv::side_from_name(fields[1]);
     if (!named_side) {
-      throw fail(line_no, fmt::format("column 2 (side): '{}' is not left or right", fields[1]));
+      throw fail(line_no, fmt::format("{}: neither left nor right", column_name(1)));
     }
     const gk_side side = *named_side;
     const int unit = unit_from_name(fields[2]);
     if (unit < 0) {
-      throw fail(line_no, fmt::format("column 3 (unit): unknown unit '{}' (one of {})", fields[2],
-                                      unit_list()));
+      throw fail(line_no,
+                 fmt::format("{}: not a unit name (one of {})", column_name(2), unit_list()));
     }
     std::array<float, 9> values{};
     for (std::size_t c = 3; c < kColumns; ++c) {
       double v = 0.0;
-      if (!imu_csv::detail::parse_number(fields[c], v)) {
-        throw fail(line_no, fmt::format("column {} ({}): '{}' is not a number", c + 1,
-                                        kColumnNames[c], fields[c]));
+      if (const std::string why = csv::parse_decimal(fields[c], v); !why.empty()) {
+        throw fail(line_no, fmt::format("{}: {}", column_name(c), why));
       }
-      if (!std::isfinite(v) || std::fabs(v) > 3.4e38) {
-        throw fail(line_no, fmt::format("column {} ({}): '{}' is not a finite number", c + 1,
-                                        kColumnNames[c], fields[c]));
+      if (std::fabs(v) > column_limit(c)) {
+        throw fail(line_no, fmt::format("{}: {} is outside [-{}, {}]", column_name(c), v,
+                                        column_limit(c), column_limit(c)));
       }
       values[c - 3] = static_cast<float>(v);
     }
@@ -182,39 +199,36 @@ ImuFile parse(std::istream &in, const std::string &source) {
       const Last &l = last[static_cast<std::size_t>(side)];
       const auto t_us_abs = static_cast<std::int64_t>(std::llround(t_s * 1e6));
       if (l.any && !(t_s > l.t_s)) {
-        throw fail(
-            line_no,
-            fmt::format("the {} frame at t_s={} is not after the previous {} frame at "
-                        "t_s={} (line {}): time must increase per side, and a frame's "
-                        "rows must be consecutive",
-                        csv::side_name(side), fields[0], csv::side_name(side), l.t_text, l.line));
+        throw fail(line_no,
+                   fmt::format("the {} frame at t_s={} is not after the previous {} frame at "
+                               "t_s={} (line {}): time must increase per side, and a frame's "
+                               "rows must be consecutive",
+                               csv::side_name(side), t_s, csv::side_name(side), l.t_s, l.line));
       }
       if (l.any && t_us_abs <= l.t_us_abs) {
-        throw fail(
-            line_no,
-            fmt::format("the {} frame at t_s={} is less than 1 us after the previous {} "
-                        "frame at t_s={} (line {})",
-                        csv::side_name(side), fields[0], csv::side_name(side), l.t_text, l.line));
+        throw fail(line_no,
+                   fmt::format("the {} frame at t_s={} is less than 1 us after the "
+                               "previous {} frame at t_s={} (line {})",
+                               csv::side_name(side), t_s, csv::side_name(side), l.t_s, l.line));
       }
       open.emplace();
       open->frame.t_s = t_s;
       open->frame.t_us = t_us_abs;
       open->frame.side = side;
       open->frame.line = line_no;
-      open->t_text = std::string(fields[0]);
     }
     Open &o = *open;
     const auto u = static_cast<std::size_t>(unit);
     if (o.unit_line[u] != 0) {
       throw fail(line_no, fmt::format("unit {} appears twice in the {} frame at t_s={} (first "
                                       "at line {})",
-                                      fields[2], csv::side_name(side), o.t_text, o.unit_line[u]));
+                                      gk_segment_name(static_cast<gk_segment>(unit)),
+                                      csv::side_name(side), o.frame.t_s, o.unit_line[u]));
     }
     o.unit_line[u] = line_no;
     o.last_line = line_no;
     o.frame.values[u] = values;
   }
-  if (in.bad()) throw fail(0, "read error");
   close();
   if (frames.empty()) throw fail(0, "no sample rows after the header");
 
@@ -233,7 +247,10 @@ ImuFile parse(std::istream &in, const std::string &source) {
 ImuFile read(const std::string &path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw RawImuCsvError(path, 0, "cannot open file");
-  return parse(in, path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw RawImuCsvError(path, 0, "read error");
+  return parse(text.str(), path);
 }
 
 }  // namespace gk::raw_imu_csv

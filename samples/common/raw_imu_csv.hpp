@@ -14,7 +14,6 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <istream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -61,10 +60,20 @@ class RawImuCsvError : public std::runtime_error {
   std::size_t line_;
 };
 
-/// Parses strictly: the exact header, 12 fields per row, finite numbers, a known side and unit,
-/// no unit twice in a frame, no frame without all 18 units, time increasing per side, at least
-/// one frame. @p source names the input in messages. Throws RawImuCsvError.
-ImuFile parse(std::istream &in, const std::string &source);
+/// Largest magnitudes accepted, far beyond any MEMS IMU (the MPU9250 measures up to 34.9 rad/s,
+/// 157 m/s^2 and 4912 uT): beyond them a value is garbage. |t_s| fits the engine's microsecond
+/// clock with room to spare.
+inline constexpr double kMaxAbsTime_s = 1e12;
+inline constexpr double kMaxAbsGyro_rad_s = 1e3;
+inline constexpr double kMaxAbsAccel_m_s2 = 1e4;
+inline constexpr double kMaxAbsMag_uT = 1e5;
+
+/// Parses strictly: the exact header, 12 fields per row, decimal numbers (csv::parse_decimal: no
+/// NaN, infinity or hexadecimal) within the limits above, a known side and unit, no unit twice in
+/// a frame, no frame without all 18 units, time increasing per side, at least one frame; lines as
+/// csv::Lines takes them. @p source names the input in messages, which never quote the text.
+/// Throws RawImuCsvError.
+ImuFile parse(std::string_view text, const std::string &source);
 
 /// Reads and parses a file. Throws RawImuCsvError (also when it cannot be opened).
 ImuFile read(const std::string &path);

@@ -46,6 +46,12 @@ if(TARGET glovekit_cli)
       set_tests_properties(cli.list_${name} PROPERTIES LABELS "cli")
     endforeach()
   endif()
+  # The CLI's CSV readers (samples/common) on hostile text, in process.
+  gk_test(gk_csv_tests
+    SOURCES csv_readers_test.cpp ${PROJECT_SOURCE_DIR}/samples/common/pose_csv.cpp
+            ${PROJECT_SOURCE_DIR}/samples/common/raw_imu_csv.cpp
+    LIBS glovekit gk_fmt)
+  target_include_directories(gk_csv_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
   # The BVH imported into Blender (scripts/check-bvh-blender.sh); skipped without blender.
   add_test(NAME checks.bvh_blender
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/export_test.py

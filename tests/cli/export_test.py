@@ -312,7 +312,7 @@ def test_export_bad_input():
     f[4] = "1.2x"
     corrupt[5] = ",".join(f)
     expect_refused([variant("corrupt.csv", corrupt), "--format", "bvh", "--out", out], 2,
-                   "corrupt.csv:6: column 'py_m': '1.2x' is not a number", out)
+                   "corrupt.csv:6: column 5 (py_m): not a decimal number", out)
     short = good[:]
     short[3] = ",".join(short[3].split(",")[:9])
     expect_refused([variant("short.csv", short), "--format", "csv", "--out", out], 2,
@@ -321,19 +321,19 @@ def test_export_bad_input():
     unknown[8] = unknown[8].replace(",index_proximal,", ",index_knuckle,")
     check(unknown[8] != good[8], "test edit applies")
     expect_refused([variant("joint.csv", unknown), "--format", "bvh", "--out", out], 2,
-                   "joint.csv:9: column 'joint': unknown joint 'index_knuckle'", out)
+                   "joint.csv:9: column 3 (joint): not a joint name", out)
     nonunit = good[:]
     f = nonunit[2].split(",")
     f[6:10] = ["0.5", "0.5", "0.5", "0.1"]
     nonunit[2] = ",".join(f)
     expect_refused([variant("norm.csv", nonunit), "--format", "bvh", "--out", out], 2,
-                   "norm.csv:3: columns 'qw'..'qz': not a unit quaternion (norm 0.87178", out)
+                   "norm.csv:3: columns 7-10 (qw..qz): not a unit quaternion (norm 0.87178", out)
     nan = good[:]
     f = nan[2].split(",")
     f[6] = "nan"
     nan[2] = ",".join(f)
     expect_refused([variant("nan.csv", nan), "--format", "bvh", "--out", out], 2,
-                   "nan.csv:3: column 'qw': nan is not finite", out)
+                   "nan.csv:3: column 7 (qw): NaN or infinity, expected a finite number", out)
     expect_refused([variant("empty.csv", []), "--format", "bvh", "--out", out], 2,
                    "empty.csv: empty input, no header line", out)
     expect_refused([variant("header.csv", [HEADER]), "--format", "bvh", "--out", out], 2,
@@ -343,7 +343,7 @@ def test_export_bad_input():
                    "hdr.csv:1: not a pose CSV header: column 6 must be 'pz_m'", out)
     twice = good[:2] + good[1:]
     expect_refused([variant("twice.csv", twice), "--format", "bvh", "--out", out], 2,
-                   "twice.csv:3: column 'joint': palm appears twice", out)
+                   "twice.csv:3: column 3 (joint): palm appears twice", out)
     back = [good[0]] + good[57:85] + good[1:29]  # the second left frame before the first
     expect_refused([variant("back.csv", back), "--format", "bvh", "--out", out], 2,
                    "goes back in time on the left side", out)

@@ -177,24 +177,24 @@ def test_solve_imu_csv_bad_input():
     refused("columns.csv", lines[:5] + [",".join(lines[5].split(",")[:11])] + lines[6:], 2,
             "columns.csv:6: 11 columns, expected 12")
     refused("number.csv", lines[:7] + [edit(7, 4, "abc")] + lines[8:], 2,
-            "number.csv:8: column 5 (gyr_y_rad_s): 'abc' is not a number")
+            "number.csv:8: column 5 (gyr_y_rad_s): not a decimal number")
     refused("nan.csv", lines[:7] + [edit(7, 9, "nan")] + lines[8:], 2,
-            "nan.csv:8: column 10 (mag_x_uT): 'nan' is not a finite number")
+            "nan.csv:8: column 10 (mag_x_uT): NaN or infinity, expected a finite number")
     refused("unit.csv", lines[:3] + [edit(3, 2, "pinky")] + lines[4:], 2,
-            "unit.csv:4: column 3 (unit): unknown unit 'pinky'")
+            "unit.csv:4: column 3 (unit): not a unit name (one of upper_arm")
     refused("side.csv", lines[:3] + [edit(3, 1, "middle")] + lines[4:], 2,
-            "side.csv:4: column 2 (side): 'middle' is not left or right")
+            "side.csv:4: column 2 (side): neither left nor right")
     # Line 20 is the first right row of the first frame: drop the left frame's last unit.
     refused("missing.csv", lines[:18] + lines[19:], 2,
-            "missing.csv:2: the left frame at t_s=0.000000 (lines 2-18) lacks units: "
+            "missing.csv:2: the left frame at t_s=0 (lines 2-18) lacks units: "
             "little_distal")
     refused("twice.csv", lines[:3] + [lines[1]] + lines[4:], 2,
-            "twice.csv:4: unit upper_arm appears twice in the left frame at t_s=0.000000 "
+            "twice.csv:4: unit upper_arm appears twice in the left frame at t_s=0 "
             "(first at line 2)")
     # The second frame (both sides) before the first.
     back = [lines[0]] + lines[37:73] + lines[1:37] + lines[73:]
-    refused("back.csv", back, 2, "back.csv:38: the left frame at t_s=0.000000 is not after the "
-            "previous left frame at t_s=0.010000 (line 2)")
+    refused("back.csv", back, 2, "back.csv:38: the left frame at t_s=0 is not after the "
+            "previous left frame at t_s=0.01 (line 2)")
     refused("header.csv", [lines[0].replace("mag_z_uT", "mag_z")] + lines[1:], 2,
             "header.csv:1: the header is not the raw IMU CSV header")
     refused("empty.csv", [lines[0]], 2, "empty.csv: no sample rows after the header")
