@@ -20,6 +20,12 @@ extern "C" {
 #define GK_FW_VERSION_MAJOR 0
 #define GK_FW_VERSION_MINOR 1
 #define GK_FW_VERSION_PATCH 0
+/* A .gkfw image names the version it carries in a packed field (10/10/12 bits) and the host
+ * compares it with the one this firmware reports in DEVICE_INFO (8/8/16 bits): only versions
+ * both can hold, at most 255.255.4095, can be shipped as an image (docs/firmware-update.md). */
+#if GK_FW_VERSION_MAJOR > 255 || GK_FW_VERSION_MINOR > 255 || GK_FW_VERSION_PATCH > 4095
+#error "GK_FW_VERSION does not fit a .gkfw image: at most 255.255.4095"
+#endif
 
 /** Rates CMD_SET_RATE accepts, Hz. The top is what USB full-speed HID carries in raw mode
  *  (172 frames/s, docs/protocol.md "Bandwidth") rounded up to the sensor's useful range. */

@@ -72,7 +72,9 @@ bool parse_version(const std::string &text, uint32_t &out) {
     p = end;
     if (i < 2 && *p++ != '.') return false;
   }
-  if (*p != '\0' || parts[0] > 0x3FF || parts[1] > 0x3FF || parts[2] > 0xFFF) return false;
+  // An image may claim at most 255.255.4095: a glove reports major and minor in 8 bits
+  // (DEVICE_INFO), the image's packed field has 12 bits of patch (docs/firmware-update.md).
+  if (*p != '\0' || parts[0] > 255 || parts[1] > 255 || parts[2] > 0xFFF) return false;
   out = GK_MAKE_VERSION(parts[0], parts[1], parts[2]);
   return true;
 }
@@ -127,7 +129,8 @@ struct PackOptions {
 void run_pack(const PackOptions &o) {
   uint32_t version = 0, hardware = 0, address = 0;
   if (!parse_version(o.version, version)) {
-    throw CLI::ValidationError("--version", "'" + o.version + "' is not X.Y.Z");
+    throw CLI::ValidationError("--version",
+                               "'" + o.version + "' is not X.Y.Z with X, Y <= 255 and Z <= 4095");
   }
   if (!parse_u32(o.hardware, hardware)) {
     throw CLI::ValidationError("--hardware", "'" + o.hardware + "' is not a 32-bit number");

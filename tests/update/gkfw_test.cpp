@@ -4,8 +4,10 @@
 
 #include <numeric>
 
+#include "update/bytes.hpp"
 #include "update/gkfw.hpp"
 #include "util/error.hpp"
+#include "util/version.hpp"
 
 namespace gk::update {
 namespace {
@@ -176,6 +178,67 @@ TEST(Gkfw, Versions) {
        {"", "1", "1.2", "1.2.3.4", "a.b.c", "1.2.", "1024.0.0", "0.0.4096", "-1.2.3", "1.2.3x"}) {
     EXPECT_FALSE(parse_version(bad, v)) << bad;
   }
+  // The boundaries: what an image may claim is at most 255.255.4095 (a glove reports major and
+  // minor in 8 bits; the packed field has 12 bits of patch).
+  ASSERT_TRUE(parse_version("255.255.4095", v));
+  EXPECT_EQ(version_string(v), "255.255.4095");
+  for (const char *bad : {"256.0.0", "0.256.0", "1023.0.0", "0.0.4096", "0.1.65535"}) {
+    EXPECT_FALSE(parse_version(bad, v)) << bad;
+  }
+}
+
+// A version is a tuple at the width its source carries; packing saturates.
+TEST(Versions, TuplesCompareAtFullWidth) {
+  using util::Version;
+  EXPECT_LT((Version{0, 1, 5}), (Version{0, 1, 4096}));
+  EXPECT_LT((Version{0, 1, 65535}), (Version{0, 2, 0}));
+  EXPECT_LT((Version{0, 255, 65535}), (Version{1, 0, 0}));
+  EXPECT_EQ((Version{2, 3, 4}), util::unpack(util::pack_saturated({2, 3, 4})));
+}
+
+TEST(Versions, PackingSaturatesInsteadOfCarrying) {
+  using util::Version;
+  // A plain (major << 22) | (minor << 12) | patch made 0.1.4096 into 0.2.0 and 0.1.8192 into
+  // 0.3.0; masked (GK_VERSION_PATCH_OF), 0.1.4096 read as 0.1.0.
+  EXPECT_EQ(util::pack_saturated({0, 1, 4096}), util::pack_saturated({0, 1, 4095}));
+  EXPECT_EQ(util::unpack(util::pack_saturated({0, 1, 4096})), (Version{0, 1, 4095}));
+  EXPECT_EQ(util::unpack(util::pack_saturated({0, 1, 65535})), (Version{0, 1, 4095}));
+  EXPECT_EQ(util::unpack(util::pack_saturated({2000, 3000, 5})), (Version{1023, 1023, 5}));
+  EXPECT_EQ(util::pack_saturated({1023, 1023, 4095}), 0xFFFFFFFFu);
+  EXPECT_EQ(util::pack_saturated({0, 0, 0}), 0u);
+  EXPECT_TRUE(util::fits_packed({1023, 1023, 4095}));
+  EXPECT_FALSE(util::fits_packed({0, 0, 4096}));
+  EXPECT_FALSE(util::fits_packed({1024, 0, 0}));
+  // Order is kept (ties allowed) across every 16-bit patch of a minor and the next minor.
+  std::uint32_t last = 0;
+  for (std::uint32_t patch = 0; patch <= 0xFFFFu; ++patch) {
+    const std::uint32_t p = util::pack_saturated({0, 1, patch});
+    EXPECT_GE(p, last) << patch;
+    last = p;
+  }
+  EXPECT_GT(util::pack_saturated({0, 2, 0}), last);
+}
+
+TEST(Gkfw, ImageVersionMustBeOneAGloveCanReport) {
+  Keys k;
+  const auto payload = payload_of(100);
+  // pack() refuses a major or minor above 255.
+  for (std::uint32_t bad : {(256u << 22), (255u << 22) | (256u << 12), 0xFFFFFFFFu}) {
+    EXPECT_THROW(pack(payload, bad, 1, kImageAreaStart, k.secret), util::Error) << bad;
+  }
+  const std::uint32_t top = (255u << 22) | (255u << 12) | 4095u;
+  auto bytes = pack(payload, top, 1, kImageAreaStart, k.secret);
+  Image image;
+  ImageError e{};
+  ASSERT_TRUE(parse(bytes, image, e)) << e.message;
+  EXPECT_EQ(image.header.firmware_version, top);
+  // A header claiming 256.0.0 (as another tool might write) is refused as malformed, before
+  // its hash or signature are looked at.
+  set_u32(bytes.data() + 16, (256u << 22) | (255u << 12) | 4095u);  // firmware_version
+  EXPECT_FALSE(parse(bytes, image, e));
+  EXPECT_EQ(e.failure, Failure::Malformed);
+  EXPECT_NE(e.message.find("256.255.4095"), std::string::npos) << e.message;
+  EXPECT_NE(e.message.find("offset 16"), std::string::npos) << e.message;
 }
 
 }  // namespace

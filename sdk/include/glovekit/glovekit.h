@@ -39,7 +39,11 @@
 /** Patch version: incremented for fixes that change no declaration. @since 0.1.0 */
 #define GK_VERSION_PATCH 0
 
-/** Packs a version into one integer, comparable with `<` and `>`. @since 0.1.0 */
+/** Packs a version into one integer, comparable with `<` and `>`: major in bits 22-31 (0-1023),
+ *  minor in bits 12-21 (0-1023), patch in bits 0-11 (0-4095). Components must fit: a larger one
+ *  spills into the field above (GK_MAKE_VERSION(0, 1, 4096) equals GK_MAKE_VERSION(0, 2, 0)).
+ *  Versions the library packs itself from outside data (gk_glove_info::firmware_version) are
+ *  saturated instead, each component at its field's largest value. @since 0.1.0 */
 #define GK_MAKE_VERSION(major, minor, patch) \
   ((((uint32_t)(major)) << 22) | (((uint32_t)(minor)) << 12) | ((uint32_t)(patch)))
 /** The packed version of this header. Compare with gk_version() to detect a mismatch. @since 0.1.0
@@ -360,13 +364,17 @@ typedef struct gk_glove_info {
   uint32_t struct_size;            /**< `sizeof(gk_glove_info)`, set by the caller. */
   gk_side side;                    /**< Which glove. */
   char serial[GK_SERIAL_CAPACITY]; /**< Serial number. */
-  uint32_t firmware_version;       /**< Packed as GK_MAKE_VERSION(). */
-  uint32_t hardware_id;            /**< Board revision identifier. */
-  uint32_t protocol_version;       /**< Wire protocol version the glove speaks. */
-  uint32_t unit_count;             /**< Units fitted. */
-  float rate_hz;                   /**< Sample rate. */
-  float gyro_range_rad_s;          /**< Gyroscope full scale, rad/s. */
-  float accel_range_m_s2;          /**< Accelerometer full scale, m/s^2. */
+  /** Packed as GK_MAKE_VERSION(). The glove reports its patch in 16 bits, the packed form holds
+   *  12: a patch above 4095 reads as 4095 (saturated, so comparisons never invert, but 0.1.4096
+   *  and 0.1.4095 read equal). The library's own decisions (the firmware update's downgrade rule)
+   *  compare the full version. */
+  uint32_t firmware_version;
+  uint32_t hardware_id;      /**< Board revision identifier. */
+  uint32_t protocol_version; /**< Wire protocol version the glove speaks. */
+  uint32_t unit_count;       /**< Units fitted. */
+  float rate_hz;             /**< Sample rate. */
+  float gyro_range_rad_s;    /**< Gyroscope full scale, rad/s. */
+  float accel_range_m_s2;    /**< Accelerometer full scale, m/s^2. */
 } gk_glove_info;
 
 /** @brief Streaming statistics of one side. @since 0.2.0 */

@@ -15,6 +15,7 @@
 #include "store/gk_calib_blob.h"
 #include "util/error.hpp"
 #include "util/log.hpp"
+#include "util/version.hpp"
 
 namespace gk::device {
 namespace {
@@ -863,7 +864,8 @@ void Link::glove_info(gk_glove_info &out) const {
   const gk_proto_device_info in = info();  // a copy (the stream thread may replace it)
   out.side = side_;
   std::snprintf(out.serial, sizeof out.serial, "%s", in.serial);
-  out.firmware_version = GK_MAKE_VERSION(in.firmware_major, in.firmware_minor, in.firmware_patch);
+  out.firmware_version =
+      util::pack_saturated({in.firmware_major, in.firmware_minor, in.firmware_patch});
   out.hardware_id = in.hardware_id;
   out.protocol_version = GK_MAKE_VERSION(in.protocol_major, in.protocol_minor, 0);
   out.unit_count = in.unit_count;

@@ -174,6 +174,12 @@ std::vector<std::uint8_t> pack(std::span<const std::uint8_t> payload,
   if (!check_layout(load_address, static_cast<std::uint32_t>(payload.size()), why)) {
     util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", why);
   }
+  if (!image_version_ok(util::unpack(firmware_version))) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT,
+                "firmware version {} cannot be put in an image: a glove reports major and minor "
+                "in 8 bits, so at most {}.{}.{}",
+                version_string(firmware_version), kImageMajorMax, kImageMinorMax, kImagePatchMax);
+  }
   ImageHeader h;
   h.hardware_id = hardware_id;
   h.firmware_version = firmware_version;
@@ -229,6 +235,13 @@ bool parse(std::span<const std::uint8_t> bytes, Image &out, ImageError &error) {
   if (std::any_of(p + kOffReserved, p + kHeaderSize, [](std::uint8_t b) { return b != 0; })) {
     return refuse(Failure::Malformed, "reserved header bytes 72-127 are not zero");
   }
+  if (!image_version_ok(util::unpack(h.firmware_version))) {
+    return refuse(Failure::Malformed,
+                  fmt::format("firmware version {} (header offset {}) is above {}.{}.{}: no glove "
+                              "can report it (DEVICE_INFO has an 8-bit major and minor)",
+                              version_string(h.firmware_version), kOffFirmware, kImageMajorMax,
+                              kImageMinorMax, kImagePatchMax));
+  }
   std::copy_n(p + kOffSha, 32, h.payload_sha256.begin());
   std::copy_n(p + kOffKeyId, 8, h.key_id.begin());
   std::string why;
@@ -273,9 +286,7 @@ bool verify(const Image &image, const PublicKey &key, ImageError &error) {
   return false;
 }
 
-std::string version_string(std::uint32_t v) {
-  return fmt::format("{}.{}.{}", v >> 22, (v >> 12) & 0x3FFu, v & 0xFFFu);
-}
+std::string version_string(std::uint32_t packed) { return util::to_string(util::unpack(packed)); }
 
 bool parse_version(const std::string &text, std::uint32_t &packed) {
   unsigned long parts[3] = {0, 0, 0};
@@ -290,8 +301,11 @@ bool parse_version(const std::string &text, std::uint32_t &packed) {
       ++pos;
     }
   }
-  if (pos != text.size() || parts[0] > 0x3FF || parts[1] > 0x3FF || parts[2] > 0xFFF) return false;
-  packed = static_cast<std::uint32_t>((parts[0] << 22) | (parts[1] << 12) | parts[2]);
+  if (pos != text.size()) return false;
+  const util::Version v{static_cast<std::uint32_t>(parts[0]), static_cast<std::uint32_t>(parts[1]),
+                        static_cast<std::uint32_t>(parts[2])};
+  if (!image_version_ok(v)) return false;
+  packed = util::pack_saturated(v);
   return true;
 }
 

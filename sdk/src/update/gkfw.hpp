@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "util/version.hpp"
+
 namespace gk::update {
 
 inline constexpr std::size_t kHeaderSize = 128;
@@ -44,7 +46,7 @@ enum class Failure : std::int32_t {
 struct ImageHeader {
   std::uint16_t format_version = kFormatVersion;
   std::uint32_t hardware_id = 0;
-  std::uint32_t firmware_version = 0;  ///< packed as GK_MAKE_VERSION
+  std::uint32_t firmware_version = 0;  ///< packed as GK_MAKE_VERSION (image_version_ok())
   std::uint32_t load_address = kImageAreaStart;
   std::uint32_t payload_length = 0;
   Sha256 payload_sha256{};
@@ -99,7 +101,21 @@ bool verify(const Image &image, const PublicKey &key, ImageError &error);
 /// Checks the header's range rules (the image area, alignment); shared by parse() and pack().
 bool check_layout(std::uint32_t load_address, std::uint32_t length, std::string &why);
 
-/// "X.Y.Z" of a packed version, and the reverse (false for anything else; parts must fit).
+/// The largest major and minor an image may claim: a glove reports its version in DEVICE_INFO
+/// with an 8-bit major and minor (docs/protocol.md), so an image claiming more could never be
+/// compared with the glove it runs on. The patch may use all 12 bits of the packed field.
+inline constexpr std::uint32_t kImageMajorMax = 0xFFu;
+inline constexpr std::uint32_t kImageMinorMax = 0xFFu;
+inline constexpr std::uint32_t kImagePatchMax = util::kPackedPatchMax;
+
+/// Whether an image may claim @p v: at most 255.255.4095, what both the header's packed field
+/// (10/10/12 bits) and a glove's DEVICE_INFO (8/8/16 bits) hold. parse() and pack() refuse others.
+constexpr bool image_version_ok(const util::Version &v) {
+  return v.major <= kImageMajorMax && v.minor <= kImageMinorMax && v.patch <= kImagePatchMax;
+}
+
+/// "X.Y.Z" of a packed version, and the reverse (false for anything else; parts must satisfy
+/// image_version_ok()).
 std::string version_string(std::uint32_t packed);
 bool parse_version(const std::string &text, std::uint32_t &packed);
 
