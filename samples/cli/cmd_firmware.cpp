@@ -291,11 +291,9 @@ void run_update(const UpdateOptions &o) {
     fmt::print(stderr, "\n");
   }
   if (r != GK_OK) {
-    refuse(r, report.failure);
-    if (report.failure != GK_FIRMWARE_FAILURE_NONE && !report.device_touched) {
-      fmt::print(stderr, "glovekit: nothing on the device was changed\n");
-    }
-    return;
+    // The message says what failed, the state the glove is left in and what to do next (the
+    // library words it for each way out of the update: docs/firmware-update.md).
+    return refuse(r, report.failure);
   }
   fmt::print("updated to firmware {}{}\n", version_text(report.image_firmware_version),
              report.has_glove

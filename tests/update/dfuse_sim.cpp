@@ -48,11 +48,49 @@ class SimUsb final : public UsbControl {
 DfuseSimDevice::DfuseSimDevice() : flash_(kFlashSize, 0xFF), state_(kDfuIdle) {
   // An old image in sectors 0-1 and a calibration blob in sector 10: what must survive or go.
   for (std::size_t i = 0; i < 20000; ++i) flash_[i] = static_cast<std::uint8_t>(i * 7 + 1);
+  put_vector_table(flash_);
   for (std::size_t i = 0; i < 4096; ++i) flash_[0xC0000 + i] = static_cast<std::uint8_t>(i ^ 0x5A);
   initial_ = flash_;
 }
 
+void DfuseSimDevice::put_vector_table(std::vector<std::uint8_t> &image) {
+  if (image.size() < 8) image.resize(8, 0xFF);
+  set_u32(image.data(), 0x20020000u);      // initial SP: the top of SRAM1+2
+  set_u32(image.data() + 4, 0x08000189u);  // Reset_Handler past the F405's 98 vectors, Thumb bit
+}
+
+Runs DfuseSimDevice::boot_from_flash() const {
+  const std::uint32_t sp = get_u32(flash_.data());
+  const std::uint32_t reset = get_u32(flash_.data() + 4);
+  // The core faults on a stack pointer outside RAM or a reset vector without the Thumb bit or
+  // outside the flash (0xFFFFFFFF, erased, is both), and its HardFault vector is no better: lockup.
+  const bool sp_ok =
+      (sp > 0x20000000u && sp <= 0x20020000u) || (sp > 0x10000000u && sp <= 0x10010000u);
+  const bool reset_ok = (reset & 1u) != 0 && reset >= kFlashBase && reset < kFlashBase + kFlashSize;
+  return sp_ok && reset_ok ? Runs::Firmware : Runs::Nothing;
+}
+
+Runs DfuseSimDevice::power_up(bool boot0_high) {
+  runs_ = boot0_high ? Runs::Bootloader : boot_from_flash();
+  connected_ = runs_ == Runs::Bootloader;
+  state_ = kDfuIdle;
+  status_ = kStatusOk;
+  pending_ = Op::None;
+  pointer_ = kFlashBase;
+  left_ = false;
+  return runs_;
+}
+
+void DfuseSimDevice::reboot_to_bootloader() { power_up(true); }
+
+void DfuseSimDevice::cut_power() {
+  runs_ = Runs::Unpowered;
+  connected_ = false;
+  pending_ = Op::None;
+}
+
 std::unique_ptr<UsbControl> DfuseSimDevice::connect() {
+  if (runs_ != Runs::Bootloader) return nullptr;
   if (!connected_) {
     // Re-enumeration after a disconnect: the bootloader runs on (the device was never reset into
     // the application) and starts over in dfuIDLE.
@@ -67,6 +105,7 @@ std::unique_ptr<UsbControl> DfuseSimDevice::connect() {
 void DfuseSimDevice::set_faults(const SimFaults &faults) {
   faults_ = faults;
   transfers_ = 0;
+  erases_started_ = 0;
 }
 
 int DfuseSimDevice::sector_of(std::uint32_t address) {
@@ -168,7 +207,7 @@ void DfuseSimDevice::finish_op() {
   state_ = result == kStatusOk ? kDfuDnloadIdle : kDfuError;
 }
 
-void DfuseSimDevice::status_reply(std::span<std::uint8_t> data) {
+bool DfuseSimDevice::status_reply(std::span<std::uint8_t> data) {
   std::uint32_t poll = 0;
   if (state_ == kDfuDnloadSync) {
     // The command starts now; its result is known after bwPollTimeout (AN3156 6.1).
@@ -190,6 +229,26 @@ void DfuseSimDevice::status_reply(std::span<std::uint8_t> data) {
     }
     state_ = kDfuDnBusy;
     busy_until_ms_ = now_ms_ + poll;
+    // A power cut while this operation runs: it is cut short half way (the answer that started
+    // it still went out), and the board is dark from the next transfer on.
+    const std::size_t off = pending_address_ - kFlashBase;
+    if (pending_ == Op::Erase && faults_.power_cut == PowerCut::Erase &&
+        erases_started_++ == faults_.power_cut_index) {
+      const int sector = sector_of(pending_address_);
+      if (sector >= 0) {
+        std::uint32_t start = 0;
+        for (int i = 0; i < sector; ++i) start += kSectorSize[i];
+        std::fill_n(flash_.begin() + start, kSectorSize[sector] / 2, 0xFF);
+      }
+      cut_power();
+    } else if (pending_ == Op::Write && faults_.power_cut == PowerCut::Program &&
+               pending_block_ == faults_.power_cut_index &&
+               off + pending_data_.size() <= flash_.size()) {
+      for (std::size_t i = 0; i < pending_data_.size() / 2; ++i) {
+        flash_[off + i] = static_cast<std::uint8_t>(flash_[off + i] & pending_data_[i]);
+      }
+      cut_power();
+    }
   } else if (state_ == kDfuDnBusy) {
     if (now_ms_ < busy_until_ms_) {
       poll = static_cast<std::uint32_t>(busy_until_ms_ - now_ms_);  // asked too early: still busy
@@ -197,6 +256,10 @@ void DfuseSimDevice::status_reply(std::span<std::uint8_t> data) {
       finish_op();
     }
   } else if (state_ == kDfuManifestSync) {
+    if (faults_.power_cut == PowerCut::Manifest) {
+      cut_power();
+      return false;  // dark before it answered
+    }
     state_ = kDfuManifest;
   }
   data[0] = status_;
@@ -210,16 +273,26 @@ void DfuseSimDevice::status_reply(std::span<std::uint8_t> data) {
     left_ = true;
     jump_address_ = pointer_;
     connected_ = false;
+    runs_ = boot_from_flash();
   }
+  return true;
 }
 
 UsbResult DfuseSimDevice::control(std::uint8_t request_type, std::uint8_t request,
                                   std::uint16_t value, std::span<std::uint8_t> data) {
   const int n = transfers_++;
   if (n == faults_.disconnect_at_transfer) connected_ = false;
+  const bool in = (request_type & 0x80) != 0;
+  if (connected_ && request == kDfuUpload && in && value >= 2 &&
+      faults_.power_cut == PowerCut::ReadBack && value - 2 == faults_.power_cut_index) {
+    cut_power();
+  }
+  if (connected_ && request == kDfuDnload && !in && data.empty() &&
+      faults_.power_cut == PowerCut::Leave) {
+    cut_power();
+  }
   if (!connected_) return {UsbStatus::NoDevice, 0};
   if (n == faults_.stall_at_transfer) return stall();
-  const bool in = (request_type & 0x80) != 0;
   if ((request_type & 0x7F) != 0x21) return stall();  // class request to the interface only
   switch (request) {
     case kDfuDnload: {
@@ -267,7 +340,7 @@ UsbResult DfuseSimDevice::control(std::uint8_t request_type, std::uint8_t reques
     }
     case kDfuGetStatus:
       if (!in || data.size() < 6) return stall();
-      status_reply(data);
+      if (!status_reply(data)) return {UsbStatus::NoDevice, 0};
       return {UsbStatus::Ok, 6};
     case kDfuClrStatus:
       if (in || state_ != kDfuError) return stall();

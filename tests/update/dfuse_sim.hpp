@@ -16,11 +16,33 @@
 
 namespace gk::update::test {
 
+/// Where the board loses power (it is bus-powered: unplugging it is a power loss). The operation
+/// under way is cut short and every later transfer finds no device (libusb's
+/// LIBUSB_ERROR_NO_DEVICE); the flash keeps what was done. power_up() starts it again.
+enum class PowerCut {
+  None,
+  Erase,     ///< during the Nth sector erase (0-based, in the order sent): half the sector erased
+  Program,   ///< while programming DNLOAD block N (wValue - 2): its first half programmed
+  ReadBack,  ///< at the UPLOAD of read-back block N: the flash is complete
+  Leave,     ///< at the zero-length DNLOAD that asks to leave DFU mode
+  Manifest,  ///< during the manifestation (the GETSTATUS after it): the bootloader never jumped
+};
+
 struct SimFaults {
   int stall_at_transfer = -1;          ///< the Nth control transfer (0-based) is STALLed
   int error_at_block = -1;             ///< programming DNLOAD block N (wValue - 2) fails: errPROG
   int disconnect_at_transfer = -1;     ///< from the Nth transfer on, the device is gone
   bool flip_bit_when_writing = false;  ///< a weak cell: the first byte written loses bit 0
+  PowerCut power_cut = PowerCut::None;
+  int power_cut_index = 0;  ///< N of PowerCut::Erase, Program, ReadBack
+};
+
+/// What the chip runs after a reset.
+enum class Runs {
+  Bootloader,  ///< the ROM DfuSe bootloader, on USB as 0483:df11
+  Firmware,    ///< the code at 0x08000000 (whether that image is complete is the flash's business)
+  Nothing,     ///< locked up: the vector table at 0x08000000 is erased or invalid; not on USB
+  Unpowered,
 };
 
 class DfuseSimDevice {
@@ -32,8 +54,24 @@ class DfuseSimDevice {
   DfuseSimDevice();
 
   /// A USB connection to the device (a new one after a disconnect: the bootloader is still
-  /// running, so it re-enumerates in dfuIDLE with its flash as it was).
+  /// running, so it re-enumerates in dfuIDLE with its flash as it was); nullptr when no DFU
+  /// device is on USB (no power, or the chip runs something else).
   std::unique_ptr<UsbControl> connect();
+
+  /// A power-on reset with the flash as it is. With BOOT0 high the ROM bootloader runs; with
+  /// BOOT0 low (the board's normal boot) the Cortex-M4 loads its stack pointer and reset vector
+  /// from 0x08000000 (RM0090 2.4: the F405 has no "empty flash" check that would start the
+  /// bootloader instead): an erased or invalid vector table locks the core up. Returns runs().
+  Runs power_up(bool boot0_high);
+  /// The application asking for the bootloader (CMD_REBOOT_BOOTLOADER, firmware/port/stm32f4/
+  /// system.c): a reset into the ROM bootloader.
+  void reboot_to_bootloader();
+  Runs runs() const { return runs_; }
+  /// What a BOOT0-low reset would start, from the vector table at 0x08000000.
+  Runs boot_from_flash() const;
+  /// Writes a plausible vector table (stack pointer in SRAM, Thumb reset vector in the flash) at
+  /// the start of @p image, so that a complete image boots (Runs::Firmware).
+  static void put_vector_table(std::vector<std::uint8_t> &image);
 
   /// Faults for the coming transfers; transfer numbers count from this call.
   void set_faults(const SimFaults &faults);
@@ -63,7 +101,7 @@ class DfuseSimDevice {
   UsbResult stall();
   void start_op(Op op, std::uint32_t address, std::vector<std::uint8_t> data, int block);
   void finish_op();
-  void status_reply(std::span<std::uint8_t> data);
+  bool status_reply(std::span<std::uint8_t> data);  // false: the device died before answering
 
   std::vector<std::uint8_t> flash_;
   std::vector<std::uint8_t> initial_;
@@ -72,6 +110,9 @@ class DfuseSimDevice {
   std::uint32_t pointer_ = kFlashBase;
   bool left_ = false;
   bool connected_ = true;
+  Runs runs_ = Runs::Bootloader;
+  int erases_started_ = 0;  // for PowerCut::Erase
+  void cut_power();
   std::uint32_t jump_address_ = 0;
   SimFaults faults_;
   int transfers_ = 0;

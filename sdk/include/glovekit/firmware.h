@@ -120,9 +120,11 @@ typedef struct gk_firmware_report {
   /** 1 if any DfuSe request reached the device (its image area may be erased): 0 guarantees
    *  the flash is as it was. */
   int32_t device_touched;
-  int32_t has_glove;               /**< 1 if the glove's hello was read (the fields below). */
-  uint32_t glove_hardware_id;      /**< The glove's hardware id. */
-  uint32_t glove_firmware_version; /**< The glove's firmware before the update, packed. */
+  int32_t has_glove;          /**< 1 if the glove's hello was read (the fields below). */
+  uint32_t glove_hardware_id; /**< The glove's hardware id. */
+  /** The glove's firmware before the update, packed (saturated as gk_glove_info::firmware_version:
+   *  a patch above 4095 reads as 4095; the downgrade rule compared the full version). */
+  uint32_t glove_firmware_version;
   uint32_t image_firmware_version; /**< The image's version, packed. */
 } gk_firmware_report;
 
@@ -161,7 +163,8 @@ GK_API gk_result gk_firmware_keygen(const char *secret_key_path, const char *pub
  * @brief Packs and signs a raw flash image into a `.gkfw` image.
  * @param out_path The image file to write (written only on success).
  * @param bin_path The raw image (e.g. `glovekit-fw.bin`).
- * @param firmware_version Its version, packed with GK_MAKE_VERSION().
+ * @param firmware_version Its version, packed with GK_MAKE_VERSION(); at most 255.255.4095 (a
+ *        glove reports major and minor in 8 bits, so an image may not claim more).
  * @param hardware_id The board it is for.
  * @param load_address Its flash address (0x08000000 for the board image); it must lie in the
  *        image area 0x08000000-0x080BFFFF, word-aligned.

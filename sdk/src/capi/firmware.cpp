@@ -251,6 +251,7 @@ GK_API gk_result gk_firmware_update(gk_firmware_report *report, const char *imag
     }
     const std::vector<std::uint8_t> bytes = read_file(image_path, "image");
     rq.image = bytes;
+    rq.image_name = image_path;
     rq.key = load_public_key(o.public_key_path);
     rq.allow_downgrade = o.allow_downgrade != 0;
     if (o.has_expected_hardware_id != 0) rq.expected_hardware_id = o.expected_hardware_id;
@@ -291,7 +292,7 @@ GK_API gk_result gk_firmware_update(gk_firmware_report *report, const char *imag
       if (outcome.glove) {
         r.has_glove = 1;
         r.glove_hardware_id = outcome.glove->hardware_id;
-        r.glove_firmware_version = outcome.glove->firmware_version;
+        r.glove_firmware_version = gk::util::pack_saturated(outcome.glove->firmware);
       }
       up::Image image;
       up::ImageError ignored{};

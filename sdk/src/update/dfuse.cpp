@@ -128,6 +128,7 @@ class Session {
       case UsbStatus::Timeout:
         return fail(fmt::format("{}: no answer within {} ms", what, o_.timeout_ms));
       case UsbStatus::NoDevice:
+        e_.device_gone = true;
         return fail(fmt::format("{}: the device disconnected", what));
       case UsbStatus::Error:
       case UsbStatus::Ok:
@@ -252,6 +253,7 @@ bool dfuse_program(UsbControl &usb, std::span<const std::uint8_t> payload, std::
   std::uint64_t erase_total = 0, erased = 0;
   for (const Sector &sec : covered) erase_total += sec.size;
   progress(Phase::Erase, 0, erase_total);
+  error.reached = Reached::Erase;
   for (const Sector &sec : covered) {
     if (!s.command(kCmdErase, sec.address, fmt::format("erase 0x{:08X}", sec.address))) {
       return false;
@@ -277,6 +279,7 @@ bool dfuse_program(UsbControl &usb, std::span<const std::uint8_t> payload, std::
     }
     progress(Phase::Download, off + n, payload.size());
   }
+  error.reached = Reached::Written;
 
   // Read back: UPLOAD from dfuIDLE, block n at pointer + (n - 2) * wTransferSize.
   if (!s.to_idle("before read-back") ||
@@ -305,6 +308,7 @@ bool dfuse_program(UsbControl &usb, std::span<const std::uint8_t> payload, std::
     }
     progress(Phase::Verify, off + n, payload.size());
   }
+  error.reached = Reached::Verified;
 
   // Leave: address pointer to the image, a zero-length DNLOAD, then GETSTATUS starts the
   // manifestation; the bootloader resets into the image, so the device may vanish at once.

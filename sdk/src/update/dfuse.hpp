@@ -91,10 +91,20 @@ struct DfuseOptions {
   int max_polls = 200;
 };
 
-/// Why a DfuSe run failed; the device stays in its bootloader (the image area may be erased or
-/// half-written, and a new run starts over from the erase).
+/// How far a run got before it failed: what the device's flash holds now.
+enum class Reached {
+  Nothing,   ///< no erase was sent: the flash is as it was
+  Erase,     ///< an erase was sent: the image area is erased or half-written
+  Written,   ///< every block was written and acknowledged by the bootloader, not all read back
+  Verified,  ///< read back equal to the image; only leaving DFU mode failed
+};
+
+/// Why a DfuSe run failed. Unless the device is gone it stays in its bootloader; a new run starts
+/// over from the erase.
 struct DfuseError {
   bool verify_mismatch = false;  ///< everything went through but the read-back differed
+  Reached reached = Reached::Nothing;
+  bool device_gone = false;  ///< the failing transfer found no device (unplugged, power lost)
   std::string message;
 };
 

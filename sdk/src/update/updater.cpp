@@ -110,15 +110,71 @@ bool check_against(const Image &image, const std::optional<GloveIdentity> &glove
                          h.hardware_id, glove->hardware_id)};
     return false;
   }
-  if (h.firmware_version < glove->firmware_version && !allow_downgrade) {
-    error = {
-        Failure::Downgrade,
-        fmt::format("downgrade refused: the image is {}, the glove runs {} (allow it with "
-                    "--allow-downgrade)",
-                    version_string(h.firmware_version), version_string(glove->firmware_version))};
+  // As tuples at full width: the glove's patch has 16 bits, the packed form 12, so a packed
+  // comparison would take 0.1.4096 for 0.1.0 (or, saturated, equal to 0.1.4095).
+  const util::Version image_version = util::unpack(h.firmware_version);
+  if (image_version < glove->firmware && !allow_downgrade) {
+    error = {Failure::Downgrade,
+             fmt::format("downgrade refused: the image is {}, the glove runs {} (allow it with "
+                         "--allow-downgrade)",
+                         util::to_string(image_version), util::to_string(glove->firmware))};
     return false;
   }
   return true;
+}
+
+namespace {
+
+/// The engine's glove: device::Device with its one link.
+class EngineGlove final : public GloveSession {
+ public:
+  explicit EngineGlove(const std::string &uri)
+      : device_(device::Device::open(uri)), link_(only_link(*device_, uri)) {}
+
+  GloveIdentity identity() const override {
+    const gk_proto_device_info info = link_.info();
+    GloveIdentity id;
+    id.hardware_id = info.hardware_id;
+    id.firmware = {info.firmware_major, info.firmware_minor, info.firmware_patch};
+    return id;
+  }
+  bool answers_commands() const override { return link_.answers_commands(); }
+  RebootReply reboot_to_bootloader() override {
+    gk_proto_packet cmd{};
+    cmd.type = GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER;
+    cmd.body.reboot.magic = GK_PROTO_BOOTLOADER_MAGIC;
+    gk_proto_packet reply{};
+    std::string why;
+    switch (link_.command(cmd, kRebootReplyTimeoutNs, reply, why)) {
+      case device::CommandOutcome::Replied:
+        break;
+      case device::CommandOutcome::Timeout:
+        return {RebootReply::Kind::NoAnswer, why};
+      case device::CommandOutcome::Failed:
+        return {RebootReply::Kind::LinkLost, why};
+    }
+    if (reply.type == GK_PROTO_PKT_ACK) return {RebootReply::Kind::Acked, {}};
+    if (reply.type == GK_PROTO_PKT_NACK) {
+      return {RebootReply::Kind::Refused, nack_reason(reply.body.nack.reason)};
+    }
+    return {RebootReply::Kind::Other, gk_proto_packet_type_string(reply.type)};
+  }
+
+ private:
+  std::unique_ptr<device::Device> device_;
+  device::Link &link_;
+};
+
+// The endings of the messages: the state the glove is left in and what to do (one sentence each,
+// docs/firmware-update.md "If an update is interrupted" lists them).
+constexpr const char *kUnchanged = "nothing on the device was changed";
+constexpr const char *kUnchangedGlove =
+    "nothing on the device was changed: the glove runs its firmware as before";
+
+}  // namespace
+
+std::unique_ptr<GloveSession> open_engine_glove(const std::string &uri) {
+  return std::make_unique<EngineGlove>(uri);
 }
 
 UpdateOutcome run_update(const UpdateRequest &rq, const UsbOpener &open_usb) {
@@ -130,54 +186,66 @@ UpdateOutcome run_update(const UpdateRequest &rq, const UsbOpener &open_usb) {
   };
   Image image;
   ImageError ie{};
-  if (!check_image(rq.image, rq.key, image, ie)) return refuse(ie.failure, ie.message);
+  if (!check_image(rq.image, rq.key, image, ie)) {
+    return refuse(ie.failure, fmt::format("{}; {}", ie.message, kUnchanged));
+  }
+  // The command that finishes the job from the bootloader, with what the user named.
+  const std::string recover =
+      fmt::format("glovekit firmware update {} --device dfu:// --hardware 0x{:08X}",
+                  rq.image_name.empty() ? "IMAGE.gkfw" : rq.image_name, image.header.hardware_id);
 
   std::uint32_t wait_ms = 0;
   if (rq.target.bootloader) {
     if (!check_against(image, std::nullopt, rq.expected_hardware_id, rq.allow_downgrade, ie)) {
-      return refuse(ie.failure, ie.message);
+      return refuse(ie.failure, fmt::format("{}; {}", ie.message, kUnchanged));
     }
   } else {
     // The glove's hello says what it is; the image is checked against it before the glove is
     // asked to reboot, so a refused image leaves the glove running as it was.
+    const std::string &uri = rq.target.glove_uri;
+    std::unique_ptr<GloveSession> glove;
     try {
-      std::unique_ptr<device::Device> dev = device::Device::open(rq.target.glove_uri);
-      device::Link &link = only_link(*dev, rq.target.glove_uri);
-      const gk_proto_device_info info = link.info();
-      GloveIdentity id;
-      id.hardware_id = info.hardware_id;
-      id.firmware_version = (std::uint32_t{info.firmware_major} << 22) |
-                            (std::uint32_t{info.firmware_minor} << 12) | info.firmware_patch;
-      out.glove = id;
-      if (!check_against(image, id, rq.expected_hardware_id, rq.allow_downgrade, ie)) {
-        return refuse(ie.failure, ie.message);
-      }
-      if (!link.answers_commands()) {
-        return refuse(Failure::Device,
-                      fmt::format("'{}' is a recording: nothing to update", rq.target.glove_uri));
-      }
-      gk_proto_packet cmd{};
-      cmd.type = GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER;
-      cmd.body.reboot.magic = GK_PROTO_BOOTLOADER_MAGIC;
-      gk_proto_packet reply{};
-      std::string why;
-      const device::CommandOutcome c = link.command(cmd, kRebootReplyTimeoutNs, reply, why);
-      if (c != device::CommandOutcome::Replied) {
-        return refuse(Failure::Device,
-                      fmt::format("the glove did not acknowledge CMD_REBOOT_BOOTLOADER: {}", why));
-      }
-      if (reply.type == GK_PROTO_PKT_NACK) {
-        return refuse(Failure::Device,
-                      fmt::format("the glove refused to reboot into its bootloader: {}",
-                                  nack_reason(reply.body.nack.reason)));
-      }
-      if (reply.type != GK_PROTO_PKT_ACK) {
-        return refuse(Failure::Device,
-                      fmt::format("the glove answered CMD_REBOOT_BOOTLOADER with {}",
-                                  gk_proto_packet_type_string(reply.type)));
-      }
+      glove = rq.open_glove ? rq.open_glove(uri) : open_engine_glove(uri);
     } catch (const util::Error &e) {
-      return refuse(Failure::Device, fmt::format("glove '{}': {}", rq.target.glove_uri, e.what()));
+      return refuse(Failure::Device, fmt::format("glove '{}': {}; {}", uri, e.what(), kUnchanged));
+    }
+    out.glove = glove->identity();
+    if (!check_against(image, out.glove, rq.expected_hardware_id, rq.allow_downgrade, ie)) {
+      return refuse(ie.failure, fmt::format("{}; {}", ie.message, kUnchangedGlove));
+    }
+    if (!glove->answers_commands()) {
+      return refuse(Failure::Device,
+                    fmt::format("'{}' is a recording: nothing to update; {}", uri, kUnchanged));
+    }
+    RebootReply reply;
+    try {
+      reply = glove->reboot_to_bootloader();
+    } catch (const util::Error &e) {
+      reply = {RebootReply::Kind::LinkLost, e.what()};
+    }
+    switch (reply.kind) {
+      case RebootReply::Kind::Acked:
+        break;
+      case RebootReply::Kind::Refused:
+        return refuse(Failure::Device,
+                      fmt::format("the glove refused to reboot into its bootloader: {}; {}",
+                                  reply.detail, kUnchangedGlove));
+      case RebootReply::Kind::Other:
+        return refuse(Failure::Device,
+                      fmt::format("the glove answered CMD_REBOOT_BOOTLOADER with {}; {}",
+                                  reply.detail, kUnchangedGlove));
+      case RebootReply::Kind::NoAnswer:
+      case RebootReply::Kind::LinkLost:
+        // The command may have arrived and only its ACK got lost: then the glove sits in its
+        // bootloader. Nothing was erased either way.
+        return refuse(
+            Failure::Device,
+            fmt::format("the glove did not acknowledge CMD_REBOOT_BOOTLOADER: {}. Nothing on the "
+                        "device was changed (nothing was erased). If the glove still streams, "
+                        "it runs its firmware as before; if it went quiet, it may be waiting in "
+                        "its DFU bootloader: unplug and replug it (power-cycle it) to start its "
+                        "firmware again, or finish the update from the bootloader: {}",
+                        reply.detail.empty() ? "no reply" : reply.detail, recover));
     }
     if (rq.rebooting) rq.rebooting(*out.glove);
     wait_ms = rq.bootloader_wait_ms;
@@ -187,15 +255,79 @@ UpdateOutcome run_update(const UpdateRequest &rq, const UsbOpener &open_usb) {
   try {
     usb = open_usb(wait_ms);
   } catch (const util::Error &e) {
-    return refuse(Failure::NoBootloader, e.what());
+    if (rq.target.bootloader)
+      return refuse(Failure::NoBootloader, fmt::format("{}; {}", e.what(), kUnchanged));
+    // The glove ACKed: it has left its firmware for the ROM bootloader, which waits there for
+    // ever (no timeout back to the application); its flash is untouched. A power cycle boots
+    // the firmware again (the bootloader request lives in RAM, firmware/port/stm32f4/system.c).
+    return refuse(
+        Failure::NoBootloader,
+        fmt::format("{}. The glove acknowledged the reboot: it is in its DFU bootloader (or "
+                    "still starting it), which waits there until it is powered off; nothing was "
+                    "erased or written. Unplug and replug the glove to return to its firmware "
+                    "as it was, or, once it shows on USB as 0483:df11 (the bootloader speaks "
+                    "DFU over USB only; on Linux it needs the udev rule of "
+                    "docs/firmware-update.md), run: {}",
+                    e.what(), recover));
   }
   out.device_touched = true;
   DfuseError de;
   if (!dfuse_program(*usb, image.payload, image.header.load_address, rq.dfuse, de)) {
-    return refuse(de.verify_mismatch ? Failure::VerifyMismatch : Failure::Transfer,
-                  fmt::format("{}: {}; the device stays in its bootloader: run the update again "
-                              "(--device dfu://) to finish",
-                              usb->describe(), de.message));
+    const std::string what = fmt::format("{}: {}", usb->describe(), de.message);
+    const Failure f = de.verify_mismatch ? Failure::VerifyMismatch : Failure::Transfer;
+    switch (de.reached) {
+      case Reached::Nothing:
+        if (de.device_gone) {
+          return refuse(f, fmt::format("{}. The device left USB before anything was erased: its "
+                                       "flash is as it was; power it up again (unplug and "
+                                       "replug) to start the firmware it has, then run the "
+                                       "update again",
+                                       what));
+        }
+        return refuse(f, fmt::format("{}. Nothing was erased: the flash is as it was, and the "
+                                     "device waits in its DFU bootloader. Unplug and replug it to "
+                                     "start the firmware it has, or run the update again: {}",
+                                     what, recover));
+      case Reached::Erase:
+        if (de.device_gone) {
+          return refuse(
+              f, fmt::format("{}. The glove left USB in the middle of the update (unplugged, "
+                             "power lost or reset) with its image area erased or half-written: "
+                             "it will not start its firmware. If it is back on USB as 0483:df11 "
+                             "(its bootloader still running), run: {}. If it lost power, it "
+                             "starts only in its bootloader: plug it in with BOOT0 held high, "
+                             "then run the same command (docs/firmware-update.md, \"If an "
+                             "update is interrupted\")",
+                             what, recover));
+        }
+        return refuse(f,
+                      fmt::format("{}. The image area is erased or half-written and the glove "
+                                  "waits in its DFU bootloader: keep it plugged in and run the "
+                                  "update again, which starts over from the erase: {}. Unplugged "
+                                  "now, it would start only with BOOT0 held high "
+                                  "(docs/firmware-update.md, \"If an update is interrupted\")",
+                                  what, recover));
+      case Reached::Written:
+        if (de.verify_mismatch) {
+          return refuse(f, fmt::format("{}. The image was not started: the glove waits in its "
+                                       "DFU bootloader. Keep it plugged in and run the update "
+                                       "again: {}. If the same address differs again, the "
+                                       "flash is damaged",
+                                       what, recover));
+        }
+        return refuse(f, fmt::format("{}. Every block was written and acknowledged by the "
+                                     "bootloader, but the read-back did not finish: powered "
+                                     "again, the glove starts the new image unchecked. To write "
+                                     "and check it again, run the update again: {} (while it is "
+                                     "in its bootloader), or with --device and the glove's URI "
+                                     "once it runs",
+                                     what, recover));
+      case Reached::Verified:
+        return refuse(f, fmt::format("{}. The image was written and read back equal; only the "
+                                     "start of it was not confirmed. Unplug and replug the glove: "
+                                     "it starts the new firmware",
+                                     what));
+    }
   }
   return out;
 }

@@ -14,6 +14,7 @@
 #include "update/dfuse.hpp"
 #include "update/gkfw.hpp"
 #include "update/usb_control.hpp"
+#include "util/version.hpp"
 
 namespace gk::update {
 
@@ -37,8 +38,43 @@ Target parse_target(const std::string &uri);
 /// What the glove said about itself (its hello), to check the image against.
 struct GloveIdentity {
   std::uint32_t hardware_id = 0;
-  std::uint32_t firmware_version = 0;  ///< packed as GK_MAKE_VERSION
+  /// DEVICE_INFO's version at its wire widths (8/8/16 bits): the downgrade rule compares it as a
+  /// tuple; util::pack_saturated() gives the public packed form.
+  util::Version firmware;
 };
+
+/// What became of CMD_REBOOT_BOOTLOADER.
+struct RebootReply {
+  enum class Kind {
+    Acked,     ///< the glove ACKed: it resets into its bootloader
+    Refused,   ///< a NACK: the glove runs on as before
+    NoAnswer,  ///< no reply within the timeout, the link still up
+    LinkLost,  ///< not sent, or the link failed while waiting
+    Other,     ///< a reply that is neither ACK nor NACK
+  };
+  Kind kind = Kind::NoAnswer;
+  std::string detail;  ///< the NACK's reason, the link's error, the reply's type
+};
+
+/// The glove half of an update: its hello and the reboot command. The library's implementation
+/// opens the glove through the device engine (open_engine_glove); tests stand in gloves that ACK.
+class GloveSession {
+ public:
+  virtual ~GloveSession() = default;
+  GloveSession() = default;
+  GloveSession(const GloveSession &) = delete;
+  GloveSession &operator=(const GloveSession &) = delete;
+  virtual GloveIdentity identity() const = 0;
+  /// False for a recording (replay://): it has nobody to reboot.
+  virtual bool answers_commands() const = 0;
+  /// Sends CMD_REBOOT_BOOTLOADER with its magic and waits for the reply.
+  virtual RebootReply reboot_to_bootloader() = 0;
+};
+
+/// Opens the glove at a URI; throws util::Error when it cannot.
+using GloveOpener = std::function<std::unique_ptr<GloveSession>(const std::string &uri)>;
+/// The engine's glove (device::Device::open): one glove only; 2 s for the reboot's reply.
+std::unique_ptr<GloveSession> open_engine_glove(const std::string &uri);
 
 /// Parses and verifies @p bytes with @p key. False with @p error for any refusal.
 bool check_image(std::span<const std::uint8_t> bytes, const PublicKey &key, Image &image,
@@ -60,10 +96,16 @@ struct UpdateRequest {
   DfuseOptions dfuse;
   /// Called once the glove has ACKed the reboot command (before waiting for the bootloader).
   std::function<void(const GloveIdentity &)> rebooting;
+  /// The image as the user named it, for the recovery command in messages ("IMAGE.gkfw" if empty).
+  std::string image_name;
+  /// Opens the glove of a glove URI; empty: open_engine_glove.
+  GloveOpener open_glove;
 };
 
 struct UpdateOutcome {
   Failure failure = Failure::None;
+  /// What failed, what state the glove is left in, and what the user does next
+  /// (docs/firmware-update.md "If an update is interrupted").
   std::string message;
   std::optional<GloveIdentity> glove;  ///< what the glove said, when it was asked
   bool device_touched = false;         ///< a DfuSe transfer was sent (flash may be erased)
