@@ -106,6 +106,8 @@ void DfuseSimDevice::set_faults(const SimFaults &faults) {
   faults_ = faults;
   transfers_ = 0;
   erases_started_ = 0;
+  writes_started_ = 0;
+  uploads_ = 0;
 }
 
 int DfuseSimDevice::sector_of(std::uint32_t address) {
@@ -242,7 +244,7 @@ bool DfuseSimDevice::status_reply(std::span<std::uint8_t> data) {
       }
       cut_power();
     } else if (pending_ == Op::Write && faults_.power_cut == PowerCut::Program &&
-               pending_block_ == faults_.power_cut_index &&
+               writes_started_++ == faults_.power_cut_index &&
                off + pending_data_.size() <= flash_.size()) {
       for (std::size_t i = 0; i < pending_data_.size() / 2; ++i) {
         flash_[off + i] = static_cast<std::uint8_t>(flash_[off + i] & pending_data_[i]);
@@ -284,7 +286,7 @@ UsbResult DfuseSimDevice::control(std::uint8_t request_type, std::uint8_t reques
   if (n == faults_.disconnect_at_transfer) connected_ = false;
   const bool in = (request_type & 0x80) != 0;
   if (connected_ && request == kDfuUpload && in && value >= 2 &&
-      faults_.power_cut == PowerCut::ReadBack && value - 2 == faults_.power_cut_index) {
+      faults_.power_cut == PowerCut::ReadBack && uploads_++ == faults_.power_cut_index) {
     cut_power();
   }
   if (connected_ && request == kDfuDnload && !in && data.empty() &&

@@ -22,8 +22,8 @@ namespace gk::update::test {
 enum class PowerCut {
   None,
   Erase,     ///< during the Nth sector erase (0-based, in the order sent): half the sector erased
-  Program,   ///< while programming DNLOAD block N (wValue - 2): its first half programmed
-  ReadBack,  ///< at the UPLOAD of read-back block N: the flash is complete
+  Program,   ///< during the Nth programming DNLOAD (in the order sent): its first half programmed
+  ReadBack,  ///< at the Nth read-back UPLOAD (in the order sent)
   Leave,     ///< at the zero-length DNLOAD that asks to leave DFU mode
   Manifest,  ///< during the manifestation (the GETSTATUS after it): the bootloader never jumped
 };
@@ -34,7 +34,7 @@ struct SimFaults {
   int disconnect_at_transfer = -1;     ///< from the Nth transfer on, the device is gone
   bool flip_bit_when_writing = false;  ///< a weak cell: the first byte written loses bit 0
   PowerCut power_cut = PowerCut::None;
-  int power_cut_index = 0;  ///< N of PowerCut::Erase, Program, ReadBack
+  int power_cut_index = 0;  ///< N of PowerCut::Erase, Program, ReadBack (from set_faults())
 };
 
 /// What the chip runs after a reset.
@@ -111,7 +111,9 @@ class DfuseSimDevice {
   bool left_ = false;
   bool connected_ = true;
   Runs runs_ = Runs::Bootloader;
-  int erases_started_ = 0;  // for PowerCut::Erase
+  int erases_started_ = 0;  // for PowerCut::Erase, Program and ReadBack
+  int writes_started_ = 0;
+  int uploads_ = 0;
   void cut_power();
   std::uint32_t jump_address_ = 0;
   SimFaults faults_;

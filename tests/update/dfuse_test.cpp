@@ -58,9 +58,9 @@ TEST(Dfuse, ProgramsVerifiesAndLeaves) {
   EXPECT_TRUE(dev.left_dfu());
   EXPECT_EQ(dev.jump_address(), kBase);
   // The client waited each bwPollTimeout the device asked for: 3 sector erases of 250 ms and
-  // 20 block writes of 10 ms, plus 1 ms per command.
-  EXPECT_GE(dev.waited_ms(), 3u * 250u + 20u * 10u);
-  EXPECT_LT(dev.waited_ms(), 3u * 250u + 20u * 10u + 20u);
+  // 21 block writes of 10 ms (bytes 8.. in 20 blocks, then the first 8), plus 1 ms per command.
+  EXPECT_GE(dev.waited_ms(), 3u * 250u + 21u * 10u);
+  EXPECT_LT(dev.waited_ms(), 3u * 250u + 21u * 10u + 20u);
   // Progress: erase, download and verify each reach their total, in this order, then leave.
   ASSERT_FALSE(seen.empty());
   EXPECT_EQ(seen.back().first, static_cast<int>(Phase::Leave));
@@ -70,10 +70,45 @@ TEST(Dfuse, ProgramsVerifiesAndLeaves) {
     EXPECT_GE(phase, last_phase);
     last_phase = phase;
     erase_done |= phase == static_cast<int>(Phase::Erase) && done == 3 * 16384;
-    download_done |= phase == static_cast<int>(Phase::Download) && done == payload.size();
-    verify_done |= phase == static_cast<int>(Phase::Verify) && done == payload.size();
+    // Write and verify count the bytes after the vector table (the first 8 go with the leave).
+    download_done |= phase == static_cast<int>(Phase::Download) && done == payload.size() - 8;
+    verify_done |= phase == static_cast<int>(Phase::Verify) && done == payload.size() - 8;
   }
   EXPECT_TRUE(erase_done && download_done && verify_done);
+}
+
+// The order of the writes: everything after the first 8 bytes, its read-back, then the first 8
+// bytes (stack pointer and reset vector) and theirs. A power cut anywhere before leaves a board
+// that locks up at reset instead of running a half image.
+TEST(Dfuse, VectorTableIsWrittenLast) {
+  const auto payload = firmware(10000);  // 5 blocks after the vector table, then 1
+  for (int cut = 0; cut <= 5; ++cut) {
+    DfuseSimDevice dev;
+    SimFaults f;
+    f.power_cut = test::PowerCut::Program;
+    f.power_cut_index = cut;
+    dev.set_faults(f);
+    DfuseError e;
+    auto usb = dev.connect();
+    EXPECT_FALSE(dfuse_program(*usb, payload, kBase, {}, e));
+    EXPECT_TRUE(e.device_gone);
+    EXPECT_EQ(get_u32(dev.flash().data() + 4), 0xFFFFFFFFu) << cut;
+    EXPECT_EQ(dev.power_up(false), test::Runs::Nothing) << cut;
+  }
+  // Cut at the read-back of the vector table: written, and the board starts the image.
+  auto booting = payload;
+  DfuseSimDevice::put_vector_table(booting);
+  DfuseSimDevice dev;
+  SimFaults f;
+  f.power_cut = test::PowerCut::ReadBack;
+  f.power_cut_index = 5;  // the 6th UPLOAD: the vector table's
+  dev.set_faults(f);
+  DfuseError e;
+  auto usb = dev.connect();
+  EXPECT_FALSE(dfuse_program(*usb, booting, kBase, {}, e));
+  EXPECT_EQ(e.reached, Reached::Written);
+  EXPECT_EQ(dev.power_up(false), test::Runs::Firmware);
+  EXPECT_TRUE(flash_holds(dev, booting));
 }
 
 TEST(Dfuse, LargeImageUsesTheBigSectors) {
@@ -164,7 +199,10 @@ TEST(Dfuse, ReadBackMismatchIsReportedAndNotLeft) {
   auto usb = dev.connect();
   EXPECT_FALSE(dfuse_program(*usb, payload, kBase, {}, e));
   EXPECT_TRUE(e.verify_mismatch);
-  EXPECT_NE(e.message.find("0x08000000"), std::string::npos) << e.message;
+  // The first byte written is the first after the vector table, which is never written then.
+  EXPECT_NE(e.message.find("0x08000008"), std::string::npos) << e.message;
+  EXPECT_EQ(get_u32(dev.flash().data() + 4), 0xFFFFFFFFu);
+  EXPECT_EQ(dev.boot_from_flash(), test::Runs::Nothing);
   EXPECT_FALSE(dev.left_dfu());  // never jump into an image that was not written right
   dev.set_faults({});
   auto again = dev.connect();

@@ -444,7 +444,7 @@ TEST_F(GloveFlow, TransferErrorAfterTheEraseSaysKeepItPluggedIn) {
   dev.set_faults(f);
   const UpdateOutcome o = update(image(v(0, 2, 0), kBoard));
   EXPECT_EQ(o.failure, Failure::Transfer);
-  for (const char *says : {"errPROG", "erased or half-written", "waits in its DFU bootloader",
+  for (const char *says : {"errPROG", "new image is incomplete", "waits in its DFU bootloader",
                            "keep it plugged in", kRecover, "BOOT0"}) {
     EXPECT_NE(o.message.find(says), std::string::npos) << says << ": " << o.message;
   }
@@ -462,7 +462,8 @@ TEST_F(GloveFlow, ReadBackMismatchSaysTheImageWasNotStarted) {
   dev.set_faults(f);
   const UpdateOutcome o = update(image(v(0, 2, 0), kBoard));
   EXPECT_EQ(o.failure, Failure::VerifyMismatch);
-  for (const char *says : {"read-back differs", "not started", "Keep it plugged in", kRecover}) {
+  for (const char *says : {"read-back differs", "was not started", "keep it plugged in", kRecover,
+                           "flash is damaged"}) {
     EXPECT_NE(o.message.find(says), std::string::npos) << says << ": " << o.message;
   }
   EXPECT_EQ(dev.runs(), Runs::Bootloader);
@@ -506,7 +507,9 @@ TEST_P(PowerLoss, IsReportedAndASecondRunRecovers) {
     return;
   }
   EXPECT_FALSE(holds_image());
-  EXPECT_NE(alone, Runs::Bootloader);  // the F405 does not fall back to its bootloader
+  // Dark: the vector table is written last, so the F405 never runs half an image, and it does
+  // not fall back to its bootloader either.
+  EXPECT_EQ(alone, Runs::Nothing);
   EXPECT_EQ(opened, 1);
   EXPECT_EQ(to_bootloader(bytes).failure, Failure::NoBootloader);  // not on USB like this
 
@@ -523,19 +526,22 @@ TEST_P(PowerLoss, IsReportedAndASecondRunRecovers) {
 }
 
 constexpr const char *kDark = "it will not start its firmware";
-INSTANTIATE_TEST_SUITE_P(Stages, PowerLoss,
-                         ::testing::Values(Cut{"EraseOfSector0", PowerCut::Erase, 0, false, kDark},
-                                           Cut{"EraseOfSector1", PowerCut::Erase, 1, false, kDark},
-                                           Cut{"FirstBlock", PowerCut::Program, 0, false, kDark},
-                                           Cut{"Block7", PowerCut::Program, 7, false, kDark},
-                                           Cut{"LastBlock", PowerCut::Program, 14, false, kDark},
-                                           Cut{"ReadBack", PowerCut::ReadBack, 5, true,
-                                               "starts the new image unchecked"},
-                                           Cut{"BeforeManifest", PowerCut::Leave, 0, true,
-                                               "written and read back equal"}),
-                         [](const ::testing::TestParamInfo<Cut> &i) {
-                           return std::string(i.param.name);
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Stages, PowerLoss,
+    // 30000 bytes: sectors 0 and 1; bytes 8.. in 15 blocks (programming DNLOADs and UPLOADs
+    // 0-14), then the vector table (the 16th of each).
+    ::testing::Values(Cut{"EraseOfSector0", PowerCut::Erase, 0, false, kDark},
+                      Cut{"EraseOfSector1", PowerCut::Erase, 1, false, kDark},
+                      Cut{"FirstBlock", PowerCut::Program, 0, false, kDark},
+                      Cut{"Block7", PowerCut::Program, 7, false, kDark},
+                      Cut{"LastBlock", PowerCut::Program, 14, false, kDark},
+                      Cut{"VectorTable", PowerCut::Program, 15, false, kDark},
+                      Cut{"ReadBack", PowerCut::ReadBack, 5, false, kDark},
+                      Cut{"ReadBackOfTheVectorTable", PowerCut::ReadBack, 15, true,
+                          "powered again, the glove starts the new image"},
+                      Cut{"BeforeManifest", PowerCut::Leave, 0, true,
+                          "written and read back equal"}),
+    [](const ::testing::TestParamInfo<Cut> &i) { return std::string(i.param.name); });
 
 // Power lost during the manifestation, after the bootloader took the request to leave: the
 // client cannot tell it from the bootloader leaving USB, and the verified image boots.

@@ -105,6 +105,8 @@ namespace {
 
 constexpr std::uint8_t kOut = 0x21;  // host-to-device, class, interface
 constexpr std::uint8_t kIn = 0xA1;   // device-to-host, class, interface
+// A Cortex-M vector table starts with the initial stack pointer and the reset vector.
+constexpr std::size_t kVectorBytes = 8;
 
 struct Status {
   std::uint8_t status = 0;
@@ -182,6 +184,59 @@ class Session {
     std::uint8_t buf[5] = {cmd, 0, 0, 0, 0};
     set_u32(buf + 1, address);
     return out(kDfuDnload, 0, buf, what) && wait_done(what);
+  }
+
+  /// Writes @p data at @p at: the address pointer, then DNLOAD blocks of wTransferSize, block n
+  /// (wValue n + 2) at the pointer + n x wTransferSize, each polled until done.
+  bool write(std::uint32_t at, std::span<const std::uint8_t> data,
+             const std::function<void(std::uint64_t)> &done) {
+    if (!command(kCmdSetAddress, at, fmt::format("set address 0x{:08X}", at))) return false;
+    const std::size_t block = usb_.transfer_size();
+    std::vector<std::uint8_t> chunk(block);
+    for (std::size_t off = 0, i = 0; off < data.size(); off += block, ++i) {
+      const std::size_t n = std::min(block, data.size() - off);
+      std::memcpy(chunk.data(), data.data() + off, n);
+      const std::string what =
+          fmt::format("download block {} (0x{:08X}, {} bytes)", i, at + off, n);
+      if (!out(kDfuDnload, static_cast<std::uint16_t>(2 + i), std::span(chunk.data(), n), what) ||
+          !wait_done(what)) {
+        return false;
+      }
+      done(off + n);
+    }
+    return true;
+  }
+
+  /// Reads @p expected back from @p at with UPLOAD (from dfuIDLE, block n at the pointer +
+  /// n x wTransferSize) and compares.
+  bool read_back(std::uint32_t at, std::span<const std::uint8_t> expected,
+                 const std::function<void(std::uint64_t)> &done) {
+    if (!to_idle("before read-back") || !command(kCmdSetAddress, at, "set address for read-back") ||
+        !to_idle("before read-back")) {
+      return false;
+    }
+    const std::size_t block = usb_.transfer_size();
+    std::vector<std::uint8_t> chunk(block);
+    for (std::size_t off = 0, i = 0; off < expected.size(); off += block, ++i) {
+      const std::size_t n = std::min(block, expected.size() - off);
+      const std::string what = fmt::format("read back block {} (0x{:08X})", i, at + off);
+      const UsbResult r =
+          usb_.control(kIn, kDfuUpload, static_cast<std::uint16_t>(2 + i), usb_.interface_number(),
+                       std::span(chunk.data(), n), o_.timeout_ms);
+      if (r.status != UsbStatus::Ok) return transfer_failed(r, what);
+      if (r.bytes != n) return fail(fmt::format("{}: {} bytes instead of {}", what, r.bytes, n));
+      if (std::memcmp(chunk.data(), expected.data() + off, n) != 0) {
+        std::size_t k = 0;
+        while (chunk[k] == expected[off + k]) ++k;
+        e_.verify_mismatch = true;
+        return fail(
+            fmt::format("read-back differs at 0x{:08X}: flash has 0x{:02X}, the image "
+                        "0x{:02X}",
+                        at + off + k, chunk[k], expected[off + k]));
+      }
+      done(off + n);
+    }
+    return true;
   }
 
   /// Brings the device to dfuIDLE from whatever an earlier run left (AN3156: CLRSTATUS leaves
@@ -262,52 +317,30 @@ bool dfuse_program(UsbControl &usb, std::span<const std::uint8_t> payload, std::
     progress(Phase::Erase, erased, erase_total);
   }
 
-  if (!s.command(kCmdSetAddress, address, fmt::format("set address 0x{:08X}", address))) {
-    return false;
-  }
-  std::vector<std::uint8_t> chunk(block);
-  progress(Phase::Download, 0, payload.size());
-  for (std::uint64_t i = 0; i < blocks; ++i) {
-    const std::size_t off = static_cast<std::size_t>(i * block);
-    const std::size_t n = std::min<std::size_t>(block, payload.size() - off);
-    std::memcpy(chunk.data(), payload.data() + off, n);
-    const std::string what =
-        fmt::format("download block {} (0x{:08X}, {} bytes)", i, address + off, n);
-    if (!s.out(kDfuDnload, static_cast<std::uint16_t>(2 + i), std::span(chunk.data(), n), what) ||
-        !s.wait_done(what)) {
+  // The first 8 bytes, the stack pointer and reset vector of the image's vector table, go last,
+  // after the rest is written and read back: while they are erased, a BOOT0-low reset finds
+  // 0xFFFFFFFF there and the core locks up instead of running a half-written image (the F405
+  // falls back to nothing else), and once they are written everything behind them is known good.
+  const std::size_t head = std::min<std::size_t>(kVectorBytes, payload.size());
+  const std::span<const std::uint8_t> body = payload.subspan(head);
+  if (!body.empty()) {
+    progress(Phase::Download, 0, body.size());
+    if (!s.write(address + static_cast<std::uint32_t>(head), body,
+                 [&](std::uint64_t done) { progress(Phase::Download, done, body.size()); })) {
       return false;
     }
-    progress(Phase::Download, off + n, payload.size());
+    progress(Phase::Verify, 0, body.size());
+    if (!s.read_back(address + static_cast<std::uint32_t>(head), body,
+                     [&](std::uint64_t done) { progress(Phase::Verify, done, body.size()); })) {
+      return false;
+    }
   }
-  error.reached = Reached::Written;
-
-  // Read back: UPLOAD from dfuIDLE, block n at pointer + (n - 2) * wTransferSize.
-  if (!s.to_idle("before read-back") ||
-      !s.command(kCmdSetAddress, address, "set address for read-back") ||
-      !s.to_idle("before read-back")) {
+  if (!s.to_idle("before the vector table") ||
+      !s.write(address, payload.first(head), [](std::uint64_t) {})) {
     return false;
   }
-  progress(Phase::Verify, 0, payload.size());
-  for (std::uint64_t i = 0; i < blocks; ++i) {
-    const std::size_t off = static_cast<std::size_t>(i * block);
-    const std::size_t n = std::min<std::size_t>(block, payload.size() - off);
-    const std::string what = fmt::format("read back block {} (0x{:08X})", i, address + off);
-    const UsbResult r =
-        usb.control(kIn, kDfuUpload, static_cast<std::uint16_t>(2 + i), usb.interface_number(),
-                    std::span(chunk.data(), n), o.timeout_ms);
-    if (r.status != UsbStatus::Ok) return s.transfer_failed(r, what);
-    if (r.bytes != n) return s.fail(fmt::format("{}: {} bytes instead of {}", what, r.bytes, n));
-    if (std::memcmp(chunk.data(), payload.data() + off, n) != 0) {
-      std::size_t k = 0;
-      while (chunk[k] == payload[off + k]) ++k;
-      error.verify_mismatch = true;
-      return s.fail(
-          fmt::format("read-back differs at 0x{:08X}: flash has 0x{:02X}, the image "
-                      "0x{:02X}",
-                      address + off + k, chunk[k], payload[off + k]));
-    }
-    progress(Phase::Verify, off + n, payload.size());
-  }
+  error.reached = Reached::Written;
+  if (!s.read_back(address, payload.first(head), [](std::uint64_t) {})) return false;
   error.reached = Reached::Verified;
 
   // Leave: address pointer to the image, a zero-length DNLOAD, then GETSTATUS starts the

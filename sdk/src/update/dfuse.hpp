@@ -94,8 +94,8 @@ struct DfuseOptions {
 /// How far a run got before it failed: what the device's flash holds now.
 enum class Reached {
   Nothing,   ///< no erase was sent: the flash is as it was
-  Erase,     ///< an erase was sent: the image area is erased or half-written
-  Written,   ///< every block was written and acknowledged by the bootloader, not all read back
+  Erase,     ///< an erase was sent: the image is incomplete, its vector table still erased
+  Written,   ///< all written and read back but the vector table, written last, not read back
   Verified,  ///< read back equal to the image; only leaving DFU mode failed
 };
 
@@ -109,9 +109,12 @@ struct DfuseError {
 };
 
 /// Programs @p payload at @p address and reads it back; on success leaves DFU mode (the device
-/// resets into the new image). Returns false with @p error on any failure. Before the first
-/// erase, a device left in dfuERROR or mid-transfer by an earlier run is brought back to dfuIDLE
-/// (CLRSTATUS / ABORT), which is what makes a second run recover.
+/// resets into the new image). The first 8 bytes (a Cortex-M vector table's stack pointer and
+/// reset vector) are written after the rest has been written and read back, so that the board
+/// never boots a half-written image: until they are written, it locks up at reset. Returns false
+/// with @p error on any failure. Before the first erase, a device left in dfuERROR or mid-transfer
+/// by an earlier run is brought back to dfuIDLE (CLRSTATUS / ABORT), which is what makes a second
+/// run recover.
 bool dfuse_program(UsbControl &usb, std::span<const std::uint8_t> payload, std::uint32_t address,
                    const DfuseOptions &options, DfuseError &error);
 

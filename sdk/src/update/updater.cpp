@@ -289,38 +289,42 @@ UpdateOutcome run_update(const UpdateRequest &rq, const UsbOpener &open_usb) {
                                      "start the firmware it has, or run the update again: {}",
                                      what, recover));
       case Reached::Erase:
+        // The image's first 8 bytes (stack pointer, reset vector) are written last
+        // (dfuse_program): until then a power-up locks the core up, it never runs half an image.
         if (de.device_gone) {
           return refuse(
               f, fmt::format("{}. The glove left USB in the middle of the update (unplugged, "
-                             "power lost or reset) with its image area erased or half-written: "
-                             "it will not start its firmware. If it is back on USB as 0483:df11 "
-                             "(its bootloader still running), run: {}. If it lost power, it "
-                             "starts only in its bootloader: plug it in with BOOT0 held high, "
-                             "then run the same command (docs/firmware-update.md, \"If an "
-                             "update is interrupted\")",
+                             "power lost or reset) with its new image incomplete: it will not "
+                             "start its firmware. If it is back on USB as 0483:df11 (its "
+                             "bootloader still running), run: {}. If it lost power, it starts "
+                             "only in its bootloader: plug it in with BOOT0 held high, then run "
+                             "the same command (docs/firmware-update.md, \"If an update is "
+                             "interrupted\")",
                              what, recover));
         }
-        return refuse(f,
-                      fmt::format("{}. The image area is erased or half-written and the glove "
-                                  "waits in its DFU bootloader: keep it plugged in and run the "
-                                  "update again, which starts over from the erase: {}. Unplugged "
-                                  "now, it would start only with BOOT0 held high "
-                                  "(docs/firmware-update.md, \"If an update is interrupted\")",
-                                  what, recover));
+        return refuse(
+            f, fmt::format("{}. The new image is incomplete{} and the glove waits in its DFU "
+                           "bootloader: keep it plugged in and run the update again, which "
+                           "starts over from the erase: {}.{} Unplugged now, it would start only "
+                           "with BOOT0 held high (docs/firmware-update.md, \"If an update is "
+                           "interrupted\")",
+                           what, de.verify_mismatch ? " and was not started" : "", recover,
+                           de.verify_mismatch ? " If the same address differs again, the flash "
+                                                "is damaged."
+                                              : ""));
       case Reached::Written:
-        if (de.verify_mismatch) {
-          return refuse(f, fmt::format("{}. The image was not started: the glove waits in its "
-                                       "DFU bootloader. Keep it plugged in and run the update "
-                                       "again: {}. If the same address differs again, the "
-                                       "flash is damaged",
-                                       what, recover));
+        if (de.device_gone) {
+          return refuse(
+              f, fmt::format("{}. Everything was written and read back except the vector table "
+                             "(its first 8 bytes), which the bootloader acknowledged: powered "
+                             "again, the glove starts the new image. To check it, run the update "
+                             "again: {} (in its bootloader), or with the glove's URI once it "
+                             "runs",
+                             what, recover));
         }
-        return refuse(f, fmt::format("{}. Every block was written and acknowledged by the "
-                                     "bootloader, but the read-back did not finish: powered "
-                                     "again, the glove starts the new image unchecked. To write "
-                                     "and check it again, run the update again: {} (while it is "
-                                     "in its bootloader), or with --device and the glove's URI "
-                                     "once it runs",
+        return refuse(f, fmt::format("{}. The glove waits in its DFU bootloader and may not start "
+                                     "its firmware: keep it plugged in and run the update "
+                                     "again: {}",
                                      what, recover));
       case Reached::Verified:
         return refuse(f, fmt::format("{}. The image was written and read back equal; only the "
