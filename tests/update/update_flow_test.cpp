@@ -430,12 +430,21 @@ TEST_F(GloveFlow, FailureBeforeTheEraseSaysTheFlashIsAsItWas) {
   dev.set_faults(f);
   const UpdateOutcome o = update(image(v(0, 2, 0), kBoard));
   EXPECT_EQ(o.failure, Failure::Transfer);
-  for (const char *says : {"stalled", "Nothing was erased", "waits in its DFU bootloader",
-                           "Unplug and replug it", kRecover}) {
+  for (const char *says :
+       {"stalled", "Nothing was erased", "waits in its DFU bootloader",
+        "unplug and replug the glove to start the firmware it ran before", kRecover}) {
     EXPECT_NE(o.message.find(says), std::string::npos) << says << ": " << o.message;
   }
   EXPECT_TRUE(dev.untouched_outside(0, 0));
   EXPECT_EQ(dev.power_up(false), Runs::Firmware);  // as promised: the old firmware
+  // From dfu:// the flash's content is not known to be good: no replug is promised.
+  dev.reboot_to_bootloader();
+  dev.set_faults(f);
+  const UpdateOutcome b = to_bootloader(image(v(0, 2, 0), kBoard));
+  EXPECT_EQ(b.failure, Failure::Transfer);
+  EXPECT_NE(b.message.find("the flash is as it was; run the update again: "), std::string::npos)
+      << b.message;
+  EXPECT_EQ(b.message.find("replug"), std::string::npos) << b.message;
 }
 
 TEST_F(GloveFlow, TransferErrorAfterTheEraseSaysKeepItPluggedIn) {

@@ -276,18 +276,22 @@ UpdateOutcome run_update(const UpdateRequest &rq, const UsbOpener &open_usb) {
     const std::string what = fmt::format("{}: {}", usb->describe(), de.message);
     const Failure f = de.verify_mismatch ? Failure::VerifyMismatch : Failure::Transfer;
     switch (de.reached) {
-      case Reached::Nothing:
-        if (de.device_gone) {
-          return refuse(f, fmt::format("{}. The device left USB before anything was erased: its "
-                                       "flash is as it was; power it up again (unplug and "
-                                       "replug) to start the firmware it has, then run the "
-                                       "update again",
-                                       what));
-        }
-        return refuse(f, fmt::format("{}. Nothing was erased: the flash is as it was, and the "
-                                     "device waits in its DFU bootloader. Unplug and replug it to "
-                                     "start the firmware it has, or run the update again: {}",
-                                     what, recover));
+      case Reached::Nothing: {
+        // With a glove URI the flash holds the firmware that just ran; a dfu:// device may be in
+        // its bootloader because an earlier update broke the image, so no replug is promised.
+        const std::string replug =
+            rq.target.bootloader
+                ? std::string("run the update again: ") + recover
+                : "unplug and replug the glove to start the firmware it ran before, or run the "
+                  "update again: " +
+                      recover;
+        return refuse(f, fmt::format("{}. {}: the flash is as it was; {}", what,
+                                     de.device_gone ? "The device left USB before anything was "
+                                                      "erased"
+                                                    : "Nothing was erased and the device waits "
+                                                      "in its DFU bootloader",
+                                     replug));
+      }
       case Reached::Erase:
         // The image's first 8 bytes (stack pointer, reset vector) are written last
         // (dfuse_program): until then a power-up locks the core up, it never runs half an image.
