@@ -216,8 +216,11 @@ GK_API gk_result gk_firmware_write_dfu(const char *dfu_path, const char *image_p
  *
  * Every refusal of the image (bad signature, wrong hardware id, truncated or altered image,
  * downgrade) happens before anything is sent to the bootloader: report->device_touched is 0 and
- * the glove's flash is unchanged. A failure after that leaves the device in its bootloader; a
- * second update with `dfu://` completes it.
+ * the glove's flash is unchanged. A failure after that leaves the device in its bootloader,
+ * where a second update with `dfu://` completes it, or, after a power loss in the middle of the
+ * transfer, with an incomplete image that never runs (its vector table is written last): it then
+ * starts only in its bootloader (BOOT0 high). gk_last_error_message() says which state the glove
+ * is in and what to do (docs/firmware-update.md, "If an update is interrupted").
  * @param report Receives what happened; may be NULL.
  * @param image_path The `.gkfw` image.
  * @param options Options; NULL for the defaults (GK_FIRMWARE_UPDATE_OPTIONS_INIT).
