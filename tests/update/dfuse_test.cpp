@@ -238,6 +238,31 @@ TEST(Dfuse, MemoryLayout) {
   }
 }
 
+// Found by the gkfw fuzz target: std::stoul took a sign, and SIZE * unit wrapped past the 4 GiB
+// check, so a bootloader's string could describe one sector of ~4 GiB (erase and write over the
+// calibration slots and beyond) or a sector of 0 bytes.
+TEST(Dfuse, MemoryLayoutRefusesSignsAndWrappingSizes) {
+  for (const char *bad :
+       {"@Internal Flash  /0x08000000/01*-64g",
+        "@Internal Flash  /0x08000000/01*18014398509481984Kg",
+        "@Internal Flash  /0x08000000/-1*16Kg", "@x /0x08000000/01* 16Kg",
+        "@x /-0x08000000/01*16Kg", "@x /0x08000000/01*4194304Kg", "@x /0xF0001000/01*256Mg",
+        "@x /0x100000000/01*1Kg", "@x /0x08000000/4097*1Kg"}) {
+    EXPECT_THROW(parse_memory_layout(bad), util::Error) << bad;
+  }
+  // The largest sector that fits, ending exactly at 4 GiB, is still a layout.
+  const auto top = parse_memory_layout("@x /0xFFFFF000/01*4Kg");
+  ASSERT_EQ(top.size(), 1u);
+  EXPECT_EQ(top[0].size, 4096u);
+  // A message never carries the device's raw bytes.
+  try {
+    parse_memory_layout(std::string("@x\x1b[2J /zz/1*1Kg"));
+    FAIL() << "accepted";
+  } catch (const util::Error &e) {
+    EXPECT_EQ(std::string(e.what()).find('\x1b'), std::string::npos) << e.what();
+  }
+}
+
 TEST(DfuFile, LayoutAndCrc) {
   const auto payload = firmware(1000);
   const auto f = write_dfuse_file(payload, kBase);

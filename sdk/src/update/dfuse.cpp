@@ -8,7 +8,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cstring>
+#include <string>
 
 #include "update/bytes.hpp"
 #include "util/error.hpp"
@@ -31,40 +33,69 @@ const char *dfu_status_name(std::uint8_t s) {
   return s < std::size(names) ? names[s] : "unknown status";
 }
 
+namespace {
+
+/// The layout string for a message: at most 80 bytes, every byte outside printable ASCII as
+/// \xNN. It comes from the device, which may send anything.
+std::string layout_for_message(const std::string &layout) {
+  std::string out;
+  for (std::size_t i = 0; i < layout.size() && i < 80; ++i) {
+    const auto c = static_cast<unsigned char>(layout[i]);
+    if (c >= 0x20 && c < 0x7F && c != '\\' && c != '\'') {
+      out += static_cast<char>(c);
+    } else {
+      out += fmt::format("\\x{:02X}", c);
+    }
+  }
+  if (layout.size() > 80) out += "...";
+  return out;
+}
+
+/// Unsigned digits of @p base at @p pos (no sign, no space, no prefix: std::from_chars), at most
+/// @p max; advances @p pos. False for no digits or a value above @p max.
+bool parse_unsigned(const std::string &text, std::size_t &pos, int base, std::uint64_t max,
+                    std::uint64_t &value) {
+  const char *first = text.data() + pos;
+  const char *last = text.data() + text.size();
+  const auto [end, ec] = std::from_chars(first, last, value, base);
+  if (ec != std::errc() || end == first || value > max) return false;
+  pos += static_cast<std::size_t>(end - first);
+  return true;
+}
+
+}  // namespace
+
 std::vector<Sector> parse_memory_layout(const std::string &layout) {
   auto bad = [&](const char *why) -> std::vector<Sector> {
-    util::raise(GK_ERROR_PROTOCOL, "DfuSe memory layout '{}': {}", layout, why);
+    util::raise(GK_ERROR_PROTOCOL, "DfuSe memory layout '{}': {}", layout_for_message(layout), why);
   };
+  constexpr std::uint64_t k4GiB = 0x100000000ull;
   if (layout.empty() || layout[0] != '@') return bad("does not start with '@'");
   std::size_t pos = layout.find('/');
   if (pos == std::string::npos) return bad("no '/ADDRESS/' after the name");
   std::vector<Sector> sectors;
   while (pos < layout.size() && layout[pos] == '/') {
     ++pos;
-    std::size_t used = 0;
-    unsigned long address = 0;
-    try {
-      address = std::stoul(layout.substr(pos), &used, 16);
-    } catch (const std::exception &) {
-      return bad("no hexadecimal start address");
+    // ST writes the address as 0x08000000; the prefix is optional, a sign or a space is not.
+    if (layout.compare(pos, 2, "0x") == 0 || layout.compare(pos, 2, "0X") == 0) pos += 2;
+    std::uint64_t address = 0;
+    if (!parse_unsigned(layout, pos, 16, k4GiB - 1, address)) {
+      return bad("no hexadecimal start address below 4 GiB");
     }
-    if (address > 0xFFFFFFFFul) return bad("start address above 4 GiB");
-    pos += used;
     if (pos >= layout.size() || layout[pos] != '/') return bad("no '/' after the start address");
     ++pos;
     std::uint64_t next = address;
     for (;;) {
-      std::size_t n_used = 0, s_used = 0;
-      unsigned long count = 0, size = 0;
-      try {
-        count = std::stoul(layout.substr(pos), &n_used, 10);
-        pos += n_used;
-        if (pos >= layout.size() || layout[pos] != '*') return bad("no '*' in a sector group");
-        ++pos;
-        size = std::stoul(layout.substr(pos), &s_used, 10);
-        pos += s_used;
-      } catch (const std::exception &) {
-        return bad("a sector group is not COUNT*SIZE");
+      // COUNT*SIZE: unsigned decimal numbers only. std::stoul took "-64" as 2^64 - 64, and
+      // SIZE * unit could wrap past the 4 GiB check (fuzz target gkfw, issue 18).
+      std::uint64_t count = 0, size = 0;
+      if (!parse_unsigned(layout, pos, 10, 4096, count) || count == 0) {
+        return bad("a sector group's COUNT is not a number in 1..4096");
+      }
+      if (pos >= layout.size() || layout[pos] != '*') return bad("no '*' in a sector group");
+      ++pos;
+      if (!parse_unsigned(layout, pos, 10, k4GiB, size) || size == 0) {
+        return bad("a sector group's SIZE is not a number in 1..4294967296");
       }
       if (pos >= layout.size()) return bad("sector group cut off");
       const char unit = layout[pos];
@@ -82,13 +113,16 @@ std::vector<Sector> parse_memory_layout(const std::string &layout) {
       const char type = layout[pos++];
       if (type < 'a' || type > 'g') return bad("sector type letter is not a-g");
       const unsigned bits = static_cast<unsigned>(type - 'a' + 1);  // 1 read, 2 erase, 4 write
-      if (count == 0 || size == 0 || count > 4096) return bad("empty or absurd sector group");
-      for (unsigned long i = 0; i < count; ++i) {
-        if (next + size * scale > 0x100000000ull) return bad("sectors run past 4 GiB");
+      // size <= 2^32 and scale <= 2^20: the product cannot wrap a 64-bit integer.
+      const std::uint64_t sector_bytes = size * scale;
+      if (sector_bytes >= k4GiB) return bad("a sector of 4 GiB or more");
+      for (std::uint64_t i = 0; i < count; ++i) {
+        // next < 2^32 + 2^32 here: no wrap either.
+        if (next + sector_bytes > k4GiB) return bad("sectors run past 4 GiB");
         sectors.push_back(Sector{static_cast<std::uint32_t>(next),
-                                 static_cast<std::uint32_t>(size * scale), (bits & 2u) != 0,
+                                 static_cast<std::uint32_t>(sector_bytes), (bits & 2u) != 0,
                                  (bits & 4u) != 0});
-        next += size * scale;
+        next += sector_bytes;
       }
       if (pos < layout.size() && layout[pos] == ',') {
         ++pos;
