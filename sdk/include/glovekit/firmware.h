@@ -120,9 +120,11 @@ typedef struct gk_firmware_report {
   /** 1 if any DfuSe request reached the device (its image area may be erased): 0 guarantees
    *  the flash is as it was. */
   int32_t device_touched;
-  int32_t has_glove;               /**< 1 if the glove's hello was read (the fields below). */
-  uint32_t glove_hardware_id;      /**< The glove's hardware id. */
-  uint32_t glove_firmware_version; /**< The glove's firmware before the update, packed. */
+  int32_t has_glove;          /**< 1 if the glove's hello was read (the fields below). */
+  uint32_t glove_hardware_id; /**< The glove's hardware id. */
+  /** The glove's firmware before the update, packed (saturated as gk_glove_info::firmware_version:
+   *  a patch above 4095 reads as 4095; the downgrade rule compared the full version). */
+  uint32_t glove_firmware_version;
   uint32_t image_firmware_version; /**< The image's version, packed. */
 } gk_firmware_report;
 
@@ -161,7 +163,8 @@ GK_API gk_result gk_firmware_keygen(const char *secret_key_path, const char *pub
  * @brief Packs and signs a raw flash image into a `.gkfw` image.
  * @param out_path The image file to write (written only on success).
  * @param bin_path The raw image (e.g. `glovekit-fw.bin`).
- * @param firmware_version Its version, packed with GK_MAKE_VERSION().
+ * @param firmware_version Its version, packed with GK_MAKE_VERSION(); at most 255.255.4095 (a
+ *        glove reports major and minor in 8 bits, so an image may not claim more).
  * @param hardware_id The board it is for.
  * @param load_address Its flash address (0x08000000 for the board image); it must lie in the
  *        image area 0x08000000-0x080BFFFF, word-aligned.
@@ -213,8 +216,11 @@ GK_API gk_result gk_firmware_write_dfu(const char *dfu_path, const char *image_p
  *
  * Every refusal of the image (bad signature, wrong hardware id, truncated or altered image,
  * downgrade) happens before anything is sent to the bootloader: report->device_touched is 0 and
- * the glove's flash is unchanged. A failure after that leaves the device in its bootloader; a
- * second update with `dfu://` completes it.
+ * the glove's flash is unchanged. A failure after that leaves the device in its bootloader,
+ * where a second update with `dfu://` completes it, or, after a power loss in the middle of the
+ * transfer, with an incomplete image that never runs (its vector table is written last): it then
+ * starts only in its bootloader (BOOT0 high). gk_last_error_message() says which state the glove
+ * is in and what to do (docs/firmware-update.md, "If an update is interrupted").
  * @param report Receives what happened; may be NULL.
  * @param image_path The `.gkfw` image.
  * @param options Options; NULL for the defaults (GK_FIRMWARE_UPDATE_OPTIONS_INIT).

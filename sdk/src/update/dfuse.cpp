@@ -8,7 +8,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cstring>
+#include <string>
 
 #include "update/bytes.hpp"
 #include "util/error.hpp"
@@ -31,40 +33,69 @@ const char *dfu_status_name(std::uint8_t s) {
   return s < std::size(names) ? names[s] : "unknown status";
 }
 
+namespace {
+
+/// The layout string for a message: at most 80 bytes, every byte outside printable ASCII as
+/// \xNN. It comes from the device, which may send anything.
+std::string layout_for_message(const std::string &layout) {
+  std::string out;
+  for (std::size_t i = 0; i < layout.size() && i < 80; ++i) {
+    const auto c = static_cast<unsigned char>(layout[i]);
+    if (c >= 0x20 && c < 0x7F && c != '\\' && c != '\'') {
+      out += static_cast<char>(c);
+    } else {
+      out += fmt::format("\\x{:02X}", c);
+    }
+  }
+  if (layout.size() > 80) out += "...";
+  return out;
+}
+
+/// Unsigned digits of @p base at @p pos (no sign, no space, no prefix: std::from_chars), at most
+/// @p max; advances @p pos. False for no digits or a value above @p max.
+bool parse_unsigned(const std::string &text, std::size_t &pos, int base, std::uint64_t max,
+                    std::uint64_t &value) {
+  const char *first = text.data() + pos;
+  const char *last = text.data() + text.size();
+  const auto [end, ec] = std::from_chars(first, last, value, base);
+  if (ec != std::errc() || end == first || value > max) return false;
+  pos += static_cast<std::size_t>(end - first);
+  return true;
+}
+
+}  // namespace
+
 std::vector<Sector> parse_memory_layout(const std::string &layout) {
   auto bad = [&](const char *why) -> std::vector<Sector> {
-    util::raise(GK_ERROR_PROTOCOL, "DfuSe memory layout '{}': {}", layout, why);
+    util::raise(GK_ERROR_PROTOCOL, "DfuSe memory layout '{}': {}", layout_for_message(layout), why);
   };
+  constexpr std::uint64_t k4GiB = 0x100000000ull;
   if (layout.empty() || layout[0] != '@') return bad("does not start with '@'");
   std::size_t pos = layout.find('/');
   if (pos == std::string::npos) return bad("no '/ADDRESS/' after the name");
   std::vector<Sector> sectors;
   while (pos < layout.size() && layout[pos] == '/') {
     ++pos;
-    std::size_t used = 0;
-    unsigned long address = 0;
-    try {
-      address = std::stoul(layout.substr(pos), &used, 16);
-    } catch (const std::exception &) {
-      return bad("no hexadecimal start address");
+    // ST writes the address as 0x08000000; the prefix is optional, a sign or a space is not.
+    if (layout.compare(pos, 2, "0x") == 0 || layout.compare(pos, 2, "0X") == 0) pos += 2;
+    std::uint64_t address = 0;
+    if (!parse_unsigned(layout, pos, 16, k4GiB - 1, address)) {
+      return bad("no hexadecimal start address below 4 GiB");
     }
-    if (address > 0xFFFFFFFFul) return bad("start address above 4 GiB");
-    pos += used;
     if (pos >= layout.size() || layout[pos] != '/') return bad("no '/' after the start address");
     ++pos;
     std::uint64_t next = address;
     for (;;) {
-      std::size_t n_used = 0, s_used = 0;
-      unsigned long count = 0, size = 0;
-      try {
-        count = std::stoul(layout.substr(pos), &n_used, 10);
-        pos += n_used;
-        if (pos >= layout.size() || layout[pos] != '*') return bad("no '*' in a sector group");
-        ++pos;
-        size = std::stoul(layout.substr(pos), &s_used, 10);
-        pos += s_used;
-      } catch (const std::exception &) {
-        return bad("a sector group is not COUNT*SIZE");
+      // COUNT*SIZE: unsigned decimal numbers only. std::stoul took "-64" as 2^64 - 64, and
+      // SIZE * unit could wrap past the 4 GiB check (fuzz target gkfw, issue 18).
+      std::uint64_t count = 0, size = 0;
+      if (!parse_unsigned(layout, pos, 10, 4096, count) || count == 0) {
+        return bad("a sector group's COUNT is not a number in 1..4096");
+      }
+      if (pos >= layout.size() || layout[pos] != '*') return bad("no '*' in a sector group");
+      ++pos;
+      if (!parse_unsigned(layout, pos, 10, k4GiB, size) || size == 0) {
+        return bad("a sector group's SIZE is not a number in 1..4294967296");
       }
       if (pos >= layout.size()) return bad("sector group cut off");
       const char unit = layout[pos];
@@ -82,13 +113,16 @@ std::vector<Sector> parse_memory_layout(const std::string &layout) {
       const char type = layout[pos++];
       if (type < 'a' || type > 'g') return bad("sector type letter is not a-g");
       const unsigned bits = static_cast<unsigned>(type - 'a' + 1);  // 1 read, 2 erase, 4 write
-      if (count == 0 || size == 0 || count > 4096) return bad("empty or absurd sector group");
-      for (unsigned long i = 0; i < count; ++i) {
-        if (next + size * scale > 0x100000000ull) return bad("sectors run past 4 GiB");
+      // size <= 2^32 and scale <= 2^20: the product cannot wrap a 64-bit integer.
+      const std::uint64_t sector_bytes = size * scale;
+      if (sector_bytes >= k4GiB) return bad("a sector of 4 GiB or more");
+      for (std::uint64_t i = 0; i < count; ++i) {
+        // next < 2^32 + 2^32 here: no wrap either.
+        if (next + sector_bytes > k4GiB) return bad("sectors run past 4 GiB");
         sectors.push_back(Sector{static_cast<std::uint32_t>(next),
-                                 static_cast<std::uint32_t>(size * scale), (bits & 2u) != 0,
+                                 static_cast<std::uint32_t>(sector_bytes), (bits & 2u) != 0,
                                  (bits & 4u) != 0});
-        next += size * scale;
+        next += sector_bytes;
       }
       if (pos < layout.size() && layout[pos] == ',') {
         ++pos;
@@ -105,6 +139,8 @@ namespace {
 
 constexpr std::uint8_t kOut = 0x21;  // host-to-device, class, interface
 constexpr std::uint8_t kIn = 0xA1;   // device-to-host, class, interface
+// A Cortex-M vector table starts with the initial stack pointer and the reset vector.
+constexpr std::size_t kVectorBytes = 8;
 
 struct Status {
   std::uint8_t status = 0;
@@ -128,6 +164,7 @@ class Session {
       case UsbStatus::Timeout:
         return fail(fmt::format("{}: no answer within {} ms", what, o_.timeout_ms));
       case UsbStatus::NoDevice:
+        e_.device_gone = true;
         return fail(fmt::format("{}: the device disconnected", what));
       case UsbStatus::Error:
       case UsbStatus::Ok:
@@ -181,6 +218,59 @@ class Session {
     std::uint8_t buf[5] = {cmd, 0, 0, 0, 0};
     set_u32(buf + 1, address);
     return out(kDfuDnload, 0, buf, what) && wait_done(what);
+  }
+
+  /// Writes @p data at @p at: the address pointer, then DNLOAD blocks of wTransferSize, block n
+  /// (wValue n + 2) at the pointer + n x wTransferSize, each polled until done.
+  bool write(std::uint32_t at, std::span<const std::uint8_t> data,
+             const std::function<void(std::uint64_t)> &done) {
+    if (!command(kCmdSetAddress, at, fmt::format("set address 0x{:08X}", at))) return false;
+    const std::size_t block = usb_.transfer_size();
+    std::vector<std::uint8_t> chunk(block);
+    for (std::size_t off = 0, i = 0; off < data.size(); off += block, ++i) {
+      const std::size_t n = std::min(block, data.size() - off);
+      std::memcpy(chunk.data(), data.data() + off, n);
+      const std::string what =
+          fmt::format("download block {} (0x{:08X}, {} bytes)", i, at + off, n);
+      if (!out(kDfuDnload, static_cast<std::uint16_t>(2 + i), std::span(chunk.data(), n), what) ||
+          !wait_done(what)) {
+        return false;
+      }
+      done(off + n);
+    }
+    return true;
+  }
+
+  /// Reads @p expected back from @p at with UPLOAD (from dfuIDLE, block n at the pointer +
+  /// n x wTransferSize) and compares.
+  bool read_back(std::uint32_t at, std::span<const std::uint8_t> expected,
+                 const std::function<void(std::uint64_t)> &done) {
+    if (!to_idle("before read-back") || !command(kCmdSetAddress, at, "set address for read-back") ||
+        !to_idle("before read-back")) {
+      return false;
+    }
+    const std::size_t block = usb_.transfer_size();
+    std::vector<std::uint8_t> chunk(block);
+    for (std::size_t off = 0, i = 0; off < expected.size(); off += block, ++i) {
+      const std::size_t n = std::min(block, expected.size() - off);
+      const std::string what = fmt::format("read back block {} (0x{:08X})", i, at + off);
+      const UsbResult r =
+          usb_.control(kIn, kDfuUpload, static_cast<std::uint16_t>(2 + i), usb_.interface_number(),
+                       std::span(chunk.data(), n), o_.timeout_ms);
+      if (r.status != UsbStatus::Ok) return transfer_failed(r, what);
+      if (r.bytes != n) return fail(fmt::format("{}: {} bytes instead of {}", what, r.bytes, n));
+      if (std::memcmp(chunk.data(), expected.data() + off, n) != 0) {
+        std::size_t k = 0;
+        while (chunk[k] == expected[off + k]) ++k;
+        e_.verify_mismatch = true;
+        return fail(
+            fmt::format("read-back differs at 0x{:08X}: flash has 0x{:02X}, the image "
+                        "0x{:02X}",
+                        at + off + k, chunk[k], expected[off + k]));
+      }
+      done(off + n);
+    }
+    return true;
   }
 
   /// Brings the device to dfuIDLE from whatever an earlier run left (AN3156: CLRSTATUS leaves
@@ -252,6 +342,7 @@ bool dfuse_program(UsbControl &usb, std::span<const std::uint8_t> payload, std::
   std::uint64_t erase_total = 0, erased = 0;
   for (const Sector &sec : covered) erase_total += sec.size;
   progress(Phase::Erase, 0, erase_total);
+  error.reached = Reached::Erase;
   for (const Sector &sec : covered) {
     if (!s.command(kCmdErase, sec.address, fmt::format("erase 0x{:08X}", sec.address))) {
       return false;
@@ -260,51 +351,31 @@ bool dfuse_program(UsbControl &usb, std::span<const std::uint8_t> payload, std::
     progress(Phase::Erase, erased, erase_total);
   }
 
-  if (!s.command(kCmdSetAddress, address, fmt::format("set address 0x{:08X}", address))) {
-    return false;
-  }
-  std::vector<std::uint8_t> chunk(block);
-  progress(Phase::Download, 0, payload.size());
-  for (std::uint64_t i = 0; i < blocks; ++i) {
-    const std::size_t off = static_cast<std::size_t>(i * block);
-    const std::size_t n = std::min<std::size_t>(block, payload.size() - off);
-    std::memcpy(chunk.data(), payload.data() + off, n);
-    const std::string what =
-        fmt::format("download block {} (0x{:08X}, {} bytes)", i, address + off, n);
-    if (!s.out(kDfuDnload, static_cast<std::uint16_t>(2 + i), std::span(chunk.data(), n), what) ||
-        !s.wait_done(what)) {
+  // The first 8 bytes, the stack pointer and reset vector of the image's vector table, go last,
+  // after the rest is written and read back: while they are erased, a BOOT0-low reset finds
+  // 0xFFFFFFFF there and the core locks up instead of running a half-written image (the F405
+  // falls back to nothing else), and once they are written everything behind them is known good.
+  const std::size_t head = std::min<std::size_t>(kVectorBytes, payload.size());
+  const std::span<const std::uint8_t> body = payload.subspan(head);
+  if (!body.empty()) {
+    progress(Phase::Download, 0, body.size());
+    if (!s.write(address + static_cast<std::uint32_t>(head), body,
+                 [&](std::uint64_t done) { progress(Phase::Download, done, body.size()); })) {
       return false;
     }
-    progress(Phase::Download, off + n, payload.size());
+    progress(Phase::Verify, 0, body.size());
+    if (!s.read_back(address + static_cast<std::uint32_t>(head), body,
+                     [&](std::uint64_t done) { progress(Phase::Verify, done, body.size()); })) {
+      return false;
+    }
   }
-
-  // Read back: UPLOAD from dfuIDLE, block n at pointer + (n - 2) * wTransferSize.
-  if (!s.to_idle("before read-back") ||
-      !s.command(kCmdSetAddress, address, "set address for read-back") ||
-      !s.to_idle("before read-back")) {
+  if (!s.to_idle("before the vector table") ||
+      !s.write(address, payload.first(head), [](std::uint64_t) {})) {
     return false;
   }
-  progress(Phase::Verify, 0, payload.size());
-  for (std::uint64_t i = 0; i < blocks; ++i) {
-    const std::size_t off = static_cast<std::size_t>(i * block);
-    const std::size_t n = std::min<std::size_t>(block, payload.size() - off);
-    const std::string what = fmt::format("read back block {} (0x{:08X})", i, address + off);
-    const UsbResult r =
-        usb.control(kIn, kDfuUpload, static_cast<std::uint16_t>(2 + i), usb.interface_number(),
-                    std::span(chunk.data(), n), o.timeout_ms);
-    if (r.status != UsbStatus::Ok) return s.transfer_failed(r, what);
-    if (r.bytes != n) return s.fail(fmt::format("{}: {} bytes instead of {}", what, r.bytes, n));
-    if (std::memcmp(chunk.data(), payload.data() + off, n) != 0) {
-      std::size_t k = 0;
-      while (chunk[k] == payload[off + k]) ++k;
-      error.verify_mismatch = true;
-      return s.fail(
-          fmt::format("read-back differs at 0x{:08X}: flash has 0x{:02X}, the image "
-                      "0x{:02X}",
-                      address + off + k, chunk[k], payload[off + k]));
-    }
-    progress(Phase::Verify, off + n, payload.size());
-  }
+  error.reached = Reached::Written;
+  if (!s.read_back(address, payload.first(head), [](std::uint64_t) {})) return false;
+  error.reached = Reached::Verified;
 
   // Leave: address pointer to the image, a zero-length DNLOAD, then GETSTATUS starts the
   // manifestation; the bootloader resets into the image, so the device may vanish at once.

@@ -91,17 +91,30 @@ struct DfuseOptions {
   int max_polls = 200;
 };
 
-/// Why a DfuSe run failed; the device stays in its bootloader (the image area may be erased or
-/// half-written, and a new run starts over from the erase).
+/// How far a run got before it failed: what the device's flash holds now.
+enum class Reached {
+  Nothing,   ///< no erase was sent: the flash is as it was
+  Erase,     ///< an erase was sent: the image is incomplete, its vector table still erased
+  Written,   ///< all written and read back but the vector table, written last, not read back
+  Verified,  ///< read back equal to the image; only leaving DFU mode failed
+};
+
+/// Why a DfuSe run failed. Unless the device is gone it stays in its bootloader; a new run starts
+/// over from the erase.
 struct DfuseError {
   bool verify_mismatch = false;  ///< everything went through but the read-back differed
+  Reached reached = Reached::Nothing;
+  bool device_gone = false;  ///< the failing transfer found no device (unplugged, power lost)
   std::string message;
 };
 
 /// Programs @p payload at @p address and reads it back; on success leaves DFU mode (the device
-/// resets into the new image). Returns false with @p error on any failure. Before the first
-/// erase, a device left in dfuERROR or mid-transfer by an earlier run is brought back to dfuIDLE
-/// (CLRSTATUS / ABORT), which is what makes a second run recover.
+/// resets into the new image). The first 8 bytes (a Cortex-M vector table's stack pointer and
+/// reset vector) are written after the rest has been written and read back, so that the board
+/// never boots a half-written image: until they are written, it locks up at reset. Returns false
+/// with @p error on any failure. Before the first erase, a device left in dfuERROR or mid-transfer
+/// by an earlier run is brought back to dfuIDLE (CLRSTATUS / ABORT), which is what makes a second
+/// run recover.
 bool dfuse_program(UsbControl &usb, std::span<const std::uint8_t> payload, std::uint32_t address,
                    const DfuseOptions &options, DfuseError &error);
 
