@@ -60,7 +60,7 @@ if(TARGET glovekit_cli)
   gk_test(gk_csv_tests
     SOURCES csv_readers_test.cpp ${PROJECT_SOURCE_DIR}/samples/common/pose_csv.cpp
             ${PROJECT_SOURCE_DIR}/samples/common/raw_imu_csv.cpp
-    LIBS glovekit gk_fmt)
+    LIBS glovekit gk_fmt gk_files)
   target_include_directories(gk_csv_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
   # The BVH imported into Blender (scripts/check-bvh-blender.sh); skipped without blender.
   add_test(NAME checks.bvh_blender
