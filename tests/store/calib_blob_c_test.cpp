@@ -217,6 +217,20 @@ TEST(CalibBlobC, RefusesWhatTheCppReaderRefuses) {
        GK_CALIB_BLOB_BAD_VERSION, GK_CALIB_BLOB_SENSOR_NONE},
       {"bad magic", [](Bytes &b) { b[0] = 'X'; }, GK_CALIB_BLOB_BAD_MAGIC,
        GK_CALIB_BLOB_SENSOR_NONE},
+      // Found by the differential fuzz target (tests/fuzz/calib_blob): the C reader took any
+      // byte, so a serial with a NUL inside matched a shorter one in check_device's strcmp.
+      {"a NUL in the serial",
+       [](Bytes &b) {
+         b[16 + 2 + 1] = 0x00;  // side, length, then the serial's second character
+         reseal(b);
+       },
+       GK_CALIB_BLOB_MALFORMED, GK_CALIB_BLOB_SENSOR_NONE},
+      {"DEL in the serial",
+       [](Bytes &b) {
+         b[16 + 2] = 0x7F;
+         reseal(b);
+       },
+       GK_CALIB_BLOB_MALFORMED, GK_CALIB_BLOB_SENSOR_NONE},
       {"one byte short", [](Bytes &b) { b.pop_back(); }, GK_CALIB_BLOB_TRUNCATED,
        GK_CALIB_BLOB_SENSOR_NONE},
       {"unit 18 in the mask",

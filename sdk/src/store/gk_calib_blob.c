@@ -229,6 +229,13 @@ gk_calib_blob_status gk_calib_blob_check(const uint8_t *blob, size_t length,
   }
   c.pos += 2u;
   if (!have(&c, n)) return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.end, none, no_sensor);
+  /* Printable ASCII, as the SDK requires: a NUL inside would make check_device's strcmp
+   * match the shorter serial before it. */
+  for (i = 0; i < n; ++i) {
+    if (blob[c.pos + i] < 0x20u || blob[c.pos + i] > 0x7Eu) {
+      return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.pos + i, none, no_sensor);
+    }
+  }
   memcpy(info->serial, blob + c.pos, n);
   info->serial[n] = '\0';
   c.pos += n;

@@ -9,11 +9,11 @@
  *
  * What is checked here is a subset of what the C++ decoder refuses, so that a blob the SDK
  * writes is always accepted: the header (magic, version, length), the CRC-32C, the body's
- * structure (every field inside the blob, side and flag bytes 0/1, serial length 1..24, no unit
- * bit above 17, no bytes after the last field unless the minor version is newer) and every value
- * a correction is applied with (finite numbers, range codes, bias limits, matrices whose
- * ellipsoid is positive definite with gains inside the limits). Not checked (not used on the
- * device): times, version texts, reason texts, quality figures, pose quaternions.
+ * structure (every field inside the blob, side and flag bytes 0/1, a serial of 1..24 printable
+ * ASCII characters, no unit bit above 17, no bytes after the last field unless the minor version
+ * is newer) and every value a correction is applied with (finite numbers, range codes, bias limits,
+ * matrices whose ellipsoid is positive definite with gains inside the limits). Not checked (not
+ * used on the device): times, version texts, reason texts, quality figures, pose quaternions.
  *
  * No heap and no state: the blob is read in place, byte by byte (never a struct laid over it). */
 #ifndef GK_CALIB_BLOB_H
