@@ -10,6 +10,8 @@ foreach(stage IN LISTS GK_STAGES)
     add_subdirectory(${stage})
   endif()
 endforeach()
+# After the stages: the fuzz targets compile their decoders' sources and link the stages.
+add_subdirectory(fuzz)
 add_subdirectory(api)
 add_subdirectory(cli)
 add_subdirectory(eval)

@@ -17,7 +17,8 @@ target_include_directories(gk_protocol_make_corpus PRIVATE ${PROJECT_SOURCE_DIR}
 
 gk_bench_sources(bm_protocol.cpp LIBS gk_protocol)
 
-# libFuzzer target over the same entry function, and a 20 s fuzzing run as a ctest.
+# libFuzzer target over the same entry function; its short ctest run (label fuzz) and the
+# aggregate target gk_fuzz_targets are defined with the others in tests/fuzz/CMakeLists.txt.
 if(GK_FUZZ)
   # The protocol sources are compiled into the target itself so that they carry libFuzzer's
   # coverage instrumentation (gk_protocol, shared with the other tests, does not).
@@ -30,14 +31,4 @@ if(GK_FUZZ)
   target_link_libraries(gk_protocol_fuzz PRIVATE gk_warnings)
   target_include_directories(gk_protocol_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/tests
                              ${PROJECT_SOURCE_DIR}/sdk/src)
-  set(_gk_fuzz_work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_work)
-  add_test(NAME protocol.fuzz_decoder
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${_gk_fuzz_work})
-  add_test(NAME protocol.fuzz_decoder.run
-    COMMAND gk_protocol_fuzz -max_total_time=20 -timeout=5 -rss_limit_mb=1024
-            ${_gk_fuzz_work} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus)
-  set_tests_properties(protocol.fuzz_decoder PROPERTIES FIXTURES_SETUP gk_protocol_fuzz_dir
-                       LABELS fuzz)
-  set_tests_properties(protocol.fuzz_decoder.run PROPERTIES FIXTURES_REQUIRED gk_protocol_fuzz_dir
-                       LABELS fuzz TIMEOUT 120)
 endif()

@@ -14,8 +14,9 @@ target_compile_definitions(gk_store_tests
   PRIVATE GK_STORE_SAVE_CHILD="$<TARGET_FILE:gk_store_save_child>")
 add_dependencies(gk_store_tests gk_store_save_child)
 
-# libFuzzer target over the same entry, and a 20 s fuzzing run as a ctest (label fuzz). The
-# decoder's sources are compiled into the target so that they carry the coverage instrumentation.
+# libFuzzer target over the same entry; the decoder's sources are compiled into the target so
+# that they carry the coverage instrumentation. Its short ctest run (label fuzz) is defined with
+# the others in tests/fuzz/CMakeLists.txt.
 if(GK_FUZZ)
   find_package(nlohmann_json 3.11 REQUIRED)
   set(_gk_store_src ${PROJECT_SOURCE_DIR}/sdk/src/store)
@@ -27,16 +28,6 @@ if(GK_FUZZ)
   target_link_libraries(gk_store_fuzz PRIVATE gk_calibration gk_skeleton gk_protocol
                         nlohmann_json::nlohmann_json gk_warnings)
   target_include_directories(gk_store_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  set(_gk_store_fuzz_work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_work)
-  add_test(NAME store.fuzz_calibration_json
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${_gk_store_fuzz_work})
-  add_test(NAME store.fuzz_calibration_json.run
-    COMMAND gk_store_fuzz -max_total_time=20 -timeout=5 -rss_limit_mb=1024 -max_len=65536
-            ${_gk_store_fuzz_work} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus)
-  set_tests_properties(store.fuzz_calibration_json PROPERTIES
-                       FIXTURES_SETUP gk_store_fuzz_dir LABELS fuzz)
-  set_tests_properties(store.fuzz_calibration_json.run PROPERTIES
-                       FIXTURES_REQUIRED gk_store_fuzz_dir LABELS fuzz TIMEOUT 120)
 endif()
 
 gk_bench_sources(bm_store.cpp test_records.cpp LIBS gk_store)
