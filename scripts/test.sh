@@ -47,6 +47,14 @@ build/tsan/tests/transport/gk_hid_engine_tests
 build/tsan/tests/device/gk_discover_probe_tests
 unset GLOVEKIT_CONFIG_DIR
 
+step "fuzz: libFuzzer targets, a short run of each over its committed corpus"
+# Only the fuzz targets and the stages they link (docs/fuzzing.md): clang, ASan + UBSan. Each
+# ctest (label fuzz) fuzzes GK_FUZZ_SECONDS; a crash fails it, and its output names the
+# reproducer written under build/fuzz/fuzz-artifacts/.
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz -j "$jobs" --target gk_fuzz_targets
+ctest --preset fuzz -j "$jobs"
+
 step "firmware: host unit tests, QEMU on-target tests, pty end to end" && bash firmware/test.sh
 step "Windows: mingw-w64 cross build, C API and COM port tests under wine" && bash scripts/test-windows.sh
 step "all tests passed"

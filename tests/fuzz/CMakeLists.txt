@@ -74,9 +74,13 @@ function(gk_fuzz_target name)
 endfunction()
 
 gk_fuzz_target(gkrec SOURCES ${_gk_src}/transport/gkrec.cpp LIBS gk_transport MAX_LEN 65536)
+# The update stage's readers need only util and libsodium: compiled in rather than linking
+# gk_update, whose dependency on gk_device would put most of the SDK in the CI fuzz build.
+pkg_check_modules(GK_FUZZ_SODIUM REQUIRED IMPORTED_TARGET libsodium)
 gk_fuzz_target(gkfw
-  SOURCES ${_gk_src}/update/gkfw.cpp ${_gk_src}/update/dfu_file.cpp ${_gk_src}/update/dfuse.cpp
-  LIBS gk_update MAX_LEN 16384)
+  SOURCES ${_gk_src}/update/gkfw.cpp ${_gk_src}/update/vendor_key.cpp
+          ${_gk_src}/update/dfu_file.cpp ${_gk_src}/update/dfuse.cpp
+  LIBS gk_util gk_fmt PkgConfig::GK_FUZZ_SODIUM MAX_LEN 16384)
 gk_fuzz_target(calib_blob
   SOURCES ${_gk_src}/store/calibration_blob.cpp ${_gk_src}/store/gk_calib_blob.c
   LIBS gk_store MAX_LEN 8192)

@@ -185,12 +185,15 @@ int differential(const std::vector<std::uint8_t> &blob) {
   const gk_calib_blob_status c = gk_calib_blob_check(blob.data(), blob.size(), &info, &problem);
   const std::uint8_t major = blob.size() > 4 ? blob[4] : 0;
   if (!record && error.message.empty()) return broken(1, c, problem, record, error);
+  // The SDK's header refusals. Major version 0 is its Malformed, told by the bytes: the message
+  // quotes text from the blob, so it cannot tell (the fuzzer put "was never written" in one).
+  const bool magic_ok = blob.size() >= GK_CALIB_BLOB_HEADER_BYTES && blob[0] == 'G' &&
+                        blob[1] == 'K' && blob[2] == 'C' && blob[3] == 'L';
   const bool sdk_header =
       !record && (error.code == BlobErrorCode::Truncated || error.code == BlobErrorCode::BadMagic ||
                   error.code == BlobErrorCode::NewerVersion ||
                   error.code == BlobErrorCode::BadLength || error.code == BlobErrorCode::BadCrc ||
-                  (error.code == BlobErrorCode::Malformed &&
-                   error.message.find("was never written") != std::string::npos));
+                  (error.code == BlobErrorCode::Malformed && magic_ok && major == 0));
   if (is_header_status(c) || sdk_header) {
     if (record || !same_header_problem(c, error.code, major))
       return broken(2, c, problem, record, error);

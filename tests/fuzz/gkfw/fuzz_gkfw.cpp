@@ -19,6 +19,7 @@
 #include <sodium.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <span>
 #include <string>
@@ -164,9 +165,18 @@ int check_text(const std::string &text) {
       // Each group ends at a ',' or starts after a '/': fewer groups than both together.
       const auto groups = static_cast<std::size_t>(std::count(text.begin(), text.end(), ',') +
                                                    std::count(text.begin(), text.end(), '/'));
-      if (sectors.empty() || sectors.size() > 4096 * groups) return 7;
-      for (const update::Sector &s : sectors) {
-        if (s.size == 0 || std::uint64_t{s.address} + s.size > 0x100000000ull) return 7;
+      if (sectors.empty() || sectors.size() > 4096 * groups) {
+        std::fprintf(stderr, "gkfw invariant 7: %zu sectors from %zu groups\n", sectors.size(),
+                     groups);
+        return 7;
+      }
+      for (std::size_t i = 0; i < sectors.size(); ++i) {
+        const update::Sector &s = sectors[i];
+        if (s.size == 0 || std::uint64_t{s.address} + s.size > 0x100000000ull) {
+          std::fprintf(stderr, "gkfw invariant 7: sector %zu of %zu at 0x%08X, %u bytes\n", i,
+                       sectors.size(), s.address, s.size);
+          return 7;
+        }
       }
     } catch (const util::Error &e) {
       if (e.code() != GK_ERROR_PROTOCOL) return 7;
