@@ -1,7 +1,8 @@
 // Fuzz entry of the firmware update's decoders (sdk/src/update): the .gkfw image parser, the
 // key-file and version parsers (the same bytes read as text), and the DfuSe memory layout
 // string a bootloader reports (the bytes read as that string when they start with '@').
-// Invariants:
+// Each image is tried as given, then with the header's SHA-256 fixed up (a broken invariant
+// numbered 10 + n). Invariants:
 //  1. a refused image is Malformed or Hash, with a message;
 //  2. an accepted image: its payload has the header's length and fits the image area, the
 //     signed bytes are the file's first 128 + length bytes and the signature its last 64, the
@@ -190,6 +191,17 @@ int check_text(const std::string &text) {
 int gkfw(const std::uint8_t *data, std::size_t size) {
   const std::span<const std::uint8_t> bytes(data, size);
   if (const int broken = check_image(bytes)) return broken;
+  // The same image with the header's SHA-256 made to match its payload, so that mutations of
+  // the header and payload reach the accepted path (round trip, .dfu) behind the hash check.
+  if (size >= update::kHeaderSize) {
+    const std::size_t length = le32(bytes, 24);
+    if (length <= size - update::kHeaderSize) {
+      std::vector<std::uint8_t> fixed(data, data + size);
+      const update::Sha256 h = update::sha256(bytes.subspan(update::kHeaderSize, length));
+      std::copy(h.begin(), h.end(), fixed.begin() + 32);
+      if (const int broken = check_image(fixed)) return 10 + broken;
+    }
+  }
   return check_text(std::string(reinterpret_cast<const char *>(data), size));
 }
 

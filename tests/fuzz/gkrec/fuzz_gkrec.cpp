@@ -10,6 +10,8 @@
 //  4. rewind() gives the same records again;
 //  5. round trip: GkrecWriter writing the header and the records back gives the input, byte for
 //     byte (the format has one encoding of each recording).
+// Each input is tried as given, then with its CRCs fixed up (a broken invariant numbered 10 + n),
+// so that mutations get past the CRC-32C checks to the fields behind them.
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -22,6 +24,7 @@
 #include <vector>
 
 #include "fuzz/fuzz_entries.hpp"
+#include "protocol/gk_protocol.h"
 #include "transport/gkrec.hpp"
 
 namespace gk::fuzz {
@@ -72,9 +75,31 @@ struct Rec {
   bool operator==(const Rec &) const = default;
 };
 
-}  // namespace
+// The input with its CRCs made to match (the header's, then each whole record's while the
+// record lengths stay inside the bytes), so that mutations reach the checks behind them.
+std::vector<std::uint8_t> with_crcs_fixed(const std::uint8_t *data, std::size_t size) {
+  std::vector<std::uint8_t> b(data, data + size);
+  auto put32 = [&](std::size_t at, std::uint32_t v) {
+    for (int i = 0; i < 4; ++i)
+      b[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
+  };
+  if (size < 28) return b;
+  const std::size_t header =
+      b[12] | b[13] << 8 | b[14] << 16 | static_cast<std::size_t>(b[15]) << 24;
+  if (header < 28 || header > size) return b;
+  put32(header - 4, gk_proto_crc32c(0, b.data(), header - 4));
+  for (std::size_t at = header; at + transport::kGkrecRecordHeaderBytes <= size;) {
+    const std::size_t len = b[at + 2] | b[at + 3] << 8;
+    if (at + transport::kGkrecRecordHeaderBytes + len > size) break;
+    std::uint32_t crc = gk_proto_crc32c(0, b.data() + at, 12);
+    crc = gk_proto_crc32c(crc, b.data() + at + transport::kGkrecRecordHeaderBytes, len);
+    put32(at + 12, crc);
+    at += transport::kGkrecRecordHeaderBytes + len;
+  }
+  return b;
+}
 
-int gkrec(const std::uint8_t *data, std::size_t size) {
+int check(const std::uint8_t *data, std::size_t size) {
   static Scratch scratch;
   write_file(scratch.in, data, size);
   transport::GkrecReader reader;
@@ -118,6 +143,15 @@ int gkrec(const std::uint8_t *data, std::size_t size) {
   if (!writer.close()) return 5;
   const std::vector<std::uint8_t> again = read_back(scratch.out);
   if (again.size() != size || (size > 0 && std::memcmp(again.data(), data, size) != 0)) return 5;
+  return 0;
+}
+
+}  // namespace
+
+int gkrec(const std::uint8_t *data, std::size_t size) {
+  if (const int broken = check(data, size)) return broken;
+  const std::vector<std::uint8_t> fixed = with_crcs_fixed(data, size);
+  if (const int broken = check(fixed.data(), fixed.size())) return 10 + broken;
   return 0;
 }
 
