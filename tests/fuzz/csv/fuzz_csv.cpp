@@ -12,7 +12,6 @@
 //     as the float it is stored in;
 //  4. BROAD IMU: finite row times; the optional groups are NaN (movement -1) when absent.
 #include <cmath>
-#include <sstream>
 #include <string>
 #include <string_view>
 
@@ -76,8 +75,7 @@ int check_pose(std::string_view text) {
 int check_raw_imu(std::string_view text) {
   raw_imu_csv::ImuFile file;
   try {
-    std::istringstream in{std::string(text)};
-    file = raw_imu_csv::parse(in, kSource);
+    file = raw_imu_csv::parse(text, kSource);
   } catch (const raw_imu_csv::RawImuCsvError &e) {
     return starts_with_source(e.what()) ? 0 : 1;
   } catch (...) {
