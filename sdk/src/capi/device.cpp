@@ -92,6 +92,8 @@ GK_API gk_result gk_device_stop(gk_device *device) {
 
 GK_API int32_t gk_device_has_side(const gk_device *device, gk_side side) {
   if (device == nullptr || !device->engine) return 0;
+  const std::int32_t bits = gk::capi::enum_bits(side);
+  if (bits != GK_SIDE_LEFT && bits != GK_SIDE_RIGHT) return 0;
   return device->engine->link(side) != nullptr ? 1 : 0;
 }
 
@@ -179,7 +181,7 @@ GK_API gk_result gk_device_get_stats(const gk_device *device, gk_side side, gk_s
 }
 
 GK_API const char *gk_link_state_string(gk_link_state state) {
-  switch (state) {
+  switch (gk::capi::enum_bits(state)) {
     case GK_LINK_STATE_CONNECTED:
       return "GK_LINK_STATE_CONNECTED";
     case GK_LINK_STATE_STREAMING:

@@ -6,8 +6,11 @@
 
 #include <fmt/format.h>
 
+#include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "util/error.hpp"
@@ -16,6 +19,20 @@ namespace gk::capi {
 
 /// The engine's error type (util/error.hpp): a result code and a message.
 using util::Error;
+
+/// The value of an enum argument as the caller passed it. C lets a caller pass any int32_t for a
+/// gk_* enum (each is pinned to 32 bits), and in C++ loading a value outside the enumerators'
+/// range as the enum type is undefined behaviour (UBSan: "load of value 4294967295, which is not
+/// a valid value for type 'gk_side'"); so every enum argument is read through its bytes first and
+/// checked, and used as the enum only once it is known to be one. Take @p value by reference:
+/// a copy would be such a load.
+template <typename E>
+std::int32_t enum_bits(const E &value) noexcept {
+  static_assert(std::is_enum_v<E> && sizeof(E) == sizeof(std::int32_t));
+  std::int32_t bits = 0;
+  std::memcpy(&bits, &value, sizeof bits);
+  return bits;
+}
 
 /// Records @p message as the calling thread's last error and returns @p code.
 gk_result fail(gk_result code, std::string message) noexcept;

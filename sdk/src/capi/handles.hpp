@@ -41,16 +41,20 @@ inline gk_result check_device(const char *function, const gk_device *device) {
   return require_initialized(function);
 }
 
-inline gk_result check_side(const char *function, gk_side side) {
-  if (side != GK_SIDE_LEFT && side != GK_SIDE_RIGHT) {
+/// INVALID_ARGUMENT unless @p side is GK_SIDE_LEFT or GK_SIDE_RIGHT (read as its bits,
+/// enum_bits(): by reference, so that the caller's argument is not loaded as a gk_side).
+inline gk_result check_side(const char *function, const gk_side &side) {
+  const std::int32_t bits = enum_bits(side);
+  if (bits != GK_SIDE_LEFT && bits != GK_SIDE_RIGHT) {
     return failf(GK_ERROR_INVALID_ARGUMENT, "{}: side {} is not GK_SIDE_LEFT or GK_SIDE_RIGHT",
-                 function, static_cast<int>(side));
+                 function, bits);
   }
   return GK_OK;
 }
 
-/// The link of @p side, or INVALID_ARGUMENT / NOT_FOUND with a message.
-inline gk_result find_link(const char *function, const gk_device *device, gk_side side,
+/// The link of @p side, or INVALID_ARGUMENT / NOT_FOUND with a message. @p side is checked
+/// before it is used (check_side).
+inline gk_result find_link(const char *function, const gk_device *device, const gk_side &side,
                            const gk::device::Link *&out) {
   if (gk_result r = check_side(function, side); r != GK_OK) return r;
   out = device->engine->link(side);

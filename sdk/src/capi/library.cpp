@@ -28,8 +28,9 @@ void forward_log(util::LogLevel level, const char *message, void *payload) {
   forward->callback(static_cast<gk_log_level>(level), message, forward->payload);
 }
 
-bool valid_level(gk_log_level level) {
-  return level >= GK_LOG_LEVEL_TRACE && level <= GK_LOG_LEVEL_OFF;
+bool valid_level(const gk_log_level &level) {
+  const std::int32_t bits = enum_bits(level);
+  return bits >= GK_LOG_LEVEL_TRACE && bits <= GK_LOG_LEVEL_OFF;
 }
 
 }  // namespace
@@ -69,7 +70,7 @@ GK_API const char *gk_version_string(void) {
 }
 
 GK_API const char *gk_result_string(gk_result result) {
-  switch (result) {
+  switch (gk::capi::enum_bits(result)) {
     case GK_OK:
       return "GK_OK";
     case GK_ERROR_UNKNOWN:
@@ -116,7 +117,7 @@ GK_API gk_result gk_set_log_callback(gk_log_callback callback, gk_log_level min_
     if (!gk::capi::valid_level(min_level)) {
       return failf(GK_ERROR_INVALID_ARGUMENT,
                    "gk_set_log_callback: min_level {} is not a gk_log_level",
-                   static_cast<int>(min_level));
+                   gk::capi::enum_bits(min_level));
     }
     const auto level = static_cast<gk::util::LogLevel>(min_level);
     if (callback == nullptr) {
@@ -145,11 +146,12 @@ GK_API gk_result gk_init(const gk_init_options *options) {
             "gk_init: options->struct_size is {}, at least {} expected (use GK_INIT_OPTIONS_INIT)",
             options->struct_size, kMinSize);
       }
-      effective.log_level = options->log_level;
+      // Its bytes, not a load as gk_log_level: the caller's value is checked below.
+      std::memcpy(&effective.log_level, &options->log_level, sizeof effective.log_level);
     }
     if (!gk::capi::valid_level(effective.log_level)) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "gk_init: log_level {} is not a gk_log_level",
-                   static_cast<int>(effective.log_level));
+                   gk::capi::enum_bits(effective.log_level));
     }
     std::lock_guard lock(gk::capi::g_init_mutex);
     if (options != nullptr) {

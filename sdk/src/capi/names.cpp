@@ -1,6 +1,7 @@
 // Names and the tie between the public enums and the engine's: one segment list, checked here.
 #include <glovekit/glovekit.h>
 
+#include "capi/error.hpp"
 #include "protocol/gk_protocol.h"
 #include "skeleton/model.hpp"
 
@@ -29,15 +30,19 @@ static_assert(static_cast<int>(GK_SEGMENT_LITTLE_DISTAL) ==
 
 extern "C" {
 
+// Every enum argument is read as its bits before it is checked (gk::capi::enum_bits).
+
 GK_API const char *gk_segment_name(gk_segment segment) {
-  if (segment < 0 || segment >= GK_UNITS_PER_SIDE) return "";
+  const std::int32_t bits = gk::capi::enum_bits(segment);
+  if (bits < 0 || bits >= GK_UNITS_PER_SIDE) return "";
   // The skeleton's names are string literals, so data() is NUL-terminated.
-  return gk::skeleton::segment_name(static_cast<Segment>(segment)).data();
+  return gk::skeleton::segment_name(static_cast<Segment>(bits)).data();
 }
 
 GK_API const char *gk_joint_name(gk_joint joint) {
-  if (joint < 0 || joint >= GK_JOINT_COUNT) return "";
-  return gk::skeleton::joint_name(static_cast<gk::skeleton::Joint>(joint)).data();
+  const std::int32_t bits = gk::capi::enum_bits(joint);
+  if (bits < 0 || bits >= GK_JOINT_COUNT) return "";
+  return gk::skeleton::joint_name(static_cast<gk::skeleton::Joint>(bits)).data();
 }
 
 GK_API const char *gk_dof_name(uint32_t dof) {
@@ -46,8 +51,9 @@ GK_API const char *gk_dof_name(uint32_t dof) {
 }
 
 GK_API int32_t gk_joint_parent(gk_joint joint) {
-  if (joint < 0 || joint >= GK_JOINT_COUNT) return -1;
-  const auto parent = gk::skeleton::joint_parent(static_cast<gk::skeleton::Joint>(joint));
+  const std::int32_t bits = gk::capi::enum_bits(joint);
+  if (bits < 0 || bits >= GK_JOINT_COUNT) return -1;
+  const auto parent = gk::skeleton::joint_parent(static_cast<gk::skeleton::Joint>(bits));
   return parent ? static_cast<int32_t>(*parent) : -1;
 }
 

@@ -99,10 +99,11 @@ GK_API gk_result gk_calibration_start(gk_device *device, gk_calibration_kind kin
   return guard("gk_calibration_start", [&] {
     const char *fn = "gk_calibration_start";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    if (kind != GK_CALIBRATION_POSE && kind != GK_CALIBRATION_SENSORS &&
-        kind != GK_CALIBRATION_GYRO_BIAS) {
+    const std::int32_t kind_bits = gk::capi::enum_bits(kind);
+    if (kind_bits != GK_CALIBRATION_POSE && kind_bits != GK_CALIBRATION_SENSORS &&
+        kind_bits != GK_CALIBRATION_GYRO_BIAS) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: kind {} is not a gk_calibration_kind", fn,
-                   static_cast<int>(kind));
+                   kind_bits);
     }
     if ((flags & ~std::uint32_t{GK_CALIBRATION_FLAG_AUTO_FINISH}) != 0) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: unknown flags 0x{:x}", fn, flags);
@@ -132,7 +133,7 @@ GK_API gk_result gk_calibration_get_unit_detail(const gk_device *device, gk_side
     const char *fn = "gk_calibration_get_unit_detail";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_detail", out_detail); r != GK_OK) return r;
-    const auto u = static_cast<std::int64_t>(segment);
+    const std::int32_t u = gk::capi::enum_bits(segment);
     if (u < 0 || u >= GK_UNITS_PER_SIDE) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: segment {} is not 0..{}", fn, u,
                    GK_UNITS_PER_SIDE - 1);

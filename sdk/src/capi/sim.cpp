@@ -31,11 +31,11 @@ void put_vec(float out[3], const Eigen::Vector3d &v) {
   for (int i = 0; i < 3; ++i) out[i] = static_cast<float>(v[i]);
 }
 
-gk_result glove_of(const char *fn, gk_sim *sim, gk_side side, gk::sim::SimGlove *&glove) {
+gk_result glove_of(const char *fn, gk_sim *sim, const gk_side &side, gk::sim::SimGlove *&glove) {
   if (sim == nullptr) return failf(GK_ERROR_INVALID_ARGUMENT, "{}: sim is NULL", fn);
-  if (side != GK_SIDE_LEFT && side != GK_SIDE_RIGHT) {
-    return failf(GK_ERROR_INVALID_ARGUMENT, "{}: side {} is not a gk_side", fn,
-                 static_cast<int>(side));
+  const std::int32_t bits = gk::capi::enum_bits(side);
+  if (bits != GK_SIDE_LEFT && bits != GK_SIDE_RIGHT) {
+    return failf(GK_ERROR_INVALID_ARGUMENT, "{}: side {} is not a gk_side", fn, bits);
   }
   glove = sim->gloves[static_cast<std::size_t>(side)].get();
   if (glove == nullptr) {
