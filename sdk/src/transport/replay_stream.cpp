@@ -1,11 +1,31 @@
 #include "transport/replay_stream.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 
 #include "util/clock.hpp"
 
 namespace gk::transport {
+namespace {
+
+// The recorded host times are the file's, not trusted: their differences are taken without
+// overflow (in unsigned arithmetic, where the difference of two int64 values always fits when
+// the second is the larger), a time that goes back counts as no pause, and a pause is capped.
+std::int64_t replay_gap_ns(std::int64_t from_ns, std::int64_t to_ns) {
+  if (to_ns <= from_ns) return 0;
+  const std::uint64_t gap = static_cast<std::uint64_t>(to_ns) - static_cast<std::uint64_t>(from_ns);
+  return gap > static_cast<std::uint64_t>(kMaxReplayPauseNs) ? kMaxReplayPauseNs
+                                                             : static_cast<std::int64_t>(gap);
+}
+
+std::int64_t saturating_add(std::int64_t a, std::int64_t b) {
+  std::int64_t sum = 0;
+  if (__builtin_add_overflow(a, b, &sum)) return b > 0 ? INT64_MAX : INT64_MIN;
+  return sum;
+}
+
+}  // namespace
 
 ReplayTurns::ReplayTurns(std::vector<std::uint8_t> link_of_record)
     : link_of_record_(std::move(link_of_record)) {
@@ -106,7 +126,8 @@ std::unique_ptr<ReplayStream> ReplayStream::open(const std::string &path, std::u
   stream->reader_.rewind();
   const auto &hello = stream->reader_.header().links[link].hello;
   stream->pending_.assign(hello.begin(), hello.end());
-  stream->pending_host_ns_ = stream->first_record_host_ns_;
+  stream->pending_due_ns_ = 0;
+  stream->timeline_host_ns_ = stream->first_record_host_ns_;
   stream->hello_sent_ = hello.empty();
   return stream;
 }
@@ -115,10 +136,14 @@ bool ReplayStream::load_next() {
   GkrecReader::Record record;
   while (reader_.next(record)) {
     const std::uint64_t index = record_index_++;
+    // Every record of the file, of any link, moves the timeline on: each link's reader walks the
+    // whole file, so the links of one recording keep one timeline (and their relative timing).
+    timeline_ns_ = saturating_add(timeline_ns_, replay_gap_ns(timeline_host_ns_, record.host_ns));
+    timeline_host_ns_ = record.host_ns;
     if (record.link != link_) continue;
     pending_.assign(record.data.begin(), record.data.end());
     pending_pos_ = 0;
-    pending_host_ns_ = record.host_ns;
+    pending_due_ns_ = timeline_ns_;
     pending_index_ = index;
     awaiting_turn_ = turns_ != nullptr;
     return true;
@@ -156,7 +181,7 @@ IoResult ReplayStream::read(std::span<std::uint8_t> buffer, std::chrono::nanosec
     holding_turn_ = true;
   }
   if (realtime_) {
-    const std::int64_t due = anchor_host_ns_ + (pending_host_ns_ - first_record_host_ns_);
+    const std::int64_t due = saturating_add(anchor_host_ns_, pending_due_ns_);
     const std::int64_t now = util::now_ns();
     if (due > now) {
       const auto wait = std::min<std::int64_t>(due - now, timeout.count());

@@ -21,6 +21,13 @@
 
 namespace gk::transport {
 
+/// In real time, a pause between two records of a recording (of any of its links) longer than
+/// this is replayed as this long, and a host time that goes back as no pause
+/// (docs/recording.md, "Replay"): the recorded times are the file's, and a jump of 1e18 ns must
+/// not hold the replay for 30 years. Longer than any stall a live link has without being lost
+/// (the engine's data timeout is 2 s; a replay has none), shorter than a user waits.
+inline constexpr std::int64_t kMaxReplayPauseNs = 1'000'000'000;
+
 /// The turn order of the links of one recording replayed as fast as it runs.
 ///
 /// A link's reader thread reads, processes what it read, and reads again; so when link L comes
@@ -101,7 +108,12 @@ class ReplayStream final : public ByteStream {
   std::int64_t first_record_host_ns_ = 0;
   std::vector<std::uint8_t> pending_;
   std::size_t pending_pos_ = 0;
-  std::int64_t pending_host_ns_ = 0;
+  // The replay timeline: the recorded host time of the last record read (of any link), and the
+  // time since the first record with each pause capped (kMaxReplayPauseNs); a record is due at
+  // anchor_host_ns_ + its place on it.
+  std::int64_t timeline_host_ns_ = 0;
+  std::int64_t timeline_ns_ = 0;
+  std::int64_t pending_due_ns_ = 0;
   bool hello_sent_ = false;
   bool ended_ = false;
 
