@@ -111,6 +111,13 @@ void run_stream(const StreamOptions &o) {
   const int64_t draw_period = tty ? 100'000'000 : 1'000'000'000;
   bool ended = false;
   gk_link_state shown_state = GK_LINK_STATE_STREAMING;
+  // With --frames N the command ends: a glove that brings no frame for this long (silent: the
+  // engine's data timeout reports it DISCONNECTED after 2 s and reopens it; away; another glove
+  // on its port) ends it with exit status 1 and the final statistics, where waiting would hang a
+  // script for ever. Five data timeouts: a glove that a reopen brings back is back by then.
+  // Without --frames it waits until Ctrl-C, as the user watching it decides.
+  constexpr int64_t kGiveUpNs = 10'000'000'000;
+  int64_t last_frame_ns = gk_now_ns();
   while (!g_interrupted.load() && !ended) {
     gk_frame f{};
     f.struct_size = sizeof f;
@@ -118,6 +125,7 @@ void run_stream(const StreamOptions &o) {
     const gk_result r = gk_device_wait_frame(device, sides[0], last_index, 50'000'000, &f);
     if (r == GK_OK) {
       last_index = f.index;
+      last_frame_ns = gk_now_ns();
     } else if (r == GK_ERROR_DISCONNECTED) {
       // The end of a recording ends the command; a lost link is waited for: the engine reopens
       // the port and streams on when the glove is back (docs/transports.md).
@@ -150,6 +158,15 @@ void run_stream(const StreamOptions &o) {
       next_draw = now + draw_period;
     }
     if (o.frames > 0 && last_index >= o.frames) break;
+    if (o.frames > 0 && gk_now_ns() - last_frame_ns > kGiveUpNs) {
+      gk_link_state state = GK_LINK_STATE_STREAMING;
+      check(gk_device_get_link_state(device, sides[0], &state), "gk_device_get_link_state");
+      fmt::print(stderr, "{} glove: no frame for {} s (link {}); stopping after {} of {} frames\n",
+                 side_name(sides[0]), kGiveUpNs / 1'000'000'000, gk_link_state_string(state),
+                 last_index, o.frames);
+      g_exit_code = kExitFailure;
+      break;
+    }
   }
   (void)n;
   check(gk_device_stop(device), "gk_device_stop");

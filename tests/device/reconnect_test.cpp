@@ -7,8 +7,12 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <fmt/format.h>
+
+#include <atomic>
 #include <condition_variable>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
 #include <string>
@@ -346,6 +350,186 @@ TEST_F(Reconnect, AnotherGloveOnThePortIsRefusedUntilTheRightOneReturns) {
   frames_until(d, last.index, last.index + 10);
   EXPECT_EQ(gk_device_close(d), GK_OK);  // closed while streaming
   back_peer.stop();
+}
+
+// Issue 18 item 4: gloves swapped on a UART adapter that stays plugged in. The other glove's
+// boot hello arrives in the middle of the stream; before, it relabelled the link (serial, side)
+// and its data streamed on under the old glove's calibration.
+TEST_F(Reconnect, AnotherGlovesHelloMidStreamIsRefused) {
+  PortLink port;
+  Pty pty;
+  SimGlovePeer peer(pty.master(), glove_config(1));
+  LinkEvents events;
+  gk_device *d = open_streaming(pty, peer, port, events);
+  ASSERT_NE(d, nullptr);
+  const std::size_t from = events.size();
+  peer.swap_glove(glove_config(2), gk::skeleton::Side::Left);  // another serial and side
+  LinkEvents::Event wrong;
+  ASSERT_TRUE(events.wait_for(GK_LINK_STATE_WRONG_GLOVE, from, 5 * kSecondNs, wrong))
+      << events.describe();
+  std::printf("[figure] mid-stream wrong glove message: %s\n", wrong.message.c_str());
+  EXPECT_NE(wrong.message.find("SIM-L-0002"), std::string::npos) << wrong.message;
+  EXPECT_NE(wrong.message.find("SIM-R-0001"), std::string::npos) << wrong.message;
+  // The link keeps its glove: the same serial and side, found as the right glove.
+  EXPECT_EQ(gk_device_has_side(d, GK_SIDE_RIGHT), 1);
+  EXPECT_EQ(gk_device_has_side(d, GK_SIDE_LEFT), 0);
+  gk_glove_info info{};
+  info.struct_size = sizeof info;
+  ASSERT_EQ(gk_device_get_glove_info(d, GK_SIDE_RIGHT, &info), GK_OK);
+  EXPECT_STREQ(info.serial, "SIM-R-0001");
+  EXPECT_EQ(info.side, GK_SIDE_RIGHT);
+  gk_frame last = new_frame();
+  ASSERT_EQ(gk_device_get_latest_frame(d, GK_SIDE_RIGHT, &last), GK_OK);
+  gk_frame f = new_frame();
+  EXPECT_EQ(gk_device_wait_frame(d, GK_SIDE_RIGHT, last.index, 0, &f), GK_ERROR_DISCONNECTED);
+  // The engine reopens the port, which the other glove answers: still WRONG_GLOVE.
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  EXPECT_EQ(state_of(d), GK_LINK_STATE_WRONG_GLOVE) << events.describe();
+  // The first glove is put back: streaming again, frame index counting on.
+  peer.swap_glove(glove_config(1));
+  LinkEvents::Event streaming;
+  ASSERT_TRUE(events.wait_for(GK_LINK_STATE_STREAMING, from, 5 * kSecondNs, streaming))
+      << events.describe();
+  const gk_frame resumed = frames_until(d, last.index, last.index + 10);
+  EXPECT_GT(resumed.index, last.index);
+  EXPECT_EQ(gk_device_close(d), GK_OK);
+  peer.stop();
+}
+
+// The same glove's hello mid-stream (it rebooted; the port stayed open) is no other glove: no
+// WRONG_GLOVE, it is started again and streams on.
+TEST_F(Reconnect, TheSameGlovesRebootHelloMidStreamStreamsOn) {
+  PortLink port;
+  Pty pty;
+  SimGlovePeer peer(pty.master(), glove_config(1));
+  LinkEvents events;
+  gk_device *d = open_streaming(pty, peer, port, events);
+  ASSERT_NE(d, nullptr);
+  const std::size_t from = events.size();
+  gk_frame last = new_frame();
+  ASSERT_EQ(gk_device_get_latest_frame(d, GK_SIDE_RIGHT, &last), GK_OK);
+  peer.swap_glove(glove_config(1));  // the same glove, booted again: it waits for START
+  const gk_frame resumed = frames_until(d, last.index, last.index + 100);
+  EXPECT_GE(resumed.index, last.index + 100);
+  EXPECT_EQ(events.size(), from) << events.describe();  // no state change at all
+  EXPECT_EQ(state_of(d), GK_LINK_STATE_STREAMING);
+  EXPECT_EQ(gk_device_close(d), GK_OK);
+  peer.stop();
+}
+
+// Issue 18 item 6: a glove that says hello, ACKs START and then sends nothing. Before, the link
+// stayed STREAMING for ever and every wait timed out; now the data timeout (2 s at 100 Hz)
+// reports it DISCONNECTED and the port is reopened as after a hang-up.
+TEST_F(Reconnect, ASilentGloveIsReportedDisconnectedAfterTheDataTimeout) {
+  PortLink port;
+  Pty pty;
+  SimGlovePeer peer(pty.master(), glove_config());
+  peer.set_max_frames(0);  // hello and ACKs, never a frame
+  LinkEvents events;
+  port.point_at(pty.slave_path());
+  peer.start();
+  gk_device *d = nullptr;
+  ASSERT_EQ(gk_device_open(&d, port.uri().c_str()), GK_OK) << gk_last_error_message();
+  ASSERT_EQ(gk_device_set_link_callback(d, LinkEvents::callback, &events), GK_OK);
+  const std::int64_t t_start = gk_now_ns();
+  ASSERT_EQ(gk_device_start(d), GK_OK) << gk_last_error_message();
+  LinkEvents::Event down;
+  std::size_t at_down = 0;
+  ASSERT_TRUE(events.wait_for(GK_LINK_STATE_DISCONNECTED, 0, 10 * kSecondNs, down, &at_down))
+      << events.describe();
+  const std::int64_t silent_ns = down.t_ns - t_start;
+  std::printf("[figure] START to DISCONNECTED of a silent glove: %.1f ms (data timeout %d ms)\n",
+              ms(silent_ns), 2000);
+  EXPECT_GE(silent_ns, 2 * kSecondNs - 50'000'000);  // not before the timeout (read slices)
+  EXPECT_LT(silent_ns, 4 * kSecondNs);
+  EXPECT_NE(down.message.find("no frame for"), std::string::npos) << down.message;
+  EXPECT_NE(down.message.find("data timeout"), std::string::npos) << down.message;
+  gk_frame f = new_frame();
+  EXPECT_EQ(gk_device_wait_frame(d, GK_SIDE_RIGHT, 0, 0, &f), GK_ERROR_DISCONNECTED);
+  gk_stats stats{};
+  stats.struct_size = sizeof stats;
+  ASSERT_EQ(gk_device_get_stats(d, GK_SIDE_RIGHT, &stats), GK_OK);
+  EXPECT_GE(stats.disconnects, 1u);
+  EXPECT_EQ(stats.frames, 0u);
+  // The usual reopen follows: the port is there, the glove answers its hello and START.
+  LinkEvents::Event back;
+  ASSERT_TRUE(events.wait_for(GK_LINK_STATE_STREAMING, at_down, 5 * kSecondNs, back))
+      << events.describe();
+  EXPECT_EQ(gk_device_close(d), GK_OK);
+  peer.stop();
+}
+
+// The data timeout counts the time the stream thread waits for bytes, not the time the
+// application holds it in a callback: a frame callback that takes 2.5 s once is no silence.
+TEST_F(Reconnect, ASlowFrameCallbackIsNoDataTimeout) {
+  PortLink port;
+  Pty pty;
+  SimGlovePeer peer(pty.master(), glove_config());
+  LinkEvents events;
+  gk_device *d = open_streaming(pty, peer, port, events);
+  ASSERT_NE(d, nullptr);
+  const std::size_t from = events.size();
+  struct Slow {
+    std::atomic<int> calls{0};
+    static void callback(gk_device *, const gk_frame *, void *payload) {
+      auto *self = static_cast<Slow *>(payload);
+      if (self->calls.fetch_add(1) == 0)
+        std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+    }
+  } slow;
+  ASSERT_EQ(gk_device_set_frame_callback(d, Slow::callback, &slow), GK_OK);
+  std::this_thread::sleep_for(std::chrono::milliseconds(3500));
+  EXPECT_GT(slow.calls.load(), 10);
+  EXPECT_EQ(events.size(), from) << events.describe();
+  EXPECT_EQ(state_of(d), GK_LINK_STATE_STREAMING);
+  ASSERT_EQ(gk_device_set_frame_callback(d, nullptr, nullptr), GK_OK);
+  EXPECT_EQ(gk_device_close(d), GK_OK);
+  peer.stop();
+}
+
+// Issue 18 item 8: a glove of a future protocol major version. Before, gk_device_open waited
+// 2 s and asked "is it a GloveKit glove?"; docs/protocol.md promises the version message.
+TEST_F(Reconnect, AGloveOfAnotherProtocolVersionIsToldWhatToUpdate) {
+  for (const std::uint8_t major : {std::uint8_t{2}, std::uint8_t{0}}) {
+    Pty pty;
+    SimGlovePeer peer(pty.master(), glove_config(), 0, /*send_hello=*/true);
+    peer.set_hello_edit([major](gk_proto_device_info &info) { info.protocol_major = major; },
+                        major);
+    peer.start();
+    gk_device *d = nullptr;
+    const std::int64_t t0 = gk_now_ns();
+    EXPECT_EQ(gk_device_open(&d, ("serial://" + pty.slave_path()).c_str()),
+              GK_ERROR_VERSION_MISMATCH);
+    EXPECT_EQ(d, nullptr);
+    const std::string message = gk_last_error_message();
+    std::printf("[figure] protocol %u glove: %s (%.1f ms)\n", major, message.c_str(),
+                ms(gk_now_ns() - t0));
+    EXPECT_NE(message.find(fmt::format("speaks protocol {}", major)), std::string::npos) << message;
+    EXPECT_NE(message.find("this library 1."), std::string::npos) << message;
+    EXPECT_NE(message.find(major > 1 ? "update GloveKit" : "update the glove's firmware"),
+              std::string::npos)
+        << message;
+    EXPECT_EQ(message.find("is it a GloveKit glove"), std::string::npos) << message;
+    EXPECT_LT(gk_now_ns() - t0, kSecondNs) << "told at its hello, not after the timeout";
+    peer.stop();
+  }
+}
+
+// Issue 18 item 8: an empty serial number was accepted and shared by every such glove (its
+// calibration file, the wrong-glove check). A live glove without one is refused.
+TEST_F(Reconnect, ALiveGloveWithoutASerialNumberIsRefused) {
+  Pty pty;
+  SimGlovePeer peer(pty.master(), glove_config());
+  peer.set_hello_edit(
+      [](gk_proto_device_info &info) { std::memset(info.serial, 0, sizeof info.serial); });
+  peer.start();
+  gk_device *d = nullptr;
+  EXPECT_EQ(gk_device_open(&d, ("serial://" + pty.slave_path()).c_str()), GK_ERROR_PROTOCOL);
+  EXPECT_EQ(d, nullptr);
+  const std::string message = gk_last_error_message();
+  std::printf("[figure] glove without a serial: %s\n", message.c_str());
+  EXPECT_NE(message.find("reports no serial number"), std::string::npos) << message;
+  peer.stop();
 }
 
 TEST_F(Reconnect, StopAndStartWhileDisconnected) {

@@ -13,6 +13,8 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -96,7 +98,7 @@ class SimGlovePeer {
   SimGlovePeer(int master_fd, const sim::SimConfig &config, std::uint32_t wire_baud = 0,
                bool send_hello = false)
       : fd_(master_fd),
-        glove_(config, skeleton::Side::Right),
+        glove_(std::make_unique<sim::SimGlove>(config, skeleton::Side::Right)),
         wire_baud_(wire_baud),
         send_hello_(send_hello) {
     sent_.reserve(1 << 16);
@@ -126,7 +128,50 @@ class SimGlovePeer {
   std::uint64_t commands() const { return commands_.load(); }
   void set_record_wire(bool on) { record_wire_ = on; }
 
+  /// Before start(): after @p frames sample frames the glove falls silent (it still answers
+  /// every command, START included, but sends no frame again).
+  void set_max_frames(std::uint64_t frames) { max_frames_ = frames; }
+  /// Before start(): every DEVICE_INFO the glove sends (boot hello, replies to GET_INFO) is
+  /// rewritten by @p edit, and with @p header_version != 0 sent with that version byte in its
+  /// packet header (a glove of another protocol major version).
+  void set_hello_edit(std::function<void(gk_proto_device_info &)> edit,
+                      std::uint8_t header_version = 0) {
+    edit_hello_ = std::move(edit);
+    hello_version_ = header_version;
+  }
+  /// Another glove takes this one's place on the port, which stays open (gloves swapped on a
+  /// UART adapter): it sends its boot hello and waits for START. Any thread.
+  void swap_glove(const sim::SimConfig &config, skeleton::Side side = skeleton::Side::Right) {
+    std::lock_guard lock(mutex_);
+    next_glove_ = std::make_unique<sim::SimGlove>(config, side);
+  }
+  /// Frames sent so far.
+  std::uint64_t frames_sent() const { return frames_sent_.load(); }
+
  private:
+  // A DEVICE_INFO frame as set_hello_edit() says; any other frame unchanged.
+  std::size_t rewrite_hello(std::uint8_t *bytes, std::size_t n) {
+    if (!edit_hello_ && hello_version_ == 0) return n;
+    gk_proto_decoder d;
+    gk_proto_decoder_init(&d);
+    const std::uint8_t *p = bytes;
+    std::size_t left = n;
+    gk_proto_packet packet;
+    if (!gk_proto_decoder_next(&d, &p, &left, &packet) || packet.type != GK_PROTO_PKT_DEVICE_INFO) {
+      return n;
+    }
+    if (edit_hello_) edit_hello_(packet.body.device_info);
+    std::uint8_t raw[GK_PROTO_MAX_PACKET_BYTES];
+    std::size_t raw_len = 0;
+    if (gk_proto_serialize(raw, sizeof raw, &raw_len, &packet) != GK_PROTO_OK) return n;
+    if (hello_version_ != 0) raw[0] = hello_version_;
+    std::size_t out_len = 0;
+    if (gk_proto_frame(bytes, sim::kMaxFrameBytes, &out_len, raw, raw_len) != GK_PROTO_OK) {
+      return n;
+    }
+    return out_len;
+  }
+
   bool emit(const std::uint8_t *bytes, std::size_t n) {
     if (!write_all(fd_, bytes, n, stop_)) return false;
     if (record_wire_) {
@@ -139,7 +184,7 @@ class SimGlovePeer {
   void run() {
     using namespace std::chrono;
     const std::int64_t t0_ns = steady_ns();
-    const std::uint64_t dev0_us = glove_.sim().next_frame_device_us();
+    const std::uint64_t dev0_us = glove_->sim().next_frame_device_us();
     auto device_now_us = [&] {
       return dev0_us + static_cast<std::uint64_t>((steady_ns() - t0_ns) / 1000);
     };
@@ -147,20 +192,32 @@ class SimGlovePeer {
     std::array<std::uint8_t, sim::kMaxFrameBytes> out{};
     auto frame = std::make_unique<sim::SideFrame>();
     if (send_hello_) {
-      const std::size_t n = glove_.encode_device_info(0, out);
+      const std::size_t n = rewrite_hello(out.data(), glove_->encode_device_info(0, out));
       if (!emit(out.data(), n)) return;
     }
     std::array<std::uint8_t, 1024> in{};
     while (!stop_.load()) {
+      std::unique_ptr<sim::SimGlove> next;
+      {
+        std::lock_guard lock(mutex_);
+        next = std::move(next_glove_);
+      }
+      if (next) {
+        // The new glove boots: its hello, unasked (token 0); it streams after START.
+        glove_ = std::move(next);
+        const std::size_t n = rewrite_hello(out.data(), glove_->encode_device_info(0, out));
+        if (!emit(out.data(), n)) return;
+      }
+      const bool sending = glove_->streaming() && frames_sent_.load() < max_frames_;
       // Next frame due: device pace, or when the wire is free.
       std::int64_t due_ns = INT64_MAX;
-      if (!glove_.streaming()) wire_free_ns = steady_ns();  // the wire idles until START
-      if (glove_.streaming()) {
+      if (!sending) wire_free_ns = steady_ns();  // the wire idles until START
+      if (sending) {
         due_ns = wire_baud_ == kUnpaced ? 0
                  : wire_baud_ > 0
                      ? wire_free_ns
                      : t0_ns + static_cast<std::int64_t>(
-                                   (glove_.sim().next_frame_device_us() - dev0_us) * 1000);
+                                   (glove_->sim().next_frame_device_us() - dev0_us) * 1000);
       }
       const std::int64_t now = steady_ns();
       int wait_ms = 5;
@@ -179,7 +236,8 @@ class SimGlovePeer {
           std::size_t len = static_cast<std::size_t>(n);
           gk_proto_packet packet;
           while (gk_proto_decoder_next(&decoder_, &data, &len, &packet)) {
-            const std::size_t m = glove_.handle(packet, device_now_us(), out);
+            std::size_t m = glove_->handle(packet, device_now_us(), out);
+            if (packet.type == GK_PROTO_PKT_CMD_GET_INFO) m = rewrite_hello(out.data(), m);
             ++commands_;
             if (m > 0 && !emit(out.data(), m)) return;
           }
@@ -188,8 +246,8 @@ class SimGlovePeer {
         // POLLHUP: no slave open (between two openers); wait for the next one.
         std::this_thread::sleep_for(milliseconds(2));
       }
-      if (glove_.streaming() && steady_ns() >= due_ns) {
-        const std::size_t n = glove_.encode_next_frame(*frame, out);
+      if (sending && steady_ns() >= due_ns) {
+        const std::size_t n = glove_->encode_next_frame(*frame, out);
         if (wire_baud_ > 0 && wire_baud_ != kUnpaced) {
           // The next frame may start once the UART has shifted this one out.
           // The schedule is kept even when this thread wakes late (a UART shifts continuously),
@@ -197,6 +255,7 @@ class SimGlovePeer {
           wire_free_ns += static_cast<std::int64_t>(n) * 10 * 1'000'000'000 / wire_baud_;
         }
         if (!emit(out.data(), n)) return;
+        ++frames_sent_;
         const std::int64_t t = steady_ns();
         std::lock_guard lock(mutex_);
         sent_.push_back({frame->raw.seq, t});
@@ -205,7 +264,12 @@ class SimGlovePeer {
   }
 
   const int fd_;
-  sim::SimGlove glove_;
+  std::unique_ptr<sim::SimGlove> glove_;       // replaced by swap_glove() on the peer's thread
+  std::unique_ptr<sim::SimGlove> next_glove_;  // under mutex_
+  std::uint64_t max_frames_ = UINT64_MAX;
+  std::atomic<std::uint64_t> frames_sent_{0};
+  std::function<void(gk_proto_device_info &)> edit_hello_;
+  std::uint8_t hello_version_ = 0;
   const std::uint32_t wire_baud_;
   const bool send_hello_;
   gk_proto_decoder decoder_{};

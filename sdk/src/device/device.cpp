@@ -88,6 +88,43 @@ constexpr float kCompactNormTolerance = 0.01f;
 
 const char *side_name(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
 
+const char *wire_side_name(std::uint8_t side) {
+  return side == GK_PROTO_SIDE_LEFT ? "left" : "right";
+}
+
+// A glove as messages name it: its serial number (printable ASCII of at most 24 characters, as
+// the decoder checked) and its side.
+std::string glove_name(const gk_proto_device_info &info) {
+  if (info.serial[0] == '\0') {
+    return fmt::format("without a serial number ({} side)", wire_side_name(info.side));
+  }
+  return fmt::format("'{}' ({} side)", info.serial, wire_side_name(info.side));
+}
+
+// What a glove of another protocol major version is told (docs/protocol.md, "Versioning": the
+// host refuses to stream and reports the mismatch). @p minor < 0: not known (the packet's
+// header byte is all a foreign major's hello shows this library).
+std::string protocol_mismatch(unsigned glove_major, int glove_minor) {
+  const std::string glove = glove_minor < 0 ? fmt::format("{}", glove_major)
+                                            : fmt::format("{}.{}", glove_major, glove_minor);
+  return fmt::format("the glove speaks protocol {}, this library {}.{}: {}", glove,
+                     GK_PROTO_VERSION_MAJOR, GK_PROTO_VERSION_MINOR,
+                     glove_major > GK_PROTO_VERSION_MAJOR
+                         ? "update GloveKit to a version that speaks it"
+                         : "update the glove's firmware (docs/firmware-update.md)");
+}
+
+// A DEVICE_INFO in another protocol major version: the decoder hands it out as an unknown packet
+// with the version byte of its header (protocol_major and the packet type are frozen forever).
+bool foreign_major_hello(const gk_proto_packet &packet) {
+  return packet.type == GK_PROTO_PKT_UNKNOWN &&
+         packet.body.unknown.version != GK_PROTO_VERSION_MAJOR &&
+         packet.body.unknown.type == GK_PROTO_PKT_DEVICE_INFO;
+}
+
+// 1st, 2nd, 4th, 8th ...: a sender that breaks every frame does not flood the log.
+bool log_this_refusal(std::uint64_t refused) { return (refused & (refused - 1)) == 0; }
+
 /// A store in @p directory, or the default one (GLOVEKIT_CONFIG_DIR, else the platform's).
 store::CalibrationStore open_store(const std::optional<std::string> &directory) {
   if (directory) {
@@ -137,7 +174,8 @@ Link::Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStr
       stream_(std::move(stream)),
       reopen_(std::move(reopen)),
       description_(stream_->describe()),
-      answers_commands_(stream_->answers_commands()) {
+      answers_commands_(stream_->answers_commands()),
+      device_paced_(stream_->device_paced()) {
   gk_proto_decoder_init(&decoder_);
   unit_of_segment_.fill(-1);
   stats_.struct_size = sizeof(gk_stats);
@@ -179,9 +217,16 @@ void Link::handshake() {
   send_command(GK_PROTO_PKT_CMD_GET_INFO);
   std::uint8_t buffer[4096];
   const std::int64_t deadline = util::now_ns() + kHelloTimeoutNs;
+  int foreign_major = -1;  // the version byte of frames of another protocol major, if any came
   while (!have_info_) {
     const std::int64_t left = deadline - util::now_ns();
     if (left <= 0) {
+      if (foreign_major >= 0) {
+        util::raise(GK_ERROR_VERSION_MISMATCH,
+                    "{}: no device info this library can read within {} ms: {}", description_,
+                    kHelloTimeoutNs / 1'000'000,
+                    protocol_mismatch(static_cast<unsigned>(foreign_major), -1));
+      }
       util::raise(GK_ERROR_TIMEOUT, "{}: no device info within {} ms (is it a GloveKit glove?)",
                   description_, kHelloTimeoutNs / 1'000'000);
     }
@@ -192,9 +237,30 @@ void Link::handshake() {
       const std::uint8_t *p = buffer;
       std::size_t n = r.bytes;
       while (!have_info_ && gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) {
-        if (packet_.type == GK_PROTO_PKT_DEVICE_INFO) on_info(packet_.body.device_info);
+        if (foreign_major_hello(packet_)) {
+          util::raise(GK_ERROR_VERSION_MISMATCH, "{}: {}", description_,
+                      protocol_mismatch(packet_.body.unknown.version, -1));
+        }
+        if (packet_.type == GK_PROTO_PKT_UNKNOWN &&
+            packet_.body.unknown.version != GK_PROTO_VERSION_MAJOR) {
+          foreign_major = packet_.body.unknown.version;
+        }
+        if (packet_.type != GK_PROTO_PKT_DEVICE_INFO) continue;
+        if (const std::string why = unusable_hello(packet_.body.device_info); !why.empty()) {
+          util::raise(packet_.body.device_info.protocol_major != GK_PROTO_VERSION_MAJOR
+                          ? GK_ERROR_VERSION_MISMATCH
+                          : GK_ERROR_PROTOCOL,
+                      "{}: {}", description_, why);
+        }
+        on_info(packet_.body.device_info);
       }
       if (have_info_ && n > 0) process({p, n}, util::now_ns());
+      if (foreign_hello_seen_) {
+        // Two gloves on one port while it was being opened (a stale hello of the glove that was
+        // there before, then another's): which one is meant cannot be told.
+        util::raise(GK_ERROR_PROTOCOL, "{} (while the port was being opened; open it again)",
+                    foreign_why_);
+      }
     } else if (r.status != transport::IoStatus::Timeout) {
       const std::string why = r.status == transport::IoStatus::EndOfStream
                                   ? "the stream ended before the device info"
@@ -283,6 +349,7 @@ void Link::on_info(const gk_proto_device_info &info) {
     mag_asa_ = asa;
   }
   have_info_ = true;
+  data_timeout_ns_ = data_timeout_ns(info.sample_rate_hz);
   // A recording of a compact stream (its hello says so) stays compact; a glove that reboots
   // (raw) while compact was asked for keeps the link compact: it is asked again on reopen.
   if (info.mode == GK_PROTO_MODE_COMPACT) compact_.store(true, std::memory_order_release);
@@ -316,6 +383,41 @@ void Link::on_info(const gk_proto_device_info &info) {
                  info.firmware_minor, info.firmware_patch, info.unit_count, info.sample_rate_hz);
 }
 
+std::string Link::unusable_hello(const gk_proto_device_info &hello) const {
+  if (hello.protocol_major != GK_PROTO_VERSION_MAJOR) {
+    return protocol_mismatch(hello.protocol_major, hello.protocol_minor);
+  }
+  if (hello.serial[0] == '\0' && answers_commands_) {
+    // The serial number is the glove's identity: its calibration file and its own copy are
+    // keyed by it, and a glove that comes back is recognised by it. Shared by every glove
+    // without one, it would give one glove's calibration to another and take any such glove
+    // for the one that left. A recording of such a glove still replays (nothing is kept or
+    // reconnected there).
+    return fmt::format(
+        "the {} glove reports no serial number (DEVICE_INFO serial is empty); GloveKit tells "
+        "gloves apart by it (their calibration, their reconnection), so a glove without one is "
+        "not used: give its firmware a serial number",
+        wire_side_name(hello.side));
+  }
+  return {};
+}
+
+std::string Link::foreign_hello(const gk_proto_device_info &hello) const {
+  // The identity is the first hello's, kept in info_ (replaced only by the same glove's).
+  if (const std::string why = unusable_hello(hello); !why.empty()) {
+    return fmt::format("{}: a hello that cannot be used arrived where glove {} was: {}",
+                       description_, glove_name(info_), why);
+  }
+  if (std::strncmp(hello.serial, info_.serial, sizeof info_.serial) == 0 &&
+      hello.side == info_.side) {
+    return {};
+  }
+  return fmt::format(
+      "{}: another glove said hello (glove {}) where glove {} was; its data is not used, "
+      "waiting for {}",
+      description_, glove_name(hello), glove_name(info_), glove_name(info_));
+}
+
 calibration::UnitCalibration Link::nominal_calibration(std::size_t segment) const {
   calibration::SensorRanges r = ranges_;
   {
@@ -328,7 +430,10 @@ calibration::UnitCalibration Link::nominal_calibration(std::size_t segment) cons
 void Link::process(std::span<const std::uint8_t> bytes, std::int64_t received_ns) {
   const std::uint8_t *p = bytes.data();
   std::size_t n = bytes.size();
-  while (gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) handle(packet_, received_ns);
+  // After another glove's hello nothing more is decoded: what follows is that glove's.
+  while (!foreign_hello_seen_ && gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) {
+    handle(packet_, received_ns);
+  }
   std::lock_guard lock(mutex_);
   update_stats_locked(received_ns);
 }
@@ -347,7 +452,33 @@ void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
       if (have_info_) on_compact(packet.body.compact, received_ns);
       break;
     case GK_PROTO_PKT_DEVICE_INFO:
-      on_info(packet.body.device_info);
+      // Every hello, whenever it comes, is checked against the glove this link opened: the same
+      // glove (a reboot) streams on, another one (gloves swapped on a UART adapter that stayed
+      // plugged in, a recording spliced from two) takes the link down as WRONG_GLOVE.
+      if (have_info_) {
+        if (std::string why = foreign_hello(packet.body.device_info); !why.empty()) {
+          foreign_hello_seen_ = true;
+          foreign_why_ = std::move(why);
+          break;
+        }
+      }
+      {
+        // The same glove announcing itself unasked while it streams: it rebooted on a link that
+        // stayed up (a UART adapter, a Bluetooth module powered apart), and waits for START.
+        const bool rebooted = have_info_ && packet.body.device_info.token == 0 &&
+                              answers_commands_ && link_state() == GK_LINK_STATE_STREAMING;
+        on_info(packet.body.device_info);
+        if (rebooted) restart_rebooted();
+      }
+      break;
+    case GK_PROTO_PKT_UNKNOWN:
+      if (have_info_ && foreign_major_hello(packet)) {
+        // The glove rebooted into a firmware of another protocol major version.
+        foreign_hello_seen_ = true;
+        foreign_why_ =
+            fmt::format("{}: glove {} said hello again in another protocol: {}", description_,
+                        glove_name(info_), protocol_mismatch(packet.body.unknown.version, -1));
+      }
       break;
     case GK_PROTO_PKT_NACK:
       util::log_warning("{}: device refused {} (reason {})", description_,
@@ -356,6 +487,27 @@ void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
       break;
     default:
       break;  // ACKs and replies to commands nobody waits for
+  }
+}
+
+void Link::restart_rebooted() {
+  util::log_warning("{}: glove {} rebooted while streaming; starting it again", description_,
+                    glove_name(info_));
+  // As after a reconnection: the glove's clock and sequence restarted, the filters start afresh.
+  clock_.restart();
+  last_device_time_us_ = -1;
+  for (auto &filter : filters_) filter.reset();
+  try {
+    if (requested_mode_ != GK_PROTO_MODE_RAW) {
+      gk_proto_packet mode{};
+      mode.type = GK_PROTO_PKT_CMD_SET_MODE;
+      mode.body.set_mode.mode = static_cast<std::uint8_t>(requested_mode_);
+      send_packet(mode);
+    }
+    send_command(GK_PROTO_PKT_CMD_START);
+  } catch (const util::Error &e) {
+    // The stream's next read reports the loss, or the data timeout a glove that stays silent.
+    util::log_warning("{}", e.what());
   }
 }
 
@@ -415,7 +567,21 @@ float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
   return dt_s;
 }
 
+bool Link::device_time_usable(std::uint64_t t_us, std::uint32_t sequence) {
+  if (t_us <= static_cast<std::uint64_t>(kMaxDeviceTimeUs)) return true;
+  ++refused_frames_;
+  if (log_this_refusal(refused_frames_)) {
+    util::log_warning(
+        "{}: frame {} refused: its device time {} us is past the largest one taken, {} us "
+        "(2^60 ns, 36.5 years) ({} refused so far)",
+        description_, sequence, t_us, kMaxDeviceTimeUs, refused_frames_);
+  }
+  return false;
+}
+
 void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
+  // Checked before anything is used: a refused frame changes nothing (see on_compact).
+  if (!device_time_usable(raw.t_us, raw.seq)) return;
   const auto t_us = static_cast<std::int64_t>(raw.t_us);
   const float dt_s = begin_frame(raw.seq, raw.unit_count, t_us,
                                  clock_.update(t_us * 1000, received_ns), received_ns);
@@ -462,6 +628,7 @@ void Link::on_compact(const gk_proto_compact_samples &compact, std::int64_t rece
   // The whole frame is checked before any of it is used: a refused frame changes nothing (no
   // frame index, clock update or pose) and the next good one is used as usual. The decoder has
   // already counted its sequence number, so it shows as refused, not as lost.
+  if (!device_time_usable(compact.t_us, compact.seq)) return;
   std::string refusal;
   if (compact.unit_count != info_.unit_count) {
     refusal = fmt::format("it carries {} units where the hello announced {}", compact.unit_count,
@@ -487,8 +654,7 @@ void Link::on_compact(const gk_proto_compact_samples &compact, std::int64_t rece
   }
   if (!refusal.empty()) {
     ++refused_frames_;
-    // 1st, 2nd, 4th, 8th ...: a sender that breaks every frame does not flood the log.
-    if ((refused_frames_ & (refused_frames_ - 1)) == 0) {
+    if (log_this_refusal(refused_frames_)) {
       util::log_warning("{}: compact frame {} refused: {} ({} refused so far)", description_,
                         compact.seq, refusal, refused_frames_);
     }
@@ -526,6 +692,7 @@ void Link::on_compact(const gk_proto_compact_samples &compact, std::int64_t rece
 
 void Link::publish_frame() {
   const gk_frame &f = work_;
+  silent_ns_ = 0;  // the data timeout counts from the last frame
   {
     std::lock_guard lock(mutex_);
     latest_ = f;
@@ -591,24 +758,58 @@ void Link::update_stats_locked(std::int64_t now_ns) {
   }
 }
 
+bool Link::command_waiting() {
+  std::lock_guard lock(replies_.mutex);
+  return replies_.awaited_token != 0;
+}
+
 void Link::run() {
   std::uint8_t buffer[4096];
   while (!stop_.load(std::memory_order_relaxed)) {
+    if (foreign_hello_seen_) {
+      // Another glove's hello came with the bytes processed last (a reconnection's rest, or
+      // before start()): its data is not used; reopened as after a loss, where a reopen exists.
+      foreign_hello_seen_ = false;
+      go_down(GK_LINK_STATE_WRONG_GLOVE, foreign_why_, false, util::now_ns());
+      if (!reopen_) break;
+      continue;
+    }
     if (down_) {
       if (!reconnect()) break;
       continue;
     }
+    const std::int64_t read_from_ns = util::now_ns();
     const transport::IoResult r = stream_->read(buffer, std::chrono::nanoseconds(kReadTimeoutNs));
     const std::int64_t received_ns = util::now_ns();
+    // Only time spent waiting for bytes is silence of the glove: not the time this thread spent
+    // in a slow frame callback, while the glove's bytes queued up in the port.
+    silent_ns_ += received_ns - read_from_ns;
     if (r.status == transport::IoStatus::Ok) {
       const std::span<const std::uint8_t> bytes(buffer, r.bytes);
       device_.record(index_, received_ns, bytes);
-      process(bytes, received_ns);
-      continue;
-    }
-    if (r.status == transport::IoStatus::Timeout) {
+      process(bytes, received_ns);  // a frame in it sets silent_ns_ back to 0
+    } else if (r.status == transport::IoStatus::Timeout) {
       std::lock_guard lock(mutex_);
       update_stats_locked(received_ns);
+    }
+    if (r.status == transport::IoStatus::Ok || r.status == transport::IoStatus::Timeout) {
+      if (device_paced_ && silent_ns_ >= data_timeout_ns_ && !foreign_hello_seen_) {
+        if (command_waiting()) {
+          // A glove may send no frame while it works on a command (a flash erase for the
+          // calibration copy takes 1 to 4 s); the command has its own timeout.
+          silent_ns_ = 0;
+          continue;
+        }
+        const gk_proto_device_info in = info();
+        go_down(GK_LINK_STATE_DISCONNECTED,
+                fmt::format("{}: no frame for {} ms while streaming: the glove fell silent (data "
+                            "timeout: {} frame periods at {} Hz, at least {} ms){}",
+                            description_, silent_ns_ / 1'000'000, kDataTimeoutPeriods,
+                            in.sample_rate_hz, kDataTimeoutFloorNs / 1'000'000,
+                            reopen_ ? "; reopening it" : ""),
+                true, received_ns);
+        if (!reopen_) break;
+      }
       continue;
     }
     if (r.status == transport::IoStatus::EndOfStream) {
@@ -634,10 +835,17 @@ void Link::lose_link(transport::IoStatus status, std::int64_t now_ns) {
   const std::string why = status == transport::IoStatus::Closed
                               ? std::string("the stream was closed")
                               : stream_->error_message();
-  util::log_error("{}: {}", description_, why);
+  go_down(
+      GK_LINK_STATE_DISCONNECTED,
+      fmt::format("{}: {}{}", description_, why, reopen_ ? "; reopening it when it returns" : ""),
+      status == transport::IoStatus::Disconnected, now_ns);
+}
+
+void Link::go_down(gk_link_state state, const std::string &why, bool disconnect,
+                   std::int64_t now_ns) {
   {
     std::lock_guard lock(mutex_);
-    if (status == transport::IoStatus::Disconnected) ++stats_.disconnects;
+    if (disconnect) ++stats_.disconnects;
     gk_proto_decoder_finish(&decoder_);
     update_stats_locked(now_ns);
     ended_ = true;  // wait() answers GK_ERROR_DISCONNECTED until frames come again
@@ -648,9 +856,8 @@ void Link::lose_link(transport::IoStatus status, std::int64_t now_ns) {
   // The dead port is released at once: it holds an flock, which would refuse the reopen of
   // the same device file.
   if (reopen_) stream_->close();
-  set_link_state(
-      GK_LINK_STATE_DISCONNECTED,
-      fmt::format("{}: {}{}", description_, why, reopen_ ? "; reopening it when it returns" : ""));
+  util::log_error("{}", why);
+  set_link_state(state, why);
 }
 
 bool Link::wait_for_stop(std::int64_t ns) {
@@ -731,6 +938,7 @@ bool Link::reconnect() {
       ended_ = false;
     }
     down_ = false;
+    silent_ns_ = 0;  // the data timeout counts from the START
     device_.poses_.set_streaming(side_, true);
     reconnects_.fetch_add(1, std::memory_order_relaxed);
     set_link_state(GK_LINK_STATE_STREAMING, fmt::format("{}: glove {} is back; streaming again",
@@ -774,21 +982,23 @@ Link::Hello Link::read_hello(std::span<std::uint8_t> buffer, std::span<const std
     bool got = false;
     while (!got && gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) {
       // Whatever comes before the hello (samples of an unknown glove, stale replies) is dropped.
-      got = packet_.type == GK_PROTO_PKT_DEVICE_INFO;
+      got = packet_.type == GK_PROTO_PKT_DEVICE_INFO || foreign_major_hello(packet_);
     }
     {
       std::lock_guard lock(mutex_);
       update_stats_locked(received_ns);
     }
     if (!got) continue;
+    if (packet_.type == GK_PROTO_PKT_UNKNOWN) {
+      // The glove came back with a firmware of another protocol major version.
+      why = fmt::format("{}: the glove that answered cannot be used where glove {} was: {}",
+                        description_, glove_name(known),
+                        protocol_mismatch(packet_.body.unknown.version, -1));
+      return Hello::Other;
+    }
     const gk_proto_device_info &hello = packet_.body.device_info;
-    if (std::strncmp(hello.serial, known.serial, sizeof known.serial) != 0 ||
-        hello.side != known.side) {
-      why = fmt::format(
-          "{}: another glove answered (serial '{}', {} side) where glove '{}' ({} side) was; it "
-          "is not used, waiting for '{}'",
-          description_, hello.serial, hello.side == GK_PROTO_SIDE_LEFT ? "left" : "right",
-          known.serial, known.side == GK_PROTO_SIDE_LEFT ? "left" : "right", known.serial);
+    if (std::string other = foreign_hello(hello); !other.empty()) {
+      why = std::move(other);
       return Hello::Other;
     }
     on_info(hello);
@@ -819,6 +1029,7 @@ void Link::start() {
     set_link_state(GK_LINK_STATE_STREAMING, fmt::format("{}: started", description_));
   }
   stop_.store(false);
+  silent_ns_ = 0;  // the data timeout counts from the START
   thread_ = std::thread([this] { run(); });
 }
 

@@ -39,6 +39,27 @@ inline constexpr std::int64_t kHelloTimeoutNs = 2'000'000'000;
 inline constexpr std::int64_t kReopenFirstDelayNs = 20'000'000;
 inline constexpr std::int64_t kReopenMaxDelayNs = 500'000'000;
 
+/// The data timeout (docs/transports.md, "Data timeout"): a streaming link whose reads bring no
+/// frame for data_timeout_ns(rate) is lost (DISCONNECTED, then the usual reopen). The floor is
+/// ten times the longest Bluetooth stall the clock evaluation models (200 ms, gk_eval_clock
+/// bt-spp) and as long as a host command may take to be answered (kHelloTimeoutNs); the periods
+/// keep a slow glove from being cut off for missing a few frames (50 periods: 5 s at 10 Hz).
+inline constexpr std::int64_t kDataTimeoutFloorNs = 2'000'000'000;
+inline constexpr std::int64_t kDataTimeoutPeriods = 50;
+/// max(kDataTimeoutPeriods frame periods at @p rate_hz, kDataTimeoutFloorNs); the floor alone
+/// for a rate of 0 (a hello that does not say).
+constexpr std::int64_t data_timeout_ns(std::uint32_t rate_hz) {
+  if (rate_hz == 0) return kDataTimeoutFloorNs;
+  const std::int64_t periods_ns = kDataTimeoutPeriods * 1'000'000'000 / rate_hz;
+  return periods_ns > kDataTimeoutFloorNs ? periods_ns : kDataTimeoutFloorNs;
+}
+
+/// The largest device time taken, from the wire (a sample frame's t_us) or from
+/// gk_device_push_samples: 2^60 ns, 36.5 years of a glove's uptime. Its nanoseconds and the
+/// host's (gk_now_ns, also far below 2^62) then add and subtract in int64_t without overflow in
+/// the clock mapping; a frame with a later time is refused (a broken or hostile sender).
+inline constexpr std::int64_t kMaxDeviceTimeUs = (std::int64_t{1} << 60) / 1000;
+
 /// Opens the same transport again (same port, same glove) after the link went away. Throws
 /// util::Error while the port is not back. Device::open takes each stream's own
 /// (transport::ByteStream::reopener()); empty for transports that cannot come back (sim://,
@@ -50,8 +71,13 @@ class Device;
 /// One glove: its byte stream, decoder and buffers. Owned by Device.
 ///
 /// Link state (gk_link_state): CONNECTED after the hello, STREAMING from start() to stop(),
-/// ENDED when a finite stream is exhausted. When the stream reports a lost link (Disconnected
-/// or Error) the link goes DISCONNECTED at once (callback on the stream thread, which was woken by
+/// ENDED when a finite stream is exhausted. Every later hello is checked against the first one
+/// (the glove this link opened: same serial number and side): the same glove saying hello again
+/// (a reboot) streams on; another glove's hello, whenever it comes, makes the link WRONG_GLOVE
+/// (nothing after it is decoded, its frames never reach this link) and, with a StreamOpener, the
+/// link is reopened as after a loss. When the stream reports a lost link (Disconnected
+/// or Error), or a device-paced stream brings no frame for data_timeout_ns() of reading,
+/// the link goes DISCONNECTED at once (callback on the stream thread, which was woken by
 /// the hang-up itself: poll() sees POLLHUP, no timeout is involved), closes the dead stream and,
 /// when it has a StreamOpener, keeps trying to reopen it on the same stream thread (no thread
 /// is started for it): RECONNECTING when it opens, the hello is read and checked against the
@@ -155,6 +181,17 @@ class Link {
   /// The stream reported @p status (Disconnected, Error or Closed): counts, wakes waiters,
   /// closes the stream, reports DISCONNECTED.
   void lose_link(transport::IoStatus status, std::int64_t now_ns);
+  /// Takes the link down for @p why: wakes waiters, closes a reopenable stream, reports
+  /// @p state (DISCONNECTED or WRONG_GLOVE); @p disconnect counts it in gk_stats::disconnects.
+  void go_down(gk_link_state state, const std::string &why, bool disconnect, std::int64_t now_ns);
+  /// Why @p hello (a hello after the first) is not the glove this link opened; empty when it is.
+  std::string foreign_hello(const gk_proto_device_info &hello) const;
+  /// Why a hello is refused whatever glove came first: the protocol major version of its
+  /// DEVICE_INFO, and a live glove's empty serial number. Empty when it is usable.
+  std::string unusable_hello(const gk_proto_device_info &hello) const;
+  /// Whether a Link::command waits for its reply (the data timeout then waits too: a glove
+  /// writing its flash may send no frame for seconds).
+  bool command_waiting();
   /// Reopens the stream until the same glove is back and streaming (true) or stop() is called
   /// (false). Stream thread.
   bool reconnect();
@@ -169,7 +206,13 @@ class Link {
   void set_link_state(gk_link_state state, const std::string &message);
   void handle(const gk_proto_packet &packet, std::int64_t received_ns);
   void on_info(const gk_proto_device_info &info);
+  /// The same glove's unasked hello while streaming (it rebooted, the link stayed up): the
+  /// clock mapping and filters restart, and it is asked for its mode and START again.
+  void restart_rebooted();
   void on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns);
+  /// Whether a sample frame's device time @p t_us is at most kMaxDeviceTimeUs; else the frame
+  /// is refused whole (counted and logged).
+  bool device_time_usable(std::uint64_t t_us, std::uint32_t sequence);
   /// A COMPACT_SAMPLES frame: checked whole (unit count, unit quaternions), then the glove's own
   /// orientations become the frame (no filter runs) and go to the solver as raw frames' do.
   void on_compact(const gk_proto_compact_samples &compact, std::int64_t received_ns);
@@ -195,6 +238,9 @@ class Link {
   const StreamOpener reopen_;
   const std::string description_;  // stream_->describe(), the same after a reopen
   const bool answers_commands_;
+  // The stream's bytes come at the glove's pace (ByteStream::device_paced): the data timeout
+  // applies.
+  const bool device_paced_;
   std::atomic<gk_link_state> link_state_{GK_LINK_STATE_CONNECTED};
   std::atomic<std::uint64_t> reconnects_{0};
   // The link is lost and the stream closed: written by the stream thread, and by start/stop
@@ -234,9 +280,18 @@ class Link {
   // The mode set_mode() asked for, asked again after a reopen (the glove booted in raw mode).
   gk_proto_mode requested_mode_ = GK_PROTO_MODE_RAW;
   std::atomic<bool> compact_{false};
-  // Compact frames refused whole (unit count, quaternion norm); counted in gk_stats::
-  // framing_errors. Written and read by the thread that runs process().
+  // Frames refused whole (compact: unit count, quaternion norm; raw and compact: a device time
+  // past kMaxDeviceTimeUs); counted in gk_stats::framing_errors. Written and read by the thread
+  // that runs process().
   std::uint64_t refused_frames_ = 0;
+  // Another glove's hello arrived (foreign_hello()): process() decodes nothing more, and the
+  // thread that runs it takes the link down as WRONG_GLOVE with foreign_why_.
+  bool foreign_hello_seen_ = false;
+  std::string foreign_why_;
+  // The data timeout: the time the stream thread spent in read() since the last frame (time in
+  // callbacks and processing is not silence of the glove), and the bound, from the hello's rate.
+  std::int64_t silent_ns_ = 0;
+  std::int64_t data_timeout_ns_ = kDataTimeoutFloorNs;
   std::atomic<std::uint16_t> next_token_{1};
   std::mutex write_mutex_;    // one writer of stream_ at a time (commands from any thread)
   std::mutex command_mutex_;  // one Link::command waiting at a time

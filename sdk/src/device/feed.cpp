@@ -86,6 +86,7 @@ Link::Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_h
       index_(index),
       description_(fmt::format("feed://?side={}", side_label(side))),
       answers_commands_(false),
+      device_paced_(false),
       feed_(std::make_unique<Feed>()) {
   gk_proto_decoder_init(&decoder_);  // never fed: its statistics stay 0
   stats_.struct_size = sizeof(gk_stats);
@@ -143,6 +144,13 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
   if (device_time_us < 0) {
     util::raise(GK_ERROR_INVALID_ARGUMENT, "{} side: device_time_us {} is negative", side,
                 device_time_us);
+  }
+  if (device_time_us > kMaxDeviceTimeUs) {
+    // Its nanoseconds would overflow the host time it maps to (t_ns below, the clock mapping).
+    util::raise(GK_ERROR_INVALID_ARGUMENT,
+                "{} side: device_time_us {} is past the largest device time, {} us (2^60 ns, "
+                "36.5 years); frame skipped",
+                side, device_time_us, kMaxDeviceTimeUs);
   }
   if (device_time_us <= last_device_time_us_) {
     util::raise(GK_ERROR_INVALID_ARGUMENT,

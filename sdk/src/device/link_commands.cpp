@@ -169,6 +169,13 @@ CommandOutcome Link::command(gk_proto_packet &command, std::int64_t timeout_ns,
         stream_->read(buffer, std::chrono::nanoseconds(std::min(left, kPollNs)));
     if (r.status == transport::IoStatus::Ok) {
       process({buffer, r.bytes}, util::now_ns());
+      if (foreign_hello_seen_) {
+        // Another glove is on the port now: it is not the one the command was meant for (the
+        // stream thread reports WRONG_GLOVE once started).
+        disarm();
+        why = fmt::format("{} (waiting for the reply to {})", foreign_why_, name);
+        return CommandOutcome::Failed;
+      }
     } else if (r.status != transport::IoStatus::Timeout) {
       disarm();
       why = fmt::format("{}: waiting for the reply to {}: {}", describe(), name,

@@ -120,6 +120,9 @@ class SimStream final : public transport::ByteStream {
   std::string describe() const override;
   /// The simulator never loses its link; there is nothing to reopen.
   transport::Reopener reopener() const override { return {}; }
+  /// In real time the glove's pace; with realtime=0 the reader's (the engine's data timeout
+  /// does not apply).
+  bool device_paced() const override { return realtime_; }
 
   skeleton::Side side() const { return side_; }
   /// Sample frames produced so far.

@@ -62,6 +62,12 @@ class ByteStream {
   /// (the calibration transfer, device/device_copy.hpp) does not even ask.
   virtual bool answers_commands() const { return true; }
 
+  /// Whether the bytes come at the device's pace, so that a stream bringing no frame for long
+  /// means a glove that fell silent (the engine's data timeout, docs/transports.md "Data
+  /// timeout"). True for a live glove; false for a recording and for a simulator run as fast as
+  /// it is read, whose pace is the reader's (it waits, for example, for the other glove's turn).
+  virtual bool device_paced() const { return answers_commands(); }
+
   /// How this transport is opened again once it reported Disconnected or Error (docs/
   /// transports.md "Disconnect and reconnect"): serial:// its path with its options, hid:// its
   /// VID:PID and serial number. Empty (the default) for a stream that cannot come back: a

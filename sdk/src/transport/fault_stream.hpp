@@ -60,6 +60,7 @@ class FaultStream final : public ByteStream {
   std::string describe() const override { return inner_->describe(); }
   std::string error_message() const override { return inner_->error_message(); }
   bool answers_commands() const override { return inner_->answers_commands(); }
+  bool device_paced() const override { return inner_->device_paced(); }
   /// The inner transport's: the faults model the lost link's noise, and what comes back after a
   /// reconnect is the transport itself, without them.
   Reopener reopener() const override { return inner_->reopener(); }
