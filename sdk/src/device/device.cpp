@@ -813,7 +813,9 @@ void Link::run() {
       continue;
     }
     if (r.status == transport::IoStatus::EndOfStream) {
-      // The end of a recording or of a finite simulated session: over, not lost.
+      // The end of a recording or of a finite simulated session: over, not lost. The state
+      // first: a waiter woken with GK_ERROR_DISCONNECTED finds it ENDED.
+      set_link_state(GK_LINK_STATE_ENDED, fmt::format("{}: the stream ended", description_));
       {
         std::lock_guard lock(mutex_);
         gk_proto_decoder_finish(&decoder_);
@@ -822,7 +824,6 @@ void Link::run() {
       }
       published_.notify_all();
       device_.poses_.set_streaming(side_, false);
-      set_link_state(GK_LINK_STATE_ENDED, fmt::format("{}: the stream ended", description_));
       break;
     }
     // A lost link, an OS error or close(): reopened below when the transport can come back.
@@ -843,6 +844,9 @@ void Link::lose_link(transport::IoStatus status, std::int64_t now_ns) {
 
 void Link::go_down(gk_link_state state, const std::string &why, bool disconnect,
                    std::int64_t now_ns) {
+  // The state first: a waiter that wait() wakes with GK_ERROR_DISCONNECTED finds it changed.
+  util::log_error("{}", why);
+  set_link_state(state, why);
   {
     std::lock_guard lock(mutex_);
     if (disconnect) ++stats_.disconnects;
@@ -856,8 +860,6 @@ void Link::go_down(gk_link_state state, const std::string &why, bool disconnect,
   // The dead port is released at once: it holds an flock, which would refuse the reopen of
   // the same device file.
   if (reopen_) stream_->close();
-  util::log_error("{}", why);
-  set_link_state(state, why);
 }
 
 bool Link::wait_for_stop(std::int64_t ns) {
