@@ -150,6 +150,15 @@ gk_frame frames_until(const gk_device *d, std::uint64_t after, std::uint64_t unt
   return f;
 }
 
+/// Closes the device when a test ends early (a failed ASSERT), before its peer and the link
+/// events its callback writes to go away; a test that closes it itself sets it to nullptr.
+struct CloseOnExit {
+  gk_device *&device;
+  ~CloseOnExit() {
+    if (device != nullptr) gk_device_close(device);
+  }
+};
+
 class Reconnect : public ::testing::Test {
  protected:
   // A sanitizer runtime starts its own helper thread at the first thread the process makes:
@@ -361,6 +370,7 @@ TEST_F(Reconnect, AnotherGlovesHelloMidStreamIsRefused) {
   SimGlovePeer peer(pty.master(), glove_config(1));
   LinkEvents events;
   gk_device *d = open_streaming(pty, peer, port, events);
+  const CloseOnExit closer{d};
   ASSERT_NE(d, nullptr);
   const std::size_t from = events.size();
   peer.swap_glove(glove_config(2), gk::skeleton::Side::Left);  // another serial and side
@@ -393,6 +403,7 @@ TEST_F(Reconnect, AnotherGlovesHelloMidStreamIsRefused) {
   const gk_frame resumed = frames_until(d, last.index, last.index + 10);
   EXPECT_GT(resumed.index, last.index);
   EXPECT_EQ(gk_device_close(d), GK_OK);
+  d = nullptr;
   peer.stop();
 }
 
@@ -404,6 +415,7 @@ TEST_F(Reconnect, TheSameGlovesRebootHelloMidStreamStreamsOn) {
   SimGlovePeer peer(pty.master(), glove_config(1));
   LinkEvents events;
   gk_device *d = open_streaming(pty, peer, port, events);
+  const CloseOnExit closer{d};
   ASSERT_NE(d, nullptr);
   const std::size_t from = events.size();
   gk_frame last = new_frame();
@@ -414,6 +426,7 @@ TEST_F(Reconnect, TheSameGlovesRebootHelloMidStreamStreamsOn) {
   EXPECT_EQ(events.size(), from) << events.describe();  // no state change at all
   EXPECT_EQ(state_of(d), GK_LINK_STATE_STREAMING);
   EXPECT_EQ(gk_device_close(d), GK_OK);
+  d = nullptr;
   peer.stop();
 }
 
@@ -429,6 +442,7 @@ TEST_F(Reconnect, ASilentGloveIsReportedDisconnectedAfterTheDataTimeout) {
   port.point_at(pty.slave_path());
   peer.start();
   gk_device *d = nullptr;
+  const CloseOnExit closer{d};
   ASSERT_EQ(gk_device_open(&d, port.uri().c_str()), GK_OK) << gk_last_error_message();
   ASSERT_EQ(gk_device_set_link_callback(d, LinkEvents::callback, &events), GK_OK);
   const std::int64_t t_start = gk_now_ns();
@@ -456,6 +470,7 @@ TEST_F(Reconnect, ASilentGloveIsReportedDisconnectedAfterTheDataTimeout) {
   ASSERT_TRUE(events.wait_for(GK_LINK_STATE_STREAMING, at_down, 5 * kSecondNs, back))
       << events.describe();
   EXPECT_EQ(gk_device_close(d), GK_OK);
+  d = nullptr;
   peer.stop();
 }
 
@@ -467,6 +482,7 @@ TEST_F(Reconnect, ASlowFrameCallbackIsNoDataTimeout) {
   SimGlovePeer peer(pty.master(), glove_config());
   LinkEvents events;
   gk_device *d = open_streaming(pty, peer, port, events);
+  const CloseOnExit closer{d};
   ASSERT_NE(d, nullptr);
   const std::size_t from = events.size();
   struct Slow {
@@ -484,6 +500,7 @@ TEST_F(Reconnect, ASlowFrameCallbackIsNoDataTimeout) {
   EXPECT_EQ(state_of(d), GK_LINK_STATE_STREAMING);
   ASSERT_EQ(gk_device_set_frame_callback(d, nullptr, nullptr), GK_OK);
   EXPECT_EQ(gk_device_close(d), GK_OK);
+  d = nullptr;
   peer.stop();
 }
 
