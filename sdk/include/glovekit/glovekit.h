@@ -377,11 +377,13 @@ typedef struct gk_stats {
   uint64_t bytes;          /**< Wire bytes received. */
   uint64_t crc_errors;     /**< Frames dropped for a bad CRC. */
   uint64_t framing_errors; /**< Frames dropped for bad framing, size or unknown content (also
-                                compact frames refused for their unit count or a quaternion). */
+                                compact frames refused for their unit count or a quaternion, and
+                                sample frames with a device time past 2^60 ns). */
   uint64_t bytes_skipped;  /**< Bytes discarded while resynchronising. */
   uint64_t gaps;           /**< Sequence-number gaps (each may span several lost frames). */
   uint64_t frames_lost;    /**< Frames missing according to the sequence numbers. */
-  uint64_t disconnects;    /**< Times the link went away. */
+  uint64_t disconnects;    /**< Times the link went away (hung up, or silent for the data timeout:
+                                ::GK_LINK_STATE_DISCONNECTED). */
   double rate_hz;          /**< Frame rate over the last second. */
   uint32_t
       unit_flags[GK_UNITS_PER_SIDE]; /**< Per unit, OR of ::gk_unit_flag seen in the last second. */
@@ -439,7 +441,11 @@ GK_API gk_result gk_enumerate_devices(gk_device_info *infos, uint32_t capacity, 
  *         it); ::GK_ERROR_NOT_FOUND for a missing file or port; ::GK_ERROR_CORRUPT_DATA for a bad
  *         recording; ::GK_ERROR_TIMEOUT if a glove does not say hello within 2 s (or, with
  *         `mode=compact`, does not answer the mode command); ::GK_ERROR_VERSION_MISMATCH if a glove
- *         refuses `mode=compact` as unsupported (firmware without the fusion core).
+ *         speaks another protocol major version (the message says which and what to update) or
+ *         refuses `mode=compact` as unsupported (firmware without the fusion core);
+ *         ::GK_ERROR_PROTOCOL if a glove's hello has an empty serial number (a glove is told
+ *         from another by it; a recording of one still opens) or two gloves say hello on one
+ *         port.
  * Thread safety: any thread.
  * @since 0.2.0
  */
@@ -557,11 +563,14 @@ typedef enum gk_link_state {
   GK_LINK_STATE_CONNECTED = 0,
   /** Started: frames arrive. Also after a reconnection. */
   GK_LINK_STATE_STREAMING = 1,
-  /** The link went away while streaming (the peer closed, the port was removed, an OS error).
-   *  While the device is started the engine tries to reopen the same transport (serial://: the
-   *  same path and options; hid://: the same glove by USB ID and serial number) every 20 ms at
-   *  first, backing off to every 500 ms. The handle stays valid; the latest frames stay
-   *  readable. */
+  /** The link went away while streaming (the peer closed, the port was removed, an OS error),
+   *  or the glove fell silent: a streaming link paced by a glove (serial://, hid://, sim:// in
+   *  real time; never a recording) whose reads bring no frame for the data timeout,
+   *  max(50 frame periods at the hello's rate, 2000 ms), not counting time spent in callbacks or
+   *  waiting for a command's reply (docs/transports.md, "Data timeout"). While the device is
+   *  started the engine tries to reopen the same transport (serial://: the same path and
+   *  options; hid://: the same glove by USB ID and serial number) every 20 ms at first, backing
+   *  off to every 500 ms. The handle stays valid; the latest frames stay readable. */
   GK_LINK_STATE_DISCONNECTED = 2,
   /** The port is back: the engine reads the glove's hello and sends START; next comes
    *  ::GK_LINK_STATE_STREAMING, or ::GK_LINK_STATE_DISCONNECTED if the hello does not come. */
@@ -569,9 +578,13 @@ typedef enum gk_link_state {
   /** A finite source is exhausted: a recording's end, `sim://?frames=N`. Not a disconnect: nothing
    *  is reopened. */
   GK_LINK_STATE_ENDED = 4,
-  /** The port came back with another glove (another serial number or side). It is not used; the
-   *  port is closed and the engine keeps trying for the glove that was opened. The message of the
-   *  link callback names both gloves. */
+  /** Another glove (another serial number or side) said hello on the link: when the port came
+   *  back, or in the middle of the stream (gloves swapped on an adapter that stayed plugged in,
+   *  a recording spliced from two); or the glove that came back speaks another protocol major
+   *  version. Nothing after that hello reaches the link (frames, glove info, side,
+   *  calibration); the port is closed and the engine keeps trying for the glove that was opened
+   *  (a recording ends there). The message of the link callback names both gloves. The same
+   *  glove's hello again (a reboot) is no other glove: it streams on. */
   GK_LINK_STATE_WRONG_GLOVE = 5,
   GK_LINK_STATE_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
 } gk_link_state;
@@ -672,8 +685,10 @@ GK_API gk_result gk_device_record_stop(gk_device *device);
  *
  * @param device A started `feed://` device.
  * @param side Which glove.
- * @param device_time_us The samples' time, microseconds, >= 0, increasing from frame to frame of
- *        the side (the filters step on the differences; pose calibration holds are timed on it).
+ * @param device_time_us The samples' time, microseconds, >= 0 and at most 2^60 ns in us
+ *        (1152921504606846, 36.5 years: its nanoseconds and the host's then add without
+ *        overflow), increasing from frame to frame of the side (the filters step on the
+ *        differences; pose calibration holds are timed on it).
  * @param units The units indexed by ::gk_segment, in their own axes: `accel_m_s2`, `gyro_rad_s`
  *        and `mag_uT` (finite) and `flags` are read; the flags a caller may set are
  *        ::GK_UNIT_FLAG_ACCEL_SATURATED, ::GK_UNIT_FLAG_GYRO_SATURATED,
@@ -687,8 +702,8 @@ GK_API gk_result gk_device_record_stop(gk_device *device);
  * @return ::GK_OK; ::GK_ERROR_BAD_STATE if @p device is not a `feed://` device or not started;
  *         ::GK_ERROR_NOT_FOUND if the feed has no such side; ::GK_ERROR_INVALID_ARGUMENT for a bad
  *         side, NULL @p units, a bad @p unit_count, unknown flag bits, a non-finite value or a
- *         @p device_time_us that is negative or not after the previous frame's (the message names
- *         the side, the unit and the time). A refused frame is skipped and changes nothing.
+ *         @p device_time_us that is negative, too large or not after the previous frame's (the
+ * message names the side, the unit and the time). A refused frame is skipped and changes nothing.
  * Thread safety: any thread but this device's callbacks; calls for one side are serialised (the
  * two sides may be pushed from two threads at once).
  * @since 0.4.0
