@@ -46,6 +46,13 @@ if(TARGET glovekit_cli)
       set_tests_properties(cli.list_${name} PROPERTIES LABELS "cli")
     endforeach()
   endif()
+  # glovekit stream --frames N on a glove that falls silent (tests/cli/stream_silent_test.py).
+  if(NOT WIN32)
+    add_test(NAME cli.stream_silent_glove
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/stream_silent_test.py
+                     $<TARGET_FILE:glovekit_cli>)
+    set_tests_properties(cli.stream_silent_glove PROPERTIES LABELS "cli")
+  endif()
   # The BVH imported into Blender (scripts/check-bvh-blender.sh); skipped without blender.
   add_test(NAME checks.bvh_blender
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/export_test.py

@@ -465,8 +465,12 @@ void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
       {
         // The same glove announcing itself unasked while it streams: it rebooted on a link that
         // stayed up (a UART adapter, a Bluetooth module powered apart), and waits for START.
+        // Once until its next frame: a peer that answers START with a hello again (no firmware
+        // does; a broken one may) must not get START back for ever, and one that stays silent
+        // is for the data timeout.
         const bool rebooted = have_info_ && packet.body.device_info.token == 0 &&
-                              answers_commands_ && link_state() == GK_LINK_STATE_STREAMING;
+                              answers_commands_ && !restarted_since_frame_ &&
+                              link_state() == GK_LINK_STATE_STREAMING;
         on_info(packet.body.device_info);
         if (rebooted) restart_rebooted();
       }
@@ -491,6 +495,7 @@ void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
 }
 
 void Link::restart_rebooted() {
+  restarted_since_frame_ = true;
   util::log_warning("{}: glove {} rebooted while streaming; starting it again", description_,
                     glove_name(info_));
   // As after a reconnection: the glove's clock and sequence restarted, the filters start afresh.
@@ -693,6 +698,7 @@ void Link::on_compact(const gk_proto_compact_samples &compact, std::int64_t rece
 void Link::publish_frame() {
   const gk_frame &f = work_;
   silent_ns_ = 0;  // the data timeout counts from the last frame
+  restarted_since_frame_ = false;
   {
     std::lock_guard lock(mutex_);
     latest_ = f;
@@ -814,16 +820,21 @@ void Link::run() {
     }
     if (r.status == transport::IoStatus::EndOfStream) {
       // The end of a recording or of a finite simulated session: over, not lost. The state
-      // first: a waiter woken with GK_ERROR_DISCONNECTED finds it ENDED.
-      set_link_state(GK_LINK_STATE_ENDED, fmt::format("{}: the stream ended", description_));
+      // changes with ended_, under its lock: a waiter woken with GK_ERROR_DISCONNECTED finds it
+      // ENDED, and the link callback (after) finds wait() answering so.
+      bool changed = false;
       {
         std::lock_guard lock(mutex_);
         gk_proto_decoder_finish(&decoder_);
         update_stats_locked(received_ns);
         ended_ = true;
+        changed = store_link_state(GK_LINK_STATE_ENDED);
       }
       published_.notify_all();
       device_.poses_.set_streaming(side_, false);
+      if (changed) {
+        announce_link_state(GK_LINK_STATE_ENDED, fmt::format("{}: the stream ended", description_));
+      }
       break;
     }
     // A lost link, an OS error or close(): reopened below when the transport can come back.
@@ -844,15 +855,18 @@ void Link::lose_link(transport::IoStatus status, std::int64_t now_ns) {
 
 void Link::go_down(gk_link_state state, const std::string &why, bool disconnect,
                    std::int64_t now_ns) {
-  // The state first: a waiter that wait() wakes with GK_ERROR_DISCONNECTED finds it changed.
   util::log_error("{}", why);
-  set_link_state(state, why);
+  bool changed = false;
   {
+    // The state changes with ended_, under its lock: a waiter that wait() wakes with
+    // GK_ERROR_DISCONNECTED finds the new state, and the link callback (after) finds wait()
+    // answering GK_ERROR_DISCONNECTED.
     std::lock_guard lock(mutex_);
     if (disconnect) ++stats_.disconnects;
     gk_proto_decoder_finish(&decoder_);
     update_stats_locked(now_ns);
     ended_ = true;  // wait() answers GK_ERROR_DISCONNECTED until frames come again
+    changed = store_link_state(state);
   }
   published_.notify_all();
   device_.poses_.set_streaming(side_, false);
@@ -860,6 +874,7 @@ void Link::go_down(gk_link_state state, const std::string &why, bool disconnect,
   // The dead port is released at once: it holds an flock, which would refuse the reopen of
   // the same device file.
   if (reopen_) stream_->close();
+  if (changed) announce_link_state(state, why);
 }
 
 bool Link::wait_for_stop(std::int64_t ns) {
@@ -868,7 +883,14 @@ bool Link::wait_for_stop(std::int64_t ns) {
 }
 
 void Link::set_link_state(gk_link_state state, const std::string &message) {
-  if (link_state_.exchange(state, std::memory_order_acq_rel) == state) return;
+  if (store_link_state(state)) announce_link_state(state, message);
+}
+
+bool Link::store_link_state(gk_link_state state) {
+  return link_state_.exchange(state, std::memory_order_acq_rel) != state;
+}
+
+void Link::announce_link_state(gk_link_state state, const std::string &message) {
   util::log_info("{}", message);
   device_.deliver_link(side_, state, message);
 }

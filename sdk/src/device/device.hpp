@@ -204,6 +204,10 @@ class Link {
   bool wait_for_stop(std::int64_t ns);
   /// Stores @p state and, if it changed, tells the device's link callback.
   void set_link_state(gk_link_state state, const std::string &message);
+  /// The two halves of set_link_state(): stores @p state (true if it changed), then tells the
+  /// log and the link callback (never under mutex_: the callback may call read-only functions).
+  bool store_link_state(gk_link_state state);
+  void announce_link_state(gk_link_state state, const std::string &message);
   void handle(const gk_proto_packet &packet, std::int64_t received_ns);
   void on_info(const gk_proto_device_info &info);
   /// The same glove's unasked hello while streaming (it rebooted, the link stayed up): the
@@ -291,6 +295,8 @@ class Link {
   // The data timeout: the time the stream thread spent in read() since the last frame (time in
   // callbacks and processing is not silence of the glove), and the bound, from the hello's rate.
   std::int64_t silent_ns_ = 0;
+  // restart_rebooted() sent START and no frame came since (it is not sent again until one does).
+  bool restarted_since_frame_ = false;
   std::int64_t data_timeout_ns_ = kDataTimeoutFloorNs;
   std::atomic<std::uint16_t> next_token_{1};
   std::mutex write_mutex_;    // one writer of stream_ at a time (commands from any thread)
