@@ -62,6 +62,13 @@ if(TARGET glovekit_cli)
             ${PROJECT_SOURCE_DIR}/samples/common/raw_imu_csv.cpp
     LIBS glovekit gk_fmt gk_files)
   target_include_directories(gk_csv_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
+  # glovekit stream --frames N on a glove that falls silent (tests/cli/stream_silent_test.py).
+  if(NOT WIN32)
+    add_test(NAME cli.stream_silent_glove
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/stream_silent_test.py
+                     $<TARGET_FILE:glovekit_cli>)
+    set_tests_properties(cli.stream_silent_glove PROPERTIES LABELS "cli")
+  endif()
   # The BVH imported into Blender (scripts/check-bvh-blender.sh); skipped without blender.
   add_test(NAME checks.bvh_blender
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/export_test.py
