@@ -203,7 +203,7 @@ def test_export_bounds():
         fh.write("\n".join(lines[:3] + [",".join(f)] + lines[4:]) + "\n")
     bvh = path("huge.bvh")
     expect_refused(["export", huge, "--format", "bvh", "--out", bvh], 2,
-                   "position not within 100 m of the body origin")
+                   "1e+308 is outside [-100, 100] m")
     check(not os.path.exists(bvh), "nothing written")
 
 

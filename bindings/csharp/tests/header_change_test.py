@@ -17,8 +17,8 @@ import sys
 
 EDITS = [
     # (text in glovekit.h, replacement, what the checker must say)
-    ("  float accel_range_m_s2;          /**< Accelerometer full scale, m/s^2. */\n} gk_glove_info;",
-     "  float accel_range_m_s2;          /**< Accelerometer full scale, m/s^2. */\n"
+    ("  float accel_range_m_s2;    /**< Accelerometer full scale, m/s^2. */\n} gk_glove_info;",
+     "  float accel_range_m_s2;    /**< Accelerometer full scale, m/s^2. */\n"
      "  uint32_t battery_percent;\n} gk_glove_info;",
      "struct gk_glove_info: sizeof 72 in C, Marshal.SizeOf(GloveInfo) = 68"),
     ("  GK_LINK_STATE_ENDED = 4,", "  GK_LINK_STATE_ENDED = 7,",
