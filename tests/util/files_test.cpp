@@ -123,6 +123,29 @@ TEST(FilesWrite, SymlinkAtTheTargetIsReplacedNotFollowed) {
   EXPECT_EQ(read_all(elsewhere), "untouched");
 }
 
+// Replace::Never (the signing key): an existing name of any kind stays as it was, the write
+// fails with Exists, and no temporary file is left; a free name is written as usual.
+TEST(FilesWrite, NeverReplaceLeavesEveryExistingNameAlone) {
+  ScratchDir dir("never_replace");
+  { std::ofstream(dir / "file") << "old key"; }
+  fs::create_directory(dir / "dir");
+  fs::create_symlink(dir / "file", dir / "link");
+  fs::create_symlink(dir / "nowhere", dir / "dangling");
+  for (const char *name : {"file", "dir", "link", "dangling"}) {
+    const auto e = write_file(dir / name, "new key", FileMode::Private, Replace::Never);
+    ASSERT_TRUE(e.has_value()) << name;
+    EXPECT_EQ(e->kind, FileErrorKind::Exists) << name << ": " << e->message;
+  }
+  EXPECT_EQ(read_all(dir / "file"), "old key");
+  EXPECT_TRUE(fs::is_directory(dir / "dir"));
+  EXPECT_TRUE(fs::is_symlink(dir / "link"));
+  EXPECT_FALSE(fs::exists(dir / "nowhere")) << "a dangling symlink is not followed";
+  EXPECT_EQ(entries(dir.path()), 4) << "no temporary file left behind";
+  ASSERT_FALSE(write_file(dir / "fresh", "new key", FileMode::Private, Replace::Never));
+  EXPECT_EQ(read_all(dir / "fresh"), "new key");
+  EXPECT_EQ(mode_of(dir / "fresh"), 0600u);
+}
+
 TEST(FilesWrite, StreamedWriterCommitsOrLeavesNothing) {
   ScratchDir dir("streamed");
   const fs::path out = dir / "take.gkrec";

@@ -69,3 +69,19 @@ def test_an_update_for_other_hardware_never_touches_the_glove(signed_image):
     assert not report.device_touched
     assert report.has_glove and report.glove_hardware_id == SIM_HARDWARE_ID
     assert gk.FirmwarePhase.ERASE not in phases
+
+
+def test_keygen_never_replaces_a_key(tmp_path):
+    # The C API itself refuses an existing name of either file (no check-then-write in the
+    # caller), and writes neither file then.
+    secret, public = tmp_path / "k.secret", tmp_path / "k.pub"
+    firmware.keygen(str(secret), str(public))
+    old_secret, old_public = secret.read_bytes(), public.read_bytes()
+    with pytest.raises(gk.GloveKitError) as err:
+        firmware.keygen(str(secret), str(tmp_path / "new.pub"))
+    assert err.value.result == gk.Result.ERROR_INVALID_ARGUMENT and "never overwritten" in str(err.value)
+    assert not (tmp_path / "new.pub").exists()
+    with pytest.raises(gk.GloveKitError):
+        firmware.keygen(str(tmp_path / "new.secret"), str(public))
+    assert not (tmp_path / "new.secret").exists(), "no half pair is left"
+    assert secret.read_bytes() == old_secret and public.read_bytes() == old_public

@@ -148,12 +148,14 @@ typedef struct gk_firmware_report {
 #if GK_HAS_FIRMWARE_UPDATE
 
 /**
- * @brief Writes a new Ed25519 key pair: the secret key to @p secret_key_path (mode 0600), the
- *        public key to @p public_key_path.
- * @param secret_key_path Path of the secret key file (replaced if it exists).
- * @param public_key_path Path of the public key file (replaced if it exists).
- * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT for NULL or equal paths; ::GK_ERROR_IO if a file
- *         cannot be written.
+ * @brief Writes a new Ed25519 key pair: the secret key to @p secret_key_path (mode 0600, from
+ *        its creation), the public key to @p public_key_path. Both files are new or neither is
+ *        written: an existing file of either name (a file, a directory or a symlink) is never
+ *        replaced, and the test is the atomic creation itself, not a check before it.
+ * @param secret_key_path Path of the secret key file; must not exist.
+ * @param public_key_path Path of the public key file; must not exist.
+ * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT for NULL or equal paths, or a path that exists
+ *         (0.7.0 replaced existing files); ::GK_ERROR_IO if a file cannot be written.
  * Thread safety: any thread.
  * @since 0.6.0
  */

@@ -43,6 +43,7 @@ std::vector<std::uint8_t> read_file(const char *path, const char *what,
       case gk::files::FileErrorKind::TooLarge:
         raise(GK_ERROR_CORRUPT_DATA, "{} {}", what, r.error->message);
       case gk::files::FileErrorKind::Io:
+      case gk::files::FileErrorKind::Exists:  // never for a read
         break;
     }
     raise(GK_ERROR_IO, "{} {}", what, r.error->message);
@@ -59,6 +60,17 @@ void write_file(const char *path, const void *data, std::size_t size, bool secre
           secret ? gk::files::FileMode::Private : gk::files::FileMode::Shared)) {
     raise(GK_ERROR_IO, "'{}' cannot be written: {}", path, e->message);
   }
+}
+
+/// The result of a key file that could not be created: an existing file is the caller's
+/// mistake (INVALID_ARGUMENT), anything else the system's (IO).
+gk_result key_write_failure(const gk::files::FileError &e, const char *path) {
+  if (e.kind == gk::files::FileErrorKind::Exists) {
+    return failf(GK_ERROR_INVALID_ARGUMENT,
+                 "gk_firmware_keygen: '{}' exists: a key is never overwritten (remove it first)",
+                 path);
+  }
+  return failf(GK_ERROR_IO, "gk_firmware_keygen: '{}' cannot be written: {}", path, e.message);
 }
 
 up::PublicKey load_public_key(const char *path) {
@@ -153,8 +165,18 @@ GK_API gk_result gk_firmware_keygen(const char *secret_key_path, const char *pub
     up::keygen(pub, secret);
     const std::string s = up::format_secret_key(secret);
     const std::string p = up::format_public_key(pub);
-    write_file(secret_key_path, s.data(), s.size(), true);
-    write_file(public_key_path, p.data(), p.size(), false);
+    // A key is never overwritten, and the check is the write itself (Replace::Never: no
+    // check-then-rename window in which another key could be lost). Both files or neither.
+    if (auto e = gk::files::write_file(secret_key_path, s, gk::files::FileMode::Private,
+                                       gk::files::Replace::Never)) {
+      return key_write_failure(*e, secret_key_path);
+    }
+    if (auto e = gk::files::write_file(public_key_path, p, gk::files::FileMode::Shared,
+                                       gk::files::Replace::Never)) {
+      std::error_code ec;
+      std::filesystem::remove(secret_key_path, ec);  // the secret we just made, not another's
+      return key_write_failure(*e, public_key_path);
+    }
     return GK_OK;
   });
 }

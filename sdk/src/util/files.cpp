@@ -109,16 +109,16 @@ std::optional<FileError> OutputFile::finish() {
   return std::nullopt;
 }
 
-std::optional<FileError> OutputFile::install() {
+std::optional<FileError> OutputFile::install(Replace replace) {
   if (auto e = finish()) return e;
   if (temp_.empty()) return detail::make_error(FileErrorKind::Io, target_, "nothing to install");
-  if (auto e = detail::rename_onto(temp_, target_)) return e;
+  if (auto e = detail::rename_onto(temp_, target_, replace == Replace::Never)) return e;
   temp_.clear();  // the name is the target's now: nothing left to remove
   return std::nullopt;
 }
 
-std::optional<FileError> OutputFile::commit() {
-  if (auto e = install()) return e;
+std::optional<FileError> OutputFile::commit(Replace replace) {
+  if (auto e = install(replace)) return e;
   if (auto e = sync_directory(parent_of(target_))) {
     e->message += " (the file was written and renamed into place)";
     e->reason += " (the file was written and renamed into place)";
@@ -146,11 +146,11 @@ std::filesystem::path OutputFile::release() {
 }
 
 std::optional<FileError> write_file(const std::filesystem::path &path, std::string_view contents,
-                                    FileMode mode) {
+                                    FileMode mode, Replace replace) {
   OutputFile out;
   if (auto e = out.open(path, mode)) return e;
   if (auto e = out.write(contents)) return e;
-  return out.commit();
+  return out.commit(replace);
 }
 
 }  // namespace gk::files

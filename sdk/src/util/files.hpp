@@ -32,6 +32,7 @@ enum class FileErrorKind {
   NotFound,    ///< no such file or directory
   NotRegular,  ///< a FIFO, device, directory or socket where a regular file was expected
   TooLarge,    ///< larger than the caller's cap
+  Exists,      ///< the target exists and the write was asked never to replace a file
   Io,          ///< any other failure of the operating system
 };
 
@@ -42,6 +43,17 @@ struct FileError {
   /// What happened, without the path ("is a FIFO (named pipe), not a regular file"), with the
   /// system's text where there is one.
   std::string reason;
+};
+
+/// What a write does when its target exists.
+enum class Replace {
+  Existing,  ///< the target is replaced (rename): the default
+  /// An existing target is never replaced, atomically (no check-then-rename): the temporary
+  /// file is put in place with renameat2(RENAME_NOREPLACE) or link() (MoveFileExW without
+  /// MOVEFILE_REPLACE_EXISTING on Windows), and the write fails with Exists if a file, a
+  /// directory or a symlink (dangling or not) has the name. For files that must never be
+  /// overwritten: a signing key.
+  Never,
 };
 
 /// Access of a file this module creates.
@@ -90,7 +102,7 @@ class InputFile {
 
 /// Replaces @p path by @p contents as described at the top of this file.
 std::optional<FileError> write_file(const std::filesystem::path &path, std::string_view contents,
-                                    FileMode mode);
+                                    FileMode mode, Replace replace = Replace::Existing);
 
 /// A file written in parts (recordings, exports): the parts go to the temporary file, commit()
 /// puts the whole file in place. Until then the target is untouched; destroyed (or discard()ed)
@@ -113,9 +125,9 @@ class OutputFile {
   /// them yet. (The calibration store prepares its backup between this and install().)
   std::optional<FileError> finish();
   /// finish() if not done, then the rename onto the target. The directory is not synced.
-  std::optional<FileError> install();
+  std::optional<FileError> install(Replace replace = Replace::Existing);
   /// install(), then the directory's fsync.
-  std::optional<FileError> commit();
+  std::optional<FileError> commit(Replace replace = Replace::Existing);
   /// Closes and removes the temporary file (the target stays as it was).
   void discard();
   /// Flushes and closes the temporary file and leaves it where it is, under its temporary name

@@ -28,8 +28,10 @@ std::optional<FileError> write_all(std::intptr_t handle, const char *data, std::
 std::optional<FileError> sync_and_close(std::intptr_t &handle, const std::filesystem::path &temp);
 void close_handle(std::intptr_t &handle);
 void remove_file(const std::filesystem::path &path);
-/// Atomically replaces @p to by @p from (a symlink at @p to is replaced, not followed).
+/// Atomically replaces @p to by @p from (a symlink at @p to is replaced, not followed); with
+/// @p no_replace, atomically puts @p from at @p to only if nothing has that name (Exists
+/// otherwise). @p from is gone afterwards either way.
 std::optional<FileError> rename_onto(const std::filesystem::path &from,
-                                     const std::filesystem::path &to);
+                                     const std::filesystem::path &to, bool no_replace);
 
 }  // namespace gk::files::detail

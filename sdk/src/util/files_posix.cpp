@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>  // renameat2, RENAME_NOREPLACE (glibc 2.28+)
 #include <system_error>
 
 #include "util/files_detail.hpp"
@@ -161,7 +162,35 @@ void close_handle(std::intptr_t &handle) {
 void remove_file(const std::filesystem::path &path) { ::unlink(path.c_str()); }
 
 std::optional<FileError> rename_onto(const std::filesystem::path &from,
-                                     const std::filesystem::path &to) {
+                                     const std::filesystem::path &to, bool no_replace) {
+  if (no_replace) {
+    const auto exists = [&] {
+      ::unlink(from.c_str());
+      return make_error(FileErrorKind::Exists, to, "exists, and is never replaced");
+    };
+#if defined(__linux__)
+    // One atomic call where the file system supports it (ext4, xfs, btrfs, tmpfs).
+    if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) == 0) {
+      return std::nullopt;
+    }
+    if (errno == EEXIST) return exists();
+    if (errno != EINVAL && errno != ENOSYS) {
+      const int err = errno;
+      ::unlink(from.c_str());
+      return errno_error(to, "cannot rename the temporary file into place", err);
+    }
+#endif
+    // link() fails with EEXIST when the name exists, whatever it is (a dangling symlink too):
+    // create-if-absent, atomic on every POSIX file system with hard links.
+    if (::link(from.c_str(), to.c_str()) != 0) {
+      const int err = errno;
+      if (err == EEXIST) return exists();
+      ::unlink(from.c_str());
+      return errno_error(to, "cannot link the temporary file into place", err);
+    }
+    ::unlink(from.c_str());
+    return std::nullopt;
+  }
   if (::rename(from.c_str(), to.c_str()) != 0) {
     const int err = errno;
     ::unlink(from.c_str());

@@ -140,11 +140,15 @@ void close_handle(std::intptr_t &handle) {
 void remove_file(const std::filesystem::path &path) { ::DeleteFileW(path.c_str()); }
 
 std::optional<FileError> rename_onto(const std::filesystem::path &from,
-                                     const std::filesystem::path &to) {
-  if (::MoveFileExW(from.c_str(), to.c_str(), MOVEFILE_REPLACE_EXISTING | MOVEFILE_WRITE_THROUGH) ==
-      0) {
+                                     const std::filesystem::path &to, bool no_replace) {
+  const DWORD flags =
+      no_replace ? MOVEFILE_WRITE_THROUGH : (MOVEFILE_REPLACE_EXISTING | MOVEFILE_WRITE_THROUGH);
+  if (::MoveFileExW(from.c_str(), to.c_str(), flags) == 0) {
     const DWORD err = ::GetLastError();
     ::DeleteFileW(from.c_str());
+    if (no_replace && (err == ERROR_ALREADY_EXISTS || err == ERROR_FILE_EXISTS)) {
+      return make_error(FileErrorKind::Exists, to, "exists, and is never replaced");
+    }
     return win32_error(to, "cannot rename the temporary file into place", err);
   }
   return std::nullopt;
