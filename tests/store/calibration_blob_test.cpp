@@ -483,7 +483,9 @@ TEST(CalibrationBlob, RefusesAReasonThatIsNotUtf8) {
   const BlobError e = decode_fails(b);
   EXPECT_EQ(e.code, BlobErrorCode::Malformed);
   EXPECT_NE(e.message.find("not UTF-8"), std::string::npos) << e.message;
-  EXPECT_NE(e.message.find("\\xc0"), std::string::npos) << "quoted: " << e.message;
+  // The glove's flash is outside data: the message says how long the text is, not what it says.
+  EXPECT_EQ(e.message.find("\\xc0"), std::string::npos) << e.message;
+  EXPECT_NE(e.message.find("4 bytes"), std::string::npos) << e.message;
 }
 
 TEST(CalibrationBlob, RandomMutationsNeverCrashAndNeverPassInvalidRecords) {

@@ -372,7 +372,7 @@ CalibrationRecord parse_body(std::span<const std::uint8_t> body, bool newer_mino
     q.reason = rd.text(qp + "reason");
     if (!is_utf8(q.reason)) {
       refuse(BlobErrorCode::Malformed,
-             fmt::format("{}reason: {} is not UTF-8 text", qp, quoted_for_message(q.reason)));
+             fmt::format("{}reason: {} bytes that are not UTF-8 text", qp, q.reason.size()));
     }
     r.units[static_cast<std::size_t>(i)] = std::move(u);
   }
