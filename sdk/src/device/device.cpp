@@ -500,21 +500,27 @@ void Link::restart_rebooted() {
   util::log_warning("{}: glove {} rebooted while streaming; starting it again", description_,
                     glove_name(info_));
   // As after a reconnection: the glove's clock and sequence restarted, the filters start afresh.
-  clock_.restart();
-  last_device_time_us_ = -1;
-  for (auto &filter : filters_) filter.reset();
   try {
-    if (requested_mode_ != GK_PROTO_MODE_RAW) {
-      gk_proto_packet mode{};
-      mode.type = GK_PROTO_PKT_CMD_SET_MODE;
-      mode.body.set_mode.mode = static_cast<std::uint8_t>(requested_mode_);
-      send_packet(mode);
-    }
-    send_command(GK_PROTO_PKT_CMD_START);
+    restart_stream();
   } catch (const util::Error &e) {
     // The stream's next read reports the loss, or the data timeout a glove that stays silent.
     util::log_warning("{}", e.what());
   }
+}
+
+void Link::restart_stream() {
+  clock_.restart();
+  last_device_time_us_ = -1;
+  for (auto &filter : filters_) filter.reset();
+  if (requested_mode_ != GK_PROTO_MODE_RAW) {
+    // The glove came back in raw mode (it booted): the mode first, then START. Its ACK is not
+    // waited for (this is the stream thread); a NACK is logged by handle().
+    gk_proto_packet mode{};
+    mode.type = GK_PROTO_PKT_CMD_SET_MODE;
+    mode.body.set_mode.mode = static_cast<std::uint8_t>(requested_mode_);
+    send_packet(mode);
+  }
+  send_command(GK_PROTO_PKT_CMD_START);
 }
 
 float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
@@ -939,20 +945,9 @@ bool Link::reconnect() {
     // once right, where a continued one would hold a stale orientation with a confident
     // covariance for seconds). The calibration stays: it is the same glove. t_ns goes on
     // increasing from the last frame's (docs/transports.md "Clock mapping").
-    clock_.restart();
-    last_device_time_us_ = -1;
-    for (auto &filter : filters_) filter.reset();
     gk_proto_decoder_reset_sequence(&decoder_);
     try {
-      if (requested_mode_ != GK_PROTO_MODE_RAW) {
-        // The glove came back in raw mode (it booted): the mode first, then START. Its ACK is
-        // not waited for (this is the stream thread); a NACK is logged by handle().
-        gk_proto_packet mode{};
-        mode.type = GK_PROTO_PKT_CMD_SET_MODE;
-        mode.body.set_mode.mode = static_cast<std::uint8_t>(requested_mode_);
-        send_packet(mode);
-      }
-      send_command(GK_PROTO_PKT_CMD_START);
+      restart_stream();
     } catch (const util::Error &e) {
       stream_->close();
       set_link_state(GK_LINK_STATE_DISCONNECTED, e.what());

@@ -213,6 +213,9 @@ class Link {
   /// The same glove's unasked hello while streaming (it rebooted, the link stayed up): the
   /// clock mapping and filters restart, and it is asked for its mode and START again.
   void restart_rebooted();
+  // The clock mapping and the filters start afresh, then (SET_MODE and) START: a glove that
+  // restarted (a reboot mid-stream, a reconnection). util::Error if a command cannot be sent.
+  void restart_stream();
   void on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns);
   /// Whether a sample frame's device time @p t_us is at most kMaxDeviceTimeUs; else the frame
   /// is refused whole (counted and logged).

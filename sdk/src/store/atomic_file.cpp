@@ -57,15 +57,6 @@ class Fd {
   int fd_;
 };
 
-bool fsync_retry(int fd, int &err) {
-  while (::fsync(fd) != 0) {
-    if (errno == EINTR) continue;
-    err = errno;
-    return false;
-  }
-  return true;
-}
-
 std::filesystem::path parent_of(const std::filesystem::path &path) {
   std::filesystem::path dir = path.parent_path();
   return dir.empty() ? std::filesystem::path(".") : dir;
@@ -224,9 +215,10 @@ std::optional<StoreError> write_file_atomically(const std::filesystem::path &pat
 
   if (auto e = tmp.install()) return store_error(*e);
   reached(SaveStep::MainReplaced);
-  if (!fsync_retry(dir_fd.get(), err)) {
+  if (auto e = files::sync_directory(dir)) {
     // The new file is in place and whole; only its durability across a power cut is in doubt.
-    return io_error(dir, "cannot sync the directory (the file was replaced)", err);
+    e->message += " (the file was replaced)";
+    return store_error(*e);
   }
   reached(SaveStep::DirectorySynced);
   return std::nullopt;
@@ -251,9 +243,9 @@ std::optional<StoreError> move_to_backup(const std::filesystem::path &path) {
     }
     return io_error(path, fmt::format("cannot rename to {}", bak.string()), errno);
   }
-  int err = 0;
-  if (!fsync_retry(dir_fd.get(), err)) {
-    return io_error(dir, "cannot sync the directory (the file was moved)", err);
+  if (auto e = files::sync_directory(dir)) {
+    e->message += " (the file was moved)";
+    return store_error(*e);
   }
   return std::nullopt;
 }
