@@ -146,6 +146,26 @@ TEST(FilesWrite, NeverReplaceLeavesEveryExistingNameAlone) {
   EXPECT_EQ(mode_of(dir / "fresh"), 0600u);
 }
 
+// copy_file(): the store's backup where hard links fail. Same bytes, the mode asked for, no
+// temporary left; a FIFO as the source is refused without blocking, the target not created.
+TEST(FilesWrite, CopyFileCopiesThroughTheOneWriter) {
+  ScratchDir dir("copy");
+  std::string big(100000, '\0');
+  for (std::size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>(i * 7);
+  ASSERT_FALSE(write_file(dir / "from", big, FileMode::Shared));
+  ASSERT_FALSE(copy_file(dir / "from", dir / "to", FileMode::Private));
+  EXPECT_EQ(read_all(dir / "to"), big);
+  EXPECT_EQ(mode_of(dir / "to"), 0600u);
+  EXPECT_EQ(entries(dir.path()), 2) << "no temporary file left behind";
+  const fs::path fifo = make_fifo(dir / "fifo");
+  EXPECT_TRUE(finishes_within(fifo, [&] {
+    const auto e = copy_file(fifo, dir / "to2", FileMode::Private);
+    ASSERT_TRUE(e.has_value());
+    EXPECT_EQ(e->kind, FileErrorKind::NotRegular) << e->message;
+  }));
+  EXPECT_FALSE(fs::exists(dir / "to2"));
+}
+
 TEST(FilesWrite, StreamedWriterCommitsOrLeavesNothing) {
   ScratchDir dir("streamed");
   const fs::path out = dir / "take.gkrec";

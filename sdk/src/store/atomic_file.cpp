@@ -96,26 +96,6 @@ StoreError store_error(const files::FileError &e) {
                     e.message};
 }
 
-// Copies @p from into a new file @p to (mode 0600, through the one writer of util/files.hpp)
-// and fsyncs it: the backup where hard links are not supported (FAT, some network file systems).
-std::optional<StoreError> copy_file_synced(const std::filesystem::path &from,
-                                           const std::filesystem::path &to) {
-  files::InputFile in;
-  if (auto e = in.open(from)) return store_error(*e);
-  files::OutputFile out;
-  if (auto e = out.open(to, files::FileMode::Private)) return store_error(*e);
-  char buffer[16384];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, in.stream())) > 0) {
-    if (auto e = out.write(buffer, n)) return store_error(*e);
-  }
-  if (std::ferror(in.stream()) != 0) {
-    return io_error(from, "cannot read for the backup copy", errno);
-  }
-  if (auto e = out.install()) return store_error(*e);
-  return std::nullopt;
-}
-
 }  // namespace
 
 void set_save_fault_hook(SaveFaultHook hook) {
@@ -196,7 +176,10 @@ std::optional<StoreError> write_file_atomically(const std::filesystem::path &pat
           link_err != ENOSYS) {
         return io_error(bak_tmp, "cannot link the backup", link_err);
       }
-      if (auto e = copy_file_synced(path, bak_tmp)) return e;
+      // No hard links here (FAT, some network file systems): an fsynced copy instead.
+      if (auto e = files::copy_file(path, bak_tmp, files::FileMode::Private)) {
+        return store_error(*e);
+      }
     }
     reached(SaveStep::BackupPrepared);
     if (::rename(bak_tmp.c_str(), bak.c_str()) != 0) {

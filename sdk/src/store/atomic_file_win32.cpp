@@ -114,27 +114,6 @@ void remove_stale_temporaries(const std::filesystem::path &dir, const std::wstri
   for (const std::filesystem::path &s : stale) ::DeleteFileW(s.c_str());
 }
 
-// Copies @p from into a new file @p to (through the one writer of util/files.hpp) and flushes
-// it: the backup where hard links are not supported (FAT, some network shares).
-std::optional<StoreError> copy_file_synced(const std::filesystem::path &from,
-                                           const std::filesystem::path &to) {
-  files::InputFile in;
-  if (auto e = in.open(from)) return store_error(*e);
-  files::OutputFile out;
-  if (auto e = out.open(to, files::FileMode::Private)) return store_error(*e);
-  char buffer[16384];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, in.stream())) > 0) {
-    if (auto e = out.write(buffer, n)) return store_error(*e);
-  }
-  if (std::ferror(in.stream()) != 0) {
-    return StoreError{StoreErrorCode::Io,
-                      fmt::format("{}: cannot read for the backup copy", from.string())};
-  }
-  if (auto e = out.install()) return store_error(*e);
-  return std::nullopt;
-}
-
 bool move_replacing(const std::filesystem::path &from, const std::filesystem::path &to) {
   return ::MoveFileExW(from.c_str(), to.c_str(),
                        MOVEFILE_REPLACE_EXISTING | MOVEFILE_WRITE_THROUGH) != 0;
@@ -221,7 +200,10 @@ std::optional<StoreError> write_file_atomically(const std::filesystem::path &pat
           link_err != ERROR_NOT_SAME_DEVICE && link_err != ERROR_TOO_MANY_LINKS) {
         return io_error(bak_tmp, "cannot link the backup", link_err);
       }
-      if (auto e = copy_file_synced(path, bak_tmp)) return e;
+      // No hard links here (FAT, some network file systems): an fsynced copy instead.
+      if (auto e = files::copy_file(path, bak_tmp, files::FileMode::Private)) {
+        return store_error(*e);
+      }
     }
     reached(SaveStep::BackupPrepared);
     if (!move_replacing(bak_tmp, bak)) {

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <cstdio>
 #include <random>
 #include <utility>
 
@@ -143,6 +144,23 @@ std::filesystem::path OutputFile::release() {
   buffer_.clear();
   finished_ = false;
   return std::exchange(temp_, std::filesystem::path());
+}
+
+std::optional<FileError> copy_file(const std::filesystem::path &from,
+                                   const std::filesystem::path &to, FileMode mode) {
+  InputFile in;
+  if (auto e = in.open(from)) return e;
+  OutputFile out;
+  if (auto e = out.open(to, mode)) return e;
+  char buffer[16384];
+  std::size_t n = 0;
+  while ((n = std::fread(buffer, 1, sizeof buffer, in.stream())) > 0) {
+    if (auto e = out.write(buffer, n)) return e;
+  }
+  if (std::ferror(in.stream()) != 0) {
+    return detail::make_error(FileErrorKind::Io, from, "cannot read the file to copy it");
+  }
+  return out.install();
 }
 
 std::optional<FileError> write_file(const std::filesystem::path &path, std::string_view contents,

@@ -147,6 +147,12 @@ class OutputFile {
   bool finished_ = false;
 };
 
+/// Copies the regular file @p from into @p to through this module's reader and writer (a new
+/// temporary file, fsynced, renamed onto @p to; the directory is not synced): the calibration
+/// store's backup where hard links are not supported (FAT, some network file systems).
+std::optional<FileError> copy_file(const std::filesystem::path &from,
+                                   const std::filesystem::path &to, FileMode mode);
+
 /// fsync() of a directory, so that a rename in it survives a power cut (nothing to do on
 /// Windows, whose renames are written through).
 std::optional<FileError> sync_directory(const std::filesystem::path &directory);
