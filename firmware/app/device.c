@@ -304,6 +304,14 @@ static void handle_command(gk_fw_device *dev, const gk_proto_packet *p, uint64_t
     case GK_PROTO_PKT_CMD_WRITE_CALIB:
       cmd_write_calib(dev, &p->body.write_calib);
       return;
+    case GK_PROTO_PKT_CMD_CALIB_CUE:
+      if (p->body.calib_cue.cue > GK_PROTO_CUE_LAST) {
+        nack(dev, p->body.calib_cue.token, type, GK_PROTO_NACK_BAD_ARGUMENT);
+        return;
+      }
+      dev->calib_cue = p->body.calib_cue.cue;
+      ack(dev, p->body.calib_cue.token, type);
+      return;
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
       if (p->body.reboot.magic != GK_PROTO_BOOTLOADER_MAGIC) {
         nack(dev, p->body.reboot.token, type, GK_PROTO_NACK_BAD_ARGUMENT);

@@ -60,6 +60,9 @@ typedef struct gk_fw_device {
   uint8_t overrun_pending;  /**< Set the DEVICE_OVERRUN flag on the next sample frame. */
   uint8_t reboot_requested; /**< The port reboots into the bootloader once the link drained. */
   uint8_t mode;             /**< A gk_proto_mode: RAW_SAMPLES or COMPACT_SAMPLES frames. */
+  /** The calibration step the host says the user is at (CMD_CALIB_CUE, a gk_proto_calib_cue);
+   *  a board with an LED or a vibration motor shows it, the application only keeps it. */
+  uint8_t calib_cue;
   uint8_t have_last_sweep;  /**< last_sweep_us holds the previous sweep of this stream. */
   uint16_t rate_hz;         /**< Sample frame rate (DEVICE_INFO sample_rate_hz). */
   uint32_t seq;             /**< Next sample frame's sequence number. */

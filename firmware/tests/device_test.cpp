@@ -253,6 +253,21 @@ TEST_F(Device, RebootNeedsTheMagic) {
   EXPECT_TRUE(rig.dev.reboot_requested);
 }
 
+TEST_F(Device, CalibrationCueIsKeptAndAcked) {
+  gk_proto_packet c{};
+  c.type = GK_PROTO_PKT_CMD_CALIB_CUE;
+  c.body.calib_cue = {71, GK_PROTO_CUE_N_POSE};
+  expect_ack(rig.command(c), 71, GK_PROTO_PKT_CMD_CALIB_CUE);
+  EXPECT_EQ(rig.dev.calib_cue, GK_PROTO_CUE_N_POSE);
+  c.body.calib_cue = {72, GK_PROTO_CUE_LAST + 1};
+  EXPECT_EQ(expect_nack(rig.command(c)).reason, GK_PROTO_NACK_BAD_ARGUMENT);
+  EXPECT_EQ(rig.dev.calib_cue, GK_PROTO_CUE_N_POSE);  // a refused cue changes nothing
+  // Too short for its cue byte: refused as malformed, like every short command.
+  EXPECT_EQ(expect_nack(rig.send_bytes(frame_raw({GK_PROTO_VERSION_MAJOR, 0x89, 0x49, 0x00})))
+                .reason,
+            GK_PROTO_NACK_MALFORMED);
+}
+
 gk_proto_packet write_chunk(std::uint16_t token, std::uint32_t offset, std::uint32_t total,
                             std::uint16_t len, std::uint8_t flags, std::uint8_t seed) {
   gk_proto_packet c{};

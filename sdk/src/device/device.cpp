@@ -486,6 +486,14 @@ void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
       }
       break;
     case GK_PROTO_PKT_NACK:
+      if (packet.body.nack.command == GK_PROTO_PKT_CMD_CALIB_CUE) {
+        // A firmware before protocol 1.3 (UNKNOWN_COMMAND): the steps are shown on screen only.
+        if (!cue_refused_.exchange(true)) {
+          util::log_info("{}: the glove does not take calibration cues (reason {}); not sent again",
+                         description_, packet.body.nack.reason);
+        }
+        break;
+      }
       util::log_warning("{}: device refused {} (reason {})", description_,
                         gk_proto_packet_type_string(packet.body.nack.command),
                         packet.body.nack.reason);
@@ -509,6 +517,7 @@ void Link::restart_rebooted() {
 }
 
 void Link::restart_stream() {
+  sent_cue_ = GK_PROTO_CUE_NONE;  // the glove restarted without a cue: the next frame resends it
   clock_.restart();
   last_device_time_us_ = -1;
   for (auto &filter : filters_) filter.reset();
@@ -718,6 +727,33 @@ void Link::publish_frame() {
   const gk_hand_pose *pose = device_.poses_.on_frame(f);
   device_.deliver(f);
   if (pose != nullptr) device_.deliver(*pose);
+  update_calibration_cue();
+}
+
+void Link::update_calibration_cue() {
+  if (!answers_commands_ || cue_refused_.load(std::memory_order_relaxed)) return;
+  auto wanted = static_cast<gk_proto_calib_cue>(sensor_cue_.load(std::memory_order_acquire));
+  if (device_.poses_.calibration_running()) {
+    gk_calibration_status st{};
+    st.struct_size = sizeof st;
+    device_.poses_.calibration_status(side_, st);
+    if (st.kind == GK_CALIBRATION_POSE) {
+      // The side's stage (skeleton::PoseCalibrationStage): N-pose first, then the forward pose.
+      wanted = st.done != 0  ? GK_PROTO_CUE_NONE
+               : st.step == 0 ? GK_PROTO_CUE_N_POSE
+                              : GK_PROTO_CUE_FORWARD_POSE;
+    }
+  }
+  if (static_cast<std::uint8_t>(wanted) == sent_cue_) return;
+  sent_cue_ = static_cast<std::uint8_t>(wanted);  // once, sent or not: no retry every frame
+  gk_proto_packet cue{};
+  cue.type = GK_PROTO_PKT_CMD_CALIB_CUE;
+  cue.body.calib_cue.cue = static_cast<std::uint8_t>(wanted);
+  try {
+    send_packet(cue);  // the ACK is not waited for: this thread is the one that reads it
+  } catch (const util::Error &e) {
+    util::log_warning("{}", e.what());
+  }
 }
 
 void Link::fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out,
@@ -1339,7 +1375,11 @@ void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
                 link->describe(), side_name(link->side()),
                 kind == GK_CALIBRATION_SENSORS ? "sensor" : "gyro-bias");
   }
-  for (auto &link : links_) link->calibrator().start(kind, link->info().sample_rate_hz);
+  for (auto &link : links_) {
+    link->calibrator().start(kind, link->info().sample_rate_hz);
+    link->set_sensor_cue(kind == GK_CALIBRATION_SENSORS ? GK_PROTO_CUE_SENSOR_SWEEP
+                                                        : GK_PROTO_CUE_KEEP_STILL);
+  }
   sensor_run_ = kind;
   util::log_info("{} calibration started", kind == GK_CALIBRATION_SENSORS ? "sensor" : "gyro bias");
 }
@@ -1415,6 +1455,7 @@ bool Device::calibration_finish(gk_calibration_report &report) {
       links_[i]->apply_calibration(outcomes[i].next, outcomes[i].accepted,
                                    sensor_run_ == GK_CALIBRATION_SENSORS);
       links_[i]->calibrator().cancel();
+      links_[i]->set_sensor_cue(GK_PROTO_CUE_NONE);
       const auto s = static_cast<std::size_t>(links_[i]->side());
       StoredSide &st = stored_[s];
       st.source = GK_CALIBRATION_SOURCE_SESSION;
@@ -1460,7 +1501,10 @@ void Device::calibration_cancel() {
   std::lock_guard lock(calibration_mutex_);
   if (sensor_run_ == GK_CALIBRATION_NONE)
     util::raise(GK_ERROR_BAD_STATE, "no calibration is running");
-  for (auto &link : links_) link->calibrator().cancel();
+  for (auto &link : links_) {
+    link->calibrator().cancel();
+    link->set_sensor_cue(GK_PROTO_CUE_NONE);
+  }
   sensor_run_ = GK_CALIBRATION_NONE;
 }
 

@@ -160,6 +160,12 @@ class Link {
   void note_calibration_blob_written(bool stored);
 
   bool is_feed() const { return feed_ != nullptr; }
+  /// The sensor or gyro-bias run's cue for the glove (a gk_proto_calib_cue: SENSOR_SWEEP,
+  /// KEEP_STILL, NONE), set by the Device at the run's start, finish and cancel; any thread. The
+  /// stream thread sends it (update_calibration_cue).
+  void set_sensor_cue(gk_proto_calib_cue cue) {
+    sensor_cue_.store(static_cast<std::uint8_t>(cue), std::memory_order_release);
+  }
   /// Asks the glove for @p mode (CMD_SET_MODE) and waits for its ACK; after handshake(), before
   /// start(). A reopened link asks again after its hello. Throws util::Error:
   /// GK_ERROR_VERSION_MISMATCH when the glove refuses the mode as unsupported (a firmware without
@@ -233,6 +239,12 @@ class Link {
                     std::int64_t t_ns, std::int64_t received_ns);
   /// Publishes work_: latest frame and waiters, then poses and callbacks.
   void publish_frame();
+  /// Stream thread, after each frame: tells the glove (CMD_CALIB_CUE, docs/protocol.md) which
+  /// calibration step the user is at when it changed: the sensor run's cue, or the pose run's
+  /// stage of this side (N-pose, forward pose, none once the side is done). Never waits for the
+  /// reply (the stream thread reads it); a glove that NACKs the command (a firmware before
+  /// protocol 1.3) is not asked again.
+  void update_calibration_cue();
   void start_feed();
   void stop_feed();
   void update_stats_locked(std::int64_t now_ns);
@@ -306,6 +318,9 @@ class Link {
   std::mutex command_mutex_;  // one Link::command waiting at a time
   ReplyMailbox replies_;      // filled by handle() with the reply Link::command waits for
   std::atomic<std::int8_t> blob_stored_{-1};  // -1: as DEVICE_INFO says; 0/1: written here
+  std::atomic<std::uint8_t> sensor_cue_{GK_PROTO_CUE_NONE};  // set_sensor_cue()
+  std::uint8_t sent_cue_ = GK_PROTO_CUE_NONE;                // stream thread: the glove's cue now
+  std::atomic<bool> cue_refused_{false};  // the glove NACKed CMD_CALIB_CUE: not asked again
 
   // Latest frame, published under mutex_; waiters sleep on published_.
   mutable std::mutex mutex_;

@@ -71,6 +71,8 @@ const char *gk_proto_packet_type_string(uint32_t type) {
       return "CMD_WRITE_CALIB";
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
       return "CMD_REBOOT_BOOTLOADER";
+    case GK_PROTO_PKT_CMD_CALIB_CUE:
+      return "CMD_CALIB_CUE";
     default:
       break;
   }
@@ -276,6 +278,8 @@ static size_t payload_size(const gk_proto_packet *packet, gk_proto_result *err) 
       return 13u + packet->body.write_calib.length;
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
       return 6;
+    case GK_PROTO_PKT_CMD_CALIB_CUE:
+      return 3;
     default:
       *err = GK_PROTO_ERR_UNKNOWN_TYPE;
       return 0;
@@ -426,6 +430,10 @@ static void write_payload(uint8_t *p, const gk_proto_packet *packet) {
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
       p = put16(p, k->body.reboot.token);
       put32(p, k->body.reboot.magic);
+      break;
+    case GK_PROTO_PKT_CMD_CALIB_CUE:
+      p = put16(p, k->body.calib_cue.token);
+      put8(p, k->body.calib_cue.cue);
       break;
     default:
       break; /* payload_size() refused every other type */
@@ -592,6 +600,8 @@ static size_t fixed_payload_size(uint32_t type) {
       return 13;
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
       return 6;
+    case GK_PROTO_PKT_CMD_CALIB_CUE:
+      return 3;
     default:
       return 0;
   }
@@ -702,6 +712,10 @@ gk_proto_result gk_proto_parse(gk_proto_packet *out, const uint8_t *bytes, size_
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
       out->body.reboot.token = (uint16_t)get16(p);
       out->body.reboot.magic = get32(p + 2);
+      break;
+    case GK_PROTO_PKT_CMD_CALIB_CUE:
+      out->body.calib_cue.token = (uint16_t)get16(p);
+      out->body.calib_cue.cue = p[2];
       break;
     default:
       break;

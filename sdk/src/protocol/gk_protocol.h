@@ -40,8 +40,8 @@ extern "C" {
 /** Protocol minor version, reported in DEVICE_INFO: appended fields and packet types. 1: the
  *  UNCALIBRATED unit status bit. 2: DEVICE_INFO's unit-state extension (the AK8963's factory
  *  ASA per unit, why the stored calibration blob was refused, each unit's calibration state).
- *  @since 0.1.0 */
-#define GK_PROTO_VERSION_MINOR 2
+ *  3: CMD_CALIB_CUE (which calibration step the user is at). @since 0.1.0 */
+#define GK_PROTO_VERSION_MINOR 3
 
 /** IMU units per side (one per segment of ::gk_proto_segment). @since 0.1.0 */
 #define GK_PROTO_MAX_UNITS 18
@@ -96,6 +96,9 @@ extern "C" {
 #define GK_PROTO_COMPACT_PACKET_BYTES(n) \
   (GK_PROTO_PACKET_HEADER_BYTES + GK_PROTO_SAMPLE_HEADER_BYTES + (n)*GK_PROTO_COMPACT_UNIT_BYTES)
 
+/** Largest ::gk_proto_calib_cue value a CMD_CALIB_CUE may carry. */
+#define GK_PROTO_CUE_LAST GK_PROTO_CUE_FORWARD_POSE
+
 /** Quaternion components on the wire are Q14: value = int16 / 16384 (range [-2, 2)). */
 #define GK_PROTO_Q14_ONE 16384
 
@@ -144,6 +147,7 @@ typedef enum gk_proto_packet_type {
   GK_PROTO_PKT_CMD_READ_CALIB = 0x86,        /**< Read a chunk of the calibration blob. */
   GK_PROTO_PKT_CMD_WRITE_CALIB = 0x87,       /**< Write a chunk of the calibration blob. */
   GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER = 0x88, /**< Reboot into the DFU bootloader. Frozen. */
+  GK_PROTO_PKT_CMD_CALIB_CUE = 0x89,         /**< The calibration step the user is at (1.3). */
   GK_PROTO_PACKET_TYPE_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
 } gk_proto_packet_type;
 
@@ -198,6 +202,18 @@ typedef enum gk_proto_nack_reason {
   GK_PROTO_NACK_BUSY = 9,            /**< A previous command is still running; retry later. */
   GK_PROTO_NACK_REASON_MAX_ENUM = 0x7FFFFFFF
 } gk_proto_nack_reason;
+
+/** @brief What CMD_CALIB_CUE tells the glove the user is asked to do now (protocol 1.3). A real
+ *  glove shows it (LED, haptics); the simulated wearer does it. Never renumbered. */
+typedef enum gk_proto_calib_cue {
+  GK_PROTO_CUE_NONE = 0,         /**< No calibration step: the user moves freely. */
+  GK_PROTO_CUE_SENSOR_SWEEP = 1, /**< Sensor calibration: turn the arm through many
+                                      orientations, holding each still for about a second. */
+  GK_PROTO_CUE_KEEP_STILL = 2,   /**< Gyro bias: keep the arm and hand perfectly still. */
+  GK_PROTO_CUE_N_POSE = 3,       /**< Pose calibration: hold the N-pose (arms hanging, palms in). */
+  GK_PROTO_CUE_FORWARD_POSE = 4, /**< Pose calibration: arms straight forward, palms down. */
+  GK_PROTO_CUE_MAX_ENUM = 0x7FFFFFFF
+} gk_proto_calib_cue;
 
 /* Per-unit status bits (raw and compact units). Bits not listed are sent as 0, ignored on read. */
 /** An accelerometer axis read full scale (+32767 or -32768) in this sample. */
@@ -424,6 +440,12 @@ typedef struct gk_proto_cmd_reboot {
   uint32_t magic; /**< Must be GK_PROTO_BOOTLOADER_MAGIC, else NACK BAD_ARGUMENT. */
 } gk_proto_cmd_reboot;
 
+/** @brief CMD_CALIB_CUE (protocol 1.3). */
+typedef struct gk_proto_cmd_calib_cue {
+  uint16_t token;
+  uint8_t cue; /**< A ::gk_proto_calib_cue; an unknown value is BAD_ARGUMENT. */
+} gk_proto_cmd_calib_cue;
+
 /** @brief What the decoder delivers for a valid frame (CRC good) it cannot interpret:
  *  an unknown type or a foreign major version. */
 typedef struct gk_proto_unknown {
@@ -453,6 +475,7 @@ typedef struct gk_proto_packet {
     gk_proto_cmd_read_calib read_calib;       /**< GK_PROTO_PKT_CMD_READ_CALIB */
     gk_proto_cmd_write_calib write_calib;     /**< GK_PROTO_PKT_CMD_WRITE_CALIB */
     gk_proto_cmd_reboot reboot;               /**< GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER */
+    gk_proto_cmd_calib_cue calib_cue;         /**< GK_PROTO_PKT_CMD_CALIB_CUE */
     gk_proto_unknown unknown;                 /**< GK_PROTO_PKT_UNKNOWN (decoder only) */
   } body;
 } gk_proto_packet;

@@ -116,7 +116,7 @@ GloveSim::GloveSim(const SimConfig &config, Side side)
     : config_(checked(config)),
       side_(side),
       model_(skeleton::Model::build(side, config.body, config.limits)),
-      motion_(Motion::build({config.motion, config.seed, config.motion_duration_s}, config.limits)),
+      wearer_({config.motion, config.seed, config.motion_duration_s}, config.limits),
       drift_ppm_(side == Side::Right ? config.clock_drift_ppm_right : config.clock_drift_ppm_left),
       rate_hz_(config.rate_hz) {
   const std::uint64_t side_id = side == Side::Right ? 1 : 0;
@@ -179,7 +179,7 @@ double GloveSim::true_time_at(std::uint64_t device_us) const {
 }
 
 void GloveSim::kinematics_at(double t_s, Kinematics &k) const {
-  motion_.evaluate(t_s, side_, k.q);
+  wearer_.evaluate(t_s, side_, k.q);
   skeleton::forward_kinematics(model_, k.q, k.pose);
   const SwayParams &sway = config_.environment.sway;
   if (sway.amplitude_rad > 0.0 || sway.amplitude_m > 0.0) {

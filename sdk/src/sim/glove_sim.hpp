@@ -126,7 +126,12 @@ class GloveSim {
 
   skeleton::Side side() const { return side_; }
   const skeleton::Model &model() const { return model_; }
-  const Motion &motion() const { return motion_; }
+  const Motion &motion() const { return wearer_.motion(); }
+  /// The wearer: the motion and the calibration tasks the glove was cued with.
+  const Wearer &wearer() const { return wearer_; }
+  /// The glove was cued (CMD_CALIB_CUE) at true time @p t_s: the wearer does @p task from then
+  /// on (Wearer::cue; frames already made are not changed).
+  void cue(WearerTask task, double t_s) { wearer_.cue(task, t_s); }
   const SimConfig &config() const { return config_; }
   /// Ground truth of the mounting and the sensor errors of unit @p s (tests and reports only).
   const Mounting &mounting(skeleton::Segment s) const { return mountings_[idx(s)]; }
@@ -166,7 +171,7 @@ class GloveSim {
   SimConfig config_;
   skeleton::Side side_;
   skeleton::Model model_;
-  Motion motion_;
+  Wearer wearer_;
   std::array<Mounting, skeleton::kSegmentCount> mountings_{};
   std::array<ImuUnit, skeleton::kSegmentCount> units_{};
   Eigen::Quaterniond q_world_from_body_ = Eigen::Quaterniond::Identity();

@@ -527,4 +527,79 @@ void Motion::evaluate(double t_s, Side side, JointAngles &q) const {
   }
 }
 
+namespace {
+constexpr std::array<std::string_view, 5> kWearerTaskNames = {
+    "follow_motion", "sensor_sweep", "keep_still", "n_pose", "forward_pose"};
+}  // namespace
+
+std::string_view wearer_task_name(WearerTask task) {
+  return kWearerTaskNames[std::min<std::size_t>(static_cast<std::size_t>(task),
+                                                kWearerTaskNames.size() - 1)];
+}
+
+Wearer::Wearer(const MotionParams &params, const skeleton::JointLimits &limits)
+    : motion_(Motion::build(params, limits)),
+      // One pass of the holds (the script ends in the rest pose, then holds it): built for a
+      // duration shorter than one pass.
+      sweep_(Motion::build({MotionKind::SensorCalibration, params.seed, 1.0}, limits)),
+      limits_(limits) {}
+
+void Wearer::cue(WearerTask task, double t_s) {
+  if (task == this->task()) return;
+  if (!std::isfinite(t_s)) throw std::invalid_argument("wearer cue time must be finite");
+  if (!cues_.empty()) t_s = std::max(t_s, cues_.back().t_begin_s);
+  cues_.push_back({task, t_s});
+}
+
+void Wearer::evaluate_task(const Cue &cue, double t_s, Side side, JointAngles &q) const {
+  switch (cue.task) {
+    case WearerTask::FollowMotion:
+      motion_.evaluate(t_s, side, q);
+      return;
+    case WearerTask::SensorSweep:
+      sweep_.evaluate(t_s - cue.t_begin_s, side, q);
+      return;
+    case WearerTask::KeepStill:
+      q = rest_pose();
+      break;
+    case WearerTask::NPose:
+      q = JointAngles::n_pose();
+      break;
+    case WearerTask::ForwardPose:
+      q = JointAngles::forward_pose();
+      break;
+  }
+  // The held poses through the scripts' limiter, so that they are where a script holding them
+  // would be.
+  for (std::size_t i = 0; i < skeleton::kDofCount; ++i) {
+    q.rad[i] = soft_limit(q.rad[i], limits_.dof[i], kSoftLimitMarginRad);
+  }
+}
+
+void Wearer::evaluate(double t_s, Side side, JointAngles &q) const {
+  // The latest cue whose blend is complete at t_s hides every cue before it; the later ones
+  // that have begun blend in, in order: q <- q + w_i (task_i - q), w_i = smooth5 of the time
+  // since cue i over the blend length.
+  std::size_t first = 0;  // index into cues_ + 1; 0: the Motion before any cue
+  for (std::size_t i = cues_.size(); i > 0; --i) {
+    if (t_s >= cues_[i - 1].t_begin_s + kWearerBlend_s) {
+      first = i;
+      break;
+    }
+  }
+  if (first == 0) {
+    motion_.evaluate(t_s, side, q);
+  } else {
+    evaluate_task(cues_[first - 1], t_s, side, q);
+  }
+  JointAngles next;
+  for (std::size_t i = first; i < cues_.size() && t_s > cues_[i].t_begin_s; ++i) {
+    evaluate_task(cues_[i], t_s, side, next);
+    const double w = smooth5((t_s - cues_[i].t_begin_s) / kWearerBlend_s);
+    for (std::size_t d = 0; d < skeleton::kDofCount; ++d) {
+      q.rad[d] += w * (next.rad[d] - q.rad[d]);
+    }
+  }
+}
+
 }  // namespace gk::sim

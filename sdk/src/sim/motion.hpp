@@ -94,6 +94,59 @@ class Motion {
   std::vector<MotionPhase> phases_;
 };
 
+/// What the simulated wearer does: follow its Motion, or what a calibration step asks of the
+/// user. The glove learns the step from the host's CMD_CALIB_CUE (docs/protocol.md), the values of
+/// gk_proto_calib_cue.
+enum class WearerTask : std::uint8_t {
+  FollowMotion = 0,  ///< the configured Motion, at its own time (it ran on meanwhile)
+  SensorSweep = 1,   ///< the SensorCalibration holds (56.5 s), from the cue on; then rest, still
+  KeepStill = 2,     ///< the arms hanging relaxed (the rest pose), perfectly still
+  NPose = 3,         ///< the N-pose, held
+  ForwardPose = 4,   ///< the forward pose, held
+};
+
+/// "follow_motion", "sensor_sweep", "keep_still", "n_pose", "forward_pose".
+std::string_view wearer_task_name(WearerTask task);
+
+/// Length of the minimum-jerk blend from one task to the next, s: about the time a person takes
+/// to move into a pose asked for (the scripts' moves take 1.5-2 s).
+inline constexpr double kWearerBlend_s = 1.5;
+
+/// The simulated wearer: a Motion, and the calibration tasks the glove is cued with on top of it.
+/// Each cue starts a blend, at the time it arrived, from what the wearer did to the new task,
+/// weighted by the minimum-jerk profile (zero first and second derivatives at both ends); every
+/// task is C2 in time, so the wearer's trajectory stays C2 through any sequence of cues, however
+/// close together, and inside the joint limits (a convex blend of poses inside them). After
+/// FollowMotion the wearer is back on the Motion at its present time. Not thread-safe.
+class Wearer {
+ public:
+  /// Throws std::invalid_argument as Motion::build does.
+  Wearer(const MotionParams &params, const skeleton::JointLimits &limits);
+
+  const Motion &motion() const { return motion_; }
+  /// The task of the last cue (FollowMotion before any).
+  WearerTask task() const { return cues_.empty() ? WearerTask::FollowMotion : cues_.back().task; }
+  /// From true time @p t_s on, do @p task (a cue earlier than the last one is taken at the last
+  /// one's time: the past is not rewritten). A cue of the task already being done is ignored.
+  /// Allocates (once per cue, never per frame).
+  void cue(WearerTask task, double t_s);
+  /// Joint angles of @p side at @p t_s. No allocation.
+  void evaluate(double t_s, skeleton::Side side, skeleton::JointAngles &q) const;
+
+ private:
+  struct Cue {
+    WearerTask task;
+    double t_begin_s;
+  };
+  void evaluate_task(const Cue &cue, double t_s, skeleton::Side side,
+                     skeleton::JointAngles &q) const;
+
+  Motion motion_;
+  Motion sweep_;  // the SensorCalibration holds, on the time since their cue
+  skeleton::JointLimits limits_;
+  std::vector<Cue> cues_;
+};
+
 /// The C2 soft limiter used by Motion: identity on [lower + margin, upper - margin], tanh beyond,
 /// approaching the limits asymptotically (never beyond them). Exposed for tests.
 double soft_limit(double x_rad, const skeleton::JointLimit &limit, double margin_rad);

@@ -17,6 +17,14 @@ using transport::IoStatus;
 
 namespace {
 
+// The wearer's tasks are the cues of CMD_CALIB_CUE, value for value.
+static_assert(static_cast<int>(WearerTask::FollowMotion) == GK_PROTO_CUE_NONE &&
+              static_cast<int>(WearerTask::SensorSweep) == GK_PROTO_CUE_SENSOR_SWEEP &&
+              static_cast<int>(WearerTask::KeepStill) == GK_PROTO_CUE_KEEP_STILL &&
+              static_cast<int>(WearerTask::NPose) == GK_PROTO_CUE_N_POSE &&
+              static_cast<int>(WearerTask::ForwardPose) == GK_PROTO_CUE_FORWARD_POSE &&
+              GK_PROTO_CUE_LAST == GK_PROTO_CUE_FORWARD_POSE);
+
 // Room for replies and frames not yet read: far more than one frame plus the replies to a burst
 // of commands; reserved once so that the per-frame path never allocates.
 constexpr std::size_t kPendingCapacity = 64 * 1024;
@@ -206,6 +214,16 @@ std::size_t SimGlove::handle(const gk_proto_packet &packet, std::uint64_t device
       calib_ = staging_;
       calib_length_ = staging_total_;
       return ack(c.token, type, out);
+    }
+    case GK_PROTO_PKT_CMD_CALIB_CUE: {
+      ++commands_;
+      const std::uint8_t cue = packet.body.calib_cue.cue;
+      if (cue > GK_PROTO_CUE_LAST) {
+        return nack(packet.body.calib_cue.token, type, GK_PROTO_NACK_BAD_ARGUMENT, out);
+      }
+      // The simulated wearer does what the step asks from now on (a real glove shows it).
+      sim_.cue(static_cast<WearerTask>(cue), sim_.true_time_at(device_now_us));
+      return ack(packet.body.calib_cue.token, type, out);
     }
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
       ++commands_;
