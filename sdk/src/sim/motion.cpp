@@ -538,14 +538,42 @@ std::string_view wearer_task_name(WearerTask task) {
 }
 
 Wearer::Wearer(const MotionParams &params, const skeleton::JointLimits &limits)
-    : motion_(Motion::build(params, limits)),
-      // One pass of the holds (the script ends in the rest pose, then holds it): built for a
-      // duration shorter than one pass.
-      sweep_(Motion::build({MotionKind::SensorCalibration, params.seed, 1.0}, limits)),
-      limits_(limits) {}
+    : motion_(Motion::build(params, limits)), limits_(limits) {
+  // The calibration tasks' scripts, long enough for any run (a step times out long before).
+  sweep_.params_ = {MotionKind::SensorCalibration, params.seed, 1.0};
+  sweep_.limits_ = limits;
+  {
+    ScriptBuilder b(sweep_, params.seed);
+    b.start_at(rest_pose());
+    // Each pass starts and ends in the rest pose: the repeats join C2.
+    for (int pass = 0; pass < 5; ++pass) block_sensor_calibration_holds(b);
+  }
+  poses_.params_ = {MotionKind::Calibration, params.seed, 1.0};
+  poses_.limits_ = limits;
+  {
+    ScriptBuilder b(poses_, params.seed);
+    b.start_at(JointAngles::n_pose());
+    for (int pass = 0; pass < 20; ++pass) {
+      block_calibration(b);  // N-pose 2.5 s, forward pose 2.5 s, then to rest
+      b.hold(3.0, {});
+    }
+  }
+  // The first N-pose hold ends where the move into the forward pose begins.
+  for (const MotionPhase &ph : poses_.phases()) {
+    if (ph.label == "n_pose") {
+      forward_offset_s_ = ph.t_end_s;
+      break;
+    }
+  }
+}
 
 void Wearer::cue(WearerTask task, double t_s) {
-  if (task == this->task()) return;
+  const WearerTask now = this->task();
+  if (task == now) return;
+  const auto pose_task = [](WearerTask k) {
+    return k == WearerTask::NPose || k == WearerTask::ForwardPose;
+  };
+  if (pose_task(task) && pose_task(now)) return;
   if (!std::isfinite(t_s)) throw std::invalid_argument("wearer cue time must be finite");
   if (!cues_.empty()) t_s = std::max(t_s, cues_.back().t_begin_s);
   cues_.push_back({task, t_s});
@@ -559,18 +587,18 @@ void Wearer::evaluate_task(const Cue &cue, double t_s, Side side, JointAngles &q
     case WearerTask::SensorSweep:
       sweep_.evaluate(t_s - cue.t_begin_s, side, q);
       return;
+    case WearerTask::NPose:
+      poses_.evaluate(t_s - cue.t_begin_s, side, q);
+      return;
+    case WearerTask::ForwardPose:
+      poses_.evaluate(t_s - cue.t_begin_s + forward_offset_s_, side, q);
+      return;
     case WearerTask::KeepStill:
       q = rest_pose();
       break;
-    case WearerTask::NPose:
-      q = JointAngles::n_pose();
-      break;
-    case WearerTask::ForwardPose:
-      q = JointAngles::forward_pose();
-      break;
   }
-  // The held poses through the scripts' limiter, so that they are where a script holding them
-  // would be.
+  // The held pose through the scripts' limiter, so that it is where a script holding it would
+  // be.
   for (std::size_t i = 0; i < skeleton::kDofCount; ++i) {
     q.rad[i] = soft_limit(q.rad[i], limits_.dof[i], kSoftLimitMarginRad);
   }

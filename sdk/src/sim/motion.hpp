@@ -86,6 +86,7 @@ class Motion {
     std::uint32_t osc_end[2] = {0, 0};
   };
   friend class ScriptBuilder;
+  friend class Wearer;
 
   MotionParams params_{};
   skeleton::JointLimits limits_{};
@@ -99,10 +100,18 @@ class Motion {
 /// gk_proto_calib_cue.
 enum class WearerTask : std::uint8_t {
   FollowMotion = 0,  ///< the configured Motion, at its own time (it ran on meanwhile)
-  SensorSweep = 1,   ///< the SensorCalibration holds (56.5 s), from the cue on; then rest, still
-  KeepStill = 2,     ///< the arms hanging relaxed (the rest pose), perfectly still
-  NPose = 3,         ///< the N-pose, held
-  ForwardPose = 4,   ///< the forward pose, held
+  /// The SensorCalibration holds (56.5 s) from the cue on, again and again (a refused run
+  /// restarts and wants them again).
+  SensorSweep = 1,
+  KeepStill = 2,  ///< the arms hanging relaxed (the rest pose), perfectly still
+  /// The pose calibration as the wizard explains it: the N-pose held 2.5 s, the forward pose held
+  /// 2.5 s, the arms down to rest for 3 s, and again. The holds are found only once the wearer
+  /// moves on (the engine's hold detector closes a hold when the motion resumes), so the wearer
+  /// does not wait for the next cue to move on.
+  NPose = 3,
+  /// The same sequence from the move into the forward pose on. A cue from one of these two to
+  /// the other is ignored: the wearer is already doing both.
+  ForwardPose = 4,
 };
 
 /// "follow_motion", "sensor_sweep", "keep_still", "n_pose", "forward_pose".
@@ -142,7 +151,9 @@ class Wearer {
                      skeleton::JointAngles &q) const;
 
   Motion motion_;
-  Motion sweep_;  // the SensorCalibration holds, on the time since their cue
+  Motion sweep_;  // the SensorCalibration holds, repeated, on the time since their cue
+  Motion poses_;  // N-pose, forward pose, rest, repeated, on the time since their cue
+  double forward_offset_s_ = 0.0;  // where poses_ starts moving into the forward pose
   skeleton::JointLimits limits_;
   std::vector<Cue> cues_;
 };
