@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <csignal>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 
 #if defined(_WIN32)
@@ -109,6 +110,39 @@ std::string stats_json(const gk_device *device) {
   j["rate_hz"] = n > 0 ? rate / n : 0.0;  // per side
   j["disconnects"] = disconnects;
   return j.dump(2) + "\n";
+}
+
+const char *calibration_source_text(gk_calibration_source source) {
+  switch (source) {
+    case GK_CALIBRATION_SOURCE_FACTORY:
+      return "none (nominal scales)";
+    case GK_CALIBRATION_SOURCE_HOST_FILE:
+      return "host file";
+    case GK_CALIBRATION_SOURCE_DEVICE:
+      return "the glove's flash (a user's calibration)";
+    case GK_CALIBRATION_SOURCE_SESSION:
+      return "this session (not stored)";
+    case GK_CALIBRATION_SOURCE_DEVICE_FACTORY:
+      return "factory calibration in the glove's flash";
+    default:
+      return "unknown";
+  }
+}
+
+void print_calibration_sources(const gk_device *device, std::FILE *out) {
+  gk_side sides[2];
+  const int n = sides_of(device, sides);
+  for (int i = 0; i < n; ++i) {
+    gk_calibration_info info{};
+    info.struct_size = sizeof info;
+    if (gk_calibration_get_info(device, sides[i], &info) != GK_OK) continue;
+    unsigned units = 0;
+    for (std::uint32_t m = info.calibrated_units; m != 0; m &= m - 1) ++units;
+    fmt::print(out, "{} glove: sensor calibration: {}, {} of {} units{}{}\n",
+               side_name(sides[i]), calibration_source_text(info.source), units,
+               GK_UNITS_PER_SIDE, info.created_utc[0] != '\0' ? ", made " : "",
+               info.created_utc);
+  }
 }
 
 void print_stats(const gk_device *device, std::FILE *out) {

@@ -61,6 +61,11 @@ using csv::side_name;
 /// disconnects, and per side details).
 std::string stats_json(const gk_device *device);
 
+/// Where a glove's active calibration came from, in words ("factory calibration in the glove's
+/// flash", ...).
+const char *calibration_source_text(gk_calibration_source source);
+/// One line per side: which sensor calibration is active, how many units it covers, when made.
+void print_calibration_sources(const gk_device *device, std::FILE *out);
 /// Prints one line of statistics per side.
 void print_stats(const gk_device *device, std::FILE *out);
 
@@ -74,6 +79,7 @@ void register_fuse(CLI::App &app);
 void register_solve(CLI::App &app);
 void register_export(CLI::App &app);
 void register_calibrate(CLI::App &app);
+void register_factory_calibrate(CLI::App &app);
 void register_firmware(CLI::App &app);
 
 /// The global log level chosen with -v / --quiet.

@@ -99,6 +99,8 @@ const char *source_name(gk_calibration_source s) {
       return "the glove's flash";
     case GK_CALIBRATION_SOURCE_SESSION:
       return "this session (not saved)";
+    case GK_CALIBRATION_SOURCE_DEVICE_FACTORY:
+      return "factory calibration (the glove's flash)";
     default:
       return "unknown";
   }

@@ -103,6 +103,7 @@ void run_stream(const StreamOptions &o) {
           "gk_calibration_start");
   }
   check(gk_device_start(device), "gk_device_start");
+  print_calibration_sources(device, stderr);
   gk_side sides[2];
   const int n = sides_of(device, sides);
   const bool tty = !o.quiet_table && isatty(STDOUT_FILENO) != 0;

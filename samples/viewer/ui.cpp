@@ -49,6 +49,8 @@ const char *source_name(gk_calibration_source s) {
       return "glove flash";
     case GK_CALIBRATION_SOURCE_SESSION:
       return "this session";
+    case GK_CALIBRATION_SOURCE_DEVICE_FACTORY:
+      return "factory (glove flash)";
     default:
       return "?";
   }

@@ -1008,6 +1008,12 @@ typedef enum gk_calibration_flag {
    *  between the last hold and the finish, e.g. when solving a recording faster than real time).
    *  A refused result starts the run over; gk_calibration_get_report() gives the outcome. */
   GK_CALIBRATION_FLAG_AUTO_FINISH = 1 << 0,
+  /** ::GK_CALIBRATION_SENSORS only: the production line's calibration. An accepted finish
+   *  writes the result into each glove's flash only (no file on this computer), marked as the
+   *  glove's factory calibration (::GK_CALIBRATION_SOURCE_DEVICE_FACTORY); `glovekit
+   *  factory-calibrate` runs it (docs/sensor-calibration.md "Factory calibration").
+   *  @since 0.7.0 */
+  GK_CALIBRATION_FLAG_FACTORY = 1 << 1,
   GK_CALIBRATION_FLAG_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
 } gk_calibration_flag;
 
@@ -1020,7 +1026,9 @@ typedef enum gk_calibration_flag {
  * @return ::GK_OK; ::GK_ERROR_BAD_STATE if a run is already going, or for
  *         ::GK_CALIBRATION_SENSORS and ::GK_CALIBRATION_GYRO_BIAS on a glove opened with
  *         `mode=compact` (no raw samples: the message says so); ::GK_ERROR_INVALID_ARGUMENT
- *         for an unknown kind or flag.
+ *         for an unknown kind or flag (::GK_CALIBRATION_FLAG_FACTORY with another kind than
+ *         ::GK_CALIBRATION_SENSORS); ::GK_ERROR_BAD_STATE for ::GK_CALIBRATION_FLAG_FACTORY on a
+ *         glove that takes no commands (a recording).
  * Thread safety: any thread.
  * @since 0.3.0
  */
@@ -1047,7 +1055,9 @@ GK_API gk_result gk_calibration_get_status(const gk_device *device, gk_side side
  * @return ::GK_OK when applied; ::GK_ERROR_CALIBRATION_FAILED when refused (the message and the
  *         report say which side and unit and why; nothing changed and the run starts over from its
  *         first step, so the user can repeat it and finish again); ::GK_ERROR_BAD_STATE if no run
- * is going. Thread safety: any thread.
+ *         is going; ::GK_ERROR_IO for a ::GK_CALIBRATION_FLAG_FACTORY run whose result a glove
+ *         did not store (the message says why; the result is applied for this session only).
+ * Thread safety: any thread.
  * @since 0.3.0
  */
 GK_API gk_result gk_calibration_finish(gk_device *device, gk_calibration_report *out_report);
@@ -1127,6 +1137,10 @@ typedef enum gk_calibration_source {
   GK_CALIBRATION_SOURCE_DEVICE = 2,
   /** A calibration run of this session, not saved yet (gk_calibration_save() keeps it). */
   GK_CALIBRATION_SOURCE_SESSION = 3,
+  /** The glove's factory calibration in its flash, made on the production line
+   *  (::GK_CALIBRATION_FLAG_FACTORY, `glovekit factory-calibrate`): a new glove opens with it
+   *  until a calibration of its user (the wizard) replaces it. @since 0.7.0 */
+  GK_CALIBRATION_SOURCE_DEVICE_FACTORY = 4,
   GK_CALIBRATION_SOURCE_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
 } gk_calibration_source;
 

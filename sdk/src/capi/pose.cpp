@@ -105,7 +105,8 @@ GK_API gk_result gk_calibration_start(gk_device *device, gk_calibration_kind kin
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: kind {} is not a gk_calibration_kind", fn,
                    kind_bits);
     }
-    if ((flags & ~std::uint32_t{GK_CALIBRATION_FLAG_AUTO_FINISH}) != 0) {
+    if ((flags & ~std::uint32_t{GK_CALIBRATION_FLAG_AUTO_FINISH | GK_CALIBRATION_FLAG_FACTORY}) !=
+        0) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: unknown flags 0x{:x}", fn, flags);
     }
     device->engine->calibration_start(kind, flags);

@@ -1358,9 +1358,23 @@ void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
     poses_.calibration_start((flags & GK_CALIBRATION_FLAG_AUTO_FINISH) != 0);
     return;
   }
-  if (flags != 0) {
+  if ((flags & GK_CALIBRATION_FLAG_AUTO_FINISH) != 0) {
     util::raise(GK_ERROR_INVALID_ARGUMENT,
                 "GK_CALIBRATION_FLAG_AUTO_FINISH applies to GK_CALIBRATION_POSE only");
+  }
+  const bool factory = (flags & GK_CALIBRATION_FLAG_FACTORY) != 0;
+  if (factory && kind != GK_CALIBRATION_SENSORS) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT,
+                "GK_CALIBRATION_FLAG_FACTORY applies to GK_CALIBRATION_SENSORS only");
+  }
+  if (factory) {
+    for (const auto &link : links_) {
+      if (link->answers_commands()) continue;
+      util::raise(GK_ERROR_BAD_STATE,
+                  "{}: a factory calibration is written into the glove's flash, and this glove "
+                  "takes no commands (a recording)",
+                  link->describe());
+    }
   }
   if (is_feed()) {
     util::raise(GK_ERROR_BAD_STATE,
@@ -1375,13 +1389,16 @@ void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
                 link->describe(), side_name(link->side()),
                 kind == GK_CALIBRATION_SENSORS ? "sensor" : "gyro-bias");
   }
+  factory_run_ = factory;
   for (auto &link : links_) {
     link->calibrator().start(kind, link->info().sample_rate_hz);
     link->set_sensor_cue(kind == GK_CALIBRATION_SENSORS ? GK_PROTO_CUE_SENSOR_SWEEP
                                                         : GK_PROTO_CUE_KEEP_STILL);
   }
   sensor_run_ = kind;
-  util::log_info("{} calibration started", kind == GK_CALIBRATION_SENSORS ? "sensor" : "gyro bias");
+  util::log_info("{} calibration started", factory                           ? "factory sensor"
+                                           : kind == GK_CALIBRATION_SENSORS ? "sensor"
+                                                                            : "gyro bias");
 }
 
 void Device::calibration_status(gk_side side, gk_calibration_status &out) const {
@@ -1483,6 +1500,36 @@ bool Device::calibration_finish(gk_calibration_report &report) {
     report.ok = 1;
     sensor_run_ = GK_CALIBRATION_NONE;
     util::log_info("calibration applied");
+    if (factory_run_) {
+      // The production line's step: the result goes into each glove's flash only, marked as
+      // the glove's factory calibration (docs/sensor-calibration.md "Factory calibration").
+      factory_run_ = false;
+      std::string errors;
+      for (auto &link : links_) {
+        StoredSide &st = stored_[static_cast<std::size_t>(link->side())];
+        std::string why;
+        if (write_device_copy(*link, factory_record_locked(*link), why)) {
+          st.source = GK_CALIBRATION_SOURCE_DEVICE_FACTORY;
+          st.created_utc = now_utc;
+          st.unsaved = false;
+          st.device_copy = true;
+          util::log_info("{}: {} glove factory calibration written into its flash",
+                         link->describe(), side_name(link->side()));
+        } else {
+          append_line(errors, why);
+        }
+      }
+      sensor_report_ = report;
+      have_sensor_report_ = true;
+      sensor_report_seq_ = next_report_sequence();
+      if (!errors.empty()) {
+        util::raise(GK_ERROR_IO,
+                    "the factory calibration is applied for this session only, a glove did not "
+                    "store it: {}",
+                    errors);
+      }
+      return true;
+    }
   } else {
     for (auto &link : links_) link->calibrator().restart();
     util::log_warning("calibration refused:\n{}", message);
@@ -1506,6 +1553,7 @@ void Device::calibration_cancel() {
     link->set_sensor_cue(GK_PROTO_CUE_NONE);
   }
   sensor_run_ = GK_CALIBRATION_NONE;
+  factory_run_ = false;
 }
 
 bool Device::calibration_report(gk_calibration_report &out) const {
@@ -1567,7 +1615,9 @@ std::optional<store::StoreError> Device::load_side_locked(const store::Calibrati
   std::string device_why;
   std::optional<StoredCopy> device_copy;
   if (std::optional<store::CalibrationRecord> r = read_device_copy(link, device_why)) {
-    device_copy = StoredCopy{std::move(*r), GK_CALIBRATION_SOURCE_DEVICE};
+    const gk_calibration_source source =
+        r->factory ? GK_CALIBRATION_SOURCE_DEVICE_FACTORY : GK_CALIBRATION_SOURCE_DEVICE;
+    device_copy = StoredCopy{std::move(*r), source};
   }
   st.device_copy = device_copy.has_value();
   std::optional<StoredCopy> chosen = choose_newer(std::move(host_copy), std::move(device_copy));
@@ -1591,9 +1641,11 @@ std::optional<store::StoreError> Device::load_side_locked(const store::Calibrati
                              fmt::format("{}: no calibration file", st.path.string())};
   }
   const store::CalibrationRecord &record = chosen->record;
-  const std::string where = chosen->source == GK_CALIBRATION_SOURCE_HOST_FILE
-                                ? st.path.string()
-                                : fmt::format("{} (the glove's own copy)", link.describe());
+  const std::string where =
+      chosen->source == GK_CALIBRATION_SOURCE_HOST_FILE ? st.path.string()
+      : chosen->source == GK_CALIBRATION_SOURCE_DEVICE_FACTORY
+          ? fmt::format("{} (the glove's factory calibration)", link.describe())
+          : fmt::format("{} (the glove's own copy)", link.describe());
   if (auto why = mismatch_with_glove(record, link.ranges())) {
     store::StoreError error{store::StoreErrorCode::OtherDevice, fmt::format("{}: {}", where, *why)};
     append_line(refused, error.message);
@@ -1682,6 +1734,30 @@ void Device::reset_side_locked(Link &link) {
   const std::filesystem::path path = st.path;
   st = StoredSide{};
   st.path = path;
+}
+
+store::CalibrationRecord Device::factory_record_locked(const Link &link) const {
+  store::CalibrationRecord record;
+  record.serial = link.info().serial;
+  record.side = to_skeleton_side(link.side());
+  record.created_utc = stored_[static_cast<std::size_t>(link.side())].created_utc;
+  record.library_version = store::library_version_string();
+  record.firmware_version = firmware_version_string(link.info());
+  record.hardware_id = link.info().hardware_id;
+  record.factory = true;
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> active{};
+  std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
+  link.active_calibration(active, calibrated);
+  const StoredSide &st = stored_[static_cast<std::size_t>(link.side())];
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    if (!calibrated[u]) continue;
+    store::UnitRecord unit{active[u], st.quality[u]};
+    unit.quality.accepted = true;
+    unit.quality.reason.clear();
+    unit.quality.gyro_bias_norm_rad_s = active[u].gyro.bias.norm();
+    record.units[u] = std::move(unit);
+  }
+  return record;
 }
 
 void Device::calibration_info(gk_side side, gk_calibration_info &out) const {

@@ -436,6 +436,7 @@ class Device {
 
   mutable std::mutex calibration_mutex_;  // sensor runs: start/finish/cancel and the last report
   gk_calibration_kind sensor_run_ = GK_CALIBRATION_NONE;
+  bool factory_run_ = false;  // the sensor run has GK_CALIBRATION_FLAG_FACTORY
   bool have_sensor_report_ = false;
   std::uint64_t sensor_report_seq_ = 0;
   gk_calibration_report sensor_report_{};
@@ -462,6 +463,8 @@ class Device {
                                                     Link &link);
   store::CalibrationRecord record_of_locked(const Link &link) const;
   void reset_side_locked(Link &link);
+  /// A factory run's result for @p link's flash: its accepted units, marked factory, no pose.
+  store::CalibrationRecord factory_record_locked(const Link &link) const;
 
   mutable std::array<StoredSide, 2> stored_{};
   mutable std::uint64_t seen_pose_runs_ = 0;

@@ -110,6 +110,13 @@ struct SimConfig {
   double clock_drift_ppm_left = -12.0;  ///< and of the left glove
   /// SimStream: called from read() with each frame's ground truth (for --truth / --imu-csv).
   std::function<void(const SideFrame &)> on_frame;
+  /// SimGlove: the flash holds the glove's factory calibration (sim/factory_calibration.hpp),
+  /// as a glove that left the production line; false: empty, as before the line
+  /// (`sim://?factory=0`).
+  bool factory_calibration = true;
+  /// SimGlove: flips the bits of this byte of the factory blob (a flash damaged since the line);
+  /// for tests of the engine's refusal. Beyond the blob's end: no effect.
+  std::optional<std::size_t> factory_blob_damage_offset;
 };
 
 /// Empty when @p config is usable, else a message naming the bad field.

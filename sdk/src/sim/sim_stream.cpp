@@ -1,5 +1,7 @@
 #include "sim/sim_stream.hpp"
 
+#include "sim/factory_calibration.hpp"
+
 #include "util/log.hpp"
 
 #include <fmt/format.h>
@@ -40,7 +42,32 @@ std::string describe_config(const SimConfig &c, Side side) {
 // SimGlove
 
 SimGlove::SimGlove(const SimConfig &config, Side side)
-    : sim_(config, side), streaming_(config.autostart), mode_(config.mode) {}
+    : sim_(config, side),
+      streaming_(config.autostart),
+      mode_(config.mode),
+      factory_pending_(config.factory_calibration) {}
+
+void SimGlove::make_factory_blob() {
+  if (!factory_pending_) return;
+  factory_pending_ = false;
+  const FactoryCalibration &f =
+      factory_calibration(sim_.config(), sim_.side(), kCalibCapacityBytes);
+  if (f.blob.empty()) {
+    util::log_warning("sim {} glove: no factory calibration: {}", skeleton::side_name(sim_.side()),
+                      f.problem);
+    return;
+  }
+  std::copy(f.blob.begin(), f.blob.end(), calib_.begin());
+  calib_length_ = static_cast<std::uint32_t>(f.blob.size());
+  if (const auto at = sim_.config().factory_blob_damage_offset; at && *at < calib_length_) {
+    calib_[*at] = static_cast<std::uint8_t>(~calib_[*at]);
+  }
+}
+
+std::span<const std::uint8_t> SimGlove::calibration_blob() {
+  make_factory_blob();
+  return {calib_.data(), calib_length_};
+}
 
 std::size_t SimGlove::encode(const gk_proto_packet &packet, std::span<std::uint8_t> out) const {
   std::size_t n = 0;
@@ -55,8 +82,9 @@ std::size_t SimGlove::encode(const gk_proto_packet &packet, std::span<std::uint8
 }
 
 std::uint8_t SimGlove::info_flags() const {
-  return static_cast<std::uint8_t>((streaming_ ? GK_PROTO_INFO_STREAMING : 0) |
-                                   (calib_length_ > 0 ? GK_PROTO_INFO_CALIB_STORED : 0));
+  return static_cast<std::uint8_t>(
+      (streaming_ ? GK_PROTO_INFO_STREAMING : 0) |
+      (calib_length_ > 0 || factory_pending_ ? GK_PROTO_INFO_CALIB_STORED : 0));
 }
 
 std::size_t SimGlove::encode_device_info(std::uint16_t token, std::span<std::uint8_t> out) const {
@@ -173,6 +201,7 @@ std::size_t SimGlove::handle(const gk_proto_packet &packet, std::uint64_t device
       if (std::uint64_t{c.offset} + c.length > kCalibCapacityBytes) {
         return nack(c.token, type, GK_PROTO_NACK_OUT_OF_RANGE, out);
       }
+      make_factory_blob();
       gk_proto_packet p{};
       p.type = GK_PROTO_PKT_CALIB_DATA;
       gk_proto_calib_data &d = p.body.calib_data;
@@ -213,6 +242,7 @@ std::size_t SimGlove::handle(const gk_proto_packet &packet, std::uint64_t device
       }
       calib_ = staging_;
       calib_length_ = staging_total_;
+      factory_pending_ = false;  // replaced (the production line's write, or the user's)
       return ack(c.token, type, out);
     }
     case GK_PROTO_PKT_CMD_CALIB_CUE: {
@@ -530,6 +560,8 @@ SimConfig parse_sim_uri(std::string_view uri) {
       c.imu.noise_enabled = parse_flag(key, value);
     } else if (key == "magnet") {
       c.environment.magnet.enabled = parse_flag(key, value);
+    } else if (key == "factory") {
+      c.factory_calibration = parse_flag(key, value);
     } else if (key == "frames") {
       c.max_frames = parse_number<std::uint64_t>(key, value);
     } else if (key == "duration") {
@@ -554,7 +586,7 @@ SimConfig parse_sim_uri(std::string_view uri) {
       throw std::invalid_argument(
           fmt::format("sim URI: unknown key '{}' (known: seed, motion, rate, side, realtime, "
                       "autostart, mode, errors, "
-                      "noise, magnet, duration, heading, missing, frames)",
+                      "noise, magnet, duration, heading, missing, frames, factory)",
                       key));
     }
   }

@@ -55,6 +55,10 @@ class SimGlove {
   std::size_t handle(const gk_proto_packet &packet, std::uint64_t device_now_us,
                      std::span<std::uint8_t> out);
 
+  /// The calibration blob in the glove's flash (its factory calibration made first if pending);
+  /// empty when none is stored.
+  std::span<const std::uint8_t> calibration_blob();
+
   /// Commands answered so far, and those refused with a NACK.
   std::uint64_t commands() const { return commands_; }
   std::uint64_t nacks() const { return nacks_; }
@@ -78,6 +82,10 @@ class SimGlove {
   std::uint32_t staging_filled_ = 0;
   std::uint64_t commands_ = 0;
   std::uint64_t nacks_ = 0;
+  // The flash holds the factory calibration, not made yet: made (factory_calibration()) when it
+  // is first read; a committed write replaces it unread.
+  bool factory_pending_ = false;
+  void make_factory_blob();
 };
 
 /// One simulated glove as a byte stream. read() returns the device's bytes: the hello on open,
@@ -166,6 +174,7 @@ std::vector<std::unique_ptr<SimStream>> make_sim_streams(const SimConfig &config
 /// name), rate (50..1000 Hz), side (left|right|both), realtime (0|1), autostart (0|1),
 /// mode (raw|compact: the frames sent before any CMD_SET_MODE),
 /// errors (0|1: sensor and mounting errors), noise (0|1), magnet (0|1), duration (s of script),
+/// factory (0|1: the flash holds the factory calibration, or is empty),
 /// heading (deg), missing (comma-separated segment names of units that do not answer), frames
 /// (sample frames per glove before the stream ends; 0: endless).
 /// Throws std::invalid_argument naming the bad part.

@@ -44,6 +44,7 @@ using skeleton::Segment;
 constexpr std::size_t kOffMagic = 0;
 constexpr std::size_t kOffMajor = 4;
 constexpr std::size_t kOffMinor = 5;
+constexpr std::size_t kOffFlags = 6;
 constexpr std::size_t kOffLength = 8;
 constexpr std::size_t kOffCrc = 12;
 
@@ -527,7 +528,7 @@ std::optional<std::vector<std::uint8_t>> encode_blob(const CalibrationRecord &re
   w.u32(kBlobMagic);
   w.u8(kBlobVersionMajor);
   w.u8(kBlobVersionMinor);
-  w.u16(0);  // reserved
+  w.u16(record.factory ? GK_CALIB_BLOB_FLAG_FACTORY : 0u);  // flags
   w.u32(0);  // length, filled below
   w.u32(0);  // CRC, filled below
   w.u8(static_cast<std::uint8_t>(record.side));
@@ -639,6 +640,9 @@ std::optional<CalibrationRecord> decode_blob(std::span<const std::uint8_t> bytes
     }
     CalibrationRecord record =
         parse_body(bytes.subspan(kBlobHeaderBytes), minor > kBlobVersionMinor, expected);
+    // Flag bits this library does not know are ignored (a newer writer's).
+    const auto flags = static_cast<std::uint16_t>(bytes[kOffFlags] | (bytes[kOffFlags + 1] << 8));
+    record.factory = (flags & GK_CALIB_BLOB_FLAG_FACTORY) != 0;
     if (const std::optional<RecordProblem> p = validate(record)) {
       refuse(BlobErrorCode::Invalid, fmt::format("{}: {}", p->json_path, p->problem));
     }

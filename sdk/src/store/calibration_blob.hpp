@@ -34,7 +34,8 @@ inline constexpr std::uint32_t kBlobMagic = 0x4C434B47u;
 /// body, which are then ignored.
 inline constexpr std::uint8_t kBlobVersionMajor = 1;
 inline constexpr std::uint8_t kBlobVersionMinor = 0;
-/// Bytes of the header: magic u32, major u8, minor u8, reserved u16, length u32, crc u32.
+/// Bytes of the header: magic u32, major u8, minor u8, flags u16 (GK_CALIB_BLOB_FLAG_*), length
+/// u32, crc u32.
 inline constexpr std::size_t kBlobHeaderBytes = 16;
 /// The storage of the firmware (GK_FW_CALIB_CAPACITY) and of the simulator
 /// (sim::kCalibCapacityBytes): the default capacity the encoder fits into. A device states its

@@ -260,7 +260,7 @@ std::optional<RecordProblem> validate(const CalibrationRecord &record) {
 bool bit_identical(const CalibrationRecord &a, const CalibrationRecord &b) {
   if (a.serial != b.serial || a.side != b.side || a.created_utc != b.created_utc ||
       a.library_version != b.library_version || a.firmware_version != b.firmware_version ||
-      a.hardware_id != b.hardware_id) {
+      a.hardware_id != b.hardware_id || a.factory != b.factory) {
     return false;
   }
   for (int i = 0; i < kSegmentCount; ++i) {

@@ -92,6 +92,10 @@ struct CalibrationRecord {
   /// Indexed by skeleton::Segment; nullopt: the unit is uncalibrated (absent from the file).
   std::array<std::optional<UnitRecord>, skeleton::kSegmentCount> units{};
   std::optional<PoseRecord> pose;  ///< nullopt: no pose calibration stored
+  /// Made on the production line (`glovekit factory-calibrate`): the calibration a glove ships
+  /// with in its flash. Kept by the calibration blob's header flags (docs/formats.md); the
+  /// calibration file, always the user's own, does not carry it.
+  bool factory = false;
 };
 
 /// The device a caller expects a file to belong to.

@@ -381,7 +381,7 @@ size_t gk_calib_blob_write(uint8_t *out, size_t capacity, const gk_calib_blob_id
   put_u32(&w, GK_CALIB_BLOB_MAGIC);
   put_u8(&w, GK_CALIB_BLOB_VERSION_MAJOR);
   put_u8(&w, GK_CALIB_BLOB_VERSION_MINOR);
-  put_u8(&w, 0); /* reserved u16 */
+  put_u8(&w, 0); /* flags u16: none (not a factory calibration) */
   put_u8(&w, 0);
   put_u32(&w, 0); /* length and CRC: below */
   put_u32(&w, 0);

@@ -31,8 +31,12 @@ extern "C" {
 /** Format version this reader reads (a newer minor only appends fields, which are skipped). */
 #define GK_CALIB_BLOB_VERSION_MAJOR 1u
 #define GK_CALIB_BLOB_VERSION_MINOR 0u
-/** Header: magic u32, major u8, minor u8, reserved u16, length u32, crc u32. */
+/** Header: magic u32, major u8, minor u8, flags u16, length u32, crc u32. */
 #define GK_CALIB_BLOB_HEADER_BYTES 16u
+/** Bits of the header's flags u16 (offset 6; readers before it was defined ignore it, writers
+ *  before it wrote 0). The blob is a factory calibration, made on the production line
+ *  (`glovekit factory-calibrate`). */
+#define GK_CALIB_BLOB_FLAG_FACTORY 0x0001u
 /** Units (segments) a blob can hold: bits 0..17 of unit_mask. */
 #define GK_CALIB_BLOB_MAX_UNITS 18u
 /** Longest serial number, characters (DEVICE_INFO's GK_PROTO_SERIAL_MAX). */
