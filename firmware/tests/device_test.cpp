@@ -263,9 +263,9 @@ TEST_F(Device, CalibrationCueIsKeptAndAcked) {
   EXPECT_EQ(expect_nack(rig.command(c)).reason, GK_PROTO_NACK_BAD_ARGUMENT);
   EXPECT_EQ(rig.dev.calib_cue, GK_PROTO_CUE_N_POSE);  // a refused cue changes nothing
   // Too short for its cue byte: refused as malformed, like every short command.
-  EXPECT_EQ(expect_nack(rig.send_bytes(frame_raw({GK_PROTO_VERSION_MAJOR, 0x89, 0x49, 0x00})))
-                .reason,
-            GK_PROTO_NACK_MALFORMED);
+  EXPECT_EQ(
+      expect_nack(rig.send_bytes(frame_raw({GK_PROTO_VERSION_MAJOR, 0x89, 0x49, 0x00}))).reason,
+      GK_PROTO_NACK_MALFORMED);
 }
 
 gk_proto_packet write_chunk(std::uint16_t token, std::uint32_t offset, std::uint32_t total,

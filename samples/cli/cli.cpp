@@ -138,10 +138,9 @@ void print_calibration_sources(const gk_device *device, std::FILE *out) {
     if (gk_calibration_get_info(device, sides[i], &info) != GK_OK) continue;
     unsigned units = 0;
     for (std::uint32_t m = info.calibrated_units; m != 0; m &= m - 1) ++units;
-    fmt::print(out, "{} glove: sensor calibration: {}, {} of {} units{}{}\n",
-               side_name(sides[i]), calibration_source_text(info.source), units,
-               GK_UNITS_PER_SIDE, info.created_utc[0] != '\0' ? ", made " : "",
-               info.created_utc);
+    fmt::print(out, "{} glove: sensor calibration: {}, {} of {} units{}{}\n", side_name(sides[i]),
+               calibration_source_text(info.source), units, GK_UNITS_PER_SIDE,
+               info.created_utc[0] != '\0' ? ", made " : "", info.created_utc);
   }
 }
 

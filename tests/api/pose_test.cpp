@@ -231,8 +231,9 @@ TEST_F(PoseApi, PoseCalibrationThenPosesFollowTheSimulatorTruth) {
 }
 
 TEST_F(PoseApi, ARefusedCalibrationChangesNothingAndStartsOver) {
-  // The `fist` motion never holds the N-pose and the forward pose.
-  open("sim://?realtime=0&motion=fist&side=right");
+  // The `fist` motion never holds the N-pose and the forward pose, and this wearer does not
+  // follow the wizard's cues (wearer=0).
+  open("sim://?realtime=0&motion=fist&side=right&wearer=0");
   ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_OK);
   ASSERT_EQ(gk_device_start(device_), GK_OK);
   gk_frame f{};
@@ -320,7 +321,8 @@ namespace {
 
 TEST_F(PoseApi, ARefusedSensorCalibrationNamesTheUnitsAndChangesNothing) {
   // `rest` never turns the glove: the ellipsoids cannot be fitted.
-  open("sim://?realtime=0&motion=rest&side=right");
+  // A glove before the production line (factory=0) whose wearer ignores the cues (wearer=0).
+  open("sim://?realtime=0&motion=rest&side=right&factory=0&wearer=0");
   ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_SENSORS, 0), GK_OK);
   EXPECT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_ERROR_BAD_STATE);
   ASSERT_EQ(gk_device_start(device_), GK_OK);
@@ -394,7 +396,9 @@ TEST_F(PoseApi, AGyroBiasRunOnAStillGloveIsAppliedWithoutClaimingAFullCalibratio
   // The `calibration` motion starts with about 4 s held still (the N-pose) and holds the forward
   // pose at 6.5-9 s. Paced in real time (10 s), so that the finish lands in the first hold
   // however loaded the machine is.
-  const std::string uri = "sim://?motion=calibration&side=left";
+  // The script's own still holds, on a glove before the production line (factory=0: nominal
+  // gyro biases); the wearer keeps to the script (wearer=0) so that the truth below is its.
+  const std::string uri = "sim://?motion=calibration&side=left&factory=0&wearer=0";
   open(uri);
   GyroLog log;
   const CallbackReset reset{device_};

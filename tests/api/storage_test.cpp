@@ -160,7 +160,7 @@ class StorageApi : public ::testing::Test {
 };
 
 TEST_F(StorageApi, AFreshGloveIsFactoryAndSaysWhereItsFileWouldBe) {
-  open("sim://?realtime=0&side=right");
+  open("sim://?realtime=0&side=right&factory=0");
   const gk_calibration_info i = info();
   EXPECT_EQ(i.side, GK_SIDE_RIGHT);
   EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_FACTORY);
@@ -177,7 +177,7 @@ TEST_F(StorageApi, AFreshGloveIsFactoryAndSaysWhereItsFileWouldBe) {
 }
 
 TEST_F(StorageApi, ArgumentsAreChecked) {
-  open("sim://?realtime=0&side=right");
+  open("sim://?realtime=0&side=right&factory=0");
   gk_calibration_info i{};
   EXPECT_EQ(gk_calibration_get_info(nullptr, GK_SIDE_RIGHT, &i), GK_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(gk_calibration_get_info(device_, GK_SIDE_RIGHT, nullptr), GK_ERROR_INVALID_ARGUMENT);
@@ -200,7 +200,7 @@ TEST_F(StorageApi, ArgumentsAreChecked) {
 // motion, the same glove) it comes from the file, and a pose calibration of that session is added
 // and saved; opened once more, both come from the file and poses flow without any new run.
 TEST_F(StorageApi, SavedCalibrationComesBackWhenTheGloveIsOpenedAgain) {
-  open("sim://?realtime=0&side=right&motion=wizard");
+  open("sim://?realtime=0&side=right&factory=0&motion=wizard");
   ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_SENSORS, 0), GK_OK);
   ASSERT_EQ(gk_device_start(device_), GK_OK);
   gk_frame f{};
@@ -252,7 +252,7 @@ TEST_F(StorageApi, SavedCalibrationComesBackWhenTheGloveIsOpenedAgain) {
   }
 
   // The same glove (seed 1), opened with the default motion: its sensors come from the file.
-  open("sim://?realtime=0&side=right");
+  open("sim://?realtime=0&side=right&factory=0");
   i = info();
   EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
   EXPECT_EQ(i.calibrated_units, kAllUnits);
@@ -271,7 +271,7 @@ TEST_F(StorageApi, SavedCalibrationComesBackWhenTheGloveIsOpenedAgain) {
   EXPECT_EQ(info().pose_source, GK_CALIBRATION_SOURCE_HOST_FILE);
   EXPECT_TRUE(fs::exists(file().string() + ".bak"));  // the sensors-only version
 
-  open("sim://?realtime=0&side=right");
+  open("sim://?realtime=0&side=right&factory=0");
   i = info();
   EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
   EXPECT_EQ(i.pose_source, GK_CALIBRATION_SOURCE_HOST_FILE);
@@ -316,7 +316,7 @@ TEST_F(StorageApi, BadFilesLeaveTheGloveUncalibratedAndTheFileAsItWas) {
   for (const Case &c : cases) {
     SCOPED_TRACE(c.name);
     write_bytes(file(), c.bytes);
-    open("sim://?realtime=0&side=right");  // opens all the same
+    open("sim://?realtime=0&side=right&factory=0");  // opens all the same
     expect_uncalibrated("after open");
     gk_calibration_info i = info();
     const std::string message = i.message;
@@ -333,7 +333,7 @@ TEST_F(StorageApi, BadFilesLeaveTheGloveUncalibratedAndTheFileAsItWas) {
   }
   // The good file, for contrast, is used.
   write_bytes(file(), good);
-  open("sim://?realtime=0&side=right");
+  open("sim://?realtime=0&side=right&factory=0");
   const gk_calibration_info i = info();
   EXPECT_EQ(i.source, GK_CALIBRATION_SOURCE_HOST_FILE);
   EXPECT_EQ(i.calibrated_units, kAllUnits);
@@ -356,7 +356,7 @@ TEST_F(StorageApi, ADeeplyNestedFileIsNotUsedAndTheGloveOpensAndStreams) {
   for (const std::string &bytes : cases) {
     ASSERT_GT(bytes.size(), 140'000u);
     write_bytes(file(), bytes);
-    open("sim://?realtime=0&side=right");  // opens all the same
+    open("sim://?realtime=0&side=right&factory=0");  // opens all the same
     expect_uncalibrated("after open");
     const std::string message = info().message;
     EXPECT_NE(message.find(file().string()), std::string::npos) << message;
@@ -383,7 +383,7 @@ TEST_F(StorageApi, ADeeplyNestedFileIsNotUsedAndTheGloveOpensAndStreams) {
   const auto body = [](void *arg) -> void * {
     auto &o = *static_cast<Opened *>(arg);
     gk_device *device = nullptr;
-    o.open = gk_device_open(&device, "sim://?realtime=0&side=right");
+    o.open = gk_device_open(&device, "sim://?realtime=0&side=right&factory=0");
     if (o.open != GK_OK) return nullptr;
     gk_calibration_info i{};
     i.struct_size = sizeof i;
@@ -403,7 +403,7 @@ TEST_F(StorageApi, ADeeplyNestedFileIsNotUsedAndTheGloveOpensAndStreams) {
 }
 
 TEST_F(StorageApi, LoadOverASessionCalibrationTakesTheFileAndAMissingFileKeepsIt) {
-  open("sim://?realtime=0&side=right&errors=0");
+  open("sim://?realtime=0&side=right&factory=0&errors=0");
   pose_calibrate();
   const fs::path empty = dir_ / "empty";
   fs::create_directory(empty);
@@ -430,7 +430,7 @@ TEST_F(StorageApi, LoadOverASessionCalibrationTakesTheFileAndAMissingFileKeepsIt
 TEST_F(StorageApi, ResetGoesToFactoryAndKeepsTheFileAsBackup) {
   const std::string good = gk::store::encode_calibration_json(make_record(kSimSerial, true));
   write_bytes(file(), good);
-  open("sim://?realtime=0&side=right");
+  open("sim://?realtime=0&side=right&factory=0");
   ASSERT_EQ(gk_device_start(device_), GK_OK);
   EXPECT_EQ(uncalibrated(fresh_frame()), 0u);
   gk_hand_pose p{};
@@ -444,14 +444,14 @@ TEST_F(StorageApi, ResetGoesToFactoryAndKeepsTheFileAsBackup) {
   EXPECT_FALSE(fs::exists(file()));
   EXPECT_EQ(read_bytes(file().string() + ".bak"), good);     // nothing destroyed
   EXPECT_EQ(gk_calibration_reset(device_, nullptr), GK_OK);  // again: nothing to retire
-  open("sim://?realtime=0&side=right");
+  open("sim://?realtime=0&side=right&factory=0");
   expect_uncalibrated("after reopening");
 }
 
 // The glove keeps its own copy (issue 6 item 3): a save writes it, a load without the host file
 // (another PC) takes it and says so, a reset retires it too.
 TEST_F(StorageApi, TheGlovesOwnCopyTravelsWithItAndResetRetiresIt) {
-  open("sim://?realtime=0&side=right&errors=0");
+  open("sim://?realtime=0&side=right&factory=0&errors=0");
   pose_calibrate();
   ASSERT_EQ(gk_calibration_save(device_, nullptr), GK_OK) << last_error();
   gk_calibration_info i = info();
@@ -484,7 +484,7 @@ TEST_F(StorageApi, TheGlovesOwnCopyTravelsWithItAndResetRetiresIt) {
 TEST_F(StorageApi, StorageIsRefusedDuringARunAndAnAbortedRunChangesNothingStored) {
   const std::string good = gk::store::encode_calibration_json(make_record(kSimSerial, true));
   write_bytes(file(), good);
-  open("sim://?realtime=0&side=right");
+  open("sim://?realtime=0&side=right&factory=0");
   ASSERT_EQ(gk_device_start(device_), GK_OK);
   const auto check_unchanged = [&](const char *after) {
     SCOPED_TRACE(after);
@@ -584,7 +584,7 @@ TEST_F(StorageApi, TheSameGloveAnnouncingItselfAgainKeepsItsCalibration) {
 }
 
 TEST_F(StorageApi, ASaveThatCannotWriteSaysWhichFileAndWhy) {
-  open("sim://?realtime=0&side=right&errors=0");
+  open("sim://?realtime=0&side=right&factory=0&errors=0");
   pose_calibrate();
   const fs::path blocker = dir_ / "not-a-directory";
   write_bytes(blocker, "x");

@@ -34,7 +34,7 @@ class DeviceCopy : public ::testing::Test {
     // Device::open loads stored calibrations: never from the user's ~/.config.
     ASSERT_EQ(::setenv("GLOVEKIT_CONFIG_DIR", scratch_.path().c_str(), 1), 0);
   }
-  void open(const std::string &uri = "sim://?side=left&realtime=0") {
+  void open(const std::string &uri = "sim://?side=left&realtime=0&factory=0") {
     device_ = Device::open(uri);
     link_ = device_->link(GK_SIDE_LEFT);
     ASSERT_NE(link_, nullptr);
@@ -92,7 +92,7 @@ TEST_F(DeviceCopy, WriteThenReadBackBeforeStart) {
 }
 
 TEST_F(DeviceCopy, WriteThenReadBackWhileStreaming) {
-  open("sim://?side=left&realtime=1");
+  open("sim://?side=left&realtime=1&factory=0");
   device_->start();
   gk_frame frame{};
   ASSERT_EQ(link_->wait(0, 2'000'000'000, frame), GK_OK);

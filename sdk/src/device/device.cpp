@@ -739,7 +739,7 @@ void Link::update_calibration_cue() {
     device_.poses_.calibration_status(side_, st);
     if (st.kind == GK_CALIBRATION_POSE) {
       // The side's stage (skeleton::PoseCalibrationStage): N-pose first, then the forward pose.
-      wanted = st.done != 0  ? GK_PROTO_CUE_NONE
+      wanted = st.done != 0   ? GK_PROTO_CUE_NONE
                : st.step == 0 ? GK_PROTO_CUE_N_POSE
                               : GK_PROTO_CUE_FORWARD_POSE;
     }
@@ -1354,6 +1354,10 @@ void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
   if (sensor_run_ != GK_CALIBRATION_NONE || poses_.calibration_running()) {
     util::raise(GK_ERROR_BAD_STATE, "a calibration is already running (finish or cancel it)");
   }
+  if ((flags & GK_CALIBRATION_FLAG_FACTORY) != 0 && kind != GK_CALIBRATION_SENSORS) {
+    util::raise(GK_ERROR_INVALID_ARGUMENT,
+                "GK_CALIBRATION_FLAG_FACTORY applies to GK_CALIBRATION_SENSORS only");
+  }
   if (kind == GK_CALIBRATION_POSE) {
     poses_.calibration_start((flags & GK_CALIBRATION_FLAG_AUTO_FINISH) != 0);
     return;
@@ -1363,10 +1367,6 @@ void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
                 "GK_CALIBRATION_FLAG_AUTO_FINISH applies to GK_CALIBRATION_POSE only");
   }
   const bool factory = (flags & GK_CALIBRATION_FLAG_FACTORY) != 0;
-  if (factory && kind != GK_CALIBRATION_SENSORS) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
-                "GK_CALIBRATION_FLAG_FACTORY applies to GK_CALIBRATION_SENSORS only");
-  }
   if (factory) {
     for (const auto &link : links_) {
       if (link->answers_commands()) continue;
@@ -1396,7 +1396,7 @@ void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
                                                         : GK_PROTO_CUE_KEEP_STILL);
   }
   sensor_run_ = kind;
-  util::log_info("{} calibration started", factory                           ? "factory sensor"
+  util::log_info("{} calibration started", factory                          ? "factory sensor"
                                            : kind == GK_CALIBRATION_SENSORS ? "sensor"
                                                                             : "gyro bias");
 }

@@ -114,6 +114,10 @@ struct SimConfig {
   /// as a glove that left the production line; false: empty, as before the line
   /// (`sim://?factory=0`).
   bool factory_calibration = true;
+  /// SimGlove: the wearer does what the glove's calibration cues ask (CMD_CALIB_CUE, still
+  /// ACKed either way); false: it keeps to its motion, a user who does not follow the wizard
+  /// (`sim://?wearer=0`, for tests of runs that must fail).
+  bool wearer_follows_cues = true;
   /// SimGlove: flips the bits of this byte of the factory blob (a flash damaged since the line);
   /// for tests of the engine's refusal. Beyond the blob's end: no effect.
   std::optional<std::size_t> factory_blob_damage_offset;

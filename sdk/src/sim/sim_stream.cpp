@@ -252,7 +252,9 @@ std::size_t SimGlove::handle(const gk_proto_packet &packet, std::uint64_t device
         return nack(packet.body.calib_cue.token, type, GK_PROTO_NACK_BAD_ARGUMENT, out);
       }
       // The simulated wearer does what the step asks from now on (a real glove shows it).
-      sim_.cue(static_cast<WearerTask>(cue), sim_.true_time_at(device_now_us));
+      if (sim_.config().wearer_follows_cues) {
+        sim_.cue(static_cast<WearerTask>(cue), sim_.true_time_at(device_now_us));
+      }
       return ack(packet.body.calib_cue.token, type, out);
     }
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
@@ -444,6 +446,11 @@ std::uint64_t SimStream::frames_sent() const {
   return frames_sent_;
 }
 
+WearerTask SimStream::wearer_task() const {
+  std::lock_guard lock(mutex_);
+  return glove_.sim().wearer().task();
+}
+
 gk_proto_decoder_stats SimStream::command_decoder_stats() const {
   std::lock_guard lock(mutex_);
   return decoder_->stats;
@@ -560,6 +567,8 @@ SimConfig parse_sim_uri(std::string_view uri) {
       c.imu.noise_enabled = parse_flag(key, value);
     } else if (key == "magnet") {
       c.environment.magnet.enabled = parse_flag(key, value);
+    } else if (key == "wearer") {
+      c.wearer_follows_cues = parse_flag(key, value);
     } else if (key == "factory") {
       c.factory_calibration = parse_flag(key, value);
     } else if (key == "frames") {
@@ -586,7 +595,7 @@ SimConfig parse_sim_uri(std::string_view uri) {
       throw std::invalid_argument(
           fmt::format("sim URI: unknown key '{}' (known: seed, motion, rate, side, realtime, "
                       "autostart, mode, errors, "
-                      "noise, magnet, duration, heading, missing, frames, factory)",
+                      "noise, magnet, duration, heading, missing, frames, factory, wearer)",
                       key));
     }
   }

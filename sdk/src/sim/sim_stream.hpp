@@ -137,6 +137,8 @@ class SimStream final : public transport::ByteStream {
   std::uint64_t frames_sent() const;
   /// Counters of the decoder that parses the host's commands.
   gk_proto_decoder_stats command_decoder_stats() const;
+  /// What the simulated wearer does now (the glove's last calibration cue).
+  WearerTask wearer_task() const;
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -174,7 +176,8 @@ std::vector<std::unique_ptr<SimStream>> make_sim_streams(const SimConfig &config
 /// name), rate (50..1000 Hz), side (left|right|both), realtime (0|1), autostart (0|1),
 /// mode (raw|compact: the frames sent before any CMD_SET_MODE),
 /// errors (0|1: sensor and mounting errors), noise (0|1), magnet (0|1), duration (s of script),
-/// factory (0|1: the flash holds the factory calibration, or is empty),
+/// factory (0|1: the flash holds the factory calibration, or is empty), wearer (0|1: the
+/// wearer follows the calibration cues, or keeps to its motion),
 /// heading (deg), missing (comma-separated segment names of units that do not answer), frames
 /// (sample frames per glove before the stream ends; 0: endless).
 /// Throws std::invalid_argument naming the bad part.

@@ -529,8 +529,8 @@ std::optional<std::vector<std::uint8_t>> encode_blob(const CalibrationRecord &re
   w.u8(kBlobVersionMajor);
   w.u8(kBlobVersionMinor);
   w.u16(record.factory ? GK_CALIB_BLOB_FLAG_FACTORY : 0u);  // flags
-  w.u32(0);  // length, filled below
-  w.u32(0);  // CRC, filled below
+  w.u32(0);                                                 // length, filled below
+  w.u32(0);                                                 // CRC, filled below
   w.u8(static_cast<std::uint8_t>(record.side));
   w.text(record.serial);
   w.i64(*unix_seconds_from_utc(record.created_utc));
