@@ -353,3 +353,80 @@ TEST(SimMotion, WizardGyroBiasStepIsPerfectlyStill) {
 
 }  // namespace
 }  // namespace gk::sim
+
+namespace gk::sim {
+namespace {
+
+// The wearer through a sequence of cues, some closer together than a blend: C2 and inside the
+// limits throughout (the third-difference bound of EveryMotionStaysInsideTheLimitsAndIsSmooth),
+// each task reached once its blend is over, and back on the motion at its own time at the end.
+TEST(SimWearer, FollowsEveryCueSmoothlyAndReturnsToTheMotion) {
+  const auto limits = skeleton::JointLimits::defaults();
+  const skeleton::Model model = skeleton::Model::build(Side::Right);
+  const MotionParams params{MotionKind::FingerWaves, 3, 200.0};
+  Wearer w(params, limits);
+  const Motion alone = Motion::build(params, limits);
+  const struct {
+    WearerTask task;
+    double t_s;
+  } cues[] = {
+      {WearerTask::SensorSweep, 2.0},
+      {WearerTask::FollowMotion, 9.3},
+      {WearerTask::KeepStill, 10.0},  // inside the previous blend
+      {WearerTask::NPose, 20.0},
+      {WearerTask::ForwardPose, 22.0},  // ignored: already doing it
+      {WearerTask::FollowMotion, 40.0},
+  };
+  for (const auto &c : cues) w.cue(c.task, c.t_s);
+  EXPECT_EQ(w.task(), WearerTask::FollowMotion);
+  const double h = 1e-3;
+  double max_jerk = 0.0;
+  for (Side side : kSides) {
+    for (double t = h; t < 45.0; t += 0.0037) {
+      JointAngles q0, q1, q2, q3;
+      w.evaluate(t - h, side, q0);
+      w.evaluate(t, side, q1);
+      w.evaluate(t + h, side, q2);
+      w.evaluate(t + 2 * h, side, q3);
+      ASSERT_TRUE(model.within_limits(q1)) << "t=" << t;
+      for (std::size_t i = 0; i < skeleton::kDofCount; ++i) {
+        const double jerk = (q3.rad[i] - 3 * q2.rad[i] + 3 * q1.rad[i] - q0.rad[i]) / (h * h * h);
+        max_jerk = std::max(max_jerk, std::abs(jerk));
+      }
+    }
+  }
+  EXPECT_LT(max_jerk, 500.0);
+  // Before the first cue, and a blend after the last: the motion itself.
+  JointAngles a, b;
+  for (double t : {0.5, 1.9, 41.6, 44.0}) {
+    w.evaluate(t, Side::Left, a);
+    alone.evaluate(t, Side::Left, b);
+    for (std::size_t i = 0; i < skeleton::kDofCount; ++i) EXPECT_EQ(a.rad[i], b.rad[i]) << t;
+  }
+  // Keeping still: no joint moves between two times after the blend.
+  w.evaluate(12.0, Side::Right, a);
+  w.evaluate(19.5, Side::Right, b);
+  for (std::size_t i = 0; i < skeleton::kDofCount; ++i) EXPECT_EQ(a.rad[i], b.rad[i]);
+  // The pose sequence: the N-pose held 1.5..4 s after its cue, the forward pose 6..8.5 s.
+  w.evaluate(23.0, Side::Right, a);
+  EXPECT_NEAR(a[skeleton::Dof::ShoulderElevation],
+              JointAngles::n_pose()[skeleton::Dof::ShoulderElevation], 0.05);
+  w.evaluate(27.0, Side::Right, a);
+  EXPECT_NEAR(a[skeleton::Dof::ShoulderElevation], 0.0, 0.05);
+}
+
+TEST(SimWearer, ACueCannotRewriteThePast) {
+  const auto limits = skeleton::JointLimits::defaults();
+  Wearer w({MotionKind::Rest, 1, 100.0}, limits);
+  w.cue(WearerTask::SensorSweep, 5.0);
+  w.cue(WearerTask::KeepStill, 3.0);  // earlier than the last cue: taken at 5 s
+  JointAngles a, b;
+  w.evaluate(4.9, Side::Left, a);
+  Wearer rest({MotionKind::Rest, 1, 100.0}, limits);
+  rest.evaluate(4.9, Side::Left, b);
+  for (std::size_t i = 0; i < skeleton::kDofCount; ++i) EXPECT_EQ(a.rad[i], b.rad[i]);
+  EXPECT_THROW(w.cue(WearerTask::NPose, std::nan("")), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace gk::sim

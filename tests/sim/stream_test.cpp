@@ -4,8 +4,13 @@
 // URIs parse with clear errors, and the per-frame path does not allocate.
 #include "sim/sim_stream.hpp"
 
+#include "sim/factory_calibration.hpp"
+#include "store/calibration_blob.hpp"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstring>
 #include <memory>
@@ -492,6 +497,87 @@ TEST(SimStream, PerFramePathDoesNotAllocate) {
   auto probe = std::make_unique<int>(1);
   EXPECT_EQ(gk::test::allocations_this_thread() - before, 1);
   EXPECT_EQ(*probe, 1);
+}
+
+}  // namespace
+}  // namespace gk::sim
+
+namespace gk::sim {
+namespace {
+
+TEST(SimStream, TheCalibrationCueIsAckedAndTheWearerDoesIt) {
+  SimConfig c = fast_config();
+  c.autostart = false;
+  SimStream s(c, Side::Right);
+  Reader r(s);
+  r.read_packets(1, 1ms);
+  gk_proto_packet cue{};
+  cue.type = GK_PROTO_PKT_CMD_CALIB_CUE;
+  cue.body.calib_cue = {7, GK_PROTO_CUE_KEEP_STILL};
+  send(s, cue);
+  cue.body.calib_cue = {8, GK_PROTO_CUE_LAST + 1};
+  send(s, cue);
+  const auto p = r.read_packets(2, 1ms);
+  ASSERT_EQ(p.size(), 2u);
+  ASSERT_EQ(p[0].type, GK_PROTO_PKT_ACK);
+  EXPECT_EQ(p[0].body.ack.token, 7);
+  EXPECT_EQ(p[0].body.ack.command, GK_PROTO_PKT_CMD_CALIB_CUE);
+  ASSERT_EQ(p[1].type, GK_PROTO_PKT_NACK);
+  EXPECT_EQ(p[1].body.nack.reason, GK_PROTO_NACK_BAD_ARGUMENT);
+  EXPECT_EQ(s.wearer_task(), WearerTask::KeepStill);  // the refused cue changed nothing
+  // wearer=0: ACKed all the same, the wearer keeps to its motion.
+  SimConfig stubborn = fast_config();
+  stubborn.wearer_follows_cues = false;
+  SimStream t(stubborn, Side::Right);
+  cue.body.calib_cue = {9, GK_PROTO_CUE_SENSOR_SWEEP};
+  send(t, cue);
+  EXPECT_EQ(t.wearer_task(), WearerTask::FollowMotion);
+}
+
+// The flash of a new glove holds its factory calibration, made lazily (the hello only says a
+// blob is stored), deterministic for the seed; factory=0 leaves it empty.
+TEST(SimStream, TheFlashHoldsTheFactoryCalibration) {
+  SimConfig c = fast_config();
+  SimGlove a(c, Side::Left);
+  SimGlove b(c, Side::Left);
+  std::array<std::uint8_t, kMaxFrameBytes> hello{};
+  gk_proto_decoder d;
+  gk_proto_decoder_init(&d);
+  const std::size_t n = a.encode_device_info(0, hello);
+  const std::uint8_t *bytes = hello.data();
+  std::size_t len = n;
+  gk_proto_packet info{};
+  ASSERT_TRUE(gk_proto_decoder_next(&d, &bytes, &len, &info));
+  EXPECT_NE(info.body.device_info.flags & GK_PROTO_INFO_CALIB_STORED, 0);
+  const std::span<const std::uint8_t> blob = a.calibration_blob();
+  ASSERT_GT(blob.size(), 1000u);
+  const std::span<const std::uint8_t> again = b.calibration_blob();
+  EXPECT_TRUE(std::equal(blob.begin(), blob.end(), again.begin(), again.end()));
+  store::BlobError error;
+  const auto record =
+      store::decode_blob(blob, error, store::DeviceIdentity{"SIM-L-0001", Side::Left});
+  ASSERT_TRUE(record.has_value()) << error.message;
+  EXPECT_TRUE(record->factory);
+  EXPECT_EQ(record->created_utc, kFactoryCalibrationUtc);
+  for (std::size_t u = 0; u < skeleton::kSegmentCount; ++u) EXPECT_TRUE(record->units[u]) << u;
+  // Another seed, other units: another calibration.
+  SimConfig other = c;
+  other.seed = 2;
+  SimGlove o(other, Side::Left);
+  const std::span<const std::uint8_t> theirs = o.calibration_blob();
+  EXPECT_FALSE(std::equal(blob.begin(), blob.end(), theirs.begin(), theirs.end()));
+
+  SimConfig empty = fast_config();
+  empty.factory_calibration = false;
+  SimGlove e(empty, Side::Left);
+  EXPECT_TRUE(e.calibration_blob().empty());
+  gk_proto_decoder_init(&d);
+  len = e.encode_device_info(0, hello);
+  bytes = hello.data();
+  ASSERT_TRUE(gk_proto_decoder_next(&d, &bytes, &len, &info));
+  EXPECT_EQ(info.body.device_info.flags & GK_PROTO_INFO_CALIB_STORED, 0);
+  EXPECT_FALSE(parse_sim_uri("sim://?factory=0").factory_calibration);
+  EXPECT_FALSE(parse_sim_uri("sim://?wearer=0").wearer_follows_cues);
 }
 
 }  // namespace
