@@ -11,6 +11,7 @@ namespace GloveKit {
   [CName("gk_calibration_flag")]
   public enum CalibrationFlags : uint {
     AutoFinish = 1,
+    Factory = 2,
   }
 
   /// <summary>C <c>gk_calibration_kind</c>.</summary>
@@ -29,6 +30,7 @@ namespace GloveKit {
     HostFile = 1,
     Device = 2,
     Session = 3,
+    DeviceFactory = 4,
   }
 
   /// <summary>C <c>gk_filter_flag</c>.</summary>

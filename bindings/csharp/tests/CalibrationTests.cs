@@ -110,8 +110,9 @@ namespace GloveKit.Tests.Api {
     [Test]
     [Timeout(120000)]
     public void ARefusedRunThrowsWithTheReportAndStartsOver() {
-      // The fist motion never holds the N-pose and the forward pose.
-      using (Device d = Device.Open("sim://?realtime=0&motion=fist&side=right")) {
+      // The fist motion never holds the N-pose and the forward pose, and this wearer ignores the
+      // cues (wearer=0); its flash is empty (factory=0): nothing calibrated.
+      using (Device d = Device.Open("sim://?realtime=0&motion=fist&side=right&wearer=0&factory=0")) {
         CalibrationReport none;
         Assert.IsFalse(d.TryGetCalibrationReport(out none), "no attempt yet");
         d.StartCalibration(CalibrationKind.Pose);
@@ -137,7 +138,7 @@ namespace GloveKit.Tests.Api {
     [Test]
     [Timeout(60000)]
     public void ATimedOutOrCancelledCalibrateCancelsItsRun() {
-      using (Device d = Device.Open("sim://?motion=fist&side=right")) {  // real time: 100 frames/s
+      using (Device d = Device.Open("sim://?motion=fist&side=right&wearer=0")) {  // real time: 100 frames/s
         var e = Assert.Throws<GloveKitException>(() => d.Calibrate(CalibrationKind.Pose, TimeSpan.FromMilliseconds(200)));
         Assert.AreEqual(Result.ErrorTimeout, e.Result);
         Assert.AreEqual(CalibrationKind.None, d.GetCalibrationStatus(Side.Right).Kind);
@@ -153,7 +154,7 @@ namespace GloveKit.Tests.Api {
 
     [Test]
     public void BadCalibrationCallsAreRefused() {
-      using (Device d = Device.Open("sim://?realtime=0&side=right")) {
+      using (Device d = Device.Open("sim://?realtime=0&side=right&factory=0")) {  // an empty flash
         var e = Assert.Throws<GloveKitException>(() => d.StartCalibration((CalibrationKind)99));
         Assert.AreEqual(Result.ErrorInvalidArgument, e.Result);
         e = Assert.Throws<GloveKitException>(() => d.StartCalibration(CalibrationKind.None));

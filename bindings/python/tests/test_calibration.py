@@ -59,7 +59,7 @@ def test_pose_calibration_then_poses():
 
 
 def test_a_refused_pose_calibration_raises_with_its_report():
-    with gk.open("sim://?realtime=0&side=right&motion=fist") as device:
+    with gk.open("sim://?realtime=0&side=right&motion=fist&wearer=0") as device:
         with pytest.raises(gk.GloveKitError) as e:
             device.calibration_report()
         assert e.value.result == gk.Result.ERROR_NOT_FOUND  # no attempt finished yet
@@ -89,7 +89,7 @@ def test_a_refused_pose_calibration_raises_with_its_report():
 def test_calibration_save_load_reset(tmp_path):
     directory = str(tmp_path / "calibration")
     os.makedirs(directory)
-    uri = "sim://?realtime=0&side=right&errors=0&seed=2"
+    uri = "sim://?realtime=0&side=right&errors=0&seed=2&factory=0"  # before the line
     with gk.open(uri) as device:
         with pytest.raises(gk.GloveKitError) as e:
             device.calibration_save(directory)

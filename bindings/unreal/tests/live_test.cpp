@@ -214,7 +214,8 @@ TEST(UnrealLive, TheStatusSaysWhatTheUserMustDo) {
   {
     DeviceStream stream;
     StreamOptions options;
-    options.uri = "sim://?realtime=0&side=left&motion=rest";  // never holds the second pose
+    options.uri =
+        "sim://?realtime=0&side=left&motion=rest&wearer=0";  // never holds the second pose
     std::string error;
     ASSERT_TRUE(stream.open(options, nullptr, error)) << error;
     EXPECT_TRUE(wait_until(
@@ -225,7 +226,7 @@ TEST(UnrealLive, TheStatusSaysWhatTheUserMustDo) {
   {
     DeviceStream stream;
     StreamOptions options;
-    options.uri = "sim://?realtime=0&side=left&motion=rest";
+    options.uri = "sim://?realtime=0&side=left&motion=rest&wearer=0";
     options.auto_pose_calibration = false;
     std::string error;
     ASSERT_TRUE(stream.open(options, nullptr, error)) << error;

@@ -183,6 +183,7 @@ class CalibrationKind(enum.IntEnum):
 
 class CalibrationFlag(enum.IntFlag):
     AUTO_FINISH = 1 << 0
+    FACTORY = 1 << 1
     MAX_ENUM = 0x7FFFFFFF
 
 
@@ -191,6 +192,7 @@ class CalibrationSource(enum.IntEnum):
     HOST_FILE = 1
     DEVICE = 2
     SESSION = 3
+    DEVICE_FACTORY = 4
     MAX_ENUM = 0x7FFFFFFF
 
 

@@ -113,7 +113,7 @@ def _uncalibrated(records, segments):
 
 
 def collect_calibration_clouds(
-        uri="sim://?realtime=0&side=right&motion=sensor_calibration&seed=1",
+        uri="sim://?realtime=0&side=right&motion=sensor_calibration&seed=1&factory=0",
         side=Side.RIGHT, segments=(Segment.HAND, Segment.INDEX_DISTAL), progress=None,
         after_frames=1500, timeout_s=60.0):
     """Runs a sensor calibration (GK_CALIBRATION_SENSORS) on @p uri the way the CLI wizard does
