@@ -32,7 +32,8 @@ if(TARGET glovekit_cli)
     set_tests_properties(cli.${name} PROPERTIES LABELS "cli")
   endforeach()
   # glovekit calibrate (tests/cli/calibrate_test.py): the wizard on the simulated glove.
-  foreach(name IN ITEMS wizard_completes bad_input interrupt_changes_nothing)
+  foreach(name IN ITEMS wizard_completes bad_input interrupt_changes_nothing
+                       default_motion_completes factory_calibrate)
     add_test(NAME cli.calibrate_${name}
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_test.py
                      $<TARGET_FILE:glovekit_cli> ${name})

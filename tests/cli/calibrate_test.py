@@ -154,4 +154,39 @@ def test_interrupt_changes_nothing():
     check(after == stored, f"the stored files are unchanged: {sorted(after)} vs {sorted(stored)}")
 
 
+def test_default_motion_completes():
+    # Issue 19: the default motion never sweeps by itself; the wearer follows the wizard's cues.
+    cfg = fresh_config_dir()
+    p = run(cfg, "calibrate", "sim://?realtime=0", "--yes")
+    for step in ("sensor calibration", "gyro bias", "pose calibration"):
+        check(f"{step}: accepted and applied" in p.stdout, p.stdout)
+    check(len(os.listdir(cfg)) == 2, f"a file per glove: {os.listdir(cfg)}")
+    # Each step alone, on a new glove (its factory calibration in the flash).
+    for step, name in (("sensors", "sensor calibration"), ("gyro", "gyro bias"),
+                       ("pose", "pose calibration")):
+        p = run(fresh_config_dir(), "calibrate", "sim://?realtime=0", "--yes", "--steps", step)
+        check(f"{name}: accepted and applied" in p.stdout, p.stdout)
+
+
+def test_factory_calibrate():
+    # The production line on a glove with an empty flash: the result goes into the flash only.
+    cfg = fresh_config_dir()
+    p = run(cfg, "factory-calibrate", "sim://?factory=0&realtime=0")
+    for side in ("left", "right"):
+        check(f"{side} glove: sensor calibration: factory calibration in the glove's flash, "
+              "18 of 18 units" in p.stdout, p.stdout)
+    check(os.listdir(cfg) == [], f"nothing on this computer: {os.listdir(cfg)}")
+    # A new simulated glove ships with one: stream says so.
+    p = run(cfg, "stream", "sim://?realtime=0&frames=3")
+    check("right glove: sensor calibration: factory calibration in the glove's flash" in p.stderr,
+          p.stderr)
+    p = run(cfg, "stream", "sim://?realtime=0&frames=3&factory=0")
+    check("right glove: sensor calibration: none (nominal scales), 0 of 18 units" in p.stderr,
+          p.stderr)
+    # Not done in time: exit 1 with the reason, the flash unchanged.
+    p = run(cfg, "factory-calibrate", "sim://?factory=0&realtime=0", "--timeout", "0.01",
+            expect=1)
+    check("not done after" in p.stderr, p.stderr)
+
+
 globals()["test_" + TEST]()
