@@ -7,12 +7,17 @@
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
+#include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "device/device.hpp"
 #include "device/device_copy.hpp"
@@ -194,6 +199,92 @@ TEST_F(FactoryCalibration, FactoryRunsAreForSensorRunsOfGlovesThatTakeCommands) 
   EXPECT_THROW(d->calibration_start(GK_CALIBRATION_GYRO_BIAS, GK_CALIBRATION_FLAG_FACTORY),
                util::Error);
   EXPECT_THROW(d->calibration_start(GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_FACTORY), util::Error);
+}
+
+// A glove of a firmware before protocol 1.3: the simulator behind a stream that answers
+// CMD_CALIB_CUE itself with NACK UNKNOWN_COMMAND, as such a firmware does, and counts the cues.
+class OldFirmware final : public transport::ByteStream {
+ public:
+  explicit OldFirmware(std::unique_ptr<sim::SimStream> inner) : inner_(std::move(inner)) {
+    gk_proto_decoder_init(&decoder_);
+  }
+  transport::IoResult read(std::span<std::uint8_t> buffer,
+                           std::chrono::nanoseconds timeout) override {
+    {
+      std::lock_guard lock(mutex_);
+      if (!nacks_.empty()) {
+        const std::size_t n = std::min(buffer.size(), nacks_.size());
+        std::copy_n(nacks_.begin(), n, buffer.begin());
+        nacks_.erase(nacks_.begin(), nacks_.begin() + static_cast<std::ptrdiff_t>(n));
+        return {transport::IoStatus::Ok, n};
+      }
+    }
+    return inner_->read(buffer, timeout);
+  }
+  transport::IoResult write(std::span<const std::uint8_t> bytes) override {
+    // The engine writes one whole frame per call.
+    const std::uint8_t *data = bytes.data();
+    std::size_t len = bytes.size();
+    gk_proto_packet packet{};
+    bool cue = false;
+    {
+      std::lock_guard lock(mutex_);
+      while (gk_proto_decoder_next(&decoder_, &data, &len, &packet)) {
+        if (packet.type != GK_PROTO_PKT_CMD_CALIB_CUE) continue;
+        cue = true;
+        ++cues_;
+        gk_proto_packet nack{};
+        nack.type = GK_PROTO_PKT_NACK;
+        nack.body.nack = {packet.body.calib_cue.token, GK_PROTO_PKT_CMD_CALIB_CUE,
+                          GK_PROTO_NACK_UNKNOWN_COMMAND};
+        std::uint8_t frame[GK_PROTO_MAX_FRAME_BYTES];
+        std::size_t n = 0;
+        EXPECT_EQ(gk_proto_encode(frame, sizeof frame, &n, &nack), GK_PROTO_OK);
+        nacks_.insert(nacks_.end(), frame, frame + n);
+      }
+    }
+    if (cue) return {transport::IoStatus::Ok, bytes.size()};
+    return inner_->write(bytes);
+  }
+  void close() override { inner_->close(); }
+  std::string describe() const override { return inner_->describe(); }
+  bool device_paced() const override { return inner_->device_paced(); }
+  int cues() const {
+    std::lock_guard lock(mutex_);
+    return cues_;
+  }
+  sim::SimStream &inner() { return *inner_; }
+
+ private:
+  std::unique_ptr<sim::SimStream> inner_;
+  mutable std::mutex mutex_;
+  gk_proto_decoder decoder_{};
+  std::vector<std::uint8_t> nacks_;
+  int cues_ = 0;
+};
+
+TEST_F(FactoryCalibration, AnOlderFirmwareThatNacksTheCueIsNotAskedAgain) {
+  sim::SimConfig config;
+  config.realtime = false;
+  config.sides = sim::SideSelection::Right;
+  auto sims = sim::make_sim_streams(config);
+  auto old = std::make_unique<OldFirmware>(std::move(sims.front()));
+  OldFirmware *glove = old.get();
+  std::vector<std::unique_ptr<transport::ByteStream>> streams;
+  streams.push_back(std::move(old));
+  auto d = Device::from_streams(std::move(streams), {}, false);
+  d->start();
+  d->calibration_start(GK_CALIBRATION_GYRO_BIAS, 0);
+  std::uint64_t n = frame_after(*d, GK_SIDE_RIGHT, 0).index;
+  n = frame_after(*d, GK_SIDE_RIGHT, n + 50).index;
+  EXPECT_EQ(glove->cues(), 1);  // refused once...
+  d->calibration_cancel();
+  d->calibration_start(GK_CALIBRATION_SENSORS, 0);
+  frame_after(*d, GK_SIDE_RIGHT, n + 50);
+  EXPECT_EQ(glove->cues(), 1);  // ...and not sent again; the glove streams on
+  EXPECT_EQ(glove->inner().wearer_task(), sim::WearerTask::FollowMotion);
+  EXPECT_EQ(d->link(GK_SIDE_RIGHT)->link_state(), GK_LINK_STATE_STREAMING);
+  d->calibration_cancel();
 }
 
 // The engine cues the glove at each step and the simulated wearer does it, whatever its motion.
