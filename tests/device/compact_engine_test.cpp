@@ -116,6 +116,7 @@ std::unique_ptr<gk::transport::ByteStream> sim_stream(std::uint32_t frames) {
   gk::sim::SimConfig config = gk::sim::parse_sim_uri("sim://?side=right&realtime=0&seed=5&frames=" +
                                                      std::to_string(frames));
   config.autostart = false;
+  config.factory_calibration = false;  // an empty flash: the nominal (uncalibrated) conversions
   return std::move(gk::sim::make_sim_streams(config).front());
 }
 

@@ -430,3 +430,32 @@ TEST(SimWearer, ACueCannotRewriteThePast) {
 
 }  // namespace
 }  // namespace gk::sim
+
+namespace gk::sim {
+namespace {
+
+// A motion that does the step itself when cued is left as it is: the default motion starts with
+// the N-pose and forward-pose holds, so a pose run cued at its first frame changes nothing of it
+// (a separate simulator of the same seed is its truth).
+TEST(SimWearer, AMotionThatDoesTheStepItselfIsLeftAsItIs) {
+  const auto limits = skeleton::JointLimits::defaults();
+  const MotionParams params{MotionKind::Default, 4, 100.0};
+  Wearer w(params, limits);
+  const Motion alone = Motion::build(params, limits);
+  w.cue(WearerTask::NPose, 0.01);
+  w.cue(WearerTask::ForwardPose, 4.3);   // the engine saw the N-pose hold end
+  w.cue(WearerTask::FollowMotion, 8.6);  // and the forward pose's
+  JointAngles a, b;
+  double worst = 0.0;
+  for (double t = 0.0; t < 20.0; t += 0.013) {
+    w.evaluate(t, Side::Right, a);
+    alone.evaluate(t, Side::Right, b);
+    for (std::size_t i = 0; i < skeleton::kDofCount; ++i) {
+      worst = std::max(worst, std::abs(a.rad[i] - b.rad[i]));
+    }
+  }
+  EXPECT_LT(worst, 1e-12);
+}
+
+}  // namespace
+}  // namespace gk::sim

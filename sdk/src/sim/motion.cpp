@@ -561,10 +561,48 @@ Wearer::Wearer(const MotionParams &params, const skeleton::JointLimits &limits)
   // The first N-pose hold ends where the move into the forward pose begins.
   for (const MotionPhase &ph : poses_.phases()) {
     if (ph.label == "n_pose") {
+      n_pose_begin_s_ = ph.t_begin_s;
       forward_offset_s_ = ph.t_end_s;
       break;
     }
   }
+}
+
+std::optional<double> Wearer::aligned_origin(WearerTask task, double t_s) const {
+  const std::span<const MotionPhase> phases = motion_.phases();
+  switch (task) {
+    case WearerTask::SensorSweep: {
+      // Only the scripts of holds (the default motion's sweep is a non-stop tumble).
+      const MotionKind kind = motion_.params().kind;
+      if (kind != MotionKind::Wizard && kind != MotionKind::SensorCalibration) return std::nullopt;
+      for (const MotionPhase &ph : phases) {
+        if (ph.label == "sensor_calibration" && t_s >= ph.t_begin_s - kWearerBlend_s &&
+            t_s < ph.t_end_s) {
+          return ph.t_begin_s;  // sweep_ starts its holds at 0, as the motion's block does
+        }
+      }
+      return std::nullopt;
+    }
+    case WearerTask::NPose:
+      for (const MotionPhase &ph : phases) {
+        if (ph.label == "n_pose" && t_s >= ph.t_begin_s - kWearerBlend_s && t_s < ph.t_end_s) {
+          return ph.t_begin_s - n_pose_begin_s_;
+        }
+      }
+      return std::nullopt;
+    case WearerTask::ForwardPose:
+      for (std::size_t i = 0; i + 1 < phases.size(); ++i) {
+        if (phases[i].label != "n_pose" || phases[i + 1].label != "forward_pose") continue;
+        if (t_s >= phases[i].t_end_s && t_s < phases[i + 1].t_end_s) {
+          return phases[i].t_end_s - forward_offset_s_;
+        }
+      }
+      return std::nullopt;
+    case WearerTask::FollowMotion:
+    case WearerTask::KeepStill:
+      break;
+  }
+  return std::nullopt;
 }
 
 void Wearer::cue(WearerTask task, double t_s) {
@@ -576,7 +614,9 @@ void Wearer::cue(WearerTask task, double t_s) {
   if (pose_task(task) && pose_task(now)) return;
   if (!std::isfinite(t_s)) throw std::invalid_argument("wearer cue time must be finite");
   if (!cues_.empty()) t_s = std::max(t_s, cues_.back().t_begin_s);
-  cues_.push_back({task, t_s});
+  double origin_s = task == WearerTask::ForwardPose ? t_s - forward_offset_s_ : t_s;
+  if (const std::optional<double> aligned = aligned_origin(task, t_s)) origin_s = *aligned;
+  cues_.push_back({task, t_s, origin_s});
 }
 
 void Wearer::evaluate_task(const Cue &cue, double t_s, Side side, JointAngles &q) const {
@@ -585,13 +625,11 @@ void Wearer::evaluate_task(const Cue &cue, double t_s, Side side, JointAngles &q
       motion_.evaluate(t_s, side, q);
       return;
     case WearerTask::SensorSweep:
-      sweep_.evaluate(t_s - cue.t_begin_s, side, q);
+      sweep_.evaluate(t_s - cue.origin_s, side, q);
       return;
     case WearerTask::NPose:
-      poses_.evaluate(t_s - cue.t_begin_s, side, q);
-      return;
     case WearerTask::ForwardPose:
-      poses_.evaluate(t_s - cue.t_begin_s + forward_offset_s_, side, q);
+      poses_.evaluate(t_s - cue.origin_s, side, q);
       return;
     case WearerTask::KeepStill:
       q = rest_pose();

@@ -126,7 +126,11 @@ inline constexpr double kWearerBlend_s = 1.5;
 /// weighted by the minimum-jerk profile (zero first and second derivatives at both ends); every
 /// task is C2 in time, so the wearer's trajectory stays C2 through any sequence of cues, however
 /// close together, and inside the joint limits (a convex blend of poses inside them). After
-/// FollowMotion the wearer is back on the Motion at its present time. Not thread-safe.
+/// FollowMotion the wearer is back on the Motion at its present time. A motion that does the
+/// step itself when it is cued (the default motion's N-pose and forward-pose holds at its start,
+/// the wizard's sweep and still hold) is left as it is: the task's script is aligned with the
+/// motion's own, so the blend changes nothing, and it repeats the step should the run want more.
+/// Not thread-safe.
 class Wearer {
  public:
   /// Throws std::invalid_argument as Motion::build does.
@@ -145,8 +149,13 @@ class Wearer {
  private:
   struct Cue {
     WearerTask task;
-    double t_begin_s;
+    double t_begin_s;  // the blend into the task starts here
+    double origin_s;   // the task's script runs on t - origin_s
   };
+  /// Where the task's script starts when the motion itself does that step at @p t_s (the
+  /// default motion's pose holds, the wizard's sweep): aligned with the motion's own, so that
+  /// the wearer changes nothing of a motion that already does what is asked.
+  std::optional<double> aligned_origin(WearerTask task, double t_s) const;
   void evaluate_task(const Cue &cue, double t_s, skeleton::Side side,
                      skeleton::JointAngles &q) const;
 
@@ -154,6 +163,7 @@ class Wearer {
   Motion sweep_;  // the SensorCalibration holds, repeated, on the time since their cue
   Motion poses_;  // N-pose, forward pose, rest, repeated, on the time since their cue
   double forward_offset_s_ = 0.0;  // where poses_ starts moving into the forward pose
+  double n_pose_begin_s_ = 0.0;    // where poses_ first holds the N-pose
   skeleton::JointLimits limits_;
   std::vector<Cue> cues_;
 };
