@@ -186,6 +186,7 @@ TEST(ProtocolCodec, SerializedSizesMatchTheSpecification) {
       {GK_PROTO_PKT_CMD_TIME_SYNC, 10},
       {GK_PROTO_PKT_CMD_READ_CALIB, 8},
       {GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER, 6},
+      {GK_PROTO_PKT_CMD_CALIB_CUE, 3},
   };
   std::array<std::uint8_t, GK_PROTO_MAX_PACKET_BYTES> bytes{};
   std::size_t n = 0;

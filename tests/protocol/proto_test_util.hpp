@@ -27,6 +27,7 @@ inline constexpr gk_proto_packet_type kAllTypes[] = {
     GK_PROTO_PKT_CMD_READ_CALIB,
     GK_PROTO_PKT_CMD_WRITE_CALIB,
     GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER,
+    GK_PROTO_PKT_CMD_CALIB_CUE,
 };
 
 // A zero-filled packet of one type (every unused field and array entry 0).
@@ -151,6 +152,9 @@ inline bool same_packet(const gk_proto_packet &a, const gk_proto_packet &b) {
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
       return a.body.reboot.token == b.body.reboot.token &&
              a.body.reboot.magic == b.body.reboot.magic;
+    case GK_PROTO_PKT_CMD_CALIB_CUE:
+      return a.body.calib_cue.token == b.body.calib_cue.token &&
+             a.body.calib_cue.cue == b.body.calib_cue.cue;
     case GK_PROTO_PKT_UNKNOWN: {
       const auto &x = a.body.unknown, &y = b.body.unknown;
       return x.version == y.version && x.type == y.type && x.has_token == y.has_token &&
@@ -307,6 +311,10 @@ class PacketGen {
       case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
         p.body.reboot.token = u16();
         p.body.reboot.magic = u32();
+        break;
+      case GK_PROTO_PKT_CMD_CALIB_CUE:
+        p.body.calib_cue.token = u16();
+        p.body.calib_cue.cue = u8();  // the codec moves any byte; the device checks the value
         break;
       default:
         break;
