@@ -49,6 +49,7 @@ struct ExportOptions {
   std::string units = "m";
   bool units_given = false;
   bool rate_given = false;
+  SolveOptions solve;  // --calibration, --recalibrate (.gkrec input)
 };
 
 [[noreturn]] void bad_input(const std::string &what) {
@@ -119,14 +120,17 @@ std::string first_line(const std::string &path) {
 
 /// Poses solved by the engine from a .gkrec recording or a raw IMU CSV, exactly as glovekit solve
 /// does (pose calibration from the sequence at the start of the input).
-PoseSequence solve_to_sequence(const std::string &path) {
+PoseSequence solve_to_sequence(const std::string &path, SolveOptions &options) {
   PoseSequence seq;
   seq.source = path;
   Library library(log_level());
   try {
-    solve_input(path, [&](const gk_hand_pose &pose, double t_s) {
-      seq.add(pose_csv::from_joint_poses(t_s, pose.side, pose.joints));
-    });
+    solve_input(
+        path,
+        [&](const gk_hand_pose &pose, double t_s) {
+          seq.add(pose_csv::from_joint_poses(t_s, pose.side, pose.joints));
+        },
+        &options);
   } catch (const ApiError &e) {
     throw ApiError(e.code, std::string("export: ") + e.what());
   }
@@ -136,8 +140,8 @@ PoseSequence solve_to_sequence(const std::string &path) {
 
 /// Reads INPUT: a pose CSV, or a .gkrec recording or raw IMU CSV (told by its header) solved
 /// through the engine.
-PoseSequence load_input(const std::string &path) {
-  if (std::filesystem::path(path).extension() == ".gkrec") return solve_to_sequence(path);
+PoseSequence load_input(const std::string &path, SolveOptions options) {
+  if (std::filesystem::path(path).extension() == ".gkrec") return solve_to_sequence(path, options);
   // The header tells the two CSV formats apart: its first line, read alone (a raw IMU CSV is read
   // again, whole, by the solver; the pose CSV below).
   if (raw_imu_csv::is_header(first_line(path))) {
@@ -147,7 +151,7 @@ PoseSequence load_input(const std::string &path) {
                       "its name)",
                       path));
     }
-    return solve_to_sequence(path);
+    return solve_to_sequence(path, options);
   }
   const std::string text = read_text(path);
   const std::string_view first(text.data(), std::min(text.find('\n'), text.size()));
@@ -420,7 +424,7 @@ void run_export(const ExportOptions &o) {
     bad_input(fmt::format("--rate must be a number of Hz from 0.1 to {:g}", kMaxRateHz));
   }
   if (o.units_given && o.format != "bvh") bad_input("--units applies to --format bvh only");
-  const PoseSequence seq = load_input(o.input);
+  const PoseSequence seq = load_input(o.input, o.solve);
   std::vector<gk_side> sides;
   for (gk_side s : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
     const bool wanted = o.side == "both" || o.side == csv::side_name(s);
@@ -494,6 +498,7 @@ void register_export(CLI::App &app) {
   auto *units = cmd->add_option("--units", o->units, "BVH length unit: m (Blender's) or cm")
                     ->default_val("m")
                     ->check(CLI::IsMember({"m", "cm"}));
+  add_solve_options(cmd, o->solve);
   cmd->callback([o, units, rate] {
     o->units_given = units->count() > 0;
     o->rate_given = rate->count() > 0;

@@ -153,15 +153,56 @@ SolveSummary solve_imu_csv(const std::string &path, const PoseSink &sink) {
   return summary;
 }
 
+/// @p text with the characters a URI gives a meaning to percent-encoded (device/uri.hpp decodes).
+std::string uri_escape(const std::string &text) {
+  std::string out;
+  for (const char c : text) {
+    if (c == '%' || c == '?' || c == '&' || c == '=' || c == '#') {
+      out += fmt::format("%{:02X}", static_cast<unsigned char>(c));
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+/// Whether every glove of @p device has a pose calibration now.
+bool every_side_has_pose(gk_device *device) {
+  gk_side sides[2];
+  const int n = sides_of(device, sides);
+  for (int i = 0; i < n; ++i) {
+    gk_calibration_info info{};
+    info.struct_size = sizeof info;
+    check(gk_calibration_get_info(device, sides[i], &info), "gk_calibration_get_info");
+    if (info.has_pose == 0) return false;
+  }
+  return true;
+}
+
 /// A .gkrec recording replayed as fast as the engine runs; poses come from the stream threads.
-SolveSummary solve_gkrec(const std::string &path, const PoseSink &sink) {
-  DeviceHandle handle("replay://" + path + "?realtime=0");
+/// It replays with the calibration it recorded (or --calibration's); a pose calibration run looks
+/// for the holds when some glove has no pose calibration at the start, or with --recalibrate.
+SolveSummary solve_gkrec(const std::string &path, const PoseSink &sink, SolveOptions &options) {
+  std::string uri = "replay://" + uri_escape(path) + "?realtime=0";
+  if (options.calibration_files.size() > 2) {
+    throw ApiError(GK_ERROR_INVALID_ARGUMENT,
+                   "--calibration: at most two files, one per glove of the recording");
+  }
+  for (std::size_t i = 0; i < options.calibration_files.size(); ++i) {
+    uri += fmt::format("&calibration_file{}={}", i == 0 ? "" : "2",
+                       uri_escape(options.calibration_files[i]));
+  }
+  if (options.recalibrate) uri += "&pose_calibration=none";
+  DeviceHandle handle(uri);
   gk_device *device = handle.device;
   PoseQueue queue;
   check(gk_device_set_frame_callback(device, on_frame, &queue), "gk_device_set_frame_callback");
   check(gk_device_set_pose_callback(device, on_pose, &queue), "gk_device_set_pose_callback");
-  check(gk_calibration_start(device, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
-        "gk_calibration_start");
+  options.calibrated_here = options.recalibrate || !every_side_has_pose(device);
+  if (options.calibrated_here) {
+    check(gk_calibration_start(device, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
+          "gk_calibration_start");
+  }
   check(gk_device_start(device), "gk_device_start");
   SolveSummary summary;
   gk_side sides[2];
@@ -213,13 +254,41 @@ SolveSummary solve_gkrec(const std::string &path, const PoseSink &sink) {
   check(gk_device_set_pose_callback(device, nullptr, nullptr), "gk_device_set_pose_callback");
   drain();
   if (g_interrupted.load()) throw std::runtime_error("interrupted");
-  require_pose_calibration(device, path, "recording", summary);
+  gk_calibration_report report{};
+  gk_calibration_status status{};
+  status.struct_size = sizeof status;
+  gk_calibration_get_status(device, sides[0], &status);
+  // A run the recording's own pose calibration replaced (it came later in the recording): the
+  // poses are the recording's from there on.
+  const bool replaced = options.calibrated_here && !options.recalibrate &&
+                        !last_calibration_report(device, report) &&
+                        status.kind == GK_CALIBRATION_NONE && every_side_has_pose(device);
+  if (replaced) options.calibrated_here = false;
+  if (options.calibrated_here) {
+    require_pose_calibration(device, path, "recording", summary);
+  } else {
+    for (int i = 0; i < n; ++i) summary.present[static_cast<std::size_t>(sides[i])] = true;
+  }
   return summary;
 }
 
 }  // namespace
 
-SolveSummary solve_input(const std::string &path, const PoseSink &sink) {
+void add_solve_options(CLI::App *cmd, SolveOptions &options) {
+  cmd->add_option("--calibration", options.calibration_files,
+                  "A .gkrec recording: use this calibration file (JSON, as the store writes it; "
+                  "once per glove) instead of the calibration the recording carries")
+      ->expected(1)
+      ->take_all()
+      ->allow_extra_args(false);
+  cmd->add_flag("--recalibrate", options.recalibrate,
+                "A .gkrec recording: ignore its pose calibration and find the poses again from "
+                "the calibration poses (N-pose, forward pose) at its start");
+}
+
+SolveSummary solve_input(const std::string &path, const PoseSink &sink, SolveOptions *options) {
+  SolveOptions defaults;
+  SolveOptions &o = options != nullptr ? *options : defaults;
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status status = fs::status(path, ec);
@@ -238,7 +307,14 @@ SolveSummary solve_input(const std::string &path, const PoseSink &sink) {
                    fmt::format("{}: is {}, not a regular file", path, kind));
   }
   const fs::path extension = fs::path(path).extension();
-  if (extension == ".gkrec") return solve_gkrec(path, sink);
+  if (extension == ".gkrec") return solve_gkrec(path, sink, o);
+  if (!o.calibration_files.empty() || o.recalibrate) {
+    throw ApiError(GK_ERROR_INVALID_ARGUMENT,
+                   fmt::format("{}: --calibration and --recalibrate are for .gkrec recordings (a "
+                               "raw IMU CSV is always pose-calibrated from its holds)",
+                               path));
+  }
+  o.calibrated_here = true;
   if (extension == ".csv") return solve_imu_csv(path, sink);
   throw ApiError(GK_ERROR_INVALID_ARGUMENT,
                  fmt::format("{}: INPUT must be a .gkrec recording (glovekit record) or a raw IMU "
@@ -248,12 +324,13 @@ SolveSummary solve_input(const std::string &path, const PoseSink &sink) {
 
 namespace {
 
-struct SolveOptions {
+struct SolveCommand {
   std::string input;
   std::string out;
+  SolveOptions solve;
 };
 
-void run_solve(const SolveOptions &o) {
+void run_solve(SolveCommand &o) {
   install_signal_handlers();
   Library library(log_level());
   // Written to a new "OUT.tmp-<random>" next to the target (util/files.hpp) and renamed at the
@@ -270,10 +347,13 @@ void run_solve(const SolveOptions &o) {
   };
   SolveSummary summary;
   try {
-    summary = solve_input(o.input, [&](const gk_hand_pose &pose, double t_s) {
-      pose_csv::append_rows(rows, pose_csv::from_joint_poses(t_s, pose.side, pose.joints));
-      if (rows.size() > (1u << 20)) flush();
-    });
+    summary = solve_input(
+        o.input,
+        [&](const gk_hand_pose &pose, double t_s) {
+          pose_csv::append_rows(rows, pose_csv::from_joint_poses(t_s, pose.side, pose.joints));
+          if (rows.size() > (1u << 20)) flush();
+        },
+        &o.solve);
     flush();
   } catch (const ApiError &e) {
     throw ApiError(e.code, std::string("solve: ") + e.what());
@@ -289,14 +369,18 @@ void run_solve(const SolveOptions &o) {
     fmt::print("{}: {} frames, {} poses\n", s == 0 ? "left" : "right", summary.frames[s],
                summary.poses[s]);
   }
-  fmt::print("pose calibration: facing {:.0f} deg from north; wrote {}\n",
-             summary.heading_rad * 57.29577951308232, o.out);
+  if (o.solve.calibrated_here) {
+    fmt::print("pose calibration: facing {:.0f} deg from north; wrote {}\n",
+               summary.heading_rad * 57.29577951308232, o.out);
+  } else {
+    fmt::print("pose calibration: the one the recording carries; wrote {}\n", o.out);
+  }
 }
 
 }  // namespace
 
 void register_solve(CLI::App &app) {
-  auto o = std::make_shared<SolveOptions>();
+  auto o = std::make_shared<SolveCommand>();
   auto *cmd = app.add_subcommand(
       "solve",
       "Solve every frame of a recording or raw IMU CSV into hand poses (pose CSV, "
@@ -306,6 +390,7 @@ void register_solve(CLI::App &app) {
                   "poses")
       ->required();
   cmd->add_option("--out", o->out, "Pose CSV to write")->required();
+  add_solve_options(cmd, o->solve);
   cmd->callback([o] { run_solve(*o); });
 }
 

@@ -5,6 +5,9 @@
 
 #include <functional>
 #include <string>
+#include <vector>
+
+#include "cli/cli.hpp"
 
 namespace gk::cli {
 
@@ -31,7 +34,30 @@ using PoseSink = std::function<void(const gk_hand_pose &pose, double t_s)>;
 /// sequence at its start (automatic finish, so no frame after the holds is lost) and hands every
 /// solved pose to @p sink. Throws ApiError naming the file: missing, neither kind, malformed
 /// (GK_ERROR_INVALID_ARGUMENT, "FILE:LINE: ..." for a CSV row), no usable sequence.
-SolveSummary solve_input(const std::string &path, const PoseSink &sink);
+/// How a .gkrec recording is solved (docs/recording.md, "Calibration records").
+struct SolveOptions {
+  /// --calibration FILE (at most 2, one per glove): calibration JSONs as the store writes them,
+  /// used instead of what the recording carries for the gloves they name.
+  std::vector<std::string> calibration_files;
+  /// --recalibrate: the recorded pose calibration is ignored; the poses are found again from the
+  /// recording's holds.
+  bool recalibrate = false;
+  /// A pose calibration from the input's holds was run (set by solve_input).
+  bool calibrated_here = false;
+};
+
+/// Solves INPUT as fast as the engine runs: a .gkrec recording (replayed) or a raw IMU CSV ending
+/// in .csv (docs/formats.md "Raw IMU CSV", pushed into a feed:// device). A recording replays with
+/// the calibration it carries; where it has no pose calibration at its start (or with
+/// --recalibrate), and for a CSV, the pose calibration comes from the sequence at its start
+/// (automatic finish, so no frame after the holds is lost). Every solved pose goes to @p sink.
+/// Throws ApiError naming the file: missing, neither kind, malformed
+/// (GK_ERROR_INVALID_ARGUMENT, "FILE:LINE: ..." for a CSV row), no usable sequence.
+SolveSummary solve_input(const std::string &path, const PoseSink &sink,
+                         SolveOptions *options = nullptr);
+
+/// Adds --calibration and --recalibrate to @p cmd.
+void add_solve_options(CLI::App *cmd, SolveOptions &options);
 
 /// A table of the fingertips and a few joint angles of one pose, for the terminal.
 std::string pose_table(const gk_hand_pose &pose);

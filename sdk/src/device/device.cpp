@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "device/device_copy.hpp"
+#include "device/recorded_calibration.hpp"
 #include "device/stored_calibration.hpp"
 #include "device/streams.hpp"
 #include "fusion/status.hpp"
@@ -534,22 +535,27 @@ float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
   f.device_time_us = device_time_us;
   f.received_ns = received_ns;
   f.t_ns = t_ns;
+  bool switched = false;
   if (have_pending_.load(std::memory_order_acquire)) {
     // New calibrations from a finished run: the conversions switch between two frames.
     std::lock_guard lock(pending_mutex_);
-    calibration_ = pending_calibration_;
-    calibrated_ = pending_calibrated_;
-    // The filters restart from the new samples: their state (and the online hard-iron offset)
-    // was learnt on the old scales and would take seconds to unlearn, drifting meanwhile.
-    for (auto &filter : filters_) filter.reset();
-    for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-      const int u = unit_of_segment_[seg];
-      if (u >= 0)
-        conversion_[static_cast<std::size_t>(u)] =
-            calibration::UnitConversion::from(calibration_[seg]);
-    }
+    use_calibration_locked(pending_calibration_, pending_calibrated_);
     have_pending_.store(false, std::memory_order_release);
+    switched = true;
   }
+  // A replay: the recording's calibration changes, each at the frame the live run made it at.
+  while (next_recorded_ < recorded_.size() && recorded_[next_recorded_].first_frame <= f.index) {
+    const RecordedCalibration &rc = recorded_[next_recorded_++];
+    if (rc.changed & RecordedCalibration::kSensor) {
+      std::lock_guard lock(pending_mutex_);
+      use_calibration_locked(rc.units, rc.calibrated);
+      switched = true;
+    }
+    if (rc.changed & RecordedCalibration::kPose) due_pose_ = rc.pose;
+  }
+  // The one place a sensor calibration takes effect: the recording says so at this frame.
+  if (switched)
+    device_.record_calibration(*this, f.index, received_ns, RecordedCalibration::kSensor, nullptr);
   // The device clock gives each filter its step; a repeated or backward timestamp is skipped by
   // the filter (bad dt) and counted as a gap by the decoder.
   const float dt_s = last_device_time_us_ < 0
@@ -702,6 +708,22 @@ void Link::on_compact(const gk_proto_compact_samples &compact, std::int64_t rece
   publish_frame();
 }
 
+void Link::use_calibration_locked(
+    const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
+    const std::array<bool, GK_UNITS_PER_SIDE> &calibrated) {
+  calibration_ = next;
+  calibrated_ = calibrated;
+  // The filters restart from the new samples: their state (and the online hard-iron offset)
+  // was learnt on the old scales and would take seconds to unlearn, drifting meanwhile.
+  for (auto &filter : filters_) filter.reset();
+  for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
+    const int u = unit_of_segment_[seg];
+    if (u >= 0)
+      conversion_[static_cast<std::size_t>(u)] =
+          calibration::UnitConversion::from(calibration_[seg]);
+  }
+}
+
 void Link::publish_frame() {
   const gk_frame &f = work_;
   silent_ns_ = 0;  // the data timeout counts from the last frame
@@ -715,7 +737,14 @@ void Link::publish_frame() {
       flags_window_[seg] |= f.units[seg].flags;
   }
   published_.notify_all();
-  const gk_hand_pose *pose = device_.poses_.on_frame(f);
+  if (due_pose_) apply_recorded_pose();
+  PoseCalibrationChange change;
+  const gk_hand_pose *pose = device_.poses_.on_frame(f, &change);
+  // The one place a pose calibration takes effect (whoever set it): recorded at this frame.
+  if (change.changed) {
+    device_.record_calibration(*this, f.index, f.received_ns, RecordedCalibration::kPose,
+                               &change.calibration);
+  }
   device_.deliver(f);
   if (pose != nullptr) device_.deliver(*pose);
 }
@@ -793,11 +822,16 @@ void Link::run() {
     }
     const std::int64_t read_from_ns = util::now_ns();
     const transport::IoResult r = stream_->read(buffer, std::chrono::nanoseconds(kReadTimeoutNs));
-    const std::int64_t received_ns = util::now_ns();
+    std::int64_t received_ns = util::now_ns();
     // Only time spent waiting for bytes is silence of the glove: not the time this thread spent
     // in a slow frame callback, while the glove's bytes queued up in the port.
     silent_ns_ += received_ns - read_from_ns;
     if (r.status == transport::IoStatus::Ok) {
+      // A recording replayed as fast as it runs gives the times the bytes arrived at live: the
+      // clock mapping (frame t_ns, the solver's time steps) is then the live run's.
+      if (const std::optional<std::int64_t> arrival = stream_->arrival_host_ns()) {
+        received_ns = *arrival;
+      }
       const std::span<const std::uint8_t> bytes(buffer, r.bytes);
       device_.record(index_, received_ns, bytes);
       process(bytes, received_ns);  // a frame in it sets silent_ns_ back to 0
@@ -1195,7 +1229,10 @@ std::unique_ptr<Device> Device::open(const std::string &uri) {
   // Each transport says how it comes back (ByteStream::reopener()): serial:// and hid:// do,
   // a recording and the simulator do not.
   for (const auto &stream : streams) reopen.push_back(stream->reopener());
-  return from_streams(std::move(streams), std::move(reopen), load, mode);
+  std::unique_ptr<Device> device = from_streams(std::move(streams), std::move(reopen), load, mode);
+  // A recording's own calibration, or the one asked for instead (device/replay_calibration.cpp).
+  if (is_replay_uri(uri)) device->use_replay_calibration(uri);
+  return device;
 }
 
 std::unique_ptr<Device> Device::from_streams(
@@ -1248,6 +1285,7 @@ std::unique_ptr<Device> Device::from_streams(
                         link->describe(), error->message);
     }
   }
+  device->publish_sources_locked();
   return device;
 }
 
@@ -1441,6 +1479,7 @@ bool Device::calibration_finish(gk_calibration_report &report) {
     }
     report.ok = 1;
     sensor_run_ = GK_CALIBRATION_NONE;
+    publish_sources_locked();
     util::log_info("calibration applied");
   } else {
     for (auto &link : links_) link->calibrator().restart();
@@ -1500,6 +1539,7 @@ void Device::sync_pose_runs_locked() const {
     st.pose_created_utc = store::utc_iso8601(when);
     st.unsaved = true;
   }
+  publish_sources_locked();
 }
 
 std::optional<store::StoreError> Device::load_side_locked(const store::CalibrationStore &store,
@@ -1588,6 +1628,7 @@ std::optional<store::StoreError> Device::load_side_locked(const store::Calibrati
   st.pose_created_utc = record.pose ? record.pose->created_utc : std::string();
   st.unsaved = false;
   st.message = refused;
+  publish_sources_locked();
   util::log_info("{}: {} glove calibration from {} ({} units{}, made {})", link.describe(),
                  side_name(side), where, std::count(calibrated.begin(), calibrated.end(), true),
                  record.pose ? ", pose" : "", record.created_utc);
@@ -1638,6 +1679,7 @@ void Device::reset_side_locked(Link &link) {
   const std::filesystem::path path = st.path;
   st = StoredSide{};
   st.path = path;
+  publish_sources_locked();
 }
 
 void Device::calibration_info(gk_side side, gk_calibration_info &out) const {
@@ -1711,6 +1753,7 @@ void Device::calibration_save(const std::optional<std::string> &directory) {
     util::log_info("{}: {} glove calibration saved to {}{}", l->describe(), side_name(l->side()),
                    st.path.string(), on_glove ? " and to the glove" : "");
   }
+  publish_sources_locked();
   if (code) util::raise(*code, "{}", errors);
   if (!saved_any) {
     util::raise(
@@ -1784,6 +1827,113 @@ void Device::deliver(const gk_hand_pose &pose) {
   if (pose_callback_ != nullptr) pose_callback_(handle_, &pose, pose_callback_payload_);
 }
 
+void Link::apply_recorded_pose() {
+  const std::optional<skeleton::SideCalibration> pose = *due_pose_;
+  due_pose_.reset();
+  // The recording's pose calibration replaces whatever a pose calibration run started on the
+  // replay would find: the live run used this one from this frame on.
+  if (device_.poses_.calibration_running()) {
+    try {
+      device_.poses_.calibration_cancel();
+      util::log_info(
+          "{}: the recording's pose calibration applies from frame {}; the pose "
+          "calibration run of this replay is cancelled",
+          description_, work_.index);
+    } catch (const util::Error &) {
+      // finished or cancelled meanwhile
+    }
+  }
+  try {
+    if (pose) {
+      device_.poses_.set_calibration(side_, *pose);
+    } else {
+      device_.poses_.clear_calibration(side_);
+    }
+  } catch (const util::Error &e) {
+    util::log_warning("{}: the recording's pose calibration at frame {} is not used: {}",
+                      description_, work_.index, e.what());
+  }
+}
+
+std::uint64_t Link::frames_published() const {
+  std::lock_guard lock(mutex_);
+  return frames_;
+}
+
+void Link::calibration_in_use(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
+                              std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const {
+  std::lock_guard lock(pending_mutex_);
+  out = calibration_;
+  calibrated = calibrated_;
+}
+
+void Link::set_recorded_calibrations(std::vector<RecordedCalibration> changes) {
+  recorded_ = std::move(changes);
+  next_recorded_ = 0;
+}
+
+RecordedGlove Device::recorded_glove(const Link &link) const {
+  const gk_proto_device_info info = link.info();
+  RecordedGlove glove;
+  glove.serial = info.serial;
+  glove.side = link.side();
+  glove.firmware_version = firmware_version_string(info);
+  glove.hardware_id = info.hardware_id;
+  glove.ranges = link.ranges();
+  return glove;
+}
+
+void Device::publish_sources_locked() const {
+  for (std::size_t s = 0; s < 2; ++s) {
+    sensor_source_[s].store(static_cast<std::uint8_t>(stored_[s].source));
+    pose_source_[s].store(static_cast<std::uint8_t>(stored_[s].pose_source));
+  }
+  published_pose_runs_.store(seen_pose_runs_);
+}
+
+void Device::write_calibration_record(std::size_t index, const Link &link, std::int64_t host_ns,
+                                      RecordedCalibration &rc) {
+  const auto s = static_cast<std::size_t>(link.side());
+  rc.sensor_source = static_cast<gk_calibration_source>(sensor_source_[s].load());
+  rc.pose_source = static_cast<gk_calibration_source>(pose_source_[s].load());
+  // A pose calibration run finished since the device last said where its calibration came from.
+  if ((rc.changed & RecordedCalibration::kPose) &&
+      poses_.applied_runs() != published_pose_runs_.load()) {
+    rc.pose_source = GK_CALIBRATION_SOURCE_SESSION;
+  }
+  if (!rc.pose) rc.pose_source = GK_CALIBRATION_SOURCE_FACTORY;
+  std::string why;
+  const std::vector<std::uint8_t> bytes =
+      encode_recorded_calibration(rc, recorded_glove(link), why);
+  if (bytes.empty()) {
+    util::log_warning("{}: the calibration at frame {} cannot be recorded: {}", link.describe(),
+                      rc.first_frame, why);
+    return;
+  }
+  if (recorder_.is_open() &&
+      !recorder_.write_record(static_cast<std::uint8_t>(index), transport::GkrecKind::Calibration,
+                              host_ns, bytes)) {
+    util::log_error("recording stopped: {}", recorder_.error());
+    recording_.store(false);
+  }
+}
+
+void Device::record_calibration(const Link &link, std::uint64_t frame, std::int64_t host_ns,
+                                std::uint8_t changed,
+                                const std::optional<skeleton::SideCalibration> *pose) {
+  if (!recording_.load(std::memory_order_relaxed)) return;
+  const std::size_t index = link.index();
+  RecordedCalibration rc;
+  rc.changed = changed;
+  link.calibration_in_use(rc.units, rc.calibrated);
+  rc.pose = pose != nullptr ? *pose : poses_.calibration(link.side());
+  std::lock_guard lock(record_mutex_);
+  if (index >= recording_links_.size() || !recording_links_[index].begun) return;
+  // Frames count from 1 at the link's first recorded frame (docs/recording.md).
+  rc.first_frame = frame - recording_links_[index].frames_before;
+  write_calibration_record(index, link, host_ns, rc);
+}
+
 void Device::record_start(const std::string &path) {
   std::lock_guard control(control_mutex_);
   if (is_feed()) util::raise(GK_ERROR_BAD_STATE, "a feed:// device has no byte stream to record");
@@ -1794,6 +1944,7 @@ void Device::record_start(const std::string &path) {
   if (recorder_.is_open()) util::raise(GK_ERROR_BAD_STATE, "already recording");
   std::string error;
   if (!recorder_.open(path, header, error)) util::raise(GK_ERROR_IO, "{}", error);
+  recording_links_ = {};
   recording_.store(true);
   util::log_info("recording to {}", path);
 }
@@ -1809,7 +1960,24 @@ void Device::record_stop() {
 
 void Device::record(std::size_t link, std::int64_t host_ns, std::span<const std::uint8_t> bytes) {
   if (!recording_.load(std::memory_order_relaxed)) return;
-  std::lock_guard lock(record_mutex_);
+  std::unique_lock lock(record_mutex_);
+  if (link < recording_links_.size() && !recording_links_[link].begun && recorder_.is_open()) {
+    // The link's first bytes in this recording (its stream thread, before they are processed):
+    // first the calibration in force, from the first frame they bring.
+    lock.unlock();
+    const Link &l = *links_[link];
+    RecordedCalibration rc;
+    rc.changed = RecordedCalibration::kSensor | RecordedCalibration::kPose;
+    l.calibration_in_use(rc.units, rc.calibrated);
+    rc.pose = poses_.calibration(l.side());
+    rc.first_frame = 1;
+    rc.frames_before = l.frames_published();
+    lock.lock();
+    if (!recorder_.is_open()) return;
+    recording_links_[link] = {true, rc.frames_before};
+    write_calibration_record(link, l, host_ns, rc);
+    if (!recorder_.is_open() || !recording_.load()) return;
+  }
   if (recorder_.is_open() && !recorder_.write(static_cast<std::uint8_t>(link), host_ns, bytes)) {
     util::log_error("recording stopped: {}", recorder_.error());
     recording_.store(false);

@@ -20,6 +20,7 @@
 #include "calibration/sensor_model.hpp"
 #include "device/link_commands.hpp"
 #include "device/pose_tracker.hpp"
+#include "device/recorded_calibration.hpp"
 #include "device/sensor_calibrator.hpp"
 #include "fusion/qekf.hpp"
 #include "protocol/gk_protocol.h"
@@ -133,6 +134,17 @@ class Link {
   /// a calibration.
   void active_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
                           std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const;
+  /// The calibrations the stream thread converts with now (not a handoff not yet taken). The
+  /// stream thread's view; other threads get it under the handoff's lock.
+  void calibration_in_use(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
+                          std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const;
+  /// A replay's calibration changes after its first frame, in frame order: each is used from its
+  /// first_frame on, as the live run did (device/replay_calibration.cpp). Before start().
+  void set_recorded_calibrations(std::vector<RecordedCalibration> changes);
+  /// Frames published so far.
+  std::uint64_t frames_published() const;
+  /// The link's place in the device (its link index in a recording).
+  std::size_t index() const { return index_; }
   /// The glove's full-scale ranges (DEVICE_INFO) and its nominal calibration.
   const calibration::SensorRanges &ranges() const { return ranges_; }
   /// The nominal (uncalibrated) calibration of the unit on @p segment: ranges() with that unit's
@@ -233,6 +245,12 @@ class Link {
                     std::int64_t t_ns, std::int64_t received_ns);
   /// Publishes work_: latest frame and waiters, then poses and callbacks.
   void publish_frame();
+  /// Converts with @p next from now on and restarts the filters (under pending_mutex_).
+  void use_calibration_locked(
+      const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
+      const std::array<bool, GK_UNITS_PER_SIDE> &calibrated);
+  /// A replay: the recording's pose calibration change due at this frame (due_pose_).
+  void apply_recorded_pose();
   void start_feed();
   void stop_feed();
   void update_stats_locked(std::int64_t now_ns);
@@ -278,6 +296,11 @@ class Link {
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> pending_calibration_{};
   std::array<bool, GK_UNITS_PER_SIDE> pending_calibrated_{};
   SensorCalibrator calibrator_;
+  // A replay's calibration changes (stream thread only after start()), the next one to apply,
+  // and the pose calibration due at the frame being built (set by begin_frame).
+  std::vector<RecordedCalibration> recorded_;
+  std::size_t next_recorded_ = 0;
+  std::optional<std::optional<skeleton::SideCalibration>> due_pose_;
   std::array<calibration::UnitSample, GK_UNITS_PER_SIDE> nominal_si_{};  // calibration feed
   std::array<std::int8_t, GK_UNITS_PER_SIDE> unit_of_segment_{};         // -1: not fitted
   util::ClockMapper clock_;
@@ -402,7 +425,25 @@ class Device {
   void deliver(const gk_frame &frame);
   void deliver(const gk_hand_pose &pose);
   void deliver_link(gk_side side, gk_link_state state, const std::string &message);
+  /// A link's chunk of wire bytes, before it is processed (its stream thread); the link's first
+  /// one in a recording comes after a calibration record of what is in force.
   void record(std::size_t link, std::int64_t host_ns, std::span<const std::uint8_t> bytes);
+  /// The one place that writes a calibration record: @p link's calibration changed at its frame
+  /// @p frame (@p changed: RecordedCalibration::kSensor and/or kPose; @p pose: the pose
+  /// calibration the frame is solved with, nullptr: the side's current one). Stream thread.
+  void record_calibration(const Link &link, std::uint64_t frame, std::int64_t host_ns,
+                          std::uint8_t changed,
+                          const std::optional<skeleton::SideCalibration> *pose);
+  /// Under record_mutex_: fills the sources of @p rc and writes it for link @p index.
+  void write_calibration_record(std::size_t index, const Link &link, std::int64_t host_ns,
+                                RecordedCalibration &rc);
+  RecordedGlove recorded_glove(const Link &link) const;
+  /// A replay:// device: the recording's calibration records (or calibration_file=, none, store,
+  /// pose_calibration=none), in force at open and queued on each link. Throws util::Error for a
+  /// calibration file that cannot be used.
+  void use_replay_calibration(const std::string &uri);
+  /// Copies stored_'s sources where stream threads read them (sensor_source_, pose_source_).
+  void publish_sources_locked() const;
 
   std::vector<std::unique_ptr<Link>> links_;
   std::mutex control_mutex_;  // start/stop/record serialisation
@@ -450,14 +491,27 @@ class Device {
 
   mutable std::array<StoredSide, 2> stored_{};
   mutable std::uint64_t seen_pose_runs_ = 0;
+  // stored_'s sources for the stream threads' calibration records (calibration_mutex_ is held
+  // by API threads that wait for the stream thread), and the pose runs they account for.
+  mutable std::array<std::atomic<std::uint8_t>, 2> sensor_source_{};
+  mutable std::array<std::atomic<std::uint8_t>, 2> pose_source_{};
+  mutable std::atomic<std::uint64_t> published_pose_runs_{0};
 
   std::mutex record_mutex_;
+  // Per link of the recording: whether its first bytes were recorded, and its frames before.
+  struct RecordingLink {
+    bool begun = false;
+    std::uint64_t frames_before = 0;
+  };
+  std::array<RecordingLink, transport::kGkrecMaxLinks> recording_links_{};
   transport::GkrecWriter recorder_;
   std::atomic<bool> recording_{false};
 };
 
 /// Whether @p uri is a feed:// URI (its scheme; the rest is checked when it is opened).
 bool is_feed_uri(const std::string &uri);
+/// Whether @p uri is a replay:// URI.
+bool is_replay_uri(const std::string &uri);
 
 /// Lists what gk_enumerate_devices reports: the simulator always; more backends in later stages.
 std::vector<gk_device_info> enumerate();

@@ -101,6 +101,7 @@ void PoseTracker::set_calibration(gk_side side, const skeleton::SideCalibration 
   }
   s.solver->reset();
   s.calibrated = true;
+  ++s.calibration_epoch;
 }
 
 bool PoseTracker::calibrated(gk_side side) const {
@@ -123,6 +124,7 @@ void PoseTracker::clear_calibration(gk_side side) {
     s.calibrated = false;
     s.poses = 0;
     s.solver->reset();
+    ++s.calibration_epoch;
   }
   s.published.notify_all();  // waiters return BAD_STATE at once
 }
@@ -133,7 +135,7 @@ std::uint64_t PoseTracker::applied_runs(std::chrono::system_clock::time_point *w
   return applied_runs_;
 }
 
-const gk_hand_pose *PoseTracker::on_frame(const gk_frame &frame) {
+const gk_hand_pose *PoseTracker::on_frame(const gk_frame &frame, PoseCalibrationChange *change) {
   if (frame.side != GK_SIDE_LEFT && frame.side != GK_SIDE_RIGHT) return nullptr;
   Side &s = side_state(frame.side);
   if (running_.load(std::memory_order_acquire) && feed_calibration(s, frame.side, frame)) {
@@ -147,6 +149,14 @@ const gk_hand_pose *PoseTracker::on_frame(const gk_frame &frame) {
     }
   }
   std::unique_lock lock(s.mutex);
+  if (s.reported_epoch != s.calibration_epoch) {
+    s.reported_epoch = s.calibration_epoch;
+    if (change != nullptr) {
+      change->changed = true;
+      change->calibration.reset();
+      if (s.calibrated) change->calibration = s.solver->calibration();
+    }
+  }
   if (!s.calibrated) return nullptr;
   solve(s, frame.side, frame);
   s.latest = s.work;

@@ -30,6 +30,13 @@ namespace gk::device {
 /// Increasing numbers for finished calibration attempts of any kind: the newest report wins.
 std::uint64_t next_report_sequence();
 
+/// A side's pose calibration changed since its previous frame (PoseTracker::on_frame): the one
+/// used from this frame on, nullopt when it was removed. For the recording's calibration records.
+struct PoseCalibrationChange {
+  bool changed = false;
+  std::optional<skeleton::SideCalibration> calibration;
+};
+
 class PoseTracker {
  public:
   PoseTracker();
@@ -60,8 +67,10 @@ class PoseTracker {
 
   /// Stream thread: feeds the calibration run and, once calibrated, solves @p frame. Returns the
   /// pose to hand to the pose callback, or nullptr (not calibrated). The pointer stays valid until
-  /// the next on_frame() of the side.
-  const gk_hand_pose *on_frame(const gk_frame &frame);
+  /// the next on_frame() of the side. @p change (optional) says whether the side's pose
+  /// calibration changed (set_calibration, clear_calibration, a finished run) since its previous
+  /// frame, and which one this frame is solved with: decided under the side's lock, with the solve.
+  const gk_hand_pose *on_frame(const gk_frame &frame, PoseCalibrationChange *change = nullptr);
   /// The side's stream started (true) or ended (false): waiters return on the end.
   void set_streaming(gk_side side, bool streaming);
 
@@ -90,6 +99,9 @@ class PoseTracker {
     bool present = false;
     bool calibrated = false;
     bool streaming = false;
+    // Every change of the calibration counts one; on_frame reports the frames where it moved.
+    std::uint64_t calibration_epoch = 0;
+    std::uint64_t reported_epoch = 0;
     skeleton::SolverInput input{};
     std::unique_ptr<skeleton::SolveResult> result;
     gk_hand_pose work{};    // built by the stream thread

@@ -17,7 +17,10 @@ namespace {
 std::vector<std::unique_ptr<transport::ByteStream>> open_replay(const Uri &uri) {
   std::string error;
   bool realtime = true;
-  if (!check_keys(uri, {"realtime", "calibration"}, error) ||
+  if (!check_keys(
+          uri,
+          {"realtime", "calibration", "calibration_file", "calibration_file2", "pose_calibration"},
+          error) ||
       !get_bool(uri, "realtime", true, realtime, error)) {
     util::raise(GK_ERROR_INVALID_ARGUMENT, "replay://: {}", error);
   }
@@ -80,12 +83,14 @@ bool loads_stored_calibration(const std::string &text) {
   const auto uri = parse_uri(text, error);
   if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
   if (uri->scheme != "replay") return true;
-  // A recording is solved the same on every computer: this computer's file of the recorded glove
-  // is used only when asked for (docs/transports.md).
+  // A recording is solved the same on every computer: it replays with the calibration it
+  // recorded; this computer's file of the recorded glove is used only when asked for
+  // (docs/recording.md, "Calibration records").
   const std::optional<std::string> value = uri->get("calibration");
-  if (!value || *value == "none") return false;
+  if (!value || *value == "recorded" || *value == "none") return false;
   if (*value == "store") return true;
-  util::raise(GK_ERROR_INVALID_ARGUMENT, "replay://: calibration={} is not store or none", *value);
+  util::raise(GK_ERROR_INVALID_ARGUMENT, "replay://: calibration={} is not recorded, store or none",
+              *value);
 }
 
 gk_proto_mode requested_mode(const std::string &text) {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 
@@ -75,6 +76,12 @@ class ByteStream {
   /// DISCONNECTED. Asked once, when the engine takes the stream; the opener may outlive it and
   /// is called from the engine's stream thread only.
   virtual Reopener reopener() const { return {}; }
+
+  /// The host time at which the bytes of the last successful read() arrived the first time, when
+  /// the stream replays them (a recording as fast as it runs): the engine then maps the device
+  /// clock with the recorded times, as the live run did (docs/recording.md, "Replay"). nullopt
+  /// for live streams (the engine takes the time of the read).
+  virtual std::optional<std::int64_t> arrival_host_ns() const { return std::nullopt; }
 };
 
 }  // namespace gk::transport

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cstring>
+#include <optional>
 
 #include "protocol/gk_protocol.h"
 
@@ -44,7 +45,8 @@ bool GkrecWriter::open(const std::string &path, const GkrecHeader &header, std::
     return false;
   }
   std::vector<std::uint8_t> bytes(kGkrecMagic, kGkrecMagic + 8);
-  put_u16(bytes, kGkrecFormatVersion);
+  bytes.push_back(kGkrecFormatMajor);
+  bytes.push_back(kGkrecFormatMinor);
   put_u16(bytes, static_cast<std::uint16_t>(header.links.size()));
   bytes.resize(bytes.size() + 4 + 8);  // header_bytes (filled below), start_host_ns
   put_i64(bytes.data() + bytes.size() - 8, header.start_host_ns);
@@ -106,6 +108,34 @@ bool GkrecWriter::write(std::uint8_t link, std::int64_t host_ns,
   return true;
 }
 
+bool GkrecWriter::write_record(std::uint8_t link, GkrecKind kind, std::int64_t host_ns,
+                               std::span<const std::uint8_t> bytes) {
+  if (!file_.is_open() || failed_) return false;
+  if (bytes.empty() || bytes.size() > 0xFFFF) {
+    failed_ = true;
+    error_ = fmt::format("cannot write {}: a record of {} bytes (1..65535)", path_, bytes.size());
+    return false;
+  }
+  std::uint8_t head[kGkrecRecordHeaderBytes];
+  head[0] = link;
+  head[1] = static_cast<std::uint8_t>(kind);
+  head[2] = static_cast<std::uint8_t>(bytes.size());
+  head[3] = static_cast<std::uint8_t>(bytes.size() >> 8);
+  put_i64(head + 4, host_ns);
+  std::uint32_t crc = gk_proto_crc32c(0, head, 12);
+  crc = gk_proto_crc32c(crc, bytes.data(), bytes.size());
+  put_u32(head + 12, crc);
+  std::optional<files::FileError> e = file_.write(head, sizeof head);
+  if (!e) e = file_.write(bytes.data(), bytes.size());
+  if (e) {
+    failed_ = true;
+    error_ = fmt::format("cannot write {}: {}", path_, e->message);
+    return false;
+  }
+  bytes_written_ += sizeof head + bytes.size();
+  return true;
+}
+
 bool GkrecWriter::close() {
   if (!file_.is_open()) return !failed_;
   // A recording whose write failed (a full disk) is not put in place, and not thrown away: its
@@ -145,10 +175,13 @@ bool GkrecReader::open(const std::string &path, GkrecError &error) {
     return fail(0, "file too short for a .gkrec header (24 bytes)");
   }
   if (std::memcmp(fixed, kGkrecMagic, 8) != 0) return fail(0, "not a .gkrec file (bad magic)");
-  const std::uint16_t version = get_u16(fixed + 8);
-  if (version != kGkrecFormatVersion) {
-    return fail(
-        8, fmt::format("format version {} (this library reads {})", version, kGkrecFormatVersion));
+  // Byte 8 is the major version, byte 9 the minor (a 1.0 file's u16 1 reads as 1.0).
+  const std::uint8_t major = fixed[8];
+  const std::uint8_t minor = fixed[9];
+  if (major != kGkrecFormatMajor) {
+    return fail(8, fmt::format("format version {}.{}: this library reads major version {} "
+                               "(docs/recording.md, \"Versions\")",
+                               major, minor, kGkrecFormatMajor));
   }
   const std::uint32_t header_bytes = get_u32(fixed + 12);
   if (header_bytes < sizeof fixed + 4 || header_bytes > kGkrecMaxHeaderBytes) {
@@ -169,6 +202,8 @@ bool GkrecReader::open(const std::string &path, GkrecError &error) {
   if (link_count == 0 || link_count > kGkrecMaxLinks) {
     return fail(10, fmt::format("link count {} (1..{})", link_count, kGkrecMaxLinks));
   }
+  header_.format_major = major;
+  header_.format_minor = minor;
   header_.start_host_ns = get_i64(head.data() + 16);
   header_.links.clear();
   std::size_t pos = sizeof fixed;
@@ -197,7 +232,28 @@ bool GkrecReader::open(const std::string &path, GkrecError &error) {
   // Scan every record once so that damage anywhere is reported now, with its offset.
   Record record;
   record_count_ = 0;
-  while (read_record(record, false)) ++record_count_;
+  skipped_records_ = 0;
+  next_index_ = 0;
+  // A damaged calibration record is passed over only when what follows it is whole (a record
+  // or the end of the file): a length field hit by the damage would put the next one anywhere.
+  std::optional<std::uint64_t> damaged_at;
+  for (;;) {
+    const Read r = read_record(record, false);
+    if (r == Read::Failed && damaged_at) {
+      error_ = {fmt::format("{}: byte offset {}: calibration record CRC mismatch, and the bytes "
+                            "after it are no record (corrupt data)",
+                            path, *damaged_at),
+                *damaged_at};
+    }
+    if (r == Read::End || r == Read::Failed) break;
+    damaged_at.reset();
+    if (r == Read::Skipped) {
+      ++skipped_records_;
+      continue;
+    }
+    ++record_count_;
+    if (record.damaged) damaged_at = record.offset;
+  }
   if (!error_.message.empty()) {
     error = error_;
     return false;
@@ -206,20 +262,26 @@ bool GkrecReader::open(const std::string &path, GkrecError &error) {
   return true;
 }
 
-bool GkrecReader::read_record(Record &record, bool keep_data) {
+GkrecReader::Read GkrecReader::read_record(Record &record, bool keep_data) {
   std::uint8_t head[kGkrecRecordHeaderBytes];
   const std::size_t got = std::fread(head, 1, sizeof head, file_);
-  if (got == 0 && std::feof(file_)) return false;  // clean end
+  if (got == 0 && std::feof(file_)) return Read::End;  // clean end
   auto fail = [&](std::uint64_t at, const std::string &what) {
     error_ = {fmt::format("{}: byte offset {}: {}", path_, at, what), at};
-    return false;
+    return Read::Failed;
   };
   if (got != sizeof head) return fail(offset_, "record header truncated");
   const std::uint8_t link = head[0];
   if (link >= header_.links.size()) {
     return fail(offset_, fmt::format("record names link {} of {}", link, header_.links.size()));
   }
-  if (head[1] != 0) return fail(offset_, fmt::format("unknown record kind {}", head[1]));
+  const std::uint8_t kind = head[1];
+  // Kind 1 exists from minor version 1 on; kinds a newer minor version added are skipped.
+  const bool known = kind == 0 || (kind == 1 && header_.format_minor >= 1);
+  if (!known && header_.format_minor <= kGkrecFormatMinor) {
+    return fail(offset_, fmt::format("unknown record kind {} in a version {}.{} file", kind,
+                                     header_.format_major, header_.format_minor));
+  }
   const std::uint16_t length = get_u16(head + 2);
   if (length == 0) return fail(offset_, "empty record");
   buffer_.resize(length);
@@ -228,21 +290,37 @@ bool GkrecReader::read_record(Record &record, bool keep_data) {
   }
   std::uint32_t crc = gk_proto_crc32c(0, head, 12);
   crc = gk_proto_crc32c(crc, buffer_.data(), length);
-  if (crc != get_u32(head + 12)) return fail(offset_, "record CRC mismatch (corrupt data)");
-  record.link = link;
-  record.host_ns = get_i64(head + 4);
-  record.data =
-      keep_data ? std::span<const std::uint8_t>(buffer_) : std::span<const std::uint8_t>{};
+  const bool crc_ok = crc == get_u32(head + 12);
+  // A damaged calibration record does not make the recording unreadable (open() checks that the
+  // records after it are whole): the replay says so and uses the nominal calibration.
+  if (!crc_ok && kind != 1) return fail(offset_, "record CRC mismatch (corrupt data)");
+  record.offset = offset_;
   offset_ += kGkrecRecordHeaderBytes + length;
-  return true;
+  if (!known) return Read::Skipped;
+  record.link = link;
+  record.kind = static_cast<GkrecKind>(kind);
+  record.host_ns = get_i64(head + 4);
+  record.damaged = !crc_ok;
+  record.index = next_index_++;
+  record.data = keep_data && crc_ok ? std::span<const std::uint8_t>(buffer_)
+                                    : std::span<const std::uint8_t>{};
+  return Read::Record;
 }
 
-bool GkrecReader::next(Record &record) { return file_ != nullptr && read_record(record, true); }
+bool GkrecReader::next(Record &record) {
+  if (file_ == nullptr) return false;
+  for (;;) {
+    const Read r = read_record(record, true);
+    if (r == Read::Record) return true;
+    if (r != Read::Skipped) return false;
+  }
+}
 
 void GkrecReader::rewind() {
   if (file_ == nullptr) return;
   std::fseek(file_, static_cast<long>(data_start_), SEEK_SET);
   offset_ = data_start_;
+  next_index_ = 0;
   error_ = {};
 }
 

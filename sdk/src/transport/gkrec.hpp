@@ -3,12 +3,14 @@
 // feeds the same decoder with the same bytes, so a recording reproduces a session bit for bit.
 //
 // Layout (little-endian):
-//   header:  magic "GKREC\r\n\x1a" (8) | u16 format_version | u16 link_count
+//   header:  magic "GKREC\r\n\x1a" (8) | u8 format major | u8 format minor | u16 link_count
 //            | u32 header_bytes (all of the header, CRC included) | i64 start_host_ns
 //            then per link: u16 name_len | name bytes | u16 hello_len | hello frame bytes
 //            then u32 CRC-32C of all header bytes before it
-//   records: u8 link | u8 kind (0: wire bytes) | u16 length (1..65535) | i64 host_ns
-//            | u32 CRC-32C of link..host_ns and the data | data[length]
+//   records: u8 link | u8 kind (0: wire bytes, 1: calibration) | u16 length (1..65535)
+//            | i64 host_ns | u32 CRC-32C of link..host_ns and the data | data[length]
+// Version rule (docs/recording.md "Versions"): another major is refused; a newer minor is read,
+// its unknown record kinds skipped; in a known minor an unknown kind is damage.
 #pragma once
 
 #include <cstdint>
@@ -22,7 +24,11 @@
 namespace gk::transport {
 
 inline constexpr char kGkrecMagic[8] = {'G', 'K', 'R', 'E', 'C', '\r', '\n', '\x1a'};
-inline constexpr std::uint16_t kGkrecFormatVersion = 1;
+/// The format version written: major 1, minor 1 (1.0, the first format, has only wire records;
+/// 1.1 adds calibration records). Stored as two bytes, major first: a 1.0 file's u16 "1" reads
+/// as major 1, minor 0.
+inline constexpr std::uint8_t kGkrecFormatMajor = 1;
+inline constexpr std::uint8_t kGkrecFormatMinor = 1;
 inline constexpr std::size_t kGkrecRecordHeaderBytes = 16;
 inline constexpr std::size_t kGkrecMaxLinks = 8;
 inline constexpr std::size_t kGkrecMaxHeaderBytes = 1u << 20;
@@ -32,7 +38,15 @@ struct GkrecLink {
   std::vector<std::uint8_t> hello;  ///< the wire frame of the link's DEVICE_INFO (may be empty)
 };
 
+/// What a record holds (its kind byte).
+enum class GkrecKind : std::uint8_t {
+  Wire = 0,         ///< bytes exactly as read from the link
+  Calibration = 1,  ///< the link's calibration from a frame on (device/recorded_calibration.hpp)
+};
+
 struct GkrecHeader {
+  std::uint8_t format_major = kGkrecFormatMajor;  ///< as read (the writer writes its own)
+  std::uint8_t format_minor = kGkrecFormatMinor;
   std::int64_t start_host_ns = 0;
   std::vector<GkrecLink> links;
 };
@@ -57,6 +71,9 @@ class GkrecWriter {
   bool open(const std::string &path, const GkrecHeader &header, std::string &error);
   /// Appends one chunk of wire bytes (split into records of at most 65535 bytes). No allocation.
   bool write(std::uint8_t link, std::int64_t host_ns, std::span<const std::uint8_t> bytes);
+  /// Appends one record of @p kind holding @p bytes whole (1..65535 bytes; false otherwise).
+  bool write_record(std::uint8_t link, GkrecKind kind, std::int64_t host_ns,
+                    std::span<const std::uint8_t> bytes);
   /// Flushes, syncs and renames the file into place; false if any write failed (error() says
   /// why; the temporary file is then removed and @p path left as it was).
   bool close();
@@ -77,8 +94,15 @@ class GkrecReader {
  public:
   struct Record {
     std::uint8_t link = 0;
+    GkrecKind kind = GkrecKind::Wire;
     std::int64_t host_ns = 0;
-    std::span<const std::uint8_t> data;  ///< valid until the next call of next()
+    std::span<const std::uint8_t> data;  ///< valid until the next call of next(); empty if damaged
+    /// A calibration record whose CRC fails, where the records after it are whole: it is handed
+    /// out (without its data) so that the replay can say so and use the nominal calibration; the
+    /// file is not refused for it. Its offset is in @ref offset.
+    bool damaged = false;
+    std::uint64_t offset = 0;  ///< byte offset of the record in the file
+    std::uint64_t index = 0;   ///< its place among the file's records, from 0
   };
 
   GkrecReader() = default;
@@ -89,10 +113,14 @@ class GkrecReader {
   /// Opens @p path (a regular file: a FIFO, device or directory is refused without blocking),
   /// reads and checks the header, then scans every record once (CRC and bounds),
   /// so that a truncated or corrupt file is refused here, with the offset of the first bad byte.
+  /// Records of a kind this library does not know, in a file of a newer minor version, are
+  /// skipped (counted in skipped_records()); in a file of a known version they are damage.
   bool open(const std::string &path, GkrecError &error);
   const GkrecHeader &header() const { return header_; }
-  /// Number of records (known after open's scan).
+  /// Number of records handed out by next() (known after open's scan).
   std::uint64_t record_count() const { return record_count_; }
+  /// Records of unknown kinds skipped (a newer minor version's).
+  std::uint64_t skipped_records() const { return skipped_records_; }
   /// The next record, or false at the end of the file (or on a read error: error() says).
   bool next(Record &record);
   /// Back to the first record.
@@ -100,7 +128,8 @@ class GkrecReader {
   const GkrecError &error() const { return error_; }
 
  private:
-  bool read_record(Record &record, bool keep_data);
+  enum class Read { Record, Skipped, End, Failed };
+  Read read_record(Record &record, bool keep_data);
   files::InputFile input_;
   std::FILE *file_ = nullptr;  // input_'s stream
   std::string path_;
@@ -108,6 +137,8 @@ class GkrecReader {
   std::uint64_t data_start_ = 0;
   std::uint64_t offset_ = 0;
   std::uint64_t record_count_ = 0;
+  std::uint64_t skipped_records_ = 0;
+  std::uint64_t next_index_ = 0;
   std::vector<std::uint8_t> buffer_;
   GkrecError error_;
 };

@@ -99,7 +99,11 @@ std::vector<std::unique_ptr<ReplayStream>> ReplayStream::open_all(const std::str
   order.reserve(static_cast<std::size_t>(streams.front()->reader_.record_count()));
   GkrecReader::Record record;
   GkrecReader &reader = streams.front()->reader_;
-  while (reader.next(record)) order.push_back(record.link);
+  // Only wire records are handed out: the calibration records are the engine's, read apart
+  // (device/recorded_calibration.hpp) and applied at the frame each names.
+  while (reader.next(record)) {
+    if (record.kind == GkrecKind::Wire) order.push_back(record.link);
+  }
   reader.rewind();
   auto turns = std::make_shared<ReplayTurns>(std::move(order));
   for (auto &s : streams) s->turns_ = turns;
@@ -121,8 +125,10 @@ std::unique_ptr<ReplayStream> ReplayStream::open(const std::string &path, std::u
   stream->anchor_host_ns_ = anchor_host_ns;
   // The pacing origin is the first record of any link, so that links stay aligned.
   GkrecReader::Record record;
+  bool have_first = false;
+  while (!have_first && stream->reader_.next(record)) have_first = record.kind == GkrecKind::Wire;
   stream->first_record_host_ns_ =
-      stream->reader_.next(record) ? record.host_ns : stream->reader_.header().start_host_ns;
+      have_first ? record.host_ns : stream->reader_.header().start_host_ns;
   stream->reader_.rewind();
   const auto &hello = stream->reader_.header().links[link].hello;
   stream->pending_.assign(hello.begin(), hello.end());
@@ -135,6 +141,7 @@ std::unique_ptr<ReplayStream> ReplayStream::open(const std::string &path, std::u
 bool ReplayStream::load_next() {
   GkrecReader::Record record;
   while (reader_.next(record)) {
+    if (record.kind != GkrecKind::Wire) continue;  // not part of the byte stream (see open_all)
     const std::uint64_t index = record_index_++;
     // Every record of the file, of any link, moves the timeline on: each link's reader walks the
     // whole file, so the links of one recording keep one timeline (and their relative timing).
@@ -143,6 +150,10 @@ bool ReplayStream::load_next() {
     if (record.link != link_) continue;
     pending_.assign(record.data.begin(), record.data.end());
     pending_pos_ = 0;
+    // Non-decreasing and bounded: a hostile time cannot overflow the engine's clock mapping.
+    pending_host_ns_ =
+        std::clamp(record.host_ns, have_arrival_ ? pending_host_ns_ : 0, kMaxReplayHostNs);
+    have_arrival_ = true;
     pending_due_ns_ = timeline_ns_;
     pending_index_ = index;
     awaiting_turn_ = turns_ != nullptr;
@@ -209,6 +220,12 @@ void ReplayStream::close() {
   }
   wake_.notify_all();
   if (turns_) turns_->close(link_);
+}
+
+std::optional<std::int64_t> ReplayStream::arrival_host_ns() const {
+  std::lock_guard lock(mutex_);
+  if (realtime_ || !have_arrival_) return std::nullopt;
+  return pending_host_ns_;
 }
 
 std::string ReplayStream::describe() const {

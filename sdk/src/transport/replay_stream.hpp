@@ -28,6 +28,10 @@ namespace gk::transport {
 /// (the engine's data timeout is 2 s; a replay has none), shorter than a user waits.
 inline constexpr std::int64_t kMaxReplayPauseNs = 1'000'000'000;
 
+/// The largest recorded host time handed to the engine (arrival_host_ns): 2^62 ns, 146 years of
+/// a monotonic clock, so that the clock mapping adds and subtracts without overflow.
+inline constexpr std::int64_t kMaxReplayHostNs = std::int64_t{1} << 62;
+
 /// The turn order of the links of one recording replayed as fast as it runs.
 ///
 /// A link's reader thread reads, processes what it read, and reads again; so when link L comes
@@ -82,6 +86,10 @@ class ReplayStream final : public ByteStream {
   /// A recording that reports a lost link has nothing to come back: no reopener.
   Reopener reopener() const override { return {}; }
   void close() override;
+  /// As fast as it runs (!realtime): the recorded host time of the record the last read() came
+  /// from, made non-decreasing and at most kMaxReplayHostNs (the file's times are not trusted).
+  /// In real time: nullopt (the replay has its own timeline).
+  std::optional<std::int64_t> arrival_host_ns() const override;
   std::string describe() const override;
   std::string error_message() const override;
 
@@ -114,6 +122,8 @@ class ReplayStream final : public ByteStream {
   std::int64_t timeline_host_ns_ = 0;
   std::int64_t timeline_ns_ = 0;
   std::int64_t pending_due_ns_ = 0;
+  std::int64_t pending_host_ns_ = 0;  // arrival_host_ns() of pending_, checked
+  bool have_arrival_ = false;
   bool hello_sent_ = false;
   bool ended_ = false;
 
