@@ -60,3 +60,9 @@ gk_test(gk_hid_engine_tests
   SOURCES hid_engine_test.cpp
   LIBS gk_device gk_test_firmware_host Threads::Threads
   LABELS "unit;tsan")
+
+# Recordings carry their calibration (docs/recording.md "Calibration records"): live poses against
+# replayed ones, bit for bit; old files; damaged calibration records; calibration_file= and
+# pose_calibration=none. Linked with gk_store to write calibration files with the store's encoder.
+gk_test(gk_gkrec_calibration_tests SOURCES gkrec_calibration_test.cpp
+        LIBS glovekit gk_store gk_transport Threads::Threads)
