@@ -241,7 +241,7 @@ TEST_F(GkrecCalibration, ReplayGivesTheLiveRunsPosesBitForBit) {
 }
 
 /// @p in rewritten as a version 1.0 file (the format before calibration records): the same header
-/// and wire records, no calibration record, version bytes 1.0, CRCs made again.
+/// and wire records, no calibration record, written as version 1.0.
 std::vector<std::uint8_t> as_version_1(const fs::path &in) {
   gk::transport::GkrecReader reader;
   gk::transport::GkrecError error;
@@ -250,7 +250,9 @@ std::vector<std::uint8_t> as_version_1(const fs::path &in) {
   {
     gk::transport::GkrecWriter writer;
     std::string why;
-    EXPECT_TRUE(writer.open(out.string(), reader.header(), why)) << why;
+    gk::transport::GkrecHeader header = reader.header();
+    header.format_minor = 0;
+    EXPECT_TRUE(writer.open(out.string(), header, why)) << why;
     gk::transport::GkrecReader::Record r;
     while (reader.next(r)) {
       if (r.kind == gk::transport::GkrecKind::Wire) writer.write(r.link, r.host_ns, r.data);
@@ -258,13 +260,8 @@ std::vector<std::uint8_t> as_version_1(const fs::path &in) {
     EXPECT_TRUE(writer.close()) << writer.error();
   }
   std::vector<std::uint8_t> bytes = read_all(out);
-  bytes[8] = 1;
-  bytes[9] = 0;
-  const std::uint32_t header =
-      bytes[12] | bytes[13] << 8 | bytes[14] << 16 | static_cast<std::uint32_t>(bytes[15]) << 24;
-  const std::uint32_t crc = gk_proto_crc32c(0, bytes.data(), header - 4);
-  for (int i = 0; i < 4; ++i)
-    bytes[header - 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(crc >> (8 * i));
+  EXPECT_EQ(bytes[8], 1);
+  EXPECT_EQ(bytes[9], 0);  // the version 1.0 file: u16 1 at offset 8
   return bytes;
 }
 

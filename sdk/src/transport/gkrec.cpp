@@ -45,8 +45,13 @@ bool GkrecWriter::open(const std::string &path, const GkrecHeader &header, std::
     return false;
   }
   std::vector<std::uint8_t> bytes(kGkrecMagic, kGkrecMagic + 8);
-  bytes.push_back(kGkrecFormatMajor);
-  bytes.push_back(kGkrecFormatMinor);
+  if (header.format_major != kGkrecFormatMajor || header.format_minor > kGkrecFormatMinor) {
+    error = fmt::format("{}: this library writes format version {}.0 to {}.{}", path,
+                        kGkrecFormatMajor, kGkrecFormatMajor, kGkrecFormatMinor);
+    return false;
+  }
+  bytes.push_back(header.format_major);
+  bytes.push_back(header.format_minor);
   put_u16(bytes, static_cast<std::uint16_t>(header.links.size()));
   bytes.resize(bytes.size() + 4 + 8);  // header_bytes (filled below), start_host_ns
   put_i64(bytes.data() + bytes.size() - 8, header.start_host_ns);
@@ -70,6 +75,7 @@ bool GkrecWriter::open(const std::string &path, const GkrecHeader &header, std::
     return false;
   }
   path_ = path;
+  format_minor_ = header.format_minor;
   failed_ = false;
   error_.clear();
   if (auto e = file_.write(bytes.data(), bytes.size())) {
@@ -111,6 +117,11 @@ bool GkrecWriter::write(std::uint8_t link, std::int64_t host_ns,
 bool GkrecWriter::write_record(std::uint8_t link, GkrecKind kind, std::int64_t host_ns,
                                std::span<const std::uint8_t> bytes) {
   if (!file_.is_open() || failed_) return false;
+  if (kind == GkrecKind::Calibration && format_minor_ < 1) {
+    failed_ = true;
+    error_ = fmt::format("cannot write {}: a version 1.0 file has no calibration records", path_);
+    return false;
+  }
   if (bytes.empty() || bytes.size() > 0xFFFF) {
     failed_ = true;
     error_ = fmt::format("cannot write {}: a record of {} bytes (1..65535)", path_, bytes.size());

@@ -45,7 +45,8 @@ enum class GkrecKind : std::uint8_t {
 };
 
 struct GkrecHeader {
-  std::uint8_t format_major = kGkrecFormatMajor;  ///< as read (the writer writes its own)
+  /// As read; the writer writes them (1.0 or 1.1: a tool may write the older format).
+  std::uint8_t format_major = kGkrecFormatMajor;
   std::uint8_t format_minor = kGkrecFormatMinor;
   std::int64_t start_host_ns = 0;
   std::vector<GkrecLink> links;
@@ -85,6 +86,7 @@ class GkrecWriter {
   files::OutputFile file_;
   std::string path_;
   std::string error_;
+  std::uint8_t format_minor_ = kGkrecFormatMinor;
   std::uint64_t bytes_written_ = 0;
   bool failed_ = false;
 };

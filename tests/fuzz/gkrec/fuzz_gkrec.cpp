@@ -5,11 +5,13 @@
 // Invariants:
 //  1. a refusal names the file and an offset inside it (or 0);
 //  2. an accepted file has 1..kGkrecMaxLinks links and as many records as open() counted;
-//  3. every record names a link of the header and holds 1..65535 bytes, and the header and the
-//     records account for every byte of the file;
+//  3. every record names a link of the header and holds 1..65535 bytes (none when damaged: only
+//     a calibration record may be, and it hands out no data), and the header and the records
+//     account for every byte of the file (unless records of a newer minor version were skipped);
 //  4. rewind() gives the same records again;
-//  5. round trip: GkrecWriter writing the header and the records back gives the input, byte for
-//     byte (the format has one encoding of each recording).
+//  5. round trip: GkrecWriter writing the header and the records back (each with its kind) gives
+//     the input, byte for byte (the format has one encoding of each recording), when no record
+//     was damaged or skipped.
 // Each input is tried as given, then with its CRCs fixed up (a broken invariant numbered 10 + n),
 // so that mutations get past the CRC-32C checks to the fields behind them.
 #include <fcntl.h>
@@ -70,6 +72,8 @@ std::vector<std::uint8_t> read_back(const std::string &path) {
 
 struct Rec {
   std::uint8_t link;
+  transport::GkrecKind kind;
+  bool damaged;
   std::int64_t host_ns;
   std::vector<std::uint8_t> data;
   bool operator==(const Rec &) const = default;
@@ -117,19 +121,25 @@ int check(const std::uint8_t *data, std::size_t size) {
   std::vector<Rec> records;
   std::size_t accounted = header_bytes;
   transport::GkrecReader::Record r;
+  bool damaged = false;
   while (reader.next(r)) {
     if (r.link >= header.links.size()) return 3;
-    if (r.data.empty() || r.data.size() > 0xFFFF) return 3;
+    if (r.damaged && (r.kind != transport::GkrecKind::Calibration || !r.data.empty())) return 3;
+    if (!r.damaged && (r.data.empty() || r.data.size() > 0xFFFF)) return 3;
+    damaged = damaged || r.damaged;
     accounted += transport::kGkrecRecordHeaderBytes + r.data.size();
-    records.push_back(Rec{r.link, r.host_ns, {r.data.begin(), r.data.end()}});
+    records.push_back(Rec{r.link, r.kind, r.damaged, r.host_ns, {r.data.begin(), r.data.end()}});
   }
   if (!reader.error().message.empty()) return 2;  // open() scanned the same bytes
   if (records.size() != reader.record_count()) return 2;
+  if (damaged || reader.skipped_records() > 0) return 0;  // no byte count, no round trip
   if (accounted != size) return 3;
   reader.rewind();
   for (const Rec &want : records) {
     if (!reader.next(r)) return 4;
-    if (!(Rec{r.link, r.host_ns, {r.data.begin(), r.data.end()}} == want)) return 4;
+    if (!(Rec{r.link, r.kind, r.damaged, r.host_ns, {r.data.begin(), r.data.end()}} == want)) {
+      return 4;
+    }
   }
   if (reader.next(r)) return 4;
 
@@ -138,7 +148,7 @@ int check(const std::uint8_t *data, std::size_t size) {
   std::string why;
   if (!writer.open(scratch.out, header, why)) return 5;
   for (const Rec &rec : records) {
-    if (!writer.write(rec.link, rec.host_ns, rec.data)) return 5;
+    if (!writer.write_record(rec.link, rec.kind, rec.host_ns, rec.data)) return 5;
   }
   if (!writer.close()) return 5;
   const std::vector<std::uint8_t> again = read_back(scratch.out);
