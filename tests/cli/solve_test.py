@@ -89,6 +89,48 @@ def test_solve_recording():
     check(text.startswith("HIERARCHY") and "MOTION" in text, "a BVH came out")
 
 
+def test_solve_recorded_calibration():
+    """A recording carries its calibration (docs/recording.md "Calibration records"): solve uses
+    it (default sensor errors, a wizard calibration stored when it was recorded, none when it is
+    solved), --calibration FILE uses a file instead, --recalibrate finds the poses again."""
+    cfg = os.path.join(TMP, "cfg")
+    os.makedirs(cfg)
+    os.environ["GLOVEKIT_CONFIG_DIR"] = cfg
+    run("-q", "calibrate", "sim://?motion=wizard&realtime=0&seed=2", "--yes")
+    files = sorted(os.path.join(cfg, f) for f in os.listdir(cfg) if f.endswith(".json"))
+    check(len(files) == 2, f"the wizard stored both gloves: {files}")
+    rec = os.path.join(TMP, "cal.gkrec")
+    run("-q", "sim", "--duration", "12", "--seed", "2", "--record", rec)
+    os.environ["GLOVEKIT_CONFIG_DIR"] = os.path.join(TMP, "empty")  # nothing stored now
+    pose = os.path.join(TMP, "cal.csv")
+    p = run("solve", rec, "--out", pose)
+    check("the one the recording carries" in p.stdout, p.stdout)
+    check("left: 1200 frames, 1200 poses" in p.stdout and "right: 1200 frames, 1200 poses" in p.stdout,
+          f"a pose for every frame: {p.stdout}")
+    # The stored files, given: the same calibration, the same bytes.
+    with_files = os.path.join(TMP, "cal_files.csv")
+    run("solve", rec, "--out", with_files, "--calibration", files[0], "--calibration", files[1])
+    with open(pose, "rb") as a, open(with_files, "rb") as b:
+        check(a.read() == b.read(), "--calibration with the recorded calibration's files")
+    # --recalibrate: the pose calibration from the holds at the start, poses after them.
+    again = os.path.join(TMP, "cal_again.csv")
+    p = run("solve", rec, "--out", again, "--recalibrate")
+    check("pose calibration: facing" in p.stdout, p.stdout)
+    check("1200 poses" not in p.stdout and " 0 poses" not in p.stdout,
+          f"poses only after the holds: {p.stdout}")
+    run("export", rec, "--format", "csv", "--out", os.path.join(TMP, "cal_export.csv"),
+        "--recalibrate")
+    # Bad input: a missing file, a file of another glove, the options on a raw IMU CSV.
+    out = os.path.join(TMP, "never.csv")
+    p = run("solve", rec, "--out", out, "--calibration", os.path.join(TMP, "none.json"), expect=2)
+    check("none.json" in p.stderr, p.stderr)
+    other = os.path.join(TMP, "other.json")
+    open(other, "w").write(open(files[0]).read().replace("SIM-L-0002", "SIM-L-0009"))
+    p = run("solve", rec, "--out", out, "--calibration", other, expect=2)
+    check("other.json" in p.stderr and "SIM-L-0009" not in p.stderr, p.stderr)
+    check(not os.path.exists(out), "nothing written")
+
+
 def test_solve_bad_input():
     out = os.path.join(TMP, "never.csv")
     p = run("solve", os.path.join(TMP, "missing.gkrec"), "--out", out, expect=1)
