@@ -64,5 +64,13 @@ gk_test(gk_hid_engine_tests
 # Recordings carry their calibration (docs/recording.md "Calibration records"): live poses against
 # replayed ones, bit for bit; old files; damaged calibration records; calibration_file= and
 # pose_calibration=none. Linked with gk_store to write calibration files with the store's encoder.
-gk_test(gk_gkrec_calibration_tests SOURCES gkrec_calibration_test.cpp
-        LIBS glovekit gk_store gk_transport Threads::Threads)
+# `glovekit solve` of the same recordings too (the CLI, built with the samples).
+if(TARGET glovekit_cli)
+  gk_test(gk_gkrec_calibration_tests
+          SOURCES gkrec_calibration_test.cpp ${PROJECT_SOURCE_DIR}/samples/common/pose_csv.cpp
+          LIBS glovekit gk_store gk_transport gk_fmt gk_files Threads::Threads)
+  target_include_directories(gk_gkrec_calibration_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
+  target_compile_definitions(gk_gkrec_calibration_tests PRIVATE
+                             GK_CLI="$<TARGET_FILE:glovekit_cli>")
+  add_dependencies(gk_gkrec_calibration_tests glovekit_cli)
+endif()

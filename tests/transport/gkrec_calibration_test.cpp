@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "common/pose_csv.hpp"
 #include "protocol/gk_protocol.h"
 #include "store/calibration_store.hpp"
 #include "transport/gkrec.hpp"
@@ -88,7 +89,15 @@ void store_calibration(const fs::path &dir, int seed, double heading_rad) {
 struct Poses {
   std::mutex mutex;
   std::vector<gk_hand_pose> side[2];
+  std::int64_t first_frame_device_us[2] = {-1, -1};  // t_s of `glovekit solve` counts from it
 };
+
+void on_frame(gk_device *, const gk_frame *frame, void *payload) {
+  auto &p = *static_cast<Poses *>(payload);
+  std::lock_guard lock(p.mutex);
+  std::int64_t &t0 = p.first_frame_device_us[frame->side == GK_SIDE_LEFT ? 0 : 1];
+  if (t0 < 0) t0 = frame->device_time_us;
+}
 
 void on_pose(gk_device *, const gk_hand_pose *pose, void *payload) {
   auto &p = *static_cast<Poses *>(payload);
@@ -110,6 +119,7 @@ void run(const std::string &uri, Poses &poses, const fs::path &record = {},
   gk_device *device = nullptr;
   ASSERT_EQ(gk_device_open(&device, uri.c_str()), GK_OK) << last_error();
   ASSERT_EQ(gk_device_set_pose_callback(device, on_pose, &poses), GK_OK);
+  ASSERT_EQ(gk_device_set_frame_callback(device, on_frame, &poses), GK_OK);
   if (!record.empty()) {
     ASSERT_EQ(gk_device_record_start(device, record.c_str()), GK_OK) << last_error();
   }
@@ -141,7 +151,41 @@ void run(const std::string &uri, Poses &poses, const fs::path &record = {},
     ASSERT_EQ(gk_device_record_stop(device), GK_OK) << last_error();
   }
   ASSERT_EQ(gk_device_set_pose_callback(device, nullptr, nullptr), GK_OK);
+  ASSERT_EQ(gk_device_set_frame_callback(device, nullptr, nullptr), GK_OK);
   ASSERT_EQ(gk_device_close(device), GK_OK);
+}
+
+/// The pose CSV rows of one side, as `glovekit solve` writes them (samples/common/pose_csv).
+std::vector<std::string> csv_rows(const Poses &poses, int s) {
+  std::vector<std::string> rows;
+  for (const gk_hand_pose &pose : poses.side[s]) {
+    const double t_s =
+        static_cast<double>(pose.device_time_us - poses.first_frame_device_us[s]) * 1e-6;
+    std::string text;
+    gk::pose_csv::append_rows(text, gk::pose_csv::from_joint_poses(t_s, pose.side, pose.joints));
+    std::size_t from = 0;
+    while (from < text.size()) {
+      const std::size_t end = text.find('\n', from);
+      rows.push_back(text.substr(from, end - from));
+      from = end + 1;
+    }
+  }
+  return rows;
+}
+
+/// `glovekit solve` of @p rec, its rows of each side in file order.
+void solve_rows(const fs::path &rec, const fs::path &out, std::vector<std::string> (&rows)[2]) {
+  const std::string command = std::string(GK_CLI) + " -q solve '" + rec.string() + "' --out '" +
+                              out.string() + "' > /dev/null";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  std::ifstream in(out);
+  std::string line;
+  std::getline(in, line);  // the header
+  while (std::getline(in, line)) {
+    const std::size_t comma = line.find(',');
+    const bool left = line.compare(comma + 1, 5, "left,") == 0;
+    rows[left ? 0 : 1].push_back(line);
+  }
 }
 
 /// Bit for bit: every field of every pose (floats compared by their bits).
@@ -200,6 +244,8 @@ class GkrecCalibration : public ::testing::Test {
 
 // (a) Three recordings, each bit for bit: a stored calibration in force from the open (two seeds
 // and motions), and one whose calibration is loaded, reset and loaded again while it records.
+// Their replays' poses equal the live pose callback's in every field; `glovekit solve` writes the
+// live run's poses (its CSV's 6-7 decimals of them, row for row).
 TEST_F(GkrecCalibration, ReplayGivesTheLiveRunsPosesBitForBit) {
   struct Case {
     int seed;
@@ -237,6 +283,17 @@ TEST_F(GkrecCalibration, ReplayGivesTheLiveRunsPosesBitForBit) {
     Poses again;
     run(replay(rec), again);
     expect_identical(live, again, "second replay");
+    // glovekit solve: its pose CSV (6-7 decimals) is the live run's poses written so.
+    std::vector<std::string> solved[2];
+    solve_rows(rec, dir_ / "solved.csv", solved);
+    for (int s = 0; s < 2; ++s) {
+      const std::vector<std::string> want = csv_rows(live, s);
+      EXPECT_GT(want.size(), 100u * GK_JOINT_COUNT);
+      ASSERT_EQ(solved[s].size(), want.size()) << "side " << s;
+      std::size_t differing = 0;
+      for (std::size_t i = 0; i < want.size(); ++i) differing += solved[s][i] != want[i];
+      EXPECT_EQ(differing, 0u) << "side " << s << ": solve rows unlike the live run's";
+    }
   }
 }
 
