@@ -28,8 +28,6 @@ std::uint64_t get_u64(const std::uint8_t *p) {
   return v;
 }
 
-bool known_source(std::uint8_t s) { return s <= GK_CALIBRATION_SOURCE_SESSION; }
-
 }  // namespace
 
 std::vector<std::uint8_t> encode_recorded_calibration(const RecordedCalibration &calibration,
@@ -95,10 +93,8 @@ std::optional<RecordedCalibration> decode_recorded_calibration(std::span<const s
     error = fmt::format("byte 1 (what changed) is {}, not 1, 2 or 3", out.changed);
     return std::nullopt;
   }
-  if (!known_source(bytes[2]) || !known_source(bytes[3])) {
-    error = fmt::format("bytes 2-3 (sources) are {} and {}, not 0..3", bytes[2], bytes[3]);
-    return std::nullopt;
-  }
+  // The sources are what the live device reported: a value of a newer library (a source added
+  // since) is kept as it is, not refused.
   out.sensor_source = static_cast<gk_calibration_source>(bytes[2]);
   out.pose_source = static_cast<gk_calibration_source>(bytes[3]);
   const std::uint32_t mask = get_u32(bytes.data() + 4);

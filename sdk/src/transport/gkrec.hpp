@@ -45,11 +45,11 @@ enum class GkrecKind : std::uint8_t {
 };
 
 struct GkrecHeader {
+  std::int64_t start_host_ns = 0;
+  std::vector<GkrecLink> links;
   /// As read; the writer writes them (1.0 or 1.1: a tool may write the older format).
   std::uint8_t format_major = kGkrecFormatMajor;
   std::uint8_t format_minor = kGkrecFormatMinor;
-  std::int64_t start_host_ns = 0;
-  std::vector<GkrecLink> links;
 };
 
 /// A .gkrec file could not be read: the message names the file, the byte offset and the problem.
