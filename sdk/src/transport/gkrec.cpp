@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <cstring>
-#include <optional>
 
 #include "protocol/gk_protocol.h"
 
@@ -247,23 +246,28 @@ bool GkrecReader::open(const std::string &path, GkrecError &error) {
   next_index_ = 0;
   // A damaged calibration record is passed over only when what follows it is whole (a record
   // or the end of the file): a length field hit by the damage would put the next one anywhere.
-  std::optional<std::uint64_t> damaged_at;
+  // (A flag and an offset, not std::optional: GCC -O1 sees its value as maybe uninitialised.)
+  bool after_damaged = false;
+  std::uint64_t damaged_at = 0;
   for (;;) {
     const Read r = read_record(record, false);
-    if (r == Read::Failed && damaged_at) {
+    if (r == Read::Failed && after_damaged) {
       error_ = {fmt::format("{}: byte offset {}: calibration record CRC mismatch, and the bytes "
                             "after it are no record (corrupt data)",
-                            path, *damaged_at),
-                *damaged_at};
+                            path, damaged_at),
+                damaged_at};
     }
     if (r == Read::End || r == Read::Failed) break;
-    damaged_at.reset();
+    after_damaged = false;
     if (r == Read::Skipped) {
       ++skipped_records_;
       continue;
     }
     ++record_count_;
-    if (record.damaged) damaged_at = record.offset;
+    if (record.damaged) {
+      after_damaged = true;
+      damaged_at = record.offset;
+    }
   }
   if (!error_.message.empty()) {
     error = error_;
