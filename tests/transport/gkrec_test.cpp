@@ -86,6 +86,77 @@ TEST(Gkrec, AFlippedBitAnywhereIsCaught) {
   std::remove(bad_path.c_str());
 }
 
+namespace version_rule {
+
+void put32(std::vector<std::uint8_t> &b, std::size_t at, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i)
+    b[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+
+std::size_t header_size(const std::vector<std::uint8_t> &b) {
+  return b[12] | b[13] << 8 | b[14] << 16 | static_cast<std::size_t>(b[15]) << 24;
+}
+
+/// @p b with version @p major.@p minor and the kind of its first record set to @p kind, CRCs
+/// made again (so that only the version rule decides).
+std::vector<std::uint8_t> variant(std::vector<std::uint8_t> b, std::uint8_t major,
+                                  std::uint8_t minor, std::uint8_t kind) {
+  const std::size_t h = header_size(b);
+  b[8] = major;
+  b[9] = minor;
+  put32(b, h - 4, gk_proto_crc32c(0, b.data(), h - 4));
+  b[h + 1] = kind;
+  const std::size_t len = b[h + 2] | b[h + 3] << 8;
+  std::uint32_t crc = gk_proto_crc32c(0, b.data() + h, 12);
+  crc = gk_proto_crc32c(crc, b.data() + h + 16, len);
+  put32(b, h + 12, crc);
+  return b;
+}
+
+}  // namespace version_rule
+
+// docs/recording.md "Versions": another major version is refused naming it; a newer minor
+// version is read, its unknown record kinds skipped; in a known version an unknown kind is
+// damage; a version 1.0 file has no calibration records (kind 1 is unknown there).
+TEST(Gkrec, VersionRule) {
+  using version_rule::variant;
+  const auto path = gk::test::temp_path("version.gkrec");
+  ASSERT_TRUE(gk::test::write_recording(path, 3));
+  const auto good = gk::test::read_file(path);
+  EXPECT_EQ(good[8], gk::transport::kGkrecFormatMajor);
+  EXPECT_EQ(good[9], gk::transport::kGkrecFormatMinor);
+  const auto try_open = [&](const std::vector<std::uint8_t> &bytes, GkrecError &error,
+                            std::uint64_t *records = nullptr, std::uint64_t *skipped = nullptr) {
+    gk::test::write_file(path, bytes);
+    GkrecReader reader;
+    const bool ok = reader.open(path, error);
+    if (ok && records != nullptr) *records = reader.record_count();
+    if (ok && skipped != nullptr) *skipped = reader.skipped_records();
+    return ok;
+  };
+  GkrecError error;
+  std::uint64_t records = 0, skipped = 0;
+  // A newer major version: refused, with both numbers.
+  EXPECT_FALSE(try_open(variant(good, 2, 0, 0), error));
+  EXPECT_EQ(error.offset, 8u);
+  EXPECT_NE(error.message.find("format version 2.0"), std::string::npos) << error.message;
+  // A newer minor version with a record of a kind added since: read, that record skipped.
+  ASSERT_TRUE(try_open(variant(good, 1, 9, 7), error, &records, &skipped)) << error.message;
+  EXPECT_EQ(records, 2u);
+  EXPECT_EQ(skipped, 1u);
+  // The same kind in a version this library knows: damage, at the record's offset.
+  EXPECT_FALSE(try_open(variant(good, 1, 1, 7), error));
+  EXPECT_EQ(error.offset, version_rule::header_size(good));
+  EXPECT_NE(error.message.find("unknown record kind 7"), std::string::npos) << error.message;
+  // A version 1.0 file (GloveKit before 0.7): read; a calibration record there is damage.
+  ASSERT_TRUE(try_open(variant(good, 1, 0, 0), error, &records)) << error.message;
+  EXPECT_EQ(records, 3u);
+  EXPECT_FALSE(try_open(variant(good, 1, 0, 1), error));
+  EXPECT_NE(error.message.find("unknown record kind 1 in a version 1.0 file"), std::string::npos)
+      << error.message;
+  std::remove(path.c_str());
+}
+
 TEST(Gkrec, RefusesForeignFilesClearly) {
   const auto path = gk::test::temp_path("foreign.gkrec");
   gk::test::write_file(path, std::vector<std::uint8_t>(64, 'x'));
