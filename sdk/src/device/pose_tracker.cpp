@@ -136,6 +136,7 @@ std::uint64_t PoseTracker::applied_runs(std::chrono::system_clock::time_point *w
 const gk_hand_pose *PoseTracker::on_frame(const gk_frame &frame) {
   if (frame.side != GK_SIDE_LEFT && frame.side != GK_SIDE_RIGHT) return nullptr;
   Side &s = side_state(frame.side);
+  if (recentring_.load(std::memory_order_acquire)) feed_recentre(s, frame.side, frame);
   if (running_.load(std::memory_order_acquire) && feed_calibration(s, frame.side, frame)) {
     // Once per run (it allocates): the calibration applies from this very frame on.
     gk_calibration_report report{};
@@ -181,6 +182,104 @@ bool PoseTracker::feed_calibration(Side &s, gk_side side, const gk_frame &frame)
     }
   }
   return true;
+}
+
+void PoseTracker::feed_recentre(Side &s, gk_side side, const gk_frame &frame) {
+  {
+    std::lock_guard lock(calibration_mutex_);
+    if (!recentre_) return;
+    for (std::size_t u = 0; u < kSegmentCount; ++u) {
+      const gk_unit_sample &in = frame.units[u];
+      const float *q = in.q_world_from_imu;
+      s.q_world_from_imu[u] = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+      s.valid[u] = (in.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0 &&
+                   (in.flags & GK_UNIT_FLAG_MISSING) == 0;
+    }
+    // Timed on the device clock, as the pose calibration's holds.
+    recentre_->add(to_skeleton(side), static_cast<double>(frame.device_time_us) * 1e-6,
+                   s.q_world_from_imu, s.valid);
+    if (!recentre_->complete()) return;
+  }
+  recentre_progress_.notify_all();
+}
+
+double PoseTracker::recenter(std::int64_t timeout_ns) {
+  std::array<std::optional<skeleton::SideCalibration>, 2> calibrations;
+  std::array<bool, 2> streaming{};
+  std::unique_ptr<skeleton::Recentre> window;
+  {
+    // The models are read under the sides' locks (set_measurements swaps the solvers); Recentre
+    // keeps only the N-pose orientations it derives from them.
+    std::lock_guard left(sides_[0].mutex);
+    std::lock_guard right(sides_[1].mutex);
+    std::array<const skeleton::Model *, 2> models{};
+    for (std::size_t i = 0; i < 2; ++i) {
+      const Side &s = sides_[i];
+      models[i] = &s.solver->model();
+      if (s.present && s.calibrated) calibrations[i] = s.solver->calibration();
+      streaming[i] = s.streaming;
+    }
+    if (!calibrations[0] && !calibrations[1]) {
+      util::raise(GK_ERROR_BAD_STATE,
+                  "no pose calibration yet: re-centre turns the body frame of one; run "
+                  "gk_calibration_start(GK_CALIBRATION_POSE) first (docs/calibration.md)");
+    }
+    for (std::size_t i = 0; i < 2; ++i) {
+      if (calibrations[i] && !streaming[i]) {
+        util::raise(GK_ERROR_BAD_STATE, "the {} side is not streaming: call gk_device_start first",
+                    side_label(i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT));
+      }
+    }
+    window = std::make_unique<skeleton::Recentre>(models, calibrations);
+  }
+  const double window_s = window->params().duration_s;
+  skeleton::RecentreResult result;
+  {
+    std::unique_lock lock(calibration_mutex_);
+    if (run_) {
+      util::raise(GK_ERROR_BAD_STATE,
+                  "a pose calibration is running: finish or cancel it before re-centring");
+    }
+    if (recentre_) util::raise(GK_ERROR_BAD_STATE, "a re-centre is already running");
+    recentre_ = std::move(window);
+    recentring_.store(true, std::memory_order_release);
+    const auto ended = [&] {
+      for (std::size_t i = 0; i < 2; ++i) {
+        const Side &s = sides_[i];
+        std::lock_guard side_lock(s.mutex);
+        if (calibrations[i] && !s.streaming) return true;
+      }
+      return false;
+    };
+    // Woken by every full window; polled at 50 ms for a stream that ends.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::nanoseconds(timeout_ns);
+    while (!recentre_->complete() && !ended() && std::chrono::steady_clock::now() < deadline) {
+      recentre_progress_.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() +
+                                                                 std::chrono::milliseconds(50)));
+    }
+    recentring_.store(false, std::memory_order_release);
+    std::unique_ptr<skeleton::Recentre> done = std::move(recentre_);
+    if (!done->complete()) {
+      if (ended()) util::raise(GK_ERROR_DISCONNECTED, "re-centre: the stream ended");
+      util::raise(GK_ERROR_TIMEOUT,
+                  "re-centre: fewer than {:.1f} s of frames of every calibrated side within the "
+                  "timeout",
+                  window_s);
+    }
+    result = done->finish();
+  }
+  if (!result.ok) {
+    util::raise(GK_ERROR_CALIBRATION_FAILED, "re-centre refused, nothing changed:\n{}",
+                result.message);
+  }
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (result.side_used[i]) {
+      set_calibration(i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT, result.calibration[i]);
+    }
+  }
+  util::log_info("re-centred: forward turned {:+.1f} deg (clockwise seen from above)",
+                 result.heading_change_rad * 57.29577951308232);
+  return result.heading_change_rad;
 }
 
 void PoseTracker::solve(Side &s, gk_side side, const gk_frame &frame) {
@@ -291,6 +390,7 @@ void PoseTracker::calibration_start(bool auto_finish) {
   auto run = std::make_unique<skeleton::PoseCalibration>(calibration_params());
   std::lock_guard lock(calibration_mutex_);
   if (run_) util::raise(GK_ERROR_BAD_STATE, "a pose calibration is already running");
+  if (recentre_) util::raise(GK_ERROR_BAD_STATE, "a re-centre is running");
   run_ = std::move(run);
   auto_finish_ = auto_finish;
   running_.store(true, std::memory_order_release);

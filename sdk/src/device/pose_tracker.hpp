@@ -23,6 +23,7 @@
 
 #include "skeleton/model.hpp"
 #include "skeleton/pose_calibration.hpp"
+#include "skeleton/recentre.hpp"
 #include "skeleton/solver.hpp"
 
 namespace gk::device {
@@ -82,6 +83,16 @@ class PoseTracker {
   bool last_report(gk_calibration_report &out, std::uint64_t *sequence = nullptr) const;
   bool calibration_running() const { return running_.load(std::memory_order_acquire); }
 
+  /// Re-centre (skeleton/recentre.hpp, docs/calibration.md): takes the next
+  /// RecentreParams::duration_s of frames of every side with a pose calibration, then turns those
+  /// sides' body frame about world up, mountings unchanged. Blocks the calling thread until then,
+  /// at most @p timeout_ns. Returns the change of the direction the user faces (clockwise from
+  /// north), rad. Throws util::Error: GK_ERROR_BAD_STATE (no pose calibration, a calibration or
+  /// another re-centre running, not streaming), GK_ERROR_TIMEOUT (the window did not fill),
+  /// GK_ERROR_DISCONNECTED (the stream ended), GK_ERROR_CALIBRATION_FAILED (the user moved or was
+  /// not in the pose: the message names the unit); nothing changes then.
+  double recenter(std::int64_t timeout_ns);
+
  private:
   struct Side {
     mutable std::mutex mutex;
@@ -105,6 +116,7 @@ class PoseTracker {
   const Side &side_state(gk_side side) const { return sides_[static_cast<std::size_t>(side)]; }
   /// Returns true when an auto-finishing run has everything it needs.
   bool feed_calibration(Side &s, gk_side side, const gk_frame &frame);
+  void feed_recentre(Side &s, gk_side side, const gk_frame &frame);
   void solve(Side &s, gk_side side, const gk_frame &frame);
   skeleton::PoseCalibrationParams calibration_params() const;
 
@@ -121,6 +133,10 @@ class PoseTracker {
   std::uint64_t applied_runs_ = 0;       // under calibration_mutex_
   std::chrono::system_clock::time_point last_applied_{};
   std::unique_ptr<skeleton::PoseCalibration> run_;
+  // The re-centre window (under calibration_mutex_, exclusive with a pose calibration run).
+  std::atomic<bool> recentring_{false};
+  std::condition_variable recentre_progress_;
+  std::unique_ptr<skeleton::Recentre> recentre_;
 };
 
 }  // namespace gk::device
