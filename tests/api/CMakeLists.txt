@@ -28,3 +28,10 @@ gk_test(gk_api_storage_tests
   SOURCES storage_test.cpp
   LIBS glovekit gk_store gk_transport Threads::Threads
   LABELS "unit;api")
+
+# gk_device_recenter end to end (default sensor errors): a stored calibration at one heading, the
+# user at another, the re-centre's heading error printed. Real time for the re-centre's second.
+gk_test(gk_api_recentre_tests
+  SOURCES recentre_test.cpp
+  LIBS glovekit Threads::Threads
+  LABELS "unit;api")

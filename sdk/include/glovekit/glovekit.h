@@ -935,6 +935,36 @@ GK_API gk_result gk_device_wait_pose(const gk_device *device, gk_side side, uint
 GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback callback,
                                              void *payload);
 
+/** @brief Default time gk_device_recenter() waits for its window, ns (3 s). @since 0.8.0 */
+#define GK_RECENTER_TIMEOUT_NS 3000000000LL
+
+/**
+ * @brief Re-centre: resets the body frame's heading from one still pose (docs/calibration.md
+ *        "Re-centre"), without a full pose calibration.
+ *
+ * The user stands facing the new forward direction, arms hanging at the sides, palms facing the
+ * thighs (the N-pose), and holds still for about 1 s from the call. From the upper arm and forearm
+ * units of every side with a pose calibration, the body frame turns about the vertical so that
+ * the user faces -Z again; the units' mountings and the body's up stay as they are. Blocks the
+ * calling thread until the second has been collected (or @p timeout_ns). The new heading is in
+ * force at once and is stored by the next gk_calibration_save().
+ * @param device An open, started device whose sides have a pose calibration.
+ * @param timeout_ns Longest wait for the window, ns (at least about 1 s of frames are needed);
+ *        ::GK_RECENTER_TIMEOUT_NS is a good default.
+ * @param out_heading_change_rad Receives how far the direction the user faces turned from the
+ *        calibration's forward, clockwise seen from above, rad in (-pi, pi]; may be NULL.
+ * @return ::GK_OK; ::GK_ERROR_BAD_STATE if no side has a pose calibration yet, the device is not
+ *         streaming, or a calibration or another re-centre is running;
+ *         ::GK_ERROR_CALIBRATION_FAILED, nothing changed, if the user moved or was not in the
+ *         pose (the message names the side, the unit and the figure); ::GK_ERROR_TIMEOUT if the
+ *         window did not fill in time; ::GK_ERROR_DISCONNECTED if the stream ended.
+ * Thread safety: any thread except a callback of this device (it waits for frames); one re-centre
+ * at a time per device.
+ * @since 0.8.0
+ */
+GK_API gk_result gk_device_recenter(gk_device *device, int64_t timeout_ns,
+                                    float *out_heading_change_rad);
+
 /** @} */
 
 /** @defgroup calibration Calibration

@@ -95,6 +95,22 @@ GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback
   });
 }
 
+GK_API gk_result gk_device_recenter(gk_device *device, int64_t timeout_ns,
+                                    float *out_heading_change_rad) {
+  return guard("gk_device_recenter", [&] {
+    const char *fn = "gk_device_recenter";
+    if (gk_result r = check_device(fn, device); r != GK_OK) return r;
+    if (timeout_ns <= 0) {
+      return failf(GK_ERROR_INVALID_ARGUMENT, "{}: timeout_ns {} is not positive", fn, timeout_ns);
+    }
+    const double change_rad = device->engine->poses().recenter(timeout_ns);
+    if (out_heading_change_rad != nullptr) {
+      *out_heading_change_rad = static_cast<float>(change_rad);
+    }
+    return GK_OK;
+  });
+}
+
 GK_API gk_result gk_calibration_start(gk_device *device, gk_calibration_kind kind, uint32_t flags) {
   return guard("gk_calibration_start", [&] {
     const char *fn = "gk_calibration_start";
