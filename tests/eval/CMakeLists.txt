@@ -38,3 +38,11 @@ if(NOT WIN32)
   add_test(NAME eval.clock COMMAND gk_eval_clock --check)
   set_tests_properties(eval.clock PROPERTIES LABELS "eval" TIMEOUT 120)
 endif()
+
+# The heading error a re-centre leaves (skeleton/recentre.hpp): default sensor errors, the sensors
+# calibrated from the sensor_calibration motion, a pose calibration facing 35 deg, the user facing
+# 80 deg, 5 seeds; eval.recentre checks <= 2 deg per seed.
+add_executable(gk_eval_recentre recentre_eval.cpp)
+target_link_libraries(gk_eval_recentre PRIVATE gk_sim gk_calibration gk_fusion gk_skeleton gk_warnings)
+add_test(NAME eval.recentre COMMAND gk_eval_recentre --check)
+set_tests_properties(eval.recentre PROPERTIES LABELS "eval" TIMEOUT 300)
