@@ -11,3 +11,5 @@ set_target_properties(glovekit_cli PROPERTIES OUTPUT_NAME glovekit)
 target_include_directories(glovekit_cli PRIVATE ${PROJECT_SOURCE_DIR}/samples)
 target_link_libraries(glovekit_cli PRIVATE glovekit CLI11::CLI11 nlohmann_json::nlohmann_json
                                            gk_fmt gk_files gk_warnings)
+# `stream --pose`: the re-centre key.
+target_sources(glovekit_cli PRIVATE recenter_key.cpp)

@@ -5,11 +5,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <thread>
 
 #include "cli/cli.hpp"
 #include "cli/pose_cli.hpp"
+#include "cli/recenter_key.hpp"
 #include "util/files.hpp"
 
 namespace gk::cli {
@@ -103,6 +105,8 @@ void run_stream(const StreamOptions &o) {
           "gk_calibration_start");
   }
   check(gk_device_start(device), "gk_device_start");
+  std::unique_ptr<RecenterKey> keys;  // --pose: the `r` key re-centres
+  if (o.pose) keys = std::make_unique<RecenterKey>(device);
   gk_side sides[2];
   const int n = sides_of(device, sides);
   const bool tty = !o.quiet_table && isatty(STDOUT_FILENO) != 0;
@@ -148,10 +152,14 @@ void run_stream(const StreamOptions &o) {
       fmt::print(stderr, "{} glove: streaming again\n", side_name(sides[0]));
       shown_state = GK_LINK_STATE_STREAMING;
     }
+    if (keys) keys->poll();
     const int64_t now = gk_now_ns();
-    if (!o.quiet_table && (now >= next_draw || ended)) {
+    const bool recentred = keys && keys->take_finished();
+    if (!o.quiet_table && (now >= next_draw || ended || recentred)) {
       if (o.pose) {
         draw_poses(device, tty);
+        if (keys) fmt::print("{}\n", keys->status_line());
+        std::fflush(stdout);
       } else {
         draw_table(device, tty);
       }
@@ -170,6 +178,7 @@ void run_stream(const StreamOptions &o) {
   }
   (void)n;
   check(gk_device_stop(device), "gk_device_stop");
+  keys.reset();  // a running re-centre ends with the stop; the terminal is restored
   if (g_interrupted.load()) fmt::print(stderr, "\ninterrupted\n");
   fmt::print("final statistics:\n");
   print_stats(device, stdout);
@@ -193,7 +202,8 @@ void register_stream(CLI::App &app) {
   cmd->add_flag("--no-table", o->quiet_table, "Print only the final statistics");
   cmd->add_flag("--pose", o->pose,
                 "Show hand poses: pose calibration first (N-pose, then forward pose, about 2 s "
-                "each), then joints and angles");
+                "each), then joints and angles; the r key re-centres (face forward, arms "
+                "hanging, 1 s)");
   cmd->callback([o] { run_stream(*o); });
 }
 

@@ -14,6 +14,9 @@
 // orientation (body frame) against the truth over the rest of the motion (the moves, the
 // forward-pose hold), solved with the re-centred calibration, and, for comparison, with a full
 // pose calibration made facing --to (both scored from the end of the forward-pose hold on).
+// (d) The re-centre from the relaxed rest pose the motion ends in (arms hanging, but the shoulders
+// rotated 7 deg from the N-pose and the elbows bent 14 deg): what a user who does not hold the
+// N-pose exactly gets, with both gloves and with the right one alone.
 // --check: exit 1 when a seed's heading error exceeds 2 deg.
 #include <algorithm>
 #include <array>
@@ -263,7 +266,8 @@ int main(int argc, char **argv) {
       from_deg, to_deg);
   std::printf(
       "seed | heading error: before, after re-centre, full pose calibration (deg) | whole angle "
-      "(deg) | joint orientation RMSE: re-centred, full (deg)\n");
+      "(deg) | joint orientation RMSE: re-centred, full (deg) | heading error re-centred in the "
+      "relaxed rest pose: both sides, right only (deg)\n");
   bool pass = true;
   double sum2_after = 0.0;
   double worst_after = 0.0;
@@ -303,6 +307,22 @@ int main(int argc, char **argv) {
       }
     }
     const sk::RecentreResult rr = recentre.finish();
+    // The same from the relaxed rest pose the motion ends in (arms hanging but the shoulders
+    // rotated 7 deg off the N-pose, elbows bent 14 deg): both sides, then the right alone.
+    sk::Recentre relaxed({&left, &right},
+                         {stored.sides[0].calibration, stored.sides[1].calibration});
+    sk::Recentre relaxed_right({&left, &right}, {std::nullopt, stored.sides[1].calibration});
+    for (int side = 0; side < 2; ++side) {
+      const Recording &r = at_to[std::size_t(side)];
+      for (std::size_t i = 0; i < r.t_s.size(); ++i) {
+        if (r.t_s[i] >= 14.0 && r.t_s[i] < 15.0) {
+          relaxed.add(static_cast<Side>(side), r.t_s[i], r.q_world_from_imu[i], r.valid[i]);
+          relaxed_right.add(static_cast<Side>(side), r.t_s[i], r.q_world_from_imu[i], r.valid[i]);
+        }
+      }
+    }
+    const sk::RecentreResult rr_relaxed = relaxed.finish();
+    const sk::RecentreResult rr_relaxed_right = relaxed_right.finish();
     if (!rr.ok) {
       std::printf("%4d | re-centre refused:\n%s\n", seed, rr.message.c_str());
       pass = false;
@@ -330,9 +350,15 @@ int main(int argc, char **argv) {
       joints_full +=
           0.5 * joint_rms_rad(static_cast<Side>(side), r, full.sides[s].calibration, t_from_s);
     }
-    std::printf("%4d | %+7.2f %+6.2f %+6.2f | %5.2f | %5.2f %5.2f%s\n", seed, before, after,
-                full_error, whole * kRadToDeg, joints_recentred * kRadToDeg,
-                joints_full * kRadToDeg, sensors_ok ? "" : "  (some units kept nominal sensors)");
+    const double relaxed_error =
+        rr_relaxed.ok ? world_heading_error(rr_relaxed.calibration[0].q_world_from_body) : NAN;
+    const double relaxed_right_error =
+        rr_relaxed_right.ok ? world_heading_error(rr_relaxed_right.calibration[1].q_world_from_body)
+                            : NAN;
+    std::printf("%4d | %+7.2f %+6.2f %+6.2f | %5.2f | %5.2f %5.2f | %+6.2f %+6.2f%s\n", seed,
+                before, after, full_error, whole * kRadToDeg, joints_recentred * kRadToDeg,
+                joints_full * kRadToDeg, relaxed_error, relaxed_right_error,
+                sensors_ok ? "" : "  (some units kept nominal sensors)");
     if (std::fabs(after_right - after) > 1e-9) {
       std::printf("       (the sides' body frames differ after the re-centre: right %+.2f)\n",
                   after_right);
