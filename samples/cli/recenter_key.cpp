@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 
@@ -16,6 +17,9 @@
 
 namespace gk::cli {
 namespace {
+
+/// gk_device_recenter: the second of frames and their delivery, ns.
+constexpr std::int64_t kRecenterTimeoutNs = 3'000'000'000;
 
 constexpr double kRadToDeg = 57.29577951308232;
 
@@ -77,7 +81,7 @@ void RecenterKey::start() {
   running_.store(true);
   worker_ = std::thread([this] {
     float change_rad = 0.0f;
-    const gk_result r = gk_device_recenter(device_, GK_RECENTER_TIMEOUT_NS, &change_rad);
+    const gk_result r = gk_device_recenter(device_, kRecenterTimeoutNs, &change_rad);
     std::string outcome =
         r == GK_OK ? fmt::format("re-centred: forward turned {:+.1f} deg", change_rad * kRadToDeg)
                    : fmt::format("re-centre refused: {}", gk_last_error_message());

@@ -13,6 +13,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
@@ -23,6 +24,9 @@
 #include "support/fingertip_truth.hpp"
 
 namespace {
+
+/// gk_device_recenter: the second of frames and their delivery, ns.
+constexpr std::int64_t kRecenterTimeoutNs = 3'000'000'000;
 
 namespace fs = std::filesystem;
 
@@ -106,12 +110,11 @@ class RecentreApi : public ::testing::Test {
 TEST_F(RecentreApi, RefusesWithoutAPoseCalibrationAndBadArguments) {
   open("sim://?realtime=0&side=right");
   float change = 1.0f;
-  EXPECT_EQ(gk_device_recenter(nullptr, GK_RECENTER_TIMEOUT_NS, &change),
-            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_recenter(nullptr, kRecenterTimeoutNs, &change), GK_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(gk_device_recenter(device_, 0, &change), GK_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(last_error().find("timeout_ns 0 is not positive"), std::string::npos) << last_error();
   ASSERT_EQ(gk_device_start(device_), GK_OK);
-  EXPECT_EQ(gk_device_recenter(device_, GK_RECENTER_TIMEOUT_NS, &change), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(gk_device_recenter(device_, kRecenterTimeoutNs, &change), GK_ERROR_BAD_STATE);
   EXPECT_NE(last_error().find("no pose calibration yet"), std::string::npos) << last_error();
   EXPECT_EQ(change, 1.0f);  // untouched on failure
 }
@@ -137,7 +140,7 @@ TEST_F(RecentreApi, TurnsTheStoredBodyFrameToTheNewHeadingAndRefusesAMovingUser)
   ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, 10'000'000'000, &pose), GK_OK)
       << "the stored pose calibration was not loaded: " << last_error();
   float change = 0.0f;
-  ASSERT_EQ(gk_device_recenter(device_, GK_RECENTER_TIMEOUT_NS, &change), GK_OK) << last_error();
+  ASSERT_EQ(gk_device_recenter(device_, kRecenterTimeoutNs, &change), GK_OK) << last_error();
   const double heading_rad = heading_calibrated_rad + change;
   const double error_deg = std::remainder(heading_rad - 80.0 * kDeg, 2 * std::numbers::pi) / kDeg;
   std::printf(
@@ -170,8 +173,7 @@ TEST_F(RecentreApi, TurnsTheStoredBodyFrameToTheNewHeadingAndRefusesAMovingUser)
   open("sim://?side=right&seed=4&motion=arm_swing&heading=80");
   ASSERT_EQ(gk_device_start(device_), GK_OK);
   ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, 10'000'000'000, &pose), GK_OK);
-  EXPECT_EQ(gk_device_recenter(device_, GK_RECENTER_TIMEOUT_NS, &change),
-            GK_ERROR_CALIBRATION_FAILED);
+  EXPECT_EQ(gk_device_recenter(device_, kRecenterTimeoutNs, &change), GK_ERROR_CALIBRATION_FAILED);
   const std::string why = last_error();
   EXPECT_NE(why.find("right side, unit "), std::string::npos) << why;
   EXPECT_NE(why.find(": moved "), std::string::npos) << why;

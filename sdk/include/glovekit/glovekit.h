@@ -935,9 +935,6 @@ GK_API gk_result gk_device_wait_pose(const gk_device *device, gk_side side, uint
 GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback callback,
                                              void *payload);
 
-/** @brief Default time gk_device_recenter() waits for its window, ns (3 s). @since 0.8.0 */
-#define GK_RECENTER_TIMEOUT_NS 3000000000LL
-
 /**
  * @brief Re-centre: resets the body frame's heading from one still pose (docs/calibration.md
  *        "Re-centre"), without a full pose calibration.
@@ -949,8 +946,8 @@ GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback
  * calling thread until the second has been collected (or @p timeout_ns). The new heading is in
  * force at once and is stored by the next gk_calibration_save().
  * @param device An open, started device whose sides have a pose calibration.
- * @param timeout_ns Longest wait for the window, ns (at least about 1 s of frames are needed);
- *        ::GK_RECENTER_TIMEOUT_NS is a good default.
+ * @param timeout_ns Longest wait for the window, ns: the second itself and the frames' delivery
+ *        (3 s, 3000000000, is a good default).
  * @param out_heading_change_rad Receives how far the direction the user faces turned from the
  *        calibration's forward, clockwise seen from above, rad in (-pi, pi]; may be NULL.
  * @return ::GK_OK; ::GK_ERROR_BAD_STATE if no side has a pose calibration yet, the device is not
