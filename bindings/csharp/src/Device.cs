@@ -226,6 +226,21 @@ namespace GloveKit {
       return pose;
     }
 
+    /// <summary>gk_device_recenter(): re-centre from one still pose (docs/calibration.md
+    /// "Re-centre"). The user faces the new forward direction, arms hanging, palms facing the
+    /// thighs, and keeps still for about 1 s from the call, which blocks for that second (at most
+    /// <paramref name="timeout"/>, default 3 s). Returns how far the direction the user faces
+    /// turned, clockwise seen from above, in radians.</summary>
+    /// <exception cref="GloveKitException">ErrorBadState without a pose calibration or before
+    /// Start(); ErrorCalibrationFailed (the message names the unit that moved), nothing changed;
+    /// ErrorTimeout.</exception>
+    public float Recenter(TimeSpan? timeout = null) {
+      float headingChangeRad;
+      GloveKitException.Check(Native.gk_device_recenter(H, ToNs(timeout ?? TimeSpan.FromSeconds(3)),
+                                                        out headingChangeRad));
+      return headingChangeRad;
+    }
+
     // --- calibration ---
 
     /// <summary>Starts a calibration run on every glove (before Start(): it begins with the first frame).</summary>

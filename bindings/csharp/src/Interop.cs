@@ -159,6 +159,9 @@ namespace GloveKit.Interop {
     [DllImport(Library, CallingConvention = Cdecl)]
     public static extern Result gk_device_set_pose_callback(DeviceHandle device, PoseCallback callback,
                                                             IntPtr payload);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_device_recenter(DeviceHandle device, long timeoutNs,
+                                                   out float headingChangeRad);
 
     // calibration
     [DllImport(Library, CallingConvention = Cdecl)]

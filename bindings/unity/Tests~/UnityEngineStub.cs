@@ -33,6 +33,13 @@ namespace UnityEngine {
     public static Quaternion Inverse(Quaternion q) { return new Quaternion(-q.x, -q.y, -q.z, q.w); }
     public static Quaternion operator *(Quaternion a, Quaternion b) { throw new NotSupportedException("stub"); }
   }
+  public enum KeyCode { None = 0, R = 114 }
+  public static class Input {
+    public static bool GetKeyDown(KeyCode key) { throw new NotSupportedException("stub"); }
+  }
+  public static class Mathf {
+    public const float Rad2Deg = 57.29578f;
+  }
   public static class Debug {
     public static void LogError(object message) { Console.Error.WriteLine(message); }
   }

@@ -544,6 +544,8 @@ FUNCTIONS = {
     "gk_device_set_pose_callback": (gk_result, [("device", _dev),
                                                 ("callback", gk_pose_callback),
                                                 ("payload", c_void_p)]),
+    "gk_device_recenter": (gk_result, [("device", _dev), ("timeout_ns", c_int64),
+                                       ("out_heading_change_rad", POINTER(c_float))]),
     # calibration
     "gk_calibration_start": (gk_result, [("device", _dev), ("kind", gk_calibration_kind),
                                          ("flags", c_uint32)]),

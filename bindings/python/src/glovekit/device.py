@@ -572,6 +572,19 @@ class Device:
         check(result, "gk_calibration_finish")
         return CalibrationReport.from_struct(r)
 
+    def recenter(self, timeout_s=3.0):
+        """gk_device_recenter(): re-centre from one still pose (docs/calibration.md "Re-centre").
+
+        The user faces the new forward direction, arms hanging, palms facing the thighs, and keeps
+        still for about 1 s from the call, which blocks for that second (at most ``timeout_s``).
+        Returns how far the direction the user faces turned, clockwise seen from above, radians.
+        Raises GloveKitError: ERROR_BAD_STATE without a pose calibration or before start();
+        ERROR_CALIBRATION_FAILED naming the unit that moved (nothing changed); ERROR_TIMEOUT.
+        """
+        change = ctypes.c_float(0.0)
+        call("gk_device_recenter", self.handle, _timeout_ns(timeout_s), ctypes.byref(change))
+        return float(change.value)
+
     def calibration_cancel(self):
         call("gk_calibration_cancel", self.handle)
 

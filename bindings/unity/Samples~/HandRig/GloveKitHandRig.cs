@@ -25,6 +25,9 @@ namespace GloveKit.Samples {
     public bool calibrateOnEnable = true;
     public bool driveLeft = true;
     public bool driveRight = true;
+    [Tooltip("Re-centre (docs/calibration.md): the wearer faces forward, arms hanging, still 1 s. " +
+             "None: only through Recenter().")]
+    public KeyCode recenterKey = KeyCode.R;
 
     [Header("Read only")]
     public string status = "";
@@ -33,6 +36,7 @@ namespace GloveKit.Samples {
     private LibraryScope library_;
     private Device device_;
     private Task<CalibrationReport> calibration_;
+    private Task<float> recenter_;
     private Animator animator_;
     // [side][driven joint]: the bone and the offset from its joint rotation to its rotation.
     private readonly Transform[][] bones_ = new Transform[2][];
@@ -106,8 +110,24 @@ namespace GloveKit.Samples {
         status = "streaming";
         calibration_ = null;
       }
+      if (recenterKey != KeyCode.None && Input.GetKeyDown(recenterKey)) Recenter();
+      if (recenter_ != null && recenter_.IsCompleted) {
+        status = recenter_.IsFaulted ? recenter_.Exception.InnerException.Message
+                                     : string.Format("re-centred: forward turned {0:F1} deg",
+                                                     recenter_.Result * Mathf.Rad2Deg);
+        recenter_ = null;
+      }
       if (driveLeft) Drive(Side.Left);
       if (driveRight) Drive(Side.Right);
+    }
+
+    /// <summary>Re-centres on a worker thread (Device.Recenter blocks for the wearer's still
+    /// second); the outcome shows in <see cref="status"/>. Ignored while one runs.</summary>
+    public void Recenter() {
+      if (device_ == null || recenter_ != null) return;
+      status = "re-centring: face forward, arms hanging, hold still";
+      Device device = device_;
+      recenter_ = Task.Run(() => device.Recenter());
     }
 
     private void Drive(Side side) {

@@ -111,6 +111,22 @@ class DeviceStream {
     for (auto &m : link_message_) m.clear();
   }
 
+  /// Re-centre (gk_device_recenter, docs/calibration.md "Re-centre"): the wearer faces forward,
+  /// arms hanging, and keeps still about 1 s; blocks for that second (at most 3 s). True with
+  /// @p heading_change_rad, how far the facing turned (clockwise seen from above); else false and
+  /// @p error says why (no pose calibration yet, the unit that moved). Any thread but a sink's.
+  bool recenter(float &heading_change_rad, std::string &error) const {
+    if (device_ == nullptr) {
+      error = "GloveKit: re-centre: no device is open";
+      return false;
+    }
+    if (gk_device_recenter(device_, 3'000'000'000, &heading_change_rad) != GK_OK) {
+      error = library_error("gk_device_recenter");
+      return false;
+    }
+    return true;
+  }
+
   bool is_open() const { return device_ != nullptr; }
   const StreamOptions &options() const { return options_; }
   const HandSkeleton &skeleton() const { return skeleton_; }
