@@ -82,6 +82,17 @@ add_test(NAME csharp_header_change
                  --tests-dll ${gk_cs_out}/GloveKit.Tests.dll --work ${gk_cs_out}/header_change)
 set_tests_properties(csharp_header_change PROPERTIES LABELS csharp TIMEOUT 120)
 
+# The README's example, extracted and run as written on plain sim:// (tests/readme_snippet_test.py).
+find_program(GK_MONO mono)
+if(GK_MONO)
+  add_test(NAME csharp_readme
+           COMMAND ${GK_CS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tests/readme_snippet_test.py
+                   --readme ${CMAKE_CURRENT_SOURCE_DIR}/README.md --mcs ${GK_MCS} --mono ${GK_MONO}
+                   --dll-dir ${gk_cs_out} --lib-dir $<TARGET_FILE_DIR:glovekit>
+                   --work ${gk_cs_out}/readme)
+  set_tests_properties(csharp_readme PROPERTIES LABELS csharp TIMEOUT 200)
+endif()
+
 add_test(NAME unity_conversion
          COMMAND ${GK_NUNIT_CONSOLE} -nologo -noshadow -xml:${gk_cs_out}/unity/unity_conversion.xml
                  ${gk_cs_out}/unity/GloveKit.Unity.Tests.dll)

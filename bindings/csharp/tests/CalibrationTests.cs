@@ -19,9 +19,9 @@ namespace GloveKit.Tests.Api {
 
   [TestFixture]
   public class CalibrationTests : WithLibrary {
-    // errors=0: the engine's nominal conversion is exact; the default motion holds the N-pose and
-    // the forward pose early in its script (tests/api/pose_test.cpp uses the same URI).
-    private const string PoseUri = "sim://?realtime=0&seed=2&errors=0";
+    // The default sensor errors, as a new glove has them; the default motion holds the N-pose and
+    // the forward pose early in its script. Needs the stillness detection of issue 19 item 1.
+    private const string PoseUri = "sim://?realtime=0&seed=2";
 
     [Test]
     [Timeout(120000)]

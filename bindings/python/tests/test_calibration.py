@@ -30,7 +30,7 @@ def test_gyro_bias_calibration_reports_progress_and_a_bias():
 
 def test_pose_calibration_then_poses():
     steps = set()
-    with gk.open("sim://?realtime=0&side=right&errors=0&seed=2") as device:
+    with gk.open("sim://?realtime=0&side=right&seed=2") as device:
         with pytest.raises(gk.GloveKitError) as e:
             device.latest_pose(R)
         assert e.value.result == gk.Result.ERROR_BAD_STATE  # no pose calibration yet
@@ -89,7 +89,7 @@ def test_a_refused_pose_calibration_raises_with_its_report():
 def test_calibration_save_load_reset(tmp_path):
     directory = str(tmp_path / "calibration")
     os.makedirs(directory)
-    uri = "sim://?realtime=0&side=right&errors=0&seed=2"
+    uri = "sim://?realtime=0&side=right&seed=2"
     with gk.open(uri) as device:
         with pytest.raises(gk.GloveKitError) as e:
             device.calibration_save(directory)

@@ -231,7 +231,11 @@ def collect_orientation_traces(uri="sim://?realtime=0&side=right&errors=0&seed=3
                                          Segment.INDEX_PROXIMAL),
                                frames=1000, timeout_s=60.0):
     """The engine's fused orientation of @p segments for the first @p frames frames of @p uri,
-    with the truth of the same frames from a Simulator on the same URI."""
+    with the truth of the same frames from a Simulator on the same URI.
+
+    The default URI has errors=0: the figure shows the filter itself on error-free sensors. On
+    the default sensor errors without a sensor calibration the orientation is off by 37-91 deg
+    (seed 3: uncalibrated magnetometers); calibrate the sensors first (docs/calibration.md)."""
     sel = [int(s) for s in segments]
     got = {}
     lock = threading.Lock()
@@ -308,7 +312,7 @@ class FingertipTrajectory:
         return float(np.sqrt(np.mean((self.estimated_m - self.truth_m) ** 2)) * 1000.0)
 
 
-def collect_fingertip_trajectory(uri="sim://?realtime=0&side=right&errors=0&seed=2",
+def collect_fingertip_trajectory(uri="sim://?realtime=0&side=right&seed=2",
                                  side=Side.RIGHT, joint=Joint.INDEX_TIP, poses=800,
                                  timeout_s=60.0):
     """A pose calibration (GK_CALIBRATION_POSE, finishing by itself), then the position of
