@@ -39,7 +39,9 @@ if(NOT GK_XVFB_RUN)
 else()
   # Faster than real time and a finite stream (frames=...): the pose in the picture is the last
   # one of a fixed script, wherever the machine's load puts the frames.
-  set(GK_VIEWER_TEST_URI "sim://?seed=1&errors=0&realtime=0&frames=5300")
+  # Default sensor errors (as every sample's); the pose calibration's holds on them need the
+  # stillness detection of issue 19 item 1.
+  set(GK_VIEWER_TEST_URI "sim://?seed=1&realtime=0&frames=5300")
   add_test(NAME viewer.screenshot
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/screenshot_test.sh
                    $<TARGET_FILE:gk_viewer> $<TARGET_FILE:gk_viewer_check>
@@ -70,9 +72,20 @@ else()
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/screenshot_test.sh
                    $<TARGET_FILE:gk_viewer> $<TARGET_FILE:gk_viewer_check>
                    ${CMAKE_CURRENT_BINARY_DIR}/manual_finish
-                   "sim://?seed=1&errors=0&realtime=0&motion=calibration"
+                   "sim://?seed=1&realtime=0&motion=calibration"
                    --viewer-arg --manual-finish --live)
   set_tests_properties(viewer.manual_finish PROPERTIES LABELS viewer TIMEOUT 60
+                       RESOURCE_LOCK gk_viewer_xvfb)
+  # The Re-centre button (--recenter 3 presses it 3 s after every glove has a pose):
+  # motion=calibration moves to the relaxed rest pose in the 2 s after the forward-pose hold and
+  # holds it, arms hanging, so the re-centre's second is still; real time, so that the script
+  # runs at its pace. Its outcome is printed: "re-centred: forward turned ... deg".
+  add_test(NAME viewer.recenter
+           COMMAND ${GK_XVFB_RUN} -a -s "-screen 0 1600x900x24"
+                   $<TARGET_FILE:gk_viewer> "sim://?seed=1&motion=calibration"
+                   --recenter 3 --screenshot ${CMAKE_CURRENT_BINARY_DIR}/recenter.png --frames 100)
+  set_tests_properties(viewer.recenter PROPERTIES LABELS viewer TIMEOUT 90
+                       PASS_REGULAR_EXPRESSION "gk_viewer: re-centred: forward turned"
                        RESOURCE_LOCK gk_viewer_xvfb)
 endif()
 

@@ -35,9 +35,9 @@ constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
 
 struct Options {
-  // The simulated gloves with error-free sensors: their default script begins with the pose
-  // calibration's holds, which need no sensor calibration then (as in samples/cpp/fingertips.cpp).
-  std::string uri = "sim://?errors=0";
+  // The simulated gloves with their default, realistic sensor errors, as a new glove: the default
+  // script begins with the pose calibration's holds.
+  std::string uri = "sim://";
   std::string screenshot;
   std::string sidecar;
   std::string frames_text;
@@ -50,6 +50,7 @@ struct Options {
   long samples = 4;  ///< multisampling of the window (0: none)
   bool no_auto_calibrate = false;
   bool manual_finish = false;
+  double recenter_after_s = -1.0;  ///< --recenter S: press Re-centre S s after every pose (<0: no)
   bool axes = false, no_traces = false, no_grid = false, no_body = false;
   double pose_timeout_s = 60.0;
 };
@@ -252,6 +253,9 @@ int run(const Options &o) {
   auto last_swap = started;
   long counted = 0;
   double cpu_at_first_counted_ms = 0.0;
+  bool recenter_pressed = false;
+  double first_pose_ms = -1.0;
+  bool recenter_reported = false;
 
   while (glfwWindowShouldClose(win.window) == GLFW_FALSE) {
     glfwPollEvents();
@@ -260,6 +264,20 @@ int run(const Options &o) {
       // What the Finish button does, as soon as it would be enabled.
       ui.status = session.calibration_finish();
       std::printf("gk_viewer: finished the calibration: %s\n", ui.status.c_str());
+    }
+    if (session.every_side_has_pose() && first_pose_ms < 0.0) first_pose_ms = ms_since(started);
+    if (o.recenter_after_s >= 0.0 && !recenter_pressed && first_pose_ms >= 0.0 &&
+        ms_since(started) - first_pose_ms >= 1000.0 * o.recenter_after_s) {
+      // What the Re-centre button does; its outcome reaches ui.status through the bar.
+      ui.status = session.recenter_start();
+      recenter_pressed = true;
+      std::printf("gk_viewer: %s\n", ui.status.c_str());
+    }
+    if (recenter_pressed && !recenter_reported && !session.recentering() &&
+        ui.status.rfind("re-centre", 0) == 0 && ui.status.rfind("re-centring", 0) != 0) {
+      std::printf("gk_viewer: %s\n", ui.status.c_str());
+      std::fflush(stdout);
+      recenter_reported = true;
     }
     // Frames count towards --frames once every glove has a pose: the capture shows the hands.
     // With --wait-for-end, once the streams are over too: the capture shows the last pose.
@@ -391,7 +409,7 @@ int main(int argc, char **argv) {
   CLI::App app{"gk_viewer: both arms and hands in 3D from the live pose of a GloveKit device"};
   app.add_option("uri,--uri", o.uri,
                  "Device URI (sim://..., replay://PATH, serial://..., hid://...); default "
-                 "sim://?errors=0");
+                 "sim:// (the simulated gloves with their default sensor errors)");
   app.add_option("--screenshot", o.screenshot,
                  "Render --frames N frames once every glove has a pose, write this PNG, exit");
   app.add_option("--sidecar", o.sidecar,
@@ -407,6 +425,9 @@ int main(int argc, char **argv) {
   app.add_option("--size", o.size_text, "Window size WIDTHxHEIGHT (default 1280x720)");
   app.add_flag("--no-auto-calibrate", o.no_auto_calibrate,
                "Do not start a pose calibration when a glove has none");
+  app.add_option("--recenter", o.recenter_after_s,
+                 "S seconds after every glove has a pose, press Re-centre (as the button does) "
+                 "and print its outcome");
   app.add_flag("--manual-finish", o.manual_finish,
                "The automatic pose calibration does not finish by itself: the viewer finishes "
                "it, as the Finish button does, once every glove is done");

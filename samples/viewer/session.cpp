@@ -1,6 +1,7 @@
 #include "viewer/session.hpp"
 
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <thread>
@@ -31,6 +32,11 @@ Session::~Session() { close(); }
 
 void Session::close() {
   if (device_ == nullptr) return;
+  // A running re-centre returns once the stream stops (GK_ERROR_DISCONNECTED).
+  if (recenter_thread_.joinable()) {
+    gk_device_stop(device_);
+    recenter_thread_.join();
+  }
   if (recording_) gk_device_record_stop(device_);
   recording_ = false;
   // gk_device_close() stops the stream threads: no callback runs after it.
@@ -41,6 +47,36 @@ void Session::close() {
   std::lock_guard lock(mutex_);
   rings_ = {};
   seen_ = {};
+  recenter_result_.clear();
+}
+
+std::string Session::recenter_start() {
+  if (device_ == nullptr) return "re-centre: no device is open";
+  if (recentering_.load()) return "re-centre: already running";
+  if (recenter_thread_.joinable()) recenter_thread_.join();
+  recentering_.store(true);
+  gk_device *device = device_;
+  recenter_thread_ = std::thread([this, device] {
+    float turned_rad = 0.0f;
+    const gk_result r = gk_device_recenter(device, 3'000'000'000, &turned_rad);
+    char text[64];
+    std::snprintf(text, sizeof text, "re-centred: forward turned %+.1f deg",
+                  static_cast<double>(turned_rad) * 57.29577951308232);
+    std::string message = r == GK_OK ? std::string(text) : failure(r, "re-centre refused");
+    {
+      std::lock_guard lock(mutex_);
+      recenter_result_ = std::move(message);
+    }
+    recentering_.store(false);
+  });
+  return "re-centring: face forward, arms hanging, hold still for 1 s";
+}
+
+std::string Session::recenter_take_result() {
+  std::lock_guard lock(mutex_);
+  std::string out;
+  out.swap(recenter_result_);
+  return out;
 }
 
 void Session::open(const std::string &uri, bool auto_calibrate, const std::string &record_path,

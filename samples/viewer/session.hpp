@@ -5,9 +5,11 @@
 #include <glovekit/glovekit.h>
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <mutex>
 #include <string>
+#include <thread>
 
 #include "viewer/scene.hpp"
 
@@ -70,6 +72,14 @@ class Session {
   bool calibration_all_done() const;
   const gk_calibration_report *last_report() const { return have_report_ ? &report_ : nullptr; }
 
+  /// Re-centre (gk_device_recenter, docs/calibration.md "Re-centre") on a thread of its own, as
+  /// the call waits for the wearer's still second: face forward, arms hanging. Returns a message
+  /// for the status line; recenter_take_result() gives the outcome once it is there.
+  std::string recenter_start();
+  bool recentering() const { return recentering_.load(); }
+  /// The finished re-centre's message, once; empty while it runs or after it was taken.
+  std::string recenter_take_result();
+
   // Recording of the raw byte stream into a .gkrec file (replay it with replay://PATH).
   std::string record_start(const std::string &path);
   std::string record_stop();
@@ -88,6 +98,9 @@ class Session {
   bool recording_ = false;
   std::string record_path_;
   bool had_pose_calibration_[2] = {false, false};
+  std::thread recenter_thread_;
+  std::atomic<bool> recentering_{false};
+  std::string recenter_result_;  // under mutex_
 
   // Shared with the stream threads (the callbacks), under mutex_.
   mutable std::mutex mutex_;

@@ -254,6 +254,15 @@ void draw_bar(Session &session, UiState &ui, const Rect &bar) {
   if (ImGui::Button("Save")) ui.status = session.calibration_save();
   ImGui::EndDisabled();
   ImGui::SameLine();
+  // Re-centre: the heading again from one still second (face forward, arms hanging).
+  ImGui::BeginDisabled(running || session.recentering() || !session.is_open());
+  if (ImGui::Button("Re-centre")) ui.status = session.recenter_start();
+  ImGui::EndDisabled();
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) {
+    ImGui::SetTooltip("face forward, arms hanging, palms to the thighs, still for 1 s");
+  }
+  if (std::string done = session.recenter_take_result(); !done.empty()) ui.status = done;
+  ImGui::SameLine();
   if (const gk_calibration_report *r = session.last_report()) {
     ImGui::TextColored(r->ok != 0 ? kGood : kBad, "last: %s %s",
                        r->kind == GK_CALIBRATION_POSE      ? "pose"
