@@ -1,6 +1,6 @@
 // fingertips: calibrates the pose of the simulated gloves, then prints fingertip positions.
 //
-//   gk_sample_fingertips [--count N] [URI]      (defaults: 10 poses, sim://?errors=0)
+//   gk_sample_fingertips [--count N] [URI]      (defaults: 10 poses, sim://)
 //
 // The sequence the user (here: the simulator's script) follows is the one of docs/calibration.md:
 // hold the N-pose about 2 s, then the forward pose about 2 s. The program shows the progress,
@@ -82,9 +82,8 @@ void calibrate(gk_device *device) {
 
 int main(int argc, char **argv) {
   long count = 10;
-  // errors=0: the simulated sensors need no sensor calibration (the pose calibration's holds need
-  // bias-free gyros; a real glove is sensor-calibrated first, docs/sensor-calibration.md).
-  std::string uri = "sim://?errors=0";
+  // The simulated gloves with their default, realistic sensor errors, as a new glove.
+  std::string uri = "sim://";
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--count" && i + 1 < argc) {

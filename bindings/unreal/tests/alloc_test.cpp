@@ -31,7 +31,7 @@ bool wait_for_poses(uint64_t count) {
 TEST(UnrealAllocations, NoneWhilePosesAreConvertedAndHandedToTheSink) {
   gk::unreal::DeviceStream stream;
   gk::unreal::StreamOptions options;
-  options.uri = "sim://?realtime=0&side=right&errors=0&seed=5";
+  options.uri = "sim://?realtime=0&side=right&seed=5";
   std::string error;
   ASSERT_TRUE(stream.open(
       options,

@@ -68,7 +68,7 @@ TEST(UnrealLive, SimulatedPosesArriveConvertedWithTheirBoneLengthsAndParents) {
   StreamOptions options;
   // No stored calibration (GLOVEKIT_CONFIG_DIR is empty for tests): the stream starts the pose
   // calibration, which the simulator's default motion goes through.
-  options.uri = "sim://?realtime=0&side=right&errors=0&seed=5";
+  options.uri = "sim://?realtime=0&side=right&seed=5";
   std::string error;
   ASSERT_TRUE(stream.open(
       options, [&](const gk_hand_pose &p, const HandBoneTransforms &b) { got.add(p, b); }, error))
@@ -160,7 +160,7 @@ TEST(UnrealLive, BothHandsAreStreamedEachOnItsSideOfTheBody) {
   std::array<bool, 2> on_its_side{true, true};
   DeviceStream stream;
   StreamOptions options;
-  options.uri = "sim://?realtime=0&errors=0&seed=5";
+  options.uri = "sim://?realtime=0&seed=5";
   std::string error;
   ASSERT_TRUE(stream.open(
       options,
@@ -233,6 +233,18 @@ TEST(UnrealLive, TheStatusSaysWhatTheUserMustDo) {
         [&] { return stream.status_text().find("Left: streaming, no pose calibration") == 0; },
         std::chrono::seconds(10)))
         << stream.status_text();
+    // Re-centre turns a pose calibration's body frame: without one it says what to do.
+    float turned_rad = 1.0f;
+    EXPECT_FALSE(stream.recenter(turned_rad, error));
+    EXPECT_NE(error.find("gk_device_recenter failed"), std::string::npos) << error;
+    EXPECT_NE(error.find("no pose calibration yet"), std::string::npos) << error;
+  }
+  {
+    DeviceStream closed;
+    float turned_rad = 0.0f;
+    std::string error;
+    EXPECT_FALSE(closed.recenter(turned_rad, error));
+    EXPECT_EQ(error, "GloveKit: re-centre: no device is open");
   }
 }
 
