@@ -157,6 +157,15 @@ void FGloveKitLiveLinkSource::PushFrame(const gk_hand_pose &Raw,
 
 bool FGloveKitLiveLinkSource::IsSourceStillValid() const { return Stream && Stream->is_valid(); }
 
+bool FGloveKitLiveLinkSource::Recenter(float &OutHeadingChangeRad, FString &OutError) const {
+  std::string Error;
+  if (!Stream || !Stream->recenter(OutHeadingChangeRad, Error)) {
+    OutError = Stream ? FString(UTF8_TO_TCHAR(Error.c_str())) : FString(TEXT("no device is open"));
+    return false;
+  }
+  return true;
+}
+
 bool FGloveKitLiveLinkSource::RequestSourceShutdown() {
   bShuttingDown = true;
   if (Stream) {

@@ -33,6 +33,12 @@ class GLOVEKIT_API FGloveKitLiveLinkSource : public ILiveLinkSource {
   virtual FText GetSourceMachineName() const override;
   virtual FText GetSourceStatus() const override;
 
+  /** Re-centre (docs/calibration.md "Re-centre"): the wearer faces forward, arms hanging, and keeps
+   * still about 1 s; blocks for that second, so call it off the game thread (e.g. AsyncTask).
+   * True with OutHeadingChangeRad (how far the facing turned, clockwise seen from above); else
+   * false and OutError says why (no pose calibration yet, the unit that moved). */
+  bool Recenter(float &OutHeadingChangeRad, FString &OutError) const;
+
  private:
   /** Closes, then opens the device with the current settings and publishes the static data. */
   void Reopen();
