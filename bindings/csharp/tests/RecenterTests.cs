@@ -30,7 +30,7 @@ namespace GloveKit.Tests.Api {
       float headingRad;
       // frames=2000: the stream ends, so a run that finds no holds fails then, not at its timeout.
       using (Device d = Device.Open("sim://?realtime=0&side=right&seed=4&motion=calibration&heading=35&frames=2000")) {
-        CalibrationReport report = d.Calibrate(CalibrationKind.Pose, TimeSpan.FromSeconds(30));
+        CalibrationReport report = d.Calibrate(CalibrationKind.Pose, TimeSpan.FromSeconds(15));
         Assert.AreEqual(1u, report.Ok, report.Message);
         headingRad = report.HeadingRad;
         d.Stop();

@@ -38,7 +38,7 @@ def test_recenter_turns_a_stored_calibration_to_the_new_heading(tmp_path):
     # frames=2000: the stream ends, so a run that finds no holds fails then, not at its timeout.
     with gk.open("sim://?realtime=0&side=right&seed=4&motion=calibration&heading=35"
                  "&frames=2000") as device:
-        report = device.calibrate(gk.CalibrationKind.POSE, timeout_s=30)
+        report = device.calibrate(gk.CalibrationKind.POSE, timeout_s=15)
         assert report.ok, report.message
         heading_rad = report.heading_rad
         device.stop()
