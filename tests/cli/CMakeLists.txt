@@ -76,3 +76,12 @@ if(TARGET glovekit_cli)
                    ${PROJECT_SOURCE_DIR}/scripts/check-bvh-blender.sh)
   set_tests_properties(checks.bvh_blender PROPERTIES LABELS "checks" SKIP_RETURN_CODE 77)
 endif()
+# stream --pose: the r key re-centres (tests/cli/recenter_test.py).
+if(TARGET glovekit_cli)
+  foreach(name IN ITEMS refused_without_pose after_the_pose_calibration)
+    add_test(NAME cli.recenter_${name}
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/recenter_test.py
+                     $<TARGET_FILE:glovekit_cli> ${name})
+    set_tests_properties(cli.recenter_${name} PROPERTIES LABELS "cli" TIMEOUT 90)
+  endforeach()
+endif()
