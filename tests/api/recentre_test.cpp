@@ -140,7 +140,17 @@ TEST_F(RecentreApi, TurnsTheStoredBodyFrameToTheNewHeadingAndRefusesAMovingUser)
   ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, 10'000'000'000, &pose), GK_OK)
       << "the stored pose calibration was not loaded: " << last_error();
   float change = 0.0f;
+  gk_calibration_info info{};
+  info.struct_size = sizeof info;
+  ASSERT_EQ(gk_calibration_get_info(device_, GK_SIDE_RIGHT, &info), GK_OK);
+  EXPECT_EQ(info.pose_source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(info.unsaved, 0u);
   ASSERT_EQ(gk_device_recenter(device_, kRecenterTimeoutNs, &change), GK_OK) << last_error();
+  // The turned frame is this session's pose calibration, not yet saved.
+  ASSERT_EQ(gk_calibration_get_info(device_, GK_SIDE_RIGHT, &info), GK_OK);
+  EXPECT_EQ(info.pose_source, GK_CALIBRATION_SOURCE_SESSION);
+  EXPECT_EQ(info.unsaved, 1u);
+  EXPECT_EQ(info.has_pose, 1u);
   const double heading_rad = heading_calibrated_rad + change;
   const double error_deg = std::remainder(heading_rad - 80.0 * kDeg, 2 * std::numbers::pi) / kDeg;
   std::printf(

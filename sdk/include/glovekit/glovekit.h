@@ -944,12 +944,14 @@ GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback
  * units of every side with a pose calibration, the body frame turns about the vertical so that
  * the user faces -Z again; the units' mountings and the body's up stay as they are. Blocks the
  * calling thread until the second has been collected (or @p timeout_ns). The new heading is in
- * force at once and is stored by the next gk_calibration_save().
+ * force at once; gk_calibration_get_info() then reports the pose calibration as
+ * ::GK_CALIBRATION_SOURCE_SESSION and unsaved, and the next gk_calibration_save() stores it.
  * @param device An open, started device whose sides have a pose calibration.
  * @param timeout_ns Longest wait for the window, ns: the second itself and the frames' delivery
  *        (3 s, 3000000000, is a good default).
- * @param out_heading_change_rad Receives how far the direction the user faces turned from the
- *        calibration's forward, clockwise seen from above, rad in (-pi, pi]; may be NULL.
+ * @param out_heading_change_rad Receives how far the forward direction turned from the one in use
+ *        before the call, clockwise seen from above (the convention of gk_calibration_report's
+ *        `heading_rad`), rad in [-pi, pi]; may be NULL.
  * @return ::GK_OK; ::GK_ERROR_BAD_STATE if no side has a pose calibration yet, the device is not
  *         streaming, or a calibration or another re-centre is running;
  *         ::GK_ERROR_CALIBRATION_FAILED, nothing changed, if the user moved or was not in the

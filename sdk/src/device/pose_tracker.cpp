@@ -277,6 +277,13 @@ double PoseTracker::recenter(std::int64_t timeout_ns) {
       set_calibration(i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT, result.calibration[i]);
     }
   }
+  {
+    // A pose calibration change of this session: the device then reports it as SESSION and
+    // unsaved (gk_calibration_get_info), so a save stores the new heading.
+    std::lock_guard lock(calibration_mutex_);
+    ++applied_runs_;
+    last_applied_ = std::chrono::system_clock::now();
+  }
   util::log_info("re-centred: forward turned {:+.1f} deg (clockwise seen from above)",
                  result.heading_change_rad * 57.29577951308232);
   return result.heading_change_rad;

@@ -54,9 +54,9 @@ class PoseTracker {
   /// Removes the side's pose calibration (reset to factory): no poses until the next one, and
   /// latest()/wait() refuse again.
   void clear_calibration(gk_side side);
-  /// How many pose calibration runs were applied since construction and, through @p when, when
-  /// the last one was: the device compares the count to tell a calibration of this session from
-  /// a stored one it installed.
+  /// How many pose calibration runs (and re-centres) were applied since construction and, through
+  /// @p when, when the last one was: the device compares the count to tell a calibration of this
+  /// session from a stored one it installed.
   std::uint64_t applied_runs(std::chrono::system_clock::time_point *when = nullptr) const;
 
   /// Stream thread: feeds the calibration run and, once calibrated, solves @p frame. Returns the
