@@ -15,6 +15,16 @@ namespace UnityEngine {
   public class MonoBehaviour : Behaviour {}
   public class Transform : Component {
     public Quaternion rotation { get; set; }
+    public Vector3 localPosition { get; set; }
+    public Quaternion localRotation { get; set; }
+  }
+  public struct Vector3 {
+    public float x, y, z;
+    public Vector3(float x, float y, float z) {
+      this.x = x;
+      this.y = y;
+      this.z = z;
+    }
   }
   public class Avatar : Object {}
   public class Animator : Behaviour {

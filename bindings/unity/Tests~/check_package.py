@@ -167,6 +167,22 @@ def main():
                         "-out:" + os.path.join(args.out, "GloveKit.Samples.HandRig.dll"),
                         "-r:" + runtime_dll, "-r:" + stub_dll] + sample_src, capture_output=True, text=True)
     check(r.returncode == 0, "the sample does not compile:\n" + r.stdout + r.stderr)
+    # The README's example (the ```csharp block under "## Use") compiles as written too.
+    with open(os.path.join(HERE, os.pardir, "README.md"), encoding="utf-8") as fh:
+        use = fh.read().split("\n## Use\n", 1)
+    m = re.search(r"```csharp\n(.*?)```", use[1], re.S) if len(use) == 2 else None
+    check(m is not None, "README.md: no ```csharp block under '## Use'")
+    if m is not None:
+        check("errors=0" not in m.group(1), "README.md's example hides behind errors=0")
+        example = os.path.join(args.out, "readme_example.cs")
+        with open(example, "w", encoding="utf-8") as fh:
+            fh.write(m.group(1))
+        r = subprocess.run([args.mcs, "-langversion:7.2", "-target:library", "-warnaserror+",
+                            "-out:" + os.path.join(args.out, "readme_example.dll"),
+                            "-r:" + runtime_dll, "-r:" + stub_dll, example],
+                           capture_output=True, text=True)
+        check(r.returncode == 0, "README.md's example does not compile as written:\n" + r.stdout
+              + r.stderr)
 
     if errors:
         print("check_package: FAILED\n  " + "\n  ".join(errors))
