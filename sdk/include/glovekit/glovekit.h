@@ -953,7 +953,8 @@ GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback
  *        before the call, clockwise seen from above (the convention of gk_calibration_report's
  *        `heading_rad`), rad in [-pi, pi]; may be NULL.
  * @return ::GK_OK; ::GK_ERROR_BAD_STATE if no side has a pose calibration yet, the device is not
- *         streaming, or a calibration or another re-centre is running;
+ *         streaming, or another re-centre is running (a pose calibration run may go on: when it
+ *         finishes, its result replaces the whole pose calibration);
  *         ::GK_ERROR_CALIBRATION_FAILED, nothing changed, if the user moved or was not in the
  *         pose (the message names the side, the unit and the figure); ::GK_ERROR_TIMEOUT if the
  *         window did not fill in time; ::GK_ERROR_DISCONNECTED if the stream ended.

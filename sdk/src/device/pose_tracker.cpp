@@ -236,10 +236,8 @@ double PoseTracker::recenter(std::int64_t timeout_ns) {
   skeleton::RecentreResult result;
   {
     std::unique_lock lock(calibration_mutex_);
-    if (run_) {
-      util::raise(GK_ERROR_BAD_STATE,
-                  "a pose calibration is running: finish or cancel it before re-centring");
-    }
+    // A pose calibration run may go on meanwhile (stream --pose starts one even over a stored
+    // calibration): it reads the same frames and, when it finishes, replaces the whole frame.
     if (recentre_) util::raise(GK_ERROR_BAD_STATE, "a re-centre is already running");
     recentre_ = std::move(window);
     recentring_.store(true, std::memory_order_release);
@@ -397,7 +395,6 @@ void PoseTracker::calibration_start(bool auto_finish) {
   auto run = std::make_unique<skeleton::PoseCalibration>(calibration_params());
   std::lock_guard lock(calibration_mutex_);
   if (run_) util::raise(GK_ERROR_BAD_STATE, "a pose calibration is already running");
-  if (recentre_) util::raise(GK_ERROR_BAD_STATE, "a re-centre is running");
   run_ = std::move(run);
   auto_finish_ = auto_finish;
   running_.store(true, std::memory_order_release);

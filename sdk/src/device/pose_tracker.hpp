@@ -87,8 +87,8 @@ class PoseTracker {
   /// RecentreParams::duration_s of frames of every side with a pose calibration, then turns those
   /// sides' body frame about world up, mountings unchanged. Blocks the calling thread until then,
   /// at most @p timeout_ns. Returns the change of the direction the user faces (clockwise from
-  /// north), rad. Throws util::Error: GK_ERROR_BAD_STATE (no pose calibration, a calibration or
-  /// another re-centre running, not streaming), GK_ERROR_TIMEOUT (the window did not fill),
+  /// north), rad. Throws util::Error: GK_ERROR_BAD_STATE (no pose calibration, another re-centre
+  /// running, not streaming), GK_ERROR_TIMEOUT (the window did not fill),
   /// GK_ERROR_DISCONNECTED (the stream ended), GK_ERROR_CALIBRATION_FAILED (the user moved or was
   /// not in the pose: the message names the unit); nothing changes then.
   double recenter(std::int64_t timeout_ns);
@@ -133,7 +133,7 @@ class PoseTracker {
   std::uint64_t applied_runs_ = 0;       // under calibration_mutex_
   std::chrono::system_clock::time_point last_applied_{};
   std::unique_ptr<skeleton::PoseCalibration> run_;
-  // The re-centre window (under calibration_mutex_, exclusive with a pose calibration run).
+  // The re-centre window (under calibration_mutex_; a pose calibration run may go on beside it).
   std::atomic<bool> recentring_{false};
   std::condition_variable recentre_progress_;
   std::unique_ptr<skeleton::Recentre> recentre_;
