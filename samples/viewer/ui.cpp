@@ -255,7 +255,7 @@ void draw_bar(Session &session, UiState &ui, const Rect &bar) {
   ImGui::EndDisabled();
   ImGui::SameLine();
   // Re-centre: the heading again from one still second (face forward, arms hanging).
-  ImGui::BeginDisabled(running || session.recentering() || !session.is_open());
+  ImGui::BeginDisabled(session.recentering() || !session.is_open());
   if (ImGui::Button("Re-centre")) ui.status = session.recenter_start();
   ImGui::EndDisabled();
   if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) {
