@@ -15,6 +15,16 @@ namespace UnityEngine {
   public class MonoBehaviour : Behaviour {}
   public class Transform : Component {
     public Quaternion rotation { get; set; }
+    public Vector3 localPosition { get; set; }
+    public Quaternion localRotation { get; set; }
+  }
+  public struct Vector3 {
+    public float x, y, z;
+    public Vector3(float x, float y, float z) {
+      this.x = x;
+      this.y = y;
+      this.z = z;
+    }
   }
   public class Avatar : Object {}
   public class Animator : Behaviour {
@@ -32,6 +42,13 @@ namespace UnityEngine {
     }
     public static Quaternion Inverse(Quaternion q) { return new Quaternion(-q.x, -q.y, -q.z, q.w); }
     public static Quaternion operator *(Quaternion a, Quaternion b) { throw new NotSupportedException("stub"); }
+  }
+  public enum KeyCode { None = 0, R = 114 }
+  public static class Input {
+    public static bool GetKeyDown(KeyCode key) { throw new NotSupportedException("stub"); }
+  }
+  public static class Mathf {
+    public const float Rad2Deg = 57.29578f;
   }
   public static class Debug {
     public static void LogError(object message) { Console.Error.WriteLine(message); }
