@@ -26,6 +26,7 @@ struct SimOptions {
   std::string wire, record, truth, imu_csv;
   bool magnet = false;
   bool no_errors = false;
+  double gyro_offset_dps = -1.0;  // < 0: the simulator's default
 };
 
 /// An output through the one writer (util/files.hpp): written to a new "PATH.tmp-<random>",
@@ -59,9 +60,10 @@ std::string side_path(const std::string &path, gk_side side, int sides) {
 }
 
 std::string uri_of(const SimOptions &o, bool realtime) {
-  return fmt::format("sim://?seed={}&motion={}&rate={}&side={}&realtime={}{}{}", o.seed, o.motion,
-                     o.rate_hz, o.side, realtime ? 1 : 0, o.magnet ? "&magnet=1" : "",
-                     o.no_errors ? "&errors=0" : "");
+  return fmt::format(
+      "sim://?seed={}&motion={}&rate={}&side={}&realtime={}{}{}{}", o.seed, o.motion, o.rate_hz,
+      o.side, realtime ? 1 : 0, o.magnet ? "&magnet=1" : "", o.no_errors ? "&errors=0" : "",
+      o.gyro_offset_dps >= 0.0 ? fmt::format("&gyro_offset={}", o.gyro_offset_dps) : std::string());
 }
 
 void run_sim(const SimOptions &o) {
@@ -201,6 +203,10 @@ void register_sim(CLI::App &app) {
   cmd->add_flag("--no-errors", o->no_errors,
                 "Sensors without scale, bias or misalignment errors (noise stays): data that "
                 "needs no sensor calibration");
+  cmd->add_option("--gyro-offset", o->gyro_offset_dps,
+                  "Gyro zero-rate offset: each axis of each unit gets a seeded offset of up to "
+                  "+-DEG_S deg/s (default 3; MPU9250 datasheet: +-5)")
+      ->check(CLI::Range(0.0, 50.0));
   cmd->add_option("--wire", o->wire,
                   "Write the device byte stream, hello included (both sides: PATH.left/.right)");
   cmd->add_option("--record", o->record, "Write a .gkrec recording made through the engine");

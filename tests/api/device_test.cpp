@@ -95,7 +95,15 @@ TEST_F(DeviceApi, ReplayDeliversEveryFrameInSIUnits) {
   const gk_unit_sample &hand = final_frame.units[GK_SEGMENT_HAND];
   EXPECT_NEAR(hand.accel_m_s2[2], 9.80665, 1e-3);  // 2048 counts at +-16 g
   EXPECT_NEAR(hand.accel_m_s2[0], 2 * 9.80665 / 2048, 1e-5);
-  EXPECT_NEAR(hand.gyro_rad_s[0], 49 / 16.4 * 3.14159265 / 180, 1e-5);
+  // The gyro: 49 counts at 16.4 LSB per deg/s, less the engine's online gyro bias
+  // (docs/calibration.md, "What counts as still"): the synthetic ramp of 1 count per frame under
+  // a constant accelerometer passes the stillness tests, so part of it is taken for an offset,
+  // never more than the largest plausible one (10 deg/s); the axes that read 0 stay 0.
+  const double converted_rad_s = 49 / 16.4 * 3.14159265 / 180;
+  EXPECT_LE(hand.gyro_rad_s[0], converted_rad_s + 1e-5);
+  EXPECT_GE(hand.gyro_rad_s[0], converted_rad_s - 10.0 * 3.14159265 / 180);
+  EXPECT_NEAR(hand.gyro_rad_s[1], 0.0, 1e-7);
+  EXPECT_NEAR(hand.gyro_rad_s[2], 0.0, 1e-7);
   // AK8963 y (200 counts * 0.15 uT) is the accelerometer's x axis.
   EXPECT_NEAR(hand.mag_uT[0], 30.0, 1e-4);
   EXPECT_NEAR(hand.mag_uT[1], 0.0, 1e-4);

@@ -156,8 +156,10 @@ TEST_F(FeedApi, PushedSamplesBecomeFramesAndPosesOnTheCallersThread) {
       ASSERT_EQ(f.index, static_cast<uint64_t>(i + 1));
       ASSERT_EQ(f.device_time_us, in.device_time_us);
       ASSERT_EQ(f.unit_count, static_cast<uint32_t>(GK_UNITS_PER_SIDE));
-      ASSERT_FLOAT_EQ(f.units[GK_SEGMENT_HAND].gyro_rad_s[1],
-                      in.units[GK_SEGMENT_HAND].gyro_rad_s[1]);
+      // The pushed rate less the engine's online gyro bias: exact samples have none, and what the
+      // estimator blends in from the quiet ends of moves stays far below 0.01 deg/s.
+      ASSERT_NEAR(f.units[GK_SEGMENT_HAND].gyro_rad_s[1], in.units[GK_SEGMENT_HAND].gyro_rad_s[1],
+                  1.7e-4);
       if (i > 0) {
         // t_ns keeps the device time's spacing, whatever the pace of the calls.
         const SimFrames::Frame &prev = sim.frames[s][static_cast<size_t>(i - 1)];

@@ -38,3 +38,12 @@ if(NOT WIN32)
   add_test(NAME eval.clock COMMAND gk_eval_clock --check)
   set_tests_properties(eval.clock PROPERTIES LABELS "eval" TIMEOUT 120)
 endif()
+
+# Issue 19: a factory-fresh glove (default sensor errors, nothing stored, nominal calibration and
+# the online gyro bias) solved by the engine, at the default gyro offsets and at +-5 deg/s, for 5
+# seeds: fingertip and joint RMSE against the simulator's truth after the calibration poses.
+# eval.first_run checks that every run calibrates (the figures are printed).
+add_executable(gk_eval_first_run first_run_eval.cpp)
+target_link_libraries(gk_eval_first_run PRIVATE glovekit gk_warnings)
+add_test(NAME eval.first_run COMMAND gk_eval_first_run --check --duration 30)
+set_tests_properties(eval.first_run PROPERTIES LABELS "eval" TIMEOUT 300)

@@ -978,6 +978,14 @@ typedef struct gk_calibration_status {
   uint32_t done;   /**< 1 when the side has everything; gk_calibration_finish() may be called. */
   uint64_t frames; /**< Frames of this side seen by the run. */
   gk_calibration_unit_status units[GK_UNITS_PER_SIDE]; /**< Indexed by ::gk_segment. */
+  /** Why the side waits, in words for a status line (UTF-8, NUL-terminated, cut to fit): the
+   *  unit that keeps it from being still and its rate ("left index_distal: moving 4.1 deg/s,
+   *  still below 3.0 deg/s"; gyro rates with the engine's online bias removed), how long the
+   *  hold has lasted ("left: still 0.8 s of 1.5 s, hold the N-pose"), or what keeps the step from
+   *  succeeding on this input ("left: no unit has a fused orientation yet"). Sensor and gyro-bias
+   *  runs name the units not at rest and why. "" when no run is going. A caller whose
+   *  `struct_size` ends before this member gets the rest of the struct. @since 0.7.0 */
+  char reason[128];
 } gk_calibration_status;
 
 /** @brief Result of one unit. @since 0.3.0 */

@@ -10,8 +10,12 @@ namespace gk::calibration {
 
 RestDetectorCoefficients RestDetectorCoefficients::from(const RestDetectorParams &p) {
   if (!(p.sample_rate_hz > 0.0) || !(p.window_s > 0.0) || !(p.min_rest_s >= 0.0) ||
-      !std::isfinite(p.sample_rate_hz * p.window_s) || !std::isfinite(p.min_rest_s)) {
-    throw std::invalid_argument("RestDetectorParams: rate and window must be positive and finite");
+      !std::isfinite(p.sample_rate_hz * p.window_s) || !std::isfinite(p.min_rest_s) ||
+      !(p.accel_norm_tolerance_m_s2 >= 0.0) || !(p.tilt_rate_threshold_rad_s >= 0.0) ||
+      !(p.gravity_m_s2 > 0.0) || !std::isfinite(p.gravity_m_s2)) {
+    throw std::invalid_argument(
+        "RestDetectorParams: rate and window must be positive and finite, tolerances not "
+        "negative");
   }
   RestDetectorCoefficients c;
   c.window_samples = std::max<std::size_t>(
@@ -35,6 +39,7 @@ void RestDetector::reset() {
   state_.gyro_sum_sq.setZero();
   state_.accel_sum.setZero();
   state_.accel_sum_sq.setZero();
+  state_.accel_old_sum.setZero();
   state_.quiet_samples = 0;
   state_.at_rest = false;
   stats_ = {};
@@ -52,6 +57,12 @@ void RestDetector::recompute_sums() {
     state_.gyro_sum_sq += state_.gyro_window[i].cwiseAbs2();
     state_.accel_sum += state_.accel_window[i];
     state_.accel_sum_sq += state_.accel_window[i].cwiseAbs2();
+  }
+  state_.accel_old_sum.setZero();
+  const std::size_t n = coeffs_.window_samples;
+  if (state_.filled == n) {
+    for (std::size_t k = 0; k < n / 2; ++k)
+      state_.accel_old_sum += state_.accel_window[(state_.next + k) % n];
   }
 }
 
@@ -71,14 +82,19 @@ bool RestDetector::update(const Eigen::Vector3d &gyro_rad_s, const Eigen::Vector
     // A corrupt sample is never rest, and must not poison the sums.
     state_.quiet_samples = 0;
     state_.at_rest = false;
+    stats_.failure = RestStatistics::Failure::Invalid;
     return false;
   }
   const std::size_t n = coeffs_.window_samples;
+  const std::size_t half = n / 2;
   if (state_.filled == n) {
     state_.gyro_sum -= state_.gyro_window[state_.next];
     state_.gyro_sum_sq -= state_.gyro_window[state_.next].cwiseAbs2();
     state_.accel_sum -= state_.accel_window[state_.next];
     state_.accel_sum_sq -= state_.accel_window[state_.next].cwiseAbs2();
+    // The oldest sample leaves the older half; the oldest of the newer half joins it.
+    state_.accel_old_sum -= state_.accel_window[state_.next];
+    state_.accel_old_sum += state_.accel_window[(state_.next + half) % n];
   } else {
     ++state_.filled;
   }
@@ -100,11 +116,38 @@ bool RestDetector::update(const Eigen::Vector3d &gyro_rad_s, const Eigen::Vector
   stats_.gyro_mean_rad_s = gyro_mean;
   stats_.gyro_std_rad_s = std::sqrt(gyro_var);
   stats_.accel_std_m_s2 = std::sqrt(accel_var);
+  stats_.accel_norm_m_s2 = accel_mean.norm();
+  stats_.tilt_rate_rad_s = 0.0;
+  if (state_.filled == n) {
+    // (5): gravity's direction in the older half against the newer half, whose centres lie
+    // n / 2 samples apart. A gyro bias cannot turn it; a slow real turn does.
+    const Eigen::Vector3d old_mean = state_.accel_old_sum / static_cast<double>(half);
+    const Eigen::Vector3d new_mean =
+        (state_.accel_sum - state_.accel_old_sum) / static_cast<double>(n - half);
+    const double angle_rad = std::atan2(old_mean.cross(new_mean).norm(), old_mean.dot(new_mean));
+    stats_.tilt_rate_rad_s = angle_rad * params_.sample_rate_hz / (0.5 * static_cast<double>(n));
+  }
 
-  const bool quiet = state_.filled == n &&
-                     (gyro_mean - gyro_bias_rad_s).norm() < rate_threshold_rad_s &&
-                     stats_.gyro_std_rad_s < params_.gyro_std_threshold_rad_s &&
-                     stats_.accel_std_m_s2 < params_.accel_std_threshold_m_s2;
+  using Failure = RestStatistics::Failure;
+  Failure failure = Failure::None;
+  if (state_.filled < n) {
+    failure = Failure::Filling;
+  } else if (!(stats_.gyro_std_rad_s < params_.gyro_std_threshold_rad_s)) {
+    failure = Failure::GyroSpread;
+  } else if (!(stats_.accel_std_m_s2 < params_.accel_std_threshold_m_s2)) {
+    failure = Failure::AccelSpread;
+  } else if (params_.accel_norm_tolerance_m_s2 > 0.0 &&
+             !(std::abs(stats_.accel_norm_m_s2 - params_.gravity_m_s2) <
+               params_.accel_norm_tolerance_m_s2)) {
+    failure = Failure::AccelNorm;
+  } else if (params_.tilt_rate_threshold_rad_s > 0.0 &&
+             !(stats_.tilt_rate_rad_s < params_.tilt_rate_threshold_rad_s)) {
+    failure = Failure::Tilt;
+  } else if (!((gyro_mean - gyro_bias_rad_s).norm() < rate_threshold_rad_s)) {
+    failure = Failure::Rate;
+  }
+  stats_.failure = failure;
+  const bool quiet = failure == Failure::None;
   state_.quiet_samples = quiet ? state_.quiet_samples + 1 : 0;
   state_.at_rest = quiet && state_.quiet_samples > coeffs_.min_rest_samples;
   return state_.at_rest;
@@ -112,15 +155,20 @@ bool RestDetector::update(const Eigen::Vector3d &gyro_rad_s, const Eigen::Vector
 
 GyroBiasEstimator::GyroBiasEstimator(const GyroBiasParams &params)
     : params_(params), detector_(params.rest) {
-  if (!(params.tau_s > 0.0) || !std::isfinite(params.tau_s) ||
-      !(params.max_initial_bias_rad_s > 0.0) || !(params.jump_threshold_rad_s > 0.0) ||
-      !(params.jump_confirm_s > 0.0) || !std::isfinite(params.jump_confirm_s) ||
-      !params.initial_bias_rad_s.allFinite()) {
+  if (!(params.tau_s > 0.0) || !std::isfinite(params.tau_s) || !(params.max_bias_rad_s > 0.0) ||
+      !(params.jump_threshold_rad_s > 0.0) || !(params.jump_confirm_s > 0.0) ||
+      !std::isfinite(params.jump_confirm_s) || !params.initial_bias_rad_s.allFinite()) {
     throw std::invalid_argument(
         "GyroBiasParams: tau, thresholds and confirm time must be positive, bias finite");
   }
   max_weight_ = std::max(1.0, params.tau_s * params.rest.sample_rate_hz);
   confirm_samples_ = std::max(1.0, params.jump_confirm_s * params.rest.sample_rate_hz);
+  reset();
+}
+
+void GyroBiasEstimator::restart(const Eigen::Vector3d &initial_bias_rad_s, bool known) {
+  params_.initial_bias_rad_s = initial_bias_rad_s;
+  params_.initial_bias_known = known;
   reset();
 }
 
@@ -136,10 +184,11 @@ void GyroBiasEstimator::reset() {
 
 bool GyroBiasEstimator::update(const Eigen::Vector3d &gyro_rad_s,
                                const Eigen::Vector3d &accel_m_s2) {
-  // Until a bias is known, a still unit reads up to max_initial_bias: accept that as rest.
-  const double rate_threshold =
-      state_.known ? params_.rest.gyro_rate_threshold_rad_s : params_.max_initial_bias_rad_s;
-  const bool rest = detector_.update(gyro_rad_s, accel_m_s2, state_.bias_rad_s, rate_threshold);
+  // Rest from what a bias cannot fake (RestDetectorParams (2)-(5)); the mean rate only has to be
+  // a plausible bias, about zero whatever the estimate: a wrong estimate (a slow turn taken for
+  // the bias) must not keep the detector from the rests that correct it (the jump logic below).
+  const bool rest =
+      detector_.update(gyro_rad_s, accel_m_s2, Eigen::Vector3d::Zero(), params_.max_bias_rad_s);
   if (!rest) {
     state_.was_at_rest = false;
     state_.candidate_samples = 0.0;  // a candidate must hold over one unbroken rest
@@ -156,6 +205,7 @@ bool GyroBiasEstimator::update(const Eigen::Vector3d &gyro_rad_s,
     state_.bias_rad_s = window_mean;
     state_.weight = std::min(window_n, max_weight_);
     state_.known = true;
+    ++state_.adoptions;
     state_.rest_samples += detector_.coefficients().window_samples;
     return true;
   }
@@ -204,6 +254,7 @@ bool GyroBiasEstimator::update(const Eigen::Vector3d &gyro_rad_s,
       state_.weight = std::min(state_.candidate_samples, max_weight_);
       state_.rest_samples += static_cast<std::uint64_t>(state_.candidate_samples);
       state_.candidate_samples = 0.0;
+      ++state_.adoptions;
       return true;
     }
     // A slow turn (or one about the vertical, which gravity cannot tell): start over from the

@@ -14,15 +14,22 @@
 namespace gk::calibration {
 
 /// Tuning of the rest detector. Rest is declared when, over the last window_s, (1) the mean gyro
-/// minus the bias reference is below gyro_rate_threshold_rad_s in norm, (2) the gyro's standard
-/// deviation (square root of the trace of its window covariance) is below
-/// gyro_std_threshold_rad_s, and (3) the accelerometer's standard deviation is below
-/// accel_std_threshold_m_s2, and all three have held for min_rest_s more.
+/// minus the caller's reference is below the caller's rate threshold in norm (the bias estimator
+/// passes zero and GyroBiasParams::max_bias_rad_s: only a plausibility bound, since an unknown
+/// bias moves the mean but nothing else), (2) the gyro's standard deviation (square root of the
+/// trace of its window covariance) is below gyro_std_threshold_rad_s, (3) the accelerometer's
+/// standard deviation is below accel_std_threshold_m_s2, (4) the norm of the mean accelerometer is
+/// within accel_norm_tolerance_m_s2 of gravity_m_s2 (no sustained linear acceleration), and (5) the
+/// direction of gravity in the IMU frame, the mean accelerometer of the window's older half
+/// against its newer half, turns slower than tilt_rate_threshold_rad_s; and all of them have held
+/// for min_rest_s more. (2)-(5) are what a gyro bias cannot fake: a bias shifts the gyro's mean,
+/// never its spread nor the accelerometer (docs/calibration.md, "What counts as still").
 struct RestDetectorParams {
   double sample_rate_hz = 200.0;  ///< input rate, Hz
   double window_s = 0.25;         ///< statistics window, s
   double min_rest_s = 0.25;       ///< the conditions must hold this long past a full window, s
-  /// |mean gyro - bias reference| limit, rad/s. Default 2 deg/s: a hand held still rotates less.
+  /// |mean gyro - reference| limit, rad/s, of update(gyro, accel) (the two-argument form, e.g.
+  /// select_rest_samples on calibrated rates). Default 2 deg/s: a hand held still rotates less.
   double gyro_rate_threshold_rad_s = 2.0 * 3.14159265358979323846 / 180.0;
   /// Gyro window standard deviation limit, rad/s. Default 1 deg/s: about 2.5x the MPU9250 noise
   /// at 1 kHz (0.01 deg/s/sqrt(Hz) * sqrt(500 Hz) per axis, sqrt(3) for the norm).
@@ -30,6 +37,19 @@ struct RestDetectorParams {
   /// Accelerometer window standard deviation limit, m/s^2. Default 0.3: about 2.5x the noise at
   /// 1 kHz (300 ug/sqrt(Hz)); tremor of a resting hand stays below it.
   double accel_std_threshold_m_s2 = 0.3;
+  /// | |mean accel| - gravity_m_s2 | limit, m/s^2 (0: off). Default 3.0: wide enough for an
+  /// accelerometer on its datasheet scales (MPU9250: +-3 % sensitivity and +-80 mg offset per
+  /// axis, 1.7 m/s^2 at worst; the simulator draws up to 8 % and 0.9 m/s^2 per axis, 2.3 m/s^2),
+  /// narrow enough to refuse a sustained push of a third of g.
+  double accel_norm_tolerance_m_s2 = 3.0;
+  /// Gravity, m/s^2 (for accel_norm_tolerance_m_s2).
+  double gravity_m_s2 = 9.81;
+  /// Limit of the turn of gravity's direction in the IMU frame over the window, rad/s (0: off):
+  /// the angle between the mean accelerometer of the window's older and newer halves over the
+  /// time between their centres (window_s / 2). Default 2 deg/s: 5x its noise at 100 Hz
+  /// (0.4 deg/s per horizontal axis with a 0.25 s window); a steady turn about a horizontal axis
+  /// at 3 deg/s has the small gyro and accelerometer spreads of a hold and is refused here.
+  double tilt_rate_threshold_rad_s = 2.0 * 3.14159265358979323846 / 180.0;
 };
 
 /// Values derived once from RestDetectorParams.
@@ -49,6 +69,9 @@ struct RestDetectorState {
   Eigen::Vector3d gyro_sum_sq = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_sum = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_sum_sq = Eigen::Vector3d::Zero();
+  /// Sum of the window's older half (its window_samples / 2 oldest samples), m/s^2; valid when
+  /// the window is full.
+  Eigen::Vector3d accel_old_sum = Eigen::Vector3d::Zero();
   std::size_t quiet_samples = 0;  ///< consecutive samples with all conditions met
   bool at_rest = false;
 };
@@ -58,6 +81,20 @@ struct RestStatistics {
   Eigen::Vector3d gyro_mean_rad_s = Eigen::Vector3d::Zero();
   double gyro_std_rad_s = 0.0;
   double accel_std_m_s2 = 0.0;
+  double accel_norm_m_s2 = 0.0;  ///< norm of the window's mean accelerometer
+  double tilt_rate_rad_s = 0.0;  ///< turn rate of gravity's direction (RestDetectorParams (5))
+  /// Which condition failed at the last update, for "why not still" messages.
+  enum class Failure : std::uint8_t {
+    None,         ///< all held (at rest once min_rest_s passed)
+    Filling,      ///< the window is not full yet
+    Rate,         ///< (1) mean rate above the threshold
+    GyroSpread,   ///< (2)
+    AccelSpread,  ///< (3)
+    AccelNorm,    ///< (4)
+    Tilt,         ///< (5)
+    Invalid,      ///< a non-finite sample
+  };
+  Failure failure = Failure::Filling;
 };
 
 class RestDetector {
@@ -100,9 +137,11 @@ struct GyroBiasParams {
   /// Time constant of the bias low-pass during long rests, s. The estimate is the plain mean of
   /// the rest samples until it holds tau_s of them, then an exponential moving average.
   double tau_s = 4.0;
-  /// Largest bias expected before any rest was seen, rad/s (MPU9250 zero-rate offset tolerance:
-  /// +-5 deg/s). Used as the rest detector's rate threshold until the first estimate exists.
-  double max_initial_bias_rad_s = 5.0 * 3.14159265358979323846 / 180.0;
+  /// Largest plausible bias, norm, rad/s: the rest detector's rate threshold about zero, always
+  /// (not about the estimate: a wrong estimate must not lock the detector out of the rests that
+  /// would correct it). Default 10 deg/s: the MPU9250's zero-rate offset tolerance is +-5 deg/s
+  /// per axis, 8.7 deg/s in norm, plus a margin for temperature.
+  double max_bias_rad_s = 10.0 * 3.14159265358979323846 / 180.0;
   /// A rest window whose mean is this far from the estimate is not blended in, rad/s. Either the
   /// bias has changed (temperature step, power cycle) or the unit turns slowly: the gates pass a
   /// steady turn below gyro_rate_threshold_rad_s (the sway of a resting arm, the tail of a smooth
@@ -130,7 +169,11 @@ struct GyroBiasState {
   Eigen::Vector3d bias_rad_s = Eigen::Vector3d::Zero();
   /// Effective number of rest samples behind bias_rad_s (0: no estimate yet).
   double weight = 0.0;
-  bool known = false;              ///< an estimate exists (from a rest or trusted initial value)
+  bool known = false;  ///< an estimate exists (from a rest or trusted initial value)
+  /// Times a new estimate replaced the old one outright (the first rest without a trusted initial
+  /// value, a confirmed jump), not counting blends: the filter fed with corrected rates restarts
+  /// its own residual bias then (docs/fusion.md, "Gyro bias").
+  std::uint32_t adoptions = 0;
   bool was_at_rest = false;        ///< rest flag of the previous sample
   std::uint64_t rest_samples = 0;  ///< rest samples used so far
   std::uint32_t rest_periods = 0;  ///< rest periods seen so far
@@ -161,6 +204,9 @@ class GyroBiasEstimator {
   bool at_rest() const { return detector_.at_rest(); }
   const GyroBiasState &state() const { return state_; }
   void set_state(const GyroBiasState &state) { state_ = state; }
+  /// reset() with another starting bias (e.g. a new stored calibration's, which the calibrated
+  /// samples already have removed: zero then) and whether it is trusted. No allocation.
+  void restart(const Eigen::Vector3d &initial_bias_rad_s, bool known);
   const RestDetector &detector() const { return detector_; }
   const GyroBiasParams &params() const { return params_; }
   void reset();

@@ -299,6 +299,7 @@ GyroBiasUnitProgress GyroBiasCalibration::progress(std::size_t unit) const {
   p.samples = u.samples;
   p.rest_samples = u.rest_samples;
   p.at_rest = u.detector.at_rest();
+  p.rest = u.detector.statistics();
   p.done = u.rest_samples >= required_samples_;
   p.fraction =
       clipped_ratio(static_cast<double>(u.rest_samples), static_cast<double>(required_samples_));

@@ -195,6 +195,7 @@ struct GyroBiasUnitProgress {
   bool at_rest = false;
   bool done = false;      ///< rest_samples >= required
   double fraction = 0.0;  ///< 0..1 towards done
+  RestStatistics rest{};  ///< the rest detector's last window (why the unit is not at rest)
 };
 
 struct GyroBiasUnitResult {

@@ -1,7 +1,10 @@
 // Pose entry points: body measurements, latest/wait pose, pose callback, and the calibration runs.
 #include <glovekit/glovekit.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstring>
 
 #include "capi/error.hpp"
 #include "capi/handles.hpp"
@@ -11,6 +14,7 @@ namespace {
 
 using gk::capi::check_device;
 using gk::capi::check_out;
+using gk::capi::check_struct;
 using gk::capi::fail;
 using gk::capi::failf;
 using gk::capi::find_link;
@@ -118,10 +122,21 @@ GK_API gk_result gk_calibration_get_status(const gk_device *device, gk_side side
   return guard("gk_calibration_get_status", [&] {
     const char *fn = "gk_calibration_get_status";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    if (gk_result r = check_out(fn, "out_status", out_status); r != GK_OK) return r;
+    // A caller built before gk_calibration_status::reason (0.7.0) passes the smaller size: it
+    // gets the members it knows, and only those bytes are written (docs/api-stability.md, 5).
+    constexpr auto kFirstSize = static_cast<std::uint32_t>(offsetof(gk_calibration_status, reason));
+    if (gk_result r =
+            check_struct(fn, "out_status", out_status,
+                         out_status != nullptr ? out_status->struct_size : 0u, kFirstSize);
+        r != GK_OK) {
+      return r;
+    }
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    device->engine->calibration_status(side, *out_status);
+    gk_calibration_status full{};
+    full.struct_size = out_status->struct_size;
+    device->engine->calibration_status(side, full);
+    std::memcpy(out_status, &full, std::min<std::size_t>(out_status->struct_size, sizeof full));
     return GK_OK;
   });
 }

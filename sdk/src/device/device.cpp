@@ -379,6 +379,11 @@ void Link::on_info(const gk_proto_device_info &info) {
           seg < GK_UNITS_PER_SIDE ? calibration::UnitConversion::from(calibration_[seg]) : nominal_;
     }
   }
+  // Another glove, or another rate: its biases are learnt afresh (the same glove saying hello
+  // again keeps what was learnt about its sensors).
+  if (!same_glove || info.sample_rate_hz != gyro_bias_rate_hz_) {
+    restart_gyro_bias(info.sample_rate_hz);
+  }
   util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", description_,
                  side_ == GK_SIDE_LEFT ? "left" : "right", info.serial, info.firmware_major,
                  info.firmware_minor, info.firmware_patch, info.unit_count, info.sample_rate_hz);
@@ -548,6 +553,8 @@ float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
         conversion_[static_cast<std::size_t>(u)] =
             calibration::UnitConversion::from(calibration_[seg]);
     }
+    // The samples now have the new calibration's bias removed: the estimators start from it.
+    restart_gyro_bias(gyro_bias_rate_hz_);
     have_pending_.store(false, std::memory_order_release);
   }
   // The device clock gives each filter its step; a repeated or backward timestamp is skipped by
@@ -720,11 +727,69 @@ void Link::publish_frame() {
   if (pose != nullptr) device_.deliver(*pose);
 }
 
+void Link::restart_gyro_bias(std::uint32_t rate_hz) {
+  if (rate_hz == 0) rate_hz = 100;  // a hello without a rate: the estimators still run
+  if (rate_hz != gyro_bias_rate_hz_) {
+    calibration::GyroBiasParams params;
+    params.rest.sample_rate_hz = static_cast<double>(rate_hz);
+    for (auto &estimator : gyro_bias_) estimator = calibration::GyroBiasEstimator(params);
+    gyro_bias_rate_hz_ = rate_hz;
+  }
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    // By wire unit, as the filters; its segment says whether a calibration is in use. A feed's
+    // samples come "calibrated" from the caller, but nothing says their gyro has no offset (a
+    // raw IMU CSV from another tool): a feed learns every bias at its first hold.
+    bool known = false;
+    for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
+      if (unit_of_segment_[seg] == static_cast<int>(u)) known = calibrated_[seg] && !feed_;
+    }
+    gyro_bias_[u].restart(Eigen::Vector3d::Zero(), known);
+    gyro_bias_adoptions_[u] = 0;
+  }
+}
+
 void Link::fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out,
                 float dt_s) {
   fusion::Qekf<float> &filter = filters_[unit];
   fusion::QekfOutput<float> result;
-  const Eigen::Vector3f gyro = si.gyro_rad_s.cast<float>();
+  // The online gyro bias (calibration/gyro_bias.hpp, paper eq. 9 at every hold) is removed here,
+  // before the filter, rather than handed to the filter's own bias state: that state is clipped
+  // at 2 deg/s (QekfParams::gyro_bias_clip_rad_s, a bigger one there means a fault) and its rest
+  // test compares the rate to it, so an uncalibrated MPU9250's offset of up to 5 deg/s per axis
+  // would never be learnt there. The filter keeps estimating the small residual (drift between
+  // holds), and every consumer of gk_unit_sample::gyro_rad_s (the pose calibration's stillness,
+  // recordings of frames, applications) gets the corrected rate (docs/fusion.md, "Gyro bias").
+  calibration::GyroBiasEstimator &bias = gyro_bias_[unit];
+  bool at_rest = false;
+  if ((out.flags &
+       (GK_UNIT_FLAG_MISSING | GK_UNIT_FLAG_GYRO_SATURATED | GK_UNIT_FLAG_ACCEL_SATURATED)) == 0) {
+    const bool was_known = bias.state().known;
+    at_rest = bias.update(si.gyro_rad_s, si.accel_m_s2);
+    if (bias.state().adoptions != gyro_bias_adoptions_[unit]) {
+      gyro_bias_adoptions_[unit] = bias.state().adoptions;
+      if (!was_known) {
+        // The first estimate, taken at rest: the filter integrated the unknown bias (up to
+        // 8.7 deg/s) since it started and is off by degrees. It restarts from the next sample,
+        // at rest, where the accelerometer measures gravity alone: right at once, where the
+        // accelerometer's correction would take seconds (and break the pose calibration's hold).
+        filter.reset();
+      } else {
+        // A confirmed new bias (GyroBiasParams::jump_confirm_s): the filter's residual estimate
+        // was learnt against the old one; it starts over from zero with its initial uncertainty.
+        fusion::QekfState<float> state = filter.state();
+        state.gyro_bias_rad_s.setZero();
+        state.P.topRightCorner<3, 3>().setZero();
+        state.P.bottomLeftCorner<3, 3>().setZero();
+        state.P.bottomRightCorner<3, 3>() =
+            Eigen::Matrix3f::Identity() * filter.coefficients().gyro_bias_init_var;
+        filter.set_state(state);
+      }
+    }
+  }
+  const Eigen::Vector3d gyro_corrected = bias.corrected(si.gyro_rad_s);
+  for (int a = 0; a < 3; ++a) out.gyro_rad_s[a] = static_cast<float>(gyro_corrected[a]);
+  if (at_rest) out.flags |= GK_UNIT_FLAG_AT_REST;
+  const Eigen::Vector3f gyro = gyro_corrected.cast<float>();
   const Eigen::Vector3f accel = si.accel_m_s2.cast<float>();
   if (dt_s <= 0.0f) {
     // First frame: nothing to integrate yet; the filter initialises from the next sample on.

@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "calibration/gyro_bias.hpp"
 #include "calibration/sensor_model.hpp"
 #include "device/link_commands.hpp"
 #include "device/pose_tracker.hpp"
@@ -228,6 +229,11 @@ class Link {
   void send_command(gk_proto_packet_type type);
   std::uint16_t take_token();  // nonzero, never the same twice in a row; any thread
   void fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out, float dt_s);
+  /// (Re)builds the per-unit gyro bias estimators for @p rate_hz (allocates: only when the rate
+  /// changes, never per frame) and restarts them: a unit with a calibration in use trusts its
+  /// bias (the calibrated samples have it removed), one on nominal scales learns it at its
+  /// first hold.
+  void restart_gyro_bias(std::uint32_t rate_hz);
   /// Starts work_ (header, pending calibrations); returns the fusion step from the device time.
   float begin_frame(std::uint32_t sequence, std::uint32_t unit_count, std::int64_t device_time_us,
                     std::int64_t t_ns, std::int64_t received_ns);
@@ -283,6 +289,12 @@ class Link {
   util::ClockMapper clock_;
   // One orientation filter per unit (docs/fusion.md), fed on the stream thread.
   std::array<fusion::Qekf<float>, GK_UNITS_PER_SIDE> filters_;
+  // Per unit (as filters_): the online gyro bias (docs/calibration.md, "What counts as still"),
+  // removed from the rate before its filter; the estimator's adoption count last handed to the
+  // filter; the rate the estimators were built for. Stream thread only.
+  std::array<calibration::GyroBiasEstimator, GK_UNITS_PER_SIDE> gyro_bias_;
+  std::array<std::uint32_t, GK_UNITS_PER_SIDE> gyro_bias_adoptions_{};
+  std::uint32_t gyro_bias_rate_hz_ = 0;
   std::int64_t last_device_time_us_ = -1;
   // The mode set_mode() asked for, asked again after a reopen (the glove booted in raw mode).
   gk_proto_mode requested_mode_ = GK_PROTO_MODE_RAW;

@@ -104,6 +104,7 @@ Link::Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_h
     unit_of_segment_[s] = static_cast<std::int8_t>(s);  // one filter per segment
   }
   calibrated_.fill(true);
+  restart_gyro_bias(rate_hz);
 }
 
 std::string Link::describe() const { return description_; }

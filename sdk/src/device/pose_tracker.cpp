@@ -45,7 +45,47 @@ std::string_view unit_reason(std::string_view message, std::string_view unit) {
   return {};
 }
 
+constexpr double kRadToDeg = 57.29577951308232;
+
+std::string_view segment_label(int segment) {
+  return skeleton::segment_name(static_cast<skeleton::Segment>(segment));
+}
+
 }  // namespace
+
+std::string pose_wait_reason(gk_side side, const skeleton::PoseCalibrationStatus &st,
+                             const skeleton::PoseCalibrationParams &params) {
+  const char *label = side_label(side);
+  const double still_dps = params.still_gyro_rad_s * kRadToDeg;
+  if (st.stage == skeleton::PoseCalibrationStage::Done) {
+    return fmt::format("{}: both poses found", label);
+  }
+  if (!params.required_sides[side == GK_SIDE_LEFT ? 0 : 1]) {
+    return fmt::format("{}: no glove on this side", label);
+  }
+  if (st.frames == 0) return fmt::format("{}: no frames from this glove yet", label);
+  if (st.valid_units == 0) {
+    // Nothing can be held: the fusion has no orientation for any unit (all missing or invalid).
+    return fmt::format("{}: no unit has a fused orientation yet, nothing to hold", label);
+  }
+  const char *pose = st.stage == skeleton::PoseCalibrationStage::WaitingForNPose
+                         ? "hold the N-pose"
+                         : "hold the forward pose";
+  if (st.fastest_unit >= 0 && st.fastest_rate_rad_s >= params.still_gyro_rad_s) {
+    const std::string more =
+        st.moving_units > 1 ? fmt::format(" and {} more units", st.moving_units - 1) : "";
+    return fmt::format("{} {}: moving {:.1f} deg/s{}, still below {:.1f} deg/s ({})", label,
+                       segment_label(st.fastest_unit), st.fastest_rate_rad_s * kRadToDeg, more,
+                       still_dps, pose);
+  }
+  std::string reason = fmt::format("{}: still {:.1f} s of {:.1f} s ({})", label, st.still_s,
+                                   params.min_hold_s, pose);
+  if (st.spread_unit >= 0 && st.spread_rad > 0.5 * params.max_hold_spread_rad) {
+    reason += fmt::format("; {} turned {:.1f} deg of at most {:.1f}", segment_label(st.spread_unit),
+                          st.spread_rad * kRadToDeg, params.max_hold_spread_rad * kRadToDeg);
+  }
+  return reason;
+}
 
 std::uint64_t next_report_sequence() {
   static std::atomic<std::uint64_t> sequence{0};
@@ -159,18 +199,22 @@ const gk_hand_pose *PoseTracker::on_frame(const gk_frame &frame) {
 bool PoseTracker::feed_calibration(Side &s, gk_side side, const gk_frame &frame) {
   std::lock_guard lock(calibration_mutex_);
   if (!run_) return false;
+  std::uint32_t uncalibrated = 0;
   for (std::size_t u = 0; u < kSegmentCount; ++u) {
     const gk_unit_sample &in = frame.units[u];
+    if (in.flags & GK_UNIT_FLAG_UNCALIBRATED) uncalibrated |= 1u << u;
     const float *q = in.q_world_from_imu;
     s.q_world_from_imu[u] = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
     s.gyro_rad_s[u] = Eigen::Vector3d(in.gyro_rad_s[0], in.gyro_rad_s[1], in.gyro_rad_s[2]);
+    // Zero in compact mode (no samples sent): the run then takes up from the fused tilt.
+    s.accel_m_s2[u] = Eigen::Vector3d(in.accel_m_s2[0], in.accel_m_s2[1], in.accel_m_s2[2]);
     s.valid[u] =
         (in.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0 && (in.flags & GK_UNIT_FLAG_MISSING) == 0;
   }
   // The holds are timed on the device clock: sensor time, whatever the pace of delivery (a
   // recording solved faster than real time has host timestamps squeezed together).
   run_->add(to_skeleton(side), static_cast<double>(frame.device_time_us) * 1e-6, s.q_world_from_imu,
-            s.gyro_rad_s, s.valid);
+            s.gyro_rad_s, s.accel_m_s2, s.valid, uncalibrated);
   if (!auto_finish_) return false;
   const auto &required = run_->params().required_sides;
   for (int i = 0; i < 2; ++i) {
@@ -328,6 +372,7 @@ void PoseTracker::calibration_status(gk_side side, gk_calibration_status &out) c
     u.progress = out.progress;
     u.done = out.done;
   }
+  copy_text(out.reason, pose_wait_reason(side, st, run_->params()));
 }
 
 bool PoseTracker::calibration_finish(gk_calibration_report &report) {

@@ -27,6 +27,11 @@
 
 namespace gk::device {
 
+/// Why a side's pose calibration waits, for gk_calibration_status::reason: the unit that moves
+/// and its rate, how long the hold has lasted, or what keeps the run from starting at all.
+std::string pose_wait_reason(gk_side side, const skeleton::PoseCalibrationStatus &status,
+                             const skeleton::PoseCalibrationParams &params);
+
 /// Increasing numbers for finished calibration attempts of any kind: the newest report wins.
 std::uint64_t next_report_sequence();
 
@@ -98,6 +103,7 @@ class PoseTracker {
     // Calibration feed, converted on the stream thread (under calibration_mutex_).
     std::array<Eigen::Quaterniond, skeleton::kSegmentCount> q_world_from_imu{};
     std::array<Eigen::Vector3d, skeleton::kSegmentCount> gyro_rad_s{};
+    std::array<Eigen::Vector3d, skeleton::kSegmentCount> accel_m_s2{};
     std::array<bool, skeleton::kSegmentCount> valid{};
   };
 

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <string_view>
 
+#include <fmt/format.h>
+
+#include "skeleton/model.hpp"
 #include "util/error.hpp"
 
 namespace gk::device {
@@ -101,6 +104,71 @@ void SensorCalibrator::status(gk_calibration_status &out) const {
   }
   out.progress = static_cast<float>(sensors_ ? sensors_->fraction_done() : gyro_->fraction_done());
   out.done = all ? 1u : 0u;
+  copy_text(out.reason, wait_reason(out.side));
+}
+
+std::string SensorCalibrator::wait_reason(gk_side side) const {
+  constexpr double kDeg = 57.29577951308232;
+  const char *label = side == GK_SIDE_LEFT ? "left" : "right";
+  if (frames_ == 0) return fmt::format("{}: no frames from this glove yet", label);
+  // The unit furthest from done names the wait; the count says how many are in the same case.
+  int worst = -1;
+  double worst_fraction = 2.0;
+  int waiting = 0;
+  for (std::size_t u = 0; u < calibration::kUnitsPerSide; ++u) {
+    const double f = sensors_ ? sensors_->progress(u).fraction : gyro_->progress(u).fraction;
+    const bool done = sensors_ ? sensors_->progress(u).done : gyro_->progress(u).done;
+    if (done) continue;
+    ++waiting;
+    if (f < worst_fraction) {
+      worst_fraction = f;
+      worst = static_cast<int>(u);
+    }
+  }
+  if (worst < 0) return fmt::format("{}: every unit is done", label);
+  const std::string_view unit = skeleton::segment_name(static_cast<skeleton::Segment>(worst));
+  const std::string more = waiting > 1 ? fmt::format(" ({} units waiting)", waiting) : "";
+  if (sensors_) {
+    const calibration::SideUnitProgress p = sensors_->progress(static_cast<std::size_t>(worst));
+    return fmt::format(
+        "{} {}: {:.0f} % done, accelerometer directions {:.0f} %, magnetometer {:.0f} %{}; turn "
+        "slowly through new orientations and pause about 1 s in each",
+        label, unit, 100.0 * p.fraction, 100.0 * p.accel_coverage, 100.0 * p.mag_coverage, more);
+  }
+  const calibration::GyroBiasUnitProgress p = gyro_->progress(static_cast<std::size_t>(worst));
+  if (p.at_rest) {
+    return fmt::format("{} {}: still, {:.0f} % of the samples{}", label, unit, 100.0 * p.fraction,
+                       more);
+  }
+  using Failure = calibration::RestStatistics::Failure;
+  const calibration::RestStatistics &r = p.rest;
+  std::string why;
+  switch (r.failure) {
+    case Failure::GyroSpread:
+      why = fmt::format("moving: gyro spread {:.2f} deg/s", r.gyro_std_rad_s * kDeg);
+      break;
+    case Failure::AccelSpread:
+      why = fmt::format("shaking: accelerometer spread {:.2f} m/s^2", r.accel_std_m_s2);
+      break;
+    case Failure::AccelNorm:
+      why = fmt::format("accelerating: |accel| {:.2f} m/s^2, not g", r.accel_norm_m_s2);
+      break;
+    case Failure::Tilt:
+      why = fmt::format("turning: gravity moves {:.1f} deg/s", r.tilt_rate_rad_s * kDeg);
+      break;
+    case Failure::Rate:
+      why = fmt::format("turning: {:.1f} deg/s, more than any gyro offset",
+                        r.gyro_mean_rad_s.norm() * kDeg);
+      break;
+    case Failure::Invalid:
+      why = "its samples are not finite";
+      break;
+    case Failure::Filling:
+    case Failure::None:
+      why = "settling (a still window takes 0.5 s)";
+      break;
+  }
+  return fmt::format("{} {}: {}{}; keep the hands still", label, unit, why, more);
 }
 
 bool SensorCalibrator::finish(

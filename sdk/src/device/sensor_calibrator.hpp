@@ -54,6 +54,9 @@ class SensorCalibrator {
   void unit_detail(std::size_t u, gk_calibration_unit_detail &out) const;
 
  private:
+  /// Why @p side's run waits (gk_calibration_status::reason): the unit furthest from done and
+  /// what it lacks. Under mutex_.
+  std::string wait_reason(gk_side side) const;
   /// What the last finish() found for one unit, for unit_detail().
   struct UnitOutcome {
     bool accepted = false;

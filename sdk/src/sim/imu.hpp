@@ -68,7 +68,7 @@ struct ErrorSizes {
   double accel_bias_m_s2 = 0.9;       ///< per axis, m/s^2 (Table 1: 0.56..0.87)
   double gyro_scale = 0.03;           ///< datasheet sensitivity tolerance +-3 %
   double gyro_misalignment = 0.02;    ///< datasheet cross-axis sensitivity +-2 %
-  double gyro_bias_dps = 3.0;         ///< initial bias per axis, deg/s (datasheet ZRO +-5)
+  double gyro_bias_dps = 3.0;         ///< initial bias per axis, deg/s (ZRO +-5; ?gyro_offset=)
   double mag_soft_iron_scale = 0.10;  ///< |diag - 1| of the soft-iron matrix (Table 1: 1/1.11)
   double mag_soft_iron_cross = 0.03;  ///< |off-diagonal| of the (symmetric) soft-iron matrix
   double mag_hard_iron_uT = 60.0;     ///< per axis, uT (Table 1: 5.7, -39.5, -83.0)

@@ -508,6 +508,13 @@ SimConfig parse_sim_uri(std::string_view uri) {
       }
     } else if (key == "errors") {
       c.imu.sensor_errors = c.imu.mounting_errors = parse_flag(key, value);
+    } else if (key == "gyro_offset") {
+      // Half-width of each unit's seeded gyro zero-rate offset per axis, deg/s (sim/imu.hpp).
+      c.imu.error_sizes.gyro_bias_dps = parse_number<double>(key, value);
+      if (!(c.imu.error_sizes.gyro_bias_dps >= 0.0 && c.imu.error_sizes.gyro_bias_dps <= 50.0)) {
+        throw std::invalid_argument(
+            fmt::format("sim URI: gyro_offset must be 0..50 deg/s, got {}", value));
+      }
     } else if (key == "noise") {
       c.imu.noise_enabled = parse_flag(key, value);
     } else if (key == "magnet") {
@@ -535,7 +542,7 @@ SimConfig parse_sim_uri(std::string_view uri) {
     } else {
       throw std::invalid_argument(
           fmt::format("sim URI: unknown key '{}' (known: seed, motion, rate, side, realtime, "
-                      "autostart, mode, errors, "
+                      "autostart, mode, errors, gyro_offset, "
                       "noise, magnet, duration, heading, missing, frames)",
                       key));
     }

@@ -61,7 +61,7 @@ std::optional<std::string> validate(const PoseCalibrationParams &p) {
     double max;
   };
   const double pi = std::numbers::pi;
-  const std::array<Field, 7> fields = {{
+  const std::array<Field, 8> fields = {{
       {"still_gyro_rad_s", p.still_gyro_rad_s, 1e-4, 1.0},
       {"max_hold_spread_rad", p.max_hold_spread_rad, 1e-4, pi / 4.0},
       {"min_hold_s", p.min_hold_s, 0.2, 30.0},
@@ -69,6 +69,7 @@ std::optional<std::string> validate(const PoseCalibrationParams &p) {
       {"end_margin_s", p.end_margin_s, 0.0, 1.0},
       {"turn_tolerance_rad", p.turn_tolerance_rad, 1e-3, pi / 2.0},
       {"max_residual_rad", p.max_residual_rad, 1e-3, pi / 2.0},
+      {"max_residual_uncalibrated_rad", p.max_residual_uncalibrated_rad, 1e-3, pi / 2.0},
   }};
   for (const Field &f : fields) {
     if (!std::isfinite(f.value) || f.value < f.min || f.value > f.max) {
@@ -119,6 +120,8 @@ void PoseCalibration::reset() {
     st.run.active = false;
     st.have_candidate = false;
     st.longest_break = Break{};
+    st.stillest = Break{};
+    st.last = PoseCalibrationStatus{};
     st.holds = 0;
     st.last_rejection = {};
   }
@@ -126,17 +129,22 @@ void PoseCalibration::reset() {
 
 PoseCalibrationStatus PoseCalibration::status(Side side) const {
   const SideState &st = sides_[static_cast<std::size_t>(side)];
-  PoseCalibrationStatus s;
+  PoseCalibrationStatus s = st.last;
   s.stage = st.stage;
   s.frames = st.frames;
   s.still_s = st.run.active ? st.run.t_last_s - st.run.t_begin_s : 0.0;
+  if (!st.run.active) {
+    s.spread_unit = -1;
+    s.spread_rad = 0.0;
+  }
   return s;
 }
 
-void PoseCalibration::add(Side side, double t_s,
-                          const std::array<Eigen::Quaterniond, kSegmentCount> &q_world_from_imu,
-                          const std::array<Eigen::Vector3d, kSegmentCount> &gyro_rad_s,
-                          const std::array<bool, kSegmentCount> &valid) {
+void PoseCalibration::add_frame(
+    Side side, double t_s, const std::array<Eigen::Quaterniond, kSegmentCount> &q_world_from_imu,
+    const std::array<Eigen::Vector3d, kSegmentCount> &gyro_rad_s,
+    const std::array<Eigen::Vector3d, kSegmentCount> *accel_m_s2,
+    const std::array<bool, kSegmentCount> &valid, std::uint32_t uncalibrated_mask) {
   SideState &st = sides_[static_cast<std::size_t>(side)];
   if (st.stage == PoseCalibrationStage::Done || !std::isfinite(t_s)) return;
   ++st.frames;
@@ -145,19 +153,32 @@ void PoseCalibration::add(Side side, double t_s,
   std::array<bool, kSegmentCount> use{};
   double max_rate = 0.0;
   int max_unit = -1;
-  bool any = false;
+  int valid_units = 0;
+  int moving_units = 0;
   for (int s = 0; s < kSegmentCount; ++s) {
     const auto ss = static_cast<std::size_t>(s);
     use[ss] = valid[ss] && finite_unit(q_world_from_imu[ss]) && gyro_rad_s[ss].allFinite();
     if (!use[ss]) continue;
-    any = true;
+    ++valid_units;
     const double rate = gyro_rad_s[ss].norm();
-    if (rate > max_rate) {
+    if (rate >= params_.still_gyro_rad_s) ++moving_units;
+    if (rate > max_rate || max_unit < 0) {
       max_rate = rate;
       max_unit = s;
     }
   }
+  const bool any = valid_units > 0;
   const bool still = any && max_rate < params_.still_gyro_rad_s;
+  st.last.valid_units = valid_units;
+  st.last.fastest_unit = max_unit;
+  st.last.fastest_rate_rad_s = max_rate;
+  st.last.moving_units = moving_units;
+  if (any && (!st.stillest.any || max_rate < st.stillest.rate_rad_s)) {
+    st.stillest.any = true;
+    st.stillest.t_s = t_s;
+    st.stillest.unit = max_unit;
+    st.stillest.rate_rad_s = max_rate;
+  }
   if (!still) {
     if (r.active) {
       Break b;
@@ -174,12 +195,24 @@ void PoseCalibration::add(Side side, double t_s,
     return;
   }
 
-  // A slow drift ends the hold too: every unit must stay near where the hold began.
+  // A slow drift ends the hold too: every unit's own turn since the hold began (its gyro
+  // integrated, eq. 13) must stay small. Not the fused orientation's change: that includes the
+  // filter's settling after a move, which is no motion of the unit.
   if (r.active) {
+    const double dt_s = std::clamp(t_s - r.t_last_s, 0.0, 0.1);
+    double worst = 0.0;
+    int worst_unit = -1;
     for (int s = 0; s < kSegmentCount; ++s) {
       const auto ss = static_cast<std::size_t>(s);
       if (!use[ss] || !r.have_ref[ss]) continue;
-      const double a = rotation_angle(r.q_ref[ss].conjugate() * q_world_from_imu[ss]);
+      const Eigen::Vector3d half = 0.5 * dt_s * gyro_rad_s[ss];
+      r.q_turn[ss] =
+          (r.q_turn[ss] * Eigen::Quaterniond(1.0, half.x(), half.y(), half.z())).normalized();
+      const double a = rotation_angle(r.q_turn[ss]);
+      if (a > worst) {
+        worst = a;
+        worst_unit = s;
+      }
       if (a > params_.max_hold_spread_rad) {
         Break b;
         b.any = true;
@@ -192,10 +225,14 @@ void PoseCalibration::add(Side side, double t_s,
         }
         end_run(st, side);
         if (st.stage == PoseCalibrationStage::Done) return;
+        worst_unit = -1;
+        worst = 0.0;
         break;
       }
       r.spread_rad[ss] = std::max(r.spread_rad[ss], a);
     }
+    st.last.spread_unit = worst_unit;
+    st.last.spread_rad = worst;
   }
   if (!r.active) {
     r.active = true;
@@ -213,6 +250,7 @@ void PoseCalibration::add(Side side, double t_s,
     if (!use[s]) continue;
     if (!r.have_ref[s]) {
       r.q_ref[s] = q_world_from_imu[s];
+      r.q_turn[s] = Eigen::Quaterniond::Identity();
       r.have_ref[s] = true;
     }
     Eigen::Vector4d q(q_world_from_imu[s].w(), q_world_from_imu[s].x(), q_world_from_imu[s].y(),
@@ -221,7 +259,16 @@ void PoseCalibration::add(Side side, double t_s,
     if (c.count[s] == 0) c.q_sum[s].setZero();
     c.q_sum[s] += q;
     ++c.count[s];
+    if (accel_m_s2 != nullptr && params_.up_from_accelerometer) {
+      const Eigen::Vector3d &a = (*accel_m_s2)[s];
+      if (a.allFinite() && a.norm() > 1.0) {
+        if (c.accel_count[s] == 0) c.accel_sum[s].setZero();
+        c.accel_sum[s] += a;
+        ++c.accel_count[s];
+      }
+    }
   }
+  c.uncalibrated |= uncalibrated_mask;
   if (t_s - c.t_begin_s >= chunk_s_) {
     c.t_end_s = t_s;
     r.chunks[static_cast<std::size_t>(r.chunk_head)] = c;
@@ -236,11 +283,15 @@ bool PoseCalibration::close_hold(const Run &r, Hold &hold) const {
   hold.t_begin_s = r.t_begin_s;
   hold.t_end_s = r.t_last_s;
   hold.spread_rad = r.spread_rad;
+  hold.uncalibrated = 0;
   const double window_end = r.t_last_s - params_.end_margin_s;
   const double window_begin = std::max(window_end - params_.average_s, r.t_begin_s);
   std::array<Eigen::Vector4d, kSegmentCount> sum{};
   std::array<int, kSegmentCount> count{};
+  std::array<Eigen::Vector3d, kSegmentCount> accel_sum{};
+  std::array<int, kSegmentCount> accel_count{};
   for (auto &v : sum) v.setZero();
+  for (auto &v : accel_sum) v.setZero();
   int used = 0;
   for (int pass = 0; pass < 2 && used == 0; ++pass) {
     for (int k = 0; k < r.chunk_count; ++k) {
@@ -251,7 +302,12 @@ bool PoseCalibration::close_hold(const Run &r, Hold &hold) const {
       // every chunk.
       if (pass == 0 && (c.t_end_s > window_end || c.t_begin_s < window_begin)) continue;
       ++used;
+      hold.uncalibrated |= c.uncalibrated;
       for (std::size_t s = 0; s < kSegmentCount; ++s) {
+        if (c.accel_count[s] > 0) {
+          accel_sum[s] += c.accel_sum[s];
+          accel_count[s] += c.accel_count[s];
+        }
         if (c.count[s] == 0) continue;
         sum[s] += c.q_sum[s];
         count[s] += c.count[s];
@@ -262,6 +318,9 @@ bool PoseCalibration::close_hold(const Run &r, Hold &hold) const {
   bool any = false;
   for (std::size_t s = 0; s < kSegmentCount; ++s) {
     hold.valid[s] = most > 0 && 2 * count[s] >= most && sum[s].norm() > 1e-9;
+    hold.have_up[s] = hold.valid[s] && 2 * accel_count[s] >= count[s] && accel_sum[s].norm() > 1e-9;
+    hold.up_imu[s] =
+        hold.have_up[s] ? Eigen::Vector3d(accel_sum[s].normalized()) : Eigen::Vector3d::UnitZ();
     if (hold.valid[s]) {
       const Eigen::Vector4d m = sum[s].normalized();
       hold.q_world_from_imu[s] = Eigen::Quaterniond(m[0], m[1], m[2], m[3]);
@@ -285,8 +344,8 @@ bool PoseCalibration::is_n_to_forward(const Hold &n, const Hold &f, Side side,
     ++units;
     // Magnetometer-free check: the angle between the unit's up directions in the two holds must
     // be the angle between the segment's up directions in the two poses.
-    const Eigen::Vector3d up_n = n.q_world_from_imu[s].conjugate() * params_.world_up;
-    const Eigen::Vector3d up_f = f.q_world_from_imu[s].conjugate() * params_.world_up;
+    const Eigen::Vector3d up_n = n.up(s, params_.world_up);
+    const Eigen::Vector3d up_f = f.up(s, params_.world_up);
     const double measured = std::acos(std::clamp(up_n.dot(up_f), -1.0, 1.0));
     if (std::fabs(measured - up_angle_rad_[sd][s]) < params_.turn_tolerance_rad) ++turned_right;
     // Order: q_world_from_body maps body +Y onto up, so the turn axis keeps its up component.
@@ -395,13 +454,22 @@ PoseCalibrationResult PoseCalibration::finish() const {
         out.message = fmt::format("{}: no frames were received", side_label(sid));
       } else if (st.stage == PoseCalibrationStage::WaitingForNPose) {
         std::string detail = "no still interval at all";
+        if (st.stillest.any && st.stillest.unit >= 0) {
+          detail = fmt::format(
+              "never still: at the stillest moment (t = {:.2f} s) unit {} turned at {:.1f} deg/s, "
+              "still is below {:.1f} deg/s",
+              st.stillest.t_s, segment_name(static_cast<Segment>(st.stillest.unit)),
+              st.stillest.rate_rad_s * kRadToDeg, params_.still_gyro_rad_s * kRadToDeg);
+        } else if (!st.stillest.any) {
+          detail = "no unit ever had a fused orientation";
+        }
         const Break &b = st.longest_break;
         if (b.any && b.unit >= 0) {
           const auto unit = segment_name(static_cast<Segment>(b.unit));
           detail = b.spread_rad > 0.0
                        ? fmt::format(
                              "the longest ({:.2f} s) ended at t = {:.2f} s when unit {} "
-                             "drifted {:.1f} deg from where the hold began",
+                             "had turned {:.1f} deg since the hold began",
                              b.still_s, b.t_s, unit, b.spread_rad * kRadToDeg)
                        : fmt::format(
                              "the longest ({:.2f} s) ended at t = {:.2f} s when unit {} "
@@ -418,10 +486,17 @@ PoseCalibrationResult PoseCalibration::finish() const {
             st.last_rejection.empty() ? "" : ": ", st.last_rejection);
         const Break &b = st.longest_break;
         if (b.any && b.unit >= 0 && b.t_s > st.candidate.t_end_s) {
-          out.message += fmt::format(
-              "; the longest later still interval ({:.2f} s) ended at "
-              "t = {:.2f} s when unit {} moved",
-              b.still_s, b.t_s, segment_name(static_cast<Segment>(b.unit)));
+          out.message += b.spread_rad > 0.0
+                             ? fmt::format(
+                                   "; the longest later still interval ({:.2f} s) ended at "
+                                   "t = {:.2f} s when unit {} had turned {:.1f} deg",
+                                   b.still_s, b.t_s, segment_name(static_cast<Segment>(b.unit)),
+                                   b.spread_rad * kRadToDeg)
+                             : fmt::format(
+                                   "; the longest later still interval ({:.2f} s) ended at "
+                                   "t = {:.2f} s when unit {} moved at {:.1f} deg/s",
+                                   b.still_s, b.t_s, segment_name(static_cast<Segment>(b.unit)),
+                                   b.rate_rad_s * kRadToDeg);
         }
       }
       if (params_.required_sides[sd]) problems.push_back(out.message);
@@ -451,13 +526,12 @@ PoseCalibrationResult PoseCalibration::finish() const {
                                             st.n_pose.valid[ss] ? "forward-pose" : "N-pose"));
         continue;
       }
-      // Mounting from the two up directions alone (accelerometer tilt, no magnetometer): up in
-      // the unit's frame in each hold maps onto up in the segment frame in that pose. Two vector
-      // pairs, 90 deg apart, fix the whole rotation (Wahba).
-      const Eigen::Vector3d up_imu_n =
-          (st.n_pose.q_world_from_imu[ss].conjugate() * up).normalized();
-      const Eigen::Vector3d up_imu_f =
-          (st.forward.q_world_from_imu[ss].conjugate() * up).normalized();
+      // Mounting from the two up directions alone (the accelerometer's mean in each hold, or the
+      // fused tilt; no magnetometer): up in the unit's frame in each hold maps onto up in the
+      // segment frame in that pose. Two vector pairs, 90 deg apart, fix the whole rotation
+      // (Wahba).
+      const Eigen::Vector3d up_imu_n = st.n_pose.up(ss, up).normalized();
+      const Eigen::Vector3d up_imu_f = st.forward.up(ss, up).normalized();
       const Eigen::Vector3d up_seg_n =
           q_body_from_segment_n_[sd][ss].conjugate() * Eigen::Vector3d::UnitY();
       const Eigen::Vector3d up_seg_f =
@@ -484,12 +558,16 @@ PoseCalibrationResult PoseCalibration::finish() const {
           std::max(rotation_angle(m_up.conjugate() * m_n), rotation_angle(m_up.conjugate() * m_f));
       qual.heading_residual_rad = qual.residual_rad;
       qual.residual_rad = qual.turn_error_rad;
-      if (qual.residual_rad > params_.max_residual_rad) {
-        side_problems.push_back(
-            fmt::format("{}, unit {}: the two poses disagree by {:.1f} deg (at most {:.1f}): the "
-                        "segment was not in the documented pose, or the unit slipped",
-                        side_label(sid), unit, qual.residual_rad * kRadToDeg,
-                        params_.max_residual_rad * kRadToDeg));
+      const bool uncalibrated =
+          (((st.n_pose.uncalibrated | st.forward.uncalibrated) >> s) & 1u) != 0;
+      const double max_residual =
+          uncalibrated ? params_.max_residual_uncalibrated_rad : params_.max_residual_rad;
+      if (qual.residual_rad > max_residual) {
+        side_problems.push_back(fmt::format(
+            "{}, unit {}: the two poses disagree by {:.1f} deg (at most {:.1f}{}): the segment "
+            "was not in the documented pose, or the unit slipped",
+            side_label(sid), unit, qual.residual_rad * kRadToDeg, max_residual * kRadToDeg,
+            uncalibrated ? " on datasheet scales" : ""));
         continue;
       }
       qual.calibrated = true;

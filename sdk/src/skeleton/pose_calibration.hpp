@@ -19,9 +19,13 @@
 // one-angle Wahba problem in closed form. See docs/calibration.md.
 //
 // Still phases are found automatically: every valid unit of the side turning slower than
-// still_gyro_rad_s and staying within max_hold_spread_rad of where the hold began, for at least
-// min_hold_s. The first two consecutive holds whose turn is the N -> forward one form the pair.
-// add() does not allocate; finish() does (it builds messages).
+// still_gyro_rad_s (its rate with the engine's online gyro bias removed, so an uncalibrated
+// unit's offset does not count as motion) and having turned, by its own gyro integrated since
+// the hold began, less than max_hold_spread_rad, for at least min_hold_s. The turn is the gyro's,
+// not the change of the fused orientation: the filter still settles after a move (its
+// accelerometer correction of the tilt that gyro scale errors left), which is no motion. The first
+// two consecutive holds whose turn is the N -> forward one form the pair. add() does not allocate;
+// finish() does (it builds messages).
 #pragma once
 
 #include "skeleton/model.hpp"
@@ -41,7 +45,8 @@ struct PoseCalibrationParams {
   /// A frame is still when every valid unit's |gyro| is below this, rad/s (default 3 deg/s: a
   /// held pose turns slower, a deliberate move faster).
   double still_gyro_rad_s = 3.0 * 3.14159265358979323846 / 180.0;
-  /// A hold ends when any unit has turned this far from its orientation at the hold's start, rad.
+  /// A hold ends when any unit has turned this far since the hold's start (its gyro integrated),
+  /// rad.
   double max_hold_spread_rad = 3.0 * 3.14159265358979323846 / 180.0;
   /// Shortest accepted hold, s (the sequence asks for about 2 s).
   double min_hold_s = 1.5;
@@ -53,6 +58,15 @@ struct PoseCalibrationParams {
   double turn_tolerance_rad = 20.0 * 3.14159265358979323846 / 180.0;
   /// Largest accepted disagreement of a unit's mounting from the two poses, rad.
   double max_residual_rad = 8.0 * 3.14159265358979323846 / 180.0;
+  /// The same for a unit on its datasheet scales (no sensor calibration, flagged by the caller),
+  /// rad: an uncalibrated accelerometer (MPU9250: +-80 mg offset, +-3 % sensitivity per axis; the
+  /// simulator's Table 1 sizes: up to 0.9 m/s^2 and 8 %) tilts each hold's up direction by up to
+  /// about 6 deg, so the angle between the two holds' directions is off by up to about 11 deg on
+  /// a pose held as documented.
+  double max_residual_uncalibrated_rad = 15.0 * 3.14159265358979323846 / 180.0;
+  /// Take a hold's up direction in a unit's axes from its mean accelerometer (when the frames
+  /// carry it) rather than from the fused tilt.
+  bool up_from_accelerometer = true;
   /// Up in the world frame of q_world_from_imu (ENU: +Z).
   Eigen::Vector3d world_up{0.0, 0.0, 1.0};
   /// Sides that must be calibrated for finish() to succeed, indexed by Side.
@@ -73,6 +87,17 @@ struct PoseCalibrationStatus {
   PoseCalibrationStage stage = PoseCalibrationStage::WaitingForNPose;
   double still_s = 0.0;  ///< length of the current still interval, s
   std::uint64_t frames = 0;
+  /// Valid units in the last frame (0: no fused orientation yet, nothing can be held).
+  int valid_units = 0;
+  /// The fastest valid unit of the last frame (-1: none) and its rate, rad/s: why the side is
+  /// not still when the rate is at or above PoseCalibrationParams::still_gyro_rad_s.
+  int fastest_unit = -1;
+  double fastest_rate_rad_s = 0.0;
+  /// How many valid units of the last frame turned at or above still_gyro_rad_s.
+  int moving_units = 0;
+  /// The unit that turned furthest in the current hold (-1: none) and how far, rad.
+  int spread_unit = -1;
+  double spread_rad = 0.0;
 };
 
 /// Quality of one unit's mounting.
@@ -123,7 +148,22 @@ class PoseCalibration {
   void add(Side side, double t_s,
            const std::array<Eigen::Quaterniond, kSegmentCount> &q_world_from_imu,
            const std::array<Eigen::Vector3d, kSegmentCount> &gyro_rad_s,
-           const std::array<bool, kSegmentCount> &valid);
+           const std::array<bool, kSegmentCount> &valid) {
+    add_frame(side, t_s, q_world_from_imu, gyro_rad_s, nullptr, valid, 0);
+  }
+  /// The same with each unit's accelerometer (IMU axes, m/s^2; a zero or non-finite vector: not
+  /// measured, e.g. compact mode) and @p uncalibrated_mask, bit s set when unit s runs on its
+  /// datasheet scales (max_residual_uncalibrated_rad applies to it). A hold's up direction in a
+  /// unit's axes is then the direction of its mean accelerometer over the averaging window, the
+  /// gravity the fusion's tilt converges to, without the filter's settling after the move into the
+  /// pose.
+  void add(Side side, double t_s,
+           const std::array<Eigen::Quaterniond, kSegmentCount> &q_world_from_imu,
+           const std::array<Eigen::Vector3d, kSegmentCount> &gyro_rad_s,
+           const std::array<Eigen::Vector3d, kSegmentCount> &accel_m_s2,
+           const std::array<bool, kSegmentCount> &valid, std::uint32_t uncalibrated_mask = 0) {
+    add_frame(side, t_s, q_world_from_imu, gyro_rad_s, &accel_m_s2, valid, uncalibrated_mask);
+  }
 
   PoseCalibrationStatus status(Side side) const;
   /// Solves what was found. Refuses (ok false, message) when a required side lacks a hold or a unit
@@ -140,6 +180,9 @@ class PoseCalibration {
     double t_end_s = 0.0;
     std::array<Eigen::Vector4d, kSegmentCount> q_sum{};  // sign-aligned (w, x, y, z) sums
     std::array<int, kSegmentCount> count{};
+    std::array<Eigen::Vector3d, kSegmentCount> accel_sum{};  // m/s^2, IMU axes
+    std::array<int, kSegmentCount> accel_count{};
+    std::uint32_t uncalibrated = 0;  // units flagged uncalibrated in any frame of the chunk
   };
   struct Hold {
     double t_begin_s = 0.0;
@@ -147,6 +190,14 @@ class PoseCalibration {
     std::array<Eigen::Quaterniond, kSegmentCount> q_world_from_imu{};
     std::array<bool, kSegmentCount> valid{};
     std::array<double, kSegmentCount> spread_rad{};
+    // Up in the unit's axes from its mean accelerometer, where measured.
+    std::array<Eigen::Vector3d, kSegmentCount> up_imu{};
+    std::array<bool, kSegmentCount> have_up{};
+    std::uint32_t uncalibrated = 0;  // units on datasheet scales during the hold
+    /// Up in the unit's axes: the accelerometer's when measured, else the fused tilt's.
+    Eigen::Vector3d up(std::size_t s, const Eigen::Vector3d &world_up) const {
+      return have_up[s] ? up_imu[s] : Eigen::Vector3d(q_world_from_imu[s].conjugate() * world_up);
+    }
   };
   struct Run {
     bool active = false;
@@ -154,6 +205,8 @@ class PoseCalibration {
     double t_last_s = 0.0;
     std::array<Eigen::Quaterniond, kSegmentCount> q_ref{};
     std::array<bool, kSegmentCount> have_ref{};
+    // Each unit's turn since the hold began, its gyro integrated (q_start_from_now, IMU frame).
+    std::array<Eigen::Quaterniond, kSegmentCount> q_turn{};
     std::array<double, kSegmentCount> spread_rad{};
     std::array<Chunk, kMaxChunks> chunks{};  // ring of closed chunks
     int chunk_head = 0;
@@ -177,11 +230,18 @@ class PoseCalibration {
     Hold candidate{};  // the last accepted hold, the N-pose if the next one is forward
     Hold n_pose{};
     Hold forward{};
-    Break longest_break{};  // the longest still interval that ended too short
+    Break longest_break{};         // the longest still interval that ended too short
+    Break stillest{};              // the frame whose fastest unit was slowest (never still: why)
+    PoseCalibrationStatus last{};  // the last frame's figures, for status()
     int holds = 0;
     std::string_view last_rejection;  // why the last pair of holds was not N -> forward
   };
 
+  void add_frame(Side side, double t_s,
+                 const std::array<Eigen::Quaterniond, kSegmentCount> &q_world_from_imu,
+                 const std::array<Eigen::Vector3d, kSegmentCount> &gyro_rad_s,
+                 const std::array<Eigen::Vector3d, kSegmentCount> *accel_m_s2,
+                 const std::array<bool, kSegmentCount> &valid, std::uint32_t uncalibrated_mask);
   void end_run(SideState &st, Side side) const;
   bool close_hold(const Run &run, Hold &hold) const;
   bool is_n_to_forward(const Hold &n, const Hold &f, Side side, std::string_view &why) const;
