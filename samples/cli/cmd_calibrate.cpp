@@ -319,13 +319,18 @@ const char *pose_hint(const gk_calibration_status &st) {
 /// The side's summary after its bar: units done, or what the side is waiting for.
 std::string side_summary(const SideView &v) {
   const gk_calibration_status &st = v.status;
+  // The engine's reason (gk_calibration_status::reason) says why the side waits: which unit
+  // moves and how much, or how long the hold has lasted.
+  const std::string why = st.done == 0 && st.reason[0] != '\0' ? std::string(st.reason) : "";
   if (st.kind == GK_CALIBRATION_POSE) {
+    if (!why.empty()) return why;
     return fmt::format("{}, still {:.1f} s", pose_hint(st), st.still_s);
   }
   std::string out = fmt::format("{:2}/{} units done", units_done(v), GK_UNITS_PER_SIDE);
   if (st.kind == GK_CALIBRATION_GYRO_BIAS) out += fmt::format(", still {:.1f} s", st.still_s);
   if (v.extra_left_s > 0.0)
     out += fmt::format(", keep going {:.0f} s more", std::ceil(v.extra_left_s));
+  if (!why.empty()) out += " - " + why;
   return out;
 }
 

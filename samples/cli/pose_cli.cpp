@@ -21,8 +21,15 @@ std::string pose_calibration_prompt(const gk_device *device) {
     const char *what = st.step == 0   ? "hold the N-pose (arms hanging, palms in)"
                        : st.step == 1 ? "hold the forward pose (arms forward, palms down)"
                                       : "done";
-    out += fmt::format("{}{}: {} [{:3.0f} %, still {:.1f} s]", out.empty() ? "" : "  |  ",
-                       side_name(sides[i]), what, st.progress * 100.0, st.still_s);
+    // The engine's reason says why the side waits (the unit that moves and how fast, or how
+    // long the hold has lasted); older text where it says nothing.
+    if (st.reason[0] != '\0') {
+      out += fmt::format("{}{} [{:3.0f} %]", out.empty() ? "" : "  |  ", st.reason,
+                         st.progress * 100.0);
+    } else {
+      out += fmt::format("{}{}: {} [{:3.0f} %, still {:.1f} s]", out.empty() ? "" : "  |  ",
+                         side_name(sides[i]), what, st.progress * 100.0, st.still_s);
+    }
   }
   return out;
 }

@@ -178,6 +178,8 @@ void draw_side(const SideState &st, gk_side side, float x, float height) {
     }
     ImGui::Text("still for %.1f s, %llu frames%s", static_cast<double>(cs.still_s),
                 static_cast<unsigned long long>(cs.frames), cs.done != 0 ? ", done" : "");
+    // Why the side waits (the unit that moves and how fast, or how long the hold has lasted).
+    if (cs.reason[0] != '\0') ImGui::TextWrapped("%s", cs.reason);
     ImGui::ProgressBar(cs.progress);
   }
   ImGui::End();

@@ -7,6 +7,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -481,3 +484,179 @@ TEST_F(PoseApi, AGyroBiasRunOnAStillGloveIsAppliedWithoutClaimingAFullCalibratio
 }
 
 }  // namespace
+
+namespace {
+
+/// Opens @p uri, runs an auto-finishing pose calibration over its frames and returns the report
+/// (report.ok 0 and the status reason in report.message when no attempt finished).
+gk_calibration_report auto_pose_calibration(const std::string &uri) {
+  gk_calibration_report report{};
+  report.struct_size = sizeof report;
+  gk_device *d = nullptr;
+  if (gk_device_open(&d, uri.c_str()) != GK_OK) {
+    std::snprintf(report.message, sizeof report.message, "open: %s", gk_last_error_message());
+    return report;
+  }
+  gk_calibration_start(d, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH);
+  gk_device_start(d);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  std::uint64_t after = 0;
+  while (gk_calibration_get_report(d, &report) == GK_ERROR_NOT_FOUND &&
+         gk_device_wait_frame(d, GK_SIDE_RIGHT, after, 10'000'000'000LL, &f) == GK_OK) {
+    after = f.index;
+  }
+  if (gk_calibration_get_report(d, &report) != GK_OK) {
+    gk_calibration_status st{};
+    st.struct_size = sizeof st;
+    gk_calibration_get_status(d, GK_SIDE_RIGHT, &st);
+    std::snprintf(report.message, sizeof report.message, "no attempt finished; status: %s",
+                  st.reason);
+  }
+  gk_device_close(d);
+  return report;
+}
+
+/// Every reason text a frame callback saw (the stream thread, after the frame's calibration).
+struct ReasonLog {
+  gk_side side = GK_SIDE_RIGHT;
+  std::mutex mutex;
+  std::vector<std::string> reasons;
+};
+
+void log_reason(gk_device *device, const gk_frame *frame, void *payload) {
+  auto &log = *static_cast<ReasonLog *>(payload);
+  if (frame->side != log.side) return;
+  gk_calibration_status st{};
+  st.struct_size = sizeof st;
+  if (gk_calibration_get_status(device, frame->side, &st) != GK_OK) return;
+  std::lock_guard lock(log.mutex);
+  log.reasons.emplace_back(st.reason);
+}
+
+/// Whether @p text names one of the 18 segments.
+bool names_a_segment(const std::string &text) {
+  for (int s = 0; s < GK_UNITS_PER_SIDE; ++s) {
+    if (text.find(gk_segment_name(static_cast<gk_segment>(s))) != std::string::npos) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST_F(PoseApi, AFactoryFreshGloveFindsBothPosesAtItsGyroOffsets) {
+  // Issue 19: default sensor errors, nothing stored (nominal scales), no sensor calibration run:
+  // the engine's online gyro bias makes the default motion's N-pose and forward-pose holds
+  // visible, at the simulator's default offsets (+-3 deg/s per axis) and at the MPU9250's full
+  // +-5 deg/s, for several seeds. Before it, no hold was ever found ("0 %, still 0.0 s").
+  for (const char *offset : {"", "&gyro_offset=5"}) {
+    for (int seed : {1, 2, 3}) {
+      const std::string uri = "sim://?realtime=0&frames=1500&seed=" + std::to_string(seed) + offset;
+      const gk_calibration_report report = auto_pose_calibration(uri);
+      EXPECT_EQ(report.ok, 1u) << uri << ": " << report.message;
+    }
+  }
+}
+
+TEST_F(PoseApi, TheStatusSaysWhichUnitMovesAndHowFast) {
+  // The `fist` motion never holds still, on a glove at +-5 deg/s offsets: while the run waits,
+  // gk_calibration_get_status names a unit that moves, its rate and the threshold; the finish
+  // then says why no N-pose was found.
+  open("sim://?realtime=0&motion=fist&side=right&gyro_offset=5&frames=600");
+  ReasonLog log;
+  const CallbackReset reset{device_};
+  ASSERT_EQ(gk_device_set_frame_callback(device_, log_reason, &log), GK_OK);
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_OK);
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  std::uint64_t after = 0;
+  while (gk_device_wait_frame(device_, GK_SIDE_RIGHT, after, 10'000'000'000LL, &f) == GK_OK) {
+    after = f.index;
+  }
+  ASSERT_EQ(gk_device_set_frame_callback(device_, nullptr, nullptr), GK_OK);
+  int moving = 0;
+  std::string example;
+  {
+    std::lock_guard lock(log.mutex);
+    ASSERT_GT(log.reasons.size(), 500u);
+    for (const std::string &r : log.reasons) {
+      EXPECT_FALSE(r.empty());
+      if (r.rfind("right ", 0) == 0 && r.find(": moving ") != std::string::npos &&
+          r.find(" deg/s") != std::string::npos &&
+          r.find("still below 3.0 deg/s") != std::string::npos && names_a_segment(r)) {
+        ++moving;
+        example = r;
+      }
+    }
+  }
+  std::printf("a reason while the fist moves: %s\n", example.c_str());
+  EXPECT_GT(moving, 100) << "no reason named a moving unit";
+  gk_calibration_report report{};
+  report.struct_size = sizeof report;
+  EXPECT_EQ(gk_calibration_finish(device_, &report), GK_ERROR_CALIBRATION_FAILED);
+  const std::string message = report.message;
+  EXPECT_NE(message.find("right side: no N-pose found"), std::string::npos) << message;
+  EXPECT_TRUE(names_a_segment(message)) << message;
+  EXPECT_NE(message.find("deg"), std::string::npos) << message;
+
+  ASSERT_EQ(gk_device_stop(device_), GK_OK);
+}
+
+TEST_F(PoseApi, AGyroBiasRunOnAMovingGloveSaysWhichUnitIsNotStill) {
+  open("sim://?realtime=0&motion=fist&side=right&frames=300");
+  ReasonLog log;
+  const CallbackReset reset{device_};
+  ASSERT_EQ(gk_device_set_frame_callback(device_, log_reason, &log), GK_OK);
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_GYRO_BIAS, 0), GK_OK);
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  std::uint64_t after = 0;
+  while (gk_device_wait_frame(device_, GK_SIDE_RIGHT, after, 10'000'000'000LL, &f) == GK_OK) {
+    after = f.index;
+  }
+  ASSERT_EQ(gk_device_set_frame_callback(device_, nullptr, nullptr), GK_OK);
+  int named = 0;
+  std::string example;
+  {
+    std::lock_guard lock(log.mutex);
+    for (const std::string &r : log.reasons) {
+      if (r.rfind("right ", 0) == 0 && names_a_segment(r) &&
+          r.find("keep the hands still") != std::string::npos) {
+        ++named;
+        example = r;
+      }
+    }
+  }
+  std::printf("a gyro-bias reason on the moving fist: %s\n", example.c_str());
+  EXPECT_GT(named, 100);
+  EXPECT_EQ(gk_calibration_cancel(device_), GK_OK);
+}
+
+TEST_F(PoseApi, AStatusStructOfTheFirstReleasedSizeGetsEverythingButTheReason) {
+  // docs/api-stability.md rule 5: a caller built before gk_calibration_status::reason (0.7.0)
+  // passes the smaller struct_size; only those bytes are written.
+  open("sim://?realtime=0&side=right&frames=200");
+  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_OK);
+  ASSERT_EQ(gk_device_start(device_), GK_OK);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  ASSERT_EQ(gk_device_wait_frame(device_, GK_SIDE_RIGHT, 100, 10'000'000'000LL, &f), GK_OK);
+  constexpr std::size_t kOld = offsetof(gk_calibration_status, reason);
+  std::vector<unsigned char> bytes(sizeof(gk_calibration_status), 0xAB);
+  gk_calibration_status old{};
+  old.struct_size = static_cast<std::uint32_t>(kOld);
+  std::memcpy(bytes.data(), &old, sizeof old.struct_size);
+  auto *status = reinterpret_cast<gk_calibration_status *>(bytes.data());
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, status), GK_OK) << last_error();
+  EXPECT_EQ(status->kind, GK_CALIBRATION_POSE);
+  EXPECT_GT(status->frames, 0u);
+  for (std::size_t i = kOld; i < bytes.size(); ++i) ASSERT_EQ(bytes[i], 0xAB) << i;
+  status->struct_size = static_cast<std::uint32_t>(kOld - 1);
+  EXPECT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, status), GK_ERROR_INVALID_ARGUMENT);
+  gk_calibration_status full{};
+  full.struct_size = sizeof full;
+  ASSERT_EQ(gk_calibration_get_status(device_, GK_SIDE_RIGHT, &full), GK_OK);
+  EXPECT_NE(std::string(full.reason), "");
+}

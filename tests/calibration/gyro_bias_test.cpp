@@ -215,6 +215,93 @@ TEST(GyroBias, ChangeAboutTheVerticalIsKeptOut) {
   EXPECT_LT((est.bias_rad_s() - before).norm() / kDeg, 0.02);
 }
 
+TEST(GyroBias, AnUncalibratedOffsetOfFiveDegPerSecondPerAxisIsLearntAtTheFirstHold) {
+  // A factory-fresh MPU9250 (zero-rate offset tolerance +-5 deg/s per axis, 8.7 deg/s in norm):
+  // the hold is found from what the offset cannot fake (the spreads, |accel|, gravity's
+  // direction), never from the mean rate, and the offset is learnt from it (issue 19).
+  for (const double sign : {1.0, -1.0}) {
+    GyroStream stream(21);
+    stream.rate_hz = 100;
+    stream.bias_rad_s = Eigen::Vector3d(5.0, -5.0, 5.0) * (sign * kDeg);
+    GyroBiasEstimator est(params_at(stream.rate_hz));
+    Eigen::Vector3d g, a;
+    for (int i = 0; i < 200; ++i) {  // 2 s of motion: no rest
+      stream.sample(true, g, a);
+      EXPECT_FALSE(est.update(g, a) && i > 30) << i;
+    }
+    int first_rest = -1;
+    for (int i = 0; i < 200; ++i) {  // 2 s still
+      stream.sample(false, g, a);
+      if (est.update(g, a) && first_rest < 0) first_rest = i;
+    }
+    ASSERT_GE(first_rest, 0) << "an 8.7 deg/s offset kept the hold from being seen";
+    EXPECT_LT(first_rest, 60);  // window 0.25 s + 0.25 s
+    const double error_dps = (est.bias_rad_s() - stream.bias_rad_s).norm() / kDeg;
+    std::printf("[figure] 8.7 deg/s offset: rest after %.2f s, bias error after 2 s %.4f deg/s\n",
+                first_rest / stream.rate_hz, error_dps);
+    EXPECT_LT(error_dps, 0.05);
+    EXPECT_EQ(est.state().adoptions, 1u);
+  }
+}
+
+TEST(GyroBias, ASteadyTurnAboutAHorizontalAxisIsNoHold) {
+  // A 3 deg/s turn about an axis horizontal at the start has the gyro and accelerometer spreads
+  // of a hold; gravity's direction turning in the IMU frame gives it away, so the turn is never
+  // taken for the first estimate of an unknown bias.
+  GyroStream stream(22);
+  stream.rate_hz = 100;
+  GyroBiasEstimator est(params_at(stream.rate_hz));
+  const Eigen::Vector3d axis = horizontal_imu_axis(stream);
+  stream.slow_rad_s = axis * (3.0 * kDeg);
+  Eigen::Vector3d g, a;
+  int rest = 0;
+  int tilt_failures = 0;
+  for (int i = 0; i < 500; ++i) {
+    stream.sample(false, g, a);
+    rest += est.update(g, a) ? 1 : 0;
+    tilt_failures += est.detector().statistics().failure == RestStatistics::Failure::Tilt;
+  }
+  EXPECT_EQ(rest, 0);
+  EXPECT_FALSE(est.state().known);
+  EXPECT_GT(tilt_failures, 400) << "refused for the turn of gravity, not by chance";
+  std::printf("[figure] 3 deg/s horizontal turn: gravity turns at %.2f deg/s in the window\n",
+              est.detector().statistics().tilt_rate_rad_s / kDeg);
+}
+
+TEST(GyroBias, ASlowTurnTakenForTheFirstEstimateIsCorrectedAtTheNextHold) {
+  // The worst case the stillness tests let through: a steady 1.5 deg/s turn about the vertical
+  // (gravity does not move) at the very start is taken for the unknown bias. The next real hold
+  // deviates by 1.5 deg/s; it is adopted after jump_confirm_s once it is held in an orientation
+  // where that deviation would have turned gravity (a bias is fixed in the IMU frame).
+  GyroStream stream(23);
+  stream.rate_hz = 100;
+  GyroBiasEstimator est(params_at(stream.rate_hz));
+  const Eigen::Vector3d up_imu = stream.q_world_from_imu.conjugate() * Eigen::Vector3d::UnitZ();
+  stream.slow_rad_s = up_imu * (1.5 * kDeg);
+  Eigen::Vector3d g, a;
+  for (int i = 0; i < 150; ++i) {
+    stream.sample(false, g, a);
+    est.update(g, a);
+  }
+  ASSERT_TRUE(est.state().known);
+  const double poisoned_dps = (est.bias_rad_s() - stream.bias_rad_s).norm() / kDeg;
+  EXPECT_GT(poisoned_dps, 1.0) << "the case must poison the estimate to test anything";
+  stream.slow_rad_s.setZero();
+  for (int i = 0; i < 100; ++i) {  // a move to another orientation
+    stream.sample(true, g, a);
+    est.update(g, a);
+  }
+  for (int i = 0; i < 300; ++i) {  // a real hold, 3 s
+    stream.sample(false, g, a);
+    est.update(g, a);
+  }
+  const double after_dps = (est.bias_rad_s() - stream.bias_rad_s).norm() / kDeg;
+  std::printf("[figure] poisoned first estimate off by %.2f deg/s, %.3f deg/s after a 3 s hold\n",
+              poisoned_dps, after_dps);
+  EXPECT_LT(after_dps, 0.1);
+  EXPECT_EQ(est.state().adoptions, 2u);
+}
+
 TEST(GyroBias, WorksAt1kHz) {
   GyroStream stream(3);
   stream.rate_hz = 1000;

@@ -203,7 +203,7 @@ namespace GloveKit {
   /// <summary>Live progress of the running calibration on one side
   /// (C <c>gk_calibration_status</c>).</summary>
   [CName("gk_calibration_status")]
-  [StructLayout(LayoutKind.Sequential)]
+  [StructLayout(LayoutKind.Sequential, CharSet = CharSet.Ansi)]
   public struct CalibrationStatus {
     public uint StructSize;
     public CalibrationKind Kind;
@@ -216,6 +216,9 @@ namespace GloveKit {
     public ulong Frames;
     [MarshalAs(UnmanagedType.ByValArray, SizeConst = Constants.UnitsPerSide)]
     public CalibrationUnitStatus[] Units;
+    /// <summary>Why the side waits, in words: the unit that moves and how fast, or how long the
+    /// hold has lasted (C <c>reason</c>, since 0.7.0).</summary>
+    [MarshalAs(UnmanagedType.ByValTStr, SizeConst = 128)] public string Reason;
 
     public static CalibrationStatus Create() {
       return new CalibrationStatus { StructSize = Sizes.Of<CalibrationStatus>(),

@@ -98,6 +98,7 @@ const std::vector<abi::Field> kFields = {
     GK_F(gk_calibration_status, done),
     GK_F(gk_calibration_status, frames),
     GK_F(gk_calibration_status, units),
+    GK_F(gk_calibration_status, reason),
     GK_F(gk_calibration_info, struct_size),
     GK_F(gk_calibration_info, side),
     GK_F(gk_calibration_info, source),

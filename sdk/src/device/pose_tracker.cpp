@@ -78,8 +78,15 @@ std::string pose_wait_reason(gk_side side, const skeleton::PoseCalibrationStatus
                        segment_label(st.fastest_unit), st.fastest_rate_rad_s * kRadToDeg, more,
                        still_dps, pose);
   }
-  std::string reason = fmt::format("{}: still {:.1f} s of {:.1f} s ({})", label, st.still_s,
-                                   params.min_hold_s, pose);
+  // A hold counts when it ends (the next move begins): long enough means "move on".
+  std::string reason =
+      st.still_s >= params.min_hold_s
+          ? fmt::format("{}: still {:.1f} s, long enough ({}): {}", label, st.still_s, pose,
+                        st.stage == skeleton::PoseCalibrationStage::WaitingForNPose
+                            ? "now move to the forward pose"
+                            : "it counts when you move on")
+          : fmt::format("{}: still {:.1f} s of {:.1f} s ({})", label, st.still_s, params.min_hold_s,
+                        pose);
   if (st.spread_unit >= 0 && st.spread_rad > 0.5 * params.max_hold_spread_rad) {
     reason += fmt::format("; {} turned {:.1f} deg of at most {:.1f}", segment_label(st.spread_unit),
                           st.spread_rad * kRadToDeg, params.max_hold_spread_rad * kRadToDeg);
@@ -181,7 +188,7 @@ const gk_hand_pose *PoseTracker::on_frame(const gk_frame &frame) {
     gk_calibration_report report{};
     report.struct_size = sizeof report;
     try {
-      calibration_finish(report);
+      calibration_finish(report, true);
     } catch (const util::Error &e) {
       util::log_debug("automatic finish: {}", e.what());  // cancelled meanwhile
     }
@@ -375,7 +382,7 @@ void PoseTracker::calibration_status(gk_side side, gk_calibration_status &out) c
   copy_text(out.reason, pose_wait_reason(side, st, run_->params()));
 }
 
-bool PoseTracker::calibration_finish(gk_calibration_report &report) {
+bool PoseTracker::calibration_finish(gk_calibration_report &report, bool automatic) {
   const std::uint32_t size = report.struct_size;
   report = gk_calibration_report{};
   report.struct_size = size;
@@ -384,6 +391,18 @@ bool PoseTracker::calibration_finish(gk_calibration_report &report) {
   {
     std::lock_guard lock(calibration_mutex_);
     if (!run_) util::raise(GK_ERROR_BAD_STATE, "no pose calibration is running");
+    if (automatic) {
+      // Both sides' stream threads may see the run complete on the same frame pair: the first
+      // finishes it; the other finds it applied (run_ gone) or restarted, and leaves it alone.
+      const auto &required = run_->params().required_sides;
+      for (int i = 0; i < 2; ++i) {
+        if (required[static_cast<std::size_t>(i)] &&
+            run_->status(static_cast<skeleton::Side>(i)).stage !=
+                skeleton::PoseCalibrationStage::Done) {
+          return false;
+        }
+      }
+    }
     result = run_->finish();
     if (!result.ok) run_->reset();  // the user repeats the sequence from the N-pose
   }

@@ -80,7 +80,9 @@ class PoseTracker {
   void calibration_start(bool auto_finish);
   void calibration_status(gk_side side, gk_calibration_status &out) const;
   /// Solves the run; applies it and ends the run when good (true), else restarts it (false).
-  bool calibration_finish(gk_calibration_report &report);
+  /// @p automatic (the stream thread's auto-finish): only when every required side is still
+  /// done, else nothing happens (the other side's thread finished it first).
+  bool calibration_finish(gk_calibration_report &report, bool automatic = false);
   void calibration_cancel();
   /// The report of the last finished attempt and its sequence number (next_report_sequence());
   /// false if there was none.

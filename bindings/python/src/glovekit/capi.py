@@ -371,7 +371,8 @@ class gk_calibration_status(_SizedStruct):
     _fields_ = [("struct_size", c_uint32), ("kind", gk_calibration_kind), ("side", gk_side),
                 ("step", c_uint32), ("progress", c_float), ("still_s", c_float),
                 ("done", c_uint32), ("frames", c_uint64),
-                ("units", gk_calibration_unit_status * GK_UNITS_PER_SIDE)]
+                ("units", gk_calibration_unit_status * GK_UNITS_PER_SIDE),
+                ("reason", c_char * 128)]
 
 
 class gk_calibration_unit_result(ctypes.Structure):

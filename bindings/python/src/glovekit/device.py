@@ -168,6 +168,7 @@ class CalibrationStatus:
     frames: int
     unit_progress: np.ndarray  # (18,) 0..1
     unit_done: np.ndarray      # (18,) bool
+    reason: str = ""           # why the side waits: the unit that moves and how fast, ...
 
 
 @dataclasses.dataclass
@@ -560,7 +561,8 @@ class Device:
         return CalibrationStatus(CalibrationKind(s.kind), Side(s.side), s.step, s.progress,
                                  s.still_s, bool(s.done), s.frames,
                                  np.array([u.progress for u in s.units]),
-                                 np.array([bool(u.done) for u in s.units]))
+                                 np.array([bool(u.done) for u in s.units]),
+                                 s.reason.decode("utf-8", "replace"))
 
     def calibration_finish(self):
         """Solves and applies the running run; CalibrationFailed (with .report) if refused."""
