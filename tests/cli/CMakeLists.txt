@@ -25,7 +25,8 @@ if(TARGET glovekit_cli)
       set_tests_properties(cli.files_${name} PROPERTIES LABELS "cli" TIMEOUT 120)
     endforeach()
   endif()
-  foreach(name IN ITEMS solve_recording solve_bad_input solve_imu_csv solve_imu_csv_bad_input)
+  foreach(name IN ITEMS solve_recording solve_bad_input solve_imu_csv solve_imu_csv_bad_input
+                        solve_first_run solve_imu_csv_gyro_offsets)
     add_test(NAME cli.${name}
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/solve_test.py
                      $<TARGET_FILE:glovekit_cli> ${name})

@@ -8,6 +8,8 @@ Usage: solve_test.py GLOVEKIT_BINARY TEST_NAME
 import bisect
 import math
 import os
+import random
+import subprocess
 import sys
 import tempfile
 
@@ -206,6 +208,66 @@ def test_solve_imu_csv_bad_input():
     p = run("solve", imu, "--out", out, expect=1)
     check("no usable pose calibration sequence at the start of the input" in p.stderr, p.stderr)
     check(not os.path.exists(out), "nothing written")
+
+
+def test_solve_first_run():
+    """Issue 19: a factory-fresh glove (default sensor errors, nothing stored, no sensor
+    calibration) recorded by `glovekit sim` solves and exports: the engine's online gyro bias lets
+    the pose calibration find the N-pose and the forward pose at the simulator's default gyro
+    offsets and at +-5 deg/s (--gyro-offset 5), for several seeds."""
+    os.environ["GLOVEKIT_CONFIG_DIR"] = tempfile.mkdtemp(prefix="gk_solve_cfg_")  # nothing stored
+    for seed, offset in ((8, None), (1, None), (3, None), (2, "5"), (5, "5")):
+        rec = os.path.join(TMP, f"fresh{seed}.gkrec")
+        args = ["-q", "sim", "--duration", "20", "--seed", str(seed), "--record", rec]
+        if offset is not None:
+            args += ["--gyro-offset", offset]
+        run(*args)
+        pose = os.path.join(TMP, f"fresh{seed}.csv")
+        p = run("solve", rec, "--out", pose)
+        check("pose calibration: facing" in p.stdout, f"seed {seed}: {p.stdout}")
+        exported = os.path.join(TMP, f"fresh{seed}_export.csv")
+        run("export", rec, "--format", "csv", "--out", exported)
+        for path in (pose, exported):
+            check(len(read_pose_csv(path)) > 2 * 26 * 1000, f"seed {seed}: {path}: poses after "
+                  "the holds")
+    p = subprocess.run([GLOVEKIT, "sim", "--duration", "1", "--gyro-offset", "51"],
+                       capture_output=True, text=True, timeout=60)
+    check(p.returncode != 0 and "gyro-offset" in p.stderr, f"--gyro-offset 51: {p.stderr}")
+
+
+def test_solve_imu_csv_gyro_offsets():
+    """A raw IMU CSV as another tool would write it: the simulator's exact samples plus, per unit
+    and axis, a constant gyro offset of up to +-5 deg/s (an uncalibrated MPU9250's zero-rate
+    tolerance) and white gyro noise. `glovekit solve` learns each offset at the holds and finds
+    the calibration poses."""
+    imu = os.path.join(TMP, "imu_exact.csv")
+    truth = os.path.join(TMP, "truth_offsets.csv")
+    run("-q", "sim", "--duration", "25", "--seed", "6", "--no-errors", "--imu-csv", imu,
+        "--truth", truth)
+    rng = random.Random(19)
+    offsets = {}
+    lines = open(imu).read().splitlines()
+    out = [lines[0]]
+    check(lines[0].startswith("t_s,side,unit,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,"), lines[0])
+    for line in lines[1:]:
+        c = line.split(",")
+        key = (c[1], c[2])
+        if key not in offsets:
+            offsets[key] = [math.radians(rng.uniform(-5.0, 5.0)) for _ in range(3)]
+        for a in range(3):
+            c[3 + a] = f"{float(c[3 + a]) + offsets[key][a] + rng.gauss(0.0, 0.0012):.7f}"
+        out.append(",".join(c))
+    biased = os.path.join(TMP, "imu_offsets.csv")
+    open(biased, "w").write("\n".join(out) + "\n")
+    largest = max(math.degrees(math.sqrt(sum(v * v for v in o))) for o in offsets.values())
+    pose = os.path.join(TMP, "pose_offsets.csv")
+    p = run("solve", biased, "--out", pose)
+    check("pose calibration: facing" in p.stdout, p.stdout)
+    rmse_mm, n = fingertip_rmse_mm(read_pose_csv(pose), read_pose_csv(truth))
+    print(f"raw IMU CSV with gyro offsets up to {largest:.1f} deg/s (norm): fingertip RMSE "
+          f"{rmse_mm:.2f} mm ({n} tips)")
+    check(n > 5 * 2 * 1200, f"enough solved fingertips: {n}")
+    check(rmse_mm < 5.0, f"fingertip RMSE {rmse_mm:.2f} mm")
 
 
 globals()["test_" + TEST]()

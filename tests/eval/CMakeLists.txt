@@ -45,5 +45,5 @@ endif()
 # eval.first_run checks that every run calibrates (the figures are printed).
 add_executable(gk_eval_first_run first_run_eval.cpp)
 target_link_libraries(gk_eval_first_run PRIVATE glovekit gk_warnings)
-add_test(NAME eval.first_run COMMAND gk_eval_first_run --check --duration 30)
+add_test(NAME eval.first_run COMMAND gk_eval_first_run --check --duration 30 --first-run-only)
 set_tests_properties(eval.first_run PROPERTIES LABELS "eval" TIMEOUT 300)

@@ -11,11 +11,16 @@
 // Each seed runs at the simulator's default gyro offsets (+-3 deg/s per axis) and at
 // gyro_offset=5 (+-5 deg/s, the MPU9250 datasheet's zero-rate tolerance).
 //
-//   gk_eval_first_run [--seeds N] [--duration S] [--offsets LIST] [--uri-extra "&key=value"]
-//                     [--check]
+// Two more rows per seed say where the error comes from: the +-5 deg/s gyro offset alone
+// (`errors=0&gyro_offset=5`: what the online bias leaves) and error-free sensors (`errors=0`).
 //
-// --check: exit status 1 when a run does not calibrate (the fingertip and joint figures are
-// printed, not checked: the targets of issue 19 need the factory calibration of the sensors).
+//   gk_eval_first_run [--seeds N] [--duration S] [--uri-extra "&key=value"] [--first-run-only]
+//                     [--blocks] [--check]
+//
+// --check: exit status 1 when a factory-fresh run does not calibrate (the fingertip and joint
+// figures are printed, not checked: on nominal scales they are the uncalibrated accelerometers',
+// magnetometers' and gyro scales', which the factory calibration of the sensors addresses).
+// --blocks: the joint angle RMSE per 5 s of each run.
 #include <glovekit/glovekit.h>
 
 #include <array>
@@ -191,32 +196,26 @@ int main(int argc, char **argv) {
   int seeds = 5;
   double duration_s = 60.0;
   bool check = false;
-  std::string extra;  // appended to every URI, e.g. "&errors=0" for a comparison
-  std::vector<double> offsets = {-1.0, 5.0};  // < 0: the simulator's default
+  bool all_scenarios = true;
+  std::string extra;  // appended to every URI, e.g. "&magnet=1"
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     if (a == "--seeds" && i + 1 < argc) {
       seeds = std::atoi(argv[++i]);
     } else if (a == "--duration" && i + 1 < argc) {
       duration_s = std::strtod(argv[++i], nullptr);
-    } else if (a == "--offsets" && i + 1 < argc) {
-      offsets.clear();
-      std::string list = argv[++i];
-      for (std::size_t at = 0; at <= list.size();) {
-        const std::size_t comma = std::min(list.find(',', at), list.size());
-        offsets.push_back(std::strtod(list.substr(at, comma - at).c_str(), nullptr));
-        at = comma + 1;
-      }
     } else if (a == "--uri-extra" && i + 1 < argc) {
       extra = argv[++i];
+    } else if (a == "--first-run-only") {
+      all_scenarios = false;
     } else if (a == "--blocks") {
       g_blocks = true;
     } else if (a == "--check") {
       check = true;
     } else {
       std::fprintf(stderr,
-                   "usage: gk_eval_first_run [--seeds N] [--duration S] [--offsets A,B] "
-                   "[--uri-extra TEXT] [--check]\n");
+                   "usage: gk_eval_first_run [--seeds N] [--duration S] [--uri-extra TEXT] "
+                   "[--first-run-only] [--blocks] [--check]\n");
       return 2;
     }
   }
@@ -231,34 +230,47 @@ int main(int argc, char **argv) {
     std::fprintf(stderr, "gk_init: %s\n", gk_last_error_message());
     return 1;
   }
+  struct Scenario {
+    const char *label;
+    const char *uri;
+    bool first_run;  // a factory-fresh glove: --check requires it to calibrate
+  };
+  // The first two are the issue's; the others say where the rest of the error comes from: the
+  // gyro offset alone (what the online bias leaves) and no sensor error at all.
+  const Scenario scenarios[] = {
+      {"default errors", "", true},
+      {"default, +-5 deg/s", "&gyro_offset=5", true},
+      {"offset only +-5", "&errors=0&gyro_offset=5", false},
+      {"error-free", "&errors=0", false},
+  };
   bool failed = false;
   const long frames = std::lround(duration_s * 100.0);
-  std::printf("first run on a factory-fresh glove: default errors, nothing stored, %.0f s\n",
-              duration_s);
-  std::printf("%-12s %5s %10s %12s %14s %12s %8s\n", "gyro offset", "seed", "calibrated",
+  std::printf(
+      "first run: nothing stored (nominal sensor calibration, online gyro bias), %.0f s of the "
+      "default motion, both sides, scored after the pose calibration\n",
+      duration_s);
+  std::printf("%-20s %5s %10s %12s %14s %12s %8s\n", "sensors", "seed", "calibrated",
               "fingertip mm", "joint orient.", "joint angle", "poses");
-  for (double offset : offsets) {
+  for (const Scenario &sc : scenarios) {
+    if (!all_scenarios && !sc.first_run) continue;
     double sum_tip = 0.0, sum_orient = 0.0, sum_angle = 0.0;
     int ok = 0;
     for (int seed = 1; seed <= seeds; ++seed) {
       // What `glovekit sim --seed S --duration D --record` runs through the engine.
-      std::string uri =
-          "sim://?seed=" + std::to_string(seed) + "&motion=default&rate=100&side=both&realtime=0";
-      if (offset >= 0.0) uri += "&gyro_offset=" + std::to_string(offset);
-      uri += "&frames=" + std::to_string(frames) + extra;
+      const std::string uri = "sim://?seed=" + std::to_string(seed) +
+                              "&motion=default&rate=100&side=both&realtime=0" + sc.uri +
+                              "&frames=" + std::to_string(frames) + extra;
       const Score s = run(uri);
-      const std::string label =
-          offset >= 0.0 ? "+-" + std::to_string(static_cast<int>(offset)) + " deg/s" : "default";
       if (!s.calibrated) {
-        failed = true;
-        std::printf("%-12s %5d %10s  %s\n", label.c_str(), seed, "NO", s.message.c_str());
+        failed = failed || sc.first_run;
+        std::printf("%-20s %5d %10s  %s\n", sc.label, seed, "NO", s.message.c_str());
         continue;
       }
       ++ok;
       sum_tip += s.tip_rmse_mm;
       sum_orient += s.joint_orientation_rmse_deg;
       sum_angle += s.joint_angle_rmse_deg;
-      std::printf("%-12s %5d %10s %12.2f %10.2f deg %8.2f deg %8ld\n", label.c_str(), seed, "yes",
+      std::printf("%-20s %5d %10s %12.2f %10.2f deg %8.2f deg %8ld\n", sc.label, seed, "yes",
                   s.tip_rmse_mm, s.joint_orientation_rmse_deg, s.joint_angle_rmse_deg, s.poses);
       if (g_blocks) {
         std::printf("    joint angle RMSE per 5 s:");
@@ -267,9 +279,8 @@ int main(int argc, char **argv) {
       }
     }
     if (ok > 0) {
-      std::printf("%-12s %5s %7d/%-2d %12.2f %10.2f deg %8.2f deg   (mean over calibrated)\n",
-                  offset >= 0.0 ? "mean" : "mean", "", ok, seeds, sum_tip / ok, sum_orient / ok,
-                  sum_angle / ok);
+      std::printf("%-20s %5s %7d/%-2d %12.2f %10.2f deg %8.2f deg   (mean)\n", sc.label, "", ok,
+                  seeds, sum_tip / ok, sum_orient / ok, sum_angle / ok);
     }
   }
   gk_shutdown();

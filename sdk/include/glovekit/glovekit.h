@@ -324,7 +324,10 @@ typedef enum gk_unit_flag {
   GK_UNIT_FLAG_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
 } gk_unit_flag;
 
-/** @brief One unit's calibrated sample, in the unit's own (accelerometer) axes. @since 0.2.0 */
+/** @brief One unit's calibrated sample, in the unit's own (accelerometer) axes. Since 0.7.0
+ *  gyro_rad_s has the engine's online gyro bias removed (learnt at every hold,
+ *  docs/calibration.md "What counts as still"): the rate the orientation filter integrates.
+ *  @since 0.2.0 */
 typedef struct gk_unit_sample {
   float accel_m_s2[3]; /**< Specific force, m/s^2 (+9.81 on the axis pointing up at rest). */
   float gyro_rad_s[3]; /**< Angular rate, rad/s, right-handed about each axis. */

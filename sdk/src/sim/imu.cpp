@@ -55,6 +55,16 @@ std::optional<std::string> validate(const ImuRanges &r) {
   return std::nullopt;
 }
 
+ErrorSizes ErrorSizes::only_gyro_offset(double gyro_bias_dps) {
+  ErrorSizes z;
+  z.accel_scale = z.accel_misalignment = z.accel_bias_m_s2 = 0.0;
+  z.gyro_scale = z.gyro_misalignment = 0.0;
+  z.mag_soft_iron_scale = z.mag_soft_iron_cross = z.mag_hard_iron_uT = 0.0;
+  z.mount_tilt_deg = z.mount_offset_m = 0.0;
+  z.gyro_bias_dps = gyro_bias_dps;
+  return z;
+}
+
 UnitErrors UnitErrors::draw(const ErrorSizes &z, std::mt19937_64 &rng) {
   UnitErrors e;
   // Upper-triangular gains, the shape of the paper's Table 1 (G^a): a scale per axis and

@@ -74,6 +74,10 @@ struct ErrorSizes {
   double mag_hard_iron_uT = 60.0;     ///< per axis, uT (Table 1: 5.7, -39.5, -83.0)
   double mount_tilt_deg = 4.0;        ///< mounting rotation about each axis, deg
   double mount_offset_m = 0.003;      ///< mounting position along the surface, m
+
+  /// Every size 0 but the gyro offset (`sim://?errors=0&gyro_offset=D`): what the engine's online
+  /// gyro bias leaves, measured alone.
+  static ErrorSizes only_gyro_offset(double gyro_bias_dps);
 };
 
 /// The true errors of one unit. Units: dimensionless gains, m/s^2, rad/s, uT.

@@ -452,6 +452,7 @@ SimConfig parse_sim_uri(std::string_view uri) {
   }
   if (!rest.empty()) rest.remove_prefix(1);
   SimConfig c;
+  bool gyro_offset_given = false;
   while (!rest.empty()) {
     const std::size_t amp = rest.find('&');
     const std::string_view item = rest.substr(0, amp);
@@ -511,6 +512,7 @@ SimConfig parse_sim_uri(std::string_view uri) {
     } else if (key == "gyro_offset") {
       // Half-width of each unit's seeded gyro zero-rate offset per axis, deg/s (sim/imu.hpp).
       c.imu.error_sizes.gyro_bias_dps = parse_number<double>(key, value);
+      gyro_offset_given = true;
       if (!(c.imu.error_sizes.gyro_bias_dps >= 0.0 && c.imu.error_sizes.gyro_bias_dps <= 50.0)) {
         throw std::invalid_argument(
             fmt::format("sim URI: gyro_offset must be 0..50 deg/s, got {}", value));
@@ -546,6 +548,12 @@ SimConfig parse_sim_uri(std::string_view uri) {
                       "noise, magnet, duration, heading, missing, frames)",
                       key));
     }
+  }
+  if (gyro_offset_given && !c.imu.sensor_errors) {
+    // errors=0&gyro_offset=D: error-free sensors but for the gyro offset (what the engine's
+    // online gyro bias leaves, measured alone).
+    c.imu.error_sizes = ErrorSizes::only_gyro_offset(c.imu.error_sizes.gyro_bias_dps);
+    c.imu.sensor_errors = true;
   }
   if (auto e = validate(c)) throw std::invalid_argument(fmt::format("sim URI: {}", *e));
   return c;
