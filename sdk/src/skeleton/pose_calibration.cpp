@@ -197,7 +197,8 @@ void PoseCalibration::add_frame(
 
   // A slow drift ends the hold too: every unit's own turn since the hold began (its gyro
   // integrated, eq. 13) must stay small. Not the fused orientation's change: that includes the
-  // filter's settling after a move, which is no motion of the unit.
+  // filter's settling after a move, which is no motion of the unit (but is all there is for
+  // frames without samples).
   if (r.active) {
     const double dt_s = std::clamp(t_s - r.t_last_s, 0.0, 0.1);
     double worst = 0.0;
@@ -205,10 +206,19 @@ void PoseCalibration::add_frame(
     for (int s = 0; s < kSegmentCount; ++s) {
       const auto ss = static_cast<std::size_t>(s);
       if (!use[ss] || !r.have_ref[ss]) continue;
-      const Eigen::Vector3d half = 0.5 * dt_s * gyro_rad_s[ss];
-      r.q_turn[ss] =
-          (r.q_turn[ss] * Eigen::Quaterniond(1.0, half.x(), half.y(), half.z())).normalized();
-      const double a = rotation_angle(r.q_turn[ss]);
+      // Without samples (no accelerometer given, or compact mode's zeros) the rates are not
+      // measured either: the fused orientation's change is then all there is.
+      const bool sampled =
+          accel_m_s2 != nullptr && (*accel_m_s2)[ss].allFinite() && (*accel_m_s2)[ss].norm() > 1.0;
+      double a = 0.0;
+      if (sampled) {
+        const Eigen::Vector3d half = 0.5 * dt_s * gyro_rad_s[ss];
+        r.q_turn[ss] =
+            (r.q_turn[ss] * Eigen::Quaterniond(1.0, half.x(), half.y(), half.z())).normalized();
+        a = rotation_angle(r.q_turn[ss]);
+      } else {
+        a = rotation_angle(r.q_ref[ss].conjugate() * q_world_from_imu[ss]);
+      }
       if (a > worst) {
         worst = a;
         worst_unit = s;

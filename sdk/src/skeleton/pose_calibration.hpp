@@ -23,9 +23,10 @@
 // unit's offset does not count as motion) and having turned, by its own gyro integrated since
 // the hold began, less than max_hold_spread_rad, for at least min_hold_s. The turn is the gyro's,
 // not the change of the fused orientation: the filter still settles after a move (its
-// accelerometer correction of the tilt that gyro scale errors left), which is no motion. The first
-// two consecutive holds whose turn is the N -> forward one form the pair. add() does not allocate;
-// finish() does (it builds messages).
+// accelerometer correction of the tilt that gyro scale errors left), which is no motion. Frames
+// without samples (add() without accelerometers, compact mode) use the orientation's change. The
+// first two consecutive holds whose turn is the N -> forward one form the pair. add() does not
+// allocate; finish() does (it builds messages).
 #pragma once
 
 #include "skeleton/model.hpp"
