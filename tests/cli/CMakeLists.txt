@@ -26,7 +26,7 @@ if(TARGET glovekit_cli)
     endforeach()
   endif()
   foreach(name IN ITEMS solve_recording solve_recorded_calibration solve_bad_input solve_imu_csv
-                        solve_imu_csv_bad_input)
+                        solve_imu_csv_bad_input solve_first_run solve_imu_csv_gyro_offsets)
     add_test(NAME cli.${name}
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/solve_test.py
                      $<TARGET_FILE:glovekit_cli> ${name})

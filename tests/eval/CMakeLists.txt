@@ -46,3 +46,12 @@ add_executable(gk_eval_recentre recentre_eval.cpp)
 target_link_libraries(gk_eval_recentre PRIVATE gk_sim gk_calibration gk_fusion gk_skeleton gk_warnings)
 add_test(NAME eval.recentre COMMAND gk_eval_recentre --check)
 set_tests_properties(eval.recentre PROPERTIES LABELS "eval" TIMEOUT 300)
+
+# Issue 19: a factory-fresh glove (default sensor errors, nothing stored, nominal calibration and
+# the online gyro bias) solved by the engine, at the default gyro offsets and at +-5 deg/s, for 5
+# seeds: fingertip and joint RMSE against the simulator's truth after the calibration poses.
+# eval.first_run checks that every run calibrates (the figures are printed).
+add_executable(gk_eval_first_run first_run_eval.cpp)
+target_link_libraries(gk_eval_first_run PRIVATE glovekit gk_warnings)
+add_test(NAME eval.first_run COMMAND gk_eval_first_run --check --duration 30 --first-run-only)
+set_tests_properties(eval.first_run PROPERTIES LABELS "eval" TIMEOUT 300)

@@ -324,7 +324,10 @@ typedef enum gk_unit_flag {
   GK_UNIT_FLAG_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
 } gk_unit_flag;
 
-/** @brief One unit's calibrated sample, in the unit's own (accelerometer) axes. @since 0.2.0 */
+/** @brief One unit's calibrated sample, in the unit's own (accelerometer) axes. Since 0.7.0
+ *  gyro_rad_s has the engine's online gyro bias removed (learnt at every hold,
+ *  docs/calibration.md "What counts as still"): the rate the orientation filter integrates.
+ *  @since 0.2.0 */
 typedef struct gk_unit_sample {
   float accel_m_s2[3]; /**< Specific force, m/s^2 (+9.81 on the axis pointing up at rest). */
   float gyro_rad_s[3]; /**< Angular rate, rad/s, right-handed about each axis. */
@@ -1008,6 +1011,14 @@ typedef struct gk_calibration_status {
   uint32_t done;   /**< 1 when the side has everything; gk_calibration_finish() may be called. */
   uint64_t frames; /**< Frames of this side seen by the run. */
   gk_calibration_unit_status units[GK_UNITS_PER_SIDE]; /**< Indexed by ::gk_segment. */
+  /** Why the side waits, in words for a status line (UTF-8, NUL-terminated, cut to fit): the
+   *  unit that keeps it from being still and its rate ("left index_distal: moving 4.1 deg/s,
+   *  still below 3.0 deg/s"; gyro rates with the engine's online bias removed), how long the
+   *  hold has lasted ("left: still 0.8 s of 1.5 s, hold the N-pose"), or what keeps the step from
+   *  succeeding on this input ("left: no unit has a fused orientation yet"). Sensor and gyro-bias
+   *  runs name the units not at rest and why. "" when no run is going. A caller whose
+   *  `struct_size` ends before this member gets the rest of the struct. @since 0.7.0 */
+  char reason[128];
 } gk_calibration_status;
 
 /** @brief Result of one unit. @since 0.3.0 */

@@ -28,6 +28,11 @@
 
 namespace gk::device {
 
+/// Why a side's pose calibration waits, for gk_calibration_status::reason: the unit that moves
+/// and its rate, how long the hold has lasted, or what keeps the run from starting at all.
+std::string pose_wait_reason(gk_side side, const skeleton::PoseCalibrationStatus &status,
+                             const skeleton::PoseCalibrationParams &params);
+
 /// Increasing numbers for finished calibration attempts of any kind: the newest report wins.
 std::uint64_t next_report_sequence();
 
@@ -85,7 +90,9 @@ class PoseTracker {
   void calibration_start(bool auto_finish);
   void calibration_status(gk_side side, gk_calibration_status &out) const;
   /// Solves the run; applies it and ends the run when good (true), else restarts it (false).
-  bool calibration_finish(gk_calibration_report &report);
+  /// @p automatic (the stream thread's auto-finish): only when every required side is still
+  /// done, else nothing happens (the other side's thread finished it first).
+  bool calibration_finish(gk_calibration_report &report, bool automatic = false);
   void calibration_cancel();
   /// The report of the last finished attempt and its sequence number (next_report_sequence());
   /// false if there was none.
@@ -121,6 +128,7 @@ class PoseTracker {
     // Calibration feed, converted on the stream thread (under calibration_mutex_).
     std::array<Eigen::Quaterniond, skeleton::kSegmentCount> q_world_from_imu{};
     std::array<Eigen::Vector3d, skeleton::kSegmentCount> gyro_rad_s{};
+    std::array<Eigen::Vector3d, skeleton::kSegmentCount> accel_m_s2{};
     std::array<bool, skeleton::kSegmentCount> valid{};
   };
 
