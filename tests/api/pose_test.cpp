@@ -635,7 +635,7 @@ TEST_F(PoseApi, AGyroBiasRunOnAMovingGloveSaysWhichUnitIsNotStill) {
 }
 
 TEST_F(PoseApi, AStatusStructOfTheFirstReleasedSizeGetsEverythingButTheReason) {
-  // docs/api-stability.md rule 5: a caller built before gk_calibration_status::reason (0.7.0)
+  // docs/api-stability.md rule 5: a caller built before gk_calibration_status::reason (0.8.0)
   // passes the smaller struct_size; only those bytes are written.
   open("sim://?realtime=0&side=right&frames=200");
   ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_OK);

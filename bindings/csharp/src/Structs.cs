@@ -217,7 +217,7 @@ namespace GloveKit {
     [MarshalAs(UnmanagedType.ByValArray, SizeConst = Constants.UnitsPerSide)]
     public CalibrationUnitStatus[] Units;
     /// <summary>Why the side waits, in words: the unit that moves and how fast, or how long the
-    /// hold has lasted (C <c>reason</c>, since 0.7.0).</summary>
+    /// hold has lasted (C <c>reason</c>, since 0.8.0).</summary>
     [MarshalAs(UnmanagedType.ByValTStr, SizeConst = 128)] public string Reason;
 
     public static CalibrationStatus Create() {

@@ -324,7 +324,7 @@ typedef enum gk_unit_flag {
   GK_UNIT_FLAG_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
 } gk_unit_flag;
 
-/** @brief One unit's calibrated sample, in the unit's own (accelerometer) axes. Since 0.7.0
+/** @brief One unit's calibrated sample, in the unit's own (accelerometer) axes. Since 0.8.0
  *  gyro_rad_s has the engine's online gyro bias removed (learnt at every hold,
  *  docs/calibration.md "What counts as still"): the rate the orientation filter integrates.
  *  @since 0.2.0 */
@@ -987,7 +987,7 @@ typedef struct gk_calibration_status {
    *  hold has lasted ("left: still 0.8 s of 1.5 s, hold the N-pose"), or what keeps the step from
    *  succeeding on this input ("left: no unit has a fused orientation yet"). Sensor and gyro-bias
    *  runs name the units not at rest and why. "" when no run is going. A caller whose
-   *  `struct_size` ends before this member gets the rest of the struct. @since 0.7.0 */
+   *  `struct_size` ends before this member gets the rest of the struct. @since 0.8.0 */
   char reason[128];
 } gk_calibration_status;
 

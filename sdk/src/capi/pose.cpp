@@ -122,7 +122,7 @@ GK_API gk_result gk_calibration_get_status(const gk_device *device, gk_side side
   return guard("gk_calibration_get_status", [&] {
     const char *fn = "gk_calibration_get_status";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    // A caller built before gk_calibration_status::reason (0.7.0) passes the smaller size: it
+    // A caller built before gk_calibration_status::reason (0.8.0) passes the smaller size: it
     // gets the members it knows, and only those bytes are written (docs/api-stability.md, 5).
     constexpr auto kFirstSize = static_cast<std::uint32_t>(offsetof(gk_calibration_status, reason));
     if (gk_result r =
