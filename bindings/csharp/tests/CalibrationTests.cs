@@ -60,6 +60,10 @@ namespace GloveKit.Tests.Api {
           Assert.AreEqual(2u, lastOfSide.Step);
           Assert.AreEqual(1f, lastOfSide.Progress);
           Assert.AreEqual(Constants.UnitsPerSide, lastOfSide.Units.Length);
+          // Why it waited, in words (gk_calibration_status::reason): names the side.
+          Assert.IsTrue(log.Reports.Any(r => r.Side == side && r.Done == 0 &&
+                                             r.Reason.StartsWith(side == Side.Left ? "left" : "right")),
+                        "a reason while waiting");
         }
         Assert.AreEqual(CalibrationKind.None, d.GetCalibrationStatus(Side.Left).Kind, "the run ended");
         CalibrationReport again;

@@ -79,6 +79,8 @@ def test_a_refused_pose_calibration_raises_with_its_report():
         status = device.calibration_status(R)
         assert status.kind == gk.CalibrationKind.POSE and not status.done  # started over
         assert status.unit_progress.shape == (18,)
+        # Why it waits, in words (gk_calibration_status::reason): names the side.
+        assert isinstance(status.reason, str) and status.reason.startswith("right")
         device.calibration_cancel()
         assert device.calibration_status(R).kind == gk.CalibrationKind.NONE
         with pytest.raises(gk.GloveKitError) as e:
