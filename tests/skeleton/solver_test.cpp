@@ -346,11 +346,15 @@ TEST(SkeletonSolver, RefusesBadParamsCalibrationsAndLengths) {
 struct Streamed {
   std::array<Eigen::Quaterniond, kSegmentCount> q{};
   std::array<Eigen::Vector3d, kSegmentCount> gyro{};
+  std::array<Eigen::Vector3d, kSegmentCount> accel{};
   std::array<bool, kSegmentCount> valid{};
 };
 
+/// Feeds the simulator's true orientations and rates (and, with @p with_accel, its true
+/// accelerometers: the engine's form of add()).
 void stream_truth(const gk::sim::GloveSim &sim, PoseCalibration &pc, double until_s,
-                  const std::function<void(double, Streamed &)> &edit = {}) {
+                  const std::function<void(double, Streamed &)> &edit = {},
+                  bool with_accel = false) {
   auto frame = std::make_unique<gk::sim::SideFrame>();
   Streamed st;
   for (double t = 0.0; t < until_s; t += 0.01) {
@@ -358,10 +362,51 @@ void stream_truth(const gk::sim::GloveSim &sim, PoseCalibration &pc, double unti
     for (std::size_t s = 0; s < kSegmentCount; ++s) {
       st.q[s] = frame->units[s].q_world_from_imu;
       st.gyro[s] = frame->units[s].sample.gyro_rad_s;
+      st.accel[s] = frame->units[s].sample.accel_m_s2;
       st.valid[s] = true;
     }
     if (edit) edit(t, st);
-    pc.add(sim.side(), t, st.q, st.gyro, st.valid);
+    if (with_accel) {
+      pc.add(sim.side(), t, st.q, st.gyro, st.accel, st.valid);
+    } else {
+      pc.add(sim.side(), t, st.q, st.gyro, st.valid);
+    }
+  }
+}
+
+TEST(SkeletonPoseCalibration, AFilterSettlingDuringAHoldIsNoMotion) {
+  // The fused orientations keep changing at 2.5 deg/s (a filter correcting, after a move, the tilt
+  // that gyro scale errors left) while the gyros say the units are still. With the samples, the
+  // hold's spread is the units' own integrated turn and its up direction their accelerometers':
+  // the holds are found and the mountings are right. Without them (compact mode) the change is all
+  // there is and ends every hold within 1.2 s.
+  const gk::sim::SimConfig c = truth_config(gk::sim::MotionKind::Calibration);
+  const gk::sim::GloveSim left(c, Side::Left);
+  const gk::sim::GloveSim right(c, Side::Right);
+  const auto settling = [](double t, Streamed &st) {
+    const Eigen::Quaterniond drift(Eigen::AngleAxisd(2.5 * kDeg * t, Eigen::Vector3d::UnitX()));
+    for (auto &q : st.q) q = drift * q;
+  };
+  for (const bool with_accel : {true, false}) {
+    PoseCalibration pc;
+    stream_truth(left, pc, 12.0, settling, with_accel);
+    stream_truth(right, pc, 12.0, settling, with_accel);
+    const PoseCalibrationResult r = pc.finish();
+    if (!with_accel) {
+      EXPECT_FALSE(r.ok);
+      EXPECT_NE(r.message.find("no N-pose found"), std::string::npos) << r.message;
+      continue;
+    }
+    ASSERT_TRUE(r.ok) << r.message;
+    for (const gk::sim::GloveSim *sim : {&left, &right}) {
+      const auto &side = r.sides[static_cast<std::size_t>(sim->side())];
+      for (int s = 0; s < kSegmentCount; ++s) {
+        EXPECT_LT(angle_between(side.calibration.q_segment_from_imu[static_cast<std::size_t>(s)],
+                                sim->mounting(static_cast<Segment>(s)).q_segment_from_imu),
+                  0.1 * kDeg)
+            << side_name(sim->side()) << " " << segment_name(static_cast<Segment>(s));
+      }
+    }
   }
 }
 
