@@ -148,7 +148,7 @@ TEST(Gkrec, VersionRule) {
   EXPECT_FALSE(try_open(variant(good, 1, 1, 7), error));
   EXPECT_EQ(error.offset, version_rule::header_size(good));
   EXPECT_NE(error.message.find("unknown record kind 7"), std::string::npos) << error.message;
-  // A version 1.0 file (GloveKit before 0.7): read; a calibration record there is damage.
+  // A version 1.0 file (GloveKit before 0.8): read; a calibration record there is damage.
   ASSERT_TRUE(try_open(variant(good, 1, 0, 0), error, &records)) << error.message;
   EXPECT_EQ(records, 3u);
   EXPECT_FALSE(try_open(variant(good, 1, 0, 1), error));

@@ -35,7 +35,7 @@
 /** Major version: incremented on an ABI break; it is the shared library's SONAME. @since 0.1.0 */
 #define GK_VERSION_MAJOR 0
 /** Minor version: incremented when functions or struct members are appended. @since 0.1.0 */
-#define GK_VERSION_MINOR 7
+#define GK_VERSION_MINOR 8
 /** Patch version: incremented for fixes that change no declaration. @since 0.1.0 */
 #define GK_VERSION_PATCH 0
 
@@ -1053,7 +1053,7 @@ typedef enum gk_calibration_flag {
    *  writes the result into each glove's flash only (no file on this computer), marked as the
    *  glove's factory calibration (::GK_CALIBRATION_SOURCE_DEVICE_FACTORY); `glovekit
    *  factory-calibrate` runs it (docs/sensor-calibration.md "Factory calibration").
-   *  @since 0.7.0 */
+   *  @since 0.8.0 */
   GK_CALIBRATION_FLAG_FACTORY = 1 << 1,
   GK_CALIBRATION_FLAG_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
 } gk_calibration_flag;
@@ -1180,7 +1180,7 @@ typedef enum gk_calibration_source {
   GK_CALIBRATION_SOURCE_SESSION = 3,
   /** The glove's factory calibration in its flash, made on the production line
    *  (::GK_CALIBRATION_FLAG_FACTORY, `glovekit factory-calibrate`): a new glove opens with it
-   *  until a calibration of its user (the wizard) replaces it. @since 0.7.0 */
+   *  until a calibration of its user (the wizard) replaces it. @since 0.8.0 */
   GK_CALIBRATION_SOURCE_DEVICE_FACTORY = 4,
   GK_CALIBRATION_SOURCE_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
 } gk_calibration_source;
