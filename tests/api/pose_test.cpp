@@ -563,10 +563,10 @@ TEST_F(PoseApi, AFactoryFreshGloveFindsBothPosesAtItsGyroOffsets) {
 }
 
 TEST_F(PoseApi, TheStatusSaysWhichUnitMovesAndHowFast) {
-  // The `fist` motion never holds still, on a glove at +-5 deg/s offsets: while the run waits,
+  // The `fist` motion barely holds still, on a glove at +-5 deg/s offsets: while the run waits,
   // gk_calibration_get_status names a unit that moves, its rate and the threshold; the finish
   // then says why no N-pose was found.
-  open("sim://?realtime=0&motion=fist&side=right&gyro_offset=5&frames=600");
+  open("sim://?realtime=0&motion=fist&side=right&gyro_offset=5&frames=600&wearer=0");
   ReasonLog log;
   const CallbackReset reset{device_};
   ASSERT_EQ(gk_device_set_frame_callback(device_, log_reason, &log), GK_OK);
@@ -600,7 +600,10 @@ TEST_F(PoseApi, TheStatusSaysWhichUnitMovesAndHowFast) {
   report.struct_size = sizeof report;
   EXPECT_EQ(gk_calibration_finish(device_, &report), GK_ERROR_CALIBRATION_FAILED);
   const std::string message = report.message;
-  EXPECT_NE(message.find("right side: no N-pose found"), std::string::npos) << message;
+  // The fist's opening rest may pass for an N-pose: then no forward pose follows it.
+  EXPECT_TRUE(message.find("right side: no N-pose found") != std::string::npos ||
+              message.find("right side: a hold was found") != std::string::npos)
+      << message;
   EXPECT_TRUE(names_a_segment(message)) << message;
   EXPECT_NE(message.find("deg"), std::string::npos) << message;
 
@@ -608,7 +611,7 @@ TEST_F(PoseApi, TheStatusSaysWhichUnitMovesAndHowFast) {
 }
 
 TEST_F(PoseApi, AGyroBiasRunOnAMovingGloveSaysWhichUnitIsNotStill) {
-  open("sim://?realtime=0&motion=fist&side=right&frames=300");
+  open("sim://?realtime=0&motion=fist&side=right&frames=300&wearer=0");
   ReasonLog log;
   const CallbackReset reset{device_};
   ASSERT_EQ(gk_device_set_frame_callback(device_, log_reason, &log), GK_OK);

@@ -131,7 +131,9 @@ def test_sim_outputs_and_replay():
     # A damaged recording is refused, naming the file and the offset; the file is not touched.
     damaged = os.path.join(TMP, "damaged.gkrec")
     blob = bytearray(open(rec, "rb").read())
-    blob[len(blob) // 2] ^= 0xFF
+    # A byte of the last record: wire bytes, whose damage refuses the file (a damaged calibration
+    # record is replayed with a warning on the nominal calibration instead: docs/recording.md).
+    blob[len(blob) - 2] ^= 0xFF
     open(damaged, "wb").write(blob)
     p = run("replay", damaged, "--fast", "--no-table", expect=1)
     check("byte offset" in p.stderr and "damaged.gkrec" in p.stderr, p.stderr)

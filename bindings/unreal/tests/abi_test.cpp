@@ -64,6 +64,7 @@ const std::vector<abi::EnumMember> kEnums = {
     GK_E(gk_calibration_kind, GK_CALIBRATION_POSE),
     GK_E(gk_calibration_kind, GK_CALIBRATION_KIND_MAX_ENUM),
     GK_E(gk_calibration_flag, GK_CALIBRATION_FLAG_AUTO_FINISH),
+    GK_E(gk_calibration_flag, GK_CALIBRATION_FLAG_FACTORY),
     GK_E(gk_calibration_flag, GK_CALIBRATION_FLAG_MAX_ENUM),
 };
 #undef GK_E
