@@ -1,5 +1,6 @@
-// gk_eval_first_run: a factory-fresh glove (issue 19): default sensor errors, nothing stored, the
-// engine's nominal sensor calibration and its online gyro bias only. For each seed, the frames of
+// gk_eval_first_run: a factory-fresh glove (issue 19): default sensor errors, nothing stored on the
+// host: the glove's factory calibration from its flash (sim/README.md) and the engine's online gyro
+// bias. For each seed, the frames of
 // `glovekit sim --seed S --duration D --record` (the same URI the CLI's recorder runs through the
 // engine, realtime=0) are solved by the engine with an automatic pose calibration from the
 // default motion's N-pose and forward pose, and every pose after the calibration is scored
@@ -11,15 +12,20 @@
 // Each seed runs at the simulator's default gyro offsets (+-3 deg/s per axis) and at
 // gyro_offset=5 (+-5 deg/s, the MPU9250 datasheet's zero-rate tolerance).
 //
-// Two more rows per seed say where the error comes from: the +-5 deg/s gyro offset alone
-// (`errors=0&gyro_offset=5`: what the online bias leaves) and error-free sensors (`errors=0`).
+// Three more rows per seed say where the error comes from: a glove before the production line
+// (`factory=0`: nominal datasheet scales, what the factory calibration is for), the +-5 deg/s gyro
+// offset alone (`errors=0&gyro_offset=5`: what the online bias leaves) and error-free sensors
+// (`errors=0`). With GLOVEKIT_CONFIG_DIR holding the wizard's calibration of each seed's gloves
+// (`glovekit calibrate "sim://?seed=S&realtime=0" --yes`), the first two rows are the issue's
+// "with a stored wizard calibration" figures (--label names them).
 //
 //   gk_eval_first_run [--seeds N] [--duration S] [--uri-extra "&key=value"] [--first-run-only]
 //                     [--blocks] [--check]
 //
-// --check: exit status 1 when a factory-fresh run does not calibrate (the fingertip and joint
-// figures are printed, not checked: on nominal scales they are the uncalibrated accelerometers',
-// magnetometers' and gyro scales', which the factory calibration of the sensors addresses).
+// --check: exit status 1 when a factory-fresh run does not calibrate, or misses the issue's
+// targets: fingertip RMSE <= 6 mm and joint orientation RMSE <= 1.5 deg (--tip-mm and
+// --orientation-deg change them, e.g. 4 and 1 with a stored wizard calibration). The factory=0 row
+// is printed, not checked: its error is the uncalibrated sensors'.
 // --blocks: the joint angle RMSE per 5 s of each run.
 #include <glovekit/glovekit.h>
 
@@ -48,7 +54,16 @@ struct Collected {
   std::map<std::uint64_t, gk_hand_pose> poses[2];  // by frame index, per side
 };
 
-void collect(gk_device *, const gk_hand_pose *pose, void *payload) {
+void collect(gk_device *device, const gk_hand_pose *pose, void *payload) {
+  // Scored after this run's pose calibration only: a stored pose calibration gives poses from the
+  // first frame, while the filters still converge; a fresh glove's begin after the forward pose.
+  // Both are then scored over the same part of the motion.
+  gk_calibration_status st{};
+  st.struct_size = sizeof st;
+  if (gk_calibration_get_status(device, pose->side, &st) != GK_OK ||
+      st.kind != GK_CALIBRATION_NONE) {
+    return;
+  }
   auto &c = *static_cast<Collected *>(payload);
   std::lock_guard lock(c.mutex);
   c.poses[static_cast<int>(pose->side)][pose->index] = *pose;
@@ -198,6 +213,9 @@ int main(int argc, char **argv) {
   bool check = false;
   bool all_scenarios = true;
   std::string extra;  // appended to every URI, e.g. "&magnet=1"
+  std::string label = "factory-fresh";
+  double max_tip_mm = 6.0;
+  double max_orientation_deg = 1.5;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     if (a == "--seeds" && i + 1 < argc) {
@@ -206,6 +224,12 @@ int main(int argc, char **argv) {
       duration_s = std::strtod(argv[++i], nullptr);
     } else if (a == "--uri-extra" && i + 1 < argc) {
       extra = argv[++i];
+    } else if (a == "--label" && i + 1 < argc) {
+      label = argv[++i];
+    } else if (a == "--tip-mm" && i + 1 < argc) {
+      max_tip_mm = std::strtod(argv[++i], nullptr);
+    } else if (a == "--orientation-deg" && i + 1 < argc) {
+      max_orientation_deg = std::strtod(argv[++i], nullptr);
     } else if (a == "--first-run-only") {
       all_scenarios = false;
     } else if (a == "--blocks") {
@@ -215,7 +239,8 @@ int main(int argc, char **argv) {
     } else {
       std::fprintf(stderr,
                    "usage: gk_eval_first_run [--seeds N] [--duration S] [--uri-extra TEXT] "
-                   "[--first-run-only] [--blocks] [--check]\n");
+                   "[--label TEXT] [--tip-mm MM] [--orientation-deg DEG] [--first-run-only] "
+                   "[--blocks] [--check]\n");
       return 2;
     }
   }
@@ -231,24 +256,28 @@ int main(int argc, char **argv) {
     return 1;
   }
   struct Scenario {
-    const char *label;
+    std::string label;
     const char *uri;
     bool first_run;  // a factory-fresh glove: --check requires it to calibrate
   };
   // The first two are the issue's; the others say where the rest of the error comes from: the
-  // gyro offset alone (what the online bias leaves) and no sensor error at all.
+  // uncalibrated sensors (factory=0), the gyro offset alone (what the online bias leaves) and no
+  // sensor error at all.
   const Scenario scenarios[] = {
-      {"default errors", "", true},
-      {"default, +-5 deg/s", "&gyro_offset=5", true},
+      {label, "", true},
+      {label + ", +-5 deg/s", "&gyro_offset=5", true},
+      {"factory=0 (nominal)", "&factory=0", false},
       {"offset only +-5", "&errors=0&gyro_offset=5", false},
       {"error-free", "&errors=0", false},
   };
   bool failed = false;
   const long frames = std::lround(duration_s * 100.0);
   std::printf(
-      "first run: nothing stored (nominal sensor calibration, online gyro bias), %.0f s of the "
-      "default motion, both sides, scored after the pose calibration\n",
-      duration_s);
+      "first run: default sensor errors, calibration store %s, %.0f s of the default motion, "
+      "both sides, scored after the pose calibration; targets %.1f mm, %.1f deg\n",
+      std::getenv("GLOVEKIT_CONFIG_DIR") != nullptr ? std::getenv("GLOVEKIT_CONFIG_DIR")
+                                                    : "(the user's)",
+      duration_s, max_tip_mm, max_orientation_deg);
   std::printf("%-20s %5s %10s %12s %14s %12s %8s\n", "sensors", "seed", "calibrated",
               "fingertip mm", "joint orient.", "joint angle", "poses");
   for (const Scenario &sc : scenarios) {
@@ -263,15 +292,19 @@ int main(int argc, char **argv) {
       const Score s = run(uri);
       if (!s.calibrated) {
         failed = failed || sc.first_run;
-        std::printf("%-20s %5d %10s  %s\n", sc.label, seed, "NO", s.message.c_str());
+        std::printf("%-20s %5d %10s  %s\n", sc.label.c_str(), seed, "NO", s.message.c_str());
         continue;
       }
       ++ok;
       sum_tip += s.tip_rmse_mm;
       sum_orient += s.joint_orientation_rmse_deg;
       sum_angle += s.joint_angle_rmse_deg;
-      std::printf("%-20s %5d %10s %12.2f %10.2f deg %8.2f deg %8ld\n", sc.label, seed, "yes",
-                  s.tip_rmse_mm, s.joint_orientation_rmse_deg, s.joint_angle_rmse_deg, s.poses);
+      const bool within =
+          s.tip_rmse_mm <= max_tip_mm && s.joint_orientation_rmse_deg <= max_orientation_deg;
+      failed = failed || (sc.first_run && !within);
+      std::printf("%-20s %5d %10s %12.2f %10.2f deg %8.2f deg %8ld%s\n", sc.label.c_str(), seed,
+                  "yes", s.tip_rmse_mm, s.joint_orientation_rmse_deg, s.joint_angle_rmse_deg,
+                  s.poses, sc.first_run && !within ? "  MISSES THE TARGET" : "");
       if (g_blocks) {
         std::printf("    joint angle RMSE per 5 s:");
         for (double v : s.block_angle_deg) std::printf(" %.1f", v);
@@ -279,8 +312,8 @@ int main(int argc, char **argv) {
       }
     }
     if (ok > 0) {
-      std::printf("%-20s %5s %7d/%-2d %12.2f %10.2f deg %8.2f deg   (mean)\n", sc.label, "", ok,
-                  seeds, sum_tip / ok, sum_orient / ok, sum_angle / ok);
+      std::printf("%-20s %5s %7d/%-2d %12.2f %10.2f deg %8.2f deg   (mean)\n", sc.label.c_str(), "",
+                  ok, seeds, sum_tip / ok, sum_orient / ok, sum_angle / ok);
     }
   }
   gk_shutdown();

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -115,11 +116,18 @@ FactoryCalibration run_line(const SimConfig &glove_config, skeleton::Side side,
 
 const FactoryCalibration &factory_calibration(const SimConfig &config, skeleton::Side side,
                                               std::size_t capacity_bytes) {
-  // What decides the result: the units' errors and noise (seed, side, which errors are on; the
-  // error sizes and noise densities are the defaults everywhere but in code), the rate and the
-  // units present. Entries are never removed, so references stay valid.
-  using Key =
-      std::tuple<std::uint64_t, int, bool, bool, bool, std::uint16_t, std::uint32_t, std::size_t>;
+  // What decides the result: the units' errors and noise (seed, side, which errors are on, their
+  // sizes; the noise densities are the defaults everywhere but in code), the rate and the units
+  // present. Entries are never removed, so references stay valid.
+  // The error sizes too: `sim://?gyro_offset=D` changes them, and a glove with a larger offset
+  // was calibrated on the line with that offset.
+  const ErrorSizes &z = config.imu.error_sizes;
+  const std::array<double, 11> sizes = {
+      z.accel_scale,       z.accel_misalignment, z.accel_bias_m_s2,     z.gyro_scale,
+      z.gyro_misalignment, z.gyro_bias_dps,      z.mag_soft_iron_scale, z.mag_soft_iron_cross,
+      z.mag_hard_iron_uT,  z.mount_tilt_deg,     z.mount_offset_m};
+  using Key = std::tuple<std::uint64_t, int, bool, bool, bool, std::uint16_t, std::uint32_t,
+                         std::size_t, std::array<double, 11>>;
   static std::mutex mutex;
   static std::map<Key, std::unique_ptr<FactoryCalibration>> cache;
   const Key key{config.seed,
@@ -129,7 +137,8 @@ const FactoryCalibration &factory_calibration(const SimConfig &config, skeleton:
                 config.imu.mounting_errors,
                 config.rate_hz,
                 config.missing_units_mask,
-                capacity_bytes};
+                capacity_bytes,
+                sizes};
   std::lock_guard lock(mutex);
   auto &entry = cache[key];
   if (!entry) entry = std::make_unique<FactoryCalibration>(run_line(config, side, capacity_bytes));
