@@ -1844,26 +1844,12 @@ void Device::reset_side_locked(Link &link) {
 }
 
 store::CalibrationRecord Device::factory_record_locked(const Link &link) const {
-  store::CalibrationRecord record;
-  record.serial = link.info().serial;
-  record.side = to_skeleton_side(link.side());
+  // The glove's sensor calibration as record_of_locked() stores it, without the pose (a mounting
+  // belongs to a wearer, not to the glove) and dated by the factory run alone.
+  store::CalibrationRecord record = record_of_locked(link);
+  record.pose.reset();
   record.created_utc = stored_[static_cast<std::size_t>(link.side())].created_utc;
-  record.library_version = store::library_version_string();
-  record.firmware_version = firmware_version_string(link.info());
-  record.hardware_id = link.info().hardware_id;
   record.factory = true;
-  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> active{};
-  std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
-  link.active_calibration(active, calibrated);
-  const StoredSide &st = stored_[static_cast<std::size_t>(link.side())];
-  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
-    if (!calibrated[u]) continue;
-    store::UnitRecord unit{active[u], st.quality[u]};
-    unit.quality.accepted = true;
-    unit.quality.reason.clear();
-    unit.quality.gyro_bias_norm_rad_s = active[u].gyro.bias.norm();
-    record.units[u] = std::move(unit);
-  }
   return record;
 }
 

@@ -51,6 +51,15 @@ std::string_view segment_label(int segment) {
   return skeleton::segment_name(static_cast<skeleton::Segment>(segment));
 }
 
+/// A unit's fused orientation from its frame sample, and whether it may be used: valid and not
+/// missing (the one test of the calibration run, the re-centre and the solver).
+bool unit_orientation(const gk_unit_sample &unit, Eigen::Quaterniond &q_world_from_imu) {
+  const float *q = unit.q_world_from_imu;
+  q_world_from_imu = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+  return (unit.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0 &&
+         (unit.flags & GK_UNIT_FLAG_MISSING) == 0;
+}
+
 }  // namespace
 
 std::string pose_wait_reason(gk_side side, const skeleton::PoseCalibrationStatus &st,
@@ -221,13 +230,10 @@ bool PoseTracker::feed_calibration(Side &s, gk_side side, const gk_frame &frame)
   for (std::size_t u = 0; u < kSegmentCount; ++u) {
     const gk_unit_sample &in = frame.units[u];
     if (in.flags & GK_UNIT_FLAG_UNCALIBRATED) uncalibrated |= 1u << u;
-    const float *q = in.q_world_from_imu;
-    s.q_world_from_imu[u] = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+    s.valid[u] = unit_orientation(in, s.q_world_from_imu[u]);
     s.gyro_rad_s[u] = Eigen::Vector3d(in.gyro_rad_s[0], in.gyro_rad_s[1], in.gyro_rad_s[2]);
     // Zero in compact mode (no samples sent): the run then takes up from the fused tilt.
     s.accel_m_s2[u] = Eigen::Vector3d(in.accel_m_s2[0], in.accel_m_s2[1], in.accel_m_s2[2]);
-    s.valid[u] =
-        (in.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0 && (in.flags & GK_UNIT_FLAG_MISSING) == 0;
   }
   // The holds are timed on the device clock: sensor time, whatever the pace of delivery (a
   // recording solved faster than real time has host timestamps squeezed together).
@@ -250,11 +256,7 @@ void PoseTracker::feed_recentre(Side &s, gk_side side, const gk_frame &frame) {
     std::lock_guard lock(calibration_mutex_);
     if (!recentre_) return;
     for (std::size_t u = 0; u < kSegmentCount; ++u) {
-      const gk_unit_sample &in = frame.units[u];
-      const float *q = in.q_world_from_imu;
-      s.q_world_from_imu[u] = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
-      s.valid[u] = (in.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0 &&
-                   (in.flags & GK_UNIT_FLAG_MISSING) == 0;
+      s.valid[u] = unit_orientation(frame.units[u], s.q_world_from_imu[u]);
     }
     // Timed on the device clock, as the pose calibration's holds.
     recentre_->add(to_skeleton(side), static_cast<double>(frame.device_time_us) * 1e-6,
@@ -354,10 +356,7 @@ void PoseTracker::solve(Side &s, gk_side side, const gk_frame &frame) {
   bool disturbed = false;
   for (std::size_t u = 0; u < kSegmentCount; ++u) {
     const gk_unit_sample &unit = frame.units[u];
-    const float *q = unit.q_world_from_imu;
-    in.q_world_from_imu[u] = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
-    in.valid[u] = (unit.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0 &&
-                  (unit.flags & GK_UNIT_FLAG_MISSING) == 0;
+    in.valid[u] = unit_orientation(unit, in.q_world_from_imu[u]);
     // The fusion's disturbance flag: the solver then takes the unit's heading from the joint
     // constraints (its neighbours) rather than from its magnetometer (skeleton/solver.hpp).
     in.heading_disturbed[u] = (unit.flags & GK_UNIT_FLAG_MAG_DISTURBED) != 0;
