@@ -261,7 +261,7 @@ TEST_F(PoseApi, ARefusedCalibrationChangesNothingAndStartsOver) {
 }
 
 TEST_F(PoseApi, AMissingUnitIsLeftUncalibratedAndTheRestOfTheHandIsSolved) {
-  open("sim://?realtime=0&side=right&errors=0&missing=index_distal");
+  open("sim://?realtime=0&side=right&missing=index_distal");
   ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_OK);
   ASSERT_EQ(gk_device_start(device_), GK_OK);
   ASSERT_TRUE(wait_calibration_done(120.0));
@@ -290,7 +290,7 @@ TEST_F(PoseApi, AMissingUnitIsLeftUncalibratedAndTheRestOfTheHandIsSolved) {
 namespace {
 
 TEST_F(PoseApi, AutoFinishAppliesOnTheStreamThreadAndReportsTheOutcome) {
-  open("sim://?realtime=0&side=left&errors=0&seed=5");
+  open("sim://?realtime=0&side=left&seed=5");
   gk_calibration_report report{};
   report.struct_size = sizeof report;
   EXPECT_EQ(gk_calibration_get_report(device_, &report), GK_ERROR_NOT_FOUND);

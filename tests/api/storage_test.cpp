@@ -127,7 +127,7 @@ class StorageApi : public ::testing::Test {
     return mask;
   }
   /// Runs a pose calibration that finishes by itself (the default motion opens with the holds;
-  /// the holds need bias-free gyros: a glove with sensor calibration, or the simulator's errors=0).
+  /// the engine learns each gyro bias at the first hold, so nominal scales will do).
   void pose_calibrate() {
     ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
               GK_OK);
@@ -403,7 +403,7 @@ TEST_F(StorageApi, ADeeplyNestedFileIsNotUsedAndTheGloveOpensAndStreams) {
 }
 
 TEST_F(StorageApi, LoadOverASessionCalibrationTakesTheFileAndAMissingFileKeepsIt) {
-  open("sim://?realtime=0&side=right&factory=0&errors=0");
+  open("sim://?realtime=0&side=right&factory=0");
   pose_calibrate();
   const fs::path empty = dir_ / "empty";
   fs::create_directory(empty);
@@ -451,7 +451,7 @@ TEST_F(StorageApi, ResetGoesToFactoryAndKeepsTheFileAsBackup) {
 // The glove keeps its own copy (issue 6 item 3): a save writes it, a load without the host file
 // (another PC) takes it and says so, a reset retires it too.
 TEST_F(StorageApi, TheGlovesOwnCopyTravelsWithItAndResetRetiresIt) {
-  open("sim://?realtime=0&side=right&factory=0&errors=0");
+  open("sim://?realtime=0&side=right&factory=0");
   pose_calibrate();
   ASSERT_EQ(gk_calibration_save(device_, nullptr), GK_OK) << last_error();
   gk_calibration_info i = info();
@@ -584,7 +584,7 @@ TEST_F(StorageApi, TheSameGloveAnnouncingItselfAgainKeepsItsCalibration) {
 }
 
 TEST_F(StorageApi, ASaveThatCannotWriteSaysWhichFileAndWhy) {
-  open("sim://?realtime=0&side=right&factory=0&errors=0");
+  open("sim://?realtime=0&side=right&factory=0");
   pose_calibrate();
   const fs::path blocker = dir_ / "not-a-directory";
   write_bytes(blocker, "x");

@@ -106,7 +106,7 @@ def test_planted_names():
     no_temporaries(out)
 
     rec = path("r.gkrec")
-    run("-q", "sim", "--duration", "25", "--seed", "4", "--no-errors", "--record", rec)
+    run("-q", "sim", "--duration", "25", "--seed", "4", "--record", rec)
     pose = path("pose.csv")
     victims = [plant(pose + ".partial"), plant(pose + ".tmp")]
     run("solve", rec, "--out", pose)

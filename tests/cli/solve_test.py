@@ -67,7 +67,7 @@ def test_solve_recording():
     rec = os.path.join(TMP, "r.gkrec")
     truth = os.path.join(TMP, "truth.csv")
     pose = os.path.join(TMP, "pose.csv")
-    run("-q", "sim", "--duration", "25", "--seed", "4", "--no-errors", "--record", rec,
+    run("-q", "sim", "--duration", "25", "--seed", "4", "--record", rec,
         "--truth", truth)
     p = run("solve", rec, "--out", pose)
     check("pose calibration: facing" in p.stdout, p.stdout)
@@ -144,7 +144,7 @@ def test_solve_bad_input():
           p.stderr)
     # A recording without the calibration sequence: refused with the reason, nothing written.
     rec = os.path.join(TMP, "fist.gkrec")
-    run("-q", "sim", "--duration", "6", "--motion", "fist", "--no-errors", "--record", rec)
+    run("-q", "sim", "--duration", "6", "--motion", "fist", "--record", rec)
     p = run("solve", rec, "--out", out, expect=1)
     check("no usable pose calibration sequence" in p.stderr, p.stderr)
     check("left side: " in p.stderr and "right side: " in p.stderr, p.stderr)  # why, per side
