@@ -102,6 +102,9 @@ class SimGlovePeer {
         wire_baud_(wire_baud),
         send_hello_(send_hello) {
     sent_.reserve(1 << 16);
+    // The glove's factory calibration exists before the port opens (SimStream does the same):
+    // made on the peer's thread later, it would hold the frames back past the data timeout.
+    glove_->calibration_blob();
     gk_proto_decoder_init(&decoder_);
     const int flags = ::fcntl(fd_, F_GETFL);
     ::fcntl(fd_, F_SETFL, flags | O_NONBLOCK);
@@ -142,8 +145,10 @@ class SimGlovePeer {
   /// Another glove takes this one's place on the port, which stays open (gloves swapped on a
   /// UART adapter): it sends its boot hello and waits for START. Any thread.
   void swap_glove(const sim::SimConfig &config, skeleton::Side side = skeleton::Side::Right) {
+    auto next = std::make_unique<sim::SimGlove>(config, side);
+    next->calibration_blob();  // before the lock: the peer's thread keeps sending meanwhile
     std::lock_guard lock(mutex_);
-    next_glove_ = std::make_unique<sim::SimGlove>(config, side);
+    next_glove_ = std::move(next);
   }
   /// Frames sent so far.
   std::uint64_t frames_sent() const { return frames_sent_.load(); }

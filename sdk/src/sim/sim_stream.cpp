@@ -327,6 +327,10 @@ SimStream::SimStream(const SimConfig &config, Side side, std::shared_ptr<SimLock
   pending_.reserve(kPendingCapacity);
   open_time_ = Clock::now();
   open_device_us_ = glove_.sim().next_frame_device_us();
+  // A real glove's flash holds its factory calibration before the link comes up: made here, not
+  // when the engine first asks for it, so that the cost (about 0.2 s per glove, ten times that
+  // under the sanitizers) is not spent inside a command exchange or between two frames.
+  glove_.calibration_blob();
   // The firmware announces itself when the link comes up.
   std::array<std::uint8_t, kMaxFrameBytes> hello{};
   const std::size_t n = glove_.encode_device_info(0, hello);
