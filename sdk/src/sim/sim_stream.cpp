@@ -325,12 +325,13 @@ SimStream::SimStream(const SimConfig &config, Side side, std::shared_ptr<SimLock
       decoder_(std::make_unique<gk_proto_decoder>()) {
   gk_proto_decoder_init(decoder_.get());
   pending_.reserve(kPendingCapacity);
-  open_time_ = Clock::now();
-  open_device_us_ = glove_.sim().next_frame_device_us();
   // A real glove's flash holds its factory calibration before the link comes up: made here, not
   // when the engine first asks for it, so that the cost (about 0.2 s per glove, ten times that
-  // under the sanitizers) is not spent inside a command exchange or between two frames.
+  // under the sanitizers) is not spent inside a command exchange or between two frames. Before
+  // the open time: the frames are due from the link's coming up, not from the flash's making.
   glove_.calibration_blob();
+  open_time_ = Clock::now();
+  open_device_us_ = glove_.sim().next_frame_device_us();
   // The firmware announces itself when the link comes up.
   std::array<std::uint8_t, kMaxFrameBytes> hello{};
   const std::size_t n = glove_.encode_device_info(0, hello);
