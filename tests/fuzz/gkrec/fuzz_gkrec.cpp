@@ -11,7 +11,7 @@
 //  4. rewind() gives the same records again;
 //  5. round trip: GkrecWriter writing the header and the records back (each with its kind) gives
 //     the input, byte for byte (the format has one encoding of each recording), when no record
-//     was damaged or skipped.
+//     was damaged or skipped and the file's minor version is one the writer writes.
 // Each input is tried as given, then with its CRCs fixed up (a broken invariant numbered 10 + n),
 // so that mutations get past the CRC-32C checks to the fields behind them.
 #include <fcntl.h>
@@ -143,6 +143,9 @@ int check(const std::uint8_t *data, std::size_t size) {
   }
   if (reader.next(r)) return 4;
 
+  // A newer minor version is read (docs/recording.md "Versions"), but the writer writes only the
+  // versions it knows: no round trip for it.
+  if (header.format_minor > transport::kGkrecFormatMinor) return 0;
   std::filesystem::remove(scratch.out);
   transport::GkrecWriter writer;
   std::string why;
