@@ -11,6 +11,7 @@
 #   abi.abidiff              abidiff against the baseline sdk/abi/libglovekit.abi
 #   format.check             clang-format 14 over all C/C++ sources (scripts/check-format.sh)
 #   files.no_raw_writers     no file writer outside sdk/src/util/files (label unit, see below)
+#   commits.subjects         commit subjects of at most 72 characters (docs/conventions.md)
 
 set(_gk_checks_work ${CMAKE_CURRENT_BINARY_DIR}/work)
 set(_gk_include_dir ${PROJECT_SOURCE_DIR}/sdk/include)
@@ -142,4 +143,13 @@ if(Python3_Interpreter_FOUND)
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/no_raw_writers.py
                    ${PROJECT_SOURCE_DIR}/sdk ${PROJECT_SOURCE_DIR}/samples)
   set_tests_properties(files.no_raw_writers PROPERTIES LABELS unit)
+endif()
+
+# --- commits.subjects ---------------------------------------------------------------------------
+# docs/conventions.md "Commits": subjects of at most 72 characters, from the commit that wrote the
+# rule down on (scripts/check-commits.sh; it passes with a note in a tarball or a shallow clone).
+find_program(GK_GIT NAMES git)
+if(GK_GIT AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
+  gk_check(commits.subjects COMMAND sh ${PROJECT_SOURCE_DIR}/scripts/check-commits.sh
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
