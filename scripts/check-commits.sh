@@ -17,7 +17,9 @@ if [ $# -eq 0 ] && ! git cat-file -e "$since^{commit}" 2>/dev/null; then
 fi
 bad=0
 # %h and %s separated by a tab; a subject has no newline.
-git log --no-merges --format='%h%x09%s' "$range" >/tmp/gk-check-commits.$$ || exit 2
+list=$(mktemp)
+trap 'rm -f "$list"' EXIT
+git log --no-merges --format='%h%x09%s' "$range" >"$list" || exit 2
 while IFS="$(printf '\t')" read -r hash subject; do
   n=$(printf '%s' "$subject" | wc -m)
   if [ "$n" -gt 72 ]; then
@@ -27,7 +29,6 @@ while IFS="$(printf '\t')" read -r hash subject; do
   case $subject in
     *.) echo "$hash: subject ends in a full stop: $subject"; bad=1 ;;
   esac
-done </tmp/gk-check-commits.$$
-rm -f /tmp/gk-check-commits.$$
+done <"$list"
 [ $bad -eq 0 ] && echo "check-commits: every subject in $range keeps the rule"
 exit $bad
