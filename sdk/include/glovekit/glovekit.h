@@ -354,6 +354,17 @@ typedef struct gk_frame {
   gk_unit_sample units[GK_UNITS_PER_SIDE]; /**< Indexed by ::gk_segment. */
 } gk_frame;
 
+/** An empty ::gk_frame with its struct_size set, to pass to gk_device_get_latest_frame() and
+ * gk_device_wait_frame(). @since 0.10.0 */
+#define GK_FRAME_INIT                                             \
+  {                                                               \
+    (uint32_t)sizeof(gk_frame), GK_SIDE_LEFT, 0, 0, 0, 0, 0, 0, { \
+      {                                                           \
+        {0}, {0}, {0}, 0, { 0 }                                   \
+      }                                                           \
+    }                                                             \
+  }
+
 /** @brief What gk_enumerate_devices() found. @since 0.2.0 */
 typedef struct gk_device_info {
   uint32_t struct_size;            /**< `sizeof(gk_device_info)`, set by the caller. */
@@ -361,6 +372,13 @@ typedef struct gk_device_info {
   char name[64];                   /**< Name for humans, e.g. "GloveKit simulated glove". */
   char serial[GK_SERIAL_CAPACITY]; /**< Serial number if known, else "". */
 } gk_device_info;
+
+/** An empty ::gk_device_info with its struct_size set (each entry given to gk_enumerate_devices()).
+ * @since 0.10.0 */
+#define GK_DEVICE_INFO_INIT                           \
+  {                                                   \
+    (uint32_t)sizeof(gk_device_info), {0}, {0}, { 0 } \
+  }
 
 /** @brief Identity and configuration of one connected glove, from its hello packet. @since 0.2.0 */
 typedef struct gk_glove_info {
@@ -379,6 +397,10 @@ typedef struct gk_glove_info {
   float gyro_range_rad_s;    /**< Gyroscope full scale, rad/s. */
   float accel_range_m_s2;    /**< Accelerometer full scale, m/s^2. */
 } gk_glove_info;
+
+/** An empty ::gk_glove_info with its struct_size set. @since 0.10.0 */
+#define GK_GLOVE_INFO_INIT \
+  { (uint32_t)sizeof(gk_glove_info), GK_SIDE_LEFT, {0}, 0, 0, 0, 0, 0.0f, 0.0f, 0.0f }
 
 /** @brief Streaming statistics of one side. @since 0.2.0 */
 typedef struct gk_stats {
@@ -399,6 +421,12 @@ typedef struct gk_stats {
   uint32_t
       unit_flags[GK_UNITS_PER_SIDE]; /**< Per unit, OR of ::gk_unit_flag seen in the last second. */
 } gk_stats;
+
+/** An empty ::gk_stats with its struct_size set. @since 0.10.0 */
+#define GK_STATS_INIT                                                            \
+  {                                                                              \
+    (uint32_t)sizeof(gk_stats), GK_SIDE_LEFT, 0, 0, 0, 0, 0, 0, 0, 0, 0.0, { 0 } \
+  }
 
 /**
  * @brief Receives every sample frame as it is decoded.
@@ -911,6 +939,14 @@ typedef struct gk_hand_geometry {
   float joint_radius_m[GK_HAND_JOINT_COUNT];
 } gk_hand_geometry;
 
+/** A ::gk_hand_geometry of zeros with its struct_size set, to receive one
+ * (gk_hand_geometry_from_measurements(), gk_device_get_hand_geometry()); a geometry to set starts
+ * from one of those. @since 0.10.0 */
+#define GK_HAND_GEOMETRY_INIT                                                \
+  {                                                                          \
+    (uint32_t)sizeof(gk_hand_geometry), {{0}}, {{0}}, {{0}}, {0}, {0}, { 0 } \
+  }
+
 /** @brief Bits of gk_hand_pose::flags. @since 0.3.0 */
 typedef enum gk_pose_flag {
   GK_POSE_FLAG_ALL_VALID = 1 << 0, /**< Every unit was measured and every joint is valid. */
@@ -948,6 +984,10 @@ typedef struct gk_hand_pose {
    *  bytes it never reads. @since 0.9.0 */
   uint32_t dof_beyond_limit;
 } gk_hand_pose;
+
+/** An empty ::gk_hand_pose with its struct_size set. @since 0.10.0 */
+#define GK_HAND_POSE_INIT \
+  { (uint32_t)sizeof(gk_hand_pose), GK_SIDE_LEFT, 0, 0, 0, 0, 0, 0, 0, {0}, {{{0}, {0}, 0, 0}}, 0 }
 
 /**
  * @brief Receives every solved pose.
@@ -1280,6 +1320,15 @@ typedef struct gk_calibration_status {
   char reason[128];
 } gk_calibration_status;
 
+/** An empty ::gk_calibration_status with its struct_size set. @since 0.10.0 */
+#define GK_CALIBRATION_STATUS_INIT                                                                \
+  {                                                                                               \
+    (uint32_t)sizeof(gk_calibration_status), GK_CALIBRATION_NONE, GK_SIDE_LEFT, 0, 0.0f, 0.0f, 0, \
+        0, {{0.0f, 0}}, {                                                                         \
+      0                                                                                           \
+    }                                                                                             \
+  }
+
 /** @brief Result of one unit. @since 0.3.0 */
 typedef struct gk_calibration_unit_result {
   uint32_t accepted; /**< 1 if the unit's result was accepted (and applied when the run was). */
@@ -1301,6 +1350,18 @@ typedef struct gk_calibration_report {
   uint32_t side_present[2]; /**< Indexed by ::gk_side: 1 if the device has that glove. */
   gk_calibration_unit_result units[2][GK_UNITS_PER_SIDE]; /**< [::gk_side][::gk_segment]. */
 } gk_calibration_report;
+
+/** An empty ::gk_calibration_report with its struct_size set. @since 0.10.0 */
+#define GK_CALIBRATION_REPORT_INIT                                                     \
+  {                                                                                    \
+    (uint32_t)sizeof(gk_calibration_report), GK_CALIBRATION_NONE, 0, 0.0f, {0}, {0}, { \
+      {                                                                                \
+        {                                                                              \
+          0, 0.0f, { 0 }                                                               \
+        }                                                                              \
+      }                                                                                \
+    }                                                                                  \
+  }
 
 /** @brief Options of gk_calibration_start(). @since 0.3.0 */
 typedef enum gk_calibration_flag {
@@ -1410,6 +1471,16 @@ typedef struct gk_calibration_unit_detail {
   char reason[96];             /**< Why the unit was refused, "" when accepted. */
 } gk_calibration_unit_detail;
 
+/** An empty ::gk_calibration_unit_detail with its struct_size set. @since 0.10.0 */
+#define GK_CALIBRATION_UNIT_DETAIL_INIT                                                           \
+  {                                                                                               \
+    (uint32_t)sizeof(gk_calibration_unit_detail), GK_SIDE_LEFT, GK_SEGMENT_UPPER_ARM,             \
+        GK_CALIBRATION_NONE, 0.0f, 0, 0, 0.0f, 0.0f, 0, GK_CALIBRATION_NONE, 0, 0.0f, 0.0f, 0.0f, \
+        0.0f, {0}, 0.0f, {                                                                        \
+      0                                                                                           \
+    }                                                                                             \
+  }
+
 /**
  * @brief One unit's calibration in detail, for a wizard's live view and result table: samples,
  *        sphere coverage and rest of the running run; residuals, coverage and gyro bias of the
@@ -1464,6 +1535,15 @@ typedef struct gk_calibration_info {
    *  the file name; "" when nothing was refused. */
   char message[512];
 } gk_calibration_info;
+
+/** An empty ::gk_calibration_info with its struct_size set. @since 0.10.0 */
+#define GK_CALIBRATION_INFO_INIT                                                           \
+  {                                                                                        \
+    (uint32_t)sizeof(gk_calibration_info), GK_SIDE_LEFT, GK_CALIBRATION_SOURCE_FACTORY, 0, \
+        GK_CALIBRATION_SOURCE_FACTORY, 0, 0, {0}, {0}, 0, {                                \
+      0                                                                                    \
+    }                                                                                      \
+  }
 
 /**
  * @brief Which calibration each glove uses now and where it came from.
@@ -1547,6 +1627,15 @@ typedef struct gk_sim_truth {
   gk_joint_pose joints[GK_JOINT_COUNT];       /**< Indexed by ::gk_joint. */
   float joint_angles_rad[GK_DOF_COUNT];       /**< True joint angles, named by gk_dof_name(). */
 } gk_sim_truth;
+
+/** An empty ::gk_sim_truth with its struct_size set. @since 0.10.0 */
+#define GK_SIM_TRUTH_INIT                                            \
+  {                                                                  \
+    (uint32_t)sizeof(gk_sim_truth), GK_SIDE_LEFT, 0.0, 0, 0,         \
+        {{{0}, {0}, {{0}, {0}, {0}, 0, {0}}}}, {{{0}, {0}, 0, 0}}, { \
+      0                                                              \
+    }                                                                \
+  }
 
 /**
  * @brief Creates a simulator from a `sim://` URI (same parameters as gk_device_open(); the

@@ -12,9 +12,10 @@
 namespace {
 
 using gk::capi::check_device;
-using gk::capi::check_struct;
+using gk::capi::check_out;
 using gk::capi::fail;
 using gk::capi::failf;
+using gk::capi::fill_out;
 using gk::capi::find_link;
 using gk::capi::guard;
 
@@ -33,17 +34,15 @@ GK_API gk_result gk_enumerate_devices(gk_device_info *infos, uint32_t capacity, 
     if (capacity > 0 && infos == nullptr) {
       return fail(GK_ERROR_INVALID_ARGUMENT, "gk_enumerate_devices: infos is NULL");
     }
-    for (uint32_t i = 0; i < capacity; ++i) {
-      if (gk_result r = check_struct("gk_enumerate_devices", "infos[i]", &infos[i],
-                                     infos[i].struct_size, sizeof(gk_device_info));
-          r != GK_OK) {
-        return r;
-      }
+    // The caller's array has the caller's sizeof as its stride: infos[0].struct_size.
+    if (gk_result r = gk::capi::check_array("gk_enumerate_devices", "infos", infos, capacity);
+        r != GK_OK) {
+      return r;
     }
     const auto found = gk::device::enumerate();
     *count = static_cast<uint32_t>(found.size());
     const auto n = std::min<std::size_t>(capacity, found.size());
-    for (std::size_t i = 0; i < n; ++i) infos[i] = found[i];
+    for (std::size_t i = 0; i < n; ++i) gk::capi::copy_out(gk::capi::at_stride(infos, i), found[i]);
     if (capacity > 0 && found.size() > capacity) {
       return failf(GK_ERROR_BUFFER_TOO_SMALL, "gk_enumerate_devices: {} devices, capacity {}",
                    found.size(), capacity);
@@ -102,14 +101,10 @@ GK_API gk_result gk_device_get_glove_info(const gk_device *device, gk_side side,
   return guard("gk_device_get_glove_info", [&] {
     const char *fn = "gk_device_get_glove_info";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    if (gk_result r = check_struct(fn, "out_info", out_info, out_info ? out_info->struct_size : 0,
-                                   sizeof(gk_glove_info));
-        r != GK_OK) {
-      return r;
-    }
+    if (gk_result r = check_out(fn, "out_info", out_info); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    link->glove_info(*out_info);
+    fill_out(out_info, [&](gk_glove_info &full) { link->glove_info(full); });
     return GK_OK;
   });
 }
@@ -119,14 +114,10 @@ GK_API gk_result gk_device_get_latest_frame(const gk_device *device, gk_side sid
   return guard("gk_device_get_latest_frame", [&] {
     const char *fn = "gk_device_get_latest_frame";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    if (gk_result r = check_struct(fn, "out_frame", out_frame,
-                                   out_frame ? out_frame->struct_size : 0, sizeof(gk_frame));
-        r != GK_OK) {
-      return r;
-    }
+    if (gk_result r = check_out(fn, "out_frame", out_frame); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    if (link->latest(*out_frame) != GK_OK) {
+    if (fill_out(out_frame, [&](gk_frame &full) { return link->latest(full); }) != GK_OK) {
       return fail(GK_ERROR_TIMEOUT, "gk_device_get_latest_frame: no frame has arrived yet");
     }
     return GK_OK;
@@ -138,17 +129,14 @@ GK_API gk_result gk_device_wait_frame(const gk_device *device, gk_side side, uin
   return guard("gk_device_wait_frame", [&] {
     const char *fn = "gk_device_wait_frame";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    if (gk_result r = check_struct(fn, "out_frame", out_frame,
-                                   out_frame ? out_frame->struct_size : 0, sizeof(gk_frame));
-        r != GK_OK) {
-      return r;
-    }
+    if (gk_result r = check_out(fn, "out_frame", out_frame); r != GK_OK) return r;
     if (timeout_ns < 0) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: timeout_ns {} is negative", fn, timeout_ns);
     }
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    const gk_result r = link->wait(after_index, timeout_ns, *out_frame);
+    const gk_result r =
+        fill_out(out_frame, [&](gk_frame &f) { return link->wait(after_index, timeout_ns, f); });
     if (r == GK_ERROR_TIMEOUT) return failf(r, "{}: no frame within {} ns", fn, timeout_ns);
     if (r == GK_ERROR_DISCONNECTED) return failf(r, "{}: the stream has ended", fn);
     return r;
@@ -168,14 +156,10 @@ GK_API gk_result gk_device_get_stats(const gk_device *device, gk_side side, gk_s
   return guard("gk_device_get_stats", [&] {
     const char *fn = "gk_device_get_stats";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    if (gk_result r = check_struct(fn, "out_stats", out_stats,
-                                   out_stats ? out_stats->struct_size : 0, sizeof(gk_stats));
-        r != GK_OK) {
-      return r;
-    }
+    if (gk_result r = check_out(fn, "out_stats", out_stats); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    link->stats(*out_stats);
+    fill_out(out_stats, [&](gk_stats &full) { link->stats(full); });
     return GK_OK;
   });
 }

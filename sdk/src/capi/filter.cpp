@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "capi/error.hpp"
+#include "capi/struct_size.hpp"
 #include "fusion/qekf.hpp"
 #include "fusion/status.hpp"
 
@@ -40,12 +41,8 @@ GK_API gk_result gk_orientation_filter_create(gk_orientation_filter **out_filter
     *out_filter = nullptr;
     gk_filter_options o = GK_FILTER_OPTIONS_INIT;
     if (options != nullptr) {
-      if (options->struct_size < sizeof(gk_filter_options)) {
-        return gk::capi::failf(GK_ERROR_INVALID_ARGUMENT,
-                               "{}: options->struct_size is {}, expected {}", fn,
-                               options->struct_size, sizeof(gk_filter_options));
-      }
-      o = *options;
+      if (gk_result r = gk::capi::check_sized(fn, "options", options); r != GK_OK) return r;
+      o = gk::capi::read_in(options, o);
     }
     if (o.use_magnetometer != 0 && o.use_magnetometer != 1) {
       return gk::capi::failf(GK_ERROR_INVALID_ARGUMENT, "{}: use_magnetometer is {}, not 0 or 1",

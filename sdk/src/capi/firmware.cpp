@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "capi/error.hpp"
+#include "capi/struct_size.hpp"
 #include "update/dfu_file.hpp"
 #include "update/gkfw.hpp"
 #include "update/libusb_dfu.hpp"
@@ -116,14 +117,6 @@ up::Image load_image(gk_firmware_info &info, const char *image_path, const char 
   raise(GK_ERROR_CORRUPT_DATA, "'{}': {}", image_path, error.message);
 }
 
-gk_result check_struct(const char *fn, std::uint32_t size, std::size_t first_size) {
-  if (size < first_size) {
-    return failf(GK_ERROR_INVALID_ARGUMENT, "{}: struct_size {} is smaller than {}", fn, size,
-                 first_size);
-  }
-  return GK_OK;
-}
-
 gk_result code_of(up::Failure f) {
   switch (f) {
     case up::Failure::None:
@@ -211,9 +204,7 @@ GK_API gk_result gk_firmware_verify(gk_firmware_info *info, const char *image_pa
     if (info == nullptr || image_path == nullptr) {
       return fail(GK_ERROR_INVALID_ARGUMENT, "gk_firmware_verify: info or image_path is NULL");
     }
-    if (gk_result r =
-            check_struct("gk_firmware_verify", info->struct_size, sizeof(gk_firmware_info));
-        r != GK_OK) {
+    if (gk_result r = gk::capi::check_sized("gk_firmware_verify", "info", info); r != GK_OK) {
       return r;
     }
     gk_firmware_info out = GK_FIRMWARE_INFO_INIT;
@@ -221,10 +212,10 @@ GK_API gk_result gk_firmware_verify(gk_firmware_info *info, const char *image_pa
     try {
       load_image(out, image_path, public_key_path, check);
     } catch (...) {
-      *info = out;
+      gk::capi::copy_out(info, out);
       throw;
     }
-    *info = out;
+    gk::capi::copy_out(info, out);
     return GK_OK;
   });
 }
@@ -255,20 +246,17 @@ GK_API gk_result gk_firmware_update(gk_firmware_report *report, const char *imag
       return fail(GK_ERROR_INVALID_ARGUMENT, "gk_firmware_update: image_path is NULL");
     }
     if (report != nullptr) {
-      if (gk_result r =
-              check_struct("gk_firmware_update", report->struct_size, sizeof(gk_firmware_report));
-          r != GK_OK) {
+      if (gk_result r = gk::capi::check_sized("gk_firmware_update", "report", report); r != GK_OK) {
         return r;
       }
     }
     gk_firmware_update_options o = GK_FIRMWARE_UPDATE_OPTIONS_INIT;
     if (options != nullptr) {
-      if (gk_result r = check_struct("gk_firmware_update", options->struct_size,
-                                     sizeof(gk_firmware_update_options));
+      if (gk_result r = gk::capi::check_sized("gk_firmware_update", "options", options);
           r != GK_OK) {
         return r;
       }
-      o = *options;
+      o = gk::capi::read_in(options, o);
     }
     const std::string uri = o.device_uri != nullptr ? o.device_uri : "dfu://";
     up::UpdateRequest rq;
@@ -325,7 +313,7 @@ GK_API gk_result gk_firmware_update(gk_firmware_report *report, const char *imag
       up::ImageError ignored{};
       if (up::parse(bytes, image, ignored))
         r.image_firmware_version = image.header.firmware_version;
-      std::memcpy(report, &r, sizeof r);
+      gk::capi::copy_out(report, r);
     }
     if (outcome.failure != up::Failure::None) {
       return failf(code_of(outcome.failure), "gk_firmware_update: {}", outcome.message);

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "capi/error.hpp"
+#include "capi/struct_size.hpp"
 #include "device/device.hpp"
 
 struct gk_device {
@@ -27,11 +28,11 @@ inline gk_result check_struct(const char *function, const char *name, const void
   return GK_OK;
 }
 
-/// The struct_size check for an output struct @p out of type T.
+/// The struct_size check of a caller's struct @p out of type T, input or output: not NULL, and
+/// at least T's first released size (struct_size.hpp, docs/api-stability.md rule 5).
 template <typename T>
 gk_result check_out(const char *function, const char *name, const T *out) {
-  return check_struct(function, name, out, out != nullptr ? out->struct_size : 0u,
-                      static_cast<std::uint32_t>(sizeof(T)));
+  return check_sized(function, name, out);
 }
 
 inline gk_result check_device(const char *function, const gk_device *device) {

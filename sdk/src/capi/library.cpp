@@ -5,6 +5,7 @@
 #include <mutex>
 
 #include "capi/error.hpp"
+#include "capi/struct_size.hpp"
 #include "device/discover.hpp"
 #include "util/log.hpp"
 
@@ -139,12 +140,10 @@ GK_API gk_result gk_init(const gk_init_options *options) {
     if (options != nullptr) {
       // The first version of the struct ends after log_level; members past struct_size keep
       // their defaults, so programs built against older headers keep working.
-      constexpr uint32_t kMinSize = offsetof(gk_init_options, log_level) + sizeof(gk_log_level);
-      if (options->struct_size < kMinSize) {
-        return failf(
-            GK_ERROR_INVALID_ARGUMENT,
-            "gk_init: options->struct_size is {}, at least {} expected (use GK_INIT_OPTIONS_INIT)",
-            options->struct_size, kMinSize);
+      if (gk_result r =
+              gk::capi::check_size<gk_init_options>("gk_init", "options", options->struct_size);
+          r != GK_OK) {
+        return r;
       }
       // Its bytes, not a load as gk_log_level: the caller's value is checked below.
       std::memcpy(&effective.log_level, &options->log_level, sizeof effective.log_level);

@@ -17,27 +17,25 @@ namespace {
 
 using gk::capi::check_device;
 using gk::capi::check_out;
-using gk::capi::check_struct;
 using gk::capi::fail;
 using gk::capi::failf;
+using gk::capi::fill_out;
 using gk::capi::find_link;
 using gk::capi::guard;
+using gk::capi::read_in;
 
-// gk_hand_pose::dof_beyond_limit (0.9.0) took the struct's tail padding, so sizeof did not change;
-// a struct_size that ends before it still gets the members it covers, and only those bytes are
-// written (docs/api-stability.md, 5).
-constexpr auto kHandPoseFirstSize =
-    static_cast<std::uint32_t>(offsetof(gk_hand_pose, dof_beyond_limit));
+// The defaults of input members a caller's struct_size does not cover (read_in()).
+constexpr gk_body_measurements kDefaultMeasurements = GK_BODY_MEASUREMENTS_INIT;
+constexpr gk_hand_geometry kNoGeometry = GK_HAND_GEOMETRY_INIT;
 
+// gk_hand_pose::dof_beyond_limit (0.9.0) took the struct's tail padding, so sizeof did not change
+// and a 0.3.0 caller's struct_size (1168) covers it (docs/api-stability.md, rule 5).
 gk_result check_pose_out(const char *fn, const gk_hand_pose *out_pose) {
-  return check_struct(fn, "out_pose", out_pose, out_pose != nullptr ? out_pose->struct_size : 0u,
-                      kHandPoseFirstSize);
+  return check_out(fn, "out_pose", out_pose);
 }
 
 void copy_pose(const gk_hand_pose &full, gk_hand_pose *out_pose) {
-  const std::uint32_t size = out_pose->struct_size;
-  std::memcpy(out_pose, &full, std::min<std::size_t>(size, sizeof full));
-  out_pose->struct_size = size;
+  gk::capi::copy_out(out_pose, full);
 }
 
 // The forward DOF slot of (@p convention, @p dof) and the sign that maps its angles
@@ -136,12 +134,13 @@ GK_API gk_result gk_device_set_body_measurements(gk_device *device,
     const char *fn = "gk_device_set_body_measurements";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "measurements", measurements); r != GK_OK) return r;
+    const gk_body_measurements in = read_in(measurements, kDefaultMeasurements);
     gk::skeleton::BodyMeasurements m;
-    m.hand_length_m = measurements->hand_length_m;
-    m.hand_width_m = measurements->hand_width_m;
-    m.forearm_length_m = measurements->forearm_length_m;
-    m.upper_arm_length_m = measurements->upper_arm_length_m;
-    m.shoulder_width_m = measurements->shoulder_width_m;
+    m.hand_length_m = in.hand_length_m;
+    m.hand_width_m = in.hand_width_m;
+    m.forearm_length_m = in.forearm_length_m;
+    m.upper_arm_length_m = in.upper_arm_length_m;
+    m.shoulder_width_m = in.shoulder_width_m;
     device->engine->poses().set_measurements(m);
     return GK_OK;
   });
@@ -154,11 +153,13 @@ GK_API gk_result gk_device_get_body_measurements(const gk_device *device,
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_measurements", out_measurements); r != GK_OK) return r;
     const gk::skeleton::BodyMeasurements m = device->engine->poses().measurements();
-    out_measurements->hand_length_m = static_cast<float>(m.hand_length_m);
-    out_measurements->hand_width_m = static_cast<float>(m.hand_width_m);
-    out_measurements->forearm_length_m = static_cast<float>(m.forearm_length_m);
-    out_measurements->upper_arm_length_m = static_cast<float>(m.upper_arm_length_m);
-    out_measurements->shoulder_width_m = static_cast<float>(m.shoulder_width_m);
+    gk_body_measurements out = gk::capi::full_out<gk_body_measurements>();
+    out.hand_length_m = static_cast<float>(m.hand_length_m);
+    out.hand_width_m = static_cast<float>(m.hand_width_m);
+    out.forearm_length_m = static_cast<float>(m.forearm_length_m);
+    out.upper_arm_length_m = static_cast<float>(m.upper_arm_length_m);
+    out.shoulder_width_m = static_cast<float>(m.shoulder_width_m);
+    gk::capi::copy_out(out_measurements, out);
     return GK_OK;
   });
 }
@@ -169,11 +170,12 @@ GK_API gk_result gk_hand_geometry_from_measurements(const gk_body_measurements *
     const char *fn = "gk_hand_geometry_from_measurements";
     if (gk_result r = check_out(fn, "measurements", measurements); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_geometry", out_geometry); r != GK_OK) return r;
-    const gk::skeleton::BodyMeasurements m = from_c(*measurements);
+    const gk::skeleton::BodyMeasurements m = from_c(read_in(measurements, kDefaultMeasurements));
     if (auto why = gk::skeleton::validate(m)) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: {}", fn, *why);
     }
-    to_c(gk::skeleton::HandGeometry::from_measurements(m), *out_geometry);
+    const auto g = gk::skeleton::HandGeometry::from_measurements(m);
+    fill_out(out_geometry, [&](gk_hand_geometry &full) { to_c(g, full); });
     return GK_OK;
   });
 }
@@ -185,7 +187,7 @@ GK_API gk_result gk_device_set_hand_geometry(gk_device *device, gk_side side,
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = gk::capi::check_side(fn, side); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "geometry", geometry); r != GK_OK) return r;
-    device->engine->poses().set_hand_geometry(side, from_c(*geometry));
+    device->engine->poses().set_hand_geometry(side, from_c(read_in(geometry, kNoGeometry)));
     return GK_OK;
   });
 }
@@ -197,7 +199,8 @@ GK_API gk_result gk_device_get_hand_geometry(const gk_device *device, gk_side si
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = gk::capi::check_side(fn, side); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_geometry", out_geometry); r != GK_OK) return r;
-    to_c(device->engine->poses().hand_geometry(side), *out_geometry);
+    fill_out(out_geometry,
+             [&](gk_hand_geometry &g) { to_c(device->engine->poses().hand_geometry(side), g); });
     return GK_OK;
   });
 }
@@ -393,21 +396,11 @@ GK_API gk_result gk_calibration_get_status(const gk_device *device, gk_side side
   return guard("gk_calibration_get_status", [&] {
     const char *fn = "gk_calibration_get_status";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    // A caller built before gk_calibration_status::reason (0.8.0) passes the smaller size: it
-    // gets the members it knows, and only those bytes are written (docs/api-stability.md, 5).
-    constexpr auto kFirstSize = static_cast<std::uint32_t>(offsetof(gk_calibration_status, reason));
-    if (gk_result r =
-            check_struct(fn, "out_status", out_status,
-                         out_status != nullptr ? out_status->struct_size : 0u, kFirstSize);
-        r != GK_OK) {
-      return r;
-    }
+    if (gk_result r = check_out(fn, "out_status", out_status); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    gk_calibration_status full{};
-    full.struct_size = out_status->struct_size;
-    device->engine->calibration_status(side, full);
-    std::memcpy(out_status, &full, std::min<std::size_t>(out_status->struct_size, sizeof full));
+    fill_out(out_status,
+             [&](gk_calibration_status &full) { device->engine->calibration_status(side, full); });
     return GK_OK;
   });
 }
@@ -426,7 +419,9 @@ GK_API gk_result gk_calibration_get_unit_detail(const gk_device *device, gk_side
     }
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    device->engine->calibration_unit_detail(side, static_cast<std::size_t>(u), *out_detail);
+    fill_out(out_detail, [&](gk_calibration_unit_detail &d) {
+      device->engine->calibration_unit_detail(side, static_cast<std::size_t>(u), d);
+    });
     return GK_OK;
   });
 }
@@ -435,13 +430,13 @@ GK_API gk_result gk_calibration_finish(gk_device *device, gk_calibration_report 
   return guard("gk_calibration_finish", [&] {
     const char *fn = "gk_calibration_finish";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    gk_calibration_report local{};
-    local.struct_size = sizeof local;
+    gk_calibration_report report = gk::capi::full_out<gk_calibration_report>();
     if (out_report != nullptr) {
       if (gk_result r = check_out(fn, "out_report", out_report); r != GK_OK) return r;
     }
-    gk_calibration_report &report = out_report != nullptr ? *out_report : local;
-    if (!device->engine->calibration_finish(report)) {
+    const bool applied = device->engine->calibration_finish(report);
+    if (out_report != nullptr) gk::capi::copy_out(out_report, report);  // refused ones too
+    if (!applied) {
       return failf(GK_ERROR_CALIBRATION_FAILED, "{}: refused, nothing changed:\n{}", fn,
                    report.message);
     }
@@ -463,7 +458,9 @@ GK_API gk_result gk_calibration_get_report(const gk_device *device,
     const char *fn = "gk_calibration_get_report";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_report", out_report); r != GK_OK) return r;
-    if (!device->engine->calibration_report(*out_report)) {
+    if (!fill_out(out_report, [&](gk_calibration_report &full) {
+          return device->engine->calibration_report(full);
+        })) {
       return failf(GK_ERROR_NOT_FOUND, "{}: no calibration has finished on this device", fn);
     }
     return GK_OK;

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "capi/error.hpp"
+#include "capi/struct_size.hpp"
 #include "sim/sim_stream.hpp"
 
 struct gk_sim {
@@ -136,13 +137,14 @@ GK_API gk_result gk_sim_next_frame(gk_sim *sim, gk_side side, uint8_t *buffer, u
       return failf(GK_ERROR_BUFFER_TOO_SMALL, "{}: capacity {} < {}", fn, capacity,
                    gk::sim::kMaxFrameBytes);
     }
-    if (out_truth != nullptr && out_truth->struct_size < sizeof(gk_sim_truth)) {
-      return failf(GK_ERROR_INVALID_ARGUMENT, "{}: out_truth->struct_size is {}, expected {}", fn,
-                   out_truth->struct_size, sizeof(gk_sim_truth));
+    if (out_truth != nullptr) {
+      if (gk_result r = gk::capi::check_sized(fn, "out_truth", out_truth); r != GK_OK) return r;
     }
     auto &frame = *sim->frames[static_cast<std::size_t>(side)];
     *out_length = static_cast<uint32_t>(glove->encode_next_frame(frame, {buffer, capacity}));
-    if (out_truth != nullptr) fill_truth(frame, *out_truth);
+    if (out_truth != nullptr) {
+      gk::capi::fill_out(out_truth, [&](gk_sim_truth &full) { fill_truth(frame, full); });
+    }
     return GK_OK;
   });
 }
