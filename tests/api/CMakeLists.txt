@@ -6,6 +6,13 @@ gk_test(gk_api_tests
   LIBS glovekit gk_transport gk_sim Threads::Threads
   LABELS "unit;api;tsan")
 
+# The struct-size rule (docs/api-stability.md, rule 5): every sized struct at its first released
+# size, input and output, against the layouts as released.
+gk_test(gk_api_struct_size_tests
+  SOURCES struct_size_test.cpp
+  LIBS glovekit Threads::Threads
+  LABELS "unit;api")
+
 # Its own program: it replaces the global operator new to count allocations.
 gk_test(gk_api_alloc_tests
   SOURCES alloc_test.cpp
