@@ -2,7 +2,9 @@
  * @file firmware.h
  * @brief Firmware images and the firmware update of a glove (docs/firmware-update.md).
  *
- * Included by glovekit.h; the conventions stated there hold here too. A firmware image is a
+ * Included by glovekit.h (include that); the conventions stated there hold here too. It includes
+ * only common.h, never glovekit.h, so that the public headers form no include cycle. A firmware
+ * image is a
  * `.gkfw` file (docs/formats.md ".gkfw firmware image"): header, the raw flash image, and an
  * Ed25519 signature over both. The library checks images against the vendor public key compiled
  * into it, or against a key file the caller names, and updates a glove over USB: it asks the
@@ -18,7 +20,9 @@
 #ifndef GLOVEKIT_FIRMWARE_H
 #define GLOVEKIT_FIRMWARE_H
 
-#include <glovekit/glovekit.h>
+#include <glovekit/common.h>
+#include <stddef.h>
+#include <stdint.h>
 
 #ifdef __cplusplus
 extern "C" {

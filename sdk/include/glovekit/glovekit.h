@@ -1,6 +1,6 @@
 /**
  * @file glovekit.h
- * @brief The GloveKit C API: the one public header of libglovekit.
+ * @brief The GloveKit C API: the header to include for all of libglovekit.
  *
  * GloveKit turns the sensor stream of a motion-capture glove (18 MPU9250 IMUs per side) into
  * calibrated samples, per-unit orientations and arm-hand poses.
@@ -20,11 +20,14 @@
  * - Units are SI and are spelled in names (`_rad_s`, `_m_s2`, `_uT`, `_ns`, `_m`).
  * - Each function states its thread safety.
  *
- * This header is C99 and compiles warning-free as C and as C++.
+ * This header is C99 and compiles warning-free as C and as C++. It includes the other public
+ * headers: common.h (the export macro and ::gk_result, which every header shares) and firmware.h;
+ * no public header includes glovekit.h, so the includes form no cycle (tests/checks/includes.py).
  */
 #ifndef GLOVEKIT_GLOVEKIT_H
 #define GLOVEKIT_GLOVEKIT_H
 
+#include <glovekit/common.h> /* GK_API, gk_result, <stdint.h>; shared with firmware.h */
 #include <stddef.h>
 #include <stdint.h>
 
@@ -58,21 +61,6 @@
 
 /** @} */
 
-/** @defgroup export Export
- *  @{ */
-#if defined(GK_STATIC)
-#define GK_API
-#elif defined(_WIN32)
-#if defined(GK_BUILDING_LIBRARY)
-#define GK_API __declspec(dllexport)
-#else
-#define GK_API __declspec(dllimport)
-#endif
-#else
-#define GK_API __attribute__((visibility("default")))
-#endif
-/** @} */
-
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -103,32 +91,6 @@ GK_API const char *gk_version_string(void);
 
 /** @defgroup errors Results and errors
  *  @{ */
-
-/**
- * @brief Result of a call: ::GK_OK or a negative error code.
- *
- * Values are never renumbered; new codes are appended below the last one.
- * @since 0.1.0
- */
-typedef enum gk_result {
-  GK_OK = 0,                         /**< Success. */
-  GK_ERROR_UNKNOWN = -1,             /**< An internal error without a more specific code. */
-  GK_ERROR_INVALID_ARGUMENT = -2,    /**< An argument is null, out of range or malformed. */
-  GK_ERROR_NOT_INITIALIZED = -3,     /**< gk_init() has not been called (or was undone). */
-  GK_ERROR_NOT_FOUND = -4,           /**< A device, file or item does not exist. */
-  GK_ERROR_IO = -5,                  /**< An operating-system I/O call failed. */
-  GK_ERROR_TIMEOUT = -6,             /**< The wait ended before the event. */
-  GK_ERROR_BUFFER_TOO_SMALL = -7,    /**< A caller's array or string is too short. */
-  GK_ERROR_BAD_STATE = -8,           /**< The object is not in a state that allows the call. */
-  GK_ERROR_PROTOCOL = -9,            /**< The peer broke the wire protocol. */
-  GK_ERROR_CORRUPT_DATA = -10,       /**< A file or blob failed its checks. */
-  GK_ERROR_OUT_OF_MEMORY = -11,      /**< An allocation failed. */
-  GK_ERROR_DISCONNECTED = -12,       /**< The link to the device is gone. */
-  GK_ERROR_PERMISSION_DENIED = -13,  /**< The OS refused access (see the message for the fix). */
-  GK_ERROR_VERSION_MISMATCH = -14,   /**< A peer, file or struct is of an incompatible version. */
-  GK_ERROR_CALIBRATION_FAILED = -15, /**< A calibration step was refused; the message says why. */
-  GK_RESULT_MAX_ENUM = 0x7FFFFFFF    /**< Pins the enum to 32 bits. */
-} gk_result;
 
 /**
  * @brief The name of a result code, e.g. "GK_ERROR_TIMEOUT".
