@@ -44,4 +44,6 @@ function(gk_stage name)
     target_compile_definitions(gk_${name} PRIVATE GK_BUILDING_LIBRARY)
   endif()
   set_property(GLOBAL APPEND PROPERTY GK_BUILT_STAGES ${name})
+  # Its DEPENDS, for the include check (tests/checks/includes.py: a stage includes only these).
+  set_property(GLOBAL PROPERTY GK_STAGE_DEPENDS_${name} ${A_DEPENDS})
 endfunction()

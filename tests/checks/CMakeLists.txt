@@ -11,6 +11,8 @@
 #   abi.abidiff              abidiff against the baseline sdk/abi/libglovekit.abi
 #   format.check             clang-format 14 over all C/C++ sources (scripts/check-format.sh)
 #   files.no_raw_writers     no file writer outside sdk/src/util/files (label unit, see below)
+#   includes.stages          no include cycle among the public headers; each stage of sdk/src
+#                            includes only its own and its dependencies' headers (includes.py)
 
 set(_gk_checks_work ${CMAKE_CURRENT_BINARY_DIR}/work)
 set(_gk_include_dir ${PROJECT_SOURCE_DIR}/sdk/include)
@@ -142,4 +144,25 @@ if(Python3_Interpreter_FOUND)
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/no_raw_writers.py
                    ${PROJECT_SOURCE_DIR}/sdk ${PROJECT_SOURCE_DIR}/samples)
   set_tests_properties(files.no_raw_writers PROPERTIES LABELS unit)
+endif()
+
+# --- includes.stages ----------------------------------------------------------------------------
+# The public headers include each other without a cycle, and each stage includes only the headers
+# of the stages it depends on (includes.py names file:line of any other). The dependencies are the
+# configured ones: gk_stage() records each stage's DEPENDS.
+if(Python3_Interpreter_FOUND)
+  get_property(_gk_built GLOBAL PROPERTY GK_BUILT_STAGES)
+  set(_gk_stage_graph "")
+  foreach(stage IN LISTS GK_STAGES)
+    get_property(deps GLOBAL PROPERTY GK_STAGE_DEPENDS_${stage})
+    list(JOIN deps "," deps)
+    string(APPEND _gk_stage_graph "${stage}:${deps}\;")
+  endforeach()
+  gk_check(includes.stages
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/includes.py
+                   --source-dir ${PROJECT_SOURCE_DIR} --stages "${_gk_stage_graph}")
+  # ... and it fails where it should: on a small tree with a header cycle and a forbidden include.
+  gk_check(includes.self_test
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/includes_test.py
+                   ${CMAKE_CURRENT_SOURCE_DIR}/includes.py)
 endif()
