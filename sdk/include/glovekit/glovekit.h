@@ -11,7 +11,9 @@
  * thread.
  * - Output parameters come first, inputs after; callbacks end with a `void *payload`.
  * - Structs passed in or out carry their size in their first member `struct_size` and only grow at
- *   the end; initialise them with their `_INIT` macro.
+ *   the end; initialise them with their `_INIT` macro. The library reads and writes only the
+ *   first `struct_size` bytes (docs/api-stability.md, rule 5), so a program built against an
+ *   older header keeps working.
  * - Arrays are returned through the two-call idiom: pass a capacity and receive a count; with
  *   capacity 0 only the count is written. The library never hands out memory it allocated.
  * - Strings are UTF-8 and NUL-terminated. Returned `const char *` point to storage owned by the
@@ -422,8 +424,9 @@ GK_API int64_t gk_now_ns(void);
 
 /**
  * @brief Lists the devices that can be opened (two-call idiom).
- * @param infos Receives up to @p capacity entries (each with `struct_size` set); may be NULL if
- *        @p capacity is 0.
+ * @param infos Receives up to @p capacity entries, each with `struct_size` set to the same value
+ *        (::GK_DEVICE_INFO_INIT): the array's stride, so that an older program's smaller
+ *        entries are written where it reads them; may be NULL if @p capacity is 0.
  * @param capacity Number of entries @p infos can hold.
  * @param count Receives the number of devices found, even when it exceeds @p capacity.
  * @return ::GK_OK; ::GK_ERROR_BUFFER_TOO_SMALL if there are more than @p capacity (the first
