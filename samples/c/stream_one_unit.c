@@ -14,7 +14,7 @@ static int fail(const char *what, gk_result r) {
 int main(int argc, char **argv) {
   long frames = argc > 1 ? strtol(argv[1], NULL, 10) : 100;
   gk_device *device = NULL;
-  gk_frame frame = {0};
+  gk_frame frame = GK_FRAME_INIT;
   gk_result r;
   uint64_t last = 0;
   if (frames <= 0) frames = 100;
@@ -26,7 +26,6 @@ int main(int argc, char **argv) {
   r = gk_device_start(device);
   if (r != GK_OK) return fail("gk_device_start", r);
 
-  frame.struct_size = (uint32_t)sizeof frame;
   while (last < (uint64_t)frames) {
     const gk_unit_sample *hand;
     r = gk_device_wait_frame(device, GK_SIDE_RIGHT, last, 1000000000, &frame);

@@ -162,12 +162,18 @@ T *at_stride(T *array, std::size_t i) {
 }
 
 /// The check of a caller's array of @p capacity sized structs: each element's struct_size at
-/// least the first released size and equal to the first's (the stride, at_stride()).
+/// least the first released size, a multiple of T's alignment and equal to the first's (the
+/// stride, at_stride()).
 template <typename T>
 gk_result check_array(const char *function, const char *name, T *array, std::uint32_t capacity) {
   if (capacity == 0) return GK_OK;
   if (array == nullptr) return failf(GK_ERROR_INVALID_ARGUMENT, "{}: {} is NULL", function, name);
   if (gk_result r = check_size<T>(function, name, array->struct_size); r != GK_OK) return r;
+  if (array->struct_size % alignof(T) != 0) {  // a sizeof is a multiple of the alignment
+    return failf(GK_ERROR_INVALID_ARGUMENT,
+                 "{}: {}[0].struct_size {} is not a multiple of {} (set it to sizeof)", function,
+                 name, array->struct_size, alignof(T));
+  }
   for (std::uint32_t i = 1; i < capacity; ++i) {
     const std::uint32_t size = at_stride(array, i)->struct_size;
     if (size != array->struct_size) {
