@@ -311,6 +311,14 @@ TEST_F(StructSize, DeviceInfosAtTheir020SizeAndTheCallersStride) {
   two[1].struct_size = 700;
   EXPECT_EQ(gk_enumerate_devices(two.data(), 2, &n), GK_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(last_error().find("infos[1].struct_size is 700"), std::string::npos) << last_error();
+  // A stride that no C compiler's sizeof can be (not a multiple of the alignment, 4).
+  std::vector<unsigned char> odd(2 * 614, 0);
+  const uint32_t s613 = 613;
+  std::memcpy(odd.data(), &s613, sizeof s613);
+  std::memcpy(odd.data() + 613, &s613, sizeof s613);
+  EXPECT_EQ(gk_enumerate_devices(reinterpret_cast<gk_device_info *>(odd.data()), 2, &n),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("613 is not a multiple of 4"), std::string::npos) << last_error();
 }
 
 TEST_F(StructSize, FrameGloveInfoAndStatsAtTheir020Size) {
