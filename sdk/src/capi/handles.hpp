@@ -16,18 +16,6 @@ struct gk_device {
 
 namespace gk::capi {
 
-/// INVALID_ARGUMENT unless @p ptr is set and its struct_size (@p size) covers @p expected.
-inline gk_result check_struct(const char *function, const char *name, const void *ptr,
-                              std::uint32_t size, std::uint32_t expected) {
-  if (ptr == nullptr) return failf(GK_ERROR_INVALID_ARGUMENT, "{}: {} is NULL", function, name);
-  if (size < expected) {
-    return failf(GK_ERROR_INVALID_ARGUMENT,
-                 "{}: {}->struct_size is {}, expected {} (set it to sizeof)", function, name, size,
-                 expected);
-  }
-  return GK_OK;
-}
-
 /// The struct_size check of a caller's struct @p out of type T, input or output: not NULL, and
 /// at least T's first released size (struct_size.hpp, docs/api-stability.md rule 5).
 template <typename T>
