@@ -1,6 +1,6 @@
 /**
  * @file glovekit.h
- * @brief The GloveKit C API: the one public header of libglovekit.
+ * @brief The GloveKit C API: the header to include for all of libglovekit.
  *
  * GloveKit turns the sensor stream of a motion-capture glove (18 MPU9250 IMUs per side) into
  * calibrated samples, per-unit orientations and arm-hand poses.
@@ -11,7 +11,9 @@
  * thread.
  * - Output parameters come first, inputs after; callbacks end with a `void *payload`.
  * - Structs passed in or out carry their size in their first member `struct_size` and only grow at
- *   the end; initialise them with their `_INIT` macro.
+ *   the end; initialise them with their `_INIT` macro. The library reads and writes only the
+ *   first `struct_size` bytes (docs/api-stability.md, rule 5), so a program built against an
+ *   older header keeps working.
  * - Arrays are returned through the two-call idiom: pass a capacity and receive a count; with
  *   capacity 0 only the count is written. The library never hands out memory it allocated.
  * - Strings are UTF-8 and NUL-terminated. Returned `const char *` point to storage owned by the
@@ -20,11 +22,14 @@
  * - Units are SI and are spelled in names (`_rad_s`, `_m_s2`, `_uT`, `_ns`, `_m`).
  * - Each function states its thread safety.
  *
- * This header is C99 and compiles warning-free as C and as C++.
+ * This header is C99 and compiles warning-free as C and as C++. It includes the other public
+ * headers: common.h (the export macro and ::gk_result, which every header shares) and firmware.h;
+ * no public header includes glovekit.h, so the includes form no cycle (tests/checks/includes.py).
  */
 #ifndef GLOVEKIT_GLOVEKIT_H
 #define GLOVEKIT_GLOVEKIT_H
 
+#include <glovekit/common.h> /* GK_API, gk_result, <stdint.h>; shared with firmware.h */
 #include <stddef.h>
 #include <stdint.h>
 
@@ -58,21 +63,6 @@
 
 /** @} */
 
-/** @defgroup export Export
- *  @{ */
-#if defined(GK_STATIC)
-#define GK_API
-#elif defined(_WIN32)
-#if defined(GK_BUILDING_LIBRARY)
-#define GK_API __declspec(dllexport)
-#else
-#define GK_API __declspec(dllimport)
-#endif
-#else
-#define GK_API __attribute__((visibility("default")))
-#endif
-/** @} */
-
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -103,32 +93,6 @@ GK_API const char *gk_version_string(void);
 
 /** @defgroup errors Results and errors
  *  @{ */
-
-/**
- * @brief Result of a call: ::GK_OK or a negative error code.
- *
- * Values are never renumbered; new codes are appended below the last one.
- * @since 0.1.0
- */
-typedef enum gk_result {
-  GK_OK = 0,                         /**< Success. */
-  GK_ERROR_UNKNOWN = -1,             /**< An internal error without a more specific code. */
-  GK_ERROR_INVALID_ARGUMENT = -2,    /**< An argument is null, out of range or malformed. */
-  GK_ERROR_NOT_INITIALIZED = -3,     /**< gk_init() has not been called (or was undone). */
-  GK_ERROR_NOT_FOUND = -4,           /**< A device, file or item does not exist. */
-  GK_ERROR_IO = -5,                  /**< An operating-system I/O call failed. */
-  GK_ERROR_TIMEOUT = -6,             /**< The wait ended before the event. */
-  GK_ERROR_BUFFER_TOO_SMALL = -7,    /**< A caller's array or string is too short. */
-  GK_ERROR_BAD_STATE = -8,           /**< The object is not in a state that allows the call. */
-  GK_ERROR_PROTOCOL = -9,            /**< The peer broke the wire protocol. */
-  GK_ERROR_CORRUPT_DATA = -10,       /**< A file or blob failed its checks. */
-  GK_ERROR_OUT_OF_MEMORY = -11,      /**< An allocation failed. */
-  GK_ERROR_DISCONNECTED = -12,       /**< The link to the device is gone. */
-  GK_ERROR_PERMISSION_DENIED = -13,  /**< The OS refused access (see the message for the fix). */
-  GK_ERROR_VERSION_MISMATCH = -14,   /**< A peer, file or struct is of an incompatible version. */
-  GK_ERROR_CALIBRATION_FAILED = -15, /**< A calibration step was refused; the message says why. */
-  GK_RESULT_MAX_ENUM = 0x7FFFFFFF    /**< Pins the enum to 32 bits. */
-} gk_result;
 
 /**
  * @brief The name of a result code, e.g. "GK_ERROR_TIMEOUT".
@@ -354,6 +318,17 @@ typedef struct gk_frame {
   gk_unit_sample units[GK_UNITS_PER_SIDE]; /**< Indexed by ::gk_segment. */
 } gk_frame;
 
+/** An empty ::gk_frame with its struct_size set, to pass to gk_device_get_latest_frame() and
+ * gk_device_wait_frame(). @since 0.10.0 */
+#define GK_FRAME_INIT                                             \
+  {                                                               \
+    (uint32_t)sizeof(gk_frame), GK_SIDE_LEFT, 0, 0, 0, 0, 0, 0, { \
+      {                                                           \
+        {0}, {0}, {0}, 0, { 0 }                                   \
+      }                                                           \
+    }                                                             \
+  }
+
 /** @brief What gk_enumerate_devices() found. @since 0.2.0 */
 typedef struct gk_device_info {
   uint32_t struct_size;            /**< `sizeof(gk_device_info)`, set by the caller. */
@@ -361,6 +336,13 @@ typedef struct gk_device_info {
   char name[64];                   /**< Name for humans, e.g. "GloveKit simulated glove". */
   char serial[GK_SERIAL_CAPACITY]; /**< Serial number if known, else "". */
 } gk_device_info;
+
+/** An empty ::gk_device_info with its struct_size set (each entry given to gk_enumerate_devices()).
+ * @since 0.10.0 */
+#define GK_DEVICE_INFO_INIT                           \
+  {                                                   \
+    (uint32_t)sizeof(gk_device_info), {0}, {0}, { 0 } \
+  }
 
 /** @brief Identity and configuration of one connected glove, from its hello packet. @since 0.2.0 */
 typedef struct gk_glove_info {
@@ -379,6 +361,10 @@ typedef struct gk_glove_info {
   float gyro_range_rad_s;    /**< Gyroscope full scale, rad/s. */
   float accel_range_m_s2;    /**< Accelerometer full scale, m/s^2. */
 } gk_glove_info;
+
+/** An empty ::gk_glove_info with its struct_size set. @since 0.10.0 */
+#define GK_GLOVE_INFO_INIT \
+  { (uint32_t)sizeof(gk_glove_info), GK_SIDE_LEFT, {0}, 0, 0, 0, 0, 0.0f, 0.0f, 0.0f }
 
 /** @brief Streaming statistics of one side. @since 0.2.0 */
 typedef struct gk_stats {
@@ -399,6 +385,12 @@ typedef struct gk_stats {
   uint32_t
       unit_flags[GK_UNITS_PER_SIDE]; /**< Per unit, OR of ::gk_unit_flag seen in the last second. */
 } gk_stats;
+
+/** An empty ::gk_stats with its struct_size set. @since 0.10.0 */
+#define GK_STATS_INIT                                                            \
+  {                                                                              \
+    (uint32_t)sizeof(gk_stats), GK_SIDE_LEFT, 0, 0, 0, 0, 0, 0, 0, 0, 0.0, { 0 } \
+  }
 
 /**
  * @brief Receives every sample frame as it is decoded.
@@ -432,8 +424,9 @@ GK_API int64_t gk_now_ns(void);
 
 /**
  * @brief Lists the devices that can be opened (two-call idiom).
- * @param infos Receives up to @p capacity entries (each with `struct_size` set); may be NULL if
- *        @p capacity is 0.
+ * @param infos Receives up to @p capacity entries, each with `struct_size` set to the same value
+ *        (::GK_DEVICE_INFO_INIT): the array's stride, so that an older program's smaller
+ *        entries are written where it reads them; may be NULL if @p capacity is 0.
  * @param capacity Number of entries @p infos can hold.
  * @param count Receives the number of devices found, even when it exceeds @p capacity.
  * @return ::GK_OK; ::GK_ERROR_BUFFER_TOO_SMALL if there are more than @p capacity (the first
@@ -911,6 +904,14 @@ typedef struct gk_hand_geometry {
   float joint_radius_m[GK_HAND_JOINT_COUNT];
 } gk_hand_geometry;
 
+/** A ::gk_hand_geometry of zeros with its struct_size set, to receive one
+ * (gk_hand_geometry_from_measurements(), gk_device_get_hand_geometry()); a geometry to set starts
+ * from one of those. @since 0.10.0 */
+#define GK_HAND_GEOMETRY_INIT                                                \
+  {                                                                          \
+    (uint32_t)sizeof(gk_hand_geometry), {{0}}, {{0}}, {{0}}, {0}, {0}, { 0 } \
+  }
+
 /** @brief Bits of gk_hand_pose::flags. @since 0.3.0 */
 typedef enum gk_pose_flag {
   GK_POSE_FLAG_ALL_VALID = 1 << 0, /**< Every unit was measured and every joint is valid. */
@@ -948,6 +949,10 @@ typedef struct gk_hand_pose {
    *  bytes it never reads. @since 0.9.0 */
   uint32_t dof_beyond_limit;
 } gk_hand_pose;
+
+/** An empty ::gk_hand_pose with its struct_size set. @since 0.10.0 */
+#define GK_HAND_POSE_INIT \
+  { (uint32_t)sizeof(gk_hand_pose), GK_SIDE_LEFT, 0, 0, 0, 0, 0, 0, 0, {0}, {{{0}, {0}, 0, 0}}, 0 }
 
 /**
  * @brief Receives every solved pose.
@@ -1280,6 +1285,15 @@ typedef struct gk_calibration_status {
   char reason[128];
 } gk_calibration_status;
 
+/** An empty ::gk_calibration_status with its struct_size set. @since 0.10.0 */
+#define GK_CALIBRATION_STATUS_INIT                                                                \
+  {                                                                                               \
+    (uint32_t)sizeof(gk_calibration_status), GK_CALIBRATION_NONE, GK_SIDE_LEFT, 0, 0.0f, 0.0f, 0, \
+        0, {{0.0f, 0}}, {                                                                         \
+      0                                                                                           \
+    }                                                                                             \
+  }
+
 /** @brief Result of one unit. @since 0.3.0 */
 typedef struct gk_calibration_unit_result {
   uint32_t accepted; /**< 1 if the unit's result was accepted (and applied when the run was). */
@@ -1301,6 +1315,18 @@ typedef struct gk_calibration_report {
   uint32_t side_present[2]; /**< Indexed by ::gk_side: 1 if the device has that glove. */
   gk_calibration_unit_result units[2][GK_UNITS_PER_SIDE]; /**< [::gk_side][::gk_segment]. */
 } gk_calibration_report;
+
+/** An empty ::gk_calibration_report with its struct_size set. @since 0.10.0 */
+#define GK_CALIBRATION_REPORT_INIT                                                     \
+  {                                                                                    \
+    (uint32_t)sizeof(gk_calibration_report), GK_CALIBRATION_NONE, 0, 0.0f, {0}, {0}, { \
+      {                                                                                \
+        {                                                                              \
+          0, 0.0f, { 0 }                                                               \
+        }                                                                              \
+      }                                                                                \
+    }                                                                                  \
+  }
 
 /** @brief Options of gk_calibration_start(). @since 0.3.0 */
 typedef enum gk_calibration_flag {
@@ -1410,6 +1436,16 @@ typedef struct gk_calibration_unit_detail {
   char reason[96];             /**< Why the unit was refused, "" when accepted. */
 } gk_calibration_unit_detail;
 
+/** An empty ::gk_calibration_unit_detail with its struct_size set. @since 0.10.0 */
+#define GK_CALIBRATION_UNIT_DETAIL_INIT                                                           \
+  {                                                                                               \
+    (uint32_t)sizeof(gk_calibration_unit_detail), GK_SIDE_LEFT, GK_SEGMENT_UPPER_ARM,             \
+        GK_CALIBRATION_NONE, 0.0f, 0, 0, 0.0f, 0.0f, 0, GK_CALIBRATION_NONE, 0, 0.0f, 0.0f, 0.0f, \
+        0.0f, {0}, 0.0f, {                                                                        \
+      0                                                                                           \
+    }                                                                                             \
+  }
+
 /**
  * @brief One unit's calibration in detail, for a wizard's live view and result table: samples,
  *        sphere coverage and rest of the running run; residuals, coverage and gyro bias of the
@@ -1464,6 +1500,15 @@ typedef struct gk_calibration_info {
    *  the file name; "" when nothing was refused. */
   char message[512];
 } gk_calibration_info;
+
+/** An empty ::gk_calibration_info with its struct_size set. @since 0.10.0 */
+#define GK_CALIBRATION_INFO_INIT                                                           \
+  {                                                                                        \
+    (uint32_t)sizeof(gk_calibration_info), GK_SIDE_LEFT, GK_CALIBRATION_SOURCE_FACTORY, 0, \
+        GK_CALIBRATION_SOURCE_FACTORY, 0, 0, {0}, {0}, 0, {                                \
+      0                                                                                    \
+    }                                                                                      \
+  }
 
 /**
  * @brief Which calibration each glove uses now and where it came from.
@@ -1547,6 +1592,15 @@ typedef struct gk_sim_truth {
   gk_joint_pose joints[GK_JOINT_COUNT];       /**< Indexed by ::gk_joint. */
   float joint_angles_rad[GK_DOF_COUNT];       /**< True joint angles, named by gk_dof_name(). */
 } gk_sim_truth;
+
+/** An empty ::gk_sim_truth with its struct_size set. @since 0.10.0 */
+#define GK_SIM_TRUTH_INIT                                            \
+  {                                                                  \
+    (uint32_t)sizeof(gk_sim_truth), GK_SIDE_LEFT, 0.0, 0, 0,         \
+        {{{0}, {0}, {{0}, {0}, {0}, 0, {0}}}}, {{{0}, {0}, 0, 0}}, { \
+      0                                                              \
+    }                                                                \
+  }
 
 /**
  * @brief Creates a simulator from a `sim://` URI (same parameters as gk_device_open(); the
