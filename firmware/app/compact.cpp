@@ -11,6 +11,7 @@
 
 #include "fusion/qekf.hpp"
 #include "fusion/status.hpp"
+#include "protocol/gk_sensor_units.h"
 
 namespace {
 
@@ -32,10 +33,12 @@ static_assert(static_cast<int>(GK_FW_COMPACT_CALIB_NONE) == GK_PROTO_UNIT_CALIB_
                       GK_PROTO_UNIT_CALIB_BLOB_REFUSED,
               "gk_fw_compact_calib and gk_proto_unit_calib must share their numbers");
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kStandardGravity_m_s2 = 9.80665;  // as sdk/src/calibration/sensor_model.hpp
-constexpr double kMagUtPerLsb = 0.15;              // AK8963, 16-bit output
-constexpr double kMagRangeUt = 4912.0;
+// The sensor constants of protocol/gk_sensor_units.h (the SDK's sensor_model.hpp uses the same).
+constexpr double kPi = GK_SU_PI;
+constexpr double kStandardGravity_m_s2 = GK_SU_STANDARD_GRAVITY_M_S2;
+constexpr double kMagUtPerLsb = GK_SU_MAG_UT_PER_LSB;  // AK8963, 16-bit output
+constexpr double kMagRangeUt = GK_SU_MAG_RANGE_UT;
+constexpr double kFullScale = GK_SU_INT16_FULL_SCALE;
 
 Filter &filter_of(gk_fw_compact_unit &u) {
   return *std::launder(reinterpret_cast<Filter *>(u.filter));
@@ -46,13 +49,11 @@ const Filter &filter_of(const gk_fw_compact_unit &u) {
 
 // MPU9250 datasheet ranges: 250 * 2^sel deg/s with 131 / 2^sel LSB per deg/s, 2 * 2^sel g with
 // 16384 / 2^sel LSB per g.
-double gyro_range_dps(std::uint8_t sel) { return 250.0 * static_cast<double>(1u << (sel & 3u)); }
-double accel_range_g(std::uint8_t sel) { return 2.0 * static_cast<double>(1u << (sel & 3u)); }
+double gyro_range_dps(std::uint8_t sel) { return gk_su_gyro_range_dps(sel); }
+double accel_range_g(std::uint8_t sel) { return gk_su_accel_range_g(sel); }
 
 // AK8963 datasheet 8.3.11: H_adj = H * ((ASA - 128) * 0.5 / 128 + 1).
-float asa_factor(std::uint8_t asa) {
-  return (static_cast<float>(asa) - 128.0f) * (0.5f / 128.0f) + 1.0f;
-}
+float asa_factor(std::uint8_t asa) { return gk_su_ak8963_asa_adjustment_f(asa); }
 
 using Mat3d = Eigen::Matrix3d;
 using Vec3d = Eigen::Vector3d;
@@ -130,8 +131,8 @@ void gk_fw_compact_init(gk_fw_compact *c, const gk_fw_mpu_config *config) {
   c->accel_fs_sel = static_cast<std::uint8_t>(config->accel_fs_sel & 3u);
   c->blob_problem.unit = -1;
   // Full scale over 32768 counts: the datasheet sensitivities (16.4 LSB/(deg/s) at 2000 deg/s).
-  c->gyro_rad_s_per_lsb = static_cast<float>(gyro_dps / 32768.0 * kPi / 180.0);
-  c->accel_m_s2_per_lsb = static_cast<float>(accel_g / 32768.0 * kStandardGravity_m_s2);
+  c->gyro_rad_s_per_lsb = static_cast<float>(gyro_dps / kFullScale * kPi / 180.0);
+  c->accel_m_s2_per_lsb = static_cast<float>(accel_g / kFullScale * kStandardGravity_m_s2);
   for (gk_fw_compact_unit &u : c->unit) {
     ::new (static_cast<void *>(u.filter)) Filter(params);
     u.q_enu_from_imu_q14[0] = GK_PROTO_Q14_ONE;
@@ -159,12 +160,10 @@ gk_fw_compact_calib gk_fw_compact_apply_record(gk_fw_compact *c, std::uint8_t un
   // S of sensor_model.hpp: the datasheet scales of the record's ranges (equal to the configured
   // ones), and for the mag the ASA the record was fitted with, on the AK8963's axes, then its
   // axis map into the IMU axes (x_imu = y_mag, y_imu = x_mag, z_imu = -z_mag).
-  const double gyro_s = gyro_range_dps(record->gyro_range) / 32768.0 * kPi / 180.0;
-  const double accel_s = accel_range_g(record->accel_range) / 32768.0 * kStandardGravity_m_s2;
+  const double gyro_s = gyro_range_dps(record->gyro_range) / kFullScale * kPi / 180.0;
+  const double accel_s = accel_range_g(record->accel_range) / kFullScale * kStandardGravity_m_s2;
   Mat3d mag_s = Mat3d::Zero();
-  const auto adj = [](std::uint8_t asa) {
-    return (static_cast<double>(asa) - 128.0) * 0.5 / 128.0 + 1.0;
-  };
+  const auto adj = [](std::uint8_t asa) { return gk_su_ak8963_asa_adjustment(asa); };
   mag_s(0, 1) = kMagUtPerLsb * adj(record->mag_asa[1]);
   mag_s(1, 0) = kMagUtPerLsb * adj(record->mag_asa[0]);
   mag_s(2, 2) = -kMagUtPerLsb * adj(record->mag_asa[2]);

@@ -2,6 +2,8 @@
 
 #include <string.h>
 
+#include "protocol/gk_sensor_units.h"
+
 /* A missing unit is probed about once a second. */
 static uint32_t retry_every_sweeps(uint16_t rate_hz) { return rate_hz > 0 ? rate_hz : 1u; }
 
@@ -26,11 +28,6 @@ static void send_packet(gk_fw_device *dev, const gk_proto_packet *p) {
 void gk_fw_device_info(const gk_fw_device *dev, uint16_t token, gk_proto_device_info *info) {
   uint8_t i;
   const gk_fw_mpu_config *c = &dev->units.config;
-  static const uint16_t gyro_dps[4] = {250, 500, 1000, 2000};
-  static const uint16_t accel_g[4] = {2, 4, 8, 16};
-  /* 1e-9 deg/s and 1e-9 g per count: 1 / (131, 65.5, 32.8, 16.4) and 1 / (16384 ... 2048). */
-  static const uint32_t gyro_ndps[4] = {7633588u, 15267176u, 30487805u, 60975610u};
-  static const uint32_t accel_ng[4] = {61035u, 122070u, 244141u, 488281u};
   memset(info, 0, sizeof *info);
   info->protocol_major = GK_PROTO_VERSION_MAJOR;
   info->protocol_minor = GK_PROTO_VERSION_MINOR;
@@ -52,12 +49,13 @@ void gk_fw_device_info(const gk_fw_device *dev, uint16_t token, gk_proto_device_
   info->unit_count = GK_FW_UNIT_COUNT;
   info->sample_rate_hz = dev->rate_hz;
   info->max_sample_rate_hz = GK_FW_MAX_RATE_HZ;
-  info->gyro_range_dps = gyro_dps[c->gyro_fs_sel & 3u];
-  info->accel_range_g = accel_g[c->accel_fs_sel & 3u];
-  info->mag_range_uT = 4912;
-  info->gyro_scale_ndps_per_lsb = gyro_ndps[c->gyro_fs_sel & 3u];
-  info->accel_scale_ng_per_lsb = accel_ng[c->accel_fs_sel & 3u];
-  info->mag_scale_nuT_per_lsb = 150000000u; /* AK8963 16-bit: 0.15 uT per count */
+  /* The scales and ranges of protocol/gk_sensor_units.h (1e-9 deg/s, g and uT per count). */
+  info->gyro_range_dps = gk_su_gyro_range_dps(c->gyro_fs_sel);
+  info->accel_range_g = gk_su_accel_range_g(c->accel_fs_sel);
+  info->mag_range_uT = GK_SU_MAG_RANGE_UT;
+  info->gyro_scale_ndps_per_lsb = gk_su_gyro_ndps_per_lsb(c->gyro_fs_sel);
+  info->accel_scale_ng_per_lsb = gk_su_accel_ng_per_lsb(c->accel_fs_sel);
+  info->mag_scale_nuT_per_lsb = GK_SU_MAG_NUT_PER_LSB;
   info->calib_capacity_bytes = dev->calib.capacity;
   for (i = 0; i < GK_FW_UNIT_COUNT; ++i) info->units[i] = gk_fw_unit_topology(i);
   /* Protocol 1.2: why the stored blob was refused (the shared reader's status, unit, sensor and

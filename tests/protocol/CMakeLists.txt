@@ -1,7 +1,7 @@
 # Tests of the wire protocol stage (docs/protocol.md). C++ test code calling the C API.
 gk_test(gk_protocol_tests
   SOURCES codec_test.cpp decoder_test.cpp golden_test.cpp fuzz_smoke_test.cpp fuzz_decoder.c
-          device_info_ext_test.cpp
+          device_info_ext_test.cpp sensor_units_test.cpp
   LIBS gk_protocol)
 
 # The library references no allocator, no I/O, no libc beyond mem* (the firmware has none).

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "app/mpu9250_regs.h"
+#include "protocol/gk_sensor_units.h"
 
 static void reset_mpu(gk_fw_mpu_model *m) {
   memset(m->regs, 0, sizeof m->regs);
@@ -231,16 +232,16 @@ void gk_fw_sim_motion_counts(uint8_t unit, uint32_t k, uint16_t rate_hz, int16_t
   double adj[3];
   unsigned i;
   sim_asa(unit / GK_FW_UNITS_PER_STRING, unit % GK_FW_UNITS_PER_STRING, asa);
-  for (i = 0; i < 3; ++i) adj[i] = ((double)asa[i] - 128.0) / 256.0 + 1.0;
+  for (i = 0; i < 3; ++i) adj[i] = gk_su_ak8963_asa_adjustment(asa[i]);
   accel[0] = 0;
   accel[1] = 0;
-  accel[2] = 2048;
+  accel[2] = (int16_t)GK_SU_ACCEL_LSB_PER_G_FS3;
   gyro[0] = 0;
   gyro[1] = 0;
-  gyro[2] = (int16_t)lround(w_dps * 16.4);
-  mag[0] = (int16_t)lround(by_uT / (0.15 * adj[0]));
-  mag[1] = (int16_t)lround(bx_uT / (0.15 * adj[1]));
-  mag[2] = (int16_t)lround(-bz_uT / (0.15 * adj[2]));
+  gyro[2] = (int16_t)lround(w_dps * GK_SU_GYRO_LSB_PER_DPS_FS3);
+  mag[0] = (int16_t)lround(by_uT / (GK_SU_MAG_UT_PER_LSB * adj[0]));
+  mag[1] = (int16_t)lround(bx_uT / (GK_SU_MAG_UT_PER_LSB * adj[1]));
+  mag[2] = (int16_t)lround(-bz_uT / (GK_SU_MAG_UT_PER_LSB * adj[2]));
 }
 
 void gk_fw_sim_motion_truth(uint8_t unit, uint32_t k, uint16_t rate_hz, double q_enu_from_imu[4]) {
@@ -297,13 +298,13 @@ void gk_fw_sim_arm_counts(uint8_t unit, const gk_fw_arm_truth *truth, int16_t ac
   b_uT = truth->mag_imu_uT[u];
   sim_asa(u / GK_FW_UNITS_PER_STRING, u % GK_FW_UNITS_PER_STRING, asa);
   for (i = 0; i < 3; ++i) {
-    adj[i] = ((double)asa[i] - 128.0) / 256.0 + 1.0;
-    accel[i] = to_counts(a_g[i] * 2048.0);
-    gyro[i] = to_counts(w[i] * (180.0 / 3.14159265358979323846) * 16.4);
+    adj[i] = gk_su_ak8963_asa_adjustment(asa[i]);
+    accel[i] = to_counts(a_g[i] * GK_SU_ACCEL_LSB_PER_G_FS3);
+    gyro[i] = to_counts(w[i] * (180.0 / GK_SU_PI) * GK_SU_GYRO_LSB_PER_DPS_FS3);
   }
-  mag[0] = to_counts(b_uT[1] / (0.15 * adj[0]));
-  mag[1] = to_counts(b_uT[0] / (0.15 * adj[1]));
-  mag[2] = to_counts(-b_uT[2] / (0.15 * adj[2]));
+  mag[0] = to_counts(b_uT[1] / (GK_SU_MAG_UT_PER_LSB * adj[0]));
+  mag[1] = to_counts(b_uT[0] / (GK_SU_MAG_UT_PER_LSB * adj[1]));
+  mag[2] = to_counts(-b_uT[2] / (GK_SU_MAG_UT_PER_LSB * adj[2]));
 }
 
 void gk_fw_sim_arm_motion(gk_fw_sim_bus *sim, uint64_t t_us) {
@@ -361,8 +362,9 @@ void gk_fw_sim_counts_with_error(const gk_fw_sim_unit_error *e, const uint8_t as
                                  int16_t mag[3]) {
   /* The datasheet scales of +-16 g (2048 LSB/g) and +-2000 deg/s (32768 / 2000 LSB per deg/s,
    * the full scale over the int16 range, as the device's conversion) and 0.15 uT per count. */
-  const double accel_lsb_per_m_s2 = 2048.0 / 9.80665;
-  const double gyro_lsb_per_rad_s = 32768.0 / 2000.0 * 180.0 / 3.14159265358979323846;
+  const double accel_lsb_per_m_s2 = GK_SU_ACCEL_LSB_PER_G_FS3 / GK_SU_STANDARD_GRAVITY_M_S2;
+  const double gyro_lsb_per_rad_s =
+      GK_SU_INT16_FULL_SCALE / GK_SU_GYRO_RANGE_DPS_FS3 * 180.0 / GK_SU_PI;
   double a[3];
   double g[3];
   double b[3];
@@ -376,10 +378,12 @@ void gk_fw_sim_counts_with_error(const gk_fw_sim_unit_error *e, const uint8_t as
   ak[1] = b[0];
   ak[2] = -b[2];
   for (i = 0; i < 3; ++i) {
-    const double adj = ((double)asa[i] - 128.0) / 256.0 + 1.0;
+    const double adj = gk_su_ak8963_asa_adjustment(asa[i]);
     accel[i] = adc(a[i] * accel_lsb_per_m_s2, -32768.0, 32767.0);
     gyro[i] = adc(g[i] * gyro_lsb_per_rad_s, -32768.0, 32767.0);
-    mag[i] = adc(ak[i] / (0.15 * adj), -32761.0, 32761.0); /* one past the range: overflow */
+    /* one past the AK8963 range: overflow */
+    mag[i] = adc(ak[i] / (GK_SU_MAG_UT_PER_LSB * adj), -(GK_SU_MAG_MAX_COUNT + 1.0),
+                 GK_SU_MAG_MAX_COUNT + 1.0);
   }
 }
 

@@ -3,5 +3,5 @@
 gk_stage(calibration
   SOURCES sensor_model.cpp ellipsoid_fit.cpp gyro_bias.cpp calibration_session.cpp gyro_gain.cpp
           side_calibration.cpp
-  DEPENDS util
+  DEPENDS util protocol
   LIBS Eigen3::Eigen)

@@ -9,15 +9,16 @@ namespace gk::calibration {
 double gyro_lsb_per_dps(GyroRange range) {
   switch (range) {
     case GyroRange::Dps250:
-      return 131.0;
+      return GK_SU_GYRO_LSB_PER_DPS_FS0;
     case GyroRange::Dps500:
-      return 65.5;
+      return GK_SU_GYRO_LSB_PER_DPS_FS1;
     case GyroRange::Dps1000:
-      return 32.8;
+      return GK_SU_GYRO_LSB_PER_DPS_FS2;
     case GyroRange::Dps2000:
-      return 16.4;
+      return GK_SU_GYRO_LSB_PER_DPS_FS3;
   }
-  return 16.4;  // unreachable for valid enums; check_calibration() rejects the others
+  return GK_SU_GYRO_LSB_PER_DPS_FS3;  // unreachable for valid enums; check_calibration() rejects
+                                      // the others
 }
 
 std::optional<GyroRange> gyro_range_from_dps(std::uint16_t full_scale_dps) {
@@ -55,29 +56,29 @@ double gyro_rad_s_per_lsb(GyroRange range) { return kRadPerDeg / gyro_lsb_per_dp
 double gyro_full_scale_dps(GyroRange range) {
   switch (range) {
     case GyroRange::Dps250:
-      return 250.0;
+      return GK_SU_GYRO_RANGE_DPS_FS0;
     case GyroRange::Dps500:
-      return 500.0;
+      return GK_SU_GYRO_RANGE_DPS_FS1;
     case GyroRange::Dps1000:
-      return 1000.0;
+      return GK_SU_GYRO_RANGE_DPS_FS2;
     case GyroRange::Dps2000:
-      return 2000.0;
+      return GK_SU_GYRO_RANGE_DPS_FS3;
   }
-  return 2000.0;
+  return GK_SU_GYRO_RANGE_DPS_FS3;
 }
 
 double accel_lsb_per_g(AccelRange range) {
   switch (range) {
     case AccelRange::G2:
-      return 16384.0;
+      return GK_SU_ACCEL_LSB_PER_G_FS0;
     case AccelRange::G4:
-      return 8192.0;
+      return GK_SU_ACCEL_LSB_PER_G_FS1;
     case AccelRange::G8:
-      return 4096.0;
+      return GK_SU_ACCEL_LSB_PER_G_FS2;
     case AccelRange::G16:
-      return 2048.0;
+      return GK_SU_ACCEL_LSB_PER_G_FS3;
   }
-  return 2048.0;
+  return GK_SU_ACCEL_LSB_PER_G_FS3;
 }
 
 double accel_m_s2_per_lsb(AccelRange range) {
@@ -87,20 +88,18 @@ double accel_m_s2_per_lsb(AccelRange range) {
 double accel_full_scale_g(AccelRange range) {
   switch (range) {
     case AccelRange::G2:
-      return 2.0;
+      return GK_SU_ACCEL_RANGE_G_FS0;
     case AccelRange::G4:
-      return 4.0;
+      return GK_SU_ACCEL_RANGE_G_FS1;
     case AccelRange::G8:
-      return 8.0;
+      return GK_SU_ACCEL_RANGE_G_FS2;
     case AccelRange::G16:
-      return 16.0;
+      return GK_SU_ACCEL_RANGE_G_FS3;
   }
-  return 16.0;
+  return GK_SU_ACCEL_RANGE_G_FS3;
 }
 
-double ak8963_sensitivity_adjustment(std::uint8_t asa) {
-  return (static_cast<double>(asa) - 128.0) * 0.5 / 128.0 + 1.0;
-}
+double ak8963_sensitivity_adjustment(std::uint8_t asa) { return gk_su_ak8963_asa_adjustment(asa); }
 
 Eigen::Matrix3d R_imu_from_ak8963() {
   Eigen::Matrix3d r;

@@ -18,11 +18,13 @@
 #include <optional>
 #include <string>
 
+#include "protocol/gk_sensor_units.h"
+
 namespace gk::calibration {
 
 /// Standard gravity, m/s^2 (CGPM 1901). The accelerometer's reference norm unless a local g is set.
-inline constexpr double kStandardGravity_m_s2 = 9.80665;
-inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kStandardGravity_m_s2 = GK_SU_STANDARD_GRAVITY_M_S2;
+inline constexpr double kPi = GK_SU_PI;
 inline constexpr double kRadPerDeg = kPi / 180.0;
 
 /// MPU9250 GYRO_CONFIG.GYRO_FS_SEL full-scale ranges.
@@ -48,9 +50,9 @@ double gyro_full_scale_dps(GyroRange range);
 double accel_full_scale_g(AccelRange range);
 
 /// AK8963 sensitivity in 16-bit output mode (CNTL1.BIT = 1): 0.15 uT/LSB.
-inline constexpr double kMag16BitUtPerLsb = 0.15;
+inline constexpr double kMag16BitUtPerLsb = GK_SU_MAG_UT_PER_LSB;
 /// AK8963 measurement range in 16-bit mode: |count| <= 32760 (+-4912 uT).
-inline constexpr int kMagMaxCount16Bit = 32760;
+inline constexpr int kMagMaxCount16Bit = GK_SU_MAG_MAX_COUNT;
 
 /// AK8963 sensitivity adjustment from its fuse-ROM ASA byte (AK8963 datasheet 8.3.11):
 /// H_adj = H * ((ASA - 128) * 0.5 / 128 + 1), i.e. a factor in [0.5, 1.498].

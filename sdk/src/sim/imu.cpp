@@ -32,14 +32,14 @@ double along_bone_fraction(skeleton::Segment s) {
 
 double ImuRanges::gyro_lsb_per_dps() const {
   switch (gyro_range_dps) {
-    case 250:
-      return 131.0;
-    case 500:
-      return 65.5;
-    case 1000:
-      return 32.8;
+    case GK_SU_GYRO_RANGE_DPS_FS0:
+      return GK_SU_GYRO_LSB_PER_DPS_FS0;
+    case GK_SU_GYRO_RANGE_DPS_FS1:
+      return GK_SU_GYRO_LSB_PER_DPS_FS1;
+    case GK_SU_GYRO_RANGE_DPS_FS2:
+      return GK_SU_GYRO_LSB_PER_DPS_FS2;
     default:
-      return 16.4;
+      return GK_SU_GYRO_LSB_PER_DPS_FS3;
   }
 }
 
@@ -226,8 +226,10 @@ void ImuUnit::measure(const ImuSample &truth, double rate_hz, bool mag_update,
   bool gyro_saturated = false;
   bool accel_saturated = false;
   for (int i = 0; i < 3; ++i) {
-    out.gyro_lsb[i] = to_counts(gyro_rad_s(i) * gyro_lsb_per_rad_s, 32768.0, gyro_saturated);
-    out.accel_lsb[i] = to_counts(accel_m_s2(i) * accel_lsb_per_m_s2, 32768.0, accel_saturated);
+    out.gyro_lsb[i] =
+        to_counts(gyro_rad_s(i) * gyro_lsb_per_rad_s, GK_SU_INT16_FULL_SCALE, gyro_saturated);
+    out.accel_lsb[i] =
+        to_counts(accel_m_s2(i) * accel_lsb_per_m_s2, GK_SU_INT16_FULL_SCALE, accel_saturated);
   }
 
   if (mag_update) {

@@ -16,6 +16,7 @@
 #pragma once
 
 #include "protocol/gk_protocol.h"
+#include "protocol/gk_sensor_units.h"
 #include "skeleton/model.hpp"
 
 #include <Eigen/Geometry>
@@ -28,13 +29,13 @@
 namespace gk::sim {
 
 /// Standard gravity: the accelerometer's "g" for converting m/s^2 to counts, m/s^2.
-inline constexpr double kStandardGravity_m_s2 = 9.80665;
+inline constexpr double kStandardGravity_m_s2 = GK_SU_STANDARD_GRAVITY_M_S2;
 /// AK8963 in 16-bit output mode: 0.15 uT per count, +-32760 counts = +-4912 uT.
-inline constexpr double kMagUtPerLsb = 0.15;
-inline constexpr int kMagMaxCounts = 32760;
-inline constexpr double kMagRange_uT = 4912.0;
+inline constexpr double kMagUtPerLsb = GK_SU_MAG_UT_PER_LSB;
+inline constexpr int kMagMaxCounts = GK_SU_MAG_MAX_COUNT;
+inline constexpr double kMagRange_uT = GK_SU_MAG_RANGE_UT;
 /// AK8963 continuous measurement mode 2: a new magnetometer sample every 10 ms.
-inline constexpr std::uint64_t kMagPeriod_us = 10000;
+inline constexpr std::uint64_t kMagPeriod_us = GK_SU_MAG_PERIOD_US;
 
 /// Full-scale ranges of the MPU9250, as its configuration registers allow.
 struct ImuRanges {
@@ -44,7 +45,7 @@ struct ImuRanges {
   /// Datasheet sensitivity: 131, 65.5, 32.8, 16.4 LSB per deg/s.
   double gyro_lsb_per_dps() const;
   /// 16384, 8192, 4096, 2048 LSB per g.
-  double accel_lsb_per_g() const { return 32768.0 / accel_range_g; }
+  double accel_lsb_per_g() const { return GK_SU_INT16_FULL_SCALE / accel_range_g; }
 };
 /// Empty when the ranges are ones the chip has, else a message.
 std::optional<std::string> validate(const ImuRanges &ranges);

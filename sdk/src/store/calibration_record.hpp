@@ -42,7 +42,7 @@ struct PlausibilityLimits {
   /// offset: +-5 deg/s = 0.087 rad/s), mag the AK8963 range 4912 uT (hard iron included).
   static constexpr double kMaxAccelBias_m_s2 = 2.0 * calibration::kStandardGravity_m_s2;
   static constexpr double kMaxGyroBias_rad_s = 1.0;
-  static constexpr double kMaxMagBias_uT = 4912.0;
+  static constexpr double kMaxMagBias_uT = GK_SU_MAG_RANGE_UT;
   /// Field norm the mag correction maps onto, uT (geomagnetic field: 22-67 uT; 0: unknown).
   static constexpr double kMaxFieldNorm_uT = 500.0;
   /// Largest | |q| - 1 | of a stored quaternion (skeleton::validate's tolerance).
