@@ -79,6 +79,7 @@ target_compile_options(gk_fw_app PRIVATE ${GK_FW_WARNINGS})
 # Register models of the units and RAM flash: the host tests' fakes and the QEMU image's
 # synthetic source.
 add_library(gk_fw_sim STATIC port/sim/mpu9250_model.c port/sim/arm_motion.c
+  ${GK_SDK_SRC}/protocol/gk_skeleton_table.c
   port/host/ram_flash.c)
 target_link_libraries(gk_fw_sim PUBLIC gk_fw_app)
 target_compile_options(gk_fw_sim PRIVATE ${GK_FW_WARNINGS})

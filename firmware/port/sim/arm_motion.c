@@ -3,84 +3,33 @@
 #include <math.h>
 #include <stddef.h>
 
+#include "protocol/gk_skeleton_table.h"
+
 #define ARM_PI 3.14159265358979323846
 #define DEG (ARM_PI / 180.0)
 
-/* ---- the kinematic chain of the right side (sdk/src/skeleton/model.cpp, Model::build) ---- */
+/* ---- the kinematic chain of the right side: protocol/gk_skeleton_table.h, the table that
+ * sdk/src/skeleton/model.cpp builds its Model from (segment parents, each joint's DOFs and their
+ * axes in the parent segment's frame; the lengths do not enter a rotations-only chain) ---- */
 
-enum {
-  D_SH_ELEV,
-  D_SH_ABD,
-  D_SH_ROT,
-  D_EL_FLEX,
-  D_EL_SUP,
-  D_WR_FLEX,
-  D_WR_DEV,
-  D_TH_CMC_FLEX,
-  D_TH_CMC_ABD,
-  D_TH_MCP,
-  D_TH_IP,
-  D_IX_MCP /* then per finger (index, middle, ring, little): MCP flexion, MCP abduction, PIP,
-              DIP, 4 apart */
-};
+/* The header's counts are the table's (C99 has no static_assert: a negative array size). */
+typedef char gk_fw_arm_units_are_the_segments[GK_FW_ARM_UNITS == GK_SKEL_SEGMENT_COUNT ? 1 : -1];
+typedef char gk_fw_arm_dofs_are_the_dofs[GK_FW_ARM_DOFS == GK_SKEL_DOF_COUNT ? 1 : -1];
 
-/* The joint axes (unit vectors in the parent segment's frame). The thumb's MCP and IP hinge is
- * (-1, -1, 0) / sqrt 2: it curls the thumb towards the palm centre. */
-enum { PX, NX, PY, NY, PZ, NZ, TH };
-static const double k_axes[7][3] = {
-    {1.0, 0.0, 0.0},
-    {-1.0, 0.0, 0.0},
-    {0.0, 1.0, 0.0},
-    {0.0, -1.0, 0.0},
-    {0.0, 0.0, 1.0},
-    {0.0, 0.0, -1.0},
-    {-0.70710678118654752, -0.70710678118654752, 0.0},
-};
-
-typedef struct arm_joint {
-  int8_t parent; /* segment, -1: the body */
-  uint8_t dof_count;
-  uint8_t dof[3];  /* applied in this order: R(axis[0], q[dof[0]]) R(axis[1], ...) ... */
-  uint8_t axis[3]; /* into k_axes */
-} arm_joint;
-
-/* Per segment: the joint at its proximal end. Shoulder: elevation about +X, abduction about
- * -Y, rotation about +Z; elbow: flexion about +Y, supination about -Z; wrist: flexion about -X,
- * deviation about +Y; thumb CMC: flexion about -Y, abduction about -X; finger MCP: abduction
- * about +Y, then flexion about -X; PIP and DIP about -X. */
-static const arm_joint k_chain[GK_FW_ARM_UNITS] = {
-    {-1, 3, {D_SH_ELEV, D_SH_ABD, D_SH_ROT}, {PX, NY, PZ}},
-    {0, 2, {D_EL_FLEX, D_EL_SUP, 0}, {PY, NZ, 0}},
-    {1, 2, {D_WR_FLEX, D_WR_DEV, 0}, {NX, PY, 0}},
-    {2, 2, {D_TH_CMC_FLEX, D_TH_CMC_ABD, 0}, {NY, NX, 0}},
-    {3, 1, {D_TH_MCP, 0, 0}, {TH, 0, 0}},
-    {4, 1, {D_TH_IP, 0, 0}, {TH, 0, 0}},
-    {2, 2, {D_IX_MCP + 1, D_IX_MCP, 0}, {PY, NX, 0}},
-    {6, 1, {D_IX_MCP + 2, 0, 0}, {NX, 0, 0}},
-    {7, 1, {D_IX_MCP + 3, 0, 0}, {NX, 0, 0}},
-    {2, 2, {D_IX_MCP + 5, D_IX_MCP + 4, 0}, {PY, NX, 0}},
-    {9, 1, {D_IX_MCP + 6, 0, 0}, {NX, 0, 0}},
-    {10, 1, {D_IX_MCP + 7, 0, 0}, {NX, 0, 0}},
-    {2, 2, {D_IX_MCP + 9, D_IX_MCP + 8, 0}, {PY, NX, 0}},
-    {12, 1, {D_IX_MCP + 10, 0, 0}, {NX, 0, 0}},
-    {13, 1, {D_IX_MCP + 11, 0, 0}, {NX, 0, 0}},
-    {2, 2, {D_IX_MCP + 13, D_IX_MCP + 12, 0}, {PY, NX, 0}},
-    {15, 1, {D_IX_MCP + 14, 0, 0}, {NX, 0, 0}},
-    {16, 1, {D_IX_MCP + 15, 0, 0}, {NX, 0, 0}},
-};
-
-static const char *const k_dof_names[GK_FW_ARM_DOFS] = {
-    "shoulder_elevation",   "shoulder_abduction", "shoulder_rotation",  "elbow_flexion",
-    "elbow_supination",     "wrist_flexion",      "wrist_deviation",    "thumb_cmc_flexion",
-    "thumb_cmc_abduction",  "thumb_mcp_flexion",  "thumb_ip_flexion",   "index_mcp_flexion",
-    "index_mcp_abduction",  "index_pip_flexion",  "index_dip_flexion",  "middle_mcp_flexion",
-    "middle_mcp_abduction", "middle_pip_flexion", "middle_dip_flexion", "ring_mcp_flexion",
-    "ring_mcp_abduction",   "ring_pip_flexion",   "ring_dip_flexion",   "little_mcp_flexion",
-    "little_mcp_abduction", "little_pip_flexion", "little_dip_flexion",
-};
+/* Joint axis k of segment s as a unit vector (the table's directions are not normalised: the
+ * thumb's MCP and IP hinge is (-1, -1, 0), normalised as Eigen's normalized() does). */
+static void chain_axis(const gk_skel_segment *j, unsigned k, double out[3]) {
+  const double x = (double)j->axis[k][0];
+  const double y = (double)j->axis[k][1];
+  const double z = (double)j->axis[k][2];
+  const double n = sqrt(x * x + y * y + z * z);
+  out[0] = x / n;
+  out[1] = y / n;
+  out[2] = z / n;
+}
 
 const char *gk_fw_arm_dof_name(unsigned dof) {
-  return dof < GK_FW_ARM_DOFS ? k_dof_names[dof] : "";
+  return dof < GK_FW_ARM_DOFS ? gk_skel_dof_names[dof] : "";
 }
 
 /* ---- the script: key poses (degrees, gk_dof order) and the pieces between them ---------- */
@@ -229,7 +178,7 @@ void gk_fw_arm_motion_truth(uint64_t t_us, gk_fw_arm_truth *out) {
    * the angular velocity adds each DOF's rate about its axis as the chain has turned it so far
    * (the body-frame axis of the geometric Jacobian). */
   for (s = 0; s < GK_FW_ARM_UNITS; ++s) {
-    const arm_joint *j = &k_chain[s];
+    const gk_skel_segment *j = &gk_skel_segments[s];
     double q[4] = {1.0, 0.0, 0.0, 0.0};
     double w[3] = {0.0, 0.0, 0.0};
     unsigned k;
@@ -240,15 +189,17 @@ void gk_fw_arm_motion_truth(uint64_t t_us, gk_fw_arm_truth *out) {
     }
     for (k = 0; k < j->dof_count; ++k) {
       const unsigned d = j->dof[k];
+      double axis[3];
       double axis_body[3];
       double turn[4];
       double next[4];
-      q_rotate(q, 0, k_axes[j->axis[k]], axis_body);
+      chain_axis(j, k, axis);
+      q_rotate(q, 0, axis, axis_body);
       w[0] += axis_body[0] * out->joint_rates_rad_s[d];
       w[1] += axis_body[1] * out->joint_rates_rad_s[d];
       w[2] += axis_body[2] * out->joint_rates_rad_s[d];
       if (out->joint_angles_rad[d] == 0.0) continue; /* no turn (most DOFs in the holds) */
-      q_axis_angle(k_axes[j->axis[k]], out->joint_angles_rad[d], turn);
+      q_axis_angle(axis, out->joint_angles_rad[d], turn);
       q_mul(q, turn, next);
       q[0] = next[0];
       q[1] = next[1];

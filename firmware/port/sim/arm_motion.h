@@ -1,5 +1,6 @@
 /* The QEMU image's scripted arm-hand motion (the right side), a function of the device time:
- * joint angles in the SDK's kinematic model (sdk/src/skeleton/model.hpp: the same segments,
+ * joint angles in the SDK's kinematic model (the one table of sdk/src/protocol/
+ * gk_skeleton_table.h that sdk/src/skeleton/model.cpp builds from: the same segments, parents,
  * DOFs, axes and order), from which every unit's true orientation, angular rate, gravity and
  * field follow by forward kinematics (Fang et al. 2017 eq. 24, rotations only). One cycle is
  * the pose calibration (docs/calibration.md: the N-pose held, a turn, the forward pose held)

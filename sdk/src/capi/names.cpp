@@ -1,4 +1,5 @@
-// Names and the tie between the public enums and the engine's: one segment list, checked here.
+// Names and the tie between the public enums and the engine's: one segment list and one joint
+// list (protocol/gk_skeleton_table.h), checked here entry by entry.
 #include <glovekit/glovekit.h>
 
 #include "capi/error.hpp"
@@ -8,24 +9,67 @@
 
 namespace {
 
+using gk::skeleton::Joint;
 using gk::skeleton::Segment;
 
-// The public gk_segment, the wire's gk_proto_segment and the skeleton's Segment are one list.
+// The public gk_segment and gk_joint are the skeleton's Segment and Joint entry by entry; those
+// index the one table of protocol/gk_skeleton_table.h, whose segment order is the wire's
+// gk_proto_segment (skeleton/model.cpp asserts it), so every list of segments and joints is one.
 static_assert(GK_UNITS_PER_SIDE == gk::skeleton::kSegmentCount);
 static_assert(GK_UNITS_PER_SIDE == GK_PROTO_MAX_UNITS);
-static_assert(static_cast<int>(GK_SEGMENT_HAND) == static_cast<int>(Segment::Hand));
-static_assert(static_cast<int>(GK_SEGMENT_HAND) == static_cast<int>(GK_PROTO_SEG_HAND));
-static_assert(static_cast<int>(GK_SEGMENT_THUMB_DISTAL) == static_cast<int>(Segment::ThumbDistal));
-static_assert(static_cast<int>(GK_SEGMENT_INDEX_PROXIMAL) ==
-              static_cast<int>(Segment::IndexProximal));
-static_assert(static_cast<int>(GK_SEGMENT_MIDDLE_DISTAL) ==
-              static_cast<int>(Segment::MiddleDistal));
-static_assert(static_cast<int>(GK_SEGMENT_RING_PROXIMAL) ==
-              static_cast<int>(Segment::RingProximal));
-static_assert(static_cast<int>(GK_SEGMENT_LITTLE_DISTAL) ==
-              static_cast<int>(Segment::LittleDistal));
-static_assert(static_cast<int>(GK_SEGMENT_LITTLE_DISTAL) ==
-              static_cast<int>(GK_PROTO_SEG_LITTLE_DISTAL));
+static_assert(GK_JOINT_COUNT == gk::skeleton::kJointCount);
+#define GK_SAME_SEGMENT(pub, seg) \
+  static_assert(static_cast<int>(GK_SEGMENT_##pub) == static_cast<int>(Segment::seg), #pub)
+GK_SAME_SEGMENT(UPPER_ARM, UpperArm);
+GK_SAME_SEGMENT(FOREARM, Forearm);
+GK_SAME_SEGMENT(HAND, Hand);
+GK_SAME_SEGMENT(THUMB_METACARPAL, ThumbMetacarpal);
+GK_SAME_SEGMENT(THUMB_PROXIMAL, ThumbProximal);
+GK_SAME_SEGMENT(THUMB_DISTAL, ThumbDistal);
+GK_SAME_SEGMENT(INDEX_PROXIMAL, IndexProximal);
+GK_SAME_SEGMENT(INDEX_INTERMEDIATE, IndexIntermediate);
+GK_SAME_SEGMENT(INDEX_DISTAL, IndexDistal);
+GK_SAME_SEGMENT(MIDDLE_PROXIMAL, MiddleProximal);
+GK_SAME_SEGMENT(MIDDLE_INTERMEDIATE, MiddleIntermediate);
+GK_SAME_SEGMENT(MIDDLE_DISTAL, MiddleDistal);
+GK_SAME_SEGMENT(RING_PROXIMAL, RingProximal);
+GK_SAME_SEGMENT(RING_INTERMEDIATE, RingIntermediate);
+GK_SAME_SEGMENT(RING_DISTAL, RingDistal);
+GK_SAME_SEGMENT(LITTLE_PROXIMAL, LittleProximal);
+GK_SAME_SEGMENT(LITTLE_INTERMEDIATE, LittleIntermediate);
+GK_SAME_SEGMENT(LITTLE_DISTAL, LittleDistal);
+#undef GK_SAME_SEGMENT
+#define GK_SAME_JOINT(pub, joint) \
+  static_assert(static_cast<int>(GK_JOINT_##pub) == static_cast<int>(Joint::joint), #pub)
+GK_SAME_JOINT(PALM, Palm);
+GK_SAME_JOINT(WRIST, Wrist);
+GK_SAME_JOINT(THUMB_METACARPAL, ThumbMetacarpal);
+GK_SAME_JOINT(THUMB_PROXIMAL, ThumbProximal);
+GK_SAME_JOINT(THUMB_DISTAL, ThumbDistal);
+GK_SAME_JOINT(THUMB_TIP, ThumbTip);
+GK_SAME_JOINT(INDEX_METACARPAL, IndexMetacarpal);
+GK_SAME_JOINT(INDEX_PROXIMAL, IndexProximal);
+GK_SAME_JOINT(INDEX_INTERMEDIATE, IndexIntermediate);
+GK_SAME_JOINT(INDEX_DISTAL, IndexDistal);
+GK_SAME_JOINT(INDEX_TIP, IndexTip);
+GK_SAME_JOINT(MIDDLE_METACARPAL, MiddleMetacarpal);
+GK_SAME_JOINT(MIDDLE_PROXIMAL, MiddleProximal);
+GK_SAME_JOINT(MIDDLE_INTERMEDIATE, MiddleIntermediate);
+GK_SAME_JOINT(MIDDLE_DISTAL, MiddleDistal);
+GK_SAME_JOINT(MIDDLE_TIP, MiddleTip);
+GK_SAME_JOINT(RING_METACARPAL, RingMetacarpal);
+GK_SAME_JOINT(RING_PROXIMAL, RingProximal);
+GK_SAME_JOINT(RING_INTERMEDIATE, RingIntermediate);
+GK_SAME_JOINT(RING_DISTAL, RingDistal);
+GK_SAME_JOINT(RING_TIP, RingTip);
+GK_SAME_JOINT(LITTLE_METACARPAL, LittleMetacarpal);
+GK_SAME_JOINT(LITTLE_PROXIMAL, LittleProximal);
+GK_SAME_JOINT(LITTLE_INTERMEDIATE, LittleIntermediate);
+GK_SAME_JOINT(LITTLE_DISTAL, LittleDistal);
+GK_SAME_JOINT(LITTLE_TIP, LittleTip);
+GK_SAME_JOINT(SHOULDER, Shoulder);
+GK_SAME_JOINT(ELBOW, Elbow);
+#undef GK_SAME_JOINT
 
 // The public angle conventions are the skeleton's.
 static_assert(static_cast<int>(GK_ANGLE_CONVENTION_FORWARD) ==

@@ -1,3 +1,3 @@
 # The wire protocol (DESIGN.md "The wire protocol", docs/protocol.md): pure C99, no dependencies,
 # compiled unchanged by the STM32 firmware. Bytes in, packets out; no allocation, no I/O.
-gk_stage(protocol SOURCES gk_protocol.c gk_crc32c.c gk_decoder.c gk_hid_report.c)
+gk_stage(protocol SOURCES gk_protocol.c gk_crc32c.c gk_decoder.c gk_hid_report.c gk_skeleton_table.c)

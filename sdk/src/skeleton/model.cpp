@@ -8,78 +8,52 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "protocol/gk_protocol.h"
+#include "protocol/gk_skeleton_table.h"
+
 namespace gk::skeleton {
 namespace {
 
-constexpr std::array<std::string_view, kSegmentCount> kSegmentNames = {
-    "upper_arm",
-    "forearm",
-    "hand",
-    "thumb_metacarpal",
-    "thumb_proximal",
-    "thumb_distal",
-    "index_proximal",
-    "index_intermediate",
-    "index_distal",
-    "middle_proximal",
-    "middle_intermediate",
-    "middle_distal",
-    "ring_proximal",
-    "ring_intermediate",
-    "ring_distal",
-    "little_proximal",
-    "little_intermediate",
-    "little_distal",
-};
+// The segments, DOFs and joints are protocol/gk_skeleton_table.h's (the one table that the
+// firmware's scripted motion and the C API's names use too); the enums index it.
+static_assert(kSegmentCount == GK_SKEL_SEGMENT_COUNT && kDofCount == GK_SKEL_DOF_COUNT &&
+                  kJointCount == GK_SKEL_JOINT_COUNT &&
+                  kHandJointCount == GK_SKEL_HAND_JOINT_COUNT &&
+                  kMaxJointDofs == GK_SKEL_MAX_JOINT_DOFS,
+              "the skeleton's counts are the table's");
+#define GK_SEGMENT_IS_WIRE(seg, wire) \
+  static_assert(static_cast<int>(Segment::seg) == static_cast<int>(wire), #seg)
+GK_SEGMENT_IS_WIRE(UpperArm, GK_PROTO_SEG_UPPER_ARM);
+GK_SEGMENT_IS_WIRE(Forearm, GK_PROTO_SEG_FOREARM);
+GK_SEGMENT_IS_WIRE(Hand, GK_PROTO_SEG_HAND);
+GK_SEGMENT_IS_WIRE(ThumbMetacarpal, GK_PROTO_SEG_THUMB_METACARPAL);
+GK_SEGMENT_IS_WIRE(ThumbProximal, GK_PROTO_SEG_THUMB_PROXIMAL);
+GK_SEGMENT_IS_WIRE(ThumbDistal, GK_PROTO_SEG_THUMB_DISTAL);
+GK_SEGMENT_IS_WIRE(IndexProximal, GK_PROTO_SEG_INDEX_PROXIMAL);
+GK_SEGMENT_IS_WIRE(IndexIntermediate, GK_PROTO_SEG_INDEX_INTERMEDIATE);
+GK_SEGMENT_IS_WIRE(IndexDistal, GK_PROTO_SEG_INDEX_DISTAL);
+GK_SEGMENT_IS_WIRE(MiddleProximal, GK_PROTO_SEG_MIDDLE_PROXIMAL);
+GK_SEGMENT_IS_WIRE(MiddleIntermediate, GK_PROTO_SEG_MIDDLE_INTERMEDIATE);
+GK_SEGMENT_IS_WIRE(MiddleDistal, GK_PROTO_SEG_MIDDLE_DISTAL);
+GK_SEGMENT_IS_WIRE(RingProximal, GK_PROTO_SEG_RING_PROXIMAL);
+GK_SEGMENT_IS_WIRE(RingIntermediate, GK_PROTO_SEG_RING_INTERMEDIATE);
+GK_SEGMENT_IS_WIRE(RingDistal, GK_PROTO_SEG_RING_DISTAL);
+GK_SEGMENT_IS_WIRE(LittleProximal, GK_PROTO_SEG_LITTLE_PROXIMAL);
+GK_SEGMENT_IS_WIRE(LittleIntermediate, GK_PROTO_SEG_LITTLE_INTERMEDIATE);
+GK_SEGMENT_IS_WIRE(LittleDistal, GK_PROTO_SEG_LITTLE_DISTAL);
+static_assert(GK_PROTO_SEGMENT_COUNT == GK_SKEL_SEGMENT_COUNT, "one unit per segment");
+#undef GK_SEGMENT_IS_WIRE
 
-constexpr std::array<std::string_view, kJointCount> kJointNames = {
-    "palm",
-    "wrist",
-    "thumb_metacarpal",
-    "thumb_proximal",
-    "thumb_distal",
-    "thumb_tip",
-    "index_metacarpal",
-    "index_proximal",
-    "index_intermediate",
-    "index_distal",
-    "index_tip",
-    "middle_metacarpal",
-    "middle_proximal",
-    "middle_intermediate",
-    "middle_distal",
-    "middle_tip",
-    "ring_metacarpal",
-    "ring_proximal",
-    "ring_intermediate",
-    "ring_distal",
-    "ring_tip",
-    "little_metacarpal",
-    "little_proximal",
-    "little_intermediate",
-    "little_distal",
-    "little_tip",
-    "shoulder",
-    "elbow",
-};
-
-constexpr std::array<std::string_view, kDofCount> kDofNames = {
-    "shoulder_elevation",   "shoulder_abduction", "shoulder_rotation",  "elbow_flexion",
-    "elbow_supination",     "wrist_flexion",      "wrist_deviation",    "thumb_cmc_flexion",
-    "thumb_cmc_abduction",  "thumb_mcp_flexion",  "thumb_ip_flexion",   "index_mcp_flexion",
-    "index_mcp_abduction",  "index_pip_flexion",  "index_dip_flexion",  "middle_mcp_flexion",
-    "middle_mcp_abduction", "middle_pip_flexion", "middle_dip_flexion", "ring_mcp_flexion",
-    "ring_mcp_abduction",   "ring_pip_flexion",   "ring_dip_flexion",   "little_mcp_flexion",
-    "little_mcp_abduction", "little_pip_flexion", "little_dip_flexion",
-};
-
-template <typename E, std::size_t N>
-std::optional<E> find_name(const std::array<std::string_view, N> &names, std::string_view name) {
+template <typename E, std::size_t N, typename Name>
+std::optional<E> find_name(std::string_view name, Name name_of) {
   for (std::size_t i = 0; i < N; ++i) {
-    if (names[i] == name) return static_cast<E>(i);
+    if (std::string_view(name_of(i)) == name) return static_cast<E>(i);
   }
   return std::nullopt;
 }
+const char *segment_name_at(std::size_t i) { return gk_skel_segments[i].name; }
+const char *joint_name_at(std::size_t i) { return gk_skel_joints[i].name; }
+const char *dof_name_at(std::size_t i) { return gk_skel_dof_names[i]; }
 
 constexpr double deg(double d) { return d * std::numbers::pi / 180.0; }
 
@@ -113,47 +87,32 @@ constexpr double kThumbDistal_hl = 0.158;
 // Metacarpal joints (OpenXR *_metacarpal of the fingers): bases of the metacarpals near the wrist.
 constexpr double kMetacarpalBaseZ_hl = 0.06;
 
-const Eigen::Vector3d kX = Eigen::Vector3d::UnitX();
-const Eigen::Vector3d kY = Eigen::Vector3d::UnitY();
-const Eigen::Vector3d kZ = Eigen::Vector3d::UnitZ();
-
 }  // namespace
 
 std::string_view side_name(Side side) { return side == Side::Left ? "left" : "right"; }
 
 std::string_view segment_name(Segment segment) {
-  return kSegmentNames[static_cast<std::size_t>(segment)];
+  return gk_skel_segments[static_cast<std::size_t>(segment)].name;
 }
 std::optional<Segment> segment_from_name(std::string_view name) {
-  return find_name<Segment>(kSegmentNames, name);
+  return find_name<Segment, kSegmentCount>(name, segment_name_at);
 }
-std::string_view joint_name(Joint joint) { return kJointNames[static_cast<std::size_t>(joint)]; }
+std::string_view joint_name(Joint joint) {
+  return gk_skel_joints[static_cast<std::size_t>(joint)].name;
+}
 
 std::optional<Joint> joint_parent(Joint joint) {
-  switch (joint) {
-    case Joint::Shoulder:
-      return std::nullopt;
-    case Joint::Elbow:
-      return Joint::Shoulder;
-    case Joint::Wrist:
-      return Joint::Elbow;
-    case Joint::Palm:
-    case Joint::ThumbMetacarpal:
-    case Joint::IndexMetacarpal:
-    case Joint::MiddleMetacarpal:
-    case Joint::RingMetacarpal:
-    case Joint::LittleMetacarpal:
-      return Joint::Wrist;
-    default:
-      // Along a finger the joints are consecutive in XR_EXT_hand_tracking order.
-      return static_cast<Joint>(static_cast<int>(joint) - 1);
-  }
+  const int parent = gk_skel_joints[static_cast<std::size_t>(joint)].parent;
+  if (parent < 0) return std::nullopt;
+  return static_cast<Joint>(parent);
 }
 std::optional<Joint> joint_from_name(std::string_view name) {
-  return find_name<Joint>(kJointNames, name);
+  return find_name<Joint, kJointCount>(name, joint_name_at);
 }
-std::string_view dof_name(Dof dof) { return kDofNames[static_cast<std::size_t>(dof)]; }
-std::optional<Dof> dof_from_name(std::string_view name) { return find_name<Dof>(kDofNames, name); }
+std::string_view dof_name(Dof dof) { return gk_skel_dof_names[static_cast<std::size_t>(dof)]; }
+std::optional<Dof> dof_from_name(std::string_view name) {
+  return find_name<Dof, kDofCount>(name, dof_name_at);
+}
 
 JointAngles JointAngles::n_pose() {
   // From the forward pose, the arm swings down about +X (palms then face backwards) and rotates
@@ -449,26 +408,30 @@ Model Model::build(Side side, const BodyMeasurements &m, const HandGeometry &geo
     return left ? Eigen::Vector3d(u.x(), -u.y(), -u.z()) : u;
   };
 
-  struct Turn {
-    Dof dof;
-    Eigen::Vector3d axis_right;
-  };
-  auto set = [&](Segment s, int parent, const Eigen::Vector3d &p, std::initializer_list<Turn> turns,
-                 double length_m, double radius_m) {
+  // Parent, DOFs and their right-side axes from the one table (protocol/gk_skeleton_table.h); the
+  // offsets, lengths and radii from the measurements.
+  auto set = [&](Segment s, const Eigen::Vector3d &p, double length_m, double radius_m) {
+    const gk_skel_segment &row = gk_skel_segments[static_cast<std::size_t>(s)];
     SegmentInfo &info = model.segments_[static_cast<std::size_t>(s)];
-    info.parent = parent;
+    info.parent = row.parent;
     info.p_parent_joint_m = p;
     info.dof_count = 0;
-    for (const Turn &t : turns) {
-      const auto k = static_cast<std::size_t>(info.dof_count++);
-      info.dof[k] = t.dof;
-      info.axis[k] = axis(t.axis_right);
-      model.dof_segment_[static_cast<std::size_t>(t.dof)] = s;
+    for (std::size_t k = 0; k < row.dof_count; ++k) {
+      const auto dof = static_cast<Dof>(row.dof[k]);
+      Eigen::Vector3d axis_right(row.axis[k][0], row.axis[k][1], row.axis[k][2]);
+      // A negative unit axis is the negated positive one, (-0, -1, -0) for -Y, as the model has
+      // always built it: the signed zeros keep every number of the model what it was.
+      if (axis_right.cwiseAbs().sum() == 1.0 && axis_right.sum() < 0.0) {
+        axis_right = -axis_right.cwiseAbs();
+      }
+      info.dof[k] = dof;
+      info.axis[k] = axis(axis_right);
+      ++info.dof_count;
+      model.dof_segment_[static_cast<std::size_t>(dof)] = s;
     }
     info.length_m = length_m;
     info.radius_m = radius_m;
   };
-  const auto seg = [](Segment s) { return static_cast<int>(s); };
 
   const double upper_arm_radius_m = 0.15 * m.upper_arm_length_m;
   const double forearm_radius_m = 0.12 * m.forearm_length_m;
@@ -476,29 +439,21 @@ Model Model::build(Side side, const BodyMeasurements &m, const HandGeometry &geo
   const double middle_mcp_z_m = -g[Finger::Middle].p_hand_mcp_m.z();
 
   // Shoulder: ball joint, elevation about +X, abduction about -Y, axial rotation about +Z.
-  set(Segment::UpperArm, -1, pos(0.5 * m.shoulder_width_m, 0, 0),
-      {{Dof::ShoulderElevation, kX}, {Dof::ShoulderAbduction, -kY}, {Dof::ShoulderRotation, kZ}},
-      m.upper_arm_length_m, upper_arm_radius_m);
+  set(Segment::UpperArm, pos(0.5 * m.shoulder_width_m, 0, 0), m.upper_arm_length_m,
+      upper_arm_radius_m);
   // Elbow: flexion about +Y (the humerus is rotated inwards in the forward pose, see model.hpp)
   // then pronation-supination about the forearm's own axis (-Z).
-  set(Segment::Forearm, seg(Segment::UpperArm), pos(0, 0, -m.upper_arm_length_m),
-      {{Dof::ElbowFlexion, kY}, {Dof::ElbowSupination, -kZ}}, m.forearm_length_m, forearm_radius_m);
+  set(Segment::Forearm, pos(0, 0, -m.upper_arm_length_m), m.forearm_length_m, forearm_radius_m);
   // Wrist: flexion about -X (towards the palm) then deviation about +Y (radial).
-  set(Segment::Hand, seg(Segment::Forearm), pos(0, 0, -m.forearm_length_m),
-      {{Dof::WristFlexion, -kX}, {Dof::WristDeviation, kY}}, middle_mcp_z_m, hand_radius_m);
+  set(Segment::Hand, pos(0, 0, -m.forearm_length_m), middle_mcp_z_m, hand_radius_m);
 
   // Thumb: CMC 2 DOF (flexion across the palm, abduction out of the palm plane), MCP and IP hinges
   // whose axis is tilted 45 deg so that flexion curls the thumb towards the palm centre
   // (opposition).
-  const Eigen::Vector3d thumb_flexion_axis(-1.0, -1.0, 0.0);
   const Eigen::Vector3d &cmc = g.thumb.p_hand_cmc_m;
-  set(Segment::ThumbMetacarpal, seg(Segment::Hand), pos(cmc.x(), cmc.y(), cmc.z()),
-      {{Dof::ThumbCmcFlexion, -kY}, {Dof::ThumbCmcAbduction, -kX}}, g.thumb.metacarpal_m,
-      0.16 * hw);
-  set(Segment::ThumbProximal, seg(Segment::ThumbMetacarpal), pos(0, 0, -g.thumb.metacarpal_m),
-      {{Dof::ThumbMcpFlexion, thumb_flexion_axis}}, g.thumb.proximal_m, 0.12 * hw);
-  set(Segment::ThumbDistal, seg(Segment::ThumbProximal), pos(0, 0, -g.thumb.proximal_m),
-      {{Dof::ThumbIpFlexion, thumb_flexion_axis}}, g.thumb.distal_m, 0.10 * hw);
+  set(Segment::ThumbMetacarpal, pos(cmc.x(), cmc.y(), cmc.z()), g.thumb.metacarpal_m, 0.16 * hw);
+  set(Segment::ThumbProximal, pos(0, 0, -g.thumb.metacarpal_m), g.thumb.proximal_m, 0.12 * hw);
+  set(Segment::ThumbDistal, pos(0, 0, -g.thumb.proximal_m), g.thumb.distal_m, 0.10 * hw);
 
   // Fingers: MCP abduction about +Y (radial) then flexion about -X; PIP and DIP hinges about -X.
   for (int f = 0; f < 4; ++f) {
@@ -507,17 +462,12 @@ Model Model::build(Side side, const BodyMeasurements &m, const HandGeometry &geo
     const auto prox = static_cast<Segment>(static_cast<int>(Segment::IndexProximal) + 3 * f);
     const auto inter = static_cast<Segment>(static_cast<int>(prox) + 1);
     const auto dist = static_cast<Segment>(static_cast<int>(prox) + 2);
-    const auto mcp = static_cast<Dof>(static_cast<int>(Dof::IndexMcpFlexion) + 4 * f);
-    const auto abd = static_cast<Dof>(static_cast<int>(mcp) + 1);
-    const auto pip = static_cast<Dof>(static_cast<int>(mcp) + 2);
-    const auto dip = static_cast<Dof>(static_cast<int>(mcp) + 3);
     const double r = k.radius_scale * hw;
     const Eigen::Vector3d &knuckle = fl.p_hand_mcp_m;
     // MCP: abduction about the metacarpal's dorsal axis acts before flexion.
-    set(prox, seg(Segment::Hand), pos(knuckle.x(), knuckle.y(), knuckle.z()),
-        {{abd, kY}, {mcp, -kX}}, fl.proximal_m, 0.11 * r);
-    set(inter, seg(prox), pos(0, 0, -fl.proximal_m), {{pip, -kX}}, fl.intermediate_m, 0.095 * r);
-    set(dist, seg(inter), pos(0, 0, -fl.intermediate_m), {{dip, -kX}}, fl.distal_m, 0.085 * r);
+    set(prox, pos(knuckle.x(), knuckle.y(), knuckle.z()), fl.proximal_m, 0.11 * r);
+    set(inter, pos(0, 0, -fl.proximal_m), fl.intermediate_m, 0.095 * r);
+    set(dist, pos(0, 0, -fl.intermediate_m), fl.distal_m, 0.085 * r);
   }
 
   // Reported joints (OpenXR sites).
