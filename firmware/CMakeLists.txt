@@ -43,9 +43,9 @@ add_library(gk_fw_protocol STATIC
 target_include_directories(gk_fw_protocol PUBLIC ${GK_SDK_SRC})
 target_compile_options(gk_fw_protocol PRIVATE ${GK_FW_WARNINGS})
 
-# The calibration blob's unit records, read by the SDK's one C reader (sdk/src/store/
-# gk_calib_blob.c, the format defined once): compact mode applies them.
-add_library(gk_fw_calib_blob STATIC ${GK_SDK_SRC}/store/gk_calib_blob.c)
+# The calibration blob's unit records, read by the one codec beside the protocol
+# (sdk/src/protocol/gk_calib_blob.c, the format defined once): compact mode applies them.
+add_library(gk_fw_calib_blob STATIC ${GK_SDK_SRC}/protocol/gk_calib_blob.c)
 target_link_libraries(gk_fw_calib_blob PUBLIC gk_fw_protocol m)
 target_compile_options(gk_fw_calib_blob PRIVATE ${GK_FW_WARNINGS})
 

@@ -1,6 +1,6 @@
 // Compact mode's fusion: the SDK's QEKF (sdk/src/fusion/qekf.cpp, compiled for this target from
 // the same file) behind the C interface of compact.h, fed with counts corrected by the unit
-// records of the calibration blob (sdk/src/store/gk_calib_blob.c, the shared C reader). Single
+// records of the calibration blob (sdk/src/protocol/gk_calib_blob.c, the shared C reader). Single
 // precision per sweep, no heap, no exceptions; double only when a blob is applied.
 #include "app/compact.h"
 

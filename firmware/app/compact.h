@@ -5,7 +5,7 @@
  *
  * Inputs are the raw sweep counts converted to SI as the SDK's engine converts raw frames
  * (sdk/src/calibration/sensor_model.{hpp,cpp}): with the unit's record of the calibration blob
- * (read by the shared C reader sdk/src/store/gk_calib_blob.h), calibrated = C (S counts - b),
+ * (read by the shared C reader sdk/src/protocol/gk_calib_blob.h), calibrated = C (S counts - b),
  * S the datasheet scale of the record's ranges with the AK8963's ASA and axis map, C and b the
  * ellipsoid fit's correction G = M^-1 and bias (Fang et al. 2017 eqs. 5-6), folded once into
  * out = (C S) counts - C b; without a usable record, the nominal S counts, and the unit's frame
@@ -23,7 +23,7 @@
 #include "app/mpu9250.h"
 #include "app/units.h"
 #include "protocol/gk_protocol.h"
-#include "store/gk_calib_blob.h"
+#include "protocol/gk_calib_blob.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -23,7 +23,7 @@
 extern "C" {
 #include "app/calib_store.h"
 #include "app/compact.h"
-#include "store/gk_calib_blob.h"
+#include "protocol/gk_calib_blob.h"
 }
 
 namespace {

@@ -82,7 +82,7 @@ gk_fuzz_target(gkfw
           ${_gk_src}/update/dfu_file.cpp ${_gk_src}/update/dfuse.cpp
   LIBS gk_util gk_fmt PkgConfig::GK_FUZZ_SODIUM MAX_LEN 16384)
 gk_fuzz_target(calib_blob
-  SOURCES ${_gk_src}/store/calibration_blob.cpp ${_gk_src}/store/gk_calib_blob.c
+  SOURCES ${_gk_src}/store/calibration_blob.cpp ${_gk_src}/protocol/gk_calib_blob.c
   LIBS gk_store MAX_LEN 8192)
 gk_fuzz_target(hid
   SOURCES ${_gk_src}/transport/hid_stream.cpp ${_gk_src}/protocol/gk_hid_report.c

@@ -6,7 +6,9 @@ if(NOT rc EQUAL 0)
   message(FATAL_ERROR "nm failed on ${LIB}")
 endif()
 string(REGEX MATCHALL "[^ \n\t]+\n" symbols "${undefined}")
-set(allowed memchr memcpy memmove memset __stack_chk_fail _GLOBAL_OFFSET_TABLE_)
+# strlen and strcmp: the calibration blob codec (gk_calib_blob.c) measures and compares the
+# serial number; string functions without heap or I/O, in every libc the firmware links.
+set(allowed memchr memcpy memmove memset strlen strcmp __stack_chk_fail _GLOBAL_OFFSET_TABLE_)
 foreach(sym IN LISTS symbols)
   string(STRIP "${sym}" sym)
   if(sym MATCHES "^(U|w)$" OR sym MATCHES ":$" OR sym STREQUAL "")

@@ -1,4 +1,4 @@
-// The C reader of the blob's unit records (store/gk_calib_blob.h, compiled by the firmware too)
+// The C reader of the blob's unit records (protocol/gk_calib_blob.h, compiled by the firmware too)
 // against the C++ writer (store/calibration_blob.hpp): every blob encode_blob() writes is
 // accepted and its unit records read back bit for bit as the float32 of the record's values;
 // damaged blobs are refused by both, with the C reader naming the same kind of problem.
@@ -15,7 +15,7 @@
 #include "protocol/gk_protocol.h"
 #include "store/calibration_blob.hpp"
 #include "store/calibration_blob_golden.hpp"
-#include "store/gk_calib_blob.h"
+#include "protocol/gk_calib_blob.h"
 #include "store/test_records.hpp"
 
 namespace gk::store {

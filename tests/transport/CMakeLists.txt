@@ -32,12 +32,12 @@ endif()
 # compiled for the host with its modelled units and RAM flash; then hidapi with no device.
 set(_gk_fw ${PROJECT_SOURCE_DIR}/firmware)
 # app/compact.cpp is compact mode's wrapper of the QEKF, which comes from gk_fusion here; it
-# applies the calibration records that store/gk_calib_blob.c reads (the SDK's one C reader, as
+# applies the calibration records that protocol/gk_calib_blob.c reads (the SDK's one C reader, as
 # the firmware's own build compiles it).
 add_library(gk_test_firmware_host STATIC
   ${_gk_fw}/app/device.c ${_gk_fw}/app/units.c ${_gk_fw}/app/mpu9250.c
   ${_gk_fw}/app/calib_store.c ${_gk_fw}/app/hid_link.c ${_gk_fw}/app/compact.cpp
-  ${PROJECT_SOURCE_DIR}/sdk/src/store/gk_calib_blob.c
+  ${PROJECT_SOURCE_DIR}/sdk/src/protocol/gk_calib_blob.c
   ${_gk_fw}/port/sim/mpu9250_model.c ${_gk_fw}/port/sim/arm_motion.c
   ${_gk_fw}/port/host/ram_flash.c)
 target_include_directories(gk_test_firmware_host PUBLIC ${_gk_fw})

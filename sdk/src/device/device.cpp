@@ -13,7 +13,7 @@
 #include "device/stored_calibration.hpp"
 #include "device/streams.hpp"
 #include "fusion/status.hpp"
-#include "store/gk_calib_blob.h"
+#include "protocol/gk_calib_blob.h"
 #include "util/error.hpp"
 #include "util/log.hpp"
 #include "util/version.hpp"

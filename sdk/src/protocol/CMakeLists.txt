@@ -1,3 +1,6 @@
 # The wire protocol (DESIGN.md "The wire protocol", docs/protocol.md): pure C99, no dependencies,
 # compiled unchanged by the STM32 firmware. Bytes in, packets out; no allocation, no I/O.
-gk_stage(protocol SOURCES gk_protocol.c gk_crc32c.c gk_decoder.c gk_hid_report.c gk_skeleton_table.c)
+# The calibration blob codec (gk_calib_blob.c, docs/formats.md "Calibration blob") is here too:
+# the SDK store and the firmware read and write the device copy with the same code.
+gk_stage(protocol SOURCES gk_protocol.c gk_crc32c.c gk_decoder.c gk_hid_report.c gk_skeleton_table.c
+                         gk_calib_blob.c)

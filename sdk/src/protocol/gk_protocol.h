@@ -279,7 +279,7 @@ typedef struct gk_proto_unit_topology {
 } gk_proto_unit_topology;
 
 /** @brief DEVICE_INFO 1.2: why the device refused its stored calibration blob. The status codes
- *  are those of the shared blob reader (sdk/src/store/gk_calib_blob.h gk_calib_blob_status,
+ *  are those of the shared blob reader (sdk/src/protocol/gk_calib_blob.h gk_calib_blob_status,
  *  never renumbered; the protocol moves the number and does not interpret it). */
 typedef struct gk_proto_calib_problem {
   uint8_t status;  /**< 0: accepted, or none stored; else the reason it was refused (1..). */

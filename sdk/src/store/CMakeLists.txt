@@ -10,6 +10,6 @@ else()
 endif()
 gk_stage(store
   SOURCES store_error.cpp calibration_record.cpp calibration_json.cpp paths.cpp ${_gk_atomic_file}
-          calibration_store.cpp calibration_blob.cpp gk_calib_blob.c
+          calibration_store.cpp calibration_blob.cpp
   DEPENDS util protocol calibration skeleton
   LIBS Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -8,7 +8,7 @@
 #include <limits>
 
 #include "protocol/gk_protocol.h"
-#include "store/gk_calib_blob.h"
+#include "protocol/gk_calib_blob.h"
 
 namespace gk::store {
 

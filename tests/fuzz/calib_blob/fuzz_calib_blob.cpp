@@ -1,6 +1,6 @@
 // Differential fuzz entry of the calibration blob (docs/formats.md "Calibration blob (device
 // copy)"): the SDK's decoder (sdk/src/store/calibration_blob.cpp, decode_blob) against the C
-// reader the firmware compiles (sdk/src/store/gk_calib_blob.c, used by firmware/app/compact.cpp).
+// reader the firmware compiles (sdk/src/protocol/gk_calib_blob.c, used by firmware/app/compact.cpp).
 // Each input is tried as given and, so that mutations reach the body past the CRC, with its
 // length field and CRC-32C set to match its bytes.
 //
@@ -30,7 +30,7 @@
 #include "fuzz/fuzz_entries.hpp"
 #include "protocol/gk_protocol.h"
 #include "store/calibration_blob.hpp"
-#include "store/gk_calib_blob.h"
+#include "protocol/gk_calib_blob.h"
 
 namespace gk::fuzz {
 namespace {

@@ -1,5 +1,7 @@
-/* The calibration blob's unit records in C99: the one reader of the per-unit corrections that
- * both the SDK and the firmware compile (docs/formats.md "Calibration blob (device copy)").
+/* The calibration blob's codec in C99, beside the wire protocol that carries the blob
+ * (CMD_WRITE_CALIB / READ_CALIB): the one reader of the per-unit corrections, and a writer of
+ * unit records, that both the SDK (stage protocol) and the firmware compile (docs/formats.md
+ * "Calibration blob (device copy)"). The firmware's calib_store.c keeps only the flash slots.
  *
  * The SDK's C++ store (calibration_blob.{hpp,cpp}) writes the blob and decodes the whole record
  * with messages naming each field; it takes the layout constants and plausibility limits from
@@ -21,6 +23,8 @@
 
 #include <stddef.h>
 #include <stdint.h>
+
+#include "protocol/gk_sensor_units.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -54,9 +58,9 @@ extern "C" {
 #define GK_CALIB_BLOB_MIN_MAG_GAIN 0.1
 #define GK_CALIB_BLOB_MAX_MAG_GAIN 10.0
 /** |bias| per axis: accel 2 g (m/s^2), gyro rad/s, mag the AK8963 range (uT). */
-#define GK_CALIB_BLOB_MAX_ACCEL_BIAS_M_S2 (2.0 * 9.80665)
+#define GK_CALIB_BLOB_MAX_ACCEL_BIAS_M_S2 (2.0 * GK_SU_STANDARD_GRAVITY_M_S2)
 #define GK_CALIB_BLOB_MAX_GYRO_BIAS_RAD_S 1.0
-#define GK_CALIB_BLOB_MAX_MAG_BIAS_UT 4912.0
+#define GK_CALIB_BLOB_MAX_MAG_BIAS_UT ((double)GK_SU_MAG_RANGE_UT)
 /** Field norm the mag correction maps onto, uT (0: unknown). */
 #define GK_CALIB_BLOB_MAX_FIELD_NORM_UT 500.0
 

@@ -1,6 +1,6 @@
 /* The calibration blob's unit records in C99 (gk_calib_blob.h, docs/formats.md "Calibration blob
  * (device copy)"). Every field is little-endian and read byte by byte. */
-#include "store/gk_calib_blob.h"
+#include "protocol/gk_calib_blob.h"
 
 #include <float.h>
 #include <math.h>
