@@ -12,10 +12,10 @@
 #include <limits>
 #include <random>
 
+#include "protocol/gk_calib_blob.h"
 #include "protocol/gk_protocol.h"
 #include "store/calibration_blob.hpp"
 #include "store/calibration_blob_golden.hpp"
-#include "protocol/gk_calib_blob.h"
 #include "store/test_records.hpp"
 
 namespace gk::store {
@@ -335,6 +335,55 @@ TEST(CalibBlobC, AcceptsEverythingTheCppReaderAccepts) {
   }
   EXPECT_GT(both, 0);
   EXPECT_GT(c_refused, 0);
+}
+
+// The header check that both the firmware's reader and the C++ decoder run: each refusal in its
+// order, with the fields read so far, and a valid header's fields.
+TEST(CalibBlobC, HeaderCheckNamesEachRefusalAndItsFields) {
+  const Bytes good = encode(test::make_record(3));
+  gk_calib_blob_header h;
+  gk_calib_blob_problem p;
+  ASSERT_EQ(gk_calib_blob_check_header(good.data(), good.size(), &h, &p), GK_CALIB_BLOB_OK);
+  EXPECT_EQ(h.magic, GK_CALIB_BLOB_MAGIC);
+  EXPECT_EQ(h.version_major, GK_CALIB_BLOB_VERSION_MAJOR);
+  EXPECT_EQ(h.version_minor, GK_CALIB_BLOB_VERSION_MINOR);
+  EXPECT_EQ(h.length, good.size());
+  EXPECT_EQ(h.crc, h.stored_crc);
+  EXPECT_EQ(p.status, GK_CALIB_BLOB_OK);
+
+  EXPECT_EQ(gk_calib_blob_check_header(good.data(), 15, &h, &p), GK_CALIB_BLOB_TRUNCATED);
+  EXPECT_EQ(h.length, 0u) << "nothing is read from a blob shorter than its header";
+  EXPECT_EQ(gk_calib_blob_check_header(nullptr, 0, &h, nullptr), GK_CALIB_BLOB_TRUNCATED);
+
+  Bytes b = good;
+  b[0] ^= 0x01u;
+  EXPECT_EQ(gk_calib_blob_check_header(b.data(), b.size(), &h, &p), GK_CALIB_BLOB_BAD_MAGIC);
+  EXPECT_EQ(h.magic, GK_CALIB_BLOB_MAGIC ^ 0x01u);
+
+  b = good;
+  b[4] = 2;
+  EXPECT_EQ(gk_calib_blob_check_header(b.data(), b.size(), &h, &p), GK_CALIB_BLOB_BAD_VERSION);
+  EXPECT_EQ(h.version_major, 2u);
+  EXPECT_EQ(p.offset, 4u);
+
+  b = good;
+  b[8] = 8, b[9] = b[10] = b[11] = 0;
+  EXPECT_EQ(gk_calib_blob_check_header(b.data(), b.size(), &h, &p), GK_CALIB_BLOB_BAD_LENGTH);
+  EXPECT_EQ(h.length, 8u);
+
+  b = good;
+  b.pop_back();
+  EXPECT_EQ(gk_calib_blob_check_header(b.data(), b.size(), &h, &p), GK_CALIB_BLOB_TRUNCATED);
+  EXPECT_EQ(p.offset, 8u) << "the length field says more than there is";
+  b = good;
+  b.push_back(0);
+  EXPECT_EQ(gk_calib_blob_check_header(b.data(), b.size(), &h, &p), GK_CALIB_BLOB_BAD_LENGTH);
+
+  b = good;
+  b.back() ^= 0x80u;
+  EXPECT_EQ(gk_calib_blob_check_header(b.data(), b.size(), &h, &p), GK_CALIB_BLOB_BAD_CRC);
+  EXPECT_NE(h.crc, h.stored_crc);
+  EXPECT_EQ(p.offset, 12u);
 }
 
 }  // namespace

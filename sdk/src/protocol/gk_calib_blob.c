@@ -17,6 +17,7 @@ typedef char gk_calib_blob_float_is_binary32[sizeof(float) == 4 ? 1 : -1];
 /* Header field offsets. */
 #define OFF_MAJOR 4u
 #define OFF_MINOR 5u
+#define OFF_FLAGS 6u
 #define OFF_LENGTH 8u
 #define OFF_CRC 12u
 #define UNIT_MASK_ALL ((1u << GK_CALIB_BLOB_MAX_UNITS) - 1u)
@@ -172,17 +173,13 @@ static int skip_text(cursor *c) {
   return 1;
 }
 
-gk_calib_blob_status gk_calib_blob_check(const uint8_t *blob, size_t length,
-                                         gk_calib_blob_info *info, gk_calib_blob_problem *problem) {
-  cursor c;
-  uint32_t len;
-  uint32_t crc;
-  uint32_t mask;
-  uint32_t n;
-  unsigned i;
+gk_calib_blob_status gk_calib_blob_check_header(const uint8_t *blob, size_t length,
+                                                gk_calib_blob_header *out,
+                                                gk_calib_blob_problem *problem) {
   const int none = -1;
   const gk_calib_blob_sensor no_sensor = GK_CALIB_BLOB_SENSOR_NONE;
-  memset(info, 0, sizeof *info);
+  uint32_t crc;
+  memset(out, 0, sizeof *out);
   if (problem != NULL) {
     problem->status = GK_CALIB_BLOB_OK;
     problem->offset = 0;
@@ -192,26 +189,54 @@ gk_calib_blob_status gk_calib_blob_check(const uint8_t *blob, size_t length,
   if (blob == NULL || length < GK_CALIB_BLOB_HEADER_BYTES) {
     return refuse(problem, GK_CALIB_BLOB_TRUNCATED, 0, none, no_sensor);
   }
-  if (get_u32(blob) != GK_CALIB_BLOB_MAGIC) {
+  out->magic = get_u32(blob);
+  out->version_major = blob[OFF_MAJOR];
+  out->version_minor = blob[OFF_MINOR];
+  out->flags = (uint16_t)(blob[OFF_FLAGS] | (blob[OFF_FLAGS + 1u] << 8));
+  out->length = get_u32(blob + OFF_LENGTH);
+  out->stored_crc = get_u32(blob + OFF_CRC);
+  if (out->magic != GK_CALIB_BLOB_MAGIC) {
     return refuse(problem, GK_CALIB_BLOB_BAD_MAGIC, 0, none, no_sensor);
   }
-  if (blob[OFF_MAJOR] != GK_CALIB_BLOB_VERSION_MAJOR) {
+  if (out->version_major != GK_CALIB_BLOB_VERSION_MAJOR) {
     return refuse(problem, GK_CALIB_BLOB_BAD_VERSION, OFF_MAJOR, none, no_sensor);
   }
-  len = get_u32(blob + OFF_LENGTH);
-  if (len < GK_CALIB_BLOB_HEADER_BYTES) {
+  if (out->length < GK_CALIB_BLOB_HEADER_BYTES) {
     return refuse(problem, GK_CALIB_BLOB_BAD_LENGTH, OFF_LENGTH, none, no_sensor);
   }
-  if ((size_t)len > length)
+  if ((size_t)out->length > length) {
     return refuse(problem, GK_CALIB_BLOB_TRUNCATED, OFF_LENGTH, none, no_sensor);
-  if ((size_t)len < length) {
+  }
+  if ((size_t)out->length < length) {
     return refuse(problem, GK_CALIB_BLOB_BAD_LENGTH, OFF_LENGTH, none, no_sensor);
   }
   /* CRC-32C over every byte but the CRC field. */
   crc = gk_proto_crc32c(0, blob, OFF_CRC);
-  crc = gk_proto_crc32c(crc, blob + GK_CALIB_BLOB_HEADER_BYTES, len - GK_CALIB_BLOB_HEADER_BYTES);
-  if (crc != get_u32(blob + OFF_CRC)) {
+  crc = gk_proto_crc32c(crc, blob + GK_CALIB_BLOB_HEADER_BYTES,
+                        out->length - GK_CALIB_BLOB_HEADER_BYTES);
+  out->crc = crc;
+  if (crc != out->stored_crc) {
     return refuse(problem, GK_CALIB_BLOB_BAD_CRC, OFF_CRC, none, no_sensor);
+  }
+  return GK_CALIB_BLOB_OK;
+}
+
+gk_calib_blob_status gk_calib_blob_check(const uint8_t *blob, size_t length,
+                                         gk_calib_blob_info *info, gk_calib_blob_problem *problem) {
+  cursor c;
+  uint32_t len;
+  uint32_t mask;
+  uint32_t n;
+  unsigned i;
+  const int none = -1;
+  const gk_calib_blob_sensor no_sensor = GK_CALIB_BLOB_SENSOR_NONE;
+  memset(info, 0, sizeof *info);
+  {
+    /* The header, its length and CRC-32C (sets @p problem to "no problem" first). */
+    gk_calib_blob_header h;
+    const gk_calib_blob_status st = gk_calib_blob_check_header(blob, length, &h, problem);
+    if (st != GK_CALIB_BLOB_OK) return st;
+    len = h.length;
   }
 
   info->version_major = blob[OFF_MAJOR];

@@ -141,6 +141,28 @@ typedef struct gk_calib_blob_info {
   uint16_t unit_offset[GK_CALIB_BLOB_MAX_UNITS];
 } gk_calib_blob_info;
 
+/** The 16-byte header of a blob, as gk_calib_blob_check_header() found it. */
+typedef struct gk_calib_blob_header {
+  uint32_t magic;        /**< GK_CALIB_BLOB_MAGIC in a calibration blob. */
+  uint8_t version_major; /**< Format major version. */
+  uint8_t version_minor; /**< Format minor version (a newer one may append fields). */
+  uint16_t flags;        /**< GK_CALIB_BLOB_FLAG_* bits (unknown ones are a newer writer's). */
+  uint32_t length;       /**< The header's length field, bytes. */
+  uint32_t stored_crc;   /**< The header's CRC-32C field. */
+  uint32_t crc;          /**< CRC-32C of the bytes; 0 when a length check failed before it. */
+} gk_calib_blob_header;
+
+/** Checks the header of a blob of @p length bytes (untrusted), in this order: at least the
+ *  header's 16 bytes (TRUNCATED), the magic (BAD_MAGIC), the major version (BAD_VERSION), the
+ *  length field against the header size (BAD_LENGTH) and against @p length (TRUNCATED when
+ *  longer, BAD_LENGTH when shorter), then the CRC-32C (BAD_CRC). Fills @p out with the fields
+ *  read so far (all zero below 16 bytes); @p problem (may be NULL) says where. The first step
+ *  of gk_calib_blob_check(); the SDK's C++ decoder (store/calibration_blob.cpp) checks its
+ *  header with it too and words the refusal for its users. */
+gk_calib_blob_status gk_calib_blob_check_header(const uint8_t *blob, size_t length,
+                                                gk_calib_blob_header *out,
+                                                gk_calib_blob_problem *problem);
+
 /** Checks a whole blob of @p length bytes (untrusted) and locates its unit records. On
  *  GK_CALIB_BLOB_OK @p info is filled; otherwise @p problem (may be NULL) says where and why.
  *  CRC-32C is the protocol's gk_proto_crc32c (sdk/src/protocol). */

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <limits>
 
-#include "protocol/gk_protocol.h"
 #include "protocol/gk_calib_blob.h"
+#include "protocol/gk_protocol.h"
 
 namespace gk::store {
 
@@ -41,10 +41,7 @@ using skeleton::kSegmentCount;
 using skeleton::Segment;
 
 // Header field offsets (docs/formats.md "Calibration blob (device copy)").
-constexpr std::size_t kOffMagic = 0;
-constexpr std::size_t kOffMajor = 4;
-constexpr std::size_t kOffMinor = 5;
-constexpr std::size_t kOffFlags = 6;
+// (Decoding reads the header with the codec's gk_calib_blob_check_header().)
 constexpr std::size_t kOffLength = 8;
 constexpr std::size_t kOffCrc = 12;
 
@@ -594,55 +591,54 @@ std::optional<std::vector<std::uint8_t>> encode_blob(const CalibrationRecord &re
 std::optional<CalibrationRecord> decode_blob(std::span<const std::uint8_t> bytes, BlobError &error,
                                              const std::optional<DeviceIdentity> &expected) {
   try {
-    if (bytes.size() < kBlobHeaderBytes) {
-      refuse(BlobErrorCode::Truncated, fmt::format("{} bytes, shorter than the {}-byte header",
-                                                   bytes.size(), kBlobHeaderBytes));
-    }
-    const std::uint32_t magic = get_u32_at(bytes, kOffMagic);
-    if (magic != kBlobMagic) {
-      refuse(BlobErrorCode::BadMagic,
-             fmt::format("magic 0x{:08x} is not \"GKCL\" (0x{:08x}): not a GloveKit calibration "
-                         "blob",
-                         magic, kBlobMagic));
-    }
-    const std::uint8_t major = bytes[kOffMajor];
-    const std::uint8_t minor = bytes[kOffMinor];
-    if (major > kBlobVersionMajor) {
-      refuse(BlobErrorCode::NewerVersion,
-             fmt::format("format version {}.{} is from a newer GloveKit (this one, {}, reads {}.x)",
-                         major, minor, library_version_string(), kBlobVersionMajor));
-    }
-    if (major < kBlobVersionMajor) {
-      refuse(
-          BlobErrorCode::Malformed,
-          fmt::format("format version {}.{} was never written (the first is 1.0)", major, minor));
-    }
-    const std::uint32_t length = get_u32_at(bytes, kOffLength);
-    if (length < kBlobHeaderBytes) {
-      refuse(BlobErrorCode::BadLength,
-             fmt::format("the header's length {} is shorter than the header", length));
-    }
-    if (length > bytes.size()) {
-      refuse(BlobErrorCode::Truncated,
-             fmt::format("the header says {} bytes, only {} are there", length, bytes.size()));
-    }
-    if (length < bytes.size()) {
-      refuse(BlobErrorCode::BadLength,
-             fmt::format("the header says {} bytes, but {} were stored", length, bytes.size()));
-    }
-    const std::uint32_t stored_crc = get_u32_at(bytes, kOffCrc);
-    const std::uint32_t crc = blob_crc(bytes);
-    if (stored_crc != crc) {
-      refuse(BlobErrorCode::BadCrc,
-             fmt::format("CRC-32C 0x{:08x} does not match the content's 0x{:08x} (the bytes were "
-                         "damaged)",
-                         stored_crc, crc));
+    // The header, its length and CRC-32C: the codec's check (protocol/gk_calib_blob.h, the one
+    // the firmware runs), worded here for the user.
+    gk_calib_blob_header h{};
+    switch (gk_calib_blob_check_header(bytes.data(), bytes.size(), &h, nullptr)) {
+      case GK_CALIB_BLOB_OK:
+        break;
+      case GK_CALIB_BLOB_TRUNCATED:
+        if (bytes.size() < kBlobHeaderBytes) {
+          refuse(BlobErrorCode::Truncated, fmt::format("{} bytes, shorter than the {}-byte header",
+                                                       bytes.size(), kBlobHeaderBytes));
+        }
+        refuse(BlobErrorCode::Truncated,
+               fmt::format("the header says {} bytes, only {} are there", h.length, bytes.size()));
+      case GK_CALIB_BLOB_BAD_MAGIC:
+        refuse(BlobErrorCode::BadMagic,
+               fmt::format("magic 0x{:08x} is not \"GKCL\" (0x{:08x}): not a GloveKit calibration "
+                           "blob",
+                           h.magic, kBlobMagic));
+      case GK_CALIB_BLOB_BAD_VERSION:
+        if (h.version_major > kBlobVersionMajor) {
+          refuse(BlobErrorCode::NewerVersion,
+                 fmt::format("format version {}.{} is from a newer GloveKit (this one, {}, reads "
+                             "{}.x)",
+                             h.version_major, h.version_minor, library_version_string(),
+                             kBlobVersionMajor));
+        }
+        refuse(BlobErrorCode::Malformed,
+               fmt::format("format version {}.{} was never written (the first is 1.0)",
+                           h.version_major, h.version_minor));
+      case GK_CALIB_BLOB_BAD_LENGTH:
+        if (h.length < kBlobHeaderBytes) {
+          refuse(BlobErrorCode::BadLength,
+                 fmt::format("the header's length {} is shorter than the header", h.length));
+        }
+        refuse(BlobErrorCode::BadLength,
+               fmt::format("the header says {} bytes, but {} were stored", h.length, bytes.size()));
+      case GK_CALIB_BLOB_BAD_CRC:
+        refuse(BlobErrorCode::BadCrc,
+               fmt::format("CRC-32C 0x{:08x} does not match the content's 0x{:08x} (the bytes were "
+                           "damaged)",
+                           h.stored_crc, h.crc));
+      default:  // the header check returns no other status
+        refuse(BlobErrorCode::Malformed, "the header check failed");
     }
     CalibrationRecord record =
-        parse_body(bytes.subspan(kBlobHeaderBytes), minor > kBlobVersionMinor, expected);
+        parse_body(bytes.subspan(kBlobHeaderBytes), h.version_minor > kBlobVersionMinor, expected);
     // Flag bits this library does not know are ignored (a newer writer's).
-    const auto flags = static_cast<std::uint16_t>(bytes[kOffFlags] | (bytes[kOffFlags + 1] << 8));
-    record.factory = (flags & GK_CALIB_BLOB_FLAG_FACTORY) != 0;
+    record.factory = (h.flags & GK_CALIB_BLOB_FLAG_FACTORY) != 0;
     if (const std::optional<RecordProblem> p = validate(record)) {
       refuse(BlobErrorCode::Invalid, fmt::format("{}: {}", p->json_path, p->problem));
     }
