@@ -22,8 +22,8 @@
 
 #include "app/mpu9250.h"
 #include "app/units.h"
-#include "protocol/gk_protocol.h"
 #include "protocol/gk_calib_blob.h"
+#include "protocol/gk_protocol.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -18,9 +18,9 @@
 
 #include "common/pose_csv.hpp"
 #include "common/raw_imu_csv.hpp"
+#include "protocol/gk_calib_blob.h"
 #include "protocol/gk_hid_report.h"
 #include "store/calibration_blob.hpp"
-#include "protocol/gk_calib_blob.h"
 #include "store/test_records.hpp"
 #include "transport/gkrec.hpp"
 #include "update/dfuse.hpp"

@@ -1,8 +1,8 @@
 // Differential fuzz entry of the calibration blob (docs/formats.md "Calibration blob (device
 // copy)"): the SDK's decoder (sdk/src/store/calibration_blob.cpp, decode_blob) against the C
-// reader the firmware compiles (sdk/src/protocol/gk_calib_blob.c, used by firmware/app/compact.cpp).
-// Each input is tried as given and, so that mutations reach the body past the CRC, with its
-// length field and CRC-32C set to match its bytes.
+// reader the firmware compiles (sdk/src/protocol/gk_calib_blob.c, used by
+// firmware/app/compact.cpp). Each input is tried as given and, so that mutations reach the body
+// past the CRC, with its length field and CRC-32C set to match its bytes.
 //
 // The C reader checks by design a subset (gk_calib_blob.h): not the times, version texts, reason
 // texts, quality figures and pose quaternions, which the device does not use. So the two must
@@ -28,9 +28,9 @@
 #include <vector>
 
 #include "fuzz/fuzz_entries.hpp"
+#include "protocol/gk_calib_blob.h"
 #include "protocol/gk_protocol.h"
 #include "store/calibration_blob.hpp"
-#include "protocol/gk_calib_blob.h"
 
 namespace gk::fuzz {
 namespace {
