@@ -43,9 +43,9 @@ add_library(gk_fw_protocol STATIC
 target_include_directories(gk_fw_protocol PUBLIC ${GK_SDK_SRC})
 target_compile_options(gk_fw_protocol PRIVATE ${GK_FW_WARNINGS})
 
-# The calibration blob's unit records, read by the SDK's one C reader (sdk/src/store/
-# gk_calib_blob.c, the format defined once): compact mode applies them.
-add_library(gk_fw_calib_blob STATIC ${GK_SDK_SRC}/store/gk_calib_blob.c)
+# The calibration blob's unit records, read by the one codec beside the protocol
+# (sdk/src/protocol/gk_calib_blob.c, the format defined once): compact mode applies them.
+add_library(gk_fw_calib_blob STATIC ${GK_SDK_SRC}/protocol/gk_calib_blob.c)
 target_link_libraries(gk_fw_calib_blob PUBLIC gk_fw_protocol m)
 target_compile_options(gk_fw_calib_blob PRIVATE ${GK_FW_WARNINGS})
 
@@ -79,6 +79,7 @@ target_compile_options(gk_fw_app PRIVATE ${GK_FW_WARNINGS})
 # Register models of the units and RAM flash: the host tests' fakes and the QEMU image's
 # synthetic source.
 add_library(gk_fw_sim STATIC port/sim/mpu9250_model.c port/sim/arm_motion.c
+  ${GK_SDK_SRC}/protocol/gk_skeleton_table.c
   port/host/ram_flash.c)
 target_link_libraries(gk_fw_sim PUBLIC gk_fw_app)
 target_compile_options(gk_fw_sim PRIVATE ${GK_FW_WARNINGS})

@@ -1,5 +1,7 @@
-/* The calibration blob's unit records in C99: the one reader of the per-unit corrections that
- * both the SDK and the firmware compile (docs/formats.md "Calibration blob (device copy)").
+/* The calibration blob's codec in C99, beside the wire protocol that carries the blob
+ * (CMD_WRITE_CALIB / READ_CALIB): the one reader of the per-unit corrections, and a writer of
+ * unit records, that both the SDK (stage protocol) and the firmware compile (docs/formats.md
+ * "Calibration blob (device copy)"). The firmware's calib_store.c keeps only the flash slots.
  *
  * The SDK's C++ store (calibration_blob.{hpp,cpp}) writes the blob and decodes the whole record
  * with messages naming each field; it takes the layout constants and plausibility limits from
@@ -21,6 +23,8 @@
 
 #include <stddef.h>
 #include <stdint.h>
+
+#include "protocol/gk_sensor_units.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -54,9 +58,9 @@ extern "C" {
 #define GK_CALIB_BLOB_MIN_MAG_GAIN 0.1
 #define GK_CALIB_BLOB_MAX_MAG_GAIN 10.0
 /** |bias| per axis: accel 2 g (m/s^2), gyro rad/s, mag the AK8963 range (uT). */
-#define GK_CALIB_BLOB_MAX_ACCEL_BIAS_M_S2 (2.0 * 9.80665)
+#define GK_CALIB_BLOB_MAX_ACCEL_BIAS_M_S2 (2.0 * GK_SU_STANDARD_GRAVITY_M_S2)
 #define GK_CALIB_BLOB_MAX_GYRO_BIAS_RAD_S 1.0
-#define GK_CALIB_BLOB_MAX_MAG_BIAS_UT 4912.0
+#define GK_CALIB_BLOB_MAX_MAG_BIAS_UT ((double)GK_SU_MAG_RANGE_UT)
 /** Field norm the mag correction maps onto, uT (0: unknown). */
 #define GK_CALIB_BLOB_MAX_FIELD_NORM_UT 500.0
 
@@ -136,6 +140,28 @@ typedef struct gk_calib_blob_info {
   /** Byte offset of unit s's record in the blob (0 when absent). */
   uint16_t unit_offset[GK_CALIB_BLOB_MAX_UNITS];
 } gk_calib_blob_info;
+
+/** The 16-byte header of a blob, as gk_calib_blob_check_header() found it. */
+typedef struct gk_calib_blob_header {
+  uint32_t magic;        /**< GK_CALIB_BLOB_MAGIC in a calibration blob. */
+  uint8_t version_major; /**< Format major version. */
+  uint8_t version_minor; /**< Format minor version (a newer one may append fields). */
+  uint16_t flags;        /**< GK_CALIB_BLOB_FLAG_* bits (unknown ones are a newer writer's). */
+  uint32_t length;       /**< The header's length field, bytes. */
+  uint32_t stored_crc;   /**< The header's CRC-32C field. */
+  uint32_t crc;          /**< CRC-32C of the bytes; 0 when a length check failed before it. */
+} gk_calib_blob_header;
+
+/** Checks the header of a blob of @p length bytes (untrusted), in this order: at least the
+ *  header's 16 bytes (TRUNCATED), the magic (BAD_MAGIC), the major version (BAD_VERSION), the
+ *  length field against the header size (BAD_LENGTH) and against @p length (TRUNCATED when
+ *  longer, BAD_LENGTH when shorter), then the CRC-32C (BAD_CRC). Fills @p out with the fields
+ *  read so far (all zero below 16 bytes); @p problem (may be NULL) says where. The first step
+ *  of gk_calib_blob_check(); the SDK's C++ decoder (store/calibration_blob.cpp) checks its
+ *  header with it too and words the refusal for its users. */
+gk_calib_blob_status gk_calib_blob_check_header(const uint8_t *blob, size_t length,
+                                                gk_calib_blob_header *out,
+                                                gk_calib_blob_problem *problem);
 
 /** Checks a whole blob of @p length bytes (untrusted) and locates its unit records. On
  *  GK_CALIB_BLOB_OK @p info is filled; otherwise @p problem (may be NULL) says where and why.
