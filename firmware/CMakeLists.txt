@@ -56,7 +56,8 @@ target_compile_options(gk_fw_calib_blob PRIVATE ${GK_FW_WARNINGS})
 # malloc/new by gk_fw_image below).
 enable_language(CXX)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-add_library(gk_fw_fusion STATIC ${GK_SDK_SRC}/fusion/qekf.cpp app/compact.cpp)
+include(cmake/gk_fw_core.cmake)
+add_library(gk_fw_fusion STATIC ${GK_SDK_SRC}/fusion/qekf.cpp ${GK_FW_CORE_CXX_SOURCES})
 set_target_properties(gk_fw_fusion PROPERTIES CXX_STANDARD 20 CXX_STANDARD_REQUIRED ON
   CXX_EXTENSIONS OFF)
 target_include_directories(gk_fw_fusion PRIVATE ${GK_SDK_SRC} ${CMAKE_CURRENT_SOURCE_DIR})
@@ -68,18 +69,21 @@ target_compile_options(gk_fw_fusion PRIVATE ${GK_FW_WARNINGS} -fno-exceptions -f
 target_link_libraries(gk_fw_fusion PUBLIC gk_fw_protocol gk_fw_calib_blob PRIVATE Eigen3::Eigen)
 target_link_libraries(gk_fw_fusion PUBLIC m)
 
-# Application logic: no register access, builds for every target.
-add_library(gk_fw_app STATIC
-  app/mpu9250.c app/units.c app/calib_store.c app/device.c app/hid_link.c
-  app/usb_device.c app/usb_link_mux.c)
-target_include_directories(gk_fw_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gk_fw_app PUBLIC gk_fw_protocol gk_fw_fusion)
+# The glove core (cmake/gk_fw_core.cmake): the device logic behind the port interface, the same
+# sources the SDK's sim:// glove runs. No register access, builds for every target.
+add_library(gk_fw_core STATIC ${GK_FW_CORE_C_SOURCES})
+target_include_directories(gk_fw_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gk_fw_core PUBLIC gk_fw_protocol gk_fw_fusion)
+target_compile_options(gk_fw_core PRIVATE ${GK_FW_WARNINGS})
+
+# The USB device stack and HID link of the boards: also no register access (usb_hal.h).
+add_library(gk_fw_app STATIC app/hid_link.c app/usb_device.c app/usb_link_mux.c)
+target_link_libraries(gk_fw_app PUBLIC gk_fw_core)
 target_compile_options(gk_fw_app PRIVATE ${GK_FW_WARNINGS})
 
 # Register models of the units and RAM flash: the host tests' fakes and the QEMU image's
 # synthetic source.
-add_library(gk_fw_sim STATIC port/sim/mpu9250_model.c port/sim/arm_motion.c
-  port/host/ram_flash.c)
+add_library(gk_fw_sim STATIC ${GK_FW_SIM_PORT_SOURCES})
 target_link_libraries(gk_fw_sim PUBLIC gk_fw_app)
 target_compile_options(gk_fw_sim PRIVATE ${GK_FW_WARNINGS})
 target_link_libraries(gk_fw_sim PUBLIC m)

@@ -51,7 +51,7 @@ void gk_fw_device_info(const gk_fw_device *dev, uint16_t token, gk_proto_device_
                                : 0u));
   info->unit_count = GK_FW_UNIT_COUNT;
   info->sample_rate_hz = dev->rate_hz;
-  info->max_sample_rate_hz = GK_FW_MAX_RATE_HZ;
+  info->max_sample_rate_hz = dev->config.max_rate_hz;
   info->gyro_range_dps = gyro_dps[c->gyro_fs_sel & 3u];
   info->accel_range_g = accel_g[c->accel_fs_sel & 3u];
   info->mag_range_uT = 4912;
@@ -110,15 +110,40 @@ static void apply_calibration(gk_fw_device *dev, int from_flash) {
                                       dev->identity.side);
 }
 
+gk_fw_device_config gk_fw_device_default_config(void) {
+  gk_fw_device_config c;
+  c.min_rate_hz = GK_FW_MIN_RATE_HZ;
+  c.max_rate_hz = GK_FW_MAX_RATE_HZ;
+  c.boot_rate_hz = GK_FW_DEFAULT_RATE_HZ;
+  c.boot_mode = GK_PROTO_MODE_RAW;
+  c.has_bootloader = 1;
+  c.gyro_fs_sel = gk_fw_mpu_default_config().gyro_fs_sel;
+  c.accel_fs_sel = gk_fw_mpu_default_config().accel_fs_sel;
+  c.show_cue = NULL;
+  c.show_cue_ctx = NULL;
+  return c;
+}
+
 void gk_fw_device_init(gk_fw_device *dev, const gk_fw_identity *identity, const gk_fw_link *link,
                        const gk_fw_spi_bus *bus, const gk_fw_flash *flash) {
+  const gk_fw_device_config config = gk_fw_device_default_config();
+  gk_fw_device_init_config(dev, identity, link, bus, flash, &config);
+}
+
+void gk_fw_device_init_config(gk_fw_device *dev, const gk_fw_identity *identity,
+                              const gk_fw_link *link, const gk_fw_spi_bus *bus,
+                              const gk_fw_flash *flash, const gk_fw_device_config *device_config) {
   gk_fw_mpu_config config = gk_fw_mpu_default_config();
   memset(dev, 0, sizeof *dev);
   dev->link = *link;
   dev->identity = *identity;
-  dev->rate_hz = GK_FW_DEFAULT_RATE_HZ;
-  dev->mode = GK_PROTO_MODE_RAW;
-  config.smplrt_div = gk_fw_divider_for_rate(dev->rate_hz);
+  dev->config = *device_config;
+  dev->rate_hz = device_config->boot_rate_hz;
+  dev->mode = device_config->boot_mode == GK_PROTO_MODE_COMPACT ? (uint8_t)GK_PROTO_MODE_COMPACT
+                                                                : (uint8_t)GK_PROTO_MODE_RAW;
+  config.gyro_fs_sel = device_config->gyro_fs_sel;
+  config.accel_fs_sel = device_config->accel_fs_sel;
+  config.smplrt_div = gk_fw_divider_for_rate(gk_fw_device_sweep_rate_hz(dev));
   (void)gk_fw_units_init(&dev->units, bus, &config);
   gk_fw_compact_init(&dev->compact, &dev->units.config);
   gk_fw_calib_store_open(&dev->calib, flash);
@@ -163,6 +188,16 @@ static void start_schedule(gk_fw_device *dev, uint64_t now_us) {
 /* The MPU9250's internal rate follows the sweep rate (above it, so every sweep is fresh). */
 static void apply_sweep_rate(gk_fw_device *dev) {
   gk_fw_units_set_divider(&dev->units, gk_fw_divider_for_rate(gk_fw_device_sweep_rate_hz(dev)));
+}
+
+void gk_fw_device_start(gk_fw_device *dev, uint64_t now_us) {
+  if (dev->streaming) return;
+  dev->streaming = 1;
+  start_schedule(dev, now_us);
+  /* The units moved while nothing was fused: the filters start over from the first sweep
+   * (tilt from the accelerometer, heading from the field; QEKF initialisation). */
+  gk_fw_compact_reset(&dev->compact);
+  dev->have_last_sweep = 0;
 }
 
 static void cmd_read_calib(gk_fw_device *dev, const gk_proto_cmd_read_calib *c) {
@@ -240,14 +275,7 @@ static void handle_command(gk_fw_device *dev, const gk_proto_packet *p, uint64_t
       send_info(dev, p->body.cmd.token);
       return;
     case GK_PROTO_PKT_CMD_START:
-      if (!dev->streaming) {
-        dev->streaming = 1;
-        start_schedule(dev, now_us);
-        /* The units moved while nothing was fused: the filters start over from the first
-         * sweep (tilt from the accelerometer, heading from the field; QEKF initialisation). */
-        gk_fw_compact_reset(&dev->compact);
-        dev->have_last_sweep = 0;
-      }
+      gk_fw_device_start(dev, now_us);
       ack(dev, p->body.cmd.token, type);
       return;
     case GK_PROTO_PKT_CMD_STOP:
@@ -260,7 +288,7 @@ static void handle_command(gk_fw_device *dev, const gk_proto_packet *p, uint64_t
         ack(dev, p->body.set_rate.token, type); /* idempotent, even while streaming */
       } else if (dev->streaming) {
         nack(dev, p->body.set_rate.token, type, GK_PROTO_NACK_WRONG_STATE);
-      } else if (rate < GK_FW_MIN_RATE_HZ || rate > GK_FW_MAX_RATE_HZ) {
+      } else if (rate < dev->config.min_rate_hz || rate > dev->config.max_rate_hz) {
         nack(dev, p->body.set_rate.token, type, GK_PROTO_NACK_BAD_ARGUMENT);
       } else {
         dev->rate_hz = rate;
@@ -310,11 +338,18 @@ static void handle_command(gk_fw_device *dev, const gk_proto_packet *p, uint64_t
         return;
       }
       dev->calib_cue = p->body.calib_cue.cue;
+      if (dev->config.show_cue != NULL) {
+        dev->config.show_cue(dev->config.show_cue_ctx, dev->calib_cue, now_us);
+      }
       ack(dev, p->body.calib_cue.token, type);
       return;
     case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
       if (p->body.reboot.magic != GK_PROTO_BOOTLOADER_MAGIC) {
         nack(dev, p->body.reboot.token, type, GK_PROTO_NACK_BAD_ARGUMENT);
+        return;
+      }
+      if (!dev->config.has_bootloader) {
+        nack(dev, p->body.reboot.token, type, GK_PROTO_NACK_UNSUPPORTED);
         return;
       }
       dev->streaming = 0;
@@ -402,6 +437,20 @@ void gk_fw_device_rx(gk_fw_device *dev, const uint8_t *bytes, size_t len, uint64
 static uint64_t due_us(const gk_fw_device *dev, uint64_t index) {
   /* Exact schedule for any rate: sweep k at start + k * 1e6 / rate, no drift from rounding. */
   return dev->stream_start_us + (index * 1000000u) / gk_fw_device_sweep_rate_hz(dev);
+}
+
+uint64_t gk_fw_device_next_sweep_us(const gk_fw_device *dev) {
+  return dev->streaming ? due_us(dev, dev->sweep_index) : UINT64_MAX;
+}
+
+uint64_t gk_fw_device_next_frame_us(const gk_fw_device *dev) {
+  uint64_t left = 1u;
+  if (!dev->streaming) return UINT64_MAX;
+  if (dev->mode == GK_PROTO_MODE_COMPACT) {
+    const uint32_t per_frame = (uint32_t)gk_fw_device_sweep_rate_hz(dev) / dev->rate_hz;
+    left = per_frame > dev->compact.sweeps_in_frame ? per_frame - dev->compact.sweeps_in_frame : 1u;
+  }
+  return due_us(dev, dev->sweep_index + left - 1u);
 }
 
 int gk_fw_device_frame_due(const gk_fw_device *dev, uint64_t now_us) {

@@ -40,6 +40,29 @@ typedef struct gk_fw_identity {
   uint8_t side;         /**< A gk_proto_side. */
 } gk_fw_identity;
 
+/** What a port sets about its device beyond the identity: the rates its link and sensors carry,
+ *  the mode and rate it boots in, and whether a bootloader is there to reboot into. Every board
+ *  takes gk_fw_device_default_config(); the SDK's simulator port (sdk/src/sim/sim_stream.cpp)
+ *  sets its sensor model's range of rates, 50..1000 Hz, and has no bootloader. */
+typedef struct gk_fw_device_config {
+  uint16_t min_rate_hz;   /**< Lowest rate CMD_SET_RATE accepts. */
+  uint16_t max_rate_hz;   /**< Highest (DEVICE_INFO max_sample_rate_hz). */
+  uint16_t boot_rate_hz;  /**< Rate after init, within [min, max]. */
+  uint8_t boot_mode;      /**< gk_proto_mode after init (boards: GK_PROTO_MODE_RAW). */
+  uint8_t has_bootloader; /**< 0: CMD_REBOOT_BOOTLOADER is refused with NACK UNSUPPORTED. */
+  uint8_t gyro_fs_sel;    /**< MPU9250 GYRO_FS_SEL 0..3 (+-250 .. +-2000 deg/s). */
+  uint8_t accel_fs_sel;   /**< ACCEL_FS_SEL 0..3 (+-2 .. +-16 g). */
+  /** Shows the calibration step the host cued (CMD_CALIB_CUE, a gk_proto_calib_cue) at
+   *  @p now_us, on every cue, repeated or not: a board's LED or vibration motor, the
+   *  simulator's wearer. NULL: the cue is only kept in gk_fw_device.calib_cue. */
+  void (*show_cue)(void *ctx, uint8_t cue, uint64_t now_us);
+  void *show_cue_ctx;
+} gk_fw_device_config;
+
+/** GK_FW_MIN/MAX/DEFAULT_RATE_HZ, raw mode, a bootloader, the ranges of
+ *  gk_fw_mpu_default_config(), no cue display: what the boards run. */
+gk_fw_device_config gk_fw_device_default_config(void);
+
 /** Counters for diagnostics and tests; they only grow. */
 typedef struct gk_fw_device_stats {
   uint32_t frames_sent;     /**< Sample frames queued on the link. */
@@ -52,6 +75,7 @@ typedef struct gk_fw_device_stats {
 
 typedef struct gk_fw_device {
   gk_fw_link link;
+  gk_fw_device_config config;
   gk_fw_identity identity;
   gk_fw_units units;
   gk_fw_calib_store calib;
@@ -89,6 +113,23 @@ typedef struct gk_fw_device {
  *  GK_FW_DEFAULT_RATE_HZ. */
 void gk_fw_device_init(gk_fw_device *dev, const gk_fw_identity *identity, const gk_fw_link *link,
                        const gk_fw_spi_bus *bus, const gk_fw_flash *flash);
+
+/** gk_fw_device_init() with the port's @p config instead of gk_fw_device_default_config(). */
+void gk_fw_device_init_config(gk_fw_device *dev, const gk_fw_identity *identity,
+                              const gk_fw_link *link, const gk_fw_spi_bus *bus,
+                              const gk_fw_flash *flash, const gk_fw_device_config *config);
+
+/** Starts streaming at @p now_us as CMD_START does (no reply): a port that streams without
+ *  waiting for the host (the simulator's autostart) calls it. No effect while streaming. */
+void gk_fw_device_start(gk_fw_device *dev, uint64_t now_us);
+
+/** Device time of the next sweep the schedule asks for (UINT64_MAX while stopped): a port
+ *  that owns the clock (the simulator) advances it there and calls gk_fw_device_poll(). */
+uint64_t gk_fw_device_next_sweep_us(const gk_fw_device *dev);
+
+/** Device time of the sweep that completes the next sample frame (UINT64_MAX while stopped):
+ *  the next sweep in raw mode, the frame's last one in compact mode, when the schedule is kept. */
+uint64_t gk_fw_device_next_frame_us(const gk_fw_device *dev);
 
 /** Bytes received from the host. @p rx_us is the device clock when the last byte (normally a
  *  frame's closing 0x00) arrived: TIME_SYNC's device_rx_t_us. @p now_us is the clock now: the

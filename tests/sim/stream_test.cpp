@@ -206,7 +206,8 @@ TEST(SimStream, AnswersCommands) {
   ASSERT_EQ(frames.size(), 2u);
   EXPECT_EQ(frames[1].body.raw.t_us - frames[0].body.raw.t_us, 2000u);  // 500 Hz
 
-  rate.body.set_rate.token = 11;  // not while streaming
+  rate.body.set_rate.token = 11;  // another rate: not while streaming
+  rate.body.set_rate.rate_hz = 250;
   send(s, rate);
   p = r.read_packets(1);
   ASSERT_EQ(p[0].type, GK_PROTO_PKT_NACK);
@@ -224,16 +225,39 @@ TEST(SimStream, AnswersCommands) {
   EXPECT_GE(p[0].body.time_sync_reply.device_tx_t_us, p[0].body.time_sync_reply.device_rx_t_us);
   EXPECT_GT(p[0].body.time_sync_reply.device_rx_t_us, frames[1].body.raw.t_us);
 
+  // The firmware's rules (firmware/app/device.c): the current rate and the current mode are
+  // ACKed even while streaming; a change of mode only while stopped.
+  rate.body.set_rate.token = 20;
+  rate.body.set_rate.rate_hz = 500;
+  send(s, rate);
   gk_proto_packet mode{};
   mode.type = GK_PROTO_PKT_CMD_SET_MODE;
   mode.body.set_mode.token = 13;
   mode.body.set_mode.mode = GK_PROTO_MODE_COMPACT;
   send(s, mode);
   p = r.read_packets(2);
+  ASSERT_EQ(p.size(), 2u);
   ASSERT_EQ(p[0].type, GK_PROTO_PKT_ACK);
-  ASSERT_EQ(p[1].type, GK_PROTO_PKT_COMPACT_SAMPLES);
-  EXPECT_EQ(p[1].body.compact.seq, frames[1].body.raw.seq + 1);
-  const std::int16_t *q = p[1].body.compact.units[2].q_nav_from_imu_q14;
+  EXPECT_EQ(p[0].body.ack.token, 20);
+  ASSERT_EQ(p[1].type, GK_PROTO_PKT_NACK);
+  EXPECT_EQ(p[1].body.nack.token, 13);
+  EXPECT_EQ(p[1].body.nack.reason, GK_PROTO_NACK_WRONG_STATE);
+  send(s, plain(GK_PROTO_PKT_CMD_STOP, 21));
+  p = r.read_packets(1);
+  ASSERT_EQ(p[0].type, GK_PROTO_PKT_ACK);
+  mode.body.set_mode.token = 22;
+  send(s, mode);
+  send(s, plain(GK_PROTO_PKT_CMD_START, 23));
+  p = r.read_packets(3);
+  ASSERT_EQ(p.size(), 3u);
+  ASSERT_EQ(p[0].type, GK_PROTO_PKT_ACK);
+  EXPECT_EQ(p[0].body.ack.token, 22);
+  ASSERT_EQ(p[1].type, GK_PROTO_PKT_ACK);
+  EXPECT_EQ(p[1].body.ack.token, 23);
+  // Compact frames carry the firmware's on-device filter output (app/compact.cpp).
+  ASSERT_EQ(p[2].type, GK_PROTO_PKT_COMPACT_SAMPLES);
+  EXPECT_GT(p[2].body.compact.seq, frames[1].body.raw.seq);
+  const std::int16_t *q = p[2].body.compact.units[2].q_nav_from_imu_q14;
   const double norm = std::sqrt(double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2] +
                                 double(q[3]) * q[3]) /
                       GK_PROTO_Q14_ONE;
@@ -270,11 +294,11 @@ TEST(SimStream, AnswersCommands) {
   EXPECT_EQ(p[0].body.nack.token, 0x1234);
   EXPECT_EQ(p[0].body.nack.reason, GK_PROTO_NACK_UNKNOWN_COMMAND);
 
-  // Garbage is counted by the command decoder and answered with nothing.
+  // Garbage is counted by the firmware's receiver and answered with nothing.
   const std::uint8_t garbage[] = {0x00, 0x55, 0x66, 0x77, 0x00};
   s.write(garbage);
   EXPECT_EQ(r.read_packets(1, 1ms).size(), 0u);
-  EXPECT_GE(s.command_decoder_stats().framing_errors + s.command_decoder_stats().crc_errors, 1u);
+  EXPECT_GE(s.rx_bad_frames(), 1u);
 }
 
 TEST(SimStream, StoresAndReturnsTheCalibrationBlob) {

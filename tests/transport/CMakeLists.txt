@@ -31,20 +31,12 @@ endif()
 # end the firmware's own application and HID link (firmware/app, the sources of the STM32 image)
 # compiled for the host with its modelled units and RAM flash; then hidapi with no device.
 set(_gk_fw ${PROJECT_SOURCE_DIR}/firmware)
-# app/compact.cpp is compact mode's wrapper of the QEKF, which comes from gk_fusion here; it
-# applies the calibration records that store/gk_calib_blob.c reads (the SDK's one C reader, as
-# the firmware's own build compiles it).
-add_library(gk_test_firmware_host STATIC
-  ${_gk_fw}/app/device.c ${_gk_fw}/app/units.c ${_gk_fw}/app/mpu9250.c
-  ${_gk_fw}/app/calib_store.c ${_gk_fw}/app/hid_link.c ${_gk_fw}/app/compact.cpp
-  ${PROJECT_SOURCE_DIR}/sdk/src/store/gk_calib_blob.c
-  ${_gk_fw}/port/sim/mpu9250_model.c ${_gk_fw}/port/sim/arm_motion.c
-  ${_gk_fw}/port/host/ram_flash.c)
+# The glove core (gk_glove_core, firmware/cmake/gk_fw_core.cmake: device logic, units, compact
+# mode on gk_fusion's QEKF, the calibration store, the register models and RAM flash) is the
+# library sim:// runs; the HID link is the board's part on top of it.
+add_library(gk_test_firmware_host STATIC ${_gk_fw}/app/hid_link.c)
 target_include_directories(gk_test_firmware_host PUBLIC ${_gk_fw})
-target_link_libraries(gk_test_firmware_host PUBLIC gk_protocol gk_fusion PRIVATE gk_warnings)
-if(NOT WIN32)
-  target_link_libraries(gk_test_firmware_host PUBLIC m)
-endif()
+target_link_libraries(gk_test_firmware_host PUBLIC gk_glove_core PRIVATE gk_warnings)
 gk_test(gk_hid_tests SOURCES hid_stream_test.cpp hid_firmware_test.cpp
         LIBS gk_transport gk_test_firmware_host Threads::Threads)
 gk_test(gk_hid_api_tests SOURCES hid_api_test.cpp LIBS glovekit gk_transport)

@@ -105,7 +105,6 @@ class SimGlovePeer {
     // The glove's factory calibration exists before the port opens (SimStream does the same):
     // made on the peer's thread later, it would hold the frames back past the data timeout.
     glove_->calibration_blob();
-    gk_proto_decoder_init(&decoder_);
     const int flags = ::fcntl(fd_, F_GETFL);
     ::fcntl(fd_, F_SETFL, flags | O_NONBLOCK);
   }
@@ -237,14 +236,22 @@ class SimGlovePeer {
       if (r > 0 && (p.revents & POLLIN) != 0) {
         const ::ssize_t n = ::read(fd_, in.data(), in.size());
         if (n > 0) {
-          const std::uint8_t *data = in.data();
-          std::size_t len = static_cast<std::size_t>(n);
-          gk_proto_packet packet;
-          while (gk_proto_decoder_next(&decoder_, &data, &len, &packet)) {
-            std::size_t m = glove_->handle(packet, device_now_us(), out);
-            if (packet.type == GK_PROTO_PKT_CMD_GET_INFO) m = rewrite_hello(out.data(), m);
-            ++commands_;
+          // One frame at a time (up to its 0x00), so that each reply is one frame and a
+          // DEVICE_INFO among them can be rewritten; the firmware keeps a partial frame.
+          std::size_t at = 0;
+          const auto len = static_cast<std::size_t>(n);
+          while (at < len) {
+            std::size_t end = at;
+            while (end < len && in[end] != 0) ++end;
+            const bool whole = end < len;
+            if (whole) ++end;
+            const std::uint64_t answered = glove_->commands();
+            std::size_t m = glove_->receive(std::span<const std::uint8_t>(in.data() + at, end - at),
+                                            device_now_us(), out);
+            m = rewrite_hello(out.data(), m);
+            commands_ += glove_->commands() - answered;
             if (m > 0 && !emit(out.data(), m)) return;
+            at = end;
           }
         }
       } else if (r > 0) {
@@ -277,7 +284,6 @@ class SimGlovePeer {
   std::uint8_t hello_version_ = 0;
   const std::uint32_t wire_baud_;
   const bool send_hello_;
-  gk_proto_decoder decoder_{};
   std::atomic<bool> stop_{false};
   std::atomic<bool> record_wire_{false};
   std::atomic<std::uint64_t> commands_{0};

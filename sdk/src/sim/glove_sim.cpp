@@ -173,6 +173,10 @@ std::uint64_t GloveSim::device_us_at(double t_s) const {
                         std::llround(std::max(t_s, 0.0) * 1e6 * (1.0 + drift_ppm_ * 1e-6)));
 }
 
+void GloveSim::set_next_frame_device_us(std::uint64_t device_us) {
+  next_frame_us_ = static_cast<double>(device_us > boot_us_ ? device_us - boot_us_ : 0);
+}
+
 double GloveSim::true_time_at(std::uint64_t device_us) const {
   const double rel_us = static_cast<double>(device_us) - static_cast<double>(boot_us_);
   return rel_us * 1e-6 / (1.0 + drift_ppm_ * 1e-6);

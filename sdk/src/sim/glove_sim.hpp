@@ -158,6 +158,9 @@ class GloveSim {
   std::uint64_t next_frame_device_us() const;
   /// Moves the next frame to device time @p device_us (after a pause in streaming); never back.
   void skip_to_device_us(std::uint64_t device_us);
+  /// The next frame is taken at device time @p device_us (at least the boot time): the device's
+  /// own schedule says when it samples (SimGlove runs the firmware's).
+  void set_next_frame_device_us(std::uint64_t device_us);
   /// Device clock at true time @p t_s, and back.
   std::uint64_t device_us_at(double t_s) const;
   double true_time_at(std::uint64_t device_us) const;

@@ -1,7 +1,5 @@
 #include "sim/sim_stream.hpp"
 
-#include "sim/factory_calibration.hpp"
-
 #include "util/log.hpp"
 
 #include <fmt/format.h>
@@ -37,244 +35,6 @@ std::string describe_config(const SimConfig &c, Side side) {
 }
 
 }  // namespace
-
-// ---------------------------------------------------------------------------------------------
-// SimGlove
-
-SimGlove::SimGlove(const SimConfig &config, Side side)
-    : sim_(config, side),
-      streaming_(config.autostart),
-      mode_(config.mode),
-      factory_pending_(config.factory_calibration) {}
-
-void SimGlove::make_factory_blob() {
-  if (!factory_pending_) return;
-  factory_pending_ = false;
-  const FactoryCalibration &f =
-      factory_calibration(sim_.config(), sim_.side(), kCalibCapacityBytes);
-  if (f.blob.empty()) {
-    util::log_warning("sim {} glove: no factory calibration: {}", skeleton::side_name(sim_.side()),
-                      f.problem);
-    return;
-  }
-  std::copy(f.blob.begin(), f.blob.end(), calib_.begin());
-  calib_length_ = static_cast<std::uint32_t>(f.blob.size());
-  if (const auto at = sim_.config().factory_blob_damage_offset; at && *at < calib_length_) {
-    calib_[*at] = static_cast<std::uint8_t>(~calib_[*at]);
-  }
-}
-
-std::span<const std::uint8_t> SimGlove::calibration_blob() {
-  make_factory_blob();
-  return {calib_.data(), calib_length_};
-}
-
-std::size_t SimGlove::encode(const gk_proto_packet &packet, std::span<std::uint8_t> out) const {
-  std::size_t n = 0;
-  const gk_proto_result r = gk_proto_encode(out.data(), out.size(), &n, &packet);
-  if (r != GK_PROTO_OK) {
-    // Only our own packets are encoded here, into buffers of kMaxFrameBytes: a bug if it fails.
-    throw std::logic_error(fmt::format("sim: encoding {} failed: {}",
-                                       gk_proto_packet_type_string(packet.type),
-                                       gk_proto_result_string(r)));
-  }
-  return n;
-}
-
-std::uint8_t SimGlove::info_flags() const {
-  return static_cast<std::uint8_t>(
-      (streaming_ ? GK_PROTO_INFO_STREAMING : 0) |
-      (calib_length_ > 0 || factory_pending_ ? GK_PROTO_INFO_CALIB_STORED : 0));
-}
-
-std::size_t SimGlove::encode_device_info(std::uint16_t token, std::span<std::uint8_t> out) const {
-  gk_proto_packet p{};
-  p.type = GK_PROTO_PKT_DEVICE_INFO;
-  p.body.device_info = sim_.device_info(token, static_cast<std::uint8_t>(mode_), info_flags());
-  return encode(p, out);
-}
-
-std::size_t SimGlove::encode_next_frame(SideFrame &frame, std::span<std::uint8_t> out) {
-  sim_.next_frame(frame);
-  std::size_t n = 0;
-  gk_proto_result r = GK_PROTO_OK;
-  if (mode_ == GK_PROTO_MODE_COMPACT) {
-    gk_proto_compact_samples c{};
-    c.seq = frame.raw.seq;
-    c.t_us = frame.raw.t_us;
-    c.flags = frame.raw.flags;
-    c.unit_count = frame.raw.unit_count;
-    for (std::size_t s = 0; s < skeleton::kSegmentCount; ++s) {
-      Eigen::Quaterniond q = frame.units[s].q_world_from_imu;
-      if (q.w() < 0.0) q.coeffs() = -q.coeffs();
-      c.units[s].q_nav_from_imu_q14[0] = gk_proto_q14_from_double(q.w());
-      c.units[s].q_nav_from_imu_q14[1] = gk_proto_q14_from_double(q.x());
-      c.units[s].q_nav_from_imu_q14[2] = gk_proto_q14_from_double(q.y());
-      c.units[s].q_nav_from_imu_q14[3] = gk_proto_q14_from_double(q.z());
-      c.units[s].status = static_cast<std::uint8_t>(
-          frame.raw.units[s].status & (GK_PROTO_UNIT_MISSING | GK_PROTO_UNIT_MAG_MISSING));
-    }
-    r = gk_proto_encode_compact_samples(out.data(), out.size(), &n, &c);
-  } else {
-    r = gk_proto_encode_raw_samples(out.data(), out.size(), &n, &frame.raw);
-  }
-  if (r != GK_PROTO_OK) {
-    throw std::logic_error(
-        fmt::format("sim: encoding a sample frame failed: {}", gk_proto_result_string(r)));
-  }
-  return n;
-}
-
-std::size_t SimGlove::ack(std::uint16_t token, std::uint8_t command, std::span<std::uint8_t> out) {
-  gk_proto_packet p{};
-  p.type = GK_PROTO_PKT_ACK;
-  p.body.ack.token = token;
-  p.body.ack.command = command;
-  return encode(p, out);
-}
-
-std::size_t SimGlove::nack(std::uint16_t token, std::uint8_t command, gk_proto_nack_reason reason,
-                           std::span<std::uint8_t> out) {
-  ++nacks_;
-  gk_proto_packet p{};
-  p.type = GK_PROTO_PKT_NACK;
-  p.body.nack.token = token;
-  p.body.nack.command = command;
-  p.body.nack.reason = static_cast<std::uint8_t>(reason);
-  return encode(p, out);
-}
-
-std::size_t SimGlove::handle(const gk_proto_packet &packet, std::uint64_t device_now_us,
-                             std::span<std::uint8_t> out) {
-  const auto type = static_cast<std::uint8_t>(packet.type);
-  switch (packet.type) {
-    case GK_PROTO_PKT_CMD_GET_INFO:
-      ++commands_;
-      return encode_device_info(packet.body.cmd.token, out);
-    case GK_PROTO_PKT_CMD_START:
-      ++commands_;
-      if (!streaming_) {
-        // Frames resume at the device's present time; nothing is sent for the pause.
-        sim_.skip_to_device_us(device_now_us);
-        streaming_ = true;
-      }
-      return ack(packet.body.cmd.token, type, out);
-    case GK_PROTO_PKT_CMD_STOP:
-      ++commands_;
-      streaming_ = false;
-      return ack(packet.body.cmd.token, type, out);
-    case GK_PROTO_PKT_CMD_SET_RATE: {
-      ++commands_;
-      const std::uint16_t rate = packet.body.set_rate.rate_hz;
-      if (streaming_) return nack(packet.body.set_rate.token, type, GK_PROTO_NACK_WRONG_STATE, out);
-      if (rate < kMinRateHz || rate > kMaxRateHz) {
-        return nack(packet.body.set_rate.token, type, GK_PROTO_NACK_BAD_ARGUMENT, out);
-      }
-      sim_.set_rate_hz(rate);
-      return ack(packet.body.set_rate.token, type, out);
-    }
-    case GK_PROTO_PKT_CMD_SET_MODE: {
-      ++commands_;
-      const std::uint8_t mode = packet.body.set_mode.mode;
-      if (mode != GK_PROTO_MODE_RAW && mode != GK_PROTO_MODE_COMPACT) {
-        return nack(packet.body.set_mode.token, type, GK_PROTO_NACK_BAD_ARGUMENT, out);
-      }
-      mode_ = static_cast<gk_proto_mode>(mode);
-      return ack(packet.body.set_mode.token, type, out);
-    }
-    case GK_PROTO_PKT_CMD_TIME_SYNC: {
-      ++commands_;
-      gk_proto_packet p{};
-      p.type = GK_PROTO_PKT_TIME_SYNC_REPLY;
-      p.body.time_sync_reply.token = packet.body.time_sync.token;
-      p.body.time_sync_reply.host_t_ns = packet.body.time_sync.host_t_ns;
-      p.body.time_sync_reply.device_rx_t_us = device_now_us;
-      p.body.time_sync_reply.device_tx_t_us = device_now_us + 15;  // the firmware's turnaround
-      return encode(p, out);
-    }
-    case GK_PROTO_PKT_CMD_READ_CALIB: {
-      ++commands_;
-      const gk_proto_cmd_read_calib &c = packet.body.read_calib;
-      if (c.length == 0 || c.length > GK_PROTO_CALIB_CHUNK_MAX) {
-        return nack(c.token, type, GK_PROTO_NACK_MALFORMED, out);
-      }
-      if (std::uint64_t{c.offset} + c.length > kCalibCapacityBytes) {
-        return nack(c.token, type, GK_PROTO_NACK_OUT_OF_RANGE, out);
-      }
-      make_factory_blob();
-      gk_proto_packet p{};
-      p.type = GK_PROTO_PKT_CALIB_DATA;
-      gk_proto_calib_data &d = p.body.calib_data;
-      d.token = c.token;
-      d.offset = c.offset;
-      d.total_length = calib_length_;
-      d.length = static_cast<std::uint16_t>(
-          c.offset >= calib_length_ ? 0
-                                    : std::min<std::uint32_t>(c.length, calib_length_ - c.offset));
-      std::memcpy(d.data, calib_.data() + c.offset, d.length);
-      return encode(p, out);
-    }
-    case GK_PROTO_PKT_CMD_WRITE_CALIB: {
-      ++commands_;
-      const gk_proto_cmd_write_calib &c = packet.body.write_calib;
-      if (c.length > GK_PROTO_CALIB_CHUNK_MAX)
-        return nack(c.token, type, GK_PROTO_NACK_MALFORMED, out);
-      if (std::uint64_t{c.offset} + c.length > kCalibCapacityBytes ||
-          c.total_length > kCalibCapacityBytes) {
-        return nack(c.token, type, GK_PROTO_NACK_OUT_OF_RANGE, out);
-      }
-      // The firmware's rules (firmware/app/device.c cmd_write_calib): offset 0 starts a blob,
-      // later chunks continue it without a hole, the commit needs every byte.
-      if (std::uint64_t{c.offset} + c.length > c.total_length) {
-        return nack(c.token, type, GK_PROTO_NACK_BAD_ARGUMENT, out);
-      }
-      if (c.offset == 0) {
-        staging_total_ = c.total_length;
-        staging_filled_ = 0;
-      } else if (c.total_length != staging_total_ || c.offset > staging_filled_) {
-        return nack(c.token, type, GK_PROTO_NACK_BAD_ARGUMENT, out);
-      }
-      std::memcpy(staging_.data() + c.offset, c.data, c.length);
-      staging_filled_ = std::max<std::uint32_t>(staging_filled_, c.offset + c.length);
-      if ((c.flags & GK_PROTO_CALIB_COMMIT) == 0) return ack(c.token, type, out);
-      if (staging_filled_ != staging_total_) {
-        return nack(c.token, type, GK_PROTO_NACK_CALIB_INVALID, out);
-      }
-      calib_ = staging_;
-      calib_length_ = staging_total_;
-      factory_pending_ = false;  // replaced (the production line's write, or the user's)
-      return ack(c.token, type, out);
-    }
-    case GK_PROTO_PKT_CMD_CALIB_CUE: {
-      ++commands_;
-      const std::uint8_t cue = packet.body.calib_cue.cue;
-      if (cue > GK_PROTO_CUE_LAST) {
-        return nack(packet.body.calib_cue.token, type, GK_PROTO_NACK_BAD_ARGUMENT, out);
-      }
-      // The simulated wearer does what the step asks from now on (a real glove shows it).
-      if (sim_.config().wearer_follows_cues) {
-        sim_.cue(static_cast<WearerTask>(cue), sim_.true_time_at(device_now_us));
-      }
-      return ack(packet.body.calib_cue.token, type, out);
-    }
-    case GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER:
-      ++commands_;
-      if (packet.body.reboot.magic != GK_PROTO_BOOTLOADER_MAGIC) {
-        return nack(packet.body.reboot.token, type, GK_PROTO_NACK_BAD_ARGUMENT, out);
-      }
-      return nack(packet.body.reboot.token, type, GK_PROTO_NACK_UNSUPPORTED, out);
-    case GK_PROTO_PKT_UNKNOWN:
-      // A valid frame of a command type (or version) this device does not know: refused by token.
-      if (packet.body.unknown.has_token) {
-        ++commands_;
-        return nack(packet.body.unknown.token, packet.body.unknown.type,
-                    GK_PROTO_NACK_UNKNOWN_COMMAND, out);
-      }
-      return 0;
-    default:
-      return 0;  // device-to-host packet types: not for a device
-  }
-}
 
 // ---------------------------------------------------------------------------------------------
 // SimStream
@@ -321,17 +81,14 @@ SimStream::SimStream(const SimConfig &config, Side side, std::shared_ptr<SimLock
       description_(describe_config(config, side)),
       on_frame_(config.on_frame),
       glove_(config, side),
-      frame_(std::make_unique<SideFrame>()),
-      decoder_(std::make_unique<gk_proto_decoder>()) {
-  gk_proto_decoder_init(decoder_.get());
+      frame_(std::make_unique<SideFrame>()) {
   pending_.reserve(kPendingCapacity);
-  // A real glove's flash holds its factory calibration before the link comes up: made here, not
-  // when the engine first asks for it, so that the cost (about 0.2 s per glove, ten times that
-  // under the sanitizers) is not spent inside a command exchange or between two frames. Before
-  // the open time: the frames are due from the link's coming up, not from the flash's making.
-  glove_.calibration_blob();
+  replies_.resize(kPendingCapacity);
+  // The glove's flash got its factory calibration when glove_ was built (about 0.2 s per glove,
+  // ten times that under the sanitizers): before the open time, as the frames are due from the
+  // link's coming up, not from the flash's making.
   open_time_ = Clock::now();
-  open_device_us_ = glove_.sim().next_frame_device_us();
+  open_device_us_ = glove_.next_frame_device_us();
   // The firmware announces itself when the link comes up.
   std::array<std::uint8_t, kMaxFrameBytes> hello{};
   const std::size_t n = glove_.encode_device_info(0, hello);
@@ -339,7 +96,7 @@ SimStream::SimStream(const SimConfig &config, Side side, std::shared_ptr<SimLock
 }
 
 std::uint64_t SimStream::device_now_us(Clock::time_point now) const {
-  if (!realtime_) return glove_.sim().next_frame_device_us();
+  if (!realtime_) return glove_.next_frame_device_us();
   const double elapsed_us = std::chrono::duration<double, std::micro>(now - open_time_).count() *
                             (1.0 + glove_.sim().clock_drift_ppm() * 1e-6);
   return open_device_us_ + static_cast<std::uint64_t>(std::max(0.0, elapsed_us));
@@ -356,6 +113,9 @@ void SimStream::append(std::span<const std::uint8_t> bytes) {
   if (pending_pos_ == pending_.size()) {
     pending_.clear();
     pending_pos_ = 0;
+  } else if (pending_.size() + bytes.size() > kPendingCapacity && pending_pos_ > 0) {
+    pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(pending_pos_));
+    pending_pos_ = 0;  // the read bytes make room (no reallocation: the capacity stays)
   }
   if (pending_.size() + bytes.size() > kPendingCapacity) {
     // The host sends commands but never reads: a real controller's transmit queue overflows too.
@@ -392,8 +152,7 @@ IoResult SimStream::read(std::span<std::uint8_t> buffer, std::chrono::nanosecond
       if (closed_ || !glove_.streaming()) continue;
     }
     if (glove_.streaming()) {
-      const Clock::time_point due =
-          realtime_ ? host_time_of(glove_.sim().next_frame_device_us()) : now;
+      const Clock::time_point due = realtime_ ? host_time_of(glove_.next_frame_device_us()) : now;
       if (due <= now) {
         std::array<std::uint8_t, kMaxFrameBytes> bytes;
         const std::size_t n = glove_.encode_next_frame(*frame_, bytes);
@@ -420,14 +179,13 @@ IoResult SimStream::read(std::span<std::uint8_t> buffer, std::chrono::nanosecond
 IoResult SimStream::write(std::span<const std::uint8_t> bytes) {
   std::lock_guard lock(mutex_);
   if (closed_) return {IoStatus::Closed, 0};
-  const std::uint8_t *data = bytes.data();
-  std::size_t len = bytes.size();
-  gk_proto_packet packet;
-  std::array<std::uint8_t, kMaxFrameBytes> reply;
-  while (gk_proto_decoder_next(decoder_.get(), &data, &len, &packet)) {
-    const std::size_t n = glove_.handle(packet, device_now_us(Clock::now()), reply);
-    if (n > 0) append(std::span<const std::uint8_t>(reply.data(), n));
-  }
+  // The firmware's transmit queue is what is left of the pending bytes' room: replies that do
+  // not fit are dropped by the firmware (counted, the host retries), as on a real controller.
+  const std::size_t unread = pending_.size() - pending_pos_;
+  const std::size_t room = kPendingCapacity > unread ? kPendingCapacity - unread : 0;
+  const std::size_t n = glove_.receive(bytes, device_now_us(Clock::now()),
+                                       std::span<std::uint8_t>(replies_.data(), room));
+  if (n > 0) append(std::span<const std::uint8_t>(replies_.data(), n));
   // A stopped glove holds nobody back; a started one (again) takes part from its own count.
   if (lockstep_) lockstep_->set_taking_part(lockstep_index_, glove_.streaming() || !started_once_);
   if (glove_.streaming()) started_once_ = true;
@@ -456,9 +214,9 @@ WearerTask SimStream::wearer_task() const {
   return glove_.sim().wearer().task();
 }
 
-gk_proto_decoder_stats SimStream::command_decoder_stats() const {
+std::uint64_t SimStream::rx_bad_frames() const {
   std::lock_guard lock(mutex_);
-  return decoder_->stats;
+  return glove_.rx_bad_frames();
 }
 
 std::vector<std::unique_ptr<SimStream>> make_sim_streams(const SimConfig &config) {

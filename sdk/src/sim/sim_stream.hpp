@@ -24,68 +24,73 @@ namespace gk::sim {
 
 /// Bytes of the largest frame any SimGlove call writes; pass at least this much room.
 inline constexpr std::size_t kMaxFrameBytes = GK_PROTO_MAX_FRAME_BYTES;
-/// Size of the simulated calibration blob storage, bytes.
+/// Size of the simulated calibration blob storage, bytes (the firmware's GK_FW_CALIB_CAPACITY,
+/// static_assert in sim_glove.cpp).
 inline constexpr std::size_t kCalibCapacityBytes = 4096;
 
-/// The device-side protocol logic of one simulated glove: a GloveSim plus its state (streaming,
-/// mode, stored calibration blob). Pure: no clock, no I/O, no threads. Not thread-safe.
+/// One simulated glove's controller: the firmware's own device logic (firmware/app/device.c:
+/// commands, units, sampling, compact mode, the calibration store), linked from the firmware
+/// sources, running on a simulator port (sim_glove.cpp): its SPI strings are the firmware's
+/// MPU9250/AK8963 register models (firmware/port/sim/mpu9250_model.h) loaded with GloveSim's
+/// counts before each sweep, its flash is RAM holding the factory calibration, its link writes
+/// into the caller's buffer and its clock is the simulator's device clock. So the simulator's
+/// protocol behaviour is the firmware's; GloveSim keeps the physics and the ground truth.
+/// No clock, no I/O, no threads of its own. Not thread-safe.
 class SimGlove {
  public:
   /// Throws std::invalid_argument on a bad configuration. Streams from the start when
   /// config.autostart is set.
   SimGlove(const SimConfig &config, skeleton::Side side);
+  ~SimGlove();
+  SimGlove(const SimGlove &) = delete;
+  SimGlove &operator=(const SimGlove &) = delete;
 
   GloveSim &sim() { return sim_; }
   const GloveSim &sim() const { return sim_; }
-  bool streaming() const { return streaming_; }
-  gk_proto_mode mode() const { return mode_; }
+  bool streaming() const;
+  gk_proto_mode mode() const;
+  /// The sample frame rate the firmware runs at (CMD_SET_RATE).
+  std::uint16_t rate_hz() const;
 
-  /// The DEVICE_INFO frame (token 0: the unsolicited hello sent when the link opens).
-  /// Returns the bytes written into @p out (room: kMaxFrameBytes).
+  /// The device clock of the sweep that completes the next sample frame while streaming (the
+  /// firmware's schedule), else of the next frame the sensor model would make: "now" for a
+  /// glove run as fast as read (SimStream with realtime=0).
+  std::uint64_t next_frame_device_us() const;
+
+  /// The DEVICE_INFO frame (token 0: the unsolicited hello sent when the link opens), as the
+  /// firmware builds it. Returns the bytes written into @p out (room: kMaxFrameBytes).
   std::size_t encode_device_info(std::uint16_t token, std::span<std::uint8_t> out) const;
 
-  /// Computes the next sample frame into @p frame (ground truth and counts) and encodes it as the
-  /// current mode says (RAW_SAMPLES, or COMPACT_SAMPLES carrying the true orientations: the
-  /// simulator has no on-device filter error). Returns the bytes written. No allocation.
+  /// Runs the firmware's sweeps until it sends its next sample frame (RAW_SAMPLES, or
+  /// COMPACT_SAMPLES with the firmware's on-device filter output), each sweep on GloveSim's
+  /// counts at the firmware's schedule. @p frame receives the ground truth of the frame's last
+  /// sweep and, in frame.raw, the counts and the seq/t_us/flags of the frame sent. Returns the
+  /// bytes written. Throws std::logic_error when not streaming or when @p out is too small.
   std::size_t encode_next_frame(SideFrame &frame, std::span<std::uint8_t> out);
 
-  /// Executes one decoded host packet that arrived at device time @p device_now_us and writes
-  /// the reply frame (ACK, NACK, DEVICE_INFO, TIME_SYNC_REPLY or CALIB_DATA) into @p out.
-  /// Returns the bytes written; 0 for packets that need no reply (device-to-host types).
-  std::size_t handle(const gk_proto_packet &packet, std::uint64_t device_now_us,
-                     std::span<std::uint8_t> out);
+  /// Host bytes (any framing: partial frames are kept for the next call) that arrived at
+  /// device time @p device_now_us; the firmware's replies (ACK, NACK, DEVICE_INFO,
+  /// TIME_SYNC_REPLY, CALIB_DATA) are written into @p out. Returns the bytes written; replies
+  /// that do not fit are dropped as the firmware drops them (the host retries).
+  std::size_t receive(std::span<const std::uint8_t> bytes, std::uint64_t device_now_us,
+                      std::span<std::uint8_t> out);
 
-  /// The calibration blob in the glove's flash (its factory calibration made first if pending);
+  /// The calibration blob in the glove's flash (the factory calibration unless replaced);
   /// empty when none is stored.
   std::span<const std::uint8_t> calibration_blob();
 
-  /// Commands answered so far, and those refused with a NACK.
-  std::uint64_t commands() const { return commands_; }
-  std::uint64_t nacks() const { return nacks_; }
+  /// Commands the firmware answered so far, and those refused with a NACK.
+  std::uint64_t commands() const;
+  std::uint64_t nacks() const;
+  /// Received frames the firmware dropped (COBS, CRC, oversize).
+  std::uint64_t rx_bad_frames() const;
 
  private:
-  std::size_t encode(const gk_proto_packet &packet, std::span<std::uint8_t> out) const;
-  std::size_t ack(std::uint16_t token, std::uint8_t command, std::span<std::uint8_t> out);
-  std::size_t nack(std::uint16_t token, std::uint8_t command, gk_proto_nack_reason reason,
-                   std::span<std::uint8_t> out);
-  std::uint8_t info_flags() const;
+  struct Port;
+  void sync_sensor_rate();
 
   GloveSim sim_;
-  bool streaming_ = false;
-  gk_proto_mode mode_ = GK_PROTO_MODE_RAW;
-  std::array<std::uint8_t, kCalibCapacityBytes> calib_{};
-  std::uint32_t calib_length_ = 0;  // committed blob length; 0: none stored
-  // The blob being written, committed into calib_ only whole (as the firmware's staging buffer
-  // and two flash slots do: an unfinished transfer leaves the stored blob as it was).
-  std::array<std::uint8_t, kCalibCapacityBytes> staging_{};
-  std::uint32_t staging_total_ = 0;
-  std::uint32_t staging_filled_ = 0;
-  std::uint64_t commands_ = 0;
-  std::uint64_t nacks_ = 0;
-  // The flash holds the factory calibration, not made yet: made (factory_calibration()) when it
-  // is first read; a committed write replaces it unread.
-  bool factory_pending_ = false;
-  void make_factory_blob();
+  std::unique_ptr<Port> port_;
 };
 
 /// One simulated glove as a byte stream. read() returns the device's bytes: the hello on open,
@@ -135,8 +140,8 @@ class SimStream final : public transport::ByteStream {
   skeleton::Side side() const { return side_; }
   /// Sample frames produced so far.
   std::uint64_t frames_sent() const;
-  /// Counters of the decoder that parses the host's commands.
-  gk_proto_decoder_stats command_decoder_stats() const;
+  /// Received frames the firmware dropped (COBS, CRC, oversize).
+  std::uint64_t rx_bad_frames() const;
   /// What the simulated wearer does now (the glove's last calibration cue).
   WearerTask wearer_task() const;
 
@@ -157,8 +162,8 @@ class SimStream final : public transport::ByteStream {
   std::condition_variable cv_;
   SimGlove glove_;
   std::unique_ptr<SideFrame> frame_;
-  std::unique_ptr<gk_proto_decoder> decoder_;
   std::vector<std::uint8_t> pending_;  // device bytes not yet read; capacity reserved once
+  std::vector<std::uint8_t> replies_;  // the firmware's replies to one write()
   std::size_t pending_pos_ = 0;
   std::uint64_t frames_sent_ = 0;
   std::uint64_t replies_dropped_ = 0;
