@@ -421,3 +421,78 @@ TEST(DeviceNoise, RandomBytesNeverBreakTheCommandPath) {
 }
 
 }  // namespace
+
+// A port's own configuration (gk_fw_device_config; the SDK's simulator port sets this one):
+// its range of rates, the rate and mode it boots in, no bootloader, a display of the cues, and
+// the schedule a port that owns the clock reads (gk_fw_device_next_sweep_us / _next_frame_us).
+TEST(DeviceConfig, RatesBootStateBootloaderCuesAndSchedule) {
+  Rig rig;
+  std::vector<std::pair<std::uint8_t, std::uint64_t>> shown;
+  gk_fw_device_config c = gk_fw_device_default_config();
+  c.min_rate_hz = 50;
+  c.max_rate_hz = 1000;
+  c.boot_rate_hz = 50;
+  c.boot_mode = GK_PROTO_MODE_COMPACT;
+  c.has_bootloader = 0;
+  c.show_cue = [](void *ctx, std::uint8_t cue, std::uint64_t now_us) {
+    static_cast<std::vector<std::pair<std::uint8_t, std::uint64_t>> *>(ctx)->push_back(
+        {cue, now_us});
+  };
+  c.show_cue_ctx = &shown;
+  const gk_fw_identity id{"GK-HOST-TEST", 0x484F5354u, GK_PROTO_SIDE_LEFT};
+  const gk_fw_link l = rig.out.link();
+  gk_fw_device_init_config(&rig.dev, &id, &l, &rig.bus, &rig.flash, &c);
+  const auto hello = rig.take();
+  ASSERT_EQ(hello.size(), 1u);
+  EXPECT_EQ(hello[0].body.device_info.sample_rate_hz, 50);
+  EXPECT_EQ(hello[0].body.device_info.max_sample_rate_hz, 1000);
+  EXPECT_EQ(hello[0].body.device_info.mode, GK_PROTO_MODE_COMPACT);
+  // Compact at 50 frames/s sweeps at 100 Hz: the units' divider is 100 Hz's.
+  EXPECT_EQ(rig.model(0).regs[MPU_SMPLRT_DIV], 9);
+
+  gk_proto_packet rate = plain(GK_PROTO_PKT_CMD_SET_RATE, 1);
+  rate.body.set_rate.rate_hz = 20;  // under this port's minimum
+  auto r = rig.command(rate);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].body.nack.reason, GK_PROTO_NACK_BAD_ARGUMENT);
+  rate.body.set_rate.rate_hz = 1000;
+  r = rig.command(rate);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].type, GK_PROTO_PKT_ACK);
+  rate.body.set_rate.rate_hz = 50;
+  ASSERT_EQ(rig.command(rate).size(), 1u);
+
+  gk_proto_packet reboot = plain(GK_PROTO_PKT_CMD_REBOOT_BOOTLOADER, 2);
+  reboot.body.reboot.magic = GK_PROTO_BOOTLOADER_MAGIC;
+  r = rig.command(reboot);
+  ASSERT_EQ(r.size(), 1u);
+  ASSERT_EQ(r[0].type, GK_PROTO_PKT_NACK);
+  EXPECT_EQ(r[0].body.nack.reason, GK_PROTO_NACK_UNSUPPORTED);
+  EXPECT_EQ(rig.dev.reboot_requested, 0);
+
+  gk_proto_packet cue = plain(GK_PROTO_PKT_CMD_CALIB_CUE, 3);
+  cue.body.calib_cue.cue = GK_PROTO_CUE_KEEP_STILL;
+  rig.command(cue, 5);
+  rig.command(cue, 7);  // the same cue again is shown again (the wearer starts over)
+  ASSERT_EQ(shown.size(), 2u);
+  EXPECT_EQ(shown[1].first, GK_PROTO_CUE_KEEP_STILL);
+  EXPECT_EQ(shown[1].second, 7u);
+
+  EXPECT_EQ(gk_fw_device_next_sweep_us(&rig.dev), UINT64_MAX);  // stopped
+  gk_fw_device_start(&rig.dev, 1000);
+  EXPECT_TRUE(rig.take().empty());  // no reply: nobody asked
+  EXPECT_EQ(rig.dev.streaming, 1);
+  EXPECT_EQ(gk_fw_device_next_sweep_us(&rig.dev), 1000u);
+  EXPECT_EQ(gk_fw_device_next_frame_us(&rig.dev), 11000u);  // the frame's second sweep
+  gk_fw_sim_motion(&rig.sim, 0, 100);
+  EXPECT_EQ(gk_fw_device_poll(&rig.dev, 1000), 1);
+  EXPECT_TRUE(rig.take().empty());
+  EXPECT_EQ(gk_fw_device_next_sweep_us(&rig.dev), 11000u);
+  EXPECT_EQ(gk_fw_device_next_frame_us(&rig.dev), 11000u);
+  gk_fw_sim_motion(&rig.sim, 1, 100);
+  EXPECT_EQ(gk_fw_device_poll(&rig.dev, 11000), 1);
+  const auto frames = rig.take();
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].type, GK_PROTO_PKT_COMPACT_SAMPLES);
+  EXPECT_EQ(frames[0].body.compact.t_us, 11000u);
+}

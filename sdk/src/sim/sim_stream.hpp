@@ -1,8 +1,8 @@
 // The simulated glove on the wire: the exact byte stream a glove controller sends (DEVICE_INFO
-// hello, then RAW_SAMPLES or COMPACT_SAMPLES frames), produced with the protocol encoder, and the
-// device side of the host commands (protocol decoder in, ACK/NACK and replies out). SimStream
-// offers it as one more transport::ByteStream, so the device engine opens `sim://` like any link.
-// Both gloves of a pair are two streams, as real hardware has two controllers.
+// hello, then RAW_SAMPLES or COMPACT_SAMPLES frames) and its answers to the host's commands, made
+// by the firmware's own device logic running on the simulator's port (SimGlove, sim_glove.cpp).
+// SimStream offers it as one more transport::ByteStream, so the device engine opens `sim://` like
+// any link. Both gloves of a pair are two streams, as real hardware has two controllers.
 #pragma once
 
 #include "protocol/gk_protocol.h"
