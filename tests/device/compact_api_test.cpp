@@ -1,25 +1,26 @@
 // Compact mode through the C API on the simulated glove (sim://?mode=compact): the engine asks
-// for it after the hello, the frames carry the glove's own orientations (the simulator sends the
-// true ones, so they are compared with its ground truth: a second gk_sim from the same URI gives
-// the same frames), the pose calibration and the solver run on them, and what compact mode
-// cannot do is refused with a message that says so.
+// for it after the hello, the frames carry the glove's own orientations (the simulator runs the
+// firmware's code, so they are the firmware's on-device QEKF output: a second gk_sim from the same
+// URI gives the same frames, against which what the engine received is compared, and its ground
+// truth, against which the poses are), the pose calibration and the solver run on them, and what
+// compact mode cannot do is refused with a message that says so.
 //
-// The bounds come from the wire's quantisation. Q14 rounds each quaternion component by at most
-// 0.5 / 16384 = 3.05e-5, so a unit's received orientation is within 2 * asin(2 * 3.05e-5) =
-// 1.22e-4 rad of the truth (float arithmetic adds ~1e-7). A joint angle is read from two units'
-// orientations and each unit's mounting comes from the pose calibration's holds of the same
-// quantised orientations: 4 * 1.22e-4 = 4.9e-4 rad, the bound of the RMS over all angles. The
-// worst single angle is larger: the second angle of a 2-DOF joint (an MCP's abduction) is read
-// through the first, and near a flexion beta its sensitivity to the relative rotation grows as
-// 1 / cos(beta); the script's fists flex the MCPs up to about 85 deg (1 / cos = 11.5), so
-// 11.5 * 4.9e-4 = 5.6e-3 rad, bound 6e-3 rad (0.34 deg). A fingertip
-// hangs about 0.8 m from the shoulder at the end of 7 joints in series (shoulder, elbow, wrist,
-// three finger joints and the chain's metacarpal): 0.8 m * 7 * 4.9e-4 rad = 2.7 mm at worst,
-// bound 3 mm. Raw mode through the same engine has 8 mm (tests/api/pose_test.cpp): the
-// on-device orientations of compact mode are only as good as the glove's own filter, which the
-// simulator replaces by the truth.
+// The engine's unit orientations against the frames the glove sent: the same Q14 numbers, so
+// only float arithmetic (~1e-7 rad) separates them; bound 1.3e-4 rad, the wire's quantisation
+// (each quaternion component rounded by at most 0.5 / 16384 = 3.05e-5: 2 * asin(2 * 3.05e-5) =
+// 1.22e-4 rad), which a frame decoded otherwise than sent would exceed.
+// The poses against the truth: the on-device filter's orientation error (firmware/README.md
+// "Figures": the firmware's compact mode on its own calibrated units) sets them, not the wire.
+// Joint angles are read from two units' orientations, fingertips hang about 0.8 m from the
+// shoulder at the end of 7 joints in series; the bounds below are the figures this test prints
+// at seed 3 with a margin of about 1.5 (before issue 21 the simulator sent the true orientations
+// and the bounds were the quantisation's: rms 4.9e-4 rad, worst 6e-3 rad, fingertip 3 mm; it
+// printed rms 1.38e-4, worst 1.16e-3 rad, 0.30 mm). Raw mode through the same engine has 8 mm
+// (tests/api/pose_test.cpp).
 #include <glovekit/glovekit.h>
 #include <gtest/gtest.h>
+
+#include "protocol/gk_protocol.h"
 
 #include <array>
 #include <atomic>
@@ -36,10 +37,12 @@
 
 namespace {
 
-constexpr double kUnitBoundRad = 1.3e-4;
-constexpr double kJointRmsBoundRad = 4.9e-4;
-constexpr double kJointBoundRad = 6e-3;
-constexpr double kTipBoundM = 3e-3;
+constexpr double kUnitBoundRad = 1.3e-4;  // against the frames sent
+// Printed at seed 3: rms 2.43e-3 rad, worst 9.09e-3 rad, fingertip 8.4 mm; unit orientations
+// within 3.9e-2 rad of the truth (the filter's own error, not bounded here: the poses are).
+constexpr double kJointRmsBoundRad = 4e-3;
+constexpr double kJointBoundRad = 1.4e-2;
+constexpr double kTipBoundM = 13e-3;
 
 class CompactApi : public ::testing::Test {
  protected:
@@ -137,7 +140,10 @@ TEST_F(CompactApi, PosesFollowTheSimulatorTruthWithinTheQuantisationBound) {
   std::uint32_t len = 0;
   ASSERT_EQ(gk_sim_hello(sim, GK_SIDE_RIGHT, buffer.data(), 4096, &len), GK_OK);
   auto truth = std::make_unique<gk_sim_truth>();
-  double worst_unit = 0.0, worst_joint = 0.0, worst_tip = 0.0, sum2_joint = 0.0;
+  gk_proto_decoder decoder;
+  gk_proto_decoder_init(&decoder);
+  double worst_unit = 0.0, worst_unit_truth = 0.0, worst_joint = 0.0, worst_tip = 0.0,
+         sum2_joint = 0.0;
   std::uint32_t worst_dof = 0;
   float worst_dof_truth = 0.0f;
   std::size_t units = 0, joints = 0, tips = 0;
@@ -148,9 +154,20 @@ TEST_F(CompactApi, PosesFollowTheSimulatorTruthWithinTheQuantisationBound) {
     ASSERT_EQ(gk_sim_next_frame(sim, GK_SIDE_RIGHT, buffer.data(), 4096, &len, truth.get()), GK_OK);
     const auto q = c.q_by_index.find(index);
     ASSERT_NE(q, c.q_by_index.end()) << "frame " << index << " missing";
+    const std::uint8_t *bytes = buffer.data();
+    std::size_t left = len;
+    gk_proto_packet sent{};
+    ASSERT_TRUE(gk_proto_decoder_next(&decoder, &bytes, &left, &sent));
+    ASSERT_EQ(sent.type, GK_PROTO_PKT_COMPACT_SAMPLES);
     for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u, ++units) {
-      worst_unit =
-          std::max(worst_unit, angle_rad(q->second[u].data(), truth->units[u].q_world_from_imu));
+      float q_sent[4];
+      for (int k = 0; k < 4; ++k) {
+        q_sent[k] = static_cast<float>(sent.body.compact.units[u].q_nav_from_imu_q14[k]) /
+                    static_cast<float>(GK_PROTO_Q14_ONE);
+      }
+      worst_unit = std::max(worst_unit, angle_rad(q->second[u].data(), q_sent));
+      worst_unit_truth = std::max(worst_unit_truth,
+                                  angle_rad(q->second[u].data(), truth->units[u].q_world_from_imu));
     }
     const auto p = c.poses_by_index.find(index);
     if (p == c.poses_by_index.end()) continue;
@@ -179,9 +196,10 @@ TEST_F(CompactApi, PosesFollowTheSimulatorTruthWithinTheQuantisationBound) {
   ASSERT_GT(joints, 0u);
   const double rms_joint = std::sqrt(sum2_joint / static_cast<double>(joints));
   std::printf(
-      "compact mode: worst unit orientation %.2e rad over %zu; joint angles rms %.2e rad, "
+      "compact mode: worst unit orientation %.2e rad from the frames sent, %.2e rad from the "
+      "truth, over %zu; joint angles rms %.2e rad, "
       "worst %.2e rad (%s at %.3f rad) over %zu; worst fingertip %.3f mm over %zu\n",
-      worst_unit, units, rms_joint, worst_joint, gk_dof_name(worst_dof),
+      worst_unit, worst_unit_truth, units, rms_joint, worst_joint, gk_dof_name(worst_dof),
       static_cast<double>(worst_dof_truth), joints, worst_tip * 1e3, tips);
   EXPECT_LT(worst_unit, kUnitBoundRad);
   EXPECT_LT(rms_joint, kJointRmsBoundRad);

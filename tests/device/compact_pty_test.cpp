@@ -103,7 +103,15 @@ TEST(CompactPty, CompactFramesArriveOverARealSerialLink) {
   set_mode.type = GK_PROTO_PKT_CMD_SET_MODE;
   set_mode.body.set_mode.token = 1;
   set_mode.body.set_mode.mode = GK_PROTO_MODE_COMPACT;
-  glove.handle(set_mode, 0, frame);
+  gk_proto_packet start{};
+  start.type = GK_PROTO_PKT_CMD_START;
+  start.body.cmd.token = 2;
+  for (const gk_proto_packet &command : {set_mode, start}) {
+    std::size_t len = 0;
+    ASSERT_EQ(gk_proto_encode(frame.data(), frame.size(), &len, &command), GK_PROTO_OK);
+    const std::vector<std::uint8_t> bytes(frame.begin(), frame.begin() + static_cast<long>(len));
+    ASSERT_GT(glove.receive(bytes, 0, frame), 0u);  // its ACK
+  }
   auto side_frame = std::make_unique<gk::sim::SideFrame>();
   EXPECT_EQ(glove.encode_next_frame(*side_frame, frame), 185u);
 }
