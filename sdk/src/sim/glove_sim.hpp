@@ -172,8 +172,9 @@ class GloveSim {
   /// without sampling the sensors or advancing. No allocation.
   void truth_at(double t_s, SideFrame &out) const;
 
-  /// The DEVICE_INFO this glove sends (token 0: the unsolicited hello); @p mode a gk_proto_mode,
-  /// @p flags GK_PROTO_INFO_* bits.
+  /// The glove's identity (serial, hardware id, side) and nominal sensor description as a
+  /// DEVICE_INFO; @p mode a gk_proto_mode, @p flags GK_PROTO_INFO_* bits. What goes on the wire
+  /// is the firmware's DEVICE_INFO (SimGlove), which takes the identity from here.
   gk_proto_device_info device_info(std::uint16_t token, std::uint8_t mode,
                                    std::uint8_t flags) const;
 

@@ -15,8 +15,9 @@
 // - Clock: the simulator's device clock in microseconds. A sweep runs at the firmware's own
 //   schedule (gk_fw_device_next_sweep_us), where GloveSim computes its counts and truth.
 // - Cue display: the simulated wearer (SimConfig::wearer_follows_cues).
-#include "sim/factory_calibration.hpp"
 #include "sim/sim_stream.hpp"
+
+#include "sim/factory_calibration.hpp"
 #include "util/log.hpp"
 
 #include <fmt/format.h>
@@ -129,12 +130,13 @@ SimGlove::SimGlove(const SimConfig &config, Side side)
       }
     }
   }
-  p.serial = fmt::format("SIM-{}-{:04d}", side == Side::Right ? 'R' : 'L', config.seed % 10000);
+  // The glove's identity as GloveSim names it (the factory calibration is made for it).
+  const gk_proto_device_info named = sim_.device_info(0, GK_PROTO_MODE_RAW, 0);
+  p.serial = named.serial;
   gk_fw_identity identity{};
   identity.serial = p.serial.c_str();
-  identity.hardware_id = 0x53494D01u;  // "SIM" revision 1
-  identity.side =
-      static_cast<std::uint8_t>(side == Side::Right ? GK_PROTO_SIDE_RIGHT : GK_PROTO_SIDE_LEFT);
+  identity.hardware_id = named.hardware_id;
+  identity.side = named.side;
   gk_fw_device_config dc = gk_fw_device_default_config();
   // The sensor model's rates (GloveSim: 50..1000 Hz), not the USB full-speed board's 200 Hz.
   dc.min_rate_hz = kMinRateHz;
