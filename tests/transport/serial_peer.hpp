@@ -258,7 +258,8 @@ class SimGlovePeer {
         // POLLHUP: no slave open (between two openers); wait for the next one.
         std::this_thread::sleep_for(milliseconds(2));
       }
-      if (sending && steady_ns() >= due_ns) {
+      // A command just handled may have stopped the glove (CMD_STOP): it then sends no frame.
+      if (sending && glove_->streaming() && steady_ns() >= due_ns) {
         const std::size_t n = glove_->encode_next_frame(*frame, out);
         if (wire_baud_ > 0 && wire_baud_ != kUnpaced) {
           // The next frame may start once the UART has shifted this one out.
