@@ -158,6 +158,9 @@ class GloveSim {
   std::uint64_t next_frame_device_us() const;
   /// Moves the next frame to device time @p device_us (after a pause in streaming); never back.
   void skip_to_device_us(std::uint64_t device_us);
+  /// The next frame is taken at device time @p device_us (at least the boot time): the device's
+  /// own schedule says when it samples (SimGlove runs the firmware's).
+  void set_next_frame_device_us(std::uint64_t device_us);
   /// Device clock at true time @p t_s, and back.
   std::uint64_t device_us_at(double t_s) const;
   double true_time_at(std::uint64_t device_us) const;
@@ -169,8 +172,9 @@ class GloveSim {
   /// without sampling the sensors or advancing. No allocation.
   void truth_at(double t_s, SideFrame &out) const;
 
-  /// The DEVICE_INFO this glove sends (token 0: the unsolicited hello); @p mode a gk_proto_mode,
-  /// @p flags GK_PROTO_INFO_* bits.
+  /// The glove's identity (serial, hardware id, side) and nominal sensor description as a
+  /// DEVICE_INFO; @p mode a gk_proto_mode, @p flags GK_PROTO_INFO_* bits. What goes on the wire
+  /// is the firmware's DEVICE_INFO (SimGlove), which takes the identity from here.
   gk_proto_device_info device_info(std::uint16_t token, std::uint8_t mode,
                                    std::uint8_t flags) const;
 
