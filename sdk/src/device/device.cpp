@@ -586,14 +586,12 @@ float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
     // hard-iron offset, field reference) stays, which a restart would throw away.
     const float sigma_rad = std::min(kGapMaxSigmaRad, dt_s * kGapRate_rad_s);
     for (auto &filter : filters_) {
-      fusion::QekfState<float> state = filter.state();
-      if (!state.initialized) continue;
+      if (!filter.state().initialized) continue;
       if (dt_s > kGapRestartS) {
         filter.reset();
-        continue;
+      } else {
+        filter.bridge_gap(sigma_rad);
       }
-      state.P.topLeftCorner<3, 3>() += Eigen::Matrix3f::Identity() * (sigma_rad * sigma_rad);
-      filter.set_state(state);
     }
   }
   return dt_s;
@@ -841,13 +839,7 @@ void Link::fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sam
       } else {
         // A confirmed new bias (GyroBiasParams::jump_confirm_s): the filter's residual estimate
         // was learnt against the old one; it starts over from zero with its initial uncertainty.
-        fusion::QekfState<float> state = filter.state();
-        state.gyro_bias_rad_s.setZero();
-        state.P.topRightCorner<3, 3>().setZero();
-        state.P.bottomLeftCorner<3, 3>().setZero();
-        state.P.bottomRightCorner<3, 3>() =
-            Eigen::Matrix3f::Identity() * filter.coefficients().gyro_bias_init_var;
-        filter.set_state(state);
+        filter.restart_gyro_bias();
       }
     }
   }

@@ -103,6 +103,22 @@ void Qekf<T>::reset() {
 }
 
 template <typename T>
+void Qekf<T>::bridge_gap(T sigma_rad) {
+  if (!state_.initialized) return;
+  state_.P.template topLeftCorner<3, 3>() +=
+      Eigen::Matrix<T, 3, 3>::Identity() * (sigma_rad * sigma_rad);
+}
+
+template <typename T>
+void Qekf<T>::restart_gyro_bias() {
+  state_.gyro_bias_rad_s.setZero();
+  state_.P.template topRightCorner<3, 3>().setZero();
+  state_.P.template bottomLeftCorner<3, 3>().setZero();
+  state_.P.template bottomRightCorner<3, 3>() =
+      Eigen::Matrix<T, 3, 3>::Identity() * coeffs_.gyro_bias_init_var;
+}
+
+template <typename T>
 QekfOutput<T> Qekf<T>::update(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, const Vec3T &mag_uT,
                               T dt_s) {
   return step(gyro_rad_s, accel_m_s2, params_.use_magnetometer ? &mag_uT : nullptr, dt_s);

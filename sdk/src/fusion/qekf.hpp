@@ -290,6 +290,17 @@ class Qekf {
 
   /// Back to the uninitialised state; the next valid accelerometer sample initialises.
   void reset();
+  /// Bridges a gap in the samples (frames lost on the link, a pause): the next update's gyro
+  /// step (eq. 13 over the whole gap) says little about the rotation made in it, so the attitude
+  /// error variance (P's upper-left block, eq. 19) grows by @p sigma_rad^2 on each axis [rad].
+  /// What was learnt about the sensor (gyro bias, hard-iron offset, field reference) stays, which
+  /// reset() would throw away. Nothing to widen before the filter is initialised.
+  void bridge_gap(T sigma_rad);
+  /// The gyro bias was corrected outside the filter (a confirmed new bias removed from the rate
+  /// before it comes here): the residual bias estimate, learnt against the old one, starts over
+  /// from zero with its initial variance (QekfCoefficients::gyro_bias_init_var), uncorrelated
+  /// with the attitude. The attitude and its variance stay.
+  void restart_gyro_bias();
 
   const QekfParams &params() const { return params_; }
   const QekfCoefficients<T> &coefficients() const { return coeffs_; }
