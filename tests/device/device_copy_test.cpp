@@ -184,6 +184,18 @@ TEST_F(DeviceCopy, NothingStoredIsNoErrorAndClearRetiresTheCopy) {
 }
 
 // A byte stream that forwards to another and counts what is written to it.
+// A link's owner that ignores what the link tells it (these links never stream).
+class QuietOwner final : public LinkEvents {
+ public:
+  void link_bytes(std::size_t, std::int64_t, std::span<const std::uint8_t>) override {}
+  void link_calibration_changed(const Link &, std::uint64_t, std::int64_t, std::uint8_t,
+                                const std::optional<skeleton::SideCalibration> *) override {}
+  void link_frame(const gk_frame &) override {}
+  void link_pose(const gk_hand_pose &) override {}
+  void link_state_changed(gk_side, gk_link_state, const std::string &) override {}
+  PoseTracker poses;
+};
+
 class CountingStream final : public transport::ByteStream {
  public:
   explicit CountingStream(std::unique_ptr<transport::ByteStream> inner)
@@ -277,7 +289,8 @@ TEST_F(DeviceCopy, ARecordingIsNeverAsked) {
   EXPECT_FALSE(replay->answers_commands());
   auto counting = std::make_unique<CountingStream>(std::move(replay));
   const auto writes = counting->writes;
-  Link link(*device_, 9, std::move(counting));
+  QuietOwner owner;
+  Link link(owner, owner.poses, 9, std::move(counting));
   link.handshake();
   EXPECT_EQ(writes->load(), 1);  // the GET_INFO of the hello
   EXPECT_TRUE(link.calibration_blob_stored());
@@ -304,7 +317,8 @@ TEST_F(DeviceCopy, ASilentGloveCostsOneCommandAndItsRetry) {
   open();
   auto counting = std::make_unique<CountingStream>(std::make_unique<SilentStream>("GK-SILENT"));
   const auto writes = counting->writes;
-  Link link(*device_, 9, std::move(counting));
+  QuietOwner owner;
+  Link link(owner, owner.poses, 9, std::move(counting));
   link.handshake();
   ASSERT_EQ(writes->load(), 1);
   const DeviceCopyResult read = read_device_copy(link, kShort);

@@ -1,390 +1,29 @@
-// The engine: one stream thread per glove (link), decoding, counts to SI units, device-to-host
-// clock mapping, the latest-frame buffer, statistics, recording. Opened by URI.
+// The engine: one Link per glove, composed with the pose tracker, the calibration runs, the stored
+// calibrations and the recorder. Opened by URI.
 #pragma once
 
 #include <glovekit/glovekit.h>
 
 #include <array>
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
-#include "calibration/gyro_bias.hpp"
-#include "calibration/sensor_model.hpp"
-#include "device/link_commands.hpp"
+#include "device/link.hpp"
 #include "device/pose_tracker.hpp"
 #include "device/recorded_calibration.hpp"
-#include "device/sensor_calibrator.hpp"
-#include "fusion/qekf.hpp"
-#include "protocol/gk_protocol.h"
 #include "store/calibration_store.hpp"
 #include "transport/byte_stream.hpp"
 #include "transport/gkrec.hpp"
-#include "util/clock.hpp"
 
 namespace gk::device {
 
-/// Host commands are answered within this time or the command fails.
-inline constexpr std::int64_t kHelloTimeoutNs = 2'000'000'000;
-
-/// After a lost link, the first reopen attempt comes this long after the loss; each failed
-/// attempt doubles the wait, up to kReopenMaxDelayNs (docs/transports.md, "Disconnect and
-/// reconnect").
-inline constexpr std::int64_t kReopenFirstDelayNs = 20'000'000;
-inline constexpr std::int64_t kReopenMaxDelayNs = 500'000'000;
-
-/// The data timeout (docs/transports.md, "Data timeout"): a streaming link whose reads bring no
-/// frame for data_timeout_ns(rate) is lost (DISCONNECTED, then the usual reopen). The floor is
-/// ten times the longest Bluetooth stall the clock evaluation models (200 ms, gk_eval_clock
-/// bt-spp) and as long as a host command may take to be answered (kHelloTimeoutNs); the periods
-/// keep a slow glove from being cut off for missing a few frames (50 periods: 5 s at 10 Hz).
-inline constexpr std::int64_t kDataTimeoutFloorNs = 2'000'000'000;
-inline constexpr std::int64_t kDataTimeoutPeriods = 50;
-/// max(kDataTimeoutPeriods frame periods at @p rate_hz, kDataTimeoutFloorNs); the floor alone
-/// for a rate of 0 (a hello that does not say).
-constexpr std::int64_t data_timeout_ns(std::uint32_t rate_hz) {
-  if (rate_hz == 0) return kDataTimeoutFloorNs;
-  const std::int64_t periods_ns = kDataTimeoutPeriods * 1'000'000'000 / rate_hz;
-  return periods_ns > kDataTimeoutFloorNs ? periods_ns : kDataTimeoutFloorNs;
-}
-
-/// The largest device time taken, from the wire (a sample frame's t_us) or from
-/// gk_device_push_samples: 2^60 ns, 36.5 years of a glove's uptime. Its nanoseconds and the
-/// host's (gk_now_ns, also far below 2^62) then add and subtract in int64_t without overflow in
-/// the clock mapping; a frame with a later time is refused (a broken or hostile sender).
-inline constexpr std::int64_t kMaxDeviceTimeUs = (std::int64_t{1} << 60) / 1000;
-
-/// Opens the same transport again (same port, same glove) after the link went away. Throws
-/// util::Error while the port is not back. Device::open takes each stream's own
-/// (transport::ByteStream::reopener()); empty for transports that cannot come back (sim://,
-/// replay://, a test's stream).
-using StreamOpener = transport::Reopener;
-
-class Device;
-
-/// One glove: its byte stream, decoder and buffers. Owned by Device.
-///
-/// Link state (gk_link_state): CONNECTED after the hello, STREAMING from start() to stop(),
-/// ENDED when a finite stream is exhausted. Every later hello is checked against the first one
-/// (the glove this link opened: same serial number and side): the same glove saying hello again
-/// (a reboot) streams on; another glove's hello, whenever it comes, makes the link WRONG_GLOVE
-/// (nothing after it is decoded, its frames never reach this link) and, with a StreamOpener, the
-/// link is reopened as after a loss. When the stream reports a lost link (Disconnected
-/// or Error), or a device-paced stream brings no frame for data_timeout_ns() of reading,
-/// the link goes DISCONNECTED at once (callback on the stream thread, which was woken by
-/// the hang-up itself: poll() sees POLLHUP, no timeout is involved), closes the dead stream and,
-/// when it has a StreamOpener, keeps trying to reopen it on the same stream thread (no thread
-/// is started for it): RECONNECTING when it opens, the hello is read and checked against the
-/// glove opened first (WRONG_GLOVE for another serial or side), START, then STREAMING again.
-/// Frame indices count on; the device clock mapping and the orientation filters restart (the
-/// device's clock restarted, and the hand moved meanwhile).
-class Link {
- public:
-  Link(Device &device, std::size_t index, std::unique_ptr<transport::ByteStream> stream,
-       StreamOpener reopen = {});
-  /// A feed:// link (device/feed.cpp): no transport, no hello; SI samples come through push().
-  Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_hz);
-  ~Link();
-
-  /// Asks for and waits for the DEVICE_INFO packet (the hello). Throws util::Error.
-  void handshake();
-  void start();
-  void stop();
-
-  gk_side side() const { return side_; }
-  /// A copy: the stream thread replaces it when the glove says hello again.
-  gk_proto_device_info info() const;
-  /// The link state; any thread.
-  gk_link_state link_state() const { return link_state_.load(std::memory_order_acquire); }
-  /// Reconnections so far (the same glove back and streaming); any thread.
-  std::uint64_t reconnects() const { return reconnects_.load(std::memory_order_relaxed); }
-  void glove_info(gk_glove_info &out) const;
-  gk_result latest(gk_frame &out) const;
-  gk_result wait(std::uint64_t after_index, std::int64_t timeout_ns, gk_frame &out) const;
-  void stats(gk_stats &out) const;
-  std::string describe() const;
-  /// The wire frame of the link's DEVICE_INFO, for recording headers.
-  std::vector<std::uint8_t> hello_frame() const;
-
-  /// The glove's guided sensor calibration (fed on the stream thread while it runs).
-  SensorCalibrator &calibrator() { return calibrator_; }
-  const SensorCalibrator &calibrator() const { return calibrator_; }
-  /// Solves the running sensor calibration into @p next (the calibrations to apply when every
-  /// glove's run is good); see SensorCalibrator::finish.
-  bool finish_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
-                          std::array<bool, GK_UNITS_PER_SIDE> &accepted,
-                          gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE],
-                          std::string &message);
-  /// Hands new per-unit calibrations to the stream thread, which switches at its next frame.
-  /// @p mark_calibrated: units with accepted set lose GK_UNIT_FLAG_UNCALIBRATED.
-  void apply_calibration(const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
-                         const std::array<bool, GK_UNITS_PER_SIDE> &accepted, bool mark_calibrated);
-  /// Hands over @p next through the same handoff, with exactly the units of @p calibrated marked
-  /// calibrated (a stored calibration, or the nominal scales for a reset to factory).
-  void replace_calibration(const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
-                           const std::array<bool, GK_UNITS_PER_SIDE> &calibrated);
-  /// The calibrations in use, or about to be (a handoff not yet taken), and which units came from
-  /// a calibration.
-  void active_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
-                          std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const;
-  /// The calibrations the stream thread converts with now (not a handoff not yet taken). The
-  /// stream thread's view; other threads get it under the handoff's lock.
-  void calibration_in_use(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
-                          std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const;
-  /// A replay's calibration changes after its first frame, in frame order: each is used from its
-  /// first_frame on, as the live run did (device/replay_calibration.cpp). Before start().
-  void set_recorded_calibrations(std::vector<RecordedCalibration> changes);
-  /// Frames published so far.
-  std::uint64_t frames_published() const;
-  /// The link's place in the device (its link index in a recording).
-  std::size_t index() const { return index_; }
-  /// The glove's full-scale ranges (DEVICE_INFO) and its nominal calibration.
-  const calibration::SensorRanges &ranges() const { return ranges_; }
-  /// The nominal (uncalibrated) calibration of the unit on @p segment: ranges() with that unit's
-  /// AK8963 fuse-ROM ASA from a protocol 1.2 DEVICE_INFO (128, no adjustment, from an older
-  /// firmware or for an AK8963 that did not answer at bring-up). Thread-safe.
-  calibration::UnitCalibration nominal_calibration(std::size_t segment) const;
-
-  /// Feeds received bytes through the decoder and the pipeline. The stream thread's body; public
-  /// so that benchmarks and tests can drive the pipeline without a thread.
-  void process(std::span<const std::uint8_t> bytes, std::int64_t received_ns);
-
-  /// Whether a device answers this link's commands: false for replay:// (a recording) and
-  /// feed:// links, which are then never asked (device_copy.hpp). Thread-safe.
-  bool answers_commands() const;
-  /// Sends @p command (its token is assigned here) and waits up to @p timeout_ns for the reply
-  /// with that token: the caller reads the stream itself before start() (as handshake() does),
-  /// the stream thread hands the reply over while streaming. One command at a time; other
-  /// threads' commands wait. Not concurrently with start() or stop() (the Device serialises
-  /// them). @p why says what went wrong unless Replied.
-  CommandOutcome command(gk_proto_packet &command, std::int64_t timeout_ns, gk_proto_packet &reply,
-                         std::string &why);
-  /// Whether the glove holds a calibration blob: what this session last wrote (or cleared), else
-  /// DEVICE_INFO's GK_PROTO_INFO_CALIB_STORED.
-  bool calibration_blob_stored() const;
-  void note_calibration_blob_written(bool stored);
-
-  bool is_feed() const { return feed_ != nullptr; }
-  /// The sensor or gyro-bias run's cue for the glove (a gk_proto_calib_cue: SENSOR_SWEEP,
-  /// KEEP_STILL, NONE), set by the Device at the run's start, finish and cancel; any thread. The
-  /// stream thread sends it (update_calibration_cue).
-  void set_sensor_cue(gk_proto_calib_cue cue) {
-    sensor_cue_.store(static_cast<std::uint8_t>(cue), std::memory_order_release);
-  }
-  /// Asks the glove for @p mode (CMD_SET_MODE) and waits for its ACK; after handshake(), before
-  /// start(). A reopened link asks again after its hello. Throws util::Error:
-  /// GK_ERROR_VERSION_MISMATCH when the glove refuses the mode as unsupported (a firmware without
-  /// the fusion core), GK_ERROR_PROTOCOL for another refusal, GK_ERROR_TIMEOUT without an answer,
-  /// GK_ERROR_IO when the command cannot be sent.
-  void set_mode(gk_proto_mode mode);
-  /// Whether the link carries compact frames (orientations fused on the glove, no raw samples):
-  /// asked for with set_mode(), or announced by the hello (a recording of a compact stream). Any
-  /// thread.
-  bool compact() const { return compact_.load(std::memory_order_acquire); }
-  /// feed:// links: one frame of calibrated SI samples (units indexed by gk_segment) through the
-  /// pipeline on the calling thread: fusion, poses, callbacks. Throws util::Error, changing
-  /// nothing: GK_ERROR_BAD_STATE when not started, GK_ERROR_INVALID_ARGUMENT for a non-finite
-  /// value, unknown flag bits or a device time that does not increase.
-  void push(std::int64_t device_time_us, std::span<const gk_unit_sample> units);
-
- private:
-  void run();
-  /// The stream reported @p status (Disconnected, Error or Closed): counts, wakes waiters,
-  /// closes the stream, reports DISCONNECTED.
-  void lose_link(transport::IoStatus status, std::int64_t now_ns);
-  /// Takes the link down for @p why: wakes waiters, closes a reopenable stream, reports
-  /// @p state (DISCONNECTED or WRONG_GLOVE); @p disconnect counts it in gk_stats::disconnects.
-  void go_down(gk_link_state state, const std::string &why, bool disconnect, std::int64_t now_ns);
-  /// Why @p hello (a hello after the first) is not the glove this link opened; empty when it is.
-  std::string foreign_hello(const gk_proto_device_info &hello) const;
-  /// Why a hello is refused whatever glove came first: the protocol major version of its
-  /// DEVICE_INFO, and a live glove's empty serial number. Empty when it is usable.
-  std::string unusable_hello(const gk_proto_device_info &hello) const;
-  /// Whether a Link::command waits for its reply (the data timeout then waits too: a glove
-  /// writing its flash may send no frame for seconds).
-  bool command_waiting();
-  /// Reopens the stream until the same glove is back and streaming (true) or stop() is called
-  /// (false). Stream thread.
-  bool reconnect();
-  enum class Hello { Same, Other, Failed, Stopped };
-  /// Asks the reopened stream for its hello and checks it is the glove opened first. On Same,
-  /// @p rest holds the bytes read after the hello (in @p buffer).
-  Hello read_hello(std::span<std::uint8_t> buffer, std::span<const std::uint8_t> &rest,
-                   std::string &why);
-  /// Waits up to @p ns for stop(); true if it was called.
-  bool wait_for_stop(std::int64_t ns);
-  /// Stores @p state and, if it changed, tells the device's link callback.
-  void set_link_state(gk_link_state state, const std::string &message);
-  /// The two halves of set_link_state(): stores @p state (true if it changed), then tells the
-  /// log and the link callback (never under mutex_: the callback may call read-only functions).
-  bool store_link_state(gk_link_state state);
-  void announce_link_state(gk_link_state state, const std::string &message);
-  void handle(const gk_proto_packet &packet, std::int64_t received_ns);
-  void on_info(const gk_proto_device_info &info);
-  /// The same glove's unasked hello while streaming (it rebooted, the link stayed up): the
-  /// clock mapping and filters restart, and it is asked for its mode and START again.
-  void restart_rebooted();
-  // The clock mapping and the filters start afresh, then (SET_MODE and) START: a glove that
-  // restarted (a reboot mid-stream, a reconnection). util::Error if a command cannot be sent.
-  void restart_stream();
-  void on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns);
-  /// Whether a sample frame's device time @p t_us is at most kMaxDeviceTimeUs; else the frame
-  /// is refused whole (counted and logged).
-  bool device_time_usable(std::uint64_t t_us, std::uint32_t sequence);
-  /// A COMPACT_SAMPLES frame: checked whole (unit count, unit quaternions), then the glove's own
-  /// orientations become the frame (no filter runs) and go to the solver as raw frames' do.
-  void on_compact(const gk_proto_compact_samples &compact, std::int64_t received_ns);
-  /// Sends @p command (its token assigned here) without waiting for a reply. Throws util::Error.
-  void send_packet(gk_proto_packet &command);
-  void send_command(gk_proto_packet_type type);
-  std::uint16_t take_token();  // nonzero, never the same twice in a row; any thread
-  void fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out, float dt_s);
-  /// (Re)builds the per-unit gyro bias estimators for @p rate_hz (allocates: only when the rate
-  /// changes, never per frame) and restarts them: a unit with a calibration in use trusts its
-  /// bias (the calibrated samples have it removed), one on nominal scales learns it at its
-  /// first hold.
-  void restart_gyro_bias(std::uint32_t rate_hz);
-  /// Starts work_ (header, pending calibrations); returns the fusion step from the device time.
-  float begin_frame(std::uint32_t sequence, std::uint32_t unit_count, std::int64_t device_time_us,
-                    std::int64_t t_ns, std::int64_t received_ns);
-  /// Publishes work_: latest frame and waiters, then poses and callbacks.
-  void publish_frame();
-  /// Stream thread, after each frame: tells the glove (CMD_CALIB_CUE, docs/protocol.md) which
-  /// calibration step the user is at when it changed: the sensor run's cue, or the pose run's
-  /// stage of this side (N-pose, forward pose, none once the side is done). Never waits for the
-  /// reply (the stream thread reads it); a glove that NACKs the command (a firmware before
-  /// protocol 1.3) is not asked again.
-  void update_calibration_cue();
-  /// Converts with @p next from now on and restarts the filters (under pending_mutex_).
-  void use_calibration_locked(
-      const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
-      const std::array<bool, GK_UNITS_PER_SIDE> &calibrated);
-  /// A replay: the recording's pose calibration change due at this frame (due_pose_).
-  void apply_recorded_pose();
-  void start_feed();
-  void stop_feed();
-  void update_stats_locked(std::int64_t now_ns);
-
-  Device &device_;
-  std::size_t index_;
-  // Replaced by the stream thread when it reopens the link, under write_mutex_; other threads
-  // use it only under write_mutex_ (writes) or when no stream thread runs.
-  std::unique_ptr<transport::ByteStream> stream_;
-  const StreamOpener reopen_;
-  const std::string description_;  // stream_->describe(), the same after a reopen
-  const bool answers_commands_;
-  // The stream's bytes come at the glove's pace (ByteStream::device_paced): the data timeout
-  // applies.
-  const bool device_paced_;
-  std::atomic<gk_link_state> link_state_{GK_LINK_STATE_CONNECTED};
-  std::atomic<std::uint64_t> reconnects_{0};
-  // The link is lost and the stream closed: written by the stream thread, and by start/stop
-  // only while no stream thread runs.
-  bool down_ = false;
-  mutable std::mutex info_mutex_;  // info_: replaced on the stream thread, read by any thread
-  gk_proto_decoder decoder_{};
-  gk_proto_packet packet_{};
-  gk_proto_device_info info_{};
-  bool have_info_ = false;
-  gk_side side_ = GK_SIDE_RIGHT;
-  std::array<calibration::UnitConversion, GK_UNITS_PER_SIDE> conversion_{};  // by wire unit
-  calibration::SensorRanges ranges_{};
-  calibration::UnitConversion nominal_{};  // counts -> SI with the datasheet scales
-  // Per segment: the unit's fuse-ROM ASA (DEVICE_INFO 1.2), 128 where unknown; under info_mutex_.
-  std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> mag_asa_ = unknown_asa();
-  static std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> unknown_asa() {
-    std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> a{};
-    for (auto &unit : a) unit = {128, 128, 128};
-    return a;
-  }
-  // Per segment: the calibration in use and whether it came from a calibration (else nominal).
-  // Written by the stream thread only; API threads hand new ones over through pending_.
-  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> calibration_{};
-  std::array<bool, GK_UNITS_PER_SIDE> calibrated_{};
-  mutable std::mutex pending_mutex_;
-  std::atomic<bool> have_pending_{false};
-  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> pending_calibration_{};
-  std::array<bool, GK_UNITS_PER_SIDE> pending_calibrated_{};
-  SensorCalibrator calibrator_;
-  // A replay's calibration changes (stream thread only after start()), the next one to apply,
-  // and the pose calibration due at the frame being built (set by begin_frame).
-  std::vector<RecordedCalibration> recorded_;
-  std::size_t next_recorded_ = 0;
-  std::optional<std::optional<skeleton::SideCalibration>> due_pose_;
-  std::array<calibration::UnitSample, GK_UNITS_PER_SIDE> nominal_si_{};  // calibration feed
-  std::array<std::int8_t, GK_UNITS_PER_SIDE> unit_of_segment_{};         // -1: not fitted
-  util::ClockMapper clock_;
-  // One orientation filter per unit (docs/fusion.md), fed on the stream thread.
-  std::array<fusion::Qekf<float>, GK_UNITS_PER_SIDE> filters_;
-  // Per unit (as filters_): the online gyro bias (docs/calibration.md, "What counts as still"),
-  // removed from the rate before its filter; the estimator's adoption count last handed to the
-  // filter; the rate the estimators were built for. Stream thread only.
-  std::array<calibration::GyroBiasEstimator, GK_UNITS_PER_SIDE> gyro_bias_;
-  std::array<std::uint32_t, GK_UNITS_PER_SIDE> gyro_bias_adoptions_{};
-  std::uint32_t gyro_bias_rate_hz_ = 0;
-  std::int64_t last_device_time_us_ = -1;
-  // The mode set_mode() asked for, asked again after a reopen (the glove booted in raw mode).
-  gk_proto_mode requested_mode_ = GK_PROTO_MODE_RAW;
-  std::atomic<bool> compact_{false};
-  // Frames refused whole (compact: unit count, quaternion norm; raw and compact: a device time
-  // past kMaxDeviceTimeUs); counted in gk_stats::framing_errors. Written and read by the thread
-  // that runs process().
-  std::uint64_t refused_frames_ = 0;
-  // Another glove's hello arrived (foreign_hello()): process() decodes nothing more, and the
-  // thread that runs it takes the link down as WRONG_GLOVE with foreign_why_.
-  bool foreign_hello_seen_ = false;
-  std::string foreign_why_;
-  // The data timeout: the time the stream thread spent in read() since the last frame (time in
-  // callbacks and processing is not silence of the glove), and the bound, from the hello's rate.
-  std::int64_t silent_ns_ = 0;
-  // restart_rebooted() sent START and no frame came since (it is not sent again until one does).
-  bool restarted_since_frame_ = false;
-  std::int64_t data_timeout_ns_ = kDataTimeoutFloorNs;
-  std::atomic<std::uint16_t> next_token_{1};
-  std::mutex write_mutex_;    // one writer of stream_ at a time (commands from any thread)
-  std::mutex command_mutex_;  // one Link::command waiting at a time
-  ReplyMailbox replies_;      // filled by handle() with the reply Link::command waits for
-  std::atomic<std::int8_t> blob_stored_{-1};  // -1: as DEVICE_INFO says; 0/1: written here
-  std::atomic<std::uint8_t> sensor_cue_{GK_PROTO_CUE_NONE};  // set_sensor_cue()
-  std::uint8_t sent_cue_ = GK_PROTO_CUE_NONE;                // stream thread: the glove's cue now
-  std::atomic<bool> cue_refused_{false};  // the glove NACKed CMD_CALIB_CUE: not asked again
-
-  // Latest frame, published under mutex_; waiters sleep on published_.
-  mutable std::mutex mutex_;
-  mutable std::condition_variable published_;
-  gk_frame latest_{};
-  gk_frame work_{};  // built by the stream thread, then copied into latest_
-  std::uint64_t frames_ = 0;
-  bool ended_ = false;
-  gk_stats stats_{};
-  std::int64_t rate_window_start_ns_ = 0;
-  std::uint64_t rate_window_frames_ = 0;
-  std::array<std::uint32_t, GK_UNITS_PER_SIDE> flags_window_{};
-
-  std::thread thread_;
-  std::atomic<bool> stop_{false};
-  std::mutex stop_mutex_;  // with stop_cv_: stop() wakes the reconnect back-off at once
-  std::condition_variable stop_cv_;
-
-  // feed:// links only (nullptr otherwise). The mutex serialises push() with start/stop.
-  struct Feed {
-    std::mutex mutex;
-    bool started = false;
-    std::int64_t t0_device_us = -1;  // first pushed frame: its device time and host time
-    std::int64_t t0_host_ns = 0;
-  };
-  std::unique_ptr<Feed> feed_;
-};
-
-class Device {
+class Device : private LinkEvents {
  public:
   /// Opens @p uri and completes each glove's hello. Throws util::Error with the C code.
   static std::unique_ptr<Device> open(const std::string &uri);
@@ -446,21 +85,20 @@ class Device {
   void set_handle(gk_device *handle) { handle_ = handle; }
 
  private:
-  friend class Link;
   Device() = default;
   static std::unique_ptr<Device> open_feed(const std::string &uri);
-  void deliver(const gk_frame &frame);
-  void deliver(const gk_hand_pose &pose);
-  void deliver_link(gk_side side, gk_link_state state, const std::string &message);
+  // LinkEvents: frames, poses and link states go to the application's callbacks.
+  void link_frame(const gk_frame &frame) override;
+  void link_pose(const gk_hand_pose &pose) override;
+  void link_state_changed(gk_side side, gk_link_state state, const std::string &message) override;
   /// A link's chunk of wire bytes, before it is processed (its stream thread); the link's first
   /// one in a recording comes after a calibration record of what is in force.
-  void record(std::size_t link, std::int64_t host_ns, std::span<const std::uint8_t> bytes);
-  /// The one place that writes a calibration record: @p link's calibration changed at its frame
-  /// @p frame (@p changed: RecordedCalibration::kSensor and/or kPose; @p pose: the pose
-  /// calibration the frame is solved with, nullptr: the side's current one). Stream thread.
-  void record_calibration(const Link &link, std::uint64_t frame, std::int64_t host_ns,
-                          std::uint8_t changed,
-                          const std::optional<skeleton::SideCalibration> *pose);
+  void link_bytes(std::size_t link, std::int64_t host_ns,
+                  std::span<const std::uint8_t> bytes) override;
+  /// The one place that writes a calibration record (stream thread).
+  void link_calibration_changed(const Link &link, std::uint64_t frame, std::int64_t host_ns,
+                                std::uint8_t changed,
+                                const std::optional<skeleton::SideCalibration> *pose) override;
   /// Under record_mutex_: fills the sources of @p rc and writes it for link @p index.
   void write_calibration_record(std::size_t index, const Link &link, std::int64_t host_ns,
                                 RecordedCalibration &rc);

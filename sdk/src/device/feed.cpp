@@ -73,7 +73,8 @@ std::unique_ptr<Device> Device::open_feed(const std::string &text) {
   }
   std::unique_ptr<Device> device(new Device());
   for (const gk_side s : sides) {
-    device->links_.push_back(std::make_unique<Link>(*device, device->links_.size(), s,
+    device->links_.push_back(std::make_unique<Link>(static_cast<LinkEvents &>(*device),
+                                                    device->poses_, device->links_.size(), s,
                                                     static_cast<std::uint32_t>(rate_hz)));
     device->poses_.set_present(s, true);
   }
@@ -81,8 +82,10 @@ std::unique_ptr<Device> Device::open_feed(const std::string &text) {
   return device;
 }
 
-Link::Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_hz)
-    : device_(device),
+Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index, gk_side side,
+           std::uint32_t rate_hz)
+    : events_(events),
+      poses_(poses),
       index_(index),
       description_(fmt::format("feed://?side={}", side_label(side))),
       answers_commands_(false),
@@ -118,7 +121,7 @@ void Link::start_feed() {
     std::lock_guard lock(mutex_);
     ended_ = false;
   }
-  device_.poses_.set_streaming(side_, true);
+  poses_.set_streaming(side_, true);
 }
 
 void Link::stop_feed() {
@@ -132,7 +135,7 @@ void Link::stop_feed() {
     ended_ = true;
   }
   published_.notify_all();
-  device_.poses_.set_streaming(side_, false);
+  poses_.set_streaming(side_, false);
 }
 
 void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> units) {

@@ -1,0 +1,742 @@
+// The link: one glove's byte stream, its stream thread, the hello, reconnection and host commands
+// (docs/transports.md). The frame path is link_frames.cpp.
+#include "device/link.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <string_view>
+
+#include "device/link_detail.hpp"
+#include "store/gk_calib_blob.h"
+#include "util/error.hpp"
+#include "util/log.hpp"
+#include "util/version.hpp"
+
+namespace gk::device {
+using namespace detail;  // device/link_detail.hpp
+
+namespace {
+
+constexpr std::int64_t kReadTimeoutNs = 20'000'000;  // how often a stream thread checks stop_
+
+// A DEVICE_INFO in another protocol major version: the decoder hands it out as an unknown packet
+// with the version byte of its header (protocol_major and the packet type are frozen forever).
+bool foreign_major_hello(const gk_proto_packet &packet) {
+  return packet.type == GK_PROTO_PKT_UNKNOWN &&
+         packet.body.unknown.version != GK_PROTO_VERSION_MAJOR &&
+         packet.body.unknown.type == GK_PROTO_PKT_DEVICE_INFO;
+}
+
+}  // namespace
+
+Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index,
+           std::unique_ptr<transport::ByteStream> stream, StreamOpener reopen)
+    : events_(events),
+      poses_(poses),
+      index_(index),
+      stream_(std::move(stream)),
+      reopen_(std::move(reopen)),
+      description_(stream_->describe()),
+      answers_commands_(stream_->answers_commands()),
+      device_paced_(stream_->device_paced()) {
+  gk_proto_decoder_init(&decoder_);
+  unit_of_segment_.fill(-1);
+  stats_.struct_size = sizeof(gk_stats);
+}
+
+Link::~Link() {
+  stop();
+  if (stream_) stream_->close();  // a feed:// link has none
+}
+
+void Link::send_command(gk_proto_packet_type type) {
+  gk_proto_packet packet{};
+  packet.type = type;
+  send_packet(packet);
+}
+
+void Link::send_packet(gk_proto_packet &packet) {
+  const gk_proto_packet_type type = packet.type;
+  set_command_token(packet, take_token());
+  std::uint8_t frame[GK_PROTO_MAX_FRAME_BYTES];
+  std::size_t len = 0;
+  const gk_proto_result r = gk_proto_encode(frame, sizeof frame, &len, &packet);
+  if (r != GK_PROTO_OK) {
+    util::raise(GK_ERROR_UNKNOWN, "cannot encode {}: {}", gk_proto_packet_type_string(type),
+                gk_proto_result_string(r));
+  }
+  std::unique_lock write_lock(write_mutex_);
+  const transport::IoResult w = stream_->write({frame, len});
+  write_lock.unlock();
+  if (w.status != transport::IoStatus::Ok) {
+    util::raise(GK_ERROR_IO, "{}: cannot send {}: {}", description_,
+                gk_proto_packet_type_string(type),
+                w.status == transport::IoStatus::Closed ? "the stream is closed"
+                                                        : stream_->error_message());
+  }
+}
+
+void Link::handshake() {
+  send_command(GK_PROTO_PKT_CMD_GET_INFO);
+  std::uint8_t buffer[4096];
+  const std::int64_t deadline = util::now_ns() + kHelloTimeoutNs;
+  int foreign_major = -1;  // the version byte of frames of another protocol major, if any came
+  while (!have_info_) {
+    const std::int64_t left = deadline - util::now_ns();
+    if (left <= 0) {
+      if (foreign_major >= 0) {
+        util::raise(GK_ERROR_VERSION_MISMATCH,
+                    "{}: no device info this library can read within {} ms: {}", description_,
+                    kHelloTimeoutNs / 1'000'000,
+                    protocol_mismatch(static_cast<unsigned>(foreign_major), -1));
+      }
+      util::raise(GK_ERROR_TIMEOUT, "{}: no device info within {} ms (is it a GloveKit glove?)",
+                  description_, kHelloTimeoutNs / 1'000'000);
+    }
+    const transport::IoResult r =
+        stream_->read(buffer, std::chrono::nanoseconds(std::min(left, kReadTimeoutNs)));
+    if (r.status == transport::IoStatus::Ok) {
+      // Only the hello matters here; samples before it cannot be converted and are dropped.
+      const std::uint8_t *p = buffer;
+      std::size_t n = r.bytes;
+      while (!have_info_ && gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) {
+        if (foreign_major_hello(packet_)) {
+          util::raise(GK_ERROR_VERSION_MISMATCH, "{}: {}", description_,
+                      protocol_mismatch(packet_.body.unknown.version, -1));
+        }
+        if (packet_.type == GK_PROTO_PKT_UNKNOWN &&
+            packet_.body.unknown.version != GK_PROTO_VERSION_MAJOR) {
+          foreign_major = packet_.body.unknown.version;
+        }
+        if (packet_.type != GK_PROTO_PKT_DEVICE_INFO) continue;
+        if (const std::string why = unusable_hello(packet_.body.device_info); !why.empty()) {
+          util::raise(packet_.body.device_info.protocol_major != GK_PROTO_VERSION_MAJOR
+                          ? GK_ERROR_VERSION_MISMATCH
+                          : GK_ERROR_PROTOCOL,
+                      "{}: {}", description_, why);
+        }
+        on_info(packet_.body.device_info);
+      }
+      if (have_info_ && n > 0) process({p, n}, util::now_ns());
+      if (foreign_hello_seen_) {
+        // Two gloves on one port while it was being opened (a stale hello of the glove that was
+        // there before, then another's): which one is meant cannot be told.
+        util::raise(GK_ERROR_PROTOCOL, "{} (while the port was being opened; open it again)",
+                    foreign_why_);
+      }
+    } else if (r.status != transport::IoStatus::Timeout) {
+      const std::string why = r.status == transport::IoStatus::EndOfStream
+                                  ? "the stream ended before the device info"
+                                  : stream_->error_message();
+      util::raise(GK_ERROR_PROTOCOL, "{}: {}", description_, why);
+    }
+  }
+}
+
+void Link::set_mode(gk_proto_mode mode) {
+  const char *name = mode == GK_PROTO_MODE_COMPACT ? "compact" : "raw";
+  gk_proto_packet request{};
+  request.type = GK_PROTO_PKT_CMD_SET_MODE;
+  request.body.set_mode.mode = static_cast<std::uint8_t>(mode);
+  gk_proto_packet reply{};
+  std::string why;
+  switch (command(request, kHelloTimeoutNs, reply, why)) {
+    case CommandOutcome::Replied:
+      break;
+    case CommandOutcome::Timeout:
+      util::raise(GK_ERROR_TIMEOUT, "{} (asking for {} mode)", why, name);
+    case CommandOutcome::Failed:
+      util::raise(GK_ERROR_IO, "{} (asking for {} mode)", why, name);
+  }
+  if (reply.type == GK_PROTO_PKT_NACK) {
+    const gk_proto_device_info in = info();
+    if (reply.body.nack.reason == GK_PROTO_NACK_UNSUPPORTED) {
+      util::raise(GK_ERROR_VERSION_MISMATCH,
+                  "{}: glove {} (firmware {}.{}.{}) does not support {} mode (NACK UNSUPPORTED: "
+                  "its firmware has no on-device fusion); update its firmware, or open it "
+                  "without mode=compact",
+                  description_, in.serial, in.firmware_major, in.firmware_minor, in.firmware_patch,
+                  name);
+    }
+    util::raise(GK_ERROR_PROTOCOL, "{}: glove {} refused {} mode (NACK reason {})", description_,
+                in.serial, name, reply.body.nack.reason);
+  }
+  if (reply.type != GK_PROTO_PKT_ACK) {
+    util::raise(GK_ERROR_PROTOCOL, "{}: {} in reply to CMD_SET_MODE, where an ACK was expected",
+                description_, gk_proto_packet_type_string(reply.type));
+  }
+  requested_mode_ = mode;
+  compact_.store(mode == GK_PROTO_MODE_COMPACT, std::memory_order_release);
+  {
+    // The hello a recording keeps (hello_frame) then says which frames follow it.
+    std::lock_guard lock(info_mutex_);
+    info_.mode = static_cast<std::uint8_t>(mode);
+  }
+  util::log_info("{}: {} mode", description_, name);
+}
+
+std::string Link::unusable_hello(const gk_proto_device_info &hello) const {
+  if (hello.protocol_major != GK_PROTO_VERSION_MAJOR) {
+    return protocol_mismatch(hello.protocol_major, hello.protocol_minor);
+  }
+  if (hello.serial[0] == '\0' && answers_commands_) {
+    // The serial number is the glove's identity: its calibration file and its own copy are
+    // keyed by it, and a glove that comes back is recognised by it. Shared by every glove
+    // without one, it would give one glove's calibration to another and take any such glove
+    // for the one that left. A recording of such a glove still replays (nothing is kept or
+    // reconnected there).
+    return fmt::format(
+        "the {} glove reports no serial number (DEVICE_INFO serial is empty); GloveKit tells "
+        "gloves apart by it (their calibration, their reconnection), so a glove without one is "
+        "not used: give its firmware a serial number",
+        wire_side_name(hello.side));
+  }
+  return {};
+}
+
+std::string Link::foreign_hello(const gk_proto_device_info &hello) const {
+  // The identity is the first hello's, kept in info_ (replaced only by the same glove's).
+  if (const std::string why = unusable_hello(hello); !why.empty()) {
+    return fmt::format("{}: a hello that cannot be used arrived where glove {} was: {}",
+                       description_, glove_name(info_), why);
+  }
+  if (std::strncmp(hello.serial, info_.serial, sizeof info_.serial) == 0 &&
+      hello.side == info_.side) {
+    return {};
+  }
+  return fmt::format(
+      "{}: another glove said hello (glove {}) where glove {} was; its data is not used, "
+      "waiting for {}",
+      description_, glove_name(hello), glove_name(info_), glove_name(info_));
+}
+
+void Link::process(std::span<const std::uint8_t> bytes, std::int64_t received_ns) {
+  const std::uint8_t *p = bytes.data();
+  std::size_t n = bytes.size();
+  // After another glove's hello nothing more is decoded: what follows is that glove's.
+  while (!foreign_hello_seen_ && gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) {
+    handle(packet_, received_ns);
+  }
+  std::lock_guard lock(mutex_);
+  update_stats_locked(received_ns);
+}
+
+void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
+  // The reply a Link::command waits for (link_commands.hpp) goes to it, a NACK unlogged.
+  if (packet.type != GK_PROTO_PKT_RAW_SAMPLES && packet.type != GK_PROTO_PKT_COMPACT_SAMPLES &&
+      replies_.offer(packet)) {
+    return;
+  }
+  switch (packet.type) {
+    case GK_PROTO_PKT_RAW_SAMPLES:
+      if (have_info_) on_raw(packet.body.raw, received_ns);
+      break;
+    case GK_PROTO_PKT_COMPACT_SAMPLES:
+      if (have_info_) on_compact(packet.body.compact, received_ns);
+      break;
+    case GK_PROTO_PKT_DEVICE_INFO:
+      // Every hello, whenever it comes, is checked against the glove this link opened: the same
+      // glove (a reboot) streams on, another one (gloves swapped on a UART adapter that stayed
+      // plugged in, a recording spliced from two) takes the link down as WRONG_GLOVE.
+      if (have_info_) {
+        if (std::string why = foreign_hello(packet.body.device_info); !why.empty()) {
+          foreign_hello_seen_ = true;
+          foreign_why_ = std::move(why);
+          break;
+        }
+      }
+      {
+        // The same glove announcing itself unasked while it streams: it rebooted on a link that
+        // stayed up (a UART adapter, a Bluetooth module powered apart), and waits for START.
+        // Once until its next frame: a peer that answers START with a hello again (no firmware
+        // does; a broken one may) must not get START back for ever, and one that stays silent
+        // is for the data timeout.
+        const bool rebooted = have_info_ && packet.body.device_info.token == 0 &&
+                              answers_commands_ && !restarted_since_frame_ &&
+                              link_state() == GK_LINK_STATE_STREAMING;
+        on_info(packet.body.device_info);
+        if (rebooted) restart_rebooted();
+      }
+      break;
+    case GK_PROTO_PKT_UNKNOWN:
+      if (have_info_ && foreign_major_hello(packet)) {
+        // The glove rebooted into a firmware of another protocol major version.
+        foreign_hello_seen_ = true;
+        foreign_why_ =
+            fmt::format("{}: glove {} said hello again in another protocol: {}", description_,
+                        glove_name(info_), protocol_mismatch(packet.body.unknown.version, -1));
+      }
+      break;
+    case GK_PROTO_PKT_NACK:
+      if (packet.body.nack.command == GK_PROTO_PKT_CMD_CALIB_CUE) {
+        // A firmware before protocol 1.3 (UNKNOWN_COMMAND): the steps are shown on screen only.
+        if (!cue_refused_.exchange(true)) {
+          util::log_info("{}: the glove does not take calibration cues (reason {}); not sent again",
+                         description_, packet.body.nack.reason);
+        }
+        break;
+      }
+      util::log_warning("{}: device refused {} (reason {})", description_,
+                        gk_proto_packet_type_string(packet.body.nack.command),
+                        packet.body.nack.reason);
+      break;
+    default:
+      break;  // ACKs and replies to commands nobody waits for
+  }
+}
+
+void Link::restart_rebooted() {
+  restarted_since_frame_ = true;
+  util::log_warning("{}: glove {} rebooted while streaming; starting it again", description_,
+                    glove_name(info_));
+  // As after a reconnection: the glove's clock and sequence restarted, the filters start afresh.
+  try {
+    restart_stream();
+  } catch (const util::Error &e) {
+    // The stream's next read reports the loss, or the data timeout a glove that stays silent.
+    util::log_warning("{}", e.what());
+  }
+}
+
+void Link::restart_stream() {
+  sent_cue_ = GK_PROTO_CUE_NONE;  // the glove restarted without a cue: the next frame resends it
+  clock_.restart();
+  last_device_time_us_ = -1;
+  for (auto &filter : filters_) filter.reset();
+  if (requested_mode_ != GK_PROTO_MODE_RAW) {
+    // The glove came back in raw mode (it booted): the mode first, then START. Its ACK is not
+    // waited for (this is the stream thread); a NACK is logged by handle().
+    gk_proto_packet mode{};
+    mode.type = GK_PROTO_PKT_CMD_SET_MODE;
+    mode.body.set_mode.mode = static_cast<std::uint8_t>(requested_mode_);
+    send_packet(mode);
+  }
+  send_command(GK_PROTO_PKT_CMD_START);
+}
+
+bool Link::command_waiting() {
+  std::lock_guard lock(replies_.mutex);
+  return replies_.awaited_token != 0;
+}
+
+void Link::run() {
+  std::uint8_t buffer[4096];
+  while (!stop_.load(std::memory_order_relaxed)) {
+    if (foreign_hello_seen_) {
+      // Another glove's hello came with the bytes processed last (a reconnection's rest, or
+      // before start()): its data is not used; reopened as after a loss, where a reopen exists.
+      foreign_hello_seen_ = false;
+      go_down(GK_LINK_STATE_WRONG_GLOVE, foreign_why_, false, util::now_ns());
+      if (!reopen_) break;
+      continue;
+    }
+    if (down_) {
+      if (!reconnect()) break;
+      continue;
+    }
+    const std::int64_t read_from_ns = util::now_ns();
+    const transport::IoResult r = stream_->read(buffer, std::chrono::nanoseconds(kReadTimeoutNs));
+    std::int64_t received_ns = util::now_ns();
+    // Only time spent waiting for bytes is silence of the glove: not the time this thread spent
+    // in a slow frame callback, while the glove's bytes queued up in the port.
+    silent_ns_ += received_ns - read_from_ns;
+    if (r.status == transport::IoStatus::Ok) {
+      // A recording replayed as fast as it runs gives the times the bytes arrived at live: the
+      // clock mapping (frame t_ns, the solver's time steps) is then the live run's.
+      if (const std::optional<std::int64_t> arrival = stream_->arrival_host_ns()) {
+        received_ns = *arrival;
+      }
+      const std::span<const std::uint8_t> bytes(buffer, r.bytes);
+      events_.link_bytes(index_, received_ns, bytes);
+      process(bytes, received_ns);  // a frame in it sets silent_ns_ back to 0
+    } else if (r.status == transport::IoStatus::Timeout) {
+      std::lock_guard lock(mutex_);
+      update_stats_locked(received_ns);
+    }
+    if (r.status == transport::IoStatus::Ok || r.status == transport::IoStatus::Timeout) {
+      if (device_paced_ && silent_ns_ >= data_timeout_ns_ && !foreign_hello_seen_) {
+        if (command_waiting()) {
+          // A glove may send no frame while it works on a command (a flash erase for the
+          // calibration copy takes 1 to 4 s); the command has its own timeout.
+          silent_ns_ = 0;
+          continue;
+        }
+        const gk_proto_device_info in = info();
+        go_down(GK_LINK_STATE_DISCONNECTED,
+                fmt::format("{}: no frame for {} ms while streaming: the glove fell silent (data "
+                            "timeout: {} frame periods at {} Hz, at least {} ms){}",
+                            description_, silent_ns_ / 1'000'000, kDataTimeoutPeriods,
+                            in.sample_rate_hz, kDataTimeoutFloorNs / 1'000'000,
+                            reopen_ ? "; reopening it" : ""),
+                true, received_ns);
+        if (!reopen_) break;
+      }
+      continue;
+    }
+    if (r.status == transport::IoStatus::EndOfStream) {
+      // The end of a recording or of a finite simulated session: over, not lost. The state
+      // changes with ended_, under its lock: a waiter woken with GK_ERROR_DISCONNECTED finds it
+      // ENDED, and the link callback (after) finds wait() answering so.
+      bool changed = false;
+      {
+        std::lock_guard lock(mutex_);
+        gk_proto_decoder_finish(&decoder_);
+        update_stats_locked(received_ns);
+        ended_ = true;
+        changed = store_link_state(GK_LINK_STATE_ENDED);
+      }
+      published_.notify_all();
+      poses_.set_streaming(side_, false);
+      if (changed) {
+        announce_link_state(GK_LINK_STATE_ENDED, fmt::format("{}: the stream ended", description_));
+      }
+      break;
+    }
+    // A lost link, an OS error or close(): reopened below when the transport can come back.
+    lose_link(r.status, received_ns);
+    if (!reopen_ || r.status == transport::IoStatus::Closed) break;
+  }
+}
+
+void Link::lose_link(transport::IoStatus status, std::int64_t now_ns) {
+  const std::string why = status == transport::IoStatus::Closed
+                              ? std::string("the stream was closed")
+                              : stream_->error_message();
+  go_down(
+      GK_LINK_STATE_DISCONNECTED,
+      fmt::format("{}: {}{}", description_, why, reopen_ ? "; reopening it when it returns" : ""),
+      status == transport::IoStatus::Disconnected, now_ns);
+}
+
+void Link::go_down(gk_link_state state, const std::string &why, bool disconnect,
+                   std::int64_t now_ns) {
+  util::log_error("{}", why);
+  bool changed = false;
+  {
+    // The state changes with ended_, under its lock: a waiter that wait() wakes with
+    // GK_ERROR_DISCONNECTED finds the new state, and the link callback (after) finds wait()
+    // answering GK_ERROR_DISCONNECTED.
+    std::lock_guard lock(mutex_);
+    if (disconnect) ++stats_.disconnects;
+    gk_proto_decoder_finish(&decoder_);
+    update_stats_locked(now_ns);
+    ended_ = true;  // wait() answers GK_ERROR_DISCONNECTED until frames come again
+    changed = store_link_state(state);
+  }
+  published_.notify_all();
+  poses_.set_streaming(side_, false);
+  down_ = true;
+  // The dead port is released at once: it holds an flock, which would refuse the reopen of
+  // the same device file.
+  if (reopen_) stream_->close();
+  if (changed) announce_link_state(state, why);
+}
+
+bool Link::wait_for_stop(std::int64_t ns) {
+  std::unique_lock lock(stop_mutex_);
+  return stop_cv_.wait_for(lock, std::chrono::nanoseconds(ns), [this] { return stop_.load(); });
+}
+
+void Link::set_link_state(gk_link_state state, const std::string &message) {
+  if (store_link_state(state)) announce_link_state(state, message);
+}
+
+bool Link::store_link_state(gk_link_state state) {
+  return link_state_.exchange(state, std::memory_order_acq_rel) != state;
+}
+
+void Link::announce_link_state(gk_link_state state, const std::string &message) {
+  util::log_info("{}", message);
+  events_.link_state_changed(side_, state, message);
+}
+
+bool Link::reconnect() {
+  std::int64_t delay_ns = kReopenFirstDelayNs;
+  std::string last_refusal;
+  std::uint8_t buffer[4096];
+  for (;;) {
+    if (wait_for_stop(delay_ns)) return false;
+    delay_ns = std::min(delay_ns * 2, kReopenMaxDelayNs);
+    std::unique_ptr<transport::ByteStream> fresh;
+    try {
+      fresh = reopen_();
+    } catch (const util::Error &e) {
+      if (last_refusal != e.what()) util::log_debug("{}: not back yet: {}", description_, e.what());
+      last_refusal = e.what();
+      continue;
+    }
+    last_refusal.clear();
+    set_link_state(GK_LINK_STATE_RECONNECTING,
+                   fmt::format("{}: the port is back; reading the glove's hello", description_));
+    {
+      std::lock_guard lock(write_mutex_);  // commands of other threads write to stream_
+      std::swap(stream_, fresh);
+    }
+    fresh.reset();  // the dead stream, closed by lose_link()
+    std::span<const std::uint8_t> rest;
+    std::string why;
+    const Hello hello = read_hello(buffer, rest, why);
+    if (hello != Hello::Same) {
+      stream_->close();  // as lose_link(): free the port for the next attempt
+      if (hello == Hello::Stopped) {
+        set_link_state(GK_LINK_STATE_DISCONNECTED,
+                       fmt::format("{}: stopped while reconnecting", description_));
+        return false;
+      }
+      if (hello == Hello::Other) delay_ns = kReopenMaxDelayNs;  // it is not leaving soon
+      set_link_state(hello == Hello::Other ? GK_LINK_STATE_WRONG_GLOVE : GK_LINK_STATE_DISCONNECTED,
+                     why);
+      continue;
+    }
+    // The glove restarted its clock and its sequence, and the hand moved meanwhile: the clock
+    // mapping and the filters start afresh (each filter initialises from its next samples, at
+    // once right, where a continued one would hold a stale orientation with a confident
+    // covariance for seconds). The calibration stays: it is the same glove. t_ns goes on
+    // increasing from the last frame's (docs/transports.md "Clock mapping").
+    gk_proto_decoder_reset_sequence(&decoder_);
+    try {
+      restart_stream();
+    } catch (const util::Error &e) {
+      stream_->close();
+      set_link_state(GK_LINK_STATE_DISCONNECTED, e.what());
+      continue;
+    }
+    {
+      std::lock_guard lock(mutex_);
+      ended_ = false;
+    }
+    down_ = false;
+    silent_ns_ = 0;  // the data timeout counts from the START
+    poses_.set_streaming(side_, true);
+    reconnects_.fetch_add(1, std::memory_order_relaxed);
+    set_link_state(GK_LINK_STATE_STREAMING, fmt::format("{}: glove {} is back; streaming again",
+                                                        description_, info().serial));
+    if (!rest.empty()) process(rest, util::now_ns());
+    return true;
+  }
+}
+
+Link::Hello Link::read_hello(std::span<std::uint8_t> buffer, std::span<const std::uint8_t> &rest,
+                             std::string &why) {
+  try {
+    send_command(GK_PROTO_PKT_CMD_GET_INFO);
+  } catch (const util::Error &e) {
+    why = e.what();
+    return Hello::Failed;
+  }
+  const gk_proto_device_info known = info();
+  const std::int64_t deadline = util::now_ns() + kHelloTimeoutNs;
+  for (;;) {
+    if (stop_.load()) return Hello::Stopped;
+    const std::int64_t left = deadline - util::now_ns();
+    if (left <= 0) {
+      why = fmt::format("{}: the port is back but no glove said hello within {} ms", description_,
+                        kHelloTimeoutNs / 1'000'000);
+      return Hello::Failed;
+    }
+    const transport::IoResult r =
+        stream_->read(buffer, std::chrono::nanoseconds(std::min(left, kReadTimeoutNs)));
+    if (r.status == transport::IoStatus::Timeout) continue;
+    if (r.status != transport::IoStatus::Ok) {
+      why = fmt::format("{}: lost again before the hello: {}", description_,
+                        r.status == transport::IoStatus::EndOfStream ? "the stream ended"
+                                                                     : stream_->error_message());
+      return Hello::Failed;
+    }
+    const std::int64_t received_ns = util::now_ns();
+    events_.link_bytes(index_, received_ns, buffer.first(r.bytes));
+    const std::uint8_t *p = buffer.data();
+    std::size_t n = r.bytes;
+    bool got = false;
+    while (!got && gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) {
+      // Whatever comes before the hello (samples of an unknown glove, stale replies) is dropped.
+      got = packet_.type == GK_PROTO_PKT_DEVICE_INFO || foreign_major_hello(packet_);
+    }
+    {
+      std::lock_guard lock(mutex_);
+      update_stats_locked(received_ns);
+    }
+    if (!got) continue;
+    if (packet_.type == GK_PROTO_PKT_UNKNOWN) {
+      // The glove came back with a firmware of another protocol major version.
+      why = fmt::format("{}: the glove that answered cannot be used where glove {} was: {}",
+                        description_, glove_name(known),
+                        protocol_mismatch(packet_.body.unknown.version, -1));
+      return Hello::Other;
+    }
+    const gk_proto_device_info &hello = packet_.body.device_info;
+    if (std::string other = foreign_hello(hello); !other.empty()) {
+      why = std::move(other);
+      return Hello::Other;
+    }
+    on_info(hello);
+    rest = {p, n};
+    return Hello::Same;
+  }
+}
+
+void Link::start() {
+  if (feed_) {
+    start_feed();
+    set_link_state(GK_LINK_STATE_STREAMING, fmt::format("{}: started", describe()));
+    return;
+  }
+  if (down_ && !reopen_) {
+    util::raise(GK_ERROR_DISCONNECTED, "{}: the link is gone and this transport cannot be reopened",
+                description_);
+  }
+  // Down but reopenable: the stream thread starts in its reconnect loop (START follows the
+  // hello); the state stays DISCONNECTED until the glove is back.
+  if (!down_) send_command(GK_PROTO_PKT_CMD_START);
+  {
+    std::lock_guard lock(mutex_);
+    ended_ = down_;
+  }
+  if (!down_) {
+    poses_.set_streaming(side_, true);
+    set_link_state(GK_LINK_STATE_STREAMING, fmt::format("{}: started", description_));
+  }
+  stop_.store(false);
+  silent_ns_ = 0;  // the data timeout counts from the START
+  thread_ = std::thread([this] { run(); });
+}
+
+void Link::stop() {
+  if (feed_) {
+    stop_feed();
+    if (link_state() == GK_LINK_STATE_STREAMING)
+      set_link_state(GK_LINK_STATE_CONNECTED, fmt::format("{}: stopped", describe()));
+    return;
+  }
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard lock(stop_mutex_);
+    stop_.store(true);
+  }
+  stop_cv_.notify_all();
+  thread_.join();
+  if (!down_) {
+    try {
+      send_command(GK_PROTO_PKT_CMD_STOP);
+    } catch (const util::Error &e) {
+      util::log_debug("{}", e.what());  // a recording has no one to stop
+    }
+  }
+  {
+    std::lock_guard lock(mutex_);
+    ended_ = true;
+  }
+  published_.notify_all();
+  poses_.set_streaming(side_, false);
+  // DISCONNECTED, WRONG_GLOVE and ENDED stay: they say what the link is, started or not.
+  if (link_state() == GK_LINK_STATE_STREAMING)
+    set_link_state(GK_LINK_STATE_CONNECTED, fmt::format("{}: stopped", description_));
+}
+
+gk_proto_device_info Link::info() const {
+  std::lock_guard lock(info_mutex_);
+  return info_;
+}
+
+void Link::glove_info(gk_glove_info &out) const {
+  const gk_proto_device_info in = info();  // a copy (the stream thread may replace it)
+  out.side = side_;
+  std::snprintf(out.serial, sizeof out.serial, "%s", in.serial);
+  out.firmware_version =
+      util::pack_saturated({in.firmware_major, in.firmware_minor, in.firmware_patch});
+  out.hardware_id = in.hardware_id;
+  out.protocol_version = GK_MAKE_VERSION(in.protocol_major, in.protocol_minor, 0);
+  out.unit_count = in.unit_count;
+  out.rate_hz = static_cast<float>(in.sample_rate_hz);
+  out.gyro_range_rad_s = static_cast<float>(in.gyro_range_dps * calibration::kRadPerDeg);
+  out.accel_range_m_s2 = static_cast<float>(in.accel_range_g * calibration::kStandardGravity_m_s2);
+}
+
+std::vector<std::uint8_t> Link::hello_frame() const {
+  gk_proto_packet packet{};
+  packet.type = GK_PROTO_PKT_DEVICE_INFO;
+  packet.body.device_info = info();
+  packet.body.device_info.token = 0;
+  std::vector<std::uint8_t> frame(GK_PROTO_MAX_FRAME_BYTES);
+  std::size_t len = 0;
+  if (gk_proto_encode(frame.data(), frame.size(), &len, &packet) != GK_PROTO_OK) len = 0;
+  frame.resize(len);
+  return frame;
+}
+
+namespace detail {
+
+const char *side_name(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
+
+const char *wire_side_name(std::uint8_t side) {
+  return side == GK_PROTO_SIDE_LEFT ? "left" : "right";
+}
+
+// A glove as messages name it: its serial number (printable ASCII of at most 24 characters, as
+// the decoder checked) and its side.
+std::string glove_name(const gk_proto_device_info &info) {
+  if (info.serial[0] == '\0') {
+    return fmt::format("without a serial number ({} side)", wire_side_name(info.side));
+  }
+  return fmt::format("'{}' ({} side)", info.serial, wire_side_name(info.side));
+}
+
+// What a glove of another protocol major version is told (docs/protocol.md, "Versioning": the
+// host refuses to stream and reports the mismatch). @p minor < 0: not known (the packet's
+// header byte is all a foreign major's hello shows this library).
+std::string protocol_mismatch(unsigned glove_major, int glove_minor) {
+  const std::string glove = glove_minor < 0 ? fmt::format("{}", glove_major)
+                                            : fmt::format("{}.{}", glove_major, glove_minor);
+  return fmt::format("the glove speaks protocol {}, this library {}.{}: {}", glove,
+                     GK_PROTO_VERSION_MAJOR, GK_PROTO_VERSION_MINOR,
+                     glove_major > GK_PROTO_VERSION_MAJOR
+                         ? "update GloveKit to a version that speaks it"
+                         : "update the glove's firmware (docs/firmware-update.md)");
+}
+
+// 1st, 2nd, 4th, 8th ...: a sender that breaks every frame does not flood the log.
+bool log_this_refusal(std::uint64_t refused) { return (refused & (refused - 1)) == 0; }
+
+void append_line(std::string &text, std::string_view line) {
+  if (!text.empty()) text += '\n';
+  text += line;
+}
+
+// DEVICE_INFO 1.2's calib_problem in words: why the firmware does not fuse with its stored copy
+// (the status numbers are the shared blob reader's, gk_calib_blob_status, worded by it).
+std::string firmware_calibration_refusal(const gk_proto_device_info &info) {
+  static constexpr const char *kSensors[] = {"", "accel", "gyro", "mag"};
+  const gk_proto_calib_problem &p = info.calib_problem;
+  std::string where;
+  if (p.unit != GK_PROTO_CALIB_PROBLEM_NO_UNIT) {
+    where = fmt::format(", unit {}{}{}", p.unit, p.sensor >= 1 && p.sensor <= 3 ? " " : "",
+                        p.sensor >= 1 && p.sensor <= 3 ? kSensors[p.sensor] : "");
+  }
+  return fmt::format(
+      "the glove's firmware refuses its stored calibration copy (status {}: {}{}, at byte {}); "
+      "its units fuse on the datasheet scales in compact mode (UNCALIBRATED)",
+      p.status, gk_calib_blob_status_text(static_cast<gk_calib_blob_status>(p.status)), where,
+      p.offset);
+}
+
+calibration::GyroRange gyro_range(std::uint16_t dps) {
+  if (dps <= 250) return calibration::GyroRange::Dps250;
+  if (dps <= 500) return calibration::GyroRange::Dps500;
+  if (dps <= 1000) return calibration::GyroRange::Dps1000;
+  return calibration::GyroRange::Dps2000;
+}
+
+calibration::AccelRange accel_range(std::uint16_t g) {
+  if (g <= 2) return calibration::AccelRange::G2;
+  if (g <= 4) return calibration::AccelRange::G4;
+  if (g <= 8) return calibration::AccelRange::G8;
+  return calibration::AccelRange::G16;
+}
+
+}  // namespace detail
+
+}  // namespace gk::device

@@ -1,0 +1,33 @@
+// Text and unit helpers shared by the link (link.cpp, link_frames.cpp) and the device.
+#pragma once
+
+#include <glovekit/glovekit.h>
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "calibration/sensor_model.hpp"
+#include "protocol/gk_protocol.h"
+
+namespace gk::device::detail {
+
+const char *side_name(gk_side side);
+const char *wire_side_name(std::uint8_t side);
+// A glove as messages name it: its serial number (printable ASCII of at most 24 characters, as
+// the decoder checked) and its side.
+std::string glove_name(const gk_proto_device_info &info);
+// What a glove of another protocol major version is told (docs/protocol.md, "Versioning": the
+// host refuses to stream and reports the mismatch). @p minor < 0: not known (the packet's
+// header byte is all a foreign major's hello shows this library).
+std::string protocol_mismatch(unsigned glove_major, int glove_minor);
+// 1st, 2nd, 4th, 8th ...: a sender that breaks every frame does not flood the log.
+bool log_this_refusal(std::uint64_t refused);
+void append_line(std::string &text, std::string_view line);
+// DEVICE_INFO 1.2's calib_problem in words: why the firmware does not fuse with its stored copy
+// (the status numbers are the shared blob reader's, gk_calib_blob_status, worded by it).
+std::string firmware_calibration_refusal(const gk_proto_device_info &info);
+calibration::GyroRange gyro_range(std::uint16_t dps);
+calibration::AccelRange accel_range(std::uint16_t g);
+
+}  // namespace gk::device::detail
