@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "device/calibration_keeper.hpp"
 #include "device/link.hpp"
 #include "device/pose_tracker.hpp"
 #include "device/recorded_calibration.hpp"
@@ -107,8 +108,6 @@ class Device : private LinkEvents {
   /// pose_calibration=none), in force at open and queued on each link. Throws util::Error for a
   /// calibration file that cannot be used.
   void use_replay_calibration(const std::string &uri);
-  /// Copies stored_'s sources where stream threads read them (sensor_source_, pose_source_).
-  void publish_sources_locked() const;
 
   std::vector<std::unique_ptr<Link>> links_;
   std::mutex control_mutex_;  // start/stop/record serialisation
@@ -132,44 +131,9 @@ class Device : private LinkEvents {
   std::uint64_t sensor_report_seq_ = 0;
   gk_calibration_report sensor_report_{};
 
-  // Where each side's active calibration came from; under calibration_mutex_.
-  struct StoredSide {
-    gk_calibration_source source = GK_CALIBRATION_SOURCE_FACTORY;  // sensor calibration
-    std::string created_utc;                                       // of it; "" factory
-    gk_calibration_source pose_source = GK_CALIBRATION_SOURCE_FACTORY;
-    std::string pose_created_utc;
-    bool unsaved = false;
-    bool device_copy = false;  // the glove holds a copy in its flash (device_copy.hpp)
-    std::string message;       // why a stored copy was refused, one line per problem
-    std::filesystem::path path;
-    // Quality figures of the calibrated units: from the file, or the last run's report.
-    std::array<store::UnitQuality, GK_UNITS_PER_SIDE> quality{};
-  };
   void require_no_run_locked(const char *what) const;
-  /// Takes in pose calibration runs applied since the last call: SESSION, unsaved.
-  void sync_pose_runs_locked() const;
-  /// Loads and applies @p link's stored calibration from @p store. Returns the error (nullopt:
-  /// applied); NotFound leaves the glove as it is with no message.
-  std::optional<store::StoreError> load_side_locked(const store::CalibrationStore &store,
-                                                    Link &link);
-  /// Installs a stored pose calibration's body measurements and hand geometry, when it has them;
-  /// a problem is logged and appended to @p refused, the lengths in use then stay.
-  void restore_body_locked(gk_side side,
-                           const std::optional<skeleton::BodyMeasurements> &measurements,
-                           const std::optional<skeleton::HandGeometry> &geometry,
-                           const std::string &where, std::string &refused);
-  store::CalibrationRecord record_of_locked(const Link &link) const;
-  void reset_side_locked(Link &link);
-  /// A factory run's result for @p link's flash: its accepted units, marked factory, no pose.
-  store::CalibrationRecord factory_record_locked(const Link &link) const;
-
-  mutable std::array<StoredSide, 2> stored_{};
-  mutable std::uint64_t seen_pose_runs_ = 0;
-  // stored_'s sources for the stream threads' calibration records (calibration_mutex_ is held
-  // by API threads that wait for the stream thread), and the pose runs they account for.
-  mutable std::array<std::atomic<std::uint8_t>, 2> sensor_source_{};
-  mutable std::array<std::atomic<std::uint8_t>, 2> pose_source_{};
-  mutable std::atomic<std::uint64_t> published_pose_runs_{0};
+  // The stored calibrations and where each side's came from; under calibration_mutex_.
+  CalibrationKeeper keeper_{links_, poses_};
 
   std::mutex record_mutex_;
   // Per link of the recording: whether its first bytes were recorded, and its frames before.

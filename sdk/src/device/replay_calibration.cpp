@@ -166,7 +166,7 @@ void Device::use_replay_calibration(const std::string &text) {
   std::lock_guard lock(calibration_mutex_);
   for (std::size_t i = 0; i < n; ++i) {
     Link &link = *links_[i];
-    StoredSide &st = stored_[static_cast<std::size_t>(link.side())];
+    CalibrationKeeper::StoredSide &st = keeper_.side(link.side());
     if (!keep_pose) {
       if (initial[i]) initial[i]->pose.reset();
       for (RecordedCalibration &rc : later[i]) {
@@ -183,9 +183,9 @@ void Device::use_replay_calibration(const std::string &text) {
       if (in.pose) {
         poses_.set_calibration(link.side(), *in.pose);
         // A calibration file's lengths come with its pose (docs/body-model.md).
-        restore_body_locked(link.side(), in.measurements, in.geometry,
-                            fmt::format("the {} glove's calibration file", side_word(link.side())),
-                            warnings[i]);
+        keeper_.restore_body(link.side(), in.measurements, in.geometry,
+                             fmt::format("the {} glove's calibration file", side_word(link.side())),
+                             warnings[i]);
       } else {
         poses_.clear_calibration(link.side());
       }
@@ -196,7 +196,7 @@ void Device::use_replay_calibration(const std::string &text) {
     if (!warnings[i].empty()) st.message = warnings[i];
     link.set_recorded_calibrations(std::move(later[i]));
   }
-  publish_sources_locked();
+  keeper_.publish_sources();
 }
 
 }  // namespace gk::device

@@ -1,0 +1,153 @@
+// The CalibrationKeeper on its own (device/calibration_keeper.hpp): a simulated glove's link and
+// a store in a scratch directory, no Device: where the calibration came from, save to the file
+// and the glove, load back, reset to factory, and the errors of each.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+
+#include "device/calibration_keeper.hpp"
+#include "device/streams.hpp"
+#include "store/test_records.hpp"
+#include "util/error.hpp"
+
+namespace gk::device {
+namespace {
+
+// The keeper's links never stream here: what they would tell their owner is not needed.
+class QuietOwner final : public LinkEvents {
+ public:
+  void link_bytes(std::size_t, std::int64_t, std::span<const std::uint8_t>) override {}
+  void link_calibration_changed(const Link &, std::uint64_t, std::int64_t, std::uint8_t,
+                                const std::optional<skeleton::SideCalibration> *) override {}
+  void link_frame(const gk_frame &) override {}
+  void link_pose(const gk_hand_pose &) override {}
+  void link_state_changed(gk_side, gk_link_state, const std::string &) override {}
+};
+
+class Keeper : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    // open() reads the default store: never the user's ~/.config.
+    ASSERT_EQ(::setenv("GLOVEKIT_CONFIG_DIR", config_.path().c_str(), 1), 0);
+    auto streams = open_streams("sim://?side=left&realtime=0&factory=0");
+    ASSERT_EQ(streams.size(), 1u);
+    links_.push_back(std::make_unique<Link>(owner_, poses_, 0, std::move(streams[0])));
+    links_[0]->handshake();
+    poses_.set_present(GK_SIDE_LEFT, true);
+  }
+  Link &link() { return *links_[0]; }
+  gk_calibration_info info() const {
+    gk_calibration_info out{};
+    out.struct_size = sizeof out;
+    keeper_.info(*links_[0], out);
+    return out;
+  }
+  // A session's sensor calibration of unit 0 (what a finished run hands over), with a gyro bias
+  // that tells it from the nominal one.
+  void calibrate_unit_0() {
+    std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> next{};
+    std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
+    for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) next[u] = link().nominal_calibration(u);
+    next[0].gyro.bias = kBias_rad_s;
+    calibrated[0] = true;
+    link().replace_calibration(next, calibrated);
+    CalibrationKeeper::StoredSide &st = keeper_.side(GK_SIDE_LEFT);
+    st.source = GK_CALIBRATION_SOURCE_SESSION;
+    st.created_utc = "2026-12-24T10:00:00Z";
+    st.unsaved = true;
+    keeper_.publish_sources();
+  }
+  inline static const Eigen::Vector3d kBias_rad_s{0.01, -0.02, 0.005};
+  static gk_result code_of(const std::function<void()> &f) {
+    try {
+      f();
+    } catch (const util::Error &e) {
+      return e.code();
+    }
+    return GK_OK;
+  }
+
+  store::test::ScratchDir config_;
+  store::test::ScratchDir elsewhere_;
+  QuietOwner owner_;
+  PoseTracker poses_;
+  std::vector<std::unique_ptr<Link>> links_;
+  CalibrationKeeper keeper_{links_, poses_};
+};
+
+TEST_F(Keeper, AGloveWithoutAStoredCalibrationIsFactory) {
+  keeper_.open(store::CalibrationStore::from_environment(), true);
+  const gk_calibration_info in = info();
+  EXPECT_EQ(in.source, GK_CALIBRATION_SOURCE_FACTORY);
+  EXPECT_EQ(in.calibrated_units, 0u);
+  EXPECT_EQ(in.unsaved, 0u);
+  EXPECT_EQ(std::filesystem::path(in.path).parent_path(), config_.path());
+}
+
+TEST_F(Keeper, SavesToTheFileAndTheGloveAndLoadsItBack) {
+  keeper_.open(store::CalibrationStore::from_environment(), true);
+  calibrate_unit_0();
+  EXPECT_EQ(info().source, GK_CALIBRATION_SOURCE_SESSION);
+  EXPECT_EQ(info().unsaved, 1u);
+  keeper_.save(elsewhere_.path().string());
+  gk_calibration_info in = info();
+  EXPECT_EQ(in.source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(in.unsaved, 0u);
+  EXPECT_EQ(in.device_copy, 1u) << in.message;
+  EXPECT_TRUE(std::filesystem::exists(in.path));
+  EXPECT_EQ(std::filesystem::path(in.path).parent_path(), elsewhere_.path());
+
+  // Back to nominal, then the saved one again: unit 0 calibrated with the saved scale.
+  keeper_.reset(config_.path().string());
+  EXPECT_EQ(info().calibrated_units, 0u);
+  keeper_.load(elsewhere_.path().string());
+  in = info();
+  EXPECT_EQ(in.calibrated_units, 1u);
+  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> active{};
+  std::array<bool, GK_UNITS_PER_SIDE> calibrated{};
+  link().active_calibration(active, calibrated);
+  EXPECT_TRUE(calibrated[0]);
+  EXPECT_LT((active[0].gyro.bias - kBias_rad_s).norm(), 1e-6);
+}
+
+TEST_F(Keeper, ResetForgetsTheFileAndTheGlovesCopy) {
+  keeper_.open(store::CalibrationStore::from_environment(), true);
+  calibrate_unit_0();
+  keeper_.save(std::nullopt);
+  const std::filesystem::path file = info().path;
+  ASSERT_TRUE(std::filesystem::exists(file));
+  keeper_.reset(std::nullopt);
+  const gk_calibration_info in = info();
+  EXPECT_EQ(in.source, GK_CALIBRATION_SOURCE_FACTORY);
+  EXPECT_EQ(in.calibrated_units, 0u);
+  EXPECT_FALSE(std::filesystem::exists(file));
+  // Nothing left to load: neither the file nor the glove's copy.
+  EXPECT_EQ(code_of([&] { keeper_.load(std::nullopt); }), GK_ERROR_NOT_FOUND);
+  EXPECT_EQ(info().calibrated_units, 0u);
+}
+
+TEST_F(Keeper, RefusesToSaveNothingAndAnEmptyDirectory) {
+  keeper_.open(store::CalibrationStore::from_environment(), true);
+  EXPECT_EQ(code_of([&] { keeper_.save(std::nullopt); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { keeper_.save(std::string()); }), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of([&] { keeper_.load(std::string()); }), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(info().source, GK_CALIBRATION_SOURCE_FACTORY);
+}
+
+// The sources stamped on a stream thread's calibration record follow what the keeper publishes.
+TEST_F(Keeper, StampsRecordsWithTheSourcesInForce) {
+  keeper_.open(store::CalibrationStore::from_environment(), true);
+  RecordedCalibration rc;
+  rc.changed = RecordedCalibration::kSensor;
+  keeper_.stamp(rc, GK_SIDE_LEFT);
+  EXPECT_EQ(rc.sensor_source, GK_CALIBRATION_SOURCE_FACTORY);
+  calibrate_unit_0();
+  keeper_.stamp(rc, GK_SIDE_LEFT);
+  EXPECT_EQ(rc.sensor_source, GK_CALIBRATION_SOURCE_SESSION);
+  EXPECT_EQ(rc.pose_source, GK_CALIBRATION_SOURCE_FACTORY);  // no pose calibration
+}
+
+}  // namespace
+}  // namespace gk::device
