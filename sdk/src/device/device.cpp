@@ -84,9 +84,6 @@ Device::~Device() {
     link_callback_ = nullptr;
   }
   stop();
-  std::lock_guard lock(record_mutex_);
-  recording_.store(false);
-  if (recorder_.is_open() && !recorder_.close()) util::log_error("{}", recorder_.error());
 }
 
 void Device::start() {
@@ -422,39 +419,24 @@ RecordedGlove Device::recorded_glove(const Link &link) const {
   return glove;
 }
 
-void Device::write_calibration_record(std::size_t index, const Link &link, std::int64_t host_ns,
-                                      RecordedCalibration &rc) {
+CalibrationEntry Device::calibration_entry(const Link &link, std::uint8_t changed,
+                                           const std::optional<skeleton::SideCalibration> *pose) {
+  CalibrationEntry entry;
+  RecordedCalibration &rc = entry.calibration;
+  rc.changed = changed;
+  link.calibration_in_use(rc.units, rc.calibrated);
+  rc.pose = pose != nullptr ? *pose : poses_.calibration(link.side());
   keeper_.stamp(rc, link.side());
-  std::string why;
-  const std::vector<std::uint8_t> bytes =
-      encode_recorded_calibration(rc, recorded_glove(link), why);
-  if (bytes.empty()) {
-    util::log_warning("{}: the calibration at frame {} cannot be recorded: {}", link.describe(),
-                      rc.first_frame, why);
-    return;
-  }
-  if (recorder_.is_open() &&
-      !recorder_.write_record(static_cast<std::uint8_t>(index), transport::GkrecKind::Calibration,
-                              host_ns, bytes)) {
-    util::log_error("recording stopped: {}", recorder_.error());
-    recording_.store(false);
-  }
+  entry.glove = recorded_glove(link);
+  entry.link_name = link.describe();
+  return entry;
 }
 
 void Device::link_calibration_changed(const Link &link, std::uint64_t frame, std::int64_t host_ns,
                                       std::uint8_t changed,
                                       const std::optional<skeleton::SideCalibration> *pose) {
-  if (!recording_.load(std::memory_order_relaxed)) return;
-  const std::size_t index = link.index();
-  RecordedCalibration rc;
-  rc.changed = changed;
-  link.calibration_in_use(rc.units, rc.calibrated);
-  rc.pose = pose != nullptr ? *pose : poses_.calibration(link.side());
-  std::lock_guard lock(record_mutex_);
-  if (index >= recording_links_.size() || !recording_links_[index].begun) return;
-  // Frames count from 1 at the link's first recorded frame (docs/recording.md).
-  rc.first_frame = frame - recording_links_[index].frames_before;
-  write_calibration_record(index, link, host_ns, rc);
+  if (!recorder_.active()) return;
+  recorder_.write_calibration(link.index(), frame, host_ns, calibration_entry(link, changed, pose));
 }
 
 void Device::record_start(const std::string &path) {
@@ -463,49 +445,21 @@ void Device::record_start(const std::string &path) {
   transport::GkrecHeader header;
   header.start_host_ns = util::now_ns();
   for (const auto &l : links_) header.links.push_back({l->describe(), l->hello_frame()});
-  std::lock_guard lock(record_mutex_);
-  if (recorder_.is_open()) util::raise(GK_ERROR_BAD_STATE, "already recording");
-  std::string error;
-  if (!recorder_.open(path, header, error)) util::raise(GK_ERROR_IO, "{}", error);
-  recording_links_ = {};
-  recording_.store(true);
-  util::log_info("recording to {}", path);
+  recorder_.open(path, header);
 }
 
-void Device::record_stop() {
-  std::lock_guard lock(record_mutex_);
-  if (!recorder_.is_open()) {
-    util::raise(GK_ERROR_BAD_STATE, "not recording");
-  }
-  recording_.store(false);
-  if (!recorder_.close()) util::raise(GK_ERROR_IO, "{}", recorder_.error());
-}
+void Device::record_stop() { recorder_.close(); }
 
 void Device::link_bytes(std::size_t link, std::int64_t host_ns,
                         std::span<const std::uint8_t> bytes) {
-  if (!recording_.load(std::memory_order_relaxed)) return;
-  std::unique_lock lock(record_mutex_);
-  if (link < recording_links_.size() && !recording_links_[link].begun && recorder_.is_open()) {
-    // The link's first bytes in this recording (its stream thread, before they are processed):
-    // first the calibration in force, from the first frame they bring.
-    lock.unlock();
+  if (!recorder_.active()) return;
+  recorder_.write_bytes(link, host_ns, bytes, [&] {
     const Link &l = *links_[link];
-    RecordedCalibration rc;
-    rc.changed = RecordedCalibration::kSensor | RecordedCalibration::kPose;
-    l.calibration_in_use(rc.units, rc.calibrated);
-    rc.pose = poses_.calibration(l.side());
-    rc.first_frame = 1;
-    rc.frames_before = l.frames_published();
-    lock.lock();
-    if (!recorder_.is_open()) return;
-    recording_links_[link] = {true, rc.frames_before};
-    write_calibration_record(link, l, host_ns, rc);
-    if (!recorder_.is_open() || !recording_.load()) return;
-  }
-  if (recorder_.is_open() && !recorder_.write(static_cast<std::uint8_t>(link), host_ns, bytes)) {
-    util::log_error("recording stopped: {}", recorder_.error());
-    recording_.store(false);
-  }
+    CalibrationEntry entry =
+        calibration_entry(l, RecordedCalibration::kSensor | RecordedCalibration::kPose, nullptr);
+    entry.calibration.frames_before = l.frames_published();
+    return entry;
+  });
 }
 
 }  // namespace gk::device

@@ -18,6 +18,7 @@
 #include "device/link.hpp"
 #include "device/pose_tracker.hpp"
 #include "device/recorded_calibration.hpp"
+#include "device/recorder.hpp"
 #include "store/calibration_store.hpp"
 #include "transport/byte_stream.hpp"
 #include "transport/gkrec.hpp"
@@ -100,9 +101,9 @@ class Device : private LinkEvents {
   void link_calibration_changed(const Link &link, std::uint64_t frame, std::int64_t host_ns,
                                 std::uint8_t changed,
                                 const std::optional<skeleton::SideCalibration> *pose) override;
-  /// Under record_mutex_: fills the sources of @p rc and writes it for link @p index.
-  void write_calibration_record(std::size_t index, const Link &link, std::int64_t host_ns,
-                                RecordedCalibration &rc);
+  /// What a calibration record of @p link says (@p changed, @p pose: as link_calibration_changed).
+  CalibrationEntry calibration_entry(const Link &link, std::uint8_t changed,
+                                     const std::optional<skeleton::SideCalibration> *pose);
   RecordedGlove recorded_glove(const Link &link) const;
   /// A replay:// device: the recording's calibration records (or calibration_file=, none, store,
   /// pose_calibration=none), in force at open and queued on each link. Throws util::Error for a
@@ -135,15 +136,7 @@ class Device : private LinkEvents {
   // The stored calibrations and where each side's came from; under calibration_mutex_.
   CalibrationKeeper keeper_{links_, poses_};
 
-  std::mutex record_mutex_;
-  // Per link of the recording: whether its first bytes were recorded, and its frames before.
-  struct RecordingLink {
-    bool begun = false;
-    std::uint64_t frames_before = 0;
-  };
-  std::array<RecordingLink, transport::kGkrecMaxLinks> recording_links_{};
-  transport::GkrecWriter recorder_;
-  std::atomic<bool> recording_{false};
+  Recorder recorder_;
 };
 
 /// Whether @p uri is a feed:// URI (its scheme; the rest is checked when it is opened).
