@@ -24,9 +24,9 @@ using namespace detail;  // device/link_detail.hpp
 
 namespace {}  // namespace
 
-std::unique_ptr<Device> Device::open(const std::string &uri) {
+std::unique_ptr<Device> Device::open(const std::string &uri, const EngineConfig &config) {
   // No transport and no stored calibration: what is pushed is all there is (device/feed.cpp).
-  if (is_feed_uri(uri)) return open_feed(uri);
+  if (is_feed_uri(uri)) return open_feed(uri, config);
   const bool load = loads_stored_calibration(uri);
   const gk_proto_mode mode = requested_mode(uri);
   std::vector<std::unique_ptr<transport::ByteStream>> streams = open_streams(uri);
@@ -34,7 +34,8 @@ std::unique_ptr<Device> Device::open(const std::string &uri) {
   // Each transport says how it comes back (ByteStream::reopener()): serial:// and hid:// do,
   // a recording and the simulator do not.
   for (const auto &stream : streams) reopen.push_back(stream->reopener());
-  std::unique_ptr<Device> device = from_streams(std::move(streams), std::move(reopen), load, mode);
+  std::unique_ptr<Device> device =
+      from_streams(std::move(streams), std::move(reopen), load, mode, config);
   // A recording's own calibration, or the one asked for instead (device/replay_calibration.cpp).
   if (is_replay_uri(uri)) device->use_replay_calibration(uri);
   return device;
@@ -42,14 +43,14 @@ std::unique_ptr<Device> Device::open(const std::string &uri) {
 
 std::unique_ptr<Device> Device::from_streams(
     std::vector<std::unique_ptr<transport::ByteStream>> streams, std::vector<StreamOpener> reopen,
-    bool load, gk_proto_mode mode) {
+    bool load, gk_proto_mode mode, const EngineConfig &config) {
   if (streams.empty()) util::raise(GK_ERROR_INVALID_ARGUMENT, "a device needs at least one stream");
-  std::unique_ptr<Device> device(new Device());
+  std::unique_ptr<Device> device(new Device(config));
   for (std::size_t i = 0; i < streams.size(); ++i) {
     if (!streams[i]) util::raise(GK_ERROR_INVALID_ARGUMENT, "stream {} is null", i);
     device->links_.push_back(std::make_unique<Link>(
         static_cast<LinkEvents &>(*device), device->poses_, device->links_.size(),
-        std::move(streams[i]), i < reopen.size() ? reopen[i] : StreamOpener{}));
+        std::move(streams[i]), i < reopen.size() ? reopen[i] : StreamOpener{}, config));
   }
   const std::string what = device->links_.front()->describe();
   for (auto &link : device->links_) link->handshake();

@@ -28,7 +28,8 @@ namespace gk::device {
 class Device : private LinkEvents {
  public:
   /// Opens @p uri and completes each glove's hello. Throws util::Error with the C code.
-  static std::unique_ptr<Device> open(const std::string &uri);
+  /// @p config: the parameters of its filters and solvers.
+  static std::unique_ptr<Device> open(const std::string &uri, const EngineConfig &config = {});
   /// The engine on given streams, one per glove (tests: a fault-injecting stream around the
   /// simulator's, tests/transport/fault_engine_test.cpp): the hellos as open() reads them, the
   /// stored calibration when @p load_calibration. @p reopen: per stream, how it is opened again
@@ -37,7 +38,8 @@ class Device : private LinkEvents {
   /// sets a glove that says it is in another mode back to raw. Throws util::Error as open() does.
   static std::unique_ptr<Device> from_streams(
       std::vector<std::unique_ptr<transport::ByteStream>> streams, std::vector<StreamOpener> reopen,
-      bool load_calibration, gk_proto_mode mode = GK_PROTO_MODE_RAW);
+      bool load_calibration, gk_proto_mode mode = GK_PROTO_MODE_RAW,
+      const EngineConfig &config = {});
   ~Device();
 
   void start();
@@ -87,8 +89,8 @@ class Device : private LinkEvents {
   void set_handle(gk_device *handle) { handle_ = handle; }
 
  private:
-  Device() = default;
-  static std::unique_ptr<Device> open_feed(const std::string &uri);
+  explicit Device(const EngineConfig &config) : config_(config), poses_(config.solver) {}
+  static std::unique_ptr<Device> open_feed(const std::string &uri, const EngineConfig &config);
   // LinkEvents: frames, poses and link states go to the application's callbacks.
   void link_frame(const gk_frame &frame) override;
   void link_pose(const gk_hand_pose &pose) override;
@@ -110,6 +112,7 @@ class Device : private LinkEvents {
   /// calibration file that cannot be used.
   void use_replay_calibration(const std::string &uri);
 
+  const EngineConfig config_;
   std::vector<std::unique_ptr<Link>> links_;
   std::mutex control_mutex_;  // start/stop/record serialisation
   bool started_ = false;

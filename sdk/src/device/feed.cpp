@@ -51,7 +51,7 @@ std::string non_finite(const gk_unit_sample &unit) {
 
 bool is_feed_uri(const std::string &uri) { return uri.rfind("feed://", 0) == 0; }
 
-std::unique_ptr<Device> Device::open_feed(const std::string &text) {
+std::unique_ptr<Device> Device::open_feed(const std::string &text, const EngineConfig &config) {
   std::string error;
   const auto uri = parse_uri(text, error);
   if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
@@ -71,11 +71,11 @@ std::unique_ptr<Device> Device::open_feed(const std::string &text) {
   if (sides.empty()) {
     util::raise(GK_ERROR_INVALID_ARGUMENT, "feed://: side={} is not left, right or both", side);
   }
-  std::unique_ptr<Device> device(new Device());
+  std::unique_ptr<Device> device(new Device(config));
   for (const gk_side s : sides) {
     device->links_.push_back(std::make_unique<Link>(static_cast<LinkEvents &>(*device),
                                                     device->poses_, device->links_.size(), s,
-                                                    static_cast<std::uint32_t>(rate_hz)));
+                                                    static_cast<std::uint32_t>(rate_hz), config));
     device->poses_.set_present(s, true);
   }
   util::log_info("{}: {} side(s) fed by the caller at {} Hz", text, sides.size(), rate_hz);
@@ -83,9 +83,10 @@ std::unique_ptr<Device> Device::open_feed(const std::string &text) {
 }
 
 Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index, gk_side side,
-           std::uint32_t rate_hz)
+           std::uint32_t rate_hz, const EngineConfig &config)
     : events_(events),
       poses_(poses),
+      config_(config),
       index_(index),
       description_(fmt::format("feed://?side={}", side_label(side))),
       answers_commands_(false),
@@ -107,6 +108,7 @@ Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index, gk_side si
     unit_of_segment_[s] = static_cast<std::int8_t>(s);  // one filter per segment
   }
   calibrated_.fill(true);
+  for (auto &filter : filters_) filter = fusion::Qekf<float>(config_.qekf);
   restart_gyro_bias(rate_hz);
 }
 

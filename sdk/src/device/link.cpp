@@ -34,9 +34,11 @@ bool foreign_major_hello(const gk_proto_packet &packet) {
 }  // namespace
 
 Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index,
-           std::unique_ptr<transport::ByteStream> stream, StreamOpener reopen)
+           std::unique_ptr<transport::ByteStream> stream, StreamOpener reopen,
+           const EngineConfig &config)
     : events_(events),
       poses_(poses),
+      config_(config),
       index_(index),
       stream_(std::move(stream)),
       reopen_(std::move(reopen)),
@@ -46,6 +48,7 @@ Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index,
   gk_proto_decoder_init(&decoder_);
   unit_of_segment_.fill(-1);
   stats_.struct_size = sizeof(gk_stats);
+  for (auto &filter : filters_) filter = fusion::Qekf<float>(config_.qekf);
 }
 
 Link::~Link() {

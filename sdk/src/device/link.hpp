@@ -20,6 +20,7 @@
 
 #include "calibration/gyro_bias.hpp"
 #include "calibration/sensor_model.hpp"
+#include "device/engine_config.hpp"
 #include "device/link_commands.hpp"
 #include "device/pose_tracker.hpp"
 #include "device/recorded_calibration.hpp"
@@ -115,12 +116,13 @@ class LinkEvents {
 class Link {
  public:
   /// @p events: told of bytes, frames, poses and state changes; @p poses: the sides' solver, fed
-  /// each frame. Both outlive the link.
+  /// each frame. Both outlive the link. @p config: its filters' parameters.
   Link(LinkEvents &events, PoseTracker &poses, std::size_t index,
-       std::unique_ptr<transport::ByteStream> stream, StreamOpener reopen = {});
+       std::unique_ptr<transport::ByteStream> stream, StreamOpener reopen = {},
+       const EngineConfig &config = {});
   /// A feed:// link (device/feed.cpp): no transport, no hello; SI samples come through push().
   Link(LinkEvents &events, PoseTracker &poses, std::size_t index, gk_side side,
-       std::uint32_t rate_hz);
+       std::uint32_t rate_hz, const EngineConfig &config = {});
   ~Link();
 
   /// Asks for and waits for the DEVICE_INFO packet (the hello). Throws util::Error.
@@ -304,6 +306,7 @@ class Link {
 
   LinkEvents &events_;
   PoseTracker &poses_;
+  const EngineConfig config_;  // the filters' parameters
   std::size_t index_;
   // Replaced by the stream thread when it reopens the link, under write_mutex_; other threads
   // use it only under write_mutex_ (writes) or when no stream thread runs.

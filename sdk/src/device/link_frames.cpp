@@ -414,7 +414,7 @@ void Link::update_calibration_cue() {
 void Link::restart_gyro_bias(std::uint32_t rate_hz) {
   if (rate_hz == 0) rate_hz = 100;  // a hello without a rate: the estimators still run
   if (rate_hz != gyro_bias_rate_hz_) {
-    calibration::GyroBiasParams params;
+    calibration::GyroBiasParams params = config_.gyro_bias;
     params.rest.sample_rate_hz = static_cast<double>(rate_hz);
     for (auto &estimator : gyro_bias_) estimator = calibration::GyroBiasEstimator(params);
     gyro_bias_rate_hz_ = rate_hz;

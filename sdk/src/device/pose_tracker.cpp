@@ -109,11 +109,12 @@ std::uint64_t next_report_sequence() {
   return ++sequence;
 }
 
-PoseTracker::PoseTracker() {
+PoseTracker::PoseTracker(const skeleton::SolverParams &solver_params) {
   for (int i = 0; i < 2; ++i) {
     Side &s = sides_[static_cast<std::size_t>(i)];
     s.solver = std::make_unique<skeleton::Solver>(
-        skeleton::Model::build(i == 0 ? skeleton::Side::Left : skeleton::Side::Right));
+        skeleton::Model::build(i == 0 ? skeleton::Side::Left : skeleton::Side::Right),
+        solver_params);
     s.result = std::make_unique<skeleton::SolveResult>();
   }
 }

@@ -46,7 +46,8 @@ struct PoseCalibrationChange {
 
 class PoseTracker {
  public:
-  PoseTracker();
+  /// @p solver_params: both sides' solvers (EngineConfig::solver).
+  explicit PoseTracker(const skeleton::SolverParams &solver_params = {});
   ~PoseTracker();
   PoseTracker(const PoseTracker &) = delete;
   PoseTracker &operator=(const PoseTracker &) = delete;

@@ -1,0 +1,62 @@
+// The engine's one configuration (device/engine_config.hpp) reaches the filters it runs: a feed://
+// device opened with the magnetometer switched off in its QEKF parameters keeps the heading it
+// started with, the default one takes the heading the field gives.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "device/device.hpp"
+
+namespace gk::device {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The heading (yaw about the vertical, ENU) of q_world_from_imu (w, x, y, z) [rad].
+double yaw_of(const float (&q)[4]) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+}
+
+// Pushes one second of a level, still hand turned 90 deg to the west of north (IMU frame: the
+// ENU field (0, 20, -40) uT seen rotated by -90 deg about up) and returns the last frame.
+gk_frame still_hand_facing_west(Device &device) {
+  device.start();
+  std::vector<gk_unit_sample> units(GK_UNITS_PER_SIDE);
+  for (gk_unit_sample &u : units) {
+    u = gk_unit_sample{};
+    u.accel_m_s2[2] = 9.81f;
+    u.mag_uT[0] = 20.0f;
+    u.mag_uT[2] = -40.0f;
+  }
+  for (int i = 0; i < 100; ++i) device.push_samples(GK_SIDE_LEFT, 10'000 * (i + 1), units);
+  gk_frame frame{};
+  frame.struct_size = sizeof frame;
+  EXPECT_EQ(device.link(GK_SIDE_LEFT)->latest(frame), GK_OK);
+  device.stop();
+  return frame;
+}
+
+TEST(EngineConfig, TheDefaultFilterTakesItsHeadingFromTheField) {
+  auto device = Device::open("feed://?side=left&rate=100");
+  const gk_frame frame = still_hand_facing_west(*device);
+  const gk_unit_sample &hand = frame.units[GK_SEGMENT_HAND];
+  ASSERT_TRUE(hand.flags & GK_UNIT_FLAG_ORIENTATION_VALID);
+  EXPECT_NEAR(yaw_of(hand.q_world_from_imu), kPi / 2, 0.02);
+}
+
+TEST(EngineConfig, ItsQekfParametersReachEveryFilter) {
+  EngineConfig config;
+  config.qekf.use_magnetometer = false;
+  auto device = Device::open("feed://?side=left&rate=100", config);
+  const gk_frame frame = still_hand_facing_west(*device);
+  for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
+    const gk_unit_sample &u = frame.units[seg];
+    ASSERT_TRUE(u.flags & GK_UNIT_FLAG_ORIENTATION_VALID) << seg;
+    EXPECT_NEAR(yaw_of(u.q_world_from_imu), 0.0, 0.02) << "segment " << seg;
+  }
+}
+
+}  // namespace
+}  // namespace gk::device
