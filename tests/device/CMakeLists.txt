@@ -3,7 +3,7 @@ gk_test(gk_device_tests SOURCES uri_test.cpp stored_calibration_test.cpp engine_
 # The glove's calibration copy over real links: the simulator, a recording, a silent glove.
 gk_test(gk_device_copy_tests
   SOURCES device_copy_test.cpp factory_calibration_test.cpp calibration_keeper_test.cpp
-          recorder_test.cpp ../store/test_records.cpp
+          calibration_runs_test.cpp recorder_test.cpp ../store/test_records.cpp
   LIBS gk_device)
 # Discovery (gk_enumerate_devices) on real pseudo-terminals: a simulated glove, a silent port, an
 # echoing one, another protocol version, a missing path and a plain file (POSIX ptys).

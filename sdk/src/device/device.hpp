@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "device/calibration_keeper.hpp"
+#include "device/calibration_runs.hpp"
 #include "device/link.hpp"
 #include "device/pose_tracker.hpp"
 #include "device/recorded_calibration.hpp"
@@ -128,16 +129,9 @@ class Device : private LinkEvents {
 
   PoseTracker poses_;
 
-  mutable std::mutex calibration_mutex_;  // sensor runs: start/finish/cancel and the last report
-  gk_calibration_kind sensor_run_ = GK_CALIBRATION_NONE;
-  bool factory_run_ = false;  // the sensor run has GK_CALIBRATION_FLAG_FACTORY
-  bool have_sensor_report_ = false;
-  std::uint64_t sensor_report_seq_ = 0;
-  gk_calibration_report sensor_report_{};
-
-  void require_no_run_locked(const char *what) const;
-  // The stored calibrations and where each side's came from; under calibration_mutex_.
+  // The stored calibrations and where each side's came from; under runs_.mutex().
   CalibrationKeeper keeper_{links_, poses_};
+  CalibrationRuns runs_{links_, poses_, keeper_};
 
   Recorder recorder_;
 };

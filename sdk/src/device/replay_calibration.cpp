@@ -163,7 +163,7 @@ void Device::use_replay_calibration(const std::string &text) {
                    *path);
   }
 
-  std::lock_guard lock(calibration_mutex_);
+  std::lock_guard lock(runs_.mutex());
   for (std::size_t i = 0; i < n; ++i) {
     Link &link = *links_[i];
     CalibrationKeeper::StoredSide &st = keeper_.side(link.side());

@@ -1,0 +1,118 @@
+// CalibrationRuns on its own (device/calibration_runs.hpp): a simulated glove's link that does
+// not stream, no Device: one run at a time, flags that do not apply, the rule that keeps a load,
+// save or reset from overlapping a run, and a run finished without data refused with a report.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <functional>
+#include <string>
+
+#include "device/calibration_runs.hpp"
+#include "device/streams.hpp"
+#include "store/test_records.hpp"
+#include "util/error.hpp"
+
+namespace gk::device {
+namespace {
+
+class QuietOwner final : public LinkEvents {
+ public:
+  void link_bytes(std::size_t, std::int64_t, std::span<const std::uint8_t>) override {}
+  void link_calibration_changed(const Link &, std::uint64_t, std::int64_t, std::uint8_t,
+                                const std::optional<skeleton::SideCalibration> *) override {}
+  void link_frame(const gk_frame &) override {}
+  void link_pose(const gk_hand_pose &) override {}
+  void link_state_changed(gk_side, gk_link_state, const std::string &) override {}
+};
+
+gk_result code_of(const std::function<void()> &f) {
+  try {
+    f();
+  } catch (const util::Error &e) {
+    return e.code();
+  }
+  return GK_OK;
+}
+
+class Runs : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_EQ(::setenv("GLOVEKIT_CONFIG_DIR", config_.path().c_str(), 1), 0);
+  }
+  void open(const std::string &uri) {
+    for (auto &stream : open_streams(uri)) {
+      links_.push_back(std::make_unique<Link>(owner_, poses_, links_.size(), std::move(stream)));
+      links_.back()->handshake();
+      poses_.set_present(links_.back()->side(), true);
+    }
+  }
+  gk_calibration_report report_struct() const {
+    gk_calibration_report r{};
+    r.struct_size = sizeof r;
+    return r;
+  }
+
+  store::test::ScratchDir config_;
+  QuietOwner owner_;
+  PoseTracker poses_;
+  std::vector<std::unique_ptr<Link>> links_;
+  CalibrationKeeper keeper_{links_, poses_};
+  CalibrationRuns runs_{links_, poses_, keeper_};
+};
+
+TEST_F(Runs, OneRunAtATimeAndNoStoreChangeDuringIt) {
+  open("sim://?side=left&realtime=0&factory=0");
+  runs_.start(GK_CALIBRATION_GYRO_BIAS, 0);
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, 0); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_POSE, 0); }), GK_ERROR_BAD_STATE);
+  {
+    std::lock_guard lock(runs_.mutex());
+    EXPECT_EQ(code_of([&] { runs_.require_no_run_locked("save"); }), GK_ERROR_BAD_STATE);
+  }
+  gk_calibration_status st{};
+  st.struct_size = sizeof st;
+  runs_.status(GK_SIDE_LEFT, st);
+  EXPECT_EQ(st.side, GK_SIDE_LEFT);
+  runs_.cancel();
+  std::lock_guard lock(runs_.mutex());
+  EXPECT_EQ(code_of([&] { runs_.require_no_run_locked("save"); }), GK_OK);
+}
+
+TEST_F(Runs, FlagsThatDoNotApplyAreRefused) {
+  open("sim://?side=left&realtime=0&factory=0");
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, GK_CALIBRATION_FLAG_AUTO_FINISH); }),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_FACTORY); }),
+            GK_ERROR_INVALID_ARGUMENT);
+  // Nothing started: nothing to finish or cancel, no report yet.
+  gk_calibration_report r = report_struct();
+  EXPECT_EQ(code_of([&] { runs_.finish(r); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { runs_.cancel(); }), GK_ERROR_BAD_STATE);
+  EXPECT_FALSE(runs_.report(r));
+}
+
+TEST_F(Runs, ARunWithoutDataIsRefusedWithAReportAndGoesOn) {
+  open("sim://?side=left&realtime=0&factory=0");
+  runs_.start(GK_CALIBRATION_GYRO_BIAS, 0);
+  gk_calibration_report r = report_struct();
+  EXPECT_FALSE(runs_.finish(r));
+  EXPECT_EQ(r.ok, 0u);
+  EXPECT_EQ(r.kind, GK_CALIBRATION_GYRO_BIAS);
+  EXPECT_EQ(r.side_present[GK_SIDE_LEFT], 1u);
+  EXPECT_NE(std::string(r.message).find("left side"), std::string::npos) << r.message;
+  gk_calibration_report last = report_struct();
+  ASSERT_TRUE(runs_.report(last));
+  EXPECT_STREQ(last.message, r.message);
+  // Refused, the run restarts: it is still going until cancelled.
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_GYRO_BIAS, 0); }), GK_ERROR_BAD_STATE);
+  runs_.cancel();
+}
+
+TEST_F(Runs, AFeedHasNoSensorCalibration) {
+  links_.push_back(std::make_unique<Link>(owner_, poses_, 0, GK_SIDE_LEFT, 100));
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, 0); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_GYRO_BIAS, 0); }), GK_ERROR_BAD_STATE);
+}
+
+}  // namespace
+}  // namespace gk::device
