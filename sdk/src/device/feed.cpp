@@ -108,7 +108,7 @@ Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index, gk_side si
     unit_of_segment_[s] = static_cast<std::int8_t>(s);  // one filter per segment
   }
   calibrated_.fill(true);
-  for (auto &filter : filters_) filter = fusion::Qekf<float>(config_.qekf);
+  filters_ = UnitFilters(config_);
   restart_gyro_bias(rate_hz);
 }
 
@@ -158,11 +158,11 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
                 "36.5 years); frame skipped",
                 side, device_time_us, kMaxDeviceTimeUs);
   }
-  if (device_time_us <= last_device_time_us_) {
+  if (device_time_us <= filters_.last_device_time_us()) {
     util::raise(GK_ERROR_INVALID_ARGUMENT,
                 "{} side: device_time_us {} is not after the previous frame's {} (time must "
                 "increase); frame skipped",
-                side, device_time_us, last_device_time_us_);
+                side, device_time_us, filters_.last_device_time_us());
   }
   for (std::size_t seg = 0; seg < units.size(); ++seg) {
     const gk_unit_sample &in = units[seg];
@@ -212,7 +212,7 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
       si.mag_uT[a] = in.mag_uT[a];
     }
     out.flags = in.flags & kFeedInputFlags;
-    fuse(seg, si, out, dt_s);
+    filters_.fuse(seg, si, out, dt_s);
   }
   publish_frame();
   std::lock_guard lock(mutex_);

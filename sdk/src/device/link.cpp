@@ -48,7 +48,7 @@ Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index,
   gk_proto_decoder_init(&decoder_);
   unit_of_segment_.fill(-1);
   stats_.struct_size = sizeof(gk_stats);
-  for (auto &filter : filters_) filter = fusion::Qekf<float>(config_.qekf);
+  filters_ = UnitFilters(config_);
 }
 
 Link::~Link() {
@@ -308,8 +308,7 @@ void Link::restart_rebooted() {
 void Link::restart_stream() {
   sent_cue_ = GK_PROTO_CUE_NONE;  // the glove restarted without a cue: the next frame resends it
   clock_.restart();
-  last_device_time_us_ = -1;
-  for (auto &filter : filters_) filter.reset();
+  filters_.restart();
   if (requested_mode_ != GK_PROTO_MODE_RAW) {
     // The glove came back in raw mode (it booted): the mode first, then START. Its ACK is not
     // waited for (this is the stream thread); a NACK is logged by handle().

@@ -25,6 +25,7 @@
 #include "device/pose_tracker.hpp"
 #include "device/recorded_calibration.hpp"
 #include "device/sensor_calibrator.hpp"
+#include "device/unit_filters.hpp"
 #include "fusion/qekf.hpp"
 #include "protocol/gk_protocol.h"
 #include "store/calibration_store.hpp"
@@ -277,7 +278,6 @@ class Link {
   void send_packet(gk_proto_packet &command);
   void send_command(gk_proto_packet_type type);
   std::uint16_t take_token();  // nonzero, never the same twice in a row; any thread
-  void fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out, float dt_s);
   /// (Re)builds the per-unit gyro bias estimators for @p rate_hz (allocates: only when the rate
   /// changes, never per frame) and restarts them: a unit with a calibration in use trusts its
   /// bias (the calibrated samples have it removed), one on nominal scales learns it at its
@@ -355,15 +355,8 @@ class Link {
   std::array<calibration::UnitSample, GK_UNITS_PER_SIDE> nominal_si_{};  // calibration feed
   std::array<std::int8_t, GK_UNITS_PER_SIDE> unit_of_segment_{};         // -1: not fitted
   util::ClockMapper clock_;
-  // One orientation filter per unit (docs/fusion.md), fed on the stream thread.
-  std::array<fusion::Qekf<float>, GK_UNITS_PER_SIDE> filters_;
-  // Per unit (as filters_): the online gyro bias (docs/calibration.md, "What counts as still"),
-  // removed from the rate before its filter; the estimator's adoption count last handed to the
-  // filter; the rate the estimators were built for. Stream thread only.
-  std::array<calibration::GyroBiasEstimator, GK_UNITS_PER_SIDE> gyro_bias_;
-  std::array<std::uint32_t, GK_UNITS_PER_SIDE> gyro_bias_adoptions_{};
-  std::uint32_t gyro_bias_rate_hz_ = 0;
-  std::int64_t last_device_time_us_ = -1;
+  // The units' orientation filters and online gyro biases; stream thread only.
+  UnitFilters filters_;
   // The mode set_mode() asked for, asked again after a reopen (the glove booted in raw mode).
   gk_proto_mode requested_mode_ = GK_PROTO_MODE_RAW;
   std::atomic<bool> compact_{false};

@@ -19,14 +19,6 @@ using namespace detail;  // device/link_detail.hpp
 
 namespace {
 
-// Frames further apart than this widen the orientation filters' attitude covariance by the
-// rotation the gap may hide (begin_frame): 5 sample periods at the slowest rate, 50 Hz. The
-// rate: a brisk hand turn; the cap: beyond it the orientation is simply unknown.
-constexpr float kMaxBridgedGapS = 0.1f;
-constexpr float kGapRate_rad_s = 3.0f;
-constexpr float kGapMaxSigmaRad = 1.0f;
-constexpr float kGapRestartS = 0.25f;
-
 std::uint32_t unit_flags(std::uint8_t status, std::uint8_t saturated) {
   std::uint32_t f = 0;
   if (status & GK_PROTO_UNIT_ACCEL_SATURATED || saturated & calibration::kAccelSaturated) {
@@ -141,7 +133,7 @@ void Link::on_info(const gk_proto_device_info &info) {
   }
   // Another glove, or another rate: its biases are learnt afresh (the same glove saying hello
   // again keeps what was learnt about its sensors).
-  if (!same_glove || info.sample_rate_hz != gyro_bias_rate_hz_) {
+  if (!same_glove || info.sample_rate_hz != filters_.gyro_bias_rate_hz()) {
     restart_gyro_bias(info.sample_rate_hz);
   }
   util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", description_,
@@ -191,31 +183,7 @@ float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
   if (switched)
     events_.link_calibration_changed(*this, f.index, received_ns, RecordedCalibration::kSensor,
                                      nullptr);
-  // The device clock gives each filter its step; a repeated or backward timestamp is skipped by
-  // the filter (bad dt) and counted as a gap by the decoder.
-  const float dt_s = last_device_time_us_ < 0
-                         ? 0.0f
-                         : static_cast<float>(device_time_us - last_device_time_us_) * 1e-6f;
-  last_device_time_us_ = device_time_us;
-  if (dt_s > kMaxBridgedGapS) {
-    // Frames were lost (a noisy link, a pause): the filters bridge the gap with one gyro step
-    // (eq. 13 over dt), which says little about the rotation that happened in it. Their
-    // covariance must say so, or they trust the extrapolated orientation, refuse the
-    // magnetometer as "disturbed" (its dip test runs on the wrong tilt, its heading gate on the
-    // small P) and take many seconds to find the orientation again. The attitude variance grows
-    // by the rotation a hand may make in the gap; what was learnt about the sensor (gyro bias,
-    // hard-iron offset, field reference) stays, which a restart would throw away.
-    const float sigma_rad = std::min(kGapMaxSigmaRad, dt_s * kGapRate_rad_s);
-    for (auto &filter : filters_) {
-      if (!filter.state().initialized) continue;
-      if (dt_s > kGapRestartS) {
-        filter.reset();
-      } else {
-        filter.bridge_gap(sigma_rad);
-      }
-    }
-  }
-  return dt_s;
+  return filters_.step(device_time_us);
 }
 
 bool Link::device_time_usable(std::uint64_t t_us, std::uint32_t sequence) {
@@ -269,7 +237,7 @@ void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
     }
     out.flags = unit_flags(in.status, si.saturated) |
                 (calibrated_[seg] ? 0u : std::uint32_t{GK_UNIT_FLAG_UNCALIBRATED});
-    fuse(static_cast<std::size_t>(u), si, out, dt_s);
+    filters_.fuse(static_cast<std::size_t>(u), si, out, dt_s);
   }
   if (calibrating) calibrator_.add(nominal_si_, present, static_cast<double>(dt_s));
   publish_frame();
@@ -348,7 +316,7 @@ void Link::use_calibration_locked(
   calibrated_ = calibrated;
   // The filters restart from the new samples: their state (and the online hard-iron offset)
   // was learnt on the old scales and would take seconds to unlearn, drifting meanwhile.
-  for (auto &filter : filters_) filter.reset();
+  filters_.reset_filters();
   for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
     const int u = unit_of_segment_[seg];
     if (u >= 0)
@@ -356,7 +324,7 @@ void Link::use_calibration_locked(
           calibration::UnitConversion::from(calibration_[seg]);
   }
   // The samples now have the new calibration's bias removed: the estimators start from it.
-  restart_gyro_bias(gyro_bias_rate_hz_);
+  restart_gyro_bias(filters_.gyro_bias_rate_hz());
 }
 
 void Link::publish_frame() {
@@ -412,84 +380,16 @@ void Link::update_calibration_cue() {
 }
 
 void Link::restart_gyro_bias(std::uint32_t rate_hz) {
-  if (rate_hz == 0) rate_hz = 100;  // a hello without a rate: the estimators still run
-  if (rate_hz != gyro_bias_rate_hz_) {
-    calibration::GyroBiasParams params = config_.gyro_bias;
-    params.rest.sample_rate_hz = static_cast<double>(rate_hz);
-    for (auto &estimator : gyro_bias_) estimator = calibration::GyroBiasEstimator(params);
-    gyro_bias_rate_hz_ = rate_hz;
-  }
+  std::array<bool, GK_UNITS_PER_SIDE> known{};
   for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
     // By wire unit, as the filters; its segment says whether a calibration is in use. A feed's
     // samples come "calibrated" from the caller, but nothing says their gyro has no offset (a
     // raw IMU CSV from another tool): a feed learns every bias at its first hold.
-    bool known = false;
     for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-      if (unit_of_segment_[seg] == static_cast<int>(u)) known = calibrated_[seg] && !feed_;
-    }
-    gyro_bias_[u].restart(Eigen::Vector3d::Zero(), known);
-    gyro_bias_adoptions_[u] = 0;
-  }
-}
-
-void Link::fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out,
-                float dt_s) {
-  fusion::Qekf<float> &filter = filters_[unit];
-  fusion::QekfOutput<float> result;
-  // The online gyro bias (calibration/gyro_bias.hpp, paper eq. 9 at every hold) is removed here,
-  // before the filter, rather than handed to the filter's own bias state: that state is clipped
-  // at 2 deg/s (QekfParams::gyro_bias_clip_rad_s, a bigger one there means a fault) and its rest
-  // test compares the rate to it, so an uncalibrated MPU9250's offset of up to 5 deg/s per axis
-  // would never be learnt there. The filter keeps estimating the small residual (drift between
-  // holds), and every consumer of gk_unit_sample::gyro_rad_s (the pose calibration's stillness,
-  // recordings of frames, applications) gets the corrected rate (docs/fusion.md, "Gyro bias").
-  calibration::GyroBiasEstimator &bias = gyro_bias_[unit];
-  bool at_rest = false;
-  if ((out.flags &
-       (GK_UNIT_FLAG_MISSING | GK_UNIT_FLAG_GYRO_SATURATED | GK_UNIT_FLAG_ACCEL_SATURATED)) == 0) {
-    const bool was_known = bias.state().known;
-    at_rest = bias.update(si.gyro_rad_s, si.accel_m_s2);
-    if (bias.state().adoptions != gyro_bias_adoptions_[unit]) {
-      gyro_bias_adoptions_[unit] = bias.state().adoptions;
-      if (!was_known) {
-        // The first estimate, taken at rest: the filter integrated the unknown bias (up to
-        // 8.7 deg/s) since it started and is off by degrees. It restarts from the next sample,
-        // at rest, where the accelerometer measures gravity alone: right at once, where the
-        // accelerometer's correction would take seconds (and break the pose calibration's hold).
-        filter.reset();
-      } else {
-        // A confirmed new bias (GyroBiasParams::jump_confirm_s): the filter's residual estimate
-        // was learnt against the old one; it starts over from zero with its initial uncertainty.
-        filter.restart_gyro_bias();
-      }
+      if (unit_of_segment_[seg] == static_cast<int>(u)) known[u] = calibrated_[seg] && !feed_;
     }
   }
-  const Eigen::Vector3d gyro_corrected = bias.corrected(si.gyro_rad_s);
-  for (int a = 0; a < 3; ++a) out.gyro_rad_s[a] = static_cast<float>(gyro_corrected[a]);
-  if (at_rest) out.flags |= GK_UNIT_FLAG_AT_REST;
-  const Eigen::Vector3f gyro = gyro_corrected.cast<float>();
-  const Eigen::Vector3f accel = si.accel_m_s2.cast<float>();
-  if (dt_s <= 0.0f) {
-    // First frame: nothing to integrate yet; the filter initialises from the next sample on.
-    out.q_world_from_imu[0] = 1.0f;
-    out.q_world_from_imu[1] = out.q_world_from_imu[2] = out.q_world_from_imu[3] = 0.0f;
-    return;
-  }
-  // A magnetometer value repeated from an earlier frame (AK8963 at 100 Hz) is not new
-  // information: a 6D step then.
-  if ((out.flags & (GK_UNIT_FLAG_STALE | GK_UNIT_FLAG_MAG_SATURATED | GK_UNIT_FLAG_MISSING)) == 0) {
-    result = filter.update(gyro, accel, si.mag_uT.cast<float>(), dt_s);
-  } else {
-    result = filter.update(gyro, accel, dt_s);
-  }
-  const Eigen::Quaternionf &q = result.q_enu_from_imu;
-  out.q_world_from_imu[0] = q.w();
-  out.q_world_from_imu[1] = q.x();
-  out.q_world_from_imu[2] = q.y();
-  out.q_world_from_imu[3] = q.z();
-  if (result.valid) out.flags |= GK_UNIT_FLAG_ORIENTATION_VALID;
-  if (result.status & fusion::kStatusMagDisturbed) out.flags |= GK_UNIT_FLAG_MAG_DISTURBED;
-  if (result.status & fusion::kStatusAtRest) out.flags |= GK_UNIT_FLAG_AT_REST;
+  filters_.restart_gyro_bias(rate_hz, known);
 }
 
 void Link::update_stats_locked(std::int64_t now_ns) {
