@@ -51,7 +51,7 @@ std::string non_finite(const gk_unit_sample &unit) {
 
 bool is_feed_uri(const std::string &uri) { return uri.rfind("feed://", 0) == 0; }
 
-std::unique_ptr<Device> Device::open_feed(const std::string &text) {
+std::unique_ptr<Device> Device::open_feed(const std::string &text, const EngineConfig &config) {
   std::string error;
   const auto uri = parse_uri(text, error);
   if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
@@ -71,18 +71,22 @@ std::unique_ptr<Device> Device::open_feed(const std::string &text) {
   if (sides.empty()) {
     util::raise(GK_ERROR_INVALID_ARGUMENT, "feed://: side={} is not left, right or both", side);
   }
-  std::unique_ptr<Device> device(new Device());
+  std::unique_ptr<Device> device(new Device(config));
   for (const gk_side s : sides) {
-    device->links_.push_back(std::make_unique<Link>(*device, device->links_.size(), s,
-                                                    static_cast<std::uint32_t>(rate_hz)));
+    device->links_.push_back(std::make_unique<Link>(static_cast<LinkEvents &>(*device),
+                                                    device->poses_, device->links_.size(), s,
+                                                    static_cast<std::uint32_t>(rate_hz), config));
     device->poses_.set_present(s, true);
   }
   util::log_info("{}: {} side(s) fed by the caller at {} Hz", text, sides.size(), rate_hz);
   return device;
 }
 
-Link::Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_hz)
-    : device_(device),
+Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index, gk_side side,
+           std::uint32_t rate_hz, const EngineConfig &config)
+    : events_(events),
+      poses_(poses),
+      config_(config),
       index_(index),
       description_(fmt::format("feed://?side={}", side_label(side))),
       answers_commands_(false),
@@ -104,6 +108,7 @@ Link::Link(Device &device, std::size_t index, gk_side side, std::uint32_t rate_h
     unit_of_segment_[s] = static_cast<std::int8_t>(s);  // one filter per segment
   }
   calibrated_.fill(true);
+  filters_ = UnitFilters(config_);
   restart_gyro_bias(rate_hz);
 }
 
@@ -118,7 +123,7 @@ void Link::start_feed() {
     std::lock_guard lock(mutex_);
     ended_ = false;
   }
-  device_.poses_.set_streaming(side_, true);
+  poses_.set_streaming(side_, true);
 }
 
 void Link::stop_feed() {
@@ -132,7 +137,7 @@ void Link::stop_feed() {
     ended_ = true;
   }
   published_.notify_all();
-  device_.poses_.set_streaming(side_, false);
+  poses_.set_streaming(side_, false);
 }
 
 void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> units) {
@@ -153,11 +158,11 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
                 "36.5 years); frame skipped",
                 side, device_time_us, kMaxDeviceTimeUs);
   }
-  if (device_time_us <= last_device_time_us_) {
+  if (device_time_us <= filters_.last_device_time_us()) {
     util::raise(GK_ERROR_INVALID_ARGUMENT,
                 "{} side: device_time_us {} is not after the previous frame's {} (time must "
                 "increase); frame skipped",
-                side, device_time_us, last_device_time_us_);
+                side, device_time_us, filters_.last_device_time_us());
   }
   for (std::size_t seg = 0; seg < units.size(); ++seg) {
     const gk_unit_sample &in = units[seg];
@@ -207,7 +212,7 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
       si.mag_uT[a] = in.mag_uT[a];
     }
     out.flags = in.flags & kFeedInputFlags;
-    fuse(seg, si, out, dt_s);
+    filters_.fuse(seg, si, out, dt_s);
   }
   publish_frame();
   std::lock_guard lock(mutex_);
