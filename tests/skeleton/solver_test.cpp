@@ -229,6 +229,50 @@ TEST(SkeletonSolver, AFlaggedUnitsHeadingOffsetConvergesToTheJointConstraints) {
   }
 }
 
+TEST(SkeletonSolver, AWristThatBarelySeesTheHeadingDoesNotAmplifyATiltResidual) {
+  // The independent check's wrist "jump": the hand's long axis 5.7 deg below the horizontal, so
+  // the heading's share in the direction the wrist cannot turn about (its twist) is s = 0.1 =
+  // sqrt(lambda) for the hand's 5 deg heading sigma. A 1 deg error of the hand about that
+  // direction (tilt and model error, no heading error) was turned into 5 deg of wrist angles by
+  // the weighted step; with SolverParams::heading_observability_min the gain stays below 0.5.
+  const Model model = Model::build(Side::Right);
+  JointAngles q = JointAngles::forward_pose();
+  q[Dof::WristFlexion] = std::asin(0.1);
+  Data data;
+  forward_kinematics(model, q, data);
+  const auto hand = static_cast<std::size_t>(Segment::Hand);
+  const SegmentInfo &wrist = model.segment(Segment::Hand);
+  const Eigen::Vector3d n = wrist.axis[0].cross(wrist.axis[1]).normalized();
+  const Eigen::Vector3d g = data.q_body_from_segment[hand].conjugate() * Eigen::Vector3d::UnitY();
+  ASSERT_NEAR(std::fabs(g.dot(n)), 0.1, 0.02);
+  SolverInput in;
+  for (std::size_t s = 0; s < kSegmentCount; ++s) {
+    in.q_world_from_imu[s] = data.q_body_from_segment[s];
+    in.valid[s] = true;
+  }
+  in.q_world_from_imu[hand] =
+      in.q_world_from_imu[hand] * Eigen::Quaterniond(Eigen::AngleAxisd(1.0 * kDeg, n));
+  auto out = std::make_unique<SolveResult>();
+  for (const double s0 : {0.0, SolverParams{}.heading_observability_min}) {
+    SolverParams p;
+    p.heading_observability_min = s0;
+    Solver solver(model, p);
+    solver.solve(in, *out);
+    const double angles_deg = (std::fabs(out->q[Dof::WristFlexion] - q[Dof::WristFlexion]) +
+                               std::fabs(out->q[Dof::WristDeviation])) /
+                              kDeg;
+    const double hand_deg =
+        angle_between(out->pose.q_body_from_segment[hand], data.q_body_from_segment[hand]) / kDeg;
+    if (s0 == 0.0) {
+      EXPECT_GT(angles_deg, 4.0);  // the gain 1 / (2 sqrt(lambda)) = 5 of the old weighting
+      EXPECT_GT(hand_deg, 4.0);
+    } else {
+      EXPECT_LT(angles_deg, 0.5) << "s0 " << s0;
+      EXPECT_LT(hand_deg, 0.5) << "s0 " << s0;
+    }
+  }
+}
+
 TEST(SkeletonSolver, PosesEqualForwardKinematicsOfTheSolvedAngles) {
   // solve() composes the poses from its solved orientations; forward_kinematics() from the angles
   // alone: the two must agree on perturbed input that no joint can match exactly.
@@ -324,6 +368,11 @@ TEST(SkeletonSolver, RefusesBadParamsCalibrationsAndLengths) {
   EXPECT_THROW(Solver(model, p), std::invalid_argument);
   p = SolverParams{};
   p.iterations = -1;
+  EXPECT_THROW(Solver(model, p), std::invalid_argument);
+  p = SolverParams{};
+  p.heading_observability_min = -0.1;
+  EXPECT_THROW(Solver(model, p), std::invalid_argument);
+  p.heading_observability_min = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(Solver(model, p), std::invalid_argument);
   Solver solver(model);
   SideCalibration c = SideCalibration::identity();

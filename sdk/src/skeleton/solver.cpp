@@ -153,6 +153,10 @@ std::optional<std::string> validate(const SolverParams &p) {
       return fmt::format("solver parameter {} must be finite and >= 0, got {}", f.name, f.value);
     }
   }
+  if (!std::isfinite(p.heading_observability_min) || p.heading_observability_min < 0.0) {
+    return fmt::format("solver parameter heading_observability_min must be finite and >= 0, got {}",
+                       p.heading_observability_min);
+  }
   if (p.iterations < 0 || p.iterations > 20) {
     return fmt::format("solver parameter iterations must be 0..20, got {}", p.iterations);
   }
@@ -389,10 +393,15 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       // product: (B^T W B)_ij = b_i.b_j + (lambda - 1)(g.b_i)(g.b_j), (B^T W e)_i likewise. A
       // 3-DOF joint matches exactly and needs none.
       project_halves(q_parent_from_child, joint, jc.q_joint_from_basis, jc.third_sign, h);
-      double observability = 0.0;  // w above; also scales the heading-offset update
-      if (distrusted) {
+      // How much of the unit's heading the joint constraint sees: s2 = |P g|^2, the heading's
+      // share in the directions the joint cannot turn about (P: the projection off the DOF
+      // directions; 0 for a hinge or elbow flexion axis held vertical, 1 for a horizontal hinge;
+      // a 3-DOF joint explains every heading).
+      const bool own_by_observability =
+          !distrusted && params_.heading_observability_min > 0.0 && joint.dof_count < 3;
+      double s2 = 0.0;
+      if (distrusted || own_by_observability) {
         const Eigen::Vector3d g = rotate(q_body_from_segment_corrected.conjugate(), up_body);
-        double s2 = 0.0;  // 3 DOF: the joint explains every heading
         if (joint.dof_count == 1) {
           const double ga = g.dot(joint.axis[0]);
           s2 = std::max(0.0, 1.0 - ga * ga);
@@ -401,6 +410,9 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
               g.dot(rotate(axis_quat(joint.axis[1], h[1]).conjugate(), jc.axis_cross));
           s2 = gn * gn;
         }
+      }
+      double observability = 0.0;  // w below; also scales the heading-offset update
+      if (distrusted) {
         const double s0 = params_.disturbed_observability_min;
         observability = s2 / (s2 + s0 * s0);
       }
@@ -409,10 +421,9 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
         const Eigen::Vector3d g = rotate(q_body_from_segment_corrected.conjugate(), up_body);
         const Eigen::Vector3d &a0 = joint.axis[0];
         // A distrusted heading is given up only as far as the joint constraint sees it: the
-        // heading's share in the directions the joint cannot turn about is s2 = |P g|^2 (P: the
-        // projection off the DOF directions), and the constraint then tells the heading error
-        // as r / s from its residual r there. Where s is small (the elbow's flexion axis near
-        // vertical) that is mostly the joint's model error: with the distrusted weight the step
+        // constraint tells the heading error as r / s from its residual r about the constrained
+        // direction. Where s is small (the elbow's flexion axis near vertical) that is mostly the
+        // joint's model error: with the distrusted weight the step
         // turned the elbow's ~1 deg residual about n into heading by r s / (lambda + s^2), up to
         // r / (2 sqrt(lambda)) = 30 r (6.5 deg of forearm heading in the first distrusted frame
         // of the independent check's case (d), whose fused heading was good to 0.54 deg). The
@@ -421,6 +432,19 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
         if (distrusted) {
           k = jc.heading_weight +
               (jc.disturbed_heading_weight - jc.heading_weight) * observability - 1.0;
+        } else if (own_by_observability) {
+          // The same rule for a trusted unit's own weight (SolverParams::
+          // heading_observability_min): the step moves the angles by
+          // r s sqrt(1 - s2) (1 - lambda) / (lambda (1 - s2) + s2), up to r / (2 sqrt(lambda)) at
+          // s = sqrt(lambda): 5x for the hand's 5 deg (its deviation axis near vertical, the
+          // hand's long axis through the horizontal), 3x for a finger's 3 deg. There r is the
+          // joint's tilt and model error (about 1 deg), not a heading error the fusion does not
+          // flag: the independent check's hand, fused within 1.0-1.2 deg of the truth, was solved
+          // 3.0-4.6 deg off at s = 0.07-0.09. Scaling 1 - lambda by s2 / (s2 + s0^2) bounds the
+          // gain (about 2 at s0 = 0.05) and leaves the weight alone where the joint sees the
+          // heading well.
+          k = -(1.0 - jc.heading_weight) *
+              (s2 / (s2 + params_.heading_observability_min * params_.heading_observability_min));
         }
         for (int it = 0; it < params_.iterations; ++it) {
           if (joint.dof_count == 1) {

@@ -95,6 +95,17 @@ struct SolverParams {
   /// s^2 / (s^2 + s0^2), s0 = this. Below s0 the constraint's heading r / s is mostly the joint's
   /// model error r (the independent check's case (d): r = 1 deg at the elbow, s = 0.04).
   double disturbed_observability_min = 0.1;
+  /// The same rule for a trusted unit's own heading weight (0: off, lambda from its sigma
+  /// always): 1 - lambda is scaled by s^2 / (s^2 + s0^2), s0 = this. Where the joint barely sees
+  /// the heading (s ~ sqrt(lambda)), the weighted step turned the joint's ~1 deg tilt and model
+  /// residual into the angles up to 1 / (2 sqrt(lambda)) times (5x for the hand's 5 deg: the
+  /// independent check's wrist "jumps" of 2.5-4.1 deg, the hand fused within 1.2 deg); s0 = 0.05
+  /// bounds that gain to about 2. Independent check (a), seeds 1/2/3: RMSE 0.91/0.76/0.80 ->
+  /// 0.73/0.66/0.66 deg, worst no-jump +3.8/+4.1/+2.5 -> +1.8/+1.8/+1.3 deg. Cost: with the
+  /// magnet on the hand (gk_eval_pipeline), a heading error the fusion does not flag is rejected
+  /// less where s is small: joint angles 1.064/1.134/1.183 -> 1.070/1.151/1.281 deg (0.1: better
+  /// still on the check, 1.078/1.171/1.332 with the magnet).
+  double heading_observability_min = 0.05;
   /// A unit stays distrusted this long after its heading_disturbed flag clears, s: the fusion's
   /// heading is still wrong after a disturbance (it re-converges on the field slowly), and a
   /// disturbed field passes the fusion's norm/dip test now and then.
