@@ -231,6 +231,23 @@ def print_case(name, title, res, method, show_jump):
 ARM_CHAIN = ("forearm", "hand")
 
 
+def print_jump_source(res, units, jump):
+    """At the worst no-jump frame: the child's and the parent's solved error next to their own
+    fused orientation's (the engine's filters, before the skeleton solve), so that a jump the
+    fusion already has is told from one the solve makes."""
+    margin, side, seg, t_jump = jump
+    if side is None:
+        return
+    i = int(np.argmin(np.abs(res["t"] - t_jump)))
+    cells = []
+    for s in (seg, PARENT[seg]):
+        h, tl, tot = units[side][s]
+        cells.append(f"{s} solved {res['fit'][side][0][s][i]:.2f}, fused {tot[i]:.2f} (heading "
+                     f"{h[i]:+.2f}, tilt {tl[i]:.2f})")
+    print(f"worst jump {margin:+.2f} deg, {side} {seg} at t={t_jump:.2f} s: " + "; ".join(cells)
+          + " deg")
+
+
 def worst_jump(res, method, scope="all"):
     """(margin deg, side, segment, t) of the worst child - parent - excess over segments with a
     measured parent (the upper arm's neighbour, the thorax, has no unit); scope "arm": the
@@ -327,6 +344,8 @@ def main():
             if method == "fit" and res.get("engine_units"):
                 fused.print_fused(res, res["engine_units"], "the engine's filters behind solve, "
                                   "gk_eval_engine_units")
+                for scope in ("all", "arm"):
+                    print_jump_source(res, res["engine_units"], worst_jump(res, method, scope))
             peak = max(float(res["excess"][s][res["mask"]].max()) for s in ("left", "right"))
             if name == "a":
                 ok = both <= args.max_rmse_a
