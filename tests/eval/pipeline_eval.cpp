@@ -4,6 +4,7 @@
 //   gk_eval_pipeline [--check | --check-angles] [--seed N] [--duration S] [--rate HZ]
 //                    [--no-magnet] [--no-errors] [--no-gyro-fit] [--no-gyro-gain-errors]
 //                    [--units] [--no-heading-flags] [--disturbed-sigma-deg D] [--iterations N]
+//                    [--heading-observability-min S0]  (SolverParams; 0: the weighting of 0.9.0)
 //
 // (a) sensor calibration: the `sensor_calibration` motion through one SideSensorCalibration per
 //     side (accel and mag ellipsoids, mag-to-accel alignment, gyro gain and bias from the holds)
@@ -520,6 +521,8 @@ bool parse(int argc, char **argv, Options &o) {
       o.qekf_lowpass_tau_s = v;
     } else if (a == "--hand-sigma-deg" && value(v) && v > 0) {
       o.solver.hand_heading_sigma_rad = v / kRadToDeg;
+    } else if (a == "--heading-observability-min" && value(v) && v >= 0) {
+      o.solver.heading_observability_min = v;
     } else if (a == "--finger-sigma-deg" && value(v) && v > 0) {
       o.solver.finger_heading_sigma_rad = v / kRadToDeg;
     } else if (a == "--units") {
