@@ -399,9 +399,10 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       // a 3-DOF joint explains every heading).
       const bool own_by_observability =
           !distrusted && params_.heading_observability_min > 0.0 && joint.dof_count < 3;
+      // g: up in the measured child frame, used by both and by the Gauss-Newton steps.
+      const Eigen::Vector3d g = rotate(q_body_from_segment_corrected.conjugate(), up_body);
       double s2 = 0.0;
       if (distrusted || own_by_observability) {
-        const Eigen::Vector3d g = rotate(q_body_from_segment_corrected.conjugate(), up_body);
         if (joint.dof_count == 1) {
           const double ga = g.dot(joint.axis[0]);
           s2 = std::max(0.0, 1.0 - ga * ga);
@@ -418,7 +419,6 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       }
       distrusted_observability[ss] = observability;
       if (joint.dof_count < 3 && params_.iterations > 0) {
-        const Eigen::Vector3d g = rotate(q_body_from_segment_corrected.conjugate(), up_body);
         const Eigen::Vector3d &a0 = joint.axis[0];
         // A distrusted heading is given up only as far as the joint constraint sees it: the
         // constraint tells the heading error as r / s from its residual r about the constrained
