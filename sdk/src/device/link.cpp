@@ -11,7 +11,7 @@
 #include <string_view>
 
 #include "device/link_detail.hpp"
-#include "store/gk_calib_blob.h"
+#include "protocol/gk_calib_blob.h"
 #include "util/error.hpp"
 #include "util/log.hpp"
 #include "util/version.hpp"
