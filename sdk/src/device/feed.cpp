@@ -1,6 +1,6 @@
 // feed:// devices: no transport, no hello. The caller pushes each side's calibrated SI samples
 // (gk_device_push_samples) and the engine runs them through the same per-frame pipeline as a
-// glove's decoded frames (Link::begin_frame, Link::fuse, Link::publish_frame in device.cpp): one
+// glove's decoded frames (FramePipeline::feed, then Link::publish_frame in link_frames.cpp): one
 // QEKF per unit, the pose tracker with its calibration run, the latest frame and pose, callbacks.
 // Everything runs on the pushing thread before the push returns, so the result depends only on
 // what was pushed (glovekit solve of a raw IMU CSV is reproducible byte for byte).
@@ -19,10 +19,6 @@
 namespace gk::device {
 namespace {
 
-// Flags a caller may set on a pushed unit: what its own acquisition knows.
-constexpr std::uint32_t kFeedInputFlags =
-    GK_UNIT_FLAG_ACCEL_SATURATED | GK_UNIT_FLAG_GYRO_SATURATED | GK_UNIT_FLAG_MAG_SATURATED |
-    GK_UNIT_FLAG_MISSING | GK_UNIT_FLAG_STALE | GK_UNIT_FLAG_UNCALIBRATED;
 // Flags the engine sets from fusion; ignored on input, so a frame's units can be pushed again.
 constexpr std::uint32_t kFeedOutputFlags =
     GK_UNIT_FLAG_ORIENTATION_VALID | GK_UNIT_FLAG_MAG_DISTURBED | GK_UNIT_FLAG_AT_REST;
@@ -91,6 +87,7 @@ Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index, gk_side si
       description_(fmt::format("feed://?side={}", side_label(side))),
       answers_commands_(false),
       device_paced_(false),
+      pipeline_(poses, description_, config_),
       feed_(std::make_unique<Feed>()) {
   gk_proto_decoder_init(&decoder_);  // never fed: its statistics stay 0
   stats_.struct_size = sizeof(gk_stats);
@@ -104,12 +101,7 @@ Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index, gk_side si
   info_.sample_rate_hz = static_cast<std::uint16_t>(rate_hz);
   info_.max_sample_rate_hz = info_.sample_rate_hz;
   have_info_ = true;
-  for (std::size_t s = 0; s < GK_UNITS_PER_SIDE; ++s) {
-    unit_of_segment_[s] = static_cast<std::int8_t>(s);  // one filter per segment
-  }
-  calibrated_.fill(true);
-  filters_ = UnitFilters(config_);
-  restart_gyro_bias(rate_hz);
+  pipeline_.configure_feed(side, rate_hz);
 }
 
 std::string Link::describe() const { return description_; }
@@ -158,11 +150,11 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
                 "36.5 years); frame skipped",
                 side, device_time_us, kMaxDeviceTimeUs);
   }
-  if (device_time_us <= filters_.last_device_time_us()) {
+  if (device_time_us <= pipeline_.last_device_time_us()) {
     util::raise(GK_ERROR_INVALID_ARGUMENT,
                 "{} side: device_time_us {} is not after the previous frame's {} (time must "
                 "increase); frame skipped",
-                side, device_time_us, filters_.last_device_time_us());
+                side, device_time_us, pipeline_.last_device_time_us());
   }
   for (std::size_t seg = 0; seg < units.size(); ++seg) {
     const gk_unit_sample &in = units[seg];
@@ -190,30 +182,8 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
   }
   const std::int64_t t_ns = feed_->t0_host_ns + (device_time_us - feed_->t0_device_us) * 1000;
   const auto sequence = static_cast<std::uint32_t>(frames_ + 1);
-  const float dt_s = begin_frame(sequence, static_cast<std::uint32_t>(units.size()), device_time_us,
-                                 t_ns, received_ns);
-  gk_frame &f = work_;
-  calibration::UnitSample si;
-  for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-    gk_unit_sample &out = f.units[seg];
-    if (seg >= units.size() || (units[seg].flags & GK_UNIT_FLAG_MISSING) != 0) {
-      out = gk_unit_sample{};
-      out.flags = GK_UNIT_FLAG_MISSING;
-      out.q_world_from_imu[0] = 1.0f;
-      continue;
-    }
-    const gk_unit_sample &in = units[seg];
-    for (int a = 0; a < 3; ++a) {
-      out.accel_m_s2[a] = in.accel_m_s2[a];
-      out.gyro_rad_s[a] = in.gyro_rad_s[a];
-      out.mag_uT[a] = in.mag_uT[a];
-      si.accel_m_s2[a] = in.accel_m_s2[a];
-      si.gyro_rad_s[a] = in.gyro_rad_s[a];
-      si.mag_uT[a] = in.mag_uT[a];
-    }
-    out.flags = in.flags & kFeedInputFlags;
-    filters_.fuse(seg, si, out, dt_s);
-  }
+  const std::uint64_t index = take_handoff(received_ns);
+  pipeline_.feed(device_time_us, units, sequence, index, t_ns, received_ns);
   publish_frame();
   std::lock_guard lock(mutex_);
   update_stats_locked(received_ns);

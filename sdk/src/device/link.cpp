@@ -1,5 +1,5 @@
 // The link: one glove's byte stream, its stream thread, the hello, reconnection and host commands
-// (docs/transports.md). The frame path is link_frames.cpp.
+// (docs/transports.md). The decoded packets and the frame hand-off are link_frames.cpp.
 #include "device/link.hpp"
 
 #include <fmt/format.h>
@@ -23,14 +23,6 @@ namespace {
 
 constexpr std::int64_t kReadTimeoutNs = 20'000'000;  // how often a stream thread checks stop_
 
-// A DEVICE_INFO in another protocol major version: the decoder hands it out as an unknown packet
-// with the version byte of its header (protocol_major and the packet type are frozen forever).
-bool foreign_major_hello(const gk_proto_packet &packet) {
-  return packet.type == GK_PROTO_PKT_UNKNOWN &&
-         packet.body.unknown.version != GK_PROTO_VERSION_MAJOR &&
-         packet.body.unknown.type == GK_PROTO_PKT_DEVICE_INFO;
-}
-
 }  // namespace
 
 Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index,
@@ -44,11 +36,10 @@ Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index,
       reopen_(std::move(reopen)),
       description_(stream_->describe()),
       answers_commands_(stream_->answers_commands()),
-      device_paced_(stream_->device_paced()) {
+      device_paced_(stream_->device_paced()),
+      pipeline_(poses, description_, config_) {
   gk_proto_decoder_init(&decoder_);
-  unit_of_segment_.fill(-1);
   stats_.struct_size = sizeof(gk_stats);
-  filters_ = UnitFilters(config_);
 }
 
 Link::~Link() {
@@ -217,81 +208,6 @@ std::string Link::foreign_hello(const gk_proto_device_info &hello) const {
       description_, glove_name(hello), glove_name(info_), glove_name(info_));
 }
 
-void Link::process(std::span<const std::uint8_t> bytes, std::int64_t received_ns) {
-  const std::uint8_t *p = bytes.data();
-  std::size_t n = bytes.size();
-  // After another glove's hello nothing more is decoded: what follows is that glove's.
-  while (!foreign_hello_seen_ && gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) {
-    handle(packet_, received_ns);
-  }
-  std::lock_guard lock(mutex_);
-  update_stats_locked(received_ns);
-}
-
-void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
-  // The reply a Link::command waits for (link_commands.hpp) goes to it, a NACK unlogged.
-  if (packet.type != GK_PROTO_PKT_RAW_SAMPLES && packet.type != GK_PROTO_PKT_COMPACT_SAMPLES &&
-      replies_.offer(packet)) {
-    return;
-  }
-  switch (packet.type) {
-    case GK_PROTO_PKT_RAW_SAMPLES:
-      if (have_info_) on_raw(packet.body.raw, received_ns);
-      break;
-    case GK_PROTO_PKT_COMPACT_SAMPLES:
-      if (have_info_) on_compact(packet.body.compact, received_ns);
-      break;
-    case GK_PROTO_PKT_DEVICE_INFO:
-      // Every hello, whenever it comes, is checked against the glove this link opened: the same
-      // glove (a reboot) streams on, another one (gloves swapped on a UART adapter that stayed
-      // plugged in, a recording spliced from two) takes the link down as WRONG_GLOVE.
-      if (have_info_) {
-        if (std::string why = foreign_hello(packet.body.device_info); !why.empty()) {
-          foreign_hello_seen_ = true;
-          foreign_why_ = std::move(why);
-          break;
-        }
-      }
-      {
-        // The same glove announcing itself unasked while it streams: it rebooted on a link that
-        // stayed up (a UART adapter, a Bluetooth module powered apart), and waits for START.
-        // Once until its next frame: a peer that answers START with a hello again (no firmware
-        // does; a broken one may) must not get START back for ever, and one that stays silent
-        // is for the data timeout.
-        const bool rebooted = have_info_ && packet.body.device_info.token == 0 &&
-                              answers_commands_ && !restarted_since_frame_ &&
-                              link_state() == GK_LINK_STATE_STREAMING;
-        on_info(packet.body.device_info);
-        if (rebooted) restart_rebooted();
-      }
-      break;
-    case GK_PROTO_PKT_UNKNOWN:
-      if (have_info_ && foreign_major_hello(packet)) {
-        // The glove rebooted into a firmware of another protocol major version.
-        foreign_hello_seen_ = true;
-        foreign_why_ =
-            fmt::format("{}: glove {} said hello again in another protocol: {}", description_,
-                        glove_name(info_), protocol_mismatch(packet.body.unknown.version, -1));
-      }
-      break;
-    case GK_PROTO_PKT_NACK:
-      if (packet.body.nack.command == GK_PROTO_PKT_CMD_CALIB_CUE) {
-        // A firmware before protocol 1.3 (UNKNOWN_COMMAND): the steps are shown on screen only.
-        if (!cue_refused_.exchange(true)) {
-          util::log_info("{}: the glove does not take calibration cues (reason {}); not sent again",
-                         description_, packet.body.nack.reason);
-        }
-        break;
-      }
-      util::log_warning("{}: device refused {} (reason {})", description_,
-                        gk_proto_packet_type_string(packet.body.nack.command),
-                        packet.body.nack.reason);
-      break;
-    default:
-      break;  // ACKs and replies to commands nobody waits for
-  }
-}
-
 void Link::restart_rebooted() {
   restarted_since_frame_ = true;
   util::log_warning("{}: glove {} rebooted while streaming; starting it again", description_,
@@ -307,8 +223,7 @@ void Link::restart_rebooted() {
 
 void Link::restart_stream() {
   sent_cue_ = GK_PROTO_CUE_NONE;  // the glove restarted without a cue: the next frame resends it
-  clock_.restart();
-  filters_.restart();
+  pipeline_.restart();
   if (requested_mode_ != GK_PROTO_MODE_RAW) {
     // The glove came back in raw mode (it booted): the mode first, then START. Its ACK is not
     // waited for (this is the stream thread); a NACK is logged by handle().

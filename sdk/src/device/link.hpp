@@ -1,6 +1,7 @@
 // The link: one glove's byte stream and its stream thread (hello, reconnection, host commands),
-// decoding, counts to SI units, device-to-host clock mapping, the orientation filters, the
-// latest-frame buffer and statistics. Its owner hears of it through LinkEvents.
+// decoding, the hand-off of calibrations to its FramePipeline (counts to SI units, clock mapping,
+// the orientation filters, the pose), the latest-frame buffer and statistics. Its owner hears of
+// it through LinkEvents.
 #pragma once
 
 #include <glovekit/glovekit.h>
@@ -21,6 +22,7 @@
 #include "calibration/gyro_bias.hpp"
 #include "calibration/sensor_model.hpp"
 #include "device/engine_config.hpp"
+#include "device/frame_pipeline.hpp"
 #include "device/link_commands.hpp"
 #include "device/pose_tracker.hpp"
 #include "device/recorded_calibration.hpp"
@@ -58,12 +60,6 @@ constexpr std::int64_t data_timeout_ns(std::uint32_t rate_hz) {
   const std::int64_t periods_ns = kDataTimeoutPeriods * 1'000'000'000 / rate_hz;
   return periods_ns > kDataTimeoutFloorNs ? periods_ns : kDataTimeoutFloorNs;
 }
-
-/// The largest device time taken, from the wire (a sample frame's t_us) or from
-/// gk_device_push_samples: 2^60 ns, 36.5 years of a glove's uptime. Its nanoseconds and the
-/// host's (gk_now_ns, also far below 2^62) then add and subtract in int64_t without overflow in
-/// the clock mapping; a frame with a later time is refused (a broken or hostile sender).
-inline constexpr std::int64_t kMaxDeviceTimeUs = (std::int64_t{1} << 60) / 1000;
 
 /// Opens the same transport again (same port, same glove) after the link went away. Throws
 /// util::Error while the port is not back. Device::open takes each stream's own
@@ -268,9 +264,6 @@ class Link {
   // restarted (a reboot mid-stream, a reconnection). util::Error if a command cannot be sent.
   void restart_stream();
   void on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns);
-  /// Whether a sample frame's device time @p t_us is at most kMaxDeviceTimeUs; else the frame
-  /// is refused whole (counted and logged).
-  bool device_time_usable(std::uint64_t t_us, std::uint32_t sequence);
   /// A COMPACT_SAMPLES frame: checked whole (unit count, unit quaternions), then the glove's own
   /// orientations become the frame (no filter runs) and go to the solver as raw frames' do.
   void on_compact(const gk_proto_compact_samples &compact, std::int64_t received_ns);
@@ -278,15 +271,10 @@ class Link {
   void send_packet(gk_proto_packet &command);
   void send_command(gk_proto_packet_type type);
   std::uint16_t take_token();  // nonzero, never the same twice in a row; any thread
-  /// (Re)builds the per-unit gyro bias estimators for @p rate_hz (allocates: only when the rate
-  /// changes, never per frame) and restarts them: a unit with a calibration in use trusts its
-  /// bias (the calibrated samples have it removed), one on nominal scales learns it at its
-  /// first hold.
-  void restart_gyro_bias(std::uint32_t rate_hz);
-  /// Starts work_ (header, pending calibrations); returns the fusion step from the device time.
-  float begin_frame(std::uint32_t sequence, std::uint32_t unit_count, std::int64_t device_time_us,
-                    std::int64_t t_ns, std::int64_t received_ns);
-  /// Publishes work_: latest frame and waiters, then poses and callbacks.
+  /// Before the pipeline builds the next frame: the calibrations handed over (apply_calibration,
+  /// a replay's recorded changes) take effect there. Returns the frame's index.
+  std::uint64_t take_handoff(std::int64_t received_ns);
+  /// Publishes the pipeline's frame: latest frame and waiters, then poses and callbacks.
   void publish_frame();
   /// Stream thread, after each frame: tells the glove (CMD_CALIB_CUE, docs/protocol.md) which
   /// calibration step the user is at when it changed: the sensor run's cue, or the pose run's
@@ -294,7 +282,8 @@ class Link {
   /// reply (the stream thread reads it); a glove that NACKs the command (a firmware before
   /// protocol 1.3) is not asked again.
   void update_calibration_cue();
-  /// Converts with @p next from now on and restarts the filters (under pending_mutex_).
+  /// The pipeline converts with @p next from now on and restarts its filters (under
+  /// pending_mutex_).
   void use_calibration_locked(
       const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
       const std::array<bool, GK_UNITS_PER_SIDE> &calibrated);
@@ -328,20 +317,17 @@ class Link {
   gk_proto_device_info info_{};
   bool have_info_ = false;
   gk_side side_ = GK_SIDE_RIGHT;
-  std::array<calibration::UnitConversion, GK_UNITS_PER_SIDE> conversion_{};  // by wire unit
   calibration::SensorRanges ranges_{};
-  calibration::UnitConversion nominal_{};  // counts -> SI with the datasheet scales
   // Per segment: the unit's fuse-ROM ASA (DEVICE_INFO 1.2), 128 where unknown; under info_mutex_.
-  std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> mag_asa_ = unknown_asa();
-  static std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> unknown_asa() {
-    std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> a{};
+  MagAsa mag_asa_ = unknown_asa();
+  static MagAsa unknown_asa() {
+    MagAsa a{};
     for (auto &unit : a) unit = {128, 128, 128};
     return a;
   }
-  // Per segment: the calibration in use and whether it came from a calibration (else nominal).
-  // Written by the stream thread only; API threads hand new ones over through pending_.
-  std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> calibration_{};
-  std::array<bool, GK_UNITS_PER_SIDE> calibrated_{};
+  // The frame path. Its calibration is changed by the stream thread only, under pending_mutex_
+  // (API threads read it under that lock); API threads hand new ones over through pending_.
+  FramePipeline pipeline_;
   mutable std::mutex pending_mutex_;
   std::atomic<bool> have_pending_{false};
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> pending_calibration_{};
@@ -352,18 +338,9 @@ class Link {
   std::vector<RecordedCalibration> recorded_;
   std::size_t next_recorded_ = 0;
   std::optional<std::optional<skeleton::SideCalibration>> due_pose_;
-  std::array<calibration::UnitSample, GK_UNITS_PER_SIDE> nominal_si_{};  // calibration feed
-  std::array<std::int8_t, GK_UNITS_PER_SIDE> unit_of_segment_{};         // -1: not fitted
-  util::ClockMapper clock_;
-  // The units' orientation filters and online gyro biases; stream thread only.
-  UnitFilters filters_;
   // The mode set_mode() asked for, asked again after a reopen (the glove booted in raw mode).
   gk_proto_mode requested_mode_ = GK_PROTO_MODE_RAW;
   std::atomic<bool> compact_{false};
-  // Frames refused whole (compact: unit count, quaternion norm; raw and compact: a device time
-  // past kMaxDeviceTimeUs); counted in gk_stats::framing_errors. Written and read by the thread
-  // that runs process().
-  std::uint64_t refused_frames_ = 0;
   // Another glove's hello arrived (foreign_hello()): process() decodes nothing more, and the
   // thread that runs it takes the link down as WRONG_GLOVE with foreign_why_.
   bool foreign_hello_seen_ = false;
@@ -387,7 +364,6 @@ class Link {
   mutable std::mutex mutex_;
   mutable std::condition_variable published_;
   gk_frame latest_{};
-  gk_frame work_{};  // built by the stream thread, then copied into latest_
   std::uint64_t frames_ = 0;
   bool ended_ = false;
   gk_stats stats_{};

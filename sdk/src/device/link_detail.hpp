@@ -27,6 +27,14 @@ void append_line(std::string &text, std::string_view line);
 // DEVICE_INFO 1.2's calib_problem in words: why the firmware does not fuse with its stored copy
 // (the status numbers are the shared blob reader's, gk_calib_blob_status, worded by it).
 std::string firmware_calibration_refusal(const gk_proto_device_info &info);
+// A DEVICE_INFO in another protocol major version: the decoder hands it out as an unknown packet
+// with the version byte of its header (protocol_major and the packet type are frozen forever).
+inline bool foreign_major_hello(const gk_proto_packet &packet) {
+  return packet.type == GK_PROTO_PKT_UNKNOWN &&
+         packet.body.unknown.version != GK_PROTO_VERSION_MAJOR &&
+         packet.body.unknown.type == GK_PROTO_PKT_DEVICE_INFO;
+}
+
 calibration::GyroRange gyro_range(std::uint16_t dps);
 calibration::AccelRange accel_range(std::uint16_t g);
 

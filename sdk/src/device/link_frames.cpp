@@ -1,5 +1,6 @@
-// The link's frame path, run by its stream thread (or a feed's push): the hello's conversions,
-// each frame's counts to SI units, the orientation filters, the published frame and its statistics.
+// The link's frame hand-off, run by its stream thread (or a feed's push): the hello, the
+// calibrations handed to its FramePipeline between two frames, the published frame, its pose and
+// statistics. The frame maths is frame_pipeline.cpp.
 #include "device/link.hpp"
 
 #include <fmt/format.h>
@@ -17,53 +18,80 @@
 namespace gk::device {
 using namespace detail;  // device/link_detail.hpp
 
-namespace {
-
-std::uint32_t unit_flags(std::uint8_t status, std::uint8_t saturated) {
-  std::uint32_t f = 0;
-  if (status & GK_PROTO_UNIT_ACCEL_SATURATED || saturated & calibration::kAccelSaturated) {
-    f |= GK_UNIT_FLAG_ACCEL_SATURATED;
+void Link::process(std::span<const std::uint8_t> bytes, std::int64_t received_ns) {
+  const std::uint8_t *p = bytes.data();
+  std::size_t n = bytes.size();
+  // After another glove's hello nothing more is decoded: what follows is that glove's.
+  while (!foreign_hello_seen_ && gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) {
+    handle(packet_, received_ns);
   }
-  if (status & GK_PROTO_UNIT_GYRO_SATURATED || saturated & calibration::kGyroSaturated) {
-    f |= GK_UNIT_FLAG_GYRO_SATURATED;
-  }
-  if (status & GK_PROTO_UNIT_MAG_OVERFLOW || saturated & calibration::kMagSaturated) {
-    f |= GK_UNIT_FLAG_MAG_SATURATED;
-  }
-  if (status & (GK_PROTO_UNIT_MISSING | GK_PROTO_UNIT_MAG_MISSING)) f |= GK_UNIT_FLAG_MISSING;
-  if (status & GK_PROTO_UNIT_MAG_NOT_READY) f |= GK_UNIT_FLAG_STALE;
-  return f;
+  std::lock_guard lock(mutex_);
+  update_stats_locked(received_ns);
 }
 
-// A compact unit's status bits (docs/protocol.md) as frame flags. The glove fused the unit
-// itself: saturation is reported as in raw mode; a magnetometer that overflowed or does not answer
-// means the glove's filter ran without it (6D), so the heading comes from the gyro alone, as
-// GK_UNIT_FLAG_MAG_DISTURBED says; MAG_NOT_READY says nothing about an orientation. No
-// ORIENTATION_VALID for a missing unit or one whose filter has not converged.
-std::uint32_t compact_unit_flags(std::uint8_t status) {
-  std::uint32_t f = GK_UNIT_FLAG_NO_SENSOR_DATA;
-  if (status & GK_PROTO_UNIT_ACCEL_SATURATED) f |= GK_UNIT_FLAG_ACCEL_SATURATED;
-  if (status & GK_PROTO_UNIT_GYRO_SATURATED) f |= GK_UNIT_FLAG_GYRO_SATURATED;
-  if (status & GK_PROTO_UNIT_MAG_OVERFLOW) f |= GK_UNIT_FLAG_MAG_SATURATED;
-  if (status & (GK_PROTO_UNIT_MAG_OVERFLOW | GK_PROTO_UNIT_MAG_MISSING)) {
-    f |= GK_UNIT_FLAG_MAG_DISTURBED;
+void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
+  // The reply a Link::command waits for (link_commands.hpp) goes to it, a NACK unlogged.
+  if (packet.type != GK_PROTO_PKT_RAW_SAMPLES && packet.type != GK_PROTO_PKT_COMPACT_SAMPLES &&
+      replies_.offer(packet)) {
+    return;
   }
-  if (status & GK_PROTO_UNIT_MISSING) f |= GK_UNIT_FLAG_MISSING;
-  if ((status & (GK_PROTO_UNIT_MISSING | GK_PROTO_UNIT_ORIENTATION_INVALID)) == 0) {
-    f |= GK_UNIT_FLAG_ORIENTATION_VALID;
+  switch (packet.type) {
+    case GK_PROTO_PKT_RAW_SAMPLES:
+      if (have_info_) on_raw(packet.body.raw, received_ns);
+      break;
+    case GK_PROTO_PKT_COMPACT_SAMPLES:
+      if (have_info_) on_compact(packet.body.compact, received_ns);
+      break;
+    case GK_PROTO_PKT_DEVICE_INFO:
+      // Every hello, whenever it comes, is checked against the glove this link opened: the same
+      // glove (a reboot) streams on, another one (gloves swapped on a UART adapter that stayed
+      // plugged in, a recording spliced from two) takes the link down as WRONG_GLOVE.
+      if (have_info_) {
+        if (std::string why = foreign_hello(packet.body.device_info); !why.empty()) {
+          foreign_hello_seen_ = true;
+          foreign_why_ = std::move(why);
+          break;
+        }
+      }
+      {
+        // The same glove announcing itself unasked while it streams: it rebooted on a link that
+        // stayed up (a UART adapter, a Bluetooth module powered apart), and waits for START.
+        // Once until its next frame: a peer that answers START with a hello again (no firmware
+        // does; a broken one may) must not get START back for ever, and one that stays silent
+        // is for the data timeout.
+        const bool rebooted = have_info_ && packet.body.device_info.token == 0 &&
+                              answers_commands_ && !restarted_since_frame_ &&
+                              link_state() == GK_LINK_STATE_STREAMING;
+        on_info(packet.body.device_info);
+        if (rebooted) restart_rebooted();
+      }
+      break;
+    case GK_PROTO_PKT_UNKNOWN:
+      if (have_info_ && foreign_major_hello(packet)) {
+        // The glove rebooted into a firmware of another protocol major version.
+        foreign_hello_seen_ = true;
+        foreign_why_ =
+            fmt::format("{}: glove {} said hello again in another protocol: {}", description_,
+                        glove_name(info_), protocol_mismatch(packet.body.unknown.version, -1));
+      }
+      break;
+    case GK_PROTO_PKT_NACK:
+      if (packet.body.nack.command == GK_PROTO_PKT_CMD_CALIB_CUE) {
+        // A firmware before protocol 1.3 (UNKNOWN_COMMAND): the steps are shown on screen only.
+        if (!cue_refused_.exchange(true)) {
+          util::log_info("{}: the glove does not take calibration cues (reason {}); not sent again",
+                         description_, packet.body.nack.reason);
+        }
+        break;
+      }
+      util::log_warning("{}: device refused {} (reason {})", description_,
+                        gk_proto_packet_type_string(packet.body.nack.command),
+                        packet.body.nack.reason);
+      break;
+    default:
+      break;  // ACKs and replies to commands nobody waits for
   }
-  return f;
 }
-
-// A compact quaternion whose norm is further than this from 1 is no rotation and the frame is
-// refused. Q14 rounds each of the four components by at most 0.5 / 16384 = 3.1e-5, so an exact
-// unit quaternion arrives with a norm within 2 x 3.1e-5 = 6.1e-5 of 1 (the on-device float
-// filter normalises every step, adding ~1e-7). 0.01 is 160 times that bound, and still refuses
-// what a broken sender makes: zeros, a quaternion in another scale (Q15 read as Q14 has norm 2),
-// garbage words.
-constexpr float kCompactNormTolerance = 0.01f;
-
-}  // namespace
 
 void Link::on_info(const gk_proto_device_info &info) {
   // Conversions are rebuilt only here, never per frame.
@@ -77,7 +105,7 @@ void Link::on_info(const gk_proto_device_info &info) {
                           ranges.accel == ranges_.accel;
   // Protocol 1.2: each unit's AK8963 fuse-ROM ASA, for its nominal mag scale (AK8963 datasheet
   // 8.3.11: up to +-50 % per axis); 128 (no adjustment) where the device does not say.
-  std::array<std::array<std::uint8_t, 3>, GK_UNITS_PER_SIDE> asa = unknown_asa();
+  MagAsa asa = unknown_asa();
   if (gk_proto_device_info_has_unit_state(&info)) {
     for (std::uint8_t u = 0; u < info.unit_count && u < GK_UNITS_PER_SIDE; ++u) {
       const gk_proto_unit_state &us = info.unit_state[u];
@@ -111,30 +139,9 @@ void Link::on_info(const gk_proto_device_info &info) {
   const gk_side side = info.side == GK_PROTO_SIDE_LEFT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
   if (side != side_) side_ = side;
   if (ranges.gyro != ranges_.gyro || ranges.accel != ranges_.accel) ranges_ = ranges;
-  nominal_ = calibration::UnitConversion::from(calibration::nominal_calibration(ranges));
-  unit_of_segment_.fill(-1);
   {
-    std::lock_guard lock(pending_mutex_);  // calibration_ is read by API threads under it
-    if (!same_glove) calibrated_.fill(false);
-    if (!same_glove || asa_changed) {
-      // Units without a calibration run on their nominal one, which the ASA is part of.
-      for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-        calibration::SensorRanges unit_ranges = ranges;
-        unit_ranges.mag_asa = asa[seg];
-        if (!calibrated_[seg]) calibration_[seg] = calibration::nominal_calibration(unit_ranges);
-      }
-    }
-    for (std::uint8_t u = 0; u < info.unit_count && u < GK_UNITS_PER_SIDE; ++u) {
-      const std::uint8_t seg = info.units[u].segment;
-      if (seg < GK_UNITS_PER_SIDE) unit_of_segment_[seg] = static_cast<std::int8_t>(u);
-      conversion_[u] =
-          seg < GK_UNITS_PER_SIDE ? calibration::UnitConversion::from(calibration_[seg]) : nominal_;
-    }
-  }
-  // Another glove, or another rate: its biases are learnt afresh (the same glove saying hello
-  // again keeps what was learnt about its sensors).
-  if (!same_glove || info.sample_rate_hz != filters_.gyro_bias_rate_hz()) {
-    restart_gyro_bias(info.sample_rate_hz);
+    std::lock_guard lock(pending_mutex_);  // the calibration is read by API threads under it
+    pipeline_.configure(info, side_, ranges, asa, same_glove, asa_changed);
   }
   util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", description_,
                  side_ == GK_SIDE_LEFT ? "left" : "right", info.serial, info.firmware_major,
@@ -150,17 +157,8 @@ calibration::UnitCalibration Link::nominal_calibration(std::size_t segment) cons
   return calibration::nominal_calibration(r);
 }
 
-float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
-                        std::int64_t device_time_us, std::int64_t t_ns, std::int64_t received_ns) {
-  gk_frame &f = work_;
-  f.struct_size = sizeof(gk_frame);
-  f.side = side_;
-  f.index = frames_ + 1;
-  f.sequence = sequence;
-  f.unit_count = unit_count;
-  f.device_time_us = device_time_us;
-  f.received_ns = received_ns;
-  f.t_ns = t_ns;
+std::uint64_t Link::take_handoff(std::int64_t received_ns) {
+  const std::uint64_t index = frames_ + 1;
   bool switched = false;
   if (have_pending_.load(std::memory_order_acquire)) {
     // New calibrations from a finished run: the conversions switch between two frames.
@@ -170,7 +168,7 @@ float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
     switched = true;
   }
   // A replay: the recording's calibration changes, each at the frame the live run made it at.
-  while (next_recorded_ < recorded_.size() && recorded_[next_recorded_].first_frame <= f.index) {
+  while (next_recorded_ < recorded_.size() && recorded_[next_recorded_].first_frame <= index) {
     const RecordedCalibration &rc = recorded_[next_recorded_++];
     if (rc.changed & RecordedCalibration::kSensor) {
       std::lock_guard lock(pending_mutex_);
@@ -181,154 +179,39 @@ float Link::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
   }
   // The one place a sensor calibration takes effect: the recording says so at this frame.
   if (switched)
-    events_.link_calibration_changed(*this, f.index, received_ns, RecordedCalibration::kSensor,
+    events_.link_calibration_changed(*this, index, received_ns, RecordedCalibration::kSensor,
                                      nullptr);
-  return filters_.step(device_time_us);
-}
-
-bool Link::device_time_usable(std::uint64_t t_us, std::uint32_t sequence) {
-  if (t_us <= static_cast<std::uint64_t>(kMaxDeviceTimeUs)) return true;
-  ++refused_frames_;
-  if (log_this_refusal(refused_frames_)) {
-    util::log_warning(
-        "{}: frame {} refused: its device time {} us is past the largest one taken, {} us "
-        "(2^60 ns, 36.5 years) ({} refused so far)",
-        description_, sequence, t_us, kMaxDeviceTimeUs, refused_frames_);
-  }
-  return false;
+  return index;
 }
 
 void Link::on_raw(const gk_proto_raw_samples &raw, std::int64_t received_ns) {
   // Checked before anything is used: a refused frame changes nothing (see on_compact).
-  if (!device_time_usable(raw.t_us, raw.seq)) return;
-  const auto t_us = static_cast<std::int64_t>(raw.t_us);
-  const float dt_s = begin_frame(raw.seq, raw.unit_count, t_us,
-                                 clock_.update(t_us * 1000, received_ns), received_ns);
-  gk_frame &f = work_;
+  if (!pipeline_.device_time_usable(raw.t_us, raw.seq)) return;
+  const std::uint64_t index = take_handoff(received_ns);
   const bool calibrating = calibrator_.running();
-  std::uint32_t present = 0;
-  calibration::RawUnitSample counts;
-  calibration::UnitSample si;
-  for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-    gk_unit_sample &out = f.units[seg];
-    const int u = unit_of_segment_[seg];
-    if (u < 0 || u >= raw.unit_count) {
-      out = gk_unit_sample{};
-      out.flags = GK_UNIT_FLAG_MISSING;
-      out.q_world_from_imu[0] = 1.0f;
-      continue;
-    }
-    const gk_proto_raw_unit &in = raw.units[u];
-    std::copy(in.accel_lsb, in.accel_lsb + 3, counts.accel.begin());
-    std::copy(in.gyro_lsb, in.gyro_lsb + 3, counts.gyro.begin());
-    std::copy(in.mag_lsb, in.mag_lsb + 3, counts.mag.begin());
-    calibration::convert_unit(counts, conversion_[static_cast<std::size_t>(u)], si);
-    if (calibrating) {
-      // The fits want the datasheet-scaled samples, whatever calibration is in use.
-      calibration::convert_unit(counts, nominal_, nominal_si_[seg]);
-      if ((in.status & (GK_PROTO_UNIT_MISSING | GK_PROTO_UNIT_MAG_MISSING)) == 0) {
-        present |= 1u << seg;
-      }
-    }
-    for (int a = 0; a < 3; ++a) {
-      out.accel_m_s2[a] = static_cast<float>(si.accel_m_s2[a]);
-      out.gyro_rad_s[a] = static_cast<float>(si.gyro_rad_s[a]);
-      out.mag_uT[a] = static_cast<float>(si.mag_uT[a]);
-    }
-    out.flags = unit_flags(in.status, si.saturated) |
-                (calibrated_[seg] ? 0u : std::uint32_t{GK_UNIT_FLAG_UNCALIBRATED});
-    filters_.fuse(static_cast<std::size_t>(u), si, out, dt_s);
+  const float dt_s = pipeline_.raw(raw, index, received_ns, calibrating);
+  if (calibrating) {
+    calibrator_.add(pipeline_.nominal_samples(), pipeline_.present_units(),
+                    static_cast<double>(dt_s));
   }
-  if (calibrating) calibrator_.add(nominal_si_, present, static_cast<double>(dt_s));
   publish_frame();
 }
 
 void Link::on_compact(const gk_proto_compact_samples &compact, std::int64_t received_ns) {
-  // The whole frame is checked before any of it is used: a refused frame changes nothing (no
-  // frame index, clock update or pose) and the next good one is used as usual. The decoder has
-  // already counted its sequence number, so it shows as refused, not as lost.
-  if (!device_time_usable(compact.t_us, compact.seq)) return;
-  std::string refusal;
-  if (compact.unit_count != info_.unit_count) {
-    refusal = fmt::format("it carries {} units where the hello announced {}", compact.unit_count,
-                          info_.unit_count);
-  }
-  for (std::size_t u = 0; refusal.empty() && u < compact.unit_count; ++u) {
-    const gk_proto_compact_unit &in = compact.units[u];
-    if (in.status & (GK_PROTO_UNIT_MISSING | GK_PROTO_UNIT_ORIENTATION_INVALID)) continue;
-    float norm2 = 0.0f;
-    for (const std::int16_t c : in.q_nav_from_imu_q14) {
-      const auto v = static_cast<float>(gk_proto_q14_to_double(c));
-      norm2 += v * v;
-    }
-    const float norm = std::sqrt(norm2);
-    if (std::abs(norm - 1.0f) > kCompactNormTolerance) {
-      const std::uint8_t seg = u < info_.unit_count ? info_.units[u].segment : 0xFF;
-      refusal = fmt::format("unit {} ({}) has a quaternion of norm {:.4f}, not a rotation", u,
-                            seg < GK_UNITS_PER_SIDE
-                                ? skeleton::segment_name(static_cast<skeleton::Segment>(seg))
-                                : std::string_view("no segment"),
-                            norm);
-    }
-  }
-  if (!refusal.empty()) {
-    ++refused_frames_;
-    if (log_this_refusal(refused_frames_)) {
-      util::log_warning("{}: compact frame {} refused: {} ({} refused so far)", description_,
-                        compact.seq, refusal, refused_frames_);
-    }
-    return;
-  }
-  const auto t_us = static_cast<std::int64_t>(compact.t_us);
-  begin_frame(compact.seq, compact.unit_count, t_us, clock_.update(t_us * 1000, received_ns),
-              received_ns);
-  gk_frame &f = work_;
-  for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-    gk_unit_sample &out = f.units[seg];
-    out = gk_unit_sample{};  // no samples: the glove sent only the orientation
-    out.q_world_from_imu[0] = 1.0f;
-    const int u = unit_of_segment_[seg];
-    if (u < 0 || u >= compact.unit_count) {
-      out.flags = GK_UNIT_FLAG_MISSING | GK_UNIT_FLAG_NO_SENSOR_DATA;
-      continue;
-    }
-    const gk_proto_compact_unit &in = compact.units[static_cast<std::size_t>(u)];
-    out.flags = compact_unit_flags(in.status);
-    if ((out.flags & GK_UNIT_FLAG_ORIENTATION_VALID) == 0) continue;
-    // The glove's q_nav_from_imu: nav is East-North-Up, the engine's world frame (DESIGN.md),
-    // so it is q_world_from_imu as the host's own filter gives it; renormalised after Q14.
-    float q[4];
-    float norm2 = 0.0f;
-    for (int a = 0; a < 4; ++a) {
-      q[a] = static_cast<float>(gk_proto_q14_to_double(in.q_nav_from_imu_q14[a]));
-      norm2 += q[a] * q[a];
-    }
-    const float inv = 1.0f / std::sqrt(norm2);
-    for (int a = 0; a < 4; ++a) out.q_world_from_imu[a] = q[a] * inv;
-  }
+  // A refused frame changes nothing: no frame index, clock update or pose (FramePipeline).
+  if (!pipeline_.compact_usable(compact, info_)) return;
+  pipeline_.compact(compact, take_handoff(received_ns), received_ns);
   publish_frame();
 }
 
 void Link::use_calibration_locked(
     const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
     const std::array<bool, GK_UNITS_PER_SIDE> &calibrated) {
-  calibration_ = next;
-  calibrated_ = calibrated;
-  // The filters restart from the new samples: their state (and the online hard-iron offset)
-  // was learnt on the old scales and would take seconds to unlearn, drifting meanwhile.
-  filters_.reset_filters();
-  for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-    const int u = unit_of_segment_[seg];
-    if (u >= 0)
-      conversion_[static_cast<std::size_t>(u)] =
-          calibration::UnitConversion::from(calibration_[seg]);
-  }
-  // The samples now have the new calibration's bias removed: the estimators start from it.
-  restart_gyro_bias(filters_.gyro_bias_rate_hz());
+  pipeline_.use_calibration(next, calibrated);
 }
 
 void Link::publish_frame() {
-  const gk_frame &f = work_;
+  const gk_frame &f = pipeline_.frame();
   silent_ns_ = 0;  // the data timeout counts from the last frame
   restarted_since_frame_ = false;
   {
@@ -342,7 +225,7 @@ void Link::publish_frame() {
   published_.notify_all();
   if (due_pose_) apply_recorded_pose();
   PoseCalibrationChange change;
-  const gk_hand_pose *pose = poses_.on_frame(f, &change);
+  const gk_hand_pose *pose = pipeline_.pose(&change);
   // The one place a pose calibration takes effect (whoever set it): recorded at this frame.
   if (change.changed) {
     events_.link_calibration_changed(*this, f.index, f.received_ns, RecordedCalibration::kPose,
@@ -379,19 +262,6 @@ void Link::update_calibration_cue() {
   }
 }
 
-void Link::restart_gyro_bias(std::uint32_t rate_hz) {
-  std::array<bool, GK_UNITS_PER_SIDE> known{};
-  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
-    // By wire unit, as the filters; its segment says whether a calibration is in use. A feed's
-    // samples come "calibrated" from the caller, but nothing says their gyro has no offset (a
-    // raw IMU CSV from another tool): a feed learns every bias at its first hold.
-    for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-      if (unit_of_segment_[seg] == static_cast<int>(u)) known[u] = calibrated_[seg] && !feed_;
-    }
-  }
-  filters_.restart_gyro_bias(rate_hz, known);
-}
-
 void Link::update_stats_locked(std::int64_t now_ns) {
   const gk_proto_decoder_stats &d = decoder_.stats;
   stats_.side = side_;
@@ -399,7 +269,7 @@ void Link::update_stats_locked(std::int64_t now_ns) {
   stats_.bytes = d.bytes_in;
   stats_.crc_errors = d.crc_errors;
   stats_.framing_errors = d.framing_errors + d.oversize_frames + d.malformed + d.unknown_types +
-                          d.version_mismatches + refused_frames_;
+                          d.version_mismatches + pipeline_.refused_frames();
   stats_.bytes_skipped = d.bytes_skipped;
   stats_.gaps = d.seq_gaps;
   stats_.frames_lost = d.seq_missing;
@@ -447,7 +317,7 @@ bool Link::finish_calibration(std::array<calibration::UnitCalibration, GK_UNITS_
     // The calibrations in use (written by the stream thread only when a run was applied, which
     // cannot happen while this run is being finished).
     std::lock_guard lock(pending_mutex_);
-    next = have_pending_.load() ? pending_calibration_ : calibration_;
+    next = have_pending_.load() ? pending_calibration_ : pipeline_.calibration();
   }
   return calibrator_.finish(ranges_, next, accepted, units, message);
 }
@@ -457,7 +327,7 @@ void Link::apply_calibration(
     const std::array<bool, GK_UNITS_PER_SIDE> &accepted, bool mark_calibrated) {
   std::lock_guard lock(pending_mutex_);
   pending_calibration_ = next;
-  pending_calibrated_ = have_pending_.load() ? pending_calibrated_ : calibrated_;
+  pending_calibrated_ = have_pending_.load() ? pending_calibrated_ : pipeline_.calibrated();
   if (mark_calibrated) {
     for (std::size_t s = 0; s < GK_UNITS_PER_SIDE; ++s) {
       if (accepted[s]) pending_calibrated_[s] = true;
@@ -479,8 +349,8 @@ void Link::active_calibration(std::array<calibration::UnitCalibration, GK_UNITS_
                               std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const {
   std::lock_guard lock(pending_mutex_);
   const bool pending = have_pending_.load(std::memory_order_acquire);
-  out = pending ? pending_calibration_ : calibration_;
-  calibrated = pending ? pending_calibrated_ : calibrated_;
+  out = pending ? pending_calibration_ : pipeline_.calibration();
+  calibrated = pending ? pending_calibrated_ : pipeline_.calibrated();
 }
 
 void Link::apply_recorded_pose() {
@@ -494,7 +364,7 @@ void Link::apply_recorded_pose() {
       util::log_info(
           "{}: the recording's pose calibration applies from frame {}; the pose "
           "calibration run of this replay is cancelled",
-          description_, work_.index);
+          description_, pipeline_.frame().index);
     } catch (const util::Error &) {
       // finished or cancelled meanwhile
     }
@@ -507,7 +377,7 @@ void Link::apply_recorded_pose() {
     }
   } catch (const util::Error &e) {
     util::log_warning("{}: the recording's pose calibration at frame {} is not used: {}",
-                      description_, work_.index, e.what());
+                      description_, pipeline_.frame().index, e.what());
   }
 }
 
@@ -519,8 +389,8 @@ std::uint64_t Link::frames_published() const {
 void Link::calibration_in_use(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
                               std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const {
   std::lock_guard lock(pending_mutex_);
-  out = calibration_;
-  calibrated = calibrated_;
+  out = pipeline_.calibration();
+  calibrated = pipeline_.calibrated();
 }
 
 void Link::set_recorded_calibrations(std::vector<RecordedCalibration> changes) {

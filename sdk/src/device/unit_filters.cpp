@@ -10,7 +10,7 @@ namespace gk::device {
 namespace {
 
 // Frames further apart than this widen the orientation filters' attitude covariance by the
-// rotation the gap may hide (begin_frame): 5 sample periods at the slowest rate, 50 Hz. The
+// rotation the gap may hide (step): 5 sample periods at the slowest rate, 50 Hz. The
 // rate: a brisk hand turn; the cap: beyond it the orientation is simply unknown.
 constexpr float kMaxBridgedGapS = 0.1f;
 constexpr float kGapRate_rad_s = 3.0f;
