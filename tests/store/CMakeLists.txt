@@ -22,6 +22,7 @@ if(GK_FUZZ)
   find_package(nlohmann_json 3.11 REQUIRED)
   set(_gk_store_src ${PROJECT_SOURCE_DIR}/sdk/src/store)
   add_executable(gk_store_fuzz fuzz_calibration_json.cpp ${_gk_store_src}/calibration_json.cpp
+    ${_gk_store_src}/calibration_json_write.cpp
     ${_gk_store_src}/calibration_record.cpp ${_gk_store_src}/store_error.cpp)
   target_compile_definitions(gk_store_fuzz PRIVATE GK_FUZZ_MAIN)
   target_compile_options(gk_store_fuzz PRIVATE -fsanitize=fuzzer)

@@ -9,7 +9,8 @@ else()
   set(_gk_atomic_file atomic_file.cpp)
 endif()
 gk_stage(store
-  SOURCES store_error.cpp calibration_record.cpp calibration_json.cpp paths.cpp ${_gk_atomic_file}
+  SOURCES store_error.cpp calibration_record.cpp calibration_json.cpp
+          calibration_json_write.cpp paths.cpp ${_gk_atomic_file}
           calibration_store.cpp calibration_blob.cpp
   DEPENDS util protocol calibration skeleton
   LIBS Eigen3::Eigen nlohmann_json::nlohmann_json)
