@@ -2,6 +2,7 @@
 // against the C++ writer (store/calibration_blob.hpp): every blob encode_blob() writes is
 // accepted and its unit records read back bit for bit as the float32 of the record's values;
 // damaged blobs are refused by both, with the C reader naming the same kind of problem.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -339,6 +340,96 @@ TEST(CalibBlobC, AcceptsEverythingTheCppReaderAccepts) {
 
 // The header check that both the firmware's reader and the C++ decoder run: each refusal in its
 // order, with the fields read so far, and a valid header's fields.
+// The body has one parser, the codec's reader (gk_calib_blob_read_*), which both decode_blob()
+// and gk_calib_blob_check() walk it with: a body cut anywhere (length and CRC-32C made to match)
+// is refused by both, the SDK naming the field it ends in with the byte counts, the C reader's
+// problem at the blob's end, and the reader's record of the field the same as the SDK names.
+TEST(CalibBlobC, EveryCutOfTheBodyNamesTheFieldItEndsIn) {
+  CalibrationRecord rec = test::golden_blob_record();
+  const Bytes good = encode(rec);
+  ASSERT_TRUE(rec.pose.has_value());
+  for (std::size_t n = GK_CALIB_BLOB_HEADER_BYTES; n < good.size(); ++n) {
+    SCOPED_TRACE(n);
+    Bytes b(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(n));
+    for (int k = 0; k < 4; ++k)
+      b[8 + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(n >> (8 * k));
+    reseal(b);
+    BlobError e;
+    EXPECT_FALSE(decode_blob(b, e).has_value());
+    EXPECT_EQ(e.code, BlobErrorCode::Malformed) << e.message;
+    EXPECT_NE(e.message.find("the body ends inside this field ("), std::string::npos) << e.message;
+
+    gk_calib_blob_info info;
+    gk_calib_blob_problem problem;
+    EXPECT_EQ(gk_calib_blob_check(b.data(), b.size(), &info, &problem), GK_CALIB_BLOB_MALFORMED);
+    EXPECT_EQ(problem.offset, n);
+
+    // The reader's own record of the field.
+    gk_calib_blob_header h;
+    ASSERT_EQ(gk_calib_blob_check_header(b.data(), b.size(), &h, nullptr), GK_CALIB_BLOB_OK);
+    gk_calib_blob_reader rd;
+    gk_calib_blob_reader_init(&rd, b.data(), &h);
+    std::uint8_t side = 0, present = 0;
+    gk_calib_blob_text serial{};
+    gk_calib_blob_origin origin{};
+    gk_calib_blob_pose pose{};
+    gk_calib_blob_status st = gk_calib_blob_read_device(&rd, &side, &serial, nullptr);
+    if (st == GK_CALIB_BLOB_OK) st = gk_calib_blob_read_origin(&rd, &origin, nullptr);
+    for (unsigned i = 0; st == GK_CALIB_BLOB_OK && i < GK_CALIB_BLOB_MAX_UNITS; ++i) {
+      gk_calib_blob_unit u;
+      gk_calib_blob_text reason;
+      if ((origin.unit_mask >> i) & 1u)
+        st = gk_calib_blob_read_unit_record(&rd, i, &u, &reason, nullptr);
+    }
+    if (st == GK_CALIB_BLOB_OK) st = gk_calib_blob_read_pose_head(&rd, &present, &pose, nullptr);
+    for (unsigned i = 0; st == GK_CALIB_BLOB_OK && i < GK_CALIB_BLOB_MAX_UNITS; ++i) {
+      if ((pose.unit_mask >> i) & 1u)
+        st = gk_calib_blob_read_pose_unit(&rd, i, pose.q_segment_from_imu_wxyz[i], nullptr);
+    }
+    ASSERT_EQ(st, GK_CALIB_BLOB_MALFORMED);
+    EXPECT_NE(rd.field, GK_CALIB_BLOB_FIELD_NONE);
+    EXPECT_GT(rd.needed, rd.left);
+    EXPECT_NE(e.message.find(fmt::format("({} bytes left, {} needed)", rd.left, rd.needed)),
+              std::string::npos)
+        << e.message;
+  }
+}
+
+// gk_calib_blob_encode() writes everything a record holds (reasons, pose, the factory flag); what
+// it writes for the SDK is what gk_calib_blob_check() accepts and the reader gives back.
+TEST(CalibBlobC, TheEncoderWritesReasonsAndThePose) {
+  CalibrationRecord rec = test::golden_blob_record();
+  rec.factory = true;
+  const Bytes b = encode(rec);
+  gk_calib_blob_info info;
+  ASSERT_EQ(gk_calib_blob_check(b.data(), b.size(), &info, nullptr), GK_CALIB_BLOB_OK);
+  EXPECT_EQ(b[6] | (b[7] << 8), static_cast<int>(GK_CALIB_BLOB_FLAG_FACTORY));
+  EXPECT_EQ(info.pose_present, 1);
+  gk_calib_blob_header h;
+  ASSERT_EQ(gk_calib_blob_check_header(b.data(), b.size(), &h, nullptr), GK_CALIB_BLOB_OK);
+  gk_calib_blob_reader rd;
+  gk_calib_blob_reader_init(&rd, b.data(), &h);
+  std::uint8_t side = 0;
+  gk_calib_blob_text serial{};
+  gk_calib_blob_origin origin{};
+  ASSERT_EQ(gk_calib_blob_read_device(&rd, &side, &serial, nullptr), GK_CALIB_BLOB_OK);
+  EXPECT_EQ(std::string(serial.chars, serial.length), rec.serial);
+  ASSERT_EQ(gk_calib_blob_read_origin(&rd, &origin, nullptr), GK_CALIB_BLOB_OK);
+  EXPECT_EQ(std::string(origin.library_version.chars, origin.library_version.length),
+            rec.library_version);
+  EXPECT_EQ(*utc_from_unix_seconds(origin.created_unix_s), rec.created_utc);
+  int with_reason = 0;
+  for (unsigned i = 0; i < GK_CALIB_BLOB_MAX_UNITS; ++i) {
+    if (((origin.unit_mask >> i) & 1u) == 0) continue;
+    gk_calib_blob_unit u;
+    gk_calib_blob_text reason;
+    ASSERT_EQ(gk_calib_blob_read_unit_record(&rd, i, &u, &reason, nullptr), GK_CALIB_BLOB_OK);
+    EXPECT_EQ(std::string(reason.chars, reason.length), rec.units[i]->quality.reason);
+    with_reason += reason.length > 0 ? 1 : 0;
+  }
+  EXPECT_GT(with_reason, 0) << "the golden record has a reason text";
+}
+
 TEST(CalibBlobC, HeaderCheckNamesEachRefusalAndItsFields) {
   const Bytes good = encode(test::make_record(3));
   gk_calib_blob_header h;

@@ -38,15 +38,6 @@ static float get_f32(const uint8_t *p) {
   return f;
 }
 
-/* A cursor over the body; every read is bounds-checked against the blob's length. */
-typedef struct cursor {
-  const uint8_t *blob;
-  uint32_t pos;
-  uint32_t end;
-} cursor;
-
-static int have(const cursor *c, uint32_t n) { return n <= c->end - c->pos; }
-
 static gk_calib_blob_status refuse(gk_calib_blob_problem *problem, gk_calib_blob_status status,
                                    uint32_t offset, int unit, gk_calib_blob_sensor sensor) {
   if (problem != NULL) {
@@ -113,8 +104,10 @@ static gk_calib_blob_status check_correction(const uint8_t *blob, uint32_t at, d
   return GK_CALIB_BLOB_OK;
 }
 
-/* One unit record at c->pos: structure, then the values a correction is applied with. */
-static gk_calib_blob_status check_unit(cursor *c, unsigned unit, gk_calib_blob_problem *problem) {
+/* The values of the unit record at @p at that a correction is applied with (the reader has
+ * checked its structure): range codes, the three corrections, the field norm. */
+static gk_calib_blob_status check_unit_values(const uint8_t *blob, uint32_t at, unsigned unit,
+                                              gk_calib_blob_problem *problem) {
   static const gk_calib_blob_sensor sensors[3] = {
       GK_CALIB_BLOB_SENSOR_ACCEL, GK_CALIB_BLOB_SENSOR_GYRO, GK_CALIB_BLOB_SENSOR_MAG};
   static const double max_bias[3] = {GK_CALIB_BLOB_MAX_ACCEL_BIAS_M_S2,
@@ -124,31 +117,22 @@ static gk_calib_blob_status check_unit(cursor *c, unsigned unit, gk_calib_blob_p
                                      GK_CALIB_BLOB_MIN_ACCEL_GYRO_GAIN, GK_CALIB_BLOB_MIN_MAG_GAIN};
   static const double max_gain[3] = {GK_CALIB_BLOB_MAX_ACCEL_GYRO_GAIN,
                                      GK_CALIB_BLOB_MAX_ACCEL_GYRO_GAIN, GK_CALIB_BLOB_MAX_MAG_GAIN};
-  const uint32_t at = c->pos;
   const int u = (int)unit;
-  uint32_t reason_len;
   double norm;
   unsigned s;
-  if (!have(c, GK_CALIB_BLOB_UNIT_FIXED_BYTES)) {
-    return refuse(problem, GK_CALIB_BLOB_MALFORMED, c->end, u, GK_CALIB_BLOB_SENSOR_NONE);
-  }
-  reason_len = c->blob[at + GK_CALIB_BLOB_UNIT_FIXED_BYTES - 1u];
-  if (!have(c, GK_CALIB_BLOB_UNIT_FIXED_BYTES + reason_len)) {
-    return refuse(problem, GK_CALIB_BLOB_MALFORMED, c->end, u, GK_CALIB_BLOB_SENSOR_NONE);
-  }
-  if (c->blob[at] > 3u) {
+  if (blob[at] > 3u) {
     return refuse(problem, GK_CALIB_BLOB_BAD_RANGE_CODE, at, u, GK_CALIB_BLOB_SENSOR_GYRO);
   }
-  if (c->blob[at + 1u] > 3u) {
+  if (blob[at + 1u] > 3u) {
     return refuse(problem, GK_CALIB_BLOB_BAD_RANGE_CODE, at + 1u, u, GK_CALIB_BLOB_SENSOR_ACCEL);
   }
   for (s = 0; s < 3; ++s) {
     uint32_t bad = 0;
     const gk_calib_blob_status st =
-        check_correction(c->blob, at + 5u + 48u * s, max_bias[s], min_gain[s], max_gain[s], &bad);
+        check_correction(blob, at + 5u + 48u * s, max_bias[s], min_gain[s], max_gain[s], &bad);
     if (st != GK_CALIB_BLOB_OK) return refuse(problem, st, bad, u, sensors[s]);
   }
-  norm = (double)get_f32(c->blob + at + 149u);
+  norm = (double)get_f32(blob + at + 149u);
   if (!finite_f64(norm)) {
     return refuse(problem, GK_CALIB_BLOB_NOT_FINITE, at + 149u, u, GK_CALIB_BLOB_SENSOR_MAG);
   }
@@ -156,21 +140,254 @@ static gk_calib_blob_status check_unit(cursor *c, unsigned unit, gk_calib_blob_p
     return refuse(problem, GK_CALIB_BLOB_IMPLAUSIBLE_FIELD_NORM, at + 149u, u,
                   GK_CALIB_BLOB_SENSOR_MAG);
   }
-  if (c->blob[at + 173u] > 1u) { /* accepted */
-    return refuse(problem, GK_CALIB_BLOB_MALFORMED, at + 173u, u, GK_CALIB_BLOB_SENSOR_NONE);
-  }
-  c->pos = at + GK_CALIB_BLOB_UNIT_FIXED_BYTES + reason_len;
   return GK_CALIB_BLOB_OK;
 }
 
-/* Skips a text field (u8 length + bytes). */
-static int skip_text(cursor *c) {
-  uint32_t n;
-  if (!have(c, 1)) return 0;
-  n = c->blob[c->pos];
-  if (!have(c, 1u + n)) return 0;
-  c->pos += 1u + n;
+/* ---- the body reader --------------------------------------------------------------------- */
+
+/* Where the reader is: the field (and unit, sensor) the next read is of, for a refusal. */
+static void at_field(gk_calib_blob_reader *r, gk_calib_blob_field field, int unit,
+                     gk_calib_blob_sensor sensor) {
+  r->field = field;
+  r->unit = (int8_t)unit;
+  r->sensor = sensor;
+  r->value = 0;
+  r->needed = 0;
+  r->left = 0;
+}
+
+/* A refusal of the current field at @p offset, for @p value. */
+static gk_calib_blob_status refuse_field(gk_calib_blob_reader *r, gk_calib_blob_problem *problem,
+                                         gk_calib_blob_status status, uint32_t offset,
+                                         uint32_t value) {
+  r->value = value;
+  return refuse(problem, status, offset, r->unit, GK_CALIB_BLOB_SENSOR_NONE);
+}
+
+/* 1 when @p n more bytes are in the body; else records the refusal (the body ends inside the
+ * current field) and returns 0. */
+static int need(gk_calib_blob_reader *r, uint32_t n, gk_calib_blob_problem *problem) {
+  if (n <= r->end - r->pos) return 1;
+  r->needed = n;
+  r->left = r->end - r->pos;
+  (void)refuse(problem, GK_CALIB_BLOB_MALFORMED, r->end, r->unit, GK_CALIB_BLOB_SENSOR_NONE);
+  return 0;
+}
+
+static uint8_t take_u8(gk_calib_blob_reader *r) { return r->blob[r->pos++]; }
+
+static uint32_t take_u32(gk_calib_blob_reader *r) {
+  const uint32_t v = get_u32(r->blob + r->pos);
+  r->pos += 4u;
+  return v;
+}
+
+static int64_t take_i64(gk_calib_blob_reader *r) {
+  const uint64_t lo = get_u32(r->blob + r->pos);
+  const uint64_t hi = get_u32(r->blob + r->pos + 4u);
+  r->pos += 8u;
+  return (int64_t)(lo | (hi << 32));
+}
+
+/* The reads below check the bytes of one field, then take them. */
+#define READ_U8(r, p, dst)                                   \
+  do {                                                       \
+    if (!need((r), 1u, (p))) return GK_CALIB_BLOB_MALFORMED; \
+    (dst) = take_u8(r);                                      \
+  } while (0)
+
+static int read_u32(gk_calib_blob_reader *r, uint32_t *dst, gk_calib_blob_problem *problem) {
+  if (!need(r, 4u, problem)) return 0;
+  *dst = take_u32(r);
   return 1;
+}
+
+static int read_f32(gk_calib_blob_reader *r, float *dst, gk_calib_blob_problem *problem) {
+  if (!need(r, 4u, problem)) return 0;
+  *dst = get_f32(r->blob + r->pos);
+  r->pos += 4u;
+  return 1;
+}
+
+static int read_i64(gk_calib_blob_reader *r, int64_t *dst, gk_calib_blob_problem *problem) {
+  if (!need(r, 8u, problem)) return 0;
+  *dst = take_i64(r);
+  return 1;
+}
+
+/* A text: u8 length, then its bytes. */
+static int read_text(gk_calib_blob_reader *r, gk_calib_blob_text *dst,
+                     gk_calib_blob_problem *problem) {
+  uint32_t n;
+  if (!need(r, 1u, problem)) return 0;
+  n = take_u8(r);
+  if (!need(r, n, problem)) return 0;
+  dst->chars = (const char *)(r->blob + r->pos);
+  dst->length = n;
+  r->pos += n;
+  return 1;
+}
+
+/* A flag byte: 0 or 1. */
+static gk_calib_blob_status read_flag(gk_calib_blob_reader *r, uint8_t *dst,
+                                      gk_calib_blob_problem *problem) {
+  uint8_t v;
+  READ_U8(r, problem, v);
+  if (v > 1u) return refuse_field(r, problem, GK_CALIB_BLOB_MALFORMED, r->pos - 1u, v);
+  *dst = v;
+  return GK_CALIB_BLOB_OK;
+}
+
+void gk_calib_blob_reader_init(gk_calib_blob_reader *reader, const uint8_t *blob,
+                               const gk_calib_blob_header *header) {
+  reader->blob = blob;
+  reader->pos = GK_CALIB_BLOB_HEADER_BYTES;
+  reader->end = header->length;
+  reader->version_minor = header->version_minor;
+  at_field(reader, GK_CALIB_BLOB_FIELD_NONE, -1, GK_CALIB_BLOB_SENSOR_NONE);
+}
+
+gk_calib_blob_status gk_calib_blob_read_device(gk_calib_blob_reader *r, uint8_t *side,
+                                               gk_calib_blob_text *serial,
+                                               gk_calib_blob_problem *problem) {
+  const gk_calib_blob_sensor none = GK_CALIB_BLOB_SENSOR_NONE;
+  uint8_t v;
+  at_field(r, GK_CALIB_BLOB_FIELD_SIDE, -1, none);
+  READ_U8(r, problem, v);
+  if (v > 1u) return refuse_field(r, problem, GK_CALIB_BLOB_MALFORMED, r->pos - 1u, v);
+  *side = v;
+  at_field(r, GK_CALIB_BLOB_FIELD_SERIAL, -1, none);
+  if (!read_text(r, serial, problem)) return GK_CALIB_BLOB_MALFORMED;
+  if (serial->length < 1u || serial->length > GK_CALIB_BLOB_SERIAL_MAX) {
+    return refuse_field(r, problem, GK_CALIB_BLOB_MALFORMED, r->pos - serial->length - 1u,
+                        serial->length);
+  }
+  at_field(r, GK_CALIB_BLOB_FIELD_NONE, -1, none);
+  return GK_CALIB_BLOB_OK;
+}
+
+gk_calib_blob_status gk_calib_blob_read_origin(gk_calib_blob_reader *r, gk_calib_blob_origin *out,
+                                               gk_calib_blob_problem *problem) {
+  const gk_calib_blob_sensor none = GK_CALIB_BLOB_SENSOR_NONE;
+  at_field(r, GK_CALIB_BLOB_FIELD_CREATED, -1, none);
+  if (!read_i64(r, &out->created_unix_s, problem)) return GK_CALIB_BLOB_MALFORMED;
+  at_field(r, GK_CALIB_BLOB_FIELD_LIBRARY_VERSION, -1, none);
+  if (!read_text(r, &out->library_version, problem)) return GK_CALIB_BLOB_MALFORMED;
+  at_field(r, GK_CALIB_BLOB_FIELD_FIRMWARE_VERSION, -1, none);
+  if (!read_text(r, &out->firmware_version, problem)) return GK_CALIB_BLOB_MALFORMED;
+  at_field(r, GK_CALIB_BLOB_FIELD_HARDWARE_ID, -1, none);
+  if (!read_u32(r, &out->hardware_id, problem)) return GK_CALIB_BLOB_MALFORMED;
+  at_field(r, GK_CALIB_BLOB_FIELD_UNIT_MASK, -1, none);
+  if (!read_u32(r, &out->unit_mask, problem)) return GK_CALIB_BLOB_MALFORMED;
+  if ((out->unit_mask & ~UNIT_MASK_ALL) != 0) {
+    return refuse_field(r, problem, GK_CALIB_BLOB_BAD_UNIT_MASK, r->pos - 4u, out->unit_mask);
+  }
+  at_field(r, GK_CALIB_BLOB_FIELD_NONE, -1, none);
+  return GK_CALIB_BLOB_OK;
+}
+
+static int read_correction_fields(gk_calib_blob_reader *r, int unit, gk_calib_blob_sensor sensor,
+                                  gk_calib_blob_correction *out, gk_calib_blob_problem *problem) {
+  unsigned i;
+  at_field(r, GK_CALIB_BLOB_FIELD_CORRECTION, unit, sensor);
+  for (i = 0; i < 9; ++i) {
+    if (!read_f32(r, &out->correction[i], problem)) return 0;
+  }
+  at_field(r, GK_CALIB_BLOB_FIELD_BIAS, unit, sensor);
+  for (i = 0; i < 3; ++i) {
+    if (!read_f32(r, &out->bias[i], problem)) return 0;
+  }
+  return 1;
+}
+
+gk_calib_blob_status gk_calib_blob_read_unit_record(gk_calib_blob_reader *r, unsigned unit,
+                                                    gk_calib_blob_unit *out,
+                                                    gk_calib_blob_text *reason,
+                                                    gk_calib_blob_problem *problem) {
+  const gk_calib_blob_sensor none = GK_CALIB_BLOB_SENSOR_NONE;
+  const int u = (int)unit;
+  unsigned i;
+  at_field(r, GK_CALIB_BLOB_FIELD_GYRO_RANGE, u, none);
+  READ_U8(r, problem, out->gyro_range);
+  at_field(r, GK_CALIB_BLOB_FIELD_ACCEL_RANGE, u, none);
+  READ_U8(r, problem, out->accel_range);
+  at_field(r, GK_CALIB_BLOB_FIELD_MAG_ASA, u, none);
+  for (i = 0; i < 3; ++i) READ_U8(r, problem, out->mag_asa[i]);
+  if (!read_correction_fields(r, u, GK_CALIB_BLOB_SENSOR_ACCEL, &out->accel, problem) ||
+      !read_correction_fields(r, u, GK_CALIB_BLOB_SENSOR_GYRO, &out->gyro, problem) ||
+      !read_correction_fields(r, u, GK_CALIB_BLOB_SENSOR_MAG, &out->mag, problem)) {
+    return GK_CALIB_BLOB_MALFORMED;
+  }
+  at_field(r, GK_CALIB_BLOB_FIELD_FIELD_NORM, u, GK_CALIB_BLOB_SENSOR_MAG);
+  if (!read_f32(r, &out->mag_field_norm_uT, problem)) return GK_CALIB_BLOB_MALFORMED;
+  for (i = 0; i < 5; ++i) {
+    at_field(r, GK_CALIB_BLOB_FIELD_QUALITY, u, none);
+    r->value = i;
+    if (!read_f32(r, &out->quality[i], problem)) return GK_CALIB_BLOB_MALFORMED;
+  }
+  at_field(r, GK_CALIB_BLOB_FIELD_ACCEPTED, u, none);
+  {
+    const gk_calib_blob_status st = read_flag(r, &out->accepted, problem);
+    if (st != GK_CALIB_BLOB_OK) return st;
+  }
+  at_field(r, GK_CALIB_BLOB_FIELD_REASON, u, none);
+  if (!read_text(r, reason, problem)) return GK_CALIB_BLOB_MALFORMED;
+  at_field(r, GK_CALIB_BLOB_FIELD_NONE, -1, none);
+  return GK_CALIB_BLOB_OK;
+}
+
+static int read_quaternion(gk_calib_blob_reader *r, float q[4], gk_calib_blob_problem *problem) {
+  unsigned i;
+  for (i = 0; i < 4; ++i) {
+    if (!read_f32(r, &q[i], problem)) return 0;
+  }
+  return 1;
+}
+
+gk_calib_blob_status gk_calib_blob_read_pose_head(gk_calib_blob_reader *r, uint8_t *present,
+                                                  gk_calib_blob_pose *out,
+                                                  gk_calib_blob_problem *problem) {
+  const gk_calib_blob_sensor none = GK_CALIB_BLOB_SENSOR_NONE;
+  at_field(r, GK_CALIB_BLOB_FIELD_POSE_PRESENT, -1, none);
+  {
+    const gk_calib_blob_status st = read_flag(r, present, problem);
+    if (st != GK_CALIB_BLOB_OK) return st;
+  }
+  if (*present) {
+    at_field(r, GK_CALIB_BLOB_FIELD_POSE_CREATED, -1, none);
+    if (!read_i64(r, &out->created_unix_s, problem)) return GK_CALIB_BLOB_MALFORMED;
+    at_field(r, GK_CALIB_BLOB_FIELD_POSE_Q_WORLD_FROM_BODY, -1, none);
+    if (!read_quaternion(r, out->q_world_from_body_wxyz, problem)) return GK_CALIB_BLOB_MALFORMED;
+    at_field(r, GK_CALIB_BLOB_FIELD_POSE_UNIT_MASK, -1, none);
+    if (!read_u32(r, &out->unit_mask, problem)) return GK_CALIB_BLOB_MALFORMED;
+    if ((out->unit_mask & ~UNIT_MASK_ALL) != 0) {
+      return refuse_field(r, problem, GK_CALIB_BLOB_BAD_UNIT_MASK, r->pos - 4u, out->unit_mask);
+    }
+  }
+  at_field(r, GK_CALIB_BLOB_FIELD_NONE, -1, none);
+  return GK_CALIB_BLOB_OK;
+}
+
+gk_calib_blob_status gk_calib_blob_read_pose_unit(gk_calib_blob_reader *r, unsigned unit,
+                                                  float q_wxyz[4], gk_calib_blob_problem *problem) {
+  at_field(r, GK_CALIB_BLOB_FIELD_POSE_Q_SEGMENT_FROM_IMU, (int)unit, GK_CALIB_BLOB_SENSOR_NONE);
+  /* The problem names units only for unit records (as gk_calib_blob_check always has). */
+  if (!read_quaternion(r, q_wxyz, NULL)) {
+    return refuse(problem, GK_CALIB_BLOB_MALFORMED, r->end, -1, GK_CALIB_BLOB_SENSOR_NONE);
+  }
+  at_field(r, GK_CALIB_BLOB_FIELD_NONE, -1, GK_CALIB_BLOB_SENSOR_NONE);
+  return GK_CALIB_BLOB_OK;
+}
+
+gk_calib_blob_status gk_calib_blob_read_end(gk_calib_blob_reader *r,
+                                            gk_calib_blob_problem *problem) {
+  at_field(r, GK_CALIB_BLOB_FIELD_TRAILING, -1, GK_CALIB_BLOB_SENSOR_NONE);
+  /* A newer minor version appends fields: skipped. Otherwise nothing may follow. */
+  if (r->pos != r->end && r->version_minor <= GK_CALIB_BLOB_VERSION_MINOR) {
+    return refuse_field(r, problem, GK_CALIB_BLOB_MALFORMED, r->pos, r->end - r->pos);
+  }
+  at_field(r, GK_CALIB_BLOB_FIELD_NONE, -1, GK_CALIB_BLOB_SENSOR_NONE);
+  return GK_CALIB_BLOB_OK;
 }
 
 gk_calib_blob_status gk_calib_blob_check_header(const uint8_t *blob, size_t length,
@@ -223,95 +440,63 @@ gk_calib_blob_status gk_calib_blob_check_header(const uint8_t *blob, size_t leng
 
 gk_calib_blob_status gk_calib_blob_check(const uint8_t *blob, size_t length,
                                          gk_calib_blob_info *info, gk_calib_blob_problem *problem) {
-  cursor c;
-  uint32_t len;
-  uint32_t mask;
-  uint32_t n;
+  gk_calib_blob_header h;
+  gk_calib_blob_reader r;
+  gk_calib_blob_text serial;
+  gk_calib_blob_origin origin;
+  gk_calib_blob_pose pose_head; /* its head only: the quaternions are read one by one below */
+  gk_calib_blob_status st;
   unsigned i;
-  const int none = -1;
-  const gk_calib_blob_sensor no_sensor = GK_CALIB_BLOB_SENSOR_NONE;
   memset(info, 0, sizeof *info);
-  {
-    /* The header, its length and CRC-32C (sets @p problem to "no problem" first). */
-    gk_calib_blob_header h;
-    const gk_calib_blob_status st = gk_calib_blob_check_header(blob, length, &h, problem);
-    if (st != GK_CALIB_BLOB_OK) return st;
-    len = h.length;
-  }
-
-  info->version_major = blob[OFF_MAJOR];
-  info->version_minor = blob[OFF_MINOR];
-  info->length = len;
-  c.blob = blob;
-  c.pos = GK_CALIB_BLOB_HEADER_BYTES;
-  c.end = len;
-  if (!have(&c, 2)) return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.end, none, no_sensor);
-  info->side = blob[c.pos];
-  if (info->side > 1u) return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.pos, none, no_sensor);
-  n = blob[c.pos + 1u];
-  if (n < 1u || n > GK_CALIB_BLOB_SERIAL_MAX) {
-    return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.pos + 1u, none, no_sensor);
-  }
-  c.pos += 2u;
-  if (!have(&c, n)) return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.end, none, no_sensor);
+  /* The header, its length and CRC-32C (sets @p problem to "no problem" first). */
+  st = gk_calib_blob_check_header(blob, length, &h, problem);
+  if (st != GK_CALIB_BLOB_OK) return st;
+  info->version_major = h.version_major;
+  info->version_minor = h.version_minor;
+  info->length = h.length;
+  gk_calib_blob_reader_init(&r, blob, &h);
+  st = gk_calib_blob_read_device(&r, &info->side, &serial, problem);
+  if (st != GK_CALIB_BLOB_OK) return st;
   /* Printable ASCII, as the SDK requires: a NUL inside would make check_device's strcmp
    * match the shorter serial before it. */
-  for (i = 0; i < n; ++i) {
-    if (blob[c.pos + i] < 0x20u || blob[c.pos + i] > 0x7Eu) {
-      return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.pos + i, none, no_sensor);
+  for (i = 0; i < serial.length; ++i) {
+    const uint8_t ch = (uint8_t)serial.chars[i];
+    if (ch < 0x20u || ch > 0x7Eu) {
+      return refuse(problem, GK_CALIB_BLOB_MALFORMED, r.pos - serial.length + i, -1,
+                    GK_CALIB_BLOB_SENSOR_NONE);
     }
   }
-  memcpy(info->serial, blob + c.pos, n);
-  info->serial[n] = '\0';
-  c.pos += n;
-  /* created i64, library_version, firmware_version */
-  if (!have(&c, 8)) return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.end, none, no_sensor);
-  c.pos += 8u;
-  if (!skip_text(&c) || !skip_text(&c) || !have(&c, 8)) {
-    return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.end, none, no_sensor);
-  }
-  info->hardware_id = get_u32(blob + c.pos);
-  mask = get_u32(blob + c.pos + 4u);
-  if ((mask & ~UNIT_MASK_ALL) != 0) {
-    return refuse(problem, GK_CALIB_BLOB_BAD_UNIT_MASK, c.pos + 4u, none, no_sensor);
-  }
-  c.pos += 8u;
+  memcpy(info->serial, serial.chars, serial.length);
+  info->serial[serial.length] = '\0';
+  st = gk_calib_blob_read_origin(&r, &origin, problem);
+  if (st != GK_CALIB_BLOB_OK) return st;
+  info->hardware_id = origin.hardware_id;
   for (i = 0; i < GK_CALIB_BLOB_MAX_UNITS; ++i) {
-    gk_calib_blob_status st;
-    if ((mask & (1u << i)) == 0) continue;
+    gk_calib_blob_unit unit;
+    gk_calib_blob_text reason;
+    const uint32_t at = r.pos;
+    if ((origin.unit_mask & (1u << i)) == 0) continue;
     /* Offsets are u16: a blob is a few KiB (the device stores 4096 bytes). */
-    if (c.pos > 0xFFFFu) return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.pos, (int)i, no_sensor);
-    info->unit_offset[i] = (uint16_t)c.pos;
-    st = check_unit(&c, i, problem);
+    if (at > 0xFFFFu) {
+      return refuse(problem, GK_CALIB_BLOB_MALFORMED, at, (int)i, GK_CALIB_BLOB_SENSOR_NONE);
+    }
+    info->unit_offset[i] = (uint16_t)at;
+    st = gk_calib_blob_read_unit_record(&r, i, &unit, &reason, problem);
+    if (st == GK_CALIB_BLOB_OK) st = check_unit_values(blob, at, i, problem);
     if (st != GK_CALIB_BLOB_OK) return st;
   }
-  info->unit_mask = mask;
-  if (!have(&c, 1)) return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.end, none, no_sensor);
-  info->pose_present = blob[c.pos];
-  if (info->pose_present > 1u) {
-    return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.pos, none, no_sensor);
-  }
-  c.pos += 1u;
+  info->unit_mask = origin.unit_mask;
+  st = gk_calib_blob_read_pose_head(&r, &info->pose_present, &pose_head, problem);
+  if (st != GK_CALIB_BLOB_OK) return st;
   if (info->pose_present) {
-    uint32_t pose_mask;
-    /* created i64, q_world_from_body f32[4], unit mask u32, per set bit f32[4] */
-    if (!have(&c, 28)) return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.end, none, no_sensor);
-    pose_mask = get_u32(blob + c.pos + 24u);
-    if ((pose_mask & ~UNIT_MASK_ALL) != 0) {
-      return refuse(problem, GK_CALIB_BLOB_BAD_UNIT_MASK, c.pos + 24u, none, no_sensor);
-    }
-    c.pos += 28u;
     for (i = 0; i < GK_CALIB_BLOB_MAX_UNITS; ++i) {
-      if ((pose_mask & (1u << i)) == 0) continue;
-      if (!have(&c, 16)) return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.end, none, no_sensor);
-      c.pos += 16u;
+      float q[4];
+      if ((pose_head.unit_mask & (1u << i)) == 0) continue;
+      st = gk_calib_blob_read_pose_unit(&r, i, q, problem);
+      if (st != GK_CALIB_BLOB_OK) return st;
     }
   }
-  /* A newer minor version appends fields: skipped. Otherwise nothing may follow. */
-  if (c.pos != c.end && info->version_minor <= GK_CALIB_BLOB_VERSION_MINOR) {
-    return refuse(problem, GK_CALIB_BLOB_MALFORMED, c.pos, none, no_sensor);
-  }
-  return GK_CALIB_BLOB_OK;
+  return gk_calib_blob_read_end(&r, problem);
 }
 
 gk_calib_blob_status gk_calib_blob_check_device(const gk_calib_blob_info *info, const char *serial,
@@ -376,13 +561,18 @@ static void put_f32(writer *w, float f) {
   put_u32(w, u);
 }
 
-static int put_text(writer *w, const char *s, size_t max) {
-  const size_t n = s != NULL ? strlen(s) : 0;
-  size_t i;
-  if (n > max) return 0;
-  put_u8(w, (uint8_t)n);
-  for (i = 0; i < n; ++i) put_u8(w, (uint8_t)s[i]);
+static int put_text(writer *w, const gk_calib_blob_text *t, uint32_t max) {
+  uint32_t i;
+  if (t->length > max) return 0;
+  put_u8(w, (uint8_t)t->length);
+  for (i = 0; i < t->length; ++i) put_u8(w, (uint8_t)t->chars[i]);
   return 1;
+}
+
+static void put_i64(writer *w, int64_t v) {
+  const uint64_t u = (uint64_t)v;
+  put_u32(w, (uint32_t)u);
+  put_u32(w, (uint32_t)(u >> 32));
 }
 
 static void put_correction(writer *w, const gk_calib_blob_correction *c) {
@@ -391,14 +581,16 @@ static void put_correction(writer *w, const gk_calib_blob_correction *c) {
   for (i = 0; i < 3; ++i) put_f32(w, c->bias[i]);
 }
 
-size_t gk_calib_blob_write(uint8_t *out, size_t capacity, const gk_calib_blob_identity *identity,
-                           const gk_calib_blob_unit *const units[GK_CALIB_BLOB_MAX_UNITS]) {
+static void put_quaternion(writer *w, const float q[4]) {
+  unsigned i;
+  for (i = 0; i < 4; ++i) put_f32(w, q[i]);
+}
+
+size_t gk_calib_blob_encode(uint8_t *out, size_t capacity, const gk_calib_blob_contents *contents) {
   writer w;
   uint32_t mask = 0;
-  uint64_t created;
   uint32_t crc;
   unsigned i;
-  gk_calib_blob_info info;
   w.out = out;
   w.capacity = capacity;
   w.pos = 0;
@@ -406,24 +598,22 @@ size_t gk_calib_blob_write(uint8_t *out, size_t capacity, const gk_calib_blob_id
   put_u32(&w, GK_CALIB_BLOB_MAGIC);
   put_u8(&w, GK_CALIB_BLOB_VERSION_MAJOR);
   put_u8(&w, GK_CALIB_BLOB_VERSION_MINOR);
-  put_u8(&w, 0); /* flags u16: none (not a factory calibration) */
-  put_u8(&w, 0);
+  put_u8(&w, (uint8_t)contents->flags);
+  put_u8(&w, (uint8_t)(contents->flags >> 8));
   put_u32(&w, 0); /* length and CRC: below */
   put_u32(&w, 0);
-  put_u8(&w, identity->side);
-  if (!put_text(&w, identity->serial, GK_CALIB_BLOB_SERIAL_MAX)) return 0;
-  created = (uint64_t)identity->created_unix_s;
-  put_u32(&w, (uint32_t)created);
-  put_u32(&w, (uint32_t)(created >> 32));
-  if (!put_text(&w, identity->library_version, 255) ||
-      !put_text(&w, identity->firmware_version, 255)) {
+  put_u8(&w, contents->side);
+  if (!put_text(&w, &contents->serial, GK_CALIB_BLOB_SERIAL_MAX)) return 0;
+  put_i64(&w, contents->created_unix_s);
+  if (!put_text(&w, &contents->library_version, 255) ||
+      !put_text(&w, &contents->firmware_version, 255)) {
     return 0;
   }
-  put_u32(&w, identity->hardware_id);
-  for (i = 0; i < GK_CALIB_BLOB_MAX_UNITS; ++i) mask |= units[i] != NULL ? 1u << i : 0u;
+  put_u32(&w, contents->hardware_id);
+  for (i = 0; i < GK_CALIB_BLOB_MAX_UNITS; ++i) mask |= contents->units[i] != NULL ? 1u << i : 0u;
   put_u32(&w, mask);
   for (i = 0; i < GK_CALIB_BLOB_MAX_UNITS; ++i) {
-    const gk_calib_blob_unit *u = units[i];
+    const gk_calib_blob_unit *u = contents->units[i];
     unsigned q;
     if (u == NULL) continue;
     put_u8(&w, u->gyro_range);
@@ -437,9 +627,19 @@ size_t gk_calib_blob_write(uint8_t *out, size_t capacity, const gk_calib_blob_id
     put_f32(&w, u->mag_field_norm_uT);
     for (q = 0; q < 5; ++q) put_f32(&w, u->quality[q]);
     put_u8(&w, u->accepted);
-    put_u8(&w, 0); /* no reason text */
+    if (!put_text(&w, &contents->reasons[i], 255)) return 0;
   }
-  put_u8(&w, 0); /* no pose calibration */
+  put_u8(&w, contents->pose != NULL ? 1u : 0u);
+  if (contents->pose != NULL) {
+    const gk_calib_blob_pose *p = contents->pose;
+    if ((p->unit_mask & ~UNIT_MASK_ALL) != 0) return 0;
+    put_i64(&w, p->created_unix_s);
+    put_quaternion(&w, p->q_world_from_body_wxyz);
+    put_u32(&w, p->unit_mask);
+    for (i = 0; i < GK_CALIB_BLOB_MAX_UNITS; ++i) {
+      if ((p->unit_mask & (1u << i)) != 0) put_quaternion(&w, p->q_segment_from_imu_wxyz[i]);
+    }
+  }
   if (w.overflow) return 0;
   out[8] = (uint8_t)w.pos;
   out[9] = (uint8_t)(w.pos >> 8);
@@ -451,9 +651,38 @@ size_t gk_calib_blob_write(uint8_t *out, size_t capacity, const gk_calib_blob_id
   out[13] = (uint8_t)(crc >> 8);
   out[14] = (uint8_t)(crc >> 16);
   out[15] = (uint8_t)(crc >> 24);
-  /* What cannot be read back is not written. */
-  if (gk_calib_blob_check(out, w.pos, &info, NULL) != GK_CALIB_BLOB_OK) return 0;
   return w.pos;
+}
+
+static gk_calib_blob_text c_text(const char *s) {
+  gk_calib_blob_text t;
+  const size_t n = s != NULL ? strlen(s) : 0;
+  t.chars = s;
+  /* Longer than any field holds: put_text refuses it. */
+  t.length = n <= 0xFFFFu ? (uint32_t)n : 0xFFFFu;
+  return t;
+}
+
+size_t gk_calib_blob_write(uint8_t *out, size_t capacity, const gk_calib_blob_identity *identity,
+                           const gk_calib_blob_unit *const units[GK_CALIB_BLOB_MAX_UNITS]) {
+  gk_calib_blob_contents contents;
+  gk_calib_blob_info info;
+  size_t n;
+  unsigned i;
+  memset(&contents, 0, sizeof contents);
+  contents.flags = 0; /* not a factory calibration */
+  contents.side = identity->side;
+  contents.serial = c_text(identity->serial);
+  contents.created_unix_s = identity->created_unix_s;
+  contents.library_version = c_text(identity->library_version);
+  contents.firmware_version = c_text(identity->firmware_version);
+  contents.hardware_id = identity->hardware_id;
+  for (i = 0; i < GK_CALIB_BLOB_MAX_UNITS; ++i) contents.units[i] = units[i]; /* no reasons */
+  contents.pose = NULL;
+  n = gk_calib_blob_encode(out, capacity, &contents);
+  /* What cannot be read back is not written. */
+  if (n == 0 || gk_calib_blob_check(out, n, &info, NULL) != GK_CALIB_BLOB_OK) return 0;
+  return n;
 }
 
 const char *gk_calib_blob_status_text(gk_calib_blob_status status) {

@@ -3,11 +3,12 @@
  * unit records, that both the SDK (stage protocol) and the firmware compile (docs/formats.md
  * "Calibration blob (device copy)"). The firmware's calib_store.c keeps only the flash slots.
  *
- * The SDK's C++ store (calibration_blob.{hpp,cpp}) writes the blob and decodes the whole record
- * with messages naming each field; it takes the layout constants and plausibility limits from
- * this header (static_assert) and its tests check that every blob it writes reads back here
- * bit for bit (tests/store/calib_blob_c_test.cpp). The firmware's compact mode applies the
- * corrections read here to the counts before its QEKF (firmware/app/compact.cpp).
+ * The SDK's C++ store (calibration_blob.{hpp,cpp}) writes the blob with gk_calib_blob_encode()
+ * and reads it with the body reader below (gk_calib_blob_read_*), mapping the C records to its
+ * own types and wording the refusals; it takes the plausibility limits from this header
+ * (static_assert) and its tests check that every blob it writes is accepted by
+ * gk_calib_blob_check() bit for bit (tests/store/calib_blob_c_test.cpp). The firmware's compact
+ * mode applies the corrections read here to the counts before its QEKF (firmware/app/compact.cpp).
  *
  * What is checked here is a subset of what the C++ decoder refuses, so that a blob the SDK
  * writes is always accepted: the header (magic, version, length), the CRC-32C, the body's
@@ -179,6 +180,145 @@ gk_calib_blob_status gk_calib_blob_check_device(const gk_calib_blob_info *info, 
 int gk_calib_blob_read_unit(const uint8_t *blob, const gk_calib_blob_info *info, unsigned unit,
                             gk_calib_blob_unit *out);
 
+/* ---- the body, field by field --------------------------------------------------------------
+ * The one parser of the body: gk_calib_blob_check() below and the SDK's C++ decoder
+ * (store/calibration_blob.cpp) both walk the body with these calls, in this order, after
+ * gk_calib_blob_check_header() accepted the header:
+ *   gk_calib_blob_reader_init, gk_calib_blob_read_device, gk_calib_blob_read_origin,
+ *   gk_calib_blob_read_unit_record for each unit bit of the origin's unit_mask (increasing),
+ *   gk_calib_blob_read_pose_head, gk_calib_blob_read_pose_unit for each bit of the pose's
+ *   unit_mask when a pose is present, gk_calib_blob_read_end.
+ * Each checks the structure only (every field inside the body, side and flag bytes 0/1, a serial
+ * of 1..24 bytes, no unit bit above 17, nothing after the last field unless the minor version is
+ * newer) and, on a refusal, leaves in the reader the field, the value and the byte counts for a
+ * message (never the bytes themselves). The values are checked by the caller: the device's
+ * subset in gk_calib_blob_check(), the whole record in the SDK's validate(). */
+
+/** The field a body refusal is about (gk_calib_blob_reader.field). Never renumbered. */
+typedef enum gk_calib_blob_field {
+  GK_CALIB_BLOB_FIELD_NONE = 0,
+  GK_CALIB_BLOB_FIELD_SIDE = 1,
+  GK_CALIB_BLOB_FIELD_SERIAL = 2,
+  GK_CALIB_BLOB_FIELD_CREATED = 3,
+  GK_CALIB_BLOB_FIELD_LIBRARY_VERSION = 4,
+  GK_CALIB_BLOB_FIELD_FIRMWARE_VERSION = 5,
+  GK_CALIB_BLOB_FIELD_HARDWARE_ID = 6,
+  GK_CALIB_BLOB_FIELD_UNIT_MASK = 7,
+  GK_CALIB_BLOB_FIELD_GYRO_RANGE = 8,
+  GK_CALIB_BLOB_FIELD_ACCEL_RANGE = 9,
+  GK_CALIB_BLOB_FIELD_MAG_ASA = 10,
+  GK_CALIB_BLOB_FIELD_CORRECTION = 11, /**< of the reader's sensor */
+  GK_CALIB_BLOB_FIELD_BIAS = 12,       /**< of the reader's sensor */
+  GK_CALIB_BLOB_FIELD_FIELD_NORM = 13,
+  GK_CALIB_BLOB_FIELD_QUALITY = 14, /**< figure number: the reader's value (0..4, as quality[]) */
+  GK_CALIB_BLOB_FIELD_ACCEPTED = 15,
+  GK_CALIB_BLOB_FIELD_REASON = 16,
+  GK_CALIB_BLOB_FIELD_POSE_PRESENT = 17,
+  GK_CALIB_BLOB_FIELD_POSE_CREATED = 18,
+  GK_CALIB_BLOB_FIELD_POSE_Q_WORLD_FROM_BODY = 19,
+  GK_CALIB_BLOB_FIELD_POSE_UNIT_MASK = 20,
+  GK_CALIB_BLOB_FIELD_POSE_Q_SEGMENT_FROM_IMU = 21, /**< of the reader's unit */
+  GK_CALIB_BLOB_FIELD_TRAILING = 22,                /**< bytes after the last field */
+  GK_CALIB_BLOB_FIELD_MAX_ENUM = 0x7FFFFFFF
+} gk_calib_blob_field;
+
+/** A text field: @p length bytes at @p chars (not NUL-terminated; when read, inside the blob). */
+typedef struct gk_calib_blob_text {
+  const char *chars;
+  uint32_t length;
+} gk_calib_blob_text;
+
+/** A cursor over a body whose header gk_calib_blob_check_header() accepted. */
+typedef struct gk_calib_blob_reader {
+  const uint8_t *blob;
+  uint32_t pos; /**< Offset in the blob of the next field. */
+  uint32_t end; /**< The header's length. */
+  uint8_t version_minor;
+  /* What the last refusal was about (set by every refusing call; NONE otherwise). */
+  gk_calib_blob_field field;
+  int8_t unit;                 /**< Unit 0..17 of the field, -1: none. */
+  gk_calib_blob_sensor sensor; /**< For CORRECTION and BIAS. */
+  uint32_t value;  /**< The value refused (side, length, mask, flag byte, bytes left over) or the
+                        quality figure number. */
+  uint32_t needed; /**< The body ended inside the field: bytes the field needed ... */
+  uint32_t left;   /**< ... and bytes that were left (needed 0: not this kind of refusal). */
+} gk_calib_blob_reader;
+
+/** The part of the body after the device identity. */
+typedef struct gk_calib_blob_origin {
+  int64_t created_unix_s; /**< Not checked here: any value. */
+  gk_calib_blob_text library_version;
+  gk_calib_blob_text firmware_version;
+  uint32_t hardware_id;
+  uint32_t unit_mask; /**< Bit s: unit s has a record (no bit above 17). */
+} gk_calib_blob_origin;
+
+/** The pose calibration (q as w, x, y, z). */
+typedef struct gk_calib_blob_pose {
+  int64_t created_unix_s;
+  float q_world_from_body_wxyz[4];
+  uint32_t unit_mask; /**< Bit s: q_segment_from_imu_wxyz[s] is stored. */
+  float q_segment_from_imu_wxyz[GK_CALIB_BLOB_MAX_UNITS][4];
+} gk_calib_blob_pose;
+
+/** Starts reading the body of @p blob, whose header @p header gk_calib_blob_check_header()
+ *  accepted. */
+void gk_calib_blob_reader_init(gk_calib_blob_reader *reader, const uint8_t *blob,
+                               const gk_calib_blob_header *header);
+
+/* Each read returns GK_CALIB_BLOB_OK or the status of the refusal (MALFORMED: out of range or
+ * the body ends inside the field; BAD_UNIT_MASK), with @p problem (may be NULL) set as
+ * gk_calib_blob_check() sets it (offset: the field, or the blob's end when the body ended). */
+
+/** Side (0/1) and serial (1..24 bytes; which bytes is the caller's check). */
+gk_calib_blob_status gk_calib_blob_read_device(gk_calib_blob_reader *reader, uint8_t *side,
+                                               gk_calib_blob_text *serial,
+                                               gk_calib_blob_problem *problem);
+/** Created time, the two version texts, hardware id and unit mask. */
+gk_calib_blob_status gk_calib_blob_read_origin(gk_calib_blob_reader *reader,
+                                               gk_calib_blob_origin *out,
+                                               gk_calib_blob_problem *problem);
+/** The record of unit @p unit (the next set bit of the unit mask): every field as stored (the
+ *  range codes and numbers unchecked), @p reason pointing into the blob. */
+gk_calib_blob_status gk_calib_blob_read_unit_record(gk_calib_blob_reader *reader, unsigned unit,
+                                                    gk_calib_blob_unit *out,
+                                                    gk_calib_blob_text *reason,
+                                                    gk_calib_blob_problem *problem);
+/** The pose flag (@p present 0/1) and, when 1, the pose's time, q_world_from_body and unit mask
+ *  into @p out (its q_segment_from_imu_wxyz untouched). */
+gk_calib_blob_status gk_calib_blob_read_pose_head(gk_calib_blob_reader *reader, uint8_t *present,
+                                                  gk_calib_blob_pose *out,
+                                                  gk_calib_blob_problem *problem);
+/** q_segment_from_imu of unit @p unit (the next set bit of the pose's unit mask). */
+gk_calib_blob_status gk_calib_blob_read_pose_unit(gk_calib_blob_reader *reader, unsigned unit,
+                                                  float q_wxyz[4], gk_calib_blob_problem *problem);
+/** The end of the body: bytes after the last field are refused unless the minor version is newer
+ *  than this reader's (a newer writer's appended fields, skipped). */
+gk_calib_blob_status gk_calib_blob_read_end(gk_calib_blob_reader *reader,
+                                            gk_calib_blob_problem *problem);
+
+/* ---- writing ------------------------------------------------------------------------------ */
+
+/** Everything a blob holds, for gk_calib_blob_encode(). */
+typedef struct gk_calib_blob_contents {
+  uint16_t flags; /**< GK_CALIB_BLOB_FLAG_* */
+  uint8_t side;   /**< 0 left, 1 right. */
+  gk_calib_blob_text serial;
+  int64_t created_unix_s;
+  gk_calib_blob_text library_version;
+  gk_calib_blob_text firmware_version;
+  uint32_t hardware_id;
+  const gk_calib_blob_unit *units[GK_CALIB_BLOB_MAX_UNITS]; /**< NULL: no record. */
+  gk_calib_blob_text reasons[GK_CALIB_BLOB_MAX_UNITS];      /**< Of the present units. */
+  const gk_calib_blob_pose *pose;                           /**< NULL: none. */
+} gk_calib_blob_contents;
+
+/** Writes the blob (format 1.0) of @p contents into @p out, with its length and CRC-32C. Returns
+ *  its length, or 0 when it does not fit @p capacity, the serial is longer than 24 bytes, a text
+ *  longer than 255 or a unit mask of the pose has bits above unit 17. The values are not
+ *  checked: the SDK decodes what it wrote (encode_blob), gk_calib_blob_write() checks it. */
+size_t gk_calib_blob_encode(uint8_t *out, size_t capacity, const gk_calib_blob_contents *contents);
+
 /** The identity part of a blob that gk_calib_blob_write() writes. */
 typedef struct gk_calib_blob_identity {
   uint8_t side;                 /**< 0 left, 1 right. */
@@ -191,11 +331,10 @@ typedef struct gk_calib_blob_identity {
 
 /** Writes a blob (format 1.0) with the unit records @p units (entry s NULL: no record for unit
  *  s; quality figures and accepted as given; no reason texts) and no pose calibration into
- *  @p out. Returns its length, or 0 when it does not fit @p capacity, a text is too long or
- *  the result fails gk_calib_blob_check() (an invalid record). For a device or simulator that
- *  makes its own blob (the QEMU image's calibration of its ideal register models) and for tests;
- *  the SDK writes complete records with calibration_blob.cpp, whose decoder reads these
- *  (tests/store/calib_blob_c_test.cpp). */
+ *  @p out: gk_calib_blob_encode(), then gk_calib_blob_check(). Returns its length, or 0 when it
+ *  does not fit @p capacity, a text is too long or the result fails gk_calib_blob_check() (an
+ *  invalid record). For a device or simulator that makes its own blob (the QEMU image's
+ *  calibration of its ideal register models) and for tests. */
 size_t gk_calib_blob_write(uint8_t *out, size_t capacity, const gk_calib_blob_identity *identity,
                            const gk_calib_blob_unit *const units[GK_CALIB_BLOB_MAX_UNITS]);
 

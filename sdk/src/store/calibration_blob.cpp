@@ -3,7 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <bit>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -14,9 +14,9 @@ namespace gk::store {
 
 static_assert(kMaxSerialLength == GK_PROTO_SERIAL_MAX, "serial length follows the wire format");
 static_assert(skeleton::kSegmentCount == GK_PROTO_MAX_UNITS, "one unit per segment");
-// The C reader of the unit records (gk_calib_blob.h, compiled by the firmware too) reads what
-// this file writes: one layout, one set of limits (tests/store/calib_blob_c_test.cpp checks
-// every written blob against it).
+// The bytes are the codec's (protocol/gk_calib_blob.h, compiled by the firmware too): this file
+// maps its C records to CalibrationRecord and words its refusals. One layout, one set of limits
+// (tests/store/calib_blob_c_test.cpp checks every written blob against gk_calib_blob_check).
 static_assert(kBlobMagic == GK_CALIB_BLOB_MAGIC &&
                   kBlobVersionMajor == GK_CALIB_BLOB_VERSION_MAJOR &&
                   kBlobVersionMinor == GK_CALIB_BLOB_VERSION_MINOR &&
@@ -39,11 +39,6 @@ namespace {
 
 using skeleton::kSegmentCount;
 using skeleton::Segment;
-
-// Header field offsets (docs/formats.md "Calibration blob (device copy)").
-// (Decoding reads the header with the codec's gk_calib_blob_check_header().)
-constexpr std::size_t kOffLength = 8;
-constexpr std::size_t kOffCrc = 12;
 
 // Longest "major.minor.patch" that is_version_string accepts: three 9-digit numbers.
 constexpr std::size_t kMaxVersionLength = 29;
@@ -155,57 +150,9 @@ std::string shorten_utf8(const std::string &s, std::size_t max_bytes) {
   return s.substr(0, keep) + (dots ? "..." : "");
 }
 
-// ---- bytes ----------------------------------------------------------------------------------
-
-void put_u32_at(std::vector<std::uint8_t> &out, std::size_t at, std::uint32_t v) {
-  for (int k = 0; k < 4; ++k)
-    out[at + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(v >> (8 * k));
-}
-
-std::uint32_t get_u32_at(std::span<const std::uint8_t> in, std::size_t at) {
-  return static_cast<std::uint32_t>(in[at]) | (static_cast<std::uint32_t>(in[at + 1]) << 8) |
-         (static_cast<std::uint32_t>(in[at + 2]) << 16) |
-         (static_cast<std::uint32_t>(in[at + 3]) << 24);
-}
-
-// CRC-32C over every byte of the blob but the CRC field itself.
-std::uint32_t blob_crc(std::span<const std::uint8_t> blob) {
-  const std::uint32_t head = gk_proto_crc32c(0, blob.data(), kOffCrc);
-  return gk_proto_crc32c(head, blob.data() + kBlobHeaderBytes, blob.size() - kBlobHeaderBytes);
-}
-
-class Writer {
- public:
-  explicit Writer(std::vector<std::uint8_t> &out) : out_(out) {}
-  void u8(std::uint8_t v) { out_.push_back(v); }
-  void u16(std::uint16_t v) {
-    u8(static_cast<std::uint8_t>(v));
-    u8(static_cast<std::uint8_t>(v >> 8));
-  }
-  void u32(std::uint32_t v) {
-    for (int k = 0; k < 4; ++k) u8(static_cast<std::uint8_t>(v >> (8 * k)));
-  }
-  void i64(std::int64_t v) {
-    const auto u = static_cast<std::uint64_t>(v);
-    for (int k = 0; k < 8; ++k) u8(static_cast<std::uint8_t>(u >> (8 * k)));
-  }
-  void f32(double v) {
-    // A finite double beyond float's range has no float value (the cast would be undefined
-    // behaviour): it is stored as infinity, which the read-back check then refuses.
-    constexpr double kMax = std::numeric_limits<float>::max();
-    const float f = std::abs(v) <= kMax ? static_cast<float>(v)
-                                        : (v > 0 ? std::numeric_limits<float>::infinity()
-                                                 : -std::numeric_limits<float>::infinity());
-    u32(std::bit_cast<std::uint32_t>(f));
-  }
-  void text(std::string_view s) {  // callers bound the length to 255
-    u8(static_cast<std::uint8_t>(s.size()));
-    out_.insert(out_.end(), s.begin(), s.end());
-  }
-
- private:
-  std::vector<std::uint8_t> &out_;
-};
+// ---- the C records and the store's types ------------------------------------------------------
+// The bytes are the codec's (protocol/gk_calib_blob.h: gk_calib_blob_encode and the body reader);
+// here only the mapping to CalibrationRecord and the wording of refusals.
 
 // Thrown inside decode_blob only; caught there and turned into a BlobError.
 struct Refusal {
@@ -217,119 +164,217 @@ struct Refusal {
   throw Refusal{code, "calibration blob: " + std::move(message)};
 }
 
-class Reader {
- public:
-  explicit Reader(std::span<const std::uint8_t> body) : in_(body) {}
-  std::size_t left() const { return in_.size() - pos_; }
-
-  std::uint8_t u8(std::string_view field) {
-    need(1, field);
-    return in_[pos_++];
-  }
-  std::uint32_t u32(std::string_view field) {
-    need(4, field);
-    const std::uint32_t v = get_u32_at(in_, pos_);
-    pos_ += 4;
-    return v;
-  }
-  std::int64_t i64(std::string_view field) {
-    need(8, field);
-    std::uint64_t u = 0;
-    for (std::size_t k = 0; k < 8; ++k) u |= static_cast<std::uint64_t>(in_[pos_ + k]) << (8 * k);
-    pos_ += 8;
-    return static_cast<std::int64_t>(u);
-  }
-  double f32(std::string_view field) {
-    return static_cast<double>(std::bit_cast<float>(u32(field)));
-  }
-  std::string text(std::string_view field) {
-    const std::size_t n = u8(field);
-    need(n, field);
-    std::string s(reinterpret_cast<const char *>(in_.data() + pos_), n);
-    pos_ += n;
-    return s;
-  }
-  bool flag(std::string_view field) {
-    const std::uint8_t v = u8(field);
-    if (v > 1) refuse(BlobErrorCode::Malformed, fmt::format("{}: {} is neither 0 nor 1", field, v));
-    return v == 1;
-  }
-
- private:
-  void need(std::size_t n, std::string_view field) const {
-    if (left() < n) {
-      refuse(BlobErrorCode::Malformed,
-             fmt::format("{}: the body ends inside this field ({} bytes left, {} needed)", field,
-                         left(), n));
-    }
-  }
-  std::span<const std::uint8_t> in_;
-  std::size_t pos_ = 0;
-};
-
 std::string unit_path(int index) {
   return fmt::format("units.{}", skeleton::segment_name(static_cast<Segment>(index)));
 }
 
-void put_correction(Writer &w, const calibration::SensorCorrection &c) {
-  for (int r = 0; r < 3; ++r) {
-    for (int k = 0; k < 3; ++k) w.f32(c.correction(r, k));  // row-major
-  }
-  for (int r = 0; r < 3; ++r) w.f32(c.bias(r));
+// The float32 the codec stores for @p v. A finite double beyond float's range has no float value
+// (the cast would be undefined behaviour): it is stored as infinity, which the read-back check
+// then refuses.
+float to_f32(double v) {
+  constexpr double kMax = std::numeric_limits<float>::max();
+  return std::abs(v) <= kMax ? static_cast<float>(v)
+                             : (v > 0 ? std::numeric_limits<float>::infinity()
+                                      : -std::numeric_limits<float>::infinity());
 }
 
-calibration::SensorCorrection get_correction(Reader &rd, const std::string &path) {
-  calibration::SensorCorrection c;
-  const std::string field = path + ".correction";
-  for (int r = 0; r < 3; ++r) {
-    for (int k = 0; k < 3; ++k) c.correction(r, k) = rd.f32(field);
-  }
-  const std::string bias = path + ".bias";
-  for (int r = 0; r < 3; ++r) c.bias(r) = rd.f32(bias);
-  return c;
+gk_calib_blob_text c_text(std::string_view s) {  // callers bound the length (validate())
+  return {s.data(), static_cast<std::uint32_t>(s.size())};
 }
 
-void put_quaternion(Writer &w, const Eigen::Quaterniond &q) {
-  // Normalised in double first, so that only the float32 rounding (norm error < 1.2e-7) is
-  // between the stored quaternion and a unit one: validate()'s 1e-6 holds after decoding.
+std::string from_c_text(const gk_calib_blob_text &t) { return std::string(t.chars, t.length); }
+
+gk_calib_blob_correction to_c_correction(const calibration::SensorCorrection &c) {
+  gk_calib_blob_correction out{};
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) {
+      out.correction[3 * r + k] = to_f32(c.correction(r, k));  // row-major
+    }
+    out.bias[r] = to_f32(c.bias(r));
+  }
+  return out;
+}
+
+calibration::SensorCorrection from_c_correction(const gk_calib_blob_correction &c) {
+  calibration::SensorCorrection out;
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) out.correction(r, k) = static_cast<double>(c.correction[3 * r + k]);
+    out.bias(r) = static_cast<double>(c.bias[r]);
+  }
+  return out;
+}
+
+gk_calib_blob_unit to_c_unit(const UnitRecord &u) {
+  const calibration::UnitCalibration &c = u.calibration;
+  const UnitQuality &q = u.quality;
+  gk_calib_blob_unit out{};
+  out.gyro_range = static_cast<std::uint8_t>(c.ranges.gyro);
+  out.accel_range = static_cast<std::uint8_t>(c.ranges.accel);
+  for (int k = 0; k < 3; ++k) out.mag_asa[k] = c.ranges.mag_asa[static_cast<std::size_t>(k)];
+  out.accel = to_c_correction(c.accel);
+  out.gyro = to_c_correction(c.gyro);
+  out.mag = to_c_correction(c.mag);
+  out.mag_field_norm_uT = to_f32(c.mag_field_norm_uT);
+  out.quality[0] = to_f32(q.accel_residual_rms_fraction);
+  out.quality[1] = to_f32(q.mag_residual_rms_fraction);
+  out.quality[2] = to_f32(q.accel_coverage_fraction);
+  out.quality[3] = to_f32(q.mag_coverage_fraction);
+  out.quality[4] = to_f32(q.gyro_bias_norm_rad_s);
+  out.accepted = q.accepted ? 1 : 0;
+  return out;
+}
+
+// The names of gk_calib_blob_unit.quality[] in the record (calibration_record.hpp UnitQuality).
+constexpr std::array<std::string_view, 5> kQualityNames = {
+    "accel_residual_rms_fraction", "mag_residual_rms_fraction", "accel_coverage_fraction",
+    "mag_coverage_fraction", "gyro_bias_norm_rad_s"};
+
+UnitRecord from_c_unit(const gk_calib_blob_unit &cu, std::string reason) {
+  UnitRecord u;
+  calibration::UnitCalibration &c = u.calibration;
+  // Out-of-range codes are left for validate() to name (it knows the allowed values).
+  c.ranges.gyro = static_cast<calibration::GyroRange>(cu.gyro_range);
+  c.ranges.accel = static_cast<calibration::AccelRange>(cu.accel_range);
+  for (int k = 0; k < 3; ++k) c.ranges.mag_asa[static_cast<std::size_t>(k)] = cu.mag_asa[k];
+  c.accel = from_c_correction(cu.accel);
+  c.gyro = from_c_correction(cu.gyro);
+  c.mag = from_c_correction(cu.mag);
+  c.mag_field_norm_uT = static_cast<double>(cu.mag_field_norm_uT);
+  UnitQuality &q = u.quality;
+  q.accel_residual_rms_fraction = static_cast<double>(cu.quality[0]);
+  q.mag_residual_rms_fraction = static_cast<double>(cu.quality[1]);
+  q.accel_coverage_fraction = static_cast<double>(cu.quality[2]);
+  q.mag_coverage_fraction = static_cast<double>(cu.quality[3]);
+  q.gyro_bias_norm_rad_s = static_cast<double>(cu.quality[4]);
+  q.accepted = cu.accepted == 1;
+  q.reason = std::move(reason);
+  return u;
+}
+
+// Normalised in double first, so that only the float32 rounding (norm error < 1.2e-7) is between
+// the stored quaternion and a unit one: validate()'s 1e-6 holds after decoding.
+void to_c_quaternion(const Eigen::Quaterniond &q, float out_wxyz[4]) {
   const Eigen::Quaterniond n = q.normalized();
-  w.f32(n.w());
-  w.f32(n.x());
-  w.f32(n.y());
-  w.f32(n.z());
+  out_wxyz[0] = to_f32(n.w());
+  out_wxyz[1] = to_f32(n.x());
+  out_wxyz[2] = to_f32(n.y());
+  out_wxyz[3] = to_f32(n.z());
 }
 
-Eigen::Quaterniond get_quaternion(Reader &rd, const std::string &field) {
-  const double qw = rd.f32(field), qx = rd.f32(field), qy = rd.f32(field), qz = rd.f32(field);
-  return Eigen::Quaterniond(qw, qx, qy, qz);
+Eigen::Quaterniond from_c_quaternion(const float q_wxyz[4]) {
+  return Eigen::Quaterniond(static_cast<double>(q_wxyz[0]), static_cast<double>(q_wxyz[1]),
+                            static_cast<double>(q_wxyz[2]), static_cast<double>(q_wxyz[3]));
 }
 
-std::int64_t get_time(Reader &rd, std::string_view field, std::string &utc) {
-  const std::int64_t t = rd.i64(field);
+// The record path of the field the codec's reader refused (gk_calib_blob_reader.field).
+std::string field_path(const gk_calib_blob_reader &rd) {
+  const std::string unit = rd.unit >= 0 ? unit_path(rd.unit) : std::string("units.?");
+  switch (rd.field) {
+    case GK_CALIB_BLOB_FIELD_SIDE:
+      return "device.side";
+    case GK_CALIB_BLOB_FIELD_SERIAL:
+      return "device.serial";
+    case GK_CALIB_BLOB_FIELD_CREATED:
+      return "created_utc";
+    case GK_CALIB_BLOB_FIELD_LIBRARY_VERSION:
+      return "library_version";
+    case GK_CALIB_BLOB_FIELD_FIRMWARE_VERSION:
+      return "device.firmware_version";
+    case GK_CALIB_BLOB_FIELD_HARDWARE_ID:
+      return "device.hardware_id";
+    case GK_CALIB_BLOB_FIELD_UNIT_MASK:
+      return "unit_mask";
+    case GK_CALIB_BLOB_FIELD_GYRO_RANGE:
+      return unit + ".ranges.gyro";
+    case GK_CALIB_BLOB_FIELD_ACCEL_RANGE:
+      return unit + ".ranges.accel";
+    case GK_CALIB_BLOB_FIELD_MAG_ASA:
+      return unit + ".ranges.mag_asa";
+    case GK_CALIB_BLOB_FIELD_CORRECTION:
+      return fmt::format("{}.{}.correction", unit, gk_calib_blob_sensor_name(rd.sensor));
+    case GK_CALIB_BLOB_FIELD_BIAS:
+      return fmt::format("{}.{}.bias", unit, gk_calib_blob_sensor_name(rd.sensor));
+    case GK_CALIB_BLOB_FIELD_FIELD_NORM:
+      return unit + ".mag.field_norm_uT";
+    case GK_CALIB_BLOB_FIELD_QUALITY:
+      return fmt::format("{}.quality.{}", unit,
+                         rd.value < kQualityNames.size() ? kQualityNames[rd.value] : "?");
+    case GK_CALIB_BLOB_FIELD_ACCEPTED:
+      return unit + ".quality.accepted";
+    case GK_CALIB_BLOB_FIELD_REASON:
+      return unit + ".quality.reason";
+    case GK_CALIB_BLOB_FIELD_POSE_PRESENT:
+      return "pose_present";
+    case GK_CALIB_BLOB_FIELD_POSE_CREATED:
+      return "pose.created_utc";
+    case GK_CALIB_BLOB_FIELD_POSE_Q_WORLD_FROM_BODY:
+      return "pose.q_world_from_body_wxyz";
+    case GK_CALIB_BLOB_FIELD_POSE_UNIT_MASK:
+      return "pose.unit_mask";
+    case GK_CALIB_BLOB_FIELD_POSE_Q_SEGMENT_FROM_IMU:
+      return fmt::format("pose.units.{}.q_segment_from_imu_wxyz",
+                         skeleton::segment_name(static_cast<Segment>(rd.unit)));
+    case GK_CALIB_BLOB_FIELD_TRAILING:
+    case GK_CALIB_BLOB_FIELD_NONE:
+    case GK_CALIB_BLOB_FIELD_MAX_ENUM:
+      break;
+  }
+  return "body";
+}
+
+// Refuses (Malformed) when the codec's reader did: its field, value and byte counts worded for
+// the user (the bytes themselves are never quoted).
+void check_read(gk_calib_blob_status status, const gk_calib_blob_reader &rd) {
+  if (status == GK_CALIB_BLOB_OK) return;
+  const std::string field = field_path(rd);
+  if (rd.needed > 0) {
+    refuse(BlobErrorCode::Malformed,
+           fmt::format("{}: the body ends inside this field ({} bytes left, {} needed)", field,
+                       rd.left, rd.needed));
+  }
+  switch (rd.field) {
+    case GK_CALIB_BLOB_FIELD_SIDE:
+      refuse(BlobErrorCode::Malformed,
+             fmt::format("device.side: {} is neither 0 (left) nor 1 (right)", rd.value));
+    case GK_CALIB_BLOB_FIELD_SERIAL:
+      refuse(BlobErrorCode::Malformed,
+             fmt::format("device.serial: length {} is not 1..{}", rd.value, kMaxSerialLength));
+    case GK_CALIB_BLOB_FIELD_UNIT_MASK:
+    case GK_CALIB_BLOB_FIELD_POSE_UNIT_MASK:
+      refuse(BlobErrorCode::Malformed, fmt::format("{}: 0x{:08x} has bits above unit {}", field,
+                                                   rd.value, kSegmentCount - 1));
+    case GK_CALIB_BLOB_FIELD_ACCEPTED:
+    case GK_CALIB_BLOB_FIELD_POSE_PRESENT:
+      refuse(BlobErrorCode::Malformed, fmt::format("{}: {} is neither 0 nor 1", field, rd.value));
+    case GK_CALIB_BLOB_FIELD_TRAILING:
+      refuse(BlobErrorCode::Malformed, fmt::format("{} bytes after the last field of format {}.{}",
+                                                   rd.value, kBlobVersionMajor, kBlobVersionMinor));
+    default:
+      refuse(BlobErrorCode::Malformed,
+             fmt::format("{}: {}", field, gk_calib_blob_status_text(status)));
+  }
+}
+
+std::string utc_text(std::string_view field, std::int64_t t) {
   const std::optional<std::string> text = utc_from_unix_seconds(t);
   if (!text) {
     refuse(BlobErrorCode::Malformed,
            fmt::format("{}: {} s since 1970 is outside the years 0000..9999", field, t));
   }
-  utc = *text;
-  return t;
+  return *text;
 }
 
-CalibrationRecord parse_body(std::span<const std::uint8_t> body, bool newer_minor,
+// The body of a blob whose header @p h the codec accepted, read with the codec's reader.
+CalibrationRecord parse_body(std::span<const std::uint8_t> blob, const gk_calib_blob_header &h,
                              const std::optional<DeviceIdentity> &expected) {
-  Reader rd(body);
+  gk_calib_blob_reader rd;
+  gk_calib_blob_reader_init(&rd, blob.data(), &h);
   CalibrationRecord r;
-  const std::uint8_t side = rd.u8("device.side");
-  if (side > 1) {
-    refuse(BlobErrorCode::Malformed,
-           fmt::format("device.side: {} is neither 0 (left) nor 1 (right)", side));
-  }
+  std::uint8_t side = 0;
+  gk_calib_blob_text serial{};
+  check_read(gk_calib_blob_read_device(&rd, &side, &serial, nullptr), rd);
   r.side = static_cast<skeleton::Side>(side);
-  r.serial = rd.text("device.serial");
-  if (r.serial.empty() || r.serial.size() > kMaxSerialLength) {
-    refuse(BlobErrorCode::Malformed,
-           fmt::format("device.serial: length {} is not 1..{}", r.serial.size(), kMaxSerialLength));
-  }
+  r.serial = from_c_text(serial);
   if (expected && (expected->serial != r.serial || expected->side != r.side)) {
     refuse(BlobErrorCode::OtherDevice,
            fmt::format("it belongs to the {} glove of serial number {}, not to the {} glove of "
@@ -337,72 +382,50 @@ CalibrationRecord parse_body(std::span<const std::uint8_t> body, bool newer_mino
                        skeleton::side_name(r.side), quoted_for_message(r.serial),
                        skeleton::side_name(expected->side), quoted_for_message(expected->serial)));
   }
-  get_time(rd, "created_utc", r.created_utc);
-  r.library_version = rd.text("library_version");
-  r.firmware_version = rd.text("device.firmware_version");
-  r.hardware_id = rd.u32("device.hardware_id");
-  const std::uint32_t unit_mask = rd.u32("unit_mask");
-  if ((unit_mask & ~kUnitMaskAll) != 0) {
-    refuse(BlobErrorCode::Malformed,
-           fmt::format("unit_mask: 0x{:08x} has bits above unit {}", unit_mask, kSegmentCount - 1));
-  }
+  gk_calib_blob_origin origin{};
+  check_read(gk_calib_blob_read_origin(&rd, &origin, nullptr), rd);
+  r.created_utc = utc_text("created_utc", origin.created_unix_s);
+  r.library_version = from_c_text(origin.library_version);
+  r.firmware_version = from_c_text(origin.firmware_version);
+  r.hardware_id = origin.hardware_id;
   for (int i = 0; i < kSegmentCount; ++i) {
-    if ((unit_mask & (1u << i)) == 0) continue;
-    const std::string path = unit_path(i);
-    UnitRecord u;
-    calibration::UnitCalibration &c = u.calibration;
-    // Out-of-range codes are left for validate() to name (it knows the allowed values).
-    c.ranges.gyro = static_cast<calibration::GyroRange>(rd.u8(path + ".ranges.gyro"));
-    c.ranges.accel = static_cast<calibration::AccelRange>(rd.u8(path + ".ranges.accel"));
-    for (std::uint8_t &asa : c.ranges.mag_asa) asa = rd.u8(path + ".ranges.mag_asa");
-    c.accel = get_correction(rd, path + ".accel");
-    c.gyro = get_correction(rd, path + ".gyro");
-    c.mag = get_correction(rd, path + ".mag");
-    c.mag_field_norm_uT = rd.f32(path + ".mag.field_norm_uT");
-    UnitQuality &q = u.quality;
-    const std::string qp = path + ".quality.";
-    q.accel_residual_rms_fraction = rd.f32(qp + "accel_residual_rms_fraction");
-    q.mag_residual_rms_fraction = rd.f32(qp + "mag_residual_rms_fraction");
-    q.accel_coverage_fraction = rd.f32(qp + "accel_coverage_fraction");
-    q.mag_coverage_fraction = rd.f32(qp + "mag_coverage_fraction");
-    q.gyro_bias_norm_rad_s = rd.f32(qp + "gyro_bias_norm_rad_s");
-    q.accepted = rd.flag(qp + "accepted");
-    q.reason = rd.text(qp + "reason");
-    if (!is_utf8(q.reason)) {
+    if ((origin.unit_mask & (1u << i)) == 0) continue;
+    gk_calib_blob_unit cu{};
+    gk_calib_blob_text reason{};
+    check_read(gk_calib_blob_read_unit_record(&rd, static_cast<unsigned>(i), &cu, &reason, nullptr),
+               rd);
+    if (!is_utf8(std::string_view(reason.chars, reason.length))) {
       refuse(BlobErrorCode::Malformed,
-             fmt::format("{}reason: {} bytes that are not UTF-8 text", qp, q.reason.size()));
+             fmt::format("{}.quality.reason: {} bytes that are not UTF-8 text", unit_path(i),
+                         reason.length));
     }
-    r.units[static_cast<std::size_t>(i)] = std::move(u);
+    r.units[static_cast<std::size_t>(i)] = from_c_unit(cu, from_c_text(reason));
   }
-  if (rd.flag("pose_present")) {
+  std::uint8_t pose_present = 0;
+  gk_calib_blob_pose pose{};
+  check_read(gk_calib_blob_read_pose_head(&rd, &pose_present, &pose, nullptr), rd);
+  if (pose_present) {
     PoseRecord p;
-    get_time(rd, "pose.created_utc", p.created_utc);
+    p.created_utc = utc_text("pose.created_utc", pose.created_unix_s);
     skeleton::SideCalibration &sc = p.calibration;
-    sc.q_world_from_body = get_quaternion(rd, "pose.q_world_from_body_wxyz");
-    const std::uint32_t mask = rd.u32("pose.unit_mask");
-    if ((mask & ~kUnitMaskAll) != 0) {
-      refuse(
-          BlobErrorCode::Malformed,
-          fmt::format("pose.unit_mask: 0x{:08x} has bits above unit {}", mask, kSegmentCount - 1));
-    }
+    sc.q_world_from_body = from_c_quaternion(pose.q_world_from_body_wxyz);
     for (int i = 0; i < kSegmentCount; ++i) {
       const auto s = static_cast<std::size_t>(i);
-      sc.unit_calibrated[s] = (mask & (1u << i)) != 0;
-      sc.q_segment_from_imu[s] =
-          sc.unit_calibrated[s]
-              ? get_quaternion(rd, fmt::format("pose.units.{}.q_segment_from_imu_wxyz",
-                                               skeleton::segment_name(static_cast<Segment>(i))))
-              : Eigen::Quaterniond::Identity();  // not stored, as in the JSON file
+      sc.unit_calibrated[s] = (pose.unit_mask & (1u << i)) != 0;
+      if (sc.unit_calibrated[s]) {
+        check_read(gk_calib_blob_read_pose_unit(&rd, static_cast<unsigned>(i),
+                                                pose.q_segment_from_imu_wxyz[s], nullptr),
+                   rd);
+        sc.q_segment_from_imu[s] = from_c_quaternion(pose.q_segment_from_imu_wxyz[s]);
+      } else {
+        sc.q_segment_from_imu[s] = Eigen::Quaterniond::Identity();  // not stored, as in the JSON
+      }
     }
     r.pose = std::move(p);
   }
-  if (rd.left() > 0 && !newer_minor) {
-    refuse(BlobErrorCode::Malformed, fmt::format("{} bytes after the last field of format {}.{}",
-                                                 rd.left(), kBlobVersionMajor, kBlobVersionMinor));
-  }
+  check_read(gk_calib_blob_read_end(&rd, nullptr), rd);
   return r;
 }
-
 }  // namespace
 
 std::string_view blob_error_code_name(BlobErrorCode code) {
@@ -519,62 +542,47 @@ std::optional<std::vector<std::uint8_t>> encode_blob(const CalibrationRecord &re
     reason_cap = lo;
   }
 
-  std::vector<std::uint8_t> out;
-  out.reserve(capacity_bytes);
-  Writer w(out);
-  w.u32(kBlobMagic);
-  w.u8(kBlobVersionMajor);
-  w.u8(kBlobVersionMinor);
-  w.u16(record.factory ? GK_CALIB_BLOB_FLAG_FACTORY : 0u);  // flags
-  w.u32(0);                                                 // length, filled below
-  w.u32(0);                                                 // CRC, filled below
-  w.u8(static_cast<std::uint8_t>(record.side));
-  w.text(record.serial);
-  w.i64(*unix_seconds_from_utc(record.created_utc));
-  w.text(record.library_version);
-  w.text(record.firmware_version);
-  w.u32(record.hardware_id);
-  std::uint32_t unit_mask = 0;
+  // The C records of the codec (gk_calib_blob_encode writes the bytes).
+  std::array<gk_calib_blob_unit, kSegmentCount> units{};
+  std::array<std::string, kSegmentCount> reason_texts;
+  gk_calib_blob_contents contents{};
+  contents.flags = record.factory ? GK_CALIB_BLOB_FLAG_FACTORY : 0u;
+  contents.side = static_cast<std::uint8_t>(record.side);
+  contents.serial = c_text(record.serial);
+  contents.created_unix_s = *unix_seconds_from_utc(record.created_utc);
+  contents.library_version = c_text(record.library_version);
+  contents.firmware_version = c_text(record.firmware_version);
+  contents.hardware_id = record.hardware_id;
   for (int i = 0; i < kSegmentCount; ++i) {
-    if (record.units[static_cast<std::size_t>(i)]) unit_mask |= 1u << i;
+    const auto s = static_cast<std::size_t>(i);
+    if (!record.units[s]) continue;
+    units[s] = to_c_unit(*record.units[s]);
+    reason_texts[s] = shorten_utf8(record.units[s]->quality.reason, reason_cap);
+    contents.units[s] = &units[s];
+    contents.reasons[s] = c_text(reason_texts[s]);
   }
-  w.u32(unit_mask);
-  for (const auto &u : record.units) {
-    if (!u) continue;
-    const calibration::UnitCalibration &c = u->calibration;
-    w.u8(static_cast<std::uint8_t>(c.ranges.gyro));
-    w.u8(static_cast<std::uint8_t>(c.ranges.accel));
-    for (std::uint8_t asa : c.ranges.mag_asa) w.u8(asa);
-    put_correction(w, c.accel);
-    put_correction(w, c.gyro);
-    put_correction(w, c.mag);
-    w.f32(c.mag_field_norm_uT);
-    const UnitQuality &q = u->quality;
-    w.f32(q.accel_residual_rms_fraction);
-    w.f32(q.mag_residual_rms_fraction);
-    w.f32(q.accel_coverage_fraction);
-    w.f32(q.mag_coverage_fraction);
-    w.f32(q.gyro_bias_norm_rad_s);
-    w.u8(q.accepted ? 1 : 0);
-    w.text(shorten_utf8(q.reason, reason_cap));
-  }
-  w.u8(record.pose ? 1 : 0);
+  gk_calib_blob_pose pose{};
   if (record.pose) {
     const skeleton::SideCalibration &sc = record.pose->calibration;
-    w.i64(*unix_seconds_from_utc(record.pose->created_utc));
-    put_quaternion(w, sc.q_world_from_body);
-    std::uint32_t mask = 0;
-    for (int i = 0; i < kSegmentCount; ++i) {
-      if (sc.unit_calibrated[static_cast<std::size_t>(i)]) mask |= 1u << i;
-    }
-    w.u32(mask);
+    pose.created_unix_s = *unix_seconds_from_utc(record.pose->created_utc);
+    to_c_quaternion(sc.q_world_from_body, pose.q_world_from_body_wxyz);
     for (int i = 0; i < kSegmentCount; ++i) {
       const auto s = static_cast<std::size_t>(i);
-      if (sc.unit_calibrated[s]) put_quaternion(w, sc.q_segment_from_imu[s]);
+      if (!sc.unit_calibrated[s]) continue;
+      pose.unit_mask |= 1u << i;
+      to_c_quaternion(sc.q_segment_from_imu[s], pose.q_segment_from_imu_wxyz[s]);
     }
+    contents.pose = &pose;
   }
-  put_u32_at(out, kOffLength, static_cast<std::uint32_t>(out.size()));
-  put_u32_at(out, kOffCrc, blob_crc(out));
+  std::vector<std::uint8_t> out(capacity_bytes);
+  const std::size_t n = gk_calib_blob_encode(out.data(), out.size(), &contents);
+  if (n == 0) {  // the sizes above say it fits; a text validate() let through may not
+    error = {BlobErrorCode::TooLarge,
+             fmt::format("calibration blob: the record does not fit the blob format in {} bytes",
+                         capacity_bytes)};
+    return std::nullopt;
+  }
+  out.resize(n);
 
   // A value at a plausibility limit may cross it in the float32 rounding: what cannot be read
   // back is not written.
@@ -635,8 +643,7 @@ std::optional<CalibrationRecord> decode_blob(std::span<const std::uint8_t> bytes
       default:  // the header check returns no other status
         refuse(BlobErrorCode::Malformed, "the header check failed");
     }
-    CalibrationRecord record =
-        parse_body(bytes.subspan(kBlobHeaderBytes), h.version_minor > kBlobVersionMinor, expected);
+    CalibrationRecord record = parse_body(bytes, h, expected);
     // Flag bits this library does not know are ignored (a newer writer's).
     record.factory = (h.flags & GK_CALIB_BLOB_FLAG_FACTORY) != 0;
     if (const std::optional<RecordProblem> p = validate(record)) {

@@ -11,7 +11,9 @@
 // store (GK_FW_CALIB_CAPACITY), where float64 would need 6.8 KiB. The rounding (relative
 // 2^-24 = 6e-8) is far below what the sensors resolve; docs/formats.md gives the figures.
 //
-// The device moves the blob as opaque bytes: what it means, and every check of it, is here.
+// The device moves the blob as opaque bytes. The bytes are written and walked by the one codec
+// beside the protocol (protocol/gk_calib_blob.h, which the firmware compiles too); this file maps
+// its C records to CalibrationRecord, validates the record and words every refusal.
 #pragma once
 
 #include <cstddef>
