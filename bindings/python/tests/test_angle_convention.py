@@ -59,13 +59,28 @@ def test_anatomical_poses_read_the_rest_pose_near_zero_at_the_shoulder():
     # elevation and rotation -1.45 rad (-83 deg, what issue 20 saw), abduction 0.08 rad. In the
     # anatomical convention that is a few degrees of flexion, abduction and internal rotation.
     uri = "sim://?realtime=0&side=right&seed=4&motion=calibration&frames=2000"
+    # realtime=0 streams as fast as the engine reads: poses() would see only the poses solved
+    # while Python is awake, and a calibration finished by Python's polling could come after the
+    # last frame. So the engine finishes the run itself (auto_finish, at a fixed frame) and a
+    # pose callback keeps every pose.
+    angles = []
     with gk.open(uri) as device:
         device.angle_convention = "anatomical"
-        report = device.calibrate(gk.CalibrationKind.POSE, timeout_s=60.0)
+        device.on_pose(lambda p: angles.append(list(p.joint_angles_rad[:3])))
+        device.calibration_start(gk.CalibrationKind.POSE, auto_finish=True)
+        device.start()
+        after = 0
+        while True:  # until the finite stream ends
+            try:
+                after = device.wait_frame(gk.Side.RIGHT, after, timeout_s=5.0).index
+            except gk.GloveKitError as e:
+                assert e.result == gk.Result.ERROR_DISCONNECTED, e.message
+                break
+        report = device.calibration_report()
         assert report.ok, report.message
-        poses = list(device.poses(gk.Side.RIGHT, timeout_s=5.0))
-    assert len(poses) > 200
-    shoulder_deg = np.degrees(np.array([p.joint_angles_rad[:3] for p in poses[-100:]]))
+    assert len(angles) > 1000
+    poses = angles
+    shoulder_deg = np.degrees(np.array(poses[-100:]))
     mean = shoulder_deg.mean(axis=0)
     print("anatomical shoulder flexion, abduction, internal rotation at rest (deg):",
           mean.round(2))
