@@ -9,22 +9,12 @@
 
 #include "device/calibration_keeper.hpp"
 #include "device/streams.hpp"
+#include "quiet_owner.hpp"
 #include "store/test_records.hpp"
 #include "util/error.hpp"
 
 namespace gk::device {
 namespace {
-
-// The keeper's links never stream here: what they would tell their owner is not needed.
-class QuietOwner final : public LinkEvents {
- public:
-  void link_bytes(std::size_t, std::int64_t, std::span<const std::uint8_t>) override {}
-  void link_calibration_changed(const Link &, std::uint64_t, std::int64_t, std::uint8_t,
-                                const std::optional<skeleton::SideCalibration> *) override {}
-  void link_frame(const gk_frame &) override {}
-  void link_pose(const gk_hand_pose &) override {}
-  void link_state_changed(gk_side, gk_link_state, const std::string &) override {}
-};
 
 class Keeper : public ::testing::Test {
  protected:

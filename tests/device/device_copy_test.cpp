@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "device/device.hpp"
+#include "quiet_owner.hpp"
 #include "sim/sim_stream.hpp"
 #include "store/calibration_blob.hpp"
 #include "store/test_records.hpp"
@@ -182,19 +183,6 @@ TEST_F(DeviceCopy, NothingStoredIsNoErrorAndClearRetiresTheCopy) {
   EXPECT_FALSE(link_->calibration_blob_stored());
   EXPECT_EQ(read_device_copy(*link_, DeviceCopyParams{}).status, DeviceCopyStatus::NoneStored);
 }
-
-// A byte stream that forwards to another and counts what is written to it.
-// A link's owner that ignores what the link tells it (these links never stream).
-class QuietOwner final : public LinkEvents {
- public:
-  void link_bytes(std::size_t, std::int64_t, std::span<const std::uint8_t>) override {}
-  void link_calibration_changed(const Link &, std::uint64_t, std::int64_t, std::uint8_t,
-                                const std::optional<skeleton::SideCalibration> *) override {}
-  void link_frame(const gk_frame &) override {}
-  void link_pose(const gk_hand_pose &) override {}
-  void link_state_changed(gk_side, gk_link_state, const std::string &) override {}
-  PoseTracker poses;
-};
 
 class CountingStream final : public transport::ByteStream {
  public:

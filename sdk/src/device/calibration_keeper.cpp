@@ -11,6 +11,7 @@
 #include "device/device_copy.hpp"
 #include "device/link_detail.hpp"
 #include "device/stored_calibration.hpp"
+#include "util/c_text.hpp"
 #include "util/error.hpp"
 #include "util/log.hpp"
 
@@ -18,6 +19,8 @@ namespace gk::device {
 using namespace detail;  // device/link_detail.hpp
 
 namespace {
+
+using util::copy_text;
 
 /// A store in @p directory, or the default one (GLOVEKIT_CONFIG_DIR, else the platform's).
 store::CalibrationStore open_store(const std::optional<std::string> &directory) {
@@ -28,13 +31,6 @@ store::CalibrationStore open_store(const std::optional<std::string> &directory) 
   store::CalibrationStore::OpenResult opened = store::CalibrationStore::from_environment();
   if (!opened.store) util::raise(GK_ERROR_IO, "{}", opened.error->message);
   return std::move(*opened.store);
-}
-
-template <std::size_t N>
-void copy_text(char (&out)[N], std::string_view text) {
-  const std::size_t n = std::min(text.size(), N - 1);
-  std::copy_n(text.data(), n, out);
-  out[n] = '\0';
 }
 
 }  // namespace

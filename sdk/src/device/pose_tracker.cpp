@@ -9,11 +9,14 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "util/c_text.hpp"
 #include "util/error.hpp"
 #include "util/log.hpp"
 
 namespace gk::device {
 namespace {
+
+using util::copy_text;
 
 using skeleton::kSegmentCount;
 
@@ -22,14 +25,6 @@ skeleton::Side to_skeleton(gk_side side) {
 }
 
 const char *side_label(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
-
-/// Copies @p text into a fixed C buffer, cut at a line end if it does not fit.
-template <std::size_t N>
-void copy_text(char (&out)[N], std::string_view text) {
-  const std::size_t n = std::min(text.size(), N - 1);
-  std::copy_n(text.data(), n, out);
-  out[n] = '\0';
-}
 
 /// The part of @p message about one unit: the line "<side> side, unit <name>: why" -> "why".
 std::string_view unit_reason(std::string_view message, std::string_view unit) {

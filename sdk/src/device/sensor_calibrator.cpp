@@ -6,17 +6,13 @@
 #include <fmt/format.h>
 
 #include "skeleton/model.hpp"
+#include "util/c_text.hpp"
 #include "util/error.hpp"
 
 namespace gk::device {
 namespace {
 
-template <std::size_t N>
-void copy_text(char (&out)[N], std::string_view text) {
-  const std::size_t n = std::min(text.size(), N - 1);
-  std::copy_n(text.data(), n, out);
-  out[n] = '\0';
-}
+using util::copy_text;
 
 }  // namespace
 
