@@ -42,7 +42,6 @@ using skeleton::Segment;
 
 // Longest "major.minor.patch" that is_version_string accepts: three 9-digit numbers.
 constexpr std::size_t kMaxVersionLength = 29;
-constexpr std::uint32_t kUnitMaskAll = (1u << kSegmentCount) - 1u;
 
 // Per present unit: ranges (gyro u8, accel u8, asa u8[3]), three corrections of 9 + 3 float32,
 // the field norm, five quality float32, accepted u8 and the reason's length u8.
