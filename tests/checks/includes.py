@@ -41,12 +41,12 @@ def parse_stages(text):
 
 
 def closure(stage, deps):
-    seen, todo = set(), list(deps.get(stage, []))
-    while todo:
-        d = todo.pop()
+    seen, pending = set(), list(deps.get(stage, []))
+    while pending:
+        d = pending.pop()
         if d not in seen:
             seen.add(d)
-            todo.extend(deps.get(d, []))
+            pending.extend(deps.get(d, []))
     return seen
 
 

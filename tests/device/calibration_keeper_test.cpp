@@ -9,6 +9,7 @@
 
 #include "device/calibration_keeper.hpp"
 #include "device/streams.hpp"
+#include "error_code.hpp"
 #include "quiet_owner.hpp"
 #include "store/test_records.hpp"
 #include "util/error.hpp"
@@ -50,15 +51,6 @@ class Keeper : public ::testing::Test {
     keeper_.publish_sources();
   }
   inline static const Eigen::Vector3d kBias_rad_s{0.01, -0.02, 0.005};
-  static gk_result code_of(const std::function<void()> &f) {
-    try {
-      f();
-    } catch (const util::Error &e) {
-      return e.code();
-    }
-    return GK_OK;
-  }
-
   store::test::ScratchDir config_;
   store::test::ScratchDir elsewhere_;
   QuietOwner owner_;

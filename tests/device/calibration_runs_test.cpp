@@ -9,21 +9,13 @@
 
 #include "device/calibration_runs.hpp"
 #include "device/streams.hpp"
+#include "error_code.hpp"
 #include "quiet_owner.hpp"
 #include "store/test_records.hpp"
 #include "util/error.hpp"
 
 namespace gk::device {
 namespace {
-
-gk_result code_of(const std::function<void()> &f) {
-  try {
-    f();
-  } catch (const util::Error &e) {
-    return e.code();
-  }
-  return GK_OK;
-}
 
 class Runs : public ::testing::Test {
  protected:

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "device/recorder.hpp"
+#include "error_code.hpp"
 #include "store/test_records.hpp"
 #include "util/error.hpp"
 
@@ -23,15 +24,6 @@ CalibrationEntry entry_with_frames_before(std::uint64_t frames_before) {
   entry.glove.firmware_version = "1.3.0";
   entry.link_name = "test link";
   return entry;
-}
-
-gk_result code_of(const std::function<void()> &f) {
-  try {
-    f();
-  } catch (const util::Error &e) {
-    return e.code();
-  }
-  return GK_OK;
 }
 
 struct ReadBack {
