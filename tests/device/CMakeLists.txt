@@ -1,5 +1,8 @@
 gk_test(gk_device_tests SOURCES uri_test.cpp stored_calibration_test.cpp engine_config_test.cpp
          unit_filters_test.cpp LIBS gk_device)
+# capi/convert.cpp: the engine's frame and pose as gk_frame / gk_hand_pose, field by field.
+gk_test(gk_convert_tests SOURCES convert_test.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/convert.cpp
+        LIBS gk_device)
 # The thread-free frame pipeline fed the simulated glove's packets, against the Link.
 gk_test(gk_frame_pipeline_tests SOURCES frame_pipeline_test.cpp LIBS gk_device gk_sim)
 # The glove's calibration copy over real links: the simulator, a recording, a silent glove.

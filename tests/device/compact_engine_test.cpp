@@ -122,18 +122,15 @@ std::unique_ptr<gk::transport::ByteStream> sim_stream(std::uint32_t frames) {
 
 struct Received {
   std::mutex mutex;
-  std::map<std::uint32_t, gk_frame> by_seq;
+  std::map<std::uint32_t, gk::device::Frame> by_seq;
 };
-
-void on_frame(gk_device *, const gk_frame *f, void *payload) {
-  auto &r = *static_cast<Received *>(payload);
-  std::lock_guard lock(r.mutex);
-  r.by_seq[f->sequence] = *f;
-}
 
 /// Streams the right glove of @p device into @p received until its finite stream has ended.
 void stream_to_end(gk::device::Device &device, Received &received) {
-  device.set_frame_callback(on_frame, &received);
+  device.set_frame_listener([&received](const gk::device::Frame &f) {
+    std::lock_guard lock(received.mutex);
+    received.by_seq[f.sequence] = f;
+  });
   device.start();
   const gk::device::Link *link = device.link(GK_SIDE_RIGHT);
   for (int i = 0; i < 3000 && link->link_state() != GK_LINK_STATE_ENDED; ++i) {
@@ -215,18 +212,16 @@ TEST(CompactEngine, BadFramesAreRefusedAndCountedAndNothingAfterThemIsLost) {
 
   for (const auto &[seq, f] : received.by_seq) {
     for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
-      const gk_unit_sample &s = f.units[u];
+      const gk::device::FrameUnit &s = f.units[u];
       EXPECT_NE(s.flags & GK_UNIT_FLAG_NO_SENSOR_DATA, 0u);
-      EXPECT_EQ(s.accel_m_s2[2], 0.0f);
+      EXPECT_EQ(s.accel_m_s2[2], 0.0);
       const bool not_converged = seq == kNotConverged && u == 4;
       const bool missing = seq == kMissing && u == 9;
       EXPECT_EQ((s.flags & GK_UNIT_FLAG_MISSING) != 0, missing) << seq << " " << u;
       EXPECT_EQ((s.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0, !not_converged && !missing)
           << seq << " " << u;
       // Every orientation handed on is a unit quaternion (the slightly-off one renormalised).
-      const float *q = s.q_world_from_imu;
-      EXPECT_NEAR(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3], 1.0f, 1e-5f)
-          << seq << " " << u;
+      EXPECT_NEAR(s.q_world_from_imu.squaredNorm(), 1.0, 1e-12) << seq << " " << u;
     }
   }
 }
@@ -265,7 +260,7 @@ TEST(CompactEngine, RawModeAsksNothingAndDecodesRawFrames) {
     EXPECT_EQ(f.units[0].flags & GK_UNIT_FLAG_NO_SENSOR_DATA, 0u);
     EXPECT_GT(std::abs(f.units[0].accel_m_s2[0]) + std::abs(f.units[0].accel_m_s2[1]) +
                   std::abs(f.units[0].accel_m_s2[2]),
-              5.0f);  // gravity is measured
+              5.0);  // gravity is measured
   }
 }
 
@@ -273,7 +268,7 @@ TEST(CompactEngine, RawModeAsksNothingAndDecodesRawFrames) {
 // its uncalibrated mag scale (AK8963 datasheet 8.3.11, on the AK8963's axes before the axis
 // map), and a refusal of the stored blob reaches gk_calibration_info::message.
 struct RawRun {
-  std::map<std::uint32_t, gk_frame> frames;
+  std::map<std::uint32_t, gk::device::Frame> frames;
   std::string calibration_message;
 };
 
@@ -328,13 +323,13 @@ TEST(DeviceInfoExtension, FuseRomAsaScalesTheUncalibratedMagnetometer) {
   ASSERT_EQ(old.frames.size(), 20u);
   int compared = 0;
   for (const auto &[seq, f] : plain.frames) {
-    const gk_frame &a = adjusted.frames.at(seq);
-    const gk_frame &o = old.frames.at(seq);
+    const gk::device::Frame &a = adjusted.frames.at(seq);
+    const gk::device::Frame &o = old.frames.at(seq);
     // imu_x = mag_y (ASAY), imu_y = mag_x (ASAX), imu_z = -mag_z (ASAZ).
-    const float want[3] = {0.75f, 1.25f, 1.0f};
+    const double want[3] = {0.75, 1.25, 1.0};
     for (int k = 0; k < 3; ++k) {
       EXPECT_NEAR(a.units[0].mag_uT[k], want[k] * f.units[0].mag_uT[k],
-                  1e-4f * (1.0f + std::abs(f.units[0].mag_uT[k])))
+                  1e-4 * (1.0 + std::abs(f.units[0].mag_uT[k])))
           << seq << " axis " << k;
       EXPECT_EQ(a.units[1].mag_uT[k], f.units[1].mag_uT[k]) << seq;
       EXPECT_EQ(a.units[5].mag_uT[k], f.units[5].mag_uT[k]) << seq;
@@ -342,7 +337,7 @@ TEST(DeviceInfoExtension, FuseRomAsaScalesTheUncalibratedMagnetometer) {
       EXPECT_EQ(a.units[0].accel_m_s2[k], f.units[0].accel_m_s2[k]) << seq;
     }
     EXPECT_NE(a.units[0].flags & GK_UNIT_FLAG_UNCALIBRATED, 0u);
-    compared += std::abs(f.units[0].mag_uT[0]) + std::abs(f.units[0].mag_uT[1]) > 1.0f;
+    compared += std::abs(f.units[0].mag_uT[0]) + std::abs(f.units[0].mag_uT[1]) > 1.0;
   }
   EXPECT_GT(compared, 10);  // the field is measured, so the ratios mean something
   EXPECT_EQ(plain.calibration_message.find("firmware refuses"), std::string::npos);

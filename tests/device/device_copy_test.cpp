@@ -95,7 +95,7 @@ TEST_F(DeviceCopy, WriteThenReadBackBeforeStart) {
 TEST_F(DeviceCopy, WriteThenReadBackWhileStreaming) {
   open("sim://?side=left&realtime=1&factory=0");
   device_->start();
-  gk_frame frame{};
+  Frame frame;
   ASSERT_EQ(link_->wait(0, 2'000'000'000, frame), GK_OK);
   const std::uint64_t before = frame.index;
   const store::CalibrationRecord r = record_of_link(2);

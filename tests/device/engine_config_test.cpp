@@ -14,14 +14,14 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 // The heading (yaw about the vertical, ENU) of q_world_from_imu (w, x, y, z) [rad].
-double yaw_of(const float (&q)[4]) {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
+double yaw_of(const Eigen::Quaterniond &q) {
+  const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
   return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
 }
 
 // Pushes one second of a level, still hand turned 90 deg to the west of north (IMU frame: the
 // ENU field (0, 20, -40) uT seen rotated by -90 deg about up) and returns the last frame.
-gk_frame still_hand_facing_west(Device &device) {
+Frame still_hand_facing_west(Device &device) {
   device.start();
   std::vector<gk_unit_sample> units(GK_UNITS_PER_SIDE);
   for (gk_unit_sample &u : units) {
@@ -31,8 +31,7 @@ gk_frame still_hand_facing_west(Device &device) {
     u.mag_uT[2] = -40.0f;
   }
   for (int i = 0; i < 100; ++i) device.push_samples(GK_SIDE_LEFT, 10'000 * (i + 1), units);
-  gk_frame frame{};
-  frame.struct_size = sizeof frame;
+  Frame frame;
   EXPECT_EQ(device.link(GK_SIDE_LEFT)->latest(frame), GK_OK);
   device.stop();
   return frame;
@@ -40,8 +39,8 @@ gk_frame still_hand_facing_west(Device &device) {
 
 TEST(EngineConfig, TheDefaultFilterTakesItsHeadingFromTheField) {
   auto device = Device::open("feed://?side=left&rate=100");
-  const gk_frame frame = still_hand_facing_west(*device);
-  const gk_unit_sample &hand = frame.units[GK_SEGMENT_HAND];
+  const Frame frame = still_hand_facing_west(*device);
+  const FrameUnit &hand = frame.units[GK_SEGMENT_HAND];
   ASSERT_TRUE(hand.flags & GK_UNIT_FLAG_ORIENTATION_VALID);
   EXPECT_NEAR(yaw_of(hand.q_world_from_imu), kPi / 2, 0.02);
 }
@@ -50,9 +49,9 @@ TEST(EngineConfig, ItsQekfParametersReachEveryFilter) {
   EngineConfig config;
   config.qekf.use_magnetometer = false;
   auto device = Device::open("feed://?side=left&rate=100", config);
-  const gk_frame frame = still_hand_facing_west(*device);
+  const Frame frame = still_hand_facing_west(*device);
   for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-    const gk_unit_sample &u = frame.units[seg];
+    const FrameUnit &u = frame.units[seg];
     ASSERT_TRUE(u.flags & GK_UNIT_FLAG_ORIENTATION_VALID) << seg;
     EXPECT_NEAR(yaw_of(u.q_world_from_imu), 0.0, 0.02) << "segment " << seg;
   }

@@ -44,9 +44,8 @@ class FactoryCalibration : public ::testing::Test {
     return info;
   }
   // The next frame of @p side after @p n frames (the handoff of a calibration is taken then).
-  static gk_frame frame_after(Device &d, gk_side side, std::uint64_t n) {
-    gk_frame f{};
-    f.struct_size = sizeof f;
+  static Frame frame_after(Device &d, gk_side side, std::uint64_t n) {
+    Frame f;
     EXPECT_EQ(d.link(side)->wait(n, 60'000'000'000, f), GK_OK);
     return f;
   }
@@ -55,7 +54,7 @@ class FactoryCalibration : public ::testing::Test {
     d.calibration_start(GK_CALIBRATION_SENSORS, flags);
     std::uint64_t n = 0;
     for (;;) {
-      gk_frame f = frame_after(d, side, n);
+      const Frame f = frame_after(d, side, n);
       n = f.index;
       gk_calibration_status st{};
       st.struct_size = sizeof st;
@@ -91,7 +90,7 @@ TEST_F(FactoryCalibration, ANewGloveOpensWithItsFactoryCalibration) {
   EXPECT_EQ(info.has_pose, 0u);
   EXPECT_STREQ(info.message, "");
   d->start();
-  const gk_frame f = frame_after(*d, GK_SIDE_RIGHT, 2);
+  const Frame f = frame_after(*d, GK_SIDE_RIGHT, 2);
   for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
     EXPECT_EQ(f.units[u].flags & GK_UNIT_FLAG_UNCALIBRATED, 0u) << u;
   }
@@ -99,8 +98,7 @@ TEST_F(FactoryCalibration, ANewGloveOpensWithItsFactoryCalibration) {
   // the default motion's N-pose) within the fit's accuracy, where the nominal scales are off by
   // up to 8 % and the biases by up to 0.9 m/s^2.
   for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
-    const float *a = f.units[u].accel_m_s2;
-    EXPECT_NEAR(std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]), 9.81, 0.1) << u;
+    EXPECT_NEAR(f.units[u].accel_m_s2.norm(), 9.81, 0.1) << u;
   }
 }
 
@@ -190,7 +188,7 @@ TEST_F(FactoryCalibration, ADamagedFactoryBlobIsRefusedAndTheGloveOpensNominal) 
   const std::string message = info.message;
   EXPECT_NE(message.find("CRC"), std::string::npos) << message;
   d->start();
-  const gk_frame f = frame_after(*d, GK_SIDE_RIGHT, 2);
+  const Frame f = frame_after(*d, GK_SIDE_RIGHT, 2);
   EXPECT_NE(f.units[GK_SEGMENT_HAND].flags & GK_UNIT_FLAG_UNCALIBRATED, 0u);
 }
 

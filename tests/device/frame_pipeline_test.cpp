@@ -19,6 +19,7 @@
 
 #include "device/link.hpp"
 #include "device/link_detail.hpp"
+#include "engine_compare.hpp"
 #include "protocol/gk_protocol.h"
 #include "sim/sim_stream.hpp"
 #include "skeleton/solver.hpp"
@@ -98,24 +99,16 @@ gk_side side_of(const gk_proto_device_info &info) {
   return info.side == GK_PROTO_SIDE_LEFT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
 }
 
-void expect_same_frame(const gk_frame &a, const gk_frame &b, std::size_t i) {
+void expect_same_frame(const device::Frame &a, const device::Frame &b, std::size_t i) {
   EXPECT_EQ(a.index, b.index) << "frame " << i;
   EXPECT_EQ(a.sequence, b.sequence) << "frame " << i;
   EXPECT_EQ(a.t_ns, b.t_ns) << "frame " << i;
   EXPECT_EQ(a.device_time_us, b.device_time_us) << "frame " << i;
   EXPECT_EQ(a.received_ns, b.received_ns) << "frame " << i;
   for (std::size_t s = 0; s < GK_UNITS_PER_SIDE; ++s) {
-    EXPECT_EQ(a.units[s].flags, b.units[s].flags) << "frame " << i << " unit " << s;
-    for (int k = 0; k < 4; ++k) {
-      EXPECT_EQ(a.units[s].q_world_from_imu[k], b.units[s].q_world_from_imu[k])
-          << "frame " << i << " unit " << s;
-    }
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_EQ(a.units[s].gyro_rad_s[k], b.units[s].gyro_rad_s[k]) << "frame " << i;
-      EXPECT_EQ(a.units[s].accel_m_s2[k], b.units[s].accel_m_s2[k]) << "frame " << i;
-      EXPECT_EQ(a.units[s].mag_uT[k], b.units[s].mag_uT[k]) << "frame " << i;
-    }
+    EXPECT_TRUE(device::test::same_unit(a.units[s], b.units[s])) << "frame " << i << " unit " << s;
   }
+  EXPECT_TRUE(device::test::same_frame(a, b)) << "frame " << i;
 }
 
 TEST(FramePipeline, RawFramesAreTheConversionsClockAndFilters) {
@@ -146,7 +139,7 @@ TEST(FramePipeline, RawFramesAreTheConversionsClockAndFilters) {
     const gk_proto_raw_samples &raw = cap->samples[i].body.raw;
     ASSERT_TRUE(pipeline.device_time_usable(raw.t_us, raw.seq));
     pipeline.raw(raw, i + 1, received_ns(i), false);
-    const gk_frame &f = pipeline.frame();
+    const device::Frame &f = pipeline.frame();
     const auto t_us = static_cast<std::int64_t>(raw.t_us);
     const std::int64_t t_ns = clock.update(t_us * 1000, received_ns(i));
     const float dt_s = filters.step(t_us);
@@ -163,18 +156,16 @@ TEST(FramePipeline, RawFramesAreTheConversionsClockAndFilters) {
       std::copy(raw.units[u].mag_lsb, raw.units[u].mag_lsb + 3, counts.mag.begin());
       calibration::UnitSample si;
       calibration::convert_unit(counts, conversion[u], si);
-      gk_unit_sample want{};
-      for (int a = 0; a < 3; ++a) {
-        want.accel_m_s2[a] = static_cast<float>(si.accel_m_s2[a]);
-        want.mag_uT[a] = static_cast<float>(si.mag_uT[a]);
-      }
+      // The frame carries the conversion's doubles as they are (no rounding to the C floats).
+      device::FrameUnit want;
+      want.accel_m_s2 = si.accel_m_s2;
+      want.mag_uT = si.mag_uT;
       want.flags =
           f.units[seg].flags & ~std::uint32_t{GK_UNIT_FLAG_ORIENTATION_VALID |
                                               GK_UNIT_FLAG_MAG_DISTURBED | GK_UNIT_FLAG_AT_REST};
       EXPECT_NE(f.units[seg].flags & GK_UNIT_FLAG_UNCALIBRATED, 0u);  // nominal scales
       filters.fuse(u, si, want, dt_s);
-      EXPECT_EQ(std::memcmp(&want, &f.units[seg], sizeof want), 0)
-          << "frame " << i << " unit " << u;
+      EXPECT_TRUE(device::test::same_unit(want, f.units[seg])) << "frame " << i << " unit " << u;
       any_valid |= (f.units[seg].flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0;
     }
   }
@@ -197,13 +188,13 @@ class SilentStream final : public transport::ByteStream {
 };
 
 struct Collect final : device::LinkEvents {
-  std::vector<gk_frame> frames;
-  std::vector<gk_hand_pose> poses;
+  std::vector<device::Frame> frames;
+  std::vector<device::HandPose> poses;
   void link_bytes(std::size_t, std::int64_t, std::span<const std::uint8_t>) override {}
   void link_calibration_changed(const device::Link &, std::uint64_t, std::int64_t, std::uint8_t,
                                 const std::optional<skeleton::SideCalibration> *) override {}
-  void link_frame(const gk_frame &frame) override { frames.push_back(frame); }
-  void link_pose(const gk_hand_pose &pose) override { poses.push_back(pose); }
+  void link_frame(const device::Frame &frame) override { frames.push_back(frame); }
+  void link_pose(const device::HandPose &pose) override { poses.push_back(pose); }
   void link_state_changed(gk_side, gk_link_state, const std::string &) override {}
 };
 
@@ -248,10 +239,10 @@ void expect_link_matches_pipeline(gk_proto_mode mode) {
       pipeline.compact(s.body.compact, i + 1, received_ns(i));
     }
     expect_same_frame(pipeline.frame(), events.frames[i], i);
-    const gk_hand_pose *pose = pipeline.pose(nullptr);
+    const device::HandPose *pose = pipeline.pose(nullptr);
     if (pose == nullptr) continue;
     ASSERT_LT(poses, events.poses.size());
-    EXPECT_EQ(std::memcmp(pose, &events.poses[poses], sizeof *pose), 0) << "frame " << i;
+    EXPECT_TRUE(device::test::same_pose(*pose, events.poses[poses])) << "frame " << i;
     ++poses;
   }
   EXPECT_EQ(poses, events.poses.size());
@@ -276,13 +267,15 @@ TEST(FramePipeline, CompactFramesAreTheGlovesOrientations) {
   ASSERT_TRUE(pipeline.compact_usable(c, cap->info));
   pipeline.compact(c, 1, received_ns(0));
   for (std::size_t u = 0; u < c.unit_count; ++u) {
-    const gk_unit_sample &out = pipeline.frame().units[cap->info.units[u].segment];
+    const device::FrameUnit &out = pipeline.frame().units[cap->info.units[u].segment];
     EXPECT_NE(out.flags & GK_UNIT_FLAG_NO_SENSOR_DATA, 0u);
     if ((out.flags & GK_UNIT_FLAG_ORIENTATION_VALID) == 0) continue;
+    const Eigen::Vector4d q = out.q_world_from_imu.coeffs();  // (x, y, z, w)
     for (int k = 0; k < 4; ++k) {
-      EXPECT_NEAR(out.q_world_from_imu[k], gk_proto_q14_to_double(c.units[u].q_nav_from_imu_q14[k]),
-                  1e-4);
+      // The wire's (w, x, y, z) in Q14, renormalised in double.
+      EXPECT_NEAR(q[(k + 3) % 4], gk_proto_q14_to_double(c.units[u].q_nav_from_imu_q14[k]), 1e-4);
     }
+    EXPECT_NEAR(q.norm(), 1.0, 1e-12);
   }
 }
 
@@ -293,12 +286,12 @@ TEST(FramePipeline, RefusedFramesChangeNothingAndAreCounted) {
   pipeline.configure(raw_cap->info, side_of(raw_cap->info), ranges_of(raw_cap->info),
                      asa_of(raw_cap->info), false, false);
   pipeline.raw(raw_cap->samples[0].body.raw, 1, received_ns(0), false);
-  const gk_frame before = pipeline.frame();
+  const device::Frame before = pipeline.frame();
   gk_proto_raw_samples late = raw_cap->samples[1].body.raw;
   late.t_us = static_cast<std::uint64_t>(device::kMaxDeviceTimeUs) + 1;
   EXPECT_FALSE(pipeline.device_time_usable(late.t_us, late.seq));
   EXPECT_EQ(pipeline.refused_frames(), 1u);
-  EXPECT_EQ(std::memcmp(&before, &pipeline.frame(), sizeof before), 0);
+  EXPECT_TRUE(device::test::same_frame(before, pipeline.frame()));
 
   const auto cap = capture(GK_PROTO_MODE_COMPACT);
   gk_proto_compact_samples fewer = cap->samples[0].body.compact;
@@ -314,7 +307,7 @@ TEST(FramePipeline, RefusedFramesChangeNothingAndAreCounted) {
   for (auto &q : doubled.units[0].q_nav_from_imu_q14) q = static_cast<std::int16_t>(q / 2);
   EXPECT_FALSE(pipeline.compact_usable(doubled, cap->info));
   EXPECT_EQ(pipeline.refused_frames(), 4u);
-  EXPECT_EQ(std::memcmp(&before, &pipeline.frame(), sizeof before), 0);
+  EXPECT_TRUE(device::test::same_frame(before, pipeline.frame()));
   EXPECT_TRUE(pipeline.compact_usable(cap->samples[0].body.compact, cap->info));
 }
 

@@ -19,8 +19,8 @@ class QuietOwner final : public LinkEvents {
   void link_bytes(std::size_t, std::int64_t, std::span<const std::uint8_t>) override {}
   void link_calibration_changed(const Link &, std::uint64_t, std::int64_t, std::uint8_t,
                                 const std::optional<skeleton::SideCalibration> *) override {}
-  void link_frame(const gk_frame &) override {}
-  void link_pose(const gk_hand_pose &) override {}
+  void link_frame(const Frame &) override {}
+  void link_pose(const HandPose &) override {}
   void link_state_changed(gk_side, gk_link_state, const std::string &) override {}
   PoseTracker poses;
 };

@@ -23,11 +23,11 @@ calibration::UnitSample still_level(const Eigen::Vector3d &gyro_offset_rad_s = {
 
 // Steps every unit through @p frames frames from @p t_us on; returns the time after them.
 std::int64_t run(UnitFilters &filters, std::int64_t t_us, int frames,
-                 const calibration::UnitSample &si, gk_unit_sample &last) {
+                 const calibration::UnitSample &si, FrameUnit &last) {
   for (int i = 0; i < frames; ++i) {
     const float dt_s = filters.step(t_us);
     for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
-      gk_unit_sample out{};
+      FrameUnit out;
       filters.fuse(u, si, out, dt_s);
       if (u == 0) last = out;
     }
@@ -50,16 +50,16 @@ TEST(UnitFilters, StepsFollowTheDeviceClockFromARestart) {
 TEST(UnitFilters, AStillUnitIsLevelAndValid) {
   UnitFilters filters;
   filters.restart_gyro_bias(100, {});
-  gk_unit_sample out{};
+  FrameUnit out;
   run(filters, 0, 200, still_level(), out);
   EXPECT_TRUE(out.flags & GK_UNIT_FLAG_ORIENTATION_VALID);
-  EXPECT_NEAR(std::abs(out.q_world_from_imu[0]), 1.0f, 1e-3f);
+  EXPECT_NEAR(std::abs(out.q_world_from_imu.w()), 1.0, 1e-3);
 }
 
 TEST(UnitFilters, AShortGapWidensTheAttitudeVarianceALongOneRestarts) {
   UnitFilters filters;
   filters.restart_gyro_bias(100, {});
-  gk_unit_sample out{};
+  FrameUnit out;
   std::int64_t t_us = run(filters, 0, 200, still_level(), out);
   const float p_before = filters.filter(0).state().P(0, 0);
   // 150 ms lost: sigma = 0.15 s x 3 rad/s = 0.45 rad on each attitude axis.
@@ -77,9 +77,9 @@ TEST(UnitFilters, LearnsAnUnknownGyroOffsetAtTheFirstHold) {
   const Eigen::Vector3d offset_rad_s(0.03, -0.02, 0.04);  // 1.7, -1.1, 2.3 deg/s
   UnitFilters filters;
   filters.restart_gyro_bias(100, {});  // no unit trusts its bias
-  gk_unit_sample out{};
+  FrameUnit out;
   run(filters, 0, 1000, still_level(offset_rad_s), out);
-  for (int a = 0; a < 3; ++a) EXPECT_NEAR(out.gyro_rad_s[a], 0.0f, 2e-3f) << a;
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(out.gyro_rad_s[a], 0.0, 2e-3) << a;
   EXPECT_TRUE(out.flags & GK_UNIT_FLAG_AT_REST);
 }
 

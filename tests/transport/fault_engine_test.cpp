@@ -45,16 +45,18 @@ struct Session {
   Session() : q(kFrames + 8), valid(kFrames + 8), have(kFrames + 8), losses(kFrames + 8) {}
 };
 
-void on_frame(gk_device *, const gk_frame *f, void *payload) {
-  Session &run = *static_cast<Session *>(payload);
+void on_frame(const gk::device::Frame &f, Session &run) {
   ++run.frames;
-  if (f->sequence >= run.q.size()) return;
-  const std::size_t s = f->sequence;
+  if (f.sequence >= run.q.size()) return;
+  const std::size_t s = f.sequence;
   run.have[s] = true;
   std::uint32_t valid = 0;
   for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
-    std::copy_n(f->units[u].q_world_from_imu, 4, run.q[s][u].begin());
-    if (f->units[u].flags & GK_UNIT_FLAG_ORIENTATION_VALID) valid |= 1u << u;
+    // (w, x, y, z) in float, as the C API hands it out (the filter's own float values).
+    const Eigen::Quaterniond &q = f.units[u].q_world_from_imu;
+    run.q[s][u] = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),
+                   static_cast<float>(q.z())};
+    if (f.units[u].flags & GK_UNIT_FLAG_ORIENTATION_VALID) valid |= 1u << u;
   }
   run.valid[s] = valid;
   gk_stats st{};
@@ -81,7 +83,7 @@ Session run_session(const FaultConfig *faults) {
   auto run = std::make_unique<Session>();
   run->link = device->link(GK_SIDE_RIGHT);
   EXPECT_NE(run->link, nullptr);
-  device->set_frame_callback(on_frame, run.get());
+  device->set_frame_listener([&run = *run](const gk::device::Frame &f) { on_frame(f, run); });
   device->start();
   for (int i = 0; i < 6000 && run->link->link_state() != GK_LINK_STATE_ENDED; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));

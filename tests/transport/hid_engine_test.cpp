@@ -136,15 +136,12 @@ TEST(HidEngine, OpensStreamsAndStopsTheFirmwareOverReports) {
     std::vector<std::uint32_t> sequences;
     std::uint32_t full = 0;  // frames with all 18 units
   } frames;
-  device->set_frame_callback(
-      [](gk_device *, const gk_frame *f, void *payload) {
-        auto &fr = *static_cast<Frames *>(payload);
-        std::lock_guard lock(fr.mutex);
-        fr.sequences.push_back(f->sequence);
-        fr.full += f->unit_count == GK_UNITS_PER_SIDE;
-        fr.arrived.notify_all();
-      },
-      &frames);
+  device->set_frame_listener([&fr = frames](const gk::device::Frame &f) {
+    std::lock_guard lock(fr.mutex);
+    fr.sequences.push_back(f.sequence);
+    fr.full += f.unit_count == GK_UNITS_PER_SIDE;
+    fr.arrived.notify_all();
+  });
   device->start();
   {
     std::unique_lock lock(frames.mutex);
@@ -278,9 +275,9 @@ struct LinkEvents {
 };
 
 /// Frames of @p link after index @p after up to index @p until; the last one.
-gk_frame frames_until(const gk::device::Link &link, std::uint64_t after, std::uint64_t until) {
-  gk_frame f{};
-  f.struct_size = sizeof f;
+gk::device::Frame frames_until(const gk::device::Link &link, std::uint64_t after,
+                               std::uint64_t until) {
+  gk::device::Frame f;
   std::uint64_t last = after;
   while (last < until) {
     const gk_result r = link.wait(last, 5 * kSecondNs, f);
@@ -344,14 +341,12 @@ TEST_F(HidReconnect, UnpluggedAndPluggedBackResumesTheSameDevice) {
   auto device = open_streaming(pipe, port, events);
   const gk::device::Link *link = device->link(GK_SIDE_LEFT);
   ASSERT_NE(link, nullptr);
-  gk_frame last{};
-  last.struct_size = sizeof last;
+  gk::device::Frame last;
 
   const std::int64_t latency_ns = unplug(firmware, events);
   EXPECT_EQ(link->link_state(), GK_LINK_STATE_DISCONNECTED);
   ASSERT_EQ(link->latest(last), GK_OK);
-  gk_frame f{};
-  f.struct_size = sizeof f;
+  gk::device::Frame f;
   EXPECT_EQ(link->wait(last.index, 2 * kSecondNs, f), GK_ERROR_DISCONNECTED)
       << "a waiter learns of the lost link";
   EXPECT_TRUE(pipe->host_closed()) << "the dead interface is released at once";
@@ -379,7 +374,7 @@ TEST_F(HidReconnect, UnpluggedAndPluggedBackResumesTheSameDevice) {
                                            static_cast<std::size_t>(at_reconnecting), streaming);
   ASSERT_GT(at_streaming, at_reconnecting) << events.describe();
   EXPECT_NE(streaming.message.find("GK-HID-0001"), std::string::npos) << streaming.message;
-  const gk_frame resumed = frames_until(*link, last.index, last.index + 1);
+  const gk::device::Frame resumed = frames_until(*link, last.index, last.index + 1);
   const std::int64_t t_frame = gk::util::now_ns();
   std::printf(
       "[figure] hid unplug to DISCONNECTED callback: %.3f ms; plugged back to STREAMING: %.1f ms "
@@ -393,7 +388,7 @@ TEST_F(HidReconnect, UnpluggedAndPluggedBackResumesTheSameDevice) {
   EXPECT_EQ(device->link(GK_SIDE_LEFT), link);
   EXPECT_EQ(link->link_state(), GK_LINK_STATE_STREAMING);
   EXPECT_GT(resumed.index, last.index);
-  const gk_frame later = frames_until(*link, resumed.index, resumed.index + 30);
+  const gk::device::Frame later = frames_until(*link, resumed.index, resumed.index + 30);
   EXPECT_EQ(later.unit_count, GK_UNITS_PER_SIDE);
   EXPECT_EQ(link->reconnects(), 1u);
   EXPECT_EQ(port.opens(), 1);

@@ -10,6 +10,8 @@ add_library(glovekit SHARED library.cpp device.cpp names.cpp pose.cpp pose_angle
   storage.cpp
   $<$<NOT:$<PLATFORM_ID:Windows>>:firmware.cpp>)
 add_library(GloveKit::glovekit ALIAS glovekit)
+# The engine's frame and pose as gk_frame / gk_hand_pose: the one place they are translated.
+target_sources(glovekit PRIVATE convert.cpp)
 target_compile_definitions(glovekit PRIVATE GK_BUILDING_LIBRARY)
 target_include_directories(glovekit
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sdk/include>

@@ -3,7 +3,9 @@
 
 #include <cstring>
 #include <memory>
+#include <utility>
 
+#include "capi/convert.hpp"
 #include "capi/error.hpp"
 #include "capi/handles.hpp"
 #include "device/device.hpp"
@@ -117,7 +119,12 @@ GK_API gk_result gk_device_get_latest_frame(const gk_device *device, gk_side sid
     if (gk_result r = check_out(fn, "out_frame", out_frame); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    if (fill_out(out_frame, [&](gk_frame &full) { return link->latest(full); }) != GK_OK) {
+    gk::device::Frame frame;
+    if (fill_out(out_frame, [&](gk_frame &full) {
+          const gk_result r = link->latest(frame);
+          if (r == GK_OK) gk::capi::frame_to_c(frame, full);
+          return r;
+        }) != GK_OK) {
       return fail(GK_ERROR_TIMEOUT, "gk_device_get_latest_frame: no frame has arrived yet");
     }
     return GK_OK;
@@ -135,8 +142,12 @@ GK_API gk_result gk_device_wait_frame(const gk_device *device, gk_side side, uin
     }
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    const gk_result r =
-        fill_out(out_frame, [&](gk_frame &f) { return link->wait(after_index, timeout_ns, f); });
+    gk::device::Frame frame;
+    const gk_result r = fill_out(out_frame, [&](gk_frame &full) {
+      const gk_result got = link->wait(after_index, timeout_ns, frame);
+      if (got == GK_OK) gk::capi::frame_to_c(frame, full);
+      return got;
+    });
     if (r == GK_ERROR_TIMEOUT) return failf(r, "{}: no frame within {} ns", fn, timeout_ns);
     if (r == GK_ERROR_DISCONNECTED) return failf(r, "{}: the stream has ended", fn);
     return r;
@@ -147,7 +158,16 @@ GK_API gk_result gk_device_set_frame_callback(gk_device *device, gk_frame_callba
                                               void *payload) {
   return guard("gk_device_set_frame_callback", [&] {
     if (gk_result r = check_device("gk_device_set_frame_callback", device); r != GK_OK) return r;
-    device->engine->set_frame_callback(callback, payload);
+    gk::device::FrameListener listener;
+    if (callback != nullptr) {
+      // The frame is made into a gk_frame for the callback only (capi/convert.cpp).
+      listener = [device, callback, payload](const gk::device::Frame &frame) {
+        gk_frame out{};
+        gk::capi::frame_to_c(frame, out);
+        callback(device, &out, payload);
+      };
+    }
+    device->engine->set_frame_listener(std::move(listener));
     return GK_OK;
   });
 }

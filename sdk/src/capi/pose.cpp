@@ -7,7 +7,9 @@
 #include <cstring>
 #include <numbers>
 #include <optional>
+#include <utility>
 
+#include "capi/convert.hpp"
 #include "capi/error.hpp"
 #include "capi/handles.hpp"
 #include "device/device.hpp"
@@ -34,7 +36,9 @@ gk_result check_pose_out(const char *fn, const gk_hand_pose *out_pose) {
   return check_out(fn, "out_pose", out_pose);
 }
 
-void copy_pose(const gk_hand_pose &full, gk_hand_pose *out_pose) {
+void copy_pose(const gk::device::HandPose &pose, gk_hand_pose *out_pose) {
+  gk_hand_pose full{};
+  gk::capi::pose_to_c(pose, full);
   gk::capi::copy_out(out_pose, full);
 }
 
@@ -213,7 +217,7 @@ GK_API gk_result gk_device_get_latest_pose(const gk_device *device, gk_side side
     if (gk_result r = check_pose_out(fn, out_pose); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    gk_hand_pose full{};
+    gk::device::HandPose full;
     if (device->engine->poses().latest(side, full) != GK_OK) {
       return failf(GK_ERROR_TIMEOUT, "{}: no frame has been solved since the pose calibration", fn);
     }
@@ -233,7 +237,7 @@ GK_API gk_result gk_device_wait_pose(const gk_device *device, gk_side side, uint
     }
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    gk_hand_pose full{};
+    gk::device::HandPose full;
     const gk_result r = device->engine->poses().wait(side, after_index, timeout_ns, full);
     if (r == GK_OK) copy_pose(full, out_pose);
     if (r == GK_ERROR_TIMEOUT) return failf(r, "{}: no pose within {} ns", fn, timeout_ns);
@@ -246,7 +250,16 @@ GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback
                                              void *payload) {
   return guard("gk_device_set_pose_callback", [&] {
     if (gk_result r = check_device("gk_device_set_pose_callback", device); r != GK_OK) return r;
-    device->engine->set_pose_callback(callback, payload);
+    gk::device::PoseListener listener;
+    if (callback != nullptr) {
+      // The pose is made into a gk_hand_pose for the callback only (capi/convert.cpp).
+      listener = [device, callback, payload](const gk::device::HandPose &pose) {
+        gk_hand_pose out{};
+        gk::capi::pose_to_c(pose, out);
+        callback(device, &out, payload);
+      };
+    }
+    device->engine->set_pose_listener(std::move(listener));
     return GK_OK;
   });
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <string_view>
+#include <utility>
 
 #include "device/device_copy.hpp"
 #include "device/link_detail.hpp"
@@ -114,10 +115,9 @@ const Link *Device::link(gk_side side) const {
   return nullptr;
 }
 
-void Device::set_frame_callback(gk_frame_callback callback, void *payload) {
+void Device::set_frame_listener(FrameListener listener) {
   std::lock_guard lock(callback_mutex_);  // waits for a running callback to return
-  callback_ = callback;
-  callback_payload_ = payload;
+  frame_listener_ = std::move(listener);
 }
 
 void Device::set_link_callback(gk_link_callback callback, void *payload) {
@@ -132,9 +132,9 @@ void Device::link_state_changed(gk_side side, gk_link_state state, const std::st
     link_callback_(handle_, side, state, message.c_str(), link_callback_payload_);
 }
 
-void Device::link_frame(const gk_frame &frame) {
+void Device::link_frame(const Frame &frame) {
   std::lock_guard lock(callback_mutex_);
-  if (callback_ != nullptr) callback_(handle_, &frame, callback_payload_);
+  if (frame_listener_) frame_listener_(frame);
 }
 
 void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
@@ -185,15 +185,14 @@ void Device::calibration_reset(const std::optional<std::string> &directory) {
   keeper_.reset(directory);
 }
 
-void Device::set_pose_callback(gk_pose_callback callback, void *payload) {
+void Device::set_pose_listener(PoseListener listener) {
   std::lock_guard lock(callback_mutex_);
-  pose_callback_ = callback;
-  pose_callback_payload_ = payload;
+  pose_listener_ = std::move(listener);
 }
 
-void Device::link_pose(const gk_hand_pose &pose) {
+void Device::link_pose(const HandPose &pose) {
   std::lock_guard lock(callback_mutex_);
-  if (pose_callback_ != nullptr) pose_callback_(handle_, &pose, pose_callback_payload_);
+  if (pose_listener_) pose_listener_(pose);
 }
 
 RecordedGlove Device::recorded_glove(const Link &link) const {

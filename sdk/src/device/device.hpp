@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -25,6 +26,11 @@
 #include "transport/gkrec.hpp"
 
 namespace gk::device {
+
+/// Told of every published frame / solved pose, on the stream thread that made it (the C API
+/// turns them into gk_frame / gk_hand_pose for the application's callbacks, capi/convert.cpp).
+using FrameListener = std::function<void(const Frame &)>;
+using PoseListener = std::function<void(const HandPose &)>;
 
 class Device : private LinkEvents {
  public:
@@ -56,7 +62,8 @@ class Device : private LinkEvents {
   Link *link(gk_side side);
   const Link *link(gk_side side) const;
 
-  void set_frame_callback(gk_frame_callback callback, void *payload);
+  /// Replaces the frame listener (empty: none); returns once a running call has returned.
+  void set_frame_listener(FrameListener listener);
   void set_link_callback(gk_link_callback callback, void *payload);
 
   // Calibration runs of every kind (gk_calibration_*): pose runs go to the PoseTracker, sensor
@@ -79,7 +86,8 @@ class Device : private LinkEvents {
   void calibration_load(const std::optional<std::string> &directory);
   void calibration_reset(const std::optional<std::string> &directory);
 
-  void set_pose_callback(gk_pose_callback callback, void *payload);
+  /// Replaces the pose listener (empty: none); returns once a running call has returned.
+  void set_pose_listener(PoseListener listener);
   /// Skeleton solving, body measurements and pose calibration of both sides.
   PoseTracker &poses() { return poses_; }
   const PoseTracker &poses() const { return poses_; }
@@ -92,9 +100,9 @@ class Device : private LinkEvents {
  private:
   explicit Device(const EngineConfig &config) : config_(config), poses_(config.solver) {}
   static std::unique_ptr<Device> open_feed(const std::string &uri, const EngineConfig &config);
-  // LinkEvents: frames, poses and link states go to the application's callbacks.
-  void link_frame(const gk_frame &frame) override;
-  void link_pose(const gk_hand_pose &pose) override;
+  // LinkEvents: frames, poses and link states go to the listeners and the link callback.
+  void link_frame(const Frame &frame) override;
+  void link_pose(const HandPose &pose) override;
   void link_state_changed(gk_side side, gk_link_state state, const std::string &message) override;
   /// A link's chunk of wire bytes, before it is processed (its stream thread); the link's first
   /// one in a recording comes after a calibration record of what is in force.
@@ -119,10 +127,8 @@ class Device : private LinkEvents {
   bool started_ = false;
 
   std::mutex callback_mutex_;
-  gk_frame_callback callback_ = nullptr;
-  void *callback_payload_ = nullptr;
-  gk_pose_callback pose_callback_ = nullptr;
-  void *pose_callback_payload_ = nullptr;
+  FrameListener frame_listener_;
+  PoseListener pose_listener_;
   gk_link_callback link_callback_ = nullptr;
   void *link_callback_payload_ = nullptr;
   gk_device *handle_ = nullptr;

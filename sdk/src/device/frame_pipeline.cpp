@@ -114,8 +114,7 @@ void FramePipeline::restart() {
 float FramePipeline::begin_frame(std::uint32_t sequence, std::uint32_t unit_count,
                                  std::int64_t device_time_us, std::int64_t t_ns,
                                  std::int64_t received_ns, std::uint64_t index) {
-  gk_frame &f = frame_;
-  f.struct_size = sizeof(gk_frame);
+  Frame &f = frame_;
   f.side = side_;
   f.index = index;
   f.sequence = sequence;
@@ -143,17 +142,16 @@ float FramePipeline::raw(const gk_proto_raw_samples &raw, std::uint64_t index,
   const auto t_us = static_cast<std::int64_t>(raw.t_us);
   const float dt_s = begin_frame(raw.seq, raw.unit_count, t_us,
                                  clock_.update(t_us * 1000, received_ns), received_ns, index);
-  gk_frame &f = frame_;
+  Frame &f = frame_;
   present_ = 0;
   calibration::RawUnitSample counts;
   calibration::UnitSample si;
   for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-    gk_unit_sample &out = f.units[seg];
+    FrameUnit &out = f.units[seg];
     const int u = unit_of_segment_[seg];
     if (u < 0 || u >= raw.unit_count) {
-      out = gk_unit_sample{};
+      out = FrameUnit{};
       out.flags = GK_UNIT_FLAG_MISSING;
-      out.q_world_from_imu[0] = 1.0f;
       continue;
     }
     const gk_proto_raw_unit &in = raw.units[u];
@@ -168,11 +166,8 @@ float FramePipeline::raw(const gk_proto_raw_samples &raw, std::uint64_t index,
         present_ |= 1u << seg;
       }
     }
-    for (int a = 0; a < 3; ++a) {
-      out.accel_m_s2[a] = static_cast<float>(si.accel_m_s2[a]);
-      out.gyro_rad_s[a] = static_cast<float>(si.gyro_rad_s[a]);
-      out.mag_uT[a] = static_cast<float>(si.mag_uT[a]);
-    }
+    out.accel_m_s2 = si.accel_m_s2;
+    out.mag_uT = si.mag_uT;  // the rate: fuse() sets it with the gyro bias removed
     out.flags = unit_flags(in.status, si.saturated) |
                 (calibrated_[seg] ? 0u : std::uint32_t{GK_UNIT_FLAG_UNCALIBRATED});
     filters_.fuse(static_cast<std::size_t>(u), si, out, dt_s);
@@ -223,11 +218,10 @@ void FramePipeline::compact(const gk_proto_compact_samples &compact, std::uint64
   const auto t_us = static_cast<std::int64_t>(compact.t_us);
   begin_frame(compact.seq, compact.unit_count, t_us, clock_.update(t_us * 1000, received_ns),
               received_ns, index);
-  gk_frame &f = frame_;
+  Frame &f = frame_;
   for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-    gk_unit_sample &out = f.units[seg];
-    out = gk_unit_sample{};  // no samples: the glove sent only the orientation
-    out.q_world_from_imu[0] = 1.0f;
+    FrameUnit &out = f.units[seg];
+    out = FrameUnit{};  // no samples: the glove sent only the orientation
     const int u = unit_of_segment_[seg];
     if (u < 0 || u >= compact.unit_count) {
       out.flags = GK_UNIT_FLAG_MISSING | GK_UNIT_FLAG_NO_SENSOR_DATA;
@@ -238,14 +232,11 @@ void FramePipeline::compact(const gk_proto_compact_samples &compact, std::uint64
     if ((out.flags & GK_UNIT_FLAG_ORIENTATION_VALID) == 0) continue;
     // The glove's q_nav_from_imu: nav is East-North-Up, the engine's world frame (DESIGN.md),
     // so it is q_world_from_imu as the host's own filter gives it; renormalised after Q14.
-    float q[4];
-    float norm2 = 0.0f;
-    for (int a = 0; a < 4; ++a) {
-      q[a] = static_cast<float>(gk_proto_q14_to_double(in.q_nav_from_imu_q14[a]));
-      norm2 += q[a] * q[a];
-    }
-    const float inv = 1.0f / std::sqrt(norm2);
-    for (int a = 0; a < 4; ++a) out.q_world_from_imu[a] = q[a] * inv;
+    const std::int16_t *q = in.q_nav_from_imu_q14;
+    out.q_world_from_imu =
+        Eigen::Quaterniond(gk_proto_q14_to_double(q[0]), gk_proto_q14_to_double(q[1]),
+                           gk_proto_q14_to_double(q[2]), gk_proto_q14_to_double(q[3]))
+            .normalized();
   }
 }
 
@@ -254,25 +245,23 @@ void FramePipeline::feed(std::int64_t device_time_us, std::span<const gk_unit_sa
                          std::int64_t received_ns) {
   const float dt_s = begin_frame(sequence, static_cast<std::uint32_t>(units.size()), device_time_us,
                                  t_ns, received_ns, index);
-  gk_frame &f = frame_;
+  Frame &f = frame_;
   calibration::UnitSample si;
   for (std::size_t seg = 0; seg < GK_UNITS_PER_SIDE; ++seg) {
-    gk_unit_sample &out = f.units[seg];
+    FrameUnit &out = f.units[seg];
     if (seg >= units.size() || (units[seg].flags & GK_UNIT_FLAG_MISSING) != 0) {
-      out = gk_unit_sample{};
+      out = FrameUnit{};
       out.flags = GK_UNIT_FLAG_MISSING;
-      out.q_world_from_imu[0] = 1.0f;
       continue;
     }
     const gk_unit_sample &in = units[seg];
     for (int a = 0; a < 3; ++a) {
-      out.accel_m_s2[a] = in.accel_m_s2[a];
-      out.gyro_rad_s[a] = in.gyro_rad_s[a];
-      out.mag_uT[a] = in.mag_uT[a];
       si.accel_m_s2[a] = in.accel_m_s2[a];
       si.gyro_rad_s[a] = in.gyro_rad_s[a];
       si.mag_uT[a] = in.mag_uT[a];
     }
+    out.accel_m_s2 = si.accel_m_s2;
+    out.mag_uT = si.mag_uT;
     out.flags = in.flags & kFeedInputFlags;
     filters_.fuse(seg, si, out, dt_s);
   }

@@ -14,6 +14,7 @@
 
 #include "calibration/sensor_model.hpp"
 #include "device/engine_config.hpp"
+#include "device/engine_types.hpp"
 #include "device/pose_tracker.hpp"
 #include "device/unit_filters.hpp"
 #include "protocol/gk_protocol.h"
@@ -86,11 +87,9 @@ class FramePipeline {
             std::uint32_t sequence, std::uint64_t index, std::int64_t t_ns,
             std::int64_t received_ns);
   /// The frame built last.
-  const gk_frame &frame() const { return frame_; }
+  const Frame &frame() const { return frame_; }
   /// frame() through the side's solver: its pose, or nullptr; @p change as PoseTracker::on_frame.
-  const gk_hand_pose *pose(PoseCalibrationChange *change) {
-    return poses_.on_frame(frame_, change);
-  }
+  const HandPose *pose(PoseCalibrationChange *change) { return poses_.on_frame(frame_, change); }
 
   /// The device time of the last filter step; -1 after a restart.
   std::int64_t last_device_time_us() const { return filters_.last_device_time_us(); }
@@ -129,7 +128,7 @@ class FramePipeline {
   util::ClockMapper clock_;
   UnitFilters filters_;
   std::uint64_t refused_frames_ = 0;
-  gk_frame frame_{};
+  Frame frame_{};
 };
 
 }  // namespace gk::device

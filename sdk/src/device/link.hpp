@@ -22,6 +22,7 @@
 #include "calibration/gyro_bias.hpp"
 #include "calibration/sensor_model.hpp"
 #include "device/engine_config.hpp"
+#include "device/engine_types.hpp"
 #include "device/frame_pipeline.hpp"
 #include "device/link_commands.hpp"
 #include "device/pose_tracker.hpp"
@@ -86,9 +87,9 @@ class LinkEvents {
                                         std::uint8_t changed,
                                         const std::optional<skeleton::SideCalibration> *pose) = 0;
   /// A frame was published (after the latest-frame buffer and its waiters).
-  virtual void link_frame(const gk_frame &frame) = 0;
+  virtual void link_frame(const Frame &frame) = 0;
   /// The frame's pose, when the solver made one.
-  virtual void link_pose(const gk_hand_pose &pose) = 0;
+  virtual void link_pose(const HandPose &pose) = 0;
   /// The link state changed (never under the link's locks).
   virtual void link_state_changed(gk_side side, gk_link_state state,
                                   const std::string &message) = 0;
@@ -135,8 +136,8 @@ class Link {
   /// Reconnections so far (the same glove back and streaming); any thread.
   std::uint64_t reconnects() const { return reconnects_.load(std::memory_order_relaxed); }
   void glove_info(gk_glove_info &out) const;
-  gk_result latest(gk_frame &out) const;
-  gk_result wait(std::uint64_t after_index, std::int64_t timeout_ns, gk_frame &out) const;
+  gk_result latest(Frame &out) const;
+  gk_result wait(std::uint64_t after_index, std::int64_t timeout_ns, Frame &out) const;
   void stats(gk_stats &out) const;
   std::string describe() const;
   /// The wire frame of the link's DEVICE_INFO, for recording headers.
@@ -363,7 +364,7 @@ class Link {
   // Latest frame, published under mutex_; waiters sleep on published_.
   mutable std::mutex mutex_;
   mutable std::condition_variable published_;
-  gk_frame latest_{};
+  Frame latest_{};
   std::uint64_t frames_ = 0;
   bool ended_ = false;
   gk_stats stats_{};

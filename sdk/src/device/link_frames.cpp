@@ -211,7 +211,7 @@ void Link::use_calibration_locked(
 }
 
 void Link::publish_frame() {
-  const gk_frame &f = pipeline_.frame();
+  const Frame &f = pipeline_.frame();
   silent_ns_ = 0;  // the data timeout counts from the last frame
   restarted_since_frame_ = false;
   {
@@ -225,7 +225,7 @@ void Link::publish_frame() {
   published_.notify_all();
   if (due_pose_) apply_recorded_pose();
   PoseCalibrationChange change;
-  const gk_hand_pose *pose = pipeline_.pose(&change);
+  const HandPose *pose = pipeline_.pose(&change);
   // The one place a pose calibration takes effect (whoever set it): recorded at this frame.
   if (change.changed) {
     events_.link_calibration_changed(*this, f.index, f.received_ns, RecordedCalibration::kPose,
@@ -284,14 +284,14 @@ void Link::update_stats_locked(std::int64_t now_ns) {
   }
 }
 
-gk_result Link::latest(gk_frame &out) const {
+gk_result Link::latest(Frame &out) const {
   std::lock_guard lock(mutex_);
   if (frames_ == 0) return GK_ERROR_TIMEOUT;
   out = latest_;
   return GK_OK;
 }
 
-gk_result Link::wait(std::uint64_t after_index, std::int64_t timeout_ns, gk_frame &out) const {
+gk_result Link::wait(std::uint64_t after_index, std::int64_t timeout_ns, Frame &out) const {
   std::unique_lock lock(mutex_);
   const auto ready = [&] { return frames_ > after_index || ended_; };
   if (!ready() && timeout_ns > 0) {

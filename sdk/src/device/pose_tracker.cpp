@@ -49,9 +49,8 @@ std::string_view segment_label(int segment) {
 
 /// A unit's fused orientation from its frame sample, and whether it may be used: valid and not
 /// missing (the one test of the calibration run, the re-centre and the solver).
-bool unit_orientation(const gk_unit_sample &unit, Eigen::Quaterniond &q_world_from_imu) {
-  const float *q = unit.q_world_from_imu;
-  q_world_from_imu = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+bool unit_orientation(const FrameUnit &unit, Eigen::Quaterniond &q_world_from_imu) {
+  q_world_from_imu = unit.q_world_from_imu;
   return (unit.flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0 &&
          (unit.flags & GK_UNIT_FLAG_MISSING) == 0;
 }
@@ -285,7 +284,7 @@ std::uint64_t PoseTracker::applied_runs(std::chrono::system_clock::time_point *w
   return applied_runs_;
 }
 
-const gk_hand_pose *PoseTracker::on_frame(const gk_frame &frame, PoseCalibrationChange *change) {
+const HandPose *PoseTracker::on_frame(const Frame &frame, PoseCalibrationChange *change) {
   if (frame.side != GK_SIDE_LEFT && frame.side != GK_SIDE_RIGHT) return nullptr;
   Side &s = side_state(frame.side);
   if (recentring_.load(std::memory_order_acquire)) feed_recentre(s, frame.side, frame);
@@ -317,17 +316,17 @@ const gk_hand_pose *PoseTracker::on_frame(const gk_frame &frame, PoseCalibration
   return &s.work;
 }
 
-bool PoseTracker::feed_calibration(Side &s, gk_side side, const gk_frame &frame) {
+bool PoseTracker::feed_calibration(Side &s, gk_side side, const Frame &frame) {
   std::lock_guard lock(calibration_mutex_);
   if (!run_) return false;
   std::uint32_t uncalibrated = 0;
   for (std::size_t u = 0; u < kSegmentCount; ++u) {
-    const gk_unit_sample &in = frame.units[u];
+    const FrameUnit &in = frame.units[u];
     if (in.flags & GK_UNIT_FLAG_UNCALIBRATED) uncalibrated |= 1u << u;
     s.valid[u] = unit_orientation(in, s.q_world_from_imu[u]);
-    s.gyro_rad_s[u] = Eigen::Vector3d(in.gyro_rad_s[0], in.gyro_rad_s[1], in.gyro_rad_s[2]);
+    s.gyro_rad_s[u] = in.gyro_rad_s;
     // Zero in compact mode (no samples sent): the run then takes up from the fused tilt.
-    s.accel_m_s2[u] = Eigen::Vector3d(in.accel_m_s2[0], in.accel_m_s2[1], in.accel_m_s2[2]);
+    s.accel_m_s2[u] = in.accel_m_s2;
   }
   // The holds are timed on the device clock: sensor time, whatever the pace of delivery (a
   // recording solved faster than real time has host timestamps squeezed together).
@@ -345,7 +344,7 @@ bool PoseTracker::feed_calibration(Side &s, gk_side side, const gk_frame &frame)
   return true;
 }
 
-void PoseTracker::feed_recentre(Side &s, gk_side side, const gk_frame &frame) {
+void PoseTracker::feed_recentre(Side &s, gk_side side, const Frame &frame) {
   {
     std::lock_guard lock(calibration_mutex_);
     if (!recentre_) return;
@@ -444,12 +443,12 @@ double PoseTracker::recenter(std::int64_t timeout_ns) {
   return result.heading_change_rad;
 }
 
-void PoseTracker::solve(Side &s, gk_side side, const gk_frame &frame) {
+void PoseTracker::solve(Side &s, gk_side side, const Frame &frame) {
   skeleton::SolverInput &in = s.input;
   in.t_ns = frame.t_ns;
   bool disturbed = false;
   for (std::size_t u = 0; u < kSegmentCount; ++u) {
-    const gk_unit_sample &unit = frame.units[u];
+    const FrameUnit &unit = frame.units[u];
     in.valid[u] = unit_orientation(unit, in.q_world_from_imu[u]);
     // The fusion's disturbance flag: the solver then takes the unit's heading from the joint
     // constraints (its neighbours) rather than from its magnetometer (skeleton/solver.hpp).
@@ -459,8 +458,7 @@ void PoseTracker::solve(Side &s, gk_side side, const gk_frame &frame) {
   skeleton::SolveResult &r = *s.result;
   s.solver->solve(in, r);
 
-  gk_hand_pose &out = s.work;
-  out.struct_size = sizeof(gk_hand_pose);
+  HandPose &out = s.work;
   out.side = side;
   out.index = frame.index;
   out.t_ns = frame.t_ns;
@@ -476,31 +474,22 @@ void PoseTracker::solve(Side &s, gk_side side, const gk_frame &frame) {
   out.dof_beyond_limit = 0;
   for (std::size_t d = 0; d < skeleton::kDofCount; ++d) {
     if (r.dof_beyond_limit[d]) out.dof_beyond_limit |= 1u << d;
-    out.joint_angles_rad[d] = static_cast<float>(r.q.rad[d]);
     if (r.dof_valid[d]) out.dof_valid |= 1u << d;
     if (r.dof_at_limit[d]) out.dof_at_limit |= 1u << d;
   }
   for (std::size_t j = 0; j < skeleton::kJointCount; ++j) {
-    gk_joint_pose &jp = out.joints[j];
-    const Eigen::Vector3d &p = r.pose.p_body_joint_m[j];
-    const Eigen::Quaterniond &q = r.pose.q_body_from_joint[j];
-    for (int a = 0; a < 3; ++a) jp.position_m[a] = static_cast<float>(p[a]);
-    jp.orientation[0] = static_cast<float>(q.w());
-    jp.orientation[1] = static_cast<float>(q.x());
-    jp.orientation[2] = static_cast<float>(q.y());
-    jp.orientation[3] = static_cast<float>(q.z());
-    jp.radius_m = static_cast<float>(r.pose.joint_radius_m[j]);
-    jp.valid = r.joint_valid[j] ? 1u : 0u;
+    JointPose &jp = out.joints[j];
+    jp.p_body_joint_m = r.pose.p_body_joint_m[j];
+    jp.q_body_from_joint = r.pose.q_body_from_joint[j];
+    jp.radius_m = r.pose.joint_radius_m[j];
+    jp.valid = r.joint_valid[j];
   }
   // The angles in the convention the caller chose (gk_device_set_angle_convention); the solver,
   // its limits and its state stay in forward angles.
   const skeleton::AngleConvention convention = angle_convention_.load(std::memory_order_relaxed);
-  if (convention != skeleton::AngleConvention::Forward) {
-    const skeleton::JointAngles reported = skeleton::to_convention(r.q, convention);
-    for (std::size_t d = 0; d < skeleton::kDofCount; ++d) {
-      out.joint_angles_rad[d] = static_cast<float>(reported.rad[d]);
-    }
-  }
+  out.joint_angles_rad = convention == skeleton::AngleConvention::Forward
+                             ? r.q.rad
+                             : skeleton::to_convention(r.q, convention).rad;
 }
 
 void PoseTracker::set_streaming(gk_side side, bool streaming) {
@@ -512,7 +501,7 @@ void PoseTracker::set_streaming(gk_side side, bool streaming) {
   s.published.notify_all();
 }
 
-gk_result PoseTracker::latest(gk_side side, gk_hand_pose &out) const {
+gk_result PoseTracker::latest(gk_side side, HandPose &out) const {
   const Side &s = side_state(side);
   std::lock_guard lock(s.mutex);
   if (!s.calibrated) {
@@ -527,7 +516,7 @@ gk_result PoseTracker::latest(gk_side side, gk_hand_pose &out) const {
 }
 
 gk_result PoseTracker::wait(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
-                            gk_hand_pose &out) const {
+                            HandPose &out) const {
   const Side &s = side_state(side);
   std::unique_lock lock(s.mutex);
   const auto ready = [&] {

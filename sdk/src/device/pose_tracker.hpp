@@ -21,6 +21,7 @@
 #include <optional>
 #include <string>
 
+#include "device/engine_types.hpp"
 #include "skeleton/angles.hpp"
 #include "skeleton/model.hpp"
 #include "skeleton/pose_calibration.hpp"
@@ -71,7 +72,7 @@ class PoseTracker {
   void restore_body(gk_side side, const skeleton::BodyMeasurements &measurements,
                     const skeleton::HandGeometry &geometry);
 
-  /// The convention of the angles in the poses handed out (gk_hand_pose::joint_angles_rad); the
+  /// The convention of the angles in the poses handed out (HandPose::joint_angles_rad); the
   /// solver works in forward angles either way. Any thread; the next solved frame uses it.
   void set_angle_convention(skeleton::AngleConvention convention);
   skeleton::AngleConvention angle_convention() const;
@@ -102,13 +103,13 @@ class PoseTracker {
   /// the next on_frame() of the side. @p change (optional) says whether the side's pose
   /// calibration changed (set_calibration, clear_calibration, a finished run) since its previous
   /// frame, and which one this frame is solved with: decided under the side's lock, with the solve.
-  const gk_hand_pose *on_frame(const gk_frame &frame, PoseCalibrationChange *change = nullptr);
+  const HandPose *on_frame(const Frame &frame, PoseCalibrationChange *change = nullptr);
   /// The side's stream started (true) or ended (false): waiters return on the end.
   void set_streaming(gk_side side, bool streaming);
 
-  gk_result latest(gk_side side, gk_hand_pose &out) const;
+  gk_result latest(gk_side side, HandPose &out) const;
   gk_result wait(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
-                 gk_hand_pose &out) const;
+                 HandPose &out) const;
 
   // The pose calibration run. Throws util::Error(GK_ERROR_BAD_STATE) when the run's state does
   // not allow the call.
@@ -148,8 +149,8 @@ class PoseTracker {
     std::uint64_t reported_epoch = 0;
     skeleton::SolverInput input{};
     std::unique_ptr<skeleton::SolveResult> result;
-    gk_hand_pose work{};    // built by the stream thread
-    gk_hand_pose latest{};  // published copy
+    HandPose work{};    // built by the stream thread
+    HandPose latest{};  // published copy
     std::uint64_t poses = 0;
     // Calibration feed, converted on the stream thread (under calibration_mutex_).
     std::array<Eigen::Quaterniond, skeleton::kSegmentCount> q_world_from_imu{};
@@ -161,9 +162,9 @@ class PoseTracker {
   Side &side_state(gk_side side) { return sides_[static_cast<std::size_t>(side)]; }
   const Side &side_state(gk_side side) const { return sides_[static_cast<std::size_t>(side)]; }
   /// Returns true when an auto-finishing run has everything it needs.
-  bool feed_calibration(Side &s, gk_side side, const gk_frame &frame);
-  void feed_recentre(Side &s, gk_side side, const gk_frame &frame);
-  void solve(Side &s, gk_side side, const gk_frame &frame);
+  bool feed_calibration(Side &s, gk_side side, const Frame &frame);
+  void feed_recentre(Side &s, gk_side side, const Frame &frame);
+  void solve(Side &s, gk_side side, const Frame &frame);
   skeleton::PoseCalibrationParams calibration_params() const;
 
   std::array<Side, 2> sides_;

@@ -75,7 +75,7 @@ void UnitFilters::restart_gyro_bias(std::uint32_t rate_hz,
   }
 }
 
-void UnitFilters::fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out,
+void UnitFilters::fuse(std::size_t unit, const calibration::UnitSample &si, FrameUnit &out,
                        float dt_s) {
   fusion::Qekf<float> &filter = filters_[unit];
   fusion::QekfOutput<float> result;
@@ -84,7 +84,7 @@ void UnitFilters::fuse(std::size_t unit, const calibration::UnitSample &si, gk_u
   // at 2 deg/s (QekfParams::gyro_bias_clip_rad_s, a bigger one there means a fault) and its rest
   // test compares the rate to it, so an uncalibrated MPU9250's offset of up to 5 deg/s per axis
   // would never be learnt there. The filter keeps estimating the small residual (drift between
-  // holds), and every consumer of gk_unit_sample::gyro_rad_s (the pose calibration's stillness,
+  // holds), and every consumer of FrameUnit::gyro_rad_s (the pose calibration's stillness,
   // recordings of frames, applications) gets the corrected rate (docs/fusion.md, "Gyro bias").
   calibration::GyroBiasEstimator &bias = gyro_bias_[unit];
   bool at_rest = false;
@@ -107,15 +107,13 @@ void UnitFilters::fuse(std::size_t unit, const calibration::UnitSample &si, gk_u
       }
     }
   }
-  const Eigen::Vector3d gyro_corrected = bias.corrected(si.gyro_rad_s);
-  for (int a = 0; a < 3; ++a) out.gyro_rad_s[a] = static_cast<float>(gyro_corrected[a]);
+  out.gyro_rad_s = bias.corrected(si.gyro_rad_s);
   if (at_rest) out.flags |= GK_UNIT_FLAG_AT_REST;
-  const Eigen::Vector3f gyro = gyro_corrected.cast<float>();
+  const Eigen::Vector3f gyro = out.gyro_rad_s.cast<float>();
   const Eigen::Vector3f accel = si.accel_m_s2.cast<float>();
   if (dt_s <= 0.0f) {
     // First frame: nothing to integrate yet; the filter initialises from the next sample on.
-    out.q_world_from_imu[0] = 1.0f;
-    out.q_world_from_imu[1] = out.q_world_from_imu[2] = out.q_world_from_imu[3] = 0.0f;
+    out.q_world_from_imu.setIdentity();
     return;
   }
   // A magnetometer value repeated from an earlier frame (AK8963 at 100 Hz) is not new
@@ -125,11 +123,8 @@ void UnitFilters::fuse(std::size_t unit, const calibration::UnitSample &si, gk_u
   } else {
     result = filter.update(gyro, accel, dt_s);
   }
-  const Eigen::Quaternionf &q = result.q_enu_from_imu;
-  out.q_world_from_imu[0] = q.w();
-  out.q_world_from_imu[1] = q.x();
-  out.q_world_from_imu[2] = q.y();
-  out.q_world_from_imu[3] = q.z();
+  // The float filter's orientation, exact in double: the solver reads it as the filter made it.
+  out.q_world_from_imu = result.q_enu_from_imu.cast<double>();
   if (result.valid) out.flags |= GK_UNIT_FLAG_ORIENTATION_VALID;
   if (result.status & fusion::kStatusMagDisturbed) out.flags |= GK_UNIT_FLAG_MAG_DISTURBED;
   if (result.status & fusion::kStatusAtRest) out.flags |= GK_UNIT_FLAG_AT_REST;

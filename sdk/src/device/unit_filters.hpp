@@ -13,6 +13,7 @@
 #include "calibration/gyro_bias.hpp"
 #include "calibration/sensor_model.hpp"
 #include "device/engine_config.hpp"
+#include "device/engine_types.hpp"
 #include "fusion/qekf.hpp"
 
 namespace gk::device {
@@ -42,7 +43,7 @@ class UnitFilters {
   /// Unit @p unit's calibrated sample @p si through its gyro bias and filter over @p dt_s:
   /// @p out gets the corrected rate, the orientation and the flags the fusion sets
   /// (ORIENTATION_VALID, MAG_DISTURBED, AT_REST); its flags on entry say which sensors to trust.
-  void fuse(std::size_t unit, const calibration::UnitSample &si, gk_unit_sample &out, float dt_s);
+  void fuse(std::size_t unit, const calibration::UnitSample &si, FrameUnit &out, float dt_s);
 
   const fusion::Qekf<float> &filter(std::size_t unit) const { return filters_[unit]; }
 

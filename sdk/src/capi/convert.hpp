@@ -1,0 +1,17 @@
+// The one translation of the engine's frame and pose (device/engine_types.hpp) into the public
+// gk_frame and gk_hand_pose: every field, doubles rounded to the nearest float once, here. The
+// C API calls it where a frame or a pose leaves the library (latest/wait, the callbacks).
+#pragma once
+
+#include <glovekit/glovekit.h>
+
+#include "device/engine_types.hpp"
+
+namespace gk::capi {
+
+/// @p out gets every field of @p in, struct_size sizeof(gk_frame).
+void frame_to_c(const device::Frame &in, gk_frame &out);
+/// @p out gets every field of @p in, struct_size sizeof(gk_hand_pose).
+void pose_to_c(const device::HandPose &in, gk_hand_pose &out);
+
+}  // namespace gk::capi

@@ -1,0 +1,133 @@
+// capi/convert.cpp: the engine's Frame and HandPose as gk_frame and gk_hand_pose, field by field.
+// Every field gets its own value, doubles that are not floats (each must come out as the nearest
+// float, static_cast's rounding), and the conversion must write every byte of the C struct
+// (converting into two differently poisoned structs gives the same bytes).
+#include "capi/convert.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstddef>
+#include <cstring>
+
+namespace gk::capi {
+namespace {
+
+// A value per field: base + k / 3 is no float, so rounding shows.
+double value(int base, int k) { return base + k / 3.0; }
+float rounded(int base, int k) { return static_cast<float>(value(base, k)); }
+
+device::Frame sample_frame() {
+  device::Frame f;
+  f.side = GK_SIDE_RIGHT;
+  f.index = 0x1122334455667788u;
+  f.sequence = 0xA1B2C3D4u;
+  f.unit_count = 17;
+  f.device_time_us = 123456789012345;
+  f.t_ns = -987654321098765;
+  f.received_ns = 555555555555555;
+  for (int s = 0; s < GK_UNITS_PER_SIDE; ++s) {
+    device::FrameUnit &u = f.units[static_cast<std::size_t>(s)];
+    for (int a = 0; a < 3; ++a) {
+      u.accel_m_s2[a] = value(100 * s + 10, a);
+      u.gyro_rad_s[a] = value(100 * s + 20, a);
+      u.mag_uT[a] = value(100 * s + 30, a);
+    }
+    u.flags = 0x01000000u | static_cast<std::uint32_t>(s);
+    // Not normalised on purpose: the conversion copies, it does not renormalise.
+    u.q_world_from_imu = Eigen::Quaterniond(value(100 * s + 40, 0), value(100 * s + 40, 1),
+                                            value(100 * s + 40, 2), value(100 * s + 40, 3));
+  }
+  return f;
+}
+
+device::HandPose sample_pose() {
+  device::HandPose p;
+  p.side = GK_SIDE_RIGHT;
+  p.index = 0x0102030405060708u;
+  p.t_ns = -42424242424242;
+  p.device_time_us = 31415926535;
+  p.flags = 0xF0000001u;
+  p.measured_units = 0x0003FFF0u;
+  p.dof_valid = 0x07654321u;
+  p.dof_at_limit = 0x00ABCDEFu;
+  p.dof_beyond_limit = 0x0000BEEFu;
+  for (int d = 0; d < GK_DOF_COUNT; ++d)
+    p.joint_angles_rad[static_cast<std::size_t>(d)] = value(d, 1);
+  for (int j = 0; j < GK_JOINT_COUNT; ++j) {
+    device::JointPose &jp = p.joints[static_cast<std::size_t>(j)];
+    for (int a = 0; a < 3; ++a) jp.p_body_joint_m[a] = value(100 * j + 50, a);
+    jp.q_body_from_joint = Eigen::Quaterniond(value(100 * j + 60, 0), value(100 * j + 60, 1),
+                                              value(100 * j + 60, 2), value(100 * j + 60, 3));
+    jp.radius_m = value(100 * j + 70, 2);
+    jp.valid = j % 3 != 0;
+  }
+  return p;
+}
+
+TEST(Convert, FrameFieldByField) {
+  const device::Frame in = sample_frame();
+  gk_frame out;
+  std::memset(&out, 0xAB, sizeof out);
+  frame_to_c(in, out);
+  EXPECT_EQ(out.struct_size, sizeof(gk_frame));
+  EXPECT_EQ(out.side, GK_SIDE_RIGHT);
+  EXPECT_EQ(out.index, in.index);
+  EXPECT_EQ(out.sequence, in.sequence);
+  EXPECT_EQ(out.unit_count, in.unit_count);
+  EXPECT_EQ(out.device_time_us, in.device_time_us);
+  EXPECT_EQ(out.t_ns, in.t_ns);
+  EXPECT_EQ(out.received_ns, in.received_ns);
+  for (int s = 0; s < GK_UNITS_PER_SIDE; ++s) {
+    const gk_unit_sample &u = out.units[s];
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_EQ(u.accel_m_s2[a], rounded(100 * s + 10, a)) << s;
+      EXPECT_EQ(u.gyro_rad_s[a], rounded(100 * s + 20, a)) << s;
+      EXPECT_EQ(u.mag_uT[a], rounded(100 * s + 30, a)) << s;
+    }
+    EXPECT_EQ(u.flags, 0x01000000u | static_cast<std::uint32_t>(s));
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_EQ(u.q_world_from_imu[k], rounded(100 * s + 40, k)) << s << " (w, x, y, z) " << k;
+    }
+  }
+  // gk_frame has no padding: every byte is a field, and every one was written.
+  gk_frame other;
+  std::memset(&other, 0x5C, sizeof other);
+  frame_to_c(in, other);
+  EXPECT_EQ(std::memcmp(&out, &other, sizeof out), 0);
+}
+
+TEST(Convert, PoseFieldByField) {
+  const device::HandPose in = sample_pose();
+  gk_hand_pose out;
+  std::memset(&out, 0xAB, sizeof out);
+  pose_to_c(in, out);
+  EXPECT_EQ(out.struct_size, sizeof(gk_hand_pose));
+  EXPECT_EQ(out.side, GK_SIDE_RIGHT);
+  EXPECT_EQ(out.index, in.index);
+  EXPECT_EQ(out.t_ns, in.t_ns);
+  EXPECT_EQ(out.device_time_us, in.device_time_us);
+  EXPECT_EQ(out.flags, in.flags);
+  EXPECT_EQ(out.measured_units, in.measured_units);
+  EXPECT_EQ(out.dof_valid, in.dof_valid);
+  EXPECT_EQ(out.dof_at_limit, in.dof_at_limit);
+  EXPECT_EQ(out.dof_beyond_limit, in.dof_beyond_limit);
+  for (int d = 0; d < GK_DOF_COUNT; ++d) EXPECT_EQ(out.joint_angles_rad[d], rounded(d, 1)) << d;
+  for (int j = 0; j < GK_JOINT_COUNT; ++j) {
+    const gk_joint_pose &jp = out.joints[j];
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(jp.position_m[a], rounded(100 * j + 50, a)) << j;
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_EQ(jp.orientation[k], rounded(100 * j + 60, k)) << j << " (w, x, y, z) " << k;
+    }
+    EXPECT_EQ(jp.radius_m, rounded(100 * j + 70, 2)) << j;
+    EXPECT_EQ(jp.valid, j % 3 != 0 ? 1u : 0u) << j;
+  }
+  // Every byte up to the end of the last field written (only the tail padding after it is not).
+  constexpr std::size_t kFields = offsetof(gk_hand_pose, dof_beyond_limit) + sizeof(std::uint32_t);
+  gk_hand_pose other;
+  std::memset(&other, 0x5C, sizeof other);
+  pose_to_c(in, other);
+  EXPECT_EQ(std::memcmp(&out, &other, kFields), 0);
+}
+
+}  // namespace
+}  // namespace gk::capi
