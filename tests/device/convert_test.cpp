@@ -129,5 +129,34 @@ TEST(Convert, PoseFieldByField) {
   EXPECT_EQ(std::memcmp(&out, &other, kFields), 0);
 }
 
+TEST(Convert, PushedUnitFieldByField) {
+  gk_unit_sample in{};
+  for (int a = 0; a < 3; ++a) {
+    in.accel_m_s2[a] = 1.5f + static_cast<float>(a);
+    in.gyro_rad_s[a] = -0.25f * static_cast<float>(a + 1);
+    in.mag_uT[a] = 20.125f + static_cast<float>(a);
+  }
+  in.flags = GK_UNIT_FLAG_STALE | GK_UNIT_FLAG_UNCALIBRATED;
+  const float q[4] = {0.5f, -0.5f, 0.25f, 0.75f};
+  std::memcpy(in.q_world_from_imu, q, sizeof q);
+  const device::FrameUnit out = unit_from_c(in);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_EQ(out.accel_m_s2[a], static_cast<double>(in.accel_m_s2[a]));
+    EXPECT_EQ(out.gyro_rad_s[a], static_cast<double>(in.gyro_rad_s[a]));
+    EXPECT_EQ(out.mag_uT[a], static_cast<double>(in.mag_uT[a]));
+  }
+  EXPECT_EQ(out.flags, in.flags);
+  EXPECT_EQ(out.q_world_from_imu.w(), 0.5);
+  EXPECT_EQ(out.q_world_from_imu.x(), -0.5);
+  EXPECT_EQ(out.q_world_from_imu.y(), 0.25);
+  EXPECT_EQ(out.q_world_from_imu.z(), 0.75);
+  // And back: a float in, the same float out.
+  device::Frame frame;
+  frame.units[3] = out;
+  gk_frame c{};
+  frame_to_c(frame, c);
+  EXPECT_EQ(std::memcmp(&c.units[3], &in, sizeof in), 0);
+}
+
 }  // namespace
 }  // namespace gk::capi

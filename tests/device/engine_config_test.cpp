@@ -23,12 +23,10 @@ double yaw_of(const Eigen::Quaterniond &q) {
 // ENU field (0, 20, -40) uT seen rotated by -90 deg about up) and returns the last frame.
 Frame still_hand_facing_west(Device &device) {
   device.start();
-  std::vector<gk_unit_sample> units(GK_UNITS_PER_SIDE);
-  for (gk_unit_sample &u : units) {
-    u = gk_unit_sample{};
-    u.accel_m_s2[2] = 9.81f;
-    u.mag_uT[0] = 20.0f;
-    u.mag_uT[2] = -40.0f;
+  std::vector<FrameUnit> units(GK_UNITS_PER_SIDE);
+  for (FrameUnit &u : units) {
+    u.accel_m_s2 = Eigen::Vector3d(0.0, 0.0, 9.81);
+    u.mag_uT = Eigen::Vector3d(20.0, 0.0, -40.0);
   }
   for (int i = 0; i < 100; ++i) device.push_samples(GK_SIDE_LEFT, 10'000 * (i + 1), units);
   Frame frame;

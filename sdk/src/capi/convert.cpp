@@ -64,4 +64,17 @@ void pose_to_c(const device::HandPose &in, gk_hand_pose &out) {
   }
 }
 
+device::FrameUnit unit_from_c(const gk_unit_sample &in) {
+  device::FrameUnit out;
+  for (int a = 0; a < 3; ++a) {
+    out.accel_m_s2[a] = in.accel_m_s2[a];
+    out.gyro_rad_s[a] = in.gyro_rad_s[a];
+    out.mag_uT[a] = in.mag_uT[a];
+  }
+  out.flags = in.flags;
+  const float *q = in.q_world_from_imu;
+  out.q_world_from_imu = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+  return out;
+}
+
 }  // namespace gk::capi

@@ -1,6 +1,7 @@
 // Device entry points: open by URI, start/stop, frames, statistics, recording.
 #include <glovekit/glovekit.h>
 
+#include <array>
 #include <cstring>
 #include <memory>
 #include <utility>
@@ -256,7 +257,9 @@ GK_API gk_result gk_device_push_samples(gk_device *device, gk_side side, int64_t
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: unit_count {} is not 1..{}", fn, unit_count,
                    GK_UNITS_PER_SIDE);
     }
-    device->engine->push_samples(side, device_time_us, {units, unit_count});
+    std::array<gk::device::FrameUnit, GK_UNITS_PER_SIDE> in;
+    for (std::uint32_t u = 0; u < unit_count; ++u) in[u] = gk::capi::unit_from_c(units[u]);
+    device->engine->push_samples(side, device_time_us, {in.data(), unit_count});
     return GK_OK;
   });
 }

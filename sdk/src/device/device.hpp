@@ -55,8 +55,7 @@ class Device : private LinkEvents {
   /// Whether this is a feed:// device (every link a feed).
   bool is_feed() const { return !links_.empty() && links_.front()->is_feed(); }
   /// gk_device_push_samples (device/feed.cpp). Throws util::Error.
-  void push_samples(gk_side side, std::int64_t device_time_us,
-                    std::span<const gk_unit_sample> units);
+  void push_samples(gk_side side, std::int64_t device_time_us, std::span<const FrameUnit> units);
 
   /// The link of @p side, or nullptr.
   Link *link(gk_side side);

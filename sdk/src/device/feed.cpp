@@ -29,10 +29,10 @@ constexpr long long kMaxFeedRateHz = 10'000;  // fits gk_proto_device_info::samp
 const char *side_label(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
 
 /// The first non-finite value of @p unit ("gyro_rad_s[1] = nan"), or "".
-std::string non_finite(const gk_unit_sample &unit) {
+std::string non_finite(const FrameUnit &unit) {
   const struct {
     const char *name;
-    const float *v;
+    const Eigen::Vector3d &v;
   } vectors[] = {
       {"accel_m_s2", unit.accel_m_s2}, {"gyro_rad_s", unit.gyro_rad_s}, {"mag_uT", unit.mag_uT}};
   for (const auto &vec : vectors) {
@@ -132,7 +132,7 @@ void Link::stop_feed() {
   poses_.set_streaming(side_, false);
 }
 
-void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> units) {
+void Link::push(std::int64_t device_time_us, std::span<const FrameUnit> units) {
   std::lock_guard feed_lock(feed_->mutex);
   const char *side = side_label(side_);
   if (!feed_->started) {
@@ -157,7 +157,7 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
                 side, device_time_us, pipeline_.last_device_time_us());
   }
   for (std::size_t seg = 0; seg < units.size(); ++seg) {
-    const gk_unit_sample &in = units[seg];
+    const FrameUnit &in = units[seg];
     const std::string_view unit = skeleton::segment_name(static_cast<skeleton::Segment>(seg));
     if (const std::uint32_t unknown = in.flags & ~(kFeedInputFlags | kFeedOutputFlags)) {
       util::raise(GK_ERROR_INVALID_ARGUMENT,
@@ -190,7 +190,7 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
 }
 
 void Device::push_samples(gk_side side, std::int64_t device_time_us,
-                          std::span<const gk_unit_sample> units) {
+                          std::span<const FrameUnit> units) {
   if (!is_feed()) {
     util::raise(GK_ERROR_BAD_STATE,
                 "{} is not a feed:// device (its samples come from its gloves; open "

@@ -240,7 +240,7 @@ void FramePipeline::compact(const gk_proto_compact_samples &compact, std::uint64
   }
 }
 
-void FramePipeline::feed(std::int64_t device_time_us, std::span<const gk_unit_sample> units,
+void FramePipeline::feed(std::int64_t device_time_us, std::span<const FrameUnit> units,
                          std::uint32_t sequence, std::uint64_t index, std::int64_t t_ns,
                          std::int64_t received_ns) {
   const float dt_s = begin_frame(sequence, static_cast<std::uint32_t>(units.size()), device_time_us,
@@ -254,14 +254,12 @@ void FramePipeline::feed(std::int64_t device_time_us, std::span<const gk_unit_sa
       out.flags = GK_UNIT_FLAG_MISSING;
       continue;
     }
-    const gk_unit_sample &in = units[seg];
-    for (int a = 0; a < 3; ++a) {
-      si.accel_m_s2[a] = in.accel_m_s2[a];
-      si.gyro_rad_s[a] = in.gyro_rad_s[a];
-      si.mag_uT[a] = in.mag_uT[a];
-    }
-    out.accel_m_s2 = si.accel_m_s2;
-    out.mag_uT = si.mag_uT;
+    const FrameUnit &in = units[seg];
+    si.accel_m_s2 = in.accel_m_s2;
+    si.gyro_rad_s = in.gyro_rad_s;
+    si.mag_uT = in.mag_uT;
+    out.accel_m_s2 = in.accel_m_s2;
+    out.mag_uT = in.mag_uT;
     out.flags = in.flags & kFeedInputFlags;
     filters_.fuse(seg, si, out, dt_s);
   }

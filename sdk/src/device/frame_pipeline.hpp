@@ -83,9 +83,8 @@ class FramePipeline {
                std::int64_t received_ns);
   /// Builds frame() number @p index from a feed's checked SI samples @p units (by segment) at
   /// @p device_time_us, mapped by the caller to @p t_ns.
-  void feed(std::int64_t device_time_us, std::span<const gk_unit_sample> units,
-            std::uint32_t sequence, std::uint64_t index, std::int64_t t_ns,
-            std::int64_t received_ns);
+  void feed(std::int64_t device_time_us, std::span<const FrameUnit> units, std::uint32_t sequence,
+            std::uint64_t index, std::int64_t t_ns, std::int64_t received_ns);
   /// The frame built last.
   const Frame &frame() const { return frame_; }
   /// frame() through the side's solver: its pose, or nullptr; @p change as PoseTracker::on_frame.

@@ -222,7 +222,7 @@ class Link {
   /// pipeline on the calling thread: fusion, poses, callbacks. Throws util::Error, changing
   /// nothing: GK_ERROR_BAD_STATE when not started, GK_ERROR_INVALID_ARGUMENT for a non-finite
   /// value, unknown flag bits or a device time that does not increase.
-  void push(std::int64_t device_time_us, std::span<const gk_unit_sample> units);
+  void push(std::int64_t device_time_us, std::span<const FrameUnit> units);
 
  private:
   void run();
