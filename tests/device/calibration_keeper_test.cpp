@@ -106,15 +106,15 @@ TEST_F(Keeper, ResetForgetsTheFileAndTheGlovesCopy) {
   EXPECT_EQ(in.calibrated_units, 0u);
   EXPECT_FALSE(std::filesystem::exists(file));
   // Nothing left to load: neither the file nor the glove's copy.
-  EXPECT_EQ(code_of([&] { keeper_.load(std::nullopt); }), GK_ERROR_NOT_FOUND);
+  EXPECT_EQ(code_of([&] { keeper_.load(std::nullopt); }), util::Errc::not_found);
   EXPECT_EQ(info().calibrated_units, 0u);
 }
 
 TEST_F(Keeper, RefusesToSaveNothingAndAnEmptyDirectory) {
   keeper_.open(store::CalibrationStore::from_environment(), true);
-  EXPECT_EQ(code_of([&] { keeper_.save(std::nullopt); }), GK_ERROR_BAD_STATE);
-  EXPECT_EQ(code_of([&] { keeper_.save(std::string()); }), GK_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(code_of([&] { keeper_.load(std::string()); }), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of([&] { keeper_.save(std::nullopt); }), util::Errc::bad_state);
+  EXPECT_EQ(code_of([&] { keeper_.save(std::string()); }), util::Errc::invalid_argument);
+  EXPECT_EQ(code_of([&] { keeper_.load(std::string()); }), util::Errc::invalid_argument);
   EXPECT_EQ(info().source, GK_CALIBRATION_SOURCE_FACTORY);
 }
 

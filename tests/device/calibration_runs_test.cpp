@@ -46,11 +46,11 @@ class Runs : public ::testing::Test {
 TEST_F(Runs, OneRunAtATimeAndNoStoreChangeDuringIt) {
   open("sim://?side=left&realtime=0&factory=0");
   runs_.start(GK_CALIBRATION_GYRO_BIAS, 0);
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, 0); }), GK_ERROR_BAD_STATE);
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_POSE, 0); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, 0); }), util::Errc::bad_state);
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_POSE, 0); }), util::Errc::bad_state);
   {
     std::lock_guard lock(runs_.mutex());
-    EXPECT_EQ(code_of([&] { runs_.require_no_run_locked("save"); }), GK_ERROR_BAD_STATE);
+    EXPECT_EQ(code_of([&] { runs_.require_no_run_locked("save"); }), util::Errc::bad_state);
   }
   gk_calibration_status st{};
   st.struct_size = sizeof st;
@@ -58,19 +58,19 @@ TEST_F(Runs, OneRunAtATimeAndNoStoreChangeDuringIt) {
   EXPECT_EQ(st.side, GK_SIDE_LEFT);
   runs_.cancel();
   std::lock_guard lock(runs_.mutex());
-  EXPECT_EQ(code_of([&] { runs_.require_no_run_locked("save"); }), GK_OK);
+  EXPECT_EQ(code_of([&] { runs_.require_no_run_locked("save"); }), std::nullopt);
 }
 
 TEST_F(Runs, FlagsThatDoNotApplyAreRefused) {
   open("sim://?side=left&realtime=0&factory=0");
   EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, GK_CALIBRATION_FLAG_AUTO_FINISH); }),
-            GK_ERROR_INVALID_ARGUMENT);
+            util::Errc::invalid_argument);
   EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_FACTORY); }),
-            GK_ERROR_INVALID_ARGUMENT);
+            util::Errc::invalid_argument);
   // Nothing started: nothing to finish or cancel, no report yet.
   gk_calibration_report r = report_struct();
-  EXPECT_EQ(code_of([&] { runs_.finish(r); }), GK_ERROR_BAD_STATE);
-  EXPECT_EQ(code_of([&] { runs_.cancel(); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { runs_.finish(r); }), util::Errc::bad_state);
+  EXPECT_EQ(code_of([&] { runs_.cancel(); }), util::Errc::bad_state);
   EXPECT_FALSE(runs_.report(r));
 }
 
@@ -87,14 +87,14 @@ TEST_F(Runs, ARunWithoutDataIsRefusedWithAReportAndGoesOn) {
   ASSERT_TRUE(runs_.report(last));
   EXPECT_STREQ(last.message, r.message);
   // Refused, the run restarts: it is still going until cancelled.
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_GYRO_BIAS, 0); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_GYRO_BIAS, 0); }), util::Errc::bad_state);
   runs_.cancel();
 }
 
 TEST_F(Runs, AFeedHasNoSensorCalibration) {
   links_.push_back(std::make_unique<Link>(owner_, poses_, 0, GK_SIDE_LEFT, 100));
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, 0); }), GK_ERROR_BAD_STATE);
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_GYRO_BIAS, 0); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, 0); }), util::Errc::bad_state);
+  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_GYRO_BIAS, 0); }), util::Errc::bad_state);
 }
 
 }  // namespace

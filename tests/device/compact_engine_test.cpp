@@ -239,7 +239,7 @@ TEST(CompactEngine, AGloveThatRefusesCompactModeIsNotOpenedAndTheErrorSaysWhy) {
     gk::device::Device::from_streams(std::move(streams), {}, false, GK_PROTO_MODE_COMPACT);
     FAIL() << "a glove that refuses compact mode was opened";
   } catch (const gk::util::Error &e) {
-    EXPECT_EQ(e.code(), GK_ERROR_VERSION_MISMATCH);
+    EXPECT_EQ(e.code(), gk::util::Errc::version_mismatch);
     const std::string what = e.what();
     EXPECT_NE(what.find("does not support compact mode"), std::string::npos) << what;
     EXPECT_NE(what.find("without mode=compact"), std::string::npos) << what;

@@ -1,21 +1,29 @@
-// The gk_result a set-up call of the engine fails with (util::Error::code()), GK_OK if it returns.
+// The engine error a set-up call of the engine fails with (util::Error::code()), nullopt if it
+// returns.
 #pragma once
 
-#include <glovekit/glovekit.h>
-
 #include <functional>
+#include <optional>
+#include <ostream>
 
 #include "util/error.hpp"
 
+namespace gk::util {
+
+// googletest prints an Errc by its name ("bad_state") rather than as a byte.
+inline void PrintTo(Errc code, std::ostream *os) { *os << errc_name(code); }
+
+}  // namespace gk::util
+
 namespace gk::device {
 
-inline gk_result code_of(const std::function<void()> &f) {
+inline std::optional<util::Errc> code_of(const std::function<void()> &f) {
   try {
     f();
   } catch (const util::Error &e) {
     return e.code();
   }
-  return GK_OK;
+  return std::nullopt;
 }
 
 }  // namespace gk::device

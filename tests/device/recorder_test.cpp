@@ -96,17 +96,17 @@ TEST_F(RecorderTest, FirstBytesComeAfterTheCalibrationInForce) {
 
 TEST_F(RecorderTest, RefusesASecondRecordingAndAStopWithoutOne) {
   Recorder recorder;
-  EXPECT_EQ(code_of([&] { recorder.close(); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { recorder.close(); }), util::Errc::bad_state);
   recorder.open(path(), header());
-  EXPECT_EQ(code_of([&] { recorder.open(path() + ".2", header()); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { recorder.open(path() + ".2", header()); }), util::Errc::bad_state);
   recorder.close();
-  EXPECT_EQ(code_of([&] { recorder.close(); }), GK_ERROR_BAD_STATE);
+  EXPECT_EQ(code_of([&] { recorder.close(); }), util::Errc::bad_state);
 }
 
 TEST_F(RecorderTest, AFileThatCannotBeWrittenIsAnIoError) {
   Recorder recorder;
   const std::string missing_dir = (scratch_.path() / "no" / "such" / "dir" / "r.gkrec").string();
-  EXPECT_EQ(code_of([&] { recorder.open(missing_dir, header()); }), GK_ERROR_IO);
+  EXPECT_EQ(code_of([&] { recorder.open(missing_dir, header()); }), util::Errc::io);
   EXPECT_FALSE(recorder.active());
   // Nothing is written, nothing asked, when not recording.
   bool asked = false;

@@ -301,12 +301,12 @@ TEST_F(StoreBadFile, MissingFileIsNotFoundAndCreatesNothing) {
 }
 
 TEST(StoreErrorCodes, MapOntoCResults) {
-  EXPECT_EQ(to_gk_result(StoreErrorCode::NotFound), GK_ERROR_NOT_FOUND);
-  EXPECT_EQ(to_gk_result(StoreErrorCode::Corrupt), GK_ERROR_CORRUPT_DATA);
-  EXPECT_EQ(to_gk_result(StoreErrorCode::VersionMismatch), GK_ERROR_VERSION_MISMATCH);
-  EXPECT_EQ(to_gk_result(StoreErrorCode::OtherDevice), GK_ERROR_CORRUPT_DATA);
-  EXPECT_EQ(to_gk_result(StoreErrorCode::Invalid), GK_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(to_gk_result(StoreErrorCode::Io), GK_ERROR_IO);
+  EXPECT_EQ(to_errc(StoreErrorCode::NotFound), util::Errc::not_found);
+  EXPECT_EQ(to_errc(StoreErrorCode::Corrupt), util::Errc::corrupt_data);
+  EXPECT_EQ(to_errc(StoreErrorCode::VersionMismatch), util::Errc::version_mismatch);
+  EXPECT_EQ(to_errc(StoreErrorCode::OtherDevice), util::Errc::corrupt_data);
+  EXPECT_EQ(to_errc(StoreErrorCode::Invalid), util::Errc::invalid_argument);
+  EXPECT_EQ(to_errc(StoreErrorCode::Io), util::Errc::io);
 }
 
 }  // namespace

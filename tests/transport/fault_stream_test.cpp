@@ -249,7 +249,7 @@ TEST(FaultStream, BadConfigurationsAreRefused) {
       FaultStream s(std::make_unique<MemoryStream>(pattern(1)), c);
       ADD_FAILURE() << "accepted; expected: " << needle;
     } catch (const gk::util::Error &e) {
-      EXPECT_EQ(e.code(), GK_ERROR_INVALID_ARGUMENT);
+      EXPECT_EQ(e.code(), gk::util::Errc::invalid_argument);
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     }
   };
@@ -277,7 +277,7 @@ TEST(FaultStream, BadConfigurationsAreRefused) {
     FaultStream s(nullptr, FaultConfig{});
     ADD_FAILURE() << "a null inner stream was accepted";
   } catch (const gk::util::Error &e) {
-    EXPECT_EQ(e.code(), GK_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(e.code(), gk::util::Errc::invalid_argument);
   }
 }
 

@@ -204,7 +204,7 @@ class UsbPort {
       if (!pipe_) {
         ++refusals_;
         changed_.notify_all();
-        gk::util::raise(GK_ERROR_NOT_FOUND, "{}: the glove is not connected", kUri);
+        gk::util::raise(gk::util::Errc::not_found, "{}: the glove is not connected", kUri);
       }
       ++opens_;
       changed_.notify_all();

@@ -405,7 +405,7 @@ TEST(HidReopen, NoDeviceIsRefused) {
     HidStream stream{nullptr, "hid://1209:0001/TEST"};
     FAIL() << "a HidStream without a device was made";
   } catch (const gk::util::Error &e) {
-    EXPECT_EQ(e.code(), GK_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(e.code(), gk::util::Errc::invalid_argument);
     EXPECT_NE(std::string(e.what()).find("hid://1209:0001/TEST"), std::string::npos) << e.what();
   }
 }
@@ -416,7 +416,8 @@ TEST(HidReopen, TheReopenedStreamReadsTheNewDeviceAndCanComeBackAgain) {
   int opened = 0;
   gk::transport::ReportDeviceOpener opener = [&]() -> std::unique_ptr<gk::transport::ReportDevice> {
     if (opened == static_cast<int>(plugged.size())) {
-      gk::util::raise(GK_ERROR_NOT_FOUND, "hid://1209:0001/TEST: the glove is not connected");
+      gk::util::raise(gk::util::Errc::not_found,
+                      "hid://1209:0001/TEST: the glove is not connected");
     }
     return plugged[static_cast<std::size_t>(opened++)]->host_end();
   };
@@ -432,7 +433,7 @@ TEST(HidReopen, TheReopenedStreamReadsTheNewDeviceAndCanComeBackAgain) {
     (void)reopen();
     FAIL() << "reopened with nothing plugged in";
   } catch (const gk::util::Error &e) {
-    EXPECT_EQ(e.code(), GK_ERROR_NOT_FOUND);
+    EXPECT_EQ(e.code(), gk::util::Errc::not_found);
   }
 
   plugged.push_back(std::make_shared<ReportPipe>());
@@ -464,7 +465,7 @@ TEST(HidReopen, AnOpenerThatReturnsNothingIsAnError) {
     (void)stream.reopener()();
     FAIL() << "a stream over no device was made";
   } catch (const gk::util::Error &e) {
-    EXPECT_EQ(e.code(), GK_ERROR_IO);
+    EXPECT_EQ(e.code(), gk::util::Errc::io);
   }
 }
 

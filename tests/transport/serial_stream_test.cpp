@@ -34,13 +34,13 @@ gk::sim::SimConfig streaming_config(std::uint16_t rate_hz) {
 
 // The code and message of the util::Error that @p f throws.
 template <typename F>
-std::pair<gk_result, std::string> error_of(F &&f) {
+std::pair<std::optional<gk::util::Errc>, std::string> error_of(F &&f) {
   try {
     f();
   } catch (const gk::util::Error &e) {
     return {e.code(), e.what()};
   }
-  return {GK_OK, "no error thrown"};
+  return {std::nullopt, "no error thrown"};
 }
 
 std::unique_ptr<SerialStream> open_port(const std::string &path, std::uint32_t baud = 921600) {
@@ -147,7 +147,7 @@ TEST(SerialStream, ConfiguresRaw8N1AtTheRequestedRateAndFlowControl) {
 
 TEST(SerialStream, MissingPortIsNotFoundNamingThePath) {
   const auto [code, message] = error_of([] { open_port("/dev/ttyGLOVEKIT-missing"); });
-  EXPECT_EQ(code, GK_ERROR_NOT_FOUND);
+  EXPECT_EQ(code, gk::util::Errc::not_found);
   EXPECT_NE(message.find("/dev/ttyGLOVEKIT-missing"), std::string::npos) << message;
   EXPECT_NE(message.find("does not exist"), std::string::npos) << message;
 }
@@ -157,7 +157,7 @@ TEST(SerialStream, AFileThatIsNotATerminalIsRefused) {
   std::ofstream(path) << "not a port";
   for (const std::string &p : {path, std::string("/dev/null")}) {
     const auto [code, message] = error_of([&] { open_port(p); });
-    EXPECT_EQ(code, GK_ERROR_INVALID_ARGUMENT) << p;
+    EXPECT_EQ(code, gk::util::Errc::invalid_argument) << p;
     EXPECT_NE(message.find("is not a serial port"), std::string::npos) << message;
     EXPECT_NE(message.find(p), std::string::npos) << message;
   }
@@ -168,7 +168,7 @@ TEST(SerialStream, NonStandardBaudIsRefusedWithTheList) {
   Pty pty;
   for (const std::uint32_t baud : {0u, 12345u, 1000000u}) {
     const auto [code, message] = error_of([&] { open_port(pty.slave_path(), baud); });
-    EXPECT_EQ(code, GK_ERROR_INVALID_ARGUMENT) << baud;
+    EXPECT_EQ(code, gk::util::Errc::invalid_argument) << baud;
     EXPECT_NE(message.find("baud=" + std::to_string(baud)), std::string::npos) << message;
     EXPECT_NE(message.find("115200, 230400, 460800, 921600"), std::string::npos) << message;
   }
@@ -188,7 +188,7 @@ TEST(SerialStream, ASecondOpenIsRefusedAsBusyUntilTheFirstCloses) {
   Pty pty;
   auto first = open_port(pty.slave_path());
   const auto [code, message] = error_of([&] { open_port(pty.slave_path()); });
-  EXPECT_EQ(code, GK_ERROR_IO);
+  EXPECT_EQ(code, gk::util::Errc::io);
   EXPECT_NE(message.find("busy"), std::string::npos) << message;
   EXPECT_NE(message.find(pty.slave_path()), std::string::npos) << message;
   first->close();  // releases the port at once, before the object goes
@@ -201,7 +201,7 @@ TEST(SerialStream, PermissionDeniedCarriesTheDialoutHint) {
   ASSERT_EQ(::chmod(path.c_str(), 0), 0);
   auto check = [&]() -> bool {
     const auto [code, message] = error_of([&] { open_port(path); });
-    return code == GK_ERROR_PERMISSION_DENIED && message.find(path) != std::string::npos &&
+    return code == gk::util::Errc::permission_denied && message.find(path) != std::string::npos &&
            message.find("sudo usermod -aG dialout $USER, then log in again") != std::string::npos;
   };
   if (::geteuid() != 0) {

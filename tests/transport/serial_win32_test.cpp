@@ -30,13 +30,13 @@ using namespace std::chrono_literals;
 constexpr std::array<std::uint8_t, 8> kHangupCommand = {0xFF, 'H', 'A', 'N', 'G', 'U', 'P', '\n'};
 
 template <typename F>
-std::pair<gk_result, std::string> error_of(F &&f) {
+std::pair<std::optional<gk::util::Errc>, std::string> error_of(F &&f) {
   try {
     f();
   } catch (const gk::util::Error &e) {
     return {e.code(), e.what()};
   }
-  return {GK_OK, "no error thrown"};
+  return {std::nullopt, "no error thrown"};
 }
 
 std::unique_ptr<SerialStream> open_port(const std::string &path, std::uint32_t baud = 115200) {
@@ -84,24 +84,24 @@ std::vector<std::uint8_t> read_bytes(SerialStream &port, std::size_t want,
 
 TEST(SerialWin32, AMissingPortIsNotFoundAndNamed) {
   const auto [code, message] = error_of([] { open_port("COM219"); });
-  EXPECT_EQ(code, GK_ERROR_NOT_FOUND) << message;
+  EXPECT_EQ(code, gk::util::Errc::not_found) << message;
   EXPECT_NE(message.find("'COM219' does not exist"), std::string::npos) << message;
 }
 
 TEST(SerialWin32, BadOptionsAreRefusedBeforeThePortIsTouched) {
   const auto [baud_code, baud_message] = error_of([] { open_port("COM219", 12345); });
-  EXPECT_EQ(baud_code, GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(baud_code, gk::util::Errc::invalid_argument);
   EXPECT_NE(baud_message.find("baud=12345 is not a standard rate"), std::string::npos)
       << baud_message;
   const auto [empty_code, empty_message] = error_of([] { open_port(""); });
-  EXPECT_EQ(empty_code, GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(empty_code, gk::util::Errc::invalid_argument);
   EXPECT_NE(empty_message.find("serial://COM3"), std::string::npos) << empty_message;
 }
 
 TEST(SerialWin32, AFileThatIsNotAPortIsRefused) {
   // NUL is a character device but has no COM settings.
   const auto [code, message] = error_of([] { open_port("NUL"); });
-  EXPECT_EQ(code, GK_ERROR_INVALID_ARGUMENT) << message;
+  EXPECT_EQ(code, gk::util::Errc::invalid_argument) << message;
   EXPECT_NE(message.find("not a serial port"), std::string::npos) << message;
 }
 
@@ -160,7 +160,7 @@ TEST(SerialWin32, ASecondOpenIsBusyAndTheFirstCloseFreesThePort) {
   {
     auto first = open_port(port_name);
     const auto [code, message] = error_of([&] { open_port(port_name); });
-    EXPECT_EQ(code, GK_ERROR_IO) << message;
+    EXPECT_EQ(code, gk::util::Errc::io) << message;
     EXPECT_NE(message.find("busy"), std::string::npos) << message;
     EXPECT_NE(message.find("another program has the port"), std::string::npos) << message;
   }

@@ -52,7 +52,7 @@ struct Fixture : ::testing::Test {
       ++opened;
       std::unique_ptr<UsbControl> usb = dev.connect();
       if (!usb) {
-        util::raise(GK_ERROR_NOT_FOUND, "no DfuSe bootloader 0483:df11 on USB within {} ms",
+        util::raise(util::Errc::not_found, "no DfuSe bootloader 0483:df11 on USB within {} ms",
                     wait_ms);
       }
       return usb;
@@ -597,7 +597,7 @@ TEST(LibusbDfu, NoDeviceIsReportedClearly) {
     open_libusb_dfu(0x0483, 0xDF1F, 0);
     FAIL() << "a device 0483:df1f was opened";
   } catch (const util::Error &e) {
-    EXPECT_EQ(e.code(), GK_ERROR_NOT_FOUND) << e.what();
+    EXPECT_EQ(e.code(), util::Errc::not_found) << e.what();
     const std::string m = e.what();
     EXPECT_NE(m.find("no DfuSe bootloader 0483:df1f on USB"), std::string::npos) << m;
     EXPECT_NE(m.find("libusb enumerated"), std::string::npos) << m;

@@ -17,8 +17,42 @@
 
 namespace gk::capi {
 
-/// The engine's error type (util/error.hpp): a result code and a message.
+/// The engine's error type (util/error.hpp): an engine error code and a message.
+using util::Errc;
 using util::Error;
+
+/// The gk_result a C caller sees for an engine error: the one place that maps util::Errc onto the
+/// public codes (each onto the GK_ERROR_ of the same name). No default: a new Errc does not
+/// compile (-Werror=switch) until it is given its code here.
+constexpr gk_result to_gk_result(Errc code) noexcept {
+  switch (code) {
+    case Errc::unknown:
+      return GK_ERROR_UNKNOWN;
+    case Errc::invalid_argument:
+      return GK_ERROR_INVALID_ARGUMENT;
+    case Errc::not_found:
+      return GK_ERROR_NOT_FOUND;
+    case Errc::io:
+      return GK_ERROR_IO;
+    case Errc::timeout:
+      return GK_ERROR_TIMEOUT;
+    case Errc::bad_state:
+      return GK_ERROR_BAD_STATE;
+    case Errc::protocol:
+      return GK_ERROR_PROTOCOL;
+    case Errc::corrupt_data:
+      return GK_ERROR_CORRUPT_DATA;
+    case Errc::disconnected:
+      return GK_ERROR_DISCONNECTED;
+    case Errc::permission_denied:
+      return GK_ERROR_PERMISSION_DENIED;
+    case Errc::version_mismatch:
+      return GK_ERROR_VERSION_MISMATCH;
+    case Errc::calibration_failed:
+      return GK_ERROR_CALIBRATION_FAILED;
+  }
+  return GK_ERROR_UNKNOWN;  // not an enumerator: only a corrupted value gets here
+}
 
 /// The value of an enum argument as the caller passed it. C lets a caller pass any int32_t for a
 /// gk_* enum (each is pinned to 32 bits), and in C++ loading a value outside the enumerators'
@@ -55,7 +89,7 @@ gk_result guard(const char *function, Body &&body) noexcept {
   try {
     return body();
   } catch (const Error &e) {
-    return fail(e.code(), fmt::format("{}: {}", function, e.what()));
+    return fail(to_gk_result(e.code()), fmt::format("{}: {}", function, e.what()));
   } catch (const std::bad_alloc &) {
     return fail(GK_ERROR_OUT_OF_MEMORY, std::string(function) + ": out of memory");
   } catch (const std::exception &e) {

@@ -21,6 +21,7 @@ namespace up = gk::update;
 using gk::capi::fail;
 using gk::capi::failf;
 using gk::capi::guard;
+using gk::util::Errc;
 using gk::util::raise;
 
 // The largest legal size of each file read here: what a read is capped at (util/files.hpp).
@@ -38,16 +39,16 @@ std::vector<std::uint8_t> read_file(const char *path, const char *what,
   if (r.error) {
     switch (r.error->kind) {
       case gk::files::FileErrorKind::NotFound:
-        raise(GK_ERROR_NOT_FOUND, "{} '{}' does not exist", what, path);
+        raise(Errc::not_found, "{} '{}' does not exist", what, path);
       case gk::files::FileErrorKind::NotRegular:
-        raise(GK_ERROR_INVALID_ARGUMENT, "{} {}", what, r.error->message);
+        raise(Errc::invalid_argument, "{} {}", what, r.error->message);
       case gk::files::FileErrorKind::TooLarge:
-        raise(GK_ERROR_CORRUPT_DATA, "{} {}", what, r.error->message);
+        raise(Errc::corrupt_data, "{} {}", what, r.error->message);
       case gk::files::FileErrorKind::Io:
       case gk::files::FileErrorKind::Exists:  // never for a read
         break;
     }
-    raise(GK_ERROR_IO, "{} {}", what, r.error->message);
+    raise(Errc::io, "{} {}", what, r.error->message);
   }
   return std::vector<std::uint8_t>(r.contents->begin(), r.contents->end());
 }
@@ -59,7 +60,7 @@ void write_file(const char *path, const void *data, std::size_t size, bool secre
   if (auto e = gk::files::write_file(
           path, std::string_view(static_cast<const char *>(data), size),
           secret ? gk::files::FileMode::Private : gk::files::FileMode::Shared)) {
-    raise(GK_ERROR_IO, "'{}' cannot be written: {}", path, e->message);
+    raise(Errc::io, "'{}' cannot be written: {}", path, e->message);
   }
 }
 
@@ -80,7 +81,7 @@ up::PublicKey load_public_key(const char *path) {
   up::PublicKey key{};
   std::string why;
   if (!up::parse_public_key(std::string(bytes.begin(), bytes.end()), key, why)) {
-    raise(GK_ERROR_CORRUPT_DATA, "public key '{}': {}", path, why);
+    raise(Errc::corrupt_data, "public key '{}': {}", path, why);
   }
   return key;
 }
@@ -114,7 +115,7 @@ up::Image load_image(gk_firmware_info &info, const char *image_path, const char 
     return image;
   }
   info.failure = static_cast<std::int32_t>(error.failure);
-  raise(GK_ERROR_CORRUPT_DATA, "'{}': {}", image_path, error.message);
+  raise(Errc::corrupt_data, "'{}': {}", image_path, error.message);
 }
 
 gk_result code_of(up::Failure f) {

@@ -25,11 +25,11 @@ using util::copy_text;
 /// A store in @p directory, or the default one (GLOVEKIT_CONFIG_DIR, else the platform's).
 store::CalibrationStore open_store(const std::optional<std::string> &directory) {
   if (directory) {
-    if (directory->empty()) util::raise(GK_ERROR_INVALID_ARGUMENT, "directory is empty");
+    if (directory->empty()) util::raise(util::Errc::invalid_argument, "directory is empty");
     return store::CalibrationStore(*directory);
   }
   store::CalibrationStore::OpenResult opened = store::CalibrationStore::from_environment();
-  if (!opened.store) util::raise(GK_ERROR_IO, "{}", opened.error->message);
+  if (!opened.store) util::raise(util::Errc::io, "{}", opened.error->message);
   return std::move(*opened.store);
 }
 
@@ -82,7 +82,7 @@ void CalibrationKeeper::save(const std::optional<std::string> &directory) {
   sync_pose_runs();
   const store::CalibrationStore store = open_store(directory);
   std::string errors;
-  std::optional<gk_result> code;
+  std::optional<util::Errc> code;
   bool saved_any = false;
   for (auto &l : links_) {
     StoredSide &st = stored_[static_cast<std::size_t>(l->side())];
@@ -96,7 +96,7 @@ void CalibrationKeeper::save(const std::optional<std::string> &directory) {
     }
     if (auto error = store.save(record)) {
       append_line(errors, error->message);
-      if (!code) code = store::to_gk_result(error->code);
+      if (!code) code = store::to_errc(error->code);
       continue;
     }
     // The glove's own copy, after the host file: a glove that cannot take it (a recording, no
@@ -125,7 +125,7 @@ void CalibrationKeeper::save(const std::optional<std::string> &directory) {
   if (code) util::raise(*code, "{}", errors);
   if (!saved_any) {
     util::raise(
-        GK_ERROR_BAD_STATE,
+        util::Errc::bad_state,
         "no glove has a calibration to save: run a calibration first (docs/calibration.md)");
   }
 }
@@ -134,11 +134,11 @@ void CalibrationKeeper::load(const std::optional<std::string> &directory) {
   sync_pose_runs();
   const store::CalibrationStore store = open_store(directory);
   std::string errors;
-  std::optional<gk_result> worst;  // an unusable copy outranks a missing one
+  std::optional<util::Errc> worst;  // an unusable copy outranks a missing one
   for (auto &l : links_) {
     auto error = load_side(store, *l);
     if (!error) continue;
-    const gk_result code = store::to_gk_result(error->code);
+    const util::Errc code = store::to_errc(error->code);
     if (error->code == store::StoreErrorCode::NotFound) {
       append_line(errors, fmt::format("{} (the {} glove keeps what it had)", error->message,
                                       side_name(l->side())));
@@ -147,7 +147,7 @@ void CalibrationKeeper::load(const std::optional<std::string> &directory) {
       append_line(errors, fmt::format("{} (the file is left as it was; the {} glove keeps what it "
                                       "had)",
                                       error->message, side_name(l->side())));
-      if (!worst || *worst == GK_ERROR_NOT_FOUND) worst = code;
+      if (!worst || *worst == util::Errc::not_found) worst = code;
     }
   }
   if (worst) util::raise(*worst, "{}", errors);
@@ -157,14 +157,14 @@ void CalibrationKeeper::reset(const std::optional<std::string> &directory) {
   sync_pose_runs();
   const store::CalibrationStore store = open_store(directory);
   std::string errors;
-  std::optional<gk_result> code;
+  std::optional<util::Errc> code;
   for (auto &l : links_) {
     reset_side(*l);
     // The glove's own copy goes too, or it would come back at the next open.
     if (const DeviceCopyResult cleared = clear_device_copy(*l);
         !cleared.ok() && cleared.status != DeviceCopyStatus::NotAsked) {
       append_line(errors, cleared.message);
-      if (!code) code = GK_ERROR_IO;
+      if (!code) code = util::Errc::io;
     }
     const std::string serial = l->info().serial;
     if (serial.empty()) continue;
@@ -173,7 +173,7 @@ void CalibrationKeeper::reset(const std::optional<std::string> &directory) {
     if (auto error = store.reset(serial, to_skeleton_side(l->side()));
         error && error->code != store::StoreErrorCode::NotFound) {
       append_line(errors, error->message);
-      if (!code) code = store::to_gk_result(error->code);
+      if (!code) code = store::to_errc(error->code);
     }
   }
   util::log_info("calibration reset to factory");

@@ -25,10 +25,10 @@ const Link *CalibrationRuns::link(gk_side side) const {
 void CalibrationRuns::start(gk_calibration_kind kind, std::uint32_t flags) {
   std::lock_guard lock(mutex_);
   if (sensor_run_ != GK_CALIBRATION_NONE || poses_.calibration_running()) {
-    util::raise(GK_ERROR_BAD_STATE, "a calibration is already running (finish or cancel it)");
+    util::raise(util::Errc::bad_state, "a calibration is already running (finish or cancel it)");
   }
   if ((flags & GK_CALIBRATION_FLAG_FACTORY) != 0 && kind != GK_CALIBRATION_SENSORS) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "GK_CALIBRATION_FLAG_FACTORY applies to GK_CALIBRATION_SENSORS only");
   }
   if (kind == GK_CALIBRATION_POSE) {
@@ -36,26 +36,26 @@ void CalibrationRuns::start(gk_calibration_kind kind, std::uint32_t flags) {
     return;
   }
   if ((flags & GK_CALIBRATION_FLAG_AUTO_FINISH) != 0) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "GK_CALIBRATION_FLAG_AUTO_FINISH applies to GK_CALIBRATION_POSE only");
   }
   const bool factory = (flags & GK_CALIBRATION_FLAG_FACTORY) != 0;
   if (factory) {
     for (const auto &link : links_) {
       if (link->answers_commands()) continue;
-      util::raise(GK_ERROR_BAD_STATE,
+      util::raise(util::Errc::bad_state,
                   "{}: a factory calibration is written into the glove's flash, and this glove "
                   "takes no commands (a recording)",
                   link->describe());
     }
   }
   if ((!links_.empty() && links_.front()->is_feed())) {
-    util::raise(GK_ERROR_BAD_STATE,
+    util::raise(util::Errc::bad_state,
                 "a feed:// device takes calibrated samples: sensor calibration is for gloves");
   }
   for (const auto &link : links_) {
     if (!link->compact()) continue;
-    util::raise(GK_ERROR_BAD_STATE,
+    util::raise(util::Errc::bad_state,
                 "{}: the {} glove streams compact frames (mode=compact: orientations fused on the "
                 "glove), which carry no raw samples; {} calibration needs them: open the glove "
                 "without mode=compact (docs/transports.md, \"Compact mode\")",
@@ -113,7 +113,7 @@ bool CalibrationRuns::finish(gk_calibration_report &report) {
   if (poses_.calibration_running()) return poses_.calibration_finish(report);
   std::lock_guard lock(mutex_);
   if (sensor_run_ == GK_CALIBRATION_NONE)
-    util::raise(GK_ERROR_BAD_STATE, "no calibration is running");
+    util::raise(util::Errc::bad_state, "no calibration is running");
   const std::uint32_t size = report.struct_size;
   report = gk_calibration_report{};
   report.struct_size = size;
@@ -196,7 +196,7 @@ bool CalibrationRuns::finish(gk_calibration_report &report) {
       have_sensor_report_ = true;
       sensor_report_seq_ = next_report_sequence();
       if (!errors.empty()) {
-        util::raise(GK_ERROR_IO,
+        util::raise(util::Errc::io,
                     "the factory calibration is applied for this session only, a glove did not "
                     "store it: {}",
                     errors);
@@ -220,7 +220,7 @@ void CalibrationRuns::cancel() {
   }
   std::lock_guard lock(mutex_);
   if (sensor_run_ == GK_CALIBRATION_NONE)
-    util::raise(GK_ERROR_BAD_STATE, "no calibration is running");
+    util::raise(util::Errc::bad_state, "no calibration is running");
   for (auto &link : links_) {
     link->calibrator().cancel();
     link->set_sensor_cue(GK_PROTO_CUE_NONE);
@@ -248,7 +248,7 @@ bool CalibrationRuns::report(gk_calibration_report &out) const {
 
 void CalibrationRuns::require_no_run_locked(const char *what) const {
   if (sensor_run_ != GK_CALIBRATION_NONE || poses_.calibration_running()) {
-    util::raise(GK_ERROR_BAD_STATE,
+    util::raise(util::Errc::bad_state,
                 "cannot {} the calibration while a calibration run is going (finish or cancel it)",
                 what);
   }

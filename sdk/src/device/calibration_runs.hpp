@@ -24,8 +24,8 @@ class CalibrationRuns {
                   CalibrationKeeper &keeper)
       : links_(links), poses_(poses), keeper_(keeper) {}
 
-  /// gk_calibration_start. Throws util::Error: GK_ERROR_BAD_STATE while a run is going or for a
-  /// device that cannot run @p kind, GK_ERROR_INVALID_ARGUMENT for flags that do not apply.
+  /// gk_calibration_start. Throws util::Error: Errc::bad_state while a run is going or for a
+  /// device that cannot run @p kind, Errc::invalid_argument for flags that do not apply.
   void start(gk_calibration_kind kind, std::uint32_t flags);
   void status(gk_side side, gk_calibration_status &out) const;
   /// One unit in detail (gk_calibration_get_unit_detail); @p segment < GK_UNITS_PER_SIDE.
@@ -37,7 +37,7 @@ class CalibrationRuns {
   /// Guards sensor runs (start/finish/cancel, the last report) and the keeper: a load, save or
   /// reset holds it with require_no_run_locked().
   std::mutex &mutex() const { return mutex_; }
-  /// Throws util::Error (GK_ERROR_BAD_STATE, naming @p what) while a run of any kind is going.
+  /// Throws util::Error (Errc::bad_state, naming @p what) while a run of any kind is going.
   void require_no_run_locked(const char *what) const;
 
  private:

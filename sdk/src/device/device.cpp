@@ -44,10 +44,12 @@ std::unique_ptr<Device> Device::open(const std::string &uri, const EngineConfig 
 std::unique_ptr<Device> Device::from_streams(
     std::vector<std::unique_ptr<transport::ByteStream>> streams, std::vector<StreamOpener> reopen,
     bool load, gk_proto_mode mode, const EngineConfig &config) {
-  if (streams.empty()) util::raise(GK_ERROR_INVALID_ARGUMENT, "a device needs at least one stream");
+  if (streams.empty()) {
+    util::raise(util::Errc::invalid_argument, "a device needs at least one stream");
+  }
   std::unique_ptr<Device> device(new Device(config));
   for (std::size_t i = 0; i < streams.size(); ++i) {
-    if (!streams[i]) util::raise(GK_ERROR_INVALID_ARGUMENT, "stream {} is null", i);
+    if (!streams[i]) util::raise(util::Errc::invalid_argument, "stream {} is null", i);
     device->links_.push_back(std::make_unique<Link>(
         static_cast<LinkEvents &>(*device), device->poses_, device->links_.size(),
         std::move(streams[i]), i < reopen.size() ? reopen[i] : StreamOpener{}, config));
@@ -65,7 +67,7 @@ std::unique_ptr<Device> Device::from_streams(
   for (std::size_t i = 0; i < device->links_.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
       if (device->links_[i]->side() == device->links_[j]->side()) {
-        util::raise(GK_ERROR_PROTOCOL, "{}: two gloves both say they are the {} side", what,
+        util::raise(util::Errc::protocol, "{}: two gloves both say they are the {} side", what,
                     device->links_[i]->side() == GK_SIDE_LEFT ? "left" : "right");
       }
     }
@@ -89,7 +91,7 @@ Device::~Device() {
 
 void Device::start() {
   std::lock_guard lock(control_mutex_);
-  if (started_) util::raise(GK_ERROR_BAD_STATE, "the device is already started");
+  if (started_) util::raise(util::Errc::bad_state, "the device is already started");
   for (auto &link : links_) link->start();
   started_ = true;
 }
@@ -229,7 +231,9 @@ void Device::link_calibration_changed(const Link &link, std::uint64_t frame, std
 
 void Device::record_start(const std::string &path) {
   std::lock_guard control(control_mutex_);
-  if (is_feed()) util::raise(GK_ERROR_BAD_STATE, "a feed:// device has no byte stream to record");
+  if (is_feed()) {
+    util::raise(util::Errc::bad_state, "a feed:// device has no byte stream to record");
+  }
   transport::GkrecHeader header;
   header.start_host_ns = util::now_ns();
   for (const auto &l : links_) header.links.push_back({l->describe(), l->hello_frame()});

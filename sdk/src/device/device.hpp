@@ -72,7 +72,7 @@ class Device : private LinkEvents {
 
   // Stored calibrations (gk_calibration_get_info/save/load/reset; docs/calibration.md "Where the
   // calibration is kept"). @p directory: nullopt for the default (store::CalibrationStore::
-  // from_environment). Save, load and reset throw util::Error: GK_ERROR_BAD_STATE while a run is
+  // from_environment). Save, load and reset throw util::Error: Errc::bad_state while a run is
   // going, else the store's code with a message naming the file.
   void calibration_info(gk_side side, gk_calibration_info &out) const;
   void calibration_save(const std::optional<std::string> &directory);

@@ -50,14 +50,14 @@ bool is_feed_uri(const std::string &uri) { return uri.rfind("feed://", 0) == 0; 
 std::unique_ptr<Device> Device::open_feed(const std::string &text, const EngineConfig &config) {
   std::string error;
   const auto uri = parse_uri(text, error);
-  if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  if (!uri) util::raise(util::Errc::invalid_argument, "{}", error);
   long long rate_hz = 0;
   if (!check_keys(*uri, {"side", "rate"}, error) ||
       !get_int(*uri, "rate", 1, kMaxFeedRateHz, kDefaultFeedRateHz, rate_hz, error)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "feed://: {}", error);
+    util::raise(util::Errc::invalid_argument, "feed://: {}", error);
   }
   if (!uri->path.empty()) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "feed:// takes no path ('{}'): feed://?side=left|right|both&rate=HZ", uri->path);
   }
   const std::string side = uri->get("side").value_or("both");
@@ -65,7 +65,7 @@ std::unique_ptr<Device> Device::open_feed(const std::string &text, const EngineC
   if (side == "left" || side == "both") sides.push_back(GK_SIDE_LEFT);
   if (side == "right" || side == "both") sides.push_back(GK_SIDE_RIGHT);
   if (sides.empty()) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "feed://: side={} is not left, right or both", side);
+    util::raise(util::Errc::invalid_argument, "feed://: side={} is not left, right or both", side);
   }
   std::unique_ptr<Device> device(new Device(config));
   for (const gk_side s : sides) {
@@ -136,22 +136,22 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
   std::lock_guard feed_lock(feed_->mutex);
   const char *side = side_label(side_);
   if (!feed_->started) {
-    util::raise(GK_ERROR_BAD_STATE, "the device is not started (gk_device_start)");
+    util::raise(util::Errc::bad_state, "the device is not started (gk_device_start)");
   }
   // Everything is checked before anything changes: a refused frame leaves no trace.
   if (device_time_us < 0) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "{} side: device_time_us {} is negative", side,
+    util::raise(util::Errc::invalid_argument, "{} side: device_time_us {} is negative", side,
                 device_time_us);
   }
   if (device_time_us > kMaxDeviceTimeUs) {
     // Its nanoseconds would overflow the host time it maps to (t_ns below, the clock mapping).
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "{} side: device_time_us {} is past the largest device time, {} us (2^60 ns, "
                 "36.5 years); frame skipped",
                 side, device_time_us, kMaxDeviceTimeUs);
   }
   if (device_time_us <= pipeline_.last_device_time_us()) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "{} side: device_time_us {} is not after the previous frame's {} (time must "
                 "increase); frame skipped",
                 side, device_time_us, pipeline_.last_device_time_us());
@@ -160,14 +160,14 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
     const gk_unit_sample &in = units[seg];
     const std::string_view unit = skeleton::segment_name(static_cast<skeleton::Segment>(seg));
     if (const std::uint32_t unknown = in.flags & ~(kFeedInputFlags | kFeedOutputFlags)) {
-      util::raise(GK_ERROR_INVALID_ARGUMENT,
+      util::raise(util::Errc::invalid_argument,
                   "{} side, unit {} ({}), device_time_us {}: unknown flag bits 0x{:x}; frame "
                   "skipped",
                   side, unit, seg, device_time_us, unknown);
     }
     if (in.flags & GK_UNIT_FLAG_MISSING) continue;  // its values are not used
     if (const std::string bad = non_finite(in); !bad.empty()) {
-      util::raise(GK_ERROR_INVALID_ARGUMENT,
+      util::raise(util::Errc::invalid_argument,
                   "{} side, unit {} ({}), device_time_us {}: {} is not finite; frame skipped", side,
                   unit, seg, device_time_us, bad);
     }
@@ -192,14 +192,14 @@ void Link::push(std::int64_t device_time_us, std::span<const gk_unit_sample> uni
 void Device::push_samples(gk_side side, std::int64_t device_time_us,
                           std::span<const gk_unit_sample> units) {
   if (!is_feed()) {
-    util::raise(GK_ERROR_BAD_STATE,
+    util::raise(util::Errc::bad_state,
                 "{} is not a feed:// device (its samples come from its gloves; open "
                 "feed://?side=left|right|both to push samples)",
                 links_.empty() ? std::string("the device") : links_.front()->describe());
   }
   Link *l = link(side);
   if (l == nullptr) {
-    util::raise(GK_ERROR_NOT_FOUND, "the feed has no {} side (feed://?side={} or side=both)",
+    util::raise(util::Errc::not_found, "the feed has no {} side (feed://?side={} or side=both)",
                 side_label(side), side_label(side));
   }
   l->push(device_time_us, units);

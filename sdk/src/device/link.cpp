@@ -60,14 +60,14 @@ void Link::send_packet(gk_proto_packet &packet) {
   std::size_t len = 0;
   const gk_proto_result r = gk_proto_encode(frame, sizeof frame, &len, &packet);
   if (r != GK_PROTO_OK) {
-    util::raise(GK_ERROR_UNKNOWN, "cannot encode {}: {}", gk_proto_packet_type_string(type),
+    util::raise(util::Errc::unknown, "cannot encode {}: {}", gk_proto_packet_type_string(type),
                 gk_proto_result_string(r));
   }
   std::unique_lock write_lock(write_mutex_);
   const transport::IoResult w = stream_->write({frame, len});
   write_lock.unlock();
   if (w.status != transport::IoStatus::Ok) {
-    util::raise(GK_ERROR_IO, "{}: cannot send {}: {}", description_,
+    util::raise(util::Errc::io, "{}: cannot send {}: {}", description_,
                 gk_proto_packet_type_string(type),
                 w.status == transport::IoStatus::Closed ? "the stream is closed"
                                                         : stream_->error_message());
@@ -83,12 +83,12 @@ void Link::handshake() {
     const std::int64_t left = deadline - util::now_ns();
     if (left <= 0) {
       if (foreign_major >= 0) {
-        util::raise(GK_ERROR_VERSION_MISMATCH,
+        util::raise(util::Errc::version_mismatch,
                     "{}: no device info this library can read within {} ms: {}", description_,
                     kHelloTimeoutNs / 1'000'000,
                     protocol_mismatch(static_cast<unsigned>(foreign_major), -1));
       }
-      util::raise(GK_ERROR_TIMEOUT, "{}: no device info within {} ms (is it a GloveKit glove?)",
+      util::raise(util::Errc::timeout, "{}: no device info within {} ms (is it a GloveKit glove?)",
                   description_, kHelloTimeoutNs / 1'000'000);
     }
     const transport::IoResult r =
@@ -99,7 +99,7 @@ void Link::handshake() {
       std::size_t n = r.bytes;
       while (!have_info_ && gk_proto_decoder_next(&decoder_, &p, &n, &packet_)) {
         if (foreign_major_hello(packet_)) {
-          util::raise(GK_ERROR_VERSION_MISMATCH, "{}: {}", description_,
+          util::raise(util::Errc::version_mismatch, "{}: {}", description_,
                       protocol_mismatch(packet_.body.unknown.version, -1));
         }
         if (packet_.type == GK_PROTO_PKT_UNKNOWN &&
@@ -109,8 +109,8 @@ void Link::handshake() {
         if (packet_.type != GK_PROTO_PKT_DEVICE_INFO) continue;
         if (const std::string why = unusable_hello(packet_.body.device_info); !why.empty()) {
           util::raise(packet_.body.device_info.protocol_major != GK_PROTO_VERSION_MAJOR
-                          ? GK_ERROR_VERSION_MISMATCH
-                          : GK_ERROR_PROTOCOL,
+                          ? util::Errc::version_mismatch
+                          : util::Errc::protocol,
                       "{}: {}", description_, why);
         }
         on_info(packet_.body.device_info);
@@ -119,14 +119,14 @@ void Link::handshake() {
       if (foreign_hello_seen_) {
         // Two gloves on one port while it was being opened (a stale hello of the glove that was
         // there before, then another's): which one is meant cannot be told.
-        util::raise(GK_ERROR_PROTOCOL, "{} (while the port was being opened; open it again)",
+        util::raise(util::Errc::protocol, "{} (while the port was being opened; open it again)",
                     foreign_why_);
       }
     } else if (r.status != transport::IoStatus::Timeout) {
       const std::string why = r.status == transport::IoStatus::EndOfStream
                                   ? "the stream ended before the device info"
                                   : stream_->error_message();
-      util::raise(GK_ERROR_PROTOCOL, "{}: {}", description_, why);
+      util::raise(util::Errc::protocol, "{}: {}", description_, why);
     }
   }
 }
@@ -142,25 +142,25 @@ void Link::set_mode(gk_proto_mode mode) {
     case CommandOutcome::Replied:
       break;
     case CommandOutcome::Timeout:
-      util::raise(GK_ERROR_TIMEOUT, "{} (asking for {} mode)", why, name);
+      util::raise(util::Errc::timeout, "{} (asking for {} mode)", why, name);
     case CommandOutcome::Failed:
-      util::raise(GK_ERROR_IO, "{} (asking for {} mode)", why, name);
+      util::raise(util::Errc::io, "{} (asking for {} mode)", why, name);
   }
   if (reply.type == GK_PROTO_PKT_NACK) {
     const gk_proto_device_info in = info();
     if (reply.body.nack.reason == GK_PROTO_NACK_UNSUPPORTED) {
-      util::raise(GK_ERROR_VERSION_MISMATCH,
+      util::raise(util::Errc::version_mismatch,
                   "{}: glove {} (firmware {}.{}.{}) does not support {} mode (NACK UNSUPPORTED: "
                   "its firmware has no on-device fusion); update its firmware, or open it "
                   "without mode=compact",
                   description_, in.serial, in.firmware_major, in.firmware_minor, in.firmware_patch,
                   name);
     }
-    util::raise(GK_ERROR_PROTOCOL, "{}: glove {} refused {} mode (NACK reason {})", description_,
+    util::raise(util::Errc::protocol, "{}: glove {} refused {} mode (NACK reason {})", description_,
                 in.serial, name, reply.body.nack.reason);
   }
   if (reply.type != GK_PROTO_PKT_ACK) {
-    util::raise(GK_ERROR_PROTOCOL, "{}: {} in reply to CMD_SET_MODE, where an ACK was expected",
+    util::raise(util::Errc::protocol, "{}: {} in reply to CMD_SET_MODE, where an ACK was expected",
                 description_, gk_proto_packet_type_string(reply.type));
   }
   requested_mode_ = mode;
@@ -503,8 +503,8 @@ void Link::start() {
     return;
   }
   if (down_ && !reopen_) {
-    util::raise(GK_ERROR_DISCONNECTED, "{}: the link is gone and this transport cannot be reopened",
-                description_);
+    util::raise(util::Errc::disconnected,
+                "{}: the link is gone and this transport cannot be reopened", description_);
   }
   // Down but reopenable: the stream thread starts in its reconnect loop (START follows the
   // hello); the state stays DISCONNECTED until the glove is back.

@@ -209,9 +209,9 @@ class Link {
   }
   /// Asks the glove for @p mode (CMD_SET_MODE) and waits for its ACK; after handshake(), before
   /// start(). A reopened link asks again after its hello. Throws util::Error:
-  /// GK_ERROR_VERSION_MISMATCH when the glove refuses the mode as unsupported (a firmware without
-  /// the fusion core), GK_ERROR_PROTOCOL for another refusal, GK_ERROR_TIMEOUT without an answer,
-  /// GK_ERROR_IO when the command cannot be sent.
+  /// Errc::version_mismatch when the glove refuses the mode as unsupported (a firmware without
+  /// the fusion core), Errc::protocol for another refusal, Errc::timeout without an answer,
+  /// Errc::io when the command cannot be sent.
   void set_mode(gk_proto_mode mode);
   /// Whether the link carries compact frames (orientations fused on the glove, no raw samples):
   /// asked for with set_mode(), or announced by the hello (a recording of a compact stream). Any
@@ -219,7 +219,7 @@ class Link {
   bool compact() const { return compact_.load(std::memory_order_acquire); }
   /// feed:// links: one frame of calibrated SI samples (units indexed by gk_segment) through the
   /// pipeline on the calling thread: fusion, poses, callbacks. Throws util::Error, changing
-  /// nothing: GK_ERROR_BAD_STATE when not started, GK_ERROR_INVALID_ARGUMENT for a non-finite
+  /// nothing: Errc::bad_state when not started, Errc::invalid_argument for a non-finite
   /// value, unknown flag bits or a device time that does not increase.
   void push(std::int64_t device_time_us, std::span<const gk_unit_sample> units);
 

@@ -124,7 +124,7 @@ void PoseTracker::set_present(gk_side side, bool present) {
 
 void PoseTracker::set_measurements(const skeleton::BodyMeasurements &measurements) {
   if (auto why = skeleton::validate(measurements)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", *why);
+    util::raise(util::Errc::invalid_argument, "{}", *why);
   }
   std::lock_guard m(measurements_mutex_);
   const skeleton::HandGeometry g = skeleton::HandGeometry::from_measurements(measurements);
@@ -138,7 +138,7 @@ skeleton::BodyMeasurements PoseTracker::measurements() const {
 
 void PoseTracker::set_hand_geometry(gk_side side, const skeleton::HandGeometry &geometry) {
   if (auto why = skeleton::validate(geometry)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", *why);
+    util::raise(util::Errc::invalid_argument, "{}", *why);
   }
   std::lock_guard m(measurements_mutex_);
   std::array<skeleton::HandGeometry, 2> next = geometry_;
@@ -154,10 +154,10 @@ skeleton::HandGeometry PoseTracker::hand_geometry(gk_side side) const {
 void PoseTracker::restore_body(gk_side side, const skeleton::BodyMeasurements &measurements,
                                const skeleton::HandGeometry &geometry) {
   if (auto why = skeleton::validate(measurements)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", *why);
+    util::raise(util::Errc::invalid_argument, "{}", *why);
   }
   if (auto why = skeleton::validate(geometry)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", *why);
+    util::raise(util::Errc::invalid_argument, "{}", *why);
   }
   std::lock_guard m(measurements_mutex_);
   std::array<skeleton::HandGeometry, 2> next = geometry_;
@@ -186,7 +186,7 @@ void PoseTracker::rebuild_locked(const skeleton::BodyMeasurements &measurements,
       model = skeleton::Model::build(to_skeleton(side), measurements,
                                      geometry[static_cast<std::size_t>(side)], limits);
     } catch (const std::invalid_argument &e) {
-      util::raise(GK_ERROR_INVALID_ARGUMENT, "{} side: {}", side_label(side), e.what());
+      util::raise(util::Errc::invalid_argument, "{} side: {}", side_label(side), e.what());
     }
     skeleton::SolverParams params = side_state(side).solver->params();
     params.limit_mode = mode;
@@ -220,7 +220,7 @@ skeleton::AngleConvention PoseTracker::angle_convention() const {
 
 void PoseTracker::set_joint_limit(skeleton::Dof dof, const skeleton::JointLimit &limit) {
   if (auto why = skeleton::validate(dof, limit)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", *why);
+    util::raise(util::Errc::invalid_argument, "{}", *why);
   }
   std::lock_guard m(measurements_mutex_);
   skeleton::JointLimits limits = limits_;
@@ -247,7 +247,7 @@ void PoseTracker::set_calibration(gk_side side, const skeleton::SideCalibration 
   Side &s = side_state(side);
   std::lock_guard lock(s.mutex);
   if (auto why = s.solver->set_calibration(calibration)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "{} side: {}", side_label(side), *why);
+    util::raise(util::Errc::invalid_argument, "{} side: {}", side_label(side), *why);
   }
   s.solver->reset();
   s.calibrated = true;
@@ -377,13 +377,14 @@ double PoseTracker::recenter(std::int64_t timeout_ns) {
       streaming[i] = s.streaming;
     }
     if (!calibrations[0] && !calibrations[1]) {
-      util::raise(GK_ERROR_BAD_STATE,
+      util::raise(util::Errc::bad_state,
                   "no pose calibration yet: re-centre turns the body frame of one; run "
                   "gk_calibration_start(GK_CALIBRATION_POSE) first (docs/calibration.md)");
     }
     for (std::size_t i = 0; i < 2; ++i) {
       if (calibrations[i] && !streaming[i]) {
-        util::raise(GK_ERROR_BAD_STATE, "the {} side is not streaming: call gk_device_start first",
+        util::raise(util::Errc::bad_state,
+                    "the {} side is not streaming: call gk_device_start first",
                     side_label(i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT));
       }
     }
@@ -395,7 +396,7 @@ double PoseTracker::recenter(std::int64_t timeout_ns) {
     std::unique_lock lock(calibration_mutex_);
     // A pose calibration run may go on meanwhile (stream --pose starts one even over a stored
     // calibration): it reads the same frames and, when it finishes, replaces the whole frame.
-    if (recentre_) util::raise(GK_ERROR_BAD_STATE, "a re-centre is already running");
+    if (recentre_) util::raise(util::Errc::bad_state, "a re-centre is already running");
     recentre_ = std::move(window);
     recentring_.store(true, std::memory_order_release);
     const auto ended = [&] {
@@ -415,8 +416,8 @@ double PoseTracker::recenter(std::int64_t timeout_ns) {
     recentring_.store(false, std::memory_order_release);
     std::unique_ptr<skeleton::Recentre> done = std::move(recentre_);
     if (!done->complete()) {
-      if (ended()) util::raise(GK_ERROR_DISCONNECTED, "re-centre: the stream ended");
-      util::raise(GK_ERROR_TIMEOUT,
+      if (ended()) util::raise(util::Errc::disconnected, "re-centre: the stream ended");
+      util::raise(util::Errc::timeout,
                   "re-centre: fewer than {:.1f} s of frames of every calibrated side within the "
                   "timeout",
                   window_s);
@@ -424,7 +425,7 @@ double PoseTracker::recenter(std::int64_t timeout_ns) {
     result = done->finish();
   }
   if (!result.ok) {
-    util::raise(GK_ERROR_CALIBRATION_FAILED, "re-centre refused, nothing changed:\n{}",
+    util::raise(util::Errc::calibration_failed, "re-centre refused, nothing changed:\n{}",
                 result.message);
   }
   for (std::size_t i = 0; i < 2; ++i) {
@@ -516,7 +517,7 @@ gk_result PoseTracker::latest(gk_side side, gk_hand_pose &out) const {
   const Side &s = side_state(side);
   std::lock_guard lock(s.mutex);
   if (!s.calibrated) {
-    util::raise(GK_ERROR_BAD_STATE,
+    util::raise(util::Errc::bad_state,
                 "the {} side has no pose calibration yet: run gk_calibration_start("
                 "GK_CALIBRATION_POSE) (docs/calibration.md)",
                 side_label(side));
@@ -537,7 +538,7 @@ gk_result PoseTracker::wait(gk_side side, std::uint64_t after_index, std::int64_
     s.published.wait_for(lock, std::chrono::nanoseconds(timeout_ns), ready);
   }
   if (!s.calibrated) {
-    util::raise(GK_ERROR_BAD_STATE, "the {} side has no pose calibration yet", side_label(side));
+    util::raise(util::Errc::bad_state, "the {} side has no pose calibration yet", side_label(side));
   }
   if (s.poses > 0 && s.latest.index > after_index) {
     out = s.latest;
@@ -559,7 +560,7 @@ skeleton::PoseCalibrationParams PoseTracker::calibration_params() const {
 void PoseTracker::calibration_start(bool auto_finish) {
   auto run = std::make_unique<skeleton::PoseCalibration>(calibration_params());
   std::lock_guard lock(calibration_mutex_);
-  if (run_) util::raise(GK_ERROR_BAD_STATE, "a pose calibration is already running");
+  if (run_) util::raise(util::Errc::bad_state, "a pose calibration is already running");
   run_ = std::move(run);
   auto_finish_ = auto_finish;
   running_.store(true, std::memory_order_release);
@@ -608,7 +609,7 @@ bool PoseTracker::calibration_finish(gk_calibration_report &report, bool automat
   skeleton::PoseCalibrationResult result;
   {
     std::lock_guard lock(calibration_mutex_);
-    if (!run_) util::raise(GK_ERROR_BAD_STATE, "no pose calibration is running");
+    if (!run_) util::raise(util::Errc::bad_state, "no pose calibration is running");
     if (automatic) {
       // Both sides' stream threads may see the run complete on the same frame pair: the first
       // finishes it; the other finds it applied (run_ gone) or restarted, and leaves it alone.
@@ -695,7 +696,7 @@ bool PoseTracker::last_report(gk_calibration_report &out, std::uint64_t *sequenc
 
 void PoseTracker::calibration_cancel() {
   std::lock_guard lock(calibration_mutex_);
-  if (!run_) util::raise(GK_ERROR_BAD_STATE, "no calibration is running");
+  if (!run_) util::raise(util::Errc::bad_state, "no calibration is running");
   running_.store(false, std::memory_order_release);
   run_.reset();
 }

@@ -56,18 +56,18 @@ class PoseTracker {
   void set_present(gk_side side, bool present);
 
   /// Rebuilds both sides' models; each side's hand geometry becomes
-  /// HandGeometry::from_measurements(). Throws util::Error(GK_ERROR_INVALID_ARGUMENT) naming the
+  /// HandGeometry::from_measurements(). Throws util::Error(Errc::invalid_argument) naming the
   /// field.
   void set_measurements(const skeleton::BodyMeasurements &measurements);
   skeleton::BodyMeasurements measurements() const;
   /// Rebuilds @p side's model with @p geometry (the arm keeps the measurements). Throws
-  /// util::Error(GK_ERROR_INVALID_ARGUMENT) naming the field; nothing changes then.
+  /// util::Error(Errc::invalid_argument) naming the field; nothing changes then.
   void set_hand_geometry(gk_side side, const skeleton::HandGeometry &geometry);
   skeleton::HandGeometry hand_geometry(gk_side side) const;
   /// A stored calibration's lengths (docs/body-model.md "Saved with the calibration"):
   /// @p measurements for both sides' arms, @p geometry for @p side's hand. The other side's hand
   /// is rescaled to the new measurements when it had the defaults of the old ones, else kept.
-  /// Throws util::Error(GK_ERROR_INVALID_ARGUMENT) naming the field; nothing changes then.
+  /// Throws util::Error(Errc::invalid_argument) naming the field; nothing changes then.
   void restore_body(gk_side side, const skeleton::BodyMeasurements &measurements,
                     const skeleton::HandGeometry &geometry);
 
@@ -76,7 +76,7 @@ class PoseTracker {
   void set_angle_convention(skeleton::AngleConvention convention);
   skeleton::AngleConvention angle_convention() const;
   /// Sets one DOF's limit (forward convention, rad) on both sides' models. Throws
-  /// util::Error(GK_ERROR_INVALID_ARGUMENT) naming the DOF (skeleton::validate), nothing changed.
+  /// util::Error(Errc::invalid_argument) naming the DOF (skeleton::validate), nothing changed.
   void set_joint_limit(skeleton::Dof dof, const skeleton::JointLimit &limit);
   skeleton::JointLimit joint_limit(skeleton::Dof dof) const;
   /// Clamp (the default) or measure, both sides (docs/joint-angles.md "Limits and modes").
@@ -84,7 +84,7 @@ class PoseTracker {
   skeleton::LimitMode limit_mode() const;
 
   /// Installs a side's calibration (from a finished run or a stored one). Throws util::Error
-  /// (GK_ERROR_INVALID_ARGUMENT) when it is malformed.
+  /// (Errc::invalid_argument) when it is malformed.
   void set_calibration(gk_side side, const skeleton::SideCalibration &calibration);
   bool calibrated(gk_side side) const;
   /// The side's pose calibration in use, nullopt when it has none.
@@ -110,7 +110,7 @@ class PoseTracker {
   gk_result wait(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
                  gk_hand_pose &out) const;
 
-  // The pose calibration run. Throws util::Error(GK_ERROR_BAD_STATE) when the run's state does
+  // The pose calibration run. Throws util::Error(Errc::bad_state) when the run's state does
   // not allow the call.
   /// @p auto_finish: finish on the stream thread once every present side is done.
   void calibration_start(bool auto_finish);
@@ -129,9 +129,9 @@ class PoseTracker {
   /// RecentreParams::duration_s of frames of every side with a pose calibration, then turns those
   /// sides' body frame about world up, mountings unchanged. Blocks the calling thread until then,
   /// at most @p timeout_ns. Returns the change of the direction the user faces (clockwise from
-  /// north), rad. Throws util::Error: GK_ERROR_BAD_STATE (no pose calibration, another re-centre
-  /// running, not streaming), GK_ERROR_TIMEOUT (the window did not fill),
-  /// GK_ERROR_DISCONNECTED (the stream ended), GK_ERROR_CALIBRATION_FAILED (the user moved or was
+  /// north), rad. Throws util::Error: Errc::bad_state (no pose calibration, another re-centre
+  /// running, not streaming), Errc::timeout (the window did not fill),
+  /// Errc::disconnected (the stream ended), Errc::calibration_failed (the user moved or was
   /// not in the pose: the message names the unit); nothing changes then.
   double recenter(std::int64_t timeout_ns);
 

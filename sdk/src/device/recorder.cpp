@@ -16,9 +16,9 @@ Recorder::~Recorder() {
 
 void Recorder::open(const std::string &path, const transport::GkrecHeader &header) {
   std::lock_guard lock(mutex_);
-  if (writer_.is_open()) util::raise(GK_ERROR_BAD_STATE, "already recording");
+  if (writer_.is_open()) util::raise(util::Errc::bad_state, "already recording");
   std::string error;
-  if (!writer_.open(path, header, error)) util::raise(GK_ERROR_IO, "{}", error);
+  if (!writer_.open(path, header, error)) util::raise(util::Errc::io, "{}", error);
   links_ = {};
   recording_.store(true);
   util::log_info("recording to {}", path);
@@ -27,10 +27,10 @@ void Recorder::open(const std::string &path, const transport::GkrecHeader &heade
 void Recorder::close() {
   std::lock_guard lock(mutex_);
   if (!writer_.is_open()) {
-    util::raise(GK_ERROR_BAD_STATE, "not recording");
+    util::raise(util::Errc::bad_state, "not recording");
   }
   recording_.store(false);
-  if (!writer_.close()) util::raise(GK_ERROR_IO, "{}", writer_.error());
+  if (!writer_.close()) util::raise(util::Errc::io, "{}", writer_.error());
 }
 
 void Recorder::write_entry_locked(std::size_t link, std::int64_t host_ns,

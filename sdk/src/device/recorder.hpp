@@ -33,10 +33,10 @@ class Recorder {
   Recorder(const Recorder &) = delete;
   Recorder &operator=(const Recorder &) = delete;
 
-  /// Starts writing @p path with @p header. Throws util::Error: GK_ERROR_BAD_STATE when already
-  /// recording, GK_ERROR_IO when the file cannot be written.
+  /// Starts writing @p path with @p header. Throws util::Error: Errc::bad_state when already
+  /// recording, Errc::io when the file cannot be written.
   void open(const std::string &path, const transport::GkrecHeader &header);
-  /// Ends the recording. Throws util::Error: GK_ERROR_BAD_STATE when not recording, GK_ERROR_IO
+  /// Ends the recording. Throws util::Error: Errc::bad_state when not recording, Errc::io
   /// when the file could not be completed.
   void close();
   /// Whether a recording is going (a write error stops it); any thread, no lock.

@@ -30,12 +30,12 @@ bool is_replay_uri(const std::string &uri) { return uri.rfind("replay://", 0) ==
 void Device::use_replay_calibration(const std::string &text) {
   std::string error;
   const std::optional<Uri> uri = parse_uri(text, error);
-  if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  if (!uri) util::raise(util::Errc::invalid_argument, "{}", error);
   const std::string mode = uri->get("calibration").value_or("recorded");
   const std::string pose_mode = uri->get("pose_calibration").value_or("recorded");
   if (pose_mode != "recorded" && pose_mode != "none") {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "replay://: pose_calibration={} is not recorded or none",
-                pose_mode);
+    util::raise(util::Errc::invalid_argument,
+                "replay://: pose_calibration={} is not recorded or none", pose_mode);
   }
   const bool keep_pose = pose_mode == "recorded";
 
@@ -60,7 +60,7 @@ void Device::use_replay_calibration(const std::string &text) {
     transport::GkrecError open_error;
     // ReplayStream::open_all read this file a moment ago; a file changed meanwhile is refused.
     if (!reader.open(uri->path, open_error)) {
-      util::raise(GK_ERROR_CORRUPT_DATA, "{}", open_error.message);
+      util::raise(util::Errc::corrupt_data, "{}", open_error.message);
     }
     std::vector<bool> damaged(n, false);
     std::size_t taken = 0;
@@ -128,7 +128,7 @@ void Device::use_replay_calibration(const std::string &text) {
       later[i].push_back(std::move(*rc));
     }
   } else if (mode != "none" && mode != "store") {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "replay://: calibration={} is not recorded, store or none", mode);
   }
 
@@ -152,7 +152,7 @@ void Device::use_replay_calibration(const std::string &text) {
       }
     }
     if (match == n) {
-      util::raise(GK_ERROR_INVALID_ARGUMENT,
+      util::raise(util::Errc::invalid_argument,
                   "replay://: {}={}: not used: {} (the recording's gloves: {})", key, *path, why,
                   gloves);
     }

@@ -34,11 +34,11 @@ void SensorCalibrator::start(gk_calibration_kind kind, double rate_hz) {
     p.sample_rate_hz = rate_hz;
     gyro = std::make_unique<calibration::GyroBiasCalibration>(p);
   } else {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "kind {} is not a sensor calibration",
+    util::raise(util::Errc::invalid_argument, "kind {} is not a sensor calibration",
                 static_cast<int>(kind));
   }
   std::lock_guard lock(mutex_);
-  if (running_.load()) util::raise(GK_ERROR_BAD_STATE, "a calibration is already running");
+  if (running_.load()) util::raise(util::Errc::bad_state, "a calibration is already running");
   sensors_ = std::move(sensors);
   gyro_ = std::move(gyro);
   kind_ = kind;
@@ -173,7 +173,7 @@ bool SensorCalibrator::finish(
     std::array<bool, calibration::kUnitsPerSide> &accepted,
     gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE], std::string &message) {
   std::lock_guard lock(mutex_);
-  if (!running_.load()) util::raise(GK_ERROR_BAD_STATE, "no sensor calibration is running");
+  if (!running_.load()) util::raise(util::Errc::bad_state, "no sensor calibration is running");
   accepted.fill(false);
   if (sensors_) {
     const calibration::SideCalibrationResult r = sensors_->finish(ranges);

@@ -12,7 +12,7 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_sim(const std::string &
   try {
     config = sim::parse_sim_uri(uri);
   } catch (const std::invalid_argument &e) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", e.what());
+    util::raise(util::Errc::invalid_argument, "{}", e.what());
   }
   // A real glove waits for CMD_START; the engine sends it on gk_device_start().
   config.autostart = false;

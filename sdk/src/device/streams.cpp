@@ -22,19 +22,19 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_replay(const Uri &uri) 
           {"realtime", "calibration", "calibration_file", "calibration_file2", "pose_calibration"},
           error) ||
       !get_bool(uri, "realtime", true, realtime, error)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "replay://: {}", error);
+    util::raise(util::Errc::invalid_argument, "replay://: {}", error);
   }
   if (uri.path.empty()) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "replay:// needs a file path: replay://PATH.gkrec");
+    util::raise(util::Errc::invalid_argument, "replay:// needs a file path: replay://PATH.gkrec");
   }
   struct stat st {};
   if (::stat(uri.path.c_str(), &st) != 0) {
-    util::raise(GK_ERROR_NOT_FOUND, "replay://{}: no such file", uri.path);
+    util::raise(util::Errc::not_found, "replay://{}: no such file", uri.path);
   }
   const std::int64_t anchor = util::now_ns();
   transport::GkrecError gkrec_error;
   auto replays = transport::ReplayStream::open_all(uri.path, realtime, anchor, gkrec_error);
-  if (replays.empty()) util::raise(GK_ERROR_CORRUPT_DATA, "{}", gkrec_error.message);
+  if (replays.empty()) util::raise(util::Errc::corrupt_data, "{}", gkrec_error.message);
   std::vector<std::unique_ptr<transport::ByteStream>> streams;
   for (auto &s : replays) streams.push_back(std::move(s));
   return streams;
@@ -46,14 +46,14 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_serial(const Uri &uri) 
   long long baud = 0;
   if (!check_keys(uri, {"baud", "flow", "mode"}, error) ||
       !get_int(uri, "baud", 1, 100'000'000, 115200, baud, error)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "serial://: {}", error);
+    util::raise(util::Errc::invalid_argument, "serial://: {}", error);
   }
   transport::SerialOptions options;
   options.baud = static_cast<std::uint32_t>(baud);
   if (const auto flow = uri.get("flow")) {
     const auto parsed = transport::parse_flow_control(*flow);
     if (!parsed) {
-      util::raise(GK_ERROR_INVALID_ARGUMENT, "serial://: flow={} is not none or rtscts", *flow);
+      util::raise(util::Errc::invalid_argument, "serial://: flow={} is not none or rtscts", *flow);
     }
     options.flow = *parsed;
   }
@@ -66,9 +66,9 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_serial(const Uri &uri) 
 // or the one with that serial number; hid:// alone is the GloveKit ID (transport/hid_stream.hpp).
 std::vector<std::unique_ptr<transport::ByteStream>> open_hid(const Uri &uri) {
   std::string error;
-  if (!check_keys(uri, {"mode"}, error)) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  if (!check_keys(uri, {"mode"}, error)) util::raise(util::Errc::invalid_argument, "{}", error);
   const auto selector = transport::parse_hid_selector(uri.path, error);
-  if (!selector) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  if (!selector) util::raise(util::Errc::invalid_argument, "{}", error);
   std::vector<std::unique_ptr<transport::ByteStream>> streams;
   for (auto &s : transport::open_hid(*selector)) streams.push_back(std::move(s));
   return streams;
@@ -81,7 +81,7 @@ std::vector<std::unique_ptr<transport::ByteStream>> open_sim(const std::string &
 bool loads_stored_calibration(const std::string &text) {
   std::string error;
   const auto uri = parse_uri(text, error);
-  if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  if (!uri) util::raise(util::Errc::invalid_argument, "{}", error);
   if (uri->scheme != "replay") return true;
   // A recording is solved the same on every computer: it replays with the calibration it
   // recorded; this computer's file of the recorded glove is used only when asked for
@@ -89,30 +89,30 @@ bool loads_stored_calibration(const std::string &text) {
   const std::optional<std::string> value = uri->get("calibration");
   if (!value || *value == "recorded" || *value == "none") return false;
   if (*value == "store") return true;
-  util::raise(GK_ERROR_INVALID_ARGUMENT, "replay://: calibration={} is not recorded, store or none",
-              *value);
+  util::raise(util::Errc::invalid_argument,
+              "replay://: calibration={} is not recorded, store or none", *value);
 }
 
 gk_proto_mode requested_mode(const std::string &text) {
   std::string error;
   const auto uri = parse_uri(text, error);
-  if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  if (!uri) util::raise(util::Errc::invalid_argument, "{}", error);
   const std::optional<std::string> value = uri->get("mode");
   if (!value || *value == "raw") return GK_PROTO_MODE_RAW;
   if (*value == "compact") return GK_PROTO_MODE_COMPACT;
-  util::raise(GK_ERROR_INVALID_ARGUMENT, "{}://: mode={} is not raw or compact", uri->scheme,
+  util::raise(util::Errc::invalid_argument, "{}://: mode={} is not raw or compact", uri->scheme,
               *value);
 }
 
 std::vector<std::unique_ptr<transport::ByteStream>> open_streams(const std::string &text) {
   std::string error;
   const auto uri = parse_uri(text, error);
-  if (!uri) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", error);
+  if (!uri) util::raise(util::Errc::invalid_argument, "{}", error);
   if (uri->scheme == "replay") return open_replay(*uri);
   if (uri->scheme == "sim") return open_sim(text);
   if (uri->scheme == "serial") return open_serial(*uri);
   if (uri->scheme == "hid") return open_hid(*uri);
-  util::raise(GK_ERROR_INVALID_ARGUMENT,
+  util::raise(util::Errc::invalid_argument,
               "unknown device URI scheme '{}://' in '{}' (this build knows sim://, replay://, "
               "serial://, hid://)",
               uri->scheme, text);

@@ -10,19 +10,19 @@
 
 namespace gk::device {
 
-/// Opens the transports that @p uri names. Throws util::Error: GK_ERROR_INVALID_ARGUMENT for a
-/// malformed URI or parameter, GK_ERROR_NOT_FOUND for a missing file, GK_ERROR_CORRUPT_DATA for a
+/// Opens the transports that @p uri names. Throws util::Error: Errc::invalid_argument for a
+/// malformed URI or parameter, Errc::not_found for a missing file, Errc::corrupt_data for a
 /// damaged recording.
 std::vector<std::unique_ptr<transport::ByteStream>> open_streams(const std::string &uri);
 
 /// Whether the gloves of @p uri load their stored calibration when opened: yes for every glove
 /// but a recording's (replay://PATH?calibration=store|none, default none). Throws util::Error
-/// (GK_ERROR_INVALID_ARGUMENT) for a malformed URI or value.
+/// (Errc::invalid_argument) for a malformed URI or value.
 bool loads_stored_calibration(const std::string &uri);
 
 /// The sample frames asked for by @p uri's `mode` key (sim://, serial://, hid://): raw (the
 /// default) or compact (docs/transports.md "Compact mode"). Throws util::Error
-/// (GK_ERROR_INVALID_ARGUMENT) for a malformed URI or value; the transports refuse the key where
+/// (Errc::invalid_argument) for a malformed URI or value; the transports refuse the key where
 /// it does not apply (replay://: a recording holds the frames it holds).
 gk_proto_mode requested_mode(const std::string &uri);
 

@@ -20,21 +20,21 @@ std::string_view store_error_code_name(StoreErrorCode code) {
   return "Unknown";
 }
 
-gk_result to_gk_result(StoreErrorCode code) {
+util::Errc to_errc(StoreErrorCode code) {
   switch (code) {
     case StoreErrorCode::NotFound:
-      return GK_ERROR_NOT_FOUND;
+      return util::Errc::not_found;
     case StoreErrorCode::Corrupt:
     case StoreErrorCode::OtherDevice:
-      return GK_ERROR_CORRUPT_DATA;
+      return util::Errc::corrupt_data;
     case StoreErrorCode::VersionMismatch:
-      return GK_ERROR_VERSION_MISMATCH;
+      return util::Errc::version_mismatch;
     case StoreErrorCode::Invalid:
-      return GK_ERROR_INVALID_ARGUMENT;
+      return util::Errc::invalid_argument;
     case StoreErrorCode::Io:
-      return GK_ERROR_IO;
+      return util::Errc::io;
   }
-  return GK_ERROR_UNKNOWN;
+  return util::Errc::unknown;
 }
 
 }  // namespace gk::store

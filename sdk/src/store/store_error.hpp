@@ -2,11 +2,11 @@
 // names the file and the problem (issue 6, "Bad input, nothing lost").
 #pragma once
 
-#include <glovekit/glovekit.h>
-
 #include <cstdint>
 #include <string>
 #include <string_view>
+
+#include "util/error.hpp"
 
 namespace gk::store {
 
@@ -22,10 +22,10 @@ enum class StoreErrorCode : std::uint8_t {
 /// "NotFound", "Corrupt", ...
 std::string_view store_error_code_name(StoreErrorCode code);
 
-/// The C result a code maps onto at the C boundary: NotFound -> GK_ERROR_NOT_FOUND, Corrupt ->
-/// GK_ERROR_CORRUPT_DATA, VersionMismatch -> GK_ERROR_VERSION_MISMATCH, OtherDevice ->
-/// GK_ERROR_CORRUPT_DATA, Invalid -> GK_ERROR_INVALID_ARGUMENT, Io -> GK_ERROR_IO.
-gk_result to_gk_result(StoreErrorCode code);
+/// The engine error a code is raised as (util::Error): NotFound -> not_found, Corrupt ->
+/// corrupt_data, VersionMismatch -> version_mismatch, OtherDevice -> corrupt_data, Invalid ->
+/// invalid_argument, Io -> io.
+util::Errc to_errc(StoreErrorCode code);
 
 struct StoreError {
   StoreErrorCode code = StoreErrorCode::Io;

@@ -11,7 +11,7 @@ namespace {
 
 void check_rate(const char *name, double rate) {
   if (!std::isfinite(rate) || rate < 0.0 || rate > 1.0) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "fault stream: {} {} is not a rate in [0, 1]", name,
+    util::raise(util::Errc::invalid_argument, "fault stream: {} {} is not a rate in [0, 1]", name,
                 rate);
   }
 }
@@ -20,7 +20,7 @@ void check_rate(const char *name, double rate) {
 
 FaultStream::FaultStream(std::unique_ptr<ByteStream> inner, const FaultConfig &config)
     : inner_(std::move(inner)), config_(config), rng_state_(config.seed) {
-  if (!inner_) util::raise(GK_ERROR_INVALID_ARGUMENT, "fault stream: no inner stream");
+  if (!inner_) util::raise(util::Errc::invalid_argument, "fault stream: no inner stream");
   check_rate("drop_rate", config.drop_rate);
   check_rate("corrupt_rate", config.corrupt_rate);
   check_rate("duplicate_rate", config.duplicate_rate);
@@ -28,17 +28,17 @@ FaultStream::FaultStream(std::unique_ptr<ByteStream> inner, const FaultConfig &c
   const double sum =
       config.drop_rate + config.corrupt_rate + config.duplicate_rate + config.delay_rate;
   if (sum > 1.0) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "fault stream: the rates sum to {} (at most one fault per byte: the sum must be "
                 "at most 1)",
                 sum);
   }
   if (config.delay.count() < 0) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "fault stream: delay {} ns is negative",
+    util::raise(util::Errc::invalid_argument, "fault stream: delay {} ns is negative",
                 config.delay.count());
   }
   if (config.active_from_byte >= config.active_until_byte) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "fault stream: active bytes [{}, {}) is an empty range (from must be before "
                 "until)",
                 config.active_from_byte, config.active_until_byte);

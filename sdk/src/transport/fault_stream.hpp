@@ -47,7 +47,7 @@ struct FaultCounts {
 
 class FaultStream final : public ByteStream {
  public:
-  /// Throws util::Error (GK_ERROR_INVALID_ARGUMENT) for a null @p inner, a rate outside [0, 1]
+  /// Throws util::Error (Errc::invalid_argument) for a null @p inner, a rate outside [0, 1]
   /// or not finite, rates summing to more than 1, a negative delay or an empty active range.
   FaultStream(std::unique_ptr<ByteStream> inner, const FaultConfig &config);
 

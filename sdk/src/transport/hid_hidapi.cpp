@@ -189,10 +189,10 @@ std::unique_ptr<ReportDevice> open_interface_locked(const HidDeviceInfo &d,
     const int e = errno;
     const std::string text = utf8(hid_error(nullptr));
     if (e == EACCES || e == EPERM || text.find("Permission denied") != std::string::npos) {
-      util::raise(GK_ERROR_PERMISSION_DENIED, "{}: permission denied opening {}: {}", uri, d.path,
-                  kPermissionHint);
+      util::raise(util::Errc::permission_denied, "{}: permission denied opening {}: {}", uri,
+                  d.path, kPermissionHint);
     }
-    util::raise(GK_ERROR_IO, "{}: cannot open {}: {}", uri, d.path, text);
+    util::raise(util::Errc::io, "{}: cannot open {}: {}", uri, d.path, text);
   }
   return std::make_unique<HidapiDevice>(device);
 }
@@ -213,7 +213,7 @@ ReportDeviceOpener reopener_of(const HidDeviceInfo &first) {
       std::lock_guard lock(global_mutex());
       std::string why;
       if (!ready_locked(why)) {
-        util::raise(GK_ERROR_IO, "{}: the HID library (hidapi) did not start: {}", uri, why);
+        util::raise(util::Errc::io, "{}: the HID library (hidapi) did not start: {}", uri, why);
       }
       std::vector<HidDeviceInfo> found = enumerate_locked(vid, pid);
       if (!serial.empty()) {
@@ -222,7 +222,7 @@ ReportDeviceOpener reopener_of(const HidDeviceInfo &first) {
         std::stable_partition(found.begin(), found.end(),
                               [&](const HidDeviceInfo &d) { return d.path == path; });
       }
-      if (found.empty()) util::raise(GK_ERROR_NOT_FOUND, "{}: the glove is not connected", uri);
+      if (found.empty()) util::raise(util::Errc::not_found, "{}: the glove is not connected", uri);
       const HidDeviceInfo &d = found[attempt++ % found.size()];
       device = open_interface_locked(d, uri);
       opened_at = d.path;
@@ -254,12 +254,12 @@ std::vector<std::unique_ptr<HidStream>> open_hid(const HidSelector &selector) {
   std::lock_guard lock(global_mutex());
   std::string why;
   if (!ready_locked(why)) {
-    util::raise(GK_ERROR_IO, "{}: the HID library (hidapi) did not start: {}", uri, why);
+    util::raise(util::Errc::io, "{}: the HID library (hidapi) did not start: {}", uri, why);
   }
   const std::vector<HidDeviceInfo> found =
       enumerate_locked(selector.vendor_id, selector.product_id);
   if (found.empty()) {
-    util::raise(GK_ERROR_NOT_FOUND, "{}: no GloveKit glove with USB ID {} is connected; {}", uri,
+    util::raise(util::Errc::not_found, "{}: no GloveKit glove with USB ID {} is connected; {}", uri,
                 ids, fmt::format(fmt::runtime(kNotFoundHint), ids));
   }
   std::vector<const HidDeviceInfo *> chosen;
@@ -271,7 +271,7 @@ std::vector<std::unique_ptr<HidStream>> open_hid(const HidSelector &selector) {
     for (const HidDeviceInfo &d : found) {
       serials += fmt::format("{}'{}'", serials.empty() ? "" : ", ", d.serial);
     }
-    util::raise(GK_ERROR_NOT_FOUND,
+    util::raise(util::Errc::not_found,
                 "{}: no glove with serial number '{}' is connected; with USB ID {} there are: {} "
                 "(gk_enumerate_devices / glovekit list shows their URIs)",
                 uri, *selector.serial, ids, serials);

@@ -46,7 +46,9 @@ bool worth_logging(std::uint64_t count) { return count <= 10 || count % 1000 == 
 HidStream::HidStream(std::unique_ptr<ReportDevice> device, std::string description,
                      ReportDeviceOpener reopen)
     : description_(std::move(description)), reopen_(std::move(reopen)), device_(std::move(device)) {
-  if (!device_) util::raise(GK_ERROR_INVALID_ARGUMENT, "{}: no HID device to read", description_);
+  if (!device_) {
+    util::raise(util::Errc::invalid_argument, "{}: no HID device to read", description_);
+  }
 }
 
 Reopener HidStream::reopener() const {
@@ -54,7 +56,7 @@ Reopener HidStream::reopener() const {
   return [open = reopen_, description = description_]() -> std::unique_ptr<ByteStream> {
     std::unique_ptr<ReportDevice> device = open();
     if (!device) {
-      util::raise(GK_ERROR_IO, "{}: the HID device could not be opened again", description);
+      util::raise(util::Errc::io, "{}: the HID device could not be opened again", description);
     }
     return std::make_unique<HidStream>(std::move(device), description, open);
   };
@@ -287,7 +289,7 @@ bool hid_backend_available() { return false; }
 std::vector<HidDeviceInfo> enumerate_hid(std::uint16_t, std::uint16_t) { return {}; }
 
 std::vector<std::unique_ptr<HidStream>> open_hid(const HidSelector &selector) {
-  util::raise(GK_ERROR_NOT_FOUND,
+  util::raise(util::Errc::not_found,
               "{}: this build of GloveKit has no USB-HID backend (it was built without hidapi); "
               "use the glove's Bluetooth serial link (docs/transports.md)",
               hid_uri(selector.vendor_id, selector.product_id, selector.serial.value_or("")));

@@ -158,10 +158,10 @@ std::vector<HidDeviceInfo> enumerate_hid(std::uint16_t vendor_id, std::uint16_t 
 /// Opens what @p selector names: every glove interface with its ID (one per wrist controller),
 /// or the one with its serial. Each stream reopens its own glove: by VID:PID and that
 /// interface's serial number (any interface of the VID:PID in turn when it has none; the
-/// engine's hello check refuses another glove). Throws util::Error: GK_ERROR_NOT_FOUND naming the
+/// engine's hello check refuses another glove). Throws util::Error: Errc::not_found naming the
 /// VID:PID (and the serials that are there) when none is connected, with what to check;
-/// GK_ERROR_PERMISSION_DENIED when the OS refuses the device (on Linux: the udev rule);
-/// GK_ERROR_IO for other failures of the HID library.
+/// Errc::permission_denied when the OS refuses the device (on Linux: the udev rule);
+/// Errc::io for other failures of the HID library.
 std::vector<std::unique_ptr<HidStream>> open_hid(const HidSelector &selector);
 
 }  // namespace gk::transport

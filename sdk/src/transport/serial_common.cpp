@@ -46,12 +46,12 @@ namespace serial_detail {
 void check_options(const std::string &path, const SerialOptions &options,
                    std::string_view example) {
   if (std::find(kRates.begin(), kRates.end(), options.baud) == kRates.end()) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "serial://{}: baud={} is not a standard rate (use one of: {})", path, options.baud,
                 baud_rate_list());
   }
   if (path.empty()) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "serial:// needs a port: {}", example);
+    util::raise(util::Errc::invalid_argument, "serial:// needs a port: {}", example);
   }
 }
 
@@ -61,12 +61,12 @@ std::string description(const std::string &path, const SerialOptions &options) {
 }
 
 void raise_missing(const std::string &path) {
-  util::raise(GK_ERROR_NOT_FOUND, "serial port '{}' does not exist", path);
+  util::raise(util::Errc::not_found, "serial port '{}' does not exist", path);
 }
 
 void raise_busy(const std::string &path, std::string_view how, std::string_view examples) {
-  util::raise(GK_ERROR_IO, "serial port '{}' is busy: another program {} (close it, e.g. {})", path,
-              how, examples);
+  util::raise(util::Errc::io, "serial port '{}' is busy: another program {} (close it, e.g. {})",
+              path, how, examples);
 }
 
 std::string hangup_message(std::string_view detail) {

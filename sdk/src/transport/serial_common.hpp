@@ -10,17 +10,17 @@
 
 namespace gk::transport::serial_detail {
 
-/// Throws GK_ERROR_INVALID_ARGUMENT for a rate outside standard_baud_rates() or an empty path;
+/// Throws Errc::invalid_argument for a rate outside standard_baud_rates() or an empty path;
 /// @p example is this platform's way to name a port, for the message ("serial://COM3?baud=...").
 void check_options(const std::string &path, const SerialOptions &options, std::string_view example);
 
 /// "serial://PATH?baud=N[&flow=rtscts]": the stream's describe().
 std::string description(const std::string &path, const SerialOptions &options);
 
-/// GK_ERROR_NOT_FOUND: "serial port 'PATH' does not exist".
+/// Errc::not_found: "serial port 'PATH' does not exist".
 [[noreturn]] void raise_missing(const std::string &path);
 
-/// GK_ERROR_IO: the port is held by another program (a second GloveKit app, a terminal program);
+/// Errc::io: the port is held by another program (a second GloveKit app, a terminal program);
 /// @p how says how this platform knows ("holds it exclusively", "has it open and locked").
 [[noreturn]] void raise_busy(const std::string &path, std::string_view how,
                              std::string_view examples);

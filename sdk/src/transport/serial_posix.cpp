@@ -113,30 +113,30 @@ std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
     const int e = errno;
     if (e == ENOENT || e == ENOTDIR) serial_detail::raise_missing(path);
     if (e == ENXIO || e == ENODEV) {
-      util::raise(GK_ERROR_NOT_FOUND,
+      util::raise(util::Errc::not_found,
                   "serial port '{}' has no device behind it ({}; is the glove paired and on?)",
                   path, errno_text(e));
     }
     if (e == EACCES || e == EPERM) {
-      util::raise(GK_ERROR_PERMISSION_DENIED, "no permission to open serial port '{}': {}", path,
+      util::raise(util::Errc::permission_denied, "no permission to open serial port '{}': {}", path,
                   kPermissionHint);
     }
     if (e == EBUSY) {
       serial_detail::raise_busy(path, "holds it exclusively",
                                 "another GloveKit app, a terminal program or ModemManager");
     }
-    util::raise(GK_ERROR_IO, "cannot open serial port '{}': {}", path, errno_text(e));
+    util::raise(util::Errc::io, "cannot open serial port '{}': {}", path, errno_text(e));
   }
   termios tio{};
   if (::tcgetattr(fd.get(), &tio) != 0) {
     const int e = errno;
     if (e == ENOTTY || e == EINVAL) {
-      util::raise(GK_ERROR_INVALID_ARGUMENT,
+      util::raise(util::Errc::invalid_argument,
                   "'{}' is not a serial port (not a terminal device); give the port's device "
                   "file, e.g. serial:///dev/ttyUSB0",
                   path);
     }
-    util::raise(GK_ERROR_IO, "cannot read the settings of serial port '{}': {}", path,
+    util::raise(util::Errc::io, "cannot read the settings of serial port '{}': {}", path,
                 errno_text(e));
   }
   // Two locks, as terminal programs keep them: flock() holds against every other opener that
@@ -148,10 +148,10 @@ std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
       serial_detail::raise_busy(path, "has it open and locked",
                                 "another GloveKit app or a terminal program");
     }
-    util::raise(GK_ERROR_IO, "cannot lock serial port '{}': {}", path, errno_text(e));
+    util::raise(util::Errc::io, "cannot lock serial port '{}': {}", path, errno_text(e));
   }
   if (::ioctl(fd.get(), TIOCEXCL) != 0) {
-    util::raise(GK_ERROR_IO, "cannot take serial port '{}' exclusively: {}", path,
+    util::raise(util::Errc::io, "cannot take serial port '{}' exclusively: {}", path,
                 errno_text(errno));
   }
   // Raw 8N1: no line editing, echo, signals or CR/LF translation; the protocol is binary.
@@ -164,38 +164,38 @@ std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
   tio.c_cc[VTIME] = 0;
   const std::optional<speed_t> speed = termios_speed(options.baud);
   if (speed && (::cfsetispeed(&tio, *speed) != 0 || ::cfsetospeed(&tio, *speed) != 0)) {
-    util::raise(GK_ERROR_IO, "serial port '{}' refuses {} baud: {}", path, options.baud,
+    util::raise(util::Errc::io, "serial port '{}' refuses {} baud: {}", path, options.baud,
                 errno_text(errno));
   }
   if (::tcsetattr(fd.get(), TCSANOW, &tio) != 0) {
-    util::raise(GK_ERROR_IO, "cannot configure serial port '{}' (raw 8N1, {} baud, flow {}): {}",
+    util::raise(util::Errc::io, "cannot configure serial port '{}' (raw 8N1, {} baud, flow {}): {}",
                 path, options.baud, flow_control_name(options.flow), errno_text(errno));
   }
 #if defined(__APPLE__)
   if (!speed) {
     speed_t custom = options.baud;
     if (::ioctl(fd.get(), IOSSIOSPEED, &custom) != 0) {
-      util::raise(GK_ERROR_IO, "serial port '{}' refuses {} baud: {}", path, options.baud,
+      util::raise(util::Errc::io, "serial port '{}' refuses {} baud: {}", path, options.baud,
                   errno_text(errno));
     }
   }
 #else
   if (!speed) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "serial://{}: {} baud is not supported on this system",
-                path, options.baud);
+    util::raise(util::Errc::invalid_argument,
+                "serial://{}: {} baud is not supported on this system", path, options.baud);
   }
 #endif
   // The input queue is deliberately not flushed: the emulated firmware's boot hello waits there
   // (firmware/README.md), and a real glove's first bytes are as welcome as its later ones.
   int pipe_fds[2] = {-1, -1};
   if (::pipe(pipe_fds) != 0) {
-    util::raise(GK_ERROR_IO, "serial port '{}': cannot create the wake-up pipe: {}", path,
+    util::raise(util::Errc::io, "serial port '{}': cannot create the wake-up pipe: {}", path,
                 errno_text(errno));
   }
   FdGuard wake_read(pipe_fds[0]);
   FdGuard wake_write(pipe_fds[1]);
   if (!set_nonblocking_cloexec(wake_read.get()) || !set_nonblocking_cloexec(wake_write.get())) {
-    util::raise(GK_ERROR_IO, "serial port '{}': cannot set up the wake-up pipe: {}", path,
+    util::raise(util::Errc::io, "serial port '{}': cannot set up the wake-up pipe: {}", path,
                 errno_text(errno));
   }
   return std::unique_ptr<SerialStream>(

@@ -47,10 +47,10 @@ std::string_view flow_control_name(FlowControl flow);
 class SerialStream final : public ByteStream {
  public:
   /// Opens and configures @p path (POSIX: a device file; Windows: COM3, or \\.\COM12, or a
-  /// device path). Throws util::Error: GK_ERROR_INVALID_ARGUMENT for a rate
-  /// outside standard_baud_rates() or a path that is not a terminal device; GK_ERROR_NOT_FOUND
-  /// for a missing port (naming it); GK_ERROR_PERMISSION_DENIED when the OS refuses access (on
-  /// Linux with the dialout-group hint); GK_ERROR_IO when the port is in use by another program
+  /// device path). Throws util::Error: Errc::invalid_argument for a rate
+  /// outside standard_baud_rates() or a path that is not a terminal device; Errc::not_found
+  /// for a missing port (naming it); Errc::permission_denied when the OS refuses access (on
+  /// Linux with the dialout-group hint); Errc::io when the port is in use by another program
   /// or the OS refuses the settings.
   static std::unique_ptr<SerialStream> open(const std::string &path, const SerialOptions &options);
 

@@ -116,16 +116,17 @@ std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
                                 "another GloveKit app, a terminal program or a Bluetooth tool");
     }
     if (e == ERROR_SEM_TIMEOUT || e == ERROR_DEVICE_NOT_CONNECTED || e == ERROR_GEN_FAILURE) {
-      util::raise(GK_ERROR_NOT_FOUND,
+      util::raise(util::Errc::not_found,
                   "serial port '{}' has no device behind it ({}; is the glove paired and on?)",
                   path, util::win32_error_text(e));
     }
-    util::raise(GK_ERROR_IO, "cannot open serial port '{}': {}", path, util::win32_error_text(e));
+    util::raise(util::Errc::io, "cannot open serial port '{}': {}", path,
+                util::win32_error_text(e));
   }
   DCB dcb{};
   dcb.DCBlength = sizeof dcb;
   if (::GetFileType(port.get()) != FILE_TYPE_CHAR || ::GetCommState(port.get(), &dcb) == 0) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "'{}' is not a serial port (no COM port settings); give the port's name, e.g. "
                 "serial://COM3",
                 path);
@@ -150,13 +151,13 @@ std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
   dcb.fNull = FALSE;
   dcb.fAbortOnError = FALSE;
   if (::SetCommState(port.get(), &dcb) == 0) {
-    util::raise(GK_ERROR_IO, "cannot configure serial port '{}' (raw 8N1, {} baud, flow {}): {}",
+    util::raise(util::Errc::io, "cannot configure serial port '{}' (raw 8N1, {} baud, flow {}): {}",
                 path, options.baud, flow_control_name(options.flow),
                 util::win32_error_text(::GetLastError()));
   }
   COMMTIMEOUTS timeouts = comm_timeouts(options);
   if (::SetCommTimeouts(port.get(), &timeouts) == 0 || ::SetCommMask(port.get(), EV_RXCHAR) == 0) {
-    util::raise(GK_ERROR_IO, "cannot set the timeouts of serial port '{}': {}", path,
+    util::raise(util::Errc::io, "cannot set the timeouts of serial port '{}': {}", path,
                 util::win32_error_text(::GetLastError()));
   }
   // The input queue is deliberately not purged: the emulated firmware's boot hello waits there
@@ -165,7 +166,7 @@ std::unique_ptr<SerialStream> SerialStream::open(const std::string &path,
   HandleGuard read_event(::CreateEventW(nullptr, TRUE, FALSE, nullptr));
   HandleGuard write_event(::CreateEventW(nullptr, TRUE, FALSE, nullptr));
   if (close_event.get() == nullptr || read_event.get() == nullptr || write_event.get() == nullptr) {
-    util::raise(GK_ERROR_IO, "serial port '{}': cannot create the I/O events: {}", path,
+    util::raise(util::Errc::io, "serial port '{}': cannot create the I/O events: {}", path,
                 util::win32_error_text(::GetLastError()));
   }
   return std::unique_ptr<SerialStream>(new SerialStream(path, options, port.release(),

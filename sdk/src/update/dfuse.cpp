@@ -67,7 +67,8 @@ bool parse_unsigned(const std::string &text, std::size_t &pos, int base, std::ui
 
 std::vector<Sector> parse_memory_layout(const std::string &layout) {
   auto bad = [&](const char *why) -> std::vector<Sector> {
-    util::raise(GK_ERROR_PROTOCOL, "DfuSe memory layout '{}': {}", layout_for_message(layout), why);
+    util::raise(util::Errc::protocol, "DfuSe memory layout '{}': {}", layout_for_message(layout),
+                why);
   };
   constexpr std::uint64_t k4GiB = 0x100000000ull;
   if (layout.empty() || layout[0] != '@') return bad("does not start with '@'");

@@ -77,7 +77,7 @@ struct Sector {
 };
 
 /// Parses a DfuSe memory layout string ("@Name /0xADDR/N*SSSu,..."). Throws util::Error
-/// (GK_ERROR_PROTOCOL) for a malformed one.
+/// (Errc::protocol) for a malformed one.
 std::vector<Sector> parse_memory_layout(const std::string &layout);
 
 /// What the progress callback reports.

@@ -92,7 +92,7 @@ void init_crypto() {
   static std::once_flag once;
   static int result = 0;
   std::call_once(once, [] { result = sodium_init(); });
-  if (result < 0) util::raise(GK_ERROR_UNKNOWN, "libsodium could not be initialised");
+  if (result < 0) util::raise(util::Errc::unknown, "libsodium could not be initialised");
 }
 
 Sha256 sha256(std::span<const std::uint8_t> bytes) {
@@ -112,7 +112,7 @@ std::array<std::uint8_t, 8> key_id(const PublicKey &key) {
 void keygen(PublicKey &pub, SecretKey &secret) {
   init_crypto();
   if (crypto_sign_ed25519_keypair(pub.data(), secret.data()) != 0) {
-    util::raise(GK_ERROR_UNKNOWN, "Ed25519 key generation failed");
+    util::raise(util::Errc::unknown, "Ed25519 key generation failed");
   }
 }
 
@@ -168,14 +168,14 @@ std::vector<std::uint8_t> pack(std::span<const std::uint8_t> payload,
   init_crypto();
   std::string why;
   if (payload.size() > kImageAreaEnd - kImageAreaStart) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "the payload ({} bytes) is larger than the image area",
-                payload.size());
+    util::raise(util::Errc::invalid_argument,
+                "the payload ({} bytes) is larger than the image area", payload.size());
   }
   if (!check_layout(load_address, static_cast<std::uint32_t>(payload.size()), why)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "{}", why);
+    util::raise(util::Errc::invalid_argument, "{}", why);
   }
   if (!image_version_ok(util::unpack(firmware_version))) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "firmware version {} cannot be put in an image: a glove reports major and minor "
                 "in 8 bits, so at most {}.{}.{}",
                 version_string(firmware_version), kImageMajorMax, kImageMinorMax, kImagePatchMax);
@@ -194,7 +194,7 @@ std::vector<std::uint8_t> pack(std::span<const std::uint8_t> payload,
   std::array<std::uint8_t, kSignatureSize> sig{};
   if (crypto_sign_ed25519_detached(sig.data(), nullptr, out.data(), out.size(), secret.data()) !=
       0) {
-    util::raise(GK_ERROR_UNKNOWN, "Ed25519 signing failed");
+    util::raise(util::Errc::unknown, "Ed25519 signing failed");
   }
   out.insert(out.end(), sig.begin(), sig.end());
   return out;

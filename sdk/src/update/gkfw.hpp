@@ -87,7 +87,7 @@ bool parse_secret_key(const std::string &text, SecretKey &out, std::string &why)
 /// The development vendor public key compiled into the library (vendor_key.cpp).
 const PublicKey &vendor_public_key();
 
-/// Builds a signed image. Throws util::Error (GK_ERROR_INVALID_ARGUMENT) for an empty payload,
+/// Builds a signed image. Throws util::Error (Errc::invalid_argument) for an empty payload,
 /// one that does not fit the image area from @p load_address, or an unaligned address.
 std::vector<std::uint8_t> pack(std::span<const std::uint8_t> payload,
                                std::uint32_t firmware_version, std::uint32_t hardware_id,

@@ -114,7 +114,7 @@ bool find_dfu_interface(libusb_device *dev, Found &out) {
 }
 
 [[noreturn]] void raise_usb(int r, const std::string &what) {
-  const gk_result code = r == LIBUSB_ERROR_ACCESS ? GK_ERROR_PERMISSION_DENIED : GK_ERROR_IO;
+  const util::Errc code = r == LIBUSB_ERROR_ACCESS ? util::Errc::permission_denied : util::Errc::io;
   util::raise(code, "{}: {}{}", what, libusb_strerror(static_cast<libusb_error>(r)),
               r == LIBUSB_ERROR_ACCESS
                   ? " (give your user access to the bootloader, 0483:df11: docs/firmware-update.md)"
@@ -174,7 +174,7 @@ std::unique_ptr<UsbControl> open_libusb_dfu(std::uint16_t vendor_id, std::uint16
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   libusb_exit(ctx);
-  util::raise(GK_ERROR_NOT_FOUND,
+  util::raise(util::Errc::not_found,
               "no DfuSe bootloader {:04x}:{:04x} on USB{}: libusb enumerated {} USB device{}{}",
               vendor_id, product_id, wait_ms > 0 ? fmt::format(" within {} ms", wait_ms) : "", seen,
               seen == 1 ? "" : "s",

@@ -39,7 +39,7 @@ std::uint16_t parse_hex16(const std::string &s, const std::string &uri) {
     used = 0;
   }
   if (s.empty() || used != s.size() || v > 0xFFFF) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "'{}': '{}' is not a 4-digit hexadecimal USB ID", uri,
+    util::raise(util::Errc::invalid_argument, "'{}': '{}' is not a 4-digit hexadecimal USB ID", uri,
                 s);
   }
   return static_cast<std::uint16_t>(v);
@@ -50,11 +50,11 @@ device::Link &only_link(device::Device &device, const std::string &uri) {
   device::Link *left = device.link(GK_SIDE_LEFT);
   device::Link *right = device.link(GK_SIDE_RIGHT);
   if (left != nullptr && right != nullptr) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT,
+    util::raise(util::Errc::invalid_argument,
                 "'{}' opens two gloves: update one glove at a time (e.g. sim://?side=right)", uri);
   }
   if (left == nullptr && right == nullptr) {
-    util::raise(GK_ERROR_NOT_FOUND, "'{}' has no glove", uri);
+    util::raise(util::Errc::not_found, "'{}' has no glove", uri);
   }
   return left != nullptr ? *left : *right;
 }
@@ -73,7 +73,7 @@ Target parse_target(const std::string &uri) {
   if (rest.empty()) return t;
   const std::size_t colon = rest.find(':');
   if (colon == std::string::npos) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "'{}': expected dfu:// or dfu://VID:PID", uri);
+    util::raise(util::Errc::invalid_argument, "'{}': expected dfu:// or dfu://VID:PID", uri);
   }
   t.vendor_id = parse_hex16(rest.substr(0, colon), uri);
   t.product_id = parse_hex16(rest.substr(colon + 1), uri);

@@ -32,7 +32,7 @@ struct Target {
   std::uint16_t vendor_id = 0x0483, product_id = 0xDF11;
   std::string glove_uri;
 };
-/// Parses a --device value; throws util::Error (GK_ERROR_INVALID_ARGUMENT) for a bad dfu:// one.
+/// Parses a --device value; throws util::Error (Errc::invalid_argument) for a bad dfu:// one.
 Target parse_target(const std::string &uri);
 
 /// What the glove said about itself (its hello), to check the image against.

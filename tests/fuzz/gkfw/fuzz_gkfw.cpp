@@ -16,7 +16,7 @@
 //  5. an accepted key file formats to a line that parses back to the same key;
 //  6. an accepted version string formats to one that parses back to the same packed value;
 //  7. an accepted memory layout has sectors of non-zero size that end at or below 4 GiB, at
-//     most 4096 per group; a refused one throws util::Error with GK_ERROR_PROTOCOL.
+//     most 4096 per group; a refused one throws util::Error with util::Errc::protocol.
 #include <sodium.h>
 
 #include <algorithm>
@@ -180,7 +180,7 @@ int check_text(const std::string &text) {
         }
       }
     } catch (const util::Error &e) {
-      if (e.code() != GK_ERROR_PROTOCOL) return 7;
+      if (e.code() != util::Errc::protocol) return 7;
     }
   }
   return 0;
