@@ -13,6 +13,14 @@ gk_test(gk_api_struct_size_tests
   LIBS glovekit Threads::Threads
   LABELS "unit;api")
 
+# The engine's error codes at the C boundary (capi/error.hpp): every util::Errc onto its gk_result,
+# the message through capi::guard() unchanged. Its own program on the static stages: guard() and
+# capi::fail() are not exported from libglovekit.
+gk_test(gk_api_error_map_tests
+  SOURCES error_map_test.cpp ${PROJECT_SOURCE_DIR}/sdk/src/capi/library.cpp
+  LIBS gk_device
+  LABELS "unit;api")
+
 # Its own program: it replaces the global operator new to count allocations.
 gk_test(gk_api_alloc_tests
   SOURCES alloc_test.cpp
