@@ -1,0 +1,905 @@
+/* The service protocol's fields (docs/service-protocol.md "Fields" and "Payloads"): the byte
+ * writer and reader, and the payloads of the public structs, written and read field by field in
+ * the same order, so that each writer and its reader can be checked against each other and the
+ * document at a glance. Floats travel as their IEEE-754 bits (memcpy to an integer of the same
+ * size): a NaN's payload and a negative zero arrive unchanged. */
+#include <string.h>
+
+#include "protocol/gk_service_proto_internal.h"
+
+/* ---- writer ------------------------------------------------------------------------------ */
+
+void svc_w_fail(svc_writer *w, gk_svc_result err, const char *field) {
+  if (w->err != GK_SVC_OK) return;
+  w->err = err;
+  w->field = field;
+}
+
+static uint8_t *w_room(svc_writer *w, size_t n) {
+  uint8_t *at;
+  if (w->err != GK_SVC_OK) return NULL;
+  if (w->capacity - w->n < n) {
+    svc_w_fail(w, GK_SVC_ERR_BUFFER_TOO_SMALL, "");
+    return NULL;
+  }
+  at = w->p + w->n;
+  w->n += n;
+  return at;
+}
+
+void svc_w8(svc_writer *w, uint32_t v) {
+  uint8_t *p = w_room(w, 1);
+  if (p != NULL) p[0] = (uint8_t)(v & 0xFFu);
+}
+
+void svc_w16(svc_writer *w, uint32_t v) {
+  uint8_t *p = w_room(w, 2);
+  if (p == NULL) return;
+  p[0] = (uint8_t)(v & 0xFFu);
+  p[1] = (uint8_t)((v >> 8) & 0xFFu);
+}
+
+void svc_w32(svc_writer *w, uint32_t v) {
+  uint8_t *p = w_room(w, 4);
+  int i;
+  if (p == NULL) return;
+  for (i = 0; i < 4; ++i) p[i] = (uint8_t)((v >> (8 * i)) & 0xFFu);
+}
+
+void svc_w64(svc_writer *w, uint64_t v) {
+  uint8_t *p = w_room(w, 8);
+  int i;
+  if (p == NULL) return;
+  for (i = 0; i < 8; ++i) p[i] = (uint8_t)((v >> (8 * i)) & 0xFFu);
+}
+
+/* Signed to unsigned is modular in C: the two's complement bits. (The readers go back without
+ * the implementation-defined unsigned-to-signed conversion.) */
+void svc_wi32(svc_writer *w, int32_t v) { svc_w32(w, (uint32_t)v); }
+
+void svc_wi64(svc_writer *w, int64_t v) { svc_w64(w, (uint64_t)v); }
+
+void svc_wf32(svc_writer *w, float v) {
+  uint32_t bits;
+  memcpy(&bits, &v, sizeof bits);
+  svc_w32(w, bits);
+}
+
+void svc_wf64(svc_writer *w, double v) {
+  uint64_t bits;
+  memcpy(&bits, &v, sizeof bits);
+  svc_w64(w, bits);
+}
+
+void svc_wf32s(svc_writer *w, const float *v, size_t count) {
+  size_t i;
+  for (i = 0; i < count; ++i) svc_wf32(w, v[i]);
+}
+
+void svc_wenum(svc_writer *w, uint32_t v, uint32_t max, const char *field) {
+  if (v > max) {
+    svc_w_fail(w, GK_SVC_ERR_ENUM, field);
+    return;
+  }
+  svc_w8(w, v);
+}
+
+void svc_wbool(svc_writer *w, uint32_t v, const char *field) {
+  if (v > 1u) {
+    svc_w_fail(w, GK_SVC_ERR_FIELD, field);
+    return;
+  }
+  svc_w8(w, v);
+}
+
+void svc_wresult(svc_writer *w, int32_t v, const char *field) {
+  if (v > 0) {
+    svc_w_fail(w, GK_SVC_ERR_ENUM, field);
+    return;
+  }
+  svc_wi32(w, v);
+}
+
+void svc_wstr(svc_writer *w, const char *s, size_t capacity, const char *field) {
+  size_t n = 0;
+  uint8_t *p;
+  if (w->err != GK_SVC_OK) return;
+  while (n < capacity && s[n] != '\0') ++n;
+  if (n == capacity || n + 1 > 0xFFFFu) {
+    svc_w_fail(w, GK_SVC_ERR_STRING, field); /* not NUL-terminated within its field */
+    return;
+  }
+  if (!svc_utf8_valid((const uint8_t *)s, n)) {
+    svc_w_fail(w, GK_SVC_ERR_STRING, field);
+    return;
+  }
+  svc_w16(w, (uint32_t)(n + 1));
+  p = w_room(w, n + 1);
+  if (p != NULL) memcpy(p, s, n + 1);
+}
+
+/* ---- reader ------------------------------------------------------------------------------ */
+
+void svc_r_fail(svc_reader *r, gk_svc_result err, const char *field) {
+  if (r->err != GK_SVC_OK) return;
+  r->err = err;
+  r->field = field;
+  r->err_pos = r->pos;
+}
+
+static const uint8_t *r_take(svc_reader *r, size_t n, const char *field) {
+  const uint8_t *at;
+  if (r->err != GK_SVC_OK) return NULL;
+  if (r->len - r->pos < n) {
+    svc_r_fail(r, GK_SVC_ERR_LENGTH, field); /* the bytes end inside this field */
+    return NULL;
+  }
+  at = r->p + r->pos;
+  r->pos += n;
+  return at;
+}
+
+uint32_t svc_r8(svc_reader *r, const char *field) {
+  const uint8_t *p = r_take(r, 1, field);
+  return p != NULL ? p[0] : 0u;
+}
+
+uint32_t svc_r16(svc_reader *r, const char *field) {
+  const uint8_t *p = r_take(r, 2, field);
+  return p != NULL ? (uint32_t)p[0] | ((uint32_t)p[1] << 8) : 0u;
+}
+
+uint32_t svc_r32(svc_reader *r, const char *field) {
+  const uint8_t *p = r_take(r, 4, field);
+  uint32_t v = 0;
+  int i;
+  if (p == NULL) return 0u;
+  for (i = 3; i >= 0; --i) v = (v << 8) | p[i];
+  return v;
+}
+
+uint64_t svc_r64(svc_reader *r, const char *field) {
+  const uint8_t *p = r_take(r, 8, field);
+  uint64_t v = 0;
+  int i;
+  if (p == NULL) return 0u;
+  for (i = 7; i >= 0; --i) v = (v << 8) | p[i];
+  return v;
+}
+
+int32_t svc_ri32(svc_reader *r, const char *field) {
+  uint32_t u = svc_r32(r, field);
+  return u <= 0x7FFFFFFFu ? (int32_t)u : -(int32_t)(~u) - 1;
+}
+
+int64_t svc_ri64(svc_reader *r, const char *field) {
+  uint64_t u = svc_r64(r, field);
+  return u <= 0x7FFFFFFFFFFFFFFFu ? (int64_t)u : -(int64_t)(~u) - 1;
+}
+
+float svc_rf32(svc_reader *r, const char *field) {
+  uint32_t bits = svc_r32(r, field);
+  float v;
+  memcpy(&v, &bits, sizeof v);
+  return v;
+}
+
+double svc_rf64(svc_reader *r, const char *field) {
+  uint64_t bits = svc_r64(r, field);
+  double v;
+  memcpy(&v, &bits, sizeof v);
+  return v;
+}
+
+void svc_rf32s(svc_reader *r, float *out, size_t count, const char *field) {
+  size_t i;
+  for (i = 0; i < count; ++i) out[i] = svc_rf32(r, field);
+}
+
+uint8_t svc_renum(svc_reader *r, uint32_t max, const char *field) {
+  size_t at = r->pos;
+  uint32_t v = svc_r8(r, field);
+  if (v > max && r->err == GK_SVC_OK) {
+    r->pos = at;
+    svc_r_fail(r, GK_SVC_ERR_ENUM, field);
+    r->pos = at + 1;
+    return 0;
+  }
+  return (uint8_t)v;
+}
+
+uint8_t svc_rbool(svc_reader *r, const char *field) {
+  size_t at = r->pos;
+  uint32_t v = svc_r8(r, field);
+  if (v > 1u && r->err == GK_SVC_OK) {
+    r->pos = at;
+    svc_r_fail(r, GK_SVC_ERR_FIELD, field);
+    r->pos = at + 1;
+    return 0;
+  }
+  return (uint8_t)v;
+}
+
+int32_t svc_rresult(svc_reader *r, const char *field) {
+  size_t at = r->pos;
+  int32_t v = svc_ri32(r, field);
+  if (v > 0 && r->err == GK_SVC_OK) {
+    r->pos = at;
+    svc_r_fail(r, GK_SVC_ERR_ENUM, field);
+    r->pos = at + 4;
+    return 0;
+  }
+  return v;
+}
+
+void svc_rstr(svc_reader *r, char *out, size_t capacity, const char *field) {
+  size_t at = r->pos;
+  size_t n = svc_r16(r, field);
+  const uint8_t *p;
+  out[0] = '\0';
+  if (r->err != GK_SVC_OK) return;
+  if (n == 0 || n > capacity) {
+    r->pos = at;
+    svc_r_fail(r, GK_SVC_ERR_STRING, field); /* empty (no NUL) or longer than its field */
+    return;
+  }
+  p = r_take(r, n, field);
+  if (p == NULL) return;
+  if (p[n - 1] != 0 || memchr(p, 0, n - 1) != NULL || !svc_utf8_valid(p, n - 1)) {
+    r->pos = at;
+    svc_r_fail(r, GK_SVC_ERR_STRING, field);
+    return;
+  }
+  memcpy(out, p, n);
+}
+
+int svc_utf8_valid(const uint8_t *s, size_t n) {
+  size_t i = 0;
+  while (i < n) {
+    uint32_t c = s[i];
+    size_t len;
+    uint32_t cp, min;
+    size_t k;
+    if (c < 0x80u) {
+      ++i;
+      continue;
+    }
+    if (c >= 0xC2u && c <= 0xDFu) {
+      len = 2;
+      cp = c & 0x1Fu;
+      min = 0x80u;
+    } else if (c >= 0xE0u && c <= 0xEFu) {
+      len = 3;
+      cp = c & 0x0Fu;
+      min = 0x800u;
+    } else if (c >= 0xF0u && c <= 0xF4u) {
+      len = 4;
+      cp = c & 0x07u;
+      min = 0x10000u;
+    } else {
+      return 0; /* a continuation byte, an overlong lead (C0, C1) or F5..FF */
+    }
+    if (n - i < len) return 0;
+    for (k = 1; k < len; ++k) {
+      if ((s[i + k] & 0xC0u) != 0x80u) return 0;
+      cp = (cp << 6) | (s[i + k] & 0x3Fu);
+    }
+    if (cp < min || cp > 0x10FFFFu || (cp >= 0xD800u && cp <= 0xDFFFu)) return 0;
+    i += len;
+  }
+  return 1;
+}
+
+/* ---- the public structs ------------------------------------------------------------------ */
+
+void svc_write_glove_info(svc_writer *w, const gk_glove_info *v) {
+  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "glove_info.side");
+  svc_wstr(w, v->serial, sizeof v->serial, "glove_info.serial");
+  svc_w32(w, v->firmware_version);
+  svc_w32(w, v->hardware_id);
+  svc_w32(w, v->protocol_version);
+  svc_w32(w, v->unit_count);
+  svc_wf32(w, v->rate_hz);
+  svc_wf32(w, v->gyro_range_rad_s);
+  svc_wf32(w, v->accel_range_m_s2);
+}
+
+void svc_read_glove_info(svc_reader *r, gk_glove_info *v) {
+  memset(v, 0, sizeof *v);
+  v->struct_size = (uint32_t)sizeof *v;
+  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "glove_info.side");
+  svc_rstr(r, v->serial, sizeof v->serial, "glove_info.serial");
+  v->firmware_version = svc_r32(r, "glove_info.firmware_version");
+  v->hardware_id = svc_r32(r, "glove_info.hardware_id");
+  v->protocol_version = svc_r32(r, "glove_info.protocol_version");
+  v->unit_count = svc_r32(r, "glove_info.unit_count");
+  v->rate_hz = svc_rf32(r, "glove_info.rate_hz");
+  v->gyro_range_rad_s = svc_rf32(r, "glove_info.gyro_range_rad_s");
+  v->accel_range_m_s2 = svc_rf32(r, "glove_info.accel_range_m_s2");
+}
+
+void svc_write_frame(svc_writer *w, const gk_frame *v) {
+  size_t u;
+  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "FRAME.side");
+  svc_w64(w, v->index);
+  svc_w32(w, v->sequence);
+  if (v->unit_count > GK_UNITS_PER_SIDE) svc_w_fail(w, GK_SVC_ERR_FIELD, "FRAME.unit_count");
+  svc_w8(w, v->unit_count);
+  svc_wi64(w, v->device_time_us);
+  svc_wi64(w, v->t_ns);
+  svc_wi64(w, v->received_ns);
+  /* Every unit travels, also those past unit_count: the frame arrives bit for bit. */
+  for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    const gk_unit_sample *s = &v->units[u];
+    svc_wf32s(w, s->accel_m_s2, 3);
+    svc_wf32s(w, s->gyro_rad_s, 3);
+    svc_wf32s(w, s->mag_uT, 3);
+    svc_w32(w, s->flags);
+    svc_wf32s(w, s->q_world_from_imu, 4);
+  }
+}
+
+void svc_read_frame(svc_reader *r, gk_frame *v) {
+  size_t u;
+  size_t at;
+  memset(v, 0, sizeof *v);
+  v->struct_size = (uint32_t)sizeof *v;
+  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "FRAME.side");
+  v->index = svc_r64(r, "FRAME.index");
+  v->sequence = svc_r32(r, "FRAME.sequence");
+  at = r->pos;
+  v->unit_count = svc_r8(r, "FRAME.unit_count");
+  if (v->unit_count > GK_UNITS_PER_SIDE && r->err == GK_SVC_OK) {
+    r->pos = at;
+    svc_r_fail(r, GK_SVC_ERR_FIELD, "FRAME.unit_count");
+  }
+  v->device_time_us = svc_ri64(r, "FRAME.device_time_us");
+  v->t_ns = svc_ri64(r, "FRAME.t_ns");
+  v->received_ns = svc_ri64(r, "FRAME.received_ns");
+  for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    gk_unit_sample *s = &v->units[u];
+    svc_rf32s(r, s->accel_m_s2, 3, "FRAME.units.accel_m_s2");
+    svc_rf32s(r, s->gyro_rad_s, 3, "FRAME.units.gyro_rad_s");
+    svc_rf32s(r, s->mag_uT, 3, "FRAME.units.mag_uT");
+    s->flags = svc_r32(r, "FRAME.units.flags");
+    svc_rf32s(r, s->q_world_from_imu, 4, "FRAME.units.q_world_from_imu");
+  }
+}
+
+void svc_write_pose(svc_writer *w, const gk_hand_pose *v) {
+  size_t j;
+  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "POSE.side");
+  svc_w64(w, v->index);
+  svc_wi64(w, v->t_ns);
+  svc_wi64(w, v->device_time_us);
+  svc_w32(w, v->flags);
+  svc_w32(w, v->measured_units);
+  svc_w32(w, v->dof_valid);
+  svc_w32(w, v->dof_at_limit);
+  svc_w32(w, v->dof_beyond_limit);
+  svc_wf32s(w, v->joint_angles_rad, GK_DOF_COUNT);
+  for (j = 0; j < GK_JOINT_COUNT; ++j) {
+    const gk_joint_pose *p = &v->joints[j];
+    svc_wf32s(w, p->position_m, 3);
+    svc_wf32s(w, p->orientation, 4);
+    svc_wf32(w, p->radius_m);
+    svc_w32(w, p->valid);
+  }
+}
+
+void svc_read_pose(svc_reader *r, gk_hand_pose *v) {
+  size_t j;
+  memset(v, 0, sizeof *v);
+  v->struct_size = (uint32_t)sizeof *v;
+  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "POSE.side");
+  v->index = svc_r64(r, "POSE.index");
+  v->t_ns = svc_ri64(r, "POSE.t_ns");
+  v->device_time_us = svc_ri64(r, "POSE.device_time_us");
+  v->flags = svc_r32(r, "POSE.flags");
+  v->measured_units = svc_r32(r, "POSE.measured_units");
+  v->dof_valid = svc_r32(r, "POSE.dof_valid");
+  v->dof_at_limit = svc_r32(r, "POSE.dof_at_limit");
+  v->dof_beyond_limit = svc_r32(r, "POSE.dof_beyond_limit");
+  svc_rf32s(r, v->joint_angles_rad, GK_DOF_COUNT, "POSE.joint_angles_rad");
+  for (j = 0; j < GK_JOINT_COUNT; ++j) {
+    gk_joint_pose *p = &v->joints[j];
+    svc_rf32s(r, p->position_m, 3, "POSE.joints.position_m");
+    svc_rf32s(r, p->orientation, 4, "POSE.joints.orientation");
+    p->radius_m = svc_rf32(r, "POSE.joints.radius_m");
+    p->valid = svc_r32(r, "POSE.joints.valid");
+  }
+}
+
+void svc_write_stats(svc_writer *w, const gk_stats *v) {
+  size_t u;
+  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "stats.side");
+  svc_w64(w, v->frames);
+  svc_w64(w, v->bytes);
+  svc_w64(w, v->crc_errors);
+  svc_w64(w, v->framing_errors);
+  svc_w64(w, v->bytes_skipped);
+  svc_w64(w, v->gaps);
+  svc_w64(w, v->frames_lost);
+  svc_w64(w, v->disconnects);
+  svc_wf64(w, v->rate_hz);
+  for (u = 0; u < GK_UNITS_PER_SIDE; ++u) svc_w32(w, v->unit_flags[u]);
+}
+
+void svc_read_stats(svc_reader *r, gk_stats *v) {
+  size_t u;
+  memset(v, 0, sizeof *v);
+  v->struct_size = (uint32_t)sizeof *v;
+  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "stats.side");
+  v->frames = svc_r64(r, "stats.frames");
+  v->bytes = svc_r64(r, "stats.bytes");
+  v->crc_errors = svc_r64(r, "stats.crc_errors");
+  v->framing_errors = svc_r64(r, "stats.framing_errors");
+  v->bytes_skipped = svc_r64(r, "stats.bytes_skipped");
+  v->gaps = svc_r64(r, "stats.gaps");
+  v->frames_lost = svc_r64(r, "stats.frames_lost");
+  v->disconnects = svc_r64(r, "stats.disconnects");
+  v->rate_hz = svc_rf64(r, "stats.rate_hz");
+  for (u = 0; u < GK_UNITS_PER_SIDE; ++u) v->unit_flags[u] = svc_r32(r, "stats.unit_flags");
+}
+
+void svc_write_calibration_status(svc_writer *w, const gk_calibration_status *v) {
+  size_t u;
+  svc_wenum(w, (uint32_t)v->kind, SVC_MAX_CALIBRATION_KIND, "calibration_status.kind");
+  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "calibration_status.side");
+  svc_w32(w, v->step);
+  svc_wf32(w, v->progress);
+  svc_wf32(w, v->still_s);
+  svc_w32(w, v->done);
+  svc_w64(w, v->frames);
+  for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    svc_wf32(w, v->units[u].progress);
+    svc_w32(w, v->units[u].done);
+  }
+  svc_wstr(w, v->reason, sizeof v->reason, "calibration_status.reason");
+}
+
+void svc_read_calibration_status(svc_reader *r, gk_calibration_status *v) {
+  size_t u;
+  memset(v, 0, sizeof *v);
+  v->struct_size = (uint32_t)sizeof *v;
+  v->kind = (gk_calibration_kind)svc_renum(r, SVC_MAX_CALIBRATION_KIND, "calibration_status.kind");
+  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "calibration_status.side");
+  v->step = svc_r32(r, "calibration_status.step");
+  v->progress = svc_rf32(r, "calibration_status.progress");
+  v->still_s = svc_rf32(r, "calibration_status.still_s");
+  v->done = svc_r32(r, "calibration_status.done");
+  v->frames = svc_r64(r, "calibration_status.frames");
+  for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    v->units[u].progress = svc_rf32(r, "calibration_status.units.progress");
+    v->units[u].done = svc_r32(r, "calibration_status.units.done");
+  }
+  svc_rstr(r, v->reason, sizeof v->reason, "calibration_status.reason");
+}
+
+void svc_write_calibration_report(svc_writer *w, const gk_calibration_report *v) {
+  size_t s, u;
+  svc_wenum(w, (uint32_t)v->kind, SVC_MAX_CALIBRATION_KIND, "calibration_report.kind");
+  svc_w32(w, v->ok);
+  svc_wf32(w, v->heading_rad);
+  svc_wstr(w, v->message, sizeof v->message, "calibration_report.message");
+  svc_w32(w, v->side_present[0]);
+  svc_w32(w, v->side_present[1]);
+  for (s = 0; s < 2; ++s) {
+    for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      const gk_calibration_unit_result *x = &v->units[s][u];
+      svc_w32(w, x->accepted);
+      svc_wf32(w, x->residual);
+      svc_wstr(w, x->reason, sizeof x->reason, "calibration_report.units.reason");
+    }
+  }
+}
+
+void svc_read_calibration_report(svc_reader *r, gk_calibration_report *v) {
+  size_t s, u;
+  memset(v, 0, sizeof *v);
+  v->struct_size = (uint32_t)sizeof *v;
+  v->kind = (gk_calibration_kind)svc_renum(r, SVC_MAX_CALIBRATION_KIND, "calibration_report.kind");
+  v->ok = svc_r32(r, "calibration_report.ok");
+  v->heading_rad = svc_rf32(r, "calibration_report.heading_rad");
+  svc_rstr(r, v->message, sizeof v->message, "calibration_report.message");
+  v->side_present[0] = svc_r32(r, "calibration_report.side_present");
+  v->side_present[1] = svc_r32(r, "calibration_report.side_present");
+  for (s = 0; s < 2; ++s) {
+    for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      gk_calibration_unit_result *x = &v->units[s][u];
+      x->accepted = svc_r32(r, "calibration_report.units.accepted");
+      x->residual = svc_rf32(r, "calibration_report.units.residual");
+      svc_rstr(r, x->reason, sizeof x->reason, "calibration_report.units.reason");
+    }
+  }
+}
+
+void svc_write_unit_detail(svc_writer *w, const gk_calibration_unit_detail *v) {
+  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "unit_detail.side");
+  svc_wenum(w, (uint32_t)v->segment, SVC_MAX_SEGMENT, "unit_detail.segment");
+  svc_wenum(w, (uint32_t)v->kind, SVC_MAX_CALIBRATION_KIND, "unit_detail.kind");
+  svc_wf32(w, v->progress);
+  svc_w32(w, v->done);
+  svc_w32(w, v->samples);
+  svc_wf32(w, v->accel_coverage);
+  svc_wf32(w, v->mag_coverage);
+  svc_w32(w, v->rest_samples);
+  svc_wenum(w, (uint32_t)v->result_kind, SVC_MAX_CALIBRATION_KIND, "unit_detail.result_kind");
+  svc_w32(w, v->accepted);
+  svc_wf32(w, v->accel_residual);
+  svc_wf32(w, v->mag_residual);
+  svc_wf32(w, v->result_accel_coverage);
+  svc_wf32(w, v->result_mag_coverage);
+  svc_wf32s(w, v->gyro_bias_rad_s, 3);
+  svc_wf32(w, v->gyro_bias_std_rad_s);
+  svc_wstr(w, v->reason, sizeof v->reason, "unit_detail.reason");
+}
+
+void svc_read_unit_detail(svc_reader *r, gk_calibration_unit_detail *v) {
+  memset(v, 0, sizeof *v);
+  v->struct_size = (uint32_t)sizeof *v;
+  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "unit_detail.side");
+  v->segment = (gk_segment)svc_renum(r, SVC_MAX_SEGMENT, "unit_detail.segment");
+  v->kind = (gk_calibration_kind)svc_renum(r, SVC_MAX_CALIBRATION_KIND, "unit_detail.kind");
+  v->progress = svc_rf32(r, "unit_detail.progress");
+  v->done = svc_r32(r, "unit_detail.done");
+  v->samples = svc_r32(r, "unit_detail.samples");
+  v->accel_coverage = svc_rf32(r, "unit_detail.accel_coverage");
+  v->mag_coverage = svc_rf32(r, "unit_detail.mag_coverage");
+  v->rest_samples = svc_r32(r, "unit_detail.rest_samples");
+  v->result_kind =
+      (gk_calibration_kind)svc_renum(r, SVC_MAX_CALIBRATION_KIND, "unit_detail.result_kind");
+  v->accepted = svc_r32(r, "unit_detail.accepted");
+  v->accel_residual = svc_rf32(r, "unit_detail.accel_residual");
+  v->mag_residual = svc_rf32(r, "unit_detail.mag_residual");
+  v->result_accel_coverage = svc_rf32(r, "unit_detail.result_accel_coverage");
+  v->result_mag_coverage = svc_rf32(r, "unit_detail.result_mag_coverage");
+  svc_rf32s(r, v->gyro_bias_rad_s, 3, "unit_detail.gyro_bias_rad_s");
+  v->gyro_bias_std_rad_s = svc_rf32(r, "unit_detail.gyro_bias_std_rad_s");
+  svc_rstr(r, v->reason, sizeof v->reason, "unit_detail.reason");
+}
+
+void svc_write_calibration_info(svc_writer *w, const gk_calibration_info *v) {
+  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "calibration_info.side");
+  svc_wenum(w, (uint32_t)v->source, SVC_MAX_CALIBRATION_SOURCE, "calibration_info.source");
+  svc_w32(w, v->calibrated_units);
+  svc_wenum(w, (uint32_t)v->pose_source, SVC_MAX_CALIBRATION_SOURCE,
+            "calibration_info.pose_source");
+  svc_w32(w, v->has_pose);
+  svc_w32(w, v->unsaved);
+  svc_wstr(w, v->created_utc, sizeof v->created_utc, "calibration_info.created_utc");
+  svc_wstr(w, v->path, sizeof v->path, "calibration_info.path");
+  svc_w32(w, v->device_copy);
+  svc_wstr(w, v->message, sizeof v->message, "calibration_info.message");
+}
+
+void svc_read_calibration_info(svc_reader *r, gk_calibration_info *v) {
+  memset(v, 0, sizeof *v);
+  v->struct_size = (uint32_t)sizeof *v;
+  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "calibration_info.side");
+  v->source =
+      (gk_calibration_source)svc_renum(r, SVC_MAX_CALIBRATION_SOURCE, "calibration_info.source");
+  v->calibrated_units = svc_r32(r, "calibration_info.calibrated_units");
+  v->pose_source = (gk_calibration_source)svc_renum(r, SVC_MAX_CALIBRATION_SOURCE,
+                                                    "calibration_info.pose_source");
+  v->has_pose = svc_r32(r, "calibration_info.has_pose");
+  v->unsaved = svc_r32(r, "calibration_info.unsaved");
+  svc_rstr(r, v->created_utc, sizeof v->created_utc, "calibration_info.created_utc");
+  svc_rstr(r, v->path, sizeof v->path, "calibration_info.path");
+  v->device_copy = svc_r32(r, "calibration_info.device_copy");
+  svc_rstr(r, v->message, sizeof v->message, "calibration_info.message");
+}
+
+void svc_write_measurements(svc_writer *w, const gk_body_measurements *v) {
+  svc_wf32(w, v->hand_length_m);
+  svc_wf32(w, v->hand_width_m);
+  svc_wf32(w, v->forearm_length_m);
+  svc_wf32(w, v->upper_arm_length_m);
+  svc_wf32(w, v->shoulder_width_m);
+}
+
+void svc_read_measurements(svc_reader *r, gk_body_measurements *v) {
+  memset(v, 0, sizeof *v);
+  v->struct_size = (uint32_t)sizeof *v;
+  v->hand_length_m = svc_rf32(r, "measurements.hand_length_m");
+  v->hand_width_m = svc_rf32(r, "measurements.hand_width_m");
+  v->forearm_length_m = svc_rf32(r, "measurements.forearm_length_m");
+  v->upper_arm_length_m = svc_rf32(r, "measurements.upper_arm_length_m");
+  v->shoulder_width_m = svc_rf32(r, "measurements.shoulder_width_m");
+}
+
+void svc_write_geometry(svc_writer *w, const gk_hand_geometry *v) {
+  size_t f;
+  for (f = 0; f < GK_FINGER_COUNT; ++f) svc_wf32s(w, v->finger_metacarpal_base_m[f], 3);
+  for (f = 0; f < GK_FINGER_COUNT; ++f) svc_wf32s(w, v->finger_mcp_m[f], 3);
+  for (f = 0; f < GK_FINGER_COUNT; ++f) svc_wf32s(w, v->finger_phalanx_length_m[f], 3);
+  svc_wf32s(w, v->thumb_cmc_m, 3);
+  svc_wf32s(w, v->thumb_length_m, 3);
+  svc_wf32s(w, v->joint_radius_m, GK_HAND_JOINT_COUNT);
+}
+
+void svc_read_geometry(svc_reader *r, gk_hand_geometry *v) {
+  size_t f;
+  memset(v, 0, sizeof *v);
+  v->struct_size = (uint32_t)sizeof *v;
+  for (f = 0; f < GK_FINGER_COUNT; ++f)
+    svc_rf32s(r, v->finger_metacarpal_base_m[f], 3, "geometry.finger_metacarpal_base_m");
+  for (f = 0; f < GK_FINGER_COUNT; ++f)
+    svc_rf32s(r, v->finger_mcp_m[f], 3, "geometry.finger_mcp_m");
+  for (f = 0; f < GK_FINGER_COUNT; ++f)
+    svc_rf32s(r, v->finger_phalanx_length_m[f], 3, "geometry.finger_phalanx_length_m");
+  svc_rf32s(r, v->thumb_cmc_m, 3, "geometry.thumb_cmc_m");
+  svc_rf32s(r, v->thumb_length_m, 3, "geometry.thumb_length_m");
+  svc_rf32s(r, v->joint_radius_m, GK_HAND_JOINT_COUNT, "geometry.joint_radius_m");
+}
+
+/* ---- REQUEST arguments and REPLY payloads, by operation ------------------------------------ */
+
+void svc_write_request_args(svc_writer *w, uint32_t op, const gk_svc_request_args *a) {
+  switch (op) {
+    case GK_SVC_OP_GET_GLOVE_INFO:
+    case GK_SVC_OP_GET_STATS:
+    case GK_SVC_OP_GET_LINK_STATE:
+    case GK_SVC_OP_GET_LATEST_FRAME:
+    case GK_SVC_OP_GET_LATEST_POSE:
+    case GK_SVC_OP_CALIB_STATUS:
+    case GK_SVC_OP_CALIB_INFO:
+    case GK_SVC_OP_GET_HAND_GEOMETRY:
+      svc_wenum(w, a->side, SVC_MAX_SIDE, "REQUEST.side");
+      break;
+    case GK_SVC_OP_CALIB_START:
+      svc_wenum(w, a->kind, SVC_MAX_CALIBRATION_KIND, "REQUEST.kind");
+      svc_w32(w, a->flags);
+      break;
+    case GK_SVC_OP_CALIB_UNIT_DETAIL:
+      svc_wenum(w, a->side, SVC_MAX_SIDE, "REQUEST.side");
+      svc_wenum(w, a->segment, SVC_MAX_SEGMENT, "REQUEST.segment");
+      break;
+    case GK_SVC_OP_CALIB_SAVE:
+    case GK_SVC_OP_CALIB_LOAD:
+    case GK_SVC_OP_CALIB_RESET:
+    case GK_SVC_OP_RECORD_START:
+      svc_wstr(w, a->text, sizeof a->text, "REQUEST.text");
+      break;
+    case GK_SVC_OP_SET_BODY_MEASUREMENTS:
+      svc_write_measurements(w, &a->measurements);
+      break;
+    case GK_SVC_OP_SET_HAND_GEOMETRY:
+      svc_wenum(w, a->side, SVC_MAX_SIDE, "REQUEST.side");
+      svc_write_geometry(w, &a->geometry);
+      break;
+    case GK_SVC_OP_SET_ANGLE_CONVENTION:
+      svc_wenum(w, a->convention, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      break;
+    case GK_SVC_OP_SET_LIMIT_MODE:
+      svc_wenum(w, a->limit_mode, SVC_MAX_LIMIT_MODE, "REQUEST.limit_mode");
+      break;
+    case GK_SVC_OP_SET_JOINT_LIMIT:
+      svc_wenum(w, a->convention, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      svc_w32(w, a->dof);
+      svc_wf32(w, a->lower_rad);
+      svc_wf32(w, a->upper_rad);
+      break;
+    case GK_SVC_OP_GET_JOINT_LIMIT:
+      svc_wenum(w, a->convention, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      svc_w32(w, a->dof);
+      break;
+    case GK_SVC_OP_RECENTER:
+      svc_wi64(w, a->timeout_ns);
+      break;
+    case GK_SVC_OP_CALIB_FINISH:
+    case GK_SVC_OP_CALIB_CANCEL:
+    case GK_SVC_OP_CALIB_REPORT:
+    case GK_SVC_OP_RECORD_STOP:
+    case GK_SVC_OP_GET_BODY_MEASUREMENTS:
+    case GK_SVC_OP_GET_ANGLE_CONVENTION:
+    case GK_SVC_OP_GET_LIMIT_MODE:
+      break; /* no arguments */
+    default:
+      svc_w_fail(w, GK_SVC_ERR_UNKNOWN_OP, "REQUEST.op");
+      break;
+  }
+}
+
+void svc_read_request_args(svc_reader *r, uint32_t op, gk_svc_request_args *a) {
+  memset(a, 0, sizeof *a);
+  a->measurements.struct_size = (uint32_t)sizeof a->measurements;
+  a->geometry.struct_size = (uint32_t)sizeof a->geometry;
+  switch (op) {
+    case GK_SVC_OP_GET_GLOVE_INFO:
+    case GK_SVC_OP_GET_STATS:
+    case GK_SVC_OP_GET_LINK_STATE:
+    case GK_SVC_OP_GET_LATEST_FRAME:
+    case GK_SVC_OP_GET_LATEST_POSE:
+    case GK_SVC_OP_CALIB_STATUS:
+    case GK_SVC_OP_CALIB_INFO:
+    case GK_SVC_OP_GET_HAND_GEOMETRY:
+      a->side = svc_renum(r, SVC_MAX_SIDE, "REQUEST.side");
+      break;
+    case GK_SVC_OP_CALIB_START:
+      a->kind = svc_renum(r, SVC_MAX_CALIBRATION_KIND, "REQUEST.kind");
+      a->flags = svc_r32(r, "REQUEST.flags");
+      break;
+    case GK_SVC_OP_CALIB_UNIT_DETAIL:
+      a->side = svc_renum(r, SVC_MAX_SIDE, "REQUEST.side");
+      a->segment = svc_renum(r, SVC_MAX_SEGMENT, "REQUEST.segment");
+      break;
+    case GK_SVC_OP_CALIB_SAVE:
+    case GK_SVC_OP_CALIB_LOAD:
+    case GK_SVC_OP_CALIB_RESET:
+    case GK_SVC_OP_RECORD_START:
+      svc_rstr(r, a->text, sizeof a->text, "REQUEST.text");
+      break;
+    case GK_SVC_OP_SET_BODY_MEASUREMENTS:
+      svc_read_measurements(r, &a->measurements);
+      break;
+    case GK_SVC_OP_SET_HAND_GEOMETRY:
+      a->side = svc_renum(r, SVC_MAX_SIDE, "REQUEST.side");
+      svc_read_geometry(r, &a->geometry);
+      break;
+    case GK_SVC_OP_SET_ANGLE_CONVENTION:
+      a->convention = svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      break;
+    case GK_SVC_OP_SET_LIMIT_MODE:
+      a->limit_mode = svc_renum(r, SVC_MAX_LIMIT_MODE, "REQUEST.limit_mode");
+      break;
+    case GK_SVC_OP_SET_JOINT_LIMIT:
+      a->convention = svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      a->dof = svc_r32(r, "REQUEST.dof");
+      a->lower_rad = svc_rf32(r, "REQUEST.lower_rad");
+      a->upper_rad = svc_rf32(r, "REQUEST.upper_rad");
+      break;
+    case GK_SVC_OP_GET_JOINT_LIMIT:
+      a->convention = svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      a->dof = svc_r32(r, "REQUEST.dof");
+      break;
+    case GK_SVC_OP_RECENTER:
+      a->timeout_ns = svc_ri64(r, "REQUEST.timeout_ns");
+      break;
+    case GK_SVC_OP_CALIB_FINISH:
+    case GK_SVC_OP_CALIB_CANCEL:
+    case GK_SVC_OP_CALIB_REPORT:
+    case GK_SVC_OP_RECORD_STOP:
+    case GK_SVC_OP_GET_BODY_MEASUREMENTS:
+    case GK_SVC_OP_GET_ANGLE_CONVENTION:
+    case GK_SVC_OP_GET_LIMIT_MODE:
+      break;
+    default:
+      svc_r_fail(r, GK_SVC_ERR_UNKNOWN_OP, "REQUEST.op");
+      break;
+  }
+}
+
+int svc_op_has_payload(uint32_t op) {
+  switch (op) {
+    case GK_SVC_OP_GET_GLOVE_INFO:
+    case GK_SVC_OP_GET_STATS:
+    case GK_SVC_OP_GET_LINK_STATE:
+    case GK_SVC_OP_GET_LATEST_FRAME:
+    case GK_SVC_OP_GET_LATEST_POSE:
+    case GK_SVC_OP_CALIB_STATUS:
+    case GK_SVC_OP_CALIB_FINISH:
+    case GK_SVC_OP_CALIB_REPORT:
+    case GK_SVC_OP_CALIB_UNIT_DETAIL:
+    case GK_SVC_OP_CALIB_INFO:
+    case GK_SVC_OP_GET_BODY_MEASUREMENTS:
+    case GK_SVC_OP_GET_HAND_GEOMETRY:
+    case GK_SVC_OP_GET_ANGLE_CONVENTION:
+    case GK_SVC_OP_GET_LIMIT_MODE:
+    case GK_SVC_OP_GET_JOINT_LIMIT:
+    case GK_SVC_OP_RECENTER:
+      return 1;
+    default:
+      return 0;
+  }
+}
+
+void svc_write_reply_payload(svc_writer *w, uint32_t op, const gk_svc_reply *v) {
+  switch (op) {
+    case GK_SVC_OP_GET_GLOVE_INFO:
+      svc_write_glove_info(w, &v->payload.glove_info);
+      break;
+    case GK_SVC_OP_GET_STATS:
+      svc_write_stats(w, &v->payload.stats);
+      break;
+    case GK_SVC_OP_GET_LINK_STATE:
+      svc_wenum(w, v->payload.value, SVC_MAX_LINK_STATE, "REPLY.link_state");
+      break;
+    case GK_SVC_OP_GET_LATEST_FRAME:
+      svc_write_frame(w, &v->payload.frame);
+      break;
+    case GK_SVC_OP_GET_LATEST_POSE:
+      svc_write_pose(w, &v->payload.pose);
+      break;
+    case GK_SVC_OP_CALIB_STATUS:
+      svc_write_calibration_status(w, &v->payload.calibration_status);
+      break;
+    case GK_SVC_OP_CALIB_FINISH:
+    case GK_SVC_OP_CALIB_REPORT:
+      svc_write_calibration_report(w, &v->payload.calibration_report);
+      break;
+    case GK_SVC_OP_CALIB_UNIT_DETAIL:
+      svc_write_unit_detail(w, &v->payload.unit_detail);
+      break;
+    case GK_SVC_OP_CALIB_INFO:
+      svc_write_calibration_info(w, &v->payload.calibration_info);
+      break;
+    case GK_SVC_OP_GET_BODY_MEASUREMENTS:
+      svc_write_measurements(w, &v->payload.measurements);
+      break;
+    case GK_SVC_OP_GET_HAND_GEOMETRY:
+      svc_write_geometry(w, &v->payload.geometry);
+      break;
+    case GK_SVC_OP_GET_ANGLE_CONVENTION:
+      svc_wenum(w, v->payload.value, SVC_MAX_ANGLE_CONVENTION, "REPLY.convention");
+      break;
+    case GK_SVC_OP_GET_LIMIT_MODE:
+      svc_wenum(w, v->payload.value, SVC_MAX_LIMIT_MODE, "REPLY.limit_mode");
+      break;
+    case GK_SVC_OP_GET_JOINT_LIMIT:
+      svc_wf32(w, v->payload.limit.lower_rad);
+      svc_wf32(w, v->payload.limit.upper_rad);
+      break;
+    case GK_SVC_OP_RECENTER:
+      svc_wf32(w, v->payload.heading_change_rad);
+      break;
+    default:
+      svc_w_fail(w, GK_SVC_ERR_FIELD, "REPLY.has_payload"); /* the operation has none */
+      break;
+  }
+}
+
+void svc_read_reply_payload(svc_reader *r, uint32_t op, gk_svc_reply *v) {
+  switch (op) {
+    case GK_SVC_OP_GET_GLOVE_INFO:
+      svc_read_glove_info(r, &v->payload.glove_info);
+      break;
+    case GK_SVC_OP_GET_STATS:
+      svc_read_stats(r, &v->payload.stats);
+      break;
+    case GK_SVC_OP_GET_LINK_STATE:
+      v->payload.value = svc_renum(r, SVC_MAX_LINK_STATE, "REPLY.link_state");
+      break;
+    case GK_SVC_OP_GET_LATEST_FRAME:
+      svc_read_frame(r, &v->payload.frame);
+      break;
+    case GK_SVC_OP_GET_LATEST_POSE:
+      svc_read_pose(r, &v->payload.pose);
+      break;
+    case GK_SVC_OP_CALIB_STATUS:
+      svc_read_calibration_status(r, &v->payload.calibration_status);
+      break;
+    case GK_SVC_OP_CALIB_FINISH:
+    case GK_SVC_OP_CALIB_REPORT:
+      svc_read_calibration_report(r, &v->payload.calibration_report);
+      break;
+    case GK_SVC_OP_CALIB_UNIT_DETAIL:
+      svc_read_unit_detail(r, &v->payload.unit_detail);
+      break;
+    case GK_SVC_OP_CALIB_INFO:
+      svc_read_calibration_info(r, &v->payload.calibration_info);
+      break;
+    case GK_SVC_OP_GET_BODY_MEASUREMENTS:
+      svc_read_measurements(r, &v->payload.measurements);
+      break;
+    case GK_SVC_OP_GET_HAND_GEOMETRY:
+      svc_read_geometry(r, &v->payload.geometry);
+      break;
+    case GK_SVC_OP_GET_ANGLE_CONVENTION:
+      v->payload.value = svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REPLY.convention");
+      break;
+    case GK_SVC_OP_GET_LIMIT_MODE:
+      v->payload.value = svc_renum(r, SVC_MAX_LIMIT_MODE, "REPLY.limit_mode");
+      break;
+    case GK_SVC_OP_GET_JOINT_LIMIT:
+      v->payload.limit.lower_rad = svc_rf32(r, "REPLY.lower_rad");
+      v->payload.limit.upper_rad = svc_rf32(r, "REPLY.upper_rad");
+      break;
+    case GK_SVC_OP_RECENTER:
+      v->payload.heading_change_rad = svc_rf32(r, "REPLY.heading_change_rad");
+      break;
+    default:
+      svc_r_fail(r, GK_SVC_ERR_FIELD, "REPLY.has_payload");
+      break;
+  }
+}
