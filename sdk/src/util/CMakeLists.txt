@@ -15,7 +15,9 @@ if(WIN32)
 else()
   set(_gk_files_platform files_posix.cpp)
 endif()
-add_library(gk_files STATIC files.cpp ${_gk_files_platform})
+# service_token.cpp: the service's per-user token file (docs/service-protocol.md "Token"), read by
+# the SDK's service:// client and by glovekitd, which uses only the public API and gk_files.
+add_library(gk_files STATIC files.cpp service_token.cpp ${_gk_files_platform})
 target_include_directories(gk_files PUBLIC ${PROJECT_SOURCE_DIR}/sdk/src)
 target_link_libraries(gk_files PUBLIC gk_fmt PRIVATE gk_warnings)
 set_target_properties(gk_files PROPERTIES
