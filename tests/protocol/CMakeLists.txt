@@ -32,3 +32,9 @@ if(GK_FUZZ)
   target_include_directories(gk_protocol_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/tests
                              ${PROJECT_SOURCE_DIR}/sdk/src)
 endif()
+
+# The service protocol (docs/service-protocol.md): the codec and the token file. gk_store only
+# for the test that the token lives in the calibration store's configuration directory.
+gk_test(gk_service_proto_tests
+  SOURCES service_proto_test.cpp service_token_test.cpp
+  LIBS gk_protocol gk_files gk_store)
