@@ -361,6 +361,7 @@ TEST(ServiceProtoRoundTrip, LargestMessagesFitThePacketLimit) {
   for (auto &side : rep.units)
     for (auto &u : side) fill_text(u.reason, sizeof u.reason, 'y');
   const Bytes packet = packet_of(*r);
+  EXPECT_EQ(packet.size(), 4875u);  // docs/service-protocol.md "Layers"
   EXPECT_EQ(packet.size(), 3u + 4 + 2 + 4 + 514 + 1 + (1 + 4 + 4 + 514 + 8 + 36 * (8 + 98)));
   EXPECT_LT(packet.size(), static_cast<std::size_t>(GK_SVC_MAX_PACKET_BYTES));
   EXPECT_LE(encode(*r).size(), static_cast<std::size_t>(GK_SVC_MAX_FRAME_BYTES));

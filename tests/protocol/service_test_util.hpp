@@ -92,30 +92,25 @@ inline std::uint32_t crc32c_reference(const std::uint8_t *p, std::size_t n) {
   return ~crc;
 }
 
-// COBS by its definition: blocks of up to 254 non-zero bytes, each after a code byte of its
-// length + 1; a block shorter than 254 bytes stands for a following zero.
+// COBS by its definition (docs/protocol.md "Framing"): the data cut at every zero, each piece of
+// k <= 253 non-zero bytes as the code k + 1 and the bytes, the zero dropped; a run of 254 as code
+// 0xFF and the bytes, no zero implied. Canonical: no empty block after a final 0xFF block.
 inline Bytes cobs_reference(const Bytes &in) {
   Bytes out;
-  std::size_t code_at = 0;
-  out.push_back(0);
-  std::uint8_t code = 1;
-  for (std::uint8_t b : in) {
-    if (b == 0) {
-      out[code_at] = code;
-      code_at = out.size();
-      out.push_back(0);
-      code = 1;
-    } else {
-      out.push_back(b);
-      if (++code == 0xFF) {
-        out[code_at] = code;
-        code_at = out.size();
-        out.push_back(0);
-        code = 1;
-      }
+  std::size_t i = 0;
+  for (;;) {
+    std::size_t k = 0;
+    while (i + k < in.size() && in[i + k] != 0 && k < 254) ++k;
+    out.push_back(static_cast<std::uint8_t>(k + 1));
+    out.insert(out.end(), in.begin() + static_cast<long>(i), in.begin() + static_cast<long>(i + k));
+    i += k;
+    if (k == 254) {
+      if (i == in.size()) break;  // canonical end
+      continue;                   // no zero implied after a full block
     }
+    if (i == in.size()) break;
+    ++i;  // the zero that ended this piece
   }
-  out[code_at] = code;
   return out;
 }
 
