@@ -6,7 +6,7 @@
 # Every build: the entries over their corpora and mutations of them (label unit).
 set(_gk_src ${PROJECT_SOURCE_DIR}/sdk/src)
 set(_gk_fuzz_entries gkrec/fuzz_gkrec.cpp gkfw/fuzz_gkfw.cpp calib_blob/fuzz_calib_blob.cpp
-    hid/fuzz_hid.cpp uri/fuzz_uri.cpp csv/fuzz_csv.cpp)
+    hid/fuzz_hid.cpp uri/fuzz_uri.cpp csv/fuzz_csv.cpp service/fuzz_service.cpp)
 set(_gk_fuzz_samples ${PROJECT_SOURCE_DIR}/samples/common/pose_csv.cpp
     ${PROJECT_SOURCE_DIR}/samples/common/raw_imu_csv.cpp)
 gk_test(gk_fuzz_smoke_tests
@@ -94,6 +94,12 @@ gk_fuzz_target(uri
 # clang's ASan cannot link libglovekit.so (its runtime is not linked into shared libraries).
 gk_fuzz_target(csv SOURCES ${_gk_fuzz_samples} ${_gk_src}/capi/names.cpp
   LIBS gk_skeleton gk_protocol gk_fmt INCLUDES ${PROJECT_SOURCE_DIR}/samples MAX_LEN 65536)
+# The service protocol: the codec's sources compiled in, the glove protocol's COBS and CRC with them.
+gk_fuzz_target(service
+  SOURCES ${_gk_src}/protocol/gk_service_proto.c ${_gk_src}/protocol/gk_service_proto_wire.c
+          ${_gk_src}/protocol/gk_service_proto_body.c ${_gk_src}/protocol/gk_service_proto_decoder.c
+          ${_gk_src}/protocol/gk_protocol.c ${_gk_src}/protocol/gk_crc32c.c
+  INCLUDES ${_gk_src} ${PROJECT_SOURCE_DIR}/sdk/include MAX_LEN 20000)
 # hid_stream.cpp compiled as gk_transport compiles it: with hidapi, its fallback backend is out.
 foreach(t gk_fuzz_hid gk_fuzz_uri)
   target_compile_definitions(${t} PRIVATE

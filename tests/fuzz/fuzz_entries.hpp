@@ -24,6 +24,8 @@ int hid(const std::uint8_t *data, std::size_t size);
 int uri(const std::uint8_t *data, std::size_t size);
 /// The CSV readers of the samples (pose, raw IMU, BROAD IMU).
 int csv(const std::uint8_t *data, std::size_t size);
+/// The service protocol's streaming decoder and parser (sdk/src/protocol/gk_service_proto*).
+int service(const std::uint8_t *data, std::size_t size);
 
 }  // namespace gk::fuzz
 

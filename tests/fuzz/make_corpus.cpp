@@ -13,6 +13,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,8 @@
 #include "common/raw_imu_csv.hpp"
 #include "protocol/gk_calib_blob.h"
 #include "protocol/gk_hid_report.h"
+#include "protocol/gk_service_proto.h"
+#include "protocol/service_test_util.hpp"
 #include "store/calibration_blob.hpp"
 #include "store/test_records.hpp"
 #include "transport/gkrec.hpp"
@@ -225,6 +229,156 @@ void make_hid() {
   put("hid", "refused_reports.reports", hid_input(7, reports));
 }
 
+// ---- service protocol ----------------------------------------------------------------------
+
+// The fuzz input layout of fuzz_service.cpp: a receiver/chunk byte, then the bytes.
+void put_service(const std::string &name, std::uint8_t head, const Bytes &bytes) {
+  Bytes in{head};
+  in.insert(in.end(), bytes.begin(), bytes.end());
+  put("service", name, in);
+}
+
+Bytes service_wire(const gk_svc_message &m) {
+  Bytes out(GK_SVC_MAX_FRAME_BYTES);
+  std::size_t n = 0;
+  if (gk_svc_encode(out.data(), out.size(), &n, &m) != GK_SVC_OK) {
+    std::fprintf(stderr, "service corpus: cannot encode %s\n", gk_svc_type_string(m.type));
+    std::exit(1);
+  }
+  out.resize(n);
+  return out;
+}
+
+void make_service() {
+  std::mt19937_64 rng(22);
+  auto m = std::make_unique<gk_svc_message>();
+  auto reset = [&](gk_svc_type t) {
+    std::memset(m.get(), 0, sizeof *m);
+    m->type = t;
+  };
+  Bytes to_service, to_client;
+  // Client to service: HELLO, every REQUEST, PING.
+  reset(GK_SVC_MSG_HELLO);
+  m->body.hello.wants = GK_SVC_WANT_ALL;
+  m->body.hello.sides = GK_SVC_SIDES_ALL;
+  m->body.hello.has_token = 1;
+  for (auto &b : m->body.hello.token) b = static_cast<std::uint8_t>(rng());
+  std::strcpy(m->body.hello.client_name, "glovekit stream");
+  const Bytes hello = service_wire(*m);
+  put_service("hello.packet", 0x00, gk::service_test::packet_of(*m));
+  to_service.insert(to_service.end(), hello.begin(), hello.end());
+  for (std::uint16_t op = 1; op <= GK_SVC_OP_LAST; ++op) {
+    reset(GK_SVC_MSG_REQUEST);
+    m->body.request.request_id = op;
+    m->body.request.op = op;
+    m->body.request.args.side = 1;
+    m->body.request.args.segment = 5;
+    m->body.request.args.kind = GK_CALIBRATION_POSE;
+    m->body.request.args.dof = 3;
+    m->body.request.args.lower_rad = -1.0f;
+    m->body.request.args.upper_rad = 1.0f;
+    m->body.request.args.timeout_ns = 3000000000;
+    std::strcpy(m->body.request.args.text, "/tmp/take-1.gkrec");
+    m->body.request.args.measurements = GK_BODY_MEASUREMENTS_INIT;
+    const Bytes w = service_wire(*m);
+    to_service.insert(to_service.end(), w.begin(), w.end());
+    if (op == GK_SVC_OP_SET_HAND_GEOMETRY) {
+      put_service("request_geometry.packet", 0x02, gk::service_test::packet_of(*m));
+    }
+  }
+  reset(GK_SVC_MSG_PING);
+  m->body.ping = {7, 123456789};
+  const Bytes ping = service_wire(*m);
+  to_service.insert(to_service.end(), ping.begin(), ping.end());
+  put_service("to_service.stream", 0x00, to_service);
+
+  // Service to client: WELCOME, FRAME, POSE, LINK_STATE, GAP, EVENT, REPLYs, PONG, BYE.
+  reset(GK_SVC_MSG_WELCOME);
+  m->body.welcome.client_id = 1;
+  m->body.welcome.wants = GK_SVC_WANT_ALL;
+  m->body.welcome.sides = GK_SVC_SIDES_ALL;
+  std::strcpy(m->body.welcome.service_name, "glovekitd 0.11.0");
+  std::strcpy(m->body.welcome.device_uri, "sim://");
+  for (int s = 0; s < 2; ++s) {
+    m->body.welcome.side[s].present = 1;
+    m->body.welcome.side[s].link_state = GK_LINK_STATE_STREAMING;
+    m->body.welcome.side[s].glove_info.side = static_cast<gk_side>(s);
+    std::strcpy(m->body.welcome.side[s].glove_info.serial, s == 0 ? "GK-L-0001" : "GK-R-0001");
+    m->body.welcome.side[s].glove_info.unit_count = 18;
+  }
+  Bytes w = service_wire(*m);
+  put_service("welcome.packet", 0x01, gk::service_test::packet_of(*m));
+  to_client.insert(to_client.end(), w.begin(), w.end());
+  reset(GK_SVC_MSG_FRAME);
+  m->body.frame = gk::service_test::tricky_frame(rng);
+  w = service_wire(*m);
+  put_service("frame.packet", 0x05, gk::service_test::packet_of(*m));
+  to_client.insert(to_client.end(), w.begin(), w.end());
+  reset(GK_SVC_MSG_POSE);
+  m->body.pose = gk::service_test::tricky_pose(rng);
+  w = service_wire(*m);
+  put_service("pose.packet", 0x09, gk::service_test::packet_of(*m));
+  to_client.insert(to_client.end(), w.begin(), w.end());
+  reset(GK_SVC_MSG_LINK_STATE);
+  m->body.link_state = {1, GK_LINK_STATE_DISCONNECTED, "serial: device removed"};
+  w = service_wire(*m);
+  to_client.insert(to_client.end(), w.begin(), w.end());
+  reset(GK_SVC_MSG_GAP);
+  m->body.gap = {0, GK_SVC_STREAM_FRAMES, 40, 40};
+  w = service_wire(*m);
+  to_client.insert(to_client.end(), w.begin(), w.end());
+  reset(GK_SVC_MSG_EVENT);
+  m->body.event.kind = GK_SVC_EVENT_CALIBRATION_SAVED;
+  m->body.event.client_id = 2;
+  std::strcpy(m->body.event.text, "calibration saved by glovekit-viewer");
+  w = service_wire(*m);
+  to_client.insert(to_client.end(), w.begin(), w.end());
+  reset(GK_SVC_MSG_REPLY);
+  m->body.reply.request_id = 8;
+  m->body.reply.op = GK_SVC_OP_CALIB_FINISH;
+  m->body.reply.result = GK_ERROR_CALIBRATION_FAILED;
+  std::strcpy(m->body.reply.message, "left index_distal: moved");
+  m->body.reply.has_payload = 1;
+  m->body.reply.payload.calibration_report.kind = GK_CALIBRATION_POSE;
+  std::strcpy(m->body.reply.payload.calibration_report.units[0][8].reason, "moved 4.1 deg/s");
+  w = service_wire(*m);
+  put_service("reply_report.packet", 0x01, gk::service_test::packet_of(*m));
+  to_client.insert(to_client.end(), w.begin(), w.end());
+  reset(GK_SVC_MSG_REPLY);
+  m->body.reply.request_id = 12;
+  m->body.reply.op = GK_SVC_OP_CALIB_INFO;
+  m->body.reply.has_payload = 1;
+  std::strcpy(m->body.reply.payload.calibration_info.path, "/home/u/.config/glovekit/c.json");
+  w = service_wire(*m);
+  to_client.insert(to_client.end(), w.begin(), w.end());
+  reset(GK_SVC_MSG_PONG);
+  m->body.ping = {7, 123456789};
+  w = service_wire(*m);
+  to_client.insert(to_client.end(), w.begin(), w.end());
+  reset(GK_SVC_MSG_BYE);
+  m->body.bye.reason = GK_SVC_BYE_SHUTDOWN;
+  std::strcpy(m->body.bye.text, "glovekitd stops");
+  w = service_wire(*m);
+  to_client.insert(to_client.end(), w.begin(), w.end());
+  put_service("to_client.stream", 0x01, to_client);
+
+  // Refusals among good frames: a bad CRC, a frame of the wrong direction, a future major, a
+  // foreign-major REFUSED, bytes before the first delimiter.
+  Bytes mixed{0x13, 0x37};
+  mixed.insert(mixed.end(), ping.begin(), ping.end());
+  Bytes p = gk::service_test::packet_of(*m);  // the BYE
+  const Bytes bad_crc = gk::service_test::frame_reference(p, true);
+  mixed.insert(mixed.end(), bad_crc.begin(), bad_crc.end());
+  p[0] = 2;
+  const Bytes future = gk::service_test::frame_reference(p);
+  mixed.insert(mixed.end(), future.begin(), future.end());
+  const Bytes refused = gk::service_test::frame_reference(
+      {0x02, 0x05, GK_SVC_MSG_REFUSED, 0x07, 0x03, 0x00, 'n', 'o', 0x00, 0xEE});
+  mixed.insert(mixed.end(), refused.begin(), refused.end());
+  mixed.insert(mixed.end(), hello.begin(), hello.end());
+  put_service("refusals.stream", 0x01, mixed);
+}
+
 // ---- URIs ----------------------------------------------------------------------------------
 
 void make_uri() {
@@ -302,6 +456,7 @@ int main(int argc, char **argv) {
   make_hid();
   make_uri();
   make_csv();
+  make_service();
   gk_shutdown();
   return 0;
 }

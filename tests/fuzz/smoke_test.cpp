@@ -115,6 +115,7 @@ TEST(FuzzSmoke, CalibBlob) { run_target("calib_blob", calib_blob, 600); }
 TEST(FuzzSmoke, Hid) { run_target("hid", hid, 400); }
 TEST(FuzzSmoke, Uri) { run_target("uri", uri, 1000); }
 TEST(FuzzSmoke, Csv) { run_target("csv", csv, 400); }
+TEST(FuzzSmoke, Service) { run_target("service", service, 600); }
 
 }  // namespace
 }  // namespace gk::fuzz
