@@ -14,8 +14,8 @@ foreach(sym IN LISTS symbols)
   if(sym MATCHES "^(U|w)$" OR sym MATCHES ":$" OR sym STREQUAL "")
     continue()
   endif()
-  if(sym MATCHES "^gk_proto_")
-    continue()  # defined in another object of the library
+  if(sym MATCHES "^gk_proto_" OR sym MATCHES "^gk_svc_")
+    continue()  # defined in another object of the library (the glove and service protocols)
   endif()
   if(sym MATCHES "^__(a|ub|tsan|sanitizer|sancov|asan)")
     continue()  # sanitizer instrumentation in sanitizer builds

@@ -171,163 +171,163 @@ static int type_travels_to(uint32_t type, gk_svc_role receiver) {
 }
 
 /* An enum byte in min..max (the wire's enums of this protocol start at 1 or 0). */
-static void w_range(svc_writer *w, uint32_t v, uint32_t min, uint32_t max, const char *field) {
+static void w_range(gk_svc_writer *w, uint32_t v, uint32_t min, uint32_t max, const char *field) {
   if (v < min) {
-    svc_w_fail(w, GK_SVC_ERR_ENUM, field);
+    gk_svc_w_fail(w, GK_SVC_ERR_ENUM, field);
     return;
   }
-  svc_wenum(w, v, max, field);
+  gk_svc_wenum(w, v, max, field);
 }
 
-static uint8_t r_range(svc_reader *r, uint32_t min, uint32_t max, const char *field) {
+static uint8_t r_range(gk_svc_reader *r, uint32_t min, uint32_t max, const char *field) {
   size_t at = r->pos;
-  uint8_t v = svc_renum(r, max, field);
+  uint8_t v = gk_svc_renum(r, max, field);
   if (v < min && r->err == GK_SVC_OK) {
     r->pos = at;
-    svc_r_fail(r, GK_SVC_ERR_ENUM, field);
+    gk_svc_r_fail(r, GK_SVC_ERR_ENUM, field);
     r->pos = at + 1;
   }
   return v;
 }
 
 /* Bits outside @p allowed refused as ERR_FIELD. */
-static uint32_t r_bits32(svc_reader *r, uint32_t allowed, const char *field) {
+static uint32_t r_bits32(gk_svc_reader *r, uint32_t allowed, const char *field) {
   size_t at = r->pos;
-  uint32_t v = svc_r32(r, field);
+  uint32_t v = gk_svc_r32(r, field);
   if ((v & ~allowed) != 0 && r->err == GK_SVC_OK) {
     r->pos = at;
-    svc_r_fail(r, GK_SVC_ERR_FIELD, field);
+    gk_svc_r_fail(r, GK_SVC_ERR_FIELD, field);
     r->pos = at + 4;
   }
   return v;
 }
 
-static uint32_t r_bits8(svc_reader *r, uint32_t allowed, const char *field) {
+static uint32_t r_bits8(gk_svc_reader *r, uint32_t allowed, const char *field) {
   size_t at = r->pos;
-  uint32_t v = svc_r8(r, field);
+  uint32_t v = gk_svc_r8(r, field);
   if ((v & ~allowed) != 0 && r->err == GK_SVC_OK) {
     r->pos = at;
-    svc_r_fail(r, GK_SVC_ERR_FIELD, field);
+    gk_svc_r_fail(r, GK_SVC_ERR_FIELD, field);
     r->pos = at + 1;
   }
   return v;
 }
 
-static void w_bits32(svc_writer *w, uint32_t v, uint32_t allowed, const char *field) {
-  if ((v & ~allowed) != 0) svc_w_fail(w, GK_SVC_ERR_FIELD, field);
-  svc_w32(w, v);
+static void w_bits32(gk_svc_writer *w, uint32_t v, uint32_t allowed, const char *field) {
+  if ((v & ~allowed) != 0) gk_svc_w_fail(w, GK_SVC_ERR_FIELD, field);
+  gk_svc_w32(w, v);
 }
 
-static void w_bits8(svc_writer *w, uint32_t v, uint32_t allowed, const char *field) {
-  if ((v & ~allowed) != 0) svc_w_fail(w, GK_SVC_ERR_FIELD, field);
-  svc_w8(w, v);
+static void w_bits8(gk_svc_writer *w, uint32_t v, uint32_t allowed, const char *field) {
+  if ((v & ~allowed) != 0) gk_svc_w_fail(w, GK_SVC_ERR_FIELD, field);
+  gk_svc_w8(w, v);
 }
 
 /* ---- messages: writing --------------------------------------------------------------------- */
 
-static void write_side_state(svc_writer *w, const gk_svc_side_state *s) {
-  svc_wbool(w, s->present, "WELCOME.side.present");
-  svc_wenum(w, s->link_state, SVC_MAX_LINK_STATE, "WELCOME.side.link_state");
-  svc_write_glove_info(w, &s->glove_info);
+static void write_side_state(gk_svc_writer *w, const gk_svc_side_state *s) {
+  gk_svc_wbool(w, s->present, "WELCOME.side.present");
+  gk_svc_wenum(w, s->link_state, SVC_MAX_LINK_STATE, "WELCOME.side.link_state");
+  gk_svc_write_glove_info(w, &s->glove_info);
 }
 
-static void write_body(svc_writer *w, const gk_svc_message *m) {
+static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
   switch (m->type) {
     case GK_SVC_MSG_HELLO: {
       const gk_svc_hello *h = &m->body.hello;
-      svc_w32(w, GK_SVC_MAGIC);
+      gk_svc_w32(w, GK_SVC_MAGIC);
       w_bits32(w, h->wants, GK_SVC_WANT_ALL, "HELLO.wants");
       w_bits8(w, h->sides, GK_SVC_SIDES_ALL, "HELLO.sides");
-      svc_wbool(w, h->has_token, "HELLO.has_token");
+      gk_svc_wbool(w, h->has_token, "HELLO.has_token");
       {
         size_t i;
-        for (i = 0; i < GK_SVC_TOKEN_BYTES; ++i) svc_w8(w, h->token[i]);
+        for (i = 0; i < GK_SVC_TOKEN_BYTES; ++i) gk_svc_w8(w, h->token[i]);
       }
-      svc_wstr(w, h->client_name, sizeof h->client_name, "HELLO.client_name");
+      gk_svc_wstr(w, h->client_name, sizeof h->client_name, "HELLO.client_name");
       break;
     }
     case GK_SVC_MSG_REQUEST: {
       const gk_svc_request *q = &m->body.request;
-      svc_w32(w, q->request_id);
-      svc_w16(w, q->op);
-      svc_write_request_args(w, q->op, &q->args);
+      gk_svc_w32(w, q->request_id);
+      gk_svc_w16(w, q->op);
+      gk_svc_write_request_args(w, q->op, &q->args);
       break;
     }
     case GK_SVC_MSG_PING:
     case GK_SVC_MSG_PONG:
-      svc_w64(w, m->body.ping.nonce);
-      svc_wi64(w, m->body.ping.t_ns);
+      gk_svc_w64(w, m->body.ping.nonce);
+      gk_svc_wi64(w, m->body.ping.t_ns);
       break;
     case GK_SVC_MSG_WELCOME: {
       const gk_svc_welcome *v = &m->body.welcome;
-      svc_w32(w, GK_SVC_MAGIC);
-      svc_w32(w, v->client_id);
-      svc_w32(w, v->library_version);
+      gk_svc_w32(w, GK_SVC_MAGIC);
+      gk_svc_w32(w, v->client_id);
+      gk_svc_w32(w, v->library_version);
       w_bits32(w, v->wants, GK_SVC_WANT_ALL, "WELCOME.wants");
       w_bits8(w, v->sides, GK_SVC_SIDES_ALL, "WELCOME.sides");
-      svc_wstr(w, v->service_name, sizeof v->service_name, "WELCOME.service_name");
-      svc_wstr(w, v->device_uri, sizeof v->device_uri, "WELCOME.device_uri");
+      gk_svc_wstr(w, v->service_name, sizeof v->service_name, "WELCOME.service_name");
+      gk_svc_wstr(w, v->device_uri, sizeof v->device_uri, "WELCOME.device_uri");
       write_side_state(w, &v->side[0]);
       write_side_state(w, &v->side[1]);
       break;
     }
     case GK_SVC_MSG_REFUSED:
       w_range(w, m->body.refused.reason, 1, SVC_REFUSAL_LAST, "REFUSED.reason");
-      svc_wstr(w, m->body.refused.text, sizeof m->body.refused.text, "REFUSED.text");
+      gk_svc_wstr(w, m->body.refused.text, sizeof m->body.refused.text, "REFUSED.text");
       break;
     case GK_SVC_MSG_FRAME:
-      svc_write_frame(w, &m->body.frame);
+      gk_svc_write_frame(w, &m->body.frame);
       break;
     case GK_SVC_MSG_POSE:
-      svc_write_pose(w, &m->body.pose);
+      gk_svc_write_pose(w, &m->body.pose);
       break;
     case GK_SVC_MSG_LINK_STATE:
-      svc_wenum(w, m->body.link_state.side, SVC_MAX_SIDE, "LINK_STATE.side");
-      svc_wenum(w, m->body.link_state.state, SVC_MAX_LINK_STATE, "LINK_STATE.state");
-      svc_wstr(w, m->body.link_state.text, sizeof m->body.link_state.text, "LINK_STATE.text");
+      gk_svc_wenum(w, m->body.link_state.side, SVC_MAX_SIDE, "LINK_STATE.side");
+      gk_svc_wenum(w, m->body.link_state.state, SVC_MAX_LINK_STATE, "LINK_STATE.state");
+      gk_svc_wstr(w, m->body.link_state.text, sizeof m->body.link_state.text, "LINK_STATE.text");
       break;
     case GK_SVC_MSG_GAP:
-      svc_wenum(w, m->body.gap.side, SVC_MAX_SIDE, "GAP.side");
-      svc_wenum(w, m->body.gap.stream, SVC_STREAM_LAST, "GAP.stream");
-      svc_w64(w, m->body.gap.dropped);
-      svc_w64(w, m->body.gap.total_dropped);
+      gk_svc_wenum(w, m->body.gap.side, SVC_MAX_SIDE, "GAP.side");
+      gk_svc_wenum(w, m->body.gap.stream, SVC_STREAM_LAST, "GAP.stream");
+      gk_svc_w64(w, m->body.gap.dropped);
+      gk_svc_w64(w, m->body.gap.total_dropped);
       break;
     case GK_SVC_MSG_EVENT:
       w_range(w, m->body.event.kind, 1, SVC_EVENT_LAST, "EVENT.kind");
-      svc_w32(w, m->body.event.client_id);
-      svc_wresult(w, m->body.event.result, "EVENT.result");
-      svc_wstr(w, m->body.event.text, sizeof m->body.event.text, "EVENT.text");
+      gk_svc_w32(w, m->body.event.client_id);
+      gk_svc_wresult(w, m->body.event.result, "EVENT.result");
+      gk_svc_wstr(w, m->body.event.text, sizeof m->body.event.text, "EVENT.text");
       break;
     case GK_SVC_MSG_REPLY: {
       const gk_svc_reply *v = &m->body.reply;
-      svc_w32(w, v->request_id);
-      if (v->op < 1 || v->op > GK_SVC_OP_LAST) svc_w_fail(w, GK_SVC_ERR_UNKNOWN_OP, "REPLY.op");
-      svc_w16(w, v->op);
-      svc_wresult(w, v->result, "REPLY.result");
-      svc_wstr(w, v->message, sizeof v->message, "REPLY.message");
-      svc_wbool(w, v->has_payload, "REPLY.has_payload");
-      if (v->has_payload) svc_write_reply_payload(w, v->op, v);
+      gk_svc_w32(w, v->request_id);
+      if (v->op < 1 || v->op > GK_SVC_OP_LAST) gk_svc_w_fail(w, GK_SVC_ERR_UNKNOWN_OP, "REPLY.op");
+      gk_svc_w16(w, v->op);
+      gk_svc_wresult(w, v->result, "REPLY.result");
+      gk_svc_wstr(w, v->message, sizeof v->message, "REPLY.message");
+      gk_svc_wbool(w, v->has_payload, "REPLY.has_payload");
+      if (v->has_payload) gk_svc_write_reply_payload(w, v->op, v);
       break;
     }
     case GK_SVC_MSG_BYE:
       w_range(w, m->body.bye.reason, 1, SVC_BYE_LAST, "BYE.reason");
-      svc_wstr(w, m->body.bye.text, sizeof m->body.bye.text, "BYE.text");
+      gk_svc_wstr(w, m->body.bye.text, sizeof m->body.bye.text, "BYE.text");
       break;
     default:
-      svc_w_fail(w, GK_SVC_ERR_UNKNOWN_TYPE, "type");
+      gk_svc_w_fail(w, GK_SVC_ERR_UNKNOWN_TYPE, "type");
       break;
   }
 }
 
-static void write_header(svc_writer *w, uint32_t type) {
-  svc_w8(w, GK_SVC_VERSION_MAJOR);
-  svc_w8(w, GK_SVC_VERSION_MINOR);
-  svc_w8(w, type);
+static void write_header(gk_svc_writer *w, uint32_t type) {
+  gk_svc_w8(w, GK_SVC_VERSION_MAJOR);
+  gk_svc_w8(w, GK_SVC_VERSION_MINOR);
+  gk_svc_w8(w, type);
 }
 
 gk_svc_result gk_svc_serialize(uint8_t *out, size_t capacity, size_t *out_len,
                                const gk_svc_message *message) {
-  svc_writer w;
+  gk_svc_writer w;
   if (out_len != NULL) *out_len = 0;
   if (out == NULL || out_len == NULL || message == NULL) return GK_SVC_ERR_INVALID_ARGUMENT;
   w.p = out;
@@ -379,7 +379,7 @@ gk_svc_result gk_svc_encode(uint8_t *out, size_t capacity, size_t *out_len,
 gk_svc_result gk_svc_encode_frame(uint8_t *out, size_t capacity, size_t *out_len,
                                   const gk_frame *frame) {
   uint8_t packet[GK_SVC_MAX_PACKET_BYTES + GK_SVC_CRC_BYTES];
-  svc_writer w;
+  gk_svc_writer w;
   if (out_len != NULL) *out_len = 0;
   if (out == NULL || out_len == NULL || frame == NULL) return GK_SVC_ERR_INVALID_ARGUMENT;
   w.p = packet;
@@ -388,7 +388,7 @@ gk_svc_result gk_svc_encode_frame(uint8_t *out, size_t capacity, size_t *out_len
   w.err = GK_SVC_OK;
   w.field = "";
   write_header(&w, GK_SVC_MSG_FRAME);
-  svc_write_frame(&w, frame);
+  gk_svc_write_frame(&w, frame);
   if (w.err != GK_SVC_OK) return w.err;
   return frame_packet(out, capacity, out_len, packet, w.n);
 }
@@ -396,7 +396,7 @@ gk_svc_result gk_svc_encode_frame(uint8_t *out, size_t capacity, size_t *out_len
 gk_svc_result gk_svc_encode_pose(uint8_t *out, size_t capacity, size_t *out_len,
                                  const gk_hand_pose *pose) {
   uint8_t packet[GK_SVC_MAX_PACKET_BYTES + GK_SVC_CRC_BYTES];
-  svc_writer w;
+  gk_svc_writer w;
   if (out_len != NULL) *out_len = 0;
   if (out == NULL || out_len == NULL || pose == NULL) return GK_SVC_ERR_INVALID_ARGUMENT;
   w.p = packet;
@@ -405,28 +405,28 @@ gk_svc_result gk_svc_encode_pose(uint8_t *out, size_t capacity, size_t *out_len,
   w.err = GK_SVC_OK;
   w.field = "";
   write_header(&w, GK_SVC_MSG_POSE);
-  svc_write_pose(&w, pose);
+  gk_svc_write_pose(&w, pose);
   if (w.err != GK_SVC_OK) return w.err;
   return frame_packet(out, capacity, out_len, packet, w.n);
 }
 
 /* ---- messages: reading --------------------------------------------------------------------- */
 
-static void read_side_state(svc_reader *r, gk_svc_side_state *s) {
-  s->present = svc_rbool(r, "WELCOME.side.present");
-  s->link_state = svc_renum(r, SVC_MAX_LINK_STATE, "WELCOME.side.link_state");
-  svc_read_glove_info(r, &s->glove_info);
+static void read_side_state(gk_svc_reader *r, gk_svc_side_state *s) {
+  s->present = gk_svc_rbool(r, "WELCOME.side.present");
+  s->link_state = gk_svc_renum(r, SVC_MAX_LINK_STATE, "WELCOME.side.link_state");
+  gk_svc_read_glove_info(r, &s->glove_info);
 }
 
-static void read_magic(svc_reader *r, const char *field) {
+static void read_magic(gk_svc_reader *r, const char *field) {
   size_t at = r->pos;
-  if (svc_r32(r, field) != GK_SVC_MAGIC && r->err == GK_SVC_OK) {
+  if (gk_svc_r32(r, field) != GK_SVC_MAGIC && r->err == GK_SVC_OK) {
     r->pos = at;
-    svc_r_fail(r, GK_SVC_ERR_FIELD, field);
+    gk_svc_r_fail(r, GK_SVC_ERR_FIELD, field);
   }
 }
 
-static void read_body(svc_reader *r, gk_svc_message *m) {
+static void read_body(gk_svc_reader *r, gk_svc_message *m) {
   switch (m->type) {
     case GK_SVC_MSG_HELLO: {
       gk_svc_hello *h = &m->body.hello;
@@ -434,93 +434,93 @@ static void read_body(svc_reader *r, gk_svc_message *m) {
       read_magic(r, "HELLO.magic");
       h->wants = r_bits32(r, GK_SVC_WANT_ALL, "HELLO.wants");
       h->sides = r_bits8(r, GK_SVC_SIDES_ALL, "HELLO.sides");
-      h->has_token = svc_rbool(r, "HELLO.has_token");
-      for (i = 0; i < GK_SVC_TOKEN_BYTES; ++i) h->token[i] = (uint8_t)svc_r8(r, "HELLO.token");
-      svc_rstr(r, h->client_name, sizeof h->client_name, "HELLO.client_name");
+      h->has_token = gk_svc_rbool(r, "HELLO.has_token");
+      for (i = 0; i < GK_SVC_TOKEN_BYTES; ++i) h->token[i] = (uint8_t)gk_svc_r8(r, "HELLO.token");
+      gk_svc_rstr(r, h->client_name, sizeof h->client_name, "HELLO.client_name");
       break;
     }
     case GK_SVC_MSG_REQUEST: {
       gk_svc_request *q = &m->body.request;
-      q->request_id = svc_r32(r, "REQUEST.request_id");
-      q->op = (uint16_t)svc_r16(r, "REQUEST.op");
-      if (r->err == GK_SVC_OK) svc_read_request_args(r, q->op, &q->args);
+      q->request_id = gk_svc_r32(r, "REQUEST.request_id");
+      q->op = (uint16_t)gk_svc_r16(r, "REQUEST.op");
+      if (r->err == GK_SVC_OK) gk_svc_read_request_args(r, q->op, &q->args);
       break;
     }
     case GK_SVC_MSG_PING:
     case GK_SVC_MSG_PONG:
-      m->body.ping.nonce = svc_r64(r, "PING.nonce");
-      m->body.ping.t_ns = svc_ri64(r, "PING.t_ns");
+      m->body.ping.nonce = gk_svc_r64(r, "PING.nonce");
+      m->body.ping.t_ns = gk_svc_ri64(r, "PING.t_ns");
       break;
     case GK_SVC_MSG_WELCOME: {
       gk_svc_welcome *v = &m->body.welcome;
       read_magic(r, "WELCOME.magic");
-      v->client_id = svc_r32(r, "WELCOME.client_id");
-      v->library_version = svc_r32(r, "WELCOME.library_version");
+      v->client_id = gk_svc_r32(r, "WELCOME.client_id");
+      v->library_version = gk_svc_r32(r, "WELCOME.library_version");
       v->wants = r_bits32(r, GK_SVC_WANT_ALL, "WELCOME.wants");
       v->sides = r_bits8(r, GK_SVC_SIDES_ALL, "WELCOME.sides");
-      svc_rstr(r, v->service_name, sizeof v->service_name, "WELCOME.service_name");
-      svc_rstr(r, v->device_uri, sizeof v->device_uri, "WELCOME.device_uri");
+      gk_svc_rstr(r, v->service_name, sizeof v->service_name, "WELCOME.service_name");
+      gk_svc_rstr(r, v->device_uri, sizeof v->device_uri, "WELCOME.device_uri");
       read_side_state(r, &v->side[0]);
       read_side_state(r, &v->side[1]);
       break;
     }
     case GK_SVC_MSG_REFUSED:
       m->body.refused.reason = r_range(r, 1, SVC_REFUSAL_LAST, "REFUSED.reason");
-      svc_rstr(r, m->body.refused.text, sizeof m->body.refused.text, "REFUSED.text");
+      gk_svc_rstr(r, m->body.refused.text, sizeof m->body.refused.text, "REFUSED.text");
       break;
     case GK_SVC_MSG_FRAME:
-      svc_read_frame(r, &m->body.frame);
+      gk_svc_read_frame(r, &m->body.frame);
       break;
     case GK_SVC_MSG_POSE:
-      svc_read_pose(r, &m->body.pose);
+      gk_svc_read_pose(r, &m->body.pose);
       break;
     case GK_SVC_MSG_LINK_STATE:
-      m->body.link_state.side = svc_renum(r, SVC_MAX_SIDE, "LINK_STATE.side");
-      m->body.link_state.state = svc_renum(r, SVC_MAX_LINK_STATE, "LINK_STATE.state");
-      svc_rstr(r, m->body.link_state.text, sizeof m->body.link_state.text, "LINK_STATE.text");
+      m->body.link_state.side = gk_svc_renum(r, SVC_MAX_SIDE, "LINK_STATE.side");
+      m->body.link_state.state = gk_svc_renum(r, SVC_MAX_LINK_STATE, "LINK_STATE.state");
+      gk_svc_rstr(r, m->body.link_state.text, sizeof m->body.link_state.text, "LINK_STATE.text");
       break;
     case GK_SVC_MSG_GAP:
-      m->body.gap.side = svc_renum(r, SVC_MAX_SIDE, "GAP.side");
-      m->body.gap.stream = svc_renum(r, SVC_STREAM_LAST, "GAP.stream");
-      m->body.gap.dropped = svc_r64(r, "GAP.dropped");
-      m->body.gap.total_dropped = svc_r64(r, "GAP.total_dropped");
+      m->body.gap.side = gk_svc_renum(r, SVC_MAX_SIDE, "GAP.side");
+      m->body.gap.stream = gk_svc_renum(r, SVC_STREAM_LAST, "GAP.stream");
+      m->body.gap.dropped = gk_svc_r64(r, "GAP.dropped");
+      m->body.gap.total_dropped = gk_svc_r64(r, "GAP.total_dropped");
       break;
     case GK_SVC_MSG_EVENT:
       m->body.event.kind = r_range(r, 1, SVC_EVENT_LAST, "EVENT.kind");
-      m->body.event.client_id = svc_r32(r, "EVENT.client_id");
-      m->body.event.result = svc_rresult(r, "EVENT.result");
-      svc_rstr(r, m->body.event.text, sizeof m->body.event.text, "EVENT.text");
+      m->body.event.client_id = gk_svc_r32(r, "EVENT.client_id");
+      m->body.event.result = gk_svc_rresult(r, "EVENT.result");
+      gk_svc_rstr(r, m->body.event.text, sizeof m->body.event.text, "EVENT.text");
       break;
     case GK_SVC_MSG_REPLY: {
       gk_svc_reply *v = &m->body.reply;
       size_t at;
-      v->request_id = svc_r32(r, "REPLY.request_id");
+      v->request_id = gk_svc_r32(r, "REPLY.request_id");
       at = r->pos;
-      v->op = (uint16_t)svc_r16(r, "REPLY.op");
+      v->op = (uint16_t)gk_svc_r16(r, "REPLY.op");
       if ((v->op < 1 || v->op > GK_SVC_OP_LAST) && r->err == GK_SVC_OK) {
         r->pos = at;
-        svc_r_fail(r, GK_SVC_ERR_UNKNOWN_OP, "REPLY.op");
+        gk_svc_r_fail(r, GK_SVC_ERR_UNKNOWN_OP, "REPLY.op");
       }
-      v->result = svc_rresult(r, "REPLY.result");
-      svc_rstr(r, v->message, sizeof v->message, "REPLY.message");
+      v->result = gk_svc_rresult(r, "REPLY.result");
+      gk_svc_rstr(r, v->message, sizeof v->message, "REPLY.message");
       at = r->pos;
-      v->has_payload = svc_rbool(r, "REPLY.has_payload");
+      v->has_payload = gk_svc_rbool(r, "REPLY.has_payload");
       if (v->has_payload && r->err == GK_SVC_OK) {
-        if (!svc_op_has_payload(v->op)) {
+        if (!gk_svc_op_has_payload(v->op)) {
           r->pos = at;
-          svc_r_fail(r, GK_SVC_ERR_FIELD, "REPLY.has_payload"); /* the operation has none */
+          gk_svc_r_fail(r, GK_SVC_ERR_FIELD, "REPLY.has_payload"); /* the operation has none */
         } else {
-          svc_read_reply_payload(r, v->op, v);
+          gk_svc_read_reply_payload(r, v->op, v);
         }
       }
       break;
     }
     case GK_SVC_MSG_BYE:
       m->body.bye.reason = r_range(r, 1, SVC_BYE_LAST, "BYE.reason");
-      svc_rstr(r, m->body.bye.text, sizeof m->body.bye.text, "BYE.text");
+      gk_svc_rstr(r, m->body.bye.text, sizeof m->body.bye.text, "BYE.text");
       break;
     default:
-      svc_r_fail(r, GK_SVC_ERR_UNKNOWN_TYPE, "type");
+      gk_svc_r_fail(r, GK_SVC_ERR_UNKNOWN_TYPE, "type");
       break;
   }
 }
@@ -538,7 +538,7 @@ static gk_svc_result fail_parse(gk_svc_message *out, gk_svc_error *error, gk_svc
 
 gk_svc_result gk_svc_parse(gk_svc_message *out, gk_svc_error *error, const uint8_t *bytes,
                            size_t len, gk_svc_role receiver) {
-  svc_reader r;
+  gk_svc_reader r;
   uint32_t type;
   int foreign_major;
   if (error != NULL) {
@@ -577,14 +577,14 @@ gk_svc_result gk_svc_parse(gk_svc_message *out, gk_svc_error *error, const uint8
   r.field = "";
   r.err_pos = 0;
   if (foreign_major) {
-    out->body.refused.reason = (uint8_t)svc_r8(&r, "REFUSED.reason"); /* any reason of it */
-    svc_rstr(&r, out->body.refused.text, sizeof out->body.refused.text, "REFUSED.text");
+    out->body.refused.reason = (uint8_t)gk_svc_r8(&r, "REFUSED.reason"); /* any reason of it */
+    gk_svc_rstr(&r, out->body.refused.text, sizeof out->body.refused.text, "REFUSED.text");
   } else {
     read_body(&r, out);
   }
   if (r.err == GK_SVC_OK && r.pos != len && !foreign_major && out->minor <= GK_SVC_VERSION_MINOR) {
     /* Bytes after the last field: only a newer minor may append fields (ignored here). */
-    svc_r_fail(&r, GK_SVC_ERR_LENGTH, "trailing bytes");
+    gk_svc_r_fail(&r, GK_SVC_ERR_LENGTH, "trailing bytes");
   }
   if (r.err != GK_SVC_OK) {
     if (error != NULL && out->type == GK_SVC_MSG_REQUEST) error->op = out->body.request.op;
@@ -605,7 +605,7 @@ void gk_svc_text_sanitize(char *text, size_t capacity) {
   text[n] = '\0';
   while (i < n) {
     size_t len = s[i] < 0x80u ? 1 : s[i] >= 0xF0u ? 4 : s[i] >= 0xE0u ? 3 : 2;
-    if (len <= n - i && svc_utf8_valid(s + i, len)) {
+    if (len <= n - i && gk_svc_utf8_valid(s + i, len)) {
       i += len;
     } else {
       s[i] = (uint8_t)'?'; /* not the start of a whole, valid character (cut, or not UTF-8) */

@@ -8,350 +8,352 @@
 
 /* ---- the public structs ------------------------------------------------------------------ */
 
-void svc_write_glove_info(svc_writer *w, const gk_glove_info *v) {
-  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "glove_info.side");
-  svc_wstr(w, v->serial, sizeof v->serial, "glove_info.serial");
-  svc_w32(w, v->firmware_version);
-  svc_w32(w, v->hardware_id);
-  svc_w32(w, v->protocol_version);
-  svc_w32(w, v->unit_count);
-  svc_wf32(w, v->rate_hz);
-  svc_wf32(w, v->gyro_range_rad_s);
-  svc_wf32(w, v->accel_range_m_s2);
+void gk_svc_write_glove_info(gk_svc_writer *w, const gk_glove_info *v) {
+  gk_svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "glove_info.side");
+  gk_svc_wstr(w, v->serial, sizeof v->serial, "glove_info.serial");
+  gk_svc_w32(w, v->firmware_version);
+  gk_svc_w32(w, v->hardware_id);
+  gk_svc_w32(w, v->protocol_version);
+  gk_svc_w32(w, v->unit_count);
+  gk_svc_wf32(w, v->rate_hz);
+  gk_svc_wf32(w, v->gyro_range_rad_s);
+  gk_svc_wf32(w, v->accel_range_m_s2);
 }
 
-void svc_read_glove_info(svc_reader *r, gk_glove_info *v) {
+void gk_svc_read_glove_info(gk_svc_reader *r, gk_glove_info *v) {
   memset(v, 0, sizeof *v);
   v->struct_size = (uint32_t)sizeof *v;
-  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "glove_info.side");
-  svc_rstr(r, v->serial, sizeof v->serial, "glove_info.serial");
-  v->firmware_version = svc_r32(r, "glove_info.firmware_version");
-  v->hardware_id = svc_r32(r, "glove_info.hardware_id");
-  v->protocol_version = svc_r32(r, "glove_info.protocol_version");
-  v->unit_count = svc_r32(r, "glove_info.unit_count");
-  v->rate_hz = svc_rf32(r, "glove_info.rate_hz");
-  v->gyro_range_rad_s = svc_rf32(r, "glove_info.gyro_range_rad_s");
-  v->accel_range_m_s2 = svc_rf32(r, "glove_info.accel_range_m_s2");
+  v->side = (gk_side)gk_svc_renum(r, SVC_MAX_SIDE, "glove_info.side");
+  gk_svc_rstr(r, v->serial, sizeof v->serial, "glove_info.serial");
+  v->firmware_version = gk_svc_r32(r, "glove_info.firmware_version");
+  v->hardware_id = gk_svc_r32(r, "glove_info.hardware_id");
+  v->protocol_version = gk_svc_r32(r, "glove_info.protocol_version");
+  v->unit_count = gk_svc_r32(r, "glove_info.unit_count");
+  v->rate_hz = gk_svc_rf32(r, "glove_info.rate_hz");
+  v->gyro_range_rad_s = gk_svc_rf32(r, "glove_info.gyro_range_rad_s");
+  v->accel_range_m_s2 = gk_svc_rf32(r, "glove_info.accel_range_m_s2");
 }
 
-void svc_write_frame(svc_writer *w, const gk_frame *v) {
+void gk_svc_write_frame(gk_svc_writer *w, const gk_frame *v) {
   size_t u;
-  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "FRAME.side");
-  svc_w64(w, v->index);
-  svc_w32(w, v->sequence);
-  if (v->unit_count > GK_UNITS_PER_SIDE) svc_w_fail(w, GK_SVC_ERR_FIELD, "FRAME.unit_count");
-  svc_w8(w, v->unit_count);
-  svc_wi64(w, v->device_time_us);
-  svc_wi64(w, v->t_ns);
-  svc_wi64(w, v->received_ns);
+  gk_svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "FRAME.side");
+  gk_svc_w64(w, v->index);
+  gk_svc_w32(w, v->sequence);
+  if (v->unit_count > GK_UNITS_PER_SIDE) gk_svc_w_fail(w, GK_SVC_ERR_FIELD, "FRAME.unit_count");
+  gk_svc_w8(w, v->unit_count);
+  gk_svc_wi64(w, v->device_time_us);
+  gk_svc_wi64(w, v->t_ns);
+  gk_svc_wi64(w, v->received_ns);
   /* Every unit travels, also those past unit_count: the frame arrives bit for bit. */
   for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
     const gk_unit_sample *s = &v->units[u];
-    svc_wf32s(w, s->accel_m_s2, 3);
-    svc_wf32s(w, s->gyro_rad_s, 3);
-    svc_wf32s(w, s->mag_uT, 3);
-    svc_w32(w, s->flags);
-    svc_wf32s(w, s->q_world_from_imu, 4);
+    gk_svc_wf32s(w, s->accel_m_s2, 3);
+    gk_svc_wf32s(w, s->gyro_rad_s, 3);
+    gk_svc_wf32s(w, s->mag_uT, 3);
+    gk_svc_w32(w, s->flags);
+    gk_svc_wf32s(w, s->q_world_from_imu, 4);
   }
 }
 
-void svc_read_frame(svc_reader *r, gk_frame *v) {
+void gk_svc_read_frame(gk_svc_reader *r, gk_frame *v) {
   size_t u;
   size_t at;
   memset(v, 0, sizeof *v);
   v->struct_size = (uint32_t)sizeof *v;
-  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "FRAME.side");
-  v->index = svc_r64(r, "FRAME.index");
-  v->sequence = svc_r32(r, "FRAME.sequence");
+  v->side = (gk_side)gk_svc_renum(r, SVC_MAX_SIDE, "FRAME.side");
+  v->index = gk_svc_r64(r, "FRAME.index");
+  v->sequence = gk_svc_r32(r, "FRAME.sequence");
   at = r->pos;
-  v->unit_count = svc_r8(r, "FRAME.unit_count");
+  v->unit_count = gk_svc_r8(r, "FRAME.unit_count");
   if (v->unit_count > GK_UNITS_PER_SIDE && r->err == GK_SVC_OK) {
     r->pos = at;
-    svc_r_fail(r, GK_SVC_ERR_FIELD, "FRAME.unit_count");
+    gk_svc_r_fail(r, GK_SVC_ERR_FIELD, "FRAME.unit_count");
   }
-  v->device_time_us = svc_ri64(r, "FRAME.device_time_us");
-  v->t_ns = svc_ri64(r, "FRAME.t_ns");
-  v->received_ns = svc_ri64(r, "FRAME.received_ns");
+  v->device_time_us = gk_svc_ri64(r, "FRAME.device_time_us");
+  v->t_ns = gk_svc_ri64(r, "FRAME.t_ns");
+  v->received_ns = gk_svc_ri64(r, "FRAME.received_ns");
   for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
     gk_unit_sample *s = &v->units[u];
-    svc_rf32s(r, s->accel_m_s2, 3, "FRAME.units.accel_m_s2");
-    svc_rf32s(r, s->gyro_rad_s, 3, "FRAME.units.gyro_rad_s");
-    svc_rf32s(r, s->mag_uT, 3, "FRAME.units.mag_uT");
-    s->flags = svc_r32(r, "FRAME.units.flags");
-    svc_rf32s(r, s->q_world_from_imu, 4, "FRAME.units.q_world_from_imu");
+    gk_svc_rf32s(r, s->accel_m_s2, 3, "FRAME.units.accel_m_s2");
+    gk_svc_rf32s(r, s->gyro_rad_s, 3, "FRAME.units.gyro_rad_s");
+    gk_svc_rf32s(r, s->mag_uT, 3, "FRAME.units.mag_uT");
+    s->flags = gk_svc_r32(r, "FRAME.units.flags");
+    gk_svc_rf32s(r, s->q_world_from_imu, 4, "FRAME.units.q_world_from_imu");
   }
 }
 
-void svc_write_pose(svc_writer *w, const gk_hand_pose *v) {
+void gk_svc_write_pose(gk_svc_writer *w, const gk_hand_pose *v) {
   size_t j;
-  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "POSE.side");
-  svc_w64(w, v->index);
-  svc_wi64(w, v->t_ns);
-  svc_wi64(w, v->device_time_us);
-  svc_w32(w, v->flags);
-  svc_w32(w, v->measured_units);
-  svc_w32(w, v->dof_valid);
-  svc_w32(w, v->dof_at_limit);
-  svc_w32(w, v->dof_beyond_limit);
-  svc_wf32s(w, v->joint_angles_rad, GK_DOF_COUNT);
+  gk_svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "POSE.side");
+  gk_svc_w64(w, v->index);
+  gk_svc_wi64(w, v->t_ns);
+  gk_svc_wi64(w, v->device_time_us);
+  gk_svc_w32(w, v->flags);
+  gk_svc_w32(w, v->measured_units);
+  gk_svc_w32(w, v->dof_valid);
+  gk_svc_w32(w, v->dof_at_limit);
+  gk_svc_w32(w, v->dof_beyond_limit);
+  gk_svc_wf32s(w, v->joint_angles_rad, GK_DOF_COUNT);
   for (j = 0; j < GK_JOINT_COUNT; ++j) {
     const gk_joint_pose *p = &v->joints[j];
-    svc_wf32s(w, p->position_m, 3);
-    svc_wf32s(w, p->orientation, 4);
-    svc_wf32(w, p->radius_m);
-    svc_w32(w, p->valid);
+    gk_svc_wf32s(w, p->position_m, 3);
+    gk_svc_wf32s(w, p->orientation, 4);
+    gk_svc_wf32(w, p->radius_m);
+    gk_svc_w32(w, p->valid);
   }
 }
 
-void svc_read_pose(svc_reader *r, gk_hand_pose *v) {
+void gk_svc_read_pose(gk_svc_reader *r, gk_hand_pose *v) {
   size_t j;
   memset(v, 0, sizeof *v);
   v->struct_size = (uint32_t)sizeof *v;
-  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "POSE.side");
-  v->index = svc_r64(r, "POSE.index");
-  v->t_ns = svc_ri64(r, "POSE.t_ns");
-  v->device_time_us = svc_ri64(r, "POSE.device_time_us");
-  v->flags = svc_r32(r, "POSE.flags");
-  v->measured_units = svc_r32(r, "POSE.measured_units");
-  v->dof_valid = svc_r32(r, "POSE.dof_valid");
-  v->dof_at_limit = svc_r32(r, "POSE.dof_at_limit");
-  v->dof_beyond_limit = svc_r32(r, "POSE.dof_beyond_limit");
-  svc_rf32s(r, v->joint_angles_rad, GK_DOF_COUNT, "POSE.joint_angles_rad");
+  v->side = (gk_side)gk_svc_renum(r, SVC_MAX_SIDE, "POSE.side");
+  v->index = gk_svc_r64(r, "POSE.index");
+  v->t_ns = gk_svc_ri64(r, "POSE.t_ns");
+  v->device_time_us = gk_svc_ri64(r, "POSE.device_time_us");
+  v->flags = gk_svc_r32(r, "POSE.flags");
+  v->measured_units = gk_svc_r32(r, "POSE.measured_units");
+  v->dof_valid = gk_svc_r32(r, "POSE.dof_valid");
+  v->dof_at_limit = gk_svc_r32(r, "POSE.dof_at_limit");
+  v->dof_beyond_limit = gk_svc_r32(r, "POSE.dof_beyond_limit");
+  gk_svc_rf32s(r, v->joint_angles_rad, GK_DOF_COUNT, "POSE.joint_angles_rad");
   for (j = 0; j < GK_JOINT_COUNT; ++j) {
     gk_joint_pose *p = &v->joints[j];
-    svc_rf32s(r, p->position_m, 3, "POSE.joints.position_m");
-    svc_rf32s(r, p->orientation, 4, "POSE.joints.orientation");
-    p->radius_m = svc_rf32(r, "POSE.joints.radius_m");
-    p->valid = svc_r32(r, "POSE.joints.valid");
+    gk_svc_rf32s(r, p->position_m, 3, "POSE.joints.position_m");
+    gk_svc_rf32s(r, p->orientation, 4, "POSE.joints.orientation");
+    p->radius_m = gk_svc_rf32(r, "POSE.joints.radius_m");
+    p->valid = gk_svc_r32(r, "POSE.joints.valid");
   }
 }
 
-void svc_write_stats(svc_writer *w, const gk_stats *v) {
+void gk_svc_write_stats(gk_svc_writer *w, const gk_stats *v) {
   size_t u;
-  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "stats.side");
-  svc_w64(w, v->frames);
-  svc_w64(w, v->bytes);
-  svc_w64(w, v->crc_errors);
-  svc_w64(w, v->framing_errors);
-  svc_w64(w, v->bytes_skipped);
-  svc_w64(w, v->gaps);
-  svc_w64(w, v->frames_lost);
-  svc_w64(w, v->disconnects);
-  svc_wf64(w, v->rate_hz);
-  for (u = 0; u < GK_UNITS_PER_SIDE; ++u) svc_w32(w, v->unit_flags[u]);
+  gk_svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "stats.side");
+  gk_svc_w64(w, v->frames);
+  gk_svc_w64(w, v->bytes);
+  gk_svc_w64(w, v->crc_errors);
+  gk_svc_w64(w, v->framing_errors);
+  gk_svc_w64(w, v->bytes_skipped);
+  gk_svc_w64(w, v->gaps);
+  gk_svc_w64(w, v->frames_lost);
+  gk_svc_w64(w, v->disconnects);
+  gk_svc_wf64(w, v->rate_hz);
+  for (u = 0; u < GK_UNITS_PER_SIDE; ++u) gk_svc_w32(w, v->unit_flags[u]);
 }
 
-void svc_read_stats(svc_reader *r, gk_stats *v) {
+void gk_svc_read_stats(gk_svc_reader *r, gk_stats *v) {
   size_t u;
   memset(v, 0, sizeof *v);
   v->struct_size = (uint32_t)sizeof *v;
-  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "stats.side");
-  v->frames = svc_r64(r, "stats.frames");
-  v->bytes = svc_r64(r, "stats.bytes");
-  v->crc_errors = svc_r64(r, "stats.crc_errors");
-  v->framing_errors = svc_r64(r, "stats.framing_errors");
-  v->bytes_skipped = svc_r64(r, "stats.bytes_skipped");
-  v->gaps = svc_r64(r, "stats.gaps");
-  v->frames_lost = svc_r64(r, "stats.frames_lost");
-  v->disconnects = svc_r64(r, "stats.disconnects");
-  v->rate_hz = svc_rf64(r, "stats.rate_hz");
-  for (u = 0; u < GK_UNITS_PER_SIDE; ++u) v->unit_flags[u] = svc_r32(r, "stats.unit_flags");
+  v->side = (gk_side)gk_svc_renum(r, SVC_MAX_SIDE, "stats.side");
+  v->frames = gk_svc_r64(r, "stats.frames");
+  v->bytes = gk_svc_r64(r, "stats.bytes");
+  v->crc_errors = gk_svc_r64(r, "stats.crc_errors");
+  v->framing_errors = gk_svc_r64(r, "stats.framing_errors");
+  v->bytes_skipped = gk_svc_r64(r, "stats.bytes_skipped");
+  v->gaps = gk_svc_r64(r, "stats.gaps");
+  v->frames_lost = gk_svc_r64(r, "stats.frames_lost");
+  v->disconnects = gk_svc_r64(r, "stats.disconnects");
+  v->rate_hz = gk_svc_rf64(r, "stats.rate_hz");
+  for (u = 0; u < GK_UNITS_PER_SIDE; ++u) v->unit_flags[u] = gk_svc_r32(r, "stats.unit_flags");
 }
 
-void svc_write_calibration_status(svc_writer *w, const gk_calibration_status *v) {
+void gk_svc_write_calibration_status(gk_svc_writer *w, const gk_calibration_status *v) {
   size_t u;
-  svc_wenum(w, (uint32_t)v->kind, SVC_MAX_CALIBRATION_KIND, "calibration_status.kind");
-  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "calibration_status.side");
-  svc_w32(w, v->step);
-  svc_wf32(w, v->progress);
-  svc_wf32(w, v->still_s);
-  svc_w32(w, v->done);
-  svc_w64(w, v->frames);
+  gk_svc_wenum(w, (uint32_t)v->kind, SVC_MAX_CALIBRATION_KIND, "calibration_status.kind");
+  gk_svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "calibration_status.side");
+  gk_svc_w32(w, v->step);
+  gk_svc_wf32(w, v->progress);
+  gk_svc_wf32(w, v->still_s);
+  gk_svc_w32(w, v->done);
+  gk_svc_w64(w, v->frames);
   for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
-    svc_wf32(w, v->units[u].progress);
-    svc_w32(w, v->units[u].done);
+    gk_svc_wf32(w, v->units[u].progress);
+    gk_svc_w32(w, v->units[u].done);
   }
-  svc_wstr(w, v->reason, sizeof v->reason, "calibration_status.reason");
+  gk_svc_wstr(w, v->reason, sizeof v->reason, "calibration_status.reason");
 }
 
-void svc_read_calibration_status(svc_reader *r, gk_calibration_status *v) {
+void gk_svc_read_calibration_status(gk_svc_reader *r, gk_calibration_status *v) {
   size_t u;
   memset(v, 0, sizeof *v);
   v->struct_size = (uint32_t)sizeof *v;
-  v->kind = (gk_calibration_kind)svc_renum(r, SVC_MAX_CALIBRATION_KIND, "calibration_status.kind");
-  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "calibration_status.side");
-  v->step = svc_r32(r, "calibration_status.step");
-  v->progress = svc_rf32(r, "calibration_status.progress");
-  v->still_s = svc_rf32(r, "calibration_status.still_s");
-  v->done = svc_r32(r, "calibration_status.done");
-  v->frames = svc_r64(r, "calibration_status.frames");
+  v->kind =
+      (gk_calibration_kind)gk_svc_renum(r, SVC_MAX_CALIBRATION_KIND, "calibration_status.kind");
+  v->side = (gk_side)gk_svc_renum(r, SVC_MAX_SIDE, "calibration_status.side");
+  v->step = gk_svc_r32(r, "calibration_status.step");
+  v->progress = gk_svc_rf32(r, "calibration_status.progress");
+  v->still_s = gk_svc_rf32(r, "calibration_status.still_s");
+  v->done = gk_svc_r32(r, "calibration_status.done");
+  v->frames = gk_svc_r64(r, "calibration_status.frames");
   for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
-    v->units[u].progress = svc_rf32(r, "calibration_status.units.progress");
-    v->units[u].done = svc_r32(r, "calibration_status.units.done");
+    v->units[u].progress = gk_svc_rf32(r, "calibration_status.units.progress");
+    v->units[u].done = gk_svc_r32(r, "calibration_status.units.done");
   }
-  svc_rstr(r, v->reason, sizeof v->reason, "calibration_status.reason");
+  gk_svc_rstr(r, v->reason, sizeof v->reason, "calibration_status.reason");
 }
 
-void svc_write_calibration_report(svc_writer *w, const gk_calibration_report *v) {
+void gk_svc_write_calibration_report(gk_svc_writer *w, const gk_calibration_report *v) {
   size_t s, u;
-  svc_wenum(w, (uint32_t)v->kind, SVC_MAX_CALIBRATION_KIND, "calibration_report.kind");
-  svc_w32(w, v->ok);
-  svc_wf32(w, v->heading_rad);
-  svc_wstr(w, v->message, sizeof v->message, "calibration_report.message");
-  svc_w32(w, v->side_present[0]);
-  svc_w32(w, v->side_present[1]);
+  gk_svc_wenum(w, (uint32_t)v->kind, SVC_MAX_CALIBRATION_KIND, "calibration_report.kind");
+  gk_svc_w32(w, v->ok);
+  gk_svc_wf32(w, v->heading_rad);
+  gk_svc_wstr(w, v->message, sizeof v->message, "calibration_report.message");
+  gk_svc_w32(w, v->side_present[0]);
+  gk_svc_w32(w, v->side_present[1]);
   for (s = 0; s < 2; ++s) {
     for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
       const gk_calibration_unit_result *x = &v->units[s][u];
-      svc_w32(w, x->accepted);
-      svc_wf32(w, x->residual);
-      svc_wstr(w, x->reason, sizeof x->reason, "calibration_report.units.reason");
+      gk_svc_w32(w, x->accepted);
+      gk_svc_wf32(w, x->residual);
+      gk_svc_wstr(w, x->reason, sizeof x->reason, "calibration_report.units.reason");
     }
   }
 }
 
-void svc_read_calibration_report(svc_reader *r, gk_calibration_report *v) {
+void gk_svc_read_calibration_report(gk_svc_reader *r, gk_calibration_report *v) {
   size_t s, u;
   memset(v, 0, sizeof *v);
   v->struct_size = (uint32_t)sizeof *v;
-  v->kind = (gk_calibration_kind)svc_renum(r, SVC_MAX_CALIBRATION_KIND, "calibration_report.kind");
-  v->ok = svc_r32(r, "calibration_report.ok");
-  v->heading_rad = svc_rf32(r, "calibration_report.heading_rad");
-  svc_rstr(r, v->message, sizeof v->message, "calibration_report.message");
-  v->side_present[0] = svc_r32(r, "calibration_report.side_present");
-  v->side_present[1] = svc_r32(r, "calibration_report.side_present");
+  v->kind =
+      (gk_calibration_kind)gk_svc_renum(r, SVC_MAX_CALIBRATION_KIND, "calibration_report.kind");
+  v->ok = gk_svc_r32(r, "calibration_report.ok");
+  v->heading_rad = gk_svc_rf32(r, "calibration_report.heading_rad");
+  gk_svc_rstr(r, v->message, sizeof v->message, "calibration_report.message");
+  v->side_present[0] = gk_svc_r32(r, "calibration_report.side_present");
+  v->side_present[1] = gk_svc_r32(r, "calibration_report.side_present");
   for (s = 0; s < 2; ++s) {
     for (u = 0; u < GK_UNITS_PER_SIDE; ++u) {
       gk_calibration_unit_result *x = &v->units[s][u];
-      x->accepted = svc_r32(r, "calibration_report.units.accepted");
-      x->residual = svc_rf32(r, "calibration_report.units.residual");
-      svc_rstr(r, x->reason, sizeof x->reason, "calibration_report.units.reason");
+      x->accepted = gk_svc_r32(r, "calibration_report.units.accepted");
+      x->residual = gk_svc_rf32(r, "calibration_report.units.residual");
+      gk_svc_rstr(r, x->reason, sizeof x->reason, "calibration_report.units.reason");
     }
   }
 }
 
-void svc_write_unit_detail(svc_writer *w, const gk_calibration_unit_detail *v) {
-  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "unit_detail.side");
-  svc_wenum(w, (uint32_t)v->segment, SVC_MAX_SEGMENT, "unit_detail.segment");
-  svc_wenum(w, (uint32_t)v->kind, SVC_MAX_CALIBRATION_KIND, "unit_detail.kind");
-  svc_wf32(w, v->progress);
-  svc_w32(w, v->done);
-  svc_w32(w, v->samples);
-  svc_wf32(w, v->accel_coverage);
-  svc_wf32(w, v->mag_coverage);
-  svc_w32(w, v->rest_samples);
-  svc_wenum(w, (uint32_t)v->result_kind, SVC_MAX_CALIBRATION_KIND, "unit_detail.result_kind");
-  svc_w32(w, v->accepted);
-  svc_wf32(w, v->accel_residual);
-  svc_wf32(w, v->mag_residual);
-  svc_wf32(w, v->result_accel_coverage);
-  svc_wf32(w, v->result_mag_coverage);
-  svc_wf32s(w, v->gyro_bias_rad_s, 3);
-  svc_wf32(w, v->gyro_bias_std_rad_s);
-  svc_wstr(w, v->reason, sizeof v->reason, "unit_detail.reason");
+void gk_svc_write_unit_detail(gk_svc_writer *w, const gk_calibration_unit_detail *v) {
+  gk_svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "unit_detail.side");
+  gk_svc_wenum(w, (uint32_t)v->segment, SVC_MAX_SEGMENT, "unit_detail.segment");
+  gk_svc_wenum(w, (uint32_t)v->kind, SVC_MAX_CALIBRATION_KIND, "unit_detail.kind");
+  gk_svc_wf32(w, v->progress);
+  gk_svc_w32(w, v->done);
+  gk_svc_w32(w, v->samples);
+  gk_svc_wf32(w, v->accel_coverage);
+  gk_svc_wf32(w, v->mag_coverage);
+  gk_svc_w32(w, v->rest_samples);
+  gk_svc_wenum(w, (uint32_t)v->result_kind, SVC_MAX_CALIBRATION_KIND, "unit_detail.result_kind");
+  gk_svc_w32(w, v->accepted);
+  gk_svc_wf32(w, v->accel_residual);
+  gk_svc_wf32(w, v->mag_residual);
+  gk_svc_wf32(w, v->result_accel_coverage);
+  gk_svc_wf32(w, v->result_mag_coverage);
+  gk_svc_wf32s(w, v->gyro_bias_rad_s, 3);
+  gk_svc_wf32(w, v->gyro_bias_std_rad_s);
+  gk_svc_wstr(w, v->reason, sizeof v->reason, "unit_detail.reason");
 }
 
-void svc_read_unit_detail(svc_reader *r, gk_calibration_unit_detail *v) {
+void gk_svc_read_unit_detail(gk_svc_reader *r, gk_calibration_unit_detail *v) {
   memset(v, 0, sizeof *v);
   v->struct_size = (uint32_t)sizeof *v;
-  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "unit_detail.side");
-  v->segment = (gk_segment)svc_renum(r, SVC_MAX_SEGMENT, "unit_detail.segment");
-  v->kind = (gk_calibration_kind)svc_renum(r, SVC_MAX_CALIBRATION_KIND, "unit_detail.kind");
-  v->progress = svc_rf32(r, "unit_detail.progress");
-  v->done = svc_r32(r, "unit_detail.done");
-  v->samples = svc_r32(r, "unit_detail.samples");
-  v->accel_coverage = svc_rf32(r, "unit_detail.accel_coverage");
-  v->mag_coverage = svc_rf32(r, "unit_detail.mag_coverage");
-  v->rest_samples = svc_r32(r, "unit_detail.rest_samples");
+  v->side = (gk_side)gk_svc_renum(r, SVC_MAX_SIDE, "unit_detail.side");
+  v->segment = (gk_segment)gk_svc_renum(r, SVC_MAX_SEGMENT, "unit_detail.segment");
+  v->kind = (gk_calibration_kind)gk_svc_renum(r, SVC_MAX_CALIBRATION_KIND, "unit_detail.kind");
+  v->progress = gk_svc_rf32(r, "unit_detail.progress");
+  v->done = gk_svc_r32(r, "unit_detail.done");
+  v->samples = gk_svc_r32(r, "unit_detail.samples");
+  v->accel_coverage = gk_svc_rf32(r, "unit_detail.accel_coverage");
+  v->mag_coverage = gk_svc_rf32(r, "unit_detail.mag_coverage");
+  v->rest_samples = gk_svc_r32(r, "unit_detail.rest_samples");
   v->result_kind =
-      (gk_calibration_kind)svc_renum(r, SVC_MAX_CALIBRATION_KIND, "unit_detail.result_kind");
-  v->accepted = svc_r32(r, "unit_detail.accepted");
-  v->accel_residual = svc_rf32(r, "unit_detail.accel_residual");
-  v->mag_residual = svc_rf32(r, "unit_detail.mag_residual");
-  v->result_accel_coverage = svc_rf32(r, "unit_detail.result_accel_coverage");
-  v->result_mag_coverage = svc_rf32(r, "unit_detail.result_mag_coverage");
-  svc_rf32s(r, v->gyro_bias_rad_s, 3, "unit_detail.gyro_bias_rad_s");
-  v->gyro_bias_std_rad_s = svc_rf32(r, "unit_detail.gyro_bias_std_rad_s");
-  svc_rstr(r, v->reason, sizeof v->reason, "unit_detail.reason");
+      (gk_calibration_kind)gk_svc_renum(r, SVC_MAX_CALIBRATION_KIND, "unit_detail.result_kind");
+  v->accepted = gk_svc_r32(r, "unit_detail.accepted");
+  v->accel_residual = gk_svc_rf32(r, "unit_detail.accel_residual");
+  v->mag_residual = gk_svc_rf32(r, "unit_detail.mag_residual");
+  v->result_accel_coverage = gk_svc_rf32(r, "unit_detail.result_accel_coverage");
+  v->result_mag_coverage = gk_svc_rf32(r, "unit_detail.result_mag_coverage");
+  gk_svc_rf32s(r, v->gyro_bias_rad_s, 3, "unit_detail.gyro_bias_rad_s");
+  v->gyro_bias_std_rad_s = gk_svc_rf32(r, "unit_detail.gyro_bias_std_rad_s");
+  gk_svc_rstr(r, v->reason, sizeof v->reason, "unit_detail.reason");
 }
 
-void svc_write_calibration_info(svc_writer *w, const gk_calibration_info *v) {
-  svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "calibration_info.side");
-  svc_wenum(w, (uint32_t)v->source, SVC_MAX_CALIBRATION_SOURCE, "calibration_info.source");
-  svc_w32(w, v->calibrated_units);
-  svc_wenum(w, (uint32_t)v->pose_source, SVC_MAX_CALIBRATION_SOURCE,
-            "calibration_info.pose_source");
-  svc_w32(w, v->has_pose);
-  svc_w32(w, v->unsaved);
-  svc_wstr(w, v->created_utc, sizeof v->created_utc, "calibration_info.created_utc");
-  svc_wstr(w, v->path, sizeof v->path, "calibration_info.path");
-  svc_w32(w, v->device_copy);
-  svc_wstr(w, v->message, sizeof v->message, "calibration_info.message");
+void gk_svc_write_calibration_info(gk_svc_writer *w, const gk_calibration_info *v) {
+  gk_svc_wenum(w, (uint32_t)v->side, SVC_MAX_SIDE, "calibration_info.side");
+  gk_svc_wenum(w, (uint32_t)v->source, SVC_MAX_CALIBRATION_SOURCE, "calibration_info.source");
+  gk_svc_w32(w, v->calibrated_units);
+  gk_svc_wenum(w, (uint32_t)v->pose_source, SVC_MAX_CALIBRATION_SOURCE,
+               "calibration_info.pose_source");
+  gk_svc_w32(w, v->has_pose);
+  gk_svc_w32(w, v->unsaved);
+  gk_svc_wstr(w, v->created_utc, sizeof v->created_utc, "calibration_info.created_utc");
+  gk_svc_wstr(w, v->path, sizeof v->path, "calibration_info.path");
+  gk_svc_w32(w, v->device_copy);
+  gk_svc_wstr(w, v->message, sizeof v->message, "calibration_info.message");
 }
 
-void svc_read_calibration_info(svc_reader *r, gk_calibration_info *v) {
+void gk_svc_read_calibration_info(gk_svc_reader *r, gk_calibration_info *v) {
   memset(v, 0, sizeof *v);
   v->struct_size = (uint32_t)sizeof *v;
-  v->side = (gk_side)svc_renum(r, SVC_MAX_SIDE, "calibration_info.side");
+  v->side = (gk_side)gk_svc_renum(r, SVC_MAX_SIDE, "calibration_info.side");
   v->source =
-      (gk_calibration_source)svc_renum(r, SVC_MAX_CALIBRATION_SOURCE, "calibration_info.source");
-  v->calibrated_units = svc_r32(r, "calibration_info.calibrated_units");
-  v->pose_source = (gk_calibration_source)svc_renum(r, SVC_MAX_CALIBRATION_SOURCE,
-                                                    "calibration_info.pose_source");
-  v->has_pose = svc_r32(r, "calibration_info.has_pose");
-  v->unsaved = svc_r32(r, "calibration_info.unsaved");
-  svc_rstr(r, v->created_utc, sizeof v->created_utc, "calibration_info.created_utc");
-  svc_rstr(r, v->path, sizeof v->path, "calibration_info.path");
-  v->device_copy = svc_r32(r, "calibration_info.device_copy");
-  svc_rstr(r, v->message, sizeof v->message, "calibration_info.message");
+      (gk_calibration_source)gk_svc_renum(r, SVC_MAX_CALIBRATION_SOURCE, "calibration_info.source");
+  v->calibrated_units = gk_svc_r32(r, "calibration_info.calibrated_units");
+  v->pose_source = (gk_calibration_source)gk_svc_renum(r, SVC_MAX_CALIBRATION_SOURCE,
+                                                       "calibration_info.pose_source");
+  v->has_pose = gk_svc_r32(r, "calibration_info.has_pose");
+  v->unsaved = gk_svc_r32(r, "calibration_info.unsaved");
+  gk_svc_rstr(r, v->created_utc, sizeof v->created_utc, "calibration_info.created_utc");
+  gk_svc_rstr(r, v->path, sizeof v->path, "calibration_info.path");
+  v->device_copy = gk_svc_r32(r, "calibration_info.device_copy");
+  gk_svc_rstr(r, v->message, sizeof v->message, "calibration_info.message");
 }
 
-void svc_write_measurements(svc_writer *w, const gk_body_measurements *v) {
-  svc_wf32(w, v->hand_length_m);
-  svc_wf32(w, v->hand_width_m);
-  svc_wf32(w, v->forearm_length_m);
-  svc_wf32(w, v->upper_arm_length_m);
-  svc_wf32(w, v->shoulder_width_m);
+void gk_svc_write_measurements(gk_svc_writer *w, const gk_body_measurements *v) {
+  gk_svc_wf32(w, v->hand_length_m);
+  gk_svc_wf32(w, v->hand_width_m);
+  gk_svc_wf32(w, v->forearm_length_m);
+  gk_svc_wf32(w, v->upper_arm_length_m);
+  gk_svc_wf32(w, v->shoulder_width_m);
 }
 
-void svc_read_measurements(svc_reader *r, gk_body_measurements *v) {
+void gk_svc_read_measurements(gk_svc_reader *r, gk_body_measurements *v) {
   memset(v, 0, sizeof *v);
   v->struct_size = (uint32_t)sizeof *v;
-  v->hand_length_m = svc_rf32(r, "measurements.hand_length_m");
-  v->hand_width_m = svc_rf32(r, "measurements.hand_width_m");
-  v->forearm_length_m = svc_rf32(r, "measurements.forearm_length_m");
-  v->upper_arm_length_m = svc_rf32(r, "measurements.upper_arm_length_m");
-  v->shoulder_width_m = svc_rf32(r, "measurements.shoulder_width_m");
+  v->hand_length_m = gk_svc_rf32(r, "measurements.hand_length_m");
+  v->hand_width_m = gk_svc_rf32(r, "measurements.hand_width_m");
+  v->forearm_length_m = gk_svc_rf32(r, "measurements.forearm_length_m");
+  v->upper_arm_length_m = gk_svc_rf32(r, "measurements.upper_arm_length_m");
+  v->shoulder_width_m = gk_svc_rf32(r, "measurements.shoulder_width_m");
 }
 
-void svc_write_geometry(svc_writer *w, const gk_hand_geometry *v) {
+void gk_svc_write_geometry(gk_svc_writer *w, const gk_hand_geometry *v) {
   size_t f;
-  for (f = 0; f < GK_FINGER_COUNT; ++f) svc_wf32s(w, v->finger_metacarpal_base_m[f], 3);
-  for (f = 0; f < GK_FINGER_COUNT; ++f) svc_wf32s(w, v->finger_mcp_m[f], 3);
-  for (f = 0; f < GK_FINGER_COUNT; ++f) svc_wf32s(w, v->finger_phalanx_length_m[f], 3);
-  svc_wf32s(w, v->thumb_cmc_m, 3);
-  svc_wf32s(w, v->thumb_length_m, 3);
-  svc_wf32s(w, v->joint_radius_m, GK_HAND_JOINT_COUNT);
+  for (f = 0; f < GK_FINGER_COUNT; ++f) gk_svc_wf32s(w, v->finger_metacarpal_base_m[f], 3);
+  for (f = 0; f < GK_FINGER_COUNT; ++f) gk_svc_wf32s(w, v->finger_mcp_m[f], 3);
+  for (f = 0; f < GK_FINGER_COUNT; ++f) gk_svc_wf32s(w, v->finger_phalanx_length_m[f], 3);
+  gk_svc_wf32s(w, v->thumb_cmc_m, 3);
+  gk_svc_wf32s(w, v->thumb_length_m, 3);
+  gk_svc_wf32s(w, v->joint_radius_m, GK_HAND_JOINT_COUNT);
 }
 
-void svc_read_geometry(svc_reader *r, gk_hand_geometry *v) {
+void gk_svc_read_geometry(gk_svc_reader *r, gk_hand_geometry *v) {
   size_t f;
   memset(v, 0, sizeof *v);
   v->struct_size = (uint32_t)sizeof *v;
   for (f = 0; f < GK_FINGER_COUNT; ++f)
-    svc_rf32s(r, v->finger_metacarpal_base_m[f], 3, "geometry.finger_metacarpal_base_m");
+    gk_svc_rf32s(r, v->finger_metacarpal_base_m[f], 3, "geometry.finger_metacarpal_base_m");
   for (f = 0; f < GK_FINGER_COUNT; ++f)
-    svc_rf32s(r, v->finger_mcp_m[f], 3, "geometry.finger_mcp_m");
+    gk_svc_rf32s(r, v->finger_mcp_m[f], 3, "geometry.finger_mcp_m");
   for (f = 0; f < GK_FINGER_COUNT; ++f)
-    svc_rf32s(r, v->finger_phalanx_length_m[f], 3, "geometry.finger_phalanx_length_m");
-  svc_rf32s(r, v->thumb_cmc_m, 3, "geometry.thumb_cmc_m");
-  svc_rf32s(r, v->thumb_length_m, 3, "geometry.thumb_length_m");
-  svc_rf32s(r, v->joint_radius_m, GK_HAND_JOINT_COUNT, "geometry.joint_radius_m");
+    gk_svc_rf32s(r, v->finger_phalanx_length_m[f], 3, "geometry.finger_phalanx_length_m");
+  gk_svc_rf32s(r, v->thumb_cmc_m, 3, "geometry.thumb_cmc_m");
+  gk_svc_rf32s(r, v->thumb_length_m, 3, "geometry.thumb_length_m");
+  gk_svc_rf32s(r, v->joint_radius_m, GK_HAND_JOINT_COUNT, "geometry.joint_radius_m");
 }
 
 /* ---- REQUEST arguments and REPLY payloads, by operation ------------------------------------ */
 
-void svc_write_request_args(svc_writer *w, uint32_t op, const gk_svc_request_args *a) {
+void gk_svc_write_request_args(gk_svc_writer *w, uint32_t op, const gk_svc_request_args *a) {
   switch (op) {
     case GK_SVC_OP_GET_GLOVE_INFO:
     case GK_SVC_OP_GET_STATS:
@@ -361,47 +363,47 @@ void svc_write_request_args(svc_writer *w, uint32_t op, const gk_svc_request_arg
     case GK_SVC_OP_CALIB_STATUS:
     case GK_SVC_OP_CALIB_INFO:
     case GK_SVC_OP_GET_HAND_GEOMETRY:
-      svc_wenum(w, a->side, SVC_MAX_SIDE, "REQUEST.side");
+      gk_svc_wenum(w, a->side, SVC_MAX_SIDE, "REQUEST.side");
       break;
     case GK_SVC_OP_CALIB_START:
-      svc_wenum(w, a->kind, SVC_MAX_CALIBRATION_KIND, "REQUEST.kind");
-      svc_w32(w, a->flags);
+      gk_svc_wenum(w, a->kind, SVC_MAX_CALIBRATION_KIND, "REQUEST.kind");
+      gk_svc_w32(w, a->flags);
       break;
     case GK_SVC_OP_CALIB_UNIT_DETAIL:
-      svc_wenum(w, a->side, SVC_MAX_SIDE, "REQUEST.side");
-      svc_wenum(w, a->segment, SVC_MAX_SEGMENT, "REQUEST.segment");
+      gk_svc_wenum(w, a->side, SVC_MAX_SIDE, "REQUEST.side");
+      gk_svc_wenum(w, a->segment, SVC_MAX_SEGMENT, "REQUEST.segment");
       break;
     case GK_SVC_OP_CALIB_SAVE:
     case GK_SVC_OP_CALIB_LOAD:
     case GK_SVC_OP_CALIB_RESET:
     case GK_SVC_OP_RECORD_START:
-      svc_wstr(w, a->text, sizeof a->text, "REQUEST.text");
+      gk_svc_wstr(w, a->text, sizeof a->text, "REQUEST.text");
       break;
     case GK_SVC_OP_SET_BODY_MEASUREMENTS:
-      svc_write_measurements(w, &a->measurements);
+      gk_svc_write_measurements(w, &a->measurements);
       break;
     case GK_SVC_OP_SET_HAND_GEOMETRY:
-      svc_wenum(w, a->side, SVC_MAX_SIDE, "REQUEST.side");
-      svc_write_geometry(w, &a->geometry);
+      gk_svc_wenum(w, a->side, SVC_MAX_SIDE, "REQUEST.side");
+      gk_svc_write_geometry(w, &a->geometry);
       break;
     case GK_SVC_OP_SET_ANGLE_CONVENTION:
-      svc_wenum(w, a->convention, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      gk_svc_wenum(w, a->convention, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
       break;
     case GK_SVC_OP_SET_LIMIT_MODE:
-      svc_wenum(w, a->limit_mode, SVC_MAX_LIMIT_MODE, "REQUEST.limit_mode");
+      gk_svc_wenum(w, a->limit_mode, SVC_MAX_LIMIT_MODE, "REQUEST.limit_mode");
       break;
     case GK_SVC_OP_SET_JOINT_LIMIT:
-      svc_wenum(w, a->convention, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
-      svc_w32(w, a->dof);
-      svc_wf32(w, a->lower_rad);
-      svc_wf32(w, a->upper_rad);
+      gk_svc_wenum(w, a->convention, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      gk_svc_w32(w, a->dof);
+      gk_svc_wf32(w, a->lower_rad);
+      gk_svc_wf32(w, a->upper_rad);
       break;
     case GK_SVC_OP_GET_JOINT_LIMIT:
-      svc_wenum(w, a->convention, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
-      svc_w32(w, a->dof);
+      gk_svc_wenum(w, a->convention, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      gk_svc_w32(w, a->dof);
       break;
     case GK_SVC_OP_RECENTER:
-      svc_wi64(w, a->timeout_ns);
+      gk_svc_wi64(w, a->timeout_ns);
       break;
     case GK_SVC_OP_CALIB_FINISH:
     case GK_SVC_OP_CALIB_CANCEL:
@@ -412,12 +414,12 @@ void svc_write_request_args(svc_writer *w, uint32_t op, const gk_svc_request_arg
     case GK_SVC_OP_GET_LIMIT_MODE:
       break; /* no arguments */
     default:
-      svc_w_fail(w, GK_SVC_ERR_UNKNOWN_OP, "REQUEST.op");
+      gk_svc_w_fail(w, GK_SVC_ERR_UNKNOWN_OP, "REQUEST.op");
       break;
   }
 }
 
-void svc_read_request_args(svc_reader *r, uint32_t op, gk_svc_request_args *a) {
+void gk_svc_read_request_args(gk_svc_reader *r, uint32_t op, gk_svc_request_args *a) {
   memset(a, 0, sizeof *a);
   a->measurements.struct_size = (uint32_t)sizeof a->measurements;
   a->geometry.struct_size = (uint32_t)sizeof a->geometry;
@@ -430,47 +432,47 @@ void svc_read_request_args(svc_reader *r, uint32_t op, gk_svc_request_args *a) {
     case GK_SVC_OP_CALIB_STATUS:
     case GK_SVC_OP_CALIB_INFO:
     case GK_SVC_OP_GET_HAND_GEOMETRY:
-      a->side = svc_renum(r, SVC_MAX_SIDE, "REQUEST.side");
+      a->side = gk_svc_renum(r, SVC_MAX_SIDE, "REQUEST.side");
       break;
     case GK_SVC_OP_CALIB_START:
-      a->kind = svc_renum(r, SVC_MAX_CALIBRATION_KIND, "REQUEST.kind");
-      a->flags = svc_r32(r, "REQUEST.flags");
+      a->kind = gk_svc_renum(r, SVC_MAX_CALIBRATION_KIND, "REQUEST.kind");
+      a->flags = gk_svc_r32(r, "REQUEST.flags");
       break;
     case GK_SVC_OP_CALIB_UNIT_DETAIL:
-      a->side = svc_renum(r, SVC_MAX_SIDE, "REQUEST.side");
-      a->segment = svc_renum(r, SVC_MAX_SEGMENT, "REQUEST.segment");
+      a->side = gk_svc_renum(r, SVC_MAX_SIDE, "REQUEST.side");
+      a->segment = gk_svc_renum(r, SVC_MAX_SEGMENT, "REQUEST.segment");
       break;
     case GK_SVC_OP_CALIB_SAVE:
     case GK_SVC_OP_CALIB_LOAD:
     case GK_SVC_OP_CALIB_RESET:
     case GK_SVC_OP_RECORD_START:
-      svc_rstr(r, a->text, sizeof a->text, "REQUEST.text");
+      gk_svc_rstr(r, a->text, sizeof a->text, "REQUEST.text");
       break;
     case GK_SVC_OP_SET_BODY_MEASUREMENTS:
-      svc_read_measurements(r, &a->measurements);
+      gk_svc_read_measurements(r, &a->measurements);
       break;
     case GK_SVC_OP_SET_HAND_GEOMETRY:
-      a->side = svc_renum(r, SVC_MAX_SIDE, "REQUEST.side");
-      svc_read_geometry(r, &a->geometry);
+      a->side = gk_svc_renum(r, SVC_MAX_SIDE, "REQUEST.side");
+      gk_svc_read_geometry(r, &a->geometry);
       break;
     case GK_SVC_OP_SET_ANGLE_CONVENTION:
-      a->convention = svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      a->convention = gk_svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
       break;
     case GK_SVC_OP_SET_LIMIT_MODE:
-      a->limit_mode = svc_renum(r, SVC_MAX_LIMIT_MODE, "REQUEST.limit_mode");
+      a->limit_mode = gk_svc_renum(r, SVC_MAX_LIMIT_MODE, "REQUEST.limit_mode");
       break;
     case GK_SVC_OP_SET_JOINT_LIMIT:
-      a->convention = svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
-      a->dof = svc_r32(r, "REQUEST.dof");
-      a->lower_rad = svc_rf32(r, "REQUEST.lower_rad");
-      a->upper_rad = svc_rf32(r, "REQUEST.upper_rad");
+      a->convention = gk_svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      a->dof = gk_svc_r32(r, "REQUEST.dof");
+      a->lower_rad = gk_svc_rf32(r, "REQUEST.lower_rad");
+      a->upper_rad = gk_svc_rf32(r, "REQUEST.upper_rad");
       break;
     case GK_SVC_OP_GET_JOINT_LIMIT:
-      a->convention = svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
-      a->dof = svc_r32(r, "REQUEST.dof");
+      a->convention = gk_svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REQUEST.convention");
+      a->dof = gk_svc_r32(r, "REQUEST.dof");
       break;
     case GK_SVC_OP_RECENTER:
-      a->timeout_ns = svc_ri64(r, "REQUEST.timeout_ns");
+      a->timeout_ns = gk_svc_ri64(r, "REQUEST.timeout_ns");
       break;
     case GK_SVC_OP_CALIB_FINISH:
     case GK_SVC_OP_CALIB_CANCEL:
@@ -481,12 +483,12 @@ void svc_read_request_args(svc_reader *r, uint32_t op, gk_svc_request_args *a) {
     case GK_SVC_OP_GET_LIMIT_MODE:
       break;
     default:
-      svc_r_fail(r, GK_SVC_ERR_UNKNOWN_OP, "REQUEST.op");
+      gk_svc_r_fail(r, GK_SVC_ERR_UNKNOWN_OP, "REQUEST.op");
       break;
   }
 }
 
-int svc_op_has_payload(uint32_t op) {
+int gk_svc_op_has_payload(uint32_t op) {
   switch (op) {
     case GK_SVC_OP_GET_GLOVE_INFO:
     case GK_SVC_OP_GET_STATS:
@@ -510,112 +512,112 @@ int svc_op_has_payload(uint32_t op) {
   }
 }
 
-void svc_write_reply_payload(svc_writer *w, uint32_t op, const gk_svc_reply *v) {
+void gk_svc_write_reply_payload(gk_svc_writer *w, uint32_t op, const gk_svc_reply *v) {
   switch (op) {
     case GK_SVC_OP_GET_GLOVE_INFO:
-      svc_write_glove_info(w, &v->payload.glove_info);
+      gk_svc_write_glove_info(w, &v->payload.glove_info);
       break;
     case GK_SVC_OP_GET_STATS:
-      svc_write_stats(w, &v->payload.stats);
+      gk_svc_write_stats(w, &v->payload.stats);
       break;
     case GK_SVC_OP_GET_LINK_STATE:
-      svc_wenum(w, v->payload.value, SVC_MAX_LINK_STATE, "REPLY.link_state");
+      gk_svc_wenum(w, v->payload.value, SVC_MAX_LINK_STATE, "REPLY.link_state");
       break;
     case GK_SVC_OP_GET_LATEST_FRAME:
-      svc_write_frame(w, &v->payload.frame);
+      gk_svc_write_frame(w, &v->payload.frame);
       break;
     case GK_SVC_OP_GET_LATEST_POSE:
-      svc_write_pose(w, &v->payload.pose);
+      gk_svc_write_pose(w, &v->payload.pose);
       break;
     case GK_SVC_OP_CALIB_STATUS:
-      svc_write_calibration_status(w, &v->payload.calibration_status);
+      gk_svc_write_calibration_status(w, &v->payload.calibration_status);
       break;
     case GK_SVC_OP_CALIB_FINISH:
     case GK_SVC_OP_CALIB_REPORT:
-      svc_write_calibration_report(w, &v->payload.calibration_report);
+      gk_svc_write_calibration_report(w, &v->payload.calibration_report);
       break;
     case GK_SVC_OP_CALIB_UNIT_DETAIL:
-      svc_write_unit_detail(w, &v->payload.unit_detail);
+      gk_svc_write_unit_detail(w, &v->payload.unit_detail);
       break;
     case GK_SVC_OP_CALIB_INFO:
-      svc_write_calibration_info(w, &v->payload.calibration_info);
+      gk_svc_write_calibration_info(w, &v->payload.calibration_info);
       break;
     case GK_SVC_OP_GET_BODY_MEASUREMENTS:
-      svc_write_measurements(w, &v->payload.measurements);
+      gk_svc_write_measurements(w, &v->payload.measurements);
       break;
     case GK_SVC_OP_GET_HAND_GEOMETRY:
-      svc_write_geometry(w, &v->payload.geometry);
+      gk_svc_write_geometry(w, &v->payload.geometry);
       break;
     case GK_SVC_OP_GET_ANGLE_CONVENTION:
-      svc_wenum(w, v->payload.value, SVC_MAX_ANGLE_CONVENTION, "REPLY.convention");
+      gk_svc_wenum(w, v->payload.value, SVC_MAX_ANGLE_CONVENTION, "REPLY.convention");
       break;
     case GK_SVC_OP_GET_LIMIT_MODE:
-      svc_wenum(w, v->payload.value, SVC_MAX_LIMIT_MODE, "REPLY.limit_mode");
+      gk_svc_wenum(w, v->payload.value, SVC_MAX_LIMIT_MODE, "REPLY.limit_mode");
       break;
     case GK_SVC_OP_GET_JOINT_LIMIT:
-      svc_wf32(w, v->payload.limit.lower_rad);
-      svc_wf32(w, v->payload.limit.upper_rad);
+      gk_svc_wf32(w, v->payload.limit.lower_rad);
+      gk_svc_wf32(w, v->payload.limit.upper_rad);
       break;
     case GK_SVC_OP_RECENTER:
-      svc_wf32(w, v->payload.heading_change_rad);
+      gk_svc_wf32(w, v->payload.heading_change_rad);
       break;
     default:
-      svc_w_fail(w, GK_SVC_ERR_FIELD, "REPLY.has_payload"); /* the operation has none */
+      gk_svc_w_fail(w, GK_SVC_ERR_FIELD, "REPLY.has_payload"); /* the operation has none */
       break;
   }
 }
 
-void svc_read_reply_payload(svc_reader *r, uint32_t op, gk_svc_reply *v) {
+void gk_svc_read_reply_payload(gk_svc_reader *r, uint32_t op, gk_svc_reply *v) {
   switch (op) {
     case GK_SVC_OP_GET_GLOVE_INFO:
-      svc_read_glove_info(r, &v->payload.glove_info);
+      gk_svc_read_glove_info(r, &v->payload.glove_info);
       break;
     case GK_SVC_OP_GET_STATS:
-      svc_read_stats(r, &v->payload.stats);
+      gk_svc_read_stats(r, &v->payload.stats);
       break;
     case GK_SVC_OP_GET_LINK_STATE:
-      v->payload.value = svc_renum(r, SVC_MAX_LINK_STATE, "REPLY.link_state");
+      v->payload.value = gk_svc_renum(r, SVC_MAX_LINK_STATE, "REPLY.link_state");
       break;
     case GK_SVC_OP_GET_LATEST_FRAME:
-      svc_read_frame(r, &v->payload.frame);
+      gk_svc_read_frame(r, &v->payload.frame);
       break;
     case GK_SVC_OP_GET_LATEST_POSE:
-      svc_read_pose(r, &v->payload.pose);
+      gk_svc_read_pose(r, &v->payload.pose);
       break;
     case GK_SVC_OP_CALIB_STATUS:
-      svc_read_calibration_status(r, &v->payload.calibration_status);
+      gk_svc_read_calibration_status(r, &v->payload.calibration_status);
       break;
     case GK_SVC_OP_CALIB_FINISH:
     case GK_SVC_OP_CALIB_REPORT:
-      svc_read_calibration_report(r, &v->payload.calibration_report);
+      gk_svc_read_calibration_report(r, &v->payload.calibration_report);
       break;
     case GK_SVC_OP_CALIB_UNIT_DETAIL:
-      svc_read_unit_detail(r, &v->payload.unit_detail);
+      gk_svc_read_unit_detail(r, &v->payload.unit_detail);
       break;
     case GK_SVC_OP_CALIB_INFO:
-      svc_read_calibration_info(r, &v->payload.calibration_info);
+      gk_svc_read_calibration_info(r, &v->payload.calibration_info);
       break;
     case GK_SVC_OP_GET_BODY_MEASUREMENTS:
-      svc_read_measurements(r, &v->payload.measurements);
+      gk_svc_read_measurements(r, &v->payload.measurements);
       break;
     case GK_SVC_OP_GET_HAND_GEOMETRY:
-      svc_read_geometry(r, &v->payload.geometry);
+      gk_svc_read_geometry(r, &v->payload.geometry);
       break;
     case GK_SVC_OP_GET_ANGLE_CONVENTION:
-      v->payload.value = svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REPLY.convention");
+      v->payload.value = gk_svc_renum(r, SVC_MAX_ANGLE_CONVENTION, "REPLY.convention");
       break;
     case GK_SVC_OP_GET_LIMIT_MODE:
-      v->payload.value = svc_renum(r, SVC_MAX_LIMIT_MODE, "REPLY.limit_mode");
+      v->payload.value = gk_svc_renum(r, SVC_MAX_LIMIT_MODE, "REPLY.limit_mode");
       break;
     case GK_SVC_OP_GET_JOINT_LIMIT:
-      v->payload.limit.lower_rad = svc_rf32(r, "REPLY.lower_rad");
-      v->payload.limit.upper_rad = svc_rf32(r, "REPLY.upper_rad");
+      v->payload.limit.lower_rad = gk_svc_rf32(r, "REPLY.lower_rad");
+      v->payload.limit.upper_rad = gk_svc_rf32(r, "REPLY.upper_rad");
       break;
     case GK_SVC_OP_RECENTER:
-      v->payload.heading_change_rad = svc_rf32(r, "REPLY.heading_change_rad");
+      v->payload.heading_change_rad = gk_svc_rf32(r, "REPLY.heading_change_rad");
       break;
     default:
-      svc_r_fail(r, GK_SVC_ERR_FIELD, "REPLY.has_payload");
+      gk_svc_r_fail(r, GK_SVC_ERR_FIELD, "REPLY.has_payload");
       break;
   }
 }

@@ -9,17 +9,17 @@
 
 /* ---- writer ------------------------------------------------------------------------------ */
 
-void svc_w_fail(svc_writer *w, gk_svc_result err, const char *field) {
+void gk_svc_w_fail(gk_svc_writer *w, gk_svc_result err, const char *field) {
   if (w->err != GK_SVC_OK) return;
   w->err = err;
   w->field = field;
 }
 
-static uint8_t *w_room(svc_writer *w, size_t n) {
+static uint8_t *w_room(gk_svc_writer *w, size_t n) {
   uint8_t *at;
   if (w->err != GK_SVC_OK) return NULL;
   if (w->capacity - w->n < n) {
-    svc_w_fail(w, GK_SVC_ERR_BUFFER_TOO_SMALL, "");
+    gk_svc_w_fail(w, GK_SVC_ERR_BUFFER_TOO_SMALL, "");
     return NULL;
   }
   at = w->p + w->n;
@@ -27,26 +27,26 @@ static uint8_t *w_room(svc_writer *w, size_t n) {
   return at;
 }
 
-void svc_w8(svc_writer *w, uint32_t v) {
+void gk_svc_w8(gk_svc_writer *w, uint32_t v) {
   uint8_t *p = w_room(w, 1);
   if (p != NULL) p[0] = (uint8_t)(v & 0xFFu);
 }
 
-void svc_w16(svc_writer *w, uint32_t v) {
+void gk_svc_w16(gk_svc_writer *w, uint32_t v) {
   uint8_t *p = w_room(w, 2);
   if (p == NULL) return;
   p[0] = (uint8_t)(v & 0xFFu);
   p[1] = (uint8_t)((v >> 8) & 0xFFu);
 }
 
-void svc_w32(svc_writer *w, uint32_t v) {
+void gk_svc_w32(gk_svc_writer *w, uint32_t v) {
   uint8_t *p = w_room(w, 4);
   int i;
   if (p == NULL) return;
   for (i = 0; i < 4; ++i) p[i] = (uint8_t)((v >> (8 * i)) & 0xFFu);
 }
 
-void svc_w64(svc_writer *w, uint64_t v) {
+void gk_svc_w64(gk_svc_writer *w, uint64_t v) {
   uint8_t *p = w_room(w, 8);
   int i;
   if (p == NULL) return;
@@ -55,83 +55,83 @@ void svc_w64(svc_writer *w, uint64_t v) {
 
 /* Signed to unsigned is modular in C: the two's complement bits. (The readers go back without
  * the implementation-defined unsigned-to-signed conversion.) */
-void svc_wi32(svc_writer *w, int32_t v) { svc_w32(w, (uint32_t)v); }
+void gk_svc_wi32(gk_svc_writer *w, int32_t v) { gk_svc_w32(w, (uint32_t)v); }
 
-void svc_wi64(svc_writer *w, int64_t v) { svc_w64(w, (uint64_t)v); }
+void gk_svc_wi64(gk_svc_writer *w, int64_t v) { gk_svc_w64(w, (uint64_t)v); }
 
-void svc_wf32(svc_writer *w, float v) {
+void gk_svc_wf32(gk_svc_writer *w, float v) {
   uint32_t bits;
   memcpy(&bits, &v, sizeof bits);
-  svc_w32(w, bits);
+  gk_svc_w32(w, bits);
 }
 
-void svc_wf64(svc_writer *w, double v) {
+void gk_svc_wf64(gk_svc_writer *w, double v) {
   uint64_t bits;
   memcpy(&bits, &v, sizeof bits);
-  svc_w64(w, bits);
+  gk_svc_w64(w, bits);
 }
 
-void svc_wf32s(svc_writer *w, const float *v, size_t count) {
+void gk_svc_wf32s(gk_svc_writer *w, const float *v, size_t count) {
   size_t i;
-  for (i = 0; i < count; ++i) svc_wf32(w, v[i]);
+  for (i = 0; i < count; ++i) gk_svc_wf32(w, v[i]);
 }
 
-void svc_wenum(svc_writer *w, uint32_t v, uint32_t max, const char *field) {
+void gk_svc_wenum(gk_svc_writer *w, uint32_t v, uint32_t max, const char *field) {
   if (v > max) {
-    svc_w_fail(w, GK_SVC_ERR_ENUM, field);
+    gk_svc_w_fail(w, GK_SVC_ERR_ENUM, field);
     return;
   }
-  svc_w8(w, v);
+  gk_svc_w8(w, v);
 }
 
-void svc_wbool(svc_writer *w, uint32_t v, const char *field) {
+void gk_svc_wbool(gk_svc_writer *w, uint32_t v, const char *field) {
   if (v > 1u) {
-    svc_w_fail(w, GK_SVC_ERR_FIELD, field);
+    gk_svc_w_fail(w, GK_SVC_ERR_FIELD, field);
     return;
   }
-  svc_w8(w, v);
+  gk_svc_w8(w, v);
 }
 
-void svc_wresult(svc_writer *w, int32_t v, const char *field) {
+void gk_svc_wresult(gk_svc_writer *w, int32_t v, const char *field) {
   if (v > 0) {
-    svc_w_fail(w, GK_SVC_ERR_ENUM, field);
+    gk_svc_w_fail(w, GK_SVC_ERR_ENUM, field);
     return;
   }
-  svc_wi32(w, v);
+  gk_svc_wi32(w, v);
 }
 
-void svc_wstr(svc_writer *w, const char *s, size_t capacity, const char *field) {
+void gk_svc_wstr(gk_svc_writer *w, const char *s, size_t capacity, const char *field) {
   size_t n = 0;
   uint8_t *p;
   if (w->err != GK_SVC_OK) return;
   while (n < capacity && s[n] != '\0') ++n;
   if (n == capacity || n + 1 > 0xFFFFu) {
-    svc_w_fail(w, GK_SVC_ERR_STRING, field); /* not NUL-terminated within its field */
+    gk_svc_w_fail(w, GK_SVC_ERR_STRING, field); /* not NUL-terminated within its field */
     return;
   }
-  if (!svc_utf8_valid((const uint8_t *)s, n)) {
-    svc_w_fail(w, GK_SVC_ERR_STRING, field);
+  if (!gk_svc_utf8_valid((const uint8_t *)s, n)) {
+    gk_svc_w_fail(w, GK_SVC_ERR_STRING, field);
     return;
   }
-  svc_w16(w, (uint32_t)(n + 1));
+  gk_svc_w16(w, (uint32_t)(n + 1));
   p = w_room(w, n + 1);
   if (p != NULL) memcpy(p, s, n + 1);
 }
 
 /* ---- reader ------------------------------------------------------------------------------ */
 
-void svc_r_fail(svc_reader *r, gk_svc_result err, const char *field) {
+void gk_svc_r_fail(gk_svc_reader *r, gk_svc_result err, const char *field) {
   if (r->err != GK_SVC_OK) return;
   r->err = err;
   r->field = field;
   r->err_pos = r->pos;
 }
 
-static const uint8_t *r_take(svc_reader *r, size_t n, const char *field) {
+static const uint8_t *r_take(gk_svc_reader *r, size_t n, const char *field) {
   const uint8_t *at;
   if (r->err != GK_SVC_OK) return NULL;
   if (r->len - r->pos < n) {
-    svc_r_fail(r, GK_SVC_ERR_LENGTH, field); /* the bytes end inside this field */
+    gk_svc_r_fail(r, GK_SVC_ERR_LENGTH, field); /* the bytes end inside this field */
     return NULL;
   }
   at = r->p + r->pos;
@@ -139,17 +139,17 @@ static const uint8_t *r_take(svc_reader *r, size_t n, const char *field) {
   return at;
 }
 
-uint32_t svc_r8(svc_reader *r, const char *field) {
+uint32_t gk_svc_r8(gk_svc_reader *r, const char *field) {
   const uint8_t *p = r_take(r, 1, field);
   return p != NULL ? p[0] : 0u;
 }
 
-uint32_t svc_r16(svc_reader *r, const char *field) {
+uint32_t gk_svc_r16(gk_svc_reader *r, const char *field) {
   const uint8_t *p = r_take(r, 2, field);
   return p != NULL ? (uint32_t)p[0] | ((uint32_t)p[1] << 8) : 0u;
 }
 
-uint32_t svc_r32(svc_reader *r, const char *field) {
+uint32_t gk_svc_r32(gk_svc_reader *r, const char *field) {
   const uint8_t *p = r_take(r, 4, field);
   uint32_t v = 0;
   int i;
@@ -158,7 +158,7 @@ uint32_t svc_r32(svc_reader *r, const char *field) {
   return v;
 }
 
-uint64_t svc_r64(svc_reader *r, const char *field) {
+uint64_t gk_svc_r64(gk_svc_reader *r, const char *field) {
   const uint8_t *p = r_take(r, 8, field);
   uint64_t v = 0;
   int i;
@@ -167,93 +167,93 @@ uint64_t svc_r64(svc_reader *r, const char *field) {
   return v;
 }
 
-int32_t svc_ri32(svc_reader *r, const char *field) {
-  uint32_t u = svc_r32(r, field);
+int32_t gk_svc_ri32(gk_svc_reader *r, const char *field) {
+  uint32_t u = gk_svc_r32(r, field);
   return u <= 0x7FFFFFFFu ? (int32_t)u : -(int32_t)(~u) - 1;
 }
 
-int64_t svc_ri64(svc_reader *r, const char *field) {
-  uint64_t u = svc_r64(r, field);
+int64_t gk_svc_ri64(gk_svc_reader *r, const char *field) {
+  uint64_t u = gk_svc_r64(r, field);
   return u <= 0x7FFFFFFFFFFFFFFFu ? (int64_t)u : -(int64_t)(~u) - 1;
 }
 
-float svc_rf32(svc_reader *r, const char *field) {
-  uint32_t bits = svc_r32(r, field);
+float gk_svc_rf32(gk_svc_reader *r, const char *field) {
+  uint32_t bits = gk_svc_r32(r, field);
   float v;
   memcpy(&v, &bits, sizeof v);
   return v;
 }
 
-double svc_rf64(svc_reader *r, const char *field) {
-  uint64_t bits = svc_r64(r, field);
+double gk_svc_rf64(gk_svc_reader *r, const char *field) {
+  uint64_t bits = gk_svc_r64(r, field);
   double v;
   memcpy(&v, &bits, sizeof v);
   return v;
 }
 
-void svc_rf32s(svc_reader *r, float *out, size_t count, const char *field) {
+void gk_svc_rf32s(gk_svc_reader *r, float *out, size_t count, const char *field) {
   size_t i;
-  for (i = 0; i < count; ++i) out[i] = svc_rf32(r, field);
+  for (i = 0; i < count; ++i) out[i] = gk_svc_rf32(r, field);
 }
 
-uint8_t svc_renum(svc_reader *r, uint32_t max, const char *field) {
+uint8_t gk_svc_renum(gk_svc_reader *r, uint32_t max, const char *field) {
   size_t at = r->pos;
-  uint32_t v = svc_r8(r, field);
+  uint32_t v = gk_svc_r8(r, field);
   if (v > max && r->err == GK_SVC_OK) {
     r->pos = at;
-    svc_r_fail(r, GK_SVC_ERR_ENUM, field);
+    gk_svc_r_fail(r, GK_SVC_ERR_ENUM, field);
     r->pos = at + 1;
     return 0;
   }
   return (uint8_t)v;
 }
 
-uint8_t svc_rbool(svc_reader *r, const char *field) {
+uint8_t gk_svc_rbool(gk_svc_reader *r, const char *field) {
   size_t at = r->pos;
-  uint32_t v = svc_r8(r, field);
+  uint32_t v = gk_svc_r8(r, field);
   if (v > 1u && r->err == GK_SVC_OK) {
     r->pos = at;
-    svc_r_fail(r, GK_SVC_ERR_FIELD, field);
+    gk_svc_r_fail(r, GK_SVC_ERR_FIELD, field);
     r->pos = at + 1;
     return 0;
   }
   return (uint8_t)v;
 }
 
-int32_t svc_rresult(svc_reader *r, const char *field) {
+int32_t gk_svc_rresult(gk_svc_reader *r, const char *field) {
   size_t at = r->pos;
-  int32_t v = svc_ri32(r, field);
+  int32_t v = gk_svc_ri32(r, field);
   if (v > 0 && r->err == GK_SVC_OK) {
     r->pos = at;
-    svc_r_fail(r, GK_SVC_ERR_ENUM, field);
+    gk_svc_r_fail(r, GK_SVC_ERR_ENUM, field);
     r->pos = at + 4;
     return 0;
   }
   return v;
 }
 
-void svc_rstr(svc_reader *r, char *out, size_t capacity, const char *field) {
+void gk_svc_rstr(gk_svc_reader *r, char *out, size_t capacity, const char *field) {
   size_t at = r->pos;
-  size_t n = svc_r16(r, field);
+  size_t n = gk_svc_r16(r, field);
   const uint8_t *p;
   out[0] = '\0';
   if (r->err != GK_SVC_OK) return;
   if (n == 0 || n > capacity) {
     r->pos = at;
-    svc_r_fail(r, GK_SVC_ERR_STRING, field); /* empty (no NUL) or longer than its field */
+    gk_svc_r_fail(r, GK_SVC_ERR_STRING, field); /* empty (no NUL) or longer than its field */
     return;
   }
   p = r_take(r, n, field);
   if (p == NULL) return;
-  if (p[n - 1] != 0 || memchr(p, 0, n - 1) != NULL || !svc_utf8_valid(p, n - 1)) {
+  if (p[n - 1] != 0 || memchr(p, 0, n - 1) != NULL || !gk_svc_utf8_valid(p, n - 1)) {
     r->pos = at;
-    svc_r_fail(r, GK_SVC_ERR_STRING, field);
+    gk_svc_r_fail(r, GK_SVC_ERR_STRING, field);
     return;
   }
   memcpy(out, p, n);
 }
 
-int svc_utf8_valid(const uint8_t *s, size_t n) {
+int gk_svc_utf8_valid(const uint8_t *s, size_t n) {
   size_t i = 0;
   while (i < n) {
     uint32_t c = s[i];
