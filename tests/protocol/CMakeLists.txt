@@ -15,7 +15,7 @@ add_executable(gk_protocol_make_corpus make_corpus.cpp)
 target_link_libraries(gk_protocol_make_corpus PRIVATE gk_protocol gk_warnings)
 target_include_directories(gk_protocol_make_corpus PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
-gk_bench_sources(bm_protocol.cpp LIBS gk_protocol)
+gk_bench_sources(bm_protocol.cpp bm_service_proto.cpp LIBS gk_protocol)
 
 # libFuzzer target over the same entry function; its short ctest run (label fuzz) and the
 # aggregate target gk_fuzz_targets are defined with the others in tests/fuzz/CMakeLists.txt.
