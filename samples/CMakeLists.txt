@@ -9,3 +9,7 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/CMakeLists.txt)
   add_subdirectory(viewer)
 endif()
+# VMC over OSC (samples/vmc): the sender library gk_vmc that the CLI and the service link.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/vmc/CMakeLists.txt)
+  add_subdirectory(vmc)
+endif()

@@ -11,6 +11,7 @@ PACKAGES=(
   # CLI and file formats (docs/dependencies.md says why each one)
   libcli11-dev nlohmann-json3-dev libfmt-dev
   libsodium-dev dfu-util  # firmware update: image signatures; the judge of .dfu files
+  liblo-dev liblo-tools python3-liblo  # VMC over OSC (docs/vmc.md); oscdump and pyliblo judge it
   # tests, benchmarks, fuzzing, sanitizers
   googletest libgtest-dev libgmock-dev libbenchmark-dev clang libclang-rt-14-dev
   # checks

@@ -14,3 +14,6 @@ target_link_libraries(glovekit_cli PRIVATE glovekit CLI11::CLI11 nlohmann_json::
                                            gk_fmt gk_files gk_warnings)
 # `stream --pose`: the re-centre key.
 target_sources(glovekit_cli PRIVATE recenter_key.cpp)
+# `stream --vmc HOST:PORT`: VMC over OSC (samples/vmc; absent without liblo, and --vmc says so).
+# TARGET_NAME_IF_EXISTS: samples/vmc is configured after this directory.
+target_link_libraries(glovekit_cli PRIVATE $<TARGET_NAME_IF_EXISTS:gk_vmc>)

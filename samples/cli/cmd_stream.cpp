@@ -8,12 +8,16 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "cli/body_cli.hpp"
 #include "cli/cli.hpp"
 #include "cli/pose_cli.hpp"
 #include "cli/recenter_key.hpp"
 #include "util/files.hpp"
+#ifdef GK_HAVE_VMC
+#include "vmc/vmc_sender.hpp"
+#endif
 
 namespace gk::cli {
 namespace {
@@ -97,8 +101,45 @@ struct StreamOptions {
   bool quiet_table = false;
   gk_angle_convention convention = GK_ANGLE_CONVENTION_FORWARD;  // --convention
   LimitOptions limits;                                           // --limits, --limit (with --pose)
-  BodyOptions body;  // --body, --hand-length, ... (body_cli.hpp)
+  BodyOptions body;              // --body, --hand-length, ... (body_cli.hpp)
+  std::vector<std::string> vmc;  // --vmc HOST:PORT, repeatable (docs/vmc.md)
 };
+
+#ifdef GK_HAVE_VMC
+/// `--vmc`: every pose to each target as VMC bones; refuses a bad target before the stream starts.
+std::unique_ptr<vmc::Sender> make_vmc_sender(gk_device *device, const StreamOptions &o) {
+  if (o.vmc.empty()) return nullptr;
+  std::string error;
+  std::unique_ptr<vmc::Sender> sender = vmc::Sender::create(o.vmc, &error);
+  if (!sender) throw ApiError(GK_ERROR_INVALID_ARGUMENT, error);
+  check(gk_device_set_pose_callback(device, vmc::pose_callback, sender.get()),
+        "gk_device_set_pose_callback");
+  for (const vmc::TargetStats &t : sender->stats()) {
+    fmt::print(stderr, "VMC: sending the poses to {}\n", t.target);
+  }
+  return sender;
+}
+
+void print_vmc_stats(const vmc::Sender *sender) {
+  if (sender == nullptr) return;
+  for (const vmc::TargetStats &t : sender->stats()) {
+    fmt::print("VMC {}: {} poses, {} bundles, {} messages, {} send failures{}\n", t.target,
+               sender->poses(), t.bundles_sent, t.messages_sent, t.send_failures,
+               t.last_error.empty() ? "" : " (last: " + t.last_error + ")");
+  }
+}
+#else
+/// Built without liblo: `--vmc` is refused with the reason.
+struct NoVmc {};
+std::unique_ptr<NoVmc> make_vmc_sender(gk_device * /*device*/, const StreamOptions &o) {
+  if (!o.vmc.empty()) {
+    throw ApiError(GK_ERROR_INVALID_ARGUMENT,
+                   "--vmc: this glovekit was built without liblo (liblo-dev), no VMC output");
+  }
+  return nullptr;
+}
+void print_vmc_stats(const NoVmc * /*sender*/) {}
+#endif
 
 void run_stream(const StreamOptions &o) {
   install_signal_handlers();
@@ -108,7 +149,8 @@ void run_stream(const StreamOptions &o) {
   check(gk_device_set_angle_convention(device, o.convention), "gk_device_set_angle_convention");
   apply_limit_options(device, o.limits);
   apply_body_options(device, o.body);
-  if (o.pose) {
+  auto vmc_sender = make_vmc_sender(device, o);
+  if (o.pose || !o.vmc.empty()) {
     // Before the start: the calibration sees the stream from its first frame.
     check(gk_calibration_start(device, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
           "gk_calibration_start");
@@ -188,10 +230,13 @@ void run_stream(const StreamOptions &o) {
   }
   (void)n;
   check(gk_device_stop(device), "gk_device_stop");
+  // After the stop no callback runs: the sender can go.
+  check(gk_device_set_pose_callback(device, nullptr, nullptr), "gk_device_set_pose_callback");
   keys.reset();  // a running re-centre ends with the stop; the terminal is restored
   if (g_interrupted.load()) fmt::print(stderr, "\ninterrupted\n");
   fmt::print("final statistics:\n");
   print_stats(device, stdout);
+  print_vmc_stats(vmc_sender.get());
   if (!o.stats_json.empty()) {
     if (auto e = files::write_file(o.stats_json, stats_json(device), files::FileMode::Shared)) {
       throw std::runtime_error("cannot write " + e->message);
@@ -217,6 +262,11 @@ void register_stream(CLI::App &app) {
   add_convention_option(cmd, o->convention);
   add_limit_options(cmd, o->limits);
   add_body_options(cmd, o->body);
+  cmd->add_option("--vmc", o->vmc,
+                  "Send the poses as VMC bones (OSC over UDP) to HOST:PORT, e.g. "
+                  "127.0.0.1:39539; repeatable; starts the pose calibration like --pose "
+                  "(docs/vmc.md)")
+      ->type_name("HOST:PORT");
   cmd->callback([o] { run_stream(*o); });
 }
 
