@@ -244,13 +244,23 @@ std::unique_ptr<Sender> Sender::create(const std::vector<std::string> &targets, 
     std::optional<Target> t = parse_target(text, error);
     if (!t) return nullptr;
     // Resolve now, so a misspelt host is refused at the start and not as a failure per frame.
+    // IPv4 only: Debian's liblo 0.31 is built without IPv6 (its configure default), and every
+    // send to an IPv6 address would fail with "Address family for hostname not supported".
     addrinfo hints{};
-    hints.ai_family = AF_UNSPEC;
+    hints.ai_family = AF_INET;
     hints.ai_socktype = SOCK_DGRAM;
     hints.ai_flags = AI_NUMERICSERV;
     addrinfo *found = nullptr;
     const std::string port = std::to_string(t->port);
     const int rc = getaddrinfo(t->host.c_str(), port.c_str(), &hints, &found);
+    if (rc != 0 && t->host.find(':') != std::string::npos) {
+      if (error != nullptr) {
+        *error = "VMC target '" + text +
+                 "': IPv6 is not supported (liblo as packaged sends over IPv4 only); give an "
+                 "IPv4 address or a host name with an IPv4 address";
+      }
+      return nullptr;
+    }
     if (rc != 0) {
       if (error != nullptr) {
         *error =

@@ -73,7 +73,8 @@ struct SenderOptions {
 class Sender {
  public:
   /// Makes a sender for @p targets ("HOST:PORT" each, at least one). Every target is parsed and
-  /// resolved now; nullptr and @p error naming the first bad one otherwise.
+  /// resolved (IPv4: liblo as packaged has no IPv6) now; nullptr and @p error naming the first
+  /// bad one otherwise.
   static std::unique_ptr<Sender> create(const std::vector<std::string> &targets, std::string *error,
                                         SenderOptions options = {});
   ~Sender();
@@ -93,8 +94,10 @@ class Sender {
   /// The value sent in /VMC/Ext/T for a pose of time @p t_ns: seconds since the sender was made.
   float time_s(int64_t t_ns) const;
 
-  /// The largest bundle sent: one UDP datagram that fits a 1500-byte Ethernet MTU unfragmented.
-  static constexpr size_t kMaxBundleBytes = 1400;
+  /// The largest bundle sent. One UDP datagram that crosses any link unfragmented: 1280 bytes is
+  /// the smallest MTU IPv6 allows a link, tunnels and VPNs included (QUIC picks 1200 for the same
+  /// reason); a lost fragment would lose the whole datagram.
+  static constexpr size_t kMaxBundleBytes = 1200;
 
  private:
   struct Impl;
