@@ -4,8 +4,10 @@
 if(NOT TARGET gk_vmc)
   return()
 endif()
+# The documented signs as physical postures, and the target parser (no network, no Python).
+gk_test(gk_vmc_tests SOURCES vmc_signs_test.cpp LIBS gk_vmc glovekit LABELS "unit;vmc")
 add_executable(gk_vmc_feed vmc_feed.cpp)
-target_link_libraries(gk_vmc_feed PRIVATE gk_vmc glovekit Threads::Threads gk_warnings)
+target_link_libraries(gk_vmc_feed PRIVATE gk_vmc glovekit gk_files Threads::Threads gk_warnings)
 
 find_program(GK_VMC_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(GK_VMC_PYTHON3)

@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "util/files.hpp"
 #include "vmc/vmc_sender.hpp"
 
 namespace {
@@ -80,21 +81,24 @@ void on_pose(gk_device * /*device*/, const gk_hand_pose *pose, void *payload) {
 /// One line per pose: `side t_s index` then for each of the GK_JOINT_COUNT joints `valid px py pz
 /// qw qx qy qz`, every float with 9 significant digits (the exact float back).
 bool write_poses(const std::string &path, const std::vector<Sent> &sent) {
-  std::FILE *f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) return false;
+  std::string text;
+  char buf[160];
   for (const Sent &s : sent) {
-    std::fprintf(f, "%s %.9g %llu", s.pose.side == GK_SIDE_RIGHT ? "right" : "left",
-                 static_cast<double>(s.t_s), static_cast<unsigned long long>(s.pose.index));
+    std::snprintf(buf, sizeof buf, "%s %.9g %llu", s.pose.side == GK_SIDE_RIGHT ? "right" : "left",
+                  static_cast<double>(s.t_s), static_cast<unsigned long long>(s.pose.index));
+    text += buf;
     for (const gk_joint_pose &j : s.pose.joints) {
-      std::fprintf(f, " %u %.9g %.9g %.9g %.9g %.9g %.9g %.9g", j.valid,
-                   static_cast<double>(j.position_m[0]), static_cast<double>(j.position_m[1]),
-                   static_cast<double>(j.position_m[2]), static_cast<double>(j.orientation[0]),
-                   static_cast<double>(j.orientation[1]), static_cast<double>(j.orientation[2]),
-                   static_cast<double>(j.orientation[3]));
+      std::snprintf(buf, sizeof buf, " %u %.9g %.9g %.9g %.9g %.9g %.9g %.9g", j.valid,
+                    static_cast<double>(j.position_m[0]), static_cast<double>(j.position_m[1]),
+                    static_cast<double>(j.position_m[2]), static_cast<double>(j.orientation[0]),
+                    static_cast<double>(j.orientation[1]), static_cast<double>(j.orientation[2]),
+                    static_cast<double>(j.orientation[3]));
+      text += buf;
     }
-    std::fprintf(f, "\n");
+    text += "\n";
   }
-  return std::fclose(f) == 0;
+  // The project's one file writer (docs/conventions.md "How GloveKit reads and writes files").
+  return !gk::files::write_file(path, text, gk::files::FileMode::Shared).has_value();
 }
 
 int fail(const std::string &what) {
