@@ -106,22 +106,39 @@ struct StreamOptions {
 };
 
 #ifdef GK_HAVE_VMC
-/// `--vmc`: every pose to each target as VMC bones; refuses a bad target before the stream starts.
-std::unique_ptr<vmc::Sender> make_vmc_sender(gk_device *device, const StreamOptions &o) {
+/// `--vmc`: the sender, and the device's pose callback into it. The callback goes first, also
+/// when an error leaves run_stream() with the device still streaming: gk_device_set_pose_callback()
+/// returns after a running callback, so none runs on a destroyed sender.
+struct VmcOutput {
+  gk_device *device = nullptr;
+  std::unique_ptr<vmc::Sender> sender;
+  VmcOutput() = default;
+  VmcOutput(const VmcOutput &) = delete;
+  VmcOutput &operator=(const VmcOutput &) = delete;
+  ~VmcOutput() {
+    if (sender) gk_device_set_pose_callback(device, nullptr, nullptr);
+  }
+};
+
+/// Every pose to each target as VMC bones; a bad target is refused before the stream starts.
+std::unique_ptr<VmcOutput> make_vmc_output(gk_device *device, const StreamOptions &o) {
   if (o.vmc.empty()) return nullptr;
   std::string error;
-  std::unique_ptr<vmc::Sender> sender = vmc::Sender::create(o.vmc, &error);
-  if (!sender) throw ApiError(GK_ERROR_INVALID_ARGUMENT, error);
-  check(gk_device_set_pose_callback(device, vmc::pose_callback, sender.get()),
+  auto out = std::make_unique<VmcOutput>();
+  out->sender = vmc::Sender::create(o.vmc, &error);
+  if (!out->sender) throw ApiError(GK_ERROR_INVALID_ARGUMENT, error);
+  out->device = device;
+  check(gk_device_set_pose_callback(device, vmc::pose_callback, out->sender.get()),
         "gk_device_set_pose_callback");
-  for (const vmc::TargetStats &t : sender->stats()) {
+  for (const vmc::TargetStats &t : out->sender->stats()) {
     fmt::print(stderr, "VMC: sending the poses to {}\n", t.target);
   }
-  return sender;
+  return out;
 }
 
-void print_vmc_stats(const vmc::Sender *sender) {
-  if (sender == nullptr) return;
+void print_vmc_stats(const VmcOutput *out) {
+  if (out == nullptr) return;
+  const vmc::Sender *sender = out->sender.get();
   for (const vmc::TargetStats &t : sender->stats()) {
     fmt::print("VMC {}: {} poses, {} bundles, {} messages, {} send failures{}\n", t.target,
                sender->poses(), t.bundles_sent, t.messages_sent, t.send_failures,
@@ -131,7 +148,7 @@ void print_vmc_stats(const vmc::Sender *sender) {
 #else
 /// Built without liblo: `--vmc` is refused with the reason.
 struct NoVmc {};
-std::unique_ptr<NoVmc> make_vmc_sender(gk_device * /*device*/, const StreamOptions &o) {
+std::unique_ptr<NoVmc> make_vmc_output(gk_device * /*device*/, const StreamOptions &o) {
   if (!o.vmc.empty()) {
     throw ApiError(GK_ERROR_INVALID_ARGUMENT,
                    "--vmc: this glovekit was built without liblo (liblo-dev), no VMC output");
@@ -149,7 +166,7 @@ void run_stream(const StreamOptions &o) {
   check(gk_device_set_angle_convention(device, o.convention), "gk_device_set_angle_convention");
   apply_limit_options(device, o.limits);
   apply_body_options(device, o.body);
-  auto vmc_sender = make_vmc_sender(device, o);
+  const auto vmc_output = make_vmc_output(device, o);
   if (o.pose || !o.vmc.empty()) {
     // Before the start: the calibration sees the stream from its first frame.
     check(gk_calibration_start(device, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
@@ -230,13 +247,11 @@ void run_stream(const StreamOptions &o) {
   }
   (void)n;
   check(gk_device_stop(device), "gk_device_stop");
-  // After the stop no callback runs: the sender can go.
-  check(gk_device_set_pose_callback(device, nullptr, nullptr), "gk_device_set_pose_callback");
   keys.reset();  // a running re-centre ends with the stop; the terminal is restored
   if (g_interrupted.load()) fmt::print(stderr, "\ninterrupted\n");
   fmt::print("final statistics:\n");
   print_stats(device, stdout);
-  print_vmc_stats(vmc_sender.get());
+  print_vmc_stats(vmc_output.get());
   if (!o.stats_json.empty()) {
     if (auto e = files::write_file(o.stats_json, stats_json(device), files::FileMode::Shared)) {
       throw std::runtime_error("cannot write " + e->message);

@@ -174,30 +174,25 @@ std::array<Bone, kBonesPerSide> bones_from_pose(const gk_hand_pose &pose) {
     Bone &b = out[static_cast<size_t>(i)];
     b.name = bone_name(pose.side, i);
     b.joint = def.joint;
-    // The bone's rotation from its T-pose orientation, in body axes: q_j * t^-1. The local
-    // rotation is the parent's inverse times the bone's: t * q_parent^-1 * q_j * t^-1; the torso
-    // (the upper arm's parent) stays in the body frame.
+    // The bone's rotation from its T-pose orientation, in body axes, is q_j t^-1; the local
+    // rotation is the parent's inverse times the bone's: t q_parent^-1 q_j t^-1. The torso (the
+    // upper arm's parent) is the body frame: local = q_j t^-1.
     const Quat q_j = quat_of(j);
-    Quat q_parent{};
-    Vec p_parent{};
+    const Vec p_j = position_of(j);
+    Quat local;
+    Vec offset;
     bool parent_valid = true;
     if (def.parent_bone >= 0) {
       const gk_joint_pose &p = pose.joints[kBones[def.parent_bone].joint];
-      q_parent = quat_of(p);
-      p_parent = position_of(p);
-      parent_valid = p.valid != 0;
-    }
-    Quat local;
-    Vec offset;
-    const Vec p_j = position_of(j);
-    const Vec d{p_j.x - p_parent.x, p_j.y - p_parent.y, p_j.z - p_parent.z};
-    if (def.parent_bone >= 0) {
-      local = mul(mul(t, mul(conj(q_parent), q_j)), conj(t));
+      const Quat q_p = quat_of(p);
+      const Vec p_p = position_of(p);
+      local = mul(mul(t, mul(conj(q_p), q_j)), conj(t));
       // The offset in the parent's frame, placed as the parent lies in the T-pose.
-      offset = rotate(t, rotate(conj(q_parent), d));
+      offset = rotate(t, rotate(conj(q_p), Vec{p_j.x - p_p.x, p_j.y - p_p.y, p_j.z - p_p.z}));
+      parent_valid = p.valid != 0;
     } else {
       local = mul(q_j, conj(t));
-      offset = d;  // from the body origin, midway between the shoulders
+      offset = p_j;  // from the body origin, midway between the shoulders
     }
     const Quat u = normalized(to_unity(local));
     const Vec o = to_unity(offset);

@@ -50,6 +50,7 @@ struct Bone {
 const char *bone_name(gk_side side, int index);
 
 /// The VMC bones of @p pose, in the order of bone_name() (docs/vmc.md: bone map, T-pose, axes).
+/// @p pose.side must be GK_SIDE_LEFT or GK_SIDE_RIGHT (Sender::send() ignores other values).
 std::array<Bone, kBonesPerSide> bones_from_pose(const gk_hand_pose &pose);
 
 /// What was sent to one target.

@@ -32,7 +32,7 @@ add_test(NAME eval.vmc_device_rate
          COMMAND ${GK_VMC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/vmc_judge.py
                  $<TARGET_FILE:gk_vmc_feed> --uri "sim://?rate=100&seed=1" --targets 2
                  --poses 1000 --rate 0 --figures)
-set_tests_properties(eval.vmc_device_rate PROPERTIES LABELS "eval" TIMEOUT 120)
+set_tests_properties(eval.vmc_device_rate PROPERTIES LABELS "eval" TIMEOUT 180)
 find_program(GK_OSCDUMP oscdump)
 if(TARGET glovekit_cli)
   set(gk_vmc_cli_tests bad_targets)

@@ -155,14 +155,28 @@ int main(int argc, char **argv) {
   if (!ok) return fail(gk_last_error_message());
   {
     std::unique_lock<std::mutex> lock(feed.mutex);
-    // Long enough for the calibration poses and N poses at the slowest rate used here.
-    ok = feed.done.wait_for(lock, std::chrono::seconds(120), [&] { return feed.finished(); });
+    // Long enough for the calibration poses and N poses at the slowest rate used here, and
+    // short of ctest's timeout, so that a run that does not finish says why.
+    ok = feed.done.wait_for(lock, std::chrono::seconds(100), [&] { return feed.finished(); });
+  }
+  std::string why;
+  if (!ok) {
+    for (gk_side side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+      if (!gk_device_has_side(device, side)) continue;
+      gk_calibration_status st{};
+      st.struct_size = sizeof st;
+      gk_calibration_get_status(device, side, &st);
+      std::lock_guard<std::mutex> lock(feed.mutex);
+      why += std::string(side == GK_SIDE_RIGHT ? " right" : " left") + ": " +
+             std::to_string(feed.count[side == GK_SIDE_RIGHT ? 1 : 0]) + " poses, calibration " +
+             (st.done != 0 ? "done" : "not done") + " (" + st.reason + ");";
+    }
   }
   gk_device_stop(device);
   gk_device_set_pose_callback(device, nullptr, nullptr);
   gk_device_close(device);
   gk_shutdown();
-  if (!ok) return fail("timed out before every side sent the poses asked for");
+  if (!ok) return fail("timed out before every side sent the poses asked for:" + why);
   if (!write_poses(out, feed.sent)) return fail("cannot write " + out);
   std::vector<int64_t> ns = feed.send_ns;
   std::sort(ns.begin(), ns.end());
