@@ -166,10 +166,13 @@ int main(int argc, char **argv) {
       gk_calibration_status st{};
       st.struct_size = sizeof st;
       gk_calibration_get_status(device, side, &st);
+      gk_link_state link = GK_LINK_STATE_STREAMING;
+      gk_device_get_link_state(device, side, &link);
       std::lock_guard<std::mutex> lock(feed.mutex);
       why += std::string(side == GK_SIDE_RIGHT ? " right" : " left") + ": " +
              std::to_string(feed.count[side == GK_SIDE_RIGHT ? 1 : 0]) + " poses, calibration " +
-             (st.done != 0 ? "done" : "not done") + " (" + st.reason + ");";
+             (st.done != 0 ? "done" : "not done") + " (" + st.reason + "), link " +
+             gk_link_state_string(link) + ";";
     }
   }
   gk_device_stop(device);
