@@ -8,12 +8,16 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "cli/body_cli.hpp"
 #include "cli/cli.hpp"
 #include "cli/pose_cli.hpp"
 #include "cli/recenter_key.hpp"
 #include "util/files.hpp"
+#ifdef GK_HAVE_VMC
+#include "vmc/vmc_sender.hpp"
+#endif
 
 namespace gk::cli {
 namespace {
@@ -97,8 +101,62 @@ struct StreamOptions {
   bool quiet_table = false;
   gk_angle_convention convention = GK_ANGLE_CONVENTION_FORWARD;  // --convention
   LimitOptions limits;                                           // --limits, --limit (with --pose)
-  BodyOptions body;  // --body, --hand-length, ... (body_cli.hpp)
+  BodyOptions body;              // --body, --hand-length, ... (body_cli.hpp)
+  std::vector<std::string> vmc;  // --vmc HOST:PORT, repeatable (docs/vmc.md)
 };
+
+#ifdef GK_HAVE_VMC
+/// `--vmc`: the sender, and the device's pose callback into it. The callback goes first, also
+/// when an error leaves run_stream() with the device still streaming: gk_device_set_pose_callback()
+/// returns after a running callback, so none runs on a destroyed sender.
+struct VmcOutput {
+  gk_device *device = nullptr;
+  std::unique_ptr<vmc::Sender> sender;
+  VmcOutput() = default;
+  VmcOutput(const VmcOutput &) = delete;
+  VmcOutput &operator=(const VmcOutput &) = delete;
+  ~VmcOutput() {
+    if (sender) gk_device_set_pose_callback(device, nullptr, nullptr);
+  }
+};
+
+/// Every pose to each target as VMC bones; a bad target is refused before the stream starts.
+std::unique_ptr<VmcOutput> make_vmc_output(gk_device *device, const StreamOptions &o) {
+  if (o.vmc.empty()) return nullptr;
+  std::string error;
+  auto out = std::make_unique<VmcOutput>();
+  out->sender = vmc::Sender::create(o.vmc, &error);
+  if (!out->sender) throw ApiError(GK_ERROR_INVALID_ARGUMENT, error);
+  out->device = device;
+  check(gk_device_set_pose_callback(device, vmc::pose_callback, out->sender.get()),
+        "gk_device_set_pose_callback");
+  for (const vmc::TargetStats &t : out->sender->stats()) {
+    fmt::print(stderr, "VMC: sending the poses to {}\n", t.target);
+  }
+  return out;
+}
+
+void print_vmc_stats(const VmcOutput *out) {
+  if (out == nullptr) return;
+  const vmc::Sender *sender = out->sender.get();
+  for (const vmc::TargetStats &t : sender->stats()) {
+    fmt::print("VMC {}: {} poses, {} bundles, {} messages, {} send failures{}\n", t.target,
+               sender->poses(), t.bundles_sent, t.messages_sent, t.send_failures,
+               t.last_error.empty() ? "" : " (last: " + t.last_error + ")");
+  }
+}
+#else
+/// Built without liblo: `--vmc` is refused with the reason.
+struct NoVmc {};
+std::unique_ptr<NoVmc> make_vmc_output(gk_device * /*device*/, const StreamOptions &o) {
+  if (!o.vmc.empty()) {
+    throw ApiError(GK_ERROR_INVALID_ARGUMENT,
+                   "--vmc: this glovekit was built without liblo (liblo-dev), no VMC output");
+  }
+  return nullptr;
+}
+void print_vmc_stats(const NoVmc * /*sender*/) {}
+#endif
 
 void run_stream(const StreamOptions &o) {
   install_signal_handlers();
@@ -108,7 +166,8 @@ void run_stream(const StreamOptions &o) {
   check(gk_device_set_angle_convention(device, o.convention), "gk_device_set_angle_convention");
   apply_limit_options(device, o.limits);
   apply_body_options(device, o.body);
-  if (o.pose) {
+  const auto vmc_output = make_vmc_output(device, o);
+  if (o.pose || !o.vmc.empty()) {
     // Before the start: the calibration sees the stream from its first frame.
     check(gk_calibration_start(device, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH),
           "gk_calibration_start");
@@ -192,6 +251,7 @@ void run_stream(const StreamOptions &o) {
   if (g_interrupted.load()) fmt::print(stderr, "\ninterrupted\n");
   fmt::print("final statistics:\n");
   print_stats(device, stdout);
+  print_vmc_stats(vmc_output.get());
   if (!o.stats_json.empty()) {
     if (auto e = files::write_file(o.stats_json, stats_json(device), files::FileMode::Shared)) {
       throw std::runtime_error("cannot write " + e->message);
@@ -217,6 +277,11 @@ void register_stream(CLI::App &app) {
   add_convention_option(cmd, o->convention);
   add_limit_options(cmd, o->limits);
   add_body_options(cmd, o->body);
+  cmd->add_option("--vmc", o->vmc,
+                  "Send the poses as VMC bones (OSC over UDP) to HOST:PORT, e.g. "
+                  "127.0.0.1:39539; repeatable; starts the pose calibration like --pose "
+                  "(docs/vmc.md)")
+      ->type_name("HOST:PORT");
   cmd->callback([o] { run_stream(*o); });
 }
 
