@@ -68,6 +68,13 @@ if(TARGET glovekit_cli)
   install(TARGETS glovekit_cli EXPORT GloveKitTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 
+# --- The GloveKit service (samples/service, docs/service.md) and its systemd user unit ----------
+if(TARGET glovekitd)
+  install(TARGETS glovekitd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(FILES ${PROJECT_SOURCE_DIR}/samples/service/glovekitd.service
+          DESTINATION lib/systemd/user)
+endif()
+
 # --- CMake package ------------------------------------------------------------------------------
 install(EXPORT GloveKitTargets
   NAMESPACE GloveKit::

@@ -89,6 +89,11 @@ if(TARGET glovekit_cli)
 else()
   set(_gk_have_cli OFF)
 endif()
+if(TARGET glovekitd)
+  set(_gk_have_service ON)
+else()
+  set(_gk_have_service OFF)
+endif()
 gk_check(install.consumers COMMAND ${CMAKE_COMMAND}
   -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
   -DWORK_DIR=${_gk_checks_work}/install -DVERSION=${PROJECT_VERSION}
@@ -104,7 +109,7 @@ gk_check(package.deb COMMAND ${CMAKE_COMMAND}
   -DCPACK=${CMAKE_CPACK_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
   -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${_gk_checks_work}/deb
   -DVERSION=${PROJECT_VERSION} -DLIBDIR=${CMAKE_INSTALL_LIBDIR} -DHAVE_CLI=${_gk_have_cli}
-  -P ${CMAKE_CURRENT_SOURCE_DIR}/package_deb.cmake)
+  -DHAVE_SERVICE=${_gk_have_service} -P ${CMAKE_CURRENT_SOURCE_DIR}/package_deb.cmake)
 # CPack runs the build's `preinstall` step; keep it away from the other installing test.
 set_tests_properties(package.deb install.consumers PROPERTIES RESOURCE_LOCK gk_build_tree_install)
 

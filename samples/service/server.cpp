@@ -1,0 +1,596 @@
+#include "service/server.hpp"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/epoll.h>
+#include <sys/signalfd.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <fstream>
+
+#include "service/client.hpp"
+#include "service/log.hpp"
+#include "service/sockets.hpp"
+#include "service/wire.hpp"
+#include "util/service_token.hpp"
+
+namespace gk::service {
+namespace {
+
+// epoll tags: listening sockets and the signalfd carry small integers, clients their pointer.
+constexpr uint64_t kTagSignal = 1;
+constexpr uint64_t kTagUnix = 2;
+constexpr uint64_t kTagTcpBase = 16;  // + index into tcp_fds_
+constexpr uint64_t kTagClientMin = 4096;
+
+void frame_trampoline(gk_device *, const gk_frame *frame, void *payload) {
+  static_cast<Server *>(payload)->on_frame(frame);
+}
+void pose_trampoline(gk_device *, const gk_hand_pose *pose, void *payload) {
+  static_cast<Server *>(payload)->on_pose(pose);
+}
+void link_trampoline(gk_device *, gk_side side, gk_link_state state, const char *message,
+                     void *payload) {
+  static_cast<Server *>(payload)->on_link(side, state, message);
+}
+
+bool peer_uid(int fd, uid_t *uid) {
+  ucred cred{};
+  socklen_t len = sizeof cred;
+  if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) != 0) return false;
+  *uid = cred.uid;
+  return true;
+}
+
+std::string describe_peer(int fd, bool tcp) {
+  if (!tcp) {
+    ucred cred{};
+    socklen_t len = sizeof cred;
+    if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0)
+      return fmt::format("pid {} uid {}", static_cast<long>(cred.pid),
+                         static_cast<unsigned>(cred.uid));
+    return "unix peer";
+  }
+  sockaddr_storage addr{};
+  socklen_t len = sizeof addr;
+  if (::getpeername(fd, reinterpret_cast<sockaddr *>(&addr), &len) != 0) return "tcp peer";
+  char host[INET6_ADDRSTRLEN] = {0};
+  unsigned port = 0;
+  if (addr.ss_family == AF_INET6) {
+    auto *a = reinterpret_cast<sockaddr_in6 *>(&addr);
+    ::inet_ntop(AF_INET6, &a->sin6_addr, host, sizeof host);
+    port = ntohs(a->sin6_port);
+    return fmt::format("[{}]:{}", host, port);
+  }
+  auto *a = reinterpret_cast<sockaddr_in *>(&addr);
+  ::inet_ntop(AF_INET, &a->sin_addr, host, sizeof host);
+  port = ntohs(a->sin_port);
+  return fmt::format("{}:{}", host, port);
+}
+
+std::string dir_of(const std::string &path) {
+  size_t slash = path.rfind('/');
+  return slash == std::string::npos ? std::string(".") : path.substr(0, slash);
+}
+
+}  // namespace
+
+Server::Server(Options options) : options_(std::move(options)) {}
+
+Server::~Server() {
+  {
+    std::lock_guard<std::mutex> lock(jobs_mu_);
+    stopping_ = true;
+  }
+  jobs_cv_.notify_all();
+  if (request_thread_.joinable()) request_thread_.join();
+  if (device_ != nullptr) {
+    gk_device_stop(device_);
+    gk_device_set_frame_callback(device_, nullptr, nullptr);
+    gk_device_set_pose_callback(device_, nullptr, nullptr);
+    gk_device_set_link_callback(device_, nullptr, nullptr);
+    gk_device_close(device_);
+  }
+  for (auto &c : clients_) ::close(c->fd);
+  for (int fd : tcp_fds_) ::close(fd);
+  if (unix_fd_ >= 0) {
+    ::close(unix_fd_);
+    ::unlink(socket_path_.c_str());
+  }
+  if (epoll_fd_ >= 0) ::close(epoll_fd_);
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
+std::string Server::start(int signal_fd) {
+  signal_fd_ = signal_fd;
+  socket_path_ = options_.socket_path.empty() ? default_socket_path() : options_.socket_path;
+  std::string error;
+  if (options_.socket_path.empty()) {
+    // The default directory is ours alone; a given --socket's directory is the caller's choice
+    // (the peer uid check still applies).
+    error = ensure_private_dir(dir_of(socket_path_));
+    if (!error.empty()) return error;
+  }
+  lock_fd_ = take_lock(socket_path_ + ".lock", &error);
+  if (lock_fd_ < 0) return error;
+
+  // TCP endpoints and their token before the device: a bad flag fails fast.
+  std::vector<std::pair<std::string, unsigned>> endpoints;
+  for (const std::string &text : options_.listen) {
+    std::string host;
+    unsigned port = 0;
+    if (!parse_host_port(text, &host, &port))
+      return "--listen " + text + ": expected HOST:PORT (e.g. 127.0.0.1:39540)";
+    if (!is_loopback_host(host) && !options_.allow_remote)
+      return "--listen " + text +
+             ": not a loopback address; add --allow-remote to serve the network (clients then "
+             "need the token)";
+    endpoints.emplace_back(host, port);
+  }
+  if (!endpoints.empty()) {
+    std::filesystem::path token_path;
+    if (options_.token_file.empty()) {
+      util::ServiceTokenPath found = util::default_service_token_path();
+      if (!found.path) return "no token file for --listen: " + found.error + " (or --token-file)";
+      token_path = *found.path;
+    } else {
+      token_path = options_.token_file;
+    }
+    util::ServiceTokenResult token = util::load_or_create_service_token(token_path);
+    if (!token.token) return "token: " + token.error;
+    std::memcpy(token_, token.token->data(), sizeof token_);
+    have_token_ = true;
+    logf(LogLevel::info, "token file {}{}", token_path.string(),
+         token.created ? " (created now, mode 0600)" : "");
+  }
+  for (const std::string &text : options_.vmc_targets) {
+    std::string host;
+    unsigned port = 0;
+    if (!parse_host_port(text, &host, &port) || port == 0)
+      return "--vmc " + text + ": expected HOST:PORT (e.g. 127.0.0.1:39539)";
+  }
+  if (!options_.vmc_targets.empty())
+    return "--vmc: this glovekitd was built without the VMC sender (docs/service.md \"VMC\")";
+
+  gk_result r = gk_device_open(&device_, options_.device_uri.c_str());
+  if (r != GK_OK)
+    return "cannot open " + options_.device_uri + ": " + gk_last_error_message() + " (" +
+           gk_result_string(r) + ")";
+
+  unix_fd_ = listen_unix(socket_path_, &error);
+  if (unix_fd_ < 0) return error;
+  std::vector<unsigned> ports;
+  for (const auto &[host, port] : endpoints) {
+    unsigned bound = 0;
+    int fd = listen_tcp(host, port, &bound, &error);
+    if (fd < 0) return error;
+    tcp_fds_.push_back(fd);
+    ports.push_back(bound);
+    logf(LogLevel::info, "listening on tcp {}:{} (token required)", host, bound);
+  }
+
+  epoll_fd_ = ::epoll_create1(EPOLL_CLOEXEC);
+  auto watch = [this](int fd, uint64_t tag) {
+    epoll_event ev{};
+    ev.events = EPOLLIN;
+    ev.data.u64 = tag;
+    ::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, fd, &ev);
+  };
+  if (signal_fd_ >= 0) watch(signal_fd_, kTagSignal);
+  watch(unix_fd_, kTagUnix);
+  for (size_t i = 0; i < tcp_fds_.size(); ++i) watch(tcp_fds_[i], kTagTcpBase + i);
+
+  rate_tokens_ = options_.connect_burst;
+  rate_last_ns_ = gk_now_ns();
+  request_thread_ = std::thread([this] { request_thread(); });
+
+  gk_device_set_frame_callback(device_, frame_trampoline, this);
+  gk_device_set_pose_callback(device_, pose_trampoline, this);
+  gk_device_set_link_callback(device_, link_trampoline, this);
+  r = gk_device_start(device_);
+  if (r != GK_OK)
+    return "cannot start " + options_.device_uri + ": " + gk_last_error_message() + " (" +
+           gk_result_string(r) + ")";
+  for (gk_side side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+    if (!gk_device_has_side(device_, side)) continue;
+    gk_glove_info info = GK_GLOVE_INFO_INIT;
+    gk_device_get_glove_info(device_, side, &info);
+    logf(LogLevel::info, "{} glove {} at {:.0f} Hz", side == GK_SIDE_LEFT ? "left" : "right",
+         info.serial, info.rate_hz);
+  }
+  logf(LogLevel::info, "serving {} on {} (max {} clients)", options_.device_uri, socket_path_,
+       options_.max_clients);
+  if (!options_.ready_file.empty()) {
+    std::ofstream ready(options_.ready_file + ".tmp");
+    ready << "ready";
+    for (unsigned p : ports) ready << ' ' << p;
+    ready << '\n';
+    ready.close();
+    std::rename((options_.ready_file + ".tmp").c_str(), options_.ready_file.c_str());
+  }
+  return "";
+}
+
+int Server::run() {
+  epoll_event events[64];
+  for (;;) {
+    int n = ::epoll_wait(epoll_fd_, events, 64, 100);
+    if (n < 0 && errno != EINTR) {
+      logf(LogLevel::error, "epoll_wait: {}", std::strerror(errno));
+      return 1;
+    }
+    for (int i = 0; i < n; ++i) {
+      uint64_t tag = events[i].data.u64;
+      if (tag == kTagSignal) {
+        signalfd_siginfo info{};
+        ssize_t got = ::read(signal_fd_, &info, sizeof info);
+        if (got == static_cast<ssize_t>(sizeof info) && info.ssi_signo == SIGHUP) continue;
+        logf(LogLevel::info, "{}: shutting down ({} clients)",
+             got > 0 ? strsignal(static_cast<int>(info.ssi_signo)) : "signal", clients_.size());
+        std::vector<std::shared_ptr<Client>> all;
+        {
+          std::lock_guard<std::mutex> lock(clients_mu_);
+          all = clients_;
+        }
+        for (auto &c : all) say_bye(c, GK_SVC_BYE_SHUTDOWN, "the service is shutting down");
+        return 0;
+      }
+      if (tag == kTagUnix) {
+        accept_ready(unix_fd_, false);
+      } else if (tag >= kTagTcpBase && tag < kTagTcpBase + tcp_fds_.size()) {
+        accept_ready(tcp_fds_[tag - kTagTcpBase], true);
+      } else if (tag >= kTagClientMin) {
+        std::shared_ptr<Client> client;
+        {
+          std::lock_guard<std::mutex> lock(clients_mu_);
+          for (auto &c : clients_)
+            if (reinterpret_cast<uint64_t>(c.get()) == tag) client = c;
+        }
+        if (!client) continue;
+        if (events[i].events & (EPOLLOUT | EPOLLERR | EPOLLHUP)) write_ready(client);
+        if (events[i].events & (EPOLLIN | EPOLLHUP | EPOLLERR)) read_ready(client);
+      }
+    }
+    expire_handshakes();
+  }
+}
+
+bool Server::rate_allows() {
+  int64_t now = gk_now_ns();
+  rate_tokens_ = std::min<double>(
+      options_.connect_burst,
+      rate_tokens_ + options_.connect_rate_per_s * static_cast<double>(now - rate_last_ns_) * 1e-9);
+  rate_last_ns_ = now;
+  if (rate_tokens_ < 1.0) return false;
+  rate_tokens_ -= 1.0;
+  return true;
+}
+
+void Server::accept_ready(int listen_fd, bool tcp) {
+  for (;;) {
+    sockaddr_storage peer{};
+    socklen_t peer_len = sizeof peer;
+    int fd = ::accept4(listen_fd, reinterpret_cast<sockaddr *>(&peer), &peer_len,
+                       SOCK_NONBLOCK | SOCK_CLOEXEC);
+    if (fd < 0) {
+      if (errno == EMFILE || errno == ENFILE)
+        logf(LogLevel::warning, "refused a connection: out of file descriptors ({})",
+             std::strerror(errno));
+      return;  // EAGAIN: all taken
+    }
+    auto client = std::make_shared<Client>();
+    client->fd = fd;
+    client->tcp = tcp;
+    client->id = next_client_id_++;
+    client->connected_ns = gk_now_ns();
+    client->peer = describe_peer(fd, tcp);
+    if (!tcp) {
+      uid_t uid = 0;
+      if (!peer_uid(fd, &uid) || uid != geteuid()) {
+        ++refused_total_;
+        logf(LogLevel::warning, "refused {}: peer uid {} is not the service's {}", client->peer,
+             static_cast<unsigned>(uid), static_cast<unsigned>(geteuid()));
+        send_refusal_now(fd, GK_SVC_REFUSED_PERMISSION, "the service serves only its own user");
+        ::close(fd);
+        continue;
+      }
+    } else {
+      int one = 1;
+      ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    }
+    if (!rate_allows()) {
+      ++refused_total_;
+      logf(LogLevel::warning, "refused {}: busy, more than {:.0f} connections per second",
+           client->peer, options_.connect_rate_per_s);
+      send_refusal_now(fd, GK_SVC_REFUSED_BUSY, "busy: too many connections per second, retry");
+      ::close(fd);
+      continue;
+    }
+    size_t count;
+    {
+      std::lock_guard<std::mutex> lock(clients_mu_);
+      count = clients_.size();
+    }
+    if (count >= options_.max_clients) {
+      ++refused_total_;
+      logf(LogLevel::warning, "refused {}: full, {} clients already (--max-clients)", client->peer,
+           count);
+      send_refusal_now(fd, GK_SVC_REFUSED_FULL,
+                       "full: the service already serves " + std::to_string(count) + " clients");
+      ::close(fd);
+      continue;
+    }
+    client->queue = std::make_unique<OutQueue>(size_t{options_.queue_kib} * 1024, 8192);
+    client->decoder = std::make_unique<gk_svc_decoder>();
+    gk_svc_decoder_init(client->decoder.get(), GK_SVC_ROLE_SERVICE);
+    client->message = std::make_unique<gk_svc_message>();
+    epoll_event ev{};
+    ev.events = EPOLLIN;
+    ev.data.u64 = reinterpret_cast<uint64_t>(client.get());
+    client->epoll_fd = epoll_fd_;
+    ::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, fd, &ev);
+    {
+      std::lock_guard<std::mutex> lock(clients_mu_);
+      clients_.push_back(client);
+    }
+    logf(LogLevel::debug, "client {} connected from {}", client->id, client->peer);
+  }
+}
+
+void Server::read_ready(const std::shared_ptr<Client> &client) {
+  uint8_t buffer[16384];
+  for (;;) {
+    ssize_t n = ::recv(client->fd, buffer, sizeof buffer, 0);
+    if (n == 0) {
+      drop_client(client, "closed the connection");
+      return;
+    }
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EINTR) return;
+      drop_client(client, std::string("read failed: ") + std::strerror(errno));
+      return;
+    }
+    const uint8_t *cursor = buffer;
+    size_t left = static_cast<size_t>(n);
+    while (left > 0 && !client->closing) {
+      gk_svc_error error{};
+      gk_svc_next next =
+          gk_svc_decoder_next(client->decoder.get(), &cursor, &left, client->message.get(), &error);
+      if (next == GK_SVC_NEXT_NONE) break;
+      if (next == GK_SVC_NEXT_REFUSED) {
+        // Anything malformed ends the connection with the reason: before HELLO as REFUSED,
+        // after it as BYE (a client that sends bad bytes is broken, and a REQUEST we cannot
+        // read has no request id to answer).
+        if (!client->admitted) {
+          uint32_t reason = error.result == GK_SVC_ERR_VERSION ? GK_SVC_REFUSED_VERSION
+                                                               : GK_SVC_REFUSED_MALFORMED;
+          std::string text =
+              error.result == GK_SVC_ERR_VERSION
+                  ? fmt::format(
+                        "protocol version {}.{} is not supported: this service speaks "
+                        "{}.{}; update the client or the service",
+                        error.major, error.minor, GK_SVC_VERSION_MAJOR, GK_SVC_VERSION_MINOR)
+                  : "malformed message: " + wire::describe(error);
+          refuse(client, reason, text);
+        } else {
+          say_bye(client, GK_SVC_BYE_PROTOCOL_ERROR, "malformed message: " + wire::describe(error));
+        }
+        return;
+      }
+      handle_message(client);
+    }
+    if (client->closing) return;
+  }
+}
+
+void Server::write_ready(const std::shared_ptr<Client> &client) {
+  bool finished;
+  {
+    std::lock_guard<std::mutex> lock(client->mu);
+    flush_locked(*client);
+    finished = client->closing && (client->queue->empty() || client->broken);
+    if (client->broken && !client->closing) {
+      client->closing = true;
+      finished = true;
+    }
+  }
+  if (finished) drop_client(client, client->broken ? "connection broken" : "refused");
+}
+
+void Server::flush_locked(Client &c) {
+  while (!c.broken && !c.queue->empty()) {
+    ssize_t n =
+        ::send(c.fd, c.queue->head_data(), c.queue->head_size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) {
+        c.broken = true;
+        break;
+      }
+      break;
+    }
+    c.queue->consume(static_cast<size_t>(n));
+  }
+  bool want_out = (!c.queue->empty() && !c.broken) || c.broken;
+  if (want_out != c.watching_out) {
+    // epoll_ctl is safe from any thread while the loop waits; the loop flushes the rest.
+    epoll_event ev{};
+    ev.events = EPOLLIN | (want_out ? EPOLLOUT : 0u);
+    ev.data.u64 = reinterpret_cast<uint64_t>(&c);
+    ::epoll_ctl(c.epoll_fd, EPOLL_CTL_MOD, c.fd, &ev);
+    c.watching_out = want_out;
+  }
+}
+
+bool Server::send_control(Client &c, const uint8_t *bytes, size_t len) {
+  std::lock_guard<std::mutex> lock(c.mu);
+  if (c.broken) return false;
+  if (!c.queue->push(bytes, len, OutQueue::Kind::control)) {
+    // Replies and events are never dropped silently: a client that lets even those pile up
+    // is cut off (the loop closes it on the EPOLLOUT below).
+    logf(LogLevel::warning, "client {} ({}): queue full of unread replies/events; disconnecting",
+         c.id, c.name);
+    c.broken = true;
+  }
+  flush_locked(c);
+  return !c.broken;
+}
+
+void Server::send_stream(Client &c, gk_side side, uint32_t stream, const uint8_t *bytes,
+                         size_t len) {
+  std::lock_guard<std::mutex> lock(c.mu);
+  if (!c.active || c.broken || c.closing) return;
+  if (stream == GK_SVC_STREAM_FRAMES ? !c.wants_frames(side) : !c.wants_poses(side)) return;
+  uint64_t &pending = c.pending_drops[side][stream];
+  uint8_t gap[256];
+  size_t gap_len = 0;
+  if (pending > 0)
+    gap_len = wire::encode_gap(side, static_cast<gk_svc_stream>(stream), pending, c.dropped_total,
+                               gap, sizeof gap);
+  if (!c.queue->admit_stream(len, gap_len)) {
+    ++pending;
+    ++c.dropped_total;
+    return;
+  }
+  if (gap_len > 0 && c.queue->push(gap, gap_len, OutQueue::Kind::control)) {
+    // Told before the next message of the stream, as the protocol says.
+    logf(LogLevel::info, "client {} ({}): {} {} {} dropped while it did not read; GAP sent", c.id,
+         c.name, pending, side == GK_SIDE_LEFT ? "left" : "right",
+         stream == GK_SVC_STREAM_FRAMES ? "frames" : "poses");
+    pending = 0;
+  }
+  if (!c.queue->push(bytes, len, OutQueue::Kind::stream)) {
+    ++pending;
+    ++c.dropped_total;
+  }
+  flush_locked(c);
+}
+
+void Server::refuse(const std::shared_ptr<Client> &client, uint32_t reason,
+                    const std::string &text) {
+  ++refused_total_;
+  logf(LogLevel::warning, "refused client {} ({}{}{}): {}", client->id, client->peer,
+       client->name.empty() ? "" : ", ", client->name, text);
+  uint8_t bytes[1024];
+  size_t n = wire::encode_refused(reason, text, bytes, sizeof bytes);
+  {
+    std::lock_guard<std::mutex> lock(client->mu);
+    client->closing = true;
+    client->active = false;
+    client->queue->push(bytes, n, OutQueue::Kind::control);
+    flush_locked(*client);
+    if (!client->queue->empty() && !client->broken) {
+      // The rest goes when the socket drains; ::shutdown(SHUT_RD) stops further input.
+      ::shutdown(client->fd, SHUT_RD);
+      return;
+    }
+  }
+  drop_client(client, "refused");
+}
+
+void Server::drop_client(const std::shared_ptr<Client> &client, const std::string &why) {
+  {
+    std::lock_guard<std::mutex> lock(clients_mu_);
+    auto it = std::find(clients_.begin(), clients_.end(), client);
+    if (it == clients_.end()) return;
+    clients_.erase(it);
+  }
+  {
+    // After this no callback thread touches the socket (they take the client's lock and see it).
+    std::lock_guard<std::mutex> lock(client->mu);
+    client->broken = true;
+    ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, client->fd, nullptr);
+    ::close(client->fd);
+    client->fd = -1;
+  }
+  if (client->active || client->admitted)
+    logf(LogLevel::info, "client {} ({}) left: {}; {} messages dropped for it in all", client->id,
+         client->name, why, client->dropped_total);
+  else
+    logf(LogLevel::debug, "connection {} ({}) closed: {}", client->id, client->peer, why);
+}
+
+void Server::expire_handshakes() {
+  int64_t now = gk_now_ns();
+  std::vector<std::shared_ptr<Client>> late;
+  std::vector<std::shared_ptr<Client>> stuck;
+  {
+    std::lock_guard<std::mutex> lock(clients_mu_);
+    for (auto &c : clients_) {
+      if (!c->admitted && !c->closing && now - c->connected_ns > options_.hello_timeout_ns)
+        late.push_back(c);
+      // A refused client that never reads its REFUSED is closed after the same time.
+      if (c->closing && now - c->connected_ns > 2 * options_.hello_timeout_ns) stuck.push_back(c);
+    }
+  }
+  for (auto &c : late)
+    refuse(c, GK_SVC_REFUSED_MALFORMED,
+           fmt::format("no HELLO within {} ms of connecting", options_.hello_timeout_ns / 1000000));
+  for (auto &c : stuck) drop_client(c, "did not read its refusal");
+}
+
+void Server::broadcast_event(uint32_t kind, uint32_t from_client, int32_t result,
+                             const std::string &text) {
+  uint8_t bytes[1024];
+  size_t n = wire::encode_event(kind, from_client, result, text, bytes, sizeof bytes);
+  if (n == 0) return;
+  std::vector<std::shared_ptr<Client>> all;
+  {
+    std::lock_guard<std::mutex> lock(clients_mu_);
+    all = clients_;
+  }
+  for (auto &c : all) {
+    if (c->id == from_client) continue;
+    std::lock_guard<std::mutex> lock(c->mu);
+    if (!c->active || c->broken || c->closing || (c->wants & GK_SVC_WANT_EVENTS) == 0) continue;
+    if (!c->queue->push(bytes, n, OutQueue::Kind::control)) c->broken = true;
+    flush_locked(*c);
+  }
+  logf(LogLevel::info, "client {}: {}", from_client, text);
+}
+
+// --- The device's callbacks (stream threads) ----------------------------------------------------
+
+void Server::on_frame(const gk_frame *frame) {
+  frames_in_.fetch_add(1, std::memory_order_relaxed);
+  // One encoding per frame, shared by every client (each stream thread has its own buffer).
+  thread_local std::vector<uint8_t> bytes(wire::kMaxMessage);
+  size_t n = 0;
+  if (gk_svc_encode_frame(bytes.data(), bytes.size(), &n, frame) != GK_SVC_OK) return;
+  std::lock_guard<std::mutex> lock(clients_mu_);
+  for (auto &c : clients_) send_stream(*c, frame->side, GK_SVC_STREAM_FRAMES, bytes.data(), n);
+}
+
+void Server::on_pose(const gk_hand_pose *pose) {
+  thread_local std::vector<uint8_t> bytes(wire::kMaxMessage);
+  size_t n = 0;
+  if (gk_svc_encode_pose(bytes.data(), bytes.size(), &n, pose) != GK_SVC_OK) return;
+  std::lock_guard<std::mutex> lock(clients_mu_);
+  for (auto &c : clients_) send_stream(*c, pose->side, GK_SVC_STREAM_POSES, bytes.data(), n);
+}
+
+void Server::on_link(gk_side side, gk_link_state state, const char *message) {
+  logf(state == GK_LINK_STATE_DISCONNECTED || state == GK_LINK_STATE_WRONG_GLOVE ? LogLevel::warning
+                                                                                 : LogLevel::info,
+       "{} glove: {}{}{}", side == GK_SIDE_LEFT ? "left" : "right", gk_link_state_string(state),
+       message != nullptr && message[0] != '\0' ? ": " : "", message != nullptr ? message : "");
+  uint8_t bytes[1024];
+  size_t n = wire::encode_link_state(side, state, message, bytes, sizeof bytes);
+  if (n == 0) return;
+  std::lock_guard<std::mutex> lock(clients_mu_);
+  for (auto &c : clients_) {
+    std::lock_guard<std::mutex> client_lock(c->mu);
+    if (!c->active || c->broken || c->closing) continue;
+    if (!c->queue->push(bytes, n, OutQueue::Kind::control)) c->broken = true;
+    flush_locked(*c);
+  }
+}
+
+}  // namespace gk::service

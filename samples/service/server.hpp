@@ -1,0 +1,117 @@
+// glovekitd's server: owns one gk_device through the public C API and serves its frames, poses,
+// link states and requests to local (Unix socket) and remote (TCP + token) clients over the one
+// service protocol (docs/service-protocol.md, sdk/src/protocol/gk_service_proto.h).
+//
+// Threads (docs/service.md "Threads"):
+// - the loop thread (run()): accepts, reads and decodes client messages, flushes queues that the
+//   kernel would not take at once, times out silent handshakes, handles SIGTERM/SIGINT;
+// - the device's stream threads: the frame/pose/link callbacks encode each message once and hand
+//   it to every subscribed client's bounded queue (a non-blocking send when the queue is empty);
+//   a full queue drops the frame and counts it: they never wait for a client;
+// - the request thread: runs REQUESTs on the device (some block: recenter, calibration finish)
+//   and queues the REPLY, and broadcasts the EVENT a change makes to the other clients.
+#pragma once
+
+#include <glovekit/glovekit.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "service/client.hpp"
+#include "service/out_queue.hpp"
+
+namespace gk::service {
+
+struct Options {
+  std::string device_uri = "sim://";
+  std::string socket_path;               ///< "" = default_socket_path()
+  std::vector<std::string> listen;       ///< TCP HOST:PORT endpoints
+  bool allow_remote = false;             ///< bind --listen to a non-loopback address
+  std::string token_file;                ///< "" = the codec's per-user default
+  std::vector<std::string> vmc_targets;  ///< HOST:PORT
+  unsigned max_clients = 16;
+  double connect_rate_per_s = 50.0;  ///< accepted connections per second (sustained)
+  unsigned connect_burst = 32;       ///< ... and in a burst
+  unsigned queue_kib = 1024;         ///< per-client queue, KiB (about 1000 frames or poses)
+  int64_t hello_timeout_ns = 2'000'000'000;
+  std::string ready_file;  ///< written with the TCP ports once listening (tests, scripts)
+};
+
+class Server {
+ public:
+  explicit Server(Options options);
+  ~Server();
+  Server(const Server &) = delete;
+  Server &operator=(const Server &) = delete;
+
+  /// Opens the lock, the sockets, the device; "" on success, else why not (for the exit
+  /// message). @p signal_fd: a signalfd for SIGTERM/SIGINT (blocked by the caller).
+  std::string start(int signal_fd);
+  /// Serves until SIGTERM/SIGINT; then closes every client and the device. Exit code.
+  int run();
+
+  // Entry points of the device callbacks (public for the C callbacks' trampolines).
+  void on_frame(const gk_frame *frame);
+  void on_pose(const gk_hand_pose *pose);
+  void on_link(gk_side side, gk_link_state state, const char *message);
+
+ private:
+  void accept_ready(int listen_fd, bool tcp);
+  void read_ready(const std::shared_ptr<Client> &client);
+  void write_ready(const std::shared_ptr<Client> &client);
+  void handle_message(const std::shared_ptr<Client> &client);
+  void handle_hello(const std::shared_ptr<Client> &client);
+  void refuse(const std::shared_ptr<Client> &client, uint32_t reason, const std::string &text);
+  void say_bye(const std::shared_ptr<Client> &client, uint32_t reason, const std::string &text);
+  void send_refusal_now(int fd, uint32_t reason, const std::string &text);
+  void drop_client(const std::shared_ptr<Client> &client, const std::string &why);
+  void expire_handshakes();
+  bool rate_allows();
+
+  // Queue one message for a client (any thread); takes the client's lock.
+  bool send_control(Client &client, const uint8_t *bytes, size_t len);
+  void send_stream(Client &client, gk_side side, uint32_t stream, const uint8_t *bytes, size_t len);
+  void flush_locked(Client &client);
+  void broadcast_event(uint32_t kind, uint32_t from_client, int32_t result,
+                       const std::string &text);
+
+  void request_thread();
+  void run_request(Job &job);
+
+  Options options_;
+  gk_device *device_ = nullptr;
+  int lock_fd_ = -1;
+  int unix_fd_ = -1;
+  std::vector<int> tcp_fds_;
+  int epoll_fd_ = -1;
+  int signal_fd_ = -1;
+  std::string socket_path_;
+  bool have_token_ = false;
+  uint8_t token_[32] = {0};  // the TCP token's bytes; never logged
+
+  std::mutex clients_mu_;
+  std::vector<std::shared_ptr<Client>> clients_;  // admitted or in handshake
+  uint32_t next_client_id_ = 1;
+
+  // Connect-rate token bucket (loop thread only).
+  double rate_tokens_ = 0;
+  int64_t rate_last_ns_ = 0;
+  uint64_t refused_total_ = 0;
+
+  std::mutex jobs_mu_;
+  std::condition_variable jobs_cv_;
+  std::deque<std::unique_ptr<Job>> jobs_;
+  bool stopping_ = false;
+  std::thread request_thread_;
+
+  std::atomic<uint64_t> frames_in_{0};
+};
+
+}  // namespace gk::service
