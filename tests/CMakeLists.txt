@@ -14,6 +14,10 @@ endforeach()
 add_subdirectory(fuzz)
 add_subdirectory(api)
 add_subdirectory(cli)
+# glovekitd (samples/service); if a later `service` stage adds tests/service itself, not twice.
+if(NOT "service" IN_LIST GK_STAGES)
+  add_subdirectory(service)
+endif()
 add_subdirectory(eval)
 # The project checks inspect the Linux build (nm -D, abidiff, the .deb, the host compilers); the
 # mingw cross build (scripts/build-windows.sh) has none of them.

@@ -29,6 +29,12 @@ constexpr uint64_t kTagSignal = 1;
 constexpr uint64_t kTagUnix = 2;
 constexpr uint64_t kTagTcpBase = 16;  // + index into tcp_fds_
 constexpr uint64_t kTagClientMin = 4096;
+// Refused connections that linger (below): no user-space pointer has these top bits.
+constexpr uint64_t kTagLinger = 0xFFFF000000000000ull;
+// How long a refused connection may take to read its REFUSED, and how many may wait at once.
+constexpr int64_t kLingerNs = 500'000'000;
+constexpr size_t kMaxLingering = 256;
+constexpr size_t kHandshakeSlack = 8;
 
 void frame_trampoline(gk_device *, const gk_frame *frame, void *payload) {
   static_cast<Server *>(payload)->on_frame(frame);
@@ -98,7 +104,9 @@ Server::~Server() {
     gk_device_set_link_callback(device_, nullptr, nullptr);
     gk_device_close(device_);
   }
-  for (auto &c : clients_) ::close(c->fd);
+  for (auto &c : clients_)
+    if (c->fd >= 0) ::close(c->fd);
+  for (auto &l : lingering_) ::close(l.first);
   for (int fd : tcp_fds_) ::close(fd);
   if (unix_fd_ >= 0) {
     ::close(unix_fd_);
@@ -246,6 +254,8 @@ int Server::run() {
         accept_ready(unix_fd_, false);
       } else if (tag >= kTagTcpBase && tag < kTagTcpBase + tcp_fds_.size()) {
         accept_ready(tcp_fds_[tag - kTagTcpBase], true);
+      } else if ((tag & kTagLinger) == kTagLinger) {
+        linger_ready(static_cast<int>(tag & 0xFFFFFFFFu));
       } else if (tag >= kTagClientMin) {
         std::shared_ptr<Client> client;
         {
@@ -259,6 +269,49 @@ int Server::run() {
       }
     }
     expire_handshakes();
+    expire_lingering();
+  }
+}
+
+// A refused connection is not closed at once: the client's HELLO may still be unread, and closing
+// a Unix socket with unread input resets it, so the client would see ECONNRESET instead of the
+// reason. It half-closes (the REFUSED then EOF), reads and discards until the peer closes or
+// kLingerNs pass. A flood beyond kMaxLingering is closed at once (the reason may be lost there).
+void Server::linger_close(int fd) {
+  ::shutdown(fd, SHUT_WR);
+  if (lingering_.size() >= kMaxLingering) {
+    ::close(fd);
+    return;
+  }
+  epoll_event ev{};
+  ev.events = EPOLLIN | EPOLLRDHUP;
+  ev.data.u64 = kTagLinger | static_cast<uint32_t>(fd);
+  if (::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, fd, &ev) != 0) {
+    ::close(fd);
+    return;
+  }
+  lingering_.push_back({fd, gk_now_ns() + kLingerNs});
+}
+
+void Server::linger_ready(int fd) {
+  uint8_t sink[4096];
+  ssize_t n;
+  while ((n = ::recv(fd, sink, sizeof sink, MSG_DONTWAIT)) > 0) {
+  }
+  if (n < 0 && (errno == EAGAIN || errno == EINTR)) return;
+  auto it = std::find_if(lingering_.begin(), lingering_.end(),
+                         [fd](const auto &l) { return l.first == fd; });
+  if (it != lingering_.end()) lingering_.erase(it);
+  ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, fd, nullptr);
+  ::close(fd);
+}
+
+void Server::expire_lingering() {
+  int64_t now = gk_now_ns();
+  while (!lingering_.empty() && lingering_.front().second <= now) {
+    ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, lingering_.front().first, nullptr);
+    ::close(lingering_.front().first);
+    lingering_.pop_front();
   }
 }
 
@@ -298,7 +351,7 @@ void Server::accept_ready(int listen_fd, bool tcp) {
         logf(LogLevel::warning, "refused {}: peer uid {} is not the service's {}", client->peer,
              static_cast<unsigned>(uid), static_cast<unsigned>(geteuid()));
         send_refusal_now(fd, GK_SVC_REFUSED_PERMISSION, "the service serves only its own user");
-        ::close(fd);
+        linger_close(fd);
         continue;
       }
     } else {
@@ -310,7 +363,7 @@ void Server::accept_ready(int listen_fd, bool tcp) {
       logf(LogLevel::warning, "refused {}: busy, more than {:.0f} connections per second",
            client->peer, options_.connect_rate_per_s);
       send_refusal_now(fd, GK_SVC_REFUSED_BUSY, "busy: too many connections per second, retry");
-      ::close(fd);
+      linger_close(fd);
       continue;
     }
     size_t count;
@@ -318,13 +371,15 @@ void Server::accept_ready(int listen_fd, bool tcp) {
       std::lock_guard<std::mutex> lock(clients_mu_);
       count = clients_.size();
     }
-    if (count >= options_.max_clients) {
+    // Clients in their handshake count too (a few more than --max-clients may be reading their
+    // WELCOME or REFUSED); the HELLO is where the limit itself is applied.
+    if (count >= options_.max_clients + kHandshakeSlack) {
       ++refused_total_;
       logf(LogLevel::warning, "refused {}: full, {} clients already (--max-clients)", client->peer,
            count);
       send_refusal_now(fd, GK_SVC_REFUSED_FULL,
                        "full: the service already serves " + std::to_string(count) + " clients");
-      ::close(fd);
+      linger_close(fd);
       continue;
     }
     client->queue = std::make_unique<OutQueue>(size_t{options_.queue_kib} * 1024, 8192);
@@ -510,10 +565,11 @@ void Server::drop_client(const std::shared_ptr<Client> &client, const std::strin
     ::close(client->fd);
     client->fd = -1;
   }
-  if (client->active || client->admitted)
+  if (client->admitted) {
     logf(LogLevel::info, "client {} ({}) left: {}; {} messages dropped for it in all", client->id,
          client->name, why, client->dropped_total);
-  else
+    broadcast_event(GK_SVC_EVENT_CLIENT_DISCONNECTED, client->id, GK_OK, client->name + ": " + why);
+  } else
     logf(LogLevel::debug, "connection {} ({}) closed: {}", client->id, client->peer, why);
 }
 
@@ -553,7 +609,10 @@ void Server::broadcast_event(uint32_t kind, uint32_t from_client, int32_t result
     if (!c->queue->push(bytes, n, OutQueue::Kind::control)) c->broken = true;
     flush_locked(*c);
   }
-  logf(LogLevel::info, "client {}: {}", from_client, text);
+  bool connection =
+      kind == GK_SVC_EVENT_CLIENT_CONNECTED || kind == GK_SVC_EVENT_CLIENT_DISCONNECTED;
+  logf(connection ? LogLevel::debug : LogLevel::info, "client {}: {} ({})", from_client, text,
+       gk_svc_event_kind_string(kind));
 }
 
 // --- The device's callbacks (stream threads) ----------------------------------------------------

@@ -73,6 +73,9 @@ class Server {
   void send_refusal_now(int fd, uint32_t reason, const std::string &text);
   void drop_client(const std::shared_ptr<Client> &client, const std::string &why);
   void expire_handshakes();
+  void linger_close(int fd);
+  void linger_ready(int fd);
+  void expire_lingering();
   bool rate_allows();
 
   // Queue one message for a client (any thread); takes the client's lock.
@@ -104,6 +107,7 @@ class Server {
   double rate_tokens_ = 0;
   int64_t rate_last_ns_ = 0;
   uint64_t refused_total_ = 0;
+  std::deque<std::pair<int, int64_t>> lingering_;  // refused fds and when to close them
 
   std::mutex jobs_mu_;
   std::condition_variable jobs_cv_;

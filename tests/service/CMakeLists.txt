@@ -1,0 +1,12 @@
+# glovekitd end to end (label service): real service processes, real sockets, clients written on
+# the service protocol codec (service_harness.*, also used by the service bench).
+if(TARGET glovekitd)
+  add_library(gk_service_harness STATIC service_harness.cpp)
+  target_include_directories(gk_service_harness PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(gk_service_harness PUBLIC glovekit gk_protocol PRIVATE gk_warnings)
+  gk_test(gk_service_server_tests SOURCES server_test.cpp
+          LIBS gk_service_harness gk_files LABELS service)
+  target_compile_definitions(gk_service_server_tests
+                             PRIVATE GK_GLOVEKITD_PATH="$<TARGET_FILE:glovekitd>")
+  add_dependencies(gk_service_server_tests glovekitd)
+endif()

@@ -1,0 +1,430 @@
+// glovekitd end to end (docs/service.md): a real service process on the simulator with its
+// realistic sensor errors, real sockets, clients written on the service protocol codec.
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include "service/service_harness.hpp"
+#include "util/service_token.hpp"
+
+namespace gk::test {
+namespace {
+
+const std::string kGlovekitd = GK_GLOVEKITD_PATH;
+
+// What one client saw of the frame stream, per side.
+struct Seen {
+  std::map<uint64_t, gk_frame> frames[2];
+  uint64_t gaps = 0;
+  uint64_t gap_dropped[2] = {0, 0};
+  // Frames whose index does not follow the previous one of the side plus the drops announced by
+  // the GAPs between them: each is a frame lost without being told.
+  uint64_t unannounced[2] = {0, 0};
+  uint64_t last_index[2] = {0, 0};
+  uint64_t announced_since[2] = {0, 0};
+  std::vector<gk_svc_message> others;
+
+  void take(const gk_svc_message &m) {
+    if (m.type == GK_SVC_MSG_FRAME) {
+      int s = m.body.frame.side;
+      uint64_t index = m.body.frame.index;
+      if (last_index[s] != 0 && index != last_index[s] + 1 + announced_since[s]) ++unannounced[s];
+      last_index[s] = index;
+      announced_since[s] = 0;
+      frames[s][index] = m.body.frame;
+    } else if (m.type == GK_SVC_MSG_GAP) {
+      ++gaps;
+      if (m.body.gap.stream == GK_SVC_STREAM_FRAMES) {
+        gap_dropped[m.body.gap.side] += m.body.gap.dropped;
+        announced_since[m.body.gap.side] += m.body.gap.dropped;
+      }
+    } else {
+      others.push_back(m);
+    }
+  }
+};
+
+// Reads for @p seconds on its own thread.
+std::thread reader(TestClient &client, Seen &seen, double seconds) {
+  return std::thread([&client, &seen, seconds] {
+    auto m = std::make_unique<gk_svc_message>();
+    int64_t end = gk_now_ns() + static_cast<int64_t>(seconds * 1e9);
+    while (gk_now_ns() < end)
+      if (client.next(m.get(), 0.2)) seen.take(*m);
+  });
+}
+
+bool same_frame(const gk_frame &a, const gk_frame &b) {
+  return a.side == b.side && a.index == b.index && a.sequence == b.sequence &&
+         a.unit_count == b.unit_count && a.device_time_us == b.device_time_us && a.t_ns == b.t_ns &&
+         a.received_ns == b.received_ns && std::memcmp(a.units, b.units, sizeof a.units) == 0;
+}
+
+std::unique_ptr<TestClient> welcomed(const ServiceProcess &service, const char *name,
+                                     uint32_t wants = GK_SVC_WANT_ALL, int rcvbuf = 0) {
+  auto c = TestClient::connect_unix(service.socket_path(), rcvbuf);
+  if (!c || !c->hello(wants, GK_SVC_SIDES_ALL, nullptr, name)) return nullptr;
+  return c;
+}
+
+// Retries until a client is welcomed: after a client leaves or a flood, the service frees the
+// place or refills its connect budget in its own time.
+bool welcomed_within(const ServiceProcess &service, const char *name, double seconds) {
+  int64_t end = gk_now_ns() + static_cast<int64_t>(seconds * 1e9);
+  while (gk_now_ns() < end) {
+    if (welcomed(service, name)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+TEST(Service, TwoClientsGetTheSameFrames) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto a = welcomed(service, "a");
+  auto b = welcomed(service, "b");
+  ASSERT_TRUE(a && b) << service.log();
+  EXPECT_EQ(a->welcome.side[GK_SIDE_LEFT].present, 1);
+  EXPECT_EQ(a->welcome.side[GK_SIDE_RIGHT].present, 1);
+  EXPECT_NE(a->welcome.client_id, b->welcome.client_id);
+  EXPECT_STREQ(a->welcome.device_uri, "sim://");
+  Seen seen_a, seen_b;
+  std::thread ta = reader(*a, seen_a, 1.2), tb = reader(*b, seen_b, 1.2);
+  ta.join();
+  tb.join();
+  for (int s = 0; s < 2; ++s) {
+    ASSERT_GT(seen_a.frames[s].size(), 50u);
+    ASSERT_GT(seen_b.frames[s].size(), 50u);
+    // The range both saw: every frame in it reached both, with every field equal.
+    uint64_t first = std::max(seen_a.frames[s].begin()->first, seen_b.frames[s].begin()->first);
+    uint64_t last = std::min(seen_a.frames[s].rbegin()->first, seen_b.frames[s].rbegin()->first);
+    ASSERT_GT(last, first + 50);
+    for (uint64_t i = first; i <= last; ++i) {
+      ASSERT_TRUE(seen_a.frames[s].count(i) && seen_b.frames[s].count(i)) << "index " << i;
+      EXPECT_TRUE(same_frame(seen_a.frames[s][i], seen_b.frames[s][i])) << "index " << i;
+    }
+    EXPECT_EQ(seen_a.unannounced[s], 0u);
+    EXPECT_EQ(seen_b.unannounced[s], 0u);
+  }
+  EXPECT_EQ(seen_a.gaps + seen_b.gaps, 0u);
+}
+
+TEST(Service, StalledClientGetsGapOthersLoseNothing) {
+  // A small queue and a faster glove so that a 2 s stall overflows the queue and the socket.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=200", "--queue-kib", "64"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto reading = welcomed(service, "reader");
+  auto stalled = welcomed(service, "stalled", GK_SVC_WANT_ALL, 4096);
+  ASSERT_TRUE(reading && stalled) << service.log();
+  Seen seen_reading, seen_stalled;
+  std::thread t = reader(*reading, seen_reading, 3.5);
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // the stall: nothing read
+  std::thread ts = reader(*stalled, seen_stalled, 1.3);
+  t.join();
+  ts.join();
+  for (int s = 0; s < 2; ++s) {
+    // The reader lost nothing: every index, in order, no GAP.
+    const auto &f = seen_reading.frames[s];
+    ASSERT_GT(f.size(), 500u);
+    EXPECT_EQ(f.rbegin()->first - f.begin()->first + 1, f.size()) << "side " << s;
+    EXPECT_EQ(seen_reading.unannounced[s], 0u);
+    // The stalled one was told of every frame it lost, with the exact count.
+    EXPECT_GT(seen_stalled.gap_dropped[s], 0u) << "side " << s;
+    EXPECT_EQ(seen_stalled.unannounced[s], 0u) << "side " << s;
+  }
+  EXPECT_EQ(seen_reading.gaps, 0u);
+  EXPECT_NE(service.log().find("GAP sent"), std::string::npos) << service.log();
+}
+
+TEST(Service, MalformedBytesAreRefusedAndDisturbNothing) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto reading = welcomed(service, "reader");
+  ASSERT_TRUE(reading);
+  Seen seen;
+  std::thread t = reader(*reading, seen, 1.5);
+
+  // Bytes that are no frame before any HELLO: REFUSED MALFORMED, then closed.
+  auto bad = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(bad);
+  const uint8_t garbage[] = {0x00, 0x05, 'j', 'u', 'n', 'k', 0x13, 0x37, 0x00};
+  ASSERT_TRUE(bad->send_bytes(garbage, sizeof garbage));
+  auto m = std::make_unique<gk_svc_message>();
+  ASSERT_TRUE(bad->next(m.get(), 3.0));
+  ASSERT_EQ(m->type, GK_SVC_MSG_REFUSED);
+  EXPECT_EQ(m->body.refused.reason, GK_SVC_REFUSED_MALFORMED);
+  EXPECT_NE(std::string(m->body.refused.text).find("malformed"), std::string::npos);
+  EXPECT_TRUE(bad->closed_within(3.0));
+
+  // A valid message that is not HELLO first: refused.
+  auto early = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(early);
+  gk_svc_message ping{};
+  ping.type = GK_SVC_MSG_PING;
+  ASSERT_TRUE(early->send(ping));
+  ASSERT_TRUE(early->next(m.get(), 3.0));
+  ASSERT_EQ(m->type, GK_SVC_MSG_REFUSED);
+  EXPECT_NE(std::string(m->body.refused.text).find("HELLO"), std::string::npos);
+
+  // Garbage after a WELCOME: BYE PROTOCOL_ERROR with the reason, then closed.
+  auto later = welcomed(service, "later", 0);
+  ASSERT_TRUE(later);
+  ASSERT_TRUE(later->send_bytes(garbage, sizeof garbage));
+  bool bye = false;
+  while (later->next(m.get(), 3.0))
+    if (m->type == GK_SVC_MSG_BYE) {
+      bye = true;
+      EXPECT_EQ(m->body.bye.reason, GK_SVC_BYE_PROTOCOL_ERROR);
+      break;
+    }
+  EXPECT_TRUE(bye);
+
+  t.join();
+  for (int s = 0; s < 2; ++s) {
+    const auto &f = seen.frames[s];
+    ASSERT_GT(f.size(), 100u);
+    EXPECT_EQ(f.rbegin()->first - f.begin()->first + 1, f.size());
+  }
+  std::string log = service.log();
+  EXPECT_NE(log.find("refused client"), std::string::npos) << log;
+  EXPECT_NE(log.find("malformed message"), std::string::npos) << log;
+  EXPECT_NE(log.find("the first message must be HELLO"), std::string::npos) << log;
+}
+
+TEST(Service, FutureMajorVersionIsRefusedWithTheReason) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  // A HELLO of our version, re-framed with major + 1 in its header.
+  gk_svc_message hello{};
+  hello.type = GK_SVC_MSG_HELLO;
+  hello.body.hello.wants = GK_SVC_WANT_FRAMES;
+  hello.body.hello.sides = GK_SVC_SIDES_ALL;
+  std::vector<uint8_t> packet(GK_SVC_MAX_PACKET_BYTES);
+  size_t len = 0;
+  ASSERT_EQ(gk_svc_serialize(packet.data(), packet.size(), &len, &hello), GK_SVC_OK);
+  packet.resize(len);
+  packet[0] = GK_SVC_VERSION_MAJOR + 1;
+  auto c = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(c);
+  std::vector<uint8_t> wire = frame_packet(packet);
+  ASSERT_TRUE(c->send_bytes(wire.data(), wire.size()));
+  auto m = std::make_unique<gk_svc_message>();
+  ASSERT_TRUE(c->next(m.get(), 3.0));
+  ASSERT_EQ(m->type, GK_SVC_MSG_REFUSED);
+  EXPECT_EQ(m->body.refused.reason, GK_SVC_REFUSED_VERSION);
+  std::string expected = std::to_string(GK_SVC_VERSION_MAJOR + 1) + ".";
+  EXPECT_NE(std::string(m->body.refused.text).find(expected), std::string::npos)
+      << m->body.refused.text;
+  EXPECT_TRUE(c->closed_within(3.0));
+  EXPECT_NE(service.log().find("is not supported"), std::string::npos) << service.log();
+  // The service goes on serving.
+  EXPECT_TRUE(welcomed(service, "after"));
+}
+
+TEST(Service, TcpNeedsTheTokenAndNeverLogsIt) {
+  std::filesystem::path token_dir =
+      std::filesystem::temp_directory_path() / ("gk_service_token_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(token_dir);
+  std::filesystem::create_directories(token_dir);
+  std::string token_file = (token_dir / "service.token").string();
+  ServiceProcess service(
+      kGlovekitd, {"--device", "sim://", "--listen", "127.0.0.1:0", "--token-file", token_file});
+  ASSERT_TRUE(service.ready()) << service.log();
+  ASSERT_EQ(service.tcp_ports().size(), 1u);
+  unsigned port = service.tcp_ports()[0];
+  struct stat st {};
+  ASSERT_EQ(::stat(token_file.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+  auto token = util::read_service_token(token_file);
+  ASSERT_TRUE(token.token) << token.error;
+
+  auto none = TestClient::connect_tcp(port);
+  ASSERT_TRUE(none);
+  EXPECT_FALSE(none->hello(GK_SVC_WANT_FRAMES, GK_SVC_SIDES_ALL, nullptr));
+  ASSERT_TRUE(none->was_refused);
+  EXPECT_EQ(none->refused.reason, GK_SVC_REFUSED_TOKEN);
+
+  util::ServiceToken wrong = *token.token;
+  wrong[31] ^= 0x01;
+  auto bad = TestClient::connect_tcp(port);
+  ASSERT_TRUE(bad);
+  EXPECT_FALSE(bad->hello(GK_SVC_WANT_FRAMES, GK_SVC_SIDES_ALL, wrong.data()));
+  ASSERT_TRUE(bad->was_refused);
+  EXPECT_EQ(bad->refused.reason, GK_SVC_REFUSED_TOKEN);
+  EXPECT_TRUE(bad->closed_within(3.0));
+
+  auto good = TestClient::connect_tcp(port);
+  ASSERT_TRUE(good);
+  ASSERT_TRUE(good->hello(GK_SVC_WANT_FRAMES, GK_SVC_SIDES_ALL, token.token->data()))
+      << good->refused.text;
+  auto m = std::make_unique<gk_svc_message>();
+  bool frame = false;
+  for (int i = 0; i < 50 && !frame; ++i)
+    frame = good->next(m.get(), 1.0) && m->type == GK_SVC_MSG_FRAME;
+  EXPECT_TRUE(frame);
+
+  std::string log = service.log();
+  EXPECT_NE(log.find("no token"), std::string::npos) << log;
+  EXPECT_NE(log.find("wrong token"), std::string::npos) << log;
+  // Neither the token nor the wrong one, in hex either case, anywhere in the log.
+  for (const auto &t : {*token.token, wrong}) {
+    std::string hex = util::service_token_hex(t);
+    EXPECT_EQ(log.find(hex.substr(0, 16)), std::string::npos);
+    std::string upper = hex;
+    for (char &ch : upper) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+    EXPECT_EQ(log.find(upper.substr(0, 16)), std::string::npos);
+  }
+  service.stop();
+  std::filesystem::remove_all(token_dir);
+}
+
+TEST(Service, ListenRefusesNonLoopbackWithoutAllowRemote) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://", "--listen", "0.0.0.0:0"});
+  EXPECT_FALSE(service.ready());
+  EXPECT_EQ(service.wait_exit(5.0), 1);
+  EXPECT_NE(service.log().find("--allow-remote"), std::string::npos) << service.log();
+}
+
+TEST(Service, TooManyClientsAreRefusedOthersKeepStreaming) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://", "--max-clients", "2"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto a = welcomed(service, "a", GK_SVC_WANT_FRAMES);
+  auto b = welcomed(service, "b", GK_SVC_WANT_FRAMES);
+  ASSERT_TRUE(a && b);
+  auto c = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(c);
+  EXPECT_FALSE(c->hello());
+  ASSERT_TRUE(c->was_refused);
+  EXPECT_EQ(c->refused.reason, GK_SVC_REFUSED_FULL);
+  EXPECT_NE(std::string(c->refused.text).find("full"), std::string::npos);
+  Seen seen_a, seen_b;
+  std::thread ta = reader(*a, seen_a, 0.5), tb = reader(*b, seen_b, 0.5);
+  ta.join();
+  tb.join();
+  for (int s = 0; s < 2; ++s) {
+    EXPECT_GT(seen_a.frames[s].size(), 20u);
+    EXPECT_GT(seen_b.frames[s].size(), 20u);
+    EXPECT_EQ(seen_a.unannounced[s] + seen_b.unannounced[s], 0u);
+  }
+  EXPECT_NE(service.log().find("full"), std::string::npos);
+  // A place freed is a place again.
+  a.reset();
+  EXPECT_TRUE(welcomed_within(service, "c", 3.0)) << service.log();
+}
+
+TEST(Service, ConnectFloodIsRefusedCleanly) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto reading = welcomed(service, "reader", GK_SVC_WANT_FRAMES);
+  ASSERT_TRUE(reading);
+  Seen seen;
+  std::thread t = reader(*reading, seen, 2.0);
+  // 1000 connections as fast as they go (about a second here), each saying HELLO: most are
+  // refused as busy, and every one gets an answer (WELCOME or REFUSED), none is left hanging.
+  int refused_busy = 0, answered = 0;
+  for (int i = 0; i < 1000; ++i) {
+    auto c = TestClient::connect_unix(service.socket_path());
+    if (!c) continue;
+    bool welcome = c->hello(0, GK_SVC_SIDES_ALL, nullptr, "flood");
+    if (welcome || c->was_refused) ++answered;
+    if (c->was_refused && c->refused.reason == GK_SVC_REFUSED_BUSY) ++refused_busy;
+  }
+  t.join();
+  EXPECT_GT(refused_busy, 500);
+  EXPECT_EQ(answered, 1000);
+  for (int s = 0; s < 2; ++s) {
+    const auto &f = seen.frames[s];
+    ASSERT_GT(f.size(), 100u);
+    EXPECT_EQ(f.rbegin()->first - f.begin()->first + 1, f.size());
+  }
+  EXPECT_EQ(seen.gaps, 0u);
+  EXPECT_NE(service.log().find("busy"), std::string::npos);
+  EXPECT_TRUE(welcomed_within(service, "after the flood", 3.0));
+}
+
+TEST(Service, RequestsRunOnTheDeviceAndOthersHearTheEvent) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto a = welcomed(service, "a", GK_SVC_WANT_EVENTS);
+  auto b = welcomed(service, "b", GK_SVC_WANT_EVENTS);
+  ASSERT_TRUE(a && b);
+  gk_svc_request_args args{};
+  auto reply = std::make_unique<gk_svc_reply>();
+  args.side = GK_SIDE_RIGHT;
+  ASSERT_TRUE(a->request(GK_SVC_OP_GET_GLOVE_INFO, args, reply.get()));
+  EXPECT_EQ(reply->result, GK_OK);
+  ASSERT_EQ(reply->has_payload, 1);
+  EXPECT_EQ(reply->payload.glove_info.side, GK_SIDE_RIGHT);
+  EXPECT_GT(std::strlen(reply->payload.glove_info.serial), 0u);
+  // A refused call: its gk_result and the library's message.
+  ASSERT_TRUE(a->request(GK_SVC_OP_CALIB_FINISH, args, reply.get()));
+  EXPECT_EQ(reply->result, GK_ERROR_BAD_STATE);
+  EXPECT_GT(std::strlen(reply->message), 0u);
+  // A change: done, and the other client is told who did what.
+  args.convention = GK_ANGLE_CONVENTION_ANATOMICAL;
+  ASSERT_TRUE(a->request(GK_SVC_OP_SET_ANGLE_CONVENTION, args, reply.get()));
+  EXPECT_EQ(reply->result, GK_OK) << reply->message;
+  ASSERT_TRUE(a->request(GK_SVC_OP_GET_ANGLE_CONVENTION, args, reply.get()));
+  EXPECT_EQ(reply->payload.value, static_cast<uint32_t>(GK_ANGLE_CONVENTION_ANATOMICAL));
+  auto m = std::make_unique<gk_svc_message>();
+  bool heard = false;
+  while (!heard && b->next(m.get(), 3.0))
+    heard = m->type == GK_SVC_MSG_EVENT && m->body.event.kind == GK_SVC_EVENT_SETTING_CHANGED;
+  ASSERT_TRUE(heard);
+  EXPECT_EQ(m->body.event.client_id, a->welcome.client_id);
+  EXPECT_NE(std::string(m->body.event.text).find("anatomical"), std::string::npos);
+  // The one who made the change is not told of it as an event.
+  for (const auto &s : a->skipped)
+    EXPECT_FALSE(s.type == GK_SVC_MSG_EVENT && s.body.event.kind == GK_SVC_EVENT_SETTING_CHANGED);
+}
+
+TEST(Service, LinkStatesAreForwarded) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?frames=150"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto c = welcomed(service, "c", GK_SVC_WANT_FRAMES);
+  ASSERT_TRUE(c);
+  auto m = std::make_unique<gk_svc_message>();
+  int ended = 0;
+  while (ended < 2 && c->next(m.get(), 5.0))
+    if (m->type == GK_SVC_MSG_LINK_STATE && m->body.link_state.state == GK_LINK_STATE_ENDED)
+      ++ended;
+  EXPECT_EQ(ended, 2);
+  // The service stays up after its source ended.
+  EXPECT_TRUE(welcomed(service, "d"));
+}
+
+TEST(Service, SigtermSaysByeAndCleansUp) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto c = welcomed(service, "c", GK_SVC_WANT_FRAMES);
+  ASSERT_TRUE(c);
+  ::kill(service.pid(), SIGTERM);
+  auto m = std::make_unique<gk_svc_message>();
+  bool bye = false;
+  while (!bye && c->next(m.get(), 5.0))
+    bye = m->type == GK_SVC_MSG_BYE && m->body.bye.reason == GK_SVC_BYE_SHUTDOWN;
+  EXPECT_TRUE(bye);
+  EXPECT_EQ(service.wait_exit(10.0), 0) << service.log();
+  EXPECT_FALSE(std::filesystem::exists(service.socket_path()));
+}
+
+TEST(Service, OneServicePerSocket) {
+  ServiceProcess first(kGlovekitd, {"--device", "sim://"});
+  ASSERT_TRUE(first.ready()) << first.log();
+  ServiceProcess second(kGlovekitd, {"--device", "sim://", "--socket", first.socket_path()});
+  EXPECT_FALSE(second.ready());
+  EXPECT_EQ(second.wait_exit(5.0), 1);
+  EXPECT_NE(second.log().find("another glovekitd is running"), std::string::npos) << second.log();
+  // The first is untouched.
+  EXPECT_TRUE(welcomed(first, "still there"));
+}
+
+}  // namespace
+}  // namespace gk::test

@@ -1,0 +1,283 @@
+#include "service/service_harness.hpp"
+
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "protocol/gk_protocol.h"
+
+namespace gk::test {
+namespace {
+
+std::filesystem::path fresh_dir() {
+  static int counter = 0;
+  std::filesystem::path base = std::filesystem::temp_directory_path();
+  for (;;) {
+    std::filesystem::path p =
+        base / ("gk_service_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    std::error_code ec;
+    if (std::filesystem::create_directory(p, ec)) {
+      std::filesystem::permissions(p, std::filesystem::perms::owner_all);
+      return p;
+    }
+  }
+}
+
+}  // namespace
+
+ServiceProcess::ServiceProcess(const std::string &glovekitd, const std::vector<std::string> &args)
+    : dir_(fresh_dir()), socket_path_((dir_ / "service.sock").string()) {
+  std::vector<std::string> argv_strings = {glovekitd, "--foreground", "--ready-file",
+                                           (dir_ / "ready").string()};
+  auto given = std::find(args.begin(), args.end(), "--socket");
+  if (given != args.end() && given + 1 != args.end()) {
+    socket_path_ = *(given + 1);
+  } else {
+    argv_strings.push_back("--socket");
+    argv_strings.push_back(socket_path_);
+  }
+  argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+  std::string log_path = (dir_ / "service.log").string();
+  pid_ = ::fork();
+  if (pid_ == 0) {
+    int log_fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    if (log_fd >= 0) {
+      ::dup2(log_fd, STDERR_FILENO);
+      ::dup2(log_fd, STDOUT_FILENO);
+    }
+    std::vector<char *> argv;
+    for (auto &s : argv_strings) argv.push_back(s.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::ifstream in(dir_ / "ready");
+    std::string word;
+    if (in >> word && word == "ready") {
+      unsigned port;
+      while (in >> port) ports_.push_back(port);
+      ready_ = true;
+      return;
+    }
+    int status = 0;
+    if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+      status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      pid_ = -1;
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+ServiceProcess::~ServiceProcess() {
+  stop();
+  std::error_code ec;
+  std::filesystem::remove_all(dir_, ec);
+}
+
+std::string ServiceProcess::log() const {
+  std::ifstream in(dir_ / "service.log");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int ServiceProcess::wait_exit(double timeout_s) {
+  if (pid_ < 0) return status_;
+  auto deadline = std::chrono::steady_clock::now() +
+                  std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000));
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+      status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      pid_ = -1;
+      return status_;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return -1;
+}
+
+int ServiceProcess::stop() {
+  if (pid_ < 0) return status_;
+  ::kill(pid_, SIGTERM);
+  int code = wait_exit(10.0);
+  if (code < 0) {
+    ::kill(pid_, SIGKILL);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+  }
+  return code;
+}
+
+TestClient::TestClient(int fd) : fd_(fd), decoder_(std::make_unique<gk_svc_decoder>()) {
+  gk_svc_decoder_init(decoder_.get(), GK_SVC_ROLE_CLIENT);
+}
+
+TestClient::~TestClient() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::unique_ptr<TestClient> TestClient::connect_unix(const std::string &path, int rcvbuf_bytes) {
+  int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return nullptr;
+  if (rcvbuf_bytes > 0) ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf_bytes, sizeof rcvbuf_bytes);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+  if (::connect(fd, reinterpret_cast<sockaddr *>(&addr), sizeof addr) != 0) {
+    ::close(fd);
+    return nullptr;
+  }
+  return std::unique_ptr<TestClient>(new TestClient(fd));
+}
+
+std::unique_ptr<TestClient> TestClient::connect_tcp(unsigned port) {
+  int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return nullptr;
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr *>(&addr), sizeof addr) != 0) {
+    ::close(fd);
+    return nullptr;
+  }
+  int one = 1;
+  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  return std::unique_ptr<TestClient>(new TestClient(fd));
+}
+
+bool TestClient::send_bytes(const void *bytes, size_t len) {
+  const auto *p = static_cast<const uint8_t *>(bytes);
+  while (len > 0) {
+    ssize_t n = ::send(fd_, p, len, MSG_NOSIGNAL);
+    if (n <= 0) return false;
+    p += n;
+    len -= static_cast<size_t>(n);
+  }
+  return true;
+}
+
+bool TestClient::send(const gk_svc_message &message) {
+  std::vector<uint8_t> bytes(GK_SVC_MAX_FRAME_BYTES);
+  size_t len = 0;
+  if (gk_svc_encode(bytes.data(), bytes.size(), &len, &message) != GK_SVC_OK) return false;
+  return send_bytes(bytes.data(), len);
+}
+
+bool TestClient::hello(uint32_t wants, uint32_t sides, const uint8_t *token, const char *name) {
+  auto m = std::make_unique<gk_svc_message>();
+  m->type = GK_SVC_MSG_HELLO;
+  m->body.hello.wants = wants;
+  m->body.hello.sides = sides;
+  if (token != nullptr) {
+    m->body.hello.has_token = 1;
+    std::memcpy(m->body.hello.token, token, GK_SVC_TOKEN_BYTES);
+  }
+  std::strncpy(m->body.hello.client_name, name, sizeof m->body.hello.client_name - 1);
+  if (!send(*m)) return false;
+  if (!next(m.get(), 5.0)) return false;
+  if (m->type == GK_SVC_MSG_WELCOME) {
+    welcome = m->body.welcome;
+    return true;
+  }
+  if (m->type == GK_SVC_MSG_REFUSED) {
+    refused = m->body.refused;
+    was_refused = true;
+  }
+  return false;
+}
+
+bool TestClient::next(gk_svc_message *out, double timeout_s) {
+  auto deadline = std::chrono::steady_clock::now() +
+                  std::chrono::microseconds(static_cast<int64_t>(timeout_s * 1e6));
+  for (;;) {
+    if (pending_off_ < pending_.size()) {
+      const uint8_t *cursor = pending_.data() + pending_off_;
+      size_t left = pending_.size() - pending_off_;
+      gk_svc_next r = gk_svc_decoder_next(decoder_.get(), &cursor, &left, out, &last_error);
+      pending_off_ = pending_.size() - left;
+      if (r == GK_SVC_NEXT_MESSAGE) return true;
+      if (r == GK_SVC_NEXT_REFUSED) return false;
+      continue;
+    }
+    pending_.clear();
+    pending_off_ = 0;
+    auto now = std::chrono::steady_clock::now();
+    if (now >= deadline) return false;
+    pollfd p{fd_, POLLIN, 0};
+    int ms = static_cast<int>(
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now).count() + 1);
+    if (::poll(&p, 1, ms) <= 0) return false;
+    uint8_t buffer[65536];
+    ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+    if (n <= 0) return false;
+    pending_.assign(buffer, buffer + n);
+  }
+}
+
+bool TestClient::request(uint16_t op, const gk_svc_request_args &args, gk_svc_reply *out_reply,
+                         double timeout_s) {
+  auto m = std::make_unique<gk_svc_message>();
+  m->type = GK_SVC_MSG_REQUEST;
+  m->body.request.request_id = next_request_id_++;
+  m->body.request.op = op;
+  m->body.request.args = args;
+  uint32_t id = m->body.request.request_id;
+  if (!send(*m)) return false;
+  auto deadline = std::chrono::steady_clock::now() +
+                  std::chrono::microseconds(static_cast<int64_t>(timeout_s * 1e6));
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (!next(m.get(), timeout_s)) return false;
+    if (m->type == GK_SVC_MSG_REPLY && m->body.reply.request_id == id) {
+      *out_reply = m->body.reply;
+      return true;
+    }
+    if (m->type != GK_SVC_MSG_FRAME && m->type != GK_SVC_MSG_POSE) skipped.push_back(*m);
+  }
+  return false;
+}
+
+bool TestClient::closed_within(double timeout_s) {
+  auto deadline = std::chrono::steady_clock::now() +
+                  std::chrono::microseconds(static_cast<int64_t>(timeout_s * 1e6));
+  uint8_t buffer[65536];
+  while (std::chrono::steady_clock::now() < deadline) {
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, 50) <= 0) continue;
+    ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+    if (n <= 0) return true;
+  }
+  return false;
+}
+
+std::vector<uint8_t> frame_packet(std::vector<uint8_t> packet) {
+  uint32_t crc = gk_proto_crc32c(0, packet.data(), packet.size());
+  for (int i = 0; i < 4; ++i) packet.push_back(static_cast<uint8_t>(crc >> (8 * i)));
+  std::vector<uint8_t> out(packet.size() + packet.size() / 254 + 8);
+  size_t len = 0;
+  out[0] = 0;
+  gk_proto_cobs_encode(out.data() + 1, out.size() - 2, &len, packet.data(), packet.size());
+  out[1 + len] = 0;
+  out.resize(len + 2);
+  return out;
+}
+
+}  // namespace gk::test
