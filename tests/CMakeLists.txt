@@ -19,6 +19,8 @@ if(NOT "service" IN_LIST GK_STAGES)
   add_subdirectory(service)
 endif()
 add_subdirectory(eval)
+# VMC over OSC (tests/vmc): needs samples/vmc's gk_vmc.
+add_subdirectory(vmc)
 # The project checks inspect the Linux build (nm -D, abidiff, the .deb, the host compilers); the
 # mingw cross build (scripts/build-windows.sh) has none of them.
 if(NOT WIN32)
