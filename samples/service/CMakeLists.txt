@@ -8,5 +8,6 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
                          log.cpp)
   target_include_directories(glovekitd PRIVATE ${PROJECT_SOURCE_DIR}/samples)
   target_link_libraries(glovekitd PRIVATE glovekit gk_protocol CLI11::CLI11 gk_fmt gk_files Threads::Threads
+                                          $<TARGET_NAME_IF_EXISTS:gk_vmc>
                                           gk_warnings)
 endif()

@@ -158,14 +158,14 @@ std::string Server::start(int signal_fd) {
     logf(LogLevel::info, "token file {}{}", token_path.string(),
          token.created ? " (created now, mode 0600)" : "");
   }
-  for (const std::string &text : options_.vmc_targets) {
-    std::string host;
-    unsigned port = 0;
-    if (!parse_host_port(text, &host, &port) || port == 0)
-      return "--vmc " + text + ": expected HOST:PORT (e.g. 127.0.0.1:39539)";
+  if (!options_.vmc_targets.empty()) {
+#ifdef GK_HAVE_VMC
+    vmc_ = vmc::Sender::create(options_.vmc_targets, &error);
+    if (!vmc_) return "--vmc: " + error;
+#else
+    return "--vmc: this glovekitd was built without liblo (liblo-dev), no VMC output";
+#endif
   }
-  if (!options_.vmc_targets.empty())
-    return "--vmc: this glovekitd was built without the VMC sender (docs/service.md \"VMC\")";
 
   gk_result r = gk_device_open(&device_, options_.device_uri.c_str());
   if (r != GK_OK)
@@ -199,6 +199,27 @@ std::string Server::start(int signal_fd) {
   rate_last_ns_ = gk_now_ns();
   request_thread_ = std::thread([this] { request_thread(); });
 
+#ifdef GK_HAVE_VMC
+  if (vmc_) {
+    for (const vmc::TargetStats &t : vmc_->stats())
+      logf(LogLevel::info, "VMC: sending the poses to {}", t.target);
+    // VMC needs poses, poses need a pose calibration: without a stored one, the service runs
+    // one from the first frame and applies it by itself (as `glovekit stream --vmc` does).
+    bool has_pose = false;
+    for (gk_side side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+      gk_calibration_info info = GK_CALIBRATION_INFO_INIT;
+      if (gk_device_has_side(device_, side) &&
+          gk_calibration_get_info(device_, side, &info) == GK_OK && info.has_pose)
+        has_pose = true;
+    }
+    if (!has_pose) {
+      r = gk_calibration_start(device_, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH);
+      logf(r == GK_OK ? LogLevel::info : LogLevel::warning,
+           "no pose calibration stored: {} (hold the N-pose, then the forward pose)",
+           r == GK_OK ? "running one, applied when done" : gk_last_error_message());
+    }
+  }
+#endif
   gk_device_set_frame_callback(device_, frame_trampoline, this);
   gk_device_set_pose_callback(device_, pose_trampoline, this);
   gk_device_set_link_callback(device_, link_trampoline, this);
@@ -628,6 +649,9 @@ void Server::on_frame(const gk_frame *frame) {
 }
 
 void Server::on_pose(const gk_hand_pose *pose) {
+#ifdef GK_HAVE_VMC
+  if (vmc_) vmc_->send(*pose);
+#endif
   thread_local std::vector<uint8_t> bytes(wire::kMaxMessage);
   size_t n = 0;
   if (gk_svc_encode_pose(bytes.data(), bytes.size(), &n, pose) != GK_SVC_OK) return;

@@ -24,6 +24,9 @@
 #include <thread>
 #include <vector>
 
+#ifdef GK_HAVE_VMC
+#include "vmc/vmc_sender.hpp"
+#endif
 #include "service/client.hpp"
 #include "service/out_queue.hpp"
 
@@ -116,6 +119,9 @@ class Server {
   std::thread request_thread_;
 
   std::atomic<uint64_t> frames_in_{0};
+#ifdef GK_HAVE_VMC
+  std::unique_ptr<vmc::Sender> vmc_;  // --vmc: every pose to each target (docs/vmc.md)
+#endif
 };
 
 }  // namespace gk::service
