@@ -167,6 +167,7 @@ void Server::handle_hello(const std::shared_ptr<Client> &client) {
     return;
   }
   client->admitted = true;
+  active_clients_.fetch_add(1, std::memory_order_relaxed);
   {
     // WELCOME first, then the streams: both under the client's lock, so that no frame of a
     // callback thread can overtake it.

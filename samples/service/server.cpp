@@ -587,6 +587,7 @@ void Server::drop_client(const std::shared_ptr<Client> &client, const std::strin
     client->fd = -1;
   }
   if (client->admitted) {
+    active_clients_.fetch_sub(1, std::memory_order_relaxed);
     logf(LogLevel::info, "client {} ({}) left: {}; {} messages dropped for it in all", client->id,
          client->name, why, client->dropped_total);
     broadcast_event(GK_SVC_EVENT_CLIENT_DISCONNECTED, client->id, GK_OK, client->name + ": " + why);
@@ -641,6 +642,9 @@ void Server::broadcast_event(uint32_t kind, uint32_t from_client, int32_t result
 void Server::on_frame(const gk_frame *frame) {
   frames_in_.fetch_add(1, std::memory_order_relaxed);
   // One encoding per frame, shared by every client (each stream thread has its own buffer).
+  // Encoded only when some client is there (the flag is a hint: a client admitted meanwhile
+  // gets the next frame).
+  if (active_clients_.load(std::memory_order_relaxed) == 0) return;
   thread_local std::vector<uint8_t> bytes(wire::kMaxMessage);
   size_t n = 0;
   if (gk_svc_encode_frame(bytes.data(), bytes.size(), &n, frame) != GK_SVC_OK) return;
@@ -652,6 +656,7 @@ void Server::on_pose(const gk_hand_pose *pose) {
 #ifdef GK_HAVE_VMC
   if (vmc_) vmc_->send(*pose);
 #endif
+  if (active_clients_.load(std::memory_order_relaxed) == 0) return;
   thread_local std::vector<uint8_t> bytes(wire::kMaxMessage);
   size_t n = 0;
   if (gk_svc_encode_pose(bytes.data(), bytes.size(), &n, pose) != GK_SVC_OK) return;

@@ -119,6 +119,7 @@ class Server {
   std::thread request_thread_;
 
   std::atomic<uint64_t> frames_in_{0};
+  std::atomic<uint32_t> active_clients_{0};  // admitted clients
 #ifdef GK_HAVE_VMC
   std::unique_ptr<vmc::Sender> vmc_;  // --vmc: every pose to each target (docs/vmc.md)
 #endif

@@ -9,4 +9,10 @@ if(TARGET glovekitd)
   target_compile_definitions(gk_service_server_tests
                              PRIVATE GK_GLOVEKITD_PATH="$<TARGET_FILE:glovekitd>")
   add_dependencies(gk_service_server_tests glovekitd)
+  # Figures against issue 22's targets (docs/service.md "Figures"); prints, asserts nothing, so
+  # not a ctest: gk_service_bench [--seconds S].
+  add_executable(gk_service_bench service_bench.cpp)
+  target_link_libraries(gk_service_bench PRIVATE gk_service_harness Threads::Threads gk_warnings)
+  target_compile_definitions(gk_service_bench PRIVATE GK_GLOVEKITD_PATH="$<TARGET_FILE:glovekitd>")
+  add_dependencies(gk_service_bench glovekitd)
 endif()
