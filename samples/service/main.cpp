@@ -24,20 +24,6 @@ void library_log(gk_log_level level, const char *message, void *) {
   gk::service::logf(ours, "library: {}", message);
 }
 
-gk_log_level library_level(LogLevel level) {
-  switch (level) {
-    case LogLevel::error:
-      return GK_LOG_LEVEL_ERROR;
-    case LogLevel::warning:
-      return GK_LOG_LEVEL_WARNING;
-    case LogLevel::info:
-      return GK_LOG_LEVEL_INFO;
-    case LogLevel::debug:
-      return GK_LOG_LEVEL_DEBUG;
-  }
-  return GK_LOG_LEVEL_WARNING;
-}
-
 // Without --foreground: the parent waits for the child to be listening (so that a client started
 // right after `glovekitd` finds the socket), then exits 0, or 1 with the child's reason.
 int daemonize(int *ready_fd) {
@@ -134,9 +120,14 @@ int main(int argc, char **argv) {
   ::signal(SIGPIPE, SIG_IGN);
   int signal_fd = ::signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK);
 
+  // The library's informational lines (each link opened, started, stopped) only at debug: the
+  // service logs what matters of them itself.
+  gk_log_level lib_level = level == LogLevel::debug   ? GK_LOG_LEVEL_DEBUG
+                           : level == LogLevel::error ? GK_LOG_LEVEL_ERROR
+                                                      : GK_LOG_LEVEL_WARNING;
   gk_init_options init = GK_INIT_OPTIONS_INIT;
-  init.log_level = library_level(level);
-  gk_set_log_callback(library_log, library_level(level), nullptr);
+  init.log_level = lib_level;
+  gk_set_log_callback(library_log, lib_level, nullptr);
   if (gk_init(&init) != GK_OK) {
     fmt::print(stderr, "glovekitd: gk_init: {}\n", gk_last_error_message());
     return 1;

@@ -13,12 +13,12 @@
 #include <cerrno>
 #include <csignal>
 #include <cstring>
-#include <fstream>
 
 #include "service/client.hpp"
 #include "service/log.hpp"
 #include "service/sockets.hpp"
 #include "service/wire.hpp"
+#include "util/files.hpp"
 #include "util/service_token.hpp"
 
 namespace gk::service {
@@ -237,12 +237,11 @@ std::string Server::start(int signal_fd) {
   logf(LogLevel::info, "serving {} on {} (max {} clients)", options_.device_uri, socket_path_,
        options_.max_clients);
   if (!options_.ready_file.empty()) {
-    std::ofstream ready(options_.ready_file + ".tmp");
-    ready << "ready";
-    for (unsigned p : ports) ready << ' ' << p;
-    ready << '\n';
-    ready.close();
-    std::rename((options_.ready_file + ".tmp").c_str(), options_.ready_file.c_str());
+    std::string ready = "ready";
+    for (unsigned p : ports) ready += " " + std::to_string(p);
+    ready += "\n";
+    if (auto failed = files::write_file(options_.ready_file, ready, files::FileMode::Shared))
+      return "--ready-file: " + failed->message;
   }
   return "";
 }

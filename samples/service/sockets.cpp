@@ -46,6 +46,7 @@ std::string ensure_private_dir(const std::string &dir) {
 }
 
 int take_lock(const std::string &path, std::string *error) {
+  // files-check: allow (a lock held open for flock; its content, the pid, is only a hint)
   int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0600);
   if (fd < 0) {
     *error = os_error("cannot open the lock file", path);

@@ -292,6 +292,17 @@ TEST(Service, ListenRefusesNonLoopbackWithoutAllowRemote) {
   EXPECT_NE(service.log().find("--allow-remote"), std::string::npos) << service.log();
 }
 
+TEST(Service, BadFlagsAreRefusedAtStart) {
+  ServiceProcess bad_vmc(kGlovekitd, {"--device", "sim://", "--vmc", "no-port-here"});
+  EXPECT_FALSE(bad_vmc.ready());
+  EXPECT_EQ(bad_vmc.wait_exit(5.0), 1);
+  EXPECT_NE(bad_vmc.log().find("--vmc"), std::string::npos) << bad_vmc.log();
+  ServiceProcess bad_device(kGlovekitd, {"--device", "sim://?no_such_key=1"});
+  EXPECT_FALSE(bad_device.ready());
+  EXPECT_EQ(bad_device.wait_exit(5.0), 1);
+  EXPECT_NE(bad_device.log().find("no_such_key"), std::string::npos) << bad_device.log();
+}
+
 TEST(Service, TooManyClientsAreRefusedOthersKeepStreaming) {
   ServiceProcess service(kGlovekitd, {"--device", "sim://", "--max-clients", "2"});
   ASSERT_TRUE(service.ready()) << service.log();
