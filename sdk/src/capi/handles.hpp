@@ -7,11 +7,14 @@
 #include <memory>
 
 #include "capi/error.hpp"
+#include "capi/service_device.hpp"
 #include "capi/struct_size.hpp"
 #include "device/device.hpp"
+#include "service/client.hpp"
 
 struct gk_device {
   std::unique_ptr<gk::device::Device> engine;
+  std::unique_ptr<gk::service::Client> service;  // service://: glovekitd runs the engine
 };
 
 namespace gk::capi {
@@ -23,8 +26,11 @@ gk_result check_out(const char *function, const char *name, const T *out) {
   return check_sized(function, name, out);
 }
 
+/// A service:// device (capi/service_device.hpp answers for it).
+inline bool is_service(const gk_device *device) { return device != nullptr && device->service; }
+
 inline gk_result check_device(const char *function, const gk_device *device) {
-  if (device == nullptr || !device->engine) {
+  if (device == nullptr || (!device->engine && !device->service)) {
     return failf(GK_ERROR_INVALID_ARGUMENT, "{}: device is NULL", function);
   }
   return require_initialized(function);

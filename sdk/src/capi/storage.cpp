@@ -39,6 +39,7 @@ extern "C" {
 GK_API gk_result gk_calibration_get_info(const gk_device *device, gk_side side,
                                          gk_calibration_info *out_info) {
   return guard("gk_calibration_get_info", [&] {
+    if (gk::capi::is_service(device)) return gk::capi::svc::calibration_get_info(device, side, out_info);
     const char *fn = "gk_calibration_get_info";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_info", out_info); r != GK_OK) return r;
@@ -52,6 +53,7 @@ GK_API gk_result gk_calibration_get_info(const gk_device *device, gk_side side,
 
 GK_API gk_result gk_calibration_save(gk_device *device, const char *directory) {
   return guard("gk_calibration_save", [&] {
+    if (gk::capi::is_service(device)) return gk::capi::svc::calibration_save(device, directory);
     const char *fn = "gk_calibration_save";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     std::optional<std::string> dir;
@@ -63,6 +65,7 @@ GK_API gk_result gk_calibration_save(gk_device *device, const char *directory) {
 
 GK_API gk_result gk_calibration_load(gk_device *device, const char *directory) {
   return guard("gk_calibration_load", [&] {
+    if (gk::capi::is_service(device)) return gk::capi::svc::calibration_load(device, directory);
     const char *fn = "gk_calibration_load";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     std::optional<std::string> dir;
@@ -74,6 +77,7 @@ GK_API gk_result gk_calibration_load(gk_device *device, const char *directory) {
 
 GK_API gk_result gk_calibration_reset(gk_device *device, const char *directory) {
   return guard("gk_calibration_reset", [&] {
+    if (gk::capi::is_service(device)) return gk::capi::svc::calibration_reset(device, directory);
     const char *fn = "gk_calibration_reset";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     std::optional<std::string> dir;

@@ -1,0 +1,10 @@
+# The service:// client: glovekitd's protocol spoken over a Unix or TCP socket, the public structs
+# handed to capi/. It needs no engine internals (sdk/src/device): the service runs the engine.
+if(WIN32)
+  set(_gk_service_socket socket_win32.cpp)
+else()
+  set(_gk_service_socket socket_posix.cpp)
+endif()
+gk_stage(service
+  SOURCES client.cpp client_wire.cpp service_uri.cpp ${_gk_service_socket}
+  DEPENDS util protocol)

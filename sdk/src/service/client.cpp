@@ -1,0 +1,492 @@
+// Client: connection, greeting, reader thread, latest values and waiters, callbacks, requests,
+// reconnection. The bytes of each message are client_wire.cpp's.
+#include "service/client.hpp"
+
+#include <errno.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+
+#include "service/client_wire.hpp"
+#include "util/clock.hpp"
+#include "util/error.hpp"
+#include "util/log.hpp"
+
+namespace gk::service {
+namespace {
+
+constexpr std::size_t kMaxEvents = 64;
+constexpr std::int64_t kReadSliceNs = 200'000'000;  // the reader checks for close this often
+
+std::string program_name() {
+#ifdef __linux__
+  // glibc's name of the program (errno.h, _GNU_SOURCE), e.g. "glovekit": for the service's log.
+  return ::program_invocation_short_name != nullptr ? ::program_invocation_short_name : "client";
+#else
+  return "client";
+#endif
+}
+
+const char *side_word(gk_side side) { return side == GK_SIDE_RIGHT ? "right" : "left"; }
+
+/// The user's token for a TCP service: ?token_file=, else the per-user file (docs/service.md).
+util::ServiceToken read_token(const ServiceUri &uri) {
+  std::filesystem::path path;
+  if (!uri.token_file.empty()) {
+    path = uri.token_file;
+  } else {
+    const util::ServiceTokenPath found = util::default_service_token_path();
+    if (!found.path) {
+      util::raise(GK_ERROR_NOT_FOUND, "no token file for {}: {}; give ?token_file=PATH",
+                  uri.describe(), found.error);
+    }
+    path = *found.path;
+  }
+  util::ServiceTokenResult read = util::read_service_token(path);
+  if (!read.token) {
+    util::raise(GK_ERROR_PERMISSION_DENIED,
+                "the token for {}: {} (copy the service user's token file here, mode 0600, or "
+                "give ?token_file=PATH)",
+                uri.describe(), read.error);
+  }
+  return *read.token;
+}
+
+}  // namespace
+
+Client::Client(ServiceUri uri) : uri_(std::move(uri)) {}
+
+std::unique_ptr<Client> Client::open(std::string_view text) {
+  ServiceUri uri = parse_service_uri(text);
+  if (uri.client_name.empty()) uri.client_name = program_name();
+  std::unique_ptr<Client> client(new Client(std::move(uri)));
+  if (client->uri_.tcp()) client->token_ = read_token(client->uri_);
+  Welcome welcome;
+  client->socket_ = client->connect_and_greet(welcome);
+  client->adopt(welcome);
+  client->connected_ = true;
+  client->reader_ = std::thread([c = client.get()] { c->reader_loop(); });
+  return client;
+}
+
+Client::~Client() {
+  closing_ = true;
+  {
+    std::lock_guard lock(socket_mutex_);
+    socket_.shutdown();
+  }
+  if (reader_.joinable()) reader_.join();
+  {
+    std::lock_guard lock(calls_mutex_);
+    ++connection_;
+  }
+  replied_.notify_all();
+}
+
+Socket Client::connect_and_greet(Welcome &welcome) {
+  Socket socket;
+  try {
+    socket = uri_.tcp() ? Socket::connect_tcp(uri_.host, uri_.port, uri_.timeout_ns)
+                        : Socket::connect_unix(uri_.socket_path);
+  } catch (const util::Error &e) {
+    if (e.code() != GK_ERROR_NOT_FOUND) throw;
+    if (uri_.tcp()) {
+      util::raise(GK_ERROR_NOT_FOUND,
+                  "{}; is glovekitd running there with --listen {}:{} (docs/service.md)?",
+                  e.what(), uri_.host, uri_.port);
+    }
+    util::raise(GK_ERROR_NOT_FOUND,
+                "{}; start the service first: `glovekitd --device sim://` (or any device URI), or "
+                "`systemctl --user start glovekitd` (docs/service.md)",
+                e.what());
+  }
+  if (!socket.send_all(wire::hello(uri_.client_name, token_, uri_.glove))) {
+    util::raise(GK_ERROR_IO, "{} closed the connection before the greeting", uri_.describe());
+  }
+  auto reader = std::make_unique<wire::Reader>();
+  const std::int64_t deadline = util::now_ns() + uri_.timeout_ns;
+  std::vector<std::uint8_t> buffer(64 * 1024);
+  for (;;) {
+    const std::int64_t left = deadline - util::now_ns();
+    if (left <= 0) {
+      util::raise(GK_ERROR_TIMEOUT, "{} did not answer the greeting within {} ms",
+                  uri_.describe(), uri_.timeout_ns / 1'000'000);
+    }
+    const long n = socket.receive(buffer, left);
+    if (n < 0) {
+      util::raise(GK_ERROR_IO, "{} closed the connection during the greeting", uri_.describe());
+    }
+    if (n == 0) continue;
+    if (reader->greet({buffer.data(), static_cast<std::size_t>(n)}, welcome, uri_.describe()) ==
+        wire::Greeting::welcomed) {
+      keep_chosen_glove(welcome);
+      reader_state_ = std::move(reader);
+      return socket;
+    }
+  }
+}
+
+void Client::keep_chosen_glove(Welcome &welcome) const {
+  const std::string &glove = uri_.glove;
+  if (!glove.empty() && glove != "left" && glove != "right") {  // a serial number
+    for (int i = 0; i < 2; ++i) {
+      if (welcome.present[i] && glove != welcome.info[i].serial) welcome.present[i] = false;
+    }
+  }
+  if (!welcome.present[0] && !welcome.present[1]) {
+    util::raise(GK_ERROR_NOT_FOUND, "{} has no glove{}{}", uri_.describe(),
+                glove.empty() ? "" : " ", glove);
+  }
+}
+
+void Client::adopt(const Welcome &welcome) {
+  client_id_ = welcome.client_id;
+  std::array<bool, 2> changed{};
+  {
+    std::lock_guard lock(mutex_);
+    for (int i = 0; i < 2; ++i) {
+      SideState &s = sides_[i];
+      const bool was_present = s.present;
+      s.present = welcome.present[i];
+      if (!s.present) continue;
+      s.info = welcome.info[i];
+      changed[i] = was_present && s.state != welcome.state[i];
+      s.state = welcome.state[i];
+      s.rebase = true;  // the service's index starts again after its restart
+    }
+  }
+  published_.notify_all();
+  for (int i = 0; i < 2; ++i) {
+    if (!changed[i]) continue;
+    const gk_side side = i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
+    notify_link(side, welcome.state[i], "connected to the GloveKit service again");
+  }
+}
+
+void Client::reader_loop() {
+  while (!closing_) {
+    read_until_lost();
+    if (closing_) break;
+    // The service went away (restarted, crashed, stopped): try again until it is back or the
+    // device is closed. Each side says RECONNECTING once.
+    for (int i = 0; i < 2; ++i) {
+      bool present = false;
+      {
+        std::lock_guard lock(mutex_);
+        present = sides_[i].present;
+        if (present) sides_[i].state = GK_LINK_STATE_RECONNECTING;
+      }
+      if (present) {
+        notify_link(i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT, GK_LINK_STATE_RECONNECTING,
+                    "reconnecting to the GloveKit service");
+      }
+    }
+    std::int64_t backoff_ns = 100'000'000;
+    while (!closing_) {
+      try {
+        Welcome welcome;
+        Socket socket = connect_and_greet(welcome);
+        {
+          std::lock_guard lock(socket_mutex_);
+          if (closing_) break;
+          socket_ = std::move(socket);
+        }
+        connected_ = true;
+        util::log_info("service: reconnected to {} as client {}", uri_.describe(),
+                       welcome.client_id);
+        adopt(welcome);
+        break;
+      } catch (const std::exception &e) {
+        util::log_debug("service: reconnect failed: {}", e.what());
+      }
+      for (std::int64_t slept = 0; slept < backoff_ns && !closing_; slept += 50'000'000) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      backoff_ns = std::min<std::int64_t>(backoff_ns * 2, 1'000'000'000);
+    }
+  }
+}
+
+void Client::read_until_lost() {
+  std::vector<std::uint8_t> buffer(64 * 1024);
+  while (!closing_) {
+    const long n = socket_.receive(buffer, kReadSliceNs);
+    if (n < 0) {
+      if (!closing_) lose_connection("the GloveKit service closed the connection");
+      return;
+    }
+    if (n > 0) reader_state_->dispatch({buffer.data(), static_cast<std::size_t>(n)}, *this);
+  }
+}
+
+void Client::lose_connection(const std::string &why) {
+  connected_ = false;
+  util::log_warning("service: {} ({})", why, uri_.describe());
+  {
+    std::lock_guard lock(calls_mutex_);
+    ++connection_;
+  }
+  replied_.notify_all();
+  for (int i = 0; i < 2; ++i) {
+    bool present = false;
+    {
+      std::lock_guard lock(mutex_);
+      present = sides_[i].present;
+      if (present) sides_[i].state = GK_LINK_STATE_DISCONNECTED;
+    }
+    if (present) notify_link(i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT, GK_LINK_STATE_DISCONNECTED, why);
+  }
+  published_.notify_all();
+}
+
+void Client::notify_link(gk_side side, gk_link_state state, std::string_view message) {
+  std::lock_guard lock(callback_mutex_);
+  if (link_callback_ == nullptr) return;
+  const std::string text(message);
+  link_callback_(handle_, side, state, text.c_str(), link_payload_);
+}
+
+void Client::start() {
+  std::lock_guard lock(mutex_);
+  started_ = true;
+  for (SideState &s : sides_) {
+    s.rebase = true;
+    s.last_index = 0;
+    s.frames = 0;
+  }
+}
+
+void Client::stop() {
+  std::lock_guard lock(mutex_);
+  started_ = false;
+  published_.notify_all();
+}
+
+bool Client::has_side(gk_side side) const {
+  std::lock_guard lock(mutex_);
+  return sides_[index_of(side)].present;
+}
+
+void Client::glove_info(gk_side side, gk_glove_info &out) const {
+  std::lock_guard lock(mutex_);
+  out = sides_[index_of(side)].info;
+}
+
+gk_link_state Client::link_state(gk_side side) const {
+  std::lock_guard lock(mutex_);
+  return sides_[index_of(side)].state;
+}
+
+bool Client::latest_frame(gk_side side, gk_frame &out) const {
+  std::lock_guard lock(mutex_);
+  const SideState &s = sides_[index_of(side)];
+  if (!s.have_frame) return false;
+  out = s.frame;
+  return true;
+}
+
+gk_result Client::wait_frame(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
+                             gk_frame &out) const {
+  std::unique_lock lock(mutex_);
+  const SideState &s = sides_[index_of(side)];
+  const auto ready = [&] {
+    return (s.have_frame && s.frame.index > after_index) || s.state == GK_LINK_STATE_ENDED;
+  };
+  if (!ready() && timeout_ns > 0) {
+    published_.wait_for(lock, std::chrono::nanoseconds(timeout_ns), ready);
+  }
+  if (s.have_frame && s.frame.index > after_index) {
+    out = s.frame;
+    return GK_OK;
+  }
+  return s.state == GK_LINK_STATE_ENDED ? GK_ERROR_DISCONNECTED : GK_ERROR_TIMEOUT;
+}
+
+bool Client::latest_pose(gk_side side, gk_hand_pose &out) const {
+  std::lock_guard lock(mutex_);
+  const SideState &s = sides_[index_of(side)];
+  if (!s.have_pose) return false;
+  out = s.pose;
+  return true;
+}
+
+gk_result Client::wait_pose(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
+                            gk_hand_pose &out) const {
+  std::unique_lock lock(mutex_);
+  const SideState &s = sides_[index_of(side)];
+  const auto ready = [&] {
+    return (s.have_pose && s.pose.index > after_index) || s.state == GK_LINK_STATE_ENDED;
+  };
+  if (!ready() && timeout_ns > 0) {
+    published_.wait_for(lock, std::chrono::nanoseconds(timeout_ns), ready);
+  }
+  if (s.have_pose && s.pose.index > after_index) {
+    out = s.pose;
+    return GK_OK;
+  }
+  return s.state == GK_LINK_STATE_ENDED ? GK_ERROR_DISCONNECTED : GK_ERROR_TIMEOUT;
+}
+
+void Client::stats(gk_side side, gk_stats &out) {
+  gk_svc_request_args args{};
+  args.side = static_cast<std::uint8_t>(side);
+  std::optional<gk_stats> asked;
+  try {
+    const Reply reply = call(GK_SVC_OP_GET_STATS, args);
+    if (reply.result == GK_OK && reply.has_payload) asked = reply.body->payload.stats;
+  } catch (const util::Error &e) {
+    util::log_debug("service: statistics: {}", e.what());
+  }
+  std::lock_guard lock(mutex_);
+  SideState &s = sides_[index_of(side)];
+  if (asked) s.service_stats = *asked;
+  out = s.service_stats;
+  out.struct_size = sizeof out;
+  out.side = side;
+  out.frames = s.frames;
+  out.gaps += s.gaps;
+  out.frames_lost += s.frames_dropped;
+}
+
+void Client::set_frame_callback(gk_frame_callback callback, void *payload) {
+  std::lock_guard lock(callback_mutex_);
+  frame_callback_ = callback;
+  frame_payload_ = payload;
+}
+
+void Client::set_pose_callback(gk_pose_callback callback, void *payload) {
+  std::lock_guard lock(callback_mutex_);
+  pose_callback_ = callback;
+  pose_payload_ = payload;
+}
+
+void Client::set_link_callback(gk_link_callback callback, void *payload) {
+  std::lock_guard lock(callback_mutex_);
+  link_callback_ = callback;
+  link_payload_ = payload;
+}
+
+void Client::on_frame(const gk_frame &received) {
+  if (received.side != GK_SIDE_LEFT && received.side != GK_SIDE_RIGHT) return;
+  gk_frame frame = received;
+  {
+    std::lock_guard lock(mutex_);
+    SideState &s = sides_[index_of(frame.side)];
+    if (!started_ || !s.present) return;
+    if (s.rebase) {
+      // Index from 1 at start(), and on after a service restart (whose index starts again).
+      s.index_base = frame.index - s.last_index - 1;
+      s.rebase = false;
+    }
+    frame.index -= s.index_base;
+    s.last_index = frame.index;
+    s.frame = frame;
+    s.have_frame = true;
+    ++s.frames;
+    if (s.state != GK_LINK_STATE_STREAMING) s.state = GK_LINK_STATE_STREAMING;
+  }
+  published_.notify_all();
+  std::lock_guard lock(callback_mutex_);
+  if (frame_callback_ != nullptr) frame_callback_(handle_, &frame, frame_payload_);
+}
+
+void Client::on_pose(const gk_hand_pose &received) {
+  if (received.side != GK_SIDE_LEFT && received.side != GK_SIDE_RIGHT) return;
+  gk_hand_pose pose = received;
+  {
+    std::lock_guard lock(mutex_);
+    SideState &s = sides_[index_of(pose.side)];
+    // A pose follows its frame: one of a frame before start() (or before the service restarted)
+    // has no index on this client's count.
+    if (!started_ || !s.present || s.rebase || pose.index <= s.index_base) return;
+    pose.index -= s.index_base;
+    s.pose = pose;
+    s.have_pose = true;
+  }
+  published_.notify_all();
+  std::lock_guard lock(callback_mutex_);
+  if (pose_callback_ != nullptr) pose_callback_(handle_, &pose, pose_payload_);
+}
+
+void Client::on_link_state(gk_side side, gk_link_state state, std::string_view message) {
+  {
+    std::lock_guard lock(mutex_);
+    SideState &s = sides_[index_of(side)];
+    if (!s.present || s.state == state) return;
+    s.state = state;
+  }
+  published_.notify_all();
+  notify_link(side, state, message);
+}
+
+void Client::on_gap(gk_side side, std::uint64_t frames_dropped) {
+  std::lock_guard lock(mutex_);
+  SideState &s = sides_[index_of(side)];
+  ++s.gaps;
+  s.frames_dropped += frames_dropped;
+  util::log_warning("service: {} glove: the service dropped {} frames for this client (it read "
+                    "too slowly)",
+                    side_word(side), frames_dropped);
+}
+
+void Client::on_event(const Event &event) {
+  util::log_info("service: client {}: {}", event.client_id, event.text);
+  std::lock_guard lock(mutex_);
+  events_.push_back(event);
+  if (events_.size() > kMaxEvents) events_.erase(events_.begin());
+}
+
+std::vector<Event> Client::events() const {
+  std::lock_guard lock(mutex_);
+  return events_;
+}
+
+void Client::on_reply(std::uint32_t request_id, Reply reply) {
+  {
+    std::lock_guard lock(calls_mutex_);
+    const auto it = replies_.find(request_id);
+    if (it == replies_.end() || it->second) return;  // a reply to a call that timed out
+    it->second = std::make_unique<Reply>(std::move(reply));
+  }
+  replied_.notify_all();
+}
+
+bool Client::send(std::span<const std::uint8_t> bytes) {
+  std::lock_guard lock(socket_mutex_);
+  return connected_ && socket_.send_all(bytes);
+}
+
+void Client::on_bye(std::string_view text) {
+  util::log_info("service: {} closes the connection: {}", uri_.describe(), text);
+}
+
+Reply Client::call(std::uint16_t operation, const gk_svc_request_args &args,
+                   std::int64_t extra_timeout_ns) {
+  std::unique_lock lock(calls_mutex_);
+  if (!connected_) {
+    util::raise(GK_ERROR_DISCONNECTED, "{} is not connected (restarting?); try again",
+                uri_.describe());
+  }
+  const std::uint32_t id = next_request_id_++;
+  const std::uint64_t connection = connection_;
+  replies_[id] = nullptr;
+  lock.unlock();
+  const bool sent = send(wire::request(id, operation, args));
+  lock.lock();
+  const auto done = [&] { return replies_[id] != nullptr || connection_ != connection; };
+  if (sent) {
+    replied_.wait_for(lock, std::chrono::nanoseconds(uri_.timeout_ns + extra_timeout_ns), done);
+  }
+  std::unique_ptr<Reply> reply = std::move(replies_[id]);
+  replies_.erase(id);
+  if (reply) return std::move(*reply);
+  if (!sent || connection_ != connection) {
+    util::raise(GK_ERROR_DISCONNECTED, "{} went away before it answered", uri_.describe());
+  }
+  util::raise(GK_ERROR_TIMEOUT, "{} did not answer {} within {} ms", uri_.describe(),
+              gk_svc_op_string(operation), (uri_.timeout_ns + extra_timeout_ns) / 1'000'000);
+}
+
+}  // namespace gk::service
