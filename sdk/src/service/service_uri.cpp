@@ -71,7 +71,7 @@ std::string default_socket_path() {
 #ifdef _WIN32
   return {};
 #else
-  return fmt::format("/tmp/glovekit-{}/service.sock", static_cast<unsigned>(getuid()));
+  return fmt::format("/tmp/glovekit-{}/service.sock", static_cast<unsigned>(geteuid()));
 #endif
 }
 

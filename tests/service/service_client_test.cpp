@@ -1,0 +1,324 @@
+// The service:// client against a real glovekitd (samples/service), through the public C API only:
+// what a program sees when it opens service:// instead of the glove.
+#include <glovekit/glovekit.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "service/service_client_harness.hpp"
+
+namespace {
+
+using gk::test::ServiceProcess;
+using namespace std::chrono_literals;
+
+std::string last_error() { return gk_last_error_message(); }
+
+/// Every log message of the library (the client logs the other clients' EVENTs there).
+struct LogCapture {
+  std::mutex mutex;
+  std::vector<std::string> lines;
+  static void on_log(gk_log_level, const char *message, void *payload) {
+    auto *self = static_cast<LogCapture *>(payload);
+    std::lock_guard lock(self->mutex);
+    self->lines.emplace_back(message);
+  }
+  bool contains(const std::string &text) {
+    std::lock_guard lock(mutex);
+    for (const auto &l : lines) {
+      if (l.find(text) != std::string::npos) return true;
+    }
+    return false;
+  }
+  bool wait_for(const std::string &text, std::chrono::milliseconds limit = 5s) {
+    const auto until = std::chrono::steady_clock::now() + limit;
+    while (std::chrono::steady_clock::now() < until) {
+      if (contains(text)) return true;
+      std::this_thread::sleep_for(5ms);
+    }
+    return contains(text);
+  }
+};
+
+/// The frames and poses a device's callbacks saw, by side and the service's device time.
+struct Seen {
+  std::mutex mutex;
+  std::map<std::pair<int, std::int64_t>, gk_frame> frames;
+  std::map<std::pair<int, std::int64_t>, gk_hand_pose> poses;
+  static void on_frame(gk_device *, const gk_frame *f, void *payload) {
+    auto *self = static_cast<Seen *>(payload);
+    std::lock_guard lock(self->mutex);
+    self->frames[{f->side, f->device_time_us}] = *f;
+  }
+  static void on_pose(gk_device *, const gk_hand_pose *p, void *payload) {
+    auto *self = static_cast<Seen *>(payload);
+    std::lock_guard lock(self->mutex);
+    self->poses[{p->side, p->device_time_us}] = *p;
+  }
+};
+
+struct LinkLog {
+  std::mutex mutex;
+  std::vector<gk_link_state> states;
+  static void on_link(gk_device *, gk_side, gk_link_state state, const char *, void *payload) {
+    auto *self = static_cast<LinkLog *>(payload);
+    std::lock_guard lock(self->mutex);
+    self->states.push_back(state);
+  }
+  bool saw(gk_link_state state) {
+    std::lock_guard lock(mutex);
+    for (auto s : states) {
+      if (s == state) return true;
+    }
+    return false;
+  }
+};
+
+class ServiceClient : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    gk_set_log_callback(LogCapture::on_log, GK_LOG_LEVEL_INFO, &log_);
+    ASSERT_EQ(gk_init(nullptr), GK_OK);
+  }
+  void TearDown() override {
+    for (gk_device *d : devices_) gk_device_close(d);
+    gk_shutdown();
+    gk_set_log_callback(nullptr, GK_LOG_LEVEL_WARNING, nullptr);
+  }
+  gk_device *open(const std::string &uri) {
+    gk_device *d = nullptr;
+    EXPECT_EQ(gk_device_open(&d, uri.c_str()), GK_OK) << uri << ": " << last_error();
+    if (d != nullptr) devices_.push_back(d);
+    return d;
+  }
+  ServiceProcess service_;
+  LogCapture log_;
+  std::vector<gk_device *> devices_;
+};
+
+TEST_F(ServiceClient, OpensStreamsAndCloses) {
+  std::string why;
+  ASSERT_TRUE(service_.start("sim://?side=left", false, &why)) << why;
+  gk_device *d = open(service_.uri());
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(gk_device_has_side(d, GK_SIDE_LEFT), 1);
+  EXPECT_EQ(gk_device_has_side(d, GK_SIDE_RIGHT), 0);
+  gk_glove_info info = GK_GLOVE_INFO_INIT;
+  ASSERT_EQ(gk_device_get_glove_info(d, GK_SIDE_LEFT, &info), GK_OK) << last_error();
+  EXPECT_EQ(info.side, GK_SIDE_LEFT);
+  EXPECT_EQ(info.unit_count, static_cast<uint32_t>(GK_UNITS_PER_SIDE));
+  EXPECT_GT(info.rate_hz, 0.0f);
+  gk_frame f = GK_FRAME_INIT;
+  EXPECT_EQ(gk_device_get_glove_info(d, GK_SIDE_RIGHT, &info), GK_ERROR_NOT_FOUND);
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  uint64_t last = 0;
+  for (int i = 0; i < 50; ++i) {
+    ASSERT_EQ(gk_device_wait_frame(d, GK_SIDE_LEFT, last, 5'000'000'000, &f), GK_OK)
+        << last_error();
+    EXPECT_GT(f.index, last);
+    last = f.index;
+  }
+  EXPECT_LE(last, 60u);  // counted from this client's start, not the service's
+  gk_link_state state = GK_LINK_STATE_ENDED;
+  ASSERT_EQ(gk_device_get_link_state(d, GK_SIDE_LEFT, &state), GK_OK);
+  EXPECT_EQ(state, GK_LINK_STATE_STREAMING);
+  gk_stats s = GK_STATS_INIT;
+  ASSERT_EQ(gk_device_get_stats(d, GK_SIDE_LEFT, &s), GK_OK) << last_error();
+  EXPECT_GE(s.frames, 50u);
+  EXPECT_GT(s.bytes, 0u);  // the service's link figures
+  EXPECT_EQ(s.gaps, 0u);
+  ASSERT_EQ(gk_device_stop(d), GK_OK);
+  EXPECT_EQ(gk_device_get_latest_frame(d, GK_SIDE_LEFT, &f), GK_OK);  // stays readable
+}
+
+TEST_F(ServiceClient, RefusesWhatTheServiceCannotDoWithAClearError) {
+  std::string why;
+  ASSERT_TRUE(service_.start("sim://?side=left", false, &why)) << why;
+  gk_device *d = open(service_.uri());
+  ASSERT_NE(d, nullptr);
+  gk_unit_sample units[GK_UNITS_PER_SIDE] = {};
+  EXPECT_EQ(gk_device_push_samples(d, GK_SIDE_LEFT, 0, units, GK_UNITS_PER_SIDE),
+            GK_ERROR_BAD_STATE);
+  EXPECT_NE(last_error().find("feed://"), std::string::npos) << last_error();
+  // Argument checks happen here, as in-process; the service's refusals come back with its words.
+  EXPECT_EQ(gk_device_set_angle_convention(d, static_cast<gk_angle_convention>(256)),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_get_report(d, nullptr), GK_ERROR_INVALID_ARGUMENT);
+  gk_calibration_report report = GK_CALIBRATION_REPORT_INIT;
+  EXPECT_EQ(gk_calibration_get_report(d, &report), GK_ERROR_NOT_FOUND) << last_error();
+  EXPECT_EQ(gk_calibration_finish(d, &report), GK_ERROR_BAD_STATE) << last_error();
+  EXPECT_EQ(gk_device_set_angle_convention(d, GK_ANGLE_CONVENTION_ANATOMICAL), GK_OK);
+  gk_angle_convention convention = GK_ANGLE_CONVENTION_FORWARD;
+  ASSERT_EQ(gk_device_get_angle_convention(d, &convention), GK_OK) << last_error();
+  EXPECT_EQ(convention, GK_ANGLE_CONVENTION_ANATOMICAL);
+}
+
+TEST_F(ServiceClient, AnAbsentServiceIsAClearError) {
+  gk_device *d = nullptr;
+  const std::string uri = "service://?socket=" + service_.dir() + "/nobody.sock";
+  EXPECT_EQ(gk_device_open(&d, uri.c_str()), GK_ERROR_NOT_FOUND);
+  EXPECT_EQ(d, nullptr);
+  EXPECT_NE(last_error().find("glovekitd --device"), std::string::npos) << last_error();
+  EXPECT_EQ(gk_device_open(&d, "service://?sockett=x"), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("sockett"), std::string::npos) << last_error();
+  EXPECT_EQ(gk_device_open(&d, "service://localhost"), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("HOST:PORT"), std::string::npos) << last_error();
+}
+
+TEST_F(ServiceClient, TcpNeedsTheUsersToken) {
+  std::string why;
+  ASSERT_TRUE(service_.start("sim://?side=left", true, &why)) << why;
+  ASSERT_GT(service_.tcp_port(), 0u);
+  const std::string base = "service://127.0.0.1:" + std::to_string(service_.tcp_port());
+  gk_device *d = open(base + "?token_file=" + service_.dir() + "/token");
+  ASSERT_NE(d, nullptr);
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  gk_frame f = GK_FRAME_INIT;
+  EXPECT_EQ(gk_device_wait_frame(d, GK_SIDE_LEFT, 0, 5'000'000'000, &f), GK_OK) << last_error();
+
+  // Another token (a valid file, mode 0600): refused by the service, and said so.
+  const std::string wrong = service_.dir() + "/wrong-token";
+  {
+    std::ofstream out(wrong);
+    out << std::string(64, 'a') << "\n";
+  }
+  std::filesystem::permissions(wrong, std::filesystem::perms::owner_read |
+                                          std::filesystem::perms::owner_write);
+  gk_device *refused = nullptr;
+  EXPECT_EQ(gk_device_open(&refused, (base + "?token_file=" + wrong).c_str()),
+            GK_ERROR_PERMISSION_DENIED);
+  EXPECT_NE(last_error().find("TOKEN"), std::string::npos) << last_error();
+  EXPECT_EQ(last_error().find(std::string(64, 'a')), std::string::npos);  // no secret in it
+  // No token file at all.
+  EXPECT_EQ(gk_device_open(&refused, (base + "?token_file=" + service_.dir() + "/none").c_str()),
+            GK_ERROR_PERMISSION_DENIED);
+  EXPECT_EQ(refused, nullptr);
+}
+
+TEST_F(ServiceClient, ReconnectsAfterTheServiceRestarts) {
+  std::string why;
+  ASSERT_TRUE(service_.start("sim://?side=left", false, &why)) << why;
+  gk_device *d = open(service_.uri());
+  ASSERT_NE(d, nullptr);
+  LinkLog links;
+  ASSERT_EQ(gk_device_set_link_callback(d, LinkLog::on_link, &links), GK_OK);
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  gk_frame f = GK_FRAME_INIT;
+  ASSERT_EQ(gk_device_wait_frame(d, GK_SIDE_LEFT, 0, 5'000'000'000, &f), GK_OK) << last_error();
+  EXPECT_EQ(service_.stop(), 0);
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  while (!links.saw(GK_LINK_STATE_RECONNECTING) && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(5ms);
+  }
+  EXPECT_TRUE(links.saw(GK_LINK_STATE_DISCONNECTED));
+  EXPECT_TRUE(links.saw(GK_LINK_STATE_RECONNECTING));
+  gk_link_state state = GK_LINK_STATE_STREAMING;
+  ASSERT_EQ(gk_device_get_link_state(d, GK_SIDE_LEFT, &state), GK_OK);
+  EXPECT_EQ(state, GK_LINK_STATE_RECONNECTING);
+  gk_calibration_report report = GK_CALIBRATION_REPORT_INIT;
+  EXPECT_EQ(gk_calibration_get_report(d, &report), GK_ERROR_DISCONNECTED) << last_error();
+
+  ASSERT_TRUE(service_.start("sim://?side=left", false, &why)) << why;
+  const uint64_t before = f.index;
+  ASSERT_EQ(gk_device_wait_frame(d, GK_SIDE_LEFT, before, 10'000'000'000, &f), GK_OK)
+      << last_error();
+  EXPECT_GT(f.index, before);  // the count goes on across the restart
+  EXPECT_TRUE(links.saw(GK_LINK_STATE_STREAMING) || links.saw(GK_LINK_STATE_CONNECTED));
+  EXPECT_TRUE(log_.contains("reconnected to"));
+}
+
+TEST_F(ServiceClient, TwoClientsSeeTheSameFramesAndPosesAndEachOthersCalibration) {
+  std::string why;
+  // The calibration script: the N-pose held from the start, the forward pose at 6.5-9 s.
+  ASSERT_TRUE(service_.start("sim://?motion=calibration&side=left", false, &why)) << why;
+  gk_device *a = open(service_.uri() + "&name=client-a");
+  gk_device *b = open(service_.uri() + "&name=client-b");
+  ASSERT_NE(a, nullptr);
+  ASSERT_NE(b, nullptr);
+  Seen seen_a, seen_b;
+  for (auto [d, s] : {std::pair{a, &seen_a}, std::pair{b, &seen_b}}) {
+    ASSERT_EQ(gk_device_set_frame_callback(d, Seen::on_frame, s), GK_OK);
+    ASSERT_EQ(gk_device_set_pose_callback(d, Seen::on_pose, s), GK_OK);
+    ASSERT_EQ(gk_device_start(d), GK_OK);
+  }
+  // The wizard on client a.
+  ASSERT_EQ(gk_calibration_start(a, GK_CALIBRATION_POSE, 0), GK_OK) << last_error();
+  EXPECT_TRUE(log_.wait_for("CALIBRATION_STARTED") || log_.wait_for("calibration"))
+      << "client b was not told";
+  gk_calibration_status st = GK_CALIBRATION_STATUS_INIT;
+  const auto until = std::chrono::steady_clock::now() + 40s;
+  do {
+    std::this_thread::sleep_for(20ms);
+    ASSERT_EQ(gk_calibration_get_status(b, GK_SIDE_LEFT, &st), GK_OK) << last_error();
+  } while (st.done == 0 && std::chrono::steady_clock::now() < until);
+  ASSERT_EQ(st.done, 1u) << st.reason;
+  EXPECT_EQ(st.kind, GK_CALIBRATION_POSE);  // b sees a's run
+  gk_calibration_report report = GK_CALIBRATION_REPORT_INIT;
+  ASSERT_EQ(gk_calibration_finish(a, &report), GK_OK) << last_error();
+  EXPECT_EQ(report.ok, 1u);
+  ASSERT_EQ(gk_calibration_get_report(b, &report), GK_OK) << last_error();
+  EXPECT_EQ(report.kind, GK_CALIBRATION_POSE);
+
+  gk_hand_pose pose = GK_HAND_POSE_INIT;
+  ASSERT_EQ(gk_device_wait_pose(a, GK_SIDE_LEFT, 0, 5'000'000'000, &pose), GK_OK) << last_error();
+  ASSERT_EQ(gk_device_wait_pose(b, GK_SIDE_LEFT, 0, 5'000'000'000, &pose), GK_OK) << last_error();
+
+  const std::string store = service_.dir() + "/store";
+  std::filesystem::create_directories(store);
+  ASSERT_EQ(gk_calibration_save(a, store.c_str()), GK_OK) << last_error();
+  EXPECT_FALSE(std::filesystem::is_empty(store));
+  const std::string recording = service_.dir() + "/take.gkrec";
+  ASSERT_EQ(gk_device_record_start(a, recording.c_str()), GK_OK) << last_error();
+  uint64_t last = pose.index;
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_EQ(gk_device_wait_pose(a, GK_SIDE_LEFT, last, 5'000'000'000, &pose), GK_OK);
+    last = pose.index;
+  }
+  ASSERT_EQ(gk_device_record_stop(a), GK_OK) << last_error();
+  EXPECT_GT(std::filesystem::file_size(recording), 1000u);
+  for (gk_device *d : {a, b}) ASSERT_EQ(gk_device_stop(d), GK_OK);
+
+  // b learnt of what a did, through the service's EVENTs (logged by the library).
+  EXPECT_TRUE(log_.wait_for("finished") || log_.wait_for("FINISHED"));
+  EXPECT_TRUE(log_.contains("saved") || log_.contains("SAVED"));
+  EXPECT_TRUE(log_.contains("record") || log_.contains("RECORD"));
+
+  // Bit for bit: every frame and pose both saw, all of their bytes but the index (each client
+  // counts from its own start: the two differ by one constant).
+  std::lock_guard la(seen_a.mutex), lb(seen_b.mutex);
+  std::size_t frames_compared = 0, poses_compared = 0;
+  std::optional<std::int64_t> frame_offset;
+  for (const auto &[key, fa] : seen_a.frames) {
+    const auto it = seen_b.frames.find(key);
+    if (it == seen_b.frames.end()) continue;
+    gk_frame fb = it->second;
+    const auto offset = static_cast<std::int64_t>(fa.index) - static_cast<std::int64_t>(fb.index);
+    if (!frame_offset) frame_offset = offset;
+    EXPECT_EQ(offset, *frame_offset);
+    fb.index = fa.index;
+    EXPECT_EQ(std::memcmp(&fa, &fb, sizeof fa), 0) << "frame at " << key.second << " us";
+    ++frames_compared;
+  }
+  for (const auto &[key, pa] : seen_a.poses) {
+    const auto it = seen_b.poses.find(key);
+    if (it == seen_b.poses.end()) continue;
+    gk_hand_pose pb = it->second;
+    EXPECT_EQ(static_cast<std::int64_t>(pa.index) - static_cast<std::int64_t>(pb.index),
+              *frame_offset);
+    pb.index = pa.index;
+    EXPECT_EQ(std::memcmp(&pa, &pb, sizeof pa), 0) << "pose at " << key.second << " us";
+    ++poses_compared;
+  }
+  EXPECT_GT(frames_compared, 300u);
+  EXPECT_GT(poses_compared, 15u);
+}
+
+}  // namespace
