@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -37,6 +38,18 @@ struct LogCapture {
       if (l.find(text) != std::string::npos) return true;
     }
     return false;
+  }
+  std::size_t count(const std::string &text) {
+    std::lock_guard lock(mutex);
+    std::size_t n = 0;
+    for (const auto &l : lines) n += l.find(text) != std::string::npos ? 1 : 0;
+    return n;
+  }
+  std::string all() {
+    std::lock_guard lock(mutex);
+    std::string out;
+    for (const auto &l : lines) out += l + "\n";
+    return out;
   }
   bool wait_for(const std::string &text, std::chrono::milliseconds limit = 5s) {
     const auto until = std::chrono::steady_clock::now() + limit;
@@ -251,8 +264,7 @@ TEST_F(ServiceClient, TwoClientsSeeTheSameFramesAndPosesAndEachOthersCalibration
   }
   // The wizard on client a.
   ASSERT_EQ(gk_calibration_start(a, GK_CALIBRATION_POSE, 0), GK_OK) << last_error();
-  EXPECT_TRUE(log_.wait_for("CALIBRATION_STARTED") || log_.wait_for("calibration"))
-      << "client b was not told";
+  EXPECT_TRUE(log_.wait_for("CALIBRATION_STARTED by client")) << log_.all();
   gk_calibration_status st = GK_CALIBRATION_STATUS_INIT;
   const auto until = std::chrono::steady_clock::now() + 40s;
   do {
@@ -286,10 +298,13 @@ TEST_F(ServiceClient, TwoClientsSeeTheSameFramesAndPosesAndEachOthersCalibration
   EXPECT_GT(std::filesystem::file_size(recording), 1000u);
   for (gk_device *d : {a, b}) ASSERT_EQ(gk_device_stop(d), GK_OK);
 
-  // b learnt of what a did, through the service's EVENTs (logged by the library).
-  EXPECT_TRUE(log_.wait_for("finished") || log_.wait_for("FINISHED"));
-  EXPECT_TRUE(log_.contains("saved") || log_.contains("SAVED"));
-  EXPECT_TRUE(log_.contains("record") || log_.contains("RECORD"));
+  // b learnt of what a did, through the service's EVENTs (logged by the library); a, which did
+  // it, was not told: one line each.
+  EXPECT_TRUE(log_.wait_for("RECORDING_STOPPED by client")) << log_.all();
+  for (const char *kind : {"CALIBRATION_STARTED", "CALIBRATION_FINISHED", "CALIBRATION_SAVED",
+                           "RECORDING_STARTED", "RECORDING_STOPPED"}) {
+    EXPECT_EQ(log_.count(std::string(kind) + " by client"), 1u) << kind << "\n" << log_.all();
+  }
 
   // Bit for bit: every frame and pose both saw, all of their bytes but the index (each client
   // counts from its own start: the two differ by one constant).

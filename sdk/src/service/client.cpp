@@ -432,7 +432,13 @@ void Client::on_gap(gk_side side, std::uint64_t frames_dropped) {
 }
 
 void Client::on_event(const Event &event) {
-  util::log_info("service: client {}: {}", event.client_id, event.text);
+  // Through the library's log: a program learns what another program did to the shared gloves.
+  util::log_info("service: {} by {}{}{}{}", gk_svc_event_kind_string(event.kind),
+                 event.client_id == GK_SVC_CLIENT_ID_SERVICE
+                     ? std::string("the service")
+                     : fmt::format("client {}", event.client_id),
+                 event.result == GK_OK ? "" : fmt::format(" ({})", gk_result_string(event.result)),
+                 event.text.empty() ? "" : ": ", event.text);
   std::lock_guard lock(mutex_);
   events_.push_back(event);
   if (events_.size() > kMaxEvents) events_.erase(events_.begin());
