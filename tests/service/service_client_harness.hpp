@@ -49,9 +49,9 @@ class ServiceProcess {
              std::string *why = nullptr) {
     const std::string ready = dir_ + "/ready";
     std::filesystem::remove(ready);
-    std::vector<std::string> args = {GK_TEST_GLOVEKITD, "--foreground", "--device", device,
-                                     "--socket", socket_path(), "--ready-file", ready,
-                                     "--log-level", "warning"};
+    std::vector<std::string> args = {GK_TEST_GLOVEKITD, "--foreground", "--device",     device,
+                                     "--socket",        socket_path(),  "--ready-file", ready,
+                                     "--log-level",     "warning"};
     if (listen) {
       args.insert(args.end(), {"--listen", "127.0.0.1:0", "--token-file", dir_ + "/token"});
     }

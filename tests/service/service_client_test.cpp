@@ -8,8 +8,8 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
-#include <optional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -203,8 +203,8 @@ TEST_F(ServiceClient, TcpNeedsTheUsersToken) {
     std::ofstream out(wrong);
     out << std::string(64, 'a') << "\n";
   }
-  std::filesystem::permissions(wrong, std::filesystem::perms::owner_read |
-                                          std::filesystem::perms::owner_write);
+  std::filesystem::permissions(
+      wrong, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
   gk_device *refused = nullptr;
   EXPECT_EQ(gk_device_open(&refused, (base + "?token_file=" + wrong).c_str()),
             GK_ERROR_PERMISSION_DENIED);

@@ -103,7 +103,8 @@ GK_API int32_t gk_device_has_side(const gk_device *device, gk_side side) {
 GK_API gk_result gk_device_get_glove_info(const gk_device *device, gk_side side,
                                           gk_glove_info *out_info) {
   return guard("gk_device_get_glove_info", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_get_glove_info(device, side, out_info);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_get_glove_info(device, side, out_info);
     const char *fn = "gk_device_get_glove_info";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_info", out_info); r != GK_OK) return r;
@@ -117,7 +118,8 @@ GK_API gk_result gk_device_get_glove_info(const gk_device *device, gk_side side,
 GK_API gk_result gk_device_get_latest_frame(const gk_device *device, gk_side side,
                                             gk_frame *out_frame) {
   return guard("gk_device_get_latest_frame", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_get_latest_frame(device, side, out_frame);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_get_latest_frame(device, side, out_frame);
     const char *fn = "gk_device_get_latest_frame";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_frame", out_frame); r != GK_OK) return r;
@@ -133,7 +135,8 @@ GK_API gk_result gk_device_get_latest_frame(const gk_device *device, gk_side sid
 GK_API gk_result gk_device_wait_frame(const gk_device *device, gk_side side, uint64_t after_index,
                                       int64_t timeout_ns, gk_frame *out_frame) {
   return guard("gk_device_wait_frame", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_wait_frame(device, side, after_index, timeout_ns, out_frame);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_wait_frame(device, side, after_index, timeout_ns, out_frame);
     const char *fn = "gk_device_wait_frame";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_frame", out_frame); r != GK_OK) return r;
@@ -153,7 +156,8 @@ GK_API gk_result gk_device_wait_frame(const gk_device *device, gk_side side, uin
 GK_API gk_result gk_device_set_frame_callback(gk_device *device, gk_frame_callback callback,
                                               void *payload) {
   return guard("gk_device_set_frame_callback", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_set_frame_callback(device, callback, payload);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_set_frame_callback(device, callback, payload);
     if (gk_result r = check_device("gk_device_set_frame_callback", device); r != GK_OK) return r;
     device->engine->set_frame_callback(callback, payload);
     return GK_OK;
@@ -162,7 +166,8 @@ GK_API gk_result gk_device_set_frame_callback(gk_device *device, gk_frame_callba
 
 GK_API gk_result gk_device_get_stats(const gk_device *device, gk_side side, gk_stats *out_stats) {
   return guard("gk_device_get_stats", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_get_stats(device, side, out_stats);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_get_stats(device, side, out_stats);
     const char *fn = "gk_device_get_stats";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_stats", out_stats); r != GK_OK) return r;
@@ -196,7 +201,8 @@ GK_API const char *gk_link_state_string(gk_link_state state) {
 GK_API gk_result gk_device_get_link_state(const gk_device *device, gk_side side,
                                           gk_link_state *out_state) {
   return guard("gk_device_get_link_state", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_get_link_state(device, side, out_state);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_get_link_state(device, side, out_state);
     const char *fn = "gk_device_get_link_state";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (out_state == nullptr) return failf(GK_ERROR_INVALID_ARGUMENT, "{}: out_state is NULL", fn);
@@ -210,7 +216,8 @@ GK_API gk_result gk_device_get_link_state(const gk_device *device, gk_side side,
 GK_API gk_result gk_device_set_link_callback(gk_device *device, gk_link_callback callback,
                                              void *payload) {
   return guard("gk_device_set_link_callback", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_set_link_callback(device, callback, payload);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_set_link_callback(device, callback, payload);
     if (gk_result r = check_device("gk_device_set_link_callback", device); r != GK_OK) return r;
     device->engine->set_link_callback(callback, payload);
     return GK_OK;
@@ -241,7 +248,8 @@ GK_API gk_result gk_device_record_stop(gk_device *device) {
 GK_API gk_result gk_device_push_samples(gk_device *device, gk_side side, int64_t device_time_us,
                                         const gk_unit_sample *units, uint32_t unit_count) {
   return guard("gk_device_push_samples", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_push_samples(device, side, device_time_us, units, unit_count);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_push_samples(device, side, device_time_us, units, unit_count);
     const char *fn = "gk_device_push_samples";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = gk::capi::check_side(fn, side); r != GK_OK) return r;

@@ -131,7 +131,8 @@ extern "C" {
 GK_API gk_result gk_device_set_body_measurements(gk_device *device,
                                                  const gk_body_measurements *measurements) {
   return guard("gk_device_set_body_measurements", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_set_body_measurements(device, measurements);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_set_body_measurements(device, measurements);
     const char *fn = "gk_device_set_body_measurements";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "measurements", measurements); r != GK_OK) return r;
@@ -150,7 +151,8 @@ GK_API gk_result gk_device_set_body_measurements(gk_device *device,
 GK_API gk_result gk_device_get_body_measurements(const gk_device *device,
                                                  gk_body_measurements *out_measurements) {
   return guard("gk_device_get_body_measurements", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_get_body_measurements(device, out_measurements);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_get_body_measurements(device, out_measurements);
     const char *fn = "gk_device_get_body_measurements";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_measurements", out_measurements); r != GK_OK) return r;
@@ -185,7 +187,8 @@ GK_API gk_result gk_hand_geometry_from_measurements(const gk_body_measurements *
 GK_API gk_result gk_device_set_hand_geometry(gk_device *device, gk_side side,
                                              const gk_hand_geometry *geometry) {
   return guard("gk_device_set_hand_geometry", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_set_hand_geometry(device, side, geometry);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_set_hand_geometry(device, side, geometry);
     const char *fn = "gk_device_set_hand_geometry";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = gk::capi::check_side(fn, side); r != GK_OK) return r;
@@ -198,7 +201,8 @@ GK_API gk_result gk_device_set_hand_geometry(gk_device *device, gk_side side,
 GK_API gk_result gk_device_get_hand_geometry(const gk_device *device, gk_side side,
                                              gk_hand_geometry *out_geometry) {
   return guard("gk_device_get_hand_geometry", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_get_hand_geometry(device, side, out_geometry);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_get_hand_geometry(device, side, out_geometry);
     const char *fn = "gk_device_get_hand_geometry";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = gk::capi::check_side(fn, side); r != GK_OK) return r;
@@ -212,7 +216,8 @@ GK_API gk_result gk_device_get_hand_geometry(const gk_device *device, gk_side si
 GK_API gk_result gk_device_get_latest_pose(const gk_device *device, gk_side side,
                                            gk_hand_pose *out_pose) {
   return guard("gk_device_get_latest_pose", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_get_latest_pose(device, side, out_pose);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_get_latest_pose(device, side, out_pose);
     const char *fn = "gk_device_get_latest_pose";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_pose_out(fn, out_pose); r != GK_OK) return r;
@@ -230,7 +235,8 @@ GK_API gk_result gk_device_get_latest_pose(const gk_device *device, gk_side side
 GK_API gk_result gk_device_wait_pose(const gk_device *device, gk_side side, uint64_t after_index,
                                      int64_t timeout_ns, gk_hand_pose *out_pose) {
   return guard("gk_device_wait_pose", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_wait_pose(device, side, after_index, timeout_ns, out_pose);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_wait_pose(device, side, after_index, timeout_ns, out_pose);
     const char *fn = "gk_device_wait_pose";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_pose_out(fn, out_pose); r != GK_OK) return r;
@@ -251,7 +257,8 @@ GK_API gk_result gk_device_wait_pose(const gk_device *device, gk_side side, uint
 GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback callback,
                                              void *payload) {
   return guard("gk_device_set_pose_callback", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_set_pose_callback(device, callback, payload);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_set_pose_callback(device, callback, payload);
     if (gk_result r = check_device("gk_device_set_pose_callback", device); r != GK_OK) return r;
     device->engine->set_pose_callback(callback, payload);
     return GK_OK;
@@ -261,7 +268,8 @@ GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback
 GK_API gk_result gk_device_recenter(gk_device *device, int64_t timeout_ns,
                                     float *out_heading_change_rad) {
   return guard("gk_device_recenter", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_recenter(device, timeout_ns, out_heading_change_rad);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_recenter(device, timeout_ns, out_heading_change_rad);
     const char *fn = "gk_device_recenter";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (timeout_ns <= 0) {
@@ -277,7 +285,8 @@ GK_API gk_result gk_device_recenter(gk_device *device, int64_t timeout_ns,
 
 GK_API gk_result gk_device_set_angle_convention(gk_device *device, gk_angle_convention convention) {
   return guard("gk_device_set_angle_convention", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_set_angle_convention(device, convention);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_set_angle_convention(device, convention);
     const char *fn = "gk_device_set_angle_convention";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     const std::int32_t bits = gk::capi::enum_bits(convention);
@@ -310,7 +319,8 @@ GK_API gk_result gk_device_set_limit_mode(gk_device *device, gk_limit_mode mode)
 GK_API gk_result gk_device_get_angle_convention(const gk_device *device,
                                                 gk_angle_convention *out_convention) {
   return guard("gk_device_get_angle_convention", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_get_angle_convention(device, out_convention);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_get_angle_convention(device, out_convention);
     const char *fn = "gk_device_get_angle_convention";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (out_convention == nullptr) {
@@ -337,7 +347,8 @@ GK_API gk_result gk_device_get_limit_mode(const gk_device *device, gk_limit_mode
 GK_API gk_result gk_device_set_joint_limit(gk_device *device, gk_angle_convention convention,
                                            uint32_t dof, float lower_rad, float upper_rad) {
   return guard("gk_device_set_joint_limit", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_set_joint_limit(device, convention, dof, lower_rad, upper_rad);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_set_joint_limit(device, convention, dof, lower_rad, upper_rad);
     const char *fn = "gk_device_set_joint_limit";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     double sign = 1.0;
@@ -370,7 +381,9 @@ GK_API gk_result gk_device_get_joint_limit(const gk_device *device, gk_angle_con
                                            uint32_t dof, float *out_lower_rad,
                                            float *out_upper_rad) {
   return guard("gk_device_get_joint_limit", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::device_get_joint_limit(device, convention, dof, out_lower_rad, out_upper_rad);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::device_get_joint_limit(device, convention, dof, out_lower_rad,
+                                                   out_upper_rad);
     const char *fn = "gk_device_get_joint_limit";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (out_lower_rad == nullptr || out_upper_rad == nullptr) {
@@ -409,7 +422,8 @@ GK_API gk_result gk_calibration_start(gk_device *device, gk_calibration_kind kin
 GK_API gk_result gk_calibration_get_status(const gk_device *device, gk_side side,
                                            gk_calibration_status *out_status) {
   return guard("gk_calibration_get_status", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::calibration_get_status(device, side, out_status);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::calibration_get_status(device, side, out_status);
     const char *fn = "gk_calibration_get_status";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_status", out_status); r != GK_OK) return r;
@@ -425,7 +439,8 @@ GK_API gk_result gk_calibration_get_unit_detail(const gk_device *device, gk_side
                                                 gk_segment segment,
                                                 gk_calibration_unit_detail *out_detail) {
   return guard("gk_calibration_get_unit_detail", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::calibration_get_unit_detail(device, side, segment, out_detail);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::calibration_get_unit_detail(device, side, segment, out_detail);
     const char *fn = "gk_calibration_get_unit_detail";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_detail", out_detail); r != GK_OK) return r;
@@ -474,7 +489,8 @@ GK_API gk_result gk_calibration_cancel(gk_device *device) {
 GK_API gk_result gk_calibration_get_report(const gk_device *device,
                                            gk_calibration_report *out_report) {
   return guard("gk_calibration_get_report", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::calibration_get_report(device, out_report);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::calibration_get_report(device, out_report);
     const char *fn = "gk_calibration_get_report";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_report", out_report); r != GK_OK) return r;

@@ -183,8 +183,7 @@ gk_result device_wait_frame(const gk_device *device, gk_side side, uint64_t afte
   return r;
 }
 
-gk_result device_set_frame_callback(gk_device *device, gk_frame_callback callback,
-                                    void *payload) {
+gk_result device_set_frame_callback(gk_device *device, gk_frame_callback callback, void *payload) {
   if (gk_result r = check_device("gk_device_set_frame_callback", device); r != GK_OK) return r;
   client_of(device).set_frame_callback(callback, payload);
   return GK_OK;
@@ -291,7 +290,8 @@ gk_result device_get_latest_pose(const gk_device *device, gk_side side, gk_hand_
   if (gk_result r = check_device(fn, device); r != GK_OK) return r;
   if (gk_result r = check_out(fn, "out_pose", out_pose); r != GK_OK) return r;
   if (gk_result r = check_glove(fn, device, side); r != GK_OK) return r;
-  if (!fill_out(out_pose, [&](gk_hand_pose &p) { return client_of(device).latest_pose(side, p); })) {
+  if (!fill_out(out_pose,
+                [&](gk_hand_pose &p) { return client_of(device).latest_pose(side, p); })) {
     return failf(GK_ERROR_TIMEOUT, "{}: no frame has been solved since the pose calibration", fn);
   }
   return GK_OK;

@@ -39,7 +39,8 @@ extern "C" {
 GK_API gk_result gk_calibration_get_info(const gk_device *device, gk_side side,
                                          gk_calibration_info *out_info) {
   return guard("gk_calibration_get_info", [&] {
-    if (gk::capi::is_service(device)) return gk::capi::svc::calibration_get_info(device, side, out_info);
+    if (gk::capi::is_service(device))
+      return gk::capi::svc::calibration_get_info(device, side, out_info);
     const char *fn = "gk_calibration_get_info";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_info", out_info); r != GK_OK) return r;

@@ -94,8 +94,8 @@ Socket Client::connect_and_greet(Welcome &welcome) {
     if (e.code() != GK_ERROR_NOT_FOUND) throw;
     if (uri_.tcp()) {
       util::raise(GK_ERROR_NOT_FOUND,
-                  "{}; is glovekitd running there with --listen {}:{} (docs/service.md)?",
-                  e.what(), uri_.host, uri_.port);
+                  "{}; is glovekitd running there with --listen {}:{} (docs/service.md)?", e.what(),
+                  uri_.host, uri_.port);
     }
     util::raise(GK_ERROR_NOT_FOUND,
                 "{}; start the service first: `glovekitd --device sim://` (or any device URI), or "
@@ -111,8 +111,8 @@ Socket Client::connect_and_greet(Welcome &welcome) {
   for (;;) {
     const std::int64_t left = deadline - util::now_ns();
     if (left <= 0) {
-      util::raise(GK_ERROR_TIMEOUT, "{} did not answer the greeting within {} ms",
-                  uri_.describe(), uri_.timeout_ns / 1'000'000);
+      util::raise(GK_ERROR_TIMEOUT, "{} did not answer the greeting within {} ms", uri_.describe(),
+                  uri_.timeout_ns / 1'000'000);
     }
     const long n = socket.receive(buffer, left);
     if (n < 0) {
@@ -236,7 +236,8 @@ void Client::lose_connection(const std::string &why) {
       present = sides_[i].present;
       if (present) sides_[i].state = GK_LINK_STATE_DISCONNECTED;
     }
-    if (present) notify_link(i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT, GK_LINK_STATE_DISCONNECTED, why);
+    if (present)
+      notify_link(i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT, GK_LINK_STATE_DISCONNECTED, why);
   }
   published_.notify_all();
 }
@@ -426,9 +427,10 @@ void Client::on_gap(gk_side side, std::uint64_t frames_dropped) {
   SideState &s = sides_[index_of(side)];
   ++s.gaps;
   s.frames_dropped += frames_dropped;
-  util::log_warning("service: {} glove: the service dropped {} frames for this client (it read "
-                    "too slowly)",
-                    side_word(side), frames_dropped);
+  util::log_warning(
+      "service: {} glove: the service dropped {} frames for this client (it read "
+      "too slowly)",
+      side_word(side), frames_dropped);
 }
 
 void Client::on_event(const Event &event) {

@@ -121,7 +121,7 @@ class Client {
     gk_hand_pose pose{};
     bool have_frame = false;
     bool have_pose = false;
-    bool rebase = true;           // the next frame sets index_base
+    bool rebase = true;            // the next frame sets index_base
     std::uint64_t index_base = 0;  // service index - client index
     std::uint64_t last_index = 0;  // this client's index of the latest frame
     std::uint64_t frames = 0;      // received since open

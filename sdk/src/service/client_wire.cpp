@@ -17,8 +17,8 @@ std::vector<std::uint8_t> encode(const gk_svc_message &message) {
   const gk_svc_result r = gk_svc_encode(out.data(), out.size(), &len, &message);
   if (r != GK_SVC_OK) {
     // Only our own values reach here; a text from the caller was sanitised before.
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "cannot encode {}: {}",
-                gk_svc_type_string(message.type), gk_svc_result_string(r));
+    util::raise(GK_ERROR_INVALID_ARGUMENT, "cannot encode {}: {}", gk_svc_type_string(message.type),
+                gk_svc_result_string(r));
   }
   out.resize(len);
   return out;
@@ -104,8 +104,7 @@ Greeting Reader::greet(std::span<const std::uint8_t> bytes, Client::Welcome &wel
       if (s.error.result == GK_SVC_ERR_VERSION) {
         util::raise(GK_ERROR_VERSION_MISMATCH,
                     "{} speaks service protocol {}.{}, this library {}.{}: update one of them",
-                    peer, s.error.major, s.error.minor, GK_SVC_VERSION_MAJOR,
-                    GK_SVC_VERSION_MINOR);
+                    peer, s.error.major, s.error.minor, GK_SVC_VERSION_MAJOR, GK_SVC_VERSION_MINOR);
       }
       util::raise(GK_ERROR_PROTOCOL, "{} sent a malformed greeting ({} at {})", peer,
                   gk_svc_result_string(s.error.result), s.error.field);

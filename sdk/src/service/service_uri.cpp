@@ -137,8 +137,7 @@ ServiceUri parse_service_uri(std::string_view uri) {
     } else if (key == "timeout_ms") {
       out.timeout_ns = parse_number(value, 1, 600'000, "timeout_ms") * 1'000'000;
     } else {
-      util::raise(GK_ERROR_INVALID_ARGUMENT,
-                  "service URI: unknown key '{}' (allowed: {})", key,
+      util::raise(GK_ERROR_INVALID_ARGUMENT, "service URI: unknown key '{}' (allowed: {})", key,
                   out.tcp() ? "token_file, name, timeout_ms" : "socket, name, timeout_ms");
     }
   }

@@ -1,4 +1,5 @@
-// Socket on POSIX: AF_UNIX and TCP stream sockets, poll() for timeouts, shutdown() to wake a reader.
+// Socket on POSIX: AF_UNIX and TCP stream sockets, poll() for timeouts, shutdown() to wake a
+// reader.
 #include <fcntl.h>
 #include <netdb.h>
 #include <netinet/in.h>
@@ -60,8 +61,8 @@ Socket Socket::connect_unix(const std::string &path) {
   const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (fd < 0) util::raise(GK_ERROR_IO, "socket(AF_UNIX): {}", std::strerror(errno));
   Socket s(fd);
-  const int error = connect_within(fd, reinterpret_cast<const sockaddr *>(&address),
-                                   sizeof address, 2'000'000'000);
+  const int error = connect_within(fd, reinterpret_cast<const sockaddr *>(&address), sizeof address,
+                                   2'000'000'000);
   if (error == ENOENT || error == ECONNREFUSED) {
     util::raise(GK_ERROR_NOT_FOUND, "no GloveKit service listens at {} ({})", path,
                 std::strerror(error));
