@@ -7,4 +7,5 @@ else()
 endif()
 gk_stage(service
   SOURCES client.cpp client_wire.cpp service_uri.cpp ${_gk_service_socket}
-  DEPENDS util protocol)
+  DEPENDS util protocol
+  LIBS $<$<PLATFORM_ID:Windows>:ws2_32>)
