@@ -28,6 +28,8 @@ class ServiceProcess {
     char pattern[] = "/tmp/gksvc-XXXXXX";
     dir_ = ::mkdtemp(pattern);
     std::filesystem::create_directories(dir_ + "/config");
+    std::filesystem::create_directories(dir_ + "/run/glovekit");
+    std::filesystem::permissions(dir_ + "/run/glovekit", std::filesystem::perms::owner_all);
   }
   ~ServiceProcess() {
     stop();
@@ -38,20 +40,23 @@ class ServiceProcess {
   ServiceProcess &operator=(const ServiceProcess &) = delete;
 
   const std::string &dir() const { return dir_; }
-  std::string socket_path() const { return dir_ + "/s.sock"; }
+  /// The default socket of XDG_RUNTIME_DIR=runtime_dir() (docs/transports.md, "service://").
+  std::string socket_path() const { return runtime_dir() + "/glovekit/service.sock"; }
+  std::string runtime_dir() const { return dir_ + "/run"; }
   std::string uri() const { return "service://?socket=" + socket_path(); }
   std::string config_dir() const { return dir_ + "/config"; }
   /// The TCP port of the first --listen (after start() with listen = true).
   unsigned tcp_port() const { return tcp_port_; }
 
   /// Starts glovekitd on @p device and waits until it listens; false (with why) if it did not.
-  bool start(const std::string &device = "sim://", bool listen = false,
-             std::string *why = nullptr) {
+  bool start(const std::string &device = "sim://", bool listen = false, std::string *why = nullptr,
+             const std::vector<std::string> &extra = {}) {
     const std::string ready = dir_ + "/ready";
     std::filesystem::remove(ready);
     std::vector<std::string> args = {GK_TEST_GLOVEKITD, "--foreground", "--device",     device,
                                      "--socket",        socket_path(),  "--ready-file", ready,
                                      "--log-level",     "warning"};
+    args.insert(args.end(), extra.begin(), extra.end());
     if (listen) {
       args.insert(args.end(), {"--listen", "127.0.0.1:0", "--token-file", dir_ + "/token"});
     }

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -184,6 +185,65 @@ TEST_F(ServiceClient, AnAbsentServiceIsAClearError) {
   EXPECT_NE(last_error().find("sockett"), std::string::npos) << last_error();
   EXPECT_EQ(gk_device_open(&d, "service://localhost"), GK_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(last_error().find("HOST:PORT"), std::string::npos) << last_error();
+}
+
+TEST_F(ServiceClient, AFullServiceIsAClearError) {
+  std::string why;
+  ASSERT_TRUE(service_.start("sim://?side=left", false, &why, {"--max-clients", "1"})) << why;
+  ASSERT_NE(open(service_.uri()), nullptr);
+  gk_device *second = nullptr;
+  EXPECT_EQ(gk_device_open(&second, service_.uri().c_str()), GK_ERROR_BAD_STATE);
+  EXPECT_NE(last_error().find("FULL"), std::string::npos) << last_error();
+  EXPECT_EQ(second, nullptr);
+}
+
+TEST_F(ServiceClient, AClientThatReadsTooSlowlyIsToldHowManyFramesItLost) {
+  std::string why;
+  // 1000 frames/s into the smallest queue: a callback that holds the reader for 1.5 s overflows
+  // the socket and the service's queue for this client.
+  ASSERT_TRUE(service_.start("sim://?side=left&rate=1000", false, &why, {"--queue-kib", "64"}))
+      << why;
+  gk_device *d = open(service_.uri());
+  ASSERT_NE(d, nullptr);
+  std::atomic<int> calls{0};
+  const auto stall = [](gk_device *, const gk_frame *, void *payload) {
+    if (static_cast<std::atomic<int> *>(payload)->fetch_add(1) == 10) {
+      std::this_thread::sleep_for(1500ms);
+    }
+  };
+  ASSERT_EQ(gk_device_set_frame_callback(d, stall, &calls), GK_OK);
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  gk_stats s = GK_STATS_INIT;
+  const auto until = std::chrono::steady_clock::now() + 10s;
+  do {
+    std::this_thread::sleep_for(50ms);
+    ASSERT_EQ(gk_device_get_stats(d, GK_SIDE_LEFT, &s), GK_OK) << last_error();
+  } while (s.gaps == 0 && std::chrono::steady_clock::now() < until);
+  EXPECT_GE(s.gaps, 1u);
+  EXPECT_GT(s.frames_lost, 0u);
+  EXPECT_TRUE(log_.contains("dropped")) << log_.all();
+  // It streams on after the gap; its index jumps by the frames it lost.
+  gk_frame f = GK_FRAME_INIT;
+  ASSERT_EQ(gk_device_get_latest_frame(d, GK_SIDE_LEFT, &f), GK_OK);
+  EXPECT_GT(f.index, s.frames);
+  ASSERT_EQ(gk_device_set_frame_callback(d, nullptr, nullptr), GK_OK);
+}
+
+TEST_F(ServiceClient, ListShowsTheGlovesOfTheLocalService) {
+  std::string why;
+  ASSERT_TRUE(service_.start("sim://", false, &why)) << why;
+  const std::string command = "XDG_RUNTIME_DIR=" + service_.runtime_dir() +
+                              " GLOVEKIT_CONFIG_DIR=" + service_.config_dir() +
+                              " " GK_TEST_GLOVEKIT_CLI " list --json";
+  FILE *pipe = ::popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buffer[4096];
+  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) out.append(buffer, n);
+  EXPECT_EQ(::pclose(pipe), 0);
+  EXPECT_NE(out.find("\"service:///left\""), std::string::npos) << out;
+  EXPECT_NE(out.find("\"service:///right\""), std::string::npos) << out;
+  EXPECT_NE(out.find("SIM-L-"), std::string::npos) << out;  // the glove's serial, from the service
 }
 
 TEST_F(ServiceClient, TcpNeedsTheUsersToken) {

@@ -1,0 +1,71 @@
+// service:// URIs: what each form means, and each malformed one refused with its reason.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "service/service_uri.hpp"
+#include "util/error.hpp"
+
+namespace {
+
+using gk::service::parse_service_uri;
+
+gk_result code_of(const std::string &uri, std::string *message = nullptr) {
+  try {
+    parse_service_uri(uri);
+    return GK_OK;
+  } catch (const gk::util::Error &e) {
+    if (message) *message = e.what();
+    return e.code();
+  }
+}
+
+TEST(ServiceUri, LocalFormsUseTheDefaultSocketOrTheOneGiven) {
+  ::setenv("XDG_RUNTIME_DIR", "/run/user/1234", 1);
+  auto u = parse_service_uri("service://");
+  EXPECT_FALSE(u.tcp());
+  EXPECT_EQ(u.socket_path, "/run/user/1234/glovekit/service.sock");
+  EXPECT_EQ(u.glove, "");
+  u = parse_service_uri("service:///right?socket=/tmp/a%20b.sock&name=viewer&timeout_ms=250");
+  EXPECT_EQ(u.socket_path, "/tmp/a b.sock");
+  EXPECT_EQ(u.glove, "right");
+  EXPECT_EQ(u.client_name, "viewer");
+  EXPECT_EQ(u.timeout_ns, 250'000'000);
+  ::setenv("XDG_RUNTIME_DIR", "relative", 1);  // not absolute: ignored, as the service does
+  EXPECT_EQ(parse_service_uri("service://").socket_path.rfind("/tmp/glovekit-", 0), 0u);
+}
+
+TEST(ServiceUri, RemoteFormsNeedHostAndPort) {
+  auto u = parse_service_uri("service://studio:7420/SIM-L-0001?token_file=/k/t");
+  EXPECT_TRUE(u.tcp());
+  EXPECT_EQ(u.host, "studio");
+  EXPECT_EQ(u.port, 7420);
+  EXPECT_EQ(u.glove, "SIM-L-0001");
+  EXPECT_EQ(u.token_file, "/k/t");
+  u = parse_service_uri("service://[::1]:9");
+  EXPECT_EQ(u.host, "::1");
+  EXPECT_EQ(u.port, 9);
+}
+
+TEST(ServiceUri, MalformedOnesAreRefusedNamingThePart) {
+  std::string m;
+  EXPECT_EQ(code_of("service://studio", &m), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(m.find("HOST:PORT"), std::string::npos) << m;
+  EXPECT_EQ(code_of("service://studio:0", &m), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(m.find("port"), std::string::npos) << m;
+  EXPECT_EQ(code_of("service://studio:70000"), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of("service://studio:12x"), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of("service://[::1:9"), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of("service:///left/right"), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of("service://?socket=%zz", &m), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(m.find("percent"), std::string::npos) << m;
+  EXPECT_EQ(code_of("service://?socket=%4", &m), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of("service://?token_file=/x", &m), GK_ERROR_INVALID_ARGUMENT);  // TCP only
+  EXPECT_NE(m.find("token_file"), std::string::npos) << m;
+  EXPECT_EQ(code_of("service://h:1?socket=/x"), GK_ERROR_INVALID_ARGUMENT);  // local only
+  EXPECT_EQ(code_of("service://?timeout_ms=0"), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of("sim://"), GK_ERROR_INVALID_ARGUMENT);
+}
+
+}  // namespace
