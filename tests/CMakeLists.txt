@@ -14,10 +14,6 @@ endforeach()
 add_subdirectory(fuzz)
 add_subdirectory(api)
 add_subdirectory(cli)
-# glovekitd (samples/service); if a later `service` stage adds tests/service itself, not twice.
-if(NOT "service" IN_LIST GK_STAGES)
-  add_subdirectory(service)
-endif()
 add_subdirectory(eval)
 # VMC over OSC (tests/vmc): needs samples/vmc's gk_vmc.
 add_subdirectory(vmc)

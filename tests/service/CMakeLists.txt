@@ -1,5 +1,6 @@
-# glovekitd end to end (label service): real service processes, real sockets, clients written on
-# the service protocol codec (service_harness.*, also used by the service bench).
+# The service (label service), added by the `service` stage's place in GK_STAGES.
+# Server side (samples/service, glovekitd): real service processes, real sockets, clients written
+# on the service protocol codec (service_harness.*, also used by the service bench).
 if(TARGET glovekitd)
   add_library(gk_service_harness STATIC service_harness.cpp)
   target_include_directories(gk_service_harness PUBLIC ${PROJECT_SOURCE_DIR}/tests)
@@ -16,3 +17,20 @@ if(TARGET glovekitd)
   target_compile_definitions(gk_service_bench PRIVATE GK_GLOVEKITD_PATH="$<TARGET_FILE:glovekitd>")
   add_dependencies(gk_service_bench glovekitd)
 endif()
+
+# The service:// client against a real glovekitd (label service): open, stream, two clients bit
+# for bit, calibration + save + record through the service, absent service, token, restart.
+if(TARGET glovekitd AND TARGET glovekit_cli AND NOT WIN32)
+  gk_test(gk_service_client_tests
+    SOURCES service_client_test.cpp
+    LIBS glovekit Threads::Threads
+    LABELS "service")
+  target_compile_definitions(gk_service_client_tests PRIVATE
+    GK_TEST_GLOVEKITD="$<TARGET_FILE:glovekitd>" GK_TEST_GLOVEKIT_CLI="$<TARGET_FILE:glovekit_cli>")
+  add_dependencies(gk_service_client_tests glovekitd glovekit_cli)
+endif()
+
+gk_test(gk_service_client_uri_tests
+  SOURCES service_client_uri_test.cpp
+  LIBS gk_service
+  LABELS "unit;service")
