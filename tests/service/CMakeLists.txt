@@ -1,0 +1,36 @@
+# The service (label service), added by the `service` stage's place in GK_STAGES.
+# Server side (samples/service, glovekitd): real service processes, real sockets, clients written
+# on the service protocol codec (service_harness.*, also used by the service bench).
+if(TARGET glovekitd)
+  add_library(gk_service_harness STATIC service_harness.cpp)
+  target_include_directories(gk_service_harness PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(gk_service_harness PUBLIC glovekit gk_protocol PRIVATE gk_warnings)
+  gk_test(gk_service_server_tests SOURCES server_test.cpp
+          LIBS gk_service_harness gk_files LABELS service)
+  target_compile_definitions(gk_service_server_tests
+                             PRIVATE GK_GLOVEKITD_PATH="$<TARGET_FILE:glovekitd>")
+  add_dependencies(gk_service_server_tests glovekitd)
+  # Figures against issue 22's targets (docs/service.md "Figures"); prints, asserts nothing, so
+  # not a ctest: gk_service_bench [--seconds S].
+  add_executable(gk_service_bench service_bench.cpp)
+  target_link_libraries(gk_service_bench PRIVATE gk_service_harness Threads::Threads gk_warnings)
+  target_compile_definitions(gk_service_bench PRIVATE GK_GLOVEKITD_PATH="$<TARGET_FILE:glovekitd>")
+  add_dependencies(gk_service_bench glovekitd)
+endif()
+
+# The service:// client against a real glovekitd (label service): open, stream, two clients bit
+# for bit, calibration + save + record through the service, absent service, token, restart.
+if(TARGET glovekitd AND TARGET glovekit_cli AND NOT WIN32)
+  gk_test(gk_service_client_tests
+    SOURCES service_client_test.cpp
+    LIBS glovekit Threads::Threads
+    LABELS "service")
+  target_compile_definitions(gk_service_client_tests PRIVATE
+    GK_TEST_GLOVEKITD="$<TARGET_FILE:glovekitd>" GK_TEST_GLOVEKIT_CLI="$<TARGET_FILE:glovekit_cli>")
+  add_dependencies(gk_service_client_tests glovekitd glovekit_cli)
+endif()
+
+gk_test(gk_service_client_uri_tests
+  SOURCES service_client_uri_test.cpp
+  LIBS gk_service
+  LABELS "unit;service")
