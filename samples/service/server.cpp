@@ -493,8 +493,8 @@ void Server::flush_locked(Client &c) {
     }
     c.queue->consume(static_cast<size_t>(n));
   }
-  bool want_out = (!c.queue->empty() && !c.broken) || c.broken;
-  if (want_out != c.watching_out) {
+  bool want_out = !c.queue->empty() || c.broken;
+  if (want_out != c.watching_out && c.fd >= 0) {
     // epoll_ctl is safe from any thread while the loop waits; the loop flushes the rest.
     epoll_event ev{};
     ev.events = EPOLLIN | (want_out ? EPOLLOUT : 0u);
