@@ -123,6 +123,10 @@ endif()
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${GK_INSTALL_DOCDIR}
   FILES_MATCHING PATTERN "*.md" PATTERN "*.svg" PATTERN "*.png")
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${GK_INSTALL_DOCDIR} OPTIONAL)
+# The licence: the full text, and Debian's machine-readable copyright file (Debian policy 12.5:
+# every package carries /usr/share/doc/PACKAGE/copyright).
+install(FILES ${PROJECT_SOURCE_DIR}/LICENSE ${PROJECT_SOURCE_DIR}/cmake/debian/copyright
+        DESTINATION ${GK_INSTALL_DOCDIR})
 
 # --- CPack: one .deb with library, headers, CMake package, pkg-config file, CLI and docs --------
 set(CPACK_GENERATOR DEB)

@@ -12,6 +12,14 @@ target_compile_options(gk_warnings INTERFACE
 if(GK_WERROR)
   target_compile_options(gk_warnings INTERFACE -Werror)
 endif()
+# GCC 12 reports a false -Wrestrict inside libstdc++'s own basic_string code when it is inlined
+# at -O2/-O3 (GCC bug 105329; still in 12.3, not in 13): every
+# `":" + std::to_string(n)` in a Release build fails under -Werror. Off for GCC 12 only, C++ only;
+# GCC 13+ and clang keep the warning.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12
+   AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(gk_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Wno-restrict>)
+endif()
 
 # gk_stage(NAME SOURCES src... [DEPENDS stage...] [LIBS external...])
 # Builds the static, position-independent library gk_NAME. Headers are included by stage path

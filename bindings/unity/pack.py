@@ -7,7 +7,7 @@ holds only what is Unity's own: package.json, the Runtime's .asmdef, the frame c
 This script stages the package outside the source tree:
 
   OUT/com.glovekit.unity/                  the package folder (Unity: "Add package from disk")
-    package.json, README.md
+    package.json, README.md, LICENSE.md (the repository's LICENSE, Apache-2.0)
     Runtime/GloveKit.Runtime.asmdef
     Runtime/Conversion/UnityFrames.cs
     Runtime/GloveKit/*.cs                  copied from bindings/csharp/src at pack time
@@ -110,6 +110,8 @@ def main():
         shutil.rmtree(package)
     copy_tree(HERE, package, skip_names=("Tests~", "__pycache__"))
     os.remove(os.path.join(package, "pack.py"))
+    # Unity's package layout: the licence as LICENSE.md at the package root.
+    shutil.copy2(os.path.join(HERE, os.pardir, os.pardir, "LICENSE"), os.path.join(package, "LICENSE.md"))
     copy_tree(CSHARP_SRC, os.path.join(package, "Runtime", "GloveKit"))
     # realpath: the build's libglovekit.so is a symlink chain to libglovekit.so.MAJOR.MINOR.PATCH;
     # Unity loads the plugin by its file name, so the real file goes in under the link's name.

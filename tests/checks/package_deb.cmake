@@ -72,6 +72,8 @@ set(expected
   "${lib}/cmake/GloveKit/GloveKitTargets.cmake"
   "${lib}/pkgconfig/glovekit.pc"
   "usr/share/doc/glovekit/api-stability.md"
+  "usr/share/doc/glovekit/copyright"
+  "usr/share/doc/glovekit/LICENSE"
   "usr/lib/udev/rules.d/70-glovekit.rules")
 file(GLOB headers RELATIVE ${SOURCE_DIR}/sdk/include
      ${SOURCE_DIR}/sdk/include/glovekit/*.h ${SOURCE_DIR}/sdk/include/glovekit/*.hpp)

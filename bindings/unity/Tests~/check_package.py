@@ -74,6 +74,10 @@ def main():
     check(manifest["version"] == abi_version,
           f"package.json version {manifest['version']} is not the header's {abi_version}")
     check("unity" in manifest and "displayName" in manifest, "package.json lacks unity/displayName")
+    check(manifest.get("license") == "Apache-2.0", "package.json: license is not Apache-2.0")
+    with open(os.path.join(UNITY, os.pardir, os.pardir, "LICENSE"), "rb") as a, \
+            open(os.path.join(pkg, "LICENSE.md"), "rb") as b:
+        check(a.read() == b.read(), "LICENSE.md is not the repository's LICENSE")
     for sample in manifest.get("samples", []):
         check(os.path.isdir(os.path.join(pkg, sample["path"])), "sample folder missing: " + sample["path"])
     check(len(manifest.get("samples", [])) == 1, "one sample expected")
