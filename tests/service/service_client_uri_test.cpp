@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <optional>
 #include <string>
 
 #include "service/service_uri.hpp"
@@ -11,10 +12,13 @@ namespace {
 
 using gk::service::parse_service_uri;
 
-gk_result code_of(const std::string &uri, std::string *message = nullptr) {
+using gk::util::Errc;
+
+// The engine code parse_service_uri() raised, or nullopt when it accepted @p uri.
+std::optional<Errc> code_of(const std::string &uri, std::string *message = nullptr) {
   try {
     parse_service_uri(uri);
-    return GK_OK;
+    return std::nullopt;
   } catch (const gk::util::Error &e) {
     if (message) *message = e.what();
     return e.code();
@@ -50,22 +54,22 @@ TEST(ServiceUri, RemoteFormsNeedHostAndPort) {
 
 TEST(ServiceUri, MalformedOnesAreRefusedNamingThePart) {
   std::string m;
-  EXPECT_EQ(code_of("service://studio", &m), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of("service://studio", &m), Errc::invalid_argument);
   EXPECT_NE(m.find("HOST:PORT"), std::string::npos) << m;
-  EXPECT_EQ(code_of("service://studio:0", &m), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of("service://studio:0", &m), Errc::invalid_argument);
   EXPECT_NE(m.find("port"), std::string::npos) << m;
-  EXPECT_EQ(code_of("service://studio:70000"), GK_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(code_of("service://studio:12x"), GK_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(code_of("service://[::1:9"), GK_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(code_of("service:///left/right"), GK_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(code_of("service://?socket=%zz", &m), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of("service://studio:70000"), Errc::invalid_argument);
+  EXPECT_EQ(code_of("service://studio:12x"), Errc::invalid_argument);
+  EXPECT_EQ(code_of("service://[::1:9"), Errc::invalid_argument);
+  EXPECT_EQ(code_of("service:///left/right"), Errc::invalid_argument);
+  EXPECT_EQ(code_of("service://?socket=%zz", &m), Errc::invalid_argument);
   EXPECT_NE(m.find("percent"), std::string::npos) << m;
-  EXPECT_EQ(code_of("service://?socket=%4", &m), GK_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(code_of("service://?token_file=/x", &m), GK_ERROR_INVALID_ARGUMENT);  // TCP only
+  EXPECT_EQ(code_of("service://?socket=%4", &m), Errc::invalid_argument);
+  EXPECT_EQ(code_of("service://?token_file=/x", &m), Errc::invalid_argument);  // TCP only
   EXPECT_NE(m.find("token_file"), std::string::npos) << m;
-  EXPECT_EQ(code_of("service://h:1?socket=/x"), GK_ERROR_INVALID_ARGUMENT);  // local only
-  EXPECT_EQ(code_of("service://?timeout_ms=0"), GK_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(code_of("sim://"), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(code_of("service://h:1?socket=/x"), Errc::invalid_argument);  // local only
+  EXPECT_EQ(code_of("service://?timeout_ms=0"), Errc::invalid_argument);
+  EXPECT_EQ(code_of("sim://"), Errc::invalid_argument);
 }
 
 }  // namespace

@@ -39,14 +39,14 @@ util::ServiceToken read_token(const ServiceUri &uri) {
   } else {
     const util::ServiceTokenPath found = util::default_service_token_path();
     if (!found.path) {
-      util::raise(GK_ERROR_NOT_FOUND, "no token file for {}: {}; give ?token_file=PATH",
+      util::raise(util::Errc::not_found, "no token file for {}: {}; give ?token_file=PATH",
                   uri.describe(), found.error);
     }
     path = *found.path;
   }
   util::ServiceTokenResult read = util::read_service_token(path);
   if (!read.token) {
-    util::raise(GK_ERROR_PERMISSION_DENIED,
+    util::raise(util::Errc::permission_denied,
                 "the token for {}: {} (copy the service user's token file here, mode 0600, or "
                 "give ?token_file=PATH)",
                 uri.describe(), read.error);
@@ -91,19 +91,19 @@ Socket Client::connect_and_greet(Welcome &welcome) {
     socket = uri_.tcp() ? Socket::connect_tcp(uri_.host, uri_.port, uri_.timeout_ns)
                         : Socket::connect_unix(uri_.socket_path);
   } catch (const util::Error &e) {
-    if (e.code() != GK_ERROR_NOT_FOUND) throw;
+    if (e.code() != util::Errc::not_found) throw;
     if (uri_.tcp()) {
-      util::raise(GK_ERROR_NOT_FOUND,
+      util::raise(util::Errc::not_found,
                   "{}; is glovekitd running there with --listen {}:{} (docs/service.md)?", e.what(),
                   uri_.host, uri_.port);
     }
-    util::raise(GK_ERROR_NOT_FOUND,
+    util::raise(util::Errc::not_found,
                 "{}; start the service first: `glovekitd --device sim://` (or any device URI), or "
                 "`systemctl --user start glovekitd` (docs/service.md)",
                 e.what());
   }
   if (!socket.send_all(wire::hello(uri_.client_name, token_, uri_.glove))) {
-    util::raise(GK_ERROR_IO, "{} closed the connection before the greeting", uri_.describe());
+    util::raise(util::Errc::io, "{} closed the connection before the greeting", uri_.describe());
   }
   auto reader = std::make_unique<wire::Reader>();
   const std::int64_t deadline = util::now_ns() + uri_.timeout_ns;
@@ -111,12 +111,12 @@ Socket Client::connect_and_greet(Welcome &welcome) {
   for (;;) {
     const std::int64_t left = deadline - util::now_ns();
     if (left <= 0) {
-      util::raise(GK_ERROR_TIMEOUT, "{} did not answer the greeting within {} ms", uri_.describe(),
-                  uri_.timeout_ns / 1'000'000);
+      util::raise(util::Errc::timeout, "{} did not answer the greeting within {} ms",
+                  uri_.describe(), uri_.timeout_ns / 1'000'000);
     }
     const long n = socket.receive(buffer, left);
     if (n < 0) {
-      util::raise(GK_ERROR_IO, "{} closed the connection during the greeting", uri_.describe());
+      util::raise(util::Errc::io, "{} closed the connection during the greeting", uri_.describe());
     }
     if (n == 0) continue;
     if (reader->greet({buffer.data(), static_cast<std::size_t>(n)}, welcome, uri_.describe()) ==
@@ -136,7 +136,7 @@ void Client::keep_chosen_glove(Welcome &welcome) const {
     }
   }
   if (!welcome.present[0] && !welcome.present[1]) {
-    util::raise(GK_ERROR_NOT_FOUND, "{} has no glove{}{}", uri_.describe(),
+    util::raise(util::Errc::not_found, "{} has no glove{}{}", uri_.describe(),
                 glove.empty() ? "" : " ", glove);
   }
 }
@@ -474,7 +474,7 @@ Reply Client::call(std::uint16_t operation, const gk_svc_request_args &args,
                    std::int64_t extra_timeout_ns) {
   std::unique_lock lock(calls_mutex_);
   if (!connected_) {
-    util::raise(GK_ERROR_DISCONNECTED, "{} is not connected (restarting?); try again",
+    util::raise(util::Errc::disconnected, "{} is not connected (restarting?); try again",
                 uri_.describe());
   }
   const std::uint32_t id = next_request_id_++;
@@ -491,9 +491,9 @@ Reply Client::call(std::uint16_t operation, const gk_svc_request_args &args,
   replies_.erase(id);
   if (reply) return std::move(*reply);
   if (!sent || connection_ != connection) {
-    util::raise(GK_ERROR_DISCONNECTED, "{} went away before it answered", uri_.describe());
+    util::raise(util::Errc::disconnected, "{} went away before it answered", uri_.describe());
   }
-  util::raise(GK_ERROR_TIMEOUT, "{} did not answer {} within {} ms", uri_.describe(),
+  util::raise(util::Errc::timeout, "{} did not answer {} within {} ms", uri_.describe(),
               gk_svc_op_string(operation), (uri_.timeout_ns + extra_timeout_ns) / 1'000'000);
 }
 

@@ -17,27 +17,27 @@ std::vector<std::uint8_t> encode(const gk_svc_message &message) {
   const gk_svc_result r = gk_svc_encode(out.data(), out.size(), &len, &message);
   if (r != GK_SVC_OK) {
     // Only our own values reach here; a text from the caller was sanitised before.
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "cannot encode {}: {}", gk_svc_type_string(message.type),
-                gk_svc_result_string(r));
+    util::raise(util::Errc::invalid_argument, "cannot encode {}: {}",
+                gk_svc_type_string(message.type), gk_svc_result_string(r));
   }
   out.resize(len);
   return out;
 }
 
-gk_result refusal_code(std::uint32_t reason) {
+util::Errc refusal_code(std::uint32_t reason) {
   switch (reason) {
     case GK_SVC_REFUSED_VERSION:
-      return GK_ERROR_VERSION_MISMATCH;
+      return util::Errc::version_mismatch;
     case GK_SVC_REFUSED_TOKEN:
     case GK_SVC_REFUSED_PERMISSION:
-      return GK_ERROR_PERMISSION_DENIED;
+      return util::Errc::permission_denied;
     case GK_SVC_REFUSED_FULL:
     case GK_SVC_REFUSED_BUSY:
-      return GK_ERROR_BAD_STATE;
+      return util::Errc::bad_state;
     case GK_SVC_REFUSED_MALFORMED:
-      return GK_ERROR_PROTOCOL;
+      return util::Errc::protocol;
     default:
-      return GK_ERROR_PROTOCOL;
+      return util::Errc::protocol;
   }
 }
 
@@ -102,11 +102,11 @@ Greeting Reader::greet(std::span<const std::uint8_t> bytes, Client::Welcome &wel
     if (next == GK_SVC_NEXT_NONE) return Greeting::pending;
     if (next == GK_SVC_NEXT_REFUSED) {
       if (s.error.result == GK_SVC_ERR_VERSION) {
-        util::raise(GK_ERROR_VERSION_MISMATCH,
+        util::raise(util::Errc::version_mismatch,
                     "{} speaks service protocol {}.{}, this library {}.{}: update one of them",
                     peer, s.error.major, s.error.minor, GK_SVC_VERSION_MAJOR, GK_SVC_VERSION_MINOR);
       }
-      util::raise(GK_ERROR_PROTOCOL, "{} sent a malformed greeting ({} at {})", peer,
+      util::raise(util::Errc::protocol, "{} sent a malformed greeting ({} at {})", peer,
                   gk_svc_result_string(s.error.result), s.error.field);
     }
     const gk_svc_message &m = s.message;
@@ -115,7 +115,7 @@ Greeting Reader::greet(std::span<const std::uint8_t> bytes, Client::Welcome &wel
                   gk_svc_refusal_string(m.body.refused.reason), m.body.refused.text);
     }
     if (m.type == GK_SVC_MSG_BYE) {
-      util::raise(GK_ERROR_DISCONNECTED, "{} closed the connection: {}", peer, m.body.bye.text);
+      util::raise(util::Errc::disconnected, "{} closed the connection: {}", peer, m.body.bye.text);
     }
     if (m.type != GK_SVC_MSG_WELCOME) continue;
     const gk_svc_welcome &w = m.body.welcome;

@@ -35,7 +35,7 @@ std::string percent_decode(std::string_view text, std::string_view what) {
     const int hi = i + 2 < text.size() ? hex_value(text[i + 1]) : -1;
     const int lo = i + 2 < text.size() ? hex_value(text[i + 2]) : -1;
     if (hi < 0 || lo < 0) {
-      util::raise(GK_ERROR_INVALID_ARGUMENT, "service URI: bad percent escape in {}", what);
+      util::raise(util::Errc::invalid_argument, "service URI: bad percent escape in {}", what);
     }
     out += static_cast<char>(hi * 16 + lo);
     i += 2;
@@ -48,7 +48,7 @@ std::int64_t parse_number(std::string_view text, std::int64_t low, std::int64_t 
   std::int64_t value = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc{} || end != text.data() + text.size() || value < low || value > high) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "service URI: {} '{}' is not a number {}..{}", what,
+    util::raise(util::Errc::invalid_argument, "service URI: {} '{}' is not a number {}..{}", what,
                 text, low, high);
   }
   return value;
@@ -77,7 +77,7 @@ std::string default_socket_path() {
 
 ServiceUri parse_service_uri(std::string_view uri) {
   if (!is_service_uri(uri)) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "'{}' is not a service:// URI", uri);
+    util::raise(util::Errc::invalid_argument, "'{}' is not a service:// URI", uri);
   }
   std::string_view rest = uri.substr(kScheme.size());
   std::string_view query;
@@ -91,7 +91,7 @@ ServiceUri parse_service_uri(std::string_view uri) {
     authority = rest.substr(0, slash);
     out.glove = percent_decode(rest.substr(slash + 1), "the glove");
     if (out.glove.find('/') != std::string::npos) {
-      util::raise(GK_ERROR_INVALID_ARGUMENT,
+      util::raise(util::Errc::invalid_argument,
                   "service URI: '{}' names more than one glove (service://HOST:PORT/GLOVE)", uri);
     }
   }
@@ -101,7 +101,7 @@ ServiceUri parse_service_uri(std::string_view uri) {
     if (authority.front() == '[') {
       const auto close = authority.find(']');
       if (close == std::string_view::npos) {
-        util::raise(GK_ERROR_INVALID_ARGUMENT, "service URI: unclosed '[' in '{}'", authority);
+        util::raise(util::Errc::invalid_argument, "service URI: unclosed '[' in '{}'", authority);
       }
       host = authority.substr(1, close - 1);
       if (close + 1 < authority.size() && authority[close + 1] == ':') {
@@ -112,7 +112,7 @@ ServiceUri parse_service_uri(std::string_view uri) {
       port = authority.substr(colon + 1);
     }
     if (host.empty() || port.empty()) {
-      util::raise(GK_ERROR_INVALID_ARGUMENT,
+      util::raise(util::Errc::invalid_argument,
                   "service URI: '{}' needs HOST:PORT (a remote service has no default port)",
                   authority);
     }
@@ -137,14 +137,14 @@ ServiceUri parse_service_uri(std::string_view uri) {
     } else if (key == "timeout_ms") {
       out.timeout_ns = parse_number(value, 1, 600'000, "timeout_ms") * 1'000'000;
     } else {
-      util::raise(GK_ERROR_INVALID_ARGUMENT, "service URI: unknown key '{}' (allowed: {})", key,
+      util::raise(util::Errc::invalid_argument, "service URI: unknown key '{}' (allowed: {})", key,
                   out.tcp() ? "token_file, name, timeout_ms" : "socket, name, timeout_ms");
     }
   }
   if (!out.tcp() && out.socket_path.empty()) {
     out.socket_path = default_socket_path();
     if (out.socket_path.empty()) {
-      util::raise(GK_ERROR_INVALID_ARGUMENT,
+      util::raise(util::Errc::invalid_argument,
                   "service URI: no default socket here; give ?socket=PATH or HOST:PORT");
     }
   }

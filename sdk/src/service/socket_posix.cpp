@@ -54,20 +54,21 @@ Socket Socket::connect_unix(const std::string &path) {
   sockaddr_un address{};
   address.sun_family = AF_UNIX;
   if (path.empty() || path.size() >= sizeof address.sun_path) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "socket path '{}' is empty or longer than {} bytes",
+    util::raise(util::Errc::invalid_argument, "socket path '{}' is empty or longer than {} bytes",
                 path, sizeof address.sun_path - 1);
   }
   std::memcpy(address.sun_path, path.data(), path.size());
   const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) util::raise(GK_ERROR_IO, "socket(AF_UNIX): {}", std::strerror(errno));
+  if (fd < 0) util::raise(util::Errc::io, "socket(AF_UNIX): {}", std::strerror(errno));
   Socket s(fd);
   const int error = connect_within(fd, reinterpret_cast<const sockaddr *>(&address), sizeof address,
                                    2'000'000'000);
   if (error == ENOENT || error == ECONNREFUSED) {
-    util::raise(GK_ERROR_NOT_FOUND, "no GloveKit service listens at {} ({})", path,
+    util::raise(util::Errc::not_found, "no GloveKit service listens at {} ({})", path,
                 std::strerror(error));
   }
-  if (error != 0) util::raise(GK_ERROR_IO, "cannot connect to {}: {}", path, std::strerror(error));
+  if (error != 0)
+    util::raise(util::Errc::io, "cannot connect to {}: {}", path, std::strerror(error));
   return s;
 }
 
@@ -78,7 +79,7 @@ Socket Socket::connect_tcp(const std::string &host, std::uint16_t port, std::int
   addrinfo *found = nullptr;
   const std::string service = std::to_string(port);
   if (const int r = ::getaddrinfo(host.c_str(), service.c_str(), &hints, &found); r != 0) {
-    util::raise(GK_ERROR_NOT_FOUND, "cannot resolve host '{}': {}", host, gai_strerror(r));
+    util::raise(util::Errc::not_found, "cannot resolve host '{}': {}", host, gai_strerror(r));
   }
   int last_error = ECONNREFUSED;
   for (addrinfo *a = found; a != nullptr; a = a->ai_next) {
@@ -98,10 +99,10 @@ Socket Socket::connect_tcp(const std::string &host, std::uint16_t port, std::int
   }
   ::freeaddrinfo(found);
   if (last_error == ECONNREFUSED || last_error == ETIMEDOUT) {
-    util::raise(GK_ERROR_NOT_FOUND, "no GloveKit service answers at {}:{} ({})", host, port,
+    util::raise(util::Errc::not_found, "no GloveKit service answers at {}:{} ({})", host, port,
                 std::strerror(last_error));
   }
-  util::raise(GK_ERROR_IO, "cannot connect to {}:{}: {}", host, port, std::strerror(last_error));
+  util::raise(util::Errc::io, "cannot connect to {}:{}: {}", host, port, std::strerror(last_error));
 }
 
 Socket::Socket(Socket &&other) noexcept : fd_(std::exchange(other.fd_, -1)) {}

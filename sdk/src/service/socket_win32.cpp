@@ -22,7 +22,7 @@ void start_winsock() {
   std::call_once(once, [] {
     WSADATA data;
     if (WSAStartup(MAKEWORD(2, 2), &data) != 0) {
-      util::raise(GK_ERROR_IO, "WSAStartup failed: {}", WSAGetLastError());
+      util::raise(util::Errc::io, "WSAStartup failed: {}", WSAGetLastError());
     }
   });
 }
@@ -77,22 +77,22 @@ Socket Socket::connect_unix(const std::string &path) {
   sockaddr_un address{};
   address.sun_family = AF_UNIX;
   if (path.empty() || path.size() >= sizeof address.sun_path) {
-    util::raise(GK_ERROR_INVALID_ARGUMENT, "socket path '{}' is empty or longer than {} bytes",
+    util::raise(util::Errc::invalid_argument, "socket path '{}' is empty or longer than {} bytes",
                 path, sizeof address.sun_path - 1);
   }
   std::memcpy(address.sun_path, path.data(), path.size());
   const SOCKET s = ::socket(AF_UNIX, SOCK_STREAM, 0);
   if (s == INVALID_SOCKET) {
-    util::raise(GK_ERROR_IO, "socket(AF_UNIX): {}", wsa_text(WSAGetLastError()));
+    util::raise(util::Errc::io, "socket(AF_UNIX): {}", wsa_text(WSAGetLastError()));
   }
   Socket out(static_cast<int>(s));
   const int error = connect_within(s, reinterpret_cast<const sockaddr *>(&address),
                                    static_cast<int>(sizeof address), 2'000'000'000);
   if (error == WSAECONNREFUSED || error == WSAENETDOWN || error == WSAEINVAL) {
-    util::raise(GK_ERROR_NOT_FOUND, "no GloveKit service listens at {} ({})", path,
+    util::raise(util::Errc::not_found, "no GloveKit service listens at {} ({})", path,
                 wsa_text(error));
   }
-  if (error != 0) util::raise(GK_ERROR_IO, "cannot connect to {}: {}", path, wsa_text(error));
+  if (error != 0) util::raise(util::Errc::io, "cannot connect to {}: {}", path, wsa_text(error));
   return out;
 }
 
@@ -104,7 +104,7 @@ Socket Socket::connect_tcp(const std::string &host, std::uint16_t port, std::int
   addrinfo *found = nullptr;
   const std::string service = std::to_string(port);
   if (const int r = ::getaddrinfo(host.c_str(), service.c_str(), &hints, &found); r != 0) {
-    util::raise(GK_ERROR_NOT_FOUND, "cannot resolve host '{}': {}", host, wsa_text(r));
+    util::raise(util::Errc::not_found, "cannot resolve host '{}': {}", host, wsa_text(r));
   }
   int last_error = WSAECONNREFUSED;
   for (addrinfo *a = found; a != nullptr; a = a->ai_next) {
@@ -124,10 +124,10 @@ Socket Socket::connect_tcp(const std::string &host, std::uint16_t port, std::int
   }
   ::freeaddrinfo(found);
   if (last_error == WSAECONNREFUSED || last_error == WSAETIMEDOUT) {
-    util::raise(GK_ERROR_NOT_FOUND, "no GloveKit service answers at {}:{} ({})", host, port,
+    util::raise(util::Errc::not_found, "no GloveKit service answers at {}:{} ({})", host, port,
                 wsa_text(last_error));
   }
-  util::raise(GK_ERROR_IO, "cannot connect to {}:{}: {}", host, port, wsa_text(last_error));
+  util::raise(util::Errc::io, "cannot connect to {}:{}: {}", host, port, wsa_text(last_error));
 }
 
 Socket::Socket(Socket &&other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
