@@ -223,3 +223,66 @@ TEST(DeviceApiUninitialised, OpenNeedsInit) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string uri_of(const gk_device *d) {
+  uint32_t length = 0;
+  char buffer[GK_URI_CAPACITY] = {};
+  EXPECT_EQ(gk_device_get_uri(d, buffer, sizeof buffer, &length), GK_OK) << gk_last_error_message();
+  EXPECT_EQ(std::string(buffer).size(), length);
+  return buffer;
+}
+
+TEST_F(DeviceApi, GetUriSaysWhatWasOpenedAndChecksItsArguments) {
+  gk_device *d = nullptr;
+  const std::string uri = "sim://?realtime=0&side=left&seed=3";
+  ASSERT_EQ(gk_device_open(&d, uri.c_str()), GK_OK) << gk_last_error_message();
+  EXPECT_EQ(uri_of(d), uri);
+  uint32_t length = 7;
+  char small[8] = "xxxxxxx";
+  EXPECT_EQ(gk_device_get_uri(nullptr, small, sizeof small, &length), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(gk_last_error_message()).find("device"), std::string::npos);
+  EXPECT_EQ(gk_device_get_uri(d, small, sizeof small, nullptr), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(gk_last_error_message()).find("out_length"), std::string::npos);
+  EXPECT_EQ(gk_device_get_uri(d, nullptr, 8, &length), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(gk_last_error_message()).find("buffer"), std::string::npos);
+  // Too small: the length it needs, nothing written (also the length query with capacity 0).
+  EXPECT_EQ(gk_device_get_uri(d, small, sizeof small, &length), GK_ERROR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(length, uri.size());
+  EXPECT_STREQ(small, "xxxxxxx");
+  EXPECT_EQ(gk_device_get_uri(d, nullptr, 0, &length), GK_ERROR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(length, uri.size());
+  // Exactly the length is one short (the NUL); one more fits.
+  std::vector<char> exact(uri.size() + 1, 'x');
+  EXPECT_EQ(gk_device_get_uri(d, exact.data(), static_cast<uint32_t>(uri.size()), &length),
+            GK_ERROR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(gk_device_get_uri(d, exact.data(), static_cast<uint32_t>(exact.size()), &length),
+            GK_OK);
+  EXPECT_EQ(std::string(exact.data()), uri);
+  EXPECT_EQ(gk_device_close(d), GK_OK);
+}
+
+TEST_F(DeviceApi, AutoWithoutAServiceOpensTheSimulatorWithItsKeys) {
+  // A private socket nobody listens on: never the user's own service (docs/transports.md).
+  const std::string socket = ::testing::TempDir() + "gk-auto-nobody.sock";
+  gk_device *d = nullptr;
+  const std::string uri = "auto://?side=left&socket=" + socket + "&realtime=0&seed=2";
+  ASSERT_EQ(gk_device_open(&d, uri.c_str()), GK_OK) << gk_last_error_message();
+  EXPECT_EQ(uri_of(d), "sim://?side=left&realtime=0&seed=2");
+  EXPECT_EQ(gk_device_has_side(d, GK_SIDE_LEFT), 1);
+  EXPECT_EQ(gk_device_has_side(d, GK_SIDE_RIGHT), 0);
+  EXPECT_EQ(gk_device_close(d), GK_OK);
+  // The simulator's keys are checked by the simulator; what is not a query is refused.
+  EXPECT_EQ(gk_device_open(&d, ("auto://?bogus=1&socket=" + socket).c_str()),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(gk_last_error_message()).find("bogus"), std::string::npos)
+      << gk_last_error_message();
+  EXPECT_EQ(gk_device_open(&d, "auto://somewhere"), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(gk_last_error_message()).find("not a query"), std::string::npos);
+  EXPECT_EQ(gk_device_open(&d, "auto://?socket="), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_open(&d, "auto://?socket=%zz"), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(d, nullptr);
+}
+
+}  // namespace

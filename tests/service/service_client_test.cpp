@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -185,6 +186,56 @@ TEST_F(ServiceClient, AnAbsentServiceIsAClearError) {
   EXPECT_NE(last_error().find("sockett"), std::string::npos) << last_error();
   EXPECT_EQ(gk_device_open(&d, "service://localhost"), GK_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(last_error().find("HOST:PORT"), std::string::npos) << last_error();
+}
+
+std::string uri_of(const gk_device *d) {
+  uint32_t length = 0;
+  char buffer[GK_URI_CAPACITY] = {};
+  EXPECT_EQ(gk_device_get_uri(d, buffer, sizeof buffer, &length), GK_OK) << last_error();
+  return buffer;
+}
+
+TEST_F(ServiceClient, AutoOpensTheServiceWhenOneAnswersAndSaysSo) {
+  std::string why;
+  ASSERT_TRUE(service_.start("sim://?side=left", false, &why)) << why;
+  gk_device *d = open("auto://?socket=" + service_.socket_path() + "&seed=5");
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(uri_of(d), service_.uri());
+  EXPECT_TRUE(log_.contains("auto://: using the GloveKit service at " + service_.socket_path()))
+      << log_.all();
+  EXPECT_EQ(gk_device_has_side(d, GK_SIDE_RIGHT), 0);  // the service's device, not sim://
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  gk_frame f = GK_FRAME_INIT;
+  EXPECT_EQ(gk_device_wait_frame(d, GK_SIDE_LEFT, 0, 5'000'000'000, &f), GK_OK) << last_error();
+  // The same through GLOVEKIT_SERVICE_SOCKET (the probe's socket without a URI key).
+  ASSERT_EQ(::setenv("GLOVEKIT_SERVICE_SOCKET", service_.socket_path().c_str(), 1), 0);
+  gk_device *e = open("auto://");
+  ::unsetenv("GLOVEKIT_SERVICE_SOCKET");
+  ASSERT_NE(e, nullptr);
+  EXPECT_EQ(uri_of(e), service_.uri());
+  EXPECT_TRUE(log_.contains("(GLOVEKIT_SERVICE_SOCKET)")) << log_.all();
+}
+
+TEST_F(ServiceClient, AutoWithoutAServiceOpensTheSimulatorAndSaysWhy) {
+  const std::string nobody = service_.dir() + "/nobody.sock";
+  ASSERT_EQ(::setenv("GLOVEKIT_SERVICE_SOCKET", nobody.c_str(), 1), 0);
+  gk_device *d = open("auto://?seed=2&realtime=0");
+  ::unsetenv("GLOVEKIT_SERVICE_SOCKET");
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(uri_of(d), "sim://?seed=2&realtime=0");
+  EXPECT_TRUE(log_.contains("auto://: no GloveKit service at " + nobody)) << log_.all();
+  EXPECT_TRUE(log_.contains("using the simulator sim://?seed=2&realtime=0")) << log_.all();
+}
+
+TEST_F(ServiceClient, AutoFallsBackToTheSimulatorWhenTheServiceRefuses) {
+  std::string why;
+  ASSERT_TRUE(service_.start("sim://?side=left", false, &why, {"--max-clients", "1"})) << why;
+  ASSERT_NE(open(service_.uri()), nullptr);
+  gk_device *d = open("auto://?socket=" + service_.socket_path());
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(uri_of(d), "sim://");
+  EXPECT_TRUE(log_.contains("the GloveKit service did not open")) << log_.all();
+  EXPECT_TRUE(log_.contains("FULL")) << log_.all();
 }
 
 TEST_F(ServiceClient, AFullServiceIsAClearError) {

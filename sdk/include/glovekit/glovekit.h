@@ -221,7 +221,12 @@ GK_API int32_t gk_is_initialized(void);
  *    `calibration=store` (docs/calibration.md);
  *  - `feed://[?side=left|right|both&rate=HZ]`: no glove and no transport; the program pushes each
  *    side's calibrated samples with gk_device_push_samples() (defaults: both sides, 100 Hz; the
- *    rate is informational, gk_glove_info::rate_hz).
+ *    rate is informational, gk_glove_info::rate_hz);
+ *  - `auto://[?socket=PATH&SIM_KEYS...]` (since 0.11.0): the local GloveKit service
+ *    (`service://`, docs/service.md) when one answers on its socket (`socket=`, else the
+ *    environment variable `GLOVEKIT_SERVICE_SOCKET`, else the default socket), otherwise
+ *    `sim://` with the other keys (`auto://?seed=2` -> `sim://?seed=2`). The library logs at
+ *    ::GK_LOG_LEVEL_INFO which it chose and why; gk_device_get_uri() tells the program.
  *
  *  `mode=compact` on `sim://`, `serial://` and `hid://` asks each glove for compact frames
  *  (docs/protocol.md COMPACT_SAMPLES): the glove fuses its units' orientations itself and sends
@@ -454,6 +459,23 @@ GK_API gk_result gk_enumerate_devices(gk_device_info *infos, uint32_t capacity, 
  * @since 0.2.0
  */
 GK_API gk_result gk_device_open(gk_device **out_device, const char *uri);
+
+/**
+ * @brief The URI the device was opened with; for `auto://` the one it resolved to
+ * (`service://?socket=PATH` or `sim://...`), so that a program can say which it uses.
+ * @param device An open device.
+ * @param buffer Receives the URI and its terminating NUL; may be NULL if @p capacity is 0.
+ * @param capacity Bytes @p buffer holds (::GK_URI_CAPACITY always suffice for URIs the
+ *        library builds; a longer URI given to gk_device_open() comes back as given).
+ * @param out_length Receives the URI's length without the NUL, also when @p buffer is too small.
+ * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT for a NULL @p device or @p out_length, or a NULL
+ *         @p buffer with a nonzero @p capacity; ::GK_ERROR_BUFFER_TOO_SMALL if @p capacity is
+ *         not more than the length (nothing written: call again with `*out_length + 1`).
+ * Thread safety: any thread.
+ * @since 0.11.0
+ */
+GK_API gk_result gk_device_get_uri(const gk_device *device, char *buffer, uint32_t capacity,
+                                   uint32_t *out_length);
 
 /**
  * @brief Stops streaming if needed and frees the device. NULL is accepted and ignored.

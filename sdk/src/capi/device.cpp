@@ -4,13 +4,17 @@
 #include <array>
 #include <cstring>
 #include <memory>
+#include <string>
 #include <utility>
 
 #include "capi/convert.hpp"
 #include "capi/error.hpp"
 #include "capi/handles.hpp"
 #include "device/device.hpp"
+#include "service/auto_uri.hpp"
 #include "util/clock.hpp"
+#include "util/error.hpp"
+#include "util/log.hpp"
 
 namespace {
 
@@ -21,6 +25,47 @@ using gk::capi::failf;
 using gk::capi::fill_out;
 using gk::capi::find_link;
 using gk::capi::guard;
+
+gk_result open_uri(gk_device **out_device, const std::string &uri) {
+  if (gk::service::is_service_uri(uri)) {
+    if (gk_result r = gk::capi::svc::device_open(out_device, uri.c_str()); r != GK_OK) return r;
+  } else {
+    auto handle = std::make_unique<gk_device>();
+    handle->engine = gk::device::Device::open(uri);
+    handle->engine->set_handle(handle.get());
+    *out_device = handle.release();
+  }
+  (*out_device)->uri = uri;
+  return GK_OK;
+}
+
+/// auto://: the local service if it answers (opening it is the test: nothing listening fails at
+/// once), else the simulator. Either way the log says which and why (docs/transports.md).
+gk_result open_auto(gk_device **out_device, const char *uri) {
+  const gk::service::AutoUri parsed = gk::service::parse_auto_uri(uri);
+  if (parsed.socket_path.empty()) {
+    gk::util::log_info("auto://: no local service socket on this system; using the simulator {}",
+                       parsed.sim_uri);
+    return open_uri(out_device, parsed.sim_uri);
+  }
+  try {
+    const gk_result r = open_uri(out_device, parsed.service_uri());
+    if (r == GK_OK) {
+      gk::util::log_info("auto://: using the GloveKit service at {} ({})", parsed.socket_path,
+                         parsed.socket_origin);
+    }
+    return r;
+  } catch (const gk::util::Error &e) {
+    // Nothing listening is the usual case (INFO); a service that is there but refuses or does
+    // not answer is worth a WARNING, and the application still gets a device.
+    const bool absent = e.code() == gk::util::Errc::not_found;
+    gk::util::log(absent ? gk::util::LogLevel::Info : gk::util::LogLevel::Warning,
+                  "auto://: {} at {} ({}): {}; using the simulator {}",
+                  absent ? "no GloveKit service" : "the GloveKit service did not open",
+                  parsed.socket_path, parsed.socket_origin, e.what(), parsed.sim_uri);
+  }
+  return open_uri(out_device, parsed.sim_uri);
+}
 
 }  // namespace
 
@@ -61,11 +106,27 @@ GK_API gk_result gk_device_open(gk_device **out_device, const char *uri) {
     *out_device = nullptr;
     if (gk_result r = gk::capi::require_initialized("gk_device_open"); r != GK_OK) return r;
     if (uri == nullptr) return fail(GK_ERROR_INVALID_ARGUMENT, "gk_device_open: uri is NULL");
-    if (gk::service::is_service_uri(uri)) return gk::capi::svc::device_open(out_device, uri);
-    auto handle = std::make_unique<gk_device>();
-    handle->engine = gk::device::Device::open(uri);
-    handle->engine->set_handle(handle.get());
-    *out_device = handle.release();
+    if (gk::service::is_auto_uri(uri)) return open_auto(out_device, uri);
+    return open_uri(out_device, uri);
+  });
+}
+
+GK_API gk_result gk_device_get_uri(const gk_device *device, char *buffer, uint32_t capacity,
+                                   uint32_t *out_length) {
+  return guard("gk_device_get_uri", [&] {
+    if (gk_result r = check_device("gk_device_get_uri", device); r != GK_OK) return r;
+    if (out_length == nullptr) {
+      return fail(GK_ERROR_INVALID_ARGUMENT, "gk_device_get_uri: out_length is NULL");
+    }
+    if (capacity > 0 && buffer == nullptr) {
+      return fail(GK_ERROR_INVALID_ARGUMENT, "gk_device_get_uri: buffer is NULL");
+    }
+    *out_length = static_cast<uint32_t>(device->uri.size());
+    if (device->uri.size() >= capacity) {
+      return failf(GK_ERROR_BUFFER_TOO_SMALL, "gk_device_get_uri: {} bytes needed, capacity {}",
+                   device->uri.size() + 1, capacity);
+    }
+    std::memcpy(buffer, device->uri.c_str(), device->uri.size() + 1);
     return GK_OK;
   });
 }

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 
 #include "capi/error.hpp"
 #include "capi/service_device.hpp"
@@ -15,6 +16,7 @@
 struct gk_device {
   std::unique_ptr<gk::device::Device> engine;
   std::unique_ptr<gk::service::Client> service;  // service://: glovekitd runs the engine
+  std::string uri;  // what was opened (auto:// resolved), for gk_device_get_uri()
 };
 
 namespace gk::capi {

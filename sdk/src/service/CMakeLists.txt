@@ -6,6 +6,6 @@ else()
   set(_gk_service_socket socket_posix.cpp)
 endif()
 gk_stage(service
-  SOURCES client.cpp client_wire.cpp service_uri.cpp ${_gk_service_socket}
+  SOURCES auto_uri.cpp client.cpp client_wire.cpp service_uri.cpp ${_gk_service_socket}
   DEPENDS util protocol
   LIBS $<$<PLATFORM_ID:Windows>:ws2_32>)
