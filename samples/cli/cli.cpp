@@ -4,6 +4,8 @@
 
 #include <csignal>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <nlohmann/json.hpp>
 
 #if defined(_WIN32)
@@ -58,6 +60,14 @@ Library::~Library() { gk_shutdown(); }
 
 DeviceHandle::DeviceHandle(const std::string &uri) {
   check(gk_device_open(&device, uri.c_str()), "cannot open device");
+  // auto:// (the default) picks the local service when one runs: say so, since the gloves are
+  // then shared with every other client of it (docs/service.md).
+  char opened[GK_URI_CAPACITY] = {};
+  uint32_t length = 0;
+  if (gk_device_get_uri(device, opened, sizeof opened, &length) == GK_OK &&
+      std::strncmp(opened, "service://", 10) == 0) {
+    std::fprintf(stderr, "glovekit: using the GloveKit service at %s\n", opened);
+  }
 }
 
 DeviceHandle::~DeviceHandle() { gk_device_close(device); }

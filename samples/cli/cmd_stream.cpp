@@ -265,8 +265,10 @@ void register_stream(CLI::App &app) {
   auto o = std::make_shared<StreamOptions>();
   auto *cmd =
       app.add_subcommand("stream", "Stream a device: a live table of units, then statistics");
-  cmd->add_option("uri", o->uri, "Device URI, e.g. sim:// or sim://?motion=fist&rate=200")
-      ->default_val("sim://");
+  cmd->add_option("uri", o->uri,
+                  "Device URI, e.g. sim://?motion=fist&rate=200; default auto:// (the local "
+                  "service if one runs, else sim://)")
+      ->default_val("auto://");
   cmd->add_option("--frames", o->frames, "Stop after N frames (default: until Ctrl-C)");
   cmd->add_option("--stats-json", o->stats_json, "Write the final statistics as JSON to PATH");
   cmd->add_flag("--no-table", o->quiet_table, "Print only the final statistics");

@@ -21,7 +21,8 @@ gk_log_level log_level() {
 int main(int argc, char **argv) {
   CLI::App app{
       "glovekit: GloveKit motion-capture gloves from the command line.\n"
-      "Device URIs: sim:// (simulated glove), replay://FILE.gkrec"};
+      "Device URIs: sim:// (simulated glove), replay://FILE.gkrec, service:// (glovekitd), "
+      "auto:// (the local service if one runs, else sim://)"};
   app.set_version_flag("--version", std::string("glovekit ") + gk_version_string());
   app.add_flag("-v,--verbose", gk::cli::g_verbosity, "More log output (-vv for debug)");
   app.add_flag("-q,--quiet", gk::cli::g_quiet, "Only errors");

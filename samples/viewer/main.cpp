@@ -37,7 +37,8 @@ constexpr int kExitUsage = 2;
 struct Options {
   // The simulated gloves with their default, realistic sensor errors, as a new glove: the default
   // script begins with the pose calibration's holds.
-  std::string uri = "sim://";
+  // auto://: the local GloveKit service when one runs, else sim://.
+  std::string uri = "auto://";
   std::string screenshot;
   std::string sidecar;
   std::string frames_text;
@@ -234,7 +235,9 @@ int run(const Options &o) {
   std::snprintf(ui.uri, sizeof ui.uri, "%s", o.uri.c_str());
   // Throws with the library's message.
   session.open(o.uri, ui.auto_calibrate, o.record, !o.manual_finish);
-  ui.status = "opened " + o.uri;
+  ui.status = session.uri().rfind("service://", 0) == 0
+                  ? "using the GloveKit service at " + session.uri()
+                  : "opened " + session.uri();
   if (!o.record.empty()) {
     ui.status += ", recording (to the file named above)";
     std::snprintf(ui.record_path, sizeof ui.record_path, "%s", o.record.c_str());
@@ -408,7 +411,8 @@ int main(int argc, char **argv) {
   Options o;
   CLI::App app{"gk_viewer: both arms and hands in 3D from the live pose of a GloveKit device"};
   app.add_option("uri,--uri", o.uri,
-                 "Device URI (sim://..., replay://PATH, serial://..., hid://...); default "
+                 "Device URI (auto://, sim://..., replay://PATH, serial://..., hid://..., "
+                 "service://); default auto://: the local GloveKit service if one runs, else "
                  "sim:// (the simulated gloves with their default sensor errors)");
   app.add_option("--screenshot", o.screenshot,
                  "Render --frames N frames once every glove has a pose, write this PNG, exit");

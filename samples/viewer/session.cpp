@@ -88,6 +88,13 @@ void Session::open(const std::string &uri, bool auto_calibrate, const std::strin
   }
   device_ = device;
   uri_ = uri;
+  // What was opened (auto://, the default, resolves to the local service or sim://).
+  char opened[GK_URI_CAPACITY] = {};
+  uint32_t length = 0;
+  if (gk_device_get_uri(device_, opened, sizeof opened, &length) == GK_OK) uri_ = opened;
+  if (uri_.rfind("service://", 0) == 0) {
+    std::fprintf(stderr, "gk_viewer: using the GloveKit service at %s\n", uri_.c_str());
+  }
   bool missing_pose = false;
   for (gk_side s : kSides) {
     SideState &st = sides_[s];

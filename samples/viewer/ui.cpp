@@ -200,7 +200,9 @@ void draw_bar(Session &session, UiState &ui, const Rect &bar) {
   if (ImGui::Button("Open URI")) {
     try {
       session.open(ui.uri, ui.auto_calibrate);
-      ui.status = std::string("opened ") + ui.uri;
+      ui.status = session.uri().rfind("service://", 0) == 0
+                      ? "using the GloveKit service at " + session.uri()
+                      : "opened " + session.uri();
     } catch (const std::exception &e) {
       ui.status = e.what();
     }

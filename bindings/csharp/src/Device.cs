@@ -58,11 +58,12 @@ namespace GloveKit {
 
     private Device(DeviceHandle handle, string uri) {
       handle_ = handle;
-      Uri = uri;
+      RequestedUri = uri;
+      Uri = OpenedUri(handle);
       handle_.Payload = GCHandle.ToIntPtr(GCHandle.Alloc(this, GCHandleType.Weak));
     }
 
-    /// <summary>gk_device_open(): opens a device by URI ("sim://?realtime=0", "replay://PATH",
+    /// <summary>gk_device_open(): opens a device by URI ("auto://", "sim://?realtime=0", "replay://PATH",
     /// "serial://...", "feed://") and reads each glove's hello. Needs <see cref="Library.Initialize"/>.</summary>
     /// <exception cref="ArgumentNullException">uri is null.</exception>
     /// <exception cref="GloveKitException">A malformed URI (ErrorInvalidArgument, the message
@@ -98,8 +99,20 @@ namespace GloveKit {
       }
     }
 
-    /// <summary>The URI the device was opened with.</summary>
+    /// <summary>gk_device_get_uri(): the URI the device was opened with; for "auto://" the one it
+    /// resolved to ("service://?socket=PATH" or "sim://...").</summary>
     public string Uri { get; private set; }
+    /// <summary>The URI given to <see cref="Open"/> (e.g. "auto://").</summary>
+    public string RequestedUri { get; private set; }
+
+    private static string OpenedUri(DeviceHandle handle) {
+      uint length;
+      Result r = Native.gk_device_get_uri(handle, null, 0, out length);
+      if (r != Result.Ok && r != Result.ErrorBufferTooSmall) GloveKitException.Check(r);
+      var buffer = new byte[length + 1];
+      GloveKitException.Check(Native.gk_device_get_uri(handle, buffer, (uint)buffer.Length, out length));
+      return System.Text.Encoding.UTF8.GetString(buffer, 0, (int)length);
+    }
     /// <summary>The P/Invoke handle, for calls of <see cref="Native"/> the API does not wrap.</summary>
     public DeviceHandle Handle { get { return H; } }
     public bool IsDisposed { get { return handle_.IsClosed; } }

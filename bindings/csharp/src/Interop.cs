@@ -111,6 +111,9 @@ namespace GloveKit.Interop {
     public static extern Result gk_enumerate_devices([In, Out] DeviceInfo[] infos, uint capacity, out uint count);
     [DllImport(Library, CallingConvention = Cdecl)]
     public static extern Result gk_device_open(out DeviceHandle device, byte[] uri);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_device_get_uri(DeviceHandle device, [Out] byte[] buffer, uint capacity,
+                                                  out uint length);
     [DllImport(Library, CallingConvention = Cdecl)] public static extern Result gk_device_close(IntPtr device);
     [DllImport(Library, CallingConvention = Cdecl)] public static extern Result gk_device_start(DeviceHandle device);
     [DllImport(Library, CallingConvention = Cdecl)] public static extern Result gk_device_stop(DeviceHandle device);

@@ -299,3 +299,21 @@ def test_log_callback_receives_messages():
         gk.set_log_callback(None)
     assert messages and all(isinstance(level, gk.LogLevel) for level, _ in messages)
     assert all(level >= gk.LogLevel.INFO for level, _ in messages)
+
+
+def test_uri_is_what_was_opened_and_auto_falls_back_to_the_simulator(tmp_path, monkeypatch):
+    with gk.open(FAST_RIGHT) as device:
+        assert device.uri == FAST_RIGHT == device.requested_uri
+    # A private socket nobody listens on (never the user's real service socket).
+    monkeypatch.setenv("GLOVEKIT_SERVICE_SOCKET", str(tmp_path / "nobody.sock"))
+    messages = []
+    gk.set_log_callback(lambda level, text: messages.append((level, text)), gk.LogLevel.INFO)
+    try:
+        with gk.open("auto://?realtime=0&side=right") as device:
+            assert device.requested_uri == "auto://?realtime=0&side=right"
+            assert device.uri == "sim://?realtime=0&side=right"
+            assert device.sides == [gk.Side.RIGHT]
+    finally:
+        gk.set_log_callback(None)
+    assert any("auto://: no GloveKit service at " + str(tmp_path / "nobody.sock") in text
+               for _, text in messages), messages

@@ -530,6 +530,8 @@ FUNCTIONS = {
                                          ("capacity", c_uint32),
                                          ("count", POINTER(c_uint32))]),
     "gk_device_open": (gk_result, [("out_device", POINTER(_dev)), ("uri", c_char_p)]),
+    "gk_device_get_uri": (gk_result, [("device", _dev), ("buffer", c_char_p),
+                                      ("capacity", c_uint32), ("out_length", POINTER(c_uint32))]),
     "gk_device_close": (gk_result, [("device", _dev)]),
     "gk_device_start": (gk_result, [("device", _dev)]),
     "gk_device_stop": (gk_result, [("device", _dev)]),

@@ -310,8 +310,10 @@ def _initialised():
         shutdown()
 
 
-def open(uri="sim://"):  # noqa: A001 - the natural name: glovekit.open(uri)
-    """Opens a device by URI (gk_device_open()); use it as a context manager."""
+def open(uri="auto://"):  # noqa: A001 - the natural name: glovekit.open(uri)
+    """Opens a device by URI (gk_device_open()); use it as a context manager. The default,
+    ``auto://``, is the local GloveKit service when one runs, else the simulator; ``uri`` on the
+    device says which was opened."""
     return Device(uri)
 
 
@@ -322,7 +324,7 @@ class Device:
     they raise is kept in ``callback_errors`` (it cannot cross into C) and re-raised by stop()
     and close()."""
 
-    def __init__(self, uri="sim://"):
+    def __init__(self, uri="auto://"):
         init_keep_level()
         self._handle = ctypes.POINTER(capi.gk_device)()
         r = capi.lib().gk_device_open(ctypes.byref(self._handle), encode(uri))
@@ -330,7 +332,8 @@ class Device:
             err = GloveKitError(r, last_error_message(), "gk_device_open")
             shutdown()
             raise err
-        self.uri = uri
+        self.requested_uri = uri
+        self.uri = self._opened_uri()  # gk_device_get_uri(): auto:// resolved
         self._callbacks = {}  # kind -> the CFUNCTYPE object the library holds
         self._lock = threading.Lock()
         self.callback_errors = []
@@ -384,6 +387,15 @@ class Device:
             raise first
 
     # --- identity and state ---------------------------------------------------------------------
+
+    def _opened_uri(self):
+        length = ctypes.c_uint32(0)
+        r = capi.lib().gk_device_get_uri(self.handle, None, 0, ctypes.byref(length))
+        if r not in (Result.OK, Result.ERROR_BUFFER_TOO_SMALL):
+            raise GloveKitError(r, last_error_message(), "gk_device_get_uri")
+        buffer = ctypes.create_string_buffer(length.value + 1)
+        call("gk_device_get_uri", self.handle, buffer, len(buffer), ctypes.byref(length))
+        return buffer.value.decode("utf-8")
 
     def has_side(self, side):
         return bool(capi.lib().gk_device_has_side(self.handle, int(side)))

@@ -19,8 +19,9 @@ using UnityEngine;
 namespace GloveKit.Samples {
   [RequireComponent(typeof(Animator))]
   public sealed class GloveKitHandRig : MonoBehaviour {
-    [Tooltip("The device: sim:// (the simulated gloves), serial://PORT, hid://, replay://FILE.gkrec")]
-    public string deviceUri = "sim://";
+    [Tooltip("The device: auto:// (the local GloveKit service if one runs, else sim://), sim:// " +
+             "(the simulated gloves), service://, serial://PORT, hid://, replay://FILE.gkrec")]
+    public string deviceUri = "auto://";
     [Tooltip("Run a pose calibration on enable; off: use the stored one (Device.LoadCalibration).")]
     public bool calibrateOnEnable = true;
     public bool driveLeft = true;
@@ -80,6 +81,9 @@ namespace GloveKit.Samples {
       try {
         library_ = Library.Initialize();
         device_ = Device.Open(deviceUri);
+        if (device_.Uri.StartsWith("service://", StringComparison.Ordinal)) {
+          Debug.Log("GloveKit: using the GloveKit service at " + device_.Uri);
+        }
         if (calibrateOnEnable) {
           status = "pose calibration: hold the N-pose, then the forward pose";
           calibration_ = device_.CalibrateAsync(CalibrationKind.Pose, TimeSpan.FromSeconds(120), new ProgressSink(this));

@@ -13,7 +13,7 @@
 #define LOCTEXT_NAMESPACE "GloveKitLiveLinkSource"
 
 FGloveKitLiveLinkSource::FGloveKitLiveLinkSource(const FString &InDeviceUri)
-    : DeviceUri(InDeviceUri.IsEmpty() ? FString(TEXT("sim://")) : InDeviceUri) {}
+    : DeviceUri(InDeviceUri.IsEmpty() ? FString(TEXT("auto://")) : InDeviceUri) {}
 
 FGloveKitLiveLinkSource::~FGloveKitLiveLinkSource() { RequestSourceShutdown(); }
 
@@ -48,7 +48,7 @@ void FGloveKitLiveLinkSource::OnSettingsChanged(ULiveLinkSourceSettings *InSetti
   }
   if (Settings->DeviceUri != DeviceUri || Settings->SubjectPrefix != SubjectPrefix ||
       Settings->bAutoPoseCalibration != bAutoPoseCalibration) {
-    DeviceUri = Settings->DeviceUri.IsEmpty() ? FString(TEXT("sim://")) : Settings->DeviceUri;
+    DeviceUri = Settings->DeviceUri.IsEmpty() ? FString(TEXT("auto://")) : Settings->DeviceUri;
     SubjectPrefix = Settings->SubjectPrefix;
     bAutoPoseCalibration = Settings->bAutoPoseCalibration;
     Reopen();

@@ -17,7 +17,7 @@ class UGloveKitLiveLinkSourceSettings;
 
 class GLOVEKIT_API FGloveKitLiveLinkSource : public ILiveLinkSource {
  public:
-  /** @param InDeviceUri The device to open; empty for the settings' default (sim://). */
+  /** @param InDeviceUri The device to open; empty for the settings' default (auto://). */
   explicit FGloveKitLiveLinkSource(const FString &InDeviceUri);
   virtual ~FGloveKitLiveLinkSource() override;
 

@@ -12,10 +12,11 @@ class GLOVEKIT_API UGloveKitLiveLinkSourceSettings : public ULiveLinkSourceSetti
   GENERATED_BODY()
 
  public:
-  /** The device to open: sim:// (the built-in simulated gloves), replay://PATH,
-   * serial://PATH?baud=N or hid://VID:PID. */
+  /** The device to open: auto:// (the local GloveKit service if one runs, else sim://), sim://
+   * (the built-in simulated gloves), service://, replay://PATH, serial://PATH?baud=N or
+   * hid://VID:PID. */
   UPROPERTY(EditAnywhere, Category = "GloveKit")
-  FString DeviceUri = TEXT("sim://");
+  FString DeviceUri = TEXT("auto://");
 
   /** Subjects are named <prefix>Left and <prefix>Right. */
   UPROPERTY(EditAnywhere, Category = "GloveKit")

@@ -24,8 +24,9 @@ namespace gk::unreal {
 
 /// What to open and how.
 struct StreamOptions {
-  /// A device URI of gk_device_open() (sim://, replay://PATH, serial://PATH, hid://VID:PID).
-  std::string uri = "sim://";
+  /// A device URI of gk_device_open() (auto://, sim://, replay://PATH, serial://PATH,
+  /// hid://VID:PID, service://). auto://: the local GloveKit service if one runs, else sim://.
+  std::string uri = "auto://";
   /// Start a pose calibration (auto-finishing) on open when a glove has no pose calibration.
   bool auto_pose_calibration = true;
 };
@@ -67,6 +68,14 @@ class DeviceStream {
     if (gk_device_open(&device_, options_.uri.c_str()) != GK_OK) {
       return fail(error = "GloveKit: could not open '" + options_.uri +
                           "': " + gk_last_error_message());
+    }
+    {
+      // What auto:// resolved to: the panel says when the gloves come through the service.
+      char opened[GK_URI_CAPACITY] = {};
+      uint32_t length = 0;
+      std::lock_guard<std::mutex> lock(mutex_);
+      opened_uri_.clear();
+      if (gk_device_get_uri(device_, opened, sizeof opened, &length) == GK_OK) opened_uri_ = opened;
     }
     bool needs_pose = false;
     for (const gk_side side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
@@ -174,12 +183,17 @@ class DeviceStream {
     // Copied under the lock, then released: the library is never called with mutex_ held, so a
     // link callback waiting for it cannot hold up a library call of ours.
     std::array<std::string, 2> link_message;
+    std::string opened_uri;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (device_ == nullptr) return open_error_.empty() ? "closed" : open_error_;
       link_message = link_message_;
+      opened_uri = opened_uri_;
     }
     std::string text;
+    if (opened_uri.rfind("service://", 0) == 0) {
+      text = "Using the GloveKit service at " + opened_uri;
+    }
     for (const gk_side side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
       const SideStatus s = side_status(side);
       if (!s.present) continue;
@@ -274,6 +288,7 @@ class DeviceStream {
   std::array<std::atomic<uint64_t>, 2> poses_{};
   mutable std::mutex mutex_;  // guards link_message_ and open_error_
   std::array<std::string, 2> link_message_;
+  std::string opened_uri_;  // gk_device_get_uri() after the open
   std::string open_error_;
 };
 
