@@ -97,6 +97,21 @@ namespace GloveKit.Tests.Api {
   [TestFixture]
   public class DeviceTests : WithLibrary {
     [Test]
+    public void UriIsWhatWasOpenedAndAutoFallsBackToTheSimulator() {
+      using (Device d = Device.Open("sim://?realtime=0&side=left")) {
+        Assert.AreEqual("sim://?realtime=0&side=left", d.Uri);
+        Assert.AreEqual(d.Uri, d.RequestedUri);
+      }
+      // A private socket nobody listens on: never the user's real service socket.
+      string socket = Path.Combine(Path.GetTempPath(), "gk-cs-nobody-" + Guid.NewGuid().ToString("N") + ".sock");
+      using (Device d = Device.Open("auto://?socket=" + socket + "&realtime=0&side=right")) {
+        Assert.AreEqual("sim://?realtime=0&side=right", d.Uri);
+        Assert.AreEqual("auto://?socket=" + socket + "&realtime=0&side=right", d.RequestedUri);
+        CollectionAssert.AreEqual(new[] { Side.Right }, d.Sides);
+      }
+    }
+
+    [Test]
     public void BadUrisAndArgumentsThrowWithTheLibrarysMessage() {
       var e = Assert.Throws<GloveKitException>(() => Device.Open("sim://?rate=abc"));
       Assert.AreEqual(Result.ErrorInvalidArgument, e.Result);

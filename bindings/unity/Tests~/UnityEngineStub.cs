@@ -51,6 +51,7 @@ namespace UnityEngine {
     public const float Rad2Deg = 57.29578f;
   }
   public static class Debug {
+    public static void Log(object message) { Console.Error.WriteLine(message); }
     public static void LogError(object message) { Console.Error.WriteLine(message); }
   }
   public enum HumanBodyBones {
