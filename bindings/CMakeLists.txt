@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The language bindings and engine plugins (issue 10). Every one of them is checked against one
 # description of the C API, generated from the public headers at build time (abi/gk_abi.py):
 # a header change that a binding misses fails that binding's tests.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Installation and packaging of libglovekit, included at the end of the top-level CMakeLists.txt
 # (after every target exists). What is installed, relative to the prefix:
 #

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The pipeline stages of DESIGN.md "Layout and data flow", in data-flow order. A stage may link only
 # to the stages listed before it; gk_stage() refuses anything else at configure time, so the folder
 # tree stays the data flow.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 include(GoogleTest)
 
 # gk_test_pch: googletest's header, precompiled once for every gk_test() program of the build

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # GloveKit firmware: its own CMake project (DESIGN.md "Layout and data flow"). One build tree
 # per target, chosen with GK_FW_TARGET:
 #   board  STM32F405 image (cmake/arm-none-eabi.cmake)

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Builds the firmware for one target into firmware/build/TARGET/.
 # Usage: firmware/build.sh board|qemu|host [extra cmake --build args]
 #   board  STM32F405 image: build/board/glovekit-fw.elf and .bin

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The firmware's tests: the three builds, host unit tests, on-target tests in QEMU (semihosting exit status) and
 # the end-to-end run over the QEMU image's USART pty. Called by scripts/test.sh.
 # Usage: firmware/test.sh

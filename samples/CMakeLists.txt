@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Samples and tools consume only the public C API (or the header-only C++ wrapper over it).
 foreach(dir IN ITEMS c cpp cli service)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

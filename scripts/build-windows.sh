@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Cross-builds GloveKit for 64-bit Windows with Debian's mingw-w64 (-posix) compilers into
 # build/win (issue 7 item 7): glovekit.dll with the C API, the serial:// COM port backend, the
 # glovekit CLI (glovekit.exe) and the C API test programs. hid:// is not in this build (hidapi

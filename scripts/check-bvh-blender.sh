@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Imports a BVH written by `glovekit export --format bvh` into Blender and compares it with the
 # pose CSV it was made from: bone count, frame range, and the head of every bone at the first,
 # middle and last frame (docs/formats.md "BVH").

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # Lists the commit subjects in a range that break docs/conventions.md "Commits": longer than
 # 72 characters, or ending in a full stop. Exit 1 when any does, 0 when none does.
 #   scripts/check-commits.sh [RANGE]     default: every commit since the rule was written down

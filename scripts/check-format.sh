@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Checks (default) or applies (--fix) clang-format 14 with the repository's .clang-format on every
 # C and C++ source and header of the project: sdk/, tests/, samples/, bindings/ (native code) and
 # firmware/. Build directories and third-party code are excluded (patterns below).

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Sets everything up, builds, and runs GloveKit's main job: the glovekit CLI streaming the built-in
 # simulated glove. Extra arguments go to `glovekit stream` (e.g. --frames 500).
 set -euo pipefail

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs everything GloveKit needs to build and test, from Debian 12 packages only.
 # Idempotent: packages already present are skipped, so a second run costs a few seconds.
 set -euo pipefail

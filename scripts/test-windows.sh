@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Builds the Windows programs (scripts/build-windows.sh) and runs them under wine, headless:
 #   2. the COM port backend (gk_serial_win32_tests.exe) on a COM port that wine maps to a Linux
 #      pty, whose master tests/transport/win32_pty_peer.py holds (echo, then hang-up);

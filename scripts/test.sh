@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The whole test suite, from a fresh Debian 12 machine: installs what is missing, builds with
 # warnings as errors, runs every test and check, then the sanitizer builds.
 # Usage: scripts/test.sh            (everything; what CI runs)

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Regenerates the ABI baseline sdk/abi/libglovekit.abi (+ .version) from a built libglovekit.so,
 # on purpose, together with a version bump (docs/api-stability.md, "ABI baseline").
 #

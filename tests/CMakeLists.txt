@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Tests in layers (STYLE.md practice 12): unit tests per stage, API tests against the shared
 # library, and the project checks (header, symbols, docs, ABI, format, install consumers).
 # The counting allocator of the programs that prove a path does not allocate (support/alloc_counter.hpp).

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The C API as data: one description of sdk/include/glovekit/*.h that every binding is checked
 against, so that a header change a binding misses fails its tests (issue 10 item 5).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The C# binding (Mono's mcs, C# 7.2, so that the same sources compile in Unity) and the Unity
 # package built on it (bindings/unity). Tests run under Mono with Debian's NUnit 2.6 against the
 # real libglovekit of this build and its sim:// gloves; ctest labels `csharp` and `unity`.

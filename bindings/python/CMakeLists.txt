@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The Python binding (issue 10 items 4 and 5): the glovekit package over ctypes, tested with
 # pytest under Debian's python3 against the real libglovekit and sim://, and checked against
 # the C API's description (glovekit-abi.json) so that a header change it misses fails here.

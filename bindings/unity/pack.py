@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Assembles the Unity package com.glovekit.unity from the repository and the built libraries.
 
 The C# binding has one home, bindings/csharp/src/; the package in the repository (bindings/unity/)

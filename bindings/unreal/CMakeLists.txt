@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The Unreal Engine 5 plugin (GloveKit/). Unreal cannot be installed here, so what is built and
 # tested is the plugin's engine-free part, which is where its logic lives: the frame conversion
 # (GloveKitFrame.h), the skeleton from the C API and the pose conversion (GloveKitSkeleton.h),

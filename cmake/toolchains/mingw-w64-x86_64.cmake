@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Cross-compiling GloveKit for 64-bit Windows with Debian's mingw-w64 (scripts/build-windows.sh).
 # The -posix compilers: their libstdc++ is built on winpthreads, which std::thread, std::mutex and
 # std::condition_variable need (the -win32 ones have no std::thread in GCC 12).

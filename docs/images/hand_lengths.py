@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Draws docs/images/hand-lengths.png: the right hand of the model seen from the back (the nail
 side), every length of docs/body-model.md labelled. The lengths are the library's own defaults
 (gk.HandGeometry.from_measurements(), through the Python binding), so the picture cannot drift

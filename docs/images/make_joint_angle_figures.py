@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Draws the pictures of docs/joint-angles.md: every joint angle of the right side at zero (grey)
 and at +30 deg (colour), in both conventions, from the model itself.
 

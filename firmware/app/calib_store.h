@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Calibration blob storage in two flash slots (a sector each on the STM32F405).
  *
  * Each slot: a 20-byte header (magic, sequence number, length, CRC-32C of the data, CRC-32C of

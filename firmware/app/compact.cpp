@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Compact mode's fusion: the SDK's QEKF (sdk/src/fusion/qekf.cpp, compiled for this target from
 // the same file) behind the C interface of compact.h, fed with counts corrected by the unit
 // records of the calibration blob (sdk/src/protocol/gk_calib_blob.c, the shared C reader). Single

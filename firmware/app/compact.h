@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Compact mode's on-device fusion (docs/protocol.md "COMPACT_SAMPLES", Fang et al. 2017
  * section 4.3: orientations computed on the MCU, 50 Hz over 115200 baud). One QEKF per unit:
  * the SDK's own filter, sdk/src/fusion/qekf.{hpp,cpp} (C++20, Eigen), compiled for the device

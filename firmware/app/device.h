@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The firmware's application: host commands in, DEVICE_INFO / replies / sample frames out,
  * a sampler at a configurable rate, the units and the calibration store. No register access:
  * the port passes the link, the SPI bus, the flash and the time in microseconds. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The hardware the application logic needs, as small interfaces (DESIGN.md "Layout and data
  * flow": application code has no register access). Every port (stm32f4, qemu, host) fills these
  * with its own functions; the host tests fill them with fakes that model the real parts. */

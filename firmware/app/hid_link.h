@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The wrist controller's USB-HID link at application level: the framed byte stream the device
  * writes (through the gk_fw_link it is given) is queued here and handed out as 64-byte IN
  * reports; OUT reports from the host are unpacked and their bytes fed to the device's command

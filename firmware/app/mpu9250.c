@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* MPU9250 + AK8963 bring-up and burst reads (register map rev. 1.6, AK8963 datasheet). */
 #include "app/mpu9250.h"
 

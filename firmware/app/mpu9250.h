@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* MPU9250 + AK8963 driver over an abstract SPI string (gk_fw_spi_bus). No register access of
  * the MCU here: the port supplies the bus. Values leave the driver as the registers hold them
  * (docs/protocol.md "RAW_SAMPLES": no remapping, no scaling, no ASA applied). */

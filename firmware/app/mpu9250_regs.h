@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* MPU9250 and AK8963 register addresses and bits used by the driver (InvenSense MPU-9250
  * Register Map and Descriptions rev. 1.6, AKM AK8963 datasheet). Shared by the driver and the
  * register-level model that stands in for the chip in the tests and the QEMU build. */

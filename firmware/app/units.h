@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The 18 units of one controller on six SPI strings of three (Fang et al. 2017, section 2.2:
  * five strings for the fingers, one for palm, forearm and upper arm). Unit order, which is the
  * order of every sample frame and of DEVICE_INFO's topology, is segment order 0..17. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* USB full-speed HID device of the wrist controller (issue 8): descriptors, the endpoint-0
  * control state machine (USB 2.0 chapters 8.5.3 and 9), the HID class requests (HID 1.11
  * section 7.2), an interrupt IN endpoint fed from the HID link's queue and an interrupt OUT

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The USB device controller as the application's USB stack (app/usb_device.c) sees it: a small
  * packet-level interface that each port fills (port/stm32f4/otg_fs.c on the board, a host model
  * in the tests). One packet at a time in each direction and endpoint; the stack decides what

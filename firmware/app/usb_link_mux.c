@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include "app/usb_link_mux.h"
 
 void gk_fw_link_mux_init(gk_fw_link_mux *mux, const gk_fw_link *first, const gk_fw_link *second) {

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Which byte link the device talks on when it has two (USART to the Bluetooth module and USB
  * HID): the one the host spoke on last. The device has one gk_fw_link (app/device.h); this
  * link forwards to the selected one. Why not both at once: a host that does not read one of

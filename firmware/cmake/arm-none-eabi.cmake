@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Cross toolchain for the STM32F405 (Cortex-M4F, single-precision FPU, hard-float ABI), from
 # Debian's gcc-arm-none-eabi and libnewlib-arm-none-eabi. Used by firmware/build.sh board|qemu.
 set(CMAKE_SYSTEM_NAME Generic)

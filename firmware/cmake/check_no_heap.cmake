@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Fails the build of an image that contains a heap allocator: the firmware allocates nothing
 # at run time (fixed buffers in the device state; the fusion core's Eigen matrices are fixed
 # size). Run as: cmake -DNM=<nm> -DELF=<image> -P check_no_heap.cmake

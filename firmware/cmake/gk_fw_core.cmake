@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The glove core (issue 21, TinyUSB's shape): the firmware's device logic apart from the
 # controller and the board. Commands and replies, sampling and its schedule, the units'
 # bring-up and burst reads, compact mode's filters, the calibration store. It reaches the

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Boots the QEMU image (qemu-system-arm -M netduinoplus2) with USART1 on a pseudo-terminal.
 # The first line printed is the pty path. QEMU starts halted (-S): bytes sent before a reader
 # opens the pty would be lost (DESIGN.md "Testing without hardware"), so the guest runs only

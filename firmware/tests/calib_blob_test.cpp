@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The SDK's calibration blob (docs/formats.md "Calibration blob (device copy)") in the
 // firmware's store: the golden blob that the SDK's encoder writes (tests/store/data/
 // calibration_blob_v1.bin, kept byte-identical to the encoder's output by the SDK's

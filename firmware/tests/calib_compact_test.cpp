@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Compact mode with the calibration blob applied on the device: a glove whose units have
 // per-unit scale, misalignment and offset errors (Fang et al. 2017 eq. 5, in the register model)
 // fused on the device without and with its calibration blob; the blob loaded at boot and when

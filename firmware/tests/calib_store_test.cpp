@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Two-slot calibration storage: newest valid wins, a bad CRC is ignored, a power cut at any
 // byte of a write keeps the previous blob.
 #include <gtest/gtest.h>

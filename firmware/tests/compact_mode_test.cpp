@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Compact mode on the host: SET_MODE compact/raw and its refusals, and COMPACT_SAMPLES frames
 // (decoded by the SDK's decoder) whose quaternions follow the register model's true motion. The
 // filters are the SDK's QEKF (sdk/src/fusion/qekf.cpp) built by the firmware's CMake project.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The device end to end on the host: commands in through the SDK's encoder, everything out
 // decoded by the SDK's decoder (sdk/src/protocol), units modelled at register level.
 #include <gtest/gtest.h>

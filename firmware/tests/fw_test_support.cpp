@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "fw_test_support.hpp"
 
 #include <gtest/gtest.h>

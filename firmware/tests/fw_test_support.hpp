@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test support for the firmware's host tests: a device wired to the modelled units, a RAM
 // flash and a link that captures every byte, plus helpers that speak the protocol through the
 // SDK's own encoder and decoder.

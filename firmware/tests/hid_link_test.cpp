@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The USB-HID link of the firmware (app/hid_link.c) on the host: the device's framed stream out
 // as 64-byte IN reports, host commands in as OUT reports, in the shared report layout
 // (sdk/src/protocol/gk_hid_report.h), decoded by the SDK's own decoder.

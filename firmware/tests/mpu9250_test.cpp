@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The MPU9250/AK8963 driver against the register model: bring-up leaves the chip in the state
 // the datasheet asks for, burst reads return the registers with the right byte order and
 // status bits, and a unit that stops answering is detected.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The six strings of three: topology, a whole sweep, a unit lost and found again.
 #include <gtest/gtest.h>
 

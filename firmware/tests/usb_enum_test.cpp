@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Enumeration of the firmware's USB stack (app/usb_device.c) by a host model that follows
 // USB 2.0 chapter 9 and HID 1.11 (tests/usb_host_model.hpp): the sequence Linux uses, every
 // descriptor parsed and cross-checked with the shared report layout

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A USB host and the device's controller, modelled at the transaction level of USB 2.0 chapter 8
 // (SETUP/IN/OUT tokens answered with DATA, ACK, NAK, STALL or nothing), for driving the
 // firmware's USB stack (app/usb_device.c) through its port interface (app/usb_hal.h). The host

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The firmware's device behind its USB stack, for the USB tests: the device (modelled units,
 // RAM flash) writes into the HID link through a tap that keeps a copy of every byte it sent;
 // the USB stack serves that link to the host model of usb_host_model.hpp.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The device's byte stream over the USB stack: frames carried by interrupt IN reports decode
 // byte-identically with the SDK's decoder (sdk/src/protocol), commands sent as interrupt OUT
 // reports or SET_REPORT reach the command parser, and bad OUT reports are refused without

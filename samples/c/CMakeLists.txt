@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # A minimal C program over the public API.
 add_executable(gk_sample_c stream_one_unit.c)
 target_link_libraries(gk_sample_c PRIVATE glovekit gk_warnings)

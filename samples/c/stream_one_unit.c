@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* stream_one_unit: opens the simulated glove and prints the right hand's back-of-hand unit.
  *
  *   gk_sample_c [FRAMES]     (default 100)

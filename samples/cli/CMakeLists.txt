@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The glovekit command-line tool. It uses only the public C API, like any user program.
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "cli/body_cli.hpp"
 
 #include <fmt/format.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The user's lengths on the command line (docs/cli.md "Body measurements and hand lengths"):
 // --body FILE.json and --hand-length, --hand-width, --forearm-length, --upper-arm-length,
 // --shoulder-width, shared by calibrate, stream, solve and export. Applied right after the

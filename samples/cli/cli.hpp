@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Shared pieces of the glovekit subcommands: error handling, signals, statistics output.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit calibrate URI: the guided calibration wizard. For each step in order (sensor
 // calibration, gyro bias, pose calibration, docs/calibration.md and docs/sensor-calibration.md)
 // it prints what to do, waits for Enter (unless --yes), runs the calibration with a live progress

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit export: poses to BVH (for Blender and other animation tools), pose CSV (one side,
 // another rate) or joint angles (--format angles: the angles CSV, one row per frame; from the
 // solver for a recording or raw IMU CSV, projected from the orientations for a pose CSV), formats

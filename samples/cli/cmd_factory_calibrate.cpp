@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit factory-calibrate: the production line's step. Runs the sensor calibration (the sweep
 // through orientations with still holds, paper eqs. 5-8) on a glove and writes the result into
 // the glove's own flash only, marked as its factory calibration (GK_CALIBRATION_FLAG_FACTORY;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit firmware: keys, signed .gkfw images, .dfu files and the firmware update of a glove
 // (docs/firmware-update.md), all through the public C API (glovekit/firmware.h).
 #include <fmt/format.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit fuse --input FILE.csv --output OUT.csv [--no-mag]: the engine's orientation filter over
 // a recorded IMU, causally, one output row per input row (docs/fusion.md).
 #include <fmt/format.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit list: the devices that can be opened (gloves on HID and serial ports, the simulator),
 // and the gloves a running local GloveKit service offers (service://).
 #include <fmt/format.h>

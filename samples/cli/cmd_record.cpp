@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit record URI PATH --seconds S: the raw byte stream into a .gkrec file.
 #include <fmt/format.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit rom RECORDING: the range of motion of every joint angle, per side: the smallest and the
 // largest angle, their difference and the time of each, in degrees, in the chosen convention
 // (docs/joint-angles.md). RECORDING is a .gkrec recording or raw IMU CSV (solved as glovekit solve

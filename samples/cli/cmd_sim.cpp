@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit sim: run the simulated glove offline and write its wire bytes, a recording, its ground
 // truth (pose CSV) and its error-free sensor samples (raw IMU CSV), formats of docs/formats.md.
 #include <fmt/format.h>

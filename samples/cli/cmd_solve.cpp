@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit solve INPUT --out POSE.csv: the whole pipeline over a recording or a raw IMU CSV, as
 // fast as it runs. Pose calibration comes from the calibration sequence at the start of the input
 // (N-pose, then forward pose, docs/calibration.md); every frame after it is solved and written as

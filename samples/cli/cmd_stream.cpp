@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit stream URI / glovekit replay FILE: a live table of every unit, then the statistics.
 #include <fmt/format.h>
 #include <unistd.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekit: stream, record, replay and simulate GloveKit gloves from the command line.
 #include <fmt/format.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Pose calibration and pose output shared by `glovekit stream --pose` and `glovekit solve`.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `glovekit stream --pose`: the `r` key re-centres (gk_device_recenter, docs/cli.md). The call
 // takes the next second of frames, so it runs on a thread of its own and the view keeps drawing;
 // status_line() says what happened, for the view's last line.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Writer and reader of the angles CSV (docs/formats.md "Angles CSV"): one row per frame, one
 // column per side and joint angle, in degrees,
 //   t_s,left_<dof>_deg,...,right_<dof>_deg,...,left_dof_valid,right_dof_valid

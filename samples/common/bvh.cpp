@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // BVH writer (docs/formats.md "BVH"); the layout is described in bvh.hpp.
 #include "common/bvh.hpp"
 #include "common/side_name.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // BVH (Biovision hierarchy) writer for per-side poses (docs/formats.md "BVH").
 //
 // Hierarchy: one ROOT `body` at the body-frame origin (6 channels, always zero) with each written

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What the three CSV readers (imu_csv.hpp, pose_csv, raw_imu_csv) share: lines, fields and
 // numbers of untrusted text (docs/formats.md "CSV text"). Header-only, plain C++20 without project
 // dependencies, like imu_csv.hpp which uses it.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Header-only reader of IMU recordings in the BROAD CSV layout (docs/formats.md "IMU CSV (BROAD
 // layout)", data/broad/README.md).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Pose CSV reader and writer (docs/formats.md "Pose CSV").
 #include "common/pose_csv.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Reader and writer of the pose CSV (docs/formats.md "Pose CSV"): one row per joint per frame,
 //   t_s,side,joint,px_m,py_m,pz_m,qw,qx,qy,qz
 // positions in the body frame (metres), orientations q_body_from_joint (w, x, y, z).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Raw IMU CSV reader (docs/formats.md "Raw IMU CSV").
 #include "common/raw_imu_csv.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Reader of the raw IMU CSV (docs/formats.md "Raw IMU CSV"): one row per unit per frame,
 //   t_s,side,unit,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,
 //   mag_x_uT,mag_y_uT,mag_z_uT

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The names of the two sides in every CSV format ("left", "right"), both ways.
 #pragma once
 

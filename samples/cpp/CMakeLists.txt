@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The C++ sample: pose calibration, then fingertip positions, from the simulated gloves.
 add_executable(gk_sample_fingertips fingertips.cpp)
 target_link_libraries(gk_sample_fingertips PRIVATE glovekit gk_warnings)

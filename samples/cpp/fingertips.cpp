@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // fingertips: calibrates the pose of the simulated gloves, then prints fingertip positions.
 //
 //   gk_sample_fingertips [--count N] [URI]      (defaults: 10 poses, sim://)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # glovekitd, the GloveKit service (docs/service.md). A tool: the public C API only, plus the one
 # service protocol codec (sdk/src/protocol/gk_service_proto.h), like the firmware uses the glove
 # protocol's. Linux (epoll, signalfd, SO_PEERCRED).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One connection of glovekitd (server.hpp). The loop thread owns the decoder; everything the
 // callback and request threads touch is under `mu`.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekitd's log: one line per event on stderr (the journal under systemd) or syslog when
 // daemonised. Every refusal goes through here with its reason; token bytes never do.
 #pragma once

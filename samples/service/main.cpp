@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekitd: the GloveKit service. Owns the gloves once and serves every app (docs/service.md).
 #include <signal.h>
 #include <sys/signalfd.h>

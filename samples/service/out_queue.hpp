@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One client's bounded queue of encoded messages (docs/service.md "Limits"). Not thread-safe: the
 // client's mutex guards it. Its buffer is allocated once, when the client is accepted, so the
 // glove's callback thread never allocates or waits on a client: a stream message (frame, pose)

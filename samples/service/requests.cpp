@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekitd: the handshake, PING, and the REQUESTs, each run on the device through the public C
 // API with its gk_result and gk_last_error_message() in the REPLY; shared-state changes are told
 // to the other clients as EVENTs (docs/service.md "Requests and events").

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekitd's server: owns one gk_device through the public C API and serves its frames, poses,
 // link states and requests to local (Unix socket) and remote (TCP + token) clients over the one
 // service protocol (docs/service-protocol.md, sdk/src/protocol/gk_service_proto.h).

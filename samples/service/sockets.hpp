@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The service's listening endpoints and its one-per-user lock (docs/service.md "Socket").
 #pragma once
 

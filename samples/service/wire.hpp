@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekitd's use of the service protocol codec (sdk/src/protocol/gk_service_proto.h): the
 // messages the service builds, each encoded into a caller buffer of kMaxMessage bytes.
 #pragma once

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The desktop viewer: GLFW, OpenGL 3.3 core loaded by libepoxy, Dear ImGui (Debian's libimgui-dev,
 # whose libimgui.a already holds the GLFW and OpenGL 3 backends), libpng for screenshots. Like
 # every sample it uses only the public C API. Skipped, with a message, when a library is missing.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The screenshot and its sidecar: the picture as a PNG (libpng), and what was drawn in it as JSON
 // (camera, 3D view rectangle, background, every joint of each pose with its pixel, every shape),
 // so that a test can project the pose with the same camera and check the picture.

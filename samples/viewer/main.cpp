@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_viewer: both arms and hands in 3D from the live pose of any device URI.
 //
 //   gk_viewer [URI] [--screenshot PATH [--sidecar JSON]] [--frames N] [--bench] ...

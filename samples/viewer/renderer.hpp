@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Draws a Scene with OpenGL 3.3 core (functions loaded by libepoxy): shaded frustums and spheres
 // with two directional lights, flat two-sided palm polygons, and lines.
 #pragma once

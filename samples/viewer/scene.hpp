@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The viewer's scene without OpenGL: small vector math, the orbit camera, and the list of shapes
 // (capsules, spheres, palm polygons, polylines) built from the solved poses of the C API. The
 // renderer draws exactly this list and the screenshot's sidecar JSON describes it, so a test can

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The viewer's device: opening a URI, streaming, the latest pose and status of each side, the
 // fingertip traces, calibration runs and recording, all through the public C API.
 #pragma once

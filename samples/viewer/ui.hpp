@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The viewer's Dear ImGui panels: one per glove (unit status, calibration progress) and the
 // device bar (URI, record and replay, the calibration wizard, view options).
 #pragma once

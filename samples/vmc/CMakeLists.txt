@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # VMC over OSC (docs/vmc.md): the sender library that `glovekit stream --vmc` and `glovekitd
 # --vmc` link. liblo is a Debian package (docs/dependencies.md); where it is missing (the mingw
 # cross build) gk_vmc is not built and the tools say so when --vmc is given.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // VMC over OSC with liblo (docs/vmc.md). The conversion from GloveKit's body frame and OpenXR
 // joint frames to Unity's humanoid bones is bones_from_pose(); the rest is OSC framing.
 #include "vmc/vmc_sender.hpp"

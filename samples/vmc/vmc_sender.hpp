@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // VMC over OSC: GloveKit's hands and arms as Virtual Motion Capture protocol bones (docs/vmc.md).
 //
 // A tool on the public C API: it takes the public gk_hand_pose of a side and sends its arm, hand

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Tests of the C API, linked against the shared library exactly as a user links it. The support
 # headers build fixtures with the real protocol encoder and recording writer.
 gk_test(gk_api_tests

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // No heap allocation per frame once a device streams (DESIGN.md "Quality habits"): the engine's
 // stream threads, the simulator behind sim:// and the frame API are counted together.
 #include <glovekit/glovekit.h>

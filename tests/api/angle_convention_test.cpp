@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The angle conventions through the C API (docs/joint-angles.md): names and typical ranges of
 // both conventions, every refusal, and the device reporting anatomical angles end to end on the
 // simulated gloves with their default sensor errors, scored against the simulator's truth

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Latency from a frame's last byte reaching the engine (gk_frame::received_ns, stamped when the
 // stream read returns) to the frame being readable through the C API (gk_device_wait_frame
 // returning it), over real-time sim:// at 1 kHz. Reported as counters p50_us and p99_us.

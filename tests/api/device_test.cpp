@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The device API against real recordings made with the real encoder: every value is known.
 #include <glovekit/glovekit.h>
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine's error codes at the C boundary (capi/error.hpp): every util::Errc maps onto the
 // gk_result a C caller saw for it before the engine had its own codes (each onto the GK_ERROR_ of
 // the same name), and capi::guard() hands the util::Error's message to gk_last_error_message()

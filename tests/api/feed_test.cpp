@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // feed:// devices and gk_device_push_samples: the simulator's calibrated truth samples pushed
 // through the engine come out as frames and poses on the caller's thread, reproducibly, scored
 // against the simulator's own truth; every refusal names the side, unit and time and changes

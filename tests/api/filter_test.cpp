@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The offline orientation filter through the C API: argument checks and behaviour on bad samples.
 #include <glovekit/glovekit.h>
 #include <gtest/gtest.h>

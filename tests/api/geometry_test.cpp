@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The hand geometry through the C API (docs/body-model.md): defaults for given measurements, set
 // and get per side, body measurements rescaling it, and every refusal naming its field with
 // nothing changed.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The guided calibration through the C API, end to end on the simulated glove with its default
 // sensor errors, the way a user goes through it: the `wizard` motion script follows the steps
 // (rotate through all orientations, keep still, N-pose, forward pose). The sensor errors are

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The contract of docs/api-stability.md for the functions of version 0.1.0.
 #include <glovekit/glovekit.h>
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The pose API end to end on the simulated gloves: pose calibration through the C API, poses
 // scored against the simulator's own ground truth (a second gk_sim from the same URI produces the
 // same frames), body measurements, and every refusal.

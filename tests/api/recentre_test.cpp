@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_device_recenter end to end on the simulated glove with its default (realistic) sensor errors:
 // a pose calibration made facing 35 deg is stored; the glove opens again with the user facing
 // 80 deg; a re-centre in the N-pose turns the body frame so that the solved heading and the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Calibration storage through the C API (issue 6 items 2 and 4): a calibration saved, the device
 // closed and opened again comes back from the file; a bad file (corrupt, truncated, foreign schema,
 // another glove's) leaves the device uncalibrated and the file as it was, with a message naming

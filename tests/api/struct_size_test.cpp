@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The struct-size rule (docs/api-stability.md, rule 5) for every sized public struct: a caller
 // built against the header that first released the struct passes its struct_size then, and the
 // library reads and writes only that prefix. Each test passes the struct at its first released

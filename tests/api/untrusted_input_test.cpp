@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue 18: numbers and hellos from outside (a recording's bytes and times, C API arguments) that
 // crashed, hung, relabelled a glove or were undefined behaviour. Run under the asan preset
 // (ASan + UBSan with -fno-sanitize-recover=all: any report aborts the test).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # gk_bench: the one Google Benchmark program. Each stage adds its files with gk_bench_sources().
 # Figures are reported from `gk_bench --benchmark_format=json`.
 if(GK_BUILD_BENCH)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_bench: every benchmark of the project in one program (docs/benchmarks.md).
 #include <benchmark/benchmark.h>
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Calibration stage: sensor models and counts -> SI, ellipsoid fit, online gyro bias, session.
 gk_test(gk_calibration_tests
   SOURCES sensor_model_test.cpp ellipsoid_fit_test.cpp gyro_bias_test.cpp session_test.cpp

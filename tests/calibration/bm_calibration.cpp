@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Calibration stage benchmarks: the per-unit counts -> SI conversion (36 units per frame at up to
 // 1 kHz) and the offline ellipsoid fit.
 #include <benchmark/benchmark.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Ellipsoid fit (eqs. 5-8) on synthetic glove data with Table-1-sized errors, datasheet noise and
 // 16-bit quantisation; degenerate inputs refused with the right reason.
 #include <gtest/gtest.h>

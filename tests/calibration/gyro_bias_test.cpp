@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Online gyro bias (eq. 9): rest detected automatically mid-stream, bias within 0.05 deg/s after
 // 2 s at rest, and a changed bias followed at the next rest.
 #include <gtest/gtest.h>

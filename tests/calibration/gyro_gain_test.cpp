@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The gyro gain and bias fit from the holds of a calibration run (gyro_gain.hpp): TRIAD, the
 // recorder's holds and gaps, recovery of a known gain, and every refusal with its reason.
 #include "calibration/gyro_gain.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Counts -> SI: ranges, AK8963 ASA and axis map, corrections, saturation, bad calibrations.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The incremental calibration session: live coverage, bounded buffers, fits at finish, and no
 // allocation on the per-sample paths (convert_unit, gyro bias, session add).
 #include <gtest/gtest.h>

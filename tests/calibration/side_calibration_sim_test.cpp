@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The guided calibration of one side on the simulated glove's `wizard` motion, the way the CLI
 // wizard and the engine run it: the sensor step on the holds, then the keep-still step, each fed
 // nominal SI samples of all 18 units frame by frame. The fitted parameters are compared with the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The guided calibration of one side: SideSensorCalibration (ellipsoid fits, mag alignment, gyro
 // gain and bias from the holds) and GyroBiasCalibration (keep still), on synthetic data with
 // Table-1-sized errors (synthetic.hpp) and on the simulated glove's `wizard` motion. Checks the

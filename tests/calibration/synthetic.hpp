@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Synthetic MPU9250/AK8963 data for the calibration tests: true motion, Table-1-sized sensor
 // errors (paper Table 1), datasheet noise and 16-bit quantisation through the real counts path.
 #pragma once

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Project-wide checks, each a ctest test with label `checks`, so that the README's test command
 # (`ctest --preset dev`) runs them all. Each check is a CMake script here that reads the tree when
 # it runs, so headers, functions and files that later issues add are covered without editing this
@@ -14,6 +15,8 @@
 #   commits.subjects         commit subjects of at most 72 characters (docs/conventions.md)
 #   includes.stages          no include cycle among the public headers; each stage of sdk/src
 #                            includes only its own and its dependencies' headers (includes.py)
+#   licence.spdx             every source file names its licence, Apache-2.0, in an SPDX line
+#                            (scripts/spdx-headers.py; README "Licence and data")
 
 set(_gk_checks_work ${CMAKE_CURRENT_BINARY_DIR}/work)
 set(_gk_include_dir ${PROJECT_SOURCE_DIR}/sdk/include)
@@ -180,4 +183,11 @@ find_program(GK_GIT NAMES git)
 if(GK_GIT AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
   gk_check(commits.subjects COMMAND sh ${PROJECT_SOURCE_DIR}/scripts/check-commits.sh
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
+
+# --- licence.spdx -------------------------------------------------------------------------------
+# Every C, C++, C#, Python, shell and CMake file starts with `SPDX-License-Identifier: Apache-2.0`;
+# a new file without it fails here, naming it (scripts/spdx-headers.py --fix adds the line).
+if(Python3_Interpreter_FOUND)
+  gk_check(licence.spdx COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/spdx-headers.py)
 endif()

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ctest abi.abidiff: the ABI of the built libglovekit.so equals the baseline committed in
 # sdk/abi/libglovekit.abi, and the baseline was made for the version in the header.
 #

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ctest header.c99 / header.cxx: every public header compiles alone, warning-free, as strict C99 and
 # as C++11 and C++20, with every compiler found (gcc/g++ and clang/clang++).
 #

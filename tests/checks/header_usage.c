@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Compiled by the header.c99 and header.cxx checks (header.cmake) as C99, C++11 and C++20 with
  * -Wall -Wextra -Wpedantic -Werror -Wconversion: a header's macros are only checked where they
  * are expanded, so this file expands every public macro the way a user would. When a later

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Include discipline (issue 21, DESIGN.md "Layout and data flow"); fails naming file:line.
 
 1. The public headers (sdk/include/glovekit/*.h) include each other without a cycle: glovekit.h

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """includes.py fails on what it is for: a tree with an include cycle between public headers and a
 stage that includes a later stage's header is refused with both named; the same tree without them
 passes. Usage: includes_test.py INCLUDES_PY"""

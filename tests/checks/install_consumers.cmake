@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ctest install.consumers: install the build to a temporary prefix, then configure, build and run
 # two consumers against the installed files only.
 #

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """One way to write a file (STYLE.md practice 17, docs/conventions.md "How GloveKit reads and
 writes files"): every writer of sdk/ and samples/ goes through sdk/src/util/files.hpp. This check
 fails, naming file:line, on any other way to create or write a file:

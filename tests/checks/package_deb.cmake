@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ctest package.deb: CPack makes the .deb from the install rules and it holds what it must.
 #
 #   cmake -DCPACK=<cpack> -DBUILD_DIR=<build> -DSOURCE_DIR=<repo> -DWORK_DIR=<scratch>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ctest symbols.exports: the dynamic symbol table of libglovekit.so is exactly the GK_API functions
 # of the public headers.
 #

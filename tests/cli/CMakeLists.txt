@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The glovekit CLI end to end: real processes, real files (tests/cli/cli_test.py).
 if(TARGET glovekit_cli)
   find_package(Python3 REQUIRED COMPONENTS Interpreter)

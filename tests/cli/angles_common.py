@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Reading the angles CSV (docs/formats.md "Angles CSV") in the CLI tests, from its documented
 form only: t_s, then 27 `<side>_<dof>_deg` columns per side (left first), then one
 `<side>_dof_valid` bit mask per side."""

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The user's lengths on the command line (docs/cli.md "Body measurements and hand lengths"):
 --body FILE.json and --hand-length ... on calibrate (saved with the pose calibration) and solve
 (the poses use them), and every bad input refused with its reason, nothing written.

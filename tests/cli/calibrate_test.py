@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """glovekit calibrate, end to end on the simulated glove: the wizard with --yes on the `wizard`
 motion (sweep, still, N-pose, forward pose) as fast as the engine runs, with the simulator's
 default sensor errors; the result tables, the saved files; bad input; Ctrl-C.

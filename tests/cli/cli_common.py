@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """What every glovekit CLI test script shares: running the tool and failing with a message."""
 import subprocess
 import sys

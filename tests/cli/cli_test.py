@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """End-to-end tests of the glovekit CLI: real files, real processes, exit codes and messages.
 
 Usage: cli_test.py GLOVEKIT_BINARY TEST_NAME [BROAD_DIR]

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """glovekit --convention forward|anatomical (docs/joint-angles.md, docs/cli.md), through
 `stream --pose`. Default sensor errors, an empty calibration directory.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The pose CSV and raw IMU CSV readers of the CLI (samples/common, docs/formats.md) on hostile
 // text (issue 18 item 8): numbers are decimal, finite and in each column's range (1e-400 reads as
 // 0, 1e400 and 1e308 m are refused), every malformed line is a clear error with its line number,

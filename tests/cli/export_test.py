@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """End-to-end tests of `glovekit export`: BVH and pose CSV output, bad input.
 
 Usage: export_test.py GLOVEKIT_BINARY TEST_NAME [CHECK_BVH_BLENDER_SCRIPT]

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Issue 18 items 2, 5 and 8 through the glovekit CLI (docs/cli.md, docs/conventions.md "How
 GloveKit reads and writes files"):
 

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """glovekit firmware end to end (docs/firmware-update.md): keygen, pack, verify, info, dfu and
 update as real processes on real files. The tests sign with their own generated keys; the
 vendor key compiled into the tool refuses them. `update` runs against the simulated glove

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """glovekit --limits and --limit (docs/cli.md, docs/joint-angles.md "Limits and modes"): bad values
 are refused before anything is written and name the DOF; on a simulated recording (default sensor
 errors) a narrow clamped limit moves only the joints below it, and measure mode never clamps.

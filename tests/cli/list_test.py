@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """glovekit list end to end: the table, --json, the message when only the simulator is found,
 and a serial port that answers the hello (a pty whose master replies with the simulated glove's
 DEVICE_INFO frame, as `glovekit sim --wire` wrote it: the SDK's own encoder, no second one here).

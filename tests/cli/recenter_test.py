@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """glovekit stream --pose: the r key re-centres (docs/cli.md "stream --pose: re-centre"), keys read
 from a pipe here. Default sensor errors throughout, an empty calibration directory.
 

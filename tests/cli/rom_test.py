@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """glovekit rom end to end (docs/cli.md "rom"): the range of motion of every joint angle of a
 simulated recording (default sensor errors), checked against the angles CSV that glovekit export
 writes of the same recording, computed here from the file: per side and DOF the min and max over

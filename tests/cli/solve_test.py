@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """glovekit solve and export of recordings and raw IMU CSVs, end to end: a simulated recording or
 IMU CSV is solved by the engine (pose calibration from the sequence at its start) and scored
 against the simulator's own ground truth, computed here independently of the C++ code.

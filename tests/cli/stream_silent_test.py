@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """glovekit stream --frames N against a glove that falls silent (issue 18 item 6): a pty whose
 master answers every command with the simulated glove's hello (so GET_INFO and START are answered)
 and never sends a frame. Before, the command waited for ever; now the engine reports the link

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 gk_test(gk_device_tests SOURCES uri_test.cpp stored_calibration_test.cpp engine_config_test.cpp
          unit_filters_test.cpp LIBS gk_device)
 # capi/convert.cpp: the engine's frame and pose as gk_frame / gk_hand_pose, field by field.

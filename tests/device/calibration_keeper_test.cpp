@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The CalibrationKeeper on its own (device/calibration_keeper.hpp): a simulated glove's link and
 // a store in a scratch directory, no Device: where the calibration came from, save to the file
 // and the glove, load back, reset to factory, and the errors of each.

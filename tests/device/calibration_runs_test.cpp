@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CalibrationRuns on its own (device/calibration_runs.hpp): a simulated glove's link that does
 // not stream, no Device: one run at a time, flags that do not apply, the rule that keeps a load,
 // save or reset from overlapping a run, and a run finished without data refused with a report.

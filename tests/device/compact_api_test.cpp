@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Compact mode through the C API on the simulated glove (sim://?mode=compact): the engine asks
 // for it after the hello, the frames carry the glove's own orientations (the simulator runs the
 // firmware's code, so they are the firmware's on-device QEKF output: a second gk_sim from the same

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Compact frames through the real engine (Device::from_streams) from the simulated glove's wire
 // stream, with chosen COMPACT_SAMPLES frames rewritten on their way: frames of the wrong unit
 // count and frames holding a quaternion that is no rotation are refused whole and counted

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Compact mode over a real serial link: the simulated glove controller on a pty's master
 // (tests/transport/serial_peer.hpp), gk_device_open("serial://PTY?mode=compact") on the slave.
 // The engine's CMD_SET_MODE goes over the wire, the glove answers it, and only COMPACT_SAMPLES

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The simulated glove's unit topology is the firmware's (firmware/README.md "Units"): unit i is
 // segment i, six SPI strings of three units, string 0 upper arm, forearm, hand at chip selects
 // 0, 1, 2, strings 1-5 thumb, index, middle, ring, little with chip select 0 nearest the wrist.

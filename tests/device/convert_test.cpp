@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // capi/convert.cpp: the engine's Frame and HandPose as gk_frame and gk_hand_pose, field by field.
 // Every field gets its own value, doubles that are not floats (each must come out as the nearest
 // float, static_cast's rounding), and the conversion must write every byte of the C struct

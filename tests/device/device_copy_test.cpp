@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The glove's own copy of its calibration over a real link (device/device_copy.hpp): against
 // the simulator's sim:// stream, whose SimGlove answers CMD_READ_CALIB / CMD_WRITE_CALIB as the
 // firmware does, before start (the caller reads the link) and while streaming (the stream

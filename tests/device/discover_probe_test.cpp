@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Discovery's probe threads when a port's open() does not return (device/discover.cpp, "Why
 // probe threads are kept on a registry"): the port is a FIFO with no writer, whose open() for
 // reading blocks in the kernel until a writer comes (a real stand-in for a driver that sleeps in

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Discovery through the C API (gk_enumerate_devices): serial ports are listed when they answer the
 // protocol's hello. Real pseudo-terminals: one driven by the simulated glove's controller logic,
 // one silent, one that echoes what it is sent (a loopback plug), one speaking another protocol

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Exact (bit for bit, as doubles compare) equality of the engine's frames and poses
 // (device/engine_types.hpp), for the tests that compare two paths through the engine.
 #pragma once

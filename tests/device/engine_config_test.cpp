@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine's one configuration (device/engine_config.hpp) reaches the filters it runs: a feed://
 // device opened with the magnetometer switched off in its QEKF parameters keeps the heading it
 // started with, the default one takes the heading the field gives.

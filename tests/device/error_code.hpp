@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine error a set-up call of the engine fails with (util::Error::code()), nullopt if it
 // returns.
 #pragma once

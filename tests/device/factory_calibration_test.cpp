@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The factory calibration (docs/sensor-calibration.md "Factory calibration") and the calibration
 // cue (CMD_CALIB_CUE) through the engine, on the simulator with its default (realistic) sensor
 // errors: a new glove opens with its factory calibration; the production line's run

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The thread-free FramePipeline (device/frame_pipeline.hpp) fed the simulated glove's wire packets
 // (its own firmware's encoder, realistic sensor errors): its frames are the maths it replaced in
 // the link, step by step (counts to SI with each unit's nominal calibration and the hello's ASA,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A link's owner that ignores what the link tells it, for tests whose links never stream
 // (calibration keeper, calibration runs, the glove's copy). It holds the PoseTracker such a
 // link is given.

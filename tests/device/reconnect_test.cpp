@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Disconnect and reconnect through a real pseudo-terminal and the C API (issue 7 item 4): the
 // simulated glove's controller on the pty master, the port opened through a symlink (the way a
 // udev rule names a glove's port), the glove switched off (master closed), the port removed

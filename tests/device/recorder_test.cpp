@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Recorder on its own (device/recorder.hpp): a link's first bytes come after the calibration
 // in force, later changes count frames from the link's first recorded frame, nothing is written
 // for a link before its first bytes, and the errors of open and close.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine's choice between the stored copies of a glove's calibration (host file, the glove's
 // own flash copy) and its check of a stored calibration against the glove as it is now.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // UnitFilters on its own (device/unit_filters.hpp), fed SI samples without a link or a thread:
 // the step from device times, the bridge over lost frames and the restart after a long gap, the
 // orientation of a still unit, and an unknown gyro offset learnt at the first hold.

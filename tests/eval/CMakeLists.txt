@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Accuracy of the fusion filters on real recordings with optical ground truth (data/broad/).
 # gk_eval_broad is built by default; the eval.broad test runs only where the data exists.
 add_executable(gk_eval_broad eval_broad.cpp)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_eval_clock: how well util::ClockMapper maps device microseconds to host nanoseconds.
 //
 //   gk_eval_clock [--check] [--duration S] [--pty-seconds S] [--seed N] [--no-pty]

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_eval_broad: runs the fusion filters causally over every BROAD CSV of a directory and prints
 // per-trial and mean total / heading / inclination RMSE with the metric of data/broad/README.md.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_eval_first_run: a factory-fresh glove (issue 19): default sensor errors, nothing stored on the
 // host: the glove's factory calibration from its flash (sim/README.md) and the engine's online gyro
 // bias. For each seed, the frames of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_eval_pipeline: the whole pipeline on the simulated gloves, both sides, default sensor errors,
 // scored against the simulator's ground truth (issue 5 targets).
 //

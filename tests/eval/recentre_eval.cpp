@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_eval_recentre: the heading error a re-centre (skeleton/recentre.hpp) leaves, on the simulated
 // gloves with their default sensor errors, both sides, several seeds.
 //

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 gk_test(gk_fusion_tests
   SOURCES qekf_test.cpp qekf_gap_test.cpp madgwick_test.cpp imu_csv_test.cpp
   LIBS gk_fusion)

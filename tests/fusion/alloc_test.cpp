@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Proves that update() of both filters never allocates (STYLE.md practice 8): this program replaces
 // the global operator new (support/alloc_counter.cpp) and counts calls while 1000 updates run.
 #include <gtest/gtest.h>

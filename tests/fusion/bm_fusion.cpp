@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Cost of one filter update (docs/fusion.md, "Cost"): the QEKF against the Madgwick baseline.
 #include <benchmark/benchmark.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The BROAD CSV reader of samples/common/imu_csv.hpp (shared with the `glovekit fuse` CLI).
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Madgwick baseline: its gradient against finite differences, convergence, 6D mode, bad input.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The operations the engine needs from the QEKF between samples (fusion/qekf.hpp): a gap in the
 // samples bridged by widening the attitude variance, and the residual gyro bias started over.
 #include <gtest/gtest.h>

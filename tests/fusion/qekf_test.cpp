@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Behaviour of the QEKF (docs/fusion.md): initialisation, convergence, bias estimation,
 // heading-only magnetometer handling, 6D mode and robustness to bad samples, for float and double.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The fuzz entries of tests/fuzz/ (docs/fuzzing.md; STYLE.md practice 6). Each is run by its
 // libFuzzer target (GK_FUZZ builds: gk_fuzz_<name>, the entry file compiled with GK_FUZZ_MAIN)
 // and by smoke_test.cpp in every build, over its committed corpus and mutations of it.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Writes the seed corpora of tests/fuzz/*/corpus from the real encoders: the simulator recording
 // a short .gkrec through the C API, GkrecWriter, update::pack() and write_dfuse_file() with a
 // test key, encode_blob() and gk_calib_blob_write(), gk_hid_reports_pack() of the protocol

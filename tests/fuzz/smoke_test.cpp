@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Runs the fuzz entries of tests/fuzz/ (fuzz_entries.hpp) in every build, without clang: over
 // each target's committed corpus, its regressions/ folder when it has one (inputs of fixed
 // findings, replayed for good), and a few hundred mutations of the corpus (flipped, set,

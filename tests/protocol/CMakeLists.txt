@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Tests of the wire protocol stage (docs/protocol.md). C++ test code calling the C API.
 gk_test(gk_protocol_tests
   SOURCES codec_test.cpp decoder_test.cpp golden_test.cpp fuzz_smoke_test.cpp fuzz_decoder.c

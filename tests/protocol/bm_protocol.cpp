@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Wire protocol throughput (docs/protocol.md "Performance"). Figures come from
 //   gk_bench --benchmark_format=json --benchmark_filter="BM_(Decode|Encode|Crc32c)"
 #include <benchmark/benchmark.h>

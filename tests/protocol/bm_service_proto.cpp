@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Service protocol codec cost per message (docs/service-protocol.md): what the service pays per
 // frame and per client, and a client per frame it reads. Figures come from
 //   gk_bench --benchmark_filter="BM_Service"

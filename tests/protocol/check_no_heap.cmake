@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ctest protocol.no_heap: the protocol library references no allocator and no I/O, because the
 # firmware has neither (DESIGN.md "Quality habits": no allocation on the per-frame path).
 # Usage: cmake -DNM=<nm> -DLIB=<libgk_protocol.a> -P check_no_heap.cmake

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Packet codec, CRC and COBS of the wire protocol (docs/protocol.md).
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The streaming decoder: resynchronisation, error counters, sequence gaps (docs/protocol.md
 // "Decoder behaviour").
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // DEVICE_INFO's protocol 1.2 unit-state extension (docs/protocol.md "DEVICE_INFO (0x01)",
 // "Unit-state extension"): round trip, both directions of minor-version compatibility, and
 // truncated or invalid extensions refused with a clear error.

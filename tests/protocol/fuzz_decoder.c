@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Fuzz entry for the streaming decoder (STYLE.md practice 6). The same function runs under
  * libFuzzer (GK_FUZZ builds, target gk_protocol_fuzz) and from the googletest
  * fuzz_smoke_test.cpp in every build. It feeds arbitrary bytes and checks invariants that must

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The decoder fuzz entry shared by the libFuzzer target and the googletest smoke run. */
 #ifndef GK_TESTS_PROTOCOL_FUZZ_ENTRY_H
 #define GK_TESTS_PROTOCOL_FUZZ_ENTRY_H

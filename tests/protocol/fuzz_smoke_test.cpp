@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Runs the libFuzzer entry (fuzz_decoder.c) in every build, over a few thousand random and
 // mutated inputs and over the committed seed corpus, so the invariants are exercised without
 // clang. A failure prints the invariant number (see fuzz_decoder.c).

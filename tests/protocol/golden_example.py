@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Independent reference for the worked example of docs/protocol.md and tests/protocol/golden_test.cpp.
 
 Builds the example RAW_SAMPLES packet with Python's struct module, computes CRC-32C bit by bit

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The worked example of docs/protocol.md, byte for byte. The expected bytes were produced by
 // tests/protocol/golden_example.py, an independent Python implementation (struct module,
 // bitwise CRC), not by the C code under test.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Writes the decoder's seed corpus (tests/protocol/fuzz_corpus/): one frame of every packet type,
 // a mixed stream, and the damaged streams the decoder must survive. Run from the source tree:
 //   build/<dir>/tests/protocol/gk_protocol_make_corpus tests/protocol/fuzz_corpus

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Helpers for the protocol tests: seeded random packets of every type and frame builders.
 #pragma once
 

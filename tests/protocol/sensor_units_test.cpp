@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The sensor constants of protocol/gk_sensor_units.h agree with each other: every derived value
 // (sensitivities from ranges, DEVICE_INFO's nano-unit scales, the ASA adjustment's two forms)
 // follows from the datasheet figures it is derived from.

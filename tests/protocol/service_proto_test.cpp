@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The service protocol codec (docs/service-protocol.md, sdk/src/protocol/gk_service_proto.h):
 // bit-exact round trips of the public structs, every message type, the worked example of the
 // document, and each refusal reason of the decoder with the field it names.

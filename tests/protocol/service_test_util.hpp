@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Helpers of the service protocol tests (service_*_test.cpp, the fuzz corpus writer): frames and
 // poses with every bit pattern a float can hold (NaN payloads, -0, infinities, subnormals), and
 // framing of arbitrary packet bytes as docs/service-protocol.md defines it, written here from the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The service token file (sdk/src/util/service_token.hpp, docs/service-protocol.md "Token"):
 // created private with fresh random bytes, read back, and refused with a message that names the
 // path and the fix (never the token) when it is not private, not a regular file, or not a token.

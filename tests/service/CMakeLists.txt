@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The service (label service), added by the `service` stage's place in GK_STAGES.
 # Server side (samples/service, glovekitd): real service processes, real sockets, clients written
 # on the service protocol codec (service_harness.*, also used by the service bench).

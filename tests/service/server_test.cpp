@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glovekitd end to end (docs/service.md): a real service process on the simulator with its
 // realistic sensor errors, real sockets, clients written on the service protocol codec.
 #include <gtest/gtest.h>

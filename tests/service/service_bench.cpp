@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_service_bench: glovekitd's figures against issue 22's targets (docs/service.md "Figures").
 // Prints, from one run on sim:// (raw frames, 100 Hz per side, realistic sensor errors):
 //  1. 10 local clients: frames lost, added latency p50/p99 (client's gk_now_ns() on decoding a

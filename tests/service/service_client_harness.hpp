@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A real glovekitd for the client tests: started on a private socket and configuration directory,
 // stopped (SIGTERM) and started again on the same socket; never the user's own service.
 #pragma once

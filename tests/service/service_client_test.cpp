@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The service:// client against a real glovekitd (samples/service), through the public C API only:
 // what a program sees when it opens service:// instead of the glove.
 #include <glovekit/glovekit.h>

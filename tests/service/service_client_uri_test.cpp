@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // service:// URIs: what each form means, and each malformed one refused with its reason.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A glovekitd process and a small client written on the service protocol codec
 // (sdk/src/protocol/gk_service_proto.h), for the service's tests and its bench
 // (tests/service/server_test.cpp, samples/service/bench). Real processes, real sockets.

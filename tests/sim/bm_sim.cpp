@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Benchmarks of the simulated glove: one frame of both gloves, ground truth, sensor model and wire
 // encoding included (what `sim://` costs the host per frame).
 #include <benchmark/benchmark.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sim:// answers as the firmware does: one command sequence given to the simulated glove
 // (SimGlove, what SimStream and so sim:// run) and to the firmware's device logic on the host
 // fakes of its own tests (a board's configuration: gk_fw_device_default_config(), the modelled

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tests of the MPU9250/AK8963 model and the glove simulator's ground truth: gravity and earth
 // field at rest, gyro integration against the true orientation, axes of the AK8963, saturation,
 // quantisation, the 100 Hz magnetometer, noise levels and determinism.

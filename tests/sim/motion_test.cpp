@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tests of the scripted motions: deterministic for a seed, inside the joint limits, C2-smooth
 // (bounded jerk), calibration poses held exactly, and the sensor-calibration sweep covering the
 // sphere of directions.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tests of the simulated glove on the wire: the bytes decode with the protocol decoder into the
 // frames the simulator computed (hello first, sequence +1, timestamps at the rate), commands are
 // answered with ACK/NACK and replies, pacing off streams as fast as read, close() unblocks,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 gk_test(gk_skeleton_tests SOURCES model_test.cpp skeleton_table_test.cpp LIBS gk_skeleton)
 gk_test(gk_skeleton_solver_tests SOURCES solver_test.cpp LIBS gk_sim gk_skeleton)
 # Separate program: it replaces the global operator new to count allocations.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The two angle conventions (skeleton/angles.hpp, docs/joint-angles.md): names, the anatomical
 // neutral, the sign of each motion checked against the model's own poses on both sides, the round
 // trips, and the round trip of the solver's angles on simulated sensor data with its default

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Benchmark of the body model's forward kinematics (eqs. 24-25), one side.
 #include <benchmark/benchmark.h>
 

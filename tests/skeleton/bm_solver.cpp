@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Benchmarks of the skeleton solve (both sides) and of the whole per-frame pipeline: decode two raw
 // frames with the protocol decoder, convert 36 units' counts, 36 QEKF updates, 2 solves. The
 // filters are fusion::Qekf<float>, as the engine (sdk/src/device/device.cpp) runs them, so the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tests of the hand geometry (docs/body-model.md): the defaults reproduce the model of GloveKit 0.8
 // bit for bit, a changed length moves exactly what it should, and bad geometries are refused with
 // the field's name.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Joint limits and their two modes (docs/joint-angles.md "Limits and modes"): on every DOF, a joint
 // held past its limit turns no other segment by more than its excess, the estimate is continuous
 // through a limit, measure mode reports and flags; and the regression of issue 20 item 3 (a small

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tests of the arm-hand body model and its forward kinematics: DESIGN.md's frame consequences
 // (forward pose, N-pose), the left-right mirror, limits, and FK against independent computations
 // (a separately written 4x4 homogeneous-matrix chain, eq. 24, and finite differences).

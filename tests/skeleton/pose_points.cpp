@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_pose_points: the model's joint positions and segment frames for joint angles given in either
 // convention, as JSON, for docs/images/make_joint_angle_figures.py (the pictures of
 // docs/joint-angles.md are drawn from the model itself, not from a copy of it).

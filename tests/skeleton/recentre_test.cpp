@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The re-centre math (skeleton/recentre.hpp) on the simulator's true orientations: the answer is
 // exact on error-free input, and each refusal names its side and unit. The figure on realistic
 // sensors comes from gk_eval_recentre (tests/eval/recentre_eval.cpp).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one segment/DOF/joint table (protocol/gk_skeleton_table.h) is a well-formed chain, and the
 // skeleton's Model, names and joint hierarchy are that table entry by entry.
 #include "protocol/gk_skeleton_table.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Proves that Solver::solve() and PoseCalibration::add() never allocate (STYLE.md practice 8):
 // this program replaces the global operator new (support/alloc_counter.cpp) and counts calls.
 #include <gtest/gtest.h>

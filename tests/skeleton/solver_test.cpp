@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The solver on ground-truth orientations from the simulator, the projection onto joint DOFs,
 // limits, bad input, and pose calibration on simulated holds.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The calibration store: record validation, JSON round trip and strict decoding, paths, atomic
 # save. The kill tests run gk_store_save_child, a small program that saves records until it is
 # killed (or _exit()s at a chosen step through the fault hook).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Bad calibration files (issue 6, "Bad input, nothing lost"): each gives the right error, naming
 // the file, the JSON path and the problem, and leaves the file exactly as it was (bytes and
 // modification time) with no other file appearing.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Benchmarks of the calibration store: encoding and strict decoding of a full record (18 units
 // and the pose calibration), and a whole load from disk. A save is dominated by fsync and so by
 // the disk, not by our code; it is measured too, as information.

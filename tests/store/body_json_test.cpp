@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Body measurements and hand geometry saved with the pose calibration (schema 1.1,
 // docs/formats.md "Calibration file", docs/body-model.md): bit-exact round trip, old files
 // without them, and damaged blocks that cost a warning and the block, never the file.

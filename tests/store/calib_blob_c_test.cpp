@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The C reader of the blob's unit records (protocol/gk_calib_blob.h, compiled by the firmware too)
 // against the C++ writer (store/calibration_blob.hpp): every blob encode_blob() writes is
 // accepted and its unit records read back bit for bit as the float32 of the record's values;

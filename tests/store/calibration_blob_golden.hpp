@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The record behind tests/store/data/calibration_blob_v1.bin, the blob that the firmware's host
 // test stores in its fake flash. Built from closed formulas (no random distributions, whose
 // output differs between standard libraries), so every platform encodes the same bytes.

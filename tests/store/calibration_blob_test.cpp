@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The device copy's binary form (store/calibration_blob.hpp, docs/formats.md "Calibration blob
 // (device copy)"): round trip within float32 precision, the capacity, every refusal with its
 // reason, and random mutations that never crash and never let an invalid record through.

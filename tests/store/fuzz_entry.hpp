@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz entry of the calibration-file decoder (STYLE.md practice 6): run by libFuzzer (GK_FUZZ
 // builds, target gk_store_fuzz) and by fuzz_smoke_test.cpp in every build.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Runs the fuzz entry (fuzz_calibration_json.cpp) in every build over mutations of valid files:
 // flipped, deleted, inserted and duplicated bytes, truncations, changed digits, runs of brackets
 // (deep nesting, issue 18 item 1: a mutation the byte-level ones hardly ever reach), and a marker

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Hostile calibration files (issue 18 items 1 and 8): nesting that crashed every open of the
 // glove, objects of many keys, numbers out of range, and messages that quoted the file (of any
 // file, through a symlink). The limits are docs/formats.md's ("Calibration file").

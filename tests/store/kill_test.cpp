@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Kill tests (issue 6, "Bad input, nothing lost"): a process saving a calibration is killed at
 // every step of the atomic save (fault hook) and at random instants (SIGKILL after seeded random
 // delays); afterwards the file parses and is either the old or the new record, byte for byte, and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Configuration directory resolution and file names.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Round trip of the calibration record through JSON: bit-exact doubles, every field, stable text.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_store_save_child: the process that the kill tests kill (tests/store/kill_test.cpp).
 //
 //   gk_store_save_child DIR once SEED        save make_record(SEED) into DIR once, exit 0

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CalibrationStore: save validates first, keeps the previous version as .bak, creates its
 // directory with mode 0700, reports system errors with the path; reset moves the file away.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "store/test_records.hpp"
 
 #include <stdlib.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Records and scratch directories shared by the store tests and gk_store_save_child.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one counting replacement of the global allocation functions for the test programs that
 // prove a path does not allocate. It is its own translation unit on purpose: where the replaced
 // operator new and delete are visible to the optimiser next to std::allocator, GCC 12 at -O1 and

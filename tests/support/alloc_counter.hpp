@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Heap allocations counted by the test program's replacement of the global allocator
 // (alloc_counter.cpp, the object library gk_test_alloc_counter). A test proves that a per-frame
 // path never allocates (DESIGN.md "Quality habits", STYLE.md practice 8) from the difference of a

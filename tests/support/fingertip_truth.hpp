@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Scores fingertip positions that a test collected from the engine (by frame index) against the
 // simulator's ground truth: a second gk_sim opened with the same URI produces the same frames.
 #pragma once

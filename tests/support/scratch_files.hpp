@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test helpers for files that must not block (issue 18 item 5): a scratch directory, a FIFO, and
 // a guard that fails a test whose open of a FIFO blocks, instead of hanging the test program.
 #pragma once

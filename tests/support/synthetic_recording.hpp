@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test support: builds wire frames and .gkrec recordings from known values with the real protocol
 // encoder and recording writer, so tests can check the engine against exact expectations.
 #pragma once

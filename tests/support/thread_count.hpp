@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Threads of this test process, for the tests that prove no thread outlives a device, a
 // discovery or a link (Linux: the entries of /proc/self/task).
 #pragma once

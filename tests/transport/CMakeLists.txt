@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 gk_test(gk_transport_tests SOURCES gkrec_test.cpp LIBS gk_transport)
 
 # serial:// through real pseudo-terminals (POSIX): the stream itself, and the C API on a pty whose

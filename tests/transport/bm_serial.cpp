@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // serial:// through a real pty and the C API, with the simulated glove on the master.
 //
 // BM_SerialPtyRate/BAUD: the peer sends raw frames back to back at the pace a UART of BAUD

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The fault-injecting stream around the simulated glove's wire stream, through the real engine
 // (issue 7 item 5): the same simulated session (same seed, produced as fast as it is read, so
 // byte for byte the same; a calibrated glove: the simulator without sensor errors, whose heading

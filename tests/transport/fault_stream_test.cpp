@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The fault-injecting stream on its own: deterministic from its seed, each fault of the size and
 // rate asked for, only inside its active range, delays that hold bytes back without losing them,
 // and refused configurations.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Recordings carry their calibration (issue 19 item 4, docs/recording.md "Calibration records"):
 // the poses of a live run of the simulator (default sensor errors, realtime=0) with a stored
 // calibration, or with calibrations loaded and reset while it records, are bit-identical to those

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hid:// through hidapi and the C API on a machine with no HID glove (none can be presented
 // here: no USB in the kernel, no uhid): enumeration finds nothing, opening says what was looked
 // for and what to check, malformed URIs are refused naming the problem.

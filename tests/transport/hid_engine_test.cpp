@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hid:// through the real engine: the firmware's own application and HID link (firmware/app,
 // compiled for the host) on a thread of its own at wall-clock pace, its reports carried by an
 // in-process pipe to the SDK's HidStream, and that stream handed to the engine

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hid:// against the firmware's own HID code: firmware/app (device, units, calibration store and
 // hid_link.c, the same sources as the STM32 image) compiled for the host with its modelled units
 // and RAM flash, its IN reports carried by an in-process report pipe to the SDK's HidStream, the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // An in-process USB-HID link for tests: the host end is a transport::ReportDevice (what hidapi
 // is in the library), the device end takes and gives raw reports like a USB driver's interrupt
 // endpoints. Input reports queue up to a bound, like the OS's report buffer (hidraw keeps 64).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hid://: the shared report layout (protocol/gk_hid_report.h), the URI's VID:PID[/SERIAL] part,
 // and HidStream over an in-process report pipe: bytes across reports, bad reports refused with
 // nothing lost after them, close() from another thread, the device going away and being

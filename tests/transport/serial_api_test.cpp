@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // serial:// through the C API, as a user opens a glove: gk_device_open() on a real pty whose
 // master is driven by the simulated glove's controller logic (hello on GET_INFO, frames after
 // START), and every error a user can meet with its code and message.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // End to end: the real firmware image in QEMU (firmware/qemu/run.sh, USART1 on a pty) opened as
 // serial://PTY through the C API, in raw mode and in compact mode: its hello, its replies to
 // GET_INFO and START, its frames decoded and fused, the pose calibration run on them and the poses

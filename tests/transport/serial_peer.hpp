@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test peers for serial://: a real pseudo-terminal, and the simulated glove driving its master
 // side as a glove controller drives its UART (hello, replies to host commands, sample frames at
 // the device's pace, or at the pace a given baud rate allows on the wire).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SerialStream through a real pseudo-terminal: the simulated glove's wire bytes written into the
 // master at device pace arrive unchanged on the slave, and every failure has its clear error.
 #include <gtest/gtest.h>

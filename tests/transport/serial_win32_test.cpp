@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SerialStream's Win32 backend (serial_win32.cpp), built by scripts/build-windows.sh and run under
 // wine by scripts/test-windows.sh. The refusals need no port. The rest runs on a COM port that
 // wine maps to a Linux pty (a dosdevices symlink, comN -> /dev/pts/M) whose master is held by

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The Linux end of a COM port that wine maps to a pty (scripts/test-windows.sh).
 
 Opens a pty pair, links WINEPREFIX/dosdevices/<com> to its slave, prints the slave's path and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Firmware update (docs/firmware-update.md): the .gkfw container, .dfu files, and the DfuSe client
 # against a simulated STM32F405 bootloader (dfuse_sim.*), faults and recovery included; the glove
 # side through the simulator (sim://, which refuses to reboot) and libusb with no device present.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The simulated STM32F405 DfuSe bootloader (dfuse_sim.hpp).
 #include "update/dfuse_sim.hpp"
 

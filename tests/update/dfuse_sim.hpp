@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A simulated STM32F405 system bootloader in DfuSe mode (ST AN3156) behind the UsbControl
 // interface the libusb backend implements: the DFU state machine (dfuIDLE, dfuDNLOAD-SYNC,
 // dfuDNBUSY, dfuDNLOAD-IDLE, dfuMANIFEST-SYNC, dfuMANIFEST, dfuUPLOAD-IDLE, dfuERROR with status

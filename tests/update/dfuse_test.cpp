@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The DfuSe client against the simulated STM32F405 bootloader: a full run (erase only the sectors
 // the image covers, write, read back, leave), the bwPollTimeout waits, the memory layout, the
 // .dfu file (checked by dfu-suffix and dfu-util when installed), and faults: a stall, an error

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The .gkfw container: pack, parse, verify; every refusal (truncated, trailing bytes, altered
 // header or payload, foreign key, bad fields) with its kind and a message that names it.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The whole update (updater.hpp): image checks against the glove's hello (the simulated glove of
 // sim://), the bootloader path against the simulated DfuSe device, and every refusal of bad
 // input before anything on the device is erased: bad signature, wrong hardware id, truncated or

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # util/files.hpp's tests are POSIX (FIFOs, sockets, modes, umask); files_win32.cpp is compiled by
 # the Windows cross build.
 if(WIN32)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // util/files.hpp, the one writer and reader (issue 18 items 2 and 5): planted temporary names and
 // symlinks are never opened, modes are 0600 for secrets and 0644 & ~umask otherwise, a symlink at
 // the target is replaced (its target untouched); FIFOs, devices, directories and sockets are

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # VMC over OSC (docs/vmc.md "How it is tested"): judged by liblo (python3-liblo, oscdump), not by
 # our own parser. Needs gk_vmc (samples/vmc, liblo) and Debian's /usr/bin/python3 with liblo and
 # numpy.

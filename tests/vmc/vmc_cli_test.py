@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """`glovekit stream --vmc` end to end (docs/vmc.md "How it is tested").
 
     vmc_cli_test.py GLOVEKIT cli_oscdump OSCDUMP   every bone name printed by liblo's oscdump

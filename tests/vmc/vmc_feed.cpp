@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The VMC judge's feed (tests/vmc/vmc_judge.py): streams a device through its pose calibration,
 // sends every pose to the targets with gk::vmc::Sender and writes each pose it sent, so that the
 // judge can compute the expected bones itself. Public C API only, like any tool.

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """The judge of GloveKit's VMC output (docs/vmc.md "How it is tested").
 
 Runs one liblo OSC server per target (python3-liblo: a real OSC implementation, not ours), runs

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // docs/vmc.md "The T-pose, axes and signs" as physical postures: a pose is built from where the
 // user's arm and fingers point in the body frame (docs/frames.md), and each VMC bone's rotation is
 // checked by where it sends the avatar's bone in Unity's axes. The judge (vmc_judge.py) checks the

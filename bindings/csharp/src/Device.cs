@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // An open device (one or two gloves): streaming, frames, poses, link state, calibration and
 // recording, with the C callbacks raised as .NET events.
 //

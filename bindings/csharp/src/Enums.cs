@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The C API's enums, mirrored value for value (sdk/include/glovekit/glovekit.h, firmware.h).
 // Member names are the C names without the enum's common prefix, in PascalCase
 // (GK_ERROR_INVALID_ARGUMENT -> Result.ErrorInvalidArgument); the `_MAX_ENUM` members that pin

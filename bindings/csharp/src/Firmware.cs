@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Firmware images and the firmware update of a glove (firmware.h), thinly: one method per C
 // function, results as exceptions, the progress callback as a .NET delegate.
 using System;

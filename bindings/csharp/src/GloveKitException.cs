@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Every failed call becomes an exception that carries the result code and the library's message.
 using System;
 using GloveKit.Interop;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The P/Invoke layer: one DllImport per function of glovekit.h and firmware.h, named as in C,
 // the callback typedefs as delegates and the opaque handles as SafeHandles. The idiomatic API
 // (Device, Simulator, OrientationFilter, Library, Firmware) is built on it; it is public for

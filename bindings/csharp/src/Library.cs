@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The library's lifetime, version, clock, names and log messages.
 using System;
 using System.Threading;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine's per-unit quaternion EKF for offline use on any IMU's samples (docs/fusion.md).
 using System;
 using GloveKit.Interop;

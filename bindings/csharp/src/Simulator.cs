@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The built-in simulated glove: the exact wire bytes a glove sends and the truth behind them.
 using System;
 using GloveKit.Interop;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The C API's structs, laid out as the C compiler lays them out (LayoutKind.Sequential with the
 // platform's natural alignment, which is what the C99 header uses). Field names are the C names in
 // PascalCase, one part per `_` (struct_size -> StructSize, mag_uT -> MagUT); C arrays are

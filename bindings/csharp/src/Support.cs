@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Small pieces the rest of the binding stands on: the C name of each mirrored type, the
 // attribute IL2CPP looks for on native-callable methods, the header's constants, UTF-8 strings.
 using System;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Compares the binding assembly with the C API's description (glovekit-abi.json, made from the
 // headers by bindings/abi/gk_abi.py with the C compiler's layouts) and lists every difference:
 // a missing, extra or mistyped function, parameter, struct, field, offset, size, enum value,

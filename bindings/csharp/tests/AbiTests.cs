@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The binding against the header's description (issue 10 item 5): a header change that the
 // binding misses fails here. GK_ABI_JSON names the description (ctest sets it to the build's
 // glovekit-abi.json).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Calibration flows through the C# API on the simulated gloves (docs/calibration.md): a pose
 // calibration with progress, then poses by event, wait and latest; a refused run; a timeout and a
 // cancellation; storage; a mode that refuses sensor calibration.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The idiomatic API against the real libglovekit and its simulated gloves (sim://, realtime=0:
 // frames as fast as the engine makes them, so each test takes well under a second or two).
 using System;

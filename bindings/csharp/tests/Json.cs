@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A small JSON reader for the ABI description (objects, arrays, strings, integers, true/false/
 // null): the test needs no JSON package beyond what Debian's Mono ships.
 using System;

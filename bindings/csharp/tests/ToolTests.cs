@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The simulator's wire bytes and truth, the orientation filter, firmware images.
 using System;
 using System.IO;

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """A header change the C# binding misses fails its check, end to end: copies sdk/include, edits
 glovekit.h the way a new version might (a field appended to a struct, an enum value renumbered, a
 function added), describes the edited header with bindings/abi/gk_abi.py exactly as the build

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The C# README's example (bindings/csharp/README.md, the ```csharp block under "## Use"),
 extracted, compiled as written with mcs (C# 7.2, warnings as errors) against GloveKit.dll and run
 under Mono on the build's library: plain sim:// with its default sensor errors, in real time, an

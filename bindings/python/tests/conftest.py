@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """pytest set-up for the glovekit binding: the real libglovekit (GLOVEKIT_LIBRARY, set by
 ctest to the build tree's library) and the simulated glove (sim://).
 

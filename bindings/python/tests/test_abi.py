@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The drift check (issue 10 item 5): the ctypes layer against the header's description."""
 
 import copy

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The angle conventions in Python (docs/joint-angles.md): names and typical ranges of both
 conventions through the C API, Device.angle_convention, and the refusals; then anatomical poses
 on the simulated glove with its default sensor errors: arms hanging in the N-pose read about zero

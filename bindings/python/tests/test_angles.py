@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Joint angles in Python (glovekit.read_angles, Angles, glovekit.plots.plot_rom) against the angles
 CSV the CLI writes of a simulated recording (default sensor errors): the same numbers, the C API's
 names, pandas optional, the range-of-motion figure as PNG and SVG."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Calibration through the idiomatic layer: gyro bias and pose with progress, refusals, storage.
 The sensor calibration runs in test_plots.py (Figure 4 is made from it)."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The idiomatic layer against the real library and the simulated glove."""
 
 import dataclasses

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """firmware.h through the binding: keys, signed images, .dfu files, a refused update."""
 
 import pytest

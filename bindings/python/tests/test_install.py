@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Finding the library, and installing the package offline with pip (Debian's python3)."""
 
 import os

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The paper's figures: each experiment runs once per session on the simulated glove; the tests
 check the numbers behind the figure and that a real PNG with a picture in it was written."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The README's example (bindings/python/README.md, "## Example"), extracted and run as written
 in a fresh interpreter against the build's library and plain sim:// (default sensor errors, real
 time): what a new user copies must work.

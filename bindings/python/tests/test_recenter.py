@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Device.recenter() (gk_device_recenter, docs/calibration.md "Re-centre") on the simulated glove
 with its default sensor errors: refused without a pose calibration; with a calibration stored
 facing 35 deg and the user now facing 80 deg, it brings the solved heading back to the truth.

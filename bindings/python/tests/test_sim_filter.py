@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The simulator's truth API and the offline orientation filter."""
 
 import numpy as np

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Just enough of UnityEngine's surface (names and signatures as in Unity's scripting reference)
 // for mcs to type-check the sample component under Mono; nothing here runs. It proves the sample
 // is C# 7.2 that compiles against the GloveKit runtime, not that it behaves in Unity.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The body-frame -> Unity conversion (Runtime/Conversion/UnityFrames.cs) under Mono, without
 // Unity: handedness, rotation composition, and known poses mapped to known Unity values.
 using System;

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Packs com.glovekit.unity with pack.py and checks what Unity would get (no Unity here):
 package.json, the Runtime's .asmdef, the binding's sources copied once and unchanged, a native
 plugin per platform with its import settings, a .meta for every asset with unique GUIDs, the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Checks of the Unreal plugin against the C API's description (bindings/abi/gk_abi.py ->
 // glovekit-abi.json, issue 10 item 5). The plugin includes <glovekit/glovekit.h> itself, so its
 // declarations cannot drift; what can is (a) the skeleton it publishes, if the header gains or

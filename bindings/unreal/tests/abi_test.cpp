@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Unreal plugin against the C API's description (issue 10 item 5): the real description
 // passes, and a description changed the way a header change would change it fails, naming what
 // the plugin misses.

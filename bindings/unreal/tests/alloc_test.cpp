@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // No heap allocation per pose on the plugin's stream path (DESIGN.md "Quality habits"): the
 // conversion into bone transforms and the sink call, counted together with the library's own
 // per-frame work on the stream thread. (Live Link's frame structs, built by the engine-side sink,

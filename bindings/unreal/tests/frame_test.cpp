@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The body-frame -> Unreal-frame conversion of the plugin (GloveKitFrame.h), on its own: this
 // program links neither Unreal nor libglovekit, which shows that the header depends on neither.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The plugin's device stream (GloveKitStream.h) against the real libglovekit and the simulated
 // gloves: the pose calibration it starts, live poses converted to Unreal's frame, the status the
 // Live Link panel shows, and the refusals.

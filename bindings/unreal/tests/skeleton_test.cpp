@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The skeleton the plugin publishes (GloveKitSkeleton.h), built from the real library's
 // gk_joint_name() / gk_joint_parent(), and the conversion of a pose into bone transforms.
 #include <glovekit/glovekit.h>

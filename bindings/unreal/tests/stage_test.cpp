@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The staged plugin (target gk_unreal_stage) has the files GloveKit.Build.cs looks for, and the
 // staged libglovekit loads and is the version of the header the plugin compiles against.
 #include <dlfcn.h>

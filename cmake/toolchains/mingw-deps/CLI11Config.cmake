@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # mingw build: CLI11 from the host's libcli11-dev (header-only).
 include(${CMAKE_CURRENT_LIST_DIR}/GkHostHeaders.cmake)
 if(NOT TARGET CLI11::CLI11)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # mingw build: googletest and googlemock compiled from the host's sources (Debian's googletest
 # package, /usr/src/googletest) with the cross compiler, as part of this build. Its CMake project
 # defines GTest::gtest, GTest::gtest_main, GTest::gmock and GTest::gmock_main like the installed

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Shared by the mingw-deps configs: gk_host_headers(<var> <dir>...) links each host header
 # directory (e.g. /usr/include/fmt) into one include directory of the build tree and returns that
 # directory in <var>. The mingw compiler then sees these libraries' headers and nothing else of

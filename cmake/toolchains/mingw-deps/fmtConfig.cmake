@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # mingw build: fmt from the host's libfmt-dev; sdk/src/util/CMakeLists.txt compiles it once (gk_fmt)
 # from this target's include directory (no mingw libfmt exists).
 include(${CMAKE_CURRENT_LIST_DIR}/GkHostHeaders.cmake)

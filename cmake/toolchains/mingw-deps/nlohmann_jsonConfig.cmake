@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # mingw build: nlohmann-json from the host's nlohmann-json3-dev (header-only).
 include(${CMAKE_CURRENT_LIST_DIR}/GkHostHeaders.cmake)
 if(NOT TARGET nlohmann_json::nlohmann_json)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include "port/host/ram_flash.h"
 
 #include <string.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Two flash slots in RAM with NOR semantics (erase sets 0xFF, programming only clears bits),
  * and power-cut injection: after a budget of bytes an erase or program stops where it is, as a
  * supply dropping mid-operation does, and the flash refuses work until power is restored.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The QEMU image (qemu-system-arm -M netduinoplus2): the same application and USART1 link as
  * the board, but no IMU answers on QEMU's SPI (reads return 0), so the units are register
  * models (port/sim) fed with deterministic motion, and the calibration slots live in RAM

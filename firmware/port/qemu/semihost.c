@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include "port/qemu/semihost.h"
 
 static uint32_t semihost_call(uint32_t op, const void *arg) {

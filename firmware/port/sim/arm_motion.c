@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include "port/sim/arm_motion.h"
 
 #include <math.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The QEMU image's scripted arm-hand motion (the right side), a function of the device time:
  * joint angles in the SDK's kinematic model (the one table of sdk/src/protocol/
  * gk_skeleton_table.h that sdk/src/skeleton/model.cpp builds from: the same segments, parents,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include "port/sim/mpu9250_model.h"
 
 #include <math.h>

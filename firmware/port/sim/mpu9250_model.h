@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A register-level model of the MPU9250 and the AK8963 behind its I2C master: what answers on
  * the SPI strings in the host tests and in the QEMU build (where no IMU exists). Writes change
  * the register file as the chip's do (H_RESET, I2C master slave 4 transfers, AK8963 modes and

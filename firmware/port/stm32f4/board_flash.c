@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Flash program/erase through the STM32F4 flash interface (RM0090 3.6): unlock with the two
  * keys, sector erase (SER + SNB + STRT), byte programming (PG, PSIZE x8: valid at any supply
  * voltage and any alignment). */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The board image: STM32F405 at 168 MHz, six SPI strings of MPU9250s, USART1 to the
  * Bluetooth module and USB full-speed HID (OTG_FS, PA11/PA12). The device talks on the link
  * the host spoke on last (app/usb_link_mux.h): USART at boot (the hello goes there), USB from

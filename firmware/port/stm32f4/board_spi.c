@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The six SPI strings of the board: strings 0-1 on SPI1 (PA5 SCK, PA6 MISO, PA7 MOSI, AF5),
  * 2-3 on SPI2 (PB13-15, AF5), 4-5 on SPI3 (PC10-12, AF6); each string has its own three
  * chip-select lines (PE0..PE15, PD8, PD9; active low). MPU9250: SPI mode 3, MSB first,

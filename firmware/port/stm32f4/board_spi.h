@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #ifndef GK_FW_BOARD_SPI_H
 #define GK_FW_BOARD_SPI_H
 

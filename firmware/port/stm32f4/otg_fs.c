@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* OTG_FS device mode at register level, written from RM0090 chapter 35 (35.17.1 core
  * initialisation, 35.17.3 device initialisation, 35.17.5 device programming model) and the
  * register descriptions of 35.16. Endpoints used: 0 (control), 1 IN and 1 OUT (interrupt). */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The STM32F405's USB OTG full-speed core in device mode (RM0090 chapter 35), behind the port
  * interface of the application's USB stack (app/usb_hal.h). Internal PHY on PA11 (DM) and
  * PA12 (DP), alternate function 10; the 48 MHz clock is the PLL's Q output (system.c: 336 MHz

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* STM32F405/407 and Cortex-M4 registers used by the board and QEMU ports, written from ST's
  * RM0090 (rev. 19: memory map 2.3, RCC 7.3, GPIO 8.4, SPI 28.5, USART 30.6, flash 3.9, OTG_FS
  * 35.16) and

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Output sections shared by the board and QEMU images. Stack size is checked: the heap is not
  * used (no malloc in the firmware). */
 SECTIONS

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Reset handler and vector table of the STM32F405/407 (RM0090 table 61: 82 maskable
  * interrupts after the 16 Cortex-M4 exceptions). Shared by the board and QEMU images. */
 #include <stdint.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* STM32F405 board image (RM0090 2.3): 1 MiB flash of which sectors 0-9 (768 KiB) hold the
  * image and sectors 10-11 (2 x 128 KiB) the calibration slots; 128 KiB SRAM1+SRAM2 for data;
  * the 64 KiB core-coupled RAM (no DMA access, zero wait states) for the stack. */

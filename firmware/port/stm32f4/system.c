@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include "port/stm32f4/system.h"
 
 #include "port/stm32f4/regs.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Clock, time base, reset and the USART link of the STM32F4 ports (board and QEMU). */
 #ifndef GK_FW_STM32F4_SYSTEM_H
 #define GK_FW_STM32F4_SYSTEM_H

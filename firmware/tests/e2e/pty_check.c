@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* End-to-end check against the QEMU image over its USART pty: opens the pty raw, sends
  * GET_INFO and START through the SDK's encoder, decodes what comes back with the SDK's decoder
  * and checks the hello, the GET_INFO reply, the ACK, a run of raw frames against the synthetic

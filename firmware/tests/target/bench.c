@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Instruction counts of the per-frame work on the Cortex-M4F, measured in QEMU with
  * `-icount shift=0`: virtual time then advances exactly 1 ns per executed instruction, and the
  * SysTick-based microsecond clock reads instructions / 1000. Each figure is the mean over

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* On-target tests: run on the emulated STM32F405 (Cortex-M4F, hard float, the real compiler
  * output), report through semihosting, exit with the number of failed checks. Covers what the
  * host tests cannot: the cross-compiled protocol code (CRC tables, COBS, 64-bit fields on a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_viewer_check PNG SIDECAR: checks that a gk_viewer screenshot shows the pose its sidecar
 // describes.
 //

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # expect_failure.sh CODE PATTERN PROGRAM [ARGS...]
 # Passes when PROGRAM exits with status CODE and its standard error matches the extended regular
 # expression PATTERN: bad input must give a clear message and a non-zero exit.

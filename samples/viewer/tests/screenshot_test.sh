@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # screenshot_test.sh VIEWER CHECKER OUT_DIR URI [--record | --same-pose OTHER.json |
 #                    --viewer-arg ARG | --live]...
 # Renders the viewer under Xvfb with Mesa's software rasteriser (llvmpipe), then checks the PNG

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /**
  * @file common.h
  * @brief What every GloveKit public header shares: the export macro `GK_API` and ::gk_result.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /**
  * @file firmware.h
  * @brief Firmware images and the firmware update of a glove (docs/firmware-update.md).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /**
  * @file glovekit.h
  * @brief The GloveKit C API: the header to include for all of libglovekit.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Sensor models, counts -> SI conversion, ellipsoid-fit calibration, online gyro bias
 # (docs/sensor-calibration.md). fmt comes with gk_util.
 gk_stage(calibration

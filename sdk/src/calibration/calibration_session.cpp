@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "calibration/calibration_session.hpp"
 
 #include <fmt/format.h>

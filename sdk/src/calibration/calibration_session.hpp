@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // An incremental calibration session for one unit, the engine of a guided calibration: samples
 // come one at a time, the session keeps a bounded buffer of the useful ones and a live coverage
 // figure per sensor ("rotate until both bars are full"), and finish() runs the fits of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Offline calibration of accelerometers and magnetometers by ellipsoid fitting (paper eqs. 5-8).
 //
 // A triaxial sensor rotated through many orientations in a constant field measures points on the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Online gyro calibration (paper eq. 9): a rest detector that runs all the time, not only at start,
 // and a per-unit bias estimator that averages the gyro whenever the unit is at rest.
 //

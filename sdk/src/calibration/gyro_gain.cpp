@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "calibration/gyro_gain.hpp"
 
 #include <fmt/format.h>

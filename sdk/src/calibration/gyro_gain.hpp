@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Gyro gain and bias from the still holds of a calibration run.
 //
 // The paper's gyro model (eq. 1) has a bias only; the MPU9250 also has a sensitivity tolerance of

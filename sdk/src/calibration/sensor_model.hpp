@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Sensor models of one MPU9250/AK8963 unit (paper eqs. 1-5) and the one place where raw counts
 // become SI units (DESIGN.md "Frames, units, time").
 //

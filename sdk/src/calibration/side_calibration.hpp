@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Guided sensor calibration of one glove side (18 units): what the engine, the CLI wizard and the
 // pipeline evaluation feed live and finish.
 //

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # libglovekit: the only exported code. Links every stage that exists into one shared library whose
 # dynamic symbol table is exactly the gk_* functions (hidden visibility plus a version script).
 get_property(_gk_built GLOBAL PROPERTY GK_BUILT_STAGES)

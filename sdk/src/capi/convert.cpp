@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine's frame and pose as the public structs (convert.hpp).
 #include "capi/convert.hpp"
 

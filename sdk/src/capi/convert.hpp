@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one translation of the engine's frame and pose (device/engine_types.hpp) into the public
 // gk_frame and gk_hand_pose: every field, doubles rounded to the nearest float once, here. The
 // C API calls it where a frame or a pose leaves the library (latest/wait, the callbacks), and

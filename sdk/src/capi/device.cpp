@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Device entry points: open by URI, start/stop, frames, statistics, recording.
 #include <glovekit/glovekit.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Error translation at the C boundary: every entry point runs its body through guard(), which
 // turns C++ exceptions into result codes and records the message for gk_last_error_message().
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The orientation filter entry points: the engine's QEKF for offline use.
 #include <glovekit/glovekit.h>
 

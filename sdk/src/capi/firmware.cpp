@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The firmware entry points (glovekit/firmware.h): keys, .gkfw images, .dfu files and the update
 // itself, over the update stage (sdk/src/update).
 #include <glovekit/firmware.h>

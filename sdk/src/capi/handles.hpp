@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The device handle behind gk_device and the argument checks every device entry point shares.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Version, results, errors, logging and library lifetime: the entry points of
 // docs/api-stability.md.
 #include <glovekit/glovekit.h>

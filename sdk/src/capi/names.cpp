@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Names and the tie between the public enums and the engine's: one segment list and one joint
 // list (protocol/gk_skeleton_table.h), checked here entry by entry.
 #include <glovekit/glovekit.h>

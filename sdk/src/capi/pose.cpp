@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Pose entry points: body measurements, latest/wait pose, pose callback, and the calibration runs.
 #include <glovekit/glovekit.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // gk_joint_angles_from_joints: the joint angles of one side from its joint orientations (a pose
 // CSV's rows, a pose of another tool), by projecting each segment's orientation relative to its
 // parent onto the joint's axes (skeleton/solver.hpp, project_onto_axes) and converting to the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The service:// device: each entry point's namesake (capi/service_device.hpp). Streams, latest
 // values, waiters and callbacks are the client's own (service/client.hpp); everything the engine
 // keeps (calibration, settings, recording, statistics) is a REQUEST to glovekitd, whose REPLY

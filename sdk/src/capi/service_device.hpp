@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The service:// side of every device entry point: each gk_device_* / gk_calibration_* function
 // that takes a device hands a service:// device to its namesake here (one line at its top), which
 // answers from the client's latest values or asks glovekitd (service/client.hpp). Same arguments,

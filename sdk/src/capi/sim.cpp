@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The simulator entry points: wire bytes and ground truth of the built-in simulated glove.
 #include <glovekit/glovekit.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Calibration storage entry points: which calibration is active and from where, save, load, reset
 // to factory (docs/calibration.md "Where the calibration is kept").
 #include <glovekit/glovekit.h>

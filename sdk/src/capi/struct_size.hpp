@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The struct-size rule of docs/api-stability.md (rule 5) in one place: every sized public struct's
 // first released size, and the checks and copies every entry point uses on a caller's struct.
 //

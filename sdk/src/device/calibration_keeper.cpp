@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The stored calibrations of a device's gloves: load, save, reset, the glove's own copy
 // (calibration_keeper.hpp). Moved from device.cpp as it was.
 #include "device/calibration_keeper.hpp"

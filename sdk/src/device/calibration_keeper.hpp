@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The stored calibrations of a device's gloves (docs/calibration.md "Where the calibration is
 // kept"): where each side's calibration in use came from, loading it at open and on request (the
 // host file or the glove's own copy, whichever is newer), saving it to both, resetting to factory,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Calibration runs of every kind (calibration_runs.hpp); moved from device.cpp as they were.
 #include "device/calibration_runs.hpp"
 

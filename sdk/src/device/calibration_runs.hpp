@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Calibration runs of every kind (gk_calibration_*): pose runs go to the PoseTracker, sensor and
 // gyro-bias runs to each glove's SensorCalibrator, one run at a time. A finished sensor run's
 // result goes to each link (and, for a factory run, to the glove's flash); the keeper learns

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine: one Link per glove, composed with the pose tracker, the calibration runs, the stored
 // calibrations and the recorder. Opened by URI.
 #pragma once

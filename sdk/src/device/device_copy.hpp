@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The glove's own copy of its calibration (issue 6 item 3): the host side of the transfer of the
 // calibration blob (store/calibration_blob.hpp, docs/formats.md "Calibration blob (device copy)")
 // over a Link, with CMD_READ_CALIB / CALIB_DATA and CMD_WRITE_CALIB (docs/protocol.md

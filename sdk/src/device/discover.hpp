@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Discovery of gloves on serial ports: every candidate port is opened, asked for its DEVICE_INFO
 // (docs/protocol.md, CMD_GET_INFO, frozen in every protocol version) and listed when it answers.
 // Used by gk_enumerate_devices (device/enumerate.cpp); docs/transports.md "Discovery".

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine's one configuration: the parameters of every filter and of the solver the engine
 // runs, handed to the Device when it opens and from it to each Link and to the PoseTracker, so
 // that none of them builds its own defaults (the defaults are these members' own).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine's own frame and pose: what the frame pipeline hands to the skeleton stage, what a
 // link keeps as its latest frame and what the pose tracker publishes, in the precision the maths
 // has (double; the filters' float orientation is held exactly). The public gk_frame and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // feed:// devices: no transport, no hello. The caller pushes each side's calibrated SI samples
 // (gk_device_push_samples) and the engine runs them through the same per-frame pipeline as a
 // glove's decoded frames (FramePipeline::feed, then Link::publish_frame in link_frames.cpp): one

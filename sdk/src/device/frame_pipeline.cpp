@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The frame pipeline (frame_pipeline.hpp): counts to SI units, the orientation filters, the frame.
 #include "device/frame_pipeline.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The frame pipeline of one glove: decoded sample packets (RAW_SAMPLES, COMPACT_SAMPLES) or a
 // feed's SI samples -> counts to SI units with each unit's calibration -> the orientation filters
 // (UnitFilters) -> the frame -> the side's pose (PoseTracker). Thread-free and lock-free: the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The link: one glove's byte stream, its stream thread, the hello, reconnection and host commands
 // (docs/transports.md). The decoded packets and the frame hand-off are link_frames.cpp.
 #include "device/link.hpp"

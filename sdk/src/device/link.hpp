@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The link: one glove's byte stream and its stream thread (hello, reconnection, host commands),
 // decoding, the hand-off of calibrations to its FramePipeline (counts to SI units, clock mapping,
 // the orientation filters, the pose), the latest-frame buffer and statistics. Its owner hears of

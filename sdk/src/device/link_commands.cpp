@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Link's commands that wait for a reply (link_commands.hpp). Kept apart from device.cpp, which
 // holds the stream thread and the pipeline: this file is the request/reply half of the link.
 #include "device/link_commands.hpp"

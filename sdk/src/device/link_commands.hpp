@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Host commands that wait for their reply (Link::command, used by the calibration transfer of
 // device_copy.hpp). The reply is matched by token (docs/protocol.md "Commands and replies": the
 // host matches by token, never by order) and arrives on whichever thread reads the link: the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Text and unit helpers shared by the link (link.cpp, link_frames.cpp) and the device.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The link's frame hand-off, run by its stream thread (or a feed's push): the hello, the
 // calibrations handed to its FramePipeline between two frames, the published frame, its pose and
 // statistics. The frame maths is frame_pipeline.cpp.

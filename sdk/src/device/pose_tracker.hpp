@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine's skeleton stage: per side one skeleton::Solver fed with every fused frame, the latest
 // solved pose for readers and waiters, the body measurements, and the pose calibration run that
 // finds the solvers' calibration (skeleton/pose_calibration.hpp, docs/calibration.md).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The calibration records of a .gkrec recording (docs/recording.md, "Calibration records"): the
 // calibration of one link (its glove's sensor calibration of every unit and its side's pose
 // calibration, with where each came from) from one of the link's frames on. The device writes one

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Recording a device's links (recorder.hpp); moved from device.cpp as it was.
 #include "device/recorder.hpp"
 

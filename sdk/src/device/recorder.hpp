@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Recording a device's links to a .gkrec file (docs/recording.md): each link's wire bytes as read,
 // and before its first bytes and at every change a calibration record of what is in force, with
 // frames counted from the link's first recorded frame. Written from the links' stream threads

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The calibration of a replayed recording (docs/recording.md, "Calibration records"): by default
 // the recording's own, in force at its first frame and changed at the frames the live run changed
 // it at; calibration_file= overrides a glove's; calibration=none (nominal) and calibration=store

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One glove's guided sensor calibration in the engine: the whole-side fits of
 // calibration/side_calibration.hpp (accelerometer and magnetometer ellipsoids, gyro gain and bias
 // from the holds: "rotate the hand and arm through all orientations") or the keep-still gyro bias,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sim://: the built-in simulated glove, one stream per glove as real hardware has.
 #include <stdexcept>
 

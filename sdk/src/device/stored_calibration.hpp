@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine's side of the stored calibrations (issue 6 items 2 and 3, docs/calibration.md "Where
 // the calibration is kept"): which stored copy of a glove's calibration to use, whether it fits the
 // glove as it is now, and the small conversions between the engine's and the store's names.

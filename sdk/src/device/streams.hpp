@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // From a device URI to the byte streams of its gloves (one per wrist controller).
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The orientation filters of one glove's units (unit_filters.hpp); moved from the link as they
 // were.
 #include "device/unit_filters.hpp"

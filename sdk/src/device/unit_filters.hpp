@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The orientation filters of one glove's units (docs/fusion.md): per unit an online gyro bias
 // (docs/calibration.md, "What counts as still") removed from the rate before its QEKF, the step
 // each frame's device time gives, and the bridge over a gap of lost frames. Thread-free: the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Device URIs: scheme://path?key=value&key=value (DESIGN.md "Names").
 #pragma once
 

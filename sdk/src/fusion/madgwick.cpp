@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Madgwick filter (docs/fusion.md). The objective and its Jacobian are written for the ENU frame:
 // gravity reference (0, 0, 1), field reference (0, b_N, b_U), q = q_enu_from_imu, so that
 // f = R(q)^T d - s (the reference seen from the sensor minus the measurement).

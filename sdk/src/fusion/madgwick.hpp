@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Madgwick gradient-descent orientation filter (Madgwick, Harrison, Vaidyanathan 2011), MARG
 // (9D) and IMU (6D) versions, written here as the baseline the QEKF is measured against
 // (docs/fusion.md). Same conventions as the QEKF: ENU navigation frame, output q_enu_from_imu,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Quaternion EKF (docs/fusion.md). Equation numbers refer to Fang et al. 2017.
 //
 // Error state x = [dtheta; db] (6): q_true = exp(dtheta) * q_est with dtheta in ENU, and

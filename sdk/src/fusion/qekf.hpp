@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Per-unit orientation filter: the quaternion EKF of Fang et al. 2017 (eqs. 10-22), written as an
 // error-state (multiplicative) EKF on the unit quaternion with the gyro bias in the state, plus
 // what real hand motion needs and the paper leaves out (docs/fusion.md):

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Small quaternion helpers shared by the fusion filters. Quaternions are Hamilton, (w, x, y, z)
 // in meaning (Eigen stores them x, y, z, w), unit norm, named by frame pair destination first.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Status bits reported with every fusion output, shared by the QEKF and the Madgwick baseline.
 #pragma once
 

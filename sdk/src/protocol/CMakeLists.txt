@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The wire protocol (DESIGN.md "The wire protocol", docs/protocol.md): pure C99, no dependencies,
 # compiled unchanged by the STM32 firmware. Bytes in, packets out; no allocation, no I/O.
 # The calibration blob codec (gk_calib_blob.c, docs/formats.md "Calibration blob") is here too:

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The calibration blob's unit records in C99 (gk_calib_blob.h, docs/formats.md "Calibration blob
  * (device copy)"). Every field is little-endian and read byte by byte. */
 #include "protocol/gk_calib_blob.h"

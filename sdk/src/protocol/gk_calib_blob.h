@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The calibration blob's codec in C99, beside the wire protocol that carries the blob
  * (CMD_WRITE_CALIB / READ_CALIB): the one reader of the per-unit corrections, and a writer of
  * unit records, that both the SDK (stage protocol) and the firmware compile (docs/formats.md

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* CRC-32C (Castagnoli) for the wire protocol: reflected polynomial 0x82F63B78, init 0xFFFFFFFF,
  * xorout 0xFFFFFFFF, check value 0xE3069283 for "123456789" (docs/protocol.md "CRC").
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The streaming frame decoder (docs/protocol.md "Decoder behaviour"). Bytes arrive in arbitrary
  * chunks; every 0x00 ends a frame, so after any corruption the decoder is back in step at the
  * next delimiter, at most one frame later. Frames that lie whole inside the caller's chunk are

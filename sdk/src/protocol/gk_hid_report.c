@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* USB-HID reports carrying the framed byte stream (gk_hid_report.h, docs/protocol.md "USB HID
  * reports"). The length byte comes first so that a report is self-describing: a receiver never
  * has to guess how much of the zero padding is data (a frame delimiter is 0x00 too). */

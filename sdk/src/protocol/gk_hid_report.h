@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /**
  * @file gk_hid_report.h
  * @brief USB-HID reports that carry the GloveKit byte stream (docs/protocol.md "USB HID reports").

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The wire protocol's packet codec and framing (docs/protocol.md). Every field is written and
  * read byte by byte in little-endian order; the structs of gk_protocol.h are never cast over
  * buffers, so the layout does not depend on the compiler's padding or the host's byte order. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /**
  * @file gk_protocol.h
  * @brief The GloveKit wire protocol: packets, framing, CRC, encoder and streaming decoder.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Private helpers shared by the protocol's .c files; not part of gk_protocol.h's API. */
 #ifndef GK_PROTOCOL_GK_PROTOCOL_INTERNAL_H
 #define GK_PROTOCOL_GK_PROTOCOL_INTERNAL_H

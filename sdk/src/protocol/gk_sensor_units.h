@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The sensor constants of one glove unit, MPU9250 + AK8963, defined once (issue 21): the
  * counts-to-SI scales, the full-scale ranges and the AK8963's sensitivity adjustment. The wire
  * protocol's counts (gk_protocol.h RAW_SAMPLES, DEVICE_INFO's scales) are in these units, so the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The service protocol's messages and framing (docs/service-protocol.md).
  * The framing and the CRC are the glove protocol's own functions (gk_proto_cobs_encode, the
  * decoder's gk_proto_cobs_decode_unchecked, gk_proto_crc32c); only the packet limit differs.

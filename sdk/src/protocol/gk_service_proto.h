@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /**
  * @file gk_service_proto.h
  * @brief The GloveKit service protocol: the one format between glovekitd and its clients.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The payloads of the public structs (docs/service-protocol.md "Payloads"), written and read
  * field by field in the same order, so that each writer and its reader can be checked against
  * each other and the document at a glance; and the REQUEST arguments and REPLY payloads by

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The service protocol's streaming decoder (docs/service-protocol.md "Decoder"), built like the
  * glove protocol's (gk_decoder.c): every 0x00 ends a frame, so after any corruption the decoder
  * is in step at the next delimiter; frames that lie whole in the caller's chunk are decoded from

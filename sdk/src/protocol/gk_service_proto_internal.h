@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Private to the service protocol's .c files: the byte writer and reader every field goes
  * through (explicit little-endian shifts, floats as their bits), and the payload codecs of the
  * public structs (gk_service_proto_body.c). Not part of gk_service_proto.h's API. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The service protocol's field primitives (docs/service-protocol.md "Fields"): the byte writer
  * and reader every field goes through, with explicit little-endian shifts, and the string rule
  * (u16 length, bytes ending with the only NUL, valid UTF-8). Floats travel as their IEEE-754 bits

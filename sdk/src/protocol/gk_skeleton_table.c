@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include "protocol/gk_skeleton_table.h"
 
 /* Axis directions, right side, in the parent segment's frame (BODY / OpenXR: +X right, +Y up or

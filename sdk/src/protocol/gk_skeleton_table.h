@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The segments, degrees of freedom and reported joints of one side, defined once (issue 21):
  * the kinematic chain's topology (each segment's parent, the DOFs of the joint at its proximal
  * end and their axes, right side) and every name the CSV formats, the C API and the firmware's

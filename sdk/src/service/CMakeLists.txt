@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The service:// client: glovekitd's protocol spoken over a Unix or TCP socket, the public structs
 # handed to capi/. It needs no engine internals (sdk/src/device): the service runs the engine.
 if(WIN32)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Parsing auto:// URIs (service/auto_uri.hpp).
 #include "service/auto_uri.hpp"
 

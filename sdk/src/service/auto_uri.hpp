@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // auto:// URIs: the local service when one answers, else the simulator (docs/transports.md,
 // "auto://"). Parsing only; capi/device.cpp makes the choice (it opens the service to test it).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Client: connection, greeting, reader thread, latest values and waiters, callbacks, requests,
 // reconnection. The bytes of each message are client_wire.cpp's.
 #include "service/client.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The client of glovekitd behind a service:// gk_device: one connection, a reader thread that keeps
 // each side's latest frame and pose, callbacks, requests with ids and timeouts, and reconnection
 // after a service restart. It speaks the service protocol (protocol/gk_service_proto.h) and hands

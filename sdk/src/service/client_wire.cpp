@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Client messages through the one service codec (protocol/gk_service_proto.h).
 #include "service/client_wire.hpp"
 

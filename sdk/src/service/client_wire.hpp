@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The glue between the Client and the service protocol codec (protocol/gk_service_proto.h): the
 // messages the client sends, and a decoder that hands each received message to the Client.
 #pragma once

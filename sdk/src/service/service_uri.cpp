@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Parsing service:// URIs and the local service's default socket path.
 #include "service/service_uri.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // service:// URIs: which glovekitd to reach and how (docs/transports.md, "service://").
 #pragma once
 

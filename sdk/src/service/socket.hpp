@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A connected stream socket to glovekitd (Unix or TCP) whose blocking reads another thread can end.
 #pragma once
 

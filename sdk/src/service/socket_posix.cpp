@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Socket on POSIX: AF_UNIX and TCP stream sockets, poll() for timeouts, shutdown() to wake a
 // reader.
 #include <fcntl.h>

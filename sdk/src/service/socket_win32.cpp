@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Socket on Windows: Winsock stream sockets, TCP and AF_UNIX (Windows 10 1803 and later),
 // WSAPoll() for timeouts, shutdown() to wake a reader. glovekitd itself runs on Linux; a Windows
 // program reaches one over TCP (or a Unix socket a Linux subsystem shares, ?socket=PATH).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The simulated glove (DESIGN.md "Testing without hardware"): scripted motion on the skeleton's
 # body model, an MPU9250/AK8963 model per unit, and the glove's controller: the firmware's own
 # device logic (the glove core, firmware/cmake/gk_fw_core.cmake) on a simulator port whose sensor

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "sim/factory_calibration.hpp"
 
 #include "calibration/side_calibration.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The factory calibration of a simulated glove: what the production line's sensor calibration
 // (`glovekit factory-calibrate`, docs/sensor-calibration.md "Factory calibration") leaves in a
 // glove's flash, made by the same solver (calibration::SideSensorCalibration, paper eqs. 5-8) on

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One simulated glove (one side): scripted motion on the skeleton's body model, 18 IMU units
 // riding on its segments, and the sample frames they produce, with full ground truth.
 //

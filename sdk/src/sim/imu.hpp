@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The sensor model of one unit: an InvenSense MPU9250 (accelerometer and gyroscope) with its
 // AK8963 magnetometer, from the true motion of the unit to the int16 counts its registers hold.
 //

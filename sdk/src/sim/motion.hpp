@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Scripted ground-truth motion of both arms and hands in joint space (skeleton::JointAngles).
 //
 // A script is a list of pieces on one time line. Each piece blends its start pose to its end pose

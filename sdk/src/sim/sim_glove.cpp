@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SimGlove: the firmware's device logic (firmware/app/device.c and what it needs, linked from the
 // firmware sources: gk_fw_core, firmware/cmake/gk_fw_core.cmake) on the simulator's port.
 //

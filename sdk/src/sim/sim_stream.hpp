@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The simulated glove on the wire: the exact byte stream a glove controller sends (DEVICE_INFO
 // hello, then RAW_SAMPLES or COMPACT_SAMPLES frames) and its answers to the host's commands, made
 // by the firmware's own device logic running on the simulator's port (SimGlove, sim_glove.cpp).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Two conventions for the 27 joint angles of one side (docs/joint-angles.md):
 // - Forward: the model's own angles (model.hpp), zero in the forward pose, what the solver works
 // in.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The constant arm-hand body model of one side (paper section 3.3.2, DESIGN.md "The hand pose") and
 // its forward kinematics (paper eqs. 24-25), split Pinocchio-style into a constant Model and a
 // per-solve Data so that one Model serves any number of solves without hidden state.

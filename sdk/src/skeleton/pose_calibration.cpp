@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "skeleton/pose_calibration.hpp"
 
 #include <fmt/format.h>

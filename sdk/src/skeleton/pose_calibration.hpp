@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Pose calibration (docs/calibration.md): from two held poses, every unit's mounting rotation
 // q_segment_from_imu and the body frame q_world_from_body. The paper assumes the sensors sit
 // aligned with the segments; real straps never do.

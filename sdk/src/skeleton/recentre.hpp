@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Re-centre (docs/calibration.md "Re-centre"): a quick heading reset of the body frame from one
 // still pose, without a full pose calibration. The user stands facing the new forward direction,
 // arms hanging (the N-pose), for about 1 s; every unit keeps its mounting q_segment_from_imu, and

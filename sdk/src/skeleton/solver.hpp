@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The arm-hand solver of one side: from each unit's orientation to joint angles and the poses of
 // every joint and fingertip in the body frame (paper section 3.3.2, eqs. 23-25).
 //

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Per-unit calibration storage (issue 6, docs/formats.md "Calibration file"): the record of one
 # glove, its JSON form, the configuration directory and the crash-safe file replacement. Above
 # the math stages whose results it stores; below the engine that loads it when a device opens.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "store/atomic_file.hpp"
 
 #if !defined(__unix__) && !defined(__APPLE__)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Crash-safe replacement of a small file (issue 6, "Bad input, nothing lost"): a process killed at
 // any instant of a save leaves the file either whole-old or whole-new, and the previous version
 // is kept as "<name>.bak". atomic_file.cpp is the POSIX side, atomic_file_win32.cpp the Windows

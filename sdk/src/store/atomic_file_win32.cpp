@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Crash-safe file replacement on Windows: the same ten steps as atomic_file.cpp (see
 // store/atomic_file.hpp) with Win32 calls. Compiled instead of atomic_file.cpp on Windows.
 //

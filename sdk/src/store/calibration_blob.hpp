@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The device copy of a calibration (issue 6 item 3, docs/formats.md "Calibration blob (device
 // copy)"): a compact, versioned binary form of one CalibrationRecord that the glove keeps in its
 // flash (CMD_WRITE_CALIB / CMD_READ_CALIB), so that the calibration travels with the glove to the

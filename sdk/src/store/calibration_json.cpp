@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The calibration file's reader (decode_calibration_json, calibration_json.hpp): every check of
 // untrusted text, with messages naming the file, the key path and the position. The writer is
 // calibration_json_write.cpp.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The JSON form of a CalibrationRecord (docs/formats.md "Calibration file"): indented, units in
 // the key names, every double written so that it reads back bit-exactly. Decoding is strict and
 // treats the text as untrusted input: every refusal names the file, the JSON path and the problem.

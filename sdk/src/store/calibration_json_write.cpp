@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The calibration file's writer (encode_calibration_json, calibration_json.hpp); the reader, with
 // its checks of untrusted text, is calibration_json.cpp.
 #include <fmt/format.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What GloveKit stores per glove (issue 6 item 2): one record per device serial number and side,
 // holding every unit's sensor calibration (calibration::UnitCalibration, paper eqs. 5-9) with its
 // quality figures, and optionally the pose calibration (skeleton::SideCalibration). The JSON form

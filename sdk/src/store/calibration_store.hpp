@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The calibration files of the gloves on this computer (issue 6 item 2): one JSON file per device
 // serial number and side in the configuration directory (paths.hpp), read strictly
 // (calibration_json.hpp) and replaced atomically with a backup (atomic_file.hpp).

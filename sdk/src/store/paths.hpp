@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Where calibration files live (issue 6 item 2): the user's configuration directory, overridable
 // by GLOVEKIT_CONFIG_DIR, and one file per glove.
 #pragma once

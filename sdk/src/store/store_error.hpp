@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The errors of the calibration store: a code a caller can branch on and a message for humans that
 // names the file and the problem (issue 6, "Bad input, nothing lost").
 #pragma once

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # serial://: one backend file per platform (serial_posix.cpp: termios on Linux and macOS;
 # serial_win32.cpp: COM ports) beside what they share (serial_common.cpp).
 if(WIN32)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The byte-stream interface every transport backend implements (serial, hid, replay, sim).
 // Backends move bytes only; framing and meaning belong to protocol/ and device/.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A fault-injecting wrapper around any ByteStream, for tests of the engine's robustness (issue 7
 // item 5): it drops, corrupts (one bit flipped), duplicates and delays the bytes read from the
 // inner stream at given rates, decided per byte by a seeded generator, so the same seed on the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The .gkrec recording format (docs/formats.md): a header with each link's identity and device
 // info frame, then every chunk of wire bytes as it arrived, with its host timestamp. Replaying it
 // feeds the same decoder with the same bytes, so a recording reproduces a session bit for bit.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hid://: the hidapi backend of ReportDevice, enumeration and opening (hidapi 0.13, the hidraw
 // backend on Linux; the same calls work with its Windows and macOS backends).
 #include <errno.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hid://: the byte stream over HID reports, and the URI's VID:PID[/SERIAL] part. Portable: the
 // hidapi backend is hid_hidapi.cpp; a build without hidapi gets the fallback at the end.
 #include "transport/hid_stream.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hid://VID:PID[/SERIAL]: a USB-HID glove controller as a byte stream. The reports carry the
 // framed wire stream in the shared layout of protocol/gk_hid_report.h (docs/protocol.md "USB HID
 // reports"). Two layers, so that the stream logic is tested without a USB device:

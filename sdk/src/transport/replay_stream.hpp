@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // replay://PATH: one link of a .gkrec recording as a byte stream, in real time (at the recorded
 // pace) or as fast as the reader takes it.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The platform-independent half of serial:// (serial_common.hpp): the rate table, the flow
 // option, the stream's bookkeeping of calls inside the port, and the shared messages. The
 // platform files (serial_posix.cpp, serial_win32.cpp) open, configure, read and write.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What the serial:// backends share (serial_posix.cpp, serial_win32.cpp): the checks of the
 // options before any port is touched, and the messages of the failures both platforms have, so
 // that a missing, busy or hung-up port reads the same on every system.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // serial://: POSIX termios backend (Linux, macOS). Compiled on every non-Windows build; what it
 // shares with serial_win32.cpp (options, messages, call bookkeeping) is in serial_common.cpp.
 #include <errno.h>

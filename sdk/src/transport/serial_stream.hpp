@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // serial://PATH?baud=N&flow=none|rtscts: a serial port (Bluetooth SPP rfcomm, USB CDC-ACM, a UART
 // adapter, or the emulated firmware's pty) as a byte stream. One file per platform implements
 // it: serial_posix.cpp (termios: Linux, macOS) and serial_win32.cpp (COM ports: serial://COM3),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // serial://: the Win32 COM port backend (serial://COM3?baud=115200). Compiled on Windows builds
 // instead of serial_posix.cpp; the options, messages and call bookkeeping they share are in
 // serial_common.cpp.

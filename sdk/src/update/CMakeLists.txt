@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Firmware update (docs/firmware-update.md): the signed .gkfw container (libsodium Ed25519 and
 # SHA-256), .dfu files, the DfuSe client and its libusb backend, and the update flow that reboots
 # a glove into its bootloader through the device engine.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Explicit little-endian readers and writers for the update stage's file formats (.gkfw, .dfu) and
 // the DfuSe requests: no packed structs cast over buffers (DESIGN.md "The wire protocol").
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // DfuSe file writer (dfu_file.hpp). Layout from UM0391: prefix 11 bytes, target prefix 274 bytes,
 // element header 8 bytes, data, suffix 16 bytes; all multi-byte fields little-endian.
 #include "update/dfu_file.hpp"

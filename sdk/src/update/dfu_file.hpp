@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // DfuSe files (.dfu, ST UM0391 "DfuSe File Format"): prefix "DfuSe", one target (alternate
 // setting 0, "Internal Flash") with one element at the image's load address, and the 16-byte DFU
 // suffix (DFU 1.1 appendix B) whose CRC dfu-suffix and dfu-util check.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The DfuSe client (dfuse.hpp). Every request goes through UsbControl; every command is followed
 // by GETSTATUS polls, waiting bwPollTimeout while the device says dfuDNBUSY (AN3156 section 6.1:
 // the operation starts on the first GETSTATUS after the DNLOAD and its result is known on the next

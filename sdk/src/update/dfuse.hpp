@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The DfuSe client (ST AN3156 "USB DFU protocol used in the STM32 bootloader"): set the address
 // pointer, erase the sectors the image covers, download blocks, poll GETSTATUS for bwPollTimeout,
 // read back with UPLOAD and compare, then leave (manifest: the bootloader jumps to the image).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The .gkfw container (gkfw.hpp, docs/formats.md ".gkfw firmware image").
 #include "update/gkfw.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The signed firmware image container `.gkfw` (docs/formats.md ".gkfw firmware image"): a fixed
 // 128-byte little-endian header, the payload (the raw flash image) and an Ed25519 signature over
 // header and payload. Keys, packing and checking live here; nothing in this file touches a device.

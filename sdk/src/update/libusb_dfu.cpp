@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The libusb backend of UsbControl (libusb_dfu.hpp).
 #include "update/libusb_dfu.hpp"
 

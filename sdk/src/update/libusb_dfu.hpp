@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // UsbControl over libusb-1.0: the DFU interface of an STM32 system bootloader (0483:DF11) or any
 // DfuSe device, found by USB ID.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The firmware update flow (updater.hpp).
 #include "update/updater.hpp"
 

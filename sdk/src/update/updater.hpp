@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The whole firmware update (docs/firmware-update.md): check the image (structure, hash,
 // signature), check it against the glove (hardware id, no downgrade), reboot the glove into the
 // STM32 system bootloader (CMD_REBOOT_BOOTLOADER), program it over DfuSe, read it back, leave.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The USB control-transfer interface the DfuSe client talks through. Two implementations: libusb
 // (libusb_dfu.cpp, a real STM32 bootloader) and the simulated STM32 DfuSe device of the tests
 // (tests/update/dfuse_sim.hpp). The client never sees which one it has.

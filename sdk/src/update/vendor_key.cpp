@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The vendor public key compiled into the library: images are checked against it unless the
 // caller names another key (gk_firmware_verify, `glovekit firmware verify --pubkey`).
 //

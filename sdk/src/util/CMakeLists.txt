@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 find_package(fmt REQUIRED)
 # gk_fmt: fmt compiled once (fmt.cpp says why), linked statically into libglovekit and the tools.
 # Only the include directory is taken from fmt's package target, not its FMT_HEADER_ONLY.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Text into the fixed char arrays of the C structs (gk_*::message, reason, serial ...).
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The host's one monotonic clock, and the mapping of a device's microsecond counter onto it.
 #pragma once
 

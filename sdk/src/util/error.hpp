@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one exception type of the engine: an engine error code and a message for humans. Thrown below
 // the C boundary on set-up paths (never per frame), caught by capi/, which maps the code onto the
 // public gk_result (capi/error.hpp, the only place that knows both).

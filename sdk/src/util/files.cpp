@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The platform-independent half of util/files.hpp: the buffered writer and write_file() over the
 // primitives of files_posix.cpp / files_win32.cpp.
 #include "util/files.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one way GloveKit writes a file and the one way it reads outside data (STYLE.md practice 17,
 // issue 18; docs/conventions.md "How GloveKit reads and writes files"). Every writer and reader
 // of the SDK and of the samples goes through here; tests/checks/no_raw_writers.cmake fails the

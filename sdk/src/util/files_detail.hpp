@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The platform primitives under util/files.hpp: files_posix.cpp or files_win32.cpp implements
 // them; files.cpp builds the buffered writer and write_file() on top. Not for use elsewhere.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // util/files.hpp on POSIX (Linux, macOS): open/fstat/fsync/rename. files_win32.cpp is the port.
 #include "util/files.hpp"
 

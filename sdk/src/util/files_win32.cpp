@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // util/files.hpp on Windows: CreateFileW(CREATE_NEW) / FlushFileBuffers / MoveFileExW.
 // files_posix.cpp is the POSIX side. What differs, and why it keeps the guarantees:
 // - CREATE_NEW fails on any existing name, a symbolic link included (it is not followed), as

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // fmt's implementation, compiled once for the whole project.
 //
 // Debian ships fmt as headers plus a shared libfmt.so.9. libglovekit links fmt statically, so

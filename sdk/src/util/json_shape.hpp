@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The shape of a JSON text, scanned before any parser sees it: how deep its objects and arrays
 // nest and how many keys its largest object has. Every reader of outside JSON (the calibration
 // store, the CLI's --body file) bounds both first, so that nothing recursive ever sees a hostile

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Logging for every stage: one process-wide sink, a level threshold checked before formatting.
 #pragma once
 

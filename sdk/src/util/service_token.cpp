@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The service token file (service_token.hpp). Reading opens the file once and checks the opened
 // descriptor (no check-then-open race): a regular file, not a symlink, owned by this user, no
 // access for group or others. Creating goes through files::write_file (0600, never replacing).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The service's per-user secret token file (docs/service-protocol.md "Token"). The service
 // creates it if absent; remote (TCP) clients read it and send its 32 bytes in HELLO, which the
 // service compares with gk_svc_token_equal() (constant time, sdk/src/protocol/gk_service_proto.h).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Versions as (major, minor, patch) tuples at the width their source carries, and the one packer
 // of the public packed form (GK_MAKE_VERSION: 10/10/12 bits). A glove's DEVICE_INFO carries an
 // 8-bit major, an 8-bit minor and a 16-bit patch (docs/protocol.md), wider than the packed

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Windows builds only: the system's text for a GetLastError() code. libstdc++ 12's
 // std::system_category() on mingw formats Win32 codes as unknown errno values, so the backends
 // that report Windows errors (transport/serial_win32.cpp, store/atomic_file_win32.cpp) ask

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # A consumer of the *installed* GloveKit CMake package, as a user's project would be. Built by the
 # ctest install.consumers (tests/checks/install_consumers.cmake) with CMAKE_PREFIX_PATH set to a
 # temporary install prefix and nothing else; never part of the GloveKit build itself.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Consumer of the installed CMake package: prints the library version and checks that the library
 // that is loaded is the one whose header it was compiled against.
 #include <glovekit/glovekit.h>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """An arm-hand generator of its own, written from GloveKit's documentation only (README.md,
 docs/formats.md "Raw IMU CSV", docs/frames.md, docs/calibration.md, docs/cli.md), never from the
 project's code or simulator.

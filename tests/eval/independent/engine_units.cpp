@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The engine's own fused orientation of every unit, for the independent check's fusion-versus-solve
 // split (run.py --fused-units --engine-units BIN, README.md "Fusion against solve").
 //

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Fusion alone, per unit: every unit's samples through `glovekit fuse` (docs/cli.md), against
 the unit's true orientation in ENU (q_enu_from_imu of my generator). This separates the fusion's
 own error from what the skeleton solve adds (run.py --fused-units).

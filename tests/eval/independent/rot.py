@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Rotation helpers (numpy, vectorised over time). Matrices act on column vectors; R_a_from_b
 turns vectors in frame b into frame a. Quaternions are (w, x, y, z), Hamilton, as the GloveKit
 docs (docs/frames.md) write them. Written for this check only: nothing here comes from the

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The independent check of issue 20: an arm-hand generator of its own (armhand.py, from the docs
 only), `glovekit solve` on its raw IMU CSV, per-joint orientation scores against its truth.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Scoring `glovekit solve`'s pose CSV (docs/formats.md "Pose CSV") against my truth."""
 import numpy as np
 

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Checks of the generator itself, before its figures are believed: the calibration poses are the
 docs' (docs/frames.md), and the error-free samples are consistent with the truth (the gyro
 integrates to the truth's orientation, the accelerometer reads gravity at the holds, the

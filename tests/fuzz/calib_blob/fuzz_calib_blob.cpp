@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Differential fuzz entry of the calibration blob (docs/formats.md "Calibration blob (device
 // copy)"): the SDK's decoder (sdk/src/store/calibration_blob.cpp, decode_blob) against the C
 // reader the firmware compiles (sdk/src/protocol/gk_calib_blob.c, used by

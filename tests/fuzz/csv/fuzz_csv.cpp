@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz entry of the CSV readers of the samples (samples/common): the pose CSV (pose_csv.cpp),
 // the raw IMU CSV (raw_imu_csv.cpp) and the BROAD IMU CSV (imu_csv.hpp), each given the same
 // bytes through its parse entry, as `glovekit export`, `solve` and `fuse` read a file.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz entry of the firmware update's decoders (sdk/src/update): the .gkfw image parser, the
 // key-file and version parsers (the same bytes read as text), and the DfuSe memory layout
 // string a bootloader reports (the bytes read as that string when they start with '@').

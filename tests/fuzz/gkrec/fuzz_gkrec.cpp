@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz entry of the .gkrec reader (sdk/src/transport/gkrec.cpp). The reader opens a path, as
 // replay:// does, so the input is written to a regular file in a private temporary directory
 // first (not fmemopen or a /proc/self/fd link, so that whatever the reader checks when it

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz entry of the HID input path: reports as the OS hands them over (any size 0..65 bytes)
 // through HidStream (sdk/src/transport/hid_stream.cpp, gk_hid_report_unpack of
 // sdk/src/protocol/gk_hid_report.c) into the frame decoder, as the engine reads a hid:// glove.

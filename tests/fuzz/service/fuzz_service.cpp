@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz entry of the service protocol's decoder (sdk/src/protocol/gk_service_proto*.c,
 // docs/service-protocol.md): what glovekitd reads from its clients and the service:// client
 // reads from the service.

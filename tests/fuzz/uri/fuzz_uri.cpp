@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz entry of the device URI parser (sdk/src/device/uri.cpp) and of the hid:// selector
 // (parse_hid_selector, sdk/src/transport/hid_stream.cpp): what gk_device_open() and the CLI read
 // from a user, a script or a config file.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """GloveKit for Python: the motion-capture glove SDK over ctypes, with numpy arrays.
 
     import glovekit

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Errors, library lifetime, names and small helpers shared by the idiomatic layer."""
 
 import ctypes

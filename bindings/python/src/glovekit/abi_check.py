@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The drift check (issue 10 item 5): compares the ctypes layer (glovekit.capi) with the
 description of the C API that the build generates from the header (glovekit-abi.json, made by
 bindings/abi/gk_abi.py: enums from clang's syntax tree, struct layouts measured by the C

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Joint angles as numpy arrays with names, and their range of motion.
 
 The angles CSV (docs/formats.md "Angles CSV") is what ``glovekit export REC --format angles`` and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The ctypes layer: every declaration of sdk/include/glovekit/glovekit.h and firmware.h.
 
 Written by hand, one to one with the header (names are the C names), and checked against the

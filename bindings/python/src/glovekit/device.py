@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The idiomatic device API: glovekit.open(uri) -> Device, frames and poses as numpy arrays."""
 
 import contextlib

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Firmware images and update (firmware.h), thinly: signed .gkfw images, .dfu files, updates."""
 
 import ctypes

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The paper's figures from the library, through the public API, written as PNGs.
 
 Three experiments on the simulated glove (``sim://``), each split into a collector that

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // From GloveKit's body frame into Unity's, in plain C# (no UnityEngine): tested under Mono
 // (Tests~/UnityFramesTests.cs), used by the sample component through UnityEngine's own types.
 //

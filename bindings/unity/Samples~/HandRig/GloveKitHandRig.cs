@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Drives the arm and finger bones of a humanoid Animator from GloveKit's solved poses.
 //
 // Put it on the GameObject of a humanoid Animator whose rig stands in its T-pose when the component

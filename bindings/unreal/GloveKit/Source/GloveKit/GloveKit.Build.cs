@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Build rules of the GloveKit runtime module: Live Link source over libglovekit's C API.
 //
 // Where libglovekit comes from, first match wins:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "GloveKitModule.h"
 
 #include "GloveKitSkeleton.h"

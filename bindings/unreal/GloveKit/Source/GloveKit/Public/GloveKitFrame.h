@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // GloveKit body frame -> Unreal Engine frame: the one place where the plugin changes axes, units
 // and handedness. Header-only, plain C++17 structs, no Unreal and no GloveKit dependency, so that
 // our own tests compile and check it (bindings/unreal/tests/frame_test.cpp).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // A Live Link source that streams a GloveKit device: each glove is a subject with the animation
 // role, its static data the C API's joint list (names and parents), its frames the solved poses
 // converted to Unreal's frame (GloveKitFrame.h) as parent-relative bone transforms.

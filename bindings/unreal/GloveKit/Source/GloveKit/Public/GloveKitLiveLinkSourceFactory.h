@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // Puts "GloveKit" in the Live Link panel's Add Source menu, and recreates sources from presets
 // (the connection string is the device URI).
 #pragma once

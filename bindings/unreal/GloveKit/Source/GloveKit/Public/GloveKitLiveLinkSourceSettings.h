@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // Settings of a GloveKit Live Link source, shown in the Live Link panel's details view. Changing
 // the device URI or the subject names reopens the device.
 #pragma once

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // The GloveKit runtime module: loads libglovekit when the plugin starts and checks that its
 // version serves the header the plugin was built against.
 #pragma once

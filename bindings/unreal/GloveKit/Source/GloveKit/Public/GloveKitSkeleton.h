@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // The hand skeleton the plugin publishes to Live Link, and one pose as bone transforms. No Unreal
 // dependency: the Live Link source (GloveKitLiveLinkSource.cpp) only copies these into TArrays,
 // and our own tests compile and check this file against the real library.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // An open GloveKit device that streams converted hand poses: what the Live Link source runs, kept
 // free of Unreal types so that our own tests run it against the real library and sim://.
 //
