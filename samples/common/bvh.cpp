@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // BVH writer (docs/formats.md "BVH"); the layout is described in bvh.hpp.
 #include "common/bvh.hpp"
+#include "common/quat.hpp"
 #include "common/side_name.hpp"
 
 #include <fmt/format.h>
@@ -19,16 +20,9 @@ namespace {
 using pose_csv::SidePose;
 using Vec3 = std::array<double, 3>;
 
-struct Quat {
-  double w = 1, x = 0, y = 0, z = 0;
-};
-
-Quat mul(const Quat &a, const Quat &b) {
-  return {
-      a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-      a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
-}
-Quat conj(const Quat &q) { return {q.w, -q.x, -q.y, -q.z}; }
+using samples::conj;
+using samples::mul;
+using samples::Quat;
 Quat quat_of(const std::array<double, 4> &wxyz) { return {wxyz[0], wxyz[1], wxyz[2], wxyz[3]}; }
 
 // v' = q v q*, expanded: v + 2 w (u x v) + 2 u x (u x v) with u the vector part.

@@ -3,6 +3,8 @@
 // joint frames to Unity's humanoid bones is bones_from_pose(); the rest is OSC framing.
 #include "vmc/vmc_sender.hpp"
 
+#include "common/quat.hpp"
+
 #include <lo/lo.h>
 #include <netdb.h>
 #include <sys/socket.h>
@@ -18,17 +20,9 @@ namespace {
 
 // ---- quaternions (w, x, y, z), Hamilton, double ---------------------------------------------
 
-struct Quat {
-  double w = 1, x = 0, y = 0, z = 0;
-};
-
-Quat mul(const Quat &a, const Quat &b) {
-  return {
-      a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-      a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
-}
-
-Quat conj(const Quat &q) { return {q.w, -q.x, -q.y, -q.z}; }
+using samples::conj;
+using samples::mul;
+using samples::Quat;
 
 Quat normalized(const Quat &q) {
   const double n = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
