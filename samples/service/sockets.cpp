@@ -53,6 +53,13 @@ int take_lock(const std::string &path, std::string *error) {
     *error = os_error("cannot open the lock file", path);
     return -1;
   }
+  // Something else placed at the lock's path (a FIFO, a device): refuse it rather than lock it.
+  struct stat lock_st {};
+  if (::fstat(fd, &lock_st) != 0 || !S_ISREG(lock_st.st_mode)) {
+    ::close(fd);
+    *error = fmt::format("the lock file {} is not a regular file; remove it", path);
+    return -1;
+  }
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     int err = errno;
     char pid_text[32] = {0};

@@ -7,7 +7,9 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <thread>
@@ -436,6 +438,18 @@ TEST(Service, OneServicePerSocket) {
   EXPECT_NE(second.log().find("another glovekitd is running"), std::string::npos) << second.log();
   // The first is untouched.
   EXPECT_TRUE(welcomed(first, "still there"));
+}
+
+TEST(Service, ALockPathThatIsNotARegularFileIsRefused) {
+  char dir_template[] = "/tmp/gksvc-lock-XXXXXX";
+  ASSERT_NE(::mkdtemp(dir_template), nullptr);
+  const std::string socket = std::string(dir_template) + "/service.sock";
+  ASSERT_EQ(::mkfifo((socket + ".lock").c_str(), 0600), 0);
+  ServiceProcess service(kGlovekitd, {"--device", "sim://", "--socket", socket});
+  EXPECT_FALSE(service.ready());
+  EXPECT_EQ(service.wait_exit(5.0), 1);
+  EXPECT_NE(service.log().find("is not a regular file"), std::string::npos) << service.log();
+  std::filesystem::remove_all(dir_template);
 }
 
 }  // namespace
