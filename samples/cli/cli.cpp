@@ -9,6 +9,14 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "util/files.hpp"
+
+#if !defined(_WIN32)
+#include <unistd.h>
+#else
+#include <io.h>
+#endif
+
 #if defined(_WIN32)
 #include <windows.h>
 #endif
@@ -72,6 +80,30 @@ DeviceHandle::DeviceHandle(const std::string &uri) {
 }
 
 DeviceHandle::~DeviceHandle() { gk_device_close(device); }
+
+bool show_progress() {
+#if defined(_WIN32)
+  const bool tty = _isatty(_fileno(stderr)) != 0;
+#else
+  const bool tty = isatty(STDERR_FILENO) != 0;
+#endif
+  return tty && !quiet();
+}
+
+void require_input_file(const std::string &command, const std::string &path) {
+  files::InputFile in;
+  const std::optional<files::FileError> e = in.open(path);
+  if (!e) return;
+  switch (e->kind) {
+    case files::FileErrorKind::NotFound:
+      throw ApiError(GK_ERROR_NOT_FOUND, command + ": " + path + ": no such file");
+    case files::FileErrorKind::NotRegular:
+    case files::FileErrorKind::TooLarge:
+      throw ApiError(GK_ERROR_INVALID_ARGUMENT, command + ": " + e->message);
+    default:  // permission denied, I/O error: the file is there but cannot be read
+      throw ApiError(GK_ERROR_IO, command + ": " + e->message);
+  }
+}
 
 int sides_of(const gk_device *device, gk_side out[2]) {
   int n = 0;

@@ -87,4 +87,17 @@ void register_firmware(CLI::App &app);
 /// The global log level chosen with -v / --quiet.
 gk_log_level log_level();
 
+/// Whether -q / --quiet was given: errors only, no progress.
+bool quiet();
+
+/// Whether to draw a progress indicator on stderr: only on a terminal (a bar redrawn with \r
+/// would fill a file or a pipe with every step) and never with -q.
+bool show_progress();
+
+/// Opens @p path as an input of @p command ("export", "fuse", ...) through the one reader and
+/// throws its refusal, in the tool's exit codes (docs/cli.md "Exit codes"): a path that does
+/// not exist or cannot be read exits 1 (the operation failed); a FIFO, device, directory or socket
+/// exits 2 (not an input any command reads). Never blocks on a FIFO.
+void require_input_file(const std::string &command, const std::string &path);
+
 }  // namespace gk::cli

@@ -98,26 +98,18 @@ struct PoseSequence {
 /// The whole pose or raw IMU CSV through the one reader: a FIFO, device or directory is refused
 /// without blocking, nothing above pose_csv::kMaxFileBytes is read.
 std::string read_text(const std::string &path) {
+  require_input_file("export", path);  // missing: exit 1, not a regular file: 2 (docs/cli.md)
   files::ReadResult r = files::read_file(path, pose_csv::kMaxFileBytes, "export input");
-  if (r.error) {
-    if (r.error->kind == files::FileErrorKind::NotFound) {
-      bad_input(path + ": cannot open file (no such file)");
-    }
-    bad_input(r.error->message);
-  }
+  if (r.error) bad_input(r.error->message);
   return std::move(*r.contents);
 }
 
 /// The first line of INPUT (at most 4096 bytes of it: longer is no header of ours), through the
 /// one reader (regular files only, never blocking).
 std::string first_line(const std::string &path) {
+  require_input_file("export", path);  // missing: exit 1, not a regular file: 2 (docs/cli.md)
   files::InputFile in;
-  if (auto e = in.open(path)) {
-    if (e->kind == files::FileErrorKind::NotFound) {
-      bad_input(path + ": cannot open file (no such file)");
-    }
-    bad_input(e->message);
-  }
+  if (auto e = in.open(path)) bad_input(e->message);
   char buffer[4096];
   if (std::fgets(buffer, sizeof buffer, in.stream()) == nullptr) return {};
   std::string line(buffer);

@@ -249,6 +249,7 @@ struct Progress {
   }
 
   static void on_progress(gk_firmware_phase p, uint64_t done, uint64_t total, void *payload) {
+    if (quiet()) return;  // -q: errors only
     auto &self = *static_cast<Progress *>(payload);
     const int percent = total == 0 ? 100 : static_cast<int>(done * 100 / total);
     const bool new_phase = static_cast<int>(p) != self.phase;

@@ -3,17 +3,56 @@
 // a recorded IMU, causally, one output row per input row (docs/fusion.md).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <iterator>
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "cli/cli.hpp"
 #include "common/imu_csv.hpp"
 #include "util/files.hpp"
 
 namespace gk::cli {
+namespace {
+
+/// The columns fuse reads (common/imu_csv.hpp), for the messages that refuse other CSVs.
+constexpr const char *kFuseColumns =
+    "t_s, gyr_x_rad_s, gyr_y_rad_s, gyr_z_rad_s, acc_x_m_s2, acc_y_m_s2, acc_z_m_s2 and "
+    "optionally mag_x_uT, mag_y_uT, mag_z_uT: one IMU, one row per sample (docs/fusion.md)";
+
+/// Refuses a CSV of several IMUs before it is read: its rows would all be fed into one filter
+/// (the 36 units of `sim --imu-csv` gave 72 000 meaningless quaternions). Such a file names its
+/// IMUs in a `side` or `unit` column; the reader ignores unknown columns, so fuse looks itself.
+void refuse_multi_unit(const std::string &path) {
+  files::InputFile in;
+  if (auto e = in.open(path)) return;  // the reader says why
+  char buffer[4096];
+  if (std::fgets(buffer, sizeof buffer, in.stream()) == nullptr) return;
+  std::string_view header(buffer);
+  while (!header.empty() && (header.back() == '\n' || header.back() == '\r')) {
+    header.remove_suffix(1);
+  }
+  std::string named;
+  for (std::size_t start = 0; start <= header.size();) {
+    const std::size_t comma = std::min(header.find(',', start), header.size());
+    const std::string_view column = header.substr(start, comma - start);
+    if (column == "side" || column == "unit")
+      named += named.empty() ? column : " and " + std::string(column);
+    start = comma + 1;
+  }
+  if (named.empty()) return;
+  throw ApiError(GK_ERROR_INVALID_ARGUMENT,
+                 fmt::format("fuse: {}: a CSV of several IMUs (its {} column{} name them, as "
+                             "`glovekit sim --imu-csv` writes); fuse reads the columns {}. Solve "
+                             "a glove's CSV with `glovekit solve {} --out POSES.csv`",
+                             path, named, named.find(" and ") != std::string::npos ? "s" : "",
+                             kFuseColumns, path));
+}
+
+}  // namespace
 
 void register_fuse(CLI::App &app) {
   struct Options {
@@ -36,6 +75,8 @@ void register_fuse(CLI::App &app) {
       ->check(CLI::Range(0.0, 500.0));
   cmd->callback([o] {
     Library library(log_level());
+    require_input_file("fuse", o->input);  // missing: exit 1, not a regular file: 2
+    refuse_multi_unit(o->input);
     imu_csv::ImuRecording rec;
     try {
       rec = imu_csv::read_imu_csv(o->input);
@@ -43,6 +84,18 @@ void register_fuse(CLI::App &app) {
       throw ApiError(GK_ERROR_INVALID_ARGUMENT, e.what());
     }
     if (rec.rows.empty()) throw ApiError(GK_ERROR_INVALID_ARGUMENT, o->input + ": no samples");
+    // One IMU's samples come one after another; rows that share or go back in time are another
+    // IMU's (or a broken file), and a zero or negative dt would corrupt the filter silently.
+    for (std::size_t i = 1; i < rec.rows.size(); ++i) {
+      if (!(rec.rows[i].t_s > rec.rows[i - 1].t_s)) {
+        throw ApiError(
+            GK_ERROR_INVALID_ARGUMENT,
+            fmt::format("fuse: {}: sample {} (t_s {:.6f}) is not after sample {} "
+                        "(t_s {:.6f}): several IMUs, or rows out of order? fuse reads "
+                        "the columns {}",
+                        o->input, i + 1, rec.rows[i].t_s, i, rec.rows[i - 1].t_s, kFuseColumns));
+      }
+    }
     const bool use_mag = rec.has_mag && !o->no_mag;
     if (!o->no_mag && !rec.has_mag) {
       fmt::print(stderr, "glovekit: {} has no mag_*_uT columns: fusing in 6D\n", o->input);

@@ -29,10 +29,11 @@ void register_record(CLI::App &app) {
     const int64_t start = gk_now_ns();
     const auto total = static_cast<int64_t>(o->seconds * 1e9);
     int last_percent = -1;
+    const bool progress = show_progress();  // a terminal and no -q: never into a file or pipe
     while (!g_interrupted.load()) {
       const int64_t elapsed = gk_now_ns() - start;
       const int percent = static_cast<int>(std::min<int64_t>(100, elapsed * 100 / total));
-      if (percent != last_percent) {
+      if (progress && percent != last_percent) {
         fmt::print(stderr, "\rrecording {} [{:<25}] {:3}%", o->path,
                    std::string(static_cast<size_t>(percent / 4), '#'), percent);
         last_percent = percent;
@@ -40,7 +41,7 @@ void register_record(CLI::App &app) {
       if (elapsed >= total) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    fmt::print(stderr, "\n");
+    if (progress) fmt::print(stderr, "\n");
     check(gk_device_stop(handle.device), "gk_device_stop");
     check(gk_device_record_stop(handle.device), "gk_device_record_stop");
     print_stats(handle.device, stdout);

@@ -108,6 +108,7 @@ void run_sim(const SimOptions &o) {
   std::string line;
   uint8_t buffer[1024];
   int last_percent = -1;
+  const bool progress = show_progress();  // a terminal and no -q: never into a file or pipe
   for (uint64_t i = 0; i < frames && !g_interrupted.load(); ++i) {
     for (gk_side s : sides) {
       *truth_frame = gk_sim_truth{};
@@ -136,13 +137,13 @@ void run_sim(const SimOptions &o) {
       }
     }
     const int percent = static_cast<int>((i + 1) * 100 / frames);
-    if (percent != last_percent && log_level() != GK_LOG_LEVEL_ERROR) {
+    if (progress && percent != last_percent) {
       fmt::print(stderr, "\rsimulating [{:<25}] {:3}%",
                  std::string(static_cast<size_t>(percent / 4), '#'), percent);
       last_percent = percent;
     }
   }
-  fmt::print(stderr, "\n");
+  if (progress) fmt::print(stderr, "\n");
   for (auto &w : wire) {
     if (w) w->close();
   }

@@ -130,7 +130,7 @@ SolveSummary solve_imu_csv(const std::string &path, const PoseSink &sink,
         "gk_calibration_start");
   check(gk_device_start(device), "gk_device_start");
   SolveSummary summary;
-  const bool tty = isatty(STDERR_FILENO) != 0;
+  const bool tty = show_progress();  // a terminal and no -q
   int64_t next_progress = 0;
   gk_unit_sample units[GK_UNITS_PER_SIDE];
   for (std::size_t i = 0; i < file.frames.size() && !g_interrupted.load(); ++i) {
@@ -222,7 +222,7 @@ SolveSummary solve_gkrec(const std::string &path, const PoseSink &sink, SolveOpt
   const int n = sides_of(device, sides);
   bool ended[2] = {false, false};
   std::vector<gk_hand_pose> batch;
-  const bool tty = isatty(STDERR_FILENO) != 0;
+  const bool tty = show_progress();  // a terminal and no -q
   int64_t next_progress = 0;
   const auto drain = [&] {
     {

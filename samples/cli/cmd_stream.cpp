@@ -2,6 +2,13 @@
 // glovekit stream URI / glovekit replay FILE: a live table of every unit, then the statistics.
 #include <fmt/format.h>
 #include <unistd.h>
+#if defined(_WIN32)
+#include <windows.h>
+#else
+#include <sys/ioctl.h>
+#endif
+
+#include <algorithm>
 
 #include <chrono>
 #include <cmath>
@@ -35,36 +42,157 @@ std::string flags_text(uint32_t f) {
   return s.empty() ? "ok" : s;
 }
 
+/// The unit flags in one letter each, for the compact table (its last line is the key).
+std::string flags_letters(uint32_t f) {
+  std::string s;
+  if (f & GK_UNIT_FLAG_MISSING) s += 'M';
+  if (f & GK_UNIT_FLAG_ACCEL_SATURATED) s += 'A';
+  if (f & GK_UNIT_FLAG_GYRO_SATURATED) s += 'G';
+  if (f & GK_UNIT_FLAG_MAG_SATURATED) s += 'B';
+  if (f & GK_UNIT_FLAG_UNCALIBRATED) s += 'U';
+  return s.empty() ? "ok" : s;
+}
+
 float norm3(const float v[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
+/// The terminal's size in characters; 80x24 when it does not say (a pty nobody sized).
+struct TerminalSize {
+  int columns = 80;
+  int rows = 24;
+};
+
+TerminalSize terminal_size() {
+  TerminalSize size;
+#if defined(_WIN32)
+  CONSOLE_SCREEN_BUFFER_INFO info{};
+  if (GetConsoleScreenBufferInfo(GetStdHandle(STD_OUTPUT_HANDLE), &info) != 0) {
+    size.columns = info.srWindow.Right - info.srWindow.Left + 1;
+    size.rows = info.srWindow.Bottom - info.srWindow.Top + 1;
+  }
+#else
+  struct winsize ws {};
+  if (ioctl(STDOUT_FILENO, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0 && ws.ws_row > 0) {
+    size.columns = ws.ws_col;
+    size.rows = ws.ws_row;
+  }
+#endif
+  return size;
+}
+
+/// Lines of the table drawn per frame: a unit row per side and unit below a header line per side.
+constexpr int kWideTableLines = 2 * (2 + GK_UNITS_PER_SIDE) + 1;  // 41
+
+struct SideFrame {
+  gk_side side = GK_SIDE_LEFT;
+  gk_frame frame{};
+  gk_stats stats{};
+  bool have = false;
+};
+
+std::string status_line(const SideFrame &v) {
+  return fmt::format(
+      "{} glove: frame {} seq {} t={:.3f} s  {:.1f} Hz  {} bytes  {} CRC errors  {} gaps",
+      side_name(v.side), v.have ? v.frame.index : 0, v.have ? v.frame.sequence : 0,
+      v.have ? static_cast<double>(v.frame.device_time_us) * 1e-6 : 0.0, v.stats.rate_hz,
+      v.stats.bytes, v.stats.crc_errors, v.stats.gaps);
+}
+
+/// The status of one glove in at most 73 columns (the compact table's width).
+std::string compact_status_line(const SideFrame &v) {
+  return fmt::format("{:>5}: frame {} t={:.3f} s {:.1f} Hz {} bytes {} CRC errors {} gaps",
+                     side_name(v.side), v.have ? v.frame.index : 0,
+                     v.have ? static_cast<double>(v.frame.device_time_us) * 1e-6 : 0.0,
+                     v.stats.rate_hz, v.stats.bytes, v.stats.crc_errors, v.stats.gaps);
+}
+
+/// Cuts @p line to @p columns characters (the table is ASCII): a narrow terminal wraps no line,
+/// so the table keeps its height and redraws in place.
+void add_line(std::string &out, std::string line, int columns) {
+  if (static_cast<int>(line.size()) > columns) line.resize(static_cast<std::size_t>(columns));
+  out += line;
+  out += '\n';
+}
+
+/// The live table. On a terminal it redraws in place, so it must never be taller than the
+/// terminal (a taller one scrolls and every refresh adds a screen): 41 lines (a block per glove,
+/// the status in words) where the terminal has the room, else both gloves side by side in 22
+/// lines and 74 columns (80x24), cut to the terminal's height and width below that. Read
+/// again at every refresh, so the table grows and shrinks with the window.
 void draw_table(const gk_device *device, bool tty) {
   gk_side sides[2];
   const int n = sides_of(device, sides);
-  std::string out;
-  if (tty) out += "\x1b[H\x1b[J";  // home, clear: a table that refreshes in place
+  std::vector<SideFrame> views(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
-    gk_frame f{};
-    f.struct_size = sizeof f;
-    gk_stats s{};
-    s.struct_size = sizeof s;
-    gk_device_get_stats(device, sides[i], &s);
-    const bool have = gk_device_get_latest_frame(device, sides[i], &f) == GK_OK;
-    out += fmt::format(
-        "{} glove: frame {} seq {} t={:.3f} s  {:.1f} Hz  {} bytes  {} CRC errors  {} gaps\n",
-        side_name(sides[i]), have ? f.index : 0, have ? f.sequence : 0,
-        have ? static_cast<double>(f.device_time_us) * 1e-6 : 0.0, s.rate_hz, s.bytes, s.crc_errors,
-        s.gaps);
-    if (!tty) continue;
-    out += fmt::format("  {:<20} {:>9} {:>9} {:>9}  {}\n", "unit", "|a| m/s2", "|w| dps", "|m| uT",
-                       "status");
-    for (int u = 0; u < GK_UNITS_PER_SIDE && have; ++u) {
-      const gk_unit_sample &x = f.units[u];
-      out += fmt::format("  {:<20} {:>9.2f} {:>9.1f} {:>9.1f}  {}\n",
-                         gk_segment_name(static_cast<gk_segment>(u)), norm3(x.accel_m_s2),
-                         norm3(x.gyro_rad_s) * kRadToDeg, norm3(x.mag_uT), flags_text(x.flags));
-    }
+    SideFrame &v = views[static_cast<std::size_t>(i)];
+    v.side = sides[i];
+    v.frame.struct_size = sizeof v.frame;
+    v.stats.struct_size = sizeof v.stats;
+    gk_device_get_stats(device, sides[i], &v.stats);
+    v.have = gk_device_get_latest_frame(device, sides[i], &v.frame) == GK_OK;
   }
-  if (tty) out += "Ctrl-C to stop\n";
+  std::string out;
+  if (!tty) {
+    for (const SideFrame &v : views) out += status_line(v) + "\n";
+    std::fputs(out.c_str(), stdout);
+    std::fflush(stdout);
+    return;
+  }
+  const TerminalSize term = terminal_size();
+  out += "\x1b[H\x1b[J";  // home, clear: a table that refreshes in place
+  // At most rows - 1 lines, each ending in a newline: the cursor stays on the screen's last
+  // line and nothing scrolls.
+  const int max_lines = std::max(1, term.rows - 1);
+  int lines = 0;
+  const auto line = [&](std::string text) {
+    if (lines >= max_lines) return;
+    add_line(out, std::move(text), term.columns);
+    ++lines;
+  };
+  if (term.rows > kWideTableLines && term.columns >= 80) {
+    for (const SideFrame &v : views) {
+      line(status_line(v));
+      line(fmt::format("  {:<20} {:>9} {:>9} {:>9}  {}", "unit", "|a| m/s2", "|w| dps", "|m| uT",
+                       "status"));
+      for (int u = 0; u < GK_UNITS_PER_SIDE && v.have; ++u) {
+        const gk_unit_sample &x = v.frame.units[u];
+        line(fmt::format("  {:<20} {:>9.2f} {:>9.1f} {:>9.1f}  {}",
+                         gk_segment_name(static_cast<gk_segment>(u)), norm3(x.accel_m_s2),
+                         norm3(x.gyro_rad_s) * kRadToDeg, norm3(x.mag_uT), flags_text(x.flags)));
+      }
+    }
+    line("Ctrl-C to stop");
+  } else {
+    for (const SideFrame &v : views) line(compact_status_line(v));
+    std::string group = fmt::format("{:<19}", "");
+    std::string header = fmt::format("{:<19}", "unit");
+    for (const SideFrame &v : views) {
+      group += fmt::format(" |{:^25}", fmt::format("{} (m/s2, deg/s, uT)", side_name(v.side)));
+      header += fmt::format(" |{:>7}{:>6}{:>7} {:<4}", "|a|", "|w|", "|m|", "st");
+    }
+    line(group);
+    line(header);
+    for (int u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      // The last line is always the key: on a terminal shorter than 24 lines the units that do
+      // not fit are counted instead of scrolling the screen.
+      if (lines >= max_lines - 2 && u < GK_UNITS_PER_SIDE - 1) {
+        line(fmt::format("... {} more units: a taller terminal shows them", GK_UNITS_PER_SIDE - u));
+        break;
+      }
+      std::string row = fmt::format("{:<19}", gk_segment_name(static_cast<gk_segment>(u)));
+      for (const SideFrame &v : views) {
+        if (!v.have) {
+          row += fmt::format(" |{:>7}{:>6}{:>7} {:<4}", "-", "-", "-", "");
+          continue;
+        }
+        const gk_unit_sample &x = v.frame.units[u];
+        row +=
+            fmt::format(" |{:>7.2f}{:>6.0f}{:>7.1f} {:<4}", norm3(x.accel_m_s2),
+                        norm3(x.gyro_rad_s) * kRadToDeg, norm3(x.mag_uT), flags_letters(x.flags));
+      }
+      line(row);
+    }
+    line("st: M missing, A/G/B acc/gyr/mag saturated, U uncalibrated. Ctrl-C stops");
+  }
   std::fputs(out.c_str(), stdout);
   std::fflush(stdout);
 }

@@ -17,6 +17,8 @@ gk_log_level log_level() {
   return GK_LOG_LEVEL_WARNING;
 }
 
+bool quiet() { return g_quiet; }
+
 }  // namespace gk::cli
 
 int main(int argc, char **argv) {

@@ -70,8 +70,8 @@ def test_fuse_broad():
 
 def test_fuse_bad_input():
     p = run("fuse", "--input", os.path.join(TMP, "absent.csv"), "--output",
-            os.path.join(TMP, "o.csv"), expect=2)
-    check("cannot open" in p.stderr, "missing file named: " + p.stderr)
+            os.path.join(TMP, "o.csv"), expect=1)
+    check("absent.csv: no such file" in p.stderr, "missing file named: " + p.stderr)
     bad = os.path.join(TMP, "bad.csv")
     with open(bad, "w") as f:
         f.write("t_s,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2\n")

@@ -308,8 +308,9 @@ def test_export_bad_input():
         open(path, "w").write("\n".join(lines) + ("\n" if lines else ""))
         return path
 
-    expect_refused([os.path.join(TMP, "absent.csv"), "--format", "bvh", "--out", out], 2,
-                   "absent.csv: cannot open file", out)
+    # A missing input exits 1 in every command (docs/cli.md "Exit codes").
+    expect_refused([os.path.join(TMP, "absent.csv"), "--format", "bvh", "--out", out], 1,
+                   "absent.csv: no such file", out)
     corrupt = good[:]
     f = corrupt[5].split(",")
     f[4] = "1.2x"
