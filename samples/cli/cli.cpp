@@ -74,7 +74,7 @@ DeviceHandle::DeviceHandle(const std::string &uri) {
   char opened[GK_URI_CAPACITY] = {};
   uint32_t length = 0;
   if (gk_device_get_uri(device, opened, sizeof opened, &length) == GK_OK &&
-      std::strncmp(opened, "service://", 10) == 0) {
+      std::strncmp(opened, "service://", 10) == 0 && !quiet()) {
     std::fprintf(stderr, "glovekit: using the GloveKit service at %s\n", opened);
   }
 }

@@ -302,8 +302,8 @@ void run_stream(const StreamOptions &o) {
           "gk_calibration_start");
   }
   check(gk_device_start(device), "gk_device_start");
-  print_calibration_sources(device, stderr);
-  std::unique_ptr<RecenterKey> keys;  // --pose: the `r` key re-centres
+  if (!quiet()) print_calibration_sources(device, stderr);  // -q: errors only
+  std::unique_ptr<RecenterKey> keys;                        // --pose: the `r` key re-centres
   if (o.pose) keys = std::make_unique<RecenterKey>(device);
   gk_side sides[2];
   const int n = sides_of(device, sides);

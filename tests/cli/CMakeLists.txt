@@ -103,6 +103,19 @@ if(TARGET glovekit_cli)
                    ${PROJECT_SOURCE_DIR}/scripts/check-bvh-blender.sh)
   set_tests_properties(checks.bvh_blender PROPERTIES LABELS "checks" SKIP_RETURN_CODE 77)
 endif()
+# The terminal and the script's view (tests/cli/terminal_test.py): the live table on a pty of
+# 80x24, 100x50 and 60x15, progress bars only on a terminal and never with -q, one exit code per
+# kind of failure, fuse refusing a multi-unit CSV, list --json, -v lines once.
+if(TARGET glovekit_cli AND NOT WIN32)
+  foreach(name IN ITEMS table_fits_80x24 table_grows table_small_terminal
+                        progress_only_on_terminal exit_codes fuse_refuses_multi_unit list_json
+                        verbose_once)
+    add_test(NAME cli.terminal_${name}
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/terminal_test.py
+                     $<TARGET_FILE:glovekit_cli> ${name})
+    set_tests_properties(cli.terminal_${name} PROPERTIES LABELS "cli" TIMEOUT 120)
+  endforeach()
+endif()
 # stream --pose: the r key re-centres (tests/cli/recenter_test.py).
 if(TARGET glovekit_cli)
   foreach(name IN ITEMS refused_without_pose after_the_pose_calibration)
