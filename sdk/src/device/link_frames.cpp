@@ -144,9 +144,13 @@ void Link::on_info(const gk_proto_device_info &info) {
     std::lock_guard lock(pending_mutex_);  // the calibration is read by API threads under it
     pipeline_.configure(info, side_, ranges, asa, same_glove, asa_changed);
   }
-  util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", description_,
-                 side_ == GK_SIDE_LEFT ? "left" : "right", info.serial, info.firmware_major,
-                 info.firmware_minor, info.firmware_patch, info.unit_count, info.sample_rate_hz);
+  // Once per glove at the info level: the boot hello that follows the reply to GET_INFO (and a
+  // reconnection) is the same glove again, told at the debug level only (`glovekit -v` printed
+  // the line twice).
+  util::log(same_glove ? util::LogLevel::Debug : util::LogLevel::Info,
+            "{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", description_,
+            side_ == GK_SIDE_LEFT ? "left" : "right", info.serial, info.firmware_major,
+            info.firmware_minor, info.firmware_patch, info.unit_count, info.sample_rate_hz);
 }
 
 calibration::UnitCalibration Link::nominal_calibration(std::size_t segment) const {
