@@ -88,6 +88,18 @@ else()
   set_tests_properties(viewer.recenter PROPERTIES LABELS viewer TIMEOUT 90
                        PASS_REGULAR_EXPRESSION "gk_viewer: re-centred: forward turned"
                        RESOURCE_LOCK gk_viewer_xvfb)
+  # The camera that follows a hand (--follow, as the bar's buttons and the F key set it): it
+  # turns about that palm, drawn in the middle of the view; each glove's panel is on the side of
+  # the window where its shoulder is drawn (samples/viewer/tests/follow_test.py).
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  foreach(side IN ITEMS left right)
+    add_test(NAME viewer.follow_${side}
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/tests/follow_test.py
+                     ${GK_XVFB_RUN} $<TARGET_FILE:gk_viewer>
+                     ${CMAKE_CURRENT_BINARY_DIR}/follow_${side} ${side})
+    set_tests_properties(viewer.follow_${side} PROPERTIES LABELS viewer TIMEOUT 90
+                         RESOURCE_LOCK gk_viewer_xvfb)
+  endforeach()
 endif()
 
 # Bad input: a clear message and a non-zero exit, before any window opens (no display needed).
@@ -107,7 +119,8 @@ foreach(case IN ITEMS
         "frames_missing_value|2|--frames|--screenshot ${GK_VIEWER_OUT} --frames"
         "screenshot_without_frames|2|--screenshot needs --frames|--screenshot ${GK_VIEWER_OUT}"
         "record_dir_missing|1|cannot record to '/nonexistent-dir/x.gkrec': the directory|--record /nonexistent-dir/x.gkrec --frames 2"
-        "unknown_option|2|--colour|--colour red")
+        "unknown_option|2|--colour|--colour red"
+        "follow_unknown_side|2|--follow: must be none, left or right, got 'middle'|--follow middle --frames 2")
   string(REPLACE "|" ";" parts "${case}")
   list(GET parts 0 name)
   list(GET parts 1 code)

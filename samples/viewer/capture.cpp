@@ -123,6 +123,15 @@ std::string write_sidecar(const std::string &path, const SidecarInput &in) {
                  {"pitch_deg", c.pitch_deg},  {"distance_m", c.distance_m},
                  {"fov_y_deg", c.fov_y_deg},  {"near_m", c.near_m},
                  {"far_m", c.far_m},          {"eye_m", vec(c.eye())}};
+  j["follow"] = in.follow;
+  // Where each glove's panel is, and where its shoulder is drawn: a test checks each panel is on
+  // the side of the window where its arm is.
+  j["panels"] = json::object();
+  for (gk_side s : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+    const Rect &r = in.panels[s];
+    j["panels"][s == GK_SIDE_LEFT ? "left" : "right"] = {
+        {"x", r.x}, {"y", r.y}, {"width", r.width}, {"height", r.height}};
+  }
   j["poses"] = json::array();
   for (const gk_hand_pose *pose : in.poses) {
     if (pose == nullptr) continue;

@@ -37,6 +37,8 @@ struct SidecarInput {
   const gk_hand_pose *poses[2] = {nullptr, nullptr};
   const Scene *scene = nullptr;
   FrameTimes times;
+  const char *follow = "none";  ///< what the camera follows (follow_name())
+  Rect panels[2];               ///< each glove's panel, by gk_side
 };
 /// Writes the sidecar JSON. Returns "" or the reason.
 std::string write_sidecar(const std::string &path, const SidecarInput &in);

@@ -54,6 +54,7 @@ struct Options {
   bool manual_finish = false;
   double recenter_after_s = -1.0;  ///< --recenter S: press Re-centre S s after every pose (<0: no)
   bool axes = false, no_traces = false, no_grid = false, no_body = false;
+  std::string follow = "none";  ///< --follow none|left|right: the camera follows that hand
   double pose_timeout_s = 60.0;
 };
 
@@ -93,6 +94,9 @@ void validate(Options &o) {
   }
   if (o.samples < 0 || o.samples > 16) throw UsageError("--samples must be 0..16");
   if (!(o.pose_timeout_s > 0.0)) throw UsageError("--pose-timeout must be > 0 s");
+  if (o.follow != "none" && o.follow != "left" && o.follow != "right") {
+    throw UsageError("--follow: must be none, left or right, got '" + o.follow + "'");
+  }
 }
 
 std::string g_glfw_error;
@@ -178,6 +182,36 @@ void handle_camera_input(OrbitCamera &camera, const Rect &view) {
   if (inside && io.MouseWheel != 0.0f) camera.zoom(io.MouseWheel);
 }
 
+/// The F key (outside a text field) cycles what the camera follows: off, left hand, right hand.
+/// Polled with edge detection: Dear ImGui 1.86 names no F key.
+void handle_follow_key(GLFWwindow *window, UiState &ui, bool &was_down) {
+  const bool down = glfwGetKey(window, GLFW_KEY_F) == GLFW_PRESS;
+  if (down && !was_down && !ImGui::GetIO().WantCaptureKeyboard) {
+    ui.follow = ui.follow == Follow::kNone   ? Follow::kLeft
+                : ui.follow == Follow::kLeft ? Follow::kRight
+                                             : Follow::kNone;
+  }
+  was_down = down;
+}
+
+/// Following a hand: the orbit camera turns about that side's palm (gk_hand_pose, body frame),
+/// so the hand stays in the middle of the view while the user orbits and zooms about it. On
+/// the start of a follow the eye comes to 0.6 m if it was farther, so the hand fills the view.
+void follow_hand(OrbitCamera &camera, const Session &session, Follow follow, Follow &previous) {
+  if (follow != Follow::kNone) {
+    const SideState &st = session.side(follow == Follow::kLeft ? GK_SIDE_LEFT : GK_SIDE_RIGHT);
+    if (st.present && st.have_pose) {
+      const float *p = st.pose.joints[GK_JOINT_PALM].position_m;
+      camera.target = {p[0], p[1], p[2]};
+      if (follow != previous) camera.distance_m = std::min(camera.distance_m, 0.6f);
+    }
+  } else if (previous != Follow::kNone) {
+    camera.target = OrbitCamera{}.target;  // back to the whole body
+    camera.distance_m = OrbitCamera{}.distance_m;
+  }
+  previous = follow;
+}
+
 /// CPU time of the whole process (every thread, llvmpipe's rasteriser threads too), ms: unlike
 /// the wall-clock time, hardly changed by other programs' load on the machine.
 double process_cpu_ms() {
@@ -234,6 +268,11 @@ int run(const Options &o) {
   ui.scene.grid = !o.no_grid;
   ui.scene.body = !o.no_body;
   std::snprintf(ui.uri, sizeof ui.uri, "%s", o.uri.c_str());
+  ui.follow = o.follow == "left"    ? Follow::kLeft
+              : o.follow == "right" ? Follow::kRight
+                                    : Follow::kNone;
+  Follow followed = Follow::kNone;
+  bool follow_key_down = false;
   // Throws with the library's message.
   session.open(o.uri, ui.auto_calibrate, o.record, !o.manual_finish);
   ui.status = session.uri().rfind("service://", 0) == 0
@@ -312,11 +351,20 @@ int run(const Options &o) {
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
+    handle_follow_key(win.window, ui, follow_key_down);
+    // Each glove's panel beside its arm as this camera draws it (the previous frame's camera:
+    // the panels are laid out before this frame's mouse input moves it).
+    ui.left_panel_right = left_drawn_on_right(camera, ui.left_panel_right);
     draw_ui(session, ui, fb_w, fb_h);
     const Rect view = view_rect(fb_w, fb_h);
-    if (ui.reset_camera) camera = OrbitCamera{};
+    if (ui.reset_camera) {
+      camera = OrbitCamera{};
+      ui.follow = Follow::kNone;
+      followed = Follow::kNone;
+    }
     ui.reset_camera = false;
     handle_camera_input(camera, view);
+    follow_hand(camera, session, ui.follow, followed);
     ImGui::Render();
 
     const gk_hand_pose *poses[2] = {nullptr, nullptr};
@@ -385,6 +433,10 @@ int run(const Options &o) {
             in.poses[1] = poses[1];
             in.scene = &scene;
             in.times = t;
+            in.follow = follow_name(ui.follow);
+            for (gk_side s : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+              in.panels[s] = {panel_x(ui, s, fb_w), 0, kSidePanelWidth, fb_h};
+            }
             if (const std::string why = write_sidecar(o.sidecar, in); !why.empty()) {
               std::fprintf(stderr, "gk_viewer: cannot write the sidecar '%s': %s\n",
                            o.sidecar.c_str(), why.c_str());
@@ -436,6 +488,9 @@ int main(int argc, char **argv) {
   app.add_flag("--manual-finish", o.manual_finish,
                "The automatic pose calibration does not finish by itself: the viewer finishes "
                "it, as the Finish button does, once every glove is done");
+  app.add_option("--follow", o.follow,
+                 "The camera follows a hand: none (default), left or right; in the window the "
+                 "bar's follow buttons and the F key (off, left, right)");
   app.add_flag("--axes", o.axes, "Draw every joint's frame");
   app.add_flag("--no-traces", o.no_traces, "Do not draw the fingertip traces");
   app.add_flag("--no-grid", o.no_grid, "Do not draw the floor grid");

@@ -143,18 +143,6 @@ GLuint link(const std::string &vertex, const std::string &fragment) {
   return program;
 }
 
-std::array<float, 3> material_rgb(Material m) {
-  switch (m) {
-    case Material::kLeft:
-      return {0.22f, 0.48f, 0.95f};
-    case Material::kRight:
-      return {0.95f, 0.48f, 0.12f};
-    case Material::kBody:
-      return {0.52f, 0.54f, 0.58f};
-  }
-  return {0.5f, 0.5f, 0.5f};
-}
-
 GLint uniform(GLuint program, const char *name) { return glGetUniformLocation(program, name); }
 
 void set_vec3(GLuint program, const char *name, Vec3 v) {

@@ -86,6 +86,27 @@ Vec3 OrbitCamera::eye() const {
   return target + dir * distance_m;
 }
 
+std::array<float, 3> material_rgb(Material m) {
+  switch (m) {
+    case Material::kLeft:
+      return {0.22f, 0.48f, 0.95f};
+    case Material::kRight:
+      return {0.95f, 0.48f, 0.12f};
+    case Material::kBody:
+      return {0.52f, 0.54f, 0.58f};
+  }
+  return {0.5f, 0.5f, 0.5f};
+}
+
+bool left_drawn_on_right(const OrbitCamera &camera, bool previous, float hysteresis) {
+  // Row 0 of the view matrix is the screen's right in body coordinates: its x component is how
+  // much of body +X (towards the user's right arm) points to the right of the screen.
+  const float right_arm_rightwards = camera.view().m[0];
+  if (right_arm_rightwards < -hysteresis) return true;
+  if (right_arm_rightwards > hysteresis) return false;
+  return previous;
+}
+
 Mat4 OrbitCamera::view() const { return look_at(eye(), target, {0.0f, 1.0f, 0.0f}); }
 
 Mat4 OrbitCamera::projection(float aspect) const {

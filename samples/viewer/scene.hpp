@@ -83,6 +83,16 @@ Projected project(const Mat4 &view, const Mat4 &projection, const Rect &viewport
 /// What a shape is painted with: one colour per side, the body, the traces.
 enum class Material { kLeft, kRight, kBody };
 
+/// The colour of @p m, 0..1 (left blue, right orange): the renderer paints with it and the
+/// panels' colour key shows it, so the key cannot disagree with the picture.
+std::array<float, 3> material_rgb(Material m);
+
+/// Whether @p camera draws the user's left arm to the right of the right arm: body +X (the
+/// user's right) points to the left of the screen, as when the eye is in front of the user
+/// (the default view). Within @p hysteresis (0..1, the share of body +X along the screen's
+/// horizontal) of a side view it keeps @p previous, so the panels do not flip back and forth.
+bool left_drawn_on_right(const OrbitCamera &camera, bool previous, float hysteresis = 0.15f);
+
 /// A tapered capsule: a cone frustum from a (radius ra) to b (radius rb) with a sphere at each end
 /// is drawn as the frustum plus the two spheres of the joints.
 struct Capsule {

@@ -4,6 +4,7 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <stdexcept>
 
@@ -73,10 +74,34 @@ void version_text(char *out, std::size_t n, uint32_t v) {
                 GK_VERSION_PATCH_OF(v));
 }
 
-void draw_side(const SideState &st, gk_side side, float x, float height) {
+ImVec4 side_colour(gk_side side) {
+  const std::array<float, 3> c =
+      material_rgb(side == GK_SIDE_LEFT ? Material::kLeft : Material::kRight);
+  return {c[0], c[1], c[2], 1.0f};
+}
+
+/// A swatch of the side's colour in the 3D view and its name: the colour key.
+void colour_key(gk_side side) {
+  ImGui::ColorButton(side == GK_SIDE_LEFT ? "##left colour" : "##right colour", side_colour(side),
+                     ImGuiColorEditFlags_NoTooltip | ImGuiColorEditFlags_NoPicker,
+                     {ImGui::GetTextLineHeight() * 1.6f, ImGui::GetTextLineHeight()});
+  ImGui::SameLine();
+  ImGui::TextColored(side_colour(side), side == GK_SIDE_LEFT ? "left" : "right");
+}
+
+void draw_side(const SideState &st, gk_side side, float x, float height, bool on_right) {
   ImGui::SetNextWindowPos({x, 0.0f}, ImGuiCond_Always);
   ImGui::SetNextWindowSize({static_cast<float>(kSidePanelWidth), height}, ImGuiCond_Always);
+  const ImVec4 c = side_colour(side);
+  // The title bar in the side's colour, darkened so that its white title stays readable.
+  ImGui::PushStyleColor(ImGuiCol_TitleBg, ImVec4(c.x * 0.55f, c.y * 0.55f, c.z * 0.55f, 1.0f));
+  ImGui::PushStyleColor(ImGuiCol_TitleBgActive, ImVec4(c.x * 0.7f, c.y * 0.7f, c.z * 0.7f, 1.0f));
   ImGui::Begin(side == GK_SIDE_LEFT ? "Left glove" : "Right glove", nullptr, kPanelFlags);
+  ImGui::PopStyleColor(2);
+  colour_key(side);
+  ImGui::SameLine();
+  ImGui::TextColored(kDim,
+                     on_right ? "- its arm: right of the view" : "- its arm: left of the view");
   if (!st.present) {
     ImGui::TextColored(kDim, "not on this device");
     ImGui::End();
@@ -292,6 +317,22 @@ void draw_bar(Session &session, UiState &ui, const Rect &bar) {
     ImGui::PopStyleColor();
   }
 
+  ImGui::Text("colours:");
+  ImGui::SameLine();
+  colour_key(GK_SIDE_LEFT);
+  ImGui::SameLine();
+  colour_key(GK_SIDE_RIGHT);
+  ImGui::SameLine();
+  ImGui::Text("  follow (F):");
+  ImGui::SameLine();
+  int follow = static_cast<int>(ui.follow);
+  ImGui::RadioButton("off", &follow, static_cast<int>(Follow::kNone));
+  ImGui::SameLine();
+  ImGui::RadioButton("left hand", &follow, static_cast<int>(Follow::kLeft));
+  ImGui::SameLine();
+  ImGui::RadioButton("right hand", &follow, static_cast<int>(Follow::kRight));
+  ui.follow = static_cast<Follow>(follow);
+
   ImGui::Checkbox("joint axes", &ui.scene.axes);
   ImGui::SameLine();
   ImGui::Checkbox("traces", &ui.scene.traces);
@@ -309,6 +350,22 @@ void draw_bar(Session &session, UiState &ui, const Rect &bar) {
 
 }  // namespace
 
+const char *follow_name(Follow f) {
+  switch (f) {
+    case Follow::kLeft:
+      return "left";
+    case Follow::kRight:
+      return "right";
+    default:
+      return "none";
+  }
+}
+
+int panel_x(const UiState &ui, gk_side side, int width) {
+  const bool on_right = (side == GK_SIDE_LEFT) == ui.left_panel_right;
+  return on_right ? width - kSidePanelWidth : 0;
+}
+
 Rect view_rect(int width, int height) {
   Rect r;
   r.x = kSidePanelWidth;
@@ -320,9 +377,10 @@ Rect view_rect(int width, int height) {
 
 void draw_ui(Session &session, UiState &ui, int width, int height) {
   const auto h = static_cast<float>(height);
-  draw_side(session.side(GK_SIDE_LEFT), GK_SIDE_LEFT, 0.0f, h);
-  draw_side(session.side(GK_SIDE_RIGHT), GK_SIDE_RIGHT, static_cast<float>(width - kSidePanelWidth),
-            h);
+  for (gk_side side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+    const int x = panel_x(ui, side, width);
+    draw_side(session.side(side), side, static_cast<float>(x), h, x > 0);
+  }
   const Rect view = view_rect(width, height);
   draw_bar(session, ui, {view.x, view.height, view.width, height - view.height});
 }

@@ -10,6 +10,12 @@
 
 namespace gk::viewer {
 
+/// What the camera follows: nothing (the orbit camera stays where the user put it) or one hand
+/// (its target is that side's palm at every frame; orbit and zoom still turn about it).
+enum class Follow { kNone, kLeft, kRight };
+/// "none", "left", "right".
+const char *follow_name(Follow f);
+
 /// What the panels edit and show between frames.
 struct UiState {
   char uri[GK_URI_CAPACITY] = {};
@@ -19,14 +25,21 @@ struct UiState {
   bool auto_finish = true;
   bool auto_calibrate = true;  ///< on open: start a pose calibration if a glove has none
   SceneOptions scene;
-  std::string status;         ///< the last action's result
-  double frame_ms = 0.0;      ///< smoothed render time, for the bar
-  bool reset_camera = false;  ///< set by the bar's button
+  std::string status;             ///< the last action's result
+  double frame_ms = 0.0;          ///< smoothed render time, for the bar
+  bool reset_camera = false;      ///< set by the bar's button
+  Follow follow = Follow::kNone;  ///< the bar's "follow" buttons and the F key
+  /// Whether the left glove's panel is on the right of the window: where the camera draws the
+  /// left arm (left_drawn_on_right), so each panel is beside its arm.
+  bool left_panel_right = false;
 };
+
+/// The x of each glove's panel (pixels from the left) in a window @p width wide.
+int panel_x(const UiState &ui, gk_side side, int width);
 
 /// Width of each glove panel and height of the device bar, pixels.
 constexpr int kSidePanelWidth = 300;
-constexpr int kBarHeight = 196;
+constexpr int kBarHeight = 220;
 
 /// The 3D view's rectangle in a window of @p width x @p height pixels: between the glove panels,
 /// above the device bar.
