@@ -3,6 +3,9 @@
 #include <fmt/format.h>
 #include <unistd.h>
 #if defined(_WIN32)
+#ifndef NOMINMAX
+#define NOMINMAX  // std::min/std::max, not the macros
+#endif
 #include <windows.h>
 #else
 #include <sys/ioctl.h>
