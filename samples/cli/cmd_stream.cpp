@@ -200,27 +200,138 @@ void draw_table(const gk_device *device, bool tty) {
   std::fflush(stdout);
 }
 
+/// Both gloves' poses side by side in at most 72 columns and 19 lines, for a terminal too small
+/// for the full view (34 lines, 140 columns): the shown joints' positions, the finger angles as
+/// a table (a row per finger, flexion, abduction and the two distal joints per side) and the
+/// arm's seven angles with their names.
+std::vector<std::string> compact_pose_view(const gk_hand_pose *const poses[2],
+                                           gk_angle_convention convention) {
+  static constexpr gk_joint kShown[] = {GK_JOINT_SHOULDER,  GK_JOINT_ELBOW,     GK_JOINT_WRIST,
+                                        GK_JOINT_THUMB_TIP, GK_JOINT_INDEX_TIP, GK_JOINT_MIDDLE_TIP,
+                                        GK_JOINT_RING_TIP,  GK_JOINT_LITTLE_TIP};
+  // gk_dof order: the arm's 7 angles, then 4 per finger, thumb first.
+  constexpr uint32_t kArmDofs = 7;
+  const auto deg = [&](int side, uint32_t d) {
+    return poses[side] != nullptr
+               ? fmt::format("{:>+5.0f}", poses[side]->joint_angles_rad[d] * kRadToDeg)
+               : std::string("    -");
+  };
+  const auto frame = [&](int side) {
+    const gk_hand_pose *p = poses[side];
+    if (p == nullptr) return std::string("no pose");
+    return fmt::format("frame {}{}{}", p->index,
+                       p->flags & GK_POSE_FLAG_ALL_VALID ? "" : " (some units held)",
+                       p->flags & GK_POSE_FLAG_MAG_DISTURBED ? " (field disturbed)" : "");
+  };
+  std::vector<std::string> lines;
+  lines.push_back(fmt::format("  poses: left {}, right {}", frame(0), frame(1)));
+  lines.push_back(fmt::format("  {:<11} {:>21}   {:>21}", "joint, m", "left x      y      z",
+                              "right x      y      z"));
+  for (gk_joint j : kShown) {
+    std::string row = fmt::format("  {:<11}", gk_joint_name(j));
+    for (int side = 0; side < 2; ++side) {
+      row += side == 0 ? " " : "   ";
+      if (poses[side] == nullptr) {
+        row += fmt::format("{:>21}", "-");
+        continue;
+      }
+      const gk_joint_pose &p = poses[side]->joints[j];
+      row += fmt::format("{:>+7.3f}{:>+7.3f}{:>+7.3f}", p.position_m[0], p.position_m[1],
+                         p.position_m[2]);
+    }
+    lines.push_back(row);
+  }
+  // The finger table's header in the cells' own layout, so that the columns line up.
+  std::string header = fmt::format("  {:<11}", "finger, deg");
+  for (int side = 0; side < 2; ++side) {
+    header += side == 0 ? "   " : "     ";
+    for (const char *what : {"flex", "abd", "pip", "dip"}) header += fmt::format("{:>5}", what);
+  }
+  lines.push_back(header);
+  for (uint32_t finger = 0; finger < 5; ++finger) {
+    const uint32_t first = kArmDofs + 4 * finger;
+    const std::string name(gk_dof_name_in(convention, first));
+    std::string row = fmt::format("  {:<11}", name.substr(0, name.find('_')));
+    for (int side = 0; side < 2; ++side) {
+      row += side == 0 ? " " : "   ";
+      row += "  ";  // the 21 columns of the positions above: 1 + 4 angles of 5
+      for (uint32_t k = 0; k < 4; ++k) row += deg(side, first + k);
+    }
+    lines.push_back(row);
+  }
+  lines.push_back("  (thumb: cmc flexion, cmc abduction, mcp, ip)   arm, deg: left, right");
+  for (uint32_t d = 0; d < kArmDofs; d += 2) {
+    std::string row;
+    for (uint32_t k = d; k < std::min(d + 2, kArmDofs); ++k) {
+      row += fmt::format("  {:<26}{}{}", gk_dof_name_in(convention, k), deg(0, k), deg(1, k));
+    }
+    lines.push_back(row);
+  }
+  return lines;
+}
+
 /// The pose view of `stream --pose`: the calibration prompt until it is applied, then the poses.
+/// On a terminal never taller or wider than it, as the unit table: the full view (a block per
+/// glove) where it fits, else compact_pose_view(), cut to the terminal's size.
 void draw_poses(const gk_device *device, bool tty, gk_angle_convention convention) {
   std::string out;
-  if (tty) out += "\x1b[H\x1b[J";
   gk_calibration_report report{};
   const bool have_report = last_calibration_report(device, report);
+  std::string text;
+  std::vector<std::string> compact;
   if (!have_report || report.ok == 0) {
-    out += "Pose calibration: " + pose_calibration_prompt(device) + "\n";
-    if (have_report) out += fmt::format("last attempt refused:\n{}\n", report.message);
+    text = "Pose calibration: " + pose_calibration_prompt(device) + "\n";
+    if (have_report) text += fmt::format("last attempt refused:\n{}\n", report.message);
   } else {
     gk_side sides[2];
     const int n = sides_of(device, sides);
+    gk_hand_pose poses[2]{};
+    const gk_hand_pose *shown[2] = {nullptr, nullptr};
     for (int i = 0; i < n; ++i) {
-      gk_hand_pose pose{};
+      gk_hand_pose &pose = poses[sides[i]];
       pose.struct_size = sizeof pose;
       if (gk_device_get_latest_pose(device, sides[i], &pose) == GK_OK) {
-        out += pose_table(pose, convention);
+        text += pose_table(pose, convention);
+        shown[sides[i]] = &pose;
       }
     }
+    if (tty) compact = compact_pose_view(shown, convention);
   }
-  if (tty) out += "Ctrl-C to stop\n";
+  if (!tty) {
+    std::fputs(text.c_str(), stdout);
+    std::fflush(stdout);
+    return;
+  }
+  const TerminalSize term = terminal_size();
+  std::vector<std::string> lines;
+  std::size_t widest = 0;
+  for (std::size_t start = 0; start < text.size();) {
+    const std::size_t end = std::min(text.find('\n', start), text.size());
+    lines.push_back(text.substr(start, end - start));
+    widest = std::max(widest, end - start);
+    start = end + 1;
+  }
+  // Below the view: "Ctrl-C to stop" and the re-centre key's line (two if it wraps).
+  const int room = std::max(1, term.rows - 3);
+  if (!compact.empty() &&
+      (static_cast<int>(lines.size()) > room || static_cast<int>(widest) > term.columns)) {
+    lines = std::move(compact);
+  } else if (static_cast<int>(widest) > term.columns) {
+    // The calibration prompt: wrapped, not cut, so that the second glove's part stays.
+    std::vector<std::string> wrapped;
+    const auto width = static_cast<std::size_t>(std::max(1, term.columns));
+    for (const std::string &l : lines) {
+      for (std::size_t at = 0; at == 0 || at < l.size(); at += width) {
+        wrapped.push_back(l.substr(at, width));
+      }
+    }
+    lines = std::move(wrapped);
+  }
+  out += "\x1b[H\x1b[J";
+  for (int i = 0; i < static_cast<int>(lines.size()) && i < room; ++i) {
+    add_line(out, lines[static_cast<std::size_t>(i)], term.columns);
+  }
+  out += "Ctrl-C to stop\n";
   std::fputs(out.c_str(), stdout);
   std::fflush(stdout);
 }

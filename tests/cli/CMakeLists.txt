@@ -107,7 +107,7 @@ endif()
 # 80x24, 100x50 and 60x15, progress bars only on a terminal and never with -q, one exit code per
 # kind of failure, fuse refusing a multi-unit CSV, list --json, -v lines once.
 if(TARGET glovekit_cli AND NOT WIN32)
-  foreach(name IN ITEMS table_fits_80x24 table_grows table_small_terminal
+  foreach(name IN ITEMS table_fits_80x24 table_grows table_small_terminal pose_view_fits_80x24
                         progress_only_on_terminal exit_codes fuse_refuses_multi_unit list_json
                         verbose_once)
     add_test(NAME cli.terminal_${name}

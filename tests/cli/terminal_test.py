@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: Apache-2.0
-"""The CLI as a user's terminal and a script see it (docs/cli.md): the live table fits the
-terminal it is drawn on (80x24, larger, smaller) and redraws in place, progress bars only on a
+"""The CLI as a user's terminal and a script see it (docs/cli.md): the live table and the pose
+view fit the terminal they are drawn on (80x24, larger, smaller) and redraw in place, progress bars only on a
 terminal and never with -q, one exit code per kind of failure in every command, fuse refuses a
 CSV of several IMUs, `list --json` as documented, each -v line once.
 
@@ -121,6 +121,29 @@ def test_table_small_terminal():
     check(frames[-1][-1].startswith("st: M missing"), "the key kept: " + last)
 
 
+def test_pose_view_fits_80x24():
+    # motion=calibration: the holds, then the rest pose; faster than real time, so the poses
+    # show after a few seconds.
+    code, text = run_on_terminal(["stream", "sim://?seed=1&motion=calibration&realtime=0",
+                                  "--pose", "--frames", "2500"], 24, 80)
+    check(code == 0, f"stream --pose exit {code}: {text[-600:]}")
+    frames = table_frames(text)
+    for lines in frames:
+        check(len(lines) <= 23, f"{len(lines)} lines on a 24-line terminal:\n" + "\n".join(lines))
+        for line in lines:
+            check(len(line) <= 80, f"a line of {len(line)} columns on an 80-column one: {line!r}")
+    last = frames[-1]
+    joined = "\n".join(last)
+    check("poses: left frame" in last[0] and "right frame" in last[0], "both poses: " + joined)
+    for what in ("little_tip", "finger, deg", "little", "shoulder_elevation", "wrist_deviation"):
+        check(what in joined, f"{what} in the compact view: " + joined)
+    # A terminal with room for it: the full view, a block per glove.
+    code, text = run_on_terminal(["stream", "sim://?seed=1&motion=calibration&realtime=0",
+                                  "--pose", "--frames", "2500"], 50, 160)
+    joined = "\n".join(table_frames(text)[-1])
+    check("left pose of frame" in joined and "right pose of frame" in joined, "full view: " + joined)
+
+
 def test_progress_only_on_terminal():
     truth = os.path.join(TMP, "t.csv")
     # A pipe: no bar.
@@ -231,6 +254,7 @@ TESTS = {
     "table_fits_80x24": test_table_fits_80x24,
     "table_grows": test_table_grows,
     "table_small_terminal": test_table_small_terminal,
+    "pose_view_fits_80x24": test_pose_view_fits_80x24,
     "progress_only_on_terminal": test_progress_only_on_terminal,
     "exit_codes": test_exit_codes,
     "fuse_refuses_multi_unit": test_fuse_refuses_multi_unit,
