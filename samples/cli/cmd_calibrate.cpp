@@ -448,7 +448,9 @@ Outcome watch(gk_device *device, StepWatch &w, std::vector<SideView> &views, dou
     }
     const int64_t now_ns = gk_now_ns();
     const double elapsed_s = static_cast<double>(now_ns - start_ns) * 1e-9;
-    if (tty) {
+    if (quiet()) {
+      // -q: no progress, only the outcome (the result tables and errors).
+    } else if (tty) {
       if (now_ns >= next_draw_ns || all) {
         draw(elapsed_s);
         next_draw_ns = now_ns + 100'000'000;

@@ -170,6 +170,12 @@ def test_progress_only_on_terminal():
     code, text = run_on_terminal(["-q", "record", "sim://?realtime=0", rec, "--seconds", "0.3"],
                                  24, 80)
     check(code == 0 and "recording " + rec not in text, "-q silences record: " + text)
+    # The calibration wizard: its progress lines into a pipe (one per 10 %), none with -q.
+    wizard = ["calibrate", "sim://?realtime=0", "--yes", "--steps", "gyro", "--no-save"]
+    p = run(*wizard)
+    check(" 100 %" in p.stdout and "gyro bias: accepted" in p.stdout, "wizard progress: " + p.stdout)
+    p = run("-q", *wizard)
+    check(" 100 %" not in p.stdout and "gyro bias: accepted" in p.stdout, "-q wizard: " + p.stdout)
 
 
 def test_exit_codes():
