@@ -15,8 +15,8 @@ PACKAGES=(
   liblo-dev liblo-tools python3-liblo  # VMC over OSC (docs/vmc.md); oscdump and pyliblo judge it
   # tests, benchmarks, fuzzing, sanitizers
   googletest libgtest-dev libgmock-dev libbenchmark-dev clang libclang-rt-14-dev
-  # checks
-  clang-format doxygen graphviz abigail-tools file
+  # checks (blender: the judge of the BVH and glTF exports, tests/cli/export_test.py, gltf_test.py)
+  clang-format doxygen graphviz abigail-tools file blender
   # firmware: Cortex-M4F cross compiler, its C library, the STM32F405 emulator (firmware/README.md)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   # bindings (bindings/): C# and Unity under Mono with NUnit; Python with numpy, matplotlib, pytest

@@ -7,7 +7,8 @@ add_executable(glovekit_cli
   cmd_solve.cpp pose_cli.cpp cmd_export.cpp cmd_rom.cpp cmd_calibrate.cpp body_cli.cpp
   cmd_factory_calibrate.cpp
   $<$<NOT:$<PLATFORM_ID:Windows>>:cmd_firmware.cpp>
-  ../common/pose_csv.cpp ../common/bvh.cpp ../common/angles_csv.cpp
+  ../common/pose_csv.cpp ../common/bvh.cpp ../common/gltf.cpp ../common/rig.cpp
+  ../common/angles_csv.cpp
   ../common/raw_imu_csv.cpp)
 set_target_properties(glovekit_cli PROPERTIES OUTPUT_NAME glovekit)
 target_include_directories(glovekit_cli PRIVATE ${PROJECT_SOURCE_DIR}/samples)

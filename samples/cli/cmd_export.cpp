@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// glovekit export: poses to BVH (for Blender and other animation tools), pose CSV (one side,
+// glovekit export: poses to BVH or glTF 2.0 binary (--format gltf: a .glb with both arms and
+// hands as one skinned skeleton and the animation, for Blender, Unity, Unreal, Godot, three.js),
+// pose CSV (one side,
 // another rate) or joint angles (--format angles: the angles CSV, one row per frame; from the
 // solver for a recording or raw IMU CSV, projected from the orientations for a pose CSV), formats
 // of docs/formats.md.
@@ -30,6 +32,7 @@
 #include "cli/pose_cli.hpp"
 #include "common/angles_csv.hpp"
 #include "common/bvh.hpp"
+#include "common/gltf.hpp"
 #include "common/pose_csv.hpp"
 #include "common/raw_imu_csv.hpp"
 #include "util/files.hpp"
@@ -555,7 +558,9 @@ void run_export(const ExportOptions &o) {
     sides.push_back(s);
   }
   const bool bvh = o.format == "bvh";
-  const Grid g = make_grid(seq, sides, o.rate_hz, bvh, bvh);
+  const bool gltf = o.format == "gltf";
+  // BVH and glTF keep both sides on one time grid (one frame list, one animation).
+  const Grid g = make_grid(seq, sides, o.rate_hz, bvh || gltf, bvh || gltf);
   const std::size_t frames = g.frames;
   std::string side_list;
   for (gk_side s : sides)
@@ -585,6 +590,34 @@ void run_export(const ExportOptions &o) {
       fmt::print("{} joint rotations held from a neighbouring frame (joint or parent missing)\n",
                  r.held_rotations);
     }
+  } else if (gltf) {
+    gltf::Options go;
+    go.rate_hz = g.rate_hz;
+    go.t0_s = g.resampled ? g.t0_s : g.arms.front().front().t_s;
+    go.generator = std::string("GloveKit ") + gk_version_string() + " glovekit export";
+    gltf::Report r;
+    try {
+      r = gltf::write([&out](std::string_view bytes) { out.write(bytes); }, g.arms, go);
+    } catch (const std::invalid_argument &e) {
+      bad_input(o.input + ": " + e.what());
+    }
+    if (!std::isfinite(r.max_fk_error_m)) {
+      bad_input(o.input + ": the poses do not make a skeleton of finite size");
+    }
+    out.commit();
+    fmt::print(
+        "wrote {}: glTF binary, {} frames at {:.6g} Hz{}, {} skin joints ({}), {} bytes; joint "
+        "positions from the file are within {:.4f} mm of the input (largest at {})\n",
+        o.out, r.frames, g.rate_hz, g.resampled ? " (resampled)" : "", r.joints, side_list, r.bytes,
+        r.max_fk_error_m * 1e3, r.max_fk_error_joint);
+    if (r.translation_channels > 0) {
+      fmt::print("{} joints have a translation channel (offset not rigid over the frames)\n",
+                 r.translation_channels);
+    }
+    if (r.held_rotations > 0) {
+      fmt::print("{} joint rotations held from a neighbouring frame (joint or parent missing)\n",
+                 r.held_rotations);
+    }
   } else {
     write_csv(g, seq.order, out);
     out.commit();
@@ -599,17 +632,17 @@ void register_export(CLI::App &app) {
   auto o = std::make_shared<ExportOptions>();
   auto *cmd = app.add_subcommand(
       "export",
-      "Convert poses to BVH (Blender, animation tools), pose CSV or joint angles (angles CSV, "
-      "docs/formats.md)");
+      "Convert poses to BVH or glTF (.glb; Blender, animation tools), pose CSV or joint angles "
+      "(angles CSV, docs/formats.md)");
   cmd->add_option("INPUT", o->input,
                   "Pose CSV (from glovekit sim --truth or glovekit solve), raw IMU CSV or .gkrec "
                   "recording")
       ->required();
   cmd->add_option("--format", o->format,
-                  "bvh, csv (pose CSV) or angles (one row per frame, one column per side and "
-                  "joint angle, degrees)")
+                  "bvh, gltf (binary .glb, skinned skeleton), csv (pose CSV) or angles (one row "
+                  "per frame, one column per side and joint angle, degrees)")
       ->required()
-      ->check(CLI::IsMember({"bvh", "csv", "angles"}));
+      ->check(CLI::IsMember({"bvh", "gltf", "csv", "angles"}));
   cmd->add_option("--out", o->out, "Output file (written only when the export succeeds)")
       ->required();
   cmd->add_option("--side", o->side, "left, right or both (every side the input has)")
@@ -617,7 +650,7 @@ void register_export(CLI::App &app) {
       ->check(CLI::IsMember({"left", "right", "both"}));
   auto *rate = cmd->add_option("--rate", o->rate_hz,
                                "Resample to this rate, 0.1 to 1000 Hz (default: the input's; BVH "
-                               "resamples irregular input to its median rate)");
+                               "and glTF resample irregular input to its median rate)");
   auto *units = cmd->add_option("--units", o->units, "BVH length unit: m (Blender's) or cm")
                     ->default_val("m")
                     ->check(CLI::IsMember({"m", "cm"}));

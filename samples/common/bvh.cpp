@@ -2,6 +2,7 @@
 // BVH writer (docs/formats.md "BVH"); the layout is described in bvh.hpp.
 #include "common/bvh.hpp"
 #include "common/quat.hpp"
+#include "common/rig.hpp"
 #include "common/side_name.hpp"
 
 #include <fmt/format.h>
@@ -11,33 +12,19 @@
 #include <cmath>
 #include <iterator>
 #include <numbers>
-#include <optional>
 #include <stdexcept>
 
 namespace gk::bvh {
 namespace {
 
 using pose_csv::SidePose;
-using Vec3 = std::array<double, 3>;
-
-using samples::conj;
+using rig::add;
+using rig::norm;
+using rig::rotate;
+using rig::sub;
+using rig::Vec3;
 using samples::mul;
 using samples::Quat;
-Quat quat_of(const std::array<double, 4> &wxyz) { return {wxyz[0], wxyz[1], wxyz[2], wxyz[3]}; }
-
-// v' = q v q*, expanded: v + 2 w (u x v) + 2 u x (u x v) with u the vector part.
-Vec3 rotate(const Quat &q, const Vec3 &v) {
-  const Vec3 u{q.x, q.y, q.z};
-  const Vec3 t{2 * (u[1] * v[2] - u[2] * v[1]), 2 * (u[2] * v[0] - u[0] * v[2]),
-               2 * (u[0] * v[1] - u[1] * v[0])};
-  return {v[0] + q.w * t[0] + (u[1] * t[2] - u[2] * t[1]),
-          v[1] + q.w * t[1] + (u[2] * t[0] - u[0] * t[2]),
-          v[2] + q.w * t[2] + (u[0] * t[1] - u[1] * t[0])};
-}
-
-Vec3 sub(const Vec3 &a, const Vec3 &b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 add(const Vec3 &a, const Vec3 &b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-double norm(const Vec3 &a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
 
 /// Euler angles (z, y, x) in radians with R = Rz(z) Ry(y) Rx(x).
 using Euler = std::array<double, 3>;
@@ -92,105 +79,27 @@ Euler nearest_euler(const Euler &e, const Euler &previous) {
   return best;
 }
 
-double median(std::vector<double> v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-// One BVH joint of an arm (the root is written apart).
-struct Node {
-  int joint = 0;
-  int parent = -1;  // gk_joint of the parent; -1: the body root
-  std::vector<int> children;
-  Vec3 offset_m{};  // in the parent's joint frame
-};
-
+// One arm: the fitted skeleton (rig.hpp) and its rotations as unwrapped Euler angles.
 struct Arm {
-  gk_side side = GK_SIDE_LEFT;
-  std::array<Node, GK_JOINT_COUNT> nodes{};
-  std::vector<int> order;  // depth first from the shoulder: the channel order of MOTION
+  rig::Arm rig;
   // Per frame, per joint, the local rotation q_parent_from_joint as unwrapped Euler angles.
   std::vector<std::array<Euler, GK_JOINT_COUNT>> euler;
 };
 
-void depth_first(const Arm &arm, int joint, std::vector<int> &out) {
-  out.push_back(joint);
-  for (int c : arm.nodes[static_cast<std::size_t>(joint)].children) depth_first(arm, c, out);
-}
-
 Arm build_arm(const std::vector<SidePose> &frames, Report &report) {
   Arm arm;
-  arm.side = frames.front().side;
-  for (int j = 0; j < GK_JOINT_COUNT; ++j) {
-    Node &n = arm.nodes[static_cast<std::size_t>(j)];
-    n.joint = j;
-    n.parent = gk_joint_parent(static_cast<gk_joint>(j));
-    if (n.parent >= 0) arm.nodes[static_cast<std::size_t>(n.parent)].children.push_back(j);
-  }
-  depth_first(arm, GK_JOINT_SHOULDER, arm.order);
-  if (arm.order.size() != GK_JOINT_COUNT) {
-    throw std::logic_error("gk_joint_parent does not make one tree from the shoulder");
-  }
-
-  // OFFSETs: per-component medians of the child's position in the parent's joint frame.
-  for (int j : arm.order) {
-    Node &n = arm.nodes[static_cast<std::size_t>(j)];
-    std::array<std::vector<double>, 3> samples;
-    for (const SidePose &f : frames) {
-      const auto &c = f.joints[static_cast<std::size_t>(j)];
-      if (!c.present) continue;
-      Vec3 o = c.p_body_m;
-      if (n.parent >= 0) {
-        const auto &p = f.joints[static_cast<std::size_t>(n.parent)];
-        if (!p.present) continue;
-        o = rotate(conj(quat_of(p.q_body_from_joint)), sub(c.p_body_m, p.p_body_m));
-      }
-      for (std::size_t k = 0; k < 3; ++k) samples[k].push_back(o[k]);
-    }
-    if (samples[0].empty()) {
-      throw std::invalid_argument(fmt::format(
-          "the {} side has no frame with both {} and its parent{}: the BVH needs its offset",
-          csv::side_name(arm.side), gk_joint_name(static_cast<gk_joint>(j)),
-          n.parent >= 0 ? std::string(" ") + gk_joint_name(static_cast<gk_joint>(n.parent)) : ""));
-    }
-    for (std::size_t k = 0; k < 3; ++k) n.offset_m[k] = median(samples[k]);
-  }
-
-  // Local rotations; a frame lacking the joint or its parent holds the nearest frame's value
-  // (the previous one, or the first later one at the start).
+  arm.rig = rig::fit(frames, "BVH");
+  const rig::Arm &r = arm.rig;
+  report.held_rotations += r.held_rotations;
   const std::size_t count = frames.size();
-  std::vector<std::array<std::optional<Quat>, GK_JOINT_COUNT>> local(count);
-  for (std::size_t i = 0; i < count; ++i) {
-    for (int j : arm.order) {
-      const Node &n = arm.nodes[static_cast<std::size_t>(j)];
-      const auto &c = frames[i].joints[static_cast<std::size_t>(j)];
-      if (!c.present) continue;
-      Quat q = quat_of(c.q_body_from_joint);
-      if (n.parent >= 0) {
-        const auto &p = frames[i].joints[static_cast<std::size_t>(n.parent)];
-        if (!p.present) continue;
-        q = mul(conj(quat_of(p.q_body_from_joint)), q);
-      }
-      local[i][static_cast<std::size_t>(j)] = q;
-    }
-  }
   arm.euler.resize(count);
-  for (int j : arm.order) {
+  for (int j : r.order) {
     const auto jj = static_cast<std::size_t>(j);
-    std::optional<Quat> first;
-    for (std::size_t i = 0; i < count && !first; ++i) first = local[i][jj];
-    Quat held = *first;  // exists: the offset loop found a frame with the joint and its parent
     Euler previous{};
     for (std::size_t i = 0; i < count; ++i) {
-      if (local[i][jj]) {
-        held = *local[i][jj];
-      } else {
-        ++report.held_rotations;
-      }
-      const Euler e = euler_zyx(held);
+      const Euler e = euler_zyx(r.local[i][jj]);
       previous = i == 0 ? e : nearest_euler(e, previous);
       arm.euler[i][jj] = previous;
     }
@@ -200,24 +109,24 @@ Arm build_arm(const std::vector<SidePose> &frames, Report &report) {
   for (std::size_t i = 0; i < count; ++i) {
     std::array<Quat, GK_JOINT_COUNT> q_body_from_joint{};
     std::array<Vec3, GK_JOINT_COUNT> p_body_m{};
-    for (int j : arm.order) {
+    for (int j : r.order) {
       const auto jj = static_cast<std::size_t>(j);
-      const Node &n = arm.nodes[jj];
+      const int parent = r.parent[jj];
       const Quat q_local = quat_of_euler_zyx(arm.euler[i][jj]);
-      if (n.parent < 0) {
+      if (parent < 0) {
         q_body_from_joint[jj] = q_local;
-        p_body_m[jj] = n.offset_m;
+        p_body_m[jj] = r.offset_m[jj];
       } else {
-        const auto pp = static_cast<std::size_t>(n.parent);
+        const auto pp = static_cast<std::size_t>(parent);
         q_body_from_joint[jj] = mul(q_body_from_joint[pp], q_local);
-        p_body_m[jj] = add(p_body_m[pp], rotate(q_body_from_joint[pp], n.offset_m));
+        p_body_m[jj] = add(p_body_m[pp], rotate(q_body_from_joint[pp], r.offset_m[jj]));
       }
       const auto &c = frames[i].joints[jj];
       if (!c.present) continue;
       const double e = norm(sub(p_body_m[jj], c.p_body_m));
       if (report.max_fk_error_joint.empty() || e > report.max_fk_error_m) {
         report.max_fk_error_m = e;
-        report.max_fk_error_joint = joint_name(arm.side, j);
+        report.max_fk_error_joint = joint_name(r.side, j);
       }
     }
   }
@@ -243,19 +152,20 @@ class Writer {
 };
 
 void write_joint(Writer &w, const Arm &arm, int joint, int depth, double scale) {
-  const Node &n = arm.nodes[static_cast<std::size_t>(joint)];
-  w.line(depth, "JOINT {}", joint_name(arm.side, joint));
+  const rig::Arm &r = arm.rig;
+  const auto jj = static_cast<std::size_t>(joint);
+  w.line(depth, "JOINT {}", joint_name(r.side, joint));
   w.line(depth, "{{");
-  w.line(depth + 1, "OFFSET {:.7f} {:.7f} {:.7f}", scale * n.offset_m[0], scale * n.offset_m[1],
-         scale * n.offset_m[2]);
+  w.line(depth + 1, "OFFSET {:.7f} {:.7f} {:.7f}", scale * r.offset_m[jj][0],
+         scale * r.offset_m[jj][1], scale * r.offset_m[jj][2]);
   w.line(depth + 1, "CHANNELS 3 Zrotation Yrotation Xrotation");
-  for (int c : n.children) write_joint(w, arm, c, depth + 1, scale);
-  if (n.children.empty()) {
+  for (int c : r.children[jj]) write_joint(w, arm, c, depth + 1, scale);
+  if (r.children[jj].empty()) {
     // Leaves (palm, tips): a stub along the joint's bone direction (-Z), half the last bone, so
     // that importers draw a bone of sensible length.
     w.line(depth + 1, "End Site");
     w.line(depth + 1, "{{");
-    w.line(depth + 2, "OFFSET 0.0000000 0.0000000 {:.7f}", -0.5 * scale * norm(n.offset_m));
+    w.line(depth + 2, "OFFSET 0.0000000 0.0000000 {:.7f}", -0.5 * scale * norm(r.offset_m[jj]));
     w.line(depth + 1, "}}");
   }
   w.line(depth, "}}");
@@ -300,7 +210,7 @@ Report write(const Sink &out, const std::vector<std::vector<SidePose>> &arms,
   for (std::size_t i = 0; i < report.frames; ++i) {
     b.assign("0 0 0 0 0 0");  // the body root stays at the origin, unrotated
     for (const Arm &arm : built) {
-      for (int j : arm.order) {
+      for (int j : arm.rig.order) {
         const Euler &e = arm.euler[i][static_cast<std::size_t>(j)];
         fmt::format_to(std::back_inserter(b), " {:.6f} {:.6f} {:.6f}", e[0] * kDeg, e[1] * kDeg,
                        e[2] * kDeg);
