@@ -151,14 +151,21 @@ print(f"check took {time.monotonic() - started:.1f} s")
 print("RESULT: " + ("ok" if ok else "mismatch"))
 EOF_PY
 
-out=$("$blender" --background --factory-startup --python-exit-code 1 --python-expr "$check_py" \
-  -- "$glb" "$csv" "$every" "${GK_GLTF_TOLERANCE_M:-0.0001}" 2>&1) || {
+# Blender's embedded Python finds its prefix through the first `python3` on PATH: under a pyenv
+# (or venv) python that is another interpreter, whose site-packages lack the numpy that the glTF
+# importer imports. Blender's own directory first keeps Debian's /usr/bin/python3 (and numpy).
+blender_dir=$(dirname "$(command -v "$blender")")
+out=$(PATH="$blender_dir:$PATH" "$blender" --background --factory-startup --python-exit-code 1 \
+  --python-expr "$check_py" -- "$glb" "$csv" "$every" "${GK_GLTF_TOLERANCE_M:-0.0001}" 2>&1) || {
   echo "$out"
   echo "$0: blender failed" >&2
   exit 1
 }
 # Blender's own start-up chatter is dropped; the check's lines are kept.
-echo "$out" | grep -E '^(armature|import took|check took|compared|frame |largest|MISMATCH|RESULT|Traceback|  File|[A-Za-z]*Error)' || true
+echo "$out" |
+  grep -E '^(armature|import took|check took|compared|frame |largest|MISMATCH|RESULT)' || true
+# A failure shows Python's traceback.
+echo "$out" | grep -E '^(Traceback|  File|[A-Za-z]*Error)' | head -40 || true
 if ! grep -q '^RESULT: ok$' <<< "$out"; then
   echo "$0: $glb does not match $csv in Blender" >&2
   exit 1

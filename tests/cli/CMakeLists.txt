@@ -102,6 +102,7 @@ if(TARGET glovekit_cli)
                    $<TARGET_FILE:glovekit_cli> blender_import
                    ${PROJECT_SOURCE_DIR}/scripts/check-bvh-blender.sh)
   set_tests_properties(checks.bvh_blender PROPERTIES LABELS "checks" SKIP_RETURN_CODE 77)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/gltf_tests.cmake)
 endif()
 # stream --pose: the r key re-centres (tests/cli/recenter_test.py).
 if(TARGET glovekit_cli)
