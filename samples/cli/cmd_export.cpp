@@ -14,7 +14,8 @@
 // Bounds (docs/cli.md "export"): a pose CSV input is read up to pose_csv::kMaxFileBytes, --rate is
 // 0.1..kMaxRateHz, and a resampled export makes at most kMaxResampledFrames frames per side. A
 // resampled CSV is computed frame by frame as it is written; a resampled BVH is held in memory (the
-// BVH writer fits its skeleton over all frames before the first line): 1.2 GB at the bound.
+// BVH writer fits its skeleton over all frames before the first line): 1.2 GB at the bound. A glTF
+// is held as well, with its binary buffer (the GLB header gives the length first): 1.6 GB.
 #include <fmt/format.h>
 
 #include <algorithm>

@@ -423,25 +423,37 @@ def test_blender():
           f"mismatch detected: exit {p.returncode}\n{p.stdout}")
 
 
+def eval_one(what, source, pose_csv):
+    """Exports SOURCE, imports it in Blender, compares with POSE_CSV (on the export's grid)."""
+    glb = os.path.join(TMP, f"{what}.glb")
+    started = time.monotonic()
+    p = run("export", source, "--format", "gltf", "--out", glb)
+    print(f"{what}: {p.stdout.strip()} ({time.monotonic() - started:.1f} s)")
+    grid = pose_csv
+    if "(resampled)" in p.stdout:  # the two gloves' clocks drift apart over a minute
+        grid = os.path.join(TMP, f"{what}_grid.csv")
+        run("export", pose_csv, "--format", "csv", "--rate", "100", "--out", grid)
+    started = time.monotonic()
+    p = blender_check(glb, grid)
+    print(f"{what}: blender check {time.monotonic() - started:.1f} s wall")
+    check(p.returncode == 0, f"{what}: check-gltf-blender.sh exit {p.returncode}\n{p.stderr}")
+
+
 def test_blender_eval():
     """The target of issue 24: EVAL_SECONDS (60) of both sides into Blender, every joint at every
-    frame within 0.1 mm of the pose CSV. Prints the figures; not a ctest (half a minute)."""
+    frame within 0.1 mm of the pose CSV: the simulator's truth, and a recording with its sensor
+    errors solved by the engine. Prints the figures; not a ctest (about a minute)."""
     if shutil.which(os.environ.get("BLENDER", "blender")) is None:
         print("blender not installed; skipped")
         sys.exit(SKIP)
-    truth = sim_truth("eval.csv", "--duration", f"{EVAL_SECONDS:g}", "--seed", "1")
-    glb = os.path.join(TMP, "eval.glb")
-    started = time.monotonic()
-    p = run("export", truth, "--format", "gltf", "--out", glb)
-    print(p.stdout.strip(), f"({time.monotonic() - started:.1f} s)")
-    grid = truth
-    if "(resampled)" in p.stdout:  # the two gloves' clocks drift apart over a minute
-        grid = os.path.join(TMP, "eval_grid.csv")
-        run("export", truth, "--format", "csv", "--rate", "100", "--out", grid)
-    started = time.monotonic()
-    p = blender_check(glb, grid)
-    print(f"blender check: {time.monotonic() - started:.1f} s wall")
-    check(p.returncode == 0, f"check-gltf-blender.sh exit {p.returncode}\n{p.stderr}")
+    duration = f"{EVAL_SECONDS:g}"
+    truth = sim_truth("eval.csv", "--duration", duration, "--seed", "1")
+    eval_one("truth", truth, truth)
+    rec = os.path.join(TMP, "eval.gkrec")
+    run("-q", "sim", "--duration", duration, "--seed", "1", "--record", rec)
+    solved = os.path.join(TMP, "eval_solved.csv")
+    run("-q", "solve", rec, "--out", solved)
+    eval_one("solved", rec, solved)
 
 
 TESTS = {
