@@ -15,7 +15,8 @@
 // 0.1..kMaxRateHz, and a resampled export makes at most kMaxResampledFrames frames per side. A
 // resampled CSV is computed frame by frame as it is written; a resampled BVH is held in memory (the
 // BVH writer fits its skeleton over all frames before the first line): 1.2 GB at the bound. A glTF
-// is held as well, with its binary buffer (the GLB header gives the length first): 1.6 GB.
+// is held as well, with its binary buffer (the GLB header gives the length first): about 9 KB
+// per frame of both sides, 1.9 GB at the bound (measured: 593 MB for 60000 frames).
 #include <fmt/format.h>
 
 #include <algorithm>

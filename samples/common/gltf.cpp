@@ -282,10 +282,9 @@ Report write(const Sink &out, const std::vector<std::vector<SidePose>> &arms,
   for (std::size_t a = 0; a < rigs.size(); ++a) {
     const rig::Arm &r = rigs[a];
     std::vector<std::array<Quat, GK_JOINT_COUNT>> q_written(count);
-    std::vector<std::array<Vec3, GK_JOINT_COUNT>> t_written(count);
+    std::array<double, GK_JOINT_COUNT> deviation_m{};
     for (int j : r.order) {
       const auto jj = static_cast<std::size_t>(j);
-      const int node = node_of[a][jj];
       std::vector<float> rotation;
       rotation.reserve(4 * count);
       Quat previous{};
@@ -301,57 +300,75 @@ Report write(const Sink &out, const std::vector<std::vector<SidePose>> &arms,
                                      static_cast<float>(q.z), static_cast<float>(q.w)};
         rotation.insert(rotation.end(), f.begin(), f.end());
         q_written[i][jj] = {f[3], f[0], f[1], f[2]};
+        deviation_m[jj] =
+            std::max(deviation_m[jj], rig::norm(rig::sub(r.frame_offset_m[i][jj], r.offset_m[jj])));
       }
-      add_channel(node, "rotation", buffer.add_floats(doc, rotation, "VEC4", 4, false));
-      double deviation = 0;
-      for (std::size_t i = 0; i < count; ++i) {
-        deviation =
-            std::max(deviation, rig::norm(rig::sub(r.frame_offset_m[i][jj], r.offset_m[jj])));
-      }
-      const bool animated = deviation > kRigidTolerance_m;
-      std::vector<float> translation;
-      for (std::size_t i = 0; i < count; ++i) {
-        const Vec3 &o = animated ? r.frame_offset_m[i][jj] : r.offset_m[jj];
-        const std::array<float, 3> f{static_cast<float>(o[0]), static_cast<float>(o[1]),
-                                     static_cast<float>(o[2])};
-        if (animated) translation.insert(translation.end(), f.begin(), f.end());
-        t_written[i][jj] = {f[0], f[1], f[2]};
-      }
-      if (animated) {
-        add_channel(node, "translation", buffer.add_floats(doc, translation, "VEC3", 3, false));
-        ++report.translation_channels;
-      }
+      add_channel(node_of[a][jj], "rotation", buffer.add_floats(doc, rotation, "VEC4", 4, false));
     }
-    for (std::size_t i = 0; i < count; ++i) {
-      std::array<Quat, GK_JOINT_COUNT> q_body_from_joint{};
-      std::array<Vec3, GK_JOINT_COUNT> p_body_m{};
-      for (int j : r.order) {
-        const auto jj = static_cast<std::size_t>(j);
-        const int parent = r.parent[jj];
-        // The written quaternion, normalised as a reader does.
-        Quat q = q_written[i][jj];
-        const double n = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-        q = {q.w / n, q.x / n, q.y / n, q.z / n};
-        if (parent < 0) {
-          q_body_from_joint[jj] = q;
-          p_body_m[jj] = t_written[i][jj];
-        } else {
-          const auto pp = static_cast<std::size_t>(parent);
-          q_body_from_joint[jj] = mul(q_body_from_joint[pp], q);
-          p_body_m[jj] =
-              rig::add(p_body_m[pp], rig::rotate(q_body_from_joint[pp], t_written[i][jj]));
-        }
-        const auto &c = arms[a][i].joints[jj];
-        if (!c.present) continue;
-        const double e = rig::norm(rig::sub(p_body_m[jj], c.p_body_m));
-        if (report.max_fk_error_joint.empty() || e > report.max_fk_error_m) {
-          report.max_fk_error_m = e;
-          report.max_fk_error_joint = node_name(r.side, j);
+    // Forward kinematics from the floats a reader gets, with the joints in @p animated taking
+    // their per-frame offsets: the largest distance from the input and where.
+    const auto as_float = [](const Vec3 &v) {
+      return Vec3{static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])};
+    };
+    const auto fk_error = [&](const std::array<bool, GK_JOINT_COUNT> &animated) {
+      std::pair<double, int> worst{-1.0, 0};
+      for (std::size_t i = 0; i < count; ++i) {
+        std::array<Quat, GK_JOINT_COUNT> q_body_from_joint{};
+        std::array<Vec3, GK_JOINT_COUNT> p_body_m{};
+        for (int j : r.order) {
+          const auto jj = static_cast<std::size_t>(j);
+          const int parent = r.parent[jj];
+          Quat q = q_written[i][jj];  // normalised, as a reader does
+          const double n = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+          q = {q.w / n, q.x / n, q.y / n, q.z / n};
+          const Vec3 t = as_float(animated[jj] ? r.frame_offset_m[i][jj] : r.offset_m[jj]);
+          if (parent < 0) {
+            q_body_from_joint[jj] = q;
+            p_body_m[jj] = t;
+          } else {
+            const auto pp = static_cast<std::size_t>(parent);
+            q_body_from_joint[jj] = mul(q_body_from_joint[pp], q);
+            p_body_m[jj] = rig::add(p_body_m[pp], rig::rotate(q_body_from_joint[pp], t));
+          }
+          const auto &c = arms[a][i].joints[jj];
+          if (!c.present) continue;
+          const double e = rig::norm(rig::sub(p_body_m[jj], c.p_body_m));
+          if (e > worst.first) worst = {e, j};
         }
       }
+      return worst;
+    };
+    // A rigid skeleton unless it misses the input by more than kRigidTolerance_m; then the
+    // joints whose offsets vary by more than an eighth of it (a chain has at most 8 links, so
+    // the rigid rest adds up to no more than the tolerance) get translation channels.
+    std::array<bool, GK_JOINT_COUNT> animated{};
+    std::pair<double, int> worst = fk_error(animated);
+    if (worst.first > kRigidTolerance_m) {
+      for (std::size_t jj = 0; jj < animated.size(); ++jj) {
+        animated[jj] = deviation_m[jj] > kRigidTolerance_m / 8;
+      }
+      worst = fk_error(animated);
+    }
+    for (int j : r.order) {
+      const auto jj = static_cast<std::size_t>(j);
+      if (!animated[jj]) continue;
+      std::vector<float> translation;
+      translation.reserve(3 * count);
+      for (std::size_t i = 0; i < count; ++i) {
+        const Vec3 f = as_float(r.frame_offset_m[i][jj]);
+        translation.insert(translation.end(), {static_cast<float>(f[0]), static_cast<float>(f[1]),
+                                               static_cast<float>(f[2])});
+      }
+      add_channel(node_of[a][jj], "translation",
+                  buffer.add_floats(doc, translation, "VEC3", 3, false));
+      ++report.translation_channels;
+    }
+    if (worst.first >= 0 &&
+        (report.max_fk_error_joint.empty() || worst.first > report.max_fk_error_m)) {
+      report.max_fk_error_m = worst.first;
+      report.max_fk_error_joint = node_name(r.side, worst.second);
     }
   }
-
   const int mesh_node = static_cast<int>(nodes.size());
   nodes.push_back({{"name", "glovekit_arms"}, {"mesh", 0}, {"skin", 0}});
   doc["nodes"] = nodes;

@@ -8,8 +8,8 @@
 // joint's rest translation is its median offset in its parent's joint frame, its rest rotation
 // the identity (every joint frame along the body axes: arms straight forward, backs of the hands
 // up). The animation gives every joint a LINEAR rotation channel, q_parent_from_joint per frame,
-// and a translation channel only to a joint whose offset is not rigid (varies by more than
-// kRigidTolerance_m over the frames). Frame k is at time k / rate_hz, seconds.
+// and translation channels only where the skeleton is not rigid (kRigidTolerance_m). Frame k is
+// at time k / rate_hz, seconds.
 //
 // Axes: glTF is +Y up with the asset's front facing +Z; the body frame is +Y up, -Z forward. The
 // `body` node therefore turns the body frame half a turn about +Y, once, and everything under it
@@ -31,9 +31,12 @@
 
 namespace gk::gltf {
 
-/// A joint whose offset from its parent differs from the median by more than this in some frame
-/// gets a translation channel (the CSV's micrometre rounding stays well below it).
-inline constexpr double kRigidTolerance_m = 1e-5;
+/// The skeleton is rigid (rest translations only) unless its forward kinematics misses the input
+/// by more than this; then every joint whose offset from its parent varies by more than an eighth
+/// of it gets a translation channel. Half the 0.1 mm an export may be off; above the CSV's
+/// micrometre rounding and the 0.03 mm by which resampling (linear positions) bends a rigid
+/// skeleton, so that only data that is not rigid (edited, foreign) is animated so.
+inline constexpr double kRigidTolerance_m = 5e-5;
 
 struct Options {
   double rate_hz = 100.0;  ///< frame k is at k / rate_hz seconds (> 0)
