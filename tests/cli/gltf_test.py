@@ -232,6 +232,18 @@ class Model:
             check(all(i[0] < len(pos) for i in idx), "indices inside the vertices")
             check(all(abs(sum(w) - 1) < 1e-6 for w in wts), "weights sum to 1")
             check(all(max(j) < len(joints) for j in jts), "JOINTS_0 index the skin's joints")
+            # Counter-clockwise seen from outside (glTF's front faces; back faces are culled):
+            # each bone shape is 6 vertices, its faces' normals point away from its centre.
+            for t in range(0, len(idx), 3):
+                a, b, c = (pos[i[0]] for i in idx[t:t + 3])
+                first = idx[t][0] // 6 * 6
+                centre = [sum(pos[first + k][j] for k in range(6)) / 6 for j in range(3)]
+                u = [b[j] - a[j] for j in range(3)]
+                v = [c[j] - a[j] for j in range(3)]
+                n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
+                     u[0] * v[1] - u[1] * v[0]]
+                out = [(a[j] + b[j] + c[j]) / 3 - centre[j] for j in range(3)]
+                check(sum(x * y for x, y in zip(n, out)) > 0, f"triangle {t // 3} faces outward")
             vertices += len(pos)
         return len(joints), vertices
 
