@@ -255,7 +255,7 @@ Report write(const Sink &out, const std::vector<std::vector<SidePose>> &arms,
         buffer.add_ints(doc, indices, kUnsignedShort, "SCALAR", 1, kElementArrayBuffer);
     prim["material"] = materials.size();
     primitives.push_back(prim);
-    // Left blue, right orange (the viewer's and most tools' convention is none; these are ours).
+    // One colour per side, so that left and right are told apart at a glance (docs/formats.md).
     const bool left = r.side == GK_SIDE_LEFT;
     materials.push_back(
         {{"name", csv::side_name(r.side)},
