@@ -1,10 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // glovekit export: poses to BVH or glTF 2.0 binary (--format gltf: a .glb with both arms and
 // hands as one skinned skeleton and the animation, for Blender, Unity, Unreal, Godot, three.js),
-// pose CSV (one side,
-// another rate) or joint angles (--format angles: the angles CSV, one row per frame; from the
-// solver for a recording or raw IMU CSV, projected from the orientations for a pose CSV), formats
-// of docs/formats.md.
+// pose CSV (one side, another rate) or joint angles (--format angles: the angles CSV, one row per
+// frame; from the solver for a recording or raw IMU CSV, projected from the orientations for a
+// pose CSV), formats of docs/formats.md.
 //
 // Data flow: an input becomes a PoseSequence (per side, poses in time order; read from a pose CSV
 // or solved by the engine from a .gkrec recording or a raw IMU CSV), then the sides are picked,
