@@ -102,6 +102,7 @@ if(TARGET glovekit_cli)
                    $<TARGET_FILE:glovekit_cli> blender_import
                    ${PROJECT_SOURCE_DIR}/scripts/check-bvh-blender.sh)
   set_tests_properties(checks.bvh_blender PROPERTIES LABELS "checks" SKIP_RETURN_CODE 77)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/gltf_tests.cmake)
 endif()
 # The terminal and the script's view (tests/cli/terminal_test.py): the live table on a pty of
 # 80x24, 100x50 and 60x15, progress bars only on a terminal and never with -q, one exit code per
