@@ -1,18 +1,22 @@
 # SPDX-License-Identifier: Apache-2.0
-# Installation and packaging of libglovekit, included at the end of the top-level CMakeLists.txt
-# (after every target exists). What is installed, relative to the prefix:
+# Installation of libglovekit, included at the end of the top-level CMakeLists.txt (after every
+# target exists). Every rule names its install COMPONENT, one per Debian package that
+# scripts/package-deb.sh makes from the `release` preset (docs/packaging.md). Relative to the
+# prefix (LIBDIR is lib/<multiarch>, e.g. lib/x86_64-linux-gnu, when the prefix is /usr):
 #
-#   lib/libglovekit.so.MAJOR.MINOR.PATCH, lib/libglovekit.so.MAJOR (SONAME), lib/libglovekit.so
-#   include/glovekit/*.h, *.hpp                       every public header, found at install time
-#   lib/cmake/GloveKit/GloveKitConfig.cmake           find_package(GloveKit CONFIG) -> GloveKit::glovekit
-#   lib/cmake/GloveKit/GloveKitConfigVersion.cmake    SameMajorVersion, as the SONAME promises
-#   lib/cmake/GloveKit/GloveKitTargets*.cmake         the exported targets, namespace GloveKit::
-#   lib/pkgconfig/glovekit.pc                         pkg-config --cflags --libs glovekit
-#   bin/glovekit                                      the CLI, when the glovekit_cli target exists
-#   share/doc/glovekit/                               docs/*.md and the Doxygen HTML (docs target)
+#   lib    -> libglovekit0     LIBDIR/libglovekit.so.MAJOR.MINOR.PATCH, LIBDIR/libglovekit.so.MAJOR
+#   dev    -> libglovekit-dev  LIBDIR/libglovekit.so (the link), include/glovekit/*.h, *.hpp,
+#                              LIBDIR/cmake/GloveKit/ (find_package(GloveKit CONFIG),
+#                              SameMajorVersion as the SONAME promises), LIBDIR/pkgconfig/glovekit.pc
+#   tools  -> glovekit-tools   bin/glovekit, bin/gk_viewer, bin/glovekitd, its systemd user unit,
+#                              the udev rules (glove and DFU bootloader), share/man/man1/ (target
+#                              gk_man: help2man from each program's --help)
+#   doc    -> glovekit-doc     share/doc/glovekit/: docs/*.md, README.md and the Doxygen HTML
 #
-# tests/checks proves it: install.consumers builds two consumers against an installed prefix and
-# package.deb looks inside the .deb that CPack makes from these same rules.
+# Each package also gets share/doc/PACKAGE/copyright and changelog.Debian.gz (target
+# gk_deb_changelog) and its lintian overrides, if any (cmake/debian/PACKAGE.lintian-overrides).
+# tests/checks proves the install rules (install.consumers builds two consumers against an
+# installed prefix); scripts/package-test.sh proves the packages (lintian, dpkg, consumers).
 
 include(CMakePackageConfigHelpers)
 
@@ -46,7 +50,8 @@ if(DOXYGEN_FOUND)
     VERBATIM)
   if(GK_BUILD_DOCS)
     add_custom_target(docs ALL DEPENDS ${PROJECT_BINARY_DIR}/docs/html/index.html)
-    install(DIRECTORY ${PROJECT_BINARY_DIR}/docs/html DESTINATION ${GK_INSTALL_DOCDIR})
+    install(DIRECTORY ${PROJECT_BINARY_DIR}/docs/html DESTINATION ${GK_INSTALL_DOCDIR}
+            COMPONENT doc)
   else()
     add_custom_target(docs DEPENDS ${PROJECT_BINARY_DIR}/docs/html/index.html)
   endif()
@@ -54,33 +59,34 @@ endif()
 
 # --- Library and headers ------------------------------------------------------------------------
 install(TARGETS glovekit EXPORT GloveKitTargets
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT lib NAMELINK_COMPONENT dev
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT dev
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT lib)
 # (The include directory of GloveKit::glovekit comes from the target's INSTALL_INTERFACE.)
 # A directory install is globbed when installing, so headers that later issues add are included
 # without touching this file.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/sdk/include/glovekit
-  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev
   FILES_MATCHING PATTERN "*.h" PATTERN "*.hpp")
 
-# --- The glovekit CLI (samples/cli), once it exists ---------------------------------------------
-if(TARGET glovekit_cli)
-  install(TARGETS glovekit_cli EXPORT GloveKitTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-endif()
-
-# --- The GloveKit service (samples/service, docs/service.md) and its systemd user unit ----------
+# --- The programs: the glovekit CLI, the viewer, the service and its systemd user unit ----------
+# Not in the CMake package's export: GloveKit::glovekit would then need glovekit-tools installed
+# (CMake checks that every imported file exists), and a program is no library to link.
+foreach(_gk_program IN ITEMS glovekit_cli gk_viewer glovekitd)
+  if(TARGET ${_gk_program})
+    install(TARGETS ${_gk_program} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
+  endif()
+endforeach()
 if(TARGET glovekitd)
-  install(TARGETS glovekitd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   install(FILES ${PROJECT_SOURCE_DIR}/samples/service/glovekitd.service
-          DESTINATION lib/systemd/user)
+          DESTINATION lib/systemd/user COMPONENT tools)
 endif()
 
 # --- CMake package ------------------------------------------------------------------------------
 install(EXPORT GloveKitTargets
   NAMESPACE GloveKit::
   FILE GloveKitTargets.cmake
-  DESTINATION ${GK_INSTALL_CMAKEDIR})
+  DESTINATION ${GK_INSTALL_CMAKEDIR} COMPONENT dev)
 configure_package_config_file(
   ${PROJECT_SOURCE_DIR}/cmake/GloveKitConfig.cmake.in
   ${PROJECT_BINARY_DIR}/GloveKitConfig.cmake
@@ -94,7 +100,7 @@ write_basic_package_version_file(
 install(FILES
   ${PROJECT_BINARY_DIR}/GloveKitConfig.cmake
   ${PROJECT_BINARY_DIR}/GloveKitConfigVersion.cmake
-  DESTINATION ${GK_INSTALL_CMAKEDIR})
+  DESTINATION ${GK_INSTALL_CMAKEDIR} COMPONENT dev)
 
 # --- pkg-config ---------------------------------------------------------------------------------
 # The prefix is only known when installing (`cmake --install --prefix`, CPack's /usr), so the .pc
@@ -120,49 +126,17 @@ install(CODE "
   message(STATUS \"Installing: \${_gk_pc_file}\")
   file(WRITE \"\${_gk_pc_file}\" \"\${_gk_pc}\")
   list(APPEND CMAKE_INSTALL_MANIFEST_FILES \"\${_gk_pc_file}\")
-")
+" COMPONENT dev)
 
 # --- udev rule: users may open the glove's /dev/hidraw node (docs/transports.md "hid://") ---------
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
-  install(FILES ${PROJECT_SOURCE_DIR}/sdk/udev/70-glovekit.rules DESTINATION lib/udev/rules.d)
+  install(FILES ${PROJECT_SOURCE_DIR}/sdk/udev/70-glovekit.rules DESTINATION lib/udev/rules.d
+          COMPONENT tools)
 endif()
 
 # --- Documentation ------------------------------------------------------------------------------
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${GK_INSTALL_DOCDIR}
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${GK_INSTALL_DOCDIR} COMPONENT doc
   FILES_MATCHING PATTERN "*.md" PATTERN "*.svg" PATTERN "*.png")
-install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${GK_INSTALL_DOCDIR} OPTIONAL)
-# The licence: the full text, and Debian's machine-readable copyright file (Debian policy 12.5:
-# every package carries /usr/share/doc/PACKAGE/copyright).
-install(FILES ${PROJECT_SOURCE_DIR}/LICENSE ${PROJECT_SOURCE_DIR}/cmake/debian/copyright
-        DESTINATION ${GK_INSTALL_DOCDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${GK_INSTALL_DOCDIR} COMPONENT doc)
 
-# --- CPack: one .deb with library, headers, CMake package, pkg-config file, CLI and docs --------
-set(CPACK_GENERATOR DEB)
-set(CPACK_PACKAGE_NAME glovekit)
-set(CPACK_PACKAGE_VENDOR "GloveKit")
-set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
-set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${PROJECT_DESCRIPTION}")
-set(CPACK_PACKAGE_DESCRIPTION
-    "GloveKit reads two motion-capture gloves (18 nine-axis IMUs per side), calibrates and fuses "
-    "every unit and solves the arm-hand skeleton. This package holds the shared library "
-    "libglovekit with its C headers, CMake package and pkg-config file, and the glovekit tool.")
-string(JOIN "" CPACK_PACKAGE_DESCRIPTION ${CPACK_PACKAGE_DESCRIPTION})
-set(CPACK_PACKAGE_CONTACT "GloveKit maintainers <maintainers@glovekit.org>")
-set(CPACK_DEBIAN_PACKAGE_MAINTAINER "${CPACK_PACKAGE_CONTACT}")
-set(CPACK_DEBIAN_PACKAGE_HOMEPAGE "${PROJECT_HOMEPAGE_URL}")
-set(CPACK_DEBIAN_PACKAGE_SECTION devel)
-set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
-set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
-set(CPACK_STRIP_FILES ON)
-# Depends: computed by dpkg-shlibdeps (package dpkg-dev, pulled in by build-essential) from the
-# binaries' DT_NEEDED entries; the CLI's own need for libglovekit is satisfied inside the package.
-set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
-  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS ".${CMAKE_INSTALL_LIBDIR}")
-else()
-  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS ".${CPACK_PACKAGING_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}")
-endif()
-# A shlibs control file (libglovekit MAJOR glovekit (>= VERSION)) and the ldconfig trigger.
-set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS ON)
-set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS_POLICY ">=")
-include(CPack)
+include(package_deb)
