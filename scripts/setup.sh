@@ -17,6 +17,8 @@ PACKAGES=(
   googletest libgtest-dev libgmock-dev libbenchmark-dev clang libclang-rt-14-dev
   # checks
   clang-format doxygen graphviz abigail-tools file
+  # Debian packages (scripts/package-deb.sh, package-test.sh): shlibdeps, man pages, lintian
+  dpkg-dev help2man lintian
   # firmware: Cortex-M4F cross compiler, its C library, the STM32F405 emulator (firmware/README.md)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   # bindings (bindings/): C# and Unity under Mono with NUnit; Python with numpy, matplotlib, pytest

@@ -56,6 +56,12 @@ cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz -j "$jobs" --target gk_fuzz_targets
 ctest --preset fuzz -j "$jobs"
 
+step "release packages: the release preset, four .debs, lintian, dpkg -i, consumers"
+# Builds only the packaged targets (library, glovekit, gk_viewer, glovekitd, docs, man pages);
+# scripts/package-test.sh installs the packages into an empty dpkg root (docs/packaging.md).
+bash scripts/package-deb.sh build/release/debs
+bash scripts/package-test.sh build/release/debs
+
 step "firmware: host unit tests, QEMU on-target tests, pty end to end" && bash firmware/test.sh
 step "Windows: mingw-w64 cross build, C API and COM port tests under wine" && bash scripts/test-windows.sh
 step "all tests passed"

@@ -8,7 +8,6 @@
 #   symbols.exports          nm -D of libglovekit.so == the GK_API functions of the headers
 #   docs.doxygen             Doxygen, warnings are errors: no undocumented public symbol
 #   install.consumers        install to a prefix; find_package and pkg-config consumers use it
-#   package.deb              cpack -G DEB; dpkg-deb shows library, headers, packages, CLI
 #   abi.abidiff              abidiff against the baseline sdk/abi/libglovekit.abi
 #   format.check             clang-format 14 over all C/C++ sources (scripts/check-format.sh)
 #   files.no_raw_writers     no file writer outside sdk/src/util/files (label unit, see below)
@@ -92,11 +91,6 @@ if(TARGET glovekit_cli)
 else()
   set(_gk_have_cli OFF)
 endif()
-if(TARGET glovekitd)
-  set(_gk_have_service ON)
-else()
-  set(_gk_have_service OFF)
-endif()
 gk_check(install.consumers COMMAND ${CMAKE_COMMAND}
   -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
   -DWORK_DIR=${_gk_checks_work}/install -DVERSION=${PROJECT_VERSION}
@@ -105,16 +99,8 @@ gk_check(install.consumers COMMAND ${CMAKE_COMMAND}
   -DPKG_CONFIG=${GK_PKG_CONFIG} -DHAVE_CLI=${_gk_have_cli}
   -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumers.cmake)
 
-# --- package.deb --------------------------------------------------------------------------------
-find_program(GK_DPKG_DEB NAMES dpkg-deb REQUIRED)
-find_program(GK_DPKG_SHLIBDEPS NAMES dpkg-shlibdeps REQUIRED)  # package dpkg-dev
-gk_check(package.deb COMMAND ${CMAKE_COMMAND}
-  -DCPACK=${CMAKE_CPACK_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
-  -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${_gk_checks_work}/deb
-  -DVERSION=${PROJECT_VERSION} -DLIBDIR=${CMAKE_INSTALL_LIBDIR} -DHAVE_CLI=${_gk_have_cli}
-  -DHAVE_SERVICE=${_gk_have_service} -P ${CMAKE_CURRENT_SOURCE_DIR}/package_deb.cmake)
-# CPack runs the build's `preinstall` step; keep it away from the other installing test.
-set_tests_properties(package.deb install.consumers PROPERTIES RESOURCE_LOCK gk_build_tree_install)
+# (The Debian packages are checked from the release preset by scripts/package-test.sh: lintian,
+# dpkg -i, consumers of the installed packages; docs/packaging.md.)
 
 # --- abi.abidiff --------------------------------------------------------------------------------
 # The baseline is written from a -g build; a build without debug info has no types to compare,
