@@ -11,7 +11,8 @@
 # Builds only the targets that are packaged, installs each CMake install component into its own
 # staging tree (`cmake --install --component --strip`), writes the control files (Depends from
 # dpkg-shlibdeps; shlibs and the ldconfig trigger for the library) and runs dpkg-deb. The
-# checks are scripts/package-test.sh. Needs dpkg-dev, help2man and doxygen (scripts/setup.sh).
+# checks are scripts/package-test.sh. Also writes build/release/dist/glovekit-*.whl, the Python
+# wheel that carries the same library (scripts/package-wheel.sh). Needs dpkg-dev, help2man and doxygen (scripts/setup.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 umask 022
@@ -147,3 +148,6 @@ write_control glovekit-doc all foreign doc "" "" \
   "the service, ...) and the API reference in HTML, in /usr/share/doc/glovekit."
 build_deb glovekit-doc all
 rm -rf "$stage/.shlibdeps"
+
+# --- the Python wheel with the same library (bindings/python/README.md) ------------------------
+bash scripts/package-wheel.sh "$build/sdk/src/capi/libglovekit.so.$upstream" "$build/dist"

@@ -29,7 +29,7 @@ if(TARGET glovekit_cli)
   list(APPEND gk_py_env GLOVEKIT_CLI=$<TARGET_FILE:glovekit_cli>)
 endif()
 foreach(part abi device calibration recenter readme sim_filter firmware plots install
-             angle_convention angles)
+             angle_convention angles wheel)
   add_test(NAME python.${part}
            COMMAND ${GK_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider
                    --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-${part}
