@@ -8,8 +8,9 @@
 #      every public header, CMake package and pkg-config file; each program with its man page,
 #      one page per glovekit command, the udev rules and the user unit; the HTML; in each the
 #      copyright and changelog), and their Depends can be met from the machine's apt sources;
-#   3. `dpkg -i` of the four packages into an empty dpkg root (the default), or into this
-#      machine with GK_PACKAGE_INSTALL=system (then `dpkg --purge` at the end);
+#   3. apt's resolver meets their Depends from this machine's sources (`apt-get --simulate`), and
+#      `dpkg -i` installs the four into an empty dpkg root (nothing of GloveKit can come from
+#      elsewhere, and the machine is left as it was: other builds and tests run beside this);
 #   4. from the installed files only: a find_package(GloveKit) consumer and a pkg-config
 #      consumer (tests/consumer/) build and run, and the installed programs run.
 #
@@ -18,7 +19,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 debs=$(cd "${1:-build/release/debs}" && pwd)
 work=$(mktemp -d /tmp/gk-package-test.XXXXXX)
-mode=${GK_PACKAGE_INSTALL:-root}
 trap 'rm -rf "$work"' EXIT
 
 fail() { echo "package-test: $*" >&2; exit 1; }
@@ -81,38 +81,26 @@ dpkg-deb --info "$lib_deb" triggers | grep -qx "activate-noawait ldconfig" ||
 step "contents: library, ${#headers[@]} headers, CMake and pkg-config files, programs, docs"
 
 # --- 3. install ---------------------------------------------------------------------------------
-if [ "$mode" = system ]; then
-  [ "$(id -u)" -eq 0 ] || fail "GK_PACKAGE_INSTALL=system needs root"
-  root=""
-  step "dpkg -i into this machine (apt-get -f install for missing dependencies)"
-  dpkg -i "${files[@]}" >/dev/null || apt-get install -f -y -qq >/dev/null ||
-    fail "dpkg -i of the packages failed"
-  trap 'dpkg --purge "${packages[@]}" >/dev/null; rm -rf "$work"' EXIT
-else
-  # An empty dpkg database: nothing of GloveKit can come from elsewhere. The system libraries the
-  # packages depend on are checked by apt's resolver instead (dpkg --force-depends here).
-  root=$work/root
-  mkdir -p "$root/var/lib/dpkg/info" "$root/var/lib/dpkg/updates"
-  : > "$root/var/lib/dpkg/status"
-  : > "$root/var/lib/dpkg/available"
-  if [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null; then
-    step "apt-get --simulate install: the packages' Depends can be met on this machine"
-    apt-get install --simulate -qq "${files[@]}" > "$work/apt.log" 2>&1 ||
-      { cat "$work/apt.log"; fail "the packages' dependencies cannot be met"; }
-  fi
-  step "dpkg -i into an empty root $root"
-  dpkg --root="$root" --log=/dev/null --force-depends --force-script-chrootless -i "${files[@]}" \
-    > "$work/dpkg.log" 2>&1 || { cat "$work/dpkg.log"; fail "dpkg -i of the packages failed"; }
-fi
+# An empty dpkg database; the system libraries the packages depend on are checked by apt's
+# resolver instead (hence dpkg --force-depends). The packages have no maintainer scripts.
+root=$work/root
+mkdir -p "$root/var/lib/dpkg/info" "$root/var/lib/dpkg/updates"
+: > "$root/var/lib/dpkg/status"
+: > "$root/var/lib/dpkg/available"
+step "apt-get --simulate install: the packages' Depends can be met on this machine"
+apt-get install --simulate -qq "${files[@]}" > "$work/apt.log" 2>&1 ||
+  { cat "$work/apt.log"; fail "the packages' dependencies cannot be met"; }
+step "dpkg -i into an empty root $root"
+dpkg --root="$root" --log=/dev/null --force-depends --force-script-chrootless -i "${files[@]}" \
+  > "$work/dpkg.log" 2>&1 || { cat "$work/dpkg.log"; fail "dpkg -i of the packages failed"; }
 for p in "${packages[@]}"; do
-  status=$(dpkg-query ${root:+--admindir="$root/var/lib/dpkg"} -W -f='${Status}' "$p")
+  status=$(dpkg-query --admindir="$root/var/lib/dpkg" -W -f='${Status}' "$p")
   [ "$status" = "install ok installed" ] || fail "$p is '$status' after dpkg -i"
 done
 
 # --- 4. consumers and programs, from the installed files only --------------------------------
 usr=$root/usr
-run_env=()
-if [ -n "$root" ]; then run_env=(LD_LIBRARY_PATH="$root/$lib"); fi
+run_env=(LD_LIBRARY_PATH="$root/$lib")
 check_consumer() {  # name executable
   local out loaded
   loaded=$(env "${run_env[@]}" ldd "$2" | sed -n "s/.*libglovekit\.so\.$major => \([^ ]*\).*/\1/p")
@@ -124,14 +112,13 @@ check_consumer() {  # name executable
 }
 cmake -S tests/consumer/cmake -B "$work/cmake-consumer" -DCMAKE_PREFIX_PATH="$usr" \
   -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF -DCMAKE_FIND_USE_SYSTEM_PACKAGE_REGISTRY=OFF \
-  -DGK_EXPECTED_VERSION="$upstream" -DGK_EXPECTED_PREFIX="${usr:-/usr}" > "$work/cmake.log" 2>&1 ||
+  -DGK_EXPECTED_VERSION="$upstream" -DGK_EXPECTED_PREFIX="$usr" > "$work/cmake.log" 2>&1 ||
   { cat "$work/cmake.log"; fail "configuring the find_package consumer failed"; }
 cmake --build "$work/cmake-consumer" > "$work/cmake-build.log" 2>&1 ||
   { cat "$work/cmake-build.log"; fail "building the find_package consumer failed"; }
 check_consumer "find_package(GloveKit) consumer" "$work/cmake-consumer/gk_cmake_consumer"
 
-pc_env=(PKG_CONFIG_LIBDIR="$usr/lib/$multiarch/pkgconfig")
-if [ -n "$root" ]; then pc_env+=(PKG_CONFIG_SYSROOT_DIR="$root"); fi
+pc_env=(PKG_CONFIG_LIBDIR="$usr/lib/$multiarch/pkgconfig" PKG_CONFIG_SYSROOT_DIR="$root")
 mkdir -p "$work/pc-consumer"
 env "${pc_env[@]}" make --no-print-directory -C tests/consumer/pkgconfig OUT="$work/pc-consumer" \
   EXPECTED_VERSION="$upstream" > "$work/make.log" 2>&1 ||
