@@ -18,14 +18,14 @@ if [ $# -ne 2 ]; then
 fi
 here=$(cd "$(dirname "$0")/.." && pwd)
 library=$(readlink -f "$1")
-mkdir -p "$2"
-out=$(cd "$2" && pwd)
 [ -f "$library" ] || { echo "package-wheel: no library file $1" >&2; exit 1; }
-soname=$(readelf -d "$library" | sed -n 's/.*(SONAME).*\[\(.*\)\]/\1/p')
+soname=$( (readelf -d "$library" 2>/dev/null || true) | sed -n 's/.*(SONAME).*\[\(.*\)\]/\1/p')
 case "$soname" in
   libglovekit.so.[0-9]*) ;;
   *) echo "package-wheel: $1 has SONAME '$soname', not libglovekit.so.MAJOR" >&2; exit 1 ;;
 esac
+mkdir -p "$2"
+out=$(cd "$2" && pwd)
 python=/usr/bin/python3  # Debian's, with python3-setuptools and python3-wheel
 work=$(mktemp -d /tmp/gk-wheel.XXXXXX)
 trap 'rm -rf "$work"' EXIT

@@ -7,6 +7,8 @@ import subprocess
 import sys
 import zipfile
 
+import pytest
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(HERE)))
 SCRIPT = os.path.join(REPO, "scripts", "package-wheel.sh")
@@ -19,15 +21,17 @@ def _clean_env(**extra):
     return env
 
 
-def _build_wheel(library_path, out_dir):
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory, library_path):
+    """Built once for the tests of this file."""
+    out_dir = tmp_path_factory.mktemp("dist")
     result = subprocess.run(["bash", SCRIPT, library_path, str(out_dir)], capture_output=True,
                             text=True, timeout=300, env=_clean_env())
     assert result.returncode == 0, result.stdout + result.stderr
     return result.stdout.strip().splitlines()[-1]
 
 
-def test_the_wheel_carries_the_library_and_says_it_is_for_this_platform(tmp_path, library_path):
-    wheel = _build_wheel(library_path, tmp_path / "dist")
+def test_the_wheel_carries_the_library_and_says_it_is_for_this_platform(wheel):
     name = os.path.basename(wheel)
     assert name.startswith("glovekit-") and "-py3-none-linux_" in name, name
     with zipfile.ZipFile(wheel) as z:
@@ -38,8 +42,7 @@ def test_the_wheel_carries_the_library_and_says_it_is_for_this_platform(tmp_path
             next(n for n in names if n.endswith(".dist-info/WHEEL"))).decode()
 
 
-def test_the_wheel_installs_offline_into_a_clean_venv_and_streams(tmp_path, library_path):
-    wheel = _build_wheel(library_path, tmp_path / "dist")
+def test_the_wheel_installs_offline_into_a_clean_venv_and_streams(tmp_path, wheel):
     venv = tmp_path / "venv"
     # Debian's numpy from the system site; glovekit itself must come from the wheel only.
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip",
@@ -69,3 +72,15 @@ def test_the_wheel_installs_offline_into_a_clean_venv_and_streams(tmp_path, libr
     assert loaded.startswith(str(venv)) and loaded.endswith("glovekit/libglovekit.so.0"), loaded
     assert int(index) > 3
     assert version == "0.11.0"
+
+
+def test_a_file_that_is_not_libglovekit_is_refused_with_a_reason(tmp_path):
+    missing = subprocess.run(["bash", SCRIPT, str(tmp_path / "nothing.so"), str(tmp_path / "d")],
+                             capture_output=True, text=True, timeout=60, env=_clean_env())
+    assert missing.returncode != 0 and "no library file" in missing.stderr, missing.stderr
+    text = tmp_path / "libglovekit.so.0"
+    text.write_text("not an ELF file")
+    wrong = subprocess.run(["bash", SCRIPT, str(text), str(tmp_path / "d")],
+                           capture_output=True, text=True, timeout=60, env=_clean_env())
+    assert wrong.returncode != 0 and "not libglovekit.so.MAJOR" in wrong.stderr, wrong.stderr
+    assert not list((tmp_path / "d").glob("*.whl"))
