@@ -20,6 +20,10 @@ build=build/release
 out=${1:-$build/debs}
 jobs=$(nproc)
 
+for tool in dpkg-deb dpkg-shlibdeps dpkg-parsechangelog help2man doxygen gzip file; do
+  command -v "$tool" >/dev/null ||
+    { echo "package-deb: $tool is missing (bash scripts/setup.sh installs it)" >&2; exit 1; }
+done
 cmake --preset release >/dev/null
 # Only what the packages carry (the preset sets CMAKE_SKIP_INSTALL_ALL_DEPENDENCY, so installing
 # builds nothing else): no samples, tests, benchmarks or bindings.
