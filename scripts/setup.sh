@@ -19,6 +19,7 @@ PACKAGES=(
   clang-format doxygen graphviz abigail-tools file blender
   # Debian packages (scripts/package-deb.sh, package-test.sh): shlibdeps, man pages, lintian
   dpkg-dev help2man lintian
+  ccache  # scripts/test.sh: the release build reuses the dev build's objects
   # firmware: Cortex-M4F cross compiler, its C library, the STM32F405 emulator (firmware/README.md)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   # bindings (bindings/): C# and Unity under Mono with NUnit; Python with numpy, matplotlib, pytest

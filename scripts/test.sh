@@ -13,6 +13,12 @@ step() { printf '\n==== %s (%s)\n' "$1" "$(date +%H:%M:%S)"; }
 step "setup"
 bash scripts/setup.sh
 
+# ccache, so the release preset's objects (the same -O2 -g1 -DNDEBUG flags as dev, at the same
+# depth under build/) are the dev build's: the packaging step then costs links, not a second
+# compile of the library and the tools (CMake reads these variables at configure time).
+export CCACHE_DIR="$PWD/build/ccache" CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=true
+export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache
+
 step "dev build: -Wall -Wextra -Werror, tests, checks"
 cmake --preset dev >/dev/null
 cmake --build --preset dev -j "$jobs"
