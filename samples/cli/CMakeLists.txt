@@ -11,6 +11,10 @@ add_executable(glovekit_cli
   ../common/angles_csv.cpp
   ../common/raw_imu_csv.cpp)
 set_target_properties(glovekit_cli PROPERTIES OUTPUT_NAME glovekit)
+# CLI11, nlohmann-json and fmt, parsed once per build instead of once per file: <CLI/CLI.hpp>
+# alone cost each of the CLI's 20 files 5.4 s of CPU under ASan (7 s with the other two), about
+# a third of the CLI's build in every preset CI builds.
+target_precompile_headers(glovekit_cli PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <fmt/format.h>)
 target_include_directories(glovekit_cli PRIVATE ${PROJECT_SOURCE_DIR}/samples)
 target_link_libraries(glovekit_cli PRIVATE glovekit CLI11::CLI11 nlohmann_json::nlohmann_json
                                            gk_fmt gk_files gk_warnings)
