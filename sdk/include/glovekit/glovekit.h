@@ -940,6 +940,13 @@ typedef enum gk_pose_flag {
   GK_POSE_FLAG_ALL_VALID = 1 << 0, /**< Every unit was measured and every joint is valid. */
   /** A unit's magnetometer was disturbed; the joint constraints carried its heading. */
   GK_POSE_FLAG_MAG_DISTURBED = 1 << 1,
+  /** gk_device_get_pose_at(): the pose lies between two solved frames, each joint's orientation
+   *  slerped and its position carried along the bones (docs/pose.md). @since 0.12.0 */
+  GK_POSE_FLAG_INTERPOLATED = 1 << 2,
+  /** gk_device_get_pose_at(): the pose lies after the newest solved frame, extrapolated from the
+   *  joints' angular rates, at most ::GK_POSE_PREDICTION_LIMIT_NS ahead (docs/pose.md).
+   *  @since 0.12.0 */
+  GK_POSE_FLAG_PREDICTED = 1 << 3,
   GK_POSE_FLAG_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
 } gk_pose_flag;
 
@@ -1089,6 +1096,80 @@ GK_API gk_result gk_device_get_latest_pose(const gk_device *device, gk_side side
  */
 GK_API gk_result gk_device_wait_pose(const gk_device *device, gk_side side, uint64_t after_index,
                                      int64_t timeout_ns, gk_hand_pose *out_pose);
+
+/** The furthest gk_device_get_pose_at() predicts past the newest solved frame: 50 ms, in ns.
+ *  @since 0.12.0 */
+#define GK_POSE_PREDICTION_LIMIT_NS 50000000
+/** How many solved frames of each side gk_device_get_pose_at() keeps: 128 (1.28 s at 100 Hz).
+ *  @since 0.12.0 */
+#define GK_POSE_HISTORY_FRAMES 128
+/** The longest gap between two solved frames that gk_device_get_pose_at() interpolates across:
+ *  100 ms, in ns. Inside a longer gap it predicts from the older frame up to
+ *  ::GK_POSE_PREDICTION_LIMIT_NS and refuses beyond. @since 0.12.0 */
+#define GK_POSE_INTERPOLATION_GAP_NS 100000000
+
+/** @brief The motion of one joint, in the body frame, as `XrHandJointVelocityEXT` carries it.
+ *  @since 0.12.0 */
+typedef struct gk_joint_velocity {
+  float linear_m_s[3];    /**< Velocity of the joint centre, body frame, m/s. */
+  float angular_rad_s[3]; /**< Angular velocity of the joint frame, body frame axes, rad/s. */
+  uint32_t valid;         /**< 1 if both velocities were computed from valid data, else 0. */
+} gk_joint_velocity;
+
+/**
+ * @brief The joint velocities of a pose from gk_device_get_pose_at(), and which solved frames
+ *        it came from. @since 0.12.0
+ */
+typedef struct gk_hand_velocity {
+  uint32_t struct_size; /**< `sizeof(gk_hand_velocity)`, set by the caller. */
+  gk_side side;         /**< Which side. */
+  int64_t t_ns;         /**< The time asked for (gk_now_ns() clock), ns. */
+  /** Sample times (gk_hand_pose::t_ns) of the older and the newer solved frame the pose was made
+   *  from: equal when the pose is one frame's or predicted from one. */
+  int64_t frame_t_ns[2];
+  /** How far past the newest frame used the pose was predicted, ns; 0 when not predicted. */
+  int64_t prediction_ns;
+  gk_joint_velocity joints[GK_JOINT_COUNT]; /**< Indexed by ::gk_joint, in the body frame. */
+} gk_hand_velocity;
+
+/** An empty ::gk_hand_velocity with its struct_size set. @since 0.12.0 */
+#define GK_HAND_VELOCITY_INIT                                         \
+  {                                                                   \
+    (uint32_t)sizeof(gk_hand_velocity), GK_SIDE_LEFT, 0, {0, 0}, 0, { \
+      { {0}, {0}, 0 }                                                 \
+    }                                                                 \
+  }
+
+/**
+ * @brief The pose of a side at time @p t_ns: a display time, a simulation time, any time on the
+ *        gk_now_ns() clock (docs/pose.md).
+ *
+ * Each side keeps its last ::GK_POSE_HISTORY_FRAMES solved poses. A time equal to a solved
+ * frame's `t_ns` gives that frame's pose; a time between two frames gives each joint's orientation
+ * slerped between them and its position carried along the bones (::GK_POSE_FLAG_INTERPOLATED); a
+ * time after the newest frame, at most ::GK_POSE_PREDICTION_LIMIT_NS, is predicted from each
+ * joint's angular rate (the gyroscope of its unit, else the last two frames)
+ * (::GK_POSE_FLAG_PREDICTED). The pose's `t_ns` is @p t_ns; `index`, `device_time_us`,
+ * `measured_units` and the angle bits are the newer frame's. ::GK_POSE_FLAG_ALL_VALID is set only
+ * when every frame used has it; a joint is valid only when it is in every frame used.
+ * The history starts afresh when the pose calibration changes (a re-centre, a new calibration).
+ * @param device An open device.
+ * @param side Which glove.
+ * @param t_ns The time of the pose, ns, on the clock of gk_now_ns() and gk_hand_pose::t_ns.
+ * @param out_pose Receives the pose; its `struct_size` must be set.
+ * @param out_velocity Receives the joint velocities (its `struct_size` set), or NULL.
+ * @return ::GK_OK; ::GK_ERROR_BAD_STATE if the side has no pose calibration yet;
+ *         ::GK_ERROR_TIMEOUT if no frame was solved yet, or @p t_ns is more than
+ *         ::GK_POSE_PREDICTION_LIMIT_NS after the newest solved frame (the stream is late or
+ *         stopped: no pose is guessed); ::GK_ERROR_NOT_FOUND if @p t_ns is before the oldest frame
+ *         kept, inside a gap of the stream too long to bridge, or the device has no such side;
+ *         ::GK_ERROR_INVALID_ARGUMENT for a NULL or too small struct or a bad side. On an error
+ *         nothing is written to @p out_pose or @p out_velocity.
+ * Thread safety: any thread, concurrently with streaming.
+ * @since 0.12.0
+ */
+GK_API gk_result gk_device_get_pose_at(const gk_device *device, gk_side side, int64_t t_ns,
+                                       gk_hand_pose *out_pose, gk_hand_velocity *out_velocity);
 
 /**
  * @brief Installs (or with NULL removes) the pose callback.
