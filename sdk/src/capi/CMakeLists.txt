@@ -7,7 +7,7 @@ foreach(stage IN LISTS _gk_built)
   list(APPEND _gk_stage_libs gk_${stage})
 endforeach()
 
-add_library(glovekit SHARED library.cpp device.cpp names.cpp pose.cpp pose_angles.cpp sim.cpp filter.cpp
+add_library(glovekit SHARED library.cpp device.cpp names.cpp pose.cpp pose_angles.cpp pose_at.cpp sim.cpp filter.cpp
   service_device.cpp
   storage.cpp
   $<$<NOT:$<PLATFORM_ID:Windows>>:firmware.cpp>)

@@ -252,6 +252,7 @@ void PoseTracker::set_calibration(gk_side side, const skeleton::SideCalibration 
   s.solver->reset();
   s.calibrated = true;
   ++s.calibration_epoch;
+  s.history.clear();  // older poses are in the previous body frame
 }
 
 bool PoseTracker::calibrated(gk_side side) const {
@@ -275,6 +276,7 @@ void PoseTracker::clear_calibration(gk_side side) {
     s.poses = 0;
     s.solver->reset();
     ++s.calibration_epoch;
+    s.history.clear();
   }
   s.published.notify_all();  // waiters return BAD_STATE at once
 }
@@ -311,6 +313,10 @@ const HandPose *PoseTracker::on_frame(const Frame &frame, PoseCalibrationChange 
   if (!s.calibrated) return nullptr;
   solve(s, frame.side, frame);
   s.latest = s.work;
+  // Under the side's lock, so that no pose solved with a calibration replaced meanwhile enters.
+  gyro_joint_rates(frame, s.work, s.solver->model(), s.solver->calibration().q_world_from_body,
+                   s.rates);
+  s.history.push(s.work, s.rates);
   ++s.poses;
   lock.unlock();
   s.published.notify_all();

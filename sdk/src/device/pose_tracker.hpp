@@ -23,6 +23,7 @@
 #include <string>
 
 #include "device/engine_types.hpp"
+#include "device/pose_history.hpp"
 #include "skeleton/angles.hpp"
 #include "skeleton/model.hpp"
 #include "skeleton/pose_calibration.hpp"
@@ -112,6 +113,10 @@ class PoseTracker {
   gk_result wait(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
                  HandPose &out) const;
 
+  /// The side's recent solved poses (gk_device_get_pose_at): fed by on_frame(), emptied when the
+  /// side's pose calibration changes. Any thread.
+  const PoseHistory &history(gk_side side) const { return side_state(side).history; }
+
   // The pose calibration run. Throws util::Error(Errc::bad_state) when the run's state does
   // not allow the call.
   /// @p auto_finish: finish on the stream thread once every present side is done.
@@ -153,6 +158,11 @@ class PoseTracker {
     HandPose work{};    // built by the stream thread
     HandPose latest{};  // published copy
     std::uint64_t poses = 0;
+
+    // Every published pose with its joint rates (own mutex), and the stream thread's scratch.
+    PoseHistory history;
+    JointRates rates{};
+
     // Calibration feed, converted on the stream thread (under calibration_mutex_).
     std::array<Eigen::Quaterniond, skeleton::kSegmentCount> q_world_from_imu{};
     std::array<Eigen::Vector3d, skeleton::kSegmentCount> gyro_rad_s{};
