@@ -41,3 +41,6 @@ if(NOT WIN32)
   gk_test(gk_compact_api_tests SOURCES compact_api_test.cpp compact_pty_test.cpp
           LIBS glovekit gk_sim Threads::Threads)
 endif()
+# PoseHistory (gk_device_get_pose_at): interpolation, prediction, velocities and refusals on the
+# model's forward kinematics with known motion.
+gk_test(gk_pose_history_tests SOURCES pose_history_test.cpp LIBS gk_device)

@@ -140,7 +140,7 @@ void PoseHistory::push(const HandPose &pose, const JointRates &rates) {
     JointVelocity &v = e.velocity[j];
     const JointPose &joint = pose.joints[j];
     v.v_body_m_s.setZero();
-    if (rates.measured[j]) {
+    if (rates.measured[j] && joint.valid) {
       v.omega_body_rad_s = rates.omega_body_rad_s[j];
       v.valid = joint.valid;
     } else if (prev != nullptr && prev->pose.joints[j].valid && joint.valid) {
@@ -151,6 +151,7 @@ void PoseHistory::push(const HandPose &pose, const JointRates &rates) {
       v.omega_body_rad_s.setZero();
       v.valid = false;
     }
+    e.rate_valid[j] = v.valid;
   }
   // The root (the shoulder, fixed on the torso in the model) by its change since the last frame.
   const std::size_t root = kChainOrder[0];
@@ -174,6 +175,7 @@ namespace {
 /// rates, positions along the turned bones, angles by their rates). A joint without a valid rate
 /// is held and marked invalid: a guess is never reported as measured.
 void predict(const HandPose &a_pose, const std::array<JointVelocity, kJointCount> &a_vel,
+             const std::array<bool, kJointCount> &rate_valid,
              const std::array<double, skeleton::kDofCount> &angle_rate, std::int64_t t_ns,
              HandPose &out, std::array<JointVelocity, kJointCount> &vel) {
   const double dt_s = static_cast<double>(t_ns - a_pose.t_ns) * 1e-9;
@@ -185,11 +187,11 @@ void predict(const HandPose &a_pose, const std::array<JointVelocity, kJointCount
   for (std::size_t j : kChainOrder) {
     const JointPose &in = a_pose.joints[j];
     JointPose &o = out.joints[j];
-    if (a_vel[j].valid) {
+    if (rate_valid[j]) {
       o.q_body_from_joint =
           (rotation_by(a_vel[j].omega_body_rad_s, dt_s) * in.q_body_from_joint).normalized();
     }
-    o.valid = in.valid && a_vel[j].valid;
+    o.valid = in.valid && rate_valid[j];
     all_valid = all_valid && o.valid;
     if (parent[j] == j) {
       o.p_body_joint_m = in.p_body_joint_m + a_vel[j].v_body_m_s * dt_s;
@@ -272,7 +274,7 @@ PoseAtAnswer PoseHistory::at(std::int64_t t_ns, HandPose &out, HandVelocity *vel
     set_frame_times(velocity, side, t_ns, e.pose.t_ns, e.pose.t_ns, 0);
   };
   const auto ahead = [&](const Entry &e) {
-    predict(e.pose, e.velocity, e.angle_rate_rad_s, t_ns, out, vel);
+    predict(e.pose, e.velocity, e.rate_valid, e.angle_rate_rad_s, t_ns, out, vel);
     set_frame_times(velocity, side, t_ns, e.pose.t_ns, e.pose.t_ns, t_ns - e.pose.t_ns);
   };
 

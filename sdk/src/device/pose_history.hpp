@@ -104,6 +104,9 @@ class PoseHistory {
   struct Entry {
     HandPose pose{};
     std::array<JointVelocity, skeleton::kJointCount> velocity{};
+    /// The joint's angular rate is known (its gyroscope, or a previous frame): what prediction
+    /// needs; velocity[j].valid also needs the linear velocity down the chain.
+    std::array<bool, skeleton::kJointCount> rate_valid{};
     /// d(joint_angles_rad)/dt since the previous frame, rad/s (zero without one).
     std::array<double, skeleton::kDofCount> angle_rate_rad_s{};
   };
