@@ -90,3 +90,12 @@ endif()
 # fusion-versus-solve split (independent/run.py --fused-units --engine-units; public C API only).
 add_executable(gk_eval_engine_units independent/engine_units.cpp)
 target_link_libraries(gk_eval_engine_units PRIVATE glovekit gk_warnings)
+
+# Issue 23: the pose at a requested time (gk_device_get_pose_at's PoseHistory) against the
+# simulator's truth at that time: interpolation between frames and prediction at 0/10/20/50 ms
+# from the measured gyroscopes (default sensor errors). eval.pose_at checks interpolation
+# <= 0.5 deg / 1 mm RMS and prediction at 20 ms <= 3 deg / 5 mm RMS on 20 s of the default motion.
+add_executable(gk_eval_pose_at pose_at_eval.cpp)
+target_link_libraries(gk_eval_pose_at PRIVATE gk_device gk_sim gk_calibration gk_warnings)
+add_test(NAME eval.pose_at COMMAND gk_eval_pose_at --check --duration 20)
+set_tests_properties(eval.pose_at PROPERTIES LABELS "eval" TIMEOUT 120)
