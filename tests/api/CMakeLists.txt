@@ -59,3 +59,10 @@ gk_test(gk_api_angles_tests
   SOURCES angle_convention_test.cpp
   LIBS glovekit gk_skeleton Threads::Threads
   LABELS "unit;api")
+
+# gk_device_get_pose_at() on the simulated glove: refusals, a frame's time, between frames,
+# predicted, and beyond the history on either side.
+gk_test(gk_api_pose_at_tests
+  SOURCES pose_at_test.cpp
+  LIBS glovekit Threads::Threads
+  LABELS "unit;api")
