@@ -318,3 +318,34 @@ def test_uri_is_what_was_opened_and_auto_falls_back_to_the_simulator(tmp_path, m
         gk.set_log_callback(None)
     assert any("auto://: no GloveKit service at " + str(tmp_path / "nobody.sock") in text
                for _, text in messages), messages
+
+
+def test_pose_at_a_requested_time():
+    """Device.pose_at (gk_device_get_pose_at): a frame's own pose, one between frames, one
+    predicted, and the refusals past the prediction limit and before the history."""
+    with gk.open("sim://?realtime=0&side=right&seed=4") as device:
+        with pytest.raises(gk.GloveKitError) as refused:
+            device.pose_at(gk.Side.RIGHT, gk.now_ns())
+        assert refused.value.result == gk.Result.ERROR_BAD_STATE
+        assert device.calibrate(gk.CalibrationKind.POSE, timeout_s=60).ok
+        first = device.wait_pose(gk.Side.RIGHT, timeout_s=10)
+        device.wait_pose(gk.Side.RIGHT, after_index=first.index + 10, timeout_s=10)
+        device.stop()
+        latest = device.latest_pose(gk.Side.RIGHT)
+        pose, velocity = device.pose_at(gk.Side.RIGHT, latest.t_ns)
+        assert pose.index == latest.index
+        assert not pose.flags & (gk.PoseFlag.INTERPOLATED | gk.PoseFlag.PREDICTED)
+        np.testing.assert_array_equal(pose.positions_m, latest.positions_m)
+        assert velocity.valid.all() and velocity.linear_m_s.shape == (gk.JOINT_COUNT, 3)
+        pose, velocity = device.pose_at(gk.Side.RIGHT, latest.t_ns - 3_000_000)
+        assert pose.flags & gk.PoseFlag.INTERPOLATED
+        assert velocity.frame_t_ns[0] < pose.t_ns < velocity.frame_t_ns[1]
+        pose, velocity = device.pose_at(gk.Side.RIGHT, latest.t_ns + 20_000_000)
+        assert pose.flags & gk.PoseFlag.PREDICTED and velocity.prediction_ns == 20_000_000
+        too_far = latest.t_ns + capi.GK_POSE_PREDICTION_LIMIT_NS + 1
+        with pytest.raises(gk.GloveKitError) as refused:
+            device.pose_at(gk.Side.RIGHT, too_far)
+        assert refused.value.result == gk.Result.ERROR_TIMEOUT
+        with pytest.raises(gk.GloveKitError) as refused:
+            device.pose_at(gk.Side.RIGHT, latest.t_ns - 5_000_000_000)
+        assert refused.value.result == gk.Result.ERROR_NOT_FOUND

@@ -27,7 +27,7 @@ from .capi import (AngleConvention, CalibrationFlag, CalibrationKind, Calibratio
                    FirmwareFailure, FirmwarePhase, Joint, LinkState, LogLevel, PoseFlag, Result,
                    Segment, Side, UnitFlag)
 from .device import (BodyMeasurements, CalibrationInfo, CalibrationReport, CalibrationStatus,
-                     Device, HandGeometry, DeviceInfo, Frame, FrameRecords, GloveInfo, Pose, Stats, UnitDetail,
+                     Device, HandGeometry, HandVelocity, DeviceInfo, Frame, FrameRecords, GloveInfo, Pose, Stats, UnitDetail,
                      UnitResult,
                      enumerate_devices, open)
 from .sim import OrientationFilter, SimTruth, Simulator
@@ -53,7 +53,7 @@ __all__ = [
     "FirmwarePhase", "AngleConvention",
     # devices
     "open", "enumerate_devices", "Device", "DeviceInfo", "GloveInfo", "Stats", "Frame",
-    "FrameRecords", "Pose",
+    "FrameRecords", "Pose", "HandVelocity",
     "BodyMeasurements", "HandGeometry", "CalibrationStatus", "CalibrationReport", "UnitResult",
     "UnitDetail",
     "CalibrationInfo",

@@ -33,6 +33,9 @@ GK_FINGER_COUNT = 4
 GK_JOINT_COUNT = 28
 GK_DOF_COUNT = 27
 GK_PATH_CAPACITY = 1024
+GK_POSE_PREDICTION_LIMIT_NS = 50000000
+GK_POSE_HISTORY_FRAMES = 128
+GK_POSE_INTERPOLATION_GAP_NS = 100000000
 # glovekit/firmware.h: 0 where the library has no gk_firmware_* functions (the Windows build).
 GK_HAS_FIRMWARE_UPDATE = 0 if sys.platform == "win32" else 1
 
@@ -172,6 +175,8 @@ class Joint(enum.IntEnum):
 class PoseFlag(enum.IntFlag):
     ALL_VALID = 1 << 0
     MAG_DISTURBED = 1 << 1
+    INTERPOLATED = 1 << 2
+    PREDICTED = 1 << 3
     MAX_ENUM = 0x7FFFFFFF
 
 
@@ -394,6 +399,16 @@ class gk_hand_pose(_SizedStruct):
                 ("joints", gk_joint_pose * GK_JOINT_COUNT), ("dof_beyond_limit", c_uint32)]
 
 
+class gk_joint_velocity(ctypes.Structure):
+    _fields_ = [("linear_m_s", c_float * 3), ("angular_rad_s", c_float * 3), ("valid", c_uint32)]
+
+
+class gk_hand_velocity(_SizedStruct):
+    _fields_ = [("struct_size", c_uint32), ("side", gk_side), ("t_ns", c_int64),
+                ("frame_t_ns", c_int64 * 2), ("prediction_ns", c_int64),
+                ("joints", gk_joint_velocity * GK_JOINT_COUNT)]
+
+
 class gk_calibration_unit_status(ctypes.Structure):
     _fields_ = [("progress", c_float), ("done", c_uint32)]
 
@@ -595,6 +610,9 @@ FUNCTIONS = {
         ("device", _dev), ("side", gk_side), ("out_geometry", POINTER(gk_hand_geometry))]),
     "gk_device_get_latest_pose": (gk_result, [("device", _dev), ("side", gk_side),
                                               ("out_pose", POINTER(gk_hand_pose))]),
+    "gk_device_get_pose_at": (gk_result, [("device", _dev), ("side", gk_side),
+                                          ("t_ns", c_int64), ("out_pose", POINTER(gk_hand_pose)),
+                                          ("out_velocity", POINTER(gk_hand_velocity))]),
     "gk_device_wait_pose": (gk_result, [("device", _dev), ("side", gk_side),
                                         ("after_index", c_uint64), ("timeout_ns", c_int64),
                                         ("out_pose", POINTER(gk_hand_pose))]),

@@ -17,6 +17,7 @@ from .capi import (CalibrationFlag, CalibrationKind, CalibrationSource, LinkStat
 _FRAME_DTYPE = struct_dtype(capi.gk_frame)
 _POSE_DTYPE = struct_dtype(capi.gk_hand_pose)
 _UNIT_DTYPE = struct_dtype(capi.gk_unit_sample)
+_VELOCITY_DTYPE = struct_dtype(capi.gk_hand_velocity)
 
 _NS_PER_S = 1_000_000_000
 
@@ -97,6 +98,30 @@ class Pose:
 
     def __repr__(self):
         return f"Pose(side={self.side.name}, index={self.index})"
+
+
+class HandVelocity:
+    """The joint velocities of a pose from Device.pose_at() (gk_hand_velocity), body frame, as
+    XrHandJointVelocityEXT carries them: ``linear_m_s`` (28, 3), ``angular_rad_s`` (28, 3),
+    ``valid`` (28,) bool, indexed by capi.Joint; ``frame_t_ns`` the older and newer solved frame
+    the pose came from, ``prediction_ns`` how far past the newest it was predicted (0: not)."""
+
+    __slots__ = ("side", "t_ns", "frame_t_ns", "prediction_ns", "linear_m_s", "angular_rad_s",
+                 "valid")
+
+    def __init__(self, struct):
+        rec = np.frombuffer(bytes(struct), dtype=_VELOCITY_DTYPE)[0]
+        self.side = Side(int(rec["side"]))
+        self.t_ns = int(rec["t_ns"])
+        self.frame_t_ns = (int(rec["frame_t_ns"][0]), int(rec["frame_t_ns"][1]))
+        self.prediction_ns = int(rec["prediction_ns"])
+        joints = rec["joints"]
+        self.linear_m_s = np.array(joints["linear_m_s"])
+        self.angular_rad_s = np.array(joints["angular_rad_s"])
+        self.valid = np.array(joints["valid"]) != 0
+
+    def __repr__(self):
+        return f"HandVelocity(side={self.side.name}, t_ns={self.t_ns})"
 
 
 class FrameRecords:
@@ -655,6 +680,18 @@ class Device:
         p = capi.gk_hand_pose.new()
         call("gk_device_get_latest_pose", self.handle, int(side), ctypes.byref(p))
         return Pose(p)
+
+    def pose_at(self, side, t_ns):
+        """The pose of `side` at `t_ns` on the glovekit.now_ns() clock (gk_device_get_pose_at):
+        a frame's own, interpolated between frames (PoseFlag.INTERPOLATED) or predicted up to
+        GK_POSE_PREDICTION_LIMIT_NS past the newest (PoseFlag.PREDICTED); returns
+        (Pose, HandVelocity). Raises GloveKitError: ERROR_TIMEOUT beyond the prediction limit (the
+        stream is late or stopped), ERROR_NOT_FOUND before the history kept (docs/pose.md)."""
+        p = capi.gk_hand_pose.new()
+        v = capi.gk_hand_velocity.new()
+        call("gk_device_get_pose_at", self.handle, int(side), int(t_ns), ctypes.byref(p),
+             ctypes.byref(v))
+        return Pose(p), HandVelocity(v)
 
     def wait_pose(self, side, after_index=0, timeout_s=2.0):
         p = capi.gk_hand_pose.new()
