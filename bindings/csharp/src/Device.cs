@@ -254,6 +254,26 @@ namespace GloveKit {
       return GotOrTimedOut(Native.gk_device_get_latest_pose(H, side, ref pose));
     }
 
+    /// <summary>The pose at <paramref name="tNs"/> on the Library.NowNs clock, e.g. a frame's
+    /// display time (gk_device_get_pose_at, docs/pose.md): a solved frame's own, interpolated
+    /// between frames (<see cref="PoseFlags.Interpolated"/>) or predicted up to
+    /// Constants.PosePredictionLimitNs past the newest (<see cref="PoseFlags.Predicted"/>), with
+    /// every joint's velocity. False when no pose is known for that time: too far ahead (the
+    /// stream is late or stopped), before the history kept, or no frame solved yet. Throws
+    /// ErrorBadState before a pose calibration.</summary>
+    public bool TryGetPoseAt(Side side, long tNs, out HandPose pose, out HandVelocity velocity) {
+      pose = HandPose.Create();
+      velocity = HandVelocity.Create();
+      Result r = Native.gk_device_get_pose_at(H, side, tNs, ref pose, ref velocity);
+      if (r == Result.ErrorTimeout || r == Result.ErrorNotFound) {
+        // NOT_FOUND is also a missing side: that is the caller's error, not a time without a pose.
+        if (r == Result.ErrorNotFound && !HasSide(side)) GloveKitException.Check(r);
+        return false;
+      }
+      GloveKitException.Check(r);
+      return true;
+    }
+
     /// <summary>Waits for a pose newer than <paramref name="afterIndex"/>; false on timeout.</summary>
     public bool TryWaitPose(Side side, ulong afterIndex, TimeSpan timeout, out HandPose pose) {
       pose = HandPose.Create();

@@ -149,6 +149,10 @@ namespace GloveKit {
   public enum PoseFlags : uint {
     AllValid = 1,
     MagDisturbed = 2,
+    /// <summary>Device.TryGetPoseAt: between two solved frames (slerp per joint). Since 0.12.0.</summary>
+    Interpolated = 4,
+    /// <summary>Device.TryGetPoseAt: predicted past the newest solved frame. Since 0.12.0.</summary>
+    Predicted = 8,
   }
 
   /// <summary>C <c>gk_result</c>.</summary>

@@ -179,6 +179,9 @@ namespace GloveKit.Interop {
     [DllImport(Library, CallingConvention = Cdecl)]
     public static extern Result gk_device_get_latest_pose(DeviceHandle device, Side side, ref HandPose pose);
     [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_device_get_pose_at(DeviceHandle device, Side side, long tNs,
+                                                      ref HandPose pose, ref HandVelocity velocity);
+    [DllImport(Library, CallingConvention = Cdecl)]
     public static extern Result gk_device_wait_pose(DeviceHandle device, Side side, ulong afterIndex,
                                                     long timeoutNs, ref HandPose pose);
     [DllImport(Library, CallingConvention = Cdecl)]

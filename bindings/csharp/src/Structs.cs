@@ -230,6 +230,44 @@ namespace GloveKit {
     public PoseFlags PoseFlags { get { return (PoseFlags)Flags; } }
   }
 
+  /// <summary>The motion of one joint in the body frame, as XrHandJointVelocityEXT carries it
+  /// (C <c>gk_joint_velocity</c>). Since 0.12.0.</summary>
+  [CName("gk_joint_velocity")]
+  [StructLayout(LayoutKind.Sequential)]
+  public struct JointVelocity {
+    /// <summary>Velocity of the joint centre, m/s.</summary>
+    [MarshalAs(UnmanagedType.ByValArray, SizeConst = 3)] public float[] LinearMS;
+    /// <summary>Angular velocity of the joint frame, body frame axes, rad/s.</summary>
+    [MarshalAs(UnmanagedType.ByValArray, SizeConst = 3)] public float[] AngularRadS;
+    public uint Valid;
+
+    public static JointVelocity Create() { return new JointVelocity { LinearMS = new float[3], AngularRadS = new float[3] }; }
+  }
+
+  /// <summary>The joint velocities of a pose from Device.TryGetPoseAt, and the frames it came from
+  /// (C <c>gk_hand_velocity</c>). Since 0.12.0.</summary>
+  [CName("gk_hand_velocity")]
+  [StructLayout(LayoutKind.Sequential)]
+  public struct HandVelocity {
+    public uint StructSize;
+    public Side Side;
+    /// <summary>The time asked for, ns (Library.NowNs clock).</summary>
+    public long TNs;
+    /// <summary>Sample times of the older and the newer solved frame used.</summary>
+    [MarshalAs(UnmanagedType.ByValArray, SizeConst = 2)] public long[] FrameTNs;
+    /// <summary>How far past the newest frame the pose was predicted, ns; 0 when not.</summary>
+    public long PredictionNs;
+    /// <summary>Indexed by <see cref="Joint"/>, in the body frame.</summary>
+    [MarshalAs(UnmanagedType.ByValArray, SizeConst = Constants.JointCount)] public JointVelocity[] Joints;
+
+    public static HandVelocity Create() {
+      var v = new HandVelocity { StructSize = Sizes.Of<HandVelocity>(), FrameTNs = new long[2],
+                                 Joints = new JointVelocity[Constants.JointCount] };
+      for (int i = 0; i < v.Joints.Length; ++i) v.Joints[i] = JointVelocity.Create();
+      return v;
+    }
+  }
+
   /// <summary>Live progress of one unit (C <c>gk_calibration_unit_status</c>).</summary>
   [CName("gk_calibration_unit_status")]
   [StructLayout(LayoutKind.Sequential)]

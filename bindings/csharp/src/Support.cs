@@ -43,6 +43,14 @@ namespace GloveKit {
     public const int JointCount = 28;
     public const int DofCount = 27;
     public const int PathCapacity = 1024;
+    /// <summary>The furthest Device.TryGetPoseAt predicts past the newest solved frame, ns (50 ms).
+    /// Since 0.12.0.</summary>
+    public const long PosePredictionLimitNs = 50000000;
+    /// <summary>Solved frames kept per side for Device.TryGetPoseAt. Since 0.12.0.</summary>
+    public const int PoseHistoryFrames = 128;
+    /// <summary>The longest gap between two frames Device.TryGetPoseAt interpolates across, ns.
+    /// Since 0.12.0.</summary>
+    public const long PoseInterpolationGapNs = 100000000;
     /// <summary>glovekit/firmware.h: 1 where the library has the firmware functions. The Windows
     /// build has not (the header says 0 there): <see cref="Firmware"/>'s methods then throw
     /// PlatformNotSupportedException rather than EntryPointNotFoundException.</summary>

@@ -337,8 +337,12 @@ def test_pose_at_a_requested_time():
         assert not pose.flags & (gk.PoseFlag.INTERPOLATED | gk.PoseFlag.PREDICTED)
         np.testing.assert_array_equal(pose.positions_m, latest.positions_m)
         assert velocity.valid.all() and velocity.linear_m_s.shape == (gk.JOINT_COUNT, 3)
-        pose, velocity = device.pose_at(gk.Side.RIGHT, latest.t_ns - 3_000_000)
-        assert pose.flags & gk.PoseFlag.INTERPOLATED
+        # The frame before the newest (realtime=0 squeezes the frames' host times together), and
+        # halfway between the two.
+        _, velocity = device.pose_at(gk.Side.RIGHT, latest.t_ns - 1)
+        mid = (velocity.frame_t_ns[0] + latest.t_ns) // 2
+        pose, velocity = device.pose_at(gk.Side.RIGHT, mid)
+        assert pose.flags & gk.PoseFlag.INTERPOLATED and pose.t_ns == mid
         assert velocity.frame_t_ns[0] < pose.t_ns < velocity.frame_t_ns[1]
         pose, velocity = device.pose_at(gk.Side.RIGHT, latest.t_ns + 20_000_000)
         assert pose.flags & gk.PoseFlag.PREDICTED and velocity.prediction_ns == 20_000_000
