@@ -48,6 +48,9 @@ namespace UnityEngine {
   public static class Input {
     public static bool GetKeyDown(KeyCode key) { throw new NotSupportedException("stub"); }
   }
+  public static class Time {
+    public static float smoothDeltaTime { get { throw new NotSupportedException("stub"); } }
+  }
   public static class Mathf {
     public const float Rad2Deg = 57.29578f;
   }

@@ -30,6 +30,13 @@ namespace GloveKit.Samples {
     [Tooltip("Re-centre (docs/calibration.md): the wearer faces forward, arms hanging, still 1 s. " +
              "None: only through Recenter().")]
     public KeyCode recenterKey = KeyCode.R;
+    [Tooltip("Drive the bones with the pose at this frame's expected display time " +
+             "(Device.TryGetPoseAt, docs/pose.md): interpolated or predicted up to 50 ms. Off: the " +
+             "latest solved pose.")]
+    public bool predictToDisplayTime = true;
+    [Tooltip("Added to the one frame Unity takes from LateUpdate to the display, ms (a headset's " +
+             "compositor, a slow monitor).")]
+    [Range(0f, 50f)] public float extraDisplayLatencyMs = 0f;
 
     [Header("Read only")]
     public string status = "";
@@ -135,11 +142,27 @@ namespace GloveKit.Samples {
       recenter_ = Task.Run(() => device.Recenter());
     }
 
+    /// <summary>When the frame rendered now reaches the display, on the GloveKit clock
+    /// (Library.NowNs): Unity shows it about one frame after LateUpdate, plus what the display
+    /// adds. At most the library's prediction limit ahead.</summary>
+    private long DisplayTimeNs() {
+      double aheadS = Math.Max(0.0, (double)Time.smoothDeltaTime + extraDisplayLatencyMs * 1e-3);
+      long aheadNs = (long)(Math.Min(aheadS, Constants.PosePredictionLimitNs * 1e-9) * 1e9);
+      return Library.NowNs + aheadNs;
+    }
+
     private void Drive(Side side) {
       if (!device_.HasSide(side)) return;
       HandPose pose;
       try {
-        if (!device_.TryGetLatestPose(side, out pose) || pose.Index == lastIndex_[(int)side]) return;
+        if (predictToDisplayTime) {
+          HandVelocity velocity;
+          // False: no pose is known for that time (the stream is late or stopped): the bones keep
+          // the last pose shown rather than a stale one passed off as current.
+          if (!device_.TryGetPoseAt(side, DisplayTimeNs(), out pose, out velocity)) return;
+        } else if (!device_.TryGetLatestPose(side, out pose) || pose.Index == lastIndex_[(int)side]) {
+          return;
+        }
       } catch (GloveKitException) {
         return;  // no pose calibration (yet): nothing to show
       }
