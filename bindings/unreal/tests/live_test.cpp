@@ -192,6 +192,40 @@ TEST(UnrealLive, BothHandsAreStreamedEachOnItsSideOfTheBody) {
   EXPECT_TRUE(on_its_side[GK_SIDE_RIGHT]);
 }
 
+TEST(UnrealLive, APoseAtARequestedTimeIsConvertedAndNoneBeyondTheLimit) {
+  // What the source's Update() pushes at Live Link's evaluation time (gk_device_get_pose_at).
+  Collected got(20);
+  DeviceStream stream;
+  StreamOptions options;
+  options.uri = "sim://?realtime=0&side=right&seed=6";
+  std::string error;
+  ASSERT_TRUE(stream.open(
+      options, [&](const gk_hand_pose &p, const HandBoneTransforms &b) { got.add(p, b); }, error))
+      << error;
+  gk_hand_pose raw = GK_HAND_POSE_INIT;
+  HandBoneTransforms bones;
+  EXPECT_FALSE(stream.pose_at(GK_SIDE_LEFT, gk_now_ns(), raw, bones)) << "no left glove";
+  ASSERT_TRUE(got.wait(std::chrono::seconds(60))) << stream.status_text();
+  gk_hand_pose newest;
+  {
+    std::lock_guard<std::mutex> lock(got.mutex);
+    newest = got.raw.back();  // a pose solved since the calibration: in the history
+  }
+  const int64_t t_ns = newest.t_ns + 20'000'000;  // ahead of it unless newer frames came meanwhile
+  ASSERT_TRUE(stream.pose_at(GK_SIDE_RIGHT, t_ns, raw, bones));
+  EXPECT_EQ(raw.t_ns, t_ns);
+  EXPECT_EQ(bones.t_ns, t_ns);
+  EXPECT_EQ(bones.side, GK_SIDE_RIGHT);
+  EXPECT_NE(raw.flags & (GK_POSE_FLAG_INTERPOLATED | GK_POSE_FLAG_PREDICTED), 0u);
+  for (const gk::unreal::Transform &t : bones.parent_from_bone_cm) {
+    EXPECT_NEAR(
+        std::hypot(std::hypot(t.rotation.w, t.rotation.x), std::hypot(t.rotation.y, t.rotation.z)),
+        1.0, 1e-6);
+  }
+  stream.close();
+  EXPECT_FALSE(stream.pose_at(GK_SIDE_RIGHT, t_ns, raw, bones)) << "closed";
+}
+
 TEST(UnrealLive, ABadUriIsRefusedWithTheLibrarysReason) {
   DeviceStream stream;
   StreamOptions options;

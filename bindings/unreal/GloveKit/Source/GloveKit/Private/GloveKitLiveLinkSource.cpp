@@ -6,6 +6,7 @@
 #include "HAL/PlatformProcess.h"
 #include "HAL/PlatformTime.h"
 #include "ILiveLinkClient.h"
+#include "Misc/App.h"
 #include "Roles/LiveLinkAnimationRole.h"
 #include "Roles/LiveLinkAnimationTypes.h"
 
@@ -32,6 +33,7 @@ void FGloveKitLiveLinkSource::InitializeSettings(ULiveLinkSourceSettings *InSett
     Settings->ConnectionString = DeviceUri;
     Settings->SubjectPrefix = SubjectPrefix;
     Settings->bAutoPoseCalibration = bAutoPoseCalibration;
+    Settings->bPoseAtEvaluationTime = bPoseAtEvaluationTime.load();
   }
 }
 
@@ -47,6 +49,7 @@ void FGloveKitLiveLinkSource::OnSettingsChanged(ULiveLinkSourceSettings *InSetti
   if (Settings == nullptr) {
     return;
   }
+  bPoseAtEvaluationTime = Settings->bPoseAtEvaluationTime;  // no reopen: Update() reads it
   if (Settings->DeviceUri != DeviceUri || Settings->SubjectPrefix != SubjectPrefix ||
       Settings->bAutoPoseCalibration != bAutoPoseCalibration) {
     DeviceUri = Settings->DeviceUri.IsEmpty() ? FString(TEXT("auto://")) : Settings->DeviceUri;
@@ -90,7 +93,7 @@ void FGloveKitLiveLinkSource::Reopen() {
   const bool bOpened = Stream->open(
       Options,
       [this](const gk_hand_pose &Raw, const gk::unreal::HandBoneTransforms &Bones) {
-        PushFrame(Raw, Bones);
+        OnSensorPose(Raw, Bones);
       },
       Error);
   if (!bOpened) {
@@ -130,6 +133,32 @@ void FGloveKitLiveLinkSource::PushStaticData(gk_side Side) {
   Client->PushSubjectStaticData_AnyThread(FLiveLinkSubjectKey(SourceGuid, SubjectName(Side)),
                                           ULiveLinkAnimationRole::StaticClass(),
                                           MoveTemp(StaticData));
+}
+
+void FGloveKitLiveLinkSource::OnSensorPose(const gk_hand_pose &Raw,
+                                           const gk::unreal::HandBoneTransforms &Bones) {
+  if (!bPoseAtEvaluationTime) {
+    PushFrame(Raw, Bones);
+  }
+}
+
+void FGloveKitLiveLinkSource::Update() {
+  if (!bPoseAtEvaluationTime || !Stream || !Stream->is_open() || bShuttingDown ||
+      !bStaticDataPushed) {
+    return;
+  }
+  // The engine's time of this frame (FPlatformTime::Seconds() at its start), which Live Link
+  // evaluates subjects at, on GloveKit's clock.
+  const double GloveKitSeconds = FApp::GetCurrentTime() - EngineMinusGloveKitClockSeconds;
+  const int64_t EvaluationNs = static_cast<int64_t>(GloveKitSeconds * 1e9);
+  for (const gk_side Side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+    gk_hand_pose Raw = GK_HAND_POSE_INIT;
+    // No pose for that time (the stream is late or stopped): nothing is pushed, Live Link keeps
+    // the subject's last frame rather than a stale one stamped as current.
+    if (Stream->has_side(Side) && Stream->pose_at(Side, EvaluationNs, Raw, EvaluationBones[Side])) {
+      PushFrame(Raw, EvaluationBones[Side]);
+    }
+  }
 }
 
 void FGloveKitLiveLinkSource::PushFrame(const gk_hand_pose &Raw,

@@ -33,6 +33,9 @@ class GLOVEKIT_API FGloveKitLiveLinkSource : public ILiveLinkSource {
   virtual FText GetSourceType() const override;
   virtual FText GetSourceMachineName() const override;
   virtual FText GetSourceStatus() const override;
+  /** Game thread, every engine frame: with bPoseAtEvaluationTime, pushes each glove's pose at the
+   * engine's frame time (FApp::GetCurrentTime()), the time Live Link evaluates its subjects at. */
+  virtual void Update() override;
 
   /** Re-centre (docs/calibration.md "Re-centre"): the wearer faces forward, arms hanging, and keeps
    * still about 1 s; blocks for that second, so call it off the game thread (e.g. AsyncTask).
@@ -44,7 +47,9 @@ class GLOVEKIT_API FGloveKitLiveLinkSource : public ILiveLinkSource {
   /** Closes, then opens the device with the current settings and publishes the static data. */
   void Reopen();
   void PushStaticData(gk_side Side);
-  /** On a stream thread, for every pose. */
+  /** On a stream thread, for every pose (skipped with bPoseAtEvaluationTime). */
+  void OnSensorPose(const gk_hand_pose &Raw, const gk::unreal::HandBoneTransforms &Bones);
+  /** Pushes one frame with the pose's time as its world time. */
   void PushFrame(const gk_hand_pose &Raw, const gk::unreal::HandBoneTransforms &Bones);
   FName SubjectName(gk_side Side) const;
 
@@ -53,6 +58,10 @@ class GLOVEKIT_API FGloveKitLiveLinkSource : public ILiveLinkSource {
   FString DeviceUri;
   FString SubjectPrefix = TEXT("GloveKit");
   bool bAutoPoseCalibration = true;
+  /** Read by the stream threads (PushFrame skips sensor-time frames when set) and Update(). */
+  std::atomic<bool> bPoseAtEvaluationTime{true};
+  /** Update()'s conversion buffers, one per side (game thread only). */
+  gk::unreal::HandBoneTransforms EvaluationBones[2];
   FName SubjectNames[2];
   std::unique_ptr<gk::unreal::DeviceStream> Stream;
   FString OpenError;

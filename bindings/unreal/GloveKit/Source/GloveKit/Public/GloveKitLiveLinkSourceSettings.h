@@ -27,4 +27,10 @@ class GLOVEKIT_API UGloveKitLiveLinkSourceSettings : public ULiveLinkSourceSetti
    * stored. */
   UPROPERTY(EditAnywhere, Category = "GloveKit")
   bool bAutoPoseCalibration = true;
+
+  /** Push, every engine frame, the pose at Live Link's evaluation time (the engine's frame time,
+   * gk_device_get_pose_at: interpolated or predicted up to 50 ms, docs/pose.md) rather than each
+   * sensor frame's pose at its sample time. */
+  UPROPERTY(EditAnywhere, Category = "GloveKit")
+  bool bPoseAtEvaluationTime = true;
 };

@@ -104,6 +104,20 @@ class DeviceStream {
     return true;
   }
 
+  /// The pose of @p side at @p t_ns on the gk_now_ns() clock (gk_device_get_pose_at,
+  /// docs/pose.md: interpolated between frames or predicted up to 50 ms past the newest),
+  /// converted into @p bones; @p raw gets the library's pose (its t_ns is @p t_ns). False when no
+  /// pose is known for that time (late or stopped stream, no pose calibration yet, no such
+  /// glove): nothing is written then. Any thread but a sink's; @p bones is the caller's.
+  bool pose_at(gk_side side, int64_t t_ns, gk_hand_pose &raw, HandBoneTransforms &bones) const {
+    if (device_ == nullptr) return false;
+    gk_hand_pose pose = GK_HAND_POSE_INIT;
+    if (gk_device_get_pose_at(device_, side, t_ns, &pose, nullptr) != GK_OK) return false;
+    raw = pose;
+    to_bone_transforms(skeleton_, raw, bones);
+    return true;
+  }
+
   /// Stops the stream threads (no sink call runs after it returns) and releases everything.
   void close() {
     if (device_ != nullptr) {
