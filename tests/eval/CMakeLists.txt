@@ -99,3 +99,7 @@ add_executable(gk_eval_pose_at pose_at_eval.cpp)
 target_link_libraries(gk_eval_pose_at PRIVATE gk_device gk_sim gk_calibration gk_warnings)
 add_test(NAME eval.pose_at COMMAND gk_eval_pose_at --check --duration 20)
 set_tests_properties(eval.pose_at PROPERTIES LABELS "eval" TIMEOUT 120)
+# The same prediction through the whole engine and the public C API, in real time (no ctest: it
+# runs the seconds it is given plus the calibration; the figures go in docs/pose.md).
+add_executable(gk_eval_pose_at_engine pose_at_engine_eval.cpp)
+target_link_libraries(gk_eval_pose_at_engine PRIVATE glovekit Threads::Threads gk_warnings)
