@@ -77,6 +77,7 @@ static_assert(sizeof(gk_firmware_info) == 72);             // 0.6.0
 static_assert(sizeof(gk_firmware_update_options) == 56);   // 0.6.0
 static_assert(sizeof(gk_firmware_report) == 28);           // 0.6.0
 static_assert(sizeof(gk_hand_geometry) == 276);            // 0.9.0
+static_assert(sizeof(gk_hand_velocity) == 824);            // 0.12.0
 static_assert(sizeof(calibration_status_0_3) == offsetof(gk_calibration_status, reason));
 #endif
 
