@@ -44,3 +44,4 @@ endif()
 # PoseHistory (gk_device_get_pose_at): interpolation, prediction, velocities and refusals on the
 # model's forward kinematics with known motion.
 gk_test(gk_pose_history_tests SOURCES pose_history_test.cpp LIBS gk_device)
+gk_bench_sources(bm_pose_history.cpp LIBS gk_device gk_sim)
