@@ -65,4 +65,4 @@ gk_test(gk_api_angles_tests
 gk_test(gk_api_pose_at_tests
   SOURCES pose_at_test.cpp
   LIBS glovekit Threads::Threads
-  LABELS "unit;api")
+  LABELS "unit;api;tsan")

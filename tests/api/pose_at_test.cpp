@@ -57,6 +57,17 @@ class PoseAtApi : public ::testing::Test {
     ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, 0, 30'000'000'000, &p), GK_OK);
     gk_hand_pose q = new_pose();
     ASSERT_EQ(gk_device_wait_pose(device_, GK_SIDE_RIGHT, p.index + 20, 30'000'000'000, &q), GK_OK);
+    // Asked while the stream thread pushes (the TSan build checks the history's locking): each
+    // answer is a pose or a clear refusal, never a failure of another kind.
+    for (int i = 0; i < 300; ++i) {
+      gk_hand_pose latest = new_pose();
+      ASSERT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_RIGHT, &latest), GK_OK);
+      gk_hand_pose at = new_pose();
+      gk_hand_velocity v = new_velocity();
+      const gk_result r =
+          gk_device_get_pose_at(device_, GK_SIDE_RIGHT, latest.t_ns + (i % 3) * 5'000'000, &at, &v);
+      ASSERT_TRUE(r == GK_OK || r == GK_ERROR_NOT_FOUND) << last_error();
+    }
     ASSERT_EQ(gk_device_stop(device_), GK_OK);
   }
 
