@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # Samples and tools consume only the public C API (or the header-only C++ wrapper over it).
-foreach(dir IN ITEMS c cpp cli service)
+foreach(dir IN ITEMS c cpp cli service openxr)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

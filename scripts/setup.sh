@@ -25,6 +25,9 @@ PACKAGES=(
   python3-pandas  # glovekit.Angles.to_dataframe() (optional: the package works without it)
   # viewer (samples/viewer): GLFW, OpenGL through libepoxy, Dear ImGui, PNG; Xvfb + Mesa for its test
   libglfw3-dev libepoxy-dev libgl-dev libimgui-dev libpng-dev xvfb xauth libgl1-mesa-dri
+  # OpenXR API layer (bindings/openxr, docs/openxr.md): Khronos' loader and headers, and the core
+  # validation layer that judges the layer's answers in tests/openxr
+  libopenxr-dev libopenxr-loader1 openxr-layer-corevalidation
 )
 
 # Windows: the mingw-w64 cross compilers (the -posix ones: std::thread and std::mutex need the

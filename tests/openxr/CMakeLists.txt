@@ -1,0 +1,71 @@
+# SPDX-License-Identifier: Apache-2.0
+# The OpenXR layer's tests (label openxr), added from bindings/openxr. Judges: Khronos' loader
+# (libopenxr-loader1) and core validation layer (openxr-layer-corevalidation), stacked above the
+# layer; the peer below it is a headless runtime that exists only here (test_runtime.cpp).
+add_library(gk_openxr_test_runtime MODULE test_runtime.cpp)
+set_target_properties(gk_openxr_test_runtime PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/openxr
+  CXX_VISIBILITY_PRESET hidden)
+target_include_directories(gk_openxr_test_runtime PRIVATE ${PROJECT_SOURCE_DIR}/bindings)
+target_link_libraries(gk_openxr_test_runtime PRIVATE OpenXR::headers gk_warnings)
+set(gk_xr_runtime_json ${CMAKE_BINARY_DIR}/openxr/gk_test_runtime.json)
+file(GENERATE OUTPUT ${gk_xr_runtime_json} CONTENT "{
+  \"file_format_version\": \"1.0.0\",
+  \"runtime\": {
+    \"name\": \"GloveKit headless test runtime\",
+    \"library_path\": \"$<TARGET_FILE:gk_openxr_test_runtime>\"
+  }
+}
+")
+
+# Stores a pose calibration of sim:// for the tests (the layer then starts with calibrated gloves).
+add_executable(gk_openxr_store_calibration store_calibration.cpp)
+target_link_libraries(gk_openxr_store_calibration PRIVATE glovekit gk_warnings)
+
+find_file(GK_XR_VALIDATION_JSON
+  NAMES XrApiLayer_core_validation.${CMAKE_LIBRARY_ARCHITECTURE}.json XrApiLayer_core_validation.json
+  PATHS /usr/share/openxr/1/api_layers/explicit.d NO_DEFAULT_PATH)
+if(NOT GK_XR_VALIDATION_JSON)
+  message(STATUS "tests/openxr: openxr-layer-corevalidation missing (scripts/setup.sh installs it); skipped")
+  return()
+endif()
+get_filename_component(gk_xr_validation_dir ${GK_XR_VALIDATION_JSON} DIRECTORY)
+
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+
+# What every test's loader sees: the test runtime, our explicit manifest and Debian's layers.
+# XDG_CONFIG_HOME/XDG_DATA_HOME point at the build tree so that no implicit layer of the user's
+# home is loaded; the implicit-layer test puts ours there.
+set(gk_xr_env
+  "XR_RUNTIME_JSON=${gk_xr_runtime_json}"
+  "XR_API_LAYER_PATH=${GK_XR_BUILD_EXPLICIT_DIR}:${gk_xr_validation_dir}"
+  "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/empty-xdg"
+  "XDG_DATA_HOME=${CMAKE_CURRENT_BINARY_DIR}/empty-xdg"
+  "XDG_CONFIG_DIRS=${CMAKE_CURRENT_BINARY_DIR}/empty-xdg"
+  "XDG_DATA_DIRS=${CMAKE_CURRENT_BINARY_DIR}/empty-xdg"
+  "GLOVEKIT_OPENXR_URI=sim://")
+
+# The sample through the validation layer, which sits above ours (the first layer named is the
+# one nearest the application): every call the sample makes, hand tracking included, is judged.
+# run_session.py fails on any validation message and on a hand without poses.
+add_test(NAME openxr.sample_validated
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_session.py
+          --sample $<TARGET_FILE:gk_openxr_hello> --seconds 3
+          --calibrate $<TARGET_FILE:gk_openxr_store_calibration>)
+set_tests_properties(openxr.sample_validated PROPERTIES LABELS openxr TIMEOUT 120
+  ENVIRONMENT "${gk_xr_env};XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation:XR_APILAYER_GLOVEKIT_hand_tracking")
+
+# The way a user turns it on: the implicit manifest and GLOVEKIT_OPENXR=1 (validation enabled
+# too, as issue 23 checks it).
+add_test(NAME openxr.sample_implicit
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_session.py
+          --sample $<TARGET_FILE:gk_openxr_hello> --seconds 2
+          --calibrate $<TARGET_FILE:gk_openxr_store_calibration>)
+set_tests_properties(openxr.sample_implicit PROPERTIES LABELS openxr TIMEOUT 120
+  ENVIRONMENT "${gk_xr_env};XDG_DATA_HOME=${GK_XR_BUILD_XDG_DIR};GLOVEKIT_OPENXR=1;XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation")
+
+# Without the layer the runtime has no hand tracking: the sample says so and exits 1.
+add_test(NAME openxr.sample_without_layer COMMAND gk_openxr_hello --seconds 1)
+set_tests_properties(openxr.sample_without_layer PROPERTIES LABELS openxr TIMEOUT 60
+  ENVIRONMENT "${gk_xr_env}" WILL_FAIL FALSE
+  PASS_REGULAR_EXPRESSION "no XR_EXT_hand_tracking here: enable the GloveKit layer")
