@@ -69,3 +69,31 @@ add_test(NAME openxr.sample_without_layer COMMAND gk_openxr_hello --seconds 1)
 set_tests_properties(openxr.sample_without_layer PROPERTIES LABELS openxr TIMEOUT 60
   ENVIRONMENT "${gk_xr_env}" WILL_FAIL FALSE
   PASS_REGULAR_EXPRESSION "no XR_EXT_hand_tracking here: enable the GloveKit layer")
+
+# Where the tests' loader finds everything, compiled into the test program and the benchmark.
+set(gk_xr_paths
+  GK_XR_RUNTIME_JSON="${gk_xr_runtime_json}"
+  GK_XR_EXPLICIT_DIR="${GK_XR_BUILD_EXPLICIT_DIR}"
+  GK_XR_VALIDATION_DIR="${gk_xr_validation_dir}"
+  GK_XR_EMPTY_DIR="${CMAKE_CURRENT_BINARY_DIR}/empty-xdg"
+  GK_XR_CONFIG_DIR="${CMAKE_CURRENT_BINARY_DIR}/xr-config"
+  GK_XR_STORE_CALIBRATION="$<TARGET_FILE:gk_openxr_store_calibration>")
+
+# The layer as applications see it, through the loader (the counting allocator proves that
+# xrLocateHandJointsEXT does not allocate).
+gk_test(gk_openxr_tests
+  SOURCES layer_test.cpp
+  LIBS OpenXR::openxr_loader gk_test_alloc_counter
+  LABELS "openxr")
+target_include_directories(gk_openxr_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(gk_openxr_tests PRIVATE ${gk_xr_paths})
+add_dependencies(gk_openxr_tests gk_openxr_layer gk_openxr_test_runtime gk_openxr_store_calibration)
+
+# xrLocateHandJointsEXT through the loader and the layer (the issue's target: <= 20 us per call
+# per hand), in gk_bench.
+if(TARGET gk_bench)
+  gk_bench_sources(${CMAKE_CURRENT_SOURCE_DIR}/bm_openxr.cpp LIBS OpenXR::openxr_loader)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/bm_openxr.cpp TARGET_DIRECTORY gk_bench
+    PROPERTIES COMPILE_DEFINITIONS "${gk_xr_paths}")
+  add_dependencies(gk_bench gk_openxr_layer gk_openxr_test_runtime gk_openxr_store_calibration)
+endif()
