@@ -127,6 +127,7 @@ int run(const Options &opt) {
 
     bool running = false, done = false, exit_requested = false;
     long frames = 0, active[2] = {0, 0};
+    long first_active[2] = {-1, -1}, dropouts[2] = {0, 0};  // inactive after the first active
     XrTime first_time = 0;
     while (!done) {
       auto event = xr_struct<XrEventDataBuffer>(XR_TYPE_EVENT_DATA_BUFFER);
@@ -172,7 +173,12 @@ int run(const Options &opt) {
         locate.baseSpace = local;
         locate.time = frame.predictedDisplayTime;
         check(locate_joints(trackers[h], &locate, &locations), "xrLocateHandJointsEXT");
-        if (locations.isActive) ++active[h];
+        if (locations.isActive) {
+          ++active[h];
+          if (first_active[h] < 0) first_active[h] = frames;
+        } else if (first_active[h] >= 0) {
+          ++dropouts[h];
+        }
         if (!print) continue;
         if (!locations.isActive) {
           std::printf("t=%6.2f s %-5s inactive\n", t_s, names[h]);
@@ -214,6 +220,10 @@ int run(const Options &opt) {
     }
     std::printf("frames %ld over %.1f s; active: left %ld, right %ld\n", frames, opt.seconds,
                 active[0], active[1]);
+    for (int h = 0; h < 2; ++h) {
+      std::printf("%s: first active at frame %ld, inactive in %ld frames after it\n", names[h],
+                  first_active[h], dropouts[h]);
+    }
     for (XrHandTrackerEXT t : trackers) check(destroy_tracker(t), "xrDestroyHandTrackerEXT");
     check(xrDestroySpace(local), "xrDestroySpace");
     check(xrDestroySession(session), "xrDestroySession");
