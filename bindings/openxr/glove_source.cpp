@@ -56,22 +56,20 @@ GloveSource::~GloveSource() {
   if (initialised_) gk_shutdown();
 }
 
-PoseStatus GloveSource::pose_at(gk_side side, int64_t t_ns, gk_hand_pose &out) const {
+PoseStatus GloveSource::pose_at(gk_side side, int64_t t_ns, gk_hand_pose &out,
+                                gk_hand_velocity *out_velocity) const {
   if (device_ == nullptr) return PoseStatus::no_device;
+  if (!gk_device_has_side(device_, side)) return PoseStatus::no_side;
   out.struct_size = sizeof out;
-  switch (gk_device_get_latest_pose(device_, side, &out)) {
+  if (out_velocity != nullptr) out_velocity->struct_size = sizeof *out_velocity;
+  switch (gk_device_get_pose_at(device_, side, t_ns, &out, out_velocity)) {
     case GK_OK:
-      break;
+      return PoseStatus::ok;
     case GK_ERROR_BAD_STATE:
       return PoseStatus::calibrating;
-    case GK_ERROR_NOT_FOUND:
-      return PoseStatus::no_side;
-    default:
+    default:  // GK_ERROR_TIMEOUT (too far ahead, no frame yet), GK_ERROR_NOT_FOUND (not kept)
       return PoseStatus::stale;
   }
-  const int64_t age_ns = t_ns - out.t_ns;
-  if (age_ns > kMaxPoseAge_ns || age_ns < -kMaxPoseAge_ns) return PoseStatus::stale;
-  return PoseStatus::ok;
 }
 
 }  // namespace gk::openxr

@@ -35,10 +35,12 @@ class GloveSource {
   GloveSource(const GloveSource &) = delete;
   GloveSource &operator=(const GloveSource &) = delete;
 
-  /// The pose of @p side at @p t_ns (gk_now_ns() time base). Until gk_device_get_pose_at()
-  /// exists this is the latest solved pose when its sample time lies within kMaxPoseAge_ns of
-  /// @p t_ns. Thread safety: any thread; allocation-free.
-  PoseStatus pose_at(gk_side side, int64_t t_ns, gk_hand_pose &out) const;
+  /// The pose of @p side at @p t_ns (gk_now_ns() time base) and its joint velocities:
+  /// gk_device_get_pose_at(), interpolated between solved frames or predicted up to
+  /// GK_POSE_PREDICTION_LIMIT_NS ahead (docs/pose.md). @p out_velocity may be NULL (the
+  /// engine then skips the velocities). Thread safety: any thread; allocation-free.
+  PoseStatus pose_at(gk_side side, int64_t t_ns, gk_hand_pose &out,
+                     gk_hand_velocity *out_velocity) const;
 
   bool is_open() const { return device_ != nullptr; }
   const std::string &error() const { return error_; }

@@ -69,21 +69,9 @@ struct SessionData {
   bool recentre = true;                  ///< Take the next headset pose as the new anchor.
 };
 
-/// Velocities by finite differences between the last two distinct poses of a side, in the body
-/// frame, until the engine's pose-at-time function supplies them (issue 23, part 1).
-struct JointMotion {
-  Vec3 linear_m_s[XR_HAND_JOINT_COUNT_EXT];
-  Vec3 angular_rad_s[XR_HAND_JOINT_COUNT_EXT];
-  gk_hand_pose previous = GK_HAND_POSE_INIT;
-  bool have_previous = false;
-  bool valid = false;
-};
-
 struct Tracker {
   SessionData *session = nullptr;
   gk_side side = GK_SIDE_LEFT;
-  std::mutex mutex;  ///< Guards `motion` (xrLocateHandJointsEXT may run on several threads).
-  JointMotion motion;
 };
 
 /// Every live handle the layer knows. Looked up on every call: a hash lookup under one mutex,
@@ -405,34 +393,6 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_destroy_hand_tracker(XrHandTrackerEXT hand_
   return XR_SUCCESS;
 }
 
-/// Updates the finite-difference velocities when @p pose is a new frame.
-void update_motion(JointMotion &m, const gk_hand_pose &pose) {
-  if (m.have_previous && pose.index == m.previous.index) return;
-  const double dt_s = static_cast<double>(pose.t_ns - m.previous.t_ns) * 1e-9;
-  // Two frames further apart than the pose age limit are no velocity of one motion.
-  m.valid = m.have_previous && dt_s > 0 && dt_s * 1e9 < static_cast<double>(kMaxPoseAge_ns);
-  if (m.valid) {
-    for (int j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
-      const gk_joint_pose &a = m.previous.joints[j];
-      const gk_joint_pose &b = pose.joints[j];
-      m.linear_m_s[j] = {(b.position_m[0] - a.position_m[0]) / dt_s,
-                         (b.position_m[1] - a.position_m[1]) / dt_s,
-                         (b.position_m[2] - a.position_m[2]) / dt_s};
-      // q_b = dq * q_a with dq = exp(w dt / 2) in the body frame: w = 2 log(dq) / dt.
-      const Quat qa{a.orientation[0], a.orientation[1], a.orientation[2], a.orientation[3]};
-      const Quat qb{b.orientation[0], b.orientation[1], b.orientation[2], b.orientation[3]};
-      Quat dq = normalized(mul(qb, conj(qa)));
-      if (dq.w < 0) dq = {-dq.w, -dq.x, -dq.y, -dq.z};
-      const double s = std::sqrt(dq.x * dq.x + dq.y * dq.y + dq.z * dq.z);
-      const double angle = 2 * std::atan2(s, dq.w);
-      const double k = s > 1e-12 ? angle / (s * dt_s) : 2 / dt_s;
-      m.angular_rad_s[j] = {dq.x * k, dq.y * k, dq.z * k};
-    }
-  }
-  m.previous = pose;
-  m.have_previous = true;
-}
-
 void clear_locations(XrHandJointLocationsEXT *locations, XrHandJointVelocitiesEXT *velocities) {
   locations->isActive = XR_FALSE;
   for (uint32_t j = 0; j < locations->jointCount; ++j) {
@@ -511,8 +471,10 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_locate_hand_joints(XrHandTrackerEXT hand_tr
   if (XR_FAILED(located)) return located;
 
   gk_hand_pose pose = GK_HAND_POSE_INIT;
+  gk_hand_velocity motion = GK_HAND_VELOCITY_INIT;
   const int64_t t_ns = to_glovekit_ns(*s.instance, info->time);
-  if (!s.glove || s.glove->pose_at(tracker->side, t_ns, pose) != PoseStatus::ok) {
+  if (!s.glove || s.glove->pose_at(tracker->side, t_ns, pose,
+                                   velocities != nullptr ? &motion : nullptr) != PoseStatus::ok) {
     clear_locations(locations, velocities);
     return XR_SUCCESS;
   }
@@ -531,8 +493,6 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_locate_hand_joints(XrHandTrackerEXT hand_tr
   const XrSpaceLocationFlags tracked_bits =
       (local_in_base.locationFlags &
        (XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT | XR_SPACE_LOCATION_POSITION_TRACKED_BIT));
-  std::lock_guard lock(tracker->mutex);
-  update_motion(tracker->motion, pose);
   for (uint32_t j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
     const gk_joint_pose &joint = pose.joints[j];
     const Pose body_from_joint{normalized({joint.orientation[0], joint.orientation[1],
@@ -545,10 +505,15 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_locate_hand_joints(XrHandTrackerEXT hand_tr
     // and the base space is tracked too.
     out.locationFlags = kBaseNeeded | (joint.valid != 0 ? tracked_bits : 0);
     if (velocities != nullptr) {
+      // The engine's velocities are in the body frame; the base space turns them (the anchor
+      // and the base space are taken as still over the frame).
       XrHandJointVelocityEXT &v = velocities->jointVelocities[j];
-      if (tracker->motion.valid) {
-        v.linearVelocity = to_xr(rotate(base_from_body.q, tracker->motion.linear_m_s[j]));
-        v.angularVelocity = to_xr(rotate(base_from_body.q, tracker->motion.angular_rad_s[j]));
+      const gk_joint_velocity &jv = motion.joints[j];
+      if (jv.valid != 0) {
+        v.linearVelocity =
+            to_xr(rotate(base_from_body.q, {jv.linear_m_s[0], jv.linear_m_s[1], jv.linear_m_s[2]}));
+        v.angularVelocity = to_xr(rotate(
+            base_from_body.q, {jv.angular_rad_s[0], jv.angular_rad_s[1], jv.angular_rad_s[2]}));
         v.velocityFlags = XR_SPACE_VELOCITY_LINEAR_VALID_BIT | XR_SPACE_VELOCITY_ANGULAR_VALID_BIT;
       } else {
         v = {};

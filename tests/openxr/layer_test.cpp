@@ -23,6 +23,11 @@
 namespace {
 
 using gk::test::xr::App;
+
+/// A time inside the pose history, for checks that need an active hand: 50 ms ago the engine
+/// interpolates between kept frames even when a loaded machine delays the stream (a time ahead
+/// is refused once the newest frame is more than 50 ms older than it).
+constexpr int64_t kInHistory_ns = -50'000'000;
 using gk::test::xr::xr_struct;
 
 constexpr const char *kOurs = "XR_APILAYER_GLOVEKIT_hand_tracking";
@@ -45,12 +50,17 @@ class Layer : public ::testing::Test {
     unsetenv("GK_XR_TEST_NO_VIEW");
   }
 
-  /// Locates hand @p h until it is active (the stream's first frames), at most 5 s.
+  /// Locates hand @p h until it is active (the stream's first frames), at most 5 s, then lets
+  /// 150 ms of history build up.
   static void wait_active(App &app, int h) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
     while (std::chrono::steady_clock::now() < deadline) {
       ASSERT_EQ(app.locate_hand(h, app.now()), XR_SUCCESS);
-      if (app.locations.isActive) return;
+      if (app.locations.isActive) {
+        // Frames enough that kInHistory_ns lies inside the kept history.
+        std::this_thread::sleep_for(std::chrono::milliseconds(150));
+        return;
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     FAIL() << "hand " << h << " never became active";
@@ -128,12 +138,22 @@ TEST_F(Layer, AnchorsTheBodyToTheHeadsetHeading) {
     setenv("GK_XR_TEST_HEAD_YAW_DEG", turn == 0 ? "0" : "90", 1);
     App app;
     wait_active(app, 0);
-    ASSERT_EQ(app.locate_hand(0, app.now()), XR_SUCCESS);
-    const XrVector3f left = position(app, XR_HAND_JOINT_PALM_EXT);
     wait_active(app, 1);
+    // Past the filters' first frames (their estimates still converge), then both hands at one
+    // time.
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    const XrTime t = app.now(kInHistory_ns);
+    ASSERT_EQ(app.locate_hand(0, t), XR_SUCCESS);
+    ASSERT_TRUE(app.locations.isActive);
+    const XrVector3f left = position(app, XR_HAND_JOINT_PALM_EXT);
+    ASSERT_EQ(app.locate_hand(1, t), XR_SUCCESS);
+    ASSERT_TRUE(app.locations.isActive);
     const XrVector3f right = position(app, XR_HAND_JOINT_PALM_EXT);
     across[turn] = {right.x - left.x, right.y - left.y, right.z - left.z};
   }
+  SCOPED_TRACE(::testing::Message() << "left to right palm, head at 0 deg: " << across[0].x << " "
+                                    << across[0].y << " " << across[0].z << "; at 90 deg: "
+                                    << across[1].x << " " << across[1].y << " " << across[1].z);
   EXPECT_GT(across[0].x, 0.2f);
   EXPECT_NEAR(across[0].z, 0.0f, 0.05f);
   EXPECT_NEAR(across[1].x, 0.0f, 0.05f);
@@ -154,7 +174,7 @@ TEST_F(Layer, GivesVelocitiesOnceTwoFramesWereSeen) {
   // At an app's frame rate, past the filters' first frames (their estimates still converge).
   for (int frame = 0; frame < 50; ++frame) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    ASSERT_EQ(app.locate_hand(0, app.now()), XR_SUCCESS);
+    ASSERT_EQ(app.locate_hand(0, app.now(kInHistory_ns)), XR_SUCCESS);
   }
   ASSERT_TRUE(app.locations.isActive);
   for (int j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
@@ -168,19 +188,26 @@ TEST_F(Layer, GivesVelocitiesOnceTwoFramesWereSeen) {
   }
 }
 
-/// A time the pose does not cover (half a second ago) is no active hand, never a stale pose
-/// marked valid; the same tracker is active again at the present.
-TEST_F(Layer, RefusesAStalePose) {
+/// Times the pose history does not cover (2 s ago: older than the 128 frames kept; 200 ms
+/// ahead: beyond the 50 ms prediction limit) give no active hand, never a stale pose marked
+/// valid; times inside the history (300 ms and 50 ms ago) are active. (The present and a
+/// display time ahead are what wait_active() and the sample's session show.)
+TEST_F(Layer, RefusesTimesOutsideThePoseHistory) {
   App app;
   wait_active(app, 0);
-  ASSERT_EQ(app.locate_hand(0, app.now(-500'000'000)), XR_SUCCESS);
-  EXPECT_EQ(app.locations.isActive, XR_FALSE);
-  for (int j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
-    EXPECT_EQ(app.joints[j].locationFlags, 0u);
-    EXPECT_EQ(app.velocity[j].velocityFlags, 0u);
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));  // history to look back into
+  for (int64_t offset_ns : {-2'000'000'000LL, 200'000'000LL}) {
+    ASSERT_EQ(app.locate_hand(0, app.now(offset_ns)), XR_SUCCESS);
+    EXPECT_EQ(app.locations.isActive, XR_FALSE) << offset_ns << " ns";
+    for (int j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
+      EXPECT_EQ(app.joints[j].locationFlags, 0u);
+      EXPECT_EQ(app.velocity[j].velocityFlags, 0u);
+    }
   }
-  ASSERT_EQ(app.locate_hand(0, app.now()), XR_SUCCESS);
-  EXPECT_EQ(app.locations.isActive, XR_TRUE);
+  for (int64_t offset_ns : {int64_t{-300'000'000}, kInHistory_ns}) {
+    ASSERT_EQ(app.locate_hand(0, app.now(offset_ns)), XR_SUCCESS);
+    EXPECT_EQ(app.locations.isActive, XR_TRUE) << offset_ns << " ns";
+  }
 }
 
 /// No glove: the trackers exist, report isActive = XR_FALSE, and every call succeeds.
@@ -284,7 +311,7 @@ TEST_F(Layer, LocatingDoesNotAllocate) {
   int active = 0;
   for (int i = 0; i < 2000; ++i) {
     for (int h = 0; h < 2; ++h) {
-      ASSERT_EQ(app.locate_hand(h, app.now()), XR_SUCCESS);
+      ASSERT_EQ(app.locate_hand(h, app.now(kInHistory_ns)), XR_SUCCESS);
       active += app.locations.isActive ? 1 : 0;
     }
   }
@@ -315,7 +342,7 @@ TEST_F(Layer, ValidationLayerAboveReportsABadCall) {
     info.baseSpace = app.local;
     info.time = app.now();
     EXPECT_NE(app.locate(app.trackers[0], &info, &locations), XR_SUCCESS);
-    EXPECT_EQ(app.locate_hand(0, app.now()), XR_SUCCESS);  // a good call still works
+    EXPECT_EQ(app.locate_hand(0, app.now(kInHistory_ns)), XR_SUCCESS);  // a good call works
   }
   std::ifstream in(log);
   std::stringstream text;
