@@ -2,7 +2,8 @@
 # The pipeline stages of DESIGN.md "Layout and data flow", in data-flow order. A stage may link only
 # to the stages listed before it; gk_stage() refuses anything else at configure time, so the folder
 # tree stays the data flow.
-set(GK_STAGES util protocol transport calibration fusion skeleton store sim device service update capi)
+set(GK_STAGES util protocol transport calibration fusion skeleton gestures store sim device service update
+  capi)
 
 # Compile flags shared by every target of the project.
 add_library(gk_warnings INTERFACE)

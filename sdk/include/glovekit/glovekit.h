@@ -1257,6 +1257,233 @@ GK_API gk_result gk_joint_angles_from_joints(gk_side side, gk_angle_convention c
 
 /** @} */
 
+/** @defgroup gestures Gestures
+ *  Pinch, grab, finger curl and splay and an aim ray from solved poses (docs/gestures.md): a
+ *  gesture tracker is fed ::gk_hand_pose values (from gk_device_get_latest_pose(), the pose
+ *  callback, or a file) and reports strengths every pose and pinch and grab events through its
+ *  callback. Pure computation on the calling thread; no thread, no allocation per pose.
+ *  @{ */
+
+/** Number of digits in gk_hand_gestures' curl and splay arrays: thumb = 0, index, middle, ring,
+ *  little = 4. @since 0.12.0 */
+#define GK_DIGIT_COUNT 5
+
+/**
+ * @brief Thresholds and ranges of a gesture tracker; docs/gestures.md explains each default.
+ *        Start from ::GK_GESTURE_PARAMS_INIT and change what you need. @since 0.12.0
+ */
+typedef struct gk_gesture_params {
+  uint32_t struct_size; /**< `sizeof(gk_gesture_params)`, set by the caller. */
+  /** Gap between the thumb tip's and the finger tip's surfaces (centre distance less both OpenXR
+   *  tip radii) at which the pinch strength reaches 1, metres (default 0.010, -0.05..). */
+  float pinch_closed_gap_m;
+  /** Gap at and beyond which the pinch strength is 0, metres (default 0.045, up to 0.2); linear
+   *  in between. */
+  float pinch_open_gap_m;
+  float pinch_begin_strength; /**< A pinch begins at this strength or above (default 0.85). */
+  float pinch_end_strength;   /**< ... and ends at this or below (default 0.60, below begin). */
+  float grab_open_curl;       /**< Mean long-finger curl of grab strength 0 (default 0.30). */
+  float grab_closed_curl;     /**< Mean long-finger curl of grab strength 1 (default 0.70). */
+  float grab_begin_strength;  /**< A grab begins at this strength or above (default 0.85). */
+  float grab_end_strength;    /**< ... and ends at this or below (default 0.50). */
+  /** Flexion of each long finger's MCP, PIP, DIP (index .. little) that counts as fully curled,
+   *  rad (default 1.57, 1.75, 1.22; each 0.1..3). */
+  float finger_curl_full_rad[GK_FINGER_COUNT][3];
+  /** Flexion of the thumb's MCP and IP that counts as fully curled, rad (default 1.0, 1.3). */
+  float thumb_curl_full_rad[2];
+  /** Angle to the neighbouring finger in the palm plane at which splay is 1, rad (default 0.35,
+   *  up to 1.5). */
+  float finger_splay_full_rad;
+  /** Angle between the thumb and index metacarpals in the palm plane of thumb splay 0, rad
+   *  (default 0.20). */
+  float thumb_splay_zero_rad;
+  /** ... and of thumb splay 1, rad (default 0.90, above the zero, up to 3). */
+  float thumb_splay_full_rad;
+} gk_gesture_params;
+
+/** The default thresholds (docs/gestures.md). @since 0.12.0 */
+#define GK_GESTURE_PARAMS_INIT                                                             \
+  {                                                                                        \
+    (uint32_t)sizeof(gk_gesture_params), 0.010f, 0.045f, 0.85f, 0.60f, 0.30f, 0.70f, 0.85f, \
+        0.50f,                                                                             \
+        {{1.57f, 1.75f, 1.22f},                                                            \
+         {1.57f, 1.75f, 1.22f},                                                            \
+         {1.57f, 1.75f, 1.22f},                                                            \
+         {1.57f, 1.75f, 1.22f}},                                                           \
+        {1.0f, 1.3f}, 0.35f, 0.20f, 0.90f                                                  \
+  }
+
+/**
+ * @brief Bits of gk_hand_gestures::flags. Bits 0-5 have the values of OpenXR's
+ *        `XrHandTrackingAimFlagsFB` (XR_FB_hand_tracking_aim), so a layer copies them. @since 0.12.0
+ */
+typedef enum gk_gesture_flag {
+  GK_GESTURE_FLAG_COMPUTED = 1 << 0,        /**< The gestures were computed from a pose. */
+  GK_GESTURE_FLAG_AIM_VALID = 1 << 1,       /**< `aim` is valid (XR_HAND_TRACKING_AIM_VALID_BIT_FB). */
+  GK_GESTURE_FLAG_INDEX_PINCHING = 1 << 2,  /**< The thumb pinches the index finger. */
+  GK_GESTURE_FLAG_MIDDLE_PINCHING = 1 << 3, /**< ... the middle finger. */
+  GK_GESTURE_FLAG_RING_PINCHING = 1 << 4,   /**< ... the ring finger. */
+  GK_GESTURE_FLAG_LITTLE_PINCHING = 1 << 5, /**< ... the little finger. */
+  GK_GESTURE_FLAG_GRABBING = 1 << 16,       /**< The hand grabs (grab hysteresis). */
+  GK_GESTURE_FLAG_MAX_ENUM = 0x7FFFFFFF     /**< Pins the enum to 32 bits. */
+} gk_gesture_flag;
+
+/** @brief The gestures of one pose of one side, in the pose's body frame. @since 0.12.0 */
+typedef struct gk_hand_gestures {
+  uint32_t struct_size; /**< `sizeof(gk_hand_gestures)`, set by the caller. */
+  gk_side side;         /**< The pose's side. */
+  uint64_t index;       /**< The pose's `index`. */
+  int64_t t_ns;         /**< The pose's `t_ns`. */
+  uint32_t flags;       /**< Bitwise OR of ::gk_gesture_flag. */
+  /** Pinch strength 0..1 of the thumb with the index, middle, ring, little finger. */
+  float pinch_strength[GK_FINGER_COUNT];
+  /** The gap between the two tips' surfaces, metres (negative: the model's tips overlap). */
+  float pinch_gap_m[GK_FINGER_COUNT];
+  uint32_t pinch_valid; /**< Bit f: pinch f rests on two valid tips. */
+  float grab_strength;  /**< 0 open hand .. 1 fist: the long fingers' mean curl, normalised. */
+  /** Curl 0 straight .. 1 fully curled, thumb = 0 .. little = 4 (OpenGloves' and Unity XR Hands'
+   *  "full curl"). */
+  float curl[GK_DIGIT_COUNT];
+  /** Splay 0 together .. 1 spread, thumb = 0 .. little = 4 (Unity XR Hands' "spread"). */
+  float splay[GK_DIGIT_COUNT];
+  uint32_t digit_valid; /**< Bit d: curl and splay of digit d rest on valid joints. */
+  /** XR_FB_hand_tracking_aim's aimPose: origin between the thumb and index knuckles, -Z along the
+   *  ray from the shoulder through it, +Y as near the body's up as the ray allows; `valid` as
+   *  ::GK_GESTURE_FLAG_AIM_VALID, `radius_m` 0. */
+  gk_joint_pose aim;
+} gk_hand_gestures;
+
+/** An empty ::gk_hand_gestures with its struct_size set. @since 0.12.0 */
+#define GK_HAND_GESTURES_INIT                                                                   \
+  {                                                                                             \
+    (uint32_t)sizeof(gk_hand_gestures), GK_SIDE_LEFT, 0, 0, 0, {0}, {0}, 0, 0.0f, {0}, {0}, 0, \
+    {                                                                                           \
+      {0}, {0}, 0, 0                                                                            \
+    }                                                                                           \
+  }
+
+/** @brief What a ::gk_gesture_event reports. @since 0.12.0 */
+typedef enum gk_gesture_event_kind {
+  GK_GESTURE_EVENT_PINCH_BEGIN = 0, /**< The strength of pinch `finger` rose to its begin value. */
+  GK_GESTURE_EVENT_PINCH_END = 1,   /**< ... fell to its end value. */
+  GK_GESTURE_EVENT_GRAB_BEGIN = 2,  /**< The grab strength rose to its begin value. */
+  GK_GESTURE_EVENT_GRAB_END = 3,    /**< ... fell to its end value. */
+  GK_GESTURE_EVENT_KIND_MAX_ENUM = 0x7FFFFFFF /**< Pins the enum to 32 bits. */
+} gk_gesture_event_kind;
+
+/** @brief A pinch or grab that began or ended. @since 0.12.0 */
+typedef struct gk_gesture_event {
+  uint32_t struct_size;       /**< `sizeof(gk_gesture_event)`. */
+  gk_gesture_event_kind kind; /**< What happened. */
+  gk_side side;               /**< Which hand. */
+  uint32_t finger;            /**< Pinches: 0 index .. 3 little; grabs: 0. */
+  uint64_t index;             /**< The `index` of the pose that crossed the threshold. */
+  int64_t t_ns;               /**< That pose's `t_ns`. */
+  float strength;             /**< The strength that crossed it. */
+} gk_gesture_event;
+
+/** A gesture tracker: thresholds and the pinch and grab states of both sides. @since 0.12.0 */
+typedef struct gk_gesture_tracker gk_gesture_tracker;
+
+/**
+ * @brief Receives a gesture event.
+ * @param tracker The tracker that was updated.
+ * @param event Valid only during the call.
+ * @param payload The pointer given to gk_gesture_tracker_set_callback().
+ *
+ * Called inside gk_gesture_tracker_update(), on its thread, after the tracker's states changed;
+ * it may read the tracker (gk_gesture_tracker_get_params()) but not update or destroy it.
+ * @since 0.12.0
+ */
+typedef void (*gk_gesture_callback)(gk_gesture_tracker *tracker, const gk_gesture_event *event,
+                                    void *payload);
+
+/**
+ * @brief Creates a gesture tracker.
+ * @param out_tracker Receives the tracker; NULL on failure.
+ * @param params Thresholds, or NULL for ::GK_GESTURE_PARAMS_INIT.
+ * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT naming the bad field of @p params.
+ * Thread safety: any thread, any time; a tracker is used by one thread at a time.
+ * @since 0.12.0
+ */
+GK_API gk_result gk_gesture_tracker_create(gk_gesture_tracker **out_tracker,
+                                           const gk_gesture_params *params);
+
+/**
+ * @brief Destroys a tracker (NULL is ignored).
+ * @param tracker A tracker, or NULL.
+ * @return ::GK_OK.
+ * Thread safety: not while another thread uses @p tracker.
+ * @since 0.12.0
+ */
+GK_API gk_result gk_gesture_tracker_destroy(gk_gesture_tracker *tracker);
+
+/**
+ * @brief Replaces the thresholds; the pinch and grab states are kept, the new thresholds apply
+ *        from the next update.
+ * @param tracker The tracker.
+ * @param params The new thresholds.
+ * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT naming the bad field, and the old ones stay.
+ * Thread safety: the thread that uses @p tracker.
+ * @since 0.12.0
+ */
+GK_API gk_result gk_gesture_tracker_set_params(gk_gesture_tracker *tracker,
+                                               const gk_gesture_params *params);
+
+/**
+ * @brief Copies the thresholds in use.
+ * @param tracker The tracker.
+ * @param out_params Receives them; its `struct_size` must be set.
+ * @return ::GK_OK or ::GK_ERROR_INVALID_ARGUMENT.
+ * Thread safety: the thread that uses @p tracker, or its callback.
+ * @since 0.12.0
+ */
+GK_API gk_result gk_gesture_tracker_get_params(const gk_gesture_tracker *tracker,
+                                               gk_gesture_params *out_params);
+
+/**
+ * @brief Sets (or with NULL clears) the callback that receives the tracker's events.
+ * @param tracker The tracker.
+ * @param callback Called as ::gk_gesture_callback says, or NULL.
+ * @param payload Passed to @p callback.
+ * @return ::GK_OK or ::GK_ERROR_INVALID_ARGUMENT.
+ * Thread safety: the thread that uses @p tracker, not from its callback.
+ * @since 0.12.0
+ */
+GK_API gk_result gk_gesture_tracker_set_callback(gk_gesture_tracker *tracker,
+                                                 gk_gesture_callback callback, void *payload);
+
+/**
+ * @brief The gestures of one pose; updates the pose side's pinch and grab states and reports
+ *        their changes to the callback before it returns.
+ *
+ * A pinch (a grab) whose tips (fingers) are not valid in @p pose keeps its state: one bad frame
+ * neither ends a pinch nor begins one.
+ * @param tracker The tracker.
+ * @param out_gestures Receives the gestures; its `struct_size` must be set; may be NULL when
+ *        only the events are wanted.
+ * @param pose A solved pose (`struct_size` set; its side ::GK_SIDE_LEFT or ::GK_SIDE_RIGHT).
+ * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT naming the problem (a NULL tracker or pose, a bad
+ *         struct_size or side, a joint position or orientation that is not finite), the states
+ *         unchanged and nothing written.
+ * Thread safety: one thread at a time per tracker (e.g. inside the pose callback).
+ * @since 0.12.0
+ */
+GK_API gk_result gk_gesture_tracker_update(gk_gesture_tracker *tracker,
+                                           gk_hand_gestures *out_gestures,
+                                           const gk_hand_pose *pose);
+
+/**
+ * @brief Forgets the pinch and grab states of both sides (no end events are reported).
+ * @param tracker The tracker.
+ * @return ::GK_OK or ::GK_ERROR_INVALID_ARGUMENT.
+ * Thread safety: the thread that uses @p tracker, not from its callback.
+ * @since 0.12.0
+ */
+GK_API gk_result gk_gesture_tracker_reset(gk_gesture_tracker *tracker);
+
+/** @} */
+
 /** @defgroup calibration Calibration
  *  Guided calibration of an open device (docs/calibration.md): start a kind, show its
  *  status to the user while they follow the instructions, finish it. Finishing applies the result

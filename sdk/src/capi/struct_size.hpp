@@ -73,6 +73,8 @@ GK_CAPI_STRUCT_SIZE(gk_firmware_info, failure, "0.6.0")
 GK_CAPI_STRUCT_SIZE(gk_firmware_update_options, progress_payload, "0.6.0")
 GK_CAPI_STRUCT_SIZE(gk_firmware_report, image_firmware_version, "0.6.0")
 GK_CAPI_STRUCT_SIZE(gk_hand_geometry, joint_radius_m, "0.9.0")
+GK_CAPI_STRUCT_SIZE(gk_gesture_params, thumb_splay_full_rad, "0.12.0")
+GK_CAPI_STRUCT_SIZE(gk_hand_gestures, aim, "0.12.0")
 
 #undef GK_CAPI_STRUCT_SIZE
 #undef GK_CAPI_SIZE_THROUGH

@@ -172,8 +172,13 @@ class ScriptBuilder {
     if (!label.empty()) m_.phases_.push_back({t0, t_s_, label});
   }
 
+  // Labels the script from @p t0_s to now. Inserted after every phase that begins at or before
+  // t0_s, so that the phases stay in the order of their begin times when a block labels its
+  // parts (the pinch holds) before the whole.
   void label_since(double t0_s, std::string_view label) {
-    m_.phases_.push_back({t0_s, t_s_, label});
+    auto it = std::upper_bound(m_.phases_.begin(), m_.phases_.end(), t0_s,
+                               [](double t, const MotionPhase &p) { return t < p.t_begin_s; });
+    m_.phases_.insert(it, {t0_s, t_s_, label});
   }
 
  private:
@@ -261,7 +266,9 @@ void block_pinch(ScriptBuilder &b) {
   b.move_to(work_pose(), kMove_s);
   for (int f = 0; f < 4; ++f) {
     b.move_to(pinch_pose(f), 1.0);
-    b.hold(0.3, {});
+    // The truth of the gesture evaluation (tests/gestures): the hold in which the thumb tip
+    // touches finger f's tip.
+    b.hold(0.3, kPinchLabels[static_cast<std::size_t>(f)]);
     b.move_to(work_pose(), 0.8);
   }
   b.label_since(t0, "pinch");

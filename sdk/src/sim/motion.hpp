@@ -49,12 +49,19 @@ struct MotionParams {
   double duration_s = 600.0;
 };
 
-/// A labelled interval of the script, e.g. the calibration poses ("n_pose", "forward_pose").
+/// A labelled interval of the script, e.g. the calibration poses ("n_pose", "forward_pose"), a
+/// whole block ("pinch") or, inside the pinch block, each hold in which the thumb tip touches a
+/// finger tip (kPinchLabels).
 struct MotionPhase {
   double t_begin_s = 0.0;
   double t_end_s = 0.0;
   std::string_view label;
 };
+
+/// The labels of the pinch block's holds, thumb tip on the tip of the index, middle, ring and
+/// little finger: the ground truth of pinch detection (tests/gestures/pinch_eval.cpp).
+inline constexpr std::string_view kPinchLabels[4] = {"pinch_index", "pinch_middle", "pinch_ring",
+                                                     "pinch_little"};
 
 class Motion {
  public:
