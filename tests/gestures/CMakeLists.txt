@@ -1,0 +1,9 @@
+# SPDX-License-Identifier: Apache-2.0
+# The gesture stage (label gestures): sdk/src/gestures on model poses and the simulator's pinch
+# motion; the C API's gesture tracker; the pinch detection evaluation (pinch_eval.cpp).
+gk_test(gk_gestures_tests SOURCES gestures_test.cpp LIBS gk_gestures gk_sim LABELS unit gestures)
+# Issue 23's pinch target on the engine (default sensor errors): prints recall, precision, onset
+# latency and false pinches; see pinch_eval.cpp. The full 13 min run is an eval (not in ctest):
+#   gk_eval_pinch --duration 780 --check
+add_executable(gk_eval_pinch pinch_eval.cpp)
+target_link_libraries(gk_eval_pinch PRIVATE glovekit gk_sim gk_warnings)
