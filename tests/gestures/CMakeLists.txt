@@ -7,3 +7,4 @@ gk_test(gk_gestures_tests SOURCES gestures_test.cpp LIBS gk_gestures gk_sim LABE
 #   gk_eval_pinch --duration 780 --check
 add_executable(gk_eval_pinch pinch_eval.cpp)
 target_link_libraries(gk_eval_pinch PRIVATE glovekit gk_sim gk_warnings)
+gk_test(gk_gestures_api_tests SOURCES gesture_api_test.cpp LIBS glovekit LABELS api gestures)

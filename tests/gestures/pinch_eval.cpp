@@ -339,8 +339,23 @@ int main(int argc, char **argv) {
   for (const auto &[block, n] : false_by_block) {
     std::printf("  false pinches in %s: %d\n", block.c_str(), n);
   }
+  // The same count on the true poses: pinches the script itself makes outside its pinch holds
+  // (tips that meet in other motions), which no detector of tip contact can call false.
+  int truth_outside = 0;
+  for (int s = 0; s < 2; ++s) {
+    for (const Begin &b : truth_run.side[s].begins) {
+      const double t = t_of_index[s][b.index];
+      if (t < first_s[s]) continue;
+      bool inside = false;
+      for (const Hold &h : holds) inside = inside || window_of(h, s, b.finger, t);
+      truth_outside += inside ? 0 : 1;
+    }
+  }
+  std::printf("pinch begins of the same tracker on the TRUE poses outside the labelled holds: %d\n",
+              truth_outside);
+  int listed = 0;
   for (const Hold &h : holds) {
-    if (!h.found) {
+    if (!h.found && listed++ < 8) {
       std::printf("  missed: side %d %s at %.2f s\n", h.side,
                   std::string(gk::sim::kPinchLabels[h.finger]).c_str(), h.begin_s);
     }
