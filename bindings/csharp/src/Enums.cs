@@ -53,6 +53,28 @@ namespace GloveKit {
     AtRest = 16,
   }
 
+  /// <summary>C <c>gk_gesture_flag</c>; bits 0-5 are XrHandTrackingAimFlagsFB's.</summary>
+  [Flags]
+  [CName("gk_gesture_flag")]
+  public enum GestureFlags : uint {
+    Computed = 1,
+    AimValid = 2,
+    IndexPinching = 4,
+    MiddlePinching = 8,
+    RingPinching = 16,
+    LittlePinching = 32,
+    Grabbing = 1u << 16,
+  }
+
+  /// <summary>C <c>gk_gesture_event_kind</c>.</summary>
+  [CName("gk_gesture_event_kind")]
+  public enum GestureEventKind {
+    PinchBegin = 0,
+    PinchEnd = 1,
+    GrabBegin = 2,
+    GrabEnd = 3,
+  }
+
   /// <summary>C <c>gk_firmware_failure</c>.</summary>
   [CName("gk_firmware_failure")]
   public enum FirmwareFailure {

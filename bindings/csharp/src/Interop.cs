@@ -39,6 +39,12 @@ namespace GloveKit.Interop {
   [UnmanagedFunctionPointer(CallingConvention.Cdecl)]
   public delegate void PoseCallback(IntPtr device, IntPtr pose, IntPtr payload);
 
+  /// <summary>C <c>gk_gesture_callback</c>; <paramref name="gestureEvent"/> points to a
+  /// gk_gesture_event valid only during the call.</summary>
+  [CName("gk_gesture_callback")]
+  [UnmanagedFunctionPointer(CallingConvention.Cdecl)]
+  public delegate void GestureCallback(IntPtr tracker, IntPtr gestureEvent, IntPtr payload);
+
   /// <summary>C <c>gk_firmware_progress_callback</c>.</summary>
   [CName("gk_firmware_progress_callback")]
   [UnmanagedFunctionPointer(CallingConvention.Cdecl)]
@@ -77,6 +83,15 @@ namespace GloveKit.Interop {
     public FilterHandle() : base(true) {}
     protected override bool ReleaseHandle() {
       return Native.gk_orientation_filter_destroy(handle) == Result.Ok;
+    }
+  }
+
+  /// <summary>A gesture tracker (C <c>gk_gesture_tracker *</c>, docs/gestures.md).</summary>
+  [CName("gk_gesture_tracker")]
+  public sealed class GestureTrackerHandle : SafeHandleZeroOrMinusOneIsInvalid {
+    public GestureTrackerHandle() : base(true) {}
+    protected override bool ReleaseHandle() {
+      return Native.gk_gesture_tracker_destroy(handle) == Result.Ok;
     }
   }
 
@@ -246,6 +261,29 @@ namespace GloveKit.Interop {
                                                              out uint flags, [In] double[] gyroRadS,
                                                              [In] double[] accelMS2, [In] double[] magUT,
                                                              double dtS);
+
+    // gestures (docs/gestures.md)
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_gesture_tracker_create(out GestureTrackerHandle tracker,
+                                                          ref GestureParams parameters);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_gesture_tracker_create(out GestureTrackerHandle tracker, IntPtr parameters);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_gesture_tracker_destroy(IntPtr tracker);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_gesture_tracker_set_params(GestureTrackerHandle tracker,
+                                                              ref GestureParams parameters);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_gesture_tracker_get_params(GestureTrackerHandle tracker,
+                                                              ref GestureParams parameters);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_gesture_tracker_set_callback(GestureTrackerHandle tracker,
+                                                                GestureCallback callback, IntPtr payload);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_gesture_tracker_update(GestureTrackerHandle tracker,
+                                                          ref HandGestures gestures, ref HandPose pose);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_gesture_tracker_reset(GestureTrackerHandle tracker);
 
     // firmware (firmware.h)
     [DllImport(Library, CallingConvention = Cdecl)]

@@ -389,6 +389,85 @@ namespace GloveKit {
     }
   }
 
+  /// <summary>Thresholds of a gesture tracker (C <c>gk_gesture_params</c>, docs/gestures.md).</summary>
+  [CName("gk_gesture_params")]
+  [StructLayout(LayoutKind.Sequential)]
+  public struct GestureParams {
+    public uint StructSize;
+    public float PinchClosedGapM;
+    public float PinchOpenGapM;
+    public float PinchBeginStrength;
+    public float PinchEndStrength;
+    public float GrabOpenCurl;
+    public float GrabClosedCurl;
+    public float GrabBeginStrength;
+    public float GrabEndStrength;
+    /// <summary>[finger * 3 + joint]: MCP, PIP, DIP of index .. little, rad.</summary>
+    [MarshalAs(UnmanagedType.ByValArray, SizeConst = 12)] public float[] FingerCurlFullRad;
+    [MarshalAs(UnmanagedType.ByValArray, SizeConst = 2)] public float[] ThumbCurlFullRad;
+    public float FingerSplayFullRad;
+    public float ThumbSplayZeroRad;
+    public float ThumbSplayFullRad;
+
+    /// <summary>GK_GESTURE_PARAMS_INIT: the defaults of docs/gestures.md.</summary>
+    public static GestureParams Create() {
+      var p = new GestureParams {
+        StructSize = Sizes.Of<GestureParams>(), PinchClosedGapM = 0.010f, PinchOpenGapM = 0.045f,
+        PinchBeginStrength = 0.85f, PinchEndStrength = 0.60f, GrabOpenCurl = 0.30f, GrabClosedCurl = 0.70f,
+        GrabBeginStrength = 0.85f, GrabEndStrength = 0.50f, FingerCurlFullRad = new float[12],
+        ThumbCurlFullRad = new float[] { 1.0f, 1.3f }, FingerSplayFullRad = 0.35f, ThumbSplayZeroRad = 0.20f,
+        ThumbSplayFullRad = 0.90f
+      };
+      for (int f = 0; f < Constants.FingerCount; ++f) {
+        p.FingerCurlFullRad[3 * f] = 1.57f;
+        p.FingerCurlFullRad[3 * f + 1] = 1.75f;
+        p.FingerCurlFullRad[3 * f + 2] = 1.22f;
+      }
+      return p;
+    }
+  }
+
+  /// <summary>The gestures of one pose (C <c>gk_hand_gestures</c>, docs/gestures.md).</summary>
+  [CName("gk_hand_gestures")]
+  [StructLayout(LayoutKind.Sequential)]
+  public struct HandGestures {
+    public uint StructSize;
+    public Side Side;
+    public ulong Index;
+    public long TNs;
+    public uint Flags;
+    [MarshalAs(UnmanagedType.ByValArray, SizeConst = Constants.FingerCount)] public float[] PinchStrength;
+    [MarshalAs(UnmanagedType.ByValArray, SizeConst = Constants.FingerCount)] public float[] PinchGapM;
+    public uint PinchValid;
+    public float GrabStrength;
+    [MarshalAs(UnmanagedType.ByValArray, SizeConst = Constants.DigitCount)] public float[] Curl;
+    [MarshalAs(UnmanagedType.ByValArray, SizeConst = Constants.DigitCount)] public float[] Splay;
+    public uint DigitValid;
+    public JointPose Aim;
+
+    /// <summary>GK_HAND_GESTURES_INIT: size and arrays set, to be filled by the library.</summary>
+    public static HandGestures Create() {
+      return new HandGestures {
+        StructSize = Sizes.Of<HandGestures>(), PinchStrength = new float[Constants.FingerCount],
+        PinchGapM = new float[Constants.FingerCount], Curl = new float[Constants.DigitCount],
+        Splay = new float[Constants.DigitCount], Aim = JointPose.Create()
+      };
+    }
+  }
+
+  /// <summary>A pinch or grab that began or ended (C <c>gk_gesture_event</c>).</summary>
+  [CName("gk_gesture_event")]
+  [StructLayout(LayoutKind.Sequential)]
+  public struct GestureEvent {
+    public uint StructSize;
+    public GestureEventKind Kind;
+    public Side Side;
+    public uint Finger;
+    public ulong Index;
+    public long TNs;
+    public float Strength;
+  }
+
   /// <summary>Options of <see cref="OrientationFilter"/> (C <c>gk_filter_options</c>).</summary>
   [CName("gk_filter_options")]
   [StructLayout(LayoutKind.Sequential)]

@@ -43,6 +43,8 @@ namespace GloveKit {
     public const int JointCount = 28;
     public const int DofCount = 27;
     public const int PathCapacity = 1024;
+    /// <summary>Digits in HandGestures' curl and splay arrays: thumb = 0 .. little = 4.</summary>
+    public const int DigitCount = 5;
     /// <summary>glovekit/firmware.h: 1 where the library has the firmware functions. The Windows
     /// build has not (the header says 0 there): <see cref="Firmware"/>'s methods then throw
     /// PlatformNotSupportedException rather than EntryPointNotFoundException.</summary>

@@ -33,6 +33,7 @@ GK_FINGER_COUNT = 4
 GK_JOINT_COUNT = 28
 GK_DOF_COUNT = 27
 GK_PATH_CAPACITY = 1024
+GK_DIGIT_COUNT = 5
 # glovekit/firmware.h: 0 where the library has no gk_firmware_* functions (the Windows build).
 GK_HAS_FIRMWARE_UPDATE = 0 if sys.platform == "win32" else 1
 
@@ -246,6 +247,26 @@ class LimitMode(enum.IntEnum):
     MAX_ENUM = 0x7FFFFFFF
 
 
+class GestureFlag(enum.IntFlag):
+    """gk_gesture_flag (docs/gestures.md); bits 0-5 are XrHandTrackingAimFlagsFB's."""
+    COMPUTED = 1 << 0
+    AIM_VALID = 1 << 1
+    INDEX_PINCHING = 1 << 2
+    MIDDLE_PINCHING = 1 << 3
+    RING_PINCHING = 1 << 4
+    LITTLE_PINCHING = 1 << 5
+    GRABBING = 1 << 16
+    MAX_ENUM = 0x7FFFFFFF
+
+
+class GestureEventKind(enum.IntEnum):
+    PINCH_BEGIN = 0
+    PINCH_END = 1
+    GRAB_BEGIN = 2
+    GRAB_END = 3
+    KIND_MAX_ENUM = 0x7FFFFFFF
+
+
 #: C enum name -> (Python class, prefix that makes a member's C name). The drift check walks this.
 ENUMS = {
     "gk_result": (Result, "GK_"),
@@ -264,6 +285,8 @@ ENUMS = {
     "gk_firmware_failure": (FirmwareFailure, "GK_FIRMWARE_FAILURE_"),
     "gk_firmware_phase": (FirmwarePhase, "GK_FIRMWARE_PHASE_"),
     "gk_limit_mode": (LimitMode, "GK_LIMIT_MODE_"),
+    "gk_gesture_flag": (GestureFlag, "GK_GESTURE_FLAG_"),
+    "gk_gesture_event_kind": (GestureEventKind, "GK_GESTURE_EVENT_"),
 }
 
 
@@ -289,6 +312,8 @@ gk_filter_flag = c_int32
 gk_firmware_failure = c_int32
 gk_firmware_phase = c_int32
 gk_limit_mode = c_int32
+gk_gesture_flag = c_int32
+gk_gesture_event_kind = c_int32
 
 # --- Opaque handles ------------------------------------------------------------------------------
 
@@ -305,8 +330,13 @@ class gk_orientation_filter(ctypes.Structure):
     """Opaque: only ever behind a pointer."""
 
 
+class gk_gesture_tracker(ctypes.Structure):
+    """Opaque: only ever behind a pointer."""
+
+
 OPAQUE = {"gk_device": gk_device, "gk_sim": gk_sim,
-          "gk_orientation_filter": gk_orientation_filter}
+          "gk_orientation_filter": gk_orientation_filter,
+          "gk_gesture_tracker": gk_gesture_tracker}
 
 # --- Structs -------------------------------------------------------------------------------------
 
@@ -470,6 +500,54 @@ class gk_firmware_info(_SizedStruct):
                 ("signature_checked", c_int32), ("failure", c_int32)]
 
 
+class gk_gesture_params(_SizedStruct):
+    _fields_ = [("struct_size", c_uint32), ("pinch_closed_gap_m", c_float),
+                ("pinch_open_gap_m", c_float), ("pinch_begin_strength", c_float),
+                ("pinch_end_strength", c_float), ("grab_open_curl", c_float),
+                ("grab_closed_curl", c_float), ("grab_begin_strength", c_float),
+                ("grab_end_strength", c_float),
+                ("finger_curl_full_rad", (c_float * 3) * GK_FINGER_COUNT),
+                ("thumb_curl_full_rad", c_float * 2), ("finger_splay_full_rad", c_float),
+                ("thumb_splay_zero_rad", c_float), ("thumb_splay_full_rad", c_float)]
+
+    @classmethod
+    def new(cls, **values):
+        """GK_GESTURE_PARAMS_INIT: the defaults of docs/gestures.md."""
+        s = super().new()
+        for name, value in (("pinch_closed_gap_m", 0.010), ("pinch_open_gap_m", 0.045),
+                            ("pinch_begin_strength", 0.85), ("pinch_end_strength", 0.60),
+                            ("grab_open_curl", 0.30), ("grab_closed_curl", 0.70),
+                            ("grab_begin_strength", 0.85), ("grab_end_strength", 0.50),
+                            ("finger_splay_full_rad", 0.35), ("thumb_splay_zero_rad", 0.20),
+                            ("thumb_splay_full_rad", 0.90)):
+            setattr(s, name, value)
+        for f in range(GK_FINGER_COUNT):
+            s.finger_curl_full_rad[f][0] = 1.57
+            s.finger_curl_full_rad[f][1] = 1.75
+            s.finger_curl_full_rad[f][2] = 1.22
+        s.thumb_curl_full_rad[0] = 1.0
+        s.thumb_curl_full_rad[1] = 1.3
+        for name, value in values.items():
+            setattr(s, name, value)
+        return s
+
+
+class gk_hand_gestures(_SizedStruct):
+    _fields_ = [("struct_size", c_uint32), ("side", gk_side), ("index", c_uint64),
+                ("t_ns", c_int64), ("flags", c_uint32),
+                ("pinch_strength", c_float * GK_FINGER_COUNT),
+                ("pinch_gap_m", c_float * GK_FINGER_COUNT), ("pinch_valid", c_uint32),
+                ("grab_strength", c_float), ("curl", c_float * GK_DIGIT_COUNT),
+                ("splay", c_float * GK_DIGIT_COUNT), ("digit_valid", c_uint32),
+                ("aim", gk_joint_pose)]
+
+
+class gk_gesture_event(_SizedStruct):
+    _fields_ = [("struct_size", c_uint32), ("kind", gk_gesture_event_kind), ("side", gk_side),
+                ("finger", c_uint32), ("index", c_uint64), ("t_ns", c_int64),
+                ("strength", c_float)]
+
+
 # --- Callbacks -----------------------------------------------------------------------------------
 
 gk_log_callback = CFUNCTYPE(None, gk_log_level, c_char_p, c_void_p)
@@ -478,6 +556,8 @@ gk_link_callback = CFUNCTYPE(None, POINTER(gk_device), gk_side, gk_link_state, c
                              c_void_p)
 gk_pose_callback = CFUNCTYPE(None, POINTER(gk_device), POINTER(gk_hand_pose), c_void_p)
 gk_firmware_progress_callback = CFUNCTYPE(None, gk_firmware_phase, c_uint64, c_uint64, c_void_p)
+gk_gesture_callback = CFUNCTYPE(None, POINTER(gk_gesture_tracker), POINTER(gk_gesture_event),
+                                c_void_p)
 
 CALLBACKS = {
     "gk_log_callback": gk_log_callback,
@@ -485,6 +565,7 @@ CALLBACKS = {
     "gk_link_callback": gk_link_callback,
     "gk_pose_callback": gk_pose_callback,
     "gk_firmware_progress_callback": gk_firmware_progress_callback,
+    "gk_gesture_callback": gk_gesture_callback,
 }
 
 
@@ -511,6 +592,7 @@ STRUCTS = {name: cls for name, cls in globals().items()
 _dev = POINTER(gk_device)
 _sim = POINTER(gk_sim)
 _filt = POINTER(gk_orientation_filter)
+_gest = POINTER(gk_gesture_tracker)
 
 #: name -> (restype, [(parameter name, argtype), ...]), in the header's order.
 FUNCTIONS = {
@@ -629,6 +711,21 @@ FUNCTIONS = {
     "gk_calibration_save": (gk_result, [("device", _dev), ("directory", c_char_p)]),
     "gk_calibration_load": (gk_result, [("device", _dev), ("directory", c_char_p)]),
     "gk_calibration_reset": (gk_result, [("device", _dev), ("directory", c_char_p)]),
+    # gestures (docs/gestures.md)
+    "gk_gesture_tracker_create": (gk_result, [("out_tracker", POINTER(_gest)),
+                                              ("params", POINTER(gk_gesture_params))]),
+    "gk_gesture_tracker_destroy": (gk_result, [("tracker", _gest)]),
+    "gk_gesture_tracker_set_params": (gk_result, [("tracker", _gest),
+                                                  ("params", POINTER(gk_gesture_params))]),
+    "gk_gesture_tracker_get_params": (gk_result, [("tracker", _gest),
+                                                  ("out_params", POINTER(gk_gesture_params))]),
+    "gk_gesture_tracker_set_callback": (gk_result, [("tracker", _gest),
+                                                    ("callback", gk_gesture_callback),
+                                                    ("payload", c_void_p)]),
+    "gk_gesture_tracker_update": (gk_result, [("tracker", _gest),
+                                              ("out_gestures", POINTER(gk_hand_gestures)),
+                                              ("pose", POINTER(gk_hand_pose))]),
+    "gk_gesture_tracker_reset": (gk_result, [("tracker", _gest)]),
     # simulator
     "gk_sim_open": (gk_result, [("out_sim", POINTER(_sim)), ("uri", c_char_p)]),
     "gk_sim_close": (gk_result, [("sim", _sim)]),
