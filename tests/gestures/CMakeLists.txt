@@ -8,3 +8,8 @@ gk_test(gk_gestures_tests SOURCES gestures_test.cpp LIBS gk_gestures gk_sim LABE
 add_executable(gk_eval_pinch pinch_eval.cpp)
 target_link_libraries(gk_eval_pinch PRIVATE glovekit gk_sim gk_warnings)
 gk_test(gk_gestures_api_tests SOURCES gesture_api_test.cpp LIBS glovekit LABELS api gestures)
+# 120 s of the default motion (about 5 s here): the engine's pinch begins against those of the
+# same tracker on the simulator's true poses, one to one, onsets within +-30 ms.
+add_test(NAME gestures.pinch_vs_truth COMMAND gk_eval_pinch --duration 120 --check-geometric)
+set_tests_properties(gestures.pinch_vs_truth PROPERTIES LABELS "gestures;eval" TIMEOUT 120
+  ENVIRONMENT "GLOVEKIT_CONFIG_DIR=${CMAKE_BINARY_DIR}/test-config")

@@ -11,9 +11,11 @@
 // seconds of other motions seen, and the false pinches per block.
 //
 // gk_eval_pinch [--seed N] [--duration S] [--closed-gap-mm X] [--open-gap-mm X] [--begin X]
-//               [--end X] [--check]
+//               [--end X] [--check] [--check-geometric]
 // --check exits 1 unless every pinch is found, no pinch is false, at least 600 s of the other
 // motions were seen (unless --duration is shorter) and the largest onset latency is <= 30 ms.
+// --check-geometric exits 1 unless the engine's pinch begins match the tracker's on the true
+// poses one to one (within 0.3 s, same side and finger) with onsets within +-30 ms of them.
 #include <glovekit/glovekit.h>
 
 #include <algorithm>
@@ -77,6 +79,7 @@ struct Options {
   double duration_s = 780.0;
   gk_gesture_params params = GK_GESTURE_PARAMS_INIT;
   bool check = false;
+  bool check_geometric = false;
 };
 
 bool parse(int argc, char **argv, Options &o) {
@@ -85,6 +88,8 @@ bool parse(int argc, char **argv, Options &o) {
     const bool has_value = i + 1 < argc;
     if (a == "--check") {
       o.check = true;
+    } else if (a == "--check-geometric") {
+      o.check_geometric = true;
     } else if (a == "--seed" && has_value) {
       o.seed = std::strtoull(argv[++i], nullptr, 10);
     } else if (a == "--duration" && has_value) {
@@ -353,6 +358,63 @@ int main(int argc, char **argv) {
   }
   std::printf("pinch begins of the same tracker on the TRUE poses outside the labelled holds: %d\n",
               truth_outside);
+  // Against the geometric truth: every pinch the tracker begins on the true poses (labelled or
+  // not) matched with the engine's begin of the same side and finger within 0.3 s, and the
+  // engine's begins matched back. This scores the pipeline and the detector apart from what the
+  // script labels a pinch.
+  constexpr double kMatch_s = 0.3;
+  int geo_truth = 0;
+  int geo_found = 0;
+  int geo_engine = 0;
+  int geo_engine_matched = 0;
+  std::vector<double> geo_latency_ms;
+  for (int s = 0; s < 2; ++s) {
+    const auto &tb = truth_run.side[s].begins;
+    const auto &eb = run->side[s].begins;
+    for (const Begin &b : tb) {
+      const double t = t_of_index[s][b.index];
+      if (t < first_s[s] + kMatch_s || t > last_s[s] - kMatch_s) continue;
+      ++geo_truth;
+      double best = 1e9;
+      for (const Begin &e : eb) {
+        if (e.finger != b.finger) continue;
+        const double d = t_of_index[s][e.index] - t;
+        if (std::fabs(d) <= kMatch_s && std::fabs(d) < std::fabs(best)) best = d;
+      }
+      if (best < 1e8) {
+        ++geo_found;
+        geo_latency_ms.push_back(best * 1000.0);
+      }
+    }
+    for (const Begin &e : eb) {
+      const double t = t_of_index[s][e.index];
+      if (t < first_s[s] + kMatch_s || t > last_s[s] - kMatch_s) continue;
+      ++geo_engine;
+      for (const Begin &b : tb) {
+        if (b.finger == e.finger && std::fabs(t_of_index[s][b.index] - t) <= kMatch_s) {
+          ++geo_engine_matched;
+          break;
+        }
+      }
+    }
+  }
+  std::sort(geo_latency_ms.begin(), geo_latency_ms.end());
+  std::printf(
+      "against the true poses' pinch begins (any motion, +-%.1f s): %d true, %d found "
+      "(recall %.3f); %d engine begins, %d with a true one (precision %.3f)\n",
+      kMatch_s, geo_truth, geo_found, geo_truth ? static_cast<double>(geo_found) / geo_truth : 0.0,
+      geo_engine, geo_engine_matched,
+      geo_engine ? static_cast<double>(geo_engine_matched) / geo_engine : 0.0);
+  if (!geo_latency_ms.empty()) {
+    const auto pct = [&](double q) {
+      return geo_latency_ms[static_cast<std::size_t>(
+          q * static_cast<double>(geo_latency_ms.size() - 1))];
+    };
+    std::printf(
+        "  onset latency against them: median %.0f ms, 95th percentile %.0f ms, max %.0f "
+        "ms, min %.0f ms\n",
+        pct(0.5), pct(0.95), geo_latency_ms.back(), geo_latency_ms.front());
+  }
   int listed = 0;
   for (const Hold &h : holds) {
     if (!h.found && listed++ < 8) {
@@ -364,6 +426,13 @@ int main(int argc, char **argv) {
   for (SideRun &s : truth_run.side) gk_gesture_tracker_destroy(s.tracker);
   gk_shutdown();
 
+  if (o.check_geometric) {
+    const bool ok = geo_truth > 0 && geo_found == geo_truth && geo_engine_matched == geo_engine &&
+                    !geo_latency_ms.empty() && geo_latency_ms.back() <= 30.0 &&
+                    geo_latency_ms.front() >= -30.0;
+    std::printf("check against the true poses: %s\n", ok ? "met" : "NOT met");
+    if (!ok) return 1;
+  }
   if (o.check) {
     bool ok = !holds.empty() && found == static_cast<int>(holds.size()) && false_pinches == 0;
     if (o.duration_s >= 780.0) ok = ok && other_s / 2.0 >= 600.0;
