@@ -36,7 +36,8 @@ function(gk_xr_manifest out library_path implicit)
     \"description\": \"GloveKit gloves as XR_EXT_hand_tracking (docs/openxr.md)\",
     \"instance_extensions\": [
       { \"name\": \"XR_EXT_hand_tracking\", \"extension_version\": \"4\" },
-      { \"name\": \"XR_EXT_hand_joints_motion_range\", \"extension_version\": \"1\" }
+      { \"name\": \"XR_EXT_hand_joints_motion_range\", \"extension_version\": \"1\" },
+      { \"name\": \"XR_FB_hand_tracking_aim\", \"extension_version\": \"1\" }
     ]${env_lines}
   }
 }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // XR_APILAYER_GLOVEKIT_hand_tracking: an OpenXR API layer that gives any application
-// XR_EXT_hand_tracking (and XR_EXT_hand_joints_motion_range) from GloveKit gloves
+// XR_EXT_hand_tracking (and XR_EXT_hand_joints_motion_range, XR_FB_hand_tracking_aim) from
+// GloveKit gloves
 // (docs/openxr.md). It answers the hand-tracking calls itself and forwards everything else to the
 // next layer or the runtime. What it asks of the runtime: a LOCAL and a VIEW reference space per
 // session (the body frame's anchor), xrLocateSpace, and, where offered,
@@ -54,6 +55,7 @@ struct InstanceData {
   PFN_xrConvertTimeToTimespecTimeKHR time_to_timespec = nullptr;
   bool hand_tracking_enabled = false;  ///< The application enabled XR_EXT_hand_tracking.
   bool motion_range_enabled = false;   ///< ... and XR_EXT_hand_joints_motion_range.
+  bool aim_enabled = false;            ///< ... and XR_FB_hand_tracking_aim.
 };
 
 /// One session: its anchor spaces and the heading calibration.
@@ -72,6 +74,11 @@ struct SessionData {
 struct Tracker {
   SessionData *session = nullptr;
   gk_side side = GK_SIDE_LEFT;
+  /// XR_FB_hand_tracking_aim: pinch strengths, pinch states (hysteresis) and the aim pose from
+  /// the gestures stage (docs/gestures.md); null without the extension.
+  gk_gesture_tracker *gestures = nullptr;
+  std::mutex gestures_mutex;  ///< gk_gesture_tracker_update() is one thread at a time.
+  ~Tracker() { gk_gesture_tracker_destroy(gestures); }
 };
 
 /// Every live handle the layer knows. Looked up on every call: a hash lookup under one mutex,
@@ -148,7 +155,8 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_get_instance_proc_addr(XrInstance instance,
 
 bool is_layer_extension(const char *name) {
   return std::strcmp(name, XR_EXT_HAND_TRACKING_EXTENSION_NAME) == 0 ||
-         std::strcmp(name, XR_EXT_HAND_JOINTS_MOTION_RANGE_EXTENSION_NAME) == 0;
+         std::strcmp(name, XR_EXT_HAND_JOINTS_MOTION_RANGE_EXTENSION_NAME) == 0 ||
+         std::strcmp(name, XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME) == 0;
 }
 
 XRAPI_ATTR XrResult XRAPI_CALL
@@ -175,6 +183,8 @@ layer_create_api_layer_instance(const XrInstanceCreateInfo *info,
       data->hand_tracking_enabled = true;
     } else if (std::strcmp(name, XR_EXT_HAND_JOINTS_MOTION_RANGE_EXTENSION_NAME) == 0) {
       data->motion_range_enabled = true;
+    } else if (std::strcmp(name, XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME) == 0) {
+      data->aim_enabled = true;
     }
     if (is_layer_extension(name)) continue;
     has_timespec =
@@ -375,6 +385,10 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_create_hand_tracker(XrSession session,
   auto *tracker = new Tracker;
   tracker->session = s;
   tracker->side = info->hand == XR_HAND_LEFT_EXT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
+  if (s->instance->aim_enabled && s->glove->is_open() &&
+      gk_gesture_tracker_create(&tracker->gestures, nullptr) != GK_OK) {
+    tracker->gestures = nullptr;  // The aim state then reports nothing computed.
+  }
   {
     std::lock_guard lock(registry().mutex);
     registry().trackers.insert(tracker);
@@ -393,7 +407,18 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_destroy_hand_tracker(XrHandTrackerEXT hand_
   return XR_SUCCESS;
 }
 
-void clear_locations(XrHandJointLocationsEXT *locations, XrHandJointVelocitiesEXT *velocities) {
+/// The aim state of a hand with nothing computed (status 0).
+void clear_aim(XrHandTrackingAimStateFB *aim) {
+  if (aim == nullptr) return;
+  aim->status = 0;
+  aim->aimPose = {{0, 0, 0, 1}, {0, 0, 0}};
+  aim->pinchStrengthIndex = aim->pinchStrengthMiddle = 0;
+  aim->pinchStrengthRing = aim->pinchStrengthLittle = 0;
+}
+
+void clear_locations(XrHandJointLocationsEXT *locations, XrHandJointVelocitiesEXT *velocities,
+                     XrHandTrackingAimStateFB *aim) {
+  clear_aim(aim);
   locations->isActive = XR_FALSE;
   for (uint32_t j = 0; j < locations->jointCount; ++j) {
     locations->jointLocations[j] = {};
@@ -425,6 +450,39 @@ Pose anchor(SessionData &s, XrTime time) {
   return s.local_from_body;
 }
 
+/// XR_FB_hand_tracking_aim from the gestures stage: its flags are the extension's bits (computed,
+/// valid, the four pinching states), its pinch strengths the extension's, its aim pose in the
+/// body frame placed like a joint.
+void fill_aim(Tracker &tracker, const gk_hand_pose &pose, const Pose &base_from_body,
+              XrHandTrackingAimStateFB &aim) {
+  gk_hand_gestures gestures = GK_HAND_GESTURES_INIT;
+  {
+    std::lock_guard lock(tracker.gestures_mutex);
+    if (tracker.gestures == nullptr ||
+        gk_gesture_tracker_update(tracker.gestures, &gestures, &pose) != GK_OK) {
+      clear_aim(&aim);
+      return;
+    }
+  }
+  constexpr uint32_t kFbBits = GK_GESTURE_FLAG_COMPUTED | GK_GESTURE_FLAG_AIM_VALID |
+                               GK_GESTURE_FLAG_INDEX_PINCHING | GK_GESTURE_FLAG_MIDDLE_PINCHING |
+                               GK_GESTURE_FLAG_RING_PINCHING | GK_GESTURE_FLAG_LITTLE_PINCHING;
+  static_assert(GK_GESTURE_FLAG_COMPUTED == XR_HAND_TRACKING_AIM_COMPUTED_BIT_FB &&
+                GK_GESTURE_FLAG_AIM_VALID == XR_HAND_TRACKING_AIM_VALID_BIT_FB &&
+                GK_GESTURE_FLAG_INDEX_PINCHING == XR_HAND_TRACKING_AIM_INDEX_PINCHING_BIT_FB &&
+                GK_GESTURE_FLAG_LITTLE_PINCHING == XR_HAND_TRACKING_AIM_LITTLE_PINCHING_BIT_FB);
+  aim.status = gestures.flags & kFbBits;
+  const gk_joint_pose &a = gestures.aim;
+  aim.aimPose = to_xr(compose(
+      base_from_body,
+      Pose{normalized({a.orientation[0], a.orientation[1], a.orientation[2], a.orientation[3]}),
+           {a.position_m[0], a.position_m[1], a.position_m[2]}}));
+  aim.pinchStrengthIndex = gestures.pinch_strength[0];
+  aim.pinchStrengthMiddle = gestures.pinch_strength[1];
+  aim.pinchStrengthRing = gestures.pinch_strength[2];
+  aim.pinchStrengthLittle = gestures.pinch_strength[3];
+}
+
 XRAPI_ATTR XrResult XRAPI_CALL layer_locate_hand_joints(XrHandTrackerEXT hand_tracker,
                                                         const XrHandJointsLocateInfoEXT *info,
                                                         XrHandJointLocationsEXT *locations) {
@@ -446,7 +504,12 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_locate_hand_joints(XrHandTrackerEXT hand_tr
                                 velocities->jointVelocities == nullptr)) {
     return XR_ERROR_VALIDATION_FAILURE;
   }
+  // XR_FB_hand_tracking_aim's output rides on the locations (its registry entry: structextends
+  // XrHandJointLocationsEXT).
+  auto *aim =
+      find_in_chain<XrHandTrackingAimStateFB>(locations->next, XR_TYPE_HAND_TRACKING_AIM_STATE_FB);
   SessionData &s = *tracker->session;
+  if (aim != nullptr && !s.instance->aim_enabled) return XR_ERROR_VALIDATION_FAILURE;
   if (const auto *range = find_in_chain<XrHandJointsMotionRangeInfoEXT>(
           info->next, XR_TYPE_HAND_JOINTS_MOTION_RANGE_INFO_EXT)) {
     // The glove measures the real fingers: the unobstructed range and the range conforming to a
@@ -463,7 +526,7 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_locate_hand_joints(XrHandTrackerEXT hand_tr
   // answer (an invalid base space is its error to report).
   auto local_in_base = xr_struct<XrSpaceLocation>(XR_TYPE_SPACE_LOCATION);
   if (s.local_space == XR_NULL_HANDLE) {
-    clear_locations(locations, velocities);
+    clear_locations(locations, velocities, aim);
     return XR_SUCCESS;
   }
   const XrResult located =
@@ -475,7 +538,7 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_locate_hand_joints(XrHandTrackerEXT hand_tr
   const int64_t t_ns = to_glovekit_ns(*s.instance, info->time);
   if (!s.glove || s.glove->pose_at(tracker->side, t_ns, pose,
                                    velocities != nullptr ? &motion : nullptr) != PoseStatus::ok) {
-    clear_locations(locations, velocities);
+    clear_locations(locations, velocities, aim);
     return XR_SUCCESS;
   }
   locations->isActive = XR_TRUE;
@@ -483,6 +546,7 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_locate_hand_joints(XrHandTrackerEXT hand_tr
       XR_SPACE_LOCATION_ORIENTATION_VALID_BIT | XR_SPACE_LOCATION_POSITION_VALID_BIT;
   if ((local_in_base.locationFlags & kBaseNeeded) != kBaseNeeded) {
     // Tracking, but the base space cannot be related to ours now: no joint is located.
+    clear_aim(aim);
     for (uint32_t j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) locations->jointLocations[j] = {};
     if (velocities != nullptr) {
       for (uint32_t j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) velocities->jointVelocities[j] = {};
@@ -520,6 +584,7 @@ XRAPI_ATTR XrResult XRAPI_CALL layer_locate_hand_joints(XrHandTrackerEXT hand_tr
       }
     }
   }
+  if (aim != nullptr) fill_aim(*tracker, pose, base_from_body, *aim);
   return XR_SUCCESS;
 }
 

@@ -83,14 +83,16 @@ TEST_F(Layer, AdvertisesItsExtensions) {
       count, xr_struct<XrExtensionProperties>(XR_TYPE_EXTENSION_PROPERTIES));
   ASSERT_EQ(xrEnumerateInstanceExtensionProperties(nullptr, count, &count, props.data()),
             XR_SUCCESS);
-  bool hand = false, range = false;
+  bool hand = false, range = false, aim = false;
   for (const auto &p : props) {
+    aim = aim || std::strcmp(p.extensionName, XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME) == 0;
     hand = hand || std::strcmp(p.extensionName, XR_EXT_HAND_TRACKING_EXTENSION_NAME) == 0;
     range =
         range || std::strcmp(p.extensionName, XR_EXT_HAND_JOINTS_MOTION_RANGE_EXTENSION_NAME) == 0;
   }
   EXPECT_TRUE(hand);
   EXPECT_TRUE(range);
+  EXPECT_TRUE(aim);
 }
 
 TEST_F(Layer, SystemSupportsHandTracking) {
@@ -210,6 +212,35 @@ TEST_F(Layer, RefusesTimesOutsideThePoseHistory) {
   }
 }
 
+/// XR_FB_hand_tracking_aim from the gestures stage: computed and valid, an aim pose near the
+/// hand, pinch strengths in 0..1; with no glove, nothing computed.
+TEST_F(Layer, GivesTheAimStateOfXrFbHandTrackingAim) {
+  {
+    App app({XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME});
+    app.chain_aim = true;
+    for (int h = 0; h < 2; ++h) {
+      wait_active(app, h);
+      ASSERT_EQ(app.locate_hand(h, app.now(kInHistory_ns)), XR_SUCCESS);
+      ASSERT_TRUE(app.locations.isActive);
+      EXPECT_TRUE(app.aim.status & XR_HAND_TRACKING_AIM_COMPUTED_BIT_FB);
+      EXPECT_TRUE(app.aim.status & XR_HAND_TRACKING_AIM_VALID_BIT_FB);
+      const XrQuaternionf &q = app.aim.aimPose.orientation;
+      EXPECT_NEAR(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w, 1.0, 1e-4);
+      EXPECT_LT(distance(app.aim.aimPose.position, position(app, XR_HAND_JOINT_PALM_EXT)), 0.15);
+      for (float strength : {app.aim.pinchStrengthIndex, app.aim.pinchStrengthMiddle,
+                             app.aim.pinchStrengthRing, app.aim.pinchStrengthLittle}) {
+        EXPECT_GE(strength, 0.0f);
+        EXPECT_LE(strength, 1.0f);
+      }
+    }
+  }
+  setenv("GLOVEKIT_OPENXR_URI", "serial:///nonexistent/glove", 1);  // one instance at a time
+  App no_glove({XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME});
+  no_glove.chain_aim = true;
+  ASSERT_EQ(no_glove.locate_hand(0, no_glove.now()), XR_SUCCESS);
+  EXPECT_EQ(no_glove.aim.status, 0u);
+}
+
 /// No glove: the trackers exist, report isActive = XR_FALSE, and every call succeeds.
 TEST_F(Layer, ReportsInactiveHandsWithoutAGlove) {
   setenv("GLOVEKIT_OPENXR_URI", "serial:///nonexistent/glove", 1);
@@ -278,6 +309,12 @@ TEST_F(Layer, RefusesBadArgumentsWithResultCodes) {
   EXPECT_EQ(app.locate(app.trackers[0], &info, &locations), XR_SUCCESS);
   info.next = nullptr;
 
+  // The aim state without XR_FB_hand_tracking_aim enabled.
+  auto aim = xr_struct<XrHandTrackingAimStateFB>(XR_TYPE_HAND_TRACKING_AIM_STATE_FB);
+  locations.next = &aim;
+  EXPECT_EQ(app.locate(app.trackers[0], &info, &locations), XR_ERROR_VALIDATION_FAILURE);
+  locations.next = nullptr;
+
   // A destroyed tracker is an invalid handle, not a crash.
   ASSERT_EQ(app.destroy_tracker(app.trackers[1]), XR_SUCCESS);
   EXPECT_EQ(app.locate(app.trackers[1], &info, &locations), XR_ERROR_HANDLE_INVALID);
@@ -304,7 +341,8 @@ TEST_F(Layer, HidesItsFunctionsWhenTheExtensionIsNotEnabled) {
 /// STYLE.md practice 8: the per-frame call allocates nothing (counted on the calling thread:
 /// the layer's work happens there).
 TEST_F(Layer, LocatingDoesNotAllocate) {
-  App app;
+  App app({XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME});
+  app.chain_aim = true;  // the gestures stage runs per call too
   wait_active(app, 0);
   wait_active(app, 1);
   const long before = gk::test::allocations_this_thread();

@@ -126,9 +126,12 @@ class App {
     return t + ahead_ns;
   }
 
-  /// Locates hand @p h (0 left, 1 right) in LOCAL at @p time, velocities included.
+  /// Locates hand @p h (0 left, 1 right) in LOCAL at @p time, velocities included (and the
+  /// XR_FB_hand_tracking_aim state when `chain_aim` is set).
   XrResult locate_hand(int h, XrTime time) {
-    velocities = xr_struct<XrHandJointVelocitiesEXT>(XR_TYPE_HAND_JOINT_VELOCITIES_EXT);
+    aim = xr_struct<XrHandTrackingAimStateFB>(XR_TYPE_HAND_TRACKING_AIM_STATE_FB);
+    velocities = xr_struct<XrHandJointVelocitiesEXT>(XR_TYPE_HAND_JOINT_VELOCITIES_EXT,
+                                                     chain_aim ? &aim : nullptr);
     velocities.jointCount = XR_HAND_JOINT_COUNT_EXT;
     velocities.jointVelocities = velocity;
     locations = xr_struct<XrHandJointLocationsEXT>(XR_TYPE_HAND_JOINT_LOCATIONS_EXT, &velocities);
@@ -153,6 +156,8 @@ class App {
   XrHandJointVelocityEXT velocity[XR_HAND_JOINT_COUNT_EXT]{};
   XrHandJointVelocitiesEXT velocities{};
   XrHandJointLocationsEXT locations{};
+  bool chain_aim = false;
+  XrHandTrackingAimStateFB aim{};
 };
 
 }  // namespace gk::test::xr
