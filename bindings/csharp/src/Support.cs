@@ -51,6 +51,8 @@ namespace GloveKit {
     /// <summary>The longest gap between two frames Device.TryGetPoseAt interpolates across, ns.
     /// Since 0.12.0.</summary>
     public const long PoseInterpolationGapNs = 100000000;
+    /// <summary>Digits in HandGestures' curl and splay arrays: thumb = 0 .. little = 4.</summary>
+    public const int DigitCount = 5;
     /// <summary>glovekit/firmware.h: 1 where the library has the firmware functions. The Windows
     /// build has not (the header says 0 there): <see cref="Firmware"/>'s methods then throw
     /// PlatformNotSupportedException rather than EntryPointNotFoundException.</summary>
