@@ -142,7 +142,8 @@ void stream_to_end(gk::device::Device &device, Received &received) {
 }
 
 /// Streams @p stream in compact mode through the engine until it ends.
-void run(std::unique_ptr<gk::transport::ByteStream> stream, Received &received, gk_stats &stats) {
+void run(std::unique_ptr<gk::transport::ByteStream> stream, Received &received,
+         gk::device::LinkStats &stats) {
   std::vector<std::unique_ptr<gk::transport::ByteStream>> streams;
   streams.push_back(std::move(stream));
   auto device =
@@ -151,8 +152,7 @@ void run(std::unique_ptr<gk::transport::ByteStream> stream, Received &received, 
   ASSERT_NE(link, nullptr);
   EXPECT_TRUE(link->compact());
   stream_to_end(*device, received);
-  stats.struct_size = sizeof stats;
-  link->stats(stats);
+  stats = link->stats();
 }
 
 void scale_unit(gk_proto_compact_unit &u, double factor) {
@@ -191,7 +191,7 @@ TEST(CompactEngine, BadFramesAreRefusedAndCountedAndNothingAfterThemIsLost) {
     }
   };
   Received received;
-  gk_stats stats{};
+  gk::device::LinkStats stats;
   run(std::make_unique<RewritingStream>(sim_stream(kFrames), edit), received, stats);
   ASSERT_EQ(compact_seen, kFrames) << "the glove did not send compact frames throughout";
 

@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstring>
+#include <string>
 
 namespace gk::capi {
 namespace {
@@ -157,6 +158,83 @@ TEST(Convert, PushedUnitFieldByField) {
   gk_frame c{};
   frame_to_c(frame, c);
   EXPECT_EQ(std::memcmp(&c.units[3], &in, sizeof in), 0);
+}
+
+TEST(Convert, GloveInfoFieldByField) {
+  device::GloveInfo in;
+  in.side = GK_SIDE_RIGHT;
+  in.serial = "GK-R-000123";
+  in.firmware_major = 1;
+  in.firmware_minor = 7;
+  in.firmware_patch = 5000;  // past the packed form's 12 bits: saturates at 4095
+  in.hardware_id = 0xC0FFEE01u;
+  in.protocol_major = 1;
+  in.protocol_minor = 3;
+  in.unit_count = 17;
+  in.rate_hz = value(100, 1);
+  in.gyro_range_rad_s = value(34, 2);
+  in.accel_range_m_s2 = value(156, 1);
+  gk_glove_info out;
+  std::memset(&out, 0xAB, sizeof out);
+  glove_info_to_c(in, out);
+  EXPECT_EQ(out.struct_size, sizeof(gk_glove_info));
+  EXPECT_EQ(out.side, GK_SIDE_RIGHT);
+  EXPECT_STREQ(out.serial, "GK-R-000123");
+  EXPECT_EQ(out.firmware_version, GK_MAKE_VERSION(1, 7, 4095));
+  EXPECT_EQ(out.hardware_id, 0xC0FFEE01u);
+  EXPECT_EQ(out.protocol_version, GK_MAKE_VERSION(1, 3, 0));
+  EXPECT_EQ(out.unit_count, 17u);
+  EXPECT_EQ(out.rate_hz, rounded(100, 1));
+  EXPECT_EQ(out.gyro_range_rad_s, rounded(34, 2));
+  EXPECT_EQ(out.accel_range_m_s2, rounded(156, 1));
+  // Every byte is written, the serial's tail too (no bytes of an earlier call survive).
+  gk_glove_info other;
+  std::memset(&other, 0x5C, sizeof other);
+  glove_info_to_c(in, other);
+  EXPECT_EQ(std::memcmp(&out, &other, sizeof out), 0);
+
+  // A serial longer than the C field is cut, still terminated.
+  in.serial = std::string(2 * GK_SERIAL_CAPACITY, 'S');
+  glove_info_to_c(in, out);
+  EXPECT_EQ(std::strlen(out.serial), static_cast<std::size_t>(GK_SERIAL_CAPACITY - 1));
+}
+
+TEST(Convert, StatsFieldByField) {
+  device::LinkStats in;
+  in.side = GK_SIDE_RIGHT;
+  in.frames = 0x1111111111111111u;
+  in.bytes = 0x2222222222222222u;
+  in.crc_errors = 3;
+  in.framing_errors = 4;
+  in.bytes_skipped = 5;
+  in.gaps = 6;
+  in.frames_lost = 7;
+  in.disconnects = 8;
+  in.rate_hz = value(99, 1);
+  for (std::size_t s = 0; s < GK_UNITS_PER_SIDE; ++s)
+    in.unit_flags[s] = 0x00100000u | static_cast<std::uint32_t>(s);
+  gk_stats out;
+  std::memset(&out, 0xAB, sizeof out);
+  stats_to_c(in, out);
+  EXPECT_EQ(out.struct_size, sizeof(gk_stats));
+  EXPECT_EQ(out.side, GK_SIDE_RIGHT);
+  EXPECT_EQ(out.frames, in.frames);
+  EXPECT_EQ(out.bytes, in.bytes);
+  EXPECT_EQ(out.crc_errors, 3u);
+  EXPECT_EQ(out.framing_errors, 4u);
+  EXPECT_EQ(out.bytes_skipped, 5u);
+  EXPECT_EQ(out.gaps, 6u);
+  EXPECT_EQ(out.frames_lost, 7u);
+  EXPECT_EQ(out.disconnects, 8u);
+  EXPECT_EQ(out.rate_hz, value(99, 1));  // a double stays a double
+  for (std::size_t s = 0; s < GK_UNITS_PER_SIDE; ++s)
+    EXPECT_EQ(out.unit_flags[s], in.unit_flags[s]);
+  // Every byte up to the end of the last field (the padding after side is not a field).
+  constexpr std::size_t kFields = offsetof(gk_stats, unit_flags) + sizeof out.unit_flags;
+  gk_stats other;
+  std::memset(&other, 0x5C, sizeof other);
+  stats_to_c(in, other);
+  EXPECT_EQ(std::memcmp(&out.frames, &other.frames, kFields - offsetof(gk_stats, frames)), 0);
 }
 
 }  // namespace

@@ -97,14 +97,14 @@ TEST_F(DeviceCopy, WriteThenReadBackWhileStreaming) {
   open("sim://?side=left&realtime=1&factory=0");
   device_->start();
   Frame frame;
-  ASSERT_EQ(link_->wait(0, 2'000'000'000, frame), GK_OK);
+  ASSERT_TRUE(link_->wait(0, 2'000'000'000, frame).ok());
   const std::uint64_t before = frame.index;
   const store::CalibrationRecord r = record_of_link(2);
   const DeviceCopyResult w = write_device_copy(*link_, r, DeviceCopyParams{});
   ASSERT_EQ(w.status, DeviceCopyStatus::Ok) << w.message;
   expect_reads_back(r);
   // Frames kept coming through the same thread that delivered the replies.
-  ASSERT_EQ(link_->wait(before, 2'000'000'000, frame), GK_OK);
+  ASSERT_TRUE(link_->wait(before, 2'000'000'000, frame).ok());
   EXPECT_GT(frame.index, before);
   device_->stop();
   // And after the stream thread has gone, the caller reads the link again.

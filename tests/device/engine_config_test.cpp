@@ -31,7 +31,7 @@ Frame still_hand_facing_west(Device &device) {
   }
   for (int i = 0; i < 100; ++i) device.push_samples(GK_SIDE_LEFT, 10'000 * (i + 1), units);
   Frame frame;
-  EXPECT_EQ(device.link(GK_SIDE_LEFT)->latest(frame), GK_OK);
+  EXPECT_TRUE(device.link(GK_SIDE_LEFT)->latest(frame).ok());
   device.stop();
   return frame;
 }

@@ -47,7 +47,7 @@ class FactoryCalibration : public ::testing::Test {
   // The next frame of @p side after @p n frames (the handoff of a calibration is taken then).
   static Frame frame_after(Device &d, gk_side side, std::uint64_t n) {
     Frame f;
-    EXPECT_EQ(d.link(side)->wait(n, 60'000'000'000, f), GK_OK);
+    EXPECT_TRUE(d.link(side)->wait(n, 60'000'000'000, f).ok());
     return f;
   }
   // Runs the device's sensor run (flags as given) until every glove is done, then finishes it.

@@ -150,9 +150,7 @@ TEST(HidEngine, OpensStreamsAndStopsTheFirmwareOverReports) {
         << "only " << frames.sequences.size() << " frames in 20 s";
   }
   device->stop();
-  gk_stats stats{};
-  stats.struct_size = sizeof stats;
-  link->stats(stats);
+  gk::device::LinkStats stats = link->stats();
   device.reset();  // closes the stream: the pipe's host end is released
   // stop() wrote CMD_STOP; let the firmware take it (a loop turn handles what it took before it
   // looks at the stop flag again).
@@ -281,9 +279,9 @@ gk::device::Frame frames_until(const gk::device::Link &link, std::uint64_t after
   gk::device::Frame f;
   std::uint64_t last = after;
   while (last < until) {
-    const gk_result r = link.wait(last, 5 * kSecondNs, f);
-    EXPECT_EQ(r, GK_OK) << "waiting for frame " << last + 1 << " of " << until;
-    if (r != GK_OK) break;
+    const gk::util::Result r = link.wait(last, 5 * kSecondNs, f);
+    EXPECT_TRUE(r.ok()) << "waiting for frame " << last + 1 << " of " << until;
+    if (!r) break;
     last = f.index;
   }
   return f;
@@ -346,14 +344,12 @@ TEST_F(HidReconnect, UnpluggedAndPluggedBackResumesTheSameDevice) {
 
   const std::int64_t latency_ns = unplug(firmware, events);
   EXPECT_EQ(link->link_state(), GK_LINK_STATE_DISCONNECTED);
-  ASSERT_EQ(link->latest(last), GK_OK);
+  ASSERT_TRUE(link->latest(last).ok());
   gk::device::Frame f;
-  EXPECT_EQ(link->wait(last.index, 2 * kSecondNs, f), GK_ERROR_DISCONNECTED)
+  EXPECT_EQ(link->wait(last.index, 2 * kSecondNs, f), gk::util::Errc::disconnected)
       << "a waiter learns of the lost link";
   EXPECT_TRUE(pipe->host_closed()) << "the dead interface is released at once";
-  gk_stats stats{};
-  stats.struct_size = sizeof stats;
-  link->stats(stats);
+  gk::device::LinkStats stats = link->stats();
   EXPECT_EQ(stats.disconnects, 1u);
 
   // Nothing plugged in: the engine keeps trying and says nothing new.
@@ -393,7 +389,7 @@ TEST_F(HidReconnect, UnpluggedAndPluggedBackResumesTheSameDevice) {
   EXPECT_EQ(later.unit_count, GK_UNITS_PER_SIDE);
   EXPECT_EQ(link->reconnects(), 1u);
   EXPECT_EQ(port.opens(), 1);
-  link->stats(stats);
+  stats = link->stats();
   EXPECT_EQ(stats.disconnects, 1u);
   EXPECT_EQ(stats.crc_errors, 0u);
 

@@ -2,7 +2,11 @@
 // The engine's frame and pose as the public structs (convert.hpp).
 #include "capi/convert.hpp"
 
+#include <algorithm>
 #include <cstddef>
+#include <cstring>
+
+#include "util/version.hpp"
 
 namespace gk::capi {
 namespace {
@@ -76,6 +80,36 @@ device::FrameUnit unit_from_c(const gk_unit_sample &in) {
   const float *q = in.q_world_from_imu;
   out.q_world_from_imu = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
   return out;
+}
+
+void glove_info_to_c(const device::GloveInfo &in, gk_glove_info &out) {
+  out.struct_size = sizeof(gk_glove_info);
+  out.side = in.side;
+  std::memset(out.serial, 0, sizeof out.serial);
+  std::memcpy(out.serial, in.serial.data(), std::min(in.serial.size(), sizeof out.serial - 1));
+  out.firmware_version =
+      util::pack_saturated({in.firmware_major, in.firmware_minor, in.firmware_patch});
+  out.hardware_id = in.hardware_id;
+  out.protocol_version = GK_MAKE_VERSION(in.protocol_major, in.protocol_minor, 0);
+  out.unit_count = in.unit_count;
+  out.rate_hz = static_cast<float>(in.rate_hz);
+  out.gyro_range_rad_s = static_cast<float>(in.gyro_range_rad_s);
+  out.accel_range_m_s2 = static_cast<float>(in.accel_range_m_s2);
+}
+
+void stats_to_c(const device::LinkStats &in, gk_stats &out) {
+  out.struct_size = sizeof(gk_stats);
+  out.side = in.side;
+  out.frames = in.frames;
+  out.bytes = in.bytes;
+  out.crc_errors = in.crc_errors;
+  out.framing_errors = in.framing_errors;
+  out.bytes_skipped = in.bytes_skipped;
+  out.gaps = in.gaps;
+  out.frames_lost = in.frames_lost;
+  out.disconnects = in.disconnects;
+  out.rate_hz = in.rate_hz;
+  for (std::size_t s = 0; s < GK_UNITS_PER_SIDE; ++s) out.unit_flags[s] = in.unit_flags[s];
 }
 
 }  // namespace gk::capi

@@ -18,5 +18,11 @@ void pose_to_c(const device::HandPose &in, gk_hand_pose &out);
 /// A pushed unit (gk_device_push_samples) as the engine's: samples and flags, exact in double;
 /// the caller's q_world_from_imu too, which the feed does not read (it fuses its own).
 device::FrameUnit unit_from_c(const gk_unit_sample &in);
+/// @p out gets every field of @p in, struct_size sizeof(gk_glove_info): the serial cut to
+/// GK_SERIAL_CAPACITY - 1 bytes, the versions packed (the firmware's saturated,
+/// util::pack_saturated), doubles rounded to floats.
+void glove_info_to_c(const device::GloveInfo &in, gk_glove_info &out);
+/// @p out gets every field of @p in, struct_size sizeof(gk_stats).
+void stats_to_c(const device::LinkStats &in, gk_stats &out);
 
 }  // namespace gk::capi

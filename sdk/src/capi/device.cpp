@@ -175,7 +175,8 @@ GK_API gk_result gk_device_get_glove_info(const gk_device *device, gk_side side,
     if (gk_result r = check_out(fn, "out_info", out_info); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    fill_out(out_info, [&](gk_glove_info &full) { link->glove_info(full); });
+    fill_out(out_info,
+             [&](gk_glove_info &full) { gk::capi::glove_info_to_c(link->glove_info(), full); });
     return GK_OK;
   });
 }
@@ -192,9 +193,10 @@ GK_API gk_result gk_device_get_latest_frame(const gk_device *device, gk_side sid
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
     gk::device::Frame frame;
     if (fill_out(out_frame, [&](gk_frame &full) {
-          const gk_result r = link->latest(frame);
-          if (r == GK_OK) gk::capi::frame_to_c(frame, full);
-          return r;
+          const gk::util::Result r = link->latest(frame);
+          if (!r) return gk::capi::to_gk_result(r.code());
+          gk::capi::frame_to_c(frame, full);
+          return GK_OK;
         }) != GK_OK) {
       return fail(GK_ERROR_TIMEOUT, "gk_device_get_latest_frame: no frame has arrived yet");
     }
@@ -217,9 +219,10 @@ GK_API gk_result gk_device_wait_frame(const gk_device *device, gk_side side, uin
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
     gk::device::Frame frame;
     const gk_result r = fill_out(out_frame, [&](gk_frame &full) {
-      const gk_result got = link->wait(after_index, timeout_ns, frame);
-      if (got == GK_OK) gk::capi::frame_to_c(frame, full);
-      return got;
+      const gk::util::Result got = link->wait(after_index, timeout_ns, frame);
+      if (!got) return gk::capi::to_gk_result(got.code());
+      gk::capi::frame_to_c(frame, full);
+      return GK_OK;
     });
     if (r == GK_ERROR_TIMEOUT) return failf(r, "{}: no frame within {} ns", fn, timeout_ns);
     if (r == GK_ERROR_DISCONNECTED) return failf(r, "{}: the stream has ended", fn);
@@ -256,7 +259,7 @@ GK_API gk_result gk_device_get_stats(const gk_device *device, gk_side side, gk_s
     if (gk_result r = check_out(fn, "out_stats", out_stats); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    fill_out(out_stats, [&](gk_stats &full) { link->stats(full); });
+    fill_out(out_stats, [&](gk_stats &full) { gk::capi::stats_to_c(link->stats(), full); });
     return GK_OK;
   });
 }

@@ -229,7 +229,7 @@ GK_API gk_result gk_device_get_latest_pose(const gk_device *device, gk_side side
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
     gk::device::HandPose full;
-    if (device->engine->poses().latest(side, full) != GK_OK) {
+    if (!device->engine->poses().latest(side, full)) {
       return failf(GK_ERROR_TIMEOUT, "{}: no frame has been solved since the pose calibration", fn);
     }
     copy_pose(full, out_pose);
@@ -251,7 +251,8 @@ GK_API gk_result gk_device_wait_pose(const gk_device *device, gk_side side, uint
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
     gk::device::HandPose full;
-    const gk_result r = device->engine->poses().wait(side, after_index, timeout_ns, full);
+    const gk::util::Result got = device->engine->poses().wait(side, after_index, timeout_ns, full);
+    const gk_result r = got ? GK_OK : gk::capi::to_gk_result(got.code());
     if (r == GK_OK) copy_pose(full, out_pose);
     if (r == GK_ERROR_TIMEOUT) return failf(r, "{}: no pose within {} ns", fn, timeout_ns);
     if (r == GK_ERROR_DISCONNECTED) return failf(r, "{}: the stream has ended", fn);

@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <string>
 
 #include "skeleton/model.hpp"
 
@@ -65,6 +66,36 @@ struct HandPose {
   /// In the device's angle convention (PoseTracker::set_angle_convention), rad.
   std::array<double, skeleton::kDofCount> joint_angles_rad{};
   std::array<JointPose, skeleton::kJointCount> joints{};
+};
+
+/// One glove's identity and configuration, from its hello (DEVICE_INFO): what
+/// gk_device_get_glove_info() reports, with the versions unpacked and the ranges in SI units.
+struct GloveInfo {
+  gk_side side = GK_SIDE_LEFT;
+  std::string serial;  ///< printable ASCII, at most 24 characters (the decoder checked)
+  std::uint32_t firmware_major = 0, firmware_minor = 0, firmware_patch = 0;
+  std::uint32_t hardware_id = 0;
+  std::uint32_t protocol_major = 0, protocol_minor = 0;
+  std::uint32_t unit_count = 0;
+  double rate_hz = 0.0;
+  double gyro_range_rad_s = 0.0;
+  double accel_range_m_s2 = 0.0;
+};
+
+/// One side's streaming statistics (gk_device_get_stats()): decoder counts, the link's losses,
+/// and the frame rate and unit flags of the last full second.
+struct LinkStats {
+  gk_side side = GK_SIDE_LEFT;
+  std::uint64_t frames = 0;          ///< frames published
+  std::uint64_t bytes = 0;           ///< wire bytes decoded
+  std::uint64_t crc_errors = 0;      ///< frames dropped for a bad CRC
+  std::uint64_t framing_errors = 0;  ///< framing, size, content, and frames refused whole
+  std::uint64_t bytes_skipped = 0;   ///< bytes discarded while resynchronising
+  std::uint64_t gaps = 0;            ///< sequence-number gaps
+  std::uint64_t frames_lost = 0;     ///< frames missing by the sequence numbers
+  std::uint64_t disconnects = 0;     ///< times the link went DISCONNECTED
+  double rate_hz = 0.0;              ///< frames per second over the last full second
+  std::array<std::uint32_t, GK_UNITS_PER_SIDE> unit_flags{};  ///< per unit, OR of that second
 };
 
 static_assert(skeleton::kSegmentCount == GK_UNITS_PER_SIDE);

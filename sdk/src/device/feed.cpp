@@ -91,7 +91,6 @@ Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index, gk_side si
       pipeline_(poses, description_, config_),
       feed_(std::make_unique<Feed>()) {
   gk_proto_decoder_init(&decoder_);  // never fed: its statistics stay 0
-  stats_.struct_size = sizeof(gk_stats);
   side_ = side;
   // What gk_device_get_glove_info reports: no firmware, hardware or wire protocol, and no ranges
   // (samples arrive in SI units with the caller's saturation flags).

@@ -40,7 +40,6 @@ Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index,
       device_paced_(stream_->device_paced()),
       pipeline_(poses, description_, config_) {
   gk_proto_decoder_init(&decoder_);
-  stats_.struct_size = sizeof(gk_stats);
 }
 
 Link::~Link() {
@@ -168,7 +167,7 @@ void Link::set_mode(gk_proto_mode mode) {
   compact_.store(mode == GK_PROTO_MODE_COMPACT, std::memory_order_release);
   {
     // The hello a recording keeps (hello_frame) then says which frames follow it.
-    std::lock_guard lock(info_mutex_);
+    std::lock_guard lock(mutex_);
     info_.mode = static_cast<std::uint8_t>(mode);
   }
   util::log_info("{}: {} mode", description_, name);
@@ -297,7 +296,7 @@ void Link::run() {
     }
     if (r.status == transport::IoStatus::EndOfStream) {
       // The end of a recording or of a finite simulated session: over, not lost. The state
-      // changes with ended_, under its lock: a waiter woken with GK_ERROR_DISCONNECTED finds it
+      // changes with ended_, under its lock: a waiter woken with Errc::disconnected finds it
       // ENDED, and the link callback (after) finds wait() answering so.
       bool changed = false;
       {
@@ -336,13 +335,13 @@ void Link::go_down(gk_link_state state, const std::string &why, bool disconnect,
   bool changed = false;
   {
     // The state changes with ended_, under its lock: a waiter that wait() wakes with
-    // GK_ERROR_DISCONNECTED finds the new state, and the link callback (after) finds wait()
-    // answering GK_ERROR_DISCONNECTED.
+    // Errc::disconnected finds the new state, and the link callback (after) finds wait()
+    // answering Errc::disconnected.
     std::lock_guard lock(mutex_);
     if (disconnect) ++stats_.disconnects;
     gk_proto_decoder_finish(&decoder_);
     update_stats_locked(now_ns);
-    ended_ = true;  // wait() answers GK_ERROR_DISCONNECTED until frames come again
+    ended_ = true;  // wait() answers Errc::disconnected until frames come again
     changed = store_link_state(state);
   }
   published_.notify_all();
@@ -355,7 +354,7 @@ void Link::go_down(gk_link_state state, const std::string &why, bool disconnect,
 }
 
 bool Link::wait_for_stop(std::int64_t ns) {
-  std::unique_lock lock(stop_mutex_);
+  std::unique_lock lock(mutex_);
   return stop_cv_.wait_for(lock, std::chrono::nanoseconds(ns), [this] { return stop_.load(); });
 }
 
@@ -532,7 +531,7 @@ void Link::stop() {
   }
   if (!thread_.joinable()) return;
   {
-    std::lock_guard lock(stop_mutex_);
+    std::lock_guard lock(mutex_);  // a back-off between its check and its sleep sees it
     stop_.store(true);
   }
   stop_cv_.notify_all();
@@ -556,22 +555,31 @@ void Link::stop() {
 }
 
 gk_proto_device_info Link::info() const {
-  std::lock_guard lock(info_mutex_);
+  std::lock_guard lock(mutex_);
   return info_;
 }
 
-void Link::glove_info(gk_glove_info &out) const {
+calibration::SensorRanges Link::ranges() const {
+  std::lock_guard lock(mutex_);
+  return ranges_;
+}
+
+GloveInfo Link::glove_info() const {
   const gk_proto_device_info in = info();  // a copy (the stream thread may replace it)
+  GloveInfo out;
   out.side = side_;
-  std::snprintf(out.serial, sizeof out.serial, "%s", in.serial);
-  out.firmware_version =
-      util::pack_saturated({in.firmware_major, in.firmware_minor, in.firmware_patch});
+  out.serial.assign(in.serial, std::find(in.serial, in.serial + sizeof in.serial, '\0'));
+  out.firmware_major = in.firmware_major;
+  out.firmware_minor = in.firmware_minor;
+  out.firmware_patch = in.firmware_patch;
   out.hardware_id = in.hardware_id;
-  out.protocol_version = GK_MAKE_VERSION(in.protocol_major, in.protocol_minor, 0);
+  out.protocol_major = in.protocol_major;
+  out.protocol_minor = in.protocol_minor;
   out.unit_count = in.unit_count;
-  out.rate_hz = static_cast<float>(in.sample_rate_hz);
-  out.gyro_range_rad_s = static_cast<float>(in.gyro_range_dps * calibration::kRadPerDeg);
-  out.accel_range_m_s2 = static_cast<float>(in.accel_range_g * calibration::kStandardGravity_m_s2);
+  out.rate_hz = static_cast<double>(in.sample_rate_hz);
+  out.gyro_range_rad_s = in.gyro_range_dps * calibration::kRadPerDeg;
+  out.accel_range_m_s2 = in.accel_range_g * calibration::kStandardGravity_m_s2;
+  return out;
 }
 
 std::vector<std::uint8_t> Link::hello_frame() const {

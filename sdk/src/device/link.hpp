@@ -36,6 +36,7 @@
 #include "transport/byte_stream.hpp"
 #include "transport/gkrec.hpp"
 #include "util/clock.hpp"
+#include "util/result.hpp"
 
 namespace gk::device {
 
@@ -112,6 +113,30 @@ class LinkEvents {
 /// glove opened first (WRONG_GLOVE for another serial or side), START, then STREAMING again.
 /// Frame indices count on; the device clock mapping and the orientation filters restart (the
 /// device's clock restarted, and the hand moved meanwhile).
+///
+/// Threads and locks (docs/threading.md, "Inside a link"). Three threads meet in a link: its
+/// stream thread (or, for feed://, the thread calling push()), which alone decodes, runs the
+/// pipeline and changes the link's state; the API threads, which read that state, hand over
+/// calibrations and send commands; and the thread that calls start() and stop(). Each piece of
+/// state two of them really share has one lock, and none of these is held while another lock is
+/// taken (so they have no order), except feed_->mutex, held around a whole push():
+///   - mutex_, the published state: the latest frame, the frame count, the end flag, the
+///     statistics, the glove's hello (info_, its unit ASAs, ranges_), the calibrations handed
+///     over (pending_*) and the pipeline's calibration as API threads read it, and stop_'s wake-up
+///     (stop_cv_). Held for copies only, never across I/O, a callback or a wait for another
+///     lock. Waiters sleep on published_ (frames, the end) or stop_cv_ (the reopen back-off).
+///   - write_mutex_, the writer: one write to the stream at a time (the stream thread's START,
+///     cues and restarts; API threads' commands), and the stream's replacement on a reopen.
+///   - replies_.mutex, the command slot (ReplyMailbox): which command is in flight and its
+///     reply; one Link::command at a time, the next waits for the slot.
+///   - feed_->mutex, feed:// links only: a push() against start() and stop(). Not mutex_,
+///     because a push runs the frame callbacks, which may call latest().
+/// Everything else is owned by one thread (the stream thread while it runs; the caller of
+/// start()/stop() and handshake() while it does not: decoder_, packet_, down_, silent_ns_, the
+/// replay's recorded changes, the cue sent, the foreign hello) or is an atomic (link_state_,
+/// reconnects_, have_pending_, compact_, stop_, next_token_, blob_stored_, sensor_cue_,
+/// cue_refused_). side_ and description_ are fixed once the first hello is read (a later hello of
+/// another side is refused, never taken).
 class Link {
  public:
   /// @p events: told of bytes, frames, poses and state changes; @p poses: the sides' solver, fed
@@ -136,10 +161,17 @@ class Link {
   gk_link_state link_state() const { return link_state_.load(std::memory_order_acquire); }
   /// Reconnections so far (the same glove back and streaming); any thread.
   std::uint64_t reconnects() const { return reconnects_.load(std::memory_order_relaxed); }
-  void glove_info(gk_glove_info &out) const;
-  gk_result latest(Frame &out) const;
-  gk_result wait(std::uint64_t after_index, std::int64_t timeout_ns, Frame &out) const;
-  void stats(gk_stats &out) const;
+  /// The glove's identity from its hello (a copy: the stream thread replaces it). Any thread.
+  GloveInfo glove_info() const;
+  /// The latest frame into @p out; Errc::timeout while none has been published. Any thread.
+  util::Result latest(Frame &out) const;
+  /// Waits up to @p timeout_ns (0: not at all) for a frame with an index above @p after_index,
+  /// copied into @p out. Errc::timeout when none came in time, Errc::disconnected when the link
+  /// is down, ended or stopped (link_state() says which). Any thread.
+  util::Result wait(std::uint64_t after_index, std::int64_t timeout_ns, Frame &out) const;
+  /// A copy of the statistics (updated with each chunk of bytes and each read timeout). Any
+  /// thread.
+  LinkStats stats() const;
   std::string describe() const;
   /// The wire frame of the link's DEVICE_INFO, for recording headers.
   std::vector<std::uint8_t> hello_frame() const;
@@ -166,7 +198,7 @@ class Link {
   void active_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
                           std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const;
   /// The calibrations the stream thread converts with now (not a handoff not yet taken). The
-  /// stream thread's view; other threads get it under the handoff's lock.
+  /// stream thread's view; other threads get it under mutex_.
   void calibration_in_use(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
                           std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const;
   /// A replay's calibration changes after its first frame, in frame order: each is used from its
@@ -176,8 +208,9 @@ class Link {
   std::uint64_t frames_published() const;
   /// The link's place in the device (its link index in a recording).
   std::size_t index() const { return index_; }
-  /// The glove's full-scale ranges (DEVICE_INFO) and its nominal calibration.
-  const calibration::SensorRanges &ranges() const { return ranges_; }
+  /// The glove's full-scale ranges (DEVICE_INFO), a copy (a rebooted glove's hello may change
+  /// them). Any thread.
+  calibration::SensorRanges ranges() const;
   /// The nominal (uncalibrated) calibration of the unit on @p segment: ranges() with that unit's
   /// AK8963 fuse-ROM ASA from a protocol 1.2 DEVICE_INFO (128, no adjustment, from an older
   /// firmware or for an AK8963 that did not answer at bring-up). Thread-safe.
@@ -284,8 +317,7 @@ class Link {
   /// reply (the stream thread reads it); a glove that NACKs the command (a firmware before
   /// protocol 1.3) is not asked again.
   void update_calibration_cue();
-  /// The pipeline converts with @p next from now on and restarts its filters (under
-  /// pending_mutex_).
+  /// The pipeline converts with @p next from now on and restarts its filters (under mutex_).
   void use_calibration_locked(
       const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
       const std::array<bool, GK_UNITS_PER_SIDE> &calibrated);
@@ -300,7 +332,8 @@ class Link {
   const EngineConfig config_;  // the filters' parameters
   std::size_t index_;
   // Replaced by the stream thread when it reopens the link, under write_mutex_; other threads
-  // use it only under write_mutex_ (writes) or when no stream thread runs.
+  // write to it only under write_mutex_, and read it only when no stream thread runs (a command
+  // before start()).
   std::unique_ptr<transport::ByteStream> stream_;
   const StreamOpener reopen_;
   const std::string description_;  // stream_->describe(), the same after a reopen
@@ -313,24 +346,26 @@ class Link {
   // The link is lost and the stream closed: written by the stream thread, and by start/stop
   // only while no stream thread runs.
   bool down_ = false;
-  mutable std::mutex info_mutex_;  // info_: replaced on the stream thread, read by any thread
+  // The stream thread's (the caller's before start()): the decoder and its packet.
   gk_proto_decoder decoder_{};
   gk_proto_packet packet_{};
+  // The hello: written by the stream thread under mutex_ (it reads them without: the only
+  // writer), read by other threads under mutex_.
   gk_proto_device_info info_{};
-  bool have_info_ = false;
-  gk_side side_ = GK_SIDE_RIGHT;
   calibration::SensorRanges ranges_{};
-  // Per segment: the unit's fuse-ROM ASA (DEVICE_INFO 1.2), 128 where unknown; under info_mutex_.
+  // Per segment: the unit's fuse-ROM ASA (DEVICE_INFO 1.2), 128 where unknown.
   MagAsa mag_asa_ = unknown_asa();
   static MagAsa unknown_asa() {
     MagAsa a{};
     for (auto &unit : a) unit = {128, 128, 128};
     return a;
   }
-  // The frame path. Its calibration is changed by the stream thread only, under pending_mutex_
-  // (API threads read it under that lock); API threads hand new ones over through pending_.
+  bool have_info_ = false;        // stream thread; set before start() by handshake()
+  gk_side side_ = GK_SIDE_RIGHT;  // fixed by the first hello, read by any thread
+  // The frame path, the stream thread's. Its calibration is changed by the stream thread only,
+  // under mutex_ (API threads read it under that lock); API threads hand new ones over through
+  // pending_* (under mutex_), flagged by have_pending_ so that a frame takes no lock for it.
   FramePipeline pipeline_;
-  mutable std::mutex pending_mutex_;
   std::atomic<bool> have_pending_{false};
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> pending_calibration_{};
   std::array<bool, GK_UNITS_PER_SIDE> pending_calibrated_{};
@@ -354,29 +389,28 @@ class Link {
   bool restarted_since_frame_ = false;
   std::int64_t data_timeout_ns_ = kDataTimeoutFloorNs;
   std::atomic<std::uint16_t> next_token_{1};
-  std::mutex write_mutex_;    // one writer of stream_ at a time (commands from any thread)
-  std::mutex command_mutex_;  // one Link::command waiting at a time
-  ReplyMailbox replies_;      // filled by handle() with the reply Link::command waits for
+  std::mutex write_mutex_;  // the writer: one write to stream_ at a time, and its replacement
+  ReplyMailbox replies_;    // the command slot; filled by handle() with the awaited reply
   std::atomic<std::int8_t> blob_stored_{-1};  // -1: as DEVICE_INFO says; 0/1: written here
   std::atomic<std::uint8_t> sensor_cue_{GK_PROTO_CUE_NONE};  // set_sensor_cue()
   std::uint8_t sent_cue_ = GK_PROTO_CUE_NONE;                // stream thread: the glove's cue now
   std::atomic<bool> cue_refused_{false};  // the glove NACKed CMD_CALIB_CUE: not asked again
 
-  // Latest frame, published under mutex_; waiters sleep on published_.
+  // The published state (see the class comment): the latest frame, counts, end and statistics,
+  // the hello above, the calibration handoff and stop_cv_. Waiters sleep on published_.
   mutable std::mutex mutex_;
   mutable std::condition_variable published_;
   Frame latest_{};
   std::uint64_t frames_ = 0;
   bool ended_ = false;
-  gk_stats stats_{};
+  LinkStats stats_{};
   std::int64_t rate_window_start_ns_ = 0;
   std::uint64_t rate_window_frames_ = 0;
   std::array<std::uint32_t, GK_UNITS_PER_SIDE> flags_window_{};
 
   std::thread thread_;
   std::atomic<bool> stop_{false};
-  std::mutex stop_mutex_;  // with stop_cv_: stop() wakes the reconnect back-off at once
-  std::condition_variable stop_cv_;
+  std::condition_variable stop_cv_;  // on mutex_: stop() wakes the reconnect back-off at once
 
   // feed:// links only (nullptr otherwise). The mutex serialises push() with start/stop.
   struct Feed {

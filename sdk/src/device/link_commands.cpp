@@ -100,7 +100,22 @@ CommandOutcome Link::command(gk_proto_packet &command, std::int64_t timeout_ns,
         fmt::format("{}: {} not sent: nothing at the other end answers commands", describe(), name);
     return CommandOutcome::Failed;
   }
-  std::lock_guard one_at_a_time(command_mutex_);
+  {
+    // One command at a time: another thread's exchange ends before this one starts.
+    std::unique_lock lock(replies_.mutex);
+    replies_.arrived.wait(lock, [this] { return !replies_.busy; });
+    replies_.busy = true;
+  }
+  struct FreeSlot {
+    ReplyMailbox &slot;
+    ~FreeSlot() {
+      {
+        std::lock_guard lock(slot.mutex);
+        slot.busy = false;
+      }
+      slot.arrived.notify_all();
+    }
+  } free_slot{replies_};
   const std::uint16_t token = take_token();
   set_command_token(command, token);
   std::uint8_t frame[GK_PROTO_MAX_FRAME_BYTES];

@@ -27,11 +27,14 @@ void set_command_token(gk_proto_packet &command, std::uint16_t token);
 /// a packet that is no reply (samples, the unsolicited hello, unknown packets).
 std::uint16_t reply_token(const gk_proto_packet &packet);
 
-/// One awaited reply. Link::command sets the token before sending, the link's reader offers
-/// every packet, the waiter takes the reply. All members under mutex.
+/// The link's command slot and its one awaited reply. Link::command takes the slot (busy) for
+/// its whole exchange, sets the token before sending; the link's reader offers every packet, the
+/// waiter takes the reply and frees the slot for the next command, which waits on `arrived`
+/// meanwhile. All members under mutex; it is never held while another lock is taken.
 struct ReplyMailbox {
   std::mutex mutex;
-  std::condition_variable arrived;
+  std::condition_variable arrived;  ///< a reply arrived, or the slot became free
+  bool busy = false;                ///< a Link::command holds the slot
   std::uint16_t awaited_token = 0;  ///< 0: nobody waits
   bool filled = false;
   gk_proto_packet reply{};

@@ -123,36 +123,34 @@ void Link::on_info(const gk_proto_device_info &info) {
       util::log_warning("{}: {}", description_, firmware_calibration_refusal(info));
     }
   }
-  bool asa_changed = false;
+  // side_ is read by API threads without a lock: the first hello sets it, and a later hello of
+  // another side is refused (foreign_hello) before it gets here.
+  const gk_side side = info.side == GK_PROTO_SIDE_LEFT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
+  if (side != side_) side_ = side;
   {
-    std::lock_guard lock(info_mutex_);
+    // The hello, its ranges and the pipeline's calibration are read by API threads under it.
+    std::lock_guard lock(mutex_);
     info_ = info;
-    asa_changed = asa != mag_asa_;
+    const bool asa_changed = asa != mag_asa_;
     mag_asa_ = asa;
+    ranges_ = ranges;
+    pipeline_.configure(info, side_, ranges, asa, same_glove, asa_changed);
   }
   have_info_ = true;
   data_timeout_ns_ = data_timeout_ns(info.sample_rate_hz);
   // A recording of a compact stream (its hello says so) stays compact; a glove that reboots
   // (raw) while compact was asked for keeps the link compact: it is asked again on reopen.
   if (info.mode == GK_PROTO_MODE_COMPACT) compact_.store(true, std::memory_order_release);
-  // side_ and ranges_ are read by API threads without a lock: written only when they change,
-  // which the same glove saying hello again (a reconnection) never does.
-  const gk_side side = info.side == GK_PROTO_SIDE_LEFT ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
-  if (side != side_) side_ = side;
-  if (ranges.gyro != ranges_.gyro || ranges.accel != ranges_.accel) ranges_ = ranges;
-  {
-    std::lock_guard lock(pending_mutex_);  // the calibration is read by API threads under it
-    pipeline_.configure(info, side_, ranges, asa, same_glove, asa_changed);
-  }
   util::log_info("{}: {} glove {} firmware {}.{}.{}, {} units at {} Hz", description_,
                  side_ == GK_SIDE_LEFT ? "left" : "right", info.serial, info.firmware_major,
                  info.firmware_minor, info.firmware_patch, info.unit_count, info.sample_rate_hz);
 }
 
 calibration::UnitCalibration Link::nominal_calibration(std::size_t segment) const {
-  calibration::SensorRanges r = ranges_;
+  calibration::SensorRanges r;
   {
-    std::lock_guard lock(info_mutex_);
+    std::lock_guard lock(mutex_);
+    r = ranges_;
     if (segment < GK_UNITS_PER_SIDE) r.mag_asa = mag_asa_[segment];
   }
   return calibration::nominal_calibration(r);
@@ -163,7 +161,7 @@ std::uint64_t Link::take_handoff(std::int64_t received_ns) {
   bool switched = false;
   if (have_pending_.load(std::memory_order_acquire)) {
     // New calibrations from a finished run: the conversions switch between two frames.
-    std::lock_guard lock(pending_mutex_);
+    std::lock_guard lock(mutex_);
     use_calibration_locked(pending_calibration_, pending_calibrated_);
     have_pending_.store(false, std::memory_order_release);
     switched = true;
@@ -172,7 +170,7 @@ std::uint64_t Link::take_handoff(std::int64_t received_ns) {
   while (next_recorded_ < recorded_.size() && recorded_[next_recorded_].first_frame <= index) {
     const RecordedCalibration &rc = recorded_[next_recorded_++];
     if (rc.changed & RecordedCalibration::kSensor) {
-      std::lock_guard lock(pending_mutex_);
+      std::lock_guard lock(mutex_);
       use_calibration_locked(rc.units, rc.calibrated);
       switched = true;
     }
@@ -278,21 +276,21 @@ void Link::update_stats_locked(std::int64_t now_ns) {
   const std::int64_t span = now_ns - rate_window_start_ns_;
   if (span >= 1'000'000'000) {
     stats_.rate_hz = static_cast<double>(rate_window_frames_) * 1e9 / static_cast<double>(span);
-    std::copy(flags_window_.begin(), flags_window_.end(), stats_.unit_flags);
+    stats_.unit_flags = flags_window_;
     flags_window_.fill(0);
     rate_window_frames_ = 0;
     rate_window_start_ns_ = now_ns;
   }
 }
 
-gk_result Link::latest(Frame &out) const {
+util::Result Link::latest(Frame &out) const {
   std::lock_guard lock(mutex_);
-  if (frames_ == 0) return GK_ERROR_TIMEOUT;
+  if (frames_ == 0) return util::Errc::timeout;
   out = latest_;
-  return GK_OK;
+  return {};
 }
 
-gk_result Link::wait(std::uint64_t after_index, std::int64_t timeout_ns, Frame &out) const {
+util::Result Link::wait(std::uint64_t after_index, std::int64_t timeout_ns, Frame &out) const {
   std::unique_lock lock(mutex_);
   const auto ready = [&] { return frames_ > after_index || ended_; };
   if (!ready() && timeout_ns > 0) {
@@ -300,14 +298,14 @@ gk_result Link::wait(std::uint64_t after_index, std::int64_t timeout_ns, Frame &
   }
   if (frames_ > after_index) {
     out = latest_;
-    return GK_OK;
+    return {};
   }
-  return ended_ ? GK_ERROR_DISCONNECTED : GK_ERROR_TIMEOUT;
+  return ended_ ? util::Errc::disconnected : util::Errc::timeout;
 }
 
-void Link::stats(gk_stats &out) const {
+LinkStats Link::stats() const {
   std::lock_guard lock(mutex_);
-  out = stats_;
+  return stats_;
 }
 
 bool Link::finish_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
@@ -317,16 +315,16 @@ bool Link::finish_calibration(std::array<calibration::UnitCalibration, GK_UNITS_
   {
     // The calibrations in use (written by the stream thread only when a run was applied, which
     // cannot happen while this run is being finished).
-    std::lock_guard lock(pending_mutex_);
+    std::lock_guard lock(mutex_);
     next = have_pending_.load() ? pending_calibration_ : pipeline_.calibration();
   }
-  return calibrator_.finish(ranges_, next, accepted, units, message);
+  return calibrator_.finish(ranges(), next, accepted, units, message);
 }
 
 void Link::apply_calibration(
     const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
     const std::array<bool, GK_UNITS_PER_SIDE> &accepted, bool mark_calibrated) {
-  std::lock_guard lock(pending_mutex_);
+  std::lock_guard lock(mutex_);
   pending_calibration_ = next;
   pending_calibrated_ = have_pending_.load() ? pending_calibrated_ : pipeline_.calibrated();
   if (mark_calibrated) {
@@ -340,7 +338,7 @@ void Link::apply_calibration(
 void Link::replace_calibration(
     const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
     const std::array<bool, GK_UNITS_PER_SIDE> &calibrated) {
-  std::lock_guard lock(pending_mutex_);
+  std::lock_guard lock(mutex_);
   pending_calibration_ = next;
   pending_calibrated_ = calibrated;
   have_pending_.store(true, std::memory_order_release);
@@ -348,7 +346,7 @@ void Link::replace_calibration(
 
 void Link::active_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
                               std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const {
-  std::lock_guard lock(pending_mutex_);
+  std::lock_guard lock(mutex_);
   const bool pending = have_pending_.load(std::memory_order_acquire);
   out = pending ? pending_calibration_ : pipeline_.calibration();
   calibrated = pending ? pending_calibrated_ : pipeline_.calibrated();
@@ -389,7 +387,7 @@ std::uint64_t Link::frames_published() const {
 
 void Link::calibration_in_use(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &out,
                               std::array<bool, GK_UNITS_PER_SIDE> &calibrated) const {
-  std::lock_guard lock(pending_mutex_);
+  std::lock_guard lock(mutex_);
   out = pipeline_.calibration();
   calibrated = pipeline_.calibrated();
 }

@@ -503,7 +503,7 @@ void PoseTracker::set_streaming(gk_side side, bool streaming) {
   s.published.notify_all();
 }
 
-gk_result PoseTracker::latest(gk_side side, HandPose &out) const {
+util::Result PoseTracker::latest(gk_side side, HandPose &out) const {
   const Side &s = side_state(side);
   std::lock_guard lock(s.mutex);
   if (!s.calibrated) {
@@ -512,13 +512,13 @@ gk_result PoseTracker::latest(gk_side side, HandPose &out) const {
                 "GK_CALIBRATION_POSE) (docs/calibration.md)",
                 side_label(side));
   }
-  if (s.poses == 0) return GK_ERROR_TIMEOUT;
+  if (s.poses == 0) return util::Errc::timeout;
   out = s.latest;
-  return GK_OK;
+  return {};
 }
 
-gk_result PoseTracker::wait(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
-                            HandPose &out) const {
+util::Result PoseTracker::wait(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
+                               HandPose &out) const {
   const Side &s = side_state(side);
   std::unique_lock lock(s.mutex);
   const auto ready = [&] {
@@ -532,9 +532,9 @@ gk_result PoseTracker::wait(gk_side side, std::uint64_t after_index, std::int64_
   }
   if (s.poses > 0 && s.latest.index > after_index) {
     out = s.latest;
-    return GK_OK;
+    return {};
   }
-  return s.streaming ? GK_ERROR_TIMEOUT : GK_ERROR_DISCONNECTED;
+  return s.streaming ? util::Errc::timeout : util::Errc::disconnected;
 }
 
 skeleton::PoseCalibrationParams PoseTracker::calibration_params() const {

@@ -28,6 +28,7 @@
 #include "skeleton/pose_calibration.hpp"
 #include "skeleton/recentre.hpp"
 #include "skeleton/solver.hpp"
+#include "util/result.hpp"
 
 namespace gk::device {
 
@@ -108,9 +109,14 @@ class PoseTracker {
   /// The side's stream started (true) or ended (false): waiters return on the end.
   void set_streaming(gk_side side, bool streaming);
 
-  gk_result latest(gk_side side, HandPose &out) const;
-  gk_result wait(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
-                 HandPose &out) const;
+  /// The side's latest pose into @p out; Errc::timeout while none was solved since its pose
+  /// calibration. Throws util::Error (Errc::bad_state) when the side has no pose calibration.
+  util::Result latest(gk_side side, HandPose &out) const;
+  /// Waits up to @p timeout_ns for a pose with an index above @p after_index: Errc::timeout when
+  /// none came in time, Errc::disconnected when the side's stream ended. Throws util::Error
+  /// (Errc::bad_state) when the side has (or is left with) no pose calibration.
+  util::Result wait(gk_side side, std::uint64_t after_index, std::int64_t timeout_ns,
+                    HandPose &out) const;
 
   // The pose calibration run. Throws util::Error(Errc::bad_state) when the run's state does
   // not allow the call.
