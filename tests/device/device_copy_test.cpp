@@ -111,6 +111,29 @@ TEST_F(DeviceCopy, WriteThenReadBackWhileStreaming) {
   expect_reads_back(r);
 }
 
+TEST_F(DeviceCopy, TwoThreadsReadTheCopyAtOnceWhileStreaming) {
+  open("sim://?side=left&realtime=1&factory=0");
+  const store::CalibrationRecord r = record_of_link(3);
+  ASSERT_EQ(write_device_copy(*link_, r, DeviceCopyParams{}).status, DeviceCopyStatus::Ok);
+  device_->start();
+  // A read is a command per chunk. Two threads' commands share the link's command slot: one at
+  // a time, each reply (matched by token) to the command that asked for it, so both read the
+  // whole copy every time.
+  const Bytes expected = blob_of(r);
+  std::atomic<int> good{0};
+  const auto reader = [&] {
+    for (int i = 0; i < 3; ++i) {
+      Bytes raw;
+      if (read_device_blob(*link_, raw).ok() && raw == expected) ++good;
+    }
+  };
+  std::thread other(reader);
+  reader();
+  other.join();
+  EXPECT_EQ(good.load(), 6);
+  device_->stop();
+}
+
 TEST_F(DeviceCopy, NackStopsTheTransferAndTheStoredCopyStays) {
   open();
   const store::CalibrationRecord r = record_of_link(6);
