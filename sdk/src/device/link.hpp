@@ -123,8 +123,9 @@ class LinkEvents {
 ///   - mutex_, the published state: the latest frame, the frame count, the end flag, the
 ///     statistics, the glove's hello (info_, its unit ASAs, ranges_), the calibrations handed
 ///     over (pending_*) and the pipeline's calibration as API threads read it, and stop_'s wake-up
-///     (stop_cv_). Held for copies only, never across I/O, a callback or a wait for another
-///     lock. Waiters sleep on published_ (frames, the end) or stop_cv_ (the reopen back-off).
+///     (stop_cv_). Held for copies and the pipeline's switch to a new calibration only, never
+///     across I/O, a callback or another lock. Waiters sleep on published_ (frames, the end)
+///     or stop_cv_ (the reopen back-off).
 ///   - write_mutex_, the writer: one write to the stream at a time (the stream thread's START,
 ///     cues and restarts; API threads' commands), and the stream's replacement on a reopen.
 ///   - replies_.mutex, the command slot (ReplyMailbox): which command is in flight and its
