@@ -40,7 +40,7 @@ struct Session {
   std::vector<bool> have;
   std::vector<std::uint64_t> losses;  // crc + framing errors + frames lost, when it arrived
   std::uint64_t frames = 0;
-  gk_stats stats{};
+  gk::device::LinkStats stats;
   FaultCounts counts{};
 
   Session() : q(kFrames + 8), valid(kFrames + 8), have(kFrames + 8), losses(kFrames + 8) {}
@@ -60,8 +60,7 @@ void on_frame(const gk::device::Frame &f, Session &run) {
     if (f.units[u].flags & GK_UNIT_FLAG_ORIENTATION_VALID) valid |= 1u << u;
   }
   run.valid[s] = valid;
-  gk_stats st{};
-  run.link->stats(st);
+  const gk::device::LinkStats st = run.link->stats();
   run.losses[s] = st.crc_errors + st.framing_errors + st.frames_lost;
 }
 
@@ -91,8 +90,7 @@ Session run_session(const FaultConfig *faults) {
   }
   EXPECT_EQ(run->link->link_state(), GK_LINK_STATE_ENDED) << "the session did not end in 60 s";
   device->stop();
-  run->stats.struct_size = sizeof run->stats;
-  run->link->stats(run->stats);
+  run->stats = run->link->stats();
   if (fault != nullptr) run->counts = fault->counts();
   return std::move(*run);
 }

@@ -320,15 +320,13 @@ TEST(GloveVersion, EngineReadsTheFullPatch) {
   }
   {
     std::unique_ptr<device::Device> d = device::Device::open(uri);
-    gk_glove_info gi{};
-    gi.struct_size = sizeof gi;
     ASSERT_NE(d->link(GK_SIDE_RIGHT), nullptr);
-    d->link(GK_SIDE_RIGHT)->glove_info(gi);
-    // Saturated, not carried into the minor (0.2.0) nor masked to 0.1.0.
-    EXPECT_EQ(GK_VERSION_MAJOR_OF(gi.firmware_version), 0u);
-    EXPECT_EQ(GK_VERSION_MINOR_OF(gi.firmware_version), 1u);
-    EXPECT_EQ(GK_VERSION_PATCH_OF(gi.firmware_version), 4095u);
-    EXPECT_GT(gi.firmware_version, GK_MAKE_VERSION(0, 1, 5));
+    const device::GloveInfo gi = d->link(GK_SIDE_RIGHT)->glove_info();
+    // The engine keeps the full version; the C struct's packing saturates it to 0.1.4095, not
+    // carried into the minor (0.2.0) nor masked to 0.1.0 (capi/convert.cpp, gk_convert_tests).
+    EXPECT_EQ(gi.firmware_major, 0u);
+    EXPECT_EQ(gi.firmware_minor, 1u);
+    EXPECT_EQ(gi.firmware_patch, 4096u);
   }
   PublicKey pub{};
   SecretKey secret{};
