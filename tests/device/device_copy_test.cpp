@@ -97,18 +97,41 @@ TEST_F(DeviceCopy, WriteThenReadBackWhileStreaming) {
   open("sim://?side=left&realtime=1&factory=0");
   device_->start();
   Frame frame;
-  ASSERT_EQ(link_->wait(0, 2'000'000'000, frame), GK_OK);
+  ASSERT_TRUE(link_->wait(0, 2'000'000'000, frame).ok());
   const std::uint64_t before = frame.index;
   const store::CalibrationRecord r = record_of_link(2);
   const DeviceCopyResult w = write_device_copy(*link_, r, DeviceCopyParams{});
   ASSERT_EQ(w.status, DeviceCopyStatus::Ok) << w.message;
   expect_reads_back(r);
   // Frames kept coming through the same thread that delivered the replies.
-  ASSERT_EQ(link_->wait(before, 2'000'000'000, frame), GK_OK);
+  ASSERT_TRUE(link_->wait(before, 2'000'000'000, frame).ok());
   EXPECT_GT(frame.index, before);
   device_->stop();
   // And after the stream thread has gone, the caller reads the link again.
   expect_reads_back(r);
+}
+
+TEST_F(DeviceCopy, TwoThreadsReadTheCopyAtOnceWhileStreaming) {
+  open("sim://?side=left&realtime=1&factory=0");
+  const store::CalibrationRecord r = record_of_link(3);
+  ASSERT_EQ(write_device_copy(*link_, r, DeviceCopyParams{}).status, DeviceCopyStatus::Ok);
+  device_->start();
+  // A read is a command per chunk. Two threads' commands share the link's command slot: one at
+  // a time, each reply (matched by token) to the command that asked for it, so both read the
+  // whole copy every time.
+  const Bytes expected = blob_of(r);
+  std::atomic<int> good{0};
+  const auto reader = [&] {
+    for (int i = 0; i < 3; ++i) {
+      Bytes raw;
+      if (read_device_blob(*link_, raw).ok() && raw == expected) ++good;
+    }
+  };
+  std::thread other(reader);
+  reader();
+  other.join();
+  EXPECT_EQ(good.load(), 6);
+  device_->stop();
 }
 
 TEST_F(DeviceCopy, NackStopsTheTransferAndTheStoredCopyStays) {
