@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "service/out_queue.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cstring>
 
@@ -57,26 +58,33 @@ bool OutQueue::push(const uint8_t *bytes, size_t len, Kind kind) {
   return true;
 }
 
-const uint8_t *OutQueue::head_data() const {
-  assert(count_ > 0);
-  return &ring_[records_[head_].offset + head_sent_];
-}
-
-size_t OutQueue::head_size() const {
-  assert(count_ > 0);
-  return records_[head_].len - head_sent_;
+size_t OutQueue::gather(iovec *iov, size_t max_iov) const {
+  size_t filled = 0;
+  for (size_t i = 0; i < count_ && filled < max_iov; ++i) {
+    const Record &r = records_[(head_ + i) % records_.size()];
+    size_t skip = i == 0 ? head_sent_ : 0;
+    // iovec's base is not const in POSIX; writev() only reads it.
+    iov[filled].iov_base = const_cast<uint8_t *>(&ring_[r.offset + skip]);
+    iov[filled].iov_len = r.len - skip;
+    ++filled;
+  }
+  return filled;
 }
 
 void OutQueue::consume(size_t n) {
-  assert(count_ > 0 && n <= head_size());
-  head_sent_ += n;
-  const Record &r = records_[head_];
-  if (head_sent_ < r.len) return;
-  used_ -= r.len;
-  if (r.kind == Kind::stream) stream_used_ -= r.len;
-  head_sent_ = 0;
-  head_ = (head_ + 1) % records_.size();
-  if (--count_ == 0) write_pos_ = 0;
+  while (n > 0) {
+    assert(count_ > 0);
+    const Record &r = records_[head_];
+    size_t take = std::min(n, r.len - head_sent_);
+    head_sent_ += take;
+    n -= take;
+    if (head_sent_ < r.len) return;
+    used_ -= r.len;
+    if (r.kind == Kind::stream) stream_used_ -= r.len;
+    head_sent_ = 0;
+    head_ = (head_ + 1) % records_.size();
+    if (--count_ == 0) write_pos_ = 0;
+  }
 }
 
 }  // namespace gk::service

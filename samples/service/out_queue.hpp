@@ -5,6 +5,8 @@
 // that does not fit is refused (the caller counts it and later tells the client with a GAP).
 #pragma once
 
+#include <sys/uio.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -32,10 +34,12 @@ class OutQueue {
   size_t size() const { return count_; }
   size_t bytes_queued() const { return used_; }
 
-  /// The unsent bytes of the oldest message.
-  const uint8_t *head_data() const;
-  size_t head_size() const;
-  /// Marks @p n more bytes of the oldest message sent; pops it when all are.
+  /// Points up to @p max_iov entries of @p iov at the unsent bytes, oldest first (the head's
+  /// rest, then whole messages), for one writev()/sendmsg(): a client that fell behind gets its
+  /// backlog in one system call instead of one per message. Returns the entries filled.
+  size_t gather(iovec *iov, size_t max_iov) const;
+  /// Marks @p n more bytes sent, oldest first (@p n may span several messages, as gather()
+  /// handed them out); pops each message whose bytes are all sent.
   void consume(size_t n);
 
  private:

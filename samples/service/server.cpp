@@ -8,6 +8,7 @@
 #include <sys/epoll.h>
 #include <sys/signalfd.h>
 #include <sys/socket.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -36,6 +37,9 @@ constexpr uint64_t kTagLinger = 0xFFFF000000000000ull;
 constexpr int64_t kLingerNs = 500'000'000;
 constexpr size_t kMaxLingering = 256;
 constexpr size_t kHandshakeSlack = 8;
+// Messages handed to one sendmsg() (IOV_MAX is 1024; 64 frames are about 64 KiB, what a Unix
+// socket takes at once anyway).
+constexpr size_t kMaxIov = 64;
 
 void frame_trampoline(gk_device *, const gk_frame *frame, void *payload) {
   static_cast<Server *>(payload)->on_frame(frame);
@@ -482,8 +486,13 @@ void Server::write_ready(const std::shared_ptr<Client> &client) {
 
 void Server::flush_locked(Client &c) {
   while (!c.broken && !c.queue->empty()) {
-    ssize_t n =
-        ::send(c.fd, c.queue->head_data(), c.queue->head_size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    // Everything queued in one call (a GAP and its frame, a backlog after a stall): each call
+    // costs a system call and a wake-up of the client's reader.
+    iovec iov[kMaxIov];
+    msghdr msg{};
+    msg.msg_iov = iov;
+    msg.msg_iovlen = c.queue->gather(iov, kMaxIov);
+    ssize_t n = ::sendmsg(c.fd, &msg, MSG_NOSIGNAL | MSG_DONTWAIT);
     if (n < 0) {
       if (errno == EINTR) continue;
       if (errno != EAGAIN && errno != EWOULDBLOCK) {

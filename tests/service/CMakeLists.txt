@@ -35,3 +35,11 @@ gk_test(gk_service_client_uri_tests
   SOURCES service_client_uri_test.cpp
   LIBS gk_service
   LABELS "unit;service")
+
+# glovekitd's per-client queue alone (samples/service/out_queue.*): what one sendmsg() gets.
+if(TARGET glovekitd)
+  gk_test(gk_service_queue_tests
+    SOURCES out_queue_test.cpp ${PROJECT_SOURCE_DIR}/samples/service/out_queue.cpp
+    LABELS "unit;service")
+  target_include_directories(gk_service_queue_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
+endif()
