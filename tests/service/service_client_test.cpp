@@ -351,6 +351,9 @@ TEST_F(ServiceClient, ReconnectsAfterTheServiceRestarts) {
   gk_calibration_report report = GK_CALIBRATION_REPORT_INIT;
   EXPECT_EQ(gk_calibration_get_report(d, &report), GK_ERROR_DISCONNECTED) << last_error();
 
+  // The frames the old service sent before it stopped are read before its end is: wait for one
+  // newer than the last of them, i.e. one of the new service's.
+  ASSERT_EQ(gk_device_get_latest_frame(d, GK_SIDE_LEFT, &f), GK_OK) << last_error();
   ASSERT_TRUE(service_.start("sim://?side=left", false, &why)) << why;
   const uint64_t before = f.index;
   ASSERT_EQ(gk_device_wait_frame(d, GK_SIDE_LEFT, before, 10'000'000'000, &f), GK_OK)
