@@ -5,12 +5,12 @@
 //     FRAME minus the frame's received_ns, both the host clock), against the in-process engine's
 //     own (frame callback's gk_now_ns() minus received_ns);
 //  2. the service's CPU per frame (its /proc/PID/stat utime+stime over the window) against the
-//     in-process engine's (getrusage(RUSAGE_SELF) of a process that only opens sim:// and counts
-//     frames, over the same window), with 1 and with 10 clients;
+//     in-process engine's (a process that only opens sim:// and counts frames, over a window as
+//     long), both summed over their threads' /proc/PID/task/*/schedstat, with 1 and with 10
+//     clients, and what each further client costs;
 //  3. one client of the 10 stalled for 5 s: what the others lost, the stalled one's GAP count and
 //     whether it resumed.
 // Usage: gk_service_bench [--glovekitd PATH] [--seconds S]
-#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,6 +18,7 @@
 #include <atomic>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <string>
@@ -31,23 +32,20 @@ namespace {
 using gk::test::ServiceProcess;
 using gk::test::TestClient;
 
+// CPU time of every thread of @p pid, in seconds, from /proc/PID/task/*/schedstat (its first
+// field: nanoseconds on a CPU). /proc/PID/stat's utime+stime count 10 ms ticks, too coarse for a
+// window of a few seconds at tens of microseconds per frame. The same reading for the service and
+// the in-process engine, so their ratio compares like with like.
 double cpu_s_of(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  size_t close = text.rfind(')');  // the command name may hold spaces
-  if (close == std::string::npos) return 0;
-  std::vector<std::string> fields;
-  size_t pos = close + 2;
-  while (pos < text.size()) {
-    size_t end = text.find(' ', pos);
-    if (end == std::string::npos) end = text.size();
-    fields.push_back(text.substr(pos, end - pos));
-    pos = end + 1;
+  std::error_code ec;
+  double total_ns = 0;
+  for (const auto &task :
+       std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec)) {
+    std::ifstream in(task.path() / "schedstat");
+    double on_cpu_ns = 0;
+    if (in >> on_cpu_ns) total_ns += on_cpu_ns;
   }
-  // fields[0] is field 3 (state); utime is field 14, stime 15.
-  if (fields.size() < 13) return 0;
-  double ticks = std::stod(fields[11]) + std::stod(fields[12]);
-  return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+  return total_ns * 1e-9;
 }
 
 double percentile(std::vector<int64_t> v, double p) {
@@ -100,49 +98,6 @@ void run_client(TestClient &c, int64_t start_ns, int64_t end_ns, int64_t stall_f
   }
 }
 
-struct Window {
-  double cpu_s = 0;
-  uint64_t frames = 0;  // both sides, as produced by the device (client 0's count)
-  std::vector<ClientResult> clients;
-};
-
-Window serve(const std::string &glovekitd, int n_clients, double seconds, double stall_s) {
-  Window w;
-  ServiceProcess service(glovekitd, {"--device", "sim://", "--log-level", "warning"});
-  if (!service.ready()) {
-    std::fprintf(stderr, "glovekitd did not start:\n%s\n", service.log().c_str());
-    std::exit(1);
-  }
-  std::vector<std::unique_ptr<TestClient>> clients;
-  for (int i = 0; i < n_clients; ++i) {
-    auto c = TestClient::connect_unix(service.socket_path());
-    if (!c || !c->hello(GK_SVC_WANT_FRAMES, GK_SVC_SIDES_ALL, nullptr, "bench")) {
-      std::fprintf(stderr, "client %d refused: %s\n", i, c ? c->refused.text : "no connection");
-      std::exit(1);
-    }
-    clients.push_back(std::move(c));
-  }
-  w.clients.resize(clients.size());
-  int64_t start = gk_now_ns() + 500'000'000;  // warm-up: queues and caches settle
-  int64_t end = start + static_cast<int64_t>(seconds * 1e9);
-  int64_t stall_from = stall_s > 0 ? start + 1'000'000'000 : 0;
-  int64_t stall_to = stall_s > 0 ? stall_from + static_cast<int64_t>(stall_s * 1e9) : 0;
-  std::vector<std::thread> threads;
-  for (size_t i = 0; i < clients.size(); ++i) {
-    bool stalls = stall_s > 0 && i == clients.size() - 1;
-    threads.emplace_back(run_client, std::ref(*clients[i]), start, end, stalls ? stall_from : 0,
-                         stalls ? stall_to : 0, &w.clients[i]);
-  }
-  while (gk_now_ns() < start) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  double cpu0 = cpu_s_of(service.pid());
-  while (gk_now_ns() < end) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  double cpu1 = cpu_s_of(service.pid());
-  for (auto &t : threads) t.join();
-  w.cpu_s = cpu1 - cpu0;
-  w.frames = w.clients[0].frames;
-  return w;
-}
-
 struct InProcess {
   double cpu_s = 0;
   uint64_t frames = 0;
@@ -162,50 +117,128 @@ void count_frame(gk_device *, const gk_frame *frame, void *) {
   g_latency.push_back(now - frame->received_ns);
 }
 
-// The engine alone, in its own process (its getrusage is then its own): sim:// opened through the
-// public API, a frame callback that only counts.
-InProcess in_process(double seconds) {
-  int fds[2];
-  if (::pipe(fds) != 0) std::exit(1);
+// One sleep, not a poll: the in-process engine's figure must not carry a thousand wake-ups a
+// second of its measuring thread.
+void sleep_until_ns(int64_t t_ns) {
+  for (int64_t now = gk_now_ns(); now < t_ns; now = gk_now_ns())
+    std::this_thread::sleep_for(std::chrono::nanoseconds(t_ns - now));
+}
+
+// The engine alone, in its own process (its CPU time is then its own): sim:// opened through the
+// public API, a frame callback that only counts. Started just before the service (so both are as
+// old) and measured over the service's window, [start_ns, end_ns) of the host clock, which
+// in_process_window() sends it: both see the same load of the machine. in_process_result()
+// collects its figures.
+struct InProcessChild {
+  pid_t pid = -1;
+  int window_fd = -1;  // parent -> child: start_ns, end_ns
+  int result_fd = -1;  // child -> parent: InProcess
+};
+
+InProcessChild in_process_start() {
+  int window[2], result[2];
+  if (::pipe(window) != 0 || ::pipe(result) != 0) std::exit(1);
   pid_t pid = ::fork();
   if (pid == 0) {
-    ::close(fds[0]);
+    ::close(window[1]);
+    ::close(result[0]);
     gk_init(nullptr);
     gk_device *device = nullptr;
     if (gk_device_open(&device, "sim://") != GK_OK) ::_exit(1);
     gk_device_set_frame_callback(device, count_frame, nullptr);
     gk_device_start(device);
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    rusage r0{}, r1{};
-    getrusage(RUSAGE_SELF, &r0);
+    int64_t times[2] = {0, 0};
+    if (::read(window[0], times, sizeof times) != static_cast<ssize_t>(sizeof times)) ::_exit(1);
+    const int64_t end_ns = times[1];
+    sleep_until_ns(times[0]);
+    double cpu0 = cpu_s_of(::getpid());
     g_measuring = true;
-    std::this_thread::sleep_for(std::chrono::nanoseconds(static_cast<int64_t>(seconds * 1e9)));
+    sleep_until_ns(end_ns);
     g_measuring = false;
-    getrusage(RUSAGE_SELF, &r1);
-    auto sec = [](const timeval &t) {
-      return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_usec) * 1e-6;
-    };
+    double cpu1 = cpu_s_of(::getpid());
     InProcess out;
-    out.cpu_s = sec(r1.ru_utime) + sec(r1.ru_stime) - sec(r0.ru_utime) - sec(r0.ru_stime);
+    out.cpu_s = cpu1 - cpu0;
     out.frames = g_frames.load();
     {
       std::lock_guard<std::mutex> lock(g_latency_mu);
       out.p50_ns = percentile(g_latency, 0.5);
       out.p99_ns = percentile(g_latency, 0.99);
     }
-    ssize_t n = ::write(fds[1], &out, sizeof out);
+    ssize_t n = ::write(result[1], &out, sizeof out);
     (void)n;
     gk_device_close(device);
     gk_shutdown();
     ::_exit(0);
   }
-  ::close(fds[1]);
+  ::close(window[0]);
+  ::close(result[1]);
+  return {pid, window[1], result[0]};
+}
+
+void in_process_window(InProcessChild &child, int64_t start_ns, int64_t end_ns) {
+  const int64_t times[2] = {start_ns, end_ns};
+  if (::write(child.window_fd, times, sizeof times) != static_cast<ssize_t>(sizeof times))
+    std::exit(1);
+  ::close(child.window_fd);
+}
+
+InProcess in_process_result(InProcessChild &child) {
   InProcess out;
-  if (::read(fds[0], &out, sizeof out) != static_cast<ssize_t>(sizeof out)) std::exit(1);
-  ::close(fds[0]);
+  if (::read(child.result_fd, &out, sizeof out) != static_cast<ssize_t>(sizeof out)) {
+    std::fprintf(stderr, "the in-process engine failed\n");
+    std::exit(1);
+  }
+  ::close(child.result_fd);
   int status = 0;
-  ::waitpid(pid, &status, 0);
+  ::waitpid(child.pid, &status, 0);
   return out;
+}
+
+struct Window {
+  double cpu_s = 0;
+  uint64_t frames = 0;  // both sides, as produced by the device (client 0's count)
+  std::vector<ClientResult> clients;
+  InProcess engine;  // measured over the same window, at the same time
+};
+
+Window serve(const std::string &glovekitd, int n_clients, double seconds, double stall_s) {
+  Window w;
+  InProcessChild engine = in_process_start();  // before any thread of ours: fork
+  ServiceProcess service(glovekitd, {"--device", "sim://", "--log-level", "warning"});
+  if (!service.ready()) {
+    std::fprintf(stderr, "glovekitd did not start:\n%s\n", service.log().c_str());
+    std::exit(1);
+  }
+  std::vector<std::unique_ptr<TestClient>> clients;
+  for (int i = 0; i < n_clients; ++i) {
+    auto c = TestClient::connect_unix(service.socket_path());
+    if (!c || !c->hello(GK_SVC_WANT_FRAMES, GK_SVC_SIDES_ALL, nullptr, "bench")) {
+      std::fprintf(stderr, "client %d refused: %s\n", i, c ? c->refused.text : "no connection");
+      std::exit(1);
+    }
+    clients.push_back(std::move(c));
+  }
+  w.clients.resize(clients.size());
+  int64_t start = gk_now_ns() + 1'000'000'000;  // warm-up: queues and caches settle
+  int64_t end = start + static_cast<int64_t>(seconds * 1e9);
+  in_process_window(engine, start, end);
+  int64_t stall_from = stall_s > 0 ? start + 1'000'000'000 : 0;
+  int64_t stall_to = stall_s > 0 ? stall_from + static_cast<int64_t>(stall_s * 1e9) : 0;
+  std::vector<std::thread> threads;
+  for (size_t i = 0; i < clients.size(); ++i) {
+    bool stalls = stall_s > 0 && i == clients.size() - 1;
+    threads.emplace_back(run_client, std::ref(*clients[i]), start, end, stalls ? stall_from : 0,
+                         stalls ? stall_to : 0, &w.clients[i]);
+  }
+  sleep_until_ns(start);
+  double cpu0 = cpu_s_of(service.pid());
+  sleep_until_ns(end);
+  double cpu1 = cpu_s_of(service.pid());
+  for (auto &t : threads) t.join();
+  w.engine = in_process_result(engine);
+  w.cpu_s = cpu1 - cpu0;
+  w.frames = w.clients[0].frames;
+  return w;
 }
 
 }  // namespace
@@ -225,14 +258,7 @@ int main(int argc, char **argv) {
   }
   std::printf("glovekitd bench: sim:// (raw, 2 sides x 100 Hz, sensor errors), %.0f s windows\n",
               seconds);
-  InProcess engine = in_process(seconds);
-  double engine_us = engine.cpu_s * 1e6 / static_cast<double>(std::max<uint64_t>(engine.frames, 1));
-  std::printf(
-      "in-process engine: %llu frames, CPU %.1f us/frame, callback latency p50 %.0f us "
-      "p99 %.0f us\n",
-      static_cast<unsigned long long>(engine.frames), engine_us, engine.p50_ns / 1e3,
-      engine.p99_ns / 1e3);
-
+  double one_client_us = 0;
   for (int n : {1, 10}) {
     Window w = serve(glovekitd, n, seconds, 0);
     std::vector<int64_t> all;
@@ -242,8 +268,16 @@ int main(int argc, char **argv) {
       lost += c.lost_untold;
       told += c.gap_dropped;
     }
+    const InProcess &engine = w.engine;
+    double engine_us =
+        engine.cpu_s * 1e6 / static_cast<double>(std::max<uint64_t>(engine.frames, 1));
     double service_us = w.cpu_s * 1e6 / static_cast<double>(std::max<uint64_t>(w.frames, 1));
     double p50 = percentile(all, 0.5), p99 = percentile(all, 0.99);
+    std::printf(
+        "%2d clients: in-process engine at the same time: %llu frames, CPU %.1f us/frame, "
+        "callback latency p50 %.0f us p99 %.0f us\n",
+        n, static_cast<unsigned long long>(engine.frames), engine_us, engine.p50_ns / 1e3,
+        engine.p99_ns / 1e3);
     std::printf(
         "%2d clients: %llu frames each (client 0), lost %llu (+%llu told by GAP); "
         "receive latency p50 %.0f us p99 %.0f us, added over the engine's p50 %.0f us "
@@ -251,6 +285,11 @@ int main(int argc, char **argv) {
         n, static_cast<unsigned long long>(w.frames), static_cast<unsigned long long>(lost),
         static_cast<unsigned long long>(told), p50 / 1e3, p99 / 1e3, (p50 - engine.p50_ns) / 1e3,
         (p99 - engine.p99_ns) / 1e3, service_us, service_us / engine_us);
+    if (n == 1)
+      one_client_us = service_us;
+    else
+      std::printf("    each client past the first costs the service %.1f us per frame\n",
+                  (service_us - one_client_us) / (n - 1));
   }
 
   Window stalled = serve(glovekitd, 10, std::max(seconds, 8.0), 5.0);
