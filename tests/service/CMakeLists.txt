@@ -20,11 +20,12 @@ if(TARGET glovekitd)
 endif()
 
 # The service:// client against a real glovekitd (label service): open, stream, two clients bit
-# for bit, calibration + save + record through the service, absent service, token, restart.
+# for bit, calibration + save + record through the service, absent service, token, restart, and
+# the keepalive (a hung service, a silent live one).
 if(TARGET glovekitd AND TARGET glovekit_cli AND NOT WIN32)
   gk_test(gk_service_client_tests
-    SOURCES service_client_test.cpp
-    LIBS glovekit Threads::Threads
+    SOURCES service_client_test.cpp service_keepalive_test.cpp
+    LIBS glovekit gk_protocol Threads::Threads
     LABELS "service")
   target_compile_definitions(gk_service_client_tests PRIVATE
     GK_TEST_GLOVEKITD="$<TARGET_FILE:glovekitd>" GK_TEST_GLOVEKIT_CLI="$<TARGET_FILE:glovekit_cli>")

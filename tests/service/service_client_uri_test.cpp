@@ -37,6 +37,9 @@ TEST(ServiceUri, LocalFormsUseTheDefaultSocketOrTheOneGiven) {
   EXPECT_EQ(u.glove, "right");
   EXPECT_EQ(u.client_name, "viewer");
   EXPECT_EQ(u.timeout_ns, 250'000'000);
+  EXPECT_EQ(u.keepalive_ns, 3'000'000'000);  // the default
+  EXPECT_EQ(parse_service_uri("service://?keepalive_ms=400").keepalive_ns, 400'000'000);
+  EXPECT_EQ(parse_service_uri("service://?keepalive_ms=0").keepalive_ns, 0);  // off
   ::setenv("XDG_RUNTIME_DIR", "relative", 1);  // not absolute: ignored, as the service does
   EXPECT_EQ(parse_service_uri("service://").socket_path.rfind("/tmp/glovekit-", 0), 0u);
 }
@@ -70,6 +73,9 @@ TEST(ServiceUri, MalformedOnesAreRefusedNamingThePart) {
   EXPECT_NE(m.find("token_file"), std::string::npos) << m;
   EXPECT_EQ(code_of("service://h:1?socket=/x"), Errc::invalid_argument);  // local only
   EXPECT_EQ(code_of("service://?timeout_ms=0"), Errc::invalid_argument);
+  EXPECT_EQ(code_of("service://?keepalive_ms=-1", &m), Errc::invalid_argument);
+  EXPECT_NE(m.find("keepalive_ms"), std::string::npos) << m;
+  EXPECT_EQ(code_of("service://?keepalive_ms=600001"), Errc::invalid_argument);
   EXPECT_EQ(code_of("sim://"), Errc::invalid_argument);
 }
 

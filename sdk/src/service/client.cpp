@@ -212,13 +212,47 @@ void Client::reader_loop() {
 
 void Client::read_until_lost() {
   std::vector<std::uint8_t> buffer(64 * 1024);
+  // Keepalive: a service that hangs, or a network that drops the packets without a reset, leaves
+  // the connection open and silent. After a third of keepalive_ns without a message the client
+  // sends a PING (a live service's loop answers it at once, even while its glove is away), and
+  // after keepalive_ns without one it takes the connection for dead and reconnects.
+  const std::int64_t keepalive_ns = uri_.keepalive_ns;
+  const std::int64_t ping_after_ns = keepalive_ns / 3;
+  const std::int64_t slice_ns =
+      keepalive_ns > 0 ? std::min(kReadSliceNs, std::max<std::int64_t>(ping_after_ns, 1'000'000))
+                       : kReadSliceNs;
+  std::int64_t last_heard_ns = util::now_ns();
+  std::int64_t last_ping_ns = 0;
   while (!closing_) {
-    const long n = socket_.receive(buffer, kReadSliceNs);
+    const long n = socket_.receive(buffer, slice_ns);
     if (n < 0) {
       if (!closing_) lose_connection("the GloveKit service closed the connection");
       return;
     }
-    if (n > 0) reader_state_->dispatch({buffer.data(), static_cast<std::size_t>(n)}, *this);
+    const std::int64_t now = util::now_ns();
+    if (n > 0) {
+      last_heard_ns = now;
+      reader_state_->dispatch({buffer.data(), static_cast<std::size_t>(n)}, *this);
+      continue;
+    }
+    if (keepalive_ns <= 0) continue;
+    if (now - last_heard_ns >= keepalive_ns) {
+      {
+        std::lock_guard lock(socket_mutex_);
+        socket_.shutdown();  // the service, if it wakes up, sees this client gone
+      }
+      if (!closing_) {
+        lose_connection(fmt::format(
+            "the GloveKit service sent nothing for {} ms, not even an answer to a PING (it hangs, "
+            "or the network is down)",
+            keepalive_ns / 1'000'000));
+      }
+      return;
+    }
+    if (now - last_heard_ns >= ping_after_ns && now - last_ping_ns >= ping_after_ns) {
+      last_ping_ns = now;
+      send(wire::ping(++pings_sent_, now));
+    }
   }
 }
 

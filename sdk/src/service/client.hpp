@@ -155,6 +155,7 @@ class Client {
   std::atomic<bool> closing_{false};
   std::atomic<bool> connected_{false};
   std::atomic<std::uint32_t> client_id_{0};
+  std::uint64_t pings_sent_ = 0;  // the reader thread's: the keepalive PINGs' nonce
 
   mutable std::mutex mutex_;  // sides_, started_, events_
   mutable std::condition_variable published_;

@@ -67,6 +67,15 @@ std::vector<std::uint8_t> hello(const std::string &name,
   return bytes;
 }
 
+std::vector<std::uint8_t> ping(std::uint64_t nonce, std::int64_t t_ns) {
+  auto message = std::make_unique<gk_svc_message>();
+  std::memset(message.get(), 0, sizeof *message);
+  message->type = GK_SVC_MSG_PING;
+  message->body.ping.nonce = nonce;
+  message->body.ping.t_ns = t_ns;
+  return encode(*message);
+}
+
 std::vector<std::uint8_t> request(std::uint32_t request_id, std::uint16_t operation,
                                   const gk_svc_request_args &args) {
   auto message = std::make_unique<gk_svc_message>();
@@ -203,7 +212,7 @@ void Reader::deliver(const gk_svc_message &m, Client &client) {
       client.on_bye(m.body.bye.text);
       break;
     default:
-      break;  // PONG (the client sends no PING yet), WELCOME/REFUSED after the greeting
+      break;  // PONG (any message proves the service alive), WELCOME/REFUSED after the greeting
   }
 }
 

@@ -20,6 +20,9 @@ namespace gk::service::wire {
 std::vector<std::uint8_t> hello(const std::string &name,
                                 const std::optional<util::ServiceToken> &token,
                                 const std::string &glove);
+/// PING @p nonce at @p t_ns (the client's gk_now_ns()): the keepalive; the service echoes PONG.
+std::vector<std::uint8_t> ping(std::uint64_t nonce, std::int64_t t_ns);
+
 /// REQUEST @p request_id: @p operation (a gk_svc_op) with @p args.
 std::vector<std::uint8_t> request(std::uint32_t request_id, std::uint16_t operation,
                                   const gk_svc_request_args &args);

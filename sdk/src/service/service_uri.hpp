@@ -10,8 +10,9 @@
 namespace gk::service {
 
 /// A parsed service:// URI.
-///   service://[?socket=PATH&name=NAME&timeout_ms=N]              the local service, Unix socket
-///   service://HOST:PORT[/GLOVE][?token_file=PATH&name=..&timeout_ms=N]   a service over TCP
+///   service://[?socket=PATH&name=NAME&timeout_ms=N&keepalive_ms=N]   the local service, Unix
+///   socket service://HOST:PORT[/GLOVE][?token_file=PATH&name=..&timeout_ms=N&keepalive_ms=N] over
+///   TCP
 /// GLOVE picks one glove of the service: `left`, `right` or a serial number.
 struct ServiceUri {
   std::string socket_path;  ///< Unix socket (local); empty for TCP.
@@ -21,6 +22,10 @@ struct ServiceUri {
   std::string token_file;   ///< TCP: the token file; "" = the per-user default.
   std::string client_name;  ///< Name the service logs for this client (default: the program).
   std::int64_t timeout_ns = 2'000'000'000;  ///< Connect and request timeout.
+  /// keepalive_ms: a connection that brings nothing (no frame, no PONG) for this long is taken
+  /// for dead and reconnected; after a third of it in silence the client sends a PING, which a
+  /// live service answers at once. 0: never (the kernel's own end of the connection only).
+  std::int64_t keepalive_ns = 3'000'000'000;
 
   bool tcp() const { return !host.empty(); }
   /// "the local service at PATH" / "the service at HOST:PORT": for messages.
