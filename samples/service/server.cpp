@@ -52,14 +52,6 @@ void link_trampoline(gk_device *, gk_side side, gk_link_state state, const char 
   static_cast<Server *>(payload)->on_link(side, state, message);
 }
 
-bool peer_uid(int fd, uid_t *uid) {
-  ucred cred{};
-  socklen_t len = sizeof cred;
-  if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) != 0) return false;
-  *uid = cred.uid;
-  return true;
-}
-
 std::string describe_peer(int fd, bool tcp) {
   if (!tcp) {
     ucred cred{};
@@ -370,11 +362,12 @@ void Server::accept_ready(int listen_fd, bool tcp) {
     client->connected_ns = gk_now_ns();
     client->peer = describe_peer(fd, tcp);
     if (!tcp) {
-      uid_t uid = 0;
-      if (!peer_uid(fd, &uid) || uid != geteuid()) {
+      unsigned uid = 0;
+      if (!peer_is_user(fd, static_cast<unsigned>(geteuid()), &uid)) {
         ++refused_total_;
         logf(LogLevel::warning, "refused {}: peer uid {} is not the service's {}", client->peer,
-             static_cast<unsigned>(uid), static_cast<unsigned>(geteuid()));
+             client->peer == "unix peer" ? std::string("unknown") : std::to_string(uid),
+             static_cast<unsigned>(geteuid()));
         send_refusal_now(fd, GK_SVC_REFUSED_PERMISSION, "the service serves only its own user");
         linger_close(fd);
         continue;

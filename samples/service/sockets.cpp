@@ -178,4 +178,13 @@ int listen_tcp(const std::string &host, unsigned port, unsigned *out_port, std::
   return fd;
 }
 
+bool peer_is_user(int fd, unsigned service_uid, unsigned *peer_uid) {
+  ucred cred{};
+  socklen_t len = sizeof cred;
+  if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) != 0 || len != sizeof cred)
+    return false;
+  *peer_uid = static_cast<unsigned>(cred.uid);
+  return static_cast<unsigned>(cred.uid) == service_uid;
+}
+
 }  // namespace gk::service

@@ -29,6 +29,12 @@ bool parse_host_port(const std::string &text, std::string *host, unsigned *port)
 /// Binds and listens on TCP @p host:@p port (non-blocking); the bound port in @p out_port.
 int listen_tcp(const std::string &host, unsigned port, unsigned *out_port, std::string *error);
 
+/// Whether the peer of the connected Unix socket @p fd is the user @p service_uid, as the kernel
+/// recorded it at connect() (SO_PEERCRED: not something the peer can claim). The peer's uid goes
+/// to @p peer_uid when the kernel tells it; a descriptor whose credentials cannot be read (not a
+/// Unix socket, an error) is refused, never taken for uid 0 or for the service's user.
+bool peer_is_user(int fd, unsigned service_uid, unsigned *peer_uid);
+
 /// Whether @p host names the loopback interface (127.0.0.0/8, ::1, "localhost").
 bool is_loopback_host(const std::string &host);
 

@@ -37,10 +37,13 @@ gk_test(gk_service_client_uri_tests
   LIBS gk_service
   LABELS "unit;service")
 
-# glovekitd's per-client queue alone (samples/service/out_queue.*): what one sendmsg() gets.
+# glovekitd's per-client queue (samples/service/out_queue.*: what one sendmsg() gets) and its
+# peer check (sockets.cpp, SO_PEERCRED; as root also with a client running as nobody), alone.
 if(TARGET glovekitd)
-  gk_test(gk_service_queue_tests
-    SOURCES out_queue_test.cpp ${PROJECT_SOURCE_DIR}/samples/service/out_queue.cpp
+  gk_test(gk_glovekitd_unit_tests
+    SOURCES out_queue_test.cpp peer_test.cpp ${PROJECT_SOURCE_DIR}/samples/service/out_queue.cpp
+            ${PROJECT_SOURCE_DIR}/samples/service/sockets.cpp
+    LIBS gk_fmt
     LABELS "unit;service")
-  target_include_directories(gk_service_queue_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
+  target_include_directories(gk_glovekitd_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
 endif()

@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 // glovekitd end to end (docs/service.md): a real service process on the simulator with its
 // realistic sensor errors, real sockets, clients written on the service protocol codec.
+#include <grp.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -117,6 +119,45 @@ TEST(Service, TwoClientsGetTheSameFrames) {
     EXPECT_EQ(seen_b.unannounced[s], 0u);
   }
   EXPECT_EQ(seen_a.gaps + seen_b.gaps, 0u);
+}
+
+TEST(Service, AClientOfAnotherUserIsRefusedPermissionOthersStream) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to run a client as another user";
+  ServiceProcess service(kGlovekitd, {"--device", "sim://"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto own = welcomed(service, "own", GK_SVC_WANT_FRAMES);
+  ASSERT_TRUE(own) << service.log();
+  // The socket opened to everyone (a careless --socket directory): only SO_PEERCRED is left.
+  ASSERT_EQ(::chmod(service.dir().c_str(), 0755), 0);
+  ASSERT_EQ(::chmod(service.socket_path().c_str(), 0666), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    constexpr unsigned kNobody = 65534;
+    if (::setgroups(0, nullptr) != 0 || ::setresgid(kNobody, kNobody, kNobody) != 0 ||
+        ::setresuid(kNobody, kNobody, kNobody) != 0)
+      ::_exit(2);
+    auto c = TestClient::connect_unix(service.socket_path());
+    if (!c) ::_exit(3);
+    const bool welcomed_anyway = c->hello(GK_SVC_WANT_ALL, GK_SVC_SIDES_ALL, nullptr, "intruder");
+    ::_exit(!welcomed_anyway && c->was_refused && c->refused.reason == GK_SVC_REFUSED_PERMISSION
+                ? 0
+                : 4);
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status)) << status;
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "2: could not become nobody, 3: no connection, 4: not "
+                                       "refused PERMISSION\n"
+                                    << service.log();
+  EXPECT_NE(service.log().find("peer uid 65534 is not the service's 0"), std::string::npos)
+      << service.log();
+  // The service's own user streams on.
+  auto m = std::make_unique<gk_svc_message>();
+  bool frame = false;
+  for (int i = 0; i < 50 && !frame; ++i)
+    frame = own->next(m.get(), 0.2) && m->type == GK_SVC_MSG_FRAME;
+  EXPECT_TRUE(frame);
 }
 
 TEST(Service, StalledClientGetsGapOthersLoseNothing) {
