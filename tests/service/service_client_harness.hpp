@@ -76,7 +76,7 @@ class ServiceProcess {
       pid_ = -1;
       return false;
     }
-    for (int i = 0; i < 1000; ++i) {  // up to 10 s (an ASan build starts slowly)
+    for (int i = 0; i < 3000; ++i) {  // up to 30 s (a sanitizer build on a loaded machine is slow)
       std::ifstream in(ready);
       std::string word;
       if (in >> word) {
@@ -93,7 +93,7 @@ class ServiceProcess {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
-    if (why) *why = "glovekitd did not get ready within 10 s";
+    if (why) *why = "glovekitd did not get ready within 30 s";
     return false;
   }
 

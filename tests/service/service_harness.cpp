@@ -65,7 +65,8 @@ ServiceProcess::ServiceProcess(const std::string &glovekitd, const std::vector<s
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
-  auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  // A TSan build of glovekitd on a loaded 2-core machine took more than 10 s to listen.
+  auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (std::chrono::steady_clock::now() < deadline) {
     std::ifstream in(dir_ / "ready");
     std::string word;

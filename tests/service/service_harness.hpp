@@ -22,7 +22,7 @@ namespace gk::test {
 class ServiceProcess {
  public:
   /// Starts @p glovekitd with @p args after `--foreground --ready-file DIR/ready` and
-  /// `--socket DIR/service.sock` unless @p args has a --socket; waits (up to 10 s) until it is
+  /// `--socket DIR/service.sock` unless @p args has a --socket; waits (up to 30 s) until it is
   /// listening or has exited.
   ServiceProcess(const std::string &glovekitd, const std::vector<std::string> &args);
   ~ServiceProcess();
