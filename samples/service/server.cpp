@@ -8,6 +8,7 @@
 #include <sys/epoll.h>
 #include <sys/signalfd.h>
 #include <sys/socket.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -36,6 +37,9 @@ constexpr uint64_t kTagLinger = 0xFFFF000000000000ull;
 constexpr int64_t kLingerNs = 500'000'000;
 constexpr size_t kMaxLingering = 256;
 constexpr size_t kHandshakeSlack = 8;
+// Messages handed to one sendmsg() (IOV_MAX is 1024; 64 frames are about 64 KiB, what a Unix
+// socket takes at once anyway).
+constexpr size_t kMaxIov = 64;
 
 void frame_trampoline(gk_device *, const gk_frame *frame, void *payload) {
   static_cast<Server *>(payload)->on_frame(frame);
@@ -46,14 +50,6 @@ void pose_trampoline(gk_device *, const gk_hand_pose *pose, void *payload) {
 void link_trampoline(gk_device *, gk_side side, gk_link_state state, const char *message,
                      void *payload) {
   static_cast<Server *>(payload)->on_link(side, state, message);
-}
-
-bool peer_uid(int fd, uid_t *uid) {
-  ucred cred{};
-  socklen_t len = sizeof cred;
-  if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) != 0) return false;
-  *uid = cred.uid;
-  return true;
 }
 
 std::string describe_peer(int fd, bool tcp) {
@@ -366,11 +362,12 @@ void Server::accept_ready(int listen_fd, bool tcp) {
     client->connected_ns = gk_now_ns();
     client->peer = describe_peer(fd, tcp);
     if (!tcp) {
-      uid_t uid = 0;
-      if (!peer_uid(fd, &uid) || uid != geteuid()) {
+      unsigned uid = 0;
+      if (!peer_is_user(fd, static_cast<unsigned>(geteuid()), &uid)) {
         ++refused_total_;
         logf(LogLevel::warning, "refused {}: peer uid {} is not the service's {}", client->peer,
-             static_cast<unsigned>(uid), static_cast<unsigned>(geteuid()));
+             client->peer == "unix peer" ? std::string("unknown") : std::to_string(uid),
+             static_cast<unsigned>(geteuid()));
         send_refusal_now(fd, GK_SVC_REFUSED_PERMISSION, "the service serves only its own user");
         linger_close(fd);
         continue;
@@ -482,8 +479,13 @@ void Server::write_ready(const std::shared_ptr<Client> &client) {
 
 void Server::flush_locked(Client &c) {
   while (!c.broken && !c.queue->empty()) {
-    ssize_t n =
-        ::send(c.fd, c.queue->head_data(), c.queue->head_size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    // Everything queued in one call (a GAP and its frame, a backlog after a stall): each call
+    // costs a system call and a wake-up of the client's reader.
+    iovec iov[kMaxIov];
+    msghdr msg{};
+    msg.msg_iov = iov;
+    msg.msg_iovlen = c.queue->gather(iov, kMaxIov);
+    ssize_t n = ::sendmsg(c.fd, &msg, MSG_NOSIGNAL | MSG_DONTWAIT);
     if (n < 0) {
       if (errno == EINTR) continue;
       if (errno != EAGAIN && errno != EWOULDBLOCK) {

@@ -20,11 +20,12 @@ if(TARGET glovekitd)
 endif()
 
 # The service:// client against a real glovekitd (label service): open, stream, two clients bit
-# for bit, calibration + save + record through the service, absent service, token, restart.
+# for bit, calibration + save + record through the service, absent service, token, restart, and
+# the keepalive (a hung service, a silent live one).
 if(TARGET glovekitd AND TARGET glovekit_cli AND NOT WIN32)
   gk_test(gk_service_client_tests
-    SOURCES service_client_test.cpp
-    LIBS glovekit Threads::Threads
+    SOURCES service_client_test.cpp service_keepalive_test.cpp
+    LIBS glovekit gk_protocol Threads::Threads
     LABELS "service")
   target_compile_definitions(gk_service_client_tests PRIVATE
     GK_TEST_GLOVEKITD="$<TARGET_FILE:glovekitd>" GK_TEST_GLOVEKIT_CLI="$<TARGET_FILE:glovekit_cli>")
@@ -35,3 +36,14 @@ gk_test(gk_service_client_uri_tests
   SOURCES service_client_uri_test.cpp
   LIBS gk_service
   LABELS "unit;service")
+
+# glovekitd's per-client queue (samples/service/out_queue.*: what one sendmsg() gets) and its
+# peer check (sockets.cpp, SO_PEERCRED; as root also with a client running as nobody), alone.
+if(TARGET glovekitd)
+  gk_test(gk_glovekitd_unit_tests
+    SOURCES out_queue_test.cpp peer_test.cpp ${PROJECT_SOURCE_DIR}/samples/service/out_queue.cpp
+            ${PROJECT_SOURCE_DIR}/samples/service/sockets.cpp
+    LIBS gk_fmt
+    LABELS "unit;service")
+  target_include_directories(gk_glovekitd_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
+endif()
