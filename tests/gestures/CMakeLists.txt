@@ -13,3 +13,6 @@ gk_test(gk_gestures_api_tests SOURCES gesture_api_test.cpp LIBS glovekit LABELS 
 add_test(NAME gestures.pinch_vs_truth COMMAND gk_eval_pinch --duration 120 --check-geometric)
 set_tests_properties(gestures.pinch_vs_truth PROPERTIES LABELS "gestures;eval" TIMEOUT 120
   ENVIRONMENT "GLOVEKIT_CONFIG_DIR=${CMAKE_BINARY_DIR}/test-config")
+# Separate program: it replaces the global operator new to count allocations.
+gk_test(gk_gestures_alloc_tests SOURCES gestures_alloc_test.cpp
+  LIBS gk_gestures gk_test_alloc_counter LABELS unit gestures)

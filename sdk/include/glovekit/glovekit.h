@@ -1302,24 +1302,24 @@ typedef struct gk_gesture_params {
 } gk_gesture_params;
 
 /** The default thresholds (docs/gestures.md). @since 0.12.0 */
-#define GK_GESTURE_PARAMS_INIT                                                             \
-  {                                                                                        \
-    (uint32_t)sizeof(gk_gesture_params), 0.010f, 0.045f, 0.85f, 0.60f, 0.30f, 0.70f, 0.85f, \
-        0.50f,                                                                             \
-        {{1.57f, 1.75f, 1.22f},                                                            \
-         {1.57f, 1.75f, 1.22f},                                                            \
-         {1.57f, 1.75f, 1.22f},                                                            \
-         {1.57f, 1.75f, 1.22f}},                                                           \
-        {1.0f, 1.3f}, 0.35f, 0.20f, 0.90f                                                  \
+#define GK_GESTURE_PARAMS_INIT                                                                     \
+  {                                                                                                \
+    (uint32_t)sizeof(gk_gesture_params), 0.010f, 0.045f, 0.85f, 0.60f, 0.30f, 0.70f, 0.85f, 0.50f, \
+        {{1.57f, 1.75f, 1.22f},                                                                    \
+         {1.57f, 1.75f, 1.22f},                                                                    \
+         {1.57f, 1.75f, 1.22f},                                                                    \
+         {1.57f, 1.75f, 1.22f}},                                                                   \
+        {1.0f, 1.3f}, 0.35f, 0.20f, 0.90f                                                          \
   }
 
 /**
  * @brief Bits of gk_hand_gestures::flags. Bits 0-5 have the values of OpenXR's
- *        `XrHandTrackingAimFlagsFB` (XR_FB_hand_tracking_aim), so a layer copies them. @since 0.12.0
+ *        `XrHandTrackingAimFlagsFB` (XR_FB_hand_tracking_aim), so a layer copies them. @since
+ * 0.12.0
  */
 typedef enum gk_gesture_flag {
-  GK_GESTURE_FLAG_COMPUTED = 1 << 0,        /**< The gestures were computed from a pose. */
-  GK_GESTURE_FLAG_AIM_VALID = 1 << 1,       /**< `aim` is valid (XR_HAND_TRACKING_AIM_VALID_BIT_FB). */
+  GK_GESTURE_FLAG_COMPUTED = 1 << 0,  /**< The gestures were computed from a pose. */
+  GK_GESTURE_FLAG_AIM_VALID = 1 << 1, /**< `aim` is valid (XR_HAND_TRACKING_AIM_VALID_BIT_FB). */
   GK_GESTURE_FLAG_INDEX_PINCHING = 1 << 2,  /**< The thumb pinches the index finger. */
   GK_GESTURE_FLAG_MIDDLE_PINCHING = 1 << 3, /**< ... the middle finger. */
   GK_GESTURE_FLAG_RING_PINCHING = 1 << 4,   /**< ... the ring finger. */
@@ -1354,12 +1354,11 @@ typedef struct gk_hand_gestures {
 } gk_hand_gestures;
 
 /** An empty ::gk_hand_gestures with its struct_size set. @since 0.12.0 */
-#define GK_HAND_GESTURES_INIT                                                                   \
-  {                                                                                             \
-    (uint32_t)sizeof(gk_hand_gestures), GK_SIDE_LEFT, 0, 0, 0, {0}, {0}, 0, 0.0f, {0}, {0}, 0, \
-    {                                                                                           \
-      {0}, {0}, 0, 0                                                                            \
-    }                                                                                           \
+#define GK_HAND_GESTURES_INIT                                                                    \
+  {                                                                                              \
+    (uint32_t)sizeof(gk_hand_gestures), GK_SIDE_LEFT, 0, 0, 0, {0}, {0}, 0, 0.0f, {0}, {0}, 0, { \
+      {0}, {0}, 0, 0                                                                             \
+    }                                                                                            \
   }
 
 /** @brief What a ::gk_gesture_event reports. @since 0.12.0 */
