@@ -11,6 +11,7 @@
 #include <limits>
 
 #include "gestures/gestures.hpp"
+#include "sim/motion.hpp"
 #include "skeleton/model.hpp"
 
 namespace {
@@ -290,6 +291,45 @@ TEST(Gestures, BadParamsAreRefusedNamingTheField) {
   bad.pinch_begin_strength = 0.1;
   EXPECT_THROW(t.set_params(bad), std::invalid_argument);
   EXPECT_EQ(t.params().pinch_begin_strength, Params{}.pinch_begin_strength);
+}
+
+TEST(GesturesTruth, ThePinchBlockLabelsEachHoldInOrder) {
+  // The evaluation's truth (sim/motion.hpp kPinchLabels): in the pinch motion and in the default
+  // mix, each pinch block holds index, middle, ring, little in turn, each hold labelled and inside
+  // its block, the phases in the order of their begin times, the pose still during a hold.
+  using gk::sim::MotionKind;
+  for (MotionKind kind : {MotionKind::Pinch, MotionKind::Default}) {
+    const gk::sim::Motion m =
+        gk::sim::Motion::build({kind, 2, 300.0}, gk::skeleton::JointLimits::defaults());
+    double last_begin = -1.0;
+    int blocks = 0;
+    int next = 0;
+    double block_end = -1.0;
+    for (const gk::sim::MotionPhase &ph : m.phases()) {
+      EXPECT_GE(ph.t_begin_s, last_begin) << ph.label;
+      last_begin = ph.t_begin_s;
+      if (ph.label == "pinch") {
+        EXPECT_EQ(next, 0) << "a block ended before its four holds";
+        ++blocks;
+        block_end = ph.t_end_s;
+        continue;
+      }
+      if (ph.label.rfind("pinch_", 0) != 0) continue;
+      EXPECT_EQ(ph.label, gk::sim::kPinchLabels[next]);
+      EXPECT_LE(ph.t_end_s, block_end);
+      EXPECT_NEAR(ph.t_end_s - ph.t_begin_s, 0.3, 1e-9);
+      JointAngles a;
+      JointAngles b;
+      m.evaluate(ph.t_begin_s, Side::Right, a);
+      m.evaluate(ph.t_end_s, Side::Right, b);
+      for (std::size_t d = 0; d < gk::skeleton::kDofCount; ++d) {
+        EXPECT_NEAR(a.rad[d], b.rad[d], 1e-12);
+      }
+      next = (next + 1) % 4;
+    }
+    EXPECT_GE(blocks, kind == MotionKind::Pinch ? 20 : 2);
+    EXPECT_EQ(next, 0);
+  }
 }
 
 }  // namespace
