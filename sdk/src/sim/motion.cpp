@@ -75,21 +75,46 @@ JointAngles work_pose() {
   return q;
 }
 
+// A fist, the thumb tucked across the backs of the index and middle intermediate phalanges
+// (its tip over their midpoints, touching them), 27 mm or more from every fingertip: solved once
+// with the forward kinematics of the default hand (tests/sim/motion_test.cpp checks the gaps).
 JointAngles fist_pose() {
   JointAngles q = work_pose();
   set_fingers(q, 1.35, 1.6, 0.9);
-  set_thumb(q, 0.55, 0.35, 0.7, 0.6);
+  set_thumb(q, -0.17, 0.3, 0.75, 0.84);
   return q;
 }
 
-// The thumb tip meets the tip of finger f (0 index .. 3 little).
+// The fingers of the fist closed, the thumb still straight beside them: the fist closes in two
+// moves, fingers first, so that the thumb never crosses the fingertips' path (it opens in the
+// reverse order).
+JointAngles fist_thumb_out_pose() {
+  JointAngles q = fist_pose();
+  q[Dof::ThumbMcpFlexion] = 0.1;
+  q[Dof::ThumbIpFlexion] = 0.1;
+  return q;
+}
+
+// The thumb tip meets the tip of finger f (0 index .. 3 little), the pads touching: a gap of
+// 2.5 mm between the OpenXR tip spheres. Solved once (Hooke-Jeeves on the default hand's forward
+// kinematics, near the previous hand-set angles, DIP about 2/3 of PIP); kept as fixed angles.
 JointAngles pinch_pose(int f) {
+  struct PinchAngles {
+    double cmc_flexion, cmc_abduction, thumb_mcp, thumb_ip, mcp, pip, dip;
+  };
+  static constexpr std::array<PinchAngles, 4> kPinch = {{
+      {0.072, 0.494, 0.353, 0.453, 0.832, 0.673, 0.435},
+      {0.242, 0.493, 0.331, 0.411, 0.810, 0.783, 0.504},
+      {0.386, 0.466, 0.395, 0.355, 0.852, 0.701, 0.457},
+      {0.530, 0.400, 0.500, 0.444, 0.900, 0.678, 0.440},
+  }};
+  const PinchAngles &a = kPinch[static_cast<std::size_t>(f)];
   JointAngles q = work_pose();
-  set_thumb(q, 0.25 + 0.1 * f, 0.6, 0.35 + 0.05 * f, 0.45);
+  set_thumb(q, a.cmc_flexion, a.cmc_abduction, a.thumb_mcp, a.thumb_ip);
   for (int g = 0; g < 4; ++g) {
-    q[finger_dof(g, 0)] = g == f ? 0.75 + 0.05 * f : 0.15;
-    q[finger_dof(g, 2)] = g == f ? 0.7 : 0.15;
-    q[finger_dof(g, 3)] = g == f ? 0.35 : 0.1;
+    q[finger_dof(g, 0)] = g == f ? a.mcp : 0.15;
+    q[finger_dof(g, 2)] = g == f ? a.pip : 0.15;
+    q[finger_dof(g, 3)] = g == f ? a.dip : 0.1;
   }
   return q;
 }
@@ -221,7 +246,10 @@ void block_calibration(ScriptBuilder &b) {
 void block_finger_waves(ScriptBuilder &b) {
   JointAngles base = work_pose();
   set_fingers(base, 0.55, 0.65, 0.45);
-  set_thumb(base, 0.2, 0.3, 0.3, 0.3);
+  // The thumb held still, nearly straight and out of the palm: 35 mm or more from every
+  // fingertip over the whole wave (solved once on the default hand; a thumb moving about the
+  // palm under curling fingers would touch their tips, and those contacts are not pinches).
+  set_thumb(base, 0.17, -0.07, 0.02, 0.0);
   b.move_to(base, kMove_s);
   const double f_hz = 0.7;
   const double lag = 0.9;  // rad of phase from one finger to the next: a wave across the hand
@@ -242,9 +270,6 @@ void block_finger_waves(ScriptBuilder &b) {
                {skeleton::Dof::LittlePipFlexion, 0.5, f_hz, -3 * lag - 0.3},
                {skeleton::Dof::LittleDipFlexion, 0.35, f_hz, -3 * lag - 0.5},
                {skeleton::Dof::LittleMcpAbduction, 0.08, 0.35, 3.0},
-               {skeleton::Dof::ThumbMcpFlexion, 0.2, 0.5, 0.0},
-               {skeleton::Dof::ThumbIpFlexion, 0.2, 0.5, 0.4},
-               {skeleton::Dof::ThumbCmcAbduction, 0.15, 0.3, 0.0},
                {skeleton::Dof::WristFlexion, 0.1, 0.2, 0.0}},
               "finger_waves");
 }
@@ -253,9 +278,11 @@ void block_fist(ScriptBuilder &b) {
   const double t0 = b.now();
   b.move_to(work_pose(), kMove_s);
   for (int i = 0; i < 3; ++i) {
-    b.move_to(fist_pose(), 0.9);
+    b.move_to(fist_thumb_out_pose(), 0.6);
+    b.move_to(fist_pose(), 0.3);
     b.hold(0.4, {});
-    b.move_to(work_pose(), 0.9);
+    b.move_to(fist_thumb_out_pose(), 0.3);
+    b.move_to(work_pose(), 0.6);
     b.hold(0.4, {});
   }
   b.label_since(t0, "fist");
