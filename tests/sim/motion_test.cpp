@@ -8,8 +8,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace gk::sim {
 namespace {
@@ -456,6 +458,95 @@ TEST(SimWearer, AMotionThatDoesTheStepItselfIsLeftAsItIs) {
     }
   }
   EXPECT_LT(worst, 1e-12);
+}
+
+// The gap between the thumb tip's and finger f's tip sphere (OpenXR radii), metres, on the default
+// hand: what the gesture stage calls pinch_gap_m on the true pose.
+double true_tip_gap(const skeleton::Model &model, skeleton::Data &data, const JointAngles &q,
+                    int f) {
+  skeleton::forward_kinematics(model, q, data);
+  const auto thumb = static_cast<std::size_t>(skeleton::Joint::ThumbTip);
+  const auto tip =
+      static_cast<std::size_t>(skeleton::Joint::IndexTip) + 5 * static_cast<std::size_t>(f);
+  return (data.p_body_joint_m[thumb] - data.p_body_joint_m[tip]).norm() -
+         data.joint_radius_m[thumb] - data.joint_radius_m[tip];
+}
+
+TEST(SimMotion, TheThumbTouchesAFingerTipOnlyInThePinchHolds) {
+  // Physically plausible contacts, the truth of pinch detection (tests/gestures): in each labelled
+  // pinch hold the thumb tip meets that finger's tip (pads touching: 0..5 mm between the tip
+  // spheres, never through each other); a tip gap under 5 mm elsewhere only on the way into or
+  // out of such a hold (within 0.4 s of it); and outside the pinch blocks every tip stays 15 mm
+  // or more from the thumb's (no fist or finger wave brings them together: 15 mm is where the
+  // default pinch begins).
+  constexpr double kContact_m = 0.005;
+  constexpr double kNear_s = 0.4;  // the minimum-jerk moves close the last 5 mm in <= 0.35 s
+  constexpr double kClear_m = 0.015;
+  const auto limits = skeleton::JointLimits::defaults();
+  skeleton::Data data;
+  struct Case {
+    MotionKind kind;
+    double duration_s;
+  };
+  for (const Case c : {Case{MotionKind::Default, 780.0}, Case{MotionKind::Pinch, 30.0},
+                       Case{MotionKind::Fist, 30.0}, Case{MotionKind::FingerWaves, 30.0}}) {
+    const Motion m = Motion::build({c.kind, 1, c.duration_s}, limits);
+    std::vector<MotionPhase> holds;
+    std::vector<MotionPhase> blocks;
+    for (const MotionPhase &ph : m.phases()) {
+      if (ph.label.rfind("pinch_", 0) == 0) holds.push_back(ph);
+      if (ph.label == "pinch") blocks.push_back(ph);
+    }
+    ASSERT_EQ(holds.empty(), c.kind != MotionKind::Default && c.kind != MotionKind::Pinch);
+    for (const Side side : kSides) {
+      const skeleton::Model model = skeleton::Model::build(side);
+      JointAngles q;
+      int contacts_in_holds = 0;
+      for (const MotionPhase &h : holds) {
+        const auto f =
+            static_cast<int>(std::find(std::begin(kPinchLabels), std::end(kPinchLabels), h.label) -
+                             std::begin(kPinchLabels));
+        ASSERT_LT(f, 4) << h.label;
+        double worst_m = 0.0;
+        double least_m = 1.0;
+        for (double t = h.t_begin_s; t <= h.t_end_s; t += 0.01) {
+          m.evaluate(t, side, q);
+          const double gap = true_tip_gap(model, data, q, f);
+          worst_m = std::max(worst_m, gap);
+          least_m = std::min(least_m, gap);
+        }
+        EXPECT_LE(worst_m, kContact_m) << h.label << " at " << h.t_begin_s << " s";
+        EXPECT_GE(least_m, 0.0) << h.label << " at " << h.t_begin_s << " s";
+        contacts_in_holds += worst_m <= kContact_m && least_m >= 0.0;
+      }
+      EXPECT_EQ(contacts_in_holds, static_cast<int>(holds.size()));
+      const auto within = [](const std::vector<MotionPhase> &phases, double t, double pad_s,
+                             std::string_view label) {
+        return std::any_of(phases.begin(), phases.end(), [&](const MotionPhase &p) {
+          return (label.empty() || p.label == label) && t >= p.t_begin_s - pad_s &&
+                 t <= p.t_end_s + pad_s;
+        });
+      };
+      int stray = 0;
+      double least_clear_m = 1.0;
+      double least_m = 1.0;  // anywhere: the tips never pass through each other
+      for (double t = 0.0; t < m.script_duration_s(); t += 0.01) {
+        m.evaluate(t, side, q);
+        const bool in_block = within(blocks, t, 0.0, {});
+        for (int f = 0; f < 4; ++f) {
+          const double gap = true_tip_gap(model, data, q, f);
+          if (gap < kContact_m && !within(holds, t, kNear_s, kPinchLabels[f])) {
+            if (++stray <= 5) ADD_FAILURE() << "tip contact of finger " << f << " at " << t << " s";
+          }
+          if (!in_block) least_clear_m = std::min(least_clear_m, gap);
+          least_m = std::min(least_m, gap);
+        }
+      }
+      EXPECT_EQ(stray, 0) << motion_name(c.kind);
+      EXPECT_GE(least_clear_m, kClear_m) << motion_name(c.kind);
+      EXPECT_GE(least_m, 0.0) << motion_name(c.kind);
+    }
+  }
 }
 
 }  // namespace
