@@ -278,11 +278,13 @@ void block_fist(ScriptBuilder &b) {
   const double t0 = b.now();
   b.move_to(work_pose(), kMove_s);
   for (int i = 0; i < 3; ++i) {
-    b.move_to(fist_thumb_out_pose(), 0.6);
-    b.move_to(fist_pose(), 0.3);
+    // 0.65 s for the fingers' 1.5 rad and 0.55 s for the thumb's 0.74 rad keep the peak jerk
+    // of the minimum-jerk moves (60 delta / T^3) near 330 rad/s^3, as in the other blocks.
+    b.move_to(fist_thumb_out_pose(), 0.65);
+    b.move_to(fist_pose(), 0.55);
     b.hold(0.4, {});
-    b.move_to(fist_thumb_out_pose(), 0.3);
-    b.move_to(work_pose(), 0.6);
+    b.move_to(fist_thumb_out_pose(), 0.55);
+    b.move_to(work_pose(), 0.65);
     b.hold(0.4, {});
   }
   b.label_since(t0, "fist");
