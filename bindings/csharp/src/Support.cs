@@ -31,7 +31,7 @@ namespace GloveKit {
   /// <summary>The header's integer constants; names are the C names without GK_ in PascalCase.</summary>
   public static class Constants {
     public const int VersionMajor = 0;
-    public const int VersionMinor = 11;
+    public const int VersionMinor = 12;
     public const int VersionPatch = 0;
     /// <summary>IMUs on one side: upper arm, forearm, hand and 15 phalanges.</summary>
     public const int UnitsPerSide = 18;

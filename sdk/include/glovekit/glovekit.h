@@ -41,7 +41,7 @@
 /** Major version: incremented on an ABI break; it is the shared library's SONAME. @since 0.1.0 */
 #define GK_VERSION_MAJOR 0
 /** Minor version: incremented when functions or struct members are appended. @since 0.1.0 */
-#define GK_VERSION_MINOR 11
+#define GK_VERSION_MINOR 12
 /** Patch version: incremented for fixes that change no declaration. @since 0.1.0 */
 #define GK_VERSION_PATCH 0
 

@@ -23,7 +23,7 @@ from ._loader import load_library
 # --- Constants (#define) -------------------------------------------------------------------------
 
 GK_VERSION_MAJOR = 0
-GK_VERSION_MINOR = 11
+GK_VERSION_MINOR = 12
 GK_VERSION_PATCH = 0
 GK_UNITS_PER_SIDE = 18
 GK_URI_CAPACITY = 512
