@@ -467,7 +467,10 @@ void run_stream(const StreamOptions &o) {
     if (keys) keys->poll();
     const int64_t now = gk_now_ns();
     const bool recentred = keys && keys->take_finished();
-    if (!o.quiet_table && (now >= next_draw || ended || recentred)) {
+    // The last frame asked for is drawn too: the table left on the screen is the end state
+    // (a realtime=0 stream may reach --frames before the first refresh period is over).
+    const bool done = o.frames > 0 && last_index >= o.frames;
+    if (!o.quiet_table && (now >= next_draw || ended || recentred || done)) {
       if (o.pose) {
         draw_poses(device, tty, o.convention);
         if (keys) fmt::print("{}\n", keys->status_line());
@@ -477,7 +480,7 @@ void run_stream(const StreamOptions &o) {
       }
       next_draw = now + draw_period;
     }
-    if (o.frames > 0 && last_index >= o.frames) break;
+    if (done) break;
     if (o.frames > 0 && gk_now_ns() - last_frame_ns > kGiveUpNs) {
       gk_link_state state = GK_LINK_STATE_STREAMING;
       check(gk_device_get_link_state(device, sides[0], &state), "gk_device_get_link_state");

@@ -398,7 +398,8 @@ def test_bad_input():
     garbage = os.path.join(TMP, "garbage.csv")
     open(garbage, "w").write(HEADER + "\n0.0,left,index_tip,1,2,3,2,0,0,0\n")
     expect_refused([garbage, "--format", "gltf", "--out", out], 2, "garbage.csv:2", out)
-    expect_refused([os.path.join(TMP, "absent.csv"), "--format", "gltf", "--out", out], 2,
+    # A missing input exits 1, like every command (docs/cli.md, "Exit codes").
+    expect_refused([os.path.join(TMP, "absent.csv"), "--format", "gltf", "--out", out], 1,
                    "no such file", out)
     missing_dir = os.path.join(TMP, "no_such_dir", "x.glb")
     p = run("export", truth, "--format", "gltf", "--out", missing_dir, expect=1)
