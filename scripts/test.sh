@@ -17,6 +17,8 @@ bash scripts/setup.sh
 # depth under build/) are the dev build's: the packaging step then costs links, not a second
 # compile of the library and the tools (CMake reads these variables at configure time).
 export CCACHE_DIR="$PWD/build/ccache" CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=true
+# The CLI's and the tests' precompiled headers: ccache caches their users only when told to.
+export CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
 export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache
 
 step "dev build: -Wall -Wextra -Werror, tests, checks"
