@@ -45,30 +45,33 @@ set(gk_xr_env
   "XDG_DATA_DIRS=${CMAKE_CURRENT_BINARY_DIR}/empty-xdg"
   "GLOVEKIT_OPENXR_URI=sim://")
 
-# The sample through the validation layer, which sits above ours (the first layer named is the
-# one nearest the application): every call the sample makes, hand tracking included, is judged.
-# run_session.py fails on any validation message and on a hand without poses.
-add_test(NAME openxr.sample_validated
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_session.py
-          --sample $<TARGET_FILE:gk_openxr_hello> --seconds 3
-          --calibrate $<TARGET_FILE:gk_openxr_store_calibration>)
-set_tests_properties(openxr.sample_validated PROPERTIES LABELS openxr TIMEOUT 120
-  ENVIRONMENT "${gk_xr_env};XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation:XR_APILAYER_GLOVEKIT_hand_tracking")
+# The sample's tests: only where the samples are built (the fuzz preset builds none).
+if(TARGET gk_openxr_hello)
+  # The sample through the validation layer, which sits above ours (the first layer named is the
+  # one nearest the application): every call the sample makes, hand tracking included, is judged.
+  # run_session.py fails on any validation message and on a hand without poses.
+  add_test(NAME openxr.sample_validated
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_session.py
+            --sample $<TARGET_FILE:gk_openxr_hello> --seconds 3
+            --calibrate $<TARGET_FILE:gk_openxr_store_calibration>)
+  set_tests_properties(openxr.sample_validated PROPERTIES LABELS openxr TIMEOUT 120
+    ENVIRONMENT "${gk_xr_env};XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation:XR_APILAYER_GLOVEKIT_hand_tracking")
 
-# The way a user turns it on: the implicit manifest and GLOVEKIT_OPENXR=1 (validation enabled
-# too, as issue 23 checks it).
-add_test(NAME openxr.sample_implicit
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_session.py
-          --sample $<TARGET_FILE:gk_openxr_hello> --seconds 2
-          --calibrate $<TARGET_FILE:gk_openxr_store_calibration>)
-set_tests_properties(openxr.sample_implicit PROPERTIES LABELS openxr TIMEOUT 120
-  ENVIRONMENT "${gk_xr_env};XDG_DATA_HOME=${GK_XR_BUILD_XDG_DIR};GLOVEKIT_OPENXR=1;XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation")
+  # The way a user turns it on: the implicit manifest and GLOVEKIT_OPENXR=1 (validation enabled
+  # too, as issue 23 checks it).
+  add_test(NAME openxr.sample_implicit
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_session.py
+            --sample $<TARGET_FILE:gk_openxr_hello> --seconds 2
+            --calibrate $<TARGET_FILE:gk_openxr_store_calibration>)
+  set_tests_properties(openxr.sample_implicit PROPERTIES LABELS openxr TIMEOUT 120
+    ENVIRONMENT "${gk_xr_env};XDG_DATA_HOME=${GK_XR_BUILD_XDG_DIR};GLOVEKIT_OPENXR=1;XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation")
 
-# Without the layer the runtime has no hand tracking: the sample says so and exits 1.
-add_test(NAME openxr.sample_without_layer COMMAND gk_openxr_hello --seconds 1)
-set_tests_properties(openxr.sample_without_layer PROPERTIES LABELS openxr TIMEOUT 60
-  ENVIRONMENT "${gk_xr_env}" WILL_FAIL FALSE
-  PASS_REGULAR_EXPRESSION "no XR_EXT_hand_tracking here: enable the GloveKit layer")
+  # Without the layer the runtime has no hand tracking: the sample says so and exits 1.
+  add_test(NAME openxr.sample_without_layer COMMAND gk_openxr_hello --seconds 1)
+  set_tests_properties(openxr.sample_without_layer PROPERTIES LABELS openxr TIMEOUT 60
+    ENVIRONMENT "${gk_xr_env}" WILL_FAIL FALSE
+    PASS_REGULAR_EXPRESSION "no XR_EXT_hand_tracking here: enable the GloveKit layer")
+endif()
 
 # Where the tests' loader finds everything, compiled into the test program and the benchmark.
 set(gk_xr_paths
