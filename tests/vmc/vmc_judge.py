@@ -190,6 +190,13 @@ def main():
     if len(set(keys)) != len(keys):
         fail("two poses of one side share a /VMC/Ext/T value: the judge cannot tell them apart")
 
+    # The left and the right pose of one instant may carry the same /VMC/Ext/T (float32 seconds,
+    # the sides' frames stamped by one clock): each of them brings its own /VMC/Ext/OK under that
+    # T, while bones stay apart by name (Left..., Right...).
+    poses_at_t = {}
+    for q in poses:
+        poses_at_t[q["t"]] = poses_at_t.get(q["t"], 0) + 1
+
     worst_deg = 0.0
     worst_pos = 0.0
     expected_total = 0
@@ -209,7 +216,8 @@ def main():
             if k == 0:
                 expected_total += len(exp)
             oks = tg.ok.get(q["t"], [])
-            if len(oks) != 1 or oks[0][0] != "iiii" or list(oks[0][1][:3]) != [1, 3, 0]:
+            if len(oks) != poses_at_t[q["t"]] or any(
+                    ok[0] != "iiii" or list(ok[1][:3]) != [1, 3, 0] for ok in oks):
                 fail(f"target {k}, {q['side']} pose {q['index']}: /VMC/Ext/OK {oks}")
             for name, (rot, pos) in exp.items():
                 got = tg.bones.get((q["t"], name), [])
