@@ -108,3 +108,12 @@ add_test(NAME unity_package
                  --out ${gk_cs_out}/unity/package --linux-lib $<TARGET_FILE:glovekit>
                  --abi-json ${GK_ABI_JSON} --mcs ${GK_MCS} --windows-dll ${GK_UNITY_WINDOWS_DLL})
 set_tests_properties(unity_package PROPERTIES LABELS unity TIMEOUT 120)
+
+# The XR Hands subsystem provider (bindings/unity/Runtime/XRHands): packed, compiled with and
+# without XR Hands against the XR Hands API surface (Tests~/XRHandsApiStub.cs), and driven on
+# sim:// through the packed libglovekit (Tests~/check_xrhands.py, Tests~/XRHandsProviderTest.cs).
+add_test(NAME unity_xrhands
+         COMMAND ${GK_CS_PYTHON} ${gk_unity_dir}/Tests~/check_xrhands.py
+                 --out ${gk_cs_out}/unity/xrhands --linux-lib $<TARGET_FILE:glovekit> --mcs ${GK_MCS}
+                 --nunit-console ${GK_NUNIT_CONSOLE} --nunit-framework ${gk_nunit_framework})
+set_tests_properties(unity_xrhands PROPERTIES LABELS unity TIMEOUT 300)
