@@ -37,6 +37,8 @@ namespace GloveKit.Unity.XRHands {
     private Device device_;
     private Task<CalibrationReport> calibration_;
     private bool poseReady_;
+    // (0, omega) as a quaternion (w, x, y, z), reused: updates run on Unity's main thread only.
+    private readonly float[] omegaWxyz_ = new float[4];
     // The XR Hands id of each GloveKit hand joint, indexed by GloveKit.Joint (0..25).
     private static readonly XRHandJointID[] JointIds = BuildJointIds();
 
@@ -236,7 +238,10 @@ namespace GloveKit.Unity.XRHands {
             // A velocity maps as a displacement; an angular velocity (a pseudovector) as a
             // rotation's axis, i.e. as the vector part of the quaternion (0, omega).
             linear = ToUnity(qSessionFromBody * UnityFrames.PositionFromBody(jv.LinearMS));
-            UQuaternion omega = UnityFrames.RotationFromBody(new[] { 0f, jv.AngularRadS[0], jv.AngularRadS[1], jv.AngularRadS[2] });
+            omegaWxyz_[1] = jv.AngularRadS[0];
+            omegaWxyz_[2] = jv.AngularRadS[1];
+            omegaWxyz_[3] = jv.AngularRadS[2];
+            UQuaternion omega = UnityFrames.RotationFromBody(omegaWxyz_);
             angular = ToUnity(qSessionFromBody * new UVector3(omega.x, omega.y, omega.z));
           }
         }
