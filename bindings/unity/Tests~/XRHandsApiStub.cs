@@ -32,6 +32,7 @@
 //   https://docs.unity3d.com/ScriptReference/SubsystemsImplementation.SubsystemWithProvider_3.html,
 //   https://docs.unity3d.com/ScriptReference/SubsystemsImplementation.SubsystemDescriptorWithProvider_2.html,
 //   https://docs.unity3d.com/ScriptReference/SubsystemManager.GetSubsystemDescriptors.html,
+//   https://docs.unity3d.com/ScriptReference/Scripting.PreserveAttribute.html,
 //   https://docs.unity3d.com/ScriptReference/Pose.html, https://docs.unity3d.com/ScriptReference/RuntimeInitializeLoadType.html,
 //   https://docs.unity3d.com/ScriptReference/Unity.Collections.NativeArray_1.html
 //
@@ -39,7 +40,7 @@
 // given, as Unity's do, so that the test can read back what the provider wrote; the descriptor
 // store records registrations; everything that needs a running engine (creating a subsystem, the
 // player loop) throws NotSupportedException. UnityEngine.Vector3 and Quaternion come from
-// UnityEngineStub.cs; the few core types it lacks (Pose, RuntimeInitializeOnLoadMethod,
+// UnityEngineStub.cs; the few core types it lacks (Pose, RuntimeInitializeOnLoadMethod, Preserve,
 // SubsystemManager, NativeArray) are here.
 using System;
 using System.Collections.Generic;
@@ -115,6 +116,15 @@ namespace UnityEngine {
       throw new NotSupportedException("stub: no subsystem runs without Unity");
     }
   }
+}
+
+namespace UnityEngine.Scripting {
+  /// <summary>Keeps a type or member from IL2CPP's code stripping.</summary>
+  [AttributeUsage(AttributeTargets.Assembly | AttributeTargets.Class | AttributeTargets.Struct | AttributeTargets.Enum |
+                  AttributeTargets.Constructor | AttributeTargets.Method | AttributeTargets.Property |
+                  AttributeTargets.Field | AttributeTargets.Event | AttributeTargets.Interface |
+                  AttributeTargets.Delegate, Inherited = false)]
+  public class PreserveAttribute : Attribute {}
 }
 
 namespace UnityEngine.SubsystemsImplementation {

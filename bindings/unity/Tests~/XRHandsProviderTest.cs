@@ -54,6 +54,10 @@ namespace GloveKit.Unity.XRHands.Tests {
       GloveKitHandsSettings.displayLatencyS = type => 0.011;
     }
 
+    private static Flags Both(Side side) {
+      return side == Side.Left ? Flags.LeftHandRootPose | Flags.LeftHandJoints : Flags.RightHandRootPose | Flags.RightHandJoints;
+    }
+
     private static Flags WaitTracked(GloveKitHandProvider p, Hands h, Flags want) {
       var clock = Stopwatch.StartNew();
       Flags f = Flags.None;
@@ -146,13 +150,17 @@ namespace GloveKit.Unity.XRHands.Tests {
             }
           }
 
-          // A frozen history, so that the provider and this test ask for the same pose.
+          // A frozen history, so that the provider and this test ask for the same pose. The two
+          // sides stream on their own threads (realtime=0: as fast as they can), so a time of one
+          // side's history may be outside the other's: only the side under test is checked.
           provider.device.Stop();
+          long newestNs = 0;
           foreach (Side side in new[] { Side.Left, Side.Right }) {
             HandPose latest;
             Assert.IsTrue(provider.device.TryGetLatestPose(side, out latest));
+            newestNs = Math.Max(newestNs, latest.TNs);
             long t = latest.TNs - 1;  // between the two newest frames: interpolated, with velocities
-            Assert.AreEqual(Flags.All, hands.UpdateAt(provider, t));
+            Assert.AreEqual(Both(side), hands.UpdateAt(provider, t) & Both(side));
             HandPose pose;
             HandVelocity velocity;
             Assert.IsTrue(provider.device.TryGetPoseAt(side, t, out pose, out velocity));
@@ -202,7 +210,7 @@ namespace GloveKit.Unity.XRHands.Tests {
           GloveKitHandsSettings.bodyInSession = new Pose(new Vector3(1f, 2f, 3f), new Quaternion(turn.x, turn.y, turn.z, turn.w));
           HandPose r;
           provider.device.TryGetLatestPose(Side.Right, out r);
-          Assert.AreEqual(Flags.All, hands.UpdateAt(provider, r.TNs));
+          Assert.AreEqual(Both(Side.Right), hands.UpdateAt(provider, r.TNs) & Both(Side.Right));
           Pose tip;
           hands.Right[XRHandJointID.IndexTip.ToIndex()].TryGetPose(out tip);
           UVector3 moved = turn * UnityFrames.PositionFromBody(r.Joints[(int)Joint.IndexTip].PositionM);
@@ -212,11 +220,11 @@ namespace GloveKit.Unity.XRHands.Tests {
           GloveKitHandsSettings.bodyInSession = Pose.identity;
 
           // Past the prediction limit: not tracked, no joint left valid.
-          Assert.AreEqual(Flags.None, hands.UpdateAt(provider, r.TNs + Constants.PosePredictionLimitNs + 1000000L));
+          Assert.AreEqual(Flags.None, hands.UpdateAt(provider, newestNs + Constants.PosePredictionLimitNs + 1000000L));
           AssertNotTracked(hands.Left, Handedness.Left);
           AssertNotTracked(hands.Right, Handedness.Right);
           // The stopped stream, asked for now + 11 ms a while after its last frame: the same.
-          Assert.AreEqual(Flags.All, hands.UpdateAt(provider, r.TNs));
+          Assert.AreEqual(Both(Side.Right), hands.UpdateAt(provider, r.TNs) & Both(Side.Right));
           Thread.Sleep(100);
           Assert.AreEqual(Flags.None, hands.Update(provider, XRHandSubsystem.UpdateType.BeforeRender));
           AssertNotTracked(hands.Right, Handedness.Right);

@@ -28,6 +28,9 @@ namespace GloveKit.Unity.XRHands {
   /// "GloveKit-Hands" descriptor (GloveKitHands.StartSubsystem or the GloveKitHandsStarter
   /// component); Start opens the device of GloveKitHandsSettings.deviceUri, every update asks
   /// GloveKit for each hand's pose at the time the frame will be shown.</summary>
+  // Preserve: Unity creates the provider by reflection from the descriptor's providerType, which
+  // IL2CPP's code stripping cannot see.
+  [UnityEngine.Scripting.Preserve]
   public sealed class GloveKitHandProvider : XRHandSubsystemProvider {
     /// <summary>The subsystem descriptor's id.</summary>
     public const string SubsystemId = "GloveKit-Hands";
@@ -37,6 +40,9 @@ namespace GloveKit.Unity.XRHands {
     private Device device_;
     private Task<CalibrationReport> calibration_;
     private bool poseReady_;
+    // A side whose pose request was refused with an error (its pose calibration is missing or
+    // failed): not asked again until the next Start, so that the error is logged once.
+    private readonly bool[] sideRefused_ = new bool[2];
     // (0, omega) as a quaternion (w, x, y, z), reused: updates run on Unity's main thread only.
     private readonly float[] omegaWxyz_ = new float[4];
     // The XR Hands id of each GloveKit hand joint, indexed by GloveKit.Joint (0..25).
@@ -93,6 +99,7 @@ namespace GloveKit.Unity.XRHands {
       current = this;
       if (device_ != null) return;
       poseReady_ = false;
+      sideRefused_[0] = sideRefused_[1] = false;
       try {
         library_ = Library.Initialize();
         device_ = Device.Open(GloveKitHandsSettings.deviceUri);
@@ -142,7 +149,12 @@ namespace GloveKit.Unity.XRHands {
         library_.Dispose();
         library_ = null;
       }
-      calibration_ = null;
+      if (calibration_ != null) {
+        // Observe its end (it fails once the device is gone), so that no unobserved exception is
+        // reported later.
+        calibration_.ContinueWith(t => t.Exception, TaskContinuationOptions.OnlyOnFaulted);
+        calibration_ = null;
+      }
       poseReady_ = false;
     }
 
@@ -203,13 +215,14 @@ namespace GloveKit.Unity.XRHands {
       HandPose pose = default(HandPose);
       HandVelocity velocity = default(HandVelocity);
       bool got = false;
-      if (ready && device_.HasSide(side)) {
+      if (ready && !sideRefused_[(int)side] && device_.HasSide(side)) {
         try {
           got = device_.TryGetPoseAt(side, tNs, out pose, out velocity);
         } catch (GloveKitException e) {
-          // The pose calibration is gone (ErrorBadState): say so once, not on every frame.
-          poseReady_ = false;
-          status = e.Message;
+          // This side has no pose calibration (ErrorBadState, e.g. its part of the calibration
+          // failed): say so once, not on every frame; the other side goes on.
+          sideRefused_[(int)side] = true;
+          status = side + " hand: " + e.Message;
           Debug.LogError("GloveKit XR Hands: " + status);
         }
       }
