@@ -28,9 +28,12 @@
 //     RightHandJoints 8, All 15), UpdateType (Dynamic, BeforeRender)
 //   https://docs.unity3d.com/Packages/com.unity.xr.hands@1.4/api/UnityEngine.XR.Hands.XRHand.html
 //     rootPose: at the wrist joint, forward along the fingers
-//   https://docs.unity3d.com/ScriptReference/SubsystemsImplementation.SubsystemProvider_1.html,
-//   https://docs.unity3d.com/ScriptReference/SubsystemsImplementation.SubsystemWithProvider_3.html,
-//   https://docs.unity3d.com/ScriptReference/SubsystemsImplementation.SubsystemDescriptorWithProvider_2.html,
+//   https://docs.unity3d.com/ScriptReference/SubsystemsImplementation.SubsystemProvider.html,
+//   https://docs.unity3d.com/ScriptReference/SubsystemsImplementation.SubsystemWithProvider.html
+//     (running, Start, Stop, Destroy); the generic bases' members as the XR Hands pages above list
+//     them under "Inheritance" and "Inherited Members" (SubsystemProvider<XRHandSubsystem>.
+//     TryInitialize/Start/Stop/Destroy, SubsystemWithProvider<XRHandSubsystem,
+//     XRHandSubsystemDescriptor, XRHandSubsystemProvider>, SubsystemDescriptorWithProvider<...>.Create),
 //   https://docs.unity3d.com/ScriptReference/SubsystemManager.GetSubsystemDescriptors.html,
 //   https://docs.unity3d.com/ScriptReference/Scripting.PreserveAttribute.html,
 //   https://docs.unity3d.com/ScriptReference/Pose.html, https://docs.unity3d.com/ScriptReference/RuntimeInitializeLoadType.html,
