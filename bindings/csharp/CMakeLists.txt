@@ -60,6 +60,21 @@ add_custom_target(gk_csharp ALL
   DEPENDS ${gk_cs_out}/GloveKit.Tests.dll ${gk_cs_out}/unity/GloveKit.Unity.Tests.dll)
 add_dependencies(gk_csharp glovekit gk_abi_json)
 
+# bench/PoseBench.exe: garbage and time per call of the per-frame pose functions (issue 23). Not
+# built by default and not a test (it prints figures):
+#   cmake --build build/dev --target gk_csharp_bench
+#   LD_LIBRARY_PATH=build/dev/sdk/src/capi mono build/dev/bindings/csharp/PoseBench.exe 20000
+add_custom_command(
+  OUTPUT ${gk_cs_out}/PoseBench.exe
+  COMMAND ${GK_MCS} -nologo -langversion:7.2 -warnaserror+ -debug -define:GK_FILL_API
+          -out:${gk_cs_out}/PoseBench.exe -r:${gk_cs_out}/GloveKit.dll
+          ${CMAKE_CURRENT_SOURCE_DIR}/bench/PoseBench.cs
+  DEPENDS ${gk_cs_out}/GloveKit.dll ${CMAKE_CURRENT_SOURCE_DIR}/bench/PoseBench.cs
+  COMMENT "mcs: PoseBench.exe"
+  VERBATIM)
+add_custom_target(gk_csharp_bench DEPENDS ${gk_cs_out}/PoseBench.exe)
+add_dependencies(gk_csharp_bench glovekit)
+
 # nunit-console: -run picks a namespace; -noshadow runs the assemblies where they are, next to the
 # library path ctest gives; the result XML goes to the build tree, not the source tree.
 set(gk_cs_env

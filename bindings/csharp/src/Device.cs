@@ -248,10 +248,22 @@ namespace GloveKit {
     }
 
     /// <summary>The latest solved pose; false if none was solved since the pose calibration.
-    /// Throws ErrorBadState before a pose calibration.</summary>
+    /// Throws ErrorBadState before a pose calibration. Allocates a new pose: per frame, use
+    /// <see cref="TryFillLatestPose"/>.</summary>
     public bool TryGetLatestPose(Side side, out HandPose pose) {
       pose = HandPose.Create();
-      return GotOrTimedOut(Native.gk_device_get_latest_pose(H, side, ref pose));
+      return TryFillLatestPose(side, ref pose);
+    }
+
+    /// <summary>As <see cref="TryGetLatestPose"/>, into <paramref name="pose"/>: its arrays are
+    /// reused (created on the first call when it is default), so a call allocates nothing. Keep
+    /// one HandPose per use; a copy of the struct shares its arrays, which the next call
+    /// overwrites. Unchanged when false.</summary>
+    public bool TryFillLatestPose(Side side, ref HandPose pose) {
+      PoseBuffer b = PoseBuffer.ForThisThread();
+      if (!GotOrTimedOut(Native.gk_device_get_latest_pose(H, side, b.Pose))) return false;
+      b.CopyPoseTo(ref pose);
+      return true;
     }
 
     /// <summary>The pose at <paramref name="tNs"/> on the Library.NowNs clock, e.g. a frame's
@@ -260,11 +272,38 @@ namespace GloveKit {
     /// Constants.PosePredictionLimitNs past the newest (<see cref="PoseFlags.Predicted"/>), with
     /// every joint's velocity. False when no pose is known for that time: too far ahead (the
     /// stream is late or stopped), before the history kept, or no frame solved yet. Throws
-    /// ErrorBadState before a pose calibration.</summary>
+    /// ErrorBadState before a pose calibration. Allocates a new pose and velocity (about 7 KB):
+    /// every frame, use <see cref="TryFillPoseAt(Side, long, ref HandPose, ref HandVelocity)"/>.
+    /// </summary>
     public bool TryGetPoseAt(Side side, long tNs, out HandPose pose, out HandVelocity velocity) {
       pose = HandPose.Create();
       velocity = HandVelocity.Create();
-      Result r = Native.gk_device_get_pose_at(H, side, tNs, ref pose, ref velocity);
+      return TryFillPoseAt(side, tNs, ref pose, ref velocity);
+    }
+
+    /// <summary>As <see cref="TryGetPoseAt"/>, into <paramref name="pose"/> and
+    /// <paramref name="velocity"/>: their arrays are reused (created on the first call when they
+    /// are default), so a call allocates nothing; for a per-frame caller. Keep one pair per use
+    /// (a copy of the struct shares its arrays, which the next call overwrites). Both unchanged
+    /// when false.</summary>
+    public bool TryFillPoseAt(Side side, long tNs, ref HandPose pose, ref HandVelocity velocity) {
+      PoseBuffer b = PoseBuffer.ForThisThread();
+      if (!PoseAtResult(side, Native.gk_device_get_pose_at(H, side, tNs, b.Pose, b.Velocity))) return false;
+      b.CopyPoseTo(ref pose);
+      b.CopyVelocityTo(ref velocity);
+      return true;
+    }
+
+    /// <summary>As <see cref="TryFillPoseAt(Side, long, ref HandPose, ref HandVelocity)"/>
+    /// without the velocities (the library skips them).</summary>
+    public bool TryFillPoseAt(Side side, long tNs, ref HandPose pose) {
+      PoseBuffer b = PoseBuffer.ForThisThread();
+      if (!PoseAtResult(side, Native.gk_device_get_pose_at(H, side, tNs, b.Pose, IntPtr.Zero))) return false;
+      b.CopyPoseTo(ref pose);
+      return true;
+    }
+
+    private bool PoseAtResult(Side side, Result r) {
       if (r == Result.ErrorTimeout || r == Result.ErrorNotFound) {
         // NOT_FOUND is also a missing side: that is the caller's error, not a time without a pose.
         if (r == Result.ErrorNotFound && !HasSide(side)) GloveKitException.Check(r);
@@ -277,12 +316,23 @@ namespace GloveKit {
     /// <summary>Waits for a pose newer than <paramref name="afterIndex"/>; false on timeout.</summary>
     public bool TryWaitPose(Side side, ulong afterIndex, TimeSpan timeout, out HandPose pose) {
       pose = HandPose.Create();
-      return GotOrTimedOut(Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), ref pose));
+      return TryFillNextPose(side, afterIndex, timeout, ref pose);
+    }
+
+    /// <summary>As <see cref="TryWaitPose"/>, into <paramref name="pose"/>, reusing its arrays as
+    /// <see cref="TryFillLatestPose"/> does: a call allocates nothing. Unchanged when false.</summary>
+    public bool TryFillNextPose(Side side, ulong afterIndex, TimeSpan timeout, ref HandPose pose) {
+      PoseBuffer b = PoseBuffer.ForThisThread();
+      if (!GotOrTimedOut(Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), b.Pose))) return false;
+      b.CopyPoseTo(ref pose);
+      return true;
     }
 
     public HandPose WaitPose(Side side, ulong afterIndex, TimeSpan timeout) {
       var pose = HandPose.Create();
-      GloveKitException.Check(Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), ref pose));
+      PoseBuffer b = PoseBuffer.ForThisThread();
+      GloveKitException.Check(Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), b.Pose));
+      b.CopyPoseTo(ref pose);
       return pose;
     }
 

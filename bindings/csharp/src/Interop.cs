@@ -10,7 +10,8 @@
 // - `const char *` arguments are NUL-terminated UTF-8 byte arrays (Utf8.Encode), since the C API
 //   is UTF-8 on every platform.
 // - structs with struct_size are passed `ref` (the library reads struct_size before it writes).
-// - optional pointers (NULL allowed) have an IntPtr overload.
+// - optional pointers (NULL allowed) have an IntPtr overload, and so have the per-frame pose
+//   functions (src/PoseBuffer.cs: native memory, so that a call allocates nothing).
 // tests/AbiTests.cs checks every declaration here against the header's description.
 using System;
 using System.Runtime.InteropServices;
@@ -199,6 +200,15 @@ namespace GloveKit.Interop {
     [DllImport(Library, CallingConvention = Cdecl)]
     public static extern Result gk_device_wait_pose(DeviceHandle device, Side side, ulong afterIndex,
                                                     long timeoutNs, ref HandPose pose);
+    // The garbage-free overloads (src/PoseBuffer.cs): the structs in native memory, nothing marshalled.
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_device_get_latest_pose(DeviceHandle device, Side side, IntPtr pose);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_device_get_pose_at(DeviceHandle device, Side side, long tNs, IntPtr pose,
+                                                      IntPtr velocity);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_device_wait_pose(DeviceHandle device, Side side, ulong afterIndex,
+                                                    long timeoutNs, IntPtr pose);
     [DllImport(Library, CallingConvention = Cdecl)]
     public static extern Result gk_device_set_pose_callback(DeviceHandle device, PoseCallback callback,
                                                             IntPtr payload);

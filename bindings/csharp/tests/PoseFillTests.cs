@@ -1,0 +1,150 @@
+// SPDX-License-Identifier: Apache-2.0
+// The garbage-free pose path (Device.TryFillPoseAt, TryFillLatestPose, TryFillNextPose; issue
+// 23): it reads what the marshalled P/Invoke reads, field by field, and a call allocates nothing
+// on the calling thread where the runtime counts allocations.
+using System;
+using GloveKit;
+using GloveKit.Interop;
+using NUnit.Framework;
+
+namespace GloveKit.Tests.Api {
+  [TestFixture]
+  public class PoseFillTests : WithLibrary {
+    private Device device_;
+    private HandPose latest_;
+    private long betweenNs_;
+
+    [SetUp]
+    public void OpenCalibrated() {
+      device_ = Device.Open("sim://?realtime=0&side=right&seed=4");
+      CalibrationReport report = device_.Calibrate(CalibrationKind.Pose, TimeSpan.FromSeconds(90), null);
+      Assert.AreEqual(1u, report.Ok, report.Message);
+      HandPose first = device_.WaitPose(Side.Right, 0, TimeSpan.FromSeconds(10));
+      device_.WaitPose(Side.Right, first.Index + 10, TimeSpan.FromSeconds(10));
+      device_.Stop();  // a fixed history: every call below reads the same frames
+      Assert.IsTrue(device_.TryGetLatestPose(Side.Right, out latest_));
+      HandPose p;
+      HandVelocity v;
+      Assert.IsTrue(device_.TryGetPoseAt(Side.Right, latest_.TNs - 1, out p, out v));
+      betweenNs_ = (v.FrameTNs[0] + latest_.TNs) / 2;
+    }
+
+    [TearDown]
+    public void CloseDevice() { device_.Dispose(); }
+
+    private static void AssertSamePose(HandPose expected, HandPose actual) {
+      Assert.AreEqual(expected.StructSize, actual.StructSize);
+      Assert.AreEqual(expected.Side, actual.Side);
+      Assert.AreEqual(expected.Index, actual.Index);
+      Assert.AreEqual(expected.TNs, actual.TNs);
+      Assert.AreEqual(expected.DeviceTimeUs, actual.DeviceTimeUs);
+      Assert.AreEqual(expected.Flags, actual.Flags);
+      Assert.AreEqual(expected.MeasuredUnits, actual.MeasuredUnits);
+      Assert.AreEqual(expected.DofValid, actual.DofValid);
+      Assert.AreEqual(expected.DofAtLimit, actual.DofAtLimit);
+      Assert.AreEqual(expected.DofBeyondLimit, actual.DofBeyondLimit);
+      Assert.AreEqual(expected.JointAnglesRad, actual.JointAnglesRad);
+      Assert.AreEqual(Constants.JointCount, actual.Joints.Length);
+      for (int j = 0; j < Constants.JointCount; ++j) {
+        string what = "joint " + (Joint)j;
+        Assert.AreEqual(expected.Joints[j].PositionM, actual.Joints[j].PositionM, what);
+        Assert.AreEqual(expected.Joints[j].Orientation, actual.Joints[j].Orientation, what);
+        Assert.AreEqual(expected.Joints[j].RadiusM, actual.Joints[j].RadiusM, what);
+        Assert.AreEqual(expected.Joints[j].Valid, actual.Joints[j].Valid, what);
+      }
+    }
+
+    [Test]
+    [Timeout(120000)]
+    public void TheFilledPoseAndVelocityAreWhatTheMarshallerReads() {
+      // The reference: the C call through the marshalled ref overload (ByValArray copies).
+      HandPose expected = HandPose.Create();
+      HandVelocity expectedV = HandVelocity.Create();
+      var h = (DeviceHandle)typeof(Device).GetField("handle_", System.Reflection.BindingFlags.NonPublic |
+                                                                   System.Reflection.BindingFlags.Instance)
+                  .GetValue(device_);
+      Assert.AreEqual(Result.Ok, Native.gk_device_get_pose_at(h, Side.Right, betweenNs_, ref expected, ref expectedV));
+      Assert.AreNotEqual(0u, expected.Flags & (uint)PoseFlags.Interpolated, "a time between frames");
+      Assert.AreNotEqual(0L, expected.Joints[(int)Joint.IndexTip].PositionM[1], "a real pose, not zeros");
+
+      var pose = default(HandPose);
+      var velocity = default(HandVelocity);
+      Assert.IsTrue(device_.TryFillPoseAt(Side.Right, betweenNs_, ref pose, ref velocity));
+      AssertSamePose(expected, pose);
+      Assert.AreEqual(expectedV.StructSize, velocity.StructSize);
+      Assert.AreEqual(expectedV.Side, velocity.Side);
+      Assert.AreEqual(expectedV.TNs, velocity.TNs);
+      Assert.AreEqual(expectedV.FrameTNs, velocity.FrameTNs);
+      Assert.AreEqual(expectedV.PredictionNs, velocity.PredictionNs);
+      for (int j = 0; j < Constants.JointCount; ++j) {
+        Assert.AreEqual(expectedV.Joints[j].LinearMS, velocity.Joints[j].LinearMS, "joint " + (Joint)j);
+        Assert.AreEqual(expectedV.Joints[j].AngularRadS, velocity.Joints[j].AngularRadS, "joint " + (Joint)j);
+        Assert.AreEqual(expectedV.Joints[j].Valid, velocity.Joints[j].Valid, "joint " + (Joint)j);
+      }
+
+      // The second call reuses the arrays of the first.
+      float[] indexTip = pose.Joints[(int)Joint.IndexTip].PositionM;
+      Assert.IsTrue(device_.TryFillPoseAt(Side.Right, latest_.TNs, ref pose));
+      Assert.AreSame(indexTip, pose.Joints[(int)Joint.IndexTip].PositionM);
+      AssertSamePose(latest_, pose);
+
+      var last = default(HandPose);
+      Assert.IsTrue(device_.TryFillLatestPose(Side.Right, ref last));
+      AssertSamePose(latest_, last);
+      Assert.IsTrue(device_.TryFillNextPose(Side.Right, latest_.Index - 1, TimeSpan.Zero, ref last));
+      AssertSamePose(latest_, last);
+    }
+
+    [Test]
+    [Timeout(120000)]
+    public void NoPoseLeavesTheCallersPoseAsItWasAndBadInputThrows() {
+      var pose = default(HandPose);
+      var velocity = default(HandVelocity);
+      Assert.IsFalse(device_.TryFillPoseAt(Side.Right, latest_.TNs + Constants.PosePredictionLimitNs + 1, ref pose,
+                                           ref velocity), "beyond the prediction limit");
+      Assert.IsFalse(device_.TryFillPoseAt(Side.Right, latest_.TNs - 5000000000L, ref pose), "before the history");
+      Assert.IsNull(pose.Joints, "nothing written on false");
+      var e = Assert.Throws<GloveKitException>(
+          () => device_.TryFillNextPose(Side.Right, latest_.Index, TimeSpan.Zero, ref pose), "stopped: no newer pose");
+      Assert.AreEqual(Result.ErrorDisconnected, e.Result);
+      Assert.IsNull(pose.Joints, "nothing written on an error");
+      Assert.Throws<GloveKitException>(() => device_.TryFillPoseAt(Side.Left, latest_.TNs, ref pose), "no left glove");
+      Assert.Throws<GloveKitException>(() => device_.TryFillLatestPose(Side.Left, ref pose), "no left glove");
+      Assert.Throws<ArgumentOutOfRangeException>(
+          () => device_.TryFillNextPose(Side.Right, 0, TimeSpan.FromSeconds(-1), ref pose));
+    }
+
+    [Test]
+    [Timeout(120000)]
+    public void AFilledPoseAllocatesNothing() {
+      long probe0 = GC.GetAllocatedBytesForCurrentThread();
+      var probe = new byte[4096];
+      if (GC.GetAllocatedBytesForCurrentThread() - probe0 < probe.Length) {
+        Assert.Ignore("this runtime does not count the thread's allocations (GC.GetAllocatedBytesForCurrentThread)");
+      }
+      var pose = default(HandPose);
+      var velocity = default(HandVelocity);
+      // The first calls allocate the caller's arrays and the thread's native buffer.
+      Assert.IsTrue(device_.TryFillPoseAt(Side.Right, betweenNs_, ref pose, ref velocity));
+      Assert.IsTrue(device_.TryFillLatestPose(Side.Right, ref pose));
+      const int calls = 500;
+      long bytes0 = GC.GetAllocatedBytesForCurrentThread();
+      for (int i = 0; i < calls; ++i) {
+        device_.TryFillPoseAt(Side.Right, betweenNs_ + i, ref pose, ref velocity);
+        device_.TryFillPoseAt(Side.Right, betweenNs_ - i, ref pose);
+        device_.TryFillLatestPose(Side.Right, ref pose);
+        device_.TryFillNextPose(Side.Right, 0, TimeSpan.Zero, ref pose);
+      }
+      long bytes = GC.GetAllocatedBytesForCurrentThread() - bytes0;
+      Assert.AreEqual(0L, bytes, "bytes allocated by " + calls + " rounds of the four TryFill calls");
+      Assert.AreNotEqual(0u, pose.Joints[(int)Joint.Wrist].Valid);
+
+      // The allocating overloads do allocate: the counter sees pose-sized garbage.
+      bytes0 = GC.GetAllocatedBytesForCurrentThread();
+      HandPose p;
+      HandVelocity v;
+      device_.TryGetPoseAt(Side.Right, betweenNs_, out p, out v);
+      Assert.Greater(GC.GetAllocatedBytesForCurrentThread() - bytes0, 4000L);
+    }
+  }
+}
