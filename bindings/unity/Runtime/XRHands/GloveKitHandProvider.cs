@@ -45,6 +45,10 @@ namespace GloveKit.Unity.XRHands {
     private readonly bool[] sideRefused_ = new bool[2];
     // (0, omega) as a quaternion (w, x, y, z), reused: updates run on Unity's main thread only.
     private readonly float[] omegaWxyz_ = new float[4];
+    // Each side's pose and velocities, filled in place every update (Device.TryFillPoseAt reuses
+    // their arrays), so that an update allocates nothing and never makes the GC run.
+    private readonly HandPose[] poses_ = new HandPose[2];
+    private readonly HandVelocity[] velocities_ = new HandVelocity[2];
     // The XR Hands id of each GloveKit hand joint, indexed by GloveKit.Joint (0..25).
     private static readonly XRHandJointID[] JointIds = BuildJointIds();
 
@@ -212,12 +216,10 @@ namespace GloveKit.Unity.XRHands {
         bool ready, Side side, long tNs, ref Pose rootPose, NativeArray<XRHandJoint> joints,
         XRHandSubsystem.UpdateSuccessFlags rootFlag, XRHandSubsystem.UpdateSuccessFlags jointsFlag) {
       Handedness handedness = side == Side.Left ? Handedness.Left : Handedness.Right;
-      HandPose pose = default(HandPose);
-      HandVelocity velocity = default(HandVelocity);
       bool got = false;
       if (ready && !sideRefused_[(int)side] && device_.HasSide(side)) {
         try {
-          got = device_.TryGetPoseAt(side, tNs, out pose, out velocity);
+          got = device_.TryFillPoseAt(side, tNs, ref poses_[(int)side], ref velocities_[(int)side]);
         } catch (GloveKitException e) {
           // This side has no pose calibration (ErrorBadState, e.g. its part of the calibration
           // failed): say so once, not on every frame; the other side goes on.
@@ -234,6 +236,8 @@ namespace GloveKit.Unity.XRHands {
         return XRHandSubsystem.UpdateSuccessFlags.None;
       }
 
+      HandPose pose = poses_[(int)side];  // a copy of the struct: the same arrays
+      HandVelocity velocity = velocities_[(int)side];
       UQuaternion qSessionFromBody = FromUnity(GloveKitHandsSettings.bodyInSession.rotation);
       UVector3 pBodyInSession = FromUnity(GloveKitHandsSettings.bodyInSession.position);
       for (int j = 0; j < JointIds.Length; ++j) {

@@ -51,6 +51,7 @@ namespace GloveKit.Samples {
     private readonly Transform[][] bones_ = new Transform[2][];
     private readonly Quaternion[][] offsets_ = new Quaternion[2][];
     private readonly ulong[] lastIndex_ = new ulong[2];
+    private readonly HandPose[] poses_ = new HandPose[2];
     private readonly object progressLock_ = new object();
     private float progress_;
 
@@ -153,19 +154,20 @@ namespace GloveKit.Samples {
 
     private void Drive(Side side) {
       if (!device_.HasSide(side)) return;
-      HandPose pose;
+      // Filled in place (TryFill* reuse its arrays): a frame allocates nothing.
       try {
         if (predictToDisplayTime) {
-          HandVelocity velocity;
           // False: no pose is known for that time (the stream is late or stopped): the bones keep
           // the last pose shown rather than a stale one passed off as current.
-          if (!device_.TryGetPoseAt(side, DisplayTimeNs(), out pose, out velocity)) return;
-        } else if (!device_.TryGetLatestPose(side, out pose) || pose.Index == lastIndex_[(int)side]) {
+          if (!device_.TryFillPoseAt(side, DisplayTimeNs(), ref poses_[(int)side])) return;
+        } else if (!device_.TryFillLatestPose(side, ref poses_[(int)side]) ||
+                   poses_[(int)side].Index == lastIndex_[(int)side]) {
           return;
         }
       } catch (GloveKitException) {
         return;  // no pose calibration (yet): nothing to show
       }
+      HandPose pose = poses_[(int)side];  // a copy of the struct: the same arrays
       lastIndex_[(int)side] = pose.Index;
       Quaternion root = transform.rotation;
       for (int j = 0; j < UnityFrames.DrivenJoints.Length; ++j) {
