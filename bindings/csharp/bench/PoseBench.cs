@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Garbage and time per call of the per-frame pose functions (issue 23), for the figures in
+// Garbage and time per call of the per-frame pose and frame functions (issue 23), for the figures in
 // bindings/csharp/README.md; prints figures, checks nothing. On sim:// (realtime=0) after a pose
 // calibration, with the stream stopped so that every call reads the same history: a time
 // between two frames (the interpolating path an XR app takes every frame) and the latest pose.
@@ -51,6 +51,8 @@ namespace GloveKit.Bench {
         Measure("TryGetPoseAt(out pose, out velocity) [allocating]", calls,
                 () => d.TryGetPoseAt(Side.Right, between, out p, out v));
         Measure("TryGetLatestPose(out pose) [allocating]", calls, () => d.TryGetLatestPose(Side.Right, out p));
+        Frame f;
+        Measure("TryGetLatestFrame(out frame) [allocating]", calls, () => d.TryGetLatestFrame(Side.Right, out f));
 #if GK_FILL_API
         var pose = default(HandPose);
         var velocity = default(HandVelocity);
@@ -60,6 +62,8 @@ namespace GloveKit.Bench {
         Measure("TryFillLatestPose(ref pose)", calls, () => d.TryFillLatestPose(Side.Right, ref pose));
         Measure("TryFillNextPose(ref pose) [returns at once]", calls,
                 () => d.TryFillNextPose(Side.Right, 0, TimeSpan.Zero, ref pose));
+        var frame = default(Frame);
+        Measure("TryFillLatestFrame(ref frame)", calls, () => d.TryFillLatestFrame(Side.Right, ref frame));
 #endif
       }
       return 0;

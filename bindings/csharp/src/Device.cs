@@ -159,10 +159,21 @@ namespace GloveKit {
       return true;
     }
 
-    /// <summary>The latest frame of a side; false if none has arrived yet.</summary>
+    /// <summary>The latest frame of a side; false if none has arrived yet. Allocates a new
+    /// frame: per frame, use <see cref="TryFillLatestFrame"/>.</summary>
     public bool TryGetLatestFrame(Side side, out Frame frame) {
       frame = Frame.Create();
-      return GotOrTimedOut(Native.gk_device_get_latest_frame(H, side, ref frame));
+      return TryFillLatestFrame(side, ref frame);
+    }
+
+    /// <summary>As <see cref="TryGetLatestFrame"/>, into <paramref name="frame"/>: its arrays are
+    /// reused (created on the first call when it is default), so a call allocates nothing. A
+    /// copy of the struct shares its arrays. Unchanged when false.</summary>
+    public bool TryFillLatestFrame(Side side, ref Frame frame) {
+      PoseBuffer b = PoseBuffer.ForThisThread();
+      if (!GotOrTimedOut(Native.gk_device_get_latest_frame(H, side, b.Frame))) return false;
+      b.CopyFrame(b.Frame, ref frame);
+      return true;
     }
 
     /// <summary>Waits for a frame newer than <paramref name="afterIndex"/> (0: any); false on
@@ -170,13 +181,24 @@ namespace GloveKit {
     /// ended, the device was stopped, or the link is down).</summary>
     public bool TryWaitFrame(Side side, ulong afterIndex, TimeSpan timeout, out Frame frame) {
       frame = Frame.Create();
-      return GotOrTimedOut(Native.gk_device_wait_frame(H, side, afterIndex, ToNs(timeout), ref frame));
+      return TryFillNextFrame(side, afterIndex, timeout, ref frame);
+    }
+
+    /// <summary>As <see cref="TryWaitFrame"/>, into <paramref name="frame"/>, reusing its arrays
+    /// as <see cref="TryFillLatestFrame"/> does: a call allocates nothing.</summary>
+    public bool TryFillNextFrame(Side side, ulong afterIndex, TimeSpan timeout, ref Frame frame) {
+      PoseBuffer b = PoseBuffer.ForThisThread();
+      if (!GotOrTimedOut(Native.gk_device_wait_frame(H, side, afterIndex, ToNs(timeout), b.Frame))) return false;
+      b.CopyFrame(b.Frame, ref frame);
+      return true;
     }
 
     /// <summary>As <see cref="TryWaitFrame"/>, a timeout throwing GloveKitException(ErrorTimeout).</summary>
     public Frame WaitFrame(Side side, ulong afterIndex, TimeSpan timeout) {
       var frame = Frame.Create();
-      GloveKitException.Check(Native.gk_device_wait_frame(H, side, afterIndex, ToNs(timeout), ref frame));
+      PoseBuffer b = PoseBuffer.ForThisThread();
+      GloveKitException.Check(Native.gk_device_wait_frame(H, side, afterIndex, ToNs(timeout), b.Frame));
+      b.CopyFrame(b.Frame, ref frame);
       return frame;
     }
 
@@ -262,7 +284,7 @@ namespace GloveKit {
     public bool TryFillLatestPose(Side side, ref HandPose pose) {
       PoseBuffer b = PoseBuffer.ForThisThread();
       if (!GotOrTimedOut(Native.gk_device_get_latest_pose(H, side, b.Pose))) return false;
-      b.CopyPoseTo(ref pose);
+      b.CopyPose(b.Pose, ref pose);
       return true;
     }
 
@@ -289,8 +311,8 @@ namespace GloveKit {
     public bool TryFillPoseAt(Side side, long tNs, ref HandPose pose, ref HandVelocity velocity) {
       PoseBuffer b = PoseBuffer.ForThisThread();
       if (!PoseAtResult(side, Native.gk_device_get_pose_at(H, side, tNs, b.Pose, b.Velocity))) return false;
-      b.CopyPoseTo(ref pose);
-      b.CopyVelocityTo(ref velocity);
+      b.CopyPose(b.Pose, ref pose);
+      b.CopyVelocity(b.Velocity, ref velocity);
       return true;
     }
 
@@ -299,7 +321,7 @@ namespace GloveKit {
     public bool TryFillPoseAt(Side side, long tNs, ref HandPose pose) {
       PoseBuffer b = PoseBuffer.ForThisThread();
       if (!PoseAtResult(side, Native.gk_device_get_pose_at(H, side, tNs, b.Pose, IntPtr.Zero))) return false;
-      b.CopyPoseTo(ref pose);
+      b.CopyPose(b.Pose, ref pose);
       return true;
     }
 
@@ -324,7 +346,7 @@ namespace GloveKit {
     public bool TryFillNextPose(Side side, ulong afterIndex, TimeSpan timeout, ref HandPose pose) {
       PoseBuffer b = PoseBuffer.ForThisThread();
       if (!GotOrTimedOut(Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), b.Pose))) return false;
-      b.CopyPoseTo(ref pose);
+      b.CopyPose(b.Pose, ref pose);
       return true;
     }
 
@@ -332,7 +354,7 @@ namespace GloveKit {
       var pose = HandPose.Create();
       PoseBuffer b = PoseBuffer.ForThisThread();
       GloveKitException.Check(Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), b.Pose));
-      b.CopyPoseTo(ref pose);
+      b.CopyPose(b.Pose, ref pose);
       return pose;
     }
 
@@ -541,7 +563,10 @@ namespace GloveKit {
       var h = d.frameReceived_;
       if (h == null) return;
       try {
-        h(d, new FrameEventArgs((Frame)Marshal.PtrToStructure(frame, typeof(Frame))));
+        // A new Frame per event (a handler may keep it), decoded without the marshaller's copies.
+        var f = Frame.Create();
+        PoseBuffer.ForThisThread().CopyFrame(frame, ref f);
+        h(d, new FrameEventArgs(f));
       } catch (Exception e) {
         d.ReportHandlerFailure(e);
       }
@@ -554,7 +579,9 @@ namespace GloveKit {
       var h = d.poseReceived_;
       if (h == null) return;
       try {
-        h(d, new PoseEventArgs((HandPose)Marshal.PtrToStructure(pose, typeof(HandPose))));
+        var p = HandPose.Create();
+        PoseBuffer.ForThisThread().CopyPose(pose, ref p);
+        h(d, new PoseEventArgs(p));
       } catch (Exception e) {
         d.ReportHandlerFailure(e);
       }

@@ -10,8 +10,8 @@
 // - `const char *` arguments are NUL-terminated UTF-8 byte arrays (Utf8.Encode), since the C API
 //   is UTF-8 on every platform.
 // - structs with struct_size are passed `ref` (the library reads struct_size before it writes).
-// - optional pointers (NULL allowed) have an IntPtr overload, and so have the per-frame pose
-//   functions (src/PoseBuffer.cs: native memory, so that a call allocates nothing).
+// - optional pointers (NULL allowed) have an IntPtr overload, and so have the per-frame pose and
+//   frame functions (src/PoseBuffer.cs: native memory, so that a call allocates nothing).
 // tests/AbiTests.cs checks every declaration here against the header's description.
 using System;
 using System.Runtime.InteropServices;
@@ -143,6 +143,12 @@ namespace GloveKit.Interop {
     [DllImport(Library, CallingConvention = Cdecl)]
     public static extern Result gk_device_wait_frame(DeviceHandle device, Side side, ulong afterIndex,
                                                      long timeoutNs, ref Frame frame);
+    // The garbage-free overloads (src/PoseBuffer.cs): the struct in native memory, nothing marshalled.
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_device_get_latest_frame(DeviceHandle device, Side side, IntPtr frame);
+    [DllImport(Library, CallingConvention = Cdecl)]
+    public static extern Result gk_device_wait_frame(DeviceHandle device, Side side, ulong afterIndex,
+                                                     long timeoutNs, IntPtr frame);
     [DllImport(Library, CallingConvention = Cdecl)]
     public static extern Result gk_device_set_frame_callback(DeviceHandle device, FrameCallback callback,
                                                              IntPtr payload);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// The garbage-free pose path (issue 23): Device.TryFillPoseAt, TryFillLatestPose and
-// TryFillNextPose, which XR apps call every frame.
+// The garbage-free pose and frame path (issue 23): Device.TryFillPoseAt, TryFillLatestPose,
+// TryFillNextPose, TryFillLatestFrame and TryFillNextFrame, which XR apps and 1 kHz readers call
+// for every frame.
 //
 // HandPose and HandVelocity hold managed arrays (ByValArray), so passing them `ref` makes the
 // marshaller allocate a native copy and then new arrays for every joint on the way back: about
@@ -11,7 +12,7 @@
 // does not allow unsafe code).
 //
 // One truth for the layout: every offset used here is Marshal.OffsetOf/SizeOf of the public
-// structs (HandPose, JointPose, HandVelocity, JointVelocity), which tests/AbiTests.cs checks
+// structs (HandPose, JointPose, HandVelocity, JointVelocity, Frame, UnitSample), which tests/AbiTests.cs checks
 // against the C compiler's offsetof/sizeof.
 using System;
 using System.Runtime.InteropServices;
@@ -54,6 +55,25 @@ namespace GloveKit {
     internal static readonly int JointAngular = Words(Offset(typeof(JointVelocity), "AngularRadS"));
     internal static readonly int JointVelocityValid = Words(Offset(typeof(JointVelocity), "Valid"));
 
+    internal static readonly int FrameSize = Marshal.SizeOf(typeof(Frame));
+    internal static readonly int FrameStructSize = Offset(typeof(Frame), "StructSize");
+    internal static readonly int FrameSide = Offset(typeof(Frame), "Side");
+    internal static readonly int FrameIndex = Offset(typeof(Frame), "Index");
+    internal static readonly int FrameSequence = Offset(typeof(Frame), "Sequence");
+    internal static readonly int FrameUnitCount = Offset(typeof(Frame), "UnitCount");
+    internal static readonly int FrameDeviceTimeUs = Offset(typeof(Frame), "DeviceTimeUs");
+    internal static readonly int FrameTNs = Offset(typeof(Frame), "TNs");
+    internal static readonly int FrameReceivedNs = Offset(typeof(Frame), "ReceivedNs");
+    internal static readonly int FrameUnits = Offset(typeof(Frame), "Units");
+
+    // gk_unit_sample: 4-byte words too.
+    internal static readonly int UnitWords = Words(Marshal.SizeOf(typeof(UnitSample)));
+    internal static readonly int UnitAccel = Words(Offset(typeof(UnitSample), "AccelMS2"));
+    internal static readonly int UnitGyro = Words(Offset(typeof(UnitSample), "GyroRadS"));
+    internal static readonly int UnitMag = Words(Offset(typeof(UnitSample), "MagUT"));
+    internal static readonly int UnitFlags = Words(Offset(typeof(UnitSample), "Flags"));
+    internal static readonly int UnitQuaternion = Words(Offset(typeof(UnitSample), "QWorldFromImu"));
+
     private static int Offset(Type t, string field) { return Marshal.OffsetOf(t, field).ToInt32(); }
 
     private static int Words(int bytes) {
@@ -63,45 +83,48 @@ namespace GloveKit {
     }
   }
 
-  /// <summary>A gk_hand_pose and a gk_hand_velocity in native memory, one per thread (so that
-  /// concurrent callers need no lock), and the scratch words their joints are decoded from. Its
-  /// memory is freed when the thread's buffer is collected.</summary>
+  /// <summary>A gk_hand_pose, a gk_hand_velocity and a gk_frame in native memory, one set per
+  /// thread (so that concurrent callers need no lock), and the scratch words their joints and
+  /// units are decoded from. Its memory is freed when the thread's buffer is collected.</summary>
   internal sealed class PoseBuffer {
     [ThreadStatic] private static PoseBuffer current_;
 
     internal readonly IntPtr Pose;
     internal readonly IntPtr Velocity;
+    internal readonly IntPtr Frame;
     // The joints block of either struct as floats and as 32-bit integers (the Valid words).
     private readonly float[] floats_;
     private readonly int[] ints_;
 
-    /// <summary>The calling thread's buffer, with both struct_size fields set.</summary>
+    /// <summary>The calling thread's buffer, with every struct_size field set.</summary>
     internal static PoseBuffer ForThisThread() {
       PoseBuffer b = current_;
       if (b == null) current_ = b = new PoseBuffer();
       Marshal.WriteInt32(b.Pose, PoseLayout.PoseStructSize, PoseLayout.PoseSize);
       Marshal.WriteInt32(b.Velocity, PoseLayout.VelocityStructSize, PoseLayout.VelocitySize);
+      Marshal.WriteInt32(b.Frame, PoseLayout.FrameStructSize, PoseLayout.FrameSize);
       return b;
     }
 
     private PoseBuffer() {
-      int words = Math.Max(Constants.JointCount * PoseLayout.JointWords,
-                           Constants.JointCount * PoseLayout.JointVelocityWords);
+      int words = Math.Max(Constants.JointCount * Math.Max(PoseLayout.JointWords, PoseLayout.JointVelocityWords),
+                           Constants.UnitsPerSide * PoseLayout.UnitWords);
       floats_ = new float[words];
       ints_ = new int[words];
-      Pose = Marshal.AllocHGlobal(PoseLayout.PoseSize);
-      try {
-        Velocity = Marshal.AllocHGlobal(PoseLayout.VelocitySize);
-      } catch {
-        Marshal.FreeHGlobal(Pose);
-        throw;
-      }
+      // One block for the three structs, each at a multiple of 16 bytes (their alignment is 8).
+      int velocityAt = Align16(PoseLayout.PoseSize);
+      int frameAt = velocityAt + Align16(PoseLayout.VelocitySize);
+      block_ = Marshal.AllocHGlobal(frameAt + PoseLayout.FrameSize);
+      Pose = block_;
+      Velocity = block_ + velocityAt;
+      Frame = block_ + frameAt;
     }
 
-    ~PoseBuffer() {
-      Marshal.FreeHGlobal(Pose);
-      Marshal.FreeHGlobal(Velocity);
-    }
+    private readonly IntPtr block_;
+
+    private static int Align16(int bytes) { return (bytes + 15) & ~15; }
+
+    ~PoseBuffer() { Marshal.FreeHGlobal(block_); }
 
     private static uint U32(IntPtr p, int offset) { return (uint)Marshal.ReadInt32(p, offset); }
 
@@ -112,10 +135,10 @@ namespace GloveKit {
       Marshal.Copy(block, ints_, 0, count);
     }
 
-    /// <summary>Copies the pose the library wrote into <paramref name="pose"/>, reusing its
-    /// arrays (allocated only when null or of the wrong length).</summary>
-    internal void CopyPoseTo(ref HandPose pose) {
-      IntPtr p = Pose;
+    /// <summary>Copies the gk_hand_pose at <paramref name="p"/> (<see cref="Pose"/> after a call,
+    /// or a callback's) into <paramref name="pose"/>, reusing its arrays (allocated only when
+    /// null or of the wrong length).</summary>
+    internal void CopyPose(IntPtr p, ref HandPose pose) {
       pose.StructSize = (uint)PoseLayout.PoseSize;
       pose.Side = (Side)Marshal.ReadInt32(p, PoseLayout.PoseSide);
       pose.Index = (ulong)Marshal.ReadInt64(p, PoseLayout.PoseIndex);
@@ -149,10 +172,9 @@ namespace GloveKit {
       }
     }
 
-    /// <summary>Copies the velocities the library wrote into <paramref name="velocity"/>,
-    /// reusing its arrays as <see cref="CopyPoseTo"/> does.</summary>
-    internal void CopyVelocityTo(ref HandVelocity velocity) {
-      IntPtr v = Velocity;
+    /// <summary>Copies the gk_hand_velocity at <paramref name="v"/> into
+    /// <paramref name="velocity"/>, reusing its arrays as <see cref="CopyPose"/> does.</summary>
+    internal void CopyVelocity(IntPtr v, ref HandVelocity velocity) {
       velocity.StructSize = (uint)PoseLayout.VelocitySize;
       velocity.Side = (Side)Marshal.ReadInt32(v, PoseLayout.VelocitySide);
       velocity.TNs = Marshal.ReadInt64(v, PoseLayout.VelocityTNs);
@@ -177,6 +199,44 @@ namespace GloveKit {
         angular[2] = floats_[aw + 2];
         velocity.Joints[j].Valid = (uint)ints_[w + PoseLayout.JointVelocityValid];
       }
+    }
+
+    /// <summary>Copies the gk_frame at <paramref name="f"/> into <paramref name="frame"/>, reusing
+    /// its arrays as <see cref="CopyPose"/> does.</summary>
+    internal void CopyFrame(IntPtr f, ref Frame frame) {
+      frame.StructSize = (uint)PoseLayout.FrameSize;
+      frame.Side = (Side)Marshal.ReadInt32(f, PoseLayout.FrameSide);
+      frame.Index = (ulong)Marshal.ReadInt64(f, PoseLayout.FrameIndex);
+      frame.Sequence = U32(f, PoseLayout.FrameSequence);
+      frame.UnitCount = U32(f, PoseLayout.FrameUnitCount);
+      frame.DeviceTimeUs = Marshal.ReadInt64(f, PoseLayout.FrameDeviceTimeUs);
+      frame.TNs = Marshal.ReadInt64(f, PoseLayout.FrameTNs);
+      frame.ReceivedNs = Marshal.ReadInt64(f, PoseLayout.FrameReceivedNs);
+
+      frame.Units = Sized(frame.Units, Constants.UnitsPerSide);
+      LoadWords(f + PoseLayout.FrameUnits, Constants.UnitsPerSide * PoseLayout.UnitWords);
+      for (int u = 0; u < Constants.UnitsPerSide; ++u) {
+        int w = u * PoseLayout.UnitWords;
+        float[] accel = frame.Units[u].AccelMS2 = Sized(frame.Units[u].AccelMS2, 3);
+        float[] gyro = frame.Units[u].GyroRadS = Sized(frame.Units[u].GyroRadS, 3);
+        float[] mag = frame.Units[u].MagUT = Sized(frame.Units[u].MagUT, 3);
+        float[] q = frame.Units[u].QWorldFromImu = Sized(frame.Units[u].QWorldFromImu, 4);
+        Words3(w + PoseLayout.UnitAccel, accel);
+        Words3(w + PoseLayout.UnitGyro, gyro);
+        Words3(w + PoseLayout.UnitMag, mag);
+        int qw = w + PoseLayout.UnitQuaternion;
+        q[0] = floats_[qw];
+        q[1] = floats_[qw + 1];
+        q[2] = floats_[qw + 2];
+        q[3] = floats_[qw + 3];
+        frame.Units[u].Flags = (uint)ints_[w + PoseLayout.UnitFlags];
+      }
+    }
+
+    private void Words3(int w, float[] to) {
+      to[0] = floats_[w];
+      to[1] = floats_[w + 1];
+      to[2] = floats_[w + 2];
     }
   }
 }

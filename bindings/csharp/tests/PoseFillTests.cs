@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-// The garbage-free pose path (Device.TryFillPoseAt, TryFillLatestPose, TryFillNextPose; issue
-// 23): it reads what the marshalled P/Invoke reads, field by field, and a call allocates nothing
-// on the calling thread where the runtime counts allocations.
+// The garbage-free pose and frame path (Device.TryFillPoseAt, TryFillLatestPose,
+// TryFillNextPose, TryFillLatestFrame, TryFillNextFrame; issue 23): it reads what the marshalled
+// P/Invoke reads, field by field, and a call allocates nothing on the calling thread where the
+// runtime counts allocations.
 using System;
 using GloveKit;
 using GloveKit.Interop;
@@ -60,10 +61,7 @@ namespace GloveKit.Tests.Api {
       // The reference: the C call through the marshalled ref overload (ByValArray copies).
       HandPose expected = HandPose.Create();
       HandVelocity expectedV = HandVelocity.Create();
-      var h = (DeviceHandle)typeof(Device).GetField("handle_", System.Reflection.BindingFlags.NonPublic |
-                                                                   System.Reflection.BindingFlags.Instance)
-                  .GetValue(device_);
-      Assert.AreEqual(Result.Ok, Native.gk_device_get_pose_at(h, Side.Right, betweenNs_, ref expected, ref expectedV));
+      Assert.AreEqual(Result.Ok, Native.gk_device_get_pose_at(Handle(), Side.Right, betweenNs_, ref expected, ref expectedV));
       Assert.AreNotEqual(0u, expected.Flags & (uint)PoseFlags.Interpolated, "a time between frames");
       Assert.AreNotEqual(0L, expected.Joints[(int)Joint.IndexTip].PositionM[1], "a real pose, not zeros");
 
@@ -97,6 +95,44 @@ namespace GloveKit.Tests.Api {
 
     [Test]
     [Timeout(120000)]
+    public void TheFilledFrameIsWhatTheMarshallerReads() {
+      Frame expected = Frame.Create();
+      Assert.AreEqual(Result.Ok, Native.gk_device_get_latest_frame(Handle(), Side.Right, ref expected));
+      Assert.AreEqual(Constants.UnitsPerSide, (int)expected.UnitCount);
+      var frame = default(Frame);
+      Assert.IsTrue(device_.TryFillLatestFrame(Side.Right, ref frame));
+      float[] handGyro = frame.Units[(int)Segment.Hand].GyroRadS;
+      Assert.IsTrue(device_.TryFillNextFrame(Side.Right, expected.Index - 1, TimeSpan.Zero, ref frame));
+      Assert.AreSame(handGyro, frame.Units[(int)Segment.Hand].GyroRadS, "the arrays are reused");
+      foreach (Frame f in new[] { frame, device_.WaitFrame(Side.Right, expected.Index - 1, TimeSpan.Zero) }) {
+        Assert.AreEqual(expected.StructSize, f.StructSize);
+        Assert.AreEqual(expected.Side, f.Side);
+        Assert.AreEqual(expected.Index, f.Index);
+        Assert.AreEqual(expected.Sequence, f.Sequence);
+        Assert.AreEqual(expected.UnitCount, f.UnitCount);
+        Assert.AreEqual(expected.DeviceTimeUs, f.DeviceTimeUs);
+        Assert.AreEqual(expected.TNs, f.TNs);
+        Assert.AreEqual(expected.ReceivedNs, f.ReceivedNs);
+        for (int u = 0; u < Constants.UnitsPerSide; ++u) {
+          string what = "unit " + (Segment)u;
+          Assert.AreEqual(expected.Units[u].AccelMS2, f.Units[u].AccelMS2, what);
+          Assert.AreEqual(expected.Units[u].GyroRadS, f.Units[u].GyroRadS, what);
+          Assert.AreEqual(expected.Units[u].MagUT, f.Units[u].MagUT, what);
+          Assert.AreEqual(expected.Units[u].Flags, f.Units[u].Flags, what);
+          Assert.AreEqual(expected.Units[u].QWorldFromImu, f.Units[u].QWorldFromImu, what);
+        }
+      }
+      Assert.AreNotEqual(0f, expected.Units[(int)Segment.Hand].AccelMS2[2], "a real frame, not zeros");
+    }
+
+    private DeviceHandle Handle() {
+      return (DeviceHandle)typeof(Device)
+          .GetField("handle_", System.Reflection.BindingFlags.NonPublic | System.Reflection.BindingFlags.Instance)
+          .GetValue(device_);
+    }
+
+    [Test]
+    [Timeout(120000)]
     public void NoPoseLeavesTheCallersPoseAsItWasAndBadInputThrows() {
       var pose = default(HandPose);
       var velocity = default(HandVelocity);
@@ -116,7 +152,7 @@ namespace GloveKit.Tests.Api {
 
     [Test]
     [Timeout(120000)]
-    public void AFilledPoseAllocatesNothing() {
+    public void AFilledPoseOrFrameAllocatesNothing() {
       long probe0 = GC.GetAllocatedBytesForCurrentThread();
       var probe = new byte[4096];
       if (GC.GetAllocatedBytesForCurrentThread() - probe0 < probe.Length) {
@@ -127,6 +163,8 @@ namespace GloveKit.Tests.Api {
       // The first calls allocate the caller's arrays and the thread's native buffer.
       Assert.IsTrue(device_.TryFillPoseAt(Side.Right, betweenNs_, ref pose, ref velocity));
       Assert.IsTrue(device_.TryFillLatestPose(Side.Right, ref pose));
+      var frame = default(Frame);
+      Assert.IsTrue(device_.TryFillLatestFrame(Side.Right, ref frame));
       const int calls = 500;
       long bytes0 = GC.GetAllocatedBytesForCurrentThread();
       for (int i = 0; i < calls; ++i) {
@@ -134,9 +172,11 @@ namespace GloveKit.Tests.Api {
         device_.TryFillPoseAt(Side.Right, betweenNs_ - i, ref pose);
         device_.TryFillLatestPose(Side.Right, ref pose);
         device_.TryFillNextPose(Side.Right, 0, TimeSpan.Zero, ref pose);
+        device_.TryFillLatestFrame(Side.Right, ref frame);
+        device_.TryFillNextFrame(Side.Right, 0, TimeSpan.Zero, ref frame);
       }
       long bytes = GC.GetAllocatedBytesForCurrentThread() - bytes0;
-      Assert.AreEqual(0L, bytes, "bytes allocated by " + calls + " rounds of the four TryFill calls");
+      Assert.AreEqual(0L, bytes, "bytes allocated by " + calls + " rounds of the six TryFill calls");
       Assert.AreNotEqual(0u, pose.Joints[(int)Joint.Wrist].Valid);
 
       // The allocating overloads do allocate: the counter sees pose-sized garbage.
