@@ -95,6 +95,38 @@ namespace GloveKit.Tests.Api {
 
     [Test]
     [Timeout(120000)]
+    public void ThreadsFillingAtOnceEachGetTheirOwnPose() {
+      // Each thread has its own native buffer: two threads asking for different times at once
+      // never see each other's pose.
+      var expected = new HandPose[2];
+      long[] times = { betweenNs_, latest_.TNs };
+      for (int k = 0; k < 2; ++k) Assert.IsTrue(device_.TryGetPoseAt(Side.Right, times[k], out expected[k], out _));
+      Assert.AreNotEqual(expected[0].Joints[(int)Joint.IndexTip].Orientation,
+                         expected[1].Joints[(int)Joint.IndexTip].Orientation, "two different poses");
+      var failures = new string[2];
+      var threads = new System.Threading.Thread[2];
+      for (int k = 0; k < 2; ++k) {
+        int mine = k;
+        threads[k] = new System.Threading.Thread(() => {
+          var pose = default(HandPose);
+          for (int i = 0; i < 2000 && failures[mine] == null; ++i) {
+            if (!device_.TryFillPoseAt(Side.Right, times[mine], ref pose)) {
+              failures[mine] = "no pose at call " + i;
+            } else if (pose.TNs != times[mine] ||
+                       pose.Joints[(int)Joint.IndexTip].Orientation[0] != expected[mine].Joints[(int)Joint.IndexTip].Orientation[0]) {
+              failures[mine] = "another thread's pose at call " + i;
+            }
+          }
+        });
+      }
+      foreach (var t in threads) t.Start();
+      foreach (var t in threads) t.Join();
+      Assert.IsNull(failures[0], failures[0]);
+      Assert.IsNull(failures[1], failures[1]);
+    }
+
+    [Test]
+    [Timeout(120000)]
     public void TheFilledFrameIsWhatTheMarshallerReads() {
       Frame expected = Frame.Create();
       Assert.AreEqual(Result.Ok, Native.gk_device_get_latest_frame(Handle(), Side.Right, ref expected));
