@@ -100,11 +100,13 @@ add_test(NAME unity_conversion
 set_tests_properties(unity_conversion PROPERTIES LABELS unity TIMEOUT 120)
 
 # The package as Unity gets it: pack.py into the build tree, then every check of check_package.py
-# (the Windows DLL of the mingw build is packed when build/win has one).
+# (the Windows DLL of the mingw build is packed when build/win has one; the package CI ships, with
+# the DLL required, is made by scripts/test-windows.sh after the mingw build).
 set(GK_UNITY_WINDOWS_DLL ${PROJECT_SOURCE_DIR}/build/win/sdk/src/capi/glovekit.dll CACHE FILEPATH
     "glovekit.dll of the mingw build, packed into the Unity package when it exists")
 add_test(NAME unity_package
          COMMAND ${GK_CS_PYTHON} ${gk_unity_dir}/Tests~/check_package.py
                  --out ${gk_cs_out}/unity/package --linux-lib $<TARGET_FILE:glovekit>
-                 --abi-json ${GK_ABI_JSON} --mcs ${GK_MCS} --windows-dll ${GK_UNITY_WINDOWS_DLL})
+                 --abi-json ${GK_ABI_JSON} --mcs ${GK_MCS} --windows-dll ${GK_UNITY_WINDOWS_DLL}
+                 --sdk-version ${PROJECT_VERSION} --homepage ${PROJECT_HOMEPAGE_URL})
 set_tests_properties(unity_package PROPERTIES LABELS unity TIMEOUT 120)

@@ -8,18 +8,22 @@ holds only what is Unity's own: package.json, the Runtime's .asmdef, the frame c
 This script stages the package outside the source tree:
 
   OUT/com.glovekit.unity/                  the package folder (Unity: "Add package from disk")
-    package.json, README.md, LICENSE.md (the repository's LICENSE, Apache-2.0)
+    package.json, README.md, CHANGELOG.md, Third Party Notices.md
+    LICENSE.md                             the repository's LICENSE (Apache-2.0)
+    Documentation~/com.glovekit.unity.md   what the Package Manager's "Documentation" opens
     Runtime/GloveKit.Runtime.asmdef
     Runtime/Conversion/UnityFrames.cs
     Runtime/GloveKit/*.cs                  copied from bindings/csharp/src at pack time
     Runtime/Plugins/Linux/x86_64/libglovekit.so       from --linux-lib (the build's libglovekit)
     Runtime/Plugins/Windows/x86_64/glovekit.dll       from --windows-dll (the mingw build), if given
-    Samples~/HandRig/
+    Samples~/HandRig/                      the sample, with its README
   OUT/com.glovekit.unity-VERSION.tgz       the same as a tarball (Unity: "Add package from tarball")
 
 Every asset gets a .meta file: the plugin ones from the repository (platform settings), the
 others generated with a GUID derived from the asset's path, so that repacking keeps GUIDs stable
-and an immutable (tarball) package has the metas Unity requires. Tests~ is not packed.
+and an immutable (tarball) package has the metas Unity requires. Folders ending in ~
+(Documentation~, Samples~) are not imported by Unity and get no metas. Tests~ is not packed.
+The package CI ships, with both libraries, is made by scripts/test-windows.sh into build/unity/.
 
 Usage: pack.py --out DIR --linux-lib PATH [--windows-dll PATH] [--no-tarball] [--keep-debug]
 (the Linux library is packed with its debug info stripped unless --keep-debug)

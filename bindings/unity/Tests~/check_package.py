@@ -1,13 +1,21 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: Apache-2.0
 """Packs com.glovekit.unity with pack.py and checks what Unity would get (no Unity here):
-package.json, the Runtime's .asmdef, the binding's sources copied once and unchanged, a native
-plugin per platform with its import settings, a .meta for every asset with unique GUIDs, the
-tarball's npm layout, and that the packed Runtime and the sample compile with mcs (C# 7.2; the
-sample against a stub of the UnityEngine types it uses).
+Unity's package layout (README.md, CHANGELOG.md, LICENSE.md, Third Party Notices.md,
+Documentation~/<name>.md, Samples~ with a README per sample; Unity's cus-layout and
+upm-manifestPkg pages), package.json's fields and that its URLs name files of the package, the
+changelog's Keep a Changelog form with the package's version as its newest entry, the version
+equal to the SDK's, the Runtime's .asmdef, the binding's sources copied once and unchanged, a
+native plugin per platform with its import settings, a .meta for every asset with unique GUIDs
+and none inside the folders Unity does not import (Documentation~, Samples~), the tarball's npm
+layout, and that the packed Runtime and the sample compile with mcs (C# 7.2; the sample against
+a stub of the UnityEngine types it uses).
 
-Usage: check_package.py --out DIR --linux-lib PATH --abi-json PATH --mcs PATH [--windows-dll PATH]
-(--windows-dll is packed and checked only if the file exists: the mingw build is optional.)
+Usage: check_package.py --out DIR --linux-lib PATH --abi-json PATH --mcs PATH
+                        --sdk-version X.Y.Z --homepage URL [--windows-dll PATH] [--require-windows]
+--windows-dll is packed and checked only if the file exists (the dev ctest: the mingw build is
+optional); --require-windows fails without it (scripts/test-windows.sh: the package CI ships).
+The package and its tarball are left in DIR; the check's scratch files go to DIR/check/.
 """
 
 import argparse
@@ -49,6 +57,114 @@ def pe_x86_64(path):
     pe = struct.unpack("<I", data[0x3C:0x40])[0]
     return data[pe:pe + 4] == b"PE\0\0" and struct.unpack("<H", data[pe + 4:pe + 6])[0] == 0x8664
 
+NAME = "com.glovekit.unity"
+DOC_FILE = f"Documentation~/{NAME}.md"
+# Unity's package layout (docs.unity3d.com/Manual/cus-layout.html): the files at the root and the
+# documentation as Documentation~/<package-name>.md.
+REQUIRED_FILES = ["package.json", "README.md", "CHANGELOG.md", "LICENSE.md", "Third Party Notices.md", DOC_FILE]
+LINUX_PLUGIN_REL = "Runtime/Plugins/Linux/x86_64/libglovekit.so"
+WINDOWS_PLUGIN_REL = "Runtime/Plugins/Windows/x86_64/glovekit.dll"
+# package.json's links, each to the file of the package that Unity opens when the link cannot be
+# reached (PackageManager UI: Documentation~'s .md, CHANGELOG.md, LICENSE.md).
+URL_FILES = {"documentationUrl": DOC_FILE, "changelogUrl": "CHANGELOG.md", "licensesUrl": "LICENSE.md"}
+KEEP_A_CHANGELOG_SECTIONS = {"Added", "Changed", "Deprecated", "Removed", "Fixed", "Security"}
+
+
+def firmware_guarded_functions():
+    """The functions firmware.h declares inside `#if GK_HAS_FIRMWARE_UPDATE` (0 on _WIN32)."""
+    with open(os.path.join(UNITY, os.pardir, os.pardir, "sdk", "include", "glovekit", "firmware.h")) as fh:
+        text = fh.read()
+    m = re.search(r"^#if GK_HAS_FIRMWARE_UPDATE\n(.*?)^#endif /\* GK_HAS_FIRMWARE_UPDATE \*/", text, re.S | re.M)
+    if not m:
+        return set()
+    body = re.sub(r"/\*.*?\*/", "", m.group(1), flags=re.S)
+    return set(re.findall(r"\b(gk_[a-z0-9_]+)\s*\(", body))
+
+
+def version_key(text):
+    return tuple(int(x) for x in text.split("."))
+
+
+def check_changelog(path, version):
+    """Keep a Changelog: '# Changelog', then '## [X.Y.Z] - YYYY-MM-DD' entries, newest first, the
+    newest the package's version, each with '### Added' (Changed, ...) sections of bullets."""
+    with open(path, encoding="utf-8") as fh:
+        lines = fh.read().split("\n")
+    check(lines[0] == "# Changelog", "CHANGELOG.md does not start with '# Changelog'")
+    entries = []  # [version, date, {section: bullets}]
+    section = None
+    for n, line in enumerate(lines, 1):
+        if line.startswith("## "):
+            m = re.fullmatch(r"## \[(\d+\.\d+\.\d+)\] - (\d{4}-\d{2}-\d{2})", line)
+            check(m is not None, f"CHANGELOG.md:{n}: not '## [X.Y.Z] - YYYY-MM-DD': {line}")
+            if m:
+                entries.append([m.group(1), m.group(2), {}])
+            section = None
+        elif line.startswith("### "):
+            name = line[4:]
+            check(name in KEEP_A_CHANGELOG_SECTIONS, f"CHANGELOG.md:{n}: unknown section '{name}'")
+            check(bool(entries), f"CHANGELOG.md:{n}: a section before the first version")
+            if entries:
+                section = name
+                entries[-1][2].setdefault(name, 0)
+        elif line.startswith("- ") and entries and section:
+            entries[-1][2][section] += 1
+    check(bool(entries), "CHANGELOG.md has no version entry")
+    if not entries:
+        return
+    check(entries[0][0] == version, f"CHANGELOG.md's newest entry is {entries[0][0]}, package.json has {version}")
+    for (v1, d1, _), (v2, d2, _) in zip(entries, entries[1:]):
+        check(version_key(v1) > version_key(v2), f"CHANGELOG.md: {v1} is listed above {v2}, not newer")
+        check(d1 >= d2, f"CHANGELOG.md: {v1} ({d1}) is dated before {v2} ({d2})")
+    for v, _, sections in entries:
+        check(sections and all(sections.values()), f"CHANGELOG.md: {v} has an empty entry or section")
+
+
+def check_layout(pkg, manifest, homepage):
+    """The files and package.json fields of Unity's layout and manifest pages."""
+    for rel in REQUIRED_FILES:
+        path = os.path.join(pkg, rel)
+        check(os.path.isfile(path) and open(path, "rb").read().strip() != b"", f"{rel} is missing or empty")
+    check(re.fullmatch(r"[a-z0-9][a-z0-9._-]*", manifest["name"]) is not None and len(manifest["name"]) <= 214,
+          "package.json: name is not a lower-case reverse-domain name")
+    check(re.fullmatch(r"\d+\.\d+\.\d+", manifest["version"]) is not None, "package.json: version is not X.Y.Z")
+    check(re.fullmatch(r"\d{4}\.\d+", manifest.get("unity", "")) is not None, "package.json: unity is not YYYY.N")
+    for key in ("displayName", "description"):
+        check(bool(str(manifest.get(key, "")).strip()), f"package.json: no {key}")
+    check(bool(manifest.get("author", {}).get("name")), "package.json: author has no name")
+    # Each link names the file of this package at this version under the project's home page, so a
+    # version bump that misses one fails here.
+    base = f"{homepage.rstrip('/')}/unity/{manifest['version']}/"
+    for key, rel in URL_FILES.items():
+        url = manifest.get(key, "")
+        check(url == base + rel, f"package.json: {key} is '{url}', expected '{base + rel}'")
+        check(os.path.isfile(os.path.join(pkg, rel)), f"package.json: {key} names {rel}, not in the package")
+    docs = [f for f in os.listdir(os.path.join(pkg, "Documentation~")) if f.endswith(".md")] \
+        if os.path.isdir(os.path.join(pkg, "Documentation~")) else []
+    # Unity opens index.md, else tableofcontents.md, else the first .md: one file, no doubt which.
+    check(docs == [os.path.basename(DOC_FILE)], f"Documentation~ holds {docs}, expected only {DOC_FILE}")
+    check_changelog(os.path.join(pkg, "CHANGELOG.md"), manifest["version"])
+    for sample in manifest.get("samples", []):
+        for key in ("displayName", "description", "path"):
+            check(bool(sample.get(key)), f"package.json: a sample without {key}")
+        path = sample.get("path", "")
+        check(path.startswith("Samples~/"), f"sample {path}: not under Samples~/")
+        readme = os.path.join(pkg, path, "README.md")
+        check(os.path.isfile(readme), f"sample {path}: no README.md")
+        if os.path.isfile(readme):
+            with open(readme, encoding="utf-8") as fh:
+                text = fh.read()
+            check("Add package from tarball" in " ".join(text.split()),
+                  f"sample {path}: README.md does not start from 'Add package from tarball'")
+            # Every Inspector field of the sample's components is described in its README.
+            for cs in glob.glob(os.path.join(pkg, path, "*.cs")):
+                with open(cs, encoding="utf-8") as fh:
+                    fields = re.findall(r"^\s*(?:\[[^\]]*\]\s*)*public (?!static|const|sealed|void)[\w.<>\[\]]+ (\w+)"
+                                        r"\s*(?:=|;)", fh.read(), re.M)
+                check(bool(fields), f"{os.path.basename(cs)}: no public fields found")
+                for field in fields:
+                    check(f"`{field}`" in text, f"sample {path}: README.md does not describe the field {field}")
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -56,9 +172,19 @@ def main():
     ap.add_argument("--linux-lib", required=True)
     ap.add_argument("--abi-json", required=True)
     ap.add_argument("--mcs", required=True)
+    ap.add_argument("--sdk-version", required=True, help="the SDK's version (CMake's PROJECT_VERSION)")
+    ap.add_argument("--homepage", required=True, help="the project's home page (CMake's HOMEPAGE_URL)")
     ap.add_argument("--windows-dll")
+    ap.add_argument("--require-windows", action="store_true",
+                    help="fail unless --windows-dll is a PE x86-64 DLL exporting the C API")
     args = ap.parse_args()
     windows = args.windows_dll if args.windows_dll and os.path.isfile(args.windows_dll) else None
+    if args.require_windows and not windows:
+        print(f"check_package: FAILED\n  --require-windows: no glovekit.dll at {args.windows_dll} "
+              "(scripts/build-windows.sh builds it)")
+        return 1
+    scratch = os.path.join(args.out, "check")
+    os.makedirs(scratch, exist_ok=True)
 
     cmd = [sys.executable, os.path.join(UNITY, "pack.py"), "--out", args.out, "--linux-lib", args.linux_lib]
     if windows:
@@ -74,6 +200,9 @@ def main():
     check(manifest["name"] == "com.glovekit.unity", "package name " + manifest["name"])
     check(manifest["version"] == abi_version,
           f"package.json version {manifest['version']} is not the header's {abi_version}")
+    check(manifest["version"] == args.sdk_version,
+          f"package.json version {manifest['version']} is not the SDK's {args.sdk_version} (CMakeLists.txt)")
+    check_layout(pkg, manifest, args.homepage)
     check("unity" in manifest and "displayName" in manifest, "package.json lacks unity/displayName")
     check(manifest.get("license") == "Apache-2.0", "package.json: license is not Apache-2.0")
     with open(os.path.join(UNITY, os.pardir, os.pardir, "LICENSE"), "rb") as a, \
@@ -116,16 +245,22 @@ def main():
         with open(win + ".meta") as fh:
             check("Standalone: Win64" in fh.read(), "the Windows plugin's meta does not enable Win64")
         objdump = shutil.which("x86_64-w64-mingw32-objdump")
+        check(objdump or not args.require_windows,
+              "--require-windows: x86_64-w64-mingw32-objdump is missing (binutils-mingw-w64)")
         if objdump:
-            # The DLL's export table: every function of the header but firmware.h's, which the
-            # mingw build leaves out (no libusb/libsodium for mingw-w64).
+            # The DLL's export table: every function of the C API but those firmware.h declares
+            # only where GK_HAS_FIRMWARE_UPDATE is 1, which it is not on Windows.
             out = subprocess.run([objdump, "-p", win], check=True, capture_output=True, text=True).stdout
             exports = set(re.findall(r"\b(gk_[a-z0-9_]+)\b", out))
             with open(args.abi_json) as fh:
                 functions = set(json.load(fh)["functions"])
-            missing = sorted(f for f in functions - exports if not f.startswith("gk_firmware_"))
+            not_on_windows = firmware_guarded_functions()
+            check(not_on_windows and not_on_windows <= functions,
+                  f"firmware.h's GK_HAS_FIRMWARE_UPDATE block: {sorted(not_on_windows)} not in the ABI list")
+            missing = sorted(functions - not_on_windows - exports)
             check(not missing, "glovekit.dll does not export " + ", ".join(missing))
-            print("check_package: glovekit.dll lacks " + ", ".join(sorted(functions - exports)))
+            print(f"check_package: glovekit.dll exports {len(functions & exports)} of the {len(functions)} "
+                  f"functions; without GK_HAS_FIRMWARE_UPDATE: {', '.join(sorted(functions - exports))}")
     else:
         check(not os.path.exists(os.path.dirname(win)), "a Windows plugin folder without a DLL")
         print("check_package: no mingw DLL, Linux plugin only")
@@ -147,6 +282,13 @@ def main():
                     guids[g[0]] = rel
             else:
                 check(os.path.exists(path + ".meta"), "no meta for " + rel)
+    # Folders ending in ~ are not imported (Unity's "hidden" rule); a .meta there would be
+    # stale the day the sample is imported into Assets/, where Unity writes its own.
+    for root, dirs, files in os.walk(pkg):
+        if any(part.endswith("~") for part in os.path.relpath(root, pkg).split(os.sep)):
+            for name in files:
+                check(not name.endswith(".meta"),
+                      "a .meta in a folder Unity does not import: " + os.path.relpath(os.path.join(root, name), pkg))
     check(not os.path.exists(os.path.join(pkg, "Tests~")), "Tests~ was packed")
     check(not os.path.exists(os.path.join(pkg, "pack.py")), "pack.py was packed")
 
@@ -154,22 +296,31 @@ def main():
     with tarfile.open(tgz) as tar:
         names = tar.getnames()
     check(all(n == "package" or n.startswith("package/") for n in names), "tarball entries outside package/")
-    check("package/package.json" in names and "package/Runtime/GloveKit/Device.cs" in names, "tarball incomplete")
+    staged = set()
+    for root, dirs, files in os.walk(pkg):
+        for name in dirs + files:
+            staged.add("package/" + os.path.relpath(os.path.join(root, name), pkg).replace(os.sep, "/"))
+    check(set(names) - {"package"} == staged,
+          f"the tarball and the package folder differ: {sorted(set(names) ^ staged - {'package'})[:5]}")
+    for required in REQUIRED_FILES + ["Runtime/GloveKit/Device.cs", LINUX_PLUGIN_REL]:
+        check("package/" + required in names, "the tarball lacks " + required)
+    if windows:
+        check("package/" + WINDOWS_PLUGIN_REL in names, "the tarball lacks " + WINDOWS_PLUGIN_REL)
 
     # The packed Runtime compiles on its own, and the sample against it.
-    runtime_dll = os.path.join(args.out, "GloveKit.Runtime.dll")
+    runtime_dll = os.path.join(scratch, "GloveKit.Runtime.dll")
     runtime_src = sorted(glob.glob(os.path.join(pkg, "Runtime", "**", "*.cs"), recursive=True))
     r = subprocess.run([args.mcs, "-langversion:7.2", "-target:library", "-warnaserror+", "-out:" + runtime_dll]
                        + runtime_src, capture_output=True, text=True)
     check(r.returncode == 0, "the packed Runtime does not compile:\n" + r.stdout + r.stderr)
-    stub_dll = os.path.join(args.out, "UnityEngine.dll")
+    stub_dll = os.path.join(scratch, "UnityEngine.dll")
     r = subprocess.run([args.mcs, "-langversion:7.2", "-target:library", "-warnaserror+", "-out:" + stub_dll,
                         os.path.join(HERE, "UnityEngineStub.cs")], capture_output=True, text=True)
     check(r.returncode == 0, "the UnityEngine stub does not compile:\n" + r.stdout + r.stderr)
     sample_src = sorted(glob.glob(os.path.join(pkg, "Samples~", "**", "*.cs"), recursive=True))
     check(len(sample_src) >= 1, "no sample source")
     r = subprocess.run([args.mcs, "-langversion:7.2", "-target:library", "-warnaserror+",
-                        "-out:" + os.path.join(args.out, "GloveKit.Samples.HandRig.dll"),
+                        "-out:" + os.path.join(scratch, "GloveKit.Samples.HandRig.dll"),
                         "-r:" + runtime_dll, "-r:" + stub_dll] + sample_src, capture_output=True, text=True)
     check(r.returncode == 0, "the sample does not compile:\n" + r.stdout + r.stderr)
     # The README's example (the ```csharp block under "## Use") compiles as written too.
@@ -179,11 +330,11 @@ def main():
     check(m is not None, "README.md: no ```csharp block under '## Use'")
     if m is not None:
         check("errors=0" not in m.group(1), "README.md's example hides behind errors=0")
-        example = os.path.join(args.out, "readme_example.cs")
+        example = os.path.join(scratch, "readme_example.cs")
         with open(example, "w", encoding="utf-8") as fh:
             fh.write(m.group(1))
         r = subprocess.run([args.mcs, "-langversion:7.2", "-target:library", "-warnaserror+",
-                            "-out:" + os.path.join(args.out, "readme_example.dll"),
+                            "-out:" + os.path.join(scratch, "readme_example.dll"),
                             "-r:" + runtime_dll, "-r:" + stub_dll, example],
                            capture_output=True, text=True)
         check(r.returncode == 0, "README.md's example does not compile as written:\n" + r.stdout
