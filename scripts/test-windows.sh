@@ -1,9 +1,16 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
-# Builds the Windows programs (scripts/build-windows.sh) and runs them under wine, headless:
-#   2. the COM port backend (gk_serial_win32_tests.exe) on a COM port that wine maps to a Linux
+# Builds the Windows programs (scripts/build-windows.sh), packs the Unity package with its DLL,
+# and runs the programs under wine, headless:
+#   1. the Unity package with both native libraries (no wine needed, so it comes first):
+#      glovekit.dll of this build and libglovekit.so of the dev build (scripts/test.sh builds it
+#      before), packed by bindings/unity/pack.py and checked by its Tests~/check_package.py with
+#      --require-windows; the tarball is left at build/unity/com.glovekit.unity-VERSION.tgz
+#      (GK_UNITY_OUT=dir puts it elsewhere) and its path printed;
+#   2. the C API tests (gk_api_tests.exe);
+#   3. the COM port backend (gk_serial_win32_tests.exe) on a COM port that wine maps to a Linux
 #      pty, whose master tests/transport/win32_pty_peer.py holds (echo, then hang-up);
-#   3. glovekit.exe end to end: `glovekit sim --wire` writes a simulated glove's wire bytes, the
+#   4. glovekit.exe end to end: `glovekit sim --wire` writes a simulated glove's wire bytes, the
 #      peer plays them into a pty mapped to another COM port at 115200 baud's pace, and
 #      `glovekit stream serial://COMn` decodes them through the library.
 # The wine prefix lives in build/win/wineprefix and is made once (wineboot -i). Console programs
@@ -16,6 +23,31 @@ step() { printf '\n==== windows: %s (%s)\n' "$1" "$(date +%H:%M:%S)"; }
 
 step "cross build (mingw-w64)"
 bash scripts/build-windows.sh
+
+step "Unity package: the Linux .so and this build's glovekit.dll"
+# The dev build gives the Linux library and the C API's description (gk_abi.py's output, what
+# every binding is checked against); the version and home page come from CMake's configure of
+# this build, the same CMakeLists.txt.
+unity_out="${GK_UNITY_OUT:-build/unity}"
+linux_lib="${GK_UNITY_LINUX_LIB:-build/dev/sdk/src/capi/libglovekit.so}"
+abi_json="${GK_UNITY_ABI_JSON:-build/dev/bindings/glovekit-abi.json}"
+for f in "$linux_lib" "$abi_json"; do
+  [ -f "$f" ] || {
+    echo "test-windows: $f is missing: build the dev preset first" \
+      "(cmake --preset dev && cmake --build build/dev --target glovekit gk_abi_json)" >&2
+    exit 1
+  }
+done
+command -v mcs >/dev/null || { echo "test-windows: mcs is missing (mono-mcs; scripts/setup.sh)" >&2; exit 1; }
+cache_value() { sed -n "s/^$1:[A-Z]*=//p" "$build_dir/CMakeCache.txt"; }
+sdk_version=$(cache_value CMAKE_PROJECT_VERSION)
+homepage=$(cache_value CMAKE_PROJECT_HOMEPAGE_URL)
+python3 bindings/unity/Tests~/check_package.py --out "$unity_out" --linux-lib "$linux_lib" \
+  --abi-json "$abi_json" --mcs "$(command -v mcs)" --windows-dll "$build_dir/sdk/src/capi/glovekit.dll" \
+  --require-windows --sdk-version "$sdk_version" --homepage "$homepage"
+tarball="$unity_out/com.glovekit.unity-$sdk_version.tgz"
+[ -f "$tarball" ] || { echo "test-windows: no $tarball after packing" >&2; exit 1; }
+echo "test-windows: Unity package (Linux .so + Windows .dll): $tarball ($(du -h "$tarball" | cut -f1))"
 
 command -v wine >/dev/null || { echo "test-windows: wine is missing (scripts/setup.sh)" >&2; exit 1; }
 export WINEPREFIX="$PWD/$build_dir/wineprefix"

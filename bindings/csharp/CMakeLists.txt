@@ -110,3 +110,10 @@ add_test(NAME unity_package
                  --abi-json ${GK_ABI_JSON} --mcs ${GK_MCS} --windows-dll ${GK_UNITY_WINDOWS_DLL}
                  --sdk-version ${PROJECT_VERSION} --homepage ${PROJECT_HOMEPAGE_URL})
 set_tests_properties(unity_package PROPERTIES LABELS unity TIMEOUT 120)
+# Each of check_package.py's layout rules on a package broken in that one way (seconds: no mcs).
+add_test(NAME unity_package_rules
+         COMMAND ${GK_CS_PYTHON} ${gk_unity_dir}/Tests~/check_package_rules_test.py
+                 --out ${gk_cs_out}/unity/rules --linux-lib $<TARGET_FILE:glovekit>
+                 --abi-json ${GK_ABI_JSON} --sdk-version ${PROJECT_VERSION}
+                 --homepage ${PROJECT_HOMEPAGE_URL})
+set_tests_properties(unity_package_rules PROPERTIES LABELS unity TIMEOUT 60)

@@ -120,7 +120,36 @@ def check_changelog(path, version):
         check(sections and all(sections.values()), f"CHANGELOG.md: {v} has an empty entry or section")
 
 
-def check_layout(pkg, manifest, homepage):
+def check_metas(pkg):
+    """A .meta beside every asset Unity imports, unique GUIDs, no orphans, none in ~ folders."""
+    # Every asset has a .meta (Samples~ and Tests~ are not imported), GUIDs unique, no orphan metas.
+    guids = {}
+    for root, dirs, files in os.walk(pkg):
+        dirs[:] = [d for d in dirs if not d.endswith("~")]
+        for name in dirs + files:
+            path = os.path.join(root, name)
+            rel = os.path.relpath(path, pkg)
+            if name.endswith(".meta"):
+                check(os.path.exists(path[:-5]), "orphan meta " + rel)
+                with open(path) as fh:
+                    g = [l.split()[1] for l in fh if l.startswith("guid:")]
+                check(len(g) == 1 and len(g[0]) == 32, "bad guid in " + rel)
+                if g:
+                    check(g[0] not in guids, f"guid of {rel} also in {guids.get(g[0])}")
+                    guids[g[0]] = rel
+            else:
+                check(os.path.exists(path + ".meta"), "no meta for " + rel)
+    # Folders ending in ~ are not imported (Unity's "hidden" rule); a .meta there would be
+    # stale the day the sample is imported into Assets/, where Unity writes its own.
+    for root, dirs, files in os.walk(pkg):
+        if any(part.endswith("~") for part in os.path.relpath(root, pkg).split(os.sep)):
+            for name in files:
+                check(not name.endswith(".meta"),
+                      "a .meta in a folder Unity does not import: " + os.path.relpath(os.path.join(root, name), pkg))
+    return guids
+
+
+def check_layout(pkg, manifest, homepage, sdk_version):
     """The files and package.json fields of Unity's layout and manifest pages."""
     for rel in REQUIRED_FILES:
         path = os.path.join(pkg, rel)
@@ -128,6 +157,8 @@ def check_layout(pkg, manifest, homepage):
     check(re.fullmatch(r"[a-z0-9][a-z0-9._-]*", manifest["name"]) is not None and len(manifest["name"]) <= 214,
           "package.json: name is not a lower-case reverse-domain name")
     check(re.fullmatch(r"\d+\.\d+\.\d+", manifest["version"]) is not None, "package.json: version is not X.Y.Z")
+    check(manifest["version"] == sdk_version,
+          f"package.json version {manifest['version']} is not the SDK's {sdk_version} (CMakeLists.txt)")
     check(re.fullmatch(r"\d{4}\.\d+", manifest.get("unity", "")) is not None, "package.json: unity is not YYYY.N")
     for key in ("displayName", "description"):
         check(bool(str(manifest.get(key, "")).strip()), f"package.json: no {key}")
@@ -143,7 +174,8 @@ def check_layout(pkg, manifest, homepage):
         if os.path.isdir(os.path.join(pkg, "Documentation~")) else []
     # Unity opens index.md, else tableofcontents.md, else the first .md: one file, no doubt which.
     check(docs == [os.path.basename(DOC_FILE)], f"Documentation~ holds {docs}, expected only {DOC_FILE}")
-    check_changelog(os.path.join(pkg, "CHANGELOG.md"), manifest["version"])
+    if os.path.isfile(os.path.join(pkg, "CHANGELOG.md")):
+        check_changelog(os.path.join(pkg, "CHANGELOG.md"), manifest["version"])
     for sample in manifest.get("samples", []):
         for key in ("displayName", "description", "path"):
             check(bool(sample.get(key)), f"package.json: a sample without {key}")
@@ -200,9 +232,7 @@ def main():
     check(manifest["name"] == "com.glovekit.unity", "package name " + manifest["name"])
     check(manifest["version"] == abi_version,
           f"package.json version {manifest['version']} is not the header's {abi_version}")
-    check(manifest["version"] == args.sdk_version,
-          f"package.json version {manifest['version']} is not the SDK's {args.sdk_version} (CMakeLists.txt)")
-    check_layout(pkg, manifest, args.homepage)
+    check_layout(pkg, manifest, args.homepage, args.sdk_version)
     check("unity" in manifest and "displayName" in manifest, "package.json lacks unity/displayName")
     check(manifest.get("license") == "Apache-2.0", "package.json: license is not Apache-2.0")
     with open(os.path.join(UNITY, os.pardir, os.pardir, "LICENSE"), "rb") as a, \
@@ -265,30 +295,7 @@ def main():
         check(not os.path.exists(os.path.dirname(win)), "a Windows plugin folder without a DLL")
         print("check_package: no mingw DLL, Linux plugin only")
 
-    # Every asset has a .meta (Samples~ and Tests~ are not imported), GUIDs unique, no orphan metas.
-    guids = {}
-    for root, dirs, files in os.walk(pkg):
-        dirs[:] = [d for d in dirs if not d.endswith("~")]
-        for name in dirs + files:
-            path = os.path.join(root, name)
-            rel = os.path.relpath(path, pkg)
-            if name.endswith(".meta"):
-                check(os.path.exists(path[:-5]), "orphan meta " + rel)
-                with open(path) as fh:
-                    g = [l.split()[1] for l in fh if l.startswith("guid:")]
-                check(len(g) == 1 and len(g[0]) == 32, "bad guid in " + rel)
-                if g:
-                    check(g[0] not in guids, f"guid of {rel} also in {guids.get(g[0])}")
-                    guids[g[0]] = rel
-            else:
-                check(os.path.exists(path + ".meta"), "no meta for " + rel)
-    # Folders ending in ~ are not imported (Unity's "hidden" rule); a .meta there would be
-    # stale the day the sample is imported into Assets/, where Unity writes its own.
-    for root, dirs, files in os.walk(pkg):
-        if any(part.endswith("~") for part in os.path.relpath(root, pkg).split(os.sep)):
-            for name in files:
-                check(not name.endswith(".meta"),
-                      "a .meta in a folder Unity does not import: " + os.path.relpath(os.path.join(root, name), pkg))
+    guids = check_metas(pkg)
     check(not os.path.exists(os.path.join(pkg, "Tests~")), "Tests~ was packed")
     check(not os.path.exists(os.path.join(pkg, "pack.py")), "pack.py was packed")
 
