@@ -6,7 +6,8 @@
 #      glovekit.dll of this build and libglovekit.so of the dev build (scripts/test.sh builds it
 #      before), packed by bindings/unity/pack.py and checked by its Tests~/check_package.py with
 #      --require-windows; the tarball is left at build/unity/com.glovekit.unity-VERSION.tgz
-#      (GK_UNITY_OUT=dir puts it elsewhere) and its path printed;
+#      (GK_UNITY_OUT=dir puts it elsewhere) and its path printed; glovekit.exe then runs 1 s of
+#      sim:// under wine on the packed (stripped) DLL;
 #   2. the C API tests (gk_api_tests.exe);
 #   3. the COM port backend (gk_serial_win32_tests.exe) on a COM port that wine maps to a Linux
 #      pty, whose master tests/transport/win32_pty_peer.py holds (echo, then hang-up);
@@ -73,6 +74,16 @@ cleanup() {
   wineserver -k 2>/dev/null || true
 }
 trap cleanup EXIT
+
+step "Unity package: its stripped glovekit.dll runs under wine"
+# The DLL that pack.py stripped, not the build's: the only glovekit.dll on the search path.
+packed_dll_dir="$unity_out/com.glovekit.unity/Runtime/Plugins/Windows/x86_64"
+packed_wire="$build_dir/unity-sim-wire.bin"
+rm -f "$packed_wire"
+WINEPATH="$(winpath "$packed_dll_dir")" wine "$build_dir/samples/cli/glovekit.exe" sim --duration 1 \
+  --rate 100 --side right --wire "$(winpath "$(dirname "$packed_wire")")\\$(basename "$packed_wire")" >/dev/null
+[ -s "$packed_wire" ] || { echo "test-windows: the packed glovekit.dll wrote no sim:// bytes" >&2; exit 1; }
+echo "test-windows: glovekit.exe on the packed DLL: $(stat -c %s "$packed_wire") bytes of 1 s of sim://"
 
 # start_peer COMn MODE ARGS...: the pty peer in the background; waits until the port is mapped.
 start_peer() {

@@ -26,7 +26,8 @@ and an immutable (tarball) package has the metas Unity requires. Folders ending 
 The package CI ships, with both libraries, is made by scripts/test-windows.sh into build/unity/.
 
 Usage: pack.py --out DIR --linux-lib PATH [--windows-dll PATH] [--no-tarball] [--keep-debug]
-(the Linux library is packed with its debug info stripped unless --keep-debug)
+(the Linux library is packed with its debug info stripped, the DLL with its debug info and COFF
+symbol table, unless --keep-debug)
 """
 
 import argparse
@@ -100,7 +101,7 @@ def main():
     ap.add_argument("--linux-lib", required=True, help="libglovekit.so of a Linux x86_64 build")
     ap.add_argument("--windows-dll", help="glovekit.dll of the mingw build (build/win/sdk/src/capi)")
     ap.add_argument("--no-tarball", action="store_true")
-    ap.add_argument("--keep-debug", action="store_true", help="do not strip the Linux library's debug info")
+    ap.add_argument("--keep-debug", action="store_true", help="do not strip the libraries")
     args = ap.parse_args()
 
     with open(os.path.join(HERE, "package.json")) as fh:
@@ -128,7 +129,14 @@ def main():
     else:
         shutil.copy2(os.path.realpath(args.linux_lib), linux_dst)
     if args.windows_dll:
-        shutil.copy2(args.windows_dll, os.path.join(package, WINDOWS_PLUGIN))
+        windows_dst = os.path.join(package, WINDOWS_PLUGIN)
+        mingw_strip = shutil.which("x86_64-w64-mingw32-strip")
+        if mingw_strip and not args.keep_debug:
+            # The mingw runtime's debug info and the COFF symbol table (4.9 MB -> 2.7 MB): Windows
+            # binds a DLL's functions through its export table, which stripping keeps.
+            subprocess.run([mingw_strip, "--strip-unneeded", "-o", windows_dst, args.windows_dll], check=True)
+        else:
+            shutil.copy2(args.windows_dll, windows_dst)
     else:
         # No DLL: drop its folder and import settings, so no meta is left without its asset.
         shutil.rmtree(os.path.join(package, "Runtime", "Plugins", "Windows"))
