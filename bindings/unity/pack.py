@@ -8,21 +8,26 @@ holds only what is Unity's own: package.json, the Runtime's .asmdef, the frame c
 This script stages the package outside the source tree:
 
   OUT/com.glovekit.unity/                  the package folder (Unity: "Add package from disk")
-    package.json, README.md, LICENSE.md (the repository's LICENSE, Apache-2.0)
+    package.json, README.md, CHANGELOG.md, Third Party Notices.md
+    LICENSE.md                             the repository's LICENSE (Apache-2.0)
+    Documentation~/com.glovekit.unity.md   what the Package Manager's "Documentation" opens
     Runtime/GloveKit.Runtime.asmdef
     Runtime/Conversion/UnityFrames.cs
     Runtime/GloveKit/*.cs                  copied from bindings/csharp/src at pack time
     Runtime/Plugins/Linux/x86_64/libglovekit.so       from --linux-lib (the build's libglovekit)
     Runtime/Plugins/Windows/x86_64/glovekit.dll       from --windows-dll (the mingw build), if given
-    Samples~/HandRig/
+    Samples~/HandRig/                      the sample, with its README
   OUT/com.glovekit.unity-VERSION.tgz       the same as a tarball (Unity: "Add package from tarball")
 
 Every asset gets a .meta file: the plugin ones from the repository (platform settings), the
 others generated with a GUID derived from the asset's path, so that repacking keeps GUIDs stable
-and an immutable (tarball) package has the metas Unity requires. Tests~ is not packed.
+and an immutable (tarball) package has the metas Unity requires. Folders ending in ~
+(Documentation~, Samples~) are not imported by Unity and get no metas. Tests~ is not packed.
+The package CI ships, with both libraries, is made by scripts/test-windows.sh into build/unity/.
 
 Usage: pack.py --out DIR --linux-lib PATH [--windows-dll PATH] [--no-tarball] [--keep-debug]
-(the Linux library is packed with its debug info stripped unless --keep-debug)
+(the Linux library is packed with its debug info stripped, the DLL with its debug info and COFF
+symbol table, unless --keep-debug)
 """
 
 import argparse
@@ -96,7 +101,7 @@ def main():
     ap.add_argument("--linux-lib", required=True, help="libglovekit.so of a Linux x86_64 build")
     ap.add_argument("--windows-dll", help="glovekit.dll of the mingw build (build/win/sdk/src/capi)")
     ap.add_argument("--no-tarball", action="store_true")
-    ap.add_argument("--keep-debug", action="store_true", help="do not strip the Linux library's debug info")
+    ap.add_argument("--keep-debug", action="store_true", help="do not strip the libraries")
     args = ap.parse_args()
 
     with open(os.path.join(HERE, "package.json")) as fh:
@@ -124,7 +129,14 @@ def main():
     else:
         shutil.copy2(os.path.realpath(args.linux_lib), linux_dst)
     if args.windows_dll:
-        shutil.copy2(args.windows_dll, os.path.join(package, WINDOWS_PLUGIN))
+        windows_dst = os.path.join(package, WINDOWS_PLUGIN)
+        mingw_strip = shutil.which("x86_64-w64-mingw32-strip")
+        if mingw_strip and not args.keep_debug:
+            # The mingw runtime's debug info and the COFF symbol table (4.9 MB -> 2.7 MB): Windows
+            # binds a DLL's functions through its export table, which stripping keeps.
+            subprocess.run([mingw_strip, "--strip-unneeded", "-o", windows_dst, args.windows_dll], check=True)
+        else:
+            shutil.copy2(args.windows_dll, windows_dst)
     else:
         # No DLL: drop its folder and import settings, so no meta is left without its asset.
         shutil.rmtree(os.path.join(package, "Runtime", "Plugins", "Windows"))
