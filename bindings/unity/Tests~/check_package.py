@@ -172,8 +172,16 @@ def check_layout(pkg, manifest, homepage, sdk_version):
         check(os.path.isfile(os.path.join(pkg, rel)), f"package.json: {key} names {rel}, not in the package")
     docs = [f for f in os.listdir(os.path.join(pkg, "Documentation~")) if f.endswith(".md")] \
         if os.path.isdir(os.path.join(pkg, "Documentation~")) else []
-    # Unity opens index.md, else tableofcontents.md, else the first .md: one file, no doubt which.
-    check(docs == [os.path.basename(DOC_FILE)], f"Documentation~ holds {docs}, expected only {DOC_FILE}")
+    # Unity opens index.md, else tableofcontents.md, else the first .md in name order: the
+    # package's page must be the one it opens; every other page is reached from it by a link.
+    main_doc = os.path.basename(DOC_FILE)
+    opened = next((f for f in ("index.md", "tableofcontents.md") if f in docs), min(docs, default=None))
+    check(opened == main_doc, f"Documentation~ holds {sorted(docs)}: Unity would open {opened}, not {DOC_FILE}")
+    if main_doc in docs:
+        with open(os.path.join(pkg, DOC_FILE), encoding="utf-8") as fh:
+            main_text = fh.read()
+        for other in sorted(set(docs) - {main_doc}):
+            check(f"({other})" in main_text, f"Documentation~/{other} is not linked from {DOC_FILE}")
     if os.path.isfile(os.path.join(pkg, "CHANGELOG.md")):
         check_changelog(os.path.join(pkg, "CHANGELOG.md"), manifest["version"])
     for sample in manifest.get("samples", []):
