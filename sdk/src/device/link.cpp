@@ -63,14 +63,23 @@ void Link::send_packet(gk_proto_packet &packet) {
     util::raise(util::Errc::unknown, "cannot encode {}: {}", gk_proto_packet_type_string(type),
                 gk_proto_result_string(r));
   }
-  std::unique_lock write_lock(write_mutex_);
-  const transport::IoResult w = stream_->write({frame, len});
-  write_lock.unlock();
-  if (w.status != transport::IoStatus::Ok) {
+  bool failed = false;
+  std::string why;
+  {
+    // The failed write's message is taken in the same hold of write_mutex_ as the write: the
+    // stream thread may swap stream_ for a reopened one as soon as the lock is released, and
+    // another thread's next write would overwrite the stream's last error (link.hpp).
+    std::lock_guard write_lock(write_mutex_);
+    const transport::IoResult w = stream_->write({frame, len});
+    failed = w.status != transport::IoStatus::Ok;
+    if (failed) {
+      why = w.status == transport::IoStatus::Closed ? "the stream is closed"
+                                                    : stream_->error_message();
+    }
+  }
+  if (failed) {
     util::raise(util::Errc::io, "{}: cannot send {}: {}", description_,
-                gk_proto_packet_type_string(type),
-                w.status == transport::IoStatus::Closed ? "the stream is closed"
-                                                        : stream_->error_message());
+                gk_proto_packet_type_string(type), why);
   }
 }
 

@@ -128,6 +128,10 @@ class LinkEvents {
 ///     or stop_cv_ (the reopen back-off).
 ///   - write_mutex_, the writer: one write to the stream at a time (the stream thread's START,
 ///     cues and restarts; API threads' commands), and the stream's replacement on a reopen.
+///     Another thread than the stream thread reads stream_ only under it, and a failed write's
+///     stream_->error_message() in the same hold as the write (send_packet, command): after the
+///     unlock the stream may be swapped, or its last error overwritten by the next write. The
+///     stream thread reads stream_ and a failed read's error without it: it alone replaces it.
 ///   - replies_.mutex, the command slot (ReplyMailbox): which command is in flight and its
 ///     reply; one Link::command at a time, the next waits for the slot.
 ///   - feed_->mutex, feed:// links only: a push() against start() and stop(). Not mutex_,
