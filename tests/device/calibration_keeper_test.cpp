@@ -30,9 +30,8 @@ class Keeper : public ::testing::Test {
     poses_.set_present(GK_SIDE_LEFT, true);
   }
   Link &link() { return *links_[0]; }
-  gk_calibration_info info() const {
-    gk_calibration_info out{};
-    out.struct_size = sizeof out;
+  CalibrationInfo info() const {
+    CalibrationInfo out;
     keeper_.info(*links_[0], out);
     return out;
   }
@@ -46,7 +45,7 @@ class Keeper : public ::testing::Test {
     calibrated[0] = true;
     link().replace_calibration(next, calibrated);
     CalibrationKeeper::StoredSide &st = keeper_.side(GK_SIDE_LEFT);
-    st.source = GK_CALIBRATION_SOURCE_SESSION;
+    st.source = CalibrationSource::session;
     st.created_utc = "2026-12-24T10:00:00Z";
     st.unsaved = true;
     keeper_.publish_sources();
@@ -62,23 +61,23 @@ class Keeper : public ::testing::Test {
 
 TEST_F(Keeper, AGloveWithoutAStoredCalibrationIsFactory) {
   keeper_.open(store::CalibrationStore::from_environment(), true);
-  const gk_calibration_info in = info();
-  EXPECT_EQ(in.source, GK_CALIBRATION_SOURCE_FACTORY);
+  const CalibrationInfo in = info();
+  EXPECT_EQ(in.source, CalibrationSource::factory);
   EXPECT_EQ(in.calibrated_units, 0u);
-  EXPECT_EQ(in.unsaved, 0u);
+  EXPECT_FALSE(in.unsaved);
   EXPECT_EQ(std::filesystem::path(in.path).parent_path(), config_.path());
 }
 
 TEST_F(Keeper, SavesToTheFileAndTheGloveAndLoadsItBack) {
   keeper_.open(store::CalibrationStore::from_environment(), true);
   calibrate_unit_0();
-  EXPECT_EQ(info().source, GK_CALIBRATION_SOURCE_SESSION);
-  EXPECT_EQ(info().unsaved, 1u);
+  EXPECT_EQ(info().source, CalibrationSource::session);
+  EXPECT_TRUE(info().unsaved);
   keeper_.save(elsewhere_.path().string());
-  gk_calibration_info in = info();
-  EXPECT_EQ(in.source, GK_CALIBRATION_SOURCE_HOST_FILE);
-  EXPECT_EQ(in.unsaved, 0u);
-  EXPECT_EQ(in.device_copy, 1u) << in.message;
+  CalibrationInfo in = info();
+  EXPECT_EQ(in.source, CalibrationSource::host_file);
+  EXPECT_FALSE(in.unsaved);
+  EXPECT_TRUE(in.device_copy) << in.message;
   EXPECT_TRUE(std::filesystem::exists(in.path));
   EXPECT_EQ(std::filesystem::path(in.path).parent_path(), elsewhere_.path());
 
@@ -102,8 +101,8 @@ TEST_F(Keeper, ResetForgetsTheFileAndTheGlovesCopy) {
   const std::filesystem::path file = info().path;
   ASSERT_TRUE(std::filesystem::exists(file));
   keeper_.reset(std::nullopt);
-  const gk_calibration_info in = info();
-  EXPECT_EQ(in.source, GK_CALIBRATION_SOURCE_FACTORY);
+  const CalibrationInfo in = info();
+  EXPECT_EQ(in.source, CalibrationSource::factory);
   EXPECT_EQ(in.calibrated_units, 0u);
   EXPECT_FALSE(std::filesystem::exists(file));
   // Nothing left to load: neither the file nor the glove's copy.
@@ -116,7 +115,7 @@ TEST_F(Keeper, RefusesToSaveNothingAndAnEmptyDirectory) {
   EXPECT_EQ(code_of([&] { keeper_.save(std::nullopt); }), util::Errc::bad_state);
   EXPECT_EQ(code_of([&] { keeper_.save(std::string()); }), util::Errc::invalid_argument);
   EXPECT_EQ(code_of([&] { keeper_.load(std::string()); }), util::Errc::invalid_argument);
-  EXPECT_EQ(info().source, GK_CALIBRATION_SOURCE_FACTORY);
+  EXPECT_EQ(info().source, CalibrationSource::factory);
 }
 
 // The sources stamped on a stream thread's calibration record follow what the keeper publishes.
@@ -125,11 +124,11 @@ TEST_F(Keeper, StampsRecordsWithTheSourcesInForce) {
   RecordedCalibration rc;
   rc.changed = RecordedCalibration::kSensor;
   keeper_.stamp(rc, GK_SIDE_LEFT);
-  EXPECT_EQ(rc.sensor_source, GK_CALIBRATION_SOURCE_FACTORY);
+  EXPECT_EQ(rc.sensor_source, CalibrationSource::factory);
   calibrate_unit_0();
   keeper_.stamp(rc, GK_SIDE_LEFT);
-  EXPECT_EQ(rc.sensor_source, GK_CALIBRATION_SOURCE_SESSION);
-  EXPECT_EQ(rc.pose_source, GK_CALIBRATION_SOURCE_FACTORY);  // no pose calibration
+  EXPECT_EQ(rc.sensor_source, CalibrationSource::session);
+  EXPECT_EQ(rc.pose_source, CalibrationSource::factory);  // no pose calibration
 }
 
 }  // namespace

@@ -30,11 +30,6 @@ class Runs : public ::testing::Test {
       poses_.set_present(links_.back()->side(), true);
     }
   }
-  gk_calibration_report report_struct() const {
-    gk_calibration_report r{};
-    r.struct_size = sizeof r;
-    return r;
-  }
 
   store::test::ScratchDir config_;
   QuietOwner owner_;
@@ -46,17 +41,16 @@ class Runs : public ::testing::Test {
 
 TEST_F(Runs, OneRunAtATimeAndNoStoreChangeDuringIt) {
   open("sim://?side=left&realtime=0&factory=0");
-  runs_.start(GK_CALIBRATION_GYRO_BIAS, 0);
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, 0); }), util::Errc::bad_state);
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_POSE, 0); }), util::Errc::bad_state);
+  runs_.start(CalibrationKind::gyro_bias, {});
+  EXPECT_EQ(code_of([&] { runs_.start(CalibrationKind::sensors, {}); }), util::Errc::bad_state);
+  EXPECT_EQ(code_of([&] { runs_.start(CalibrationKind::pose, {}); }), util::Errc::bad_state);
   {
     std::lock_guard lock(runs_.mutex());
     EXPECT_EQ(code_of([&] { runs_.require_no_run_locked("save"); }), util::Errc::bad_state);
   }
-  gk_calibration_status st{};
-  st.struct_size = sizeof st;
-  runs_.status(GK_SIDE_LEFT, st);
+  const CalibrationStatus st = runs_.status(GK_SIDE_LEFT);
   EXPECT_EQ(st.side, GK_SIDE_LEFT);
+  EXPECT_EQ(st.kind, CalibrationKind::gyro_bias);
   runs_.cancel();
   std::lock_guard lock(runs_.mutex());
   EXPECT_EQ(code_of([&] { runs_.require_no_run_locked("save"); }), std::nullopt);
@@ -64,12 +58,12 @@ TEST_F(Runs, OneRunAtATimeAndNoStoreChangeDuringIt) {
 
 TEST_F(Runs, FlagsThatDoNotApplyAreRefused) {
   open("sim://?side=left&realtime=0&factory=0");
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, GK_CALIBRATION_FLAG_AUTO_FINISH); }),
+  EXPECT_EQ(code_of([&] { runs_.start(CalibrationKind::sensors, {.auto_finish = true}); }),
             util::Errc::invalid_argument);
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_FACTORY); }),
+  EXPECT_EQ(code_of([&] { runs_.start(CalibrationKind::pose, {.factory = true}); }),
             util::Errc::invalid_argument);
   // Nothing started: nothing to finish or cancel, no report yet.
-  gk_calibration_report r = report_struct();
+  CalibrationReport r;
   EXPECT_EQ(code_of([&] { runs_.finish(r); }), util::Errc::bad_state);
   EXPECT_EQ(code_of([&] { runs_.cancel(); }), util::Errc::bad_state);
   EXPECT_FALSE(runs_.report(r));
@@ -77,25 +71,26 @@ TEST_F(Runs, FlagsThatDoNotApplyAreRefused) {
 
 TEST_F(Runs, ARunWithoutDataIsRefusedWithAReportAndGoesOn) {
   open("sim://?side=left&realtime=0&factory=0");
-  runs_.start(GK_CALIBRATION_GYRO_BIAS, 0);
-  gk_calibration_report r = report_struct();
+  runs_.start(CalibrationKind::gyro_bias, {});
+  CalibrationReport r;
   EXPECT_FALSE(runs_.finish(r));
-  EXPECT_EQ(r.ok, 0u);
-  EXPECT_EQ(r.kind, GK_CALIBRATION_GYRO_BIAS);
-  EXPECT_EQ(r.side_present[GK_SIDE_LEFT], 1u);
-  EXPECT_NE(std::string(r.message).find("left side"), std::string::npos) << r.message;
-  gk_calibration_report last = report_struct();
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.kind, CalibrationKind::gyro_bias);
+  EXPECT_TRUE(r.side_present[GK_SIDE_LEFT]);
+  EXPECT_FALSE(r.side_present[GK_SIDE_RIGHT]);
+  EXPECT_NE(r.message.find("left side"), std::string::npos) << r.message;
+  CalibrationReport last;
   ASSERT_TRUE(runs_.report(last));
-  EXPECT_STREQ(last.message, r.message);
+  EXPECT_EQ(last.message, r.message);
   // Refused, the run restarts: it is still going until cancelled.
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_GYRO_BIAS, 0); }), util::Errc::bad_state);
+  EXPECT_EQ(code_of([&] { runs_.start(CalibrationKind::gyro_bias, {}); }), util::Errc::bad_state);
   runs_.cancel();
 }
 
 TEST_F(Runs, AFeedHasNoSensorCalibration) {
   links_.push_back(std::make_unique<Link>(owner_, poses_, 0, GK_SIDE_LEFT, 100));
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_SENSORS, 0); }), util::Errc::bad_state);
-  EXPECT_EQ(code_of([&] { runs_.start(GK_CALIBRATION_GYRO_BIAS, 0); }), util::Errc::bad_state);
+  EXPECT_EQ(code_of([&] { runs_.start(CalibrationKind::sensors, {}); }), util::Errc::bad_state);
+  EXPECT_EQ(code_of([&] { runs_.start(CalibrationKind::gyro_bias, {}); }), util::Errc::bad_state);
 }
 
 }  // namespace

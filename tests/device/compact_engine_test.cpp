@@ -267,7 +267,7 @@ TEST(CompactEngine, RawModeAsksNothingAndDecodesRawFrames) {
 
 // Protocol 1.2 DEVICE_INFO (docs/protocol.md "Unit-state extension"): a unit's fuse-ROM ASA sets
 // its uncalibrated mag scale (AK8963 datasheet 8.3.11, on the AK8963's axes before the axis
-// map), and a refusal of the stored blob reaches gk_calibration_info::message.
+// map), and a refusal of the stored blob reaches CalibrationInfo::message.
 struct RawRun {
   std::map<std::uint32_t, gk::device::Frame> frames;
   std::string calibration_message;
@@ -286,9 +286,7 @@ RawRun run_raw(const RewritingStream::Edit &edit, std::uint32_t frames) {
     device->calibration_load(dir.string());  // no file here: NOT_FOUND, the message stays
   } catch (const gk::util::Error &) {
   }
-  gk_calibration_info info{};
-  info.struct_size = sizeof info;
-  device->calibration_info(GK_SIDE_RIGHT, info);
+  const gk::device::CalibrationInfo info = device->calibration_info(GK_SIDE_RIGHT);
   out.calibration_message = info.message;
   std::filesystem::remove_all(dir);
   Received received;

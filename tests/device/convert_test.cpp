@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// capi/convert.cpp: the engine's Frame and HandPose as gk_frame and gk_hand_pose, field by field.
+// capi/convert.cpp: the engine's types as the public structs (and back), field by field.
 // Every field gets its own value, doubles that are not floats (each must come out as the nearest
 // float, static_cast's rounding), and the conversion must write every byte of the C struct
 // (converting into two differently poisoned structs gives the same bytes).
@@ -7,9 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstring>
 #include <string>
+#include <utility>
 
 namespace gk::capi {
 namespace {
@@ -235,6 +237,266 @@ TEST(Convert, StatsFieldByField) {
   std::memset(&other, 0x5C, sizeof other);
   stats_to_c(in, other);
   EXPECT_EQ(std::memcmp(&out.frames, &other.frames, kFields - offsetof(gk_stats, frames)), 0);
+}
+
+// A text of @p n bytes whose bytes tell their position (a cut shows where it was made).
+std::string text_of(std::size_t n, char first) {
+  std::string t(n, ' ');
+  for (std::size_t i = 0; i < n; ++i) t[i] = static_cast<char>(first + static_cast<int>(i % 23));
+  return t;
+}
+
+// Each field's text arrives whole, or cut to the array's capacity - 1 bytes and terminated,
+// with every byte of the array written (two poisoned structs end up the same).
+template <std::size_t N>
+void expect_text(const char (&out)[N], const char (&other)[N], const std::string &in) {
+  const std::size_t kept = std::min(in.size(), N - 1);
+  EXPECT_EQ(std::string(out), in.substr(0, kept));
+  EXPECT_EQ(std::memcmp(out, other, N), 0);
+}
+
+TEST(Convert, CalibrationKindsBothWays) {
+  const std::pair<gk_calibration_kind, device::CalibrationKind> kinds[] = {
+      {GK_CALIBRATION_NONE, device::CalibrationKind::none},
+      {GK_CALIBRATION_SENSORS, device::CalibrationKind::sensors},
+      {GK_CALIBRATION_GYRO_BIAS, device::CalibrationKind::gyro_bias},
+      {GK_CALIBRATION_POSE, device::CalibrationKind::pose}};
+  for (const auto &[c, engine] : kinds) {
+    EXPECT_EQ(kind_from_c(c), engine) << c;
+    EXPECT_EQ(kind_to_c(engine), c) << c;
+  }
+}
+
+TEST(Convert, CalibrationSourcesAndAnUnknownOneKeptAsItIs) {
+  EXPECT_EQ(source_to_c(device::CalibrationSource::factory), GK_CALIBRATION_SOURCE_FACTORY);
+  EXPECT_EQ(source_to_c(device::CalibrationSource::host_file), GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(source_to_c(device::CalibrationSource::device), GK_CALIBRATION_SOURCE_DEVICE);
+  EXPECT_EQ(source_to_c(device::CalibrationSource::session), GK_CALIBRATION_SOURCE_SESSION);
+  EXPECT_EQ(source_to_c(device::CalibrationSource::device_factory),
+            GK_CALIBRATION_SOURCE_DEVICE_FACTORY);
+  // A recording of a newer library may name a source this one does not know (recorded_calibration).
+  EXPECT_EQ(static_cast<int>(source_to_c(static_cast<device::CalibrationSource>(200))), 200);
+}
+
+TEST(Convert, CalibrationFlagsAsOptions) {
+  EXPECT_FALSE(options_from_c(0).auto_finish);
+  EXPECT_FALSE(options_from_c(0).factory);
+  EXPECT_TRUE(options_from_c(GK_CALIBRATION_FLAG_AUTO_FINISH).auto_finish);
+  EXPECT_FALSE(options_from_c(GK_CALIBRATION_FLAG_AUTO_FINISH).factory);
+  EXPECT_FALSE(options_from_c(GK_CALIBRATION_FLAG_FACTORY).auto_finish);
+  EXPECT_TRUE(options_from_c(GK_CALIBRATION_FLAG_FACTORY).factory);
+  const device::CalibrationOptions both =
+      options_from_c(GK_CALIBRATION_FLAG_AUTO_FINISH | GK_CALIBRATION_FLAG_FACTORY);
+  EXPECT_TRUE(both.auto_finish);
+  EXPECT_TRUE(both.factory);
+}
+
+TEST(Convert, CalibrationStatusFieldByField) {
+  device::CalibrationStatus in;
+  in.kind = device::CalibrationKind::pose;
+  in.side = GK_SIDE_RIGHT;
+  in.step = 1;
+  in.fraction = value(0, 2) / 2.0;
+  in.still_s = value(1, 1);
+  in.done = true;
+  in.frames = 0x0123456789ABCDEFu;
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    in.units[u].fraction = value(static_cast<int>(u), 1) / 100.0;
+    in.units[u].done = u % 2 == 1;
+  }
+  in.reason = "right index_distal: moving 4.1 deg/s";
+  gk_calibration_status out, other;
+  std::memset(&out, 0xAB, sizeof out);
+  std::memset(&other, 0x5C, sizeof other);
+  calibration_status_to_c(in, out);
+  calibration_status_to_c(in, other);
+  EXPECT_EQ(out.struct_size, sizeof(gk_calibration_status));
+  EXPECT_EQ(out.kind, GK_CALIBRATION_POSE);
+  EXPECT_EQ(out.side, GK_SIDE_RIGHT);
+  EXPECT_EQ(out.step, 1u);
+  EXPECT_EQ(out.progress, static_cast<float>(in.fraction));
+  EXPECT_EQ(out.still_s, rounded(1, 1));
+  EXPECT_EQ(out.done, 1u);
+  EXPECT_EQ(out.frames, in.frames);
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    EXPECT_EQ(out.units[u].progress, static_cast<float>(in.units[u].fraction)) << u;
+    EXPECT_EQ(out.units[u].done, u % 2 == 1 ? 1u : 0u) << u;
+  }
+  expect_text(out.reason, other.reason, in.reason);
+  // A reason longer than the array is cut; a run not going is all zeros but the size.
+  in.reason = text_of(3 * sizeof out.reason, 'a');
+  calibration_status_to_c(in, out);
+  calibration_status_to_c(in, other);
+  expect_text(out.reason, other.reason, in.reason);
+  calibration_status_to_c(device::CalibrationStatus{}, out);
+  EXPECT_EQ(out.kind, GK_CALIBRATION_NONE);
+  EXPECT_EQ(out.done, 0u);
+  EXPECT_EQ(out.frames, 0u);
+  EXPECT_STREQ(out.reason, "");
+}
+
+TEST(Convert, CalibrationReportFieldByField) {
+  device::CalibrationReport in;
+  in.kind = device::CalibrationKind::sensors;
+  in.ok = true;
+  in.heading_rad = value(2, 1);
+  in.message = "left side: unit 3 moved\nright side: unit 4 missing";
+  in.side_present = {false, true};
+  for (std::size_t s = 0; s < 2; ++s) {
+    for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      device::UnitResult &r = in.units[s][u];
+      r.accepted = (s + u) % 3 != 0;
+      r.residual = value(static_cast<int>(100 * s + u), 2);
+      r.reason = r.accepted ? "" : "refused " + std::to_string(100 * s + u);
+    }
+  }
+  in.units[1][5].reason = text_of(300, 'A');  // longer than the array
+  gk_calibration_report out, other;
+  std::memset(&out, 0xAB, sizeof out);
+  std::memset(&other, 0x5C, sizeof other);
+  calibration_report_to_c(in, out);
+  calibration_report_to_c(in, other);
+  EXPECT_EQ(out.struct_size, sizeof(gk_calibration_report));
+  EXPECT_EQ(out.kind, GK_CALIBRATION_SENSORS);
+  EXPECT_EQ(out.ok, 1u);
+  EXPECT_EQ(out.heading_rad, rounded(2, 1));
+  expect_text(out.message, other.message, in.message);
+  EXPECT_EQ(out.side_present[GK_SIDE_LEFT], 0u);
+  EXPECT_EQ(out.side_present[GK_SIDE_RIGHT], 1u);
+  for (std::size_t s = 0; s < 2; ++s) {
+    for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      const gk_calibration_unit_result &o = out.units[s][u];
+      EXPECT_EQ(o.accepted, (s + u) % 3 != 0 ? 1u : 0u) << s << ' ' << u;
+      EXPECT_EQ(o.residual, rounded(static_cast<int>(100 * s + u), 2)) << s << ' ' << u;
+      expect_text(o.reason, other.units[s][u].reason, in.units[s][u].reason);
+    }
+  }
+  // A message longer than the array is cut (the C API's error message quotes the cut one).
+  in.message = text_of(2 * sizeof out.message, '0');
+  calibration_report_to_c(in, out);
+  calibration_report_to_c(in, other);
+  expect_text(out.message, other.message, in.message);
+}
+
+TEST(Convert, UnitDetailFieldByField) {
+  device::UnitCalibrationDetail in;
+  in.side = GK_SIDE_RIGHT;
+  in.segment = GK_SEGMENT_INDEX_DISTAL;
+  in.kind = device::CalibrationKind::sensors;
+  in.fraction = value(0, 1) / 2.0;
+  in.done = true;
+  in.samples = 12345;
+  in.accel_coverage = value(0, 2) / 3.0;
+  in.mag_coverage = value(0, 1) / 5.0;
+  in.rest_samples = 678;
+  in.result_kind = device::CalibrationKind::gyro_bias;
+  in.accepted = true;
+  in.accel_residual = value(0, 1) / 100.0;
+  in.mag_residual = value(0, 2) / 100.0;
+  in.result_accel_coverage = value(0, 1) / 7.0;
+  in.result_mag_coverage = value(0, 2) / 7.0;
+  in.gyro_bias_rad_s = Eigen::Vector3d(value(0, 1) / 1000, -value(0, 2) / 1000, value(1, 1) / 1000);
+  in.gyro_bias_std_rad_s = value(0, 1) / 10000.0;
+  in.reason = "not still";
+  gk_calibration_unit_detail out, other;
+  std::memset(&out, 0xAB, sizeof out);
+  std::memset(&other, 0x5C, sizeof other);
+  unit_detail_to_c(in, out);
+  unit_detail_to_c(in, other);
+  EXPECT_EQ(out.struct_size, sizeof(gk_calibration_unit_detail));
+  EXPECT_EQ(out.side, GK_SIDE_RIGHT);
+  EXPECT_EQ(out.segment, GK_SEGMENT_INDEX_DISTAL);
+  EXPECT_EQ(out.kind, GK_CALIBRATION_SENSORS);
+  EXPECT_EQ(out.progress, static_cast<float>(in.fraction));
+  EXPECT_EQ(out.done, 1u);
+  EXPECT_EQ(out.samples, 12345u);
+  EXPECT_EQ(out.accel_coverage, static_cast<float>(in.accel_coverage));
+  EXPECT_EQ(out.mag_coverage, static_cast<float>(in.mag_coverage));
+  EXPECT_EQ(out.rest_samples, 678u);
+  EXPECT_EQ(out.result_kind, GK_CALIBRATION_GYRO_BIAS);
+  EXPECT_EQ(out.accepted, 1u);
+  EXPECT_EQ(out.accel_residual, static_cast<float>(in.accel_residual));
+  EXPECT_EQ(out.mag_residual, static_cast<float>(in.mag_residual));
+  EXPECT_EQ(out.result_accel_coverage, static_cast<float>(in.result_accel_coverage));
+  EXPECT_EQ(out.result_mag_coverage, static_cast<float>(in.result_mag_coverage));
+  for (int a = 0; a < 3; ++a)
+    EXPECT_EQ(out.gyro_bias_rad_s[a], static_cast<float>(in.gyro_bias_rad_s[a])) << a;
+  EXPECT_EQ(out.gyro_bias_std_rad_s, static_cast<float>(in.gyro_bias_std_rad_s));
+  expect_text(out.reason, other.reason, in.reason);
+  // gk_calibration_unit_detail has no padding: every byte is a field, and every one was written.
+  EXPECT_EQ(std::memcmp(&out, &other, sizeof out), 0);
+  in.reason = text_of(500, 'k');
+  unit_detail_to_c(in, out);
+  unit_detail_to_c(in, other);
+  expect_text(out.reason, other.reason, in.reason);
+}
+
+TEST(Convert, CalibrationInfoFieldByField) {
+  device::CalibrationInfo in;
+  in.side = GK_SIDE_RIGHT;
+  in.source = device::CalibrationSource::device_factory;
+  in.calibrated_units = 0x0002FFFDu;
+  in.pose_source = device::CalibrationSource::session;
+  in.has_pose = true;
+  in.unsaved = true;
+  in.created_utc = "2026-12-24T20:00:00Z";
+  in.path = "/home/u/.config/glovekit/calibration/GK-R-1-right.json";
+  in.device_copy = true;
+  in.message = "GK-R-1-right.json: corrupt\nthe glove's copy: another glove";
+  gk_calibration_info out, other;
+  std::memset(&out, 0xAB, sizeof out);
+  std::memset(&other, 0x5C, sizeof other);
+  calibration_info_to_c(in, out);
+  calibration_info_to_c(in, other);
+  EXPECT_EQ(out.struct_size, sizeof(gk_calibration_info));
+  EXPECT_EQ(out.side, GK_SIDE_RIGHT);
+  EXPECT_EQ(out.source, GK_CALIBRATION_SOURCE_DEVICE_FACTORY);
+  EXPECT_EQ(out.calibrated_units, 0x0002FFFDu);
+  EXPECT_EQ(out.pose_source, GK_CALIBRATION_SOURCE_SESSION);
+  EXPECT_EQ(out.has_pose, 1u);
+  EXPECT_EQ(out.unsaved, 1u);
+  expect_text(out.created_utc, other.created_utc, in.created_utc);
+  expect_text(out.path, other.path, in.path);
+  EXPECT_EQ(out.device_copy, 1u);
+  expect_text(out.message, other.message, in.message);
+  // gk_calibration_info has no padding: every byte is a field, and every one was written.
+  EXPECT_EQ(std::memcmp(&out, &other, sizeof out), 0);
+  // Texts past their arrays are cut; false flags are 0.
+  in.created_utc = text_of(40, 'T');
+  in.path = text_of(2 * GK_PATH_CAPACITY, 'p');
+  in.message = text_of(1000, 'm');
+  in.has_pose = in.unsaved = in.device_copy = false;
+  calibration_info_to_c(in, out);
+  calibration_info_to_c(in, other);
+  expect_text(out.created_utc, other.created_utc, in.created_utc);
+  expect_text(out.path, other.path, in.path);
+  expect_text(out.message, other.message, in.message);
+  EXPECT_EQ(out.has_pose, 0u);
+  EXPECT_EQ(out.unsaved, 0u);
+  EXPECT_EQ(out.device_copy, 0u);
+}
+
+TEST(Convert, DeviceInfoFieldByField) {
+  device::FoundDevice in{"serial:///dev/ttyACM0?baud=921600",
+                         "GloveKit glove (right), firmware 1.2.3", "GK-R-000123"};
+  gk_device_info out, other;
+  std::memset(&out, 0xAB, sizeof out);
+  std::memset(&other, 0x5C, sizeof other);
+  device_info_to_c(in, out);
+  device_info_to_c(in, other);
+  EXPECT_EQ(out.struct_size, sizeof(gk_device_info));
+  expect_text(out.uri, other.uri, in.uri);
+  expect_text(out.name, other.name, in.name);
+  expect_text(out.serial, other.serial, in.serial);
+  EXPECT_EQ(std::memcmp(&out, &other, sizeof out), 0);
+  in.uri = text_of(2 * GK_URI_CAPACITY, 'u');
+  in.name = text_of(100, 'n');
+  in.serial = text_of(2 * GK_SERIAL_CAPACITY, 's');
+  device_info_to_c(in, out);
+  device_info_to_c(in, other);
+  expect_text(out.uri, other.uri, in.uri);
+  expect_text(out.name, other.name, in.name);
+  expect_text(out.serial, other.serial, in.serial);
 }
 
 }  // namespace

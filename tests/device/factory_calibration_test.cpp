@@ -38,12 +38,7 @@ class FactoryCalibration : public ::testing::Test {
   void SetUp() override {
     ASSERT_EQ(::setenv("GLOVEKIT_CONFIG_DIR", scratch_.path().c_str(), 1), 0);
   }
-  static gk_calibration_info info_of(const Device &d, gk_side side) {
-    gk_calibration_info info{};
-    info.struct_size = sizeof info;
-    d.calibration_info(side, info);
-    return info;
-  }
+  static CalibrationInfo info_of(const Device &d, gk_side side) { return d.calibration_info(side); }
   // The next frame of @p side after @p n frames (the handoff of a calibration is taken then).
   static Frame frame_after(Device &d, gk_side side, std::uint64_t n) {
     Frame f;
@@ -51,24 +46,22 @@ class FactoryCalibration : public ::testing::Test {
     return f;
   }
   // Runs the device's sensor run (flags as given) until every glove is done, then finishes it.
-  static bool sensor_run(Device &d, gk_side side, std::uint32_t flags, std::string &why) {
-    d.calibration_start(GK_CALIBRATION_SENSORS, flags);
+  static bool sensor_run(Device &d, gk_side side, const CalibrationOptions &options,
+                         std::string &why) {
+    d.calibration_start(CalibrationKind::sensors, options);
     std::uint64_t n = 0;
     for (;;) {
       const Frame f = frame_after(d, side, n);
       n = f.index;
-      gk_calibration_status st{};
-      st.struct_size = sizeof st;
-      d.calibration_status(side, st);
-      if (st.done != 0) break;
+      const CalibrationStatus st = d.calibration_status(side);
+      if (st.done) break;
       if (n > 200 * 100) {  // 200 s of frames: the sweep takes 60
         why = "not done";
         d.calibration_cancel();
         return false;
       }
     }
-    gk_calibration_report report{};
-    report.struct_size = sizeof report;
+    CalibrationReport report;
     try {
       const bool ok = d.calibration_finish(report);
       why = report.message;
@@ -83,13 +76,13 @@ class FactoryCalibration : public ::testing::Test {
 
 TEST_F(FactoryCalibration, ANewGloveOpensWithItsFactoryCalibration) {
   auto d = Device::open("sim://?realtime=0&side=right");
-  const gk_calibration_info info = info_of(*d, GK_SIDE_RIGHT);
-  EXPECT_EQ(info.source, GK_CALIBRATION_SOURCE_DEVICE_FACTORY);
+  const CalibrationInfo info = info_of(*d, GK_SIDE_RIGHT);
+  EXPECT_EQ(info.source, CalibrationSource::device_factory);
   EXPECT_EQ(info.calibrated_units, kAllUnits);
-  EXPECT_EQ(info.device_copy, 1u);
-  EXPECT_STREQ(info.created_utc, sim::kFactoryCalibrationUtc);
-  EXPECT_EQ(info.has_pose, 0u);
-  EXPECT_STREQ(info.message, "");
+  EXPECT_TRUE(info.device_copy);
+  EXPECT_EQ(info.created_utc, sim::kFactoryCalibrationUtc);
+  EXPECT_FALSE(info.has_pose);
+  EXPECT_EQ(info.message, "");
   d->start();
   const Frame f = frame_after(*d, GK_SIDE_RIGHT, 2);
   for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
@@ -105,22 +98,22 @@ TEST_F(FactoryCalibration, ANewGloveOpensWithItsFactoryCalibration) {
 
 TEST_F(FactoryCalibration, AGloveBeforeTheLineOpensNominal) {
   auto d = Device::open("sim://?realtime=0&side=right&factory=0");
-  const gk_calibration_info info = info_of(*d, GK_SIDE_RIGHT);
-  EXPECT_EQ(info.source, GK_CALIBRATION_SOURCE_FACTORY);
+  const CalibrationInfo info = info_of(*d, GK_SIDE_RIGHT);
+  EXPECT_EQ(info.source, CalibrationSource::factory);
   EXPECT_EQ(info.calibrated_units, 0u);
-  EXPECT_EQ(info.device_copy, 0u);
+  EXPECT_FALSE(info.device_copy);
 }
 
 TEST_F(FactoryCalibration, TheLineWritesAFactoryBlobThatTheNextLoadUses) {
   auto d = Device::open("sim://?realtime=0&side=right&factory=0");
   d->start();
   std::string why;
-  ASSERT_TRUE(sensor_run(*d, GK_SIDE_RIGHT, GK_CALIBRATION_FLAG_FACTORY, why)) << why;
-  gk_calibration_info info = info_of(*d, GK_SIDE_RIGHT);
-  EXPECT_EQ(info.source, GK_CALIBRATION_SOURCE_DEVICE_FACTORY);
+  ASSERT_TRUE(sensor_run(*d, GK_SIDE_RIGHT, {.factory = true}, why)) << why;
+  CalibrationInfo info = info_of(*d, GK_SIDE_RIGHT);
+  EXPECT_EQ(info.source, CalibrationSource::device_factory);
   EXPECT_EQ(info.calibrated_units, kAllUnits);
-  EXPECT_EQ(info.unsaved, 0u);
-  EXPECT_EQ(info.device_copy, 1u);
+  EXPECT_FALSE(info.unsaved);
+  EXPECT_TRUE(info.device_copy);
   // The flash only: nothing on this computer.
   EXPECT_TRUE(std::filesystem::is_empty(scratch_.path()));
   // The glove's blob is a factory calibration of this glove...
@@ -139,7 +132,7 @@ TEST_F(FactoryCalibration, TheLineWritesAFactoryBlobThatTheNextLoadUses) {
   ASSERT_TRUE(write_device_blob(*next->link(GK_SIDE_RIGHT), blob).ok());
   EXPECT_NO_THROW(next->calibration_load(std::nullopt));  // no host file: the glove's copy
   info = info_of(*next, GK_SIDE_RIGHT);
-  EXPECT_EQ(info.source, GK_CALIBRATION_SOURCE_DEVICE_FACTORY);
+  EXPECT_EQ(info.source, CalibrationSource::device_factory);
   EXPECT_EQ(info.calibrated_units, kAllUnits);
   std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> made{}, loaded{};
   std::array<bool, GK_UNITS_PER_SIDE> made_mask{}, loaded_mask{};
@@ -156,23 +149,23 @@ TEST_F(FactoryCalibration, TheLineWritesAFactoryBlobThatTheNextLoadUses) {
 TEST_F(FactoryCalibration, TheUsersCalibrationSupersedesIt) {
   {
     auto d = Device::open("sim://?realtime=0&side=right");
-    ASSERT_EQ(info_of(*d, GK_SIDE_RIGHT).source, GK_CALIBRATION_SOURCE_DEVICE_FACTORY);
+    ASSERT_EQ(info_of(*d, GK_SIDE_RIGHT).source, CalibrationSource::device_factory);
     d->start();
     std::string why;
-    ASSERT_TRUE(sensor_run(*d, GK_SIDE_RIGHT, 0, why)) << why;  // the wizard's sensor step
-    EXPECT_EQ(info_of(*d, GK_SIDE_RIGHT).source, GK_CALIBRATION_SOURCE_SESSION);
+    ASSERT_TRUE(sensor_run(*d, GK_SIDE_RIGHT, {}, why)) << why;  // the wizard's sensor step
+    EXPECT_EQ(info_of(*d, GK_SIDE_RIGHT).source, CalibrationSource::session);
     d->stop();
     d->calibration_save(std::nullopt);
-    EXPECT_EQ(info_of(*d, GK_SIDE_RIGHT).source, GK_CALIBRATION_SOURCE_HOST_FILE);
+    EXPECT_EQ(info_of(*d, GK_SIDE_RIGHT).source, CalibrationSource::host_file);
   }
   // A new session on the same glove (its flash holds the factory calibration again: a new
   // simulator) uses the user's, the newer copy, and says so.
   auto d = Device::open("sim://?realtime=0&side=right");
-  const gk_calibration_info info = info_of(*d, GK_SIDE_RIGHT);
-  EXPECT_EQ(info.source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  const CalibrationInfo info = info_of(*d, GK_SIDE_RIGHT);
+  EXPECT_EQ(info.source, CalibrationSource::host_file);
   EXPECT_EQ(info.calibrated_units, kAllUnits);
-  EXPECT_EQ(info.device_copy, 1u);
-  EXPECT_STRNE(info.created_utc, sim::kFactoryCalibrationUtc);
+  EXPECT_TRUE(info.device_copy);
+  EXPECT_NE(info.created_utc, sim::kFactoryCalibrationUtc);
 }
 
 TEST_F(FactoryCalibration, ADamagedFactoryBlobIsRefusedAndTheGloveOpensNominal) {
@@ -183,8 +176,8 @@ TEST_F(FactoryCalibration, ADamagedFactoryBlobIsRefusedAndTheGloveOpensNominal) 
   std::vector<std::unique_ptr<transport::ByteStream>> streams;
   for (auto &s : sim::make_sim_streams(config)) streams.push_back(std::move(s));
   auto d = Device::from_streams(std::move(streams), {}, true);
-  const gk_calibration_info info = info_of(*d, GK_SIDE_RIGHT);
-  EXPECT_EQ(info.source, GK_CALIBRATION_SOURCE_FACTORY);
+  const CalibrationInfo info = info_of(*d, GK_SIDE_RIGHT);
+  EXPECT_EQ(info.source, CalibrationSource::factory);
   EXPECT_EQ(info.calibrated_units, 0u);
   const std::string message = info.message;
   EXPECT_NE(message.find("CRC"), std::string::npos) << message;
@@ -195,9 +188,8 @@ TEST_F(FactoryCalibration, ADamagedFactoryBlobIsRefusedAndTheGloveOpensNominal) 
 
 TEST_F(FactoryCalibration, FactoryRunsAreForSensorRunsOfGlovesThatTakeCommands) {
   auto d = Device::open("sim://?realtime=0&side=right&factory=0");
-  EXPECT_THROW(d->calibration_start(GK_CALIBRATION_GYRO_BIAS, GK_CALIBRATION_FLAG_FACTORY),
-               util::Error);
-  EXPECT_THROW(d->calibration_start(GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_FACTORY), util::Error);
+  EXPECT_THROW(d->calibration_start(CalibrationKind::gyro_bias, {.factory = true}), util::Error);
+  EXPECT_THROW(d->calibration_start(CalibrationKind::pose, {.factory = true}), util::Error);
 }
 
 // A glove of a firmware before protocol 1.3: the simulator behind a stream that answers
@@ -273,12 +265,12 @@ TEST_F(FactoryCalibration, AnOlderFirmwareThatNacksTheCueIsNotAskedAgain) {
   streams.push_back(std::move(old));
   auto d = Device::from_streams(std::move(streams), {}, false);
   d->start();
-  d->calibration_start(GK_CALIBRATION_GYRO_BIAS, 0);
+  d->calibration_start(CalibrationKind::gyro_bias, {});
   std::uint64_t n = frame_after(*d, GK_SIDE_RIGHT, 0).index;
   n = frame_after(*d, GK_SIDE_RIGHT, n + 50).index;
   EXPECT_EQ(glove->cues(), 1);  // refused once...
   d->calibration_cancel();
-  d->calibration_start(GK_CALIBRATION_SENSORS, 0);
+  d->calibration_start(CalibrationKind::sensors, {});
   frame_after(*d, GK_SIDE_RIGHT, n + 50);
   EXPECT_EQ(glove->cues(), 1);  // ...and not sent again; the glove streams on
   EXPECT_EQ(glove->inner().wearer_task(), sim::WearerTask::FollowMotion);
@@ -304,14 +296,14 @@ TEST_F(FactoryCalibration, TheWearerFollowsTheCuesOfEveryRun) {
     return glove->wearer_task();
   };
   EXPECT_EQ(task_after_frames(5), sim::WearerTask::FollowMotion);
-  d->calibration_start(GK_CALIBRATION_GYRO_BIAS, 0);
+  d->calibration_start(CalibrationKind::gyro_bias, {});
   EXPECT_EQ(task_after_frames(5), sim::WearerTask::KeepStill);
   d->calibration_cancel();
   EXPECT_EQ(task_after_frames(5), sim::WearerTask::FollowMotion);
-  d->calibration_start(GK_CALIBRATION_SENSORS, 0);
+  d->calibration_start(CalibrationKind::sensors, {});
   EXPECT_EQ(task_after_frames(5), sim::WearerTask::SensorSweep);
   d->calibration_cancel();
-  d->calibration_start(GK_CALIBRATION_POSE, 0);
+  d->calibration_start(CalibrationKind::pose, {});
   EXPECT_EQ(task_after_frames(5), sim::WearerTask::NPose);
   d->calibration_cancel();
   EXPECT_EQ(task_after_frames(5), sim::WearerTask::FollowMotion);

@@ -8,7 +8,7 @@
 namespace gk::device {
 namespace {
 
-StoredCopy copy_made_at(const char *created_utc, gk_calibration_source source) {
+StoredCopy copy_made_at(const char *created_utc, CalibrationSource source) {
   StoredCopy c;
   c.record.serial = "GK-1";
   c.record.created_utc = created_utc;
@@ -22,36 +22,36 @@ TEST(ChooseNewer, NoCopyIsNoCalibration) {
 
 TEST(ChooseNewer, TheHostFileAloneIsUsed) {
   const auto chosen = choose_newer(
-      copy_made_at("2026-12-01T10:00:00Z", GK_CALIBRATION_SOURCE_HOST_FILE), std::nullopt);
+      copy_made_at("2026-12-01T10:00:00Z", CalibrationSource::host_file), std::nullopt);
   ASSERT_TRUE(chosen.has_value());
-  EXPECT_EQ(chosen->source, GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(chosen->source, CalibrationSource::host_file);
   EXPECT_EQ(chosen->record.created_utc, "2026-12-01T10:00:00Z");
 }
 
 TEST(ChooseNewer, TheGlovesCopyAloneIsUsed) {
-  const auto chosen = choose_newer(
-      std::nullopt, copy_made_at("2026-12-01T10:00:00Z", GK_CALIBRATION_SOURCE_DEVICE));
+  const auto chosen =
+      choose_newer(std::nullopt, copy_made_at("2026-12-01T10:00:00Z", CalibrationSource::device));
   ASSERT_TRUE(chosen.has_value());
-  EXPECT_EQ(chosen->source, GK_CALIBRATION_SOURCE_DEVICE);
+  EXPECT_EQ(chosen->source, CalibrationSource::device);
 }
 
 TEST(ChooseNewer, TheLaterOneWinsAndATieGoesToTheHostFile) {
-  const StoredCopy host = copy_made_at("2026-12-01T10:00:00Z", GK_CALIBRATION_SOURCE_HOST_FILE);
+  const StoredCopy host = copy_made_at("2026-12-01T10:00:00Z", CalibrationSource::host_file);
   // A later day, month and year each outrank a later time of day: the fixed-width form orders.
   for (const char *later :
        {"2026-12-01T10:00:01Z", "2026-12-02T09:00:00Z", "2027-01-01T00:00:00Z"}) {
-    EXPECT_EQ(choose_newer(host, copy_made_at(later, GK_CALIBRATION_SOURCE_DEVICE))->source,
-              GK_CALIBRATION_SOURCE_DEVICE)
+    EXPECT_EQ(choose_newer(host, copy_made_at(later, CalibrationSource::device))->source,
+              CalibrationSource::device)
         << later;
-    EXPECT_EQ(choose_newer(copy_made_at(later, GK_CALIBRATION_SOURCE_HOST_FILE),
-                           copy_made_at("2026-12-01T10:00:00Z", GK_CALIBRATION_SOURCE_DEVICE))
+    EXPECT_EQ(choose_newer(copy_made_at(later, CalibrationSource::host_file),
+                           copy_made_at("2026-12-01T10:00:00Z", CalibrationSource::device))
                   ->source,
-              GK_CALIBRATION_SOURCE_HOST_FILE)
+              CalibrationSource::host_file)
         << later;
   }
-  EXPECT_EQ(choose_newer(host, copy_made_at("2026-12-01T10:00:00Z", GK_CALIBRATION_SOURCE_DEVICE))
-                ->source,
-            GK_CALIBRATION_SOURCE_HOST_FILE);
+  EXPECT_EQ(
+      choose_newer(host, copy_made_at("2026-12-01T10:00:00Z", CalibrationSource::device))->source,
+      CalibrationSource::host_file);
 }
 
 TEST(MismatchWithGlove, ARangeChangedSinceTheCalibrationIsNamed) {

@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
-// The engine's frame and pose as the public structs (convert.hpp).
+// The engine's types as the public structs and back (convert.hpp).
 #include "capi/convert.hpp"
 
 #include <algorithm>
 #include <cstddef>
 #include <cstring>
+#include <string_view>
 
+#include "util/c_text.hpp"
 #include "util/version.hpp"
 
 namespace gk::capi {
@@ -21,6 +23,14 @@ void quaternion_to_c(const Eigen::Quaterniond &q, float (&out)[4]) {
   out[1] = static_cast<float>(q.x());
   out[2] = static_cast<float>(q.y());
   out[3] = static_cast<float>(q.z());
+}
+
+// Cut to the array (util::copy_text), and the bytes after the NUL zeroed: every byte of the C
+// struct's text is written, none of an earlier call survives.
+template <std::size_t N>
+void text_to_c(std::string_view text, char (&out)[N]) {
+  std::memset(out, 0, N);
+  util::copy_text(out, text);
 }
 
 }  // namespace
@@ -110,6 +120,102 @@ void stats_to_c(const device::LinkStats &in, gk_stats &out) {
   out.disconnects = in.disconnects;
   out.rate_hz = in.rate_hz;
   for (std::size_t s = 0; s < GK_UNITS_PER_SIDE; ++s) out.unit_flags[s] = in.unit_flags[s];
+}
+
+device::CalibrationKind kind_from_c(gk_calibration_kind in) {
+  return static_cast<device::CalibrationKind>(static_cast<std::uint32_t>(in));
+}
+
+gk_calibration_kind kind_to_c(device::CalibrationKind in) {
+  return static_cast<gk_calibration_kind>(static_cast<std::uint32_t>(in));
+}
+
+gk_calibration_source source_to_c(device::CalibrationSource in) {
+  return static_cast<gk_calibration_source>(static_cast<std::uint32_t>(in));
+}
+
+device::CalibrationOptions options_from_c(std::uint32_t flags) {
+  device::CalibrationOptions out;
+  out.auto_finish = (flags & GK_CALIBRATION_FLAG_AUTO_FINISH) != 0;
+  out.factory = (flags & GK_CALIBRATION_FLAG_FACTORY) != 0;
+  return out;
+}
+
+void calibration_status_to_c(const device::CalibrationStatus &in, gk_calibration_status &out) {
+  out.struct_size = sizeof(gk_calibration_status);
+  out.kind = kind_to_c(in.kind);
+  out.side = in.side;
+  out.step = in.step;
+  out.progress = static_cast<float>(in.fraction);
+  out.still_s = static_cast<float>(in.still_s);
+  out.done = in.done ? 1u : 0u;
+  out.frames = in.frames;
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    out.units[u].progress = static_cast<float>(in.units[u].fraction);
+    out.units[u].done = in.units[u].done ? 1u : 0u;
+  }
+  text_to_c(in.reason, out.reason);
+}
+
+void calibration_report_to_c(const device::CalibrationReport &in, gk_calibration_report &out) {
+  out.struct_size = sizeof(gk_calibration_report);
+  out.kind = kind_to_c(in.kind);
+  out.ok = in.ok ? 1u : 0u;
+  out.heading_rad = static_cast<float>(in.heading_rad);
+  text_to_c(in.message, out.message);
+  for (std::size_t s = 0; s < 2; ++s) {
+    out.side_present[s] = in.side_present[s] ? 1u : 0u;
+    for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      const device::UnitResult &r = in.units[s][u];
+      gk_calibration_unit_result &o = out.units[s][u];
+      o.accepted = r.accepted ? 1u : 0u;
+      o.residual = static_cast<float>(r.residual);
+      text_to_c(r.reason, o.reason);
+    }
+  }
+}
+
+void unit_detail_to_c(const device::UnitCalibrationDetail &in, gk_calibration_unit_detail &out) {
+  out.struct_size = sizeof(gk_calibration_unit_detail);
+  out.side = in.side;
+  out.segment = static_cast<gk_segment>(in.segment);
+  out.kind = kind_to_c(in.kind);
+  out.progress = static_cast<float>(in.fraction);
+  out.done = in.done ? 1u : 0u;
+  out.samples = in.samples;
+  out.accel_coverage = static_cast<float>(in.accel_coverage);
+  out.mag_coverage = static_cast<float>(in.mag_coverage);
+  out.rest_samples = in.rest_samples;
+  out.result_kind = kind_to_c(in.result_kind);
+  out.accepted = in.accepted ? 1u : 0u;
+  out.accel_residual = static_cast<float>(in.accel_residual);
+  out.mag_residual = static_cast<float>(in.mag_residual);
+  out.result_accel_coverage = static_cast<float>(in.result_accel_coverage);
+  out.result_mag_coverage = static_cast<float>(in.result_mag_coverage);
+  vector_to_c(in.gyro_bias_rad_s, out.gyro_bias_rad_s);
+  out.gyro_bias_std_rad_s = static_cast<float>(in.gyro_bias_std_rad_s);
+  text_to_c(in.reason, out.reason);
+}
+
+void calibration_info_to_c(const device::CalibrationInfo &in, gk_calibration_info &out) {
+  out.struct_size = sizeof(gk_calibration_info);
+  out.side = in.side;
+  out.source = source_to_c(in.source);
+  out.calibrated_units = in.calibrated_units;
+  out.pose_source = source_to_c(in.pose_source);
+  out.has_pose = in.has_pose ? 1u : 0u;
+  out.unsaved = in.unsaved ? 1u : 0u;
+  text_to_c(in.created_utc, out.created_utc);
+  text_to_c(in.path, out.path);
+  out.device_copy = in.device_copy ? 1u : 0u;
+  text_to_c(in.message, out.message);
+}
+
+void device_info_to_c(const device::FoundDevice &in, gk_device_info &out) {
+  out.struct_size = sizeof(gk_device_info);
+  text_to_c(in.uri, out.uri);
+  text_to_c(in.name, out.name);
+  text_to_c(in.serial, out.serial);
 }
 
 }  // namespace gk::capi

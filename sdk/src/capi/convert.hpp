@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
-// The one translation of the engine's frame and pose (device/engine_types.hpp) into the public
-// gk_frame and gk_hand_pose: every field, doubles rounded to the nearest float once, here. The
-// C API calls it where a frame or a pose leaves the library (latest/wait, the callbacks), and
-// where a feed's samples come in (gk_device_push_samples).
+// The one translation of the engine's types (device/engine_types.hpp) into the public structs
+// and back: frames and poses, the glove info and statistics, the calibration answers and the
+// device list. Every field; doubles rounded to the nearest float once, text cut to the C array
+// (NUL-terminated, util::copy_text), here. The C API calls it where one of them leaves the
+// library, and where a caller's value comes in (pushed samples, a calibration's kind and flags).
 #pragma once
 
 #include <glovekit/glovekit.h>
+
+#include <cstdint>
 
 #include "device/engine_types.hpp"
 
@@ -24,5 +27,26 @@ device::FrameUnit unit_from_c(const gk_unit_sample &in);
 void glove_info_to_c(const device::GloveInfo &in, gk_glove_info &out);
 /// @p out gets every field of @p in, struct_size sizeof(gk_stats).
 void stats_to_c(const device::LinkStats &in, gk_stats &out);
+
+/// The kinds and sources have the public values (engine_types.hpp): a value passes unchanged
+/// both ways, a source of a newer library read from a recording too.
+device::CalibrationKind kind_from_c(gk_calibration_kind in);
+gk_calibration_kind kind_to_c(device::CalibrationKind in);
+gk_calibration_source source_to_c(device::CalibrationSource in);
+/// GK_CALIBRATION_FLAG_* bits as options; other bits are ignored (gk_calibration_start refuses
+/// them before).
+device::CalibrationOptions options_from_c(std::uint32_t flags);
+
+/// @p out gets every field of @p in, struct_size sizeof(gk_calibration_status); the reason cut.
+void calibration_status_to_c(const device::CalibrationStatus &in, gk_calibration_status &out);
+/// @p out gets every field of @p in, struct_size sizeof(gk_calibration_report); message and
+/// reasons cut.
+void calibration_report_to_c(const device::CalibrationReport &in, gk_calibration_report &out);
+/// @p out gets every field of @p in, struct_size sizeof(gk_calibration_unit_detail).
+void unit_detail_to_c(const device::UnitCalibrationDetail &in, gk_calibration_unit_detail &out);
+/// @p out gets every field of @p in, struct_size sizeof(gk_calibration_info); texts cut.
+void calibration_info_to_c(const device::CalibrationInfo &in, gk_calibration_info &out);
+/// @p out gets every field of @p in, struct_size sizeof(gk_device_info); texts cut.
+void device_info_to_c(const device::FoundDevice &in, gk_device_info &out);
 
 }  // namespace gk::capi

@@ -91,7 +91,11 @@ GK_API gk_result gk_enumerate_devices(gk_device_info *infos, uint32_t capacity, 
     const auto found = gk::device::enumerate();
     *count = static_cast<uint32_t>(found.size());
     const auto n = std::min<std::size_t>(capacity, found.size());
-    for (std::size_t i = 0; i < n; ++i) gk::capi::copy_out(gk::capi::at_stride(infos, i), found[i]);
+    for (std::size_t i = 0; i < n; ++i) {
+      gk_device_info full = gk::capi::full_out<gk_device_info>();
+      gk::capi::device_info_to_c(found[i], full);
+      gk::capi::copy_out(gk::capi::at_stride(infos, i), full);
+    }
     if (capacity > 0 && found.size() > capacity) {
       return failf(GK_ERROR_BUFFER_TOO_SMALL, "gk_enumerate_devices: {} devices, capacity {}",
                    found.size(), capacity);

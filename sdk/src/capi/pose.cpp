@@ -429,7 +429,7 @@ GK_API gk_result gk_calibration_start(gk_device *device, gk_calibration_kind kin
         0) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: unknown flags 0x{:x}", fn, flags);
     }
-    device->engine->calibration_start(kind, flags);
+    device->engine->calibration_start(gk::capi::kind_from_c(kind), gk::capi::options_from_c(flags));
     return GK_OK;
   });
 }
@@ -444,8 +444,9 @@ GK_API gk_result gk_calibration_get_status(const gk_device *device, gk_side side
     if (gk_result r = check_out(fn, "out_status", out_status); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    fill_out(out_status,
-             [&](gk_calibration_status &full) { device->engine->calibration_status(side, full); });
+    fill_out(out_status, [&](gk_calibration_status &full) {
+      gk::capi::calibration_status_to_c(device->engine->calibration_status(side), full);
+    });
     return GK_OK;
   });
 }
@@ -467,7 +468,8 @@ GK_API gk_result gk_calibration_get_unit_detail(const gk_device *device, gk_side
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
     fill_out(out_detail, [&](gk_calibration_unit_detail &d) {
-      device->engine->calibration_unit_detail(side, static_cast<std::size_t>(u), d);
+      gk::capi::unit_detail_to_c(
+          device->engine->calibration_unit_detail(side, static_cast<std::size_t>(u)), d);
     });
     return GK_OK;
   });
@@ -478,11 +480,13 @@ GK_API gk_result gk_calibration_finish(gk_device *device, gk_calibration_report 
     if (gk::capi::is_service(device)) return gk::capi::svc::calibration_finish(device, out_report);
     const char *fn = "gk_calibration_finish";
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
-    gk_calibration_report report = gk::capi::full_out<gk_calibration_report>();
     if (out_report != nullptr) {
       if (gk_result r = check_out(fn, "out_report", out_report); r != GK_OK) return r;
     }
-    const bool applied = device->engine->calibration_finish(report);
+    gk::device::CalibrationReport engine_report;
+    const bool applied = device->engine->calibration_finish(engine_report);
+    gk_calibration_report report = gk::capi::full_out<gk_calibration_report>();
+    gk::capi::calibration_report_to_c(engine_report, report);
     if (out_report != nullptr) gk::capi::copy_out(out_report, report);  // refused ones too
     if (!applied) {
       return failf(GK_ERROR_CALIBRATION_FAILED, "{}: refused, nothing changed:\n{}", fn,
@@ -510,7 +514,10 @@ GK_API gk_result gk_calibration_get_report(const gk_device *device,
     if (gk_result r = check_device(fn, device); r != GK_OK) return r;
     if (gk_result r = check_out(fn, "out_report", out_report); r != GK_OK) return r;
     if (!fill_out(out_report, [&](gk_calibration_report &full) {
-          return device->engine->calibration_report(full);
+          gk::device::CalibrationReport last;
+          if (!device->engine->calibration_report(last)) return false;
+          gk::capi::calibration_report_to_c(last, full);
+          return true;
         })) {
       return failf(GK_ERROR_NOT_FOUND, "{}: no calibration has finished on this device", fn);
     }

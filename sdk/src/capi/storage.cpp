@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "capi/convert.hpp"
 #include "capi/error.hpp"
 #include "capi/handles.hpp"
 #include "device/device.hpp"
@@ -47,8 +48,9 @@ GK_API gk_result gk_calibration_get_info(const gk_device *device, gk_side side,
     if (gk_result r = check_out(fn, "out_info", out_info); r != GK_OK) return r;
     const gk::device::Link *link = nullptr;
     if (gk_result r = find_link(fn, device, side, link); r != GK_OK) return r;
-    gk::capi::fill_out(
-        out_info, [&](gk_calibration_info &full) { device->engine->calibration_info(side, full); });
+    gk::capi::fill_out(out_info, [&](gk_calibration_info &full) {
+      gk::capi::calibration_info_to_c(device->engine->calibration_info(side), full);
+    });
     return GK_OK;
   });
 }

@@ -12,7 +12,6 @@
 #include "device/device_copy.hpp"
 #include "device/link_detail.hpp"
 #include "device/stored_calibration.hpp"
-#include "util/c_text.hpp"
 #include "util/error.hpp"
 #include "util/log.hpp"
 
@@ -20,8 +19,6 @@ namespace gk::device {
 using namespace detail;  // device/link_detail.hpp
 
 namespace {
-
-using util::copy_text;
 
 /// A store in @p directory, or the default one (GLOVEKIT_CONFIG_DIR, else the platform's).
 store::CalibrationStore open_store(const std::optional<std::string> &directory) {
@@ -39,7 +36,7 @@ store::CalibrationStore open_store(const std::optional<std::string> &directory) 
 void CalibrationKeeper::open(const store::CalibrationStore::OpenResult &opened, bool load) {
   // Each glove's stored calibration (docs/calibration.md "Where the calibration is kept"). A
   // missing file means factory; an unusable one is left as it is, the glove opens uncalibrated,
-  // and gk_calibration_get_info() says why.
+  // and the calibration info says why.
   for (auto &link : links_) {
     StoredSide &st = stored_[static_cast<std::size_t>(link->side())];
     if (!opened.store) {
@@ -58,7 +55,7 @@ void CalibrationKeeper::open(const store::CalibrationStore::OpenResult &opened, 
   publish_sources();
 }
 
-void CalibrationKeeper::info(const Link &link, gk_calibration_info &out) const {
+void CalibrationKeeper::info(const Link &link, CalibrationInfo &out) const {
   const gk_side side = link.side();
   const Link *l = &link;
   sync_pose_runs();
@@ -68,15 +65,15 @@ void CalibrationKeeper::info(const Link &link, gk_calibration_info &out) const {
   for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
     if (calibrated[u]) out.calibrated_units |= 1u << u;
   }
-  out.has_pose = poses_.calibrated(side) ? 1u : 0u;
+  out.has_pose = poses_.calibrated(side);
   const StoredSide &st = stored_[static_cast<std::size_t>(side)];
   out.source = st.source;
-  out.pose_source = out.has_pose != 0 ? st.pose_source : GK_CALIBRATION_SOURCE_FACTORY;
-  out.unsaved = st.unsaved ? 1u : 0u;
-  copy_text(out.created_utc, std::max(st.created_utc, st.pose_created_utc));
-  copy_text(out.path, st.path.string());
-  out.device_copy = st.device_copy ? 1u : 0u;
-  copy_text(out.message, st.message);
+  out.pose_source = out.has_pose ? st.pose_source : CalibrationSource::factory;
+  out.unsaved = st.unsaved;
+  out.created_utc = std::max(st.created_utc, st.pose_created_utc);
+  out.path = st.path.string();
+  out.device_copy = st.device_copy;
+  out.message = st.message;
 }
 
 void CalibrationKeeper::save(const std::optional<std::string> &directory) {
@@ -112,8 +109,8 @@ void CalibrationKeeper::save(const std::optional<std::string> &directory) {
                         side_name(l->side()), device_why);
     }
     st.path = store.path_for(record.serial, record.side);
-    if (has_units) st.source = GK_CALIBRATION_SOURCE_HOST_FILE;
-    if (record.pose) st.pose_source = GK_CALIBRATION_SOURCE_HOST_FILE;
+    if (has_units) st.source = CalibrationSource::host_file;
+    if (record.pose) st.pose_source = CalibrationSource::host_file;
     st.unsaved = false;
     st.message.clear();
     if (!on_glove && l->answers_commands()) {
@@ -188,7 +185,7 @@ void CalibrationKeeper::sync_pose_runs() const {
   seen_pose_runs_ = runs;
   for (const auto &link : links_) {
     StoredSide &st = stored_[static_cast<std::size_t>(link->side())];
-    st.pose_source = GK_CALIBRATION_SOURCE_SESSION;
+    st.pose_source = CalibrationSource::session;
     st.pose_created_utc = store::utc_iso8601(when);
     st.unsaved = true;
   }
@@ -210,14 +207,14 @@ std::optional<store::StoreError> CalibrationKeeper::load_side(const store::Calib
   }
   store::LoadResult host = store.load(serial, to_skeleton_side(side));
   std::optional<StoredCopy> host_copy;
-  if (host.record) host_copy = StoredCopy{std::move(*host.record), GK_CALIBRATION_SOURCE_HOST_FILE};
+  if (host.record) host_copy = StoredCopy{std::move(*host.record), CalibrationSource::host_file};
   // The glove's own copy (its flash, issue 6 item 3), read over the link; choose_newer() picks
   // the newer of the two, so a glove calibrated on another PC brings its calibration along.
   std::string device_why;
   std::optional<StoredCopy> device_copy;
   if (std::optional<store::CalibrationRecord> r = read_device_copy(link, device_why)) {
-    const gk_calibration_source source =
-        r->factory ? GK_CALIBRATION_SOURCE_DEVICE_FACTORY : GK_CALIBRATION_SOURCE_DEVICE;
+    const CalibrationSource source =
+        r->factory ? CalibrationSource::device_factory : CalibrationSource::device;
     device_copy = StoredCopy{std::move(*r), source};
   }
   st.device_copy = device_copy.has_value();
@@ -248,8 +245,8 @@ std::optional<store::StoreError> CalibrationKeeper::load_side(const store::Calib
   }
   const store::CalibrationRecord &record = chosen->record;
   const std::string where =
-      chosen->source == GK_CALIBRATION_SOURCE_HOST_FILE ? st.path.string()
-      : chosen->source == GK_CALIBRATION_SOURCE_DEVICE_FACTORY
+      chosen->source == CalibrationSource::host_file ? st.path.string()
+      : chosen->source == CalibrationSource::device_factory
           ? fmt::format("{} (the glove's factory calibration)", link.describe())
           : fmt::format("{} (the glove's own copy)", link.describe());
   if (auto why = mismatch_with_glove(record, link.ranges())) {
@@ -285,9 +282,9 @@ std::optional<store::StoreError> CalibrationKeeper::load_side(const store::Calib
     any_unit = any_unit || calibrated[u];
   }
   link.replace_calibration(next, calibrated);
-  st.source = any_unit ? chosen->source : GK_CALIBRATION_SOURCE_FACTORY;
+  st.source = any_unit ? chosen->source : CalibrationSource::factory;
   st.created_utc = any_unit ? record.created_utc : std::string();
-  st.pose_source = record.pose ? chosen->source : GK_CALIBRATION_SOURCE_FACTORY;
+  st.pose_source = record.pose ? chosen->source : CalibrationSource::factory;
   st.pose_created_utc = record.pose ? record.pose->created_utc : std::string();
   st.unsaved = false;
   st.message = refused;
@@ -390,14 +387,14 @@ void CalibrationKeeper::publish_sources() const {
 
 void CalibrationKeeper::stamp(RecordedCalibration &rc, gk_side side) const {
   const auto s = static_cast<std::size_t>(side);
-  rc.sensor_source = static_cast<gk_calibration_source>(sensor_source_[s].load());
-  rc.pose_source = static_cast<gk_calibration_source>(pose_source_[s].load());
+  rc.sensor_source = static_cast<CalibrationSource>(sensor_source_[s].load());
+  rc.pose_source = static_cast<CalibrationSource>(pose_source_[s].load());
   // A pose calibration run finished since the device last said where its calibration came from.
   if ((rc.changed & RecordedCalibration::kPose) &&
       poses_.applied_runs() != published_pose_runs_.load()) {
-    rc.pose_source = GK_CALIBRATION_SOURCE_SESSION;
+    rc.pose_source = CalibrationSource::session;
   }
-  if (!rc.pose) rc.pose_source = GK_CALIBRATION_SOURCE_FACTORY;
+  if (!rc.pose) rc.pose_source = CalibrationSource::factory;
 }
 
 }  // namespace gk::device

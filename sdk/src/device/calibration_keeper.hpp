@@ -2,7 +2,7 @@
 // The stored calibrations of a device's gloves (docs/calibration.md "Where the calibration is
 // kept"): where each side's calibration in use came from, loading it at open and on request (the
 // host file or the glove's own copy, whichever is newer), saving it to both, resetting to factory,
-// and what gk_calibration_get_info reports.
+// and the calibration info (CalibrationInfo) the C API reports.
 //
 // Not thread-safe by itself: the Device calls it under its calibration mutex (the same one as
 // its sensor runs, which must not overlap a load, save or reset). The sources of each side are
@@ -31,9 +31,9 @@ class CalibrationKeeper {
  public:
   /// Where one side's active calibration came from.
   struct StoredSide {
-    gk_calibration_source source = GK_CALIBRATION_SOURCE_FACTORY;  // sensor calibration
-    std::string created_utc;                                       // of it; "" factory
-    gk_calibration_source pose_source = GK_CALIBRATION_SOURCE_FACTORY;
+    CalibrationSource source = CalibrationSource::factory;  // sensor calibration
+    std::string created_utc;                                // of it; "" factory
+    CalibrationSource pose_source = CalibrationSource::factory;
     std::string pose_created_utc;
     bool unsaved = false;
     bool device_copy = false;  // the glove holds a copy in its flash (device_copy.hpp)
@@ -54,9 +54,9 @@ class CalibrationKeeper {
   /// The side's record of where its calibration came from (a run or a replay changes it).
   StoredSide &side(gk_side side) { return stored_[static_cast<std::size_t>(side)]; }
 
-  /// gk_calibration_get_info for @p link.
-  void info(const Link &link, gk_calibration_info &out) const;
-  /// gk_calibration_save/load/reset. @p directory: nullopt for the default
+  /// Which calibration @p link uses and where it came from. Fills all but @p out's side.
+  void info(const Link &link, CalibrationInfo &out) const;
+  /// Save, load, reset. @p directory: nullopt for the default
   /// (store::CalibrationStore::from_environment). Throw util::Error with the store's code and
   /// a message naming the file.
   void save(const std::optional<std::string> &directory);

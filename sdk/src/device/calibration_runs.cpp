@@ -23,24 +23,29 @@ const Link *CalibrationRuns::link(gk_side side) const {
   return nullptr;
 }
 
-void CalibrationRuns::start(gk_calibration_kind kind, std::uint32_t flags) {
+void CalibrationRuns::start(CalibrationKind kind, const CalibrationOptions &options) {
   std::lock_guard lock(mutex_);
-  if (sensor_run_ != GK_CALIBRATION_NONE || poses_.calibration_running()) {
+  if (sensor_run_ != CalibrationKind::none || poses_.calibration_running()) {
     util::raise(util::Errc::bad_state, "a calibration is already running (finish or cancel it)");
   }
-  if ((flags & GK_CALIBRATION_FLAG_FACTORY) != 0 && kind != GK_CALIBRATION_SENSORS) {
+  // The messages name the C API's flags and kinds: that is what the caller passed.
+  if (options.factory && kind != CalibrationKind::sensors) {
     util::raise(util::Errc::invalid_argument,
                 "GK_CALIBRATION_FLAG_FACTORY applies to GK_CALIBRATION_SENSORS only");
   }
-  if (kind == GK_CALIBRATION_POSE) {
-    poses_.calibration_start((flags & GK_CALIBRATION_FLAG_AUTO_FINISH) != 0);
+  if (kind == CalibrationKind::pose) {
+    poses_.calibration_start(options.auto_finish);
     return;
   }
-  if ((flags & GK_CALIBRATION_FLAG_AUTO_FINISH) != 0) {
+  if (options.auto_finish) {
     util::raise(util::Errc::invalid_argument,
                 "GK_CALIBRATION_FLAG_AUTO_FINISH applies to GK_CALIBRATION_POSE only");
   }
-  const bool factory = (flags & GK_CALIBRATION_FLAG_FACTORY) != 0;
+  if (kind != CalibrationKind::sensors && kind != CalibrationKind::gyro_bias) {
+    util::raise(util::Errc::invalid_argument, "calibration kind {} is not one to run",
+                static_cast<std::uint32_t>(kind));
+  }
+  const bool factory = options.factory;
   if (factory) {
     for (const auto &link : links_) {
       if (link->answers_commands()) continue;
@@ -61,63 +66,53 @@ void CalibrationRuns::start(gk_calibration_kind kind, std::uint32_t flags) {
                 "glove), which carry no raw samples; {} calibration needs them: open the glove "
                 "without mode=compact (docs/transports.md, \"Compact mode\")",
                 link->describe(), side_name(link->side()),
-                kind == GK_CALIBRATION_SENSORS ? "sensor" : "gyro-bias");
+                kind == CalibrationKind::sensors ? "sensor" : "gyro-bias");
   }
   factory_run_ = factory;
   for (auto &link : links_) {
     link->calibrator().start(kind, link->info().sample_rate_hz);
-    link->set_sensor_cue(kind == GK_CALIBRATION_SENSORS ? GK_PROTO_CUE_SENSOR_SWEEP
-                                                        : GK_PROTO_CUE_KEEP_STILL);
+    link->set_sensor_cue(kind == CalibrationKind::sensors ? GK_PROTO_CUE_SENSOR_SWEEP
+                                                          : GK_PROTO_CUE_KEEP_STILL);
   }
   sensor_run_ = kind;
-  util::log_info("{} calibration started", factory                          ? "factory sensor"
-                                           : kind == GK_CALIBRATION_SENSORS ? "sensor"
-                                                                            : "gyro bias");
+  util::log_info("{} calibration started", factory                            ? "factory sensor"
+                                           : kind == CalibrationKind::sensors ? "sensor"
+                                                                              : "gyro bias");
 }
 
-void CalibrationRuns::status(gk_side side, gk_calibration_status &out) const {
-  const std::uint32_t size = out.struct_size;
-  out = gk_calibration_status{};
-  out.struct_size = size;
+CalibrationStatus CalibrationRuns::status(gk_side side) const {
+  if (poses_.calibration_running()) return poses_.calibration_status(side);
+  CalibrationStatus out;
   out.side = side;
-  if (poses_.calibration_running()) {
-    poses_.calibration_status(side, out);
-    return;
-  }
   const Link *l = link(side);
   if (l != nullptr) l->calibrator().status(out);
+  return out;
 }
 
-void CalibrationRuns::unit_detail(gk_side side, std::size_t segment,
-                                  gk_calibration_unit_detail &out) const {
-  const std::uint32_t size = out.struct_size;
-  out = gk_calibration_unit_detail{};
-  out.struct_size = size;
+UnitCalibrationDetail CalibrationRuns::unit_detail(gk_side side, std::size_t segment) const {
+  UnitCalibrationDetail out;
   out.side = side;
-  out.segment = static_cast<gk_segment>(segment);
+  out.segment = segment;
   const Link *l = link(side);
-  if (l == nullptr) return;
+  if (l == nullptr) return out;
   l->calibrator().unit_detail(segment, out);
   if (poses_.calibration_running()) {
     // The holds are whole-side events: the unit's live figures are its side's.
-    gk_calibration_status st{};
-    st.struct_size = sizeof st;
-    poses_.calibration_status(side, st);
-    out.kind = GK_CALIBRATION_POSE;
-    out.progress = st.units[segment].progress;
+    const CalibrationStatus st = poses_.calibration_status(side);
+    out.kind = CalibrationKind::pose;
+    out.fraction = st.units[segment].fraction;
     out.done = st.units[segment].done;
     out.samples = static_cast<std::uint32_t>(st.frames);
   }
+  return out;
 }
 
-bool CalibrationRuns::finish(gk_calibration_report &report) {
+bool CalibrationRuns::finish(CalibrationReport &report) {
   if (poses_.calibration_running()) return poses_.calibration_finish(report);
   std::lock_guard lock(mutex_);
-  if (sensor_run_ == GK_CALIBRATION_NONE)
+  if (sensor_run_ == CalibrationKind::none)
     util::raise(util::Errc::bad_state, "no calibration is running");
-  const std::uint32_t size = report.struct_size;
-  report = gk_calibration_report{};
-  report.struct_size = size;
+  report = CalibrationReport{};
   report.kind = sensor_run_;
   struct Outcome {
     std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> next{};
@@ -129,7 +124,7 @@ bool CalibrationRuns::finish(gk_calibration_report &report) {
   for (std::size_t i = 0; i < links_.size(); ++i) {
     Link &l = *links_[i];
     const auto s = static_cast<std::size_t>(l.side());
-    report.side_present[s] = 1;
+    report.side_present[s] = true;
     std::string why;
     if (!l.finish_calibration(outcomes[i].next, outcomes[i].accepted, report.units[s], why)) {
       ok = false;
@@ -137,41 +132,40 @@ bool CalibrationRuns::finish(gk_calibration_report &report) {
       message += fmt::format("{} side: {}", l.side() == GK_SIDE_LEFT ? "left" : "right", why);
     }
   }
-  const std::size_t n = std::min(message.size(), sizeof report.message - 1);
-  std::copy_n(message.data(), n, report.message);
-  report.message[n] = '\0';
+  report.message = message;
   if (ok) {
     const std::string now_utc = store::utc_iso8601(std::chrono::system_clock::now());
     for (std::size_t i = 0; i < links_.size(); ++i) {
       links_[i]->apply_calibration(outcomes[i].next, outcomes[i].accepted,
-                                   sensor_run_ == GK_CALIBRATION_SENSORS);
+                                   sensor_run_ == CalibrationKind::sensors);
       links_[i]->calibrator().cancel();
       links_[i]->set_sensor_cue(GK_PROTO_CUE_NONE);
       CalibrationKeeper::StoredSide &st = keeper_.side(links_[i]->side());
-      st.source = GK_CALIBRATION_SOURCE_SESSION;
+      st.source = CalibrationSource::session;
       st.created_utc = now_utc;
       st.unsaved = true;
-      if (sensor_run_ == GK_CALIBRATION_SENSORS) {
+      if (sensor_run_ == CalibrationKind::sensors) {
         // The fits' quality figures, kept with the calibration in the stored file.
         for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
           if (!outcomes[i].accepted[u]) continue;
-          gk_calibration_unit_detail d{};
-          d.struct_size = sizeof d;
+          UnitCalibrationDetail d;
           links_[i]->calibrator().unit_detail(u, d);
+          // Rounded to float as before (the C API's precision), so that a stored file's
+          // figures are what the C API showed of the unit.
           store::UnitQuality q;
-          q.accel_residual_rms_fraction = static_cast<double>(d.accel_residual);
-          q.mag_residual_rms_fraction = static_cast<double>(d.mag_residual);
-          q.accel_coverage_fraction =
-              std::clamp(static_cast<double>(d.result_accel_coverage), 0.0, 1.0);
+          q.accel_residual_rms_fraction = static_cast<float>(d.accel_residual);
+          q.mag_residual_rms_fraction = static_cast<float>(d.mag_residual);
+          q.accel_coverage_fraction = std::clamp(
+              static_cast<double>(static_cast<float>(d.result_accel_coverage)), 0.0, 1.0);
           q.mag_coverage_fraction =
-              std::clamp(static_cast<double>(d.result_mag_coverage), 0.0, 1.0);
+              std::clamp(static_cast<double>(static_cast<float>(d.result_mag_coverage)), 0.0, 1.0);
           q.accepted = true;
           st.quality[u] = q;
         }
       }
     }
-    report.ok = 1;
-    sensor_run_ = GK_CALIBRATION_NONE;
+    report.ok = true;
+    sensor_run_ = CalibrationKind::none;
     keeper_.publish_sources();
     util::log_info("calibration applied");
     if (factory_run_) {
@@ -183,7 +177,7 @@ bool CalibrationRuns::finish(gk_calibration_report &report) {
         CalibrationKeeper::StoredSide &st = keeper_.side(link->side());
         std::string why;
         if (write_device_copy(*link, keeper_.factory_record(*link), why)) {
-          st.source = GK_CALIBRATION_SOURCE_DEVICE_FACTORY;
+          st.source = CalibrationSource::device_factory;
           st.created_utc = now_utc;
           st.unsaved = false;
           st.device_copy = true;
@@ -220,26 +214,23 @@ void CalibrationRuns::cancel() {
     return;
   }
   std::lock_guard lock(mutex_);
-  if (sensor_run_ == GK_CALIBRATION_NONE)
+  if (sensor_run_ == CalibrationKind::none)
     util::raise(util::Errc::bad_state, "no calibration is running");
   for (auto &link : links_) {
     link->calibrator().cancel();
     link->set_sensor_cue(GK_PROTO_CUE_NONE);
   }
-  sensor_run_ = GK_CALIBRATION_NONE;
+  sensor_run_ = CalibrationKind::none;
   factory_run_ = false;
 }
 
-bool CalibrationRuns::report(gk_calibration_report &out) const {
-  gk_calibration_report pose{};
-  pose.struct_size = out.struct_size;
+bool CalibrationRuns::report(CalibrationReport &out) const {
+  CalibrationReport pose;
   std::uint64_t pose_seq = 0;
   const bool have_pose = poses_.last_report(pose, &pose_seq);
   std::lock_guard lock(mutex_);
   if (have_sensor_report_ && (!have_pose || sensor_report_seq_ > pose_seq)) {
-    const std::uint32_t size = out.struct_size;
     out = sensor_report_;
-    out.struct_size = size;
     return true;
   }
   if (!have_pose) return false;
@@ -248,7 +239,7 @@ bool CalibrationRuns::report(gk_calibration_report &out) const {
 }
 
 void CalibrationRuns::require_no_run_locked(const char *what) const {
-  if (sensor_run_ != GK_CALIBRATION_NONE || poses_.calibration_running()) {
+  if (sensor_run_ != CalibrationKind::none || poses_.calibration_running()) {
     util::raise(util::Errc::bad_state,
                 "cannot {} the calibration while a calibration run is going (finish or cancel it)",
                 what);

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// Calibration runs of every kind (gk_calibration_*): pose runs go to the PoseTracker, sensor and
-// gyro-bias runs to each glove's SensorCalibrator, one run at a time. A finished sensor run's
-// result goes to each link (and, for a factory run, to the glove's flash); the keeper learns
+// Calibration runs of every kind (the C API's calibration calls): pose runs go to the PoseTracker,
+// sensor and gyro-bias runs to each glove's SensorCalibrator, one run at a time. A finished sensor
+// run's result goes to each link (and, for a factory run, to the glove's flash); the keeper learns
 // where the calibration now comes from.
 #pragma once
 
@@ -25,15 +25,20 @@ class CalibrationRuns {
                   CalibrationKeeper &keeper)
       : links_(links), poses_(poses), keeper_(keeper) {}
 
-  /// gk_calibration_start. Throws util::Error: Errc::bad_state while a run is going or for a
-  /// device that cannot run @p kind, Errc::invalid_argument for flags that do not apply.
-  void start(gk_calibration_kind kind, std::uint32_t flags);
-  void status(gk_side side, gk_calibration_status &out) const;
-  /// One unit in detail (gk_calibration_get_unit_detail); @p segment < GK_UNITS_PER_SIDE.
-  void unit_detail(gk_side side, std::size_t segment, gk_calibration_unit_detail &out) const;
-  bool finish(gk_calibration_report &report);
+  /// Starts a run of @p kind (not none). Throws util::Error: Errc::bad_state while a run is
+  /// going or for a device that cannot run @p kind, Errc::invalid_argument for options that do
+  /// not apply.
+  void start(CalibrationKind kind, const CalibrationOptions &options);
+  /// The running run's progress on @p side (kind none and the rest zero when none runs).
+  CalibrationStatus status(gk_side side) const;
+  /// One unit in detail; @p segment < GK_UNITS_PER_SIDE.
+  UnitCalibrationDetail unit_detail(gk_side side, std::size_t segment) const;
+  /// Solves the run into @p report; true when applied. Throws Errc::bad_state with no run, and
+  /// Errc::io (after applying it) for a factory result a glove did not store.
+  bool finish(CalibrationReport &report);
   void cancel();
-  bool report(gk_calibration_report &out) const;
+  /// The last finished attempt's report, of any kind; false when none finished yet.
+  bool report(CalibrationReport &out) const;
 
   /// Guards sensor runs (start/finish/cancel, the last report) and the keeper: a load, save or
   /// reset holds it with require_no_run_locked().
@@ -48,11 +53,11 @@ class CalibrationRuns {
   PoseTracker &poses_;
   CalibrationKeeper &keeper_;
   mutable std::mutex mutex_;
-  gk_calibration_kind sensor_run_ = GK_CALIBRATION_NONE;
-  bool factory_run_ = false;  // the sensor run has GK_CALIBRATION_FLAG_FACTORY
+  CalibrationKind sensor_run_ = CalibrationKind::none;
+  bool factory_run_ = false;  // the sensor run is the production line's (options.factory)
   bool have_sensor_report_ = false;
   std::uint64_t sensor_report_seq_ = 0;
-  gk_calibration_report sensor_report_{};
+  CalibrationReport sensor_report_;
 };
 
 }  // namespace gk::device

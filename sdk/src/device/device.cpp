@@ -140,34 +140,30 @@ void Device::link_frame(const Frame &frame) {
   if (frame_listener_) frame_listener_(frame);
 }
 
-void Device::calibration_start(gk_calibration_kind kind, std::uint32_t flags) {
-  runs_.start(kind, flags);
+void Device::calibration_start(CalibrationKind kind, const CalibrationOptions &options) {
+  runs_.start(kind, options);
 }
 
-void Device::calibration_status(gk_side side, gk_calibration_status &out) const {
-  runs_.status(side, out);
+CalibrationStatus Device::calibration_status(gk_side side) const { return runs_.status(side); }
+
+UnitCalibrationDetail Device::calibration_unit_detail(gk_side side, std::size_t segment) const {
+  return runs_.unit_detail(side, segment);
 }
 
-void Device::calibration_unit_detail(gk_side side, std::size_t segment,
-                                     gk_calibration_unit_detail &out) const {
-  runs_.unit_detail(side, segment, out);
-}
-
-bool Device::calibration_finish(gk_calibration_report &report) { return runs_.finish(report); }
+bool Device::calibration_finish(CalibrationReport &report) { return runs_.finish(report); }
 
 void Device::calibration_cancel() { runs_.cancel(); }
 
-bool Device::calibration_report(gk_calibration_report &out) const { return runs_.report(out); }
+bool Device::calibration_report(CalibrationReport &out) const { return runs_.report(out); }
 
-void Device::calibration_info(gk_side side, gk_calibration_info &out) const {
-  const std::uint32_t size = out.struct_size;
-  out = gk_calibration_info{};
-  out.struct_size = size;
+CalibrationInfo Device::calibration_info(gk_side side) const {
+  CalibrationInfo out;
   out.side = side;
   const Link *l = link(side);
-  if (l == nullptr) return;
+  if (l == nullptr) return out;
   std::lock_guard lock(runs_.mutex());
   keeper_.info(*l, out);
+  return out;
 }
 
 void Device::calibration_save(const std::optional<std::string> &directory) {

@@ -29,7 +29,7 @@
 namespace gk::device {
 
 /// Told of every published frame / solved pose, on the stream thread that made it (the C API
-/// turns them into gk_frame / gk_hand_pose for the application's callbacks, capi/convert.cpp).
+/// turns them into its public structs for the application's callbacks, capi/convert.cpp).
 using FrameListener = std::function<void(const Frame &)>;
 using PoseListener = std::function<void(const HandPose &)>;
 
@@ -66,22 +66,21 @@ class Device : private LinkEvents {
   void set_frame_listener(FrameListener listener);
   void set_link_callback(gk_link_callback callback, void *payload);
 
-  // Calibration runs of every kind (gk_calibration_*): pose runs go to the PoseTracker, sensor
+  // Calibration runs of every kind (CalibrationRuns): pose runs go to the PoseTracker, sensor
   // and gyro-bias runs to each glove's SensorCalibrator. One run at a time.
-  void calibration_start(gk_calibration_kind kind, std::uint32_t flags);
-  void calibration_status(gk_side side, gk_calibration_status &out) const;
-  /// One unit in detail (gk_calibration_get_unit_detail); @p segment < GK_UNITS_PER_SIDE.
-  void calibration_unit_detail(gk_side side, std::size_t segment,
-                               gk_calibration_unit_detail &out) const;
-  bool calibration_finish(gk_calibration_report &report);
+  void calibration_start(CalibrationKind kind, const CalibrationOptions &options);
+  CalibrationStatus calibration_status(gk_side side) const;
+  /// One unit in detail; @p segment < GK_UNITS_PER_SIDE.
+  UnitCalibrationDetail calibration_unit_detail(gk_side side, std::size_t segment) const;
+  bool calibration_finish(CalibrationReport &report);
   void calibration_cancel();
-  bool calibration_report(gk_calibration_report &out) const;
+  bool calibration_report(CalibrationReport &out) const;
 
-  // Stored calibrations (gk_calibration_get_info/save/load/reset; docs/calibration.md "Where the
-  // calibration is kept"). @p directory: nullopt for the default (store::CalibrationStore::
+  // Stored calibrations (CalibrationKeeper; docs/calibration.md "Where the calibration is
+  // kept"). @p directory: nullopt for the default (store::CalibrationStore::
   // from_environment). Save, load and reset throw util::Error: Errc::bad_state while a run is
   // going, else the store's code with a message naming the file.
-  void calibration_info(gk_side side, gk_calibration_info &out) const;
+  CalibrationInfo calibration_info(gk_side side) const;
   void calibration_save(const std::optional<std::string> &directory);
   void calibration_load(const std::optional<std::string> &directory);
   void calibration_reset(const std::optional<std::string> &directory);
@@ -147,7 +146,7 @@ bool is_feed_uri(const std::string &uri);
 /// Whether @p uri is a replay:// URI.
 bool is_replay_uri(const std::string &uri);
 
-/// Lists what gk_enumerate_devices reports: the simulator always; more backends in later stages.
-std::vector<gk_device_info> enumerate();
+/// The device list: USB-HID gloves, serial gloves that answer the hello, the simulator last.
+std::vector<FoundDevice> enumerate();
 
 }  // namespace gk::device

@@ -97,7 +97,7 @@ DeviceCopyResult write_device_copy(Link &link, const store::CalibrationRecord &r
 /// that skips recordings checks Link::answers_commands() first).
 bool write_device_copy(Link &link, const store::CalibrationRecord &record, std::string &why);
 
-/// Retires the glove's copy (gk_calibration_reset): commits an empty blob, which the glove
+/// Retires the glove's copy (a calibration reset): commits an empty blob, which the glove
 /// reports as "none stored". NotAsked for a recording; Ok at once when none is stored.
 DeviceCopyResult clear_device_copy(Link &link, const DeviceCopyParams &params = {});
 

@@ -467,24 +467,19 @@ std::size_t probes_outstanding() {
   return r.probes.size();
 }
 
-gk_device_info to_device_info(const ProbedGlove &glove) {
-  gk_device_info out{};
-  out.struct_size = sizeof out;
-  std::string uri = fmt::format("serial://{}?baud={}", uri_path(glove.path), glove.baud);
-  std::string name;
+FoundDevice to_device_info(const ProbedGlove &glove) {
+  FoundDevice out;
+  out.uri = fmt::format("serial://{}?baud={}", uri_path(glove.path), glove.baud);
   if (glove.foreign_major) {
-    name = fmt::format("GloveKit glove, protocol v{} (this SDK speaks v{})", *glove.foreign_major,
-                       GK_PROTO_VERSION_MAJOR);
+    out.name = fmt::format("GloveKit glove, protocol v{} (this SDK speaks v{})",
+                           *glove.foreign_major, GK_PROTO_VERSION_MAJOR);
   } else {
     const gk_proto_device_info &i = glove.info;
-    name = fmt::format("GloveKit glove ({}), firmware {}.{}.{}",
-                       i.side == GK_PROTO_SIDE_LEFT ? "left" : "right", i.firmware_major,
-                       i.firmware_minor, i.firmware_patch);
+    out.name = fmt::format("GloveKit glove ({}), firmware {}.{}.{}",
+                           i.side == GK_PROTO_SIDE_LEFT ? "left" : "right", i.firmware_major,
+                           i.firmware_minor, i.firmware_patch);
   }
-  const std::string serial(glove.info.serial, strnlen(glove.info.serial, sizeof glove.info.serial));
-  std::snprintf(out.uri, sizeof out.uri, "%s", uri.c_str());
-  std::snprintf(out.name, sizeof out.name, "%s", name.c_str());
-  std::snprintf(out.serial, sizeof out.serial, "%s", serial.c_str());
+  out.serial.assign(glove.info.serial, strnlen(glove.info.serial, sizeof glove.info.serial));
   return out;
 }
 

@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "device/engine_types.hpp"
 #include "glovekit/glovekit.h"
 #include "protocol/gk_protocol.h"
 #include "transport/byte_stream.hpp"
@@ -105,6 +106,6 @@ std::size_t probes_outstanding();
 
 /// The enumeration entry of a probed glove: uri serial://PATH?baud=N, a name such as
 /// "GloveKit glove (right), firmware 1.2.3", the serial number from its hello.
-gk_device_info to_device_info(const ProbedGlove &glove);
+FoundDevice to_device_info(const ProbedGlove &glove);
 
 }  // namespace gk::device

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <cstdio>
+#include <string>
+#include <utility>
 
 #include "device/device.hpp"
 #include "device/discover.hpp"
@@ -7,31 +8,23 @@
 
 namespace gk::device {
 
-std::vector<gk_device_info> enumerate() {
-  std::vector<gk_device_info> out;
+std::vector<FoundDevice> enumerate() {
+  std::vector<FoundDevice> out;
   // USB-HID gloves: listed by the OS with their USB ID, no probing (transport/hid_stream.hpp).
   for (const transport::HidDeviceInfo &hid :
        transport::enumerate_hid(GK_HID_VENDOR_ID, GK_HID_PRODUCT_ID)) {
-    gk_device_info info{};
-    info.struct_size = sizeof info;
-    std::snprintf(info.uri, sizeof info.uri, "%s",
-                  transport::hid_uri(hid.vendor_id, hid.product_id, hid.serial).c_str());
-    std::snprintf(info.name, sizeof info.name, "%s (USB)",
-                  hid.product.empty() ? GK_HID_PRODUCT_STRING : hid.product.c_str());
-    std::snprintf(info.serial, sizeof info.serial, "%s", hid.serial.c_str());
-    out.push_back(info);
+    FoundDevice info;
+    info.uri = transport::hid_uri(hid.vendor_id, hid.product_id, hid.serial);
+    info.name = (hid.product.empty() ? std::string(GK_HID_PRODUCT_STRING) : hid.product) + " (USB)";
+    info.serial = hid.serial;
+    out.push_back(std::move(info));
   }
   // Serial ports that answer the protocol's hello (device/discover.hpp), probed in parallel.
   for (const ProbedGlove &glove : discover_serial_gloves(probe_options_from_environment())) {
     out.push_back(to_device_info(glove));
   }
   // The simulator is always there, listed last.
-  gk_device_info sim{};
-  sim.struct_size = sizeof sim;
-  std::snprintf(sim.uri, sizeof sim.uri, "%s", "sim://");
-  std::snprintf(sim.name, sizeof sim.name, "%s", "GloveKit simulated gloves (both sides)");
-  std::snprintf(sim.serial, sizeof sim.serial, "%s", "SIM");
-  out.push_back(sim);
+  out.push_back({"sim://", "GloveKit simulated gloves (both sides)", "SIM"});
   return out;
 }
 

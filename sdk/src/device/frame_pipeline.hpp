@@ -95,7 +95,7 @@ class FramePipeline {
   std::int64_t last_device_time_us() const { return filters_.last_device_time_us(); }
   /// The rate the gyro bias estimators were built for.
   std::uint32_t gyro_bias_rate_hz() const { return filters_.gyro_bias_rate_hz(); }
-  /// Frames refused whole so far (gk_stats::framing_errors).
+  /// Frames refused whole so far (LinkStats::framing_errors).
   std::uint64_t refused_frames() const { return refused_frames_; }
   /// After raw() with calibrating: per segment, the datasheet-scaled samples, and the segments
   /// whose unit was present (bit per segment).

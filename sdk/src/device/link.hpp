@@ -188,8 +188,7 @@ class Link {
   /// glove's run is good); see SensorCalibrator::finish.
   bool finish_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
                           std::array<bool, GK_UNITS_PER_SIDE> &accepted,
-                          gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE],
-                          std::string &message);
+                          std::array<UnitResult, GK_UNITS_PER_SIDE> &units, std::string &message);
   /// Hands new per-unit calibrations to the stream thread, which switches at its next frame.
   /// @p mark_calibrated: units with accepted set lose GK_UNIT_FLAG_UNCALIBRATED.
   void apply_calibration(const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
@@ -269,7 +268,7 @@ class Link {
   /// closes the stream, reports DISCONNECTED.
   void lose_link(transport::IoStatus status, std::int64_t now_ns);
   /// Takes the link down for @p why: wakes waiters, closes a reopenable stream, reports
-  /// @p state (DISCONNECTED or WRONG_GLOVE); @p disconnect counts it in gk_stats::disconnects.
+  /// @p state (DISCONNECTED or WRONG_GLOVE); @p disconnect counts it in LinkStats::disconnects.
   void go_down(gk_link_state state, const std::string &why, bool disconnect, std::int64_t now_ns);
   /// Why @p hello (a hello after the first) is not the glove this link opened; empty when it is.
   std::string foreign_hello(const gk_proto_device_info &hello) const;

@@ -243,12 +243,10 @@ void Link::update_calibration_cue() {
   if (!answers_commands_ || cue_refused_.load(std::memory_order_relaxed)) return;
   auto wanted = static_cast<gk_proto_calib_cue>(sensor_cue_.load(std::memory_order_acquire));
   if (poses_.calibration_running()) {
-    gk_calibration_status st{};
-    st.struct_size = sizeof st;
-    poses_.calibration_status(side_, st);
-    if (st.kind == GK_CALIBRATION_POSE) {
+    const CalibrationStatus st = poses_.calibration_status(side_);
+    if (st.kind == CalibrationKind::pose) {
       // The side's stage (skeleton::PoseCalibrationStage): N-pose first, then the forward pose.
-      wanted = st.done != 0   ? GK_PROTO_CUE_NONE
+      wanted = st.done        ? GK_PROTO_CUE_NONE
                : st.step == 0 ? GK_PROTO_CUE_N_POSE
                               : GK_PROTO_CUE_FORWARD_POSE;
     }
@@ -314,7 +312,7 @@ LinkStats Link::stats() const {
 
 bool Link::finish_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
                               std::array<bool, GK_UNITS_PER_SIDE> &accepted,
-                              gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE],
+                              std::array<UnitResult, GK_UNITS_PER_SIDE> &units,
                               std::string &message) {
   {
     // The calibrations in use (written by the stream thread only when a run was applied, which

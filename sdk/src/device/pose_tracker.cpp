@@ -10,14 +10,11 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "util/c_text.hpp"
 #include "util/error.hpp"
 #include "util/log.hpp"
 
 namespace gk::device {
 namespace {
-
-using util::copy_text;
 
 using skeleton::kSegmentCount;
 
@@ -293,8 +290,7 @@ const HandPose *PoseTracker::on_frame(const Frame &frame, PoseCalibrationChange 
   if (recentring_.load(std::memory_order_acquire)) feed_recentre(s, frame.side, frame);
   if (running_.load(std::memory_order_acquire) && feed_calibration(s, frame.side, frame)) {
     // Once per run (it allocates): the calibration applies from this very frame on.
-    gk_calibration_report report{};
-    report.struct_size = sizeof report;
+    CalibrationReport report;
     try {
       calibration_finish(report, true);
     } catch (const util::Error &e) {
@@ -441,7 +437,7 @@ double PoseTracker::recenter(std::int64_t timeout_ns) {
   }
   {
     // A pose calibration change of this session: the device then reports it as SESSION and
-    // unsaved (gk_calibration_get_info), so a save stores the new heading.
+    // unsaved (CalibrationInfo), so a save stores the new heading.
     std::lock_guard lock(calibration_mutex_);
     ++applied_runs_;
     last_applied_ = std::chrono::system_clock::now();
@@ -563,45 +559,42 @@ void PoseTracker::calibration_start(bool auto_finish) {
   util::log_info("pose calibration started: hold the N-pose, then the forward pose");
 }
 
-void PoseTracker::calibration_status(gk_side side, gk_calibration_status &out) const {
-  const std::uint32_t size = out.struct_size;
-  out = gk_calibration_status{};
-  out.struct_size = size;
+CalibrationStatus PoseTracker::calibration_status(gk_side side) const {
+  CalibrationStatus out;
   out.side = side;
   std::lock_guard lock(calibration_mutex_);
-  if (!run_) return;
+  if (!run_) return out;
   const skeleton::PoseCalibrationStatus st = run_->status(to_skeleton(side));
   const double hold = run_->params().min_hold_s;
   const double held = std::clamp(st.still_s / hold, 0.0, 1.0);
-  out.kind = GK_CALIBRATION_POSE;
+  out.kind = CalibrationKind::pose;
   out.step = static_cast<std::uint32_t>(st.stage);
-  out.still_s = static_cast<float>(st.still_s);
+  out.still_s = st.still_s;
   out.frames = st.frames;
   switch (st.stage) {
     case skeleton::PoseCalibrationStage::WaitingForNPose:
-      out.progress = static_cast<float>(0.5 * held);
+      out.fraction = 0.5 * held;
       break;
     case skeleton::PoseCalibrationStage::WaitingForForwardPose:
-      out.progress = static_cast<float>(0.5 + 0.5 * held);
+      out.fraction = 0.5 + 0.5 * held;
       break;
     case skeleton::PoseCalibrationStage::Done:
-      out.progress = 1.0f;
-      out.done = 1;
+      out.fraction = 1.0;
+      out.done = true;
       break;
   }
   // The holds are whole-side events: every unit has what it needs when the side has.
-  for (gk_calibration_unit_status &u : out.units) {
-    u.progress = out.progress;
+  for (UnitProgress &u : out.units) {
+    u.fraction = out.fraction;
     u.done = out.done;
   }
-  copy_text(out.reason, pose_wait_reason(side, st, run_->params()));
+  out.reason = pose_wait_reason(side, st, run_->params());
+  return out;
 }
 
-bool PoseTracker::calibration_finish(gk_calibration_report &report, bool automatic) {
-  const std::uint32_t size = report.struct_size;
-  report = gk_calibration_report{};
-  report.struct_size = size;
-  report.kind = GK_CALIBRATION_POSE;
+bool PoseTracker::calibration_finish(CalibrationReport &report, bool automatic) {
+  report = CalibrationReport{};
+  report.kind = CalibrationKind::pose;
   skeleton::PoseCalibrationResult result;
   {
     std::lock_guard lock(calibration_mutex_);
@@ -626,19 +619,18 @@ bool PoseTracker::calibration_finish(gk_calibration_report &report, bool automat
     std::lock_guard lock(sides_[i].mutex);
     present[i] = sides_[i].present;
   }
-  report.heading_rad = static_cast<float>(result.heading_rad);
-  copy_text(report.message, result.message);
+  report.heading_rad = result.heading_rad;
+  report.message = result.message;
   for (std::size_t i = 0; i < 2; ++i) {
-    report.side_present[i] = present[i] ? 1u : 0u;
+    report.side_present[i] = present[i];
     const skeleton::SidePoseCalibration &side = result.sides[i];
     for (std::size_t u = 0; u < kSegmentCount; ++u) {
-      gk_calibration_unit_result &unit = report.units[i][u];
-      unit.accepted = side.ok && side.units[u].calibrated ? 1u : 0u;
-      unit.residual = static_cast<float>(side.units[u].residual_rad);
+      UnitResult &unit = report.units[i][u];
+      unit.accepted = side.ok && side.units[u].calibrated;
+      unit.residual = side.units[u].residual_rad;
       if (!present[i] || side.units[u].calibrated) continue;
       if (side.units[u].missing) {
-        copy_text(unit.reason,
-                  "no data in either hold (unit missing): its segment is not measured");
+        unit.reason = "no data in either hold (unit missing): its segment is not measured";
         continue;
       }
       std::string_view why =
@@ -649,7 +641,7 @@ bool PoseTracker::calibration_finish(gk_calibration_report &report, bool automat
         why =
             side.found ? std::string_view("refused with its side") : std::string_view(side.message);
       }
-      copy_text(unit.reason, why);
+      unit.reason = why;
     }
   }
   if (!result.ok) {
@@ -664,7 +656,7 @@ bool PoseTracker::calibration_finish(gk_calibration_report &report, bool automat
     if (present[i])
       set_calibration(i == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT, result.sides[i].calibration);
   }
-  report.ok = 1;
+  report.ok = true;
   {
     std::lock_guard lock(calibration_mutex_);
     running_.store(false, std::memory_order_release);
@@ -680,13 +672,11 @@ bool PoseTracker::calibration_finish(gk_calibration_report &report, bool automat
   return true;
 }
 
-bool PoseTracker::last_report(gk_calibration_report &out, std::uint64_t *sequence) const {
-  const std::uint32_t size = out.struct_size;
+bool PoseTracker::last_report(CalibrationReport &out, std::uint64_t *sequence) const {
   std::lock_guard lock(calibration_mutex_);
   if (!have_report_) return false;
   if (sequence != nullptr) *sequence = report_sequence_;
   out = last_report_;
-  out.struct_size = size;
   return true;
 }
 

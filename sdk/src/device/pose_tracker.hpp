@@ -33,7 +33,7 @@
 
 namespace gk::device {
 
-/// Why a side's pose calibration waits, for gk_calibration_status::reason: the unit that moves
+/// Why a side's pose calibration waits, for CalibrationStatus::reason: the unit that moves
 /// and its rate, how long the hold has lasted, or what keeps the run from starting at all.
 std::string pose_wait_reason(gk_side side, const skeleton::PoseCalibrationStatus &status,
                              const skeleton::PoseCalibrationParams &params);
@@ -127,15 +127,15 @@ class PoseTracker {
   // not allow the call.
   /// @p auto_finish: finish on the stream thread once every present side is done.
   void calibration_start(bool auto_finish);
-  void calibration_status(gk_side side, gk_calibration_status &out) const;
+  CalibrationStatus calibration_status(gk_side side) const;
   /// Solves the run; applies it and ends the run when good (true), else restarts it (false).
   /// @p automatic (the stream thread's auto-finish): only when every required side is still
   /// done, else nothing happens (the other side's thread finished it first).
-  bool calibration_finish(gk_calibration_report &report, bool automatic = false);
+  bool calibration_finish(CalibrationReport &report, bool automatic = false);
   void calibration_cancel();
   /// The report of the last finished attempt and its sequence number (next_report_sequence());
   /// false if there was none.
-  bool last_report(gk_calibration_report &out, std::uint64_t *sequence = nullptr) const;
+  bool last_report(CalibrationReport &out, std::uint64_t *sequence = nullptr) const;
   bool calibration_running() const { return running_.load(std::memory_order_acquire); }
 
   /// Re-centre (skeleton/recentre.hpp, docs/calibration.md): takes the next
@@ -207,8 +207,8 @@ class PoseTracker {
   bool auto_finish_ = false;
   bool have_report_ = false;
   std::uint64_t report_sequence_ = 0;
-  gk_calibration_report last_report_{};  // under calibration_mutex_
-  std::uint64_t applied_runs_ = 0;       // under calibration_mutex_
+  CalibrationReport last_report_;   // under calibration_mutex_
+  std::uint64_t applied_runs_ = 0;  // under calibration_mutex_
   std::chrono::system_clock::time_point last_applied_{};
   std::unique_ptr<skeleton::PoseCalibration> run_;
   // The re-centre window (under calibration_mutex_; a pose calibration run may go on beside it).

@@ -97,8 +97,8 @@ std::optional<RecordedCalibration> decode_recorded_calibration(std::span<const s
   }
   // The sources are what the live device reported: a value of a newer library (a source added
   // since) is kept as it is, not refused.
-  out.sensor_source = static_cast<gk_calibration_source>(bytes[2]);
-  out.pose_source = static_cast<gk_calibration_source>(bytes[3]);
+  out.sensor_source = static_cast<CalibrationSource>(bytes[2]);
+  out.pose_source = static_cast<CalibrationSource>(bytes[3]);
   const std::uint32_t mask = get_u32(bytes.data() + 4);
   if (mask >> GK_UNITS_PER_SIDE) {
     error = fmt::format("bytes 4-7 (calibrated units) name units past {}", GK_UNITS_PER_SIDE - 1);
@@ -161,8 +161,8 @@ std::optional<RecordedCalibration> calibration_from_file(
     return std::nullopt;
   }
   RecordedCalibration out;
-  out.sensor_source = GK_CALIBRATION_SOURCE_HOST_FILE;
-  out.pose_source = record.pose ? GK_CALIBRATION_SOURCE_HOST_FILE : GK_CALIBRATION_SOURCE_FACTORY;
+  out.sensor_source = CalibrationSource::host_file;
+  out.pose_source = record.pose ? CalibrationSource::host_file : CalibrationSource::factory;
   for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
     out.units[u] = record.units[u] ? record.units[u]->calibration : nominal[u];
     out.calibrated[u] = record.units[u].has_value();

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "calibration/sensor_model.hpp"
+#include "device/engine_types.hpp"
 #include "protocol/gk_protocol.h"
 #include "skeleton/solver.hpp"
 
@@ -37,8 +38,8 @@ struct RecordedCalibration {
   static constexpr std::uint8_t kSensor = 1;
   static constexpr std::uint8_t kPose = 2;
   std::uint8_t changed = kSensor | kPose;
-  gk_calibration_source sensor_source = GK_CALIBRATION_SOURCE_FACTORY;
-  gk_calibration_source pose_source = GK_CALIBRATION_SOURCE_FACTORY;
+  CalibrationSource sensor_source = CalibrationSource::factory;
+  CalibrationSource pose_source = CalibrationSource::factory;
   /// The first frame of the link that uses it, counted from 1 at the link's first frame in the
   /// recording.
   std::uint64_t first_frame = 1;

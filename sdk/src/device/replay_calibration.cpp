@@ -176,7 +176,7 @@ void Device::use_replay_calibration(const std::string &text) {
       }
       std::erase_if(later[i], [](const RecordedCalibration &rc) { return rc.changed == 0; });
       poses_.clear_calibration(link.side());
-      st.pose_source = GK_CALIBRATION_SOURCE_FACTORY;
+      st.pose_source = CalibrationSource::factory;
     }
     if (initial[i]) {
       const RecordedCalibration &in = *initial[i];
@@ -191,7 +191,7 @@ void Device::use_replay_calibration(const std::string &text) {
         poses_.clear_calibration(link.side());
       }
       st.source = in.sensor_source;
-      st.pose_source = in.pose ? in.pose_source : GK_CALIBRATION_SOURCE_FACTORY;
+      st.pose_source = in.pose ? in.pose_source : CalibrationSource::factory;
       st.unsaved = false;
     }
     if (!warnings[i].empty()) st.message = warnings[i];

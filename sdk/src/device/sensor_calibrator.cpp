@@ -7,30 +7,23 @@
 #include <fmt/format.h>
 
 #include "skeleton/model.hpp"
-#include "util/c_text.hpp"
 #include "util/error.hpp"
 
 namespace gk::device {
-namespace {
-
-using util::copy_text;
-
-}  // namespace
-
 SensorCalibrator::SensorCalibrator() = default;
 SensorCalibrator::~SensorCalibrator() = default;
 
-void SensorCalibrator::start(gk_calibration_kind kind, double rate_hz) {
+void SensorCalibrator::start(CalibrationKind kind, double rate_hz) {
   std::unique_ptr<calibration::SideSensorCalibration> sensors;
   std::unique_ptr<calibration::GyroBiasCalibration> gyro;
-  if (kind == GK_CALIBRATION_SENSORS) {
+  if (kind == CalibrationKind::sensors) {
     calibration::SideCalibrationParams p;
     p.sample_rate_hz = rate_hz;
     // The mag-to-accel rotation is left out, as in the evaluated pipeline (gk_eval_pipeline): on
     // the simulated glove it finds only noise (0.04-0.09 deg) that then shifts the gyro gain fit.
     p.align_mag = false;
     sensors = std::make_unique<calibration::SideSensorCalibration>(p);
-  } else if (kind == GK_CALIBRATION_GYRO_BIAS) {
+  } else if (kind == CalibrationKind::gyro_bias) {
     calibration::GyroBiasCalibrationParams p;
     p.sample_rate_hz = rate_hz;
     gyro = std::make_unique<calibration::GyroBiasCalibration>(p);
@@ -53,7 +46,7 @@ void SensorCalibrator::cancel() {
   running_.store(false, std::memory_order_release);
   sensors_.reset();
   gyro_.reset();
-  kind_ = GK_CALIBRATION_NONE;
+  kind_ = CalibrationKind::none;
 }
 
 void SensorCalibrator::restart() {
@@ -76,7 +69,7 @@ void SensorCalibrator::add(
   }
 }
 
-void SensorCalibrator::status(gk_calibration_status &out) const {
+void SensorCalibrator::status(CalibrationStatus &out) const {
   std::lock_guard lock(mutex_);
   if (!running_.load()) return;
   out.kind = kind_;
@@ -84,24 +77,23 @@ void SensorCalibrator::status(gk_calibration_status &out) const {
   out.step = 0;
   bool all = true;
   for (std::size_t u = 0; u < calibration::kUnitsPerSide; ++u) {
-    gk_calibration_unit_status &s = out.units[u];
+    UnitProgress &s = out.units[u];
     if (sensors_) {
       const calibration::SideUnitProgress p = sensors_->progress(u);
-      s.progress = static_cast<float>(p.fraction);
-      s.done = p.done ? 1u : 0u;
+      s.fraction = p.fraction;
+      s.done = p.done;
     } else {
       const calibration::GyroBiasUnitProgress p = gyro_->progress(u);
-      s.progress = static_cast<float>(p.fraction);
-      s.done = p.done ? 1u : 0u;
+      s.fraction = p.fraction;
+      s.done = p.done;
       if (p.at_rest)
-        out.still_s = std::max(out.still_s,
-                               static_cast<float>(static_cast<double>(p.rest_samples) / rate_hz_));
+        out.still_s = std::max(out.still_s, static_cast<double>(p.rest_samples) / rate_hz_);
     }
-    all = all && s.done != 0;
+    all = all && s.done;
   }
-  out.progress = static_cast<float>(sensors_ ? sensors_->fraction_done() : gyro_->fraction_done());
-  out.done = all ? 1u : 0u;
-  copy_text(out.reason, wait_reason(out.side));
+  out.fraction = sensors_ ? sensors_->fraction_done() : gyro_->fraction_done();
+  out.done = all;
+  out.reason = wait_reason(out.side);
 }
 
 std::string SensorCalibrator::wait_reason(gk_side side) const {
@@ -172,7 +164,7 @@ bool SensorCalibrator::finish(
     const calibration::SensorRanges &ranges,
     std::array<calibration::UnitCalibration, calibration::kUnitsPerSide> &calibrations,
     std::array<bool, calibration::kUnitsPerSide> &accepted,
-    gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE], std::string &message) {
+    std::array<UnitResult, GK_UNITS_PER_SIDE> &units, std::string &message) {
   std::lock_guard lock(mutex_);
   if (!running_.load()) util::raise(util::Errc::bad_state, "no sensor calibration is running");
   accepted.fill(false);
@@ -180,10 +172,10 @@ bool SensorCalibrator::finish(
     const calibration::SideCalibrationResult r = sensors_->finish(ranges);
     for (std::size_t u = 0; u < calibration::kUnitsPerSide; ++u) {
       const calibration::SideUnitResult &unit = r.units[u];
-      gk_calibration_unit_result &out = units[u];
-      out.accepted = unit.quality.accepted ? 1u : 0u;
-      out.residual = static_cast<float>(unit.quality.accel_residual_rms);
-      copy_text(out.reason, unit.quality.reason);
+      UnitResult &out = units[u];
+      out.accepted = unit.quality.accepted;
+      out.residual = unit.quality.accel_residual_rms;
+      out.reason = unit.quality.reason;
       UnitOutcome &o = outcomes_[u];
       o.accepted = unit.quality.accepted;
       o.accel_residual = unit.quality.accel_residual_rms;
@@ -198,18 +190,18 @@ bool SensorCalibrator::finish(
         accepted[u] = true;
       }
     }
-    outcome_kind_ = GK_CALIBRATION_SENSORS;
+    outcome_kind_ = CalibrationKind::sensors;
     message = r.message;
     return r.ok;
   }
   const calibration::GyroBiasCalibrationResult r = gyro_->finish();
-  outcome_kind_ = GK_CALIBRATION_GYRO_BIAS;
+  outcome_kind_ = CalibrationKind::gyro_bias;
   for (std::size_t u = 0; u < calibration::kUnitsPerSide; ++u) {
     const calibration::GyroBiasUnitResult &unit = r.units[u];
-    gk_calibration_unit_result &out = units[u];
-    out.accepted = unit.ok ? 1u : 0u;
-    out.residual = static_cast<float>(unit.standard_error_rad_s);
-    copy_text(out.reason, unit.reason);
+    UnitResult &out = units[u];
+    out.accepted = unit.ok;
+    out.residual = unit.standard_error_rad_s;
+    out.reason = unit.reason;
     accepted[u] = unit.ok;
     UnitOutcome &o = outcomes_[u];
     o = UnitOutcome{};
@@ -223,37 +215,37 @@ bool SensorCalibrator::finish(
   return r.ok;
 }
 
-void SensorCalibrator::unit_detail(std::size_t u, gk_calibration_unit_detail &out) const {
+void SensorCalibrator::unit_detail(std::size_t u, UnitCalibrationDetail &out) const {
   std::lock_guard lock(mutex_);
   if (running_.load()) {
     out.kind = kind_;
     if (sensors_) {
       const calibration::SideUnitProgress p = sensors_->progress(u);
-      out.progress = static_cast<float>(p.fraction);
-      out.done = p.done ? 1u : 0u;
+      out.fraction = p.fraction;
+      out.done = p.done;
       out.samples = static_cast<std::uint32_t>(p.samples);
       out.rest_samples = static_cast<std::uint32_t>(p.rest_samples);
-      out.accel_coverage = static_cast<float>(p.accel_coverage);
-      out.mag_coverage = static_cast<float>(p.mag_coverage);
+      out.accel_coverage = p.accel_coverage;
+      out.mag_coverage = p.mag_coverage;
     } else if (gyro_) {
       const calibration::GyroBiasUnitProgress p = gyro_->progress(u);
-      out.progress = static_cast<float>(p.fraction);
-      out.done = p.done ? 1u : 0u;
+      out.fraction = p.fraction;
+      out.done = p.done;
       out.samples = static_cast<std::uint32_t>(p.samples);
       out.rest_samples = static_cast<std::uint32_t>(p.rest_samples);
     }
   }
   out.result_kind = outcome_kind_;
-  if (outcome_kind_ == GK_CALIBRATION_NONE) return;
+  if (outcome_kind_ == CalibrationKind::none) return;
   const UnitOutcome &o = outcomes_[u];
-  out.accepted = o.accepted ? 1u : 0u;
-  out.accel_residual = static_cast<float>(o.accel_residual);
-  out.mag_residual = static_cast<float>(o.mag_residual);
-  out.result_accel_coverage = static_cast<float>(o.accel_coverage);
-  out.result_mag_coverage = static_cast<float>(o.mag_coverage);
-  for (int a = 0; a < 3; ++a) out.gyro_bias_rad_s[a] = static_cast<float>(o.gyro_bias_rad_s[a]);
-  out.gyro_bias_std_rad_s = static_cast<float>(o.gyro_bias_std_rad_s);
-  copy_text(out.reason, o.reason);
+  out.accepted = o.accepted;
+  out.accel_residual = o.accel_residual;
+  out.mag_residual = o.mag_residual;
+  out.result_accel_coverage = o.accel_coverage;
+  out.result_mag_coverage = o.mag_coverage;
+  out.gyro_bias_rad_s = o.gyro_bias_rad_s;
+  out.gyro_bias_std_rad_s = o.gyro_bias_std_rad_s;
+  out.reason = o.reason;
 }
 
 }  // namespace gk::device

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "calibration/side_calibration.hpp"
+#include "device/engine_types.hpp"
 
 namespace gk::device {
 
@@ -26,9 +27,9 @@ class SensorCalibrator {
   SensorCalibrator();
   ~SensorCalibrator();
 
-  /// Starts a run of @p kind (GK_CALIBRATION_SENSORS or GK_CALIBRATION_GYRO_BIAS) for a stream at
-  /// @p rate_hz. Allocates the run's buffers.
-  void start(gk_calibration_kind kind, double rate_hz);
+  /// Starts a run of @p kind (sensors or gyro_bias) for a stream at @p rate_hz. Allocates the
+  /// run's buffers.
+  void start(CalibrationKind kind, double rate_hz);
   void cancel();
   bool running() const { return running_.load(std::memory_order_acquire); }
 
@@ -37,7 +38,8 @@ class SensorCalibrator {
   void add(const std::array<calibration::UnitSample, calibration::kUnitsPerSide> &nominal,
            std::uint32_t present_mask, double dt_s);
 
-  void status(gk_calibration_status &out) const;
+  /// Fills @p out (whose side the caller set) while a run is going; leaves it as it is else.
+  void status(CalibrationStatus &out) const;
 
   /// Solves the run. Writes each unit's result into @p units (accepted, figures, reason) and, for
   /// every accepted unit, its new calibration into @p calibrations (whose other parts are kept).
@@ -45,17 +47,16 @@ class SensorCalibrator {
   bool finish(const calibration::SensorRanges &ranges,
               std::array<calibration::UnitCalibration, calibration::kUnitsPerSide> &calibrations,
               std::array<bool, calibration::kUnitsPerSide> &accepted,
-              gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE], std::string &message);
+              std::array<UnitResult, GK_UNITS_PER_SIDE> &units, std::string &message);
   /// Forgets what the run collected and starts it over (after a refused finish).
   void restart();
 
   /// Unit @p u (a segment) in detail: the running run's live figures and the last finished
-  /// attempt's results (gk_calibration_unit_detail). Leaves struct_size, side and segment as
-  /// they are.
-  void unit_detail(std::size_t u, gk_calibration_unit_detail &out) const;
+  /// attempt's results. Leaves side and segment as they are.
+  void unit_detail(std::size_t u, UnitCalibrationDetail &out) const;
 
  private:
-  /// Why @p side's run waits (gk_calibration_status::reason): the unit furthest from done and
+  /// Why @p side's run waits (CalibrationStatus::reason): the unit furthest from done and
   /// what it lacks. Under mutex_.
   std::string wait_reason(gk_side side) const;
   /// What the last finish() found for one unit, for unit_detail().
@@ -70,12 +71,12 @@ class SensorCalibrator {
 
   mutable std::mutex mutex_;
   std::atomic<bool> running_{false};
-  gk_calibration_kind kind_ = GK_CALIBRATION_NONE;
+  CalibrationKind kind_ = CalibrationKind::none;
   std::uint64_t frames_ = 0;
   double rate_hz_ = 100.0;
   std::unique_ptr<calibration::SideSensorCalibration> sensors_;
   std::unique_ptr<calibration::GyroBiasCalibration> gyro_;
-  gk_calibration_kind outcome_kind_ = GK_CALIBRATION_NONE;  // of outcomes_; NONE: no finish yet
+  CalibrationKind outcome_kind_ = CalibrationKind::none;  // of outcomes_; none: no finish yet
   std::array<UnitOutcome, calibration::kUnitsPerSide> outcomes_{};
 };
 

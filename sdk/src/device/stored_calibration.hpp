@@ -4,7 +4,7 @@
 // glove as it is now, and the small conversions between the engine's and the store's names.
 //
 // The host file comes from store::CalibrationStore; the glove's own copy (its flash) from
-// device_copy.hpp. Device::open and gk_calibration_load hand both to choose_newer(), the one place
+// device_copy.hpp. Device::open and a load hand both to choose_newer(), the one place
 // where the two meet.
 #pragma once
 
@@ -14,6 +14,7 @@
 #include <string>
 
 #include "calibration/sensor_model.hpp"
+#include "device/engine_types.hpp"
 #include "protocol/gk_protocol.h"
 #include "skeleton/model.hpp"
 #include "store/calibration_record.hpp"
@@ -23,8 +24,8 @@ namespace gk::device {
 /// One stored calibration of a glove and where it was read from.
 struct StoredCopy {
   store::CalibrationRecord record;
-  /// GK_CALIBRATION_SOURCE_HOST_FILE or GK_CALIBRATION_SOURCE_DEVICE.
-  gk_calibration_source source = GK_CALIBRATION_SOURCE_HOST_FILE;
+  /// CalibrationSource::host_file or CalibrationSource::device.
+  CalibrationSource source = CalibrationSource::host_file;
 };
 
 /// The copy to use of the host file and the glove's own (either may be absent): the one made
