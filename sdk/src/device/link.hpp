@@ -128,6 +128,10 @@ class LinkEvents {
 ///     or stop_cv_ (the reopen back-off).
 ///   - write_mutex_, the writer: one write to the stream at a time (the stream thread's START,
 ///     cues and restarts; API threads' commands), and the stream's replacement on a reopen.
+///     Another thread than the stream thread reads stream_ only under it, and a failed write's
+///     stream_->error_message() in the same hold as the write (send_packet, command): after the
+///     unlock the stream may be swapped, or its last error overwritten by the next write. The
+///     stream thread reads stream_ and a failed read's error without it: it alone replaces it.
 ///   - replies_.mutex, the command slot (ReplyMailbox): which command is in flight and its
 ///     reply; one Link::command at a time, the next waits for the slot.
 ///   - feed_->mutex, feed:// links only: a push() against start() and stop(). Not mutex_,
@@ -184,8 +188,7 @@ class Link {
   /// glove's run is good); see SensorCalibrator::finish.
   bool finish_calibration(std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
                           std::array<bool, GK_UNITS_PER_SIDE> &accepted,
-                          gk_calibration_unit_result (&units)[GK_UNITS_PER_SIDE],
-                          std::string &message);
+                          std::array<UnitResult, GK_UNITS_PER_SIDE> &units, std::string &message);
   /// Hands new per-unit calibrations to the stream thread, which switches at its next frame.
   /// @p mark_calibrated: units with accepted set lose GK_UNIT_FLAG_UNCALIBRATED.
   void apply_calibration(const std::array<calibration::UnitCalibration, GK_UNITS_PER_SIDE> &next,
@@ -265,7 +268,7 @@ class Link {
   /// closes the stream, reports DISCONNECTED.
   void lose_link(transport::IoStatus status, std::int64_t now_ns);
   /// Takes the link down for @p why: wakes waiters, closes a reopenable stream, reports
-  /// @p state (DISCONNECTED or WRONG_GLOVE); @p disconnect counts it in gk_stats::disconnects.
+  /// @p state (DISCONNECTED or WRONG_GLOVE); @p disconnect counts it in LinkStats::disconnects.
   void go_down(gk_link_state state, const std::string &why, bool disconnect, std::int64_t now_ns);
   /// Why @p hello (a hello after the first) is not the glove this link opened; empty when it is.
   std::string foreign_hello(const gk_proto_device_info &hello) const;
