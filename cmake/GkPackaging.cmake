@@ -25,28 +25,35 @@ set(GK_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/GloveKit"
 set(GK_INSTALL_DOCDIR "${CMAKE_INSTALL_DATAROOTDIR}/doc/glovekit")
 
 # --- API documentation --------------------------------------------------------------------------
-# The `docs` target builds the HTML reference into <build>/docs/html. Warnings are shown but not
-# fatal here, so documentation never blocks a build; the ctest docs.doxygen is the strict gate.
+# The `docs` target builds the manual into <build>/docs/html: the API reference, the guides of
+# docs/ and the samples as examples (docs/Doxyfile.in). A Doxygen warning fails it, as it fails the
+# ctest docs.doxygen: an undocumented symbol, a broken link between guides or a missing picture is
+# a build error, not a page that quietly reads wrong. tests/docs renders the HTML in Chromium.
 find_package(Doxygen 1.9 QUIET)
 option(GK_BUILD_DOCS "Build the Doxygen HTML reference as part of the default build" ${DOXYGEN_FOUND})
 if(DOXYGEN_FOUND)
   set(GK_DOXYGEN_OUTPUT_DIR "${PROJECT_BINARY_DIR}/docs")
-  set(GK_DOXYGEN_WARN_AS_ERROR NO)
+  set(GK_DOXYGEN_WARN_AS_ERROR FAIL_ON_WARNINGS)
   if(DOXYGEN_DOT_FOUND)
     set(GK_DOXYGEN_HAVE_DOT YES)
   else()
     set(GK_DOXYGEN_HAVE_DOT NO)
   endif()
   configure_file(${PROJECT_SOURCE_DIR}/docs/Doxyfile.in ${PROJECT_BINARY_DIR}/docs/Doxyfile @ONLY)
-  file(GLOB_RECURSE _gk_public_headers CONFIGURE_DEPENDS
-       ${PROJECT_SOURCE_DIR}/sdk/include/*.h ${PROJECT_SOURCE_DIR}/sdk/include/*.hpp)
+  # Everything Doxygen reads: headers, guides and their pictures, the chapters, the filter, and
+  # the samples it shows.
+  file(GLOB_RECURSE _gk_doc_inputs CONFIGURE_DEPENDS
+       ${PROJECT_SOURCE_DIR}/sdk/include/*.h ${PROJECT_SOURCE_DIR}/sdk/include/*.hpp
+       ${PROJECT_SOURCE_DIR}/docs/*.md ${PROJECT_SOURCE_DIR}/docs/*.dox
+       ${PROJECT_SOURCE_DIR}/docs/*.py ${PROJECT_SOURCE_DIR}/docs/images/*.png
+       ${PROJECT_SOURCE_DIR}/samples/*.c ${PROJECT_SOURCE_DIR}/samples/*.cpp)
   add_custom_command(
     OUTPUT ${PROJECT_BINARY_DIR}/docs/html/index.html
     COMMAND ${CMAKE_COMMAND} -E rm -rf ${PROJECT_BINARY_DIR}/docs/html
     COMMAND Doxygen::doxygen ${PROJECT_BINARY_DIR}/docs/Doxyfile
-    DEPENDS ${_gk_public_headers} ${PROJECT_BINARY_DIR}/docs/Doxyfile
+    DEPENDS ${_gk_doc_inputs} ${PROJECT_BINARY_DIR}/docs/Doxyfile
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    COMMENT "Doxygen: API reference in ${PROJECT_BINARY_DIR}/docs/html"
+    COMMENT "Doxygen: the manual in ${PROJECT_BINARY_DIR}/docs/html"
     VERBATIM)
   if(GK_BUILD_DOCS)
     add_custom_target(docs ALL DEPENDS ${PROJECT_BINARY_DIR}/docs/html/index.html)
@@ -135,8 +142,10 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
 endif()
 
 # --- Documentation ------------------------------------------------------------------------------
+# The guides as Markdown beside the HTML; mainpage.md is the HTML's front page only (Doxygen
+# commands that read as noise in Markdown).
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${GK_INSTALL_DOCDIR} COMPONENT doc
-  FILES_MATCHING PATTERN "*.md" PATTERN "*.svg" PATTERN "*.png")
+  FILES_MATCHING PATTERN "*.md" PATTERN "*.svg" PATTERN "*.png" PATTERN "mainpage.md" EXCLUDE)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${GK_INSTALL_DOCDIR} COMPONENT doc)
 
 include(package_deb)

@@ -13,8 +13,8 @@
 
 #include <stdint.h>
 
-/** @defgroup export Export
- *  @{ */
+/* GK_API, the export macro: not part of the documented API (docs/Doxyfile.in excludes it). Static
+ * builds define GK_STATIC; the library's own sources define GK_BUILDING_LIBRARY. */
 #if defined(GK_STATIC)
 #define GK_API
 #elif defined(_WIN32)
@@ -26,7 +26,6 @@
 #else
 #define GK_API __attribute__((visibility("default")))
 #endif
-/** @} */
 
 /** @addtogroup errors
  *  @{ */

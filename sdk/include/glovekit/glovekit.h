@@ -35,7 +35,10 @@
 #include <stdint.h>
 
 /** @defgroup version Version
- *  Version of the API at compile time and of the library at run time.
+ *  Version of the API at compile time and of the library at run time. The major version is the
+ *  shared library's SONAME and changes only with an ABI break; a minor adds functions and struct
+ *  members at the end (docs/api-stability.md). Compare GK_VERSION with gk_version() to find a
+ *  program run against an older library than it was built for.
  *  @{ */
 
 /** Major version: incremented on an ABI break; it is the shared library's SONAME. @since 0.1.0 */
@@ -93,6 +96,9 @@ GK_API const char *gk_version_string(void);
 /** @} */
 
 /** @defgroup errors Results and errors
+ *  Every call that can fail returns a ::gk_result: ::GK_OK (zero) or a negative code, never
+ *  renumbered. The code is for the program; gk_last_error_message() is for the user: it names the
+ *  argument, file, glove or unit and says what to do, on the calling thread, until its next call.
  *  @{ */
 
 /**
@@ -118,6 +124,10 @@ GK_API const char *gk_last_error_message(void);
 /** @} */
 
 /** @defgroup logging Logging
+ *  The library's own log lines (devices opened and lost, calibrations stored, warnings), filtered
+ *  by level: by default warnings and errors to standard error, or to a callback of the program,
+ *  called from whichever thread logs. A log line is no error report: each call returns its
+ *  ::gk_result.
  *  @{ */
 
 /** @brief Severity of a log message. @since 0.1.0 */
@@ -163,6 +173,9 @@ GK_API gk_result gk_set_log_callback(gk_log_callback callback, gk_log_level min_
 /** @} */
 
 /** @defgroup library Library lifetime
+ *  gk_init() before any device, simulator or gesture tracker, gk_shutdown() after: calls nest, so
+ *  a plugin and its host may each initialise the library. The version, result, error and logging
+ *  functions work without it.
  *  @{ */
 
 /** @brief Options for gk_init(); initialise with ::GK_INIT_OPTIONS_INIT. @since 0.1.0 */
@@ -1793,6 +1806,14 @@ GK_API gk_result gk_calibration_get_unit_detail(const gk_device *device, gk_side
                                                 gk_segment segment,
                                                 gk_calibration_unit_detail *out_detail);
 
+/** @defgroup storage Calibration storage
+ *  @ingroup calibration
+ *  Where a finished calibration is kept: a file per glove on this computer (written atomically,
+ *  the previous one kept as `.bak`) and a copy in the glove's flash that travels with it.
+ *  gk_device_open() loads the newer of the two; gk_calibration_get_info() says which calibration
+ *  each glove uses and where it came from (docs/calibration.md, docs/formats.md).
+ *  @{ */
+
 /** @brief Where the active calibration of a glove came from. @since 0.4.0 */
 typedef enum gk_calibration_source {
   /** None: nominal datasheet scales, identity mountings (::GK_UNIT_FLAG_UNCALIBRATED). */
@@ -1893,6 +1914,8 @@ GK_API gk_result gk_calibration_load(gk_device *device, const char *directory);
  * @since 0.4.0
  */
 GK_API gk_result gk_calibration_reset(gk_device *device, const char *directory);
+
+/** @} */ /* storage */
 
 /** @} */
 

@@ -1,0 +1,105 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+"""Doxygen's input filter for the guides (docs/*.md; FILTER_PATTERNS in docs/Doxyfile.in).
+
+The guides are written for GitHub, whose renderer gives every heading an id from its text
+("## Packet header" -> #packet-header) and links within and between guides use those ids:
+`[framing](#framing)`, `[token](service-protocol.md#token)`. Doxygen 1.9 gives headings no such
+ids, and its labels are global, so both links would break in the HTML. This filter, run by
+Doxygen on each guide, leaves the file on disk as it is and hands Doxygen a copy where
+
+  - every heading after the page title gets the label `STEM-SLUG` (`{#protocol-packet-header}`,
+    STEM the file name without `.md`, SLUG GitHub's id, `-1`, `-2` for repeated titles), unless
+    it has a `{#label}` of its own;
+  - `[text](#slug)` becomes `[text](@ref STEM-SLUG)` and `[text](other.md#slug)`
+    `[text](@ref other-slug)`, so Doxygen checks every link and warns about a broken one (the
+    docs target and docs.doxygen fail on a warning).
+
+  - a code span with a single quote in it (`'rU'`, `'...' is busy`) gets two backticks: Doxygen
+    1.9 reads `` `text' `` as its own old quoting and drops the span, so the rest of the
+    paragraph would pair the wrong backticks.
+
+  - the page title (the first `# Title`) loses its backticks: Doxygen 1.9's tree on the left
+    would show them as `<tt>` tags.
+
+Lines are neither added nor removed, so Doxygen's warnings name the right line of the guide.
+Fenced code blocks are copied unchanged.
+"""
+import os
+import re
+import sys
+
+HEADING = re.compile(r"^(#{1,6})[ \t]+(.*?)[ \t]*#*[ \t]*$")
+EXPLICIT_LABEL = re.compile(r"\{#([\w-]+)\}\s*$")
+FENCE = re.compile(r"^[ \t]*(```|~~~)")
+LOCAL_LINK = re.compile(r"\]\(#([\w-]+)\)")
+GUIDE_LINK = re.compile(r"\]\(([\w.-]+)\.md#([\w-]+)\)")
+CODE_SPAN = re.compile(r"(?<!`)`([^`\n]+)`(?!`)")
+
+
+def github_slug(title):
+    """The id GitHub gives a heading: its text in lower case, markup and punctuation dropped,
+    spaces as hyphens."""
+    text = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", title)  # a link's text only
+    text = text.replace("`", "").replace("*", "")
+    text = text.lower()
+    text = re.sub(r"[^\w\- ]", "", text)
+    return text.replace(" ", "-")
+
+
+def stem_of(path):
+    return os.path.splitext(os.path.basename(path))[0]
+
+
+def filter_guide(lines, stem):
+    """Returns the lines with heading labels added and anchor links turned into @ref links."""
+    out = []
+    seen = {}
+    in_fence = False
+    title_done = False
+    for line in lines:
+        if FENCE.match(line):
+            in_fence = not in_fence
+            out.append(line)
+            continue
+        if in_fence:
+            out.append(line)
+            continue
+        heading = HEADING.match(line.rstrip("\n"))
+        if heading:
+            level, title = heading.groups()
+            if len(level) == 1 and not title_done:
+                # The page title: Doxygen names the page after the file. Its tree on the left
+                # shows a code span in a title as "<tt>...</tt>", so the title is plain text.
+                title_done = True
+                line = "%s %s\n" % (level, title.replace("`", ""))
+            elif not EXPLICIT_LABEL.search(title):
+                slug = github_slug(title)
+                n = seen.get(slug, 0)
+                seen[slug] = n + 1
+                if n:
+                    slug = "%s-%d" % (slug, n)
+                line = "%s %s {#%s-%s}\n" % (level, title, stem, slug)
+        # Only lines whose backticks pair up among themselves: a span that runs on to the next
+        # line would shift the pairing.
+        if line.count("`") % 2 == 0 and "``" not in line:
+            line = CODE_SPAN.sub(
+                lambda m: "``%s``" % m.group(1) if "'" in m.group(1) else m.group(0), line)
+        line = LOCAL_LINK.sub(lambda m: "](@ref %s-%s)" % (stem, m.group(1)), line)
+        line = GUIDE_LINK.sub(lambda m: "](@ref %s-%s)" % (m.group(1), m.group(2)), line)
+        out.append(line)
+    return out
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit("usage: doxygen_filter.py GUIDE.md  (Doxygen runs it; the result is on stdout)")
+    path = sys.argv[1]
+    with open(path, encoding="utf-8") as f:
+        lines = f.readlines()
+    sys.stdout.reconfigure(encoding="utf-8")
+    sys.stdout.writelines(filter_guide(lines, stem_of(path)))
+
+
+if __name__ == "__main__":
+    main()
