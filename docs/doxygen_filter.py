@@ -19,6 +19,8 @@ Doxygen on each guide, leaves the file on disk as it is and hands Doxygen a copy
     1.9 reads `` `text' `` as its own old quoting and drops the span, so the rest of the
     paragraph would pair the wrong backticks.
 
+  - a mention of another guide in running text, `docs/NAME.md` (not in code), becomes a link to
+    its page;
   - the page title (the first `# Title`) loses its backticks: Doxygen 1.9's tree on the left
     would show them as `<tt>` tags.
 
@@ -35,6 +37,7 @@ FENCE = re.compile(r"^[ \t]*(```|~~~)")
 LOCAL_LINK = re.compile(r"\]\(#([\w-]+)\)")
 GUIDE_LINK = re.compile(r"\]\(([\w.-]+)\.md#([\w-]+)\)")
 CODE_SPAN = re.compile(r"(?<!`)`([^`\n]+)`(?!`)")
+GUIDE_MENTION = re.compile(r"(?<![\[(/\w])docs/([\w-]+)\.md\b")
 
 
 def github_slug(title):
@@ -51,8 +54,33 @@ def stem_of(path):
     return os.path.splitext(os.path.basename(path))[0]
 
 
-def filter_guide(lines, stem):
-    """Returns the lines with heading labels added and anchor links turned into @ref links."""
+def page_of(stem):
+    """The name Doxygen gives the page of docs/STEM.md (Doxyfile.in's STRIP_FROM_PATH)."""
+    return "md_docs_" + stem.replace("-", "_")
+
+
+def link_mentions(text, stem, guides):
+    """`docs/NAME.md` in running text (not in code) becomes a link to that guide's page (not on
+    its own page)."""
+    def link(m):
+        if m.group(1) not in guides or m.group(1) == stem:
+            return m.group(0)
+        return '@ref %s "docs/%s.md"' % (page_of(m.group(1)), m.group(1))
+    return GUIDE_MENTION.sub(link, text)
+
+
+def outside_code(line, edit):
+    """Applies edit to the parts of a line that are not code spans (a line whose backticks do not
+    pair up among themselves is left alone: a span runs on from or into the next line)."""
+    if line.count("`") % 2:
+        return line
+    parts = re.split(r"(`+[^`]*`+)", line)
+    return "".join(p if p.startswith("`") else edit(p) for p in parts)
+
+
+def filter_guide(lines, stem, guides=()):
+    """Returns the lines with heading labels added and anchor links turned into @ref links.
+    guides: the stems of the guides beside this one, whose mentions become links."""
     out = []
     seen = {}
     in_fence = False
@@ -85,6 +113,7 @@ def filter_guide(lines, stem):
         if line.count("`") % 2 == 0 and "``" not in line:
             line = CODE_SPAN.sub(
                 lambda m: "``%s``" % m.group(1) if "'" in m.group(1) else m.group(0), line)
+        line = outside_code(line, lambda text: link_mentions(text, stem, guides))
         line = LOCAL_LINK.sub(lambda m: "](@ref %s-%s)" % (stem, m.group(1)), line)
         line = GUIDE_LINK.sub(lambda m: "](@ref %s-%s)" % (m.group(1), m.group(2)), line)
         out.append(line)
@@ -98,7 +127,9 @@ def main():
     with open(path, encoding="utf-8") as f:
         lines = f.readlines()
     sys.stdout.reconfigure(encoding="utf-8")
-    sys.stdout.writelines(filter_guide(lines, stem_of(path)))
+    here = os.path.dirname(os.path.abspath(path))
+    guides = {stem_of(f) for f in os.listdir(here) if f.endswith(".md") and f != "mainpage.md"}
+    sys.stdout.writelines(filter_guide(lines, stem_of(path), guides))
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ PACKAGES=(
   googletest libgtest-dev libgmock-dev libbenchmark-dev clang libclang-rt-14-dev
   # checks (blender: the judge of the BVH and glTF exports, tests/cli/export_test.py, gltf_test.py)
   clang-format doxygen graphviz abigail-tools file blender
+  chromium  # tests/docs: headless Chromium renders the manual's HTML (docs.render)
   # Debian packages (scripts/package-deb.sh, package-test.sh): shlibdeps, man pages, lintian
   dpkg-dev help2man lintian
   ccache  # scripts/test.sh: the release build reuses the dev build's objects

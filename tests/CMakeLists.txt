@@ -18,6 +18,8 @@ add_subdirectory(cli)
 add_subdirectory(eval)
 # VMC over OSC (tests/vmc): needs samples/vmc's gk_vmc.
 add_subdirectory(vmc)
+# The manual: its guides and, in headless Chromium, its HTML (label docs).
+add_subdirectory(docs)
 # The project checks inspect the Linux build (nm -D, abidiff, the .deb, the host compilers); the
 # mingw cross build (scripts/build-windows.sh) has none of them.
 if(NOT WIN32)

@@ -1,0 +1,34 @@
+# SPDX-License-Identifier: Apache-2.0
+# The manual (docs/Doxyfile.in, docs/mainpage.md, docs/guides.dox), ctest label `docs`:
+#
+#   docs.guides   every guide of docs/ in a chapter of guides.dox, every table row on one line,
+#                 docs/doxygen_filter.py on small inputs (milliseconds)
+#   docs.render   headless Chromium shows the main page and a guide of the `docs` target's HTML:
+#                 screenshots not blank, the pages' text, titles and links there (about 20 s
+#                 wall, 3 s CPU: Chromium's start); the PNGs stay in tests/docs/work
+#   sample.first_pose (samples/c) the first program the main page shows, run
+#
+# Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
+# `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.
+find_program(GK_DOCS_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT GK_DOCS_PYTHON3)
+  return()
+endif()
+add_test(NAME docs.guides
+         COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/guides_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.guides PROPERTIES LABELS docs)
+
+find_package(Doxygen 1.9 QUIET)
+find_program(GK_CHROMIUM NAMES chromium chromium-browser)
+if(DOXYGEN_FOUND AND GK_CHROMIUM)
+  add_test(NAME docs.render
+           COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/render_test.py
+                   --chromium ${GK_CHROMIUM} --html ${PROJECT_BINARY_DIR}/docs/html
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/work)
+  set_tests_properties(docs.render PROPERTIES LABELS docs TIMEOUT 180)
+elseif(DOXYGEN_FOUND)
+  # Reported as skipped, not passed: the manual is then not looked at.
+  add_test(NAME docs.render COMMAND ${CMAKE_COMMAND} -E echo
+           "docs.render skipped: no chromium (bash scripts/setup.sh installs it)")
+  set_tests_properties(docs.render PROPERTIES LABELS docs SKIP_REGULAR_EXPRESSION "skipped")
+endif()
