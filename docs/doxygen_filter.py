@@ -19,8 +19,8 @@ Doxygen on each guide, leaves the file on disk as it is and hands Doxygen a copy
     1.9 reads `` `text' `` as its own old quoting and drops the span, so the rest of the
     paragraph would pair the wrong backticks.
 
-  - a mention of another guide in running text, `docs/NAME.md` (not in code), becomes a link to
-    its page;
+  - a mention of another guide, docs/NAME.md in running text or a code span that is just the
+    file name (`NAME.md`, `docs/NAME.md`), becomes a link to its page;
   - the page title (the first `# Title`) loses its backticks: Doxygen 1.9's tree on the left
     would show them as `<tt>` tags.
 
@@ -38,6 +38,7 @@ LOCAL_LINK = re.compile(r"\]\(#([\w-]+)\)")
 GUIDE_LINK = re.compile(r"\]\(([\w.-]+)\.md#([\w-]+)\)")
 CODE_SPAN = re.compile(r"(?<!`)`([^`\n]+)`(?!`)")
 GUIDE_MENTION = re.compile(r"(?<![\[(/\w])docs/([\w-]+)\.md\b")
+GUIDE_SPAN = re.compile(r"(?<!`)`(?:docs/)?([\w-]+)\.md`(?!`)")
 
 
 def github_slug(title):
@@ -67,6 +68,13 @@ def link_mentions(text, stem, guides):
             return m.group(0)
         return '@ref %s "docs/%s.md"' % (page_of(m.group(1)), m.group(1))
     return GUIDE_MENTION.sub(link, text)
+
+
+def link_span(m, stem, guides):
+    """A code span that is just a guide's file name (`sensor-calibration.md`) becomes a link."""
+    if m.group(1) not in guides or m.group(1) == stem:
+        return m.group(0)
+    return '@ref %s "%s"' % (page_of(m.group(1)), m.group(0).strip("`"))
 
 
 def outside_code(line, edit):
@@ -114,6 +122,7 @@ def filter_guide(lines, stem, guides=()):
             line = CODE_SPAN.sub(
                 lambda m: "``%s``" % m.group(1) if "'" in m.group(1) else m.group(0), line)
         line = outside_code(line, lambda text: link_mentions(text, stem, guides))
+        line = GUIDE_SPAN.sub(lambda m: link_span(m, stem, guides), line)
         line = LOCAL_LINK.sub(lambda m: "](@ref %s-%s)" % (stem, m.group(1)), line)
         line = GUIDE_LINK.sub(lambda m: "](@ref %s-%s)" % (m.group(1), m.group(2)), line)
         out.append(line)

@@ -79,7 +79,8 @@ def check_filter(docs):
         "## not a heading\n",
         "[x](#in-code)\n",
         "```\n",
-        "Code `docs/frames.md` and `open(path, 'rU')` stay code; docs/missing.md stays text.\n",
+        "Code `docs/frames.md x` and `open(path, 'rU')` stay code; docs/missing.md stays text.\n",
+        "The span `service.md` is a link, `proto.md` (this page) and `docs/missing.md` are not.\n",
     ]
     expected = [
         "# The glovekit tool\n",
@@ -93,7 +94,9 @@ def check_filter(docs):
         "## not a heading\n",
         "[x](#in-code)\n",
         "```\n",
-        "Code `docs/frames.md` and ``open(path, 'rU')`` stay code; docs/missing.md stays text.\n",
+        "Code `docs/frames.md x` and ``open(path, 'rU')`` stay code; docs/missing.md stays text.\n",
+        'The span @ref md_docs_service "service.md"'
+        " is a link, `proto.md` (this page) and `docs/missing.md` are not.\n",
     ]
     got = mod.filter_guide(source, "proto", {"proto", "frames", "service"})
     if len(got) != len(source):
