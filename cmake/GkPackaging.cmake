@@ -45,7 +45,8 @@ if(DOXYGEN_FOUND)
   file(GLOB_RECURSE _gk_doc_inputs CONFIGURE_DEPENDS
        ${PROJECT_SOURCE_DIR}/sdk/include/*.h ${PROJECT_SOURCE_DIR}/sdk/include/*.hpp
        ${PROJECT_SOURCE_DIR}/docs/*.md ${PROJECT_SOURCE_DIR}/docs/*.dox
-       ${PROJECT_SOURCE_DIR}/docs/*.py ${PROJECT_SOURCE_DIR}/docs/images/*.png
+       ${PROJECT_SOURCE_DIR}/docs/*.py ${PROJECT_SOURCE_DIR}/docs/*.css
+       ${PROJECT_SOURCE_DIR}/docs/*.xml ${PROJECT_SOURCE_DIR}/docs/images/*.png
        ${PROJECT_SOURCE_DIR}/samples/*.c ${PROJECT_SOURCE_DIR}/samples/*.cpp)
   add_custom_command(
     OUTPUT ${PROJECT_BINARY_DIR}/docs/html/index.html
