@@ -34,6 +34,11 @@ option(GK_BUILD_DOCS "Build the Doxygen HTML reference as part of the default bu
 if(DOXYGEN_FOUND)
   set(GK_DOXYGEN_OUTPUT_DIR "${PROJECT_BINARY_DIR}/docs")
   set(GK_DOXYGEN_WARN_AS_ERROR FAIL_ON_WARNINGS)
+  # The interpreter of docs/doxygen_filter.py (docs/Doxyfile.in): Debian's, not a shim on PATH.
+  find_program(GK_DOXYGEN_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(NOT GK_DOXYGEN_PYTHON3)
+    set(GK_DOXYGEN_PYTHON3 python3)
+  endif()
   if(DOXYGEN_DOT_FOUND)
     set(GK_DOXYGEN_HAVE_DOT YES)
   else()

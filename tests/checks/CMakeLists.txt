@@ -76,6 +76,11 @@ find_package(Doxygen 1.9 REQUIRED)
 set(GK_DOXYGEN_OUTPUT_DIR ${_gk_checks_work}/doxygen)
 set(GK_DOXYGEN_WARN_AS_ERROR FAIL_ON_WARNINGS)
 set(GK_DOXYGEN_HAVE_DOT NO)  # graphs add time and no warnings; the docs target draws them
+# The interpreter of docs/doxygen_filter.py (docs/Doxyfile.in): Debian's, not a shim on PATH.
+find_program(GK_DOXYGEN_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT GK_DOXYGEN_PYTHON3)
+  set(GK_DOXYGEN_PYTHON3 python3)
+endif()
 configure_file(${PROJECT_SOURCE_DIR}/docs/Doxyfile.in ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile.strict
                @ONLY)
 gk_check(docs.doxygen COMMAND Doxygen::doxygen ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile.strict
