@@ -21,8 +21,9 @@ Doxygen on each guide, leaves the file on disk as it is and hands Doxygen a copy
 
   - a mention of another guide, docs/NAME.md in running text or a code span that is just the
     file name (`NAME.md`, `docs/NAME.md`), becomes a link to its page;
-  - the page title (the first `# Title`) loses its backticks: Doxygen 1.9's tree on the left
-    would show them as `<tt>` tags.
+  - headings lose their backticks (Doxygen 1.9 would show `<tt>` tags in them and in the tree),
+    and **bold** becomes <b>bold</b>, which Doxygen renders in every case (it leaves some bold as
+    asterisks: **`rom`**, **.dfu files**, **EVENT**s).
 
 Lines are neither added nor removed, so Doxygen's warnings name the right line of the guide.
 Fenced code blocks are copied unchanged.
@@ -38,6 +39,7 @@ LOCAL_LINK = re.compile(r"\]\(#([\w-]+)\)")
 GUIDE_LINK = re.compile(r"\]\(([\w.-]+)\.md#([\w-]+)\)")
 CODE_SPAN = re.compile(r"(?<!`)`([^`\n]+)`(?!`)")
 GUIDE_MENTION = re.compile(r"(?<![\[(/\w])docs/([\w-]+)\.md\b")
+BOLD = re.compile(r"\*\*([^*\n]+?)\*\*")
 GUIDE_SPAN = re.compile(r"(?<!`)`(?:docs/)?([\w-]+)\.md`(?!`)")
 
 
@@ -70,11 +72,33 @@ def link_mentions(text, stem, guides):
     return GUIDE_MENTION.sub(link, text)
 
 
+def link_text(text, stem, guides):
+    """The links of running text: anchors as @ref, guide mentions as links."""
+    text = link_mentions(text, stem, guides)
+    text = LOCAL_LINK.sub(lambda m: "](@ref %s-%s)" % (stem, m.group(1)), text)
+    return GUIDE_LINK.sub(lambda m: "](@ref %s-%s)" % (m.group(1), m.group(2)), text)
+
+
 def link_span(m, stem, guides):
     """A code span that is just a guide's file name (`sensor-calibration.md`) becomes a link."""
     if m.group(1) not in guides or m.group(1) == stem:
         return m.group(0)
     return '@ref %s "%s"' % (page_of(m.group(1)), m.group(0).strip("`"))
+
+
+def bold_as_html(line):
+    """**text** outside code becomes <b>text</b>: Doxygen 1.9 leaves bold that starts or ends
+    with a code span (**`rom`**), starts with a dot (**.dfu files**) or ends inside a word
+    (**EVENT**s) as asterisks."""
+    if line.count("`") % 2:
+        return line
+    code = [m.span() for m in re.finditer(r"`+[^`]*`+", line)]
+
+    def bold(m):
+        if any(a <= m.start() < b for a, b in code):
+            return m.group(0)
+        return "<b>%s</b>" % m.group(1)
+    return BOLD.sub(bold, line)
 
 
 def outside_code(line, edit):
@@ -104,27 +128,33 @@ def filter_guide(lines, stem, guides=()):
         heading = HEADING.match(line.rstrip("\n"))
         if heading:
             level, title = heading.groups()
+            # Doxygen 1.9 shows a code span in a heading as "<tt>...</tt>", in the heading and
+            # in the tree on the left: headings are plain text.
+            plain = title.replace("`", "")
             if len(level) == 1 and not title_done:
-                # The page title: Doxygen names the page after the file. Its tree on the left
-                # shows a code span in a title as "<tt>...</tt>", so the title is plain text.
-                title_done = True
-                line = "%s %s\n" % (level, title.replace("`", ""))
+                title_done = True  # the page title: Doxygen names the page after the file
+                line = "%s %s\n" % (level, plain)
             elif not EXPLICIT_LABEL.search(title):
                 slug = github_slug(title)
                 n = seen.get(slug, 0)
                 seen[slug] = n + 1
                 if n:
                     slug = "%s-%d" % (slug, n)
-                line = "%s %s {#%s-%s}\n" % (level, title, stem, slug)
+                line = "%s %s {#%s-%s}\n" % (level, plain, stem, slug)
+            else:
+                line = "%s %s\n" % (level, plain)
         # Only lines whose backticks pair up among themselves: a span that runs on to the next
         # line would shift the pairing.
         if line.count("`") % 2 == 0 and "``" not in line:
             line = CODE_SPAN.sub(
                 lambda m: "``%s``" % m.group(1) if "'" in m.group(1) else m.group(0), line)
-        line = outside_code(line, lambda text: link_mentions(text, stem, guides))
+        if line.count("`") % 2 == 0:
+            line = outside_code(line, lambda text: link_text(text, stem, guides))
+        else:  # a code span runs on from or into the next line: the links only, on all of it
+            line = LOCAL_LINK.sub(lambda m: "](@ref %s-%s)" % (stem, m.group(1)), line)
+            line = GUIDE_LINK.sub(lambda m: "](@ref %s-%s)" % (m.group(1), m.group(2)), line)
         line = GUIDE_SPAN.sub(lambda m: link_span(m, stem, guides), line)
-        line = LOCAL_LINK.sub(lambda m: "](@ref %s-%s)" % (stem, m.group(1)), line)
-        line = GUIDE_LINK.sub(lambda m: "](@ref %s-%s)" % (m.group(1), m.group(2)), line)
+        line = bold_as_html(line)
         out.append(line)
     return out
 

@@ -72,7 +72,7 @@ def check_filter(docs):
         "# The `glovekit` tool\n",
         "## Packet header\n",
         "See [framing](#framing-and-crc) and [token](service.md#token), docs/frames.md.\n",
-        "## Framing and CRC\n",
+        "## Framing and `CRC`\n",
         "## Packet header\n",
         "## Named {#own-label}\n",
         "```sh\n",
@@ -81,6 +81,7 @@ def check_filter(docs):
         "```\n",
         "Code `docs/frames.md x` and `open(path, 'rU')` stay code; docs/missing.md stays text.\n",
         "The span `service.md` is a link, `proto.md` (this page) and `docs/missing.md` are not.\n",
+        "**`rom FILE`** prints; `[x](#not-a-link)` in code stays.\n",
     ]
     expected = [
         "# The glovekit tool\n",
@@ -97,6 +98,7 @@ def check_filter(docs):
         "Code `docs/frames.md x` and ``open(path, 'rU')`` stay code; docs/missing.md stays text.\n",
         'The span @ref md_docs_service "service.md"'
         " is a link, `proto.md` (this page) and `docs/missing.md` are not.\n",
+        "<b>`rom FILE`</b> prints; `[x](#not-a-link)` in code stays.\n",
     ]
     got = mod.filter_guide(source, "proto", {"proto", "frames", "service"})
     if len(got) != len(source):
