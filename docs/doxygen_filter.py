@@ -39,7 +39,6 @@ LOCAL_LINK = re.compile(r"\]\(#([\w-]+)\)")
 GUIDE_LINK = re.compile(r"\]\(([\w.-]+)\.md#([\w-]+)\)")
 CODE_SPAN = re.compile(r"(?<!`)`([^`\n]+)`(?!`)")
 GUIDE_MENTION = re.compile(r"(?<![\[(/\w])docs/([\w-]+)\.md\b")
-BOLD = re.compile(r"\*\*([^*\n]+?)\*\*")
 GUIDE_SPAN = re.compile(r"(?<!`)`(?:docs/)?([\w-]+)\.md`(?!`)")
 
 
@@ -86,19 +85,29 @@ def link_span(m, stem, guides):
     return '@ref %s "%s"' % (page_of(m.group(1)), m.group(0).strip("`"))
 
 
-def bold_as_html(line):
+def bold_as_html(line, state):
     """**text** outside code becomes <b>text</b>: Doxygen 1.9 leaves bold that starts or ends
-    with a code span (**`rom`**), starts with a dot (**.dfu files**) or ends inside a word
-    (**EVENT**s) as asterisks."""
+    with a code span (**`rom`**), starts with a dot (**.dfu files**), ends inside a word
+    (**EVENT**s) or runs on to the next line as asterisks. state["open"] carries a bold that a
+    line opened and did not close to the next line (a blank line ends it)."""
+    if not line.strip():
+        if state["open"]:
+            state["open"] = False
+            return "</b>" + line
+        return line
     if line.count("`") % 2:
         return line
     code = [m.span() for m in re.finditer(r"`+[^`]*`+", line)]
-
-    def bold(m):
-        if any(a <= m.start() < b for a, b in code):
-            return m.group(0)
-        return "<b>%s</b>" % m.group(1)
-    return BOLD.sub(bold, line)
+    out, pos = [], 0
+    for m in re.finditer(r"\*\*", line):
+        if m.start() < pos or any(a <= m.start() < b for a, b in code):
+            continue
+        out.append(line[pos:m.start()])
+        out.append("</b>" if state["open"] else "<b>")
+        state["open"] = not state["open"]
+        pos = m.end()
+    out.append(line[pos:])
+    return "".join(out)
 
 
 def outside_code(line, edit):
@@ -117,6 +126,7 @@ def filter_guide(lines, stem, guides=()):
     seen = {}
     in_fence = False
     title_done = False
+    bold = {"open": False}
     for line in lines:
         if FENCE.match(line):
             in_fence = not in_fence
@@ -154,7 +164,7 @@ def filter_guide(lines, stem, guides=()):
             line = LOCAL_LINK.sub(lambda m: "](@ref %s-%s)" % (stem, m.group(1)), line)
             line = GUIDE_LINK.sub(lambda m: "](@ref %s-%s)" % (m.group(1), m.group(2)), line)
         line = GUIDE_SPAN.sub(lambda m: link_span(m, stem, guides), line)
-        line = bold_as_html(line)
+        line = bold_as_html(line, bold)
         out.append(line)
     return out
 

@@ -81,7 +81,8 @@ def check_filter(docs):
         "```\n",
         "Code `docs/frames.md x` and `open(path, 'rU')` stay code; docs/missing.md stays text.\n",
         "The span `service.md` is a link, `proto.md` (this page) and `docs/missing.md` are not.\n",
-        "**`rom FILE`** prints; `[x](#not-a-link)` in code stays.\n",
+        "**`rom FILE`** prints; `[x](#not-a-link)` in code stays, **bold\n",
+        "over two** lines.\n",
     ]
     expected = [
         "# The glovekit tool\n",
@@ -98,7 +99,8 @@ def check_filter(docs):
         "Code `docs/frames.md x` and ``open(path, 'rU')`` stay code; docs/missing.md stays text.\n",
         'The span @ref md_docs_service "service.md"'
         " is a link, `proto.md` (this page) and `docs/missing.md` are not.\n",
-        "<b>`rom FILE`</b> prints; `[x](#not-a-link)` in code stays.\n",
+        "<b>`rom FILE`</b> prints; `[x](#not-a-link)` in code stays, <b>bold\n",
+        "over two</b> lines.\n",
     ]
     got = mod.filter_guide(source, "proto", {"proto", "frames", "service"})
     if len(got) != len(source):

@@ -8,6 +8,8 @@ it), and writes a screenshot (1280x900) and the page's DOM. The test checks that
 
   - the screenshot is not blank: many colours, no one colour on nearly every pixel, text (dark
     pixels) in the tree pane on the left and in the page itself;
+  - no guide page (all of them, read as files) shows Markdown that was left unrendered outside
+    code (`**`, `](`, a `{#label}`, `<tt>` as text);
   - the DOM has what the page must show: the main page's title, its first program (the code of
     samples/c/first_pose.c, cross-linked to the reference), the chapters in the tree; the guide's
     title, a rendered table, a link to another guide and a section link that resolve to files.
@@ -107,6 +109,28 @@ def check_dom(name, dom, must, html_dir):
                                                                        len(targets)))
 
 
+def check_all_guides(html_dir):
+    """Every guide page's text, outside code, without what Markdown or Doxygen left unrendered."""
+    pages = sorted(f for f in os.listdir(html_dir) if f.startswith("md_docs_") and
+                   f.endswith(".html"))
+    for page in pages:
+        with open(os.path.join(html_dir, page), encoding="utf-8") as f:
+            body = f.read()
+        body = body[body.find('<div class="contents">'):]
+        body = re.sub(r'<div class="fragment">.*?</div><!-- fragment -->', " ", body, flags=re.S)
+        body = re.sub(r"<code>.*?</code>", " ", body, flags=re.S)
+        text = re.sub(r"<[^>]+>", " ", re.sub(r"<(script|style)\b.*?</\1>", " ", body,
+                                             flags=re.S))
+        for leftover in ("](", "```", "{#", "**", "&lt;tt&gt;", "&lt;b&gt;"):
+            if leftover in text:
+                at = text.index(leftover)
+                fail("%s: unrendered %r: ...%s..." % (page, leftover,
+                                                      " ".join(text[at - 60:at + 40].split())))
+    print("guides: %d pages, no unrendered Markdown outside code" % len(pages))
+    if len(pages) < 20:
+        fail("only %d guide pages in the HTML" % len(pages))
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--chromium", required=True)
@@ -117,6 +141,7 @@ def main():
         sys.exit("docs.render: no HTML in %s: build the `docs` target first (cmake --build "
                  "BUILD --target docs)" % args.html)
     os.makedirs(args.out, exist_ok=True)
+    check_all_guides(args.html)
     # Both pages at once: Chromium's start is most of the time, and it waits rather than computes.
     runs = []
     for page, must in PAGES:
