@@ -13,12 +13,10 @@ Doxygen on each guide, leaves the file on disk as it is and hands Doxygen a copy
     it has a `{#label}` of its own;
   - `[text](#slug)` becomes `[text](@ref STEM-SLUG)` and `[text](other.md#slug)`
     `[text](@ref other-slug)`, so Doxygen checks every link and warns about a broken one (the
-    docs target and docs.doxygen fail on a warning).
-
+    docs target and docs.doxygen fail on a warning);
   - a code span with a single quote in it (`'rU'`, `'...' is busy`) gets two backticks: Doxygen
     1.9 reads `` `text' `` as its own old quoting and drops the span, so the rest of the
-    paragraph would pair the wrong backticks.
-
+    paragraph would pair the wrong backticks;
   - a mention of another guide, docs/NAME.md in running text or a code span that is just the
     file name (`NAME.md`, `docs/NAME.md`), becomes a link to its page;
   - headings lose their backticks (Doxygen 1.9 would show `<tt>` tags in them and in the tree),
