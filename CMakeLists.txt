@@ -40,6 +40,11 @@ if(GK_SANITIZE)
   add_compile_options(-fsanitize=${GK_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all
                       -O1)
   add_link_options(-fsanitize=${GK_SANITIZE})
+  # A C program (samples/c) loads the C++ library: clang links the C++ half of UBSan's runtime
+  # (vptr and function-type checks) into C++ programs only, unless told.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND GK_SANITIZE MATCHES "undefined")
+    add_link_options(-fsanitize-link-c++-runtime)
+  endif()
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)

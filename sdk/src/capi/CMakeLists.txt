@@ -39,6 +39,11 @@ else()
   # -z nodelete: dlclose() never unmaps the library. A discovery probe stuck in a driver's open()
   # may outlive gk_shutdown's bounded wait (device/discover.cpp); its code must stay mapped.
   target_link_options(glovekit PRIVATE
-    "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/glovekit.map" "LINKER:--no-undefined"
-    "LINKER:-z,nodelete")
+    "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/glovekit.map" "LINKER:-z,nodelete")
+  # --no-undefined: every symbol resolved at link time. Not under clang's sanitizers: clang links
+  # their runtime into the executable only, so the library's __asan_*/__ubsan_* references are
+  # resolved when a sanitized program loads it (GCC links the shared runtime into the library).
+  if(NOT (GK_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang"))
+    target_link_options(glovekit PRIVATE "LINKER:--no-undefined")
+  endif()
 endif()
