@@ -30,6 +30,18 @@ option(GK_BUILD_BENCH "Build the gk_bench benchmark program" ON)
 option(GK_BUILD_SAMPLES "Build the samples and the glovekit CLI" ON)
 option(GK_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(GK_BUILD_BINDINGS "Build and test the language bindings (bindings/)" ON)
+# Unity build of the targets that call gk_unity_build() (cmake/GkStage.cmake): each one's sources
+# compiled in batches (CMake's UNITY_BUILD), so the headers every file includes (CLI11, fmt,
+# nlohmann/json, Eigen) are parsed once a batch instead of once a file. scripts/test.sh turns it on
+# (GK_UNITY_BUILD=1 in the environment) for every build CI makes; a developer's build keeps one
+# object per file, so an edit recompiles one file.
+if(DEFINED ENV{GK_UNITY_BUILD} AND "$ENV{GK_UNITY_BUILD}")
+  set(_gk_unity_default ON)
+else()
+  set(_gk_unity_default OFF)
+endif()
+option(GK_UNITY_BUILD "Compile the big targets' sources in batches (CMake unity build)"
+       ${_gk_unity_default})
 set(GK_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined | thread | empty")
 
 if(GK_SANITIZE)

@@ -57,3 +57,13 @@ function(gk_stage name)
   # Its DEPENDS, for the include check (tests/checks/includes.py: a stage includes only these).
   set_property(GLOBAL PROPERTY GK_STAGE_DEPENDS_${name} ${A_DEPENDS})
 endfunction()
+
+# gk_unity_build(TARGET): compile TARGET as a unity build when GK_UNITY_BUILD is on (CMakeLists.txt
+# says why), in batches of 8 files: on 2 cores the CLI's 24 files become 3 compiles, and an edit
+# still recompiles only its batch. Names with internal linkage must then be unique across the
+# target's files (a batch is one translation unit).
+function(gk_unity_build target)
+  if(GK_UNITY_BUILD)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+  endif()
+endfunction()

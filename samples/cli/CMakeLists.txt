@@ -11,6 +11,7 @@ add_executable(glovekit_cli
   ../common/angles_csv.cpp
   ../common/raw_imu_csv.cpp)
 set_target_properties(glovekit_cli PROPERTIES OUTPUT_NAME glovekit)
+gk_unity_build(glovekit_cli)
 # CLI11, nlohmann-json and fmt, parsed once per build instead of once per file: <CLI/CLI.hpp>
 # alone cost each of the CLI's 20 files 5.4 s of CPU under ASan (7 s with the other two), about
 # a third of the CLI's build in every preset CI builds.

@@ -90,6 +90,10 @@ bool show_progress() {
   return tty && !quiet();
 }
 
+void bad_input(const std::string &command, const std::string &what) {
+  throw ApiError(GK_ERROR_INVALID_ARGUMENT, command + ": " + what);
+}
+
 void require_input_file(const std::string &command, const std::string &path) {
   files::InputFile in;
   const std::optional<files::FileError> e = in.open(path);
@@ -103,6 +107,17 @@ void require_input_file(const std::string &command, const std::string &path) {
     default:  // permission denied, I/O error: the file is there but cannot be read
       throw ApiError(GK_ERROR_IO, command + ": " + e->message);
   }
+}
+
+std::string input_first_line(const std::string &command, const std::string &path) {
+  require_input_file(command, path);
+  files::InputFile in;
+  if (auto e = in.open(path)) throw ApiError(GK_ERROR_IO, command + ": " + e->message);
+  char buffer[4096];
+  if (std::fgets(buffer, sizeof buffer, in.stream()) == nullptr) return {};
+  std::string line(buffer);
+  if (!line.empty() && line.back() == '\n') line.pop_back();
+  return line;
 }
 
 int sides_of(const gk_device *device, gk_side out[2]) {

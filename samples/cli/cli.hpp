@@ -6,12 +6,19 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
 #include "common/side_name.hpp"
 
 namespace gk::cli {
+
+/// Degrees per radian, for what the tool prints (its inputs and the API are in radians).
+inline constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+/// Throws @p command's refusal of its input (exit 2, docs/cli.md): "COMMAND: WHAT".
+[[noreturn]] void bad_input(const std::string &command, const std::string &what);
 
 /// Exit codes of the tool (documented in docs/cli.md).
 enum Exit : int {
@@ -99,5 +106,9 @@ bool show_progress();
 /// not exist or cannot be read exits 1 (the operation failed); a FIFO, device, directory or socket
 /// exits 2 (not an input any command reads). Never blocks on a FIFO.
 void require_input_file(const std::string &command, const std::string &path);
+
+/// The first line of @p command's input file @p path (at most 4096 bytes of it: longer is no
+/// header of ours), without its newline; "" for an empty file. Refuses as require_input_file().
+std::string input_first_line(const std::string &command, const std::string &path);
 
 }  // namespace gk::cli

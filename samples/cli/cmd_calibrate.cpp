@@ -34,8 +34,6 @@
 namespace gk::cli {
 namespace {
 
-constexpr double kRadToDeg = 57.29577951308232;
-
 struct Step {
   const char *name;  ///< as given to --steps
   gk_calibration_kind kind;

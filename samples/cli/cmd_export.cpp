@@ -63,10 +63,6 @@ struct ExportOptions {
   SolveOptions solve;             // --calibration, --recalibrate (.gkrec input)
 };
 
-[[noreturn]] void bad_input(const std::string &what) {
-  throw ApiError(GK_ERROR_INVALID_ARGUMENT, "export: " + what);
-}
-
 /// The poses of an input, per side in time order: what both writers are fed from.
 struct PoseSequence {
   std::string source;
@@ -81,18 +77,18 @@ struct PoseSequence {
       if (!joint.present) continue;
       for (double x : joint.p_body_m) {
         if (!(std::fabs(x) <= kMaxPositionM)) {
-          bad_input(
-              fmt::format("{}: {} {} at t_s={:.6f}: position not within {:g} m of the body "
-                          "origin (not finite or not a pose)",
-                          source, csv::side_name(pose.side),
-                          gk_joint_name(static_cast<gk_joint>(j)), pose.t_s, kMaxPositionM));
+          bad_input("export",
+                    fmt::format("{}: {} {} at t_s={:.6f}: position not within {:g} m of the body "
+                                "origin (not finite or not a pose)",
+                                source, csv::side_name(pose.side),
+                                gk_joint_name(static_cast<gk_joint>(j)), pose.t_s, kMaxPositionM));
         }
       }
     }
     auto &v = sides[static_cast<std::size_t>(pose.side)];
     if (!v.empty() && !(pose.t_s > v.back().t_s)) {
-      bad_input(fmt::format("{}: {} poses out of time order at t_s={:.6f}", source,
-                            csv::side_name(pose.side), pose.t_s));
+      bad_input("export", fmt::format("{}: {} poses out of time order at t_s={:.6f}", source,
+                                      csv::side_name(pose.side), pose.t_s));
     }
     v.push_back(pose);
     order.push_back(pose.side);
@@ -104,21 +100,8 @@ struct PoseSequence {
 std::string read_text(const std::string &path) {
   require_input_file("export", path);  // missing: exit 1, not a regular file: 2 (docs/cli.md)
   files::ReadResult r = files::read_file(path, pose_csv::kMaxFileBytes, "export input");
-  if (r.error) bad_input(r.error->message);
+  if (r.error) bad_input("export", r.error->message);
   return std::move(*r.contents);
-}
-
-/// The first line of INPUT (at most 4096 bytes of it: longer is no header of ours), through the
-/// one reader (regular files only, never blocking).
-std::string first_line(const std::string &path) {
-  require_input_file("export", path);  // missing: exit 1, not a regular file: 2 (docs/cli.md)
-  files::InputFile in;
-  if (auto e = in.open(path)) bad_input(e->message);
-  char buffer[4096];
-  if (std::fgets(buffer, sizeof buffer, in.stream()) == nullptr) return {};
-  std::string line(buffer);
-  if (!line.empty() && line.back() == '\n') line.pop_back();
-  return line;
 }
 
 /// Poses solved by the engine from a .gkrec recording or a raw IMU CSV, exactly as glovekit solve
@@ -137,7 +120,8 @@ PoseSequence solve_to_sequence(const std::string &path, SolveOptions &options) {
   } catch (const ApiError &e) {
     throw ApiError(e.code, std::string("export: ") + e.what());
   }
-  if (seq.order.empty()) bad_input(path + ": the input has no frame after the calibration");
+  if (seq.order.empty())
+    bad_input("export", path + ": the input has no frame after the calibration");
   return seq;
 }
 
@@ -147,12 +131,12 @@ PoseSequence load_input(const std::string &path, SolveOptions options) {
   if (std::filesystem::path(path).extension() == ".gkrec") return solve_to_sequence(path, options);
   // The header tells the two CSV formats apart: its first line, read alone (a raw IMU CSV is read
   // again, whole, by the solver; the pose CSV below).
-  if (raw_imu_csv::is_header(first_line(path))) {
+  if (raw_imu_csv::is_header(input_first_line("export", path))) {
     if (std::filesystem::path(path).extension() != ".csv") {
-      bad_input(
-          fmt::format("{}: a raw IMU CSV must end in .csv (glovekit solve reads it by "
-                      "its name)",
-                      path));
+      bad_input("export",
+                fmt::format("{}: a raw IMU CSV must end in .csv (glovekit solve reads it by "
+                            "its name)",
+                            path));
     }
     return solve_to_sequence(path, options);
   }
@@ -162,6 +146,7 @@ PoseSequence load_input(const std::string &path, SolveOptions options) {
   const bool blank = text.find_first_not_of(" \t\r\n") == std::string::npos;
   if (!blank && first.substr(0, kPoseStart.size()) != kPoseStart) {
     bad_input(
+        "export",
         fmt::format("INPUT must be a pose CSV (from glovekit sim --truth or glovekit solve), a "
                     "raw IMU CSV (from glovekit sim --imu-csv) or a .gkrec recording; "
                     "{}: its first line is neither CSV header",
@@ -171,9 +156,9 @@ PoseSequence load_input(const std::string &path, SolveOptions options) {
   try {
     file = pose_csv::parse(text, path);
   } catch (const pose_csv::PoseCsvError &e) {
-    bad_input(e.what());
+    bad_input("export", e.what());
   }
-  if (file.frames.empty()) bad_input(path + ": no pose rows after the header");
+  if (file.frames.empty()) bad_input("export", path + ": no pose rows after the header");
   if (file.missing_total() > 0 && log_level() != GK_LOG_LEVEL_ERROR) {
     std::string list;
     for (int j = 0; j < GK_JOINT_COUNT; ++j) {
@@ -306,7 +291,7 @@ Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, doubl
     const auto &v = seq.sides[static_cast<std::size_t>(s)];
     if (v.size() < 2) continue;
     const double st = median_step_s(v);
-    if (!(st > 0)) bad_input(seq.source + ": repeated time stamps");
+    if (!(st > 0)) bad_input("export", seq.source + ": repeated time stamps");
     if (step_s == 0) step_s = st;
     regular = regular && is_regular(v, step_s);
   }
@@ -336,14 +321,15 @@ Grid make_grid(const PoseSequence &seq, const std::vector<gk_side> &sides, doubl
     t0 = std::max(t0, v.front().t_s);
     t1 = std::min(t1, v.back().t_s);
   }
-  if (t1 < t0) bad_input(seq.source + ": the left and right poses do not overlap in time");
+  if (t1 < t0)
+    bad_input("export", seq.source + ": the left and right poses do not overlap in time");
   // The last grid time may pass the end by 1 % of a step (clock jitter); it takes the last pose.
   const double count_d = std::floor((t1 - t0) * g.rate_hz + 0.01) + 1;
   if (!(count_d <= static_cast<double>(kMaxResampledFrames))) {
-    bad_input(
-        fmt::format("{}: resampling {:.3f} s at {:g} Hz makes {:.0f} frames per side, more "
-                    "than an export writes ({}); give a lower --rate or a shorter input",
-                    seq.source, t1 - t0, g.rate_hz, count_d, kMaxResampledFrames));
+    bad_input("export",
+              fmt::format("{}: resampling {:.3f} s at {:g} Hz makes {:.0f} frames per side, more "
+                          "than an export writes ({}); give a lower --rate or a shorter input",
+                          seq.source, t1 - t0, g.rate_hz, count_d, kMaxResampledFrames));
   }
   const auto count = static_cast<std::size_t>(count_d);
   g.t0_s = t0;
@@ -435,8 +421,8 @@ std::array<angles_csv::SideSeries, 2> angles_of_pose_csv(const ExportOptions &o)
         series[s].push_back(
             angles_csv::from_joint_orientations(pose, o.solve.angle_convention, previous));
       } catch (const std::invalid_argument &e) {
-        bad_input(fmt::format("{}: {} pose at t_s={:.6f}: {}", o.input, csv::side_name(pose.side),
-                              pose.t_s, e.what()));
+        bad_input("export", fmt::format("{}: {} pose at t_s={:.6f}: {}", o.input,
+                                        csv::side_name(pose.side), pose.t_s, e.what()));
       }
     }
   }
@@ -448,7 +434,7 @@ std::array<angles_csv::SideSeries, 2> angles_of_pose_csv(const ExportOptions &o)
 /// projected from a pose CSV's orientations.
 std::array<angles_csv::SideSeries, 2> load_angles(const ExportOptions &o) {
   const std::filesystem::path ext = std::filesystem::path(o.input).extension();
-  if (ext != ".gkrec" && !raw_imu_csv::is_header(first_line(o.input))) {
+  if (ext != ".gkrec" && !raw_imu_csv::is_header(input_first_line("export", o.input))) {
     return angles_of_pose_csv(o);
   }
   std::array<angles_csv::SideSeries, 2> series;
@@ -461,8 +447,8 @@ std::array<angles_csv::SideSeries, 2> load_angles(const ExportOptions &o) {
           const angles_csv::SideAngles a = angles_csv::from_pose(pose, t_s);
           auto &v = series[static_cast<std::size_t>(pose.side)];
           if (!v.empty() && !(t_s > v.back().t_s)) {
-            bad_input(fmt::format("{}: {} poses out of time order at t_s={:.6f}", o.input,
-                                  csv::side_name(pose.side), t_s));
+            bad_input("export", fmt::format("{}: {} poses out of time order at t_s={:.6f}", o.input,
+                                            csv::side_name(pose.side), t_s));
           }
           v.push_back(a);
         },
@@ -471,7 +457,7 @@ std::array<angles_csv::SideSeries, 2> load_angles(const ExportOptions &o) {
     throw ApiError(e.code, std::string("export: ") + e.what());
   }
   if (series[0].empty() && series[1].empty()) {
-    bad_input(o.input + ": the input has no frame after the calibration");
+    bad_input("export", o.input + ": the input has no frame after the calibration");
   }
   return series;
 }
@@ -486,7 +472,7 @@ void run_angles_export(const ExportOptions &o) {
     if (!wanted) continue;
     if (series[static_cast<std::size_t>(s)].empty()) {
       if (o.side != "both") {
-        bad_input(fmt::format("--side {}: {} has no {} poses", o.side, o.input, o.side));
+        bad_input("export", fmt::format("--side {}: {} has no {} poses", o.side, o.input, o.side));
       }
       continue;
     }
@@ -498,7 +484,7 @@ void run_angles_export(const ExportOptions &o) {
     table = angles_csv::make_table(series, sides, o.solve.angle_convention, o.rate_hz,
                                    kMaxResampledFrames, &resampled);
   } catch (const std::invalid_argument &e) {
-    bad_input(o.input + ": " + e.what());
+    bad_input("export", o.input + ": " + e.what());
   }
   if (resampled && o.rate_hz <= 0 && log_level() != GK_LOG_LEVEL_ERROR) {
     fmt::print(stderr, "export: {}: the sides' frames differ in number or time; resampled\n",
@@ -527,11 +513,12 @@ void run_angles_export(const ExportOptions &o) {
 void run_export(const ExportOptions &o) {
   // Checked here, not by CLI11's Range: a NaN passes every comparison of a range check.
   if (o.rate_given && !(o.rate_hz >= 0.1 && o.rate_hz <= kMaxRateHz)) {
-    bad_input(fmt::format("--rate must be a number of Hz from 0.1 to {:g}", kMaxRateHz));
+    bad_input("export", fmt::format("--rate must be a number of Hz from 0.1 to {:g}", kMaxRateHz));
   }
-  if (o.units_given && o.format != "bvh") bad_input("--units applies to --format bvh only");
+  if (o.units_given && o.format != "bvh")
+    bad_input("export", "--units applies to --format bvh only");
   if (o.convention_given && o.format != "angles") {
-    bad_input("--convention applies to --format angles only");
+    bad_input("export", "--convention applies to --format angles only");
   }
   if (o.format == "angles") {
     run_angles_export(o);
@@ -544,7 +531,7 @@ void run_export(const ExportOptions &o) {
     if (!wanted) continue;
     if (seq.sides[static_cast<std::size_t>(s)].empty()) {
       if (o.side != "both") {
-        bad_input(fmt::format("--side {}: {} has no {} poses", o.side, o.input, o.side));
+        bad_input("export", fmt::format("--side {}: {} has no {} poses", o.side, o.input, o.side));
       }
       continue;
     }
@@ -568,10 +555,10 @@ void run_export(const ExportOptions &o) {
     try {
       r = bvh::write([&out](std::string_view text) { out.write(text); }, g.arms, bo);
     } catch (const std::invalid_argument &e) {
-      bad_input(o.input + ": " + e.what());
+      bad_input("export", o.input + ": " + e.what());
     }
     if (!std::isfinite(r.max_fk_error_m)) {
-      bad_input(o.input + ": the poses do not make a skeleton of finite size");
+      bad_input("export", o.input + ": the poses do not make a skeleton of finite size");
     }
     out.commit();
     fmt::print(
@@ -592,10 +579,10 @@ void run_export(const ExportOptions &o) {
     try {
       r = gltf::write([&out](std::string_view bytes) { out.write(bytes); }, g.arms, go);
     } catch (const std::invalid_argument &e) {
-      bad_input(o.input + ": " + e.what());
+      bad_input("export", o.input + ": " + e.what());
     }
     if (!std::isfinite(r.max_fk_error_m)) {
-      bad_input(o.input + ": the poses do not make a skeleton of finite size");
+      bad_input("export", o.input + ": the poses do not make a skeleton of finite size");
     }
     out.commit();
     fmt::print(

@@ -29,7 +29,6 @@ namespace {
 
 /// An angles CSV is read up to this size (33 minutes of both sides at 100 Hz is about 200 MB).
 constexpr std::size_t kMaxAnglesFileBytes = std::size_t{1} << 30;
-constexpr double kRadToDeg = 57.29577951308232;
 /// An angle is flagged beyond its typical range when it passes an end by more than this: the
 /// accuracy the solver is held to (issue 20: joint orientation RMSE <= 1 deg), so that sensor
 /// noise at a range's end (a straight elbow reading -0.2 deg) is no finding.
@@ -42,10 +41,6 @@ struct RomOptions {
   bool json = false;
   SolveOptions solve;
 };
-
-[[noreturn]] void bad_input(const std::string &what) {
-  throw ApiError(GK_ERROR_INVALID_ARGUMENT, "rom: " + what);
-}
 
 /// The range of one angle of one side.
 struct DofRange {
@@ -98,40 +93,26 @@ SideRom side_rom(gk_side side, const angles_csv::SideSeries &series, std::uint32
   return r;
 }
 
-/// The first line of @p path (at most 4096 bytes), through the one reader.
-std::string first_line(const std::string &path) {
-  files::InputFile in;
-  if (auto e = in.open(path)) {
-    if (e->kind == files::FileErrorKind::NotFound) bad_input(path + ": no such file");
-    bad_input(e->message);
-  }
-  char buffer[4096];
-  if (std::fgets(buffer, sizeof buffer, in.stream()) == nullptr) return {};
-  std::string line(buffer);
-  if (!line.empty() && line.back() == '\n') line.pop_back();
-  return line;
-}
-
 /// The angles of RECORDING per side; @p convention is the file's for an angles CSV.
 std::array<angles_csv::SideSeries, 2> load(RomOptions &o, std::uint32_t &convention) {
   const bool gkrec = std::filesystem::path(o.input).extension() == ".gkrec";
-  const std::string line = gkrec ? std::string() : first_line(o.input);
+  const std::string line = gkrec ? std::string() : input_first_line("rom", o.input);
   std::array<angles_csv::SideSeries, 2> series;
   if (!gkrec && angles_csv::is_header(line)) {
     files::ReadResult r = files::read_file(o.input, kMaxAnglesFileBytes, "rom input");
-    if (r.error) bad_input(r.error->message);
+    if (r.error) bad_input("rom", r.error->message);
     angles_csv::Table t;
     try {
       t = angles_csv::parse(*r.contents, o.input);
     } catch (const angles_csv::AnglesCsvError &e) {
-      bad_input(e.what());
+      bad_input("rom", e.what());
     }
     if (o.convention_given && t.convention != convention) {
-      bad_input(
-          fmt::format("{}: its angles are in the {} convention (its header); --convention "
-                      "{} cannot be applied to an angles CSV",
-                      o.input, angles_csv::convention_name(t.convention),
-                      angles_csv::convention_name(convention)));
+      bad_input("rom",
+                fmt::format("{}: its angles are in the {} convention (its header); --convention "
+                            "{} cannot be applied to an angles CSV",
+                            o.input, angles_csv::convention_name(t.convention),
+                            angles_csv::convention_name(convention)));
     }
     convention = t.convention;
     for (std::size_t s = 0; s < t.sides.size(); ++s) {
@@ -145,7 +126,7 @@ std::array<angles_csv::SideSeries, 2> load(RomOptions &o, std::uint32_t &convent
     try {
       file = pose_csv::read(o.input);
     } catch (const pose_csv::PoseCsvError &e) {
-      bad_input(e.what());
+      bad_input("rom", e.what());
     }
     for (const pose_csv::SidePose &pose : file.frames) {
       auto &v = series[static_cast<std::size_t>(pose.side)];
@@ -153,18 +134,18 @@ std::array<angles_csv::SideSeries, 2> load(RomOptions &o, std::uint32_t &convent
         v.push_back(
             angles_csv::from_joint_orientations(pose, convention, v.empty() ? nullptr : &v.back()));
       } catch (const std::invalid_argument &e) {
-        bad_input(fmt::format("{}: {} pose at t_s={:.6f}: {}", o.input, csv::side_name(pose.side),
-                              pose.t_s, e.what()));
+        bad_input("rom", fmt::format("{}: {} pose at t_s={:.6f}: {}", o.input,
+                                     csv::side_name(pose.side), pose.t_s, e.what()));
       }
     }
     return series;
   }
   if (!gkrec && !raw_imu_csv::is_header(line)) {
-    bad_input(
-        fmt::format("{}: RECORDING must be a .gkrec recording, a raw IMU CSV, a pose CSV or "
-                    "an angles CSV (glovekit export --format angles); its first line is "
-                    "none of their headers",
-                    o.input));
+    bad_input("rom",
+              fmt::format("{}: RECORDING must be a .gkrec recording, a raw IMU CSV, a pose CSV or "
+                          "an angles CSV (glovekit export --format angles); its first line is "
+                          "none of their headers",
+                          o.input));
   }
   Library library(log_level());
   try {
@@ -197,7 +178,7 @@ std::string deg(double v, bool have) {
 }
 
 void run_rom(RomOptions &o) {
-  if (o.csv && o.json) bad_input("--csv and --json: give one");
+  if (o.csv && o.json) bad_input("rom", "--csv and --json: give one");
   std::uint32_t convention = o.solve.angle_convention;
   const std::array<angles_csv::SideSeries, 2> series = load(o, convention);
   std::vector<SideRom> sides;

@@ -442,7 +442,7 @@ void run_solve(SolveCommand &o) {
   }
   if (o.solve.calibrated_here) {
     fmt::print("pose calibration: facing {:.0f} deg from north; wrote {}\n",
-               summary.heading_rad * 57.29577951308232, o.out);
+               summary.heading_rad * kRadToDeg, o.out);
   } else {
     fmt::print("pose calibration: the one the recording carries; wrote {}\n", o.out);
   }

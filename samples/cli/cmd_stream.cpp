@@ -33,8 +33,6 @@
 namespace gk::cli {
 namespace {
 
-constexpr double kRadToDeg = 57.29577951308232;
-
 std::string flags_text(uint32_t f) {
   std::string s;
   if (f & GK_UNIT_FLAG_MISSING) s += "missing ";

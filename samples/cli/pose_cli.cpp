@@ -13,9 +13,7 @@
 #include "cli/cli.hpp"
 
 namespace gk::cli {
-namespace {
-constexpr double kRadToDeg = 57.29577951308232;
-}
+namespace {}
 
 std::string pose_calibration_prompt(const gk_device *device) {
   gk_side sides[2];

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <numbers>
 
 #ifdef _WIN32
 #include <conio.h>
@@ -21,8 +22,6 @@ namespace {
 
 /// gk_device_recenter: the second of frames and their delivery, ns.
 constexpr std::int64_t kRecenterTimeoutNs = 3'000'000'000;
-
-constexpr double kRadToDeg = 57.29577951308232;
 
 #ifndef _WIN32
 static_assert(sizeof(termios) <= 128, "RecenterKey::saved_ holds a termios");
@@ -83,9 +82,10 @@ void RecenterKey::start() {
   worker_ = std::thread([this] {
     float change_rad = 0.0f;
     const gk_result r = gk_device_recenter(device_, kRecenterTimeoutNs, &change_rad);
-    std::string outcome =
-        r == GK_OK ? fmt::format("re-centred: forward turned {:+.1f} deg", change_rad * kRadToDeg)
-                   : fmt::format("re-centre refused: {}", gk_last_error_message());
+    std::string outcome = r == GK_OK
+                              ? fmt::format("re-centred: forward turned {:+.1f} deg",
+                                            change_rad * (180.0 / std::numbers::pi))
+                              : fmt::format("re-centre refused: {}", gk_last_error_message());
     {
       std::lock_guard lock(mutex_);
       last_ = std::move(outcome);
