@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include "support/alloc_counter.hpp"
@@ -89,6 +91,53 @@ TEST(Allocations, NoneWhilePushingToAFeed) {
   EXPECT_EQ(gk::test::allocations_total() - before, 0)
       << "heap allocations during " << counted << " pushed frames";
   ASSERT_EQ(gk_device_close(d), GK_OK);
+  ASSERT_EQ(gk_shutdown(), GK_OK);
+}
+
+TEST(Allocations, NoneWhenAPoseAtIsRefused) {
+  // An XR app asks for its display time every frame; when the stream is late the call is refused
+  // (GK_ERROR_TIMEOUT) every frame too, and recording the message must not allocate
+  // (capi/error.hpp: the thread's message is a fixed buffer, formatted in place).
+  ASSERT_EQ(gk_init(nullptr), GK_OK);
+  gk_device *d = nullptr;
+  ASSERT_EQ(gk_device_open(&d, "sim://?realtime=0&rate=1000&side=right"), GK_OK)
+      << gk_last_error_message();
+  ASSERT_EQ(gk_calibration_start(d, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH), GK_OK);
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  gk_hand_pose pose{};
+  pose.struct_size = sizeof pose;
+  ASSERT_EQ(gk_device_wait_pose(d, GK_SIDE_RIGHT, 0, 10'000'000'000, &pose), GK_OK)
+      << gk_last_error_message();
+  // Far past the prediction limit of the newest pose, and far before the oldest kept one.
+  const std::int64_t too_late = pose.t_ns + 3'600'000'000'000;
+  const std::int64_t too_early = pose.t_ns - 3'600'000'000'000;
+  ASSERT_EQ(gk_device_get_pose_at(d, GK_SIDE_RIGHT, too_late, &pose, nullptr), GK_ERROR_TIMEOUT);
+  ASSERT_EQ(gk_device_get_pose_at(d, GK_SIDE_RIGHT, too_early, &pose, nullptr), GK_ERROR_NOT_FOUND);
+  const long before = gk::test::allocations_total();
+  for (int i = 0; i < 1000; ++i) {
+    ASSERT_EQ(gk_device_get_pose_at(d, GK_SIDE_RIGHT, too_late, &pose, nullptr), GK_ERROR_TIMEOUT);
+    ASSERT_EQ(gk_device_get_pose_at(d, GK_SIDE_RIGHT, too_early, &pose, nullptr),
+              GK_ERROR_NOT_FOUND);
+  }
+  const long allocations = gk::test::allocations_total() - before;
+  // The message still says why (the test reads it after counting).
+  EXPECT_NE(std::string(gk_last_error_message()).find("gk_device_get_pose_at"), std::string::npos)
+      << gk_last_error_message();
+  EXPECT_EQ(allocations, 0) << "heap allocations in 2000 refused calls (every thread counted)";
+  ASSERT_EQ(gk_device_close(d), GK_OK);
+  ASSERT_EQ(gk_shutdown(), GK_OK);
+}
+
+TEST(Allocations, ALongMessageIsCutNotOverrun) {
+  // A message longer than the thread's buffer (a long URI echoed back) is cut at
+  // 1023 bytes; gk_last_error_message() stays a NUL-terminated string.
+  ASSERT_EQ(gk_init(nullptr), GK_OK);
+  const std::string uri = "nosuchscheme://" + std::string(5000, 'x');
+  gk_device *d = nullptr;
+  EXPECT_NE(gk_device_open(&d, uri.c_str()), GK_OK);
+  const std::string message = gk_last_error_message();
+  EXPECT_FALSE(message.empty());
+  EXPECT_LE(message.size(), 1023U);
   ASSERT_EQ(gk_shutdown(), GK_OK);
 }
 

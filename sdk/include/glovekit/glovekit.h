@@ -107,7 +107,9 @@ GK_API const char *gk_result_string(gk_result result);
 /**
  * @brief A message for humans about the last failed call on the calling thread.
  *
- * Each thread has its own message; a successful call does not clear it.
+ * Each thread has its own message; a successful call does not clear it. A message is at most
+ * 1023 bytes (a longer one is cut): recording it allocates nothing, so a call refused every
+ * frame costs no allocation.
  * @return A string owned by the library, valid on this thread until its next GloveKit call;
  *         "" if no call on this thread has failed.
  * Thread safety: may be called from any thread; reads only the calling thread's state.

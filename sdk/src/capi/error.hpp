@@ -7,10 +7,12 @@
 
 #include <fmt/format.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <utility>
 
@@ -69,16 +71,36 @@ std::int32_t enum_bits(const E &value) noexcept {
   return bits;
 }
 
-/// Records @p message as the calling thread's last error and returns @p code.
-gk_result fail(gk_result code, std::string message) noexcept;
+/// The longest message gk_last_error_message() holds, with its NUL (glovekit.h says so): each
+/// thread's message lives in a fixed buffer, so that recording a failure allocates nothing. A
+/// refused call that an application makes every frame (gk_device_get_pose_at() asked for a time
+/// too far ahead) must not cost an allocation each time (docs/pose.md).
+inline constexpr std::size_t kLastErrorCapacity = 1024;
 
+/// The calling thread's message buffer, kLastErrorCapacity bytes.
+char *last_error_buffer() noexcept;
+
+/// Logs the message just written into last_error_buffer(), at Debug level if that is enabled.
+void log_last_error() noexcept;
+
+/// Records @p message (cut at kLastErrorCapacity - 1 bytes) as the calling thread's last error
+/// and returns @p code.
+gk_result fail(gk_result code, std::string_view message) noexcept;
+
+/// fail() with a message formatted straight into the thread's buffer (no allocation). An
+/// argument must not point into that buffer (gk_last_error_message()'s text).
 template <typename... Args>
 gk_result failf(gk_result code, fmt::format_string<Args...> format, Args &&...args) noexcept {
+  char *buffer = last_error_buffer();
   try {
-    return fail(code, fmt::format(format, std::forward<Args>(args)...));
+    const auto written =
+        fmt::format_to_n(buffer, kLastErrorCapacity - 1, format, std::forward<Args>(args)...);
+    *written.out = '\0';
   } catch (...) {
     return fail(code, "(message could not be formatted)");
   }
+  log_last_error();
+  return code;
 }
 
 /// Fails with GK_ERROR_NOT_INITIALIZED unless gk_init() is in effect.

@@ -3,6 +3,8 @@
 // docs/api-stability.md.
 #include <glovekit/glovekit.h>
 
+#include <algorithm>
+#include <cstring>
 #include <mutex>
 
 #include "capi/error.hpp"
@@ -13,7 +15,7 @@
 namespace gk::capi {
 namespace {
 
-thread_local std::string t_last_error;
+thread_local char t_last_error[kLastErrorCapacity] = "";
 
 std::mutex g_init_mutex;
 int g_init_count = 0;  // guarded by g_init_mutex
@@ -37,15 +39,23 @@ bool valid_level(const gk_log_level &level) {
 
 }  // namespace
 
-gk_result fail(gk_result code, std::string message) noexcept {
+char *last_error_buffer() noexcept { return t_last_error; }
+
+void log_last_error() noexcept {
   try {
-    t_last_error = std::move(message);
     if (util::log_enabled(util::LogLevel::Debug)) {
       util::log_message(util::LogLevel::Debug, t_last_error);
     }
   } catch (...) {
-    // Out of memory while recording the message: the code still reaches the caller.
+    // Out of memory while logging the message: the code still reaches the caller.
   }
+}
+
+gk_result fail(gk_result code, std::string_view message) noexcept {
+  const std::size_t length = std::min(message.size(), kLastErrorCapacity - 1);
+  std::memmove(t_last_error, message.data(), length);  // memmove: message may be this buffer
+  t_last_error[length] = '\0';
+  log_last_error();
   return code;
 }
 
@@ -111,7 +121,7 @@ GK_API const char *gk_result_string(gk_result result) {
   return "GK_ERROR_UNRECOGNIZED";
 }
 
-GK_API const char *gk_last_error_message(void) { return gk::capi::t_last_error.c_str(); }
+GK_API const char *gk_last_error_message(void) { return gk::capi::t_last_error; }
 
 GK_API gk_result gk_set_log_callback(gk_log_callback callback, gk_log_level min_level,
                                      void *payload) {
