@@ -30,6 +30,7 @@ option(GK_BUILD_BENCH "Build the gk_bench benchmark program" ON)
 option(GK_BUILD_SAMPLES "Build the samples and the glovekit CLI" ON)
 option(GK_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(GK_BUILD_BINDINGS "Build and test the language bindings (bindings/)" ON)
+option(GK_BUILD_OPENXR_LAYER "Build the OpenXR API layer (bindings/openxr; needs libopenxr-dev)" ON)
 # Unity build of the targets that call gk_unity_build() (cmake/GkStage.cmake): each one's sources
 # compiled in batches (CMake's UNITY_BUILD), so the headers every file includes (CLI11, fmt,
 # nlohmann/json, Eigen) are parsed once a batch instead of once a file. scripts/test.sh turns it on
@@ -87,6 +88,11 @@ endif()
 
 if(GK_BUILD_BINDINGS AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(bindings)
+endif()
+# The OpenXR layer is a product of its own (the package openxr-layer-glovekit), so the release
+# preset builds it although it builds no language binding.
+if(GK_BUILD_OPENXR_LAYER AND NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(bindings/openxr)
 endif()
 
 if(NOT PROJECT_IS_TOP_LEVEL)

@@ -3,7 +3,6 @@
 # description of the C API, generated from the public headers at build time (abi/gk_abi.py):
 # a header change that a binding misses fails that binding's tests.
 # The OpenXR API layer needs neither Python nor clang (bindings/openxr, docs/openxr.md).
-add_subdirectory(openxr)
 
 find_package(Python3 COMPONENTS Interpreter)
 find_program(GK_CLANG NAMES clang-14 clang)

@@ -15,6 +15,10 @@ set(GK_DEB_VERSION "${PROJECT_VERSION}-${GK_DEB_REVISION}")
 # Component -> package name. The runtime package is named after the SONAME (policy 8.1).
 set(GK_DEB_PACKAGES "lib:libglovekit${PROJECT_VERSION_MAJOR}" "dev:libglovekit-dev"
                     "tools:glovekit-tools" "doc:glovekit-doc")
+# The OpenXR layer, named as Debian names its layers (openxr-layer-corevalidation).
+if(TARGET gk_openxr_layer)
+  list(APPEND GK_DEB_PACKAGES "openxr:openxr-layer-glovekit")
+endif()
 
 set(_gk_deb_dir ${PROJECT_BINARY_DIR}/debian)
 file(MAKE_DIRECTORY ${_gk_deb_dir}/man)

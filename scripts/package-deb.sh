@@ -28,7 +28,7 @@ cmake --preset release >/dev/null
 # Only what the packages carry (the preset sets CMAKE_SKIP_INSTALL_ALL_DEPENDENCY, so installing
 # builds nothing else): no samples, tests, benchmarks or bindings.
 nice cmake --build --preset release -j "$jobs" --target glovekit glovekit_cli gk_viewer glovekitd \
-  docs gk_man gk_deb_changelog
+  gk_openxr_layer docs gk_man gk_deb_changelog
 
 cache() { sed -n "s/^$1:[A-Z]*=//p" "$build/CMakeCache.txt"; }
 upstream=$(cache CMAKE_PROJECT_VERSION)
@@ -143,6 +143,20 @@ write_control glovekit-tools "$arch" foreign utils "$(shlibdeps glovekit-tools)"
   "systemd user unit, and the udev rules that let the user at the seat open the" \
   "gloves and their DFU bootloader."
 build_deb glovekit-tools "$arch"
+
+# --- openxr-layer-glovekit ----------------------------------------------------------------------
+# The OpenXR API layer (docs/openxr.md), laid out as Debian's openxr-layer-corevalidation: the
+# library in /usr/lib/<multiarch>/openxr/1/api_layers, its manifests (implicit: enabled by
+# GLOVEKIT_OPENXR=1; explicit: XR_ENABLE_API_LAYERS) in /usr/share/openxr/1/api_layers.
+install_component openxr openxr-layer-glovekit
+write_control openxr-layer-glovekit "$arch" same graphics "$(shlibdeps openxr-layer-glovekit)" \
+  "Recommends: libopenxr-loader1" \
+  "motion-capture glove SDK - OpenXR hand-tracking layer" "${about_lines[@]}" "" \
+  "This package holds the OpenXR API layer XR_APILAYER_GLOVEKIT_hand_tracking: any" \
+  "OpenXR application gets XR_EXT_hand_tracking (with joint velocities)," \
+  "XR_EXT_hand_joints_motion_range and XR_FB_hand_tracking_aim from the gloves." \
+  "The implicit layer is off until GLOVEKIT_OPENXR=1 is set in the environment."
+build_deb openxr-layer-glovekit "$arch"
 
 # --- glovekit-doc -------------------------------------------------------------------------------
 install_component doc glovekit-doc

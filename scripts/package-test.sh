@@ -31,7 +31,7 @@ major=${upstream%%.*}
 arch=$(dpkg --print-architecture)
 multiarch=$(dpkg-architecture -qDEB_HOST_MULTIARCH)
 lib=usr/lib/$multiarch
-packages=("libglovekit$major" libglovekit-dev glovekit-tools glovekit-doc)
+packages=("libglovekit$major" libglovekit-dev glovekit-tools glovekit-doc openxr-layer-glovekit)
 files=()
 for p in "${packages[@]}"; do
   f=$(ls "$debs/${p}_${version}"_*.deb 2>/dev/null) || fail "no $p package in $debs"
@@ -73,6 +73,10 @@ expect glovekit-tools usr/bin/glovekit usr/bin/gk_viewer usr/bin/glovekitd \
   usr/share/man/man1/glovekitd.1.gz
 expect glovekit-doc usr/share/doc/glovekit/html/index.html usr/share/doc/glovekit/README.md \
   usr/share/doc/glovekit/cli.md
+xr_layers=usr/share/openxr/1/api_layers
+expect openxr-layer-glovekit "$lib/openxr/1/api_layers/libXrApiLayer_glovekit.so" \
+  "$xr_layers/implicit.d/XrApiLayer_glovekit.$multiarch.json" \
+  "$xr_layers/explicit.d/XrApiLayer_glovekit.$multiarch.json"
 if [ "$(dpkg-deb -f "$lib_deb" Multi-Arch)" != same ]; then fail "libglovekit$major is not Multi-Arch: same"; fi
 dpkg-deb --info "$lib_deb" shlibs | grep -qx "libglovekit $major libglovekit$major (>= $upstream)" ||
   fail "libglovekit$major: no shlibs line for libglovekit $major"
@@ -135,4 +139,12 @@ export GLOVEKIT_CONFIG_DIR="$work/config"
 env "${run_env[@]}" "$usr/bin/glovekit" sim --duration 0.2 --side left --truth "$work/truth.csv" \
   > "$work/sim.log" 2>&1 && [ -s "$work/truth.csv" ] ||
   { cat "$work/sim.log"; fail "the installed glovekit sim failed"; }
-step "installed glovekit, glovekitd and gk_viewer run; all checks passed"
+step "installed glovekit, glovekitd and gk_viewer run"
+
+# The layer as Debian's OpenXR loader finds it: the installed manifests (their library_path is
+# relative to them) through XDG_DATA_DIRS, the library loaded from the path the manifest gives.
+env "${run_env[@]}" XDG_DATA_DIRS="$usr/share" XDG_DATA_HOME="$work/xdg-home" \
+  XDG_CONFIG_DIRS="$work/xdg-config" GLOVEKIT_OPENXR=1 \
+  python3 tests/consumer/openxr_layer_check.py --root "$root" --multiarch "$multiarch" ||
+  fail "the installed OpenXR layer is not found or does not load (above)"
+step "all checks passed"

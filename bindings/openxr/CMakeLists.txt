@@ -53,18 +53,30 @@ gk_xr_manifest(${GK_XR_BUILD_EXPLICIT_DIR}/XrApiLayer_glovekit.json
 gk_xr_manifest(${GK_XR_BUILD_XDG_DIR}/openxr/1/api_layers/implicit.d/XrApiLayer_glovekit.json
                "$<TARGET_FILE:gk_openxr_layer>" TRUE)
 
-# Installed next to Debian's own layers (openxr-layer-corevalidation's layout).
+# Installed next to Debian's own layers (openxr-layer-corevalidation's layout): the library in
+# LIBDIR/openxr/1/api_layers, the manifests in DATADIR/openxr/1/api_layers/{implicit,explicit}.d,
+# named with the multiarch triplet as Debian names its Multi-Arch: same layers' manifests. Their
+# library_path is relative to the manifest (the loader resolves it so), which keeps an installed
+# tree valid wherever its root is: scripts/package-test.sh loads the layer from a dpkg root.
 set(gk_xr_libdir ${CMAKE_INSTALL_LIBDIR}/openxr/1/api_layers)
-set(gk_xr_installed_lib ${CMAKE_INSTALL_FULL_LIBDIR}/openxr/1/api_layers/libXrApiLayer_glovekit.so)
-gk_xr_manifest(${CMAKE_CURRENT_BINARY_DIR}/install/implicit.d/XrApiLayer_glovekit.json
-               ${gk_xr_installed_lib} TRUE)
-gk_xr_manifest(${CMAKE_CURRENT_BINARY_DIR}/install/explicit.d/XrApiLayer_glovekit.json
-               ${gk_xr_installed_lib} FALSE)
+set(gk_xr_manifest_name XrApiLayer_glovekit.json)
+if(CMAKE_LIBRARY_ARCHITECTURE)
+  set(gk_xr_manifest_name XrApiLayer_glovekit.${CMAKE_LIBRARY_ARCHITECTURE}.json)
+endif()
+foreach(kind IN ITEMS implicit explicit)
+  file(RELATIVE_PATH gk_xr_relative_lib ${CMAKE_INSTALL_FULL_DATADIR}/openxr/1/api_layers/${kind}.d
+       ${CMAKE_INSTALL_FULL_LIBDIR}/openxr/1/api_layers/libXrApiLayer_glovekit.so)
+  if(kind STREQUAL "implicit")
+    set(gk_xr_implicit TRUE)
+  else()
+    set(gk_xr_implicit FALSE)
+  endif()
+  gk_xr_manifest(${CMAKE_CURRENT_BINARY_DIR}/install/${kind}.d/${gk_xr_manifest_name}
+                 ${gk_xr_relative_lib} ${gk_xr_implicit})
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/install/${kind}.d/${gk_xr_manifest_name}
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/openxr/1/api_layers/${kind}.d COMPONENT openxr)
+endforeach()
 install(TARGETS gk_openxr_layer LIBRARY DESTINATION ${gk_xr_libdir} COMPONENT openxr)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/install/implicit.d/XrApiLayer_glovekit.json
-        DESTINATION ${CMAKE_INSTALL_DATADIR}/openxr/1/api_layers/implicit.d COMPONENT openxr)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/install/explicit.d/XrApiLayer_glovekit.json
-        DESTINATION ${CMAKE_INSTALL_DATADIR}/openxr/1/api_layers/explicit.d COMPONENT openxr)
 
 if(GK_BUILD_TESTS)
   # The layer's tests live in tests/openxr; they need the targets above.
