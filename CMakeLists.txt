@@ -30,6 +30,19 @@ option(GK_BUILD_BENCH "Build the gk_bench benchmark program" ON)
 option(GK_BUILD_SAMPLES "Build the samples and the glovekit CLI" ON)
 option(GK_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(GK_BUILD_BINDINGS "Build and test the language bindings (bindings/)" ON)
+option(GK_BUILD_OPENXR_LAYER "Build the OpenXR API layer (bindings/openxr; needs libopenxr-dev)" ON)
+# Unity build of the targets that call gk_unity_build() (cmake/GkStage.cmake): each one's sources
+# compiled in batches (CMake's UNITY_BUILD), so the headers every file includes (CLI11, fmt,
+# nlohmann/json, Eigen) are parsed once a batch instead of once a file. scripts/test.sh turns it on
+# (GK_UNITY_BUILD=1 in the environment) for every build CI makes; a developer's build keeps one
+# object per file, so an edit recompiles one file.
+if(DEFINED ENV{GK_UNITY_BUILD} AND "$ENV{GK_UNITY_BUILD}")
+  set(_gk_unity_default ON)
+else()
+  set(_gk_unity_default OFF)
+endif()
+option(GK_UNITY_BUILD "Compile the big targets' sources in batches (CMake unity build)"
+       ${_gk_unity_default})
 set(GK_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined | thread | empty")
 
 if(GK_SANITIZE)
@@ -40,6 +53,11 @@ if(GK_SANITIZE)
   add_compile_options(-fsanitize=${GK_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all
                       -O1)
   add_link_options(-fsanitize=${GK_SANITIZE})
+  # A C program (samples/c) loads the C++ library: clang links the C++ half of UBSan's runtime
+  # (vptr and function-type checks) into C++ programs only, unless told.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND GK_SANITIZE MATCHES "undefined")
+    add_link_options(-fsanitize-link-c++-runtime)
+  endif()
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
@@ -70,6 +88,11 @@ endif()
 
 if(GK_BUILD_BINDINGS AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(bindings)
+endif()
+# The OpenXR layer is a product of its own (the package openxr-layer-glovekit), so the release
+# preset builds it although it builds no language binding.
+if(GK_BUILD_OPENXR_LAYER AND NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(bindings/openxr)
 endif()
 
 if(NOT PROJECT_IS_TOP_LEVEL)
