@@ -56,7 +56,8 @@ if(GK_SANITIZE)
   # A C program (samples/c) loads the C++ library: clang links the C++ half of UBSan's runtime
   # (vptr and function-type checks) into C++ programs only, unless told.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND GK_SANITIZE MATCHES "undefined")
-    add_link_options(-fsanitize-link-c++-runtime)
+    # That runtime needs libstdc++, which a C program's link does not name by itself.
+    add_link_options(-fsanitize-link-c++-runtime $<$<LINK_LANGUAGE:C>:-lstdc++>)
   endif()
 endif()
 

@@ -315,7 +315,10 @@ class BundleSet {
   };
   void open(float t_s) {
     // Immediate: a future time tag would make liblo receivers hold the bundle until then.
-    Entry e{lo_bundle_new(LO_TT_IMMEDIATE), kBundleHeaderBytes, 0};
+    // LO_TT_IMMEDIATE's value, spelt in C++ (the macro is a C99 compound literal, which clang
+    // refuses in C++ under -Wpedantic).
+    const lo_timetag immediate{0U, 1U};
+    Entry e{lo_bundle_new(immediate), kBundleHeaderBytes, 0};
     bundles_.push_back(e);
     lo_message t = lo_message_new();
     lo_message_add_float(t, t_s);
