@@ -94,8 +94,9 @@ TEST(ErrorMap, GuardReturnsTheCodeAndKeepsTheMessage) {
   // Braces and a percent sign: the message is text, never a format string again.
   const std::string message = "sim://?rate=0: rate {} must be in [1, 1000] Hz (100% sure)";
   for (const auto &[code, result] : kExpected) {
+    const Errc thrown = code;  // a lambda captures no structured binding in clang 14
     const gk_result got = gk::capi::guard(
-        "gk_test_entry", [&]() -> gk_result { throw gk::util::Error(code, message); });
+        "gk_test_entry", [&]() -> gk_result { throw gk::util::Error(thrown, message); });
     EXPECT_EQ(got, result) << gk::util::errc_name(code);
     EXPECT_EQ(std::string(gk_last_error_message()), "gk_test_entry: " + message);
   }

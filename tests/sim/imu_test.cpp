@@ -262,7 +262,7 @@ TEST(SimImu, NoiseHasTheDatasheetDensity) {
   truth.accel_m_s2 = Eigen::Vector3d(0, 0, 9.81);
   truth.mag_uT = Eigen::Vector3d(20, 0, -45);
   const double rate = 200.0;
-  const int n = 20000;
+  constexpr int n = 20000;
   double sum_g = 0, sum_g2 = 0, sum_a = 0, sum_a2 = 0, sum_m = 0, sum_m2 = 0;
   gk_proto_raw_unit out{};
   for (int k = 0; k < n; ++k) {
@@ -272,7 +272,7 @@ TEST(SimImu, NoiseHasTheDatasheetDensity) {
     const double m = out.mag_lsb[0] * kMagUtPerLsb;    // uT
     sum_g += g, sum_g2 += g * g, sum_a += a, sum_a2 += a * a, sum_m += m, sum_m2 += m * m;
   }
-  const auto sd = [n](double s, double s2) { return std::sqrt(s2 / n - (s / n) * (s / n)); };
+  const auto sd = [](double s, double s2) { return std::sqrt(s2 / n - (s / n) * (s / n)); };
   // sigma = density * sqrt(rate / 2), quantisation adds LSB^2/12.
   const double sigma_g = std::hypot(0.01 * std::sqrt(rate / 2), (1 / 16.4) / std::sqrt(12.0));
   const double sigma_a = std::hypot(300.0 * std::sqrt(rate / 2), (1e6 / 2048) / std::sqrt(12.0));

@@ -127,7 +127,6 @@ class DfuseSimDevice {
   std::vector<std::uint8_t> pending_data_;
   int pending_block_ = -1;
   std::uint64_t busy_until_ms_ = 0;
-  std::uint8_t busy_result_status_ = 0;
 };
 
 }  // namespace gk::update::test
