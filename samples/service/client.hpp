@@ -35,7 +35,8 @@ struct Client {
   bool closing = false;  ///< refused or saying BYE: sends what is queued, then closes
   bool broken = false;   ///< the socket failed or the client was cut off
   bool watching_out = false;
-  std::string name;  ///< the HELLO's client name
+  bool ring = false;  ///< reads FRAME/POSE from the shared ring, not from its socket
+  std::string name;   ///< the HELLO's client name
   uint32_t wants = 0;
   uint32_t sides = 0;
   uint64_t pending_drops[2][2] = {{0, 0}, {0, 0}};  ///< [side][gk_svc_stream] since last GAP

@@ -86,6 +86,12 @@ int main(int argc, char **argv) {
                  "poses and is told with a GAP)")
       ->check(CLI::Range(64u, 65536u))
       ->capture_default_str();
+  app.add_option("--ring-kib", options.ring_kib,
+                 "Shared-memory ring for local clients, KiB, a power of two (0: none; every "
+                 "frame and pose then goes over each client's socket)")
+      ->check(CLI::IsMember(
+          {0u, 64u, 128u, 256u, 512u, 1024u, 2048u, 4096u, 8192u, 16384u, 32768u, 65536u}))
+      ->capture_default_str();
   app.add_option("--log-level", log_level_text, "error, warning, info or debug")
       ->check(CLI::IsMember({"error", "warning", "warn", "info", "debug"}))
       ->capture_default_str();

@@ -161,6 +161,9 @@ void Server::handle_hello(const std::shared_ptr<Client> &client) {
     gk_device_get_glove_info(device_, side, &s.glove_info);
     if ((hello.sides & GK_SVC_SIDE_BIT(side)) != 0) w.sides |= GK_SVC_SIDE_BIT(side);
   }
+  // The ring (minor 1): to a local client that asks for it, when the service has one.
+  const bool offer_ring = !client->tcp && (hello.caps & GK_SVC_CAP_RING) != 0 && ring_fd_ >= 0;
+  if (offer_ring) w.caps |= GK_SVC_CAP_RING;
   std::vector<uint8_t> bytes(wire::kMaxMessage);
   size_t n = wire::encode(welcome_message, bytes.data(), bytes.size());
   if (n == 0) {
@@ -169,18 +172,31 @@ void Server::handle_hello(const std::shared_ptr<Client> &client) {
   }
   client->admitted = true;
   active_clients_.fetch_add(1, std::memory_order_relaxed);
+  bool ring = false;
   {
     // WELCOME first, then the streams: both under the client's lock, so that no frame of a
     // callback thread can overtake it.
     std::lock_guard<std::mutex> lock(client->mu);
     client->wants = w.wants;
     client->sides = w.sides;
-    client->queue->push(bytes.data(), n, OutQueue::Kind::control);
+    if (offer_ring && client->queue->empty() && send_welcome_with_ring(*client, bytes.data(), n)) {
+      ring = true;
+    } else {
+      if (offer_ring) {
+        // The socket took nothing: a WELCOME without the ring, the streams over the socket.
+        w.caps &= ~GK_SVC_CAP_RING;
+        n = wire::encode(welcome_message, bytes.data(), bytes.size());
+      }
+      client->queue->push(bytes.data(), n, OutQueue::Kind::control);
+    }
+    client->ring = ring;
+    if (ring) ring_clients_.fetch_add(1, std::memory_order_relaxed);
     client->active = true;
     flush_locked(*client);
   }
-  logf(LogLevel::info, "client {} \"{}\" ({}{}) welcomed: {}{}{} of {}", client->id, client->name,
-       client->tcp ? "tcp " : "", client->peer, (w.wants & GK_SVC_WANT_FRAMES) ? "frames " : "",
+  logf(LogLevel::info, "client {} \"{}\" ({}{}) welcomed{}: {}{}{} of {}", client->id, client->name,
+       client->tcp ? "tcp " : "", client->peer, ring ? " (shared ring)" : "",
+       (w.wants & GK_SVC_WANT_FRAMES) ? "frames " : "",
        (w.wants & GK_SVC_WANT_POSES) ? "poses " : "",
        (w.wants & GK_SVC_WANT_EVENTS) ? "events" : "",
        w.sides == GK_SVC_SIDES_ALL ? "both sides"

@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <sys/epoll.h>
+#include <sys/mman.h>
 #include <sys/signalfd.h>
 #include <sys/socket.h>
 #include <sys/uio.h>
@@ -111,6 +112,67 @@ Server::~Server() {
   }
   if (epoll_fd_ >= 0) ::close(epoll_fd_);
   if (lock_fd_ >= 0) ::close(lock_fd_);
+  if (ring_mem_ != nullptr) ::munmap(ring_mem_, ring_len_);
+  if (ring_fd_ >= 0) ::close(ring_fd_);
+}
+
+// The ring for local clients: a sealed memfd (it can neither shrink nor grow, so a mapping never
+// faults, and F_SEAL_FUTURE_WRITE leaves our mapping the only writable one: a client cannot map
+// it for writing or write() it), laid out by the codec (gk_service_proto_ring.h).
+std::string Server::create_ring() {
+  if (options_.ring_kib == 0) return "";
+  const uint32_t data_bytes = options_.ring_kib * 1024u;
+  ring_len_ = gk_svc_ring_size(data_bytes);
+  ring_fd_ = ::memfd_create("glovekitd-ring", MFD_CLOEXEC | MFD_ALLOW_SEALING);
+  if (ring_fd_ < 0) return std::string("the client ring: memfd_create: ") + std::strerror(errno);
+  if (::ftruncate(ring_fd_, static_cast<off_t>(ring_len_)) != 0)
+    return std::string("the client ring: ftruncate: ") + std::strerror(errno);
+  void *mem = ::mmap(nullptr, ring_len_, PROT_READ | PROT_WRITE, MAP_SHARED, ring_fd_, 0);
+  if (mem == MAP_FAILED) return std::string("the client ring: mmap: ") + std::strerror(errno);
+  ring_mem_ = mem;
+  if (gk_svc_ring_init(&ring_, ring_mem_, ring_len_, data_bytes) != GK_SVC_OK)
+    return fmt::format("the client ring: {} KiB is not a ring size", options_.ring_kib);
+  if (::fcntl(ring_fd_, F_ADD_SEALS,
+              F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_FUTURE_WRITE | F_SEAL_SEAL) != 0)
+    return std::string("the client ring: sealing the memfd: ") + std::strerror(errno);
+  logf(LogLevel::info, "local clients may read frames and poses from a {} KiB shared ring",
+       options_.ring_kib);
+  return "";
+}
+
+bool Server::send_welcome_with_ring(Client &c, const uint8_t *bytes, size_t len) {
+  // Called with c.mu held and nothing queued yet: the WELCOME is the connection's first message,
+  // and the descriptor travels with its first byte.
+  iovec iov{const_cast<uint8_t *>(bytes), len};
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
+  msghdr msg{};
+  msg.msg_iov = &iov;
+  msg.msg_iovlen = 1;
+  msg.msg_control = control;
+  msg.msg_controllen = sizeof control;
+  cmsghdr *cm = CMSG_FIRSTHDR(&msg);
+  cm->cmsg_level = SOL_SOCKET;
+  cm->cmsg_type = SCM_RIGHTS;
+  cm->cmsg_len = CMSG_LEN(sizeof(int));
+  std::memcpy(CMSG_DATA(cm), &ring_fd_, sizeof(int));
+  ssize_t n;
+  do {
+    n = ::sendmsg(c.fd, &msg, MSG_NOSIGNAL | MSG_DONTWAIT);
+  } while (n < 0 && errno == EINTR);
+  if (n <= 0) return false;
+  if (static_cast<size_t>(n) < len)
+    c.queue->push(bytes + n, len - static_cast<size_t>(n), OutQueue::Kind::control);
+  return true;
+}
+
+void Server::ring_publish(gk_side side, gk_svc_stream stream, const uint8_t *bytes, size_t len) {
+  {
+    std::lock_guard<std::mutex> lock(ring_mu_);
+    gk_svc_ring_write(&ring_, static_cast<uint8_t>(side), static_cast<uint8_t>(stream),
+                      ++ring_seq_[side][stream], bytes, len);
+  }
+  // One system call wakes every reader, however many there are.
+  gk_svc_ring_wake(&ring_);
 }
 
 std::string Server::start(int signal_fd) {
@@ -163,6 +225,9 @@ std::string Server::start(int signal_fd) {
     return "--vmc: this glovekitd was built without liblo (liblo-dev), no VMC output";
 #endif
   }
+
+  error = create_ring();
+  if (!error.empty()) return error;
 
   gk_result r = gk_device_open(&device_, options_.device_uri.c_str());
   if (r != GK_OK)
@@ -524,7 +589,7 @@ bool Server::send_control(Client &c, const uint8_t *bytes, size_t len) {
 void Server::send_stream(Client &c, gk_side side, uint32_t stream, const uint8_t *bytes,
                          size_t len) {
   std::lock_guard<std::mutex> lock(c.mu);
-  if (!c.active || c.broken || c.closing) return;
+  if (!c.active || c.broken || c.closing || c.ring) return;
   if (stream == GK_SVC_STREAM_FRAMES ? !c.wants_frames(side) : !c.wants_poses(side)) return;
   uint64_t &pending = c.pending_drops[side][stream];
   uint8_t gap[256];
@@ -590,6 +655,7 @@ void Server::drop_client(const std::shared_ptr<Client> &client, const std::strin
   }
   if (client->admitted) {
     active_clients_.fetch_sub(1, std::memory_order_relaxed);
+    if (client->ring) ring_clients_.fetch_sub(1, std::memory_order_relaxed);
     logf(LogLevel::info, "client {} ({}) left: {}; {} messages dropped for it in all", client->id,
          client->name, why, client->dropped_total);
     broadcast_event(GK_SVC_EVENT_CLIENT_DISCONNECTED, client->id, GK_OK, client->name + ": " + why);
@@ -650,6 +716,8 @@ void Server::on_frame(const gk_frame *frame) {
   thread_local std::vector<uint8_t> bytes(wire::kMaxMessage);
   size_t n = 0;
   if (gk_svc_encode_frame(bytes.data(), bytes.size(), &n, frame) != GK_SVC_OK) return;
+  if (ring_clients_.load(std::memory_order_relaxed) > 0)
+    ring_publish(frame->side, GK_SVC_STREAM_FRAMES, bytes.data(), n);
   std::lock_guard<std::mutex> lock(clients_mu_);
   for (auto &c : clients_) send_stream(*c, frame->side, GK_SVC_STREAM_FRAMES, bytes.data(), n);
 }
@@ -662,6 +730,8 @@ void Server::on_pose(const gk_hand_pose *pose) {
   thread_local std::vector<uint8_t> bytes(wire::kMaxMessage);
   size_t n = 0;
   if (gk_svc_encode_pose(bytes.data(), bytes.size(), &n, pose) != GK_SVC_OK) return;
+  if (ring_clients_.load(std::memory_order_relaxed) > 0)
+    ring_publish(pose->side, GK_SVC_STREAM_POSES, bytes.data(), n);
   std::lock_guard<std::mutex> lock(clients_mu_);
   for (auto &c : clients_) send_stream(*c, pose->side, GK_SVC_STREAM_POSES, bytes.data(), n);
 }

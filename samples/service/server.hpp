@@ -28,6 +28,7 @@
 #ifdef GK_HAVE_VMC
 #include "vmc/vmc_sender.hpp"
 #endif
+#include "protocol/gk_service_proto_ring.h"
 #include "service/client.hpp"
 #include "service/out_queue.hpp"
 
@@ -44,6 +45,7 @@ struct Options {
   double connect_rate_per_s = 50.0;  ///< accepted connections per second (sustained)
   unsigned connect_burst = 32;       ///< ... and in a burst
   unsigned queue_kib = 1024;         ///< per-client queue, KiB (about 1000 frames or poses)
+  unsigned ring_kib = 1024;  ///< the local clients' shared ring, KiB (power of two; 0: none)
   int64_t hello_timeout_ns = 2'000'000'000;
   std::string ready_file;  ///< written with the TCP ports once listening (tests, scripts)
 };
@@ -86,6 +88,12 @@ class Server {
   bool send_control(Client &client, const uint8_t *bytes, size_t len);
   void send_stream(Client &client, gk_side side, uint32_t stream, const uint8_t *bytes, size_t len);
   void flush_locked(Client &client);
+  std::string create_ring();
+  /// Sends the WELCOME @p bytes with the ring's descriptor (SCM_RIGHTS); false if the socket
+  /// did not take them (the caller then queues a WELCOME without the ring).
+  bool send_welcome_with_ring(Client &client, const uint8_t *bytes, size_t len);
+  /// Writes one encoded FRAME/POSE into the ring and wakes its readers (stream threads).
+  void ring_publish(gk_side side, gk_svc_stream stream, const uint8_t *bytes, size_t len);
   void broadcast_event(uint32_t kind, uint32_t from_client, int32_t result,
                        const std::string &text);
 
@@ -118,6 +126,15 @@ class Server {
   std::deque<std::unique_ptr<Job>> jobs_;
   bool stopping_ = false;
   std::thread request_thread_;
+
+  // The shared ring (docs/service-protocol.md "The ring"): one writer at a time under ring_mu_.
+  int ring_fd_ = -1;
+  void *ring_mem_ = nullptr;
+  size_t ring_len_ = 0;
+  std::mutex ring_mu_;
+  gk_svc_ring_writer ring_{};
+  uint64_t ring_seq_[2][2] = {{0, 0}, {0, 0}};  // [side][stream]: last stream_seq written
+  std::atomic<uint32_t> ring_clients_{0};       // admitted clients that read the ring
 
   std::atomic<uint64_t> frames_in_{0};
   std::atomic<uint32_t> active_clients_{0};  // admitted clients

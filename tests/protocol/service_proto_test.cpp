@@ -374,26 +374,67 @@ TEST(ServiceProtoGolden, PingOfTheDocumentEncodesToItsBytes) {
   auto m = new_message(GK_SVC_MSG_PING);
   m->body.ping.nonce = 0x0102030405060708ull;
   m->body.ping.t_ns = 1000000000;
-  const Bytes packet{0x01, 0x00, 0x03, 0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02,
+  const Bytes packet{0x01, 0x01, 0x03, 0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02,
                      0x01, 0x00, 0xCA, 0x9A, 0x3B, 0x00, 0x00, 0x00, 0x00};
   EXPECT_EQ(packet_of(*m), packet);
-  EXPECT_EQ(gk::service_test::crc32c_reference(packet.data(), packet.size()), 0x29242907u);
+  EXPECT_EQ(gk::service_test::crc32c_reference(packet.data(), packet.size()), 0x264D2B2Cu);
   // COBS: each zero of packet || CRC becomes the code byte of the block that it ends.
-  const Bytes wire{0x00, 0x02, 0x01, 0x0A, 0x03, 0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01,
-                   0x04, 0xCA, 0x9A, 0x3B, 0x01, 0x01, 0x01, 0x05, 0x07, 0x29, 0x24, 0x29, 0x00};
+  const Bytes wire{0x00, 0x0C, 0x01, 0x01, 0x03, 0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01,
+                   0x04, 0xCA, 0x9A, 0x3B, 0x01, 0x01, 0x01, 0x05, 0x2C, 0x2B, 0x4D, 0x26, 0x00};
   EXPECT_EQ(encode(*m), frame_reference(packet));
   EXPECT_EQ(encode(*m), wire);
+  // The same PING from a 1.0 sender (the document's note): minor 0, its own CRC.
+  Bytes old_packet = packet;
+  old_packet[1] = 0x00;
+  EXPECT_EQ(gk::service_test::crc32c_reference(old_packet.data(), old_packet.size()), 0x29242907u);
 }
 
 TEST(ServiceProtoGolden, HelloWithoutTokenIsLaidOutAsDocumented) {
   auto m = new_message(GK_SVC_MSG_HELLO);
   m->body.hello.wants = GK_SVC_WANT_FRAMES | GK_SVC_WANT_EVENTS;
   m->body.hello.sides = GK_SVC_SIDES_ALL;
+  m->body.hello.caps = GK_SVC_CAP_RING;
   std::strcpy(m->body.hello.client_name, "cli");
-  Bytes expect{0x01, 0x00, 0x01, 0x47, 0x4B, 0x53, 0x56, 0x05, 0x00, 0x00, 0x00, 0x03, 0x00};
+  Bytes expect{0x01, 0x01, 0x01, 0x47, 0x4B, 0x53, 0x56, 0x05, 0x00, 0x00, 0x00, 0x03, 0x00};
   expect.insert(expect.end(), 32, 0x00);
-  expect.insert(expect.end(), {0x04, 0x00, 0x63, 0x6C, 0x69, 0x00});
+  expect.insert(expect.end(), {0x04, 0x00, 0x63, 0x6C, 0x69, 0x00, 0x01, 0x00, 0x00, 0x00});
   EXPECT_EQ(packet_of(*m), expect);
+}
+
+// Minor 1 appended HELLO's and WELCOME's caps: a 1.0 packet without them still parses (caps 0),
+// and a newer minor's caps bits that 1.1 does not know are dropped, not refused.
+TEST(ServiceProtoVersion, CapsOfMinorOneAreReadOnlyFromMinorOneOrNewer) {
+  auto m = new_message(GK_SVC_MSG_HELLO);
+  m->body.hello.wants = GK_SVC_WANT_FRAMES;
+  m->body.hello.sides = GK_SVC_SIDES_ALL;
+  m->body.hello.caps = GK_SVC_CAP_RING;
+  std::strcpy(m->body.hello.client_name, "old");
+  Bytes p = packet_of(*m);
+  auto back = std::make_unique<gk_svc_message>();
+  ASSERT_EQ(parse(p, nullptr, GK_SVC_ROLE_SERVICE, back.get()), GK_SVC_OK);
+  EXPECT_EQ(back->body.hello.caps, GK_SVC_CAP_RING);
+  // As a 1.0 client writes it: minor 0, no caps.
+  Bytes old = p;
+  old[1] = 0;
+  old.resize(old.size() - 4);
+  ASSERT_EQ(parse(old, nullptr, GK_SVC_ROLE_SERVICE, back.get()), GK_SVC_OK);
+  EXPECT_EQ(back->body.hello.caps, 0u);
+  EXPECT_STREQ(back->body.hello.client_name, "old");
+  // A 1.0 packet that carries the caps anyway has trailing bytes.
+  old = p;
+  old[1] = 0;
+  EXPECT_EQ(parse(old), GK_SVC_ERR_LENGTH);
+  // A newer minor: unknown caps bits are ignored.
+  Bytes newer = p;
+  newer[1] = GK_SVC_VERSION_MINOR + 1;
+  newer[newer.size() - 4] = 0xFF;
+  ASSERT_EQ(parse(newer, nullptr, GK_SVC_ROLE_SERVICE, back.get()), GK_SVC_OK);
+  EXPECT_EQ(back->body.hello.caps, GK_SVC_CAP_ALL);
+  // The encoder refuses caps this version does not have.
+  m->body.hello.caps = 0x80;
+  Bytes out(GK_SVC_MAX_PACKET_BYTES);
+  size_t len = 0;
+  EXPECT_EQ(gk_svc_serialize(out.data(), out.size(), &len, m.get()), GK_SVC_ERR_FIELD);
 }
 
 // ---- refusals: framing --------------------------------------------------------------------

@@ -32,6 +32,15 @@ if(TARGET glovekitd AND TARGET glovekit_cli AND NOT WIN32)
   add_dependencies(gk_service_client_tests glovekitd glovekit_cli)
 endif()
 
+# The shared ring of the protocol's minor 1 (gk_service_proto_ring.h): writer, reader, wrap, a
+# lapped reader, the futex wake, the memfd checks, and hostile memory.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  gk_test(gk_service_ring_tests
+    SOURCES service_ring_test.cpp
+    LIBS gk_protocol Threads::Threads
+    LABELS "unit;service")
+endif()
+
 gk_test(gk_service_client_uri_tests
   SOURCES service_client_uri_test.cpp
   LIBS gk_service

@@ -10,6 +10,7 @@
 //     clients, and what each further client costs;
 //  3. one client of the 10 stalled for 5 s: what the others lost, the stalled one's GAP count and
 //     whether it resumed.
+// Each twice: the clients reading their sockets, then the shared ring (minor 1).
 // Usage: gk_service_bench [--glovekitd PATH] [--seconds S]
 #include <sys/wait.h>
 #include <unistd.h>
@@ -77,7 +78,7 @@ void run_client(TestClient &c, int64_t start_ns, int64_t end_ns, int64_t stall_f
       std::this_thread::sleep_for(std::chrono::nanoseconds(stall_to - now));
       continue;
     }
-    if (!c.next(m.get(), 0.2)) continue;
+    if (!c.next_stream(m.get(), 0.2)) continue;
     int64_t received = gk_now_ns();
     if (m->type == GK_SVC_MSG_GAP && m->body.gap.stream == GK_SVC_STREAM_FRAMES) {
       announced[m->body.gap.side] += m->body.gap.dropped;
@@ -201,7 +202,10 @@ struct Window {
   InProcess engine;  // measured over the same window, at the same time
 };
 
-Window serve(const std::string &glovekitd, int n_clients, double seconds, double stall_s) {
+// @p ring: the clients ask for the shared ring (docs/service-protocol.md "The ring"), else every
+// frame reaches each over its socket (clients of minor 0, or ring=0).
+Window serve(const std::string &glovekitd, int n_clients, double seconds, double stall_s,
+             bool ring) {
   Window w;
   InProcessChild engine = in_process_start();  // before any thread of ours: fork
   ServiceProcess service(glovekitd, {"--device", "sim://", "--log-level", "warning"});
@@ -212,8 +216,13 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
   std::vector<std::unique_ptr<TestClient>> clients;
   for (int i = 0; i < n_clients; ++i) {
     auto c = TestClient::connect_unix(service.socket_path());
-    if (!c || !c->hello(GK_SVC_WANT_FRAMES, GK_SVC_SIDES_ALL, nullptr, "bench")) {
+    if (!c || !c->hello(GK_SVC_WANT_FRAMES, GK_SVC_SIDES_ALL, nullptr, "bench",
+                        ring ? GK_SVC_CAP_RING : 0u)) {
       std::fprintf(stderr, "client %d refused: %s\n", i, c ? c->refused.text : "no connection");
+      std::exit(1);
+    }
+    if (ring && !c->has_ring()) {
+      std::fprintf(stderr, "client %d: no ring (%s)\n", i, c->ring_error.field);
       std::exit(1);
     }
     clients.push_back(std::move(c));
@@ -258,54 +267,58 @@ int main(int argc, char **argv) {
   }
   std::printf("glovekitd bench: sim:// (raw, 2 sides x 100 Hz, sensor errors), %.0f s windows\n",
               seconds);
-  double one_client_us = 0;
-  for (int n : {1, 10}) {
-    Window w = serve(glovekitd, n, seconds, 0);
-    std::vector<int64_t> all;
-    uint64_t lost = 0, told = 0;
-    for (auto &c : w.clients) {
-      all.insert(all.end(), c.latency_ns.begin(), c.latency_ns.end());
-      lost += c.lost_untold;
-      told += c.gap_dropped;
+  for (bool ring : {false, true}) {
+    const char *how = ring ? "ring" : "socket";
+    double one_client_us = 0;
+    for (int n : {1, 10}) {
+      Window w = serve(glovekitd, n, seconds, 0, ring);
+      std::vector<int64_t> all;
+      uint64_t lost = 0, told = 0;
+      for (auto &c : w.clients) {
+        all.insert(all.end(), c.latency_ns.begin(), c.latency_ns.end());
+        lost += c.lost_untold;
+        told += c.gap_dropped;
+      }
+      const InProcess &engine = w.engine;
+      double engine_us =
+          engine.cpu_s * 1e6 / static_cast<double>(std::max<uint64_t>(engine.frames, 1));
+      double service_us = w.cpu_s * 1e6 / static_cast<double>(std::max<uint64_t>(w.frames, 1));
+      double p50 = percentile(all, 0.5), p99 = percentile(all, 0.99);
+      std::printf(
+          "%-6s %2d clients: in-process engine at the same time: %llu frames, CPU %.1f us/frame, "
+          "callback latency p50 %.0f us p99 %.0f us\n",
+          how, n, static_cast<unsigned long long>(engine.frames), engine_us, engine.p50_ns / 1e3,
+          engine.p99_ns / 1e3);
+      std::printf(
+          "%-6s %2d clients: %llu frames each (client 0), lost %llu (+%llu told by GAP); "
+          "receive latency p50 %.0f us p99 %.0f us, added over the engine's p50 %.0f us "
+          "p99 %.0f us; service CPU %.1f us/frame = %.2fx the engine's\n",
+          how, n, static_cast<unsigned long long>(w.frames), static_cast<unsigned long long>(lost),
+          static_cast<unsigned long long>(told), p50 / 1e3, p99 / 1e3, (p50 - engine.p50_ns) / 1e3,
+          (p99 - engine.p99_ns) / 1e3, service_us, service_us / engine_us);
+      if (n == 1)
+        one_client_us = service_us;
+      else
+        std::printf("%-6s     each client past the first costs the service %.1f us per frame\n",
+                    how, (service_us - one_client_us) / (n - 1));
     }
-    const InProcess &engine = w.engine;
-    double engine_us =
-        engine.cpu_s * 1e6 / static_cast<double>(std::max<uint64_t>(engine.frames, 1));
-    double service_us = w.cpu_s * 1e6 / static_cast<double>(std::max<uint64_t>(w.frames, 1));
-    double p50 = percentile(all, 0.5), p99 = percentile(all, 0.99);
-    std::printf(
-        "%2d clients: in-process engine at the same time: %llu frames, CPU %.1f us/frame, "
-        "callback latency p50 %.0f us p99 %.0f us\n",
-        n, static_cast<unsigned long long>(engine.frames), engine_us, engine.p50_ns / 1e3,
-        engine.p99_ns / 1e3);
-    std::printf(
-        "%2d clients: %llu frames each (client 0), lost %llu (+%llu told by GAP); "
-        "receive latency p50 %.0f us p99 %.0f us, added over the engine's p50 %.0f us "
-        "p99 %.0f us; service CPU %.1f us/frame = %.2fx the engine's\n",
-        n, static_cast<unsigned long long>(w.frames), static_cast<unsigned long long>(lost),
-        static_cast<unsigned long long>(told), p50 / 1e3, p99 / 1e3, (p50 - engine.p50_ns) / 1e3,
-        (p99 - engine.p99_ns) / 1e3, service_us, service_us / engine_us);
-    if (n == 1)
-      one_client_us = service_us;
-    else
-      std::printf("    each client past the first costs the service %.1f us per frame\n",
-                  (service_us - one_client_us) / (n - 1));
-  }
 
-  Window stalled = serve(glovekitd, 10, std::max(seconds, 8.0), 5.0);
-  uint64_t others_lost = 0, others_told = 0;
-  for (size_t i = 0; i + 1 < stalled.clients.size(); ++i) {
-    others_lost += stalled.clients[i].lost_untold;
-    others_told += stalled.clients[i].gap_dropped;
+    Window stalled = serve(glovekitd, 10, std::max(seconds, 8.0), 5.0, ring);
+    uint64_t others_lost = 0, others_told = 0;
+    for (size_t i = 0; i + 1 < stalled.clients.size(); ++i) {
+      others_lost += stalled.clients[i].lost_untold;
+      others_told += stalled.clients[i].gap_dropped;
+    }
+    const ClientResult &s = stalled.clients.back();
+    std::printf(
+        "%-6s client stalled 5 s (of 10): the 9 others lost %llu (+%llu told by GAP); the "
+        "stalled one was told of %llu dropped frames by GAP, lost %llu untold, and "
+        "received %llu frames after it resumed\n",
+        how, static_cast<unsigned long long>(others_lost),
+        static_cast<unsigned long long>(others_told),
+        static_cast<unsigned long long>(s.gap_dropped),
+        static_cast<unsigned long long>(s.lost_untold),
+        static_cast<unsigned long long>(s.after_stall));
   }
-  const ClientResult &s = stalled.clients.back();
-  std::printf(
-      "client stalled 5 s (of 10): the 9 others lost %llu (+%llu told by GAP); the "
-      "stalled one was told of %llu dropped frames by GAP, lost %llu untold, and "
-      "received %llu frames after it resumed\n",
-      static_cast<unsigned long long>(others_lost), static_cast<unsigned long long>(others_told),
-      static_cast<unsigned long long>(s.gap_dropped),
-      static_cast<unsigned long long>(s.lost_untold),
-      static_cast<unsigned long long>(s.after_stall));
   return 0;
 }

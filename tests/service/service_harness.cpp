@@ -134,6 +134,8 @@ TestClient::TestClient(int fd) : fd_(fd), decoder_(std::make_unique<gk_svc_decod
 
 TestClient::~TestClient() {
   if (fd_ >= 0) ::close(fd_);
+  for (int fd : received_fds) ::close(fd);
+  gk_svc_ring_unmap(&ring_);
 }
 
 std::unique_ptr<TestClient> TestClient::connect_unix(const std::string &path, int rcvbuf_bytes) {
@@ -184,7 +186,8 @@ bool TestClient::send(const gk_svc_message &message) {
   return send_bytes(bytes.data(), len);
 }
 
-bool TestClient::hello(uint32_t wants, uint32_t sides, const uint8_t *token, const char *name) {
+bool TestClient::hello(uint32_t wants, uint32_t sides, const uint8_t *token, const char *name,
+                       uint32_t caps) {
   auto m = std::make_unique<gk_svc_message>();
   m->type = GK_SVC_MSG_HELLO;
   m->body.hello.wants = wants;
@@ -194,10 +197,19 @@ bool TestClient::hello(uint32_t wants, uint32_t sides, const uint8_t *token, con
     std::memcpy(m->body.hello.token, token, GK_SVC_TOKEN_BYTES);
   }
   std::strncpy(m->body.hello.client_name, name, sizeof m->body.hello.client_name - 1);
+  m->body.hello.caps = caps;
   if (!send(*m)) return false;
   if (!next(m.get(), 5.0)) return false;
   if (m->type == GK_SVC_MSG_WELCOME) {
     welcome = m->body.welcome;
+    if ((welcome.caps & GK_SVC_CAP_RING) != 0 && !received_fds.empty()) {
+      int fd = received_fds.front();
+      received_fds.erase(received_fds.begin());
+      gk_svc_ring_map(&ring_, fd, &ring_error);
+      ::close(fd);
+      ring_decoder_ = std::make_unique<gk_svc_decoder>();
+      ring_bytes_.resize(GK_SVC_MAX_FRAME_BYTES);
+    }
     return true;
   }
   if (m->type == GK_SVC_MSG_REFUSED) {
@@ -229,9 +241,62 @@ bool TestClient::next(gk_svc_message *out, double timeout_s) {
         std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now).count() + 1);
     if (::poll(&p, 1, ms) <= 0) return false;
     uint8_t buffer[65536];
-    ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+    iovec iov{buffer, sizeof buffer};
+    alignas(cmsghdr) char control[CMSG_SPACE(4 * sizeof(int))];
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+    ssize_t n = ::recvmsg(fd_, &msg, MSG_CMSG_CLOEXEC);
+    for (cmsghdr *cm = CMSG_FIRSTHDR(&msg); cm != nullptr; cm = CMSG_NXTHDR(&msg, cm)) {
+      if (cm->cmsg_level != SOL_SOCKET || cm->cmsg_type != SCM_RIGHTS) continue;
+      for (size_t i = 0; i < (cm->cmsg_len - CMSG_LEN(0)) / sizeof(int); ++i) {
+        int fd = -1;
+        std::memcpy(&fd, CMSG_DATA(cm) + i * sizeof(int), sizeof fd);
+        received_fds.push_back(fd);
+      }
+    }
     if (n <= 0) return false;
     pending_.assign(buffer, buffer + n);
+  }
+}
+
+bool TestClient::next_stream(gk_svc_message *out, double timeout_s) {
+  if (!has_ring()) return next(out, timeout_s);
+  const int64_t deadline = gk_now_ns() + static_cast<int64_t>(timeout_s * 1e9);
+  for (;;) {
+    if (!ring_pending_) {
+      uint32_t seen = gk_svc_ring_wake_word(&ring_);
+      gk_svc_ring_record record{};
+      int got = gk_svc_ring_next(&ring_, ring_bytes_.data(), ring_bytes_.size(), &ring_pending_len_,
+                                 &record, &ring_error);
+      if (got < 0) return false;
+      if (got == GK_SVC_RING_EMPTY) {
+        int64_t left = deadline - gk_now_ns();
+        if (left <= 0) return false;
+        gk_svc_ring_wait(&ring_, seen, left);
+        continue;
+      }
+      ring_pending_ = true;
+      if (record.dropped > 0) {
+        // What the writer overtook, as the socket's GAP says it.
+        std::memset(out, 0, sizeof *out);
+        out->type = GK_SVC_MSG_GAP;
+        out->body.gap.side = record.side;
+        out->body.gap.stream = record.stream;
+        out->body.gap.dropped = record.dropped;
+        return true;
+      }
+    }
+    ring_pending_ = false;
+    gk_svc_decoder_init(ring_decoder_.get(), GK_SVC_ROLE_CLIENT);
+    const uint8_t *cursor = ring_bytes_.data();
+    size_t left = ring_pending_len_;
+    if (gk_svc_decoder_next(ring_decoder_.get(), &cursor, &left, out, &ring_error) !=
+        GK_SVC_NEXT_MESSAGE)
+      return false;
+    return true;
   }
 }
 

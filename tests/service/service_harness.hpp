@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "protocol/gk_service_proto.h"
+#include "protocol/gk_service_proto_ring.h"
 
 namespace gk::test {
 
@@ -61,8 +62,16 @@ class TestClient {
   ~TestClient();
 
   /// Sends HELLO (our version) and reads the answer: WELCOME, or REFUSED (in `refused`).
+  /// @p caps: GK_SVC_CAP_* asked for; a granted ring is mapped (ring_error says why not).
   bool hello(uint32_t wants = GK_SVC_WANT_ALL, uint32_t sides = GK_SVC_SIDES_ALL,
-             const uint8_t *token = nullptr, const char *name = "test client");
+             const uint8_t *token = nullptr, const char *name = "test client", uint32_t caps = 0);
+  /// The next FRAME or POSE (or a GAP for what the ring's writer overtook) from the ring when one
+  /// is mapped, else next(). False at a timeout or a corrupt ring (ring_error).
+  bool next_stream(gk_svc_message *out, double timeout_s);
+  bool has_ring() const { return ring_.mem != nullptr; }
+  /// Descriptors that came with the service's messages (SCM_RIGHTS), in order, not yet used.
+  std::vector<int> received_fds;
+  gk_svc_error ring_error{};
   /// Writes raw bytes.
   bool send_bytes(const void *bytes, size_t len);
   bool send(const gk_svc_message &message);
@@ -89,6 +98,11 @@ class TestClient {
   std::vector<uint8_t> pending_;
   size_t pending_off_ = 0;
   uint32_t next_request_id_ = 1;
+  gk_svc_ring_reader ring_{};
+  std::unique_ptr<gk_svc_decoder> ring_decoder_;
+  std::vector<uint8_t> ring_bytes_;
+  bool ring_pending_ = false;  // a record read, its GAP delivered, its message not yet
+  size_t ring_pending_len_ = 0;
 };
 
 /// Frames a packet whose header says @p major (the codec writes only ours): for the

@@ -7,4 +7,5 @@
 # the firmware does not compile it.
 gk_stage(protocol SOURCES gk_protocol.c gk_crc32c.c gk_decoder.c gk_hid_report.c gk_skeleton_table.c
                          gk_calib_blob.c gk_service_proto.c gk_service_proto_wire.c
-                         gk_service_proto_body.c gk_service_proto_decoder.c)
+                         gk_service_proto_body.c gk_service_proto_decoder.c
+                         gk_service_proto_ring.c)

@@ -245,6 +245,7 @@ static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
         for (i = 0; i < GK_SVC_TOKEN_BYTES; ++i) gk_svc_w8(w, h->token[i]);
       }
       gk_svc_wstr(w, h->client_name, sizeof h->client_name, "HELLO.client_name");
+      w_bits32(w, h->caps, GK_SVC_CAP_ALL, "HELLO.caps"); /* minor 1 */
       break;
     }
     case GK_SVC_MSG_REQUEST: {
@@ -270,6 +271,7 @@ static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
       gk_svc_wstr(w, v->device_uri, sizeof v->device_uri, "WELCOME.device_uri");
       write_side_state(w, &v->side[0]);
       write_side_state(w, &v->side[1]);
+      w_bits32(w, v->caps, GK_SVC_CAP_ALL, "WELCOME.caps"); /* minor 1 */
       break;
     }
     case GK_SVC_MSG_REFUSED:
@@ -438,6 +440,8 @@ static void read_body(gk_svc_reader *r, gk_svc_message *m) {
       h->has_token = gk_svc_rbool(r, "HELLO.has_token");
       for (i = 0; i < GK_SVC_TOKEN_BYTES; ++i) h->token[i] = (uint8_t)gk_svc_r8(r, "HELLO.token");
       gk_svc_rstr(r, h->client_name, sizeof h->client_name, "HELLO.client_name");
+      /* Minor 1 appended caps; a newer minor's bits we do not know are not ours to refuse. */
+      if (m->minor >= 1) h->caps = gk_svc_r32(r, "HELLO.caps") & GK_SVC_CAP_ALL;
       break;
     }
     case GK_SVC_MSG_REQUEST: {
@@ -463,6 +467,7 @@ static void read_body(gk_svc_reader *r, gk_svc_message *m) {
       gk_svc_rstr(r, v->device_uri, sizeof v->device_uri, "WELCOME.device_uri");
       read_side_state(r, &v->side[0]);
       read_side_state(r, &v->side[1]);
+      if (m->minor >= 1) v->caps = gk_svc_r32(r, "WELCOME.caps") & GK_SVC_CAP_ALL;
       break;
     }
     case GK_SVC_MSG_REFUSED:

@@ -43,7 +43,7 @@ extern "C" {
 #define GK_SVC_VERSION_MAJOR 1
 /** Minor version: the second byte of every packet. A newer minor only appends: the decoder
  *  accepts it and ignores the bytes after the fields it knows. */
-#define GK_SVC_VERSION_MINOR 0
+#define GK_SVC_VERSION_MINOR 1
 
 /** Packet header: major (u8), minor (u8), type (u8). */
 #define GK_SVC_HEADER_BYTES 3
@@ -79,6 +79,13 @@ extern "C" {
 #define GK_SVC_WANT_EVENTS 0x04u
 /** Every wants bit of this version (others are refused). */
 #define GK_SVC_WANT_ALL 0x07u
+
+/** HELLO/WELCOME caps (minor 1): frames and poses through the shared-memory ring
+ *  (gk_service_proto_ring.h), for a client on the Unix socket. Asked in HELLO, granted in
+ *  WELCOME, whose SCM_RIGHTS then carry the ring's memfd. */
+#define GK_SVC_CAP_RING 0x01u
+/** Every caps bit of this version (a newer minor's unknown bits are ignored, not refused). */
+#define GK_SVC_CAP_ALL 0x01u
 
 /** HELLO/WELCOME sides: bit (1 << gk_side). */
 #define GK_SVC_SIDE_BIT(side) (1u << (uint32_t)(side))
@@ -234,6 +241,7 @@ typedef struct gk_svc_hello {
   uint8_t has_token;                      /**< 1: token holds the user's token; 0: none. */
   uint8_t token[GK_SVC_TOKEN_BYTES];      /**< The 32 bytes (not the hex text of the file). */
   char client_name[GK_SVC_NAME_CAPACITY]; /**< For the service's log, e.g. "glovekit stream". */
+  uint32_t caps; /**< Minor 1: GK_SVC_CAP_* the client can use (0 from a minor-0 client). */
 } gk_svc_hello;
 
 /** @brief One side in a WELCOME. */
@@ -252,6 +260,7 @@ typedef struct gk_svc_welcome {
   char service_name[GK_SVC_NAME_CAPACITY]; /**< e.g. "glovekitd 0.11.0". */
   char device_uri[GK_URI_CAPACITY];        /**< The URI the service opened. */
   gk_svc_side_state side[2];               /**< Indexed by gk_side. */
+  uint32_t caps; /**< Minor 1: GK_SVC_CAP_* granted (0 from a minor-0 service). */
 } gk_svc_welcome;
 
 /** @brief REFUSED: the HELLO was refused; the service closes the connection after it. Its

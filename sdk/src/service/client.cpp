@@ -67,6 +67,7 @@ std::unique_ptr<Client> Client::open(std::string_view text) {
   Welcome welcome;
   client->socket_ = client->connect_and_greet(welcome);
   client->adopt(welcome);
+  client->ring_ = welcome.ring;
   client->connected_ = true;
   client->reader_ = std::thread([c = client.get()] { c->reader_loop(); });
   return client;
@@ -103,19 +104,26 @@ Socket Client::connect_and_greet(Welcome &welcome) {
                 "`systemctl --user start glovekitd` (docs/service.md)",
                 e.what());
   }
-  if (!socket.send_all(wire::hello(uri_.client_name, token_, uri_.glove))) {
+  const std::uint32_t caps = !uri_.tcp() && uri_.ring ? GK_SVC_CAP_RING : 0u;
+  if (!socket.send_all(wire::hello(uri_.client_name, token_, uri_.glove, caps))) {
     util::raise(util::Errc::io, "{} closed the connection before the greeting", uri_.describe());
   }
   auto reader = std::make_unique<wire::Reader>();
   const std::int64_t deadline = util::now_ns() + uri_.timeout_ns;
   std::vector<std::uint8_t> buffer(64 * 1024);
+  // The ring's descriptor comes with the WELCOME's first byte (SCM_RIGHTS); closed on every way
+  // out, mapped (and then closed) only when the WELCOME grants the ring.
+  struct Fd {
+    int fd = -1;
+    ~Fd() { Socket::close_descriptor(fd); }
+  } ring_fd;
   for (;;) {
     const std::int64_t left = deadline - util::now_ns();
     if (left <= 0) {
       util::raise(util::Errc::timeout, "{} did not answer the greeting within {} ms",
                   uri_.describe(), uri_.timeout_ns / 1'000'000);
     }
-    const long n = socket.receive(buffer, left);
+    const long n = socket.receive(buffer, left, &ring_fd.fd);
     if (n < 0) {
       util::raise(util::Errc::io, "{} closed the connection during the greeting", uri_.describe());
     }
@@ -123,6 +131,28 @@ Socket Client::connect_and_greet(Welcome &welcome) {
     if (reader->greet({buffer.data(), static_cast<std::size_t>(n)}, welcome, uri_.describe()) ==
         wire::Greeting::welcomed) {
       keep_chosen_glove(welcome);
+      if ((welcome.caps & GK_SVC_CAP_RING) != 0) {
+        if ((caps & GK_SVC_CAP_RING) == 0) {
+          util::raise(util::Errc::protocol, "{} granted a shared ring this client did not ask for",
+                      uri_.describe());
+        }
+        if (ring_fd.fd < 0) {
+          util::raise(util::Errc::protocol,
+                      "{} granted the shared ring but sent no descriptor with its WELCOME",
+                      uri_.describe());
+        }
+        std::shared_ptr<gk_svc_ring_reader> ring(new gk_svc_ring_reader{},
+                                                 [](gk_svc_ring_reader *r) {
+                                                   gk_svc_ring_unmap(r);
+                                                   delete r;
+                                                 });
+        gk_svc_error error{};
+        if (gk_svc_ring_map(ring.get(), ring_fd.fd, &error) != GK_SVC_OK) {
+          util::raise(util::Errc::protocol, "{} sent a shared ring that cannot be used ({} at {})",
+                      uri_.describe(), gk_svc_result_string(error.result), error.field);
+        }
+        welcome.ring = std::move(ring);
+      }
       reader_state_ = std::move(reader);
       return socket;
     }
@@ -194,6 +224,7 @@ void Client::reader_loop() {
           if (closing_) break;
           socket_ = std::move(socket);
         }
+        ring_ = welcome.ring;
         connected_ = true;
         util::log_info("service: reconnected to {} as client {}", uri_.describe(),
                        welcome.client_id);
@@ -223,6 +254,20 @@ void Client::read_until_lost() {
                        : kReadSliceNs;
   std::int64_t last_heard_ns = util::now_ns();
   std::int64_t last_ping_ns = 0;
+  // Frames and poses from the ring, on their own thread for as long as this connection lasts.
+  struct RingThread {
+    std::atomic<bool> stop{false};
+    std::thread thread;
+    ~RingThread() {
+      stop = true;
+      if (thread.joinable()) thread.join();
+    }
+  } ring_thread;
+  if (ring_) {
+    ring_heard_ns_ = last_heard_ns;
+    ring_thread.thread =
+        std::thread([this, ring = ring_, &stop = ring_thread.stop] { ring_loop(*ring, stop); });
+  }
   while (!closing_) {
     const long n = socket_.receive(buffer, slice_ns);
     if (n < 0) {
@@ -236,6 +281,7 @@ void Client::read_until_lost() {
       continue;
     }
     if (keepalive_ns <= 0) continue;
+    if (ring_) last_heard_ns = std::max(last_heard_ns, ring_heard_ns_.load());
     if (now - last_heard_ns >= keepalive_ns) {
       {
         std::lock_guard lock(socket_mutex_);
@@ -253,6 +299,71 @@ void Client::read_until_lost() {
       last_ping_ns = now;
       send(wire::ping(++pings_sent_, now));
     }
+  }
+}
+
+void Client::ring_loop(gk_svc_ring_reader &ring, const std::atomic<bool> &stop) {
+  auto decoder = std::make_unique<gk_svc_decoder>();
+  auto message = std::make_unique<gk_svc_message>();
+  std::vector<std::uint8_t> bytes(GK_SVC_MAX_FRAME_BYTES);
+  const auto corrupt = [&](const std::string &why) {
+    util::log_error("service: the shared ring of {} is corrupt ({}); reconnecting", uri_.describe(),
+                    why);
+    std::lock_guard lock(socket_mutex_);
+    socket_.shutdown();  // the reader thread sees the connection end and reconnects
+  };
+  while (!stop && !closing_) {
+    const std::uint32_t seen = gk_svc_ring_wake_word(&ring);
+    for (;;) {
+      std::size_t len = 0;
+      gk_svc_ring_record record{};
+      gk_svc_error error{};
+      const int got = gk_svc_ring_next(&ring, bytes.data(), bytes.size(), &len, &record, &error);
+      if (got == GK_SVC_RING_EMPTY) break;
+      if (got < 0) {
+        corrupt(fmt::format("{} at {}", gk_svc_result_string(error.result), error.field));
+        return;
+      }
+      ring_heard_ns_ = util::now_ns();
+      const gk_side side = record.side == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
+      // What the writer overtook: told as the socket's GAP would (frames; poses follow them).
+      if (record.dropped > 0 && record.stream == GK_SVC_STREAM_FRAMES) {
+        on_gap(side, record.dropped);
+      }
+      // One record, one wire frame: a fresh decoder each, so a bad one cannot run into the next.
+      gk_svc_decoder_init(decoder.get(), GK_SVC_ROLE_CLIENT);
+      const std::uint8_t *p = bytes.data();
+      std::size_t left = len;
+      const gk_svc_next next = gk_svc_decoder_next(decoder.get(), &p, &left, message.get(), &error);
+      const gk_svc_type expected =
+          record.stream == GK_SVC_STREAM_FRAMES ? GK_SVC_MSG_FRAME : GK_SVC_MSG_POSE;
+      if (next != GK_SVC_NEXT_MESSAGE) {
+        corrupt(next == GK_SVC_NEXT_REFUSED
+                    ? fmt::format("a record's message: {} at {}",
+                                  gk_svc_result_string(error.result), error.field)
+                    : std::string("a record without a whole message"));
+        return;
+      }
+      if (message->type != expected) {
+        corrupt(fmt::format("a {} record holds {}",
+                            record.stream == GK_SVC_STREAM_FRAMES ? "FRAME" : "POSE",
+                            gk_svc_type_string(message->type)));
+        return;
+      }
+      const std::uint32_t message_side = expected == GK_SVC_MSG_FRAME
+                                             ? static_cast<std::uint32_t>(message->body.frame.side)
+                                             : static_cast<std::uint32_t>(message->body.pose.side);
+      if (message_side != record.side) {
+        corrupt("a record's side is not its message's");
+        return;
+      }
+      if (expected == GK_SVC_MSG_FRAME) {
+        on_frame(message->body.frame);
+      } else {
+        on_pose(message->body.pose);
+      }
+    }
+    gk_svc_ring_wait(&ring, seen, kReadSliceNs);
   }
 }
 

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "protocol/gk_service_proto.h"
+#include "protocol/gk_service_proto_ring.h"
 #include "service/service_uri.hpp"
 #include "service/socket.hpp"
 #include "util/service_token.hpp"
@@ -102,6 +103,8 @@ class Client {
     std::array<bool, 2> present{};
     std::array<gk_glove_info, 2> info{};
     std::array<gk_link_state, 2> state{};
+    std::uint32_t caps = 0;                    ///< GK_SVC_CAP_* the service granted
+    std::shared_ptr<gk_svc_ring_reader> ring;  ///< mapped when the ring was granted
   };
   void on_frame(const gk_frame &frame);
   void on_pose(const gk_hand_pose &pose);
@@ -140,6 +143,9 @@ class Client {
   void reader_loop();
   /// Reads and dispatches until the connection ends; returns when it did (or on close).
   void read_until_lost();
+  /// The ring's reader thread of one connection (docs/service-protocol.md "The ring"): FRAME and
+  /// POSE from the shared memory, until @p stop; a corrupt ring ends the connection.
+  void ring_loop(gk_svc_ring_reader &ring, const std::atomic<bool> &stop);
   void lose_connection(const std::string &why);
   void notify_link(gk_side side, gk_link_state state, std::string_view message);
   static int index_of(gk_side side) { return side == GK_SIDE_RIGHT ? 1 : 0; }
@@ -155,7 +161,9 @@ class Client {
   std::atomic<bool> closing_{false};
   std::atomic<bool> connected_{false};
   std::atomic<std::uint32_t> client_id_{0};
-  std::uint64_t pings_sent_ = 0;  // the reader thread's: the keepalive PINGs' nonce
+  std::uint64_t pings_sent_ = 0;                // the reader thread's: the keepalive PINGs' nonce
+  std::shared_ptr<gk_svc_ring_reader> ring_;    // the reader thread's: this connection's ring
+  std::atomic<std::int64_t> ring_heard_ns_{0};  // the last record from the ring (keepalive)
 
   mutable std::mutex mutex_;  // sides_, started_, events_
   mutable std::condition_variable published_;

@@ -46,12 +46,13 @@ util::Errc refusal_code(std::uint32_t reason) {
 
 std::vector<std::uint8_t> hello(const std::string &name,
                                 const std::optional<util::ServiceToken> &token,
-                                const std::string &glove) {
+                                const std::string &glove, std::uint32_t caps) {
   auto message = std::make_unique<gk_svc_message>();
   std::memset(message.get(), 0, sizeof *message);
   message->type = GK_SVC_MSG_HELLO;
   gk_svc_hello &h = message->body.hello;
   h.wants = GK_SVC_WANT_ALL;
+  h.caps = caps;
   h.sides = glove == "left"    ? GK_SVC_SIDE_BIT(GK_SIDE_LEFT)
             : glove == "right" ? GK_SVC_SIDE_BIT(GK_SIDE_RIGHT)
                                : GK_SVC_SIDES_ALL;
@@ -130,6 +131,7 @@ Greeting Reader::greet(std::span<const std::uint8_t> bytes, Client::Welcome &wel
     if (m.type != GK_SVC_MSG_WELCOME) continue;
     const gk_svc_welcome &w = m.body.welcome;
     welcome.client_id = w.client_id;
+    welcome.caps = w.caps;
     for (int i = 0; i < 2; ++i) {
       const bool granted = (w.sides & GK_SVC_SIDE_BIT(i)) != 0;
       welcome.present[i] = granted && w.side[i].present != 0;

@@ -16,10 +16,10 @@
 namespace gk::service::wire {
 
 /// HELLO: this protocol version, @p name, @p token (TCP) or none, frames + poses + events, the
-/// sides of @p glove ("left", "right"; anything else: both).
+/// sides of @p glove ("left", "right"; anything else: both), capabilities @p caps (GK_SVC_CAP_*).
 std::vector<std::uint8_t> hello(const std::string &name,
                                 const std::optional<util::ServiceToken> &token,
-                                const std::string &glove);
+                                const std::string &glove, std::uint32_t caps);
 /// PING @p nonce at @p t_ns (the client's gk_now_ns()): the keepalive; the service echoes PONG.
 std::vector<std::uint8_t> ping(std::uint64_t nonce, std::int64_t t_ns);
 

@@ -139,10 +139,12 @@ ServiceUri parse_service_uri(std::string_view uri) {
       out.timeout_ns = parse_number(value, 1, 600'000, "timeout_ms") * 1'000'000;
     } else if (key == "keepalive_ms") {
       out.keepalive_ns = parse_number(value, 0, 600'000, "keepalive_ms") * 1'000'000;
+    } else if (key == "ring" && !out.tcp()) {
+      out.ring = parse_number(value, 0, 1, "ring") == 1;
     } else {
       util::raise(util::Errc::invalid_argument, "service URI: unknown key '{}' (allowed: {})", key,
                   out.tcp() ? "token_file, name, timeout_ms, keepalive_ms"
-                            : "socket, name, timeout_ms, keepalive_ms");
+                            : "socket, name, timeout_ms, keepalive_ms, ring");
     }
   }
   if (!out.tcp() && out.socket_path.empty()) {

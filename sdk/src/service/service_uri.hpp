@@ -10,9 +10,9 @@
 namespace gk::service {
 
 /// A parsed service:// URI.
-///   service://[?socket=PATH&name=NAME&timeout_ms=N&keepalive_ms=N]   the local service, Unix
-///   socket service://HOST:PORT[/GLOVE][?token_file=PATH&name=..&timeout_ms=N&keepalive_ms=N] over
-///   TCP
+///   service://[?socket=PATH&name=NAME&timeout_ms=N&keepalive_ms=N&ring=0|1]   the local service,
+///   Unix socket service://HOST:PORT[/GLOVE][?token_file=PATH&name=..&timeout_ms=N&keepalive_ms=N]
+///   over TCP
 /// GLOVE picks one glove of the service: `left`, `right` or a serial number.
 struct ServiceUri {
   std::string socket_path;  ///< Unix socket (local); empty for TCP.
@@ -26,6 +26,9 @@ struct ServiceUri {
   /// for dead and reconnected; after a third of it in silence the client sends a PING, which a
   /// live service answers at once. 0: never (the kernel's own end of the connection only).
   std::int64_t keepalive_ns = 3'000'000'000;
+  /// ring (local only, 0 or 1, default 1): ask the service for its shared-memory ring
+  /// (docs/service-protocol.md "The ring"); 0: every frame and pose over the socket.
+  bool ring = true;
 
   bool tcp() const { return !host.empty(); }
   /// "the local service at PATH" / "the service at HOST:PORT": for messages.

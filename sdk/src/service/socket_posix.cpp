@@ -156,6 +156,46 @@ long Socket::receive(std::span<std::uint8_t> out, std::int64_t timeout_ns) {
   return static_cast<long>(got);
 }
 
+long Socket::receive(std::span<std::uint8_t> out, std::int64_t timeout_ns, int *out_fd) {
+  pollfd p{fd_, POLLIN, 0};
+  int n = 0;
+  do {
+    n = ::poll(&p, 1, poll_ms(timeout_ns));
+  } while (n < 0 && errno == EINTR);
+  if (n < 0) return -1;
+  if (n == 0) return 0;
+  iovec iov{out.data(), out.size()};
+  alignas(cmsghdr) char control[CMSG_SPACE(4 * sizeof(int))];
+  msghdr msg{};
+  msg.msg_iov = &iov;
+  msg.msg_iovlen = 1;
+  msg.msg_control = control;
+  msg.msg_controllen = sizeof control;
+  ssize_t got = 0;
+  do {
+    got = ::recvmsg(fd_, &msg, MSG_CMSG_CLOEXEC);
+  } while (got < 0 && errno == EINTR);
+  for (cmsghdr *cm = CMSG_FIRSTHDR(&msg); cm != nullptr; cm = CMSG_NXTHDR(&msg, cm)) {
+    if (cm->cmsg_level != SOL_SOCKET || cm->cmsg_type != SCM_RIGHTS) continue;
+    const std::size_t count = (cm->cmsg_len - CMSG_LEN(0)) / sizeof(int);
+    for (std::size_t i = 0; i < count; ++i) {
+      int fd = -1;
+      std::memcpy(&fd, CMSG_DATA(cm) + i * sizeof(int), sizeof fd);
+      if (out_fd != nullptr && *out_fd < 0) {
+        *out_fd = fd;
+      } else {
+        ::close(fd);  // not asked for: never leak a descriptor a peer pushed on us
+      }
+    }
+  }
+  if (got <= 0) return got < 0 && (errno == EAGAIN || errno == EWOULDBLOCK) ? 0 : -1;
+  return static_cast<long>(got);
+}
+
+void Socket::close_descriptor(int fd) {
+  if (fd >= 0) ::close(fd);
+}
+
 void Socket::shutdown() {
   if (fd_ >= 0) ::shutdown(fd_, SHUT_RDWR);
 }

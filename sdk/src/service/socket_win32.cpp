@@ -167,6 +167,13 @@ bool Socket::send_all(std::span<const std::uint8_t> bytes) {
   return true;
 }
 
+void Socket::close_descriptor(int fd) { (void)fd; }
+
+long Socket::receive(std::span<std::uint8_t> out, std::int64_t timeout_ns, int *out_fd) {
+  (void)out_fd;  // no descriptor passing here: the ring is for Unix sockets
+  return receive(out, timeout_ns);
+}
+
 long Socket::receive(std::span<std::uint8_t> out, std::int64_t timeout_ns) {
   WSAPOLLFD p{as_socket(fd_), POLLIN, 0};
   const int n = WSAPoll(&p, 1, poll_ms(timeout_ns));

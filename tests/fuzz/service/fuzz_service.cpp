@@ -9,8 +9,9 @@
 //  1. every byte is counted (bytes_in), refusals add up by kind, and each delivered or refused
 //     frame is one that a reference splitter (0x00 delimiters, COBS, CRC written here) finds;
 //  2. fed in chunks the decoder gives the same messages, refusals and counters as fed at once;
-//  3. a delivered message of this major and of this or an older minor serializes back to
-//     exactly the packet that arrived; one of a newer minor to the packet without its tail;
+//  3. a delivered message of this major and minor serializes back to exactly the packet that
+//     arrived; one of an older minor to it in our minor with zeros appended (the fields that
+//     minor lacks); one of a newer minor to the packet without its tail;
 //  4. a refusal has a known reason, and a field inside the packet when it names one;
 //  5. gk_svc_parse() of the framed packet and the decoder over its frame agree (the same
 //     result, the same message), and the message re-encodes and decodes to itself.
@@ -161,8 +162,13 @@ int service(const std::uint8_t *data, std::size_t size) {
       const Bytes &want = ref[next_ref++];
       if (want.empty() || want[0] != GK_SVC_VERSION_MAJOR) {
         found = got.size() == 2 && !want.empty() && want[0] == got[0];  // a foreign REFUSED
-      } else if (want[1] <= GK_SVC_VERSION_MINOR) {
+      } else if (want[1] == GK_SVC_VERSION_MINOR) {
         found = got == want;
+      } else if (want[1] < GK_SVC_VERSION_MINOR) {
+        // An older minor: written back in ours, with the fields it lacks appended as zeros.
+        found = got.size() >= want.size() && got[1] == GK_SVC_VERSION_MINOR &&
+                std::memcmp(got.data() + 2, want.data() + 2, want.size() - 2) == 0;
+        for (std::size_t k = want.size(); found && k < got.size(); ++k) found = got[k] == 0;
       } else {
         found = got.size() <= want.size() &&
                 std::memcmp(got.data() + 2, want.data() + 2, got.size() - 2) == 0;

@@ -1,0 +1,325 @@
+/* SPDX-License-Identifier: Apache-2.0 */
+/* The shared-memory ring of the service protocol (gk_service_proto_ring.h, docs/service-protocol.md
+ * "The ring"). */
+#if defined(__linux__) && !defined(_GNU_SOURCE)
+#define _GNU_SOURCE /* syscall() */
+#endif
+#include "protocol/gk_service_proto_ring.h"
+
+#include <string.h>
+
+#if defined(__linux__)
+#include <fcntl.h>
+#include <limits.h>
+#include <linux/futex.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <sys/syscall.h>
+#include <time.h>
+#include <unistd.h>
+#endif
+
+/* Header field offsets (the header's comment). */
+#define RING_OFF_MAGIC 0u
+#define RING_OFF_LAYOUT 4u
+#define RING_OFF_HEADER_BYTES 8u
+#define RING_OFF_DATA_BYTES 12u
+#define RING_OFF_HEAD 16u
+#define RING_OFF_RESERVE 24u
+#define RING_OFF_WAKE 32u
+
+/* The shared words are read and written with the compiler's atomics: head and reserve are the
+ * seqlock's sequence (acquire/release), the data between them is copied with memcpy and checked
+ * against reserve afterwards (a fence orders the copy before that check). */
+#if defined(__GNUC__) || defined(__clang__)
+#define RING_LOAD64_ACQ(p) __atomic_load_n((const uint64_t *)(p), __ATOMIC_ACQUIRE)
+#define RING_LOAD64(p) __atomic_load_n((const uint64_t *)(p), __ATOMIC_RELAXED)
+#define RING_STORE64(p, v) __atomic_store_n((uint64_t *)(p), (v), __ATOMIC_RELAXED)
+#define RING_STORE64_REL(p, v) __atomic_store_n((uint64_t *)(p), (v), __ATOMIC_RELEASE)
+#define RING_LOAD32_ACQ(p) __atomic_load_n((const uint32_t *)(p), __ATOMIC_ACQUIRE)
+#define RING_ADD32(p) __atomic_fetch_add((uint32_t *)(p), 1u, __ATOMIC_RELEASE)
+#define RING_FENCE_ACQ() __atomic_thread_fence(__ATOMIC_ACQUIRE)
+#define RING_FENCE_REL() __atomic_thread_fence(__ATOMIC_RELEASE)
+#else
+#define RING_LOAD64_ACQ(p) (*(const volatile uint64_t *)(p))
+#define RING_LOAD64(p) (*(const volatile uint64_t *)(p))
+#define RING_STORE64(p, v) (*(volatile uint64_t *)(p) = (v))
+#define RING_STORE64_REL(p, v) (*(volatile uint64_t *)(p) = (v))
+#define RING_LOAD32_ACQ(p) (*(const volatile uint32_t *)(p))
+#define RING_ADD32(p) (++*(volatile uint32_t *)(p))
+#define RING_FENCE_ACQ() ((void)0)
+#define RING_FENCE_REL() ((void)0)
+#endif
+
+static int is_power_of_two(uint32_t v) { return v != 0 && (v & (v - 1u)) == 0; }
+
+static uint32_t round8(uint32_t v) { return (v + 7u) & ~7u; }
+
+size_t gk_svc_ring_size(uint32_t data_bytes) {
+  return (size_t)GK_SVC_RING_HEADER_BYTES + (size_t)data_bytes;
+}
+
+gk_svc_result gk_svc_ring_init(gk_svc_ring_writer *writer, void *mem, size_t mem_len,
+                               uint32_t data_bytes) {
+  uint8_t *m = (uint8_t *)mem;
+  uint32_t v;
+  if (writer == NULL || m == NULL || !is_power_of_two(data_bytes) ||
+      data_bytes < GK_SVC_RING_MIN_DATA || data_bytes > GK_SVC_RING_MAX_DATA ||
+      mem_len < gk_svc_ring_size(data_bytes)) {
+    return GK_SVC_ERR_INVALID_ARGUMENT;
+  }
+  memset(m, 0, GK_SVC_RING_HEADER_BYTES);
+  v = GK_SVC_RING_MAGIC;
+  memcpy(m + RING_OFF_MAGIC, &v, 4);
+  v = GK_SVC_RING_LAYOUT;
+  memcpy(m + RING_OFF_LAYOUT, &v, 4);
+  v = GK_SVC_RING_HEADER_BYTES;
+  memcpy(m + RING_OFF_HEADER_BYTES, &v, 4);
+  memcpy(m + RING_OFF_DATA_BYTES, &data_bytes, 4);
+  writer->mem = m;
+  writer->data_bytes = data_bytes;
+  writer->head = 0;
+  return GK_SVC_OK;
+}
+
+/* Copies @p n bytes to absolute position @p pos of the data, across its end if need be. */
+static void ring_put(uint8_t *data, uint32_t size, uint64_t pos, const void *src, size_t n) {
+  uint32_t at = (uint32_t)(pos & (uint64_t)(size - 1u));
+  size_t first = n < (size_t)(size - at) ? n : (size_t)(size - at);
+  memcpy(data + at, src, first);
+  if (first < n) memcpy(data, (const uint8_t *)src + first, n - first);
+}
+
+static void ring_get(const uint8_t *data, uint32_t size, uint64_t pos, void *dst, size_t n) {
+  uint32_t at = (uint32_t)(pos & (uint64_t)(size - 1u));
+  size_t first = n < (size_t)(size - at) ? n : (size_t)(size - at);
+  memcpy(dst, data + at, first);
+  if (first < n) memcpy((uint8_t *)dst + first, data, n - first);
+}
+
+gk_svc_result gk_svc_ring_write(gk_svc_ring_writer *writer, uint8_t side, uint8_t stream,
+                                uint64_t stream_seq, const uint8_t *wire, size_t wire_len) {
+  uint8_t head[GK_SVC_RING_RECORD_HEADER];
+  uint8_t pad[8] = {0};
+  uint32_t len32, record;
+  uint8_t *data;
+  if (writer == NULL || writer->mem == NULL || wire == NULL || wire_len == 0 ||
+      wire_len > GK_SVC_MAX_FRAME_BYTES || side > 1 || stream > 1 || stream_seq == 0) {
+    return GK_SVC_ERR_INVALID_ARGUMENT;
+  }
+  len32 = (uint32_t)wire_len;
+  record = round8(GK_SVC_RING_RECORD_HEADER + len32);
+  memset(head, 0, sizeof head);
+  memcpy(head, &len32, 4);
+  head[4] = side;
+  head[5] = stream;
+  memcpy(head + 8, &stream_seq, 8);
+  data = writer->mem + GK_SVC_RING_HEADER_BYTES;
+  /* Announce the bytes about to be overwritten before touching them: a reader that copied any of
+   * them sees reserve past its record and drops the copy. */
+  RING_STORE64(writer->mem + RING_OFF_RESERVE, writer->head + record);
+  RING_FENCE_REL();
+  ring_put(data, writer->data_bytes, writer->head, head, sizeof head);
+  ring_put(data, writer->data_bytes, writer->head + GK_SVC_RING_RECORD_HEADER, wire, wire_len);
+  if (record > GK_SVC_RING_RECORD_HEADER + len32) {
+    ring_put(data, writer->data_bytes, writer->head + GK_SVC_RING_RECORD_HEADER + len32, pad,
+             record - GK_SVC_RING_RECORD_HEADER - len32);
+  }
+  writer->head += record;
+  RING_STORE64_REL(writer->mem + RING_OFF_HEAD, writer->head);
+  RING_ADD32(writer->mem + RING_OFF_WAKE);
+  return GK_SVC_OK;
+}
+
+static gk_svc_result ring_fail(gk_svc_error *error, gk_svc_result result, const char *field,
+                               uint32_t offset) {
+  if (error != NULL) {
+    memset(error, 0, sizeof *error);
+    error->result = result;
+    error->field = field;
+    error->offset = offset;
+  }
+  return result;
+}
+
+gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, size_t mem_len,
+                                 gk_svc_error *error) {
+  const uint8_t *m = (const uint8_t *)mem;
+  uint32_t magic, layout, header_bytes, data_bytes;
+  if (reader == NULL || m == NULL) {
+    return ring_fail(error, GK_SVC_ERR_INVALID_ARGUMENT, "", 0);
+  }
+  memset(reader, 0, sizeof *reader);
+  if (mem_len < GK_SVC_RING_HEADER_BYTES) {
+    return ring_fail(error, GK_SVC_ERR_LENGTH, "RING.size", 0);
+  }
+  memcpy(&magic, m + RING_OFF_MAGIC, 4);
+  memcpy(&layout, m + RING_OFF_LAYOUT, 4);
+  memcpy(&header_bytes, m + RING_OFF_HEADER_BYTES, 4);
+  memcpy(&data_bytes, m + RING_OFF_DATA_BYTES, 4);
+  if (magic != GK_SVC_RING_MAGIC) return ring_fail(error, GK_SVC_ERR_FIELD, "RING.magic", 0);
+  if (layout != GK_SVC_RING_LAYOUT) {
+    return ring_fail(error, GK_SVC_ERR_VERSION, "RING.layout", RING_OFF_LAYOUT);
+  }
+  if (header_bytes != GK_SVC_RING_HEADER_BYTES) {
+    return ring_fail(error, GK_SVC_ERR_FIELD, "RING.header_bytes", RING_OFF_HEADER_BYTES);
+  }
+  if (!is_power_of_two(data_bytes) || data_bytes < GK_SVC_RING_MIN_DATA ||
+      data_bytes > GK_SVC_RING_MAX_DATA || mem_len != gk_svc_ring_size(data_bytes)) {
+    return ring_fail(error, GK_SVC_ERR_FIELD, "RING.data_bytes", RING_OFF_DATA_BYTES);
+  }
+  reader->mem = m;
+  reader->mem_len = mem_len;
+  reader->data_bytes = data_bytes;
+  reader->tail = RING_LOAD64_ACQ(m + RING_OFF_HEAD);
+  return GK_SVC_OK;
+}
+
+int gk_svc_ring_next(gk_svc_ring_reader *reader, uint8_t *out, size_t capacity, size_t *out_len,
+                     gk_svc_ring_record *record, gk_svc_error *error) {
+  const uint8_t *data;
+  uint64_t head, reserve, seq, last;
+  uint8_t rh[GK_SVC_RING_RECORD_HEADER];
+  uint32_t wire_len, size;
+  uint16_t zero;
+  if (reader == NULL || reader->mem == NULL || out == NULL || out_len == NULL || record == NULL) {
+    return ring_fail(error, GK_SVC_ERR_INVALID_ARGUMENT, "", 0);
+  }
+  *out_len = 0;
+  memset(record, 0, sizeof *record);
+  data = reader->mem + GK_SVC_RING_HEADER_BYTES;
+  for (;;) {
+    head = RING_LOAD64_ACQ(reader->mem + RING_OFF_HEAD);
+    if (head == reader->tail) return GK_SVC_RING_EMPTY;
+    if (head < reader->tail) return ring_fail(error, GK_SVC_ERR_FIELD, "RING.head", RING_OFF_HEAD);
+    if (head - reader->tail > reader->data_bytes) {
+      /* Lapped: what is at tail is gone. Start again at the head (a record boundary). */
+      reader->tail = head;
+      ++reader->lapped;
+      continue;
+    }
+    ring_get(data, reader->data_bytes, reader->tail, rh, sizeof rh);
+    memcpy(&wire_len, rh, 4);
+    memcpy(&zero, rh + 6, 2);
+    memcpy(&seq, rh + 8, 8);
+    if (wire_len == 0 || wire_len > GK_SVC_MAX_FRAME_BYTES || wire_len > capacity ||
+        (uint64_t)round8(GK_SVC_RING_RECORD_HEADER + wire_len) > head - reader->tail) {
+      /* A torn header reads as anything: only a record that is still intact is refused. */
+      RING_FENCE_ACQ();
+      reserve = RING_LOAD64(reader->mem + RING_OFF_RESERVE);
+      if (reserve - reader->tail > reader->data_bytes) {
+        reader->tail = RING_LOAD64_ACQ(reader->mem + RING_OFF_HEAD);
+        ++reader->lapped;
+        continue;
+      }
+      return ring_fail(error, GK_SVC_ERR_LENGTH, "RING.record.wire_len", 0);
+    }
+    ring_get(data, reader->data_bytes, reader->tail + GK_SVC_RING_RECORD_HEADER, out, wire_len);
+    RING_FENCE_ACQ();
+    reserve = RING_LOAD64(reader->mem + RING_OFF_RESERVE);
+    if (reserve < head) return ring_fail(error, GK_SVC_ERR_FIELD, "RING.reserve", RING_OFF_RESERVE);
+    if (reserve - reader->tail > reader->data_bytes) {
+      /* The writer reached these bytes while they were copied: the copy may be torn. */
+      reader->tail = RING_LOAD64_ACQ(reader->mem + RING_OFF_HEAD);
+      ++reader->lapped;
+      continue;
+    }
+    /* Intact: now its fields can be judged. */
+    if (rh[4] > 1) return ring_fail(error, GK_SVC_ERR_ENUM, "RING.record.side", 4);
+    if (rh[5] > 1) return ring_fail(error, GK_SVC_ERR_ENUM, "RING.record.stream", 5);
+    if (zero != 0) return ring_fail(error, GK_SVC_ERR_FIELD, "RING.record.reserved", 6);
+    last = reader->last_seq[rh[4]][rh[5]];
+    if (seq == 0 || seq <= last) {
+      return ring_fail(error, GK_SVC_ERR_FIELD, "RING.record.stream_seq", 8);
+    }
+    size = round8(GK_SVC_RING_RECORD_HEADER + wire_len);
+    reader->tail += size;
+    reader->last_seq[rh[4]][rh[5]] = seq;
+    record->side = rh[4];
+    record->stream = rh[5];
+    record->stream_seq = seq;
+    record->dropped = last == 0 ? 0 : seq - last - 1;
+    *out_len = wire_len;
+    return GK_SVC_RING_RECORD;
+  }
+}
+
+gk_svc_result gk_svc_ring_map(gk_svc_ring_reader *reader, int fd, gk_svc_error *error) {
+#if defined(__linux__)
+  struct stat st;
+  int seals;
+  size_t len;
+  void *mem;
+  gk_svc_result r;
+  if (reader == NULL || fd < 0) return ring_fail(error, GK_SVC_ERR_INVALID_ARGUMENT, "", 0);
+  memset(reader, 0, sizeof *reader);
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    return ring_fail(error, GK_SVC_ERR_FIELD, "RING.fd", 0);
+  }
+  if (st.st_size < (off_t)gk_svc_ring_size(GK_SVC_RING_MIN_DATA) ||
+      st.st_size > (off_t)gk_svc_ring_size(GK_SVC_RING_MAX_DATA)) {
+    return ring_fail(error, GK_SVC_ERR_LENGTH, "RING.size", 0);
+  }
+  seals = fcntl(fd, F_GET_SEALS);
+  if (seals < 0 || (seals & F_SEAL_SHRINK) == 0) {
+    return ring_fail(error, GK_SVC_ERR_FIELD, "RING.seals", 0);
+  }
+  len = (size_t)st.st_size;
+  mem = mmap(NULL, len, PROT_READ, MAP_SHARED, fd, 0);
+  if (mem == MAP_FAILED) return ring_fail(error, GK_SVC_ERR_FIELD, "RING.mmap", 0);
+  r = gk_svc_ring_attach(reader, mem, len, error);
+  if (r != GK_SVC_OK) {
+    munmap(mem, len);
+    memset(reader, 0, sizeof *reader);
+  }
+  return r;
+#else
+  (void)reader;
+  (void)fd;
+  return ring_fail(error, GK_SVC_ERR_INVALID_ARGUMENT, "RING.fd", 0);
+#endif
+}
+
+void gk_svc_ring_unmap(gk_svc_ring_reader *reader) {
+#if defined(__linux__)
+  if (reader == NULL || reader->mem == NULL) return;
+  munmap((void *)(uintptr_t)reader->mem, reader->mem_len);
+  memset(reader, 0, sizeof *reader);
+#else
+  (void)reader;
+#endif
+}
+
+uint32_t gk_svc_ring_wake_word(const gk_svc_ring_reader *reader) {
+  if (reader == NULL || reader->mem == NULL) return 0;
+  return RING_LOAD32_ACQ(reader->mem + RING_OFF_WAKE);
+}
+
+void gk_svc_ring_wake(gk_svc_ring_writer *writer) {
+#if defined(__linux__)
+  if (writer == NULL || writer->mem == NULL) return;
+  /* Shared (not FUTEX_PRIVATE): the readers are other processes. */
+  (void)syscall(SYS_futex, (uint32_t *)(writer->mem + RING_OFF_WAKE), FUTEX_WAKE, INT_MAX, NULL,
+                NULL, 0);
+#else
+  (void)writer;
+#endif
+}
+
+int gk_svc_ring_wait(const gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns) {
+#if defined(__linux__)
+  struct timespec ts;
+  if (reader == NULL || reader->mem == NULL) return -1;
+  if (timeout_ns < 0) timeout_ns = 0;
+  ts.tv_sec = (time_t)(timeout_ns / 1000000000);
+  ts.tv_nsec = (long)(timeout_ns % 1000000000);
+  (void)syscall(SYS_futex, (const uint32_t *)(reader->mem + RING_OFF_WAKE), FUTEX_WAIT, seen, &ts,
+                NULL, 0);
+  return 0;
+#else
+  (void)reader;
+  (void)seen;
+  (void)timeout_ns;
+  return -1;
+#endif
+}

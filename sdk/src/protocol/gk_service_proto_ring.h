@@ -1,0 +1,149 @@
+/* SPDX-License-Identifier: Apache-2.0 */
+/**
+ * @file gk_service_proto_ring.h
+ * @brief The service protocol's shared-memory ring (minor 1, capability ::GK_SVC_CAP_RING).
+ *
+ * For clients on the Unix socket the service can write every FRAME and POSE once into a ring in
+ * a memfd, instead of one send() per client (docs/service-protocol.md "The ring"). The ring holds
+ * the same wire bytes the socket carries (COBS frames with their CRC-32C: one wire format), each
+ * in a record:
+ *
+ *     u32 wire_len, u8 side, u8 stream, u16 zero, u64 stream_seq, wire_len bytes, zeros to 8
+ *
+ * `stream_seq` counts the messages of that side and stream from 1: a reader that finds a jump
+ * was lapped and reports the difference as a gap, exactly as the socket's GAP. The memory:
+ *
+ *     offset 0   u32 magic ::GK_SVC_RING_MAGIC     offset 16  u64 head (bytes committed)
+ *     offset 4   u32 layout ::GK_SVC_RING_LAYOUT   offset 24  u64 reserve (bytes being written)
+ *     offset 8   u32 header_bytes                  offset 32  u32 wake (futex word, +1 a commit)
+ *     offset 12  u32 data_bytes (a power of two)   header_bytes.. the data, record at pos % data
+ *
+ * Fields are in the host's byte order (writer and readers share one machine). One writer (the
+ * service; callers serialise its threads), any number of readers that map it read-only. The writer
+ * never waits for a reader: it raises `reserve`, writes, raises `head` and wakes every waiter with
+ * one futex wake. A reader copies a record out, then checks that `reserve` has not passed its start
+ * by more than the data size (seqlock-style): if it has, the copy may be torn and the reader starts
+ * again at `head`, counting what it missed by stream_seq.
+ *
+ * The reader trusts nothing in the memory: every length, position and field is bounds-checked
+ * against the geometry it validated once when it attached (and keeps), so a hostile or corrupt
+ * ring gives a ::gk_svc_result, never an access outside the mapping. The wire bytes then go
+ * through the ordinary decoder (CRC, fields).
+ *
+ * Pure C99 like gk_service_proto.h, with exceptions kept here so that the service, the SDK's
+ * client and the tests share them: gk_svc_ring_map() (fstat, seals, mmap), gk_svc_ring_wake()
+ * and gk_svc_ring_wait() (the futex system calls). Linux; elsewhere they report unsupported.
+ */
+#ifndef GK_PROTOCOL_GK_SERVICE_PROTO_RING_H
+#define GK_PROTOCOL_GK_SERVICE_PROTO_RING_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "protocol/gk_service_proto.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** "GKRG" as a u32 little-endian: the ring's first field. */
+#define GK_SVC_RING_MAGIC 0x47524B47u
+/** Layout version of the ring memory (this header's). */
+#define GK_SVC_RING_LAYOUT 1u
+/** Bytes before the data (the header fields, then zeros): one page. */
+#define GK_SVC_RING_HEADER_BYTES 4096u
+/** Bytes of a record's header (before the wire bytes). */
+#define GK_SVC_RING_RECORD_HEADER 16u
+/** Smallest and largest data size a reader accepts. */
+#define GK_SVC_RING_MIN_DATA (64u * 1024u)
+#define GK_SVC_RING_MAX_DATA (64u * 1024u * 1024u)
+
+/** @brief What one record said (gk_svc_ring_next()). */
+typedef struct gk_svc_ring_record {
+  uint8_t side;        /**< A gk_side. */
+  uint8_t stream;      /**< A ::gk_svc_stream. */
+  uint64_t stream_seq; /**< From 1 per side and stream. */
+  uint64_t dropped;    /**< Messages of this side and stream the reader missed before it. */
+} gk_svc_ring_record;
+
+/** @brief A reader's state: its copy of the geometry and where it is. Private fields. */
+typedef struct gk_svc_ring_reader {
+  const uint8_t *mem;      /**< The mapping (read-only). */
+  size_t mem_len;          /**< Its length. */
+  uint32_t data_bytes;     /**< Validated at attach, never re-read. */
+  uint64_t tail;           /**< Next record's position. */
+  uint64_t last_seq[2][2]; /**< [side][stream]: the last stream_seq read (0: none yet). */
+  uint64_t lapped;         /**< Times the writer overtook this reader. */
+} gk_svc_ring_reader;
+
+/** @brief What gk_svc_ring_next() found (or a negative ::gk_svc_result: the ring is corrupt). */
+typedef enum gk_svc_ring_next_result {
+  GK_SVC_RING_EMPTY = 0,  /**< Nothing new. */
+  GK_SVC_RING_RECORD = 1, /**< A record: its wire bytes are in the buffer. */
+  GK_SVC_RING_NEXT_MAX_ENUM = 0x7FFFFFFF
+} gk_svc_ring_next_result;
+
+/** @brief The writer's state: its own copy of the geometry and the head, so that nothing a
+ *  reader could write into the memory steers the writer (offsets are taken modulo its size). */
+typedef struct gk_svc_ring_writer {
+  uint8_t *mem;        /**< The writable mapping. */
+  uint32_t data_bytes; /**< A power of two. */
+  uint64_t head;       /**< Bytes committed. */
+} gk_svc_ring_writer;
+
+/** @brief Bytes of a ring whose data holds @p data_bytes (a power of two). */
+size_t gk_svc_ring_size(uint32_t data_bytes);
+
+/** @brief Lays out an empty ring in @p mem (::gk_svc_ring_size() bytes, zeroed) for @p writer.
+ *  ::GK_SVC_ERR_INVALID_ARGUMENT for a size that is not a power of two in range, or short memory.
+ */
+gk_svc_result gk_svc_ring_init(gk_svc_ring_writer *writer, void *mem, size_t mem_len,
+                               uint32_t data_bytes);
+
+/** @brief Writes one record and publishes it (one thread at a time: the caller serialises).
+ *  @p wire: the encoded message (gk_svc_encode_frame()...), at most ::GK_SVC_MAX_FRAME_BYTES.
+ *  Does not wake readers: gk_svc_ring_wake() after. */
+gk_svc_result gk_svc_ring_write(gk_svc_ring_writer *writer, uint8_t side, uint8_t stream,
+                                uint64_t stream_seq, const uint8_t *wire, size_t wire_len);
+
+/** @brief Wakes every reader waiting on @p writer's ring (one futex wake, FUTEX_WAKE INT_MAX). */
+void gk_svc_ring_wake(gk_svc_ring_writer *writer);
+
+/** @brief Validates the header of a ring of @p mem_len bytes and starts reading at its head
+ *  (what is written after now). ::GK_SVC_ERR_FIELD with @p error naming the field when the magic,
+ *  layout, sizes or head do not make a ring of this length. */
+gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, size_t mem_len,
+                                 gk_svc_error *error);
+
+/** @brief The next record: copies its wire bytes into @p out (capacity ::GK_SVC_MAX_FRAME_BYTES
+ *  suffices) and fills @p record. A lapped reader skips to the head and the record after says how
+ *  many it missed (`dropped`). Negative (with @p error): a record that cannot be (a length beyond
+ *  the data or the buffer, an unknown side or stream, nonzero reserved bytes, a head that moved
+ *  backwards or beyond what was reserved). */
+int gk_svc_ring_next(gk_svc_ring_reader *reader, uint8_t *out, size_t capacity, size_t *out_len,
+                     gk_svc_ring_record *record, gk_svc_error *error);
+
+/** @brief Maps the ring that @p fd (received with WELCOME) holds, read-only, and attaches
+ *  @p reader to it. Refused with a reason in @p error (`field`): not a regular file
+ *  ("RING.fd"), a size no ring has ("RING.size"), a memfd not sealed against shrinking
+ *  ("RING.seals": a service could otherwise cut the memory under the mapping), a failed mmap
+ *  ("RING.mmap"), or what gk_svc_ring_attach() refuses. The caller may close @p fd afterwards.
+ *  Linux only (elsewhere ::GK_SVC_ERR_INVALID_ARGUMENT). */
+gk_svc_result gk_svc_ring_map(gk_svc_ring_reader *reader, int fd, gk_svc_error *error);
+
+/** @brief Unmaps what gk_svc_ring_map() mapped (nothing if it did not). */
+void gk_svc_ring_unmap(gk_svc_ring_reader *reader);
+
+/** @brief The wake word's current value: read it before checking for records, then wait on it. */
+uint32_t gk_svc_ring_wake_word(const gk_svc_ring_reader *reader);
+
+/** @brief Waits until the wake word is no longer @p seen, or @p timeout_ns pass (futex wait; the
+ *  memory may be mapped read-only). Returns 0 (woken, timed out or interrupted: check again), or
+ *  -1 if futexes are not available here. */
+int gk_svc_ring_wait(const gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns);
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* GK_PROTOCOL_GK_SERVICE_PROTO_RING_H */

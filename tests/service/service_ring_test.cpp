@@ -1,0 +1,355 @@
+// SPDX-License-Identifier: Apache-2.0
+// The service protocol's shared-memory ring (sdk/src/protocol/gk_service_proto_ring.h,
+// docs/service-protocol.md "The ring"): the writer and the reader on one memory, the wrap, a
+// lapped reader's gap count, the futex wake, the mapping checks, and a hostile or corrupt ring
+// (every field, then random bytes) giving a clear error, never an access outside the memory.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstring>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "protocol/gk_service_proto.h"
+#include "protocol/gk_service_proto_ring.h"
+
+namespace {
+
+constexpr uint32_t kData = GK_SVC_RING_MIN_DATA;  // 64 KiB: wraps after about 60 frames
+
+struct Ring {
+  std::vector<uint8_t> mem = std::vector<uint8_t>(gk_svc_ring_size(kData));
+  gk_svc_ring_writer writer{};
+  Ring() { EXPECT_EQ(gk_svc_ring_init(&writer, mem.data(), mem.size(), kData), GK_SVC_OK); }
+  template <typename T>
+  void poke(size_t offset, T value) {
+    std::memcpy(mem.data() + offset, &value, sizeof value);
+  }
+};
+
+std::vector<uint8_t> frame_wire(gk_side side, uint64_t index) {
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  f.side = side;
+  f.index = index;
+  f.received_ns = static_cast<int64_t>(index) * 5'000'000;
+  f.unit_count = 1;
+  f.units[0].accel_m_s2[0] = static_cast<float>(index);
+  std::vector<uint8_t> wire(GK_SVC_MAX_FRAME_BYTES);
+  size_t n = 0;
+  EXPECT_EQ(gk_svc_encode_frame(wire.data(), wire.size(), &n, &f), GK_SVC_OK);
+  wire.resize(n);
+  return wire;
+}
+
+struct Read {
+  int result = 0;
+  std::vector<uint8_t> bytes;
+  gk_svc_ring_record record{};
+  gk_svc_error error{};
+};
+
+Read next(gk_svc_ring_reader &reader) {
+  Read r;
+  r.bytes.resize(GK_SVC_MAX_FRAME_BYTES);
+  size_t len = 0;
+  r.result = gk_svc_ring_next(&reader, r.bytes.data(), r.bytes.size(), &len, &r.record, &r.error);
+  r.bytes.resize(len);
+  return r;
+}
+
+TEST(ServiceRing, RecordsArriveAsWrittenAcrossTheWrap) {
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  EXPECT_EQ(next(reader).result, GK_SVC_RING_EMPTY);
+  // 300 frames of ~1 KiB through a 64 KiB ring, read as they come: about five wraps.
+  for (uint64_t i = 1; i <= 300; ++i) {
+    gk_side side = i % 2 == 0 ? GK_SIDE_RIGHT : GK_SIDE_LEFT;
+    std::vector<uint8_t> wire = frame_wire(side, i);
+    ASSERT_EQ(gk_svc_ring_write(&ring.writer, static_cast<uint8_t>(side), GK_SVC_STREAM_FRAMES,
+                                (i + 1) / 2, wire.data(), wire.size()),
+              GK_SVC_OK);
+    Read r = next(reader);
+    ASSERT_EQ(r.result, GK_SVC_RING_RECORD) << i;
+    EXPECT_EQ(r.bytes, wire);
+    EXPECT_EQ(r.record.side, side);
+    EXPECT_EQ(r.record.stream, GK_SVC_STREAM_FRAMES);
+    EXPECT_EQ(r.record.stream_seq, (i + 1) / 2);
+    EXPECT_EQ(r.record.dropped, 0u);
+    EXPECT_EQ(next(reader).result, GK_SVC_RING_EMPTY);
+  }
+  EXPECT_EQ(reader.lapped, 0u);
+  EXPECT_GT(ring.writer.head, 4u * kData);
+}
+
+TEST(ServiceRing, ALappedReaderResumesAtTheHeadAndCountsWhatItMissed) {
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 1);
+  ASSERT_EQ(gk_svc_ring_write(&ring.writer, 0, GK_SVC_STREAM_FRAMES, 1, wire.data(), wire.size()),
+            GK_SVC_OK);
+  ASSERT_EQ(next(reader).result, GK_SVC_RING_RECORD);
+  // The reader stalls while 200 more are written (three times what the ring holds).
+  for (uint64_t seq = 2; seq <= 201; ++seq) {
+    wire = frame_wire(GK_SIDE_LEFT, seq);
+    ASSERT_EQ(
+        gk_svc_ring_write(&ring.writer, 0, GK_SVC_STREAM_FRAMES, seq, wire.data(), wire.size()),
+        GK_SVC_OK);
+  }
+  wire = frame_wire(GK_SIDE_LEFT, 202);
+  // The writer never waited; the reader starts again at the head: the next record (202) says
+  // what it missed, as a GAP would.
+  Read r = next(reader);
+  EXPECT_EQ(reader.lapped, 1u);
+  EXPECT_EQ(r.result, GK_SVC_RING_EMPTY);
+  ASSERT_EQ(gk_svc_ring_write(&ring.writer, 0, GK_SVC_STREAM_FRAMES, 202, wire.data(), wire.size()),
+            GK_SVC_OK);
+  r = next(reader);
+  ASSERT_EQ(r.result, GK_SVC_RING_RECORD);
+  EXPECT_EQ(r.record.stream_seq, 202u);
+  EXPECT_EQ(r.record.dropped, 200u);
+  EXPECT_EQ(r.bytes, wire);
+}
+
+TEST(ServiceRing, AWaitingReaderIsWokenByTheWriter) {
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  std::atomic<bool> got{false};
+  std::thread t([&] {
+    for (int i = 0; i < 100 && !got; ++i) {
+      uint32_t seen = gk_svc_ring_wake_word(&reader);
+      if (next(reader).result == GK_SVC_RING_RECORD) {
+        got = true;
+        break;
+      }
+      gk_svc_ring_wait(&reader, seen, 100'000'000);
+    }
+  });
+  std::vector<uint8_t> wire = frame_wire(GK_SIDE_RIGHT, 1);
+  ASSERT_EQ(gk_svc_ring_write(&ring.writer, 1, GK_SVC_STREAM_FRAMES, 1, wire.data(), wire.size()),
+            GK_SVC_OK);
+  gk_svc_ring_wake(&ring.writer);
+  t.join();
+  EXPECT_TRUE(got);
+}
+
+TEST(ServiceRing, TheWriterRefusesWhatNoReaderCouldRead) {
+  Ring ring;
+  std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 1);
+  EXPECT_EQ(gk_svc_ring_write(&ring.writer, 2, 0, 1, wire.data(), wire.size()),
+            GK_SVC_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_svc_ring_write(&ring.writer, 0, 2, 1, wire.data(), wire.size()),
+            GK_SVC_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_svc_ring_write(&ring.writer, 0, 0, 0, wire.data(), wire.size()),
+            GK_SVC_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_svc_ring_write(&ring.writer, 0, 0, 1, wire.data(), GK_SVC_MAX_FRAME_BYTES + 1),
+            GK_SVC_ERR_INVALID_ARGUMENT);
+  gk_svc_ring_writer w{};
+  std::vector<uint8_t> mem(gk_svc_ring_size(kData));
+  EXPECT_EQ(gk_svc_ring_init(&w, mem.data(), mem.size(), kData + 8), GK_SVC_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_svc_ring_init(&w, mem.data(), mem.size() - 1, kData), GK_SVC_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_svc_ring_init(&w, mem.data(), mem.size(), 4096), GK_SVC_ERR_INVALID_ARGUMENT);
+}
+
+// ---- hostile or corrupt memory: the header -------------------------------------------------
+
+gk_svc_error attach_error(Ring &ring, size_t len) {
+  gk_svc_ring_reader reader{};
+  gk_svc_error e{};
+  EXPECT_NE(gk_svc_ring_attach(&reader, ring.mem.data(), len, &e), GK_SVC_OK);
+  EXPECT_EQ(reader.mem, nullptr);
+  return e;
+}
+
+TEST(ServiceRingHostile, AHeaderThatIsNoRingOfThisSizeIsRefusedNamingTheField) {
+  {
+    Ring ring;
+    ring.poke<uint32_t>(0, 0x12345678);
+    EXPECT_STREQ(attach_error(ring, ring.mem.size()).field, "RING.magic");
+  }
+  {
+    Ring ring;
+    ring.poke<uint32_t>(4, 2);
+    gk_svc_error e = attach_error(ring, ring.mem.size());
+    EXPECT_STREQ(e.field, "RING.layout");
+    EXPECT_EQ(e.result, GK_SVC_ERR_VERSION);
+  }
+  {
+    Ring ring;
+    ring.poke<uint32_t>(8, 64);
+    EXPECT_STREQ(attach_error(ring, ring.mem.size()).field, "RING.header_bytes");
+  }
+  for (uint32_t bad : {0u, kData + 1, kData * 2, 0xFFFFFFFFu, 1024u}) {
+    Ring ring;
+    ring.poke<uint32_t>(12, bad);  // not a power of two, or larger than the memory
+    EXPECT_STREQ(attach_error(ring, ring.mem.size()).field, "RING.data_bytes") << bad;
+  }
+  {
+    Ring ring;  // shorter memory than the header says
+    EXPECT_STREQ(attach_error(ring, ring.mem.size() - 8).field, "RING.data_bytes");
+    EXPECT_STREQ(attach_error(ring, 100).field, "RING.size");
+  }
+}
+
+// ---- hostile or corrupt memory: the records --------------------------------------------------
+
+// A ring with one good record at position 0 and a reader attached before it.
+struct OneRecord {
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 1);
+  OneRecord() {
+    EXPECT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+    EXPECT_EQ(gk_svc_ring_write(&ring.writer, 0, 0, 1, wire.data(), wire.size()), GK_SVC_OK);
+  }
+  size_t record(size_t offset) const { return GK_SVC_RING_HEADER_BYTES + offset; }
+};
+
+TEST(ServiceRingHostile, EveryRecordFieldThatCannotBeIsRefusedNamingIt) {
+  struct Case {
+    const char *field;
+    void (*corrupt)(OneRecord &);
+  };
+  const Case cases[] = {
+      {"RING.record.wire_len", [](OneRecord &o) { o.ring.poke<uint32_t>(o.record(0), 0); }},
+      {"RING.record.wire_len",
+       [](OneRecord &o) { o.ring.poke<uint32_t>(o.record(0), 0xFFFFFFF0u); }},
+      {"RING.record.wire_len",  // longer than what head says was written
+       [](OneRecord &o) { o.ring.poke<uint32_t>(o.record(0), 4000); }},
+      {"RING.record.side", [](OneRecord &o) { o.ring.mem[o.record(4)] = 7; }},
+      {"RING.record.stream", [](OneRecord &o) { o.ring.mem[o.record(5)] = 2; }},
+      {"RING.record.reserved", [](OneRecord &o) { o.ring.mem[o.record(6)] = 1; }},
+      {"RING.record.stream_seq", [](OneRecord &o) { o.ring.poke<uint64_t>(o.record(8), 0); }},
+      {"RING.head", [](OneRecord &o) { o.reader.tail = 1 << 20; }},  // head behind the reader
+      {"RING.reserve", [](OneRecord &o) { o.ring.poke<uint64_t>(24, 0); }},
+  };
+  for (const Case &c : cases) {
+    OneRecord o;
+    c.corrupt(o);
+    Read r = next(o.reader);
+    EXPECT_LT(r.result, 0) << c.field;
+    EXPECT_STREQ(r.error.field, c.field);
+    EXPECT_TRUE(r.bytes.empty());
+  }
+  // A stream_seq that goes backwards.
+  OneRecord o;
+  ASSERT_EQ(next(o.reader).result, GK_SVC_RING_RECORD);
+  ASSERT_EQ(gk_svc_ring_write(&o.ring.writer, 0, 0, 2, o.wire.data(), o.wire.size()), GK_SVC_OK);
+  o.ring.poke<uint64_t>(o.record(o.ring.writer.head / 2 + 8), 1);
+  EXPECT_STREQ(next(o.reader).error.field, "RING.record.stream_seq");
+}
+
+TEST(ServiceRingHostile, ABufferTooSmallForTheRecordIsRefusedNotOverrun) {
+  OneRecord o;
+  std::vector<uint8_t> small(100);
+  size_t len = 0;
+  gk_svc_ring_record rec{};
+  gk_svc_error e{};
+  EXPECT_LT(gk_svc_ring_next(&o.reader, small.data(), small.size(), &len, &rec, &e), 0);
+  EXPECT_STREQ(e.field, "RING.record.wire_len");
+  EXPECT_EQ(len, 0u);
+}
+
+// Random memory behind a valid header, random head and reserve: every call ends with a record
+// inside the buffer, empty, or an error; never outside the memory (ASan builds check that).
+TEST(ServiceRingHostile, RandomBytesNeverLeadOutsideTheMemory) {
+  std::mt19937_64 rng(22);
+  std::vector<uint8_t> out(GK_SVC_MAX_FRAME_BYTES);
+  int records = 0, errors = 0;
+  for (int round = 0; round < 200; ++round) {
+    Ring ring;
+    for (size_t i = GK_SVC_RING_HEADER_BYTES; i < ring.mem.size(); ++i)
+      ring.mem[i] = static_cast<uint8_t>(rng() % 4 == 0 ? rng() : 0);
+    gk_svc_ring_reader reader{};
+    ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+    reader.tail = rng() % (1ull << 40);
+    const uint64_t head = reader.tail + 1 + rng() % (kData - 1);  // not lapped
+    ring.poke<uint64_t>(16, head);
+    ring.poke<uint64_t>(24, head + rng() % 64);
+    for (int i = 0; i < 50; ++i) {
+      size_t len = 0;
+      gk_svc_ring_record rec{};
+      gk_svc_error e{};
+      int got = gk_svc_ring_next(&reader, out.data(), out.size(), &len, &rec, &e);
+      if (got < 0) {
+        ++errors;
+        EXPECT_NE(e.field, nullptr);
+        EXPECT_EQ(std::strncmp(e.field, "RING.", 5), 0);
+        break;
+      }
+      if (got == GK_SVC_RING_EMPTY) break;
+      ++records;
+      EXPECT_LE(len, out.size());
+      EXPECT_LE(rec.side, 1);
+      EXPECT_LE(rec.stream, 1);
+    }
+  }
+  EXPECT_GT(errors, 150);  // the random records are nearly all refused
+  (void)records;
+}
+
+// ---- the descriptor ------------------------------------------------------------------------
+
+int ring_memfd(uint32_t data_bytes, unsigned seals, bool init = true) {
+  int fd = ::memfd_create("ring-test", MFD_CLOEXEC | MFD_ALLOW_SEALING);
+  EXPECT_GE(fd, 0);
+  size_t len = gk_svc_ring_size(data_bytes);
+  EXPECT_EQ(::ftruncate(fd, static_cast<off_t>(len)), 0);
+  if (init) {
+    void *mem = ::mmap(nullptr, len, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    gk_svc_ring_writer w{};
+    EXPECT_EQ(gk_svc_ring_init(&w, mem, len, data_bytes), GK_SVC_OK);
+    ::munmap(mem, len);
+  }
+  if (seals != 0) {
+    EXPECT_EQ(::fcntl(fd, F_ADD_SEALS, static_cast<int>(seals)), 0);
+  }
+  return fd;
+}
+
+TEST(ServiceRingHostile, OnlyASealedMemfdOfARingsSizeIsMapped) {
+  gk_svc_ring_reader reader{};
+  gk_svc_error e{};
+  // Unsealed: the service could shrink it under the mapping (SIGBUS).
+  int fd = ring_memfd(kData, 0);
+  EXPECT_NE(gk_svc_ring_map(&reader, fd, &e), GK_SVC_OK);
+  EXPECT_STREQ(e.field, "RING.seals");
+  ::close(fd);
+  // Not a file.
+  int pipe_fds[2];
+  ASSERT_EQ(::pipe(pipe_fds), 0);
+  EXPECT_NE(gk_svc_ring_map(&reader, pipe_fds[0], &e), GK_SVC_OK);
+  EXPECT_STREQ(e.field, "RING.fd");
+  ::close(pipe_fds[0]);
+  ::close(pipe_fds[1]);
+  // Too small for any ring.
+  fd = ::memfd_create("ring-test", MFD_CLOEXEC);
+  ASSERT_EQ(::ftruncate(fd, 4096), 0);
+  EXPECT_NE(gk_svc_ring_map(&reader, fd, &e), GK_SVC_OK);
+  EXPECT_STREQ(e.field, "RING.size");
+  ::close(fd);
+  // Sealed, of a ring's size, but not laid out.
+  fd = ring_memfd(kData, F_SEAL_SHRINK | F_SEAL_GROW, false);
+  EXPECT_NE(gk_svc_ring_map(&reader, fd, &e), GK_SVC_OK);
+  EXPECT_STREQ(e.field, "RING.magic");
+  ::close(fd);
+  // As the service makes it: mapped, and read-only for the reader.
+  fd = ring_memfd(kData, F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_FUTURE_WRITE);
+  ASSERT_EQ(gk_svc_ring_map(&reader, fd, &e), GK_SVC_OK);
+  EXPECT_EQ(reader.data_bytes, kData);
+  EXPECT_EQ(::mmap(nullptr, reader.mem_len, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0),
+            MAP_FAILED);  // F_SEAL_FUTURE_WRITE: no client can map it for writing
+  ::close(fd);
+  EXPECT_EQ(next(reader).result, GK_SVC_RING_EMPTY);
+  gk_svc_ring_unmap(&reader);
+  EXPECT_EQ(reader.mem, nullptr);
+}
+
+}  // namespace
