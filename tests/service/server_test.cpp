@@ -187,6 +187,162 @@ TEST(Service, StalledClientGetsGapOthersLoseNothing) {
   EXPECT_NE(service.log().find("GAP sent"), std::string::npos) << service.log();
 }
 
+// ---- the shared ring (protocol minor 1, docs/service-protocol.md "The ring") ---------------
+
+// Reads FRAME/POSE/GAP from the ring (or the socket, without one) for @p seconds.
+std::thread stream_reader(TestClient &client, Seen &seen, double seconds) {
+  return std::thread([&client, &seen, seconds] {
+    auto m = std::make_unique<gk_svc_message>();
+    int64_t end = gk_now_ns() + static_cast<int64_t>(seconds * 1e9);
+    while (gk_now_ns() < end)
+      if (client.next_stream(m.get(), 0.2)) seen.take(*m);
+  });
+}
+
+std::unique_ptr<TestClient> ring_client(const ServiceProcess &service, const char *name) {
+  auto c = TestClient::connect_unix(service.socket_path());
+  if (!c || !c->hello(GK_SVC_WANT_ALL, GK_SVC_SIDES_ALL, nullptr, name, GK_SVC_CAP_RING))
+    return nullptr;
+  return c;
+}
+
+// Frames on the socket within @p seconds (a ring client must have none there).
+int socket_frames(TestClient &c, double seconds) {
+  auto m = std::make_unique<gk_svc_message>();
+  int frames = 0;
+  int64_t end = gk_now_ns() + static_cast<int64_t>(seconds * 1e9);
+  while (gk_now_ns() < end)
+    if (c.next(m.get(), 0.05) && (m->type == GK_SVC_MSG_FRAME || m->type == GK_SVC_MSG_POSE))
+      ++frames;
+  return frames;
+}
+
+TEST(ServiceRing, RingAndSocketClientsGetTheSameFramesBitForBit) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto ring = ring_client(service, "ring");
+  auto sock = welcomed(service, "socket");
+  ASSERT_TRUE(ring && sock) << service.log();
+  EXPECT_EQ(ring->welcome.caps, GK_SVC_CAP_RING);
+  ASSERT_TRUE(ring->has_ring()) << ring->ring_error.field;
+  EXPECT_EQ(sock->welcome.caps, 0u);  // it did not ask
+  EXPECT_FALSE(sock->has_ring());
+  EXPECT_TRUE(sock->received_fds.empty());
+  Seen seen_ring, seen_sock;
+  std::thread tr = stream_reader(*ring, seen_ring, 1.2), ts = reader(*sock, seen_sock, 1.2);
+  tr.join();
+  ts.join();
+  for (int s = 0; s < 2; ++s) {
+    ASSERT_GT(seen_ring.frames[s].size(), 50u) << service.log();
+    ASSERT_GT(seen_sock.frames[s].size(), 50u);
+    uint64_t first =
+        std::max(seen_ring.frames[s].begin()->first, seen_sock.frames[s].begin()->first);
+    uint64_t last =
+        std::min(seen_ring.frames[s].rbegin()->first, seen_sock.frames[s].rbegin()->first);
+    ASSERT_GT(last, first + 50);
+    for (uint64_t i = first; i <= last; ++i) {
+      ASSERT_TRUE(seen_ring.frames[s].count(i) && seen_sock.frames[s].count(i)) << "index " << i;
+      EXPECT_TRUE(same_frame(seen_ring.frames[s][i], seen_sock.frames[s][i])) << "index " << i;
+    }
+    EXPECT_EQ(seen_ring.unannounced[s], 0u);
+  }
+  EXPECT_EQ(seen_ring.gaps, 0u);
+  // The ring client's streams come only through the ring; its socket still carries the rest
+  // (a REQUEST's REPLY).
+  EXPECT_EQ(socket_frames(*ring, 0.3), 0);
+  gk_svc_request_args args{};
+  args.side = GK_SIDE_LEFT;
+  gk_svc_reply reply{};
+  ASSERT_TRUE(ring->request(GK_SVC_OP_GET_GLOVE_INFO, args, &reply));
+  EXPECT_EQ(reply.result, GK_OK);
+  EXPECT_NE(service.log().find("welcomed (shared ring)"), std::string::npos) << service.log();
+}
+
+TEST(ServiceRing, AClientOfMinorZeroStreamsOverItsSocket) {
+  ServiceProcess service(kGlovekitd, {"--device", "sim://"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto c = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(c);
+  // HELLO exactly as a 1.0 client writes it: minor 0, no caps field.
+  auto hello = std::make_unique<gk_svc_message>();
+  hello->type = GK_SVC_MSG_HELLO;
+  hello->body.hello.wants = GK_SVC_WANT_FRAMES;
+  hello->body.hello.sides = GK_SVC_SIDES_ALL;
+  std::strcpy(hello->body.hello.client_name, "old client");
+  std::vector<uint8_t> packet(GK_SVC_MAX_PACKET_BYTES);
+  size_t len = 0;
+  ASSERT_EQ(gk_svc_serialize(packet.data(), packet.size(), &len, hello.get()), GK_SVC_OK);
+  packet.resize(len - 4);  // without caps
+  packet[1] = 0;
+  ASSERT_TRUE(c->send_bytes(frame_packet(packet).data(), frame_packet(packet).size()));
+  auto m = std::make_unique<gk_svc_message>();
+  ASSERT_TRUE(c->next(m.get(), 5.0));
+  ASSERT_EQ(m->type, GK_SVC_MSG_WELCOME) << gk_svc_result_string(c->last_error.result);
+  // A 1.0 decoder ignores the caps field a 1.1 service appends (minor newer than its own).
+  EXPECT_EQ(m->minor, GK_SVC_VERSION_MINOR);
+  EXPECT_EQ(m->body.welcome.caps, 0u);
+  EXPECT_TRUE(c->received_fds.empty());
+  EXPECT_GT(socket_frames(*c, 0.5), 50);
+}
+
+TEST(ServiceRing, NoRingOverTcpOrFromAServiceWithout) {
+  // --ring-kib 0: a local client asking for the ring streams over its socket.
+  {
+    ServiceProcess service(kGlovekitd, {"--device", "sim://", "--ring-kib", "0"});
+    ASSERT_TRUE(service.ready()) << service.log();
+    auto c = ring_client(service, "asks");
+    ASSERT_TRUE(c) << service.log();
+    EXPECT_EQ(c->welcome.caps, 0u);
+    EXPECT_FALSE(c->has_ring());
+    EXPECT_TRUE(c->received_fds.empty());
+    EXPECT_GT(socket_frames(*c, 0.5), 50);
+  }
+  // TCP: never offered (no descriptors cross a network).
+  std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("gk_service_ring_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::string token_file = (dir / "service.token").string();
+  ServiceProcess service(
+      kGlovekitd, {"--device", "sim://", "--listen", "127.0.0.1:0", "--token-file", token_file});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto token = util::read_service_token(token_file);
+  ASSERT_TRUE(token.token) << token.error;
+  auto c = TestClient::connect_tcp(service.tcp_ports()[0]);
+  ASSERT_TRUE(c);
+  ASSERT_TRUE(
+      c->hello(GK_SVC_WANT_FRAMES, GK_SVC_SIDES_ALL, token.token->data(), "tcp", GK_SVC_CAP_RING));
+  EXPECT_EQ(c->welcome.caps, 0u);
+  EXPECT_GT(socket_frames(*c, 0.5), 50);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ServiceRing, AStalledRingReaderIsToldItsGapOthersLoseNothing) {
+  // The smallest ring (64 KiB, about 60 frames) and a faster glove: a 2 s stall is lapped.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=200", "--ring-kib", "64"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto reading = ring_client(service, "reader");
+  auto stalled = ring_client(service, "stalled");
+  ASSERT_TRUE(reading && stalled && reading->has_ring() && stalled->has_ring()) << service.log();
+  Seen seen_reading, seen_stalled;
+  std::thread t = stream_reader(*reading, seen_reading, 3.5);
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // the stall: nothing read
+  std::thread ts = stream_reader(*stalled, seen_stalled, 1.3);
+  t.join();
+  ts.join();
+  for (int s = 0; s < 2; ++s) {
+    const auto &f = seen_reading.frames[s];
+    ASSERT_GT(f.size(), 500u);
+    EXPECT_EQ(f.rbegin()->first - f.begin()->first + 1, f.size()) << "side " << s;
+    EXPECT_EQ(seen_reading.unannounced[s], 0u);
+    // Told of what it lost by the stream counts, the exact number, and streaming again.
+    EXPECT_GT(seen_stalled.gap_dropped[s], 300u) << "side " << s;
+    EXPECT_EQ(seen_stalled.unannounced[s], 0u) << "side " << s;
+    EXPECT_GT(seen_stalled.frames[s].size(), 100u) << "side " << s;
+  }
+  EXPECT_EQ(seen_reading.gaps, 0u);
+}
+
 TEST(Service, MalformedBytesAreRefusedAndDisturbNothing) {
   ServiceProcess service(kGlovekitd, {"--device", "sim://"});
   ASSERT_TRUE(service.ready()) << service.log();

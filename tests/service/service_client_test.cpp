@@ -3,6 +3,9 @@
 // what a program sees when it opens service:// instead of the glove.
 #include <glovekit/glovekit.h>
 #include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -17,6 +20,8 @@
 #include <thread>
 #include <vector>
 
+#include "protocol/gk_protocol.h"
+#include "protocol/gk_service_proto.h"
 #include "service/service_client_harness.hpp"
 
 namespace {
@@ -367,8 +372,10 @@ TEST_F(ServiceClient, TwoClientsSeeTheSameFramesAndPosesAndEachOthersCalibration
   std::string why;
   // The calibration script: the N-pose held from the start, the forward pose at 6.5-9 s.
   ASSERT_TRUE(service_.start("sim://?motion=calibration&side=left", false, &why)) << why;
+  // a reads its frames and poses from the shared ring, b from its socket (ring=0): both paths
+  // must deliver the same values, bit for bit.
   gk_device *a = open(service_.uri() + "&name=client-a");
-  gk_device *b = open(service_.uri() + "&name=client-b");
+  gk_device *b = open(service_.uri() + "&name=client-b&ring=0");
   ASSERT_NE(a, nullptr);
   ASSERT_NE(b, nullptr);
   Seen seen_a, seen_b;
@@ -452,3 +459,106 @@ TEST_F(ServiceClient, TwoClientsSeeTheSameFramesAndPosesAndEachOthersCalibration
 }
 
 }  // namespace
+
+namespace {
+
+// A message as a 1.0 peer writes it: minor 0, without the fields minor 1 appended (@p cut bytes),
+// CRC-32C and COBS framing as docs/service-protocol.md says.
+std::vector<std::uint8_t> minor_zero_wire(const gk_svc_message &m, std::size_t cut) {
+  std::vector<std::uint8_t> packet(GK_SVC_MAX_PACKET_BYTES);
+  std::size_t len = 0;
+  EXPECT_EQ(gk_svc_serialize(packet.data(), packet.size(), &len, &m), GK_SVC_OK);
+  packet.resize(len - cut);
+  packet[1] = 0;
+  const std::uint32_t crc = gk_proto_crc32c(0, packet.data(), packet.size());
+  for (int i = 0; i < 4; ++i) packet.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));
+  std::vector<std::uint8_t> wire(packet.size() + packet.size() / 254 + 8);
+  std::size_t n = 0;
+  gk_proto_cobs_encode(wire.data() + 1, wire.size() - 2, &n, packet.data(), packet.size());
+  wire[0] = 0;
+  wire[1 + n] = 0;
+  wire.resize(n + 2);
+  return wire;
+}
+
+}  // namespace
+
+// A service of protocol 1.0 (no caps in its WELCOME, no ring): this client asks for the ring,
+// is not granted it, and streams over the socket as before.
+TEST_F(ServiceClient, AServiceOfMinorZeroServesThisClientOverTheSocket) {
+  const std::string dir = service_.runtime_dir() + "/old";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/old.sock";
+  int listener = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(listener, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+  ASSERT_EQ(::bind(listener, reinterpret_cast<sockaddr *>(&addr), sizeof addr), 0);
+  ASSERT_EQ(::listen(listener, 1), 0);
+  std::atomic<std::uint32_t> hello_caps{0xFFFFFFFFu};
+  std::atomic<bool> done{false};
+  std::thread old_service([&] {
+    int fd = ::accept(listener, nullptr, nullptr);
+    if (fd < 0) return;
+    auto decoder = std::make_unique<gk_svc_decoder>();
+    gk_svc_decoder_init(decoder.get(), GK_SVC_ROLE_SERVICE);
+    auto m = std::make_unique<gk_svc_message>();
+    std::uint8_t buffer[4096];
+    bool greeted = false;
+    while (!greeted) {
+      ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+      if (n <= 0) break;
+      const std::uint8_t *p = buffer;
+      std::size_t left = static_cast<std::size_t>(n);
+      while (!greeted && gk_svc_decoder_next(decoder.get(), &p, &left, m.get(), nullptr) ==
+                             GK_SVC_NEXT_MESSAGE) {
+        greeted = m->type == GK_SVC_MSG_HELLO;
+        if (greeted) hello_caps = m->body.hello.caps;
+      }
+    }
+    auto w = std::make_unique<gk_svc_message>();
+    w->type = GK_SVC_MSG_WELCOME;
+    w->body.welcome.client_id = 7;
+    w->body.welcome.wants = GK_SVC_WANT_ALL;
+    w->body.welcome.sides = GK_SVC_SIDES_ALL;
+    std::strcpy(w->body.welcome.service_name, "glovekitd 0.11.0");
+    std::strcpy(w->body.welcome.device_uri, "sim://");
+    w->body.welcome.side[0].present = 1;
+    w->body.welcome.side[0].link_state = GK_LINK_STATE_STREAMING;
+    w->body.welcome.side[0].glove_info = GK_GLOVE_INFO_INIT;
+    w->body.welcome.side[0].glove_info.side = GK_SIDE_LEFT;
+    w->body.welcome.side[1].glove_info.side = GK_SIDE_RIGHT;
+    auto bytes = minor_zero_wire(*w, 4);  // no caps
+    ::send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL);
+    auto f = std::make_unique<gk_svc_message>();
+    f->type = GK_SVC_MSG_FRAME;
+    f->body.frame = GK_FRAME_INIT;
+    f->body.frame.side = GK_SIDE_LEFT;
+    for (std::uint64_t i = 1; !done && i < 2000; ++i) {
+      f->body.frame.index = i;
+      f->body.frame.device_time_us = static_cast<std::int64_t>(i) * 10000;
+      bytes = minor_zero_wire(*f, 0);
+      if (::send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL) <= 0) break;
+      std::this_thread::sleep_for(5ms);
+    }
+    ::close(fd);
+  });
+  gk_device *d = open("service://?socket=" + path);
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(hello_caps.load(), static_cast<std::uint32_t>(GK_SVC_CAP_RING));  // it asked
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  gk_frame frame = GK_FRAME_INIT;
+  std::uint64_t last = 0;
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_EQ(gk_device_wait_frame(d, GK_SIDE_LEFT, last, 5'000'000'000, &frame), GK_OK)
+        << last_error();
+    last = frame.index;
+  }
+  EXPECT_GE(last, 20u);
+  done = true;
+  gk_device_close(d);
+  devices_.clear();
+  old_service.join();
+  ::close(listener);
+}

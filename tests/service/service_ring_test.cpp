@@ -117,6 +117,33 @@ TEST(ServiceRing, ALappedReaderResumesAtTheHeadAndCountsWhatItMissed) {
   EXPECT_EQ(r.bytes, wire);
 }
 
+TEST(ServiceRing, AReaderLappedBeforeItsFirstRecordStillCountsItsGap) {
+  Ring ring;
+  std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 1);
+  for (uint64_t seq = 1; seq <= 5; ++seq)
+    ASSERT_EQ(
+        gk_svc_ring_write(&ring.writer, 0, GK_SVC_STREAM_FRAMES, seq, wire.data(), wire.size()),
+        GK_SVC_OK);
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  for (uint64_t seq = 6; seq <= 206; ++seq)
+    ASSERT_EQ(
+        gk_svc_ring_write(&ring.writer, 0, GK_SVC_STREAM_FRAMES, seq, wire.data(), wire.size()),
+        GK_SVC_OK);
+  Read r = next(reader);  // lapped: starts again at the head
+  ASSERT_EQ(r.result, GK_SVC_RING_EMPTY);
+  ASSERT_EQ(gk_svc_ring_write(&ring.writer, 0, GK_SVC_STREAM_FRAMES, 207, wire.data(), wire.size()),
+            GK_SVC_OK);
+  r = next(reader);
+  ASSERT_EQ(r.result, GK_SVC_RING_RECORD);
+  EXPECT_EQ(r.record.dropped, 201u);  // 6..206
+  // A write in flight for ever (reserve never back at head): attach gives up with the reason.
+  ring.poke<uint64_t>(24, ring.writer.head + 64);
+  gk_svc_error e{};
+  EXPECT_NE(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), &e), GK_SVC_OK);
+  EXPECT_STREQ(e.field, "RING.reserve");
+}
+
 TEST(ServiceRing, AWaitingReaderIsWokenByTheWriter) {
   Ring ring;
   gk_svc_ring_reader reader{};

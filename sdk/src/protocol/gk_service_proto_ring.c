@@ -27,6 +27,7 @@
 #define RING_OFF_HEAD 16u
 #define RING_OFF_RESERVE 24u
 #define RING_OFF_WAKE 32u
+#define RING_OFF_SEQ 40u /* u64 [side][stream]: the last stream_seq committed */
 
 /* The shared words are read and written with the compiler's atomics: head and reserve are the
  * seqlock's sequence (acquire/release), the data between them is copied with memcpy and checked
@@ -38,8 +39,16 @@
 #define RING_STORE64_REL(p, v) __atomic_store_n((uint64_t *)(p), (v), __ATOMIC_RELEASE)
 #define RING_LOAD32_ACQ(p) __atomic_load_n((const uint32_t *)(p), __ATOMIC_ACQUIRE)
 #define RING_ADD32(p) __atomic_fetch_add((uint32_t *)(p), 1u, __ATOMIC_RELEASE)
+#if defined(__SANITIZE_THREAD__)
+/* GCC's ThreadSanitizer refuses fences (-Wtsan): there a sequentially consistent read-modify-
+ * write of a word of our own orders as much on the machines it runs on (x86-64, arm64). */
+static uint32_t ring_fence_word;
+#define RING_FENCE_ACQ() ((void)__atomic_fetch_add(&ring_fence_word, 0u, __ATOMIC_SEQ_CST))
+#define RING_FENCE_REL() ((void)__atomic_fetch_add(&ring_fence_word, 0u, __ATOMIC_SEQ_CST))
+#else
 #define RING_FENCE_ACQ() __atomic_thread_fence(__ATOMIC_ACQUIRE)
 #define RING_FENCE_REL() __atomic_thread_fence(__ATOMIC_RELEASE)
+#endif
 #else
 #define RING_LOAD64_ACQ(p) (*(const volatile uint64_t *)(p))
 #define RING_LOAD64(p) (*(const volatile uint64_t *)(p))
@@ -125,6 +134,7 @@ gk_svc_result gk_svc_ring_write(gk_svc_ring_writer *writer, uint8_t side, uint8_
     ring_put(data, writer->data_bytes, writer->head + GK_SVC_RING_RECORD_HEADER + len32, pad,
              record - GK_SVC_RING_RECORD_HEADER - len32);
   }
+  RING_STORE64(writer->mem + RING_OFF_SEQ + 8u * (2u * side + stream), stream_seq);
   writer->head += record;
   RING_STORE64_REL(writer->mem + RING_OFF_HEAD, writer->head);
   RING_ADD32(writer->mem + RING_OFF_WAKE);
@@ -146,6 +156,7 @@ gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, si
                                  gk_svc_error *error) {
   const uint8_t *m = (const uint8_t *)mem;
   uint32_t magic, layout, header_bytes, data_bytes;
+  int i;
   if (reader == NULL || m == NULL) {
     return ring_fail(error, GK_SVC_ERR_INVALID_ARGUMENT, "", 0);
   }
@@ -171,8 +182,22 @@ gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, si
   reader->mem = m;
   reader->mem_len = mem_len;
   reader->data_bytes = data_bytes;
-  reader->tail = RING_LOAD64_ACQ(m + RING_OFF_HEAD);
-  return GK_SVC_OK;
+  /* Start at the head with the stream counts as of it, so that a reader overtaken before its
+   * first record still counts what it missed. The counts are consistent with the head when no
+   * write began meanwhile (reserve still equal to it): the writer raises reserve, writes, sets
+   * the count, then raises head. */
+  for (i = 0; i < 1000; ++i) {
+    uint64_t head = RING_LOAD64_ACQ(m + RING_OFF_HEAD);
+    int k;
+    for (k = 0; k < 4; ++k) reader->last_seq[k / 2][k % 2] = RING_LOAD64(m + RING_OFF_SEQ + 8u * k);
+    RING_FENCE_ACQ();
+    if (RING_LOAD64(m + RING_OFF_RESERVE) == head) {
+      reader->tail = head;
+      return GK_SVC_OK;
+    }
+  }
+  memset(reader, 0, sizeof *reader);
+  return ring_fail(error, GK_SVC_ERR_FIELD, "RING.reserve", RING_OFF_RESERVE);
 }
 
 int gk_svc_ring_next(gk_svc_ring_reader *reader, uint8_t *out, size_t capacity, size_t *out_len,
@@ -238,7 +263,7 @@ int gk_svc_ring_next(gk_svc_ring_reader *reader, uint8_t *out, size_t capacity, 
     record->side = rh[4];
     record->stream = rh[5];
     record->stream_seq = seq;
-    record->dropped = last == 0 ? 0 : seq - last - 1;
+    record->dropped = seq - last - 1; /* last: as of attach when none was read yet */
     *out_len = wire_len;
     return GK_SVC_RING_RECORD;
   }

@@ -16,7 +16,8 @@
  *     offset 0   u32 magic ::GK_SVC_RING_MAGIC     offset 16  u64 head (bytes committed)
  *     offset 4   u32 layout ::GK_SVC_RING_LAYOUT   offset 24  u64 reserve (bytes being written)
  *     offset 8   u32 header_bytes                  offset 32  u32 wake (futex word, +1 a commit)
- *     offset 12  u32 data_bytes (a power of two)   header_bytes.. the data, record at pos % data
+ *     offset 12  u32 data_bytes (a power of two)   offset 40  u64 seq[side][stream] (last written)
+ *     header_bytes.. the data, a record at each position modulo data_bytes
  *
  * Fields are in the host's byte order (writer and readers share one machine). One writer (the
  * service; callers serialise its threads), any number of readers that map it read-only. The writer
@@ -110,8 +111,10 @@ gk_svc_result gk_svc_ring_write(gk_svc_ring_writer *writer, uint8_t side, uint8_
 void gk_svc_ring_wake(gk_svc_ring_writer *writer);
 
 /** @brief Validates the header of a ring of @p mem_len bytes and starts reading at its head
- *  (what is written after now). ::GK_SVC_ERR_FIELD with @p error naming the field when the magic,
- *  layout, sizes or head do not make a ring of this length. */
+ *  (what is written after now), with the stream counts as of the head (a reader lapped before its
+ *  first record still counts its gap). A reserve that never settles on the head: "RING.reserve".
+ * ::GK_SVC_ERR_FIELD with @p error naming the field when the magic, layout, sizes or head do not
+ * make a ring of this length. */
 gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, size_t mem_len,
                                  gk_svc_error *error);
 
