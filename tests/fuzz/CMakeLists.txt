@@ -7,7 +7,8 @@
 # Every build: the entries over their corpora and mutations of them (label unit).
 set(_gk_src ${PROJECT_SOURCE_DIR}/sdk/src)
 set(_gk_fuzz_entries gkrec/fuzz_gkrec.cpp gkfw/fuzz_gkfw.cpp calib_blob/fuzz_calib_blob.cpp
-    hid/fuzz_hid.cpp uri/fuzz_uri.cpp csv/fuzz_csv.cpp service/fuzz_service.cpp)
+    hid/fuzz_hid.cpp uri/fuzz_uri.cpp csv/fuzz_csv.cpp service/fuzz_service.cpp
+    service_ring/fuzz_service_ring.cpp)
 set(_gk_fuzz_samples ${PROJECT_SOURCE_DIR}/samples/common/pose_csv.cpp
     ${PROJECT_SOURCE_DIR}/samples/common/raw_imu_csv.cpp)
 gk_test(gk_fuzz_smoke_tests
@@ -101,6 +102,13 @@ gk_fuzz_target(service
           ${_gk_src}/protocol/gk_service_proto_body.c ${_gk_src}/protocol/gk_service_proto_decoder.c
           ${_gk_src}/protocol/gk_protocol.c ${_gk_src}/protocol/gk_crc32c.c
   INCLUDES ${_gk_src} ${PROJECT_SOURCE_DIR}/sdk/include MAX_LEN 20000)
+# The service protocol's shared-memory ring reader: what a hostile service's memory can do to it.
+gk_fuzz_target(service_ring
+  SOURCES ${_gk_src}/protocol/gk_service_proto_ring.c ${_gk_src}/protocol/gk_service_proto.c
+          ${_gk_src}/protocol/gk_service_proto_wire.c ${_gk_src}/protocol/gk_service_proto_body.c
+          ${_gk_src}/protocol/gk_service_proto_decoder.c ${_gk_src}/protocol/gk_protocol.c
+          ${_gk_src}/protocol/gk_crc32c.c
+  INCLUDES ${_gk_src} ${PROJECT_SOURCE_DIR}/sdk/include MAX_LEN 70000)
 # hid_stream.cpp compiled as gk_transport compiles it: with hidapi, its fallback backend is out.
 foreach(t gk_fuzz_hid gk_fuzz_uri)
   target_compile_definitions(${t} PRIVATE

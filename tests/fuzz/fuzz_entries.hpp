@@ -27,6 +27,8 @@ int uri(const std::uint8_t *data, std::size_t size);
 int csv(const std::uint8_t *data, std::size_t size);
 /// The service protocol's streaming decoder and parser (sdk/src/protocol/gk_service_proto*).
 int service(const std::uint8_t *data, std::size_t size);
+/// The service protocol's shared-memory ring reader (gk_service_proto_ring.h).
+int service_ring(const std::uint8_t *data, std::size_t size);
 
 }  // namespace gk::fuzz
 

@@ -24,6 +24,7 @@
 #include "protocol/gk_calib_blob.h"
 #include "protocol/gk_hid_report.h"
 #include "protocol/gk_service_proto.h"
+#include "protocol/gk_service_proto_ring.h"
 #include "protocol/service_test_util.hpp"
 #include "store/calibration_blob.hpp"
 #include "store/test_records.hpp"
@@ -444,6 +445,41 @@ void make_csv() {
 
 }  // namespace
 
+// The fuzz input layout of fuzz_service_ring.cpp: the head's start (u64), how far the writer
+// went (x 256 bytes), reserve past head (x 8), then the data from the reader's position: here two
+// records a real writer wrote (a FRAME and a POSE), then zeros.
+void make_service_ring() {
+  constexpr std::uint32_t kData = GK_SVC_RING_MIN_DATA;
+  std::vector<std::uint8_t> mem(gk_svc_ring_size(kData));
+  gk_svc_ring_writer w{};
+  gk_svc_ring_init(&w, mem.data(), mem.size(), kData);
+  gk_frame f = GK_FRAME_INIT;
+  f.side = GK_SIDE_RIGHT;
+  f.index = 42;
+  Bytes wire(GK_SVC_MAX_FRAME_BYTES);
+  std::size_t n = 0;
+  gk_svc_encode_frame(wire.data(), wire.size(), &n, &f);
+  gk_svc_ring_write(&w, 1, GK_SVC_STREAM_FRAMES, 42, wire.data(), n);
+  gk_hand_pose pose = GK_HAND_POSE_INIT;
+  pose.side = GK_SIDE_RIGHT;
+  pose.index = 42;
+  gk_svc_encode_pose(wire.data(), wire.size(), &n, &pose);
+  gk_svc_ring_write(&w, 1, GK_SVC_STREAM_POSES, 42, wire.data(), n);
+  Bytes in(8, 0);
+  in.push_back(static_cast<std::uint8_t>((w.head + 255) / 256));
+  in.push_back(0);
+  const std::uint8_t *data = mem.data() + GK_SVC_RING_HEADER_BYTES;
+  in.insert(in.end(), data, data + w.head + 64);
+  put("service_ring", "frame_and_pose.ring", in);
+  in[9] = 200;  // a write in flight beyond them
+  put("service_ring", "in_flight.ring", in);
+  in[9] = 0;
+  const std::uint64_t near_end = kData - 100;  // the records wrap past the end of the data
+  for (int i = 0; i < 8; ++i)
+    in[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(near_end >> (8 * i));
+  put("service_ring", "wrapped.ring", in);
+}
+
 int main(int argc, char **argv) {
   if (argc != 2) {
     std::fprintf(stderr, "usage: %s SOURCE_DIR\n", argv[0]);
@@ -458,6 +494,7 @@ int main(int argc, char **argv) {
   make_uri();
   make_csv();
   make_service();
+  make_service_ring();
   gk_shutdown();
   return 0;
 }

@@ -117,6 +117,7 @@ TEST(FuzzSmoke, Hid) { run_target("hid", hid, 400); }
 TEST(FuzzSmoke, Uri) { run_target("uri", uri, 1000); }
 TEST(FuzzSmoke, Csv) { run_target("csv", csv, 400); }
 TEST(FuzzSmoke, Service) { run_target("service", service, 600); }
+TEST(FuzzSmoke, ServiceRing) { run_target("service_ring", service_ring, 300); }
 
 }  // namespace
 }  // namespace gk::fuzz
