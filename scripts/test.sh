@@ -44,7 +44,7 @@ step "TSan build: the engine's threaded tests"
 cmake --preset tsan >/dev/null
 cmake --build --preset tsan -j "$jobs" --target gk_api_tests gk_api_alloc_tests \
   gk_reconnect_tests gk_fault_tests gk_hid_engine_tests gk_discover_probe_tests \
-  gk_api_pose_at_tests
+  gk_api_pose_at_tests gk_service_ring_tests
 # Run the programs themselves: every threaded test of the C API (streaming, callbacks, waits,
 # init/shutdown from many threads), the link lost and reopened under a streaming device, faults
 # on the wire, the HID link on its own thread (unplugged and back), discovery's probe threads;
@@ -59,6 +59,7 @@ build/tsan/tests/transport/gk_fault_tests
 build/tsan/tests/transport/gk_hid_engine_tests
 build/tsan/tests/device/gk_discover_probe_tests
 build/tsan/tests/api/gk_api_pose_at_tests  # the pose history read while the stream thread writes it
+build/tsan/tests/service/gk_service_ring_tests  # the service's shared ring: a reader woken by the writer
 unset GLOVEKIT_CONFIG_DIR
 
 step "fuzz: libFuzzer targets, a short run of each over its committed corpus"
