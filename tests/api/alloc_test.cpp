@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "support/alloc_counter.hpp"
@@ -106,8 +108,14 @@ TEST(Allocations, NoneWhenAPoseAtIsRefused) {
   ASSERT_EQ(gk_device_start(d), GK_OK);
   gk_hand_pose pose{};
   pose.struct_size = sizeof pose;
-  ASSERT_EQ(gk_device_wait_pose(d, GK_SIDE_RIGHT, 0, 10'000'000'000, &pose), GK_OK)
-      << gk_last_error_message();
+  // The simulated wearer holds both calibration poses (about 4 s of simulated time, run faster
+  // than real time); until the calibration is done a pose wait is refused, not held.
+  gk_result waited = GK_ERROR_BAD_STATE;
+  for (int tries = 0; tries < 3000 && waited == GK_ERROR_BAD_STATE; ++tries) {
+    waited = gk_device_wait_pose(d, GK_SIDE_RIGHT, 0, 10'000'000'000, &pose);
+    if (waited == GK_ERROR_BAD_STATE) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(waited, GK_OK) << gk_last_error_message();
   // Far past the prediction limit of the newest pose, and far before the oldest kept one.
   const std::int64_t too_late = pose.t_ns + 3'600'000'000'000;
   const std::int64_t too_early = pose.t_ns - 3'600'000'000'000;

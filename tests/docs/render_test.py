@@ -78,7 +78,10 @@ def check_screenshot(name, path):
     colours, counts = np.unique(packed, return_counts=True)
     top_share = counts.max() / packed.size
     dark = image.max(axis=2) < 110  # text: Doxygen's is black and dark blue on light grounds
-    tree = dark[110:600, 0:240].mean()
+    # The tree's entries are link blue (#364D7C: red and green dark, blue not), whichever of
+    # them is highlighted as the current page: any dark channel counts there.
+    inked = image.min(axis=2) < 110
+    tree = inked[110:600, 0:240].mean()
     page = dark[100:880, 270:1270].mean()
     print("%s: %d colours, the commonest on %.1f %% of the pixels, text on %.2f %% of the tree "
           "pane and %.2f %% of the page" % (name, len(colours), 100 * top_share, 100 * tree,

@@ -1,4 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
+cmake_policy(SET CMP0057 NEW)  # if(... IN_LIST ...) in a -P script
 # ctest protocol.no_heap: the protocol library references no allocator and no I/O, because the
 # firmware has neither (DESIGN.md "Quality habits": no allocation on the per-frame path).
 # Usage: cmake -DNM=<nm> -DLIB=<libgk_protocol.a> -P check_no_heap.cmake
@@ -10,9 +11,22 @@ string(REGEX MATCHALL "[^ \n\t]+\n" symbols "${undefined}")
 # strlen and strcmp: the calibration blob codec (gk_calib_blob.c) measures and compares the
 # serial number; string functions without heap or I/O, in every libc the firmware links.
 set(allowed memchr memcpy memmove memset strlen strcmp __stack_chk_fail _GLOBAL_OFFSET_TABLE_)
+# The one exception, by object: the service protocol's shared-memory ring (gk_service_proto_ring.c,
+# docs/service-protocol.md "The ring") maps the service's memfd read-only and waits on its futex.
+# Only glovekitd and the service:// client link it, never the firmware; it allocates nothing.
+set(ring_object gk_service_proto_ring.c.o)
+set(ring_allowed fstat fcntl mmap munmap syscall)
+set(object "")
 foreach(sym IN LISTS symbols)
   string(STRIP "${sym}" sym)
-  if(sym MATCHES "^(U|w)$" OR sym MATCHES ":$" OR sym STREQUAL "")
+  if(sym MATCHES ":$")
+    string(REGEX REPLACE ":$" "" object "${sym}")
+    continue()
+  endif()
+  if(sym MATCHES "^(U|w)$" OR sym STREQUAL "")
+    continue()
+  endif()
+  if(object STREQUAL ring_object AND sym IN_LIST ring_allowed)
     continue()
   endif()
   if(sym MATCHES "^gk_proto_" OR sym MATCHES "^gk_svc_")
