@@ -532,7 +532,13 @@ void Client::on_frame(const gk_frame &received) {
     s.frame = frame;
     s.have_frame = true;
     ++s.frames;
-    if (s.state != GK_LINK_STATE_STREAMING) s.state = GK_LINK_STATE_STREAMING;
+    // A frame shows the link streams, except after ENDED: with the shared ring, frames come on
+    // the ring's thread and link states on the socket's, so the source's last frames can be
+    // read after the LINK_STATE that says it ended; they must not undo it. (A new stream on this
+    // connection is announced by a LINK_STATE of its own.)
+    if (s.state != GK_LINK_STATE_STREAMING && s.state != GK_LINK_STATE_ENDED) {
+      s.state = GK_LINK_STATE_STREAMING;
+    }
   }
   published_.notify_all();
   std::lock_guard lock(callback_mutex_);
