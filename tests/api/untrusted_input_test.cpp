@@ -297,7 +297,13 @@ TEST_F(UntrustedInput, PushedDeviceTimesPastTwoToTheSixtyNanosecondsAreRefused) 
 
 /// An enum argument with a value outside its enumerators, as a C caller can pass it: made
 /// through its bytes, never by a conversion (which would itself be the undefined behaviour).
+/// Returning it loads it as E, which clang's UBSan (-fsanitize=enum, the ASan preset) reports:
+/// this one load is the C caller's doing, not the library's, so it is exempt here; the library's
+/// own loads stay checked.
 template <typename E>
+#if defined(__clang__)
+__attribute__((no_sanitize("enum")))
+#endif
 E bad_enum(std::int32_t bits) {
   E e;
   std::memcpy(&e, &bits, sizeof e);
