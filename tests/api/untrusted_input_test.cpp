@@ -310,6 +310,63 @@ E bad_enum(std::int32_t bits) {
   return e;
 }
 
+/// Every public function taking an enum, given @p bits as that enum. The arguments are loaded
+/// as their enum types here, as a C caller passes them; clang's -fsanitize=enum would report
+/// those loads, which are the caller's doing, so this function is exempt. The library's own
+/// loads stay checked: what the test is for.
+#if defined(__clang__)
+__attribute__((no_sanitize("enum")))
+#endif
+void expect_every_enum_refused(gk_device *d, std::int32_t bits) {
+  const auto side = bad_enum<gk_side>(bits);
+  gk_glove_info info{};
+  info.struct_size = sizeof info;
+  gk_frame frame{};
+  frame.struct_size = sizeof frame;
+  gk_stats stats{};
+  stats.struct_size = sizeof stats;
+  gk_link_state state{};
+  gk_hand_pose pose{};
+  pose.struct_size = sizeof pose;
+  gk_calibration_status status{};
+  status.struct_size = sizeof status;
+  gk_calibration_unit_detail detail{};
+  detail.struct_size = sizeof detail;
+  gk_calibration_info cinfo{};
+  cinfo.struct_size = sizeof cinfo;
+  gk_unit_sample units[GK_UNITS_PER_SIDE]{};
+  EXPECT_EQ(gk_device_has_side(d, side), 0);
+  EXPECT_EQ(gk_device_get_glove_info(d, side, &info), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_get_latest_frame(d, side, &frame), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_wait_frame(d, side, 0, 0, &frame), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_get_stats(d, side, &stats), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_get_link_state(d, side, &state), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_push_samples(d, side, 0, units, GK_UNITS_PER_SIDE),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_get_latest_pose(d, side, &pose), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_device_wait_pose(d, side, 0, 0, &pose), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_get_status(d, side, &status), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_get_unit_detail(d, side, GK_SEGMENT_HAND, &detail),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_get_unit_detail(d, GK_SIDE_RIGHT, bad_enum<gk_segment>(bits), &detail),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_get_info(d, side, &cinfo), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gk_calibration_start(d, bad_enum<gk_calibration_kind>(bits), 0),
+            GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_STREQ(gk_segment_name(bad_enum<gk_segment>(bits)), "");
+  EXPECT_STREQ(gk_joint_name(bad_enum<gk_joint>(bits)), "");
+  EXPECT_EQ(gk_joint_parent(bad_enum<gk_joint>(bits)), -1);
+  EXPECT_STREQ(gk_link_state_string(bad_enum<gk_link_state>(bits)), "GK_LINK_STATE_UNRECOGNIZED");
+  if (bits != GK_ERROR_UNKNOWN) {  // -1 is a gk_result
+    EXPECT_STREQ(gk_result_string(bad_enum<gk_result>(bits)), "GK_ERROR_UNRECOGNIZED");
+  }
+  EXPECT_EQ(gk_set_log_callback(nullptr, bad_enum<gk_log_level>(bits), nullptr),
+            GK_ERROR_INVALID_ARGUMENT);
+  gk_init_options options = GK_INIT_OPTIONS_INIT;
+  options.log_level = bad_enum<gk_log_level>(bits);
+  EXPECT_EQ(gk_init(&options), GK_ERROR_INVALID_ARGUMENT);
+}
+
 // Item 7: out-of-range enums were loaded as the enum type before they were checked (clang's
 // UBSan: "load of value 4294967295, which is not a valid value for type 'gk_side'"). Every
 // public function taking an enum refuses them with its documented result.
@@ -319,53 +376,7 @@ TEST_F(UntrustedInput, EveryEnumArgumentOutsideItsValuesIsRefused) {
   // Invalid for every one of these enums (99 is past each one's last value) but -1 for gk_result.
   for (const std::int32_t bits : {-1, 99, 1000, INT32_MIN, std::int32_t{1} << 30, INT32_MAX - 1}) {
     SCOPED_TRACE(bits);
-    const auto side = bad_enum<gk_side>(bits);
-    gk_glove_info info{};
-    info.struct_size = sizeof info;
-    gk_frame frame{};
-    frame.struct_size = sizeof frame;
-    gk_stats stats{};
-    stats.struct_size = sizeof stats;
-    gk_link_state state{};
-    gk_hand_pose pose{};
-    pose.struct_size = sizeof pose;
-    gk_calibration_status status{};
-    status.struct_size = sizeof status;
-    gk_calibration_unit_detail detail{};
-    detail.struct_size = sizeof detail;
-    gk_calibration_info cinfo{};
-    cinfo.struct_size = sizeof cinfo;
-    gk_unit_sample units[GK_UNITS_PER_SIDE]{};
-    EXPECT_EQ(gk_device_has_side(d, side), 0);
-    EXPECT_EQ(gk_device_get_glove_info(d, side, &info), GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_device_get_latest_frame(d, side, &frame), GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_device_wait_frame(d, side, 0, 0, &frame), GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_device_get_stats(d, side, &stats), GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_device_get_link_state(d, side, &state), GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_device_push_samples(d, side, 0, units, GK_UNITS_PER_SIDE),
-              GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_device_get_latest_pose(d, side, &pose), GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_device_wait_pose(d, side, 0, 0, &pose), GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_calibration_get_status(d, side, &status), GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_calibration_get_unit_detail(d, side, GK_SEGMENT_HAND, &detail),
-              GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_calibration_get_unit_detail(d, GK_SIDE_RIGHT, bad_enum<gk_segment>(bits), &detail),
-              GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_calibration_get_info(d, side, &cinfo), GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(gk_calibration_start(d, bad_enum<gk_calibration_kind>(bits), 0),
-              GK_ERROR_INVALID_ARGUMENT);
-    EXPECT_STREQ(gk_segment_name(bad_enum<gk_segment>(bits)), "");
-    EXPECT_STREQ(gk_joint_name(bad_enum<gk_joint>(bits)), "");
-    EXPECT_EQ(gk_joint_parent(bad_enum<gk_joint>(bits)), -1);
-    EXPECT_STREQ(gk_link_state_string(bad_enum<gk_link_state>(bits)), "GK_LINK_STATE_UNRECOGNIZED");
-    if (bits != GK_ERROR_UNKNOWN) {  // -1 is a gk_result
-      EXPECT_STREQ(gk_result_string(bad_enum<gk_result>(bits)), "GK_ERROR_UNRECOGNIZED");
-    }
-    EXPECT_EQ(gk_set_log_callback(nullptr, bad_enum<gk_log_level>(bits), nullptr),
-              GK_ERROR_INVALID_ARGUMENT);
-    gk_init_options options = GK_INIT_OPTIONS_INIT;
-    options.log_level = bad_enum<gk_log_level>(bits);
-    EXPECT_EQ(gk_init(&options), GK_ERROR_INVALID_ARGUMENT);
+    expect_every_enum_refused(d, bits);
   }
   EXPECT_EQ(gk_device_close(d), GK_OK);
 }
