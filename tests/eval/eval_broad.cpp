@@ -3,11 +3,20 @@
 // per-trial and mean total / heading / inclination RMSE with the metric of data/broad/README.md.
 //
 //   gk_eval_broad [DIR] [--check] [--set NAME=VALUE]... [--trace SUBSTRING OUT.csv]
+//   gk_eval_broad [DIR] --cross-validate [--set NAME=VALUE]...
 //
 // DIR defaults to ../shared/data/broad relative to the repository. --check makes the exit status
 // non-zero when the targets of docs/fusion.md are missed. --set overrides a QekfParams field (for
 // studying the parameters; the defaults are what is reported). One parameter set for all trials:
 // the QekfParams defaults plus the magnetometer delay of BROAD's IMU.
+//
+// --cross-validate: leave-one-out over the trials. For each held-out trial the QEKF parameters
+// that fit the data (kSearch below) are tuned on the other trials by the procedure the defaults
+// were chosen with (docs/fusion.md, "How they were chosen"): a coordinate search over fixed
+// grids, starting at the defaults, minimising the mean 9D total RMSE; then the held-out trial is
+// scored with them. Every configuration's per-trial RMSEs are computed once and shared by all
+// folds (a fold's objective is the mean of those 14 numbers), so the whole run costs the number
+// of distinct configurations visited times one pass over the trials.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -179,10 +188,206 @@ double mean_of(const std::vector<TrialResult> &trials,
   return trials.empty() ? NAN : s / double(trials.size());
 }
 
+struct LoadedTrial {
+  std::string name;
+  std::vector<Sample> samples;
+};
+
+// 9D total RMSE [deg] of the QEKF with @p params on one trial.
+double qekf9_total_deg(const std::vector<Sample> &samples, const QekfParams &params) {
+  Qekf<double> f(params);
+  return run(samples, f,
+             [](Qekf<double> &k, const Sample &s) { return k.update(s.gyro, s.acc, s.mag, s.dt); })
+      .total_deg();
+}
+
+// The parameters that only fit the data (docs/fusion.md, "Parameters"), each with the grid the
+// search may visit; the defaults are on every grid. The rest are physical (sensor noise
+// densities, the datasheet's bias stability, BROAD's sampling rate, the magnetometer delay) or
+// published thresholds (VQF's rest and disturbance limits) and are not tuned.
+struct SearchDim {
+  const char *name;
+  double QekfParams::*field;
+  std::vector<double> values;
+};
+
+std::vector<SearchDim> search_space() {
+  return {
+      {"mag_noise_uT", &QekfParams::mag_noise_uT, {1.5, 2.0, 2.5, 3.0, 4.0, 5.0}},
+      {"gyro_noise_density_rad_s_rthz",
+       &QekfParams::gyro_noise_density_rad_s_rthz,
+       {3e-4, 5e-4, 1e-3, 2e-3}},
+      {"accel_noise_m_s2", &QekfParams::accel_noise_m_s2, {0.25, 0.35, 0.5, 0.7, 1.0}},
+      {"mag_gate_min_rad", &QekfParams::mag_gate_min_rad, {0.2, 0.3, 0.4}},
+      {"mag_reference_tau_s", &QekfParams::mag_reference_tau_s, {10.0, 20.0, 40.0}},
+  };
+}
+
+// Per-trial 9D total RMSE of every configuration visited, keyed by its grid indices: a
+// configuration is run over all trials once and reused by every fold.
+class ConfigCache {
+ public:
+  ConfigCache(const std::vector<LoadedTrial> &trials, const QekfParams &base,
+              const std::vector<SearchDim> &space)
+      : trials_(trials), base_(base), space_(space) {}
+
+  QekfParams params_of(const std::vector<std::size_t> &idx) const {
+    QekfParams p = base_;
+    for (std::size_t d = 0; d < space_.size(); ++d) p.*(space_[d].field) = space_[d].values[idx[d]];
+    return p;
+  }
+  const std::vector<double> &scores(const std::vector<std::size_t> &idx) {
+    auto it = cache_.find(idx);
+    if (it != cache_.end()) return it->second;
+    const QekfParams p = params_of(idx);
+    std::vector<double> per_trial;
+    per_trial.reserve(trials_.size());
+    for (const LoadedTrial &t : trials_) per_trial.push_back(qekf9_total_deg(t.samples, p));
+    return cache_.emplace(idx, std::move(per_trial)).first->second;
+  }
+  std::size_t size() const { return cache_.size(); }
+
+ private:
+  const std::vector<LoadedTrial> &trials_;
+  QekfParams base_;
+  const std::vector<SearchDim> &space_;
+  std::map<std::vector<std::size_t>, std::vector<double>> cache_;
+};
+
+// Mean of the per-trial scores over the trials that are not @p held_out (SIZE_MAX: all).
+double fold_mean(const std::vector<double> &per_trial, std::size_t held_out) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < per_trial.size(); ++i) {
+    if (i == held_out) continue;
+    sum += per_trial[i];
+    ++n;
+  }
+  return n ? sum / double(n) : NAN;
+}
+
+// The tuning procedure: coordinate search from the defaults. Each pass tries every grid value of
+// each dimension in turn with the others fixed and moves to the best one only if it lowers the
+// objective by more than 0.005 deg (ties keep the current value, so the result does not depend
+// on noise in the third decimal); passes repeat until one changes nothing (at most 4).
+// Deterministic: fixed grids, fixed order.
+std::vector<std::size_t> tune(ConfigCache &cache, const std::vector<SearchDim> &space,
+                              const std::vector<std::size_t> &start, std::size_t held_out) {
+  std::vector<std::size_t> cur = start;
+  double cur_score = fold_mean(cache.scores(cur), held_out);
+  for (int pass = 0; pass < 4; ++pass) {
+    bool changed = false;
+    for (std::size_t d = 0; d < space.size(); ++d) {
+      std::vector<std::size_t> best = cur;
+      double best_score = cur_score;
+      for (std::size_t v = 0; v < space[d].values.size(); ++v) {
+        if (v == cur[d]) continue;
+        std::vector<std::size_t> cand = cur;
+        cand[d] = v;
+        const double sc = fold_mean(cache.scores(cand), held_out);
+        if (sc < best_score - 0.005) {
+          best = cand;
+          best_score = sc;
+        }
+      }
+      if (best != cur) {
+        cur = best;
+        cur_score = best_score;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  return cur;
+}
+
+std::string describe(const std::vector<SearchDim> &space, const std::vector<std::size_t> &idx) {
+  std::string out;
+  for (std::size_t d = 0; d < space.size(); ++d) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%s%s=%g", d ? " " : "", space[d].name, space[d].values[idx[d]]);
+    out += buf;
+  }
+  return out;
+}
+
+// Leave-one-out: prints per trial the in-sample RMSE (parameters tuned on all trials) and the
+// held-out one (tuned without it), their means and spreads. Returns 0, or 2 if a default is not on
+// its grid.
+int cross_validate(const std::vector<LoadedTrial> &trials, const QekfParams &base) {
+  const std::vector<SearchDim> space = search_space();
+  // The start point: the given parameters (the defaults, or --set values), which must be on
+  // the grids.
+  std::vector<std::size_t> start(space.size());
+  for (std::size_t d = 0; d < space.size(); ++d) {
+    const auto &vals = space[d].values;
+    const auto it = std::find(vals.begin(), vals.end(), base.*(space[d].field));
+    start[d] = static_cast<std::size_t>(it - vals.begin());
+    if (it == vals.end()) {
+      std::fprintf(stderr, "gk_eval_broad: the start value of %s is not on its grid\n",
+                   space[d].name);
+      return 2;
+    }
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  ConfigCache cache(trials, base, space);
+  const std::size_t n = trials.size();
+  const std::vector<double> &defaults = cache.scores(start);
+  const std::vector<std::size_t> all = tune(cache, space, start, SIZE_MAX);
+  const std::vector<double> in_sample = cache.scores(all);
+  std::vector<double> held(n);
+  std::vector<std::vector<std::size_t>> chosen(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    chosen[i] = tune(cache, space, start, i);
+    held[i] = cache.scores(chosen[i])[i];
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  std::printf(
+      "BROAD leave-one-out, QEKF 9D total RMSE [deg], movement phases. in-sample: tuned on all "
+      "%zu trials; held-out: tuned on the other %zu\n",
+      n, n - 1);
+  std::printf("tuned on all: %s\n", describe(space, all).c_str());
+  std::printf("%-42s | %8s %9s %8s | %s\n", "trial", "defaults", "in-sample", "held-out",
+              "parameters tuned without it");
+  for (std::size_t i = 0; i < n; ++i) {
+    std::printf("%-42s | %8.2f %9.2f %8.2f | %s\n", trials[i].name.c_str(), defaults[i],
+                in_sample[i], held[i],
+                chosen[i] == all ? "(same as tuned on all)" : describe(space, chosen[i]).c_str());
+  }
+  const auto stats = [](const std::vector<double> &v, double &mean, double &sd, double &mn,
+                        double &mx) {
+    mean = fold_mean(v, SIZE_MAX);
+    double ss = 0;
+    for (double x : v) ss += (x - mean) * (x - mean);
+    sd = v.size() > 1 ? std::sqrt(ss / double(v.size() - 1)) : 0.0;
+    mn = *std::min_element(v.begin(), v.end());
+    mx = *std::max_element(v.begin(), v.end());
+  };
+  std::vector<double> gap(n);
+  for (std::size_t i = 0; i < n; ++i) gap[i] = held[i] - in_sample[i];
+  double m, sd, mn, mx;
+  stats(defaults, m, sd, mn, mx);
+  std::printf("%-42s | mean %.2f, sd over trials %.2f, min %.2f, max %.2f\n", "defaults", m, sd, mn,
+              mx);
+  stats(in_sample, m, sd, mn, mx);
+  std::printf("%-42s | mean %.2f, sd over trials %.2f, min %.2f, max %.2f\n", "in-sample", m, sd,
+              mn, mx);
+  stats(held, m, sd, mn, mx);
+  std::printf("%-42s | mean %.2f, sd over trials %.2f, min %.2f, max %.2f\n",
+              "held-out (cross-validated)", m, sd, mn, mx);
+  stats(gap, m, sd, mn, mx);
+  std::printf("%-42s | mean %+.2f, sd %.2f, min %+.2f, max %+.2f\n", "held-out - in-sample", m, sd,
+              mn, mx);
+  std::printf("%zu configurations run (%zu trials each) in %.1f s\n", cache.size(), n, seconds);
+  return 0;
+}
+
 int usage(const char *msg) {
   std::fprintf(stderr,
                "gk_eval_broad: %s\nusage: gk_eval_broad [DIR] [--check] [--set NAME=VALUE]... "
-               "[--trace SUBSTRING OUT.csv]\n",
+               "[--trace SUBSTRING OUT.csv] [--cross-validate]\n",
                msg);
   return 2;
 }
@@ -193,6 +398,7 @@ int main(int argc, char **argv) {
   std::filesystem::path dir =
       std::filesystem::path(GK_SOURCE_DIR) / ".." / "shared" / "data" / "broad";
   bool check = false;
+  bool cross = false;
   QekfParams params;
   // The one BROAD-specific value, a property of its IMU (myon aktos-t), not a tuning: its
   // magnetometer samples lag its gyro by 3.5 samples (docs/fusion.md, "Magnetometer delay").
@@ -203,6 +409,8 @@ int main(int argc, char **argv) {
     const std::string arg = argv[i];
     if (arg == "--check") {
       check = true;
+    } else if (arg == "--cross-validate") {
+      cross = true;
     } else if (arg == "--set") {
       if (i + 1 >= argc) return usage("--set needs NAME=VALUE");
       const std::string kv = argv[++i];
@@ -235,9 +443,7 @@ int main(int argc, char **argv) {
   }
   std::sort(files.begin(), files.end());
 
-  const std::vector<double> betas = {0.005, 0.01, 0.02, 0.03, 0.04, 0.06, 0.08, 0.1, 0.15, 0.2};
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<TrialResult> trials;
+  std::vector<LoadedTrial> loaded;
   for (const auto &path : files) {
     gk::imu_csv::ImuRecording rec;
     try {
@@ -251,9 +457,17 @@ int main(int argc, char **argv) {
                    path.string().c_str());
       return 2;
     }
-    const std::vector<Sample> samples = to_samples(rec);
+    loaded.push_back({path.stem().string(), to_samples(rec)});
+  }
+  if (cross) return cross_validate(loaded, params);
+
+  const std::vector<double> betas = {0.005, 0.01, 0.02, 0.03, 0.04, 0.06, 0.08, 0.1, 0.15, 0.2};
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<TrialResult> trials;
+  for (const LoadedTrial &lt : loaded) {
+    const std::vector<Sample> &samples = lt.samples;
     TrialResult tr;
-    tr.name = path.stem().string();
+    tr.name = lt.name;
 
     std::FILE *trace = nullptr;
     if (!trace_match.empty() && tr.name.find(trace_match) != std::string::npos) {
