@@ -39,7 +39,7 @@ extern "C" {
 
 /** Bytes and alignment of one gk::fusion::Qekf<float> (checked by static_assert in
  *  compact.cpp on every target). */
-#define GK_FW_COMPACT_FILTER_BYTES 864u
+#define GK_FW_COMPACT_FILTER_BYTES 912u
 #define GK_FW_COMPACT_FILTER_ALIGN 16
 
 /** How a unit's counts are converted in compact mode. */

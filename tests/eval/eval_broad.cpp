@@ -147,6 +147,8 @@ std::map<std::string, std::function<void(QekfParams &, double)>> param_setters()
   GK_PARAM(accel_norm_tolerance_m_s2);
   GK_PARAM(accel_gyro_rate_tolerance_rad_s);
   GK_PARAM(accel_reject_m_s2);
+  GK_PARAM(accel_vibration_tolerance_m_s2);
+  GK_PARAM(accel_vibration_tau_s);
   GK_PARAM(mag_noise_uT);
   GK_PARAM(mag_delay_s);
   GK_PARAM(mag_norm_tolerance);
@@ -219,7 +221,10 @@ std::vector<SearchDim> search_space() {
        {3e-4, 5e-4, 1e-3, 2e-3}},
       {"accel_noise_m_s2", &QekfParams::accel_noise_m_s2, {0.25, 0.35, 0.5, 0.7, 1.0}},
       {"mag_gate_min_rad", &QekfParams::mag_gate_min_rad, {0.2, 0.3, 0.4}},
-      {"mag_reference_tau_s", &QekfParams::mag_reference_tau_s, {10.0, 20.0, 40.0}},
+      {"mag_reference_tau_s", &QekfParams::mag_reference_tau_s, {10.0, 20.0, 40.0, 80.0}},
+      {"accel_vibration_tolerance_m_s2",
+       &QekfParams::accel_vibration_tolerance_m_s2,
+       {0.0, 4.0, 8.0, 16.0}},
   };
 }
 

@@ -16,6 +16,8 @@ using gk::fusion::QekfParams;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr double kDt = 0.0035;
 
+double sq(double v) { return v * v; }
+
 // Earth field in ENU at mid latitudes: 20 uT north, 40 uT down.
 template <typename T>
 Eigen::Matrix<T, 3, 1> field_enu() {
@@ -230,6 +232,46 @@ TYPED_TEST(QekfTest, AdaptiveAccelTrustLimitsTiltFromLinearAcceleration) {
   for (int i = 0; i < 500; ++i) g.update(V::Zero(), s.accel, s.mag, T(kDt));
   out = g.update(V::Zero(), (s.accel * T(2)).eval(), s.mag, T(kDt));
   EXPECT_TRUE(out.status & gk::fusion::kStatusAccelRejected);
+}
+
+TYPED_TEST(QekfTest, VibrationIsDetectedAndTheAccelerometerTrustedLess) {
+  using T = TypeParam;
+  using V = Eigen::Matrix<T, 3, 1>;
+  const auto level = Eigen::Quaternion<T>::Identity();
+  const auto s = at_rest(level);
+  // From a 5 deg tilt error, 1 s of samples shaken along IMU x at half the sampling rate
+  // (+-amp m/s^2 on alternate samples, zero mean): the remaining tilt error, and the detector's
+  // energy of the second difference (alternating +-A gives |4 A|^2).
+  auto run = [&](double tolerance_m_s2, double amp_m_s2, double &energy) {
+    QekfParams p;
+    p.accel_vibration_tolerance_m_s2 = tolerance_m_s2;
+    Qekf<T> f(p);
+    f.update(V::Zero(), s.accel, s.mag, T(kDt));
+    auto st = f.state();
+    st.q_enu_from_imu = Eigen::Quaternion<T>(Eigen::AngleAxis<T>(T(5 * kDeg), V::UnitX()));
+    st.P(0, 0) = st.P(1, 1) = T(sq(5 * kDeg));
+    f.set_state(st);
+    typename gk::fusion::QekfOutput<T> o;
+    for (int i = 0; i < 286; ++i) {
+      const T shake = T(i % 2 == 0 ? amp_m_s2 : -amp_m_s2);
+      o = f.update(V::Zero(), (s.accel + V(shake, T(0), T(0))).eval(), s.mag, T(kDt));
+    }
+    energy = static_cast<double>(f.state().vib_energy_m2_s4);
+    return inclination_error(o.q_enu_from_imu, level);
+  };
+  double e_off = 0, e_on = 0, e_still = 0, e_still_off = 0;
+  // No vibration: the detector sees nothing and changes nothing.
+  const double still_on = run(8.0, 0.0, e_still);
+  const double still_off = run(0.0, 0.0, e_still_off);
+  EXPECT_EQ(e_still, 0.0);
+  EXPECT_EQ(still_on, still_off);
+  // Vibration of 6 m/s^2: detected (16 * 36 = 576 m^2/s^4 after 5 time constants), and the tilt
+  // correction slows down (accelerometer variance x 10).
+  const double shaken_off = run(0.0, 6.0, e_off);
+  const double shaken_on = run(8.0, 6.0, e_on);
+  EXPECT_NEAR(e_on, 576.0, 10.0);
+  EXPECT_GT(shaken_on, 1.5 * shaken_off);
+  EXPECT_LT(shaken_on, 5 * kDeg);
 }
 
 TYPED_TEST(QekfTest, BadSamplesAreFlaggedAndTheFilterRecovers) {

@@ -52,6 +52,7 @@ QekfCoefficients<T> Qekf<T>::derive(const QekfParams &p) {
   c.mag_disturbed_var_rate = static_cast<T>(sq(p.mag_disturbed_heading_noise_rad_rts));
   c.inv_accel_norm_tol2 = inv_sq_or_zero<T>(p.accel_norm_tolerance_m_s2);
   c.inv_gyro_rate_tol2 = inv_sq_or_zero<T>(p.accel_gyro_rate_tolerance_rad_s);
+  c.inv_vibration_tol2 = inv_sq_or_zero<T>(p.accel_vibration_tolerance_m_s2);
   c.gyro_saturation_rad_s = static_cast<T>(0.999 * p.gyro_range_rad_s);
   c.accel_saturation_m_s2 = static_cast<T>(0.999 * p.accel_range_m_s2);
   c.mag_saturation_uT = static_cast<T>(0.999 * p.mag_range_uT);
@@ -73,6 +74,8 @@ QekfCoefficients<T> Qekf<T>::derive(const QekfParams &p) {
   c.accel_reject_m_s2 = static_cast<T>(p.accel_reject_m_s2);
   c.accel_lowpass = p.accel_lowpass_tau_s > 0.0;
   c.accel_lowpass_tau_s = static_cast<T>(p.accel_lowpass_tau_s);
+  c.accel_vibration = p.accel_vibration_tolerance_m_s2 > 0.0;
+  c.accel_vibration_tau_s = static_cast<T>(p.accel_vibration_tau_s);
   c.mag_delay = p.mag_delay_s > 0.0;
   c.mag_half_delay_s = static_cast<T>(0.5 * p.mag_delay_s);
   c.mag_norm_tolerance = static_cast<T>(p.mag_norm_tolerance);
@@ -308,6 +311,25 @@ template <typename T>
 void Qekf<T>::update_accel(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, T dt_s,
                            std::uint32_t &status) {
   QekfState<T> &s = state_;
+  T vibration_factor = T(1);
+  if (coeffs_.accel_vibration) {
+    // Energy near half the sampling rate: the second difference a_k - 2 a_(k-1) + a_(k-2) has
+    // the amplitude gain (2 sin(pi f dt))^2 (4 at f = fs/2, 0.016 at fs/50), so hand motion
+    // and gravity, smooth over a few samples, leave only the sensor noise (variance 6 times the
+    // per-sample one), while a vibration of amplitude A near fs/2 (or aliased there) adds up to
+    // 16 A^2 / 2. Such a sample is not a clean view of gravity: the sensor and the rotation into
+    // ENU rectify part of the shaking, so the accelerometer correction is trusted less.
+    const Vec3T d2 = accel_m_s2 - T(2) * s.vib_accel_prev1_m_s2 + s.vib_accel_prev2_m_s2;
+    if (s.vib_history >= 2) {
+      const T alpha = dt_s / (coeffs_.accel_vibration_tau_s + dt_s);
+      s.vib_energy_m2_s4 += alpha * (d2.squaredNorm() - s.vib_energy_m2_s4);
+    } else {
+      ++s.vib_history;
+    }
+    s.vib_accel_prev2_m_s2 = s.vib_accel_prev1_m_s2;
+    s.vib_accel_prev1_m_s2 = accel_m_s2;
+    vibration_factor += s.vib_energy_m2_s4 * coeffs_.inv_vibration_tol2;
+  }
   const T g = coeffs_.gravity_m_s2;
   const T norm_dev = std::abs(accel_m_s2.norm() - g);
   if (coeffs_.accel_reject && norm_dev > coeffs_.accel_reject_m_s2) {
@@ -332,7 +354,7 @@ void Qekf<T>::update_accel(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, T d
   // Eq. (16): R_a = sigma_a^2 I in m/s^2, i.e. (sigma_a / g)^2 on the unit direction, with
   // adaptive trust when the norm leaves g or the body turns fast.
   T r = coeffs_.tilt_var * (T(1) + sq(norm_dev) * coeffs_.inv_accel_norm_tol2) *
-        (T(1) + gyro_rad_s.squaredNorm() * coeffs_.inv_gyro_rate_tol2);
+        (T(1) + gyro_rad_s.squaredNorm() * coeffs_.inv_gyro_rate_tol2) * vibration_factor;
   Eigen::Matrix<T, 6, 2> PHt;
   PHt.col(0) = -s.P.col(1);
   PHt.col(1) = s.P.col(0);

@@ -58,6 +58,14 @@ struct QekfParams {
   double accel_gyro_rate_tolerance_rad_s = 0.0;
   /// A sample whose norm is off g by more than this is not used at all [m/s^2] (0: never).
   double accel_reject_m_s2 = 0.0;
+  /// Vibration (docs/fusion.md, "Vibration"): the accelerometer variance is multiplied by
+  /// 1 + E / this^2, E the low-passed energy of the accelerometer's second difference
+  /// |a_k - 2 a_(k-1) + a_(k-2)|^2 [m/s^2] (0: off). Hand motion and gravity are smooth at the
+  /// sampling rate and add almost nothing to E; a vibration (a motor, tapping) of amplitude A
+  /// near half the sampling rate (or aliased there) adds up to 8 A^2.
+  double accel_vibration_tolerance_m_s2 = 8.0;
+  /// Time constant of the low-pass of that energy [s].
+  double accel_vibration_tau_s = 0.2;
   /// Gravity [m/s^2].
   double gravity_m_s2 = 9.81;
 
@@ -78,7 +86,7 @@ struct QekfParams {
   /// Deviation of the dip angle from the learned reference above which a sample is rejected [rad].
   double mag_dip_tolerance_rad = 0.1745;
   /// Time constant with which the reference norm and dip follow undisturbed samples [s].
-  double mag_reference_tau_s = 20.0;
+  double mag_reference_tau_s = 40.0;
   /// A different but steady field (norm and dip within tolerance of a candidate) is adopted as the
   /// new reference after this long [s] (0: never).
   double mag_new_field_time_s = 20.0;
@@ -165,6 +173,7 @@ struct QekfCoefficients {
   T mag_disturbed_var_rate = 0;  ///< extra heading variance rate while rejected [rad^2/s]
   T inv_accel_norm_tol2 = 0;     ///< 1 / tol^2 (0: off)
   T inv_gyro_rate_tol2 = 0;      ///< 1 / tol^2 (0: off)
+  T inv_vibration_tol2 = 0;      ///< 1 / accel_vibration_tolerance_m_s2^2 (0: off)
   T gyro_saturation_rad_s = 0;   ///< 0.999 * range (0: off)
   T accel_saturation_m_s2 = 0;
   T mag_saturation_uT = 0;
@@ -185,6 +194,8 @@ struct QekfCoefficients {
   T accel_reject_m_s2 = 0;             ///< accel_reject_m_s2 [m/s^2]
   bool accel_lowpass = false;          ///< accel_lowpass_tau_s > 0
   T accel_lowpass_tau_s = 0;           ///< accel_lowpass_tau_s [s]
+  bool accel_vibration = false;        ///< accel_vibration_tolerance_m_s2 > 0
+  T accel_vibration_tau_s = 0;         ///< accel_vibration_tau_s [s]
   bool mag_delay = false;              ///< mag_delay_s > 0
   T mag_half_delay_s = 0;              ///< 0.5 * mag_delay_s [s]
   T mag_norm_tolerance = 0;            ///< mag_norm_tolerance [-]
@@ -218,6 +229,13 @@ struct QekfState {
   Vec3<T> accel_lp_enu_m_s2 = Vec3<T>::Zero();
   bool initialized = false;
   bool heading_initialized = false;
+
+  // Vibration detection: the last two accelerometer samples (IMU frame) [m/s^2], how many of them
+  // are valid (0..2), and the low-passed energy of the second difference [m^2/s^4].
+  Vec3<T> vib_accel_prev1_m_s2 = Vec3<T>::Zero();
+  Vec3<T> vib_accel_prev2_m_s2 = Vec3<T>::Zero();
+  T vib_energy_m2_s4 = 0;
+  int vib_history = 0;
 
   // Rest detection.
   Vec3<T> rest_gyro_lp_rad_s = Vec3<T>::Zero();
