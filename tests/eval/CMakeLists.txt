@@ -11,6 +11,16 @@ set(GK_BROAD_DIR "${PROJECT_SOURCE_DIR}/../shared/data/broad" CACHE PATH
 if(EXISTS "${GK_BROAD_DIR}")
   add_test(NAME eval.broad COMMAND gk_eval_broad "${GK_BROAD_DIR}" --check)
   set_tests_properties(eval.broad PROPERTIES LABELS "eval" TIMEOUT 120)
+  # Issue 25's leave-one-out on two short undisturbed trials (the full 15-trial run takes about
+  # 2 min and is an evaluation, docs/fusion.md "Cross-validation"): the procedure runs and the
+  # held-out mean is within 1.8 deg; one trial is refused with its reason.
+  add_test(NAME eval.broad_cross_validate_short
+           COMMAND gk_eval_broad "${GK_BROAD_DIR}" --cross-validate --check --only 05_ --only 12_)
+  set_tests_properties(eval.broad_cross_validate_short PROPERTIES LABELS "eval" TIMEOUT 120)
+  add_test(NAME eval.broad_cross_validate_one_trial
+           COMMAND gk_eval_broad "${GK_BROAD_DIR}" --cross-validate --only 05_)
+  set_tests_properties(eval.broad_cross_validate_one_trial PROPERTIES LABELS "eval" TIMEOUT 60
+                       PASS_REGULAR_EXPRESSION "--cross-validate needs at least two trials")
 endif()
 
 # The whole pipeline on the simulator (sensor calibration, QEKF, pose calibration, solver) scored

@@ -3,8 +3,9 @@
 // per-trial and mean total / heading / inclination RMSE with the metric of data/broad/README.md.
 //
 //   gk_eval_broad [DIR] [--check] [--set NAME=VALUE]... [--trace SUBSTRING OUT.csv]
-//   gk_eval_broad [DIR] --cross-validate [--set NAME=VALUE]...
+//   gk_eval_broad [DIR] --cross-validate [--check] [--set NAME=VALUE]... [--only SUBSTRING]...
 //
+// --only keeps the trials whose file name contains one of the substrings (all by default).
 // DIR defaults to ../shared/data/broad relative to the repository. --check makes the exit status
 // non-zero when the targets of docs/fusion.md are missed. --set overrides a QekfParams field (for
 // studying the parameters; the defaults are what is reported). One parameter set for all trials:
@@ -16,7 +17,8 @@
 // grids, starting at the defaults, minimising the mean 9D total RMSE; then the held-out trial is
 // scored with them. Every configuration's per-trial RMSEs are computed once and shared by all
 // folds (a fold's objective is the mean of those 14 numbers), so the whole run costs the number
-// of distinct configurations visited times one pass over the trials.
+// of distinct configurations visited times one pass over the trials. With --check the exit
+// status is 1 when the cross-validated mean is above issue 25's 1.8 deg.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -317,9 +319,10 @@ std::string describe(const std::vector<SearchDim> &space, const std::vector<std:
 }
 
 // Leave-one-out: prints per trial the in-sample RMSE (parameters tuned on all trials) and the
-// held-out one (tuned without it), their means and spreads. Returns 0, or 2 if a default is not on
-// its grid.
-int cross_validate(const std::vector<LoadedTrial> &trials, const QekfParams &base) {
+// held-out one (tuned without it), their means and spreads. Returns 0; with @p check 1 when the
+// cross-validated mean is above issue 25's 1.8 deg; 2 if a start value is not on its grid or
+// there are fewer than two trials.
+int cross_validate(const std::vector<LoadedTrial> &trials, const QekfParams &base, bool check) {
   const std::vector<SearchDim> space = search_space();
   // The start point: the given parameters (the defaults, or --set values), which must be on
   // the grids.
@@ -333,6 +336,10 @@ int cross_validate(const std::vector<LoadedTrial> &trials, const QekfParams &bas
                    space[d].name);
       return 2;
     }
+  }
+  if (trials.size() < 2) {
+    std::fprintf(stderr, "gk_eval_broad: --cross-validate needs at least two trials\n");
+    return 2;
   }
   const auto t0 = std::chrono::steady_clock::now();
   ConfigCache cache(trials, base, space);
@@ -386,13 +393,20 @@ int cross_validate(const std::vector<LoadedTrial> &trials, const QekfParams &bas
   std::printf("%-42s | mean %+.2f, sd %.2f, min %+.2f, max %+.2f\n", "held-out - in-sample", m, sd,
               mn, mx);
   std::printf("%zu configurations run (%zu trials each) in %.1f s\n", cache.size(), n, seconds);
+  if (check) {
+    const double held_mean = fold_mean(held, SIZE_MAX);
+    const bool ok = held_mean <= 1.8;
+    std::printf("%s: cross-validated mean %.2f %s 1.8 deg\n", ok ? "target met" : "FAIL", held_mean,
+                ok ? "<=" : ">");
+    return ok ? 0 : 1;
+  }
   return 0;
 }
 
 int usage(const char *msg) {
   std::fprintf(stderr,
                "gk_eval_broad: %s\nusage: gk_eval_broad [DIR] [--check] [--set NAME=VALUE]... "
-               "[--trace SUBSTRING OUT.csv] [--cross-validate]\n",
+               "[--trace SUBSTRING OUT.csv] [--cross-validate] [--only SUBSTRING]...\n",
                msg);
   return 2;
 }
@@ -404,6 +418,7 @@ int main(int argc, char **argv) {
       std::filesystem::path(GK_SOURCE_DIR) / ".." / "shared" / "data" / "broad";
   bool check = false;
   bool cross = false;
+  std::vector<std::string> only;
   QekfParams params;
   // The one BROAD-specific value, a property of its IMU (myon aktos-t), not a tuning: its
   // magnetometer samples lag its gyro by 3.5 samples (docs/fusion.md, "Magnetometer delay").
@@ -427,6 +442,9 @@ int main(int argc, char **argv) {
       const double v = std::strtod(kv.c_str() + eq + 1, &end);
       if (end == kv.c_str() + eq + 1 || *end != '\0') return usage("bad value");
       it->second(params, v);
+    } else if (arg == "--only") {
+      if (i + 1 >= argc) return usage("--only needs SUBSTRING");
+      only.emplace_back(argv[++i]);
     } else if (arg == "--trace") {
       if (i + 2 >= argc) return usage("--trace needs SUBSTRING OUT.csv");
       trace_match = argv[++i];
@@ -440,7 +458,12 @@ int main(int argc, char **argv) {
   std::vector<std::filesystem::path> files;
   std::error_code ec;
   for (const auto &e : std::filesystem::directory_iterator(dir, ec)) {
-    if (e.path().extension() == ".csv") files.push_back(e.path());
+    if (e.path().extension() != ".csv") continue;
+    const std::string stem = e.path().stem().string();
+    const bool wanted = only.empty() || std::any_of(only.begin(), only.end(), [&](const auto &o) {
+                          return stem.find(o) != std::string::npos;
+                        });
+    if (wanted) files.push_back(e.path());
   }
   if (ec || files.empty()) {
     std::fprintf(stderr, "gk_eval_broad: no CSV files in %s\n", dir.string().c_str());
@@ -464,7 +487,7 @@ int main(int argc, char **argv) {
     }
     loaded.push_back({path.stem().string(), to_samples(rec)});
   }
-  if (cross) return cross_validate(loaded, params);
+  if (cross) return cross_validate(loaded, params, check);
 
   const std::vector<double> betas = {0.005, 0.01, 0.02, 0.03, 0.04, 0.06, 0.08, 0.1, 0.15, 0.2};
   const auto t0 = std::chrono::steady_clock::now();
