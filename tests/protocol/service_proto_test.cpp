@@ -152,7 +152,70 @@ TEST(ServiceProtoRoundTrip, FrameAndPosePacketsHaveTheDocumentedSizes) {
   EXPECT_EQ(packet_of(*m).size(), 3u + 1046u);
   m = new_message(GK_SVC_MSG_POSE);
   m->body.pose = tricky_pose(rng);
-  EXPECT_EQ(packet_of(*m).size(), 3u + 1161u);
+  EXPECT_EQ(packet_of(*m).size(), 3u + 1161u + 8u + 28u * 12u);  // minor 2 appended the motion
+}
+
+// Minor 2 appended POSE's motion (the service engine's joint rates and its history's restarts):
+// every bit back; a 1.1 POSE without it parses with a zero motion; a 1.1 POSE with it has
+// trailing bytes; flags or joint bits this version does not have are refused, and a newer
+// minor's unknown flags are ignored.
+TEST(ServiceProtoVersion, PoseMotionOfMinorTwoTravelsAndOlderPosesHaveNone) {
+  std::mt19937_64 rng(5);
+  auto m = new_message(GK_SVC_MSG_POSE);
+  m->body.pose = tricky_pose(rng);
+  m->pose_motion.flags = GK_SVC_MOTION_RATES | GK_SVC_MOTION_RESTART;
+  m->pose_motion.rates_known = 0x0AAAAAAAu;
+  for (int j = 0; j < GK_JOINT_COUNT; ++j) {
+    for (int i = 0; i < 3; ++i)
+      m->pose_motion.omega_body_rad_s[j][i] =
+          0.25f * static_cast<float>(j) - 0.5f * static_cast<float>(i);
+  }
+  m->pose_motion.omega_body_rad_s[3][1] = -0.0f;
+  Bytes p = packet_of(*m);
+  auto back = std::make_unique<gk_svc_message>();
+  ASSERT_EQ(parse(p, nullptr, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_OK);
+  EXPECT_EQ(std::memcmp(&back->pose_motion, &m->pose_motion, sizeof m->pose_motion), 0);
+  // gk_svc_encode_pose_motion writes the same frame as gk_svc_encode of the message.
+  Bytes wire(GK_SVC_MAX_FRAME_BYTES);
+  size_t n = 0;
+  ASSERT_EQ(gk_svc_encode_pose_motion(wire.data(), wire.size(), &n, &m->body.pose, &m->pose_motion),
+            GK_SVC_OK);
+  wire.resize(n);
+  EXPECT_EQ(wire, encode(*m));
+  // As a 1.1 service writes it: minor 1, the pose only.
+  Bytes old = p;
+  old[1] = 1;
+  old.resize(3u + 1161u);
+  ASSERT_EQ(parse(old, nullptr, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_OK);
+  EXPECT_EQ(back->pose_motion.flags, 0u);
+  EXPECT_EQ(back->pose_motion.rates_known, 0u);
+  EXPECT_EQ(back->body.pose.t_ns, m->body.pose.t_ns);
+  old = p;
+  old[1] = 1;
+  EXPECT_EQ(parse(old), GK_SVC_ERR_LENGTH);
+  // Refused bits, at their field's offset.
+  const std::size_t flags_at = 3u + 1161u;
+  Bytes bad = p;
+  bad[flags_at] = 0x04;
+  gk_svc_error error{};
+  EXPECT_EQ(parse(bad, &error, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_ERR_FIELD);
+  EXPECT_STREQ(error.field, "POSE.motion.flags");
+  EXPECT_EQ(error.offset, flags_at);
+  bad = p;
+  bad[flags_at + 7] = 0x10;  // bit 28: no such joint
+  EXPECT_EQ(parse(bad, &error, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_ERR_FIELD);
+  EXPECT_STREQ(error.field, "POSE.motion.rates_known");
+  // A newer minor's flag: ignored.
+  Bytes newer = p;
+  newer[1] = GK_SVC_VERSION_MINOR + 1;
+  newer[flags_at] = 0x07;
+  ASSERT_EQ(parse(newer, nullptr, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_OK);
+  EXPECT_EQ(back->pose_motion.flags, GK_SVC_MOTION_ALL);
+  // The encoder refuses what the decoder refuses.
+  m->pose_motion.flags = 0x04;
+  Bytes out(GK_SVC_MAX_PACKET_BYTES);
+  size_t len = 0;
+  EXPECT_EQ(gk_svc_serialize(out.data(), out.size(), &len, m.get()), GK_SVC_ERR_FIELD);
 }
 
 void fill_text(char *s, std::size_t capacity, char c) {
@@ -374,17 +437,19 @@ TEST(ServiceProtoGolden, PingOfTheDocumentEncodesToItsBytes) {
   auto m = new_message(GK_SVC_MSG_PING);
   m->body.ping.nonce = 0x0102030405060708ull;
   m->body.ping.t_ns = 1000000000;
-  const Bytes packet{0x01, 0x01, 0x03, 0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02,
+  const Bytes packet{0x01, 0x02, 0x03, 0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02,
                      0x01, 0x00, 0xCA, 0x9A, 0x3B, 0x00, 0x00, 0x00, 0x00};
   EXPECT_EQ(packet_of(*m), packet);
-  EXPECT_EQ(gk::service_test::crc32c_reference(packet.data(), packet.size()), 0x264D2B2Cu);
+  EXPECT_EQ(gk::service_test::crc32c_reference(packet.data(), packet.size()), 0x37F62D51u);
   // COBS: each zero of packet || CRC becomes the code byte of the block that it ends.
-  const Bytes wire{0x00, 0x0C, 0x01, 0x01, 0x03, 0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01,
-                   0x04, 0xCA, 0x9A, 0x3B, 0x01, 0x01, 0x01, 0x05, 0x2C, 0x2B, 0x4D, 0x26, 0x00};
+  const Bytes wire{0x00, 0x0C, 0x01, 0x02, 0x03, 0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01,
+                   0x04, 0xCA, 0x9A, 0x3B, 0x01, 0x01, 0x01, 0x05, 0x51, 0x2D, 0xF6, 0x37, 0x00};
   EXPECT_EQ(encode(*m), frame_reference(packet));
   EXPECT_EQ(encode(*m), wire);
-  // The same PING from a 1.0 sender (the document's note): minor 0, its own CRC.
+  // The same PING from a 1.1 and a 1.0 sender (the document's note): their minor, their CRC.
   Bytes old_packet = packet;
+  old_packet[1] = 0x01;
+  EXPECT_EQ(gk::service_test::crc32c_reference(old_packet.data(), old_packet.size()), 0x264D2B2Cu);
   old_packet[1] = 0x00;
   EXPECT_EQ(gk::service_test::crc32c_reference(old_packet.data(), old_packet.size()), 0x29242907u);
 }
@@ -395,7 +460,7 @@ TEST(ServiceProtoGolden, HelloWithoutTokenIsLaidOutAsDocumented) {
   m->body.hello.sides = GK_SVC_SIDES_ALL;
   m->body.hello.caps = GK_SVC_CAP_RING;
   std::strcpy(m->body.hello.client_name, "cli");
-  Bytes expect{0x01, 0x01, 0x01, 0x47, 0x4B, 0x53, 0x56, 0x05, 0x00, 0x00, 0x00, 0x03, 0x00};
+  Bytes expect{0x01, 0x02, 0x01, 0x47, 0x4B, 0x53, 0x56, 0x05, 0x00, 0x00, 0x00, 0x03, 0x00};
   expect.insert(expect.end(), 32, 0x00);
   expect.insert(expect.end(), {0x04, 0x00, 0x63, 0x6C, 0x69, 0x00, 0x01, 0x00, 0x00, 0x00});
   EXPECT_EQ(packet_of(*m), expect);

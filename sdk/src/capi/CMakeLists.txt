@@ -8,7 +8,7 @@ foreach(stage IN LISTS _gk_built)
 endforeach()
 
 add_library(glovekit SHARED library.cpp device.cpp names.cpp pose.cpp pose_angles.cpp pose_at.cpp sim.cpp filter.cpp
-  service_device.cpp gestures.cpp
+  service_device.cpp service_poses.cpp gestures.cpp
   storage.cpp
   $<$<NOT:$<PLATFORM_ID:Windows>>:firmware.cpp>)
 add_library(GloveKit::glovekit ALIAS glovekit)

@@ -79,6 +79,30 @@ void pose_to_c(const device::HandPose &in, gk_hand_pose &out) {
   }
 }
 
+device::HandPose pose_from_c(const gk_hand_pose &in) {
+  device::HandPose out;
+  out.side = in.side;
+  out.index = in.index;
+  out.t_ns = in.t_ns;
+  out.device_time_us = in.device_time_us;
+  out.flags = in.flags;
+  out.measured_units = in.measured_units;
+  out.dof_valid = in.dof_valid;
+  out.dof_at_limit = in.dof_at_limit;
+  out.dof_beyond_limit = in.dof_beyond_limit;
+  for (std::size_t d = 0; d < GK_DOF_COUNT; ++d) out.joint_angles_rad[d] = in.joint_angles_rad[d];
+  for (std::size_t j = 0; j < GK_JOINT_COUNT; ++j) {
+    const gk_joint_pose &p = in.joints[j];
+    device::JointPose &o = out.joints[j];
+    o.p_body_joint_m = Eigen::Vector3d(p.position_m[0], p.position_m[1], p.position_m[2]);
+    const float *q = p.orientation;
+    o.q_body_from_joint = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);  // (w, x, y, z)
+    o.radius_m = p.radius_m;
+    o.valid = p.valid != 0;
+  }
+  return out;
+}
+
 device::FrameUnit unit_from_c(const gk_unit_sample &in) {
   device::FrameUnit out;
   for (int a = 0; a < 3; ++a) {

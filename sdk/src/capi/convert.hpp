@@ -18,6 +18,9 @@ namespace gk::capi {
 void frame_to_c(const device::Frame &in, gk_frame &out);
 /// @p out gets every field of @p in, struct_size sizeof(gk_hand_pose).
 void pose_to_c(const device::HandPose &in, gk_hand_pose &out);
+/// A pose from elsewhere (a service:// client's, docs/pose.md) as the engine's: every field,
+/// each float exact in double, so that pose_to_c() of it gives @p in back bit for bit.
+device::HandPose pose_from_c(const gk_hand_pose &in);
 /// A pushed unit (gk_device_push_samples) as the engine's: samples and flags, exact in double;
 /// the caller's q_world_from_imu too, which the feed does not read (it fuses its own).
 device::FrameUnit unit_from_c(const gk_unit_sample &in);

@@ -10,12 +10,16 @@
 
 #include "capi/error.hpp"
 #include "capi/service_device.hpp"
+#include "capi/service_poses.hpp"
 #include "capi/struct_size.hpp"
 #include "device/device.hpp"
 #include "service/client.hpp"
 
 struct gk_device {
   std::unique_ptr<gk::device::Device> engine;
+  // service://: the received poses for gk_device_get_pose_at(). Declared before `service` so
+  // that it is destroyed after it (members go in reverse): the client's threads push into it.
+  std::unique_ptr<gk::capi::ServicePoses> service_poses;
   std::unique_ptr<gk::service::Client> service;  // service://: glovekitd runs the engine
   std::string uri;  // what was opened (auto:// resolved), for gk_device_get_uri()
 };

@@ -78,26 +78,38 @@ GK_API gk_result gk_device_get_pose_at(const gk_device *device, gk_side side, in
         return r;
       }
     }
+    const gk::device::PoseHistory *history = nullptr;
     if (gk::capi::is_service(device)) {
-      // The service streams finished poses without the gyro rates the history needs.
-      return failf(GK_ERROR_BAD_STATE,
-                   "{}: a service:// device has no pose history in this version; use "
-                   "gk_device_get_latest_pose() or open the glove in-process",
-                   fn);
-    }
-    const gk::device::Link *link = nullptr;
-    if (gk_result r = gk::capi::find_link(fn, device, side, link); r != GK_OK) return r;
-    const gk::device::PoseTracker &poses = device->engine->poses();
-    if (!poses.calibrated(side)) {
-      return failf(GK_ERROR_BAD_STATE,
-                   "{}: the {} side has no pose calibration yet: run gk_calibration_start("
-                   "GK_CALIBRATION_POSE) (docs/calibration.md)",
-                   fn, side == GK_SIDE_LEFT ? "left" : "right");
+      // The poses the client received, with the service engine's joint rates (service_poses.hpp).
+      if (gk_result r = gk::capi::check_side(fn, side); r != GK_OK) return r;
+      if (!device->service->has_side(side)) {
+        return failf(GK_ERROR_NOT_FOUND, "{}: the device has no {} glove", fn,
+                     side == GK_SIDE_LEFT ? "left" : "right");
+      }
+      if (device->service_poses->older_service()) {
+        return failf(GK_ERROR_BAD_STATE,
+                     "{}: the GloveKit service speaks protocol 1.1 or older and sends its poses "
+                     "without the joint rates a pose history needs; update glovekitd, or use "
+                     "gk_device_get_latest_pose()",
+                     fn);
+      }
+      history = &device->service_poses->history(side);
+    } else {
+      const gk::device::Link *link = nullptr;
+      if (gk_result r = gk::capi::find_link(fn, device, side, link); r != GK_OK) return r;
+      const gk::device::PoseTracker &poses = device->engine->poses();
+      if (!poses.calibrated(side)) {
+        return failf(GK_ERROR_BAD_STATE,
+                     "{}: the {} side has no pose calibration yet: run gk_calibration_start("
+                     "GK_CALIBRATION_POSE) (docs/calibration.md)",
+                     fn, side == GK_SIDE_LEFT ? "left" : "right");
+      }
+      history = &poses.history(side);
     }
     gk::device::HandPose pose;
     gk::device::HandVelocity velocity;
     const gk::device::PoseAtAnswer answer =
-        poses.history(side).at(t_ns, pose, out_velocity != nullptr ? &velocity : nullptr);
+        history->at(t_ns, pose, out_velocity != nullptr ? &velocity : nullptr);
     if (answer.status != gk::device::PoseAtStatus::Ok) return refuse(fn, t_ns, answer);
     gk::capi::fill_out(out_pose, [&](gk_hand_pose &full) { gk::capi::pose_to_c(pose, full); });
     if (out_velocity != nullptr) {

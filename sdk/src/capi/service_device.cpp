@@ -123,8 +123,11 @@ gk_result check_small_enum(const char *function, const char *name, const E &valu
 
 gk_result device_open(gk_device **out_device, const char *uri) {
   auto handle = std::make_unique<gk_device>();
+  handle->service_poses = std::make_unique<ServicePoses>();
   handle->service = Client::open(uri);
   handle->service->set_handle(handle.get());
+  // Before start(): the client hands poses on only between start() and stop().
+  handle->service->set_pose_sink(&ServicePoses::sink, handle->service_poses.get());
   *out_device = handle.release();
   return GK_OK;
 }
@@ -137,6 +140,7 @@ int32_t device_has_side(const gk_device *device, gk_side side) {
 
 gk_result device_start(gk_device *device) {
   if (gk_result r = check_device("gk_device_start", device); r != GK_OK) return r;
+  device->service_poses->clear();  // the index starts again at 1, and so does the history
   client_of(device).start();
   return GK_OK;
 }

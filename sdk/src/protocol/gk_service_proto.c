@@ -226,6 +226,14 @@ static void w_bits8(gk_svc_writer *w, uint32_t v, uint32_t allowed, const char *
 
 /* ---- messages: writing --------------------------------------------------------------------- */
 
+/* POSE's motion (minor 2). */
+static void write_pose_motion(gk_svc_writer *w, const gk_svc_pose_motion *v) {
+  size_t j;
+  w_bits32(w, v->flags, GK_SVC_MOTION_ALL, "POSE.motion.flags");
+  w_bits32(w, v->rates_known, GK_SVC_JOINTS_ALL, "POSE.motion.rates_known");
+  for (j = 0; j < GK_JOINT_COUNT; ++j) gk_svc_wf32s(w, v->omega_body_rad_s[j], 3);
+}
+
 static void write_side_state(gk_svc_writer *w, const gk_svc_side_state *s) {
   gk_svc_wbool(w, s->present, "WELCOME.side.present");
   gk_svc_wenum(w, s->link_state, SVC_MAX_LINK_STATE, "WELCOME.side.link_state");
@@ -283,6 +291,7 @@ static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
       break;
     case GK_SVC_MSG_POSE:
       gk_svc_write_pose(w, &m->body.pose);
+      write_pose_motion(w, &m->pose_motion); /* minor 2 */
       break;
     case GK_SVC_MSG_LINK_STATE:
       gk_svc_wenum(w, m->body.link_state.side, SVC_MAX_SIDE, "LINK_STATE.side");
@@ -398,6 +407,13 @@ gk_svc_result gk_svc_encode_frame(uint8_t *out, size_t capacity, size_t *out_len
 
 gk_svc_result gk_svc_encode_pose(uint8_t *out, size_t capacity, size_t *out_len,
                                  const gk_hand_pose *pose) {
+  return gk_svc_encode_pose_motion(out, capacity, out_len, pose, NULL);
+}
+
+gk_svc_result gk_svc_encode_pose_motion(uint8_t *out, size_t capacity, size_t *out_len,
+                                        const gk_hand_pose *pose,
+                                        const gk_svc_pose_motion *motion) {
+  static const gk_svc_pose_motion none; /* zero: no rates, no restart */
   uint8_t packet[GK_SVC_MAX_PACKET_BYTES + GK_SVC_CRC_BYTES];
   gk_svc_writer w;
   if (out_len != NULL) *out_len = 0;
@@ -409,6 +425,7 @@ gk_svc_result gk_svc_encode_pose(uint8_t *out, size_t capacity, size_t *out_len,
   w.field = "";
   write_header(&w, GK_SVC_MSG_POSE);
   gk_svc_write_pose(&w, pose);
+  write_pose_motion(&w, motion != NULL ? motion : &none);
   if (w.err != GK_SVC_OK) return w.err;
   return frame_packet(out, capacity, out_len, packet, w.n);
 }
@@ -426,6 +443,18 @@ static void read_magic(gk_svc_reader *r, const char *field) {
   if (gk_svc_r32(r, field) != GK_SVC_MAGIC && r->err == GK_SVC_OK) {
     r->pos = at;
     gk_svc_r_fail(r, GK_SVC_ERR_FIELD, field);
+  }
+}
+
+/* POSE's motion (minor 2): flags this version does not know are refused from a peer of this or
+ * an older minor, ignored from a newer one (which may have added them). */
+static void read_pose_motion(gk_svc_reader *r, gk_svc_pose_motion *v, uint8_t minor) {
+  size_t j;
+  v->flags = minor <= GK_SVC_VERSION_MINOR ? r_bits32(r, GK_SVC_MOTION_ALL, "POSE.motion.flags")
+                                           : gk_svc_r32(r, "POSE.motion.flags") & GK_SVC_MOTION_ALL;
+  v->rates_known = r_bits32(r, GK_SVC_JOINTS_ALL, "POSE.motion.rates_known");
+  for (j = 0; j < GK_JOINT_COUNT; ++j) {
+    gk_svc_rf32s(r, v->omega_body_rad_s[j], 3, "POSE.motion.omega_body_rad_s");
   }
 }
 
@@ -479,6 +508,8 @@ static void read_body(gk_svc_reader *r, gk_svc_message *m) {
       break;
     case GK_SVC_MSG_POSE:
       gk_svc_read_pose(r, &m->body.pose);
+      if (m->minor >= 2)
+        read_pose_motion(r, &m->pose_motion, m->minor); /* else zero (parse's memset) */
       break;
     case GK_SVC_MSG_LINK_STATE:
       m->body.link_state.side = gk_svc_renum(r, SVC_MAX_SIDE, "LINK_STATE.side");

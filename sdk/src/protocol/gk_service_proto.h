@@ -43,7 +43,7 @@ extern "C" {
 #define GK_SVC_VERSION_MAJOR 1
 /** Minor version: the second byte of every packet. A newer minor only appends: the decoder
  *  accepts it and ignores the bytes after the fields it knows. */
-#define GK_SVC_VERSION_MINOR 1
+#define GK_SVC_VERSION_MINOR 2
 
 /** Packet header: major (u8), minor (u8), type (u8). */
 #define GK_SVC_HEADER_BYTES 3
@@ -86,6 +86,18 @@ extern "C" {
 #define GK_SVC_CAP_RING 0x01u
 /** Every caps bit of this version (a newer minor's unknown bits are ignored, not refused). */
 #define GK_SVC_CAP_ALL 0x01u
+
+/** POSE motion flags (minor 2): `rates_known` and `omega_body_rad_s` are the service's engine's
+ *  joint rates of this pose (the ones its own pose history predicts with). */
+#define GK_SVC_MOTION_RATES 0x01u
+/** POSE motion flags (minor 2): the service's pose history starts afresh with this pose (a new
+ *  pose calibration or re-centre, a stream whose time went back, the service's first pose of the
+ *  side): the poses before it are in another body frame or stream and must not be blended in. */
+#define GK_SVC_MOTION_RESTART 0x02u
+/** Every motion flag of this version (others are refused). */
+#define GK_SVC_MOTION_ALL 0x03u
+/** Every bit of `rates_known`: one per gk_joint. */
+#define GK_SVC_JOINTS_ALL ((uint32_t)((1ull << GK_JOINT_COUNT) - 1u))
 
 /** HELLO/WELCOME sides: bit (1 << gk_side). */
 #define GK_SVC_SIDE_BIT(side) (1u << (uint32_t)(side))
@@ -362,6 +374,17 @@ typedef struct gk_svc_reply {
   } payload;
 } gk_svc_reply;
 
+/** @brief What minor 2 appends to a POSE: the joint rates the service's engine keeps with the
+ *  pose in its pose history (device/pose_history.hpp), so that a client's history of the same
+ *  poses interpolates and predicts as the service's does (docs/pose.md). All zero from a sender
+ *  of an older minor, whose POSE ends before it. */
+typedef struct gk_svc_pose_motion {
+  uint32_t flags;       /**< GK_SVC_MOTION_* bits. */
+  uint32_t rates_known; /**< Bit (1 << gk_joint): that joint's angular rate is known (RATES). */
+  /** Each joint's angular rate, body frame axes, rad/s (0 where not known). */
+  float omega_body_rad_s[GK_JOINT_COUNT][3];
+} gk_svc_pose_motion;
+
 /** @brief Any message: `type` says which member of `body` is valid. */
 typedef struct gk_svc_message {
   uint8_t major;    /**< Decoded: the packet's major. Ignored by encoders (they write ours). */
@@ -381,6 +404,7 @@ typedef struct gk_svc_message {
     gk_svc_reply reply;           /**< REPLY */
     gk_svc_bye bye;               /**< BYE */
   } body;
+  gk_svc_pose_motion pose_motion; /**< POSE: the fields minor 2 appended (zero when older). */
 } gk_svc_message;
 
 /** @brief Why a frame was refused: for the log and for REFUSED/BYE texts. */
@@ -433,6 +457,10 @@ gk_svc_result gk_svc_encode_frame(uint8_t *out, size_t capacity, size_t *out_len
 /** @brief gk_svc_encode() of a POSE, straight from the public struct (no gk_svc_message). */
 gk_svc_result gk_svc_encode_pose(uint8_t *out, size_t capacity, size_t *out_len,
                                  const gk_hand_pose *pose);
+
+/** @brief gk_svc_encode_pose() with minor 2's @p motion (NULL: all zero, no rates). */
+gk_svc_result gk_svc_encode_pose_motion(uint8_t *out, size_t capacity, size_t *out_len,
+                                        const gk_hand_pose *pose, const gk_svc_pose_motion *motion);
 
 /** @brief Cuts @p text to fit @p capacity (NUL included) at a character boundary and replaces
  *  every byte that is not part of valid UTF-8 by '?': a text from elsewhere (an OS message, a

@@ -360,7 +360,7 @@ void Client::ring_loop(gk_svc_ring_reader &ring, const std::atomic<bool> &stop) 
       if (expected == GK_SVC_MSG_FRAME) {
         on_frame(message->body.frame);
       } else {
-        on_pose(message->body.pose);
+        on_pose(message->body.pose, message->minor >= 2 ? &message->pose_motion : nullptr);
       }
     }
     gk_svc_ring_wait(&ring, seen, kReadSliceNs);
@@ -509,6 +509,12 @@ void Client::set_pose_callback(gk_pose_callback callback, void *payload) {
   pose_payload_ = payload;
 }
 
+void Client::set_pose_sink(PoseSink sink, void *context) {
+  std::lock_guard lock(callback_mutex_);
+  pose_sink_ = sink;
+  pose_sink_context_ = context;
+}
+
 void Client::set_link_callback(gk_link_callback callback, void *payload) {
   std::lock_guard lock(callback_mutex_);
   link_callback_ = callback;
@@ -545,7 +551,7 @@ void Client::on_frame(const gk_frame &received) {
   if (frame_callback_ != nullptr) frame_callback_(handle_, &frame, frame_payload_);
 }
 
-void Client::on_pose(const gk_hand_pose &received) {
+void Client::on_pose(const gk_hand_pose &received, const gk_svc_pose_motion *motion) {
   if (received.side != GK_SIDE_LEFT && received.side != GK_SIDE_RIGHT) return;
   gk_hand_pose pose = received;
   {
@@ -560,6 +566,7 @@ void Client::on_pose(const gk_hand_pose &received) {
   }
   published_.notify_all();
   std::lock_guard lock(callback_mutex_);
+  if (pose_sink_ != nullptr) pose_sink_(pose_sink_context_, pose, motion);
   if (pose_callback_ != nullptr) pose_callback_(handle_, &pose, pose_payload_);
 }
 

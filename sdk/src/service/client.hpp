@@ -86,6 +86,13 @@ class Client {
 
   void set_frame_callback(gk_frame_callback callback, void *payload);
   void set_pose_callback(gk_pose_callback callback, void *payload);
+  /// Receives every pose that reaches the pose callback, just before it (so that a pose
+  /// callback finds its pose in the sink's history), with the service engine's joint rates of
+  /// it: @p motion is null when the service's POSE had none (a service of minor 1 or older).
+  /// capi keeps the poses for gk_device_get_pose_at() (docs/pose.md); set once after open().
+  using PoseSink = void (*)(void *context, const gk_hand_pose &pose,
+                            const gk_svc_pose_motion *motion);
+  void set_pose_sink(PoseSink sink, void *context);
   void set_link_callback(gk_link_callback callback, void *payload);
 
   /// Sends REQUEST @p operation (a gk_svc_op) with @p args and waits for its REPLY. Throws
@@ -107,7 +114,8 @@ class Client {
     std::shared_ptr<gk_svc_ring_reader> ring;  ///< mapped when the ring was granted
   };
   void on_frame(const gk_frame &frame);
-  void on_pose(const gk_hand_pose &pose);
+  /// @p motion: the POSE's minor-2 motion, or null from an older service.
+  void on_pose(const gk_hand_pose &pose, const gk_svc_pose_motion *motion);
   void on_link_state(gk_side side, gk_link_state state, std::string_view message);
   void on_gap(gk_side side, std::uint64_t frames_dropped);
   void on_event(const Event &event);
@@ -176,6 +184,8 @@ class Client {
   void *frame_payload_ = nullptr;
   gk_pose_callback pose_callback_ = nullptr;
   void *pose_payload_ = nullptr;
+  PoseSink pose_sink_ = nullptr;
+  void *pose_sink_context_ = nullptr;
   gk_link_callback link_callback_ = nullptr;
   void *link_payload_ = nullptr;
 

@@ -177,7 +177,7 @@ void Reader::deliver(const gk_svc_message &m, Client &client) {
       break;
     }
     case GK_SVC_MSG_POSE:
-      client.on_pose(m.body.pose);
+      client.on_pose(m.body.pose, m.minor >= 2 ? &m.pose_motion : nullptr);
       break;
     case GK_SVC_MSG_LINK_STATE: {
       const gk_svc_link_state &l = m.body.link_state;
