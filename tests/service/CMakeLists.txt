@@ -24,7 +24,7 @@ endif()
 # the keepalive (a hung service, a silent live one).
 if(TARGET glovekitd AND TARGET glovekit_cli AND NOT WIN32)
   gk_test(gk_service_client_tests
-    SOURCES service_client_test.cpp service_keepalive_test.cpp
+    SOURCES service_client_test.cpp service_keepalive_test.cpp service_pose_at_test.cpp
     LIBS glovekit gk_protocol Threads::Threads
     LABELS "service")
   target_compile_definitions(gk_service_client_tests PRIVATE
