@@ -3,13 +3,15 @@
 // XR_EXT_hand_tracking. It knows nothing of GloveKit: with the GloveKit layer enabled
 // (docs/openxr.md) the hands are the gloves'.
 //
-//   gk_openxr_hello [--seconds S] [--print-every N] [--require-active]
+//   gk_openxr_hello [--seconds S] [--print-every N] [--require-active] [--aim]
 //
 // It creates an instance with XR_EXT_hand_tracking (and XR_MND_headless where the runtime has it:
-// no graphics API is needed), runs a session for S seconds (default 5), locates both hands at
-// every frame's predicted display time in the LOCAL space and prints the palm, wrist and the
-// index and thumb tips every N frames (default 45). --require-active exits 1 if a hand was never
-// active. Exit status: 0, 1 for a failed OpenXR call, 2 for bad usage.
+// no graphics API is needed; with --aim also XR_FB_hand_tracking_aim where the headers and the
+// runtime have it, whose XrHandTrackingAimStateFB it asks at every frame and prints), runs
+// a session for S seconds (default 5), locates both hands at every frame's predicted display time
+// in the LOCAL space and prints the palm, wrist and the index and thumb tips every N frames
+// (default 45). --require-active exits 1 if a hand was never active. Exit status: 0, 1 for a failed
+// OpenXR call, 2 for bad usage.
 #include <openxr/openxr.h>
 
 #include <cstdio>
@@ -65,6 +67,7 @@ struct Options {
   double seconds = 5.0;
   long print_every = 45;
   bool require_active = false;
+  bool aim = false;
 };
 
 int run(const Options &opt) {
@@ -78,6 +81,13 @@ int run(const Options &opt) {
   std::vector<const char *> extensions{XR_EXT_HAND_TRACKING_EXTENSION_NAME};
   const bool headless = runtime_has(XR_MND_HEADLESS_EXTENSION_NAME);
   if (headless) extensions.push_back(XR_MND_HEADLESS_EXTENSION_NAME);
+#ifdef XR_FB_hand_tracking_aim
+  const bool aim = opt.aim && runtime_has(XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME);
+  if (aim) {
+    extensions.push_back(XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME);
+    std::printf("aim: %s enabled\n", XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME);
+  }
+#endif
 
   auto create = xr_struct<XrInstanceCreateInfo>(XR_TYPE_INSTANCE_CREATE_INFO);
   std::snprintf(create.applicationInfo.applicationName, XR_MAX_APPLICATION_NAME_SIZE,
@@ -173,6 +183,21 @@ int run(const Options &opt) {
         locate.baseSpace = local;
         locate.time = frame.predictedDisplayTime;
         check(locate_joints(trackers[h], &locate, &locations), "xrLocateHandJointsEXT");
+#ifdef XR_FB_hand_tracking_aim
+        // The aim state in a locate of its own, chained straight to the locations: Khronos' core
+        // validation layer (1.0.20) checks each chained structure's own next chain against the
+        // structures that extend it, so XrHandTrackingAimStateFB after XrHandJointVelocitiesEXT
+        // (or the other way round) is reported as invalid although both extend the locations.
+        auto aim_state = xr_struct<XrHandTrackingAimStateFB>(XR_TYPE_HAND_TRACKING_AIM_STATE_FB);
+        if (aim) {
+          XrHandJointLocationEXT aim_joints[XR_HAND_JOINT_COUNT_EXT];
+          auto aim_locations =
+              xr_struct<XrHandJointLocationsEXT>(XR_TYPE_HAND_JOINT_LOCATIONS_EXT, &aim_state);
+          aim_locations.jointCount = XR_HAND_JOINT_COUNT_EXT;
+          aim_locations.jointLocations = aim_joints;
+          check(locate_joints(trackers[h], &locate, &aim_locations), "xrLocateHandJointsEXT (aim)");
+        }
+#endif
         if (locations.isActive) {
           ++active[h];
           if (first_active[h] < 0) first_active[h] = frames;
@@ -206,6 +231,13 @@ int run(const Options &opt) {
           std::printf(" index_tip_v %+.2f %+.2f %+.2f m/s", v.linearVelocity.x, v.linearVelocity.y,
                       v.linearVelocity.z);
         }
+#ifdef XR_FB_hand_tracking_aim
+        if (aim && (aim_state.status & XR_HAND_TRACKING_AIM_VALID_BIT_FB) != 0) {
+          std::printf(" aim %+.3f %+.3f %+.3f pinch_index %.2f", aim_state.aimPose.position.x,
+                      aim_state.aimPose.position.y, aim_state.aimPose.position.z,
+                      aim_state.pinchStrengthIndex);
+        }
+#endif
         std::printf("\n");
       }
       auto end = xr_struct<XrFrameEndInfo>(XR_TYPE_FRAME_END_INFO);
@@ -260,9 +292,12 @@ int main(int argc, char **argv) {
       }
     } else if (arg == "--require-active") {
       opt.require_active = true;
+    } else if (arg == "--aim") {
+      opt.aim = true;
     } else {
       std::fprintf(stderr,
-                   "usage: gk_openxr_hello [--seconds S] [--print-every N] [--require-active]\n");
+                   "usage: gk_openxr_hello [--seconds S] [--print-every N] [--require-active] "
+                   "[--aim]\n");
       return 2;
     }
   }

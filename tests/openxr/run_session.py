@@ -27,6 +27,10 @@ def main():
                         help="gk_openxr_store_calibration: store a pose calibration first, so that "
                         "the hands are active from the start (else the layer calibrates, which "
                         "takes the simulator's script about 9 s)")
+    parser.add_argument("--aim", action="store_true",
+                        help="the sample also asks XR_FB_hand_tracking_aim's XrHandTrackingAimStateFB "
+                        "(Debian's core validation layer 1.0.20 reports it as an invalid structure "
+                        "in XrHandJointLocationsEXT's next chain: docs/openxr.md)")
     args = parser.parse_args()
 
     with tempfile.TemporaryDirectory(prefix="gk-openxr-") as tmp:
@@ -44,7 +48,10 @@ def main():
         else:
             seconds += 9.0  # the layer's own pose calibration on the simulator's script
         start = time.monotonic()
-        run = subprocess.run([args.sample, "--seconds", str(seconds), "--require-active"],
+        command = [args.sample, "--seconds", str(seconds), "--require-active"]
+        if args.aim:
+            command.append("--aim")
+        run = subprocess.run(command,
                              env=env, capture_output=True, text=True, timeout=seconds + 60)
         wall = time.monotonic() - start
         sys.stdout.write(run.stdout)
@@ -55,10 +62,18 @@ def main():
     warnings = len(re.findall(r"VALID_WARNING", messages))
     active_lines = {side: len(re.findall(rf"^t=.* {side} +palm [-+]", run.stdout, re.M))
                     for side in ("left", "right")}
+    # With XR_FB_hand_tracking_aim (where the headers and the layer have it) the sample chains
+    # XrHandTrackingAimStateFB to every locate: the validation layer judges it, and each hand
+    # must print a valid aim pose.
+    aim_enabled = re.search(r"^aim: XR_FB_hand_tracking_aim enabled", run.stdout, re.M) is not None
+    aim_lines = {side: len(re.findall(rf"^t=.* {side} +palm .* aim [-+]", run.stdout, re.M))
+                 for side in ("left", "right")}
     frames = re.search(r"^frames (\d+) over", run.stdout, re.M)
     print(f"session: {seconds:.1f} s of frames ({wall:.1f} s wall), "
           f"{frames.group(1) if frames else '?'} frames; printed poses: left {active_lines['left']}, "
-          f"right {active_lines['right']}; validation: {errors} errors, {warnings} warnings")
+          f"right {active_lines['right']}; aim poses: left {aim_lines['left']}, "
+          f"right {aim_lines['right']} ({'chained' if aim_enabled else 'not enabled'}); "
+          f"validation: {errors} errors, {warnings} warnings")
     if errors or warnings:
         print("validation layer messages:\n" + messages[:4000])
         return 1
@@ -67,6 +82,9 @@ def main():
         return 1
     if min(active_lines.values()) == 0:
         print("a hand printed no pose")
+        return 1
+    if aim_enabled and min(aim_lines.values()) == 0:
+        print("a hand printed no valid aim pose (XR_FB_hand_tracking_aim)")
         return 1
     return 0
 
