@@ -212,3 +212,47 @@ TEST_F(ServicePoseAt, InterpolatesAndPredictsTheReceivedPosesAndRefusesOutsideTh
 }
 
 }  // namespace
+
+// The service's history starts afresh when its pose calibration changes (here: loaded again
+// while streaming); the POSE's RESTART makes the client's history do the same, so no pose of the
+// old body frame is blended into the new one. A service that stops stops the answers.
+TEST_F(ServicePoseAt, ForgetsThePosesBeforeTheServicesCalibrationChangedAndAStoppedService) {
+  const std::string store = service_.dir() + "/calibration";
+  std::filesystem::create_directories(store);
+  ASSERT_NO_FATAL_FAILURE(store_pose_calibration(store));
+  std::string why;
+  ASSERT_TRUE(service_.start("sim://", false, &why)) << why;
+  ASSERT_EQ(gk_device_open(&device_, service_.uri().c_str()), GK_OK) << last_error();
+  gk_device *d = device_;
+  ASSERT_EQ(gk_calibration_load(d, store.c_str()), GK_OK) << last_error();
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  gk_hand_pose before = GK_HAND_POSE_INIT;
+  std::uint64_t last = 0;
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_EQ(gk_device_wait_pose(d, GK_SIDE_LEFT, last, 5'000'000'000, &before), GK_OK)
+        << last_error();
+    last = before.index;
+  }
+  gk_hand_pose pose = GK_HAND_POSE_INIT;
+  ASSERT_EQ(gk_device_get_pose_at(d, GK_SIDE_LEFT, before.t_ns, &pose, nullptr), GK_OK)
+      << last_error();
+  ASSERT_EQ(gk_calibration_load(d, store.c_str()), GK_OK) << last_error();  // a new calibration
+  gk_hand_pose after = GK_HAND_POSE_INIT;
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_EQ(gk_device_wait_pose(d, GK_SIDE_LEFT, last, 5'000'000'000, &after), GK_OK)
+        << last_error();
+    last = after.index;
+  }
+  ASSERT_LT(after.index - before.index + 20, static_cast<std::uint64_t>(GK_POSE_HISTORY_FRAMES));
+  // Still inside 128 frames, but before the restart: gone.
+  EXPECT_EQ(gk_device_get_pose_at(d, GK_SIDE_LEFT, before.t_ns, &pose, nullptr), GK_ERROR_NOT_FOUND)
+      << last_error();
+  EXPECT_EQ(gk_device_get_pose_at(d, GK_SIDE_LEFT, after.t_ns, &pose, nullptr), GK_OK)
+      << last_error();
+
+  // The service goes away: 50 ms after its last pose nothing is answered as current.
+  ASSERT_EQ(service_.stop(), 0);
+  std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(gk_device_get_pose_at(d, GK_SIDE_LEFT, gk_now_ns(), &pose, nullptr), GK_ERROR_TIMEOUT)
+      << last_error();
+}
