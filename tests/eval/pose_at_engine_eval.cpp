@@ -3,7 +3,11 @@
 // API only): sim:// in real time with its default sensor errors, pose-calibrated from the
 // motion's holds, both sides.
 //
-//   gk_eval_pose_at_engine [--seconds S] [--seed N]
+//   gk_eval_pose_at_engine [--seconds S] [--seed N] [--uri URI]
+//
+// --uri opens another device instead of sim://?seed=N: a service:// one, whose glovekitd runs
+// `--device sim://?seed=N`, scores the client's pose history (docs/service.md "The pose at a
+// requested time") the same way, against the client's own later poses.
 //
 // In the pose callback (the side's stream thread, right after the frame entered the history, so
 // it is the newest) the pose is asked for 10, 20 and 50 ms ahead: predicted from the fused
@@ -122,14 +126,17 @@ void on_pose(gk_device *device, const gk_hand_pose *pose, void *payload) {
 int main(int argc, char **argv) {
   double seconds = 30.0;
   unsigned long long seed = 1;
+  std::string uri_arg;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     if (a == "--seconds" && i + 1 < argc) {
       seconds = std::strtod(argv[++i], nullptr);
     } else if (a == "--seed" && i + 1 < argc) {
       seed = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--uri" && i + 1 < argc) {
+      uri_arg = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: gk_eval_pose_at_engine [--seconds S] [--seed N]\n");
+      std::fprintf(stderr, "usage: gk_eval_pose_at_engine [--seconds S] [--seed N] [--uri URI]\n");
       return 2;
     }
   }
@@ -141,7 +148,7 @@ int main(int argc, char **argv) {
   Context ctx;
   for (SideState &s : ctx.sides) s.pending.reserve(64);
   gk_device *device = nullptr;
-  const std::string uri = "sim://?seed=" + std::to_string(seed);
+  const std::string uri = uri_arg.empty() ? "sim://?seed=" + std::to_string(seed) : uri_arg;
   if (gk_device_open(&device, uri.c_str()) != GK_OK) {
     std::fprintf(stderr, "gk_eval_pose_at_engine: %s\n", gk_last_error_message());
     return 1;
