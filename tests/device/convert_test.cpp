@@ -133,6 +133,40 @@ TEST(Convert, PoseFieldByField) {
   EXPECT_EQ(std::memcmp(&out, &other, kFields), 0);
 }
 
+// A service:// client's pose into the engine's (capi/service_poses.cpp): every field, and back to
+// the same bytes (each float exact in double), so pose_at at a received pose's time gives it.
+TEST(Convert, PoseFromCFieldByFieldAndBackBitForBit) {
+  gk_hand_pose c = GK_HAND_POSE_INIT;
+  pose_to_c(sample_pose(), c);
+  c.joints[4].orientation[2] = -0.0f;  // the sign of zero survives too
+  const device::HandPose in = pose_from_c(c);
+  EXPECT_EQ(in.side, c.side);
+  EXPECT_EQ(in.index, c.index);
+  EXPECT_EQ(in.t_ns, c.t_ns);
+  EXPECT_EQ(in.device_time_us, c.device_time_us);
+  EXPECT_EQ(in.flags, c.flags);
+  EXPECT_EQ(in.measured_units, c.measured_units);
+  EXPECT_EQ(in.dof_valid, c.dof_valid);
+  EXPECT_EQ(in.dof_at_limit, c.dof_at_limit);
+  EXPECT_EQ(in.dof_beyond_limit, c.dof_beyond_limit);
+  for (int d = 0; d < GK_DOF_COUNT; ++d) {
+    EXPECT_EQ(in.joint_angles_rad[static_cast<std::size_t>(d)], c.joint_angles_rad[d]) << d;
+  }
+  for (int j = 0; j < GK_JOINT_COUNT; ++j) {
+    const device::JointPose &jp = in.joints[static_cast<std::size_t>(j)];
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(jp.p_body_joint_m[a], c.joints[j].position_m[a]) << j;
+    EXPECT_EQ(jp.q_body_from_joint.w(), c.joints[j].orientation[0]) << j;
+    EXPECT_EQ(jp.q_body_from_joint.x(), c.joints[j].orientation[1]) << j;
+    EXPECT_EQ(jp.q_body_from_joint.y(), c.joints[j].orientation[2]) << j;
+    EXPECT_EQ(jp.q_body_from_joint.z(), c.joints[j].orientation[3]) << j;
+    EXPECT_EQ(jp.radius_m, c.joints[j].radius_m) << j;
+    EXPECT_EQ(jp.valid, c.joints[j].valid != 0) << j;
+  }
+  gk_hand_pose back = GK_HAND_POSE_INIT;
+  pose_to_c(in, back);
+  EXPECT_EQ(std::memcmp(&back, &c, sizeof back), 0);
+}
+
 TEST(Convert, PushedUnitFieldByField) {
   gk_unit_sample in{};
   for (int a = 0; a < 3; ++a) {
