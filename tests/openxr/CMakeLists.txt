@@ -57,6 +57,18 @@ if(TARGET gk_openxr_hello)
   set_tests_properties(openxr.sample_validated PROPERTIES LABELS openxr TIMEOUT 120
     ENVIRONMENT "${gk_xr_env};XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation:XR_APILAYER_GLOVEKIT_hand_tracking")
 
+  # The same session with the gloves in glovekitd (issue 22's default when it runs): the layer's
+  # xrLocateHandJointsEXT answers at the display time from a service:// client's pose history.
+  if(TARGET glovekitd)
+    add_test(NAME openxr.sample_through_service
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_session.py
+              --sample $<TARGET_FILE:gk_openxr_hello> --seconds 2
+              --calibrate $<TARGET_FILE:gk_openxr_store_calibration>
+              --glovekitd $<TARGET_FILE:glovekitd>)
+    set_tests_properties(openxr.sample_through_service PROPERTIES LABELS openxr TIMEOUT 120
+      ENVIRONMENT "${gk_xr_env};XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation:XR_APILAYER_GLOVEKIT_hand_tracking")
+  endif()
+
   # The way a user turns it on: the implicit manifest and GLOVEKIT_OPENXR=1 (validation enabled
   # too, as issue 23 checks it).
   add_test(NAME openxr.sample_implicit

@@ -27,6 +27,10 @@ def main():
                         help="gk_openxr_store_calibration: store a pose calibration first, so that "
                         "the hands are active from the start (else the layer calibrates, which "
                         "takes the simulator's script about 9 s)")
+    parser.add_argument("--glovekitd", metavar="PROGRAM",
+                        help="run the gloves in this glovekitd (sim://, the stored calibration) and "
+                        "point the layer at it (GLOVEKIT_OPENXR_URI=service://): the hands come "
+                        "through a service:// client's pose history")
     parser.add_argument("--aim", action="store_true",
                         help="the sample also asks XR_FB_hand_tracking_aim's XrHandTrackingAimStateFB "
                         "(Debian's core validation layer 1.0.20 reports it as an invalid structure "
@@ -47,6 +51,21 @@ def main():
                            timeout=120)
         else:
             seconds += 9.0  # the layer's own pose calibration on the simulator's script
+        service = None
+        if args.glovekitd:
+            socket = os.path.join(tmp, "service.sock")
+            ready = os.path.join(tmp, "ready")
+            service = subprocess.Popen([args.glovekitd, "--foreground", "--device", "sim://",
+                                        "--socket", socket, "--ready-file", ready,
+                                        "--log-level", "warning"], env=env)
+            deadline = time.monotonic() + 30
+            while not os.path.exists(ready) and service.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.05)
+            if not os.path.exists(ready):
+                print("glovekitd did not start")
+                service.kill()
+                return 1
+            env["GLOVEKIT_OPENXR_URI"] = "service://?socket=" + socket
         start = time.monotonic()
         command = [args.sample, "--seconds", str(seconds), "--require-active"]
         if args.aim:
@@ -54,6 +73,9 @@ def main():
         run = subprocess.run(command,
                              env=env, capture_output=True, text=True, timeout=seconds + 60)
         wall = time.monotonic() - start
+        if service is not None:
+            service.terminate()
+            service.wait(timeout=30)
         sys.stdout.write(run.stdout)
         sys.stderr.write(run.stderr)
         messages = open(log, encoding="utf-8", errors="replace").read() if os.path.exists(log) else ""
