@@ -28,13 +28,14 @@ def main():
                         "the hands are active from the start (else the layer calibrates, which "
                         "takes the simulator's script about 9 s)")
     parser.add_argument("--glovekitd", metavar="PROGRAM",
-                        help="run the gloves in this glovekitd (sim://, the stored calibration) and "
-                        "point the layer at it (GLOVEKIT_OPENXR_URI=service://): the hands come "
-                        "through a service:// client's pose history")
+                        help="run the gloves in this glovekitd (sim://, the stored calibration) "
+                        "and point the layer at it (GLOVEKIT_OPENXR_URI=service://): the hands "
+                        "come through a service:// client's pose history")
     parser.add_argument("--aim", action="store_true",
-                        help="the sample also asks XR_FB_hand_tracking_aim's XrHandTrackingAimStateFB "
-                        "(Debian's core validation layer 1.0.20 reports it as an invalid structure "
-                        "in XrHandJointLocationsEXT's next chain: docs/openxr.md)")
+                        help="the sample also asks XR_FB_hand_tracking_aim's "
+                        "XrHandTrackingAimStateFB (Debian's core validation layer 1.0.20 reports "
+                        "it as an invalid structure in XrHandJointLocationsEXT's next chain: "
+                        "docs/openxr.md)")
     args = parser.parse_args()
 
     with tempfile.TemporaryDirectory(prefix="gk-openxr-") as tmp:
@@ -59,7 +60,8 @@ def main():
                                         "--socket", socket, "--ready-file", ready,
                                         "--log-level", "warning"], env=env)
             deadline = time.monotonic() + 30
-            while not os.path.exists(ready) and service.poll() is None and time.monotonic() < deadline:
+            while (not os.path.exists(ready) and service.poll() is None
+                   and time.monotonic() < deadline):
                 time.sleep(0.05)
             if not os.path.exists(ready):
                 print("glovekitd did not start")
