@@ -379,6 +379,63 @@ class AtomicOutput {
   files::OutputFile file_;
 };
 
+/// The sides that --side asks for and INPUT has, left before right: "both" takes every side
+/// with data, a named side without data is bad input. @p per_side holds the input's data (poses
+/// or angles) per side, indexed by gk_side.
+template <class PerSide>
+std::vector<gk_side> chosen_sides(const ExportOptions &o, const PerSide &per_side) {
+  std::vector<gk_side> sides;
+  for (gk_side s : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+    const bool wanted = o.side == "both" || o.side == csv::side_name(s);
+    if (!wanted) continue;
+    if (per_side[static_cast<std::size_t>(s)].empty()) {
+      if (o.side != "both") {
+        bad_input("export", fmt::format("--side {}: {} has no {} poses", o.side, o.input, o.side));
+      }
+      continue;
+    }
+    sides.push_back(s);
+  }
+  return sides;
+}
+
+/// "left+right", "left" or "right": the sides written, for the summary line.
+std::string side_list(const std::vector<gk_side> &sides) {
+  std::string list;
+  for (gk_side s : sides) list += std::string(list.empty() ? "" : "+") + csv::side_name(s);
+  return list;
+}
+
+/// BVH and glTF: one skeleton file from the grid's arms through the format's writer
+/// (bvh::write or gltf::write, which throw std::invalid_argument on input they cannot write),
+/// committed only when the writer succeeded and forward kinematics stayed finite. Returns the
+/// writer's report.
+template <class Report, class Sink, class Options>
+Report write_skeleton_file(const ExportOptions &o, const Grid &g, AtomicOutput &out,
+                           Report (*write)(const Sink &,
+                                           const std::vector<std::vector<pose_csv::SidePose>> &,
+                                           const Options &),
+                           const Options &options) {
+  Report r;
+  try {
+    r = write([&out](std::string_view bytes) { out.write(bytes); }, g.arms, options);
+  } catch (const std::invalid_argument &e) {
+    bad_input("export", o.input + ": " + e.what());
+  }
+  if (!std::isfinite(r.max_fk_error_m)) {
+    bad_input("export", o.input + ": the poses do not make a skeleton of finite size");
+  }
+  out.commit();
+  return r;
+}
+
+void print_held_rotations(std::size_t held_rotations) {
+  if (held_rotations > 0) {
+    fmt::print("{} joint rotations held from a neighbouring frame (joint or parent missing)\n",
+               held_rotations);
+  }
+}
+
 /// Resampled: frame by frame, left first, as sim --truth writes them; otherwise in the input's
 /// order (@p order, the side of each input pose).
 void write_csv(const Grid &g, const std::vector<gk_side> &order, AtomicOutput &out) {
@@ -466,18 +523,7 @@ std::array<angles_csv::SideSeries, 2> load_angles(const ExportOptions &o) {
 /// CSV").
 void run_angles_export(const ExportOptions &o) {
   const std::array<angles_csv::SideSeries, 2> series = load_angles(o);
-  std::vector<gk_side> sides;
-  for (gk_side s : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
-    const bool wanted = o.side == "both" || o.side == csv::side_name(s);
-    if (!wanted) continue;
-    if (series[static_cast<std::size_t>(s)].empty()) {
-      if (o.side != "both") {
-        bad_input("export", fmt::format("--side {}: {} has no {} poses", o.side, o.input, o.side));
-      }
-      continue;
-    }
-    sides.push_back(s);
-  }
+  const std::vector<gk_side> sides = chosen_sides(o, series);
   angles_csv::Table table;
   bool resampled = false;
   try {
@@ -501,12 +547,8 @@ void run_angles_export(const ExportOptions &o) {
   }
   out.write(text);
   out.commit();
-  std::string side_list;
-  for (gk_side s : sides) {
-    side_list += std::string(side_list.empty() ? "" : "+") + csv::side_name(s);
-  }
   fmt::print("wrote {}: angles CSV, {} rows{} ({}), {} convention, degrees\n", o.out,
-             table.t_s.size(), resampled ? " (resampled)" : "", side_list,
+             table.t_s.size(), resampled ? " (resampled)" : "", side_list(sides),
              angle_convention_name(o.solve.angle_convention));
 }
 
@@ -525,84 +567,46 @@ void run_export(const ExportOptions &o) {
     return;
   }
   const PoseSequence seq = load_input(o.input, o.solve);
-  std::vector<gk_side> sides;
-  for (gk_side s : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
-    const bool wanted = o.side == "both" || o.side == csv::side_name(s);
-    if (!wanted) continue;
-    if (seq.sides[static_cast<std::size_t>(s)].empty()) {
-      if (o.side != "both") {
-        bad_input("export", fmt::format("--side {}: {} has no {} poses", o.side, o.input, o.side));
-      }
-      continue;
-    }
-    sides.push_back(s);
-  }
+  const std::vector<gk_side> sides = chosen_sides(o, seq.sides);
   const bool bvh = o.format == "bvh";
   const bool gltf = o.format == "gltf";
   // BVH and glTF keep both sides on one time grid (one frame list, one animation).
   const Grid g = make_grid(seq, sides, o.rate_hz, bvh || gltf, bvh || gltf);
-  const std::size_t frames = g.frames;
-  std::string side_list;
-  for (gk_side s : sides)
-    side_list += std::string(side_list.empty() ? "" : "+") + csv::side_name(s);
+  const char *const resampled = g.resampled ? " (resampled)" : "";
 
   AtomicOutput out(o.out);
   if (bvh) {
     bvh::Options bo;
     bo.frame_time_s = 1.0 / g.rate_hz;
     bo.units_per_m = o.units == "cm" ? 100.0 : 1.0;
-    bvh::Report r;
-    try {
-      r = bvh::write([&out](std::string_view text) { out.write(text); }, g.arms, bo);
-    } catch (const std::invalid_argument &e) {
-      bad_input("export", o.input + ": " + e.what());
-    }
-    if (!std::isfinite(r.max_fk_error_m)) {
-      bad_input("export", o.input + ": the poses do not make a skeleton of finite size");
-    }
-    out.commit();
+    const bvh::Report r = write_skeleton_file(o, g, out, bvh::write, bo);
     fmt::print(
         "wrote {}: BVH, {} frames at {:.6g} Hz{}, {} joints ({}), {}; forward kinematics "
         "from the OFFSETs and rotations is within {:.4f} mm of the input (largest at {})\n",
-        o.out, r.frames, g.rate_hz, g.resampled ? " (resampled)" : "", r.joints, side_list,
+        o.out, r.frames, g.rate_hz, resampled, r.joints, side_list(sides),
         o.units == "cm" ? "centimetres" : "metres", r.max_fk_error_m * 1e3, r.max_fk_error_joint);
-    if (r.held_rotations > 0) {
-      fmt::print("{} joint rotations held from a neighbouring frame (joint or parent missing)\n",
-                 r.held_rotations);
-    }
+    print_held_rotations(r.held_rotations);
   } else if (gltf) {
     gltf::Options go;
     go.rate_hz = g.rate_hz;
     go.t0_s = g.resampled ? g.t0_s : g.arms.front().front().t_s;
     go.generator = std::string("GloveKit ") + gk_version_string() + " glovekit export";
-    gltf::Report r;
-    try {
-      r = gltf::write([&out](std::string_view bytes) { out.write(bytes); }, g.arms, go);
-    } catch (const std::invalid_argument &e) {
-      bad_input("export", o.input + ": " + e.what());
-    }
-    if (!std::isfinite(r.max_fk_error_m)) {
-      bad_input("export", o.input + ": the poses do not make a skeleton of finite size");
-    }
-    out.commit();
+    const gltf::Report r = write_skeleton_file(o, g, out, gltf::write, go);
     fmt::print(
         "wrote {}: glTF binary, {} frames at {:.6g} Hz{}, {} skin joints ({}), {} bytes; joint "
         "positions from the file are within {:.4f} mm of the input (largest at {})\n",
-        o.out, r.frames, g.rate_hz, g.resampled ? " (resampled)" : "", r.joints, side_list, r.bytes,
+        o.out, r.frames, g.rate_hz, resampled, r.joints, side_list(sides), r.bytes,
         r.max_fk_error_m * 1e3, r.max_fk_error_joint);
     if (r.translation_channels > 0) {
       fmt::print("{} joints have a translation channel (offset not rigid over the frames)\n",
                  r.translation_channels);
     }
-    if (r.held_rotations > 0) {
-      fmt::print("{} joint rotations held from a neighbouring frame (joint or parent missing)\n",
-                 r.held_rotations);
-    }
+    print_held_rotations(r.held_rotations);
   } else {
     write_csv(g, seq.order, out);
     out.commit();
-    fmt::print("wrote {}: pose CSV, {} frames per side at {:.6g} Hz{} ({})\n", o.out, frames,
-               g.rate_hz, g.resampled ? " (resampled)" : "", side_list);
+    fmt::print("wrote {}: pose CSV, {} frames per side at {:.6g} Hz{} ({})\n", o.out, g.frames,
+               g.rate_hz, resampled, side_list(sides));
   }
 }
 
