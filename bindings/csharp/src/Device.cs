@@ -159,6 +159,23 @@ namespace GloveKit {
       return true;
     }
 
+    /// <summary>The end of every TryFill*Frame: when the library wrote a frame into the thread's
+    /// buffer <paramref name="b"/> (<paramref name="got"/>), copies it into
+    /// <paramref name="frame"/>, reusing its arrays (nothing allocated); unchanged otherwise.
+    /// </summary>
+    private static bool FillFrame(bool got, PoseBuffer b, ref Frame frame) {
+      if (!got) return false;
+      b.CopyFrame(b.Frame, ref frame);
+      return true;
+    }
+
+    /// <summary>As <see cref="FillFrame"/>, for the TryFill*Pose calls.</summary>
+    private static bool FillPose(bool got, PoseBuffer b, ref HandPose pose) {
+      if (!got) return false;
+      b.CopyPose(b.Pose, ref pose);
+      return true;
+    }
+
     /// <summary>The latest frame of a side; false if none has arrived yet. Allocates a new
     /// frame: per frame, use <see cref="TryFillLatestFrame"/>.</summary>
     public bool TryGetLatestFrame(Side side, out Frame frame) {
@@ -171,9 +188,7 @@ namespace GloveKit {
     /// copy of the struct shares its arrays. Unchanged when false.</summary>
     public bool TryFillLatestFrame(Side side, ref Frame frame) {
       PoseBuffer b = PoseBuffer.ForThisThread();
-      if (!GotOrTimedOut(Native.gk_device_get_latest_frame(H, side, b.Frame))) return false;
-      b.CopyFrame(b.Frame, ref frame);
-      return true;
+      return FillFrame(GotOrTimedOut(Native.gk_device_get_latest_frame(H, side, b.Frame)), b, ref frame);
     }
 
     /// <summary>Waits for a frame newer than <paramref name="afterIndex"/> (0: any); false on
@@ -188,17 +203,15 @@ namespace GloveKit {
     /// as <see cref="TryFillLatestFrame"/> does: a call allocates nothing.</summary>
     public bool TryFillNextFrame(Side side, ulong afterIndex, TimeSpan timeout, ref Frame frame) {
       PoseBuffer b = PoseBuffer.ForThisThread();
-      if (!GotOrTimedOut(Native.gk_device_wait_frame(H, side, afterIndex, ToNs(timeout), b.Frame))) return false;
-      b.CopyFrame(b.Frame, ref frame);
-      return true;
+      return FillFrame(GotOrTimedOut(Native.gk_device_wait_frame(H, side, afterIndex, ToNs(timeout), b.Frame)), b,
+                       ref frame);
     }
 
     /// <summary>As <see cref="TryWaitFrame"/>, a timeout throwing GloveKitException(ErrorTimeout).</summary>
     public Frame WaitFrame(Side side, ulong afterIndex, TimeSpan timeout) {
-      var frame = Frame.Create();
-      PoseBuffer b = PoseBuffer.ForThisThread();
-      GloveKitException.Check(Native.gk_device_wait_frame(H, side, afterIndex, ToNs(timeout), b.Frame));
-      b.CopyFrame(b.Frame, ref frame);
+      Frame frame;
+      // The timeout's message is still the calling thread's last error: nothing ran since.
+      if (!TryWaitFrame(side, afterIndex, timeout, out frame)) throw GloveKitException.FromLast(Result.ErrorTimeout);
       return frame;
     }
 
@@ -283,9 +296,7 @@ namespace GloveKit {
     /// overwrites. Unchanged when false.</summary>
     public bool TryFillLatestPose(Side side, ref HandPose pose) {
       PoseBuffer b = PoseBuffer.ForThisThread();
-      if (!GotOrTimedOut(Native.gk_device_get_latest_pose(H, side, b.Pose))) return false;
-      b.CopyPose(b.Pose, ref pose);
-      return true;
+      return FillPose(GotOrTimedOut(Native.gk_device_get_latest_pose(H, side, b.Pose)), b, ref pose);
     }
 
     /// <summary>The pose at <paramref name="tNs"/> on the Library.NowNs clock, e.g. a frame's
@@ -310,8 +321,8 @@ namespace GloveKit {
     /// when false.</summary>
     public bool TryFillPoseAt(Side side, long tNs, ref HandPose pose, ref HandVelocity velocity) {
       PoseBuffer b = PoseBuffer.ForThisThread();
-      if (!PoseAtResult(side, Native.gk_device_get_pose_at(H, side, tNs, b.Pose, b.Velocity))) return false;
-      b.CopyPose(b.Pose, ref pose);
+      if (!FillPose(PoseAtResult(side, Native.gk_device_get_pose_at(H, side, tNs, b.Pose, b.Velocity)), b, ref pose))
+        return false;
       b.CopyVelocity(b.Velocity, ref velocity);
       return true;
     }
@@ -320,9 +331,7 @@ namespace GloveKit {
     /// without the velocities (the library skips them).</summary>
     public bool TryFillPoseAt(Side side, long tNs, ref HandPose pose) {
       PoseBuffer b = PoseBuffer.ForThisThread();
-      if (!PoseAtResult(side, Native.gk_device_get_pose_at(H, side, tNs, b.Pose, IntPtr.Zero))) return false;
-      b.CopyPose(b.Pose, ref pose);
-      return true;
+      return FillPose(PoseAtResult(side, Native.gk_device_get_pose_at(H, side, tNs, b.Pose, IntPtr.Zero)), b, ref pose);
     }
 
     private bool PoseAtResult(Side side, Result r) {
@@ -345,16 +354,15 @@ namespace GloveKit {
     /// <see cref="TryFillLatestPose"/> does: a call allocates nothing. Unchanged when false.</summary>
     public bool TryFillNextPose(Side side, ulong afterIndex, TimeSpan timeout, ref HandPose pose) {
       PoseBuffer b = PoseBuffer.ForThisThread();
-      if (!GotOrTimedOut(Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), b.Pose))) return false;
-      b.CopyPose(b.Pose, ref pose);
-      return true;
+      return FillPose(GotOrTimedOut(Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), b.Pose)), b,
+                      ref pose);
     }
 
+    /// <summary>As <see cref="TryWaitPose"/>, a timeout throwing GloveKitException(ErrorTimeout).</summary>
     public HandPose WaitPose(Side side, ulong afterIndex, TimeSpan timeout) {
-      var pose = HandPose.Create();
-      PoseBuffer b = PoseBuffer.ForThisThread();
-      GloveKitException.Check(Native.gk_device_wait_pose(H, side, afterIndex, ToNs(timeout), b.Pose));
-      b.CopyPose(b.Pose, ref pose);
+      HandPose pose;
+      // As WaitFrame: the timeout's message is the calling thread's last error.
+      if (!TryWaitPose(side, afterIndex, timeout, out pose)) throw GloveKitException.FromLast(Result.ErrorTimeout);
       return pose;
     }
 

@@ -158,15 +158,8 @@ namespace GloveKit {
         int w = j * PoseLayout.JointWords;
         float[] position = pose.Joints[j].PositionM = Sized(pose.Joints[j].PositionM, 3);
         float[] orientation = pose.Joints[j].Orientation = Sized(pose.Joints[j].Orientation, 4);
-        int pw = w + PoseLayout.JointPosition;
-        position[0] = floats_[pw];
-        position[1] = floats_[pw + 1];
-        position[2] = floats_[pw + 2];
-        int ow = w + PoseLayout.JointOrientation;
-        orientation[0] = floats_[ow];
-        orientation[1] = floats_[ow + 1];
-        orientation[2] = floats_[ow + 2];
-        orientation[3] = floats_[ow + 3];
+        Words3(w + PoseLayout.JointPosition, position);
+        Words4(w + PoseLayout.JointOrientation, orientation);
         pose.Joints[j].RadiusM = floats_[w + PoseLayout.JointRadius];
         pose.Joints[j].Valid = (uint)ints_[w + PoseLayout.JointValid];
       }
@@ -189,14 +182,8 @@ namespace GloveKit {
         int w = j * PoseLayout.JointVelocityWords;
         float[] linear = velocity.Joints[j].LinearMS = Sized(velocity.Joints[j].LinearMS, 3);
         float[] angular = velocity.Joints[j].AngularRadS = Sized(velocity.Joints[j].AngularRadS, 3);
-        int lw = w + PoseLayout.JointLinear;
-        linear[0] = floats_[lw];
-        linear[1] = floats_[lw + 1];
-        linear[2] = floats_[lw + 2];
-        int aw = w + PoseLayout.JointAngular;
-        angular[0] = floats_[aw];
-        angular[1] = floats_[aw + 1];
-        angular[2] = floats_[aw + 2];
+        Words3(w + PoseLayout.JointLinear, linear);
+        Words3(w + PoseLayout.JointAngular, angular);
         velocity.Joints[j].Valid = (uint)ints_[w + PoseLayout.JointVelocityValid];
       }
     }
@@ -224,19 +211,23 @@ namespace GloveKit {
         Words3(w + PoseLayout.UnitAccel, accel);
         Words3(w + PoseLayout.UnitGyro, gyro);
         Words3(w + PoseLayout.UnitMag, mag);
-        int qw = w + PoseLayout.UnitQuaternion;
-        q[0] = floats_[qw];
-        q[1] = floats_[qw + 1];
-        q[2] = floats_[qw + 2];
-        q[3] = floats_[qw + 3];
+        Words4(w + PoseLayout.UnitQuaternion, q);
         frame.Units[u].Flags = (uint)ints_[w + PoseLayout.UnitFlags];
       }
     }
 
+    /// <summary>A vector (3 words) or a quaternion (4) from word <paramref name="w"/> of the
+    /// scratch words into the caller's array; a loop-free copy, as this runs for every joint and
+    /// unit of every frame.</summary>
     private void Words3(int w, float[] to) {
       to[0] = floats_[w];
       to[1] = floats_[w + 1];
       to[2] = floats_[w + 2];
+    }
+
+    private void Words4(int w, float[] to) {
+      Words3(w, to);
+      to[3] = floats_[w + 3];
     }
   }
 }
