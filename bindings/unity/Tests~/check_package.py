@@ -33,7 +33,38 @@ import tarfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 UNITY = os.path.dirname(HERE)
 CSHARP_SRC = os.path.join(UNITY, "..", "csharp", "src")
+# How Unity compiles a package's C# (C# 7.2, warnings as errors), for every check that compiles.
+MCS_FLAGS = ["-nologo", "-langversion:7.2", "-target:library", "-warnaserror+"]
 errors = []
+
+
+def pack(out, linux_lib, windows_dll=None, tarball=True, quiet=False):
+    """Packs com.glovekit.unity into OUT with pack.py (and its tarball unless TARBALL is false);
+    returns the package folder. Raises CalledProcessError when pack.py fails."""
+    cmd = [sys.executable, os.path.join(UNITY, "pack.py"), "--out", out, "--linux-lib", linux_lib]
+    if windows_dll:
+        cmd += ["--windows-dll", windows_dll]
+    if not tarball:
+        cmd.append("--no-tarball")
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL if quiet else None)
+    return os.path.join(out, "com.glovekit.unity")
+
+
+def mcs(mcs_path, out, sources, refs=(), defines=()):
+    """Compiles SOURCES into the library OUT with MCS_FLAGS; returns the finished process (its
+    output captured) for the caller to judge."""
+    cmd = [mcs_path] + MCS_FLAGS + ["-out:" + out] + ["-r:" + r for r in refs] + \
+          ["-define:" + d for d in defines] + list(sources)
+    return subprocess.run(cmd, capture_output=True, text=True)
+
+
+def finish(name, failures, ok_line):
+    """The check's last line and exit status: FAILED with every failure, or NAME: ok: OK_LINE."""
+    if failures:
+        print(f"{name}: FAILED\n  " + "\n  ".join(failures))
+        return 1
+    print(f"{name}: ok: {ok_line}")
+    return 0
 
 
 def check(condition, message):
@@ -226,11 +257,7 @@ def main():
     scratch = os.path.join(args.out, "check")
     os.makedirs(scratch, exist_ok=True)
 
-    cmd = [sys.executable, os.path.join(UNITY, "pack.py"), "--out", args.out, "--linux-lib", args.linux_lib]
-    if windows:
-        cmd += ["--windows-dll", windows]
-    subprocess.run(cmd, check=True)
-    pkg = os.path.join(args.out, "com.glovekit.unity")
+    pkg = pack(args.out, args.linux_lib, windows)
 
     # package.json: the name, the library's version, the sample's folder.
     with open(os.path.join(pkg, "package.json")) as fh:
@@ -325,18 +352,14 @@ def main():
     # The packed Runtime compiles on its own, and the sample against it.
     runtime_dll = os.path.join(scratch, "GloveKit.Runtime.dll")
     runtime_src = sorted(glob.glob(os.path.join(pkg, "Runtime", "**", "*.cs"), recursive=True))
-    r = subprocess.run([args.mcs, "-langversion:7.2", "-target:library", "-warnaserror+", "-out:" + runtime_dll]
-                       + runtime_src, capture_output=True, text=True)
+    r = mcs(args.mcs, runtime_dll, runtime_src)
     check(r.returncode == 0, "the packed Runtime does not compile:\n" + r.stdout + r.stderr)
     stub_dll = os.path.join(scratch, "UnityEngine.dll")
-    r = subprocess.run([args.mcs, "-langversion:7.2", "-target:library", "-warnaserror+", "-out:" + stub_dll,
-                        os.path.join(HERE, "UnityEngineStub.cs")], capture_output=True, text=True)
+    r = mcs(args.mcs, stub_dll, [os.path.join(HERE, "UnityEngineStub.cs")])
     check(r.returncode == 0, "the UnityEngine stub does not compile:\n" + r.stdout + r.stderr)
     sample_src = sorted(glob.glob(os.path.join(pkg, "Samples~", "**", "*.cs"), recursive=True))
     check(len(sample_src) >= 1, "no sample source")
-    r = subprocess.run([args.mcs, "-langversion:7.2", "-target:library", "-warnaserror+",
-                        "-out:" + os.path.join(scratch, "GloveKit.Samples.HandRig.dll"),
-                        "-r:" + runtime_dll, "-r:" + stub_dll] + sample_src, capture_output=True, text=True)
+    r = mcs(args.mcs, os.path.join(scratch, "GloveKit.Samples.HandRig.dll"), sample_src, [runtime_dll, stub_dll])
     check(r.returncode == 0, "the sample does not compile:\n" + r.stdout + r.stderr)
     # The README's example (the ```csharp block under "## Use") compiles as written too.
     with open(os.path.join(HERE, os.pardir, "README.md"), encoding="utf-8") as fh:
@@ -348,18 +371,12 @@ def main():
         example = os.path.join(scratch, "readme_example.cs")
         with open(example, "w", encoding="utf-8") as fh:
             fh.write(m.group(1))
-        r = subprocess.run([args.mcs, "-langversion:7.2", "-target:library", "-warnaserror+",
-                            "-out:" + os.path.join(scratch, "readme_example.dll"),
-                            "-r:" + runtime_dll, "-r:" + stub_dll, example],
-                           capture_output=True, text=True)
+        r = mcs(args.mcs, os.path.join(scratch, "readme_example.dll"), [example], [runtime_dll, stub_dll])
         check(r.returncode == 0, "README.md's example does not compile as written:\n" + r.stdout
               + r.stderr)
 
-    if errors:
-        print("check_package: FAILED\n  " + "\n  ".join(errors))
-        return 1
-    print(f"check_package: ok: {len(guids)} metas, {len(names)} tarball entries, {len(runtime_src)} runtime sources")
-    return 0
+    return finish("check_package", errors,
+                  f"{len(guids)} metas, {len(names)} tarball entries, {len(runtime_src)} runtime sources")
 
 
 if __name__ == "__main__":

@@ -62,9 +62,7 @@ def main():
     ap.add_argument("--homepage", required=True)
     args = ap.parse_args()
 
-    subprocess.run([sys.executable, os.path.join(cp.UNITY, "pack.py"), "--out", args.out,
-                    "--linux-lib", args.linux_lib, "--no-tarball"], check=True, stdout=subprocess.DEVNULL)
-    packed = os.path.join(args.out, "com.glovekit.unity")
+    packed = cp.pack(args.out, args.linux_lib, tarball=False, quiet=True)
     clean = run_rules(packed, args.homepage, args.sdk_version)
     if clean:
         failures.append("the package as packed does not pass: " + "; ".join(clean))
@@ -162,11 +160,8 @@ def main():
     if os.path.exists(os.path.join(args.out, "nodll", "com.glovekit.unity")):
         failures.append("--require-windows without a DLL still packed the package")
 
-    if failures:
-        print("check_package_rules_test: FAILED\n  " + "\n  ".join(failures))
-        return 1
-    print(f"check_package_rules_test: ok: {len(cases)} broken packages each reported, the clean one passes")
-    return 0
+    return cp.finish("check_package_rules_test", failures,
+                     f"{len(cases)} broken packages each reported, the clean one passes")
 
 
 if __name__ == "__main__":

@@ -24,8 +24,8 @@ import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-UNITY = os.path.dirname(HERE)
-MCS_FLAGS = ["-nologo", "-langversion:7.2", "-target:library", "-warnaserror+"]
+sys.path.insert(0, HERE)
+import check_package as cp  # noqa: E402  (packing and compiling as the package check does)
 
 
 def fail(message):
@@ -34,9 +34,7 @@ def fail(message):
 
 
 def mcs(args, out, sources, refs=(), defines=()):
-    cmd = [args.mcs] + MCS_FLAGS + ["-out:" + out] + ["-r:" + r for r in refs] + \
-          ["-define:" + d for d in defines] + list(sources)
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    r = cp.mcs(args.mcs, out, sources, refs, defines)
     if r.returncode != 0:
         fail("mcs " + os.path.basename(out) + ":\n" + r.stdout + r.stderr)
     return out
@@ -55,9 +53,7 @@ def main():
         shutil.rmtree(out)
     os.makedirs(out)
 
-    subprocess.run([sys.executable, os.path.join(UNITY, "pack.py"), "--out", out, "--linux-lib", args.linux_lib,
-                    "--no-tarball"], check=True, stdout=subprocess.DEVNULL)
-    pkg = os.path.join(out, "com.glovekit.unity")
+    pkg = cp.pack(out, args.linux_lib, tarball=False, quiet=True)
     runtime = os.path.join(pkg, "Runtime")
     xrhands = os.path.join(runtime, "XRHands")
 
