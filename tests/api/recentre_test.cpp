@@ -22,14 +22,13 @@
 #include <string>
 #include <thread>
 
+#include "support/config_dir_fixture.hpp"
 #include "support/fingertip_truth.hpp"
 
 namespace {
 
 /// gk_device_recenter: the second of frames and their delivery, ns.
 constexpr std::int64_t kRecenterTimeoutNs = 3'000'000'000;
-
-namespace fs = std::filesystem;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
@@ -48,34 +47,10 @@ void collect(gk_device *, const gk_hand_pose *pose, void *payload) {
   ++c.poses;
 }
 
-class RecentreApi : public ::testing::Test {
+class RecentreApi : public gk::test::ConfigDirApiTest {
  protected:
-  void SetUp() override {
-    const char *tmp = std::getenv("TMPDIR");
-    std::string pattern = std::string(tmp != nullptr ? tmp : "/tmp") + "/gk_recentre_XXXXXX";
-    ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
-    dir_ = pattern;
-    // Every open of this process reads and writes its store here, never the user's.
-    ASSERT_EQ(::setenv("GLOVEKIT_CONFIG_DIR", dir_.c_str(), 1), 0);
-    ASSERT_EQ(gk_init(nullptr), GK_OK);
-  }
-  void TearDown() override {
-    close();
-    EXPECT_EQ(gk_shutdown(), GK_OK);
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  void open(const std::string &uri) {
-    close();
-    ASSERT_EQ(gk_device_open(&device_, uri.c_str()), GK_OK) << last_error();
-  }
-  void close() {
-    if (device_ != nullptr) {
-      gk_device_set_pose_callback(device_, nullptr, nullptr);
-      EXPECT_EQ(gk_device_close(device_), GK_OK);
-    }
-    device_ = nullptr;
-  }
+  RecentreApi() : ConfigDirApiTest("recentre") {}
+  void before_close() override { gk_device_set_pose_callback(device_, nullptr, nullptr); }
   /// A pose calibration of the open device that finishes by itself; returns its report.
   gk_calibration_report pose_calibrate() {
     gk_calibration_report report{};
@@ -103,9 +78,6 @@ class RecentreApi : public ::testing::Test {
     }
     return report;
   }
-
-  fs::path dir_;
-  gk_device *device_ = nullptr;
 };
 
 TEST_F(RecentreApi, RefusesWithoutAPoseCalibrationAndBadArguments) {

@@ -20,6 +20,7 @@
 
 #include "store/calibration_json.hpp"
 #include "store/calibration_record.hpp"
+#include "support/config_dir_fixture.hpp"
 #include "support/synthetic_recording.hpp"
 
 namespace {
@@ -74,33 +75,9 @@ gk::store::CalibrationRecord make_record(const std::string &serial, bool with_po
   return r;
 }
 
-class StorageApi : public ::testing::Test {
+class StorageApi : public gk::test::ConfigDirApiTest {
  protected:
-  void SetUp() override {
-    const char *tmp = std::getenv("TMPDIR");
-    std::string pattern = std::string(tmp != nullptr ? tmp : "/tmp") + "/gk_storage_XXXXXX";
-    ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
-    dir_ = pattern;
-    // The default directory of every open in this process: never the user's ~/.config.
-    ASSERT_EQ(::setenv("GLOVEKIT_CONFIG_DIR", dir_.c_str(), 1), 0);
-    ASSERT_EQ(gk_init(nullptr), GK_OK);
-  }
-  void TearDown() override {
-    close();
-    EXPECT_EQ(gk_shutdown(), GK_OK);
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  void open(const std::string &uri) {
-    close();
-    ASSERT_EQ(gk_device_open(&device_, uri.c_str()), GK_OK) << last_error();
-  }
-  void close() {
-    if (device_ != nullptr) {
-      EXPECT_EQ(gk_device_close(device_), GK_OK);
-    }
-    device_ = nullptr;
-  }
+  StorageApi() : ConfigDirApiTest("storage") {}
   fs::path file() const {
     return dir_ / (std::string("calibration-") + kSimSerial + "-right.json");
   }
@@ -156,9 +133,6 @@ class StorageApi : public ::testing::Test {
     p.struct_size = sizeof p;
     EXPECT_EQ(gk_device_get_latest_pose(device_, GK_SIDE_RIGHT, &p), GK_ERROR_BAD_STATE);
   }
-
-  fs::path dir_;
-  gk_device *device_ = nullptr;
 };
 
 TEST_F(StorageApi, AFreshGloveIsFactoryAndSaysWhereItsFileWouldBe) {
