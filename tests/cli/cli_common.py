@@ -22,3 +22,22 @@ def runner(glovekit, timeout=300):
         return p
 
     return run
+
+
+def gapped_pose_csv(pose_csv, out):
+    """Writes to OUT a copy of POSE_CSV (100 Hz, as sim --truth writes it) without the frames at
+    0.30..0.34 s (a gap) and one row (left index_tip at 0.50 s): the input of the exporters'
+    irregular-and-missing tests. Returns OUT."""
+    lines = open(pose_csv).read().splitlines()
+    kept = [lines[0]]
+    for line in lines[1:]:
+        f = line.split(",")
+        t = round(float(f[0]) * 100)
+        if 30 <= t <= 34:
+            continue
+        if t == 50 and f[1] == "left" and f[2] == "index_tip":
+            continue
+        kept.append(line)
+    with open(out, "w") as fh:
+        fh.write("\n".join(kept) + "\n")
+    return out

@@ -18,7 +18,7 @@ import sys
 import tempfile
 
 from angles_common import DOF_COUNT, AnglesCsv
-from cli_common import check, runner
+from cli_common import check, gapped_pose_csv, runner
 
 GLOVEKIT = sys.argv[1]
 TEST = sys.argv[2]
@@ -250,19 +250,8 @@ def test_csv_export():
 
 def test_bvh_irregular_and_missing():
     truth = sim_truth("g.csv", "--duration", "1", "--seed", "5", "--motion", "finger_waves")
-    lines = open(truth).read().splitlines()
-    # Drop the frames at 0.30..0.34 s (a gap) and one row (left index_tip at 0.50 s).
-    kept = [lines[0]]
-    for l in lines[1:]:
-        f = l.split(",")
-        t = round(float(f[0]) * 100)
-        if 30 <= t <= 34:
-            continue
-        if t == 50 and f[1] == "left" and f[2] == "index_tip":
-            continue
-        kept.append(l)
-    gap = os.path.join(TMP, "gap.csv")
-    open(gap, "w").write("\n".join(kept) + "\n")
+    # The frames at 0.30..0.34 s dropped (a gap), and one row (left index_tip at 0.50 s).
+    gap = gapped_pose_csv(truth, os.path.join(TMP, "gap.csv"))
     bvh = os.path.join(TMP, "gap.bvh")
     p = run("export", gap, "--format", "bvh", "--out", bvh)
     check("irregular" in p.stderr and "resampled to 100 Hz" in p.stderr, p.stderr)

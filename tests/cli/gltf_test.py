@@ -22,7 +22,7 @@ import sys
 import tempfile
 import time
 
-from cli_common import check, runner
+from cli_common import check, gapped_pose_csv, runner
 
 GLOVEKIT, TEST = sys.argv[1], sys.argv[2]
 BLENDER_CHECK = sys.argv[3] if len(sys.argv) > 3 else ""
@@ -326,17 +326,7 @@ def test_irregular_missing_nonrigid():
     not rigid (a translation channel for it alone, positions still within 0.1 mm)."""
     truth = sim_truth("g.csv", "--duration", "1", "--seed", "5", "--motion", "finger_waves")
     lines = open(truth).read().splitlines()
-    kept = [lines[0]]
-    for l in lines[1:]:
-        f = l.split(",")
-        t = round(float(f[0]) * 100)
-        if 30 <= t <= 34:
-            continue
-        if t == 50 and f[1] == "left" and f[2] == "index_tip":
-            continue
-        kept.append(l)
-    gap = os.path.join(TMP, "gap.csv")
-    open(gap, "w").write("\n".join(kept) + "\n")
+    gap = gapped_pose_csv(truth, os.path.join(TMP, "gap.csv"))
     glb = os.path.join(TMP, "gap.glb")
     p = run("export", gap, "--format", "gltf", "--out", glb)
     check("resampled to 100 Hz" in p.stderr and "index_tip (1 frames)" in p.stderr, p.stderr)
