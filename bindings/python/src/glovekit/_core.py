@@ -113,6 +113,26 @@ def is_initialized():
     return bool(capi.lib().gk_is_initialized())
 
 
+class Closing:
+    """The ``with`` block and the finaliser of a class that owns a library handle in
+    ``self._handle`` (a NULL ctypes pointer once closed) and frees it in ``close()``: leaving the
+    block closes it, and so does garbage collection of a live one."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def __del__(self):
+        try:
+            if getattr(self, "_handle", None):
+                self.close()
+        except Exception:  # noqa: BLE001 - nothing to report to at interpreter exit
+            pass
+
+
 class Library:
     """``with glovekit.Library(): ...`` holds one gk_init() for the block."""
 

@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from . import capi
-from ._core import (CalibrationFailed, GloveKitError, _text, angle_convention, call, check,
+from ._core import (CalibrationFailed, Closing, GloveKitError, _text, angle_convention, call, check,
                     encode, init_keep_level, last_error_message, shutdown, struct_dtype)
 from .capi import (CalibrationFlag, CalibrationKind, CalibrationSource, LinkState, Result, Side)
 
@@ -343,7 +343,7 @@ def open(uri="auto://"):  # noqa: A001 - the natural name: glovekit.open(uri)
     return Device(uri)
 
 
-class Device:
+class Device(Closing):
     """An open device (one or two gloves). Holds one gk_init() from open to close.
 
     Callbacks (on_frame, on_pose, on_link) run on the library's stream threads; an exception
@@ -383,20 +383,6 @@ class Device:
             self._callbacks.clear()
             shutdown()
         self._raise_callback_errors()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
-
-    def __del__(self):
-        try:
-            if self._handle:
-                self.close()
-        except Exception:  # noqa: BLE001 - nothing to report to at interpreter exit
-            pass
 
     def start(self):
         call("gk_device_start", self.handle)

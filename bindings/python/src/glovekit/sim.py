@@ -6,8 +6,8 @@ import ctypes
 import numpy as np
 
 from . import capi
-from ._core import (GloveKitError, call, check, encode, init_keep_level, last_error_message,
-                    shutdown, struct_dtype)
+from ._core import (Closing, GloveKitError, call, check, encode, init_keep_level,
+                    last_error_message, shutdown, struct_dtype)
 from .capi import FilterFlag, Result, Side
 
 _TRUTH_DTYPE = struct_dtype(capi.gk_sim_truth)
@@ -43,7 +43,7 @@ class SimTruth:
         self.joint_angles_rad = np.array(rec["joint_angles_rad"])
 
 
-class Simulator:
+class Simulator(Closing):
     """gk_sim: the simulated glove's wire bytes and ground truth, frame by frame. A second
     simulator (or a ``sim://`` device) with the same URI produces the same frames, so the
     truth of a device's frame with index k is the k-th next_frame() here."""
@@ -61,19 +61,6 @@ class Simulator:
         if self._handle:
             capi.lib().gk_sim_close(self._handle)
             self._handle = ctypes.POINTER(capi.gk_sim)()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # noqa: BLE001
-            pass
 
     def _live(self):
         if not self._handle:
@@ -110,7 +97,7 @@ def _vec3(name, v):
     return a
 
 
-class OrientationFilter:
+class OrientationFilter(Closing):
     """The engine's per-unit quaternion EKF (paper eqs. 10-22) for offline use: gyro, accel and
     optionally mag in (unit axes, SI), q_world_from_imu out (w, x, y, z), world = ENU."""
 
@@ -133,19 +120,6 @@ class OrientationFilter:
             capi.lib().gk_orientation_filter_destroy(self._handle)
             self._handle = ctypes.POINTER(capi.gk_orientation_filter)()
             shutdown()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # noqa: BLE001
-            pass
 
     def update(self, gyro_rad_s, accel_m_s2, mag_uT, dt_s):
         """One sample (mag_uT None: a 6D step); returns (q_world_from_imu (4,), FilterFlag)."""
