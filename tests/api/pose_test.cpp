@@ -631,6 +631,23 @@ void log_reason(gk_device *device, const gk_frame *frame, void *payload) {
   log.reasons.emplace_back(st.reason);
 }
 
+/// Runs a calibration of @p kind (flags 0) on the open @p device to the end of its stream,
+/// @p log taking every right-side frame's status reason; the frame callback is cleared after.
+/// Call through ASSERT_NO_FATAL_FAILURE.
+void run_logging_reasons(gk_device *device, gk_calibration_kind kind, ReasonLog &log) {
+  const CallbackReset reset{device};
+  ASSERT_EQ(gk_device_set_frame_callback(device, log_reason, &log), GK_OK);
+  ASSERT_EQ(gk_calibration_start(device, kind, 0), GK_OK);
+  ASSERT_EQ(gk_device_start(device), GK_OK);
+  gk_frame f{};
+  f.struct_size = sizeof f;
+  std::uint64_t after = 0;
+  while (gk_device_wait_frame(device, GK_SIDE_RIGHT, after, 10'000'000'000LL, &f) == GK_OK) {
+    after = f.index;
+  }
+  ASSERT_EQ(gk_device_set_frame_callback(device, nullptr, nullptr), GK_OK);
+}
+
 /// Whether @p text names one of the 18 segments.
 bool names_a_segment(const std::string &text) {
   for (int s = 0; s < GK_UNITS_PER_SIDE; ++s) {
@@ -661,17 +678,7 @@ TEST_F(PoseApi, TheStatusSaysWhichUnitMovesAndHowFast) {
   // then says why no N-pose was found.
   open("sim://?realtime=0&motion=fist&side=right&gyro_offset=5&frames=600&wearer=0");
   ReasonLog log;
-  const CallbackReset reset{device_};
-  ASSERT_EQ(gk_device_set_frame_callback(device_, log_reason, &log), GK_OK);
-  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_POSE, 0), GK_OK);
-  ASSERT_EQ(gk_device_start(device_), GK_OK);
-  gk_frame f{};
-  f.struct_size = sizeof f;
-  std::uint64_t after = 0;
-  while (gk_device_wait_frame(device_, GK_SIDE_RIGHT, after, 10'000'000'000LL, &f) == GK_OK) {
-    after = f.index;
-  }
-  ASSERT_EQ(gk_device_set_frame_callback(device_, nullptr, nullptr), GK_OK);
+  ASSERT_NO_FATAL_FAILURE(run_logging_reasons(device_, GK_CALIBRATION_POSE, log));
   int moving = 0;
   std::string example;
   {
@@ -706,17 +713,7 @@ TEST_F(PoseApi, TheStatusSaysWhichUnitMovesAndHowFast) {
 TEST_F(PoseApi, AGyroBiasRunOnAMovingGloveSaysWhichUnitIsNotStill) {
   open("sim://?realtime=0&motion=fist&side=right&frames=300&wearer=0");
   ReasonLog log;
-  const CallbackReset reset{device_};
-  ASSERT_EQ(gk_device_set_frame_callback(device_, log_reason, &log), GK_OK);
-  ASSERT_EQ(gk_calibration_start(device_, GK_CALIBRATION_GYRO_BIAS, 0), GK_OK);
-  ASSERT_EQ(gk_device_start(device_), GK_OK);
-  gk_frame f{};
-  f.struct_size = sizeof f;
-  std::uint64_t after = 0;
-  while (gk_device_wait_frame(device_, GK_SIDE_RIGHT, after, 10'000'000'000LL, &f) == GK_OK) {
-    after = f.index;
-  }
-  ASSERT_EQ(gk_device_set_frame_callback(device_, nullptr, nullptr), GK_OK);
+  ASSERT_NO_FATAL_FAILURE(run_logging_reasons(device_, GK_CALIBRATION_GYRO_BIAS, log));
   int named = 0;
   std::string example;
   {
