@@ -14,6 +14,7 @@
 #include "calibration/side_calibration.hpp"
 #include "calibration/synthetic.hpp"
 #include "sim/glove_sim.hpp"
+#include "support/raw_counts.hpp"
 
 namespace gk::calibration {
 namespace {
@@ -22,15 +23,7 @@ using skeleton::Side;
 
 constexpr double kRate_hz = 100.0;
 
-RawUnitSample to_raw(const gk_proto_raw_unit &u) {
-  RawUnitSample r;
-  for (std::size_t i = 0; i < 3; ++i) {
-    r.accel[i] = u.accel_lsb[i];
-    r.gyro[i] = u.gyro_lsb[i];
-    r.mag[i] = u.mag_lsb[i];
-  }
-  return r;
-}
+using gk::test::to_raw;
 
 const sim::MotionPhase &phase(const sim::Motion &m, std::string_view label) {
   for (const sim::MotionPhase &p : m.phases()) {

@@ -20,6 +20,7 @@ endif()
 # (fingertip <= 10 mm).
 add_executable(gk_eval_pipeline pipeline_eval.cpp)
 target_link_libraries(gk_eval_pipeline PRIVATE gk_sim gk_calibration gk_fusion gk_skeleton gk_warnings)
+target_include_directories(gk_eval_pipeline PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/raw_counts.hpp
 # Noise-only sensors (no scale/bias/iron errors, so no sensor calibration needed) and no magnet:
 # guards the fusion + pose calibration + solver chain on its own.
 add_test(NAME eval.pipeline_noise_only COMMAND gk_eval_pipeline --no-errors --no-magnet --check)
@@ -45,6 +46,7 @@ endif()
 # 80 deg, 5 seeds; eval.recentre checks <= 2 deg per seed.
 add_executable(gk_eval_recentre recentre_eval.cpp)
 target_link_libraries(gk_eval_recentre PRIVATE gk_sim gk_calibration gk_fusion gk_skeleton gk_warnings)
+target_include_directories(gk_eval_recentre PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/raw_counts.hpp
 add_test(NAME eval.recentre COMMAND gk_eval_recentre --check)
 set_tests_properties(eval.recentre PROPERTIES LABELS "eval" TIMEOUT 300)
 
@@ -97,6 +99,7 @@ target_link_libraries(gk_eval_engine_units PRIVATE glovekit gk_warnings)
 # <= 0.5 deg / 1 mm RMS and prediction at 20 ms <= 3 deg / 5 mm RMS on 20 s of the default motion.
 add_executable(gk_eval_pose_at pose_at_eval.cpp)
 target_link_libraries(gk_eval_pose_at PRIVATE gk_device gk_sim gk_calibration gk_warnings)
+target_include_directories(gk_eval_pose_at PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/raw_counts.hpp
 add_test(NAME eval.pose_at COMMAND gk_eval_pose_at --check --duration 20)
 set_tests_properties(eval.pose_at PROPERTIES LABELS "eval" TIMEOUT 120)
 # The same prediction through the whole engine and the public C API, in real time (no ctest: it

@@ -36,6 +36,7 @@
 #include "sim/glove_sim.hpp"
 #include "skeleton/pose_calibration.hpp"
 #include "skeleton/solver.hpp"
+#include "support/raw_counts.hpp"
 
 namespace {
 
@@ -82,16 +83,7 @@ struct Options {
   gk::skeleton::SolverParams solver{};
 };
 
-cal::RawUnitSample to_raw(const gk_proto_raw_unit &u) {
-  cal::RawUnitSample r;
-  for (int i = 0; i < 3; ++i) {
-    const auto ii = static_cast<std::size_t>(i);
-    r.accel[ii] = u.accel_lsb[i];
-    r.gyro[ii] = u.gyro_lsb[i];
-    r.mag[ii] = u.mag_lsb[i];
-  }
-  return r;
-}
+using gk::test::to_raw;
 
 gk::sim::SimConfig base_config(const Options &o, gk::sim::MotionKind motion, double duration_s) {
   gk::sim::SimConfig c;

@@ -32,6 +32,7 @@
 #include "calibration/sensor_model.hpp"
 #include "device/pose_history.hpp"
 #include "sim/glove_sim.hpp"
+#include "support/raw_counts.hpp"
 
 namespace {
 
@@ -116,15 +117,7 @@ void score(const HandPose &got, const gk::sim::SideFrame &truth, PoseError &e) {
   }
 }
 
-cal::RawUnitSample to_raw(const gk_proto_raw_unit &u) {
-  cal::RawUnitSample r;
-  for (std::size_t i = 0; i < 3; ++i) {
-    r.accel[i] = u.accel_lsb[i];
-    r.gyro[i] = u.gyro_lsb[i];
-    r.mag[i] = u.mag_lsb[i];
-  }
-  return r;
-}
+using gk::test::to_raw;
 
 struct SideResult {
   PoseError interp;

@@ -37,6 +37,7 @@
 #include "skeleton/pose_calibration.hpp"
 #include "skeleton/recentre.hpp"
 #include "skeleton/solver.hpp"
+#include "support/raw_counts.hpp"
 
 namespace {
 
@@ -50,15 +51,7 @@ constexpr std::uint16_t kRateHz = 100;
 
 using SideCalibrations = std::array<cal::UnitCalibration, kSegmentCount>;
 
-cal::RawUnitSample to_raw(const gk_proto_raw_unit &u) {
-  cal::RawUnitSample r;
-  for (std::size_t i = 0; i < 3; ++i) {
-    r.accel[i] = u.accel_lsb[i];
-    r.gyro[i] = u.gyro_lsb[i];
-    r.mag[i] = u.mag_lsb[i];
-  }
-  return r;
-}
+using gk::test::to_raw;
 
 gk::sim::SimConfig sim_config(std::uint64_t seed, gk::sim::MotionKind motion, double duration_s,
                               double heading_deg) {

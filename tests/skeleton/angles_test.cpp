@@ -20,6 +20,7 @@
 #include "skeleton/angles.hpp"
 #include "skeleton/solver.hpp"
 #include "store/calibration_blob.hpp"
+#include "support/raw_counts.hpp"
 
 namespace {
 
@@ -425,15 +426,7 @@ TEST(AngleConventions, ForwardShoulderRangesAreTheAnatomicalArcsInModelAngles) {
 
 // --- the round trip target on the solver's output ---
 
-cal::RawUnitSample to_raw(const gk_proto_raw_unit &u) {
-  cal::RawUnitSample r;
-  for (std::size_t i = 0; i < 3; ++i) {
-    r.accel[i] = u.accel_lsb[i];
-    r.gyro[i] = u.gyro_lsb[i];
-    r.mag[i] = u.mag_lsb[i];
-  }
-  return r;
-}
+using gk::test::to_raw;
 
 TEST(AngleConventions, ExportedAnglesRebuildTheSolversPosesOnSimulatedSensorData) {
   // Simulated raw counts with the simulator's default sensor errors, converted with the glove's
