@@ -20,6 +20,7 @@
 #include "skeleton/angles.hpp"
 #include "skeleton/solver.hpp"
 #include "store/calibration_blob.hpp"
+#include "support/quat_angle.hpp"
 #include "support/raw_counts.hpp"
 
 namespace {
@@ -30,10 +31,7 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr AngleConvention kBoth[] = {AngleConvention::Forward, AngleConvention::Anatomical};
 constexpr Side kSides[] = {Side::Left, Side::Right};
 
-double angle_between(const Eigen::Quaterniond &a, const Eigen::Quaterniond &b) {
-  const Eigen::Quaterniond d = a.conjugate() * b;
-  return 2.0 * std::atan2(d.vec().norm(), std::fabs(d.w()));
-}
+using gk::test::angle_between;
 
 Dof dof_at(int i) { return static_cast<Dof>(i); }
 

@@ -13,16 +13,14 @@
 
 #include "skeleton/angles.hpp"
 #include "skeleton/solver.hpp"
+#include "support/quat_angle.hpp"
 
 namespace {
 
 using namespace gk::skeleton;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-double angle_between(const Eigen::Quaterniond &a, const Eigen::Quaterniond &b) {
-  const Eigen::Quaterniond d = a.conjugate() * b;
-  return 2.0 * std::atan2(d.vec().norm(), std::fabs(d.w()));
-}
+using gk::test::angle_between;
 
 // The defaults leave the shoulder unlimited (model.cpp): the tests give it the limits it had
 // before 0.9.0 so that every DOF has two limits to cross.

@@ -12,6 +12,8 @@
 #include "sim/glove_sim.hpp"
 #include "skeleton/recentre.hpp"
 #include "skeleton/solver.hpp"
+#include "support/quat_angle.hpp"
+#include "support/true_calibration.hpp"
 
 namespace {
 
@@ -19,10 +21,7 @@ using namespace gk::skeleton;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-double angle_between(const Eigen::Quaterniond &a, const Eigen::Quaterniond &b) {
-  const Eigen::Quaterniond d = a.conjugate() * b;
-  return 2.0 * std::atan2(d.vec().norm(), std::fabs(d.w()));
-}
+using gk::test::angle_between;
 
 gk::sim::SimConfig config(double heading_deg, std::uint64_t seed) {
   gk::sim::SimConfig c;
@@ -35,17 +34,7 @@ gk::sim::SimConfig config(double heading_deg, std::uint64_t seed) {
   return c;
 }
 
-/// The pose calibration a glove would have from @p sim: the true mountings and body frame.
-SideCalibration true_calibration(const gk::sim::GloveSim &sim) {
-  SideCalibration c;
-  c.q_world_from_body = sim.q_world_from_body();
-  for (int s = 0; s < kSegmentCount; ++s) {
-    c.q_segment_from_imu[static_cast<std::size_t>(s)] =
-        sim.mounting(static_cast<Segment>(s)).q_segment_from_imu;
-    c.unit_calibrated[static_cast<std::size_t>(s)] = true;
-  }
-  return c;
-}
+using gk::test::true_calibration;
 
 using Edit = void (*)(double t_s, std::array<Eigen::Quaterniond, kSegmentCount> &q);
 

@@ -12,16 +12,15 @@
 #include "sim/glove_sim.hpp"
 #include "skeleton/pose_calibration.hpp"
 #include "skeleton/solver.hpp"
+#include "support/quat_angle.hpp"
+#include "support/true_calibration.hpp"
 
 namespace {
 
 using namespace gk::skeleton;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-double angle_between(const Eigen::Quaterniond &a, const Eigen::Quaterniond &b) {
-  const Eigen::Quaterniond d = a.conjugate() * b;
-  return 2.0 * std::atan2(d.vec().norm(), std::fabs(d.w()));
-}
+using gk::test::angle_between;
 
 gk::sim::SimConfig truth_config(gk::sim::MotionKind motion, std::uint64_t seed = 3) {
   gk::sim::SimConfig c;
@@ -34,16 +33,7 @@ gk::sim::SimConfig truth_config(gk::sim::MotionKind motion, std::uint64_t seed =
 }
 
 // Input from the simulator's true unit orientations and the true mountings and body frame.
-SideCalibration true_calibration(const gk::sim::GloveSim &sim) {
-  SideCalibration c;
-  c.q_world_from_body = sim.q_world_from_body();
-  for (int s = 0; s < kSegmentCount; ++s) {
-    c.q_segment_from_imu[static_cast<std::size_t>(s)] =
-        sim.mounting(static_cast<Segment>(s)).q_segment_from_imu;
-    c.unit_calibrated[static_cast<std::size_t>(s)] = true;
-  }
-  return c;
-}
+using gk::test::true_calibration;
 
 void input_from(const gk::sim::SideFrame &f, SolverInput &in) {
   in.t_ns = static_cast<std::int64_t>(std::llround(f.t_s * 1e9));
