@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "skeleton/model.hpp"
+#include "support/quat_angle.hpp"
 
 namespace {
 
@@ -62,10 +63,7 @@ HandPose pose_at(std::int64_t t_ns, bool only_shoulder = false) {
 
 JointRates no_gyro() { return JointRates{}; }
 
-double angle_between(const Eigen::Quaterniond &a, const Eigen::Quaterniond &b) {
-  const Eigen::Quaterniond e = a.conjugate() * b;
-  return 2.0 * std::atan2(e.vec().norm(), std::fabs(e.w()));
-}
+using gk::test::angle_between;
 
 void fill(PoseHistory &h, int frames, bool only_shoulder = false) {
   for (int i = 0; i < frames; ++i) h.push(pose_at(kT0 + i * kFrameNs, only_shoulder), no_gyro());

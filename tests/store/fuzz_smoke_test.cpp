@@ -5,7 +5,6 @@
 // that no message may repeat (issue 18 item 8). A failure prints the broken invariant (see
 // fuzz_entry.hpp) and the iteration.
 #include <gtest/gtest.h>
-#include <pthread.h>
 
 #include <filesystem>
 #include <functional>
@@ -16,6 +15,7 @@
 #include "store/calibration_json.hpp"
 #include "store/fuzz_entry.hpp"
 #include "store/test_records.hpp"
+#include "support/run_on_stack.hpp"
 
 namespace gk::store {
 namespace {
@@ -36,19 +36,7 @@ TEST(StoreFuzzSmoke, ValidFilesPass) {
 
 // Runs @p fn on a thread with a 256 KiB stack: recursion on the input's depth shows there long
 // before it does on the main thread's 8 MiB.
-void on_small_stack(const std::function<void()> &fn) {
-  pthread_attr_t attr;
-  ASSERT_EQ(pthread_attr_init(&attr), 0);
-  ASSERT_EQ(pthread_attr_setstacksize(&attr, 256 * 1024), 0);
-  pthread_t thread;
-  const auto body = [](void *arg) -> void * {
-    (*static_cast<const std::function<void()> *>(arg))();
-    return nullptr;
-  };
-  ASSERT_EQ(pthread_create(&thread, &attr, body, const_cast<std::function<void()> *>(&fn)), 0);
-  ASSERT_EQ(pthread_join(thread, nullptr), 0);
-  pthread_attr_destroy(&attr);
-}
+void on_small_stack(const std::function<void()> &fn) { gk::test::run_on_stack(256 * 1024, fn); }
 
 // Runs of '[' or '{"k":' (with or without their closers) put into valid files at random places,
 // each file also whole, as the issue's file: the 140 KB {"schema": [[[...]]]} crashed the decoder.

@@ -3,7 +3,6 @@
 // glove, objects of many keys, numbers out of range, and messages that quoted the file (of any
 // file, through a symlink). The limits are docs/formats.md's ("Calibration file").
 #include <gtest/gtest.h>
-#include <pthread.h>
 
 #include <chrono>
 #include <cstdio>
@@ -17,6 +16,7 @@
 #include "store/calibration_json.hpp"
 #include "store/calibration_store.hpp"
 #include "store/test_records.hpp"
+#include "support/run_on_stack.hpp"
 
 namespace gk::store {
 namespace {
@@ -44,21 +44,7 @@ std::string with_raw_value(const std::string &pointer, const std::string &raw,
   return text;
 }
 
-/// Runs @p fn on a thread whose stack is @p stack_bytes (GloveKit is called from such threads,
-/// e.g. a game engine's worker: a 10 KB file of brackets was enough to overflow 256 KiB).
-void run_on_stack(std::size_t stack_bytes, const std::function<void()> &fn) {
-  pthread_attr_t attr;
-  ASSERT_EQ(pthread_attr_init(&attr), 0);
-  ASSERT_EQ(pthread_attr_setstacksize(&attr, stack_bytes), 0);
-  pthread_t thread;
-  const auto body = [](void *arg) -> void * {
-    (*static_cast<const std::function<void()> *>(arg))();
-    return nullptr;
-  };
-  ASSERT_EQ(pthread_create(&thread, &attr, body, const_cast<std::function<void()> *>(&fn)), 0);
-  ASSERT_EQ(pthread_join(thread, nullptr), 0);
-  pthread_attr_destroy(&attr);
-}
+using gk::test::run_on_stack;
 
 bool contains(const std::string &text, const std::string &part) {
   return text.find(part) != std::string::npos;
