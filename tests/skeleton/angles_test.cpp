@@ -20,6 +20,8 @@
 #include "skeleton/angles.hpp"
 #include "skeleton/solver.hpp"
 #include "store/calibration_blob.hpp"
+#include "support/quat_angle.hpp"
+#include "support/raw_counts.hpp"
 
 namespace {
 
@@ -29,10 +31,7 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr AngleConvention kBoth[] = {AngleConvention::Forward, AngleConvention::Anatomical};
 constexpr Side kSides[] = {Side::Left, Side::Right};
 
-double angle_between(const Eigen::Quaterniond &a, const Eigen::Quaterniond &b) {
-  const Eigen::Quaterniond d = a.conjugate() * b;
-  return 2.0 * std::atan2(d.vec().norm(), std::fabs(d.w()));
-}
+using gk::test::angle_between;
 
 Dof dof_at(int i) { return static_cast<Dof>(i); }
 
@@ -425,15 +424,7 @@ TEST(AngleConventions, ForwardShoulderRangesAreTheAnatomicalArcsInModelAngles) {
 
 // --- the round trip target on the solver's output ---
 
-cal::RawUnitSample to_raw(const gk_proto_raw_unit &u) {
-  cal::RawUnitSample r;
-  for (std::size_t i = 0; i < 3; ++i) {
-    r.accel[i] = u.accel_lsb[i];
-    r.gyro[i] = u.gyro_lsb[i];
-    r.mag[i] = u.mag_lsb[i];
-  }
-  return r;
-}
+using gk::test::to_raw;
 
 TEST(AngleConventions, ExportedAnglesRebuildTheSolversPosesOnSimulatedSensorData) {
   // Simulated raw counts with the simulator's default sensor errors, converted with the glove's
