@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-gk_test(gk_skeleton_tests SOURCES model_test.cpp skeleton_table_test.cpp LIBS gk_skeleton)
+gk_test(gk_skeleton_tests SOURCES model_test.cpp skeleton_table_test.cpp fast_trig_test.cpp LIBS gk_skeleton)
 gk_test(gk_skeleton_solver_tests SOURCES solver_test.cpp LIBS gk_sim gk_skeleton)
 # Separate program: it replaces the global operator new to count allocations.
 gk_test(gk_skeleton_alloc_tests SOURCES solver_alloc_test.cpp LIBS gk_skeleton gk_test_alloc_counter)

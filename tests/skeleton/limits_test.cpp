@@ -223,7 +223,7 @@ TEST(SkeletonLimits, TheEstimateIsContinuousWhenAJointSweepsThroughItsLimit) {
 //
 // The contract checked on every measured segment s and frame (solver.hpp, SolveResult):
 //   angle(reported q_body_from_segment[s], measured[s])
-//       <= constraint_residual_rad[s] + sum over the DOFs from the shoulder to s of the excess
+//       <= constraint_residual_rad(s) + sum over the DOFs from the shoulder to s of the excess
 //          |theta - clamp(theta)|  (the unclamped theta: the measure-mode solve of the same input),
 // and the residual itself never exceeds what the measurements are off by (here 2 deg on the
 // forearm; the truth is reachable) plus 0.3 deg: the solver never moves a segment away from its
@@ -277,17 +277,17 @@ TEST(SkeletonLimits, AShoulderExcessAndADisturbedForearmHeadingDoNotThrowTheElbo
           worst_elbow = std::max(worst_elbow, std::fabs(rc->q[e] - q[e]));
         }
         for (std::size_t s = 0; s < kSegmentCount; ++s) {
+          const auto seg = static_cast<Segment>(s);
           double excess = 0.0;
-          for_chain_dofs(model, static_cast<Segment>(s),
-                         [&](Dof k) { excess += std::fabs(rm->q[k] - rc->q[k]); });
+          for_chain_dofs(model, seg, [&](Dof k) { excess += std::fabs(rm->q[k] - rc->q[k]); });
           const Eigen::Quaterniond &measured = in.q_world_from_imu[s];
           const double off = angle_between(rc->pose.q_body_from_segment[s], measured);
-          worst_contract =
-              std::max(worst_contract, off - (rc->constraint_residual_rad[s] + excess));
-          EXPECT_NEAR(rc->constraint_residual_rad[s], rm->constraint_residual_rad[s], 1e-12);
+          const double residual = rc->constraint_residual_rad(seg);
+          worst_contract = std::max(worst_contract, off - (residual + excess));
+          EXPECT_NEAR(residual, rm->constraint_residual_rad(seg), 1e-12);
           EXPECT_LE(angle_between(rm->pose.q_body_from_segment[s], measured),
-                    rm->constraint_residual_rad[s] + 1e-9);
-          worst_residual = std::max(worst_residual, rc->constraint_residual_rad[s]);
+                    rm->constraint_residual_rad(seg) + 1e-9);
+          worst_residual = std::max(worst_residual, residual);
         }
       }
       const std::string what = std::string(side_name(side)) + " " + std::string(dof_name(c.dof)) +

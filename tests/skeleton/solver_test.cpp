@@ -148,8 +148,7 @@ TEST(SkeletonSolver, ClampsToTheLimitsAndFlagsIt) {
   // (0) and the distal turns with the clamped intermediate, by the excess and no more.
   const double excess = 2.5 - model.limits()[Dof::IndexPipFlexion].upper_rad;
   EXPECT_NEAR(out->q[Dof::IndexDipFlexion], 0.0, 1e-9);
-  EXPECT_NEAR(out->constraint_residual_rad[static_cast<std::size_t>(Segment::IndexIntermediate)],
-              0.0, 1e-9);
+  EXPECT_NEAR(out->constraint_residual_rad(Segment::IndexIntermediate), 0.0, 1e-9);
   for (const Segment s : {Segment::IndexIntermediate, Segment::IndexDistal}) {
     EXPECT_NEAR(angle_between(out->pose.q_body_from_segment[static_cast<std::size_t>(s)],
                               data.q_body_from_segment[static_cast<std::size_t>(s)]),
@@ -222,7 +221,7 @@ TEST(SkeletonSolver, AFlaggedUnitsHeadingOffsetConvergesToTheJointConstraints) {
     EXPECT_NEAR(offset, -25.0 * kDeg, 0.5 * kDeg);
     EXPECT_NEAR(out->q[Dof::WristFlexion], 0.5, 0.2 * kDeg);
     EXPECT_NEAR(out->q[Dof::WristDeviation], 0.0, 0.2 * kDeg);
-    EXPECT_NEAR(out->constraint_residual_rad[hand], 25.0 * kDeg, 0.5 * kDeg);
+    EXPECT_NEAR(out->constraint_residual_rad(Segment::Hand), 25.0 * kDeg, 0.5 * kDeg);
     EXPECT_LT((out->pose.p_body_joint_m[static_cast<std::size_t>(Joint::IndexTip)] -
                data.p_body_joint_m[static_cast<std::size_t>(Joint::IndexTip)])
                   .norm(),

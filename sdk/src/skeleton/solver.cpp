@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include "skeleton/fast_trig.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -12,10 +14,6 @@ namespace gk::skeleton {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-
-double rotation_angle(const Eigen::Quaterniond &q) {
-  return 2.0 * std::atan2(q.vec().norm(), std::fabs(q.w()));
-}
 
 // q * v for a unit quaternion, written out (v + 2w (u x v) + 2 u x (u x v)): inlined, unlike
 // Eigen's generic transformVector, and this is most of what the solve does.
@@ -28,7 +26,8 @@ double rotation_angle(const Eigen::Quaterniond &q) {
 
 // A joint angle theta carried as the cosine and sine of theta / 2, the scalar and axis parts of
 // its rotation quaternion R(a, theta) = (c, s a). The solve works on these pairs and takes an
-// angle (one atan2) only to report it: no sin/cos, no atan2/acos chains per Gauss-Newton step.
+// angle (one atan2) only to report it: no atan2/acos chains per Gauss-Newton step. The atan2 and
+// the sin/cos that turn a pair are fast_trig.hpp's polynomials (error <= 1e-15), not libm calls.
 struct Half {
   double c = 1.0;
   double s = 0.0;
@@ -54,33 +53,57 @@ inline Half half_from_full(double C, double S) {
   return {S / (2.0 * s), s};
 }
 
+// The same from an unnormalised (x, y) = n (C, S), with one division: (c, s) is (1 + C, S) or,
+// where C < -1/2, (|S|, sign(S) (1 - C)) normalised, i.e. (n + x, y) or (|y|, sign(y) (n - x)) over
+// sqrt(2 n (n +- x)).
 inline Half half_from_full_unnormalized(double x, double y) {
   const double n = std::sqrt(x * x + y * y);
   if (!(n > 1e-300)) return {};
-  return half_from_full(x / n, y / n);
-}
-
-inline Half half_of_angle(double theta_rad) {
-  return {std::cos(0.5 * theta_rad), std::sin(0.5 * theta_rad)};
-}
-
-inline double angle_of(const Half &h) { return 2.0 * std::atan2(h.s, h.c); }
-
-// The pair turned by d (rad, full angle). Gauss-Newton steps are small: sin and cos of d / 2 by
-// their Taylor series to the 5th/4th order (error < 1e-9 for |d| < 0.6), renormalised.
-inline Half turned(const Half &h, double d) {
-  const double x = 0.5 * d;
-  double cx = 0.0;
-  double sx = 0.0;
-  if (std::fabs(x) < 0.3) {
-    const double x2 = x * x;
-    cx = 1.0 - x2 * (0.5 - x2 * (1.0 / 24.0));
-    sx = x * (1.0 - x2 * ((1.0 / 6.0) - x2 * (1.0 / 120.0)));
-  } else {
-    cx = std::cos(x);
-    sx = std::sin(x);
+  if (x > -0.5 * n) {
+    const double k = 1.0 / std::sqrt(2.0 * n * (n + x));
+    return {(n + x) * k, y * k};
   }
-  return normalized_half(h.c * cx - h.s * sx, h.s * cx + h.c * sx);
+  const double k = 1.0 / std::sqrt(2.0 * n * (n - x));
+  return {std::fabs(y) * k, std::copysign((n - x) * k, y)};
+}
+
+// normalized_half() of a pair whose norm is 1 within 1e-8 (a product of unit pairs): one Newton
+// step for 1 / sqrt(n2) from 1, 1.5 - 0.5 n2, leaves the norm within 3/8 (n2 - 1)^2 <= 4e-17 of 1
+// without a square root or a division. Other pairs go to normalized_half().
+inline Half renormalized_half(double c, double s) {
+  const double n2 = c * c + s * s;
+  if (!(std::fabs(n2 - 1.0) <= 1e-8)) return normalized_half(c, s);
+  const double k = (c < 0.0 ? -1.0 : 1.0) * (1.5 - 0.5 * n2);
+  return {c * k, s * k};
+}
+
+// q.normalize() for a product of unit quaternions (norm within 1e-8 of 1), by the same Newton
+// step.
+inline void renormalize(Eigen::Quaterniond &q) {
+  const double n2 = q.squaredNorm();
+  if (std::fabs(n2 - 1.0) <= 1e-8) {
+    q.coeffs() *= 1.5 - 0.5 * n2;
+  } else {
+    q.normalize();
+  }
+}
+
+// The pair of theta (|theta| <= 2 fast_trig::kSinCosMaxArg: every finite angle the solver holds).
+inline Half half_of_angle(double theta_rad) {
+  const fast_trig::CosSin p = fast_trig::sincos(0.5 * theta_rad);
+  return {p.c, p.s};
+}
+
+inline double angle_of(const Half &h) { return 2.0 * fast_trig::atan2(h.s, h.c); }
+
+// The pair turned by d (rad, full angle), renormalised: fast_trig::turn_sincos(d / 2), the Taylor
+// series for the small steps (|d| < 0.6) and fast_trig's polynomial beyond, where libm's sincos
+// was. Any d: a Gauss-Newton step is mostly small but not always (a first frame, noise), and a
+// heading offset is up to pi. Beyond |d| = 2e6 (a degenerate step; fast_trig's NaN) the pair
+// resets to zero, as NaN did with libm.
+inline Half turned(const Half &h, double d) {
+  const fast_trig::CosSin p = fast_trig::turn_sincos(0.5 * d);
+  return renormalized_half(h.c * p.c - h.s * p.s, h.s * p.c + h.c * p.s);
 }
 
 inline Eigen::Quaterniond axis_quat(const Eigen::Vector3d &axis, const Half &h) {
@@ -106,6 +129,14 @@ bool is_finger_distal(Segment s) {
 }
 
 }  // namespace
+
+double SolveResult::constraint_residual_rad(Segment s) const {
+  const auto ss = static_cast<std::size_t>(s);
+  if (segment_status[ss] != SegmentStatus::Measured) return 0.0;
+  const Eigen::Quaterniond e =
+      q_body_from_segment_unclamped[ss].conjugate() * q_body_from_segment_measured[ss];
+  return 2.0 * std::atan2(e.vec().norm(), std::fabs(e.w()));
+}
 
 std::string_view segment_status_name(SegmentStatus status) {
   switch (status) {
@@ -328,10 +359,13 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
   // The unclamped solved orientations (step 4): what the children are solved against and what the
   // heading-offset filters compare with. pose.q_body_from_segment is the reported, clamped chain;
   // moved[s]: it differs from the unclamped one (a joint on the chain down to s was clamped).
-  std::array<Eigen::Quaterniond, kSegmentCount> q_body_from_segment_free;
+  std::array<Eigen::Quaterniond, kSegmentCount> &q_body_from_segment_free =
+      out.q_body_from_segment_unclamped;
   std::array<bool, kSegmentCount> moved{};
   std::array<double, kSegmentCount> distrusted_observability{};
   const bool clamp = params_.limit_mode == LimitMode::Clamp;
+  const double n2_min = (1.0 - params_.unit_norm_tolerance) * (1.0 - params_.unit_norm_tolerance);
+  const double n2_max = (1.0 + params_.unit_norm_tolerance) * (1.0 + params_.unit_norm_tolerance);
   Data &pose = out.pose;
   // Frame interval for the heading-offset filters; 0 on the first frame, a gap counts as 0.1 s.
   double dt_s = 0.0;
@@ -358,13 +392,13 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
 
     const Eigen::Quaterniond &q_in = input.q_world_from_imu[ss];
     const double n2 = q_in.squaredNorm();
-    const bool ok = input.valid[ss] && calibration_.unit_calibrated[ss] && std::isfinite(n2) &&
-                    std::fabs(std::sqrt(n2) - 1.0) <= params_.unit_norm_tolerance;
+    const bool ok = input.valid[ss] && calibration_.unit_calibrated[ss] && n2 >= n2_min &&
+                    n2 <= n2_max;  // |q| - 1 within the tolerance (NaN fails both)
     std::array<Half, kMaxJointDofs> h{};
     std::array<double, kMaxJointDofs> theta = {0.0, 0.0, 0.0};
-    out.constraint_residual_rad[ss] = 0.0;
 
-    Eigen::Quaterniond q_body_from_segment_measured = Eigen::Quaterniond::Identity();
+    Eigen::Quaterniond &q_body_from_segment_measured = out.q_body_from_segment_measured[ss];
+    q_body_from_segment_measured = Eigen::Quaterniond::Identity();
     Eigen::Quaterniond q_body_from_segment_corrected = Eigen::Quaterniond::Identity();
     bool distrusted = false;
     if (ok) {
@@ -379,7 +413,7 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       q_body_from_segment_corrected = q_body_from_segment_measured;
       const double offset = state_.heading_offset_rad[ss];
       if (offset != 0.0) {
-        const Half ho = turned(Half{}, offset);  // the offset is small: no sin/cos
+        const Half ho = turned(Half{}, offset);
         q_body_from_segment_corrected =
             Eigen::Quaterniond(ho.c, 0.0, ho.s, 0.0) * q_body_from_segment_measured;
       }
@@ -548,11 +582,11 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       }
       q_acc = q_acc * axis_quat(a, h[kk]);
     }
-    q_acc.normalize();
+    renormalize(q_acc);
     q_body_from_segment_free[ss] = q_acc;
     moved[ss] = diverged;
     if (diverged) {
-      q_out.normalize();
+      renormalize(q_out);
       pose.q_body_from_segment[ss] = q_out;
     } else {
       pose.q_body_from_segment[ss] = q_acc;
@@ -564,8 +598,6 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
                    : joint.p_parent_joint_m;
     chain_measured[ss] = measured[ss] && (!has_parent || chain_measured[ps]);
     if (measured[ss]) {
-      out.constraint_residual_rad[ss] =
-          rotation_angle(q_acc.conjugate() * q_body_from_segment_measured);
       double &offset = state_.heading_offset_rad[ss];
       if (distrusted) {
         // The heading part of what the constraints removed: the vertical component of the

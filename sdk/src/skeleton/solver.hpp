@@ -189,15 +189,24 @@ struct SolveResult {
   std::array<bool, kDofCount> dof_beyond_limit{};
   /// The joint's pose rests only on measured segments (the joint's segment and its ancestors).
   std::array<bool, kJointCount> joint_valid{};
-  /// Angle between the measured and the unclamped solved segment orientation, rad (0 when not
-  /// measured): what the joint constraints removed (disturbance, mounting error, model error).
-  /// The reported orientation pose.q_body_from_segment[s] is never farther from the measured one
-  /// than this plus the limit excesses |theta - clamp(theta)| of the DOFs from the shoulder down
-  /// to s (0 in LimitMode::Measure): docs/joint-angles.md "Limits and modes".
-  std::array<double, kSegmentCount> constraint_residual_rad{};
+  /// Each segment's unclamped solved orientation, q_body_from_segment: what its children are
+  /// solved against. pose.q_body_from_segment[s] (the reported one) is the same unless
+  /// LimitMode::Clamp clamped a DOF from the shoulder down to s.
+  std::array<Eigen::Quaterniond, kSegmentCount> q_body_from_segment_unclamped{};
+  /// Each measured segment's measured orientation, q_body_from_segment: its unit's
+  /// q_world_from_imu through the body frame and its mounting (before any heading offset);
+  /// identity when segment_status[s] is not Measured.
+  std::array<Eigen::Quaterniond, kSegmentCount> q_body_from_segment_measured{};
   int measured_segments = 0;
   /// Every segment measured and every joint valid.
   bool all_valid() const { return measured_segments == kSegmentCount; }
+  /// Angle between segment @p s's measured and unclamped solved orientations, rad, in [0, pi] (0
+  /// when not measured): what the joint constraints removed (disturbance, mounting error, model
+  /// error). The reported orientation pose.q_body_from_segment[s] is never farther from the
+  /// measured one than this plus the limit excesses |theta - clamp(theta)| of the DOFs from the
+  /// shoulder down to s (0 in LimitMode::Measure): docs/joint-angles.md "Limits and modes".
+  /// Formed on demand from the two orientations above (one atan2): the solve never needs it.
+  double constraint_residual_rad(Segment s) const;
 };
 
 /// What carries from one frame to the next.
