@@ -5,4 +5,4 @@ gk_test(gk_fusion_tests
 target_include_directories(gk_fusion_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
 # Separate program: it replaces the global operator new to count allocations.
 gk_test(gk_fusion_alloc_tests SOURCES alloc_test.cpp LIBS gk_fusion gk_test_alloc_counter)
-gk_bench_sources(bm_fusion.cpp LIBS gk_fusion)
+gk_bench_sources(bm_fusion.cpp bm_madgwick_reference.cpp LIBS gk_fusion)

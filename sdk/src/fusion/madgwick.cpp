@@ -8,9 +8,15 @@
 
 namespace gk::fusion {
 
+namespace {
+
+// Madgwick<T>::objective_gradient(), inlined into the update: a call there cost more than the
+// arithmetic around it.
 template <typename T>
-typename Madgwick<T>::Vec4T Madgwick<T>::objective_gradient(const Vec4T &q, const Vec3T &a,
-                                                            const Vec3T *m, T bn, T bu) {
+[[gnu::always_inline]] inline Eigen::Matrix<T, 4, 1> gradient(const Eigen::Matrix<T, 4, 1> &q,
+                                                              const Vec3<T> &a, const Vec3<T> *m,
+                                                              T bn, T bu) {
+  using Vec4T = Eigen::Matrix<T, 4, 1>;
   const T w = q(0), x = q(1), y = q(2), z = q(3);
   // Gravity: f_g = R^T e_z - a, J_g = d f_g / d(w, x, y, z).
   const T fg0 = T(2) * (x * z - w * y) - a.x();
@@ -33,6 +39,22 @@ typename Madgwick<T>::Vec4T Madgwick<T>::objective_gradient(const Vec4T &q, cons
     grad(3) += (bn2 * w + bu2 * x) * fb0 + (-bn4 * z + bu2 * y) * fb1 + bn2 * y * fb2;
   }
   return grad;
+}
+
+// R(q) v for a unit quaternion, written out (Eigen's transformVector is an out-of-line call).
+template <typename T>
+[[gnu::always_inline]] inline Vec3<T> rotate(const Quat<T> &q, const Vec3<T> &v) {
+  const Vec3<T> u = q.vec();
+  const Vec3<T> t = T(2) * u.cross(v);
+  return v + q.w() * t + u.cross(t);
+}
+
+}  // namespace
+
+template <typename T>
+typename Madgwick<T>::Vec4T Madgwick<T>::objective_gradient(const Vec4T &q, const Vec3T &a,
+                                                            const Vec3T *m, T bn, T bu) {
+  return gradient(q, a, m, bn, bu);
 }
 
 template <typename T>
@@ -78,20 +100,23 @@ MadgwickOutput<T> Madgwick<T>::step(const Vec3T &gyro_rad_s, const Vec3T &accel_
     // q_dot = 1/2 q * (0, omega) - beta * grad / |grad|, integrated over dt.
     const QuatT omega(T(0), gyro_rad_s.x(), gyro_rad_s.y(), gyro_rad_s.z());
     Vec4T qdot = T(0.5) * (q * omega).coeffs();  // x, y, z, w storage
+    // Speed (it is the baseline of the QEKF's cost ratios, tests/fusion/bm_madgwick_reference.cpp):
+    // reciprocals multiplied, not divided, and the horizontal field by sqrt, not std::hypot (a
+    // libm call guarding an overflow that a field of unit norm cannot reach).
     if (accel_ok) {
       const Vec4T qv(q.w(), q.x(), q.y(), q.z());
-      const Vec3T a = accel_m_s2 / an;
+      const Vec3T a = accel_m_s2 * (T(1) / an);
       Vec4T grad;
       if (mag_ok) {
-        const Vec3T m = *mag_uT / mn;
-        const Vec3T h = q * m;  // field seen in ENU
-        grad = objective_gradient(qv, a, &m, std::hypot(h.x(), h.y()), h.z());
+        const Vec3T m = *mag_uT * (T(1) / mn);
+        const Vec3T h = rotate(q, m);  // field seen in ENU
+        grad = gradient(qv, a, &m, std::sqrt(h.x() * h.x() + h.y() * h.y()), h.z());
       } else {
-        grad = objective_gradient(qv, a, nullptr, T(0), T(0));
+        grad = gradient(qv, a, static_cast<const Vec3T *>(nullptr), T(0), T(0));
       }
-      const T gn = grad.norm();
-      if (gn > T(0)) {
-        const T k = static_cast<T>(params_.beta_rad_s) / gn;
+      const T gn2 = grad.squaredNorm();
+      if (gn2 > T(0)) {
+        const T k = static_cast<T>(params_.beta_rad_s) / std::sqrt(gn2);
         qdot(3) -= k * grad(0);
         qdot(0) -= k * grad(1);
         qdot(1) -= k * grad(2);
@@ -99,7 +124,7 @@ MadgwickOutput<T> Madgwick<T>::step(const Vec3T &gyro_rad_s, const Vec3T &accel_
       }
     }
     q.coeffs() += qdot * dt_s;
-    q.normalize();
+    q.coeffs() *= T(1) / q.coeffs().norm();
     if (!(std::isfinite(q.w()) && std::isfinite(q.x()) && std::isfinite(q.y()) &&
           std::isfinite(q.z()))) {
       reset();
