@@ -37,18 +37,22 @@ inline constexpr double kSinCosMaxArg = 1e6;
 
 /// atan(t) for |t| <= tan(pi/8): t P(t^2).
 [[gnu::always_inline]] inline double atan_reduced(double t) {
+  // Estrin's scheme in u = t^2 (pairs, then u^2, u^4, u^8): a third of Horner's latency, which
+  // the solver's loop would wait for.
   const double u = t * t;
-  double p = 0x1.5a482e20112ecp-6;
-  p = p * u - 0x1.64314395b2626p-5;
-  p = p * u + 0x1.d1fd545f28ae3p-5;
-  p = p * u - 0x1.0ffbe63b09941p-4;
-  p = p * u + 0x1.3afb01bbe7601p-4;
-  p = p * u - 0x1.745baa2843f92p-4;
-  p = p * u + 0x1.c71c648aca6a2p-4;
-  p = p * u - 0x1.2492490095732p-3;
-  p = p * u + 0x1.9999999934e50p-3;
-  p = p * u - 0x1.55555555551e4p-2;
-  return t + t * (p * u);  // the leading coefficient rounds to exactly 1
+  const double u2 = u * u;
+  const double u4 = u2 * u2;
+  const double p01 = -0x1.55555555551e4p-2 * u;  // c0 = 1 is added last, as t + t (...)
+  const double p23 = 0x1.9999999934e50p-3 - 0x1.2492490095732p-3 * u;
+  const double p45 = 0x1.c71c648aca6a2p-4 - 0x1.745baa2843f92p-4 * u;
+  const double p67 = 0x1.3afb01bbe7601p-4 - 0x1.0ffbe63b09941p-4 * u;
+  const double p89 = 0x1.d1fd545f28ae3p-5 - 0x1.64314395b2626p-5 * u;
+  const double p10 = 0x1.5a482e20112ecp-6;
+  const double p0_3 = p01 + p23 * u2;
+  const double p4_7 = p45 + p67 * u2;
+  const double p8_10 = p89 + p10 * u2;
+  const double p = p0_3 + u4 * (p4_7 + u4 * p8_10);
+  return t + t * p;  // the leading coefficient rounds to exactly 1
 }
 
 /// The angle of the point (x, y) in [-pi, pi], as std::atan2(y, x) (signed zeros included:
@@ -88,27 +92,24 @@ struct CosSin {
 
 /// cos(r) and sin(r) for |r| <= pi/4.
 [[gnu::always_inline]] inline CosSin sincos_reduced(double r) {
+  // Estrin's scheme in u = r^2, as atan_reduced().
   const double u = r * r;
-  double s = 0x1.5d87699eb6a31p-33;
-  s = s * u - 0x1.ae5e37e850d20p-26;
-  s = s * u + 0x1.71de3530aa14dp-19;
-  s = s * u - 0x1.a01a019ba956dp-13;
-  s = s * u + 0x1.111111110f3dcp-7;
-  s = s * u - 0x1.5555555555543p-3;
-  double c = 0x1.1b8af554d31b3p-29;
-  c = c * u - 0x1.27df400a3c797p-22;
-  c = c * u + 0x1.a019f7fd878ecp-16;
-  c = c * u - 0x1.6c16c163c5a72p-10;
-  c = c * u + 0x1.555555554e7ebp-5;
-  c = c * u - 0x1.fffffffffff79p-2;
-  return {1.0 + c * u, r + r * (s * u)};  // both leading coefficients round to exactly 1
+  const double u2 = u * u;
+  const double s12 = -0x1.5555555555543p-3 + 0x1.111111110f3dcp-7 * u;
+  const double s34 = -0x1.a01a019ba956dp-13 + 0x1.71de3530aa14dp-19 * u;
+  const double s56 = -0x1.ae5e37e850d20p-26 + 0x1.5d87699eb6a31p-33 * u;
+  const double c12 = -0x1.fffffffffff79p-2 + 0x1.555555554e7ebp-5 * u;
+  const double c34 = -0x1.6c16c163c5a72p-10 + 0x1.a019f7fd878ecp-16 * u;
+  const double c56 = -0x1.27df400a3c797p-22 + 0x1.1b8af554d31b3p-29 * u;
+  const double s = u * (s12 + u2 * (s34 + u2 * s56));
+  const double c = u * (c12 + u2 * (c34 + u2 * c56));
+  return {1.0 + c, r + r * s};  // both leading coefficients round to exactly 1
 }
 
 /// sincos() beyond |x| = pi/4: x is reduced by the nearest multiple k of pi/2 in three parts
 /// (Cody-Waite: the first two have 33 significant bits, so k times either is exact for
-/// |k| < 2^20) and the quadrant k mod 4 swaps and negates the pair. Out of line: the solver's
-/// arguments are mostly small.
-[[gnu::noinline]] inline CosSin sincos_large(double x) {
+/// |k| < 2^20) and the quadrant k mod 4 swaps and negates the pair.
+inline CosSin sincos_large(double x) {
   if (!(std::fabs(x) <= kSinCosMaxArg)) {
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
     return {nan, nan};

@@ -67,13 +67,18 @@ inline Half half_from_full_unnormalized(double x, double y) {
   return {std::fabs(y) * k, std::copysign((n - x) * k, y)};
 }
 
-// normalized_half() of a pair whose norm is 1 within 1e-8 (a product of unit pairs): one Newton
-// step for 1 / sqrt(n2) from 1, 1.5 - 0.5 n2, leaves the norm within 3/8 (n2 - 1)^2 <= 4e-17 of 1
-// without a square root or a division. Other pairs go to normalized_half().
+// normalized_half() of a pair whose norm is near 1 (a product of unit pairs, or of a unit pair and
+// turn_sincos()'s Taylor pair, within 1e-6): Newton steps for 1 / sqrt(n2) from 1, k = 1.5 - 0.5
+// n2, then k (1.5 - 0.5 n2 k^2) if n2 is more than 1e-8 off, leave the norm within 3/8 (n2 - 1)^2
+// <= 4e-17, or that of the first step squared, of 1, without a square root or a division. Pairs
+// farther off go to normalized_half().
 inline Half renormalized_half(double c, double s) {
   const double n2 = c * c + s * s;
-  if (!(std::fabs(n2 - 1.0) <= 1e-8)) return normalized_half(c, s);
-  const double k = (c < 0.0 ? -1.0 : 1.0) * (1.5 - 0.5 * n2);
+  const double e = std::fabs(n2 - 1.0);
+  if (!(e <= 1e-4)) return normalized_half(c, s);
+  double k = 1.5 - 0.5 * n2;
+  if (e > 1e-8) k *= 1.5 - 0.5 * n2 * k * k;
+  if (c < 0.0) k = -k;
   return {c * k, s * k};
 }
 
@@ -512,8 +517,9 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
             if (!(det > 1e-12 * (h00 * h11 + 1e-30))) break;
             const double r0 = b0.dot(e) + k * gb0 * ge;
             const double r1 = a1.dot(e) + k * gb1 * ge;
-            const double d0 = (h11 * r0 - h01 * r1) / det;
-            const double d1 = (h00 * r1 - h01 * r0) / det;
+            const double inv_det = 1.0 / det;
+            const double d0 = (h11 * r0 - h01 * r1) * inv_det;
+            const double d1 = (h00 * r1 - h01 * r0) * inv_det;
             h[0] = turned(h[0], d0);
             h[1] = turned(h[1], d1);
             if (std::fabs(d0) + std::fabs(d1) < 1e-12) break;
@@ -608,9 +614,12 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
         // (the elbow's flexion about a vertical axis) says little about the unit's heading error;
         // integrating it in full let the offset walk 5 deg in 0.5 s from a good forearm heading
         // (independent check, case (d)).
-        const Eigen::Quaterniond e = q_acc * q_body_from_segment_corrected.conjugate();
-        const double heading_error =
-            distrusted_observability[ss] * (e.w() < 0.0 ? -2.0 : 2.0) * e.y();
+        // Only w and y of e = q_acc * corrected^-1 are needed.
+        const Eigen::Quaterniond &a = q_acc;
+        const Eigen::Quaterniond &b = q_body_from_segment_corrected;
+        const double e_w = a.w() * b.w() + a.vec().dot(b.vec());
+        const double e_y = -a.w() * b.y() + a.y() * b.w() - (a.z() * b.x() - a.x() * b.z());
+        const double heading_error = distrusted_observability[ss] * (e_w < 0.0 ? -2.0 : 2.0) * e_y;
         offset += track_gain * heading_error;
         if (offset > kPi) offset -= 2.0 * kPi;
         if (offset < -kPi) offset += 2.0 * kPi;
