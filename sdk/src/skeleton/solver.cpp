@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -332,6 +333,9 @@ Solver::Solver(const Model &model, const SolverParams &params)
       c.lower_half_sin[kk] = lo.s;
       c.upper_half_cos[kk] = hi.c;
       c.upper_half_sin[kk] = hi.s;
+      constexpr double inf = std::numeric_limits<double>::infinity();
+      c.below_if_half_sin_under[kk] = l.lower_rad <= -kPi ? -inf : lo.s;
+      c.above_if_half_sin_over[kk] = l.upper_rad >= kPi ? inf : hi.s;
     }
   }
   for (int j = 0; j < kJointCount; ++j) {
@@ -368,6 +372,7 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       out.q_body_from_segment_unclamped;
   std::array<bool, kSegmentCount> moved{};
   std::array<double, kSegmentCount> distrusted_observability{};
+  std::array<Half, kDofCount> solved_half{};  // step 3's pair of each measured DOF
   const bool clamp = params_.limit_mode == LimitMode::Clamp;
   const double n2_min = (1.0 - params_.unit_norm_tolerance) * (1.0 - params_.unit_norm_tolerance);
   const double n2_max = (1.0 + params_.unit_norm_tolerance) * (1.0 + params_.unit_norm_tolerance);
@@ -526,8 +531,11 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
           }
         }
       }
+      // The angles themselves are taken after the loop, all at once (angle_of() is a division
+      // and a polynomial the chain of segments need not wait for).
       for (int kk = 0; kk < joint.dof_count; ++kk) {
-        theta[static_cast<std::size_t>(kk)] = angle_of(h[static_cast<std::size_t>(kk)]);
+        solved_half[static_cast<std::size_t>(joint.dof[static_cast<std::size_t>(kk)])] =
+            h[static_cast<std::size_t>(kk)];
       }
       measured[ss] = true;
       state_.seen[ss] = true;
@@ -542,7 +550,11 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       if (is_finger_distal(seg)) {
         // DIP from PIP (the intermediate's joint, solved just before): the flexor coupling.
         const SegmentInfo &inter = model_.segment(static_cast<Segment>(joint.parent));
-        theta[0] = params_.dip_from_pip_ratio * state_.q_last[inter.dof[0]];
+        const auto inter_s = static_cast<std::size_t>(joint.parent);
+        const double pip = measured[inter_s]
+                               ? angle_of(solved_half[static_cast<std::size_t>(inter.dof[0])])
+                               : state_.q_last[inter.dof[0]];
+        theta[0] = params_.dip_from_pip_ratio * pip;
         out.segment_status[ss] = SegmentStatus::Coupled;
       }
       for (int k = 0; k < joint.dof_count; ++k) {
@@ -568,15 +580,17 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       const auto dd = static_cast<std::size_t>(dof);
       const Eigen::Vector3d &a = joint.axis[kk];
       const JointLimit &l = model_.limits()[dof];
+      // A measured angle is compared with its limits on its half-angle sine (monotonic in the
+      // angle on [-pi, pi]), and taken after the loop; a held one is at hand.
       const double v = theta[kk];
-      const bool beyond = v < l.lower_rad || v > l.upper_rad;
+      const bool below = measured[ss] ? h[kk].s < jc.below_if_half_sin_under[kk] : v < l.lower_rad;
+      const bool beyond =
+          below || (measured[ss] ? h[kk].s > jc.above_if_half_sin_over[kk] : v > l.upper_rad);
       out.dof_beyond_limit[dd] = beyond;
       out.dof_at_limit[dd] = clamp && beyond;
       out.dof_valid[dd] = measured[ss] && (!has_parent || measured[ps]);
-      if (measured[ss]) state_.q_last[dof] = v;
       pose.dof_axis_body[dd] = rotate(diverged ? q_out : q_acc, a);
       if (clamp && beyond) {
-        const bool below = v < l.lower_rad;
         out.q[dof] = below ? l.lower_rad : l.upper_rad;
         if (!diverged) q_out = q_acc;
         diverged = true;
@@ -627,6 +641,24 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
         offset *= 1.0 - release_gain;
         if (std::fabs(offset) < 1e-9) offset = 0.0;
       }
+    }
+  }
+
+  // The measured angles (step 3's pairs), now that nothing waits for them: the unclamped ones carry
+  // to the next frame, the reported ones are those within the limits (the clamped ones are set).
+  for (int s = 0; s < kSegmentCount; ++s) {
+    const auto ss = static_cast<std::size_t>(s);
+    if (!measured[ss]) continue;
+    const SegmentInfo &joint = model_.segment(static_cast<Segment>(s));
+    for (int k = 0; k < joint.dof_count; ++k) {
+      const Dof dof = joint.dof[static_cast<std::size_t>(k)];
+      const auto dd = static_cast<std::size_t>(dof);
+      const double v = angle_of(solved_half[dd]);
+      state_.q_last[dof] = v;
+      if (out.dof_at_limit[dd]) continue;
+      const JointLimit &l = model_.limits()[dof];
+      // Within its limit by the half-angle test; clamp()'s rounding guard keeps it so exactly.
+      out.q[dof] = clamp ? std::clamp(v, l.lower_rad, l.upper_rad) : v;
     }
   }
 

@@ -260,6 +260,10 @@ class Solver {
     std::array<double, kMaxJointDofs> lower_half_sin{};
     std::array<double, kMaxJointDofs> upper_half_cos{};
     std::array<double, kMaxJointDofs> upper_half_sin{};
+    /// theta < lower exactly when sin(theta / 2) < this, for theta in [-pi, pi] (a solved
+    /// angle): sin(lower / 2), or -infinity for a limit at or below -pi. Likewise above.
+    std::array<double, kMaxJointDofs> below_if_half_sin_under{};
+    std::array<double, kMaxJointDofs> above_if_half_sin_over{};
     double heading_weight = 1.0;            ///< (tilt sigma / heading sigma)^2
     double disturbed_heading_weight = 1.0;  ///< the same while SolverInput flags the heading
   };
