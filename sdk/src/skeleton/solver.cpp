@@ -116,6 +116,18 @@ inline Eigen::Quaterniond axis_quat(const Eigen::Vector3d &axis, const Half &h) 
   return Eigen::Quaterniond(h.c, h.s * axis.x(), h.s * axis.y(), h.s * axis.z());
 }
 
+// q * R(axis, h) = (w c - s v.a, c v + s w a + s v x a), written out in scalars: Eigen's generic
+// product shuffles its SSE lanes for every term, and step 4 takes one per DOF.
+[[gnu::always_inline]] inline Eigen::Quaterniond times_axis(const Eigen::Quaterniond &q,
+                                                            const Eigen::Vector3d &a,
+                                                            const Half &h) {
+  const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
+  const double ax = a.x(), ay = a.y(), az = a.z();
+  return Eigen::Quaterniond(
+      h.c * w - h.s * (x * ax + y * ay + z * az), h.c * x + h.s * (w * ax + y * az - z * ay),
+      h.c * y + h.s * (w * ay + z * ax - x * az), h.c * z + h.s * (w * az + x * ay - y * ax));
+}
+
 // 2 * vec(q) on the shorter rotation: the rotation vector Log(q) scaled by sin(phi/2) / (phi/2).
 // Gauss-Newton's fixed point B^T W e = 0 does not depend on a positive scale of e, so this
 // chordal error converges to the same angles as the exact Log map without its atan2.
@@ -424,8 +436,11 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       const double offset = state_.heading_offset_rad[ss];
       if (offset != 0.0) {
         const Half ho = turned(Half{}, offset);
+        // (c, 0, s, 0) * m, written out: the rotation about up has two non-zero components.
+        const Eigen::Quaterniond &m = q_body_from_segment_measured;
         q_body_from_segment_corrected =
-            Eigen::Quaterniond(ho.c, 0.0, ho.s, 0.0) * q_body_from_segment_measured;
+            Eigen::Quaterniond(ho.c * m.w() - ho.s * m.y(), ho.c * m.x() + ho.s * m.z(),
+                               ho.c * m.y() + ho.s * m.w(), ho.c * m.z() - ho.s * m.x());
       }
       // Step 2, eq. (23): relative orientation to the solved parent.
       const Eigen::Quaterniond q_parent_from_child =
@@ -452,8 +467,9 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
           const double ga = g.dot(joint.axis[0]);
           s2 = std::max(0.0, 1.0 - ga * ga);
         } else if (joint.dof_count == 2) {
-          const double gn =
-              g.dot(rotate(axis_quat(joint.axis[1], h[1]).conjugate(), jc.axis_cross));
+          // g . R(a1, -t1) n with n = a0 x a1, a0 . a1 = 0: R(a1, -t1) n = cos t1 n - sin t1 a0.
+          const double gn = (h[1].c * h[1].c - h[1].s * h[1].s) * g.dot(jc.axis_cross) -
+                            (2.0 * h[1].c * h[1].s) * g.dot(joint.axis[0]);
           s2 = gn * gn;
         }
       }
@@ -594,13 +610,14 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
         out.q[dof] = below ? l.lower_rad : l.upper_rad;
         if (!diverged) q_out = q_acc;
         diverged = true;
-        q_out = q_out * axis_quat(a, below ? Half{jc.lower_half_cos[kk], jc.lower_half_sin[kk]}
-                                           : Half{jc.upper_half_cos[kk], jc.upper_half_sin[kk]});
+        q_out = times_axis(q_out, a,
+                           below ? Half{jc.lower_half_cos[kk], jc.lower_half_sin[kk]}
+                                 : Half{jc.upper_half_cos[kk], jc.upper_half_sin[kk]});
       } else {
         out.q[dof] = v;
-        if (diverged) q_out = q_out * axis_quat(a, h[kk]);
+        if (diverged) q_out = times_axis(q_out, a, h[kk]);
       }
-      q_acc = q_acc * axis_quat(a, h[kk]);
+      q_acc = times_axis(q_acc, a, h[kk]);
     }
     renormalize(q_acc);
     q_body_from_segment_free[ss] = q_acc;
