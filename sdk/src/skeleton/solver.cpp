@@ -107,7 +107,7 @@ inline double angle_of(const Half &h) { return 2.0 * fast_trig::atan2(h.s, h.c);
 // was. Any d: a Gauss-Newton step is mostly small but not always (a first frame, noise), and a
 // heading offset is up to pi. Beyond |d| = 2e6 (a degenerate step; fast_trig's NaN) the pair
 // resets to zero, as NaN did with libm.
-inline Half turned(const Half &h, double d) {
+[[gnu::always_inline]] inline Half turned(const Half &h, double d) {
   const fast_trig::CosSin p = fast_trig::turn_sincos(0.5 * d);
   return renormalized_half(h.c * p.c - h.s * p.s, h.s * p.c + h.c * p.s);
 }
