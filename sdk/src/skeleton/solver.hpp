@@ -36,11 +36,14 @@
 // (carried by the gyro-driven changes of the fused orientation) wherever they cannot. The offset
 // returns to zero once the unit is trusted again.
 //
-// Speed (BM_SkeletonSolveBothSides): the angles are carried as cos/sin pairs of their halves, the
-// scalar and axis parts of each axis rotation. The closed-form start reads them off the relative
-// quaternion (no asin/atan2 chains), each Gauss-Newton step turns them by a Taylor-series sin/cos,
-// the error is the chordal 2 vec(q) (same fixed point as the Log map, no atan2), and the heading
-// weighting W = I + (lambda - 1) g g^T enters as dot products. One atan2 per angle reports it.
+// Speed (BM_SkeletonSolveBothSides, docs/joint-angles.md "Cost of a solve"): the angles are
+// carried as cos/sin pairs of their halves, the scalar and axis parts of each axis rotation. The
+// closed-form start reads them off the relative quaternion (no asin/atan2 chains), each
+// Gauss-Newton step turns them by a Taylor-series sin/cos (fast_trig::turn_sincos), the error is
+// the chordal 2 vec(q) (same fixed point as the Log map, no atan2), and the heading weighting
+// W = I + (lambda - 1) g g^T enters as dot products. The limits are tested on the pairs; one
+// atan2 per angle, fast_trig's polynomial (1e-15 rad), reports it after the segment loop. No libm
+// call per frame; SolveResult::constraint_residual_rad() is formed on demand.
 //
 // Bad input: a unit whose orientation is missing, not finite or not of unit norm (or whose mounting
 // is unknown) does not stop the solve. Its joint angles are held at their last solved values (the
