@@ -83,12 +83,15 @@ inline Half renormalized_half(double c, double s) {
   return {c * k, s * k};
 }
 
-// q.normalize() for a product of unit quaternions (norm within 1e-8 of 1), by the same Newton
-// step.
+// q.normalize() by the same Newton steps where the norm is within 1e-4 of 1 (a product of unit
+// quaternions, or a fused orientation normalised in float).
 inline void renormalize(Eigen::Quaterniond &q) {
   const double n2 = q.squaredNorm();
-  if (std::fabs(n2 - 1.0) <= 1e-8) {
-    q.coeffs() *= 1.5 - 0.5 * n2;
+  const double e = std::fabs(n2 - 1.0);
+  if (e <= 1e-4) {
+    double k = 1.5 - 0.5 * n2;
+    if (e > 1e-8) k *= 1.5 - 0.5 * n2 * k * k;
+    q.coeffs() *= k;
   } else {
     q.normalize();
   }
@@ -425,7 +428,8 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
     bool distrusted = false;
     if (ok) {
       // Step 1: the measured segment orientation in BODY.
-      const Eigen::Quaterniond q_unit(q_in.coeffs() * (1.0 / std::sqrt(n2)));
+      Eigen::Quaterniond q_unit = q_in;
+      renormalize(q_unit);
       q_body_from_segment_measured =
           q_body_from_world * q_unit * calibration_.q_segment_from_imu[ss].conjugate();
       // The heading offset of a distrusted unit (SolverState::heading_offset_rad), about up.
