@@ -3,8 +3,11 @@
 
 #include <fmt/format.h>
 
+#include "skeleton/fast_trig.hpp"
+
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -12,10 +15,6 @@ namespace gk::skeleton {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-
-double rotation_angle(const Eigen::Quaterniond &q) {
-  return 2.0 * std::atan2(q.vec().norm(), std::fabs(q.w()));
-}
 
 // q * v for a unit quaternion, written out (v + 2w (u x v) + 2 u x (u x v)): inlined, unlike
 // Eigen's generic transformVector, and this is most of what the solve does.
@@ -28,7 +27,8 @@ double rotation_angle(const Eigen::Quaterniond &q) {
 
 // A joint angle theta carried as the cosine and sine of theta / 2, the scalar and axis parts of
 // its rotation quaternion R(a, theta) = (c, s a). The solve works on these pairs and takes an
-// angle (one atan2) only to report it: no sin/cos, no atan2/acos chains per Gauss-Newton step.
+// angle (one atan2) only to report it: no atan2/acos chains per Gauss-Newton step. The atan2 and
+// the sin/cos that turn a pair are fast_trig.hpp's polynomials (error <= 1e-15), not libm calls.
 struct Half {
   double c = 1.0;
   double s = 0.0;
@@ -54,37 +54,81 @@ inline Half half_from_full(double C, double S) {
   return {S / (2.0 * s), s};
 }
 
+// The same from an unnormalised (x, y) = n (C, S), with one division: (c, s) is (1 + C, S) or,
+// where C < -1/2, (|S|, sign(S) (1 - C)) normalised, i.e. (n + x, y) or (|y|, sign(y) (n - x)) over
+// sqrt(2 n (n +- x)).
 inline Half half_from_full_unnormalized(double x, double y) {
   const double n = std::sqrt(x * x + y * y);
   if (!(n > 1e-300)) return {};
-  return half_from_full(x / n, y / n);
-}
-
-inline Half half_of_angle(double theta_rad) {
-  return {std::cos(0.5 * theta_rad), std::sin(0.5 * theta_rad)};
-}
-
-inline double angle_of(const Half &h) { return 2.0 * std::atan2(h.s, h.c); }
-
-// The pair turned by d (rad, full angle). Gauss-Newton steps are small: sin and cos of d / 2 by
-// their Taylor series to the 5th/4th order (error < 1e-9 for |d| < 0.6), renormalised.
-inline Half turned(const Half &h, double d) {
-  const double x = 0.5 * d;
-  double cx = 0.0;
-  double sx = 0.0;
-  if (std::fabs(x) < 0.3) {
-    const double x2 = x * x;
-    cx = 1.0 - x2 * (0.5 - x2 * (1.0 / 24.0));
-    sx = x * (1.0 - x2 * ((1.0 / 6.0) - x2 * (1.0 / 120.0)));
-  } else {
-    cx = std::cos(x);
-    sx = std::sin(x);
+  if (x > -0.5 * n) {
+    const double k = 1.0 / std::sqrt(2.0 * n * (n + x));
+    return {(n + x) * k, y * k};
   }
-  return normalized_half(h.c * cx - h.s * sx, h.s * cx + h.c * sx);
+  const double k = 1.0 / std::sqrt(2.0 * n * (n - x));
+  return {std::fabs(y) * k, std::copysign((n - x) * k, y)};
+}
+
+// normalized_half() of a pair whose norm is near 1 (a product of unit pairs, or of a unit pair and
+// turn_sincos()'s Taylor pair, within 1e-6): Newton steps for 1 / sqrt(n2) from 1, k = 1.5 - 0.5
+// n2, then k (1.5 - 0.5 n2 k^2) if n2 is more than 1e-8 off, leave the norm within 3/8 (n2 - 1)^2
+// <= 4e-17, or that of the first step squared, of 1, without a square root or a division. Pairs
+// farther off go to normalized_half().
+inline Half renormalized_half(double c, double s) {
+  const double n2 = c * c + s * s;
+  const double e = std::fabs(n2 - 1.0);
+  if (!(e <= 1e-4)) return normalized_half(c, s);
+  double k = 1.5 - 0.5 * n2;
+  if (e > 1e-8) k *= 1.5 - 0.5 * n2 * k * k;
+  if (c < 0.0) k = -k;
+  return {c * k, s * k};
+}
+
+// q.normalize() by the same Newton steps where the norm is within 1e-4 of 1 (a product of unit
+// quaternions, or a fused orientation normalised in float).
+inline void renormalize(Eigen::Quaterniond &q) {
+  const double n2 = q.squaredNorm();
+  const double e = std::fabs(n2 - 1.0);
+  if (e <= 1e-4) {
+    double k = 1.5 - 0.5 * n2;
+    if (e > 1e-8) k *= 1.5 - 0.5 * n2 * k * k;
+    q.coeffs() *= k;
+  } else {
+    q.normalize();
+  }
+}
+
+// The pair of theta (|theta| <= 2 fast_trig::kSinCosMaxArg: every finite angle the solver holds).
+inline Half half_of_angle(double theta_rad) {
+  const fast_trig::CosSin p = fast_trig::sincos(0.5 * theta_rad);
+  return {p.c, p.s};
+}
+
+inline double angle_of(const Half &h) { return 2.0 * fast_trig::atan2(h.s, h.c); }
+
+// The pair turned by d (rad, full angle), renormalised: fast_trig::turn_sincos(d / 2), the Taylor
+// series for the small steps (|d| < 0.6) and fast_trig's polynomial beyond, where libm's sincos
+// was. Any d: a Gauss-Newton step is mostly small but not always (a first frame, noise), and a
+// heading offset is up to pi. Beyond |d| = 2e6 (a degenerate step; fast_trig's NaN) the pair
+// resets to zero, as NaN did with libm.
+[[gnu::always_inline]] inline Half turned(const Half &h, double d) {
+  const fast_trig::CosSin p = fast_trig::turn_sincos(0.5 * d);
+  return renormalized_half(h.c * p.c - h.s * p.s, h.s * p.c + h.c * p.s);
 }
 
 inline Eigen::Quaterniond axis_quat(const Eigen::Vector3d &axis, const Half &h) {
   return Eigen::Quaterniond(h.c, h.s * axis.x(), h.s * axis.y(), h.s * axis.z());
+}
+
+// q * R(axis, h) = (w c - s v.a, c v + s w a + s v x a), written out in scalars: Eigen's generic
+// product shuffles its SSE lanes for every term, and step 4 takes one per DOF.
+[[gnu::always_inline]] inline Eigen::Quaterniond times_axis(const Eigen::Quaterniond &q,
+                                                            const Eigen::Vector3d &a,
+                                                            const Half &h) {
+  const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
+  const double ax = a.x(), ay = a.y(), az = a.z();
+  return Eigen::Quaterniond(
+      h.c * w - h.s * (x * ax + y * ay + z * az), h.c * x + h.s * (w * ax + y * az - z * ay),
+      h.c * y + h.s * (w * ay + z * ax - x * az), h.c * z + h.s * (w * az + x * ay - y * ax));
 }
 
 // 2 * vec(q) on the shorter rotation: the rotation vector Log(q) scaled by sin(phi/2) / (phi/2).
@@ -106,6 +150,14 @@ bool is_finger_distal(Segment s) {
 }
 
 }  // namespace
+
+double SolveResult::constraint_residual_rad(Segment s) const {
+  const auto ss = static_cast<std::size_t>(s);
+  if (segment_status[ss] != SegmentStatus::Measured) return 0.0;
+  const Eigen::Quaterniond e =
+      q_body_from_segment_unclamped[ss].conjugate() * q_body_from_segment_measured[ss];
+  return 2.0 * std::atan2(e.vec().norm(), std::fabs(e.w()));
+}
 
 std::string_view segment_status_name(SegmentStatus status) {
   switch (status) {
@@ -296,6 +348,9 @@ Solver::Solver(const Model &model, const SolverParams &params)
       c.lower_half_sin[kk] = lo.s;
       c.upper_half_cos[kk] = hi.c;
       c.upper_half_sin[kk] = hi.s;
+      constexpr double inf = std::numeric_limits<double>::infinity();
+      c.below_if_half_sin_under[kk] = l.lower_rad <= -kPi ? -inf : lo.s;
+      c.above_if_half_sin_over[kk] = l.upper_rad >= kPi ? inf : hi.s;
     }
   }
   for (int j = 0; j < kJointCount; ++j) {
@@ -328,10 +383,14 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
   // The unclamped solved orientations (step 4): what the children are solved against and what the
   // heading-offset filters compare with. pose.q_body_from_segment is the reported, clamped chain;
   // moved[s]: it differs from the unclamped one (a joint on the chain down to s was clamped).
-  std::array<Eigen::Quaterniond, kSegmentCount> q_body_from_segment_free;
+  std::array<Eigen::Quaterniond, kSegmentCount> &q_body_from_segment_free =
+      out.q_body_from_segment_unclamped;
   std::array<bool, kSegmentCount> moved{};
   std::array<double, kSegmentCount> distrusted_observability{};
+  std::array<Half, kDofCount> solved_half{};  // step 3's pair of each measured DOF
   const bool clamp = params_.limit_mode == LimitMode::Clamp;
+  const double n2_min = (1.0 - params_.unit_norm_tolerance) * (1.0 - params_.unit_norm_tolerance);
+  const double n2_max = (1.0 + params_.unit_norm_tolerance) * (1.0 + params_.unit_norm_tolerance);
   Data &pose = out.pose;
   // Frame interval for the heading-offset filters; 0 on the first frame, a gap counts as 0.1 s.
   double dt_s = 0.0;
@@ -358,18 +417,19 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
 
     const Eigen::Quaterniond &q_in = input.q_world_from_imu[ss];
     const double n2 = q_in.squaredNorm();
-    const bool ok = input.valid[ss] && calibration_.unit_calibrated[ss] && std::isfinite(n2) &&
-                    std::fabs(std::sqrt(n2) - 1.0) <= params_.unit_norm_tolerance;
+    const bool ok = input.valid[ss] && calibration_.unit_calibrated[ss] && n2 >= n2_min &&
+                    n2 <= n2_max;  // |q| - 1 within the tolerance (NaN fails both)
     std::array<Half, kMaxJointDofs> h{};
     std::array<double, kMaxJointDofs> theta = {0.0, 0.0, 0.0};
-    out.constraint_residual_rad[ss] = 0.0;
 
-    Eigen::Quaterniond q_body_from_segment_measured = Eigen::Quaterniond::Identity();
+    Eigen::Quaterniond &q_body_from_segment_measured = out.q_body_from_segment_measured[ss];
+    q_body_from_segment_measured = Eigen::Quaterniond::Identity();
     Eigen::Quaterniond q_body_from_segment_corrected = Eigen::Quaterniond::Identity();
     bool distrusted = false;
     if (ok) {
       // Step 1: the measured segment orientation in BODY.
-      const Eigen::Quaterniond q_unit(q_in.coeffs() * (1.0 / std::sqrt(n2)));
+      Eigen::Quaterniond q_unit = q_in;
+      renormalize(q_unit);
       q_body_from_segment_measured =
           q_body_from_world * q_unit * calibration_.q_segment_from_imu[ss].conjugate();
       // The heading offset of a distrusted unit (SolverState::heading_offset_rad), about up.
@@ -379,9 +439,12 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       q_body_from_segment_corrected = q_body_from_segment_measured;
       const double offset = state_.heading_offset_rad[ss];
       if (offset != 0.0) {
-        const Half ho = turned(Half{}, offset);  // the offset is small: no sin/cos
+        const Half ho = turned(Half{}, offset);
+        // (c, 0, s, 0) * m, written out: the rotation about up has two non-zero components.
+        const Eigen::Quaterniond &m = q_body_from_segment_measured;
         q_body_from_segment_corrected =
-            Eigen::Quaterniond(ho.c, 0.0, ho.s, 0.0) * q_body_from_segment_measured;
+            Eigen::Quaterniond(ho.c * m.w() - ho.s * m.y(), ho.c * m.x() + ho.s * m.z(),
+                               ho.c * m.y() + ho.s * m.w(), ho.c * m.z() - ho.s * m.x());
       }
       // Step 2, eq. (23): relative orientation to the solved parent.
       const Eigen::Quaterniond q_parent_from_child =
@@ -408,8 +471,9 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
           const double ga = g.dot(joint.axis[0]);
           s2 = std::max(0.0, 1.0 - ga * ga);
         } else if (joint.dof_count == 2) {
-          const double gn =
-              g.dot(rotate(axis_quat(joint.axis[1], h[1]).conjugate(), jc.axis_cross));
+          // g . R(a1, -t1) n with n = a0 x a1, a0 . a1 = 0: R(a1, -t1) n = cos t1 n - sin t1 a0.
+          const double gn = (h[1].c * h[1].c - h[1].s * h[1].s) * g.dot(jc.axis_cross) -
+                            (2.0 * h[1].c * h[1].s) * g.dot(joint.axis[0]);
           s2 = gn * gn;
         }
       }
@@ -478,16 +542,20 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
             if (!(det > 1e-12 * (h00 * h11 + 1e-30))) break;
             const double r0 = b0.dot(e) + k * gb0 * ge;
             const double r1 = a1.dot(e) + k * gb1 * ge;
-            const double d0 = (h11 * r0 - h01 * r1) / det;
-            const double d1 = (h00 * r1 - h01 * r0) / det;
+            const double inv_det = 1.0 / det;
+            const double d0 = (h11 * r0 - h01 * r1) * inv_det;
+            const double d1 = (h00 * r1 - h01 * r0) * inv_det;
             h[0] = turned(h[0], d0);
             h[1] = turned(h[1], d1);
             if (std::fabs(d0) + std::fabs(d1) < 1e-12) break;
           }
         }
       }
+      // The angles themselves are taken after the loop, all at once (angle_of() is a division
+      // and a polynomial the chain of segments need not wait for).
       for (int kk = 0; kk < joint.dof_count; ++kk) {
-        theta[static_cast<std::size_t>(kk)] = angle_of(h[static_cast<std::size_t>(kk)]);
+        solved_half[static_cast<std::size_t>(joint.dof[static_cast<std::size_t>(kk)])] =
+            h[static_cast<std::size_t>(kk)];
       }
       measured[ss] = true;
       state_.seen[ss] = true;
@@ -502,7 +570,11 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       if (is_finger_distal(seg)) {
         // DIP from PIP (the intermediate's joint, solved just before): the flexor coupling.
         const SegmentInfo &inter = model_.segment(static_cast<Segment>(joint.parent));
-        theta[0] = params_.dip_from_pip_ratio * state_.q_last[inter.dof[0]];
+        const auto inter_s = static_cast<std::size_t>(joint.parent);
+        const double pip = measured[inter_s]
+                               ? angle_of(solved_half[static_cast<std::size_t>(inter.dof[0])])
+                               : state_.q_last[inter.dof[0]];
+        theta[0] = params_.dip_from_pip_ratio * pip;
         out.segment_status[ss] = SegmentStatus::Coupled;
       }
       for (int k = 0; k < joint.dof_count; ++k) {
@@ -528,31 +600,34 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       const auto dd = static_cast<std::size_t>(dof);
       const Eigen::Vector3d &a = joint.axis[kk];
       const JointLimit &l = model_.limits()[dof];
+      // A measured angle is compared with its limits on its half-angle sine (monotonic in the
+      // angle on [-pi, pi]), and taken after the loop; a held one is at hand.
       const double v = theta[kk];
-      const bool beyond = v < l.lower_rad || v > l.upper_rad;
+      const bool below = measured[ss] ? h[kk].s < jc.below_if_half_sin_under[kk] : v < l.lower_rad;
+      const bool beyond =
+          below || (measured[ss] ? h[kk].s > jc.above_if_half_sin_over[kk] : v > l.upper_rad);
       out.dof_beyond_limit[dd] = beyond;
       out.dof_at_limit[dd] = clamp && beyond;
       out.dof_valid[dd] = measured[ss] && (!has_parent || measured[ps]);
-      if (measured[ss]) state_.q_last[dof] = v;
       pose.dof_axis_body[dd] = rotate(diverged ? q_out : q_acc, a);
       if (clamp && beyond) {
-        const bool below = v < l.lower_rad;
         out.q[dof] = below ? l.lower_rad : l.upper_rad;
         if (!diverged) q_out = q_acc;
         diverged = true;
-        q_out = q_out * axis_quat(a, below ? Half{jc.lower_half_cos[kk], jc.lower_half_sin[kk]}
-                                           : Half{jc.upper_half_cos[kk], jc.upper_half_sin[kk]});
+        q_out = times_axis(q_out, a,
+                           below ? Half{jc.lower_half_cos[kk], jc.lower_half_sin[kk]}
+                                 : Half{jc.upper_half_cos[kk], jc.upper_half_sin[kk]});
       } else {
         out.q[dof] = v;
-        if (diverged) q_out = q_out * axis_quat(a, h[kk]);
+        if (diverged) q_out = times_axis(q_out, a, h[kk]);
       }
-      q_acc = q_acc * axis_quat(a, h[kk]);
+      q_acc = times_axis(q_acc, a, h[kk]);
     }
-    q_acc.normalize();
+    renormalize(q_acc);
     q_body_from_segment_free[ss] = q_acc;
     moved[ss] = diverged;
     if (diverged) {
-      q_out.normalize();
+      renormalize(q_out);
       pose.q_body_from_segment[ss] = q_out;
     } else {
       pose.q_body_from_segment[ss] = q_acc;
@@ -564,8 +639,6 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
                    : joint.p_parent_joint_m;
     chain_measured[ss] = measured[ss] && (!has_parent || chain_measured[ps]);
     if (measured[ss]) {
-      out.constraint_residual_rad[ss] =
-          rotation_angle(q_acc.conjugate() * q_body_from_segment_measured);
       double &offset = state_.heading_offset_rad[ss];
       if (distrusted) {
         // The heading part of what the constraints removed: the vertical component of the
@@ -576,9 +649,12 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
         // (the elbow's flexion about a vertical axis) says little about the unit's heading error;
         // integrating it in full let the offset walk 5 deg in 0.5 s from a good forearm heading
         // (independent check, case (d)).
-        const Eigen::Quaterniond e = q_acc * q_body_from_segment_corrected.conjugate();
-        const double heading_error =
-            distrusted_observability[ss] * (e.w() < 0.0 ? -2.0 : 2.0) * e.y();
+        // Only w and y of e = q_acc * corrected^-1 are needed.
+        const Eigen::Quaterniond &a = q_acc;
+        const Eigen::Quaterniond &b = q_body_from_segment_corrected;
+        const double e_w = a.w() * b.w() + a.vec().dot(b.vec());
+        const double e_y = -a.w() * b.y() + a.y() * b.w() - (a.z() * b.x() - a.x() * b.z());
+        const double heading_error = distrusted_observability[ss] * (e_w < 0.0 ? -2.0 : 2.0) * e_y;
         offset += track_gain * heading_error;
         if (offset > kPi) offset -= 2.0 * kPi;
         if (offset < -kPi) offset += 2.0 * kPi;
@@ -586,6 +662,24 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
         offset *= 1.0 - release_gain;
         if (std::fabs(offset) < 1e-9) offset = 0.0;
       }
+    }
+  }
+
+  // The measured angles (step 3's pairs), now that nothing waits for them: the unclamped ones carry
+  // to the next frame, the reported ones are those within the limits (the clamped ones are set).
+  for (int s = 0; s < kSegmentCount; ++s) {
+    const auto ss = static_cast<std::size_t>(s);
+    if (!measured[ss]) continue;
+    const SegmentInfo &joint = model_.segment(static_cast<Segment>(s));
+    for (int k = 0; k < joint.dof_count; ++k) {
+      const Dof dof = joint.dof[static_cast<std::size_t>(k)];
+      const auto dd = static_cast<std::size_t>(dof);
+      const double v = angle_of(solved_half[dd]);
+      state_.q_last[dof] = v;
+      if (out.dof_at_limit[dd]) continue;
+      const JointLimit &l = model_.limits()[dof];
+      // Within its limit by the half-angle test; clamp()'s rounding guard keeps it so exactly.
+      out.q[dof] = clamp ? std::clamp(v, l.lower_rad, l.upper_rad) : v;
     }
   }
 

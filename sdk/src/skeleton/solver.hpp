@@ -36,11 +36,14 @@
 // (carried by the gyro-driven changes of the fused orientation) wherever they cannot. The offset
 // returns to zero once the unit is trusted again.
 //
-// Speed (BM_SkeletonSolveBothSides): the angles are carried as cos/sin pairs of their halves, the
-// scalar and axis parts of each axis rotation. The closed-form start reads them off the relative
-// quaternion (no asin/atan2 chains), each Gauss-Newton step turns them by a Taylor-series sin/cos,
-// the error is the chordal 2 vec(q) (same fixed point as the Log map, no atan2), and the heading
-// weighting W = I + (lambda - 1) g g^T enters as dot products. One atan2 per angle reports it.
+// Speed (BM_SkeletonSolveBothSides, docs/joint-angles.md "Cost of a solve"): the angles are
+// carried as cos/sin pairs of their halves, the scalar and axis parts of each axis rotation. The
+// closed-form start reads them off the relative quaternion (no asin/atan2 chains), each
+// Gauss-Newton step turns them by a Taylor-series sin/cos (fast_trig::turn_sincos), the error is
+// the chordal 2 vec(q) (same fixed point as the Log map, no atan2), and the heading weighting
+// W = I + (lambda - 1) g g^T enters as dot products. The limits are tested on the pairs; one
+// atan2 per angle, fast_trig's polynomial (1e-15 rad), reports it after the segment loop. No libm
+// call per frame; SolveResult::constraint_residual_rad() is formed on demand.
 //
 // Bad input: a unit whose orientation is missing, not finite or not of unit norm (or whose mounting
 // is unknown) does not stop the solve. Its joint angles are held at their last solved values (the
@@ -189,15 +192,24 @@ struct SolveResult {
   std::array<bool, kDofCount> dof_beyond_limit{};
   /// The joint's pose rests only on measured segments (the joint's segment and its ancestors).
   std::array<bool, kJointCount> joint_valid{};
-  /// Angle between the measured and the unclamped solved segment orientation, rad (0 when not
-  /// measured): what the joint constraints removed (disturbance, mounting error, model error).
-  /// The reported orientation pose.q_body_from_segment[s] is never farther from the measured one
-  /// than this plus the limit excesses |theta - clamp(theta)| of the DOFs from the shoulder down
-  /// to s (0 in LimitMode::Measure): docs/joint-angles.md "Limits and modes".
-  std::array<double, kSegmentCount> constraint_residual_rad{};
+  /// Each segment's unclamped solved orientation, q_body_from_segment: what its children are
+  /// solved against. pose.q_body_from_segment[s] (the reported one) is the same unless
+  /// LimitMode::Clamp clamped a DOF from the shoulder down to s.
+  std::array<Eigen::Quaterniond, kSegmentCount> q_body_from_segment_unclamped{};
+  /// Each measured segment's measured orientation, q_body_from_segment: its unit's
+  /// q_world_from_imu through the body frame and its mounting (before any heading offset);
+  /// identity when segment_status[s] is not Measured.
+  std::array<Eigen::Quaterniond, kSegmentCount> q_body_from_segment_measured{};
   int measured_segments = 0;
   /// Every segment measured and every joint valid.
   bool all_valid() const { return measured_segments == kSegmentCount; }
+  /// Angle between segment @p s's measured and unclamped solved orientations, rad, in [0, pi] (0
+  /// when not measured): what the joint constraints removed (disturbance, mounting error, model
+  /// error). The reported orientation pose.q_body_from_segment[s] is never farther from the
+  /// measured one than this plus the limit excesses |theta - clamp(theta)| of the DOFs from the
+  /// shoulder down to s (0 in LimitMode::Measure): docs/joint-angles.md "Limits and modes".
+  /// Formed on demand from the two orientations above (one atan2): the solve never needs it.
+  double constraint_residual_rad(Segment s) const;
 };
 
 /// What carries from one frame to the next.
@@ -251,6 +263,10 @@ class Solver {
     std::array<double, kMaxJointDofs> lower_half_sin{};
     std::array<double, kMaxJointDofs> upper_half_cos{};
     std::array<double, kMaxJointDofs> upper_half_sin{};
+    /// theta < lower exactly when sin(theta / 2) < this, for theta in [-pi, pi] (a solved
+    /// angle): sin(lower / 2), or -infinity for a limit at or below -pi. Likewise above.
+    std::array<double, kMaxJointDofs> below_if_half_sin_under{};
+    std::array<double, kMaxJointDofs> above_if_half_sin_over{};
     double heading_weight = 1.0;            ///< (tilt sigma / heading sigma)^2
     double disturbed_heading_weight = 1.0;  ///< the same while SolverInput flags the heading
   };
