@@ -171,8 +171,16 @@ void Server::ring_publish(gk_side side, gk_svc_stream stream, const uint8_t *byt
     gk_svc_ring_write(&ring_, static_cast<uint8_t>(side), static_cast<uint8_t>(stream),
                       ++ring_seq_[side][stream], bytes, len);
   }
-  // One system call wakes every reader, however many there are.
+  // One system call waking one reader, however many there are: each reader passes the wake on
+  // (docs/service-protocol.md "Waking"), so what a further client costs is its own.
   gk_svc_ring_wake(&ring_);
+}
+
+uint64_t Server::ring_head() {
+  if (ring_mem_ == nullptr) return 0;
+  // Under the ring's lock: every frame and pose written before is below it, none after.
+  std::lock_guard<std::mutex> lock(ring_mu_);
+  return ring_.head;
 }
 
 std::string Server::start(int signal_fd) {
@@ -685,7 +693,7 @@ void Server::expire_handshakes() {
 void Server::broadcast_event(uint32_t kind, uint32_t from_client, int32_t result,
                              const std::string &text) {
   uint8_t bytes[1024];
-  size_t n = wire::encode_event(kind, from_client, result, text, bytes, sizeof bytes);
+  size_t n = wire::encode_event(kind, from_client, result, text, ring_head(), bytes, sizeof bytes);
   if (n == 0) return;
   std::vector<std::shared_ptr<Client>> all;
   {
@@ -742,7 +750,7 @@ void Server::on_link(gk_side side, gk_link_state state, const char *message) {
        "{} glove: {}{}{}", side == GK_SIDE_LEFT ? "left" : "right", gk_link_state_string(state),
        message != nullptr && message[0] != '\0' ? ": " : "", message != nullptr ? message : "");
   uint8_t bytes[1024];
-  size_t n = wire::encode_link_state(side, state, message, bytes, sizeof bytes);
+  size_t n = wire::encode_link_state(side, state, message, ring_head(), bytes, sizeof bytes);
   if (n == 0) return;
   std::lock_guard<std::mutex> lock(clients_mu_);
   for (auto &c : clients_) {

@@ -94,6 +94,9 @@ class Server {
   bool send_welcome_with_ring(Client &client, const uint8_t *bytes, size_t len);
   /// Writes one encoded FRAME/POSE into the ring and wakes its readers (stream threads).
   void ring_publish(gk_side side, gk_svc_stream stream, const uint8_t *bytes, size_t len);
+  /// The ring's head now (0 without a ring), carried by LINK_STATE and EVENT so that a ring client
+  /// takes them after the frames and poses written before (docs/service-protocol.md "The ring").
+  uint64_t ring_head();
   void broadcast_event(uint32_t kind, uint32_t from_client, int32_t result,
                        const std::string &text);
 

@@ -55,23 +55,25 @@ size_t encode_gap(gk_side side, gk_svc_stream stream, uint64_t dropped, uint64_t
 }
 
 size_t encode_event(uint32_t kind, uint32_t client_id, int32_t result, const std::string &text,
-                    uint8_t *out, size_t capacity) {
+                    uint64_t ring_head, uint8_t *out, size_t capacity) {
   gk_svc_message m{};
   m.type = GK_SVC_MSG_EVENT;
   m.body.event.kind = static_cast<uint8_t>(kind);
   m.body.event.client_id = client_id;
   m.body.event.result = result;
   copy_text(m.body.event.text, sizeof m.body.event.text, text);
+  m.body.event.ring_head = ring_head;
   return encode(m, out, capacity);
 }
 
-size_t encode_link_state(gk_side side, gk_link_state state, const char *text, uint8_t *out,
-                         size_t capacity) {
+size_t encode_link_state(gk_side side, gk_link_state state, const char *text, uint64_t ring_head,
+                         uint8_t *out, size_t capacity) {
   gk_svc_message m{};
   m.type = GK_SVC_MSG_LINK_STATE;
   m.body.link_state.side = static_cast<uint8_t>(side);
   m.body.link_state.state = static_cast<uint8_t>(state);
   copy_text(m.body.link_state.text, sizeof m.body.link_state.text, text != nullptr ? text : "");
+  m.body.link_state.ring_head = ring_head;
   return encode(m, out, capacity);
 }
 

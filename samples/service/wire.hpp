@@ -21,10 +21,12 @@ size_t encode_refused(uint32_t reason, const std::string &text, uint8_t *out, si
 size_t encode_bye(uint32_t reason, const std::string &text, uint8_t *out, size_t capacity);
 size_t encode_gap(gk_side side, gk_svc_stream stream, uint64_t dropped, uint64_t total,
                   uint8_t *out, size_t capacity);
+/// @p ring_head: the shared ring's head as the message is made (0: no ring): ring clients read
+/// the ring up to there before they take the message (docs/service-protocol.md "The ring").
 size_t encode_event(uint32_t kind, uint32_t client_id, int32_t result, const std::string &text,
-                    uint8_t *out, size_t capacity);
-size_t encode_link_state(gk_side side, gk_link_state state, const char *text, uint8_t *out,
-                         size_t capacity);
+                    uint64_t ring_head, uint8_t *out, size_t capacity);
+size_t encode_link_state(gk_side side, gk_link_state state, const char *text, uint64_t ring_head,
+                         uint8_t *out, size_t capacity);
 
 /// Copies @p text into a codec string field, cut to fit at a character boundary, with anything
 /// that is not valid UTF-8 replaced (OS messages, paths).

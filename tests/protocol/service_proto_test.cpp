@@ -681,11 +681,36 @@ TEST(ServiceProtoRefusal, FrameWithMoreThan18UnitsIsRefused) {
   EXPECT_TRUE(packet_of(*m).empty());  // the encoder refuses it too
 }
 
-// LINK_STATE with its text replaced by @p raw (u16 length and bytes as given).
+// LINK_STATE with its text replaced by @p raw (u16 length and bytes as given), then the
+// ring_head of minor 1 (0).
 Bytes link_state_with_text(const Bytes &raw) {
   Bytes p{GK_SVC_VERSION_MAJOR, GK_SVC_VERSION_MINOR, GK_SVC_MSG_LINK_STATE, 0, 2};
   p.insert(p.end(), raw.begin(), raw.end());
+  p.insert(p.end(), 8, 0);
   return p;
+}
+
+TEST(ServiceProtoRoundTrip, LinkStateAndEventCarryTheRingHeadFromMinorOne) {
+  auto back = std::make_unique<gk_svc_message>();
+  // Minor 0 ends with the text: no ring position (0).
+  Bytes minor0{GK_SVC_VERSION_MAJOR, 0, GK_SVC_MSG_LINK_STATE, 0, 2, 0x01, 0x00, 0x00};
+  ASSERT_EQ(parse(minor0, nullptr, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_OK);
+  EXPECT_EQ(back->body.link_state.ring_head, 0u);
+  // Minor 1 without it: short.
+  Bytes short1{GK_SVC_VERSION_MAJOR, 1, GK_SVC_MSG_LINK_STATE, 0, 2, 0x01, 0x00, 0x00};
+  gk_svc_error e{};
+  EXPECT_EQ(parse(short1, &e), GK_SVC_ERR_LENGTH);
+  EXPECT_STREQ(e.field, "LINK_STATE.ring_head");
+  auto l = new_message(GK_SVC_MSG_LINK_STATE);
+  l->body.link_state.state = GK_LINK_STATE_ENDED;
+  l->body.link_state.ring_head = 0x0102030405060708ull;
+  ASSERT_EQ(parse(packet_of(*l), nullptr, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_OK);
+  EXPECT_EQ(back->body.link_state.ring_head, 0x0102030405060708ull);
+  auto ev = new_message(GK_SVC_MSG_EVENT);
+  ev->body.event.kind = GK_SVC_EVENT_CALIBRATION_FINISHED;
+  ev->body.event.ring_head = 77;
+  ASSERT_EQ(parse(packet_of(*ev), nullptr, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_OK);
+  EXPECT_EQ(back->body.event.ring_head, 77u);
 }
 
 TEST(ServiceProtoRefusal, BadStringsAreRefused) {
@@ -713,7 +738,7 @@ TEST(ServiceProtoRefusal, BadStringsAreRefused) {
   longer.push_back(0);
   EXPECT_EQ(parse(link_state_with_text(longer), &e), GK_SVC_ERR_STRING);
   // The length runs past the packet.
-  EXPECT_EQ(parse(link_state_with_text({0x09, 0x00, 'a', 0x00}), &e), GK_SVC_ERR_LENGTH);
+  EXPECT_EQ(parse(link_state_with_text({0x20, 0x00, 'a', 0x00}), &e), GK_SVC_ERR_LENGTH);
 }
 
 TEST(ServiceProtoRefusal, MessagesTravellingTheWrongWayAreRefused) {

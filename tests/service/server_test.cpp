@@ -3,6 +3,8 @@
 // realistic sensor errors, real sockets, clients written on the service protocol codec.
 #include <grp.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -14,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <thread>
 
 #include "service/service_harness.hpp"
@@ -341,6 +344,75 @@ TEST(ServiceRing, AStalledRingReaderIsToldItsGapOthersLoseNothing) {
     EXPECT_GT(seen_stalled.frames[s].size(), 100u) << "side " << s;
   }
   EXPECT_EQ(seen_reading.gaps, 0u);
+}
+
+TEST(ServiceRing, AStoppedOrSwallowingRingReaderCostsTheOthersNoFrame) {
+  // The service wakes one ring reader a record and the readers pass the wake on
+  // (docs/service-protocol.md "Waking"). Against it: a reader in another process stopped and
+  // continued at random points (between a wake and its pass, at times) and finally stopped for
+  // good, and a reader that never passes a wake on (the worst a stopped one can do, each time).
+  // The three others get every frame of both sides, in order, told of no gap.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=200"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  int ready_pipe[2];
+  ASSERT_EQ(::pipe(ready_pipe), 0);
+  const pid_t stopped = ::fork();  // before this process has threads
+  ASSERT_GE(stopped, 0);
+  if (stopped == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlives the test
+    ::close(ready_pipe[0]);
+    auto c = ring_client(service, "stopped");
+    if (!c || !c->has_ring()) ::_exit(1);
+    auto m = std::make_unique<gk_svc_message>();
+    bool told = false;
+    for (;;) {
+      if (!c->next_stream(m.get(), 0.2) || told) continue;
+      told = ::write(ready_pipe[1], "r", 1) == 1;
+    }
+  }
+  struct Reap {
+    pid_t pid;
+    ~Reap() {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  } reap{stopped};
+  ::close(ready_pipe[1]);
+  char byte = 0;
+  ASSERT_EQ(::read(ready_pipe[0], &byte, 1), 1) << service.log();  // it reads the ring
+  ::close(ready_pipe[0]);
+  auto swallower = ring_client(service, "swallower");
+  ASSERT_TRUE(swallower && swallower->has_ring());
+  swallower->ring().pass_wakes = 0;
+  std::vector<std::unique_ptr<TestClient>> readers;
+  for (const char *name : {"a", "b", "c"}) {
+    readers.push_back(ring_client(service, name));
+    ASSERT_TRUE(readers.back() && readers.back()->has_ring()) << service.log();
+  }
+  Seen seen[3], seen_swallower;
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 3; ++i) threads.push_back(stream_reader(*readers[i], seen[i], 2.5));
+  threads.push_back(stream_reader(*swallower, seen_swallower, 2.5));
+  std::mt19937 random(22);
+  for (int i = 0; i < 60; ++i) {
+    ::kill(stopped, SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::microseconds(random() % 15000));
+    ::kill(stopped, SIGCONT);
+    std::this_thread::sleep_for(std::chrono::microseconds(random() % 5000));
+  }
+  ::kill(stopped, SIGSTOP);  // and stays stopped until the others are done
+  for (auto &t : threads) t.join();
+  for (int i = 0; i < 3; ++i) {
+    for (int s = 0; s < 2; ++s) {
+      const auto &f = seen[i].frames[s];
+      ASSERT_GT(f.size(), 300u) << "reader " << i << " side " << s;
+      EXPECT_EQ(f.rbegin()->first - f.begin()->first + 1, f.size())
+          << "reader " << i << " side " << s;
+      EXPECT_EQ(seen[i].unannounced[s], 0u) << "reader " << i << " side " << s;
+    }
+    EXPECT_EQ(seen[i].gaps, 0u) << "reader " << i;
+  }
+  EXPECT_EQ(swallower->ring().passes, 0u);
 }
 
 TEST(Service, MalformedBytesAreRefusedAndDisturbNothing) {

@@ -9,9 +9,15 @@
 //     long), both summed over their threads' /proc/PID/task/*/schedstat, with 1 and with 10
 //     clients, and what each further client costs;
 //  3. one client of the 10 stalled for 5 s: what the others lost, the stalled one's GAP count and
-//     whether it resumed.
+//     whether it resumed;
+//  4. the clients' own CPU per frame (this process's threads over the window), and the total of
+//     service and clients against the engine: with the ring the readers wake each other
+//     (docs/service-protocol.md "Waking"), so the wake-ups the service no longer does are theirs.
 // Each twice: the clients reading their sockets, then the shared ring (minor 1).
-// Usage: gk_service_bench [--glovekitd PATH] [--seconds S]
+// Usage: gk_service_bench [--glovekitd PATH] [--seconds S] [--pass N] [--ring-only]
+//   --pass N: how many waiters a ring reader wakes on (default GK_SVC_RING_PASS_WAKES; 1: a
+//   chain; 0: none, the readers of a service that wakes them all, as before protocol 1.1's
+//   wake chain, for `--glovekitd` of such a build).
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -109,6 +115,7 @@ std::atomic<uint64_t> g_frames{0};
 std::mutex g_latency_mu;
 std::vector<int64_t> g_latency;
 std::atomic<bool> g_measuring{false};
+uint32_t g_pass_wakes = GK_SVC_RING_PASS_WAKES;
 
 void count_frame(gk_device *, const gk_frame *frame, void *) {
   if (!g_measuring.load(std::memory_order_relaxed)) return;
@@ -197,7 +204,8 @@ InProcess in_process_result(InProcessChild &child) {
 
 struct Window {
   double cpu_s = 0;
-  uint64_t frames = 0;  // both sides, as produced by the device (client 0's count)
+  double clients_cpu_s = 0;  // this process (the client threads) over the window
+  uint64_t frames = 0;       // both sides, as produced by the device (client 0's count)
   std::vector<ClientResult> clients;
   InProcess engine;  // measured over the same window, at the same time
 };
@@ -225,6 +233,7 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
       std::fprintf(stderr, "client %d: no ring (%s)\n", i, c->ring_error.field);
       std::exit(1);
     }
+    if (ring) c->ring().pass_wakes = g_pass_wakes;
     clients.push_back(std::move(c));
   }
   w.clients.resize(clients.size());
@@ -241,11 +250,14 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
   }
   sleep_until_ns(start);
   double cpu0 = cpu_s_of(service.pid());
+  double clients0 = cpu_s_of(::getpid());
   sleep_until_ns(end);
   double cpu1 = cpu_s_of(service.pid());
+  double clients1 = cpu_s_of(::getpid());
   for (auto &t : threads) t.join();
   w.engine = in_process_result(engine);
   w.cpu_s = cpu1 - cpu0;
+  w.clients_cpu_s = clients1 - clients0;
   w.frames = w.clients[0].frames;
   return w;
 }
@@ -255,19 +267,28 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
 int main(int argc, char **argv) {
   std::string glovekitd = GK_GLOVEKITD_PATH;
   double seconds = 10.0;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::strcmp(argv[i], "--glovekitd") == 0)
-      glovekitd = argv[i + 1];
-    else if (std::strcmp(argv[i], "--seconds") == 0)
-      seconds = std::atof(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "usage: %s [--glovekitd PATH] [--seconds S]\n", argv[0]);
+  bool ring_only = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--ring-only") == 0) {
+      ring_only = true;
+    } else if (i + 1 < argc && std::strcmp(argv[i], "--glovekitd") == 0) {
+      glovekitd = argv[++i];
+    } else if (i + 1 < argc && std::strcmp(argv[i], "--seconds") == 0) {
+      seconds = std::atof(argv[++i]);
+    } else if (i + 1 < argc && std::strcmp(argv[i], "--pass") == 0) {
+      g_pass_wakes = static_cast<uint32_t>(std::atoi(argv[++i]));
+    } else {
+      std::fprintf(stderr, "usage: %s [--glovekitd PATH] [--seconds S] [--pass N] [--ring-only]\n",
+                   argv[0]);
       return 2;
     }
   }
-  std::printf("glovekitd bench: sim:// (raw, 2 sides x 100 Hz, sensor errors), %.0f s windows\n",
-              seconds);
+  std::printf(
+      "glovekitd bench: sim:// (raw, 2 sides x 100 Hz, sensor errors), %.0f s windows, ring "
+      "readers pass the wake to %u\n",
+      seconds, g_pass_wakes);
   for (bool ring : {false, true}) {
+    if (ring_only && !ring) continue;
     const char *how = ring ? "ring" : "socket";
     double one_client_us = 0;
     for (int n : {1, 10}) {
@@ -296,6 +317,12 @@ int main(int argc, char **argv) {
           how, n, static_cast<unsigned long long>(w.frames), static_cast<unsigned long long>(lost),
           static_cast<unsigned long long>(told), p50 / 1e3, p99 / 1e3, (p50 - engine.p50_ns) / 1e3,
           (p99 - engine.p99_ns) / 1e3, service_us, service_us / engine_us);
+      double clients_us =
+          w.clients_cpu_s * 1e6 / static_cast<double>(std::max<uint64_t>(w.frames, 1));
+      std::printf(
+          "%-6s %2d clients: the clients' CPU %.1f us/frame (all %d); service + clients %.1f "
+          "us/frame = %.2fx the engine's\n",
+          how, n, clients_us, n, service_us + clients_us, (service_us + clients_us) / engine_us);
       if (n == 1)
         one_client_us = service_us;
       else

@@ -160,6 +160,46 @@ TEST_F(ServiceClient, OpensStreamsAndCloses) {
   EXPECT_EQ(gk_device_get_latest_frame(d, GK_SIDE_LEFT, &f), GK_OK);  // stays readable
 }
 
+TEST_F(ServiceClient, EveryFrameSentBeforeALinkStateComesBeforeIt) {
+  // Frames come through the shared ring, link states through the socket: the LINK_STATE carries
+  // the ring's position, and the client takes it only after the frames before it
+  // (docs/service-protocol.md "The ring"). A finite source at 1000 Hz ends: the ENDED is told
+  // after its last frame, never before.
+  std::string why;
+  ASSERT_TRUE(service_.start("sim://?side=left&rate=1000&frames=1200", false, &why)) << why;
+  gk_device *d = open(service_.uri());
+  ASSERT_NE(d, nullptr);
+  struct Order {
+    std::atomic<std::uint64_t> frames{0};
+    std::atomic<std::uint64_t> at_ended{0};
+    std::atomic<bool> ended{false};
+  } order;
+  const auto on_frame = [](gk_device *, const gk_frame *, void *payload) {
+    static_cast<Order *>(payload)->frames.fetch_add(1);
+  };
+  const auto on_link = [](gk_device *, gk_side, gk_link_state state, const char *, void *payload) {
+    auto *o = static_cast<Order *>(payload);
+    if (state != GK_LINK_STATE_ENDED) return;
+    o->at_ended = o->frames.load();
+    o->ended = true;
+  };
+  ASSERT_EQ(gk_device_set_frame_callback(d, on_frame, &order), GK_OK);
+  ASSERT_EQ(gk_device_set_link_callback(d, on_link, &order), GK_OK);
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  const auto until = std::chrono::steady_clock::now() + 20s;
+  while (!order.ended && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(10ms);
+  ASSERT_TRUE(order.ended) << log_.all();
+  std::this_thread::sleep_for(300ms);  // a frame that came after the ENDED would be counted now
+  EXPECT_GT(order.at_ended.load(), 500u);
+  EXPECT_EQ(order.frames.load(), order.at_ended.load());
+  gk_stats s = GK_STATS_INIT;
+  ASSERT_EQ(gk_device_get_stats(d, GK_SIDE_LEFT, &s), GK_OK) << last_error();
+  EXPECT_EQ(s.gaps, 0u);
+  ASSERT_EQ(gk_device_set_frame_callback(d, nullptr, nullptr), GK_OK);
+  ASSERT_EQ(gk_device_set_link_callback(d, nullptr, nullptr), GK_OK);
+}
+
 TEST_F(ServiceClient, RefusesWhatTheServiceCannotDoWithAClearError) {
   std::string why;
   ASSERT_TRUE(service_.start("sim://?side=left", false, &why)) << why;

@@ -275,10 +275,14 @@ bool TestClient::next_stream(gk_svc_message *out, double timeout_s) {
       if (got == GK_SVC_RING_EMPTY) {
         int64_t left = deadline - gk_now_ns();
         if (left <= 0) return false;
-        gk_svc_ring_wait(&ring_, seen, left);
+        // As the SDK's client: a short wait after a record (the backstop against a reader that
+        // swallowed a wake), longer while nothing comes; the wait passes the wake on.
+        if (gk_svc_ring_wait(&ring_, seen, std::min(left, ring_wait_ns_)) == 0)
+          ring_wait_ns_ = std::min<int64_t>(2 * ring_wait_ns_, 200'000'000);
         continue;
       }
       ring_pending_ = true;
+      ring_wait_ns_ = GK_SVC_RING_BACKSTOP_NS;
       if (record.dropped > 0) {
         // What the writer overtook, as the socket's GAP says it.
         std::memset(out, 0, sizeof *out);

@@ -69,6 +69,9 @@ class TestClient {
   /// is mapped, else next(). False at a timeout or a corrupt ring (ring_error).
   bool next_stream(gk_svc_message *out, double timeout_s);
   bool has_ring() const { return ring_.mem != nullptr; }
+  /// The mapped ring's reader (pass_wakes: how many waiters this client wakes on; 0 for a client
+  /// that does not pass the wake on, as a test's misbehaving reader).
+  gk_svc_ring_reader &ring() { return ring_; }
   /// Descriptors that came with the service's messages (SCM_RIGHTS), in order, not yet used.
   std::vector<int> received_fds;
   gk_svc_error ring_error{};
@@ -103,6 +106,7 @@ class TestClient {
   std::vector<uint8_t> ring_bytes_;
   bool ring_pending_ = false;  // a record read, its GAP delivered, its message not yet
   size_t ring_pending_len_ = 0;
+  int64_t ring_wait_ns_ = GK_SVC_RING_BACKSTOP_NS;  // the next futex wait's longest
 };
 
 /// Frames a packet whose header says @p major (the codec writes only ours): for the

@@ -5,11 +5,15 @@
 // (every field, then random bytes) giving a clear error, never an access outside the memory.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <linux/futex.h>
 #include <sys/mman.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstring>
+#include <memory>
 #include <random>
 #include <thread>
 #include <vector>
@@ -165,6 +169,141 @@ TEST(ServiceRing, AWaitingReaderIsWokenByTheWriter) {
   gk_svc_ring_wake(&ring.writer);
   t.join();
   EXPECT_TRUE(got);
+}
+
+// ---- waking: the writer wakes one reader, the readers pass it on ----------------------------
+
+constexpr uint32_t kBigData = 1024u * 1024u;  // 1 MiB: holds every record of these tests
+
+struct BigRing {
+  std::vector<uint8_t> mem = std::vector<uint8_t>(gk_svc_ring_size(kBigData));
+  gk_svc_ring_writer writer{};
+  BigRing() { EXPECT_EQ(gk_svc_ring_init(&writer, mem.data(), mem.size(), kBigData), GK_SVC_OK); }
+};
+
+// A reader as the SDK's: look, read everything, wait (short after a record), which passes the
+// wake on. Ends at the record with stream_seq @p last, or after 20 s (a hang fails the test).
+struct Follower {
+  gk_svc_ring_reader reader{};
+  uint64_t records = 0, dropped = 0, in_order = 0;
+  void run(uint64_t last) {
+    uint64_t previous = 0;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (previous < last && std::chrono::steady_clock::now() < until) {
+      uint32_t seen = gk_svc_ring_wake_word(&reader);
+      for (Read r = next(reader); r.result == GK_SVC_RING_RECORD; r = next(reader)) {
+        ++records;
+        dropped += r.record.dropped;
+        if (r.record.stream_seq == previous + 1) ++in_order;
+        previous = r.record.stream_seq;
+      }
+      if (previous < last) gk_svc_ring_wait(&reader, seen, GK_SVC_RING_BACKSTOP_NS);
+    }
+  }
+};
+
+// Writes @p count frames, waking once after each; paced so that the readers are mostly asleep
+// when it writes (the case the wake chain is for).
+void write_frames(gk_svc_ring_writer &writer, uint64_t count) {
+  std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 1);
+  for (uint64_t seq = 1; seq <= count; ++seq) {
+    ASSERT_EQ(gk_svc_ring_write(&writer, 0, GK_SVC_STREAM_FRAMES, seq, wire.data(), wire.size()),
+              GK_SVC_OK);
+    gk_svc_ring_wake(&writer);
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+}
+
+TEST(ServiceRing, OneWakePerRecordReachesEveryReaderThroughThePasses) {
+  BigRing ring;
+  constexpr int kReaders = 6;
+  constexpr uint64_t kRecords = 300;
+  std::vector<std::unique_ptr<Follower>> followers;
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kReaders; ++i) {
+    followers.push_back(std::make_unique<Follower>());
+    ASSERT_EQ(
+        gk_svc_ring_attach(&followers.back()->reader, ring.mem.data(), ring.mem.size(), nullptr),
+        GK_SVC_OK);
+    EXPECT_EQ(followers.back()->reader.pass_wakes, GK_SVC_RING_PASS_WAKES);
+  }
+  for (auto &f : followers) threads.emplace_back([&f] { f->run(kRecords); });
+  write_frames(ring.writer, kRecords);
+  for (auto &t : threads) t.join();
+  uint64_t passes = 0;
+  for (auto &f : followers) {
+    EXPECT_EQ(f->records, kRecords);
+    EXPECT_EQ(f->in_order, kRecords);
+    EXPECT_EQ(f->dropped, 0u);
+    passes += f->reader.passes;
+  }
+  // The writer woke one reader a record: the others were woken by the passes.
+  EXPECT_GT(passes, 0u);
+}
+
+TEST(ServiceRing, AReaderThatSwallowsEveryWakeDelaysTheOthersButLosesThemNothing) {
+  // The worst a stopped, killed or misbehaving reader can do: it is woken like the others and
+  // never passes the wake on. The others still get every record, in order (the writer's next
+  // wake or their own short wait takes over where the chain broke), and nobody hangs.
+  BigRing ring;
+  constexpr uint64_t kRecords = 200;
+  Follower swallower;
+  ASSERT_EQ(gk_svc_ring_attach(&swallower.reader, ring.mem.data(), ring.mem.size(), nullptr),
+            GK_SVC_OK);
+  swallower.reader.pass_wakes = 0;
+  std::vector<std::unique_ptr<Follower>> followers;
+  for (int i = 0; i < 4; ++i) {
+    followers.push_back(std::make_unique<Follower>());
+    ASSERT_EQ(
+        gk_svc_ring_attach(&followers.back()->reader, ring.mem.data(), ring.mem.size(), nullptr),
+        GK_SVC_OK);
+  }
+  std::vector<std::thread> threads;
+  threads.emplace_back([&] { swallower.run(kRecords); });
+  for (auto &f : followers) threads.emplace_back([&f] { f->run(kRecords); });
+  write_frames(ring.writer, kRecords);
+  for (auto &t : threads) t.join();
+  EXPECT_EQ(swallower.reader.passes, 0u);
+  for (auto &f : followers) {
+    EXPECT_EQ(f->records, kRecords);
+    EXPECT_EQ(f->in_order, kRecords);
+  }
+}
+
+TEST(ServiceRing, ASpuriousWakeIsNotPassedOnAndCannotPingPong) {
+  BigRing ring;
+  constexpr int kReaders = 3;
+  std::vector<std::unique_ptr<Follower>> readers;
+  for (int i = 0; i < kReaders; ++i) {
+    readers.push_back(std::make_unique<Follower>());
+    ASSERT_EQ(
+        gk_svc_ring_attach(&readers.back()->reader, ring.mem.data(), ring.mem.size(), nullptr),
+        GK_SVC_OK);
+  }
+  std::atomic<bool> stop{false};
+  std::atomic<int> returns{0}, with_news{0};
+  std::vector<std::thread> threads;
+  for (auto &r : readers) {
+    threads.emplace_back([&, reader = &r->reader] {
+      while (!stop) {
+        const int got = gk_svc_ring_wait(reader, gk_svc_ring_wake_word(reader), 50'000'000);
+        ++returns;
+        if (got == 1) ++with_news;
+      }
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  // A wake with nothing new (anyone may call FUTEX_WAKE on a word it can read).
+  const uint32_t *word = reinterpret_cast<const uint32_t *>(ring.mem.data() + 32);
+  syscall(SYS_futex, word, FUTEX_WAKE, 1, nullptr, nullptr, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  stop = true;
+  for (auto &t : threads) t.join();
+  EXPECT_EQ(with_news.load(), 0);
+  for (auto &r : readers) EXPECT_EQ(r->reader.passes, 0u);
+  // Each reader returns at its 50 ms timeouts (about 8 in 320 ms) and once for the spurious
+  // wake; a wake passed back and forth would return thousands of times.
+  EXPECT_LT(returns.load(), kReaders * 12);
 }
 
 TEST(ServiceRing, TheWriterRefusesWhatNoReaderCouldRead) {

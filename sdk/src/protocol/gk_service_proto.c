@@ -288,6 +288,7 @@ static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
       gk_svc_wenum(w, m->body.link_state.side, SVC_MAX_SIDE, "LINK_STATE.side");
       gk_svc_wenum(w, m->body.link_state.state, SVC_MAX_LINK_STATE, "LINK_STATE.state");
       gk_svc_wstr(w, m->body.link_state.text, sizeof m->body.link_state.text, "LINK_STATE.text");
+      gk_svc_w64(w, m->body.link_state.ring_head); /* minor 1 */
       break;
     case GK_SVC_MSG_GAP:
       gk_svc_wenum(w, m->body.gap.side, SVC_MAX_SIDE, "GAP.side");
@@ -300,6 +301,7 @@ static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
       gk_svc_w32(w, m->body.event.client_id);
       gk_svc_wresult(w, m->body.event.result, "EVENT.result");
       gk_svc_wstr(w, m->body.event.text, sizeof m->body.event.text, "EVENT.text");
+      gk_svc_w64(w, m->body.event.ring_head); /* minor 1 */
       break;
     case GK_SVC_MSG_REPLY: {
       const gk_svc_reply *v = &m->body.reply;
@@ -484,6 +486,7 @@ static void read_body(gk_svc_reader *r, gk_svc_message *m) {
       m->body.link_state.side = gk_svc_renum(r, SVC_MAX_SIDE, "LINK_STATE.side");
       m->body.link_state.state = gk_svc_renum(r, SVC_MAX_LINK_STATE, "LINK_STATE.state");
       gk_svc_rstr(r, m->body.link_state.text, sizeof m->body.link_state.text, "LINK_STATE.text");
+      if (m->minor >= 1) m->body.link_state.ring_head = gk_svc_r64(r, "LINK_STATE.ring_head");
       break;
     case GK_SVC_MSG_GAP:
       m->body.gap.side = gk_svc_renum(r, SVC_MAX_SIDE, "GAP.side");
@@ -496,6 +499,7 @@ static void read_body(gk_svc_reader *r, gk_svc_message *m) {
       m->body.event.client_id = gk_svc_r32(r, "EVENT.client_id");
       m->body.event.result = gk_svc_rresult(r, "EVENT.result");
       gk_svc_rstr(r, m->body.event.text, sizeof m->body.event.text, "EVENT.text");
+      if (m->minor >= 1) m->body.event.ring_head = gk_svc_r64(r, "EVENT.ring_head");
       break;
     case GK_SVC_MSG_REPLY: {
       gk_svc_reply *v = &m->body.reply;

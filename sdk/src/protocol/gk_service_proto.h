@@ -275,6 +275,9 @@ typedef struct gk_svc_link_state {
   uint8_t side;                    /**< A gk_side. */
   uint8_t state;                   /**< A gk_link_state. */
   char text[GK_SVC_TEXT_CAPACITY]; /**< The link callback's message. */
+  uint64_t ring_head; /**< Minor 1: the shared ring's `head` when the service sent this (0: no
+                           ring); a ring client takes the state once it has read the ring up to
+                           there, so that it sees the frames sent before it first. */
 } gk_svc_link_state;
 
 /** @brief GAP: the service dropped messages of one stream for this client, whose queue was
@@ -292,6 +295,8 @@ typedef struct gk_svc_event {
   uint32_t client_id;              /**< Who did it; GK_SVC_CLIENT_ID_SERVICE: the service. */
   int32_t result;                  /**< A gk_result (<= 0): the outcome. */
   char text[GK_SVC_TEXT_CAPACITY]; /**< Details for humans (a path, a setting and its value). */
+  uint64_t ring_head; /**< Minor 1: as gk_svc_link_state's (an applied calibration is told after
+                           the ring's frames and poses of before it). */
 } gk_svc_event;
 
 /** @brief PING and PONG: PONG echoes the PING's values. */

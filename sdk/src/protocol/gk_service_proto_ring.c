@@ -10,7 +10,6 @@
 
 #if defined(__linux__)
 #include <fcntl.h>
-#include <limits.h>
 #include <linux/futex.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -38,7 +37,7 @@
 #define RING_STORE64(p, v) __atomic_store_n((uint64_t *)(p), (v), __ATOMIC_RELAXED)
 #define RING_STORE64_REL(p, v) __atomic_store_n((uint64_t *)(p), (v), __ATOMIC_RELEASE)
 #define RING_LOAD32_ACQ(p) __atomic_load_n((const uint32_t *)(p), __ATOMIC_ACQUIRE)
-#define RING_ADD32(p) __atomic_fetch_add((uint32_t *)(p), 1u, __ATOMIC_RELEASE)
+#define RING_ADD32(p) (__atomic_fetch_add((uint32_t *)(p), 1u, __ATOMIC_RELEASE) + 1u)
 #if defined(__SANITIZE_THREAD__)
 /* GCC's ThreadSanitizer refuses fences (-Wtsan): there a sequentially consistent read-modify-
  * write of a word of our own orders as much on the machines it runs on (x86-64, arm64). */
@@ -88,6 +87,7 @@ gk_svc_result gk_svc_ring_init(gk_svc_ring_writer *writer, void *mem, size_t mem
   writer->mem = m;
   writer->data_bytes = data_bytes;
   writer->head = 0;
+  writer->wake = 0;
   return GK_SVC_OK;
 }
 
@@ -137,7 +137,7 @@ gk_svc_result gk_svc_ring_write(gk_svc_ring_writer *writer, uint8_t side, uint8_
   RING_STORE64(writer->mem + RING_OFF_SEQ + 8u * (2u * side + stream), stream_seq);
   writer->head += record;
   RING_STORE64_REL(writer->mem + RING_OFF_HEAD, writer->head);
-  RING_ADD32(writer->mem + RING_OFF_WAKE);
+  writer->wake = RING_ADD32(writer->mem + RING_OFF_WAKE);
   return GK_SVC_OK;
 }
 
@@ -193,6 +193,7 @@ gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, si
     RING_FENCE_ACQ();
     if (RING_LOAD64(m + RING_OFF_RESERVE) == head) {
       reader->tail = head;
+      reader->pass_wakes = GK_SVC_RING_PASS_WAKES;
       return GK_SVC_OK;
     }
   }
@@ -320,27 +321,56 @@ uint32_t gk_svc_ring_wake_word(const gk_svc_ring_reader *reader) {
   return RING_LOAD32_ACQ(reader->mem + RING_OFF_WAKE);
 }
 
+#if defined(__linux__)
+/* The tag of a waiter that saw @p word: one of 32 bits (FUTEX_WAIT_BITSET). */
+static uint32_t ring_tag(uint32_t word) { return 1u << (word % 32u); }
+
+/* Wakes up to @p count waiters that have not seen @p word (every tag but its own). Shared, not
+ * FUTEX_PRIVATE: the readers are other processes. A wake needs only read access to the word. */
+static void ring_wake_behind(const uint8_t *mem, uint32_t word, uint32_t count) {
+  (void)syscall(SYS_futex, (const uint32_t *)(mem + RING_OFF_WAKE), FUTEX_WAKE_BITSET, (int)count,
+                NULL, NULL, ~ring_tag(word));
+}
+#endif
+
 void gk_svc_ring_wake(gk_svc_ring_writer *writer) {
 #if defined(__linux__)
   if (writer == NULL || writer->mem == NULL) return;
-  /* Shared (not FUTEX_PRIVATE): the readers are other processes. */
-  (void)syscall(SYS_futex, (uint32_t *)(writer->mem + RING_OFF_WAKE), FUTEX_WAKE, INT_MAX, NULL,
-                NULL, 0);
+  /* One waiter, whatever their number: the readers pass it on (the header's comment). */
+  ring_wake_behind(writer->mem, writer->wake, 1u);
 #else
   (void)writer;
 #endif
 }
 
-int gk_svc_ring_wait(const gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns) {
+int gk_svc_ring_wait(gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns) {
 #if defined(__linux__)
-  struct timespec ts;
+  struct timespec deadline;
+  uint32_t now_word;
   if (reader == NULL || reader->mem == NULL) return -1;
   if (timeout_ns < 0) timeout_ns = 0;
-  ts.tv_sec = (time_t)(timeout_ns / 1000000000);
-  ts.tv_nsec = (long)(timeout_ns % 1000000000);
-  (void)syscall(SYS_futex, (const uint32_t *)(reader->mem + RING_OFF_WAKE), FUTEX_WAIT, seen, &ts,
-                NULL, 0);
-  return 0;
+  /* FUTEX_WAIT_BITSET takes an absolute CLOCK_MONOTONIC deadline. */
+  clock_gettime(CLOCK_MONOTONIC, &deadline);
+  deadline.tv_sec += (time_t)(timeout_ns / 1000000000);
+  deadline.tv_nsec += (long)(timeout_ns % 1000000000);
+  if (deadline.tv_nsec >= 1000000000L) {
+    deadline.tv_nsec -= 1000000000L;
+    ++deadline.tv_sec;
+  }
+  /* Tagged with what this reader saw, so that a pass from a reader that saw the same newest
+   * value never wakes it (no spurious wake from a pass, no ping-pong). */
+  (void)syscall(SYS_futex, (const uint32_t *)(reader->mem + RING_OFF_WAKE), FUTEX_WAIT_BITSET, seen,
+                &deadline, NULL, ring_tag(seen));
+  now_word = RING_LOAD32_ACQ(reader->mem + RING_OFF_WAKE);
+  if (now_word == seen) return 0; /* spurious, timed out or interrupted: pass nothing */
+  /* New records: wake the next readers before reading, so that they read in parallel. Also when
+   * this reader was not woken (it timed out, or never slept): it then repairs a chain that a
+   * stopped reader broke, and a reader already woken is not in the queue any more. */
+  if (reader->pass_wakes > 0) {
+    ring_wake_behind(reader->mem, now_word, reader->pass_wakes);
+    ++reader->passes;
+  }
+  return 1;
 #else
   (void)reader;
   (void)seen;

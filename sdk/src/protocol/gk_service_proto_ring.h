@@ -21,10 +21,21 @@
  *
  * Fields are in the host's byte order (writer and readers share one machine). One writer (the
  * service; callers serialise its threads), any number of readers that map it read-only. The writer
- * never waits for a reader: it raises `reserve`, writes, raises `head` and wakes every waiter with
- * one futex wake. A reader copies a record out, then checks that `reserve` has not passed its start
+ * never waits for a reader: it raises `reserve`, writes, raises `head`, raises `wake` and wakes one
+ * waiting reader. A reader copies a record out, then checks that `reserve` has not passed its start
  * by more than the data size (seqlock-style): if it has, the copy may be torn and the reader starts
  * again at `head`, counting what it missed by stream_seq.
+ *
+ * The wake is passed on from reader to reader (docs/service-protocol.md "Waking"), so that the
+ * writer's cost per record does not grow with the number of readers: a reader waits on `wake` with
+ * the value it saw, tagged with the bit `1 << (seen % 32)` (FUTEX_WAIT_BITSET); the writer, having
+ * raised `wake` to `c`, wakes one waiter whose tag is not `1 << (c % 32)` (one that has not seen
+ * `c`); every reader that returns from its wait and finds `wake` no longer what it saw wakes up to
+ * ::GK_SVC_RING_PASS_WAKES more such waiters before it reads. A reader that finds `wake` unchanged
+ * (a spurious wake, a timeout) passes nothing, and a pass never wakes a reader that has seen the
+ * newest value, so wakes cannot ping-pong. A reader stopped or killed between its wake and its pass
+ * delays the waiters behind it until the writer's next wake (which goes to one of them) or their
+ * own timeout (::GK_SVC_RING_BACKSTOP_NS): never a lost record, never a hang.
  *
  * The reader trusts nothing in the memory: every length, position and field is bounds-checked
  * against the geometry it validated once when it attached (and keeps), so a hostile or corrupt
@@ -59,6 +70,15 @@ extern "C" {
 #define GK_SVC_RING_MIN_DATA (64u * 1024u)
 #define GK_SVC_RING_MAX_DATA (64u * 1024u * 1024u)
 
+/** How many waiters a reader that saw a new record wakes (gk_svc_ring_wait()): 1, a chain; 2, a
+ *  binary tree (depth log2 of the readers; measured with gk_service_bench, docs/service.md). */
+#define GK_SVC_RING_PASS_WAKES 2u
+/** The longest a reader should wait on the futex right after a record, so that a reader that
+ *  swallowed a wake (stopped or killed between its wake and its pass) delays the others by at
+ *  most this when the writer writes nothing more; while records flow, the writer's next wake
+ *  repairs the chain sooner. */
+#define GK_SVC_RING_BACKSTOP_NS 10000000
+
 /** @brief What one record said (gk_svc_ring_next()). */
 typedef struct gk_svc_ring_record {
   uint8_t side;        /**< A gk_side. */
@@ -75,6 +95,10 @@ typedef struct gk_svc_ring_reader {
   uint64_t tail;           /**< Next record's position. */
   uint64_t last_seq[2][2]; /**< [side][stream]: the last stream_seq read (0: none yet). */
   uint64_t lapped;         /**< Times the writer overtook this reader. */
+  uint32_t pass_wakes;     /**< Waiters woken on when new records came (::GK_SVC_RING_PASS_WAKES
+                                set by attach; 0: pass nothing, only for tests of a reader that
+                                does not play its part). */
+  uint64_t passes;         /**< Times gk_svc_ring_wait() passed the wake on. */
 } gk_svc_ring_reader;
 
 /** @brief What gk_svc_ring_next() found (or a negative ::gk_svc_result: the ring is corrupt). */
@@ -90,6 +114,7 @@ typedef struct gk_svc_ring_writer {
   uint8_t *mem;        /**< The writable mapping. */
   uint32_t data_bytes; /**< A power of two. */
   uint64_t head;       /**< Bytes committed. */
+  uint32_t wake;       /**< The wake word as the writer last set it. */
 } gk_svc_ring_writer;
 
 /** @brief Bytes of a ring whose data holds @p data_bytes (a power of two). */
@@ -107,7 +132,9 @@ gk_svc_result gk_svc_ring_init(gk_svc_ring_writer *writer, void *mem, size_t mem
 gk_svc_result gk_svc_ring_write(gk_svc_ring_writer *writer, uint8_t side, uint8_t stream,
                                 uint64_t stream_seq, const uint8_t *wire, size_t wire_len);
 
-/** @brief Wakes every reader waiting on @p writer's ring (one futex wake, FUTEX_WAKE INT_MAX). */
+/** @brief Wakes one reader waiting on @p writer's ring that has not seen its last record (one
+ *  FUTEX_WAKE_BITSET of 1, whatever the number of readers); that reader passes the wake on
+ *  (gk_svc_ring_wait()). One call after any number of gk_svc_ring_write() suffices. */
 void gk_svc_ring_wake(gk_svc_ring_writer *writer);
 
 /** @brief Validates the header of a ring of @p mem_len bytes and starts reading at its head
@@ -141,9 +168,13 @@ void gk_svc_ring_unmap(gk_svc_ring_reader *reader);
 uint32_t gk_svc_ring_wake_word(const gk_svc_ring_reader *reader);
 
 /** @brief Waits until the wake word is no longer @p seen, or @p timeout_ns pass (futex wait; the
- *  memory may be mapped read-only). Returns 0 (woken, timed out or interrupted: check again), or
- *  -1 if futexes are not available here. */
-int gk_svc_ring_wait(const gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns);
+ *  memory may be mapped read-only; callers should wait at most ::GK_SVC_RING_BACKSTOP_NS right
+ *  after a record). Then, if the word is no longer @p seen, passes the wake on before returning:
+ *  wakes up to `pass_wakes` other readers that have not seen the new value (the protocol's
+ *  contract for every reader: one that does not delays the others). Returns 1 (new records: passed
+ *  on), 0 (nothing new: woken spuriously, timed out or interrupted; passed nothing), or -1 if
+ *  futexes are not available here. */
+int gk_svc_ring_wait(gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns);
 
 #ifdef __cplusplus
 } /* extern "C" */

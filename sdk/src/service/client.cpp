@@ -265,6 +265,11 @@ void Client::read_until_lost() {
   } ring_thread;
   if (ring_) {
     ring_heard_ns_ = last_heard_ns;
+    {
+      std::lock_guard lock(ring_order_mutex_);
+      ring_running_ = true;
+      ring_delivered_ = ring_->tail;  // what came before this client attached is not its
+    }
     ring_thread.thread =
         std::thread([this, ring = ring_, &stop = ring_thread.stop] { ring_loop(*ring, stop); });
   }
@@ -312,19 +317,29 @@ void Client::ring_loop(gk_svc_ring_reader &ring, const std::atomic<bool> &stop) 
     std::lock_guard lock(socket_mutex_);
     socket_.shutdown();  // the reader thread sees the connection end and reconnects
   };
+  // The wait after a record is short (GK_SVC_RING_BACKSTOP_NS): another reader stopped between
+  // its wake and its pass (docs/service-protocol.md "Waking") then delays this one by at most
+  // that; while nothing comes it doubles up to kReadSliceNs, so an idle client wakes 5 times a
+  // second, not 100.
+  std::int64_t wait_ns = GK_SVC_RING_BACKSTOP_NS;
   while (!stop && !closing_) {
     const std::uint32_t seen = gk_svc_ring_wake_word(&ring);
+    bool any = false;
     for (;;) {
       std::size_t len = 0;
       gk_svc_ring_record record{};
       gk_svc_error error{};
       const int got = gk_svc_ring_next(&ring, bytes.data(), bytes.size(), &len, &record, &error);
-      if (got == GK_SVC_RING_EMPTY) break;
+      if (got == GK_SVC_RING_EMPTY) {
+        ring_reached(ring.tail);  // also after a lap, which moved the tail to the head
+        break;
+      }
       if (got < 0) {
         corrupt(fmt::format("{} at {}", gk_svc_result_string(error.result), error.field));
         return;
       }
       ring_heard_ns_ = util::now_ns();
+      any = true;
       const gk_side side = record.side == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
       // What the writer overtook: told as the socket's GAP would (frames; poses follow them).
       if (record.dropped > 0 && record.stream == GK_SVC_STREAM_FRAMES) {
@@ -362,12 +377,50 @@ void Client::ring_loop(gk_svc_ring_reader &ring, const std::atomic<bool> &stop) 
       } else {
         on_pose(message->body.pose);
       }
+      ring_reached(ring.tail);
     }
-    gk_svc_ring_wait(&ring, seen, kReadSliceNs);
+    wait_ns = any ? GK_SVC_RING_BACKSTOP_NS : std::min(2 * wait_ns, kReadSliceNs);
+    // Passes the wake on to the other readers when new records came (the protocol's contract).
+    gk_svc_ring_wait(&ring, seen, wait_ns);
   }
 }
 
+bool Client::after_ring(std::uint64_t ring_head, std::function<void()> deliver) {
+  if (ring_head == 0) return false;
+  std::lock_guard lock(ring_order_mutex_);
+  // Not kept when no ring thread runs, or when it is past ring_head with nothing kept before
+  // (the order of the socket's own messages holds too).
+  if (!ring_running_ || (after_ring_.empty() && ring_delivered_ >= ring_head)) return false;
+  after_ring_.emplace_back(ring_head, std::move(deliver));
+  return true;
+}
+
+void Client::ring_reached(std::uint64_t tail) {
+  std::vector<std::function<void()>> ready;
+  {
+    std::lock_guard lock(ring_order_mutex_);
+    ring_delivered_ = tail;
+    while (!after_ring_.empty() && after_ring_.front().first <= tail) {
+      ready.push_back(std::move(after_ring_.front().second));
+      after_ring_.pop_front();
+    }
+  }
+  for (auto &deliver : ready) deliver();
+}
+
+void Client::ring_ended() {
+  std::deque<std::pair<std::uint64_t, std::function<void()>>> left;
+  {
+    std::lock_guard lock(ring_order_mutex_);
+    ring_running_ = false;
+    left.swap(after_ring_);
+  }
+  for (auto &kept : left) kept.second();
+}
+
 void Client::lose_connection(const std::string &why) {
+  // What the service said before it went comes before the DISCONNECTED below.
+  ring_ended();
   connected_ = false;
   util::log_warning("service: {} ({})", why, uri_.describe());
   {
@@ -563,7 +616,13 @@ void Client::on_pose(const gk_hand_pose &received) {
   if (pose_callback_ != nullptr) pose_callback_(handle_, &pose, pose_payload_);
 }
 
-void Client::on_link_state(gk_side side, gk_link_state state, std::string_view message) {
+void Client::on_link_state(gk_side side, gk_link_state state, std::string_view message,
+                           std::uint64_t ring_head) {
+  if (after_ring(ring_head, [this, side, state, text = std::string(message)] {
+        on_link_state(side, state, text);
+      })) {
+    return;
+  }
   {
     std::lock_guard lock(mutex_);
     SideState &s = sides_[index_of(side)];
@@ -585,7 +644,8 @@ void Client::on_gap(gk_side side, std::uint64_t frames_dropped) {
       side_word(side), frames_dropped);
 }
 
-void Client::on_event(const Event &event) {
+void Client::on_event(const Event &event, std::uint64_t ring_head) {
+  if (after_ring(ring_head, [this, event] { on_event(event); })) return;
   // Through the library's log: a program learns what another program did to the shared gloves.
   util::log_info("service: {} by {}{}{}{}", gk_svc_event_kind_string(event.kind),
                  event.client_id == GK_SVC_CLIENT_ID_SERVICE

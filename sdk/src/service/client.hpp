@@ -11,6 +11,8 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -108,9 +110,12 @@ class Client {
   };
   void on_frame(const gk_frame &frame);
   void on_pose(const gk_hand_pose &pose);
-  void on_link_state(gk_side side, gk_link_state state, std::string_view message);
+  /// @p ring_head (LINK_STATE, EVENT): the service's ring position when it sent the message; a
+  /// ring client takes the message once its ring thread has delivered every record before it.
+  void on_link_state(gk_side side, gk_link_state state, std::string_view message,
+                     std::uint64_t ring_head = 0);
   void on_gap(gk_side side, std::uint64_t frames_dropped);
-  void on_event(const Event &event);
+  void on_event(const Event &event, std::uint64_t ring_head = 0);
   void on_reply(std::uint32_t request_id, Reply reply);
   void on_bye(std::string_view text);
   /// Sends @p bytes on the current connection (PONG, REQUEST); false when it is down.
@@ -146,6 +151,13 @@ class Client {
   /// The ring's reader thread of one connection (docs/service-protocol.md "The ring"): FRAME and
   /// POSE from the shared memory, until @p stop; a corrupt ring ends the connection.
   void ring_loop(gk_svc_ring_reader &ring, const std::atomic<bool> &stop);
+  /// Cross-channel order: true when @p deliver was kept for the ring thread, which runs it once it
+  /// has delivered the records before @p ring_head; false: the caller delivers now.
+  bool after_ring(std::uint64_t ring_head, std::function<void()> deliver);
+  /// The ring thread: every record before @p tail is delivered; runs what waited for that.
+  void ring_reached(std::uint64_t tail);
+  /// Runs what still waits for the ring (the connection ends) and stops keeping more.
+  void ring_ended();
   void lose_connection(const std::string &why);
   void notify_link(gk_side side, gk_link_state state, std::string_view message);
   static int index_of(gk_side side) { return side == GK_SIDE_RIGHT ? 1 : 0; }
@@ -164,6 +176,10 @@ class Client {
   std::uint64_t pings_sent_ = 0;                // the reader thread's: the keepalive PINGs' nonce
   std::shared_ptr<gk_svc_ring_reader> ring_;    // the reader thread's: this connection's ring
   std::atomic<std::int64_t> ring_heard_ns_{0};  // the last record from the ring (keepalive)
+  std::mutex ring_order_mutex_;                 // the three below
+  bool ring_running_ = false;                   // a ring thread delivers this connection's records
+  std::uint64_t ring_delivered_ = 0;            // every record before it has been delivered
+  std::deque<std::pair<std::uint64_t, std::function<void()>>> after_ring_;  // in arrival order
 
   mutable std::mutex mutex_;  // sides_, started_, events_
   mutable std::condition_variable published_;

@@ -182,7 +182,7 @@ void Reader::deliver(const gk_svc_message &m, Client &client) {
     case GK_SVC_MSG_LINK_STATE: {
       const gk_svc_link_state &l = m.body.link_state;
       client.on_link_state(static_cast<gk_side>(l.side), static_cast<gk_link_state>(l.state),
-                           l.text);
+                           l.text, l.ring_head);
       break;
     }
     case GK_SVC_MSG_GAP:
@@ -197,7 +197,7 @@ void Reader::deliver(const gk_svc_message &m, Client &client) {
       event.client_id = e.client_id;
       event.result = static_cast<gk_result>(e.result);
       event.text = e.text;
-      client.on_event(event);
+      client.on_event(event, e.ring_head);
       break;
     }
     case GK_SVC_MSG_REPLY: {
