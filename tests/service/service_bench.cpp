@@ -10,7 +10,7 @@
 //     clients, and what each further client costs;
 //  3. one client of the 10 stalled for 5 s: what the others lost, the stalled one's GAP count and
 //     whether it resumed;
-//  4. the clients' own CPU per frame (this process's threads over the window), and the total of
+//  4. the clients' own CPU per frame (their threads' CPU clocks over the window), and the total of
 //     service and clients against the engine: with the ring the readers wake each other
 //     (docs/service-protocol.md "Waking"), so the wake-ups the service no longer does are theirs.
 // Each twice: the clients reading their sockets, then the shared ring (minor 1).
@@ -19,6 +19,7 @@
 //   chain; 0: none, the readers of a service that wakes them all, as before protocol 1.1's
 //   wake chain, for `--glovekitd` of such a build).
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -68,6 +69,7 @@ struct ClientResult {
   uint64_t lost_untold = 0;  // index jumps not announced by a GAP
   uint64_t gap_dropped = 0;  // frames announced as dropped
   uint64_t after_stall = 0;  // frames received after the stall ended
+  double cpu_s = 0;          // this client's thread over [start, end) (CLOCK_THREAD_CPUTIME_ID)
   std::vector<int64_t> latency_ns;
 };
 
@@ -77,9 +79,18 @@ void run_client(TestClient &c, int64_t start_ns, int64_t end_ns, int64_t stall_f
   auto m = std::make_unique<gk_svc_message>();
   uint64_t last[2] = {0, 0}, announced[2] = {0, 0};
   out->latency_ns.reserve(4096);
+  // The thread's own CPU clock: a figure of the process would lose a thread that ends before it
+  // is read.
+  const auto thread_cpu_s = [] {
+    timespec ts{};
+    ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+  };
+  double cpu0 = -1;
   for (;;) {
     int64_t now = gk_now_ns();
     if (now >= end_ns) break;
+    if (cpu0 < 0 && now >= start_ns) cpu0 = thread_cpu_s();
     if (now >= stall_from && now < stall_to) {
       std::this_thread::sleep_for(std::chrono::nanoseconds(stall_to - now));
       continue;
@@ -103,6 +114,7 @@ void run_client(TestClient &c, int64_t start_ns, int64_t end_ns, int64_t stall_f
     if (stall_to > 0 && received >= stall_to) ++out->after_stall;
     out->latency_ns.push_back(received - f.received_ns);
   }
+  out->cpu_s = cpu0 < 0 ? 0 : thread_cpu_s() - cpu0;
 }
 
 struct InProcess {
@@ -204,7 +216,7 @@ InProcess in_process_result(InProcessChild &child) {
 
 struct Window {
   double cpu_s = 0;
-  double clients_cpu_s = 0;  // this process (the client threads) over the window
+  double clients_cpu_s = 0;  // the client threads' CPU over the window, summed
   uint64_t frames = 0;       // both sides, as produced by the device (client 0's count)
   std::vector<ClientResult> clients;
   InProcess engine;  // measured over the same window, at the same time
@@ -250,15 +262,13 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
   }
   sleep_until_ns(start);
   double cpu0 = cpu_s_of(service.pid());
-  double clients0 = cpu_s_of(::getpid());
   sleep_until_ns(end);
   double cpu1 = cpu_s_of(service.pid());
-  double clients1 = cpu_s_of(::getpid());
   for (auto &t : threads) t.join();
   w.engine = in_process_result(engine);
   w.cpu_s = cpu1 - cpu0;
-  w.clients_cpu_s = clients1 - clients0;
   w.frames = w.clients[0].frames;
+  for (const ClientResult &c : w.clients) w.clients_cpu_s += c.cpu_s;
   return w;
 }
 

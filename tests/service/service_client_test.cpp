@@ -147,13 +147,16 @@ TEST_F(ServiceClient, OpensStreamsAndCloses) {
     EXPECT_GT(f.index, last);
     last = f.index;
   }
-  EXPECT_LE(last, 60u);  // counted from this client's start, not the service's
   gk_link_state state = GK_LINK_STATE_ENDED;
   ASSERT_EQ(gk_device_get_link_state(d, GK_SIDE_LEFT, &state), GK_OK);
   EXPECT_EQ(state, GK_LINK_STATE_STREAMING);
   gk_stats s = GK_STATS_INIT;
   ASSERT_EQ(gk_device_get_stats(d, GK_SIDE_LEFT, &s), GK_OK) << last_error();
   EXPECT_GE(s.frames, 50u);
+  // Counted from this client's start, not the service's (which ran before): no index beyond the
+  // frames received since. (Not a fixed 60: each wait returns the newest frame, and a test thread
+  // held off the CPU for 100 ms under load skips 10; it failed so once in 30 runs.)
+  EXPECT_LE(last, s.frames);
   EXPECT_GT(s.bytes, 0u);  // the service's link figures
   EXPECT_EQ(s.gaps, 0u);
   ASSERT_EQ(gk_device_stop(d), GK_OK);
