@@ -152,6 +152,17 @@ static gk_svc_result ring_fail(gk_svc_error *error, gk_svc_result result, const 
   return result;
 }
 
+/* gk_svc_ring_attach()'s patience with a write in flight: spins, then pauses of 100 us. */
+#define RING_ATTACH_SPINS 1000
+#define RING_ATTACH_SLEEPS 2500
+
+static void ring_pause(void) {
+#if defined(__linux__)
+  struct timespec pause_time = {0, 100000};
+  (void)nanosleep(&pause_time, NULL);
+#endif
+}
+
 gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, size_t mem_len,
                                  gk_svc_error *error) {
   const uint8_t *m = (const uint8_t *)mem;
@@ -185,8 +196,11 @@ gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, si
   /* Start at the head with the stream counts as of it, so that a reader overtaken before its
    * first record still counts what it missed. The counts are consistent with the head when no
    * write began meanwhile (reserve still equal to it): the writer raises reserve, writes, sets
-   * the count, then raises head. */
-  for (i = 0; i < 1000; ++i) {
+   * the count, then raises head. A writer preempted in the middle of a record (a loaded machine)
+   * keeps them apart for as long as it is off the CPU: after a short spin the reader sleeps
+   * between looks, for up to about 250 ms, before it takes the ring for stuck. */
+  for (i = 0; i < RING_ATTACH_SPINS + RING_ATTACH_SLEEPS; ++i) {
+    if (i >= RING_ATTACH_SPINS) ring_pause();
     uint64_t head = RING_LOAD64_ACQ(m + RING_OFF_HEAD);
     int k;
     for (k = 0; k < 4; ++k) reader->last_seq[k / 2][k % 2] = RING_LOAD64(m + RING_OFF_SEQ + 8u * k);

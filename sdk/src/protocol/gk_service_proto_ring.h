@@ -139,7 +139,9 @@ void gk_svc_ring_wake(gk_svc_ring_writer *writer);
 
 /** @brief Validates the header of a ring of @p mem_len bytes and starts reading at its head
  *  (what is written after now), with the stream counts as of the head (a reader lapped before its
- *  first record still counts its gap). A reserve that never settles on the head: "RING.reserve".
+ *  first record still counts its gap). It waits out a write in flight (a writer preempted in the
+ *  middle of a record), up to about 250 ms on Linux; a reserve that never settles on the head:
+ *  "RING.reserve".
  * ::GK_SVC_ERR_FIELD with @p error naming the field when the magic, layout, sizes or head do not
  * make a ring of this length. */
 gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, size_t mem_len,
