@@ -70,9 +70,10 @@ extern "C" {
 #define GK_SVC_RING_MIN_DATA (64u * 1024u)
 #define GK_SVC_RING_MAX_DATA (64u * 1024u * 1024u)
 
-/** How many waiters a reader that saw a new record wakes (gk_svc_ring_wait()): 1, a chain; 2, a
- *  binary tree (depth log2 of the readers; measured with gk_service_bench, docs/service.md). */
-#define GK_SVC_RING_PASS_WAKES 2u
+/** How many waiters a reader that saw a new record wakes (gk_svc_ring_wait()): a tree of fan-out
+ *  4, two levels below the first reader for up to 20 others (gk_service_bench --pass N measures
+ *  1, a chain, to all; docs/service.md "Figures"). */
+#define GK_SVC_RING_PASS_WAKES 4u
 /** The longest a reader should wait on the futex right after a record, so that a reader that
  *  swallowed a wake (stopped or killed between its wake and its pass) delays the others by at
  *  most this when the writer writes nothing more; while records flow, the writer's next wake
