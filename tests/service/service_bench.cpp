@@ -9,10 +9,17 @@
 //     long), both summed over their threads' /proc/PID/task/*/schedstat, with 1 and with 10
 //     clients, and what each further client costs;
 //  3. one client of the 10 stalled for 5 s: what the others lost, the stalled one's GAP count and
-//     whether it resumed.
+//     whether it resumed;
+//  4. the clients' own CPU per frame (their threads' CPU clocks over the window), and the total of
+//     service and clients against the engine: with the ring the readers wake each other
+//     (docs/service-protocol.md "Waking"), so the wake-ups the service no longer does are theirs.
 // Each twice: the clients reading their sockets, then the shared ring (minor 1).
-// Usage: gk_service_bench [--glovekitd PATH] [--seconds S]
+// Usage: gk_service_bench [--glovekitd PATH] [--seconds S] [--pass N] [--ring-only]
+//   --pass N: how many waiters a ring reader wakes on (default GK_SVC_RING_PASS_WAKES; 1: a
+//   chain; 0: none, the readers of a service that wakes them all, as before protocol 1.1's
+//   wake chain, for `--glovekitd` of such a build).
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -62,6 +69,7 @@ struct ClientResult {
   uint64_t lost_untold = 0;  // index jumps not announced by a GAP
   uint64_t gap_dropped = 0;  // frames announced as dropped
   uint64_t after_stall = 0;  // frames received after the stall ended
+  double cpu_s = 0;          // this client's thread over [start, end) (CLOCK_THREAD_CPUTIME_ID)
   std::vector<int64_t> latency_ns;
 };
 
@@ -71,9 +79,18 @@ void run_client(TestClient &c, int64_t start_ns, int64_t end_ns, int64_t stall_f
   auto m = std::make_unique<gk_svc_message>();
   uint64_t last[2] = {0, 0}, announced[2] = {0, 0};
   out->latency_ns.reserve(4096);
+  // The thread's own CPU clock: a figure of the process would lose a thread that ends before it
+  // is read.
+  const auto thread_cpu_s = [] {
+    timespec ts{};
+    ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+  };
+  double cpu0 = -1;
   for (;;) {
     int64_t now = gk_now_ns();
     if (now >= end_ns) break;
+    if (cpu0 < 0 && now >= start_ns) cpu0 = thread_cpu_s();
     if (now >= stall_from && now < stall_to) {
       std::this_thread::sleep_for(std::chrono::nanoseconds(stall_to - now));
       continue;
@@ -97,6 +114,7 @@ void run_client(TestClient &c, int64_t start_ns, int64_t end_ns, int64_t stall_f
     if (stall_to > 0 && received >= stall_to) ++out->after_stall;
     out->latency_ns.push_back(received - f.received_ns);
   }
+  out->cpu_s = cpu0 < 0 ? 0 : thread_cpu_s() - cpu0;
 }
 
 struct InProcess {
@@ -109,6 +127,7 @@ std::atomic<uint64_t> g_frames{0};
 std::mutex g_latency_mu;
 std::vector<int64_t> g_latency;
 std::atomic<bool> g_measuring{false};
+uint32_t g_pass_wakes = GK_SVC_RING_PASS_WAKES;
 
 void count_frame(gk_device *, const gk_frame *frame, void *) {
   if (!g_measuring.load(std::memory_order_relaxed)) return;
@@ -197,7 +216,8 @@ InProcess in_process_result(InProcessChild &child) {
 
 struct Window {
   double cpu_s = 0;
-  uint64_t frames = 0;  // both sides, as produced by the device (client 0's count)
+  double clients_cpu_s = 0;  // the client threads' CPU over the window, summed
+  uint64_t frames = 0;       // both sides, as produced by the device (client 0's count)
   std::vector<ClientResult> clients;
   InProcess engine;  // measured over the same window, at the same time
 };
@@ -225,6 +245,7 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
       std::fprintf(stderr, "client %d: no ring (%s)\n", i, c->ring_error.field);
       std::exit(1);
     }
+    if (ring) c->ring().pass_wakes = g_pass_wakes;
     clients.push_back(std::move(c));
   }
   w.clients.resize(clients.size());
@@ -247,6 +268,7 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
   w.engine = in_process_result(engine);
   w.cpu_s = cpu1 - cpu0;
   w.frames = w.clients[0].frames;
+  for (const ClientResult &c : w.clients) w.clients_cpu_s += c.cpu_s;
   return w;
 }
 
@@ -255,19 +277,28 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
 int main(int argc, char **argv) {
   std::string glovekitd = GK_GLOVEKITD_PATH;
   double seconds = 10.0;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::strcmp(argv[i], "--glovekitd") == 0)
-      glovekitd = argv[i + 1];
-    else if (std::strcmp(argv[i], "--seconds") == 0)
-      seconds = std::atof(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "usage: %s [--glovekitd PATH] [--seconds S]\n", argv[0]);
+  bool ring_only = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--ring-only") == 0) {
+      ring_only = true;
+    } else if (i + 1 < argc && std::strcmp(argv[i], "--glovekitd") == 0) {
+      glovekitd = argv[++i];
+    } else if (i + 1 < argc && std::strcmp(argv[i], "--seconds") == 0) {
+      seconds = std::atof(argv[++i]);
+    } else if (i + 1 < argc && std::strcmp(argv[i], "--pass") == 0) {
+      g_pass_wakes = static_cast<uint32_t>(std::atoi(argv[++i]));
+    } else {
+      std::fprintf(stderr, "usage: %s [--glovekitd PATH] [--seconds S] [--pass N] [--ring-only]\n",
+                   argv[0]);
       return 2;
     }
   }
-  std::printf("glovekitd bench: sim:// (raw, 2 sides x 100 Hz, sensor errors), %.0f s windows\n",
-              seconds);
+  std::printf(
+      "glovekitd bench: sim:// (raw, 2 sides x 100 Hz, sensor errors), %.0f s windows, ring "
+      "readers pass the wake to %u\n",
+      seconds, g_pass_wakes);
   for (bool ring : {false, true}) {
+    if (ring_only && !ring) continue;
     const char *how = ring ? "ring" : "socket";
     double one_client_us = 0;
     for (int n : {1, 10}) {
@@ -296,6 +327,12 @@ int main(int argc, char **argv) {
           how, n, static_cast<unsigned long long>(w.frames), static_cast<unsigned long long>(lost),
           static_cast<unsigned long long>(told), p50 / 1e3, p99 / 1e3, (p50 - engine.p50_ns) / 1e3,
           (p99 - engine.p99_ns) / 1e3, service_us, service_us / engine_us);
+      double clients_us =
+          w.clients_cpu_s * 1e6 / static_cast<double>(std::max<uint64_t>(w.frames, 1));
+      std::printf(
+          "%-6s %2d clients: the clients' CPU %.1f us/frame (all %d); service + clients %.1f "
+          "us/frame = %.2fx the engine's\n",
+          how, n, clients_us, n, service_us + clients_us, (service_us + clients_us) / engine_us);
       if (n == 1)
         one_client_us = service_us;
       else
