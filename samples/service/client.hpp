@@ -37,6 +37,9 @@ struct Client {
   bool watching_out = false;
   bool ring = false;  ///< reads FRAME/POSE from the shared ring, not from its socket
   std::string name;   ///< the HELLO's client name
+  /// The negotiated minor: the HELLO's, at most ours. LINK_STATE and EVENT are written in it, and
+  /// a ring reader below 2 makes the ring wake every reader (docs/service-protocol.md "Waking").
+  uint8_t minor = 0;
   uint32_t wants = 0;
   uint32_t sides = 0;
   uint64_t pending_drops[2][2] = {{0, 0}, {0, 0}};  ///< [side][gk_svc_stream] since last GAP

@@ -113,6 +113,8 @@ void Server::handle_message(const std::shared_ptr<Client> &client) {
 void Server::handle_hello(const std::shared_ptr<Client> &client) {
   const gk_svc_hello &hello = client->message->body.hello;
   client->name = hello.client_name;
+  // Before `active` (set under the client's lock, which the callback threads take to read it).
+  client->minor = std::min<uint8_t>(client->message->minor, GK_SVC_VERSION_MINOR);
   if (client->tcp) {
     // Never the token's bytes in a log or a reply: only whether one came and whether it matched.
     if (!hello.has_token) {
@@ -179,9 +181,13 @@ void Server::handle_hello(const std::shared_ptr<Client> &client) {
     std::lock_guard<std::mutex> lock(client->mu);
     client->wants = w.wants;
     client->sides = w.sides;
+    // Counted before the WELCOME, so that no wake-one can reach an old reader already waiting.
+    const bool old_ring_reader = offer_ring && client->minor < 2;
+    if (old_ring_reader) ring_old_clients_.fetch_add(1, std::memory_order_relaxed);
     if (offer_ring && client->queue->empty() && send_welcome_with_ring(*client, bytes.data(), n)) {
       ring = true;
     } else {
+      if (old_ring_reader) ring_old_clients_.fetch_sub(1, std::memory_order_relaxed);
       if (offer_ring) {
         // The socket took nothing: a WELCOME without the ring, the streams over the socket.
         w.caps &= ~GK_SVC_CAP_RING;

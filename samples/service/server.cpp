@@ -16,6 +16,7 @@
 #include <cerrno>
 #include <csignal>
 #include <cstring>
+#include <utility>
 
 #include "service/client.hpp"
 #include "service/log.hpp"
@@ -41,6 +42,32 @@ constexpr size_t kHandshakeSlack = 8;
 // Messages handed to one sendmsg() (IOV_MAX is 1024; 64 frames are about 64 KiB, what a Unix
 // socket takes at once anyway).
 constexpr size_t kMaxIov = 64;
+
+// One message (LINK_STATE, EVENT) in each negotiated minor that a client needs (Client::minor),
+// each encoded once, when the first client of that minor needs it.
+template <typename Encode>
+class PerMinor {
+ public:
+  explicit PerMinor(Encode encode) : encode_(std::move(encode)) {}
+  /// The bytes for a client of @p minor (at most ours); a length of 0: not encodable (logged).
+  std::pair<const uint8_t *, size_t> get(uint8_t minor) {
+    Slot &slot = slots_[std::min<size_t>(minor, GK_SVC_VERSION_MINOR)];
+    if (!slot.made) {
+      slot.len = encode_(minor, slot.bytes, sizeof slot.bytes);
+      slot.made = true;
+    }
+    return {slot.bytes, slot.len};
+  }
+
+ private:
+  struct Slot {
+    bool made = false;
+    size_t len = 0;
+    uint8_t bytes[1024];
+  };
+  Encode encode_;
+  std::array<Slot, GK_SVC_VERSION_MINOR + 1> slots_{};
+};
 
 void frame_trampoline(gk_device *, const gk_frame *frame, void *payload) {
   static_cast<Server *>(payload)->on_frame(frame);
@@ -171,9 +198,15 @@ void Server::ring_publish(gk_side side, gk_svc_stream stream, const uint8_t *byt
     gk_svc_ring_write(&ring_, static_cast<uint8_t>(side), static_cast<uint8_t>(stream),
                       ++ring_seq_[side][stream], bytes, len);
   }
-  // One system call waking one reader, however many there are: each reader passes the wake on
-  // (docs/service-protocol.md "Waking"), so what a further client costs is its own.
-  gk_svc_ring_wake(&ring_);
+  // Readers of minor 2 pass the wake on (docs/service-protocol.md "Waking"): one system call
+  // waking one of them, however many there are. A reader of minor 1 neither passes it on nor,
+  // waiting untagged, can be told apart: while one is attached, every reader is woken, so that
+  // it neither swallows the one wake nor waits for a pass.
+  if (ring_old_clients_.load(std::memory_order_relaxed) > 0) {
+    gk_svc_ring_wake_all(&ring_);
+  } else {
+    gk_svc_ring_wake(&ring_);
+  }
 }
 
 uint64_t Server::ring_head() {
@@ -664,6 +697,8 @@ void Server::drop_client(const std::shared_ptr<Client> &client, const std::strin
   if (client->admitted) {
     active_clients_.fetch_sub(1, std::memory_order_relaxed);
     if (client->ring) ring_clients_.fetch_sub(1, std::memory_order_relaxed);
+    if (client->ring && client->minor < 2)
+      ring_old_clients_.fetch_sub(1, std::memory_order_relaxed);
     logf(LogLevel::info, "client {} ({}) left: {}; {} messages dropped for it in all", client->id,
          client->name, why, client->dropped_total);
     broadcast_event(GK_SVC_EVENT_CLIENT_DISCONNECTED, client->id, GK_OK, client->name + ": " + why);
@@ -692,9 +727,10 @@ void Server::expire_handshakes() {
 
 void Server::broadcast_event(uint32_t kind, uint32_t from_client, int32_t result,
                              const std::string &text) {
-  uint8_t bytes[1024];
-  size_t n = wire::encode_event(kind, from_client, result, text, ring_head(), bytes, sizeof bytes);
-  if (n == 0) return;
+  const uint64_t head = ring_head();
+  PerMinor event([&](uint8_t minor, uint8_t *out, size_t capacity) {
+    return wire::encode_event(kind, from_client, result, text, head, minor, out, capacity);
+  });
   std::vector<std::shared_ptr<Client>> all;
   {
     std::lock_guard<std::mutex> lock(clients_mu_);
@@ -704,6 +740,8 @@ void Server::broadcast_event(uint32_t kind, uint32_t from_client, int32_t result
     if (c->id == from_client) continue;
     std::lock_guard<std::mutex> lock(c->mu);
     if (!c->active || c->broken || c->closing || (c->wants & GK_SVC_WANT_EVENTS) == 0) continue;
+    const auto [bytes, n] = event.get(c->minor);
+    if (n == 0) continue;
     if (!c->queue->push(bytes, n, OutQueue::Kind::control)) c->broken = true;
     flush_locked(*c);
   }
@@ -784,13 +822,16 @@ void Server::on_link(gk_side side, gk_link_state state, const char *message) {
                                                                                  : LogLevel::info,
        "{} glove: {}{}{}", side == GK_SIDE_LEFT ? "left" : "right", gk_link_state_string(state),
        message != nullptr && message[0] != '\0' ? ": " : "", message != nullptr ? message : "");
-  uint8_t bytes[1024];
-  size_t n = wire::encode_link_state(side, state, message, ring_head(), bytes, sizeof bytes);
-  if (n == 0) return;
+  const uint64_t head = ring_head();
+  PerMinor link([&](uint8_t minor, uint8_t *out, size_t capacity) {
+    return wire::encode_link_state(side, state, message, head, minor, out, capacity);
+  });
   std::lock_guard<std::mutex> lock(clients_mu_);
   for (auto &c : clients_) {
     std::lock_guard<std::mutex> client_lock(c->mu);
     if (!c->active || c->broken || c->closing) continue;
+    const auto [bytes, n] = link.get(c->minor);
+    if (n == 0) continue;
     if (!c->queue->push(bytes, n, OutQueue::Kind::control)) c->broken = true;
     flush_locked(*c);
   }

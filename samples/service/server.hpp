@@ -145,6 +145,7 @@ class Server {
   gk_svc_ring_writer ring_{};
   uint64_t ring_seq_[2][2] = {{0, 0}, {0, 0}};  // [side][stream]: last stream_seq written
   std::atomic<uint32_t> ring_clients_{0};       // admitted clients that read the ring
+  std::atomic<uint32_t> ring_old_clients_{0};   // those of them of minor < 2: wake every reader
 
   std::atomic<uint64_t> frames_in_{0};
   std::atomic<uint32_t> active_clients_{0};  // admitted clients

@@ -10,8 +10,12 @@
 namespace gk::service::wire {
 
 size_t encode(const gk_svc_message &message, uint8_t *out, size_t capacity) {
+  return encode_as(message, GK_SVC_VERSION_MINOR, out, capacity);
+}
+
+size_t encode_as(const gk_svc_message &message, uint8_t minor, uint8_t *out, size_t capacity) {
   size_t len = 0;
-  gk_svc_result r = gk_svc_encode(out, capacity, &len, &message);
+  gk_svc_result r = gk_svc_encode_as(out, capacity, &len, &message, minor);
   if (r != GK_SVC_OK) {
     logf(LogLevel::error, "cannot encode {}: {}", gk_svc_type_string(message.type),
          gk_svc_result_string(r));
@@ -55,7 +59,7 @@ size_t encode_gap(gk_side side, gk_svc_stream stream, uint64_t dropped, uint64_t
 }
 
 size_t encode_event(uint32_t kind, uint32_t client_id, int32_t result, const std::string &text,
-                    uint64_t ring_head, uint8_t *out, size_t capacity) {
+                    uint64_t ring_head, uint8_t minor, uint8_t *out, size_t capacity) {
   gk_svc_message m{};
   m.type = GK_SVC_MSG_EVENT;
   m.body.event.kind = static_cast<uint8_t>(kind);
@@ -63,18 +67,18 @@ size_t encode_event(uint32_t kind, uint32_t client_id, int32_t result, const std
   m.body.event.result = result;
   copy_text(m.body.event.text, sizeof m.body.event.text, text);
   m.body.event.ring_head = ring_head;
-  return encode(m, out, capacity);
+  return encode_as(m, minor, out, capacity);
 }
 
 size_t encode_link_state(gk_side side, gk_link_state state, const char *text, uint64_t ring_head,
-                         uint8_t *out, size_t capacity) {
+                         uint8_t minor, uint8_t *out, size_t capacity) {
   gk_svc_message m{};
   m.type = GK_SVC_MSG_LINK_STATE;
   m.body.link_state.side = static_cast<uint8_t>(side);
   m.body.link_state.state = static_cast<uint8_t>(state);
   copy_text(m.body.link_state.text, sizeof m.body.link_state.text, text != nullptr ? text : "");
   m.body.link_state.ring_head = ring_head;
-  return encode(m, out, capacity);
+  return encode_as(m, minor, out, capacity);
 }
 
 std::string describe(const gk_svc_error &error) {

@@ -747,7 +747,7 @@ TEST(ServiceProtoRefusal, FrameWithMoreThan18UnitsIsRefused) {
 }
 
 // LINK_STATE with its text replaced by @p raw (u16 length and bytes as given), then the
-// ring_head of minor 1 (0).
+// ring_head of minor 2 (0).
 Bytes link_state_with_text(const Bytes &raw) {
   Bytes p{GK_SVC_VERSION_MAJOR, GK_SVC_VERSION_MINOR, GK_SVC_MSG_LINK_STATE, 0, 2};
   p.insert(p.end(), raw.begin(), raw.end());
@@ -755,16 +755,20 @@ Bytes link_state_with_text(const Bytes &raw) {
   return p;
 }
 
-TEST(ServiceProtoRoundTrip, LinkStateAndEventCarryTheRingHeadFromMinorOne) {
+TEST(ServiceProtoRoundTrip, LinkStateAndEventCarryTheRingHeadFromMinorTwo) {
   auto back = std::make_unique<gk_svc_message>();
-  // Minor 0 ends with the text: no ring position (0).
-  Bytes minor0{GK_SVC_VERSION_MAJOR, 0, GK_SVC_MSG_LINK_STATE, 0, 2, 0x01, 0x00, 0x00};
-  ASSERT_EQ(parse(minor0, nullptr, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_OK);
-  EXPECT_EQ(back->body.link_state.ring_head, 0u);
-  // Minor 1 without it: short.
-  Bytes short1{GK_SVC_VERSION_MAJOR, 1, GK_SVC_MSG_LINK_STATE, 0, 2, 0x01, 0x00, 0x00};
+  // Minors 0 and 1 (0.12.0) end with the text: no ring position (0).
+  for (uint8_t minor : {uint8_t{0}, uint8_t{1}}) {
+    Bytes old{GK_SVC_VERSION_MAJOR, minor, GK_SVC_MSG_LINK_STATE, 0, 2, 0x01, 0x00, 0x00};
+    ASSERT_EQ(parse(old, nullptr, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_OK) << int{minor};
+    EXPECT_EQ(back->body.link_state.ring_head, 0u);
+    old.insert(old.end(), 8, 0);  // a ring_head in a minor that has none: trailing bytes
+    EXPECT_EQ(parse(old), GK_SVC_ERR_LENGTH) << int{minor};
+  }
+  // Minor 2 without it: short.
+  Bytes short2{GK_SVC_VERSION_MAJOR, 2, GK_SVC_MSG_LINK_STATE, 0, 2, 0x01, 0x00, 0x00};
   gk_svc_error e{};
-  EXPECT_EQ(parse(short1, &e), GK_SVC_ERR_LENGTH);
+  EXPECT_EQ(parse(short2, &e), GK_SVC_ERR_LENGTH);
   EXPECT_STREQ(e.field, "LINK_STATE.ring_head");
   auto l = new_message(GK_SVC_MSG_LINK_STATE);
   l->body.link_state.state = GK_LINK_STATE_ENDED;
@@ -776,6 +780,49 @@ TEST(ServiceProtoRoundTrip, LinkStateAndEventCarryTheRingHeadFromMinorOne) {
   ev->body.event.ring_head = 77;
   ASSERT_EQ(parse(packet_of(*ev), nullptr, GK_SVC_ROLE_CLIENT, back.get()), GK_SVC_OK);
   EXPECT_EQ(back->body.event.ring_head, 77u);
+}
+
+TEST(ServiceProtoRoundTrip, EncodeAsAnOlderMinorLeavesOutItsLaterFields) {
+  // What the service sends a client of an older minor: that minor in the header, the fields
+  // appended later left out, byte for byte the older packet (1.1: LINK_STATE without ring_head).
+  auto l = new_message(GK_SVC_MSG_LINK_STATE);
+  l->body.link_state.state = GK_LINK_STATE_ENDED;
+  std::strcpy(l->body.link_state.text, "ok");
+  l->body.link_state.ring_head = 99;
+  std::vector<uint8_t> wire(GK_SVC_MAX_FRAME_BYTES);
+  size_t len = 0;
+  ASSERT_EQ(gk_svc_encode_as(wire.data(), wire.size(), &len, l.get(), 1), GK_SVC_OK);
+  auto back = std::make_unique<gk_svc_message>();
+  auto decoder = std::make_unique<gk_svc_decoder>();
+  gk_svc_decoder_init(decoder.get(), GK_SVC_ROLE_CLIENT);
+  const uint8_t *cursor = wire.data();
+  size_t left = len;
+  gk_svc_error e{};
+  ASSERT_EQ(gk_svc_decoder_next(decoder.get(), &cursor, &left, back.get(), &e), GK_SVC_NEXT_MESSAGE)
+      << gk_svc_result_string(e.result) << " " << e.field;
+  EXPECT_EQ(back->minor, 1);
+  EXPECT_EQ(back->body.link_state.ring_head, 0u);
+  EXPECT_STREQ(back->body.link_state.text, "ok");
+  // The same in ours: 8 bytes more (ring_head), one frame of COBS overhead apart at most.
+  size_t ours = 0;
+  ASSERT_EQ(gk_svc_encode(wire.data(), wire.size(), &ours, l.get()), GK_SVC_OK);
+  EXPECT_GE(ours, len + 8);
+  // HELLO of minor 0: no caps.
+  auto h = new_message(GK_SVC_MSG_HELLO);
+  h->body.hello.caps = GK_SVC_CAP_RING;
+  std::vector<uint8_t> packet(GK_SVC_MAX_PACKET_BYTES);
+  ASSERT_EQ(gk_svc_serialize(packet.data(), packet.size(), &ours, h.get()), GK_SVC_OK);
+  ASSERT_EQ(gk_svc_encode_as(wire.data(), wire.size(), &len, h.get(), 0), GK_SVC_OK);
+  gk_svc_decoder_init(decoder.get(), GK_SVC_ROLE_SERVICE);
+  cursor = wire.data();
+  left = len;
+  ASSERT_EQ(gk_svc_decoder_next(decoder.get(), &cursor, &left, back.get(), &e),
+            GK_SVC_NEXT_MESSAGE);
+  EXPECT_EQ(back->minor, 0);
+  EXPECT_EQ(back->body.hello.caps, 0u);
+  // A minor newer than ours cannot be written.
+  EXPECT_EQ(gk_svc_encode_as(wire.data(), wire.size(), &len, h.get(), GK_SVC_VERSION_MINOR + 1),
+            GK_SVC_ERR_INVALID_ARGUMENT);
 }
 
 TEST(ServiceProtoRefusal, BadStringsAreRefused) {

@@ -288,6 +288,84 @@ TEST(ServiceRing, AClientOfMinorZeroStreamsOverItsSocket) {
   EXPECT_GT(socket_frames(*c, 0.5), 50);
 }
 
+TEST(ServiceVersion, AClientOfMinorOneGetsLinkStateAndEventWithoutRingHead) {
+  // ring_head (LINK_STATE, EVENT) is minor 2's: a client whose HELLO said 1.1 (0.12.0's) gets
+  // both in minor 1, which ends before it; a packet of minor 1 with a byte more would not decode
+  // (only a newer minor may append). A client of minor 2 on the ring gets the ring's head.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?frames=150"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto old = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(old);
+  old->minor = 1;
+  ASSERT_TRUE(old->hello(GK_SVC_WANT_ALL, GK_SVC_SIDES_ALL, nullptr, "1.1", GK_SVC_CAP_RING));
+  ASSERT_TRUE(old->has_ring()) << service.log();
+  auto current = ring_client(service, "1.2");  // an EVENT (client connected) for the old one
+  ASSERT_TRUE(current && current->has_ring()) << service.log();
+  for (TestClient *c : {old.get(), current.get()}) {
+    const uint8_t minor = c == old.get() ? 1 : 2;
+    auto m = std::make_unique<gk_svc_message>();
+    int ended = 0, events = 0;
+    while (ended < 2 && c->next(m.get(), 5.0)) {
+      if (m->type == GK_SVC_MSG_LINK_STATE) {
+        EXPECT_EQ(m->minor, minor);
+        if (minor == 1) {
+          EXPECT_EQ(m->body.link_state.ring_head, 0u);
+        } else {
+          EXPECT_GT(m->body.link_state.ring_head, 0u);
+        }
+        ended += m->body.link_state.state == GK_LINK_STATE_ENDED ? 1 : 0;
+      } else if (m->type == GK_SVC_MSG_EVENT) {
+        EXPECT_EQ(m->minor, minor);
+        if (minor == 1) {
+          EXPECT_EQ(m->body.event.ring_head, 0u);
+        }
+        ++events;
+      }
+    }
+    EXPECT_EQ(ended, 2) << "minor " << int{minor} << ": "
+                        << gk_svc_result_string(c->last_error.result) << " at "
+                        << (c->last_error.field != nullptr ? c->last_error.field : "");
+    if (minor == 1) {
+      EXPECT_GE(events, 1);
+    }
+  }
+}
+
+TEST(ServiceRing, AMinorOneRingReaderAmongNewOnesDelaysNoOne) {
+  // A 1.1 ring reader passes no wake on and has no backstop: while it is attached the service
+  // wakes every reader (docs/service-protocol.md "Waking"), so that it neither swallows the one
+  // wake of a record nor keeps the others waiting for their backstop. Each gets every frame of
+  // both sides, in order, no GAP, and at 100 Hz at least 95 in a second.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=100"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto old = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(old);
+  old->minor = 1;
+  ASSERT_TRUE(old->hello(GK_SVC_WANT_ALL, GK_SVC_SIDES_ALL, nullptr, "1.1", GK_SVC_CAP_RING));
+  ASSERT_TRUE(old->has_ring()) << service.log();
+  std::vector<std::unique_ptr<TestClient>> readers;
+  readers.push_back(std::move(old));
+  for (const char *name : {"a", "b"}) {
+    readers.push_back(ring_client(service, name));
+    ASSERT_TRUE(readers.back() && readers.back()->has_ring()) << service.log();
+  }
+  Seen seen[3];
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 3; ++i) threads.push_back(stream_reader(*readers[i], seen[i], 1.0));
+  for (auto &t : threads) t.join();
+  for (int i = 0; i < 3; ++i) {
+    for (int s = 0; s < 2; ++s) {
+      const auto &f = seen[i].frames[s];
+      ASSERT_GE(f.size(), 95u) << "reader " << i << " side " << s;
+      EXPECT_EQ(f.rbegin()->first - f.begin()->first + 1, f.size())
+          << "reader " << i << " side " << s;
+      EXPECT_EQ(seen[i].unannounced[s], 0u) << "reader " << i << " side " << s;
+    }
+    EXPECT_EQ(seen[i].gaps, 0u) << "reader " << i;
+  }
+  EXPECT_EQ(readers[0]->ring().passes, 0u);  // the old one passed nothing on
+}
+
 TEST(ServiceRing, NoRingOverTcpOrFromAServiceWithout) {
   // --ring-kib 0: a local client asking for the ring streams over its socket.
   {

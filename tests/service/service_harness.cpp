@@ -182,7 +182,8 @@ bool TestClient::send_bytes(const void *bytes, size_t len) {
 bool TestClient::send(const gk_svc_message &message) {
   std::vector<uint8_t> bytes(GK_SVC_MAX_FRAME_BYTES);
   size_t len = 0;
-  if (gk_svc_encode(bytes.data(), bytes.size(), &len, &message) != GK_SVC_OK) return false;
+  if (gk_svc_encode_as(bytes.data(), bytes.size(), &len, &message, minor) != GK_SVC_OK)
+    return false;
   return send_bytes(bytes.data(), len);
 }
 
@@ -275,6 +276,13 @@ bool TestClient::next_stream(gk_svc_message *out, double timeout_s) {
       if (got == GK_SVC_RING_EMPTY) {
         int64_t left = deadline - gk_now_ns();
         if (left <= 0) return false;
+        if (minor < 2) {
+          // As 0.12.0's client: no backstop, no pass (its wait was untagged, which wakes alike:
+          // its tag is never that of a value it has not seen).
+          ring_.pass_wakes = 0;
+          gk_svc_ring_wait(&ring_, seen, std::min<int64_t>(left, 200'000'000));
+          continue;
+        }
         // As the SDK's client: a short wait after a record (the backstop against a reader that
         // swallowed a wake), longer while nothing comes; the wait passes the wake on.
         if (gk_svc_ring_wait(&ring_, seen, std::min(left, ring_wait_ns_)) == 0)

@@ -72,6 +72,10 @@ class TestClient {
   /// The mapped ring's reader (pass_wakes: how many waiters this client wakes on; 0 for a client
   /// that does not pass the wake on, as a test's misbehaving reader).
   gk_svc_ring_reader &ring() { return ring_; }
+  /// The minor this client speaks (set before hello()): what it sends is encoded as it; below 2
+  /// its ring reader waits as 0.12.0's (protocol 1.1) did: no backstop (up to 200 ms), and it
+  /// passes no wake on.
+  uint8_t minor = GK_SVC_VERSION_MINOR;
   /// Descriptors that came with the service's messages (SCM_RIGHTS), in order, not yet used.
   std::vector<int> received_fds;
   gk_svc_error ring_error{};

@@ -253,7 +253,7 @@ static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
         for (i = 0; i < GK_SVC_TOKEN_BYTES; ++i) gk_svc_w8(w, h->token[i]);
       }
       gk_svc_wstr(w, h->client_name, sizeof h->client_name, "HELLO.client_name");
-      w_bits32(w, h->caps, GK_SVC_CAP_ALL, "HELLO.caps"); /* minor 1 */
+      if (w->minor >= 1) w_bits32(w, h->caps, GK_SVC_CAP_ALL, "HELLO.caps");
       break;
     }
     case GK_SVC_MSG_REQUEST: {
@@ -279,7 +279,7 @@ static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
       gk_svc_wstr(w, v->device_uri, sizeof v->device_uri, "WELCOME.device_uri");
       write_side_state(w, &v->side[0]);
       write_side_state(w, &v->side[1]);
-      w_bits32(w, v->caps, GK_SVC_CAP_ALL, "WELCOME.caps"); /* minor 1 */
+      if (w->minor >= 1) w_bits32(w, v->caps, GK_SVC_CAP_ALL, "WELCOME.caps");
       break;
     }
     case GK_SVC_MSG_REFUSED:
@@ -291,13 +291,13 @@ static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
       break;
     case GK_SVC_MSG_POSE:
       gk_svc_write_pose(w, &m->body.pose);
-      write_pose_motion(w, &m->pose_motion); /* minor 2 */
+      if (w->minor >= 2) write_pose_motion(w, &m->pose_motion);
       break;
     case GK_SVC_MSG_LINK_STATE:
       gk_svc_wenum(w, m->body.link_state.side, SVC_MAX_SIDE, "LINK_STATE.side");
       gk_svc_wenum(w, m->body.link_state.state, SVC_MAX_LINK_STATE, "LINK_STATE.state");
       gk_svc_wstr(w, m->body.link_state.text, sizeof m->body.link_state.text, "LINK_STATE.text");
-      gk_svc_w64(w, m->body.link_state.ring_head); /* minor 1 */
+      if (w->minor >= 2) gk_svc_w64(w, m->body.link_state.ring_head);
       break;
     case GK_SVC_MSG_GAP:
       gk_svc_wenum(w, m->body.gap.side, SVC_MAX_SIDE, "GAP.side");
@@ -310,7 +310,7 @@ static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
       gk_svc_w32(w, m->body.event.client_id);
       gk_svc_wresult(w, m->body.event.result, "EVENT.result");
       gk_svc_wstr(w, m->body.event.text, sizeof m->body.event.text, "EVENT.text");
-      gk_svc_w64(w, m->body.event.ring_head); /* minor 1 */
+      if (w->minor >= 2) gk_svc_w64(w, m->body.event.ring_head);
       break;
     case GK_SVC_MSG_REPLY: {
       const gk_svc_reply *v = &m->body.reply;
@@ -335,26 +335,35 @@ static void write_body(gk_svc_writer *w, const gk_svc_message *m) {
 
 static void write_header(gk_svc_writer *w, uint32_t type) {
   gk_svc_w8(w, GK_SVC_VERSION_MAJOR);
-  gk_svc_w8(w, GK_SVC_VERSION_MINOR);
+  gk_svc_w8(w, w->minor);
   gk_svc_w8(w, type);
 }
 
-gk_svc_result gk_svc_serialize(uint8_t *out, size_t capacity, size_t *out_len,
-                               const gk_svc_message *message) {
+/* gk_svc_serialize() as minor @p minor (at most ours). */
+static gk_svc_result serialize_as(uint8_t *out, size_t capacity, size_t *out_len,
+                                  const gk_svc_message *message, uint8_t minor) {
   gk_svc_writer w;
   if (out_len != NULL) *out_len = 0;
-  if (out == NULL || out_len == NULL || message == NULL) return GK_SVC_ERR_INVALID_ARGUMENT;
+  if (out == NULL || out_len == NULL || message == NULL || minor > GK_SVC_VERSION_MINOR) {
+    return GK_SVC_ERR_INVALID_ARGUMENT;
+  }
   w.p = out;
   w.capacity = capacity;
   w.n = 0;
   w.err = GK_SVC_OK;
   w.field = "";
+  w.minor = minor;
   write_header(&w, (uint32_t)message->type);
   write_body(&w, message);
   if (w.err == GK_SVC_OK && w.n > GK_SVC_MAX_PACKET_BYTES) w.err = GK_SVC_ERR_TOO_LONG;
   if (w.err != GK_SVC_OK) return w.err;
   *out_len = w.n;
   return GK_SVC_OK;
+}
+
+gk_svc_result gk_svc_serialize(uint8_t *out, size_t capacity, size_t *out_len,
+                               const gk_svc_message *message) {
+  return serialize_as(out, capacity, out_len, message, GK_SVC_VERSION_MINOR);
 }
 
 /* ---- framing ------------------------------------------------------------------------------- */
@@ -379,12 +388,17 @@ static gk_svc_result frame_packet(uint8_t *out, size_t capacity, size_t *out_len
 
 gk_svc_result gk_svc_encode(uint8_t *out, size_t capacity, size_t *out_len,
                             const gk_svc_message *message) {
+  return gk_svc_encode_as(out, capacity, out_len, message, GK_SVC_VERSION_MINOR);
+}
+
+gk_svc_result gk_svc_encode_as(uint8_t *out, size_t capacity, size_t *out_len,
+                               const gk_svc_message *message, uint8_t minor) {
   uint8_t packet[GK_SVC_MAX_PACKET_BYTES + GK_SVC_CRC_BYTES];
   size_t len = 0;
   gk_svc_result r;
   if (out_len != NULL) *out_len = 0;
   if (out == NULL || out_len == NULL || message == NULL) return GK_SVC_ERR_INVALID_ARGUMENT;
-  r = gk_svc_serialize(packet, GK_SVC_MAX_PACKET_BYTES, &len, message);
+  r = serialize_as(packet, GK_SVC_MAX_PACKET_BYTES, &len, message, minor);
   if (r == GK_SVC_ERR_BUFFER_TOO_SMALL) return GK_SVC_ERR_TOO_LONG; /* over the packet limit */
   if (r != GK_SVC_OK) return r;
   return frame_packet(out, capacity, out_len, packet, len);
@@ -401,6 +415,7 @@ gk_svc_result gk_svc_encode_frame(uint8_t *out, size_t capacity, size_t *out_len
   w.n = 0;
   w.err = GK_SVC_OK;
   w.field = "";
+  w.minor = GK_SVC_VERSION_MINOR;
   write_header(&w, GK_SVC_MSG_FRAME);
   gk_svc_write_frame(&w, frame);
   if (w.err != GK_SVC_OK) return w.err;
@@ -425,6 +440,7 @@ gk_svc_result gk_svc_encode_pose_motion(uint8_t *out, size_t capacity, size_t *o
   w.n = 0;
   w.err = GK_SVC_OK;
   w.field = "";
+  w.minor = GK_SVC_VERSION_MINOR;
   write_header(&w, GK_SVC_MSG_POSE);
   gk_svc_write_pose(&w, pose);
   write_pose_motion(&w, motion != NULL ? motion : &none);
@@ -517,7 +533,7 @@ static void read_body(gk_svc_reader *r, gk_svc_message *m) {
       m->body.link_state.side = gk_svc_renum(r, SVC_MAX_SIDE, "LINK_STATE.side");
       m->body.link_state.state = gk_svc_renum(r, SVC_MAX_LINK_STATE, "LINK_STATE.state");
       gk_svc_rstr(r, m->body.link_state.text, sizeof m->body.link_state.text, "LINK_STATE.text");
-      if (m->minor >= 1) m->body.link_state.ring_head = gk_svc_r64(r, "LINK_STATE.ring_head");
+      if (m->minor >= 2) m->body.link_state.ring_head = gk_svc_r64(r, "LINK_STATE.ring_head");
       break;
     case GK_SVC_MSG_GAP:
       m->body.gap.side = gk_svc_renum(r, SVC_MAX_SIDE, "GAP.side");
@@ -530,7 +546,7 @@ static void read_body(gk_svc_reader *r, gk_svc_message *m) {
       m->body.event.client_id = gk_svc_r32(r, "EVENT.client_id");
       m->body.event.result = gk_svc_rresult(r, "EVENT.result");
       gk_svc_rstr(r, m->body.event.text, sizeof m->body.event.text, "EVENT.text");
-      if (m->minor >= 1) m->body.event.ring_head = gk_svc_r64(r, "EVENT.ring_head");
+      if (m->minor >= 2) m->body.event.ring_head = gk_svc_r64(r, "EVENT.ring_head");
       break;
     case GK_SVC_MSG_REPLY: {
       gk_svc_reply *v = &m->body.reply;

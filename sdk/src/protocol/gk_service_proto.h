@@ -287,9 +287,10 @@ typedef struct gk_svc_link_state {
   uint8_t side;                    /**< A gk_side. */
   uint8_t state;                   /**< A gk_link_state. */
   char text[GK_SVC_TEXT_CAPACITY]; /**< The link callback's message. */
-  uint64_t ring_head; /**< Minor 1: the shared ring's `head` when the service sent this (0: no
-                           ring); a ring client takes the state once it has read the ring up to
-                           there, so that it sees the frames sent before it first. */
+  uint64_t ring_head; /**< Minor 2: the shared ring's `head` when the service sent this (0: no
+                           ring, or a peer of minor < 2); a ring client takes the state once it
+                           has read the ring up to there, so that it sees the frames sent before
+                           it first. */
 } gk_svc_link_state;
 
 /** @brief GAP: the service dropped messages of one stream for this client, whose queue was
@@ -307,7 +308,7 @@ typedef struct gk_svc_event {
   uint32_t client_id;              /**< Who did it; GK_SVC_CLIENT_ID_SERVICE: the service. */
   int32_t result;                  /**< A gk_result (<= 0): the outcome. */
   char text[GK_SVC_TEXT_CAPACITY]; /**< Details for humans (a path, a setting and its value). */
-  uint64_t ring_head; /**< Minor 1: as gk_svc_link_state's (an applied calibration is told after
+  uint64_t ring_head; /**< Minor 2: as gk_svc_link_state's (an applied calibration is told after
                            the ring's frames and poses of before it). */
 } gk_svc_event;
 
@@ -454,6 +455,14 @@ gk_svc_result gk_svc_parse(gk_svc_message *out, gk_svc_error *error, const uint8
  *  ::GK_SVC_MAX_FRAME_BYTES always suffices. */
 gk_svc_result gk_svc_encode(uint8_t *out, size_t capacity, size_t *out_len,
                             const gk_svc_message *message);
+
+/** @brief gk_svc_encode() as minor @p minor (0 ..= ::GK_SVC_VERSION_MINOR, else
+ *  ::GK_SVC_ERR_INVALID_ARGUMENT): the header says @p minor and the fields a later minor
+ *  appended are left out, so that a peer which announced that minor gets exactly what it knows
+ *  (the service answers each client in the minor of its HELLO; docs/service-protocol.md
+ *  "Versioning"). */
+gk_svc_result gk_svc_encode_as(uint8_t *out, size_t capacity, size_t *out_len,
+                               const gk_svc_message *message, uint8_t minor);
 
 /** @brief gk_svc_encode() of a FRAME, straight from the public struct (no gk_svc_message). */
 gk_svc_result gk_svc_encode_frame(uint8_t *out, size_t capacity, size_t *out_len,

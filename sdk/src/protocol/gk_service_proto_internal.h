@@ -22,6 +22,7 @@ typedef struct gk_svc_writer {
   size_t n;
   gk_svc_result err;
   const char *field;
+  uint8_t minor; /* the minor written: fields of a later minor are left out */
 } gk_svc_writer;
 
 /* Reads fields from a packet. The first failure is kept with the field and its offset; later

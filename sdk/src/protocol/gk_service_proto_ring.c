@@ -10,6 +10,7 @@
 
 #if defined(__linux__)
 #include <fcntl.h>
+#include <limits.h>
 #include <linux/futex.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -352,6 +353,17 @@ void gk_svc_ring_wake(gk_svc_ring_writer *writer) {
   if (writer == NULL || writer->mem == NULL) return;
   /* One waiter, whatever their number: the readers pass it on (the header's comment). */
   ring_wake_behind(writer->mem, writer->wake, 1u);
+#else
+  (void)writer;
+#endif
+}
+
+void gk_svc_ring_wake_all(gk_svc_ring_writer *writer) {
+#if defined(__linux__)
+  if (writer == NULL || writer->mem == NULL) return;
+  /* Every waiter, whatever its tag: also minor-1 readers, which wait untagged and pass nothing. */
+  (void)syscall(SYS_futex, (uint32_t *)(writer->mem + RING_OFF_WAKE), FUTEX_WAKE_BITSET, INT_MAX,
+                NULL, NULL, FUTEX_BITSET_MATCH_ANY);
 #else
   (void)writer;
 #endif

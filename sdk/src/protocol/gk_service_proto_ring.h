@@ -138,6 +138,12 @@ gk_svc_result gk_svc_ring_write(gk_svc_ring_writer *writer, uint8_t side, uint8_
  *  (gk_svc_ring_wait()). One call after any number of gk_svc_ring_write() suffices. */
 void gk_svc_ring_wake(gk_svc_ring_writer *writer);
 
+/** @brief Wakes every reader waiting on @p writer's ring (one FUTEX_WAKE_BITSET of INT_MAX, any
+ *  tag), as minor 1's writer did: what the service does while any attached ring reader is of
+ *  minor < 2, which waits without a tag and does not pass the wake on
+ *  (docs/service-protocol.md "Waking"). */
+void gk_svc_ring_wake_all(gk_svc_ring_writer *writer);
+
 /** @brief Validates the header of a ring of @p mem_len bytes and starts reading at its head
  *  (what is written after now), with the stream counts as of the head (a reader lapped before its
  *  first record still counts its gap). It waits out a write in flight (a writer preempted in the
