@@ -3,16 +3,19 @@
 // realistic sensor errors, real sockets, clients written on the service protocol codec.
 #include <grp.h>
 #include <gtest/gtest.h>
+#include <linux/futex.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -364,6 +367,56 @@ TEST(ServiceRing, AMinorOneRingReaderAmongNewOnesDelaysNoOne) {
     EXPECT_EQ(seen[i].gaps, 0u) << "reader " << i;
   }
   EXPECT_EQ(readers[0]->ring().passes, 0u);  // the old one passed nothing on
+}
+
+// Of @p probes waits on @p c's mapped ring, how many a wake of every waiter ended: each waits
+// tagged as if it had seen the value after the current one (docs/service-protocol.md "Waking"),
+// which the writer's wake-one and the readers' passes exclude until the word has moved twice, so
+// a probe that wakes with the word moved once was woken by FUTEX_BITSET_MATCH_ANY. The wake-one
+// path gives exactly 0.
+int probes_woken_by_a_wake_of_all(TestClient &c, int probes) {
+  constexpr size_t kWakeOffset = 32;  // the ring header's `wake` (gk_service_proto_ring.h)
+  const auto *word = reinterpret_cast<const uint32_t *>(c.ring().mem + kWakeOffset);
+  int woken = 0;
+  for (int i = 0; i < probes; ++i) {
+    const uint32_t seen = gk_svc_ring_wake_word(&c.ring());
+    timespec deadline{};
+    clock_gettime(CLOCK_MONOTONIC, &deadline);
+    deadline.tv_sec += 1;
+    const long r = ::syscall(SYS_futex, word, FUTEX_WAIT_BITSET, seen, &deadline, nullptr,
+                             1u << ((seen + 1u) % 32u));
+    if (r == 0 && gk_svc_ring_wake_word(&c.ring()) == seen + 1u) ++woken;
+  }
+  return woken;
+}
+
+TEST(ServiceRing, TheServiceWakesEveryReaderWhileOneOfMinorOneIsAttached) {
+  // Wake-one while every ring reader is 1.2; every waiter while a 1.1 one is attached; wake-one
+  // again once it has left.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=100"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto current = ring_client(service, "1.2");
+  ASSERT_TRUE(current && current->has_ring()) << service.log();
+  constexpr int kProbes = 40;
+  EXPECT_EQ(probes_woken_by_a_wake_of_all(*current, kProbes), 0);
+  auto old = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(old);
+  old->minor = 1;
+  ASSERT_TRUE(old->hello(GK_SVC_WANT_ALL, GK_SVC_SIDES_ALL, nullptr, "1.1", GK_SVC_CAP_RING));
+  ASSERT_TRUE(old->has_ring()) << service.log();
+  Seen seen_old;
+  std::thread reading = stream_reader(*old, seen_old, 0.5);
+  const int woken_with_old = probes_woken_by_a_wake_of_all(*current, kProbes);
+  reading.join();
+  EXPECT_GE(woken_with_old, kProbes / 4) << "of " << kProbes;
+  EXPECT_GT(seen_old.frames[0].size(), 0u);
+  old.reset();  // it leaves: once the service has seen it go, wake-one again
+  auto m = std::make_unique<gk_svc_message>();
+  bool left = false;
+  while (!left && current->next(m.get(), 5.0))
+    left = m->type == GK_SVC_MSG_EVENT && m->body.event.kind == GK_SVC_EVENT_CLIENT_DISCONNECTED;
+  ASSERT_TRUE(left) << service.log();
+  EXPECT_EQ(probes_woken_by_a_wake_of_all(*current, kProbes), 0);
 }
 
 TEST(ServiceRing, NoRingOverTcpOrFromAServiceWithout) {
