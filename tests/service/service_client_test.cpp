@@ -528,6 +528,94 @@ std::vector<std::uint8_t> minor_zero_wire(const gk_svc_message &m, std::size_t c
 
 // A service of protocol 1.0 (no caps in its WELCOME, no ring): this client asks for the ring,
 // is not granted it, and streams over the socket as before.
+TEST_F(ServiceClient, AServiceOfMinorOneIsHeardWithoutTheRingHead) {
+  // GloveKit 0.12.0's service speaks 1.1: its LINK_STATE ends with the text (ring_head is minor
+  // 2's). The client takes it as it is, no ordering with the ring, and stays connected.
+  const std::string dir = service_.runtime_dir() + "/v11";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/v11.sock";
+  int listener = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(listener, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+  ASSERT_EQ(::bind(listener, reinterpret_cast<sockaddr *>(&addr), sizeof addr), 0);
+  ASSERT_EQ(::listen(listener, 1), 0);
+  std::atomic<bool> done{false};
+  std::thread old_service([&] {
+    int fd = ::accept(listener, nullptr, nullptr);
+    if (fd < 0) return;
+    auto decoder = std::make_unique<gk_svc_decoder>();
+    gk_svc_decoder_init(decoder.get(), GK_SVC_ROLE_SERVICE);
+    auto m = std::make_unique<gk_svc_message>();
+    std::uint8_t buffer[4096];
+    bool greeted = false;
+    while (!greeted) {
+      ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+      if (n <= 0) break;
+      const std::uint8_t *p = buffer;
+      std::size_t left = static_cast<std::size_t>(n);
+      while (!greeted && gk_svc_decoder_next(decoder.get(), &p, &left, m.get(), nullptr) ==
+                             GK_SVC_NEXT_MESSAGE) {
+        greeted = m->type == GK_SVC_MSG_HELLO;
+      }
+    }
+    std::vector<std::uint8_t> bytes(GK_SVC_MAX_FRAME_BYTES);
+    std::size_t len = 0;
+    auto send_v11 = [&](const gk_svc_message &message) {
+      return gk_svc_encode_as(bytes.data(), bytes.size(), &len, &message, 1) == GK_SVC_OK &&
+             ::send(fd, bytes.data(), len, MSG_NOSIGNAL) > 0;
+    };
+    auto w = std::make_unique<gk_svc_message>();
+    w->type = GK_SVC_MSG_WELCOME;
+    w->body.welcome.client_id = 7;
+    w->body.welcome.wants = GK_SVC_WANT_ALL;
+    w->body.welcome.sides = GK_SVC_SIDES_ALL;
+    std::strcpy(w->body.welcome.service_name, "glovekitd 0.12.0");
+    std::strcpy(w->body.welcome.device_uri, "sim://");
+    w->body.welcome.side[0].present = 1;
+    w->body.welcome.side[0].link_state = GK_LINK_STATE_STREAMING;
+    w->body.welcome.side[0].glove_info = GK_GLOVE_INFO_INIT;
+    w->body.welcome.side[0].glove_info.side = GK_SIDE_LEFT;
+    w->body.welcome.side[1].glove_info.side = GK_SIDE_RIGHT;
+    send_v11(*w);  // caps 0: no ring
+    auto f = std::make_unique<gk_svc_message>();
+    f->type = GK_SVC_MSG_FRAME;
+    f->body.frame = GK_FRAME_INIT;
+    f->body.frame.side = GK_SIDE_LEFT;
+    auto l = std::make_unique<gk_svc_message>();
+    l->type = GK_SVC_MSG_LINK_STATE;
+    l->body.link_state.side = GK_SIDE_LEFT;
+    l->body.link_state.state = GK_LINK_STATE_ENDED;
+    std::strcpy(l->body.link_state.text, "the recording ended");
+    for (std::uint64_t i = 1; !done && i < 2000; ++i) {
+      f->body.frame.index = i;
+      f->body.frame.device_time_us = static_cast<std::int64_t>(i) * 10000;
+      if (!send_v11(*f)) break;
+      if (i == 30 && !send_v11(*l)) break;
+      std::this_thread::sleep_for(5ms);
+    }
+    ::close(fd);
+  });
+  gk_device *d = open("service://?socket=" + path);
+  ASSERT_NE(d, nullptr);
+  LinkLog links;
+  ASSERT_EQ(gk_device_set_link_callback(d, LinkLog::on_link, &links), GK_OK);
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  while (!links.saw(GK_LINK_STATE_ENDED) && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(5ms);
+  }
+  EXPECT_TRUE(links.saw(GK_LINK_STATE_ENDED)) << last_error();
+  EXPECT_FALSE(links.saw(GK_LINK_STATE_DISCONNECTED));  // nothing refused: the same connection
+  EXPECT_FALSE(links.saw(GK_LINK_STATE_RECONNECTING));
+  done = true;
+  gk_device_close(d);
+  devices_.clear();
+  old_service.join();
+  ::close(listener);
+}
+
 TEST_F(ServiceClient, AServiceOfMinorZeroServesThisClientOverTheSocket) {
   const std::string dir = service_.runtime_dir() + "/old";
   std::filesystem::create_directories(dir);
