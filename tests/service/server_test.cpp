@@ -3,17 +3,23 @@
 // realistic sensor errors, real sockets, clients written on the service protocol codec.
 #include <grp.h>
 #include <gtest/gtest.h>
+#include <linux/futex.h>
+#include <signal.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <thread>
 
 #include "service/service_harness.hpp"
@@ -285,6 +291,134 @@ TEST(ServiceRing, AClientOfMinorZeroStreamsOverItsSocket) {
   EXPECT_GT(socket_frames(*c, 0.5), 50);
 }
 
+TEST(ServiceVersion, AClientOfMinorOneGetsLinkStateAndEventWithoutRingHead) {
+  // ring_head (LINK_STATE, EVENT) is minor 2's: a client whose HELLO said 1.1 (0.12.0's) gets
+  // both in minor 1, which ends before it; a packet of minor 1 with a byte more would not decode
+  // (only a newer minor may append). A client of minor 2 on the ring gets the ring's head.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?frames=150"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto old = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(old);
+  old->minor = 1;
+  ASSERT_TRUE(old->hello(GK_SVC_WANT_ALL, GK_SVC_SIDES_ALL, nullptr, "1.1", GK_SVC_CAP_RING));
+  ASSERT_TRUE(old->has_ring()) << service.log();
+  auto current = ring_client(service, "1.2");  // an EVENT (client connected) for the old one
+  ASSERT_TRUE(current && current->has_ring()) << service.log();
+  for (TestClient *c : {old.get(), current.get()}) {
+    const uint8_t minor = c == old.get() ? 1 : 2;
+    auto m = std::make_unique<gk_svc_message>();
+    int ended = 0, events = 0;
+    while (ended < 2 && c->next(m.get(), 5.0)) {
+      if (m->type == GK_SVC_MSG_LINK_STATE) {
+        EXPECT_EQ(m->minor, minor);
+        if (minor == 1) {
+          EXPECT_EQ(m->body.link_state.ring_head, 0u);
+        } else {
+          EXPECT_GT(m->body.link_state.ring_head, 0u);
+        }
+        ended += m->body.link_state.state == GK_LINK_STATE_ENDED ? 1 : 0;
+      } else if (m->type == GK_SVC_MSG_EVENT) {
+        EXPECT_EQ(m->minor, minor);
+        if (minor == 1) {
+          EXPECT_EQ(m->body.event.ring_head, 0u);
+        }
+        ++events;
+      }
+    }
+    EXPECT_EQ(ended, 2) << "minor " << int{minor} << ": "
+                        << gk_svc_result_string(c->last_error.result) << " at "
+                        << (c->last_error.field != nullptr ? c->last_error.field : "");
+    if (minor == 1) {
+      EXPECT_GE(events, 1);
+    }
+  }
+}
+
+TEST(ServiceRing, AMinorOneRingReaderAmongNewOnesDelaysNoOne) {
+  // A 1.1 ring reader passes no wake on and has no backstop: while it is attached the service
+  // wakes every reader (docs/service-protocol.md "Waking"), so that it neither swallows the one
+  // wake of a record nor keeps the others waiting for their backstop. Each gets every frame of
+  // both sides, in order, no GAP, and at 100 Hz at least 95 in a second.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=100"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto old = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(old);
+  old->minor = 1;
+  ASSERT_TRUE(old->hello(GK_SVC_WANT_ALL, GK_SVC_SIDES_ALL, nullptr, "1.1", GK_SVC_CAP_RING));
+  ASSERT_TRUE(old->has_ring()) << service.log();
+  std::vector<std::unique_ptr<TestClient>> readers;
+  readers.push_back(std::move(old));
+  for (const char *name : {"a", "b"}) {
+    readers.push_back(ring_client(service, name));
+    ASSERT_TRUE(readers.back() && readers.back()->has_ring()) << service.log();
+  }
+  Seen seen[3];
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 3; ++i) threads.push_back(stream_reader(*readers[i], seen[i], 1.0));
+  for (auto &t : threads) t.join();
+  for (int i = 0; i < 3; ++i) {
+    for (int s = 0; s < 2; ++s) {
+      const auto &f = seen[i].frames[s];
+      ASSERT_GE(f.size(), 95u) << "reader " << i << " side " << s;
+      EXPECT_EQ(f.rbegin()->first - f.begin()->first + 1, f.size())
+          << "reader " << i << " side " << s;
+      EXPECT_EQ(seen[i].unannounced[s], 0u) << "reader " << i << " side " << s;
+    }
+    EXPECT_EQ(seen[i].gaps, 0u) << "reader " << i;
+  }
+  EXPECT_EQ(readers[0]->ring().passes, 0u);  // the old one passed nothing on
+}
+
+// Of @p probes waits on @p c's mapped ring, how many a wake of every waiter ended: each waits
+// tagged as if it had seen the value after the current one (docs/service-protocol.md "Waking"),
+// which the writer's wake-one and the readers' passes exclude until the word has moved twice, so
+// a probe that wakes with the word moved once was woken by FUTEX_BITSET_MATCH_ANY. The wake-one
+// path gives exactly 0.
+int probes_woken_by_a_wake_of_all(TestClient &c, int probes) {
+  constexpr size_t kWakeOffset = 32;  // the ring header's `wake` (gk_service_proto_ring.h)
+  const auto *word = reinterpret_cast<const uint32_t *>(c.ring().mem + kWakeOffset);
+  int woken = 0;
+  for (int i = 0; i < probes; ++i) {
+    const uint32_t seen = gk_svc_ring_wake_word(&c.ring());
+    timespec deadline{};
+    clock_gettime(CLOCK_MONOTONIC, &deadline);
+    deadline.tv_sec += 1;
+    const long r = ::syscall(SYS_futex, word, FUTEX_WAIT_BITSET, seen, &deadline, nullptr,
+                             1u << ((seen + 1u) % 32u));
+    if (r == 0 && gk_svc_ring_wake_word(&c.ring()) == seen + 1u) ++woken;
+  }
+  return woken;
+}
+
+TEST(ServiceRing, TheServiceWakesEveryReaderWhileOneOfMinorOneIsAttached) {
+  // Wake-one while every ring reader is 1.2; every waiter while a 1.1 one is attached; wake-one
+  // again once it has left.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=100"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto current = ring_client(service, "1.2");
+  ASSERT_TRUE(current && current->has_ring()) << service.log();
+  constexpr int kProbes = 40;
+  EXPECT_EQ(probes_woken_by_a_wake_of_all(*current, kProbes), 0);
+  auto old = TestClient::connect_unix(service.socket_path());
+  ASSERT_TRUE(old);
+  old->minor = 1;
+  ASSERT_TRUE(old->hello(GK_SVC_WANT_ALL, GK_SVC_SIDES_ALL, nullptr, "1.1", GK_SVC_CAP_RING));
+  ASSERT_TRUE(old->has_ring()) << service.log();
+  Seen seen_old;
+  std::thread reading = stream_reader(*old, seen_old, 0.5);
+  const int woken_with_old = probes_woken_by_a_wake_of_all(*current, kProbes);
+  reading.join();
+  EXPECT_GE(woken_with_old, kProbes / 4) << "of " << kProbes;
+  EXPECT_GT(seen_old.frames[0].size(), 0u);
+  old.reset();  // it leaves: once the service has seen it go, wake-one again
+  auto m = std::make_unique<gk_svc_message>();
+  bool left = false;
+  while (!left && current->next(m.get(), 5.0))
+    left = m->type == GK_SVC_MSG_EVENT && m->body.event.kind == GK_SVC_EVENT_CLIENT_DISCONNECTED;
+  ASSERT_TRUE(left) << service.log();
+  EXPECT_EQ(probes_woken_by_a_wake_of_all(*current, kProbes), 0);
+}
+
 TEST(ServiceRing, NoRingOverTcpOrFromAServiceWithout) {
   // --ring-kib 0: a local client asking for the ring streams over its socket.
   {
@@ -341,6 +475,75 @@ TEST(ServiceRing, AStalledRingReaderIsToldItsGapOthersLoseNothing) {
     EXPECT_GT(seen_stalled.frames[s].size(), 100u) << "side " << s;
   }
   EXPECT_EQ(seen_reading.gaps, 0u);
+}
+
+TEST(ServiceRing, AStoppedOrSwallowingRingReaderCostsTheOthersNoFrame) {
+  // The service wakes one ring reader a record and the readers pass the wake on
+  // (docs/service-protocol.md "Waking"). Against it: a reader in another process stopped and
+  // continued at random points (between a wake and its pass, at times) and finally stopped for
+  // good, and a reader that never passes a wake on (the worst a stopped one can do, each time).
+  // The three others get every frame of both sides, in order, told of no gap.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=200"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  int ready_pipe[2];
+  ASSERT_EQ(::pipe(ready_pipe), 0);
+  const pid_t stopped = ::fork();  // before this process has threads
+  ASSERT_GE(stopped, 0);
+  if (stopped == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlives the test
+    ::close(ready_pipe[0]);
+    auto c = ring_client(service, "stopped");
+    if (!c || !c->has_ring()) ::_exit(1);
+    auto m = std::make_unique<gk_svc_message>();
+    bool told = false;
+    for (;;) {
+      if (!c->next_stream(m.get(), 0.2) || told) continue;
+      told = ::write(ready_pipe[1], "r", 1) == 1;
+    }
+  }
+  struct Reap {
+    pid_t pid;
+    ~Reap() {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  } reap{stopped};
+  ::close(ready_pipe[1]);
+  char byte = 0;
+  ASSERT_EQ(::read(ready_pipe[0], &byte, 1), 1) << service.log();  // it reads the ring
+  ::close(ready_pipe[0]);
+  auto swallower = ring_client(service, "swallower");
+  ASSERT_TRUE(swallower && swallower->has_ring());
+  swallower->ring().pass_wakes = 0;
+  std::vector<std::unique_ptr<TestClient>> readers;
+  for (const char *name : {"a", "b", "c"}) {
+    readers.push_back(ring_client(service, name));
+    ASSERT_TRUE(readers.back() && readers.back()->has_ring()) << service.log();
+  }
+  Seen seen[3], seen_swallower;
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 3; ++i) threads.push_back(stream_reader(*readers[i], seen[i], 2.5));
+  threads.push_back(stream_reader(*swallower, seen_swallower, 2.5));
+  std::mt19937 random(22);
+  for (int i = 0; i < 60; ++i) {
+    ::kill(stopped, SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::microseconds(random() % 15000));
+    ::kill(stopped, SIGCONT);
+    std::this_thread::sleep_for(std::chrono::microseconds(random() % 5000));
+  }
+  ::kill(stopped, SIGSTOP);  // and stays stopped until the others are done
+  for (auto &t : threads) t.join();
+  for (int i = 0; i < 3; ++i) {
+    for (int s = 0; s < 2; ++s) {
+      const auto &f = seen[i].frames[s];
+      ASSERT_GT(f.size(), 300u) << "reader " << i << " side " << s;
+      EXPECT_EQ(f.rbegin()->first - f.begin()->first + 1, f.size())
+          << "reader " << i << " side " << s;
+      EXPECT_EQ(seen[i].unannounced[s], 0u) << "reader " << i << " side " << s;
+    }
+    EXPECT_EQ(seen[i].gaps, 0u) << "reader " << i;
+  }
+  EXPECT_EQ(swallower->ring().passes, 0u);
 }
 
 TEST(Service, MalformedBytesAreRefusedAndDisturbNothing) {
