@@ -322,7 +322,7 @@ void make_service() {
   put_service("pose.packet", 0x09, gk::service_test::packet_of(*m));
   to_client.insert(to_client.end(), w.begin(), w.end());
   reset(GK_SVC_MSG_LINK_STATE);
-  m->body.link_state = {1, GK_LINK_STATE_DISCONNECTED, "serial: device removed"};
+  m->body.link_state = {1, GK_LINK_STATE_DISCONNECTED, "serial: device removed", 0};
   w = service_wire(*m);
   to_client.insert(to_client.end(), w.begin(), w.end());
   reset(GK_SVC_MSG_GAP);
