@@ -14,8 +14,10 @@ set(allowed memchr memcpy memmove memset strlen strcmp __stack_chk_fail _GLOBAL_
 # The one exception, by object: the service protocol's shared-memory ring (gk_service_proto_ring.c,
 # docs/service-protocol.md "The ring") maps the service's memfd read-only and waits on its futex.
 # Only glovekitd and the service:// client link it, never the firmware; it allocates nothing.
+# clock_gettime: FUTEX_WAIT_BITSET takes an absolute CLOCK_MONOTONIC deadline (the reader's
+# backstop wait, "Waking" there); nanosleep: attaching waits out a writer preempted mid-record.
 set(ring_object gk_service_proto_ring.c.o)
-set(ring_allowed fstat fcntl mmap munmap syscall)
+set(ring_allowed fstat fcntl mmap munmap syscall clock_gettime nanosleep)
 set(object "")
 foreach(sym IN LISTS symbols)
   string(STRIP "${sym}" sym)
