@@ -107,7 +107,7 @@ def main():
          lambda p: edit(os.path.join(p, changelog), "### Fixed", "### Improved"), r"unknown section 'Improved'"),
         ("changelog empty section",
          lambda p: edit(os.path.join(p, changelog), "### Fixed\n\n- ", "### Fixed\n\n"),
-         r"0\.10\.0 has an empty entry or section"),
+         r"\d+\.\d+\.\d+ has an empty entry or section"),  # the newest entry with a Fixed section
         ("a .meta inside Samples~",
          lambda p: open(os.path.join(p, sample_readme + ".meta"), "w").write("fileFormatVersion: 2\n"),
          r"a \.meta in a folder Unity does not import: Samples~/HandRig/README\.md\.meta"),

@@ -33,7 +33,7 @@ from .device import (BodyMeasurements, CalibrationInfo, CalibrationReport, Calib
 from .sim import OrientationFilter, SimTruth, Simulator
 from . import firmware
 
-__version__ = "0.12.0"
+__version__ = "0.12.1"
 
 UNITS_PER_SIDE = capi.GK_UNITS_PER_SIDE
 JOINT_COUNT = capi.GK_JOINT_COUNT
