@@ -12,3 +12,7 @@ gk_test(gk_skeleton_angles_tests SOURCES angles_test.cpp LIBS gk_sim gk_skeleton
 add_executable(gk_pose_points pose_points.cpp)
 target_link_libraries(gk_pose_points PRIVATE gk_skeleton gk_warnings)
 gk_test(gk_skeleton_geometry_tests SOURCES geometry_test.cpp LIBS gk_skeleton)
+# The solver's results on a fixed hard input, written by one build and compared by another
+# (docs/joint-angles.md "Cost of a solve").
+add_executable(gk_solve_compare solve_compare.cpp)
+target_link_libraries(gk_solve_compare PRIVATE gk_skeleton gk_sim gk_warnings)

@@ -25,6 +25,12 @@ constexpr double kPi = std::numbers::pi;
   return v + q.w() * t + u.cross(t);
 }
 
+// BODY up (+Y) in the frame of q: R(q)^T e_y, the second row of q's rotation matrix.
+[[gnu::always_inline]] inline Eigen::Vector3d up_in(const Eigen::Quaterniond &q) {
+  const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
+  return Eigen::Vector3d(2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x));
+}
+
 // A joint angle theta carried as the cosine and sine of theta / 2, the scalar and axis parts of
 // its rotation quaternion R(a, theta) = (c, s a). The solve works on these pairs and takes an
 // angle (one atan2) only to report it: no atan2/acos chains per Gauss-Newton step. The atan2 and
@@ -115,10 +121,6 @@ inline double angle_of(const Half &h) { return 2.0 * fast_trig::atan2(h.s, h.c);
   return renormalized_half(h.c * p.c - h.s * p.s, h.s * p.c + h.c * p.s);
 }
 
-inline Eigen::Quaterniond axis_quat(const Eigen::Vector3d &axis, const Half &h) {
-  return Eigen::Quaterniond(h.c, h.s * axis.x(), h.s * axis.y(), h.s * axis.z());
-}
-
 // q * R(axis, h) = (w c - s v.a, c v + s w a + s v x a), written out in scalars: Eigen's generic
 // product shuffles its SSE lanes for every term, and step 4 takes one per DOF.
 [[gnu::always_inline]] inline Eigen::Quaterniond times_axis(const Eigen::Quaterniond &q,
@@ -129,6 +131,16 @@ inline Eigen::Quaterniond axis_quat(const Eigen::Vector3d &axis, const Half &h) 
   return Eigen::Quaterniond(
       h.c * w - h.s * (x * ax + y * ay + z * az), h.c * x + h.s * (w * ax + y * az - z * ay),
       h.c * y + h.s * (w * ay + z * ax - x * az), h.c * z + h.s * (w * az + x * ay - y * ax));
+}
+
+// R(a0, h0) R(a1, h1) for orthogonal unit axes a0, a1 with n = a0 x a1, written out:
+// (c0 c1, c0 s1 a1 + s0 c1 a0 + s0 s1 n).
+[[gnu::always_inline]] inline Eigen::Quaterniond two_axis_quat(const Eigen::Vector3d &a0,
+                                                               const Eigen::Vector3d &a1,
+                                                               const Eigen::Vector3d &n,
+                                                               const Half &h0, const Half &h1) {
+  const Eigen::Vector3d v = (h0.c * h1.s) * a1 + (h0.s * h1.c) * a0 + (h0.s * h1.s) * n;
+  return Eigen::Quaterniond(h0.c * h1.c, v.x(), v.y(), v.z());
 }
 
 // 2 * vec(q) on the shorter rotation: the rotation vector Log(q) scaled by sin(phi/2) / (phi/2).
@@ -357,6 +369,20 @@ Solver::Solver(const Model &model, const SolverParams &params)
     site_at_origin_[static_cast<std::size_t>(j)] =
         model_.joint(static_cast<Joint>(j)).p_segment_joint_m.isZero(0.0);
   }
+  // Depth of each segment (its parent comes first in Segment order, as the model's table has
+  // it), then the segments sorted by depth, stably.
+  std::array<int, kSegmentCount> depth{};
+  for (int s = 0; s < kSegmentCount; ++s) {
+    const int parent = model_.segment(static_cast<Segment>(s)).parent;
+    depth[static_cast<std::size_t>(s)] =
+        parent < 0 ? 0 : depth[static_cast<std::size_t>(parent)] + 1;
+  }
+  std::size_t next = 0;
+  for (int d = 0; d < kSegmentCount; ++d) {
+    for (int s = 0; s < kSegmentCount; ++s) {
+      if (depth[static_cast<std::size_t>(s)] == d) order_[next++] = static_cast<std::uint8_t>(s);
+    }
+  }
   reset();
 }
 
@@ -405,7 +431,51 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
                                   ? std::min(1.0, dt_s / params_.heading_release_tau_s)
                                   : 1.0;
 
+  // Step 1 for every unit at once: nothing here waits for another segment's solve, so these
+  // independent products run side by side ahead of the chain of steps 2-4.
+  std::array<bool, kSegmentCount> usable{};
+  std::array<bool, kSegmentCount> distrusted_now{};
+  std::array<Eigen::Quaterniond, kSegmentCount> corrected;  // q_body_from_segment with the offset
+  std::array<Eigen::Vector3d, kSegmentCount> up_child;      // g: up in the measured child frame
   for (int s = 0; s < kSegmentCount; ++s) {
+    const auto ss = static_cast<std::size_t>(s);
+    const Eigen::Quaterniond &q_in = input.q_world_from_imu[ss];
+    const double n2 = q_in.squaredNorm();
+    const bool ok = input.valid[ss] && calibration_.unit_calibrated[ss] && n2 >= n2_min &&
+                    n2 <= n2_max;  // |q| - 1 within the tolerance (NaN fails both)
+    usable[ss] = ok;
+    Eigen::Quaterniond &q_body_from_segment_measured = out.q_body_from_segment_measured[ss];
+    q_body_from_segment_measured = Eigen::Quaterniond::Identity();
+    Eigen::Quaterniond &q_body_from_segment_corrected = corrected[ss];
+    q_body_from_segment_corrected = Eigen::Quaterniond::Identity();
+    up_child[ss] = up_body;
+    if (!ok) continue;
+    // The measured segment orientation in BODY.
+    Eigen::Quaterniond q_unit = q_in;
+    renormalize(q_unit);
+    q_body_from_segment_measured =
+        q_body_from_world * q_unit * calibration_.q_segment_from_imu[ss].conjugate();
+    // The heading offset of a distrusted unit (SolverState::heading_offset_rad), about up.
+    if (input.heading_disturbed[ss]) state_.disturbed_age_s[ss] = 0.0;
+    distrusted_now[ss] = state_.disturbed_age_s[ss] < params_.disturbed_hold_s;
+    state_.disturbed_age_s[ss] += dt_s;
+    q_body_from_segment_corrected = q_body_from_segment_measured;
+    const double offset = state_.heading_offset_rad[ss];
+    if (offset != 0.0) {
+      const Half ho = turned(Half{}, offset);
+      // (c, 0, s, 0) * m, written out: the rotation about up has two non-zero components.
+      const Eigen::Quaterniond &m = q_body_from_segment_measured;
+      q_body_from_segment_corrected =
+          Eigen::Quaterniond(ho.c * m.w() - ho.s * m.y(), ho.c * m.x() + ho.s * m.z(),
+                             ho.c * m.y() + ho.s * m.w(), ho.c * m.z() - ho.s * m.x());
+    }
+    up_child[ss] = up_in(q_body_from_segment_corrected);
+  }
+
+  // Steps 2-4 down the chain, a level of the tree at a time (order_): the segments of one level
+  // (the five finger bases, then the five middle phalanges, ...) do not wait for each other, so
+  // the processor overlaps their divisions and square roots instead of waiting for each in turn.
+  for (const std::uint8_t s : order_) {
     const auto ss = static_cast<std::size_t>(s);
     const auto seg = static_cast<Segment>(s);
     const SegmentInfo &joint = model_.segment(seg);
@@ -415,37 +485,11 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
     const Eigen::Quaterniond q_body_from_parent_free =
         has_parent ? q_body_from_segment_free[ps] : Eigen::Quaterniond::Identity();
 
-    const Eigen::Quaterniond &q_in = input.q_world_from_imu[ss];
-    const double n2 = q_in.squaredNorm();
-    const bool ok = input.valid[ss] && calibration_.unit_calibrated[ss] && n2 >= n2_min &&
-                    n2 <= n2_max;  // |q| - 1 within the tolerance (NaN fails both)
     std::array<Half, kMaxJointDofs> h{};
     std::array<double, kMaxJointDofs> theta = {0.0, 0.0, 0.0};
-
-    Eigen::Quaterniond &q_body_from_segment_measured = out.q_body_from_segment_measured[ss];
-    q_body_from_segment_measured = Eigen::Quaterniond::Identity();
-    Eigen::Quaterniond q_body_from_segment_corrected = Eigen::Quaterniond::Identity();
-    bool distrusted = false;
-    if (ok) {
-      // Step 1: the measured segment orientation in BODY.
-      Eigen::Quaterniond q_unit = q_in;
-      renormalize(q_unit);
-      q_body_from_segment_measured =
-          q_body_from_world * q_unit * calibration_.q_segment_from_imu[ss].conjugate();
-      // The heading offset of a distrusted unit (SolverState::heading_offset_rad), about up.
-      if (input.heading_disturbed[ss]) state_.disturbed_age_s[ss] = 0.0;
-      distrusted = state_.disturbed_age_s[ss] < params_.disturbed_hold_s;
-      state_.disturbed_age_s[ss] += dt_s;
-      q_body_from_segment_corrected = q_body_from_segment_measured;
-      const double offset = state_.heading_offset_rad[ss];
-      if (offset != 0.0) {
-        const Half ho = turned(Half{}, offset);
-        // (c, 0, s, 0) * m, written out: the rotation about up has two non-zero components.
-        const Eigen::Quaterniond &m = q_body_from_segment_measured;
-        q_body_from_segment_corrected =
-            Eigen::Quaterniond(ho.c * m.w() - ho.s * m.y(), ho.c * m.x() + ho.s * m.z(),
-                               ho.c * m.y() + ho.s * m.w(), ho.c * m.z() - ho.s * m.x());
-      }
+    const Eigen::Quaterniond &q_body_from_segment_corrected = corrected[ss];
+    const bool distrusted = distrusted_now[ss];
+    if (usable[ss]) {
       // Step 2, eq. (23): relative orientation to the solved parent.
       const Eigen::Quaterniond q_parent_from_child =
           q_body_from_parent_free.conjugate() * q_body_from_segment_corrected;
@@ -464,7 +508,7 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       const bool own_by_observability =
           !distrusted && params_.heading_observability_min > 0.0 && joint.dof_count < 3;
       // g: up in the measured child frame, used by both and by the Gauss-Newton steps.
-      const Eigen::Vector3d g = rotate(q_body_from_segment_corrected.conjugate(), up_body);
+      const Eigen::Vector3d &g = up_child[ss];
       double s2 = 0.0;
       if (distrusted || own_by_observability) {
         if (joint.dof_count == 1) {
@@ -513,12 +557,20 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
         }
         for (int it = 0; it < params_.iterations; ++it) {
           if (joint.dof_count == 1) {
-            const Eigen::Vector3d e =
-                chordal_error(axis_quat(a0, h[0]).conjugate() * q_parent_from_child);
+            // e = 2 vec(R(a0, t0)^-1 Q) (shorter rotation), only as a0 . e and g . e: with
+            // R^-1 = (c, -s a0), vec = c v - s w a0 - s a0 x v for Q = (w, v), so
+            // a0 . vec = c a0 . v - s w and g . vec = c g . v - s w g . a0 - s v . (g x a0).
+            const Half &h0 = h[0];
+            const Eigen::Vector3d &v = q_parent_from_child.vec();
+            const double qw = q_parent_from_child.w();
+            const double av = a0.dot(v);
             const double ga = g.dot(a0);
+            const double sign = h0.c * qw + h0.s * av < 0.0 ? -2.0 : 2.0;
+            const double ae = sign * (h0.c * av - h0.s * qw);
+            const double ge = sign * (h0.c * g.dot(v) - h0.s * qw * ga - h0.s * v.dot(g.cross(a0)));
             const double hess = 1.0 + k * ga * ga;
             if (!(hess > 1e-12)) break;
-            const double d = (a0.dot(e) + k * ga * g.dot(e)) / hess;
+            const double d = (ae + k * ga * ge) / hess;
             h[0] = turned(h[0], d);
             if (std::fabs(d) < 1e-12) break;
           } else {
@@ -528,8 +580,7 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
             const Eigen::Vector3d &n = jc.axis_cross;
             const Half &h0 = h[0];
             const Half &h1 = h[1];
-            const Eigen::Vector3d jv = (h0.c * h1.s) * a1 + (h0.s * h1.c) * a0 + (h0.s * h1.s) * n;
-            const Eigen::Quaterniond J(h0.c * h1.c, jv.x(), jv.y(), jv.z());
+            const Eigen::Quaterniond J = two_axis_quat(a0, a1, n, h0, h1);
             const Eigen::Vector3d e = chordal_error(J.conjugate() * q_parent_from_child);
             const Eigen::Vector3d b0 = (h1.c * h1.c - h1.s * h1.s) * a0 + (2.0 * h1.c * h1.s) * n;
             const double gb0 = g.dot(b0);
@@ -584,21 +635,20 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
     }
 
     // Step 4: the unclamped solved orientation for the children (eq. 24's rotation part:
-    // F_s = F_parent R(a0, t0) R(a1, t1) ..., each Dof's body axis taken on the way, as
-    // forward_kinematics() does); then the limits, and with LimitMode::Clamp the reported
-    // orientation R_s = R_parent J_s(clamp(theta)). Both chains are one until the first clamp at
-    // or above the segment (moved): only from there is the reported one formed on its own.
+    // F_s = F_parent R(a0, t0) R(a1, t1) ..., as forward_kinematics() does); then the limits,
+    // and with LimitMode::Clamp the reported orientation R_s = R_parent J_s(clamp(theta)). Both
+    // chains are one until the first clamp at or above the segment (moved): only from there is
+    // the reported one formed on its own. The DOF axes and the positions are taken after the
+    // chain, from the reported orientations.
     const bool parent_moved = has_parent && moved[ps];
     const Eigen::Quaterniond q_body_from_parent =
         parent_moved ? pose.q_body_from_segment[ps] : q_body_from_parent_free;
-    Eigen::Quaterniond q_acc = q_body_from_parent_free;
-    Eigen::Quaterniond q_out = q_body_from_parent;  // the reported chain, used once diverged
+    std::array<Half, kMaxJointDofs> h_out = h;  // the reported pairs: clamped or as solved
     bool diverged = parent_moved;
     for (int k = 0; k < joint.dof_count; ++k) {
       const auto kk = static_cast<std::size_t>(k);
       const Dof dof = joint.dof[kk];
       const auto dd = static_cast<std::size_t>(dof);
-      const Eigen::Vector3d &a = joint.axis[kk];
       const JointLimit &l = model_.limits()[dof];
       // A measured angle is compared with its limits on its half-angle sine (monotonic in the
       // angle on [-pi, pi]), and taken after the loop; a held one is at hand.
@@ -609,19 +659,42 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       out.dof_beyond_limit[dd] = beyond;
       out.dof_at_limit[dd] = clamp && beyond;
       out.dof_valid[dd] = measured[ss] && (!has_parent || measured[ps]);
-      pose.dof_axis_body[dd] = rotate(diverged ? q_out : q_acc, a);
       if (clamp && beyond) {
         out.q[dof] = below ? l.lower_rad : l.upper_rad;
-        if (!diverged) q_out = q_acc;
         diverged = true;
-        q_out = times_axis(q_out, a,
-                           below ? Half{jc.lower_half_cos[kk], jc.lower_half_sin[kk]}
-                                 : Half{jc.upper_half_cos[kk], jc.upper_half_sin[kk]});
+        h_out[kk] = below ? Half{jc.lower_half_cos[kk], jc.lower_half_sin[kk]}
+                          : Half{jc.upper_half_cos[kk], jc.upper_half_sin[kk]};
       } else {
         out.q[dof] = v;
-        if (diverged) q_out = times_axis(q_out, a, h[kk]);
       }
-      q_acc = times_axis(q_acc, a, h[kk]);
+    }
+    // J_s(theta) of the pairs (a hinge's R(a, t), the two axes' product written out, the
+    // shoulder's three in turn), composed with the parent: the unclamped chain, and the reported
+    // one where it diverged.
+    Eigen::Quaterniond q_acc;
+    Eigen::Quaterniond q_out;
+    if (joint.dof_count == 1) {
+      q_acc = times_axis(q_body_from_parent_free, joint.axis[0], h[0]);
+      if (diverged) q_out = times_axis(q_body_from_parent, joint.axis[0], h_out[0]);
+    } else if (joint.dof_count == 2) {
+      q_acc = q_body_from_parent_free *
+              two_axis_quat(joint.axis[0], joint.axis[1], jc.axis_cross, h[0], h[1]);
+      if (diverged) {
+        q_out = q_body_from_parent *
+                two_axis_quat(joint.axis[0], joint.axis[1], jc.axis_cross, h_out[0], h_out[1]);
+      }
+    } else {
+      q_acc = q_body_from_parent_free;
+      q_out = q_body_from_parent;
+      for (int k = 0; k < joint.dof_count; ++k) {
+        const auto kk = static_cast<std::size_t>(k);
+        q_acc = times_axis(q_acc, joint.axis[kk], h[kk]);
+        if (diverged) q_out = times_axis(q_out, joint.axis[kk], h_out[kk]);
+      }
+      // The middle axis of the shoulder, after its first turn (the first and the last are
+      // taken after the chain).
+      const Eigen::Quaterniond q_first = times_axis(q_body_from_parent, joint.axis[0], h_out[0]);
+      pose.dof_axis_body[static_cast<std::size_t>(joint.dof[1])] = rotate(q_first, joint.axis[1]);
     }
     renormalize(q_acc);
     q_body_from_segment_free[ss] = q_acc;
@@ -632,11 +705,6 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
     } else {
       pose.q_body_from_segment[ss] = q_acc;
     }
-    // Eq. (24), translation part: the joint centre in BODY.
-    pose.p_body_segment_m[ss] =
-        has_parent ? Eigen::Vector3d(pose.p_body_segment_m[ps] +
-                                     rotate(q_body_from_parent, joint.p_parent_joint_m))
-                   : joint.p_parent_joint_m;
     chain_measured[ss] = measured[ss] && (!has_parent || chain_measured[ps]);
     if (measured[ss]) {
       double &offset = state_.heading_offset_rad[ss];
@@ -683,18 +751,42 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
     }
   }
 
-  // Eq. (25): every reported joint from its segment's pose (what forward_kinematics(out.q)
-  // gives; the orientations are already solved, so no rotation is recomputed from the angles).
+  // Eq. (24)'s translation part and eq. (25), from the reported orientations as rotation
+  // matrices (one per segment, nine products per vector after it, where a quaternion rotation
+  // takes two cross products): each joint centre in BODY, each DOF's axis (the first of a joint
+  // turned by the parent, the last by the segment itself, which turns about it), and every
+  // reported joint (what forward_kinematics(out.q) gives).
+  std::array<Eigen::Matrix3d, kSegmentCount> r_body_from_segment;
+  for (int s = 0; s < kSegmentCount; ++s) {
+    const auto ss = static_cast<std::size_t>(s);
+    const SegmentInfo &joint = model_.segment(static_cast<Segment>(s));
+    r_body_from_segment[ss] = pose.q_body_from_segment[ss].toRotationMatrix();
+    const auto first = static_cast<std::size_t>(joint.dof[0]);
+    const auto last =
+        static_cast<std::size_t>(joint.dof[static_cast<std::size_t>(joint.dof_count - 1)]);
+    if (joint.parent >= 0) {
+      const auto ps = static_cast<std::size_t>(joint.parent);
+      pose.p_body_segment_m[ss] =
+          pose.p_body_segment_m[ps] + r_body_from_segment[ps] * joint.p_parent_joint_m;
+      pose.dof_axis_body[first] = r_body_from_segment[ps] * joint.axis[0];
+    } else {
+      pose.p_body_segment_m[ss] = joint.p_parent_joint_m;
+      pose.dof_axis_body[first] = joint.axis[0];
+    }
+    if (joint.dof_count > 1) {
+      pose.dof_axis_body[last] =
+          r_body_from_segment[ss] * joint.axis[static_cast<std::size_t>(joint.dof_count - 1)];
+    }
+  }
   for (int j = 0; j < kJointCount; ++j) {
     const auto jj = static_cast<std::size_t>(j);
     const JointSite &site = model_.joint(static_cast<Joint>(j));
     const auto s = static_cast<std::size_t>(site.segment);
     pose.q_body_from_joint[jj] = pose.q_body_from_segment[s];
     pose.p_body_joint_m[jj] =
-        site_at_origin_[jj]
-            ? pose.p_body_segment_m[s]
-            : Eigen::Vector3d(pose.p_body_segment_m[s] +
-                              rotate(pose.q_body_from_segment[s], site.p_segment_joint_m));
+        site_at_origin_[jj] ? pose.p_body_segment_m[s]
+                            : Eigen::Vector3d(pose.p_body_segment_m[s] +
+                                              r_body_from_segment[s] * site.p_segment_joint_m);
     pose.joint_radius_m[jj] = site.radius_m;
     out.joint_valid[jj] = chain_measured[s];
   }

@@ -43,7 +43,11 @@
 // the chordal 2 vec(q) (same fixed point as the Log map, no atan2), and the heading weighting
 // W = I + (lambda - 1) g g^T enters as dot products. The limits are tested on the pairs; one
 // atan2 per angle, fast_trig's polynomial (1e-15 rad), reports it after the segment loop. No libm
-// call per frame; SolveResult::constraint_residual_rad() is formed on demand.
+// call per frame; SolveResult::constraint_residual_rad() is formed on demand. The work is laid
+// out for the processor's overlap: step 1 for every unit first (no unit waits for another), the
+// chain of steps 2-4 a level of the tree at a time (the five finger bases, then the five middle
+// phalanges, ...: a level's segments do not wait for each other), and the positions, DOF axes and
+// reported joints after the chain, from one rotation matrix per segment.
 //
 // Bad input: a unit whose orientation is missing, not finite or not of unit norm (or whose mounting
 // is unknown) does not stop the solve. Its joint angles are held at their last solved values (the
@@ -277,6 +281,9 @@ class Solver {
   SolverState state_;
   std::array<JointCoefficients, kSegmentCount> coeffs_{};
   std::array<bool, kJointCount> site_at_origin_{};  // the joint sits at its segment's origin
+  /// The segments by their depth in the tree (the shoulder's first, then the elbow's, the wrist's,
+  /// the five finger and thumb bases, ...), parents before children: solve()'s chain order.
+  std::array<std::uint8_t, kSegmentCount> order_{};
 };
 
 /// Projection of a relative rotation onto a joint's axes (exposed for tests): the angles theta
