@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 gk_test(gk_fusion_tests
-  SOURCES qekf_test.cpp qekf_gap_test.cpp madgwick_test.cpp imu_csv_test.cpp
+  SOURCES qekf_test.cpp qekf_gap_test.cpp qekf_covariance_test.cpp madgwick_test.cpp imu_csv_test.cpp
   LIBS gk_fusion)
 target_include_directories(gk_fusion_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
 # Separate program: it replaces the global operator new to count allocations.

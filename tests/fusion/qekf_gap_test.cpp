@@ -87,19 +87,22 @@ TEST(QekfGyroBiasRestart, ZeroesTheResidualAndItsCorrelation) {
   Qekf<float> f = settled_filter();
   auto state = f.state();
   state.gyro_bias_rad_s = Eigen::Vector3f(0.01f, -0.02f, 0.005f);
-  state.P.topRightCorner<3, 3>().setConstant(1e-6f);
-  state.P.bottomLeftCorner<3, 3>().setConstant(1e-6f);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 3; c < 6; ++c) state.P(r, c) = 1e-6f;  // the same entry as (c, r)
+  }
   f.set_state(state);
   f.restart_gyro_bias();
   const auto &after = f.state();
+  const Eigen::Matrix<float, 6, 6> P_after = after.P.dense();
+  const Eigen::Matrix<float, 6, 6> P_before = state.P.dense();
   EXPECT_TRUE(after.gyro_bias_rad_s.isZero());
-  EXPECT_TRUE((after.P.topRightCorner<3, 3>().isZero()));
-  EXPECT_TRUE((after.P.bottomLeftCorner<3, 3>().isZero()));
+  EXPECT_TRUE((P_after.topRightCorner<3, 3>().isZero()));
+  EXPECT_TRUE((P_after.bottomLeftCorner<3, 3>().isZero()));
   const Eigen::Matrix3f expected =
       Eigen::Matrix3f::Identity() * f.coefficients().gyro_bias_init_var;
-  EXPECT_EQ(Eigen::Matrix3f(after.P.bottomRightCorner<3, 3>()), expected);
-  EXPECT_EQ(Eigen::Matrix3f(after.P.topLeftCorner<3, 3>()),
-            Eigen::Matrix3f(state.P.topLeftCorner<3, 3>()));
+  EXPECT_EQ(Eigen::Matrix3f(P_after.bottomRightCorner<3, 3>()), expected);
+  EXPECT_EQ(Eigen::Matrix3f(P_after.topLeftCorner<3, 3>()),
+            Eigen::Matrix3f(P_before.topLeftCorner<3, 3>()));
   EXPECT_EQ(after.q_enu_from_imu.coeffs(), state.q_enu_from_imu.coeffs());
 }
 

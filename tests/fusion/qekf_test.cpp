@@ -37,21 +37,26 @@ Sensors<T> at_rest(const Eigen::Quaternion<T> &q_enu_from_imu) {
           q_imu_from_enu * field_enu<T>()};
 }
 
+// The errors are computed in double: in float, 2 acos(w) near w = 1 resolves only about
+// 3e-4 rad (0.02 deg), above some of the limits below.
 template <typename T>
 double angle_between(const Eigen::Quaternion<T> &a, const Eigen::Quaternion<T> &b) {
-  return 2.0 * std::acos(std::min(1.0, std::abs(static_cast<double>((a * b.conjugate()).w()))));
+  const Eigen::Quaterniond e = a.template cast<double>() * b.template cast<double>().conjugate();
+  return 2.0 * std::acos(std::min(1.0, std::abs(e.w())));
 }
 
 // Heading part of the error q_est * conj(q_ref) (BROAD's metric).
 template <typename T>
 double heading_error(const Eigen::Quaternion<T> &est, const Eigen::Quaternion<T> &ref) {
-  const Eigen::Quaternion<T> e = (est * ref.conjugate()).normalized();
-  return 2.0 * std::atan(std::abs(static_cast<double>(e.z() / e.w())));
+  const Eigen::Quaterniond e =
+      (est.template cast<double>() * ref.template cast<double>().conjugate()).normalized();
+  return 2.0 * std::atan(std::abs(e.z() / e.w()));
 }
 
 template <typename T>
 double inclination_error(const Eigen::Quaternion<T> &est, const Eigen::Quaternion<T> &ref) {
-  const Eigen::Quaternion<T> e = (est * ref.conjugate()).normalized();
+  const Eigen::Quaterniond e =
+      (est.template cast<double>() * ref.template cast<double>().conjugate()).normalized();
   const double w = e.w(), z = e.z();
   return 2.0 * std::acos(std::min(1.0, std::sqrt(w * w + z * z)));
 }
@@ -120,7 +125,7 @@ TYPED_TEST(QekfTest, ConvergesFromAWrongStateAndLearnsGyroBiasAtRest) {
   st.q_enu_from_imu = (Eigen::Quaternion<T>(Eigen::AngleAxis<T>(T(20 * kDeg), V::UnitX())) *
                        Eigen::Quaternion<T>(Eigen::AngleAxis<T>(T(30 * kDeg), V::UnitZ())) * q_true)
                           .normalized();
-  st.P.diagonal().template head<3>().setConstant(T(0.3));
+  for (int i = 0; i < 3; ++i) st.P(i, i) = T(0.3);
   f.set_state(st);
   const V bias(T(0.01), T(-0.02), T(0.015));  // rad/s
   typename gk::fusion::QekfOutput<T> out;
@@ -312,7 +317,7 @@ TYPED_TEST(QekfTest, BadSamplesAreFlaggedAndTheFilterRecovers) {
       const auto out = f.update(c.gyro, c.accel, c.mag, c.dt);
       ASSERT_TRUE(out.status & c.expect) << "status " << out.status;
       ASSERT_TRUE(out.q_enu_from_imu.coeffs().allFinite());
-      ASSERT_TRUE(f.state().P.allFinite());
+      ASSERT_TRUE(f.state().P.all_finite());
       ASSERT_TRUE(out.valid);
     }
     // Good data again: back to the truth within 300 s, and staying there for 10 s. Most cases

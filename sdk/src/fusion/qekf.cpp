@@ -109,17 +109,16 @@ void Qekf<T>::reset() {
 template <typename T>
 void Qekf<T>::bridge_gap(T sigma_rad) {
   if (!state_.initialized) return;
-  state_.P.template topLeftCorner<3, 3>() +=
-      Eigen::Matrix<T, 3, 3>::Identity() * (sigma_rad * sigma_rad);
+  for (int i = 0; i < 3; ++i) state_.P(i, i) += sigma_rad * sigma_rad;
 }
 
 template <typename T>
 void Qekf<T>::restart_gyro_bias() {
   state_.gyro_bias_rad_s.setZero();
-  state_.P.template topRightCorner<3, 3>().setZero();
-  state_.P.template bottomLeftCorner<3, 3>().setZero();
-  state_.P.template bottomRightCorner<3, 3>() =
-      Eigen::Matrix<T, 3, 3>::Identity() * coeffs_.gyro_bias_init_var;
+  SymMat6<T> &P = state_.P;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = std::max(i, 3); j < 6; ++j) P(i, j) = i == j ? coeffs_.gyro_bias_init_var : T(0);
+  }
 }
 
 template <typename T>
@@ -180,11 +179,11 @@ QekfOutput<T> Qekf<T>::step(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, co
   if (mag_ok) update_mag(gyro_ok ? gyro_rad_s : state_.gyro_bias_rad_s, *mag_uT, dt_s, status);
 
   state_.q_enu_from_imu.normalize();
-  symmetrize();
+  clamp_variances();
   const bool finite = std::isfinite(state_.q_enu_from_imu.w()) &&
                       std::isfinite(state_.q_enu_from_imu.x()) &&
                       std::isfinite(state_.q_enu_from_imu.y()) &&
-                      std::isfinite(state_.q_enu_from_imu.z()) && state_.P.allFinite() &&
+                      std::isfinite(state_.q_enu_from_imu.z()) && state_.P.all_finite() &&
                       all_finite(state_.gyro_bias_rad_s) && all_finite(state_.accel_lp_enu_m_s2);
   if (!finite) {
     // Our own numerical failure must not poison every later sample: start over.
@@ -202,8 +201,11 @@ void Qekf<T>::initialize(const Vec3T &accel_m_s2, const Vec3T *mag_uT) {
   if (!heading && !quat_from_accel(accel_m_s2, s.q_enu_from_imu)) return;
   const T tilt_var = coeffs_.init_tilt_var;
   const T heading_var = heading ? coeffs_.init_heading_var : T(1);
-  s.P.setZero();
-  s.P.diagonal() << tilt_var, tilt_var, heading_var, Vec3T::Constant(coeffs_.gyro_bias_init_var);
+  s.P.set_zero();
+  s.P(0, 0) = tilt_var;
+  s.P(1, 1) = tilt_var;
+  s.P(2, 2) = heading_var;
+  for (int i = 3; i < 6; ++i) s.P(i, i) = coeffs_.gyro_bias_init_var;
   s.accel_lp_enu_m_s2 = s.q_enu_from_imu * accel_m_s2;
   s.rest_gyro_lp_rad_s.setZero();
   s.rest_accel_lp_m_s2 = accel_m_s2;
@@ -230,8 +232,7 @@ void Qekf<T>::initialize_heading(const Vec3T &mag_uT) {
   s.q_enu_from_imu = (quat_exp(Vec3T(T(0), T(0), psi)) * s.q_enu_from_imu).normalized();
   s.accel_lp_enu_m_s2 = quat_exp(Vec3T(T(0), T(0), psi)) * s.accel_lp_enu_m_s2;
   // Forget correlations with the arbitrary old heading.
-  s.P.row(2).setZero();
-  s.P.col(2).setZero();
+  for (int j = 0; j < 6; ++j) s.P(2, j) = T(0);
   s.P(2, 2) = coeffs_.init_heading_var;
   const T norm = m_enu.norm();
   s.mag_ref_norm_uT = norm;
@@ -252,13 +253,20 @@ void Qekf<T>::predict(const Vec3T &gyro_rad_s, bool gyro_ok, bool gyro_saturated
     // Eq. (18): q_{k+1} = q_k * exp((omega_m - b) dt), the exact transition of eq. (13).
     s.q_enu_from_imu = s.q_enu_from_imu * quat_exp(Vec3T((gyro_rad_s - s.gyro_bias_rad_s) * dt_s));
   }
-  const Eigen::Matrix<T, 3, 3> A = s.P.template topLeftCorner<3, 3>();
-  const Eigen::Matrix<T, 3, 3> B = s.P.template topRightCorner<3, 3>();
-  const Eigen::Matrix<T, 3, 3> C = s.P.template bottomRightCorner<3, 3>();
-  const Eigen::Matrix<T, 3, 3> RC = R * C * dt_s;
-  const Eigen::Matrix<T, 3, 3> RBt = R * B.transpose() * dt_s;
-  const Eigen::Matrix<T, 3, 3> Bn = B - RC;
-  Eigen::Matrix<T, 3, 3> An = A - RBt - RBt.transpose() + RC * R.transpose() * dt_s;
+  // P = [[A, B], [B^T, C]] (A, C symmetric) becomes
+  //   A' = A - dt (B R^T + R B^T) + dt^2 R C R^T = A - dt B R^T - R B'^T dt,  B' = B - dt R C,
+  //   C' = C: the two forms of A' are equal because C = C^T. Only the upper triangles of A' and
+  // C' are formed (P is stored symmetric).
+  SymMat6<T> &P = s.P;
+  Eigen::Matrix<T, 3, 3> B, C;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      B(i, j) = P(i, 3 + j);
+      C(i, j) = P(3 + i, 3 + j);
+    }
+  }
+  const Eigen::Matrix<T, 3, 3> Bn = B - R * C * dt_s;
+  const Eigen::Matrix<T, 3, 3> D = (B * R.transpose() + R * Bn.transpose()) * dt_s;
   // Eq. (14): Q = (dt/2)^2 Xi Sigma_g Xi^T; in rotation-vector coordinates (dq = dtheta/2) with
   // Sigma_g = sigma_g^2 / dt I this is sigma_g^2 dt I, isotropic.
   T attitude_var = coeffs_.gyro_var_density * dt_s;
@@ -267,15 +275,16 @@ void Qekf<T>::predict(const Vec3T &gyro_rad_s, bool gyro_ok, bool gyro_saturated
   } else if (gyro_saturated) {
     attitude_var += sq(coeffs_.gyro_saturation_rad_s * dt_s);  // the true rate is above range
   }
-  An.diagonal().array() += attitude_var;
-  if (s.heading_initialized && (s.last_status & kStatusMagDisturbed)) {
-    An(2, 2) += coeffs_.mag_disturbed_var_rate * dt_s;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i; j < 3; ++j) P(i, j) -= D(i, j);
+    P(i, i) += attitude_var;
+    for (int j = 0; j < 3; ++j) P(i, 3 + j) = Bn(i, j);
   }
-  s.P.template topLeftCorner<3, 3>() = An;
-  s.P.template topRightCorner<3, 3>() = Bn;
-  s.P.template bottomLeftCorner<3, 3>() = Bn.transpose();
+  if (s.heading_initialized && (s.last_status & kStatusMagDisturbed)) {
+    P(2, 2) += coeffs_.mag_disturbed_var_rate * dt_s;
+  }
   if (params_.estimate_gyro_bias) {
-    s.P.template bottomRightCorner<3, 3>().diagonal().array() += coeffs_.bias_var_rate * dt_s;
+    for (int i = 3; i < 6; ++i) P(i, i) += coeffs_.bias_var_rate * dt_s;
   }
 }
 
@@ -298,12 +307,18 @@ void Qekf<T>::update_rest(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, T dt
 
   // Measurement z = lowpass(gyro) = b + v, H = [0 I]: the paper's start-up bias (eq. 9) as a
   // Kalman update at every rest.
-  const Eigen::Matrix<T, 6, 3> PHt = s.P.template rightCols<3>();
-  Eigen::Matrix<T, 3, 3> S = s.P.template bottomRightCorner<3, 3>();
+  SymMat6<T> &P = s.P;
+  Eigen::Matrix<T, 6, 3> PHt;  // P H^T: the last three columns of P
+  for (int i = 0; i < 6; ++i) {
+    for (int k = 0; k < 3; ++k) PHt(i, k) = P(i, 3 + k);
+  }
+  Eigen::Matrix<T, 3, 3> S = PHt.template bottomRows<3>();
   S.diagonal().array() += coeffs_.rest_bias_var;
   const Eigen::Matrix<T, 6, 3> K = PHt * S.inverse();
   const Vec6 dx = K * (s.rest_gyro_lp_rad_s - s.gyro_bias_rad_s);
-  s.P -= K * PHt.transpose();  // eq. (22)
+  for (int i = 0; i < 6; ++i) {  // eq. (22), P -= K H P, upper triangle
+    for (int j = i; j < 6; ++j) P(i, j) -= K.row(i).dot(PHt.row(j));
+  }
   apply_correction(dx);
 }
 
@@ -355,14 +370,19 @@ void Qekf<T>::update_accel(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, T d
   // adaptive trust when the norm leaves g or the body turns fast.
   T r = coeffs_.tilt_var * (T(1) + sq(norm_dev) * coeffs_.inv_accel_norm_tol2) *
         (T(1) + gyro_rad_s.squaredNorm() * coeffs_.inv_gyro_rate_tol2) * vibration_factor;
-  Eigen::Matrix<T, 6, 2> PHt;
-  PHt.col(0) = -s.P.col(1);
-  PHt.col(1) = s.P.col(0);
+  SymMat6<T> &P = s.P;
+  Eigen::Matrix<T, 6, 2> PHt;  // P H^T: -P's column 1 and its column 0
+  for (int i = 0; i < 6; ++i) {
+    PHt(i, 0) = -P(i, 1);
+    PHt(i, 1) = P(i, 0);
+  }
   Eigen::Matrix<T, 2, 2> S;
-  S << s.P(1, 1) + r, -s.P(1, 0), -s.P(0, 1), s.P(0, 0) + r;
+  S << P(1, 1) + r, -P(1, 0), -P(0, 1), P(0, 0) + r;
   const Eigen::Matrix<T, 6, 2> K = PHt * S.inverse();  // eq. (20)
   const Vec6 dx = K * y;                               // eq. (21), predicted measurement 0
-  s.P -= K * PHt.transpose();                          // eq. (22)
+  for (int i = 0; i < 6; ++i) {                        // eq. (22), P -= K H P, upper triangle
+    for (int j = i; j < 6; ++j) P(i, j) -= K(i, 0) * PHt(j, 0) + K(i, 1) * PHt(j, 1);
+  }
   apply_correction(dx);
 }
 
@@ -453,17 +473,32 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
     s.P(2, 2) = std::max(s.P(2, 2), y * y);
   }
   s.mag_gated_time_s = 0;
-  const Vec6 Pc = s.P.col(2);
-  const T S = Pc(2) + r;
-  Vec6 K = Pc / S;
+  SymMat6<T> &P = s.P;
+  const Vec6 PHt = P.col(2);  // P H^T: column 2 of P
+  const T S = PHt(2) + r;
   // Heading only: the gain on the tilt error is zeroed, so no field (however disturbed) can
-  // tilt the inclination. With the suboptimal gain, P is updated in Joseph form:
-  // P = (I - K H) P (I - K H)^T + K r K^T.
-  K(0) = T(0);
-  K(1) = T(0);
-  if (!params_.mag_updates_bias) K.template tail<3>().setZero();
-  const Vec6 dx = K * y;
-  s.P += -K * Pc.transpose() - Pc * K.transpose() + (Pc(2) + r) * (K * K.transpose());
+  // tilt the inclination; by default the bias gain too (mag_updates_bias). With that suboptimal
+  // gain K, P is updated in Joseph form, P = (I - K H) P (I - K H)^T + K r K^T
+  // = P - K (P H^T)^T - (P H^T) K^T + S K K^T, written for the sparse K.
+  Vec6 dx = Vec6::Zero();
+  if (!params_.mag_updates_bias) {
+    // K = k e_3: only row (and column) 2 of P changes.
+    const T k = PHt(2) / S;
+    for (int j = 0; j < 6; ++j) {
+      if (j != 2) P(2, j) -= k * PHt(j);
+    }
+    P(2, 2) += S * k * k - T(2) * k * PHt(2);
+    dx(2) = k * y;
+  } else {
+    // K = (0, 0, PHt_2 .. PHt_5) / S.
+    Vec6 K = PHt / S;
+    K(0) = T(0);
+    K(1) = T(0);
+    for (int i = 0; i < 6; ++i) {
+      for (int j = i; j < 6; ++j) P(i, j) += S * K(i) * K(j) - K(i) * PHt(j) - PHt(i) * K(j);
+    }
+    dx = K * y;
+  }
   apply_correction(dx);
 }
 
@@ -565,11 +600,10 @@ void Qekf<T>::apply_correction(const Vec6 &dx) {
 }
 
 template <typename T>
-void Qekf<T>::symmetrize() {
-  Mat6 &P = state_.P;
-  P = T(0.5) * (P + P.transpose()).eval();
-  // Keep the variances from collapsing below what float can represent around the state.
-  P.diagonal() = P.diagonal().cwiseMax(T(1e-14));
+void Qekf<T>::clamp_variances() {
+  // Keep the variances from collapsing below what float can represent around the state. (P is
+  // symmetric by construction, SymMat6: nothing to symmetrize.)
+  for (int i = 0; i < 6; ++i) state_.P(i, i) = std::max(state_.P(i, i), T(1e-14));
 }
 
 template <typename T>

@@ -24,6 +24,7 @@
 
 #include "fusion/quat_math.hpp"
 #include "fusion/status.hpp"
+#include "fusion/sym_mat6.hpp"
 
 namespace gk::fusion {
 
@@ -218,13 +219,13 @@ struct QekfCoefficients {
 /// Everything that changes per sample. Settable (set_state) for replay and tests.
 template <typename T>
 struct QekfState {
-  using Mat6 = Eigen::Matrix<T, 6, 6>;
   /// Orientation estimate q_enu_from_imu.
   Quat<T> q_enu_from_imu = Quat<T>::Identity();
   /// Gyro bias estimate b_g of eq. (1), IMU frame [rad/s].
   Vec3<T> gyro_bias_rad_s = Vec3<T>::Zero();
-  /// Error covariance P of eqs. (19), (22), over [attitude error in ENU (rad); bias error (rad/s)].
-  Mat6 P = Mat6::Identity();
+  /// Error covariance P of eqs. (19), (22), over [attitude error in ENU (rad); bias error (rad/s)],
+  /// kept as its 21 upper-triangle entries (symmetric by construction).
+  SymMat6<T> P = SymMat6<T>::identity();
   /// Low-passed accelerometer in the ENU frame [m/s^2], kept consistent with each correction.
   Vec3<T> accel_lp_enu_m_s2 = Vec3<T>::Zero();
   bool initialized = false;
@@ -294,7 +295,6 @@ class Qekf {
  public:
   using Vec3T = Vec3<T>;
   using QuatT = Quat<T>;
-  using Mat6 = Eigen::Matrix<T, 6, 6>;
   using Vec6 = Eigen::Matrix<T, 6, 1>;
 
   explicit Qekf(const QekfParams &params = QekfParams());
@@ -341,7 +341,7 @@ class Qekf {
   void fit_mag_offset(const Eigen::Matrix<T, 3, 3> &R, const Vec3T &mag_uT, T dt_s,
                       std::uint32_t &status);
   void apply_correction(const Vec6 &dx);
-  void symmetrize();
+  void clamp_variances();
   QekfOutput<T> output(std::uint32_t status);
 
   QekfParams params_;
