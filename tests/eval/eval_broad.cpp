@@ -4,6 +4,7 @@
 //
 //   gk_eval_broad [DIR] [--check] [--set NAME=VALUE]... [--trace SUBSTRING OUT.csv]
 //   gk_eval_broad [DIR] --cross-validate [--check] [--set NAME=VALUE]... [--only SUBSTRING]...
+//   gk_eval_broad [DIR] --gyro-scale [--reference-shift SAMPLES] [--only SUBSTRING]...
 //
 // --only keeps the trials whose file name contains one of the substrings (all by default).
 // DIR defaults to ../shared/data/broad relative to the repository. --check makes the exit status
@@ -19,6 +20,14 @@
 // folds (a fold's objective is the mean of those 14 numbers), so the whole run costs the number
 // of distinct configurations visited times one pass over the trials. With --check the exit
 // status is 1 when the cross-validated mean is above issue 25's 1.8 deg.
+//
+// Diagnostics of the benchmark, not of a filter (docs/fusion.md, "Where the error is now"):
+// --reference-shift N scores every estimate against the reference N samples later (N < 0:
+// earlier), to measure how much of an error is the reference's timing; no filter sees it.
+// --gyro-scale fits, per trial, the 3x3 matrix M with theta_ref = M theta_gyro over 20-sample
+// windows of the movement phases (theta: the rotation vector of the window's rotation, from the
+// integrated gyro and from the reference): its diagonal is the gyro's scale against the
+// reference, its off-diagonal the misalignment; also the scale per rate band.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -102,6 +111,77 @@ std::vector<Sample> to_samples(const gk::imu_csv::ImuRecording &rec) {
     out.push_back(s);
   }
   return out;
+}
+
+// Pairs each sample with the reference @p shift samples later (earlier for shift < 0); a sample
+// whose partner is outside the recording or unscored is not scored.
+void shift_reference(std::vector<Sample> &samples, int shift) {
+  if (shift == 0) return;
+  const std::vector<Sample> orig = samples;
+  const long n = static_cast<long>(orig.size());
+  for (long k = 0; k < n; ++k) {
+    const long j = k + shift;
+    const bool inside = j >= 0 && j < n;
+    samples[k].ref = inside ? orig[j].ref : Quat::Identity();
+    samples[k].scored = orig[k].scored && inside && orig[j].scored;
+  }
+}
+
+Vec3 rotation_vector(Quat q) {
+  if (q.w() < 0) q.coeffs() *= -1.0;
+  const double s = q.vec().norm();
+  if (s < 1e-12) return 2.0 * q.vec();
+  return q.vec() * (2.0 * std::atan2(s, q.w()) / s);
+}
+
+// --gyro-scale (see the header): least squares theta_ref = M theta_gyro over windows of
+// kWindow samples, every kWindow / 2 samples, where both ends are scored and the window turned
+// by more than 0.05 rad.
+int gyro_scale(const std::string &name, const std::vector<Sample> &samples) {
+  constexpr std::size_t kWindow = 20;
+  constexpr double kBandEdges_rad_s[] = {1.0, 2.0, 4.0, 8.0};
+  constexpr int kBands = 5;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero(), B = Eigen::Matrix3d::Zero();
+  double band_num[kBands] = {}, band_den[kBands] = {};
+  std::vector<std::pair<Vec3, Vec3>> pairs;
+  for (std::size_t k = 0; k + kWindow < samples.size(); k += kWindow / 2) {
+    if (!samples[k].scored || !samples[k + kWindow].scored) continue;
+    Quat q_gyro = Quat::Identity();
+    double dt = 0;
+    for (std::size_t j = k + 1; j <= k + kWindow; ++j) {
+      const Vec3 step = samples[j].gyro * samples[j].dt;
+      const double a = step.norm();
+      q_gyro = q_gyro * (a > 1e-12 ? Quat(Eigen::AngleAxisd(a, step / a)) : Quat::Identity());
+      dt += samples[j].dt;
+    }
+    const Vec3 th_gyro = rotation_vector(q_gyro);
+    if (th_gyro.norm() < 0.05) continue;
+    const Vec3 th_ref = rotation_vector(samples[k].ref.conjugate() * samples[k + kWindow].ref);
+    A += th_ref * th_gyro.transpose();
+    B += th_gyro * th_gyro.transpose();
+    pairs.emplace_back(th_gyro, th_ref);
+    const double rate = th_gyro.norm() / dt;
+    int band = 0;
+    while (band < kBands - 1 && rate >= kBandEdges_rad_s[band]) ++band;
+    band_num[band] += th_ref.dot(th_gyro);
+    band_den[band] += th_gyro.squaredNorm();
+  }
+  if (pairs.size() < 10) {
+    std::printf("%-42s | too few windows (%zu)\n", name.c_str(), pairs.size());
+    return 0;
+  }
+  const Eigen::Matrix3d M = A * B.inverse();
+  double res2 = 0;
+  for (const auto &[g, r] : pairs) res2 += (r - M * g).squaredNorm();
+  const Eigen::Matrix3d off = M - Eigen::Matrix3d(M.diagonal().asDiagonal());
+  std::printf("%-42s | %5zu | %.4f %.4f %.4f | %7.4f | %6.4f |", name.c_str(), pairs.size(),
+              M(0, 0), M(1, 1), M(2, 2), off.cwiseAbs().maxCoeff(),
+              std::sqrt(res2 / double(pairs.size())));
+  for (int b = 0; b < kBands; ++b) {
+    std::printf(" %6.4f", band_den[b] > 0 ? band_num[b] / band_den[b] : NAN);
+  }
+  std::printf("\n");
+  return 0;
 }
 
 template <typename Filter, typename Step>
@@ -406,7 +486,8 @@ int cross_validate(const std::vector<LoadedTrial> &trials, const QekfParams &bas
 int usage(const char *msg) {
   std::fprintf(stderr,
                "gk_eval_broad: %s\nusage: gk_eval_broad [DIR] [--check] [--set NAME=VALUE]... "
-               "[--trace SUBSTRING OUT.csv] [--cross-validate] [--only SUBSTRING]...\n",
+               "[--trace SUBSTRING OUT.csv] [--cross-validate] [--only SUBSTRING]... "
+               "[--reference-shift SAMPLES] [--gyro-scale]\n",
                msg);
   return 2;
 }
@@ -418,6 +499,8 @@ int main(int argc, char **argv) {
       std::filesystem::path(GK_SOURCE_DIR) / ".." / "shared" / "data" / "broad";
   bool check = false;
   bool cross = false;
+  bool gyro_check = false;
+  int reference_shift = 0;
   std::vector<std::string> only;
   QekfParams params;
   // The one BROAD-specific value, a property of its IMU (myon aktos-t), not a tuning: its
@@ -431,6 +514,16 @@ int main(int argc, char **argv) {
       check = true;
     } else if (arg == "--cross-validate") {
       cross = true;
+    } else if (arg == "--gyro-scale") {
+      gyro_check = true;
+    } else if (arg == "--reference-shift") {
+      if (i + 1 >= argc) return usage("--reference-shift needs SAMPLES");
+      char *end = nullptr;
+      const long v = std::strtol(argv[++i], &end, 10);
+      if (end == argv[i] || *end != '\0' || v < -100 || v > 100) {
+        return usage("--reference-shift needs an integer in -100..100");
+      }
+      reference_shift = static_cast<int>(v);
     } else if (arg == "--set") {
       if (i + 1 >= argc) return usage("--set needs NAME=VALUE");
       const std::string kv = argv[++i];
@@ -486,6 +579,15 @@ int main(int argc, char **argv) {
       return 2;
     }
     loaded.push_back({path.stem().string(), to_samples(rec)});
+    shift_reference(loaded.back().samples, reference_shift);
+  }
+  if (gyro_check) {
+    std::printf("gyro against the reference over %d-sample windows (reference shift %d):\n", 20,
+                reference_shift);
+    std::printf("%-42s | %5s | %-20s | %7s | %6s | scale by rate <1 / 1-2 / 2-4 / 4-8 / >8 rad/s\n",
+                "trial", "n", "scale x y z", "misal.", "res rad");
+    for (const LoadedTrial &lt : loaded) gyro_scale(lt.name, lt.samples);
+    return 0;
   }
   if (cross) return cross_validate(loaded, params, check);
 
