@@ -141,7 +141,9 @@ void expect_heading_update_is_the_joseph_form(bool mag_updates_bias) {
   const double r = c.mag_var_uT2 / (h * h) *
                    (1 + std::pow(dev_n / c.mag_norm_tolerance, 2) +
                     std::pow(dev_d / c.mag_dip_tolerance_rad, 2));
+  // psi_meas = dtheta_z + tan(dip) dtheta_y to first order (docs/fusion.md).
   Eigen::Matrix<double, 1, 6> H = Eigen::Matrix<double, 1, 6>::Zero();
+  H(0, 1) = -m_enu.z() / h;
   H(0, 2) = 1;
   const Mat6 P = s6.P.dense();
   const double S = (H * P * H.transpose())(0, 0) + r;

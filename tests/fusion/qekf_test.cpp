@@ -412,6 +412,45 @@ TYPED_TEST(QekfTest, LearnsAnAttachedMagnetAndForgetsItWhenRemoved) {
   EXPECT_LT(angle_between(out.q_enu_from_imu, body.q), 0.5 * kDeg);
 }
 
+// A weak magnet (4 uT, a phone's: BROAD trial 26) attached from the start, so that the field
+// reference is learnt with it at rest; found when the body turns, then kept and refined by
+// every block that agrees with it (the least-squares offset over the blocks), also by blocks
+// that could not tell it from zero, never dropped while it stays.
+TYPED_TEST(QekfTest, AWeakAttachedMagnetIsKeptAndRefinedByItsBlocks) {
+  using T = TypeParam;
+  using V = Eigen::Matrix<T, 3, 1>;
+  Qekf<T> f;
+  Tumbler<T> body;
+  body.offset_uT = V(T(-1.5), T(0.5), T(-3.6));
+  const V field = body.q.conjugate() * field_enu<T>() + body.offset_uT;
+  for (int i = 0; i < 1500; ++i)
+    f.update(V::Zero(), body.q.conjugate() * V(0, 0, T(9.81)), field, T(kDt));
+  std::uint32_t lcg = 12345u;
+  auto noise = [&lcg]() {  // uniform in [-1.7, 1.7] uT: 1 uT RMS, the sensor plus the room
+    lcg = lcg * 1664525u + 1013904223u;
+    return T(3.4) * (static_cast<T>(lcg >> 8) / static_cast<T>(1u << 24) - T(0.5));
+  };
+  int updates = 0;
+  bool adopted = false, dropped = false;
+  typename gk::fusion::QekfOutput<T> out;
+  for (int i = 0; i < 20000; ++i) {  // 70 s of turning
+    const V offset = body.offset_uT;
+    body.offset_uT = offset + V(noise(), noise(), noise());
+    out = body.step(f);
+    body.offset_uT = offset;
+    if (out.status & gk::fusion::kStatusMagOffsetUpdated) ++updates;
+    adopted = adopted || out.mag_offset_uT.squaredNorm() > T(0);
+    dropped = dropped || (adopted && out.mag_offset_uT.squaredNorm() == T(0));
+  }
+  EXPECT_TRUE(adopted);
+  EXPECT_FALSE(dropped);
+  EXPECT_GE(updates, 5);  // the first block's fit, then refinements
+  // The first blocks are fitted with orientations the unknown offset had turned (the weak
+  // magnet's field passes the norm and dip tests): the estimate converges, to 0.6 uT in 70 s.
+  EXPECT_LT(static_cast<double>((out.mag_offset_uT - body.offset_uT).norm()), 1.0);
+  EXPECT_LT(heading_error(out.q_enu_from_imu, body.q), 0.5 * kDeg);
+}
+
 TYPED_TEST(QekfTest, AFieldChangeFixedInTheRoomIsNotTakenForAnOffset) {
   using T = TypeParam;
   using V = Eigen::Matrix<T, 3, 1>;

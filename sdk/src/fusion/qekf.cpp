@@ -456,14 +456,19 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
   }
   if (!(h > T(1e-3) * norm)) return;
 
-  // Eq. (15) for the magnetometer, reduced to what it can tell without tilting the estimate:
-  // the heading of the horizontal field, psi = atan2(m_E, m_N) = dtheta_z (H = e_3^T).
+  // Eq. (15) for the magnetometer, reduced to the heading of the horizontal field,
+  // psi = atan2(m_E, m_N). With q_true = exp(dtheta) q_est the estimated field is
+  // exp(-dtheta) e ~ e - dtheta x e, e = (0, h, -h tan(dip)), so to first order
+  // psi = dtheta_z + tan(dip) dtheta_y: a tilt error about east moves the measured heading by
+  // tan(dip) times itself (2.7 at BROAD's 69 deg). H = [0, tan(dip), 1, 0, 0, 0].
   const T y = wrap_pi(std::atan2(m_enu.x(), m_enu.y()));
+  const T tan_dip = -m_enu.z() / h;
   // Eq. (16) projected: sigma_m^2 per axis becomes sigma_m^2 / h^2 on the heading angle;
   // samples close to the rejection limits count less.
   const T r = coeffs_.mag_var_uT2 / (h * h) * (T(1) + sq(dev_n / tol_n) + sq(dev_d / tol_d));
-  if (coeffs_.mag_gate &&
-      y * y > coeffs_.mag_gate_sigmas2 * s.P(2, 2) + coeffs_.mag_gate_min2_rad2) {
+  // The gate compares the innovation with its predicted variance H P H^T.
+  const T hph = s.P(2, 2) + tan_dip * (T(2) * s.P(1, 2) + tan_dip * s.P(1, 1));
+  if (coeffs_.mag_gate && y * y > coeffs_.mag_gate_sigmas2 * hph + coeffs_.mag_gate_min2_rad2) {
     s.mag_gated_time_s += dt_s;
     if (s.mag_gated_time_s < coeffs_.mag_gate_max_time_s) {
       status |= kStatusMagDisturbed;
@@ -474,8 +479,9 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
   }
   s.mag_gated_time_s = 0;
   SymMat6<T> &P = s.P;
-  const Vec6 PHt = P.col(2);  // P H^T: column 2 of P
-  const T S = PHt(2) + r;
+  Vec6 PHt;  // P H^T: column 2 of P plus tan(dip) times column 1
+  for (int i = 0; i < 6; ++i) PHt(i) = P(i, 2) + tan_dip * P(i, 1);
+  const T S = PHt(2) + tan_dip * PHt(1) + r;
   // Heading only: the gain on the tilt error is zeroed, so no field (however disturbed) can
   // tilt the inclination; by default the bias gain too (mag_updates_bias). With that suboptimal
   // gain K, P is updated in Joseph form, P = (I - K H) P (I - K H)^T + K r K^T
@@ -537,22 +543,34 @@ void Qekf<T>::fit_mag_offset(const Eigen::Matrix<T, 3, 3> &R, const Vec3T &mag_u
   s.mag_fit_count = 0;
   s.mag_fit_disturbed_count = 0;
   s.mag_fit_time_s = 0;
-  // The vertical field is known: e_z = -|e_ref| sin(dip_ref) (the accelerometer keeps the tilt
-  // of every R_k right), so only e_h = (e_E, e_N) is free. With S_h, S_z the first two rows and
-  // the last row of S, the normal equations become
+  // Where the block's turns excite all three axes (the smallest eigenvalue of M = I - S^T S at
+  // least mag_offset_min_excitation) both e and b are free: b = M^-1 (w - S^T u), e = u - S b.
+  // That needs no reference, which matters when the reference norm and dip were learnt with
+  // the magnet already there (a phone on the unit from the start, BROAD trial 26: a vertical
+  // field taken from that reference biases b by about 1 uT).
+  // Otherwise the vertical field is taken as known: e_z = -|e_ref| sin(dip_ref) (the
+  // accelerometer keeps the tilt of every R_k right), so only e_h = (e_E, e_N) is free. With
+  // S_h, S_z the first two rows and the last row of S, the normal equations become
   //   e_h + S_h b = u_h,  S_h^T e_h + b = w - e_z S_z^T  =>  M b = w - e_z S_z^T - S_h^T u_h,
   // M = I - S_h^T S_h. Fixing e_z makes b_z observable from turns about the vertical alone.
   const Eigen::Matrix<T, 2, 3> S_h = S.template topRows<2>();
   const T e_z = -s.mag_ref_norm_uT * std::sin(s.mag_ref_dip_rad);
-  const Eigen::Matrix<T, 3, 3> M = Eigen::Matrix<T, 3, 3>::Identity() - S_h.transpose() * S_h;
   // Excitation: the smallest eigenvalue of M is 0 when the body kept one orientation (b cannot
   // be told from e) and 1 when it visited all orientations evenly (S = 0).
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix<T, 3, 3>> eig;
+  Eigen::Matrix<T, 3, 3> M = Eigen::Matrix<T, 3, 3>::Identity() - S.transpose() * S;
   eig.computeDirect(M, Eigen::EigenvaluesOnly);
-  if (!(eig.eigenvalues()(0) >= coeffs_.mag_offset_min_excitation)) return;
-  const Vec3T b_c =
-      M.inverse() * (w - e_z * S.row(2).transpose() - S_h.transpose() * u.template head<2>());
-  const Vec3T e(u.x() - S_h.row(0).dot(b_c), u.y() - S_h.row(1).dot(b_c), e_z);
+  Vec3T b_c, e;
+  if (eig.eigenvalues()(0) >= coeffs_.mag_offset_min_excitation) {
+    b_c = M.inverse() * (w - S.transpose() * u);
+    e = u - S * b_c;
+  } else {
+    M = Eigen::Matrix<T, 3, 3>::Identity() - S_h.transpose() * S_h;
+    eig.computeDirect(M, Eigen::EigenvaluesOnly);
+    if (!(eig.eigenvalues()(0) >= coeffs_.mag_offset_min_excitation)) return;
+    b_c = M.inverse() * (w - e_z * S.row(2).transpose() - S_h.transpose() * u.template head<2>());
+    e = Vec3T(u.x() - S_h.row(0).dot(b_c), u.y() - S_h.row(1).dot(b_c), e_z);
+  }
   // Mean squared residual from the sums: mean |d - R^T e - b_c|^2. A field that varies in space
   // (a magnet nearby, not attached) leaves a large residual.
   const T res2 = mean_sq + e.squaredNorm() + b_c.squaredNorm() - T(2) * e.dot(u) -
@@ -571,17 +589,30 @@ void Qekf<T>::fit_mag_offset(const Eigen::Matrix<T, 3, 3> &R, const Vec3T &mag_u
   // beats the calibrated offset (zero: calibration/ removed it) and the current one by more
   // than mag_offset_min_uT; otherwise the calibration is confirmed or the current offset kept.
   const T min2 = coeffs_.mag_offset_min2_uT2;
-  if (b.dot(M * b) < min2) {
-    b.setZero();
-  } else if ((b - s.mag_offset_uT).dot(M * (b - s.mag_offset_uT)) < min2) {
+  const bool active = s.mag_offset_uT.squaredNorm() > T(0);
+  const Vec3T db = b - s.mag_offset_uT;
+  if (active && db.dot(M * db) < min2) {
+    // The block agrees with the active offset (whether or not it could also be told from the
+    // calibrated one: a magnet stays until a block contradicts it). One constant offset explains
+    // all its blocks, so it is the least-squares offset over all of them: each block's normal
+    // equations M_k b = M_k b_k are summed, b = (sum M_k)^-1 sum M_k b_k. A block's error
+    // (the field's inhomogeneity along the path, about 2 uT) averages over the blocks.
+    s.mag_offset_info += M;
+    s.mag_offset_info_b += M * b;
+    const Vec3T refined = s.mag_offset_info.inverse() * s.mag_offset_info_b;
+    if (!all_finite(refined)) return;
+    s.mag_offset_uT = refined;
+    status |= kStatusMagOffsetUpdated;
     return;
   }
+  if (b.dot(M * b) < min2) b.setZero();  // the calibration is confirmed (or found again)
   // A new offset needs a block mostly rejected with the old one ("persistently off but
-  // consistent"); an active offset is refined by every good block, and dropped as soon as a
-  // block finds the calibrated one again (the magnet was removed).
-  const bool active = s.mag_offset_uT.squaredNorm() > T(0);
+  // consistent"); an active offset is dropped as soon as a block contradicts it and finds the
+  // calibrated one (the magnet was removed), or replaced by a block that finds another.
   if (!(mostly_disturbed || active) || b == s.mag_offset_uT) return;
   s.mag_offset_uT = b;
+  s.mag_offset_info = M;
+  s.mag_offset_info_b = M * b;
   status |= kStatusMagOffsetUpdated;
 }
 

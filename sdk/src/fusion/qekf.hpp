@@ -259,6 +259,10 @@ struct QekfState {
   // R_enu_from_imu): sum R, sum R (m - c), sum (m - c), sum |m - c|^2, sample count, time,
   // number of samples rejected as disturbed.
   Vec3<T> mag_offset_uT = Vec3<T>::Zero();
+  // The summed normal equations of the blocks that agreed with the active offset, sum M_k and
+  // sum M_k b_k [uT] (docs/fusion.md, "Magnetometer offset"): mag_offset_uT solves them.
+  Eigen::Matrix<T, 3, 3> mag_offset_info = Eigen::Matrix<T, 3, 3>::Zero();
+  Vec3<T> mag_offset_info_b = Vec3<T>::Zero();
   Eigen::Matrix<T, 3, 3> mag_fit_sum_R = Eigen::Matrix<T, 3, 3>::Zero();
   Vec3<T> mag_fit_sum_enu_uT = Vec3<T>::Zero();
   Vec3<T> mag_fit_sum_imu_uT = Vec3<T>::Zero();
