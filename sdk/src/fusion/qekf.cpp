@@ -205,6 +205,7 @@ void Qekf<T>::initialize(const Vec3T &accel_m_s2, const Vec3T *mag_uT) {
   s.P(0, 0) = tilt_var;
   s.P(1, 1) = tilt_var;
   s.P(2, 2) = heading_var;
+  GK_UNROLL_FULLY
   for (int i = 3; i < 6; ++i) s.P(i, i) = coeffs_.gyro_bias_init_var;
   s.accel_lp_enu_m_s2 = s.q_enu_from_imu * accel_m_s2;
   s.rest_gyro_lp_rad_s.setZero();
@@ -232,6 +233,7 @@ void Qekf<T>::initialize_heading(const Vec3T &mag_uT) {
   s.q_enu_from_imu = (quat_exp(Vec3T(T(0), T(0), psi)) * s.q_enu_from_imu).normalized();
   s.accel_lp_enu_m_s2 = quat_exp(Vec3T(T(0), T(0), psi)) * s.accel_lp_enu_m_s2;
   // Forget correlations with the arbitrary old heading.
+  GK_UNROLL_FULLY
   for (int j = 0; j < 6; ++j) s.P(2, j) = T(0);
   s.P(2, 2) = coeffs_.init_heading_var;
   const T norm = m_enu.norm();
@@ -259,7 +261,9 @@ void Qekf<T>::predict(const Vec3T &gyro_rad_s, bool gyro_ok, bool gyro_saturated
   // C' are formed (P is stored symmetric).
   SymMat6<T> &P = s.P;
   Eigen::Matrix<T, 3, 3> B, C;
+  GK_UNROLL_FULLY
   for (int i = 0; i < 3; ++i) {
+    GK_UNROLL_FULLY
     for (int j = 0; j < 3; ++j) {
       B(i, j) = P(i, 3 + j);
       C(i, j) = P(3 + i, 3 + j);
@@ -275,15 +279,19 @@ void Qekf<T>::predict(const Vec3T &gyro_rad_s, bool gyro_ok, bool gyro_saturated
   } else if (gyro_saturated) {
     attitude_var += sq(coeffs_.gyro_saturation_rad_s * dt_s);  // the true rate is above range
   }
+  GK_UNROLL_FULLY
   for (int i = 0; i < 3; ++i) {
+    GK_UNROLL_FULLY
     for (int j = i; j < 3; ++j) P(i, j) -= D(i, j);
     P(i, i) += attitude_var;
+    GK_UNROLL_FULLY
     for (int j = 0; j < 3; ++j) P(i, 3 + j) = Bn(i, j);
   }
   if (s.heading_initialized && (s.last_status & kStatusMagDisturbed)) {
     P(2, 2) += coeffs_.mag_disturbed_var_rate * dt_s;
   }
   if (params_.estimate_gyro_bias) {
+    GK_UNROLL_FULLY
     for (int i = 3; i < 6; ++i) P(i, i) += coeffs_.bias_var_rate * dt_s;
   }
 }
@@ -309,14 +317,18 @@ void Qekf<T>::update_rest(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, T dt
   // Kalman update at every rest.
   SymMat6<T> &P = s.P;
   Eigen::Matrix<T, 6, 3> PHt;  // P H^T: the last three columns of P
+  GK_UNROLL_FULLY
   for (int i = 0; i < 6; ++i) {
+    GK_UNROLL_FULLY
     for (int k = 0; k < 3; ++k) PHt(i, k) = P(i, 3 + k);
   }
   Eigen::Matrix<T, 3, 3> S = PHt.template bottomRows<3>();
   S.diagonal().array() += coeffs_.rest_bias_var;
   const Eigen::Matrix<T, 6, 3> K = PHt * S.inverse();
   const Vec6 dx = K * (s.rest_gyro_lp_rad_s - s.gyro_bias_rad_s);
+  GK_UNROLL_FULLY
   for (int i = 0; i < 6; ++i) {  // eq. (22), P -= K H P, upper triangle
+    GK_UNROLL_FULLY
     for (int j = i; j < 6; ++j) P(i, j) -= K.row(i).dot(PHt.row(j));
   }
   apply_correction(dx);
@@ -372,6 +384,7 @@ void Qekf<T>::update_accel(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, T d
         (T(1) + gyro_rad_s.squaredNorm() * coeffs_.inv_gyro_rate_tol2) * vibration_factor;
   SymMat6<T> &P = s.P;
   Eigen::Matrix<T, 6, 2> PHt;  // P H^T: -P's column 1 and its column 0
+  GK_UNROLL_FULLY
   for (int i = 0; i < 6; ++i) {
     PHt(i, 0) = -P(i, 1);
     PHt(i, 1) = P(i, 0);
@@ -380,7 +393,9 @@ void Qekf<T>::update_accel(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, T d
   S << P(1, 1) + r, -P(1, 0), -P(0, 1), P(0, 0) + r;
   const Eigen::Matrix<T, 6, 2> K = PHt * S.inverse();  // eq. (20)
   const Vec6 dx = K * y;                               // eq. (21), predicted measurement 0
-  for (int i = 0; i < 6; ++i) {                        // eq. (22), P -= K H P, upper triangle
+  GK_UNROLL_FULLY
+  for (int i = 0; i < 6; ++i) {  // eq. (22), P -= K H P, upper triangle
+    GK_UNROLL_FULLY
     for (int j = i; j < 6; ++j) P(i, j) -= K(i, 0) * PHt(j, 0) + K(i, 1) * PHt(j, 1);
   }
   apply_correction(dx);
@@ -480,6 +495,7 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
   s.mag_gated_time_s = 0;
   SymMat6<T> &P = s.P;
   Vec6 PHt;  // P H^T: column 2 of P plus tan(dip) times column 1
+  GK_UNROLL_FULLY
   for (int i = 0; i < 6; ++i) PHt(i) = P(i, 2) + tan_dip * P(i, 1);
   const T S = PHt(2) + tan_dip * PHt(1) + r;
   // Heading only: the gain on the tilt error is zeroed, so no field (however disturbed) can
@@ -490,6 +506,7 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
   if (!params_.mag_updates_bias) {
     // K = k e_3: only row (and column) 2 of P changes.
     const T k = PHt(2) / S;
+    GK_UNROLL_FULLY
     for (int j = 0; j < 6; ++j) {
       if (j != 2) P(2, j) -= k * PHt(j);
     }
@@ -500,7 +517,9 @@ void Qekf<T>::update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s,
     Vec6 K = PHt / S;
     K(0) = T(0);
     K(1) = T(0);
+    GK_UNROLL_FULLY
     for (int i = 0; i < 6; ++i) {
+      GK_UNROLL_FULLY
       for (int j = i; j < 6; ++j) P(i, j) += S * K(i) * K(j) - K(i) * PHt(j) - PHt(i) * K(j);
     }
     dx = K * y;
@@ -634,6 +653,7 @@ template <typename T>
 void Qekf<T>::clamp_variances() {
   // Keep the variances from collapsing below what float can represent around the state. (P is
   // symmetric by construction, SymMat6: nothing to symmetrize.)
+  GK_UNROLL_FULLY
   for (int i = 0; i < 6; ++i) state_.P(i, i) = std::max(state_.P(i, i), T(1e-14));
 }
 

@@ -10,6 +10,17 @@
 #include <array>
 #include <cmath>
 
+// Loops over P's entries are unrolled completely, so that every index() is a constant: a
+// rolled loop would compute the packed position of each entry at run time (measured: 20 %
+// more instructions per update than the dense 6x6 code it replaces).
+#if defined(__clang__)
+#define GK_UNROLL_FULLY _Pragma("unroll")
+#elif defined(__GNUC__)
+#define GK_UNROLL_FULLY _Pragma("GCC unroll 8")
+#else
+#define GK_UNROLL_FULLY
+#endif
+
 namespace gk::fusion {
 
 template <typename T>
