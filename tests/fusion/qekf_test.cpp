@@ -37,21 +37,26 @@ Sensors<T> at_rest(const Eigen::Quaternion<T> &q_enu_from_imu) {
           q_imu_from_enu * field_enu<T>()};
 }
 
+// The errors are computed in double: in float, 2 acos(w) near w = 1 resolves only about
+// 3e-4 rad (0.02 deg), above some of the limits below.
 template <typename T>
 double angle_between(const Eigen::Quaternion<T> &a, const Eigen::Quaternion<T> &b) {
-  return 2.0 * std::acos(std::min(1.0, std::abs(static_cast<double>((a * b.conjugate()).w()))));
+  const Eigen::Quaterniond e = a.template cast<double>() * b.template cast<double>().conjugate();
+  return 2.0 * std::acos(std::min(1.0, std::abs(e.w())));
 }
 
 // Heading part of the error q_est * conj(q_ref) (BROAD's metric).
 template <typename T>
 double heading_error(const Eigen::Quaternion<T> &est, const Eigen::Quaternion<T> &ref) {
-  const Eigen::Quaternion<T> e = (est * ref.conjugate()).normalized();
-  return 2.0 * std::atan(std::abs(static_cast<double>(e.z() / e.w())));
+  const Eigen::Quaterniond e =
+      (est.template cast<double>() * ref.template cast<double>().conjugate()).normalized();
+  return 2.0 * std::atan(std::abs(e.z() / e.w()));
 }
 
 template <typename T>
 double inclination_error(const Eigen::Quaternion<T> &est, const Eigen::Quaternion<T> &ref) {
-  const Eigen::Quaternion<T> e = (est * ref.conjugate()).normalized();
+  const Eigen::Quaterniond e =
+      (est.template cast<double>() * ref.template cast<double>().conjugate()).normalized();
   const double w = e.w(), z = e.z();
   return 2.0 * std::acos(std::min(1.0, std::sqrt(w * w + z * z)));
 }
@@ -120,7 +125,7 @@ TYPED_TEST(QekfTest, ConvergesFromAWrongStateAndLearnsGyroBiasAtRest) {
   st.q_enu_from_imu = (Eigen::Quaternion<T>(Eigen::AngleAxis<T>(T(20 * kDeg), V::UnitX())) *
                        Eigen::Quaternion<T>(Eigen::AngleAxis<T>(T(30 * kDeg), V::UnitZ())) * q_true)
                           .normalized();
-  st.P.diagonal().template head<3>().setConstant(T(0.3));
+  for (int i = 0; i < 3; ++i) st.P(i, i) = T(0.3);
   f.set_state(st);
   const V bias(T(0.01), T(-0.02), T(0.015));  // rad/s
   typename gk::fusion::QekfOutput<T> out;
@@ -312,7 +317,7 @@ TYPED_TEST(QekfTest, BadSamplesAreFlaggedAndTheFilterRecovers) {
       const auto out = f.update(c.gyro, c.accel, c.mag, c.dt);
       ASSERT_TRUE(out.status & c.expect) << "status " << out.status;
       ASSERT_TRUE(out.q_enu_from_imu.coeffs().allFinite());
-      ASSERT_TRUE(f.state().P.allFinite());
+      ASSERT_TRUE(f.state().P.all_finite());
       ASSERT_TRUE(out.valid);
     }
     // Good data again: back to the truth within 300 s, and staying there for 10 s. Most cases
@@ -405,6 +410,45 @@ TYPED_TEST(QekfTest, LearnsAnAttachedMagnetAndForgetsItWhenRemoved) {
   EXPECT_EQ(out.mag_offset_uT, V::Zero());
   EXPECT_FALSE(out.status & gk::fusion::kStatusMagDisturbed);
   EXPECT_LT(angle_between(out.q_enu_from_imu, body.q), 0.5 * kDeg);
+}
+
+// A weak magnet (4 uT, a phone's: BROAD trial 26) attached from the start, so that the field
+// reference is learnt with it at rest; found when the body turns, then kept and refined by
+// every block that agrees with it (the least-squares offset over the blocks), also by blocks
+// that could not tell it from zero, never dropped while it stays.
+TYPED_TEST(QekfTest, AWeakAttachedMagnetIsKeptAndRefinedByItsBlocks) {
+  using T = TypeParam;
+  using V = Eigen::Matrix<T, 3, 1>;
+  Qekf<T> f;
+  Tumbler<T> body;
+  body.offset_uT = V(T(-1.5), T(0.5), T(-3.6));
+  const V field = body.q.conjugate() * field_enu<T>() + body.offset_uT;
+  for (int i = 0; i < 1500; ++i)
+    f.update(V::Zero(), body.q.conjugate() * V(0, 0, T(9.81)), field, T(kDt));
+  std::uint32_t lcg = 12345u;
+  auto noise = [&lcg]() {  // uniform in [-1.7, 1.7] uT: 1 uT RMS, the sensor plus the room
+    lcg = lcg * 1664525u + 1013904223u;
+    return T(3.4) * (static_cast<T>(lcg >> 8) / static_cast<T>(1u << 24) - T(0.5));
+  };
+  int updates = 0;
+  bool adopted = false, dropped = false;
+  typename gk::fusion::QekfOutput<T> out;
+  for (int i = 0; i < 20000; ++i) {  // 70 s of turning
+    const V offset = body.offset_uT;
+    body.offset_uT = offset + V(noise(), noise(), noise());
+    out = body.step(f);
+    body.offset_uT = offset;
+    if (out.status & gk::fusion::kStatusMagOffsetUpdated) ++updates;
+    adopted = adopted || out.mag_offset_uT.squaredNorm() > T(0);
+    dropped = dropped || (adopted && out.mag_offset_uT.squaredNorm() == T(0));
+  }
+  EXPECT_TRUE(adopted);
+  EXPECT_FALSE(dropped);
+  EXPECT_GE(updates, 5);  // the first block's fit, then refinements
+  // The first blocks are fitted with orientations the unknown offset had turned (the weak
+  // magnet's field passes the norm and dip tests): the estimate converges, to 0.6 uT in 70 s.
+  EXPECT_LT(static_cast<double>((out.mag_offset_uT - body.offset_uT).norm()), 1.0);
+  EXPECT_LT(heading_error(out.q_enu_from_imu, body.q), 0.5 * kDeg);
 }
 
 TYPED_TEST(QekfTest, AFieldChangeFixedInTheRoomIsNotTakenForAnOffset) {
