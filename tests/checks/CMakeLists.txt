@@ -18,6 +18,9 @@
 #                            (scripts/spdx-headers.py; README "Licence and data")
 
 set(_gk_checks_work ${CMAKE_CURRENT_BINARY_DIR}/work)
+# Doxygen makes its OUTPUT_DIRECTORY but not the parents: docs.doxygen run alone (ctest -R docs)
+# in a fresh build directory found no work/ when no other check had made it yet.
+file(MAKE_DIRECTORY ${_gk_checks_work})
 set(_gk_include_dir ${PROJECT_SOURCE_DIR}/sdk/include)
 
 function(gk_check name)
