@@ -40,11 +40,14 @@ cmake --preset asan >/dev/null
 cmake --build --preset asan -j "$jobs" --target gk_unit_tests
 ctest --preset asan -j "$jobs"
 
-step "TSan build: the engine's threaded tests"
+step "TSan build: the engine's threaded tests and the service"
 cmake --preset tsan >/dev/null
+# The service's tests start glovekitd and glovekit (`list`) of this build: building them builds
+# those two as well, with TSan. (gk_service_client_uri_tests only parses URIs: no thread, not here.)
 cmake --build --preset tsan -j "$jobs" --target gk_api_tests gk_api_alloc_tests \
   gk_reconnect_tests gk_fault_tests gk_hid_engine_tests gk_discover_probe_tests \
-  gk_api_pose_at_tests gk_service_ring_tests
+  gk_api_pose_at_tests gk_service_ring_tests \
+  gk_glovekitd_unit_tests gk_service_server_tests gk_service_client_tests
 # Run the programs themselves: every threaded test of the C API (streaming, callbacks, waits,
 # init/shutdown from many threads), the link lost and reopened under a streaming device, faults
 # on the wire, the HID link on its own thread (unplugged and back), discovery's probe threads;
@@ -60,6 +63,24 @@ build/tsan/tests/transport/gk_hid_engine_tests
 build/tsan/tests/device/gk_discover_probe_tests
 build/tsan/tests/api/gk_api_pose_at_tests  # the pose history read while the stream thread writes it
 build/tsan/tests/service/gk_service_ring_tests  # the service's shared ring: a reader woken by the writer
+# The service: glovekitd's stream, loop and request threads under real clients (the server
+# tests), the service:// client's reader and ring threads against a real glovekitd (the client
+# tests), and the POSE motion read back on an engine's stream thread (the unit tests). A race in
+# a glovekitd or glovekit these tests started ends that process (halt_on_error), which its test
+# may only see as a lost connection, and its report would go to the service's log: so every
+# process writes its reports to a file of its own (log_path), and any file fails the step.
+tsan_reports="$PWD/build/tsan/service-reports"
+rm -rf "$tsan_reports" && mkdir -p "$tsan_reports"
+service_failed=0
+for program in gk_glovekitd_unit_tests gk_service_server_tests gk_service_client_tests; do
+  TSAN_OPTIONS="$TSAN_OPTIONS log_path=$tsan_reports/report" \
+    "build/tsan/tests/service/$program" || service_failed=1
+done
+if compgen -G "$tsan_reports/report*" >/dev/null; then
+  cat "$tsan_reports"/report*
+  service_failed=1
+fi
+[ "$service_failed" = 0 ] || { echo "TSan: the service's tests failed or reported races"; exit 1; }
 unset GLOVEKIT_CONFIG_DIR
 
 step "fuzz: libFuzzer targets, a short run of each over its committed corpus"

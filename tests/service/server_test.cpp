@@ -734,14 +734,18 @@ TEST(Service, TooManyClientsAreRefusedOthersKeepStreaming) {
 }
 
 TEST(Service, ConnectFloodIsRefusedCleanly) {
-  ServiceProcess service(kGlovekitd, {"--device", "sim://"});
+  // The sustained rate at its lowest, so that the flood outruns it however fast the service
+  // answers: at the default 50 a second a ThreadSanitizer build (about 90 ms a welcomed
+  // connection on a loaded machine) admitted every one of the 1000 and refused none as busy.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://", "--connect-rate", "1"});
   ASSERT_TRUE(service.ready()) << service.log();
   auto reading = welcomed(service, "reader", GK_SVC_WANT_FRAMES);
   ASSERT_TRUE(reading);
   Seen seen;
   std::thread t = reader(*reading, seen, 2.0);
   // 1000 connections as fast as they go (about a second here), each saying HELLO: most are
-  // refused as busy, and every one gets an answer (WELCOME or REFUSED), none is left hanging.
+  // refused as busy (past the burst of 32), and every one gets an answer (WELCOME or REFUSED),
+  // none is left hanging.
   int refused_busy = 0, answered = 0;
   for (int i = 0; i < 1000; ++i) {
     auto c = TestClient::connect_unix(service.socket_path());

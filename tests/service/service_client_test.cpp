@@ -299,9 +299,11 @@ TEST_F(ServiceClient, AFullServiceIsAClearError) {
 
 TEST_F(ServiceClient, AClientThatReadsTooSlowlyIsToldHowManyFramesItLost) {
   std::string why;
-  // 1000 frames/s into the smallest queue: a callback that holds the reader for 1.5 s overflows
-  // the socket and the service's queue for this client.
-  ASSERT_TRUE(service_.start("sim://?side=left&rate=1000", false, &why, {"--queue-kib", "64"}))
+  // 1000 frames/s into the smallest ring and queue (64 KiB: about 60 frames): a callback that
+  // holds the reader for 1.5 s overflows them. (A ThreadSanitizer build of the service makes
+  // about 130 of those frames a second on a loaded machine: the default 1 MiB ring held them.)
+  ASSERT_TRUE(service_.start("sim://?side=left&rate=1000", false, &why,
+                             {"--queue-kib", "64", "--ring-kib", "64"}))
       << why;
   gk_device *d = open(service_.uri());
   ASSERT_NE(d, nullptr);
