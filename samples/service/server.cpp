@@ -274,6 +274,7 @@ std::string Server::start(int signal_fd) {
   if (r != GK_OK)
     return "cannot open " + options_.device_uri + ": " + gk_last_error_message() + " (" +
            gk_result_string(r) + ")";
+  pose_motion_ = std::make_unique<PoseMotionReader>(device_);
 
   unix_fd_ = listen_unix(socket_path_, &error);
   if (unix_fd_ < 0) return error;
@@ -768,45 +769,17 @@ void Server::on_frame(const gk_frame *frame) {
   for (auto &c : clients_) send_stream(*c, frame->side, GK_SVC_STREAM_FRAMES, bytes.data(), n);
 }
 
-void Server::pose_motion(const gk_hand_pose &pose, gk_svc_pose_motion &motion) {
-  // Read back through the public API from the engine's pose history, which holds this pose
-  // since before the callback (docs/pose.md): the exact lookup gives each joint's rate, a lookup
-  // 1 ns ahead says which rates are known (a predicted joint is valid only with one), and the
-  // previous pose's time still being there says the history did not start afresh in between.
-  const int i = pose.side == GK_SIDE_RIGHT ? 1 : 0;
-  motion = gk_svc_pose_motion{};
-  const bool continues = have_previous_pose_[i] && pose.t_ns > previous_pose_t_ns_[i];
-  gk_hand_pose at = GK_HAND_POSE_INIT;
-  if (!continues ||
-      gk_device_get_pose_at(device_, pose.side, previous_pose_t_ns_[i], &at, nullptr) != GK_OK) {
-    motion.flags |= GK_SVC_MOTION_RESTART;
-  }
-  have_previous_pose_[i] = true;
-  previous_pose_t_ns_[i] = pose.t_ns;
-  gk_hand_velocity velocity = GK_HAND_VELOCITY_INIT;
-  if (gk_device_get_pose_at(device_, pose.side, pose.t_ns, &at, &velocity) != GK_OK ||
-      gk_device_get_pose_at(device_, pose.side, pose.t_ns + 1, &at, nullptr) != GK_OK) {
-    return;  // the calibration changed meanwhile: no rates; the next pose says RESTART
-  }
-  motion.flags |= GK_SVC_MOTION_RATES;
-  for (uint32_t j = 0; j < GK_JOINT_COUNT; ++j) {
-    if (at.joints[j].valid == 0) continue;
-    motion.rates_known |= 1u << j;
-    for (int a = 0; a < 3; ++a) motion.omega_body_rad_s[j][a] = velocity.joints[j].angular_rad_s[a];
-  }
-}
-
 void Server::on_pose(const gk_hand_pose *pose) {
 #ifdef GK_HAVE_VMC
   if (vmc_) vmc_->send(*pose);
 #endif
   if (active_clients_.load(std::memory_order_relaxed) == 0) {
-    have_previous_pose_[pose->side == GK_SIDE_RIGHT ? 1 : 0] = false;  // the next says RESTART
+    pose_motion_->forget(pose->side);  // the next says RESTART
     return;
   }
   thread_local std::vector<uint8_t> bytes(wire::kMaxMessage);
   gk_svc_pose_motion motion;
-  pose_motion(*pose, motion);
+  pose_motion_->read(*pose, motion);
   size_t n = 0;
   if (gk_svc_encode_pose_motion(bytes.data(), bytes.size(), &n, pose, &motion) != GK_SVC_OK) {
     return;

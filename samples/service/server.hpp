@@ -32,6 +32,7 @@
 #include "protocol/gk_service_proto_ring.h"
 #include "service/client.hpp"
 #include "service/out_queue.hpp"
+#include "service/pose_motion.hpp"
 
 namespace gk::service {
 
@@ -67,9 +68,6 @@ class Server {
   // Entry points of the device callbacks (public for the C callbacks' trampolines).
   void on_frame(const gk_frame *frame);
   void on_pose(const gk_hand_pose *pose);
-  /// The engine's joint rates of @p pose and whether its pose history restarted with it: the
-  /// POSE's motion (protocol 1.2), so that a client's history predicts as the engine's does.
-  void pose_motion(const gk_hand_pose &pose, gk_svc_pose_motion &motion);
   void on_link(gk_side side, gk_link_state state, const char *message);
 
  private:
@@ -109,9 +107,10 @@ class Server {
 
   Options options_;
   gk_device *device_ = nullptr;
-  // Per side, on its stream thread only (pose_motion): the sample time of the previous pose.
-  std::array<int64_t, 2> previous_pose_t_ns_{};
-  std::array<bool, 2> have_previous_pose_{};
+  // The POSE's motion (protocol 1.2): the engine's joint rates of each pose and whether its pose
+  // history restarted with it, so that a client's history predicts as the engine's does. Made
+  // with the device (start()); each side's on its stream thread.
+  std::unique_ptr<PoseMotionReader> pose_motion_;
   int lock_fd_ = -1;
   int unix_fd_ = -1;
   std::vector<int> tcp_fds_;

@@ -46,13 +46,25 @@ gk_test(gk_service_client_uri_tests
   LIBS gk_service
   LABELS "unit;service")
 
-# glovekitd's per-client queue (samples/service/out_queue.*: what one sendmsg() gets) and its
-# peer check (sockets.cpp, SO_PEERCRED; as root also with a client running as nobody), alone.
+# glovekitd's per-client queue (samples/service/out_queue.*: what one sendmsg() gets), its
+# peer check (sockets.cpp, SO_PEERCRED; as root also with a client running as nobody) and the
+# POSE motion read back from an in-process engine's pose history (pose_motion.*), alone.
 if(TARGET glovekitd)
   gk_test(gk_glovekitd_unit_tests
-    SOURCES out_queue_test.cpp peer_test.cpp ${PROJECT_SOURCE_DIR}/samples/service/out_queue.cpp
+    SOURCES out_queue_test.cpp peer_test.cpp pose_motion_test.cpp
+            ${PROJECT_SOURCE_DIR}/samples/service/out_queue.cpp
             ${PROJECT_SOURCE_DIR}/samples/service/sockets.cpp
-    LIBS gk_fmt
+            ${PROJECT_SOURCE_DIR}/samples/service/pose_motion.cpp
+    LIBS glovekit gk_protocol gk_fmt
     LABELS "unit;service")
   target_include_directories(gk_glovekitd_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
+  # The same read() timed per pose inside the pose callback (docs/service.md "Figures"). Only
+  # these two files see samples/ (its service/client.hpp would shadow the SDK's in the others).
+  if(TARGET gk_bench)
+    set(gk_motion_bench_sources ${CMAKE_CURRENT_SOURCE_DIR}/bm_pose_motion.cpp
+                                ${PROJECT_SOURCE_DIR}/samples/service/pose_motion.cpp)
+    gk_bench_sources(${gk_motion_bench_sources} LIBS gk_protocol)
+    set_source_files_properties(${gk_motion_bench_sources} TARGET_DIRECTORY gk_bench
+      PROPERTIES INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/samples)
+  endif()
 endif()

@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: Apache-2.0
+// What glovekitd's stream thread spends per pose on the POSE's motion (samples/service/
+// pose_motion.*, protocol 1.2): PoseMotionReader::read() inside the pose callback of an in-process
+// sim:// engine (one side, faster than real time, a stored pose calibration), timed around the
+// call alone. One benchmark iteration is one pose; figures in docs/service.md "Figures".
+#include <benchmark/benchmark.h>
+#include <glovekit/glovekit.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include "service/pose_motion.hpp"
+
+namespace {
+
+/// The pose callback: times read() and hands the time to the benchmark loop, one pose at a time.
+struct Timed {
+  explicit Timed(const gk_device *d) : reader(d) {}
+  gk::service::PoseMotionReader reader;
+  std::atomic<std::int64_t> read_ns{-1};  ///< the last pose's, -1 once taken
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint32_t> known{0};
+
+  static void on_pose(gk_device *, const gk_hand_pose *pose, void *payload) {
+    auto *self = static_cast<Timed *>(payload);
+    // The stream thread waits for the loop to take the previous figure: one pose per iteration,
+    // and the loop's own work never overlaps a read().
+    while (self->read_ns.load(std::memory_order_acquire) >= 0) {
+      if (self->stop.load(std::memory_order_relaxed)) return;
+      std::this_thread::yield();
+    }
+    gk_svc_pose_motion motion;
+    const auto t0 = std::chrono::steady_clock::now();
+    self->reader.read(*pose, motion);
+    const auto t1 = std::chrono::steady_clock::now();
+    self->known.store(motion.rates_known, std::memory_order_relaxed);
+    self->read_ns.store(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count(),
+                        std::memory_order_release);
+  }
+};
+
+bool store_pose_calibration(const std::string &dir) {
+  gk_device *d = nullptr;
+  if (gk_device_open(&d, "sim://?realtime=0&side=left") != GK_OK) return false;
+  gk_calibration_start(d, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH);
+  gk_device_start(d);
+  gk_hand_pose pose = GK_HAND_POSE_INIT;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (gk_device_get_latest_pose(d, GK_SIDE_LEFT, &pose) != GK_OK &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  gk_device_stop(d);
+  const bool saved = gk_calibration_save(d, dir.c_str()) == GK_OK;
+  gk_device_close(d);
+  return saved;
+}
+
+void BM_ServicePoseMotion(benchmark::State &state) {
+  gk_init(nullptr);
+  char pattern[] = "/tmp/gkbench-motion-XXXXXX";
+  const std::string dir = ::mkdtemp(pattern) != nullptr ? pattern : "";
+  gk_device *d = nullptr;
+  if (dir.empty() || !store_pose_calibration(dir) ||
+      gk_device_open(&d, "sim://?realtime=0&side=left") != GK_OK ||
+      gk_calibration_load(d, dir.c_str()) != GK_OK) {
+    state.SkipWithError(gk_last_error_message());
+    if (d != nullptr) gk_device_close(d);
+    gk_shutdown();
+    return;
+  }
+  Timed timed(d);
+  gk_device_set_pose_callback(d, Timed::on_pose, &timed);
+  gk_device_start(d);
+  for (auto _ : state) {
+    std::int64_t ns;
+    while ((ns = timed.read_ns.load(std::memory_order_acquire)) < 0) std::this_thread::yield();
+    state.SetIterationTime(static_cast<double>(ns) * 1e-9);
+    timed.read_ns.store(-1, std::memory_order_release);
+  }
+  timed.stop.store(true);
+  gk_device_stop(d);
+  gk_device_close(d);
+  gk_shutdown();
+  state.counters["rates_known"] = __builtin_popcount(timed.known.load());
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+}
+BENCHMARK(BM_ServicePoseMotion)->Iterations(3000)->UseManualTime()->Unit(benchmark::kMicrosecond);
+
+}  // namespace
