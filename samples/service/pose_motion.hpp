@@ -22,7 +22,11 @@ class PoseMotionReader {
   /// @p device: the open device whose pose callback calls read(); it outlives the reader.
   explicit PoseMotionReader(const gk_device *device) : device_(device) {}
 
-  /// The motion of @p pose, which the pose callback is handing out now.
+  /// The motion of @p pose, which the pose callback is handing out now. One history lookup per
+  /// pose, at its own time, while its valid joints have valid velocities (a stream of valid
+  /// frames); more only where that cannot tell which rates are known (1 ns ahead) or whether the
+  /// history continued from the previous pose (its time): the first pose after a gap or a
+  /// restart, an invalid shoulder.
   void read(const gk_hand_pose &pose, gk_svc_pose_motion &motion);
   /// The next pose of @p side says RESTART (no client saw the poses in between).
   void forget(gk_side side) { sides_[index(side)].have_previous = false; }
