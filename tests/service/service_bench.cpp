@@ -13,11 +13,16 @@
 //  4. the clients' own CPU per frame (their threads' CPU clocks over the window), and the total of
 //     service and clients against the engine: with the ring the readers wake each other
 //     (docs/service-protocol.md "Waking"), so the wake-ups the service no longer does are theirs.
+//  5. with the ring, how the readers woke: by their own timer (paced, docs/service-protocol.md
+//     "Waking"), or on the futex, and the share of frames that found a reader on the futex,
+//     i.e. that needed the writer's wake-up of another process.
 // Each twice: the clients reading their sockets, then the shared ring (minor 1).
-// Usage: gk_service_bench [--glovekitd PATH] [--seconds S] [--pass N] [--ring-only]
+// Usage: gk_service_bench [--glovekitd PATH] [--seconds S] [--pass N] [--lag NS] [--ring-only]
 //   --pass N: how many waiters a ring reader wakes on (default GK_SVC_RING_PASS_WAKES; 1: a
 //   chain; 0: none, the readers of a service that wakes them all, as before protocol 1.1's
 //   wake chain, for `--glovekitd` of such a build).
+//   --lag NS: how long after a frame is due a pacing reader looks (default
+//   GK_SVC_RING_PACE_LAG_NS); -1: no pacing, every wait on the futex as before 0.12.2.
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -71,6 +76,11 @@ struct ClientResult {
   uint64_t after_stall = 0;  // frames received after the stall ended
   double cpu_s = 0;          // this client's thread over [start, end) (CLOCK_THREAD_CPUTIME_ID)
   std::vector<int64_t> latency_ns;
+  // Ring readers, over the window: waits ended by the reader's own timer with news, waits whose
+  // timer found nothing, futex waits ended by a wake; and the frames (index * 2 + side) that
+  // came first after a futex wake, i.e. that found this reader on the futex.
+  uint64_t paced = 0, paced_late = 0, futex_woken = 0;
+  std::vector<uint64_t> futex_frames;
 };
 
 // Reads frames for [start, end) of the host clock; a stalled client sleeps [stall_from, stall_to).
@@ -87,10 +97,17 @@ void run_client(TestClient &c, int64_t start_ns, int64_t end_ns, int64_t stall_f
     return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
   };
   double cpu0 = -1;
+  gk_svc_ring_set_timer_slack();  // as the SDK's ring thread
+  const gk_svc_ring_reader *ring = c.has_ring() ? &c.ring() : nullptr;
+  gk_svc_ring_reader at_start{};
+  uint64_t futex_woken_seen = 0;
   for (;;) {
     int64_t now = gk_now_ns();
     if (now >= end_ns) break;
-    if (cpu0 < 0 && now >= start_ns) cpu0 = thread_cpu_s();
+    if (cpu0 < 0 && now >= start_ns) {
+      cpu0 = thread_cpu_s();
+      if (ring != nullptr) at_start = *ring;
+    }
     if (now >= stall_from && now < stall_to) {
       std::this_thread::sleep_for(std::chrono::nanoseconds(stall_to - now));
       continue;
@@ -111,10 +128,19 @@ void run_client(TestClient &c, int64_t start_ns, int64_t end_ns, int64_t stall_f
     announced[s] = 0;
     if (received < start_ns) continue;
     ++out->frames;
+    if (ring != nullptr && ring->futex_woken != futex_woken_seen) {
+      futex_woken_seen = ring->futex_woken;
+      out->futex_frames.push_back(f.index * 2 + static_cast<uint64_t>(s));
+    }
     if (stall_to > 0 && received >= stall_to) ++out->after_stall;
     out->latency_ns.push_back(received - f.received_ns);
   }
   out->cpu_s = cpu0 < 0 ? 0 : thread_cpu_s() - cpu0;
+  if (ring != nullptr && cpu0 >= 0) {
+    out->paced = ring->paced - at_start.paced;
+    out->paced_late = ring->paced_late - at_start.paced_late;
+    out->futex_woken = ring->futex_woken - at_start.futex_woken;
+  }
 }
 
 struct InProcess {
@@ -128,6 +154,7 @@ std::mutex g_latency_mu;
 std::vector<int64_t> g_latency;
 std::atomic<bool> g_measuring{false};
 uint32_t g_pass_wakes = GK_SVC_RING_PASS_WAKES;
+int64_t g_pace_lag_ns = GK_SVC_RING_PACE_LAG_NS;
 
 void count_frame(gk_device *, const gk_frame *frame, void *) {
   if (!g_measuring.load(std::memory_order_relaxed)) return;
@@ -245,7 +272,10 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
       std::fprintf(stderr, "client %d: no ring (%s)\n", i, c->ring_error.field);
       std::exit(1);
     }
-    if (ring) c->ring().pass_wakes = g_pass_wakes;
+    if (ring) {
+      c->ring().pass_wakes = g_pass_wakes;
+      c->ring().pace_lag_ns = g_pace_lag_ns;
+    }
     clients.push_back(std::move(c));
   }
   w.clients.resize(clients.size());
@@ -287,16 +317,21 @@ int main(int argc, char **argv) {
       seconds = std::atof(argv[++i]);
     } else if (i + 1 < argc && std::strcmp(argv[i], "--pass") == 0) {
       g_pass_wakes = static_cast<uint32_t>(std::atoi(argv[++i]));
+    } else if (i + 1 < argc && std::strcmp(argv[i], "--lag") == 0) {
+      g_pace_lag_ns = std::atoll(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: %s [--glovekitd PATH] [--seconds S] [--pass N] [--ring-only]\n",
+      std::fprintf(stderr,
+                   "usage: %s [--glovekitd PATH] [--seconds S] [--pass N] [--lag NS] "
+                   "[--ring-only]\n",
                    argv[0]);
       return 2;
     }
   }
   std::printf(
       "glovekitd bench: sim:// (raw, 2 sides x 100 Hz, sensor errors), %.0f s windows, ring "
-      "readers pass the wake to %u\n",
-      seconds, g_pass_wakes);
+      "readers pass the wake to %u, pace %s (lag %lld us)\n",
+      seconds, g_pass_wakes, g_pace_lag_ns < 0 ? "off" : "on",
+      static_cast<long long>(g_pace_lag_ns / 1000));
   for (bool ring : {false, true}) {
     if (ring_only && !ring) continue;
     const char *how = ring ? "ring" : "socket";
@@ -333,6 +368,29 @@ int main(int argc, char **argv) {
           "%-6s %2d clients: the clients' CPU %.1f us/frame (all %d); service + clients %.1f "
           "us/frame = %.2fx the engine's\n",
           how, n, clients_us, n, service_us + clients_us, (service_us + clients_us) / engine_us);
+      if (ring) {
+        uint64_t paced = 0, paced_late = 0, futex_woken = 0;
+        std::vector<uint64_t> futex_frames;
+        for (const ClientResult &c : w.clients) {
+          paced += c.paced;
+          paced_late += c.paced_late;
+          futex_woken += c.futex_woken;
+          futex_frames.insert(futex_frames.end(), c.futex_frames.begin(), c.futex_frames.end());
+        }
+        std::sort(futex_frames.begin(), futex_frames.end());
+        futex_frames.erase(std::unique(futex_frames.begin(), futex_frames.end()),
+                           futex_frames.end());
+        std::printf(
+            "%-6s %2d clients: readers' waits: %llu paced (own timer), %llu paced but late, "
+            "%llu futex wakes; frames that found a reader on the futex (the writer's wake "
+            "needed): %llu = %.1f%%\n",
+            how, n, static_cast<unsigned long long>(paced),
+            static_cast<unsigned long long>(paced_late),
+            static_cast<unsigned long long>(futex_woken),
+            static_cast<unsigned long long>(futex_frames.size()),
+            100.0 * static_cast<double>(futex_frames.size()) /
+                static_cast<double>(std::max<uint64_t>(w.frames, 1)));
+      }
       if (n == 1)
         one_client_us = service_us;
       else

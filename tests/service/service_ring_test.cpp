@@ -10,7 +10,10 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <time.h>
+
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <memory>
@@ -304,6 +307,313 @@ TEST(ServiceRing, ASpuriousWakeIsNotPassedOnAndCannotPingPong) {
   // Each reader returns at its 50 ms timeouts (about 8 in 320 ms) and once for the spurious
   // wake; a wake passed back and forth would return thousands of times.
   EXPECT_LT(returns.load(), kReaders * 12);
+}
+
+// ---- pacing: a reader that learnt the rhythm sleeps on its own timer ------------------------
+
+int64_t monotonic_ns() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+constexpr int64_t kPeriod = 10'000'000;     // 100 Hz
+constexpr int64_t kT0 = 1'000'000'000'000;  // a time of CLOCK_MONOTONIC: 1000 s after boot
+
+// Writes a FRAME of @p side with stream_seq @p seq committed at @p commit_ns (0: no stamp, as a
+// writer before 0.12.2), reads what the reader has not read (it is up to date), and returns
+// the reader's pace target 1 us after the commit (which takes the stamp in).
+int64_t write_and_read(gk_svc_ring_writer &writer, gk_svc_ring_reader &reader, gk_side side,
+                       uint64_t seq, int64_t commit_ns) {
+  std::vector<uint8_t> wire = frame_wire(side, seq);
+  EXPECT_EQ(gk_svc_ring_write_at(&writer, static_cast<uint8_t>(side), GK_SVC_STREAM_FRAMES, seq,
+                                 wire.data(), wire.size(), commit_ns),
+            GK_SVC_OK);
+  while (next(reader).result == GK_SVC_RING_RECORD) {
+  }
+  return gk_svc_ring_pace_target(&reader, (commit_ns > 0 ? commit_ns : kT0) + 1000);
+}
+
+TEST(ServiceRingPace, AReaderPacesOnceTheStampsShowASteadyRhythm) {
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  EXPECT_EQ(reader.pace_lag_ns, GK_SVC_RING_PACE_LAG_NS);
+  EXPECT_EQ(gk_svc_ring_pace_target(&reader, kT0), 0);  // nothing stamped: the futex
+  for (uint64_t seq = 1; seq <= 10; ++seq) {
+    const int64_t commit = kT0 + static_cast<int64_t>(seq) * kPeriod;
+    const int64_t target = write_and_read(ring.writer, reader, GK_SIDE_LEFT, seq, commit);
+    // A first record, then intervals: no estimate until GK_SVC_RING_PACE_STEADY of them held.
+    if (seq < 2 + GK_SVC_RING_PACE_STEADY) {
+      EXPECT_EQ(target, 0) << seq;
+    } else {
+      EXPECT_EQ(target, commit + kPeriod + GK_SVC_RING_PACE_LAG_NS) << seq;
+    }
+  }
+  EXPECT_EQ(reader.pace[0][0].period_ns, kPeriod);
+}
+
+TEST(ServiceRingPace, TheGridFollowsTheEarliestCommitsNotALateOne) {
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  uint64_t seq = 0;
+  for (; seq < 8; ++seq) {
+    write_and_read(ring.writer, reader, GK_SIDE_RIGHT, seq + 1,
+                   kT0 + static_cast<int64_t>(seq) * kPeriod);
+  }
+  const int64_t on_time = kT0 + static_cast<int64_t>(seq) * kPeriod;
+  ASSERT_EQ(gk_svc_ring_pace_target(&reader, on_time - kPeriod + 1000),
+            on_time + GK_SVC_RING_PACE_LAG_NS);
+  // One record 400 us late (the writer's thread scheduled late): the next is still expected
+  // near its grid time (1/8 of the lateness, and 1/16 in the period), not 400 us late.
+  write_and_read(ring.writer, reader, GK_SIDE_RIGHT, ++seq, on_time + 400'000);
+  const int64_t next_due = on_time + kPeriod;
+  const int64_t target = gk_svc_ring_pace_target(&reader, on_time + 500'000);
+  EXPECT_GT(target, next_due + GK_SVC_RING_PACE_LAG_NS);
+  EXPECT_LT(target, next_due + GK_SVC_RING_PACE_LAG_NS + 100'000);
+}
+
+TEST(ServiceRingPace, IrregularRecordsOrAStreamWithoutRhythmKeepTheReaderOnTheFutex) {
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  // Intervals of 10 and 17 ms by turns: never steady.
+  int64_t t = kT0;
+  for (uint64_t seq = 1; seq <= 20; ++seq) {
+    t += seq % 2 == 0 ? 10'000'000 : 17'000'000;
+    EXPECT_EQ(write_and_read(ring.writer, reader, GK_SIDE_LEFT, seq, t), 0) << seq;
+  }
+  // The right glove steady, the left one still flowing without rhythm: the left one's records
+  // would wait for the right one's timer, so the reader stays on the futex.
+  int64_t r = t;
+  for (uint64_t seq = 1; seq <= 8; ++seq) {
+    r = t + static_cast<int64_t>(seq) * kPeriod;
+    write_and_read(ring.writer, reader, GK_SIDE_RIGHT, seq, r);
+  }
+  EXPECT_EQ(gk_svc_ring_pace_target(&reader, r + 1'000'000), 0);
+  // The left one quiet for longer than GK_SVC_RING_PACE_IDLE_NS: taken for stopped, the right
+  // one paces alone.
+  const int64_t later = t + GK_SVC_RING_PACE_IDLE_NS + 1;
+  for (uint64_t seq = 9; r < later; ++seq) {
+    r += kPeriod;
+    write_and_read(ring.writer, reader, GK_SIDE_RIGHT, seq, r);
+  }
+  EXPECT_EQ(gk_svc_ring_pace_target(&reader, r + 1'000'000), r + kPeriod + GK_SVC_RING_PACE_LAG_NS);
+}
+
+TEST(ServiceRingPace, AnOverdueRecordIsLeftToTheFutexAStoppedStreamToTheOthers) {
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  // Two gloves at unrelated phases: left at 0, right 3.3 ms later.
+  const int64_t phase = 3'300'000;
+  int64_t left = 0, right = 0;
+  for (uint64_t seq = 1; seq <= 8; ++seq) {
+    left = kT0 + static_cast<int64_t>(seq) * kPeriod;
+    right = left + phase;
+    write_and_read(ring.writer, reader, GK_SIDE_LEFT, seq, left);
+    write_and_read(ring.writer, reader, GK_SIDE_RIGHT, seq, right);
+  }
+  const int64_t lag = GK_SVC_RING_PACE_LAG_NS;
+  // Just after the right one: the left one is due next.
+  EXPECT_EQ(gk_svc_ring_pace_target(&reader, right + 1000), left + kPeriod + lag);
+  // The left one overdue (past its time and the lag): wait for the writer's wake.
+  EXPECT_EQ(gk_svc_ring_pace_target(&reader, left + kPeriod + lag + 1000), 0);
+  // The left glove stops, the right one goes on: while the left one is less than a period
+  // overdue the reader stays on the futex; a whole period overdue, it is taken for stopped and
+  // the right one paces on its own.
+  EXPECT_EQ(write_and_read(ring.writer, reader, GK_SIDE_RIGHT, 9, right + kPeriod), 0);
+  EXPECT_EQ(write_and_read(ring.writer, reader, GK_SIDE_RIGHT, 10, right + 2 * kPeriod),
+            right + 3 * kPeriod + lag);
+}
+
+TEST(ServiceRingPace, ARecordStampedButNotReadYetKeepsTheReaderOnTheFutex) {
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  int64_t t = 0, target = 0;
+  for (uint64_t seq = 1; seq <= 8; ++seq) {
+    t = kT0 + static_cast<int64_t>(seq) * kPeriod;
+    target = write_and_read(ring.writer, reader, GK_SIDE_LEFT, seq, t);
+  }
+  ASSERT_NE(target, 0);
+  // The writer published one more as the reader looked: sleeping a period on it would delay it.
+  std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 9);
+  ASSERT_EQ(gk_svc_ring_write_at(&ring.writer, 0, GK_SVC_STREAM_FRAMES, 9, wire.data(), wire.size(),
+                                 t + kPeriod),
+            GK_SVC_OK);
+  EXPECT_EQ(gk_svc_ring_pace_target(&reader, t + kPeriod + 1000), 0);
+}
+
+TEST(ServiceRingPace, AWriterThatDoesNotStampOrAReaderThatDoesNotPaceWaitsAsBefore) {
+  // A writer before 0.12.2 leaves the stamps zero: the reader never paces.
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  for (uint64_t seq = 1; seq <= 20; ++seq) {
+    write_and_read(ring.writer, reader, GK_SIDE_LEFT, seq, 0);
+    EXPECT_EQ(gk_svc_ring_pace_target(&reader, kT0 + static_cast<int64_t>(seq) * kPeriod), 0);
+  }
+  EXPECT_EQ(reader.pace[0][0].stamp, 0u);
+  EXPECT_EQ(reader.pace[0][0].steady, 0u);
+  // A reader with pacing off (as one before 0.12.2) does not pace on a stamping writer's ring.
+  Ring stamped;
+  gk_svc_ring_reader old{};
+  ASSERT_EQ(gk_svc_ring_attach(&old, stamped.mem.data(), stamped.mem.size(), nullptr), GK_SVC_OK);
+  old.pace_lag_ns = -1;
+  int64_t t = 0;
+  for (uint64_t seq = 1; seq <= 20; ++seq) {
+    t = kT0 + static_cast<int64_t>(seq) * kPeriod;
+    EXPECT_EQ(write_and_read(stamped.writer, old, GK_SIDE_LEFT, seq, t), 0);
+  }
+}
+
+// A ring whose left stream has a steady 100 ms rhythm (real times) ending at about now, read up
+// to date by @p reader: its next record is due 100 ms from now. Returns the reader's target.
+int64_t steady_until_now(BigRing &ring, gk_svc_ring_reader &reader) {
+  EXPECT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  constexpr int64_t kSlow = 100'000'000;
+  const int64_t now = monotonic_ns();
+  int64_t target = 0;
+  for (uint64_t seq = 1; seq <= 8; ++seq)
+    target = write_and_read(ring.writer, reader, GK_SIDE_LEFT, seq,
+                            now - static_cast<int64_t>(8 - seq) * kSlow);
+  return target;
+}
+
+void sleep_until(int64_t t_ns) {
+  timespec ts{static_cast<time_t>(t_ns / 1'000'000'000), static_cast<long>(t_ns % 1'000'000'000)};
+  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+// The threaded cases depend on the scheduler only for which path they take: a try where a
+// thread ran too late for the path under test is tried again, and every try must deliver.
+constexpr int kTries = 5;
+
+TEST(ServiceRingPace, APacedReaderFindsTheRecordByItsOwnTimerWithoutTheWritersWake) {
+  int found_by_timer = 0;
+  for (int attempt = 0; attempt < kTries && found_by_timer == 0; ++attempt) {
+    BigRing ring;
+    gk_svc_ring_reader reader{};
+    const int64_t target = steady_until_now(ring, reader);
+    ASSERT_GT(target, 0);
+    const uint32_t seen = gk_svc_ring_wake_word(&reader);
+    // The record comes 60 ms before the reader's timer, and the writer wakes nobody: only the
+    // reader's own timer can find it before the 10 s timeout.
+    std::thread writer([&] {
+      sleep_until(target - 60'000'000);
+      std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 9);
+      ASSERT_EQ(
+          gk_svc_ring_write(&ring.writer, 0, GK_SVC_STREAM_FRAMES, 9, wire.data(), wire.size()),
+          GK_SVC_OK);
+    });
+    const int got = gk_svc_ring_wait(&reader, seen, 10'000'000'000);
+    writer.join();
+    EXPECT_EQ(got, 1);
+    EXPECT_EQ(next(reader).record.stream_seq, 9u);
+    EXPECT_EQ(reader.futex_woken, 0u);
+    found_by_timer += static_cast<int>(reader.paced);
+  }
+  EXPECT_EQ(found_by_timer, 1);
+}
+
+TEST(ServiceRingPace, ALateRecordFindsThePacedReaderOnTheFutexAndTheWritersWakeIt) {
+  int fell_back = 0;
+  for (int attempt = 0; attempt < kTries && fell_back == 0; ++attempt) {
+    BigRing ring;
+    gk_svc_ring_reader reader{};
+    const int64_t target = steady_until_now(ring, reader);
+    ASSERT_GT(target, 0);
+    const uint32_t seen = gk_svc_ring_wake_word(&reader);
+    // 50 ms after the reader's timer: the reader has found nothing and waits on the futex.
+    std::thread writer([&] {
+      sleep_until(target + 50'000'000);
+      std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 9);
+      ASSERT_EQ(
+          gk_svc_ring_write(&ring.writer, 0, GK_SVC_STREAM_FRAMES, 9, wire.data(), wire.size()),
+          GK_SVC_OK);
+      gk_svc_ring_wake(&ring.writer);
+    });
+    const int got = gk_svc_ring_wait(&reader, seen, 10'000'000'000);
+    writer.join();
+    EXPECT_EQ(got, 1);
+    EXPECT_EQ(next(reader).record.stream_seq, 9u);
+    // Its timer found nothing, the futex wait that followed was ended by the writer's wake.
+    if (reader.paced_late == 1 && reader.futex_woken == 1) ++fell_back;
+  }
+  EXPECT_EQ(fell_back, 1);
+}
+
+TEST(ServiceRingPace, AReaderWithoutAnEstimateWaitsOnTheFutexAsBefore) {
+  int woken = 0;
+  for (int attempt = 0; attempt < kTries && woken == 0; ++attempt) {
+    BigRing ring;
+    gk_svc_ring_reader reader{};
+    ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+    write_and_read(ring.writer, reader, GK_SIDE_LEFT, 1, monotonic_ns());  // one record: no rhythm
+    const uint32_t seen = gk_svc_ring_wake_word(&reader);
+    std::thread writer([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 2);
+      ASSERT_EQ(
+          gk_svc_ring_write(&ring.writer, 0, GK_SVC_STREAM_FRAMES, 2, wire.data(), wire.size()),
+          GK_SVC_OK);
+      gk_svc_ring_wake(&ring.writer);
+    });
+    const int got = gk_svc_ring_wait(&reader, seen, 10'000'000'000);
+    writer.join();
+    EXPECT_EQ(got, 1);
+    EXPECT_EQ(reader.paced + reader.paced_late, 0u);  // no timer without a rhythm
+    woken += static_cast<int>(reader.futex_woken);
+  }
+  EXPECT_EQ(woken, 1);
+}
+
+TEST(ServiceRingPace, PacedReadersReadersThatDoNotPaceAndMinorOnesGetEveryRecord) {
+  // A writer at a steady 200 Hz of real time (the two gloves' frames), waking once a record as
+  // the service does: paced readers, readers that do not pace (before 0.12.2) and one that
+  // neither paces nor passes (minor 1, with the service's wake-all) all get every record.
+  for (bool wake_all : {false, true}) {
+    BigRing ring;
+    constexpr uint64_t kRecords = 300;
+    std::vector<std::unique_ptr<Follower>> followers;
+    for (int i = 0; i < 5; ++i) {
+      followers.push_back(std::make_unique<Follower>());
+      ASSERT_EQ(
+          gk_svc_ring_attach(&followers.back()->reader, ring.mem.data(), ring.mem.size(), nullptr),
+          GK_SVC_OK);
+    }
+    followers[3]->reader.pace_lag_ns = -1;
+    if (wake_all) {
+      followers[4]->reader.pace_lag_ns = -1;
+      followers[4]->reader.pass_wakes = 0;
+    }
+    std::vector<std::thread> threads;
+    for (auto &f : followers) threads.emplace_back([&f] { f->run(kRecords); });
+    std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 1);
+    int64_t due = monotonic_ns();
+    for (uint64_t seq = 1; seq <= kRecords; ++seq) {
+      due += 5'000'000;
+      sleep_until(due);
+      ASSERT_EQ(
+          gk_svc_ring_write(&ring.writer, 0, GK_SVC_STREAM_FRAMES, seq, wire.data(), wire.size()),
+          GK_SVC_OK);
+      if (wake_all) {
+        gk_svc_ring_wake_all(&ring.writer);
+      } else {
+        gk_svc_ring_wake(&ring.writer);
+      }
+    }
+    for (auto &t : threads) t.join();
+    for (auto &f : followers) {
+      EXPECT_EQ(f->records, kRecords);
+      EXPECT_EQ(f->in_order, kRecords);
+      EXPECT_EQ(f->dropped, 0u);
+    }
+    EXPECT_EQ(followers[3]->reader.paced + followers[3]->reader.paced_late, 0u);
+  }
 }
 
 TEST(ServiceRing, TheWriterRefusesWhatNoReaderCouldRead) {

@@ -13,6 +13,7 @@
 #include <limits.h>
 #include <linux/futex.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/syscall.h>
 #include <time.h>
@@ -27,7 +28,14 @@
 #define RING_OFF_HEAD 16u
 #define RING_OFF_RESERVE 24u
 #define RING_OFF_WAKE 32u
-#define RING_OFF_SEQ 40u /* u64 [side][stream]: the last stream_seq committed */
+#define RING_OFF_SEQ 40u   /* u64 [side][stream]: the last stream_seq committed */
+#define RING_OFF_STAMP 72u /* u64 [side][stream]: commit_us << 16 | stream_seq & 0xFFFF */
+
+/* The stamp's commit time: microseconds modulo 2^48 (8.9 years of uptime). */
+#define RING_STAMP_US_MASK ((UINT64_C(1) << 48) - 1u)
+/* The longest run of records of one stream between two looks that still measures its period
+ * (a reader that looked less often learns nothing from the interval). */
+#define RING_PACE_MAX_RUN 8u
 
 /* The shared words are read and written with the compiler's atomics: head and reserve are the
  * seqlock's sequence (acquire/release), the data between them is copied with memcpy and checked
@@ -107,8 +115,25 @@ static void ring_get(const uint8_t *data, uint32_t size, uint64_t pos, void *dst
   if (first < n) memcpy((uint8_t *)dst + first, data, n - first);
 }
 
+/* CLOCK_MONOTONIC in nanoseconds (0 where there is none: no stamp, no pacing). */
+static int64_t ring_now_ns(void) {
+#if defined(__linux__)
+  struct timespec now;
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  return (int64_t)now.tv_sec * 1000000000 + (int64_t)now.tv_nsec;
+#else
+  return 0;
+#endif
+}
+
 gk_svc_result gk_svc_ring_write(gk_svc_ring_writer *writer, uint8_t side, uint8_t stream,
                                 uint64_t stream_seq, const uint8_t *wire, size_t wire_len) {
+  return gk_svc_ring_write_at(writer, side, stream, stream_seq, wire, wire_len, ring_now_ns());
+}
+
+gk_svc_result gk_svc_ring_write_at(gk_svc_ring_writer *writer, uint8_t side, uint8_t stream,
+                                   uint64_t stream_seq, const uint8_t *wire, size_t wire_len,
+                                   int64_t commit_ns) {
   uint8_t head[GK_SVC_RING_RECORD_HEADER];
   uint8_t pad[8] = {0};
   uint32_t len32, record;
@@ -136,6 +161,13 @@ gk_svc_result gk_svc_ring_write(gk_svc_ring_writer *writer, uint8_t side, uint8_
              record - GK_SVC_RING_RECORD_HEADER - len32);
   }
   RING_STORE64(writer->mem + RING_OFF_SEQ + 8u * (2u * side + stream), stream_seq);
+  if (commit_ns > 0) {
+    /* Time and sequence in one word, so that a reader never pairs one record's time with
+     * another's number. */
+    const uint64_t commit_us = ((uint64_t)commit_ns / 1000u) & RING_STAMP_US_MASK;
+    RING_STORE64(writer->mem + RING_OFF_STAMP + 8u * (2u * side + stream),
+                 (commit_us << 16) | (stream_seq & 0xFFFFu));
+  }
   writer->head += record;
   RING_STORE64_REL(writer->mem + RING_OFF_HEAD, writer->head);
   writer->wake = RING_ADD32(writer->mem + RING_OFF_WAKE);
@@ -209,6 +241,7 @@ gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, si
     if (RING_LOAD64(m + RING_OFF_RESERVE) == head) {
       reader->tail = head;
       reader->pass_wakes = GK_SVC_RING_PASS_WAKES;
+      reader->pace_lag_ns = GK_SVC_RING_PACE_LAG_NS;
       return GK_SVC_OK;
     }
   }
@@ -331,6 +364,90 @@ void gk_svc_ring_unmap(gk_svc_ring_reader *reader) {
 #endif
 }
 
+/* Takes in the stamp @p word of one stream, read at @p now_ns: its commit time, the interval
+ * since the last one taken in (the period, once steady), and where the record fell on the
+ * stream's grid. The grid follows the commit times' lower envelope: a record earlier than the
+ * grid said moves it there at once, a later one by 1/8 of its lateness, so that a writer's
+ * occasional late record (its thread scheduled late) does not push the next due time late,
+ * and a slow drift of the device's clock is still followed. The period is the intervals'
+ * running mean (gain 1/16: a late record and the early-looking interval after it cancel). */
+static void pace_take(gk_svc_ring_pace *p, uint64_t word, int64_t now_ns) {
+  uint64_t age_us;
+  int64_t commit_ns, interval_ns = 0;
+  uint32_t run;
+  if (word == 0 || word == p->stamp) return;
+  /* The commit's age in the stamp's 48-bit microseconds, signed (a commit just after now_ns
+   * was read is a little negative). */
+  age_us = ((((uint64_t)now_ns / 1000u) & RING_STAMP_US_MASK) - (word >> 16)) & RING_STAMP_US_MASK;
+  if (age_us >= (UINT64_C(1) << 47)) {
+    commit_ns = now_ns + (int64_t)(((UINT64_C(1) << 48) - age_us) * 1000u);
+  } else {
+    commit_ns = now_ns - (int64_t)(age_us * 1000u);
+  }
+  if (p->stamp != 0) {
+    run = (uint32_t)((word - p->stamp) & 0xFFFFu);
+    if (run >= 1u && run <= RING_PACE_MAX_RUN && commit_ns > p->commit_ns) {
+      interval_ns = (commit_ns - p->commit_ns) / (int64_t)run;
+    }
+    if (interval_ns < GK_SVC_RING_PACE_MIN_PERIOD_NS ||
+        interval_ns > GK_SVC_RING_PACE_MAX_PERIOD_NS) {
+      p->period_ns = 0; /* irregular, or not seen for too long: learn again */
+      p->steady = 0;
+      p->grid_ns = commit_ns;
+    } else if (p->period_ns > 0 && (interval_ns > p->period_ns ? interval_ns - p->period_ns
+                                                               : p->period_ns - interval_ns) *
+                                           GK_SVC_RING_PACE_TOLERANCE <=
+                                       p->period_ns) {
+      const int64_t predicted_ns = p->grid_ns + (int64_t)run * p->period_ns;
+      const int64_t late_ns = commit_ns - predicted_ns;
+      p->period_ns += (interval_ns - p->period_ns) / 16;
+      p->grid_ns = late_ns < 0 ? commit_ns : predicted_ns + late_ns / 8;
+      if (p->steady < GK_SVC_RING_PACE_STEADY) ++p->steady;
+    } else {
+      p->period_ns = interval_ns; /* a first interval, or the rhythm changed */
+      p->steady = 0;
+      p->grid_ns = commit_ns;
+    }
+  } else {
+    p->grid_ns = commit_ns;
+  }
+  p->stamp = word;
+  p->commit_ns = commit_ns;
+}
+
+int64_t gk_svc_ring_pace_target(gk_svc_ring_reader *reader, int64_t now_ns) {
+  int64_t target_ns = 0;
+  int k;
+  if (reader == NULL || reader->mem == NULL || reader->pace_lag_ns < 0) return 0;
+  /* Every stream's stamp first: a decision on one must not leave another's interval unseen. */
+  for (k = 0; k < 4; ++k) {
+    pace_take(&reader->pace[k / 2][k % 2],
+              RING_LOAD64(reader->mem + RING_OFF_STAMP + 8u * (uint32_t)k), now_ns);
+  }
+  for (k = 0; k < 4; ++k) {
+    const gk_svc_ring_pace *p = &reader->pace[k / 2][k % 2];
+    int64_t due_ns;
+    if (p->stamp == 0) continue; /* never stamped: a stream that does not flow, an old writer */
+    /* A record stamped that this reader has not read (one being published as it looked):
+     * the writer's wake is on its way, the futex takes it. */
+    if ((p->stamp & 0xFFFFu) != (reader->last_seq[k / 2][k % 2] & 0xFFFFu)) return 0;
+    if (p->period_ns == 0 || p->steady < GK_SVC_RING_PACE_STEADY) {
+      if (now_ns - p->commit_ns < GK_SVC_RING_PACE_IDLE_NS) return 0; /* flows, no rhythm */
+      continue;
+    }
+    due_ns = p->grid_ns + p->period_ns;
+    if (due_ns + reader->pace_lag_ns > now_ns) {
+      if (target_ns == 0 || due_ns + reader->pace_lag_ns < target_ns) {
+        target_ns = due_ns + reader->pace_lag_ns;
+      }
+    } else if (now_ns - due_ns < p->period_ns) {
+      return 0; /* overdue: it comes with the writer's wake */
+    }
+    /* else a whole period overdue: stopped, or dropping; it paces again once steady */
+  }
+  return target_ns;
+}
+
 uint32_t gk_svc_ring_wake_word(const gk_svc_ring_reader *reader) {
   if (reader == NULL || reader->mem == NULL) return 0;
   return RING_LOAD32_ACQ(reader->mem + RING_OFF_WAKE);
@@ -369,26 +486,51 @@ void gk_svc_ring_wake_all(gk_svc_ring_writer *writer) {
 #endif
 }
 
+static struct timespec ring_timespec(int64_t t_ns) {
+  struct timespec ts;
+  ts.tv_sec = (time_t)(t_ns / 1000000000);
+  ts.tv_nsec = (long)(t_ns % 1000000000);
+  return ts;
+}
+
 int gk_svc_ring_wait(gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns) {
 #if defined(__linux__)
   struct timespec deadline;
   uint32_t now_word;
+  int64_t now_ns, deadline_ns, target_ns;
   if (reader == NULL || reader->mem == NULL) return -1;
   if (timeout_ns < 0) timeout_ns = 0;
-  /* FUTEX_WAIT_BITSET takes an absolute CLOCK_MONOTONIC deadline. */
-  clock_gettime(CLOCK_MONOTONIC, &deadline);
-  deadline.tv_sec += (time_t)(timeout_ns / 1000000000);
-  deadline.tv_nsec += (long)(timeout_ns % 1000000000);
-  if (deadline.tv_nsec >= 1000000000L) {
-    deadline.tv_nsec -= 1000000000L;
-    ++deadline.tv_sec;
+  now_ns = ring_now_ns();
+  deadline_ns = now_ns + timeout_ns;
+  now_word = RING_LOAD32_ACQ(reader->mem + RING_OFF_WAKE);
+  if (now_word != seen) goto news; /* what FUTEX_WAIT would say at once, without the call */
+  /* Paced: the next record is due soon; sleep on this thread's own timer until just after it
+   * (no futex wait, so the writer's wake finds nobody to wake) and look. */
+  target_ns = gk_svc_ring_pace_target(reader, now_ns);
+  if (target_ns > 0) {
+    /* Not past the deadline: a record due just after it is then looked for there, and the
+     * caller's next wait paces on it. */
+    struct timespec target = ring_timespec(target_ns < deadline_ns ? target_ns : deadline_ns);
+    (void)clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &target, NULL); /* EINTR: look now */
+    now_word = RING_LOAD32_ACQ(reader->mem + RING_OFF_WAKE);
+    if (now_word != seen) {
+      ++reader->paced;
+      goto news;
+    }
+    if (target_ns >= deadline_ns) return 0; /* timed out on the timer */
+    ++reader->paced_late; /* late, or not coming: the futex, as an unpaced reader */
   }
-  /* Tagged with what this reader saw, so that a pass from a reader that saw the same newest
-   * value never wakes it (no spurious wake from a pass, no ping-pong). */
-  (void)syscall(SYS_futex, (const uint32_t *)(reader->mem + RING_OFF_WAKE), FUTEX_WAIT_BITSET, seen,
-                &deadline, NULL, ring_tag(seen));
+  /* FUTEX_WAIT_BITSET takes an absolute CLOCK_MONOTONIC deadline. Tagged with what this reader
+   * saw, so that a pass from a reader that saw the same newest value never wakes it (no
+   * spurious wake from a pass, no ping-pong). */
+  deadline = ring_timespec(deadline_ns);
+  if (syscall(SYS_futex, (const uint32_t *)(reader->mem + RING_OFF_WAKE), FUTEX_WAIT_BITSET, seen,
+              &deadline, NULL, ring_tag(seen)) == 0) {
+    ++reader->futex_woken;
+  }
   now_word = RING_LOAD32_ACQ(reader->mem + RING_OFF_WAKE);
   if (now_word == seen) return 0; /* spurious, timed out or interrupted: pass nothing */
+news:
   /* New records: wake the next readers before reading, so that they read in parallel. Also when
    * this reader was not woken (it timed out, or never slept): it then repairs a chain that a
    * stopped reader broke, and a reader already woken is not in the queue any more. */
@@ -402,5 +544,11 @@ int gk_svc_ring_wait(gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_
   (void)seen;
   (void)timeout_ns;
   return -1;
+#endif
+}
+
+void gk_svc_ring_set_timer_slack(void) {
+#if defined(__linux__)
+  (void)prctl(PR_SET_TIMERSLACK, (unsigned long)GK_SVC_RING_TIMER_SLACK_NS, 0UL, 0UL, 0UL);
 #endif
 }

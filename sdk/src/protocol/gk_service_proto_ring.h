@@ -17,6 +17,9 @@
  *     offset 4   u32 layout ::GK_SVC_RING_LAYOUT   offset 24  u64 reserve (bytes being written)
  *     offset 8   u32 header_bytes                  offset 32  u32 wake (futex word, +1 a commit)
  *     offset 12  u32 data_bytes (a power of two)   offset 40  u64 seq[side][stream] (last written)
+ *     offset 72  u64 stamp[side][stream]: (commit_us << 16) | (stream_seq & 0xFFFF) of the last
+ *                record written, commit_us its commit time in microseconds of CLOCK_MONOTONIC
+ *                modulo 2^48 (0: not stamped, as by a writer before 0.12.2)
  *     header_bytes.. the data, a record at each position modulo data_bytes
  *
  * Fields are in the host's byte order (writer and readers share one machine). One writer (the
@@ -36,6 +39,14 @@
  * newest value, so wakes cannot ping-pong. A reader stopped or killed between its wake and its pass
  * delays the waiters behind it until the writer's next wake (which goes to one of them) or their
  * own timeout (::GK_SVC_RING_BACKSTOP_NS): never a lost record, never a hang.
+ *
+ * A reader that has learnt the streams' rhythm from the stamps does not wait on the futex at all
+ * while they keep it (pacing, docs/service-protocol.md "Waking"): it sleeps on its own timer until
+ * ::GK_SVC_RING_PACE_LAG_NS after the next record is due, finds it there, and the writer's wake
+ * finds nobody to wake (a system call, no wake-up of another process). Only a record that is late
+ * finds it on the futex, as every reader waits today. Pacing is the reader's own business: the
+ * stamps are fields of the header's zeros that earlier readers never read, and a reader whose
+ * writer does not stamp, or whose streams are irregular, waits as before.
  *
  * The reader trusts nothing in the memory: every length, position and field is bounds-checked
  * against the geometry it validated once when it attached (and keeps), so a hostile or corrupt
@@ -80,6 +91,34 @@ extern "C" {
  *  repairs the chain sooner. */
 #define GK_SVC_RING_BACKSTOP_NS 10000000
 
+/** How long after a record is due a pacing reader's timer wakes it (gk_svc_ring_wait()): the
+ *  margin for the writer's jitter (its stream thread's own timer, the engine's work), traded
+ *  against the latency it adds when the record is on time (docs/service.md "Pacing"). */
+#define GK_SVC_RING_PACE_LAG_NS 50000
+/** A stream's period must have held (each interval within 1/::GK_SVC_RING_PACE_TOLERANCE of it)
+ *  for this many intervals in a row before a reader paces on it. */
+#define GK_SVC_RING_PACE_STEADY 4u
+#define GK_SVC_RING_PACE_TOLERANCE 8
+/** The periods a reader paces on: 0.5 ms (2 kHz) to 200 ms (5 Hz). */
+#define GK_SVC_RING_PACE_MIN_PERIOD_NS 500000
+#define GK_SVC_RING_PACE_MAX_PERIOD_NS 200000000
+/** A stream whose last record is older than this, and which cannot be paced, is taken for
+ *  stopped: it no longer keeps the reader on the futex. */
+#define GK_SVC_RING_PACE_IDLE_NS 1000000000
+/** The timer slack gk_svc_ring_set_timer_slack() gives a reader's thread (Linux's default, 50 us,
+ *  would add up to that to each paced wake). */
+#define GK_SVC_RING_TIMER_SLACK_NS 1000
+
+/** @brief What a reader learnt of one stream's rhythm from the writer's stamps. */
+typedef struct gk_svc_ring_pace {
+  uint64_t stamp;    /**< The last stamp word taken in (0: none yet). */
+  int64_t commit_ns; /**< Its commit time (CLOCK_MONOTONIC). */
+  int64_t grid_ns;   /**< Where that record fell on the stream's grid: the commit times' lower
+                          envelope, rising by 1/8 of a late record's lateness. */
+  int64_t period_ns; /**< The estimated period (0: none). */
+  uint32_t steady;   /**< Intervals in a row within tolerance of it. */
+} gk_svc_ring_pace;
+
 /** @brief What one record said (gk_svc_ring_next()). */
 typedef struct gk_svc_ring_record {
   uint8_t side;        /**< A gk_side. */
@@ -90,16 +129,22 @@ typedef struct gk_svc_ring_record {
 
 /** @brief A reader's state: its copy of the geometry and where it is. Private fields. */
 typedef struct gk_svc_ring_reader {
-  const uint8_t *mem;      /**< The mapping (read-only). */
-  size_t mem_len;          /**< Its length. */
-  uint32_t data_bytes;     /**< Validated at attach, never re-read. */
-  uint64_t tail;           /**< Next record's position. */
-  uint64_t last_seq[2][2]; /**< [side][stream]: the last stream_seq read (0: none yet). */
-  uint64_t lapped;         /**< Times the writer overtook this reader. */
-  uint32_t pass_wakes;     /**< Waiters woken on when new records came (::GK_SVC_RING_PASS_WAKES
-                                set by attach; 0: pass nothing, only for tests of a reader that
-                                does not play its part). */
-  uint64_t passes;         /**< Times gk_svc_ring_wait() passed the wake on. */
+  const uint8_t *mem;          /**< The mapping (read-only). */
+  size_t mem_len;              /**< Its length. */
+  uint32_t data_bytes;         /**< Validated at attach, never re-read. */
+  uint64_t tail;               /**< Next record's position. */
+  uint64_t last_seq[2][2];     /**< [side][stream]: the last stream_seq read (0: none yet). */
+  uint64_t lapped;             /**< Times the writer overtook this reader. */
+  uint32_t pass_wakes;         /**< Waiters woken on when new records came (::GK_SVC_RING_PASS_WAKES
+                                    set by attach; 0: pass nothing, only for tests of a reader that
+                                    does not play its part). */
+  uint64_t passes;             /**< Times gk_svc_ring_wait() passed the wake on. */
+  int64_t pace_lag_ns;         /**< ::GK_SVC_RING_PACE_LAG_NS set by attach; negative: never pace
+                                    (wait on the futex as a reader before 0.12.2 did). */
+  gk_svc_ring_pace pace[2][2]; /**< [side][stream]. */
+  uint64_t paced;              /**< Waits whose own timer found new records (no futex wait). */
+  uint64_t paced_late;  /**< Waits whose own timer found nothing: then waited on the futex. */
+  uint64_t futex_woken; /**< Futex waits ended by a wake (the writer's or a pass). */
 } gk_svc_ring_reader;
 
 /** @brief What gk_svc_ring_next() found (or a negative ::gk_svc_result: the ring is corrupt). */
@@ -129,9 +174,17 @@ gk_svc_result gk_svc_ring_init(gk_svc_ring_writer *writer, void *mem, size_t mem
 
 /** @brief Writes one record and publishes it (one thread at a time: the caller serialises).
  *  @p wire: the encoded message (gk_svc_encode_frame()...), at most ::GK_SVC_MAX_FRAME_BYTES.
- *  Does not wake readers: gk_svc_ring_wake() after. */
+ *  Stamps the stream with the commit time (CLOCK_MONOTONIC; Linux, elsewhere no stamp) for the
+ *  readers that pace. Does not wake readers: gk_svc_ring_wake() after. */
 gk_svc_result gk_svc_ring_write(gk_svc_ring_writer *writer, uint8_t side, uint8_t stream,
                                 uint64_t stream_seq, const uint8_t *wire, size_t wire_len);
+
+/** @brief gk_svc_ring_write() with the commit time given: @p commit_ns of CLOCK_MONOTONIC (what
+ *  gk_svc_ring_write() reads), or 0 to leave the stream's stamp as it is (a writer that does not
+ *  stamp, as before 0.12.2). For tests and tools. */
+gk_svc_result gk_svc_ring_write_at(gk_svc_ring_writer *writer, uint8_t side, uint8_t stream,
+                                   uint64_t stream_seq, const uint8_t *wire, size_t wire_len,
+                                   int64_t commit_ns);
 
 /** @brief Wakes one reader waiting on @p writer's ring that has not seen its last record (one
  *  FUTEX_WAKE_BITSET of 1, whatever the number of readers); that reader passes the wake on
@@ -176,14 +229,32 @@ void gk_svc_ring_unmap(gk_svc_ring_reader *reader);
 /** @brief The wake word's current value: read it before checking for records, then wait on it. */
 uint32_t gk_svc_ring_wake_word(const gk_svc_ring_reader *reader);
 
-/** @brief Waits until the wake word is no longer @p seen, or @p timeout_ns pass (futex wait; the
- *  memory may be mapped read-only; callers should wait at most ::GK_SVC_RING_BACKSTOP_NS right
- *  after a record). Then, if the word is no longer @p seen, passes the wake on before returning:
- *  wakes up to `pass_wakes` other readers that have not seen the new value (the protocol's
- *  contract for every reader: one that does not delays the others). Returns 1 (new records: passed
- *  on), 0 (nothing new: woken spuriously, timed out or interrupted; passed nothing), or -1 if
- *  futexes are not available here. */
+/** @brief When a pacing reader should look next: takes in the stamps the writer left since the
+ *  last call, and returns the CLOCK_MONOTONIC time `pace_lag_ns` after the earliest record due
+ *  after @p now_ns, or 0 when the reader should wait on the futex instead: pacing off, nothing
+ *  stamped, a stream that had a record within ::GK_SVC_RING_PACE_IDLE_NS but no steady period yet,
+ *  or a steady stream whose record is overdue (it comes with the writer's wake). A stream one
+ *  whole period overdue is taken for stopped (it paces again once steady). gk_svc_ring_wait()
+ *  calls it; the stamps are trusted for nothing but timing (any value gives a time or 0). */
+int64_t gk_svc_ring_pace_target(gk_svc_ring_reader *reader, int64_t now_ns);
+
+/** @brief Waits until the wake word is no longer @p seen, or @p timeout_ns pass, then, if the word
+ *  is no longer @p seen, passes the wake on before returning: wakes up to `pass_wakes` other
+ *  readers that have not seen the new value (the protocol's contract for every reader: one that
+ *  does not delays the others). The wait: when gk_svc_ring_pace_target() gives a time, first a
+ *  sleep on the thread's own timer until then or the timeout (`paced` if the word moved
+ *  meanwhile, else `paced_late` before the timeout); then, or else, a futex wait until the
+ *  timeout (the memory may
+ *  be mapped read-only; callers should wait at most ::GK_SVC_RING_BACKSTOP_NS right after a
+ *  record). Give the thread a small timer slack first (gk_svc_ring_set_timer_slack()). Returns 1
+ *  (new records: passed on), 0 (nothing new: woken spuriously, timed out or interrupted; passed
+ *  nothing), or -1 if futexes are not available here. */
 int gk_svc_ring_wait(gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns);
+
+/** @brief Sets the calling thread's timer slack to ::GK_SVC_RING_TIMER_SLACK_NS
+ *  (PR_SET_TIMERSLACK), so that a paced wait wakes when it asked to; call it once on the thread
+ *  that reads the ring. Linux; elsewhere it does nothing. */
+void gk_svc_ring_set_timer_slack(void);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -322,6 +322,10 @@ void Client::ring_loop(gk_svc_ring_reader &ring, const std::atomic<bool> &stop) 
   // that; while nothing comes it doubles up to kReadSliceNs, so an idle client wakes 5 times a
   // second, not 100.
   std::int64_t wait_ns = GK_SVC_RING_BACKSTOP_NS;
+  // While the frames keep their rhythm the wait sleeps on this thread's own timer until just
+  // after the next is due (docs/service-protocol.md "Waking", pacing): without the default
+  // 50 us of slack, so that it wakes when it asked to.
+  gk_svc_ring_set_timer_slack();
   while (!stop && !closing_) {
     const std::uint32_t seen = gk_svc_ring_wake_word(&ring);
     bool any = false;
