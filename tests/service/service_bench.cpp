@@ -18,11 +18,13 @@
 //     i.e. that needed the writer's wake-up of another process.
 // Each twice: the clients reading their sockets, then the shared ring (minor 1).
 // Usage: gk_service_bench [--glovekitd PATH] [--seconds S] [--pass N] [--lag NS] [--ring-only]
+//                         [--no-stall]
 //   --pass N: how many waiters a ring reader wakes on (default GK_SVC_RING_PASS_WAKES; 1: a
 //   chain; 0: none, the readers of a service that wakes them all, as before protocol 1.1's
 //   wake chain, for `--glovekitd` of such a build).
 //   --lag NS: how long after a frame is due a pacing reader looks (default
 //   GK_SVC_RING_PACE_LAG_NS); -1: no pacing, every wait on the futex as before 0.12.2.
+//   --no-stall: skip 3. (the stalled client).
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -307,10 +309,12 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
 int main(int argc, char **argv) {
   std::string glovekitd = GK_GLOVEKITD_PATH;
   double seconds = 10.0;
-  bool ring_only = false;
+  bool ring_only = false, no_stall = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--ring-only") == 0) {
       ring_only = true;
+    } else if (std::strcmp(argv[i], "--no-stall") == 0) {
+      no_stall = true;
     } else if (i + 1 < argc && std::strcmp(argv[i], "--glovekitd") == 0) {
       glovekitd = argv[++i];
     } else if (i + 1 < argc && std::strcmp(argv[i], "--seconds") == 0) {
@@ -322,7 +326,7 @@ int main(int argc, char **argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s [--glovekitd PATH] [--seconds S] [--pass N] [--lag NS] "
-                   "[--ring-only]\n",
+                   "[--ring-only] [--no-stall]\n",
                    argv[0]);
       return 2;
     }
@@ -398,6 +402,7 @@ int main(int argc, char **argv) {
                     how, (service_us - one_client_us) / (n - 1));
     }
 
+    if (no_stall) continue;
     Window stalled = serve(glovekitd, 10, std::max(seconds, 8.0), 5.0, ring);
     uint64_t others_lost = 0, others_told = 0;
     for (size_t i = 0; i + 1 < stalled.clients.size(); ++i) {

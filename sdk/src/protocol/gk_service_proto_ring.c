@@ -365,15 +365,27 @@ void gk_svc_ring_unmap(gk_svc_ring_reader *reader) {
 }
 
 /* Takes in the stamp @p word of one stream, read at @p now_ns: its commit time, the interval
- * since the last one taken in (the period, once steady), and where the record fell on the
- * stream's grid. The grid follows the commit times' lower envelope: a record earlier than the
- * grid said moves it there at once, a later one by 1/8 of its lateness, so that a writer's
- * occasional late record (its thread scheduled late) does not push the next due time late,
- * and a slow drift of the device's clock is still followed. The period is the intervals'
- * running mean (gain 1/16: a late record and the early-looking interval after it cancel). */
+ * since the last one taken in (the period), and where the record fell on the stream's grid.
+ * A record on the grid (from 1/8 of a period early to 1/4 late) counts towards steady; the grid
+ * follows the commit times' lower envelope there: an earlier record moves it at once, a later
+ * one by 1/8 of its lateness, so that a slow drift of the device's clock is followed and the
+ * writer's usual jitter does not push the next due time late. A record later than that (the
+ * writer's thread scheduled late) leaves the grid where it was: three in a row, or one earlier
+ * than the grid, and the rhythm is learnt again. The period is the running mean (gain 1/16) of
+ * the intervals within 1/8 of it. */
+static void pace_learn_again(gk_svc_ring_pace *p, int64_t commit_ns, int64_t interval_ns) {
+  p->period_ns =
+      interval_ns >= GK_SVC_RING_PACE_MIN_PERIOD_NS && interval_ns <= GK_SVC_RING_PACE_MAX_PERIOD_NS
+          ? interval_ns
+          : 0;
+  p->steady = 0;
+  p->late_run = 0;
+  p->grid_ns = commit_ns;
+}
+
 static void pace_take(gk_svc_ring_pace *p, uint64_t word, int64_t now_ns) {
   uint64_t age_us;
-  int64_t commit_ns, interval_ns = 0;
+  int64_t commit_ns, interval_ns = 0, predicted_ns, late_ns, off_ns;
   uint32_t run;
   if (word == 0 || word == p->stamp) return;
   /* The commit's age in the stamp's 48-bit microseconds, signed (a commit just after now_ns
@@ -384,32 +396,31 @@ static void pace_take(gk_svc_ring_pace *p, uint64_t word, int64_t now_ns) {
   } else {
     commit_ns = now_ns - (int64_t)(age_us * 1000u);
   }
-  if (p->stamp != 0) {
-    run = (uint32_t)((word - p->stamp) & 0xFFFFu);
-    if (run >= 1u && run <= RING_PACE_MAX_RUN && commit_ns > p->commit_ns) {
-      interval_ns = (commit_ns - p->commit_ns) / (int64_t)run;
-    }
-    if (interval_ns < GK_SVC_RING_PACE_MIN_PERIOD_NS ||
-        interval_ns > GK_SVC_RING_PACE_MAX_PERIOD_NS) {
-      p->period_ns = 0; /* irregular, or not seen for too long: learn again */
-      p->steady = 0;
-      p->grid_ns = commit_ns;
-    } else if (p->period_ns > 0 && (interval_ns > p->period_ns ? interval_ns - p->period_ns
-                                                               : p->period_ns - interval_ns) *
-                                           GK_SVC_RING_PACE_TOLERANCE <=
-                                       p->period_ns) {
-      const int64_t predicted_ns = p->grid_ns + (int64_t)run * p->period_ns;
-      const int64_t late_ns = commit_ns - predicted_ns;
-      p->period_ns += (interval_ns - p->period_ns) / 16;
-      p->grid_ns = late_ns < 0 ? commit_ns : predicted_ns + late_ns / 8;
-      if (p->steady < GK_SVC_RING_PACE_STEADY) ++p->steady;
-    } else {
-      p->period_ns = interval_ns; /* a first interval, or the rhythm changed */
-      p->steady = 0;
-      p->grid_ns = commit_ns;
-    }
+  run = (uint32_t)((word - p->stamp) & 0xFFFFu);
+  if (p->stamp == 0 || run < 1u || run > RING_PACE_MAX_RUN || commit_ns <= p->commit_ns) {
+    pace_learn_again(p, commit_ns, 0); /* a first record, or not seen for too long */
   } else {
-    p->grid_ns = commit_ns;
+    interval_ns = (commit_ns - p->commit_ns) / (int64_t)run;
+    if (p->period_ns == 0) {
+      pace_learn_again(p, commit_ns, interval_ns);
+    } else {
+      predicted_ns = p->grid_ns + (int64_t)run * p->period_ns;
+      late_ns = commit_ns - predicted_ns;
+      off_ns = interval_ns > p->period_ns ? interval_ns - p->period_ns : p->period_ns - interval_ns;
+      if (late_ns * GK_SVC_RING_PACE_TOLERANCE < -p->period_ns) {
+        pace_learn_again(p, commit_ns, interval_ns); /* early: the rhythm changed */
+      } else if (late_ns * 4 > p->period_ns) {
+        p->grid_ns = predicted_ns; /* late: the grid stays */
+        if (++p->late_run >= 3u) pace_learn_again(p, commit_ns, interval_ns);
+      } else {
+        if (off_ns * GK_SVC_RING_PACE_TOLERANCE <= p->period_ns) {
+          p->period_ns += (interval_ns - p->period_ns) / 16;
+        }
+        p->grid_ns = late_ns < 0 ? commit_ns : predicted_ns + late_ns / 8;
+        p->late_run = 0;
+        if (p->steady < GK_SVC_RING_PACE_STEADY) ++p->steady;
+      }
+    }
   }
   p->stamp = word;
   p->commit_ns = commit_ns;

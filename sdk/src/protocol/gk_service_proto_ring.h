@@ -95,8 +95,9 @@ extern "C" {
  *  margin for the writer's jitter (its stream thread's own timer, the engine's work), traded
  *  against the latency it adds when the record is on time (docs/service.md "Pacing"). */
 #define GK_SVC_RING_PACE_LAG_NS 50000
-/** A stream's period must have held (each interval within 1/::GK_SVC_RING_PACE_TOLERANCE of it)
- *  for this many intervals in a row before a reader paces on it. */
+/** A reader paces on a stream once this many of its records, since its period was learnt, fell
+ *  on its grid (from 1/::GK_SVC_RING_PACE_TOLERANCE of a period early to 1/4 late); one earlier,
+ *  or three in a row later, and the period is learnt again (gk_svc_ring_pace_target()). */
 #define GK_SVC_RING_PACE_STEADY 4u
 #define GK_SVC_RING_PACE_TOLERANCE 8
 /** The periods a reader paces on: 0.5 ms (2 kHz) to 200 ms (5 Hz). */
@@ -116,7 +117,8 @@ typedef struct gk_svc_ring_pace {
   int64_t grid_ns;   /**< Where that record fell on the stream's grid: the commit times' lower
                           envelope, rising by 1/8 of a late record's lateness. */
   int64_t period_ns; /**< The estimated period (0: none). */
-  uint32_t steady;   /**< Intervals in a row within tolerance of it. */
+  uint32_t steady;   /**< Records on the grid since it was last learnt (up to the need). */
+  uint32_t late_run; /**< Records in a row later than the grid allows. */
 } gk_svc_ring_pace;
 
 /** @brief What one record said (gk_svc_ring_next()). */
