@@ -790,6 +790,30 @@ int ring_memfd(uint32_t data_bytes, unsigned seals, bool init = true) {
   return fd;
 }
 
+TEST(ServiceRingHostile, RandomStampsGiveATimeAheadOrTheFutexNeverAnythingElse) {
+  // The stamps are trusted for timing only: whatever the header holds there, a pace target is
+  // 0 (wait on the futex) or a time after now (a sleep bounded by the caller's deadline).
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  std::mt19937_64 rng(22);
+  int64_t now = kT0;
+  for (int i = 0; i < 20000; ++i) {
+    const size_t k = rng() % 4;
+    uint64_t word = rng();
+    if (i % 2 == 0) {
+      // Near-regular stamps too, so that the grid and period paths run, with seq matching what
+      // the reader read (it read nothing: its counts are 0) half of the time.
+      const uint64_t us = static_cast<uint64_t>(now / 1000) + rng() % 20000;
+      word = (us << 16) | (rng() % 2 == 0 ? 0u : rng() % 0x10000);
+    }
+    ring.poke<uint64_t>(72 + 8 * k, word);
+    now += static_cast<int64_t>(rng() % 20'000'000);
+    const int64_t t = gk_svc_ring_pace_target(&reader, now);
+    EXPECT_TRUE(t == 0 || t > now) << i;
+  }
+}
+
 TEST(ServiceRingHostile, OnlyASealedMemfdOfARingsSizeIsMapped) {
   gk_svc_ring_reader reader{};
   gk_svc_error e{};
