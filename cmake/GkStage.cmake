@@ -53,6 +53,7 @@ function(gk_stage name)
     # ...) are calls inside the DLL, not through its import table (__declspec(dllimport)).
     target_compile_definitions(gk_${name} PRIVATE GK_BUILDING_LIBRARY)
   endif()
+  gk_unity_build(gk_${name})
   set_property(GLOBAL APPEND PROPERTY GK_BUILT_STAGES ${name})
   # Its DEPENDS, for the include check (tests/checks/includes.py: a stage includes only these).
   set_property(GLOBAL PROPERTY GK_STAGE_DEPENDS_${name} ${A_DEPENDS})

@@ -11,20 +11,26 @@ add_library(gk_test_pch OBJECT ${PROJECT_SOURCE_DIR}/tests/test_pch.cpp)
 target_link_libraries(gk_test_pch PRIVATE GTest::gtest gk_warnings)
 target_precompile_headers(gk_test_pch PRIVATE $<$<COMPILE_LANGUAGE:CXX>:<gtest/gtest.h$<ANGLE-R>>)
 
-# gk_test(NAME SOURCES src... [LIBS lib...] [LABELS label...])
+# gk_test(NAME SOURCES src... [LIBS lib...] [LABELS label...] [LONG Suite.Test...])
 # A googletest executable registered with ctest; tests are discovered when ctest runs, so sanitizer
-# builds do not execute them at build time.
+# builds do not execute them at build time. LONG names the program's tests that take tens of
+# seconds under the sanitizers: ctest -j starts them first (COST), so that on a clean build tree
+# (no Testing/Temporary/CTestCostData.txt yet) none of them is the last to start and the run
+# does not end on one core.
 function(gk_test name)
-  cmake_parse_arguments(A "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(A "" "" "SOURCES;LIBS;LABELS;LONG" ${ARGN})
   add_executable(${name} ${A_SOURCES})
   target_link_libraries(${name} PRIVATE ${A_LIBS} GTest::gmock GTest::gtest_main gk_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_precompile_headers(${name} REUSE_FROM gk_test_pch)
+  gk_unity_build(${name})
   # The precompiled header is C++; the C files some tests compile (the firmware's and the
-  # calibration blob's C99 code) are built without it.
+  # calibration blob's C99 code) are built without it, and outside the unity batches (whose C
+  # batch would take the header too).
   foreach(src IN LISTS A_SOURCES)
     if(src MATCHES "\\.c$")
-      set_source_files_properties(${src} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+      set_source_files_properties(${src} PROPERTIES SKIP_PRECOMPILE_HEADERS ON
+                                                    SKIP_UNITY_BUILD_INCLUSION ON)
     endif()
   endforeach()
   if(NOT A_LABELS)
@@ -41,6 +47,10 @@ function(gk_test name)
   set(labels_script ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
   file(WRITE ${labels_script}
        "if(${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${A_LABELS}\")\nendif()\n")
+  foreach(long IN LISTS A_LONG)
+    file(APPEND ${labels_script}
+         "list(FIND ${name}_TESTS \"${long}\" _gk_long)\nif(_gk_long EQUAL -1)\n  message(WARNING \"LONG test ${long} is not a test of ${name}\")\nelse()\n  set_tests_properties(${long} PROPERTIES COST 1000)\nendif()\n")
+  endforeach()
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_script})
   if("unit" IN_LIST A_LABELS)
     gk_unit_test_target(${name})

@@ -5,7 +5,11 @@ gk_test(gk_api_tests
   SOURCES library_test.cpp device_test.cpp filter_test.cpp pose_test.cpp feed_test.cpp
           untrusted_input_test.cpp geometry_test.cpp
   LIBS glovekit gk_transport gk_sim Threads::Threads
-  LABELS "unit;api;tsan")
+  LABELS "unit;api;tsan"
+  LONG PoseApi.AFactoryFreshGloveFindsBothPosesAtItsGyroOffsets)
+# Their own translation units in a unity build (cmake/GkStage.cmake gk_unity_build): they define
+# helpers of the same names as device_test.cpp's and pose_test.cpp's (on_frame, last_error).
+set_source_files_properties(feed_test.cpp geometry_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # The struct-size rule (docs/api-stability.md, rule 5): every sized struct at its first released
 # size, input and output, against the layouts as released.
@@ -26,7 +30,8 @@ gk_test(gk_api_error_map_tests
 gk_test(gk_api_alloc_tests
   SOURCES alloc_test.cpp
   LIBS glovekit gk_test_alloc_counter
-  LABELS "unit;api")
+  LABELS "unit;api"
+  LONG Allocations.NoneAfterStartWhileStreaming)
 
 gk_bench_sources(bm_latency.cpp LIBS glovekit)
 

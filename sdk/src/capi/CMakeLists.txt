@@ -12,6 +12,7 @@ add_library(glovekit SHARED library.cpp device.cpp names.cpp pose.cpp pose_angle
   storage.cpp
   $<$<NOT:$<PLATFORM_ID:Windows>>:firmware.cpp>)
 add_library(GloveKit::glovekit ALIAS glovekit)
+gk_unity_build(glovekit)
 # The engine's frame and pose as gk_frame / gk_hand_pose: the one place they are translated.
 target_sources(glovekit PRIVATE convert.cpp)
 target_compile_definitions(glovekit PRIVATE GK_BUILDING_LIBRARY)
@@ -22,8 +23,9 @@ target_include_directories(glovekit
 target_link_libraries(glovekit PRIVATE ${_gk_stage_libs} gk_warnings)
 # Full debug info on the exported code in the builds that have any: abidw reads the public types
 # from it (tests/checks/abi.cmake). The presets give the rest line tables only (-g1), which is
-# enough for stack traces and profiles and saves a third of the build (Eigen's templates).
-if(NOT MSVC)
+# enough for stack traces and profiles and saves a third of the build (Eigen's templates). Not in
+# the sanitizer builds: they run no ABI check (label checks), and a stack trace needs line tables.
+if(NOT MSVC AND NOT GK_SANITIZE)
   target_compile_options(glovekit PRIVATE $<$<CONFIG:RelWithDebInfo,Debug>:-g>)
 endif()
 set_target_properties(glovekit PROPERTIES

@@ -27,7 +27,7 @@ constexpr std::uint32_t kFeedOutputFlags =
 constexpr long long kDefaultFeedRateHz = 100;
 constexpr long long kMaxFeedRateHz = 10'000;  // fits gk_proto_device_info::sample_rate_hz
 
-const char *side_label(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
+const char *feed_side_label(gk_side side) { return side == GK_SIDE_LEFT ? "left" : "right"; }
 
 /// The first non-finite value of @p unit ("gyro_rad_s[1] = nan"), or "".
 std::string non_finite(const FrameUnit &unit) {
@@ -85,7 +85,7 @@ Link::Link(LinkEvents &events, PoseTracker &poses, std::size_t index, gk_side si
       poses_(poses),
       config_(config),
       index_(index),
-      description_(fmt::format("feed://?side={}", side_label(side))),
+      description_(fmt::format("feed://?side={}", feed_side_label(side))),
       answers_commands_(false),
       device_paced_(false),
       pipeline_(poses, description_, config_),
@@ -134,7 +134,7 @@ void Link::stop_feed() {
 
 void Link::push(std::int64_t device_time_us, std::span<const FrameUnit> units) {
   std::lock_guard feed_lock(feed_->mutex);
-  const char *side = side_label(side_);
+  const char *side = feed_side_label(side_);
   if (!feed_->started) {
     util::raise(util::Errc::bad_state, "the device is not started (gk_device_start)");
   }
@@ -200,7 +200,7 @@ void Device::push_samples(gk_side side, std::int64_t device_time_us,
   Link *l = link(side);
   if (l == nullptr) {
     util::raise(util::Errc::not_found, "the feed has no {} side (feed://?side={} or side=both)",
-                side_label(side), side_label(side));
+                feed_side_label(side), feed_side_label(side));
   }
   l->push(device_time_us, units);
 }

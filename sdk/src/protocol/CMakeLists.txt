@@ -9,3 +9,6 @@ gk_stage(protocol SOURCES gk_protocol.c gk_crc32c.c gk_decoder.c gk_hid_report.c
                          gk_calib_blob.c gk_service_proto.c gk_service_proto_wire.c
                          gk_service_proto_body.c gk_service_proto_decoder.c
                          gk_service_proto_ring.c)
+# The ring defines _GNU_SOURCE before its first include (memfd seals, nanosleep): in a unity batch
+# the files before it would have included the system headers without it.
+set_source_files_properties(gk_service_proto_ring.c PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -12,9 +12,9 @@
 namespace gk::service {
 namespace {
 
-constexpr std::string_view kScheme = "auto://";
+constexpr std::string_view kAutoScheme = "auto://";
 
-int hex_value(char c) {
+int auto_hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
   if (c >= 'a' && c <= 'f') return c - 'a' + 10;
   if (c >= 'A' && c <= 'F') return c - 'A' + 10;
@@ -24,8 +24,8 @@ int hex_value(char c) {
 std::string percent_decode(std::string_view text) {
   std::string out;
   for (std::size_t i = 0; i < text.size(); ++i) {
-    const int hi = text[i] == '%' && i + 2 < text.size() ? hex_value(text[i + 1]) : -1;
-    const int lo = hi >= 0 ? hex_value(text[i + 2]) : -1;
+    const int hi = text[i] == '%' && i + 2 < text.size() ? auto_hex_value(text[i + 1]) : -1;
+    const int lo = hi >= 0 ? auto_hex_value(text[i + 2]) : -1;
     if (text[i] == '%' && (hi < 0 || lo < 0)) {
       util::raise(util::Errc::invalid_argument, "auto URI: bad percent escape in the socket");
     }
@@ -60,13 +60,13 @@ std::string AutoUri::service_uri() const {
   return "service://?socket=" + percent_encode(socket_path);
 }
 
-bool is_auto_uri(std::string_view uri) { return uri.substr(0, kScheme.size()) == kScheme; }
+bool is_auto_uri(std::string_view uri) { return uri.substr(0, kAutoScheme.size()) == kAutoScheme; }
 
 AutoUri parse_auto_uri(std::string_view uri) {
   if (!is_auto_uri(uri)) {
     util::raise(util::Errc::invalid_argument, "'{}' is not an auto:// URI", uri);
   }
-  std::string_view rest = uri.substr(kScheme.size());
+  std::string_view rest = uri.substr(kAutoScheme.size());
   if (!rest.empty() && rest.front() != '?') {
     util::raise(util::Errc::invalid_argument,
                 "auto URI: '{}' after auto:// is not a query (auto://?socket=PATH&seed=2 ...)",

@@ -15,7 +15,7 @@ using skeleton::Side;
 
 namespace {
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
+constexpr double kGloveDegToRad = std::numbers::pi / 180.0;
 // Step of the central differences that give angular velocity and acceleration from the pose
 // trajectory. The motion is C2 with frequencies below a few Hz, so the O(h^2) truncation error is
 // below 1e-9 of the signal, and at 1e-4 s the rounding error of the second difference of
@@ -136,7 +136,7 @@ GloveSim::GloveSim(const SimConfig &config, Side side)
                                config.imu.noise_enabled, mix_seed(config.seed, side_id, 300 + us));
   }
   // BODY in WORLD (ENU): body +Y is up; body -Z (forward) points heading_deg east of north.
-  const double psi = config.environment.heading_deg * kDegToRad;
+  const double psi = config.environment.heading_deg * kGloveDegToRad;
   const Eigen::Vector3d forward(std::sin(psi), std::cos(psi), 0.0);
   const Eigen::Vector3d up(0.0, 0.0, 1.0);
   Eigen::Matrix3d R_world_from_body;
@@ -144,7 +144,7 @@ GloveSim::GloveSim(const SimConfig &config, Side side)
   R_world_from_body.col(1) = up;
   R_world_from_body.col(2) = -forward;
   q_world_from_body_ = Eigen::Quaterniond(R_world_from_body).normalized();
-  const double dip = config.environment.dip_deg * kDegToRad;
+  const double dip = config.environment.dip_deg * kGloveDegToRad;
   earth_field_world_uT_ =
       config.environment.earth_field_uT * Eigen::Vector3d(0.0, std::cos(dip), -std::sin(dip));
   // The device has been on for a while when the stream opens: 0.5..3 s of uptime.

@@ -164,7 +164,7 @@ struct Refusal {
   throw Refusal{code, "calibration blob: " + std::move(message)};
 }
 
-std::string unit_path(int index) {
+std::string blob_unit_path(int index) {
   return fmt::format("units.{}", skeleton::segment_name(static_cast<Segment>(index)));
 }
 
@@ -268,7 +268,7 @@ Eigen::Quaterniond from_c_quaternion(const float q_wxyz[4]) {
 
 // The record path of the field the codec's reader refused (gk_calib_blob_reader.field).
 std::string field_path(const gk_calib_blob_reader &rd) {
-  const std::string unit = rd.unit >= 0 ? unit_path(rd.unit) : std::string("units.?");
+  const std::string unit = rd.unit >= 0 ? blob_unit_path(rd.unit) : std::string("units.?");
   switch (rd.field) {
     case GK_CALIB_BLOB_FIELD_SIDE:
       return "device.side";
@@ -396,7 +396,7 @@ CalibrationRecord parse_body(std::span<const std::uint8_t> blob, const gk_calib_
                rd);
     if (!is_utf8(std::string_view(reason.chars, reason.length))) {
       refuse(BlobErrorCode::Malformed,
-             fmt::format("{}.quality.reason: {} bytes that are not UTF-8 text", unit_path(i),
+             fmt::format("{}.quality.reason: {} bytes that are not UTF-8 text", blob_unit_path(i),
                          reason.length));
     }
     r.units[static_cast<std::size_t>(i)] = from_c_unit(cu, from_c_text(reason));
@@ -498,7 +498,7 @@ std::optional<std::vector<std::uint8_t>> encode_blob(const CalibrationRecord &re
       error = {BlobErrorCode::Invalid,
                fmt::format("calibration blob: the record is not valid: {}.quality.reason: not "
                            "UTF-8 text",
-                           unit_path(i))};
+                           blob_unit_path(i))};
       return std::nullopt;
     }
   }

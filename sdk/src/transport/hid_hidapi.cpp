@@ -79,7 +79,7 @@ constexpr const char *kNotFoundHint =
     "check that it is plugged in with a data cable and switched on (lsusb lists {0}); the "
     "kernel's hidraw driver must be loaded, and the udev rule 70-glovekit.rules installed so "
     "that its /dev/hidraw node is yours (the .deb installs it; docs/transports.md)";
-constexpr const char *kPermissionHint =
+constexpr const char *kHidPermissionHint =
     "install the udev rule 70-glovekit.rules (the .deb puts it in /usr/lib/udev/rules.d; from "
     "the source tree: sudo cp sdk/udev/70-glovekit.rules /etc/udev/rules.d/) && "
     "sudo udevadm control --reload && sudo udevadm trigger, then plug the glove in again "
@@ -88,7 +88,7 @@ constexpr const char *kPermissionHint =
 constexpr const char *kNotFoundHint =
     "check that it is plugged in with a data cable and switched on (the system's USB device list "
     "shows {0})";
-constexpr const char *kPermissionHint = "check the system's permissions for USB-HID devices";
+constexpr const char *kHidPermissionHint = "check the system's permissions for USB-HID devices";
 #endif
 
 std::string id_text(std::uint16_t vid, std::uint16_t pid) {
@@ -191,7 +191,7 @@ std::unique_ptr<ReportDevice> open_interface_locked(const HidDeviceInfo &d,
     const std::string text = utf8(hid_error(nullptr));
     if (e == EACCES || e == EPERM || text.find("Permission denied") != std::string::npos) {
       util::raise(util::Errc::permission_denied, "{}: permission denied opening {}: {}", uri,
-                  d.path, kPermissionHint);
+                  d.path, kHidPermissionHint);
     }
     util::raise(util::Errc::io, "{}: cannot open {}: {}", uri, d.path, text);
   }
