@@ -53,17 +53,25 @@ function(gk_stage name)
     # ...) are calls inside the DLL, not through its import table (__declspec(dllimport)).
     target_compile_definitions(gk_${name} PRIVATE GK_BUILDING_LIBRARY)
   endif()
-  gk_unity_build(gk_${name})
+  gk_unity_build(gk_${name} NOT_WINDOWS)
   set_property(GLOBAL APPEND PROPERTY GK_BUILT_STAGES ${name})
   # Its DEPENDS, for the include check (tests/checks/includes.py: a stage includes only these).
   set_property(GLOBAL PROPERTY GK_STAGE_DEPENDS_${name} ${A_DEPENDS})
 endfunction()
 
-# gk_unity_build(TARGET): compile TARGET as a unity build when GK_UNITY_BUILD is on (CMakeLists.txt
-# says why), in batches of 8 files: on 2 cores the CLI's 24 files become 3 compiles, and an edit
-# still recompiles only its batch. Names with internal linkage must then be unique across the
-# target's files (a batch is one translation unit).
+# gk_unity_build(TARGET [NOT_WINDOWS]): compile TARGET as a unity build when GK_UNITY_BUILD is on
+# (CMakeLists.txt says why), in batches of 8 files: on 2 cores the CLI's 24 files become 3 compiles,
+# and an edit still recompiles only its batch. Names with internal linkage must then be unique
+# across the target's files (a batch is one translation unit).
+#
+# NOT_WINDOWS: not in the mingw-w64 build (scripts/build-windows.sh). The stages', the C API's and
+# the tests' batches have not been built there yet; <windows.h>, included by the *_win32.cpp files,
+# defines macros (ERROR, DELETE, IN, ...) that would reach the files after it in a batch.
 function(gk_unity_build target)
+  cmake_parse_arguments(A "NOT_WINDOWS" "" "" ${ARGN})
+  if(A_NOT_WINDOWS AND WIN32)
+    return()
+  endif()
   if(GK_UNITY_BUILD)
     set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
   endif()

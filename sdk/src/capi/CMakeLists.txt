@@ -12,7 +12,7 @@ add_library(glovekit SHARED library.cpp device.cpp names.cpp pose.cpp pose_angle
   storage.cpp
   $<$<NOT:$<PLATFORM_ID:Windows>>:firmware.cpp>)
 add_library(GloveKit::glovekit ALIAS glovekit)
-gk_unity_build(glovekit)
+gk_unity_build(glovekit NOT_WINDOWS)
 # The engine's frame and pose as gk_frame / gk_hand_pose: the one place they are translated.
 target_sources(glovekit PRIVATE convert.cpp)
 target_compile_definitions(glovekit PRIVATE GK_BUILDING_LIBRARY)
