@@ -23,14 +23,11 @@ function(gk_test name)
   target_link_libraries(${name} PRIVATE ${A_LIBS} GTest::gmock GTest::gtest_main gk_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_precompile_headers(${name} REUSE_FROM gk_test_pch)
-  gk_unity_build(${name} NOT_WINDOWS)
   # The precompiled header is C++; the C files some tests compile (the firmware's and the
-  # calibration blob's C99 code) are built without it, and outside the unity batches (whose C
-  # batch would take the header too).
+  # calibration blob's C99 code) are built without it.
   foreach(src IN LISTS A_SOURCES)
     if(src MATCHES "\\.c$")
-      set_source_files_properties(${src} PROPERTIES SKIP_PRECOMPILE_HEADERS ON
-                                                    SKIP_UNITY_BUILD_INCLUSION ON)
+      set_source_files_properties(${src} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
     endif()
   endforeach()
   if(NOT A_LABELS)

@@ -7,9 +7,6 @@ gk_test(gk_api_tests
   LIBS glovekit gk_transport gk_sim Threads::Threads
   LABELS "unit;api;tsan"
   LONG PoseApi.AFactoryFreshGloveFindsBothPosesAtItsGyroOffsets)
-# Their own translation units in a unity build (cmake/GkStage.cmake gk_unity_build): they define
-# helpers of the same names as device_test.cpp's and pose_test.cpp's (on_frame, last_error).
-set_source_files_properties(feed_test.cpp geometry_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # The struct-size rule (docs/api-stability.md, rule 5): every sized struct at its first released
 # size, input and output, against the layouts as released.

@@ -89,9 +89,6 @@ if(TARGET glovekit_cli)
             ${PROJECT_SOURCE_DIR}/samples/common/angles_csv.cpp
     LIBS glovekit gk_fmt gk_files)
   target_include_directories(gk_csv_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
-  # Its own translation unit in a unity build: it has helpers of pose_csv.cpp's names (kColumns).
-  set_source_files_properties(${PROJECT_SOURCE_DIR}/samples/common/raw_imu_csv.cpp
-                              PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   # glovekit stream --frames N on a glove that falls silent (tests/cli/stream_silent_test.py).
   if(NOT WIN32)
     add_test(NAME cli.stream_silent_glove

@@ -40,8 +40,6 @@ gk_test(gk_compact_tests
 if(NOT WIN32)
   gk_test(gk_compact_api_tests SOURCES compact_api_test.cpp compact_pty_test.cpp
           LIBS glovekit gk_sim Threads::Threads)
-  # Its own translation unit in a unity build: both files define on_frame.
-  set_source_files_properties(compact_pty_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
 # PoseHistory (gk_device_get_pose_at): interpolation, prediction, velocities and refusals on the
 # model's forward kinematics with known motion.

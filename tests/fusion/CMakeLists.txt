@@ -2,8 +2,6 @@
 gk_test(gk_fusion_tests
   SOURCES qekf_test.cpp qekf_gap_test.cpp madgwick_test.cpp imu_csv_test.cpp
   LIBS gk_fusion)
-# Their own translation units in a unity build: the three define angle_between, kDt and kDeg.
-set_source_files_properties(qekf_gap_test.cpp madgwick_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_include_directories(gk_fusion_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
 # Separate program: it replaces the global operator new to count allocations.
 gk_test(gk_fusion_alloc_tests SOURCES alloc_test.cpp LIBS gk_fusion gk_test_alloc_counter)

@@ -15,9 +15,6 @@ gk_test(gk_fuzz_smoke_tests
   SOURCES smoke_test.cpp ${_gk_fuzz_entries} ${_gk_fuzz_samples}
   LIBS gk_device gk_update gk_transport gk_store glovekit)
 target_include_directories(gk_fuzz_smoke_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples)
-# Its own translation unit in a unity build: it has helpers of pose_csv.cpp's names (kColumns).
-set_source_files_properties(${PROJECT_SOURCE_DIR}/samples/common/raw_imu_csv.cpp
-                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # Regenerates the committed corpora (see make_corpus.cpp); not run by ctest.
 add_executable(gk_fuzz_make_corpus make_corpus.cpp ${_gk_fuzz_samples}

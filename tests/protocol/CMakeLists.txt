@@ -39,7 +39,3 @@ endif()
 gk_test(gk_service_proto_tests
   SOURCES service_proto_test.cpp service_token_test.cpp
   LIBS gk_protocol gk_files gk_store)
-# One translation unit per file even in a unity build: the two in one batch make GCC 12 inline
-# std::string's copies differently and report a false -Warray-bounds inside libstdc++'s
-# char_traits.h (GCC 12, -O2).
-set_source_files_properties(service_token_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

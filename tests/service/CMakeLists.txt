@@ -30,8 +30,6 @@ if(TARGET glovekitd AND TARGET glovekit_cli AND NOT WIN32)
   target_compile_definitions(gk_service_client_tests PRIVATE
     GK_TEST_GLOVEKITD="$<TARGET_FILE:glovekitd>" GK_TEST_GLOVEKIT_CLI="$<TARGET_FILE:glovekit_cli>")
   add_dependencies(gk_service_client_tests glovekitd glovekit_cli)
-  # Its own translation unit in a unity build: it defines service_client_test.cpp's Seen.
-  set_source_files_properties(service_pose_at_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
 
 # The shared ring of the protocol's minor 1 (gk_service_proto_ring.h): writer, reader, wrap, a
