@@ -53,7 +53,12 @@ function(gk_stage name)
     # ...) are calls inside the DLL, not through its import table (__declspec(dllimport)).
     target_compile_definitions(gk_${name} PRIVATE GK_BUILDING_LIBRARY)
   endif()
-  gk_unity_build(gk_${name} NOT_WINDOWS)
+  # Not in the fuzz build: its targets compile a stage's decoder sources in (for the coverage
+  # instrumentation) and link the stage too; a batch object pulled from the archive for another
+  # symbol would define the decoder's functions a second time.
+  if(NOT GK_FUZZ)
+    gk_unity_build(gk_${name} NOT_WINDOWS)
+  endif()
   set_property(GLOBAL APPEND PROPERTY GK_BUILT_STAGES ${name})
   # Its DEPENDS, for the include check (tests/checks/includes.py: a stage includes only these).
   set_property(GLOBAL PROPERTY GK_STAGE_DEPENDS_${name} ${A_DEPENDS})

@@ -21,8 +21,8 @@ export CCACHE_DIR="$PWD/build/ccache" CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=tru
 export CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
 export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache
 # Unity builds (GK_UNITY_BUILD, CMakeLists.txt, docs/testing.md): the CLI in every build below
-# that compiles it (dev, release, mingw), a third of its compile time; the stages, libglovekit and
-# the test programs in the Linux builds (dev, ASan, TSan, fuzz, release).
+# that compiles it (dev, release, mingw), a third of its compile time; the stages and libglovekit
+# in the Linux builds but fuzz (dev, ASan, TSan, release).
 export GK_UNITY_BUILD=1
 
 step "dev build: -Wall -Wextra -Werror, tests, checks"
