@@ -72,10 +72,19 @@ build/tsan/tests/service/gk_service_ring_tests  # the service's shared ring: a r
 # process writes its reports to a file of its own (log_path), and any file fails the step.
 tsan_reports="$PWD/build/tsan/service-reports"
 rm -rf "$tsan_reports" && mkdir -p "$tsan_reports"
+# The three run at once: the server and client tests mostly wait on the simulator's 100 Hz
+# (about 2.5 min each under TSan), so side by side they take the time of the longest.
 service_failed=0
+service_pids=()
 for program in gk_glovekitd_unit_tests gk_service_server_tests gk_service_client_tests; do
   TSAN_OPTIONS="$TSAN_OPTIONS log_path=$tsan_reports/report" \
-    "build/tsan/tests/service/$program" || service_failed=1
+    "build/tsan/tests/service/$program" >"$tsan_reports/$program.log" 2>&1 &
+  service_pids+=($!)
+done
+for i in "${!service_pids[@]}"; do wait "${service_pids[$i]}" || service_failed=1; done
+for log in "$tsan_reports"/*.log; do
+  tail -n 3 "$log"  # gtest's summary line of each program; the whole log when it failed
+  if grep -q "FAILED" "$log"; then cat "$log"; fi
 done
 if compgen -G "$tsan_reports/report*" >/dev/null; then
   cat "$tsan_reports"/report*

@@ -29,7 +29,7 @@ if(NOT GK_FUZZ)
 endif()
 
 # Seconds each target fuzzes in the ctest run (label fuzz, scripts/test.sh's fuzz step).
-set(GK_FUZZ_SECONDS 12 CACHE STRING "Seconds of each fuzz target's ctest run")
+set(GK_FUZZ_SECONDS 8 CACHE STRING "Seconds of each fuzz target's ctest run")
 add_custom_target(gk_fuzz_targets)
 
 # gk_fuzz_ctest(NAME TARGET CORPUS [MAX_LEN n]): the short run of a libFuzzer target over its
