@@ -6,6 +6,7 @@
 // from the rates) keeps the joint valid, and RESTART says the previous pose is no longer in the
 // history. Bit for bit, through a pose calibration changed while streaming.
 #include "service/pose_motion.hpp"
+#include "support/sim_pose_calibration.hpp"
 
 #include <gtest/gtest.h>
 
@@ -115,22 +116,7 @@ class PoseMotion : public ::testing::Test {
   }
 
   /// The simulator's pose calibration, run faster than real time, saved in dir_.
-  void store_pose_calibration(const char *uri) {
-    gk_device *d = nullptr;
-    ASSERT_EQ(gk_device_open(&d, uri), GK_OK) << last_error();
-    ASSERT_EQ(gk_calibration_start(d, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH), GK_OK);
-    ASSERT_EQ(gk_device_start(d), GK_OK);
-    const auto deadline = std::chrono::steady_clock::now() + 60s;
-    gk_hand_pose pose = GK_HAND_POSE_INIT;
-    while (gk_device_get_latest_pose(d, GK_SIDE_LEFT, &pose) != GK_OK ||
-           gk_device_get_latest_pose(d, GK_SIDE_RIGHT, &pose) != GK_OK) {
-      ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "no pose calibration";
-      std::this_thread::sleep_for(10ms);
-    }
-    gk_device_stop(d);
-    ASSERT_EQ(gk_calibration_save(d, dir_.c_str()), GK_OK) << last_error();
-    gk_device_close(d);
-  }
+  void store_pose_calibration(const char *uri) { gk::test::store_sim_pose_calibration(uri, dir_); }
 
   /// Streams @p uri with the stored calibration; at pose @p pause_at loads it again (a new pose
   /// calibration: the engine's history starts afresh), then runs to @p total poses.

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "service/service_client_harness.hpp"
+#include "support/sim_pose_calibration.hpp"
 
 namespace {
 
@@ -25,23 +26,10 @@ constexpr std::int64_t kMs = 1'000'000;
 
 std::string last_error() { return gk_last_error_message(); }
 
-/// The simulated gloves' pose calibration, run faster than real time (sim://?realtime=0: the
-/// same seed and serials as the service's sim://) and saved in @p dir.
+/// The simulated gloves' pose calibration (sim://?realtime=0: the same seed and serials as the
+/// service's sim://), saved in @p dir.
 void store_pose_calibration(const std::string &dir) {
-  gk_device *d = nullptr;
-  ASSERT_EQ(gk_device_open(&d, "sim://?realtime=0"), GK_OK) << last_error();
-  ASSERT_EQ(gk_calibration_start(d, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH), GK_OK);
-  ASSERT_EQ(gk_device_start(d), GK_OK);
-  const auto deadline = std::chrono::steady_clock::now() + 60s;
-  gk_hand_pose pose = GK_HAND_POSE_INIT;
-  while (gk_device_get_latest_pose(d, GK_SIDE_LEFT, &pose) != GK_OK ||
-         gk_device_get_latest_pose(d, GK_SIDE_RIGHT, &pose) != GK_OK) {
-    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "no pose calibration";
-    std::this_thread::sleep_for(10ms);
-  }
-  gk_device_stop(d);
-  ASSERT_EQ(gk_calibration_save(d, dir.c_str()), GK_OK) << last_error();
-  gk_device_close(d);
+  gk::test::store_sim_pose_calibration("sim://?realtime=0", dir);
 }
 
 /// What the pose callback saw, in order, and what pose_at answered inside it for its own time
