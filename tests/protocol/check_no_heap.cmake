@@ -15,9 +15,11 @@ set(allowed memchr memcpy memmove memset strlen strcmp __stack_chk_fail _GLOBAL_
 # docs/service-protocol.md "The ring") maps the service's memfd read-only and waits on its futex.
 # Only glovekitd and the service:// client link it, never the firmware; it allocates nothing.
 # clock_gettime: FUTEX_WAIT_BITSET takes an absolute CLOCK_MONOTONIC deadline (the reader's
-# backstop wait, "Waking" there); nanosleep: attaching waits out a writer preempted mid-record.
+# backstop wait, "Waking" there); nanosleep: attaching waits out a writer preempted mid-record;
+# clock_nanosleep: a pacing reader sleeps on its own timer until its next record is due, and
+# prctl sets that reader thread's timer slack (PR_SET_TIMERSLACK; "Waking", pacing).
 set(ring_object gk_service_proto_ring.c.o)
-set(ring_allowed fstat fcntl mmap munmap syscall clock_gettime nanosleep)
+set(ring_allowed fstat fcntl mmap munmap syscall clock_gettime nanosleep clock_nanosleep prctl)
 set(object "")
 foreach(sym IN LISTS symbols)
   string(STRIP "${sym}" sym)
