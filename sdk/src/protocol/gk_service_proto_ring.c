@@ -497,12 +497,14 @@ void gk_svc_ring_wake_all(gk_svc_ring_writer *writer) {
 #endif
 }
 
+#if defined(__linux__)
 static struct timespec ring_timespec(int64_t t_ns) {
   struct timespec ts;
   ts.tv_sec = (time_t)(t_ns / 1000000000);
   ts.tv_nsec = (long)(t_ns % 1000000000);
   return ts;
 }
+#endif
 
 int gk_svc_ring_wait(gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns) {
 #if defined(__linux__)
