@@ -61,8 +61,9 @@ bool store_pose_calibration(const std::string &dir) {
 
 void BM_ServicePoseMotion(benchmark::State &state) {
   gk_init(nullptr);
-  char pattern[] = "/tmp/gkbench-motion-XXXXXX";
-  const std::string dir = ::mkdtemp(pattern) != nullptr ? pattern : "";
+  // Under the system's temporary directory ($TMPDIR, else /tmp), unique to this run.
+  std::string pattern = (std::filesystem::temp_directory_path() / "gkbench-motion-XXXXXX").string();
+  const std::string dir = ::mkdtemp(pattern.data()) != nullptr ? pattern : "";
   gk_device *d = nullptr;
   if (dir.empty() || !store_pose_calibration(dir) ||
       gk_device_open(&d, "sim://?realtime=0&side=left") != GK_OK ||

@@ -9,6 +9,7 @@
 #include "support/sim_pose_calibration.hpp"
 
 #include <gtest/gtest.h>
+#include <stdlib.h>
 
 #include <chrono>
 #include <condition_variable>
@@ -104,8 +105,9 @@ class PoseMotion : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_EQ(gk_init(nullptr), GK_OK);
-    char pattern[] = "/tmp/gkmotion-XXXXXX";
-    ASSERT_NE(::mkdtemp(pattern), nullptr);
+    // Under the system's temporary directory ($TMPDIR, else /tmp), unique to this process.
+    std::string pattern = (std::filesystem::temp_directory_path() / "gkmotion-XXXXXX").string();
+    ASSERT_NE(::mkdtemp(pattern.data()), nullptr) << pattern;
     dir_ = pattern;
   }
   void TearDown() override {
