@@ -15,4 +15,14 @@ gk_test(gk_skeleton_geometry_tests SOURCES geometry_test.cpp LIBS gk_skeleton)
 # The solver's results on a fixed hard input, written by one build and compared by another
 # (docs/joint-angles.md "Cost of a solve").
 add_executable(gk_solve_compare solve_compare.cpp)
-target_link_libraries(gk_solve_compare PRIVATE gk_skeleton gk_sim gk_warnings)
+target_link_libraries(gk_solve_compare PRIVATE gk_skeleton gk_sim gk_files gk_warnings)
+# Its input from outside: a directory and a file that is not one of its records are refused with
+# the reason (exit 1), never read as solves.
+add_test(NAME skeleton.solve_compare_refuses_a_directory
+  COMMAND gk_solve_compare --compare ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME skeleton.solve_compare_refuses_a_foreign_file
+  COMMAND gk_solve_compare --compare ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
+set_tests_properties(skeleton.solve_compare_refuses_a_directory PROPERTIES LABELS skeleton
+  PASS_REGULAR_EXPRESSION "is a directory, not a regular file")
+set_tests_properties(skeleton.solve_compare_refuses_a_foreign_file PROPERTIES LABELS skeleton
+  PASS_REGULAR_EXPRESSION "not a solve record of this program's input")

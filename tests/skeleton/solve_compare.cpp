@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -32,6 +33,7 @@
 
 #include "sim/glove_sim.hpp"
 #include "skeleton/solver.hpp"
+#include "util/files.hpp"
 
 namespace {
 
@@ -137,30 +139,45 @@ Record solve_all() {
   return rec;
 }
 
-bool write_file(const std::string &path, const Record &rec) {
-  std::FILE *f = std::fopen(path.c_str(), "wb");
-  if (!f) return false;
+// Through the project's one reader and writer (sdk/src/util/files.hpp): a regular file only,
+// replaced whole; @p error gets "<path>: <reason>" on failure.
+bool write_record(const std::string &path, const Record &rec, std::string &error) {
   const std::uint64_t n = rec.values.size();
-  bool ok = std::fwrite(&n, sizeof n, 1, f) == 1 &&
-            std::fwrite(rec.values.data(), sizeof(double), n, f) == n &&
-            std::fwrite(rec.flags.data(), 1, rec.flags.size(), f) == rec.flags.size();
-  ok = std::fclose(f) == 0 && ok;
-  return ok;
+  std::string bytes(sizeof n + n * sizeof(double) + rec.flags.size(), '\0');
+  std::memcpy(bytes.data(), &n, sizeof n);
+  std::memcpy(bytes.data() + sizeof n, rec.values.data(), n * sizeof(double));
+  std::memcpy(bytes.data() + sizeof n + n * sizeof(double), rec.flags.data(), rec.flags.size());
+  const auto failed = gk::files::write_file(path, bytes, gk::files::FileMode::Shared);
+  if (failed) error = failed->message;
+  return !failed;
 }
 
-bool read_file(const std::string &path, Record &rec, std::size_t flags_count) {
-  std::FILE *f = std::fopen(path.c_str(), "rb");
-  if (!f) return false;
-  std::uint64_t n = 0;
-  bool ok = std::fread(&n, sizeof n, 1, f) == 1 && n < (std::uint64_t{1} << 30);
-  if (ok) {
-    rec.values.resize(n);
-    rec.flags.resize(flags_count);
-    ok = std::fread(rec.values.data(), sizeof(double), n, f) == n &&
-         std::fread(rec.flags.data(), 1, flags_count, f) == flags_count;
+bool read_record(const std::string &path, Record &rec, std::size_t flags_count,
+                 std::string &error) {
+  constexpr std::size_t kMaxBytes = std::size_t{1} << 30;
+  const gk::files::ReadResult read = gk::files::read_file(path, kMaxBytes, "solve record");
+  if (!read.contents) {
+    error = read.error->message;
+    return false;
   }
-  std::fclose(f);
-  return ok;
+  const std::string &bytes = *read.contents;
+  std::uint64_t n = 0;
+  if (bytes.size() < sizeof n) {
+    error = path + ": too short for a solve record";
+    return false;
+  }
+  std::memcpy(&n, bytes.data(), sizeof n);
+  if (n > kMaxBytes / sizeof(double) ||
+      bytes.size() != sizeof n + n * sizeof(double) + flags_count) {
+    error = path + ": not a solve record of this program's input (size " +
+            std::to_string(bytes.size()) + " bytes)";
+    return false;
+  }
+  rec.values.resize(n);
+  rec.flags.resize(flags_count);
+  std::memcpy(rec.values.data(), bytes.data() + sizeof n, n * sizeof(double));
+  std::memcpy(rec.flags.data(), bytes.data() + sizeof n + n * sizeof(double), flags_count);
+  return true;
 }
 
 // The angle of a^-1 b, by atan2 (acos loses half the digits near 0).
@@ -187,15 +204,21 @@ int main(int argc, char **argv) {
   const Record now = solve_all();
   const std::size_t solves = now.values.size() / kValuesPerSolve;
   if (verb == "--write") {
-    if (!write_file(path, now)) {
-      std::fprintf(stderr, "gk_solve_compare: cannot write %s\n", path.c_str());
+    std::string error;
+    if (!write_record(path, now, error)) {
+      std::fprintf(stderr, "gk_solve_compare: cannot write %s\n", error.c_str());
       return 1;
     }
     std::printf("%zu solves written to %s\n", solves, path.c_str());
     return 0;
   }
   Record old;
-  if (!read_file(path, old, now.flags.size()) || old.values.size() != now.values.size()) {
+  std::string error;
+  if (!read_record(path, old, now.flags.size(), error)) {
+    std::fprintf(stderr, "gk_solve_compare: %s\n", error.c_str());
+    return 1;
+  }
+  if (old.values.size() != now.values.size()) {
     std::fprintf(stderr, "gk_solve_compare: %s is not a file of %zu solves\n", path.c_str(),
                  solves);
     return 1;
