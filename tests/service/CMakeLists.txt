@@ -65,6 +65,6 @@ if(TARGET glovekitd)
                                 ${PROJECT_SOURCE_DIR}/samples/service/pose_motion.cpp)
     gk_bench_sources(${gk_motion_bench_sources} LIBS gk_protocol)
     set_source_files_properties(${gk_motion_bench_sources} TARGET_DIRECTORY gk_bench
-      PROPERTIES INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/samples)
+      PROPERTIES INCLUDE_DIRECTORIES "${PROJECT_SOURCE_DIR}/samples;${PROJECT_SOURCE_DIR}/tests")
   endif()
 endif()

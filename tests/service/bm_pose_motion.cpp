@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "service/pose_motion.hpp"
+#include "support/sim_pose_calibration.hpp"
 
 namespace {
 
@@ -42,33 +43,21 @@ struct Timed {
   }
 };
 
-bool store_pose_calibration(const std::string &dir) {
-  gk_device *d = nullptr;
-  if (gk_device_open(&d, "sim://?realtime=0&side=left") != GK_OK) return false;
-  gk_calibration_start(d, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH);
-  gk_device_start(d);
-  gk_hand_pose pose = GK_HAND_POSE_INIT;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (gk_device_get_latest_pose(d, GK_SIDE_LEFT, &pose) != GK_OK &&
-         std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  gk_device_stop(d);
-  const bool saved = gk_calibration_save(d, dir.c_str()) == GK_OK;
-  gk_device_close(d);
-  return saved;
-}
-
 void BM_ServicePoseMotion(benchmark::State &state) {
   gk_init(nullptr);
   // Under the system's temporary directory ($TMPDIR, else /tmp), unique to this run.
   std::string pattern = (std::filesystem::temp_directory_path() / "gkbench-motion-XXXXXX").string();
   const std::string dir = ::mkdtemp(pattern.data()) != nullptr ? pattern : "";
+  constexpr const char *kUri = "sim://?realtime=0&side=left";
   gk_device *d = nullptr;
-  if (dir.empty() || !store_pose_calibration(dir) ||
-      gk_device_open(&d, "sim://?realtime=0&side=left") != GK_OK ||
-      gk_calibration_load(d, dir.c_str()) != GK_OK) {
-    state.SkipWithError(gk_last_error_message());
+  std::string error = dir.empty() ? "mkdtemp failed"
+                                  : gk::test::store_sim_pose_calibration(kUri, dir, {GK_SIDE_LEFT});
+  if (error.empty() &&
+      (gk_device_open(&d, kUri) != GK_OK || gk_calibration_load(d, dir.c_str()) != GK_OK)) {
+    error = gk_last_error_message();
+  }
+  if (!error.empty()) {
+    state.SkipWithError(error.c_str());
     if (d != nullptr) gk_device_close(d);
     gk_shutdown();
     return;

@@ -118,7 +118,9 @@ class PoseMotion : public ::testing::Test {
   }
 
   /// The simulator's pose calibration, run faster than real time, saved in dir_.
-  void store_pose_calibration(const char *uri) { gk::test::store_sim_pose_calibration(uri, dir_); }
+  void store_pose_calibration(const char *uri) {
+    ASSERT_EQ(gk::test::store_sim_pose_calibration(uri, dir_), "");
+  }
 
   /// Streams @p uri with the stored calibration; at pose @p pause_at loads it again (a new pose
   /// calibration: the engine's history starts afresh), then runs to @p total poses.

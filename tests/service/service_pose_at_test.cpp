@@ -29,7 +29,7 @@ std::string last_error() { return gk_last_error_message(); }
 /// The simulated gloves' pose calibration (sim://?realtime=0: the same seed and serials as the
 /// service's sim://), saved in @p dir.
 void store_pose_calibration(const std::string &dir) {
-  gk::test::store_sim_pose_calibration("sim://?realtime=0", dir);
+  ASSERT_EQ(gk::test::store_sim_pose_calibration("sim://?realtime=0", dir), "");
 }
 
 /// What the pose callback saw, in order, and what pose_at answered inside it for its own time
