@@ -2,7 +2,7 @@
 # Accuracy of the fusion filters on real recordings with optical ground truth (data/broad/).
 # gk_eval_broad is built by default; the eval.broad test runs only where the data exists.
 add_executable(gk_eval_broad eval_broad.cpp)
-target_link_libraries(gk_eval_broad PRIVATE gk_fusion gk_warnings)
+target_link_libraries(gk_eval_broad PRIVATE gk_fusion gk_files gk_warnings)
 target_include_directories(gk_eval_broad PRIVATE ${PROJECT_SOURCE_DIR}/samples)
 target_compile_definitions(gk_eval_broad PRIVATE GK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -21,6 +21,12 @@ if(EXISTS "${GK_BROAD_DIR}")
            COMMAND gk_eval_broad "${GK_BROAD_DIR}" --cross-validate --only 05_)
   set_tests_properties(eval.broad_cross_validate_one_trial PROPERTIES LABELS "eval" TIMEOUT 60
                        PASS_REGULAR_EXPRESSION "--cross-validate needs at least two trials")
+  # --trace into a directory that does not exist: a clear error, no file, exit 1.
+  add_test(NAME eval.broad_trace_refuses_a_missing_directory
+           COMMAND gk_eval_broad "${GK_BROAD_DIR}" --only 05_ --trace 05_
+                   "${CMAKE_CURRENT_BINARY_DIR}/no-such-dir/trace.csv")
+  set_tests_properties(eval.broad_trace_refuses_a_missing_directory PROPERTIES LABELS "eval"
+                       TIMEOUT 60 PASS_REGULAR_EXPRESSION "--trace: .*does not exist")
 endif()
 
 # The whole pipeline on the simulator (sensor calibration, QEKF, pose calibration, solver) scored

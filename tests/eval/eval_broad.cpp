@@ -31,6 +31,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -42,8 +43,19 @@
 #include "common/imu_csv.hpp"
 #include "fusion/madgwick.hpp"
 #include "fusion/qekf.hpp"
+#include "util/files.hpp"
 
 namespace {
+
+/// printf into the end of @p out.
+[[gnu::format(printf, 2, 3)]] void append_format(std::string &out, const char *format, ...) {
+  char line[256];
+  va_list args;
+  va_start(args, format);
+  const int n = std::vsnprintf(line, sizeof line, format, args);
+  va_end(args);
+  if (n > 0) out.append(line, std::min(static_cast<std::size_t>(n), sizeof line - 1));
+}
 
 using gk::fusion::Madgwick;
 using gk::fusion::MadgwickParams;
@@ -186,7 +198,7 @@ int gyro_scale(const std::string &name, const std::vector<Sample> &samples) {
 
 template <typename Filter, typename Step>
 ErrorAccumulator run(const std::vector<Sample> &samples, Filter &filter, Step step,
-                     std::FILE *trace = nullptr) {
+                     std::string *trace = nullptr) {
   ErrorAccumulator acc;
   for (const Sample &s : samples) {
     const auto out = step(filter, s);
@@ -198,17 +210,17 @@ ErrorAccumulator run(const std::vector<Sample> &samples, Filter &filter, Step st
         if (e.w() < 0) e.coeffs() *= -1.0;
         h = 2.0 * std::atan2(e.z(), e.w());  // signed, for the trace
       }
-      std::fprintf(trace, "%d,%.3f,%.3f,%.3f,%u", s.scored ? 1 : 0, t * kRadToDeg, h * kRadToDeg,
-                   i * kRadToDeg, out.status);
+      append_format(*trace, "%d,%.3f,%.3f,%.3f,%u", s.scored ? 1 : 0, t * kRadToDeg, h * kRadToDeg,
+                    i * kRadToDeg, out.status);
       if constexpr (requires { out.mag_offset_uT; }) {
-        std::fprintf(trace, ",%.5f,%.5f,%.5f,%.2f,%.2f,%.2f", out.gyro_bias_rad_s.x(),
-                     out.gyro_bias_rad_s.y(), out.gyro_bias_rad_s.z(), out.mag_offset_uT.x(),
-                     out.mag_offset_uT.y(), out.mag_offset_uT.z());
+        append_format(*trace, ",%.5f,%.5f,%.5f,%.2f,%.2f,%.2f", out.gyro_bias_rad_s.x(),
+                      out.gyro_bias_rad_s.y(), out.gyro_bias_rad_s.z(), out.mag_offset_uT.x(),
+                      out.mag_offset_uT.y(), out.mag_offset_uT.z());
         const auto &P = filter.state().P;
-        std::fprintf(trace, ",%.3g,%.3g,%.3g", std::sqrt(P(3, 3)), std::sqrt(P(4, 4)),
-                     std::sqrt(P(5, 5)));
+        append_format(*trace, ",%.3g,%.3g,%.3g", std::sqrt(P(3, 3)), std::sqrt(P(4, 4)),
+                      std::sqrt(P(5, 5)));
       }
-      std::fputc('\n', trace);
+      trace->push_back('\n');
     }
     if (s.scored) acc.add(out.q_enu_from_imu, s.ref);
   }
@@ -599,18 +611,23 @@ int main(int argc, char **argv) {
     TrialResult tr;
     tr.name = lt.name;
 
-    std::FILE *trace = nullptr;
-    if (!trace_match.empty() && tr.name.find(trace_match) != std::string::npos) {
-      trace = std::fopen(trace_path.c_str(), "w");
-    }
+    // The trace of the (last) matching trial, written through gk_files like every file the
+    // project writes: in place only when complete, an unwritable path a clear error.
+    std::string trace;
+    const bool traced = !trace_match.empty() && tr.name.find(trace_match) != std::string::npos;
     {
       Qekf<double> f(params);
       tr.qekf9 = run(
           samples, f,
           [](Qekf<double> &k, const Sample &s) { return k.update(s.gyro, s.acc, s.mag, s.dt); },
-          trace);
+          traced ? &trace : nullptr);
     }
-    if (trace) std::fclose(trace);
+    if (traced) {
+      if (auto e = gk::files::write_file(trace_path, trace, gk::files::FileMode::Shared)) {
+        std::fprintf(stderr, "gk_eval_broad: --trace: %s\n", e->message.c_str());
+        return 1;
+      }
+    }
     {
       QekfParams p6 = params;
       p6.use_magnetometer = false;
