@@ -67,7 +67,11 @@ struct Last {
 
 bool is_header(std::string_view first_line) {
   if (!first_line.empty() && first_line.back() == '\r') first_line.remove_suffix(1);
-  return trim(first_line) == kHeader;
+  // Field by field, each trimmed, as the rows are read (docs/formats.md "CSV text": spaces and
+  // tabs around a field are ignored, in the header too).
+  std::array<std::string_view, kColumns> names{};
+  if (csv::split_fields(first_line, names) != kColumns) return false;
+  return std::equal(names.begin(), names.end(), kColumnNames.begin());
 }
 
 void Frame::to_units(gk_unit_sample (&out)[GK_UNITS_PER_SIDE]) const {

@@ -164,6 +164,21 @@ TEST(RawImuCsv, ReadsAValidFile) {
   EXPECT_EQ(file.frames[2].t_us, 10'000);
 }
 
+// docs/formats.md "CSV text": spaces and tabs around a field are ignored, the header's too (it
+// was compared as a whole line: " t_s , side ,..." was refused as "12 columns, not 12").
+TEST(RawImuCsv, SpacesAroundTheHeadersFieldsAreIgnored) {
+  std::string spaced;
+  for (char c : std::string(gk::raw_imu_csv::kHeader))
+    spaced += c == ',' ? std::string(" ,\t") : std::string(1, c);
+  spaced = " " + spaced + " \r\n";
+  EXPECT_TRUE(gk::raw_imu_csv::is_header(spaced.substr(0, spaced.size() - 1)));
+  const auto file = gk::raw_imu_csv::parse(spaced + raw_frame("0", "left"), "imu.csv");
+  EXPECT_EQ(file.frames.size(), 1u);
+  EXPECT_FALSE(gk::raw_imu_csv::is_header("t_s,side,unit"));
+  raw_error(std::string(gk::raw_imu_csv::kHeader) + ", extra\n" + raw_frame("0", "left"), 1,
+            "it has 13 columns, not 12");
+}
+
 TEST(RawImuCsv, NumbersAreDecimalFiniteAndInRange) {
   const std::string h = kRawHeader;
   // The hand is the third row of the frame: line 4.
