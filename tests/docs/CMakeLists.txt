@@ -7,6 +7,10 @@
 #                 screenshots not blank, the pages' text, titles and links there (about 20 s
 #                 wall, 3 s CPU: Chromium's start); the PNGs stay in tests/docs/work
 #   sample.first_pose (samples/c) the first program the main page shows, run
+#   docs.format_*  the files the glovekit CLI writes, read by readers written only from the docs'
+#                 text (tests/docs/doc_formats.py), and files written from the docs read back by
+#                 the CLI; the documented frames, signs and zeros (tests/docs/formats_test.py,
+#                 1 to 3 s each)
 #
 # Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
 # `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.
@@ -17,6 +21,16 @@ endif()
 add_test(NAME docs.guides
          COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/guides_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs.guides PROPERTIES LABELS docs)
+
+if(TARGET glovekit_cli)
+  foreach(name IN ITEMS gkrec gkrec_written pose_csv angles_csv raw_imu_csv calibration_file
+                        conventions)
+    add_test(NAME docs.format_${name}
+             COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/formats_test.py
+                     $<TARGET_FILE:glovekit_cli> ${PROJECT_SOURCE_DIR} ${name})
+    set_tests_properties(docs.format_${name} PROPERTIES LABELS docs TIMEOUT 120)
+  endforeach()
+endif()
 
 find_package(Doxygen 1.9 QUIET)
 find_program(GK_CHROMIUM NAMES chromium chromium-browser)
