@@ -35,6 +35,15 @@ from . import firmware
 
 __version__ = "0.12.1"
 
+
+def __getattr__(name):
+    """``glovekit.plots`` after a plain ``import glovekit`` (docs/cli.md's one-liner uses it),
+    imported on first use so that matplotlib stays optional for everything else."""
+    if name == "plots":
+        import importlib
+        return importlib.import_module(__name__ + ".plots")
+    raise AttributeError("module 'glovekit' has no attribute %r" % name)
+
 UNITS_PER_SIDE = capi.GK_UNITS_PER_SIDE
 JOINT_COUNT = capi.GK_JOINT_COUNT
 DOF_COUNT = capi.GK_DOF_COUNT
