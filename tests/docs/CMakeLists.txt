@@ -11,6 +11,8 @@
 #                 text (tests/docs/doc_formats.py), and files written from the docs read back by
 #                 the CLI; the documented frames, signs and zeros (tests/docs/formats_test.py,
 #                 1 to 3 s each)
+#   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
+#                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
 #
 # Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
 # `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.
@@ -30,6 +32,10 @@ if(TARGET glovekit_cli)
                      $<TARGET_FILE:glovekit_cli> ${PROJECT_SOURCE_DIR} ${name})
     set_tests_properties(docs.format_${name} PROPERTIES LABELS docs TIMEOUT 120)
   endforeach()
+  add_test(NAME docs.examples
+           COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.py
+                   $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs.examples PROPERTIES LABELS docs TIMEOUT 300)
 endif()
 
 find_package(Doxygen 1.9 QUIET)
