@@ -11,6 +11,8 @@
 #                 text (tests/docs/doc_formats.py), and files written from the docs read back by
 #                 the CLI; the documented frames, signs and zeros (tests/docs/formats_test.py,
 #                 1 to 3 s each)
+#   docs.cli_options  every option of every glovekit command's --help is in docs/cli.md and
+#                 every option docs/cli.md gives is in --help (tests/docs/cli_options_test.py)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
 #
@@ -32,6 +34,10 @@ if(TARGET glovekit_cli)
                      $<TARGET_FILE:glovekit_cli> ${PROJECT_SOURCE_DIR} ${name})
     set_tests_properties(docs.format_${name} PROPERTIES LABELS docs TIMEOUT 120)
   endforeach()
+  add_test(NAME docs.cli_options
+           COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/cli_options_test.py
+                   $<TARGET_FILE:glovekit_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs.cli_options PROPERTIES LABELS docs)
   add_test(NAME docs.examples
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.py
                    $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
