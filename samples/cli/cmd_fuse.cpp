@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // glovekit fuse --input FILE.csv --output OUT.csv [--no-mag]: the engine's orientation filter over
-// a recorded IMU, causally, one output row per input row (docs/fusion.md).
+// a recorded IMU, causally, one output row per input row (the filter: docs/fusion.md; the input:
+// docs/formats.md "IMU CSV (BROAD layout)").
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -21,7 +22,8 @@ namespace {
 /// The columns fuse reads (common/imu_csv.hpp), for the messages that refuse other CSVs.
 constexpr const char *kFuseColumns =
     "t_s, gyr_x_rad_s, gyr_y_rad_s, gyr_z_rad_s, acc_x_m_s2, acc_y_m_s2, acc_z_m_s2 and "
-    "optionally mag_x_uT, mag_y_uT, mag_z_uT: one IMU, one row per sample (docs/fusion.md)";
+    "optionally mag_x_uT, mag_y_uT, mag_z_uT: one IMU, one row per sample (docs/formats.md \"IMU "
+    "CSV (BROAD layout)\")";
 
 /// Refuses a CSV of several IMUs before it is read: its rows would all be fed into one filter
 /// (the 36 units of `sim --imu-csv` gave 72 000 meaningless quaternions). Such a file names its
@@ -62,7 +64,9 @@ void register_fuse(CLI::App &app) {
   };
   auto o = std::make_shared<Options>();
   auto *cmd = app.add_subcommand(
-      "fuse", "Orientation of one IMU from a CSV recording (columns of docs/fusion.md)");
+      "fuse",
+      "Orientation of one IMU from a CSV recording (columns: docs/formats.md \"IMU CSV (BROAD "
+      "layout)\"; the filter: docs/fusion.md)");
   cmd->add_option("--input", o->input, "CSV with t_s, gyr_*_rad_s, acc_*_m_s2[, mag_*_uT]")
       ->required();
   cmd->add_option("--output", o->output, "CSV to write: t_s,qw,qx,qy,qz (q_enu_from_imu)")
