@@ -6,12 +6,13 @@ from a pipe here. Default sensor errors throughout, an empty calibration directo
   recenter_test.py GLOVEKIT CASE
   refused_without_pose: r before any pose calibration -> "re-centre refused: ... no pose
       calibration yet", and the stream goes on to its end (exit 0).
-  after_the_pose_calibration: motion=calibration in real time: the pose calibration finishes by
-      itself after the two holds; r at 12 s, in the rest pose that follows (arms hanging, still)
-      -> "re-centred: forward turned ... deg". Needs the pose calibration to find its holds on
-      default sensor errors (issue 19 item 1).
+  after_the_pose_calibration: docs/cli.md's pipe example, as written there: motion=calibration in
+      real time: the pose calibration finishes by itself after the two holds; r at 12 s, in the
+      rest pose that follows (arms hanging, still) -> "re-centred: forward turned ... deg". Needs
+      the pose calibration to find its holds on default sensor errors (issue 19 item 1).
 """
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -50,8 +51,13 @@ def main():
               "the key's help line is missing:\n" + out[-3000:])
         check("final statistics:" in out, "the stream did not go on to its end")
     elif case == "after_the_pose_calibration":
-        out = stream_with_key(glovekit, "sim://?side=right&motion=calibration&duration=20", 1500,
-                              12.0)
+        doc = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "docs",
+                           "cli.md")
+        with open(doc, encoding="utf-8") as f:
+            m = re.search(r'`\(sleep ([\d.]+); echo r; sleep [\d.]+\) \| glovekit stream "([^"]+)" '
+                          r'--pose --frames (\d+)`', f.read())
+        check(m is not None, "docs/cli.md has no re-centre pipe example")
+        out = stream_with_key(glovekit, m.group(2), int(m.group(3)), float(m.group(1)))
         check("re-centred: forward turned " in out, "no re-centre shown:\n" + out[-3000:])
     else:
         sys.exit(f"unknown case {case}")
