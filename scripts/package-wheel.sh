@@ -6,7 +6,7 @@
 #
 # Usage: scripts/package-wheel.sh LIBRARY OUT_DIR
 #   LIBRARY  libglovekit.so.MAJOR.MINOR.PATCH (or a link to it), e.g. from the release preset:
-#            build/release/sdk/src/capi/libglovekit.so.0.11.0
+#            build/release/sdk/src/capi/libglovekit.so.*.*.*
 # Writes OUT_DIR/glovekit-VERSION-py3-none-linux_<arch>.whl with glovekit/libglovekit.so.MAJOR
 # inside, and prints its path. The source tree is not touched (the build runs on a copy).
 # The library links Debian's libhidapi-hidraw0, libusb-1.0-0 and libsodium23: the wheel is for

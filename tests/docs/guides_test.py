@@ -115,6 +115,36 @@ def check_filter(docs):
     print("filter: %d lines as expected" % len(expected))
 
 
+def check_versions(source):
+    """A file name with a version in it (a library, a wheel, a package) that a newcomer copies
+    from a README or guide is of this version (sdk/include/glovekit/glovekit.h): the Python
+    README's wheel commands named 0.11.0 in 0.12.1."""
+    with open(os.path.join(source, "sdk", "include", "glovekit", "glovekit.h"),
+              encoding="utf-8") as f:
+        header = f.read()
+    version = ".".join(re.search(r"#define GK_VERSION_%s +(\d+)" % part, header).group(1)
+                       for part in ("MAJOR", "MINOR", "PATCH"))
+    files = [os.path.join(source, "README.md")]
+    files += [os.path.join(source, "docs", f) for f in os.listdir(os.path.join(source, "docs"))
+              if f.endswith(".md")]
+    bindings = os.path.join(source, "bindings")
+    files += [os.path.join(bindings, d, "README.md") for d in sorted(os.listdir(bindings))
+              if os.path.isfile(os.path.join(bindings, d, "README.md"))]
+    named = re.compile(r"(?:libglovekit\.so\.|glovekit-|glovekit\.unity-|glovekit-tools_|"
+                       r"libglovekit0_)(\d+\.\d+\.\d+)")
+    count = 0
+    for path in files:
+        with open(path, encoding="utf-8") as f:
+            for n, line in enumerate(f, 1):
+                for v in named.findall(line):
+                    count += 1
+                    if v != version:
+                        fail("%s:%d: names version %s in a file name; this is %s (use a glob "
+                             "or the current version)" % (os.path.relpath(path, source), n, v,
+                                                          version))
+    print("versions: %d versioned file names checked against %s" % (count, version))
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit("usage: guides_test.py SOURCE_DIR")
@@ -122,6 +152,7 @@ def main():
     guides = check_chapters(docs)
     check_tables(docs, guides)
     check_filter(docs)
+    check_versions(sys.argv[1])
     if failures:
         sys.exit("docs.guides: %d problem(s)" % len(failures))
     print("docs.guides: ok")
