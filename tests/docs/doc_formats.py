@@ -73,7 +73,22 @@ def device_info(packet):
     return {"protocol": (p[0], p[1]), "firmware": (p[4], p[5], struct.unpack("<H", p[6:8])[0]),
             "hardware_id": struct.unpack("<I", p[8:12])[0], "serial": serial,
             "side": "left" if p[36] == 0 else "right", "unit_count": p[39],
-            "rate_hz": struct.unpack("<H", p[40:42])[0]}
+            "rate_hz": struct.unpack("<H", p[40:42])[0],
+            "accel_ng_per_lsb": struct.unpack("<I", p[54:58])[0],
+            "mag_nuT_per_lsb": struct.unpack("<I", p[58:62])[0],
+            "gyro_ndps_per_lsb": struct.unpack("<I", p[50:54])[0],
+            "segments": [p[66 + 3 * i] for i in range(p[39])]}
+
+
+def raw_samples(packet):
+    """docs/protocol.md "RAW_SAMPLES (0x02)": seq, t_us, and per unit the counts as sent."""
+    p = packet[2:]
+    seq, t_us, flags, count = struct.unpack_from("<IQBB", p, 0)
+    units = []
+    for i in range(count):
+        v = struct.unpack_from("<9hB", p, 14 + 19 * i)
+        units.append({"accel": v[0:3], "gyro": v[3:6], "mag": v[6:9], "status": v[9]})
+    return {"seq": seq, "t_us": t_us, "flags": flags, "units": units}
 
 
 # --- docs/recording.md "Layout".
@@ -246,3 +261,68 @@ def mirror_yz(q):
 def rotate(q, v):
     w, x, y, z = qmul(qmul(q, (0.0,) + tuple(v)), (q[0], -q[1], -q[2], -q[3]))
     return (x, y, z)
+
+
+# --- docs/formats.md "Calibration blob (device copy)".
+BLOB_MAGIC = 0x4C434B47
+
+
+class _Reader:
+    def __init__(self, data, at):
+        self.data, self.at = data, at
+
+    def take(self, fmt):
+        v = struct.unpack_from("<" + fmt, self.data, self.at)
+        self.at += struct.calcsize("<" + fmt)
+        return v if len(v) > 1 else v[0]
+
+    def text(self):
+        n = self.take("B")
+        s = self.data[self.at:self.at + n]
+        if len(s) != n:
+            raise ValueError("text runs past the end")
+        self.at += n
+        return s.decode("utf-8")
+
+
+def read_blob(data):
+    """The header, then the body in the documented order; raises ValueError on damage."""
+    if len(data) < 16:
+        raise ValueError("shorter than the header")
+    magic, major, minor, flags, length, crc = struct.unpack_from("<IBBHII", data, 0)
+    if magic != BLOB_MAGIC:
+        raise ValueError("magic %#x" % magic)
+    if length < 16 or length > len(data):
+        raise ValueError("length %d" % length)
+    if crc32c(data[:12] + data[16:length]) != crc:
+        raise ValueError("CRC")
+    r = _Reader(data[:length], 16)
+    blob = {"version": (major, minor), "flags": flags, "length": length}
+    blob["side"] = r.take("B")
+    blob["serial"] = r.text()
+    blob["created"] = r.take("q")
+    blob["library_version"] = r.text()
+    blob["firmware_version"] = r.text()
+    blob["hardware_id"] = r.take("I")
+    mask = blob["unit_mask"] = r.take("I")
+    units = {}
+    for s in range(32):
+        if not mask & (1 << s):
+            continue
+        u = {"gyro_range": r.take("B"), "accel_range": r.take("B"), "asa": r.take("3B")}
+        for sensor in ("accel", "gyro", "mag"):
+            u[sensor] = {"correction": r.take("9f"), "bias": r.take("3f")}
+        u["field_norm_uT"] = r.take("f")
+        u["quality"] = r.take("5f")
+        u["accepted"] = r.take("B")
+        u["reason"] = r.text()
+        units[s] = u
+    blob["units"] = units
+    blob["pose_present"] = r.take("B")
+    if blob["pose_present"]:
+        pose = {"created": r.take("q"), "q_world_from_body": r.take("4f")}
+        pmask = pose["unit_mask"] = r.take("I")
+        pose["units"] = {s: r.take("4f") for s in range(32) if pmask & (1 << s)}
+        blob["pose"] = pose
+    blob["end"] = r.at
+    return blob

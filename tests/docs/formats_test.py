@@ -9,6 +9,11 @@
                    files field by field; the hello is docs/protocol.md's DEVICE_INFO frame; the
                    wire records' sample frames are the frames `replay` counts; rewritten from
                    the parse, the file is the same bytes
+  wire             `sim --wire`: docs/protocol.md frames, hello first; the counts with the
+                   DEVICE_INFO scales and docs/frames.md's AK8963 axis mapping are the samples
+                   `--imu-csv` writes (--no-errors)
+  calibration_blob docs/formats.md "Calibration blob": the v1 fixture in the documented layout,
+                   sizes and CRC
   gkrec_written    docs/recording.md "Versions", "Damage": files written here (a newer minor
                    with an unknown record kind, 1.0, another major, damaged and cut records)
                    replay, or are refused with the documented offset and no crash
@@ -85,6 +90,11 @@ def replay_frames(name):
         return None, p
     with open(stats, encoding="utf-8") as f:
         s = json.load(f)
+    # docs/cli.md (stream --stats-json): these keys, and the same per side under `sides`.
+    keys = {"frames", "crc_errors", "framing_errors", "bytes_skipped", "gaps", "frames_lost",
+            "bytes", "rate_hz", "disconnects"}
+    check(set(s) == keys | {"sides"} and all(set(v) == keys for v in s["sides"].values()),
+          "%s: --stats-json keys %s" % (name, sorted(s)))
     return {side: v["frames"] for side, v in s["sides"].items()}, p
 
 
@@ -269,6 +279,94 @@ def test_gkrec_written():
         f.write(hdr)
     p = run("replay", path("header.gkrec"), "--fast", "--no-table", expect=1)
     check("byte offset 0" in p.stderr, "a damaged header: %s" % p.stderr.strip())
+
+
+def test_wire():
+    """`sim --wire` (docs/cli.md): the byte stream as a glove sends it, hello first, one file per
+    side; with --no-errors its counts, scaled by DEVICE_INFO and the AK8963 mapped onto the
+    accelerometer axes as docs/frames.md says (imu_x = mag_y, imu_y = mag_x, imu_z = -mag_z),
+    are the error-free samples `--imu-csv` writes of the same run."""
+    run("sim", "--seed", 8, "--duration", 1, "--no-errors", "--wire", path("w.bin"),
+        "--imu-csv", path("w.csv"))
+    _, rows = doc.read_csv_rows(path("w.csv"))
+    truth = {}
+    for r in rows:
+        truth.setdefault((r[1], r[2]), []).append([float(v) for v in r[3:]])
+    for side in ("left", "right"):
+        name = path("w.%s.bin" % side)
+        if not check(os.path.isfile(name), "sim --wire wrote no %s" % name):
+            continue
+        with open(name, "rb") as f:
+            packets, bad = doc.split_frames(f.read())
+        check(bad == 0, "%s: %d bad frames" % (name, bad))
+        info = doc.device_info(packets[0])
+        check(info["side"] == side, "%s: the hello is the %s glove's" % (name, info["side"]))
+        samples = [doc.raw_samples(p) for p in packets[1:] if p[1] == doc.RAW_SAMPLES]
+        check(len(samples) == 100, "%s: %d sample frames for 1 s at 100 Hz" % (name, len(samples)))
+        check(all(b["seq"] == a["seq"] + 1 and b["t_us"] > a["t_us"]
+                  for a, b in zip(samples, samples[1:])), "%s: seq or t_us do not count up" % name)
+        # Mean over the first 50 frames (the still N-pose), beating the noise down.
+        worst_g, worst_uT = 0.0, 0.0
+        for i, segment in enumerate(info["segments"]):
+            want = truth[(side, doc.SEGMENTS[segment])][:50]
+            got = [u["units"][i] for u in samples[:50]]
+            acc = [sum(g["accel"][a] for g in got) / 50 * info["accel_ng_per_lsb"] * 1e-9
+                   for a in range(3)]
+            mag = [sum(g["mag"][a] for g in got) / 50 * info["mag_nuT_per_lsb"] * 1e-9
+                   for a in range(3)]
+            mag_imu = (mag[1], mag[0], -mag[2])
+            acc_true = [sum(w[3 + a] for w in want) / 50 / 9.80665 for a in range(3)]
+            mag_true = [sum(w[6 + a] for w in want) / 50 for a in range(3)]
+            worst_g = max(worst_g, max(abs(a - b) for a, b in zip(acc, acc_true)))
+            worst_uT = max(worst_uT, max(abs(a - b) for a, b in zip(mag_imu, mag_true)))
+        check(worst_g < 0.01, "%s: accelerometer counts x scale differ from the samples by "
+              "%.4f g" % (name, worst_g))
+        check(worst_uT < 1.0, "%s: AK8963 counts mapped as docs/frames.md says differ from the "
+              "samples by %.2f uT" % (name, worst_uT))
+        print("%s: %d frames; accel within %.4f g, mag within %.2f uT" %
+              (name, len(samples), worst_g, worst_uT))
+
+
+def test_calibration_blob():
+    """tests/store/data/calibration_blob_v1.bin, the blob every reader must read, in the layout
+    and size docs/formats.md "Calibration blob (device copy)" gives."""
+    with open(os.path.join(SOURCE, "tests", "store", "data", "calibration_blob_v1.bin"),
+              "rb") as f:
+        data = f.read()
+    try:
+        blob = doc.read_blob(data)
+    except (ValueError, struct.error) as e:
+        check(False, "the v1 blob does not read in the documented layout: %s" % e)
+        return
+    check(blob["end"] == blob["length"] == len(data), "the documented fields end at %d of %d" %
+          (blob["end"], len(data)))
+    check(blob["version"] == (1, 0) and blob["side"] in (0, 1) and
+          blob["unit_mask"] < 1 << 18, "header or side: %s" % blob)
+    # "A unit takes 175 bytes plus its reason, the pose 29 bytes plus 16 per unit".
+    rest = 16 + 1 + 1 + len(blob["serial"]) + 8 + 1 + len(blob["library_version"]) + 1 + \
+        len(blob["firmware_version"]) + 4 + 4
+    size = rest + sum(175 + len(u["reason"].encode()) for u in blob["units"].values()) + 1
+    if blob["pose_present"]:
+        size += 28 + 16 * len(blob["pose"]["units"])
+    check(size == len(data), "sizes as documented give %d bytes, the blob has %d" %
+          (size, len(data)))
+    for s, u in blob["units"].items():
+        check(u["gyro_range"] <= 3 and u["accel_range"] <= 3 and u["accepted"] in (0, 1),
+              "unit %d: ranges %d, %d" % (s, u["gyro_range"], u["accel_range"]))
+        for sensor in ("accel", "gyro", "mag"):
+            m = u[sensor]["correction"]
+            check(det3([m[0:3], m[3:6], m[6:9]]) > 0, "unit %d %s: det <= 0" % (s, sensor))
+    for s, q in blob.get("pose", {}).get("units", {}).items():
+        check(abs(math.sqrt(sum(c * c for c in q)) - 1) < 1e-6, "pose unit %d: |q| != 1" % s)
+    # Damage: the CRC covers everything but its own field.
+    for at in (5, 20, len(data) - 1):
+        bad = bytearray(data)
+        bad[at] ^= 0x10
+        try:
+            doc.read_blob(bytes(bad))
+            check(False, "a blob damaged at byte %d passes the documented CRC" % at)
+        except ValueError:
+            pass
 
 
 # ------------------------------------------------------------------------------------------
@@ -872,7 +970,7 @@ def test_conventions():
 
 def main():
     global GLOVEKIT, SOURCE, TMP
-    GLOVEKIT, SOURCE, case = sys.argv[1], sys.argv[2], sys.argv[3]
+    GLOVEKIT, SOURCE, case = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2]), sys.argv[3]
     TMP = tempfile.mkdtemp(prefix="gk-docs-%s-" % case)
     try:
         globals()["test_" + case]()
