@@ -955,6 +955,8 @@ def test_conventions():
                           "%s, %s side, %s convention (--limits %s): %s = %.4f, docs say %g" %
                           (what, side, convention, limits, dof, got, expected))
                 check(masks[s] == (1 << 27) - 1, "%s %s: validity %d" % (what, side, masks[s]))
+    check_shoulder()
+    check_pose_csv_validity()
     # The simulator's fist (its truth, through export): the fingers flex positively.
     run("sim", "--seed", 1, "--duration", 4, "--motion", "fist", "--side", "right", "--truth",
         path("fist.csv"))
@@ -966,6 +968,115 @@ def test_conventions():
         hi = max(v[d] for _, v, _ in table)
         check(hi > 30 and lo > -2, "fist: %s from %.1f to %.1f deg, docs: flexion positive" %
               (dof, lo, hi))
+
+
+def mat(q):
+    w, x, y, z = q
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+
+
+def mmul(a, b):
+    return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+
+
+def transpose(a):
+    return [list(r) for r in zip(*a)]
+
+
+def anatomical_shoulder(q_body_from_upper_arm):
+    """docs/joint-angles.md "The shoulder in detail", steps 1-3, as written there."""
+    r_n = mat(doc.qmul(doc.qmul(doc.qaxis(X, -90), doc.qaxis((0, -1, 0), 0)), doc.qaxis(Z, -90)))
+    d = mmul(mat(q_body_from_upper_arm), transpose(r_n))
+    # ISB thorax axes: X anterior (body -Z), Y superior (body +Y), Z right (body +X).
+    b = [[0, 0, -1], [0, 1, 0], [1, 0, 0]]  # rows: the ISB axes in body coordinates
+    d_isb = mmul(mmul(b, d), transpose(b))
+    # D = Rz(flexion) Rx(-abduction) Ry(internal rotation): the Z-X-Y decomposition.
+    x = math.asin(max(-1.0, min(1.0, d_isb[2][1])))
+    flexion = math.atan2(-d_isb[0][1], d_isb[1][1])
+    rotation = math.atan2(-d_isb[2][0], d_isb[2][2])
+    return math.degrees(flexion), -math.degrees(x), math.degrees(rotation)
+
+
+def check_shoulder():
+    """The forward shoulder R = Rx(elevation) R(-Y)(abduction) Rz(rotation) in body axes, and
+    the anatomical angles by the doc's own three steps, on a few arm orientations; the forward
+    pose gives 90, 0, 90 and the simulator's rest pose (-1.45, 0.08, -1.45 rad) 6.9, 4.6, 6.9."""
+    rest = (math.degrees(-1.45), math.degrees(0.08), math.degrees(-1.45))
+    cases = [rest, (20, 30, -50), (-120, 10, -100), (-60, 45, -30), (0, 0, 0)]
+    lines = [doc.POSE_HEADER]
+    for k, (e, a, r) in enumerate(cases):
+        q = doc.qmul(doc.qmul(doc.qaxis(X, e), doc.qaxis((0, -1, 0), a)), doc.qaxis(Z, r))
+        for side in ("left", "right"):
+            qs = q if side == "right" else doc.mirror_yz(q)
+            for j in doc.JOINTS:
+                lines.append("%.6f,%s,%s,0,0,%.6f,%.9f,%.9f,%.9f,%.9f" %
+                             (0.01 * k, side, j, -0.1 * (1 + doc.JOINTS.index(j)), *qs))
+    with open(path("shoulder.csv"), "w", encoding="ascii") as f:
+        f.write("\n".join(lines) + "\n")
+    for convention in ("forward", "anatomical"):
+        run("export", path("shoulder.csv"), "--format", "angles", "--convention", convention,
+            "--out", path("shoulder-%s.csv" % convention))
+    fw = read_angles("shoulder-forward.csv", "forward")
+    an = read_angles("shoulder-anatomical.csv", "anatomical")
+    for (e, a, r), (_, f_values, _), (_, a_values, _) in zip(cases, fw, an):
+        q = doc.qmul(doc.qmul(doc.qaxis(X, e), doc.qaxis((0, -1, 0), a)), doc.qaxis(Z, r))
+        want = anatomical_shoulder(q)
+        for s, side in enumerate(("left", "right")):
+            got_f = f_values[27 * s:27 * s + 3]
+            got_a = a_values[27 * s:27 * s + 3]
+            check(max(abs(x - y) for x, y in zip(got_f, (e, a, r))) < 0.01,
+                  "shoulder %s %s: forward angles %s" % ((e, a, r), side, got_f))
+            check(max(abs(x - y) for x, y in zip(got_a, want)) < 0.01,
+                  "shoulder %s %s: anatomical %s, docs/joint-angles.md's steps give %s" %
+                  ((e, a, r), side, got_a, tuple(round(v, 4) for v in want)))
+    rest = an[0][1][27:30]
+    check(max(abs(x - y) for x, y in zip(rest, (6.9, 4.6, 6.9))) < 0.05,
+          "the simulator's rest pose reads %s anatomically; docs/joint-angles.md: 6.9, 4.6, 6.9"
+          % rest)
+    fwd = an[4][1][27:30]
+    check(max(abs(x - y) for x, y in zip(fwd, (90, 0, 90))) < 0.01,
+          "the forward pose reads %s anatomically; docs: 90, 0, 90" % fwd)
+
+
+def check_pose_csv_validity():
+    """docs/formats.md "Angles CSV": from a pose CSV an angle is valid where its segments have a
+    row (the distal read from `index_tip` when `index_distal` has none); else it holds the
+    side's previous value and its bit is clear."""
+    ident = (1.0, 0.0, 0.0, 0.0)
+    flexed = {j: ident for j in doc.JOINTS}
+    for j in ("index_intermediate", "index_distal", "index_tip"):
+        flexed[j] = doc.qaxis((-1, 0, 0), 30)
+    frames = [(flexed, ()), ({j: ident for j in doc.JOINTS}, ("index_distal",)),
+              ({j: ident for j in doc.JOINTS}, ("index_intermediate",))]
+    lines = [doc.POSE_HEADER]
+    for k, (qs, missing) in enumerate(frames):
+        for j in doc.JOINTS:
+            if j in missing:
+                continue
+            lines.append("%.6f,right,%s,0,0,%.6f,%.9f,%.9f,%.9f,%.9f" %
+                         (0.01 * k, j, -0.1 * (1 + doc.JOINTS.index(j)), *qs[j]))
+    with open(path("missing.csv"), "w", encoding="ascii") as f:
+        f.write("\n".join(lines) + "\n")
+    run("export", path("missing.csv"), "--format", "angles", "--out", path("missing-a.csv"))
+    table = read_angles("missing-a.csv", "forward", ("right",))
+    pip, dip = 13, 14
+    all_valid = (1 << 27) - 1
+    check(len(table) == 3, "missing.csv: %d rows" % len(table))
+    if len(table) == 3:
+        check(table[0][2][0] == all_valid and abs(table[0][1][pip] - 30) < 0.01,
+              "frame 0: PIP %.3f, mask %d" % (table[0][1][pip], table[0][2][0]))
+        check(table[1][2][0] == all_valid and abs(table[1][1][pip]) < 0.01 and
+              abs(table[1][1][dip]) < 0.01,
+              "without index_distal (its tip has a row): PIP %.3f DIP %.3f mask %d" %
+              (table[1][1][pip], table[1][1][dip], table[1][2][0]))
+        check(table[2][2][0] == all_valid & ~(1 << pip) & ~(1 << dip),
+              "without index_intermediate: mask %d, PIP and DIP bits should be clear" %
+              table[2][2][0])
+        check(abs(table[2][1][pip] - table[1][1][pip]) < 0.01,
+              "without index_intermediate the PIP does not hold the previous value: %.3f" %
+              table[2][1][pip])
 
 
 def main():
