@@ -742,11 +742,24 @@ DOC_EXAMPLE_UNIT = {
 
 
 def test_calibration_file():
-    env, config = fresh_config()
+    # "Where": GLOVEKIT_CONFIG_DIR when set and not empty, else an absolute XDG_CONFIG_HOME's
+    # glovekit/, else ~/.config/glovekit; missing directories are made with mode 0700.
+    home = tempfile.mkdtemp(dir=TMP, prefix="home-")
+    xdg = os.path.join(home, "xdg")
+    env = dict(os.environ, GLOVEKIT_CONFIG_DIR="", XDG_CONFIG_HOME=xdg, HOME=home)
     p = run("calibrate", "sim://?motion=wizard&realtime=0", "--yes", env=env)
+    config = os.path.join(xdg, "glovekit")
+    check(os.path.isfile(os.path.join(config, "calibration-SIM-L-0001-left.json")),
+          "with XDG_CONFIG_HOME=%s the file is not in its glovekit/: %s" % (xdg, p.stdout[-300:]))
+    check(os.path.isdir(config) and stat.S_IMODE(os.stat(config).st_mode) == 0o700,
+          "the config directory the store made is not mode 0700")
+    env2 = dict(os.environ, GLOVEKIT_CONFIG_DIR="", XDG_CONFIG_HOME="relative/dir", HOME=home)
+    run("calibrate", "sim://?motion=wizard&realtime=0", "--yes", "--steps", "gyro", env=env2)
+    check(os.path.isfile(os.path.join(home, ".config", "glovekit",
+                                      "calibration-SIM-R-0001-right.json")) and
+          not os.path.exists(os.path.join(TMP, "relative")),
+          "a relative XDG_CONFIG_HOME is not ignored for ~/.config/glovekit")
     version = run("--version").stdout.split()[-1]
-    check(stat.S_IMODE(os.stat(config).st_mode) == 0o700, "config directory mode %o" %
-          stat.S_IMODE(os.stat(config).st_mode))
     for serial, side in (("SIM-L-0001", "left"), ("SIM-R-0001", "right")):
         name = os.path.join(config, "calibration-%s-%s.json" % (serial, side))
         if not check(os.path.isfile(name), "calibrate saved no %s (%s)" % (name, p.stdout[-300:])):
