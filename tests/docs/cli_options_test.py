@@ -84,6 +84,55 @@ def commands_named(sentence):
     return set(re.findall(r"`([a-z][a-z-]*)`", sentence))
 
 
+def check_sim_keys(glovekit, source):
+    """docs/transports.md "sim://": the table's keys are the ones the parser knows (its refusal
+    lists them), docs/cli.md names each, and every default the table gives is the default: a URI
+    of every key at its documented value records the same wire bytes as one without them."""
+    import tempfile
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import doc_formats as doc
+    table = section_text(source, "transports.md", "sim://")
+    rows = re.findall(r"^\| `([a-z_]+)` \| [^|]* \| (`[^`]*`|none) \|", table, re.M)
+    documented = {k: d.strip("`") for k, d in rows}
+    p = subprocess.run([glovekit, "stream", "sim://?no_such_key=1", "--frames", "1"],
+                       capture_output=True, text=True, timeout=30)
+    m = re.search(r"\(known: ([a-z_, ]+)\)", p.stderr)
+    known = set(m.group(1).split(", ")) if m else set()
+    if not known:
+        fail("sim:// with an unknown key: no list of known keys: %s" % p.stderr.strip())
+    for k in sorted(known - set(documented)):
+        fail('sim:// key %s is not in docs/transports.md "sim://"' % k)
+    for k in sorted(set(documented) - known):
+        fail('docs/transports.md "sim://" gives key %s, which the parser refuses' % k)
+    with open(os.path.join(source, "docs", "cli.md"), encoding="utf-8") as f:
+        cli = f.read()
+    m = re.search(r"`sim://` with (.*?)docs/transports\.md\s+\"sim://\"", cli, re.S)
+    named = set(re.findall(r"`([a-z_]+)`", m.group(1))) if m else set()
+    for k in sorted(known - named):
+        fail("docs/cli.md's list of sim:// keys lacks %s" % k)
+    # Defaults: the same bytes with every documented default spelled out.
+    fixed = {"realtime": "0", "frames": "40", "side": "right"}
+    keys = "&".join("%s=%s" % (k, fixed.get(k, v)) for k, v in sorted(documented.items())
+                    if v != "none")
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, GLOVEKIT_CONFIG_DIR=tmp)
+        streams = []
+        for i, uri in enumerate(("sim://?realtime=0&frames=40&side=right", "sim://?" + keys)):
+            out = os.path.join(tmp, "%d.gkrec" % i)
+            r = subprocess.run([glovekit, "record", uri, out, "--seconds", "0.3"], env=env,
+                               capture_output=True, text=True, timeout=60)
+            if r.returncode != 0:
+                fail("glovekit record %s: exit %d: %s" % (uri, r.returncode, r.stderr.strip()))
+                return
+            with open(out, "rb") as f:
+                rec = doc.read_gkrec(f.read())
+            streams.append(b"".join(x["data"] for x in rec.records if x["kind"] == 0))
+        if streams[0] != streams[1] or len(streams[0]) < 1000:
+            fail("sim:// with every documented default (%s) streams other bytes than without "
+                 "them" % keys)
+    print("sim:// keys: %d, as documented" % len(known))
+
+
 def main():
     glovekit, source = sys.argv[1], sys.argv[2]
     with open(os.path.join(source, "docs", "cli.md"), encoding="utf-8") as f:
@@ -140,6 +189,7 @@ def main():
     if 'fuse' in fuse_help and 'docs/formats.md "IMU CSV (BROAD layout)"' not in fuse_help:
         fail('glovekit --help: fuse does not point at docs/formats.md "IMU CSV (BROAD layout)"')
     check_fuse_columns(glovekit, source)
+    check_sim_keys(glovekit, source)
     if failures:
         print("%d failure(s)" % len(failures))
         sys.exit(1)
