@@ -176,6 +176,18 @@ DOC_SOURCES = {0, 1, 2, 3, 4}
 def test_gkrec():
     run("sim", "--seed", 5, "--duration", 3, "--record", path("sim.gkrec"))
     rec = check_gkrec("sim.gkrec")
+    # docs/recording.md, docs/transports.md, docs/calibration.md "Recordings": a replay uses the
+    # calibration the recording carries by default (calibration=recorded), none with
+    # calibration=none.
+    env, _ = fresh_config()
+    said = {}
+    for query in ("realtime=0", "realtime=0&calibration=recorded", "realtime=0&calibration=none"):
+        p = run("stream", "replay://%s?%s" % (path("sim.gkrec"), query), "--no-table", env=env)
+        said[query] = [x for x in p.stderr.splitlines() if "sensor calibration:" in x]
+    check(said["realtime=0"] == said["realtime=0&calibration=recorded"] and
+          all("18 of 18 units" in x for x in said["realtime=0"]) and
+          all("0 of 18 units" in x for x in said["realtime=0&calibration=none"]),
+          "replay's default calibration is not the recorded one: %s" % said)
     if rec:
         # A new sim:// glove opens with its factory calibration from its flash (source 4).
         c = doc.calibration_record(rec.records[0]["data"])
