@@ -13,6 +13,8 @@
 #                 1 to 3 s each)
 #   docs.cli_options  every option of every glovekit command's --help is in docs/cli.md and
 #                 every option docs/cli.md gives is in --help (tests/docs/cli_options_test.py)
+#   docs.angle_tables  docs/joint-angles.md's names, typical ranges and default limits of the 27
+#                 slots in both conventions against the C API (tests/docs/angle_tables_test.py)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
 #
@@ -38,6 +40,11 @@ if(TARGET glovekit_cli)
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/cli_options_test.py
                    $<TARGET_FILE:glovekit_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs.cli_options PROPERTIES LABELS docs)
+  add_test(NAME docs.angle_tables
+           COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/angle_tables_test.py
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs.angle_tables PROPERTIES LABELS docs
+                       ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
   add_test(NAME docs.examples
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.py
                    $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
