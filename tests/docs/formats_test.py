@@ -982,6 +982,25 @@ def test_conventions():
                 check(masks[s] == (1 << 27) - 1, "%s %s: validity %d" % (what, side, masks[s]))
     check_shoulder()
     check_pose_csv_validity()
+    # The simulator's default motion starts in the N-pose (docs/calibration.md): its truth's
+    # first frame has every joint frame of both sides as docs/frames.md gives the N-pose (the
+    # thumb's orientation is the model's own, docs/calibration.md "The thumb").
+    run("sim", "--seed", 1, "--duration", 0.05, "--truth", path("n.csv"))
+    first = read_pose_csv("n.csv")[:2]
+    want_q = {"right": q_n, "left": q_nl}
+    for t, side, joints, _ in first:
+        for j, (_, q) in joints.items():
+            if j.startswith("thumb"):
+                continue
+            d = min(max(abs(a - b) for a, b in zip(q, want_q[side])),
+                    max(abs(a + b) for a, b in zip(q, want_q[side])))
+            check(d < 2e-6, "sim --truth t=0 %s %s: q %s is not docs/frames.md's N-pose %s" %
+                  (side, j, q, want_q[side]))
+    with open(os.path.join(SOURCE, "docs", "formats.md"), encoding="utf-8") as f:
+        example = re.search(r"\n    (0\.000000,left,palm,[^\n]*)\n", f.read())
+    with open(path("n.csv"), encoding="ascii") as f:
+        check(example is not None and f.read().split("\n")[1] == example.group(1),
+              "docs/formats.md's pose CSV example row is not sim --truth's first row")
     # The simulator's fist (its truth, through export): the fingers flex positively.
     run("sim", "--seed", 1, "--duration", 4, "--motion", "fist", "--side", "right", "--truth",
         path("fist.csv"))
