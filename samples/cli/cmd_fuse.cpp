@@ -38,14 +38,23 @@ void refuse_multi_unit(const std::string &path) {
     header.remove_suffix(1);
   }
   std::string named;
+  bool poses = false;
   for (std::size_t start = 0; start <= header.size();) {
     const std::size_t comma = std::min(header.find(',', start), header.size());
     const std::string_view column = header.substr(start, comma - start);
     if (column == "side" || column == "unit")
       named += named.empty() ? column : " and " + std::string(column);
+    poses = poses || column == "joint";
     start = comma + 1;
   }
   if (named.empty()) return;
+  if (poses) {
+    // A pose CSV (sim --truth, solve): solve would refuse it too, so do not send the user there.
+    throw ApiError(GK_ERROR_INVALID_ARGUMENT,
+                   fmt::format("fuse: {}: a pose CSV (t_s,side,joint,...: joint poses, not sensor "
+                               "samples); fuse reads the columns {}",
+                               path, kFuseColumns));
+  }
   throw ApiError(GK_ERROR_INVALID_ARGUMENT,
                  fmt::format("fuse: {}: a CSV of several IMUs (its {} column{} name them, as "
                              "`glovekit sim --imu-csv` writes); fuse reads the columns {}. Solve "

@@ -78,6 +78,16 @@ def check_fuse_columns(glovekit, source):
                  column)
     if len(named) < 7:
         fail("fuse's refusal names %d columns: %s" % (len(named), p.stderr.strip()))
+    # A pose CSV (docs/formats.md "Pose CSV") is not sent to `solve`, which refuses it too.
+    with tempfile.TemporaryDirectory() as tmp:
+        csv = os.path.join(tmp, "poses.csv")
+        with open(csv, "w", encoding="ascii") as f:
+            f.write("t_s,side,joint,px_m,py_m,pz_m,qw,qx,qy,qz\n0,left,palm,0,0,0,1,0,0,0\n")
+        p = subprocess.run([glovekit, "fuse", "--input", csv, "--output",
+                            os.path.join(tmp, "q.csv")], capture_output=True, text=True,
+                           timeout=30)
+    if p.returncode != 2 or "pose CSV" not in p.stderr or "glovekit solve" in p.stderr:
+        fail("fuse of a pose CSV: exit %d, %s" % (p.returncode, p.stderr.strip()))
 
 
 def commands_named(sentence):
