@@ -29,8 +29,8 @@ add_test(NAME docs.guides
 set_tests_properties(docs.guides PROPERTIES LABELS docs)
 
 if(TARGET glovekit_cli)
-  foreach(name IN ITEMS gkrec gkrec_written wire pose_csv angles_csv raw_imu_csv calibration_file
-                        calibration_blob conventions)
+  foreach(name IN ITEMS gkrec gkrec_written wire pose_csv angles_csv raw_imu_csv imu_csv
+                        calibration_file calibration_blob conventions)
     add_test(NAME docs.format_${name}
              COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/formats_test.py
                      $<TARGET_FILE:glovekit_cli> ${PROJECT_SOURCE_DIR} ${name})

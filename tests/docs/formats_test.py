@@ -12,6 +12,8 @@
   wire             `sim --wire`: docs/protocol.md frames, hello first; the counts with the
                    DEVICE_INFO scales and docs/frames.md's AK8963 axis mapping are the samples
                    `--imu-csv` writes (--no-errors)
+  imu_csv          docs/formats.md "IMU CSV (BROAD layout)": a file written here (columns in another
+                   order, an extra one, nan references) fused by `fuse` into the documented frame
   calibration_blob docs/formats.md "Calibration blob": the v1 fixture in the documented layout,
                    sizes and CRC
   gkrec_written    docs/recording.md "Versions", "Damage": files written here (a newer minor
@@ -337,6 +339,48 @@ def test_wire():
               "samples by %.2f uT" % (name, worst_uT))
         print("%s: %d frames; accel within %.4f g, mag within %.2f uT" %
               (name, len(samples), worst_g, worst_uT))
+
+
+def test_imu_csv():
+    """docs/formats.md "IMU CSV (BROAD layout)" written here: columns by name in any order, an
+    extra column, `nan` references; `fuse` gives one `t_s,qw,qx,qy,qz` row per sample, and
+    q_enu_from_imu follows the documented frames: at rest, with the specific force +g along the
+    IMU's +Z and the field's horizontal part along its +X, the IMU's X points north, so the
+    orientation is +90 deg about ENU's up axis."""
+    header = ["movement", "mag_z_uT", "acc_x_m_s2", "t_s", "gyr_z_rad_s", "extra", "acc_z_m_s2",
+              "mag_x_uT", "gyr_x_rad_s", "acc_y_m_s2", "gyr_y_rad_s", "mag_y_uT", "ref_qw",
+              "ref_qx", "ref_qy", "ref_qz"]
+    sample = {"movement": "0", "mag_z_uT": "-40", "acc_x_m_s2": "0", "gyr_z_rad_s": "0",
+              "extra": "anything", "acc_z_m_s2": "9.81", "mag_x_uT": "20", "gyr_x_rad_s": "0",
+              "acc_y_m_s2": "0", "gyr_y_rad_s": "0", "mag_y_uT": "0", "ref_qw": "nan",
+              "ref_qx": "nan", "ref_qy": "nan", "ref_qz": "nan"}
+    n = 2000
+    with open(path("imu_in.csv"), "w", encoding="ascii") as f:
+        f.write(",".join(header) + "\n")
+        for i in range(n):
+            row = dict(sample, t_s="%.4f" % (0.005 * i))
+            f.write(",".join(row[c] for c in header) + "\n")
+    run("fuse", "--input", path("imu_in.csv"), "--output", path("q.csv"), "--mag-delay-ms", 0)
+    head, rows = doc.read_csv_rows(path("q.csv"))
+    check(head == ["t_s", "qw", "qx", "qy", "qz"], "fuse output header %s" % head)
+    check(len(rows) == n, "fuse wrote %d rows for %d samples" % (len(rows), n))
+    if rows:
+        q = [float(v) for v in rows[-1][1:]]
+        want = doc.qaxis(Z, 90)
+        d = min(max(abs(a - b) for a, b in zip(q, want)), max(abs(a + b) for a, b in zip(q, want)))
+        check(d < 0.02, "at rest, IMU x north, z up: q_enu_from_imu %s, expected %s" % (q, want))
+    # A value out of the documented range: FILE:LINE: column C (NAME).
+    with open(path("imu_in.csv"), encoding="ascii") as f:
+        lines = f.read().split("\n")
+    cells = lines[5].split(",")
+    cells[header.index("gyr_z_rad_s")] = "1e4"
+    lines[5] = ",".join(cells)
+    with open(path("imu_bad.csv"), "w", encoding="ascii") as f:
+        f.write("\n".join(lines))
+    p = run("fuse", "--input", path("imu_bad.csv"), "--output", path("q2.csv"), expect=2)
+    check(re.search(r"imu_bad\.csv:6: column 5 \(gyr_z_rad_s\)", p.stderr) is not None,
+          "an out-of-range gyro value: %s" % p.stderr.strip())
+    check(not os.path.exists(path("q2.csv")), "fuse wrote its output on error")
 
 
 def test_calibration_blob():
