@@ -129,14 +129,18 @@ def check_sim_keys(glovekit, source):
         streams = []
         for i, uri in enumerate(("sim://?realtime=0&frames=40&side=right", "sim://?" + keys)):
             out = os.path.join(tmp, "%d.gkrec" % i)
-            r = subprocess.run([glovekit, "record", uri, out, "--seconds", "0.3"], env=env,
+            r = subprocess.run([glovekit, "record", uri, out, "--seconds", "1.5"], env=env,
                                capture_output=True, text=True, timeout=60)
             if r.returncode != 0:
                 fail("glovekit record %s: exit %d: %s" % (uri, r.returncode, r.stderr.strip()))
                 return
             with open(out, "rb") as f:
                 rec = doc.read_gkrec(f.read())
-            streams.append(b"".join(x["data"] for x in rec.records if x["kind"] == 0))
+            stream = b"".join(x["data"] for x in rec.records if x["kind"] == 0)
+            frames = sum(1 for q in doc.split_frames(stream)[0] if q[1] == doc.RAW_SAMPLES)
+            if frames != 40:
+                fail("glovekit record %s recorded %d of its 40 frames" % (uri, frames))
+            streams.append(stream)
         if streams[0] != streams[1] or len(streams[0]) < 1000:
             fail("sim:// with every documented default (%s) streams other bytes than without "
                  "them" % keys)

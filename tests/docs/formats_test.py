@@ -196,7 +196,7 @@ def test_gkrec():
         check(c["sensor_source"] in (0, 4), "sim.gkrec: first sensor source %d" %
               c["sensor_source"])
     env, _ = fresh_config()
-    run("record", "sim://?realtime=0&frames=150&seed=2", path("rec.gkrec"), "--seconds", 0.5,
+    run("record", "sim://?realtime=0&frames=150&seed=2", path("rec.gkrec"), "--seconds", 1,
         env=env)
     check_gkrec("rec.gkrec")
 
@@ -857,7 +857,7 @@ def test_calibration_file():
     with open(name, "w", encoding="utf-8") as f:
         json.dump(mine, f, indent=2)
     uri = "sim://?side=right&factory=0&realtime=0&frames=20"
-    run("record", uri, path("mine.gkrec"), "--seconds", 0.2, env=env)
+    run("record", uri, path("mine.gkrec"), "--seconds", 1, env=env)
     with open(path("mine.gkrec"), "rb") as f:
         rec = doc.read_gkrec(f.read())
     # Records that name the same frame apply in file order: the last one for frame 1 holds from
