@@ -953,8 +953,6 @@ def test_conventions():
     index_below_mcp = ["index_proximal"] + index_below_pip
     below_elbow = ["elbow"] + HAND_BELOW_WRIST  # the forearm (elbow row) and everything below
     below_wrist = HAND_BELOW_WRIST
-    fingers_below_wrist = [j for j in HAND_BELOW_WRIST if j not in ("wrist", "palm") and
-                           not j.endswith("_metacarpal")]
     frames = [
         # (what, right-side joints, forward angles, anatomical angles) angles: {dof: deg}
         ("forward pose", forward, {}, {"shoulder_flexion": 90, "shoulder_internal_rotation": 90}),
@@ -984,7 +982,6 @@ def test_conventions():
         ("supination +20", turned(forward, below_elbow, doc.qaxis((0, 0, -1), 20)),
          {"elbow_supination": 20}, None),
     ]
-    del fingers_below_wrist
     # Positions: any within 100 m (export reads them, the angles come from orientations).
     lines = [doc.POSE_HEADER]
     for k, (_, joints, _, _) in enumerate(frames):
