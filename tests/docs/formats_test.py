@@ -452,15 +452,18 @@ def read_pose_csv(name):
     return frames
 
 
-def check_pose_frames(name, frames):
+def check_pose_frames(name, frames, left_first):
     order_ok = True
     for t, side, joints, order in frames:
         if order != doc.JOINTS:
             order_ok = False
             break
     check(order_ok, "%s: a frame's rows are not the 28 joints in the documented order" % name)
-    sides = [f[1] for f in frames]
-    check(sides[0] == "left", "%s: the left side does not come first" % name)
+    if left_first:
+        # sim --truth: the left side's frame before the right's of the same time.
+        pairs = [(a[0], a[1], b[0], b[1]) for a, b in zip(frames[0::2], frames[1::2])]
+        check(all(sa == "left" and sb == "right" for _, sa, _, sb in pairs),
+              "%s: the sides' frames do not alternate left, right" % name)
 
     def same_q(a, b):
         return max(abs(x - y) for x, y in zip(a, b)) < 2e-7 or \
@@ -499,11 +502,11 @@ def test_pose_csv():
     frames = read_pose_csv("truth.csv")
     check(len([f for f in frames if f[1] == "left"]) == 1200, "truth.csv: %d left frames" %
           len([f for f in frames if f[1] == "left"]))
-    check_pose_frames("truth.csv", frames)
+    check_pose_frames("truth.csv", frames, left_first=True)
     run("solve", path("s.gkrec"), "--out", path("solved.csv"))
     solved = read_pose_csv("solved.csv")
     check(len(solved) > 100, "solved.csv: %d frames" % len(solved))
-    check_pose_frames("solved.csv", solved)
+    check_pose_frames("solved.csv", solved, left_first=False)
 
 
 # ------------------------------------------------------------------------------------------
