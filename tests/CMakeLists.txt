@@ -5,6 +5,10 @@
 add_library(gk_test_alloc_counter OBJECT support/alloc_counter.cpp)
 target_include_directories(gk_test_alloc_counter PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gk_test_alloc_counter PRIVATE gk_warnings)
+# The BROAD recordings (real IMU data with optical ground truth): tests/eval's gk_eval_broad and
+# tests/fusion's batch-versus-single test read them where they exist.
+set(GK_BROAD_DIR "${PROJECT_SOURCE_DIR}/../shared/data/broad" CACHE PATH
+    "Directory of the BROAD CSV recordings for the eval.broad test")
 add_subdirectory(bench)
 foreach(stage IN LISTS GK_STAGES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)

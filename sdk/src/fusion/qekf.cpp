@@ -547,7 +547,12 @@ void Qekf<T>::fit_mag_offset(const Eigen::Matrix<T, 3, 3> &R, const Vec3T &mag_u
   if (s.last_status & kStatusMagDisturbed) s.mag_fit_disturbed_count += T(1);
   s.mag_fit_time_s += dt_s;
   if (s.mag_fit_time_s < coeffs_.mag_offset_window_s) return;
+  finish_mag_offset_block(status);
+}
 
+template <typename T>
+void Qekf<T>::finish_mag_offset_block(std::uint32_t &status) {
+  QekfState<T> &s = state_;
   const T inv_n = T(1) / s.mag_fit_count;
   const Eigen::Matrix<T, 3, 3> S = s.mag_fit_sum_R * inv_n;
   const Vec3T u = s.mag_fit_sum_enu_uT * inv_n;

@@ -28,6 +28,8 @@
 
 namespace gk::fusion {
 
+class QekfBatch;
+
 /// Tuning of the QEKF. Every field has its unit and the default chosen on the BROAD recordings
 /// with one parameter set for all trials (docs/fusion.md, "Parameters").
 struct QekfParams {
@@ -334,6 +336,10 @@ class Qekf {
   static QekfCoefficients<T> derive(const QekfParams &params);
 
  private:
+  // The batch (fusion/qekf_batch.hpp) runs the rare steps of a unit (initialisation, the
+  // hard-iron fit's block end) through these members on that unit's state: one fusion core.
+  friend class QekfBatch;
+
   QekfOutput<T> step(const Vec3T &gyro_rad_s, const Vec3T &accel_m_s2, const Vec3T *mag_uT, T dt_s);
   void initialize(const Vec3T &accel_m_s2, const Vec3T *mag_uT);
   void initialize_heading(const Vec3T &mag_uT);
@@ -344,6 +350,8 @@ class Qekf {
   void update_mag(const Vec3T &gyro_rad_s, const Vec3T &mag_uT, T dt_s, std::uint32_t &status);
   void fit_mag_offset(const Eigen::Matrix<T, 3, 3> &R, const Vec3T &mag_uT, T dt_s,
                       std::uint32_t &status);
+  /// The end of a hard-iron fit block (its sums complete): the fit, its tests, the new offset.
+  void finish_mag_offset_block(std::uint32_t &status);
   void apply_correction(const Vec6 &dx);
   void clamp_variances();
   QekfOutput<T> output(std::uint32_t status);
