@@ -3,10 +3,12 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "fusion/madgwick.hpp"
 #include "fusion/qekf.hpp"
+#include "fusion/qekf_batch.hpp"
 
 namespace {
 
@@ -84,6 +86,44 @@ template <typename T>
 void BM_MadgwickUpdate(benchmark::State &s) {
   BM_MadgwickUpdate<T, true>(s);
 }
+
+// The batch (fusion/qekf_batch.hpp) of state.range(0) units (18: one glove, 36: both), each unit
+// on the motion at its own offset so that the lanes differ. time_per_unit is the time of one
+// batch update divided by the units (printed with its unit, e.g. 75ns): the figure to set beside
+// BM_QekfUpdate and BM_MadgwickReferenceForm9D (issue 26: at most 2x the latter).
+template <bool kNineD>
+void BM_QekfBatch(benchmark::State &state) {
+  const Motion<float> m;
+  const auto units = static_cast<std::size_t>(state.range(0));
+  gk::fusion::QekfParams p;
+  p.use_magnetometer = kNineD;
+  gk::fusion::QekfBatch batch(units, p);
+  std::vector<gk::fusion::QekfBatchSample> in(units);
+  std::vector<gk::fusion::QekfOutput<float>> out(units);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    for (std::size_t u = 0; u < units; ++u) {
+      const std::size_t k = (i + 7 * u) % m.gyro.size();
+      in[u].gyro_rad_s = m.gyro[k];
+      in[u].accel_m_s2 = m.accel[k];
+      in[u].mag_uT = m.mag[k];
+      in[u].has_mag = kNineD;
+    }
+    batch.update(in.data(), 0.0035f, out.data());
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+    if (++i == m.gyro.size()) i = 0;
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(units));
+  state.counters["time_per_unit"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(units),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+void BM_QekfBatch9D(benchmark::State &s) { BM_QekfBatch<true>(s); }
+void BM_QekfBatch6D(benchmark::State &s) { BM_QekfBatch<false>(s); }
+BENCHMARK(BM_QekfBatch9D)->Arg(18)->Arg(36);
+BENCHMARK(BM_QekfBatch6D)->Arg(18)->Arg(36);
 
 BENCHMARK_TEMPLATE(BM_QekfUpdate, float);
 BENCHMARK_TEMPLATE(BM_QekfUpdate, double);

@@ -6,7 +6,8 @@
 //
 // GCC and Clang (the project's g++ 12 and the mingw-w64 cross compiler) get the generic vector
 // extensions, which compile to SSE2 at the x86-64 baseline (no -march, no intrinsics headers);
-// any other compiler (MSVC) gets the same interface on plain arrays, which it may vectorise.
+// any other compiler (MSVC) gets the same interface on plain arrays, which it may vectorise
+// (GK_LANES_PORTABLE selects them with GCC too).
 #pragma once
 
 #include <cmath>
@@ -19,7 +20,8 @@ namespace gk::fusion::lanes {
 #define GK_LANES_WIDTH 4
 inline constexpr int kLaneWidth = GK_LANES_WIDTH;
 
-#if defined(__GNUC__) || defined(__clang__)
+// GK_LANES_PORTABLE forces the plain arrays (to check that form with GCC).
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(GK_LANES_PORTABLE)
 #define GK_LANES_VECTOR_EXT 1
 using RawF = float __attribute__((vector_size(4 * kLaneWidth)));
 using RawI = std::int32_t __attribute__((vector_size(4 * kLaneWidth)));
