@@ -1,14 +1,17 @@
 // SPDX-License-Identifier: Apache-2.0
-// Proves that update() of both filters never allocates (STYLE.md practice 8): this program replaces
-// the global operator new (support/alloc_counter.cpp) and counts calls while 1000 updates run.
+// Proves that update() of both filters (and of the QEKF batch) never allocates (STYLE.md practice
+// 8): this program replaces the global operator new (support/alloc_counter.cpp) and counts calls
+// while 1000 updates run.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 #include <new>
+#include <vector>
 
 #include "fusion/madgwick.hpp"
 #include "fusion/qekf.hpp"
+#include "fusion/qekf_batch.hpp"
 #include "support/alloc_counter.hpp"
 
 namespace {
@@ -64,4 +67,28 @@ TEST(FusionAllocations, MadgwickUpdateDoesNotAllocate) {
   EXPECT_EQ(allocations_during_updates<float>(f32, true), 0);
   EXPECT_EQ(allocations_during_updates<double>(f64, true), 0);
   EXPECT_EQ(allocations_during_updates<float>(f32, false), 0);
+}
+
+TEST(FusionAllocations, QekfBatchUpdateDoesNotAllocate) {
+  // 18 units (one glove), every tenth field sample NaN and every seventh unit without one, past
+  // several hard-iron blocks (4 s each) and with the rare paths (initialisation, bridge_gap).
+  gk::fusion::QekfBatch batch(18);
+  std::vector<gk::fusion::QekfBatchSample> in(batch.size());
+  std::vector<gk::fusion::QekfOutput<float>> out(batch.size());
+  const long before = gk::test::allocations_total();
+  for (int i = 0; i < 3000; ++i) {
+    const float phase = static_cast<float>(i) * 0.01f;
+    for (std::size_t u = 0; u < in.size(); ++u) {
+      in[u].gyro_rad_s = Eigen::Vector3f(std::sin(phase), 0.5f * std::cos(phase), 0.1f);
+      in[u].accel_m_s2 = Eigen::Vector3f(0.3f, -0.2f, 9.8f);
+      in[u].mag_uT = (i % 10 == 0)
+                         ? Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN())
+                         : Eigen::Vector3f(5.0f, 20.0f, -40.0f);
+      in[u].has_mag = u % 7 != 0;
+    }
+    batch.update(in.data(), 0.0035f, out.data());
+    if (i == 1500) batch.bridge_gap(3, 0.2f);
+    sink(out[5]);
+  }
+  EXPECT_EQ(gk::test::allocations_total() - before, 0);
 }
