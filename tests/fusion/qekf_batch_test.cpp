@@ -2,8 +2,8 @@
 // The batched QEKF (fusion/qekf_batch.hpp) against one Qekf<float> per unit, fed the same
 // samples: on the BROAD recordings (9D and 6D, lanes in different states) and on the simulated
 // glove with its sensor errors, a magnet, saturation, non-finite samples, bad steps, missing
-// magnetometer samples, gaps and state changes from outside. And the batch's polynomials against
-// double libm (docs/fusion.md, "The batch").
+// magnetometer samples, units missing from frames, gaps and state changes from outside. And the
+// batch's polynomials against double libm (docs/fusion.md, "The batch").
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -74,6 +74,7 @@ struct Comparison {
     batch.update(samples.data(), dt_s, out.data());
     for (std::size_t u = 0; u < single.size(); ++u) {
       const QekfBatchSample &s = samples[u];
+      if (s.skip) continue;  // no sample for the unit: its single filter is not called either
       const QekfOutput<float> o = s.has_mag
                                       ? single[u].update(s.gyro_rad_s, s.accel_m_s2, s.mag_uT, dt_s)
                                       : single[u].update(s.gyro_rad_s, s.accel_m_s2, dt_s);
@@ -345,19 +346,22 @@ TEST(QekfBatchSim, AgreesWithSingleFiltersUnderFaults) {
         b.accel_m_s2 = si.accel_m_s2.cast<float>();
         b.mag_uT = si.mag_uT.cast<float>();
         b.has_mag = true;
+        b.skip = false;
       }
     }
     // Faults, unit by unit.
-    if (f < 300) in[1].accel_m_s2 = Vec3f(nan, 0, 0);              // initialises late
-    if (f % 50 == 7) in[2].gyro_rad_s.y() = nan;                   // gyro invalid now and then
-    if (f % 70 < 5) in[3].gyro_rad_s.x() = 40.0f;                  // gyro saturated
-    if (f % 90 < 3) in[4].accel_m_s2.z() = 200.0f;                 // accelerometer saturated
-    if (f % 3 == 0) in[5].has_mag = false;                         // mag every third frame missing
-    if (f > 100 && f < 400) in[6].has_mag = false;                 // mag absent for 3 s
-    if (f % 40 == 11) in[7].mag_uT = Vec3f(0, nan, 0);             // mag invalid
-    if (f % 60 < 2) in[8].mag_uT.x() = 6000.0f;                    // mag saturated
-    if (f > 1000 && f < 1400) in[9].mag_uT += Vec3f(60, -30, 20);  // a strong nearby field
-    if (f % 25 == 3) in[10].accel_m_s2 = Vec3f::Zero();            // accel ~zero
+    if (f < 300) in[1].accel_m_s2 = Vec3f(nan, 0, 0);               // initialises late
+    if (f % 50 == 7) in[2].gyro_rad_s.y() = nan;                    // gyro invalid now and then
+    if (f % 70 < 5) in[3].gyro_rad_s.x() = 40.0f;                   // gyro saturated
+    if (f % 90 < 3) in[4].accel_m_s2.z() = 200.0f;                  // accelerometer saturated
+    if (f % 3 == 0) in[5].has_mag = false;                          // mag every third frame missing
+    if (f > 100 && f < 400) in[6].has_mag = false;                  // mag absent for 3 s
+    if (f % 40 == 11) in[7].mag_uT = Vec3f(0, nan, 0);              // mag invalid
+    if (f % 60 < 2) in[8].mag_uT.x() = 6000.0f;                     // mag saturated
+    if (f > 1000 && f < 1400) in[9].mag_uT += Vec3f(60, -30, 20);   // a strong nearby field
+    if (f % 25 == 3) in[10].accel_m_s2 = Vec3f::Zero();             // accel ~zero
+    if (f % 13 == 0 || (f > 2000 && f < 2100)) in[14].skip = true;  // missing from the frame
+    if (f < 50) in[35].skip = true;  // the last unit, its block's other lanes busy
     float dt = 0.01f;
     if (f == 500) dt = 0.0f;  // a repeated frame: every unit skips it
     if (f == 501) dt = std::numeric_limits<float>::infinity();

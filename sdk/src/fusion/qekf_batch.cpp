@@ -160,6 +160,10 @@ std::size_t QekfBatch::check_unit(std::size_t unit) const {
   return unit;
 }
 
+bool QekfBatch::initialized(std::size_t unit) const {
+  return blocks_[check_unit(unit) / kW].initialized.lane(static_cast<int>(unit % kW));
+}
+
 QekfState<float> QekfBatch::state(std::size_t unit) const {
   check_unit(unit);
   QekfState<float> s = cold_[unit];
@@ -223,20 +227,26 @@ void QekfBatch::step_block(std::size_t block, const QekfBatchSample *samples, fl
   Block &B = blocks_[block];
   const std::size_t first = block * kW;
   M status = M::all(false);
+  // The lanes of units with a sample (not padding, not skipped).
+  M live = M::all(false);
+  for (int i = 0; i < kW; ++i) {
+    const std::size_t u = first + static_cast<std::size_t>(i);
+    live.set_lane(i, u < unit_count_ && !samples[u].skip);
+  }
+  if (!live.any()) return;
   if (!(std::isfinite(dt_s) && dt_s > 0.0f && dt_s <= c.max_dt_s)) {
-    emit(block, lanes::splat(kStatusDtInvalid), out);
+    emit(block, lanes::splat(kStatusDtInvalid), live, out);
     return;
   }
   const F dt(dt_s);
 
-  // The samples into lanes; padding lanes get zeros (an invalid accelerometer: they never
-  // initialise).
+  // The samples into lanes; the other lanes get zeros (an invalid accelerometer: they do not
+  // initialise) and are left out of every mask below.
   F g[3], a[3], m[3];
   M has_mag = M::all(false);
   for (int i = 0; i < kW; ++i) {
-    const std::size_t u = first + static_cast<std::size_t>(i);
-    if (u >= unit_count_) continue;
-    const QekfBatchSample &s = samples[u];
+    if (!live.lane(i)) continue;
+    const QekfBatchSample &s = samples[first + static_cast<std::size_t>(i)];
     for (int k = 0; k < 3; ++k) {
       g[k].set_lane(i, s.gyro_rad_s(k));
       a[k].set_lane(i, s.accel_m_s2(k));
@@ -278,8 +288,8 @@ void QekfBatch::step_block(std::size_t block, const QekfBatchSample *samples, fl
 
   // Rare: the units not yet initialised initialise (Qekf::initialize) and are done for this
   // sample; the initialised ones without a heading take it from their first field sample.
-  const M active = B.initialized;
-  const M init_now = ~active & accel_ok;
+  const M active = B.initialized & live;
+  const M init_now = ~B.initialized & live & accel_ok;
   const M heading_now = active & mag_ok & ~B.heading_initialized;
   if ((init_now | heading_now).any()) {
     for (int i = 0; i < kW; ++i) {
@@ -296,7 +306,7 @@ void QekfBatch::step_block(std::size_t block, const QekfBatchSample *samples, fl
     }
   }
   if (!active.any()) {
-    emit(block, status, out);
+    emit(block, status, live, out);
     return;
   }
 
@@ -342,7 +352,7 @@ void QekfBatch::step_block(std::size_t block, const QekfBatchSample *samples, fl
     }
     status = with(status, recovered, kStatusRecovered);
   }
-  emit(block, status, out);
+  emit(block, status, live, out);
 }
 
 void QekfBatch::predict(Block &B, M active, M gyro_ok, M gyro_sat, const F g[3], F dt) {
@@ -722,18 +732,17 @@ void QekfBatch::apply_correction(Block &B, M mask, const F dx[6]) {
   }
 }
 
-void QekfBatch::emit(std::size_t block, M status, QekfOutput<float> *out) {
+void QekfBatch::emit(std::size_t block, M status, M live, QekfOutput<float> *out) {
   Block &B = blocks_[block];
   status = with(status, B.initialized, kStatusInitialized);
   status = with(status, B.heading_initialized, kStatusHeadingInitialized);
-  B.last_status = status;
+  B.last_status = lanes::select(live, status, B.last_status);
   const F tilt = lanes::sqrt(lanes::max(B.P[idx(0, 0)], B.P[idx(1, 1)]));
   const F heading = lanes::sqrt(B.P[idx(2, 2)]);
   const std::size_t first = block * kW;
   for (int i = 0; i < kW; ++i) {
-    const std::size_t u = first + static_cast<std::size_t>(i);
-    if (u >= unit_count_) break;
-    QekfOutput<float> &o = out[u];
+    if (!live.lane(i)) continue;
+    QekfOutput<float> &o = out[first + static_cast<std::size_t>(i)];
     o.q_enu_from_imu = Quat<float>(B.qw.lane(i), B.qx.lane(i), B.qy.lane(i), B.qz.lane(i));
     o.gyro_bias_rad_s = Vec3<float>(B.bias[0].lane(i), B.bias[1].lane(i), B.bias[2].lane(i));
     o.tilt_sigma_rad = tilt.lane(i);

@@ -30,6 +30,9 @@ struct QekfBatchSample {
   /// false: no magnetometer sample this time (Qekf's 6D update for this unit); ignored (always
   /// 6D) when the batch's params().use_magnetometer is false.
   bool has_mag = false;
+  /// true: no sample for this unit this time (a unit missing from the frame): its state stays
+  /// as it is and its output entry is not written, as if its Qekf were not called.
+  bool skip = false;
 };
 
 /// The filters of @p unit_count units, all with one QekfParams. Not thread-safe; no allocation
@@ -42,12 +45,16 @@ class QekfBatch {
 
   /// One sample per unit over @p dt_s [s] (one step for all units, as one glove frame gives):
   /// @p samples and @p out hold size() entries each; out[u] is what Qekf<float>::update would
-  /// return for unit u (the 9D form where samples[u].has_mag, else the 6D form).
+  /// return for unit u (the 9D form where samples[u].has_mag, else the 6D form; not written
+  /// where samples[u].skip).
   void update(const QekfBatchSample *samples, float dt_s, QekfOutput<float> *out);
 
   std::size_t size() const { return unit_count_; }
   const QekfParams &params() const { return core_.params(); }
 
+  /// Whether unit @p unit is initialised (QekfState::initialized; cheaper than state()).
+  /// Throws std::out_of_range.
+  bool initialized(std::size_t unit) const;
   /// Unit @p unit's state (as Qekf<float>::state() would hold it). Throws std::out_of_range.
   QekfState<float> state(std::size_t unit) const;
   /// Sets unit @p unit's state (Qekf::set_state). Throws std::out_of_range.
@@ -91,7 +98,7 @@ class QekfBatch {
   void update_mag(std::size_t block, lanes::M mask, const lanes::F g[3], const lanes::F m[3],
                   lanes::F dt, lanes::M &status);
   void apply_correction(Block &b, lanes::M mask, const lanes::F dx[6]);
-  void emit(std::size_t block, lanes::M status, QekfOutput<float> *out);
+  void emit(std::size_t block, lanes::M status, lanes::M live, QekfOutput<float> *out);
 
   // The rare paths: unit (block, lane) into core_'s state and back.
   QekfState<float> &load_core(std::size_t block, int lane);
