@@ -149,6 +149,8 @@ TEST(FramePipeline, RawFramesAreTheConversionsClockAndFilters) {
     EXPECT_EQ(f.sequence, raw.seq);
     EXPECT_EQ(f.device_time_us, t_us);
     EXPECT_EQ(f.t_ns, t_ns);
+    // Every unit staged, the frame fused (one batch update), then each unit compared.
+    std::array<device::FrameUnit, GK_UNITS_PER_SIDE> want{};
     for (std::size_t u = 0; u < info.unit_count; ++u) {
       const std::size_t seg = info.units[u].segment;
       calibration::RawUnitSample counts;
@@ -158,15 +160,18 @@ TEST(FramePipeline, RawFramesAreTheConversionsClockAndFilters) {
       calibration::UnitSample si;
       calibration::convert_unit(counts, conversion[u], si);
       // The frame carries the conversion's doubles as they are (no rounding to the C floats).
-      device::FrameUnit want;
-      want.accel_m_s2 = si.accel_m_s2;
-      want.mag_uT = si.mag_uT;
-      want.flags =
+      want[u].accel_m_s2 = si.accel_m_s2;
+      want[u].mag_uT = si.mag_uT;
+      want[u].flags =
           f.units[seg].flags & ~std::uint32_t{GK_UNIT_FLAG_ORIENTATION_VALID |
                                               GK_UNIT_FLAG_MAG_DISTURBED | GK_UNIT_FLAG_AT_REST};
       EXPECT_NE(f.units[seg].flags & GK_UNIT_FLAG_UNCALIBRATED, 0u);  // nominal scales
-      filters.fuse(u, si, want, dt_s);
-      EXPECT_TRUE(device::test::same_unit(want, f.units[seg])) << "frame " << i << " unit " << u;
+      filters.stage(u, si, want[u]);
+    }
+    filters.fuse(dt_s);
+    for (std::size_t u = 0; u < info.unit_count; ++u) {
+      const std::size_t seg = info.units[u].segment;
+      EXPECT_TRUE(device::test::same_unit(want[u], f.units[seg])) << "frame " << i << " unit " << u;
       any_valid |= (f.units[seg].flags & GK_UNIT_FLAG_ORIENTATION_VALID) != 0;
     }
   }

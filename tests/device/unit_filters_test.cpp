@@ -4,6 +4,7 @@
 // orientation of a still unit, and an unknown gyro offset learnt at the first hold.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "device/unit_filters.hpp"
@@ -27,11 +28,10 @@ std::int64_t run(UnitFilters &filters, std::int64_t t_us, int frames,
                  const calibration::UnitSample &si, FrameUnit &last) {
   for (int i = 0; i < frames; ++i) {
     const float dt_s = filters.step(t_us);
-    for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
-      FrameUnit out;
-      filters.fuse(u, si, out, dt_s);
-      if (u == 0) last = out;
-    }
+    std::array<FrameUnit, GK_UNITS_PER_SIDE> out{};
+    for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) filters.stage(u, si, out[u]);
+    filters.fuse(dt_s);
+    last = out[0];
     t_us += kPeriodUs;
   }
   return t_us;
@@ -62,16 +62,16 @@ TEST(UnitFilters, AShortGapWidensTheAttitudeVarianceALongOneRestarts) {
   filters.restart_gyro_bias(100, {});
   FrameUnit out;
   std::int64_t t_us = run(filters, 0, 200, still_level(), out);
-  const float p_before = filters.filter(0).state().P(0, 0);
+  const float p_before = filters.filter_state(0).P(0, 0);
   // 150 ms lost: sigma = 0.15 s x 3 rad/s = 0.45 rad on each attitude axis.
   const float dt_s = filters.step(t_us - kPeriodUs + 150'000);
   EXPECT_FLOAT_EQ(dt_s, 0.15f);
-  EXPECT_TRUE(filters.filter(0).state().initialized);
-  EXPECT_NEAR(filters.filter(0).state().P(0, 0), p_before + 0.45f * 0.45f, 1e-6f);
+  EXPECT_TRUE(filters.filter_state(0).initialized);
+  EXPECT_NEAR(filters.filter_state(0).P(0, 0), p_before + 0.45f * 0.45f, 1e-6f);
   // 300 ms lost: the orientation is unknown, the filters start again from the next sample.
   t_us = filters.last_device_time_us() + 300'000;
   filters.step(t_us);
-  EXPECT_FALSE(filters.filter(0).state().initialized);
+  EXPECT_FALSE(filters.filter_state(0).initialized);
 }
 
 TEST(UnitFilters, LearnsAnUnknownGyroOffsetAtTheFirstHold) {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "calibration/sensor_model.hpp"
-#include "fusion/qekf.hpp"
+#include "fusion/qekf_batch.hpp"
 #include "protocol/gk_protocol.h"
 #include "sim/sim_stream.hpp"
 #include "skeleton/solver.hpp"
@@ -89,7 +89,12 @@ void BM_PipelineFrame(benchmark::State &state) {
   gk::calibration::SensorRanges ranges;
   const gk::calibration::UnitConversion conv =
       gk::calibration::UnitConversion::from(gk::calibration::nominal_calibration(ranges));
-  std::vector<gk::fusion::Qekf<float>> filters(2 * kSegmentCount);
+  // Each glove's 18 filters as one batch update per frame, as the engine runs them
+  // (device/unit_filters.hpp, fusion/qekf_batch.hpp).
+  std::array<gk::fusion::QekfBatch, 2> filters = {gk::fusion::QekfBatch(kSegmentCount),
+                                                  gk::fusion::QekfBatch(kSegmentCount)};
+  std::array<gk::fusion::QekfBatchSample, kSegmentCount> samples{};
+  std::array<gk::fusion::QekfOutput<float>, kSegmentCount> fused{};
   std::array<Solver, 2> solvers = {Solver(Model::build(Side::Left)),
                                    Solver(Model::build(Side::Right))};
   auto out = std::make_unique<std::array<SolveResult, 2>>();
@@ -117,9 +122,14 @@ void BM_PipelineFrame(benchmark::State &state) {
           }
           gk::calibration::UnitSample si;
           gk::calibration::convert_unit(raw, conv, si);
-          const auto o = filters[side * kSegmentCount + s].update(si.gyro_rad_s.cast<float>(),
-                                                                  si.accel_m_s2.cast<float>(),
-                                                                  si.mag_uT.cast<float>(), 0.01f);
+          samples[s].gyro_rad_s = si.gyro_rad_s.cast<float>();
+          samples[s].accel_m_s2 = si.accel_m_s2.cast<float>();
+          samples[s].mag_uT = si.mag_uT.cast<float>();
+          samples[s].has_mag = true;
+        }
+        filters[side].update(samples.data(), 0.01f, fused.data());
+        for (std::size_t s = 0; s < kSegmentCount; ++s) {
+          const gk::fusion::QekfOutput<float> &o = fused[s];
           in.q_world_from_imu[s] = o.q_enu_from_imu.cast<double>();
           in.heading_disturbed[s] = (o.status & gk::fusion::kStatusMagDisturbed) != 0;
           in.valid[s] = o.valid;

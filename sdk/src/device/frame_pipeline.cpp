@@ -168,11 +168,12 @@ float FramePipeline::raw(const gk_proto_raw_samples &raw, std::uint64_t index,
       }
     }
     out.accel_m_s2 = si.accel_m_s2;
-    out.mag_uT = si.mag_uT;  // the rate: fuse() sets it with the gyro bias removed
+    out.mag_uT = si.mag_uT;  // the rate: stage() sets it with the gyro bias removed
     out.flags = unit_flags(in.status, si.saturated) |
                 (calibrated_[seg] ? 0u : std::uint32_t{GK_UNIT_FLAG_UNCALIBRATED});
-    filters_.fuse(static_cast<std::size_t>(u), si, out, dt_s);
+    filters_.stage(static_cast<std::size_t>(u), si, out);
   }
+  filters_.fuse(dt_s);  // all units of the frame in one batch update
   return dt_s;
 }
 
@@ -262,8 +263,9 @@ void FramePipeline::feed(std::int64_t device_time_us, std::span<const FrameUnit>
     out.accel_m_s2 = in.accel_m_s2;
     out.mag_uT = in.mag_uT;
     out.flags = in.flags & kFeedInputFlags;
-    filters_.fuse(seg, si, out, dt_s);
+    filters_.stage(seg, si, out);
   }
+  filters_.fuse(dt_s);
 }
 
 void FramePipeline::use_calibration(

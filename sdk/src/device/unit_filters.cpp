@@ -20,9 +20,8 @@ constexpr float kGapRestartS = 0.25f;
 
 }  // namespace
 
-UnitFilters::UnitFilters(const EngineConfig &config) : gyro_bias_params_(config.gyro_bias) {
-  for (auto &filter : filters_) filter = fusion::Qekf<float>(config.qekf);
-}
+UnitFilters::UnitFilters(const EngineConfig &config)
+    : gyro_bias_params_(config.gyro_bias), filters_(GK_UNITS_PER_SIDE, config.qekf) {}
 
 float UnitFilters::step(std::int64_t device_time_us) {
   // The device clock gives each filter its step; a repeated or backward timestamp is skipped by
@@ -40,12 +39,12 @@ float UnitFilters::step(std::int64_t device_time_us) {
     // by the rotation a hand may make in the gap; what was learnt about the sensor (gyro bias,
     // hard-iron offset, field reference) stays, which a restart would throw away.
     const float sigma_rad = std::min(kGapMaxSigmaRad, dt_s * kGapRate_rad_s);
-    for (auto &filter : filters_) {
-      if (!filter.state().initialized) continue;
+    for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+      if (!filters_.initialized(u)) continue;
       if (dt_s > kGapRestartS) {
-        filter.reset();
+        filters_.reset(u);
       } else {
-        filter.bridge_gap(sigma_rad);
+        filters_.bridge_gap(u, sigma_rad);
       }
     }
   }
@@ -58,7 +57,8 @@ void UnitFilters::restart() {
 }
 
 void UnitFilters::reset_filters() {
-  for (auto &filter : filters_) filter.reset();
+  filters_.reset();
+  staged_.fill(nullptr);
 }
 
 void UnitFilters::restart_gyro_bias(std::uint32_t rate_hz,
@@ -76,10 +76,7 @@ void UnitFilters::restart_gyro_bias(std::uint32_t rate_hz,
   }
 }
 
-void UnitFilters::fuse(std::size_t unit, const calibration::UnitSample &si, FrameUnit &out,
-                       float dt_s) {
-  fusion::Qekf<float> &filter = filters_[unit];
-  fusion::QekfOutput<float> result;
+void UnitFilters::stage(std::size_t unit, const calibration::UnitSample &si, FrameUnit &out) {
   // The online gyro bias (calibration/gyro_bias.hpp, paper eq. 9 at every hold) is removed here,
   // before the filter, rather than handed to the filter's own bias state: that state is clipped
   // at 2 deg/s (QekfParams::gyro_bias_clip_rad_s, a bigger one there means a fault) and its rest
@@ -100,35 +97,49 @@ void UnitFilters::fuse(std::size_t unit, const calibration::UnitSample &si, Fram
         // 8.7 deg/s) since it started and is off by degrees. It restarts from the next sample,
         // at rest, where the accelerometer measures gravity alone: right at once, where the
         // accelerometer's correction would take seconds (and break the pose calibration's hold).
-        filter.reset();
+        filters_.reset(unit);
       } else {
         // A confirmed new bias (GyroBiasParams::jump_confirm_s): the filter's residual estimate
         // was learnt against the old one; it starts over from zero with its initial uncertainty.
-        filter.restart_gyro_bias();
+        filters_.restart_gyro_bias(unit);
       }
     }
   }
   out.gyro_rad_s = bias.corrected(si.gyro_rad_s);
   if (at_rest) out.flags |= GK_UNIT_FLAG_AT_REST;
-  const Eigen::Vector3f gyro = out.gyro_rad_s.cast<float>();
-  const Eigen::Vector3f accel = si.accel_m_s2.cast<float>();
-  if (dt_s <= 0.0f) {
-    // First frame: nothing to integrate yet; the filter initialises from the next sample on.
-    out.q_world_from_imu.setIdentity();
-    return;
-  }
+  fusion::QekfBatchSample &sample = samples_[unit];
+  sample.gyro_rad_s = out.gyro_rad_s.cast<float>();
+  sample.accel_m_s2 = si.accel_m_s2.cast<float>();
+  sample.mag_uT = si.mag_uT.cast<float>();
   // A magnetometer value repeated from an earlier frame (AK8963 at 100 Hz) is not new
   // information: a 6D step then.
-  if ((out.flags & (GK_UNIT_FLAG_STALE | GK_UNIT_FLAG_MAG_SATURATED | GK_UNIT_FLAG_MISSING)) == 0) {
-    result = filter.update(gyro, accel, si.mag_uT.cast<float>(), dt_s);
-  } else {
-    result = filter.update(gyro, accel, dt_s);
+  sample.has_mag =
+      (out.flags & (GK_UNIT_FLAG_STALE | GK_UNIT_FLAG_MAG_SATURATED | GK_UNIT_FLAG_MISSING)) == 0;
+  staged_[unit] = &out;
+}
+
+void UnitFilters::fuse(float dt_s) {
+  if (dt_s <= 0.0f) {
+    // First frame: nothing to integrate yet; the filters initialise from the next sample on.
+    for (FrameUnit *&out : staged_) {
+      if (out != nullptr) out->q_world_from_imu.setIdentity();
+      out = nullptr;
+    }
+    return;
   }
-  // The float filter's orientation, exact in double: the solver reads it as the filter made it.
-  out.q_world_from_imu = result.q_enu_from_imu.cast<double>();
-  if (result.valid) out.flags |= GK_UNIT_FLAG_ORIENTATION_VALID;
-  if (result.status & fusion::kStatusMagDisturbed) out.flags |= GK_UNIT_FLAG_MAG_DISTURBED;
-  if (result.status & fusion::kStatusAtRest) out.flags |= GK_UNIT_FLAG_AT_REST;
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) samples_[u].skip = staged_[u] == nullptr;
+  filters_.update(samples_.data(), dt_s, outputs_.data());
+  for (std::size_t u = 0; u < GK_UNITS_PER_SIDE; ++u) {
+    FrameUnit *out = staged_[u];
+    if (out == nullptr) continue;
+    staged_[u] = nullptr;
+    const fusion::QekfOutput<float> &result = outputs_[u];
+    // The float filter's orientation, exact in double: the solver reads it as the filter made it.
+    out->q_world_from_imu = result.q_enu_from_imu.cast<double>();
+    if (result.valid) out->flags |= GK_UNIT_FLAG_ORIENTATION_VALID;
+    if (result.status & fusion::kStatusMagDisturbed) out->flags |= GK_UNIT_FLAG_MAG_DISTURBED;
+    if (result.status & fusion::kStatusAtRest) out->flags |= GK_UNIT_FLAG_AT_REST;
+  }
 }
 
 }  // namespace gk::device

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // The orientation filters of one glove's units (docs/fusion.md): per unit an online gyro bias
-// (docs/calibration.md, "What counts as still") removed from the rate before its QEKF, the step
-// each frame's device time gives, and the bridge over a gap of lost frames. Thread-free: the
+// (docs/calibration.md, "What counts as still") removed from the rate before its QEKF, the QEKFs
+// of all units as one batch update per frame (fusion/qekf_batch.hpp: each unit staged, then the
+// frame fused), the step each frame's device time gives, and the bridge over a gap of lost
+// frames. Thread-free: the
 // link's stream thread (or a feed's push) runs it; tests feed it SI samples directly.
 #pragma once
 
@@ -15,7 +17,7 @@
 #include "calibration/sensor_model.hpp"
 #include "device/engine_config.hpp"
 #include "device/engine_types.hpp"
-#include "fusion/qekf.hpp"
+#include "fusion/qekf_batch.hpp"
 
 namespace gk::device {
 
@@ -41,16 +43,26 @@ class UnitFilters {
   void restart_gyro_bias(std::uint32_t rate_hz, const std::array<bool, GK_UNITS_PER_SIDE> &known);
   /// The rate the estimators were built for (0 before the first restart_gyro_bias).
   std::uint32_t gyro_bias_rate_hz() const { return gyro_bias_rate_hz_; }
-  /// Unit @p unit's calibrated sample @p si through its gyro bias and filter over @p dt_s:
-  /// @p out gets the corrected rate, the orientation and the flags the fusion sets
-  /// (ORIENTATION_VALID, MAG_DISTURBED, AT_REST); its flags on entry say which sensors to trust.
-  void fuse(std::size_t unit, const calibration::UnitSample &si, FrameUnit &out, float dt_s);
-
-  const fusion::Qekf<float> &filter(std::size_t unit) const { return filters_[unit]; }
+  /// Unit @p unit's calibrated sample @p si through its gyro bias, for this frame's fuse():
+  /// @p out gets the corrected rate now, the orientation and the flags the fusion sets
+  /// (ORIENTATION_VALID, MAG_DISTURBED, AT_REST) at fuse(); its flags on entry say which sensors
+  /// to trust. @p out must stay valid until fuse().
+  void stage(std::size_t unit, const calibration::UnitSample &si, FrameUnit &out);
+  /// The units staged since the last fuse() through their filters over @p dt_s, in one batch
+  /// update (fusion/qekf_batch.hpp); the units not staged (missing from the frame) are left as
+  /// they are.
+  void fuse(float dt_s);
+  /// Unit @p unit's filter state (fusion::Qekf<float>'s, for tests and diagnostics).
+  fusion::QekfState<float> filter_state(std::size_t unit) const { return filters_.state(unit); }
 
  private:
   calibration::GyroBiasParams gyro_bias_params_;
-  std::array<fusion::Qekf<float>, GK_UNITS_PER_SIDE> filters_;
+  // The units' QEKFs as one batch, and this frame's staged samples, their FrameUnits (null: not
+  // staged) and the batch's outputs.
+  fusion::QekfBatch filters_;
+  std::array<fusion::QekfBatchSample, GK_UNITS_PER_SIDE> samples_{};
+  std::array<FrameUnit *, GK_UNITS_PER_SIDE> staged_{};
+  std::array<fusion::QekfOutput<float>, GK_UNITS_PER_SIDE> outputs_{};
   // Per unit: the online gyro bias, and the estimator's adoption count last handed to the
   // filter; the rate the estimators were built for.
   std::array<calibration::GyroBiasEstimator, GK_UNITS_PER_SIDE> gyro_bias_;
