@@ -310,13 +310,16 @@ TEST(QekfBatchBroad, SixDAgreesWithTheSingleFilter) {
 // ---------------------------------------------------------------------------------------------
 // Simulator
 
-// Both gloves' 18 units each (36, as the engine's frame), 100 Hz, default sensor errors and a
-// magnet on the hand, converted with the nominal calibration (uncalibrated errors: offsets, hard
-// iron). Faults injected per unit; every unit compared with its own Qekf<float>.
-TEST(QekfBatchSim, AgreesWithSingleFiltersUnderFaults) {
+// Both gloves' 18 units each (36, as the engine's frame), 100 Hz, converted with the nominal
+// calibration; @p realistic: the default sensor errors (uncalibrated: offsets, hard iron) and a
+// magnet on the hand, so that the field is mostly refused; otherwise error-free sensors and no
+// magnet, so that the heading updates run. Faults injected per unit; every unit compared with
+// its own Qekf<float>.
+void run_sim(bool realistic, const char *label) {
   gk::sim::SimConfig config;
   config.motion_duration_s = 40.0;
-  config.environment.magnet.enabled = true;
+  config.environment.magnet.enabled = realistic;
+  config.imu.sensor_errors = realistic;
   std::vector<std::unique_ptr<gk::sim::GloveSim>> gloves;
   gloves.push_back(std::make_unique<gk::sim::GloveSim>(config, gk::skeleton::Side::Left));
   gloves.push_back(std::make_unique<gk::sim::GloveSim>(config, gk::skeleton::Side::Right));
@@ -334,7 +337,7 @@ TEST(QekfBatchSim, AgreesWithSingleFiltersUnderFaults) {
   auto frame = std::make_unique<gk::sim::SideFrame>();
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const int frames = 4000;
-  std::size_t saw_disturbed = 0, saw_recovered = 0, saw_offset = 0, saw_rest = 0;
+  std::size_t saw_disturbed = 0, saw_recovered = 0, saw_offset = 0, saw_rest = 0, saw_field = 0;
   for (int f = 0; f < frames; ++f) {
     for (std::size_t side = 0; side < 2; ++side) {
       gloves[side]->next_frame(*frame);
@@ -393,19 +396,26 @@ TEST(QekfBatchSim, AgreesWithSingleFiltersUnderFaults) {
       saw_recovered += (st & gk::fusion::kStatusRecovered) != 0;
       saw_offset += (st & gk::fusion::kStatusMagOffsetUpdated) != 0;
       saw_rest += (st & gk::fusion::kStatusAtRest) != 0;
+      saw_field += (st & gk::fusion::kStatusHeadingInitialized) != 0 &&
+                   (st & (gk::fusion::kStatusMagDisturbed | gk::fusion::kStatusMagInvalid |
+                          gk::fusion::kStatusMagSaturated)) == 0 &&
+                   in[u].has_mag && !in[u].skip;
     }
   }
   std::printf(
-      "sim: %zu unit samples, batch-single max %.2g rad rms %.2g rad, status mismatches "
-      "%zu (disturbed %zu, at rest %zu, offset updates %zu, recovered %zu)\n",
-      cmp.compared, cmp.max_angle_rad, cmp.rms_angle_rad(), cmp.status_mismatch, saw_disturbed,
-      saw_rest, saw_offset, saw_recovered);
+      "sim %s: %zu unit samples, batch-single max %.2g rad rms %.2g rad, status mismatches "
+      "%zu (field used %zu, disturbed %zu, at rest %zu, offset updates %zu, recovered %zu)\n",
+      label, cmp.compared, cmp.max_angle_rad, cmp.rms_angle_rad(), cmp.status_mismatch, saw_field,
+      saw_disturbed, saw_rest, saw_offset, saw_recovered);
   EXPECT_LE(cmp.max_angle_rad, kMaxAngleRad);
   EXPECT_LE(cmp.rms_angle_rad(), kMaxRmsAngleRad);
   EXPECT_LE(cmp.mismatch_fraction(), kMaxStatusMismatch);
   // The faults reached the paths they are meant for.
   EXPECT_GT(saw_disturbed, 0u);
   EXPECT_EQ(saw_recovered, 1u);
+  if (!realistic) {
+    EXPECT_GT(saw_field, cmp.compared / 2);  // the heading updates ran
+  }
   // The batch's state is the single filter's, field by field, to rounding.
   for (std::size_t u = 0; u < kUnits; ++u) {
     const QekfState<float> a = cmp.batch.state(u), b = cmp.single[u].state();
@@ -417,6 +427,10 @@ TEST(QekfBatchSim, AgreesWithSingleFiltersUnderFaults) {
     EXPECT_LE((a.P.dense() - b.P.dense()).norm(), 1e-4f * (1.0f + b.P.dense().norm())) << u;
   }
 }
+
+TEST(QekfBatchSim, AgreesWithSingleFiltersUnderFaults) { run_sim(true, "sensor errors, magnet"); }
+
+TEST(QekfBatchSim, AgreesWithSingleFiltersInACleanField) { run_sim(false, "clean field"); }
 
 TEST(QekfBatch, StateRoundTripsAndChecksItsUnit) {
   QekfBatch batch(7);
