@@ -315,7 +315,7 @@ TEST(QekfBatchBroad, SixDAgreesWithTheSingleFilter) {
 // magnet on the hand, so that the field is mostly refused; otherwise error-free sensors and no
 // magnet, so that the heading updates run. Faults injected per unit; every unit compared with
 // its own Qekf<float>.
-void run_sim(bool realistic, const char *label) {
+void run_sim(bool realistic, const char *label, void (*tune)(QekfParams &) = nullptr) {
   gk::sim::SimConfig config;
   config.motion_duration_s = 40.0;
   config.environment.magnet.enabled = realistic;
@@ -332,6 +332,7 @@ void run_sim(bool realistic, const char *label) {
   p.gyro_range_rad_s = 34.9;
   p.accel_range_m_s2 = 16.0 * 9.81;
   p.mag_range_uT = 4900.0;
+  if (tune != nullptr) tune(p);
   Comparison cmp(kUnits, p);
   std::vector<QekfBatchSample> in(kUnits);
   auto frame = std::make_unique<gk::sim::SideFrame>();
@@ -403,17 +404,20 @@ void run_sim(bool realistic, const char *label) {
     }
   }
   std::printf(
-      "sim %s: %zu unit samples, batch-single max %.2g rad rms %.2g rad, status mismatches "
+      "sim %s (%s): %zu unit samples, batch-single max %.2g rad rms %.2g rad, status mismatches "
       "%zu (field used %zu, disturbed %zu, at rest %zu, offset updates %zu, recovered %zu)\n",
-      label, cmp.compared, cmp.max_angle_rad, cmp.rms_angle_rad(), cmp.status_mismatch, saw_field,
-      saw_disturbed, saw_rest, saw_offset, saw_recovered);
+      label, realistic ? "sensor errors, magnet" : "clean field", cmp.compared, cmp.max_angle_rad,
+      cmp.rms_angle_rad(), cmp.status_mismatch, saw_field, saw_disturbed, saw_rest, saw_offset,
+      saw_recovered);
   EXPECT_LE(cmp.max_angle_rad, kMaxAngleRad);
   EXPECT_LE(cmp.rms_angle_rad(), kMaxRmsAngleRad);
   EXPECT_LE(cmp.mismatch_fraction(), kMaxStatusMismatch);
   // The faults reached the paths they are meant for.
-  EXPECT_GT(saw_disturbed, 0u);
+  if (p.use_magnetometer) {
+    EXPECT_GT(saw_disturbed, 0u);
+  }
   EXPECT_EQ(saw_recovered, 1u);
-  if (!realistic) {
+  if (!realistic && p.use_magnetometer) {
     EXPECT_GT(saw_field, cmp.compared / 2);  // the heading updates ran
   }
   // The batch's state is the single filter's, field by field, to rounding.
@@ -428,9 +432,48 @@ void run_sim(bool realistic, const char *label) {
   }
 }
 
-TEST(QekfBatchSim, AgreesWithSingleFiltersUnderFaults) { run_sim(true, "sensor errors, magnet"); }
+TEST(QekfBatchSim, AgreesWithSingleFiltersUnderFaults) { run_sim(true, "defaults"); }
 
-TEST(QekfBatchSim, AgreesWithSingleFiltersInACleanField) { run_sim(false, "clean field"); }
+TEST(QekfBatchSim, AgreesWithSingleFiltersInACleanField) { run_sim(false, "defaults"); }
+
+// Every switch of QekfParams the hot path branches on, off or on against its default, both
+// ways of the field.
+TEST(QekfBatchSim, AgreesAcrossTheParameterSwitches) {
+  struct Variant {
+    const char *name;
+    void (*tune)(QekfParams &);
+  };
+  const Variant variants[] = {
+      {"mag_updates_bias", [](QekfParams &p) { p.mag_updates_bias = true; }},
+      {"accel trust and rejection",
+       [](QekfParams &p) {
+         p.accel_reject_m_s2 = 3.0;
+         p.accel_norm_tolerance_m_s2 = 1.0;
+         p.accel_gyro_rate_tolerance_rad_s = 3.0;
+       }},
+      {"no low-pass, no vibration",
+       [](QekfParams &p) {
+         p.accel_lowpass_tau_s = 0.0;
+         p.accel_vibration_tolerance_m_s2 = 0.0;
+       }},
+      {"mag delay", [](QekfParams &p) { p.mag_delay_s = 0.012; }},
+      {"no gate, fast new field, no offset fit",
+       [](QekfParams &p) {
+         p.mag_gate_sigmas = 0.0;
+         p.mag_new_field_time_s = 2.0;
+         p.mag_offset_window_s = 0.0;
+       }},
+      {"no new field", [](QekfParams &p) { p.mag_new_field_time_s = 0.0; }},
+      {"no bias estimate", [](QekfParams &p) { p.estimate_gyro_bias = false; }},
+      {"6D", [](QekfParams &p) { p.use_magnetometer = false; }},
+  };
+  for (const Variant &v : variants) {
+    for (const bool realistic : {true, false}) {
+      SCOPED_TRACE(std::string(v.name) + (realistic ? ", sensor errors" : ", clean field"));
+      run_sim(realistic, v.name, v.tune);
+    }
+  }
+}
 
 TEST(QekfBatch, StateRoundTripsAndChecksItsUnit) {
   QekfBatch batch(7);
