@@ -14,6 +14,13 @@
 #include <cstdint>
 #include <cstring>
 
+// The batch's small helpers take lanes by pointer; inlined, they stay in registers.
+#if defined(__GNUC__) || defined(__clang__)
+#define GK_LANES_INLINE inline __attribute__((always_inline))
+#else
+#define GK_LANES_INLINE inline
+#endif
+
 namespace gk::fusion::lanes {
 
 /// Units processed together: one SSE register of floats.
@@ -39,6 +46,12 @@ struct M {
   static M all(bool b) {
     M m;
     for (int i = 0; i < kLaneWidth; ++i) m.v[i] = b ? -1 : 0;
+    return m;
+  }
+  /// kLaneWidth lanes from @p p (0: false, anything else as it is).
+  static M load(const std::int32_t *p) {
+    M m;
+    std::memcpy(&m.v, p, sizeof m.v);
     return m;
   }
   bool lane(int i) const { return v[i] != 0; }
@@ -104,6 +117,12 @@ struct F {
 #endif
   float lane(int i) const { return v[i]; }
   void set_lane(int i, float x) { v[i] = x; }
+  /// kLaneWidth floats from @p p, one per lane (no alignment needed).
+  static F load(const float *p) {
+    F r;
+    std::memcpy(&r.v, p, sizeof r.v);
+    return r;
+  }
 };
 
 #if GK_LANES_VECTOR_EXT

@@ -19,14 +19,18 @@ constexpr int kW = lanes::kLaneWidth;
 
 constexpr int idx(int r, int c) { return SymMat6<float>::index(r, c); }
 
-F sq(F v) { return v * v; }
+GK_LANES_INLINE F sq(F v) { return v * v; }
 
-M with(M status, M mask, std::uint32_t bit) { return status | (mask & lanes::splat(bit)); }
+GK_LANES_INLINE M with(M status, M mask, std::uint32_t bit) {
+  return status | (mask & lanes::splat(bit));
+}
 
-M status_has(M status, std::uint32_t bit) { return lanes::nonzero(status & lanes::splat(bit)); }
+GK_LANES_INLINE M status_has(M status, std::uint32_t bit) {
+  return lanes::nonzero(status & lanes::splat(bit));
+}
 
 // Eigen's Quaternion::toRotationMatrix, term by term.
-void rotation(F w, F x, F y, F z, F R[3][3]) {
+GK_LANES_INLINE void rotation(F w, F x, F y, F z, F R[3][3]) {
   const F tx = F(2.0f) * x, ty = F(2.0f) * y, tz = F(2.0f) * z;
   const F twx = tx * w, twy = ty * w, twz = tz * w;
   const F txx = tx * x, txy = ty * x, txz = tz * x;
@@ -43,7 +47,7 @@ void rotation(F w, F x, F y, F z, F R[3][3]) {
 }
 
 // Hamilton product a * b.
-void quat_mul(const F a[4], const F b[4], F out[4]) {
+GK_LANES_INLINE void quat_mul(const F a[4], const F b[4], F out[4]) {
   out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
   out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
   out[2] = a[0] * b[2] + a[2] * b[0] + a[3] * b[1] - a[1] * b[3];
@@ -51,7 +55,7 @@ void quat_mul(const F a[4], const F b[4], F out[4]) {
 }
 
 // q * v (Eigen's _transformVector): uv = 2 q_vec x v, v + w uv + q_vec x uv.
-void rotate(const F q[4], const F v[3], F out[3]) {
+GK_LANES_INLINE void rotate(const F q[4], const F v[3], F out[3]) {
   F uv[3] = {q[2] * v[2] - q[3] * v[1], q[3] * v[0] - q[1] * v[2], q[1] * v[1] - q[2] * v[0]};
   for (F &c : uv) c = c + c;
   out[0] = v[0] + q[0] * uv[0] + (q[2] * uv[2] - q[3] * uv[1]);
@@ -59,13 +63,15 @@ void rotate(const F q[4], const F v[3], F out[3]) {
   out[2] = v[2] + q[0] * uv[2] + (q[1] * uv[1] - q[2] * uv[0]);
 }
 
-F dot3(const F a[3], const F b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+GK_LANES_INLINE F dot3(const F a[3], const F b[3]) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 
 // quat_exp (fusion/quat_math.hpp) on lanes: with h = angle / 2, sin(h) / angle = sinc(h) / 2
 // and cos(h) from the half-angle polynomials (no sqrt, no division, no small-angle branch).
 // Lanes of @p want whose h exceeds the polynomials' range (a rotation above 90 deg) take
 // quat_exp itself.
-void quat_exp_lanes(const F theta[3], M want, F out[4]) {
+GK_LANES_INLINE void quat_exp_lanes(const F theta[3], M want, F out[4]) {
   const F z = F(0.25f) * dot3(theta, theta);
   const F k = F(0.5f) * lanes::sinc_of_sq(z);
   out[0] = lanes::cos_of_sq(z);
@@ -242,18 +248,27 @@ void QekfBatch::step_block(std::size_t block, const QekfBatchSample *samples, fl
 
   // The samples into lanes; the other lanes get zeros (an invalid accelerometer: they do not
   // initialise) and are left out of every mask below.
-  F g[3], a[3], m[3];
-  M has_mag = M::all(false);
+  // Transposed through plain arrays, then loaded whole (lane inserts would each go through
+  // the stack).
+  float in_g[3][kW] = {}, in_a[3][kW] = {}, in_m[3][kW] = {};
+  std::int32_t in_has_mag[kW] = {};
   for (int i = 0; i < kW; ++i) {
     if (!live.lane(i)) continue;
     const QekfBatchSample &s = samples[first + static_cast<std::size_t>(i)];
     for (int k = 0; k < 3; ++k) {
-      g[k].set_lane(i, s.gyro_rad_s(k));
-      a[k].set_lane(i, s.accel_m_s2(k));
-      m[k].set_lane(i, s.mag_uT(k));
+      in_g[k][i] = s.gyro_rad_s(k);
+      in_a[k][i] = s.accel_m_s2(k);
+      in_m[k][i] = s.mag_uT(k);
     }
-    has_mag.set_lane(i, use_mag && s.has_mag);
+    in_has_mag[i] = use_mag && s.has_mag ? -1 : 0;
   }
+  F g[3], a[3], m[3];
+  for (int k = 0; k < 3; ++k) {
+    g[k] = F::load(in_g[k]);
+    a[k] = F::load(in_a[k]);
+    m[k] = F::load(in_m[k]);
+  }
+  const M has_mag = M::load(in_has_mag);
 
   // Input checks (Qekf::step).
   const M gyro_ok = lanes::isfinite(g[0]) & lanes::isfinite(g[1]) & lanes::isfinite(g[2]);
