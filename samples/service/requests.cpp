@@ -197,6 +197,7 @@ void Server::handle_hello(const std::shared_ptr<Client> &client) {
     }
     client->ring = ring;
     if (ring) ring_clients_.fetch_add(1, std::memory_order_relaxed);
+    if (!ring) socket_stream_clients_.fetch_add(1, std::memory_order_relaxed);
     client->active = true;
     flush_locked(*client);
   }

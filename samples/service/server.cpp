@@ -154,9 +154,14 @@ std::string Server::create_ring() {
   if (ring_fd_ < 0) return std::string("the client ring: memfd_create: ") + std::strerror(errno);
   if (::ftruncate(ring_fd_, static_cast<off_t>(ring_len_)) != 0)
     return std::string("the client ring: ftruncate: ") + std::strerror(errno);
-  void *mem = ::mmap(nullptr, ring_len_, PROT_READ | PROT_WRITE, MAP_SHARED, ring_fd_, 0);
+  // Every page allocated and mapped writable now, not on the first pass of the stream threads:
+  // there each first touch of a page was a fault (about 1000 records of 1 KiB, the first 5 s
+  // of frames, cost 8 to 14 us more each; docs/service.md "Figures").
+  void *mem =
+      ::mmap(nullptr, ring_len_, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_POPULATE, ring_fd_, 0);
   if (mem == MAP_FAILED) return std::string("the client ring: mmap: ") + std::strerror(errno);
   ring_mem_ = mem;
+  std::memset(ring_mem_, 0, ring_len_);
   if (gk_svc_ring_init(&ring_, ring_mem_, ring_len_, data_bytes) != GK_SVC_OK)
     return fmt::format("the client ring: {} KiB is not a ring size", options_.ring_kib);
   if (::fcntl(ring_fd_, F_ADD_SEALS,
@@ -698,6 +703,7 @@ void Server::drop_client(const std::shared_ptr<Client> &client, const std::strin
   if (client->admitted) {
     active_clients_.fetch_sub(1, std::memory_order_relaxed);
     if (client->ring) ring_clients_.fetch_sub(1, std::memory_order_relaxed);
+    if (!client->ring) socket_stream_clients_.fetch_sub(1, std::memory_order_relaxed);
     if (client->ring && client->minor < 2)
       ring_old_clients_.fetch_sub(1, std::memory_order_relaxed);
     logf(LogLevel::info, "client {} ({}) left: {}; {} messages dropped for it in all", client->id,
@@ -765,6 +771,9 @@ void Server::on_frame(const gk_frame *frame) {
   if (gk_svc_encode_frame(bytes.data(), bytes.size(), &n, frame) != GK_SVC_OK) return;
   if (ring_clients_.load(std::memory_order_relaxed) > 0)
     ring_publish(frame->side, GK_SVC_STREAM_FRAMES, bytes.data(), n);
+  // Ring clients have had the record: no per-client work (nor the list's lock, which the other
+  // stream thread and the loop take) unless a client streams over its socket.
+  if (socket_stream_clients_.load(std::memory_order_relaxed) == 0) return;
   std::lock_guard<std::mutex> lock(clients_mu_);
   for (auto &c : clients_) send_stream(*c, frame->side, GK_SVC_STREAM_FRAMES, bytes.data(), n);
 }
@@ -786,6 +795,7 @@ void Server::on_pose(const gk_hand_pose *pose) {
   }
   if (ring_clients_.load(std::memory_order_relaxed) > 0)
     ring_publish(pose->side, GK_SVC_STREAM_POSES, bytes.data(), n);
+  if (socket_stream_clients_.load(std::memory_order_relaxed) == 0) return;
   std::lock_guard<std::mutex> lock(clients_mu_);
   for (auto &c : clients_) send_stream(*c, pose->side, GK_SVC_STREAM_POSES, bytes.data(), n);
 }

@@ -148,6 +148,10 @@ class Server {
 
   std::atomic<uint64_t> frames_in_{0};
   std::atomic<uint32_t> active_clients_{0};  // admitted clients
+  // Admitted clients that take FRAME and POSE from their socket (not the ring): the stream
+  // threads walk the client list only while there is one. Counted before the client turns
+  // active, under its lock, so that no frame it should get finds the count at 0.
+  std::atomic<uint32_t> socket_stream_clients_{0};
 #ifdef GK_HAVE_VMC
   std::unique_ptr<vmc::Sender> vmc_;  // --vmc: every pose to each target (docs/vmc.md)
 #endif
