@@ -339,7 +339,9 @@ gk_svc_result gk_svc_ring_map(gk_svc_ring_reader *reader, int fd, gk_svc_error *
     return ring_fail(error, GK_SVC_ERR_FIELD, "RING.seals", 0);
   }
   len = (size_t)st.st_size;
-  mem = mmap(NULL, len, PROT_READ, MAP_SHARED, fd, 0);
+  /* Mapped in full now: else each page's first read, on the first pass over the ring, is a
+   * fault in the reading thread, on the frame's path. */
+  mem = mmap(NULL, len, PROT_READ, MAP_SHARED | MAP_POPULATE, fd, 0);
   if (mem == MAP_FAILED) return ring_fail(error, GK_SVC_ERR_FIELD, "RING.mmap", 0);
   r = gk_svc_ring_attach(reader, mem, len, error);
   if (r != GK_SVC_OK) {
@@ -527,8 +529,12 @@ int gk_svc_ring_wait(gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_
     (void)clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &target, NULL); /* EINTR: look now */
     now_word = RING_LOAD32_ACQ(reader->mem + RING_OFF_WAKE);
     if (now_word != seen) {
+      /* Found by its own timer: this reader was not on the futex, so it has no wake to pass.
+       * Whoever is (a reader whose record was late) had the writer's wake for this record and
+       * passes it on; a pass from here would be one system call per reader and record that
+       * wakes nobody (docs/service-protocol.md "Waking", 6.). */
       ++reader->paced;
-      goto news;
+      return 1;
     }
     if (target_ns >= deadline_ns) return 0; /* timed out on the timer */
     ++reader->paced_late; /* late, or not coming: the futex, as an unpaced reader */
