@@ -17,13 +17,15 @@
 //     "Waking"), or on the futex, and the share of frames that found a reader on the futex,
 //     i.e. that needed the writer's wake-up of another process.
 // Each twice: the clients reading their sockets, then the shared ring (minor 1).
-// Usage: gk_service_bench [--glovekitd PATH] [--seconds S] [--pass N] [--lag NS] [--ring-only]
-//                         [--no-stall]
+// Usage: gk_service_bench [--glovekitd PATH] [--seconds S] [--pass N] [--lag NS] [--fixed-lag]
+//                         [--ring-only] [--no-stall]
 //   --pass N: how many waiters a ring reader wakes on (default GK_SVC_RING_PASS_WAKES; 1: a
 //   chain; 0: none, the readers of a service that wakes them all, as before protocol 1.1's
 //   wake chain, for `--glovekitd` of such a build).
-//   --lag NS: how long after a frame is due a pacing reader looks (default
+//   --lag NS: the longest a pacing reader looks after a frame is due (default
 //   GK_SVC_RING_PACE_LAG_NS); -1: no pacing, every wait on the futex as before 0.12.2.
+//   --fixed-lag: always that long (as 0.12.1's readers), not the lag learnt from the frames'
+//   lateness (at least GK_SVC_RING_PACE_MIN_LAG_NS).
 //   --no-stall: skip 3. (the stalled client).
 #include <sys/wait.h>
 #include <time.h>
@@ -83,6 +85,7 @@ struct ClientResult {
   // came first after a futex wake, i.e. that found this reader on the futex.
   uint64_t paced = 0, paced_late = 0, futex_woken = 0;
   std::vector<uint64_t> futex_frames;
+  int64_t lag_ns[2] = {0, 0};  // the lag learnt for each side's frames at the end
 };
 
 // Reads frames for [start, end) of the host clock; a stalled client sleeps [stall_from, stall_to).
@@ -142,6 +145,7 @@ void run_client(TestClient &c, int64_t start_ns, int64_t end_ns, int64_t stall_f
     out->paced = ring->paced - at_start.paced;
     out->paced_late = ring->paced_late - at_start.paced_late;
     out->futex_woken = ring->futex_woken - at_start.futex_woken;
+    for (int s = 0; s < 2; ++s) out->lag_ns[s] = ring->pace[s][GK_SVC_STREAM_FRAMES].lag_ns;
   }
 }
 
@@ -157,6 +161,7 @@ std::vector<int64_t> g_latency;
 std::atomic<bool> g_measuring{false};
 uint32_t g_pass_wakes = GK_SVC_RING_PASS_WAKES;
 int64_t g_pace_lag_ns = GK_SVC_RING_PACE_LAG_NS;
+bool g_fixed_lag = false;
 
 void count_frame(gk_device *, const gk_frame *frame, void *) {
   if (!g_measuring.load(std::memory_order_relaxed)) return;
@@ -277,6 +282,7 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
     if (ring) {
       c->ring().pass_wakes = g_pass_wakes;
       c->ring().pace_lag_ns = g_pace_lag_ns;
+      if (g_fixed_lag) c->ring().pace_lag_min_ns = g_pace_lag_ns;
     }
     clients.push_back(std::move(c));
   }
@@ -315,6 +321,8 @@ int main(int argc, char **argv) {
       ring_only = true;
     } else if (std::strcmp(argv[i], "--no-stall") == 0) {
       no_stall = true;
+    } else if (std::strcmp(argv[i], "--fixed-lag") == 0) {
+      g_fixed_lag = true;
     } else if (i + 1 < argc && std::strcmp(argv[i], "--glovekitd") == 0) {
       glovekitd = argv[++i];
     } else if (i + 1 < argc && std::strcmp(argv[i], "--seconds") == 0) {
@@ -326,16 +334,16 @@ int main(int argc, char **argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s [--glovekitd PATH] [--seconds S] [--pass N] [--lag NS] "
-                   "[--ring-only] [--no-stall]\n",
+                   "[--fixed-lag] [--ring-only] [--no-stall]\n",
                    argv[0]);
       return 2;
     }
   }
   std::printf(
       "glovekitd bench: sim:// (raw, 2 sides x 100 Hz, sensor errors), %.0f s windows, ring "
-      "readers pass the wake to %u, pace %s (lag %lld us)\n",
+      "readers pass the wake to %u, pace %s (lag %s %lld us)\n",
       seconds, g_pass_wakes, g_pace_lag_ns < 0 ? "off" : "on",
-      static_cast<long long>(g_pace_lag_ns / 1000));
+      g_fixed_lag ? "fixed at" : "learnt, at most", static_cast<long long>(g_pace_lag_ns / 1000));
   for (bool ring : {false, true}) {
     if (ring_only && !ring) continue;
     const char *how = ring ? "ring" : "socket";
@@ -394,6 +402,9 @@ int main(int argc, char **argv) {
             static_cast<unsigned long long>(futex_frames.size()),
             100.0 * static_cast<double>(futex_frames.size()) /
                 static_cast<double>(std::max<uint64_t>(w.frames, 1)));
+        std::printf("%-6s %2d clients: client 0's lag at the end: left %.0f us, right %.0f us\n",
+                    how, n, static_cast<double>(w.clients[0].lag_ns[0]) / 1e3,
+                    static_cast<double>(w.clients[0].lag_ns[1]) / 1e3);
       }
       if (n == 1)
         one_client_us = service_us;

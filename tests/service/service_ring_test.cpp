@@ -334,10 +334,15 @@ int64_t write_and_read(gk_svc_ring_writer &writer, gk_svc_ring_reader &reader, g
   return gk_svc_ring_pace_target(&reader, (commit_ns > 0 ? commit_ns : kT0) + 1000);
 }
 
+// The lag fixed at GK_SVC_RING_PACE_LAG_NS (as 0.12.1's readers), for the tests of the grid.
+void fixed_lag(gk_svc_ring_reader &reader) { reader.pace_lag_min_ns = reader.pace_lag_ns; }
+
 TEST(ServiceRingPace, AReaderPacesOnceTheStampsShowASteadyRhythm) {
   Ring ring;
   gk_svc_ring_reader reader{};
   ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  EXPECT_EQ(reader.pace_lag_min_ns, GK_SVC_RING_PACE_MIN_LAG_NS);
+  fixed_lag(reader);  // the grid, not the learnt lag (ServiceRingPace.TheLag*)
   EXPECT_EQ(reader.pace_lag_ns, GK_SVC_RING_PACE_LAG_NS);
   EXPECT_EQ(gk_svc_ring_pace_target(&reader, kT0), 0);  // nothing stamped: the futex
   for (uint64_t seq = 1; seq <= 10; ++seq) {
@@ -353,10 +358,56 @@ TEST(ServiceRingPace, AReaderPacesOnceTheStampsShowASteadyRhythm) {
   EXPECT_EQ(reader.pace[0][0].period_ns, kPeriod);
 }
 
+// The lag each stream's records need, learnt from how late they come after their grid time.
+// Commits exactly on time: the lag falls, a step a record, to the shortest. Then one record in
+// four 30 us late: it rises until about 1 in GK_SVC_RING_PACE_LAG_MISS come later, i.e. just
+// above 30 us, and the reader's timer wakes it after those too. A jitter beyond the longest lag
+// leaves it there.
+TEST(ServiceRingPace, TheLagIsLearntFromHowLateTheRecordsCome) {
+  Ring ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  uint64_t seq = 0;
+  int64_t grid = kT0;
+  auto write_at = [&](int64_t late_ns) {
+    grid += kPeriod;
+    return write_and_read(ring.writer, reader, GK_SIDE_LEFT, ++seq, grid + late_ns);
+  };
+  const int64_t steps =
+      (GK_SVC_RING_PACE_LAG_NS - GK_SVC_RING_PACE_MIN_LAG_NS) / GK_SVC_RING_PACE_LAG_STEP_NS;
+  for (int64_t i = 0; i < 8 + steps; ++i) write_at(0);
+  const gk_svc_ring_pace &pace = reader.pace[0][0];
+  EXPECT_LT(pace.lag_ns, GK_SVC_RING_PACE_MIN_LAG_NS);
+  int64_t target = write_at(0);
+  EXPECT_EQ(target, grid + kPeriod + GK_SVC_RING_PACE_MIN_LAG_NS);  // at the shortest
+  // (The jitter below moves the period's estimate a little: the due time is the reader's.)
+  constexpr int64_t kLate = 30'000;
+  for (int i = 0; i <= 400; ++i) target = write_at(i % 4 == 3 ? kLate : 0);
+  EXPECT_GE(pace.lag_ns, kLate - 4 * GK_SVC_RING_PACE_LAG_STEP_NS);
+  EXPECT_LE(pace.lag_ns, kLate + GK_SVC_RING_PACE_LAG_MISS * GK_SVC_RING_PACE_LAG_STEP_NS);
+  EXPECT_EQ(target, pace.grid_ns + pace.period_ns + pace.lag_ns);
+  // Later than the longest lag, one in four: the lag stops there (a step below after the
+  // record on time), and falls again after.
+  for (int i = 0; i <= 100; ++i) target = write_at(i % 4 == 3 ? 2 * GK_SVC_RING_PACE_LAG_NS : 0);
+  EXPECT_EQ(pace.lag_ns, GK_SVC_RING_PACE_LAG_NS - GK_SVC_RING_PACE_LAG_STEP_NS);
+  for (int i = 0; i < 10; ++i) target = write_at(0);
+  EXPECT_EQ(pace.lag_ns, GK_SVC_RING_PACE_LAG_NS - 11 * GK_SVC_RING_PACE_LAG_STEP_NS);
+  EXPECT_EQ(target, pace.grid_ns + pace.period_ns + pace.lag_ns);
+  // Never above the reader's longest, nor below its shortest: a fixed lag when they meet.
+  reader.pace_lag_ns = 20'000;
+  target = write_at(0);
+  EXPECT_EQ(target, pace.grid_ns + pace.period_ns + 20'000);
+  reader.pace_lag_ns = GK_SVC_RING_PACE_LAG_NS;
+  fixed_lag(reader);
+  target = write_at(0);
+  EXPECT_EQ(target, pace.grid_ns + pace.period_ns + GK_SVC_RING_PACE_LAG_NS);
+}
+
 TEST(ServiceRingPace, TheGridFollowsTheEarliestCommitsNotALateOne) {
   Ring ring;
   gk_svc_ring_reader reader{};
   ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  fixed_lag(reader);  // the grid, not the learnt lag (ServiceRingPace.TheLag*)
   uint64_t seq = 0;
   for (; seq < 8; ++seq) {
     write_and_read(ring.writer, reader, GK_SIDE_RIGHT, seq + 1,
@@ -378,6 +429,7 @@ TEST(ServiceRingPace, IrregularRecordsOrAStreamWithoutRhythmKeepTheReaderOnTheFu
   Ring ring;
   gk_svc_ring_reader reader{};
   ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  fixed_lag(reader);  // the grid, not the learnt lag (ServiceRingPace.TheLag*)
   // Intervals of 10 and 17 ms by turns: never steady.
   int64_t t = kT0;
   for (uint64_t seq = 1; seq <= 20; ++seq) {
@@ -406,6 +458,7 @@ TEST(ServiceRingPace, AnOverdueRecordIsLeftToTheFutexAStoppedStreamToTheOthers) 
   Ring ring;
   gk_svc_ring_reader reader{};
   ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  fixed_lag(reader);  // the grid, not the learnt lag (ServiceRingPace.TheLag*)
   // Two gloves at unrelated phases: left at 0, right 3.3 ms later.
   const int64_t phase = 3'300'000;
   int64_t left = 0, right = 0;

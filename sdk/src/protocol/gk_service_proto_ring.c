@@ -242,6 +242,8 @@ gk_svc_result gk_svc_ring_attach(gk_svc_ring_reader *reader, const void *mem, si
       reader->tail = head;
       reader->pass_wakes = GK_SVC_RING_PASS_WAKES;
       reader->pace_lag_ns = GK_SVC_RING_PACE_LAG_NS;
+      reader->pace_lag_min_ns = GK_SVC_RING_PACE_MIN_LAG_NS;
+      for (k = 0; k < 4; ++k) reader->pace[k / 2][k % 2].lag_ns = GK_SVC_RING_PACE_LAG_NS;
       return GK_SVC_OK;
     }
   }
@@ -374,7 +376,9 @@ void gk_svc_ring_unmap(gk_svc_ring_reader *reader) {
  * writer's usual jitter does not push the next due time late. A record later than that (the
  * writer's thread scheduled late) leaves the grid where it was: three in a row, or one earlier
  * than the grid, and the rhythm is learnt again. The period is the running mean (gain 1/16) of
- * the intervals within 1/8 of it. */
+ * the intervals within 1/8 of it. The lag (the reader's margin after the due time) follows the
+ * lateness of the records on the grid: the level 1 in GK_SVC_RING_PACE_LAG_MISS of them exceed,
+ * at most @p max_lag_ns. */
 static void pace_learn_again(gk_svc_ring_pace *p, int64_t commit_ns, int64_t interval_ns) {
   p->period_ns =
       interval_ns >= GK_SVC_RING_PACE_MIN_PERIOD_NS && interval_ns <= GK_SVC_RING_PACE_MAX_PERIOD_NS
@@ -385,7 +389,7 @@ static void pace_learn_again(gk_svc_ring_pace *p, int64_t commit_ns, int64_t int
   p->grid_ns = commit_ns;
 }
 
-static void pace_take(gk_svc_ring_pace *p, uint64_t word, int64_t now_ns) {
+static void pace_take(gk_svc_ring_pace *p, uint64_t word, int64_t now_ns, int64_t max_lag_ns) {
   uint64_t age_us;
   int64_t commit_ns, interval_ns = 0, predicted_ns, late_ns, off_ns;
   uint32_t run;
@@ -418,6 +422,15 @@ static void pace_take(gk_svc_ring_pace *p, uint64_t word, int64_t now_ns) {
         if (off_ns * GK_SVC_RING_PACE_TOLERANCE <= p->period_ns) {
           p->period_ns += (interval_ns - p->period_ns) / 16;
         }
+        /* The lag, learnt from the lateness of the records on the grid (one later than that is
+         * the writer scheduled late: no lag short of a period would cover it). Not above the
+         * most the reader uses, so that it comes down as soon as the jitter does. */
+        if (late_ns > p->lag_ns) {
+          p->lag_ns += (int64_t)(GK_SVC_RING_PACE_LAG_MISS - 1) * GK_SVC_RING_PACE_LAG_STEP_NS;
+          if (p->lag_ns > max_lag_ns) p->lag_ns = max_lag_ns;
+        } else if (p->lag_ns > 0) {
+          p->lag_ns -= GK_SVC_RING_PACE_LAG_STEP_NS;
+        }
         p->grid_ns = late_ns < 0 ? commit_ns : predicted_ns + late_ns / 8;
         p->late_run = 0;
         if (p->steady < GK_SVC_RING_PACE_STEADY) ++p->steady;
@@ -435,11 +448,12 @@ int64_t gk_svc_ring_pace_target(gk_svc_ring_reader *reader, int64_t now_ns) {
   /* Every stream's stamp first: a decision on one must not leave another's interval unseen. */
   for (k = 0; k < 4; ++k) {
     pace_take(&reader->pace[k / 2][k % 2],
-              RING_LOAD64(reader->mem + RING_OFF_STAMP + 8u * (uint32_t)k), now_ns);
+              RING_LOAD64(reader->mem + RING_OFF_STAMP + 8u * (uint32_t)k), now_ns,
+              reader->pace_lag_ns);
   }
   for (k = 0; k < 4; ++k) {
     const gk_svc_ring_pace *p = &reader->pace[k / 2][k % 2];
-    int64_t due_ns;
+    int64_t due_ns, lag_ns;
     if (p->stamp == 0) continue; /* never stamped: a stream that does not flow, an old writer */
     /* A record stamped that this reader has not read (one being published as it looked):
      * the writer's wake is on its way, the futex takes it. */
@@ -449,10 +463,10 @@ int64_t gk_svc_ring_pace_target(gk_svc_ring_reader *reader, int64_t now_ns) {
       continue;
     }
     due_ns = p->grid_ns + p->period_ns;
-    if (due_ns + reader->pace_lag_ns > now_ns) {
-      if (target_ns == 0 || due_ns + reader->pace_lag_ns < target_ns) {
-        target_ns = due_ns + reader->pace_lag_ns;
-      }
+    lag_ns = p->lag_ns < reader->pace_lag_min_ns ? reader->pace_lag_min_ns : p->lag_ns;
+    if (lag_ns > reader->pace_lag_ns) lag_ns = reader->pace_lag_ns;
+    if (due_ns + lag_ns > now_ns) {
+      if (target_ns == 0 || due_ns + lag_ns < target_ns) target_ns = due_ns + lag_ns;
     } else if (now_ns - due_ns < p->period_ns) {
       return 0; /* overdue: it comes with the writer's wake */
     }

@@ -91,10 +91,20 @@ extern "C" {
  *  repairs the chain sooner. */
 #define GK_SVC_RING_BACKSTOP_NS 10000000
 
-/** How long after a record is due a pacing reader's timer wakes it (gk_svc_ring_wait()): the
- *  margin for the writer's jitter (its stream thread's own timer, the engine's work), traded
- *  against the latency it adds when the record is on time (docs/service.md "Pacing"). */
+/** How long after a record is due a pacing reader's timer wakes it (gk_svc_ring_wait()), at
+ *  most: the margin for the writer's jitter (its stream thread's own timer, the engine's work),
+ *  traded against the latency it adds when the record is on time (docs/service.md "Pacing").
+ *  Within [::GK_SVC_RING_PACE_MIN_LAG_NS, this] each stream's lag is learnt from how late its
+ *  records come after their grid time (gk_svc_ring_pace::lag_ns). */
 #define GK_SVC_RING_PACE_LAG_NS 50000
+/** The shortest lag a reader learns (below it the timer's own wake-up is the margin). */
+#define GK_SVC_RING_PACE_MIN_LAG_NS 10000
+/** The learnt lag is the level that 1 in ::GK_SVC_RING_PACE_LAG_MISS of a stream's records on
+ *  its grid come later than: it falls by ::GK_SVC_RING_PACE_LAG_STEP_NS with each record that
+ *  came before it and rises by (::GK_SVC_RING_PACE_LAG_MISS - 1) steps with each one after
+ *  (a quantile tracked by steps: at rest the two balance at that share). */
+#define GK_SVC_RING_PACE_LAG_MISS 16
+#define GK_SVC_RING_PACE_LAG_STEP_NS 1000
 /** A reader paces on a stream once this many of its records, since its period was learnt, fell
  *  on its grid (from 1/::GK_SVC_RING_PACE_TOLERANCE of a period early to 1/4 late); one earlier,
  *  or three in a row later, and the period is learnt again (gk_svc_ring_pace_target()). */
@@ -119,6 +129,9 @@ typedef struct gk_svc_ring_pace {
   int64_t period_ns; /**< The estimated period (0: none). */
   uint32_t steady;   /**< Records on the grid since it was last learnt (up to the need). */
   uint32_t late_run; /**< Records in a row later than the grid allows. */
+  int64_t lag_ns;    /**< The learnt lag: the lateness after the grid time that 1 in
+                          ::GK_SVC_RING_PACE_LAG_MISS of its records exceed (attach: the most,
+                          ::GK_SVC_RING_PACE_LAG_NS); used within the reader's bounds. */
 } gk_svc_ring_pace;
 
 /** @brief What one record said (gk_svc_ring_next()). */
@@ -141,8 +154,11 @@ typedef struct gk_svc_ring_reader {
                                     set by attach; 0: pass nothing, only for tests of a reader that
                                     does not play its part). */
   uint64_t passes;             /**< Times gk_svc_ring_wait() passed the wake on. */
-  int64_t pace_lag_ns;         /**< ::GK_SVC_RING_PACE_LAG_NS set by attach; negative: never pace
-                                    (wait on the futex as a reader before 0.12.2 did). */
+  int64_t pace_lag_ns;         /**< The longest lag, ::GK_SVC_RING_PACE_LAG_NS set by attach;
+                                    negative: never pace (wait on the futex as a reader before
+                                    0.12.2 did). */
+  int64_t pace_lag_min_ns;     /**< The shortest, ::GK_SVC_RING_PACE_MIN_LAG_NS set by attach (at
+                                    pace_lag_ns or above: a fixed lag of pace_lag_ns, as 0.12.1). */
   gk_svc_ring_pace pace[2][2]; /**< [side][stream]. */
   uint64_t paced;              /**< Waits whose own timer found new records (no futex wait). */
   uint64_t paced_late;  /**< Waits whose own timer found nothing: then waited on the futex. */
@@ -232,12 +248,13 @@ void gk_svc_ring_unmap(gk_svc_ring_reader *reader);
 uint32_t gk_svc_ring_wake_word(const gk_svc_ring_reader *reader);
 
 /** @brief When a pacing reader should look next: takes in the stamps the writer left since the
- *  last call, and returns the CLOCK_MONOTONIC time `pace_lag_ns` after the earliest record due
- *  after @p now_ns, or 0 when the reader should wait on the futex instead: pacing off, nothing
- *  stamped, a stream that had a record within ::GK_SVC_RING_PACE_IDLE_NS but no steady period yet,
- *  or a steady stream whose record is overdue (it comes with the writer's wake). A stream one
- *  whole period overdue is taken for stopped (it paces again once steady). gk_svc_ring_wait()
- *  calls it; the stamps are trusted for nothing but timing (any value gives a time or 0). */
+ *  last call, and returns the CLOCK_MONOTONIC time the stream's lag (its learnt `lag_ns`
+ *  within [`pace_lag_min_ns`, `pace_lag_ns`]) after the earliest record due after @p now_ns, or 0
+ * when the reader should wait on the futex instead: pacing off, nothing stamped, a stream that had
+ * a record within ::GK_SVC_RING_PACE_IDLE_NS but no steady period yet, or a steady stream whose
+ * record is overdue (it comes with the writer's wake). A stream one whole period overdue is taken
+ * for stopped (it paces again once steady). gk_svc_ring_wait() calls it; the stamps are trusted for
+ * nothing but timing (any value gives a time or 0). */
 int64_t gk_svc_ring_pace_target(gk_svc_ring_reader *reader, int64_t now_ns);
 
 /** @brief Waits until the wake word is no longer @p seen, or @p timeout_ns pass, then, if the word
