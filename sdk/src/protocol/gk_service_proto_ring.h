@@ -42,11 +42,13 @@
  *
  * A reader that has learnt the streams' rhythm from the stamps does not wait on the futex at all
  * while they keep it (pacing, docs/service-protocol.md "Waking"): it sleeps on its own timer until
- * ::GK_SVC_RING_PACE_LAG_NS after the next record is due, finds it there, and the writer's wake
- * finds nobody to wake (a system call, no wake-up of another process). Only a record that is late
- * finds it on the futex, as every reader waits today. Pacing is the reader's own business: the
- * stamps are fields of the header's zeros that earlier readers never read, and a reader whose
- * writer does not stamp, or whose streams are irregular, waits as before.
+ * a lag after the next record is due (learnt from the records' lateness, at most
+ * ::GK_SVC_RING_PACE_LAG_NS), finds it there, reads it without passing a wake on (it was not on
+ * the futex), and the writer's wake finds nobody to wake (a system call, no wake-up of another
+ * process). Only a record that is late finds it on the futex, as every reader waits today. Pacing
+ * is the reader's own business: the stamps are fields of the header's zeros that earlier readers
+ * never read, and a reader whose writer does not stamp, or whose streams are irregular, waits as
+ * before.
  *
  * The reader trusts nothing in the memory: every length, position and field is bounds-checked
  * against the geometry it validated once when it attached (and keeps), so a hostile or corrupt
@@ -262,12 +264,12 @@ int64_t gk_svc_ring_pace_target(gk_svc_ring_reader *reader, int64_t now_ns);
  *  readers that have not seen the new value (the protocol's contract for every reader: one that
  *  does not delays the others). The wait: when gk_svc_ring_pace_target() gives a time, first a
  *  sleep on the thread's own timer until then or the timeout (`paced` if the word moved
- *  meanwhile, else `paced_late` before the timeout); then, or else, a futex wait until the
- *  timeout (the memory may
- *  be mapped read-only; callers should wait at most ::GK_SVC_RING_BACKSTOP_NS right after a
+ *  meanwhile: new records, and nothing to pass, since this reader was not on the futex; else
+ *  `paced_late` before the timeout); then, or else, a futex wait until the timeout (the memory
+ *  may be mapped read-only; callers should wait at most ::GK_SVC_RING_BACKSTOP_NS right after a
  *  record). Give the thread a small timer slack first (gk_svc_ring_set_timer_slack()). Returns 1
- *  (new records: passed on), 0 (nothing new: woken spuriously, timed out or interrupted; passed
- *  nothing), or -1 if futexes are not available here. */
+ *  (new records: passed on, unless found by the timer), 0 (nothing new: woken spuriously, timed
+ *  out or interrupted; passed nothing), or -1 if futexes are not available here. */
 int gk_svc_ring_wait(gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns);
 
 /** @brief Sets the calling thread's timer slack to ::GK_SVC_RING_TIMER_SLACK_NS
