@@ -132,4 +132,142 @@ void BM_PipelineFrame(benchmark::State &state) {
 }
 BENCHMARK(BM_PipelineFrame);
 
+// The frame of BM_PipelineFrame without its 36 filter updates: the same wire bytes decoded, the
+// same 36 conversions, and the orientations the filters gave for those frames (recorded once, in
+// the setup, by the same Qekf<float> loop) solved. What BM_PipelineFrame costs beyond this is the
+// filters'; this is the part of the frame that does not shrink when the filters do
+// (docs/joint-angles.md "Cost of a solve").
+// Decodes one frame's wire bytes and converts its units' counts to SI, as the engine does before
+// its filters. Returns false when the bytes held no raw-samples packet.
+bool decode_convert(gk_proto_decoder &decoder, const std::vector<std::uint8_t> &bytes,
+                    gk_proto_packet &packet, const gk::calibration::UnitConversion &conv,
+                    std::array<gk::calibration::UnitSample, kSegmentCount> &samples) {
+  const std::uint8_t *p = bytes.data();
+  std::size_t left = bytes.size();
+  bool got = false;
+  while (gk_proto_decoder_next(&decoder, &p, &left, &packet)) {
+    if (packet.type != GK_PROTO_PKT_RAW_SAMPLES) continue;
+    for (std::size_t s = 0; s < kSegmentCount; ++s) {
+      const gk_proto_raw_unit &u = packet.body.raw.units[s];
+      gk::calibration::RawUnitSample raw;
+      for (std::size_t a = 0; a < 3; ++a) {
+        raw.accel[a] = u.accel_lsb[a];
+        raw.gyro[a] = u.gyro_lsb[a];
+        raw.mag[a] = u.mag_lsb[a];
+      }
+      gk::calibration::convert_unit(raw, conv, samples[s]);
+    }
+    got = true;
+  }
+  return got;
+}
+
+struct RecordedFrames {
+  std::array<std::vector<std::vector<std::uint8_t>>, 2> bytes;  // wire bytes per side and frame
+  std::array<std::vector<SolverInput>, 2> fused;                // the filters' output per frame
+};
+
+const RecordedFrames &recorded_frames() {
+  static const RecordedFrames rec = [] {
+    RecordedFrames r;
+    gk::sim::SimConfig c;
+    c.motion_duration_s = 60.0;
+    c.realtime = false;
+    std::array<std::unique_ptr<gk::sim::SimGlove>, 2> gloves = {
+        std::make_unique<gk::sim::SimGlove>(c, Side::Left),
+        std::make_unique<gk::sim::SimGlove>(c, Side::Right)};
+    auto frame = std::make_unique<gk::sim::SideFrame>();
+    std::vector<std::uint8_t> buf(gk::sim::kMaxFrameBytes);
+    gk::calibration::SensorRanges ranges;
+    const gk::calibration::UnitConversion conv =
+        gk::calibration::UnitConversion::from(gk::calibration::nominal_calibration(ranges));
+    gk_proto_decoder decoder;
+    auto packet = std::make_unique<gk_proto_packet>();
+    auto samples = std::make_unique<std::array<gk::calibration::UnitSample, kSegmentCount>>();
+    for (std::size_t side = 0; side < 2; ++side) {
+      gk_proto_decoder_init(&decoder);
+      std::vector<gk::fusion::Qekf<float>> filters(kSegmentCount);
+      for (int i = 0; i < 1000; ++i) {
+        const std::size_t n = gloves[side]->encode_next_frame(*frame, buf);
+        r.bytes[side].emplace_back(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
+        SolverInput in;
+        in.t_ns = 10'000'000 * static_cast<std::int64_t>(i);
+        if (decode_convert(decoder, r.bytes[side].back(), *packet, conv, *samples)) {
+          for (std::size_t s = 0; s < kSegmentCount; ++s) {
+            const gk::calibration::UnitSample &si = (*samples)[s];
+            const auto o =
+                filters[s].update(si.gyro_rad_s.cast<float>(), si.accel_m_s2.cast<float>(),
+                                  si.mag_uT.cast<float>(), 0.01f);
+            in.q_world_from_imu[s] = o.q_enu_from_imu.cast<double>();
+            in.heading_disturbed[s] = (o.status & gk::fusion::kStatusMagDisturbed) != 0;
+            in.valid[s] = o.valid;
+          }
+        }
+        r.fused[side].push_back(in);
+      }
+    }
+    return r;
+  }();
+  return rec;
+}
+
+void BM_PipelineFrameNoFilter(benchmark::State &state) {
+  const RecordedFrames &rec = recorded_frames();
+  gk::calibration::SensorRanges ranges;
+  const gk::calibration::UnitConversion conv =
+      gk::calibration::UnitConversion::from(gk::calibration::nominal_calibration(ranges));
+  std::array<Solver, 2> solvers = {Solver(Model::build(Side::Left)),
+                                   Solver(Model::build(Side::Right))};
+  auto out = std::make_unique<std::array<SolveResult, 2>>();
+  auto decoders = std::make_unique<std::array<gk_proto_decoder, 2>>();
+  for (auto &d : *decoders) gk_proto_decoder_init(&d);
+  auto packet = std::make_unique<gk_proto_packet>();
+  auto samples = std::make_unique<std::array<gk::calibration::UnitSample, kSegmentCount>>();
+  SolverInput in;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i % 1000;
+    const std::int64_t t_ns = 10'000'000 * static_cast<std::int64_t>(i++);  // 100 Hz
+    for (std::size_t side = 0; side < 2; ++side) {
+      if (!decode_convert((*decoders)[side], rec.bytes[side][k], *packet, conv, *samples)) continue;
+      // The samples a filter would take: kept, so that the conversions are not optimised away.
+      benchmark::DoNotOptimize(samples->data());
+      benchmark::ClobberMemory();
+      const SolverInput &fused = rec.fused[side][k];
+      for (std::size_t s = 0; s < kSegmentCount; ++s) {
+        in.q_world_from_imu[s] = fused.q_world_from_imu[s];
+        in.heading_disturbed[s] = fused.heading_disturbed[s];
+        in.valid[s] = fused.valid[s];
+      }
+      in.t_ns = t_ns;
+      solvers[side].solve(in, (*out)[side]);
+    }
+    benchmark::DoNotOptimize((*out)[1].pose.p_body_joint_m[10]);
+  }
+}
+BENCHMARK(BM_PipelineFrameNoFilter);
+
+// The decode and conversion of BM_PipelineFrameNoFilter alone: two frames of wire bytes to 36
+// units' SI samples.
+void BM_DecodeConvertFrame(benchmark::State &state) {
+  const RecordedFrames &rec = recorded_frames();
+  gk::calibration::SensorRanges ranges;
+  const gk::calibration::UnitConversion conv =
+      gk::calibration::UnitConversion::from(gk::calibration::nominal_calibration(ranges));
+  auto decoders = std::make_unique<std::array<gk_proto_decoder, 2>>();
+  for (auto &d : *decoders) gk_proto_decoder_init(&d);
+  auto packet = std::make_unique<gk_proto_packet>();
+  auto samples = std::make_unique<std::array<gk::calibration::UnitSample, kSegmentCount>>();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % 1000;
+    for (std::size_t side = 0; side < 2; ++side) {
+      decode_convert((*decoders)[side], rec.bytes[side][k], *packet, conv, *samples);
+      benchmark::DoNotOptimize(samples->data());
+      benchmark::ClobberMemory();
+    }
+  }
+}
+BENCHMARK(BM_DecodeConvertFrame);
+
 }  // namespace
