@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include <Eigen/LU>
 
@@ -146,6 +147,48 @@ TEST(SensorModel, CalibrationIsAppliedAsCorrectionTimesBiasFreeVector) {
   EXPECT_TRUE(cal.accel_m_s2.isApprox(c.accel.correction * (nominal.accel_m_s2 - c.accel.bias)));
   EXPECT_TRUE(cal.gyro_rad_s.isApprox(nominal.gyro_rad_s - c.gyro.bias));
   EXPECT_TRUE(cal.mag_uT.isApprox(0.9 * (nominal.mag_uT - c.mag.bias)));
+}
+
+TEST(SensorModel, ConversionIsEigensAffineMapToTheBit) {
+  // convert_unit() writes gain * counts - offset out by hand (sensor_model.hpp, detail::
+  // affine_counts): the same sums in the same order as Eigen's product, so the same doubles.
+  std::mt19937 rng(26);
+  std::uniform_real_distribution<double> entry(-2.0, 2.0);
+  std::uniform_int_distribution<int> count(INT16_MIN, INT16_MAX);
+  for (int trial = 0; trial < 2000; ++trial) {
+    UnitConversion k;
+    for (Eigen::Matrix3d *m : {&k.accel_gain, &k.gyro_gain, &k.mag_gain}) {
+      *m = Eigen::Matrix3d::NullaryExpr([&](Eigen::Index, Eigen::Index) { return entry(rng); });
+      *m *= trial % 2 == 0 ? 1e-3 : 0.15;  // an accel's and a mag's order of gain
+    }
+    for (Eigen::Vector3d *v : {&k.accel_offset, &k.gyro_offset, &k.mag_offset}) {
+      *v = Eigen::Vector3d::NullaryExpr([&](Eigen::Index) { return 50.0 * entry(rng); });
+    }
+    RawUnitSample raw;
+    for (std::size_t a = 0; a < 3; ++a) {
+      raw.accel[a] = static_cast<std::int16_t>(count(rng));
+      raw.gyro[a] = static_cast<std::int16_t>(count(rng));
+      raw.mag[a] = static_cast<std::int16_t>(count(rng));
+    }
+    UnitSample out;
+    convert_unit(raw, k, out);
+    const auto eigen = [](const Eigen::Matrix3d &gain, const std::array<std::int16_t, 3> &c,
+                          const Eigen::Vector3d &offset) {
+      const Eigen::Vector3d v(c[0], c[1], c[2]);
+      Eigen::Vector3d r;
+      r.noalias() = gain * v;
+      r -= offset;
+      return r;
+    };
+    const Eigen::Vector3d accel = eigen(k.accel_gain, raw.accel, k.accel_offset);
+    const Eigen::Vector3d gyro = eigen(k.gyro_gain, raw.gyro, k.gyro_offset);
+    const Eigen::Vector3d mag = eigen(k.mag_gain, raw.mag, k.mag_offset);
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_EQ(out.accel_m_s2[i], accel[i]) << "trial " << trial << " axis " << i;
+      ASSERT_EQ(out.gyro_rad_s[i], gyro[i]) << "trial " << trial << " axis " << i;
+      ASSERT_EQ(out.mag_uT[i], mag[i]) << "trial " << trial << " axis " << i;
+    }
+  }
 }
 
 TEST(SensorModel, SaturationIsFlagged) {

@@ -145,19 +145,33 @@ std::string check_calibration(const UnitCalibration &calibration);
 /// gives the "nominal SI" vectors that the fits of ellipsoid_fit.hpp take as input.
 UnitCalibration nominal_calibration(const SensorRanges &ranges);
 
+namespace detail {
+/// gain * counts - offset, written out: Eigen's generic 3x3 product was a call per sensor (the
+/// compiler would not inline it into convert_unit()), a third of the conversion's cost. The rows
+/// sum their terms in the order Eigen 3.4's product does on SSE2 (the first two rows as one
+/// packet, (g0 c0 + g1 c1) + g2 c2; the last as a scalar, g0 c0 + (g1 c1 + g2 c2)), so the
+/// samples are the same to the bit as before (tests/calibration/sensor_model_test.cpp checks it
+/// against Eigen's product) and nothing downstream moves.
+[[gnu::always_inline]] inline void affine_counts(const Eigen::Matrix3d &gain,
+                                                 const std::array<std::int16_t, 3> &counts,
+                                                 const Eigen::Vector3d &offset,
+                                                 Eigen::Vector3d &out) {
+  const double c0 = counts[0];
+  const double c1 = counts[1];
+  const double c2 = counts[2];
+  out[0] = ((gain(0, 0) * c0 + gain(0, 1) * c1) + gain(0, 2) * c2) - offset[0];
+  out[1] = ((gain(1, 0) * c0 + gain(1, 1) * c1) + gain(1, 2) * c2) - offset[1];
+  out[2] = (gain(2, 0) * c0 + (gain(2, 1) * c1 + gain(2, 2) * c2)) - offset[2];
+}
+}  // namespace detail
+
 /// Counts -> SI for one unit, calibration applied. The only place where counts become SI units.
 /// No allocation; safe to call concurrently on distinct outputs.
 inline void convert_unit(const RawUnitSample &raw, const UnitConversion &conversion,
                          UnitSample &out) {
-  const Eigen::Vector3d a(raw.accel[0], raw.accel[1], raw.accel[2]);
-  const Eigen::Vector3d g(raw.gyro[0], raw.gyro[1], raw.gyro[2]);
-  const Eigen::Vector3d m(raw.mag[0], raw.mag[1], raw.mag[2]);
-  out.accel_m_s2.noalias() = conversion.accel_gain * a;
-  out.accel_m_s2 -= conversion.accel_offset;
-  out.gyro_rad_s.noalias() = conversion.gyro_gain * g;
-  out.gyro_rad_s -= conversion.gyro_offset;
-  out.mag_uT.noalias() = conversion.mag_gain * m;
-  out.mag_uT -= conversion.mag_offset;
+  detail::affine_counts(conversion.accel_gain, raw.accel, conversion.accel_offset, out.accel_m_s2);
+  detail::affine_counts(conversion.gyro_gain, raw.gyro, conversion.gyro_offset, out.gyro_rad_s);
+  detail::affine_counts(conversion.mag_gain, raw.mag, conversion.mag_offset, out.mag_uT);
   const auto at_limit = [](std::int16_t c) { return c == INT16_MAX || c == INT16_MIN; };
   const auto mag_over = [](std::int16_t c) {
     return c > kMagMaxCount16Bit || c < -kMagMaxCount16Bit;
