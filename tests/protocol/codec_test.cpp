@@ -5,11 +5,13 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "protocol/gk_protocol.h"
+#include "protocol/gk_protocol_internal.h"
 #include "protocol/proto_test_util.hpp"
 
 namespace {
@@ -36,17 +38,27 @@ TEST(ProtocolCrc, CheckValueOf123456789) {
   EXPECT_EQ(gk_proto_crc32c(0, check, 0), 0u);
 }
 
-TEST(ProtocolCrc, SlicingTablesMatchTheBitwiseDefinitionAtEveryLengthAndAlignment) {
+TEST(ProtocolCrc, BothWaysMatchTheBitwiseDefinitionAtEveryLengthAndAlignment) {
+  // gk_proto_crc32c() (the CRC32 instruction where the processor has it) and the slicing tables
+  // (what the firmware and every other processor run), each against the definition.
   PacketGen gen(11);
   Bytes data(600);
   for (auto &b : data) b = gen.u8();
   for (std::size_t offset = 0; offset < 8; ++offset) {
     for (std::size_t len = 0; len + offset <= data.size(); len += (len < 40 ? 1 : 37)) {
-      ASSERT_EQ(gk_proto_crc32c(0, data.data() + offset, len),
-                crc32c_bitwise(data.data() + offset, len))
+      const std::uint32_t want = crc32c_bitwise(data.data() + offset, len);
+      ASSERT_EQ(gk_proto_crc32c(0, data.data() + offset, len), want)
+          << "offset " << offset << " len " << len;
+      ASSERT_EQ(gk_proto_crc32c_tables(0, data.data() + offset, len), want)
           << "offset " << offset << " len " << len;
     }
   }
+#if defined(__x86_64__) && defined(__SSE4_2__)
+  // Built for SSE4.2: the processor has the instruction, so the test above checked it.
+  EXPECT_EQ(gk_proto_crc32c_uses_hardware(), 1);
+#endif
+  std::printf("gk_proto_crc32c uses the CRC32 instruction: %s\n",
+              gk_proto_crc32c_uses_hardware() ? "yes" : "no");
 }
 
 TEST(ProtocolCrc, IncrementalEqualsOneShot) {
@@ -56,6 +68,9 @@ TEST(ProtocolCrc, IncrementalEqualsOneShot) {
   for (std::size_t split = 0; split <= data.size(); split += 7) {
     const std::uint32_t first = gk_proto_crc32c(0, data.data(), split);
     EXPECT_EQ(gk_proto_crc32c(first, data.data() + split, data.size() - split),
+              gk_proto_crc32c(0, data.data(), data.size()));
+    const std::uint32_t first_tables = gk_proto_crc32c_tables(0, data.data(), split);
+    EXPECT_EQ(gk_proto_crc32c_tables(first_tables, data.data() + split, data.size() - split),
               gk_proto_crc32c(0, data.data(), data.size()));
   }
 }
