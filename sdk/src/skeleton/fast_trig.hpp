@@ -154,14 +154,17 @@ inline constexpr double kTurnNormMaxError = 1e-6;
 /// and the heading offsets integrate the solved orientations from frame to frame where
 /// the joints cannot observe the heading: the exact turn, though closer by up to 2.6e-7 rad a
 /// step, moved the joint angles by up to 0.04 deg over 30 s of the benchmark's motion, beyond the
-/// 0.01 deg they are to keep (docs/joint-angles.md). Only the libm fallback is replaced.
+/// 0.01 deg they are to keep (docs/joint-angles.md). Only the libm fallback is replaced. Beyond
+/// the series, sincos() inlines its polynomial up to |x| = pi/4 and calls sincos_large() only past
+/// it (sincos_large() reduces such an x by k = 0 to itself: the same pair); with the fused
+/// orientations of BM_PipelineFrameNoFilter that left 2 of its 15 calls a solve.
 [[gnu::always_inline]] inline CosSin turn_sincos(double x) {
   if (std::fabs(x) < kTurnTaylorMax) {
     const double x2 = x * x;
     return {1.0 - x2 * (0.5 - x2 * (1.0 / 24.0)),
             x * (1.0 - x2 * ((1.0 / 6.0) - x2 * (1.0 / 120.0)))};
   }
-  return sincos_large(x);
+  return sincos(x);
 }
 
 }  // namespace gk::skeleton::fast_trig
