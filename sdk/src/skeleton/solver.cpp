@@ -266,22 +266,25 @@ namespace {
 // about its axis (swing-twist: the closest hinge rotation). Two and three axes: with the
 // orthonormal basis B whose first columns are the joint axes, R(a_k) = B R(e_k) B^T, so the joint
 // rotation in B's coordinates, M = B^T R B, is Rx(t0) Ry(t1) Rz(t2): Tait-Bryan angles, read off
-// M as cosine-sine pairs (no asin/atan2). M is the rotation matrix of q_basis^-1 q q_basis; only
-// the five entries used are formed.
-void project_halves(const Eigen::Quaterniond &q_parent_from_child, const SegmentInfo &joint,
-                    const Eigen::Quaterniond &q_joint_from_basis, double third_sign,
-                    std::array<Half, kMaxJointDofs> &h) {
+// M as cosine-sine pairs (no asin/atan2). M is the rotation matrix of m = q_basis^-1 q q_basis;
+// only the five entries used are formed. Conjugation by the unit q_basis keeps q's scalar part and
+// turns its vector part by R(q_basis)^T: m = (q.w, R^T q.vec), one 3x3 product (the joint's
+// r_basis_from_joint) instead of two quaternion products.
+[[gnu::always_inline]] inline void project_halves(const Eigen::Quaterniond &q_parent_from_child,
+                                                  const SegmentInfo &joint,
+                                                  const Eigen::Matrix3d &r_basis_from_joint,
+                                                  double third_sign,
+                                                  std::array<Half, kMaxJointDofs> &h) {
   h = {};
   if (joint.dof_count == 1) {
     h[0] = normalized_half(q_parent_from_child.w(), q_parent_from_child.vec().dot(joint.axis[0]));
     return;
   }
-  const Eigen::Quaterniond m =
-      q_joint_from_basis.conjugate() * q_parent_from_child * q_joint_from_basis;
-  const double w = m.w();
-  const double x = m.x();
-  const double y = m.y();
-  const double z = m.z();
+  const Eigen::Vector3d v = r_basis_from_joint * q_parent_from_child.vec();
+  const double w = q_parent_from_child.w();
+  const double x = v.x();
+  const double y = v.y();
+  const double z = v.z();
   const double m02 = std::clamp(2.0 * (x * z + w * y), -1.0, 1.0);
   if (std::fabs(m02) < 1.0 - 1e-12) {
     // alpha = atan2(-M12, M22), beta = asin(M02), gamma = atan2(-M01, M00).
@@ -324,7 +327,7 @@ void project_onto_axes(const Eigen::Quaterniond &q_parent_from_child, const Segm
   double third_sign = 1.0;
   const Eigen::Quaterniond q_basis = basis_of(joint, third_sign);
   std::array<Half, kMaxJointDofs> h{};
-  project_halves(q_parent_from_child, joint, q_basis, third_sign, h);
+  project_halves(q_parent_from_child, joint, q_basis.toRotationMatrix().transpose(), third_sign, h);
   theta_rad = {0.0, 0.0, 0.0};
   for (int k = 0; k < joint.dof_count; ++k) {
     const auto kk = static_cast<std::size_t>(k);
@@ -349,7 +352,7 @@ Solver::Solver(const Model &model, const SolverParams &params)
     const double r = params.tilt_sigma_rad / heading_sigma;
     c.heading_weight = r * r;
     c.disturbed_heading_weight = std::min(c.heading_weight, r_disturbed * r_disturbed);
-    c.q_joint_from_basis = basis_of(joint, c.third_sign);
+    c.r_basis_from_joint = basis_of(joint, c.third_sign).toRotationMatrix().transpose();
     if (joint.dof_count >= 2) c.axis_cross = joint.axis[0].cross(joint.axis[1]);
     for (int k = 0; k < joint.dof_count; ++k) {
       const auto kk = static_cast<std::size_t>(k);
@@ -500,7 +503,7 @@ void Solver::solve(const SolverInput &input, SolveResult &out) {
       // step is d = (B^T W B)^-1 B^T W e. W = I + (lambda - 1) g g^T makes every entry a dot
       // product: (B^T W B)_ij = b_i.b_j + (lambda - 1)(g.b_i)(g.b_j), (B^T W e)_i likewise. A
       // 3-DOF joint matches exactly and needs none.
-      project_halves(q_parent_from_child, joint, jc.q_joint_from_basis, jc.third_sign, h);
+      project_halves(q_parent_from_child, joint, jc.r_basis_from_joint, jc.third_sign, h);
       // How much of the unit's heading the joint constraint sees: s2 = |P g|^2, the heading's
       // share in the directions the joint cannot turn about (P: the projection off the DOF
       // directions; 0 for a hinge or elbow flexion axis held vertical, 1 for a horizontal hinge;

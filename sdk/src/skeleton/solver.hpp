@@ -258,9 +258,9 @@ class Solver {
   /// What solve() needs per joint, derived once from the Model and Params (VQF's Coefficients).
   struct JointCoefficients {
     /// The orthonormal basis B = [a0, a1, a0 x a1] (2 DOF) or [a0, a1, +-a2] (3 DOF) as a
-    /// rotation: B^T R B, the joint rotation in the axes' own coordinates, is the rotation matrix
-    /// of q_basis^-1 q q_basis.
-    Eigen::Quaterniond q_joint_from_basis = Eigen::Quaterniond::Identity();
+    /// rotation q_basis: B^T R B, the joint rotation in the axes' own coordinates, is the rotation
+    /// matrix of q_basis^-1 q q_basis, whose vector part is this matrix, R(q_basis)^T, times q's.
+    Eigen::Matrix3d r_basis_from_joint = Eigen::Matrix3d::Identity();
     double third_sign = 1.0;                               ///< -1: a2 was negated (3 DOF)
     Eigen::Vector3d axis_cross = Eigen::Vector3d::Zero();  ///< a0 x a1 (2 DOF)
     std::array<double, kMaxJointDofs> lower_half_cos{};    ///< cos, sin of half of each limit
