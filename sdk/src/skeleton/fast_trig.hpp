@@ -108,9 +108,11 @@ struct CosSin {
 
 /// sincos() beyond |x| = pi/4: x is reduced by the nearest multiple k of pi/2 in three parts
 /// (Cody-Waite: the first two have 33 significant bits, so k times either is exact for
-/// |k| < 2^20) and the quadrant k mod 4 swaps and negates the pair. Out of line: inlined, it made
-/// the solver's turn too large to inline in its turn.
-[[gnu::noinline]] inline CosSin sincos_large(double x) {
+/// |k| < 2^20) and the quadrant k mod 4 swaps and negates the pair. Inlined: the solver's large
+/// turns wait on a Gauss-Newton step in its chain, and the call kept the processor from
+/// overlapping them with the rest (out of line: 4 % of BM_PipelineFrameNoFilter's time, 2 % of
+/// its instructions; inlined, the frame took 2 % less; docs/joint-angles.md "Cost of a solve").
+[[gnu::always_inline]] inline CosSin sincos_large(double x) {
   if (!(std::fabs(x) <= kSinCosMaxArg)) {
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
     return {nan, nan};
