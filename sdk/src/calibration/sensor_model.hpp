@@ -167,8 +167,8 @@ namespace detail {
 
 /// Counts -> SI for one unit, calibration applied. The only place where counts become SI units.
 /// No allocation; safe to call concurrently on distinct outputs.
-inline void convert_unit(const RawUnitSample &raw, const UnitConversion &conversion,
-                         UnitSample &out) {
+[[gnu::always_inline]] inline void convert_unit(const RawUnitSample &raw,
+                                                const UnitConversion &conversion, UnitSample &out) {
   detail::affine_counts(conversion.accel_gain, raw.accel, conversion.accel_offset, out.accel_m_s2);
   detail::affine_counts(conversion.gyro_gain, raw.gyro, conversion.gyro_offset, out.gyro_rad_s);
   detail::affine_counts(conversion.mag_gain, raw.mag, conversion.mag_offset, out.mag_uT);
