@@ -108,9 +108,11 @@ struct CosSin {
 
 /// sincos() beyond |x| = pi/4: x is reduced by the nearest multiple k of pi/2 in three parts
 /// (Cody-Waite: the first two have 33 significant bits, so k times either is exact for
-/// |k| < 2^20) and the quadrant k mod 4 swaps and negates the pair. Out of line: inlined, it made
-/// the solver's turn too large to inline in its turn.
-[[gnu::noinline]] inline CosSin sincos_large(double x) {
+/// |k| < 2^20) and the quadrant k mod 4 swaps and negates the pair. Inlined: the solver's large
+/// turns wait on a Gauss-Newton step in its chain, and the call kept the processor from
+/// overlapping them with the rest (out of line: 4 % of BM_PipelineFrameNoFilter's time, 2 % of
+/// its instructions; inlined, the frame took 2 % less; docs/joint-angles.md "Cost of a solve").
+[[gnu::always_inline]] inline CosSin sincos_large(double x) {
   if (!(std::fabs(x) <= kSinCosMaxArg)) {
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
     return {nan, nan};
@@ -154,14 +156,17 @@ inline constexpr double kTurnNormMaxError = 1e-6;
 /// and the heading offsets integrate the solved orientations from frame to frame where
 /// the joints cannot observe the heading: the exact turn, though closer by up to 2.6e-7 rad a
 /// step, moved the joint angles by up to 0.04 deg over 30 s of the benchmark's motion, beyond the
-/// 0.01 deg they are to keep (docs/joint-angles.md). Only the libm fallback is replaced.
+/// 0.01 deg they are to keep (docs/joint-angles.md). Only the libm fallback is replaced. Beyond
+/// the series, sincos() inlines its polynomial up to |x| = pi/4 and calls sincos_large() only past
+/// it (sincos_large() reduces such an x by k = 0 to itself: the same pair); with the fused
+/// orientations of BM_PipelineFrameNoFilter that left 2 of its 15 calls a solve.
 [[gnu::always_inline]] inline CosSin turn_sincos(double x) {
   if (std::fabs(x) < kTurnTaylorMax) {
     const double x2 = x * x;
     return {1.0 - x2 * (0.5 - x2 * (1.0 / 24.0)),
             x * (1.0 - x2 * ((1.0 / 6.0) - x2 * (1.0 / 120.0)))};
   }
-  return sincos_large(x);
+  return sincos(x);
 }
 
 }  // namespace gk::skeleton::fast_trig
