@@ -69,84 +69,12 @@ void BM_SkeletonSolveBothSides(benchmark::State &state) {
 }
 BENCHMARK(BM_SkeletonSolveBothSides);
 
-void BM_PipelineFrame(benchmark::State &state) {
-  // Wire bytes of 1000 frames per glove from the simulator's own encoder.
-  gk::sim::SimConfig c;
-  c.motion_duration_s = 60.0;
-  c.realtime = false;
-  std::array<std::unique_ptr<gk::sim::SimGlove>, 2> gloves = {
-      std::make_unique<gk::sim::SimGlove>(c, Side::Left),
-      std::make_unique<gk::sim::SimGlove>(c, Side::Right)};
-  std::array<std::vector<std::vector<std::uint8_t>>, 2> bytes;
-  auto frame = std::make_unique<gk::sim::SideFrame>();
-  std::vector<std::uint8_t> buf(gk::sim::kMaxFrameBytes);
-  for (std::size_t side = 0; side < 2; ++side) {
-    for (int i = 0; i < 1000; ++i) {
-      const std::size_t n = gloves[side]->encode_next_frame(*frame, buf);
-      bytes[side].emplace_back(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
-    }
-  }
+// The conversion of a factory-fresh glove (nominal datasheet scales), as the benchmarks decode.
+gk::calibration::UnitConversion nominal_conversion() {
   gk::calibration::SensorRanges ranges;
-  const gk::calibration::UnitConversion conv =
-      gk::calibration::UnitConversion::from(gk::calibration::nominal_calibration(ranges));
-  // Each glove's 18 filters as one batch update per frame, as the engine runs them
-  // (device/unit_filters.hpp, fusion/qekf_batch.hpp).
-  std::array<gk::fusion::QekfBatch, 2> filters = {gk::fusion::QekfBatch(kSegmentCount),
-                                                  gk::fusion::QekfBatch(kSegmentCount)};
-  std::array<gk::fusion::QekfBatchSample, kSegmentCount> samples{};
-  std::array<gk::fusion::QekfOutput<float>, kSegmentCount> fused{};
-  std::array<Solver, 2> solvers = {Solver(Model::build(Side::Left)),
-                                   Solver(Model::build(Side::Right))};
-  auto out = std::make_unique<std::array<SolveResult, 2>>();
-  auto decoders = std::make_unique<std::array<gk_proto_decoder, 2>>();
-  for (auto &d : *decoders) gk_proto_decoder_init(&d);
-  auto packet = std::make_unique<gk_proto_packet>();
-  SolverInput in;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const std::size_t k = i % 1000;
-    in.t_ns = 10'000'000 * static_cast<std::int64_t>(i++);  // 100 Hz
-    for (std::size_t side = 0; side < 2; ++side) {
-      const std::vector<std::uint8_t> &b = bytes[side][k];
-      const std::uint8_t *p = b.data();
-      std::size_t left = b.size();
-      while (gk_proto_decoder_next(&(*decoders)[side], &p, &left, packet.get())) {
-        if (packet->type != GK_PROTO_PKT_RAW_SAMPLES) continue;
-        for (std::size_t s = 0; s < kSegmentCount; ++s) {
-          const gk_proto_raw_unit &u = packet->body.raw.units[s];
-          gk::calibration::RawUnitSample raw;
-          for (std::size_t a = 0; a < 3; ++a) {
-            raw.accel[a] = u.accel_lsb[a];
-            raw.gyro[a] = u.gyro_lsb[a];
-            raw.mag[a] = u.mag_lsb[a];
-          }
-          gk::calibration::UnitSample si;
-          gk::calibration::convert_unit(raw, conv, si);
-          samples[s].gyro_rad_s = si.gyro_rad_s.cast<float>();
-          samples[s].accel_m_s2 = si.accel_m_s2.cast<float>();
-          samples[s].mag_uT = si.mag_uT.cast<float>();
-          samples[s].has_mag = true;
-        }
-        filters[side].update(samples.data(), 0.01f, fused.data());
-        for (std::size_t s = 0; s < kSegmentCount; ++s) {
-          const gk::fusion::QekfOutput<float> &o = fused[s];
-          in.q_world_from_imu[s] = o.q_enu_from_imu.cast<double>();
-          in.heading_disturbed[s] = (o.status & gk::fusion::kStatusMagDisturbed) != 0;
-          in.valid[s] = o.valid;
-        }
-        solvers[side].solve(in, (*out)[side]);
-      }
-    }
-    benchmark::DoNotOptimize((*out)[1].pose.p_body_joint_m[10]);
-  }
+  return gk::calibration::UnitConversion::from(gk::calibration::nominal_calibration(ranges));
 }
-BENCHMARK(BM_PipelineFrame);
 
-// The frame of BM_PipelineFrame without its 36 filter updates: the same wire bytes decoded, the
-// same 36 conversions, and the orientations the filters gave for those frames (recorded once, in
-// the setup, by the same Qekf<float> loop) solved. What BM_PipelineFrame costs beyond this is the
-// filters'; this is the part of the frame that does not shrink when the filters do
-// (docs/joint-angles.md "Cost of a solve").
 // Decodes one frame's wire bytes and converts its units' counts to SI, as the engine does before
 // its filters. Returns false when the bytes held no raw-samples packet.
 bool decode_convert(gk_proto_decoder &decoder, const std::vector<std::uint8_t> &bytes,
@@ -188,9 +116,7 @@ const RecordedFrames &recorded_frames() {
         std::make_unique<gk::sim::SimGlove>(c, Side::Right)};
     auto frame = std::make_unique<gk::sim::SideFrame>();
     std::vector<std::uint8_t> buf(gk::sim::kMaxFrameBytes);
-    gk::calibration::SensorRanges ranges;
-    const gk::calibration::UnitConversion conv =
-        gk::calibration::UnitConversion::from(gk::calibration::nominal_calibration(ranges));
+    const gk::calibration::UnitConversion conv = nominal_conversion();
     gk_proto_decoder decoder;
     auto packet = std::make_unique<gk_proto_packet>();
     auto samples = std::make_unique<std::array<gk::calibration::UnitSample, kSegmentCount>>();
@@ -221,11 +147,14 @@ const RecordedFrames &recorded_frames() {
   return rec;
 }
 
+// The frame of BM_PipelineFrame without its 36 filter updates: the same wire bytes decoded, the
+// same 36 conversions, and the orientations the filters gave for those frames (recorded once, in
+// the setup, by one Qekf<float> per unit, which the batch agrees with to float rounding) solved.
+// What BM_PipelineFrame costs beyond this is the filters'; this is the part of the frame that does
+// not shrink when the filters do (docs/joint-angles.md "Cost of a solve").
 void BM_PipelineFrameNoFilter(benchmark::State &state) {
   const RecordedFrames &rec = recorded_frames();
-  gk::calibration::SensorRanges ranges;
-  const gk::calibration::UnitConversion conv =
-      gk::calibration::UnitConversion::from(gk::calibration::nominal_calibration(ranges));
+  const gk::calibration::UnitConversion conv = nominal_conversion();
   std::array<Solver, 2> solvers = {Solver(Model::build(Side::Left)),
                                    Solver(Model::build(Side::Right))};
   auto out = std::make_unique<std::array<SolveResult, 2>>();
@@ -261,9 +190,7 @@ BENCHMARK(BM_PipelineFrameNoFilter);
 // units' SI samples.
 void BM_DecodeConvertFrame(benchmark::State &state) {
   const RecordedFrames &rec = recorded_frames();
-  gk::calibration::SensorRanges ranges;
-  const gk::calibration::UnitConversion conv =
-      gk::calibration::UnitConversion::from(gk::calibration::nominal_calibration(ranges));
+  const gk::calibration::UnitConversion conv = nominal_conversion();
   auto decoders = std::make_unique<std::array<gk_proto_decoder, 2>>();
   for (auto &d : *decoders) gk_proto_decoder_init(&d);
   auto packet = std::make_unique<gk_proto_packet>();
@@ -279,5 +206,50 @@ void BM_DecodeConvertFrame(benchmark::State &state) {
   }
 }
 BENCHMARK(BM_DecodeConvertFrame);
+
+// The whole frame: BM_PipelineFrameNoFilter's wire bytes decoded and converted, each glove's 18
+// filters as one batch update, as the engine runs them (device/unit_filters.hpp,
+// fusion/qekf_batch.hpp), and the two solves.
+void BM_PipelineFrame(benchmark::State &state) {
+  const RecordedFrames &rec = recorded_frames();
+  const gk::calibration::UnitConversion conv = nominal_conversion();
+  std::array<gk::fusion::QekfBatch, 2> filters = {gk::fusion::QekfBatch(kSegmentCount),
+                                                  gk::fusion::QekfBatch(kSegmentCount)};
+  std::array<gk::fusion::QekfBatchSample, kSegmentCount> batch_in{};
+  std::array<gk::fusion::QekfOutput<float>, kSegmentCount> fused{};
+  std::array<Solver, 2> solvers = {Solver(Model::build(Side::Left)),
+                                   Solver(Model::build(Side::Right))};
+  auto out = std::make_unique<std::array<SolveResult, 2>>();
+  auto decoders = std::make_unique<std::array<gk_proto_decoder, 2>>();
+  for (auto &d : *decoders) gk_proto_decoder_init(&d);
+  auto packet = std::make_unique<gk_proto_packet>();
+  auto samples = std::make_unique<std::array<gk::calibration::UnitSample, kSegmentCount>>();
+  SolverInput in;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i % 1000;
+    in.t_ns = 10'000'000 * static_cast<std::int64_t>(i++);  // 100 Hz
+    for (std::size_t side = 0; side < 2; ++side) {
+      if (!decode_convert((*decoders)[side], rec.bytes[side][k], *packet, conv, *samples)) continue;
+      for (std::size_t s = 0; s < kSegmentCount; ++s) {
+        const gk::calibration::UnitSample &si = (*samples)[s];
+        batch_in[s].gyro_rad_s = si.gyro_rad_s.cast<float>();
+        batch_in[s].accel_m_s2 = si.accel_m_s2.cast<float>();
+        batch_in[s].mag_uT = si.mag_uT.cast<float>();
+        batch_in[s].has_mag = true;
+      }
+      filters[side].update(batch_in.data(), 0.01f, fused.data());
+      for (std::size_t s = 0; s < kSegmentCount; ++s) {
+        const gk::fusion::QekfOutput<float> &o = fused[s];
+        in.q_world_from_imu[s] = o.q_enu_from_imu.cast<double>();
+        in.heading_disturbed[s] = (o.status & gk::fusion::kStatusMagDisturbed) != 0;
+        in.valid[s] = o.valid;
+      }
+      solvers[side].solve(in, (*out)[side]);
+    }
+    benchmark::DoNotOptimize((*out)[1].pose.p_body_joint_m[10]);
+  }
+}
+BENCHMARK(BM_PipelineFrame);
 
 }  // namespace
