@@ -127,11 +127,10 @@ void register_fuse(CLI::App &app) {
     }
     std::string text = "t_s,qw,qx,qy,qz\n";
     const auto &rows = rec.rows;
-    const double first_dt = rows.size() > 1 ? rows[1].t_s - rows[0].t_s : 0.01;
     uint64_t skipped = 0;
     for (std::size_t i = 0; i < rows.size(); ++i) {
       const auto &r = rows[i];
-      const double dt = i == 0 ? first_dt : r.t_s - rows[i - 1].t_s;
+      const double dt = imu_csv::step_s(rows, i);
       double q[4];
       uint32_t flags = 0;
       check(

@@ -55,6 +55,15 @@ struct ImuRecording {
   std::vector<ImuRow> rows;
 };
 
+/// The step of row @p i from the previous row's time [s], the dt a filter is given with it. Row 0
+/// has no predecessor and takes row 1's step, so that it counts as a sample of the recording's
+/// rate (0.01 s in a one-row recording). One rule for `glovekit fuse`, gk_eval_broad and the
+/// tests that replay BROAD.
+inline double step_s(const std::vector<ImuRow> &rows, std::size_t i) {
+  if (i > 0) return rows[i].t_s - rows[i - 1].t_s;
+  return rows.size() > 1 ? rows[1].t_s - rows[0].t_s : 0.01;
+}
+
 /// Thrown for unreadable files and malformed content; line() is 1-based (0: not line-specific).
 class ImuCsvError : public std::runtime_error {
  public:

@@ -105,17 +105,13 @@ struct Sample {
 std::vector<Sample> to_samples(const gk::imu_csv::ImuRecording &rec) {
   std::vector<Sample> out;
   out.reserve(rec.rows.size());
-  double t_prev = rec.rows.empty() ? 0.0 : rec.rows.front().t_s;
-  bool first = true;
-  for (const auto &r : rec.rows) {
+  for (std::size_t i = 0; i < rec.rows.size(); ++i) {
+    const gk::imu_csv::ImuRow &r = rec.rows[i];
     Sample s;
     s.gyro = Vec3(r.gyro_rad_s[0], r.gyro_rad_s[1], r.gyro_rad_s[2]);
     s.acc = Vec3(r.accel_m_s2[0], r.accel_m_s2[1], r.accel_m_s2[2]);
     s.mag = Vec3(r.mag_uT[0], r.mag_uT[1], r.mag_uT[2]);
-    // The first sample has no predecessor: use the nominal rate so that it counts as a sample.
-    s.dt = first ? 1.0 / 285.714 : r.t_s - t_prev;
-    first = false;
-    t_prev = r.t_s;
+    s.dt = gk::imu_csv::step_s(rec.rows, i);  // as `glovekit fuse`
     const auto &q = r.ref_q_enu_from_imu_wxyz;
     s.ref = Quat(q[0], q[1], q[2], q[3]);
     s.scored = r.movement == 1 && std::isfinite(q[0]) && std::isfinite(q[1]) &&

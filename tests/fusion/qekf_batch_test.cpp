@@ -213,19 +213,15 @@ std::vector<std::vector<BroadSample>> load_broad() {
     const gk::imu_csv::ImuRecording rec = gk::imu_csv::read_imu_csv(f.string());
     std::vector<BroadSample> t;
     t.reserve(rec.rows.size());
-    double t_prev = rec.rows.empty() ? 0.0 : rec.rows.front().t_s;
-    bool first = true;
-    for (const auto &r : rec.rows) {
+    for (std::size_t i = 0; i < rec.rows.size(); ++i) {
+      const gk::imu_csv::ImuRow &r = rec.rows[i];
       BroadSample s;
       for (int k = 0; k < 3; ++k) {
         s.gyro(k) = static_cast<float>(r.gyro_rad_s[k]);
         s.accel(k) = static_cast<float>(r.accel_m_s2[k]);
         s.mag(k) = static_cast<float>(r.mag_uT[k]);
       }
-      // As gk_eval_broad: the first sample at the nominal rate.
-      s.dt = static_cast<float>(first ? 1.0 / 285.714 : r.t_s - t_prev);
-      first = false;
-      t_prev = r.t_s;
+      s.dt = static_cast<float>(gk::imu_csv::step_s(rec.rows, i));  // as gk_eval_broad
       t.push_back(s);
     }
     trials.push_back(std::move(t));
