@@ -19,6 +19,15 @@ namespace {
 
 using namespace gk::skeleton;
 
+// The simulator of every benchmark here: 60 s of the default motion (default sensor errors),
+// as fast as it computes.
+gk::sim::SimConfig bench_sim_config() {
+  gk::sim::SimConfig c;
+  c.motion_duration_s = 60.0;
+  c.realtime = false;
+  return c;
+}
+
 struct Inputs {
   std::vector<std::array<SolverInput, 2>> frames;
 };
@@ -29,9 +38,7 @@ struct Inputs {
 const Inputs &truth_inputs() {
   static const Inputs inputs = [] {
     Inputs in;
-    gk::sim::SimConfig c;
-    c.motion_duration_s = 60.0;
-    c.realtime = false;
+    const gk::sim::SimConfig c = bench_sim_config();
     std::array<std::unique_ptr<gk::sim::GloveSim>, 2> sims = {
         std::make_unique<gk::sim::GloveSim>(c, Side::Left),
         std::make_unique<gk::sim::GloveSim>(c, Side::Right)};
@@ -108,9 +115,7 @@ struct RecordedFrames {
 const RecordedFrames &recorded_frames() {
   static const RecordedFrames rec = [] {
     RecordedFrames r;
-    gk::sim::SimConfig c;
-    c.motion_duration_s = 60.0;
-    c.realtime = false;
+    const gk::sim::SimConfig c = bench_sim_config();
     std::array<std::unique_ptr<gk::sim::SimGlove>, 2> gloves = {
         std::make_unique<gk::sim::SimGlove>(c, Side::Left),
         std::make_unique<gk::sim::SimGlove>(c, Side::Right)};
