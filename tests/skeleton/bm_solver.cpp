@@ -152,12 +152,11 @@ const RecordedFrames &recorded_frames() {
   return rec;
 }
 
-// The frame of BM_PipelineFrame without its 36 filter updates: the same wire bytes decoded, the
-// same 36 conversions, and the orientations the filters gave for those frames (recorded once, in
-// the setup, by one Qekf<float> per unit, which the batch agrees with to float rounding) solved.
-// What BM_PipelineFrame costs beyond this is the filters'; this is the part of the frame that does
-// not shrink when the filters do (docs/joint-angles.md "Cost of a solve").
-void BM_PipelineFrameNoFilter(benchmark::State &state) {
+// The frame loop of BM_PipelineFrameNoFilter and BM_PipelineFrame: per iteration the next
+// recorded frame of each side decoded and converted, @p orient(side, frame, samples, in) filling
+// the solver's orientations, and the two solves. The two benchmarks differ only in @p orient.
+template <typename Orient>
+void run_frames(benchmark::State &state, Orient orient) {
   const RecordedFrames &rec = recorded_frames();
   const gk::calibration::UnitConversion conv = nominal_conversion();
   std::array<Solver, 2> solvers = {Solver(Model::build(Side::Left)),
@@ -171,25 +170,65 @@ void BM_PipelineFrameNoFilter(benchmark::State &state) {
   std::size_t i = 0;
   for (auto _ : state) {
     const std::size_t k = i % 1000;
-    const std::int64_t t_ns = 10'000'000 * static_cast<std::int64_t>(i++);  // 100 Hz
+    in.t_ns = 10'000'000 * static_cast<std::int64_t>(i++);  // 100 Hz
     for (std::size_t side = 0; side < 2; ++side) {
       if (!decode_convert((*decoders)[side], rec.bytes[side][k], *packet, conv, *samples)) continue;
-      // The samples a filter would take: kept, so that the conversions are not optimised away.
-      benchmark::DoNotOptimize(samples->data());
-      benchmark::ClobberMemory();
-      const SolverInput &fused = rec.fused[side][k];
-      for (std::size_t s = 0; s < kSegmentCount; ++s) {
-        in.q_world_from_imu[s] = fused.q_world_from_imu[s];
-        in.heading_disturbed[s] = fused.heading_disturbed[s];
-        in.valid[s] = fused.valid[s];
-      }
-      in.t_ns = t_ns;
+      orient(side, k, *samples, in);
       solvers[side].solve(in, (*out)[side]);
     }
     benchmark::DoNotOptimize((*out)[1].pose.p_body_joint_m[10]);
   }
 }
+
+// The frame of BM_PipelineFrame without its 36 filter updates: the same wire bytes decoded, the
+// same 36 conversions, and the orientations the filters gave for those frames (recorded once, in
+// the setup, by one Qekf<float> per unit, which the batch agrees with to float rounding) solved.
+// What BM_PipelineFrame costs beyond this is the filters'; this is the part of the frame that does
+// not shrink when the filters do (docs/joint-angles.md "Cost of a solve").
+void BM_PipelineFrameNoFilter(benchmark::State &state) {
+  const RecordedFrames &rec = recorded_frames();
+  run_frames(state, [&rec](std::size_t side, std::size_t k,
+                           std::array<gk::calibration::UnitSample, kSegmentCount> &samples,
+                           SolverInput &in) {
+    // The samples a filter would take: kept, so that the conversions are not optimised away.
+    benchmark::DoNotOptimize(samples.data());
+    benchmark::ClobberMemory();
+    const SolverInput &fused = rec.fused[side][k];
+    for (std::size_t s = 0; s < kSegmentCount; ++s) {
+      in.q_world_from_imu[s] = fused.q_world_from_imu[s];
+      in.heading_disturbed[s] = fused.heading_disturbed[s];
+      in.valid[s] = fused.valid[s];
+    }
+  });
+}
 BENCHMARK(BM_PipelineFrameNoFilter);
+
+// The whole frame: BM_PipelineFrameNoFilter's wire bytes decoded and converted, each glove's 18
+// filters as one batch update, as the engine runs them (device/unit_filters.hpp,
+// fusion/qekf_batch.hpp), and the two solves.
+void BM_PipelineFrame(benchmark::State &state) {
+  std::array<gk::fusion::QekfBatch, 2> filters = {gk::fusion::QekfBatch(kSegmentCount),
+                                                  gk::fusion::QekfBatch(kSegmentCount)};
+  std::array<gk::fusion::QekfBatchSample, kSegmentCount> batch_in{};
+  std::array<gk::fusion::QekfOutput<float>, kSegmentCount> fused{};
+  run_frames(state,
+             [&](std::size_t side, std::size_t,
+                 std::array<gk::calibration::UnitSample, kSegmentCount> &samples, SolverInput &in) {
+               for (std::size_t s = 0; s < kSegmentCount; ++s) {
+                 batch_in[s].gyro_rad_s = samples[s].gyro_rad_s.cast<float>();
+                 batch_in[s].accel_m_s2 = samples[s].accel_m_s2.cast<float>();
+                 batch_in[s].mag_uT = samples[s].mag_uT.cast<float>();
+                 batch_in[s].has_mag = true;
+               }
+               filters[side].update(batch_in.data(), 0.01f, fused.data());
+               for (std::size_t s = 0; s < kSegmentCount; ++s) {
+                 in.q_world_from_imu[s] = fused[s].q_enu_from_imu.cast<double>();
+                 in.heading_disturbed[s] = (fused[s].status & gk::fusion::kStatusMagDisturbed) != 0;
+                 in.valid[s] = fused[s].valid;
+               }
+             });
+}
+BENCHMARK(BM_PipelineFrame);
 
 // The decode and conversion of BM_PipelineFrameNoFilter alone: two frames of wire bytes to 36
 // units' SI samples.
@@ -211,50 +250,5 @@ void BM_DecodeConvertFrame(benchmark::State &state) {
   }
 }
 BENCHMARK(BM_DecodeConvertFrame);
-
-// The whole frame: BM_PipelineFrameNoFilter's wire bytes decoded and converted, each glove's 18
-// filters as one batch update, as the engine runs them (device/unit_filters.hpp,
-// fusion/qekf_batch.hpp), and the two solves.
-void BM_PipelineFrame(benchmark::State &state) {
-  const RecordedFrames &rec = recorded_frames();
-  const gk::calibration::UnitConversion conv = nominal_conversion();
-  std::array<gk::fusion::QekfBatch, 2> filters = {gk::fusion::QekfBatch(kSegmentCount),
-                                                  gk::fusion::QekfBatch(kSegmentCount)};
-  std::array<gk::fusion::QekfBatchSample, kSegmentCount> batch_in{};
-  std::array<gk::fusion::QekfOutput<float>, kSegmentCount> fused{};
-  std::array<Solver, 2> solvers = {Solver(Model::build(Side::Left)),
-                                   Solver(Model::build(Side::Right))};
-  auto out = std::make_unique<std::array<SolveResult, 2>>();
-  auto decoders = std::make_unique<std::array<gk_proto_decoder, 2>>();
-  for (auto &d : *decoders) gk_proto_decoder_init(&d);
-  auto packet = std::make_unique<gk_proto_packet>();
-  auto samples = std::make_unique<std::array<gk::calibration::UnitSample, kSegmentCount>>();
-  SolverInput in;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const std::size_t k = i % 1000;
-    in.t_ns = 10'000'000 * static_cast<std::int64_t>(i++);  // 100 Hz
-    for (std::size_t side = 0; side < 2; ++side) {
-      if (!decode_convert((*decoders)[side], rec.bytes[side][k], *packet, conv, *samples)) continue;
-      for (std::size_t s = 0; s < kSegmentCount; ++s) {
-        const gk::calibration::UnitSample &si = (*samples)[s];
-        batch_in[s].gyro_rad_s = si.gyro_rad_s.cast<float>();
-        batch_in[s].accel_m_s2 = si.accel_m_s2.cast<float>();
-        batch_in[s].mag_uT = si.mag_uT.cast<float>();
-        batch_in[s].has_mag = true;
-      }
-      filters[side].update(batch_in.data(), 0.01f, fused.data());
-      for (std::size_t s = 0; s < kSegmentCount; ++s) {
-        const gk::fusion::QekfOutput<float> &o = fused[s];
-        in.q_world_from_imu[s] = o.q_enu_from_imu.cast<double>();
-        in.heading_disturbed[s] = (o.status & gk::fusion::kStatusMagDisturbed) != 0;
-        in.valid[s] = o.valid;
-      }
-      solvers[side].solve(in, (*out)[side]);
-    }
-    benchmark::DoNotOptimize((*out)[1].pose.p_body_joint_m[10]);
-  }
-}
-BENCHMARK(BM_PipelineFrame);
 
 }  // namespace
