@@ -3,8 +3,8 @@
 // (docs/calibration.md, "What counts as still") removed from the rate before its QEKF, the QEKFs
 // of all units as one batch update per frame (fusion/qekf_batch.hpp: each unit staged, then the
 // frame fused), the step each frame's device time gives, and the bridge over a gap of lost
-// frames. Thread-free: the
-// link's stream thread (or a feed's push) runs it; tests feed it SI samples directly.
+// frames. Thread-free: the link's stream thread (or a feed's push) runs it; tests feed it SI
+// samples directly.
 #pragma once
 
 #include <glovekit/glovekit.h>
