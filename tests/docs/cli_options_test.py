@@ -57,16 +57,21 @@ def section_text(source, doc, title):
     return next((p for p in parts if p.startswith(title + "\n")), "")
 
 
-def check_fuse_columns(glovekit, source):
-    """fuse's help and its refusal of a multi-IMU CSV point at the doc that lists its columns."""
+def run_fuse(glovekit, csv_text):
+    """`glovekit fuse` on a CSV file holding @p csv_text, in a temporary directory."""
     import tempfile
     with tempfile.TemporaryDirectory() as tmp:
-        csv = os.path.join(tmp, "multi.csv")
+        csv = os.path.join(tmp, "input.csv")
         with open(csv, "w", encoding="ascii") as f:
-            f.write("t_s,side,unit,gyr_x_rad_s\n0,left,hand,0\n")
-        p = subprocess.run([glovekit, "fuse", "--input", csv, "--output",
-                            os.path.join(tmp, "q.csv")], capture_output=True, text=True,
-                           timeout=30)
+            f.write(csv_text)
+        return subprocess.run([glovekit, "fuse", "--input", csv, "--output",
+                               os.path.join(tmp, "q.csv")], capture_output=True, text=True,
+                              timeout=30)
+
+
+def check_fuse_columns(glovekit, source):
+    """fuse's help and its refusal of a multi-IMU CSV point at the doc that lists its columns."""
+    p = run_fuse(glovekit, "t_s,side,unit,gyr_x_rad_s\n0,left,hand,0\n")
     check_doc_references(source, "glovekit fuse's refusal", p.stderr)
     table = section_text(source, "formats.md", "IMU CSV (BROAD layout)")
     named = re.findall(r"\b((?:gyr|acc|mag)_[xyz]_\w+|t_s)\b", p.stderr.split("reads the columns")[-1])
@@ -79,13 +84,7 @@ def check_fuse_columns(glovekit, source):
     if len(named) < 7:
         fail("fuse's refusal names %d columns: %s" % (len(named), p.stderr.strip()))
     # A pose CSV (docs/formats.md "Pose CSV") is not sent to `solve`, which refuses it too.
-    with tempfile.TemporaryDirectory() as tmp:
-        csv = os.path.join(tmp, "poses.csv")
-        with open(csv, "w", encoding="ascii") as f:
-            f.write("t_s,side,joint,px_m,py_m,pz_m,qw,qx,qy,qz\n0,left,palm,0,0,0,1,0,0,0\n")
-        p = subprocess.run([glovekit, "fuse", "--input", csv, "--output",
-                            os.path.join(tmp, "q.csv")], capture_output=True, text=True,
-                           timeout=30)
+    p = run_fuse(glovekit, "t_s,side,joint,px_m,py_m,pz_m,qw,qx,qy,qz\n0,left,palm,0,0,0,1,0,0,0\n")
     if p.returncode != 2 or "pose CSV" not in p.stderr or "glovekit solve" in p.stderr:
         fail("fuse of a pose CSV: exit %d, %s" % (p.returncode, p.stderr.strip()))
 
