@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <charconv>
 #include <csignal>
 #include <cstdint>
 #include <cstdio>
@@ -92,6 +93,23 @@ bool show_progress() {
 
 void bad_input(const std::string &command, const std::string &what) {
   throw ApiError(GK_ERROR_INVALID_ARGUMENT, command + ": " + what);
+}
+
+CLI::Validator whole_number(std::uint64_t min) {
+  return CLI::Validator(
+      [min](std::string &text) -> std::string {
+        std::uint64_t value = 0;
+        const char *end = text.data() + text.size();
+        const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+        if (text.empty() || text[0] < '0' || text[0] > '9' || ptr != end ||
+            ec == std::errc::invalid_argument)
+          return fmt::format("'{}' is not a whole number (digits 0-9 only)", text);
+        if (ec == std::errc::result_out_of_range)
+          return fmt::format("{} is too large (at most 18446744073709551615)", text);
+        if (value < min) return fmt::format("must be at least {}, got {}", min, value);
+        return {};
+      },
+      fmt::format("UINT>={}", min));
 }
 
 void require_input_file(const std::string &command, const std::string &path) {

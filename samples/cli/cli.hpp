@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cstdint>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -19,6 +20,12 @@ inline constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 /// Throws @p command's refusal of its input (exit 2, docs/cli.md): "COMMAND: WHAT".
 [[noreturn]] void bad_input(const std::string &command, const std::string &what);
+
+/// The check of an option that takes a count or a seed: a whole decimal number, digits only (no
+/// sign, no exponent, no spaces), at most 2^64 - 1 and at least @p min. CLI11 alone would read
+/// "-5" as 2^64 - 5 and a number too large for 64 bits as 2^64 - 1, so `--frames -5` would
+/// stream for ever instead of being refused.
+CLI::Validator whole_number(std::uint64_t min);
 
 /// Exit codes of the tool (documented in docs/cli.md).
 enum Exit : int {

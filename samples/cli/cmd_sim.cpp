@@ -186,7 +186,9 @@ void run_sim(const SimOptions &o) {
 void register_sim(CLI::App &app) {
   auto o = std::make_shared<SimOptions>();
   auto *cmd = app.add_subcommand("sim", "Run the simulated glove offline and write its output");
-  cmd->add_option("--seed", o->seed, "Random seed (same seed, same output)")->default_val(1);
+  cmd->add_option("--seed", o->seed, "Random seed (same seed, same output)")
+      ->default_val(1)
+      ->check(whole_number(0));
   cmd->add_option("--duration", o->duration_s, "Seconds to simulate")
       ->default_val(10.0)
       ->check(CLI::Range(0.01, 3600.0));

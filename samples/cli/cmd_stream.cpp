@@ -513,7 +513,8 @@ void register_stream(CLI::App &app) {
                   "Device URI, e.g. sim://?motion=fist&rate=200; default auto:// (the local "
                   "service if one runs, else sim://)")
       ->default_val("auto://");
-  cmd->add_option("--frames", o->frames, "Stop after N frames (default: until Ctrl-C)");
+  cmd->add_option("--frames", o->frames, "Stop after N frames (default: until Ctrl-C)")
+      ->check(whole_number(1));
   cmd->add_option("--stats-json", o->stats_json, "Write the final statistics as JSON to PATH");
   cmd->add_flag("--no-table", o->quiet_table, "Print only the final statistics");
   cmd->add_flag("--pose", o->pose,
@@ -538,7 +539,7 @@ void register_replay(CLI::App &app) {
   auto *cmd = app.add_subcommand("replay", "Replay a .gkrec recording through the engine");
   cmd->add_option("path", *path, "Recording file")->required();
   cmd->add_flag("--fast", *fast, "As fast as possible instead of real time");
-  cmd->add_option("--frames", o->frames, "Stop after N frames");
+  cmd->add_option("--frames", o->frames, "Stop after N frames")->check(whole_number(1));
   cmd->add_option("--stats-json", o->stats_json, "Write the final statistics as JSON to PATH");
   cmd->add_flag("--no-table", o->quiet_table, "Print only the final statistics");
   cmd->callback([o, fast, path] {

@@ -104,6 +104,19 @@ def test_bad_arguments():
     check("absent.gkrec" in p.stderr, p.stderr)
     p = run("sim", "--rate", "5", expect=2)
     check("rate" in p.stderr.lower(), p.stderr)
+    # Counts and seeds are whole numbers: CLI11 alone read "-5" as 2^64 - 5 (stream for ever)
+    # and a number too large for 64 bits as 2^64 - 1; --frames 0 would have meant "no limit".
+    for command in (["stream", "sim://"], ["replay", os.path.join(TMP, "absent.gkrec")]):
+        for value, reason in (("-5", "not a whole number"), ("0", "at least 1"),
+                              ("1e3", "not a whole number"), (" 5", "not a whole number"),
+                              ("99999999999999999999", "too large")):
+            p = run(*command, "--frames", value, expect=2)
+            check("--frames" in p.stderr and reason in p.stderr, f"{command} {value}: {p.stderr}")
+    for value, reason in (("-1", "not a whole number"), ("18446744073709551616", "too large")):
+        p = run("sim", "--seed", value, "--duration", "0.05", expect=2)
+        check("--seed" in p.stderr and reason in p.stderr, f"--seed {value}: {p.stderr}")
+    p = run("sim", "--seed", "18446744073709551615", "--duration", "0.05")
+    check("simulated 5 frames" in p.stdout, p.stdout)
 
 
 def test_sim_outputs_and_replay():
