@@ -235,6 +235,29 @@ std::string uri_of(const gk_device *d) {
   return buffer;
 }
 
+// gk_stats::rate_hz is the rate over the last second; a stream shorter than one second (a
+// `glovekit stream --frames 30`) used to end with 0 Hz in its statistics. Now it is the rate over
+// the frames so far: not 0, and no faster than the simulator's 100 Hz real-time pace allows.
+TEST_F(DeviceApi, TheRateIsKnownBeforeTheFirstSecond) {
+  gk_device *d = nullptr;
+  ASSERT_EQ(gk_device_open(&d, "sim://?side=left&rate=100"), GK_OK) << gk_last_error_message();
+  ASSERT_EQ(gk_device_start(d), GK_OK);
+  gk_frame f = new_frame();
+  std::uint64_t last = 0;
+  while (last < 30) {
+    ASSERT_EQ(gk_device_wait_frame(d, GK_SIDE_LEFT, last, 5'000'000'000, &f), GK_OK);
+    last = f.index;
+  }
+  gk_stats s{};
+  s.struct_size = sizeof s;
+  ASSERT_EQ(gk_device_get_stats(d, GK_SIDE_LEFT, &s), GK_OK);
+  EXPECT_GE(s.frames, 30u);
+  EXPECT_GT(s.rate_hz, 0.0);
+  EXPECT_LT(s.rate_hz, 150.0);
+  EXPECT_EQ(gk_device_stop(d), GK_OK);
+  EXPECT_EQ(gk_device_close(d), GK_OK);
+}
+
 TEST_F(DeviceApi, GetUriSaysWhatWasOpenedAndChecksItsArguments) {
   gk_device *d = nullptr;
   const std::string uri = "sim://?realtime=0&side=left&seed=3";

@@ -402,7 +402,8 @@ typedef struct gk_stats {
   uint64_t frames_lost;    /**< Frames missing according to the sequence numbers. */
   uint64_t disconnects;    /**< Times the link went away (hung up, or silent for the data timeout:
                                 ::GK_LINK_STATE_DISCONNECTED). */
-  double rate_hz;          /**< Frame rate over the last second. */
+  double rate_hz;          /**< Frame rate over the last second; before the first second,
+                                over the frames so far (0 until two reads brought frames). */
   uint32_t
       unit_flags[GK_UNITS_PER_SIDE]; /**< Per unit, OR of ::gk_unit_flag seen in the last second. */
 } gk_stats;

@@ -410,6 +410,12 @@ class Link {
   LinkStats stats_{};
   std::int64_t rate_window_start_ns_ = 0;
   std::uint64_t rate_window_frames_ = 0;
+  // Until the first full one-second window: when the first frame came and how many frames had
+  // come then (the rate is measured from it), and the frames at the last rate update.
+  bool rate_window_full_ = false;
+  std::int64_t rate_first_ns_ = 0;
+  std::uint64_t rate_first_frames_ = 0;
+  std::uint64_t rate_last_frames_ = 0;
   std::array<std::uint32_t, GK_UNITS_PER_SIDE> flags_window_{};
 
   std::thread thread_;

@@ -276,7 +276,21 @@ void Link::update_stats_locked(std::int64_t now_ns) {
   stats_.frames_lost = d.seq_missing;
   if (rate_window_start_ns_ == 0) rate_window_start_ns_ = now_ns;
   const std::int64_t span = now_ns - rate_window_start_ns_;
+  if (!rate_window_full_ && frames_ != rate_last_frames_) {
+    // Before the first full second, the rate over the frames so far, from the read that brought
+    // the first one to the read that brought the latest: a stream of half a second does not
+    // end with 0 Hz in its statistics.
+    if (rate_first_ns_ == 0) {
+      rate_first_ns_ = now_ns;
+      rate_first_frames_ = frames_;
+    } else if (now_ns > rate_first_ns_) {
+      stats_.rate_hz = static_cast<double>(frames_ - rate_first_frames_) * 1e9 /
+                       static_cast<double>(now_ns - rate_first_ns_);
+    }
+    rate_last_frames_ = frames_;
+  }
   if (span >= 1'000'000'000) {
+    rate_window_full_ = true;
     stats_.rate_hz = static_cast<double>(rate_window_frames_) * 1e9 / static_cast<double>(span);
     stats_.unit_flags = flags_window_;
     flags_window_.fill(0);
