@@ -2,6 +2,7 @@
 // Issue 18: numbers and hellos from outside (a recording's bytes and times, C API arguments) that
 // crashed, hung, relabelled a glove or were undefined behaviour. Run under the asan preset
 // (ASan + UBSan with -fno-sanitize-recover=all: any report aborts the test).
+#include <glovekit/firmware.h>
 #include <glovekit/glovekit.h>
 #include <gtest/gtest.h>
 
@@ -16,6 +17,7 @@
 
 #include "protocol/gk_protocol.h"
 #include "sim/sim_stream.hpp"
+#include "support/scratch_files.hpp"
 #include "transport/gkrec.hpp"
 
 namespace {
@@ -380,5 +382,37 @@ TEST_F(UntrustedInput, EveryEnumArgumentOutsideItsValuesIsRefused) {
   }
   EXPECT_EQ(gk_device_close(d), GK_OK);
 }
+
+#if GK_HAS_FIRMWARE_UPDATE
+// docs/formats.md ".gkfw": a file larger than any image (128 + 786432 + 64 bytes) is refused
+// before it is read, as a malformed image. It was GK_ERROR_CORRUPT_DATA with failure NONE, so
+// the CLI exited 1 (a file that cannot be read) instead of 3 (image refused), unlike a file one
+// byte too long by its own header ("bytes after the signature": 3).
+TEST_F(UntrustedInput, AnImageFileLargerThanAnyImageIsAMalformedImage) {
+  gk::test::ScratchDir dir("image_cap");
+  const std::string path = (dir / "huge.gkfw").string();
+  {
+    std::FILE *f = std::fopen(path.c_str(), "wb");  // NOLINT: test scratch, not a product writer
+    ASSERT_NE(f, nullptr);
+    const std::vector<char> zeros(128 + 786432 + 64 + 1, 0);
+    ASSERT_EQ(std::fwrite(zeros.data(), 1, zeros.size(), f), zeros.size());
+    ASSERT_EQ(std::fclose(f), 0);
+  }
+  gk_firmware_info info = GK_FIRMWARE_INFO_INIT;
+  EXPECT_EQ(gk_firmware_verify(&info, path.c_str(), ""), GK_ERROR_CORRUPT_DATA);
+  EXPECT_EQ(info.failure, GK_FIRMWARE_FAILURE_MALFORMED);
+  EXPECT_NE(std::string(gk_last_error_message()).find("larger than any image (786624 bytes)"),
+            std::string::npos)
+      << gk_last_error_message();
+
+  gk_firmware_update_options options = GK_FIRMWARE_UPDATE_OPTIONS_INIT;
+  options.device_uri = "dfu://";
+  gk_firmware_report report = GK_FIRMWARE_REPORT_INIT;
+  report.failure = -1;  // overwritten by the refusal
+  EXPECT_EQ(gk_firmware_update(&report, path.c_str(), &options), GK_ERROR_CORRUPT_DATA);
+  EXPECT_EQ(report.failure, GK_FIRMWARE_FAILURE_MALFORMED);
+  EXPECT_EQ(report.device_touched, 0);
+}
+#endif
 
 }  // namespace

@@ -54,6 +54,19 @@ std::vector<std::uint8_t> read_file(const char *path, const char *what,
   return std::vector<std::uint8_t>(r.contents->begin(), r.contents->end());
 }
 
+/// The image file through read_file(): one larger than any image is a refused image
+/// (GK_FIRMWARE_FAILURE_MALFORMED in @p failure, the CLI's exit 3), as docs/formats.md ".gkfw"
+/// and docs/firmware-update.md say, like a truncated image or bytes after the signature; not an
+/// unreadable file.
+std::vector<std::uint8_t> read_image(const char *path, std::int32_t &failure) {
+  try {
+    return read_file(path, "image");
+  } catch (const gk::util::Error &e) {
+    if (e.code() == Errc::corrupt_data) failure = GK_FIRMWARE_FAILURE_MALFORMED;
+    throw;
+  }
+}
+
 /// Writes through the one writer (util/files.hpp): a new temporary file with an unpredictable
 /// name (O_EXCL, O_NOFOLLOW), mode 0600 when @p secret, fsync, rename: @p path is whole or
 /// untouched, and a name planted next to it is never opened.
@@ -101,7 +114,7 @@ void fill_info(gk_firmware_info &out, const up::ImageHeader &h) {
 /// parsed image, or raises GK_ERROR_CORRUPT_DATA with info->failure set.
 up::Image load_image(gk_firmware_info &info, const char *image_path, const char *public_key_path,
                      bool check_signature) {
-  const std::vector<std::uint8_t> bytes = read_file(image_path, "image");
+  const std::vector<std::uint8_t> bytes = read_image(image_path, info.failure);
   up::Image image;
   up::ImageError error{};
   const bool parsed = up::parse(bytes, image, error);
@@ -266,7 +279,18 @@ GK_API gk_result gk_firmware_update(gk_firmware_report *report, const char *imag
     if (!rq.target.bootloader) {
       if (gk_result r = gk::capi::require_initialized("gk_firmware_update"); r != GK_OK) return r;
     }
-    const std::vector<std::uint8_t> bytes = read_file(image_path, "image");
+    std::int32_t read_failure = GK_FIRMWARE_FAILURE_NONE;
+    std::vector<std::uint8_t> bytes;
+    try {
+      bytes = read_image(image_path, read_failure);
+    } catch (...) {
+      if (report != nullptr && read_failure != GK_FIRMWARE_FAILURE_NONE) {
+        gk_firmware_report r = GK_FIRMWARE_REPORT_INIT;
+        r.failure = read_failure;  // refused before anything was opened: device_touched 0
+        gk::capi::copy_out(report, r);
+      }
+      throw;
+    }
     rq.image = bytes;
     rq.image_name = image_path;
     rq.key = load_public_key(o.public_key_path);
