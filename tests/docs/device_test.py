@@ -21,6 +21,7 @@ docs/transports.md "serial://" says; firmware images built only from docs/format
             glove sees none), and sends the reboot with the documented magic otherwise
 """
 import fcntl
+import hashlib
 import json
 import os
 import re
@@ -33,6 +34,7 @@ import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import doc_gkfw as gkfw  # noqa: E402
 import doc_glove as wire  # noqa: E402
 
 GLOVEKIT = None
@@ -82,6 +84,7 @@ def with_glove(script, *args, timeout=60):
         p = run(*[a.replace("PTY", glove.path) if isinstance(a, str) else a for a in args],
                 timeout=timeout)
     finally:
+        glove.host_done = True
         t.join(10)
         glove.close()
     check(t.error is None, "the glove of %s: %s" % (" ".join(map(str, args)), t.error))
@@ -278,7 +281,7 @@ def test_hello():
                       "stream", "serial://PTY", "--frames", 10, "--no-table")
     check(p.returncode == 0, "a protocol 1.0 glove: exit %d, %r" % (p.returncode, p.stderr.strip()))
     # A silent port.
-    p, _ = with_glove(lambda g: time.sleep(2.5), "stream", "serial://PTY",
+    p, _ = with_glove(lambda g: g.poll(2.5), "stream", "serial://PTY",
                       "--frames", 1, "--no-table")
     check(p.returncode == 1 and "no device info within 2000 ms (is it a GloveKit glove?)"
           in p.stderr, "a silent port: exit %d, %r" % (p.returncode, p.stderr.strip()))
@@ -308,7 +311,202 @@ def test_hello():
               % (query, p.returncode, p.stderr.strip(), words))
 
 
-CASES = {"stream": test_stream, "hello": test_hello}
+# --- firmware ---------------------------------------------------------------------------------
+
+HARDWARE_ID = 0x444F4301  # the doc glove's DEVICE_INFO hardware_id
+SEED = hashlib.sha256(b"docs.device_firmware signer").digest()
+OTHER_SEED = hashlib.sha256(b"docs.device_firmware another signer").digest()
+
+
+def write(name, data, mode=0o644):
+    fd = os.open(path(name), os.O_WRONLY | os.O_CREAT | os.O_TRUNC, mode)
+    with os.fdopen(fd, "wb") as f:
+        f.write(data if isinstance(data, bytes) else data.encode())
+    return path(name)
+
+
+def payload_of(n):
+    """A flash image: a vector table (stack pointer, reset vector) and then counting bytes."""
+    body = struct.pack("<II", 0x20020000, 0x08000189)
+    return body + bytes((i * 7 + 3) & 0xFF for i in range(n - len(body)))
+
+
+def glove_for_update(firmware, reboot_reply="ack"):
+    """The doc glove as `firmware update` meets it: the hello, then CMD_REBOOT_BOOTLOADER with the
+    page's magic, ACKed (then the glove is gone: it "reboots") or NACKed UNSUPPORTED."""
+    def script(glove):
+        end = time.monotonic() + 8
+        while time.monotonic() < end and not glove.host_done:
+            for kind, token, body in glove.poll(0.05):
+                if kind == wire.CMD_GET_INFO:
+                    glove.send(wire.frame(wire.device_info(token, firmware=firmware)))
+                elif kind == wire.CMD_REBOOT_BOOTLOADER:
+                    magic = struct.unpack("<I", body[:4])[0]
+                    if magic != wire.REBOOT_MAGIC:
+                        glove.send(wire.frame(wire.nack(token, kind, wire.NACK_BAD_ARGUMENT)))
+                    elif reboot_reply == "ack":
+                        glove.send(wire.frame(wire.ack(token, kind)))
+                        time.sleep(0.2)
+                        return
+                    else:
+                        glove.send(wire.frame(wire.nack(token, kind, wire.NACK_UNSUPPORTED)))
+                else:
+                    glove.answer((kind, token, body))
+    return script
+
+
+def test_firmware():
+    pub = write("key.pub", gkfw.public_key_text(SEED))
+    key = write("key", gkfw.secret_key_text(SEED), 0o600)
+    other_pub = write("other.pub", gkfw.public_key_text(OTHER_SEED))
+    payload = payload_of(5000)
+    version = gkfw.make_version(1, 5, 0)
+    good = gkfw.image(payload, HARDWARE_ID, version, SEED)
+    write("good.gkfw", good)
+    write("fw.bin", payload)
+
+    # pack with the key written here gives the image built here, byte for byte.
+    p = run("firmware", "pack", path("fw.bin"), "--version", "1.5.0", "--hardware",
+            "0x%08X" % HARDWARE_ID, "--key", key, "--out", path("packed.gkfw"))
+    if check(p.returncode == 0, "pack with a key file written from the doc: exit %d, %r"
+             % (p.returncode, p.stderr.strip())):
+        with open(path("packed.gkfw"), "rb") as f:
+            packed = f.read()
+        first = next((i for i in range(min(len(packed), len(good))) if packed[i] != good[i]),
+                     None)
+        check(packed == good, "pack's image differs from docs/formats.md's: %d vs %d bytes, "
+              "first difference at offset %s" % (len(packed), len(good), first))
+
+    p = run("firmware", "verify", path("good.gkfw"), "--pubkey", pub)
+    check(p.returncode == 0, "verify of an image built from the doc: exit %d, %r"
+          % (p.returncode, p.stderr.strip()))
+    p = run("firmware", "verify", path("good.gkfw"), "--pubkey", other_pub)
+    check(p.returncode == 3, "verify with another key: exit %d (want 3), %r"
+          % (p.returncode, p.stderr.strip()))
+    p = run("firmware", "verify", path("good.gkfw"))
+    check(p.returncode == 3, "verify against the vendor key of an image it did not sign: exit %d"
+          % p.returncode)
+
+    # Every rule of the header, broken alone: the image is signed again, so only that rule can
+    # refuse it (docs/formats.md "Checks, in this order": malformed, exit 3).
+    def field(offset, fmt, value):
+        b = bytearray(good[:-64])
+        struct.pack_into(fmt, b, offset, value)
+        return gkfw.resign(bytes(b), SEED)
+
+    last = 0x080C0000 - len(payload)
+    broken = {
+        "magic": field(0, "<B", 0x48),
+        "format version 2": field(8, "<H", 2),
+        "header size 129": field(10, "<H", 129),
+        "flags 1": field(28, "<I", 1),
+        "a reserved byte": field(100, "<B", 1),
+        "version 1.256.0": field(16, "<I", gkfw.make_version(1, 256, 0)),
+        "version 256.0.0": field(16, "<I", gkfw.make_version(256, 0, 0)),
+        "an unaligned address": field(20, "<I", 0x08000002),
+        "an address below flash": field(20, "<I", 0x07FFF000),
+        "a payload into sector 10": field(20, "<I", last + 4),
+        "payload length 0": gkfw.image(b"", HARDWARE_ID, version, SEED),
+        "a length past the file": field(24, "<I", len(payload) + 4),
+        "truncated": good[:-1],
+        "bytes after the signature": good + b"\x00",
+        "an altered payload": good[:200] + bytes([good[200] ^ 1]) + good[201:],
+        "an altered header (hardware id)": good[:12] + b"\x02" + good[13:],
+        "an altered signature": good[:-1] + bytes([good[-1] ^ 1]),
+    }
+    for what, data in broken.items():
+        p = run("firmware", "verify", write("broken.gkfw", data), "--pubkey", pub)
+        check(p.returncode == 3, "verify of an image with %s: exit %d (want 3), %r"
+              % (what, p.returncode, p.stderr.strip()))
+        for words in (("truncated", "truncated"), ("bytes after the signature",
+                                                  "bytes after the signature")):
+            if what == words[0]:
+                check(words[1] in p.stderr, "%s: the message %r lacks %r"
+                      % (what, p.stderr.strip(), words[1]))
+    # The largest image: the whole image area.
+    big = gkfw.image(payload_of(786432), HARDWARE_ID, version, SEED)
+    p = run("firmware", "verify", write("big.gkfw", big), "--pubkey", pub)
+    check(p.returncode == 0, "verify of a 786432-byte payload (the image area): exit %d, %r"
+          % (p.returncode, p.stderr.strip()))
+    p = run("firmware", "verify", write("huge.gkfw", big + bytes(1)), "--pubkey", pub)
+    check(p.returncode == 3, "verify of a 786625-byte file: exit %d (want 3)" % p.returncode)
+    os.mkfifo(path("fifo.gkfw"))
+    p = run("firmware", "verify", path("fifo.gkfw"), "--pubkey", pub, timeout=10)
+    check(p.returncode == 2 and "not a regular file" in p.stderr,
+          "verify of a FIFO: exit %d (want 2), %r" % (p.returncode, p.stderr.strip()))
+
+    # update: every refusal before the reboot command; the glove sees no CMD_REBOOT_BOOTLOADER.
+    def update(image_version, glove_firmware, *extra, reboot_reply="ack"):
+        name = write("up.gkfw", gkfw.image(payload, HARDWARE_ID, gkfw.make_version(*image_version),
+                                          SEED))
+        p, glove = with_glove(glove_for_update(glove_firmware, reboot_reply), "firmware", "update",
+                              name, "--device", "serial://PTY", "--pubkey", pub, "--wait", "0.3",
+                              *extra)
+        reboots = [c for c in glove.commands if c[0] == wire.CMD_REBOOT_BOOTLOADER]
+        return p, reboots
+
+    for image_v, glove_v, extra, want, why in (
+            ((0, 1, 4095), (0, 1, 4096), (), 4, "0.1.4095 on a glove of 0.1.4096 (a downgrade)"),
+            ((0, 1, 5), (0, 1, 4096), (), 4, "0.1.5 on a glove of 0.1.4096 (a downgrade)"),
+            ((1, 4, 1), (1, 4, 2), (), 4, "1.4.1 on a glove of 1.4.2 (a downgrade)"),
+            ((0, 2, 0), (0, 1, 4096), (), 6, "0.2.0 on a glove of 0.1.4096"),
+            ((1, 4, 2), (1, 4, 2), (), 6, "1.4.2 again (the same version may be reinstalled)"),
+            ((1, 4, 1), (1, 4, 2), ("--allow-downgrade",), 6, "1.4.1 with --allow-downgrade")):
+        p, reboots = update(image_v, glove_v, *extra)
+        check(p.returncode == want, "update %s: exit %d (want %d), %r"
+              % (why, p.returncode, want, p.stderr.strip()))
+        if want == 4:
+            check(not reboots and "nothing on the device was changed" in p.stderr,
+                  "update %s: refused after the reboot command, or without saying nothing was "
+                  "changed: %r" % (why, p.stderr.strip()))
+        else:
+            magic = [struct.unpack("<I", c[2][:4])[0] for c in reboots]
+            check(magic == [wire.REBOOT_MAGIC], "update %s: CMD_REBOOT_BOOTLOADER magics %s"
+                  % (why, ["0x%08X" % m for m in magic]))
+            # docs/firmware-update.md "If an update is interrupted": ACKed, no DfuSe device.
+            check(all(w in p.stderr for w in ("acknowledged the reboot",
+                                              "nothing was erased or written",
+                                              "--device dfu:// --hardware 0x%08X" % HARDWARE_ID)),
+                  "update %s, ACKed, no bootloader: %r" % (why, p.stderr.strip()))
+    p, reboots = update((1, 5, 0), (1, 4, 2), reboot_reply="nack")
+    check(p.returncode == 5, "update of a glove that NACKs the reboot: exit %d (want 5), %r"
+          % (p.returncode, p.stderr.strip()))
+    # Another board: an image for 0x444F4302.
+    other = write("other.gkfw", gkfw.image(payload, HARDWARE_ID + 1, version, SEED))
+    p, glove = with_glove(glove_for_update((1, 4, 2)), "firmware", "update", other, "--device",
+                          "serial://PTY", "--pubkey", pub, "--wait", "0.3")
+    check(p.returncode == 4 and not [c for c in glove.commands
+                                     if c[0] == wire.CMD_REBOOT_BOOTLOADER],
+          "update of another board's image: exit %d (want 4), %r" % (p.returncode,
+                                                                     p.stderr.strip()))
+    # A bad image is refused before the glove is opened at all (step 1).
+    p, glove = with_glove(glove_for_update((1, 4, 2)), "firmware", "update", path("good.gkfw"),
+                          "--device", "serial://PTY", "--pubkey", other_pub, "--wait", "0.3")
+    check(p.returncode == 3 and not glove.commands and "nothing on the device was changed"
+          in p.stderr,
+          "update of an image of another key: exit %d (want 3), commands to the glove %s"
+          % (p.returncode, [hex(c[0]) for c in glove.commands]))
+    # The simulated glove (docs/firmware-update.md "Testing without hardware"): hardware id
+    # 0x53494D01, firmware 0.1.0, NACKs the reboot.
+    sim = write("sim.gkfw", gkfw.image(payload, 0x53494D01, gkfw.make_version(0, 1, 0), SEED))
+    p = run("firmware", "update", sim, "--device", "sim://?side=right", "--pubkey", pub)
+    check(p.returncode == 5, "update of the simulated glove: exit %d (want 5), %r"
+          % (p.returncode, p.stderr.strip()))
+    # dfu://: the hardware id must be given and equal.
+    p = run("firmware", "update", path("good.gkfw"), "--device", "dfu://", "--pubkey", pub)
+    check(p.returncode == 4, "update --device dfu:// without --hardware: exit %d (want 4)"
+          % p.returncode)
+    p = run("firmware", "update", path("good.gkfw"), "--device", "dfu://", "--pubkey", pub,
+            "--hardware", "0x%X" % (HARDWARE_ID + 1))
+    check(p.returncode == 4, "update --device dfu:// with another --hardware: exit %d (want 4)"
+          % p.returncode)
+    p = run("firmware", "update", path("good.gkfw"), "--device", "dfu://", "--pubkey", pub,
+            "--hardware", str(HARDWARE_ID))
+    check(p.returncode == 6, "update --device dfu:// --hardware %d (decimal) on a machine without "
+          "USB: exit %d (want 6), %r" % (HARDWARE_ID, p.returncode, p.stderr.strip()))
+
+
+CASES = {"stream": test_stream, "hello": test_hello, "firmware": test_firmware}
 
 
 def main():

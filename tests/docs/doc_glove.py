@@ -125,6 +125,7 @@ class Glove:
         self.rx = bytearray()
         self.commands = []  # (type, token, payload after the token)
         self.sent = 0       # bytes written to the host
+        self.host_done = False  # set by the test when the program under test has exited
 
     def close(self):
         for fd in (self.master, self.slave):
@@ -169,7 +170,7 @@ class Glove:
 
     def wait_command(self, types, timeout_s):
         deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline and not self.host_done:
             for c in self.poll(0.05):
                 if c[0] in types:
                     return c
