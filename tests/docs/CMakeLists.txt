@@ -17,8 +17,8 @@
 #                 slots in both conventions against the C API (tests/docs/angle_tables_test.py)
 #   docs.device_*  the device side: a glove written only from docs/protocol.md on a pty, opened
 #                 as docs/transports.md "serial://" says (counters of every fault the page names,
-#                 the open errors), and .gkfw images built only from docs/formats.md, refused or
-#                 accepted as docs/firmware-update.md says (tests/docs/device_test.py, 1 to 6 s)
+#                 the SI values of the frames, the open errors), and .gkfw images built only from docs/formats.md, refused or
+#                 accepted as docs/firmware-update.md says (tests/docs/device_test.py, 1 to 6 s each)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
 #
@@ -40,11 +40,12 @@ if(TARGET glovekit_cli)
                      $<TARGET_FILE:glovekit_cli> ${PROJECT_SOURCE_DIR} ${name})
     set_tests_properties(docs.format_${name} PROPERTIES LABELS docs TIMEOUT 120)
   endforeach()
-  foreach(name IN ITEMS stream hello firmware)
+  foreach(name IN ITEMS stream values hello firmware)
     add_test(NAME docs.device_${name}
              COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/device_test.py
                      $<TARGET_FILE:glovekit_cli> ${PROJECT_SOURCE_DIR} ${name})
-    set_tests_properties(docs.device_${name} PROPERTIES LABELS docs TIMEOUT 120)
+    set_tests_properties(docs.device_${name} PROPERTIES LABELS docs TIMEOUT 120
+                         ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
   endforeach()
   add_test(NAME docs.cli_options
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/cli_options_test.py

@@ -9,8 +9,12 @@ docs/transports.md "serial://" says; firmware images built only from docs/format
 
   stream    200 raw frames at 200 Hz with the faults the page names: idle fill, a sequence jump,
             a frame with a bad CRC, garbage, a frame cut short, an unknown packet type, a
-            sequence wrap; `stream --stats-json` gives the counters docs/protocol.md "Decoder
-            behaviour" and gk_stats predict, and every good frame
+            sequence wrap, a reboot's hello; `stream --stats-json` gives the counters
+            docs/protocol.md "Decoder behaviour" and gk_stats predict, and every good frame
+  values    the frames the C API hands out (through the Python binding) are the counts times
+            DEVICE_INFO's scales, the AK8963's ASA applied and its axes mapped
+            (docs/sensor-calibration.md), each unit at the segment DEVICE_INFO gives it, the
+            status bits as unit flags
   hello     what `gk_device_open()` answers, per docs/transports.md's serial:// error table: a
             glove of another protocol major (newer, older), an empty serial number, a silent
             port, a busy port, a path that is no terminal, a missing one, a bad baud and key
@@ -173,7 +177,15 @@ def test_stream():
                 expect["frames_lost"] += 1
                 seq += 1
                 f = wire.frame(wire.raw_samples(seq, t_us, unit_values(seq)))
+            if n == 150:
+                # The glove reboots on a link that stays up: its boot hello (token 0) and seq
+                # from 0 again. "An unsolicited DEVICE_INFO ... resets sequence tracking, so a
+                # reboot is not counted as a gap."
+                glove.send(wire.frame(wire.device_info(0, rate_hz=RATE_HZ)))
+                seq = 0
+                f = wire.frame(wire.raw_samples(seq, t_us, unit_values(seq)))
             glove.send(f)
+            plan["through_last_frame"] = glove.sent
             plan["last_seq"] = seq & 0xFFFFFFFF
             sent_good += 1
             seq += 1
@@ -204,8 +216,11 @@ def test_stream():
     check(s["frames"] == good, "frames %d, the glove sent %d good ones" % (s["frames"], good))
     for key, want in sorted(expect.items()):
         check(s[key] == want, "%s %d, the page predicts %d" % (key, s[key], want))
-    check(s["bytes"] == plan["sent"],
-          "bytes %d, the glove wrote %d before the last frame" % (s["bytes"], plan["sent"]))
+    # Every byte up to the last frame's delimiter was read; a reply the glove sent after it
+    # (an ACK to a late command) may or may not have been.
+    check(plan["through_last_frame"] <= s["bytes"] <= plan["sent"],
+          "bytes %d, the glove wrote %d through the last frame and %d in all"
+          % (s["bytes"], plan["through_last_frame"], plan["sent"]))
     check(s["disconnects"] == 0, "disconnects %d on a link that stayed up" % s["disconnects"])
     check(list(s.get("sides", {})) == ["right"], "sides %s, the hello says right" % s.get("sides"))
     kinds = [c[0] for c in glove.commands]
@@ -214,6 +229,123 @@ def test_stream():
     tokens = [c[1] for c in glove.commands]
     check(all(t != 0 for t in tokens), "a command with token 0: %s" % tokens)
     check(wire.CMD_STOP in kinds, "no CMD_STOP when stream ended: %s" % kinds)
+    check(wire.CMD_TIME_SYNC not in kinds, "the host sent CMD_TIME_SYNC, which docs/protocol.md "
+          "says the SDK does not: %s" % kinds)
+    print("commands from the host: %s" % " ".join("0x%02X" % k for k in kinds))
+
+
+# --- values -----------------------------------------------------------------------------------
+
+# Unit i of the frames is body segment SEGMENT_OF_UNIT[i] (DEVICE_INFO's per-unit list, "in unit
+# order"): a permutation, so a host that read the frames in segment order would be caught.
+SEGMENT_OF_UNIT = [(5 * i + 3) % UNITS for i in range(UNITS)]
+ASA = [(100 + 9 * i) % 256 for i in range(UNITS)]  # per unit, all three axes; 128 = no adjustment
+
+
+def counts_of(seq, i):
+    accel = (300 * i - 2500, 1000 - 50 * i + seq, 2048 - 3 * seq)
+    gyro = (16 * i - 100, -164 + seq, 328)
+    mag = (100 + 10 * i, -50 - seq, 300 - 7 * i)
+    return accel, gyro, mag
+
+
+def status_of(i):
+    """A few units carry status bits (docs/protocol.md "Status bits")."""
+    return {1: 0x01, 2: 0x02, 3: 0x04, 4: 0x08, 5: 0x20}.get(i, 0)
+
+
+def test_values():
+    import numpy as np  # Debian's python3-numpy (tests/docs/CMakeLists.txt runs /usr/bin/python3)
+    sys.path.insert(0, os.path.join(SOURCE, "bindings", "python", "src"))
+    import glovekit  # noqa: E402 - the binding over the C API, as a user program reads frames
+    from glovekit import capi
+
+    frames_sent = 60
+
+    def info(token):
+        p = bytearray(wire.device_info(token, rate_hz=RATE_HZ))
+        for i in range(UNITS):
+            p[2 + 66 + 3 * i] = SEGMENT_OF_UNIT[i]
+            ext = 2 + 66 + 3 * UNITS + 7 + 5 * i
+            p[ext:ext + 3] = bytes([ASA[i]] * 3)
+        return bytes(p)
+
+    def script(glove):
+        c = glove.wait_command({wire.CMD_GET_INFO}, 5)
+        glove.send(wire.frame(info(c[1])))
+        c = glove.wait_command({wire.CMD_START}, 5)
+        glove.send(wire.frame(wire.ack(c[1], c[0])))
+        for seq in range(frames_sent):
+            units = [counts_of(seq, i) + (status_of(i),) for i in range(UNITS)]
+            glove.send(wire.frame(wire.raw_samples(seq, 5_000_000 + seq * 5000, units)))
+            for cmd in glove.poll(1.0 / RATE_HZ):
+                glove.answer(cmd)
+        while not glove.host_done:
+            for cmd in glove.poll(0.05):
+                glove.answer(cmd)
+
+    glove = wire.Glove()
+    t = GloveThread(glove, script)
+    t.start()
+    os.environ["GLOVEKIT_CONFIG_DIR"] = path("config")
+    try:
+        with glovekit.open("serial://" + glove.path) as dev:
+            store = dev.on_frame_records()
+            dev.start()
+            deadline = time.monotonic() + 10
+            while len(store) < frames_sent and time.monotonic() < deadline:
+                time.sleep(0.02)
+            dev.stop()
+            rec = store.records()
+    finally:
+        glove.host_done = True
+        t.join(5)
+        glove.close()
+    check(t.error is None, "the glove: %s" % t.error)
+    check(len(rec) == frames_sent, "%d frames of %d" % (len(rec), frames_sent))
+    g = 9.80665
+    worst = {"accel": 0.0, "gyro": 0.0, "mag": 0.0}
+    flag = capi.UnitFlag
+    for r in rec:
+        seq = int(r["sequence"])
+        check(int(r["device_time_us"]) == 5_000_000 + seq * 5000,
+              "frame seq %d: device_time_us %d" % (seq, int(r["device_time_us"])))
+        for i in range(UNITS):
+            u = r["units"][SEGMENT_OF_UNIT[i]]
+            accel, gyro, mag = counts_of(seq, i)
+            want_a = np.array(accel) * wire.ACCEL_NG_PER_LSB * 1e-9 * g
+            want_g = np.radians(np.array(gyro) * wire.GYRO_NDPS_PER_LSB * 1e-9)
+            # ASA in the AK8963's own axes (AK8963 datasheet 8.3.11), then x <- y, y <- x, z <- -z.
+            h = np.array(mag) * wire.MAG_NUT_PER_LSB * 1e-9 * ((ASA[i] - 128) * 0.5 / 128 + 1)
+            want_m = np.array([h[1], h[0], -h[2]])
+            worst["accel"] = max(worst["accel"], float(np.max(np.abs(u["accel_m_s2"] - want_a))))
+            worst["gyro"] = max(worst["gyro"], float(np.max(np.abs(u["gyro_rad_s"] - want_g))))
+            if status_of(i) & 0x2C:  # MAG_OVERFLOW, MAG_NOT_READY, UNIT_MISSING: no new field
+                continue
+            worst["mag"] = max(worst["mag"], float(np.max(np.abs(u["mag_uT"] - want_m))))
+    print("largest difference from docs/protocol.md's counts x scale: accel %.2e m/s^2, gyro "
+          "%.2e rad/s, mag %.2e uT over %d frames" % (worst["accel"], worst["gyro"], worst["mag"],
+                                                      len(rec)))
+    check(worst["accel"] < 1e-4, "accel_m_s2 differs from counts x accel_scale x g by %.3g"
+          % worst["accel"])
+    check(worst["gyro"] < 1e-6, "gyro_rad_s differs from counts x gyro_scale in rad by %.3g"
+          % worst["gyro"])
+    check(worst["mag"] < 1e-3, "mag_uT differs from the ASA-adjusted, axis-mapped counts by %.3g"
+          % worst["mag"])
+    last = rec[-1]
+    for i, bit, name in ((1, flag.ACCEL_SATURATED, "ACCEL_SATURATED"),
+                         (2, flag.GYRO_SATURATED, "GYRO_SATURATED"),
+                         (3, flag.MAG_SATURATED, "MAG_OVERFLOW -> MAG_SATURATED"),
+                         (4, flag.STALE, "MAG_NOT_READY -> STALE"),
+                         (5, flag.MISSING, "UNIT_MISSING -> MISSING"),
+                         (0, flag.UNCALIBRATED, "nominal scales -> UNCALIBRATED")):
+        flags = int(last["units"][SEGMENT_OF_UNIT[i]]["flags"])
+        check(flags & int(bit), "unit %d (segment %d): %s not set, flags 0x%x"
+              % (i, SEGMENT_OF_UNIT[i], name, flags))
+    clean = int(last["units"][SEGMENT_OF_UNIT[6]]["flags"])
+    check(not clean & int(flag.ACCEL_SATURATED | flag.GYRO_SATURATED | flag.MAG_SATURATED |
+                          flag.STALE | flag.MISSING),
+          "unit 6 (status 0): flags 0x%x" % clean)
 
 
 # --- hello ------------------------------------------------------------------------------------
@@ -506,7 +638,8 @@ def test_firmware():
           "USB: exit %d (want 6), %r" % (HARDWARE_ID, p.returncode, p.stderr.strip()))
 
 
-CASES = {"stream": test_stream, "hello": test_hello, "firmware": test_firmware}
+CASES = {"stream": test_stream, "values": test_values, "hello": test_hello,
+         "firmware": test_firmware}
 
 
 def main():
