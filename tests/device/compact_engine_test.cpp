@@ -24,6 +24,7 @@
 
 #include "device/device.hpp"
 #include "protocol/gk_protocol.h"
+#include "protocol/gk_sensor_units.h"
 #include "sim/sim_stream.hpp"
 #include "util/error.hpp"
 
@@ -360,6 +361,64 @@ TEST(DeviceInfoExtension, AFirmwareRefusalOfTheStoredBlobIsReported) {
       << m;
   EXPECT_NE(m.find(", unit 4 mag, at byte 812)"), std::string::npos) << m;
   EXPECT_NE(m.find("UNCALIBRATED"), std::string::npos) << m;
+}
+
+// docs/security.md "Bytes from a glove": DEVICE_INFO is validated whole, with ranges the library
+// knows. The engine converts by the range (the scales of gk_sensor_units.h), so a hello whose
+// range is no MPU9250 full scale, whose scale is not its range's, or whose units share a segment
+// was read wrong without a word (a gyro at +-300 deg/s as +-500, a scale ignored, one unit's
+// samples overwriting another's); each is now refused at the hello with what is wrong.
+std::string open_refusal(const RewritingStream::Edit &edit) {
+  std::vector<std::unique_ptr<gk::transport::ByteStream>> streams;
+  streams.push_back(std::make_unique<RewritingStream>(sim_stream(5), edit));
+  try {
+    auto device = gk::device::Device::from_streams(std::move(streams), {}, false);
+  } catch (const gk::util::Error &e) {
+    EXPECT_EQ(e.code(), gk::util::Errc::protocol) << e.what();
+    return e.what();
+  }
+  return "opened";
+}
+
+TEST(DeviceInfoChecks, ASensorOrTopologyTheLibraryCannotReadIsRefusedAtTheHello) {
+  const auto edit = [](std::function<void(gk_proto_device_info &)> change) {
+    return [change](gk_proto_packet &p) {
+      if (p.type == GK_PROTO_PKT_DEVICE_INFO) change(p.body.device_info);
+    };
+  };
+  const struct {
+    std::function<void(gk_proto_device_info &)> change;
+    const char *says;
+  } cases[] = {
+      {[](gk_proto_device_info &d) { d.gyro_range_dps = 300; },
+       "reports a gyro range of +-300 deg/s, not one of the MPU9250's (250, 500, 1000, 2000)"},
+      {[](gk_proto_device_info &d) { d.accel_range_g = 0; },
+       "reports an accelerometer range of +-0 g"},
+      {[](gk_proto_device_info &d) { d.mag_range_uT = 4800; },
+       "reports a magnetometer range of +-4800 uT, not the AK8963's 4912"},
+      {[](gk_proto_device_info &d) { d.gyro_scale_ndps_per_lsb = 30487805; },
+       "reports a gyro scale of 30487805 ndps per count at +-2000 deg/s, where the MPU9250's is "
+       "60975610"},
+      {[](gk_proto_device_info &d) { d.accel_scale_ng_per_lsb = 244141; },
+       "reports an accelerometer scale of 244141 ng per count at +-16 g"},
+      {[](gk_proto_device_info &d) { d.mag_scale_nuT_per_lsb = 600000000; },
+       "reports a magnetometer scale of 600000000 nuT per count"},
+      {[](gk_proto_device_info &d) { d.units[7].segment = 3; },
+       "gives units 3 and 7 the same segment, thumb_metacarpal"},
+  };
+  for (const auto &c : cases) {
+    const std::string what = open_refusal(edit(c.change));
+    EXPECT_NE(what.find(c.says), std::string::npos) << what;
+    EXPECT_NE(what.find("the glove is not used"), std::string::npos) << what;
+  }
+  // The simulator's own hello (the firmware's ranges and scales) opens, and so does a glove at
+  // +-8 g with that range's scale.
+  EXPECT_EQ(open_refusal([](gk_proto_packet &) {}), "opened");
+  EXPECT_EQ(open_refusal(edit([](gk_proto_device_info &d) {
+              d.accel_range_g = GK_SU_ACCEL_RANGE_G_FS2;
+              d.accel_scale_ng_per_lsb = GK_SU_ACCEL_NG_PER_LSB_FS2;
+            })),
+            "opened");
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "device/device.hpp"
+#include "protocol/gk_sensor_units.h"
 #include "quiet_owner.hpp"
 #include "sim/sim_stream.hpp"
 #include "store/calibration_blob.hpp"
@@ -246,6 +247,9 @@ class SilentStream final : public transport::ByteStream {
     d.gyro_range_dps = 2000;
     d.accel_range_g = 16;
     d.mag_range_uT = 4912;
+    d.gyro_scale_ndps_per_lsb = GK_SU_GYRO_NDPS_PER_LSB_FS3;  // the scales of those ranges: a
+    d.accel_scale_ng_per_lsb = GK_SU_ACCEL_NG_PER_LSB_FS3;    // hello with others is refused
+    d.mag_scale_nuT_per_lsb = GK_SU_MAG_NUT_PER_LSB;
     d.calib_capacity_bytes = 4096;
     for (std::uint8_t u = 0; u < GK_PROTO_MAX_UNITS; ++u) d.units[u].segment = u;
     hello_.resize(GK_PROTO_MAX_FRAME_BYTES);

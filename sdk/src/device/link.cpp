@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -13,6 +14,8 @@
 
 #include "device/link_detail.hpp"
 #include "protocol/gk_calib_blob.h"
+#include "protocol/gk_sensor_units.h"
+#include "skeleton/model.hpp"
 #include "util/error.hpp"
 #include "util/log.hpp"
 #include "util/version.hpp"
@@ -197,6 +200,12 @@ std::string Link::unusable_hello(const gk_proto_device_info &hello) const {
         "gloves apart by it (their calibration, their reconnection), so a glove without one is "
         "not used: give its firmware a serial number",
         wire_side_name(hello.side));
+  }
+  if (const std::string why = hello_sensor_problem(hello); !why.empty()) {
+    return fmt::format(
+        "the {} glove's DEVICE_INFO {}: its samples cannot be converted as docs/protocol.md "
+        "defines them, so the glove is not used (is its firmware a GloveKit one?)",
+        wire_side_name(hello.side), why);
   }
   return {};
 }
@@ -656,6 +665,60 @@ std::string firmware_calibration_refusal(const gk_proto_device_info &info) {
       "its units fuse on the datasheet scales in compact mode (UNCALIBRATED)",
       p.status, gk_calib_blob_status_text(static_cast<gk_calib_blob_status>(p.status)), where,
       p.offset);
+}
+
+std::string hello_sensor_problem(const gk_proto_device_info &info) {
+  int gyro_fs = -1;
+  int accel_fs = -1;
+  for (std::uint8_t fs = 0; fs < 4; ++fs) {
+    if (gk_su_gyro_range_dps(fs) == info.gyro_range_dps) gyro_fs = fs;
+    if (gk_su_accel_range_g(fs) == info.accel_range_g) accel_fs = fs;
+  }
+  if (gyro_fs < 0) {
+    return fmt::format(
+        "reports a gyro range of +-{} deg/s, not one of the MPU9250's (250, 500, "
+        "1000, 2000)",
+        info.gyro_range_dps);
+  }
+  if (accel_fs < 0) {
+    return fmt::format(
+        "reports an accelerometer range of +-{} g, not one of the MPU9250's (2, "
+        "4, 8, 16)",
+        info.accel_range_g);
+  }
+  if (info.mag_range_uT != GK_SU_MAG_RANGE_UT) {
+    return fmt::format("reports a magnetometer range of +-{} uT, not the AK8963's {}",
+                       info.mag_range_uT, GK_SU_MAG_RANGE_UT);
+  }
+  const auto fs_gyro = static_cast<std::uint8_t>(gyro_fs);
+  const auto fs_accel = static_cast<std::uint8_t>(accel_fs);
+  if (info.gyro_scale_ndps_per_lsb != gk_su_gyro_ndps_per_lsb(fs_gyro)) {
+    return fmt::format(
+        "reports a gyro scale of {} ndps per count at +-{} deg/s, where the "
+        "MPU9250's is {}",
+        info.gyro_scale_ndps_per_lsb, info.gyro_range_dps, gk_su_gyro_ndps_per_lsb(fs_gyro));
+  }
+  if (info.accel_scale_ng_per_lsb != gk_su_accel_ng_per_lsb(fs_accel)) {
+    return fmt::format(
+        "reports an accelerometer scale of {} ng per count at +-{} g, where the "
+        "MPU9250's is {}",
+        info.accel_scale_ng_per_lsb, info.accel_range_g, gk_su_accel_ng_per_lsb(fs_accel));
+  }
+  if (info.mag_scale_nuT_per_lsb != GK_SU_MAG_NUT_PER_LSB) {
+    return fmt::format("reports a magnetometer scale of {} nuT per count, where the AK8963's is {}",
+                       info.mag_scale_nuT_per_lsb, GK_SU_MAG_NUT_PER_LSB);
+  }
+  std::array<int, GK_PROTO_SEGMENT_COUNT> unit_of{};
+  unit_of.fill(-1);
+  for (std::uint8_t u = 0; u < info.unit_count; ++u) {
+    const std::uint8_t segment = info.units[u].segment;  // < 18: the decoder checked
+    if (unit_of[segment] >= 0) {
+      return fmt::format("gives units {} and {} the same segment, {}", unit_of[segment], u,
+                         skeleton::segment_name(static_cast<skeleton::Segment>(segment)));
+    }
+    unit_of[segment] = u;
+  }
+  return {};
 }
 
 calibration::GyroRange gyro_range(std::uint16_t dps) {

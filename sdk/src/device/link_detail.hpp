@@ -36,6 +36,13 @@ inline bool foreign_major_hello(const gk_proto_packet &packet) {
          packet.body.unknown.type == GK_PROTO_PKT_DEVICE_INFO;
 }
 
+// Why a hello's sensors cannot be read, or "": docs/security.md "Bytes from a glove" (DEVICE_INFO
+// validated whole, ranges the library knows). A gyro or accel range that is not an MPU9250 full
+// scale, a magnetometer that is not the AK8963's, a scale that is not the one of its range
+// (docs/protocol.md: SI = counts x scale x 1e-9, and the engine converts by the range), or two
+// units that claim one segment (a frame's unit would overwrite another's and a segment would be
+// missing with no flag saying so) would each be read wrong without a word.
+std::string hello_sensor_problem(const gk_proto_device_info &info);
 calibration::GyroRange gyro_range(std::uint16_t dps);
 calibration::AccelRange accel_range(std::uint16_t g);
 
