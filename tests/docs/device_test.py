@@ -16,7 +16,8 @@ docs/transports.md "serial://" says; firmware images built only from docs/format
             (docs/sensor-calibration.md), each unit at the segment DEVICE_INFO gives it, the
             status bits as unit flags
   hello     what `gk_device_open()` answers, per docs/transports.md's serial:// error table: a
-            glove of another protocol major (newer, older), an empty serial number, a silent
+            glove of another protocol major (newer, older), an empty serial number, malformed
+            hellos and hellos of ranges, scales or segments the library cannot read, a silent
             port, a busy port, a path that is no terminal, a missing one, a bad baud and key
   firmware  docs/formats.md ".gkfw": `firmware pack` with a key file written here gives the
             image built here byte for byte (Ed25519 is deterministic); images damaged as the
@@ -408,6 +409,37 @@ def test_hello():
                       "stream", "serial://PTY", "--frames", 1, "--no-table")
     check(p.returncode == 1 and "reports no serial number" in p.stderr,
           "an empty serial: exit %d, %r" % (p.returncode, p.stderr.strip()))
+    # Hellos a glove must not send (docs/protocol.md "DEVICE_INFO", docs/security.md "Bytes from
+    # a glove"): refused at once with what is wrong, never read another way or waited out.
+    def edited(change):
+        def info(tok):
+            p = bytearray(wire.device_info(tok))
+            change(p)
+            return bytes(p)
+        return info
+
+    def put(offset, fmt, value):
+        return lambda p: struct.pack_into(fmt, p, 2 + offset, value)
+
+    for what, info, says in (
+            ("side 2", edited(put(36, "<B", 2)), "DEVICE_INFO is malformed"),
+            ("19 units", edited(put(39, "<B", 19)), "DEVICE_INFO is malformed"),
+            ("segment 18", edited(put(66, "<B", 18)), "DEVICE_INFO is malformed"),
+            ("a control character in the serial", edited(put(13, "<B", 0x07)),
+             "DEVICE_INFO is malformed"),
+            ("a 1.2 hello cut inside its extension", lambda tok: wire.device_info(tok)[:-1],
+             "DEVICE_INFO is malformed (GK_PROTO_ERR_TRUNCATED"),
+            ("a gyro range of 300 deg/s", edited(put(44, "<H", 300)), "gyro range of +-300"),
+            ("an accelerometer scale not its range's", edited(put(54, "<I", 244141)),
+             "accelerometer scale of 244141"),
+            ("units 0 and 1 both the upper arm", edited(put(66 + 3, "<B", 0)),
+             "units 0 and 1 the same segment, upper_arm")):
+        t0 = time.monotonic()
+        p, _ = with_glove(answering(info), "stream", "serial://PTY", "--frames", 1, "--no-table")
+        took = time.monotonic() - t0
+        check(p.returncode == 1 and says in p.stderr and took < 1.9,
+              "a hello with %s: exit %d after %.1f s, %r (want %r at once)"
+              % (what, p.returncode, took, p.stderr.strip(), says))
     # A 1.0 glove (no unit-state extension, 66 + 3 x 18 bytes) streams all the same.
     p, _ = with_glove(streaming(lambda tok: wire.device_info(tok, minor=0), 10),
                       "stream", "serial://PTY", "--frames", 10, "--no-table")

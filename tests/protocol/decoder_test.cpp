@@ -372,6 +372,27 @@ TEST(ProtocolDecoder, MalformedPayloadsAreCountedNotDelivered) {
   EXPECT_EQ(c.packets.size(), 0u);
   EXPECT_EQ(c.stats().malformed, 2u);
   EXPECT_EQ(c.stats().frames_ok, 2u);
+  // The last refusal is kept, so a host can say why a glove's hello was not read.
+  EXPECT_EQ(c.decoder.last_malformed_type, GK_PROTO_PKT_RAW_SAMPLES);
+  EXPECT_EQ(c.decoder.last_malformed_result, GK_PROTO_ERR_TRUNCATED);
+}
+
+TEST(ProtocolDecoder, AMalformedHelloIsRememberedWithItsReason) {
+  Collector c;
+  EXPECT_EQ(c.decoder.last_malformed_type, 0);
+  EXPECT_EQ(c.decoder.last_malformed_result, 0);
+  // A DEVICE_INFO of 1.0 with 66 bytes and side 2 (docs/protocol.md: 0 left, 1 right).
+  std::vector<std::uint8_t> info(2 + GK_PROTO_DEVICE_INFO_FIXED_BYTES, 0);
+  info[0] = GK_PROTO_VERSION_MAJOR;
+  info[1] = GK_PROTO_PKT_DEVICE_INFO;
+  info[2 + 12] = 'X';  // serial "X"
+  info[2 + 36] = 2;
+  c.feed(frame_bytes(info));
+  EXPECT_EQ(c.packets.size(), 0u);
+  EXPECT_EQ(c.decoder.last_malformed_type, GK_PROTO_PKT_DEVICE_INFO);
+  EXPECT_EQ(c.decoder.last_malformed_result, GK_PROTO_ERR_INVALID_PACKET);
+  gk_proto_decoder_init(&c.decoder);
+  EXPECT_EQ(c.decoder.last_malformed_type, 0);
 }
 
 TEST(ProtocolDecoder, FinishDropsAPartialFrame) {

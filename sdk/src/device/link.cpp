@@ -127,6 +127,21 @@ void Link::handshake() {
         }
         on_info(packet_.body.device_info);
       }
+      if (!have_info_ && decoder_.last_malformed_type == GK_PROTO_PKT_DEVICE_INFO) {
+        // A hello with a valid CRC that the decoder refused: the glove answered, and waiting
+        // for the timeout would only end in "no device info" (is it a glove?) without a reason.
+        util::raise(
+            util::Errc::protocol,
+            "{}: the glove's DEVICE_INFO is malformed ({}: {}): its fields are not what "
+            "docs/protocol.md allows (side 0 or 1, at most 18 units, segments 0..17, "
+            "a printable serial number, the whole 1.2 extension), so the glove is not "
+            "used (is its firmware a GloveKit one?)",
+            description_,
+            gk_proto_result_string(static_cast<gk_proto_result>(decoder_.last_malformed_result)),
+            decoder_.last_malformed_result == GK_PROTO_ERR_TRUNCATED
+                ? "the packet ends inside its fields"
+                : "a field out of range");
+      }
       if (have_info_ && n > 0) process({p, n}, util::now_ns());
       if (foreign_hello_seen_) {
         // Two gloves on one port while it was being opened (a stale hello of the glove that was

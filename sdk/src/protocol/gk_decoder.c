@@ -22,6 +22,8 @@ void gk_proto_decoder_init(gk_proto_decoder *decoder) {
   memset(&decoder->stats, 0, sizeof decoder->stats);
   decoder->last_seq = 0;
   decoder->have_seq = 0;
+  decoder->last_malformed_type = 0;
+  decoder->last_malformed_result = 0;
   decoder->state = STATE_HUNTING;
   decoder->len = 0;
 }
@@ -116,6 +118,8 @@ static int process_body(gk_proto_decoder *d, const uint8_t *body, size_t body_le
       break;
     default:
       d->stats.malformed++;
+      d->last_malformed_type = d->decoded[1]; /* parse reached the type: at least 6 bytes */
+      d->last_malformed_result = (int8_t)r;
       return 0;
   }
   d->stats.packets_delivered++;

@@ -591,15 +591,21 @@ typedef struct gk_proto_decoder_stats {
 
 /**
  * @brief A streaming decoder. Allocate it anywhere (static, stack, member); no heap.
- * Only `stats` is for reading; the other members are private state.
+ * Only `stats`, `last_malformed_type` and `last_malformed_result` are for reading; the other
+ * members are private state.
  */
 typedef struct gk_proto_decoder {
   gk_proto_decoder_stats stats; /**< Counters, readable at any time by the owning thread. */
   uint32_t last_seq;            /**< Private: seq of the last sample frame. */
   uint8_t have_seq;             /**< Private: last_seq is valid. */
-  uint8_t state;                /**< Private: hunting / in frame / discarding. */
-  uint16_t len;                 /**< Private: bytes in buf. */
-  uint8_t buf[GK_PROTO_MAX_FRAME_BYTES];     /**< Private: encoded bytes. */
+  /** The type byte of the last malformed packet (a valid frame whose payload gk_proto_parse()
+   *  refused; counted in stats.malformed, not handed out), 0 before any; with
+   *  last_malformed_result, what a host tells a user instead of "no answer". */
+  uint8_t last_malformed_type;
+  int8_t last_malformed_result;          /**< The gk_proto_result of that refusal; 0 before any. */
+  uint8_t state;                         /**< Private: hunting / in frame / discarding. */
+  uint16_t len;                          /**< Private: bytes in buf. */
+  uint8_t buf[GK_PROTO_MAX_FRAME_BYTES]; /**< Private: encoded bytes. */
   uint8_t decoded[GK_PROTO_MAX_FRAME_BYTES]; /**< Private: decoded bytes. */
 } gk_proto_decoder;
 
