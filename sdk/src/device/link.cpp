@@ -12,6 +12,7 @@
 #include <cstring>
 #include <string_view>
 
+#include "device/device_copy.hpp"
 #include "device/link_detail.hpp"
 #include "protocol/gk_calib_blob.h"
 #include "protocol/gk_sensor_units.h"
@@ -183,8 +184,8 @@ void Link::set_mode(gk_proto_mode mode) {
                   description_, in.serial, in.firmware_major, in.firmware_minor, in.firmware_patch,
                   name);
     }
-    util::raise(util::Errc::protocol, "{}: glove {} refused {} mode (NACK reason {})", description_,
-                in.serial, name, reply.body.nack.reason);
+    util::raise(util::Errc::protocol, "{}: glove {} refused {} mode (NACK {})", description_,
+                in.serial, name, nack_reason_text(reply.body.nack.reason));
   }
   if (reply.type != GK_PROTO_PKT_ACK) {
     util::raise(util::Errc::protocol, "{}: {} in reply to CMD_SET_MODE, where an ACK was expected",

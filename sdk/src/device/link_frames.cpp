@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "device/device_copy.hpp"
 #include "device/link_detail.hpp"
 #include "fusion/status.hpp"
 #include "util/error.hpp"
@@ -80,14 +81,14 @@ void Link::handle(const gk_proto_packet &packet, std::int64_t received_ns) {
       if (packet.body.nack.command == GK_PROTO_PKT_CMD_CALIB_CUE) {
         // A firmware before protocol 1.3 (UNKNOWN_COMMAND): the steps are shown on screen only.
         if (!cue_refused_.exchange(true)) {
-          util::log_info("{}: the glove does not take calibration cues (reason {}); not sent again",
-                         description_, packet.body.nack.reason);
+          util::log_info("{}: the glove does not take calibration cues ({}); not sent again",
+                         description_, nack_reason_text(packet.body.nack.reason));
         }
         break;
       }
-      util::log_warning("{}: device refused {} (reason {})", description_,
+      util::log_warning("{}: device refused {}: {}", description_,
                         gk_proto_packet_type_string(packet.body.nack.command),
-                        packet.body.nack.reason);
+                        nack_reason_text(packet.body.nack.reason));
       break;
     default:
       break;  // ACKs and replies to commands nobody waits for
