@@ -21,7 +21,8 @@ docs/transports.md "serial://" says; firmware images built only from docs/format
             port, a busy port, a path that is no terminal, a missing one, a bad baud and key
   firmware  docs/formats.md ".gkfw": `firmware pack` with a key file written here gives the
             image built here byte for byte (Ed25519 is deterministic); images damaged as the
-            page lists are refused with the documented exit codes; `update` against the glove
+            page lists are refused with the documented exit codes; `firmware dfu` writes the
+            payload at its address in the page's DfuSe layout; `update` against the glove
             on the pty refuses another board and a downgrade before the reboot command (the
             glove sees none), and sends the reboot with the documented magic otherwise
 """
@@ -587,6 +588,24 @@ def test_firmware():
             if what == words[0]:
                 check(words[1] in p.stderr, "%s: the message %r lacks %r"
                       % (what, p.stderr.strip(), words[1]))
+    # .dfu (docs/formats.md ".dfu files"): the payload at the load address, read by a DfuSe
+    # reader written from that paragraph; only verified images are converted.
+    at = 0x08004000
+    shifted = write("shifted.gkfw", gkfw.image(payload, HARDWARE_ID, version, SEED,
+                                               load_address=at))
+    p = run("firmware", "dfu", shifted, "--out", path("fw.dfu"), "--pubkey", pub)
+    if check(p.returncode == 0, "firmware dfu: exit %d, %r" % (p.returncode, p.stderr.strip())):
+        with open(path("fw.dfu"), "rb") as f:
+            try:
+                address, body = gkfw.read_dfuse(f.read())
+                check(address == at and body == payload, "the .dfu element is at 0x%08X with %d "
+                      "bytes, the image's payload at 0x%08X with %d" % (address, len(body), at,
+                                                                       len(payload)))
+            except ValueError as e:
+                check(False, "the .dfu file is not docs/formats.md's: %s" % e)
+    p = run("firmware", "dfu", shifted, "--out", path("other.dfu"), "--pubkey", other_pub)
+    check(p.returncode == 3 and not os.path.exists(path("other.dfu")),
+          "firmware dfu of an image of another key: exit %d (want 3)" % p.returncode)
     # The largest image: the whole image area.
     big = gkfw.image(payload_of(786432), HARDWARE_ID, version, SEED)
     p = run("firmware", "verify", write("big.gkfw", big), "--pubkey", pub)

@@ -127,3 +127,48 @@ def image(payload, hardware_id, version, seed, **fields):
 def resign(data, seed):
     """The image with its header or payload changed and a valid signature over the change."""
     return data[:-64] + sign(seed, data[:-64])
+
+
+# --- .dfu files: ST's DfuSe format (UM0391) as docs/formats.md ".dfu files" describes it.
+def _dfu_crc(data):
+    """CRC-32, reflected polynomial 0xEDB88320, initial 0xFFFFFFFF, no final inversion."""
+    crc = 0xFFFFFFFF
+    for b in data:
+        crc ^= b
+        for _ in range(8):
+            crc = (crc >> 1) ^ 0xEDB88320 if crc & 1 else crc >> 1
+    return crc
+
+
+def read_dfuse(data):
+    """The one element of a one-target DfuSe file: (address, bytes); raises ValueError naming the
+    first field that is not as the doc says."""
+    def need(cond, what):
+        if not cond:
+            raise ValueError(what)
+    need(len(data) >= 11 + 274 + 8 + 16, "shorter than prefix, target, element and suffix")
+    need(data[:5] == b"DfuSe", "prefix signature")
+    need(data[5] == 1, "prefix version %d" % data[5])
+    size, targets = struct.unpack_from("<IB", data, 6)
+    need(size == len(data) - 16, "image size %d for a file of %d bytes" % (size, len(data)))
+    need(targets == 1, "%d targets" % targets)
+    at = 11
+    need(data[at:at + 6] == b"Target", "target signature")
+    alt, named = struct.unpack_from("<BI", data, at + 6)
+    name = data[at + 11:at + 11 + 255].split(b"\x00", 1)[0]
+    target_size, elements = struct.unpack_from("<II", data, at + 266)
+    need(alt == 0 and named == 1 and name == b"Internal Flash",
+         "target alt %d named %d %r" % (alt, named, name))
+    need(elements == 1, "%d elements" % elements)
+    at += 274
+    address, length = struct.unpack_from("<II", data, at)
+    need(target_size == 8 + length, "target size %d for an element of %d" % (target_size, length))
+    payload = data[at + 8:at + 8 + length]
+    at += 8 + length
+    need(at == len(data) - 16, "bytes between the element and the suffix")
+    device, product, vendor, bcd_dfu = struct.unpack_from("<HHHH", data, at)
+    need((device, product, vendor, bcd_dfu) == (0xFFFF, 0xDF11, 0x0483, 0x011A),
+         "suffix ids %04x %04x %04x %04x" % (device, product, vendor, bcd_dfu))
+    need(data[at + 8:at + 11] == b"UFD" and data[at + 11] == 16, "suffix signature or length")
+    need(struct.unpack_from("<I", data, at + 12)[0] == _dfu_crc(data[:-4]), "suffix CRC")
+    return address, payload
