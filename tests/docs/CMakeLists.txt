@@ -40,7 +40,7 @@ if(TARGET glovekit_cli)
                      $<TARGET_FILE:glovekit_cli> ${PROJECT_SOURCE_DIR} ${name})
     set_tests_properties(docs.format_${name} PROPERTIES LABELS docs TIMEOUT 120)
   endforeach()
-  foreach(name IN ITEMS stream values hello firmware)
+  foreach(name IN ITEMS stream values compact hello firmware)
     add_test(NAME docs.device_${name}
              COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/device_test.py
                      $<TARGET_FILE:glovekit_cli> ${PROJECT_SOURCE_DIR} ${name})

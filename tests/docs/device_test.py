@@ -15,6 +15,9 @@ docs/transports.md "serial://" says; firmware images built only from docs/format
             DEVICE_INFO's scales, the AK8963's ASA applied and its axes mapped
             (docs/sensor-calibration.md), each unit at the segment DEVICE_INFO gives it, the
             status bits as unit flags
+  compact   `?mode=compact`: CMD_SET_MODE compact before START, COMPACT_SAMPLES in Q14 give
+            q_world_from_imu renormalised, no sensor data, the status bits as flags; a frame with
+            a quaternion of norm 0.5 and one of 17 units are refused whole, the others used
   hello     what `gk_device_open()` answers, per docs/transports.md's serial:// error table: a
             glove of another protocol major (newer, older), an empty serial number, malformed
             hellos and hellos of ranges, scales or segments the library cannot read, a silent
@@ -29,6 +32,7 @@ docs/transports.md "serial://" says; firmware images built only from docs/format
 import fcntl
 import hashlib
 import json
+import math
 import os
 import re
 import shutil
@@ -201,7 +205,7 @@ def test_stream():
         plan["sent"] = glove.sent
         # Answer what comes after (STOP) until the port closes.
         end = time.monotonic() + 5
-        while time.monotonic() < end:
+        while time.monotonic() < end and not glove.host_done:
             for cmd in glove.poll(0.1):
                 glove.answer(cmd)
                 if cmd[0] == wire.CMD_STOP:
@@ -348,6 +352,111 @@ def test_values():
     check(not clean & int(flag.ACCEL_SATURATED | flag.GYRO_SATURATED | flag.MAG_SATURATED |
                           flag.STALE | flag.MISSING),
           "unit 6 (status 0): flags 0x%x" % clean)
+
+
+# --- compact ----------------------------------------------------------------------------------
+
+def compact_q(seq, i):
+    """Unit i turned by 7 i + seq/10 degrees about the axis (1, 2, 2)/3, w >= 0 as the page asks."""
+    half = math.radians(7 * i + seq / 10) / 2
+    return (math.cos(half), math.sin(half) / 3, 2 * math.sin(half) / 3, 2 * math.sin(half) / 3)
+
+
+def test_compact():
+    import numpy as np
+    sys.path.insert(0, os.path.join(SOURCE, "bindings", "python", "src"))
+    import glovekit  # noqa: E402
+    from glovekit import capi
+
+    frames_sent = 60
+    bad_norm, bad_count = 15, 30  # frames the page says the engine refuses whole
+    modes = []
+
+    def script(glove):
+        mode = 0
+        c = glove.wait_command({wire.CMD_GET_INFO}, 5)
+        glove.send(wire.frame(wire.device_info(c[1], rate_hz=RATE_HZ)))
+        started = False
+        seq = 0
+        end = time.monotonic() + 10
+        while time.monotonic() < end and not glove.host_done:
+            for kind, token, body in glove.poll(1.0 / RATE_HZ):
+                if kind == wire.CMD_SET_MODE:
+                    mode = body[0]
+                    modes.append(mode)
+                    glove.send(wire.frame(wire.ack(token, kind)))
+                elif kind == wire.CMD_START:
+                    started = True
+                    glove.send(wire.frame(wire.ack(token, kind)))
+                else:
+                    glove.answer((kind, token, body))
+            if not started or seq >= frames_sent:
+                continue
+            if mode != 1:
+                raise AssertionError("START before CMD_SET_MODE compact")
+            units = [(compact_q(seq, i), 0) for i in range(UNITS)]
+            units[2] = (compact_q(seq, 2), wire.STATUS_ORIENTATION_INVALID)
+            units[3] = ((0.0, 0.0, 0.0, 0.0), wire.STATUS_UNIT_MISSING)
+            if seq == bad_norm:
+                units[9] = ((0.5, 0.0, 0.0, 0.0), 0)  # norm 0.5: no rotation
+            if seq == bad_count:
+                units = units[:UNITS - 1]
+            glove.send(wire.frame(wire.compact_samples(seq, 1000 + seq * 5000, units)))
+            seq += 1
+
+    glove = wire.Glove()
+    t = GloveThread(glove, script)
+    t.start()
+    os.environ["GLOVEKIT_CONFIG_DIR"] = path("config")
+    try:
+        with glovekit.open("serial://%s?mode=compact" % glove.path) as dev:
+            store = dev.on_frame_records()
+            dev.start()
+            deadline = time.monotonic() + 10
+            while len(store) < frames_sent - 2 and time.monotonic() < deadline:
+                time.sleep(0.02)
+            time.sleep(0.1)
+            stats = dev.stats(capi.Side.RIGHT)
+            dev.stop()
+            rec = store.records()
+    finally:
+        glove.host_done = True
+        t.join(5)
+        glove.close()
+    check(t.error is None, "the glove: %s" % t.error)
+    check(modes == [1], "CMD_SET_MODE payloads %s, want one compact (1)" % modes)
+    seqs = [int(r["sequence"]) for r in rec]
+    want = [q for q in range(frames_sent) if q not in (bad_norm, bad_count)]
+    check(seqs == want, "frames of seq %s, want all but %d and %d"
+          % (seqs, bad_norm, bad_count))
+    check(stats.framing_errors == 2 and stats.frames_lost == 0,
+          "framing_errors %d (want 2: the two refused frames), frames_lost %d (want 0)"
+          % (stats.framing_errors, stats.frames_lost))
+    flag = capi.UnitFlag
+    worst = 0.0
+    for r in rec:
+        seq = int(r["sequence"])
+        for i in range(UNITS):
+            u = r["units"][i]
+            flags = int(u["flags"])
+            check(flags & int(flag.NO_SENSOR_DATA) and not np.any(u["accel_m_s2"]),
+                  "seq %d unit %d: flags 0x%x, accel %s" % (seq, i, flags, u["accel_m_s2"]))
+            valid = bool(flags & int(flag.ORIENTATION_VALID))
+            if i == 2 or i == 3:
+                check(not valid, "seq %d unit %d: ORIENTATION_VALID on a unit with status 0x%02x"
+                      % (seq, i, 0x40 if i == 2 else 0x20))
+                if i == 3:
+                    check(flags & int(flag.MISSING), "seq %d unit 3: UNIT_MISSING not MISSING"
+                          % seq)
+                continue
+            check(valid, "seq %d unit %d: no ORIENTATION_VALID" % (seq, i))
+            sent = np.array([round(c * wire.Q14_ONE) for c in compact_q(seq, i)]) / wire.Q14_ONE
+            sent /= np.linalg.norm(sent)
+            got = np.array(u["q_world_from_imu"], dtype=float)
+            worst = max(worst, float(min(np.max(np.abs(got - sent)), np.max(np.abs(got + sent)))))
+    print("compact: %d frames, q_world_from_imu within %.2e of the Q14 values renormalised"
+          % (len(rec), worst))
+    check(worst < 1e-6, "q_world_from_imu differs from the Q14 quaternion by %.3g" % worst)
 
 
 # --- hello ------------------------------------------------------------------------------------
@@ -689,7 +798,7 @@ def test_firmware():
           "USB: exit %d (want 6), %r" % (HARDWARE_ID, p.returncode, p.stderr.strip()))
 
 
-CASES = {"stream": test_stream, "values": test_values, "hello": test_hello,
+CASES = {"stream": test_stream, "values": test_values, "compact": test_compact, "hello": test_hello,
          "firmware": test_firmware}
 
 

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
-"""A glove written only from docs/protocol.md, for the docs.device_* tests (tests/docs/device_test.py).
+"""A glove written only from docs/protocol.md, for the docs.device_* tests
+(tests/docs/device_test.py).
 
 Nothing here imports the project's code: the framing (COBS between two 0x00 delimiters), the
 CRC-32C, the packet header, DEVICE_INFO, RAW_SAMPLES, ACK/NACK and the command payloads are the
@@ -67,7 +68,8 @@ def frame(packet):
 
 # --- "Packet header" and "Packets".
 VERSION = 1
-DEVICE_INFO, RAW_SAMPLES, ACK, NACK, TIME_SYNC_REPLY, CALIB_DATA = 0x01, 0x02, 0x10, 0x11, 0x12, 0x13
+DEVICE_INFO, RAW_SAMPLES, ACK, NACK = 0x01, 0x02, 0x10, 0x11
+TIME_SYNC_REPLY, CALIB_DATA = 0x12, 0x13
 CMD_GET_INFO, CMD_START, CMD_STOP, CMD_SET_RATE, CMD_SET_MODE = 0x80, 0x81, 0x82, 0x83, 0x84
 CMD_TIME_SYNC, CMD_READ_CALIB, CMD_WRITE_CALIB, CMD_REBOOT_BOOTLOADER, CMD_CALIB_CUE = (
     0x85, 0x86, 0x87, 0x88, 0x89)
@@ -104,6 +106,20 @@ def raw_samples(seq, t_us, units):
     for accel, gyro, mag, status in units:
         p += struct.pack("<9hB", *accel, *gyro, *mag, status)
     return bytes([VERSION, RAW_SAMPLES]) + p
+
+
+COMPACT_SAMPLES = 0x03
+Q14_ONE = 16384
+STATUS_UNIT_MISSING, STATUS_ORIENTATION_INVALID = 0x20, 0x40
+
+
+def compact_samples(seq, t_us, units):
+    """COMPACT_SAMPLES (0x03): units is a list of (q_nav_from_imu (w, x, y, z) as floats, status);
+    each component as Q14, rounded to nearest and saturated ("Q14" on the page)."""
+    p = struct.pack("<IQBB", seq & 0xFFFFFFFF, t_us, 0, len(units))
+    for q, status in units:
+        p += struct.pack("<4hB", *[max(-32768, min(32767, round(c * Q14_ONE))) for c in q], status)
+    return bytes([VERSION, COMPACT_SAMPLES]) + p
 
 
 def ack(token, command):
@@ -192,6 +208,7 @@ class Glove:
                             struct.pack("<HqQQ", token, host_t_ns, t_us, t_us)))
         elif kind == CMD_READ_CALIB:
             offset = struct.unpack("<I", body[:4])[0]
-            self.send(frame(bytes([VERSION, CALIB_DATA]) + struct.pack("<HIIH", token, offset, 0, 0)))
+            self.send(frame(bytes([VERSION, CALIB_DATA]) +
+                            struct.pack("<HIIH", token, offset, 0, 0)))
         else:
             self.send(frame(nack(token, kind, NACK_UNKNOWN_COMMAND)))
