@@ -183,6 +183,13 @@ def test_stream():
                 expect["frames_lost"] += 1
                 seq += 1
                 f = wire.frame(wire.raw_samples(seq, t_us, unit_values(seq)))
+            if n == 170:
+                # docs/security.md: a device time past 2^60 ns is refused as a framing error;
+                # its seq arrived (no gap), the frame is not used.
+                glove.send(wire.frame(wire.raw_samples(seq, 2 ** 60 // 1000 + 1, unit_values(seq))))
+                expect["framing_errors"] += 1
+                seq += 1
+                f = wire.frame(wire.raw_samples(seq, t_us, unit_values(seq)))
             if n == 150:
                 # The glove reboots on a link that stays up: its boot hello (token 0) and seq
                 # from 0 again. "An unsolicited DEVICE_INFO ... resets sequence tracking, so a
@@ -568,6 +575,28 @@ def test_hello():
     glove.close()
     check(p.returncode == 1 and "is busy" in p.stderr,
           "a locked port: exit %d, %r" % (p.returncode, p.stderr.strip()))
+    # The port held by a program that streams from it: TIOCEXCL, a second open is "busy".
+    def streamer(glove):
+        streaming(lambda tok: wire.device_info(tok, rate_hz=100), 150)(glove)
+    glove = wire.Glove()
+    t = GloveThread(glove, streamer)
+    t.start()
+    env = dict(os.environ, GLOVEKIT_CONFIG_DIR=path("config"),
+               GLOVEKIT_SERVICE_SOCKET=path("no-service.sock"))
+    first = subprocess.Popen([GLOVEKIT, "stream", "serial://" + glove.path, "--frames", "150",
+                              "--no-table"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             text=True, env=env)
+    while not any(c[0] == wire.CMD_START for c in glove.commands) and first.poll() is None:
+        time.sleep(0.02)
+    p = run("stream", "serial://" + glove.path, "--frames", 1, "--no-table")
+    first_err = first.communicate(timeout=30)[1]
+    glove.host_done = True
+    t.join(10)
+    glove.close()
+    check(p.returncode == 1 and "is busy" in p.stderr,
+          "a second open of a streaming port: exit %d, %r" % (p.returncode, p.stderr.strip()))
+    check(first.returncode == 0, "the first program, while another tried its port: exit %d, %r"
+          % (first.returncode, first_err.strip()))
     # Not a terminal, missing, bad options.
     with open(path("plain"), "w") as f:
         f.write("x")
@@ -622,7 +651,7 @@ def glove_for_update(firmware, reboot_reply="ack"):
                         glove.send(wire.frame(wire.ack(token, kind)))
                         time.sleep(0.2)
                         return
-                    else:
+                    elif reboot_reply == "nack":
                         glove.send(wire.frame(wire.nack(token, kind, wire.NACK_UNSUPPORTED)))
                 else:
                     glove.answer((kind, token, body))
@@ -763,6 +792,14 @@ def test_firmware():
     p, reboots = update((1, 5, 0), (1, 4, 2), reboot_reply="nack")
     check(p.returncode == 5, "update of a glove that NACKs the reboot: exit %d (want 5), %r"
           % (p.returncode, p.stderr.strip()))
+    # "no answer within 2 s ends the update, still with nothing touched".
+    t0 = time.monotonic()
+    p, reboots = update((1, 5, 0), (1, 4, 2), reboot_reply="silent")
+    took = time.monotonic() - t0
+    check(p.returncode == 5 and len(reboots) >= 1 and 1.5 < took < 6 and all(
+        w in p.stderr for w in ("did not acknowledge CMD_REBOOT_BOOTLOADER", "nothing was erased")),
+        "update of a glove that does not answer the reboot: exit %d after %.1f s, %r"
+        % (p.returncode, took, p.stderr.strip()))
     # Another board: an image for 0x444F4302.
     other = write("other.gkfw", gkfw.image(payload, HARDWARE_ID + 1, version, SEED))
     p, glove = with_glove(glove_for_update((1, 4, 2)), "firmware", "update", other, "--device",
