@@ -478,12 +478,14 @@ def answering(info_of_token):
 
 
 def streaming(info_of_token, frames):
-    """A glove that answers the hello with info_of_token(token), then START, then sends frames."""
-    def script(glove):
-        c = glove.wait_command({wire.CMD_GET_INFO}, 5)
-        if c is None:
-            return
-        glove.send(wire.frame(info_of_token(c[1])))
+    """A glove that answers the hello with info_of_token(token), then START, then sends frames
+    (started=True: the hello was answered already)."""
+    def script(glove, started=False):
+        if not started:
+            c = glove.wait_command({wire.CMD_GET_INFO}, 5)
+            if c is None:
+                return
+            glove.send(wire.frame(info_of_token(c[1])))
         c = glove.wait_command({wire.CMD_START}, 5)
         if c is None:
             return
@@ -557,6 +559,34 @@ def test_hello():
         check(p.returncode == 1 and says in p.stderr and took < 1.9,
               "a hello with %s: exit %d after %.1f s, %r (want %r at once)"
               % (what, p.returncode, took, p.stderr.strip(), says))
+    # A glove that says it stores a calibration blob (DEVICE_INFO flags bit 1) but cannot hand
+    # over a usable one opens uncalibrated, and "the log and gk_calibration_info::message say
+    # why" (docs/sensor-calibration.md): garbage, a NACK (docs/protocol.md "NACK reasons").
+    def blob_glove(reply):
+        def script(glove):
+            c = glove.wait_command({wire.CMD_GET_INFO}, 5)
+            info = bytearray(wire.device_info(c[1]))
+            info[2 + 38] |= 0x02
+            glove.send(wire.frame(bytes(info)))
+            c = glove.wait_command({wire.CMD_READ_CALIB}, 5)
+            offset, length = struct.unpack("<IH", c[2][:6])
+            glove.send(wire.frame(reply(c[1], offset, length)))
+            streaming(None, 5)(glove, started=True)
+        return script
+
+    garbage = bytes(range(64))
+    for what, reply, says in (
+            ("64 bytes of garbage",
+             lambda tok, off, n: bytes([wire.VERSION, wire.CALIB_DATA]) +
+             struct.pack("<HIIH", tok, off, 64, 64) + garbage,
+             "the glove's calibration copy is not usable"),
+            ("a NACK STORAGE_ERROR", lambda tok, off, n: wire.nack(tok, wire.CMD_READ_CALIB, 7),
+             "refused CMD_READ_CALIB at offset 0: STORAGE_ERROR")):
+        p, _ = with_glove(blob_glove(reply), "stream", "serial://PTY", "--frames", 5,
+                          "--no-table")
+        check(p.returncode == 0 and says in p.stderr and "nominal scales" in p.stderr,
+              "a stored blob of %s: exit %d, %r (want it opened, uncalibrated, the log saying %r)"
+              % (what, p.returncode, p.stderr.strip(), says))
     # A 1.0 glove (no unit-state extension, 66 + 3 x 18 bytes) streams all the same.
     p, _ = with_glove(streaming(lambda tok: wire.device_info(tok, minor=0), 10),
                       "stream", "serial://PTY", "--frames", 10, "--no-table")

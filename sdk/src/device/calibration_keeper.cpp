@@ -210,12 +210,18 @@ std::optional<store::StoreError> CalibrationKeeper::load_side(const store::Calib
   if (host.record) host_copy = StoredCopy{std::move(*host.record), CalibrationSource::host_file};
   // The glove's own copy (its flash, issue 6 item 3), read over the link; choose_newer() picks
   // the newer of the two, so a glove calibrated on another PC brings its calibration along.
-  std::string device_why;
+  DeviceCopyResult read = read_device_copy(link, DeviceCopyParams{});
+  std::string device_why = std::move(read.message);
+  // A copy that is there but cannot be used (refused, no reply, damaged, another glove's), as
+  // opposed to none (no storage, none stored, a recording): logged, not only kept in the message.
+  const bool device_failed =
+      read.status == DeviceCopyStatus::Refused || read.status == DeviceCopyStatus::Timeout ||
+      read.status == DeviceCopyStatus::LinkError || read.status == DeviceCopyStatus::InvalidBlob;
   std::optional<StoredCopy> device_copy;
-  if (std::optional<store::CalibrationRecord> r = read_device_copy(link, device_why)) {
+  if (read.record) {
     const CalibrationSource source =
-        r->factory ? CalibrationSource::device_factory : CalibrationSource::device;
-    device_copy = StoredCopy{std::move(*r), source};
+        read.record->factory ? CalibrationSource::device_factory : CalibrationSource::device;
+    device_copy = StoredCopy{std::move(*read.record), source};
   }
   st.device_copy = device_copy.has_value();
   std::optional<StoredCopy> chosen = choose_newer(std::move(host_copy), std::move(device_copy));
@@ -228,7 +234,12 @@ std::optional<store::StoreError> CalibrationKeeper::load_side(const store::Calib
     util::log_warning("{}", w);
     append_line(refused, w);
   }
-  if (!device_why.empty()) append_line(refused, device_why);
+  if (!device_why.empty()) {
+    // docs/sensor-calibration.md: "the log and gk_calibration_info::message say why". With no
+    // file on this computer nothing else would say why the glove opens uncalibrated.
+    if (device_failed) util::log_warning("{}", device_why);
+    append_line(refused, device_why);
+  }
   {
     // Protocol 1.2: the firmware's own check of the copy it fuses with in compact mode.
     const gk_proto_device_info info = link.info();
