@@ -10,7 +10,8 @@ docs/transports.md "serial://" says; firmware images built only from docs/format
   stream    200 raw frames at 200 Hz with the faults the page names: idle fill, a sequence jump,
             a frame with a bad CRC, garbage, a frame cut short, an unknown packet type, a
             sequence wrap, a reboot's hello; `stream --stats-json` gives the counters
-            docs/protocol.md "Decoder behaviour" and gk_stats predict, and every good frame
+            docs/protocol.md "Decoder behaviour" and gk_stats predict, and every good frame;
+            the port is raw 8N1 at the URI's rate
   values    the frames the C API hands out (through the Python binding) are the counts times
             DEVICE_INFO's scales, the AK8963's ASA applied and its axes mapped
             (docs/sensor-calibration.md), each unit at the segment DEVICE_INFO gives it, the
@@ -40,6 +41,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import termios
 import threading
 import time
 
@@ -134,6 +136,9 @@ def test_stream():
         if c is None:
             raise AssertionError("no CMD_START after the hello")
         glove.send(wire.frame(wire.ack(c[1], c[0])))
+        # The port as the host set it (docs/transports.md "serial://"): raw, 8N1, no software
+        # flow control, the URI's rate (a pty ignores it, but keeps it).
+        plan["termios"] = termios.tcgetattr(glove.slave)
         seq, t_us, sent_good = first_seq, 1_000_000, 0
         start = time.monotonic()
         while sent_good < good:
@@ -219,8 +224,8 @@ def test_stream():
                     return
 
     stats = path("stream.json")
-    p, glove = with_glove(script, "stream", "serial://PTY", "--frames", good, "--stats-json",
-                          stats, "--no-table")
+    p, glove = with_glove(script, "stream", "serial://PTY?baud=460800", "--frames", good,
+                          "--stats-json", stats, "--no-table")
     if not check(p.returncode == 0, "stream serial:// exited %d: %s" % (p.returncode, p.stderr)):
         return
     with open(stats) as f:
@@ -236,6 +241,14 @@ def test_stream():
           % (s["bytes"], plan["through_last_frame"], plan["sent"]))
     check(s["disconnects"] == 0, "disconnects %d on a link that stayed up" % s["disconnects"])
     check(list(s.get("sides", {})) == ["right"], "sides %s, the hello says right" % s.get("sides"))
+    iflag, _, cflag, lflag, ispeed, ospeed, _ = plan["termios"]
+    check(cflag & termios.CSIZE == termios.CS8 and not cflag & (termios.PARENB | termios.CSTOPB)
+          and not cflag & termios.CRTSCTS, "the port is not 8N1 without RTS/CTS: cflag 0x%x"
+          % cflag)
+    check(not iflag & (termios.IXON | termios.IXOFF | termios.ICRNL | termios.ISTRIP)
+          and not lflag & (termios.ICANON | termios.ECHO | termios.ISIG),
+          "the port is not raw: iflag 0x%x lflag 0x%x" % (iflag, lflag))
+    check(ispeed == ospeed == termios.B460800, "the port's rate is not the URI's 460800 baud")
     kinds = [c[0] for c in glove.commands]
     check(kinds[:2] == [wire.CMD_GET_INFO, wire.CMD_START],
           "the host's first commands %s, the page's negotiation is GET_INFO then START" % kinds[:2])
