@@ -17,6 +17,9 @@
 #                 slots in both conventions against the C API (tests/docs/angle_tables_test.py)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
+#   docs.python_readme  bindings/python/README.md's Python blocks and help(glovekit)'s example
+#                 run as written, every name its API list gives exists, its ctest entries
+#                 (tests/docs/python_readme_test.py, about 4 s)
 #
 # Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
 # `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.
@@ -49,6 +52,10 @@ if(TARGET glovekit_cli)
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.py
                    $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs.examples PROPERTIES LABELS docs TIMEOUT 300)
+  add_test(NAME docs.python_readme
+           COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/python_readme_test.py
+                   $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs.python_readme PROPERTIES LABELS docs TIMEOUT 120)
 endif()
 
 find_package(Doxygen 1.9 QUIET)
