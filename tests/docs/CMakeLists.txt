@@ -20,6 +20,9 @@
 #   docs.python_readme  bindings/python/README.md's Python blocks and help(glovekit)'s example
 #                 run as written, every name its API list gives exists, its ctest entries
 #                 (tests/docs/python_readme_test.py, about 4 s)
+#   docs.api_stability  docs/api-stability.md's rules against the headers' description
+#                 (glovekit-abi.json), the header text and the library (tests/docs/
+#                 api_stability_test.py, under a second)
 #
 # Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
 # `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.
@@ -56,6 +59,14 @@ if(TARGET glovekit_cli)
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/python_readme_test.py
                    $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs.python_readme PROPERTIES LABELS docs TIMEOUT 120)
+endif()
+# bindings/ (the target gk_abi_json) comes after tests/: its output by its path.
+if(GK_BUILD_BINDINGS AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME docs.api_stability
+           COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/api_stability_test.py
+                   ${PROJECT_BINARY_DIR}/bindings/glovekit-abi.json $<TARGET_FILE:glovekit>
+                   ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  set_tests_properties(docs.api_stability PROPERTIES LABELS docs)
 endif()
 
 find_package(Doxygen 1.9 QUIET)
