@@ -23,6 +23,9 @@
 #   docs.api_stability  docs/api-stability.md's rules against the headers' description
 #                 (glovekit-abi.json), the header text and the library (tests/docs/
 #                 api_stability_test.py, under a second)
+#   docs.threading  docs/threading.md: what it allows done through the C API on sim:// and
+#                 feed://, what it forbids from a callback refused (tests/docs/threading_test.py,
+#                 about 2 s)
 #
 # Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
 # `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.
@@ -67,6 +70,10 @@ if(GK_BUILD_BINDINGS AND NOT CMAKE_CROSSCOMPILING)
                    ${PROJECT_BINARY_DIR}/bindings/glovekit-abi.json $<TARGET_FILE:glovekit>
                    ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
   set_tests_properties(docs.api_stability PROPERTIES LABELS docs)
+  add_test(NAME docs.threading
+           COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/threading_test.py
+                   $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs.threading PROPERTIES LABELS docs TIMEOUT 120)
 endif()
 
 find_package(Doxygen 1.9 QUIET)

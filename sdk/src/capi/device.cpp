@@ -138,6 +138,8 @@ GK_API gk_result gk_device_get_uri(const gk_device *device, char *buffer, uint32
 
 GK_API gk_result gk_device_close(gk_device *device) {
   return guard("gk_device_close", [&] {
+    // Closing from the device's own callback would wait for that callback: refused, still open.
+    if (device != nullptr && device->engine) device->engine->refuse_in_callback("closing");
     delete device;
     return GK_OK;
   });

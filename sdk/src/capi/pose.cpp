@@ -290,6 +290,7 @@ GK_API gk_result gk_device_recenter(gk_device *device, int64_t timeout_ns,
     if (timeout_ns <= 0) {
       return failf(GK_ERROR_INVALID_ARGUMENT, "{}: timeout_ns {} is not positive", fn, timeout_ns);
     }
+    device->engine->refuse_in_callback("a re-centre");  // it waits for frames this thread makes
     const double change_rad = device->engine->poses().recenter(timeout_ns);
     if (out_heading_change_rad != nullptr) {
       *out_heading_change_rad = static_cast<float>(change_rad);

@@ -82,6 +82,41 @@ std::unique_ptr<Device> Device::from_streams(
   return device;
 }
 
+namespace {
+// The callbacks the thread is running, innermost first: a callback that pushes to another
+// feed:// device runs that device's callbacks inside its own, and both wait for it to return.
+struct CallbackScope;
+thread_local const CallbackScope *t_callback_scope = nullptr;
+
+struct CallbackScope {
+  explicit CallbackScope(const Device *d) : device(d), outer(t_callback_scope) {
+    t_callback_scope = this;
+  }
+  ~CallbackScope() { t_callback_scope = outer; }
+  CallbackScope(const CallbackScope &) = delete;
+  CallbackScope &operator=(const CallbackScope &) = delete;
+
+  const Device *device;
+  const CallbackScope *outer;
+};
+}  // namespace
+
+bool Device::in_callback() const noexcept {
+  for (const CallbackScope *s = t_callback_scope; s != nullptr; s = s->outer) {
+    if (s->device == this) return true;
+  }
+  return false;
+}
+
+void Device::refuse_in_callback(const char *what) const {
+  if (in_callback()) {
+    util::raise(util::Errc::bad_state,
+                "{} from a callback of this device: it would wait for the running callback; "
+                "call it from another thread (docs/threading.md)",
+                what);
+  }
+}
+
 Device::~Device() {
   {
     // No link callback from gk_device_close(): its handle is being destroyed.
@@ -99,6 +134,7 @@ void Device::start() {
 }
 
 void Device::stop() {
+  refuse_in_callback("stop");
   std::lock_guard lock(control_mutex_);
   for (auto &link : links_) link->stop();
   started_ = false;
@@ -119,11 +155,13 @@ const Link *Device::link(gk_side side) const {
 }
 
 void Device::set_frame_listener(FrameListener listener) {
+  refuse_in_callback("setting the frame callback");
   std::lock_guard lock(callback_mutex_);  // waits for a running callback to return
   frame_listener_ = std::move(listener);
 }
 
 void Device::set_link_callback(gk_link_callback callback, void *payload) {
+  refuse_in_callback("setting the link callback");
   std::lock_guard lock(callback_mutex_);  // waits for a running callback to return
   link_callback_ = callback;
   link_callback_payload_ = payload;
@@ -131,12 +169,14 @@ void Device::set_link_callback(gk_link_callback callback, void *payload) {
 
 void Device::link_state_changed(gk_side side, gk_link_state state, const std::string &message) {
   std::lock_guard lock(callback_mutex_);
+  const CallbackScope scope(this);
   if (link_callback_ != nullptr)
     link_callback_(handle_, side, state, message.c_str(), link_callback_payload_);
 }
 
 void Device::link_frame(const Frame &frame) {
   std::lock_guard lock(callback_mutex_);
+  const CallbackScope scope(this);
   if (frame_listener_) frame_listener_(frame);
 }
 
@@ -185,12 +225,14 @@ void Device::calibration_reset(const std::optional<std::string> &directory) {
 }
 
 void Device::set_pose_listener(PoseListener listener) {
+  refuse_in_callback("setting the pose callback");
   std::lock_guard lock(callback_mutex_);
   pose_listener_ = std::move(listener);
 }
 
 void Device::link_pose(const HandPose &pose) {
   std::lock_guard lock(callback_mutex_);
+  const CallbackScope scope(this);
   if (pose_listener_) pose_listener_(pose);
 }
 

@@ -96,6 +96,14 @@ class Device : private LinkEvents {
   /// The handle the C API gives out, passed back to callbacks.
   void set_handle(gk_device *handle) { handle_ = handle; }
 
+  /// Whether the calling thread is running one of this device's callbacks (frame, pose, link).
+  bool in_callback() const noexcept;
+  /// Throws util::Error (Errc::bad_state) naming @p what when the calling thread is running one
+  /// of this device's callbacks: what waits for that callback to return (stop, close, replacing
+  /// a callback, a push or a re-centre that needs the next frames) refuses there, where it would
+  /// wait for itself (docs/threading.md).
+  void refuse_in_callback(const char *what) const;
+
  private:
   explicit Device(const EngineConfig &config) : config_(config), poses_(config.solver) {}
   static std::unique_ptr<Device> open_feed(const std::string &uri, const EngineConfig &config);

@@ -191,6 +191,7 @@ void Link::push(std::int64_t device_time_us, std::span<const FrameUnit> units) {
 
 void Device::push_samples(gk_side side, std::int64_t device_time_us,
                           std::span<const FrameUnit> units) {
+  refuse_in_callback("a push");
   if (!is_feed()) {
     util::raise(util::Errc::bad_state,
                 "{} is not a feed:// device (its samples come from its gloves; open "
