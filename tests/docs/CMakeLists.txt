@@ -26,6 +26,9 @@
 #   docs.threading  docs/threading.md: what it allows done through the C API on sim:// and
 #                 feed://, what it forbids from a callback refused (tests/docs/threading_test.py,
 #                 about 2 s)
+#   docs.dependencies  every package scripts/setup.sh installs has its row in
+#                 docs/dependencies.md and no row names another; each row's version is the
+#                 installed one's (tests/docs/dependencies_test.py, under a second)
 #
 # Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
 # `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.
@@ -36,6 +39,10 @@ endif()
 add_test(NAME docs.guides
          COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/guides_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs.guides PROPERTIES LABELS docs)
+add_test(NAME docs.dependencies
+         COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/dependencies_test.py
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.dependencies PROPERTIES LABELS docs)
 
 if(TARGET glovekit_cli)
   foreach(name IN ITEMS gkrec gkrec_written wire pose_csv angles_csv raw_imu_csv imu_csv
