@@ -29,6 +29,9 @@
 #   docs.dependencies  every package scripts/setup.sh installs has its row in
 #                 docs/dependencies.md and no row names another; each row's version is the
 #                 installed one's (tests/docs/dependencies_test.py, under a second)
+#   docs.packaging  docs/packaging.md's packages against a `cmake --install --component` of each
+#                 component into a temporary prefix: every file where the page puts it
+#                 (tests/docs/packaging_test.py, about 1 s; what this build did not make is skipped)
 #
 # Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
 # `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.
@@ -43,6 +46,10 @@ add_test(NAME docs.dependencies
          COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/dependencies_test.py
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs.dependencies PROPERTIES LABELS docs)
+add_test(NAME docs.packaging
+         COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/packaging_test.py
+                 ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.packaging PROPERTIES LABELS docs TIMEOUT 120)
 
 if(TARGET glovekit_cli)
   foreach(name IN ITEMS gkrec gkrec_written wire pose_csv angles_csv raw_imu_csv imu_csv
