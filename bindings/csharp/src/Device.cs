@@ -118,8 +118,33 @@ namespace GloveKit {
     public DeviceHandle Handle { get { return H; } }
     public bool IsDisposed { get { return handle_.IsClosed; } }
 
-    /// <summary>Stops streaming and frees the device; a second call does nothing.</summary>
-    public void Dispose() { handle_.Dispose(); }
+    /// <summary>Stops streaming and frees the device; a second call does nothing. From a handler
+    /// of this device's events it throws <see cref="GloveKitException"/>
+    /// (<see cref="Result.ErrorBadState"/>) and the device stays open: closing waits for the
+    /// running handler (docs/threading.md), so dispose it from another thread.</summary>
+    public void Dispose() {
+      if (InHandler()) {
+        throw new GloveKitException(Result.ErrorBadState,
+                                    "Device.Dispose: from a handler of this device's events, "
+                                        + "which closing would wait for; dispose it from another thread");
+      }
+      handle_.Dispose();
+    }
+
+    // The devices whose handlers run on this thread, innermost first (a handler of one device may
+    // push to a feed:// device, whose handlers then run inside it).
+    [ThreadStatic] private static List<Device> handlersRunning_;
+
+    private bool InHandler() {
+      return handlersRunning_ != null && handlersRunning_.Contains(this);
+    }
+
+    private static void EnterHandler(Device d) {
+      if (handlersRunning_ == null) handlersRunning_ = new List<Device>(2);
+      handlersRunning_.Add(d);
+    }
+
+    private static void LeaveHandler() { handlersRunning_.RemoveAt(handlersRunning_.Count - 1); }
 
     private DeviceHandle H {
       get {
@@ -570,6 +595,7 @@ namespace GloveKit {
       if (d == null) return;
       var h = d.frameReceived_;
       if (h == null) return;
+      EnterHandler(d);  // HandlerFailed's handlers too run inside the library's callback
       try {
         // A new Frame per event (a handler may keep it), decoded without the marshaller's copies.
         var f = Frame.Create();
@@ -577,6 +603,8 @@ namespace GloveKit {
         h(d, new FrameEventArgs(f));
       } catch (Exception e) {
         d.ReportHandlerFailure(e);
+      } finally {
+        LeaveHandler();
       }
     }
 
@@ -586,12 +614,15 @@ namespace GloveKit {
       if (d == null) return;
       var h = d.poseReceived_;
       if (h == null) return;
+      EnterHandler(d);
       try {
         var p = HandPose.Create();
         PoseBuffer.ForThisThread().CopyPose(pose, ref p);
         h(d, new PoseEventArgs(p));
       } catch (Exception e) {
         d.ReportHandlerFailure(e);
+      } finally {
+        LeaveHandler();
       }
     }
 
@@ -601,10 +632,13 @@ namespace GloveKit {
       if (d == null) return;
       var h = d.linkStateChanged_;
       if (h == null) return;
+      EnterHandler(d);
       try {
         h(d, new LinkStateEventArgs(side, state, Utf8.Decode(message)));
       } catch (Exception e) {
         d.ReportHandlerFailure(e);
+      } finally {
+        LeaveHandler();
       }
     }
 

@@ -63,7 +63,9 @@ namespace GloveKit.Interop {
 
     protected override bool ReleaseHandle() {
       Result r = Native.gk_device_close(handle);
-      if (Payload != IntPtr.Zero) {
+      // A refused close (from one of the device's own callbacks, docs/threading.md) leaves the
+      // device streaming and calling back with the payload: it must stay valid then.
+      if (r == Result.Ok && Payload != IntPtr.Zero) {
         GCHandle.FromIntPtr(Payload).Free();
         Payload = IntPtr.Zero;
       }

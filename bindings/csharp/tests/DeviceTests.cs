@@ -246,6 +246,41 @@ namespace GloveKit.Tests.Api {
     }
 
     [Test]
+    [Timeout(60000)]
+    public void WhatWaitsForAHandlerIsRefusedInsideOneAndTheStreamGoesOn() {
+      // docs/threading.md: Stop, Dispose and (un)subscribing wait for the running handler; from
+      // inside one they throw ErrorBadState (0.12.2 hung there) and the device keeps streaming.
+      var refused = new List<string>();
+      int frames = 0;
+      using (Device d = Device.Open("sim://?realtime=0&side=right&frames=50")) {
+        d.FrameReceived += (s, a) => {
+          if (Interlocked.Increment(ref frames) != 3) return;
+          var attempts = new Dictionary<string, Action> {
+            { "Stop", () => d.Stop() },
+            { "Dispose", () => d.Dispose() },
+            { "subscribe", () => d.PoseReceived += (s2, a2) => {} },
+            { "LinkStateChanged", () => d.LinkStateChanged += (s2, a2) => {} },
+          };
+          foreach (var attempt in attempts) {
+            try {
+              attempt.Value();
+            } catch (GloveKitException e) {
+              if (e.Result == Result.ErrorBadState) refused.Add(attempt.Key);
+            }
+          }
+        };
+        d.Start();
+        Frame f = d.WaitFrame(Side.Right, 49, Long);
+        Assert.AreEqual(50ul, f.Index);
+        Assert.IsFalse(d.IsDisposed);
+        d.Stop();
+      }
+      CollectionAssert.AreEquivalent(new[] { "Stop", "Dispose", "subscribe", "LinkStateChanged" },
+                                     refused);
+      Assert.AreEqual(50, frames);
+    }
+
+    [Test]
     public void DisposeTwiceIsHarmlessAndUseAfterDisposeThrows() {
       Device d = Device.Open("sim://?realtime=0");
       EventHandler<PoseEventArgs> onPose = (s, a) => {};
