@@ -142,6 +142,31 @@ def test_an_exception_in_a_callback_is_raised_by_stop():
             device.stop()
 
 
+def test_what_waits_for_a_callback_is_refused_inside_one():
+    """docs/threading.md: stop(), close() and replacing a callback wait for the running callback;
+    from inside one they raise ERROR_BAD_STATE (0.12.2 hung there) and the stream goes on."""
+    refused = {}
+
+    with gk.open(FAST_RIGHT) as device:
+        def inside(frame):
+            if frame.index != 3:
+                return
+            for name, attempt in (("stop", device.stop), ("close", device.close),
+                                  ("on_pose", lambda: device.on_pose(lambda p: None))):
+                try:
+                    attempt()
+                except gk.GloveKitError as e:
+                    refused[name] = e.result
+
+        device.on_frame(inside)
+        device.start()
+        last = device.wait_frame(gk.Side.RIGHT, after_index=20)
+        device.on_frame(None)
+        assert not device.closed and last.index > 20
+        device.stop()
+    assert refused == {name: gk.Result.ERROR_BAD_STATE for name in ("stop", "close", "on_pose")}
+
+
 def test_record_and_replay(tmp_path):
     path = str(tmp_path / "take.gkrec")
     with gk.open(FAST_RIGHT + "&frames=300") as device:

@@ -377,9 +377,15 @@ class Device(Closing):
         return not self._handle
 
     def close(self):
+        """Stops streaming and frees the device. From one of this device's own callbacks it
+        raises GloveKitError (ERROR_BAD_STATE) and the device stays open (closing waits for the
+        running callback: docs/threading.md)."""
         if self._handle:
-            handle, self._handle = self._handle, ctypes.POINTER(capi.gk_device)()
-            capi.lib().gk_device_close(handle)  # stops streaming: no callback runs after it
+            r = capi.lib().gk_device_close(self._handle)  # stops streaming: no callback after it
+            if r != Result.OK:
+                # Refused (from a callback): the device still calls the callbacks kept here.
+                raise GloveKitError(r, last_error_message(), "gk_device_close")
+            self._handle = ctypes.POINTER(capi.gk_device)()
             self._callbacks.clear()
             shutdown()
         self._raise_callback_errors()
