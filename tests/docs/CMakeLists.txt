@@ -32,6 +32,9 @@
 #   docs.packaging  docs/packaging.md's packages against a `cmake --install --component` of each
 #                 component into a temporary prefix: every file where the page puts it
 #                 (tests/docs/packaging_test.py, about 1 s; what this build did not make is skipped)
+#   docs.engine_plugins  the Unity package's and the Unreal plug-in's docs against their sources:
+#                 the sample's fields and defaults, samples, versions, asmdefs, the Live Link
+#                 settings and the default URI (tests/docs/engine_plugins_test.py, static)
 #
 # Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
 # `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.
@@ -50,6 +53,10 @@ add_test(NAME docs.packaging
          COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/packaging_test.py
                  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs.packaging PROPERTIES LABELS docs TIMEOUT 120)
+add_test(NAME docs.engine_plugins
+         COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/engine_plugins_test.py
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.engine_plugins PROPERTIES LABELS docs)
 
 if(TARGET glovekit_cli)
   foreach(name IN ITEMS gkrec gkrec_written wire pose_csv angles_csv raw_imu_csv imu_csv

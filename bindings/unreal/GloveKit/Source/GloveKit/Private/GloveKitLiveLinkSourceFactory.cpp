@@ -11,18 +11,19 @@ FText UGloveKitLiveLinkSourceFactory::GetSourceDisplayName() const {
 
 FText UGloveKitLiveLinkSourceFactory::GetSourceTooltip() const {
   return LOCTEXT("SourceTooltip",
-                 "GloveKit gloves: one animation subject per hand. Opens sim:// (the simulated "
-                 "gloves); set the device URI in the source's settings.");
+                 "GloveKit gloves: one animation subject per hand. Opens auto:// (the local "
+                 "GloveKit service if one runs, else the simulated gloves); set the device URI "
+                 "in the source's settings.");
 }
 
 ULiveLinkSourceFactory::EMenuType UGloveKitLiveLinkSourceFactory::GetMenuType() const {
-  // A plain entry: the source opens sim:// at once and its details panel edits the URI.
+  // A plain entry: the source opens auto:// at once and its details panel edits the URI.
   return EMenuType::MenuEntry;
 }
 
 TSharedPtr<ILiveLinkSource> UGloveKitLiveLinkSourceFactory::CreateSource(
     const FString &ConnectionString) const {
-  // The connection string is the device URI (empty: sim://), as InitializeSettings stores it.
+  // The connection string is the device URI (empty: auto://), as InitializeSettings stores it.
   return MakeShared<FGloveKitLiveLinkSource>(ConnectionString.TrimStartAndEnd());
 }
 
