@@ -32,9 +32,10 @@
 #   docs.packaging  docs/packaging.md's packages against a `cmake --install --component` of each
 #                 component into a temporary prefix: every file where the page puts it
 #                 (tests/docs/packaging_test.py, about 1 s; what this build did not make is skipped)
-#   docs.engine_plugins  the Unity package's and the Unreal plug-in's docs against their sources:
-#                 the sample's fields and defaults, samples, versions, asmdefs, the Live Link
-#                 settings and the default URI (tests/docs/engine_plugins_test.py, static)
+#   docs.engine_plugins  the Unity package's, the Unreal plug-in's and the viewer's docs against
+#                 their sources: the sample's fields and defaults, samples, versions, asmdefs,
+#                 the Live Link settings, the default URIs (tests/docs/engine_plugins_test.py,
+#                 static)
 #
 # Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
 # `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.

@@ -16,6 +16,7 @@ Unreal (bindings/unreal/GloveKit):
     factory's tooltip says the same;
   - the .uplugin's modules are the Source/ folders with a Build.cs, its VersionName the SDK's;
   - the functions the README names on FGloveKitLiveLinkSource are declared there.
+The viewer (samples/viewer): the default URI its README gives is main.cpp's.
 
     engine_plugins_test.py SOURCE_DIR
 """
@@ -159,6 +160,20 @@ def unreal(source, version):
     return len(props)
 
 
+def viewer(source):
+    readme = read(source, "samples", "viewer", "README.md")
+    main_cpp = read(source, "samples", "viewer", "main.cpp")
+    code = re.search(r'std::string uri = "([^"]+)";', main_cpp).group(1)
+    m = re.search(r"The default URI is `([^`]+)`", readme)
+    if not m or m.group(1) != code:
+        fail("samples/viewer/README.md gives the default URI %s; main.cpp's is %s" %
+             (m.group(1) if m else None, code))
+    m = re.search(r"gk_viewer +# (\w+://)", readme)
+    if not m or m.group(1) != code:
+        fail("samples/viewer/README.md's first run opens %s; main.cpp's default is %s" %
+             (m.group(1) if m else None, code))
+
+
 def main():
     source = os.path.abspath(sys.argv[1])
     header = read(source, "sdk", "include", "glovekit", "glovekit.h")
@@ -166,6 +181,7 @@ def main():
                        for p in ("MAJOR", "MINOR", "PATCH"))
     n_unity = unity(source, version)
     n_unreal = unreal(source, version)
+    viewer(source)
     if failures:
         print("%d failure(s)" % len(failures))
         sys.exit(1)
