@@ -23,6 +23,7 @@ sim:// and feed:// (no hardware):
 import ctypes
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import threading
@@ -59,6 +60,7 @@ def main():
 
     # --- gk_init starts no thread; the log callback runs on the logging thread ------------------
     logged = []
+    nested = {}
 
     def on_log(level, message, _payload):
         # Allowed in the log callback: the functions that never log.
@@ -66,6 +68,13 @@ def main():
         lib.gk_result_string(-1)
         lib.gk_is_initialized()
         logged.append((threading.get_ident(), level, message.decode()))
+        if len(logged) == 1:
+            # A call that fails logs at debug level: dropped here, no deadlock, its error returned.
+            inner = ctypes.POINTER(capi.gk_device)()
+            nested["open"] = lib.gk_device_open(ctypes.byref(inner), b"nosuch://x")
+            # Replacing the callback waits for it: refused.
+            nested["set"] = (lib.gk_set_log_callback(log_cb, capi.LogLevel.INFO, None),
+                             lib.gk_last_error_message().decode())
 
     log_cb = capi.gk_log_callback(on_log)
     expect(lib.gk_set_log_callback(log_cb, capi.LogLevel.INFO, None) == R.OK, "set_log_callback")
@@ -78,8 +87,28 @@ def main():
     expect(hello and hello[0][0] == threading.get_ident(),
            "gk_init did not log 'GloveKit %s initialised' on the calling thread: %s" %
            (version, logged))
+    expect(nested.get("open") is not None and nested["open"] < 0,
+           "gk_device_open inside the log callback gave %s" % nested.get("open"))
+    result, message = nested.get("set", (None, ""))
+    expect(result == R.ERROR_BAD_STATE and "from the log callback" in message,
+           "gk_set_log_callback inside the log callback gave %s %r" % (result, message))
     expect(lib.gk_set_log_callback(capi.gk_log_callback(), capi.LogLevel.WARNING, None) == R.OK,
            "set_log_callback(NULL)")
+    # Without a callback: standard error, WARNING and above by default, min_level with NULL.
+    probe = ("import ctypes, sys; sys.path.insert(0, %r); from glovekit import capi; "
+             "lib = capi.lib(); d = ctypes.POINTER(capi.gk_device)(); %s"
+             "lib.gk_init(None); lib.gk_device_open(ctypes.byref(d), b'nosuch://x')" %
+             (os.path.join(source, "bindings", "python", "src"), "%s"))
+    for level_set, wanted in (("", ()), ("lib.gk_set_log_callback(capi.gk_log_callback(), 1, None); ",
+                                         ("info: GloveKit", "debug: gk_device_open"))):
+        p = subprocess.run([sys.executable, "-c", probe % level_set], capture_output=True,
+                           text=True, timeout=60, env=dict(os.environ))
+        lines = [line for line in p.stderr.splitlines() if line.startswith("glovekit ")]
+        if not wanted:
+            expect(lines == [], "without a callback, info and debug reached stderr: %s" % lines)
+        for w in wanted:
+            expect(any(w in line for line in lines),
+                   "with NULL at DEBUG, stderr lacks %r: %s" % (w, lines))
 
     # --- the last error is per thread -----------------------------------------------------------
     device = ctypes.POINTER(capi.gk_device)()

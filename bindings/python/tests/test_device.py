@@ -327,6 +327,29 @@ def test_log_callback_receives_messages():
     assert all(level >= gk.LogLevel.INFO for level, _ in messages)
 
 
+def test_replacing_the_log_callback_from_inside_it_is_refused():
+    """docs/threading.md: set_log_callback() waits for the running log callback; from inside it
+    raises ERROR_BAD_STATE (0.12.2 hung there) and the callback stays."""
+    refused, messages = [], []
+
+    def inside(level, text):
+        messages.append(text)
+        try:
+            gk.set_log_callback(None)
+        except gk.GloveKitError as e:
+            refused.append(e.result)
+
+    gk.set_log_callback(inside, gk.LogLevel.INFO)
+    try:
+        with gk.open(FAST_RIGHT):
+            pass
+        with gk.open(FAST_RIGHT):
+            pass
+    finally:
+        gk.set_log_callback(None)
+    assert len(messages) >= 2 and refused == [gk.Result.ERROR_BAD_STATE] * len(messages)
+
+
 def test_uri_is_what_was_opened_and_auto_falls_back_to_the_simulator(tmp_path, monkeypatch):
     with gk.open(FAST_RIGHT) as device:
         assert device.uri == FAST_RIGHT == device.requested_uri

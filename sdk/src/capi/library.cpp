@@ -131,6 +131,12 @@ GK_API gk_result gk_set_log_callback(gk_log_callback callback, gk_log_level min_
                    "gk_set_log_callback: min_level {} is not a gk_log_level",
                    gk::capi::enum_bits(min_level));
     }
+    if (gk::util::in_log_sink()) {
+      // The sink runs under the logger's lock, which replacing it takes.
+      return failf(GK_ERROR_BAD_STATE,
+                   "gk_set_log_callback: called from the log callback, which it would wait for; "
+                   "call it from another thread (docs/threading.md)");
+    }
     const auto level = static_cast<gk::util::LogLevel>(min_level);
     if (callback == nullptr) {
       gk::util::set_log_sink(nullptr, level, nullptr);

@@ -42,6 +42,9 @@ Logger &logger() {
   return instance;
 }
 
+// Set while this thread runs the sink.
+thread_local bool t_in_sink = false;
+
 }  // namespace
 
 void set_log_sink(LogSink sink, LogLevel min_level, void *payload) {
@@ -64,7 +67,6 @@ void log_message(LogLevel level, std::string_view message) {
   if (!log_enabled(level) || level == LogLevel::Off) return;
   // A sink that calls back into the library (which may log) must not deadlock on the lock it is
   // called under: messages raised from inside the sink on this thread are dropped.
-  thread_local bool t_in_sink = false;
   if (t_in_sink) return;
   Logger &l = logger();
   const std::string text(message);
@@ -73,5 +75,7 @@ void log_message(LogLevel level, std::string_view message) {
   l.sink(level, text.c_str(), l.payload);
   t_in_sink = false;
 }
+
+bool in_log_sink() { return t_in_sink; }
 
 }  // namespace gk::util

@@ -27,6 +27,9 @@ LogLevel log_threshold();
 
 /// Delivers one message to the sink if its level passes the threshold.
 void log_message(LogLevel level, std::string_view message);
+/// Whether the calling thread is inside the sink (the program's log callback): set_log_sink()
+/// would wait there for the lock the sink is called under, so the C API refuses it.
+bool in_log_sink();
 
 inline bool log_enabled(LogLevel level) { return level >= log_threshold(); }
 

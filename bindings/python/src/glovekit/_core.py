@@ -155,12 +155,21 @@ class Library:
 
 _log_lock = threading.Lock()
 _log_callback = None  # the CFUNCTYPE object the library holds: kept alive here
+_log_thread = threading.local()  # .inside: this thread runs the log callback
 
 
 def set_log_callback(callback, min_level=LogLevel.WARNING):
-    """Sends the library's log messages to ``callback(level: LogLevel, message: str)``;
-    None restores the standard-error default. Called on library threads."""
+    """Sends the library's log messages of ``min_level`` and above to
+    ``callback(level: LogLevel, message: str)``; None sends them to standard error again (at
+    ``min_level``). Called on library threads, under the library's logger lock: the callback
+    cannot call set_log_callback() (it raises GloveKitError ERROR_BAD_STATE there)."""
     global _log_callback
+    if getattr(_log_thread, "inside", False):
+        # Checked before _log_lock: a set_log_callback() on another thread may hold it while it
+        # waits for this very callback to return.
+        raise GloveKitError(Result.ERROR_BAD_STATE,
+                            "set_log_callback: called from the log callback, which it would wait "
+                            "for (docs/threading.md)", "gk_set_log_callback")
     with _log_lock:
         if callback is None:
             call("gk_set_log_callback", capi.gk_log_callback(), int(min_level), None)
@@ -168,10 +177,13 @@ def set_log_callback(callback, min_level=LogLevel.WARNING):
             return
 
         def trampoline(level, message, _payload):
+            _log_thread.inside = True
             try:
                 callback(LogLevel(level), _text(message))
             except Exception:  # noqa: BLE001 - an exception must not cross into C
                 pass
+            finally:
+                _log_thread.inside = False
 
         cb = capi.gk_log_callback(trampoline)
         call("gk_set_log_callback", cb, int(min_level), None)
