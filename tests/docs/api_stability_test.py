@@ -17,6 +17,8 @@ and the built library, by someone who has read only that page:
   - rule 8: the handle comes first; a `T **` output (the made handle) is the first parameter;
     every callback ends with `void *payload`;
   - rules 10 and the since-tags: every GK_API function has a "Thread safety:" line and `@since`;
+    every member appended after a struct's first release (sdk/src/capi/struct_size.hpp) its own
+    later `@since`;
   - "Public headers": glovekit.h includes common.h and firmware.h, no header includes glovekit.h;
   - "How the build checks all this": every test the table names is registered with ctest.
 
@@ -136,6 +138,31 @@ def main():
     for n in table:
         if n not in sized:
             fail("rule 5: the table lists %s, which carries no struct_size" % n)
+
+    # Since-tags on appended members: every member after the first release's last one
+    # (sdk/src/capi/struct_size.hpp) carries its own @since, later than the struct's.
+    with open(os.path.join(source, "sdk", "src", "capi", "struct_size.hpp"),
+              encoding="utf-8") as f:
+        firsts = re.findall(r'^GK_CAPI_STRUCT_SIZE\((\w+), (\w+), "([\d.]+)"\)', f.read(), re.M)
+    for sname, last, first in firsts:
+        body = re.search(r"typedef struct %s \{(.*?)\n\} %s;" % (sname, sname), all_text, re.S)
+        if not body:
+            fail("struct_size.hpp names %s, not a struct of the headers" % sname)
+            continue
+        names = [f["name"] for f in abi["structs"][sname]["fields"]]
+        if last not in names:
+            fail("struct_size.hpp: %s has no member %s" % (sname, last))
+            continue
+        for member in names[names.index(last) + 1:]:
+            decl = re.search(r"(/\*\*(?:(?!\*/).)*\*/\s*)?[\w ]+\b%s\b(\[[^]]*\])*;([^\n]*)" %
+                             member, body.group(1), re.S)
+            member_doc = (decl.group(1) or "") + decl.group(3) if decl else ""
+            since = re.search(r"@since (\d+\.\d+\.\d+)", member_doc)
+            if not since:
+                fail("since-tags: %s.%s, appended after %s, has no @since" % (sname, member, first))
+            elif [int(x) for x in since.group(1).split(".")] <= [int(x) for x in first.split(".")]:
+                fail("since-tags: %s.%s is @since %s, not after the struct's %s" %
+                     (sname, member, since.group(1), first))
 
     # Rule 5: a struct_size below the first release is refused with a message naming it.
     class InitOptions(ctypes.Structure):
