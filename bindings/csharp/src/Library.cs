@@ -78,20 +78,35 @@ namespace GloveKit {
     /// <paramref name="handler"/> (null: back to standard error). The handler runs on library
     /// threads, one call at a time; exceptions it throws are dropped (they cannot cross into C).</summary>
     public static void SetLogHandler(LogHandler handler, LogLevel minLevel = LogLevel.Warning) {
+      // From a log handler: the library refuses (it would wait for that handler), and LogLock may
+      // be held by another thread's SetLogHandler that waits for it; checked before both.
+      if (inLogHandler_) {
+        throw new GloveKitException(Result.ErrorBadState,
+                                    "Library.SetLogHandler: from a log handler, which it would wait "
+                                        + "for; call it from another thread (docs/threading.md)");
+      }
       lock (LogLock) {
+        LogHandler previous = logHandler_;
         logHandler_ = handler;
-        GloveKitException.Check(Native.gk_set_log_callback(handler == null ? null : LogTrampolineDelegate,
-                                                            minLevel, IntPtr.Zero));
+        Result r = Native.gk_set_log_callback(handler == null ? null : LogTrampolineDelegate, minLevel,
+                                              IntPtr.Zero);
+        if (r != Result.Ok) logHandler_ = previous;  // the library kept the previous one
+        GloveKitException.Check(r);
       }
     }
 
+    [ThreadStatic] private static bool inLogHandler_;
+
     [AOT.MonoPInvokeCallback(typeof(LogCallback))]
     private static void LogTrampoline(LogLevel level, IntPtr message, IntPtr payload) {
+      inLogHandler_ = true;
       try {
         LogHandler h = logHandler_;
         if (h != null) h(level, Utf8.Decode(message));
       } catch (Exception) {
         // Nothing may unwind into the library's thread.
+      } finally {
+        inLogHandler_ = false;
       }
     }
   }

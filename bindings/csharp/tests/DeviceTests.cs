@@ -71,6 +71,36 @@ namespace GloveKit.Tests.Api {
         Assert.IsTrue(messages.All(m => m.Length > 0));
       }
     }
+
+    [Test]
+    public void SetLogHandlerFromALogHandlerIsRefusedAndKeepsTheHandler() {
+      // docs/threading.md: replacing the log callback waits for it; from inside it, refused.
+      var refused = new List<Result>();
+      int calls = 0;
+      using (Library.Initialize()) {
+        LogHandler inside = null;
+        inside = (level, text) => {
+          Interlocked.Increment(ref calls);
+          try {
+            Library.SetLogHandler(null);
+          } catch (GloveKitException e) {
+            lock (refused) refused.Add(e.Result);
+          }
+        };
+        Library.SetLogHandler(inside, LogLevel.Debug);
+        try {
+          Assert.Throws<GloveKitException>(() => Device.Open("sim://?rate=abc"));  // logs, debug
+          Assert.Throws<GloveKitException>(() => Device.Open("sim://?rate=abc"));  // still ours
+        } finally {
+          Library.SetLogHandler(null);
+        }
+      }
+      Assert.GreaterOrEqual(calls, 2);
+      lock (refused) {
+        Assert.AreEqual(calls, refused.Count);
+        Assert.IsTrue(refused.All(r => r == Result.ErrorBadState));
+      }
+    }
   }
 
   /// <summary>Every test opens its devices inside one gk_init(), with its own calibration
