@@ -21,6 +21,25 @@
 #                 accepted as docs/firmware-update.md says (tests/docs/device_test.py, 1 to 6 s each)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
+#   docs.python_readme  bindings/python/README.md's Python blocks and help(glovekit)'s example
+#                 run as written, every name its API list gives exists, its ctest entries
+#                 (tests/docs/python_readme_test.py, about 4 s)
+#   docs.api_stability  docs/api-stability.md's rules against the headers' description
+#                 (glovekit-abi.json), the header text and the library (tests/docs/
+#                 api_stability_test.py, under a second)
+#   docs.threading  docs/threading.md: what it allows done through the C API on sim:// and
+#                 feed://, what it forbids from a callback refused (tests/docs/threading_test.py,
+#                 about 2 s)
+#   docs.dependencies  every package scripts/setup.sh installs has its row in
+#                 docs/dependencies.md and no row names another; each row's version is the
+#                 installed one's (tests/docs/dependencies_test.py, under a second)
+#   docs.packaging  docs/packaging.md's packages against a `cmake --install --component` of each
+#                 component into a temporary prefix: every file where the page puts it
+#                 (tests/docs/packaging_test.py, about 1 s; what this build did not make is skipped)
+#   docs.engine_plugins  the Unity package's, the Unreal plug-in's and the viewer's docs against
+#                 their sources: the sample's fields and defaults, samples, versions, asmdefs,
+#                 the Live Link settings, the default URIs (tests/docs/engine_plugins_test.py,
+#                 static)
 #
 # Debian's /usr/bin/python3 (numpy and Pillow, from scripts/setup.sh); Chromium is the package
 # `chromium`. The docs.doxygen check (tests/checks) is the warnings gate of the same Doxyfile.
@@ -31,6 +50,18 @@ endif()
 add_test(NAME docs.guides
          COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/guides_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs.guides PROPERTIES LABELS docs)
+add_test(NAME docs.dependencies
+         COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/dependencies_test.py
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.dependencies PROPERTIES LABELS docs)
+add_test(NAME docs.packaging
+         COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/packaging_test.py
+                 ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.packaging PROPERTIES LABELS docs TIMEOUT 120)
+add_test(NAME docs.engine_plugins
+         COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/engine_plugins_test.py
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.engine_plugins PROPERTIES LABELS docs)
 
 if(TARGET glovekit_cli)
   foreach(name IN ITEMS gkrec gkrec_written wire pose_csv angles_csv raw_imu_csv imu_csv
@@ -60,6 +91,22 @@ if(TARGET glovekit_cli)
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.py
                    $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs.examples PROPERTIES LABELS docs TIMEOUT 300)
+  add_test(NAME docs.python_readme
+           COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/python_readme_test.py
+                   $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs.python_readme PROPERTIES LABELS docs TIMEOUT 120)
+endif()
+# bindings/ (the target gk_abi_json) comes after tests/: its output by its path.
+if(GK_BUILD_BINDINGS AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME docs.api_stability
+           COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/api_stability_test.py
+                   ${PROJECT_BINARY_DIR}/bindings/glovekit-abi.json $<TARGET_FILE:glovekit>
+                   ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  set_tests_properties(docs.api_stability PROPERTIES LABELS docs)
+  add_test(NAME docs.threading
+           COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/threading_test.py
+                   $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs.threading PROPERTIES LABELS docs TIMEOUT 120)
 endif()
 
 find_package(Doxygen 1.9 QUIET)

@@ -71,6 +71,36 @@ namespace GloveKit.Tests.Api {
         Assert.IsTrue(messages.All(m => m.Length > 0));
       }
     }
+
+    [Test]
+    public void SetLogHandlerFromALogHandlerIsRefusedAndKeepsTheHandler() {
+      // docs/threading.md: replacing the log callback waits for it; from inside it, refused.
+      var refused = new List<Result>();
+      int calls = 0;
+      using (Library.Initialize()) {
+        LogHandler inside = null;
+        inside = (level, text) => {
+          Interlocked.Increment(ref calls);
+          try {
+            Library.SetLogHandler(null);
+          } catch (GloveKitException e) {
+            lock (refused) refused.Add(e.Result);
+          }
+        };
+        Library.SetLogHandler(inside, LogLevel.Debug);
+        try {
+          Assert.Throws<GloveKitException>(() => Device.Open("sim://?rate=abc"));  // logs, debug
+          Assert.Throws<GloveKitException>(() => Device.Open("sim://?rate=abc"));  // still ours
+        } finally {
+          Library.SetLogHandler(null);
+        }
+      }
+      Assert.GreaterOrEqual(calls, 2);
+      lock (refused) {
+        Assert.AreEqual(calls, refused.Count);
+        Assert.IsTrue(refused.All(r => r == Result.ErrorBadState));
+      }
+    }
   }
 
   /// <summary>Every test opens its devices inside one gk_init(), with its own calibration
@@ -243,6 +273,41 @@ namespace GloveKit.Tests.Api {
       Assert.AreEqual(50, frames);
       Assert.AreEqual(50, failures);
       Assert.AreEqual(0, otherExceptions);
+    }
+
+    [Test]
+    [Timeout(60000)]
+    public void WhatWaitsForAHandlerIsRefusedInsideOneAndTheStreamGoesOn() {
+      // docs/threading.md: Stop, Dispose and (un)subscribing wait for the running handler; from
+      // inside one they throw ErrorBadState (0.12.2 hung there) and the device keeps streaming.
+      var refused = new List<string>();
+      int frames = 0;
+      using (Device d = Device.Open("sim://?realtime=0&side=right&frames=50")) {
+        d.FrameReceived += (s, a) => {
+          if (Interlocked.Increment(ref frames) != 3) return;
+          var attempts = new Dictionary<string, Action> {
+            { "Stop", () => d.Stop() },
+            { "Dispose", () => d.Dispose() },
+            { "subscribe", () => d.PoseReceived += (s2, a2) => {} },
+            { "LinkStateChanged", () => d.LinkStateChanged += (s2, a2) => {} },
+          };
+          foreach (var attempt in attempts) {
+            try {
+              attempt.Value();
+            } catch (GloveKitException e) {
+              if (e.Result == Result.ErrorBadState) refused.Add(attempt.Key);
+            }
+          }
+        };
+        d.Start();
+        Frame f = d.WaitFrame(Side.Right, 49, Long);
+        Assert.AreEqual(50ul, f.Index);
+        Assert.IsFalse(d.IsDisposed);
+        d.Stop();
+      }
+      CollectionAssert.AreEquivalent(new[] { "Stop", "Dispose", "subscribe", "LinkStateChanged" },
+                                     refused);
+      Assert.AreEqual(50, frames);
     }
 
     [Test]
