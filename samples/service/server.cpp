@@ -549,6 +549,14 @@ void Server::read_ready(const std::shared_ptr<Client> &client) {
       gk_svc_next next =
           gk_svc_decoder_next(client->decoder.get(), &cursor, &left, client->message.get(), &error);
       if (next == GK_SVC_NEXT_NONE) break;
+      if (next == GK_SVC_NEXT_REFUSED && client->admitted &&
+          error.result == GK_SVC_ERR_UNKNOWN_TYPE && error.minor > GK_SVC_VERSION_MINOR) {
+        // A type that a newer minor added (docs/service-protocol.md "Versioning": receivers
+        // skip it instead of closing); the decoder is in step at the next delimiter.
+        logf(LogLevel::debug, "client {}: skipped a message of type 0x{:02x} of minor {}",
+             client->id, error.type, error.minor);
+        continue;
+      }
       if (next == GK_SVC_NEXT_REFUSED) {
         // Anything malformed ends the connection with the reason: before HELLO as REFUSED,
         // after it as BYE (a client that sends bad bytes is broken, and a REQUEST we cannot
