@@ -104,8 +104,9 @@ int listen_unix(const std::string &path, std::string *error) {
     *error = os_error("cannot create a socket for", path);
     return -1;
   }
-  // Bound with a umask of 077: the socket file itself is 0600 as well as its directory 0700.
-  mode_t old_mask = ::umask(077);
+  // Bound with a umask of 0177: bind() creates the socket file 0777 & ~umask, so this makes it
+  // 0600 (077 gave 0700), as its directory is 0700.
+  mode_t old_mask = ::umask(0177);
   int rc = ::bind(fd, reinterpret_cast<const sockaddr *>(&addr), sizeof addr);
   ::umask(old_mask);
   if (rc != 0 || ::listen(fd, 128) != 0) {
