@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // glovekitd: the GloveKit service. Owns the gloves once and serves every app (docs/service.md).
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/signalfd.h>
 #include <unistd.h>
@@ -46,6 +47,15 @@ int daemonize(int *ready_fd) {
   }
   ::close(fds[0]);
   ::setsid();
+  // The daemon logs to syslog and tells its start through the pipe: it must not hold the
+  // caller's terminal or pipes open, or `out=$(glovekitd)` and a parent reading its output
+  // until EOF would wait for the daemon to exit.
+  int null_fd = ::open("/dev/null", O_RDWR | O_CLOEXEC);
+  if (null_fd < 0) return -1;
+  for (int fd = 0; fd <= 2; ++fd) {
+    if (::dup2(null_fd, fd) < 0) return -1;
+  }
+  if (null_fd > 2) ::close(null_fd);
   *ready_fd = fds[1];
   return 0;
 }
