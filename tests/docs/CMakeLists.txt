@@ -15,6 +15,10 @@
 #                 every option docs/cli.md gives is in --help (tests/docs/cli_options_test.py)
 #   docs.angle_tables  docs/joint-angles.md's names, typical ranges and default limits of the 27
 #                 slots in both conventions against the C API (tests/docs/angle_tables_test.py)
+#   docs.service_*  glovekitd judged by a client written only from docs/service-protocol.md and
+#                 docs/service.md (tests/docs/svc_wire.py, service_doc_test.py; stdlib Python,
+#                 loopback): the byte tables, the refusals, the token, the files, the flags and
+#                 what the CLI prints (1 to 7 s each; also label service)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
 #
@@ -45,6 +49,14 @@ if(TARGET glovekit_cli)
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs.angle_tables PROPERTIES LABELS docs
                        ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
+  if(TARGET glovekitd)
+    foreach(name IN ITEMS unix poses ended tcp refusals daemon clients)
+      add_test(NAME docs.service_${name}
+               COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/service_doc_test.py
+                       $<TARGET_FILE:glovekitd> $<TARGET_FILE:glovekit_cli> ${name})
+      set_tests_properties(docs.service_${name} PROPERTIES LABELS "docs;service" TIMEOUT 120)
+    endforeach()
+  endif()
   add_test(NAME docs.examples
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.py
                    $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
