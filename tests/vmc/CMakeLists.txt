@@ -34,6 +34,17 @@ add_test(NAME eval.vmc_device_rate
                  $<TARGET_FILE:gk_vmc_feed> --uri "sim://?rate=100&seed=1" --targets 2
                  --poses 1000 --rate 0 --figures)
 set_tests_properties(eval.vmc_device_rate PROPERTIES LABELS "eval" TIMEOUT 180)
+# The datagrams themselves (bundle, time tag, size, order), the documented signs of the simulated
+# wearer's forward and rest poses, and glovekitd --vmc's rate, from the raw UDP datagrams with an
+# OSC 1.0 decoder of the test's own (stdlib): what liblo's unpacking hides from the judge above.
+if(TARGET glovekit_cli AND TARGET glovekitd)
+  foreach(name IN ITEMS datagrams service_rate)
+    add_test(NAME vmc.doc_${name}
+             COMMAND ${GK_VMC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/vmc_doc_test.py
+                     $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekitd> ${name})
+    set_tests_properties(vmc.doc_${name} PROPERTIES LABELS "vmc;docs" TIMEOUT 120)
+  endforeach()
+endif()
 find_program(GK_OSCDUMP oscdump)
 if(TARGET glovekit_cli)
   set(gk_vmc_cli_tests bad_targets)
