@@ -121,6 +121,15 @@ Greeting Reader::greet(std::span<const std::uint8_t> bytes, Client::Welcome &wel
                   gk_svc_result_string(s.error.result), s.error.field);
     }
     const gk_svc_message &m = s.message;
+    if (m.type == GK_SVC_MSG_REFUSED && m.body.refused.reason == GK_SVC_REFUSED_VERSION) {
+      // Both versions, whatever the text of a service of another major says (docs/transports.md
+      // "Errors from gk_device_open()"): REFUSED's header is the service's version.
+      util::raise(util::Errc::version_mismatch,
+                  "{} refused this client (VERSION): {} (the service speaks service protocol "
+                  "{}.{}, this library {}.{}: update one of them)",
+                  peer, m.body.refused.text, m.major, m.minor, GK_SVC_VERSION_MAJOR,
+                  GK_SVC_VERSION_MINOR);
+    }
     if (m.type == GK_SVC_MSG_REFUSED) {
       util::raise(refusal_code(m.body.refused.reason), "{} refused this client ({}): {}", peer,
                   gk_svc_refusal_string(m.body.refused.reason), m.body.refused.text);
