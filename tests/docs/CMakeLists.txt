@@ -18,7 +18,8 @@
 #   docs.service_*  glovekitd judged by a client written only from docs/service-protocol.md and
 #                 docs/service.md (tests/docs/svc_wire.py, service_doc_test.py; stdlib Python,
 #                 loopback): the byte tables, the refusals, the token, the files, the flags and
-#                 what the CLI prints (1 to 7 s each; also label service)
+#                 what the CLI prints for each error of gk_device_open() (1 to 7 s each; also
+#                 label service)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
 #
@@ -50,7 +51,7 @@ if(TARGET glovekit_cli)
   set_tests_properties(docs.angle_tables PROPERTIES LABELS docs
                        ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
   if(TARGET glovekitd)
-    foreach(name IN ITEMS unix poses ended tcp refusals daemon clients)
+    foreach(name IN ITEMS unix poses ended requests tcp refusals daemon clients client_errors)
       add_test(NAME docs.service_${name}
                COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/service_doc_test.py
                        $<TARGET_FILE:glovekitd> $<TARGET_FILE:glovekit_cli> ${name})

@@ -408,6 +408,114 @@ def case_poses(glovekitd, cli, tmp):
           f"{len(kinds)} EVENTs, CALIB_INFO, a GAP of {gap['dropped']} matching the indices")
 
 
+# ---- requests -----------------------------------------------------------------------------------
+def ask(conn, request_id, op, args=b"", expect_ok=True):
+    conn.send(w.request(request_id, op, args))
+    while True:
+        reply = conn.until("REPLY")
+        if reply["request_id"] == request_id:
+            break
+    check(reply["op"] == op, f"REPLY of op {reply['op']} to a REQUEST of op {op}")
+    if expect_ok:
+        check(reply["result"] == 0 and reply["message"] == "",
+              f"op {op}: result {reply['result']} {reply['message']!r}")
+    return reply, w.Reader(reply["payload"], 0)
+
+
+def done(r, what):
+    check(r.rest() == 0, f"{what}: {r.rest()} bytes after the fields docs/service-protocol.md "
+          f"lists")
+
+
+def case_requests(glovekitd, cli, tmp):
+    """The operations' payloads as "Payloads of the public structs" lists them."""
+    svc = Service(glovekitd, tmp)
+    try:
+        conn = Conn.unix(svc.socket_path)
+        handshake(conn, wants=w.WANT_EVENTS, sides=0x03)
+        watcher = Conn.unix(svc.socket_path)
+        watcher_id = handshake(watcher, wants=w.WANT_EVENTS, sides=0)["client_id"]
+        conn.until("EVENT")
+        time.sleep(1.5)  # the link's rate is measured over a second
+        _, r = ask(conn, 1, 2, bytes([0]))  # GET_STATS
+        st = {"side": r.enum({0, 1}), "frames": r.u64(), "bytes": r.u64(), "crc_errors": r.u64(),
+              "framing_errors": r.u64(), "bytes_skipped": r.u64(), "gaps": r.u64(),
+              "frames_lost": r.u64(), "disconnects": r.u64(), "rate_hz": r.f64(),
+              "unit_flags": [r.u32() for _ in range(18)]}
+        done(r, "gk_stats")
+        check(st["side"] == 0 and st["frames"] > 10 and st["bytes"] > 100 * st["frames"] and
+              st["crc_errors"] == 0 and 50 < st["rate_hz"] < 150, f"GET_STATS {st}")
+        _, r = ask(conn, 2, 4, bytes([1]))  # GET_LATEST_FRAME
+        f = w.frame_body(r)
+        done(r, "gk_frame")
+        check(f["side"] == 1 and f["unit_count"] == 18, f"GET_LATEST_FRAME {f['side']}")
+        _, r = ask(conn, 3, 7, bytes([0]))  # CALIB_STATUS
+        cs = {"kind": r.enum({0, 1, 2, 3}), "side": r.enum({0, 1}), "step": r.u32(),
+              "progress": r.f32(), "still_s": r.f32(), "done": r.u32(), "frames": r.u64(),
+              "units": [(r.f32(), r.u32()) for _ in range(18)], "reason": r.string(128)}
+        done(r, "gk_calibration_status")
+        check(cs["kind"] == 0 and cs["side"] == 0, f"CALIB_STATUS with no run: {cs}")
+        _, r = ask(conn, 4, 11, bytes([1, 5]))  # CALIB_UNIT_DETAIL right, segment 5
+        ud = {"side": r.enum({0, 1}), "segment": r.enum(set(range(18))),
+              "kind": r.enum({0, 1, 2, 3}), "progress": r.f32(), "done": r.u32(),
+              "samples": r.u32(), "accel_coverage": r.f32(), "mag_coverage": r.f32(),
+              "rest_samples": r.u32(), "result_kind": r.enum({0, 1, 2, 3}), "accepted": r.u32(),
+              "accel_residual": r.f32(), "mag_residual": r.f32(),
+              "result_accel_coverage": r.f32(), "result_mag_coverage": r.f32(),
+              "gyro_bias_rad_s": r.f32s(3), "gyro_bias_std_rad_s": r.f32(),
+              "reason": r.string(96)}
+        done(r, "gk_calibration_unit_detail")
+        check(ud["side"] == 1 and ud["segment"] == 5, f"CALIB_UNIT_DETAIL {ud}")
+        _, r = ask(conn, 5, 19)  # GET_BODY_MEASUREMENTS
+        body = r.f32s(5)
+        done(r, "gk_body_measurements")
+        check(all(0.05 < x < 1.0 for x in body), f"body measurements {body} m")
+        _, r = ask(conn, 6, 21, bytes([0]))  # GET_HAND_GEOMETRY
+        geometry = r.f32s(68)
+        done(r, "gk_hand_geometry (272 bytes)")
+        check(all(abs(x) < 0.3 for x in geometry), f"hand geometry {geometry[:6]} m")
+        check(all(0 < x < 0.05 for x in geometry[-26:]), "joint radii")
+        _, r = ask(conn, 7, 27, bytes([0]) + struct.pack("<I", 2))  # GET_JOINT_LIMIT
+        lower, upper = r.f32(), r.f32()
+        done(r, "GET_JOINT_LIMIT")
+        check(-math.pi - 1e-6 <= lower < upper <= math.pi + 1e-6, f"joint limit [{lower}, {upper}] rad")
+        # A range the API checks travels and comes back as its INVALID_ARGUMENT and message.
+        reply, _ = ask(conn, 8, 27, bytes([0]) + struct.pack("<I", 27), expect_ok=False)
+        check(reply["result"] < 0 and reply["message"] and not reply["has_payload"],
+              f"GET_JOINT_LIMIT dof 27: {reply}")
+        # A setting changed: the REPLY to this client, an EVENT SETTING_CHANGED to the other.
+        _, r = ask(conn, 9, 23)
+        convention = r.u8()
+        done(r, "GET_ANGLE_CONVENTION")
+        ask(conn, 10, 22, bytes([1 - convention]))
+        ev = watcher.until("EVENT")
+        check(w.EVENT_KINDS[ev["kind"]] == "SETTING_CHANGED" and ev["result"] == 0 and
+              ev["client_id"] != watcher_id and ev["text"], f"EVENT {ev}")
+        _, r = ask(conn, 11, 23)
+        check(r.u8() == 1 - convention, "SET_ANGLE_CONVENTION did not change it")
+        # CALIB_FINISH with no run: refused with a message (no report of a run that never was).
+        reply, _ = ask(conn, 12, 8, expect_ok=False)
+        check(reply["result"] < 0 and reply["message"], f"CALIB_FINISH with no run: {reply}")
+        # RECORD_START / RECORD_STOP: the file on the service's machine; EVENTs to the other.
+        path = os.path.join(tmp, "x.gkrec")
+        ask(conn, 13, 16, w.wstr(path, 1024))
+        ev = watcher.until("EVENT")
+        check(w.EVENT_KINDS[ev["kind"]] == "RECORDING_STARTED" and path in ev["text"],
+              f"EVENT {ev}")
+        time.sleep(0.2)
+        ask(conn, 14, 17)
+        ev = watcher.until("EVENT")
+        check(w.EVENT_KINDS[ev["kind"]] == "RECORDING_STOPPED", f"EVENT {ev}")
+        check(os.path.getsize(path) > 1000, "the recording is (nearly) empty")
+        conn.close()
+        watcher.close()
+    finally:
+        code = svc.stop()
+    check(code == 0, f"exit {code}")
+    print("ok: 14 operations, each payload exactly the fields of the page's table; "
+          "SETTING_CHANGED and RECORDING_* EVENTs to the other client")
+
+
 # ---- ended --------------------------------------------------------------------------------------
 def case_ended(glovekitd, cli, tmp):
     """A finite source ends with LINK_STATE ENDED; the service goes on serving requests."""
@@ -735,7 +843,123 @@ def case_clients(glovekitd, cli, tmp):
     print(f"ok: absent: {absent!r}; full: {full!r}; list; auto://; restart")
 
 
-CASES = {"unix": case_unix, "poses": case_poses, "ended": case_ended, "tcp": case_tcp, "refusals": case_refusals,
+class FakeService:
+    """A Unix socket that plays a service: answers each connection with the given bytes (or
+    nothing), then holds it open until stopped."""
+
+    def __init__(self, path, answer):
+        import threading
+        self.listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self.listener.bind(path)
+        self.listener.listen(8)
+        self.listener.settimeout(0.1)
+        self.answer = answer
+        self.held = []
+        self.running = True
+        self.thread = threading.Thread(target=self.run, daemon=True)
+        self.thread.start()
+
+    def run(self):
+        while self.running:
+            try:
+                c, _ = self.listener.accept()
+            except socket.timeout:
+                continue
+            self.held.append(c)
+            if self.answer:
+                c.sendall(self.answer)
+
+    def stop(self):
+        self.running = False
+        self.thread.join()
+        for c in self.held:
+            c.close()
+        self.listener.close()
+
+
+def case_client_errors(glovekitd, cli, tmp):
+    """docs/transports.md "Errors from gk_device_open()": what the CLI says for each."""
+    env = dict(os.environ, GLOVEKIT_CONFIG_DIR=os.path.join(tmp, "config"),
+               XDG_RUNTIME_DIR=os.path.join(tmp, "run"))
+    os.makedirs(env["XDG_RUNTIME_DIR"], mode=0o700)
+    seen = []
+
+    def stream(uri, expect, code_name):
+        p = run([cli, "stream", uri, "--frames", "5", "--no-table"], env, timeout=30)
+        check(p.returncode != 0 and expect in p.stderr and code_name in p.stderr,
+              f"{uri}: exit {p.returncode}, expected {code_name} and {expect!r}: {p.stderr}")
+        seen.append(code_name)
+        if os.environ.get("GK_SHOW"):
+            print(p.stderr.strip().splitlines()[-1])
+        return p.stderr
+    # A service that never greets: GK_ERROR_TIMEOUT after timeout_ms.
+    fake = os.path.join(tmp, "silent.sock")
+    f = FakeService(fake, b"")
+    try:
+        t0 = time.monotonic()
+        stream(f"service://?socket={fake}&timeout_ms=300", "", "GK_ERROR_TIMEOUT")
+        check(time.monotonic() - t0 < 10, "the greeting's timeout_ms was not kept")
+    finally:
+        f.stop()
+    # A newer service's REFUSED VERSION (major 2; REFUSED's layout is frozen in every major).
+    fake = os.path.join(tmp, "major2.sock")
+    text = "update your GloveKit"  # a text that names no version: the client names both
+    f = FakeService(fake, w.frame_packet(bytes([2, 3, w.REFUSED, 1]) + w.wstr(text, 256)))
+    try:
+        err = stream(f"service://?socket={fake}", "VERSION", "GK_ERROR_VERSION_MISMATCH")
+        check("2.3" in err and "1.2" in err, f"REFUSED VERSION: not both versions: {err}")
+    finally:
+        f.stop()
+    # A peer that sends garbage: an error, no crash, no hang.
+    fake = os.path.join(tmp, "garbage.sock")
+    f = FakeService(fake, b"\x00" + bytes(range(1, 256)) * 40 + b"\x00")
+    try:
+        p = run([cli, "stream", f"service://?socket={fake}&timeout_ms=500", "--frames", "5",
+                 "--no-table"], env, timeout=30)
+        check(p.returncode in (1, 2) and "cannot open device" in p.stderr,
+              f"garbage from the service: exit {p.returncode}: {p.stderr}")
+    finally:
+        f.stop()
+    # Over TCP: a wrong token is PERMISSION_DENIED naming TOKEN, never the token's bytes.
+    svc = Service(glovekitd, tmp, extra=["--listen", "127.0.0.1:0"])
+    try:
+        wrong = os.path.join(tmp, "wrong.token")
+        with open(wrong, "w") as fh:
+            fh.write("cd" * 32 + "\n")
+        os.chmod(wrong, 0o600)
+        real = open(os.path.join(tmp, "config", "service.token")).read().strip()
+        err = stream(f"service://127.0.0.1:{svc.ports[0]}?token_file={wrong}", "TOKEN",
+                     "GK_ERROR_PERMISSION_DENIED")
+        check("cd" * 32 not in err and real not in err, "the client printed a token")
+        # The right one (the default token file): it streams.
+        p = run([cli, "stream", f"service://127.0.0.1:{svc.ports[0]}", "--frames", "20",
+                 "--no-table"], env)
+        check(p.returncode == 0 and "left: 20 frames" in p.stdout, f"TCP with the token: "
+              f"{p.returncode} {p.stdout} {p.stderr}")
+        # GLOVE that names no glove of the service.
+        stream(f"service:///SIM-X-9999?socket={svc.socket_path}", "SIM-X-9999",
+               "GK_ERROR_NOT_FOUND")
+        # An unknown key, refused naming the keys allowed: docs/transports.md's table of keys,
+        # the local ones for a local URI, the TCP ones for HOST:PORT.
+        doc = open(os.path.join(SOURCE_DIR, "docs", "transports.md")).read()
+        section = doc[doc.index("## service://"):doc.index("## ", doc.index("## service://") + 5)]
+        keys = dict(re.findall(r"^\| `([a-z_]+)` \| [^|]* \| [^|]* \| ([^|]*) \|$", section,
+                               re.M))
+        for uri, only, other in ((f"service://?socket={svc.socket_path}&bogus=1", "local only",
+                                  "TCP only"),
+                                 (f"service://127.0.0.1:{svc.ports[0]}?bogus=1", "TCP only",
+                                  "local only")):
+            err = stream(uri, "bogus", "GK_ERROR_INVALID_ARGUMENT")
+            allowed = set(re.search(r"allowed: ([a-z_, ]+)\)", err).group(1).split(", "))
+            documented = {k for k, what in keys.items() if not what.startswith(other)}
+            check(allowed == documented, f"{uri}: the client allows {sorted(allowed)}, "
+                  f"docs/transports.md's table {sorted(documented)}")
+    finally:
+        svc.stop()
+    print("ok: " + ", ".join(seen))
+
+
+CASES = {"client_errors": case_client_errors, "unix": case_unix, "poses": case_poses, "ended": case_ended, "requests": case_requests, "tcp": case_tcp, "refusals": case_refusals,
          "daemon": case_daemon, "clients": case_clients}
 
 
