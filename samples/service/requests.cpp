@@ -201,11 +201,18 @@ void Server::handle_hello(const std::shared_ptr<Client> &client) {
     client->active = true;
     flush_locked(*client);
   }
-  logf(LogLevel::info, "client {} \"{}\" ({}{}) welcomed{}: {}{}{} of {}", client->id, client->name,
-       client->tcp ? "tcp " : "", client->peer, ring ? " (shared ring)" : "",
-       (w.wants & GK_SVC_WANT_FRAMES) ? "frames " : "",
-       (w.wants & GK_SVC_WANT_POSES) ? "poses " : "",
-       (w.wants & GK_SVC_WANT_EVENTS) ? "events" : "",
+  // "frames, poses, events", or "nothing" for a client that only makes requests.
+  std::string wants;
+  for (auto [bit, name] :
+       {std::pair{GK_SVC_WANT_FRAMES, "frames"}, std::pair{GK_SVC_WANT_POSES, "poses"},
+        std::pair{GK_SVC_WANT_EVENTS, "events"}}) {
+    if ((w.wants & bit) == 0) continue;
+    if (!wants.empty()) wants += ", ";
+    wants += name;
+  }
+  if (wants.empty()) wants = "nothing";
+  logf(LogLevel::info, "client {} \"{}\" ({}{}) welcomed{}: {} of {}", client->id, client->name,
+       client->tcp ? "tcp " : "", client->peer, ring ? " (shared ring)" : "", wants,
        w.sides == GK_SVC_SIDES_ALL ? "both sides"
        : w.sides == 0              ? "no side"
                                    : side_name(w.sides == GK_SVC_SIDE_BIT(GK_SIDE_LEFT) ? 0 : 1));

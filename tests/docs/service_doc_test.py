@@ -585,6 +585,10 @@ def case_tcp(glovekitd, cli, tmp):
     log = svc.log_text()
     check(text[:64].decode() not in log and wrong.hex() not in log, "the log holds the token")
     check("wrong token" in log and "no token" in log, "the log does not say wrong/no token:\n" + log)
+    # docs/service.md "Logs": every client welcomed with its name, peer and subscription.
+    check(re.search(r'"doc-client" \(tcp 127\.0\.0\.1:\d+\) welcomed: frames of left', log) and
+          re.search(r'"doc-client" \(pid \d+ uid \d+\) welcomed: nothing of both sides', log),
+          "the log's welcome lines do not name the peer and the subscription:\n" + log)
     check(code == 0, f"exit {code}")
     print(f"ok: token file 0600 in a 0700 directory, WELCOME over TCP with the token, "
           f"REFUSED TOKEN for a wrong one and none, no token bytes in replies or the log")
