@@ -266,9 +266,6 @@ def case_unix(glovekitd, cli, tmp):
                 pending_gap[m["side"]] = pending_gap.get(m["side"], 0) + m["dropped"]
             elif name == "POSE":
                 fail("a POSE to a client that did not ask for poses")
-            elif name in ("LINK_STATE", "EVENT"):
-                check(m["minor"] < 2 or m["ring_head"] == 0,
-                      f"{name} ring_head {m['ring_head']} to a client without the ring")
         check_frames(frames, gaps)
         # PING -> PONG with the same values.
         conn.send(w.ping(0x0102030405060708, -5))
@@ -518,34 +515,44 @@ def case_requests(glovekitd, cli, tmp):
 
 # ---- ended --------------------------------------------------------------------------------------
 def case_ended(glovekitd, cli, tmp):
-    """A finite source ends with LINK_STATE ENDED; the service goes on serving requests."""
-    svc = Service(glovekitd, tmp, device="sim://?frames=40")
+    """A finite source ends with LINK_STATE ENDED; the service goes on serving requests. Each
+    client gets it in its own minor: without ring_head for 1.0, with it (0: no ring) for 1.2."""
+    svc = Service(glovekitd, tmp, device="sim://?frames=40", extra=["--ring-kib", "0"])
     try:
-        conn = Conn.unix(svc.socket_path)
-        welcome = handshake(conn, wants=w.WANT_FRAMES, sides=0x03, minor=0, name="old")
+        old, new = Conn.unix(svc.socket_path), Conn.unix(svc.socket_path)
+        welcome = handshake(old, wants=w.WANT_FRAMES, sides=0x03, minor=0, name="old")
         check(welcome["minor"] == 2, f"WELCOME of minor {welcome['minor']}")
-        ended, frames = set(), 0
-        while len(ended) < 2:
-            name, m = conn.next(timeout=10)
-            if name == "FRAME":
-                frames += 1
-            elif name == "LINK_STATE":
-                # To a client of minor 0: written in its minor, without ring_head.
-                check(m["minor"] == 0 and m["size"] == 5 + 2 + len(m["text"].encode()) + 1,
-                      f"LINK_STATE to a 1.0 client: minor {m['minor']}, {m['size']} bytes")
-                check(m["text"], "LINK_STATE without its text")
-                if w.LINK_STATES[m["state"]] == "ENDED":
-                    ended.add(m["side"])
-        check(frames <= 80, f"{frames} FRAMEs from sim://?frames=40 of two sides")
-        conn.send(w.request(3, 3, bytes([1]), minor=0))
-        reply = conn.until("REPLY")
+        handshake(new, wants=0, sides=0x03, name="new")
+        counts = {}
+        for conn, minor in ((old, 0), (new, 2)):
+            ended, frames = set(), 0
+            while len(ended) < 2:
+                name, m = conn.next(timeout=10)
+                if name == "FRAME":
+                    frames += 1
+                elif name == "LINK_STATE":
+                    text_bytes = 2 + len(m["text"].encode()) + 1
+                    size = 5 + text_bytes + (8 if minor >= 2 else 0)
+                    check(m["minor"] == minor and m["size"] == size,
+                          f"LINK_STATE to a 1.{minor} client: minor {m['minor']}, {m['size']} "
+                          f"bytes, expected {size}")
+                    check(minor < 2 or m["ring_head"] == 0,
+                          f"ring_head {m['ring_head']} from a service without a ring")
+                    check(m["text"], "LINK_STATE without its text")
+                    if w.LINK_STATES[m["state"]] == "ENDED":
+                        ended.add(m["side"])
+            counts[minor] = frames
+        check(0 < counts[0] <= 80 and counts[2] == 0,
+              f"FRAMEs from sim://?frames=40 of two sides: {counts}")
+        old.send(w.request(3, 3, bytes([1]), minor=0))
+        reply = old.until("REPLY")
         check(reply["result"] == 0 and reply["payload"] == bytes([4]),
               f"GET_LINK_STATE after the end: {reply} (expected ENDED)")
     finally:
         code = svc.stop()
     check(code == 0, f"exit {code}")
-    print(f"ok: {frames} FRAMEs, LINK_STATE ENDED of both sides (minor 0, no ring_head), "
-          f"requests served after the end")
+    print(f"ok: {counts[0]} FRAMEs, LINK_STATE ENDED of both sides to a 1.0 client (no "
+          f"ring_head) and a 1.2 one (ring_head 0), requests served after the end")
 
 
 # ---- tcp ----------------------------------------------------------------------------------------
