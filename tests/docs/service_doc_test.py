@@ -735,6 +735,14 @@ def case_daemon(glovekitd, cli, tmp):
     p = run([glovekitd, "--foreground", "--device", "sim://?bogus=1",
              "--socket", os.path.join(tmp, "x.sock")], env)
     check(p.returncode == 1 and "bogus" in p.stderr, f"bad device: {p.returncode} {p.stderr}")
+    # Flags whose value is wrong: exit 1 with the reason (docs/service.md "Exit status").
+    for bad, reason in ((["--listen", "0.0.0.0:0"], "--allow-remote"),
+                        (["--listen", "127.0.0.1"], "expected HOST:PORT"),
+                        (["--vmc", "nohost"], "expected HOST:PORT"),
+                        (["--vmc", "127.0.0.1:0"], "1..65535")):
+        p = run([glovekitd, "--foreground", "--socket", os.path.join(tmp, "z.sock"), *bad], env)
+        check(p.returncode == 1 and reason in p.stderr,
+              f"glovekitd {' '.join(bad)}: exit {p.returncode}: {p.stderr}")
     # A token file open to the group: refused at start (exit 1), naming the path and the fix.
     tok = os.path.join(tmp, "loose.token")
     with open(tok, "w") as f:
@@ -744,6 +752,31 @@ def case_daemon(glovekitd, cli, tmp):
              "--socket", os.path.join(tmp, "y.sock")], env)
     check(p.returncode == 1 and tok in p.stderr and "chmod 600" in p.stderr and
           "ab" * 32 not in p.stderr, f"token 0644: exit {p.returncode}: {p.stderr}")
+    # "either case and a CRLF are read too"; a symlink, a short token, a FIFO: refused.
+    upper = os.path.join(tmp, "upper.token")
+    with open(upper, "wb") as f:
+        f.write(b"AB12" * 16 + b"\r\n")
+    os.chmod(upper, 0o600)
+    svc = Service(glovekitd, tmp, extra=["--listen", "127.0.0.1:0", "--token-file", upper,
+                                         "--socket", os.path.join(tmp, "u.sock")])
+    try:
+        handshake(Conn.tcp(svc.ports[0]), token=bytes.fromhex("ab12" * 16), wants=0)
+    finally:
+        svc.stop()
+    check(open(upper, "rb").read() == b"AB12" * 16 + b"\r\n", "the service rewrote the token")
+    short = os.path.join(tmp, "short.token")
+    with open(short, "w") as f:
+        f.write("ab" * 31 + "a\n")
+    os.chmod(short, 0o600)
+    link = os.path.join(tmp, "link.token")
+    os.symlink(upper, link)
+    fifo = os.path.join(tmp, "fifo.token")
+    os.mkfifo(fifo, 0o600)
+    for bad in (short, link, fifo):
+        p = run([glovekitd, "--foreground", "--listen", "127.0.0.1:0", "--token-file", bad,
+                 "--socket", os.path.join(tmp, "v.sock")], env, timeout=10)
+        check(p.returncode == 1 and bad in p.stderr and "ab12" not in p.stderr.lower() and
+              "abab" not in p.stderr, f"token file {bad}: exit {p.returncode}: {p.stderr}")
     # The default socket, its directory, its lock; the ready file.
     svc = Service(glovekitd, tmp, extra=["--listen", "127.0.0.1:0", "--listen", "127.0.0.1:0"])
     try:
