@@ -867,6 +867,11 @@ def case_clients(glovekitd, cli, tmp):
         check(p.returncode != 0 and "FULL" in p.stderr, f"full service: {p.returncode} "
               f"{p.stderr}")
         full = p.stderr.strip().splitlines()[-1]
+        # auto:// with the service full: the simulator, with a warning saying why.
+        p = run([cli, "stream", "--frames", "10", "--no-table"], env)
+        check(p.returncode == 0 and "FULL" in p.stderr and
+              "using the GloveKit service" not in p.stderr,
+              f"auto:// with the service full: {p.returncode} {p.stderr}")
         hold.close()
         # Restart: a streaming client waits through it and goes on.
         time.sleep(0.2)
@@ -919,6 +924,121 @@ class FakeService:
         for c in self.held:
             c.close()
         self.listener.close()
+
+
+class FakeWelcomer:
+    """A service written from the page: WELCOMEs every client, sends it `frames` FRAMEs of the
+    left glove at 100 Hz, then falls silent; records every packet each connection sends."""
+
+    def __init__(self, path, frames):
+        import threading
+        self.listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self.listener.bind(path)
+        self.listener.listen(8)
+        self.listener.settimeout(0.1)
+        self.frames = frames
+        self.log = []  # (connection number, monotonic s, packet type)
+        self.running = True
+        self.threads = []
+        self.thread = threading.Thread(target=self.run, daemon=True)
+        self.thread.start()
+
+    def run(self):
+        import threading
+        n = 0
+        while self.running:
+            try:
+                c, _ = self.listener.accept()
+            except socket.timeout:
+                continue
+            n += 1
+            t = threading.Thread(target=self.serve, args=(c, n), daemon=True)
+            t.start()
+            self.threads.append(t)
+
+    def serve(self, c, n):
+        stream = w.Stream()
+        c.settimeout(0.05)
+        sent = False
+        while self.running:
+            try:
+                data = c.recv(65536)
+            except socket.timeout:
+                continue
+            except OSError:
+                break
+            if not data:
+                self.log.append((n, time.monotonic(), "EOF"))
+                break
+            for packet in stream.feed(data):
+                self.log.append((n, time.monotonic(), w.TYPE_NAMES.get(packet[2], packet[2])))
+                if packet[2] == w.REQUEST:
+                    # Settings succeed without a payload; anything else is GK_ERROR_BAD_STATE
+                    # (-8) with a message, which the client must take as the call's failure.
+                    request_id, op = struct.unpack("<IH", packet[3:9])
+                    setting = op in (18, 20, 22, 24, 26)
+                    reply = struct.pack("<BBBIHi", w.MAJOR, w.MINOR, w.REPLY, request_id, op,
+                                        0 if setting else -8)
+                    reply += w.wstr("" if setting else "not in this fake service", 512) + b"\x00"
+                    c.sendall(w.frame_packet(reply))
+                if packet[2] == w.HELLO and not sent:
+                    sent = True
+                    c.sendall(w.frame_packet(w.welcome(client_id=n)))
+                    t0 = time.monotonic_ns()
+                    for i in range(self.frames):
+                        t = t0 + i * 10_000_000
+                        c.sendall(w.frame_packet(w.frame(0, i + 1, 100 + i, 5_000_000 + i * 10_000,
+                                                         t, t + 200_000)))
+                    self.log.append((n, time.monotonic(), "SILENT"))  # from here: nothing
+        c.close()
+
+    def stop(self):
+        self.running = False
+        self.thread.join()
+        for t in self.threads:
+            t.join()
+        self.listener.close()
+
+
+def case_fake_service(glovekitd, cli, tmp):
+    """The SDK's client against a service written from the page (WELCOME and FRAME encoded by
+    svc_wire.py): it reads the frames, and keeps the keepalive of docs/transports.md."""
+    env = dict(os.environ, GLOVEKIT_CONFIG_DIR=os.path.join(tmp, "config"))
+    path = os.path.join(tmp, "fake.sock")
+    fake = FakeWelcomer(path, frames=30)
+    try:
+        p = run([cli, "stream", f"service:///left?socket={path}", "--frames", "30",
+                 "--no-table"], env)
+        check(p.returncode == 0 and "left: 30 frames" in p.stdout,
+              f"30 FRAMEs of the page's layout: exit {p.returncode}: {p.stdout} {p.stderr}")
+        # keepalive_ms 900: a PING after 300 ms of silence, the connection dropped after 900 ms
+        # without a PONG, then a new connection (a new HELLO).
+        fake.log.clear()
+        s = subprocess.Popen([cli, "stream", f"service:///left?socket={path}&keepalive_ms=900",
+                              "--frames", "1000", "--no-table"], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=env)
+        time.sleep(3.0)
+        s.send_signal(signal.SIGTERM)
+        s.communicate(timeout=15)
+    finally:
+        fake.stop()
+    log = list(fake.log)
+    first = [e for e in log if e[0] == log[0][0]]
+    check(first[0][2] == "HELLO", f"the client's first message: {first[0]}")
+    silent = [e[1] for e in first if e[2] == "SILENT"]
+    check(silent, f"the fake never welcomed the client: {log}")
+    pings = [e for e in first if e[2] == "PING"]
+    check(pings, f"no PING in 3 s of silence with keepalive_ms 900: {log}")
+    ping_after = pings[0][1] - silent[0]
+    check(0.25 < ping_after < 0.9, f"first PING {ping_after:.2f} s into the silence, not ~0.3 s")
+    eof = [e for e in first if e[2] == "EOF"]
+    check(eof, f"the client kept a silent connection for 3 s with keepalive_ms 900: {log}")
+    drop_after = eof[0][1] - silent[0]
+    check(0.7 < drop_after < 2.0, f"dropped {drop_after:.2f} s into the silence, not ~0.9 s")
+    again = [e for e in log if e[0] != first[0][0] and e[2] == "HELLO"]
+    check(again, f"no reconnection after the drop: {log}")
+    print(f"ok: 30 FRAMEs of the page's layout read; PING {ping_after:.2f} s and drop "
+          f"{drop_after:.2f} s into the silence (keepalive_ms 900), reconnected")
 
 
 def case_client_errors(glovekitd, cli, tmp):
@@ -1003,7 +1123,7 @@ def case_client_errors(glovekitd, cli, tmp):
     print("ok: " + ", ".join(seen))
 
 
-CASES = {"client_errors": case_client_errors, "unix": case_unix, "poses": case_poses, "ended": case_ended, "requests": case_requests, "tcp": case_tcp, "refusals": case_refusals,
+CASES = {"client_errors": case_client_errors, "fake_service": case_fake_service, "unix": case_unix, "poses": case_poses, "ended": case_ended, "requests": case_requests, "tcp": case_tcp, "refusals": case_refusals,
          "daemon": case_daemon, "clients": case_clients}
 
 

@@ -225,6 +225,28 @@ def request(request_id, op, args=b"", minor=MINOR):
     return struct.pack("<BBBIH", MAJOR, minor, REQUEST, request_id, op) + args
 
 
+def welcome(client_id=1, wants=WANT_FRAMES | WANT_EVENTS, sides=0x03, serials=("FAKE-L", "FAKE-R"),
+            library_version=(0 << 22) | (12 << 12) | 2, caps=0):
+    """A WELCOME of a service with both gloves present and streaming at 100 Hz."""
+    p = struct.pack("<BBBIIIIB", MAJOR, MINOR, WELCOME, MAGIC, client_id, library_version,
+                    wants, sides)
+    p += wstr("fake-service 1.0", 64) + wstr("sim://", 512)
+    for side in range(2):
+        p += bytes([1, 1])  # present, STREAMING
+        p += bytes([side]) + wstr(serials[side], 32)
+        p += struct.pack("<IIIIfff", 0x000C0002, 1, 1, 18, 100.0, 34.9, 156.9)
+    return p + struct.pack("<I", caps)
+
+
+def frame(side, index, sequence, device_time_us, t_ns, received_ns):
+    """A FRAME of 18 units at rest: gravity up, a field of 50 uT, identity orientations."""
+    p = struct.pack("<BBBBQIBqqq", MAJOR, MINOR, FRAME, side, index, sequence, UNITS,
+                    device_time_us, t_ns, received_ns)
+    unit = struct.pack("<9fI4f", 0.0, 0.0, 9.81, 0.0, 0.0, 0.0, 20.0, 0.0, -45.0, 1 << 6,
+                       1.0, 0.0, 0.0, 0.0)
+    return p + unit * UNITS
+
+
 def glove_info(r, what):
     return {"side": r.enum({0, 1}, what + ".side"), "serial": r.string(32, what + ".serial"),
             "firmware_version": r.u32(), "hardware_id": r.u32(), "protocol_version": r.u32(),
