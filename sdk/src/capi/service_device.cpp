@@ -52,6 +52,13 @@ gk_result ask(const char *function, const gk_device *device, std::uint16_t op,
   return GK_OK;
 }
 
+/// GK_OK when a successful REPLY carries its operation's result, else a PROTOCOL error (a
+/// zeroed payload must not pass for the service's answer).
+gk_result check_payload(const char *function, const Reply &reply) {
+  if (reply.has_payload) return GK_OK;
+  return failf(GK_ERROR_PROTOCOL, "{}: the service's reply carries no result", function);
+}
+
 /// A REQUEST whose REPLY carries a T (@p member picks it from the payload), copied to @p out
 /// (struct_size rule: the caller's prefix). Check @p out first.
 template <typename T, typename Member>
@@ -59,9 +66,7 @@ gk_result ask_out(const char *function, const gk_device *device, std::uint16_t o
                   const gk_svc_request_args &args, T *out, Member member) {
   const Reply reply = client_of(device).call(op, args);
   if (reply.result != GK_OK) return service_failure(function, reply);
-  if (!reply.has_payload) {
-    return failf(GK_ERROR_PROTOCOL, "{}: the service's reply carries no result", function);
-  }
+  if (gk_result r = check_payload(function, reply); r != GK_OK) return r;
   T full = member(reply.body->payload);
   full.struct_size = static_cast<std::uint32_t>(sizeof(T));
   copy_out(out, full);
@@ -369,6 +374,7 @@ gk_result device_get_angle_convention(const gk_device *device,
   }
   const Reply reply = client_of(device).call(GK_SVC_OP_GET_ANGLE_CONVENTION, no_args());
   if (reply.result != GK_OK) return service_failure(fn, reply);
+  if (gk_result r = check_payload(fn, reply); r != GK_OK) return r;
   *out_convention = static_cast<gk_angle_convention>(reply.body->payload.value);
   return GK_OK;
 }
@@ -379,6 +385,7 @@ gk_result device_get_limit_mode(const gk_device *device, gk_limit_mode *out_mode
   if (out_mode == nullptr) return failf(GK_ERROR_INVALID_ARGUMENT, "{}: out_mode is NULL", fn);
   const Reply reply = client_of(device).call(GK_SVC_OP_GET_LIMIT_MODE, no_args());
   if (reply.result != GK_OK) return service_failure(fn, reply);
+  if (gk_result r = check_payload(fn, reply); r != GK_OK) return r;
   *out_mode = static_cast<gk_limit_mode>(reply.body->payload.value);
   return GK_OK;
 }
@@ -409,6 +416,7 @@ gk_result device_get_joint_limit(const gk_device *device, gk_angle_convention co
   args.dof = dof;
   const Reply reply = client_of(device).call(GK_SVC_OP_GET_JOINT_LIMIT, args);
   if (reply.result != GK_OK) return service_failure(fn, reply);
+  if (gk_result r = check_payload(fn, reply); r != GK_OK) return r;
   *out_lower_rad = reply.body->payload.limit.lower_rad;
   *out_upper_rad = reply.body->payload.limit.upper_rad;
   return GK_OK;

@@ -712,6 +712,12 @@ Reply Client::call(std::uint16_t operation, const gk_svc_request_args &args,
   }
   std::unique_ptr<Reply> reply = std::move(replies_[id]);
   replies_.erase(id);
+  if (reply && reply->body && reply->body->op != operation) {
+    // The payload is decoded by the REPLY's operation: another one's would be read as this
+    // call's out-struct (docs/service-protocol.md: REPLY.op is the REQUEST's).
+    util::raise(util::Errc::protocol, "{} answered {} with a REPLY of {}", uri_.describe(),
+                gk_svc_op_string(operation), gk_svc_op_string(reply->body->op));
+  }
   if (reply) return std::move(*reply);
   if (!sent || connection_ != connection) {
     util::raise(util::Errc::disconnected, "{} went away before it answered", uri_.describe());
