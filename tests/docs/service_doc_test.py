@@ -930,8 +930,9 @@ class FakeWelcomer:
     """A service written from the page: WELCOMEs every client, sends it `frames` FRAMEs of the
     left glove at 100 Hz, then falls silent; records every packet each connection sends."""
 
-    def __init__(self, path, frames):
+    def __init__(self, path, frames, replies=None):
         import threading
+        self.replies = replies or {}  # op -> function(request_id) -> REPLY packet
         self.listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         self.listener.bind(path)
         self.listener.listen(8)
@@ -976,6 +977,9 @@ class FakeWelcomer:
                     # Settings succeed without a payload; anything else is GK_ERROR_BAD_STATE
                     # (-8) with a message, which the client must take as the call's failure.
                     request_id, op = struct.unpack("<IH", packet[3:9])
+                    if op in self.replies:
+                        c.sendall(w.frame_packet(self.replies[op](request_id)))
+                        continue
                     setting = op in (18, 20, 22, 24, 26)
                     reply = struct.pack("<BBBIHi", w.MAJOR, w.MINOR, w.REPLY, request_id, op,
                                         0 if setting else -8)
@@ -1039,6 +1043,62 @@ def case_fake_service(glovekitd, cli, tmp):
     check(again, f"no reconnection after the drop: {log}")
     print(f"ok: 30 FRAMEs of the page's layout read; PING {ping_after:.2f} s and drop "
           f"{drop_after:.2f} s into the silence (keepalive_ms 900), reconnected")
+
+
+def case_hostile_replies(glovekitd, cli, tmp):
+    """The C API over service:// against a service whose REPLYs decode but lie: a REPLY of
+    another operation, a success without the result. Each must be GK_ERROR_PROTOCOL, never a
+    value read from the wrong or a zeroed payload."""
+    import ctypes
+    lib = ctypes.CDLL(os.environ["GLOVEKIT_LIBRARY"])
+    lib.gk_device_open.argtypes = [ctypes.POINTER(ctypes.c_void_p), ctypes.c_char_p]
+    lib.gk_device_close.argtypes = [ctypes.c_void_p]
+    lib.gk_device_get_angle_convention.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_int)]
+    lib.gk_device_get_joint_limit.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_uint32,
+                                              ctypes.POINTER(ctypes.c_float),
+                                              ctypes.POINTER(ctypes.c_float)]
+    lib.gk_last_error_message.restype = ctypes.c_char_p
+    GK_ERROR_PROTOCOL = -9
+    lib.gk_init.argtypes = [ctypes.c_void_p]
+    check(lib.gk_init(None) == 0, f"gk_init: {lib.gk_last_error_message()}")
+
+    def reply(request_id, op, payload):
+        p = struct.pack("<BBBIHi", w.MAJOR, w.MINOR, w.REPLY, request_id, op, 0) + w.wstr("", 512)
+        return p + (b"\x01" + payload if payload is not None else b"\x00")
+    path = os.path.join(tmp, "liar.sock")
+    fake = FakeWelcomer(path, frames=0, replies={
+        # GET_ANGLE_CONVENTION (23): success, has_payload 0.
+        23: lambda rid: reply(rid, 23, None),
+        # GET_JOINT_LIMIT (27): answered as GET_LIMIT_MODE (25) with its one-byte payload.
+        27: lambda rid: reply(rid, 25, b"\x01"),
+        # GET_LIMIT_MODE (25): the right answer, MEASURE (1): the fake is believed when right.
+        25: lambda rid: reply(rid, 25, b"\x01")})
+    dev = ctypes.c_void_p()
+    try:
+        r = lib.gk_device_open(ctypes.byref(dev), f"service://?socket={path}".encode())
+        check(r == 0, f"gk_device_open of the fake: {r} {lib.gk_last_error_message()}")
+        mode = ctypes.c_int(-1)
+        lib.gk_device_get_limit_mode.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_int)]
+        r = lib.gk_device_get_limit_mode(dev, ctypes.byref(mode))
+        check(r == 0 and mode.value == 1, f"GET_LIMIT_MODE answered right: {r} {mode.value}")
+        convention = ctypes.c_int(7)
+        r = lib.gk_device_get_angle_convention(dev, ctypes.byref(convention))
+        msg = lib.gk_last_error_message().decode()
+        check(r == GK_ERROR_PROTOCOL and convention.value == 7,
+              f"a success without its result: {r} (convention {convention.value}): {msg}")
+        lower, upper = ctypes.c_float(5.0), ctypes.c_float(5.0)
+        r = lib.gk_device_get_joint_limit(dev, 0, 2, ctypes.byref(lower), ctypes.byref(upper))
+        msg2 = lib.gk_last_error_message().decode()
+        check(r == GK_ERROR_PROTOCOL and lower.value == 5.0 and upper.value == 5.0,
+              f"a REPLY of GET_LIMIT_MODE to GET_JOINT_LIMIT: {r} ([{lower.value}, "
+              f"{upper.value}]): {msg2}")
+    finally:
+        if dev:
+            lib.gk_device_close(dev)
+        lib.gk_shutdown()
+        fake.stop()
+    print(f"ok: GK_ERROR_PROTOCOL for a result-less success ({msg!r}) and for another "
+          f"operation's REPLY ({msg2!r})")
 
 
 def case_client_errors(glovekitd, cli, tmp):
@@ -1123,7 +1183,7 @@ def case_client_errors(glovekitd, cli, tmp):
     print("ok: " + ", ".join(seen))
 
 
-CASES = {"client_errors": case_client_errors, "fake_service": case_fake_service, "unix": case_unix, "poses": case_poses, "ended": case_ended, "requests": case_requests, "tcp": case_tcp, "refusals": case_refusals,
+CASES = {"client_errors": case_client_errors, "hostile_replies": case_hostile_replies, "fake_service": case_fake_service, "unix": case_unix, "poses": case_poses, "ended": case_ended, "requests": case_requests, "tcp": case_tcp, "refusals": case_refusals,
          "daemon": case_daemon, "clients": case_clients}
 
 
