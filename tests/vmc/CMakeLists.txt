@@ -38,7 +38,7 @@ set_tests_properties(eval.vmc_device_rate PROPERTIES LABELS "eval" TIMEOUT 180)
 # wearer's forward and rest poses, and glovekitd --vmc's rate, from the raw UDP datagrams with an
 # OSC 1.0 decoder of the test's own (stdlib): what liblo's unpacking hides from the judge above.
 if(TARGET glovekit_cli AND TARGET glovekitd)
-  foreach(name IN ITEMS datagrams service_rate)
+  foreach(name IN ITEMS datagrams service_rate service_calibrates)
     add_test(NAME vmc.doc_${name}
              COMMAND ${GK_VMC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/vmc_doc_test.py
                      $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekitd> ${name})

@@ -9,7 +9,7 @@ bundles, so it cannot see what this checks: each datagram an OSC bundle with the
 bundles (T, OK and at most 13 bones; T and at most 5 bones) with one T, no Root by default; the
 signs of the simulated wearer's forward pose and rest pose; and the rate of glovekitd's --vmc.
 
-    vmc_doc_test.py GLOVEKIT GLOVEKITD CASE      CASE: datagrams, service_rate
+    vmc_doc_test.py GLOVEKIT GLOVEKITD CASE   CASE: datagrams, service_rate, service_calibrates
 """
 import math
 import os
@@ -111,7 +111,7 @@ class Receiver:
 def poses_of(datagrams):
     """Datagrams -> poses: each (side, T, arrival, {bone: (p, q_xyzw)}, ok args), checking the
     bundle layout of docs/vmc.md "What is sent"."""
-    poses, open_pose = [], None
+    poses, open_poses = [], {}
     for arrival, data in datagrams:
         check(len(data) <= MAX_BUNDLE_BYTES, f"a datagram of {len(data)} bytes (at most 1200)")
         timetag, elements = osc_bundle(data)
@@ -136,25 +136,26 @@ def poses_of(datagrams):
         sides = {name[:4] if name.startswith("Left") else name[:5] for name in bones}
         check(len(sides) <= 1, f"one bundle with bones of both sides: {sorted(bones)}")
         check(t > 0, f"/VMC/Ext/T {t}: not seconds since the sender was made")
+        side = sides.pop() if sides else None
         if ok is not None:  # the first bundle of a side's pose
             check(len(bones) <= 13, f"first bundle with {len(bones)} bones (at most 13)")
             check(ok[2][3] == 0 or len(bones) == 13,
                   f"a tracked pose's first bundle with {len(bones)} bones, not 13")
-            open_pose = {"T": t, "arrival": arrival, "bones": dict(bones), "ok": ok[2],
-                         "side": sides.pop() if sides else None, "bundles": 1}
-            poses.append(open_pose)
+            pose = {"T": t, "arrival": arrival, "bones": dict(bones), "ok": ok[2], "side": side,
+                    "bundles": 1}
+            poses.append(pose)
+            open_poses[side] = pose
         else:
-            check(open_pose is not None and open_pose["T"] == t and open_pose["bundles"] == 1,
-                  f"a second bundle (T {t}) that follows no first bundle of that T")
+            # The sides are sent from their own pose callbacks, so their bundles may interleave:
+            # a second bundle belongs to the open pose of its side (its bones name it).
+            pose = open_poses.pop(side, None)
+            check(pose is not None and pose["T"] == t,
+                  f"a second bundle ({side}, T {t}) that follows no first bundle of that T")
             check(len(bones) <= 5, f"second bundle with {len(bones)} bones (at most 5)")
-            check(open_pose["ok"][3] == 0 or len(bones) == 5,
+            check(pose["ok"][3] == 0 or len(bones) == 5,
                   f"a tracked pose's second bundle with {len(bones)} bones, not 5")
-            side = sides.pop() if sides else None
-            check(open_pose["side"] in (None, side) or side is None,
-                  "the two bundles of one pose name different sides")
-            open_pose["side"] = open_pose["side"] or side
-            open_pose["bones"].update(bones)
-            open_pose["bundles"] = 2
+            pose["bones"].update(bones)
+            pose["bundles"] = 2
     return poses
 
 
@@ -164,6 +165,22 @@ def rotate(q_xyzw, v):
     tx, ty, tz = 2 * (y * v[2] - z * v[1]), 2 * (z * v[0] - x * v[2]), 2 * (x * v[1] - y * v[0])
     return (v[0] + w * tx + (y * tz - z * ty), v[1] + w * ty + (z * tx - x * tz),
             v[2] + w * tz + (x * ty - y * tx))
+
+
+def check_forward(side, bones):
+    """The arm straight forward (the end of the pose calibration's forward hold)."""
+    # In Unity's axes (+X right, +Y up, +Z forward) the T-pose upper arm points out to its
+    # side: +X for the right arm, -X for the left.
+    out = (1.0, 0.0, 0.0) if side == "Right" else (-1.0, 0.0, 0.0)
+    fwd = rotate(bones[side + "UpperArm"][1], out)
+    check(fwd[2] > 0.9, f"{side}UpperArm at the end of the forward hold points {fwd} in "
+          f"Unity axes, not forward (+Z)")
+    # docs/vmc.md: the right arm forward is 90 degrees about Unity -Y, the left about +Y.
+    x, y, z, w = bones[side + "UpperArm"][1]
+    axis_y = y * (1 if w >= 0 else -1)
+    check((axis_y < -0.6) if side == "Right" else (axis_y > 0.6),
+          f"{side}UpperArm forward: q = {bones[side + 'UpperArm'][1]}, expected 90 deg "
+          f"about {'-' if side == 'Right' else '+'}Y")
 
 
 def run(cmd, env, timeout=120):
@@ -203,21 +220,13 @@ def case_datagrams(glovekit, glovekitd, tmp):
         by_side[q["side"]].append(q)
     for side, qs in by_side.items():
         check(len(qs) > 50, f"{len(qs)} {side} poses")
+        # Non-decreasing: float32 seconds, so poses of sim://?realtime=0, whose t_ns may be 1 ns
+        # apart, can share one T (docs/vmc.md "What is sent").
         for a, b in zip(qs, qs[1:]):
-            check(b["T"] > a["T"], f"{side}: /VMC/Ext/T {a['T']} then {b['T']}")
-        # In Unity's axes (+X right, +Y up, +Z forward) the T-pose upper arm points out to its
-        # side: +X for the right arm, -X for the left.
+            check(b["T"] >= a["T"], f"{side}: /VMC/Ext/T {a['T']} then {b['T']}")
+        check_forward(side, qs[0]["bones"])
         out = (1.0, 0.0, 0.0) if side == "Right" else (-1.0, 0.0, 0.0)
-        first, last = qs[0]["bones"], qs[-1]["bones"]
-        fwd = rotate(first[side + "UpperArm"][1], out)
-        check(fwd[2] > 0.9, f"{side}UpperArm at the end of the forward hold points {fwd} in "
-              f"Unity axes, not forward (+Z)")
-        # docs/vmc.md: the right arm forward is 90 degrees about Unity -Y, the left about +Y.
-        x, y, z, w = first[side + "UpperArm"][1]
-        axis_y = y * (1 if w >= 0 else -1)
-        check((axis_y < -0.6) if side == "Right" else (axis_y > 0.6),
-              f"{side}UpperArm forward: q = {first[side + 'UpperArm'][1]}, expected 90 deg "
-              f"about {'-' if side == 'Right' else '+'}Y")
+        last = qs[-1]["bones"]
         down = rotate(last[side + "UpperArm"][1], out)
         check(down[1] < -0.9, f"{side}UpperArm in the rest pose points {down}, not down (-Y)")
         # The rest pose's fingers are curled (flexion 0.25 rad at the MCP): a negative rotation
@@ -270,10 +279,39 @@ def case_service_rate(glovekit, glovekitd, tmp):
     print("ok: glovekitd --vmc sends every pose of both gloves at the device rate")
 
 
+def case_service_calibrates(glovekit, glovekitd, tmp):
+    """glovekitd --vmc without a stored pose calibration starts one that applies itself once
+    the wearer held the N-pose and the forward pose (docs/service.md "VMC"); faster than real
+    time here. Its first poses are the end of the forward hold."""
+    env = dict(os.environ, GLOVEKIT_CONFIG_DIR=os.path.join(tmp, "config"),
+               XDG_RUNTIME_DIR=os.path.join(tmp, "run"))
+    os.makedirs(env["XDG_RUNTIME_DIR"], mode=0o700)
+    rx = Receiver()
+    d = subprocess.Popen([glovekitd, "--foreground", "--device", "sim://?realtime=0&frames=2000",
+                          "--vmc", f"127.0.0.1:{rx.port}"], stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True, env=env)
+    try:
+        deadline = time.monotonic() + 30
+        while len(rx.datagrams) < 40 and time.monotonic() < deadline and d.poll() is None:
+            time.sleep(0.05)
+    finally:
+        d.terminate()
+        log = d.communicate(timeout=15)[0]
+    rx.stop()
+    poses = poses_of(rx.datagrams)
+    for side in ("Left", "Right"):
+        qs = [q for q in poses if q["side"] == side]
+        check(qs, f"no {side} pose from glovekitd --vmc without a stored calibration: {log}")
+        check_forward(side, qs[0]["bones"])
+    print(f"ok: glovekitd --vmc calibrated by itself; {len(poses)} poses, the first of each "
+          f"side with its arm forward")
+
+
 def main():
     glovekit, glovekitd, name = sys.argv[1], sys.argv[2], sys.argv[3]
     with tempfile.TemporaryDirectory(prefix="gk-vmcdoc-") as tmp:
-        {"datagrams": case_datagrams, "service_rate": case_service_rate}[name](
+        {"datagrams": case_datagrams, "service_rate": case_service_rate,
+         "service_calibrates": case_service_calibrates}[name](
             glovekit, glovekitd, tmp)
 
 
