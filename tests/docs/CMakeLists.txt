@@ -52,7 +52,7 @@ if(TARGET glovekit_cli)
                        ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
   if(TARGET glovekitd)
     foreach(name IN ITEMS unix poses ended requests tcp refusals daemon clients client_errors
-                          fake_service hostile_replies)
+                          fake_service hostile_replies one_side)
       add_test(NAME docs.service_${name}
                COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/service_doc_test.py
                        $<TARGET_FILE:glovekitd> $<TARGET_FILE:glovekit_cli> ${name})

@@ -513,6 +513,34 @@ def case_requests(glovekitd, cli, tmp):
           "SETTING_CHANGED and RECORDING_* EVENTs to the other client")
 
 
+# ---- one_side -----------------------------------------------------------------------------------
+def case_one_side(glovekitd, cli, tmp):
+    """A device with the left glove only: WELCOME's right side state is "not present" with its
+    glove info all zero but its side, link_state 0; no frame of the right side."""
+    svc = Service(glovekitd, tmp, device="sim://?side=left")
+    try:
+        conn = Conn.unix(svc.socket_path)
+        welcome = handshake(conn, wants=w.WANT_FRAMES, sides=0x03)
+        left, right = welcome["side"]
+        check(left["present"] and left["info"]["side"] == 0, f"left side state {left}")
+        zero = {"side": 1, "serial": "", "firmware_version": 0, "hardware_id": 0,
+                "protocol_version": 0, "unit_count": 0, "rate_hz": 0.0,
+                "gyro_range_rad_s": 0.0, "accel_range_m_s2": 0.0}
+        check(not right["present"] and right["link_state"] == 0 and right["info"] == zero,
+              f"absent right glove's side state {right}")
+        for _ in range(30):
+            f = conn.until("FRAME")
+            check(f["side"] == 0, "a FRAME of the absent right glove")
+        reply, _ = ask(conn, 1, 1, bytes([1]), expect_ok=False)
+        check(reply["result"] < 0 and reply["message"] and not reply["has_payload"],
+              f"GET_GLOVE_INFO of the absent glove: {reply}")
+    finally:
+        code = svc.stop()
+    check(code == 0, f"exit {code}")
+    print(f"ok: absent side state all zero; 30 FRAMEs of the left only; GET_GLOVE_INFO right: "
+          f"{reply['result']} {reply['message']!r}")
+
+
 # ---- ended --------------------------------------------------------------------------------------
 def case_ended(glovekitd, cli, tmp):
     """A finite source ends with LINK_STATE ENDED; the service goes on serving requests. Each
@@ -1183,7 +1211,7 @@ def case_client_errors(glovekitd, cli, tmp):
     print("ok: " + ", ".join(seen))
 
 
-CASES = {"client_errors": case_client_errors, "hostile_replies": case_hostile_replies, "fake_service": case_fake_service, "unix": case_unix, "poses": case_poses, "ended": case_ended, "requests": case_requests, "tcp": case_tcp, "refusals": case_refusals,
+CASES = {"client_errors": case_client_errors, "hostile_replies": case_hostile_replies, "fake_service": case_fake_service, "unix": case_unix, "poses": case_poses, "ended": case_ended, "one_side": case_one_side, "requests": case_requests, "tcp": case_tcp, "refusals": case_refusals,
          "daemon": case_daemon, "clients": case_clients}
 
 
