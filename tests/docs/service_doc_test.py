@@ -299,7 +299,8 @@ def case_unix(glovekitd, cli, tmp):
         w2 = handshake(other, wants=0, sides=0, name="second")
         check(w2["client_id"] != welcome["client_id"], "two clients with one client_id")
         ev = conn.until("EVENT")
-        check(ev["kind"] == 1 and ev["client_id"] == w2["client_id"], f"EVENT {ev}")
+        check(ev["kind"] == 1 and ev["client_id"] == w2["client_id"] and "second" in ev["text"],
+              f"EVENT {ev}: not CLIENT_CONNECTED of \"second\"")
         other.close()
         ev = conn.until("EVENT")
         check(ev["kind"] == 2 and ev["client_id"] == w2["client_id"], f"EVENT {ev}")
@@ -696,7 +697,16 @@ def case_refusals(glovekitd, cli, tmp):
             handshake(c, wants=0)
             text = expect_bye(c, packet, what, raw=raw)
             check(text, f"{what}: BYE without a reason")
+            results.append(text)
+            if what in ("trailing bytes", "bad enum", "unknown op"):
+                # docs/service.md: the decoder's reason with the field and its offset.
+                check("offset" in text and "GK_SVC_ERR_" in text, f"{what}: BYE text {text!r}")
+        del results[-7:]
         results.append("BYE PROTOCOL_ERROR x7")
+        # Fewer than 7 decoded bytes (header + CRC): a COBS refusal, so MALFORMED.
+        reason, text = refused(Conn.unix(path), b"\x00" + w.cobs_encode(b"\x01\x02\x01\x05\x06\x07")
+                               + b"\x00", raw=True)
+        check(reason == "MALFORMED" and "COBS" in text, f"6-byte frame: REFUSED {reason}: {text}")
         # FULL: --max-clients 2.
         a, b = Conn.unix(path), Conn.unix(path)
         handshake(a, wants=0)
