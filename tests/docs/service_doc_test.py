@@ -607,6 +607,12 @@ def case_tcp(glovekitd, cli, tmp):
         check(welcome["caps"] & w.CAP_RING == 0, "RING granted over TCP")
         f = conn.until("FRAME")
         check(f["side"] == 0, "a FRAME of the right side to a left-only client")
+        # A path from a TCP client is taken as from a local one (docs/service.md "Requests and
+        # events": the token makes it the service's user).
+        path = os.path.join(tmp, "tcp.gkrec")
+        ask(conn, 1, 16, w.wstr(path, 1024))
+        ask(conn, 2, 17)
+        check(os.path.exists(path), "RECORD_START over TCP wrote nothing")
         conn.close()
         wrong = bytes(b ^ 0x5A for b in token)
         for what, tok in (("wrong token", wrong), ("no token", None)):
