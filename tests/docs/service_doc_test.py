@@ -632,8 +632,20 @@ def case_tcp(glovekitd, cli, tmp):
           re.search(r'"doc-client" \(pid \d+ uid \d+\) welcomed: nothing of both sides', log),
           "the log's welcome lines do not name the peer and the subscription:\n" + log)
     check(code == 0, f"exit {code}")
+    # "To revoke every remote client, delete the file and restart the service."
+    os.unlink(token_path)
+    svc = Service(glovekitd, tmp, extra=["--listen", "127.0.0.1:0"])
+    try:
+        fresh = open(token_path, "rb").read()
+        check(fresh != text and len(fresh) == 65, "the restarted service kept the old token")
+        reason, _ = refused(Conn.tcp(svc.ports[0]), w.hello(token=token))
+        check(reason == "TOKEN", f"the revoked token: REFUSED {reason}")
+        handshake(Conn.tcp(svc.ports[0]), token=bytes.fromhex(fresh[:64].decode()), wants=0)
+    finally:
+        svc.stop()
     print(f"ok: token file 0600 in a 0700 directory, WELCOME over TCP with the token, "
-          f"REFUSED TOKEN for a wrong one and none, no token bytes in replies or the log")
+          f"REFUSED TOKEN for a wrong one and none, no token bytes in replies or the log, "
+          f"revoked by deleting the file")
 
 
 # ---- refusals -----------------------------------------------------------------------------------
@@ -901,6 +913,11 @@ def case_clients(glovekitd, cli, tmp):
         rows = [line.split()[0] for line in p.stdout.splitlines() if "://" in line]
         check(p.returncode == 0 and rows[:2] == ["service:///left", "service:///right"],
               f"glovekit list with the service: {p.stdout} {p.stderr}")
+        p = run([cli, "list", "--json"], env)
+        import json
+        uris = [d["uri"] for d in json.loads(p.stdout)["devices"]]
+        check(uris[:2] == ["service:///left", "service:///right"] and "sim://" in uris,
+              f"glovekit list --json with the service: {uris}")
         p = run([cli, "stream", "--frames", "10", "--no-table"], env)
         check(p.returncode == 0 and "using the GloveKit service at service://?socket=" in
               p.stderr, f"auto:// with the service: {p.returncode} {p.stderr}")
