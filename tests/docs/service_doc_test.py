@@ -344,6 +344,13 @@ def case_poses(glovekitd, cli, tmp):
             check(p["size"] == 3 + 1505, f"POSE of {p['size']} bytes, the page says 3 + 1505")
             check(p["motion_flags"] & ~0x03 == 0, f"motion.flags {p['motion_flags']:#x}")
             check(p["rates_known"] >> 28 == 0, f"rates_known {p['rates_known']:#x}")
+            # Bit sets as they are: 27 angles, 18 units, the 4 gk_pose_flag bits.
+            for key, bits in (("dof_valid", 27), ("dof_at_limit", 27), ("dof_beyond_limit", 27),
+                              ("measured_units", 18), ("flags", 4)):
+                check(p[key] >> bits == 0, f"POSE.{key} {p[key]:#x}: bits past {bits}")
+            check(p["measured_units"] == (1 << 18) - 1, "sim:// measures every unit")
+            check(all(math.isfinite(a) and abs(a) <= 2 * math.pi for a in p["joint_angles_rad"]),
+                  f"joint angles {p['joint_angles_rad']} rad")
             for j, joint in enumerate(p["joints"]):
                 check(joint["valid"] in (0, 1), f"joint {j} valid {joint['valid']}")
                 if joint["valid"]:
