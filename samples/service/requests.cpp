@@ -246,6 +246,17 @@ void Server::run_request(Job &job) {
   // The EVENT a successful change makes (kind 0: none), told to the other clients.
   uint32_t event = 0;
   std::string event_text;
+  // A path travels as the client wrote it, for the service's machine: a relative one would be
+  // taken from glovekitd's working directory (/ under systemd), never where the client meant.
+  // The SDK's client makes it absolute first (docs/transports.md); a raw client must too.
+  std::string own_error;
+  auto relative_path = [&] {
+    if (a.text[0] == '\0' || a.text[0] == '/') return false;
+    result = GK_ERROR_INVALID_ARGUMENT;
+    own_error = fmt::format("{}: '{}' is not an absolute path on the service's machine",
+                            gk_svc_op_string(q.op), a.text);
+    return true;
+  };
   auto payload = [&r](auto &member) {
     member = {};
     member.struct_size = sizeof member;
@@ -313,21 +324,25 @@ void Server::run_request(Job &job) {
       result = gk_calibration_get_info(device_, side, &r.payload.calibration_info);
       break;
     case GK_SVC_OP_CALIB_SAVE:
+      if (relative_path()) break;
       result = gk_calibration_save(device_, dir_or_null(a.text));
       event = GK_SVC_EVENT_CALIBRATION_SAVED;
       event_text = a.text[0] ? fmt::format("calibration saved to {}", a.text) : "calibration saved";
       break;
     case GK_SVC_OP_CALIB_LOAD:
+      if (relative_path()) break;
       result = gk_calibration_load(device_, dir_or_null(a.text));
       event = GK_SVC_EVENT_CALIBRATION_LOADED;
       event_text = "calibration loaded";
       break;
     case GK_SVC_OP_CALIB_RESET:
+      if (relative_path()) break;
       result = gk_calibration_reset(device_, dir_or_null(a.text));
       event = GK_SVC_EVENT_CALIBRATION_RESET;
       event_text = "calibration reset to factory";
       break;
     case GK_SVC_OP_RECORD_START:
+      if (relative_path()) break;
       result = gk_device_record_start(device_, a.text);
       event = GK_SVC_EVENT_RECORDING_STARTED;
       event_text = a.text;
@@ -422,7 +437,8 @@ void Server::run_request(Job &job) {
   }
   r.result = result;
   if (result != GK_OK) {
-    wire::copy_text(r.message, sizeof r.message, gk_last_error_message());
+    wire::copy_text(r.message, sizeof r.message,
+                    own_error.empty() ? gk_last_error_message() : own_error.c_str());
     // A failed getter has nothing to give; CALIB_FINISH's report says why it was refused.
     if (!(q.op == GK_SVC_OP_CALIB_FINISH && result == GK_ERROR_CALIBRATION_FAILED))
       r.has_payload = 0;
