@@ -512,6 +512,13 @@ def case_requests(glovekitd, cli, tmp):
         ev = watcher.until("EVENT")
         check(w.EVENT_KINDS[ev["kind"]] == "RECORDING_STOPPED", f"EVENT {ev}")
         check(os.path.getsize(path) > 1000, "the recording is (nearly) empty")
+        # A relative path names no place on the service's machine: refused, nothing written in
+        # the service's working directory.
+        for rid, op, rel in ((15, 13, "rel-dir"), (16, 16, "rel.gkrec")):
+            reply, _ = ask(conn, rid, op, w.wstr(rel, 1024), expect_ok=False)
+            check(reply["result"] == -2 and "absolute" in reply["message"],
+                  f"op {op} with the relative path {rel!r}: {reply}")
+            check(not os.path.exists(os.path.join(tmp, rel)), f"{rel} written")
         conn.close()
         watcher.close()
     finally:
@@ -1085,7 +1092,9 @@ def case_fake_service(glovekitd, cli, tmp):
               f"30 FRAMEs of the page's layout: exit {p.returncode}: {p.stdout} {p.stderr}")
         # keepalive_ms 900: a PING after 300 ms of silence, the connection dropped after 900 ms
         # without a PONG, then a new connection (a new HELLO).
-        fake.log.clear()
+        # The first run's connection may still log its EOF: count only the connections after.
+        time.sleep(0.2)
+        done_before = max(e[0] for e in fake.log)
         s = subprocess.Popen([cli, "stream", f"service:///left?socket={path}&keepalive_ms=900",
                               "--frames", "1000", "--no-table"], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env=env)
@@ -1094,7 +1103,8 @@ def case_fake_service(glovekitd, cli, tmp):
         s.communicate(timeout=15)
     finally:
         fake.stop()
-    log = list(fake.log)
+    log = [e for e in fake.log if e[0] > done_before]
+    check(log, "the keepalive run never connected")
     first = [e for e in log if e[0] == log[0][0]]
     check(first[0][2] == "HELLO", f"the client's first message: {first[0]}")
     silent = [e[1] for e in first if e[2] == "SILENT"]
