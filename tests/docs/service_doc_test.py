@@ -384,9 +384,12 @@ def case_poses(glovekitd, cli, tmp):
             name, m = conn.next(timeout=20)
             if name == "GAP":
                 check(m["side"] == 1 and m["stream"] == 1, f"GAP {m} to a right-poses client")
-                check(m["dropped"] > 0 and m["total_dropped"] >= m["dropped"], f"GAP {m}")
-                gap = m
                 total += m["dropped"]
+                # dropped: since the previous GAP of this side and stream; total: since the
+                # client connected (this client lost nothing before).
+                check(m["dropped"] > 0 and m["total_dropped"] == total, f"GAP {m}, {total} "
+                      f"dropped in all by the GAPs so far")
+                gap = m
             elif name == "POSE":
                 if gap is not None:
                     check(m["index"] == last + 1 + gap["dropped"],
@@ -692,12 +695,13 @@ def case_refusals(glovekitd, cli, tmp):
                                 ("PING first", w.ping(1, 2), False),
                                 ("bad magic", w.hello()[:3] + b"XXXX" + w.hello()[7:], False),
                                 ("wants bit 3", w.hello(wants=0x08), False),
+                                ("sides bit 2", w.hello(sides=0x04), False),
                                 ("has_token 2", w.hello()[:12] + b"\x02" + w.hello()[13:],
                                  False),
                                 ("trailing bytes", w.hello() + b"\x00", False)):
             reason, text = refused(Conn.unix(path), data, raw=raw)
             check(reason == "MALFORMED", f"{what}: REFUSED {reason}: {text}")
-        results.append("MALFORMED x6")
+        results.append("MALFORMED x7")
         # An oversize frame as the first message: longer than GK_SVC_MAX_FRAME_BYTES.
         reason, text = refused(Conn.unix(path), b"\x00" + b"\x01" * 9000 + b"\x00", raw=True)
         check(reason == "MALFORMED", f"oversize first frame: REFUSED {reason}: {text}")
