@@ -696,12 +696,23 @@ def case_refusals(glovekitd, cli, tmp):
                                 ("bad magic", w.hello()[:3] + b"XXXX" + w.hello()[7:], False),
                                 ("wants bit 3", w.hello(wants=0x08), False),
                                 ("sides bit 2", w.hello(sides=0x04), False),
+                                # str(64): n = 65, a NUL inside, an overlong UTF-8 form.
+                                ("name of 64 characters", w.hello()[:45] + struct.pack("<H", 65)
+                                 + b"n" * 64 + b"\x00" + struct.pack("<I", 0), False),
+                                ("name with a NUL", w.hello()[:45] + b"\x04\x00a\x00b\x00"
+                                 + struct.pack("<I", 0), False),
+                                ("overlong UTF-8", w.hello()[:45] + b"\x04\x00\xc0\xafx\x00"
+                                 + struct.pack("<I", 0), False),
                                 ("has_token 2", w.hello()[:12] + b"\x02" + w.hello()[13:],
                                  False),
                                 ("trailing bytes", w.hello() + b"\x00", False)):
             reason, text = refused(Conn.unix(path), data, raw=raw)
             check(reason == "MALFORMED", f"{what}: REFUSED {reason}: {text}")
-        results.append("MALFORMED x7")
+        results.append("MALFORMED x10")
+        # ... and the longest name, 63 characters and the NUL, is welcomed.
+        c = Conn.unix(path)
+        handshake(c, name="n" * 63, wants=0)
+        c.close()
         # An oversize frame as the first message: longer than GK_SVC_MAX_FRAME_BYTES.
         reason, text = refused(Conn.unix(path), b"\x00" + b"\x01" * 9000 + b"\x00", raw=True)
         check(reason == "MALFORMED", f"oversize first frame: REFUSED {reason}: {text}")
