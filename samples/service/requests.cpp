@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstring>
 
 #include <fmt/format.h>
@@ -224,13 +225,53 @@ void Server::request_thread() {
     std::unique_ptr<Job> job;
     {
       std::unique_lock<std::mutex> lock(jobs_mu_);
-      jobs_cv_.wait(lock, [this] { return stopping_ || !jobs_.empty(); });
+      while (!stopping_ && jobs_.empty()) {
+        if (auto_run_kind_.load() == GK_CALIBRATION_NONE) {
+          jobs_cv_.wait(lock);
+        } else if (jobs_cv_.wait_for(lock, std::chrono::milliseconds(100)) ==
+                   std::cv_status::timeout) {
+          break;  // look at the AUTO_FINISH run
+        }
+      }
       if (stopping_) return;
-      job = std::move(jobs_.front());
-      jobs_.pop_front();
+      if (!jobs_.empty()) {
+        job = std::move(jobs_.front());
+        jobs_.pop_front();
+      }
     }
-    run_request(*job);
+    if (job) run_request(*job);
+    watch_auto_run();
   }
+}
+
+void Server::set_auto_run(uint32_t kind) {
+  {
+    std::lock_guard<std::mutex> lock(jobs_mu_);
+    auto_run_kind_ = kind;
+  }
+  jobs_cv_.notify_all();  // a request thread asleep without a timeout looks again
+}
+
+// An AUTO_FINISH run ends inside the engine (applied, or refused and started over), not through
+// a request, so no REPLY tells of it: once no side runs a calibration any more, every client
+// (the one that started it too) learns the outcome as CALIBRATION_FINISHED from the service.
+void Server::watch_auto_run() {
+  const uint32_t kind = auto_run_kind_.load();
+  if (kind == GK_CALIBRATION_NONE) return;
+  for (gk_side side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+    if (!gk_device_has_side(device_, side)) continue;
+    gk_calibration_status status = GK_CALIBRATION_STATUS_INIT;
+    if (gk_calibration_get_status(device_, side, &status) != GK_OK ||
+        status.kind != GK_CALIBRATION_NONE)
+      return;  // still running (or not readable now: look again)
+  }
+  set_auto_run(GK_CALIBRATION_NONE);
+  gk_calibration_report report = GK_CALIBRATION_REPORT_INIT;
+  const bool applied = gk_calibration_get_report(device_, &report) == GK_OK && report.ok != 0;
+  broadcast_event(GK_SVC_EVENT_CALIBRATION_FINISHED, GK_SVC_CLIENT_ID_SERVICE,
+                  applied ? GK_OK : GK_ERROR_CALIBRATION_FAILED,
+                  fmt::format("{} calibration {} (finished by itself)", kind_name(kind),
+                              applied ? "applied" : "refused"));
 }
 
 void Server::run_request(Job &job) {
@@ -288,6 +329,9 @@ void Server::run_request(Job &job) {
       break;
     case GK_SVC_OP_CALIB_START:
       result = gk_calibration_start(device_, static_cast<gk_calibration_kind>(a.kind), a.flags);
+      if (result == GK_OK)
+        set_auto_run((a.flags & GK_CALIBRATION_FLAG_AUTO_FINISH) ? uint32_t{a.kind}
+                                                                 : uint32_t{GK_CALIBRATION_NONE});
       event = GK_SVC_EVENT_CALIBRATION_STARTED;
       event_text = fmt::format("{} calibration started", kind_name(a.kind));
       break;
@@ -298,6 +342,8 @@ void Server::run_request(Job &job) {
     case GK_SVC_OP_CALIB_FINISH:
       payload(r.payload.calibration_report);
       result = gk_calibration_finish(device_, &r.payload.calibration_report);
+      if (result == GK_OK || result == GK_ERROR_CALIBRATION_FAILED)
+        set_auto_run(GK_CALIBRATION_NONE);
       // Applied or refused, the others learn of it (a refused run starts over).
       if (result == GK_OK || result == GK_ERROR_CALIBRATION_FAILED) {
         event = GK_SVC_EVENT_CALIBRATION_FINISHED;
@@ -307,6 +353,7 @@ void Server::run_request(Job &job) {
       break;
     case GK_SVC_OP_CALIB_CANCEL:
       result = gk_calibration_cancel(device_);
+      if (result == GK_OK) set_auto_run(GK_CALIBRATION_NONE);
       event = GK_SVC_EVENT_CALIBRATION_CANCELLED;
       event_text = "calibration cancelled";
       break;

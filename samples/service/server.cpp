@@ -323,6 +323,7 @@ std::string Server::start(int signal_fd) {
     }
     if (!has_pose) {
       r = gk_calibration_start(device_, GK_CALIBRATION_POSE, GK_CALIBRATION_FLAG_AUTO_FINISH);
+      if (r == GK_OK) set_auto_run(GK_CALIBRATION_POSE);
       logf(r == GK_OK ? LogLevel::info : LogLevel::warning,
            "no pose calibration stored: {} (hold the N-pose, then the forward pose)",
            r == GK_OK ? "running one, applied when done" : gk_last_error_message());

@@ -104,6 +104,8 @@ class Server {
 
   void request_thread();
   void run_request(Job &job);
+  void watch_auto_run();
+  void set_auto_run(uint32_t kind);
 
   Options options_;
   gk_device *device_ = nullptr;
@@ -135,6 +137,10 @@ class Server {
   std::deque<std::unique_ptr<Job>> jobs_;
   bool stopping_ = false;
   std::thread request_thread_;
+  // The kind of an AUTO_FINISH calibration run (a client's, or --vmc's pose calibration): the
+  // engine finishes it by itself, so the request thread looks every 100 ms whether it has and
+  // tells the end as CALIBRATION_FINISHED. GK_CALIBRATION_NONE: none. Written under jobs_mu_.
+  std::atomic<uint32_t> auto_run_kind_{GK_CALIBRATION_NONE};
 
   // The shared ring (docs/service-protocol.md "The ring"): one writer at a time under ring_mu_.
   int ring_fd_ = -1;
