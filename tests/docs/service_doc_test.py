@@ -96,6 +96,7 @@ class Conn:
         self.stream = w.Stream()
         self.pending = []
         self.closed = False
+        self.events = []  # every EVENT next() returned, whoever read past it
 
     @staticmethod
     def unix(path):
@@ -135,7 +136,10 @@ class Conn:
                 continue
             for packet in self.stream.feed(data):
                 self.pending.append(w.parse(packet))
-        return self.pending.pop(0)
+        m = self.pending.pop(0)
+        if m[0] == "EVENT":
+            self.events.append(m[1])
+        return m
 
     def until(self, name, timeout=5.0, seen=None):
         deadline = time.monotonic() + timeout
@@ -369,12 +373,16 @@ def case_poses(glovekitd, cli, tmp):
             check(b["index"] > a["index"] and b["t_ns"] > a["t_ns"], "POSEs out of order")
         check(poses[0]["motion_flags"] & 0x02, "the first POSE has no RESTART flag")
         check(any(p["motion_flags"] & 0x01 for p in poses), "no POSE with RATES")
-        kinds = [n for n in seen if n == "EVENT"]
+        # The run finished by itself in the engine: every client, the one that started it too,
+        # is told as CALIBRATION_FINISHED from the service (client 0), applied.
+        ev = watcher.until("EVENT", timeout=10)
+        check(w.EVENT_KINDS[ev["kind"]] == "CALIBRATION_FINISHED" and ev["client_id"] == 0
+              and ev["result"] == 0 and "applied" in ev["text"], f"the watcher: EVENT {ev}")
         # A client that stops reading: its queue fills, the service drops its poses and tells
         # it with a GAP before the next POSE of that side; the indices say the same count.
         last = poses[-1]["index"]
         while conn.pending:
-            name, m = conn.pending.pop(0)
+            name, m = conn.next()
             if name == "POSE":
                 last = m["index"]
         time.sleep(1.5)
@@ -399,6 +407,16 @@ def case_poses(glovekitd, cli, tmp):
                 last = m["index"]
         check(gap is not None, "no GAP after 1.5 s without reading a sim://?realtime=0 stream")
         watcher.close()
+        # The EVENT is queued behind the poses this client had not read yet.
+        deadline = time.monotonic() + 10
+        while not any(w.EVENT_KINDS[e["kind"]] == "CALIBRATION_FINISHED" for e in conn.events):
+            check(time.monotonic() < deadline, f"no CALIBRATION_FINISHED to the client that "
+                  f"started the run in 10 s: EVENTs {conn.events}")
+            conn.next(timeout=10)
+        finished = [e for e in conn.events if w.EVENT_KINDS[e["kind"]] == "CALIBRATION_FINISHED"]
+        check(len(finished) == 1 and finished[0]["client_id"] == 0 and finished[0]["result"] == 0,
+              f"the client that started the run: EVENTs {conn.events}")
+        kinds = conn.events
         # CALIB_INFO (12) of the right side after the calibration: has_pose.
         conn.send(w.request(2, 12, bytes([1])))
         reply = conn.until("REPLY")
