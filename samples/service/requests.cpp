@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstring>
 
 #include <fmt/format.h>
@@ -201,11 +202,18 @@ void Server::handle_hello(const std::shared_ptr<Client> &client) {
     client->active = true;
     flush_locked(*client);
   }
-  logf(LogLevel::info, "client {} \"{}\" ({}{}) welcomed{}: {}{}{} of {}", client->id, client->name,
-       client->tcp ? "tcp " : "", client->peer, ring ? " (shared ring)" : "",
-       (w.wants & GK_SVC_WANT_FRAMES) ? "frames " : "",
-       (w.wants & GK_SVC_WANT_POSES) ? "poses " : "",
-       (w.wants & GK_SVC_WANT_EVENTS) ? "events" : "",
+  // "frames, poses, events", or "nothing" for a client that only makes requests.
+  std::string wants;
+  for (auto [bit, name] :
+       {std::pair{GK_SVC_WANT_FRAMES, "frames"}, std::pair{GK_SVC_WANT_POSES, "poses"},
+        std::pair{GK_SVC_WANT_EVENTS, "events"}}) {
+    if ((w.wants & bit) == 0) continue;
+    if (!wants.empty()) wants += ", ";
+    wants += name;
+  }
+  if (wants.empty()) wants = "nothing";
+  logf(LogLevel::info, "client {} \"{}\" ({}{}) welcomed{}: {} of {}", client->id, client->name,
+       client->tcp ? "tcp " : "", client->peer, ring ? " (shared ring)" : "", wants,
        w.sides == GK_SVC_SIDES_ALL ? "both sides"
        : w.sides == 0              ? "no side"
                                    : side_name(w.sides == GK_SVC_SIDE_BIT(GK_SIDE_LEFT) ? 0 : 1));
@@ -217,13 +225,53 @@ void Server::request_thread() {
     std::unique_ptr<Job> job;
     {
       std::unique_lock<std::mutex> lock(jobs_mu_);
-      jobs_cv_.wait(lock, [this] { return stopping_ || !jobs_.empty(); });
+      while (!stopping_ && jobs_.empty()) {
+        if (auto_run_kind_.load() == GK_CALIBRATION_NONE) {
+          jobs_cv_.wait(lock);
+        } else if (jobs_cv_.wait_for(lock, std::chrono::milliseconds(100)) ==
+                   std::cv_status::timeout) {
+          break;  // look at the AUTO_FINISH run
+        }
+      }
       if (stopping_) return;
-      job = std::move(jobs_.front());
-      jobs_.pop_front();
+      if (!jobs_.empty()) {
+        job = std::move(jobs_.front());
+        jobs_.pop_front();
+      }
     }
-    run_request(*job);
+    if (job) run_request(*job);
+    watch_auto_run();
   }
+}
+
+void Server::set_auto_run(uint32_t kind) {
+  {
+    std::lock_guard<std::mutex> lock(jobs_mu_);
+    auto_run_kind_ = kind;
+  }
+  jobs_cv_.notify_all();  // a request thread asleep without a timeout looks again
+}
+
+// An AUTO_FINISH run ends inside the engine (applied, or refused and started over), not through
+// a request, so no REPLY tells of it: once no side runs a calibration any more, every client
+// (the one that started it too) learns the outcome as CALIBRATION_FINISHED from the service.
+void Server::watch_auto_run() {
+  const uint32_t kind = auto_run_kind_.load();
+  if (kind == GK_CALIBRATION_NONE) return;
+  for (gk_side side : {GK_SIDE_LEFT, GK_SIDE_RIGHT}) {
+    if (!gk_device_has_side(device_, side)) continue;
+    gk_calibration_status status = GK_CALIBRATION_STATUS_INIT;
+    if (gk_calibration_get_status(device_, side, &status) != GK_OK ||
+        status.kind != GK_CALIBRATION_NONE)
+      return;  // still running (or not readable now: look again)
+  }
+  set_auto_run(GK_CALIBRATION_NONE);
+  gk_calibration_report report = GK_CALIBRATION_REPORT_INIT;
+  const bool applied = gk_calibration_get_report(device_, &report) == GK_OK && report.ok != 0;
+  broadcast_event(GK_SVC_EVENT_CALIBRATION_FINISHED, GK_SVC_CLIENT_ID_SERVICE,
+                  applied ? GK_OK : GK_ERROR_CALIBRATION_FAILED,
+                  fmt::format("{} calibration {} (finished by itself)", kind_name(kind),
+                              applied ? "applied" : "refused"));
 }
 
 void Server::run_request(Job &job) {
@@ -239,6 +287,17 @@ void Server::run_request(Job &job) {
   // The EVENT a successful change makes (kind 0: none), told to the other clients.
   uint32_t event = 0;
   std::string event_text;
+  // A path travels as the client wrote it, for the service's machine: a relative one would be
+  // taken from glovekitd's working directory (/ under systemd), never where the client meant.
+  // The SDK's client makes it absolute first (docs/transports.md); a raw client must too.
+  std::string own_error;
+  auto relative_path = [&] {
+    if (a.text[0] == '\0' || a.text[0] == '/') return false;
+    result = GK_ERROR_INVALID_ARGUMENT;
+    own_error = fmt::format("{}: '{}' is not an absolute path on the service's machine",
+                            gk_svc_op_string(q.op), a.text);
+    return true;
+  };
   auto payload = [&r](auto &member) {
     member = {};
     member.struct_size = sizeof member;
@@ -270,6 +329,9 @@ void Server::run_request(Job &job) {
       break;
     case GK_SVC_OP_CALIB_START:
       result = gk_calibration_start(device_, static_cast<gk_calibration_kind>(a.kind), a.flags);
+      if (result == GK_OK)
+        set_auto_run((a.flags & GK_CALIBRATION_FLAG_AUTO_FINISH) ? uint32_t{a.kind}
+                                                                 : uint32_t{GK_CALIBRATION_NONE});
       event = GK_SVC_EVENT_CALIBRATION_STARTED;
       event_text = fmt::format("{} calibration started", kind_name(a.kind));
       break;
@@ -280,6 +342,8 @@ void Server::run_request(Job &job) {
     case GK_SVC_OP_CALIB_FINISH:
       payload(r.payload.calibration_report);
       result = gk_calibration_finish(device_, &r.payload.calibration_report);
+      if (result == GK_OK || result == GK_ERROR_CALIBRATION_FAILED)
+        set_auto_run(GK_CALIBRATION_NONE);
       // Applied or refused, the others learn of it (a refused run starts over).
       if (result == GK_OK || result == GK_ERROR_CALIBRATION_FAILED) {
         event = GK_SVC_EVENT_CALIBRATION_FINISHED;
@@ -289,6 +353,7 @@ void Server::run_request(Job &job) {
       break;
     case GK_SVC_OP_CALIB_CANCEL:
       result = gk_calibration_cancel(device_);
+      if (result == GK_OK) set_auto_run(GK_CALIBRATION_NONE);
       event = GK_SVC_EVENT_CALIBRATION_CANCELLED;
       event_text = "calibration cancelled";
       break;
@@ -306,21 +371,25 @@ void Server::run_request(Job &job) {
       result = gk_calibration_get_info(device_, side, &r.payload.calibration_info);
       break;
     case GK_SVC_OP_CALIB_SAVE:
+      if (relative_path()) break;
       result = gk_calibration_save(device_, dir_or_null(a.text));
       event = GK_SVC_EVENT_CALIBRATION_SAVED;
       event_text = a.text[0] ? fmt::format("calibration saved to {}", a.text) : "calibration saved";
       break;
     case GK_SVC_OP_CALIB_LOAD:
+      if (relative_path()) break;
       result = gk_calibration_load(device_, dir_or_null(a.text));
       event = GK_SVC_EVENT_CALIBRATION_LOADED;
       event_text = "calibration loaded";
       break;
     case GK_SVC_OP_CALIB_RESET:
+      if (relative_path()) break;
       result = gk_calibration_reset(device_, dir_or_null(a.text));
       event = GK_SVC_EVENT_CALIBRATION_RESET;
       event_text = "calibration reset to factory";
       break;
     case GK_SVC_OP_RECORD_START:
+      if (relative_path()) break;
       result = gk_device_record_start(device_, a.text);
       event = GK_SVC_EVENT_RECORDING_STARTED;
       event_text = a.text;
@@ -415,7 +484,8 @@ void Server::run_request(Job &job) {
   }
   r.result = result;
   if (result != GK_OK) {
-    wire::copy_text(r.message, sizeof r.message, gk_last_error_message());
+    wire::copy_text(r.message, sizeof r.message,
+                    own_error.empty() ? gk_last_error_message() : own_error.c_str());
     // A failed getter has nothing to give; CALIB_FINISH's report says why it was refused.
     if (!(q.op == GK_SVC_OP_CALIB_FINISH && result == GK_ERROR_CALIBRATION_FAILED))
       r.has_payload = 0;

@@ -17,8 +17,14 @@
 #                 slots in both conventions against the C API (tests/docs/angle_tables_test.py)
 #   docs.device_*  the device side: a glove written only from docs/protocol.md on a pty, opened
 #                 as docs/transports.md "serial://" says (counters of every fault the page names,
-#                 the SI values of the frames, the open errors), and .gkfw images built only from docs/formats.md, refused or
-#                 accepted as docs/firmware-update.md says (tests/docs/device_test.py, 1 to 6 s each)
+#                 the SI values of the frames, the open errors), and .gkfw images built only
+#                 from docs/formats.md, refused or accepted as docs/firmware-update.md says
+#                 (tests/docs/device_test.py, 1 to 6 s each)
+#   docs.service_*  glovekitd judged by a client written only from docs/service-protocol.md and
+#                 docs/service.md (tests/docs/svc_wire.py, service_doc_test.py; stdlib Python,
+#                 loopback): the byte tables, the refusals, the token, the files, the flags and
+#                 what the CLI prints for each error of gk_device_open() (1 to 7 s each; also
+#                 label service)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
 #   docs.python_readme  bindings/python/README.md's Python blocks and help(glovekit)'s example
@@ -87,6 +93,16 @@ if(TARGET glovekit_cli)
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs.angle_tables PROPERTIES LABELS docs
                        ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
+  if(TARGET glovekitd)
+    foreach(name IN ITEMS unix poses ended requests tcp refusals daemon clients client_errors
+                          fake_service hostile_replies one_side)
+      add_test(NAME docs.service_${name}
+               COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/service_doc_test.py
+                       $<TARGET_FILE:glovekitd> $<TARGET_FILE:glovekit_cli> ${name})
+      set_tests_properties(docs.service_${name} PROPERTIES LABELS "docs;service" TIMEOUT 120
+                           ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
+    endforeach()
+  endif()
   add_test(NAME docs.examples
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.py
                    $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})
