@@ -137,11 +137,21 @@ TEST_F(GestureApi, ThresholdsAreSettableAndBadOnesRefused) {
   gk_gesture_params bad = p;
   bad.pinch_end_strength = 0.9f;  // not below begin
   EXPECT_EQ(gk_gesture_tracker_set_params(tracker_, &bad), GK_ERROR_INVALID_ARGUMENT);
-  EXPECT_NE(last_error().find("pinch thresholds"), std::string::npos) << last_error();
+  EXPECT_NE(last_error().find("pinch_end_strength"), std::string::npos) << last_error();
   bad = p;
   bad.grab_closed_curl = std::numeric_limits<float>::quiet_NaN();
   EXPECT_EQ(gk_gesture_tracker_set_params(tracker_, &bad), GK_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(last_error().find("grab_closed_curl"), std::string::npos) << last_error();
+  // The documented edges, typed as the C floats they are (0.2f lies above 0.2, -0.05f below
+  // -0.05), are accepted.
+  gk_gesture_params edge = p;
+  edge.pinch_open_gap_m = 0.2f;
+  edge.pinch_closed_gap_m = -0.05f;
+  EXPECT_EQ(gk_gesture_tracker_set_params(tracker_, &edge), GK_OK) << last_error();
+  edge.pinch_closed_gap_m = -0.051f;
+  EXPECT_EQ(gk_gesture_tracker_set_params(tracker_, &edge), GK_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("pinch_closed_gap_m"), std::string::npos) << last_error();
+  ASSERT_EQ(gk_gesture_tracker_set_params(tracker_, &p), GK_OK) << last_error();
   bad = p;
   bad.struct_size = 8;
   EXPECT_EQ(gk_gesture_tracker_set_params(tracker_, &bad), GK_ERROR_INVALID_ARGUMENT);

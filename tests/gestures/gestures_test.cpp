@@ -279,8 +279,8 @@ TEST(Gestures, BadParamsAreRefusedNamingTheField) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   refused([&](Params &p) { p.pinch_open_gap_m = nan; }, "pinch_open_gap_m");
   refused([](Params &p) { p.pinch_closed_gap_m = 0.05; }, "pinch_closed_gap_m");
-  refused([](Params &p) { p.pinch_end_strength = 0.9; }, "pinch thresholds");
-  refused([](Params &p) { p.grab_begin_strength = 1.5; }, "grab thresholds");
+  refused([](Params &p) { p.pinch_end_strength = 0.9; }, "pinch_end_strength");
+  refused([](Params &p) { p.grab_begin_strength = 1.5; }, "grab_begin_strength");
   refused([](Params &p) { p.grab_open_curl = 0.8; }, "grab curls");
   refused([](Params &p) { p.finger_curl_full_rad[2][1] = 0.0; }, "finger_curl_full_rad[2][1]");
   refused([&](Params &p) { p.thumb_curl_full_rad[1] = nan; }, "thumb_curl_full_rad[1]");

@@ -97,7 +97,6 @@ std::optional<std::string> validate(const Params &p) {
     double value;
   };
   const Positive positive[] = {
-      {"pinch_closed_gap_m", p.pinch_closed_gap_m + 0.05},  // may be down to -0.05 (overlap)
       {"pinch_open_gap_m", p.pinch_open_gap_m},
       {"grab_closed_curl", p.grab_closed_curl},
       {"finger_splay_full_rad", p.finger_splay_full_rad},
@@ -108,21 +107,32 @@ std::optional<std::string> validate(const Params &p) {
       return fmt::format("{} must be finite and above its lower bound (docs/gestures.md)", v.name);
     }
   }
-  if (!(p.pinch_open_gap_m <= 0.2)) return std::string("pinch_open_gap_m must be at most 0.2 m");
+  // The bounds are the float values of the documented ones: the C API's parameters are floats,
+  // and 0.2f lies above 0.2 (-0.05f below -0.05), so a caller who sets the documented edge in C
+  // must not be refused.
+  if (!(p.pinch_closed_gap_m >= static_cast<double>(-0.05f))) {
+    return std::string("pinch_closed_gap_m must be finite and at least -0.05 m");
+  }
+  if (!(p.pinch_open_gap_m <= static_cast<double>(0.2f))) {
+    return std::string("pinch_open_gap_m must be at most 0.2 m");
+  }
   if (!(p.pinch_closed_gap_m < p.pinch_open_gap_m)) {
     return std::string("pinch_closed_gap_m must be below pinch_open_gap_m");
   }
   const auto strength_pair = [](std::string_view what, double begin,
                                 double end) -> std::optional<std::string> {
     if (!(begin > 0.0 && begin <= 1.0 && end >= 0.0 && end < begin)) {
-      return fmt::format("{}: need 0 <= end < begin <= 1 (begin {}, end {})", what, begin, end);
+      return fmt::format(
+          "{0}_begin_strength {1} and {0}_end_strength {2}: need 0 <= end < "
+          "begin <= 1",
+          what, begin, end);
     }
     return std::nullopt;
   };
-  if (auto e = strength_pair("pinch thresholds", p.pinch_begin_strength, p.pinch_end_strength)) {
+  if (auto e = strength_pair("pinch", p.pinch_begin_strength, p.pinch_end_strength)) {
     return e;
   }
-  if (auto e = strength_pair("grab thresholds", p.grab_begin_strength, p.grab_end_strength)) {
+  if (auto e = strength_pair("grab", p.grab_begin_strength, p.grab_end_strength)) {
     return e;
   }
   if (!(p.grab_open_curl >= 0.0 && p.grab_open_curl < p.grab_closed_curl &&
