@@ -15,6 +15,13 @@
 #                 every option docs/cli.md gives is in --help (tests/docs/cli_options_test.py)
 #   docs.angle_tables  docs/joint-angles.md's names, typical ranges and default limits of the 27
 #                 slots in both conventions against the C API (tests/docs/angle_tables_test.py)
+#   docs.pose_*   the pose side read as an outsider (tests/docs/pose_docs_test.py, 1 to 5 s each):
+#                 pose_frames (docs/frames.md, body-model.md, joint-angles.md: the simulator's true
+#                 joints against forward kinematics written from the docs, the forward pose and
+#                 N-pose frames, signs, the left hand's mirror), pose_geometry (every default
+#                 length and radius and the checks of docs/body-model.md), pose_gestures
+#                 (docs/gestures.md's pinch, grab, curl, splay, aim, hysteresis, events and
+#                 parameter checks on poses built from the docs' joint frames)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
 #
@@ -45,6 +52,13 @@ if(TARGET glovekit_cli)
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs.angle_tables PROPERTIES LABELS docs
                        ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
+  foreach(check IN ITEMS frames geometry gestures)
+    add_test(NAME docs.pose_${check}
+             COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/pose_docs_test.py
+                     ${PROJECT_SOURCE_DIR} ${check})
+    set_tests_properties(docs.pose_${check} PROPERTIES LABELS docs TIMEOUT 120
+                         ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
+  endforeach()
   add_test(NAME docs.examples
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.py
                    $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,665 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+"""docs.pose_*: the pose side of the docs read as an outsider who has only the docs, checked
+against the C API (through the Python binding's ctypes layer, glovekit.capi):
+
+  frames     docs/frames.md, docs/body-model.md, docs/joint-angles.md (fingers): the simulator's
+             true poses (gk_sim_next_frame) against forward kinematics written from the docs'
+             text alone: the body frame, the forward pose and the N-pose, q_body_from_joint as
+             (w, x, y, z) with each bone along its joint frame's -Z, the finger flexion and
+             abduction axes and signs, the default lengths, the left hand as the mirror image
+  geometry   docs/body-model.md: every default length and radius the doc gives in mm, and the
+             checks it lists (gk_hand_geometry_from_measurements, gk_device_set_hand_geometry)
+  gestures   docs/gestures.md: pinch gap and strength, the pinch and grab hysteresis and events,
+             curl, splay, grab strength, the aim pose and the validity rules, on poses built
+             from the docs' joint frames (gk_gesture_tracker_*)
+
+    pose_docs_test.py SOURCE_DIR CHECK      (GLOVEKIT_LIBRARY names the library)
+"""
+import ctypes
+import math
+import os
+import re
+import sys
+
+import numpy as np
+
+failures = []
+
+
+def fail(message):
+    failures.append(message)
+    print("FAIL: " + message)
+
+
+def near(what, got, want, tol):
+    got = np.asarray(got, dtype=float)
+    want = np.asarray(want, dtype=float)
+    err = float(np.max(np.abs(got - want))) if got.size else 0.0
+    if not err <= tol:
+        fail(f"{what}: got {np.round(got, 6).tolist()}, the docs give {np.round(want, 6).tolist()}"
+             f" (off by {err:.3g}, tolerance {tol:.3g})")
+    return err
+
+
+# --- rotations, written from docs/frames.md: (w, x, y, z), Hamilton, q_body_from_joint ----------
+
+def rot(q):
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def quat(r):
+    """(w, x, y, z) of a rotation matrix (Shepperd)."""
+    t = np.trace(r)
+    if t > 0:
+        s = math.sqrt(t + 1.0) * 2
+        q = [0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s]
+    else:
+        i = int(np.argmax(np.diag(r)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = math.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k]) * 2
+        q = [0.0, 0.0, 0.0, 0.0]
+        q[0] = (r[k, j] - r[j, k]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (r[j, i] + r[i, j]) / s
+        q[1 + k] = (r[k, i] + r[i, k]) / s
+    q = np.array(q)
+    return q if q[0] >= 0 else -q
+
+
+def rx(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+BONE = np.array([0.0, 0.0, -1.0])  # a bone's direction is its frame's -Z (docs/gestures.md)
+
+FINGERS = ("index", "middle", "ring", "little")
+
+
+def setup(source):
+    sys.path.insert(0, os.path.join(source, "bindings", "python", "src"))
+    import glovekit
+    from glovekit import capi
+    return glovekit, capi
+
+
+# --- the documented defaults (docs/body-model.md) ------------------------------------------------
+
+HL, HW = 0.185, 0.085
+A_F = (-0.30, -0.08, 0.13, 0.32)
+B_F = (0.440, 0.445, 0.410, 0.365)
+P_F = ((0.265, 0.143, 0.118), (0.277, 0.170, 0.108), (0.259, 0.165, 0.107), (0.206, 0.117, 0.093))
+R_F = (1.00, 1.04, 0.98, 0.86)
+
+
+def doc_geometry():
+    """The right hand's geometry of docs/body-model.md for the default measurements."""
+    g = {"mcp": [np.array([a * HW, 0.0, -b * HL]) for a, b in zip(A_F, B_F)],
+         "base": [np.array([a * HW, 0.0, -0.06 * HL]) for a in A_F],
+         "phalanx": [[p * HL for p in row] for row in P_F],
+         "cmc": np.array([-0.52 * HW, -0.12 * HW, -0.10 * HL]),
+         "thumb": [0.251 * HL, 0.196 * HL, 0.158 * HL]}
+    radius = [0.25 * HW, 0.25 * HW, 0.20 * HW, 0.13 * HW, 0.115 * HW, 0.10 * HW]
+    for r in R_F:
+        radius += [x * r * HW for x in (0.15, 0.12, 0.10, 0.09, 0.085)]
+    g["radius"] = radius
+    return g
+
+
+# --- frames -------------------------------------------------------------------------------------
+
+def check_frames(glovekit, capi):
+    from glovekit.sim import Simulator
+    J = capi.Joint
+    g = doc_geometry()
+    sw, ua, fa = 0.360, 0.300, 0.265
+
+    def mirror(p, side):
+        return p * np.array([-1.0, 1.0, 1.0]) if side == glovekit.Side.LEFT else p
+
+    def anatomical_zero(joints_struct, side):
+        out = (ctypes.c_float * 27)()
+        capi.lib().gk_joint_angles_from_joints(int(side), 1, joints_struct, out, None)
+        return np.array(out[:])
+
+    # 1. The calibration script holds the N-pose and then the forward pose (docs/calibration.md).
+    #    Find both holds by their angles (forward convention zero: the forward pose; anatomical
+    #    zero: the N-pose) and check the frames docs/frames.md gives for them.
+    with Simulator("sim://?seed=1&motion=calibration&errors=0&noise=0") as sim:
+        for side in (glovekit.Side.LEFT, glovekit.Side.RIGHT):
+            name = side.name.lower()
+            sign = -1.0 if side == glovekit.Side.LEFT else 1.0
+            found_forward = found_n = False
+            for _ in range(1200):
+                truth = sim.next_frame(side)[1]
+                raw = sim._truth.joints
+                if not found_forward and np.abs(truth.joint_angles_rad).max() < 1e-6:
+                    found_forward = True
+                    q = truth.orientations
+                    for j in range(28):
+                        near(f"{name} forward pose: q_body_from_{glovekit.joint_name(j)} "
+                             "(every joint frame equals the body frame)", np.abs(q[j]),
+                             [1, 0, 0, 0], 1e-5)
+                    p = truth.positions_m
+                    near(f"{name} forward pose: shoulder joint centre", p[J.SHOULDER],
+                         [sign * sw / 2, 0, 0], 1e-5)
+                    near(f"{name} forward pose: elbow, upper_arm_length_m forward (-Z)",
+                         p[J.ELBOW], [sign * sw / 2, 0, -ua], 1e-5)
+                    near(f"{name} forward pose: wrist, forearm_length_m further forward",
+                         p[J.WRIST], [sign * sw / 2, 0, -ua - fa], 1e-5)
+                    near(f"{name} forward pose: middle fingertip at hand_length_m from the wrist",
+                         p[J.MIDDLE_TIP] - p[J.WRIST], mirror(np.array(
+                             [A_F[1] * HW, 0, -HL]), side), 1e-5)
+                    thumb_x = (p[J.THUMB_TIP] - p[J.INDEX_TIP])[0]
+                    if not thumb_x * sign < 0:
+                        fail(f"{name} forward pose: the thumb tip is {thumb_x:+.4f} m along +X of "
+                             "the index tip; docs/body-model.md puts the right thumb on -X "
+                             "(towards the body's midline) and the left on +X")
+                if not found_n and np.abs(anatomical_zero(raw, side)).max() < 1e-4:
+                    found_n = True
+                    r = rot(truth.orientations[J.WRIST])
+                    want = (np.array([[0, 1, 0], [0, 0, 1], [1, 0, 0]]) if sign > 0 else
+                            np.array([[0, -1, 0], [0, 0, 1], [-1, 0, 0]]))
+                    for j in range(28):
+                        near(f"{name} N-pose: axes (columns X, Y, Z) of the "
+                             f"{glovekit.joint_name(j)} frame in the body frame",
+                             rot(truth.orientations[j]), want, 1e-4)
+                    p = truth.positions_m
+                    near(f"{name} N-pose: the wrist hangs below the shoulder",
+                         p[J.WRIST], [sign * sw / 2, -ua - fa, 0], 1e-4)
+                if found_forward and found_n:
+                    break
+            if not found_forward:
+                fail(f"{name}: no frame of motion=calibration with every forward angle zero")
+            if not found_n:
+                fail(f"{name}: no frame of motion=calibration with every anatomical angle zero")
+
+    # 2. Any pose: forward kinematics of docs/body-model.md and docs/joint-angles.md from the
+    #    true angles, against the true joints.
+    with Simulator("sim://?seed=3&motion=default&errors=0&noise=0") as sim:
+        for side in (glovekit.Side.LEFT, glovekit.Side.RIGHT):
+            name = side.name.lower()
+            s = -1.0 if side == glovekit.Side.LEFT else 1.0
+            worst = {}
+            flexed = 0
+            for k in range(3000):
+                truth = sim.next_frame(side)[1]
+                if k % 10:
+                    continue
+                q = truth.orientations
+                p = truth.positions_m
+                a = truth.joint_angles_rad
+                for j in range(28):
+                    n = float(np.linalg.norm(q[j]))
+                    if abs(n - 1) > 1e-5:
+                        fail(f"{name} {glovekit.joint_name(j)}: |q| = {n}, not a unit quaternion")
+                        break
+
+                def bone(parent, child, length, what):
+                    got = p[child] - p[parent]
+                    want = length * rot(q[parent]) @ BONE
+                    worst[what] = max(worst.get(what, 0.0), float(np.abs(got - want).max()))
+
+                bone(J.SHOULDER, J.ELBOW, ua, "elbow = shoulder + upper arm along q_shoulder's -Z")
+                bone(J.ELBOW, J.WRIST, fa, "wrist = elbow + forearm along q_elbow's -Z")
+                r_hand = rot(q[J.WRIST])
+                worst["palm frame = wrist frame = the hand's"] = max(
+                    worst.get("palm frame = wrist frame = the hand's", 0.0),
+                    float(np.abs(rot(q[J.PALM]) - r_hand).max()))
+                mid = p[J.WRIST] + r_hand @ mirror(g["mcp"][1], side)
+                worst["palm halfway between wrist and middle MCP"] = max(
+                    worst.get("palm halfway between wrist and middle MCP", 0.0),
+                    float(np.abs(p[J.PALM] - (p[J.WRIST] + mid) / 2).max()))
+                for f, finger in enumerate(FINGERS):
+                    base = 6 + 5 * f
+                    mcp, abd, pip, dip = a[11 + 4 * f], a[12 + 4 * f], a[13 + 4 * f], a[14 + 4 * f]
+                    # abduction about the hand's +Y (the left hand's axes mirror: -Y), before
+                    # flexion about -X; then PIP and DIP about -X.
+                    r_prox = r_hand @ ry(s * abd) @ rx(-mcp)
+                    r_int = r_prox @ rx(-pip)
+                    r_dist = r_int @ rx(-dip)
+                    pts = [p[J.WRIST] + r_hand @ mirror(g["base"][f], side),
+                           p[J.WRIST] + r_hand @ mirror(g["mcp"][f], side)]
+                    pts.append(pts[1] + g["phalanx"][f][0] * r_prox @ BONE)
+                    pts.append(pts[2] + g["phalanx"][f][1] * r_int @ BONE)
+                    pts.append(pts[3] + g["phalanx"][f][2] * r_dist @ BONE)
+                    for i, label in enumerate(("metacarpal", "proximal", "intermediate", "distal",
+                                               "tip")):
+                        what = f"{finger}_{label} position from the documented angles and lengths"
+                        worst[what] = max(worst.get(what, 0.0),
+                                          float(np.abs(p[base + i] - pts[i]).max()))
+                    for i, r in ((1, r_prox), (2, r_int), (3, r_dist)):
+                        what = f"q_body_from_{finger}_{('proximal', 'intermediate', 'distal')[i - 1]}"
+                        err = float(np.abs(rot(q[base + i]) - r).max())
+                        worst[what] = max(worst.get(what, 0.0), err)
+                    if f == 0 and pip > 0.5:
+                        flexed += 1
+                        # + flexion curls towards the palm: the fingertip moves to the hand's -Y.
+                        tip_hand = r_hand.T @ (p[base + 4] - p[base + 2])
+                        if not tip_hand[1] < 0:
+                            fail(f"{name} index PIP flexion {math.degrees(pip):.0f} deg puts the "
+                                 f"tip at hand +Y {tip_hand[1]:+.4f} m (the back of the hand)")
+                # the thumb: the CMC at its documented point, its three lengths
+                cmc = p[J.WRIST] + r_hand @ mirror(g["cmc"], side)
+                worst["thumb_metacarpal (CMC) point"] = max(
+                    worst.get("thumb_metacarpal (CMC) point", 0.0),
+                    float(np.abs(p[J.THUMB_METACARPAL] - cmc).max()))
+                for i in range(3):
+                    bone(2 + i, 3 + i, g["thumb"][i], f"thumb bone {i} along its frame's -Z")
+            for what, err in worst.items():
+                if err > 2e-5:
+                    fail(f"{name}: {what}: off by {err * 1000:.3f} (mm or x1000)")
+            if flexed < 5:
+                fail(f"{name}: the default motion flexed the index PIP past 0.5 rad in only "
+                     f"{flexed} sampled frames")
+            print(f"{name}: {len(worst)} relations checked on 300 frames; worst "
+                  f"{max(worst.values()) * 1000:.4f} mm")
+        # the radii of docs/body-model.md in every joint
+        for side in (glovekit.Side.LEFT, glovekit.Side.RIGHT):
+            truth = sim.next_frame(side)[1]
+            radii = np.array([j.radius_m for j in sim._truth.joints])[:26]
+            near(f"{side.name.lower()} joint radii", radii, g["radius"], 1e-5)
+
+
+# --- geometry -----------------------------------------------------------------------------------
+
+def check_geometry(glovekit, capi, source):
+    lib = capi.lib()
+    m = capi.gk_body_measurements.new()
+    g = capi.gk_hand_geometry.new()
+    if lib.gk_hand_geometry_from_measurements(ctypes.byref(m), ctypes.byref(g)) != 0:
+        fail("gk_hand_geometry_from_measurements refused the defaults")
+        return
+    d = doc_geometry()
+    with open(os.path.join(source, "docs", "body-model.md"), encoding="utf-8") as f:
+        text = f.read()
+    # the formulas
+    for f_ in range(4):
+        near(f"{FINGERS[f_]} mcp_m (a_f HW, 0, -b_f HL)", g.finger_mcp_m[f_][:], d["mcp"][f_], 1e-6)
+        near(f"{FINGERS[f_]} metacarpal_base_m", g.finger_metacarpal_base_m[f_][:], d["base"][f_],
+             1e-6)
+        near(f"{FINGERS[f_]} phalanges", g.finger_phalanx_length_m[f_][:], d["phalanx"][f_], 1e-6)
+    near("thumb.cmc_m", g.thumb_cmc_m[:], d["cmc"], 1e-6)
+    near("thumb lengths", g.thumb_length_m[:], d["thumb"], 1e-6)
+    near("joint_radius_m", g.joint_radius_m[:], d["radius"], 1e-6)
+    # the figures in mm the doc prints for the defaults
+    figures = text.split("For the default measurements (185 x 85 mm) that gives, in mm:", 1)[1]
+    figures = figures.split("\n\n", 1)[0]
+    for finger, xyz in re.findall(r"(index|middle|ring|little) \((-?[\d.]+, -?[\d.]+, -?[\d.]+)\)",
+                                  figures):
+        f_ = FINGERS.index(finger)
+        near(f"docs' knuckle of the {finger} (mm)", [float(v) for v in xyz.split(",")],
+             np.array(g.finger_mcp_m[f_][:]) * 1000, 0.051)
+    z = float(re.search(r"metacarpal bases at\s+z = (-?[\d.]+)", figures).group(1))
+    near("docs' metacarpal base z (mm)", z, g.finger_metacarpal_base_m[0][2] * 1000, 0.051)
+    for finger, lens in re.findall(r"(index|middle|ring|little) ([\d.]+ / [\d.]+ / [\d.]+)",
+                                   figures):
+        f_ = FINGERS.index(finger)
+        near(f"docs' {finger} phalanges (mm)", [float(v) for v in lens.split("/")],
+             np.array(g.finger_phalanx_length_m[f_][:]) * 1000, 0.051)
+    cmc = re.search(r"thumb CMC \((-?[\d.]+), (-?[\d.]+), (-?[\d.]+)\)", figures)
+    near("docs' thumb CMC (mm)", [float(v) for v in cmc.groups()],
+         np.array(g.thumb_cmc_m[:]) * 1000, 0.051)
+    th = re.search(r"thumb ([\d.]+) / ([\d.]+) / ([\d.]+)", figures)
+    near("docs' thumb lengths (mm)", [float(v) for v in th.groups()],
+         np.array(g.thumb_length_m[:]) * 1000, 0.051)
+    rad = re.search(r"radii ([\d.]+)\s+\(palm, wrist\) down to ([\d.]+) \(little tip\)", figures)
+    near("docs' palm radius (mm)", float(rad.group(1)), g.joint_radius_m[0] * 1000, 0.051)
+    near("docs' little tip radius (mm)", float(rad.group(2)), g.joint_radius_m[25] * 1000, 0.051)
+
+    # The checks of "## Checks": each refused with GK_ERROR_INVALID_ARGUMENT naming the field,
+    # and the edges of each range accepted.
+    glovekit.init()
+    dev = ctypes.POINTER(capi.gk_device)()
+    if lib.gk_device_open(ctypes.byref(dev), b"sim://?side=right&autostart=0") != 0:
+        fail("sim:// did not open: " + glovekit.last_error_message())
+        return
+    try:
+        def attempt(change, field, want_ok):
+            h = capi.gk_hand_geometry.new()
+            lib.gk_hand_geometry_from_measurements(ctypes.byref(m), ctypes.byref(h))
+            change(h)
+            r = lib.gk_device_set_hand_geometry(dev, int(glovekit.Side.RIGHT), ctypes.byref(h))
+            msg = glovekit.last_error_message()
+            if want_ok and r != 0:
+                fail(f"{field}: a value docs/body-model.md allows was refused: {msg}")
+            if not want_ok and (r != capi.Result.ERROR_INVALID_ARGUMENT or field not in msg):
+                fail(f"{field}: a value docs/body-model.md refuses gave {r} ({msg!r}), not "
+                     "GK_ERROR_INVALID_ARGUMENT naming the field")
+
+        def setter(path, value):
+            def change(h):
+                obj = h
+                for part in path[:-1]:
+                    obj = getattr(obj, part) if isinstance(part, str) else obj[part]
+                obj[path[-1]] = value
+            return change
+
+        attempt(setter(("finger_phalanx_length_m", 0, 0), 0.0),
+                "fingers.index.proximal_m", False)
+        attempt(setter(("finger_phalanx_length_m", 0, 0), 0.121),
+                "fingers.index.proximal_m", False)
+        attempt(setter(("finger_phalanx_length_m", 0, 0), 0.119),
+                "fingers.index.proximal_m", True)
+        attempt(setter(("finger_phalanx_length_m", 0, 0), 0.0051),
+                "fingers.index.proximal_m", True)
+        attempt(setter(("thumb_length_m", 2), 0.0049), "thumb.distal_m", False)
+        attempt(setter(("finger_mcp_m", 2, 2), -0.01), "fingers.ring.mcp_m", False)
+        attempt(setter(("finger_mcp_m", 2, 2), -0.021), "fingers.ring.mcp_m", True)
+        attempt(setter(("finger_mcp_m", 1, 0), 0.121), "fingers.middle.mcp_m", False)
+        attempt(setter(("thumb_cmc_m", 1), -0.061), "thumb.cmc_m", False)
+        attempt(setter(("finger_metacarpal_base_m", 0, 2), -0.09),
+                "fingers.index.metacarpal_base_m", False)
+        attempt(setter(("joint_radius_m", 10), 0.0009), "joint_radius_m.index_tip", False)
+        attempt(setter(("joint_radius_m", 10), 0.061), "joint_radius_m.index_tip", False)
+        attempt(setter(("joint_radius_m", 10), 0.0011), "joint_radius_m.index_tip", True)
+    finally:
+        lib.gk_device_close(dev)
+
+
+# --- gestures -----------------------------------------------------------------------------------
+
+class HandBuilder:
+    """A pose made from the docs alone: the right hand of the default geometry at the wrist
+    position `wrist`, hand frame `r_hand`, fingers flexed about their frames' -X."""
+
+    def __init__(self, capi, side=0):
+        self.capi = capi
+        self.g = doc_geometry()
+        self.side = side
+        self.r_hand = np.eye(3)
+        self.wrist = np.array([0.18, 0.0, -0.565])
+        self.flex = [[0.0, 0.0, 0.0] for _ in range(4)]
+        self.abd = [0.0] * 4
+        self.thumb_tip = None
+        self.thumb_metacarpal_r = None
+        self.valid = [1] * 28
+
+    def pose(self, index=1, t_ns=0):
+        c = self.capi
+        pose = c.gk_hand_pose.new()
+        pose.side = self.side
+        pose.index = index
+        pose.t_ns = t_ns
+        pose.flags = 1
+        mir = np.array([-1.0 if self.side == 0 else 1.0, 1.0, 1.0])
+        joints = {}
+        rh = self.r_hand
+        w = self.wrist
+        mid = w + rh @ (mir * self.g["mcp"][1])
+        joints[1] = (w, rh)
+        joints[0] = ((w + mid) / 2, rh)
+        shoulder = w + rh @ np.array([0.0, 0.0, 0.565])
+        joints[26] = (shoulder, rh)
+        joints[27] = (shoulder + rh @ np.array([0.0, 0.0, -0.3]), rh)
+        s = 1.0 if self.side == 1 else -1.0
+        for f in range(4):
+            base = 6 + 5 * f
+            r = rh @ ry(s * self.abd[f])
+            joints[base] = (w + rh @ (mir * self.g["base"][f]), rh)
+            pos = w + rh @ (mir * self.g["mcp"][f])
+            for i in range(3):
+                r = r @ rx(-self.flex[f][i])
+                joints[base + 1 + i] = (pos, r)
+                pos = pos + self.g["phalanx"][f][i] * r @ BONE
+            joints[base + 4] = (pos, r)
+        # the thumb straight along -Z from its CMC (docs/body-model.md), unless moved
+        rt = rh if self.thumb_metacarpal_r is None else self.thumb_metacarpal_r
+        pos = w + rh @ (mir * self.g["cmc"])
+        for i in range(3):
+            joints[2 + i] = (pos, rt)
+            pos = pos + self.g["thumb"][i] * rt @ BONE
+        joints[5] = (pos if self.thumb_tip is None else self.thumb_tip, rt)
+        for j, (p, r) in joints.items():
+            jp = pose.joints[j]
+            jp.position_m[:] = [float(v) for v in p]
+            jp.orientation[:] = [float(v) for v in quat(r)]
+            jp.radius_m = self.g["radius"][j] if j < 26 else 0.04
+            jp.valid = self.valid[j]
+        return pose
+
+
+def check_gestures(glovekit, capi):
+    lib = capi.lib()
+    events = []
+
+    @capi.gk_gesture_callback
+    def on_event(_tracker, event, _payload):
+        e = event.contents
+        events.append((int(e.kind), int(e.side), int(e.finger), int(e.index), int(e.t_ns),
+                       float(e.strength)))
+
+    tracker = ctypes.POINTER(capi.gk_gesture_tracker)()
+    if lib.gk_gesture_tracker_create(ctypes.byref(tracker), None) != 0:
+        fail("gk_gesture_tracker_create(NULL params) failed: " + glovekit.last_error_message())
+        return
+    lib.gk_gesture_tracker_set_callback(tracker, on_event, None)
+    params = capi.gk_gesture_params.new()
+    got = capi.gk_gesture_params.new()
+    lib.gk_gesture_tracker_get_params(tracker, ctypes.byref(got))
+    for name, _ in capi.gk_gesture_params._fields_[1:]:
+        near(f"default {name} (docs/gestures.md)", np.ctypeslib.as_array(getattr(got, name))
+             if not isinstance(getattr(got, name), float) else getattr(got, name),
+             np.ctypeslib.as_array(getattr(params, name))
+             if not isinstance(getattr(params, name), float) else getattr(params, name), 1e-6)
+    out = capi.gk_hand_gestures.new()
+    index = [0]
+
+    def update(pose):
+        index[0] += 1
+        pose.index = index[0]
+        pose.t_ns = 1_000_000_000 + index[0] * 10_000_000
+        out.struct_size = ctypes.sizeof(out)
+        r = lib.gk_gesture_tracker_update(tracker, ctypes.byref(out), ctypes.byref(pose))
+        if r != 0:
+            fail("gk_gesture_tracker_update: " + glovekit.last_error_message())
+        return out
+
+    for side in (1, 0):
+        sname = ("left", "right")[side]
+        lib.gk_gesture_tracker_reset(tracker)
+        events.clear()
+        hb = HandBuilder(capi, side)
+        open_pose = update(hb.pose())
+        if not open_pose.flags & capi.GestureFlag.COMPUTED:
+            fail(f"{sname}: an open hand's gestures are not flagged COMPUTED")
+        near(f"{sname} open hand: curl of the 5 digits", open_pose.curl[:], [0] * 5, 1e-3)
+        near(f"{sname} open hand: splay of the long fingers (fingers together)",
+             open_pose.splay[1:], [0] * 4, 1e-3)
+        near(f"{sname} open hand: grab strength", open_pose.grab_strength, 0, 1e-4)
+        # the pinch: the thumb tip placed along the index tip's +Y (above its nail) at a known
+        # surface gap; the gap is centre distance less both tip radii.
+        index_tip = np.array(hb.pose().joints[10].position_m[:])
+        r_sum = hb.g["radius"][5] + hb.g["radius"][10]
+
+        def pinch_at(gap_m):
+            hb.thumb_tip = index_tip + np.array([0.0, gap_m + r_sum, 0.0])
+            return update(hb.pose())
+
+        for gap in (0.060, 0.045, 0.030, 0.010, 0.0, -0.004):
+            res = pinch_at(gap)
+            near(f"{sname} pinch_gap_m[index] for a {gap * 1000:.0f} mm gap", res.pinch_gap_m[0],
+                 gap, 1e-5)
+            want = min(1.0, max(0.0, (0.045 - gap) / (0.045 - 0.010)))
+            near(f"{sname} pinch_strength[index] at a {gap * 1000:.0f} mm gap",
+                 res.pinch_strength[0], want, 1e-4)
+        lib.gk_gesture_tracker_reset(tracker)
+        events.clear()
+        # hysteresis: begin at 0.85 (gap 15.25 mm), end at 0.60 (gap 24 mm)
+        sequence = [(0.030, 0), (0.0160, 0), (0.0150, 1), (0.0200, 1), (0.0235, 1), (0.0245, 0),
+                    (0.0200, 0), (0.0150, 1)]
+        for gap, pinching in sequence:
+            res = pinch_at(gap)
+            state = bool(res.flags & capi.GestureFlag.INDEX_PINCHING)
+            if state != bool(pinching):
+                fail(f"{sname}: at a {gap * 1000:.2f} mm gap (strength "
+                     f"{res.pinch_strength[0]:.3f}) after the gaps before it, INDEX_PINCHING is "
+                     f"{state}; docs/gestures.md: begins at strength 0.85 (15 mm), ends at 0.60 "
+                     "(24 mm)")
+        kinds = [(e[0], e[1], e[2]) for e in events]
+        want = [(0, side, 0), (1, side, 0), (0, side, 0)]
+        if kinds != want:
+            fail(f"{sname}: pinch events (kind, side, finger) {kinds}, want {want}")
+        elif events[0][3] != index[0] - 5 or events[0][4] != 1_000_000_000 + events[0][3] * 10_000_000:
+            fail(f"{sname}: the begin event's index/t_ns {events[0][3:5]} are not the crossing "
+                 "pose's")
+        elif not (0.85 <= events[0][5] <= 1.0 and events[1][5] <= 0.60):
+            fail(f"{sname}: events carry strengths {[e[5] for e in events]}: a begin must carry "
+                 ">= 0.85 and an end <= 0.60")
+        # an invalid tip: the pinch is invalid, 0, and holds its state
+        hb.valid[5] = 0
+        res = pinch_at(0.040)
+        hb.valid[5] = 1
+        if res.pinch_valid & 1 or res.pinch_strength[0] != 0:
+            fail(f"{sname}: with the thumb tip invalid pinch_valid bit 0 is "
+                 f"{res.pinch_valid & 1} and the strength {res.pinch_strength[0]} (docs: 0)")
+        if not res.flags & capi.GestureFlag.INDEX_PINCHING:
+            fail(f"{sname}: an invalid frame ended the pinch (docs: it holds its state)")
+        hb.thumb_tip = None
+        lib.gk_gesture_tracker_reset(tracker)
+        events.clear()
+
+        # curl: the sum of MCP, PIP, DIP flexions over 90 + 100 + 70 deg; hyperextension 0
+        hb.flex[0] = [math.radians(45), math.radians(50), math.radians(35)]
+        res = update(hb.pose())
+        near(f"{sname} index curl at half of each full flexion", res.curl[1],
+             (45 + 50 + 35) / (math.degrees(1.57) + math.degrees(1.75) + math.degrees(1.22)),
+             2e-3)
+        hb.flex[0] = [math.radians(-20), math.radians(50), 0.0]
+        res = update(hb.pose())
+        near(f"{sname} index curl with the MCP hyperextended 20 deg (counts 0)", res.curl[1],
+             50 / (math.degrees(1.57) + math.degrees(1.75) + math.degrees(1.22)), 2e-3)
+        hb.flex[0] = [0.0, 0.0, 0.0]
+        # grab: mean curl 0.30 -> 0, 0.70 -> 1; begin 0.85, end 0.50
+        full = np.array([1.57, 1.75, 1.22])
+        events.clear()
+        for mean_curl, grabbing in ((0.2, 0), (0.5, 0), (0.65, 1), (0.55, 1), (0.49, 0)):
+            for f in range(4):
+                hb.flex[f] = list(full * mean_curl)
+            res = update(hb.pose())
+            near(f"{sname} grab strength at mean curl {mean_curl}", res.grab_strength,
+                 min(1, max(0, (mean_curl - 0.3) / 0.4)), 2e-3)
+            if bool(res.flags & capi.GestureFlag.GRABBING) != bool(grabbing):
+                fail(f"{sname}: GRABBING is {not grabbing} at grab strength "
+                     f"{res.grab_strength:.3f} (docs: begins at 0.85, ends at 0.50)")
+        kinds = [e[0] for e in events if e[0] >= 2]
+        if kinds != [2, 3]:
+            fail(f"{sname}: grab events {kinds}, want [GRAB_BEGIN, GRAB_END]")
+        for f in range(4):
+            hb.flex[f] = [0.0, 0.0, 0.0]
+        # splay: the index's proximal bone turned 10 deg radially (towards the thumb) in the
+        # palm plane: index-middle angle 10 deg -> splay[1] = 10/20.
+        hb.abd[0] = math.radians(10)
+        res = update(hb.pose())
+        near(f"{sname} index splay at 10 deg from the middle finger", res.splay[1], 0.5, 2e-3)
+        # a flexed finger spreads in the plane of the hand: flexion changes no splay
+        hb.flex[0] = [math.radians(60), 0.0, 0.0]
+        res = update(hb.pose())
+        near(f"{sname} index splay at 10 deg, MCP flexed 60 deg", res.splay[1], 0.5, 2e-3)
+        hb.abd[0] = 0.0
+        hb.flex[0] = [0.0, 0.0, 0.0]
+        # aim: origin midway between the thumb's and index's proximal joints, -Z along the ray
+        # from the shoulder through it, +Y near body up
+        pose = hb.pose()
+        res = update(pose)
+        p = lambda j: np.array(pose.joints[j].position_m[:])
+        origin = (p(3) + p(7)) / 2
+        near(f"{sname} aim origin (midway between thumb and index proximal joints)",
+             res.aim.position_m[:], origin, 1e-5)
+        ray = origin - p(26)
+        ray /= np.linalg.norm(ray)
+        r_aim = rot(res.aim.orientation[:])
+        near(f"{sname} aim -Z along the shoulder-to-origin ray", r_aim @ BONE, ray, 1e-4)
+        up = np.array([0.0, 1.0, 0.0])
+        y_want = up - ray * (up @ ray)
+        y_want /= np.linalg.norm(y_want)
+        near(f"{sname} aim +Y as near body up as the ray allows", r_aim[:, 1], y_want, 1e-4)
+        if not res.flags & capi.GestureFlag.AIM_VALID or not res.aim.valid:
+            fail(f"{sname}: the aim of a fully valid pose is not valid")
+        hb.valid[26] = 0
+        res = update(hb.pose())
+        hb.valid[26] = 1
+        if res.flags & capi.GestureFlag.AIM_VALID:
+            fail(f"{sname}: the aim is valid without the shoulder (docs: needs it)")
+    # "## Thresholds": each refusal names the field and keeps the old thresholds; the edges of
+    # each range are accepted.
+    def try_params(what, field, value, want_ok):
+        p = capi.gk_gesture_params.new()
+        obj, key = p, field
+        if isinstance(field, tuple):
+            obj = getattr(p, field[0])
+            for k in field[1:-1]:
+                obj = obj[k]
+            key = field[-1]
+            obj[key] = value
+        else:
+            setattr(p, field, value)
+        r = lib.gk_gesture_tracker_set_params(tracker, ctypes.byref(p))
+        msg = glovekit.last_error_message()
+        name = field if isinstance(field, str) else field[0]
+        if want_ok and r != 0:
+            fail(f"gk_gesture_tracker_set_params refused {what}, which docs/gestures.md allows: "
+                 f"{msg}")
+        if not want_ok:
+            kept = capi.gk_gesture_params.new()
+            lib.gk_gesture_tracker_get_params(tracker, ctypes.byref(kept))
+            if r != capi.Result.ERROR_INVALID_ARGUMENT or name not in msg:
+                fail(f"gk_gesture_tracker_set_params({what}) gave {r} ({msg!r}); docs/gestures.md:"
+                     " refused with a message naming the field")
+            elif abs(kept.pinch_open_gap_m - 0.045) > 1e-7 or abs(kept.grab_end_strength - 0.5) > 1e-7:
+                fail(f"gk_gesture_tracker_set_params({what}): the old thresholds were not kept")
+        lib.gk_gesture_tracker_set_params(tracker, ctypes.byref(capi.gk_gesture_params.new()))
+
+    try_params("pinch_open_gap_m NaN", "pinch_open_gap_m", float("nan"), False)
+    try_params("pinch_closed_gap_m = open", "pinch_closed_gap_m", 0.045, False)
+    try_params("pinch_open_gap_m 0.2", "pinch_open_gap_m", 0.2, True)
+    try_params("pinch_open_gap_m 0.21", "pinch_open_gap_m", 0.21, False)
+    try_params("pinch_closed_gap_m -0.05", "pinch_closed_gap_m", -0.05, True)
+    try_params("pinch_closed_gap_m -0.06", "pinch_closed_gap_m", -0.06, False)
+    try_params("pinch_end_strength = begin", "pinch_end_strength", 0.85, False)
+    try_params("pinch_begin_strength 1.1", "pinch_begin_strength", 1.1, False)
+    try_params("pinch_end_strength -0.1", "pinch_end_strength", -0.1, False)
+    try_params("grab_end_strength = begin", "grab_end_strength", 0.85, False)
+    try_params("grab_open_curl = closed", "grab_open_curl", 0.70, False)
+    try_params("finger_curl_full_rad 0.09", ("finger_curl_full_rad", 2, 1), 0.09, False)
+    try_params("finger_curl_full_rad 3.0", ("finger_curl_full_rad", 2, 1), 3.0, True)
+    try_params("thumb_curl_full_rad 3.1", ("thumb_curl_full_rad", 0), 3.1, False)
+    try_params("finger_splay_full_rad 1.5", "finger_splay_full_rad", 1.5, True)
+    try_params("finger_splay_full_rad 1.6", "finger_splay_full_rad", 1.6, False)
+    try_params("thumb_splay_zero_rad -0.01", "thumb_splay_zero_rad", -0.01, False)
+    try_params("thumb_splay_zero_rad = full", "thumb_splay_zero_rad", 0.90, False)
+    try_params("thumb_splay_full_rad 3.0", "thumb_splay_full_rad", 3.0, True)
+    try_params("thumb_splay_full_rad 3.1", "thumb_splay_full_rad", 3.1, False)
+    lib.gk_gesture_tracker_destroy(tracker)
+
+
+def main():
+    source, check = sys.argv[1], sys.argv[2]
+    glovekit, capi = setup(source)
+    if check == "frames":
+        check_frames(glovekit, capi)
+    elif check == "geometry":
+        check_geometry(glovekit, capi, source)
+    elif check == "gestures":
+        check_gestures(glovekit, capi)
+    else:
+        print("unknown check " + check)
+        return 2
+    if failures:
+        print(f"{len(failures)} mismatch(es) between the docs and the library")
+        return 1
+    print(f"{check}: the library does what the docs say")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
