@@ -263,6 +263,29 @@ def check_frames(glovekit, capi):
                      f"{flexed} sampled frames")
             print(f"{name}: {len(worst)} relations checked on 300 frames; worst "
                   f"{max(worst.values()) * 1000:.4f} mm")
+        # docs/joint-angles.md "The left side": the left model is the right one mirrored through
+        # the body's YZ plane with the same angle vector. Mirror each left pose (x -> -x; the
+        # joint frames stay right-handed: R -> M R M, q -> (w, x, -y, -z)) and read it as a right
+        # hand: the same angles.
+        worst_angle = 0.0
+        for _ in range(200):
+            truth = sim.next_frame(glovekit.Side.LEFT)[1]
+            joints = (capi.gk_joint_pose * 28)()
+            for j in range(28):
+                joints[j].position_m[:] = [float(v) for v in truth.positions_m[j] * [-1, 1, 1]]
+                joints[j].orientation[:] = [float(v) for v in truth.orientations[j] * [1, 1, -1, -1]]
+                joints[j].valid = 1
+            out = (ctypes.c_float * 27)()
+            if capi.lib().gk_joint_angles_from_joints(int(glovekit.Side.RIGHT), 0, joints, out,
+                                                      None) != 0:
+                fail("gk_joint_angles_from_joints: " + glovekit.last_error_message())
+                break
+            worst_angle = max(worst_angle,
+                              float(np.abs(np.array(out[:]) - truth.joint_angles_rad).max()))
+        if worst_angle > 1e-4:
+            fail(f"the mirrored left pose read as a right hand gives angles up to "
+                 f"{math.degrees(worst_angle):.3f} deg off the left's: docs/joint-angles.md says "
+                 "the left model is the right's mirror image with the same angle vector")
         # the radii of docs/body-model.md in every joint
         for side in (glovekit.Side.LEFT, glovekit.Side.RIGHT):
             truth = sim.next_frame(side)[1]
