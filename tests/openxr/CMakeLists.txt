@@ -104,6 +104,17 @@ target_include_directories(gk_openxr_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(gk_openxr_tests PRIVATE ${gk_xr_paths})
 add_dependencies(gk_openxr_tests gk_openxr_layer gk_openxr_test_runtime gk_openxr_store_calibration)
 
+# docs/openxr.md read as an outsider: the layer's joints against the C API's pose of a second
+# sim:// device, placed by the documented anchor (label docs too; about 7 s).
+gk_test(gk_openxr_docs_tests
+  SOURCES docs_test.cpp
+  LIBS OpenXR::openxr_loader glovekit
+  LABELS "openxr;docs")
+target_include_directories(gk_openxr_docs_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(gk_openxr_docs_tests PRIVATE ${gk_xr_paths})
+add_dependencies(gk_openxr_docs_tests gk_openxr_layer gk_openxr_test_runtime
+                 gk_openxr_store_calibration)
+
 # xrLocateHandJointsEXT through the loader and the layer (the issue's target: <= 20 us per call
 # per hand), in gk_bench.
 if(TARGET gk_bench)

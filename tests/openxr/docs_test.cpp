@@ -1,0 +1,186 @@
+// SPDX-License-Identifier: Apache-2.0
+// docs/openxr.md read as an outsider (ctest labels `openxr` and `docs`): what an application gets
+// from xrLocateHandJointsEXT through Khronos' loader, the layer and the headless test runtime,
+// against what the doc derives from GloveKit's C API. A second sim:// device of the same URI in
+// this process (the same seed, stored calibration and slow `rest` motion, opened right after the
+// layer's) gives the C API's pose, which the doc's anchor must place in LOCAL:
+//   - XR joint j is gk_joint j (the doc: GloveKit reports OpenXR's order and joint frames);
+//   - with the head at LOCAL's origin turned by yaw about +Y, T_local_from_body is that yaw and
+//     the body origin lies 0.22 m below and 0.08 m behind the eyes;
+//   - the radius of each joint is gk_hand_geometry::joint_radius_m;
+//   - velocities are the C API's, turned into the base space;
+//   - each bone runs along its joint frame's -Z in LOCAL too, the frames are not mirrored.
+#include "openxr/xr_app.hpp"
+
+#include <glovekit/glovekit.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <string>
+#include <thread>
+
+namespace {
+
+using gk::test::xr::App;
+
+struct V3 {
+  double x, y, z;
+};
+
+V3 rotate_y(double yaw, V3 v) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  return {c * v.x + s * v.z, v.y, -s * v.x + c * v.z};
+}
+
+/// v turned by the unit quaternion (w, x, y, z).
+V3 rotate(double w, double x, double y, double z, V3 v) {
+  // t = 2 q_vec x v; v' = v + w t + q_vec x t
+  const V3 t{2 * (y * v.z - z * v.y), 2 * (z * v.x - x * v.z), 2 * (x * v.y - y * v.x)};
+  return {v.x + w * t.x + (y * t.z - z * t.y), v.y + w * t.y + (z * t.x - x * t.z),
+          v.z + w * t.z + (x * t.y - y * t.x)};
+}
+
+class Environment : public ::testing::Environment {
+ public:
+  void SetUp() override { ASSERT_TRUE(gk::test::xr::use_calibrated_sim()); }
+};
+
+const auto *const g_environment = ::testing::AddGlobalTestEnvironment(new Environment);
+
+constexpr const char *kUri = "sim://?motion=rest";
+
+class OpenXrDocs : public ::testing::TestWithParam<int> {
+ protected:
+  void SetUp() override {
+    gk::test::xr::use_loader_environment("XR_APILAYER_GLOVEKIT_hand_tracking");
+    setenv("GLOVEKIT_OPENXR_URI", kUri, 1);
+    unsetenv("GK_XR_TEST_NO_VIEW");
+    ASSERT_EQ(gk_init(nullptr), GK_OK);
+  }
+};
+
+TEST_P(OpenXrDocs, JointsAreTheCApisPlacedByTheDocumentedAnchor) {
+  const int yaw_deg = GetParam();
+  setenv("GK_XR_TEST_HEAD_YAW_DEG", std::to_string(yaw_deg).c_str(), 1);
+  const double yaw = yaw_deg * M_PI / 180.0;
+  App app;  // the trackers open the layer's glove
+  gk_device *device = nullptr;
+  ASSERT_EQ(gk_device_open(&device, kUri), GK_OK) << gk_last_error_message();
+  ASSERT_EQ(gk_device_start(device), GK_OK) << gk_last_error_message();
+  // Past the filters' first frames (both devices' estimates converge alike).
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  int compared = 0;
+  for (int h = 0; h < 2; ++h) {
+    const gk_side side = h == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
+    gk_hand_geometry geometry = GK_HAND_GEOMETRY_INIT;
+    ASSERT_EQ(gk_device_get_hand_geometry(device, side, &geometry), GK_OK);
+    // 50 ms in the past: both devices interpolate between kept frames.
+    const int64_t t_ns = gk_now_ns() - 50'000'000;
+    const XrTime xr_time = app.now(-50'000'000);
+    ASSERT_EQ(app.locate_hand(h, xr_time), XR_SUCCESS);
+    ASSERT_TRUE(app.locations.isActive) << "hand " << h;
+    gk_hand_pose pose = GK_HAND_POSE_INIT;
+    gk_hand_velocity velocity{};
+    velocity.struct_size = sizeof velocity;
+    ASSERT_EQ(gk_device_get_pose_at(device, side, t_ns, &pose, &velocity), GK_OK)
+        << gk_last_error_message();
+    for (int j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
+      SCOPED_TRACE(::testing::Message() << "yaw " << yaw_deg << ", hand " << h << ", joint "
+                                        << gk_joint_name(static_cast<gk_joint>(j)));
+      const gk_joint_pose &b = pose.joints[j];
+      const XrHandJointLocationEXT &x = app.joints[j];
+      // p_local = R_y(yaw) (p_body + (0, -0.22, +0.08)): the body origin below and behind the
+      // eyes, the eyes at LOCAL's origin.
+      const V3 want =
+          rotate_y(yaw, {b.position_m[0], b.position_m[1] - 0.22, b.position_m[2] + 0.08});
+      EXPECT_NEAR(x.pose.position.x, want.x, 0.005);
+      EXPECT_NEAR(x.pose.position.y, want.y, 0.005);
+      EXPECT_NEAR(x.pose.position.z, want.z, 0.005);
+      // q_local = q_y(yaw) q_body: compare the turned axes (sign-free).
+      const XrQuaternionf &q = x.pose.orientation;
+      for (const V3 axis : {V3{1, 0, 0}, V3{0, 1, 0}, V3{0, 0, 1}}) {
+        const V3 got = rotate(q.w, q.x, q.y, q.z, axis);
+        const V3 w = rotate_y(yaw, rotate(b.orientation[0], b.orientation[1], b.orientation[2],
+                                          b.orientation[3], axis));
+        EXPECT_NEAR(got.x * w.x + got.y * w.y + got.z * w.z, 1.0, 2e-3);
+      }
+      EXPECT_FLOAT_EQ(x.radius, geometry.joint_radius_m[j]);
+      EXPECT_EQ(x.locationFlags & (XR_SPACE_LOCATION_POSITION_VALID_BIT |
+                                   XR_SPACE_LOCATION_ORIENTATION_VALID_BIT),
+                XR_SPACE_LOCATION_POSITION_VALID_BIT | XR_SPACE_LOCATION_ORIENTATION_VALID_BIT);
+      if (velocity.joints[j].valid) {
+        const gk_joint_velocity &v = velocity.joints[j];
+        const V3 lin = rotate_y(yaw, {v.linear_m_s[0], v.linear_m_s[1], v.linear_m_s[2]});
+        const V3 ang = rotate_y(yaw, {v.angular_rad_s[0], v.angular_rad_s[1], v.angular_rad_s[2]});
+        const XrHandJointVelocityEXT &xv = app.velocity[j];
+        EXPECT_NEAR(xv.linearVelocity.x, lin.x, 0.02);
+        EXPECT_NEAR(xv.linearVelocity.y, lin.y, 0.02);
+        EXPECT_NEAR(xv.linearVelocity.z, lin.z, 0.02);
+        EXPECT_NEAR(xv.angularVelocity.x, ang.x, 0.1);
+        EXPECT_NEAR(xv.angularVelocity.y, ang.y, 0.1);
+        EXPECT_NEAR(xv.angularVelocity.z, ang.z, 0.1);
+      }
+      ++compared;
+    }
+    // The bones of the XR joints: a finger joint's child lies along the joint's -Z in LOCAL, at
+    // the model's length (the order is OpenXR's: metacarpal, proximal, ... tip).
+    for (int f = 0; f < 4; ++f) {
+      for (int k = 0; k < 3; ++k) {
+        const int parent = XR_HAND_JOINT_INDEX_PROXIMAL_EXT + 5 * f + k;
+        const XrPosef &p = app.joints[parent].pose;
+        const XrVector3f &c = app.joints[parent + 1].pose.position;
+        const V3 bone = rotate(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z,
+                               {0, 0, -geometry.finger_phalanx_length_m[f][k]});
+        EXPECT_NEAR(c.x - p.position.x, bone.x, 5e-4) << "finger " << f << " bone " << k;
+        EXPECT_NEAR(c.y - p.position.y, bone.y, 5e-4) << "finger " << f << " bone " << k;
+        EXPECT_NEAR(c.z - p.position.z, bone.z, 5e-4) << "finger " << f << " bone " << k;
+      }
+    }
+    // Not mirrored: in the wrist's frame the thumb's CMC is on -X for the right hand, +X for the
+    // left, and on the palm side (-Y) of both.
+    const XrPosef &w = app.joints[XR_HAND_JOINT_WRIST_EXT].pose;
+    const XrVector3f &cmc = app.joints[XR_HAND_JOINT_THUMB_METACARPAL_EXT].pose.position;
+    const V3 d = rotate(w.orientation.w, -w.orientation.x, -w.orientation.y, -w.orientation.z,
+                        {cmc.x - w.position.x, cmc.y - w.position.y, cmc.z - w.position.z});
+    if (h == 1) {
+      EXPECT_LT(d.x, -0.02);
+    } else {
+      EXPECT_GT(d.x, 0.02);
+    }
+    EXPECT_LT(d.y, 0.0);
+  }
+  EXPECT_EQ(compared, 2 * XR_HAND_JOINT_COUNT_EXT);
+  gk_device_close(device);
+}
+
+INSTANTIATE_TEST_SUITE_P(HeadYaw, OpenXrDocs, ::testing::Values(0, 90));
+
+/// The documented time window through the layer: 40 ms past the newest solved frame is a
+/// predicted, active hand; more than 50 ms past it is inactive with no valid flags.
+TEST_F(OpenXrDocs, PredictsUpTo50MsPastTheNewestFrame) {
+  App app;
+  gk_device *device = nullptr;
+  ASSERT_EQ(gk_device_open(&device, kUri), GK_OK) << gk_last_error_message();
+  ASSERT_EQ(gk_device_start(device), GK_OK);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // The layer's device streams like ours; take our newest frame as the reference and ask well
+  // inside and well outside the limit, so that the two streams' few ms of phase do not matter.
+  gk_hand_pose latest = GK_HAND_POSE_INIT;
+  ASSERT_EQ(gk_device_get_latest_pose(device, GK_SIDE_RIGHT, &latest), GK_OK);
+  const int64_t now = gk_now_ns();
+  const int64_t age = now - latest.t_ns;
+  ASSERT_LT(age, 20'000'000) << "the stream is behind; cannot place the window";
+  ASSERT_EQ(app.locate_hand(1, app.now(latest.t_ns + 30'000'000 - now)), XR_SUCCESS);
+  EXPECT_EQ(app.locations.isActive, XR_TRUE);
+  ASSERT_EQ(app.locate_hand(1, app.now(latest.t_ns + 250'000'000 - now)), XR_SUCCESS);
+  EXPECT_EQ(app.locations.isActive, XR_FALSE);
+  for (int j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
+    EXPECT_EQ(app.joints[j].locationFlags, 0u) << j;
+  }
+  gk_device_close(device);
+}
+
+}  // namespace
