@@ -16,11 +16,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <iterator>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace {
 
@@ -181,6 +185,150 @@ TEST_F(OpenXrDocs, PredictsUpTo50MsPastTheNewestFrame) {
     EXPECT_EQ(app.joints[j].locationFlags, 0u) << j;
   }
   gk_device_close(device);
+}
+
+/// "XR_EXT_hand_tracking (version 4), XR_EXT_hand_joints_motion_range (version 1) and
+/// XR_FB_hand_tracking_aim (version 1)".
+TEST_F(OpenXrDocs, AdvertisesTheDocumentedExtensionVersions) {
+  uint32_t count = 0;
+  ASSERT_EQ(xrEnumerateInstanceExtensionProperties(nullptr, 0, &count, nullptr), XR_SUCCESS);
+  std::vector<XrExtensionProperties> props(
+      count, gk::test::xr::xr_struct<XrExtensionProperties>(XR_TYPE_EXTENSION_PROPERTIES));
+  ASSERT_EQ(xrEnumerateInstanceExtensionProperties(nullptr, count, &count, props.data()),
+            XR_SUCCESS);
+  int found = 0;
+  for (const auto &p : props) {
+    const std::string name = p.extensionName;
+    if (name == XR_EXT_HAND_TRACKING_EXTENSION_NAME) {
+      EXPECT_EQ(p.extensionVersion, 4u);
+      ++found;
+    } else if (name == XR_EXT_HAND_JOINTS_MOTION_RANGE_EXTENSION_NAME ||
+               name == XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME) {
+      EXPECT_EQ(p.extensionVersion, 1u) << name;
+      ++found;
+    }
+  }
+  EXPECT_EQ(found, 3);
+}
+
+/// "Flags": a located joint has ORIENTATION_VALID | POSITION_VALID plus the base space's
+/// *_TRACKED bits where the joint is valid; both motion ranges give the same pose; the aim
+/// state is the gestures stage's on the same pose (pinch strengths, aimPose placed like a
+/// joint).
+TEST_F(OpenXrDocs, FlagsMotionRangeAndAimAreTheDocumentedOnes) {
+  setenv("GK_XR_TEST_HEAD_YAW_DEG", "0", 1);
+  App app({XR_EXT_HAND_JOINTS_MOTION_RANGE_EXTENSION_NAME, XR_FB_HAND_TRACKING_AIM_EXTENSION_NAME});
+  app.chain_aim = true;
+  gk_device *device = nullptr;
+  ASSERT_EQ(gk_device_open(&device, kUri), GK_OK) << gk_last_error_message();
+  ASSERT_EQ(gk_device_start(device), GK_OK);
+  gk_gesture_tracker *tracker = nullptr;
+  ASSERT_EQ(gk_gesture_tracker_create(&tracker, nullptr), GK_OK);
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  const XrTime xr_time = app.now(-50'000'000);
+  const int64_t t_ns = gk_now_ns() - 50'000'000;
+  auto base = gk::test::xr::xr_struct<XrSpaceLocation>(XR_TYPE_SPACE_LOCATION);
+  ASSERT_EQ(xrLocateSpace(app.local, app.local, xr_time, &base), XR_SUCCESS);
+  const XrSpaceLocationFlags tracked =
+      base.locationFlags &
+      (XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT | XR_SPACE_LOCATION_POSITION_TRACKED_BIT);
+  for (int h = 0; h < 2; ++h) {
+    const gk_side side = h == 0 ? GK_SIDE_LEFT : GK_SIDE_RIGHT;
+    gk_hand_pose pose = GK_HAND_POSE_INIT;
+    ASSERT_EQ(gk_device_get_pose_at(device, side, t_ns, &pose, nullptr), GK_OK);
+    ASSERT_EQ(app.locate_hand(h, xr_time), XR_SUCCESS);
+    ASSERT_TRUE(app.locations.isActive);
+    XrHandJointLocationEXT unobstructed[XR_HAND_JOINT_COUNT_EXT];
+    std::copy(std::begin(app.joints), std::end(app.joints), unobstructed);
+    const XrHandTrackingAimStateFB aim = app.aim;
+    for (int j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
+      const XrSpaceLocationFlags want = XR_SPACE_LOCATION_ORIENTATION_VALID_BIT |
+                                        XR_SPACE_LOCATION_POSITION_VALID_BIT |
+                                        (pose.joints[j].valid ? tracked : 0);
+      EXPECT_EQ(app.joints[j].locationFlags, want) << "hand " << h << " joint " << j;
+    }
+    // The same locate with the controller motion range: the same pose.
+    auto range = gk::test::xr::xr_struct<XrHandJointsMotionRangeInfoEXT>(
+        XR_TYPE_HAND_JOINTS_MOTION_RANGE_INFO_EXT);
+    range.handJointsMotionRange = XR_HAND_JOINTS_MOTION_RANGE_CONFORMING_TO_CONTROLLER_EXT;
+    auto info = gk::test::xr::xr_struct<XrHandJointsLocateInfoEXT>(
+        XR_TYPE_HAND_JOINTS_LOCATE_INFO_EXT, &range);
+    info.baseSpace = app.local;
+    info.time = xr_time;
+    app.aim = gk::test::xr::xr_struct<XrHandTrackingAimStateFB>(XR_TYPE_HAND_TRACKING_AIM_STATE_FB);
+    app.velocities.next = &app.aim;
+    ASSERT_EQ(app.locate(app.trackers[h], &info, &app.locations), XR_SUCCESS);
+    for (int j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
+      EXPECT_EQ(app.joints[j].pose.position.x, unobstructed[j].pose.position.x) << j;
+      EXPECT_EQ(app.joints[j].pose.position.y, unobstructed[j].pose.position.y) << j;
+      EXPECT_EQ(app.joints[j].pose.position.z, unobstructed[j].pose.position.z) << j;
+    }
+    // The aim state: the gestures stage on the C API's pose of the same time.
+    gk_hand_gestures g = GK_HAND_GESTURES_INIT;
+    ASSERT_EQ(gk_gesture_tracker_update(tracker, &g, &pose), GK_OK);
+    EXPECT_EQ(
+        aim.status & (XR_HAND_TRACKING_AIM_COMPUTED_BIT_FB | XR_HAND_TRACKING_AIM_VALID_BIT_FB),
+        g.flags & (GK_GESTURE_FLAG_COMPUTED | GK_GESTURE_FLAG_AIM_VALID));
+    const float strengths[4] = {aim.pinchStrengthIndex, aim.pinchStrengthMiddle,
+                                aim.pinchStrengthRing, aim.pinchStrengthLittle};
+    for (int f = 0; f < 4; ++f) EXPECT_NEAR(strengths[f], g.pinch_strength[f], 0.05) << f;
+    EXPECT_NEAR(aim.aimPose.position.x, g.aim.position_m[0], 0.005);
+    EXPECT_NEAR(aim.aimPose.position.y, g.aim.position_m[1] - 0.22, 0.005);
+    EXPECT_NEAR(aim.aimPose.position.z, g.aim.position_m[2] + 0.08, 0.005);
+    const XrQuaternionf &q = aim.aimPose.orientation;
+    const float dot = q.w * g.aim.orientation[0] + q.x * g.aim.orientation[1] +
+                      q.y * g.aim.orientation[2] + q.z * g.aim.orientation[3];
+    EXPECT_NEAR(std::fabs(dot), 1.0f, 2e-3f);
+  }
+  gk_gesture_tracker_destroy(tracker);
+  gk_device_close(device);
+}
+
+/// The rows of "Bad input" the layer's own tests do not reach.
+TEST_F(OpenXrDocs, RefusesTheDocumentedBadInput) {
+  App app;  // XR_EXT_hand_joints_motion_range not enabled
+  XrHandTrackerEXT tracker = XR_NULL_HANDLE;
+  auto create =
+      gk::test::xr::xr_struct<XrHandTrackerCreateInfoEXT>(XR_TYPE_HAND_TRACKER_CREATE_INFO_EXT);
+  create.hand = XR_HAND_LEFT_EXT;
+  create.handJointSet = XR_HAND_JOINT_SET_DEFAULT_EXT;
+  EXPECT_EQ(app.create_tracker(reinterpret_cast<XrSession>(uintptr_t{0x5eed}), &create, &tracker),
+            XR_ERROR_HANDLE_INVALID);
+  EXPECT_EQ(app.create_tracker(app.session, nullptr, &tracker), XR_ERROR_VALIDATION_FAILURE);
+  EXPECT_EQ(app.create_tracker(app.session, &create, nullptr), XR_ERROR_VALIDATION_FAILURE);
+
+  XrHandJointLocationEXT joints[XR_HAND_JOINT_COUNT_EXT];
+  auto locations =
+      gk::test::xr::xr_struct<XrHandJointLocationsEXT>(XR_TYPE_HAND_JOINT_LOCATIONS_EXT);
+  locations.jointCount = XR_HAND_JOINT_COUNT_EXT;
+  locations.jointLocations = joints;
+  auto info =
+      gk::test::xr::xr_struct<XrHandJointsLocateInfoEXT>(XR_TYPE_HAND_JOINTS_LOCATE_INFO_EXT);
+  info.baseSpace = app.local;
+  info.time = app.now();
+  EXPECT_EQ(app.locate(reinterpret_cast<XrHandTrackerEXT>(uintptr_t{0x5eed}), &info, &locations),
+            XR_ERROR_HANDLE_INVALID);
+  EXPECT_EQ(app.destroy_tracker(reinterpret_cast<XrHandTrackerEXT>(uintptr_t{0x5eed})),
+            XR_ERROR_HANDLE_INVALID);
+  locations.type = XR_TYPE_SPACE_LOCATION;
+  EXPECT_EQ(app.locate(app.trackers[0], &info, &locations), XR_ERROR_VALIDATION_FAILURE);
+  locations.type = XR_TYPE_HAND_JOINT_LOCATIONS_EXT;
+  XrHandJointVelocityEXT velocity[XR_HAND_JOINT_COUNT_EXT];
+  auto velocities =
+      gk::test::xr::xr_struct<XrHandJointVelocitiesEXT>(XR_TYPE_HAND_JOINT_VELOCITIES_EXT);
+  velocities.jointCount = XR_HAND_JOINT_COUNT_EXT;
+  velocities.jointVelocities = nullptr;
+  locations.next = &velocities;
+  EXPECT_EQ(app.locate(app.trackers[0], &info, &locations), XR_ERROR_VALIDATION_FAILURE);
+  velocities.jointVelocities = velocity;
+  EXPECT_EQ(app.locate(app.trackers[0], &info, &locations), XR_SUCCESS);
+  locations.next = nullptr;
+  // A motion-range struct without its extension enabled.
+  auto range = gk::test::xr::xr_struct<XrHandJointsMotionRangeInfoEXT>(
+      XR_TYPE_HAND_JOINTS_MOTION_RANGE_INFO_EXT);
+  range.handJointsMotionRange = XR_HAND_JOINTS_MOTION_RANGE_UNOBSTRUCTED_EXT;
+  info.next = &range;
+  EXPECT_EQ(app.locate(app.trackers[0], &info, &locations), XR_ERROR_VALIDATION_FAILURE);
 }
 
 }  // namespace
