@@ -13,6 +13,9 @@ against the C API (through the Python binding's ctypes layer, glovekit.capi):
   gestures   docs/gestures.md: pinch gap and strength, the pinch and grab hysteresis and events,
              curl, splay, grab strength, the aim pose and the validity rules, on poses built
              from the docs' joint frames (gk_gesture_tracker_*)
+  pose_at    docs/pose.md: a kept frame's own pose, interpolation (slerp, linear angles, bones
+             kept), prediction (Exp(omega dt) q up to 50 ms), the refusals past the limit and
+             before the 128 kept frames, the velocity chain (gk_device_get_pose_at)
 
     pose_docs_test.py SOURCE_DIR CHECK      (GLOVEKIT_LIBRARY names the library)
 """
@@ -665,6 +668,156 @@ def check_gestures(glovekit, capi):
     lib.gk_gesture_tracker_destroy(tracker)
 
 
+# --- pose_at ------------------------------------------------------------------------------------
+
+def qmul(a, b):
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.array([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
+
+
+def qexp(v):
+    """Exp of a rotation vector (axis times angle) as (w, x, y, z)."""
+    a = float(np.linalg.norm(v))
+    if a < 1e-12:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    return np.concatenate([[math.cos(a / 2)], np.asarray(v) / a * math.sin(a / 2)])
+
+
+def slerp(a, b, u):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    d = float(a @ b)
+    if d < 0:
+        b, d = -b, -d
+    if d > 0.9995:
+        q = a + u * (b - a)
+        return q / np.linalg.norm(q)
+    th = math.acos(d)
+    return (math.sin((1 - u) * th) * a + math.sin(u * th) * b) / math.sin(th)
+
+
+def qnear(what, got, want, tol):
+    err = min(float(np.abs(np.asarray(got) - want).max()),
+              float(np.abs(np.asarray(got) + want).max()))
+    if err > tol:
+        fail(f"{what}: q {np.round(got, 5).tolist()}, the docs give {np.round(want, 5).tolist()}")
+    return err
+
+
+def check_pose_at(glovekit, capi):
+    """docs/pose.md "What comes back" and "How" against gk_device_get_pose_at."""
+    Res = capi.Result
+    with glovekit.open("sim://?realtime=0&side=right&seed=4") as d:
+        side = glovekit.Side.RIGHT
+
+        def refused(t_ns):
+            try:
+                d.pose_at(side, t_ns)
+            except glovekit.GloveKitError as e:
+                return e.result, str(e)
+            return None, ""
+
+        r, _ = refused(glovekit.now_ns())
+        if r != Res.ERROR_BAD_STATE:
+            fail(f"no pose calibration: {r}, docs/pose.md: GK_ERROR_BAD_STATE")
+        if not d.calibrate(glovekit.CalibrationKind.POSE, timeout_s=60).ok:
+            fail("the pose calibration of sim:// failed")
+            return
+        kept = []
+        d.on_pose(kept.append)
+        first = d.wait_pose(side, timeout_s=20)
+        d.wait_pose(side, after_index=first.index + 300, timeout_s=20)
+        d.stop()
+        d.on_pose(None)
+        newest = d.latest_pose(side)
+        kept = [p for p in kept if p.index <= newest.index][-128:]
+        if kept[-1].index != newest.index or len(kept) < 128 or \
+                kept[0].index != newest.index - 127:
+            fail(f"the pose callback did not see the last 128 frames ({len(kept)})")
+            return
+        parents = [glovekit.joint_parent(j) for j in range(28)]
+        parents = [-1 if p is None else int(p) for p in parents]
+
+        # a kept frame's own time: that pose, unchanged, no flag, prediction 0
+        frame = kept[-10]
+        pose, vel = d.pose_at(side, frame.t_ns)
+        if pose.index != frame.index or pose.flags & (4 | 8) or vel.prediction_ns != 0 or \
+                vel.frame_t_ns != (frame.t_ns, frame.t_ns):
+            fail(f"pose_at(a kept frame's t_ns): index {pose.index} (want {frame.index}), flags "
+                 f"{pose.flags:#x}, prediction {vel.prediction_ns}, frames {vel.frame_t_ns}")
+        near("pose_at(a kept frame's t_ns): positions unchanged", pose.positions_m,
+             frame.positions_m, 0)
+        # v_joint = v_parent + omega_parent x (p_joint - p_parent), from the shoulder
+        worst = 0.0
+        for j in range(28):
+            pj = parents[j]
+            if pj < 0 or not (vel.valid[j] and vel.valid[pj]):
+                continue
+            want = vel.linear_m_s[pj] + np.cross(vel.angular_rad_s[pj],
+                                                 pose.positions_m[j] - pose.positions_m[pj])
+            worst = max(worst, float(np.abs(vel.linear_m_s[j] - want).max()))
+        if worst > 1e-3:
+            fail(f"linear velocities do not follow v_parent + omega_parent x r: off by {worst} m/s")
+
+        # between two kept frames: INTERPOLATED, t_ns the time asked for, the newer frame's index,
+        # orientations slerped, angles linear, bones keep their lengths
+        a, b = kept[-20], kept[-19]
+        u = 0.3
+        t = a.t_ns + int(round(u * (b.t_ns - a.t_ns)))
+        u = (t - a.t_ns) / (b.t_ns - a.t_ns)
+        pose, vel = d.pose_at(side, t)
+        if not pose.flags & 4 or pose.t_ns != t or pose.index != b.index or \
+                vel.frame_t_ns != (a.t_ns, b.t_ns):
+            fail(f"pose_at(between two frames): flags {pose.flags:#x}, t_ns {pose.t_ns} (asked "
+                 f"{t}), index {pose.index} (newer {b.index}), frames {vel.frame_t_ns}")
+        for j in range(28):
+            qnear(f"interpolated {glovekit.joint_name(j)} = slerp of the two frames",
+                  pose.orientations[j], slerp(a.orientations[j], b.orientations[j], u), 2e-5)
+        near("interpolated angles are linear between the frames", pose.joint_angles_rad,
+             (1 - u) * a.joint_angles_rad + u * b.joint_angles_rad, 2e-5)
+        for j in range(28):
+            pj = parents[j]
+            if pj < 0:
+                continue
+            la = np.linalg.norm(a.positions_m[j] - a.positions_m[pj])
+            lp = np.linalg.norm(pose.positions_m[j] - pose.positions_m[pj])
+            if abs(la - lp) > 2e-6:
+                fail(f"interpolated bone {glovekit.joint_name(pj)}-{glovekit.joint_name(j)}: "
+                     f"{lp * 1000:.4f} mm, the frames' {la * 1000:.4f} mm (bones keep lengths)")
+
+        # predicted: up to 50 ms past the newest, q(t) = Exp(omega dt) q with the body-frame rate
+        _, vel_newest = d.pose_at(side, newest.t_ns)
+        if vel_newest.valid.sum() < 20:
+            fail(f"only {vel_newest.valid.sum()} joints of the newest frame have a valid rate")
+        for ahead in (20_000_000, capi.GK_POSE_PREDICTION_LIMIT_NS):
+            pose, vel = d.pose_at(side, newest.t_ns + ahead)
+            if not pose.flags & 8 or vel.prediction_ns != ahead or pose.t_ns != newest.t_ns + ahead \
+                    or pose.index != newest.index:
+                fail(f"pose_at(newest + {ahead / 1e6:g} ms): flags {pose.flags:#x}, prediction "
+                     f"{vel.prediction_ns}, t_ns {pose.t_ns}, index {pose.index}")
+            for j in range(28):
+                if not vel_newest.valid[j]:
+                    continue
+                want = qmul(qexp(vel_newest.angular_rad_s[j] * ahead * 1e-9),
+                            newest.orientations[j])
+                qnear(f"predicted {glovekit.joint_name(j)} {ahead / 1e6:g} ms = Exp(omega dt) q",
+                      pose.orientations[j], want / np.linalg.norm(want), 1e-4)
+        r, msg = refused(newest.t_ns + capi.GK_POSE_PREDICTION_LIMIT_NS + 1)
+        if r != Res.ERROR_TIMEOUT or "ms" not in msg:
+            fail(f"pose_at(newest + 50 ms + 1 ns): {r} ({msg!r}); docs/pose.md: GK_ERROR_TIMEOUT "
+                 "with the distance in ms")
+        # the oldest kept frame is answered; before it, GK_ERROR_NOT_FOUND
+        pose, _ = d.pose_at(side, kept[0].t_ns)
+        if pose.index != kept[0].index:
+            fail(f"pose_at(the oldest of the {capi.GK_POSE_HISTORY_FRAMES} kept frames) gave "
+                 f"index {pose.index}, want {kept[0].index}")
+        r, msg = refused(kept[0].t_ns - 1)
+        if r != Res.ERROR_NOT_FOUND or "ms" not in msg:
+            fail(f"pose_at(1 ns before the oldest kept frame): {r} ({msg!r}); docs/pose.md: "
+                 "GK_ERROR_NOT_FOUND with the distance in ms")
+
+
 def main():
     source, check = sys.argv[1], sys.argv[2]
     glovekit, capi = setup(source)
@@ -674,6 +827,8 @@ def main():
         check_geometry(glovekit, capi, source)
     elif check == "gestures":
         check_gestures(glovekit, capi)
+    elif check == "pose_at":
+        check_pose_at(glovekit, capi)
     else:
         print("unknown check " + check)
         return 2
