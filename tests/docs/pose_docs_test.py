@@ -13,6 +13,8 @@ against the C API (through the Python binding's ctypes layer, glovekit.capi):
   gestures   docs/gestures.md: pinch gap and strength, the pinch and grab hysteresis and events,
              curl, splay, grab strength, the aim pose and the validity rules, on poses built
              from the docs' joint frames (gk_gesture_tracker_*)
+  engine     the solved poses of a calibrated sim:// against its truth: the same frames (2.7 mm,
+             0.8 deg RMS at worst), the fingertips within the 5 mm docs/gestures.md gives
   pose_at    docs/pose.md: a kept frame's own pose, interpolation (slerp, linear angles, bones
              kept), prediction (Exp(omega dt) q up to 50 ms), the refusals past the limit and
              before the 128 kept frames, the velocity chain (gk_device_get_pose_at)
@@ -616,6 +618,31 @@ def check_gestures(glovekit, capi):
         hb.valid[26] = 1
         if res.flags & capi.GestureFlag.AIM_VALID:
             fail(f"{sname}: the aim is valid without the shoulder (docs: needs it)")
+        if res.side != side or res.index != index[0] or res.t_ns != 1_000_000_000 + index[0] * 10_000_000:
+            fail(f"{sname}: gk_hand_gestures side/index/t_ns {res.side}/{res.index}/{res.t_ns} are "
+                 "not the pose's")
+        # the arm hanging (hand pointing down, palm facing +X or -X): the ray from the shoulder
+        # is vertical, so +Y is the palm's +Y
+        hb.r_hand = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])  # N-pose, right
+        if side == 0:
+            hb.r_hand = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])
+        pose = hb.pose()
+        res = update(pose)
+        p = lambda j: np.array(pose.joints[j].position_m[:])
+        ray = (p(3) + p(7)) / 2 - p(26)
+        ray /= np.linalg.norm(ray)
+        tilt = math.degrees(math.acos(min(1.0, abs(ray[1]))))
+        r_aim = rot(res.aim.orientation[:])
+        palm_y = rot(pose.joints[0].orientation[:])[:, 1]
+        y_want = palm_y - ray * (palm_y @ ray)
+        y_want /= np.linalg.norm(y_want)
+        if tilt >= 11:
+            fail(f"{sname}: the hanging-arm aim ray is {tilt:.1f} deg from vertical; the test "
+                 "wants it within 11")
+        near(f"{sname} aim +Y with a vertical ray ({tilt:.1f} deg off): the palm's +Y",
+             r_aim[:, 1], y_want, 1e-3)
+        near(f"{sname} aim -Z along a vertical ray", r_aim @ BONE, ray, 1e-4)
+        hb.r_hand = np.eye(3)
     # "## Thresholds": each refusal names the field and keeps the old thresholds; the edges of
     # each range are accepted.
     def try_params(what, field, value, want_ok):
@@ -666,6 +693,52 @@ def check_gestures(glovekit, capi):
     try_params("thumb_splay_full_rad 3.0", "thumb_splay_full_rad", 3.0, True)
     try_params("thumb_splay_full_rad 3.1", "thumb_splay_full_rad", 3.1, False)
     lib.gk_gesture_tracker_destroy(tracker)
+
+
+# --- engine -------------------------------------------------------------------------------------
+
+def check_engine(glovekit, capi):
+    """The solved poses of a calibrated sim:// (gk_device_get_latest_pose / the pose callback) are
+    in the frame the truth is, the one check_frames held to the docs: the same body frame, joint
+    order, frames and units. docs/gestures.md: "the solved fingertips of the engine are within
+    about 5 mm of the truth"."""
+    from glovekit.sim import Simulator
+    uri = "sim://?realtime=0&seed=1"
+    got = {glovekit.Side.LEFT: {}, glovekit.Side.RIGHT: {}}
+    with glovekit.open(uri) as d:
+        if not d.calibrate(glovekit.CalibrationKind.POSE, timeout_s=60).ok:
+            fail("the pose calibration of sim:// failed")
+            return
+        d.on_pose(lambda p: got[p.side].__setitem__(p.index, p))
+        for side in got:
+            first = d.wait_pose(side, timeout_s=20)
+            d.wait_pose(side, after_index=first.index + 3000, timeout_s=30)
+        d.stop()
+        d.on_pose(None)
+    with Simulator(uri) as sim:
+        for side, poses in got.items():
+            name = side.name.lower()
+            pos, ori = [], []
+            for k in range(1, max(poses) + 1):
+                truth = sim.next_frame(side)[1]
+                p = poses.get(k)
+                if p is None:
+                    continue
+                pos.append(np.linalg.norm(p.positions_m - truth.positions_m, axis=1))
+                dots = np.abs(np.sum(p.orientations * truth.orientations, axis=1)).clip(0, 1)
+                ori.append(np.degrees(2 * np.arccos(dots)))
+            pos_rms = np.sqrt((np.array(pos) ** 2).mean(0)) * 1000
+            ori_rms = np.sqrt((np.array(ori) ** 2).mean(0))
+            tips = pos_rms[[5, 10, 15, 20, 25]]
+            print(f"{name}: {len(pos)} solved poses against the truth: fingertips RMS "
+                  f"{[round(float(v), 1) for v in tips]} mm, joints worst RMS {pos_rms.max():.1f} mm, "
+                  f"{ori_rms.max():.2f} deg")
+            if len(pos) < 2000:
+                fail(f"{name}: only {len(pos)} solved poses to compare")
+            if tips.max() > 6.0 or ori_rms.max() > 2.0:
+                fail(f"{name}: solved poses off the truth by fingertip RMS {tips.max():.1f} mm, "
+                     f"orientation RMS {ori_rms.max():.2f} deg: not the documented frames, or "
+                     "not the documented 5 mm")
 
 
 # --- pose_at ------------------------------------------------------------------------------------
@@ -827,6 +900,8 @@ def main():
         check_geometry(glovekit, capi, source)
     elif check == "gestures":
         check_gestures(glovekit, capi)
+    elif check == "engine":
+        check_engine(glovekit, capi)
     elif check == "pose_at":
         check_pose_at(glovekit, capi)
     else:
