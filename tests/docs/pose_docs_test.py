@@ -15,6 +15,8 @@ against the C API (through the Python binding's ctypes layer, glovekit.capi):
              from the docs' joint frames (gk_gesture_tracker_*)
   engine     the solved poses of a calibrated sim:// against its truth: the same frames (2.7 mm,
              0.8 deg RMS at worst), the fingertips within the 5 mm docs/gestures.md gives
+  lengths    docs/body-model.md "Setting them": measurements and a set hand geometry in the
+             solved poses (arm lengths, phalanges, the palm joint, radii; the other hand)
   pose_at    docs/pose.md: a kept frame's own pose, interpolation (slerp, linear angles, bones
              kept), prediction (Exp(omega dt) q up to 50 ms), the refusals past the limit and
              before the 128 kept frames, the velocity chain (gk_device_get_pose_at)
@@ -555,6 +557,21 @@ def check_gestures(glovekit, capi):
         hb.thumb_tip = None
         lib.gk_gesture_tracker_reset(tracker)
         events.clear()
+        # validity: curl and splay need the digit's joints and the palm; the grab all four
+        # fingers; an invalid grab holds its state
+        hb.valid[0] = 0
+        res = update(hb.pose())
+        hb.valid[0] = 1
+        if res.digit_valid != 0:
+            fail(f"{sname}: with the palm invalid digit_valid is {res.digit_valid:#x} (docs: 0)")
+        hb.valid[13] = 0  # middle intermediate
+        res = update(hb.pose())
+        hb.valid[13] = 1
+        if res.digit_valid != 0b11011:
+            fail(f"{sname}: with the middle PIP invalid digit_valid is {res.digit_valid:#07b}, "
+                 "want only the middle's bit clear")
+        if res.curl[2] != 0:
+            fail(f"{sname}: an invalid curl is {res.curl[2]} (docs: 0)")
 
         # curl: the sum of MCP, PIP, DIP flexions over 90 + 100 + 70 deg; hyperextension 0
         hb.flex[0] = [math.radians(45), math.radians(50), math.radians(35)]
@@ -570,9 +587,20 @@ def check_gestures(glovekit, capi):
         # grab: mean curl 0.30 -> 0, 0.70 -> 1; begin 0.85, end 0.50
         full = np.array([1.57, 1.75, 1.22])
         events.clear()
-        for mean_curl, grabbing in ((0.2, 0), (0.5, 0), (0.65, 1), (0.55, 1), (0.49, 0)):
+        for mean_curl, grabbing in ((0.2, 0), (0.5, 0), (0.65, 1), (0.2, 1), (0.55, 1),
+                                    (0.49, 0)):
             for f in range(4):
                 hb.flex[f] = list(full * mean_curl)
+            if mean_curl == 0.2 and grabbing:
+                # an open hand seen with the little DIP invalid: the grab is invalid (0) and
+                # holds its state
+                hb.valid[24] = 0
+                res = update(hb.pose())
+                hb.valid[24] = 1
+                if res.grab_strength != 0 or not res.flags & capi.GestureFlag.GRABBING:
+                    fail(f"{sname}: an invalid grab gave strength {res.grab_strength} and "
+                         f"GRABBING {bool(res.flags & capi.GestureFlag.GRABBING)} (docs: 0, held)")
+                continue
             res = update(hb.pose())
             near(f"{sname} grab strength at mean curl {mean_curl}", res.grab_strength,
                  min(1, max(0, (mean_curl - 0.3) / 0.4)), 2e-3)
@@ -741,6 +769,64 @@ def check_engine(glovekit, capi):
                      "not the documented 5 mm")
 
 
+# --- lengths ------------------------------------------------------------------------------------
+
+def check_lengths(glovekit, capi):
+    """docs/body-model.md "Setting them": gk_device_set_body_measurements() rebuilds both sides
+    and replaces both hands' geometry by the defaults of the new measurements; then
+    gk_device_set_hand_geometry() sets one hand. The lengths set where the joints are and the
+    radii, not the joint angles; the palm joint sits halfway between the wrist and the middle
+    MCP of the set geometry."""
+    J = capi.Joint
+    m = glovekit.BodyMeasurements(hand_length_m=0.20, hand_width_m=0.09, forearm_length_m=0.28,
+                                  upper_arm_length_m=0.32, shoulder_width_m=0.40)
+    with glovekit.open("sim://?realtime=0&seed=2") as d:
+        if not d.calibrate(glovekit.CalibrationKind.POSE, timeout_s=60).ok:
+            fail("the pose calibration of sim:// failed")
+            return
+        d.body_measurements = m
+        scaled = glovekit.HandGeometry.from_measurements(m)
+        mine = glovekit.HandGeometry.from_measurements(m)
+        mine.finger_phalanx_length_m[0] = [0.055, 0.030, 0.024]
+        mine.finger_mcp_m[1] = [-0.01, 0.004, -0.095]
+        mine.joint_radius_m[J.INDEX_TIP] = 0.0105
+        d.set_hand_geometry(glovekit.Side.RIGHT, mine)
+        for side, g in ((glovekit.Side.LEFT, scaled), (glovekit.Side.RIGHT, mine)):
+            name = side.name.lower()
+            back = d.hand_geometry(side)
+            near(f"{name}: gk_device_get_hand_geometry reads back what was set",
+                 back.finger_phalanx_length_m, g.finger_phalanx_length_m, 1e-7)
+            last = d.wait_pose(side, timeout_s=10)
+            pose = d.wait_pose(side, after_index=last.index + 5, timeout_s=10)
+            p = pose.positions_m
+            q = pose.orientations
+            sign = -1 if side == glovekit.Side.LEFT else 1
+            near(f"{name}: shoulder at +-shoulder_width_m/2", p[J.SHOULDER],
+                 [sign * m.shoulder_width_m / 2, 0, 0], 1e-6)
+            near(f"{name}: |elbow - shoulder| = upper_arm_length_m",
+                 np.linalg.norm(p[J.ELBOW] - p[J.SHOULDER]), m.upper_arm_length_m, 1e-5)
+            near(f"{name}: |wrist - elbow| = forearm_length_m",
+                 np.linalg.norm(p[J.WRIST] - p[J.ELBOW]), m.forearm_length_m, 1e-5)
+            for f in range(4):
+                for k in range(3):
+                    a, b = 7 + 5 * f + k, 8 + 5 * f + k
+                    near(f"{name}: {FINGERS[f]} phalanx {k} in the pose",
+                         np.linalg.norm(p[b] - p[a]), g.finger_phalanx_length_m[f][k], 1e-5)
+            mirror = np.array([sign, 1.0, 1.0])
+            mid = p[J.WRIST] + rot(q[J.WRIST]) @ (mirror * g.finger_mcp_m[1])
+            near(f"{name}: middle MCP (the proximal joint) at the set point", p[J.MIDDLE_PROXIMAL],
+                 mid, 1e-5)
+            near(f"{name}: palm halfway between the wrist and the set middle MCP", p[J.PALM],
+                 (p[J.WRIST] + mid) / 2, 1e-5)
+            near(f"{name}: the pose's radii are the set geometry's", pose.radii_m[:26],
+                 g.joint_radius_m, 1e-6)
+        # new measurements replace the hand someone set
+        d.body_measurements = glovekit.BodyMeasurements()
+        near("set_body_measurements replaced the right hand's geometry",
+             d.hand_geometry(glovekit.Side.RIGHT).finger_phalanx_length_m,
+             glovekit.HandGeometry.from_measurements().finger_phalanx_length_m, 1e-7)
+
+
 # --- pose_at ------------------------------------------------------------------------------------
 
 def qmul(a, b):
@@ -902,6 +988,8 @@ def main():
         check_gestures(glovekit, capi)
     elif check == "engine":
         check_engine(glovekit, capi)
+    elif check == "lengths":
+        check_lengths(glovekit, capi)
     elif check == "pose_at":
         check_pose_at(glovekit, capi)
     else:

@@ -6,7 +6,8 @@
 // layer's) gives the C API's pose, which the doc's anchor must place in LOCAL:
 //   - XR joint j is gk_joint j (the doc: GloveKit reports OpenXR's order and joint frames);
 //   - with the head at LOCAL's origin turned by yaw about +Y, T_local_from_body is that yaw and
-//     the body origin lies 0.22 m below and 0.08 m behind the eyes;
+//     the body origin lies 0.22 m below and 0.08 m behind the eyes; without a headset pose the
+//     head is taken at LOCAL's origin facing -Z;
 //   - the radius of each joint is gk_hand_geometry::joint_radius_m;
 //   - velocities are the C API's, turned into the base space;
 //   - each bone runs along its joint frame's -Z in LOCAL too, the frames are not mirrored.
@@ -67,8 +68,10 @@ class OpenXrDocs : public ::testing::TestWithParam<int> {
 };
 
 TEST_P(OpenXrDocs, JointsAreTheCApisPlacedByTheDocumentedAnchor) {
-  const int yaw_deg = GetParam();
-  setenv("GK_XR_TEST_HEAD_YAW_DEG", std::to_string(yaw_deg).c_str(), 1);
+  // -1: no headset pose; the layer takes the head at LOCAL's origin facing its -Z (yaw 0).
+  const int yaw_deg = GetParam() < 0 ? 0 : GetParam();
+  setenv("GK_XR_TEST_HEAD_YAW_DEG", std::to_string(GetParam() < 0 ? 45 : yaw_deg).c_str(), 1);
+  if (GetParam() < 0) setenv("GK_XR_TEST_NO_VIEW", "1", 1);
   const double yaw = yaw_deg * M_PI / 180.0;
   App app;  // the trackers open the layer's glove
   gk_device *device = nullptr;
@@ -160,7 +163,7 @@ TEST_P(OpenXrDocs, JointsAreTheCApisPlacedByTheDocumentedAnchor) {
   gk_device_close(device);
 }
 
-INSTANTIATE_TEST_SUITE_P(HeadYaw, OpenXrDocs, ::testing::Values(0, 90));
+INSTANTIATE_TEST_SUITE_P(HeadYaw, OpenXrDocs, ::testing::Values(0, 90, -1));
 
 /// The documented time window through the layer: 40 ms past the newest solved frame is a
 /// predicted, active hand; more than 50 ms past it is inactive with no valid flags.
