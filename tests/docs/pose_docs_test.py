@@ -623,6 +623,23 @@ def check_gestures(glovekit, capi):
         near(f"{sname} index splay at 10 deg, MCP flexed 60 deg", res.splay[1], 0.5, 2e-3)
         hb.abd[0] = 0.0
         hb.flex[0] = [0.0, 0.0, 0.0]
+        # the neighbours: the little finger 10 deg ulnar (forward abduction -10) spreads
+        # ring-little and little-ring; the middle 10 deg radial index-middle and middle-ring
+        for f, deg, want in ((3, -10, [0, 0, 0, 0.5, 0.5]), (1, 10, [0, 0.5, 0.5, 0, 0])):
+            hb.abd[f] = math.radians(deg)
+            res = update(hb.pose())
+            near(f"{sname} splay[1..4] with finger {f} abducted {deg} deg", res.splay[1:],
+                 want[1:], 2e-3)
+            hb.abd[f] = 0.0
+        # the thumb's splay: its metacarpal turned radially in the palm plane, 0 at 11.46 deg
+        # (0.20 rad), 1 at 51.57 deg (0.90 rad)
+        s_ = 1.0 if side == 1 else -1.0
+        for deg in (5.0, 30.0, 45.0, 60.0):
+            hb.thumb_metacarpal_r = hb.r_hand @ ry(s_ * math.radians(deg))
+            res = update(hb.pose())
+            near(f"{sname} thumb splay at {deg:g} deg from the index metacarpal", res.splay[0],
+                 min(1.0, max(0.0, (math.radians(deg) - 0.20) / 0.70)), 2e-3)
+        hb.thumb_metacarpal_r = None
         # aim: origin midway between the thumb's and index's proximal joints, -Z along the ray
         # from the shoulder through it, +Y near body up
         pose = hb.pose()
@@ -825,6 +842,37 @@ def check_lengths(glovekit, capi):
         near("set_body_measurements replaced the right hand's geometry",
              d.hand_geometry(glovekit.Side.RIGHT).finger_phalanx_length_m,
              glovekit.HandGeometry.from_measurements().finger_phalanx_length_m, 1e-7)
+
+    # "the lengths do not change the joint angles it reports": the same stream solved with the
+    # default and with other measurements gives the same angles and orientations, frame by frame
+    def solve(measurements):
+        got = {}
+        with glovekit.open("sim://?realtime=0&seed=2&side=right") as d:
+            if measurements is not None:
+                d.body_measurements = measurements
+            if not d.calibrate(glovekit.CalibrationKind.POSE, timeout_s=60).ok:
+                fail("the pose calibration of sim:// failed")
+                return got
+            d.on_pose(lambda p: got.__setitem__(p.index, p))
+            first = d.wait_pose(glovekit.Side.RIGHT, timeout_s=10)
+            d.wait_pose(glovekit.Side.RIGHT, after_index=first.index + 1000, timeout_s=20)
+            d.stop()
+            d.on_pose(None)
+        return got
+
+    a, b = solve(None), solve(m)
+    common = sorted(set(a) & set(b))
+    if len(common) < 500:
+        fail(f"only {len(common)} frames solved by both devices")
+    else:
+        angles = max(float(np.abs(a[k].joint_angles_rad - b[k].joint_angles_rad).max())
+                     for k in common)
+        turns = max(float(np.abs(a[k].orientations - b[k].orientations).max()) for k in common)
+        print(f"{len(common)} frames solved with two sets of measurements: angles differ by "
+              f"{angles} rad, orientations by {turns}")
+        if angles > 1e-6 or turns > 1e-6:
+            fail(f"other body measurements changed the solved angles by {angles} rad and the "
+                 f"orientations by {turns} (docs/body-model.md: they do not)")
 
 
 # --- pose_at ------------------------------------------------------------------------------------
