@@ -219,6 +219,13 @@ def check_frames(glovekit, capi):
                 bone(J.SHOULDER, J.ELBOW, ua, "elbow = shoulder + upper arm along q_shoulder's -Z")
                 bone(J.ELBOW, J.WRIST, fa, "wrist = elbow + forearm along q_elbow's -Z")
                 r_hand = rot(q[J.WRIST])
+                # docs/frames.md "What each joint of a pose carries": the metacarpal joints the
+                # hand's orientation, each tip its distal phalanx's
+                for j, same_as in [(6 + 5 * f, J.WRIST) for f in range(4)] + \
+                        [(10 + 5 * f, 9 + 5 * f) for f in range(4)] + [(J.THUMB_TIP, J.THUMB_DISTAL)]:
+                    what = f"{glovekit.joint_name(j)} orientation = {glovekit.joint_name(same_as)}'s"
+                    worst[what] = max(worst.get(what, 0.0),
+                                      float(np.abs(rot(q[j]) - rot(q[same_as])).max()))
                 worst["palm frame = wrist frame = the hand's"] = max(
                     worst.get("palm frame = wrist frame = the hand's", 0.0),
                     float(np.abs(rot(q[J.PALM]) - r_hand).max()))
@@ -296,8 +303,10 @@ def check_frames(glovekit, capi):
         # the radii of docs/body-model.md in every joint
         for side in (glovekit.Side.LEFT, glovekit.Side.RIGHT):
             truth = sim.next_frame(side)[1]
-            radii = np.array([j.radius_m for j in sim._truth.joints])[:26]
-            near(f"{side.name.lower()} joint radii", radii, g["radius"], 1e-5)
+            radii = np.array([j.radius_m for j in sim._truth.joints])
+            near(f"{side.name.lower()} joint radii", radii[:26], g["radius"], 1e-5)
+            near(f"{side.name.lower()} shoulder and elbow radii (0.15 upper arm, 0.12 forearm)",
+                 radii[26:], [0.15 * ua, 0.12 * fa], 1e-5)
 
 
 # --- geometry -----------------------------------------------------------------------------------
