@@ -287,6 +287,69 @@ TEST_F(OpenXrDocs, FlagsMotionRangeAndAimAreTheDocumentedOnes) {
   gk_device_close(device);
 }
 
+/// "Every located hand uses T_base_from_joint = T_base_from_local * T_local_from_body *
+/// T_body_from_joint ... so any base space works: STAGE, LOCAL, VIEW". And the Flags table: with
+/// the base space not locatable now, the hand is active and no joint is located.
+TEST_F(OpenXrDocs, PlacesJointsInAnyBaseSpace) {
+  setenv("GK_XR_TEST_HEAD_YAW_DEG", "90", 1);
+  App app;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const XrTime t = app.now(-50'000'000);
+  ASSERT_EQ(app.locate_hand(1, t), XR_SUCCESS);
+  ASSERT_TRUE(app.locations.isActive);
+  XrHandJointLocationEXT in_local[XR_HAND_JOINT_COUNT_EXT];
+  std::copy(std::begin(app.joints), std::end(app.joints), in_local);
+  for (XrReferenceSpaceType type : {XR_REFERENCE_SPACE_TYPE_STAGE, XR_REFERENCE_SPACE_TYPE_VIEW}) {
+    SCOPED_TRACE(::testing::Message() << "base space type " << type);
+    auto info =
+        gk::test::xr::xr_struct<XrReferenceSpaceCreateInfo>(XR_TYPE_REFERENCE_SPACE_CREATE_INFO);
+    info.referenceSpaceType = type;
+    info.poseInReferenceSpace.orientation.w = 1.0f;
+    XrSpace base = XR_NULL_HANDLE;
+    ASSERT_EQ(xrCreateReferenceSpace(app.session, &info, &base), XR_SUCCESS);
+    auto local_in_base = gk::test::xr::xr_struct<XrSpaceLocation>(XR_TYPE_SPACE_LOCATION);
+    ASSERT_EQ(xrLocateSpace(app.local, base, t, &local_in_base), XR_SUCCESS);
+    const XrPosef &lb = local_in_base.pose;
+    const XrSpace saved = app.local;
+    app.local = base;  // locate_hand() locates in app.local
+    ASSERT_EQ(app.locate_hand(1, t), XR_SUCCESS);
+    app.local = saved;
+    ASSERT_TRUE(app.locations.isActive);
+    for (int j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
+      const XrVector3f &pl = in_local[j].pose.position;
+      const V3 r = rotate(lb.orientation.w, lb.orientation.x, lb.orientation.y, lb.orientation.z,
+                          {pl.x, pl.y, pl.z});
+      const XrVector3f &pb = app.joints[j].pose.position;
+      EXPECT_NEAR(pb.x, r.x + lb.position.x, 1e-4) << j;
+      EXPECT_NEAR(pb.y, r.y + lb.position.y, 1e-4) << j;
+      EXPECT_NEAR(pb.z, r.z + lb.position.z, 1e-4) << j;
+    }
+    xrDestroySpace(base);
+  }
+}
+
+TEST_F(OpenXrDocs, LocatesNoJointInABaseSpaceNotLocatableNow) {
+  setenv("GK_XR_TEST_NO_VIEW", "1", 1);
+  App app;
+  auto info =
+      gk::test::xr::xr_struct<XrReferenceSpaceCreateInfo>(XR_TYPE_REFERENCE_SPACE_CREATE_INFO);
+  info.referenceSpaceType = XR_REFERENCE_SPACE_TYPE_VIEW;
+  info.poseInReferenceSpace.orientation.w = 1.0f;
+  XrSpace view = XR_NULL_HANDLE;
+  ASSERT_EQ(xrCreateReferenceSpace(app.session, &info, &view), XR_SUCCESS);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const XrTime t = app.now(-50'000'000);
+  ASSERT_EQ(app.locate_hand(0, t), XR_SUCCESS);
+  ASSERT_TRUE(app.locations.isActive);  // LOCAL is locatable: the hand is there
+  app.local = view;
+  ASSERT_EQ(app.locate_hand(0, t), XR_SUCCESS);
+  EXPECT_EQ(app.locations.isActive, XR_TRUE);
+  for (int j = 0; j < XR_HAND_JOINT_COUNT_EXT; ++j) {
+    EXPECT_EQ(app.joints[j].locationFlags, 0u) << j;
+    EXPECT_EQ(app.velocity[j].velocityFlags, 0u) << j;
+  }
+}
+
 /// The rows of "Bad input" the layer's own tests do not reach.
 TEST_F(OpenXrDocs, RefusesTheDocumentedBadInput) {
   App app;  // XR_EXT_hand_joints_motion_range not enabled
