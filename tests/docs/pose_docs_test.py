@@ -554,6 +554,23 @@ def check_gestures(glovekit, capi):
         elif not (0.85 <= events[0][5] <= 1.0 and events[1][5] <= 0.60):
             fail(f"{sname}: events carry strengths {[e[5] for e in events]}: a begin must carry "
                  ">= 0.85 and an end <= 0.60")
+        # set_params keeps the states and applies from the next pose: a lower end threshold
+        # keeps the pinch begun above through a gap that ended it before
+        lower = capi.gk_gesture_params.new(pinch_end_strength=0.3)
+        lib.gk_gesture_tracker_set_params(tracker, ctypes.byref(lower))
+        n_events = len(events)
+        res = pinch_at(0.0245)
+        if not res.flags & capi.GestureFlag.INDEX_PINCHING or len(events) != n_events:
+            fail(f"{sname}: after set_params(pinch_end_strength 0.3) a 24.5 mm gap ended the "
+                 "pinch or made an event (docs: the states are kept, the new thresholds apply)")
+        lib.gk_gesture_tracker_set_params(tracker, ctypes.byref(capi.gk_gesture_params.new()))
+        # reset forgets the states without events
+        lib.gk_gesture_tracker_reset(tracker)
+        res = pinch_at(0.040)
+        if res.flags & capi.GestureFlag.INDEX_PINCHING or len(events) != n_events:
+            fail(f"{sname}: after gk_gesture_tracker_reset() the pinch still held or an event "
+                 "came (docs: reset forgets the states without events)")
+        res = pinch_at(0.0150)
         # an invalid tip: the pinch is invalid, 0, and holds its state
         hb.valid[5] = 0
         res = pinch_at(0.040)
@@ -1019,6 +1036,23 @@ def check_pose_at(glovekit, capi):
                             newest.orientations[j])
                 qnear(f"predicted {glovekit.joint_name(j)} {ahead / 1e6:g} ms = Exp(omega dt) q",
                       pose.orientations[j], want / np.linalg.norm(want), 1e-4)
+        # predicted angles move at their rates since the previous frame
+        prev = kept[-2]
+        for ahead in (20_000_000,):
+            pose, _ = d.pose_at(side, newest.t_ns + ahead)
+            rate = (newest.joint_angles_rad - prev.joint_angles_rad) / (newest.t_ns - prev.t_ns)
+            near(f"predicted angles {ahead / 1e6:g} ms ahead = angle + rate since the previous "
+                 "frame x dt", pose.joint_angles_rad, newest.joint_angles_rad + rate * ahead, 1e-3)
+        # between two frames the velocities are linear too
+        _, va = d.pose_at(side, a.t_ns)
+        _, vb = d.pose_at(side, b.t_ns)
+        _, vm = d.pose_at(side, t)
+        both = va.valid & vb.valid
+        near("interpolated angular velocities are linear between the frames",
+             vm.angular_rad_s[both], ((1 - u) * va.angular_rad_s + u * vb.angular_rad_s)[both],
+             1e-4)
+        near("interpolated linear velocities are linear between the frames",
+             vm.linear_m_s[both], ((1 - u) * va.linear_m_s + u * vb.linear_m_s)[both], 1e-4)
         r, msg = refused(newest.t_ns + capi.GK_POSE_PREDICTION_LIMIT_NS + 1)
         if r != Res.ERROR_TIMEOUT or "ms" not in msg:
             fail(f"pose_at(newest + 50 ms + 1 ns): {r} ({msg!r}); docs/pose.md: GK_ERROR_TIMEOUT "
