@@ -23,7 +23,8 @@
 #                 (docs/gestures.md's pinch, grab, curl, splay, aim, hysteresis, events and
 #                 parameter checks on poses built from the docs' joint frames), pose_engine
 #                 (the solved poses of a calibrated sim:// in the frames of its truth), pose_lengths
-#                 (measurements and a set hand geometry in the solved poses), pose_pose_at
+#                 (measurements and a set hand geometry in the solved poses), pose_missing
+#                 (a missing distal unit in the pose: DIP = 2/3 PIP, the bits), pose_pose_at
 #                 (docs/pose.md: interpolation, prediction, refusals, the velocity chain)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
@@ -55,7 +56,7 @@ if(TARGET glovekit_cli)
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs.angle_tables PROPERTIES LABELS docs
                        ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
-  foreach(check IN ITEMS frames geometry gestures engine lengths pose_at)
+  foreach(check IN ITEMS frames geometry gestures engine lengths missing pose_at)
     add_test(NAME docs.pose_${check}
              COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/pose_docs_test.py
                      ${PROJECT_SOURCE_DIR} ${check})

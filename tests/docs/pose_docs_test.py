@@ -17,6 +17,8 @@ against the C API (through the Python binding's ctypes layer, glovekit.capi):
              0.8 deg RMS at worst), the fingertips within the 5 mm docs/gestures.md gives
   lengths    docs/body-model.md "Setting them": measurements and a set hand geometry in the
              solved poses (arm lengths, phalanges, the palm joint, radii; the other hand)
+  missing    docs/joint-angles.md: a missing distal unit's DIP at 2/3 of its PIP, and the pose's
+             measured_units, dof_valid, joint valid and ALL_VALID saying so
   pose_at    docs/pose.md: a kept frame's own pose, interpolation (slerp, linear angles, bones
              kept), prediction (Exp(omega dt) q up to 50 ms), the refusals past the limit and
              before the 128 kept frames, the velocity chain (gk_device_get_pose_at)
@@ -901,6 +903,46 @@ def check_lengths(glovekit, capi):
                  f"orientations by {turns} (docs/body-model.md: they do not)")
 
 
+# --- missing ------------------------------------------------------------------------------------
+
+def check_missing(glovekit, capi):
+    """docs/joint-angles.md "A unit that is not measured" and gk_hand_pose's field docs: a missing
+    distal unit's DIP follows its PIP (2/3), its bits are clear, its joints not valid."""
+    J, S = capi.Joint, capi.Segment
+    with glovekit.open("sim://?realtime=0&seed=1&side=right&missing=index_distal") as d:
+        if not d.calibrate(glovekit.CalibrationKind.POSE, timeout_s=60).ok:
+            fail("the pose calibration of sim:// without its index distal unit failed")
+            return
+        poses = []
+        d.on_pose(poses.append)
+        first = d.wait_pose(glovekit.Side.RIGHT, timeout_s=10)
+        d.wait_pose(glovekit.Side.RIGHT, after_index=first.index + 500, timeout_s=20)
+        d.stop()
+        d.on_pose(None)
+    flexed = 0
+    for p in poses:
+        if p.measured_units >> S.INDEX_DISTAL & 1 or not p.measured_units >> S.INDEX_INTERMEDIATE & 1:
+            fail(f"pose {p.index}: measured_units {p.measured_units:#x}: the index distal unit "
+                 "is missing, the intermediate is not")
+            break
+        if p.dof_valid >> 14 & 1 or not p.dof_valid >> 13 & 1:
+            fail(f"pose {p.index}: dof_valid {p.dof_valid:#x}: index_dip_flexion (14) must be "
+                 "clear, index_pip_flexion (13) set")
+            break
+        want_valid = np.ones(28, bool)
+        want_valid[[J.INDEX_DISTAL, J.INDEX_TIP]] = False
+        if not np.array_equal(p.valid, want_valid) or p.flags & 1:
+            fail(f"pose {p.index}: valid joints {p.valid.astype(int).tolist()}, flags "
+                 f"{p.flags:#x}: only index_distal and index_tip invalid, no ALL_VALID")
+            break
+        near(f"pose {p.index}: index DIP = 2/3 index PIP", p.joint_angles_rad[14],
+             p.joint_angles_rad[13] * 2 / 3, 1e-5)
+        flexed += abs(p.joint_angles_rad[13]) > 0.2
+    if flexed < 20:
+        fail(f"only {flexed} poses flexed the index PIP past 0.2 rad")
+    print(f"{len(poses)} poses without the index distal unit, {flexed} with the PIP flexed")
+
+
 # --- pose_at ------------------------------------------------------------------------------------
 
 def qmul(a, b):
@@ -1081,6 +1123,8 @@ def main():
         check_engine(glovekit, capi)
     elif check == "lengths":
         check_lengths(glovekit, capi)
+    elif check == "missing":
+        check_missing(glovekit, capi)
     elif check == "pose_at":
         check_pose_at(glovekit, capi)
     else:
