@@ -941,6 +941,20 @@ def check_missing(glovekit, capi):
     if flexed < 20:
         fail(f"only {flexed} poses flexed the index PIP past 0.2 rad")
     print(f"{len(poses)} poses without the index distal unit, {flexed} with the PIP flexed")
+    # docs/frames.md: a joint is valid when its unit and every one before it were measured
+    for missing, invalid in (("hand", range(26)), ("index_intermediate", (8, 9, 10))):
+        with glovekit.open(f"sim://?realtime=0&seed=1&side=right&missing={missing}") as d:
+            if not d.calibrate(glovekit.CalibrationKind.POSE, timeout_s=60).ok:
+                fail(f"the pose calibration of sim:// without {missing} failed")
+                continue
+            first = d.wait_pose(glovekit.Side.RIGHT, timeout_s=10)
+            pose = d.wait_pose(glovekit.Side.RIGHT, after_index=first.index + 50, timeout_s=10)
+        want = np.ones(28, bool)
+        want[list(invalid)] = False
+        if not np.array_equal(pose.valid, want):
+            fail(f"without the {missing} unit the valid joints are "
+                 f"{pose.valid.astype(int).tolist()}, docs/frames.md gives "
+                 f"{want.astype(int).tolist()}")
 
 
 # --- pose_at ------------------------------------------------------------------------------------
