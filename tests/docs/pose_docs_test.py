@@ -151,6 +151,12 @@ def check_frames(glovekit, capi):
             for _ in range(1200):
                 truth = sim.next_frame(side)[1]
                 raw = sim._truth.joints
+                # docs/transports.md: the N-pose from 0 to 4.0 s, the forward pose from 6.0 to
+                # 8.5 s (the clocks' ppm aside), both perfectly still
+                if 6.001 <= truth.t_s <= 8.499 and np.abs(truth.joint_angles_rad).max() > 1e-6:
+                    fail(f"{name} motion=calibration at {truth.t_s:.3f} s is not the forward pose")
+                if truth.t_s <= 3.999 and np.abs(anatomical_zero(raw, side)).max() > 1e-4:
+                    fail(f"{name} motion=calibration at {truth.t_s:.3f} s is not the N-pose")
                 if not found_forward and np.abs(truth.joint_angles_rad).max() < 1e-6:
                     found_forward = True
                     q = truth.orientations
@@ -185,7 +191,7 @@ def check_frames(glovekit, capi):
                     p = truth.positions_m
                     near(f"{name} N-pose: the wrist hangs below the shoulder",
                          p[J.WRIST], [sign * sw / 2, -ua - fa, 0], 1e-4)
-                if found_forward and found_n:
+                if truth.t_s > 8.6:
                     break
             if not found_forward:
                 fail(f"{name}: no frame of motion=calibration with every forward angle zero")
