@@ -430,6 +430,7 @@ class HandBuilder:
         self.thumb_tip = None
         self.thumb_metacarpal_r = None
         self.valid = [1] * 28
+        self.shoulder = None  # default: 0.565 m back along the hand's +Z from the wrist
 
     def pose(self, index=1, t_ns=0):
         c = self.capi
@@ -445,7 +446,7 @@ class HandBuilder:
         mid = w + rh @ (mir * self.g["mcp"][1])
         joints[1] = (w, rh)
         joints[0] = ((w + mid) / 2, rh)
-        shoulder = w + rh @ np.array([0.0, 0.0, 0.565])
+        shoulder = w + rh @ np.array([0.0, 0.0, 0.565]) if self.shoulder is None else self.shoulder
         joints[26] = (shoulder, rh)
         joints[27] = (shoulder + rh @ np.array([0.0, 0.0, -0.3]), rh)
         s = 1.0 if self.side == 1 else -1.0
@@ -721,6 +722,21 @@ def check_gestures(glovekit, capi):
         near(f"{sname} aim +Y with a vertical ray ({tilt:.1f} deg off): the palm's +Y",
              r_aim[:, 1], y_want, 1e-3)
         near(f"{sname} aim -Z along a vertical ray", r_aim @ BONE, ray, 1e-4)
+        # the edge: |cos| > 0.98 (11.48 deg) takes the palm's +Y, beyond it the body's up
+        for tilt_deg, palm in ((11.3, True), (11.7, False)):
+            t = math.radians(tilt_deg)
+            hb.shoulder = origin_n = (p(3) + p(7)) / 2
+            hb.shoulder = origin_n + 0.5 * np.array([0.0, math.cos(t), math.sin(t)])
+            pose = hb.pose()
+            res = update(pose)
+            ray = -np.array([0.0, math.cos(t), math.sin(t)])
+            up = palm_y if palm else np.array([0.0, 1.0, 0.0])
+            y_want = up - ray * (up @ ray)
+            y_want /= np.linalg.norm(y_want)
+            near(f"{sname} aim +Y with the ray {tilt_deg} deg from vertical "
+                 f"({'the palm' if palm else 'the body'}'s up)", rot(res.aim.orientation[:])[:, 1],
+                 y_want, 1e-3)
+        hb.shoulder = None
         hb.r_hand = np.eye(3)
     # "## Thresholds": each refusal names the field and keeps the old thresholds; the edges of
     # each range are accepted.
