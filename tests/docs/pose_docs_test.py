@@ -1082,6 +1082,13 @@ def check_pose_at(glovekit, capi):
                 vel.frame_t_ns != (a.t_ns, b.t_ns):
             fail(f"pose_at(between two frames): flags {pose.flags:#x}, t_ns {pose.t_ns} (asked "
                  f"{t}), index {pose.index} (newer {b.index}), frames {vel.frame_t_ns}")
+        for field in ("device_time_us", "measured_units", "dof_valid", "dof_at_limit",
+                      "dof_beyond_limit"):
+            if getattr(pose, field) != getattr(b, field):
+                fail(f"pose_at(between two frames): {field} {getattr(pose, field)} is not the newer "
+                     f"frame's {getattr(b, field)}")
+        if not np.array_equal(pose.valid, a.valid & b.valid):
+            fail("pose_at(between two frames): a joint is valid only when valid in both frames")
         for j in range(28):
             qnear(f"interpolated {glovekit.joint_name(j)} = slerp of the two frames",
                   pose.orientations[j], slerp(a.orientations[j], b.orientations[j], u), 2e-5)
@@ -1131,6 +1138,17 @@ def check_pose_at(glovekit, capi):
              1e-4)
         near("interpolated linear velocities are linear between the frames",
              vm.linear_m_s[both], ((1 - u) * va.linear_m_s + u * vb.linear_m_s)[both], 1e-4)
+        # on an error nothing is written
+        out = capi.gk_hand_pose.new()
+        out.index = 777
+        out.joints[3].position_m[1] = 1.25
+        out_v = capi.gk_hand_velocity.new()
+        out_v.prediction_ns = 555
+        r = capi.lib().gk_device_get_pose_at(d.handle, int(side), newest.t_ns + 60_000_000,
+                                             ctypes.byref(out), ctypes.byref(out_v))
+        if r == 0 or out.index != 777 or out.joints[3].position_m[1] != 1.25 or \
+                out_v.prediction_ns != 555:
+            fail("a refused gk_device_get_pose_at wrote into the pose or the velocity")
         r, msg = refused(newest.t_ns + capi.GK_POSE_PREDICTION_LIMIT_NS + 1)
         if r != Res.ERROR_TIMEOUT or "ms" not in msg:
             fail(f"pose_at(newest + 50 ms + 1 ns): {r} ({msg!r}); docs/pose.md: GK_ERROR_TIMEOUT "
