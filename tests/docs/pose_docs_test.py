@@ -409,6 +409,33 @@ def check_geometry(glovekit, capi, source):
         attempt(setter(("joint_radius_m", 10), 0.0009), "joint_radius_m.index_tip", False)
         attempt(setter(("joint_radius_m", 10), 0.061), "joint_radius_m.index_tip", False)
         attempt(setter(("joint_radius_m", 10), 0.0011), "joint_radius_m.index_tip", True)
+        # the documented edges themselves, as the C floats a caller types
+        attempt(setter(("finger_phalanx_length_m", 0, 0), 0.005), "fingers.index.proximal_m", True)
+        attempt(setter(("finger_phalanx_length_m", 0, 0), 0.12), "fingers.index.proximal_m", True)
+        attempt(setter(("finger_mcp_m", 2, 2), -0.02), "fingers.ring.mcp_m", True)
+        attempt(setter(("finger_metacarpal_base_m", 0, 2), 0.05),
+                "fingers.index.metacarpal_base_m", True)
+        attempt(setter(("thumb_cmc_m", 1), -0.06), "thumb.cmc_m", True)
+        attempt(setter(("joint_radius_m", 10), 0.001), "joint_radius_m.index_tip", True)
+        attempt(setter(("joint_radius_m", 10), 0.06), "joint_radius_m.index_tip", True)
+        # the body measurements' human ranges ("## Body measurements"), edges included
+        rows = re.findall(r"^\| `(\w+_m)` \| [^|]+ \| ([\d.]+) \| ([\d.]+)-([\d.]+) \|$", text,
+                          re.M)
+        if len(rows) != 5:
+            fail(f"docs/body-model.md's measurement table: {len(rows)} rows read, want 5")
+        for field, default, lo, hi in rows:
+            if abs(getattr(m, field) - float(default)) > 1e-7:
+                fail(f"default {field}: GK_BODY_MEASUREMENTS_INIT {getattr(m, field)}, docs {default}")
+            for v, ok in ((float(lo), True), (float(hi), True), (float(lo) * 0.99, False),
+                          (float(hi) * 1.01, False)):
+                mm = capi.gk_body_measurements.new(**{field: v})
+                r = lib.gk_device_set_body_measurements(dev, ctypes.byref(mm))
+                msg = glovekit.last_error_message()
+                if ok and r != 0:
+                    fail(f"{field} = {v} m, inside the documented range {lo}-{hi}, refused: {msg}")
+                if not ok and (r != capi.Result.ERROR_INVALID_ARGUMENT or field not in msg):
+                    fail(f"{field} = {v} m, outside {lo}-{hi}: {r} ({msg!r})")
+        lib.gk_device_set_body_measurements(dev, ctypes.byref(capi.gk_body_measurements.new()))
     finally:
         lib.gk_device_close(dev)
 

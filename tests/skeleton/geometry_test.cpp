@@ -244,5 +244,52 @@ TEST(HandGeometry, BadFieldsAreRefusedByName) {
   EXPECT_NE(refusal(outside).find("outside the hand"), std::string::npos) << refusal(outside);
 }
 
+/// The C API hands the lengths over as floats, and the float nearest a documented edge may lie
+/// just outside it (0.08f is 0.0799999982): every edge of docs/body-model.md typed as a C float
+/// is accepted, and a float just beyond it refused.
+TEST(HandGeometry, TheDocumentedEdgesAreAcceptedAsCFloats) {
+  const auto f = [](float v) { return static_cast<double>(v); };
+  struct Edge {
+    double BodyMeasurements::*field;
+    float lo, hi;
+  };
+  const Edge edges[] = {{&BodyMeasurements::hand_length_m, 0.08f, 0.35f},
+                        {&BodyMeasurements::hand_width_m, 0.04f, 0.16f},
+                        {&BodyMeasurements::forearm_length_m, 0.10f, 0.45f},
+                        {&BodyMeasurements::upper_arm_length_m, 0.12f, 0.50f},
+                        {&BodyMeasurements::shoulder_width_m, 0.15f, 0.60f}};
+  for (const Edge &e : edges) {
+    for (float v : {e.lo, e.hi}) {
+      BodyMeasurements m;
+      m.*e.field = f(v);
+      EXPECT_FALSE(validate(m).has_value()) << v << ": " << validate(m).value_or("");
+    }
+    for (float v : {e.lo * 0.999f, e.hi * 1.001f}) {
+      BodyMeasurements m;
+      m.*e.field = f(v);
+      EXPECT_TRUE(validate(m).has_value()) << v;
+    }
+  }
+  const HandGeometry base = HandGeometry::from_measurements(BodyMeasurements{});
+  const auto accepted = [&](void (*edit)(HandGeometry &)) {
+    HandGeometry g = base;
+    edit(g);
+    return refusal(g);
+  };
+  EXPECT_EQ(accepted([](HandGeometry &g) { g[Finger::Index].proximal_m = double{0.005f}; }), "");
+  EXPECT_EQ(accepted([](HandGeometry &g) { g[Finger::Index].proximal_m = double{0.12f}; }), "");
+  EXPECT_NE(accepted([](HandGeometry &g) { g[Finger::Index].proximal_m = double{0.0049f}; }), "");
+  EXPECT_EQ(accepted([](HandGeometry &g) { g[Finger::Ring].p_hand_mcp_m.z() = double{-0.02f}; }),
+            "");
+  EXPECT_NE(accepted([](HandGeometry &g) { g[Finger::Ring].p_hand_mcp_m.z() = double{-0.019f}; }),
+            "");
+  EXPECT_EQ(accepted([](HandGeometry &g) { g[Finger::Index].p_hand_metacarpal_m.z() = 0.05f; }),
+            "");
+  EXPECT_EQ(accepted([](HandGeometry &g) { g.thumb.p_hand_cmc_m.y() = double{-0.06f}; }), "");
+  EXPECT_EQ(accepted([](HandGeometry &g) { g.joint_radius_m[3] = double{0.001f}; }), "");
+  EXPECT_EQ(accepted([](HandGeometry &g) { g.joint_radius_m[3] = double{0.06f}; }), "");
+  EXPECT_NE(accepted([](HandGeometry &g) { g.joint_radius_m[3] = double{0.0609f}; }), "");
+}
+
 }  // namespace
 }  // namespace gk::skeleton

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <initializer_list>
@@ -14,6 +15,15 @@
 
 namespace gk::skeleton {
 namespace {
+
+// The C API carries every length as a float (gk_body_measurements, gk_hand_geometry), and the
+// float nearest a documented edge may lie just outside it (0.08f is 0.0799999982, -0.02f is
+// -0.0199999996): a caller who types the edge must not be refused. So the range checks compare
+// in float precision. Values are finite here; the clamp keeps the cast defined for any double.
+float to_c_float(double v) { return static_cast<float>(std::clamp(v, -1e30, 1e30)); }
+bool outside_as_c_float(double v, double lo, double hi) {
+  return to_c_float(v) < to_c_float(lo) || to_c_float(v) > to_c_float(hi);
+}
 
 // The segments, DOFs and joints are protocol/gk_skeleton_table.h's (the one table that the
 // firmware's scripted motion and the C API's names use too); the enums index it.
@@ -190,7 +200,7 @@ std::optional<std::string> validate(const BodyMeasurements &m) {
       return fmt::format("body measurement {} must be a positive length in metres, got {:.6g}",
                          f.name, f.value);
     }
-    if (f.value < f.min_m || f.value > f.max_m) {
+    if (outside_as_c_float(f.value, f.min_m, f.max_m)) {
       return fmt::format("body measurement {} = {:.6g} m is outside the human range [{}, {}] m",
                          f.name, f.value, f.min_m, f.max_m);
     }
@@ -276,7 +286,7 @@ std::optional<std::string> validate(const HandGeometry &g) {
       return fmt::format("hand geometry {} must be a positive length in metres, got {:.6g}", name,
                          v);
     }
-    if (v < kMinLength_m || v > kMaxLength_m) {
+    if (outside_as_c_float(v, kMinLength_m, kMaxLength_m)) {
       return fmt::format("hand geometry {} = {:.6g} m is outside the human range [{}, {}] m", name,
                          v, kMinLength_m, kMaxLength_m);
     }
@@ -293,7 +303,7 @@ std::optional<std::string> validate(const HandGeometry &g) {
     const double lo[3] = {-kMaxAbsX_m, -kMaxAbsY_m, kMinZ_m};
     const double hi[3] = {kMaxAbsX_m, kMaxAbsY_m, kMaxZ_m};
     for (int i = 0; i < 3; ++i) {
-      if (p(i) < lo[i] || p(i) > hi[i]) {
+      if (outside_as_c_float(p(i), lo[i], hi[i])) {
         return fmt::format(
             "hand geometry {}[{}] = {:.6g} m is outside the hand (x within +-{} m, "
             "y within +-{} m, z in [{}, {}] m of the wrist centre)",
@@ -307,7 +317,7 @@ std::optional<std::string> validate(const HandGeometry &g) {
     const std::string at = fmt::format("fingers.{}.", finger_name(static_cast<Finger>(f)));
     if (auto e = point(at + "metacarpal_base_m", fl.p_hand_metacarpal_m)) return e;
     if (auto e = point(at + "mcp_m", fl.p_hand_mcp_m)) return e;
-    if (fl.p_hand_mcp_m.z() > kMaxMcpZ_m) {
+    if (to_c_float(fl.p_hand_mcp_m.z()) > to_c_float(kMaxMcpZ_m)) {
       return fmt::format(
           "hand geometry {}mcp_m[2] = {:.6g} m puts the knuckle outside the hand: it must lie at "
           "least {} m distal of the wrist (z <= {})",
@@ -334,7 +344,7 @@ std::optional<std::string> validate(const HandGeometry &g) {
       return fmt::format("hand geometry {} must be a positive radius in metres, got {:.6g}", name,
                          r);
     }
-    if (r < kMinRadius_m || r > kMaxRadius_m) {
+    if (outside_as_c_float(r, kMinRadius_m, kMaxRadius_m)) {
       return fmt::format("hand geometry {} = {:.6g} m is outside the human range [{}, {}] m", name,
                          r, kMinRadius_m, kMaxRadius_m);
     }
