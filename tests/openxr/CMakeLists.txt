@@ -78,6 +78,19 @@ if(TARGET gk_openxr_hello)
   set_tests_properties(openxr.sample_implicit PROPERTIES LABELS openxr TIMEOUT 120
     ENVIRONMENT "${gk_xr_env};XDG_DATA_HOME=${GK_XR_BUILD_XDG_DIR};GLOVEKIT_OPENXR=1;XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation")
 
+  # docs/openxr.md's variables as an outsider reads them: the implicit manifest loads only when
+  # GLOVEKIT_OPENXR is set, and GLOVEKIT_OPENXR_DISABLE keeps it out even then.
+  foreach(case IN ITEMS unset disabled)
+    set(gk_xr_case_env "${gk_xr_env};XDG_DATA_HOME=${GK_XR_BUILD_XDG_DIR}")
+    if(case STREQUAL "disabled")
+      set(gk_xr_case_env "${gk_xr_case_env};GLOVEKIT_OPENXR=1;GLOVEKIT_OPENXR_DISABLE=1")
+    endif()
+    add_test(NAME openxr.sample_implicit_${case} COMMAND gk_openxr_hello --seconds 1)
+    set_tests_properties(openxr.sample_implicit_${case} PROPERTIES LABELS "openxr;docs" TIMEOUT 60
+      ENVIRONMENT "${gk_xr_case_env}"
+      PASS_REGULAR_EXPRESSION "no XR_EXT_hand_tracking here: enable the GloveKit layer")
+  endforeach()
+
   # Without the layer the runtime has no hand tracking: the sample says so and exits 1.
   add_test(NAME openxr.sample_without_layer COMMAND gk_openxr_hello --seconds 1)
   set_tests_properties(openxr.sample_without_layer PROPERTIES LABELS openxr TIMEOUT 60
