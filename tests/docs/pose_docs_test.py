@@ -765,6 +765,44 @@ def check_gestures(glovekit, capi):
                  y_want, 1e-3)
         hb.shoulder = None
         hb.r_hand = np.eye(3)
+    # the two sides' states are separate; out_gestures may be NULL; a non-unit orientation
+    # makes its joint invalid; a value that is not finite is refused, nothing written
+    lib.gk_gesture_tracker_reset(tracker)
+    events.clear()
+    left, right = HandBuilder(capi, 0), HandBuilder(capi, 1)
+    tip = np.array(left.pose().joints[10].position_m[:])
+    left.thumb_tip = tip + np.array([0.0, 0.005 + left.g["radius"][5] + left.g["radius"][10],
+                                     0.0])
+    if lib.gk_gesture_tracker_update(tracker, None, ctypes.byref(left.pose())) != 0:
+        fail("gk_gesture_tracker_update(out_gestures NULL) refused: " +
+             glovekit.last_error_message())
+    begun = [e for e in events if e[0] == 0 and e[1] == 0 and e[2] == 0]
+    res = update(right.pose())
+    if not begun or res.flags & 0x3C or any(e[1] == 1 for e in events):
+        fail(f"a left pinch ({len(begun)} begin events) leaked into the right side: right flags "
+             f"{res.flags:#x}, events {events}")
+    res = update(left.pose())
+    if not res.flags & capi.GestureFlag.INDEX_PINCHING:
+        fail("the left pinch did not survive a right pose (docs: states per side)")
+    bad = left.pose()
+    bad.joints[12].orientation[:] = [0.5, 0.0, 0.0, 0.0]  # middle proximal, |q| = 0.5
+    res = update(bad)
+    if res.digit_valid >> 2 & 1:
+        fail("a middle proximal joint with |q| = 0.5 left the middle finger's curl valid")
+    for label, edit in (("a NaN position", lambda p: p.joints[12].position_m.__setitem__(
+                            0, float("nan"))),
+                        ("an infinite radius of an invalid joint",
+                         lambda p: (p.joints[13].__setattr__("radius_m", float("inf")),
+                                    p.joints[13].__setattr__("valid", 0)))):
+        bad = left.pose()
+        edit(bad)
+        out.struct_size = ctypes.sizeof(out)
+        out.index = 4242
+        r = lib.gk_gesture_tracker_update(tracker, ctypes.byref(out), ctypes.byref(bad))
+        if r != capi.Result.ERROR_INVALID_ARGUMENT or out.index != 4242:
+            fail(f"gk_gesture_tracker_update with {label}: {r}, out.index {out.index} (header: "
+                 "GK_ERROR_INVALID_ARGUMENT, nothing written)")
+
     # "## Thresholds": each refusal names the field and keeps the old thresholds; the edges of
     # each range are accepted.
     def try_params(what, field, value, want_ok):

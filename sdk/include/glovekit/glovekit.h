@@ -1553,14 +1553,16 @@ GK_API gk_result gk_gesture_tracker_set_callback(gk_gesture_tracker *tracker,
  *        their changes to the callback before it returns.
  *
  * A pinch (a grab) whose tips (fingers) are not valid in @p pose keeps its state: one bad frame
- * neither ends a pinch nor begins one.
+ * neither ends a pinch nor begins one. A joint is valid when its `valid` is set and its
+ * orientation is a unit quaternion (within 1e-3); the two sides' states are separate.
  * @param tracker The tracker.
  * @param out_gestures Receives the gestures; its `struct_size` must be set; may be NULL when
  *        only the events are wanted.
  * @param pose A solved pose (`struct_size` set; its side ::GK_SIDE_LEFT or ::GK_SIDE_RIGHT).
  * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT naming the problem (a NULL tracker or pose, a bad
- *         struct_size or side, a joint position or orientation that is not finite), the states
- *         unchanged and nothing written.
+ *         struct_size or side, a joint position, orientation or radius that is not finite, also
+ *         in a joint not marked valid), the states unchanged and nothing written;
+ *         ::GK_ERROR_BAD_STATE when called from the tracker's own callback.
  * Thread safety: one thread at a time per tracker (e.g. inside the pose callback).
  * @since 0.12.0
  */
