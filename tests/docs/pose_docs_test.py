@@ -89,6 +89,17 @@ def ry(a):
     return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
 
 
+def rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def rax(n, a):
+    """Rotation by a about the unit axis n (Rodrigues)."""
+    k = np.array([[0, -n[2], n[1]], [n[2], 0, -n[0]], [-n[1], n[0], 0]])
+    return np.eye(3) + math.sin(a) * k + (1 - math.cos(a)) * k @ k
+
+
 BONE = np.array([0.0, 0.0, -1.0])  # a bone's direction is its frame's -Z (docs/gestures.md)
 
 FINGERS = ("index", "middle", "ring", "little")
@@ -224,6 +235,23 @@ def check_frames(glovekit, capi):
                     want = length * rot(q[parent]) @ BONE
                     worst[what] = max(worst.get(what, 0.0), float(np.abs(got - want).max()))
 
+                # the arm and the thumb from docs/joint-angles.md's axes ("The left side": the
+                # left's axis (x, y, z) is the right's (x, -y, -z))
+                r_upper = rx(a[0]) @ ry(-s * a[1]) @ rz(s * a[2])
+                r_fore = r_upper @ ry(s * a[3]) @ rz(-s * a[4])
+                r_hand_fk = r_fore @ rx(-a[5]) @ ry(s * a[6])
+                r_meta = rot(q[J.WRIST]) @ ry(-s * a[7]) @ rx(-a[8])
+                tilted = np.array([-1.0, -s, 0.0]) / math.sqrt(2)
+                r_tprox = r_meta @ rax(tilted, a[9])
+                r_tdist = r_tprox @ rax(tilted, a[10])
+                for what, j, r in (("q_body_from_upper_arm (shoulder)", J.SHOULDER, r_upper),
+                                   ("q_body_from_forearm (elbow)", J.ELBOW, r_fore),
+                                   ("q_body_from_hand (wrist)", J.WRIST, r_hand_fk),
+                                   ("q_body_from_thumb_metacarpal", J.THUMB_METACARPAL, r_meta),
+                                   ("q_body_from_thumb_proximal", J.THUMB_PROXIMAL, r_tprox),
+                                   ("q_body_from_thumb_distal", J.THUMB_DISTAL, r_tdist)):
+                    what = what + " from the documented angles"
+                    worst[what] = max(worst.get(what, 0.0), float(np.abs(rot(q[j]) - r).max()))
                 bone(J.SHOULDER, J.ELBOW, ua, "elbow = shoulder + upper arm along q_shoulder's -Z")
                 bone(J.ELBOW, J.WRIST, fa, "wrist = elbow + forearm along q_elbow's -Z")
                 r_hand = rot(q[J.WRIST])
