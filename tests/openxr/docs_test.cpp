@@ -118,6 +118,10 @@ TEST_P(OpenXrDocs, JointsAreTheCApisPlacedByTheDocumentedAnchor) {
       EXPECT_EQ(x.locationFlags & (XR_SPACE_LOCATION_POSITION_VALID_BIT |
                                    XR_SPACE_LOCATION_ORIENTATION_VALID_BIT),
                 XR_SPACE_LOCATION_POSITION_VALID_BIT | XR_SPACE_LOCATION_ORIENTATION_VALID_BIT);
+      EXPECT_EQ(app.velocity[j].velocityFlags,
+                velocity.joints[j].valid
+                    ? XR_SPACE_VELOCITY_LINEAR_VALID_BIT | XR_SPACE_VELOCITY_ANGULAR_VALID_BIT
+                    : 0u);
       if (velocity.joints[j].valid) {
         const gk_joint_velocity &v = velocity.joints[j];
         const V3 lin = rotate_y(yaw, {v.linear_m_s[0], v.linear_m_s[1], v.linear_m_s[2]});
