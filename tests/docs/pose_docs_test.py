@@ -986,6 +986,44 @@ def check_lengths(glovekit, capi):
              d.hand_geometry(glovekit.Side.RIGHT).finger_phalanx_length_m,
              glovekit.HandGeometry.from_measurements().finger_phalanx_length_m, 1e-7)
 
+    # "Saved with the calibration": gk_calibration_save() stores the lengths in use with the pose
+    # calibration; installing it (at open, or a load) restores the measurements and that side's
+    # set geometry, and the other hand, at its defaults, follows the new measurements
+    import tempfile
+    with tempfile.TemporaryDirectory() as store:
+        mine = glovekit.HandGeometry.from_measurements(m)
+        mine.finger_phalanx_length_m[0] = [0.055, 0.030, 0.024]
+        with glovekit.open("sim://?realtime=0&seed=5") as d:
+            d.body_measurements = m
+            d.set_hand_geometry(glovekit.Side.RIGHT, mine)
+            if not d.calibrate(glovekit.CalibrationKind.POSE, timeout_s=60).ok:
+                fail("the pose calibration of sim:// failed")
+                return
+            d.calibration_save(store)
+        for how in ("at open", "by gk_calibration_load"):
+            old_dir = os.environ.get("GLOVEKIT_CONFIG_DIR")
+            empty = tempfile.mkdtemp(dir=store)
+            os.environ["GLOVEKIT_CONFIG_DIR"] = store if how == "at open" else empty
+            try:
+                with glovekit.open("sim://?realtime=0&seed=5") as d:
+                    if how != "at open":
+                        d.calibration_load(store)
+                    got = d.body_measurements
+                    near(f"body measurements restored {how}",
+                         [got.hand_length_m, got.upper_arm_length_m, got.shoulder_width_m],
+                         [m.hand_length_m, m.upper_arm_length_m, m.shoulder_width_m], 1e-6)
+                    near(f"the right hand's set geometry restored {how}",
+                         d.hand_geometry(glovekit.Side.RIGHT).finger_phalanx_length_m,
+                         mine.finger_phalanx_length_m, 1e-7)
+                    near(f"the left hand (defaults) follows the restored measurements {how}",
+                         d.hand_geometry(glovekit.Side.LEFT).finger_phalanx_length_m,
+                         glovekit.HandGeometry.from_measurements(m).finger_phalanx_length_m, 1e-7)
+            finally:
+                if old_dir is None:
+                    os.environ.pop("GLOVEKIT_CONFIG_DIR", None)
+                else:
+                    os.environ["GLOVEKIT_CONFIG_DIR"] = old_dir
+
     # "the lengths do not change the joint angles it reports": the same stream solved with the
     # default and with other measurements gives the same angles and orientations, frame by frame
     def solve(measurements):
@@ -1259,6 +1297,11 @@ def check_pose_at(glovekit, capi):
 
 def main():
     source, check = sys.argv[1], sys.argv[2]
+    # No stored calibration of the user's (~/.config/glovekit) may reach these devices, and none
+    # is written there.
+    import tempfile
+    config = tempfile.TemporaryDirectory(prefix="gk-pose-docs-")
+    os.environ["GLOVEKIT_CONFIG_DIR"] = config.name
     glovekit, capi = setup(source)
     if check == "frames":
         check_frames(glovekit, capi)
