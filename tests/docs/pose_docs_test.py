@@ -1294,6 +1294,37 @@ def check_pose_at(glovekit, capi):
             fail(f"pose_at(1 ns before the oldest kept frame): {r} ({msg!r}); docs/pose.md: "
                  "GK_ERROR_NOT_FOUND with the distance in ms")
 
+        # "The history starts afresh when the side's pose calibration changes": after a second
+        # pose calibration, the poses solved before it (well inside 128 frames) are not answered
+        d.start()
+        before = {}
+        d.on_pose(lambda p: before.__setitem__(p.index, p))
+        if not d.calibrate(glovekit.CalibrationKind.POSE, timeout_s=60).ok:
+            fail("the second pose calibration of sim:// failed")
+            return
+        d.stop()
+        d.on_pose(None)
+        # gk_device_get_latest_pose after it: GK_ERROR_TIMEOUT while no frame was solved since
+        # (its header), else a pose of the new calibration, which pose_at answers too
+        try:
+            newest = d.latest_pose(side)
+        except glovekit.GloveKitError as e:
+            newest = None
+            if e.result != Res.ERROR_TIMEOUT:
+                fail(f"latest_pose right after a new pose calibration: {e.result}")
+        if newest is not None:
+            r, msg = refused(newest.t_ns)
+            if r is not None:
+                fail(f"gk_device_get_latest_pose gave pose {newest.index} after a new pose "
+                     f"calibration, but gk_device_get_pose_at refuses its time ({msg}): a pose "
+                     "of the previous body frame handed out as the latest")
+        cut = max(before)
+        old = [p for k, p in before.items() if cut - 120 <= k < cut - 2]
+        answered = [p.index for p in old if refused(p.t_ns)[0] is None]
+        if len(old) < 50 or answered:
+            fail(f"after a new pose calibration {len(answered)} of {len(old)} older poses were "
+                 "still answered (docs/pose.md: the history starts afresh)")
+
 
 def main():
     source, check = sys.argv[1], sys.argv[2]

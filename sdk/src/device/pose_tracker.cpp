@@ -249,7 +249,10 @@ void PoseTracker::set_calibration(gk_side side, const skeleton::SideCalibration 
   s.solver->reset();
   s.calibrated = true;
   ++s.calibration_epoch;
-  s.history.clear();  // older poses are in the previous body frame
+  // Older poses are in the previous body frame: neither the history (gk_device_get_pose_at) nor
+  // latest()/wait() hand them out, until a frame is solved with this calibration.
+  s.history.clear();
+  s.poses = 0;
 }
 
 bool PoseTracker::calibrated(gk_side side) const {
