@@ -1284,6 +1284,15 @@ def check_pose_at(glovekit, capi):
         if r != Res.ERROR_TIMEOUT or "ms" not in msg:
             fail(f"pose_at(newest + 50 ms + 1 ns): {r} ({msg!r}); docs/pose.md: GK_ERROR_TIMEOUT "
                  "with the distance in ms")
+        # the header's other refusals: a side the device lacks, a bad side
+        for bad_side, want in ((int(glovekit.Side.LEFT), Res.ERROR_NOT_FOUND),
+                               (7, Res.ERROR_INVALID_ARGUMENT)):
+            out = capi.gk_hand_pose.new()
+            r = capi.lib().gk_device_get_pose_at(d.handle, bad_side, newest.t_ns,
+                                                 ctypes.byref(out), None)
+            if r != want:
+                fail(f"gk_device_get_pose_at(side {bad_side}) of a right-only device: {r}, the "
+                     f"header gives {want.name}")
         # the oldest kept frame is answered; before it, GK_ERROR_NOT_FOUND
         pose, _ = d.pose_at(side, kept[0].t_ns)
         if pose.index != kept[0].index:

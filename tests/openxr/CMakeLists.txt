@@ -91,6 +91,13 @@ if(TARGET gk_openxr_hello)
       PASS_REGULAR_EXPRESSION "no XR_EXT_hand_tracking here: enable the GloveKit layer")
   endforeach()
 
+  # "With no glove the application keeps running: every call succeeds, and the hands are
+  # inactive. The layer writes one line to stderr saying why (the message of gk_device_open)."
+  add_test(NAME openxr.sample_without_a_glove COMMAND gk_openxr_hello --seconds 1)
+  set_tests_properties(openxr.sample_without_a_glove PROPERTIES LABELS "openxr;docs" TIMEOUT 60
+    ENVIRONMENT "${gk_xr_env};XR_ENABLE_API_LAYERS=XR_APILAYER_GLOVEKIT_hand_tracking;GLOVEKIT_OPENXR_URI=serial:///nonexistent/glove"
+    PASS_REGULAR_EXPRESSION "right inactive.*no glove, hands inactive: gk_device_open\\(\"serial:///nonexistent/glove\"\\): [^\n]*does not exist|no glove, hands inactive: gk_device_open\\(\"serial:///nonexistent/glove\"\\): [^\n]*does not exist.*right inactive")
+
   # Without the layer the runtime has no hand tracking: the sample says so and exits 1.
   add_test(NAME openxr.sample_without_layer COMMAND gk_openxr_hello --seconds 1)
   set_tests_properties(openxr.sample_without_layer PROPERTIES LABELS openxr TIMEOUT 60
