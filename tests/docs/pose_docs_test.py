@@ -3,25 +3,28 @@
 """docs.pose_*: the pose side of the docs read as an outsider who has only the docs, checked
 against the C API (through the Python binding's ctypes layer, glovekit.capi):
 
-  frames     docs/frames.md, docs/body-model.md, docs/joint-angles.md (fingers): the simulator's
-             true poses (gk_sim_next_frame) against forward kinematics written from the docs'
-             text alone: the body frame, the forward pose and the N-pose, q_body_from_joint as
-             (w, x, y, z) with each bone along its joint frame's -Z, the finger flexion and
-             abduction axes and signs, the default lengths, the left hand as the mirror image
+  frames     docs/frames.md, docs/body-model.md, docs/joint-angles.md, docs/transports.md: the
+             simulator's true poses (gk_sim_next_frame) against forward kinematics written from
+             the docs' text alone: the body frame, the calibration script's N-pose and forward
+             pose, q_body_from_joint as (w, x, y, z) with each bone along its joint frame's -Z,
+             every joint angle's axis and sign (arm, thumb, fingers), what each joint carries,
+             the default lengths and radii, the left hand as the mirror image
   geometry   docs/body-model.md: every default length and radius the doc gives in mm, and the
              checks it lists (gk_hand_geometry_from_measurements, gk_device_set_hand_geometry)
   gestures   docs/gestures.md: pinch gap and strength, the pinch and grab hysteresis and events,
              curl, splay, grab strength, the aim pose and the validity rules, on poses built
              from the docs' joint frames (gk_gesture_tracker_*)
-  engine     the solved poses of a calibrated sim:// against its truth: the same frames (2.7 mm,
-             0.8 deg RMS at worst), the fingertips within the 5 mm docs/gestures.md gives
-  lengths    docs/body-model.md "Setting them": measurements and a set hand geometry in the
-             solved poses (arm lengths, phalanges, the palm joint, radii; the other hand)
+  engine     the solved poses of a calibrated sim:// against its truth: the same frames (2.9 mm,
+             0.82 deg RMS at worst), the fingertips within the 5 mm docs/gestures.md gives
+  lengths    docs/body-model.md "Setting them" and "Saved with the calibration": measurements
+             and a set hand geometry in the solved poses (arm lengths, phalanges, the palm joint,
+             radii; the other hand), restored with a stored calibration, the angles unchanged
   missing    docs/joint-angles.md: a missing distal unit's DIP at 2/3 of its PIP, and the pose's
              measured_units, dof_valid, joint valid and ALL_VALID saying so
-  pose_at    docs/pose.md: a kept frame's own pose, interpolation (slerp, linear angles, bones
-             kept), prediction (Exp(omega dt) q up to 50 ms), the refusals past the limit and
-             before the 128 kept frames, the velocity chain (gk_device_get_pose_at)
+  pose_at    docs/pose.md: a kept frame's own pose, interpolation (slerp, linear angles and
+             velocities, bones kept), prediction (Exp(omega dt) q up to 50 ms), the refusals past
+             the limit and before the 128 kept frames, the velocity chain, the history (and the
+             latest pose) starting afresh with a new pose calibration (gk_device_get_pose_at)
 
     pose_docs_test.py SOURCE_DIR CHECK      (GLOVEKIT_LIBRARY names the library)
 """
