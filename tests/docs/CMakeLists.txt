@@ -25,6 +25,18 @@
 #                 loopback): the byte tables, the refusals, the token, the files, the flags and
 #                 what the CLI prints for each error of gk_device_open() (1 to 7 s each; also
 #                 label service)
+#   docs.pose_*   the pose side read as an outsider (tests/docs/pose_docs_test.py, 1 to 5 s each):
+#                 pose_frames (docs/frames.md, body-model.md, joint-angles.md: the simulator's true
+#                 joints against forward kinematics written from the docs, the forward pose and
+#                 N-pose frames, signs, the left hand's mirror), pose_geometry (every default
+#                 length and radius and the checks of docs/body-model.md), pose_gestures
+#                 (docs/gestures.md's pinch, grab, curl, splay, aim, hysteresis, events and
+#                 parameter checks on poses built from the docs' joint frames), pose_engine
+#                 (the solved poses of a calibrated sim:// in the frames of its truth),
+#                 pose_lengths
+#                 (measurements and a set hand geometry in the solved poses), pose_missing
+#                 (a missing distal unit in the pose: DIP = 2/3 PIP, the bits), pose_pose_at
+#                 (docs/pose.md: interpolation, prediction, refusals, the velocity chain)
 #   docs.examples  the command examples of README.md and docs/cli.md run as written, line by line
 #                 (tests/docs/examples_test.py, about 10 s; the Blender checks skip without it)
 #   docs.python_readme  bindings/python/README.md's Python blocks and help(glovekit)'s example
@@ -103,6 +115,13 @@ if(TARGET glovekit_cli)
                            ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
     endforeach()
   endif()
+  foreach(check IN ITEMS frames geometry gestures engine lengths missing pose_at)
+    add_test(NAME docs.pose_${check}
+             COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/pose_docs_test.py
+                     ${PROJECT_SOURCE_DIR} ${check})
+    set_tests_properties(docs.pose_${check} PROPERTIES LABELS docs TIMEOUT 120
+                         ENVIRONMENT "GLOVEKIT_LIBRARY=$<TARGET_FILE:glovekit>")
+  endforeach()
   add_test(NAME docs.examples
            COMMAND ${GK_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.py
                    $<TARGET_FILE:glovekit_cli> $<TARGET_FILE:glovekit> ${PROJECT_SOURCE_DIR})

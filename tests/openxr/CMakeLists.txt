@@ -78,6 +78,26 @@ if(TARGET gk_openxr_hello)
   set_tests_properties(openxr.sample_implicit PROPERTIES LABELS openxr TIMEOUT 120
     ENVIRONMENT "${gk_xr_env};XDG_DATA_HOME=${GK_XR_BUILD_XDG_DIR};GLOVEKIT_OPENXR=1;XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation")
 
+  # docs/openxr.md's variables as an outsider reads them: the implicit manifest loads only when
+  # GLOVEKIT_OPENXR is set, and GLOVEKIT_OPENXR_DISABLE keeps it out even then.
+  foreach(case IN ITEMS unset disabled)
+    set(gk_xr_case_env "${gk_xr_env};XDG_DATA_HOME=${GK_XR_BUILD_XDG_DIR}")
+    if(case STREQUAL "disabled")
+      set(gk_xr_case_env "${gk_xr_case_env};GLOVEKIT_OPENXR=1;GLOVEKIT_OPENXR_DISABLE=1")
+    endif()
+    add_test(NAME openxr.sample_implicit_${case} COMMAND gk_openxr_hello --seconds 1)
+    set_tests_properties(openxr.sample_implicit_${case} PROPERTIES LABELS "openxr;docs" TIMEOUT 60
+      ENVIRONMENT "${gk_xr_case_env}"
+      PASS_REGULAR_EXPRESSION "no XR_EXT_hand_tracking here: enable the GloveKit layer")
+  endforeach()
+
+  # "With no glove the application keeps running: every call succeeds, and the hands are
+  # inactive. The layer writes one line to stderr saying why (the message of gk_device_open)."
+  add_test(NAME openxr.sample_without_a_glove COMMAND gk_openxr_hello --seconds 1)
+  set_tests_properties(openxr.sample_without_a_glove PROPERTIES LABELS "openxr;docs" TIMEOUT 60
+    ENVIRONMENT "${gk_xr_env};XR_ENABLE_API_LAYERS=XR_APILAYER_GLOVEKIT_hand_tracking;GLOVEKIT_OPENXR_URI=serial:///nonexistent/glove"
+    PASS_REGULAR_EXPRESSION "right inactive.*no glove, hands inactive: gk_device_open\\(\"serial:///nonexistent/glove\"\\): [^\n]*does not exist|no glove, hands inactive: gk_device_open\\(\"serial:///nonexistent/glove\"\\): [^\n]*does not exist.*right inactive")
+
   # Without the layer the runtime has no hand tracking: the sample says so and exits 1.
   add_test(NAME openxr.sample_without_layer COMMAND gk_openxr_hello --seconds 1)
   set_tests_properties(openxr.sample_without_layer PROPERTIES LABELS openxr TIMEOUT 60
@@ -103,6 +123,17 @@ gk_test(gk_openxr_tests
 target_include_directories(gk_openxr_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(gk_openxr_tests PRIVATE ${gk_xr_paths})
 add_dependencies(gk_openxr_tests gk_openxr_layer gk_openxr_test_runtime gk_openxr_store_calibration)
+
+# docs/openxr.md read as an outsider: the layer's joints against the C API's pose of a second
+# sim:// device, placed by the documented anchor (label docs too; about 7 s).
+gk_test(gk_openxr_docs_tests
+  SOURCES docs_test.cpp
+  LIBS OpenXR::openxr_loader glovekit
+  LABELS "openxr;docs")
+target_include_directories(gk_openxr_docs_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(gk_openxr_docs_tests PRIVATE ${gk_xr_paths})
+add_dependencies(gk_openxr_docs_tests gk_openxr_layer gk_openxr_test_runtime
+                 gk_openxr_store_calibration)
 
 # xrLocateHandJointsEXT through the loader and the layer (the issue's target: <= 20 us per call
 # per hand), in gk_bench.
