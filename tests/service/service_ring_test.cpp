@@ -905,4 +905,317 @@ TEST(ServiceRingHostile, OnlyASealedMemfdOfARingsSizeIsMapped) {
   EXPECT_EQ(reader.mem, nullptr);
 }
 
+// ---- minor 3: readers announce their futex waits; the writer wakes only when one waits ------
+
+// A waiter page as the service lays it out, in memory the test owns.
+struct WaiterPage {
+  alignas(64) uint8_t mem[GK_SVC_RING_WAITERS_BYTES] = {};
+  WaiterPage() { EXPECT_EQ(gk_svc_ring_waiters_init(mem, sizeof mem), GK_SVC_OK); }
+  uint32_t *waiting() { return reinterpret_cast<uint32_t *>(mem + 16); }
+};
+
+// The service's writer (samples/service/server.cpp ring_publish()): after each record, a wake
+// only when some reader's page says it waits.
+struct GatedWriter {
+  gk_svc_ring_writer &writer;
+  std::vector<const void *> pages;
+  uint64_t woke = 0, skipped = 0;
+  void publish(uint64_t seq, const std::vector<uint8_t> &wire) {
+    ASSERT_EQ(gk_svc_ring_write(&writer, 0, GK_SVC_STREAM_FRAMES, seq, wire.data(), wire.size()),
+              GK_SVC_OK);
+    bool wake = false;
+    for (size_t i = 0; !wake && i < pages.size(); ++i)
+      wake = gk_svc_ring_waiters_count(pages[i]) != 0;
+    if (wake) {
+      gk_svc_ring_wake(&writer);
+      ++woke;
+    } else {
+      ++skipped;
+    }
+  }
+};
+
+TEST(ServiceRingWaiters, AReaderAnnouncesItsFutexWaitAndTheGatedWakeReachesIt) {
+  BigRing ring;
+  WaiterPage page;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  ASSERT_EQ(gk_svc_ring_waiters_attach(&reader, page.mem, sizeof page.mem, nullptr), GK_SVC_OK);
+  reader.pace_lag_ns = -1;  // on the futex
+  GatedWriter gated{ring.writer, {page.mem}};
+  std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 1);
+  // Nobody waits: the record goes without a wake.
+  gated.publish(1, wire);
+  EXPECT_EQ(gated.skipped, 1u);
+  EXPECT_EQ(next(reader).result, GK_SVC_RING_RECORD);
+  std::atomic<int> got{-1};
+  const uint32_t seen = gk_svc_ring_wake_word(&reader);
+  std::thread t([&] { got = gk_svc_ring_wait(&reader, seen, 20'000'000'000); });
+  // Until it announces itself the reader may not be asleep yet; once it has, a record must wake
+  // it (it is asleep, or it sees the record when it looks again).
+  while (gk_svc_ring_waiters_count(page.mem) == 0) std::this_thread::yield();
+  gated.publish(2, wire);
+  t.join();
+  EXPECT_EQ(got.load(), 1);
+  EXPECT_EQ(gated.woke, 1u);
+  EXPECT_EQ(reader.announced, 1u);
+  EXPECT_EQ(reader.futex_timed_out, 0u);
+  EXPECT_EQ(gk_svc_ring_waiters_count(page.mem), 0u);  // lowered after the wait
+  EXPECT_EQ(next(reader).result, GK_SVC_RING_RECORD);
+}
+
+// A reader as Follower, on the futex at every wait (no pacing), with the wait's deadline far
+// beyond the test's length: a wake the gate lost would show as a wait that timed out.
+struct GatedFollower {
+  gk_svc_ring_reader reader{};
+  WaiterPage page;
+  uint64_t records = 0, in_order = 0, dropped = 0;
+  int64_t timeout_ns = 5'000'000'000;
+  void run(uint64_t last) {
+    uint64_t previous = 0;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (previous < last && std::chrono::steady_clock::now() < until) {
+      uint32_t seen = gk_svc_ring_wake_word(&reader);
+      for (Read r = next(reader); r.result == GK_SVC_RING_RECORD; r = next(reader)) {
+        ++records;
+        dropped += r.record.dropped;
+        if (r.record.stream_seq == previous + 1) ++in_order;
+        previous = r.record.stream_seq;
+      }
+      if (previous < last) gk_svc_ring_wait(&reader, seen, timeout_ns);
+    }
+  }
+};
+
+// Writes @p count records through @p gated at random short intervals (none at all a third of
+// the time, so that records land while readers are between announcing and sleeping).
+void write_gated(GatedWriter &gated, uint64_t count, uint32_t seed) {
+  std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 1);
+  std::mt19937 random(seed);
+  for (uint64_t seq = 1; seq <= count; ++seq) {
+    gated.publish(seq, wire);
+    const auto pause_us = random() % 3 == 0 ? 0u : random() % 300u;
+    if (pause_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(pause_us));
+  }
+}
+
+TEST(ServiceRingWaiters, AWriterThatWakesOnlyAnnouncedWaitersLosesNoWake) {
+  // Dekker's pattern (docs/service-protocol.md "Waking", 8.): the writer raises `wake` then
+  // reads the pages, a reader raises its page then reads `wake`. Thousands of records against
+  // readers that wait on the futex each time: no wait may end at its deadline (5 s, beyond the
+  // test) and every reader gets every record, while the writer skips the wakes nobody needed.
+  BigRing ring;
+  constexpr int kReaders = 3;
+  constexpr uint64_t kRecords = 3000;
+  std::vector<std::unique_ptr<GatedFollower>> readers;
+  GatedWriter gated{ring.writer, {}};
+  for (int i = 0; i < kReaders; ++i) {
+    readers.push_back(std::make_unique<GatedFollower>());
+    GatedFollower &f = *readers.back();
+    ASSERT_EQ(gk_svc_ring_attach(&f.reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+    ASSERT_EQ(gk_svc_ring_waiters_attach(&f.reader, f.page.mem, sizeof f.page.mem, nullptr),
+              GK_SVC_OK);
+    f.reader.pace_lag_ns = -1;
+    gated.pages.push_back(f.page.mem);
+  }
+  std::vector<std::thread> threads;
+  for (auto &f : readers) threads.emplace_back([&f] { f->run(kRecords); });
+  write_gated(gated, kRecords, 22);
+  for (auto &t : threads) t.join();
+  for (auto &f : readers) {
+    EXPECT_EQ(f->records, kRecords);
+    EXPECT_EQ(f->in_order, kRecords);
+    EXPECT_EQ(f->dropped, 0u);
+    EXPECT_EQ(f->reader.futex_timed_out, 0u);
+    EXPECT_GT(f->reader.announced, 0u);
+    EXPECT_EQ(gk_svc_ring_waiters_count(f->page.mem), 0u);
+  }
+  EXPECT_EQ(gated.woke + gated.skipped, kRecords);
+  EXPECT_GT(gated.woke, 0u);
+}
+
+TEST(ServiceRingWaiters, InLockStepEveryRecordWakesTheReaderThatAnnouncedItself) {
+  // The race at its narrowest: each record is written when the one reader has just read the
+  // last and is on its way to the futex (announcing, looking again, falling asleep), a random
+  // few microseconds later. No other reader passes a wake to cover a lost one, and its deadline
+  // (1 s) is far beyond a wake's latency: a wake the gate lost is a wait that timed out.
+  BigRing ring;
+  constexpr uint64_t kRecords = 2000;
+  GatedFollower f;
+  ASSERT_EQ(gk_svc_ring_attach(&f.reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  ASSERT_EQ(gk_svc_ring_waiters_attach(&f.reader, f.page.mem, sizeof f.page.mem, nullptr),
+            GK_SVC_OK);
+  f.reader.pace_lag_ns = -1;
+  f.timeout_ns = 1'000'000'000;
+  GatedWriter gated{ring.writer, {f.page.mem}};
+  std::atomic<uint64_t> read_up_to{0};
+  std::thread reader([&] {
+    uint64_t previous = 0;
+    while (previous < kRecords) {
+      const uint32_t seen = gk_svc_ring_wake_word(&f.reader);
+      for (Read r = next(f.reader); r.result == GK_SVC_RING_RECORD; r = next(f.reader)) {
+        ++f.records;
+        if (r.record.stream_seq == previous + 1) ++f.in_order;
+        previous = r.record.stream_seq;
+        read_up_to = previous;
+      }
+      if (previous < kRecords) gk_svc_ring_wait(&f.reader, seen, f.timeout_ns);
+    }
+  });
+  std::vector<uint8_t> wire = frame_wire(GK_SIDE_LEFT, 1);
+  std::mt19937 random(24);
+  for (uint64_t seq = 1; seq <= kRecords; ++seq) {
+    gated.publish(seq, wire);
+    while (read_up_to.load() < seq) std::this_thread::yield();
+    const auto pause_ns = random() % 40'000u;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::nanoseconds(pause_ns);
+    while (std::chrono::steady_clock::now() < until) {
+    }
+  }
+  reader.join();
+  EXPECT_EQ(f.records, kRecords);
+  EXPECT_EQ(f.in_order, kRecords);
+  EXPECT_EQ(f.reader.futex_timed_out, 0u);
+  EXPECT_GT(f.reader.announced, 0u);
+  EXPECT_GT(gated.woke, 0u);
+}
+
+TEST(ServiceRingWaiters, GarbageInOneReadersPageCostsTheOthersNoWakeAndNoRecord) {
+  // A hostile client writes anything into its own page, all the time: zero while it waits (the
+  // writer then may skip the wake it needed: its own loss, until its deadline) or any count
+  // (a wake every record: the writer's cost as before minor 3). The honest readers' pages are
+  // theirs alone: they lose no wake (no wait times out) and no record, and neither does the
+  // hostile one lose a record (it reads late at worst, at its 10 ms backstop).
+  BigRing ring;
+  constexpr uint64_t kRecords = 2000;
+  GatedWriter gated{ring.writer, {}};
+  std::vector<std::unique_ptr<GatedFollower>> readers;
+  for (int i = 0; i < 3; ++i) {
+    readers.push_back(std::make_unique<GatedFollower>());
+    GatedFollower &f = *readers.back();
+    ASSERT_EQ(gk_svc_ring_attach(&f.reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+    ASSERT_EQ(gk_svc_ring_waiters_attach(&f.reader, f.page.mem, sizeof f.page.mem, nullptr),
+              GK_SVC_OK);
+    f.reader.pace_lag_ns = -1;
+    gated.pages.push_back(f.page.mem);
+  }
+  GatedFollower &hostile = *readers[0];
+  hostile.timeout_ns = GK_SVC_RING_BACKSTOP_NS;
+  std::atomic<bool> done{false};
+  std::thread scribbler([&] {
+    std::mt19937 random(7);
+    auto *word = reinterpret_cast<std::atomic<uint32_t> *>(hostile.page.waiting());
+    while (!done) {
+      const uint32_t v = random() % 4 == 0 ? static_cast<uint32_t>(random()) : 0u;
+      word->store(v, std::memory_order_relaxed);
+      if (random() % 8 == 0) std::this_thread::sleep_for(std::chrono::microseconds(50));
+    }
+  });
+  std::vector<std::thread> threads;
+  for (auto &f : readers) threads.emplace_back([&f] { f->run(kRecords); });
+  write_gated(gated, kRecords, 23);
+  for (auto &t : threads) t.join();
+  done = true;
+  scribbler.join();
+  for (auto &f : readers) {
+    EXPECT_EQ(f->records, kRecords);
+    EXPECT_EQ(f->in_order, kRecords);
+    EXPECT_EQ(f->dropped, 0u);
+  }
+  for (size_t i = 1; i < readers.size(); ++i) {
+    EXPECT_EQ(readers[i]->reader.futex_timed_out, 0u) << "honest reader " << i;
+  }
+}
+
+TEST(ServiceRingWaiters, AReaderWithoutAPageDoesNotAnnounceAndOnlyAPageIsTaken) {
+  BigRing ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  EXPECT_EQ(reader.waiters_mem, nullptr);  // minor 1 and 2: no page, no announcement
+  EXPECT_EQ(gk_svc_ring_wait(&reader, gk_svc_ring_wake_word(&reader), 1'000'000), 0);
+  EXPECT_EQ(reader.announced, 0u);
+  EXPECT_EQ(reader.futex_timed_out, 1u);
+  // Pages that are not a waiter page of this layout, named by their field.
+  std::vector<uint8_t> mem(GK_SVC_RING_WAITERS_BYTES);
+  gk_svc_error e{};
+  EXPECT_EQ(gk_svc_ring_waiters_attach(&reader, mem.data(), mem.size(), &e), GK_SVC_ERR_FIELD);
+  EXPECT_STREQ(e.field, "WAITERS.magic");
+  ASSERT_EQ(gk_svc_ring_waiters_init(mem.data(), mem.size()), GK_SVC_OK);
+  EXPECT_EQ(gk_svc_ring_waiters_attach(&reader, mem.data(), mem.size() - 8, &e), GK_SVC_ERR_LENGTH);
+  EXPECT_STREQ(e.field, "WAITERS.size");
+  mem[4] = 2;
+  EXPECT_EQ(gk_svc_ring_waiters_attach(&reader, mem.data(), mem.size(), &e), GK_SVC_ERR_VERSION);
+  EXPECT_STREQ(e.field, "WAITERS.layout");
+  mem[4] = 1;
+  mem[9] = 0;  // page_bytes 4096 -> 0
+  EXPECT_EQ(gk_svc_ring_waiters_attach(&reader, mem.data(), mem.size(), &e), GK_SVC_ERR_FIELD);
+  EXPECT_STREQ(e.field, "WAITERS.page_bytes");
+  EXPECT_EQ(reader.waiters_mem, nullptr);
+  // The count is trusted for nothing: any value there is a page the reader takes.
+  ASSERT_EQ(gk_svc_ring_waiters_init(mem.data(), mem.size()), GK_SVC_OK);
+  const uint32_t garbage = 0xFFFFFFFFu;
+  std::memcpy(mem.data() + 16, &garbage, 4);
+  EXPECT_EQ(gk_svc_ring_waiters_attach(&reader, mem.data(), mem.size(), &e), GK_SVC_OK);
+  EXPECT_EQ(gk_svc_ring_waiters_count(mem.data()), garbage);
+}
+
+TEST(ServiceRingWaiters, OnlyASealedMemfdOfOnePageIsMappedWritable) {
+  BigRing ring;
+  gk_svc_ring_reader reader{};
+  ASSERT_EQ(gk_svc_ring_attach(&reader, ring.mem.data(), ring.mem.size(), nullptr), GK_SVC_OK);
+  gk_svc_error e{};
+  const auto page_fd = [](off_t size, int seals, bool laid_out) {
+    int fd = ::memfd_create("waiters-test", MFD_CLOEXEC | MFD_ALLOW_SEALING);
+    EXPECT_GE(fd, 0);
+    EXPECT_EQ(::ftruncate(fd, size), 0);
+    if (laid_out && size >= static_cast<off_t>(GK_SVC_RING_WAITERS_BYTES)) {
+      void *m =
+          ::mmap(nullptr, GK_SVC_RING_WAITERS_BYTES, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+      EXPECT_NE(m, MAP_FAILED);
+      EXPECT_EQ(gk_svc_ring_waiters_init(m, GK_SVC_RING_WAITERS_BYTES), GK_SVC_OK);
+      ::munmap(m, GK_SVC_RING_WAITERS_BYTES);
+    }
+    if (seals != 0) {
+      EXPECT_EQ(::fcntl(fd, F_ADD_SEALS, seals), 0);
+    }
+    return fd;
+  };
+  int fd = page_fd(GK_SVC_RING_WAITERS_BYTES, 0, true);  // unsealed: could be cut (SIGBUS)
+  EXPECT_NE(gk_svc_ring_waiters_map(&reader, fd, &e), GK_SVC_OK);
+  EXPECT_STREQ(e.field, "WAITERS.seals");
+  ::close(fd);
+  fd = page_fd(2 * GK_SVC_RING_WAITERS_BYTES, F_SEAL_SHRINK | F_SEAL_GROW, true);
+  EXPECT_NE(gk_svc_ring_waiters_map(&reader, fd, &e), GK_SVC_OK);
+  EXPECT_STREQ(e.field, "WAITERS.size");
+  ::close(fd);
+  fd = page_fd(GK_SVC_RING_WAITERS_BYTES, F_SEAL_SHRINK | F_SEAL_GROW, false);
+  EXPECT_NE(gk_svc_ring_waiters_map(&reader, fd, &e), GK_SVC_OK);
+  EXPECT_STREQ(e.field, "WAITERS.magic");
+  ::close(fd);
+  int pipe_fds[2];
+  ASSERT_EQ(::pipe(pipe_fds), 0);
+  EXPECT_NE(gk_svc_ring_waiters_map(&reader, pipe_fds[0], &e), GK_SVC_OK);
+  EXPECT_STREQ(e.field, "WAITERS.fd");
+  ::close(pipe_fds[0]);
+  ::close(pipe_fds[1]);
+  EXPECT_EQ(reader.waiters_mem, nullptr);
+  // As the service makes it: mapped writable, and what the reader writes the service sees.
+  fd = page_fd(GK_SVC_RING_WAITERS_BYTES, F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_SEAL, true);
+  void *service_view =
+      ::mmap(nullptr, GK_SVC_RING_WAITERS_BYTES, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+  ASSERT_NE(service_view, MAP_FAILED);
+  ASSERT_EQ(gk_svc_ring_waiters_map(&reader, fd, &e), GK_SVC_OK);
+  ::close(fd);
+  EXPECT_EQ(gk_svc_ring_wait(&reader, gk_svc_ring_wake_word(&reader), 1'000'000), 0);
+  EXPECT_EQ(reader.announced, 1u);
+  EXPECT_EQ(gk_svc_ring_waiters_count(service_view), 0u);  // raised, then lowered
+  reader.waiters_mem[16] = 5;
+  EXPECT_EQ(gk_svc_ring_waiters_count(service_view), 5u);
+  ::munmap(service_view, GK_SVC_RING_WAITERS_BYTES);
+  // The ring is not unmapped here (it is the test's vector): only the page.
+  reader.mem = nullptr;
+  gk_svc_ring_unmap(&reader);
+  EXPECT_EQ(reader.waiters_mem, nullptr);
+}
+
 }  // namespace

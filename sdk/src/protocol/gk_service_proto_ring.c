@@ -9,6 +9,7 @@
 #include <string.h>
 
 #if defined(__linux__)
+#include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
 #include <linux/futex.h>
@@ -31,6 +32,12 @@
 #define RING_OFF_SEQ 40u   /* u64 [side][stream]: the last stream_seq committed */
 #define RING_OFF_STAMP 72u /* u64 [side][stream]: commit_us << 16 | stream_seq & 0xFFFF */
 
+/* Waiter page field offsets (the header's comment; minor 3). */
+#define WAITERS_OFF_MAGIC 0u
+#define WAITERS_OFF_LAYOUT 4u
+#define WAITERS_OFF_PAGE_BYTES 8u
+#define WAITERS_OFF_WAITING 16u
+
 /* The stamp's commit time: microseconds modulo 2^48 (8.9 years of uptime). */
 #define RING_STAMP_US_MASK ((UINT64_C(1) << 48) - 1u)
 /* The longest run of records of one stream between two looks that still measures its period
@@ -39,14 +46,20 @@
 
 /* The shared words are read and written with the compiler's atomics: head and reserve are the
  * seqlock's sequence (acquire/release), the data between them is copied with memcpy and checked
- * against reserve afterwards (a fence orders the copy before that check). */
+ * against reserve afterwards (a fence orders the copy before that check). The wake word's
+ * increment and the waiter page's `waiting` are sequentially consistent: the writer raises
+ * `wake` then reads `waiting`, a reader raises `waiting` then reads `wake` (Dekker's pattern:
+ * in the one order of these four, one of the two sees the other's write). */
 #if defined(__GNUC__) || defined(__clang__)
 #define RING_LOAD64_ACQ(p) __atomic_load_n((const uint64_t *)(p), __ATOMIC_ACQUIRE)
 #define RING_LOAD64(p) __atomic_load_n((const uint64_t *)(p), __ATOMIC_RELAXED)
 #define RING_STORE64(p, v) __atomic_store_n((uint64_t *)(p), (v), __ATOMIC_RELAXED)
 #define RING_STORE64_REL(p, v) __atomic_store_n((uint64_t *)(p), (v), __ATOMIC_RELEASE)
 #define RING_LOAD32_ACQ(p) __atomic_load_n((const uint32_t *)(p), __ATOMIC_ACQUIRE)
-#define RING_ADD32(p) (__atomic_fetch_add((uint32_t *)(p), 1u, __ATOMIC_RELEASE) + 1u)
+#define RING_ADD32(p) (__atomic_fetch_add((uint32_t *)(p), 1u, __ATOMIC_SEQ_CST) + 1u)
+#define RING_LOAD32_SC(p) __atomic_load_n((const uint32_t *)(p), __ATOMIC_SEQ_CST)
+#define RING_RAISE32_SC(p) ((void)__atomic_fetch_add((uint32_t *)(p), 1u, __ATOMIC_SEQ_CST))
+#define RING_LOWER32(p) ((void)__atomic_fetch_sub((uint32_t *)(p), 1u, __ATOMIC_RELEASE))
 #if defined(__SANITIZE_THREAD__)
 /* GCC's ThreadSanitizer refuses fences (-Wtsan): there a sequentially consistent read-modify-
  * write of a word of our own orders as much on the machines it runs on (x86-64, arm64). */
@@ -64,6 +77,9 @@ static uint32_t ring_fence_word;
 #define RING_STORE64_REL(p, v) (*(volatile uint64_t *)(p) = (v))
 #define RING_LOAD32_ACQ(p) (*(const volatile uint32_t *)(p))
 #define RING_ADD32(p) (++*(volatile uint32_t *)(p))
+#define RING_LOAD32_SC(p) (*(const volatile uint32_t *)(p))
+#define RING_RAISE32_SC(p) ((void)++*(volatile uint32_t *)(p))
+#define RING_LOWER32(p) ((void)--*(volatile uint32_t *)(p))
 #define RING_FENCE_ACQ() ((void)0)
 #define RING_FENCE_REL() ((void)0)
 #endif
@@ -360,11 +376,101 @@ gk_svc_result gk_svc_ring_map(gk_svc_ring_reader *reader, int fd, gk_svc_error *
 
 void gk_svc_ring_unmap(gk_svc_ring_reader *reader) {
 #if defined(__linux__)
-  if (reader == NULL || reader->mem == NULL) return;
+  if (reader == NULL) return;
+  if (reader->waiters_mem != NULL && reader->waiters_mapped) {
+    munmap(reader->waiters_mem, GK_SVC_RING_WAITERS_BYTES);
+  }
+  reader->waiters_mem = NULL;
+  reader->waiters_mapped = 0;
+  if (reader->mem == NULL) return;
   munmap((void *)(uintptr_t)reader->mem, reader->mem_len);
   memset(reader, 0, sizeof *reader);
 #else
   (void)reader;
+#endif
+}
+
+gk_svc_result gk_svc_ring_waiters_init(void *mem, size_t mem_len) {
+  uint8_t *m = (uint8_t *)mem;
+  uint32_t v;
+  if (m == NULL || mem_len < GK_SVC_RING_WAITERS_BYTES) return GK_SVC_ERR_INVALID_ARGUMENT;
+  memset(m, 0, GK_SVC_RING_WAITERS_BYTES);
+  v = GK_SVC_RING_WAITERS_MAGIC;
+  memcpy(m + WAITERS_OFF_MAGIC, &v, 4);
+  v = GK_SVC_RING_WAITERS_LAYOUT;
+  memcpy(m + WAITERS_OFF_LAYOUT, &v, 4);
+  v = GK_SVC_RING_WAITERS_BYTES;
+  memcpy(m + WAITERS_OFF_PAGE_BYTES, &v, 4);
+  return GK_SVC_OK;
+}
+
+uint32_t gk_svc_ring_waiters_count(const void *mem) {
+  if (mem == NULL) return 0;
+  return RING_LOAD32_SC((const uint8_t *)mem + WAITERS_OFF_WAITING);
+}
+
+gk_svc_result gk_svc_ring_waiters_attach(gk_svc_ring_reader *reader, void *mem, size_t mem_len,
+                                         gk_svc_error *error) {
+  const uint8_t *m = (const uint8_t *)mem;
+  uint32_t magic, layout, page_bytes;
+  if (reader == NULL || reader->mem == NULL || m == NULL) {
+    return ring_fail(error, GK_SVC_ERR_INVALID_ARGUMENT, "", 0);
+  }
+  if (mem_len != GK_SVC_RING_WAITERS_BYTES) {
+    return ring_fail(error, GK_SVC_ERR_LENGTH, "WAITERS.size", 0);
+  }
+  memcpy(&magic, m + WAITERS_OFF_MAGIC, 4);
+  memcpy(&layout, m + WAITERS_OFF_LAYOUT, 4);
+  memcpy(&page_bytes, m + WAITERS_OFF_PAGE_BYTES, 4);
+  if (magic != GK_SVC_RING_WAITERS_MAGIC) {
+    return ring_fail(error, GK_SVC_ERR_FIELD, "WAITERS.magic", WAITERS_OFF_MAGIC);
+  }
+  if (layout != GK_SVC_RING_WAITERS_LAYOUT) {
+    return ring_fail(error, GK_SVC_ERR_VERSION, "WAITERS.layout", WAITERS_OFF_LAYOUT);
+  }
+  if (page_bytes != GK_SVC_RING_WAITERS_BYTES) {
+    return ring_fail(error, GK_SVC_ERR_FIELD, "WAITERS.page_bytes", WAITERS_OFF_PAGE_BYTES);
+  }
+  reader->waiters_mem = (uint8_t *)mem;
+  reader->waiters_mapped = 0;
+  return GK_SVC_OK;
+}
+
+gk_svc_result gk_svc_ring_waiters_map(gk_svc_ring_reader *reader, int fd, gk_svc_error *error) {
+#if defined(__linux__)
+  struct stat st;
+  int seals;
+  void *mem;
+  gk_svc_result r;
+  if (reader == NULL || reader->mem == NULL || fd < 0) {
+    return ring_fail(error, GK_SVC_ERR_INVALID_ARGUMENT, "", 0);
+  }
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    return ring_fail(error, GK_SVC_ERR_FIELD, "WAITERS.fd", 0);
+  }
+  if (st.st_size != (off_t)GK_SVC_RING_WAITERS_BYTES) {
+    return ring_fail(error, GK_SVC_ERR_LENGTH, "WAITERS.size", 0);
+  }
+  /* Sealed against shrinking, as the ring: else the service could cut the page under the
+   * mapping (a SIGBUS in the reader's next announcement). */
+  seals = fcntl(fd, F_GET_SEALS);
+  if (seals < 0 || (seals & F_SEAL_SHRINK) == 0) {
+    return ring_fail(error, GK_SVC_ERR_FIELD, "WAITERS.seals", 0);
+  }
+  mem = mmap(NULL, GK_SVC_RING_WAITERS_BYTES, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_POPULATE, fd,
+             0);
+  if (mem == MAP_FAILED) return ring_fail(error, GK_SVC_ERR_FIELD, "WAITERS.mmap", 0);
+  r = gk_svc_ring_waiters_attach(reader, mem, GK_SVC_RING_WAITERS_BYTES, error);
+  if (r != GK_SVC_OK) {
+    munmap(mem, GK_SVC_RING_WAITERS_BYTES);
+    return r;
+  }
+  reader->waiters_mapped = 1;
+  return GK_SVC_OK;
+#else
+  (void)reader;
+  (void)fd;
+  return ring_fail(error, GK_SVC_ERR_INVALID_ARGUMENT, "WAITERS.fd", 0);
 #endif
 }
 
@@ -557,10 +663,25 @@ int gk_svc_ring_wait(gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_
    * saw, so that a pass from a reader that saw the same newest value never wakes it (no
    * spurious wake from a pass, no ping-pong). */
   deadline = ring_timespec(deadline_ns);
+  if (reader->waiters_mem != NULL) {
+    /* Announced first, then `wake` looked at again (both sequentially consistent): a writer that
+     * raised `wake` before this raise is seen here (no wait: the news), one after it reads the
+     * raised count and wakes (docs/service-protocol.md "Waking", 8.). */
+    RING_RAISE32_SC(reader->waiters_mem + WAITERS_OFF_WAITING);
+    ++reader->announced;
+    now_word = RING_LOAD32_SC(reader->mem + RING_OFF_WAKE);
+    if (now_word != seen) {
+      RING_LOWER32(reader->waiters_mem + WAITERS_OFF_WAITING);
+      goto news;
+    }
+  }
   if (syscall(SYS_futex, (const uint32_t *)(reader->mem + RING_OFF_WAKE), FUTEX_WAIT_BITSET, seen,
               &deadline, NULL, ring_tag(seen)) == 0) {
     ++reader->futex_woken;
+  } else if (errno == ETIMEDOUT) {
+    ++reader->futex_timed_out;
   }
+  if (reader->waiters_mem != NULL) RING_LOWER32(reader->waiters_mem + WAITERS_OFF_WAITING);
   now_word = RING_LOAD32_ACQ(reader->mem + RING_OFF_WAKE);
   if (now_word == seen) return 0; /* spurious, timed out or interrupted: pass nothing */
 news:

@@ -55,9 +55,26 @@
  * ring gives a ::gk_svc_result, never an access outside the mapping. The wire bytes then go
  * through the ordinary decoder (CRC, fields).
  *
+ * The writer's wake costs a system call per record even when nobody waits (1.1 us; with paced
+ * readers most records find nobody on the futex). So since minor 3 a reader announces that it
+ * waits, in a memory it may write: its own waiter page (below), a second small memfd the service
+ * makes for that client alone and sends with the ring. A reader raises the page's `waiting`
+ * before its futex wait and lowers it after; the writer, having raised `wake`, wakes only when
+ * some reader's page says it waits, or while any ring reader of minor < 3 (which does not
+ * announce) is attached (docs/service-protocol.md "Waking", 8.). The waiter page:
+ *
+ *     offset 0   u32 magic ::GK_SVC_RING_WAITERS_MAGIC   offset 8   u32 page_bytes (4096)
+ *     offset 4   u32 layout ::GK_SVC_RING_WAITERS_LAYOUT offset 12  u32 zero
+ *     offset 16  u32 waiting: this client's readers announced on the futex (or about to be)
+ *     offset 20.. zeros
+ *
+ * Each page is one client's: what a hostile client writes in it costs at most a wake per record
+ * (a nonzero count) or its own wakes (a zero one), never another client's record.
+ *
  * Pure C99 like gk_service_proto.h, with exceptions kept here so that the service, the SDK's
- * client and the tests share them: gk_svc_ring_map() (fstat, seals, mmap), gk_svc_ring_wake()
- * and gk_svc_ring_wait() (the futex system calls). Linux; elsewhere they report unsupported.
+ * client and the tests share them: gk_svc_ring_map() and gk_svc_ring_waiters_map() (fstat,
+ * seals, mmap), gk_svc_ring_wake() and gk_svc_ring_wait() (the futex system calls). Linux;
+ * elsewhere they report unsupported.
  */
 #ifndef GK_PROTOCOL_GK_SERVICE_PROTO_RING_H
 #define GK_PROTOCOL_GK_SERVICE_PROTO_RING_H
@@ -82,6 +99,13 @@ extern "C" {
 /** Smallest and largest data size a reader accepts. */
 #define GK_SVC_RING_MIN_DATA (64u * 1024u)
 #define GK_SVC_RING_MAX_DATA (64u * 1024u * 1024u)
+
+/** "GKRW" as a u32 little-endian: the waiter page's first field (minor 3). */
+#define GK_SVC_RING_WAITERS_MAGIC 0x57524B47u
+/** Layout version of the waiter page (this header's). */
+#define GK_SVC_RING_WAITERS_LAYOUT 1u
+/** Bytes of a waiter page (one page: a memfd of exactly this size). */
+#define GK_SVC_RING_WAITERS_BYTES 4096u
 
 /** How many waiters a reader that saw a new record wakes (gk_svc_ring_wait()): a tree of fan-out
  *  4, two levels below the first reader for up to 20 others (gk_service_bench --pass N measures
@@ -163,8 +187,13 @@ typedef struct gk_svc_ring_reader {
                                     pace_lag_ns or above: a fixed lag of pace_lag_ns, as 0.12.1). */
   gk_svc_ring_pace pace[2][2]; /**< [side][stream]. */
   uint64_t paced;              /**< Waits whose own timer found new records (no futex wait). */
-  uint64_t paced_late;  /**< Waits whose own timer found nothing: then waited on the futex. */
-  uint64_t futex_woken; /**< Futex waits ended by a wake (the writer's or a pass). */
+  uint64_t paced_late;      /**< Waits whose own timer found nothing: then waited on the futex. */
+  uint64_t futex_woken;     /**< Futex waits ended by a wake (the writer's or a pass). */
+  uint8_t *waiters_mem;     /**< This reader's waiter page (minor 3), mapped read-write; NULL: the
+                                 reader does not announce its waits (minor 1 and 2). */
+  int waiters_mapped;       /**< 1 when gk_svc_ring_waiters_map() mapped it (unmap unmaps it). */
+  uint64_t announced;       /**< Futex waits announced in the waiter page. */
+  uint64_t futex_timed_out; /**< Futex waits that ended at their deadline (no wake came). */
 } gk_svc_ring_reader;
 
 /** @brief What gk_svc_ring_next() found (or a negative ::gk_svc_result: the ring is corrupt). */
@@ -211,6 +240,17 @@ gk_svc_result gk_svc_ring_write_at(gk_svc_ring_writer *writer, uint8_t side, uin
  *  (gk_svc_ring_wait()). One call after any number of gk_svc_ring_write() suffices. */
 void gk_svc_ring_wake(gk_svc_ring_writer *writer);
 
+/** @brief Lays out an empty waiter page (minor 3) in @p mem (::GK_SVC_RING_WAITERS_BYTES,
+ *  zeroed): the service, for each client it sends the ring with a minor-3 WELCOME.
+ *  ::GK_SVC_ERR_INVALID_ARGUMENT for short memory. */
+gk_svc_result gk_svc_ring_waiters_init(void *mem, size_t mem_len);
+
+/** @brief The page's `waiting` as the writer reads it, after gk_svc_ring_write() (which raised
+ *  `wake`; both sequentially consistent, so that a reader announcing itself meanwhile is seen
+ *  here or sees the record: docs/service-protocol.md "Waking", 8.). Any value may come from a
+ *  hostile client: nonzero means "wake", nothing else. */
+uint32_t gk_svc_ring_waiters_count(const void *mem);
+
 /** @brief Wakes every reader waiting on @p writer's ring (one FUTEX_WAKE_BITSET of INT_MAX, any
  *  tag), as minor 1's writer did: what the service does while any attached ring reader is of
  *  minor < 2, which waits without a tag and does not pass the wake on
@@ -243,8 +283,23 @@ int gk_svc_ring_next(gk_svc_ring_reader *reader, uint8_t *out, size_t capacity, 
  *  Linux only (elsewhere ::GK_SVC_ERR_INVALID_ARGUMENT). */
 gk_svc_result gk_svc_ring_map(gk_svc_ring_reader *reader, int fd, gk_svc_error *error);
 
-/** @brief Unmaps what gk_svc_ring_map() mapped (nothing if it did not). */
+/** @brief Unmaps what gk_svc_ring_map() and gk_svc_ring_waiters_map() mapped (nothing if they
+ *  did not). */
 void gk_svc_ring_unmap(gk_svc_ring_reader *reader);
+
+/** @brief Gives @p reader (attached) the waiter page at @p mem (::GK_SVC_RING_WAITERS_BYTES,
+ *  writable) in which it announces its futex waits from now on (minor 3). Refused with the
+ *  field in @p error: "WAITERS.size", "WAITERS.magic", "WAITERS.layout" (::GK_SVC_ERR_VERSION),
+ *  "WAITERS.page_bytes". Only the header is checked: `waiting` may hold anything. */
+gk_svc_result gk_svc_ring_waiters_attach(gk_svc_ring_reader *reader, void *mem, size_t mem_len,
+                                         gk_svc_error *error);
+
+/** @brief Maps the waiter page that @p fd (the second descriptor of a minor-3 WELCOME that
+ *  grants the ring) holds, read-write, and gives it to @p reader (mapped already:
+ *  gk_svc_ring_map()). Refused as gk_svc_ring_map() refuses ("WAITERS.fd", "WAITERS.size": not
+ *  exactly ::GK_SVC_RING_WAITERS_BYTES, "WAITERS.seals", "WAITERS.mmap") or as
+ *  gk_svc_ring_waiters_attach(). The caller may close @p fd afterwards. Linux only. */
+gk_svc_result gk_svc_ring_waiters_map(gk_svc_ring_reader *reader, int fd, gk_svc_error *error);
 
 /** @brief The wake word's current value: read it before checking for records, then wait on it. */
 uint32_t gk_svc_ring_wake_word(const gk_svc_ring_reader *reader);
@@ -265,11 +320,13 @@ int64_t gk_svc_ring_pace_target(gk_svc_ring_reader *reader, int64_t now_ns);
  *  does not delays the others). The wait: when gk_svc_ring_pace_target() gives a time, first a
  *  sleep on the thread's own timer until then or the timeout (`paced` if the word moved
  *  meanwhile: new records, and nothing to pass, since this reader was not on the futex; else
- *  `paced_late` before the timeout); then, or else, a futex wait until the timeout (the memory
- *  may be mapped read-only; callers should wait at most ::GK_SVC_RING_BACKSTOP_NS right after a
- *  record). Give the thread a small timer slack first (gk_svc_ring_set_timer_slack()). Returns 1
- *  (new records: passed on, unless found by the timer), 0 (nothing new: woken spuriously, timed
- *  out or interrupted; passed nothing), or -1 if futexes are not available here. */
+ *  `paced_late` before the timeout); then, or else, a futex wait until the timeout, announced in
+ *  the waiter page when the reader has one (raised, `wake` looked at again, lowered after; the
+ *  ring may be mapped read-only; callers should wait at most ::GK_SVC_RING_BACKSTOP_NS right
+ *  after a record). Give the thread a small timer slack first (gk_svc_ring_set_timer_slack()).
+ *  Returns 1 (new records: passed on, unless found by the timer), 0 (nothing new: woken
+ *  spuriously, timed out or interrupted; passed nothing), or -1 if futexes are not available
+ *  here. */
 int gk_svc_ring_wait(gk_svc_ring_reader *reader, uint32_t seen, int64_t timeout_ns);
 
 /** @brief Sets the calling thread's timer slack to ::GK_SVC_RING_TIMER_SLACK_NS
