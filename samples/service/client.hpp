@@ -36,7 +36,9 @@ struct Client {
   bool broken = false;   ///< the socket failed or the client was cut off
   bool watching_out = false;
   bool ring = false;  ///< reads FRAME/POSE from the shared ring, not from its socket
-  std::string name;   ///< the HELLO's client name
+  /// Its waiter page (minor 3), mapped read-write, registered with the ring's writer while set.
+  void *ring_waiters = nullptr;
+  std::string name;  ///< the HELLO's client name
   /// The negotiated minor: the HELLO's, at most ours. LINK_STATE and EVENT are written in it, and
   /// a ring reader below 2 makes the ring wake every reader (docs/service-protocol.md "Waking").
   uint8_t minor = 0;

@@ -92,6 +92,9 @@ int main(int argc, char **argv) {
       ->check(CLI::IsMember(
           {0u, 64u, 128u, 256u, 512u, 1024u, 2048u, 4096u, 8192u, 16384u, 32768u, 65536u}))
       ->capture_default_str();
+  app.add_flag("--ring-always-wake", options.ring_always_wake,
+               "Wake a ring reader after every record even when none announced a wait (as "
+               "before protocol 1.3; for measurements)");
   app.add_option("--log-level", log_level_text, "error, warning, info or debug")
       ->check(CLI::IsMember({"error", "warning", "warn", "info", "debug"}))
       ->capture_default_str();

@@ -181,13 +181,23 @@ void Server::handle_hello(const std::shared_ptr<Client> &client) {
     std::lock_guard<std::mutex> lock(client->mu);
     client->wants = w.wants;
     client->sides = w.sides;
-    // Counted before the WELCOME, so that no wake-one can reach an old reader already waiting.
+    // Counted before the WELCOME, so that no wake-one can reach an old reader already waiting,
+    // and no reader that does not announce its waits (minor < 3) misses a wake.
     const bool old_ring_reader = offer_ring && client->minor < 2;
+    const bool silent_ring_reader = offer_ring && client->minor < 3;
     if (old_ring_reader) ring_old_clients_.fetch_add(1, std::memory_order_relaxed);
-    if (offer_ring && client->queue->empty() && send_welcome_with_ring(*client, bytes.data(), n)) {
+    if (silent_ring_reader) ring_silent_clients_.fetch_add(1, std::memory_order_relaxed);
+    // Minor 3: the client's waiter page, registered with the writer before the WELCOME.
+    const int waiters_fd = offer_ring && !silent_ring_reader && client->queue->empty()
+                               ? create_waiter_page(*client)
+                               : -1;
+    if (offer_ring && client->queue->empty() && (silent_ring_reader || waiters_fd >= 0) &&
+        send_welcome_with_ring(*client, bytes.data(), n, waiters_fd)) {
       ring = true;
     } else {
       if (old_ring_reader) ring_old_clients_.fetch_sub(1, std::memory_order_relaxed);
+      if (silent_ring_reader) ring_silent_clients_.fetch_sub(1, std::memory_order_relaxed);
+      drop_waiter_page(*client);
       if (offer_ring) {
         // The socket took nothing: a WELCOME without the ring, the streams over the socket.
         w.caps &= ~GK_SVC_CAP_RING;
@@ -195,6 +205,7 @@ void Server::handle_hello(const std::shared_ptr<Client> &client) {
       }
       client->queue->push(bytes.data(), n, OutQueue::Kind::control);
     }
+    if (waiters_fd >= 0) ::close(waiters_fd);  // sent or not: the mapping is the service's part
     client->ring = ring;
     if (ring) ring_clients_.fetch_add(1, std::memory_order_relaxed);
     if (!ring) socket_stream_clients_.fetch_add(1, std::memory_order_relaxed);

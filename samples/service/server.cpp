@@ -139,7 +139,12 @@ Server::~Server() {
   }
   if (epoll_fd_ >= 0) ::close(epoll_fd_);
   if (lock_fd_ >= 0) ::close(lock_fd_);
-  if (ring_mem_ != nullptr) ::munmap(ring_mem_, ring_len_);
+  if (ring_mem_ != nullptr) {
+    // How often the writer's wake was needed (docs/service.md "Figures": the bench reads it).
+    logf(LogLevel::info, "the ring: a wake after {} records, none after {} (no reader waiting)",
+         ring_wakes_, ring_wakes_skipped_);
+    ::munmap(ring_mem_, ring_len_);
+  }
   if (ring_fd_ >= 0) ::close(ring_fd_);
 }
 
@@ -172,21 +177,24 @@ std::string Server::create_ring() {
   return "";
 }
 
-bool Server::send_welcome_with_ring(Client &c, const uint8_t *bytes, size_t len) {
+bool Server::send_welcome_with_ring(Client &c, const uint8_t *bytes, size_t len, int waiters_fd) {
   // Called with c.mu held and nothing queued yet: the WELCOME is the connection's first message,
-  // and the descriptor travels with its first byte.
+  // and the descriptors travel with its first byte, the ring's first (what a reader of minor 1
+  // or 2 takes; it closes any further one).
+  const int fds[2] = {ring_fd_, waiters_fd};
+  const size_t n_fds = waiters_fd >= 0 ? 2 : 1;
   iovec iov{const_cast<uint8_t *>(bytes), len};
-  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
+  alignas(cmsghdr) char control[CMSG_SPACE(2 * sizeof(int))] = {};
   msghdr msg{};
   msg.msg_iov = &iov;
   msg.msg_iovlen = 1;
   msg.msg_control = control;
-  msg.msg_controllen = sizeof control;
+  msg.msg_controllen = CMSG_SPACE(n_fds * sizeof(int));
   cmsghdr *cm = CMSG_FIRSTHDR(&msg);
   cm->cmsg_level = SOL_SOCKET;
   cm->cmsg_type = SCM_RIGHTS;
-  cm->cmsg_len = CMSG_LEN(sizeof(int));
-  std::memcpy(CMSG_DATA(cm), &ring_fd_, sizeof(int));
+  cm->cmsg_len = CMSG_LEN(n_fds * sizeof(int));
+  std::memcpy(CMSG_DATA(cm), fds, n_fds * sizeof(int));
   ssize_t n;
   do {
     n = ::sendmsg(c.fd, &msg, MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -197,19 +205,76 @@ bool Server::send_welcome_with_ring(Client &c, const uint8_t *bytes, size_t len)
   return true;
 }
 
+int Server::create_waiter_page(Client &c) {
+  // One page per client, writable by it: what it writes there (any count) is read by the writer
+  // as "wake" or "do not", and concerns no other client's reader. Sealed against shrinking and
+  // growing (a mapping of it never faults), not against writing: the client announces in it.
+  const int fd = ::memfd_create("glovekitd-waiters", MFD_CLOEXEC | MFD_ALLOW_SEALING);
+  std::string failed;
+  void *mem = MAP_FAILED;
+  if (fd < 0) {
+    failed = "memfd_create";
+  } else if (::ftruncate(fd, GK_SVC_RING_WAITERS_BYTES) != 0) {
+    failed = "ftruncate";
+  } else if ((mem = ::mmap(nullptr, GK_SVC_RING_WAITERS_BYTES, PROT_READ | PROT_WRITE,
+                           MAP_SHARED | MAP_POPULATE, fd, 0)) == MAP_FAILED) {
+    failed = "mmap";
+  } else if (gk_svc_ring_waiters_init(mem, GK_SVC_RING_WAITERS_BYTES) != GK_SVC_OK ||
+             ::fcntl(fd, F_ADD_SEALS, F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_SEAL) != 0) {
+    failed = "sealing";
+  }
+  if (!failed.empty()) {
+    logf(LogLevel::warning, "client {}: its ring waiter page: {}: {}; it reads from its socket",
+         c.id, failed, std::strerror(errno));
+    if (mem != MAP_FAILED) ::munmap(mem, GK_SVC_RING_WAITERS_BYTES);
+    if (fd >= 0) ::close(fd);
+    return -1;
+  }
+  c.ring_waiters = mem;
+  std::lock_guard<std::mutex> lock(ring_mu_);
+  ring_waiter_pages_.push_back(mem);
+  return fd;
+}
+
+void Server::drop_waiter_page(Client &c) {
+  if (c.ring_waiters == nullptr) return;
+  {
+    // Out of the writer's list first: no stream thread reads it after this.
+    std::lock_guard<std::mutex> lock(ring_mu_);
+    ring_waiter_pages_.erase(
+        std::remove(ring_waiter_pages_.begin(), ring_waiter_pages_.end(), c.ring_waiters),
+        ring_waiter_pages_.end());
+  }
+  ::munmap(c.ring_waiters, GK_SVC_RING_WAITERS_BYTES);
+  c.ring_waiters = nullptr;
+}
+
 void Server::ring_publish(gk_side side, gk_svc_stream stream, const uint8_t *bytes, size_t len) {
+  // A reader of minor 1 neither passes the wake on nor, waiting untagged, can be told apart:
+  // while one is attached, every reader is woken, so that it neither swallows the one wake nor
+  // waits for a pass.
+  const bool wake_all = ring_old_clients_.load(std::memory_order_relaxed) > 0;
+  bool wake = wake_all;
   {
     std::lock_guard<std::mutex> lock(ring_mu_);
     gk_svc_ring_write(&ring_, static_cast<uint8_t>(side), static_cast<uint8_t>(stream),
                       ++ring_seq_[side][stream], bytes, len);
+    // Readers of minor 3 announce their futex waits in their waiter pages; read after the write
+    // raised `wake` (docs/service-protocol.md "Waking", 8.): a reader that announced itself
+    // before is seen here, one that announces itself after sees this record and does not wait.
+    // Readers of minor 1 and 2 do not announce: while one is attached, a wake every record.
+    if (!wake) {
+      wake = options_.ring_always_wake || ring_silent_clients_.load(std::memory_order_relaxed) > 0;
+    }
+    for (size_t i = 0; !wake && i < ring_waiter_pages_.size(); ++i)
+      wake = gk_svc_ring_waiters_count(ring_waiter_pages_[i]) != 0;
+    ++(wake ? ring_wakes_ : ring_wakes_skipped_);
   }
-  // Readers of minor 2 pass the wake on (docs/service-protocol.md "Waking"): one system call
-  // waking one of them, however many there are. A reader of minor 1 neither passes it on nor,
-  // waiting untagged, can be told apart: while one is attached, every reader is woken, so that
-  // it neither swallows the one wake nor waits for a pass.
-  if (ring_old_clients_.load(std::memory_order_relaxed) > 0) {
+  // Readers of minor 2 and 3 pass the wake on (docs/service-protocol.md "Waking"): one system
+  // call waking one of them, however many there are.
+  if (wake_all) {
     gk_svc_ring_wake_all(&ring_);
-  } else {
+  } else if (wake) {
     gk_svc_ring_wake(&ring_);
   }
 }
@@ -706,6 +771,9 @@ void Server::drop_client(const std::shared_ptr<Client> &client, const std::strin
     if (!client->ring) socket_stream_clients_.fetch_sub(1, std::memory_order_relaxed);
     if (client->ring && client->minor < 2)
       ring_old_clients_.fetch_sub(1, std::memory_order_relaxed);
+    if (client->ring && client->minor < 3)
+      ring_silent_clients_.fetch_sub(1, std::memory_order_relaxed);
+    drop_waiter_page(*client);
     logf(LogLevel::info, "client {} ({}) left: {}; {} messages dropped for it in all", client->id,
          client->name, why, client->dropped_total);
     broadcast_event(GK_SVC_EVENT_CLIENT_DISCONNECTED, client->id, GK_OK, client->name + ": " + why);

@@ -48,6 +48,9 @@ struct Options {
   unsigned connect_burst = 32;       ///< ... and in a burst
   unsigned queue_kib = 1024;         ///< per-client queue, KiB (about 1000 frames or poses)
   unsigned ring_kib = 1024;  ///< the local clients' shared ring, KiB (power of two; 0: none)
+  /// Wake a ring reader after every record, as before minor 3, even when no reader announced a
+  /// wait (--ring-always-wake: the bench's before, in the same build).
+  bool ring_always_wake = false;
   int64_t hello_timeout_ns = 2'000'000'000;
   std::string ready_file;  ///< written with the TCP ports once listening (tests, scripts)
 };
@@ -91,9 +94,16 @@ class Server {
   void send_stream(Client &client, gk_side side, uint32_t stream, const uint8_t *bytes, size_t len);
   void flush_locked(Client &client);
   std::string create_ring();
-  /// Sends the WELCOME @p bytes with the ring's descriptor (SCM_RIGHTS); false if the socket
-  /// did not take them (the caller then queues a WELCOME without the ring).
-  bool send_welcome_with_ring(Client &client, const uint8_t *bytes, size_t len);
+  /// Sends the WELCOME @p bytes with the ring's descriptor (SCM_RIGHTS), and @p waiters_fd
+  /// after it when not -1 (minor 3); false if the socket did not take them (the caller then
+  /// queues a WELCOME without the ring).
+  bool send_welcome_with_ring(Client &client, const uint8_t *bytes, size_t len, int waiters_fd);
+  /// A waiter page for @p client (minor 3: docs/service-protocol.md "Waking", 8.): a sealed
+  /// memfd of one page, mapped into Client::ring_waiters and registered with the ring's writer.
+  /// Its descriptor, or -1 with the reason logged (the client then reads from its socket).
+  int create_waiter_page(Client &client);
+  /// Unregisters and unmaps @p client's waiter page (nothing if it has none).
+  void drop_waiter_page(Client &client);
   /// Writes one encoded FRAME/POSE into the ring and wakes its readers (stream threads).
   void ring_publish(gk_side side, gk_svc_stream stream, const uint8_t *bytes, size_t len);
   /// The ring's head now (0 without a ring), carried by LINK_STATE and EVENT so that a ring client
@@ -145,6 +155,10 @@ class Server {
   uint64_t ring_seq_[2][2] = {{0, 0}, {0, 0}};  // [side][stream]: last stream_seq written
   std::atomic<uint32_t> ring_clients_{0};       // admitted clients that read the ring
   std::atomic<uint32_t> ring_old_clients_{0};   // those of them of minor < 2: wake every reader
+  // Those of minor < 3, which do not announce their waits: while there is one, a wake per record.
+  std::atomic<uint32_t> ring_silent_clients_{0};
+  std::vector<const void *> ring_waiter_pages_;       // under ring_mu_: the minor-3 readers' pages
+  uint64_t ring_wakes_ = 0, ring_wakes_skipped_ = 0;  // under ring_mu_: records woken for, not
 
   std::atomic<uint64_t> frames_in_{0};
   std::atomic<uint32_t> active_clients_{0};  // admitted clients

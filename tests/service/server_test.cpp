@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
@@ -212,6 +213,17 @@ std::unique_ptr<TestClient> ring_client(const ServiceProcess &service, const cha
   return c;
 }
 
+// A ring client of @p minor (the harness's reader of that minor: 1 and 2 do not announce their
+// waits, 3 does in its waiter page).
+std::unique_ptr<TestClient> ring_client_of_minor(const ServiceProcess &service, uint8_t minor,
+                                                 const char *name) {
+  auto c = TestClient::connect_unix(service.socket_path());
+  if (!c) return nullptr;
+  c->minor = minor;
+  if (!c->hello(GK_SVC_WANT_ALL, GK_SVC_SIDES_ALL, nullptr, name, GK_SVC_CAP_RING)) return nullptr;
+  return c;
+}
+
 // Frames on the socket within @p seconds (a ring client must have none there).
 int socket_frames(TestClient &c, double seconds) {
   auto m = std::make_unique<gk_svc_message>();
@@ -294,7 +306,8 @@ TEST(ServiceRing, AClientOfMinorZeroStreamsOverItsSocket) {
 TEST(ServiceVersion, AClientOfMinorOneGetsLinkStateAndEventWithoutRingHead) {
   // ring_head (LINK_STATE, EVENT) is minor 2's: a client whose HELLO said 1.1 (0.12.0's) gets
   // both in minor 1, which ends before it; a packet of minor 1 with a byte more would not decode
-  // (only a newer minor may append). A client of minor 2 on the ring gets the ring's head.
+  // (only a newer minor may append). A client of minor 2 or later on the ring gets the ring's
+  // head, in its own minor.
   ServiceProcess service(kGlovekitd, {"--device", "sim://?frames=150"});
   ASSERT_TRUE(service.ready()) << service.log();
   auto old = TestClient::connect_unix(service.socket_path());
@@ -302,10 +315,10 @@ TEST(ServiceVersion, AClientOfMinorOneGetsLinkStateAndEventWithoutRingHead) {
   old->minor = 1;
   ASSERT_TRUE(old->hello(GK_SVC_WANT_ALL, GK_SVC_SIDES_ALL, nullptr, "1.1", GK_SVC_CAP_RING));
   ASSERT_TRUE(old->has_ring()) << service.log();
-  auto current = ring_client(service, "1.2");  // an EVENT (client connected) for the old one
+  auto current = ring_client(service, "current");  // an EVENT (client connected) for the old one
   ASSERT_TRUE(current && current->has_ring()) << service.log();
   for (TestClient *c : {old.get(), current.get()}) {
-    const uint8_t minor = c == old.get() ? 1 : 2;
+    const uint8_t minor = c == old.get() ? 1 : GK_SVC_VERSION_MINOR;
     auto m = std::make_unique<gk_svc_message>();
     int ended = 0, events = 0;
     while (ended < 2 && c->next(m.get(), 5.0)) {
@@ -391,11 +404,12 @@ int probes_woken_by_a_wake_of_all(TestClient &c, int probes) {
 }
 
 TEST(ServiceRing, TheServiceWakesEveryReaderWhileOneOfMinorOneIsAttached) {
-  // Wake-one while every ring reader is 1.2; every waiter while a 1.1 one is attached; wake-one
+  // Wake-one while every ring reader is 1.2 (a 1.2 reader, which does not announce its waits,
+  // keeps the wake after every record); every waiter while a 1.1 one is attached; wake-one
   // again once it has left.
   ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=100"});
   ASSERT_TRUE(service.ready()) << service.log();
-  auto current = ring_client(service, "1.2");
+  auto current = ring_client_of_minor(service, 2, "1.2");
   ASSERT_TRUE(current && current->has_ring()) << service.log();
   constexpr int kProbes = 40;
   EXPECT_EQ(probes_woken_by_a_wake_of_all(*current, kProbes), 0);
@@ -417,6 +431,162 @@ TEST(ServiceRing, TheServiceWakesEveryReaderWhileOneOfMinorOneIsAttached) {
     left = m->type == GK_SVC_MSG_EVENT && m->body.event.kind == GK_SVC_EVENT_CLIENT_DISCONNECTED;
   ASSERT_TRUE(left) << service.log();
   EXPECT_EQ(probes_woken_by_a_wake_of_all(*current, kProbes), 0);
+}
+
+// Of @p probes futex waits on @p c's mapped ring, as a reader's (tagged with the value seen)
+// but announced nowhere, how many a wake ended within 50 ms. Nobody else passes wakes on here,
+// so a wake is the writer's: records come every 2.5 ms, so a writer that wakes after each
+// reaches nearly every probe, one that skips the wake none.
+int probes_woken_by_the_writer(TestClient &c, int probes) {
+  constexpr size_t kWakeOffset = 32;  // the ring header's `wake` (gk_service_proto_ring.h)
+  const auto *word = reinterpret_cast<const uint32_t *>(c.ring().mem + kWakeOffset);
+  int woken = 0;
+  for (int i = 0; i < probes; ++i) {
+    const uint32_t seen = gk_svc_ring_wake_word(&c.ring());
+    timespec deadline{};
+    clock_gettime(CLOCK_MONOTONIC, &deadline);
+    deadline.tv_nsec += 50'000'000;
+    if (deadline.tv_nsec >= 1'000'000'000) {
+      deadline.tv_nsec -= 1'000'000'000;
+      ++deadline.tv_sec;
+    }
+    if (::syscall(SYS_futex, word, FUTEX_WAIT_BITSET, seen, &deadline, nullptr,
+                  1u << (seen % 32u)) == 0)
+      ++woken;
+  }
+  return woken;
+}
+
+TEST(ServiceRing, TheServiceWakesOnlyForAnnouncedWaitsWhileEveryReaderIsOfMinorThree) {
+  // Minor 3 (docs/service-protocol.md "Waking", 8.): with only readers that announce their
+  // waits attached, a record whose pages all say 0 goes without a wake; a page that says
+  // otherwise gets a wake each record; a reader of minor 2, which does not announce, gets a wake
+  // each record while it is attached; and --ring-always-wake wakes each record regardless.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=100"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  auto current = ring_client_of_minor(service, GK_SVC_VERSION_MINOR, "1.3");
+  ASSERT_TRUE(current && current->has_ring()) << service.log();
+  ASSERT_NE(current->ring().waiters_mem, nullptr) << current->ring_error.field;
+  constexpr int kProbes = 20;
+  EXPECT_EQ(probes_woken_by_the_writer(*current, kProbes), 0);
+  auto *waiting = reinterpret_cast<std::atomic<uint32_t> *>(current->ring().waiters_mem + 16);
+  waiting->store(1);  // as a reader on the futex would say
+  EXPECT_GE(probes_woken_by_the_writer(*current, kProbes), kProbes * 3 / 4);
+  waiting->store(0);
+  EXPECT_EQ(probes_woken_by_the_writer(*current, kProbes), 0);
+  {
+    auto silent = ring_client_of_minor(service, 2, "1.2");
+    ASSERT_TRUE(silent && silent->has_ring()) << service.log();
+    EXPECT_EQ(silent->ring().waiters_mem, nullptr);  // a minor-2 client gets no page
+    EXPECT_TRUE(silent->received_fds.empty());
+    EXPECT_GE(probes_woken_by_the_writer(*current, kProbes), kProbes * 3 / 4);
+  }
+  auto m = std::make_unique<gk_svc_message>();
+  bool left = false;
+  while (!left && current->next(m.get(), 5.0))
+    left = m->type == GK_SVC_MSG_EVENT && m->body.event.kind == GK_SVC_EVENT_CLIENT_DISCONNECTED;
+  ASSERT_TRUE(left) << service.log();
+  EXPECT_EQ(probes_woken_by_the_writer(*current, kProbes), 0);
+  current.reset();
+  ServiceProcess always(kGlovekitd, {"--device", "sim://?rate=100", "--ring-always-wake"});
+  ASSERT_TRUE(always.ready()) << always.log();
+  auto c = ring_client_of_minor(always, GK_SVC_VERSION_MINOR, "1.3");
+  ASSERT_TRUE(c && c->has_ring() && c->ring().waiters_mem != nullptr) << always.log();
+  EXPECT_GE(probes_woken_by_the_writer(*c, kProbes), kProbes * 3 / 4);
+}
+
+// Every frame of both sides, in order, no GAP, at least @p at_least a side.
+void expect_every_frame(const Seen &seen, size_t at_least, const std::string &who) {
+  for (int s = 0; s < 2; ++s) {
+    const auto &f = seen.frames[s];
+    ASSERT_GE(f.size(), at_least) << who << " side " << s;
+    EXPECT_EQ(f.rbegin()->first - f.begin()->first + 1, f.size()) << who << " side " << s;
+    EXPECT_EQ(seen.unannounced[s], 0u) << who << " side " << s;
+  }
+  EXPECT_EQ(seen.gaps, 0u) << who;
+}
+
+TEST(ServiceRing, ReadersOfMinorsOneTwoAndThreeTogetherGetEveryFrame) {
+  // 1.1 (waits untagged, passes nothing), 1.2 (passes, does not announce) and two 1.3 readers
+  // (announce) on one ring: each gets every frame; then the 1.3 readers alone, whose records
+  // mostly go without a wake, still get every frame. The service counts the records it woke
+  // for and those it did not (logged when it stops).
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=100"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  std::vector<std::unique_ptr<TestClient>> readers;
+  const uint8_t minors[] = {1, 2, GK_SVC_VERSION_MINOR, GK_SVC_VERSION_MINOR};
+  for (uint8_t minor : minors) {
+    readers.push_back(ring_client_of_minor(service, minor, "mixed"));
+    ASSERT_TRUE(readers.back() && readers.back()->has_ring()) << service.log();
+    EXPECT_EQ(readers.back()->ring().waiters_mem != nullptr, minor >= 3) << int{minor};
+  }
+  {
+    Seen seen[4];
+    std::vector<std::thread> threads;
+    for (int i = 0; i < 4; ++i) threads.push_back(stream_reader(*readers[i], seen[i], 1.0));
+    for (auto &t : threads) t.join();
+    for (int i = 0; i < 4; ++i)
+      expect_every_frame(seen[i], 95, "minor " + std::to_string(minors[i]));
+  }
+  readers[0].reset();
+  readers[1].reset();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the service sees them go
+  {
+    Seen seen[2];
+    std::vector<std::thread> threads;
+    for (int i = 0; i < 2; ++i) threads.push_back(stream_reader(*readers[2 + i], seen[i], 1.5));
+    for (auto &t : threads) t.join();
+    for (int i = 0; i < 2; ++i) expect_every_frame(seen[i], 140, "1.3 alone " + std::to_string(i));
+    for (int i = 0; i < 2; ++i) EXPECT_GT(readers[2 + i]->ring().announced, 0u);
+  }
+  readers.clear();
+  ASSERT_EQ(service.stop(), 0);
+  const std::string log = service.log();
+  const size_t at = log.find("the ring: a wake after ");
+  ASSERT_NE(at, std::string::npos) << log;
+  unsigned long long woke = 0, skipped = 0;
+  ASSERT_EQ(std::sscanf(log.c_str() + at, "the ring: a wake after %llu records, none after %llu",
+                        &woke, &skipped),
+            2)
+      << log.substr(at);
+  EXPECT_GT(woke, 0u);
+  EXPECT_GT(skipped, 0u);
+}
+
+TEST(ServiceRing, GarbageInAClientsWaiterPageCostsTheOthersNoFrame) {
+  // A client that writes anything into its waiter page, all the time (docs/service-protocol.md
+  // "Waking", 8.): the service reads a count and wakes or not, nothing else; two honest 1.3
+  // readers get every frame, in order, no GAP; the hostile one loses nothing either (at worst it
+  // reads at its own backstop); the service stays up.
+  ServiceProcess service(kGlovekitd, {"--device", "sim://?rate=100"});
+  ASSERT_TRUE(service.ready()) << service.log();
+  std::vector<std::unique_ptr<TestClient>> readers;
+  for (const char *name : {"hostile", "a", "b"}) {
+    readers.push_back(ring_client_of_minor(service, GK_SVC_VERSION_MINOR, name));
+    ASSERT_TRUE(readers.back() && readers.back()->has_ring() &&
+                readers.back()->ring().waiters_mem != nullptr)
+        << service.log();
+  }
+  std::atomic<bool> done{false};
+  std::thread scribbler([&] {
+    std::mt19937 random(22);
+    uint8_t *page = readers[0]->ring().waiters_mem;
+    while (!done) {
+      // Anywhere in the page, the header too (the service never reads it), and the count.
+      const size_t at = random() % 2 == 0 ? 16 : (random() % (GK_SVC_RING_WAITERS_BYTES / 4)) * 4;
+      const uint32_t v = random() % 3 == 0 ? 0u : static_cast<uint32_t>(random());
+      reinterpret_cast<std::atomic<uint32_t> *>(page + at)->store(v, std::memory_order_relaxed);
+      if (random() % 16 == 0) std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+  });
+  Seen seen[3];
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 3; ++i) threads.push_back(stream_reader(*readers[i], seen[i], 1.5));
+  for (auto &t : threads) t.join();
+  done = true;
+  scribbler.join();
+  for (int i = 0; i < 3; ++i) expect_every_frame(seen[i], 140, i == 0 ? "hostile" : "honest");
+  EXPECT_TRUE(ring_client_of_minor(service, GK_SVC_VERSION_MINOR, "after")) << service.log();
 }
 
 TEST(ServiceRing, NoRingOverTcpOrFromAServiceWithout) {

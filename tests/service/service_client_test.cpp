@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // The service:// client against a real glovekitd (samples/service), through the public C API only:
 // what a program sees when it opens service:// instead of the glove.
+#include <fcntl.h>
 #include <glovekit/glovekit.h>
 #include <gtest/gtest.h>
+#include <sys/mman.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -22,6 +24,7 @@
 
 #include "protocol/gk_protocol.h"
 #include "protocol/gk_service_proto.h"
+#include "protocol/gk_service_proto_ring.h"
 #include "service/service_client_harness.hpp"
 
 namespace {
@@ -524,6 +527,131 @@ std::vector<std::uint8_t> minor_zero_wire(const gk_svc_message &m, std::size_t c
   wire[1 + n] = 0;
   wire.resize(n + 2);
   return wire;
+}
+
+// A service of @p minor that grants the ring and sends its descriptor alone with the WELCOME (as
+// a 1.2 service does; at minor 3 the waiter page is missing), then writes frames of the left
+// side into the ring every 5 ms, waking after each (a 1.2 writer's wake), until @p done.
+void serve_ring_without_a_waiter_page(int listener, std::uint8_t minor, std::atomic<bool> &done) {
+  int fd = ::accept(listener, nullptr, nullptr);
+  if (fd < 0) return;
+  auto decoder = std::make_unique<gk_svc_decoder>();
+  gk_svc_decoder_init(decoder.get(), GK_SVC_ROLE_SERVICE);
+  auto m = std::make_unique<gk_svc_message>();
+  std::uint8_t buffer[4096];
+  bool greeted = false;
+  while (!greeted) {
+    ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+    if (n <= 0) break;
+    const std::uint8_t *p = buffer;
+    std::size_t left = static_cast<std::size_t>(n);
+    while (!greeted &&
+           gk_svc_decoder_next(decoder.get(), &p, &left, m.get(), nullptr) == GK_SVC_NEXT_MESSAGE) {
+      greeted = m->type == GK_SVC_MSG_HELLO;
+    }
+  }
+  constexpr std::uint32_t kData = GK_SVC_RING_MIN_DATA;
+  const std::size_t ring_len = gk_svc_ring_size(kData);
+  const int ring_fd = ::memfd_create("fake-ring", MFD_CLOEXEC | MFD_ALLOW_SEALING);
+  void *mem = MAP_FAILED;
+  gk_svc_ring_writer writer{};
+  if (ring_fd < 0 || ::ftruncate(ring_fd, static_cast<off_t>(ring_len)) != 0 ||
+      (mem = ::mmap(nullptr, ring_len, PROT_READ | PROT_WRITE, MAP_SHARED, ring_fd, 0)) ==
+          MAP_FAILED ||
+      gk_svc_ring_init(&writer, mem, ring_len, kData) != GK_SVC_OK ||
+      ::fcntl(ring_fd, F_ADD_SEALS, F_SEAL_SHRINK | F_SEAL_GROW) != 0) {
+    ADD_FAILURE() << "the fake ring: " << std::strerror(errno);
+    ::close(fd);
+    return;
+  }
+  auto w = std::make_unique<gk_svc_message>();
+  w->type = GK_SVC_MSG_WELCOME;
+  w->body.welcome.client_id = 7;
+  w->body.welcome.wants = GK_SVC_WANT_ALL;
+  w->body.welcome.sides = GK_SVC_SIDES_ALL;
+  w->body.welcome.caps = GK_SVC_CAP_RING;
+  std::strcpy(w->body.welcome.service_name, "glovekitd 0.12.2");
+  std::strcpy(w->body.welcome.device_uri, "sim://");
+  w->body.welcome.side[0].present = 1;
+  w->body.welcome.side[0].link_state = GK_LINK_STATE_STREAMING;
+  w->body.welcome.side[0].glove_info = GK_GLOVE_INFO_INIT;
+  w->body.welcome.side[0].glove_info.side = GK_SIDE_LEFT;
+  w->body.welcome.side[1].glove_info.side = GK_SIDE_RIGHT;
+  std::vector<std::uint8_t> bytes(GK_SVC_MAX_FRAME_BYTES);
+  std::size_t len = 0;
+  EXPECT_EQ(gk_svc_encode_as(bytes.data(), bytes.size(), &len, w.get(), minor), GK_SVC_OK);
+  iovec iov{bytes.data(), len};
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
+  msghdr msg{};
+  msg.msg_iov = &iov;
+  msg.msg_iovlen = 1;
+  msg.msg_control = control;
+  msg.msg_controllen = sizeof control;
+  cmsghdr *cm = CMSG_FIRSTHDR(&msg);
+  cm->cmsg_level = SOL_SOCKET;
+  cm->cmsg_type = SCM_RIGHTS;
+  cm->cmsg_len = CMSG_LEN(sizeof(int));
+  std::memcpy(CMSG_DATA(cm), &ring_fd, sizeof(int));
+  EXPECT_GT(::sendmsg(fd, &msg, MSG_NOSIGNAL), 0);
+  gk_frame frame = GK_FRAME_INIT;
+  frame.side = GK_SIDE_LEFT;
+  for (std::uint64_t i = 1; !done && i < 2000; ++i) {
+    frame.index = i;
+    frame.device_time_us = static_cast<std::int64_t>(i) * 10000;
+    EXPECT_EQ(gk_svc_encode_frame(bytes.data(), bytes.size(), &len, &frame), GK_SVC_OK);
+    EXPECT_EQ(gk_svc_ring_write(&writer, 0, GK_SVC_STREAM_FRAMES, i, bytes.data(), len), GK_SVC_OK);
+    gk_svc_ring_wake(&writer);
+    std::this_thread::sleep_for(5ms);
+  }
+  ::munmap(mem, ring_len);
+  ::close(ring_fd);
+  ::close(fd);
+}
+
+TEST_F(ServiceClient, ARingWithoutAWaiterPageIsReadFromAOneTwoServiceRefusedFromAOneThree) {
+  // 1.3 client, 1.2 service: the WELCOME (minor 2) brings the ring alone; the client reads it
+  // and announces nothing (the 1.2 service wakes after every record). A WELCOME of minor 3 that
+  // grants the ring without its waiter page would leave the reader to its backstop: refused,
+  // naming what is missing.
+  for (std::uint8_t minor : {std::uint8_t{2}, std::uint8_t{3}}) {
+    const std::string dir = service_.runtime_dir() + "/ring" + std::to_string(minor);
+    std::filesystem::create_directories(dir);
+    const std::string path = dir + "/old.sock";
+    int listener = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    ASSERT_GE(listener, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+    ASSERT_EQ(::bind(listener, reinterpret_cast<sockaddr *>(&addr), sizeof addr), 0);
+    ASSERT_EQ(::listen(listener, 1), 0);
+    std::atomic<bool> done{false};
+    std::thread old_service(
+        [&, minor] { serve_ring_without_a_waiter_page(listener, minor, done); });
+    const std::string uri = "service://?socket=" + path;
+    if (minor == 2) {
+      gk_device *d = open(uri);
+      ASSERT_NE(d, nullptr) << last_error();
+      ASSERT_EQ(gk_device_start(d), GK_OK);
+      gk_frame frame = GK_FRAME_INIT;
+      std::uint64_t last = 0;
+      for (int i = 0; i < 20; ++i) {
+        ASSERT_EQ(gk_device_wait_frame(d, GK_SIDE_LEFT, last, 5'000'000'000, &frame), GK_OK)
+            << last_error();
+        EXPECT_EQ(frame.index, last + 1);
+        last = frame.index;
+      }
+    } else {
+      gk_device *d = nullptr;
+      EXPECT_NE(gk_device_open(&d, uri.c_str()), GK_OK);
+      EXPECT_EQ(d, nullptr);
+      EXPECT_NE(last_error().find("sent no waiter page"), std::string::npos) << last_error();
+    }
+    done = true;
+    for (gk_device *open_device : devices_) gk_device_close(open_device);
+    devices_.clear();
+    old_service.join();
+    ::close(listener);
+  }
 }
 
 }  // namespace

@@ -208,6 +208,13 @@ bool TestClient::hello(uint32_t wants, uint32_t sides, const uint8_t *token, con
       received_fds.erase(received_fds.begin());
       gk_svc_ring_map(&ring_, fd, &ring_error);
       ::close(fd);
+      // Minor 3: the waiter page follows; this client announces its futex waits in it.
+      if (has_ring() && minor >= 3 && m->minor >= 3 && !received_fds.empty()) {
+        fd = received_fds.front();
+        received_fds.erase(received_fds.begin());
+        gk_svc_ring_waiters_map(&ring_, fd, &ring_error);
+        ::close(fd);
+      }
       ring_decoder_ = std::make_unique<gk_svc_decoder>();
       ring_bytes_.resize(GK_SVC_MAX_FRAME_BYTES);
     }

@@ -74,7 +74,8 @@ class TestClient {
   gk_svc_ring_reader &ring() { return ring_; }
   /// The minor this client speaks (set before hello()): what it sends is encoded as it; below 2
   /// its ring reader waits as 0.12.0's (protocol 1.1) did: no backstop (up to 200 ms), and it
-  /// passes no wake on.
+  /// passes no wake on; below 3 it gets no waiter page and announces no wait (as 0.12.2's).
+  /// From 3 a granted ring's waiter page is mapped too (ring().waiters_mem).
   uint8_t minor = GK_SVC_VERSION_MINOR;
   /// Descriptors that came with the service's messages (SCM_RIGHTS), in order, not yet used.
   std::vector<int> received_fds;

@@ -43,7 +43,7 @@ extern "C" {
 #define GK_SVC_VERSION_MAJOR 1
 /** Minor version: the second byte of every packet. A newer minor only appends: the decoder
  *  accepts it and ignores the bytes after the fields it knows. */
-#define GK_SVC_VERSION_MINOR 2
+#define GK_SVC_VERSION_MINOR 3
 
 /** Packet header: major (u8), minor (u8), type (u8). */
 #define GK_SVC_HEADER_BYTES 3

@@ -6,6 +6,7 @@
 #include <errno.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -111,19 +112,22 @@ Socket Client::connect_and_greet(Welcome &welcome) {
   auto reader = std::make_unique<wire::Reader>();
   const std::int64_t deadline = util::now_ns() + uri_.timeout_ns;
   std::vector<std::uint8_t> buffer(64 * 1024);
-  // The ring's descriptor comes with the WELCOME's first byte (SCM_RIGHTS); closed on every way
-  // out, mapped (and then closed) only when the WELCOME grants the ring.
-  struct Fd {
-    int fd = -1;
-    ~Fd() { Socket::close_descriptor(fd); }
-  } ring_fd;
+  // The ring's descriptor, and from a service of minor 3 its waiter page's after it, come with
+  // the WELCOME's first byte (SCM_RIGHTS); closed on every way out, mapped (and then closed)
+  // only when the WELCOME grants the ring.
+  struct Fds {
+    std::array<int, 2> fd{-1, -1};  // the ring, the waiter page
+    ~Fds() {
+      for (int f : fd) Socket::close_descriptor(f);
+    }
+  } ring_fds;
   for (;;) {
     const std::int64_t left = deadline - util::now_ns();
     if (left <= 0) {
       util::raise(util::Errc::timeout, "{} did not answer the greeting within {} ms",
                   uri_.describe(), uri_.timeout_ns / 1'000'000);
     }
-    const long n = socket.receive(buffer, left, &ring_fd.fd);
+    const long n = socket.receive(buffer, left, ring_fds.fd);
     if (n < 0) {
       util::raise(util::Errc::io, "{} closed the connection during the greeting", uri_.describe());
     }
@@ -136,7 +140,7 @@ Socket Client::connect_and_greet(Welcome &welcome) {
           util::raise(util::Errc::protocol, "{} granted a shared ring this client did not ask for",
                       uri_.describe());
         }
-        if (ring_fd.fd < 0) {
+        if (ring_fds.fd[0] < 0) {
           util::raise(util::Errc::protocol,
                       "{} granted the shared ring but sent no descriptor with its WELCOME",
                       uri_.describe());
@@ -147,9 +151,24 @@ Socket Client::connect_and_greet(Welcome &welcome) {
                                                    delete r;
                                                  });
         gk_svc_error error{};
-        if (gk_svc_ring_map(ring.get(), ring_fd.fd, &error) != GK_SVC_OK) {
+        if (gk_svc_ring_map(ring.get(), ring_fds.fd[0], &error) != GK_SVC_OK) {
           util::raise(util::Errc::protocol, "{} sent a shared ring that cannot be used ({} at {})",
                       uri_.describe(), gk_svc_result_string(error.result), error.field);
+        }
+        // Minor 3: this client announces its futex waits there, and the service wakes only when
+        // a reader waits (docs/service-protocol.md "Waking", 8.). Without it such a service
+        // would leave this reader to its backstop: refused, as any broken greeting.
+        if (welcome.minor >= 3) {
+          if (ring_fds.fd[1] < 0) {
+            util::raise(util::Errc::protocol,
+                        "{} granted the shared ring at protocol 1.{} but sent no waiter page",
+                        uri_.describe(), welcome.minor);
+          }
+          if (gk_svc_ring_waiters_map(ring.get(), ring_fds.fd[1], &error) != GK_SVC_OK) {
+            util::raise(util::Errc::protocol,
+                        "{} sent a ring waiter page that cannot be used ({} at {})",
+                        uri_.describe(), gk_svc_result_string(error.result), error.field);
+          }
         }
         welcome.ring = std::move(ring);
       }

@@ -113,6 +113,7 @@ class Client {
     std::array<gk_glove_info, 2> info{};
     std::array<gk_link_state, 2> state{};
     std::uint32_t caps = 0;                    ///< GK_SVC_CAP_* the service granted
+    std::uint8_t minor = 0;                    ///< the WELCOME's minor (3: a waiter page too)
     std::shared_ptr<gk_svc_ring_reader> ring;  ///< mapped when the ring was granted
   };
   void on_frame(const gk_frame &frame);

@@ -132,6 +132,7 @@ Greeting Reader::greet(std::span<const std::uint8_t> bytes, Client::Welcome &wel
     const gk_svc_welcome &w = m.body.welcome;
     welcome.client_id = w.client_id;
     welcome.caps = w.caps;
+    welcome.minor = m.minor;
     for (int i = 0; i < 2; ++i) {
       const bool granted = (w.sides & GK_SVC_SIDE_BIT(i)) != 0;
       welcome.present[i] = granted && w.side[i].present != 0;

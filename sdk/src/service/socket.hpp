@@ -32,10 +32,11 @@ class Socket {
   /// Reads what is there, waiting up to @p timeout_ns: > 0 bytes read, 0 timeout, -1 the peer
   /// closed, the socket failed or shutdown() was called.
   long receive(std::span<std::uint8_t> out, std::int64_t timeout_ns);
-  /// receive(), and a descriptor that came with the bytes (SCM_RIGHTS, Unix sockets: the ring
-  /// of docs/service-protocol.md) into @p out_fd when there is none there yet; any further one
-  /// is closed. Elsewhere (Windows) no descriptor ever comes.
-  long receive(std::span<std::uint8_t> out, std::int64_t timeout_ns, int *out_fd);
+  /// receive(), and the descriptors that came with the bytes (SCM_RIGHTS, Unix sockets: the
+  /// ring and its waiter page of docs/service-protocol.md), in order, into the entries of
+  /// @p out_fds that are still -1; any further one is closed. Elsewhere (Windows) no descriptor
+  /// ever comes.
+  long receive(std::span<std::uint8_t> out, std::int64_t timeout_ns, std::span<int> out_fds);
   /// Closes a descriptor that receive() handed out.
   static void close_descriptor(int fd);
   /// Ends a receive() blocked in another thread and every later one (the descriptor stays valid

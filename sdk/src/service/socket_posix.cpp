@@ -10,6 +10,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <utility>
@@ -156,7 +157,7 @@ long Socket::receive(std::span<std::uint8_t> out, std::int64_t timeout_ns) {
   return static_cast<long>(got);
 }
 
-long Socket::receive(std::span<std::uint8_t> out, std::int64_t timeout_ns, int *out_fd) {
+long Socket::receive(std::span<std::uint8_t> out, std::int64_t timeout_ns, std::span<int> out_fds) {
   pollfd p{fd_, POLLIN, 0};
   int n = 0;
   do {
@@ -181,8 +182,9 @@ long Socket::receive(std::span<std::uint8_t> out, std::int64_t timeout_ns, int *
     for (std::size_t i = 0; i < count; ++i) {
       int fd = -1;
       std::memcpy(&fd, CMSG_DATA(cm) + i * sizeof(int), sizeof fd);
-      if (out_fd != nullptr && *out_fd < 0) {
-        *out_fd = fd;
+      auto slot = std::find(out_fds.begin(), out_fds.end(), -1);
+      if (slot != out_fds.end()) {
+        *slot = fd;
       } else {
         ::close(fd);  // not asked for: never leak a descriptor a peer pushed on us
       }

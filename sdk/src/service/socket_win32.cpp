@@ -169,8 +169,8 @@ bool Socket::send_all(std::span<const std::uint8_t> bytes) {
 
 void Socket::close_descriptor(int fd) { (void)fd; }
 
-long Socket::receive(std::span<std::uint8_t> out, std::int64_t timeout_ns, int *out_fd) {
-  (void)out_fd;  // no descriptor passing here: the ring is for Unix sockets
+long Socket::receive(std::span<std::uint8_t> out, std::int64_t timeout_ns, std::span<int> out_fds) {
+  (void)out_fds;  // no descriptor passing here: the ring is for Unix sockets
   return receive(out, timeout_ns);
 }
 
