@@ -15,10 +15,12 @@
 //     (docs/service-protocol.md "Waking"), so the wake-ups the service no longer does are theirs.
 //  5. with the ring, how the readers woke: by their own timer (paced, docs/service-protocol.md
 //     "Waking"), or on the futex, and the share of frames that found a reader on the futex,
-//     i.e. that needed the writer's wake-up of another process.
+//     i.e. that needed the writer's wake-up of another process; and how many records the
+//     service's writer woke a reader after (protocol 1.3: only when a reader announced a wait),
+//     from its log when it stops (over its whole run, the warm-up too).
 // Each twice: the clients reading their sockets, then the shared ring (minor 1).
 // Usage: gk_service_bench [--glovekitd PATH] [--seconds S] [--pass N] [--lag NS] [--fixed-lag]
-//                         [--ring-only] [--no-stall]
+//                         [--ring-only] [--no-stall] [--always-wake]
 //   --pass N: how many waiters a ring reader wakes on (default GK_SVC_RING_PASS_WAKES; 1: a
 //   chain; 0: none, the readers of a service that wakes them all, as before protocol 1.1's
 //   wake chain, for `--glovekitd` of such a build).
@@ -27,6 +29,8 @@
 //   --fixed-lag: always that long (as 0.12.1's readers), not the lag learnt from the frames'
 //   lateness (at least GK_SVC_RING_PACE_MIN_LAG_NS).
 //   --no-stall: skip 3. (the stalled client).
+//   --always-wake: glovekitd --ring-always-wake, a wake after every record as before protocol
+//   1.3 (the before of the same build, to alternate with the default in one session).
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -162,6 +166,7 @@ std::atomic<bool> g_measuring{false};
 uint32_t g_pass_wakes = GK_SVC_RING_PASS_WAKES;
 int64_t g_pace_lag_ns = GK_SVC_RING_PACE_LAG_NS;
 bool g_fixed_lag = false;
+bool g_always_wake = false;
 
 void count_frame(gk_device *, const gk_frame *frame, void *) {
   if (!g_measuring.load(std::memory_order_relaxed)) return;
@@ -254,6 +259,9 @@ struct Window {
   uint64_t frames = 0;       // both sides, as produced by the device (client 0's count)
   std::vector<ClientResult> clients;
   InProcess engine;  // measured over the same window, at the same time
+  // The service's ring writer over its run: records it woke a reader after, and not (-1: not
+  // logged).
+  long long ring_woke = -1, ring_skipped = -1;
 };
 
 // @p ring: the clients ask for the shared ring (docs/service-protocol.md "The ring"), else every
@@ -262,7 +270,9 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
              bool ring) {
   Window w;
   InProcessChild engine = in_process_start();  // before any thread of ours: fork
-  ServiceProcess service(glovekitd, {"--device", "sim://", "--log-level", "warning"});
+  std::vector<std::string> args = {"--device", "sim://", "--log-level", "info"};
+  if (g_always_wake) args.push_back("--ring-always-wake");
+  ServiceProcess service(glovekitd, args);
   if (!service.ready()) {
     std::fprintf(stderr, "glovekitd did not start:\n%s\n", service.log().c_str());
     std::exit(1);
@@ -305,6 +315,15 @@ Window serve(const std::string &glovekitd, int n_clients, double seconds, double
   for (auto &t : threads) t.join();
   w.engine = in_process_result(engine);
   w.cpu_s = cpu1 - cpu0;
+  clients.clear();
+  service.stop();
+  const std::string log = service.log();
+  const size_t at = log.find("the ring: a wake after ");
+  if (at != std::string::npos &&
+      std::sscanf(log.c_str() + at, "the ring: a wake after %lld records, none after %lld",
+                  &w.ring_woke, &w.ring_skipped) != 2) {
+    w.ring_woke = w.ring_skipped = -1;
+  }
   w.frames = w.clients[0].frames;
   for (const ClientResult &c : w.clients) w.clients_cpu_s += c.cpu_s;
   return w;
@@ -321,6 +340,8 @@ int main(int argc, char **argv) {
       ring_only = true;
     } else if (std::strcmp(argv[i], "--no-stall") == 0) {
       no_stall = true;
+    } else if (std::strcmp(argv[i], "--always-wake") == 0) {
+      g_always_wake = true;
     } else if (std::strcmp(argv[i], "--fixed-lag") == 0) {
       g_fixed_lag = true;
     } else if (i + 1 < argc && std::strcmp(argv[i], "--glovekitd") == 0) {
@@ -334,16 +355,17 @@ int main(int argc, char **argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s [--glovekitd PATH] [--seconds S] [--pass N] [--lag NS] "
-                   "[--fixed-lag] [--ring-only] [--no-stall]\n",
+                   "[--fixed-lag] [--ring-only] [--no-stall] [--always-wake]\n",
                    argv[0]);
       return 2;
     }
   }
   std::printf(
       "glovekitd bench: sim:// (raw, 2 sides x 100 Hz, sensor errors), %.0f s windows, ring "
-      "readers pass the wake to %u, pace %s (lag %s %lld us)\n",
+      "readers pass the wake to %u, pace %s (lag %s %lld us), the writer wakes %s\n",
       seconds, g_pass_wakes, g_pace_lag_ns < 0 ? "off" : "on",
-      g_fixed_lag ? "fixed at" : "learnt, at most", static_cast<long long>(g_pace_lag_ns / 1000));
+      g_fixed_lag ? "fixed at" : "learnt, at most", static_cast<long long>(g_pace_lag_ns / 1000),
+      g_always_wake ? "after every record (--always-wake)" : "when a reader announced a wait");
   for (bool ring : {false, true}) {
     if (ring_only && !ring) continue;
     const char *how = ring ? "ring" : "socket";
@@ -405,6 +427,14 @@ int main(int argc, char **argv) {
         std::printf("%-6s %2d clients: client 0's lag at the end: left %.0f us, right %.0f us\n",
                     how, n, static_cast<double>(w.clients[0].lag_ns[0]) / 1e3,
                     static_cast<double>(w.clients[0].lag_ns[1]) / 1e3);
+        if (w.ring_woke >= 0) {
+          std::printf(
+              "%-6s %2d clients: the service's writer woke a reader after %lld of %lld records "
+              "(%.1f%%; its whole run)\n",
+              how, n, w.ring_woke, w.ring_woke + w.ring_skipped,
+              100.0 * static_cast<double>(w.ring_woke) /
+                  static_cast<double>(std::max(w.ring_woke + w.ring_skipped, 1LL)));
+        }
       }
       if (n == 1)
         one_client_us = service_us;
