@@ -580,15 +580,16 @@ def case_one_side(glovekitd, cli, tmp):
 # ---- ended --------------------------------------------------------------------------------------
 def case_ended(glovekitd, cli, tmp):
     """A finite source ends with LINK_STATE ENDED; the service goes on serving requests. Each
-    client gets it in its own minor: without ring_head for 1.0, with it (0: no ring) for 1.2."""
+    client gets it in its own minor: without ring_head for 1.0, with it (0: no ring) for 1.2 and
+    later."""
     svc = Service(glovekitd, tmp, device="sim://?frames=40", extra=["--ring-kib", "0"])
     try:
         old, new = Conn.unix(svc.socket_path), Conn.unix(svc.socket_path)
         welcome = handshake(old, wants=w.WANT_FRAMES, sides=0x03, minor=0, name="old")
-        check(welcome["minor"] == 2, f"WELCOME of minor {welcome['minor']}")
+        check(welcome["minor"] == w.MINOR, f"WELCOME of minor {welcome['minor']}")
         handshake(new, wants=0, sides=0x03, name="new")
         counts = {}
-        for conn, minor in ((old, 0), (new, 2)):
+        for conn, minor in ((old, 0), (new, w.MINOR)):
             ended, frames = set(), 0
             while len(ended) < 2:
                 name, m = conn.next(timeout=10)
@@ -606,7 +607,7 @@ def case_ended(glovekitd, cli, tmp):
                     if w.LINK_STATES[m["state"]] == "ENDED":
                         ended.add(m["side"])
             counts[minor] = frames
-        check(0 < counts[0] <= 80 and counts[2] == 0,
+        check(0 < counts[0] <= 80 and counts[w.MINOR] == 0,
               f"FRAMEs from sim://?frames=40 of two sides: {counts}")
         old.send(w.request(3, 3, bytes([1]), minor=0))
         reply = old.until("REPLY")
@@ -616,7 +617,7 @@ def case_ended(glovekitd, cli, tmp):
         code = svc.stop()
     check(code == 0, f"exit {code}")
     print(f"ok: {counts[0]} FRAMEs, LINK_STATE ENDED of both sides to a 1.0 client (no "
-          f"ring_head) and a 1.2 one (ring_head 0), requests served after the end")
+          f"ring_head) and a 1.{w.MINOR} one (ring_head 0), requests served after the end")
 
 
 # ---- tcp ----------------------------------------------------------------------------------------
@@ -1242,7 +1243,8 @@ def case_client_errors(glovekitd, cli, tmp):
     f = FakeService(fake, w.frame_packet(bytes([2, 3, w.REFUSED, 1]) + w.wstr(text, 256)))
     try:
         err = stream(f"service://?socket={fake}", "VERSION", "GK_ERROR_VERSION_MISMATCH")
-        check("2.3" in err and "1.2" in err, f"REFUSED VERSION: not both versions: {err}")
+        check("2.3" in err and f"{w.MAJOR}.{w.MINOR}" in err,
+              f"REFUSED VERSION: not both versions: {err}")
     finally:
         f.stop()
     # A peer that sends garbage: an error, no crash, no hang.

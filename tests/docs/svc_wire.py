@@ -8,7 +8,7 @@ sdk/src/protocol, so where it and the service disagree one of them disagrees wit
 """
 import struct
 
-MAJOR, MINOR = 1, 2
+MAJOR, MINOR = 1, 3
 MAGIC = 0x56534B47  # "G K S V"
 MAX_PACKET_BYTES = 8192
 MAX_FRAME_BYTES = 8231

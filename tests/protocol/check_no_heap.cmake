@@ -17,9 +17,12 @@ set(allowed memchr memcpy memmove memset strlen strcmp __stack_chk_fail _GLOBAL_
 # clock_gettime: FUTEX_WAIT_BITSET takes an absolute CLOCK_MONOTONIC deadline (the reader's
 # backstop wait, "Waking" there); nanosleep: attaching waits out a writer preempted mid-record;
 # clock_nanosleep: a pacing reader sleeps on its own timer until its next record is due, and
-# prctl sets that reader thread's timer slack (PR_SET_TIMERSLACK; "Waking", pacing).
+# prctl sets that reader thread's timer slack (PR_SET_TIMERSLACK; "Waking", pacing);
+# __errno_location (glibc's errno) tells a futex wait that timed out from one interrupted, which
+# the reader counts (protocol 1.3's waiter page, "Waking" 8.).
 set(ring_object gk_service_proto_ring.c.o)
-set(ring_allowed fstat fcntl mmap munmap syscall clock_gettime nanosleep clock_nanosleep prctl)
+set(ring_allowed fstat fcntl mmap munmap syscall clock_gettime nanosleep clock_nanosleep prctl
+                 __errno_location)
 set(object "")
 foreach(sym IN LISTS symbols)
   string(STRIP "${sym}" sym)
