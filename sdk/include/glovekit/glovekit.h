@@ -164,7 +164,9 @@ typedef void (*gk_log_callback)(gk_log_level level, const char *message, void *p
  * @param min_level Messages below this level are dropped before they are formatted;
  *        ::GK_LOG_LEVEL_OFF silences the library.
  * @param payload Passed unchanged to every call of @p callback.
- * @return ::GK_OK, or ::GK_ERROR_INVALID_ARGUMENT for a level outside the enum.
+ * @return ::GK_OK, or ::GK_ERROR_INVALID_ARGUMENT for a level outside the enum;
+ *         ::GK_ERROR_BAD_STATE, changing nothing, when called from the log callback itself
+ *         (since 0.12.3; docs/threading.md).
  * Thread safety: may be called from any thread; when it returns, no call to the previous callback
  * is in progress or will start.
  * @since 0.1.0
@@ -497,7 +499,8 @@ GK_API gk_result gk_device_get_uri(const gk_device *device, char *buffer, uint32
 /**
  * @brief Stops streaming if needed and frees the device. NULL is accepted and ignored.
  * @param device The handle; invalid afterwards.
- * @return ::GK_OK.
+ * @return ::GK_OK; ::GK_ERROR_BAD_STATE from a callback of this device, which stays open and
+ *         streaming (since 0.12.3; docs/threading.md).
  * Thread safety: not concurrently with any other call on the same device.
  * @since 0.2.0
  */
@@ -515,7 +518,8 @@ GK_API gk_result gk_device_start(gk_device *device);
 /**
  * @brief Stops streaming and joins the stream threads; the latest frames stay readable.
  * @param device An open device.
- * @return ::GK_OK (also when not started).
+ * @return ::GK_OK (also when not started); ::GK_ERROR_BAD_STATE from a callback of this device,
+ *         which goes on streaming (since 0.12.3).
  * Thread safety: any thread except a callback's; serialised with gk_device_start().
  * @since 0.2.0
  */
@@ -578,7 +582,8 @@ GK_API gk_result gk_device_wait_frame(const gk_device *device, gk_side side, uin
  * @param device An open device.
  * @param callback Called on the stream threads (see ::gk_frame_callback).
  * @param payload Passed to @p callback.
- * @return ::GK_OK.
+ * @return ::GK_OK; ::GK_ERROR_BAD_STATE, changing nothing, from a callback of this device (since
+ *         0.12.3).
  * Thread safety: any thread except a callback's; when it returns, the previous callback is no
  * longer running and will not be called again.
  * @since 0.2.0
@@ -684,7 +689,8 @@ GK_API gk_result gk_device_get_link_state(const gk_device *device, gk_side side,
  * @param device An open device.
  * @param callback Called as ::gk_link_callback says.
  * @param payload Passed to @p callback.
- * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT for a NULL device.
+ * @return ::GK_OK; ::GK_ERROR_INVALID_ARGUMENT for a NULL device; ::GK_ERROR_BAD_STATE, changing
+ *         nothing, from a callback of this device (since 0.12.3).
  * Thread safety: any thread except a callback's; when it returns, the previous callback is no
  * longer running and will not be called again.
  * @since 0.5.0
@@ -747,6 +753,7 @@ GK_API gk_result gk_device_record_stop(gk_device *device);
  *         side, NULL @p units, a bad @p unit_count, unknown flag bits, a non-finite value or a
  *         @p device_time_us that is negative, too large or not after the previous frame's (the
  * message names the side, the unit and the time). A refused frame is skipped and changes nothing.
+ * ::GK_ERROR_BAD_STATE for a push from a callback of this device (since 0.12.3).
  * Thread safety: any thread but this device's callbacks; calls for one side are serialised (the
  * two sides may be pushed from two threads at once).
  * @since 0.4.0
@@ -1192,7 +1199,8 @@ GK_API gk_result gk_device_get_pose_at(const gk_device *device, gk_side side, in
  * @param device An open device.
  * @param callback Called for every solved pose of either side, or NULL.
  * @param payload Passed back to @p callback.
- * @return ::GK_OK or ::GK_ERROR_INVALID_ARGUMENT.
+ * @return ::GK_OK or ::GK_ERROR_INVALID_ARGUMENT; ::GK_ERROR_BAD_STATE, changing nothing, from a
+ *         callback of this device (since 0.12.3).
  * Thread safety: any thread except a callback of this device; returns after a running callback
  * has finished.
  * @since 0.3.0
@@ -1222,7 +1230,8 @@ GK_API gk_result gk_device_set_pose_callback(gk_device *device, gk_pose_callback
  *         finishes, its result replaces the whole pose calibration);
  *         ::GK_ERROR_CALIBRATION_FAILED, nothing changed, if the user moved or was not in the
  *         pose (the message names the side, the unit and the figure); ::GK_ERROR_TIMEOUT if the
- *         window did not fill in time; ::GK_ERROR_DISCONNECTED if the stream ended.
+ *         window did not fill in time; ::GK_ERROR_DISCONNECTED if the stream ended;
+ *         ::GK_ERROR_BAD_STATE from a callback of this device (since 0.12.3).
  * Thread safety: any thread except a callback of this device (it waits for frames); one re-centre
  * at a time per device.
  * @since 0.8.0
