@@ -32,7 +32,7 @@ namespace GloveKit {
   public static class Constants {
     public const int VersionMajor = 0;
     public const int VersionMinor = 12;
-    public const int VersionPatch = 2;
+    public const int VersionPatch = 3;
     /// <summary>IMUs on one side: upper arm, forearm, hand and 15 phalanges.</summary>
     public const int UnitsPerSide = 18;
     public const int UriCapacity = 512;

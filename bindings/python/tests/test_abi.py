@@ -138,7 +138,7 @@ MUTATIONS = {
     "enum added": (_add_enum, "enum gk_haptics: missing in the binding"),
     "constant changed": (_change_constant, "constant GK_DOF_COUNT: header 29, binding 27"),
     "constant added": (_add_constant, "constant GK_MAX_DEVICES: missing in the binding"),
-    "version changed": (_change_version, "version: header 0.13.0, binding 0.12.2"),
+    "version changed": (_change_version, "version: header 0.13.0, binding 0.12.3"),
     "callback changed": (_change_callback, "callback gk_frame_callback: 4 parameters in C, 3"),
     "opaque handle added": (_add_opaque, "opaque handle gk_haptics: missing in the binding"),
     "unknown C type": (_unknown_type, "C type 'gk_time' has no ctypes mapping"),

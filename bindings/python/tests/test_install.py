@@ -84,4 +84,4 @@ def test_pip_installs_offline(tmp_path, library_path):
                          timeout=60).stdout.split()
     assert out[0].startswith(str(venv)), out  # the installed copy, not the source tree
     assert out[1] == library_path, out
-    assert out[2] == "0.12.2"
+    assert out[2] == "0.12.3"

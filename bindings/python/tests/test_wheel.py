@@ -71,7 +71,7 @@ def test_the_wheel_installs_offline_into_a_clean_venv_and_streams(tmp_path, whee
     loaded, index, version = run.stdout.split()
     assert loaded.startswith(str(venv)) and loaded.endswith("glovekit/libglovekit.so.0"), loaded
     assert int(index) > 3
-    assert version == "0.12.2"
+    assert version == "0.12.3"
 
 
 def test_a_file_that_is_not_libglovekit_is_refused_with_a_reason(tmp_path):

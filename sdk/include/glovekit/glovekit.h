@@ -46,7 +46,7 @@
 /** Minor version: incremented when functions or struct members are appended. @since 0.1.0 */
 #define GK_VERSION_MINOR 12
 /** Patch version: incremented for fixes that change no declaration. @since 0.1.0 */
-#define GK_VERSION_PATCH 2
+#define GK_VERSION_PATCH 3
 
 /** Packs a version into one integer, comparable with `<` and `>`: major in bits 22-31 (0-1023),
  *  minor in bits 12-21 (0-1023), patch in bits 0-11 (0-4095). Components must fit: a larger one

@@ -33,7 +33,7 @@ from .device import (BodyMeasurements, CalibrationInfo, CalibrationReport, Calib
 from .sim import OrientationFilter, SimTruth, Simulator
 from . import firmware
 
-__version__ = "0.12.2"
+__version__ = "0.12.3"
 
 
 def __getattr__(name):
