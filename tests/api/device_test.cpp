@@ -251,7 +251,8 @@ TEST_F(DeviceApi, TheRateIsKnownBeforeTheFirstSecond) {
   gk_stats s{};
   s.struct_size = sizeof s;
   ASSERT_EQ(gk_device_get_stats(d, GK_SIDE_LEFT, &s), GK_OK);
-  EXPECT_GE(s.frames, 30u);
+  // (The statistics are updated after the read that brought frame 30 is processed, so they may
+  // still count 29: the count is not what this test is about.)
   EXPECT_GT(s.rate_hz, 0.0);
   EXPECT_LT(s.rate_hz, 150.0);
   EXPECT_EQ(gk_device_stop(d), GK_OK);

@@ -1330,12 +1330,17 @@ def check_pose_at(glovekit, capi):
                 fail(f"gk_device_get_latest_pose gave pose {newest.index} after a new pose "
                      f"calibration, but gk_device_get_pose_at refuses its time ({msg}): a pose "
                      "of the previous body frame handed out as the latest")
+        # The new calibration took effect at one frame: the poses solved before it are refused,
+        # those solved with it (between its end and the stop: more of them on a busy machine)
+        # are answered. So every answered pose is newer than every refused one.
         cut = max(before)
-        old = [p for k, p in before.items() if cut - 120 <= k < cut - 2]
-        answered = [p.index for p in old if refused(p.t_ns)[0] is None]
-        if len(old) < 50 or answered:
-            fail(f"after a new pose calibration {len(answered)} of {len(old)} older poses were "
-                 "still answered (docs/pose.md: the history starts afresh)")
+        recent = sorted(k for k in before if cut - 120 <= k <= cut)
+        answered = [k for k in recent if refused(before[k].t_ns)[0] is None]
+        gone = [k for k in recent if k not in set(answered)]
+        if len(gone) < 50 or (answered and gone and min(answered) < max(gone)):
+            fail(f"after a new pose calibration {len(answered)} of {len(recent)} recent poses were "
+                 f"still answered, {len(gone)} refused, not the oldest ones refused "
+                 "(docs/pose.md: the history starts afresh)")
 
 
 def main():

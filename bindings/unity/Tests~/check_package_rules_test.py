@@ -44,6 +44,23 @@ def edit(path, old, new):
         fh.write(text.replace(old, new, 1))
 
 
+def empty_first_section(path, heading):
+    """Leaves the first section under HEADING with no text: its bullets, however many, gone."""
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    start = text.find(heading + "\n")
+    if start < 0:
+        raise SystemExit(f"check_package_rules_test: '{heading}' not in {path}: the case needs updating")
+    body = start + len(heading) + 1
+    end = len(text)
+    for marker in ("\n### ", "\n## "):
+        i = text.find(marker, body)
+        if i >= 0:
+            end = min(end, i)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(text[:body] + "\n" + text[end:])
+
+
 def edit_manifest(pkg, key, value):
     path = os.path.join(pkg, "package.json")
     with open(path) as fh:
@@ -106,7 +123,7 @@ def main():
         ("changelog section not Keep a Changelog's",
          lambda p: edit(os.path.join(p, changelog), "### Fixed", "### Improved"), r"unknown section 'Improved'"),
         ("changelog empty section",
-         lambda p: edit(os.path.join(p, changelog), "### Fixed\n\n- ", "### Fixed\n\n"),
+         lambda p: empty_first_section(os.path.join(p, changelog), "### Fixed"),
          r"\d+\.\d+\.\d+ has an empty entry or section"),  # the newest entry with a Fixed section
         ("a .meta inside Samples~",
          lambda p: open(os.path.join(p, sample_readme + ".meta"), "w").write("fileFormatVersion: 2\n"),
