@@ -1,8 +1,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """Readers and writers of GloveKit's files written only from the docs' text, for the docs.format_*
-tests (tests/docs/formats_test.py). Nothing here imports the project's code: every offset, field
-order, unit and rule is the one docs/recording.md, docs/protocol.md, docs/formats.md and
-docs/joint-angles.md state, so that where the code and the docs part, a test fails.
+tests (tests/docs/formats_test.py), and the one CRC-32C and COBS framing of docs/protocol.md that
+every docs test uses (the doc glove, doc_glove.py; the service client, svc_wire.py: the service
+protocol shares the glove protocol's framing). Nothing here imports the project's code: every
+offset, field order, unit and rule is the one docs/recording.md, docs/protocol.md,
+docs/formats.md and docs/joint-angles.md state, so that where the code and the docs part, a test
+fails.
 """
 import json
 import math
@@ -28,6 +31,37 @@ assert crc32c(b"123456789") == 0xE3069283  # the check value docs/protocol.md gi
 
 
 # --- docs/protocol.md "Framing": 0x00 COBS(packet || crc32c as u32 LE) 0x00.
+def cobs_encode(data):
+    """Canonical COBS: pieces of <= 253 non-zero bytes get code k + 1 (a zero implied after
+    them), a run of 254 gets 0xFF (no zero implied), and no empty block after a final 0xFF."""
+    out = bytearray([0])
+    code_at, code, last_was_run = 0, 1, False
+    for b in data:
+        last_was_run = False
+        if b == 0:
+            out[code_at] = code
+            code_at, code = len(out), 1
+            out.append(0)
+        else:
+            out.append(b)
+            code += 1
+            if code == 0xFF:
+                out[code_at] = code
+                code_at, code = len(out), 1
+                out.append(0)
+                last_was_run = True
+    if last_was_run:
+        out.pop()
+    else:
+        out[code_at] = code
+    return bytes(out)
+
+
+def frame(packet):
+    """0x00 COBS(packet || crc32c(packet) as u32 LE) 0x00."""
+    return b"\x00" + cobs_encode(packet + struct.pack("<I", crc32c(packet))) + b"\x00"
+
+
 def cobs_decode(body):
     """Each block: code byte k+1, then k bytes, then an implied 0x00 unless k = 254 or at the end."""
     out = bytearray()

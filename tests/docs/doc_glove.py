@@ -14,56 +14,8 @@ import struct
 import time
 import tty
 
-# --- "CRC": CRC-32C, reflected polynomial 0x82F63B78, init and xorout 0xFFFFFFFF, bit by bit.
-
-
-def crc32c(data):
-    crc = 0xFFFFFFFF
-    for b in data:
-        crc ^= b
-        for _ in range(8):
-            crc = (crc >> 1) ^ 0x82F63B78 if crc & 1 else crc >> 1
-    return crc ^ 0xFFFFFFFF
-
-
-assert crc32c(b"123456789") == 0xE3069283  # the check value the page gives
-
-
-# --- "Framing": pieces of k <= 253 non-zero bytes become k+1 and the bytes; 254 non-zero bytes
-# become 0xFF and the bytes with no implied zero; no empty block after a final 0xFF block.
-def cobs_encode(data):
-    out, block = bytearray(), bytearray()
-    for i, b in enumerate(data):
-        if b == 0:
-            out += bytes([len(block) + 1]) + block
-            block = bytearray()
-            continue
-        block.append(b)
-        if len(block) == 254:
-            out += b"\xff" + block
-            block = bytearray()
-            if i + 1 == len(data):
-                return bytes(out)
-    out += bytes([len(block) + 1]) + block
-    return bytes(out)
-
-
-def cobs_decode(body):
-    out, i = bytearray(), 0
-    while i < len(body):
-        code = body[i]
-        if code == 0 or i + code > len(body):
-            raise ValueError("bad COBS code at %d" % i)
-        out += body[i + 1:i + code]
-        i += code
-        if code != 0xFF and i < len(body):
-            out.append(0)
-    return bytes(out)
-
-
-def frame(packet):
-    """0x00 COBS(packet || crc32c(packet) as u32 LE) 0x00."""
-    return b"\x00" + cobs_encode(packet + struct.pack("<I", crc32c(packet))) + b"\x00"
+# --- "CRC" and "Framing": docs/protocol.md's CRC-32C and COBS, written once for every docs test.
+from doc_formats import cobs_decode, cobs_encode, crc32c, frame  # noqa: E402,F401
 
 
 # --- "Packet header" and "Packets".

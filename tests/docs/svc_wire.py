@@ -1,12 +1,19 @@
 # SPDX-License-Identifier: Apache-2.0
 """The service protocol as docs/service-protocol.md writes it, from that page's text alone.
 
-An outsider's codec (Python stdlib only): framing (COBS, CRC-32C), the packet header, the
-field notation of "Fields", the enums, and the messages' byte tables. Used by
+An outsider's codec (Python stdlib only): the framing (COBS, CRC-32C: the glove protocol's, as
+the page says, from doc_formats.py), the packet header, the field notation of "Fields", the
+enums, and the messages' byte tables. Used by
 tests/docs/service_doc_test.py against a running glovekitd; it shares no code with
 sdk/src/protocol, so where it and the service disagree one of them disagrees with the page.
 """
+import os
 import struct
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import doc_formats  # noqa: E402
+from doc_formats import cobs_encode, crc32c  # noqa: E402,F401  (w.cobs_encode in the tests)
 
 MAJOR, MINOR = 1, 3
 MAGIC = 0x56534B47  # "G K S V"
@@ -38,72 +45,15 @@ class WireError(Exception):
     pass
 
 
-# ---- CRC-32C and COBS ("Framing and CRC") -------------------------------------------------------
-def _crc_table():
-    table = []
-    for i in range(256):
-        c = i
-        for _ in range(8):
-            c = (c >> 1) ^ 0x82F63B78 if c & 1 else c >> 1
-        table.append(c)
-    return table
-
-
-_CRC_TABLE = _crc_table()
-
-
-def crc32c(data):
-    c = 0xFFFFFFFF
-    for b in data:
-        c = _CRC_TABLE[(c ^ b) & 0xFF] ^ (c >> 8)
-    return c ^ 0xFFFFFFFF
-
-
-assert crc32c(b"123456789") == 0xE3069283  # the page's check value
-
-
-def cobs_encode(data):
-    """Canonical COBS: pieces of <= 253 non-zero bytes get code k + 1 (a zero implied after
-    them), a run of 254 gets 0xFF (no zero implied), and no empty block after a final 0xFF."""
-    out = bytearray([0])
-    code_at, code, last_was_run = 0, 1, False
-    for b in data:
-        last_was_run = False
-        if b == 0:
-            out[code_at] = code
-            code_at, code = len(out), 1
-            out.append(0)
-        else:
-            out.append(b)
-            code += 1
-            if code == 0xFF:
-                out[code_at] = code
-                code_at, code = len(out), 1
-                out.append(0)
-                last_was_run = True
-    if last_was_run:
-        out.pop()
-    else:
-        out[code_at] = code
-    return bytes(out)
-
-
+# ---- CRC-32C and COBS ("Framing and CRC"): the glove protocol's, in doc_formats.py ------------
 def cobs_decode(data):
-    out = bytearray()
-    i = 0
-    while i < len(data):
-        code = data[i]
-        if code == 0 or i + code > len(data):
-            raise WireError("COBS code byte runs past the end")
-        out += data[i + 1:i + code]
-        i += code
-        if code != 0xFF and i < len(data):
-            out.append(0)
-    return bytes(out)
+    try:
+        return doc_formats.cobs_decode(data)
+    except ValueError as e:
+        raise WireError(f"COBS: {e}") from None
 
 
-def frame_packet(packet):
-    return b"\x00" + cobs_encode(packet + struct.pack("<I", crc32c(packet))) + b"\x00"
+frame_packet = doc_formats.frame  # 0x00 COBS(packet || CRC-32C) 0x00, as the glove protocol
 
 
 def unframe(cobs_bytes):
