@@ -15,23 +15,17 @@ delay is the same on every trial; a tau that changes sign from trial to trial is
 
 Usage: python3 tests/eval/accel_delay_fit.py [BROAD_DIR]   (needs numpy: python3-numpy)
 """
-import glob
 import os
-import sys
 
 import numpy as np
+
+from lever_arm_fit import broad_trials  # the same trials, read the same way
 
 FS_HZ = 285.714
 
 
 def main():
-    here = os.path.dirname(os.path.abspath(__file__))
-    broad = sys.argv[1] if len(sys.argv) > 1 else os.path.join(here, "../../../shared/data/broad")
-    files = sorted(glob.glob(os.path.join(broad, "*.csv")))
-    if not files:
-        sys.exit(f"accel_delay_fit: no BROAD CSV files in {broad}")
-    for path in files:
-        d = np.genfromtxt(path, delimiter=",", names=True)
+    for path, d in broad_trials("accel_delay_fit"):
         gyro = np.stack([d["gyr_x_rad_s"], d["gyr_y_rad_s"], d["gyr_z_rad_s"]], 1)
         gyro_dot = np.gradient(gyro, 1 / FS_HZ, axis=0)
         used = np.where((d["movement"] == 1) & (np.linalg.norm(gyro, axis=1) > 0.5))[0]

@@ -36,14 +36,19 @@ def skew(v):
     return s
 
 
-def main():
+def broad_trials(tool):
+    """(path, columns by name) of each BROAD trial in argv[1] (default ../shared/data/broad)."""
     here = os.path.dirname(os.path.abspath(__file__))
     broad = sys.argv[1] if len(sys.argv) > 1 else os.path.join(here, "../../../shared/data/broad")
     files = sorted(glob.glob(os.path.join(broad, "*.csv")))
     if not files:
-        sys.exit(f"lever_arm_fit: no BROAD CSV files in {broad}")
+        sys.exit(f"{tool}: no BROAD CSV files in {broad}")
     for path in files:
-        d = np.genfromtxt(path, delimiter=",", names=True)
+        yield path, np.genfromtxt(path, delimiter=",", names=True)
+
+
+def main():
+    for path, d in broad_trials("lever_arm_fit"):
         gyro = np.stack([d["gyr_x_rad_s"], d["gyr_y_rad_s"], d["gyr_z_rad_s"]], 1)
         accel = np.stack([d["acc_x_m_s2"], d["acc_y_m_s2"], d["acc_z_m_s2"]], 1)
         q = np.stack([d["ref_qw"], d["ref_qx"], d["ref_qy"], d["ref_qz"]], 1)
