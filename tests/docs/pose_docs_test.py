@@ -33,6 +33,7 @@ import math
 import os
 import re
 import sys
+import time
 
 import numpy as np
 
@@ -1029,17 +1030,23 @@ def check_lengths(glovekit, capi):
 
     # "the lengths do not change the joint angles it reports": the same stream solved with the
     # default and with other measurements gives the same angles and orientations, frame by frame
+    # Each stream is 4000 frames long and every pose of it is kept, from the calibration's end
+    # (which frame that is depends on how fast the machine polled it) to the last frame, so the
+    # two runs share the frames from the later calibration's end on: about 3000.
+    last_frame = 4000
+
     def solve(measurements):
         got = {}
-        with glovekit.open("sim://?realtime=0&seed=2&side=right") as d:
+        with glovekit.open(f"sim://?realtime=0&seed=2&side=right&frames={last_frame}") as d:
             if measurements is not None:
                 d.body_measurements = measurements
+            d.on_pose(lambda p: got.__setitem__(p.index, p))
             if not d.calibrate(glovekit.CalibrationKind.POSE, timeout_s=60).ok:
                 fail("the pose calibration of sim:// failed")
                 return got
-            d.on_pose(lambda p: got.__setitem__(p.index, p))
-            first = d.wait_pose(glovekit.Side.RIGHT, timeout_s=10)
-            d.wait_pose(glovekit.Side.RIGHT, after_index=first.index + 1000, timeout_s=20)
+            deadline = time.monotonic() + 60
+            while max(got, default=0) < last_frame and time.monotonic() < deadline:
+                time.sleep(0.01)
             d.stop()
             d.on_pose(None)
         return got

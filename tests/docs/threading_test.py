@@ -171,7 +171,8 @@ def main():
         me = threading.get_ident()
         state["poses"] += 1
         state["pose_threads"].add(me)
-        if state["last_frame"].get(me) != p.index:
+        # (Once the frame callback is removed, before the pose callback is, poses come alone.)
+        if state["slow"] != "finished" and state["last_frame"].get(me) != p.index:
             state["order_ok"] = False
         if state["poses"] == 1:
             refused("gk_device_recenter", lib.gk_device_recenter(dev, 10**9, None))
