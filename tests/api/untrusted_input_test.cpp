@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <string>
@@ -17,7 +18,6 @@
 
 #include "protocol/gk_protocol.h"
 #include "sim/sim_stream.hpp"
-#include "support/scratch_files.hpp"
 #include "transport/gkrec.hpp"
 
 namespace {
@@ -389,8 +389,9 @@ TEST_F(UntrustedInput, EveryEnumArgumentOutsideItsValuesIsRefused) {
 // the CLI exited 1 (a file that cannot be read) instead of 3 (image refused), unlike a file one
 // byte too long by its own header ("bytes after the signature": 3).
 TEST_F(UntrustedInput, AnImageFileLargerThanAnyImageIsAMalformedImage) {
-  gk::test::ScratchDir dir("image_cap");
-  const std::string path = (dir / "huge.gkfw").string();
+  // (std::filesystem, not the POSIX scratch helpers: this program is built for Windows too.)
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "gk_untrusted_huge_image.gkfw").string();
   {
     std::FILE *f = std::fopen(path.c_str(), "wb");  // NOLINT: test scratch, not a product writer
     ASSERT_NE(f, nullptr);
@@ -412,6 +413,7 @@ TEST_F(UntrustedInput, AnImageFileLargerThanAnyImageIsAMalformedImage) {
   EXPECT_EQ(gk_firmware_update(&report, path.c_str(), &options), GK_ERROR_CORRUPT_DATA);
   EXPECT_EQ(report.failure, GK_FIRMWARE_FAILURE_MALFORMED);
   EXPECT_EQ(report.device_touched, 0);
+  std::filesystem::remove(path);
 }
 #endif
 
