@@ -712,7 +712,8 @@ def case_refusals(glovekitd, cli, tmp):
         bad[5] ^= 0x01
         for what, data, raw in (("bad CRC", bytes(bad), True),
                                 ("PING first", w.ping(1, 2), False),
-                                ("bad magic", w.hello()[:3] + b"XXXX" + w.hello()[7:], False),
+                                ("bad magic", w.hello()[:3] + struct.pack("<I", ~w.MAGIC & 0xFFFFFFFF)
+                                 + w.hello()[7:], False),
                                 ("wants bit 3", w.hello(wants=0x08), False),
                                 ("sides bit 2", w.hello(sides=0x04), False),
                                 # str(64): n = 65, a NUL inside, an overlong UTF-8 form.
